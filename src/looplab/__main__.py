@@ -1,0 +1,3 @@
+from looplab.interfaces.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,51 @@
+"""PID with nonlinear feedforward (Varga et al. 2021, Eqs. 25-26, Table 3).
+
+Read as ``u = F(alpha) + K_P (e + K_I e_int + K_D e'_f)``: Simulink's ideal form with a
+first-order filter T_D on the derivative, plus the static curve as feedforward (the
+printed ``A (L/2) F(alpha)`` mixes a torque with a pulse width; the digest checks that
+reading and finds it unstable). The PID part is looplab's general PID, not a copy.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._kernel import kernel
+from ..models.birotor import BirotorParams, static_curve
+from .pid import N_PARAMS as N_PID
+from .pid import PID, pid_update
+
+F_C0 = N_PID  # static coefficients follow the PID parameters
+
+
+@dataclass(frozen=True)
+class PIDFFGains:
+    """Table 3 of the paper: K_P (s/deg), K_I (1/s), K_D (s), T_D (s), period (s)."""
+
+    kp: float = 5.33e-6
+    ki: float = 1.50
+    kd: float = 0.37
+    td: float = 0.0079
+    Ts: float = 0.008
+    source: str = "Varga et al. 2021, Table 3"
+
+    def pid(self) -> PID:
+        return PID(kp=self.kp, ki=self.ki, kd=self.kd, Ts=self.Ts, Tf=self.td, form="ideal")
+
+
+TABLE3 = PIDFFGains()
+
+
+@kernel
+def pid_ff_step(s, p, y, v, r, rd, rdd):
+    ff = static_curve(y, p[F_C0], p[F_C0 + 1], p[F_C0 + 2], p[F_C0 + 3], p[F_C0 + 4])
+    return pid_update(s, p, r, y, ff)
+
+
+def pid_ff_params(gains: PIDFFGains, model: BirotorParams) -> np.ndarray:
+    return np.concatenate([gains.pid().pack(), np.array(model.static_coeffs)])
+
+
+def pid_ff_state(gains: PIDFFGains) -> np.ndarray:
+    return gains.pid().initial_state()

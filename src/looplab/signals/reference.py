@@ -1,0 +1,126 @@
+"""References: the paper's rough schedule, its four-lag smoother, the chirp and a knob stream.
+
+The smoother is four first-order lags in series (time constant T each). Its states give
+the reference and its first two derivatives exactly, which the CTC law needs:
+``alpha_N = s4``, ``alpha_N' = (s3 - s4)/T``, ``alpha_N'' = (s2 - 2 s3 + s4)/T^2``.
+It is discretised exactly for a zero-order-held input (matrix exponential).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from .._kernel import kernel
+
+#: the paper's main trajectory: (start time s, level deg)
+PAPER_SCHEDULE = ((0.0, 0.0), (15.0, 40.0), (25.0, -40.0), (35.0, 20.0), (45.0, -20.0),
+                  (55.0, 30.0), (65.0, -30.0), (75.0, 0.0))
+PAPER_DURATION = 85.0
+SMOOTHER_T = 0.2
+N_LAGS = 4
+
+
+def schedule(times: np.ndarray, steps=PAPER_SCHEDULE) -> np.ndarray:
+    """Piecewise-constant rough reference at ``times`` from ``(start, level)`` pairs."""
+    times = np.asarray(times, dtype=float)
+    starts = np.array([s for s, _ in steps])
+    levels = np.array([v for _, v in steps])
+    if np.any(np.diff(starts) <= 0):
+        raise ValueError("schedule: start times must increase")
+    idx = np.searchsorted(starts, times, side="right") - 1
+    return np.where(idx < 0, levels[0], levels[np.clip(idx, 0, None)])
+
+
+def knob_stream(times: np.ndarray, detents, step_deg: float = 2.0) -> np.ndarray:
+    """A live setpoint from an incremental encoder knob: ``detents`` is a sequence of
+    ``(time s, clicks)`` events, each click moving the setpoint by ``step_deg``."""
+    times = np.asarray(times, dtype=float)
+    r = np.zeros_like(times)
+    for t_ev, clicks in detents:
+        if int(clicks) != clicks:
+            raise ValueError(f"knob clicks={clicks!r}: must be whole detents")
+        r += np.where(times >= t_ev, clicks * step_deg, 0.0)
+    return r
+
+
+def smoother_matrices(Ts: float, T: float = SMOOTHER_T) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ZOH discretisation ``s+ = Phi s + Gam r`` of the four-lag chain."""
+    if not (T > 0 and Ts > 0):
+        raise ValueError(f"smoother: T={T!r} and Ts={Ts!r} must be > 0")
+    a = np.zeros((N_LAGS + 1, N_LAGS + 1))
+    for i in range(N_LAGS):
+        a[i, i] = -1.0 / T
+        if i == 0:
+            a[0, N_LAGS] = 1.0 / T  # input column
+        else:
+            a[i, i - 1] = 1.0 / T
+    m = expm(a * Ts)
+    return m[:N_LAGS, :N_LAGS].copy(), m[:N_LAGS, N_LAGS].copy()
+
+
+@kernel
+def smoother_outputs(s, T):
+    """(alpha_N, alpha_N', alpha_N'') from the smoother state ``s``."""
+    return s[3], (s[2] - s[3]) / T, (s[1] - 2.0 * s[2] + s[3]) / (T * T)
+
+
+@kernel
+def smoother_advance(s, r, phi, gam, tmp):
+    """One exact ZOH step of the smoother with input ``r`` held over the period."""
+    for i in range(4):
+        acc = gam[i] * r
+        for j in range(4):
+            acc += phi[i, j] * s[j]
+        tmp[i] = acc
+    for i in range(4):
+        s[i] = tmp[i]
+
+
+@kernel
+def chirp(t, f0, f1, duration, amp, phase0):
+    """Linear chirp ``amp sin(2 pi (f0 t + (f1 - f0) t^2 / (2 D)) + phase0)`` and its
+    first two time derivatives; the frequency stays at ``f1`` after ``duration``."""
+    if t > duration:
+        ph_d = f0 * duration + 0.5 * (f1 - f0) * duration
+        ph = 2.0 * math.pi * (ph_d + f1 * (t - duration)) + phase0
+        w = 2.0 * math.pi * f1
+        wd = 0.0
+    else:
+        k = (f1 - f0) / duration
+        ph = 2.0 * math.pi * (f0 * t + 0.5 * k * t * t) + phase0
+        w = 2.0 * math.pi * (f0 + k * t)
+        wd = 2.0 * math.pi * k
+    sn = math.sin(ph)
+    cs = math.cos(ph)
+    return amp * sn, amp * w * cs, amp * (wd * cs - w * w * sn)
+
+
+@dataclass(frozen=True)
+class Chirp:
+    """Chirp reference of the paper's Fig. 10-11 (0.001 -> 0.57 Hz, +-30 deg).
+
+    Attributes
+    ----------
+    f0, f1 : float
+        Start and end frequency, Hz.
+    duration : float
+        Sweep duration after control starts, s.
+    amplitude : float
+        Peak amplitude, deg.
+    """
+
+    f0: float = 0.001
+    f1: float = 0.57
+    duration: float = 120.0
+    amplitude: float = 30.0
+
+    def __post_init__(self):
+        if not (self.f0 >= 0 and self.f1 > 0 and self.duration > 0 and self.amplitude > 0):
+            raise ValueError(f"chirp: need f0 >= 0, f1 > 0, duration > 0, amplitude > 0, got {self}")
+
+    def frequency(self, t_since_start):
+        t = np.asarray(t_since_start, dtype=float)
+        return np.where(t > self.duration, self.f1, self.f0 + (self.f1 - self.f0) * t / self.duration)
