@@ -7,8 +7,14 @@ from ..engine.batch import run_metrics
 from .birotor import BirotorScenario, build
 
 
-def monte_carlo(scenarios: list[BirotorScenario], seeds, backend: str = "numba", progress: bool = False):
-    """Metrics of every scenario under every seed: a list (per scenario) of lists (per seed)."""
+def monte_carlo(scenarios: list[BirotorScenario], seeds, backend: str = "numba", progress: bool = False,
+                scheduler: str | None = None):
+    """Metrics of every scenario under every seed: a list (per scenario) of lists (per seed).
+
+    ``scheduler``: a Dask scheduler address (``tcp://...``) or ``"local"`` to hand chunks
+    to a cluster; None runs here."""
+    if scheduler is not None:
+        raise ValueError(f"scheduler={scheduler!r}: distributed runs are not available yet")
     seeds = list(seeds)
     jobs = []
     for s in scenarios:
