@@ -1,0 +1,1 @@
+"""Studies: one module per study of a source text."""
