@@ -118,6 +118,34 @@ def sense(y, noise, k, sigma, n_over, quant):
 
 
 @kernel
+def plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, wdt, w, k1, k2, k3, k4, xt):
+    """Integrate the plant over period ``k``, ``[k Ts, (k + 1) Ts)``, in ``nsub`` inner steps.
+
+    ``hist`` is the command ring buffer of :func:`delayed_command` (entry ``k`` already
+    written); an inner step containing a switch of the delayed command is split there.
+    ``w`` receives the disturbance channels; ``k1..k4, xt`` are work arrays of len(x).
+    Shared by :func:`run_loop` and the hardware-in-the-loop virtual rig.
+    """
+    h = ts / nsub
+    for j in range(nsub):
+        ta = (k * nsub + j) * h
+        tb = ta + h
+        ns = math.floor((ta - tau) / ts + 1e-9) + 1.0
+        tsw = ns * ts + tau
+        if tsw > ta + 1e-12 and tsw < tb - 1e-12:
+            ua, dua = delayed_command(hist, ta, tau, ts)
+            disturbance_vector(ta, dist, wsig, wdt, w)
+            integrate(deriv, x, ua, dua, w, pp, tsw - ta, method, k1, k2, k3, k4, xt)
+            ua, dua = delayed_command(hist, tsw, tau, ts)
+            disturbance_vector(tsw, dist, wsig, wdt, w)
+            integrate(deriv, x, ua, dua, w, pp, tb - tsw, method, k1, k2, k3, k4, xt)
+        else:
+            ua, dua = delayed_command(hist, ta, tau, ts)
+            disturbance_vector(ta, dist, wsig, wdt, w)
+            integrate(deriv, x, ua, dua, w, pp, h, method, k1, k2, k3, k4, xt)
+
+
+@kernel
 def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
     """Run the closed loop in place: ``x`` plant state, ``cs`` controller state.
 
@@ -240,22 +268,7 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig,
                 trace[nrec, N_TR + i] = x[i]
             nrec += 1
         # plant over [t, t + Ts): inner steps, split at switches of the delayed command
-        for j in range(nsub):
-            ta = (k * nsub + j) * h
-            tb = ta + h
-            ns = math.floor((ta - tau) / ts + 1e-9) + 1.0
-            tsw = ns * ts + tau
-            if tsw > ta + 1e-12 and tsw < tb - 1e-12:
-                ua, dua = delayed_command(hist, ta, tau, ts)
-                disturbance_vector(ta, dist, wsig, wdt, w)
-                integrate(deriv, x, ua, dua, w, pp, tsw - ta, method, k1, k2, k3, k4, xt)
-                ua, dua = delayed_command(hist, tsw, tau, ts)
-                disturbance_vector(tsw, dist, wsig, wdt, w)
-                integrate(deriv, x, ua, dua, w, pp, tb - tsw, method, k1, k2, k3, k4, xt)
-            else:
-                ua, dua = delayed_command(hist, ta, tau, ts)
-                disturbance_vector(ta, dist, wsig, wdt, w)
-                integrate(deriv, x, ua, dua, w, pp, h, method, k1, k2, k3, k4, xt)
+        plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, wdt, w, k1, k2, k3, k4, xt)
         bad = False
         for i in range(nx):
             if not math.isfinite(x[i]) or abs(x[i]) > xlim:
