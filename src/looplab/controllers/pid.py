@@ -187,12 +187,19 @@ class PID:
         import control as ct
 
         kp, ki, kd = self.gains
-        z = ct.tf("z", dt=self.Ts)
+        z = ct.tf([1.0, 0.0], [1.0], self.Ts)  # ct.tf("z", dt=...) is refused by control 0.10
         integ = self.Ts * z / (z - 1) if self.integrator == "backward" else self.Ts / (z - 1)
         a = self.filter_coefficient()
         # D_k = D_{k-1} + a ((x_k - x_{k-1})/Ts - D_{k-1})  =>  a (z-1)/(Ts (z - (1-a)))
         deriv = a * (z - 1) / (self.Ts * (z - (1 - a)))
         return kp + ki * integ + kd * deriv
+
+    def state_space(self):
+        """The discrete controller from error ``e`` to command ``u`` as a python-control
+        ``StateSpace`` (a minimal realisation of :meth:`transfer_function`: no limits)."""
+        import control as ct
+
+        return ct.ss(ct.minreal(self.transfer_function(), verbose=False))
 
 
 class PIDController:
