@@ -51,6 +51,8 @@ class DynamicFit:
         The fitted model's angle on the record's time grid, deg.
     Ts : float
         Period of the record, s.
+    at_bound : tuple
+        Names whose estimate sits on a bound (0 for d): their interval is not meaningful.
     """
 
     params: BirotorParams
@@ -65,12 +67,13 @@ class DynamicFit:
     model_alpha: np.ndarray
     Ts: float
     message: str = ""
+    at_bound: tuple = ()
 
     def summary(self) -> dict:
         return {"fit": {n: {"value": float(v), "stderr": float(s), "ci": [float(a), float(b)]}
                         for n, v, s, (a, b) in zip(self.names, self.values, self.stderr, self.ci)},
                 "level": self.level, "rmse_deg": self.rmse, "n": self.n, "nfev": self.nfev, "Ts": self.Ts,
-                "optimizer": self.message}
+                "optimizer": self.message, "at_bound": list(self.at_bound)}
 
 
 def parse_fit_names(text: str) -> tuple:
@@ -116,7 +119,9 @@ def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_s
         if v <= 0:
             raise ValueError(f"{n}={v!r}: the start value of a fitted parameter must be > 0")
     alpha0 = initial_angle(data)
-    lower, upper = np.full(len(names), 1e-3), np.full(len(names), 1e3)
+    # d may reach 0 (no damping); the others stay positive
+    lower = np.array([0.0 if n == "d" else 1e-3 for n in names])
+    upper = np.full(len(names), 1e3)
 
     def model(z):
         p = start.replace(**{n: float(v) for n, v in zip(names, z * x0)})
@@ -158,13 +163,15 @@ def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_s
     values = z * x0
     se = np.sqrt(np.diag(cov))
     q = stats.t.ppf(0.5 + level / 2, dof)
+    at_bound = tuple(nm for nm, zi, lo, hi in zip(names, z, lower, upper)
+                     if zi <= lo + 1e-9 * max(1.0, abs(lo)) or zi >= hi * (1 - 1e-9))
     fitted = start.replace(**{nm: float(v) for nm, v in zip(names, values)}, source="identify dynamic")
     yhat = model(z)
     if not np.all(np.isfinite(yhat)):
         raise ValueError("dynamic fit: the fitted model diverges on this record; check the static curve and --fit")
     return DynamicFit(fitted, names, values, se, np.column_stack([values - q * se, values + q * se]),
                       float(np.sqrt(np.mean((yhat - data.alpha) ** 2))), n, int(sol.nfev), level, yhat, Ts,
-                      sol.message)
+                      sol.message, at_bound)
 
 
 def plot_fit(data: RigData, fit: DynamicFit, path) -> None:

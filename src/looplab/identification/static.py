@@ -71,8 +71,15 @@ class StaticFit:
                 "n": self.n, "alpha_range": list(self.alpha_range)}
 
 
-def fit_static(alpha, u, order: int = 4, level: float = 0.95) -> StaticFit:
+def fit_static(alpha, u, order: int = 4, level: float = 0.95, delay_samples: int = 0) -> StaticFit:
     """Least-squares fit of ``u = sum_{i<=order} c_i alpha^i``.
+
+    ``delay_samples`` pairs ``alpha[k]`` with ``u[k - delay_samples]``: on a ramp the
+    angle lags the command by the actuator's dead time and rise time (about
+    tau + t_rise), which otherwise biases the curve by ramp rate x lag.
+
+    The intervals assume white residuals. Sensor noise is white; the arm's ringing on
+    the ramp is not, so on rig data they are optimistic (the tests state by how much).
 
     The angle is scaled to [-1, 1] for the solve (alpha^4 spans eight decades over
     +-90 deg, which would ruin the normal equations) and the coefficients and their
@@ -84,6 +91,10 @@ def fit_static(alpha, u, order: int = 4, level: float = 0.95) -> StaticFit:
         raise ValueError(f"level={level!r}: must be in (0, 1)")
     alpha = np.asarray(alpha, dtype=float)
     u = np.asarray(u, dtype=float)
+    if delay_samples < 0 or delay_samples >= len(u) // 2:
+        raise ValueError(f"delay={delay_samples!r} samples: must be >= 0 and under half the record")
+    if delay_samples:
+        alpha, u = alpha[delay_samples:], u[: len(u) - delay_samples]
     n, p = len(alpha), order + 1
     if n < p + 2:
         raise ValueError(f"static fit: {n} samples for {p} coefficients; need at least {p + 2}")

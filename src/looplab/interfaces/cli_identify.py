@@ -1,0 +1,152 @@
+"""``looplab identify static | dynamic``: the testbed's model from rig logs.
+
+Rig logs are CSV files with columns ``time`` (s), ``u`` (signed command, s of pulse width)
+and ``alpha`` (deg); see :mod:`looplab.identification.csvdata`. Both commands write a
+parameter file (TOML, ``-o``) that every command reads with ``--params``::
+
+    looplab identify static ramp.csv -o rig.toml
+    looplab identify dynamic steps.csv --static rig.toml -o rig.toml --plot fig6.png
+"""
+from __future__ import annotations
+
+import datetime as _dt
+
+from ..identification.csvdata import parse_columns, read_rig_csv
+from ..identification.dynamic import FIT_NAMES, fit_dynamic, parse_fit_names, plot_fit
+from ..identification.static import MAX_ORDER, fit_static
+from ..models.params_io import load_params, save_params
+from ..models.birotor import TABLE2
+from . import options as opt
+
+BACKENDS = ("numba", "python")
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _meta(path) -> dict:
+    """The [meta] tables of an earlier parameter file, so a chain of fits keeps them all."""
+    if path is None:
+        return {}
+    import tomllib
+    from pathlib import Path
+
+    meta = tomllib.loads(Path(path).read_text()).get("meta", {})
+    return {k: v for k, v in meta.items() if k != "source" and isinstance(v, dict)}
+
+
+def _delay(text: str) -> str:
+    if text == "model":
+        return text
+    opt.nonneg_float(text)
+    return text
+
+
+def _static(args):
+    cols = parse_columns(args.columns)
+    data = read_rig_csv(args.csv, cols, min_points=args.order + 3)
+    base = TABLE2 if args.params is None else load_params(args.params)
+    delay = base.tau + base.t_rise if args.delay == "model" else float(args.delay)
+    ts = data.period(rel_tol=0.5) if delay else 0.0
+    k = int(round(delay / ts)) if delay else 0
+    fit = fit_static(data.alpha, data.u, order=args.order, level=args.level, delay_samples=k)
+    params = fit.apply(base, source=f"identify static {data.path}")
+    payload = {"file": data.path, **fit.summary(), "delay_s": k * ts, "coefficients": dict(zip(
+        [f"c{i}" for i in range(MAX_ORDER + 1)], fit.padded()))}
+    if args.output:
+        save_params(args.output, params, {**_meta(args.params), "static": {
+            "data": data.path, "date": _now(), "delay_s": k * ts, **fit.summary()}})
+        payload["output"] = str(args.output)
+    lines = [f"static curve u = F(alpha), order {fit.order}, {fit.n} samples of {data.path}"
+             + (f", alpha paired with u {k * ts:.3g} s earlier" if k else ""),
+             f"  angles {fit.alpha_range[0]:.1f} .. {fit.alpha_range[1]:.1f} deg (F is known only there)"]
+    for i, (c, se, (lo, hi)) in enumerate(zip(fit.coeffs, fit.stderr, fit.ci)):
+        lines.append(f"  c{i} = {c: .4e}  +- {se:.2e}   {fit.level:.0%} CI [{lo: .4e}, {hi: .4e}]")
+    lines.append(f"  R^2 = {fit.r2:.6f}, residual std = {fit.resid_std:.3e} s")
+    if args.output:
+        lines.append(f"wrote {args.output}")
+    return payload, "\n".join(lines)
+
+
+def _dynamic(args):
+    names = parse_fit_names(args.fit)
+    cols = parse_columns(args.columns)
+    data = read_rig_csv(args.csv, cols, min_points=20)
+    start = TABLE2 if args.static is None else load_params(args.static)
+    if args.actuator:
+        start = start.replace(actuator=args.actuator)
+    fit = fit_dynamic(data, start, names, inner_step=args.inner_step, level=args.level, backend=args.backend)
+    payload = {"file": data.path, **fit.summary(), "start": {n: getattr(start, n) for n in names},
+               "actuator": start.actuator}
+    if args.output:
+        save_params(args.output, fit.params.replace(source=f"identify dynamic {data.path}"),
+                    {**_meta(args.static), "dynamic": {"data": data.path, "date": _now(), "start_file": args.static, **fit.summary()}})
+        payload["output"] = str(args.output)
+    if args.plot:
+        plot_fit(data, fit, args.plot)
+        payload["plot"] = str(args.plot)
+    lines = [f"step responses of {data.path}: {fit.n} samples, Ts = {fit.Ts:.4g} s, actuator '{start.actuator}'"]
+    for n, v, se, (lo, hi) in zip(fit.names, fit.values, fit.stderr, fit.ci):
+        lines.append(f"  {n:7s}= {v: .5g}  +- {se:.2g}   {fit.level:.0%} CI [{lo:.5g}, {hi:.5g}]")
+    lines.append(f"  rmse = {fit.rmse:.4g} deg after {fit.nfev} least-squares evaluations")
+    if fit.at_bound:
+        lines.append(f"  warning: {', '.join(fit.at_bound)} at a bound of the search; its interval is not meaningful "
+                     "(the record does not determine it, or the static curve is off)")
+    if args.output:
+        lines.append(f"wrote {args.output}")
+    if args.plot:
+        lines.append(f"plot: {args.plot}")
+    return payload, "\n".join(lines)
+
+
+def _level(text: str) -> float:
+    v = opt.positive_float(text)
+    if not v < 1:
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: a confidence level in (0, 1)")
+    return v
+
+
+def _order(text: str) -> int:
+    v = opt.positive_int(text)
+    if v > MAX_ORDER:
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"order {text!r} is not allowed: 1..{MAX_ORDER} (the model holds c0..c4)")
+    return v
+
+
+def register(sub, common) -> None:
+    cols_help = "rename columns: NAME=HEADER pairs for time, u, alpha (e.g. alpha=angle,u=cmd)"
+    p = sub.add_parser("static", parents=[common], help="fit the static curve u = F(alpha) from a slow ramp",
+                       description="Fit u = F(alpha) (Eq. 22) to a slow-ramp rig log by linear least squares.")
+    p.add_argument("csv", metavar="RAMP.csv", help="rig log with columns time, u, alpha")
+    p.add_argument("--order", type=_order, default=4, help=f"polynomial order, 1..{MAX_ORDER} (default 4)")
+    p.add_argument("--columns", default=None, help=cols_help)
+    p.add_argument("--level", type=_level, default=0.95, help="confidence level of the intervals (default 0.95)")
+    p.add_argument("--delay", type=_delay, default="0", metavar="SECONDS|model",
+                   help="pair alpha with u this much earlier (the actuator lag on the ramp); 'model': "
+                        "tau + t_rise of --params or Table 2 (default 0, the paper's direct reading)")
+    opt.add_params_option(p)
+    p.add_argument("-o", "--output", default=None, metavar="rig.toml",
+                   help="write the parameter file (other fields from --params or Table 2)")
+    p.set_defaults(func=_static)
+
+    p = sub.add_parser("dynamic", parents=[common], help="fit Theta, d (tau, t_rise) to step responses",
+                       description="Fit the simulated open-loop response to recorded step responses "
+                                   "(scipy.optimize.least_squares).")
+    p.add_argument("csv", metavar="STEPS.csv", help="rig log with columns time, u, alpha (uniform period)")
+    p.add_argument("--static", default=None, metavar="rig.toml",
+                   help="parameter file with the static curve (from identify static) and the start values")
+    p.add_argument("--fit", default="theta,d", help=f"parameters to fit, from {', '.join(FIT_NAMES)} (default theta,d)")
+    p.add_argument("--actuator", choices=("delay", "lag", "taylor"), default=None,
+                   help="reading of Eq. 17 for the model (default: the start file's)")
+    p.add_argument("--columns", default=None, help=cols_help)
+    p.add_argument("--level", type=_level, default=0.95, help="confidence level of the intervals (default 0.95)")
+    p.add_argument("--inner-step", type=opt.positive_float, default=0.004, help="plant integration step, s")
+    p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (default) or python")
+    p.add_argument("-o", "--output", default=None, metavar="rig.toml", help="write the parameter file")
+    p.add_argument("--plot", default=None, metavar="fig.png", help="measured vs model plot (Fig. 6 style)")
+    p.set_defaults(func=_dynamic)
