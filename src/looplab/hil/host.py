@@ -1,0 +1,393 @@
+"""The controller side of a HIL run: looplab's controller kernel against a serial port.
+
+:class:`HostCore` holds the controller without input/output: it is handed bytes and a
+time and returns frames. Per MEASUREMENT k it does what the engine's loop does on the
+controller side (velocity by difference, the four-lag smoother, the controller kernel
+of the set-up, saturation at +-u_max, the Fig. 4 split) and answers COMMAND k.
+
+Faults (all logged in ``events``):
+
+* a measurement that has not arrived ``grace`` periods after it was due is *missing*:
+  the first missing tick repeats the previous command (HOLD), from the second on the
+  host sends the safe output u = 0 (both rotors at u_lowest). If MEASUREMENT k is the
+  last one received, the commands for ticks k+2 on are u = 0;
+* frames with a bad CRC are skipped by the parser; duplicates (same sequence number)
+  and stale measurements (tick already given up) are discarded;
+* no measurement for ``disconnect_s`` seconds, or a port error, ends the run with
+  status ``link_lost``.
+
+In lock-step (the rig says so in PARAMS) time carries no information: missing ticks
+are found from the tick numbers, and the rig's own watchdog holds or zeroes the output.
+"""
+from __future__ import annotations
+
+import math
+import random
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis import metrics as M
+from ..engine import loop as L
+from ..engine.simulate import pack_config, reference_array
+from ..models.birotor import distribute
+from ..setups.birotor import BirotorScenario, build
+from ..signals.reference import smoother_advance, smoother_matrices, smoother_outputs
+from . import protocol as P
+
+HOLD_PERIODS = 1
+HELLO_INTERVAL = 0.1  # s between HELLO retries
+HELLO_TRIES = 20
+
+SIGNALS = ("ref", "ref_d", "ref_dd", "y", "y_meas", "v_est", "u", "u1", "u2")
+
+
+@dataclass
+class HilResult:
+    """A recorded HIL run (the layout of :class:`looplab.engine.result.SimResult`).
+
+    ``signals``: ``ref, ref_d, ref_dd, y`` (the rig's true angle, NaN on hardware),
+    ``y_meas, v_est, u`` (the command sent), ``u1, u2`` and the integer ``cmd_flags``,
+    ``meas_flags`` (``protocol.CF_*``, ``MF_*``); a tick without a measurement has NaN
+    measurements. ``events`` is the fault log, ``metrics`` has ``iae`` (Eq. 24 over
+    the metric window, missing ticks count 0), ``coverage`` and ``status``.
+    """
+
+    time: np.ndarray
+    signals: dict
+    metrics: dict
+    events: list = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def status(self):
+        return self.metrics["status"]
+
+    def __getitem__(self, name):
+        return self.time if name == "t" else self.signals[name]
+
+    def to_pandas(self):
+        import pandas as pd
+
+        return pd.DataFrame({"time": self.time, **self.signals}).set_index("time")
+
+
+class HostCore:
+    """The controller of ``scenario`` (its ``plant`` is the controller's model and limits)
+    as a HIL host. ``grace``: fraction of a period a measurement may be late."""
+
+    def __init__(self, scenario: BirotorScenario, grace: float = 0.25, disconnect_s: float = 0.5,
+                 lockstep_disconnect_s: float = 5.0, session: int | None = None):
+        if scenario.reference == "chirp":
+            raise ValueError("reference='chirp': hil run supports the schedule references (paper, steps)")
+        plant, ctrl, ref, loop, sensor, _ = build(scenario)
+        cfg = pack_config(plant, ctrl, ref, loop, sensor)
+        self.scenario = scenario
+        self.ts = ctrl.Ts
+        self.n = int(cfg[L.E_NCTRL])
+        self.kstart = int(cfg[L.E_KSTART])
+        self.umin, self.umax = cfg[L.E_UMIN], cfg[L.E_UMAX]
+        self.u_lowest = scenario.controller_model.u_lowest
+        self.smt = cfg[L.E_SMT]
+        self.window = (cfg[L.E_M0], cfg[L.E_M1])
+        self.ylim = cfg[L.E_YLIM]
+        self.refv = reference_array(ref, self.n)[:, 0]
+        self.phi, self.gam = smoother_matrices(self.ts, ref.T)
+        self.step = ctrl.step
+        self.cp = np.asarray(ctrl.params, float)
+        self.cs = np.array(ctrl.state0, dtype=float)
+        self.ctrl_name = ctrl.name
+        self.ctrl_info = dict(ctrl.info)
+        self.s = np.zeros(4)
+        self.stmp = np.zeros(4)
+        self.grace = grace
+        self.disconnect_s = disconnect_s
+        self.lockstep_disconnect_s = lockstep_disconnect_s
+        self.session = random.getrandbits(16) if session is None else session & 0xFFFF
+        self.parser = P.Parser()
+        self.seq = 0
+        self.rx_seqs: list[int] = []
+        self.last_rx_seq = None
+        self.state = "new"  # new | handshake | running | done
+        self.status = None
+        self.timed = True
+        self.events: list[dict] = []
+        self.rec = {name: np.full(self.n, np.nan) for name in SIGNALS}
+        self.rec["cmd_flags"] = np.zeros(self.n, dtype=np.int64)
+        self.rec["meas_flags"] = np.zeros(self.n, dtype=np.int64)
+        self.expected = 0
+        self.k_last = None
+        self.r_last = None
+        self.y_prev = None
+        self.ym_last = 0.0
+        self.u_last = 0.0
+        self.misses = 0
+        self.seen_errors = 0
+        self.rig_params = None
+
+    # -- helpers ---------------------------------------------------------------------
+    def _send(self, msg) -> bytes:
+        f = P.encode(msg, self.seq)
+        self.seq = (self.seq + 1) & 0xFFFF
+        return f
+
+    def _event(self, now, kind, tick=None, **detail):
+        self.events.append({"t": round(now, 6), "tick": tick, "event": kind, **detail})
+
+    def _command(self, k, u, flags) -> bytes:
+        u1, u2 = distribute(u, self.u_lowest, self.umax)
+        self.rec["u"][k], self.rec["u1"][k], self.rec["u2"][k] = u, u1, u2
+        if k == self.n - 1:
+            flags |= P.CF_END
+        self.rec["cmd_flags"][k] = flags
+        self.u_last = u
+        return self._send(P.Command(k, u, u1, u2, flags))
+
+    def _advance_reference(self, k, ym):
+        """Smoother step of tick k; returns (r, r', r'') at tick k (the engine's order)."""
+        active = k >= self.kstart
+        r, rd, rdd = smoother_outputs(self.s, self.smt)
+        smoother_advance(self.s, self.refv[k] if active else ym, self.phi, self.gam, self.stmp)
+        self.rec["ref"][k], self.rec["ref_d"][k], self.rec["ref_dd"][k] = r, rd, rdd
+        return r, rd, rdd
+
+    def _finish(self, now, status) -> list[bytes]:
+        if self.state == "done":
+            return []
+        self.state = "done"
+        self.status = status
+        self._event(now, "run_" + status, tick=self.k_last)
+        return [self._send(P.Bye())]
+
+    def _missing(self, k, now, how) -> list[bytes]:
+        """Tick k had no measurement: advance the reference, hold or go safe."""
+        self.misses += 1
+        if self.y_prev is not None:
+            self._advance_reference(k, self.ym_last)
+        if self.misses > HOLD_PERIODS:
+            if self.misses == HOLD_PERIODS + 1:
+                self._event(now, "safe_output", tick=k, detail=f"no measurement for {self.misses} periods: u = 0")
+            u, flags = 0.0, P.CF_SAFE
+        else:
+            self._event(now, "measurement_missing", tick=k, detected=how, detail="holding the last command")
+            u, flags = self.u_last, P.CF_HOLD
+        return [self._command(k, u, flags)]
+
+    # -- the driver's interface ------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.state == "done"
+
+    def hello(self, now: float) -> list[bytes]:
+        self.state = "handshake"
+        self.hello_sent = now
+        self.hello_tries = 1
+        return [self._send(P.Hello(self.session, self.ts, self.n))]
+
+    def next_deadline(self):
+        if self.state == "handshake":
+            return self.hello_sent + HELLO_INTERVAL
+        if self.state != "running":
+            return None
+        if not self.timed:
+            return self.r_last + self.disconnect_s
+        return min(self.r_last + (self.expected - self.k_last + self.grace) * self.ts
+                   if self.k_last is not None else self.r_last + (self.expected + 1.0 + self.grace) * self.ts,
+                   self.r_last + self.disconnect_s)
+
+    def poll(self, now: float) -> list[bytes]:
+        out = []
+        if self.state == "handshake" and now >= self.hello_sent + HELLO_INTERVAL:
+            if self.hello_tries >= HELLO_TRIES:
+                self.state = "done"
+                self.status = "no_rig"
+                self._event(now, "no_rig", detail=f"no PARAMS after {HELLO_TRIES} HELLO frames")
+                return []
+            self.hello_tries += 1
+            self.hello_sent = now
+            return [self._send(P.Hello(self.session, self.ts, self.n))]
+        while self.state == "running":
+            dl = self.next_deadline()
+            if now < dl:
+                break
+            if now >= self.r_last + self.disconnect_s:
+                self._event(now, "disconnect", tick=self.expected,
+                            detail=f"no measurement for {self.disconnect_s} s")
+                out += self._finish(now, "link_lost")
+                break
+            k = self.expected
+            out += self._missing(k, now, "deadline")
+            self.expected = k + 1
+            if self.expected >= self.n:
+                out += self._finish(now, "complete")
+        return out
+
+    def disconnect(self, now: float, reason: str) -> None:
+        """The port failed: log it, record the safe output for the rest, end the run."""
+        self._event(now, "disconnect", tick=self.expected, detail=reason)
+        self.state = "done"
+        self.status = "link_lost"
+
+    def receive(self, data: bytes, now: float) -> list[bytes]:
+        out = []
+        frames = self.parser.feed(data)
+        errs = self.parser.errors()
+        if errs > self.seen_errors:
+            self._event(now, "corrupt_frame", tick=self.expected, count=errs - self.seen_errors,
+                        detail="CRC or format check failed; skipped")
+            self.seen_errors = errs
+        for fr in frames:
+            if self.state == "done":
+                break
+            if fr.seq in self.rx_seqs:
+                self._event(now, "duplicate_frame", seq=fr.seq, detail="same sequence number; discarded")
+                continue
+            if self.last_rx_seq is not None and fr.seq != (self.last_rx_seq + 1) & 0xFFFF:
+                gap = (fr.seq - self.last_rx_seq - 1) & 0xFFFF
+                if gap < 0x8000:
+                    self._event(now, "sequence_gap", seq=fr.seq, lost=gap)
+            self.last_rx_seq = fr.seq
+            self.rx_seqs = (self.rx_seqs + [fr.seq])[-64:]
+            m = fr.msg
+            if isinstance(m, P.Params) and self.state == "handshake":
+                out += self._params(m, now)
+            elif isinstance(m, P.Measurement) and self.state == "running":
+                out += self._measurement(m, now)
+        return out
+
+    def _params(self, m: P.Params, now) -> list[bytes]:
+        if m.session != self.session:
+            return []
+        if abs(m.ts - self.ts) > 1e-12:
+            self.state = "done"
+            self.status = "refused"
+            self._event(now, "params_refused", detail=f"rig period {m.ts} s != controller period {self.ts} s")
+            return [self._send(P.Bye())]
+        if abs(m.u_max - self.umax) > 1e-15 or abs(m.u_lowest - self.u_lowest) > 1e-15:
+            self._event(now, "params_differ", detail=f"rig u_max={m.u_max}, u_lowest={m.u_lowest}; host "
+                        f"u_max={self.umax}, u_lowest={self.u_lowest}: the host's limits apply")
+        self.rig_params = m
+        self.timed = not (m.flags & P.PF_LOCKSTEP)
+        if not self.timed:  # the rig's own timeout paces a lost frame: wait longer than it
+            self.disconnect_s = max(self.disconnect_s, self.lockstep_disconnect_s)
+        self.state = "running"
+        self.r_last = now
+        self._event(now, "run_started", session=self.session, lockstep=not self.timed)
+        return []
+
+    def _measurement(self, m: P.Measurement, now) -> list[bytes]:
+        k = m.tick
+        if k < self.expected:
+            self._event(now, "measurement_late", tick=k, detail="tick already given up; discarded")
+            return []
+        if k >= self.n:
+            self._event(now, "measurement_bad", tick=k, detail=f"tick beyond the run's {self.n}")
+            return []
+        out = []
+        if m.flags & P.MF_CMD_MISSING:
+            self._event(now, "rig_command_missing", tick=k - 1,
+                        detail="rig applied u = 0" if m.flags & P.MF_RIG_SAFE else "rig held the last command")
+        if m.flags & P.MF_CMD_LATE:
+            self._event(now, "rig_command_late", tick=k - 1)
+        if m.flags & P.MF_CMD_BAD:
+            self._event(now, "rig_command_bad", tick=k - 1)
+        for j in range(self.expected, k):  # found by the tick number (lock-step, or frames lost)
+            out += self._missing(j, now, "tick number")
+        self.rec["meas_flags"][k] = m.flags
+        ym = m.alpha
+        if not math.isfinite(ym):
+            out += self._missing(k, now, "not finite")
+            self.expected = k + 1
+            return out
+        if self.misses > HOLD_PERIODS:
+            self._event(now, "link_restored", tick=k)
+        self.misses = 0
+        # the controller side of the engine's loop, step for step
+        if self.y_prev is None:
+            self.y_prev = ym
+            self.s[:] = ym
+            gap = 1
+        else:
+            gap = k - self.k_last
+        v = (ym - self.y_prev) / self.ts if gap == 1 else (ym - self.y_prev) / (gap * self.ts)
+        self.y_prev = ym
+        self.ym_last = ym
+        r, rd, rdd = self._advance_reference(k, ym)
+        self.rec["y_meas"][k], self.rec["y"][k], self.rec["v_est"][k] = ym, m.alpha_true, v
+        self.k_last, self.r_last, self.expected = k, now, k + 1
+        flags = 0
+        if k >= self.kstart:
+            u = self.step(self.cs, self.cp, ym, v, r, rd, rdd)
+        else:
+            u, flags = 0.0, P.CF_SPINUP
+        if abs(ym) > self.ylim or not math.isfinite(u):
+            what = f"|alpha|={abs(ym):.1f} deg beyond {self.ylim}" if abs(ym) > self.ylim else f"u={u!r}"
+            self._event(now, "diverged", tick=k, detail=what + ": safe output")
+            out.append(self._command(k, 0.0, P.CF_SAFE))
+            return out + self._finish(now, "diverged")
+        uc = min(max(u, self.umin), self.umax)
+        out.append(self._command(k, uc, flags))
+        if k == self.n - 1:
+            out += self._finish(now, "complete")
+        return out
+
+    # -- the record ------------------------------------------------------------------
+    def result(self) -> HilResult:
+        t = np.arange(self.n) * self.ts
+        sig = {name: arr.copy() for name, arr in self.rec.items()}
+        y_true = sig["y"]
+        t0, t1 = self.window
+        win = (t >= t0 - 1e-9) & (t < t1 - 1e-9) & (np.arange(self.n) >= self.kstart)
+        have = np.isfinite(sig["y_meas"])
+        use_true = bool(np.all(np.isfinite(y_true[have]))) and have.any()
+        y = y_true if use_true else sig["y_meas"]
+        e = np.where(have, sig["ref"] - y, 0.0)
+        e = np.where(np.isfinite(e), e, 0.0)
+        n_win = int(win.sum())
+        ticks = int(np.count_nonzero(np.isfinite(sig["u"])))
+        safe = int(np.count_nonzero(sig["cmd_flags"] & P.CF_SAFE))
+        hold = int(np.count_nonzero(sig["cmd_flags"] & P.CF_HOLD))
+        status = self.status or "incomplete"
+        if status == "complete":
+            status = "ok" if (safe == 0 and hold == 0 and ticks == self.n) else "degraded"
+        umax_seen = float(np.nanmax(np.abs(sig["u"]))) if ticks else 0.0
+        met = {
+            "iae": M.iae(t, e, t0, t1) if n_win >= 2 else None,
+            "ise": M.ise(t, e, t0, t1) if n_win >= 2 else None,
+            "max_abs_error": M.max_abs(t, e, t0, t1) if n_win >= 2 else None,
+            "iae_on": "true angle (simulated rig)" if use_true else "measured angle",
+            "coverage": float(np.count_nonzero(have & win) / n_win) if n_win else 0.0,
+            "ticks_commanded": ticks, "ticks_held": hold, "ticks_safe": safe,
+            "ticks_missing": int(np.count_nonzero(~have[:ticks])) if ticks else 0,
+            "max_abs_u": umax_seen, "u_max": float(self.umax),
+            "status": status, "t_stop": float(t[ticks - 1]) if ticks else 0.0,
+            "parser": {"crc_errors": self.parser.crc_errors, "malformed": self.parser.malformed,
+                       "bytes_skipped": self.parser.bytes_skipped, "frames": self.parser.frames},
+        }
+        meta = {"kind": "hil", "controller": self.ctrl_name, "Ts": self.ts, **self.ctrl_info,
+                "scenario": self.scenario.describe(), "lockstep": not self.timed,
+                "plant": self.scenario.controller_model.as_dict()}
+        return HilResult(t, sig, met, list(self.events), meta)
+
+
+def run_serial(host: HostCore, transport, clock=time.monotonic) -> HilResult:
+    """Drive ``host`` over a transport (a serial port) in real time until the run ends."""
+    from .transport import LinkDown
+
+    try:
+        for f in host.hello(clock()):
+            transport.write(f)
+        while not host.done:
+            now = clock()
+            dl = host.next_deadline()
+            timeout = 0.05 if dl is None else min(max(dl - now, 0.0), 0.05)
+            data = transport.read(timeout)
+            now = clock()
+            out = host.receive(data, now) if data else []
+            out += host.poll(now)
+            for f in out:
+                transport.write(f)
+    except LinkDown as exc:
+        host.disconnect(clock(), str(exc))
+    return host.result()
