@@ -16,6 +16,7 @@ from . import options as opt
 
 BACKENDS = ("numba", "python")
 EQ24_START = 5.0  # s, the lower limit of Eq. 24
+MAX_DURATION = 1e4  # s: keeps the recorded trace (14 columns per 16 ms period) well under 100 MB
 DEFAULT_SEEDS = 100
 
 
@@ -29,7 +30,7 @@ def _add_model_options(p, with_set=True) -> None:
         opt.add_set_option(p)
     p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
     p.add_argument("--duration", type=opt.positive_float, default=PAPER_DURATION,
-                   help=f"simulated time, s (default {PAPER_DURATION:g}; must exceed {EQ24_START:g} s)")
+                   help=f"simulated time, s (default {PAPER_DURATION:g}; {EQ24_START:g} < duration <= {MAX_DURATION:g})")
 
 
 def _base_scenario(args, **extra) -> tuple[BirotorScenario, dict]:
@@ -37,6 +38,8 @@ def _base_scenario(args, **extra) -> tuple[BirotorScenario, dict]:
     if args.duration <= EQ24_START:
         raise ValueError(f"--duration {args.duration:g}: must be > {EQ24_START:g} s (Eq. 24 starts at "
                          f"{EQ24_START:g} s)")
+    if args.duration > MAX_DURATION:
+        raise ValueError(f"--duration {args.duration:g}: must be <= {MAX_DURATION:g} s")
     nominal = opt.nominal_params(args.params, args.actuator)
     plant_ch, scen_ch = opt.split_assignments(getattr(args, "set", []))
     plant = opt.altered_plant(nominal, plant_ch)

@@ -110,6 +110,11 @@ class BirotorScenario:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}: must be a finite number >= 0")
+        if not (isinstance(self.alpha0, (int, float)) and math.isfinite(self.alpha0)):
+            raise ValueError(f"alpha0={self.alpha0!r}: must be a finite number (deg)")
+        if self.t_control >= self.total_time:
+            raise ValueError(f"t_control={self.t_control!r}: must be < the run length {self.total_time!r} s "
+                             "(control would never start)")
 
     def replace(self, **changes) -> "BirotorScenario":
         return replace(self, **changes)

@@ -1,0 +1,105 @@
+"""Bad input is refused with a message naming the field, the value and what is allowed;
+a diverging run stops early and says when, with no NaN or overflowing metrics."""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from looplab._kernel import kernel
+from looplab.engine.simulate import simulate as engine_simulate
+from looplab.engine.spec import Controller, Loop, Plant, Reference, Sensor
+from looplab.models.birotor import TABLE2, BirotorParams
+from looplab.setups.birotor import BirotorScenario, simulate
+
+NAN, INF = float("nan"), float("inf")
+
+
+@pytest.mark.parametrize("kw,needle", [
+    (dict(theta=0.0), "theta=0.0"), (dict(theta=-0.03), "theta=-0.03"), (dict(theta=NAN), "theta=nan"),
+    (dict(tau=-0.01), "tau=-0.01"), (dict(d=INF), "d=inf"), (dict(A=0.0), "A=0.0"),
+    (dict(u_max=0.0), "u_max=0.0"), (dict(actuator="spring"), "actuator='spring'"),
+    (dict(actuator="lag", t_rise=0.0), "t_rise"), (dict(c3=NAN), "c3=nan"),
+])
+def test_plant_parameters_are_checked(kw, needle):
+    with pytest.raises(ValueError, match=needle.replace("(", r"\(")) as exc:
+        BirotorParams(**kw)
+    assert "must" in str(exc.value) or "allowed" in str(exc.value) or "needs" in str(exc.value)
+
+
+@pytest.mark.parametrize("kw,needle", [
+    (dict(Ts=0.0), "Ts=0.0"), (dict(Ts=-0.016), "Ts=-0.016"), (dict(duration=0.0), "duration=0.0"),
+    (dict(duration=NAN), "duration=nan"), (dict(lam=0.0), "lam=0.0"), (dict(lam=INF), "lam=inf"),
+    (dict(sigma=-1.0), "sigma=-1.0"), (dict(alpha0=NAN), "alpha0=nan"),
+    (dict(t_control=90.0), "t_control=90.0"), (dict(controller="lqr"), "controller='lqr'"),
+])
+def test_scenario_is_checked(kw, needle):
+    with pytest.raises(ValueError, match=needle):
+        BirotorScenario(**kw)
+
+
+@pytest.mark.parametrize("kw", [dict(duration=0.0), dict(duration=-1.0), dict(duration=NAN), dict(duration=1.0, substeps=0),
+                                dict(duration=1.0, integrator="rk45"), dict(duration=1.0, t_control=-1.0)])
+def test_loop_is_checked(kw):
+    with pytest.raises(ValueError):
+        Loop(**kw)
+
+
+def test_negative_delay_and_bad_sensor_are_refused():
+    with pytest.raises(ValueError, match="tau=-0.1"):
+        Plant(None, None, np.zeros(1), np.zeros(1), tau=-0.1)
+    with pytest.raises(ValueError, match="sigma=nan"):
+        Sensor(sigma=NAN)
+    with pytest.raises(ValueError, match="oversample=0"):
+        Sensor(oversample=0)
+
+
+def test_ctc_with_tau_0_2_diverges_early_and_says_when():
+    # the paper's Fig. 16 extra case: the CTC loses stability at tau = 2.5 x 0.08 s
+    s = BirotorScenario(plant=TABLE2.scaled(tau=2.5), model=TABLE2, duration=40.0, metric_window=(5.0, 40.0))
+    r = simulate(s, seed=0, backend="numba")
+    assert r.status == "diverged"
+    t_div = r.metrics["t_stop"]
+    assert s.t_control < t_div < 20.0  # measured: 9.87 s (seed 0)
+    # stopped there: the trace ends at the divergence, inside the sensor's range until then
+    assert r.time[-1] <= t_div and np.all(np.isfinite(r["y"])) and np.max(np.abs(r["y"])) <= 90.0
+    # metrics are undefined, not NaN or overflowed numbers
+    for k in ("iae", "ise", "itae", "max_abs_error"):
+        assert r.metrics[k] is None
+
+
+def test_same_plant_with_the_nominal_delay_stays_stable():
+    s = BirotorScenario(duration=40.0, metric_window=(5.0, 40.0))
+    assert simulate(s, seed=0, backend="numba").status == "ok"
+
+
+@kernel
+def unstable_deriv(x, u, du, w, p, dx):
+    dx[0] = 50.0 * x[0]  # e-folds every 20 ms: overflows a float in ~14 s
+
+
+@kernel
+def unstable_output(x, p):
+    return x[0]
+
+
+@kernel
+def zero_step(s, p, y, v, r, rd, rdd):
+    return 0.0
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_exploding_plant_stops_without_overflow(backend):
+    plant = Plant(unstable_deriv, unstable_output, np.zeros(1), np.ones(1))
+    ctrl = Controller(zero_step, np.zeros(1), np.zeros(1), 0.01)
+    loop = Loop(duration=100.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an overflow warning would fail here
+        r = engine_simulate(plant, ctrl, Reference(kind="direct", values=np.zeros((10000, 3))), loop,
+                            backend=backend)
+    assert r.status == "diverged"
+    # the engine's state limit (1e12) is crossed at ln(1e12)/50 = 0.55 s
+    assert r.metrics["t_stop"] == pytest.approx(math.log(1e12) / 50, abs=0.02)
+    assert all(v is None for k, v in r.metrics.items() if k in ("iae", "ise", "itae"))
