@@ -1,27 +1,240 @@
-"""Many closed loops of one structure: metrics-only batches over parameters and seeds.
+"""Many closed loops of one structure at once: metrics only, or decimated traces.
 
-This first version runs the single-run kernel in a Python loop on the chosen backend.
-(Issue 3 replaces the loop with a parallel compiled batch kernel behind the same API.)
+A batch is a list of jobs ``(plant, ctrl, ref, loop, sensor, dist, seed)``, the records
+:func:`looplab.engine.simulate.simulate` takes. Jobs that share a structure (the same
+plant, output and controller kernels, the same vector sizes and run length) are stacked
+into arrays and handed to :func:`run_batch_kernel`, which calls the *same*
+:func:`looplab.engine.loop.run_loop` once per run inside a :func:`looplab._kernel.prange`
+loop: interpreted, that is a plain ``for``; compiled, numba spreads the runs over the
+cores. There is no second copy of the loop, the plant or the controllers.
+
+Memory stays bounded: the sensor noise is drawn per chunk of runs (numpy
+``default_rng(seed)``, exactly as :func:`~looplab.engine.simulate.noise_for` draws it for a
+single run), and metrics-only runs keep no trace at all. Every run depends only on its own
+inputs, so results are bit-identical whatever the chunk size or the number of threads.
 """
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
-from .result import metrics_dict
-from .simulate import simulate
-from dataclasses import replace
+from .._kernel import compiled, kernel, prange
+from ..signals.reference import smoother_matrices
+from . import loop as L
+from .result import SimResult, metrics_dict
+from .simulate import BACKENDS, noise_for, pack_config, reference_array
+
+#: noise bytes drawn at once, per chunk of runs (the dominant per-run array)
+CHUNK_BYTES = 32 * 2 ** 20
 
 
-def run_metrics(jobs, backend: str = "numba", progress: bool = False):
-    """Run ``jobs`` (tuples ``(plant, ctrl, ref, loop, sensor, dist, seed)``) without traces;
-    returns a list of metrics dicts in order."""
+@kernel(parallel=True)
+def run_batch_kernel(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise,
+                     trace, met):
+    """Run ``met.shape[0]`` closed loops; row ``i`` of every stacked array belongs to run ``i``.
+
+    ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per distinct reference
+    or disturbance signal); ``trace`` is (runs, rows, columns) with rows 0 for metrics only.
+    """
+    for i in prange(met.shape[0]):
+        run_loop(deriv, output, ctrl, pp[i], cp[i], cs[i], x[i], cfg[i], ref[ridx[i]], phi[i], gam[i], dist[i],
+                 wsig[widx[i]], noise[i], trace[i], met[i])
+
+
+run_loop = L.run_loop  # a global of this module, so the twin rebinds it to the compiled loop
+
+
+@dataclass
+class _Prepared:
+    """One job packed for the kernel (everything but the noise, drawn per chunk)."""
+
+    key: tuple
+    cfg: np.ndarray
+    ref: np.ndarray
+    phi: np.ndarray
+    gam: np.ndarray
+    dist: np.ndarray
+    wsig: np.ndarray
+    seed: object
+    sensor: object
+    nrec: int
+
+
+def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
     out = []
-    it = jobs
+    for job in jobs:
+        if len(job) == 7:
+            plant, ctrl, ref, loop, sensor, dist, seed = job
+            wsig, wdt = None, 1.0
+        elif len(job) == 9:
+            plant, ctrl, ref, loop, sensor, dist, seed, wsig, wdt = job
+        else:
+            raise ValueError(f"job: need (plant, ctrl, ref, loop, sensor, dist, seed[, wsig, wdt]), got {len(job)} items")
+        cfg = pack_config(plant, ctrl, ref, loop, sensor)
+        if not (math.isfinite(wdt) and wdt > 0):
+            raise ValueError(f"wdt={wdt!r}: the disturbance grid step must be > 0")
+        cfg[L.E_WDT] = wdt
+        n = int(cfg[L.E_NCTRL])
+        rkey = ("ref", id(ref), n)
+        if rkey not in cache:
+            cache[rkey] = (ref, reference_array(ref, n))  # keep ref alive so its id stays unique
+        refarr = cache[rkey][1]
+        skey = ("smoother", ctrl.Ts, ref.T)
+        if skey not in cache:
+            cache[skey] = smoother_matrices(ctrl.Ts, ref.T)
+        phi, gam = cache[skey]
+        if wsig is None:
+            warr = np.zeros((0, 1))
+        else:
+            wkey = ("wsig", id(wsig))
+            if wkey not in cache:
+                cache[wkey] = (wsig, np.ascontiguousarray(wsig, dtype=float).reshape(len(wsig), -1))
+            warr = cache[wkey][1]
+        darr = np.ascontiguousarray(dist, dtype=float).reshape(-1, 3)
+        nrec = (n + loop.decimate - 1) // loop.decimate if record else 0
+        key = (plant.deriv, plant.output, ctrl.step, len(plant.params), len(ctrl.params), len(ctrl.state0),
+               len(plant.x0), n, refarr.shape[1], sensor.oversample, warr.shape, nrec)
+        out.append(_Prepared(key, cfg, refarr, phi, gam, darr, warr, seed, sensor, nrec))
+    return out
+
+
+def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: int | None) -> int:
+    if chunk is not None:
+        if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
+            raise ValueError(f"chunk={chunk!r}: must be a whole number >= 1")
+        return int(chunk)
+    per_run = 8 * (n_periods * oversample + nrec * ncol) + 1
+    return max(1, min(4096, CHUNK_BYTES // per_run))
+
+
+def _run_group(idx, prep, jobs, backend, chunk, record, tick):
+    """Run the jobs ``idx`` (one structure) chunk by chunk; yields (job index, met row, trace)."""
+    first = jobs[idx[0]]
+    plant, ctrl = first[0], first[1]
+    p0 = prep[idx[0]]
+    if backend == "python":
+        kern, deriv, output, step = run_batch_kernel, plant.deriv, plant.output, ctrl.step
+    else:
+        kern, deriv, output, step = (compiled(run_batch_kernel), compiled(plant.deriv), compiled(plant.output),
+                                     compiled(ctrl.step))
+    n = int(p0.cfg[L.E_NCTRL])
+    nx = len(plant.x0)
+    ncol = L.N_TR + nx
+    size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, chunk)
+    for start in range(0, len(idx), size):
+        part = idx[start:start + size]
+        m = len(part)
+        pp = np.stack([np.asarray(jobs[j][0].params, float) for j in part])
+        cp = np.stack([np.asarray(jobs[j][1].params, float) for j in part])
+        cs = np.stack([np.asarray(jobs[j][1].state0, float) for j in part])
+        x = np.stack([np.asarray(jobs[j][0].x0, float) for j in part])
+        cfg = np.stack([prep[j].cfg for j in part])
+        phi = np.stack([prep[j].phi for j in part])
+        gam = np.stack([prep[j].gam for j in part])
+        # shared tables: one row per distinct array, indexed per run
+        refs, ridx = _table([prep[j].ref for j in part])
+        wsigs, widx = _table([prep[j].wsig for j in part])
+        nw = max(1, max(prep[j].dist.shape[0] for j in part))
+        # windows (0, 0, 0) are never active (t_on <= t < t_off fails), so padding adds nothing
+        dist = np.zeros((m, nw, 3))
+        for r, j in enumerate(part):
+            d = prep[j].dist
+            dist[r, :d.shape[0]] = d
+        noise = np.empty((m, n, p0.sensor.oversample))
+        for r, j in enumerate(part):
+            noise[r] = noise_for(prep[j].seed, n, prep[j].sensor)
+        trace = np.zeros((m, p0.nrec, ncol))
+        met = np.zeros((m, L.N_MET))
+        kern(deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise, trace, met)
+        for r, j in enumerate(part):
+            yield j, met[r], (trace[r] if record else None)
+        if tick is not None:
+            tick(m)
+
+
+def _table(arrays):
+    ids, rows, index = {}, [], np.empty(len(arrays), dtype=np.int64)
+    for i, a in enumerate(arrays):
+        k = id(a)
+        if k not in ids:
+            ids[k] = len(rows)
+            rows.append(a)
+        index[i] = ids[k]
+    return np.ascontiguousarray(np.stack(rows)), index
+
+
+def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | None = None,
+              progress: bool = False):
+    """Run every job; returns ``(met, traces)``.
+
+    Parameters
+    ----------
+    jobs : sequence
+        Tuples ``(plant, ctrl, ref, loop, sensor, dist, seed)`` or with ``wsig, wdt``
+        appended (see :func:`looplab.engine.simulate.simulate`).
+    backend : str
+        ``"numba"`` (compiled, parallel over the cores) or ``"python"`` (interpreted).
+    record : bool
+        False: metrics only (no trace memory). True: each job's trace, decimated by its
+        ``loop.decimate``.
+    chunk : int or None
+        Runs per kernel call (None: as many as fit in ~32 MB of noise and traces). The
+        results do not depend on it.
+    progress : bool
+        Show a tqdm bar over the runs.
+
+    Returns
+    -------
+    met : ndarray (runs, N_MET)
+        Kernel metrics vectors (see :func:`looplab.engine.result.metrics_dict`).
+    traces : list or None
+        Per job the trace array (rows recorded, columns ``TRACE_NAMES`` + states).
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    jobs = list(jobs)
+    prep = _prepare(jobs, record, {})
+    groups: dict[tuple, list[int]] = {}
+    for i, p in enumerate(prep):
+        groups.setdefault(p.key, []).append(i)
+    met = np.zeros((len(jobs), L.N_MET))
+    traces = [None] * len(jobs) if record else None
+    bar = None
+    tick = None
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(jobs, desc="runs", unit="run")
-    for plant, ctrl, ref, loop, sensor, dist, seed in it:
-        r = simulate(plant, ctrl, ref, replace(loop, record=False), sensor, dist, seed=seed, backend=backend)
-        out.append(r.metrics)
+        bar = tqdm(total=len(jobs), desc="runs", unit="run")
+        tick = bar.update
+    try:
+        for idx in groups.values():
+            for j, m, tr in _run_group(idx, prep, jobs, backend, chunk, record, tick):
+                met[j] = m
+                if record:
+                    traces[j] = tr[:int(m[L.M_NREC])].copy()
+    finally:
+        if bar is not None:
+            bar.close()
+    return met, traces
+
+
+def run_metrics(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None):
+    """Run ``jobs`` (tuples ``(plant, ctrl, ref, loop, sensor, dist, seed)``) without traces;
+    returns a list of metrics dicts in order."""
+    met, _ = run_batch(jobs, backend=backend, record=False, chunk=chunk, progress=progress)
+    return [metrics_dict(row) for row in met]
+
+
+def run_results(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None,
+                meta: list | None = None) -> list[SimResult]:
+    """Run ``jobs`` with traces (each decimated by its ``loop.decimate``); a
+    :class:`~looplab.engine.result.SimResult` per job, as :func:`simulate` returns."""
+    jobs = list(jobs)
+    met, traces = run_batch(jobs, backend=backend, record=True, chunk=chunk, progress=progress)
+    out = []
+    for i, job in enumerate(jobs):
+        plant, ctrl, _, loop = job[:4]
+        out.append(SimResult.from_kernel(traces[i], met[i], plant, ctrl, loop, (meta[i] if meta else {})))
     return out

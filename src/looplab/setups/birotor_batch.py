@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..engine.batch import run_metrics
+from ..engine.simulate import BACKENDS
 from .birotor import BirotorScenario, build
 
 
@@ -11,16 +12,25 @@ def monte_carlo(scenarios: list[BirotorScenario], seeds, backend: str = "numba",
                 scheduler: str | None = None):
     """Metrics of every scenario under every seed: a list (per scenario) of lists (per seed).
 
-    ``scheduler``: a Dask scheduler address (``tcp://...``) or ``"local"`` to hand chunks
-    to a cluster; None runs here."""
-    if scheduler is not None:
-        raise ValueError(f"scheduler={scheduler!r}: distributed runs are not available yet")
+    ``backend``: ``"numba"`` runs the compiled batch (all cores), ``"python"`` the
+    interpreted engine; both run the same kernels and give the same numbers.
+    ``progress``: a tqdm bar over the runs. ``scheduler``: a Dask scheduler address
+    (``tcp://host:port``) or ``"local"`` (a loopback ``LocalCluster``) to hand chunks of
+    runs to a cluster; None runs here. Each run's noise comes from its seed alone, so
+    every choice gives the same numbers."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
     seeds = list(seeds)
     jobs = []
     for s in scenarios:
         rec = build(s)
         jobs.extend((*rec, seed) for seed in seeds)
-    flat = run_metrics(jobs, backend=backend, progress=progress)
+    if scheduler is not None:
+        from ..engine.distributed import run_metrics_distributed
+
+        flat = run_metrics_distributed(jobs, scheduler, backend=backend, progress=progress)
+    else:
+        flat = run_metrics(jobs, backend=backend, progress=progress)
     n = len(seeds)
     return [flat[i * n:(i + 1) * n] for i in range(len(scenarios))]
 

@@ -1,0 +1,135 @@
+"""The compiled batch runs the same kernels as the interpreted engine, to the same numbers."""
+import tracemalloc
+from dataclasses import replace
+
+import numba
+import numpy as np
+import pytest
+
+from looplab.analysis import metrics as M
+from looplab.engine import loop as L
+from looplab.engine.batch import run_batch, run_metrics, run_results
+from looplab.engine.simulate import simulate as engine_simulate
+from looplab.setups.birotor import BirotorScenario, build, simulate
+from looplab.setups.birotor_batch import monte_carlo, summarize
+
+SHORT = dict(duration=20.0, metric_window=(5.0, 20.0))
+METRICS = ("iae", "ise", "itae", "max_abs_error", "saturated_fraction", "total_variation_u", "iae_control")
+
+
+def _jobs(scenario, seeds, decimate=1):
+    plant, ctrl, ref, loop, sensor, dist = build(scenario)
+    loop = replace(loop, decimate=decimate)
+    return [(plant, ctrl, ref, loop, sensor, dist, seed) for seed in seeds]
+
+
+@pytest.mark.parametrize("controller", ["ctc", "pid-ff"])
+def test_compiled_batch_equals_interpreted_engine(controller):
+    # noise on, saturation reached, a torque pulse, and a dead time of 83 ms: not a whole
+    # number of inner steps, so the engine splits steps at the delayed switches
+    s = BirotorScenario(controller=controller, disturbance=((8.0, 9.0, 0.05),), **SHORT)
+    s = s.replace(plant=s.plant.replace(tau=0.083))  # a dead time that splits inner steps
+    jobs = _jobs(s, [3, 11], decimate=5)
+    batch = run_results(jobs, backend="numba")
+    for job, b in zip(jobs, batch):
+        ref = engine_simulate(*job[:6], seed=job[6], backend="python")
+        assert ref.status == b.status == "ok"
+        assert ref.metrics["saturated_fraction"] > 0  # the limits were hit
+        for name in METRICS:
+            assert b.metrics[name] == pytest.approx(ref.metrics[name], rel=1e-9, abs=1e-15), name
+        n = int(round(20.0 / s.period))
+        assert len(b.time) == len(ref.time) == (n + 4) // 5
+        np.testing.assert_array_equal(b.time, ref.time)
+        for name in ("y", "u", "u_applied", "ref", "y_meas", "disturbance", "a1"):
+            np.testing.assert_allclose(b[name], ref[name], rtol=1e-9, atol=1e-12, err_msg=name)
+
+
+def test_decimated_trace_is_every_nth_period_of_the_full_trace():
+    s = BirotorScenario(**SHORT)
+    full = simulate(s, seed=5, backend="numba")
+    dec = run_results(_jobs(s, [5], decimate=7))[0]
+    np.testing.assert_array_equal(dec.time, full.time[::7])
+    np.testing.assert_array_equal(dec["y"], full["y"][::7])
+
+
+def test_streamed_metrics_match_post_hoc_metrics_of_the_trace():
+    s = BirotorScenario(**SHORT)
+    r = run_results(_jobs(s, [2]))[0]
+    t, e = r.time, r.error
+    assert r.metrics["iae"] == pytest.approx(M.iae(t, e, 5.0, 20.0), rel=1e-12)
+    assert r.metrics["ise"] == pytest.approx(M.ise(t, e, 5.0, 20.0), rel=1e-12)
+    assert r.metrics["max_abs_error"] == pytest.approx(M.max_abs(t, e, 5.0, 20.0), rel=1e-12)
+
+
+def test_results_do_not_depend_on_chunking_or_threads():
+    jobs = _jobs(BirotorScenario(duration=8.0, metric_window=(5.0, 8.0)), range(7))
+    ref, _ = run_batch(jobs)
+    for chunk in (1, 3):
+        met, _ = run_batch(jobs, chunk=chunk)
+        np.testing.assert_array_equal(met, ref)
+    old = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        met, _ = run_batch(jobs, chunk=2)
+    finally:
+        numba.set_num_threads(old)
+    np.testing.assert_array_equal(met, ref)
+    # and each run equals its own single compiled run
+    for j, job in zip(range(7), jobs):
+        one = engine_simulate(*job[:6], seed=job[6], backend="numba")
+        assert one.metrics["iae"] == ref[j, L.M_IAE]
+
+
+def test_mixed_jobs_keep_their_order_and_a_divergent_run_stops_alone():
+    base = BirotorScenario(duration=10.0, metric_window=(5.0, 10.0))
+    scen = [base, base.replace(controller="pid-ff"), base.replace(lam=10.0),
+            base.replace(plant=base.plant.scaled(tau=2.0), disturbance=((6.0, 6.5, 0.02),))]
+    jobs = [job for s in scen for job in _jobs(s, [0, 1])]
+    got = run_metrics(jobs, backend="numba", chunk=3)
+    for job, m in zip(jobs, got):
+        one = engine_simulate(*job[:6], seed=job[6], backend="python").metrics
+        assert m["status"] == one["status"]
+        assert m["t_stop"] == pytest.approx(one["t_stop"], abs=1e-12)
+        if m["status"] == "ok":
+            assert m["iae"] == pytest.approx(one["iae"], rel=1e-9)
+    assert [m["status"] for m in got[4:6]] == ["diverged", "diverged"]  # Lambda = 10: unstable
+    assert got[4]["iae"] is None and 5.0 < got[4]["t_stop"] < 10.0
+    assert got[6]["status"] == "ok"
+
+
+def test_monte_carlo_backends_agree_and_summarize():
+    scen = [BirotorScenario(duration=8.0, metric_window=(5.0, 8.0), lam=lam) for lam in (2.0, 2.5)]
+    a = monte_carlo(scen, [0, 1, 2], backend="numba", progress=True)
+    b = monte_carlo(scen, [0, 1, 2], backend="python")
+    assert len(a) == 2 and all(len(r) == 3 for r in a)
+    for ra, rb in zip(a, b):
+        for ma, mb in zip(ra, rb):
+            assert ma["iae"] == pytest.approx(mb["iae"], rel=1e-9)
+        sa = summarize(ra)
+        vals = np.array([m["iae"] for m in ra])
+        assert sa["mean"] == pytest.approx(vals.mean()) and sa["std"] == pytest.approx(vals.std(ddof=1))
+    # different seeds give different noise, hence different errors
+    assert len({m["iae"] for m in a[0]}) == 3
+
+
+def test_metrics_only_batch_memory_is_bounded_by_the_chunk_not_the_batch():
+    jobs = _jobs(BirotorScenario(duration=20.0, metric_window=(5.0, 20.0)), range(3000))
+    run_batch(jobs[:2])  # compile outside the measurement
+    n = int(20.0 / 0.016)
+    all_noise = 3000 * n * 8  # bytes, had every run's noise been drawn at once
+    tracemalloc.start()
+    met, traces = run_batch(jobs, chunk=100)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert traces is None and met.shape == (3000, L.N_MET)
+    assert peak < all_noise / 4
+
+
+def test_bad_input_names_the_field():
+    jobs = _jobs(BirotorScenario(duration=6.0), [0])
+    with pytest.raises(ValueError, match="backend='fortran'"):
+        run_batch(jobs, backend="fortran")
+    with pytest.raises(ValueError, match="chunk=0"):
+        run_batch(jobs, chunk=0)
+    with pytest.raises(ValueError, match="backend='cuda'"):
+        monte_carlo([BirotorScenario(duration=6.0)], [0], backend="cuda")
