@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
-from ..models.birotor import BirotorParams
+from ..models.birotor import TABLE2, BirotorParams
 from .csvdata import RigData
 from .openloop import simulate_open_loop
 
@@ -114,10 +114,13 @@ def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_s
     if not 0 < level < 1:
         raise ValueError(f"level={level!r}: must be in (0, 1)")
     Ts = data.period()
-    x0 = np.array([getattr(start, n) for n in names], dtype=float)
-    for n, v in zip(names, x0):
-        if v <= 0:
+    v0 = np.array([getattr(start, n) for n in names], dtype=float)
+    for n, v in zip(names, v0):
+        if v < 0 or (v == 0 and n != "d"):
             raise ValueError(f"{n}={v!r}: the start value of a fitted parameter must be > 0")
+    # scale of each parameter: its start value, but never far below Table 2's (a start of
+    # d = 0 or 1e-10 would make the finite-difference steps vanish)
+    x0 = np.array([max(v, 0.01 * getattr(TABLE2, n)) for n, v in zip(names, v0)])
     alpha0 = initial_angle(data)
     # d may reach 0 (no damping); the others stay positive
     lower = np.array([0.0 if n == "d" else 1e-3 for n in names])
@@ -133,7 +136,7 @@ def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_s
         # a diverged trial counts as a large but finite misfit, so the optimiser backs off
         return np.where(np.isfinite(r), r, 1e3)
 
-    z0 = np.ones(len(names))
+    z0 = v0 / x0
     if "theta" in names:
         # The arm is almost undamped, so the misfit is a comb of local minima in the
         # oscillation frequency, i.e. in Theta: a coarse grid picks the right valley.
@@ -155,16 +158,18 @@ def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_s
     dof = n - p
     s2 = 2.0 * sol.cost / dof
     J = sol.jac
-    jtj = J.T @ J
-    if np.linalg.matrix_rank(jtj) < p:
-        raise ValueError(f"dynamic fit: the record does not determine {', '.join(names)} "
-                         "(singular Jacobian); fit fewer parameters or record larger steps")
-    cov = s2 * np.linalg.inv(jtj) * np.outer(x0, x0)
+    dead = tuple(nm for nm, col in zip(names, J.T) if not np.any(col))
+    if len(dead) == p:
+        raise ValueError(f"dynamic fit: the record does not determine {', '.join(names)}; record larger steps")
+    live = np.array([nm not in dead for nm in names])
+    Jl = J[:, live]
+    cov_l = s2 * np.linalg.pinv(Jl.T @ Jl) * np.outer(x0[live], x0[live])
     values = z * x0
-    se = np.sqrt(np.diag(cov))
+    se = np.full(p, np.inf)  # a parameter the data do not move has no finite interval
+    se[live] = np.sqrt(np.diag(cov_l))
     q = stats.t.ppf(0.5 + level / 2, dof)
     at_bound = tuple(nm for nm, zi, lo, hi in zip(names, z, lower, upper)
-                     if zi <= lo + 1e-9 * max(1.0, abs(lo)) or zi >= hi * (1 - 1e-9))
+                     if zi <= lo + 1e-9 * max(1.0, abs(lo)) or zi >= hi * (1 - 1e-9) or nm in dead)
     fitted = start.replace(**{nm: float(v) for nm, v in zip(names, values)}, source="identify dynamic")
     yhat = model(z)
     if not np.all(np.isfinite(yhat)):
