@@ -175,7 +175,10 @@ class Parser:
 
     Garbage, truncated frames and frames with a bad CRC are skipped; after a bad
     candidate the search restarts one byte after its sync, so a real frame that a
-    false sync swallowed is still found. Counters say what was skipped.
+    false sync swallowed is still found. A header whose length does not fit its type
+    is given up at once; one that fits waits for its bytes, so a truncated frame can
+    hold back the next frame until a longest frame's worth of bytes (41) follows it (a
+    length-prefixed stream cannot do better without timing). Counters say what was skipped.
     """
 
     def __init__(self):
@@ -206,7 +209,9 @@ class Parser:
             if len(buf) < HEADER.size:
                 break
             _, typ, seq, n = HEADER.unpack_from(buf)
-            if n > MAX_PAYLOAD:
+            cls = MESSAGES.get(typ)
+            if n > MAX_PAYLOAD or (cls is not None and n != cls.FMT.size):
+                # a false sync: give it up now rather than wait for bytes it claims
                 self.malformed += 1
                 self.bytes_skipped += 1
                 del buf[:1]
@@ -221,8 +226,7 @@ class Parser:
                 self.bytes_skipped += 1
                 del buf[:1]
                 continue
-            cls = MESSAGES.get(typ)
-            if cls is None or n != cls.FMT.size:
+            if cls is None:
                 self.malformed += 1
                 self.bytes_skipped += end
                 del buf[:end]

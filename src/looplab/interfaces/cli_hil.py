@@ -1,0 +1,149 @@
+"""``looplab hil serve`` (the virtual rig on a pseudo-terminal) and ``looplab hil run``."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..models.birotor import ACTUATORS, TABLE2
+from ..models.params_io import load_params
+
+
+def _plant(args):
+    p = load_params(args.params) if args.params else TABLE2
+    if args.actuator:
+        p = p.replace(actuator=args.actuator)
+    return p
+
+
+def _prob(name):
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}={text!r}: must be a probability in [0, 1]") from None
+        if not 0.0 <= v <= 1.0:
+            raise argparse.ArgumentTypeError(f"{name}={text!r}: must be a probability in [0, 1]")
+        return v
+    return conv
+
+
+def _serve(args):
+    from ..hil.virtual_rig import RigCore, serve_pty
+
+    if args.lockstep_timeout <= 0:
+        raise ValueError(f"--lockstep-timeout={args.lockstep_timeout!r}: must be > 0")
+    rig = RigCore(_plant(args), seed=args.seed, sigma=args.sigma, lockstep=not args.realtime)
+
+    def announce(path):
+        # first line of stdout, alone, so a script can read it: PORT=$(... | head -1)
+        print(path, flush=True)
+        print(f"looplab hil serve: virtual rig on {path} ({'real time' if args.realtime else 'lock-step'}, "
+              f"seed {args.seed}); Ctrl-C stops", file=sys.stderr, flush=True)
+
+    try:
+        serve_pty(rig, realtime=args.realtime, once=args.once, lockstep_timeout=args.lockstep_timeout,
+                  announce=announce, log=sys.stderr if args.verbose else _Null())
+    except KeyboardInterrupt:
+        pass
+    payload = {"runs": rig.runs, "events": rig.events[-50:], "seed": args.seed, "realtime": args.realtime}
+    return payload, f"served {rig.runs} run(s)"
+
+
+class _Null:
+    def write(self, s):
+        return len(s)
+
+    def flush(self):
+        pass
+
+
+def _run(args):
+    from ..hil.host import HostCore, run_serial
+    from ..hil.transport import FaultPlan, FaultyTransport, SerialTransport
+    from ..setups.birotor import BirotorScenario
+
+    if not (args.duration > 5.0):
+        raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
+    sc = BirotorScenario(plant=_plant(args), controller=args.controller, lam=args.lam, duration=args.duration,
+                         metric_window=(5.0, min(85.0, args.duration)))
+    host = HostCore(sc)
+    tr = SerialTransport(args.port, baudrate=args.baud)
+    faults = FaultPlan(drop=args.fault_drop, corrupt=args.fault_corrupt, duplicate=args.fault_duplicate,
+                       delay=args.fault_delay, seed=args.fault_seed, start_at=0.5)
+    import time
+
+    link = FaultyTransport(tr, faults, time.monotonic) if any(
+        (args.fault_drop, args.fault_corrupt, args.fault_duplicate, args.fault_delay)) else tr
+    try:
+        res = run_serial(host, link)
+    finally:
+        tr.close()
+    if res.status == "no_rig":
+        raise ValueError(f"--port {args.port}: no answer to HELLO (is `looplab hil serve` running there?)")
+    if res.status == "refused":
+        raise ValueError(f"--port {args.port}: {res.events[-1]['detail']}")
+    m = res.metrics
+    payload = {"status": m["status"], "iae": m["iae"], "metrics": m, "events": res.events,
+               "controller": args.controller, "lambda": args.lam if args.controller == "ctc" else None,
+               "port": args.port}
+    if args.save:
+        from ..store import save_result
+
+        payload["run_id"] = save_result(res, kind="hil", store=args.store)
+    if args.events:
+        payload["events_file"] = args.events
+        with open(args.events, "w") as fh:
+            json.dump(res.events, fh, indent=1)
+    counts = {}
+    for ev in res.events:
+        counts[ev["event"]] = counts.get(ev["event"], 0) + 1
+    iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
+    lines = [f"hil run on {args.port}: {args.controller}"
+             + (f" lambda={args.lam}" if args.controller == "ctc" else "")
+             + f", {m['ticks_commanded']} ticks ({'lock-step' if res.meta['lockstep'] else 'real time'})",
+             f"Eq. 24 IAE (5..{sc.metric_window[1]:g} s, {m['iae_on']}): {iae}, coverage {m['coverage']:.3f}",
+             f"status: {m['status']}; held {m['ticks_held']}, safe {m['ticks_safe']}, "
+             f"max |u| {m['max_abs_u']:.3g} s (limit {m['u_max']:.3g} s)",
+             "events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none")]
+    if args.save:
+        lines.append(f"saved as run {payload['run_id']}")
+    payload["exit_code"] = 0 if m["status"] in ("ok", "degraded") else 1
+    return payload, "\n".join(lines)
+
+
+def register(sub, common):
+    p = sub.add_parser("serve", parents=[common], help="serve the simulated testbed on a pseudo-terminal",
+                       description="Run the simulated double-rotor testbed as a serial device. The first "
+                                   "line of stdout is the device path to pass to `hil run --port`.")
+    p.add_argument("--params", help="parameter file (TOML) of the simulated rig")
+    p.add_argument("--actuator", choices=ACTUATORS, help="actuator reading of Eq. 17")
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--sigma", type=float, default=0.5053, help="sensor noise, deg (default 0.5053)")
+    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
+                   help="answer at the controller period in real time (default), or lock-step: "
+                        "as fast as the host answers")
+    p.add_argument("--lockstep-timeout", type=float, default=1.0,
+                   help="lock-step: seconds to wait for a command before counting it missing")
+    p.add_argument("--once", action="store_true", help="exit after one run")
+    p.add_argument("--verbose", action="store_true", help="log the rig's events on stderr")
+    p.set_defaults(func=_serve)
+
+    p = sub.add_parser("run", parents=[common], help="run a controller against a serial port",
+                       description="Run looplab's controller against PORT (the virtual rig or a board "
+                                   "speaking docs/hil-protocol.md), record the run, print Eq. 24.")
+    p.add_argument("--port", required=True, help="serial device, e.g. /dev/pts/3 or /dev/ttyACM0")
+    p.add_argument("--baud", type=int, default=115200)
+    p.add_argument("--controller", choices=("ctc", "pid-ff"), default="ctc")
+    p.add_argument("--lambda", dest="lam", type=float, default=2.25, help="CTC gain Lambda, 1/s")
+    p.add_argument("--duration", type=float, default=85.0, help="run length, s (default 85)")
+    p.add_argument("--params", help="parameter file (TOML): the controller's model")
+    p.add_argument("--actuator", choices=ACTUATORS, help=argparse.SUPPRESS)
+    p.add_argument("--save", action="store_true", help="save the run in the runs store")
+    p.add_argument("--store", help="runs store directory (default $LOOPLAB_STORE or results/)")
+    p.add_argument("--events", help="also write the event log to this JSON file")
+    for name in ("drop", "corrupt", "duplicate", "delay"):
+        p.add_argument(f"--fault-{name}", type=_prob(f"--fault-{name}"), default=0.0,
+                       help=f"inject: probability to {name} each frame the host sends")
+    p.add_argument("--fault-seed", type=int, default=0)
+    p.set_defaults(func=_run)

@@ -1,0 +1,122 @@
+"""HIL frames: CRC against its published check value, round trips, resync, and a
+fault-free lock-step run over a real pseudo-terminal equal to the simulation."""
+import math
+import os
+import struct
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from looplab.hil import protocol as P
+from looplab.hil.bench import run_in_process
+from looplab.hil.host import HostCore
+from looplab.hil.virtual_rig import RigCore
+from looplab.setups.birotor import BirotorScenario, simulate
+
+
+def crc16_bitwise(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE from its definition (poly 0x1021, init 0xFFFF), bit by bit."""
+    crc = 0xFFFF
+    for byte in data:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) if crc & 0x8000 else (crc << 1)
+            crc &= 0xFFFF
+    return crc
+
+
+def test_crc_is_ccitt_false_check_value():
+    # the catalogue check value of CRC-16/CCITT-FALSE over "123456789"
+    assert P.crc16(b"123456789") == 0x29B1 == crc16_bitwise(b"123456789")
+
+
+def test_frame_layout_byte_by_byte():
+    f = P.encode(P.Measurement(tick=7, alpha=1.5, alpha_true=-2.0, flags=3), seq=0x1234)
+    assert f[:2] == b"\xa5\x5a"
+    assert f[2] == P.T_MEASUREMENT
+    assert f[3:5] == b"\x34\x12"  # little-endian seq
+    assert f[5] == 21 == len(f) - 8
+    assert struct.unpack("<IddB", f[6:27]) == (7, 1.5, -2.0, 3)
+    assert struct.unpack("<H", f[27:29])[0] == crc16_bitwise(f[2:27])
+
+
+@pytest.mark.parametrize("msg", [
+    P.Hello(session=513, ts=0.016, n_ticks=5312),
+    P.Params(session=9, ts=0.008, u_lowest=1.3e-4, u_max=6e-4, n_ticks=0, flags=P.PF_LOCKSTEP),
+    P.Measurement(tick=2**32 - 1, alpha=-39.99, alpha_true=math.inf, flags=0xFF),
+    P.Command(tick=12, u=-6e-4, u1=1.3e-4, u2=7.3e-4, flags=P.CF_SAFE),
+    P.Bye(),
+])
+def test_round_trip_each_message(msg):
+    frames = P.Parser().feed(P.encode(msg, 65535))
+    assert len(frames) == 1 and frames[0].msg == msg and frames[0].seq == 65535
+
+
+def test_resync_after_garbage_truncation_and_bad_crc():
+    a = P.encode(P.Command(1, 1e-4, 2.3e-4, 1.3e-4), 1)
+    b = P.encode(P.Command(2, 2e-4, 3.3e-4, 1.3e-4), 2)
+    bad = bytearray(P.encode(P.Command(3, 0.0, 1.3e-4, 1.3e-4), 3))
+    bad[10] ^= 0x40
+    stream = b"\x00\xa5\xa5\x5a\xff" + a[:9] + bytes(bad) + b"junk" + a + b
+    p = P.Parser()
+    # fed one byte at a time: the parser must not depend on read boundaries
+    got = [fr for i in range(len(stream)) for fr in p.feed(stream[i:i + 1])]
+    assert [fr.msg.tick for fr in got] == [1, 2]
+    assert p.crc_errors >= 1
+
+
+def test_wrong_length_for_type_is_malformed_not_returned():
+    body = bytes([P.T_COMMAND]) + struct.pack("<HB", 0, 4) + b"\x00" * 4
+    frame = P.SYNC + body + struct.pack("<H", P.crc16(body))
+    p = P.Parser()
+    assert p.feed(frame) == [] and p.malformed == 1
+
+
+def test_in_process_run_reproduces_the_simulation_exactly():
+    s = BirotorScenario(duration=12.0, metric_window=(5.0, 12.0))
+    sim = simulate(s, seed=5)
+    res, _, _ = run_in_process(HostCore(s), RigCore(seed=5))
+    assert res.status == "ok" and res.events[-1]["event"] == "run_complete"
+    np.testing.assert_array_equal(res["y"], sim["y"])
+    np.testing.assert_array_equal(res["u"], sim["u"])
+    np.testing.assert_array_equal(res["y_meas"], sim["y_meas"])
+    assert res.metrics["iae"] == pytest.approx(sim.metrics["iae"], rel=1e-12)
+
+
+def test_pid_ff_in_process_matches_simulation():
+    s = BirotorScenario(controller="pid-ff", duration=8.0, metric_window=(5.0, 8.0))
+    sim = simulate(s, seed=2)
+    res, _, _ = run_in_process(HostCore(s), RigCore(seed=2))
+    assert res.status == "ok"
+    np.testing.assert_array_equal(res["u"], sim["u"])
+
+
+def _serve(args):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, env=env)
+    port = proc.stdout.readline().strip()
+    assert port.startswith("/dev/"), port
+    return proc, port
+
+
+def test_lockstep_over_a_pseudo_terminal_equals_the_simulation():
+    from looplab.hil.host import run_serial
+    from looplab.hil.transport import SerialTransport
+
+    proc, port = _serve(["--no-realtime", "--seed", "4", "--once"])
+    try:
+        s = BirotorScenario(duration=8.0, metric_window=(5.0, 8.0))
+        tr = SerialTransport(port)
+        res = run_serial(HostCore(s), tr)
+        tr.close()
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    sim = simulate(s, seed=4)
+    assert res.status == "ok" and res.meta["lockstep"]
+    np.testing.assert_array_equal(res["y"], sim["y"])
+    np.testing.assert_array_equal(res["u"], sim["u"])
