@@ -1,0 +1,155 @@
+"""The paper's whole simulation study under every reading, and the claims table.
+
+:func:`measure` runs every figure's study for one reading; :func:`reproduce` runs it for
+all six readings (the package's default reading with the full Monte Carlo, the others
+with fewer seeds), evaluates the claims, picks the reading that reproduces the most and
+adds the headline numbers under the paper's own integration (explicit Euler at
+0.016 s). Writing the report is :mod:`looplab.report`'s job.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import platform
+import time
+
+from ...setups.birotor import BirotorScenario
+from ...setups.birotor_batch import monte_carlo, summarize
+from . import claims as claims_mod
+from . import fig08_lambdas, fig09_ranking, fig11_chirp, fig12_disturbance, fig15_pid_ff, fig16_robustness
+from .readings import DEFAULT_INTEGRATION, READINGS, default_reading, parse, scenario
+from .sweep import lambda_sweep
+
+FIGURE_SEED = 1  # the noise seed of the traces shown in the figures
+FIG8_SEEDS = 5  # seeds behind the u statistics of Fig. 8
+FIG15_SEEDS = 5
+SETTLE_SEEDS = 10
+
+
+def _check_count(name, v, lo=1):
+    if not (isinstance(v, int) and not isinstance(v, bool) and v >= lo):
+        raise ValueError(f"{name}={v!r}: must be a whole number >= {lo}")
+    return v
+
+
+def measure(reading: str, seeds: int = 100, backend: str = "numba", integration: str = DEFAULT_INTEGRATION,
+            base: BirotorScenario | None = None, quick: bool = False) -> dict:
+    """Every study of the paper's simulation sections under ``reading``.
+
+    ``seeds`` drives the Monte Carlo figures (Fig. 9, Fig. 16); ``quick`` shortens the
+    other studies' seed counts to 2 (for tests). Returns the studies' results by name
+    (``fig08`` ... ``fig16``, ``free``) and ``timing_s``.
+    """
+    parse(reading)
+    _check_count("seeds", seeds)
+    s = scenario(reading, base, integration)
+    few = 2 if quick else None
+    t0 = time.perf_counter()
+    timing = {}
+    out = {"reading": reading, "integration": integration, "seeds": seeds}
+
+    def timed(name, fn):
+        t = time.perf_counter()
+        out[name] = fn()
+        timing[name] = time.perf_counter() - t
+
+    timed("fig08", lambda: fig08_lambdas.run(s, seed=FIGURE_SEED, seeds=few or FIG8_SEEDS, backend=backend))
+    timed("fig09", lambda: fig09_ranking.run(s, seeds=seeds, backend=backend))
+    timed("fig11", lambda: fig11_chirp.run(s, seed=FIGURE_SEED, backend=backend))
+    timed("free", lambda: fig11_chirp.free_oscillation(s, backend=backend))
+    timed("fig12", lambda: fig12_disturbance.run(s, seed=FIGURE_SEED, backend=backend))
+    timed("fig15", lambda: fig15_pid_ff.run(s, seed=FIGURE_SEED, seeds=few or FIG15_SEEDS, backend=backend))
+    timed("fig16", lambda: fig16_robustness.run(s, seeds=seeds, settle_seeds=few or SETTLE_SEEDS, backend=backend))
+    timing["total"] = time.perf_counter() - t0
+    out["timing_s"] = timing
+    return out
+
+
+def headline_integration(readings, seeds: int, backend: str = "numba", integration: str = "euler-16ms") -> dict:
+    """Eq. 24 of the CTC (all six Lambda, best Lambda) and of PID-FF under ``integration``,
+    per reading: the numbers the paper's Euler script would have produced."""
+    out = {}
+    for rd in readings:
+        s = scenario(rd, integration=integration)
+        sw = lambda_sweep([1.75, 2.0, 2.25, 2.5, 2.75, 3.0], seeds, base=s, backend=backend)
+        pid = summarize(monte_carlo([s.replace(controller="pid-ff")], list(range(seeds)), backend=backend)[0])
+        ctc225 = next(r for r in sw["rows"] if abs(r["lambda"] - 2.25) < 1e-9)
+        out[rd] = {"ctc_2_25": ctc225, "best_lambda": sw["best_lambda"], "rows": sw["rows"], "pid_ff": pid,
+                   "seeds": seeds, "integration": integration}
+    return out
+
+
+def versions() -> dict:
+    import matplotlib
+    import numba
+    import numpy
+    import scipy
+
+    from ... import __version__
+
+    return {"looplab": __version__, "python": platform.python_version(), "numpy": numpy.__version__,
+            "scipy": scipy.__version__, "numba": numba.__version__, "matplotlib": matplotlib.__version__,
+            "platform": platform.platform()}
+
+
+def reproduce(seeds: int = 100, other_seeds: int = 20, backend: str = "numba", readings=READINGS,
+              euler_seeds: int | None = None, quick: bool = False, progress=None) -> dict:
+    """Run the study under each reading and evaluate the claims.
+
+    Parameters
+    ----------
+    seeds : int
+        Monte Carlo seeds under the default reading (Fig. 9 and Fig. 16).
+    other_seeds : int
+        Seeds under the other readings.
+    euler_seeds : int or None
+        Seeds of the Euler/0.016 s headline (default: ``other_seeds``); 0 skips it.
+    progress : callable or None
+        Called with a one-line status per step.
+
+    Returns
+    -------
+    dict
+        ``measurements`` {reading: :func:`measure` result}, ``claims`` (rows of
+        :func:`claims.evaluate`), ``counts``, ``default_reading`` (the package's current
+        default), ``best_reading`` (most matched simulation claims), ``euler``,
+        ``seeds``, ``other_seeds``, ``versions``, ``date``, ``timing_s``.
+    """
+    _check_count("seeds", seeds)
+    _check_count("other_seeds", other_seeds)
+    readings = list(readings)
+    for r in readings:
+        parse(r)
+    default = default_reading()
+    if default not in readings:
+        readings.insert(0, default)
+    say = progress or (lambda msg: None)
+    t0 = time.perf_counter()
+    meas = {}
+    for rd in [default] + [r for r in readings if r != default]:
+        n = seeds if rd == default else other_seeds
+        say(f"reading {rd}: {n} seeds")
+        meas[rd] = measure(rd, seeds=n, backend=backend, quick=quick)
+    rows = claims_mod.evaluate({rd: meas[rd] for rd in readings})
+    best, counts = claims_mod.best_reading(rows)
+    ne = other_seeds if euler_seeds is None else euler_seeds
+    euler = {}
+    if ne:
+        say(f"Euler at 0.016 s: {ne} seeds")
+        t = time.perf_counter()
+        euler = headline_integration(readings, ne, backend=backend)
+        euler["_timing_s"] = time.perf_counter() - t
+    return {"measurements": meas, "claims": rows, "counts": counts, "default_reading": default,
+            "best_reading": best, "readings": readings, "euler": euler, "seeds": seeds, "other_seeds": other_seeds,
+            "backend": backend, "versions": versions(),
+            "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "timing_s": time.perf_counter() - t0}
+
+
+def claims_json(result: dict, report_path=None) -> dict:
+    """The ``--json`` payload: the claims table, the default reading and the report path."""
+    rows = [{k: row[k] for k in ("id", "claim", "source", "kind", "criterion", "measured", "verdict")}
+            for row in result["claims"]]
+    return {"claims": rows, "default_reading": result["default_reading"], "best_reading": result["best_reading"],
+            "counts": result["counts"], "seeds": {"default_reading": result["seeds"], "other_readings":
+                                                   result["other_seeds"]},
+            "report": None if report_path is None else str(report_path), "timing_s": result["timing_s"]}
