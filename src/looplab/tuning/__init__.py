@@ -1,0 +1,4 @@
+"""Controller tuning: robust gains over noise and parameter uncertainty (:mod:`.robust`)."""
+from .robust import tune, uncertainty_set
+
+__all__ = ["tune", "uncertainty_set"]
