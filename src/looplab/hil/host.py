@@ -7,10 +7,12 @@ of the set-up, saturation at +-u_max, the Fig. 4 split) and answers COMMAND k.
 
 Faults (all logged in ``events``):
 
-* a measurement that has not arrived ``grace`` periods after it was due is *missing*:
-  the first missing tick repeats the previous command (HOLD), from the second on the
-  host sends the safe output u = 0 (both rotors at u_lowest). If MEASUREMENT k is the
-  last one received, the commands for ticks k+2 on are u = 0;
+* a measurement that has not arrived ``grace`` (0.25) periods after it was due is
+  *missing*: no measurement, no control; the host sends the safe output u = 0 (both
+  rotors at u_lowest) for that tick. If MEASUREMENT k is the last one received, the
+  commands for ticks k+1 on are u = 0, sent at most (1 + grace) periods after
+  MEASUREMENT k arrived. ``hold_periods=1`` repeats the previous command (HOLD) for
+  the first missing tick instead (safe from k+2 on: 2 + grace periods);
 * frames with a bad CRC are skipped by the parser; duplicates (same sequence number)
   and stale measurements (tick already given up) are discarded;
 * no measurement for ``disconnect_s`` seconds, or a port error, ends the run with
@@ -36,7 +38,6 @@ from ..setups.birotor import BirotorScenario, build
 from ..signals.reference import smoother_advance, smoother_matrices, smoother_outputs
 from . import protocol as P
 
-HOLD_PERIODS = 1
 HELLO_INTERVAL = 0.1  # s between HELLO retries
 HELLO_TRIES = 20
 
@@ -78,7 +79,7 @@ class HostCore:
     as a HIL host. ``grace``: fraction of a period a measurement may be late."""
 
     def __init__(self, scenario: BirotorScenario, grace: float = 0.25, disconnect_s: float = 0.5,
-                 lockstep_disconnect_s: float = 5.0, session: int | None = None):
+                 lockstep_disconnect_s: float = 5.0, session: int | None = None, hold_periods: int = 0):
         if scenario.reference == "chirp":
             raise ValueError("reference='chirp': hil run supports the schedule references (paper, steps)")
         plant, ctrl, ref, loop, sensor, _ = build(scenario)
@@ -102,6 +103,9 @@ class HostCore:
         self.s = np.zeros(4)
         self.stmp = np.zeros(4)
         self.grace = grace
+        if not (isinstance(hold_periods, int) and 0 <= hold_periods <= 1):
+            raise ValueError(f"hold_periods={hold_periods!r}: allowed 0 or 1 (the safe output within two periods)")
+        self.hold_periods = hold_periods
         self.disconnect_s = disconnect_s
         self.lockstep_disconnect_s = lockstep_disconnect_s
         self.session = random.getrandbits(16) if session is None else session & 0xFFFF
@@ -165,8 +169,9 @@ class HostCore:
         self.misses += 1
         if self.y_prev is not None:
             self._advance_reference(k, self.ym_last)
-        if self.misses > HOLD_PERIODS:
-            if self.misses == HOLD_PERIODS + 1:
+        if self.misses > self.hold_periods:
+            self._event(now, "measurement_missing", tick=k, detected=how, detail="safe output")
+            if self.misses == self.hold_periods + 1:
                 self._event(now, "safe_output", tick=k, detail=f"no measurement for {self.misses} periods: u = 0")
             u, flags = 0.0, P.CF_SAFE
         else:
@@ -241,7 +246,8 @@ class HostCore:
             if self.state == "done":
                 break
             if fr.seq in self.rx_seqs:
-                self._event(now, "duplicate_frame", seq=fr.seq, detail="same sequence number; discarded")
+                self._event(now, "duplicate_frame", tick=getattr(fr.msg, "tick", None), seq=fr.seq,
+                            detail="same sequence number; discarded")
                 continue
             if self.last_rx_seq is not None and fr.seq != (self.last_rx_seq + 1) & 0xFFFF:
                 gap = (fr.seq - self.last_rx_seq - 1) & 0xFFFF
@@ -300,7 +306,7 @@ class HostCore:
             out += self._missing(k, now, "not finite")
             self.expected = k + 1
             return out
-        if self.misses > HOLD_PERIODS:
+        if self.misses > self.hold_periods:
             self._event(now, "link_restored", tick=k)
         self.misses = 0
         # the controller side of the engine's loop, step for step

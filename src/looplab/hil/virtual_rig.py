@@ -109,6 +109,7 @@ class RigCore:
         self.missed = 0
         self.last_u = 0.0
         self.applied: list[tuple[int, float, float, float]] = []  # (tick, u, u1, u2)
+        self.measured: list[tuple[int, float, float]] = []  # (tick, measured, true angle)
         self.meas_sent_at = None
         self.session = hello.session
         self.state = "running"
@@ -157,7 +158,8 @@ class RigCore:
             self._event(now, "command_bad", tick=c.tick, detail="tick ahead of the rig")
             return
         if c.tick in self.cmds:
-            return  # a duplicate: the first copy counts
+            self._event(now, "command_duplicate", tick=c.tick, detail="the first copy counts")
+            return
         ok = math.isfinite(c.u) and abs(c.u) <= self.umax * (1 + 1e-12)
         if ok:
             e1, e2 = distribute(c.u, self.params.u_lowest, self.umax)
@@ -181,6 +183,7 @@ class RigCore:
                 self.flags |= P.MF_CMD_MISSING
                 if self.missed > HOLD_PERIODS:
                     u = 0.0
+                    self._event(now, "command_missing", tick=k, detail="safe output")
                     if self.missed == HOLD_PERIODS + 1:
                         self._event(now, "rig_safe_output", tick=k, detail="no command for 2 periods: u = 0")
                     self.flags |= P.MF_RIG_SAFE
@@ -217,6 +220,7 @@ class RigCore:
         ym = L.sense(y, row, 0, self.sigma, self.nover, self.quant)
         flags, self.flags = self.flags, 0
         self.meas_sent_at = now
+        self.measured.append((self.k, ym, y))
         return [self._send(P.Measurement(self.k, ym, y, flags))]
 
 

@@ -1,0 +1,184 @@
+"""Faults on the HIL link, injected by the transport wrapper (seeded), on a virtual
+clock so that every run is deterministic: the controller side never exceeds the
+limits, goes to the safe output within two periods of losing the link, and its event
+log names every injected fault."""
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from looplab.hil import protocol as P
+from looplab.hil.bench import run_in_process
+from looplab.hil.host import HostCore
+from looplab.hil.transport import FaultPlan
+from looplab.hil.virtual_rig import RigCore
+from looplab.models.birotor import TABLE2
+from looplab.setups.birotor import BirotorScenario, simulate
+
+SC = BirotorScenario(duration=16.0, metric_window=(5.0, 16.0))
+UMAX, ULOW = TABLE2.u_max, TABLE2.u_lowest
+
+
+def run(to_rig=None, to_host=None, seed=3):
+    res, rig, (ht, rt) = run_in_process(HostCore(SC, session=1), RigCore(seed=seed), to_rig, to_host)
+    return res, rig, ht.log if to_rig else [], rt.log if to_host else []
+
+
+def injected_ticks(log, kind, typ):
+    out = set()
+    for _, k, raw in log:
+        if k == kind and raw[2] == typ:
+            out.add(P.Parser().feed(raw)[0].msg.tick)
+    return out
+
+
+def event_ticks(events, kind):
+    return {e["tick"] for e in events if e["event"] == kind}
+
+
+def assert_within_limits(res, rig):
+    u = res["u"][np.isfinite(res["u"])]
+    assert np.all(np.abs(u) <= UMAX)
+    for sig in ("u1", "u2"):
+        v = res[sig][np.isfinite(res[sig])]
+        assert np.all((v >= ULOW) & (v <= ULOW + UMAX))
+    both = np.vstack([res["u1"], res["u2"]])[:, np.isfinite(res["u"])]
+    np.testing.assert_allclose(both.min(axis=0), ULOW, rtol=0, atol=0)  # Fig. 4: one rotor idles
+    ap = np.array(rig.applied)
+    assert np.all(np.abs(ap[:, 1]) <= UMAX)
+    assert np.all(np.minimum(ap[:, 2], ap[:, 3]) == ULOW) and np.all(ap[:, 2:] <= ULOW + UMAX)
+
+
+def test_no_faults_is_the_simulation():
+    res, rig, _, _ = run()
+    sim = simulate(SC, seed=3)
+    np.testing.assert_array_equal(res["y"], sim["y"])
+    assert res.status == "ok" and res.metrics["ticks_missing"] == 0
+
+
+def test_dropped_frames_are_each_reported_and_held():
+    plan = FaultPlan(drop=0.04, seed=11, start_at=0.1)
+    res, rig, up, down = run(to_rig=plan, to_host=FaultPlan(drop=0.04, seed=12, start_at=0.1))
+    lost_meas = injected_ticks(down, "drop", P.T_MEASUREMENT)
+    lost_cmd = injected_ticks(up, "drop", P.T_COMMAND)
+    assert len(lost_meas) > 10 and len(lost_cmd) > 10
+    assert event_ticks(res.events, "measurement_missing") == lost_meas
+    assert event_ticks(rig.events, "command_missing") == lost_cmd
+    # no measurement, no control: that tick gets the safe output, the next one is fresh
+    for k in lost_meas:
+        assert res["cmd_flags"][k] & P.CF_SAFE and res["u"][k] == 0.0
+        if k + 1 not in lost_meas and k + 1 < len(res["u"]):
+            assert res["cmd_flags"][k + 1] & P.CF_SAFE == 0 and np.isfinite(res["y_meas"][k + 1])
+    assert res.status == "degraded"
+    assert_within_limits(res, rig)
+
+
+def test_corrupted_frames_are_rejected_by_crc_never_used():
+    res, rig, up, down = run(to_rig=FaultPlan(corrupt=0.05, seed=5, start_at=0.1),
+                             to_host=FaultPlan(corrupt=0.05, seed=6, start_at=0.1))
+    bad_meas = injected_ticks(down, "corrupt", P.T_MEASUREMENT)
+    assert len(bad_meas) > 10 and res.metrics["parser"]["crc_errors"] > 0
+    assert event_ticks(res.events, "measurement_missing") == bad_meas
+    assert event_ticks(rig.events, "command_missing") == injected_ticks(up, "corrupt", P.T_COMMAND)
+    # every measurement the host used is bit for bit what the rig sent
+    sent = {k: ym for k, ym, _ in rig.measured}
+    used = np.nonzero(np.isfinite(res["y_meas"]))[0]
+    assert all(res["y_meas"][k] == sent[k] for k in used)
+    assert any(e["event"] == "corrupt_frame" for e in res.events)
+    assert_within_limits(res, rig)
+
+
+def test_late_frames_are_discarded_and_logged():
+    plan = FaultPlan(delay=0.04, delay_s=0.024, seed=8, start_at=0.1)
+    res, rig, up, down = run(to_rig=plan, to_host=FaultPlan(delay=0.04, delay_s=0.024, seed=9, start_at=0.1))
+    late_meas = injected_ticks(down, "delay", P.T_MEASUREMENT)
+    late_cmd = injected_ticks(up, "delay", P.T_COMMAND)
+    assert event_ticks(res.events, "measurement_late") == late_meas
+    assert late_meas <= event_ticks(res.events, "measurement_missing")
+    assert event_ticks(rig.events, "command_late") == late_cmd
+    assert_within_limits(res, rig)
+
+
+def test_duplicates_change_nothing():
+    res, rig, up, down = run(to_rig=FaultPlan(duplicate=0.1, seed=1), to_host=FaultPlan(duplicate=0.1, seed=2))
+    clean, _, _, _ = run()
+    np.testing.assert_array_equal(res["u"], clean["u"])
+    dup_meas = injected_ticks(down, "duplicate", P.T_MEASUREMENT) - {len(res["u"]) - 1}
+    assert len(dup_meas) > 10  # (after the last tick the host has hung up)
+    assert event_ticks(res.events, "duplicate_frame") == dup_meas
+    assert len(event_ticks(rig.events, "command_duplicate")) == len(injected_ticks(up, "duplicate", P.T_COMMAND))
+    assert res.status == "ok"
+
+
+@pytest.mark.parametrize("t_cut", [9.0, 9.0071, 12.5])
+def test_disconnect_goes_safe_within_two_periods(t_cut):
+    cut = FaultPlan(disconnect_at=t_cut)
+    res, rig, _, _ = run(to_rig=cut, to_host=cut)
+    assert res.status == "link_lost"
+    assert any(e["event"] == "disconnect" for e in res.events)
+    have = np.nonzero(np.isfinite(res["y_meas"]))[0]
+    k_last = have[-1]  # the last measurement the host received
+    commanded = np.nonzero(np.isfinite(res["u"]))[0]
+    after = commanded[commanded >= k_last + 1]
+    assert len(after) > 10
+    assert np.all(res["u"][after] == 0.0) and np.all(res["cmd_flags"][after] & P.CF_SAFE)
+    assert np.all(res["u1"][after] == ULOW) and np.all(res["u2"][after] == ULOW)
+    safe = [e for e in res.events if e["event"] == "safe_output"]
+    assert safe and safe[0]["tick"] == k_last + 1
+    assert safe[0]["t"] - t_cut <= 2 * SC.Ts  # in time too, from the cut
+    # the rig's watchdog: its output is idle from the second tick without a command
+    ap = np.array(rig.applied)
+    missing = sorted(event_ticks(rig.events, "command_missing"))
+    first_missing = missing[0]
+    idle = ap[ap[:, 0] >= first_missing + 1]
+    assert len(idle) > 5 and np.all(idle[:, 1] == 0.0) and np.all(idle[:, 2:] == ULOW)
+    assert_within_limits(res, rig)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_everything_at_once_stays_within_limits(seed):
+    plan = dict(drop=0.03, corrupt=0.03, duplicate=0.03, delay=0.03, start_at=0.1)
+    res, rig, _, _ = run(to_rig=FaultPlan(seed=100 + seed, **plan), to_host=FaultPlan(seed=200 + seed, **plan))
+    assert res.status == "degraded"
+    assert np.isfinite(res.metrics["iae"]) and 0.9 < res.metrics["coverage"] < 1.0
+    assert_within_limits(res, rig)
+    same, _, _, _ = run(to_rig=FaultPlan(seed=100 + seed, **plan), to_host=FaultPlan(seed=200 + seed, **plan))
+    np.testing.assert_array_equal(res["u"], same["u"])  # one seed, one run
+
+
+def test_killing_the_rig_process_mid_run_is_a_logged_disconnect():
+    from looplab.hil.host import run_serial
+    from looplab.hil.transport import SerialTransport
+
+    proc = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", "--no-realtime", "--seed", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        port = proc.stdout.readline().strip()
+        host = HostCore(BirotorScenario(duration=60.0), session=2)
+        tr = SerialTransport(port)
+        ticks = {"n": 0}
+
+        class KillAfter:  # the transport the host sees: kills the rig at tick 300
+            def write(self, data):
+                tr.write(data)
+                if data[2] == P.T_COMMAND:
+                    ticks["n"] += 1
+                    if ticks["n"] == 300:
+                        os.kill(proc.pid, signal.SIGKILL)
+                        proc.wait()
+
+            def read(self, timeout):
+                return tr.read(timeout)
+
+        res = run_serial(host, KillAfter())
+        tr.close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert res.status == "link_lost"
+    assert res.events[-1]["event"] == "disconnect"
+    assert 300 <= res.metrics["ticks_commanded"] < 310
+    assert np.nanmax(np.abs(res["u"])) <= UMAX
