@@ -43,8 +43,25 @@ def step_response(A, b, c, t: float) -> float:
 
 
 def _crossing(A, b, c, level: float, t_max: float) -> float:
-    grid = np.linspace(0.0, t_max, 2001)
-    vals = np.array([step_response(A, b, c, t) for t in grid]) - level
+    """First instant the step response reaches ``level``: bracketed on a grid (the exact
+    ZOH recursion, one exponential), then refined by Brent's method on the exact response."""
+    A = np.atleast_2d(np.asarray(A, float))
+    n = A.shape[0]
+    m = 2000
+    dt = t_max / m
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = np.asarray(b, float).ravel()
+    E = sla.expm(M * dt)
+    F, g = E[:n, :n], E[:n, n]
+    c = np.asarray(c, float).ravel()
+    x = np.zeros(n)
+    vals = np.empty(m + 1)
+    for k in range(m + 1):
+        vals[k] = c @ x
+        x = F @ x + g
+    grid = np.arange(m + 1) * dt
+    vals -= level
     i = int(np.argmax(vals >= 0))
     if vals[i] < 0:
         raise ValueError(f"step response: does not reach {level:.4g} within {t_max:.4g} s")

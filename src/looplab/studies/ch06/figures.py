@@ -1,0 +1,95 @@
+"""Figures of the chapter-6 study (PNG; the data behind each go to CSV beside them)."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLORS = {"rule": "tab:red", "optimal": "tab:blue", "lqg": "tab:green"}
+STYLES = {"none": "-", "butterworth": "--", "kalman": ":"}
+LABELS = {"rule": "QDR PID", "optimal": "optimal PID", "lqg": "MV LQG"}
+
+
+def vs_h(df, setting: str, title: str, path) -> None:
+    sub = df[df.setting == setting]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    for (filt, ctrl), g in sub.groupby(["filter", "controller"]):
+        g = g.sort_values("h")
+        kw = dict(color=COLORS[ctrl], ls=STYLES[filt], marker=".", label=f"{LABELS[ctrl]}, {filt}")
+        ax[0].plot(g.h, g.std_y, **kw)
+        ax[1].plot(g.h, g.std_u, **kw)
+    ax[0].set_ylabel("std{y_i}")
+    ax[1].set_ylabel("std{u_i}")
+    ax[1].set_yscale("log")
+    for a in ax:
+        a.set_xlabel("h [s]")
+        a.grid(True, alpha=0.3)
+    ax[0].legend(fontsize=7, ncol=1)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plane(df, h: float, path) -> None:
+    """std{u} - std{y} plane at one h (Fig. 7), noiseless and std{n} = 1."""
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    for setting, mk in (("noiseless", "o"), ("wide", "s")):
+        sub = df[(df.setting == setting) & np.isclose(df.h, h)]
+        for _, r in sub.iterrows():
+            ax.scatter(r.std_y, r.std_u, color=COLORS[r.controller], marker=mk, s=40,
+                       facecolors="none" if r["filter"] != "none" else COLORS[r.controller])
+            ax.annotate(f"{r['filter'][0].upper()}", (r.std_y, r.std_u), fontsize=7, xytext=(3, 3),
+                        textcoords="offset points")
+    for c, col in COLORS.items():
+        ax.plot([], [], "o", color=col, label=LABELS[c])
+    ax.plot([], [], "ko", label="std{n} = 0")
+    ax.plot([], [], "ks", label="std{n} = 1 (wide band)")
+    ax.set_xlabel("std{y_i}")
+    ax.set_ylabel("std{u_i}")
+    ax.set_yscale("log")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"h = {h:g} s (letters: N none, B Butterworth, K Kalman)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def nyquist(curves: dict, path) -> None:
+    """``curves``: label -> complex loop gain on a frequency grid (Fig. 8)."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for label, Lw in curves.items():
+        ax.plot(Lw.real, Lw.imag, label=label, lw=1.2)
+    t = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(-1 + np.cos(t) * 0.0, np.sin(t) * 0.0, "k+", ms=12)
+    ax.set_xlim(-2.5, 1.5)
+    ax.set_ylim(-2.5, 1.5)
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel("Re L")
+    ax.set_ylabel("Im L")
+    ax.legend(fontsize=7)
+    ax.set_title("loop gains, h = 0.2, std{n} = 1 (-1 marked)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def realisations(traces: dict, path) -> None:
+    """``traces``: label -> (t, y, u) from the engine (Figs. 13-14)."""
+    fig, ax = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True)
+    for label, (t, y, u) in traces.items():
+        ax[0].plot(t, y, lw=0.8, label=label)
+        ax[1].plot(t, u, lw=0.8, label=label)
+    ax[0].set_ylabel("y(ih)")
+    ax[1].set_ylabel("u_i")
+    ax[1].set_xlabel("t [s]")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    ax[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,170 @@
+"""Reproduction of book chapter 6 (Blachuta & Grygiel): Table 2, the curves over h and
+noise type, the qualitative claims, and a Monte Carlo check in looplab's engine.
+
+Entry point: :func:`reproduce` (``looplab reproduce ch06``).
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ...models.ch06 import build_system
+from . import figures
+from .cases import TABLE2_H, TABLE2_PARAMS, evaluate, lqg_for, sampled, table2, table2_verdicts
+from .claims import check_claims
+from .report import write_report
+from .robustness import loop_frequency_response, lqg_tf, modulus_margin, pid_tf, sampled_path
+from .simulation import MCSettings, lqg_controller, lqg_monte_carlo, pid_controller, pid_monte_carlo, realisation
+from .sweeps import H_GRID, SETTINGS, sweep
+
+FILTERS = ("none", "butterworth", "kalman")
+
+
+def robustness(rows: list[dict]) -> tuple[dict, dict]:
+    """Modulus margins and Nyquist curves of the Table-2 loops (h = 0.2, std{n} = 1)."""
+    mm = {"rule": {}, "optimal": {}, "lqg": {}}
+    curves = {}
+    for r in rows:
+        f = r["filter"]
+        sys = build_system(TABLE2_PARAMS, f, TABLE2_H)
+        sp = sampled(sys)
+        G = sampled_path(sp.F, sp.g, sp.d, TABLE2_H)
+        for half in ("rule", "optimal"):
+            L = pid_tf(r[half], TABLE2_H) * G
+            mm[half][f] = modulus_margin(L, TABLE2_H)
+            if half == "optimal":
+                curves[f"optimal PID, {f}"] = loop_frequency_response(L, TABLE2_H)[1]
+        L = -lqg_tf(lqg_for(sys)) * G
+        mm["lqg"][f] = modulus_margin(L, TABLE2_H)
+        curves[f"MV LQG, {f}"] = loop_frequency_response(L, TABLE2_H)[1]
+    return mm, curves
+
+
+def monte_carlo_checks(rows: list[dict], mc: MCSettings) -> list[dict]:
+    """The Table-2 loops (QDR, optimal PID, LQG for each filter) in the engine."""
+    out = []
+    for r in rows:
+        sys = build_system(TABLE2_PARAMS, r["filter"], TABLE2_H)
+        for half in ("rule", "optimal"):
+            out.append(pid_monte_carlo(sys, r[half], mc, f"{half} PID, {r['filter']}"))
+        out.append(lqg_monte_carlo(sys, lqg_for(sys), mc, f"MV LQG, {r['filter']}"))
+    return out
+
+
+def definition_check() -> dict:
+    """Which std{y} reproduces Table 2: the optimum of the sampled var{y_i} (Eq. 22) or
+    of the period-averaged continuous var y(t), without a filter."""
+    s = evaluate(TABLE2_PARAMS, "none", TABLE2_H, "sampled")["optimal"]
+    c = evaluate(TABLE2_PARAMS, "none", TABLE2_H, "continuous")["optimal"]
+    printed = dict(zip(("k_P", "T_I", "T_D"), (0.9383, 0.9647, 0.2199)))
+    dev = lambda o: max(abs(o[k] - v) / v for k, v in printed.items())  # noqa: E731
+    return {"printed": printed, "sampled": s, "continuous": c, "max_rel_dev_sampled": dev(s),
+            "max_rel_dev_continuous": dev(c), "reproduces": "sampled" if dev(s) < dev(c) else "continuous"}
+
+
+def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCSettings(), workers: int = 2,
+              figures_on: bool = True) -> dict:
+    """Run the whole chapter-6 reproduction and write ``report.md``, PNGs and CSVs to ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+    h_grid : sequence of float
+        Sampling periods of the curves, s (Table 2 is always at h = 0.2).
+    settings : sequence of str or None
+        Noise settings of the curves (default all of :data:`~.sweeps.SETTINGS`).
+    mc : MCSettings or None
+        Monte Carlo run lengths; None skips the check.
+    workers : int
+        Processes for the sweep.
+
+    Returns
+    -------
+    dict
+        ``{"table2": [...], "table2_cells": [...], "claims": [...], "monte_carlo": [...], ...}``.
+    """
+    t0 = time.time()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers={workers!r}: must be a whole number >= 1")
+    h_grid = tuple(float(h) for h in h_grid)
+    if not any(math.isclose(h, TABLE2_H) for h in h_grid):
+        h_grid = tuple(sorted(h_grid + (TABLE2_H,)))
+    rows = table2()
+    cells = table2_verdicts(rows)
+    df = sweep(settings, h_grid, workers)
+    mm, curves = robustness(rows)
+    claims = check_claims(df, mm, TABLE2_H)
+    dcheck = definition_check()
+    mcs = monte_carlo_checks(rows, mc) if mc is not None else []
+    files = []
+    df.to_csv(out / "sweep.csv", index=False)
+    files.append("sweep.csv")
+    if figures_on:
+        titles = {"wide": "wide-band noise, std{n} = 1 (Fig. 10)", "mixed": "mixed noise, std{n} = 1 (Fig. 11)",
+                  "narrow": "narrow-band noise, std{n} = 1 (Fig. 12)", "negligible": "std{n} = 0.01 (Fig. 9)",
+                  "noiseless": "no noise (Fig. 6)"}
+        for s in sorted(set(df.setting)):
+            name = f"fig_h_{s}.png"
+            figures.vs_h(df, s, titles.get(s, s), out / name)
+            df[df.setting == s].to_csv(out / f"fig_h_{s}.csv", index=False)
+            files += [name, f"fig_h_{s}.csv"]
+        if {"noiseless", "wide"} <= set(df.setting):
+            figures.plane(df, TABLE2_H, out / "fig7_plane.png")
+            df[np.isclose(df.h, TABLE2_H) & df.setting.isin(["noiseless", "wide"])].to_csv(out / "fig7_plane.csv", index=False)
+            files += ["fig7_plane.png", "fig7_plane.csv"]
+        figures.nyquist(curves, out / "fig8_nyquist.png")
+        w, _ = loop_frequency_response(pid_tf(rows[0]["optimal"], TABLE2_H), TABLE2_H)
+        import pandas as pd
+
+        nyq = pd.DataFrame({"omega": w, **{f"{k} re": v.real for k, v in curves.items()},
+                            **{f"{k} im": v.imag for k, v in curves.items()}})
+        nyq.to_csv(out / "fig8_nyquist.csv", index=False)
+        files += ["fig8_nyquist.png", "fig8_nyquist.csv"]
+        backend = mc.backend if mc is not None else "numba"
+        for noise in ("wide", "narrow"):
+            from dataclasses import replace
+
+            p = replace(TABLE2_PARAMS, noise=noise)
+            sys = build_system(p, "none", TABLE2_H)
+            opt = evaluate(p, "none", TABLE2_H)["optimal"]
+            tr = {"optimal PID, no filter": realisation(sys, pid_controller(opt["k_P"], opt["T_I"], opt["T_D"], TABLE2_H), 60.0,
+                                                        backend=backend),
+                  "MV LQG, no filter": realisation(sys, lqg_controller(lqg_for(sys)), 60.0, backend=backend)}
+            name = f"fig13_{noise}_realisation"
+            figures.realisations(tr, out / f"{name}.png")
+            pd.DataFrame({"t": tr["MV LQG, no filter"][0],
+                          **{f"{k} {s}": v[i] for k, v in tr.items() for i, s in ((1, "y"), (2, "u"))}}).to_csv(
+                out / f"{name}.csv", index=False)
+            files += [f"{name}.png", f"{name}.csv"]
+    result = {
+        "study": "ch06", "source": "Blachuta & Grygiel, Sampled-Data PID Control and Anti-aliasing Filters (book ch. 6)",
+        "table2": [{"filter": r["filter"], "rule": {k: r["rule"][k] for k in ("k_P", "T_I", "T_D", "std_y")},
+                    "optimal": {k: r["optimal"][k] for k in ("k_P", "T_I", "T_D", "std_y")},
+                    "printed": r["printed"], "std_u": {"rule": r["rule"]["std_u"], "optimal": r["optimal"]["std_u"]},
+                    "std_y_cont": {"rule": r["rule"]["std_y_cont"], "optimal": r["optimal"]["std_y_cont"]},
+                    "at_printed_settings": {k: v["std_y"] for k, v in r["at_printed_settings"].items()},
+                    "lqg": r["lqg"]} for r in rows],
+        "table2_cells": cells,
+        "table2_ok": all(c["verdict"] != "differs" for c in cells),
+        "definition_check": dcheck,
+        "claims": claims,
+        "robustness": mm,
+        "monte_carlo": mcs,
+        "monte_carlo_ok": all(m["ok"] for m in mcs) if mcs else None,
+        "h_grid": list(h_grid),
+        "settings": sorted(set(df.setting)),
+        "files": files,
+        "seconds": None,
+    }
+    result["seconds"] = round(time.time() - t0, 1)
+    write_report(result, out)
+    files.append("report.md")
+    (out / "result.json").write_text(json.dumps(result, indent=2, default=float))
+    files.append("result.json")
+    return result
