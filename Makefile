@@ -14,13 +14,18 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	@touch $(STAMP)
 
+# MicroPython (WebAssembly port, npm) for the tests that run exported board programs
+node_modules/.installed: package.json package-lock.json
+	npm ci --no-audit --no-fund
+	@touch $@
+
 install: $(STAMP)
 
 run: $(STAMP)
 	$(VENV)/bin/looplab reproduce birotor --out $(OUT)
 	@echo "report: $(OUT)/report.md and $(OUT)/report.html"
 
-test: $(STAMP)
+test: $(STAMP) node_modules/.installed
 	$(PY) -m pytest
 
 bench: $(STAMP)
