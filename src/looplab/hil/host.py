@@ -373,7 +373,7 @@ class HostCore:
         }
         meta = {"kind": "hil", "controller": self.ctrl_name, "Ts": self.ts, **self.ctrl_info,
                 "scenario": self.scenario.describe(), "lockstep": not self.timed,
-                "plant": self.scenario.controller_model.as_dict()}
+                "parameters": self.scenario.controller_model.as_dict()}
         return HilResult(t, sig, met, list(self.events), meta)
 
 

@@ -1,0 +1,96 @@
+"""Two stored runs side by side (the paper's Fig. 8: simulation against experiment).
+
+Eq. 24 of each run is recomputed from its trace (rectangle rule over the window, the
+engine's rule) next to the figure stored with it; their difference is reported, and
+the RMS difference of the two angle traces on the first run's time grid.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..analysis import metrics as M
+from .runs import RunStore
+
+
+def _angle(df):
+    """The angle a run's error is taken on: the true angle where the run recorded it
+    (simulation, simulated rig), else the measured one (hardware)."""
+    y = df["y"].to_numpy(dtype=float) if "y" in df else None
+    ym = df["y_meas"].to_numpy(dtype=float) if "y_meas" in df else None
+    if y is not None and np.isfinite(y).any() and (ym is None or np.all(np.isfinite(y[np.isfinite(ym)]))):
+        return y, "y"
+    if ym is not None:
+        return ym, "y_meas"
+    raise ValueError("trace: needs a 'y' or 'y_meas' column")
+
+
+def run_summary(df, rec, window):
+    for col in ("time", "ref"):
+        if col not in df:
+            raise ValueError(f"run {rec['id']}: trace has no {col!r} column")
+    t = df["time"].to_numpy(dtype=float)
+    y, which = _angle(df)
+    e = df["ref"].to_numpy(dtype=float) - y
+    have = np.isfinite(e)
+    t0, t1 = window
+    win = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    note = None
+    if len(t) < 2 or t[-1] < t1 - 1.5 * dt or t[0] > t0 + 1e-9:
+        # a run that stopped early (diverged, link lost) has no Eq. 24 over the window
+        note = f"trace covers {t[0]:g}..{t[-1]:g} s, not the window {t0:g}..{t1:g} s"
+        iae = None
+    else:
+        iae = M.iae(t, np.where(have, e, 0.0), t0, t1)
+    return {"id": rec["id"], "kind": rec["kind"], "controller": rec["controller"], "status": rec["status"],
+            "iae_stored": rec["iae"], "iae_trace": iae, "angle": which, "note": note,
+            "coverage": float(np.count_nonzero(have & win) / max(1, win.sum())), "t": t, "y": y, "df": df}
+
+
+def compare_runs(store: RunStore, a: str, b: str, window=(5.0, 85.0), plot=None) -> dict:
+    """Compare runs ``a`` and ``b``; ``plot``: path of a PNG overlay to write."""
+    t0, t1 = window
+    if not t1 > t0:
+        raise ValueError(f"--window={window!r}: need start < end")
+    ra = run_summary(*store.load(a), window)
+    rb = run_summary(*store.load(b), window)
+    # B's angle on A's grid, over the window where both exist
+    m = (ra["t"] >= t0 - 1e-9) & (ra["t"] < t1 - 1e-9) & (ra["t"] >= rb["t"][0]) & (ra["t"] <= rb["t"][-1])
+    ok_b = np.isfinite(rb["y"])
+    yb = np.interp(ra["t"][m], rb["t"][ok_b], rb["y"][ok_b]) if ok_b.any() else np.full(m.sum(), np.nan)
+    d = ra["y"][m] - yb
+    d = d[np.isfinite(d)]
+    rms = float(np.sqrt(np.mean(d * d))) if len(d) else None
+    out = {"window": [t0, t1], "a": {k: v for k, v in ra.items() if k not in ("t", "y", "df")},
+           "b": {k: v for k, v in rb.items() if k not in ("t", "y", "df")},
+           "iae_difference": (ra["iae_trace"] - rb["iae_trace"]) if None not in (ra["iae_trace"], rb["iae_trace"])
+           else None, "rms_angle_difference": rms}
+    if plot:
+        out["plot"] = str(_plot(ra, rb, plot))
+    return out
+
+
+def _plot(ra, rb, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 1, sharex=True, figsize=(9, 5.5))
+    da, db = ra["df"], rb["df"]
+    ax[0].plot(da["time"], da["ref"], "k--", lw=0.9, label="reference")
+    for r, style in ((ra, "-"), (rb, "-")):
+        iae = r["iae_trace"]
+        lab = f"{r['kind']} {r['id']}" + (f" (IAE {iae:.1f})" if iae is not None else "")
+        ax[0].plot(r["t"], r["y"], style, lw=0.9, label=lab)
+        if "u" in r["df"]:
+            ax[1].plot(r["t"], r["df"]["u"], lw=0.7, label=r["id"])
+    ax[0].set_ylabel("alpha [deg]")
+    ax[1].set_ylabel("u [s]")
+    ax[1].set_xlabel("time [s]")
+    ax[0].legend(fontsize=8, loc="best")
+    ax[1].legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
