@@ -161,11 +161,14 @@ def pid_matrices(k_P: float, T_I: float, T_D: float, h: float):
     ``minreal`` costs milliseconds per call.
     """
     PID.standard(k_P, T_I, T_D, Ts=h)  # validates the settings
+    if math.isinf(T_I):
+        # no integral action: drop the integrator state, whose unit pole would otherwise
+        # sit unobservable on the unit circle and make the Lyapunov equation singular
+        return np.zeros((1, 1)), np.ones(1), np.array([-k_P * T_D / h]), k_P * (1.0 + T_D / h)
     Fr = np.array([[1.0, 0.0], [0.0, 0.0]])
     gr = np.array([1.0, 1.0])
-    ki = 0.0 if math.isinf(T_I) else h / T_I
-    dr = np.array([k_P * ki, -k_P * T_D / h])
-    er = k_P * (1.0 + ki + T_D / h)
+    dr = np.array([k_P * h / T_I, -k_P * T_D / h])
+    er = k_P * (1.0 + h / T_I + T_D / h)
     return Fr, gr, dr, er
 
 

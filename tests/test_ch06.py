@@ -1,0 +1,159 @@
+"""Book chapter 6: model, filters, tuning rule, Table 2, the claims' predicates and the
+Monte Carlo check in looplab's engine."""
+import math
+
+import control as ct
+import numpy as np
+import pandas as pd
+import pytest
+import scipy.signal as ssig
+from scipy.integrate import quad
+
+from looplab.models.ch06 import (Ch06Params, butterworth, build_system, control_path, disturbance_model,
+                                 kalman_filter, noise_intensity, noise_model)
+from looplab.studies.ch06.cases import TABLE2, evaluate, lqg_for, open_loop_path, qdr, table2, table2_verdicts
+from looplab.studies.ch06.claims import check_claims
+from looplab.studies.ch06.simulation import MCSettings, engine_plant, lqg_monte_carlo, pid_controller, pid_monte_carlo
+from looplab.tuning.reaction_curve import two_point_fit
+
+
+def _spectral_variance(blk):
+    # var = (1/pi) int_0^inf |K(jw)|^2 dw, from the frequency response (independent of Lyapunov)
+    tf = blk.transfer_function()
+    return quad(lambda w: abs(tf(1j * w)) ** 2, 0, np.inf, limit=400, epsabs=1e-10)[0] / math.pi
+
+
+@pytest.mark.parametrize("noise", ["wide", "narrow", "mixed"])
+def test_noise_and_disturbance_variances(noise):
+    p = Ch06Params(sigma_n=0.7, noise=noise)
+    assert _spectral_variance(noise_model(p)) == pytest.approx(0.49, rel=1e-5)
+    assert _spectral_variance(disturbance_model(p)) == pytest.approx(1.0, rel=1e-6)
+
+
+def test_printed_gains():
+    p = Ch06Params()
+    assert disturbance_model(p).dc_gain() == pytest.approx(math.sqrt(8.0), rel=1e-12)  # k_d
+    assert noise_intensity(p) == pytest.approx(math.sqrt(4 * 1.0 * 0.05), rel=1e-12)  # eta = k_n^1 = 0.4472
+    assert control_path(p).dc_gain() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_butterworth_is_scipys(order):
+    h = 0.2
+    num, den = ssig.butter(order, math.pi / h, analog=True)
+    blk = butterworth(order, h)
+    w = np.array([0.3, 5.0, math.pi / h, 40.0])
+    ours = blk.transfer_function()(1j * w)
+    np.testing.assert_allclose(ours, np.polyval(num, 1j * w) / np.polyval(den, 1j * w), rtol=1e-10)
+    assert abs(blk.transfer_function()(1j * math.pi / h)) == pytest.approx(1 / math.sqrt(2), rel=1e-12)
+
+
+def test_kalman_filter_is_python_controls_lqe():
+    p = Ch06Params()
+    d = disturbance_model(p)
+    eta = noise_intensity(p)
+    L, _, _ = ct.lqe(d.A, d.b.reshape(-1, 1), d.c.reshape(1, -1), np.eye(1), np.array([[eta ** 2]]))
+    kf = kalman_filter(p)
+    np.testing.assert_allclose(kf.b, np.asarray(L).ravel(), rtol=1e-8)
+    np.testing.assert_allclose(kf.A, d.A - np.outer(kf.b, d.c), rtol=1e-8)
+
+
+def test_two_point_fit_against_the_analytic_step_response():
+    # K_c = 1/(1 + 0.5 s)^2: y(t) = 1 - (1 + t/T) e^{-t/T}, crossings by bisection on it
+    from scipy.optimize import brentq
+    T = 0.5
+    y = lambda t: 1 - (1 + t / T) * math.exp(-t / T)  # noqa: E731
+    t1, t2 = brentq(lambda t: y(t) - 0.632, 0.01, 5), brentq(lambda t: y(t) - 0.283, 0.01, 5)
+    fit = two_point_fit(*open_loop_path(Ch06Params(), "none", 0.2))
+    assert (fit.t1, fit.t2) == pytest.approx((t1, t2), abs=1e-10)
+    assert fit.T == pytest.approx(1.5 * (t1 - t2)) and fit.tau == pytest.approx(t1 - fit.T)
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return table2()
+
+
+def test_table2_reproduced(rows):
+    cells = table2_verdicts(rows)
+    assert len(cells) == 24
+    bad = [c for c in cells if c["verdict"] == "differs"]
+    assert not bad, bad
+    # only the flat Butterworth optimum may use the allowance, and only for its settings
+    for c in cells:
+        if c["verdict"] == "flat optimum":
+            assert c["filter"] == "butterworth" and c["half"] == "optimal" and c["quantity"] != "std_y"
+    # the printed std{y_i} are 2-digit roundings of ours
+    for r in rows:
+        for half in ("rule", "optimal"):
+            assert round(r[half]["std_y"], 2) == TABLE2[r["filter"]][half][3]
+
+
+def test_table2_verdict_can_fail(rows):
+    # a 2 % error in a setting must be caught
+    import copy
+    r = copy.deepcopy(rows)
+    r[2]["optimal"]["k_P"] *= 1.02
+    assert any(c["verdict"] == "differs" for c in table2_verdicts(r))
+
+
+def test_sampled_definition_not_the_continuous_one_gives_the_printed_optimum():
+    p = Ch06Params()
+    s = evaluate(p, "none", 0.2, "sampled")["optimal"]
+    c = evaluate(p, "none", 0.2, "continuous")["optimal"]
+    assert s["T_D"] == pytest.approx(0.2199, rel=2e-3)
+    assert abs(c["T_D"] / 0.2199 - 1) > 0.02
+
+
+def _df(std):
+    rows = []
+    for (setting, h, f, c), v in std.items():
+        rows.append({"setting": setting, "h": h, "filter": f, "controller": c, "std_y": v, "std_u": 1.0})
+    return pd.DataFrame(rows)
+
+
+def test_claim_predicates_can_fail():
+    base = {("noiseless", 0.2, "none", c): 0.1 for c in ("rule", "optimal", "lqg")}
+    worse = {("noiseless", 0.2, "butterworth", c): 0.2 for c in ("rule", "optimal", "lqg")}
+    better = {("noiseless", 0.2, "butterworth", c): 0.05 for c in ("rule", "optimal", "lqg")}
+    assert check_claims(_df({**base, **worse}))[0]["holds"]
+    assert not check_claims(_df({**base, **better}))[0]["holds"]
+
+
+def test_bad_input_names_the_field():
+    with pytest.raises(ValueError, match="noise='pink'"):
+        Ch06Params(noise="pink")
+    with pytest.raises(ValueError, match="sigma_n=-1"):
+        Ch06Params(sigma_n=-1)
+    with pytest.raises(ValueError, match="needs noise"):
+        kalman_filter(Ch06Params(sigma_n=0.0))
+    with pytest.raises(ValueError, match="filter='bessel'"):
+        build_system(Ch06Params(), "bessel")
+
+
+def test_engine_backends_agree_on_the_chapter_loop():
+    sys = build_system(Ch06Params(), "butterworth", 0.2)
+    from looplab.studies.ch06.simulation import realisation
+    ctrl = pid_controller(0.93, 0.95, 0.24, 0.2)
+    a = realisation(sys, ctrl, 10.0, 10, 5, "python")
+    b = realisation(sys, ctrl, 10.0, 10, 5, "numba")
+    np.testing.assert_allclose(a[1], b[1], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(a[2], b[2], rtol=1e-9, atol=1e-12)
+    assert engine_plant(sys).params[0] == sys.n
+    assert np.std(a[1]) > 0.1  # the noise does reach the loop
+
+
+@pytest.mark.parametrize("filt", ["none", "kalman"])
+def test_monte_carlo_in_the_engine_agrees_with_the_exact_variance(filt):
+    # 3 seeds x 1500 s at h = 0.2: the standard error of var{y} is about 1.3 % (from the
+    # exact autocovariance); the held-sample noise of the engine biases var by < 0.1 %
+    sys = build_system(Ch06Params(), filt, 0.2)
+    mc = MCSettings(duration=1500.0, warmup=50.0, substeps=40, seeds=(11, 12, 13))
+    opt = {"none": (0.9383, 0.9647, 0.2199), "kalman": (1.4118, 1.5648, 0.6619)}[filt]
+    r = pid_monte_carlo(sys, dict(zip(("k_P", "T_I", "T_D"), opt)), mc, filt)
+    for s in ("y", "u"):
+        assert abs(r[s]["bias_rel"]) < 2e-3
+        assert r[s]["std_error"] < 0.03 * r[s]["var_engine_model"]
+        assert abs(r[s]["var_mc"] - r[s]["var_engine_model"]) <= 4 * r[s]["std_error"], r[s]
+    q = lqg_monte_carlo(sys, lqg_for(sys), mc, filt)
+    assert q["ok"], q
