@@ -120,3 +120,54 @@ def test_lockstep_over_a_pseudo_terminal_equals_the_simulation():
     assert res.status == "ok" and res.meta["lockstep"]
     np.testing.assert_array_equal(res["y"], sim["y"])
     np.testing.assert_array_equal(res["u"], sim["u"])
+
+
+def test_cli_hil_run_saves_a_lockstep_run(tmp_path, capsys):
+    import json
+
+    from looplab.interfaces.cli import main
+    from looplab.store import RunStore
+
+    proc, port = _serve(["--no-realtime", "--seed", "6", "--once"])
+    try:
+        rc = main(["hil", "run", "--port", port, "--controller", "ctc", "--lambda", "2.5", "--duration", "7",
+                   "--save", "--store", str(tmp_path), "--json"])
+        out = json.loads(capsys.readouterr().out)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    sim = simulate(BirotorScenario(lam=2.5, duration=7.0, metric_window=(5.0, 7.0)), seed=6)
+    assert rc == 0 and out["status"] == "ok"
+    assert out["iae"] == pytest.approx(sim.metrics["iae"], rel=1e-12)
+    rec = RunStore(tmp_path).get(out["run_id"])
+    assert rec["kind"] == "hil" and rec["iae"] == out["iae"]
+
+
+def test_cli_hil_errors_are_one_line(capsys, tmp_path):
+    from looplab.interfaces.cli import main
+
+    assert main(["hil", "run", "--port", str(tmp_path / "no-such-tty")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--port" in err and "cannot open" in err
+    assert main(["hil", "run", "--port", "/dev/null", "--fault-drop", "1.5"]) == 2
+    assert "--fault-drop='1.5': must be a probability in [0, 1]" in capsys.readouterr().err
+    assert main(["hil", "run", "--port", "/dev/null", "--duration", "3"]) == 2
+    assert "--duration=3.0: must be > 5 s" in capsys.readouterr().err
+
+
+def test_realtime_smoke(capsys):
+    """Real time, 6 s: bounds generous enough for a loaded machine (no timing asserted)."""
+    import json
+
+    from looplab.interfaces.cli import main
+
+    proc, port = _serve(["--seed", "1", "--once"])
+    try:
+        rc = main(["hil", "run", "--port", port, "--duration", "6", "--json"])
+        out = json.loads(capsys.readouterr().out)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert rc == 0 and out["status"] in ("ok", "degraded")
+    assert out["metrics"]["coverage"] > 0.5 and out["metrics"]["max_abs_u"] <= 6e-4

@@ -7,7 +7,7 @@ of the set-up, saturation at +-u_max, the Fig. 4 split) and answers COMMAND k.
 
 Faults (all logged in ``events``):
 
-* a measurement that has not arrived ``grace`` (0.25) periods after it was due is
+* a measurement that has not arrived ``grace`` (0.5) periods after it was due is
   *missing*: no measurement, no control; the host sends the safe output u = 0 (both
   rotors at u_lowest) for that tick. If MEASUREMENT k is the last one received, the
   commands for ticks k+1 on are u = 0, sent at most (1 + grace) periods after
@@ -78,7 +78,7 @@ class HostCore:
     """The controller of ``scenario`` (its ``plant`` is the controller's model and limits)
     as a HIL host. ``grace``: fraction of a period a measurement may be late."""
 
-    def __init__(self, scenario: BirotorScenario, grace: float = 0.25, disconnect_s: float = 0.5,
+    def __init__(self, scenario: BirotorScenario, grace: float = 0.5, disconnect_s: float = 0.5,
                  lockstep_disconnect_s: float = 5.0, session: int | None = None, hold_periods: int = 0):
         if scenario.reference == "chirp":
             raise ValueError("reference='chirp': hil run supports the schedule references (paper, steps)")
@@ -102,6 +102,8 @@ class HostCore:
         self.ctrl_info = dict(ctrl.info)
         self.s = np.zeros(4)
         self.stmp = np.zeros(4)
+        if not (isinstance(grace, (int, float)) and 0.0 < grace < 1.0):
+            raise ValueError(f"grace={grace!r}: must be in (0, 1) periods")
         self.grace = grace
         if not (isinstance(hold_periods, int) and 0 <= hold_periods <= 1):
             raise ValueError(f"hold_periods={hold_periods!r}: allowed 0 or 1 (the safe output within two periods)")

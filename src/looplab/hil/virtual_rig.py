@@ -153,10 +153,12 @@ class RigCore:
             self.flags |= P.MF_CMD_LATE
             self._event(now, "command_late", tick=c.tick)
             return
-        if c.tick > self.k:
+        if c.tick > self.k + 4:
             self.flags |= P.MF_CMD_BAD
-            self._event(now, "command_bad", tick=c.tick, detail="tick ahead of the rig")
+            self._event(now, "command_bad", tick=c.tick, detail="tick too far ahead of the rig")
             return
+        # a command for a tick the rig has not reached: the host's hold or safe output
+        # for a measurement it gave up on while this rig ran late; kept for that tick
         if c.tick in self.cmds:
             self._event(now, "command_duplicate", tick=c.tick, detail="the first copy counts")
             return
@@ -178,6 +180,8 @@ class RigCore:
         if self.meas_sent_at is not None:
             k = self.k
             c = self.cmds.pop(k, None)
+            for j in [j for j in self.cmds if j < k]:
+                del self.cmds[j]
             if c is None:
                 self.missed += 1
                 self.flags |= P.MF_CMD_MISSING
