@@ -7,6 +7,7 @@ It is discretised exactly for a zero-order-held input (matrix exponential).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -50,6 +51,14 @@ def smoother_matrices(Ts: float, T: float = SMOOTHER_T) -> tuple[np.ndarray, np.
     """Exact ZOH discretisation ``s+ = Phi s + Gam r`` of the four-lag chain."""
     if not (T > 0 and Ts > 0):
         raise ValueError(f"smoother: T={T!r} and Ts={Ts!r} must be > 0")
+    phi, gam = _smoother_matrices(float(Ts), float(T))
+    return phi.copy(), gam.copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _smoother_matrices(Ts: float, T: float) -> tuple[np.ndarray, np.ndarray]:
+    # memoised: every run of a batch asks for the same few matrices, and a multithreaded
+    # BLAS makes expm of this 5x5 matrix cost ~15 ms on a busy 2-core machine (0.2 ms idle)
     a = np.zeros((N_LAGS + 1, N_LAGS + 1))
     for i in range(N_LAGS):
         a[i, i] = -1.0 / T
