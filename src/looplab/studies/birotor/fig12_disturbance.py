@@ -104,7 +104,7 @@ def plot(result: dict):
     cases = result["cases"]
     nom = result["nominal"]
     fig = Figure(figsize=(12, 8), layout="constrained")
-    axes = fig.subplots(3, len(cases), sharex=True, squeeze=False)
+    axes = fig.subplots(3, len(cases), sharex="col", squeeze=False)
     thr = result["threshold_deg"]
     for j, c in enumerate(cases):
         r = c["run"]
@@ -126,12 +126,16 @@ def plot(result: dict):
             d.plot(r.time, dev, "C0", lw=0.8, label="disturbed - undisturbed")
             for lim in (thr, -thr):
                 d.axhline(lim, color="g", ls=":", lw=0.8)
-            for t_ev, rec, lab in ((c["t_on"], c["recovery_onset_s"], "onset"),
-                                   (c["t_off"], c["recovery_removal_s"], "removal")):
+            texts = []
+            for t_ev, rec, lab, col in ((c["t_on"], c["recovery_onset_s"], "after onset", "C2"),
+                                        (c["t_off"], c["recovery_removal_s"], "after removal", "C4")):
                 if rec is not None and math.isfinite(rec):
-                    d.axvline(t_ev + rec, color="C2", lw=0.8)
-                    d.annotate(f"{lab}: {rec:.1f} s", (t_ev + rec, 0.9), xycoords=("data", "axes fraction"),
-                               fontsize=7, ha="left")
+                    d.axvline(t_ev + rec, color=col, lw=0.9, ls="-" if col == "C2" else "--")
+                    texts.append(f"recovered {rec:.1f} s {lab} (at {t_ev + rec:.1f} s)")
+                else:
+                    texts.append(f"not recovered {lab}" if rec is not None else f"{lab}: run diverged")
+            d.text(0.99, 0.95, "\n".join(texts), transform=d.transAxes, ha="right", va="top", fontsize=7,
+                   bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
         d.set_ylabel("deviation [deg]")
         d.set_xlabel(f"time [s] (green dotted: +-{thr:g} deg recovery threshold)")
         d.set_xlim(c["t_on"] - 5, min(nom.time[-1], c["t_off"] + 20))

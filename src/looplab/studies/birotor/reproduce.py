@@ -116,7 +116,7 @@ def reproduce(seeds: int = 100, other_seeds: int = 20, backend: str = "numba", r
     """
     _check_count("seeds", seeds)
     _check_count("other_seeds", other_seeds)
-    readings = list(readings)
+    readings = list(dict.fromkeys(READINGS if readings is None else readings))
     for r in readings:
         parse(r)
     default = default_reading()
