@@ -26,8 +26,9 @@ from . import loop as L
 from .result import SimResult, metrics_dict
 from .simulate import BACKENDS, noise_for, pack_config, reference_array
 
-#: noise bytes drawn at once, per chunk of runs (the dominant per-run array)
-CHUNK_BYTES = 32 * 2 ** 20
+#: noise and trace bytes held at once, per chunk of runs (the dominant per-run arrays);
+#: 8 MB is ~190 flagship runs, plenty to keep both cores busy between chunks
+CHUNK_BYTES = 8 * 2 ** 20
 
 
 @kernel(parallel=True)
@@ -122,7 +123,9 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick):
     n = int(p0.cfg[L.E_NCTRL])
     nx = len(plant.x0)
     ncol = L.N_TR + nx
-    size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, chunk)
+    # interpreted runs gain nothing from chunks; one run per call keeps the progress bar live
+    size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, 1 if (chunk is None and backend == "python")
+                       else chunk)
     for start in range(0, len(idx), size):
         part = idx[start:start + size]
         m = len(part)
@@ -147,7 +150,16 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick):
             noise[r] = noise_for(prep[j].seed, n, prep[j].sensor)
         trace = np.zeros((m, p0.nrec, ncol))
         met = np.zeros((m, L.N_MET))
-        kern(deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise, trace, met)
+        if backend == "python":
+            kern(deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise, trace, met)
+        else:
+            import numba
+
+            # hand out runs a few at a time: a diverged run ends early and must not leave a
+            # core idle behind a static split
+            with numba.parallel_chunksize(4):
+                kern(deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise,
+                     trace, met)
         for r, j in enumerate(part):
             yield j, met[r], (trace[r] if record else None)
         if tick is not None:
@@ -180,8 +192,8 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
         False: metrics only (no trace memory). True: each job's trace, decimated by its
         ``loop.decimate``.
     chunk : int or None
-        Runs per kernel call (None: as many as fit in ~32 MB of noise and traces). The
-        results do not depend on it.
+        Runs per kernel call (None: as many as fit in ~8 MB of noise and traces, one
+        run per call when interpreted). The results do not depend on it.
     progress : bool
         Show a tqdm bar over the runs.
 

@@ -1,0 +1,113 @@
+"""The flagship closed loop as a discrete python-control ``nlsys`` (the benchmark's contestant c).
+
+python-control cannot interconnect a continuous plant with a discrete controller, has no
+dead time, and re-evaluates update functions (so no stateful noise inside them; see
+``shared/notes/python-anchors.md``). Its own recommended workaround (the
+``simulating_discrete_nonlinear`` example) discretises *everything* at one small
+simulation step and keeps the controller, the delay line and the plant in the state of
+one discrete system. That is what this does, at looplab's inner step ``h = Ts / 4``:
+
+* state: plant (alpha, alpha', a1, a2), the CTC integral, the four smoother states, the
+  previous measurement and the ring buffer of past commands (the dead-time line);
+* inputs: the sensor noise sample of the period and the rough reference (the same
+  numbers looplab draws from the seed);
+* update at step ``i`` (``k = i // 4`` the controller period): on ``i % 4 == 0`` the
+  sensor, smoother, CTC law and saturation run and the command enters the line; then one
+  classical RK4 step of the plant with the command delayed by ``tau``.
+
+The model, controller and smoother arithmetic are looplab's own kernels run as plain
+Python (one source of truth), so the two simulators compute the same closed loop and
+their Eq. 24 agrees to rounding; what differs is the machinery around it.
+``input_output_response`` then loops over the 21 250 steps in Python.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from looplab.engine import loop as L
+from looplab.engine.simulate import noise_for, pack_config, reference_array
+from looplab.setups.birotor import build
+from looplab.signals.reference import smoother_advance, smoother_matrices, smoother_outputs
+
+
+def closed_loop_nlsys(scenario):
+    """(sys, timepts, inputs, x0, info) of ``scenario`` (no disturbance windows, a dead time
+    that is a whole number of inner steps: the engine's step splitting is not needed)."""
+    import control as ct
+
+    plant, ctrl, ref, loop, sensor, dist = build(scenario)
+    if len(dist):
+        raise ValueError("the python-control contestant has no disturbance windows")
+    cfg = pack_config(plant, ctrl, ref, loop, sensor)
+    ts, nsub, n = ctrl.Ts, int(cfg[L.E_NSUB]), int(cfg[L.E_NCTRL])
+    h = ts / nsub
+    tau = plant.tau
+    if abs(tau / h - round(tau / h)) > 1e-9:
+        raise ValueError(f"tau={tau!r}: must be a whole number of inner steps h={h!r} here")
+    kstart = int(cfg[L.E_KSTART])
+    umin, umax, sigma = cfg[L.E_UMIN], cfg[L.E_UMAX], sensor.sigma
+    method = cfg[L.E_METHOD]
+    phi, gam = smoother_matrices(ts, ref.T)
+    rough = reference_array(ref, n)[:, 0]
+    hlen = int(math.floor(tau / ts)) + 3
+    nx = len(plant.x0)
+    IE, IS, IY, IH = nx, nx + 1, nx + 5, nx + 6  # state offsets
+    pp, cp = np.asarray(plant.params, float), np.asarray(ctrl.params, float)
+    deriv, step = plant.deriv, ctrl.step
+    w = np.zeros(1)
+    k1, k2, k3, k4, xt = (np.zeros(nx) for _ in range(5))
+    tmp = np.zeros(4)
+
+    def update(t, x, u, params):
+        x = np.array(x, dtype=float)
+        i = int(round(t / h))
+        k, j = divmod(i, nsub)
+        s = x[IS:IS + 4]
+        hist = x[IH:IH + hlen]
+        if j == 0:  # controller tick
+            ym = x[0] + sigma * u[0] if sigma != 0.0 else x[0]
+            if k == 0:
+                x[IY] = ym
+                s[:] = ym
+            v = (ym - x[IY]) / ts
+            x[IY] = ym
+            active = k >= kstart
+            r, rd, rdd = smoother_outputs(s, ref.T)
+            smoother_advance(s, u[1] if active else ym, phi, gam, tmp)
+            uk = step(x[IE:IE + 1], cp, ym, v, r, rd, rdd) if active else 0.0
+            hist[k % hlen] = min(max(uk, umin), umax)
+        ua, dua = L.delayed_command(hist, i * h, tau, ts)
+        xp = x[:nx]
+        L.integrate(deriv, xp, ua, dua, w, pp, h, method, k1, k2, k3, k4, xt)
+        return x
+
+    def output(t, x, u, params):
+        return np.array([x[0], x[IS + 3]])  # true angle, smoothed reference of this tick
+
+    nstate = IH + hlen
+    sys = ct.nlsys(update, output, inputs=["noise", "r_rough"], outputs=["alpha", "ref"], states=nstate,
+                   dt=h, name="birotor_ctc")
+    timepts = np.arange(n * nsub) * h
+    x0 = np.zeros(nstate)
+    x0[:nx] = plant.x0
+    info = {"ts": ts, "nsub": nsub, "n": n, "kstart": kstart, "sensor": sensor, "rough": rough,
+            "window": loop.metric_window}
+    return sys, timepts, x0, info
+
+
+def run(scenario, seed):
+    """Simulate with ``input_output_response``; returns (Eq. 24 IAE, response)."""
+    import control as ct
+
+    sys, timepts, x0, info = closed_loop_nlsys(scenario)
+    n, nsub, ts = info["n"], info["nsub"], info["ts"]
+    noise = noise_for(seed, n, info["sensor"])[:, 0]
+    u = np.vstack([np.repeat(noise, nsub), np.repeat(info["rough"], nsub)])
+    resp = ct.input_output_response(sys, timepts, u, x0)
+    y, r = resp.outputs[0, ::nsub], resp.outputs[1, ::nsub]
+    t = np.arange(n) * ts
+    t0, t1 = info["window"]
+    m = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
+    return float(np.sum(np.abs(r[m] - y[m])) * ts), resp

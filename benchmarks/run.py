@@ -1,0 +1,318 @@
+"""looplab's speed benchmark (``make bench``): one run, one machine, a table and a JSON file.
+
+The flagship scenario: the paper's 85-s trajectory, CTC with Lambda = 2.25, the Table 2
+plant (lag actuator, 80 ms dead time), sensor noise on (sigma = 0.5053 deg), controller
+period 16 ms, plant RK4 at the inner step 4 ms in every contestant.
+
+Contestants
+-----------
+a. looplab compiled (numba): one run through the public ``simulate`` (metrics only, and
+   with the full trace), and a batch of runs (different seeds) on all cores.
+b. looplab interpreted: the same kernels as plain Python.
+c. python-control 0.10: the same closed loop as a discrete ``nlsys`` at the inner step,
+   run by ``input_output_response`` (see ``benchmarks/pc_loop.py`` for how and why).
+
+Also: compile time (cold, separate from run time), the Fig. 9 + Fig. 16 study with 100
+seeds per point (warm), a 10^4-run metrics-only batch in a fresh process (its peak
+memory: tracemalloc of the batch call and the process's max RSS), and the cold
+``looplab reproduce birotor`` when that command exists.
+
+Peak memory per contestant is tracemalloc's peak (Python and numpy allocations) in a
+separate, untimed repetition. Timings are wall-clock seconds; the machine's load average
+is recorded with them because other processes share the two cores.
+
+Usage: ``python benchmarks/run.py [--quick] [--out benchmarks/results/bench.json]``.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+TARGETS = {"single_speedup_vs_python_control": 500.0, "batch_periods_per_s": 1.5e7, "study_s": 10.0,
+           "reproduce_cold_s": 60.0, "batch_1e4_peak_mb": 300.0}
+
+
+def machine() -> dict:
+    import control
+    import numba
+    import numpy
+    import scipy
+
+    cpu = platform.processor()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {"date_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "cpu": cpu,
+            "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(), "python": platform.python_version(),
+            "numpy": numpy.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
+            "control": control.__version__, "platform": platform.platform()}
+
+
+def load() -> float:
+    return round(os.getloadavg()[0], 2)
+
+
+def timed(fn, repeat: int):
+    """Wall-clock median and minimum of ``repeat`` calls, and the median CPU seconds (all
+    threads of this process: less sensitive to other processes on the machine)."""
+    ts, cpu = [], []
+    out = None
+    for _ in range(repeat):
+        c = time.process_time()
+        t = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return {"median_s": statistics.median(ts), "min_s": min(ts), "cpu_s": statistics.median(cpu),
+            "repeat": repeat}, out
+
+
+def rss_mb() -> float:
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def peak_mb(fn) -> float:
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1] / 2 ** 20
+    finally:
+        tracemalloc.stop()
+
+
+def flagship():
+    from looplab.setups.birotor import BirotorScenario
+
+    return BirotorScenario()  # 85 s, CTC Lambda 2.25, Table 2 (lag), noise on, inner step 4 ms
+
+
+def mem_batch(n_runs: int) -> dict:
+    """Child process: a metrics-only batch of ``n_runs`` flagship runs; its time and memory."""
+    import resource
+
+    from looplab.engine.batch import run_metrics
+    from looplab.setups.birotor import build
+
+    rec = build(flagship())
+    run_metrics([(*rec, s) for s in range(2)])  # compile
+    rss0 = rss_mb()
+    peak0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    jobs = [(*rec, s) for s in range(n_runs)]
+    tracemalloc.start()
+    t = time.perf_counter()
+    mets = run_metrics(jobs)
+    wall = time.perf_counter() - t
+    peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
+    tracemalloc.stop()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    ok = sum(m["status"] == "ok" for m in mets)
+    return {"runs": n_runs, "wall_s": wall, "tracemalloc_peak_mb": peak, "max_rss_mb": rss, "ok": ok,
+            "rss_before_batch_mb": rss0, "max_rss_before_batch_mb": peak0, "load": load()}
+
+
+def cold_compile() -> dict:
+    """Child process: cold compile time of the single-run and the batch kernels."""
+    t0 = time.perf_counter()
+    from looplab.engine.batch import run_metrics
+    from looplab.setups.birotor import build, simulate
+
+    t1 = time.perf_counter()
+    s = flagship()
+    simulate(s.replace(duration=6.0, metric_window=(5.0, 6.0)), seed=0, backend="numba", record=False)
+    t2 = time.perf_counter()
+    rec = build(s.replace(duration=6.0, metric_window=(5.0, 6.0)))
+    run_metrics([(*rec, 0), (*rec, 1)])
+    t3 = time.perf_counter()
+    simulate(s.replace(controller="pid-ff", duration=6.0, metric_window=(5.0, 6.0)), seed=0, backend="numba")
+    rec = build(s.replace(controller="pid-ff", duration=6.0, metric_window=(5.0, 6.0)))
+    run_metrics([(*rec, 0), (*rec, 1)])
+    t4 = time.perf_counter()
+    return {"import_s": t1 - t0, "single_ctc_s": t2 - t1, "batch_ctc_s": t3 - t2, "pid_ff_single_and_batch_s": t4 - t3}
+
+
+def child(mode: str, arg: str = "") -> dict:
+    cmd = [sys.executable, os.path.abspath(__file__), "--child", mode] + ([arg] if arg else [])
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small counts (checks the script, not the machine)")
+    ap.add_argument("--out", default=os.path.join(HERE, "results", "bench.json"))
+    ap.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        mode = args.child[0]
+        res = mem_batch(int(args.child[1])) if mode == "mem" else cold_compile()
+        print(json.dumps(res))
+        return 0
+
+    quick = args.quick
+    info = machine()
+    print(f"looplab benchmark, {info['date_utc']}, {info['cpu']}, {info['cores']} cores, "
+          f"numba {info['numba']}, control {info['control']}", flush=True)
+    res = {"machine": info, "scenario": {}, "contestants": {}, "study": {}, "targets": TARGETS}
+
+    # compile time, cold, in a fresh process (the numba on-disk cache is off by default)
+    res["compile"] = child("compile")
+    print(f"  compile (cold): {res['compile']}", flush=True)
+
+    import numba
+    import numpy as np
+
+    import pc_loop
+    from looplab.engine.batch import run_metrics
+    from looplab.setups.birotor import build, simulate
+
+    s = flagship()
+    n_periods = int(round(s.duration / s.Ts))
+    res["scenario"] = {**{k: v for k, v in s.describe().items()}, "periods": n_periods,
+                       "inner_steps": n_periods * int(round(s.Ts / s.inner_step))}
+    simulate(s, seed=0, backend="numba")  # warm: compile this process's twins
+    C = res["contestants"]
+
+    # a. compiled, single run
+    t, r = timed(lambda: simulate(s, seed=1, backend="numba", record=False), 5 if quick else 30)
+    C["looplab_compiled_single"] = {**t, "iae": r.metrics["iae"], "load": load(),
+                                    "peak_mb": peak_mb(lambda: simulate(s, seed=1, backend="numba", record=False))}
+    t, r = timed(lambda: simulate(s, seed=1, backend="numba", record=True), 5 if quick else 30)
+    C["looplab_compiled_single_trace"] = {**t, "iae": r.metrics["iae"], "load": load(),
+                                          "peak_mb": peak_mb(lambda: simulate(s, seed=1, backend="numba"))}
+    # a. compiled, batch over all cores
+    rec = build(s)
+    nb = 100 if quick else 2000
+    jobs = [(*rec, seed) for seed in range(nb)]
+    run_metrics(jobs[:4])
+    t, mets = timed(lambda: run_metrics(jobs), 1 if quick else 3)
+    C["looplab_compiled_batch"] = {**t, "runs": nb, "threads": numba.get_num_threads(),
+                                   "median_s_per_run": t["median_s"] / nb, "load": load(),
+                                   "iae_seed1": mets[1]["iae"]}
+    numba.set_num_threads(1)
+    t1, _ = timed(lambda: run_metrics(jobs[: nb // 4]), 1 if quick else 2)
+    numba.set_num_threads(info["numba_threads"])
+    C["looplab_compiled_batch_1thread"] = {**t1, "runs": nb // 4, "median_s_per_run": t1["median_s"] / (nb // 4),
+                                           "load": load()}
+    print(f"  compiled: single {C['looplab_compiled_single']['median_s'] * 1e3:.2f} ms, batch "
+          f"{C['looplab_compiled_batch']['median_s_per_run'] * 1e3:.3f} ms/run", flush=True)
+
+    # b. interpreted
+    t, r = timed(lambda: simulate(s, seed=1, backend="python", record=False), 1 if quick else 3)
+    C["looplab_interpreted"] = {**t, "iae": r.metrics["iae"], "load": load(),
+                                "peak_mb": None if quick else peak_mb(
+                                    lambda: simulate(s, seed=1, backend="python", record=False))}
+    print(f"  interpreted: {C['looplab_interpreted']['median_s']:.3f} s", flush=True)
+
+    # c. python-control
+    t, (iae_pc, _) = timed(lambda: pc_loop.run(s, 1), 1 if quick else 3)
+    C["python_control_nlsys"] = {**t, "iae": iae_pc, "load": load(),
+                                 "peak_mb": None if quick else peak_mb(lambda: pc_loop.run(s, 1))}
+    print(f"  python-control: {C['python_control_nlsys']['median_s']:.3f} s", flush=True)
+
+    for name, c in C.items():
+        per_run = c.get("median_s_per_run", c["median_s"])
+        c["s_per_run"] = per_run
+        c["periods_per_s"] = n_periods / per_run
+    pc = C["python_control_nlsys"]["s_per_run"]
+    for c in C.values():
+        c["speedup_vs_python_control"] = pc / c["s_per_run"]
+    same = [C[k]["iae"] for k in ("looplab_compiled_single", "looplab_interpreted", "python_control_nlsys")]
+    res["agreement"] = {"iae_seed1": same, "max_rel_diff": float(np.ptp(same) / abs(same[0]))}
+
+    # the Fig. 9 + Fig. 16 study, warm
+    from looplab.studies.birotor.robustness import robustness_table
+    from looplab.studies.birotor.sweep import lambda_sweep
+    from looplab.setups.birotor import PAPER_LAMBDAS
+
+    lambda_sweep(PAPER_LAMBDAS, 1)
+    robustness_table(1)
+    seeds = 10 if quick else 100
+    t0 = time.perf_counter()
+    sw = lambda_sweep(PAPER_LAMBDAS, seeds)
+    t1_ = time.perf_counter()
+    rb = robustness_table(seeds)
+    t2 = time.perf_counter()
+    n_runs = len(PAPER_LAMBDAS) * seeds + 2 * len(rb["cases"]) * seeds
+    res["study"] = {"seeds": seeds, "lambdas": len(PAPER_LAMBDAS), "robustness_cases": len(rb["cases"]),
+                    "runs": n_runs, "fig9_s": t1_ - t0, "fig16_s": t2 - t1_, "total_s": t2 - t0, "load": load(),
+                    "best_lambda": sw["best_lambda"]}
+    print(f"  Fig. 9 + Fig. 16 study, {seeds} seeds: {t2 - t0:.2f} s ({n_runs} runs)", flush=True)
+
+    # 10^4-run metrics-only batch, fresh process
+    res["batch_1e4"] = child("mem", str(1000 if quick else 10000))
+    b = res["batch_1e4"]
+    b["periods_per_s"] = b["runs"] * n_periods / b["wall_s"]
+    print(f"  10^4 batch: {b['wall_s']:.1f} s, {b['periods_per_s']:.3g} periods/s, tracemalloc peak "
+          f"{b['tracemalloc_peak_mb']:.1f} MB, max RSS {b['max_rss_mb']:.0f} MB (before the batch: "
+          f"{b['rss_before_batch_mb']:.0f} MB, peak {b['max_rss_before_batch_mb']:.0f} MB)", flush=True)
+
+    # cold `looplab reproduce birotor`, if that command exists
+    exe = shutil.which("looplab") or os.path.join(os.path.dirname(sys.executable), "looplab")
+    probe = subprocess.run([exe, "reproduce", "--help"], capture_output=True, text=True)
+    if probe.returncode == 0 and not quick:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            p = subprocess.run([exe, "reproduce", "birotor", "--out", tmp], capture_output=True, text=True)
+            res["reproduce_cold"] = {"wall_s": time.perf_counter() - t0, "rc": p.returncode, "load": load()}
+    else:
+        res["reproduce_cold"] = {"wall_s": None, "note": "not measured (command absent or --quick)"}
+
+    verdict = {
+        "single_speedup_vs_python_control": C["looplab_compiled_single"]["speedup_vs_python_control"],
+        "batch_periods_per_s": max(C["looplab_compiled_batch"]["periods_per_s"], b["periods_per_s"]),
+        "study_s": res["study"]["total_s"],
+        "reproduce_cold_s": res["reproduce_cold"]["wall_s"],
+        "batch_1e4_peak_mb": b["max_rss_mb"],
+    }
+    res["verdict"] = {}
+    for k, v in verdict.items():
+        goal = TARGETS[k]
+        higher = k in ("single_speedup_vs_python_control", "batch_periods_per_s")
+        met = None if v is None else (v >= goal if higher else v < goal)
+        res["verdict"][k] = {"measured": v, "target": goal, "met": met}
+
+    print()
+    print(f"  {'contestant':<34} {'s/run':>10} {'periods/s':>11} {'x py-control':>12} {'peak MB':>8}")
+    for name, c in C.items():
+        pm = "-" if c.get("peak_mb") is None else f"{c['peak_mb']:.1f}"
+        print(f"  {name:<34} {c['s_per_run']:>10.3g} {c['periods_per_s']:>11.3g} "
+              f"{c['speedup_vs_python_control']:>12.1f} {pm:>8}")
+    print(f"  Eq. 24 (seed 1) compiled / interpreted / python-control: "
+          + " / ".join(f"{v:.10g}" for v in same))
+    print()
+    for k, v in res["verdict"].items():
+        m = v["measured"]
+        shown = "-" if m is None else f"{m:.3g}"
+        state = "n/a" if v["met"] is None else ("met" if v["met"] else "MISSED")
+        print(f"  target {k:<34} {shown:>10} (target {v['target']:.3g}): {state}")
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out, "w") as fh:
+        json.dump(res, fh, indent=2)
+    print(f"\n  written {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
