@@ -157,3 +157,18 @@ def test_monte_carlo_in_the_engine_agrees_with_the_exact_variance(filt):
         assert abs(r[s]["var_mc"] - r[s]["var_engine_model"]) <= 4 * r[s]["std_error"], r[s]
     q = lqg_monte_carlo(sys, lqg_for(sys), mc, filt)
     assert q["ok"], q
+
+
+def test_reproduce_writes_the_report_and_the_json_shape(tmp_path):
+    from looplab.studies.ch06 import reproduce
+    r = reproduce(tmp_path, h_grid=(0.2,), settings=("wide", "noiseless"),
+                  mc=MCSettings(duration=200.0, warmup=20.0, substeps=20, seeds=(1,)), workers=1, figures_on=False)
+    assert [row["filter"] for row in r["table2"]] == ["none", "butterworth", "kalman"]
+    for row in r["table2"]:
+        assert set(row["rule"]) == set(row["optimal"]) == {"k_P", "T_I", "T_D", "std_y"}
+    assert r["table2_ok"] and r["definition_check"]["reproduces"] == "sampled"
+    assert {c["id"] for c in r["claims"]} >= {"filters-hurt-noiseless", "kalman-barely-helps-lqg",
+                                               "optimal-pid-close-to-lqg"}
+    assert len(r["monte_carlo"]) == 9
+    text = (tmp_path / "report.md").read_text()
+    assert "Table 2 overall: **reproduced**" in text and (tmp_path / "result.json").exists()

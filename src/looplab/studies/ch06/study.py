@@ -168,3 +168,23 @@ def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCS
     (out / "result.json").write_text(json.dumps(result, indent=2, default=float))
     files.append("result.json")
     return result
+
+
+def cli_run(out_dir="results/ch06", backend: str = "numba") -> tuple[dict, str]:
+    """``looplab reproduce ch06``: run :func:`reproduce`; returns ``(payload, text)``."""
+    from ...engine.simulate import BACKENDS
+
+    if backend not in BACKENDS:
+        raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    res = reproduce(out_dir, mc=MCSettings(backend=backend))
+    n_ok = sum(c["holds"] for c in res["claims"])
+    cells = res["table2_cells"]
+    lines = [f"report: {Path(out_dir) / 'report.md'} (figures and CSV beside it)",
+             f"Table 2: {sum(c['verdict'] != 'differs' for c in cells)}/{len(cells)} cells within 1 % "
+             f"(or the flat Butterworth optimum): {'reproduced' if res['table2_ok'] else 'NOT reproduced'}",
+             f"claims: {n_ok}/{len(res['claims'])} hold" + "".join(
+                 f"; {c['id']} does not ({c['note']})" for c in res["claims"] if not c["holds"]),
+             f"Monte Carlo in the engine: {'agrees' if res['monte_carlo_ok'] else 'DISAGREES'} with the exact variances "
+             f"({len(res['monte_carlo'])} loops)",
+             f"wall time {res['seconds']} s"]
+    return res, "\n".join(lines)
