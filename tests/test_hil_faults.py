@@ -182,3 +182,20 @@ def test_killing_the_rig_process_mid_run_is_a_logged_disconnect():
     assert res.events[-1]["event"] == "disconnect"
     assert 300 <= res.metrics["ticks_commanded"] < 310
     assert np.nanmax(np.abs(res["u"])) <= UMAX
+
+
+def test_cli_bench_reports_faults_and_stays_deterministic(capsys):
+    import json
+
+    from looplab.interfaces.cli import main
+
+    argv = ["hil", "bench", "--duration", "10", "--seed", "2", "--drop", "0.05", "--fault-seed", "4", "--json"]
+    assert main(argv) == 0
+    a = json.loads(capsys.readouterr().out)
+    assert main(argv) == 0
+    b = json.loads(capsys.readouterr().out)
+    assert a == b and a["status"] == "degraded"
+    assert a["event_counts"]["measurement_missing"] == a["metrics"]["ticks_safe"] > 0
+    assert main(["hil", "bench", "--duration", "10", "--disconnect-at", "7", "--json"]) == 0
+    c = json.loads(capsys.readouterr().out)
+    assert c["status"] == "link_lost" and c["iae"] is None and c["metrics"]["iae_partial"] > 0

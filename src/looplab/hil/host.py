@@ -360,8 +360,12 @@ class HostCore:
         if status == "complete":
             status = "ok" if (safe == 0 and hold == 0 and ticks == self.n) else "degraded"
         umax_seen = float(np.nanmax(np.abs(sig["u"]))) if ticks else 0.0
+        iae = M.iae(t, e, t0, t1) if n_win >= 2 else None
+        complete = status in ("ok", "degraded")
         met = {
-            "iae": M.iae(t, e, t0, t1) if n_win >= 2 else None,
+            # Eq. 24 only for a run that reached its end (as the engine: None if diverged)
+            "iae": iae if complete else None,
+            "iae_partial": iae,
             "ise": M.ise(t, e, t0, t1) if n_win >= 2 else None,
             "max_abs_error": M.max_abs(t, e, t0, t1) if n_win >= 2 else None,
             "iae_on": "true angle (simulated rig)" if use_true else "measured angle",

@@ -25,7 +25,7 @@ SYNC = b"\xa5\x5a"
 VERSION = 1
 HEADER = struct.Struct("<2sBHB")  # sync, type, seq, len
 CRC = struct.Struct("<H")
-MAX_PAYLOAD = 64  # the longest message is 33 bytes; anything longer is garbage
+MAX_PAYLOAD = 64  # the longest message (PARAMS) is 32 bytes; a longer claim is garbage
 OVERHEAD = HEADER.size + CRC.size
 
 # message types
@@ -177,7 +177,7 @@ class Parser:
     candidate the search restarts one byte after its sync, so a real frame that a
     false sync swallowed is still found. A header whose length does not fit its type
     is given up at once; one that fits waits for its bytes, so a truncated frame can
-    hold back the next frame until a longest frame's worth of bytes (41) follows it (a
+    hold back the next frame until a longest frame's worth of bytes (40) follows it (a
     length-prefixed stream cannot do better without timing). Counters say what was skipped.
     """
 

@@ -112,6 +112,44 @@ def _run(args):
     return payload, "\n".join(lines)
 
 
+def _bench(args):
+    from ..hil.bench import run_in_process
+    from ..hil.host import HostCore
+    from ..hil.transport import FaultPlan
+    from ..hil.virtual_rig import RigCore
+    from ..setups.birotor import BirotorScenario
+
+    if not (args.duration > 5.0):
+        raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
+    plant = _plant(args)
+    sc = BirotorScenario(plant=plant, controller=args.controller, lam=args.lam, duration=args.duration,
+                         metric_window=(5.0, min(85.0, args.duration)))
+    kw = dict(drop=args.drop, corrupt=args.corrupt, duplicate=args.duplicate, delay=args.delay,
+              delay_s=args.delay_s, start_at=0.1, disconnect_at=args.disconnect_at)
+    res, rig, _ = run_in_process(HostCore(sc, grace=args.grace), RigCore(plant, seed=args.seed),
+                                 to_rig=FaultPlan(seed=2 * args.fault_seed, **kw),
+                                 to_host=FaultPlan(seed=2 * args.fault_seed + 1, **kw))
+    m = res.metrics
+    counts = {}
+    for ev in res.events + rig.events:
+        counts[ev["event"]] = counts.get(ev["event"], 0) + 1
+    payload = {"status": m["status"], "iae": m["iae"], "metrics": m, "event_counts": counts,
+               "faults": kw, "seed": args.seed, "fault_seed": args.fault_seed}
+    if args.save:
+        from ..store import save_result
+
+        payload["run_id"] = save_result(res, kind="hil", store=args.store, params=plant)
+    iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
+    text = (f"in-process HIL (virtual clock), {args.controller}, seed {args.seed}, fault seed {args.fault_seed}\n"
+            f"Eq. 24 IAE: {iae} ({m['iae_on']}), coverage {m['coverage']:.4f}, status {m['status']}\n"
+            f"ticks safe {m['ticks_safe']}, held {m['ticks_held']}, max |u| {m['max_abs_u']:.3g} s "
+            f"(limit {m['u_max']:.3g})\n"
+            "events (host and rig): " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none"))
+    if args.save:
+        text += f"\nsaved as run {payload['run_id']}"
+    return payload, text
+
+
 def register(sub, common):
     p = sub.add_parser("serve", parents=[common], help="serve the simulated testbed on a pseudo-terminal",
                        description="Run the simulated double-rotor testbed as a serial device. The first "
@@ -149,3 +187,22 @@ def register(sub, common):
                        help=f"inject: probability to {name} each frame the host sends")
     p.add_argument("--fault-seed", type=int, default=0)
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("bench", parents=[common], help="host and virtual rig in one process, with link faults",
+                       description="Run the HIL host against the virtual rig in one process on a virtual "
+                                   "clock (deterministic), injecting faults into both directions.")
+    p.add_argument("--controller", choices=("ctc", "pid-ff"), default="ctc")
+    p.add_argument("--lambda", dest="lam", type=float, default=2.25)
+    p.add_argument("--duration", type=float, default=85.0)
+    p.add_argument("--params", help="parameter file (TOML) of the rig and the controller's model")
+    p.add_argument("--actuator", choices=ACTUATORS)
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
+    p.add_argument("--grace", type=float, default=0.5)
+    for name in ("drop", "corrupt", "duplicate", "delay"):
+        p.add_argument(f"--{name}", type=_prob(f"--{name}"), default=0.0, help=f"probability to {name} a frame")
+    p.add_argument("--delay-s", type=float, default=0.024, help="extra latency of a delayed frame, s")
+    p.add_argument("--disconnect-at", type=float, default=None, help="cut the link at this time, s")
+    p.add_argument("--fault-seed", type=int, default=0)
+    p.add_argument("--save", action="store_true")
+    p.add_argument("--store")
+    p.set_defaults(func=_bench)
