@@ -44,9 +44,18 @@ def _birotor(args):
     return payload, "\n".join(lines)
 
 
+def _ch06(args):
+    from ..studies.ch06.study import cli_run
+
+    # --out defaults to the birotor folder; ch06 writes to its own unless told otherwise
+    out = "results/ch06" if args.out == "results/birotor" else args.out
+    return cli_run(out, args.backend)
+
+
 #: target -> handler; ``reproduce ch06`` and later sources add entries here
-TARGETS = {"birotor": _birotor}
-TARGET_HELP = {"birotor": "the CTC paper's simulation studies (Varga et al. 2021): figures, claims, report"}
+TARGETS = {"birotor": _birotor, "ch06": _ch06}
+TARGET_HELP = {"birotor": "the CTC paper's simulation studies (Varga et al. 2021): figures, claims, report",
+               "ch06": "book chapter 6 (Blachuta & Grygiel): Table 2, curves over h and noise, claims, Monte Carlo"}
 
 
 def _readings(text: str) -> list[str]:
