@@ -1,0 +1,168 @@
+"""Board programs: generated from the kernels, portable, same arithmetic as the simulator."""
+import inspect
+import json
+import math
+
+import numpy as np
+import pytest
+
+from looplab.controllers.ctc import ctc_step
+from looplab.controllers.pid import pid_update
+from looplab.controllers.pid_ff import pid_ff_step
+from looplab.engine.loop import run_loop
+from looplab.interfaces.cli import main
+from looplab.interfaces.export import ExportSpec, NotPortable, generate, kernel_source
+from looplab.interfaces.export.precision import F30, to_f30
+from looplab.interfaces.export.replay import closed_loop, load_program
+from looplab.models.birotor import TABLE2, distribute, static_curve
+from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.signals.reference import smoother_advance, smoother_outputs
+
+
+def _body(fn):
+    lines = inspect.getsource(fn).splitlines()
+    return "\n".join(l for l in lines if not l.startswith("@kernel"))
+
+
+@pytest.mark.parametrize("controller, kernels", [
+    ("ctc", (ctc_step, static_curve, distribute, smoother_outputs, smoother_advance)),
+    ("pid-ff", (pid_ff_step, pid_update, static_curve, distribute, smoother_outputs, smoother_advance)),
+])
+def test_program_carries_the_kernels_verbatim(controller, kernels):
+    src = generate(ExportSpec(controller=controller))
+    for fn in kernels:
+        assert _body(fn) in src, fn.__name__
+    assert "\n@kernel" not in src and "import numpy" not in src and "np." not in src
+    ns = load_program(src)
+    # the constants are the modules' own values
+    from looplab.controllers import ctc, pid
+    if controller == "ctc":
+        assert ns["DEG"] == ctc.DEG
+        assert ns["C_LAMBDA"] == ctc.C_LAMBDA and ns["S_EINT"] == ctc.S_EINT
+    else:
+        assert ns["Q_UMAX"] == pid.Q_UMAX and ns["F_C0"] == pid.N_PARAMS
+
+
+def test_portability_check_rejects_numpy_and_attributes():
+    with pytest.raises(NotPortable, match="not portable"):
+        kernel_source([run_loop])  # np.zeros and .shape
+    with pytest.raises(NotPortable, match="not a looplab kernel"):
+        kernel_source([lambda s, p: 0.0])
+
+
+def test_board_loop_reproduces_the_engine_period_by_period():
+    """The program's Loop, fed the engine's measured angles and the schedule, issues the
+    engine's commands (same spin-up, smoother, velocity, saturation): CTC and PID-FF."""
+    for controller, lam in (("ctc", 2.75), ("pid-ff", 2.25)):
+        s = BirotorScenario(controller=controller, lam=lam, duration=30.0, metric_window=(5.0, 30.0))
+        nat = simulate(s, seed=4)
+        src = generate(ExportSpec(controller=controller, lam=lam))
+        res, r_b, iae = closed_loop(src, s, seed=4)
+        np.testing.assert_array_equal(res["u"], nat["u"])
+        np.testing.assert_allclose(r_b[50 * int(1 / s.period):], nat["ref"][50 * int(1 / s.period):], atol=1e-12)
+        assert iae == pytest.approx(nat.metrics["iae"], rel=1e-9)
+
+
+def test_single_precision_bound_on_eq24():
+    """CircuitPython's 30-bit floats (emulated: single precision, 2 low mantissa bits
+    truncated after every operation) change Eq. 24 of the paper's 85 s run (CTC,
+    Lambda = 2.75, seed 1) by under 1e-4 relative; measured: see docs/rig.md."""
+    s = BirotorScenario(controller="ctc", lam=2.75)
+    src = generate(ExportSpec(lam=2.75))
+    _, _, iae64 = closed_loop(src, s, seed=1)
+    res30, _, iae30 = closed_loop(src, s, seed=1, number="float30")
+    assert res30.status == "ok"
+    assert iae64 == pytest.approx(simulate(s, seed=1).metrics["iae"], rel=1e-9)
+    assert abs(iae30 - iae64) / iae64 < 1e-4
+    assert iae30 != iae64  # the emulation does change the numbers
+
+
+def test_float30_emulation():
+    assert to_f30(1.0) == 1.0 and to_f30(0.1) == 0.09999999403953552
+    x = F30(0.1) * 3
+    assert isinstance(x, F30) and abs(float(x) - 0.3) < 2 ** -20
+    assert abs(to_f30(1 / 3) - 1 / 3) <= 2 ** -21 / 3 * 2  # 21 mantissa bits
+
+
+def test_distribution_and_hard_limits():
+    ns = load_program(generate(ExportSpec()))
+    lo, hi = ns["DUTY_MIN"], ns["DUTY_MAX"]
+    for u in np.linspace(-2 * TABLE2.u_max, 2 * TABLE2.u_max, 401):
+        uc, u1, u2, d1, d2 = ns["rotor_duties"](float(u))
+        assert -TABLE2.u_max <= uc <= TABLE2.u_max
+        assert (u1, u2) == distribute(uc, TABLE2.u_lowest, TABLE2.u_max)
+        assert lo <= d1 <= hi and lo <= d2 <= hi
+        assert min(u1, u2) == TABLE2.u_lowest
+    # 50 Hz, 1 ms base: duty counts of (1 ms + u_lowest) and (1 ms + u_lowest + u_max)
+    assert lo == round(1.13e-3 * 50 * 65535) and hi == round(1.73e-3 * 50 * 65535)
+    assert ns["pulse_to_duty_off"]() < lo
+
+
+def test_ticker_is_drift_free_and_counts_overruns():
+    ns = load_program(generate(ExportSpec(target="circuitpython")))
+    add, diff = ns["ticks_add"], ns["ticks_diff"]
+    wrap = 1 << 29
+    assert diff(add(wrap - 5, 10), wrap - 5) == 10 and diff(3, wrap - 3) == 6
+    clock = {"t": wrap - 1000}  # start just before the wrap
+
+    def now():  # reading the clock takes a millisecond, so a spin-wait ends
+        clock["t"] += 1
+        return clock["t"] % wrap
+
+    def sleep(ms):
+        clock["t"] += ms
+
+    t0 = clock["t"]
+    tk = ns["Ticker"](now(), 16)
+    late = []
+    for i in range(500):
+        deadline = tk.next
+        missed = tk.wait(now, sleep)
+        # returned at or just after the deadline (or whole periods later after a slow tick)
+        late.append(diff(clock["t"] % wrap, deadline) - 16 * missed)
+        clock["t"] += 3 if i != 200 else 50  # work; one slow tick of 50 ms
+    # the slow tick costs two deadlines (skipped and counted); the tick after it runs
+    # late within its slot, every other tick within 2 ms of its deadline
+    assert tk.overruns == 2
+    assert sorted(late)[-1] < 16 and sorted(late)[-2] <= 2 and min(late) >= 0
+    # deadlines stay on the grid started at t0 + 1 (the first clock read): no drift
+    assert diff(tk.next, (t0 + 1) % wrap) == 16 * (1 + 500 + 2)
+
+
+def test_setpoint_parser_and_knob():
+    ns = load_program(generate(ExportSpec()))
+    p = ns["parse_setpoint"]
+    assert p("r 20") == ("r", 20.0, None) and p("r=-12.5\r") == ("r", -12.5, None) and p("7") == ("r", 7.0, None)
+    assert p("stop") == ("stop", None, None) and p("  ") == (None, None, None)
+    assert "out of range" in p("r 75")[2] and "not a setpoint" in p("go")[2] and "out of range" in p("nan")[2]
+    sp = ns["Setpoint"](detents=10)
+    assert sp.feed("r 10\n", 10) is None and sp.value(0.0, 13) == 16.0  # 3 detents of 2 deg
+    assert "not a setpoint" in sp.feed("xyz\n", 13)
+    assert sp.value(0.0, 100) == 60.0  # clamped
+    q = ns["Quadrature"](0, 0)
+    for a, b in [(0, 1), (1, 1), (1, 0), (0, 0)] * 3:
+        q.update(a, b)
+    assert q.detents == -3  # this phase order counts down, four edges per detent
+    for a, b in [(1, 0), (1, 1), (0, 1), (0, 0)] * 3:
+        q.update(a, b)
+    assert q.detents == 0 and q.count == 0
+
+
+def test_cli_export_and_errors(tmp_path, capsys):
+    out = tmp_path / "code.py"
+    params = tmp_path / "rig.toml"
+    params.write_text('[birotor]\ntheta = 0.03\n[board]\npwm_freq = 100.0\nknob_pins = []\n')
+    assert main(["export", "circuitpython", "--controller", "ctc", "--lambda", "2.75", "--params", str(params),
+                 "-o", str(out), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["period_s"] == 0.016 and info["lambda"] == 2.75
+    ns = load_program(out.read_text())
+    assert ns["PWM_FREQ"] == 100.0 and ns["KNOB_PINS"] == () and ns["CTRL_PARAMS"][1] == 0.03
+    assert main(["export", "micropython", "--controller", "pid-ff", "-o", str(tmp_path / "main.py")]) == 0
+    assert load_program((tmp_path / "main.py").read_text())["TS_MS"] == 8
+    assert main(["export", "micropython", "--period", "0.0125", "-o", str(out)]) == 2
+    assert "whole number of milliseconds" in capsys.readouterr().err
+    assert main(["export", "circuitpython", "--esc-pins", "D5", "-o", str(out)]) == 2
+    params.write_text('[birotor]\n[board]\nvolts = 3\n')
+    assert main(["export", "circuitpython", "--params", str(params), "-o", str(out)]) == 2
+    assert "unknown key 'volts'" in capsys.readouterr().err
