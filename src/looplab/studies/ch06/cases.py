@@ -6,7 +6,6 @@ Table 2 of the chapter (wide-band noise, ``std{n} = 1``, ``h = 0.2``) is :data:`
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
@@ -133,6 +132,3 @@ def table2_verdicts(rows: list[dict], tol: float = 0.01) -> list[dict]:
                             "rel_diff": rel, "verdict": verdict})
     return out
 
-
-def with_noise(p: Ch06Params, **kw) -> Ch06Params:
-    return replace(p, **kw)

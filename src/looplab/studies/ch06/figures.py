@@ -63,8 +63,7 @@ def nyquist(curves: dict, path) -> None:
     fig, ax = plt.subplots(figsize=(6, 6))
     for label, Lw in curves.items():
         ax.plot(Lw.real, Lw.imag, label=label, lw=1.2)
-    t = np.linspace(0, 2 * np.pi, 200)
-    ax.plot(-1 + np.cos(t) * 0.0, np.sin(t) * 0.0, "k+", ms=12)
+    ax.plot([-1.0], [0.0], "k+", ms=12)
     ax.set_xlim(-2.5, 1.5)
     ax.set_ylim(-2.5, 1.5)
     ax.set_aspect("equal")

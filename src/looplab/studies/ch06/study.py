@@ -8,9 +8,11 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ...models.ch06 import build_system
 from . import figures
@@ -19,9 +21,8 @@ from .claims import check_claims
 from .report import write_report
 from .robustness import loop_frequency_response, lqg_tf, modulus_margin, pid_tf, sampled_path
 from .simulation import MCSettings, lqg_controller, lqg_monte_carlo, pid_controller, pid_monte_carlo, realisation
-from .sweeps import H_GRID, SETTINGS, sweep
+from .sweeps import H_GRID, sweep
 
-FILTERS = ("none", "butterworth", "kalman")
 
 
 def robustness(rows: list[dict]) -> tuple[dict, dict]:
@@ -120,16 +121,12 @@ def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCS
             files += ["fig7_plane.png", "fig7_plane.csv"]
         figures.nyquist(curves, out / "fig8_nyquist.png")
         w, _ = loop_frequency_response(pid_tf(rows[0]["optimal"], TABLE2_H), TABLE2_H)
-        import pandas as pd
-
         nyq = pd.DataFrame({"omega": w, **{f"{k} re": v.real for k, v in curves.items()},
                             **{f"{k} im": v.imag for k, v in curves.items()}})
         nyq.to_csv(out / "fig8_nyquist.csv", index=False)
         files += ["fig8_nyquist.png", "fig8_nyquist.csv"]
         backend = mc.backend if mc is not None else "numba"
         for noise in ("wide", "narrow"):
-            from dataclasses import replace
-
             p = replace(TABLE2_PARAMS, noise=noise)
             sys = build_system(p, "none", TABLE2_H)
             opt = evaluate(p, "none", TABLE2_H)["optimal"]
