@@ -173,6 +173,10 @@ def cli_run(out_dir="results/ch06", backend: str = "numba") -> tuple[dict, str]:
 
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    try:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"out={str(out_dir)!r}: cannot create the folder ({exc.strerror})") from None
     res = reproduce(out_dir, mc=MCSettings(backend=backend))
     n_ok = sum(c["holds"] for c in res["claims"])
     cells = res["table2_cells"]
