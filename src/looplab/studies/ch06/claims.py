@@ -1,7 +1,9 @@
 """The chapter's qualitative claims as predicates on measured numbers.
 
-Each claim names the source sentence, the predicate (stated before the numbers are
-looked at, with its threshold) and the numbers it was decided on.
+Each claim names the source sentence, the predicate with its threshold and the numbers
+it was decided on. The thresholds are our reading of the chapter's qualitative words
+("very small", "close"); they are constants here, and the evidence lists every number,
+so a reader can apply another threshold.
 """
 from __future__ import annotations
 
