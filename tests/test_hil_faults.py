@@ -199,3 +199,15 @@ def test_cli_bench_reports_faults_and_stays_deterministic(capsys):
     assert main(["hil", "bench", "--duration", "10", "--disconnect-at", "7", "--json"]) == 0
     c = json.loads(capsys.readouterr().out)
     assert c["status"] == "link_lost" and c["iae"] is None and c["metrics"]["iae_partial"] > 0
+
+
+def test_hold_option_repeats_one_command_then_goes_safe():
+    cut = FaultPlan(disconnect_at=9.0)
+    res, _, _ = run_in_process(HostCore(SC, session=1, hold_periods=1), RigCore(seed=3), cut, cut)[:3]
+    k_last = np.nonzero(np.isfinite(res["y_meas"]))[0][-1]
+    assert res["cmd_flags"][k_last + 1] & P.CF_HOLD and res["u"][k_last + 1] == res["u"][k_last]
+    after = np.nonzero(np.isfinite(res["u"]))[0]
+    after = after[after >= k_last + 2]
+    assert len(after) > 10 and np.all(res["u"][after] == 0.0)
+    with pytest.raises(ValueError, match="hold_periods=2: allowed 0 or 1"):
+        HostCore(SC, hold_periods=2)
