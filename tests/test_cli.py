@@ -31,23 +31,25 @@ def test_simulate_json_shape_and_value(cli_json):
     assert out["status"] == "ok" and "t_diverged" not in out
     assert out["metric_window"] == list(WINDOW)
     assert out["iae_5_85"] == pytest.approx(lib_iae(seed=3), rel=1e-12)
-    assert out["scenario"]["actuator"] == "lag" and out["lambda"] == 2.25
+    assert out["scenario"]["actuator"] == TABLE2.actuator and out["lambda"] == 2.25
 
 
 def test_simulate_options_reach_the_scenario(cli_json):
-    out = cli_json("birotor", "simulate", "--controller", "pid-ff", "--actuator", "delay", "--no-noise", *SHORT)
+    out = cli_json("birotor", "simulate", "--controller", "pid-ff", "--actuator", "lag", "--no-noise", *SHORT)
     assert out["seed"] is None and out["scenario"]["sigma"] == 0.0 and out["controller"] == "pid-ff"
-    again = cli_json("birotor", "simulate", "--controller", "pid-ff", "--actuator", "delay", "--no-noise", *SHORT)
+    again = cli_json("birotor", "simulate", "--controller", "pid-ff", "--actuator", "lag", "--no-noise", *SHORT)
     assert again["iae_5_85"] == out["iae_5_85"]  # deterministic without noise
-    p = TABLE2.replace(actuator="delay")
+    p = TABLE2.replace(actuator="lag")  # not the default, so the option is seen to reach the plant
     assert out["iae_5_85"] == pytest.approx(lib_iae(plant=p, controller="pid-ff", sigma=0.0), rel=1e-12)
 
 
 def test_set_alters_the_plant_but_not_the_model(cli_json):
-    out = cli_json("birotor", "simulate", "--set", "theta=0.022", "--lambda", "2", *SHORT)
+    # pinned to the lag reading (the default was lag when this was measured)
+    out = cli_json("birotor", "simulate", "--actuator", "lag", "--set", "theta=0.022", "--lambda", "2", *SHORT)
     assert out["plant_changes"] == {"theta": 0.022}
-    altered = lib_iae(plant=TABLE2.replace(theta=0.022), model=TABLE2, lam=2.0)
-    exact = lib_iae(plant=TABLE2.replace(theta=0.022), lam=2.0)  # the model would follow the plant
+    lag = TABLE2.replace(actuator="lag")
+    altered = lib_iae(plant=lag.replace(theta=0.022), model=lag, lam=2.0)
+    exact = lib_iae(plant=lag.replace(theta=0.022), lam=2.0)  # the model would follow the plant
     assert out["iae_5_85"] == pytest.approx(altered, rel=1e-12)
     assert abs(altered - exact) > 1.0
 
@@ -60,11 +62,12 @@ def test_params_file_sets_the_nominal_model(cli_json, tmp_path):
 
 
 def test_divergence_is_reported_with_its_time(cli_json, cli):
-    out = cli_json("birotor", "simulate", "--set", "tau=0.2", *SHORT)
+    # the lag reading leaves the sensor range at tau = 0.2 s (the delay reading oscillates, bounded)
+    out = cli_json("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", *SHORT)
     assert out["status"] == "diverged"
     assert 5.0 < out["t_diverged"] < 20.0  # measured: 9.872 s (seed 0)
     assert out["iae_5_85"] is None
-    rc, text, _ = cli("birotor", "simulate", "--set", "tau=0.2", *SHORT)
+    rc, text, _ = cli("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", *SHORT)
     assert rc == 0 and "DIVERGED at t = 9.872 s" in text
 
 
@@ -94,7 +97,7 @@ def test_sweep_json_agrees_with_single_runs(cli_json):
 
 
 def test_robustness_json_has_the_fig16_cases(cli_json):
-    out = cli_json("birotor", "robustness", "--seeds", "1", *SHORT)
+    out = cli_json("birotor", "robustness", "--seeds", "1", "--actuator", "lag", *SHORT)  # lag: diverges at x2.5
     names = [c["case"] for c in out["cases"]]
     assert names[0] == "nominal" and "theta +25%" in names and "static -25%" in names and names[-1] == "tau x2.5"
     assert len(names) == 10
@@ -105,7 +108,7 @@ def test_robustness_json_has_the_fig16_cases(cli_json):
     assert last["factors"] == {"tau": 2.5}
     assert last["ctc"]["n_diverged"] == 1 and last["pid-ff"]["n_diverged"] == 0  # the paper's Fig. 16 claim
     nominal = out["cases"][0]["ctc"]["mean"]
-    assert nominal == pytest.approx(lib_iae(seed=0), rel=1e-12)
+    assert nominal == pytest.approx(lib_iae(seed=0, plant=TABLE2.replace(actuator="lag")), rel=1e-12)
 
 
 BAD = [

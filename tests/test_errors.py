@@ -58,7 +58,10 @@ def test_negative_delay_and_bad_sensor_are_refused():
 
 def test_ctc_with_tau_0_2_diverges_early_and_says_when():
     # the paper's Fig. 16 extra case: the CTC loses stability at tau = 2.5 x 0.08 s
-    s = BirotorScenario(plant=TABLE2.scaled(tau=2.5), model=TABLE2, duration=40.0, metric_window=(5.0, 40.0))
+    # pinned to the lag reading, under which it leaves the sensor range (the delay reading's
+    # loss of stability at tau x 2.5 is a bounded oscillation: studies/birotor/fig16_robustness.py)
+    lag = TABLE2.replace(actuator="lag")
+    s = BirotorScenario(plant=lag.scaled(tau=2.5), model=lag, duration=40.0, metric_window=(5.0, 40.0))
     r = simulate(s, seed=0, backend="numba")
     assert r.status == "diverged"
     t_div = r.metrics["t_stop"]

@@ -103,9 +103,10 @@ def test_open_loop_backends_agree():
 def test_dynamic_fit_recovers_known_parameters():
     """Steps from a plant with Theta +10 %, d x2, tau and t_rise of Table 2, noise
     0.5 deg: every estimate within 4 standard errors of the truth, Theta within 0.5 %."""
-    true = TABLE2.replace(theta=0.0294 * 1.1, d=5.3e-7 * 2)
+    lag = TABLE2.replace(actuator="lag")  # t_rise acts only in the lag (or taylor) reading
+    true = lag.replace(theta=0.0294 * 1.1, d=5.3e-7 * 2)
     data = step_data(true, sigma=0.5, seed=2)
-    fit = fit_dynamic(data, TABLE2, ("theta", "d", "tau", "t_rise"))
+    fit = fit_dynamic(data, lag, ("theta", "d", "tau", "t_rise"))
     for name, v, se in zip(fit.names, fit.values, fit.stderr):
         assert abs(v - getattr(true, name)) < 4 * se, (name, v, se)
     assert fit.values[0] == pytest.approx(true.theta, rel=5e-3)

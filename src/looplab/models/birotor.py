@@ -80,7 +80,7 @@ class BirotorParams:
     c4: float = -1.119e-11
     u_lowest: float = 1.3e-4
     u_max: float = 6e-4
-    actuator: str = "lag"
+    actuator: str = "delay"  # the reading that reproduces the most claims (docs/birotor-reproduction.md)
     source: str = "Varga et al. 2021, Table 2"
 
     def __post_init__(self):
