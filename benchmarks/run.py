@@ -310,8 +310,52 @@ def main(argv=None) -> int:
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(res, fh, indent=2)
-    print(f"\n  written {args.out}")
+    md = os.path.splitext(args.out)[0] + ".md"
+    with open(md, "w") as fh:
+        fh.write(markdown(res))
+    print(f"\n  written {args.out} and {md}")
     return 0
+
+
+def markdown(res) -> str:
+    """The tables of docs/performance.md, from one benchmark run."""
+    m = res["machine"]
+    C = res["contestants"]
+    lines = [f"Measured {m['date_utc']} on {m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}, "
+             f"numba {m['numba']}, python-control {m['control']} (`make bench`).", "",
+             "| contestant | s per run | CPU s per run | controller periods/s | x python-control | peak MB (tracemalloc) "
+             "| load avg |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for name, c in C.items():
+        runs = c.get("runs", 1)
+        pm = "-" if c.get("peak_mb") is None else f"{c['peak_mb']:.1f}"
+        lines.append(f"| {name} | {c['s_per_run']:.4g} | {c['cpu_s'] / runs:.4g} | {c['periods_per_s']:.3g} | "
+                     f"{c['speedup_vs_python_control']:.1f} | {pm} | {c['load']:.2f} |")
+    cc = res["compile"]
+    b = res["batch_1e4"]
+    st = res["study"]
+    lines += ["", f"Eq. 24 of seed 1, compiled / interpreted / python-control: "
+              + " / ".join(f"{v:.12g}" for v in res["agreement"]["iae_seed1"])
+              + f" (largest relative difference {res['agreement']['max_rel_diff']:.1e}).", "",
+              f"Compile (cold process, no on-disk cache): import {cc['import_s']:.1f} s, CTC single run "
+              f"{cc['single_ctc_s']:.1f} s, CTC batch kernel {cc['batch_ctc_s']:.1f} s, PID-FF single + batch "
+              f"{cc['pid_ff_single_and_batch_s']:.1f} s.", "",
+              f"Fig. 9 + Fig. 16 study, {st['seeds']} seeds per point ({st['lambdas']} Lambdas + {st['robustness_cases']} "
+              f"cases x 2 controllers = {st['runs']} runs), warm: {st['total_s']:.2f} s "
+              f"(Fig. 9 {st['fig9_s']:.2f} s, Fig. 16 {st['fig16_s']:.2f} s), load {st['load']:.2f}.", "",
+              f"{b['runs']}-run metrics-only batch in a fresh process: {b['wall_s']:.1f} s "
+              f"({b['periods_per_s']:.3g} periods/s), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
+              f"process RSS before the batch {b['rss_before_batch_mb']:.0f} MB (peak so far "
+              f"{b['max_rss_before_batch_mb']:.0f} MB, numba/LLVM compiling), process max RSS {b['max_rss_mb']:.0f} MB.",
+              ""]
+    rc = res["reproduce_cold"]
+    lines.append("`looplab reproduce birotor`, cold: " + ("not measured" if rc["wall_s"] is None else
+                                                          f"{rc['wall_s']:.1f} s (exit {rc['rc']})") + ".")
+    lines += ["", "| target | measured | goal | verdict |", "|---|---:|---:|---|"]
+    for k, v in res["verdict"].items():
+        meas = "-" if v["measured"] is None else f"{v['measured']:.3g}"
+        verdict = "n/a" if v["met"] is None else ("met" if v["met"] else "missed")
+        lines.append(f"| {k} | {meas} | {v['target']:.3g} | {verdict} |")
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -179,15 +179,16 @@ def tune(controller: str = "ctc", uncertainty: float = 0.25, seeds=10, objective
         if controller == "ctc":
             res = minimize_scalar(lambda lam: ev.score({"lambda": float(lam)}, objective), bounds=(lo, hi),
                                   method="bounded", options={"xatol": 1e-3, "maxiter": maxfev})
-            gains = {"lambda": float(res.x)}
             paper = {"lambda": 2.25}
-            # Brent finds a local minimum: check it against the paper's grid of Fig. 8
+            # Brent finds a local minimum: the paper's grid of Fig. 8 guards against a poor one,
+            # and the best of every evaluation is the answer
             for lam in PAPER_LAMBDAS:
                 if lo <= lam <= hi:
                     ev.score({"lambda": lam}, objective)
             best = min(ev.history, key=lambda h: h["objective"])
             gains = {"lambda": best["lambda"]}
-            message = f"minimize_scalar(bounded, xatol=1e-3): {res.message}; {res.nfev} evaluations"
+            message = (f"minimize_scalar(bounded, xatol=1e-3) on [{lo:g}, {hi:g}]: {res.message} "
+                       f"({res.nfev} evaluations, x = {res.x:.4f}), then the Fig. 8 grid; best of all kept")
         else:
             start = base.pid
             x0 = np.log([start.kp, start.ki, start.kd])
