@@ -7,7 +7,7 @@ import pytest
 from looplab.identification.csvdata import read_rig_csv
 from looplab.identification.dynamic import fit_dynamic
 from looplab.identification.openloop import simulate_open_loop
-from looplab.identification.static import fit_static
+from looplab.identification.static import fit_static, ramp_lag
 from looplab.identification.synthetic import ramp_data, step_data, write_csv
 from looplab.interfaces.cli import main
 from looplab.models.birotor import TABLE2, static_curve
@@ -77,14 +77,16 @@ def test_static_fit_matches_numpy_polyfit_and_ci_covers_truth():
         fit_static(alpha, u, order=5)
 
 
-def test_static_curve_from_simulated_ramp():
+@pytest.mark.parametrize("actuator", ["delay", "lag"])
+def test_static_curve_from_simulated_ramp(actuator):
     """The simulator's slow ramp (sensor noise 0.5 deg per sample) gives F within 0.25 deg
     of angle (F' ~ 6.6e-6 s/deg, so 1.6e-6 s) over the swept range, once alpha is paired
-    with the command tau + t_rise earlier; without that pairing the actuator lag biases it."""
-    r = ramp_data(TABLE2, duration=300.0, sigma=0.5, seed=1)
+    with the command the actuator's lag earlier; without that pairing the lag biases it."""
+    plant = TABLE2.replace(actuator=actuator)
+    r = ramp_data(plant, duration=300.0, sigma=0.5, seed=1)
     a = np.linspace(-50, 50, 101)
     true = static_curve(a, *TABLE2.static_coeffs)
-    k = int(round((TABLE2.tau + TABLE2.t_rise) / 0.016))
+    k = int(round(ramp_lag(plant) / 0.016))
     err = np.abs(static_curve(a, *fit_static(r.alpha, r.u, delay_samples=k).padded()) - true).max()
     err_raw = np.abs(static_curve(a, *fit_static(r.alpha, r.u).padded()) - true).max()
     assert err < 1.6e-6
@@ -129,6 +131,16 @@ def test_cli_identify_chain_writes_params(tmp_path):
     assert fig.stat().st_size > 10_000
     text = rig.read_text()
     assert "[meta.static]" in text and "[meta.dynamic]" in text
+
+
+def test_cli_synthetic_logs(tmp_path):
+    out = tmp_path / "steps.csv"
+    assert main(["identify", "synthetic", "steps", "-o", str(out), "--set", "theta=0.031", "--seed", "3",
+                 "--angles", "10,-10", "--hold", "4"]) == 0
+    d = read_rig_csv(out)
+    ref = step_data(TABLE2.replace(theta=0.031), angles=(10.0, -10.0), hold=4.0, seed=3)
+    np.testing.assert_array_equal(d.alpha, ref.alpha)
+    assert main(["identify", "synthetic", "ramp", "-o", str(out), "--set", "mass=1"]) == 2
 
 
 def test_cli_json(tmp_path, capsys):

@@ -71,6 +71,13 @@ class StaticFit:
                 "n": self.n, "alpha_range": list(self.alpha_range)}
 
 
+def ramp_lag(params: BirotorParams) -> float:
+    """How long the angle lags the command on a slow ramp, s: the dead time, plus the rise
+    time in the readings of Eq. 17 that have one (a first-order lag, or its Taylor form,
+    both delay a ramp by t_rise)."""
+    return params.tau + (params.t_rise if params.actuator in ("lag", "taylor") else 0.0)
+
+
 def fit_static(alpha, u, order: int = 4, level: float = 0.95, delay_samples: int = 0) -> StaticFit:
     """Least-squares fit of ``u = sum_{i<=order} c_i alpha^i``.
 

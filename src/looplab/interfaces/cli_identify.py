@@ -13,7 +13,8 @@ import datetime as _dt
 
 from ..identification.csvdata import parse_columns, read_rig_csv
 from ..identification.dynamic import FIT_NAMES, fit_dynamic, parse_fit_names, plot_fit
-from ..identification.static import MAX_ORDER, fit_static
+from ..identification.static import MAX_ORDER, fit_static, ramp_lag
+from ..identification.synthetic import STEP_ANGLES, ramp_data, step_data, write_csv
 from ..models.params_io import load_params, save_params
 from ..models.birotor import TABLE2
 from . import options as opt
@@ -47,7 +48,7 @@ def _static(args):
     cols = parse_columns(args.columns)
     data = read_rig_csv(args.csv, cols, min_points=args.order + 3)
     base = TABLE2 if args.params is None else load_params(args.params)
-    delay = base.tau + base.t_rise if args.delay == "model" else float(args.delay)
+    delay = ramp_lag(base) if args.delay == "model" else float(args.delay)
     ts = data.period(rel_tol=0.5) if delay else 0.0
     k = int(round(delay / ts)) if delay else 0
     fit = fit_static(data.alpha, data.u, order=args.order, level=args.level, delay_samples=k)
@@ -100,6 +101,44 @@ def _dynamic(args):
     return payload, "\n".join(lines)
 
 
+def _synthetic(args):
+    base = opt.nominal_params(args.params, args.actuator)
+    plant_ch, scen_ch = opt.split_assignments(args.set)
+    if scen_ch:
+        raise ValueError(f"--set {', '.join(scen_ch)}: only plant parameters here (use --sigma for the noise)")
+    plant = opt.altered_plant(base, plant_ch)
+    if args.kind == "ramp":
+        if len(args.alpha_range) != 2 or args.alpha_range[0] >= args.alpha_range[1]:
+            raise ValueError(f"--alpha-range {args.alpha_range}: give lo,hi with lo < hi")
+        lo, hi = args.alpha_range
+        data = ramp_data(plant, alpha_range=(lo, hi), duration=args.duration, sigma=args.sigma, seed=args.seed,
+                         backend=args.backend)
+    else:
+        data = step_data(plant, angles=tuple(args.angles), hold=args.hold, sigma=args.sigma, seed=args.seed,
+                         backend=args.backend)
+    note = (f"looplab identify synthetic {args.kind}: simulated rig, seed {args.seed}, sensor noise "
+            f"{args.sigma:g} deg; plant: " + ", ".join(f"{k}={getattr(plant, k)!r}" for k in
+                                                     ("theta", "d", "tau", "t_rise", "actuator")))
+    write_csv(data, args.output, note)
+    payload = {"kind": args.kind, "output": str(args.output), "rows": len(data), "seed": args.seed,
+               "sigma": args.sigma, "plant": plant.as_dict()}
+    return payload, f"wrote {args.output}: {len(data)} rows ({args.kind}, {note.split(': ', 1)[1]})"
+
+
+def _floats(text: str) -> list:
+    try:
+        vals = [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r}: give comma-separated numbers, e.g. 15,-15,25,0") from None
+    if not vals or not all(abs(v) < 80 for v in vals):
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r}: give comma-separated angles in (-80, 80) deg")
+    return vals
+
+
 def _level(text: str) -> float:
     v = opt.positive_float(text)
     if not v < 1:
@@ -128,7 +167,8 @@ def register(sub, common) -> None:
     p.add_argument("--level", type=_level, default=0.95, help="confidence level of the intervals (default 0.95)")
     p.add_argument("--delay", type=_delay, default="0", metavar="SECONDS|model",
                    help="pair alpha with u this much earlier (the actuator lag on the ramp); 'model': "
-                        "tau + t_rise of --params or Table 2 (default 0, the paper's direct reading)")
+                        "tau (+ t_rise for the lag/taylor readings) of --params or Table 2 (default 0, the paper's "
+                        "direct reading)")
     opt.add_params_option(p)
     p.add_argument("-o", "--output", default=None, metavar="rig.toml",
                    help="write the parameter file (other fields from --params or Table 2)")
@@ -150,3 +190,21 @@ def register(sub, common) -> None:
     p.add_argument("-o", "--output", default=None, metavar="rig.toml", help="write the parameter file")
     p.add_argument("--plot", default=None, metavar="fig.png", help="measured vs model plot (Fig. 6 style)")
     p.set_defaults(func=_dynamic)
+
+    p = sub.add_parser("synthetic", parents=[common], help="write a simulated rig log (ramp or steps) for trying the fits",
+                       description="Simulate the rig open loop from known parameters and write its log as CSV.")
+    p.add_argument("kind", choices=("ramp", "steps"), help="slow ramp (for static) or command steps (for dynamic)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.csv")
+    opt.add_params_option(p)
+    p.add_argument("--actuator", choices=("delay", "lag", "taylor"), default=None, help="reading of Eq. 17")
+    p.add_argument("--set", dest="set", action="append", type=opt.assignment, default=[], metavar="NAME=VALUE",
+                   help="alter the simulated plant (names of BirotorParams)")
+    p.add_argument("--sigma", type=opt.nonneg_float, default=0.5, help="sensor noise per sample, deg (0.5)")
+    p.add_argument("--seed", type=opt.nonneg_int, default=0, help="noise seed (0)")
+    p.add_argument("--duration", type=opt.positive_float, default=300.0, help="ramp length, s (300)")
+    p.add_argument("--alpha-range", type=_floats, default=[-50.0, 50.0], help="ramp angles lo,hi, deg (-50,50)")
+    p.add_argument("--angles", type=_floats, default=list(STEP_ANGLES),
+                   help="step targets, deg (" + ",".join(f"{a:g}" for a in STEP_ANGLES) + ")")
+    p.add_argument("--hold", type=opt.positive_float, default=8.0, help="s per step (8)")
+    p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (default) or python")
+    p.set_defaults(func=_synthetic)
