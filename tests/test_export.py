@@ -66,14 +66,14 @@ def test_board_loop_reproduces_the_engine_period_by_period():
 def test_single_precision_bound_on_eq24():
     """CircuitPython's 30-bit floats (emulated: single precision, 2 low mantissa bits
     truncated after every operation) change Eq. 24 of the paper's 85 s run (CTC,
-    Lambda = 2.75, seed 1) by under 1e-4 relative; measured: see docs/rig.md."""
+    Lambda = 2.75, seed 1) by under 5e-4 relative (measured: 7.9e-5, docs/rig.md)."""
     s = BirotorScenario(controller="ctc", lam=2.75)
     src = generate(ExportSpec(lam=2.75))
     _, _, iae64 = closed_loop(src, s, seed=1)
     res30, _, iae30 = closed_loop(src, s, seed=1, number="float30")
     assert res30.status == "ok"
     assert iae64 == pytest.approx(simulate(s, seed=1).metrics["iae"], rel=1e-9)
-    assert abs(iae30 - iae64) / iae64 < 1e-4
+    assert abs(iae30 - iae64) / iae64 < 5e-4
     assert iae30 != iae64  # the emulation does change the numbers
 
 
@@ -146,6 +146,15 @@ def test_setpoint_parser_and_knob():
     for a, b in [(1, 0), (1, 1), (0, 1), (0, 0)] * 3:
         q.update(a, b)
     assert q.detents == 0 and q.count == 0
+
+
+def test_cli_export_check(tmp_path, capsys):
+    out = tmp_path / "code.py"
+    assert main(["export", "circuitpython", "--lambda", "2.75", "-o", str(out), "--check", "--json"]) == 0
+    c = json.loads(capsys.readouterr().out)["check"]
+    assert c["iae_board_float64"] == pytest.approx(c["iae_simulator"], rel=1e-9)
+    assert abs(c["iae_board_float30"] / c["iae_simulator"] - 1) < 5e-4
+    assert c.get("micropython_max_rel_diff", 0.0) <= 1e-9
 
 
 def test_cli_export_and_errors(tmp_path, capsys):

@@ -48,10 +48,26 @@ def _export(args):
                "model_source": nominal.source, "setpoint": spec.setpoint}
     if spec.controller == "ctc":
         payload["lambda"] = spec.lam
+    check_text = ""
+    if args.check:
+        from .export.replay import check_program
+
+        c = check_program(src, spec, seed=args.seed)
+        payload["check"] = c
+        rows = [("simulator", c["iae_simulator"])] + [
+            (f"board, {k.removeprefix('iae_board_').replace('_', ' ')}", c[k]) for k in c if k.startswith("iae_board_")]
+        check_text = ("\ncheck: Eq. 24 (deg s) of the paper's 85 s run, actuator '"
+                      f"{c['scenario']['actuator']}', seed {args.seed}:\n"
+                      + "\n".join(f"  {name:28s} {v:.6f}" for name, v in rows))
+        if "micropython_max_rel_diff" in c:
+            check_text += (f"\n  MicroPython step vs CPython: max relative difference "
+                           f"{c['micropython_max_rel_diff']:.3g} over {c['micropython_steps']} periods")
+        else:
+            check_text += f"\n  MicroPython: {c['micropython']}"
     text = (f"wrote {out} ({payload['lines']} lines): {spec.controller}"
             + (f", Lambda = {spec.lam:g}" if spec.controller == "ctc" else "")
             + f", period {spec.Ts * 1000:g} ms, {spec.oversample} readings/period, for {spec.target}; "
-              f"model: {nominal.source}")
+              f"model: {nominal.source}") + check_text
     return payload, text
 
 
@@ -87,5 +103,9 @@ def register(sub, common) -> None:
         t.add_argument("--sensor-pin", default=None, help="tilt sensor pin (A0)")
         t.add_argument("--esc-pins", type=_pins, default=None, help="ESC pins rotor1,rotor2 (D5,D6)")
         t.add_argument("--knob-pins", type=_pins, default=None, help="encoder pins A,B (D2,D3) or none")
+        t.add_argument("--check", action="store_true",
+                       help="also score the program: its loop against the simulated rig (double, float32, "
+                            "CircuitPython 30-bit floats, PWM duty steps) and its step in MicroPython")
+        t.add_argument("--seed", type=opt.nonneg_int, default=1, help="noise seed of --check (1)")
         t.add_argument("-o", "--output", required=True, metavar="code.py", help="the program file to write")
         t.set_defaults(func=_export)

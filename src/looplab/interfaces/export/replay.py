@@ -81,3 +81,68 @@ def closed_loop(src: str, scenario: BirotorScenario, seed: int = 0, number: str 
     iae = float(np.sum(np.abs(r_b[:n][m] - y[m])) * Ts) if res.status == "ok" else math.inf
     return res, r_b, iae
 
+
+
+STEP_REPLAY = """
+import prog, struct, binascii
+raw = binascii.unhexlify(open('/trace.hex').read())
+s = list(prog.CTRL_STATE0)
+P = prog.CTRL_PARAMS
+step = prog.CONTROLLER_STEP
+out = []
+for i in range(len(raw) // 40):
+    y, v, r, rd, rdd = struct.unpack_from('<5d', raw, 40 * i)
+    out.append(struct.pack('<d', step(s, P, y, v, r, rd, rdd)))
+print(binascii.hexlify(b''.join(out)).decode())
+"""
+
+
+def micropython_steps(src: str, rows) -> np.ndarray:
+    """The program's controller step in MicroPython over ``rows`` of (y, v, r, r', r'')
+    from a fresh state; inputs and outputs cross as exact IEEE doubles (hex)."""
+    import binascii
+
+    from .micropython import run_micropython
+
+    hexin = binascii.hexlify(np.ascontiguousarray(rows, dtype="<f8").tobytes()).decode()
+    out = run_micropython(STEP_REPLAY, files={"/lib/prog.py": src, "/trace.hex": hexin})
+    return np.frombuffer(binascii.unhexlify(out.strip()), dtype="<f8")
+
+
+def scenario_for(spec) -> BirotorScenario:
+    """The paper's 85 s run of the exported controller on its own (nominal) model."""
+    from ...controllers.pid_ff import TABLE3
+
+    extra = {"Ts": spec.Ts} if spec.controller == "ctc" else {"pid": replace(TABLE3, Ts=spec.Ts)}
+    return BirotorScenario(plant=spec.params, controller=spec.controller, lam=spec.lam,
+                           inverse_gain=spec.inverse_gain, t_control=spec.k_start * spec.Ts, **extra)
+
+
+def check_program(src: str, spec, seed: int = 1, micropython: bool = True) -> dict:
+    """Eq. 24 of the paper's run: the simulator's controller, the program's loop in
+    double, float32 and CircuitPython's 30-bit floats, and with the PWM duty
+    quantisation; and the MicroPython step against CPython's on the simulated trace."""
+    from ...setups.birotor import simulate as simulate_scenario
+    from .micropython import unavailable_reason
+
+    s = scenario_for(spec)
+    nat = simulate_scenario(s, seed=seed)
+    out = {"scenario": {"controller": s.controller, "lambda": s.lam if s.controller == "ctc" else None,
+                        "actuator": s.plant.actuator, "seed": seed, "metric_window": list(s.metric_window)},
+           "iae_simulator": nat.metrics["iae"]}
+    for number in ("float64", "float32", "float30"):
+        out[f"iae_board_{number}"] = closed_loop(src, s, seed=seed, number=number)[2]
+    out["iae_board_duty_quantized"] = closed_loop(src, s, seed=seed, duty_quantized=True)[2]
+    why = unavailable_reason() if micropython else "not requested"
+    if why is None:
+        ns = load_program(src)
+        k0 = int(math.ceil(s.t_control / s.period - 1e-9))
+        rows = np.column_stack([nat[n][k0:] for n in ("y_meas", "v_est", "ref", "ref_d", "ref_dd")])
+        st = list(ns["CTRL_STATE0"])
+        u_cpy = np.array([ns["CONTROLLER_STEP"](st, ns["CTRL_PARAMS"], *map(float, r)) for r in rows])
+        u_mpy = micropython_steps(src, rows)
+        out["micropython_steps"] = len(rows)
+        out["micropython_max_rel_diff"] = float(np.max(np.abs(u_mpy - u_cpy)) / np.max(np.abs(u_cpy)))
+    else:
+        out["micropython"] = f"not run: {why}"
+    return out
