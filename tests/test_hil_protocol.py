@@ -164,7 +164,7 @@ def test_realtime_smoke(capsys):
 
     proc, port = _serve(["--seed", "1", "--once"])
     try:
-        rc = main(["hil", "run", "--port", port, "--duration", "6", "--json"])
+        rc = main(["hil", "run", "--port", port, "--duration", "6", "--disconnect-after", "5", "--json"])
         out = json.loads(capsys.readouterr().out)
     finally:
         proc.kill()

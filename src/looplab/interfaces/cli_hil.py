@@ -67,7 +67,9 @@ def _run(args):
         raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
     sc = BirotorScenario(plant=_plant(args), controller=args.controller, lam=args.lam, duration=args.duration,
                          metric_window=(5.0, min(85.0, args.duration)))
-    host = HostCore(sc, grace=args.grace)
+    if not args.disconnect_after > 0:
+        raise ValueError(f"--disconnect-after={args.disconnect_after!r}: must be > 0 s")
+    host = HostCore(sc, grace=args.grace, disconnect_s=args.disconnect_after)
     tr = SerialTransport(args.port, baudrate=args.baud)
     faults = FaultPlan(drop=args.fault_drop, corrupt=args.fault_corrupt, duplicate=args.fault_duplicate,
                        delay=args.fault_delay, seed=args.fault_seed, start_at=0.5)
@@ -179,6 +181,8 @@ def register(sub, common):
     p.add_argument("--actuator", choices=ACTUATORS, help=argparse.SUPPRESS)
     p.add_argument("--grace", type=float, default=0.5,
                    help="periods a measurement may be late before the tick counts as missing (0..1, default 0.5)")
+    p.add_argument("--disconnect-after", type=float, default=0.5,
+                   help="seconds without a measurement that end the run as link_lost (default 0.5)")
     p.add_argument("--save", action="store_true", help="save the run in the runs store")
     p.add_argument("--store", help="runs store directory (default $LOOPLAB_STORE or results/)")
     p.add_argument("--events", help="also write the event log to this JSON file")
