@@ -171,3 +171,31 @@ def test_realtime_smoke(capsys):
         proc.wait()
     assert rc == 0 and out["status"] in ("ok", "degraded")
     assert out["metrics"]["coverage"] > 0.5 and out["metrics"]["max_abs_u"] <= 6e-4
+
+
+def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys):
+    """serve --params: the simulated plant; run --params: the controller's model (as the
+    simulation's plant/model split of the robustness study)."""
+    import json
+
+    from looplab.interfaces.cli import main
+    from looplab.models.birotor import TABLE2
+    from looplab.models.params_io import save_params
+
+    true = TABLE2.replace(theta=0.022, d=8e-7)
+    save_params(tmp_path / "rig.toml", true)
+    save_params(tmp_path / "model.toml", TABLE2)
+    proc, port = _serve(["--no-realtime", "--seed", "3", "--once", "--params", str(tmp_path / "rig.toml")])
+    try:
+        rc = main(["hil", "run", "--port", port, "--duration", "7", "--params", str(tmp_path / "model.toml"),
+                   "--json"])
+        out = json.loads(capsys.readouterr().out)
+    finally:
+        proc.wait(timeout=30) if proc.poll() is None else None
+        if proc.poll() is None:
+            proc.kill()
+    mismatch = simulate(BirotorScenario(plant=true, model=TABLE2, duration=7.0, metric_window=(5.0, 7.0)), seed=3)
+    exact = simulate(BirotorScenario(plant=true, duration=7.0, metric_window=(5.0, 7.0)), seed=3)
+    assert rc == 0
+    assert out["iae"] == pytest.approx(mismatch.metrics["iae"], rel=1e-12)
+    assert abs(out["iae"] - exact.metrics["iae"]) > 1e-6
