@@ -14,8 +14,9 @@ from ..models.birotor import TABLE2, BirotorParams, static_curve
 from .csvdata import RigData, write_rig_csv
 from .openloop import simulate_open_loop
 
-#: angles (deg) whose static command the default step record visits, each held 8 s
-STEP_ANGLES = (15.0, -15.0, 25.0, 0.0)
+#: angles (deg) whose static command the default step record visits, each held 8 s (the
+#: nearly undamped arm rings: with Table 2 these keep |alpha| under about 62 deg)
+STEP_ANGLES = (10.0, -10.0, 15.0, 0.0)
 
 
 def static_command(params: BirotorParams, alpha: float) -> float:

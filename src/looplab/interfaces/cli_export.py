@@ -52,11 +52,14 @@ def _export(args):
     if args.check:
         from .export.replay import check_program
 
-        c = check_program(src, spec, seed=args.seed)
+        plant = None if args.check_plant is None else opt.nominal_params(args.check_plant)
+        c = check_program(src, spec, seed=args.seed, plant=plant)
         payload["check"] = c
-        rows = [("simulator", c["iae_simulator"])] + [
+        rows = ([("simulator, exact model", c["iae_exact_model"])] if "iae_exact_model" in c else []) + [
+            ("simulator", c["iae_simulator"])] + [
             (f"board, {k.removeprefix('iae_board_').replace('_', ' ')}", c[k]) for k in c if k.startswith("iae_board_")]
-        check_text = ("\ncheck: Eq. 24 (deg s) of the paper's 85 s run, actuator '"
+        check_text = ("\ncheck: Eq. 24 (deg s) of the paper's 85 s run on "
+                      + ("the exported model" if plant is None else args.check_plant) + ", actuator '"
                       f"{c['scenario']['actuator']}', seed {args.seed}:\n"
                       + "\n".join(f"  {name:28s} {v:.6f}" for name, v in rows))
         if "micropython_max_rel_diff" in c:
@@ -107,5 +110,8 @@ def register(sub, common) -> None:
                        help="also score the program: its loop against the simulated rig (double, float32, "
                             "CircuitPython 30-bit floats, PWM duty steps) and its step in MicroPython")
         t.add_argument("--seed", type=opt.nonneg_int, default=1, help="noise seed of --check (1)")
+        t.add_argument("--check-plant", default=None, metavar="TRUE.toml",
+                       help="--check on this plant instead of the exported model (e.g. the rig a synthetic log "
+                            "came from); adds the simulator's Eq. 24 with the exact model")
         t.add_argument("-o", "--output", required=True, metavar="code.py", help="the program file to write")
         t.set_defaults(func=_export)

@@ -109,27 +109,33 @@ def micropython_steps(src: str, rows) -> np.ndarray:
     return np.frombuffer(binascii.unhexlify(out.strip()), dtype="<f8")
 
 
-def scenario_for(spec) -> BirotorScenario:
-    """The paper's 85 s run of the exported controller on its own (nominal) model."""
+def scenario_for(spec, plant=None) -> BirotorScenario:
+    """The paper's 85 s run of the exported controller (model ``spec.params``) on
+    ``plant`` (default: the model itself)."""
     from ...controllers.pid_ff import TABLE3
 
     extra = {"Ts": spec.Ts} if spec.controller == "ctc" else {"pid": replace(TABLE3, Ts=spec.Ts)}
-    return BirotorScenario(plant=spec.params, controller=spec.controller, lam=spec.lam,
+    return BirotorScenario(plant=spec.params if plant is None else plant, model=spec.params,
+                           controller=spec.controller, lam=spec.lam,
                            inverse_gain=spec.inverse_gain, t_control=spec.k_start * spec.Ts, **extra)
 
 
-def check_program(src: str, spec, seed: int = 1, micropython: bool = True) -> dict:
-    """Eq. 24 of the paper's run: the simulator's controller, the program's loop in
-    double, float32 and CircuitPython's 30-bit floats, and with the PWM duty
-    quantisation; and the MicroPython step against CPython's on the simulated trace."""
+def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant=None) -> dict:
+    """Eq. 24 of the paper's run on ``plant`` (default: the exported model): the
+    simulator's controller, the program's loop in double, float32 and CircuitPython's
+    30-bit floats, and with the PWM duty quantisation; and the MicroPython step against
+    CPython's on the simulated trace. With a ``plant`` other than the model, also the
+    simulator's controller with the exact model (``iae_exact_model``)."""
     from ...setups.birotor import simulate as simulate_scenario
     from .micropython import unavailable_reason
 
-    s = scenario_for(spec)
+    s = scenario_for(spec, plant)
     nat = simulate_scenario(s, seed=seed)
     out = {"scenario": {"controller": s.controller, "lambda": s.lam if s.controller == "ctc" else None,
                         "actuator": s.plant.actuator, "seed": seed, "metric_window": list(s.metric_window)},
            "iae_simulator": nat.metrics["iae"]}
+    if plant is not None:
+        out["iae_exact_model"] = simulate_scenario(s.replace(model=None), seed=seed).metrics["iae"]
     for number in ("float64", "float32", "float30"):
         out[f"iae_board_{number}"] = closed_loop(src, s, seed=seed, number=number)[2]
     out["iae_board_duty_quantized"] = closed_loop(src, s, seed=seed, duty_quantized=True)[2]
