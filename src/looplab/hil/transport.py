@@ -35,6 +35,7 @@ class SerialTransport:
         if isinstance(port, str):
             try:
                 port = serial.Serial(port, baudrate=baudrate, timeout=0)
+                port.reset_input_buffer()  # bytes of an earlier run are not this run's
             except self._exc as exc:
                 raise ValueError(f"--port {port}: cannot open ({exc})") from None
         self.port = port
