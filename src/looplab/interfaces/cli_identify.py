@@ -178,7 +178,7 @@ def register(sub, common) -> None:
                        description="Fit the simulated open-loop response to recorded step responses "
                                    "(scipy.optimize.least_squares).")
     p.add_argument("csv", metavar="STEPS.csv", help="rig log with columns time, u, alpha (uniform period)")
-    p.add_argument("--static", default=None, metavar="rig.toml",
+    p.add_argument("--static", "--params", dest="static", default=None, metavar="rig.toml",
                    help="parameter file with the static curve (from identify static) and the start values")
     p.add_argument("--fit", default="theta,d", help=f"parameters to fit, from {', '.join(FIT_NAMES)} (default theta,d)")
     p.add_argument("--actuator", choices=("delay", "lag", "taylor"), default=None,
