@@ -1,8 +1,9 @@
 """looplab's speed benchmark (``make bench``): one run, one machine, a table and a JSON file.
 
-The flagship scenario: the paper's 85-s trajectory, CTC with Lambda = 2.25, the Table 2
-plant (lag actuator, 80 ms dead time), sensor noise on (sigma = 0.5053 deg), controller
-period 16 ms, plant RK4 at the inner step 4 ms in every contestant.
+The flagship scenario: ``BirotorScenario()``, the paper's 85-s trajectory, CTC with
+Lambda = 2.25, the Table 2 plant (80 ms dead time; the package's default actuator reading,
+recorded in the JSON), sensor noise on (sigma = 0.5053 deg), controller period 16 ms, plant
+RK4 at the inner step 4 ms in every contestant.
 
 Contestants
 -----------
@@ -121,14 +122,16 @@ def mem_batch(n_runs: int) -> dict:
     peak0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     jobs = [(*rec, s) for s in range(n_runs)]
     tracemalloc.start()
+    c = time.process_time()
     t = time.perf_counter()
     mets = run_metrics(jobs)
     wall = time.perf_counter() - t
+    cpu_s = time.process_time() - c
     peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
     tracemalloc.stop()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     ok = sum(m["status"] == "ok" for m in mets)
-    return {"runs": n_runs, "wall_s": wall, "tracemalloc_peak_mb": peak, "max_rss_mb": rss, "ok": ok,
+    return {"runs": n_runs, "wall_s": wall, "cpu_s": cpu_s, "tracemalloc_peak_mb": peak, "max_rss_mb": rss, "ok": ok,
             "rss_before_batch_mb": rss0, "max_rss_before_batch_mb": peak0, "load": load()}
 
 
@@ -249,14 +252,17 @@ def main(argv=None) -> int:
     lambda_sweep(PAPER_LAMBDAS, 1)
     robustness_table(1)
     seeds = 10 if quick else 100
+    c0 = time.process_time()
     t0 = time.perf_counter()
     sw = lambda_sweep(PAPER_LAMBDAS, seeds)
     t1_ = time.perf_counter()
     rb = robustness_table(seeds)
     t2 = time.perf_counter()
+    c2 = time.process_time()
     n_runs = len(PAPER_LAMBDAS) * seeds + 2 * len(rb["cases"]) * seeds
     res["study"] = {"seeds": seeds, "lambdas": len(PAPER_LAMBDAS), "robustness_cases": len(rb["cases"]),
-                    "runs": n_runs, "fig9_s": t1_ - t0, "fig16_s": t2 - t1_, "total_s": t2 - t0, "load": load(),
+                    "runs": n_runs, "fig9_s": t1_ - t0, "fig16_s": t2 - t1_, "total_s": t2 - t0, "cpu_s": c2 - c0,
+                    "load": load(),
                     "best_lambda": sw["best_lambda"]}
     print(f"  Fig. 9 + Fig. 16 study, {seeds} seeds: {t2 - t0:.2f} s ({n_runs} runs)", flush=True)
 
@@ -341,9 +347,10 @@ def markdown(res) -> str:
               f"{cc['pid_ff_single_and_batch_s']:.1f} s.", "",
               f"Fig. 9 + Fig. 16 study, {st['seeds']} seeds per point ({st['lambdas']} Lambdas + {st['robustness_cases']} "
               f"cases x 2 controllers = {st['runs']} runs), warm: {st['total_s']:.2f} s "
-              f"(Fig. 9 {st['fig9_s']:.2f} s, Fig. 16 {st['fig16_s']:.2f} s), load {st['load']:.2f}.", "",
-              f"{b['runs']}-run metrics-only batch in a fresh process: {b['wall_s']:.1f} s "
-              f"({b['periods_per_s']:.3g} periods/s), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
+              f"(Fig. 9 {st['fig9_s']:.2f} s, Fig. 16 {st['fig16_s']:.2f} s), {st['cpu_s']:.1f} CPU s over both cores, "
+              f"load {st['load']:.2f}.", "",
+              f"{b['runs']}-run metrics-only batch in a fresh process: {b['wall_s']:.1f} s, {b['cpu_s']:.1f} CPU s "
+              f"({b['periods_per_s']:.3g} periods/s wall, load {b['load']:.2f}), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
               f"process RSS before the batch {b['rss_before_batch_mb']:.0f} MB (peak so far "
               f"{b['max_rss_before_batch_mb']:.0f} MB, numba/LLVM compiling), process max RSS {b['max_rss_mb']:.0f} MB.",
               ""]
