@@ -94,12 +94,21 @@ def test_pid_ff_in_process_matches_simulation():
 
 
 def _serve(args):
+    import tempfile
+
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True, env=env)
+    log = tempfile.NamedTemporaryFile("w+", suffix=".log", delete=False)
+    proc = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", "--verbose", *args],
+                            stdout=subprocess.PIPE, stderr=log, text=True, env=env)
+    proc.log = log.name
     port = proc.stdout.readline().strip()
     assert port.startswith("/dev/"), port
     return proc, port
+
+
+def serve_log(proc):
+    with open(proc.log) as fh:
+        return fh.read()[-1500:]
 
 
 def test_lockstep_over_a_pseudo_terminal_equals_the_simulation():
@@ -133,12 +142,12 @@ def test_cli_hil_run_saves_a_lockstep_run(tmp_path, capsys):
         rc = main(["hil", "run", "--port", port, "--controller", "ctc", "--lambda", "2.5", "--duration", "7",
                    "--save", "--store", str(tmp_path), "--json"])
         out = json.loads(capsys.readouterr().out)
-        assert proc.wait(timeout=30) == 0
+        assert proc.wait(timeout=30) == 0, serve_log(proc)
     finally:
         if proc.poll() is None:
             proc.kill()
     sim = simulate(BirotorScenario(lam=2.5, duration=7.0, metric_window=(5.0, 7.0)), seed=6)
-    assert rc == 0 and out["status"] == "ok"
+    assert rc == 0 and out["status"] == "ok", (out["events"][-4:], serve_log(proc))
     assert out["iae"] == pytest.approx(sim.metrics["iae"], rel=1e-12)
     rec = RunStore(tmp_path).get(out["run_id"])
     assert rec["kind"] == "hil" and rec["iae"] == out["iae"]
@@ -190,6 +199,7 @@ def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys
         rc = main(["hil", "run", "--port", port, "--duration", "7", "--params", str(tmp_path / "model.toml"),
                    "--json"])
         out = json.loads(capsys.readouterr().out)
+        assert rc == 0, (out["events"][-4:], serve_log(proc))
     finally:
         proc.wait(timeout=30) if proc.poll() is None else None
         if proc.poll() is None:

@@ -231,7 +231,11 @@ class HostCore:
         return out
 
     def disconnect(self, now: float, reason: str) -> None:
-        """The port failed: log it, record the safe output for the rest, end the run."""
+        """The port failed: log it and end the run (a run already over keeps its status:
+        a rig may close the port as soon as it has the last command)."""
+        if self.state == "done":
+            self._event(now, "port_closed", tick=self.expected, detail=reason)
+            return
         self._event(now, "disconnect", tick=self.expected, detail=reason)
         self.state = "done"
         self.status = "link_lost"
