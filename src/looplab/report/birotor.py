@@ -178,6 +178,11 @@ def build_document(res: dict, files: dict, command: str) -> Document:
                "recovery after removal [s]"],
               [[c["duration_s"], f"{c['t_on']:g}-{c['t_off']:g}", _f(c["peak_deviation_deg"]),
                 _f(c["recovery_onset_s"], 2), _f(c["recovery_removal_s"], 2)] for c in f12["cases"]])
+    doc.p("How the recovery times depend on the threshold (the claim uses "
+          f"{f12['threshold_deg']:g} deg): " + "; ".join(
+              f"{c['duration_s']:g} s disturbance: " + ", ".join(
+                  f"{x['threshold_deg']:g} deg -> {_f(x['recovery_onset_s'])} / {_f(x['recovery_removal_s'])} s"
+                  for x in c["sensitivity"]) for c in f12["cases"]) + " (after onset / after removal).")
     f15 = m["fig15"]
     doc.figure("fig15.png", f"Fig. 15: PID-FF (Table 3, 0.008 s) against CTC (Lambda {f15['lambda']:g}), seed "
                f"{f15['seed']}. Mean Eq. 24 over {f15['seeds']} seeds: CTC {_f(f15['ctc']['iae_mean'], 0)}, PID-FF "
@@ -209,8 +214,10 @@ def build_document(res: dict, files: dict, command: str) -> Document:
     h, rr = _euler_table(res)
     doc.table(h, rr)
     doc.p("The paper's script integrates with explicit Euler at the 0.016 s control period; our default is RK4 "
-          f"with a 4 ms inner step ({', '.join(f'{k}: {v}' for k, v in INTEGRATIONS.items())}). The claims are "
-          "evaluated under RK4.")
+          "with a 4 ms inner step (" + ", ".join(f"`{k}`: {v['integrator']} at {1000 * v['inner_step']:g} ms"
+                                                 for k, v in INTEGRATIONS.items()) +
+          "). The claims are evaluated under RK4. Best Lambda: the lowest mean among the Lambdas with no diverged "
+          "run.")
 
     doc.h(1, "Ambiguities of the paper and what we chose")
     doc.items(NOTES)
@@ -256,8 +263,7 @@ NOTES = [
     "Disturbance (Fig. 12): onset (40 s) and sign (+) are our choice; the paper gives only the magnitude (one third "
     "of the largest control torque) and the durations (10 s, 1 s).",
     "Criteria for words like 'unaffected', 'about 10 s', 'much less accurate' are module constants of "
-    "`looplab.studies.birotor.claims`, printed with each claim; they were fixed before comparing readings and are "
-    "the same for every reading. They were set before the readings were compared claim by claim; the one change "
+    "`looplab.studies.birotor.claims`, printed with each claim, and the same for every reading. They were set before the readings were compared claim by claim; the one change "
     "after a first look moved the settling window of S11/S12 from 77-85 s to 105-115 s, because PID-FF's own slow "
     "transient after the 75 s step was still inside the first window (stable and unstable loops are then "
     "separated by 1 deg against 28 deg or divergence).",

@@ -32,6 +32,8 @@ DURATIONS_S = (10.0, 1.0)
 THRESHOLD_DEG = 1.0
 #: a disturbance at least this long has its onset recovery measured inside its window
 LONG_S = 5.0
+#: thresholds of the sensitivity table (the claim uses ``threshold``)
+SENSITIVITY_DEG = (0.5, 1.0, 2.0)
 
 
 def run(base: BirotorScenario, seed: int = 1, lam: float = DIST_LAMBDA, onset: float = ONSET_S,
@@ -63,13 +65,17 @@ def run(base: BirotorScenario, seed: int = 1, lam: float = DIST_LAMBDA, onset: f
             raise ValueError(f"onset={onset!r}: the {dur:g} s disturbance must end before {s0.duration:g} s")
         r = simulate(s0.replace(disturbance=((t_on, t_off, torque),)), seed=seed, backend=backend)
         row = {"duration_s": float(dur), "t_on": t_on, "t_off": t_off, "run": r, "status": r.status,
-               "peak_deviation_deg": None, "recovery_onset_s": None, "recovery_removal_s": None}
+               "peak_deviation_deg": None, "recovery_onset_s": None, "recovery_removal_s": None, "sensitivity": []}
         if r.status == "ok" and nominal.status == "ok":
             dev = r["y"] - nominal["y"]
             long_window = dur >= LONG_S
             row["peak_deviation_deg"] = float(np.max(np.abs(dev)))
             row["recovery_onset_s"] = recovery_time(r.time, dev, t_on, threshold, t_off if long_window else None)
             row["recovery_removal_s"] = recovery_time(r.time, dev, t_off, threshold)
+            row["sensitivity"] = [
+                {"threshold_deg": thr,
+                 "recovery_onset_s": recovery_time(r.time, dev, t_on, thr, t_off if long_window else None),
+                 "recovery_removal_s": recovery_time(r.time, dev, t_off, thr)} for thr in SENSITIVITY_DEG]
         cases.append(row)
     return {"lambda": lam, "seed": seed, "torque_nm": torque, "max_torque_nm": s0.plant.max_torque,
             "onset_s": float(onset), "sign": float(sign), "threshold_deg": threshold, "nominal": nominal,
