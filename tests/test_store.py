@@ -1,7 +1,6 @@
 """The runs store: round trips, the CLI, Eq. 24 from the trace, and atomic saves
 (exceptions and SIGKILL between every step leave no listed half-record)."""
 import json
-import os
 import subprocess
 import sys
 import textwrap

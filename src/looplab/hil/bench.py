@@ -7,7 +7,7 @@ deadline). A seed gives one run, whatever the machine's load: the fault tests us
 """
 from __future__ import annotations
 
-from .host import HostCore, HilResult
+from .host import HostCore
 from .transport import FaultPlan, FaultyTransport, VirtualClock, VirtualEnd
 from .virtual_rig import RigCore
 
