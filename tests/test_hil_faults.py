@@ -211,3 +211,29 @@ def test_hold_option_repeats_one_command_then_goes_safe():
     assert len(after) > 10 and np.all(res["u"][after] == 0.0)
     with pytest.raises(ValueError, match="hold_periods=2: allowed 0 or 1"):
         HostCore(SC, hold_periods=2)
+
+
+def test_dropped_commands_over_a_pty_are_covered_by_the_rig_watchdog(capsys):
+    """Lock-step over a real pseudo-terminal, the host's frames dropped by the CLI's
+    fault wrapper: each lost command is held by the rig and reported back."""
+    import json
+
+    from looplab.interfaces.cli import main
+
+    from test_hil_protocol import _serve, serve_log
+
+    proc, port = _serve(["--no-realtime", "--lockstep-timeout", "0.05", "--seed", "2", "--once"])
+    try:
+        rc = main(["hil", "run", "--port", port, "--duration", "7", "--fault-drop", "0.03", "--fault-seed", "5",
+                   "--json"])
+        out = json.loads(capsys.readouterr().out)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert rc == 0 and out["status"] == "degraded", (out["events"][-3:], serve_log(proc))
+    rig_missing = {e["tick"] for e in out["events"] if e["event"] == "rig_command_missing"}
+    assert len(rig_missing) >= 3
+    assert out["metrics"]["max_abs_u"] <= UMAX
+    # the host never lost a measurement: every gap is on the command side
+    assert out["metrics"]["ticks_missing"] == 0

@@ -168,9 +168,14 @@ class HostCore:
 
     def _missing(self, k, now, how) -> list[bytes]:
         """Tick k had no measurement: advance the reference, hold or go safe."""
-        self.misses += 1
         if self.y_prev is not None:
             self._advance_reference(k, self.ym_last)
+        if how == "tick number":
+            # found only when a later tick arrived: too late to command, the rig's
+            # watchdog has answered it (lock-step, or a measurement lost early)
+            self._event(now, "measurement_missing", tick=k, detected=how, detail="past; no command sent")
+            return []
+        self.misses += 1
         if self.misses > self.hold_periods:
             self._event(now, "measurement_missing", tick=k, detected=how, detail="safe output")
             if self.misses == self.hold_periods + 1:
@@ -358,11 +363,15 @@ class HostCore:
         e = np.where(np.isfinite(e), e, 0.0)
         n_win = int(win.sum())
         ticks = int(np.count_nonzero(np.isfinite(sig["u"])))
+        seen = np.nonzero(np.isfinite(sig["u"]) | have)[0]
+        last = int(seen[-1]) + 1 if len(seen) else 0  # ticks the run got through
         safe = int(np.count_nonzero(sig["cmd_flags"] & P.CF_SAFE))
         hold = int(np.count_nonzero(sig["cmd_flags"] & P.CF_HOLD))
         status = self.status or "incomplete"
+        rig_bad = int(np.count_nonzero(sig["meas_flags"] & (P.MF_CMD_MISSING | P.MF_CMD_LATE | P.MF_CMD_BAD)))
         if status == "complete":
-            status = "ok" if (safe == 0 and hold == 0 and ticks == self.n) else "degraded"
+            clean = safe == 0 and hold == 0 and ticks == self.n and have.all() and rig_bad == 0
+            status = "ok" if clean else "degraded"
         umax_seen = float(np.nanmax(np.abs(sig["u"]))) if ticks else 0.0
         iae = M.iae(t, e, t0, t1) if n_win >= 2 else None
         complete = status in ("ok", "degraded")
@@ -375,9 +384,10 @@ class HostCore:
             "iae_on": "true angle (simulated rig)" if use_true else "measured angle",
             "coverage": float(np.count_nonzero(have & win) / n_win) if n_win else 0.0,
             "ticks_commanded": ticks, "ticks_held": hold, "ticks_safe": safe,
-            "ticks_missing": int(np.count_nonzero(~have[:ticks])) if ticks else 0,
+            "ticks_missing": int(np.count_nonzero(~have[:last])),
+            "rig_ticks_without_command": rig_bad,  # as the rig reported (lost, late or refused)
             "max_abs_u": umax_seen, "u_max": float(self.umax),
-            "status": status, "t_stop": float(t[ticks - 1]) if ticks else 0.0,
+            "status": status, "t_stop": float(t[last - 1]) if last else 0.0,
             "parser": {"crc_errors": self.parser.crc_errors, "malformed": self.parser.malformed,
                        "bytes_skipped": self.parser.bytes_skipped, "frames": self.parser.frames},
         }

@@ -72,10 +72,11 @@ def _run(args):
     host = HostCore(sc, grace=args.grace, disconnect_s=args.disconnect_after)
     tr = SerialTransport(args.port, baudrate=args.baud)
     faults = FaultPlan(drop=args.fault_drop, corrupt=args.fault_corrupt, duplicate=args.fault_duplicate,
-                       delay=args.fault_delay, seed=args.fault_seed, start_at=0.5)
+                       delay=args.fault_delay, seed=args.fault_seed)
     import time
 
-    link = FaultyTransport(tr, faults, time.monotonic) if any(
+    t_start = time.monotonic()
+    link = FaultyTransport(tr, faults, lambda: time.monotonic() - t_start) if any(
         (args.fault_drop, args.fault_corrupt, args.fault_duplicate, args.fault_delay)) else tr
     try:
         res = run_serial(host, link)
