@@ -368,7 +368,9 @@ class HostCore:
         safe = int(np.count_nonzero(sig["cmd_flags"] & P.CF_SAFE))
         hold = int(np.count_nonzero(sig["cmd_flags"] & P.CF_HOLD))
         status = self.status or "incomplete"
-        rig_bad = int(np.count_nonzero(sig["meas_flags"] & (P.MF_CMD_MISSING | P.MF_CMD_LATE | P.MF_CMD_BAD)))
+        mf = sig["meas_flags"]
+        rig_missing = int(np.count_nonzero(mf & P.MF_CMD_MISSING))
+        rig_bad = int(np.count_nonzero(mf & (P.MF_CMD_MISSING | P.MF_CMD_LATE | P.MF_CMD_BAD)))
         if status == "complete":
             clean = safe == 0 and hold == 0 and ticks == self.n and have.all() and rig_bad == 0
             status = "ok" if clean else "degraded"
@@ -385,7 +387,10 @@ class HostCore:
             "coverage": float(np.count_nonzero(have & win) / n_win) if n_win else 0.0,
             "ticks_commanded": ticks, "ticks_held": hold, "ticks_safe": safe,
             "ticks_missing": int(np.count_nonzero(~have[:last])),
-            "rig_ticks_without_command": rig_bad,  # as the rig reported (lost, late or refused)
+            # as the rig reported in its measurement flags (lost with the link: not counted)
+            "rig_ticks_without_command": rig_missing,
+            "rig_commands_late": int(np.count_nonzero(mf & P.MF_CMD_LATE)),
+            "rig_commands_refused": int(np.count_nonzero(mf & P.MF_CMD_BAD)),
             "max_abs_u": umax_seen, "u_max": float(self.umax),
             "status": status, "t_stop": float(t[last - 1]) if last else 0.0,
             "parser": {"crc_errors": self.parser.crc_errors, "malformed": self.parser.malformed,
