@@ -1,4 +1,6 @@
 """Chunks of a Monte Carlo on a Dask cluster on loopback give the local numbers exactly."""
+import os
+
 import pytest
 
 distributed = pytest.importorskip("distributed")
@@ -12,13 +14,25 @@ SHORT = dict(duration=8.0, metric_window=(5.0, 8.0))
 
 @pytest.fixture(scope="module")
 def cluster():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as c:
+    # the worker processes compile without IR inlining (faster to build): their numbers must
+    # still equal this process's inlined ones bit for bit
+    old = os.environ.get("LOOPLAB_INLINE")
+    os.environ["LOOPLAB_INLINE"] = "0"
+    try:
+        c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                     dashboard_address=None)
+    finally:
+        if old is None:
+            del os.environ["LOOPLAB_INLINE"]
+        else:
+            os.environ["LOOPLAB_INLINE"] = old
+    with c:
         yield c
 
 
 def test_dask_chunks_equal_the_local_run(cluster):
-    scen = [BirotorScenario(**SHORT), BirotorScenario(controller="pid-ff", **SHORT)]
+    # one controller structure, so each worker compiles one loop (the mixed case is in test_batch)
+    scen = [BirotorScenario(lam=2.0, **SHORT), BirotorScenario(lam=2.5, disturbance=((6.0, 6.5, 0.02),), **SHORT)]
     local = monte_carlo(scen, range(5))
     remote = monte_carlo(scen, range(5), scheduler=cluster.scheduler_address)
     assert remote == local  # bit for bit, every metric of every run

@@ -32,19 +32,19 @@ CHUNK_BYTES = 8 * 2 ** 20
 
 
 @kernel(parallel=True)
-def run_batch_kernel(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise,
-                     trace, met):
+def run_batch_kernel(run_loop, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx,
+                     noise, trace, met):
     """Run ``met.shape[0]`` closed loops; row ``i`` of every stacked array belongs to run ``i``.
 
+    ``run_loop`` is :func:`looplab.engine.loop.run_loop` (or its twin), passed in rather
+    than called by name so that it is called, not inlined, into the parallel loop: the
+    single run and the batch then share one compiled loop and the batch compiles fast.
     ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per distinct reference
     or disturbance signal); ``trace`` is (runs, rows, columns) with rows 0 for metrics only.
     """
     for i in prange(met.shape[0]):
         run_loop(deriv, output, ctrl, pp[i], cp[i], cs[i], x[i], cfg[i], ref[ridx[i]], phi[i], gam[i], dist[i],
                  wsig[widx[i]], noise[i], trace[i], met[i])
-
-
-run_loop = L.run_loop  # a global of this module, so the twin rebinds it to the compiled loop
 
 
 @dataclass
@@ -116,10 +116,10 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick):
     plant, ctrl = first[0], first[1]
     p0 = prep[idx[0]]
     if backend == "python":
-        kern, deriv, output, step = run_batch_kernel, plant.deriv, plant.output, ctrl.step
+        kern, loop, deriv, output, step = run_batch_kernel, L.run_loop, plant.deriv, plant.output, ctrl.step
     else:
-        kern, deriv, output, step = (compiled(run_batch_kernel), compiled(plant.deriv), compiled(plant.output),
-                                     compiled(ctrl.step))
+        kern, loop, deriv, output, step = (compiled(run_batch_kernel), compiled(L.run_loop), compiled(plant.deriv),
+                                           compiled(plant.output), compiled(ctrl.step))
     n = int(p0.cfg[L.E_NCTRL])
     nx = len(plant.x0)
     ncol = L.N_TR + nx
@@ -151,14 +151,15 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick):
         trace = np.zeros((m, p0.nrec, ncol))
         met = np.zeros((m, L.N_MET))
         if backend == "python":
-            kern(deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise, trace, met)
+            kern(loop, deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise, trace,
+                 met)
         else:
             import numba
 
             # hand out runs a few at a time: a diverged run ends early and must not leave a
             # core idle behind a static split
             with numba.parallel_chunksize(4):
-                kern(deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise,
+                kern(loop, deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise,
                      trace, met)
         for r, j in enumerate(part):
             yield j, met[r], (trace[r] if record else None)
