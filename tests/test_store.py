@@ -163,3 +163,76 @@ def test_a_trace_changed_on_disk_is_refused(tmp_path, sims):
 def test_bad_kind_is_one_clear_error(tmp_path, sims):
     with pytest.raises(ValueError, match="kind='sim': allowed simulation, hil, rig"):
         save_result(sims[0], kind="sim", store=tmp_path)
+
+
+def board_log(path, res, drop=(), fault_from=None):
+    """A log in the board program's format (docs/rig.md) made from a simulation."""
+    lines = ["# looplab board log", "t_ms,alpha_deg,r_deg,setpoint_deg,u_us,u1_us,u2_us,overruns,fault"]
+    from looplab.models.birotor import TABLE2, distribute
+
+    for k, t in enumerate(res.time):
+        if k in drop:
+            continue
+        u = res["u"][k]
+        u1, u2 = distribute(u, TABLE2.u_lowest, TABLE2.u_max)
+        fault = "stop command" if fault_from is not None and t >= fault_from else ""
+        lines.append("%d,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%s" % (round(t * 1000), res["y_meas"][k], res["ref"][k],
+                                                                 0.0, u * 1e6, u1 * 1e6, u2 * 1e6, 0, fault))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_board_log_is_imported_as_a_rig_run_and_compared(tmp_path, sims, capsys):
+    from looplab.store.rig_log import read_board_log
+
+    st = RunStore(tmp_path)
+    sim_id = save_result(sims[0], store=st)
+    log = board_log(tmp_path / "board.csv", sims[0])
+    rc, out, _ = cli(capsys, "runs", "import", str(log), "--controller", "ctc", "--lambda", "2.25",
+                     "--window", "5,10", "--store", str(tmp_path), "--json")
+    rid = json.loads(out)["run_id"]
+    rec = st.get(rid)
+    df = read_board_log(log)
+    expect = np.sum(np.abs(df["ref"] - df["y_meas"])[(df["time"] >= 5 - 1e-9) & (df["time"] < 10 - 1e-9)]) * 0.016
+    assert rc == 0 and rec["kind"] == "rig" and rec["iae"] == pytest.approx(expect, rel=1e-9)
+    # against the simulation's own Eq. 24 on its measured angle (the log rounds to 1e-3 deg)
+    from looplab.analysis.metrics import iae
+
+    sim_meas = iae(sims[0].time, sims[0]["ref"] - sims[0]["y_meas"], 5.0, 10.0)
+    assert abs(rec["iae"] - sim_meas) < 5 * 1e-3
+    rc, out, _ = cli(capsys, "compare", sim_id, rid, "--window", "5,10", "--store", str(tmp_path), "--json")
+    d = json.loads(out)
+    assert d["b"]["angle"] == "y_meas" and d["a"]["angle"] == "y"
+    assert d["rms_angle_difference"] == pytest.approx(0.5053, rel=0.15)  # the sensor noise, sigma
+
+
+def test_a_log_with_skipped_deadlines_weighs_each_sample_by_its_interval(tmp_path, sims):
+    from looplab.store.rig_log import log_run
+
+    full = log_run(board_log(tmp_path / "a.csv", sims[0]), window=(5.0, 10.0))[1]["iae"]
+    gaps = log_run(board_log(tmp_path / "b.csv", sims[0], drop=set(range(350, 600, 7))), window=(5.0, 10.0))[1]["iae"]
+    assert gaps == pytest.approx(full, rel=0.02) and gaps != full
+
+
+@pytest.mark.parametrize("edit, msg", [
+    (lambda L: [L[0], L[1].replace("u1_us,", "")] + L[2:], "header lacks column(s) u1_us"),
+    (lambda L: L[:5] + [L[3]] + L[5:], "b.csv:6: t_ms=16 does not increase (previous 32)"),
+    (lambda L: L[:4] + [L[4].replace(L[4].split(",")[1], "abc", 1)] + L[5:], "b.csv:5: alpha_deg='abc' is not a number"),
+    (lambda L: L[:4] + [L[4].replace(L[4].split(",")[2], "nan", 1)] + L[5:], "b.csv:5: r_deg='nan' is not finite"),
+    (lambda L: L[:2], "needs at least 2 data lines, found 0"),
+])
+def test_bad_board_logs_name_the_line_and_field(tmp_path, sims, edit, msg):
+    from looplab.store.rig_log import read_board_log
+
+    log = board_log(tmp_path / "b.csv", sims[0])
+    log.write_text("\n".join(edit(log.read_text().splitlines())) + "\n")
+    with pytest.raises(ValueError) as err:
+        read_board_log(log)
+    assert msg in str(err.value)
+
+
+def test_a_faulted_log_has_no_eq24(tmp_path, sims):
+    from looplab.store.rig_log import log_run
+
+    _, m = log_run(board_log(tmp_path / "f.csv", sims[0], fault_from=8.0), window=(5.0, 10.0))
+    assert m["iae"] is None and m["status"] == "fault: stop command" and m["iae_partial"] > 0

@@ -69,6 +69,24 @@ def _gc(args):
     return {"removed": [p.name for p in gone]}, f"removed {len(gone)} orphan file(s)"
 
 
+def _import(args):
+    from ..models.params_io import load_params
+    from ..store.rig_log import log_run
+
+    df, metrics = log_run(args.log, window=args.window)
+    meta = {"source_file": str(args.log), "controller": args.controller, "note": args.note}
+    if args.controller == "ctc":
+        meta["lambda"] = args.lam
+    if args.params:
+        meta["parameters"] = load_params(args.params).as_dict()
+    rid = _store(args).save(df, args.kind, meta, metrics)
+    iae = "-" if metrics["iae"] is None else f"{metrics['iae']:.3f} deg*s"
+    text = (f"imported {args.log} as run {rid} ({args.kind}, {len(df)} rows, {df['time'].iloc[-1]:.2f} s)\n"
+            f"Eq. 24 IAE on the measured angle: {iae}; status {metrics['status']}; "
+            f"overruns {metrics['overruns']}")
+    return {"run_id": rid, "metrics": metrics, "rows": len(df)}, text
+
+
 def _window(text):
     try:
         a, b = (float(x) for x in text.split(","))
@@ -117,6 +135,17 @@ def register(sub, common):
     p.add_argument("id")
     p.add_argument("-o", "--output", required=True, help="CSV file to write")
     p.set_defaults(func=_export)
+    p = rs.add_parser("import", parents=[common, store], help="store a board's run log (CSV) as a run",
+                      description="Store the log an exported board program streams on its USB serial "
+                                  "(t_ms,alpha_deg,r_deg,setpoint_deg,u_us,u1_us,u2_us,overruns,fault).")
+    p.add_argument("log", help="the board's CSV log")
+    p.add_argument("--kind", choices=("rig", "hil", "simulation"), default="rig")
+    p.add_argument("--controller", choices=("ctc", "pid-ff"), default=None, help="what ran on the board")
+    p.add_argument("--lambda", dest="lam", type=float, default=None)
+    p.add_argument("--params", help="the parameter file the board program was exported with")
+    p.add_argument("--note", default="", help="free text kept with the run")
+    p.add_argument("--window", type=_window, default=(5.0, 85.0), help="Eq. 24 window START,END s")
+    p.set_defaults(func=_import)
     p = rs.add_parser("gc", parents=[common, store], help="remove files left by interrupted saves")
     p.set_defaults(func=_gc)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis import metrics as M
+from .rig_log import iae_samples
 from .runs import RunStore
 
 
@@ -41,7 +42,10 @@ def run_summary(df, rec, window):
         note = f"trace covers {t[0]:g}..{t[-1]:g} s, not the window {t0:g}..{t1:g} s"
         iae = None
     else:
-        iae = M.iae(t, np.where(have, e, 0.0), t0, t1)
+        e0 = np.where(have, e, 0.0)
+        even = np.all(np.abs(np.diff(t) - dt) <= 1e-9 * max(1.0, dt))
+        # a board's log may skip deadlines (overruns): then each sample weighs its own dt
+        iae = M.iae(t, e0, t0, t1) if even else iae_samples(t, e0, t0, t1)
     return {"id": rec["id"], "kind": rec["kind"], "controller": rec["controller"], "status": rec["status"],
             "iae_stored": rec["iae"], "iae_trace": iae, "angle": which, "note": note,
             "coverage": float(np.count_nonzero(have & win) / max(1, win.sum())), "t": t, "y": y, "df": df}
