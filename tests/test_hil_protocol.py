@@ -209,3 +209,75 @@ def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys
     assert rc == 0
     assert out["iae"] == pytest.approx(mismatch.metrics["iae"], rel=1e-12)
     assert abs(out["iae"] - exact.metrics["iae"]) > 1e-6
+
+
+# -- the board side (looplab.hil.board), in CPython and in a real MicroPython --------------
+from looplab.hil import board as B  # noqa: E402
+
+STREAM_MSGS = [P.Hello(7, 0.016, 5312), P.Params(7, 0.016, 1.3e-4, 6e-4, 5312, 1),
+               P.Measurement(3, -12.5, math.nan, 1), P.Command(3, -2e-4, 1.3e-4, 3.3e-4, 0), P.Bye()]
+
+
+def _stream():
+    frames = [P.encode(m, 100 + i) for i, m in enumerate(STREAM_MSGS)]
+    bad = bytearray(frames[2])
+    bad[9] ^= 4
+    return b"\x00\xa5" + frames[0] + b"xy" + bytes(bad) + b"".join(frames[1:]), frames
+
+
+def test_board_codec_matches_the_host_byte_for_byte():
+    rng = np.random.default_rng(0)
+    for n in (0, 1, 9, 40):
+        data = bytes(rng.integers(0, 256, n, dtype=np.uint8))
+        assert B.crc16(data) == P.crc16(data)
+    for i, m in enumerate(STREAM_MSGS):
+        assert B.encode(m.TYPE, 100 + i, struct.unpack(m.FMT.format, m.pack())) == P.encode(m, 100 + i)
+    stream, frames = _stream()
+    p = B.Parser()
+    got = [B.encode(t, s, v) for t, s, v in p.feed(stream[:13]) + p.feed(stream[13:])]
+    assert got == frames and p.errors >= 1
+
+
+def test_board_watchdog_holds_once_then_goes_safe():
+    w = B.Watchdog(1.3e-4, 6e-4)
+    cmd = lambda k, u: (k, u, *B.distribute(u, 1.3e-4, 6e-4), 0)  # noqa: E731
+    w.offer(cmd(0, 2e-4), 0)
+    assert w.close(0) == (2e-4, 3.3e-4, 1.3e-4, 0)
+    u, _, _, f = w.close(1)
+    assert u == 2e-4 and f == B.MF_CMD_MISSING  # held
+    u, u1, u2, f = w.close(2)
+    assert u == 0.0 and u1 == u2 == 1.3e-4 and f == B.MF_CMD_MISSING | B.MF_RIG_SAFE
+    w.offer((3, 7e-4, 1.3e-4, 8.3e-4, 0), 3)  # beyond u_max: refused
+    w.offer(cmd(2, 1e-4), 3)  # for a closed tick: late
+    u, _, _, f = w.close(3)
+    assert u == 0.0 and f & B.MF_CMD_BAD and f & B.MF_CMD_LATE
+
+
+def test_board_codec_in_micropython():
+    import binascii
+    import inspect
+
+    from looplab.interfaces.export.micropython import run_micropython, unavailable_reason
+
+    why = unavailable_reason()
+    if why:
+        pytest.skip(f"MicroPython: {why}")
+    stream, frames = _stream()
+    code = f"""
+import binascii
+import looplab_hil as H
+print(hex(H.crc16(b"123456789")))
+p = H.Parser()
+data = binascii.unhexlify({binascii.hexlify(stream).decode()!r})
+for t, s, v in p.feed(data[:13]) + p.feed(data[13:]):
+    print(binascii.hexlify(H.encode(t, s, v)).decode())
+print(binascii.hexlify(H.encode(H.T_MEASUREMENT, 5, (9, 1.25, -3.5, 2))).decode())
+w = H.Watchdog(1.3e-4, 6e-4)
+w.offer((0, 2e-4) + H.distribute(2e-4, 1.3e-4, 6e-4) + (0,), 0)
+print(w.close(0)[3], w.close(1)[3], w.close(2)[0])
+"""
+    out = run_micropython(code, files={"/lib/looplab_hil.py": inspect.getsource(B)}).split()
+    assert out[0] == "0x29b1"
+    assert out[1:6] == [binascii.hexlify(f).decode() for f in frames]
+    assert out[6] == binascii.hexlify(P.encode(P.Measurement(9, 1.25, -3.5, 2), 5)).decode()
+    assert out[7:] == ["0", str(B.MF_CMD_MISSING), "0.0"]
