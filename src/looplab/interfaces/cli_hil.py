@@ -7,6 +7,7 @@ import sys
 
 from ..models.birotor import ACTUATORS, TABLE2
 from ..models.params_io import load_params
+from ..setups.birotor import PAPER_SIGMA
 
 
 def _plant(args):
@@ -160,7 +161,7 @@ def register(sub, common):
     p.add_argument("--params", help="parameter file (TOML) of the simulated rig")
     p.add_argument("--actuator", choices=ACTUATORS, help="actuator reading of Eq. 17")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
-    p.add_argument("--sigma", type=float, default=0.5053, help="sensor noise, deg (default 0.5053)")
+    p.add_argument("--sigma", type=float, default=PAPER_SIGMA, help=f"sensor noise, deg (default {PAPER_SIGMA})")
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
                    help="answer at the controller period in real time (default), or lock-step: "
                         "as fast as the host answers")
