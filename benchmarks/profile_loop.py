@@ -3,7 +3,8 @@
 Times the compiled kernels themselves (no Python around them):
 
 * ``run_loop``: the whole closed loop (5312 periods, 21 248 RK4 steps);
-* ``integrate`` alone over the same 21 248 RK4 steps (the plant: 4 ``deriv`` calls each);
+* ``integrate`` alone over the same 21 248 RK4 steps (the plant: 4 ``deriv`` calls each),
+  called by name so that it is inlined as it is in ``run_loop``;
 * ``deriv`` alone, 84 992 calls on the same state (throughput: no dependency between calls);
 * ``deriv`` chained, 84 992 calls where each call's input is the previous call's output
   (latency: what RK4 imposes, since each stage needs the previous stage's slope).
@@ -27,13 +28,16 @@ from looplab.setups.birotor import BirotorScenario, build
 from looplab.signals.reference import smoother_matrices
 
 
+INTEGRATE = compiled(L.integrate)  # called by name below, so inlined as in run_loop
+
+
 @numba.njit
-def _integrate_only(integ, deriv, x0, pp, n, h):
+def _integrate_only(deriv, x0, pp, n, h):
     x = x0.copy()
     k1, k2, k3, k4, xt = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
     w = np.zeros(1)
     for i in range(n):
-        integ(deriv, x, 1e-4 * ((i // 500) % 3 - 1), 0.0, w, pp, h, 1.0, k1, k2, k3, k4, xt)
+        INTEGRATE(deriv, x, 1e-4 * ((i // 500) % 3 - 1), 0.0, w, pp, h, 1.0, k1, k2, k3, k4, xt)
     return x[0]
 
 
@@ -60,7 +64,7 @@ def _deriv_chained(deriv, x0, pp, n, h):
     return x[0]
 
 
-def cpu(fn, repeat=7):
+def cpu(fn, repeat=15):
     best = float("inf")
     for _ in range(repeat):
         t = time.thread_time()
@@ -81,7 +85,6 @@ def main():
     noise = noise_for(1, n, sensor)
     run, deriv, output, step = (compiled(L.run_loop), compiled(plant.deriv), compiled(plant.output),
                                 compiled(ctrl.step))
-    integ = compiled(L.integrate)
     pp = np.asarray(plant.params, float)
     x0 = np.array([10.0, 5.0, 2e-4, 1.3e-4])
 
@@ -93,11 +96,11 @@ def main():
     steps = n * nsub
     h = ctrl.Ts / nsub
     full()
-    _integrate_only(integ, deriv, x0, pp, 10, h)
+    _integrate_only(deriv, x0, pp, 10, h)
     _deriv_independent(deriv, x0, pp, 10)
     _deriv_chained(deriv, x0, pp, 10, h)
     t_full = cpu(full)
-    t_int = cpu(lambda: _integrate_only(integ, deriv, x0, pp, steps, h))
+    t_int = cpu(lambda: _integrate_only(deriv, x0, pp, steps, h))
     t_ind = cpu(lambda: _deriv_independent(deriv, x0, pp, 4 * steps))
     t_chain = cpu(lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h))
     out = {

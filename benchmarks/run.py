@@ -339,6 +339,10 @@ def markdown(res) -> str:
     cc = res["compile"]
     b = res["batch_1e4"]
     st = res["study"]
+    pc = C["python_control_nlsys"]["s_per_run"]
+    per = b["wall_s"] / b["runs"]
+    lines.append(f"| looplab_compiled_batch_1e4 (fresh process) | {per:.4g} | {b['cpu_s'] / b['runs']:.4g} | "
+                 f"{b['periods_per_s']:.3g} | {pc / per:.1f} | {b['tracemalloc_peak_mb']:.1f} | {b['load']:.2f} |")
     lines += ["", f"Eq. 24 of seed 1, compiled / interpreted / python-control: "
               + " / ".join(f"{v:.12g}" for v in res["agreement"]["iae_seed1"])
               + f" (largest relative difference {res['agreement']['max_rel_diff']:.1e}).", "",
