@@ -36,9 +36,8 @@ def _objective(lam, cases, seeds, objective="mean"):
     nominal = BASE.plant
     scen = [BASE.replace(plant=nominal.scaled(**f), model=nominal, lam=lam) for _, f in cases]
     res = monte_carlo(scen, seeds)
-    if any(m["status"] != "ok" for row in res for m in row):
-        return DIVERGED_PENALTY
-    per_case = [np.mean([m["iae"] for m in row]) for row in res]
+    per_case = [np.mean([m["iae"] if m["status"] == "ok" else DIVERGED_PENALTY * (2 - m["t_stop"] / BASE.duration)
+                         for m in row]) for row in res]
     return float(np.mean(per_case) if objective == "mean" else np.max(per_case))
 
 
@@ -81,3 +80,14 @@ def test_tune_cli_json_and_bad_input(capsys):
         rc = main(["birotor", "tune", *argv])
         err = capsys.readouterr().err
         assert rc == 2 and err.count("\n") == 1 and err.startswith("looplab: error:") and word in err
+
+
+def test_diverged_runs_score_above_any_stable_run_and_later_is_better():
+    from looplab.tuning.robust import run_score
+
+    ok = {"status": "ok", "iae": 300.0, "t_stop": 85.0}
+    early = {"status": "diverged", "iae": None, "t_stop": 10.0}
+    late = {"status": "diverged", "iae": None, "t_stop": 80.0}
+    assert run_score(ok, 85.0) == 300.0
+    assert run_score(ok, 85.0) < run_score(late, 85.0) < run_score(early, 85.0)
+    assert run_score(late, 85.0) > DIVERGED_PENALTY

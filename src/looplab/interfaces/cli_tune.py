@@ -66,7 +66,8 @@ def _tune(args):
              f"{len(out['set']['cases'])} plants ({args.set} of +-{100 * args.uncertainty:g}% on Theta, d, tau, "
              f"static set); controller keeps the nominal model",
              f"  chosen: {chosen}   objective {_fmt(out['value'], '.3f')}"
-             + ("  (every candidate diverged somewhere)" if out["diverged"] else ""),
+             + (f"  ({out['n_diverged']} runs diverged: the objective includes their penalty)"
+                if out["n_diverged"] else ""),
              f"  paper's gains ({paper}): objective {_fmt(ref['value'], '.3f')}",
              f"  chosen gains over all runs: mean {_fmt(d['mean'])}, std {_fmt(d['std'])}, worst {_fmt(d['max'])}, "
              f"diverged {d['n_diverged']}/{d['n']}",

@@ -12,8 +12,10 @@ the optimiser sees a smooth, deterministic objective.
 
 The objective is ``"mean"`` (the expected Eq. 24 over cases and seeds) or ``"worst"`` (the
 largest per-case mean over seeds: the worst plant of the set, on average over the noise).
-A candidate with any diverged run scores :data:`DIVERGED_PENALTY`, so the optimiser
-steers away from it.
+A diverged run has no Eq. 24; it scores ``DIVERGED_PENALTY * (2 - t_stop / T)`` (T the run
+length, ``t_stop`` when it diverged): far above any stable run, and graded so that fewer
+and later divergences score better. A flat penalty would leave the optimiser blind when
+every nearby candidate diverges somewhere (the Table 3 PID-FF on the +-25 % corners).
 """
 from __future__ import annotations
 
@@ -32,7 +34,7 @@ UNCERTAIN = ("theta", "d", "tau", "static")
 SETS = ("corners", "axes")
 OBJECTIVES = ("mean", "worst")
 CONTROLLERS = ("ctc", "pid-ff")
-DIVERGED_PENALTY = 1e9  # deg s: far above any stable run's Eq. 24 (a few hundred)
+DIVERGED_PENALTY = 1e4  # deg s: far above any stable run's Eq. 24 (a few hundred at most)
 LAMBDA_BOUNDS = (1.0, 4.0)
 
 
@@ -87,13 +89,18 @@ class _Evaluator:
     def score(self, gains, objective):
         res = self.runs(gains)
         diverged = sum(m["status"] != "ok" for row in res for m in row)
-        if diverged:
-            value = DIVERGED_PENALTY
-        else:
-            per_case = [float(np.mean([m["iae"] for m in row])) for row in res]
-            value = float(np.mean(per_case)) if objective == "mean" else float(np.max(per_case))
+        T = self.base.total_time
+        per_case = [float(np.mean([run_score(m, T) for m in row])) for row in res]
+        value = float(np.mean(per_case)) if objective == "mean" else float(np.max(per_case))
         self.history.append({**gains, "objective": value, "n_diverged": diverged})
         return value
+
+
+def run_score(m: dict, duration: float) -> float:
+    """Eq. 24 of a run, or the graded penalty of a diverged one (module docstring)."""
+    if m["status"] == "ok":
+        return m["iae"]
+    return DIVERGED_PENALTY * (2.0 - m["t_stop"] / duration)
 
 
 def distribution(ev: _Evaluator, gains: dict) -> dict:
@@ -214,7 +221,7 @@ def tune(controller: str = "ctc", uncertainty: float = 0.25, seeds=10, objective
         "controller": controller, "objective": objective,
         "set": {"kind": kind, "uncertainty": uncertainty, "parameters": list(UNCERTAIN),
                 "cases": [{"case": n, "factors": f} for n, f in cases]},
-        "seeds": len(seeds), "gains": gains, "value": value, "diverged": value >= DIVERGED_PENALTY,
+        "seeds": len(seeds), "gains": gains, "value": value, "n_diverged": best["n_diverged"],
         "reference": {"gains": paper, "value": ref_value, "overall": ref_dist["overall"]},
         "distribution": dist, "evaluations": evaluations, "optimizer": message,
         "scenario": base.describe(),
