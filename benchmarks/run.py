@@ -15,7 +15,7 @@ c. python-control 0.10: the same closed loop as a discrete ``nlsys`` at the inne
 
 Also: compile time (cold, separate from run time), the Fig. 9 + Fig. 16 study with 100
 seeds per point (warm), a 10^4-run metrics-only batch in a fresh process (its peak
-memory: tracemalloc of the batch call and the process's max RSS), and the cold
+memory: tracemalloc of the batch call and the process's peak RSS, VmHWM), and the cold
 ``looplab reproduce birotor`` when that command exists.
 
 Peak memory per contestant is tracemalloc's peak (Python and numpy allocations) in a
@@ -86,10 +86,14 @@ def timed(fn, repeat: int):
             "repeat": repeat}, out
 
 
-def rss_mb() -> float:
+def rss_mb(field: str = "VmRSS") -> float:
+    """Resident memory of this process (``VmRSS``) or its peak (``VmHWM``), MB.
+
+    Not ``getrusage().ru_maxrss``: Linux carries the parent's resident size at fork over
+    into a child's ru_maxrss, so a child of a big process would report the parent's peak."""
     with open("/proc/self/status") as fh:
         for line in fh:
-            if line.startswith("VmRSS:"):
+            if line.startswith(field + ":"):
                 return int(line.split()[1]) / 1024
     return float("nan")
 
@@ -111,15 +115,13 @@ def flagship():
 
 def mem_batch(n_runs: int) -> dict:
     """Child process: a metrics-only batch of ``n_runs`` flagship runs; its time and memory."""
-    import resource
-
     from looplab.engine.batch import run_metrics
     from looplab.setups.birotor import build
 
     rec = build(flagship())
     run_metrics([(*rec, s) for s in range(2)])  # compile
     rss0 = rss_mb()
-    peak0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak0 = rss_mb("VmHWM")
     jobs = [(*rec, s) for s in range(n_runs)]
     tracemalloc.start()
     c = time.process_time()
@@ -129,7 +131,7 @@ def mem_batch(n_runs: int) -> dict:
     cpu_s = time.process_time() - c
     peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
     tracemalloc.stop()
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss = rss_mb("VmHWM")
     ok = sum(m["status"] == "ok" for m in mets)
     return {"runs": n_runs, "wall_s": wall, "cpu_s": cpu_s, "tracemalloc_peak_mb": peak, "max_rss_mb": rss, "ok": ok,
             "rss_before_batch_mb": rss0, "max_rss_before_batch_mb": peak0, "load": load()}
@@ -355,8 +357,8 @@ def markdown(res) -> str:
               f"load {st['load']:.2f}.", "",
               f"{b['runs']}-run metrics-only batch in a fresh process: {b['wall_s']:.1f} s, {b['cpu_s']:.1f} CPU s "
               f"({b['periods_per_s']:.3g} periods/s wall, load {b['load']:.2f}), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
-              f"process RSS before the batch {b['rss_before_batch_mb']:.0f} MB (peak so far "
-              f"{b['max_rss_before_batch_mb']:.0f} MB, numba/LLVM compiling), process max RSS {b['max_rss_mb']:.0f} MB.",
+              f"process RSS before the batch (kernels compiled) {b['rss_before_batch_mb']:.0f} MB (peak so far "
+              f"{b['max_rss_before_batch_mb']:.0f} MB), process peak RSS (VmHWM) {b['max_rss_mb']:.0f} MB.",
               ""]
     rc = res["reproduce_cold"]
     lines.append("`looplab reproduce birotor`, cold: " + ("not measured" if rc["wall_s"] is None else
