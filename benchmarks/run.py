@@ -43,7 +43,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 TARGETS = {"single_speedup_vs_python_control": 500.0, "batch_periods_per_s": 1.5e7, "study_s": 10.0,
-           "reproduce_cold_s": 60.0, "batch_1e4_peak_mb": 300.0}
+           "reproduce_cold_s": 60.0, "batch_1e4_peak_mb": 300.0,
+           "paper_euler_single_speedup_vs_python_control": 500.0, "paper_euler_batch_periods_per_s": 1.5e7}
 
 
 def machine() -> dict:
@@ -236,6 +237,30 @@ def main(argv=None) -> int:
                                  "peak_mb": None if quick else peak_mb(lambda: pc_loop.run(s, 1))}
     print(f"  python-control: {C['python_control_nlsys']['median_s']:.3f} s", flush=True)
 
+    # the same contestants under the paper's own integration: explicit Euler at the 16 ms period
+    # (one plant step per controller period instead of four RK4 steps: 16x fewer derivative calls)
+    pe = s.replace(integrator="euler", inner_step=s.Ts)
+    simulate(pe, seed=0, backend="numba")
+    P = {}
+    t, r = timed(lambda: simulate(pe, seed=1, backend="numba", record=False), 5 if quick else 30)
+    P["looplab_compiled_single"] = {**t, "iae": r.metrics["iae"], "load": load()}
+    rec_e = build(pe)
+    jobs_e = [(*rec_e, seed) for seed in range(nb)]
+    run_metrics(jobs_e[:4])
+    t, _ = timed(lambda: run_metrics(jobs_e), 1 if quick else 3)
+    P["looplab_compiled_batch"] = {**t, "runs": nb, "median_s_per_run": t["median_s"] / nb, "load": load()}
+    t, (iae_pe, _) = timed(lambda: pc_loop.run(pe, 1), 1 if quick else 3)
+    P["python_control_nlsys"] = {**t, "iae": iae_pe, "load": load()}
+    for c in P.values():
+        c["s_per_run"] = c.get("median_s_per_run", c["median_s"])
+        c["periods_per_s"] = n_periods / c["s_per_run"]
+    for c in P.values():
+        c["speedup_vs_python_control"] = P["python_control_nlsys"]["s_per_run"] / c["s_per_run"]
+    res["paper_integration"] = {"integrator": "euler", "inner_step_s": pe.inner_step, "contestants": P}
+    print(f"  paper integration (Euler, 16 ms): single {P['looplab_compiled_single']['s_per_run'] * 1e3:.2f} ms, "
+          f"batch {P['looplab_compiled_batch']['periods_per_s']:.3g} periods/s, python-control "
+          f"{P['python_control_nlsys']['s_per_run']:.3f} s", flush=True)
+
     for name, c in C.items():
         per_run = c.get("median_s_per_run", c["median_s"])
         c["s_per_run"] = per_run
@@ -293,11 +318,13 @@ def main(argv=None) -> int:
         "study_s": res["study"]["total_s"],
         "reproduce_cold_s": res["reproduce_cold"]["wall_s"],
         "batch_1e4_peak_mb": b["max_rss_mb"],
+        "paper_euler_single_speedup_vs_python_control": P["looplab_compiled_single"]["speedup_vs_python_control"],
+        "paper_euler_batch_periods_per_s": P["looplab_compiled_batch"]["periods_per_s"],
     }
     res["verdict"] = {}
     for k, v in verdict.items():
         goal = TARGETS[k]
-        higher = k in ("single_speedup_vs_python_control", "batch_periods_per_s")
+        higher = "speedup" in k or "periods_per_s" in k
         met = None if v is None else (v >= goal if higher else v < goal)
         res["verdict"][k] = {"measured": v, "target": goal, "met": met}
 
@@ -363,6 +390,14 @@ def markdown(res) -> str:
     rc = res["reproduce_cold"]
     lines.append("`looplab reproduce birotor`, cold: " + ("not measured" if rc["wall_s"] is None else
                                                           f"{rc['wall_s']:.1f} s (exit {rc['rc']})") + ".")
+    pi = res.get("paper_integration")
+    if pi:
+        lines += ["", f"Under the paper's own integration (explicit {pi['integrator']} at {pi['inner_step_s'] * 1e3:.0f} ms, "
+                  "one plant step per controller period), same scenario otherwise:", "",
+                  "| contestant | s per run | controller periods/s | x python-control |", "|---|---:|---:|---:|"]
+        for name, c in pi["contestants"].items():
+            lines.append(f"| {name} | {c['s_per_run']:.4g} | {c['periods_per_s']:.3g} | "
+                         f"{c['speedup_vs_python_control']:.1f} |")
     lines += ["", "| target | measured | goal | verdict |", "|---|---:|---:|---|"]
     for k, v in res["verdict"].items():
         meas = "-" if v["measured"] is None else f"{v['measured']:.3g}"
