@@ -236,3 +236,14 @@ def test_a_faulted_log_has_no_eq24(tmp_path, sims):
 
     _, m = log_run(board_log(tmp_path / "f.csv", sims[0], fault_from=8.0), window=(5.0, 10.0))
     assert m["iae"] is None and m["status"] == "fault: stop command" and m["iae_partial"] > 0
+
+
+def test_birotor_simulate_save(tmp_path, capsys):
+    rc, out, _ = cli(capsys, "birotor", "simulate", "--seed", "1", "--duration", "10", "--save", "--store",
+                     str(tmp_path), "--json")
+    d = json.loads(out)
+    df, rec = RunStore(tmp_path).load(d["run_id"])
+    sim = simulate(BirotorScenario(duration=10.0, metric_window=(5.0, 10.0)), seed=1)
+    assert rc == 0 and rec["iae"] == pytest.approx(d["iae_5_85"], rel=1e-12)
+    np.testing.assert_allclose(df["y"], sim["y"], rtol=1e-9, atol=1e-12)  # the CLI runs the numba backend
+    assert rec["meta"]["parameters"]["theta"] == BirotorScenario().plant.theta

@@ -82,6 +82,10 @@ def _simulate(args):
         fig = r.plot(title=f"{s.controller}" + (f", Lambda = {s.lam:g}" if s.controller == "ctc" else ""))
         fig.savefig(args.plot, dpi=120)
         payload["plot"] = args.plot
+    if args.save:
+        from ..store import save_result
+
+        payload["run_id"] = save_result(r, kind="simulation", store=args.store, params=s.plant)
     head = f"birotor {s.controller}" + (f" Lambda={s.lam:g}" if s.controller == "ctc" else "")
     head += f", actuator {s.plant.actuator}, inverse gain {s.inverse_gain}, " + \
         ("no noise" if seed is None else f"seed {seed}")
@@ -99,7 +103,7 @@ def _simulate(args):
                   f"  max |e|             {m['max_abs_error']:10.3f} deg",
                   f"  saturated           {100 * m['saturated_fraction']:10.1f} % of control periods",
                   f"  total variation u   {m['total_variation_u']:10.3e} s"]
-    for key in ("trace", "plot"):
+    for key in ("trace", "plot", "run_id"):
         if key in payload:
             lines.append(f"  {key:<19} {payload[key]}")
     return payload, "\n".join(lines)
@@ -166,6 +170,8 @@ def register(sub, common) -> None:
     _add_model_options(p)
     p.add_argument("--save-trace", metavar="FILE.csv", default=None, help="write the time series (CSV)")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="write a plot of reference, angle and u")
+    p.add_argument("--save", action="store_true", help="save the run in the runs store (docs/runs.md)")
+    p.add_argument("--store", metavar="DIR", default=None, help="runs store (default $LOOPLAB_STORE, else results/)")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("sweep", parents=[common], help="CTC Lambda sweep over noise seeds (Fig. 8-9)",
