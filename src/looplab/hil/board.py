@@ -23,7 +23,6 @@ T_MEASUREMENT = 0x10
 T_COMMAND = 0x20
 T_BYE = 0x30
 FORMATS = {T_HELLO: "<BHdI", T_PARAMS: "<BHBdddI", T_MEASUREMENT: "<IddB", T_COMMAND: "<IdddB", T_BYE: "<"}
-MAX_PAYLOAD = 64
 MF_CMD_MISSING = 0x01
 MF_RIG_SAFE = 0x02
 MF_CMD_LATE = 0x04
@@ -70,7 +69,7 @@ class Parser:
                 break
             typ, seq, n = struct.unpack_from("<BHB", buf, 2)
             fmt = FORMATS.get(typ)
-            if n > MAX_PAYLOAD or (fmt is not None and n != struct.calcsize(fmt)):
+            if fmt is None or n != struct.calcsize(fmt):  # a false sync: give it up now
                 self.errors += 1
                 buf = buf[1:]
                 continue
@@ -81,10 +80,7 @@ class Parser:
                 self.errors += 1
                 buf = buf[1:]
                 continue
-            if fmt is not None:
-                out.append((typ, seq, struct.unpack_from(fmt, buf, 6)))
-            else:
-                self.errors += 1
+            out.append((typ, seq, struct.unpack_from(fmt, buf, 6)))
             buf = buf[end:]
         self.buf = buf
         return out

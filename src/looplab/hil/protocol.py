@@ -25,7 +25,6 @@ SYNC = b"\xa5\x5a"
 VERSION = 1
 HEADER = struct.Struct("<2sBHB")  # sync, type, seq, len
 CRC = struct.Struct("<H")
-MAX_PAYLOAD = 64  # the longest message (PARAMS) is 32 bytes; a longer claim is garbage
 OVERHEAD = HEADER.size + CRC.size
 
 # message types
@@ -175,8 +174,9 @@ class Parser:
 
     Garbage, truncated frames and frames with a bad CRC are skipped; after a bad
     candidate the search restarts one byte after its sync, so a real frame that a
-    false sync swallowed is still found. A header whose length does not fit its type
-    is given up at once; one that fits waits for its bytes, so a truncated frame can
+    false sync swallowed is still found. A header of an unknown type, or whose length
+    does not fit its type, is given up at once; one that fits waits for its bytes, so a
+    truncated frame can
     hold back the next frame until a longest frame's worth of bytes (40) follows it (a
     length-prefixed stream cannot do better without timing). Counters say what was skipped.
     """
@@ -185,7 +185,7 @@ class Parser:
         self._buf = bytearray()
         self.bytes_skipped = 0
         self.crc_errors = 0
-        self.malformed = 0  # CRC fine, but unknown type or wrong payload length
+        self.malformed = 0  # headers of an unknown type or a length that does not fit it
         self.frames = 0
 
     def errors(self) -> int:
@@ -210,8 +210,9 @@ class Parser:
                 break
             _, typ, seq, n = HEADER.unpack_from(buf)
             cls = MESSAGES.get(typ)
-            if n > MAX_PAYLOAD or (cls is not None and n != cls.FMT.size):
-                # a false sync: give it up now rather than wait for bytes it claims
+            if cls is None or n != cls.FMT.size:
+                # a false sync (or a type this version does not know): give it up now
+                # rather than wait for the bytes it claims
                 self.malformed += 1
                 self.bytes_skipped += 1
                 del buf[:1]
@@ -225,11 +226,6 @@ class Parser:
                 self.crc_errors += 1
                 self.bytes_skipped += 1
                 del buf[:1]
-                continue
-            if cls is None:
-                self.malformed += 1
-                self.bytes_skipped += end
-                del buf[:end]
                 continue
             out.append(Frame(typ, seq, cls.unpack(body[HEADER.size - 2:]), bytes(buf[:end])))
             self.frames += 1
