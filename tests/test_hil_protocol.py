@@ -239,8 +239,10 @@ def test_board_codec_matches_the_host_byte_for_byte():
 
 
 def test_board_watchdog_holds_once_then_goes_safe():
-    w = B.Watchdog(1.3e-4, 6e-4)
-    cmd = lambda k, u: (k, u, *B.distribute(u, 1.3e-4, 6e-4), 0)  # noqa: E731
+    from looplab.models.birotor import distribute
+
+    w = B.Watchdog(1.3e-4, 6e-4, distribute)
+    cmd = lambda k, u: (k, u, *distribute(u, 1.3e-4, 6e-4), 0)  # noqa: E731
     w.offer(cmd(0, 2e-4), 0)
     assert w.close(0) == (2e-4, 3.3e-4, 1.3e-4, 0)
     u, _, _, f = w.close(1)
@@ -257,7 +259,9 @@ def test_board_codec_in_micropython():
     import binascii
     import inspect
 
+    from looplab.interfaces.export.kernels import kernel_source
     from looplab.interfaces.export.micropython import run_micropython, unavailable_reason
+    from looplab.models.birotor import distribute
 
     why = unavailable_reason()
     if why:
@@ -266,17 +270,19 @@ def test_board_codec_in_micropython():
     code = f"""
 import binascii
 import looplab_hil as H
+from looplab_kernels import distribute
 print(hex(H.crc16(b"123456789")))
 p = H.Parser()
 data = binascii.unhexlify({binascii.hexlify(stream).decode()!r})
 for t, s, v in p.feed(data[:13]) + p.feed(data[13:]):
     print(binascii.hexlify(H.encode(t, s, v)).decode())
 print(binascii.hexlify(H.encode(H.T_MEASUREMENT, 5, (9, 1.25, -3.5, 2))).decode())
-w = H.Watchdog(1.3e-4, 6e-4)
-w.offer((0, 2e-4) + H.distribute(2e-4, 1.3e-4, 6e-4) + (0,), 0)
+w = H.Watchdog(1.3e-4, 6e-4, distribute)
+w.offer((0, 2e-4) + distribute(2e-4, 1.3e-4, 6e-4) + (0,), 0)
 print(w.close(0)[3], w.close(1)[3], w.close(2)[0])
 """
-    out = run_micropython(code, files={"/lib/looplab_hil.py": inspect.getsource(B)}).split()
+    out = run_micropython(code, files={"/lib/looplab_hil.py": inspect.getsource(B),
+                                           "/lib/looplab_kernels.py": kernel_source([distribute])}).split()
     assert out[0] == "0x29b1"
     assert out[1:6] == [binascii.hexlify(f).decode() for f in frames]
     assert out[6] == binascii.hexlify(P.encode(P.Measurement(9, 1.25, -3.5, 2), 5)).decode()

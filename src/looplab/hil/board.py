@@ -13,6 +13,9 @@ A board's loop, per period of Ts (integer ticks, see ``docs/hil-protocol.md``)::
     for typ, seq, values in parser.feed(uart.read() or b""):
         if typ == T_COMMAND: watchdog.offer(values, tick)
     u, u1, u2, flags = watchdog.close(tick)     # the output for this period
+
+with ``watchdog = Watchdog(u_lowest, u_max, distribute)``, ``distribute`` from the
+exported program (the simulator's kernel).
 """
 import struct
 
@@ -86,22 +89,17 @@ class Parser:
         return out
 
 
-def distribute(u, u_lowest, u_max):
-    """Fig. 4 of the paper, as ``looplab.models.birotor.distribute``."""
-    if u >= u_max:
-        return u_lowest + u_max, u_lowest
-    if u <= -u_max:
-        return u_lowest, u_lowest + u_max
-    if u > 0.0:
-        return u_lowest + u, u_lowest
-    return u_lowest, u_lowest - u
-
-
 class Watchdog:
     """The board's output decision per tick: the host's command if it came in time and
-    passed the limits, else hold once, then the safe output u = 0 (both rotors idle)."""
+    passed the limits, else hold once, then the safe output u = 0 (both rotors idle).
 
-    def __init__(self, u_lowest, u_max, hold=1):
+    ``distribute`` is the Fig. 4 signal distribution: the simulator's kernel
+    ``looplab.models.birotor.distribute``, which the exported board program carries
+    (``looplab export``); it is passed in so that the board never holds a retyped copy.
+    """
+
+    def __init__(self, u_lowest, u_max, distribute, hold=1):
+        self.distribute = distribute
         self.u_lowest = u_lowest
         self.u_max = u_max
         self.hold = hold
@@ -116,7 +114,7 @@ class Watchdog:
         if tick < current_tick:
             self.flags |= MF_CMD_LATE
             return
-        e1, e2 = distribute(u, self.u_lowest, self.u_max) if abs(u) <= self.u_max else (-1.0, -1.0)
+        e1, e2 = self.distribute(u, self.u_lowest, self.u_max) if abs(u) <= self.u_max else (-1.0, -1.0)
         if not (u == u) or abs(e1 - u1) > 1e-12 or abs(e2 - u2) > 1e-12 or tick > current_tick + 4:
             self.flags |= MF_CMD_BAD
             return
@@ -139,7 +137,7 @@ class Watchdog:
         else:
             self.missed = 0
         self.last = u
-        u1, u2 = distribute(u, self.u_lowest, self.u_max)
+        u1, u2 = self.distribute(u, self.u_lowest, self.u_max)
         flags = self.flags
         self.flags = 0
         return u, u1, u2, flags
