@@ -12,7 +12,7 @@ import pytest
 
 from looplab.interfaces.export import ExportSpec, generate
 from looplab.interfaces.export.micropython import find_port, run_micropython
-from looplab.interfaces.export.replay import load_program
+from looplab.interfaces.export.replay import STEP_REPLAY, load_program
 from looplab.setups.birotor import BirotorScenario, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,20 +34,6 @@ def _hex(rows) -> str:
 
 def _unhex(text) -> np.ndarray:
     return np.frombuffer(binascii.unhexlify(text.strip()), dtype="<f8")
-
-
-STEP_REPLAY = """
-import prog, struct, binascii
-raw = binascii.unhexlify(open('/trace.hex').read())
-s = list(prog.CTRL_STATE0)
-P = prog.CTRL_PARAMS
-step = prog.CONTROLLER_STEP
-out = []
-for i in range(len(raw) // 40):
-    y, v, r, rd, rdd = struct.unpack_from('<5d', raw, 40 * i)
-    out.append(struct.pack('<d', step(s, P, y, v, r, rd, rdd)))
-print(binascii.hexlify(b''.join(out)).decode())
-"""
 
 
 @pytest.mark.parametrize("controller, lam", [("ctc", 2.75), ("pid-ff", 2.25)])
