@@ -52,26 +52,25 @@ def nonneg_float(text: str) -> float:
     return v
 
 
-def positive_int(text: str) -> int:
-    """A whole number >= 1."""
+def _whole_at_least(text: str, lo: int) -> int:
+    what = "a whole number >= %d" % lo
     try:
         v = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a whole number >= 1") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a whole number >= 1")
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be {what}") from None
+    if v < lo:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be {what}")
     return v
+
+
+def positive_int(text: str) -> int:
+    """A whole number >= 1."""
+    return _whole_at_least(text, 1)
 
 
 def nonneg_int(text: str) -> int:
     """A whole number >= 0 (e.g. a seed)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a whole number >= 0") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a whole number >= 0")
-    return v
+    return _whole_at_least(text, 0)
 
 
 def lambda_list(text: str) -> list[float]:
