@@ -30,7 +30,9 @@ INVERSE_GAINS = ("consistent", "printed")
 
 # layout of the packed parameter vector read by the kernels
 P_THETA, P_D, P_TRISE, P_L, P_A, P_C0, P_C1, P_C2, P_C3, P_C4, P_ULOW, P_ACT = range(12)
-N_PARAMS = 12
+# derived at packing time, so that the plant's dependency chain has no division in it
+P_GAIN, P_KACC, P_INVTR = 12, 13, 14
+N_PARAMS = 15
 N_STATES = 4
 
 
@@ -140,6 +142,9 @@ class BirotorParams:
         p[P_C0:P_C4 + 1] = self.static_coeffs
         p[P_ULOW] = self.u_lowest
         p[P_ACT] = ACTUATORS.index(self.actuator)
+        p[P_GAIN] = self.torque_gain
+        p[P_KACC] = 1.0 / (self.theta * DEG)  # deg/s^2 per N m
+        p[P_INVTR] = 1.0 / self.t_rise if self.t_rise > 0 else 0.0
         return p
 
     def rest_angle(self) -> float:
@@ -192,10 +197,10 @@ def deriv(x, u, du, w, p, dx):
     u_max = 1e300  # the engine saturates; distribution only splits the sign here
     u1, u2 = distribute(u, p[P_ULOW], u_max)
     mode = p[P_ACT]
-    gain = 0.5 * p[P_A] * p[P_L]
+    gain = p[P_GAIN]
     if mode == 1.0:
-        dx[2] = (u1 - x[2]) / p[P_TRISE]
-        dx[3] = (u2 - x[3]) / p[P_TRISE]
+        dx[2] = (u1 - x[2]) * p[P_INVTR]
+        dx[3] = (u2 - x[3]) * p[P_INVTR]
         mc = gain * (x[2] - x[3])
     else:
         dx[2] = 0.0
@@ -204,9 +209,8 @@ def deriv(x, u, du, w, p, dx):
         if mode == 2.0:
             mc -= gain * p[P_TRISE] * du
     f = gain * static_curve(x[0], p[P_C0], p[P_C1], p[P_C2], p[P_C3], p[P_C4])
-    acc = (mc + w[0] - p[P_D] * x[1] - f) / p[P_THETA]  # rad/s^2
     dx[0] = x[1]
-    dx[1] = acc / DEG
+    dx[1] = (mc + w[0] - p[P_D] * x[1] - f) * p[P_KACC]  # Theta acts on rad/s^2
 
 
 @kernel
