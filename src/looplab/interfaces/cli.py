@@ -11,8 +11,9 @@ import argparse
 import importlib
 import importlib.util
 import json
-import math
 import sys
+
+from .._json import to_jsonable
 
 # (group, module): group None registers top-level commands
 MODULES = (
@@ -38,18 +39,6 @@ class CLIError(ValueError):
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse prints usage first otherwise)
         raise CLIError(f"{self.prog}: {message}")
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    return obj
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -94,7 +83,7 @@ def main(argv=None) -> int:
         print("looplab: interrupted", file=sys.stderr)
         return 130
     if getattr(args, "json", False):
-        print(json.dumps(_jsonable(payload), indent=2))
+        print(json.dumps(to_jsonable(payload), indent=2))
     elif text:
         print(text)
     return int(payload.get("exit_code", 0)) if isinstance(payload, dict) else 0

@@ -11,6 +11,7 @@ import pandas as pd
 from ..studies.birotor import (fig08_lambdas, fig09_ranking, fig11_chirp, fig12_disturbance,
                                fig15_pid_ff, fig16_robustness)
 from ..studies.birotor.readings import INTEGRATIONS
+from .._json import to_jsonable
 from .document import Document, to_html, to_markdown
 from .figures import readings_figure, save_csv, save_png
 
@@ -23,18 +24,6 @@ def _f(x, nd=1):
     if isinstance(x, float) and not math.isfinite(x):
         return "not recovered" if x > 0 else str(x)
     return f"{x:.{nd}f}"
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items() if k not in ("run", "runs", "nominal")}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    return obj
 
 
 def write_figures(m: dict, out: Path) -> dict:
@@ -297,6 +286,6 @@ def write_report(res: dict, out, command: str = "looplab reproduce birotor") -> 
     from ..studies.birotor.reproduce import claims_json
 
     payload = claims_json(res, md)
-    (out / "claims.json").write_text(json.dumps(_jsonable(payload), indent=2))
+    (out / "claims.json").write_text(json.dumps(to_jsonable(payload, drop_keys=("run", "runs", "nominal")), indent=2))
     return {"report_md": md, "report_html": html, "out": out, "claims_json": out / "claims.json"}
 

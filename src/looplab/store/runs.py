@@ -26,6 +26,8 @@ import sqlite3
 import subprocess
 from pathlib import Path
 
+from .._json import to_jsonable
+
 KINDS = ("simulation", "hil", "rig")
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -55,24 +57,8 @@ def default_root() -> Path:
     return Path(os.environ.get("LOOPLAB_STORE") or "results")
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "as_dict"):
-        return _jsonable(obj.as_dict())
-    if hasattr(obj, "tolist"):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    if obj is None or isinstance(obj, (bool, int, float, str)):
-        return obj
-    return str(obj)
-
-
 def _dumps(obj) -> str:
-    return json.dumps(_jsonable(obj), sort_keys=True, allow_nan=False)
+    return json.dumps(to_jsonable(obj), sort_keys=True, allow_nan=False)
 
 
 _GIT = {}
