@@ -3,7 +3,7 @@
 Times the compiled kernels themselves (no Python around them):
 
 * ``run_loop``: the whole closed loop (5312 periods, 21 248 RK4 steps);
-* ``integrate`` alone over the same 21 248 RK4 steps (the plant: 4 ``deriv`` calls each),
+* ``rk4`` alone over the same 21 248 RK4 steps (the plant: 4 ``deriv`` calls each),
   called by name so that it is inlined as it is in ``run_loop``;
 * ``deriv`` alone, 84 992 calls on the same state (throughput: no dependency between calls);
 * ``deriv`` chained, 84 992 calls where each call's input is the previous call's output
@@ -23,12 +23,12 @@ import numpy as np
 
 from looplab._kernel import compiled
 from looplab.engine import loop as L
-from looplab.engine.simulate import noise_for, pack_config, reference_array
+from looplab.engine.simulate import kernels_for, noise_for, pack_config, reference_array
 from looplab.setups.birotor import BirotorScenario, build
 from looplab.signals.reference import smoother_matrices
 
 
-INTEGRATE = compiled(L.integrate)  # called by name below, so inlined as in run_loop
+RK4 = compiled(L.rk4)  # called by name below, so inlined as run_loop inlines its integrator
 
 
 @numba.njit
@@ -37,7 +37,7 @@ def _integrate_only(deriv, x0, pp, n, h):
     k1, k2, k3, k4, xt = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
     w = np.zeros(1)
     for i in range(n):
-        INTEGRATE(deriv, x, 1e-4 * ((i // 500) % 3 - 1), 0.0, w, pp, h, 1.0, k1, k2, k3, k4, xt)
+        RK4(deriv, x, 1e-4 * ((i // 500) % 3 - 1), 0.0, w, pp, h, k1, k2, k3, k4, xt)
     return x[0]
 
 
@@ -83,8 +83,7 @@ def main():
     refarr = reference_array(ref, n)
     phi, gam = smoother_matrices(ctrl.Ts, ref.T)
     noise = noise_for(1, n, sensor)
-    run, deriv, output, step = (compiled(L.run_loop), compiled(plant.deriv), compiled(plant.output),
-                                compiled(ctrl.step))
+    run, deriv, output, step = kernels_for("numba", plant, ctrl, loop)
     pp = np.asarray(plant.params, float)
     x0 = np.array([10.0, 5.0, 2e-4, 1.3e-4])
 

@@ -24,7 +24,7 @@ from .._kernel import compiled, kernel, prange
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult, metrics_dict
-from .simulate import BACKENDS, noise_for, pack_config, reference_array
+from .simulate import BACKENDS, kernels_for, noise_for, pack_config, reference_array
 
 #: noise and trace bytes held at once, per chunk of runs (the dominant per-run arrays);
 #: 8 MB is ~190 flagship runs, plenty to keep both cores busy between chunks
@@ -36,7 +36,7 @@ def run_batch_kernel(run_loop, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, rid
                      noise, trace, met):
     """Run ``met.shape[0]`` closed loops; row ``i`` of every stacked array belongs to run ``i``.
 
-    ``run_loop`` is :func:`looplab.engine.loop.run_loop` (or its twin), passed in rather
+    ``run_loop`` is an entry of :data:`looplab.engine.loop.LOOPS` (or its twin), passed in rather
     than called by name so that it is called, not inlined, into the parallel loop: the
     single run and the batch then share one compiled loop and the batch compiles fast.
     ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per distinct reference
@@ -95,7 +95,7 @@ def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
             warr = cache[wkey][1]
         darr = np.ascontiguousarray(dist, dtype=float).reshape(-1, 3)
         nrec = (n + loop.decimate - 1) // loop.decimate if record else 0
-        key = (plant.deriv, plant.output, ctrl.step, len(plant.params), len(ctrl.params), len(ctrl.state0),
+        key = (plant.deriv, loop.integrator, plant.output, ctrl.step, len(plant.params), len(ctrl.params), len(ctrl.state0),
                len(plant.x0), n, refarr.shape[1], sensor.oversample, warr.shape, nrec)
         out.append(_Prepared(key, cfg, refarr, phi, gam, darr, warr, seed, sensor, nrec))
     return out
@@ -115,11 +115,8 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick):
     first = jobs[idx[0]]
     plant, ctrl = first[0], first[1]
     p0 = prep[idx[0]]
-    if backend == "python":
-        kern, loop, deriv, output, step = run_batch_kernel, L.run_loop, plant.deriv, plant.output, ctrl.step
-    else:
-        kern, loop, deriv, output, step = (compiled(run_batch_kernel), compiled(L.run_loop), compiled(plant.deriv),
-                                           compiled(plant.output), compiled(ctrl.step))
+    loop, deriv, output, step = kernels_for(backend, plant, ctrl, first[3])
+    kern = run_batch_kernel if backend == "python" else compiled(run_batch_kernel)
     n = int(p0.cfg[L.E_NCTRL])
     nx = len(plant.x0)
     ncol = L.N_TR + nx

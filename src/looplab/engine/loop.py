@@ -18,7 +18,8 @@ and arrays that run interpreted or compiled. The model and controller are passed
 as functions with the signatures
 
 ``deriv(x, u, du, w, p, dx)``, ``output(x, p) -> y`` and
-``ctrl(state, params, y, v, r, rd, rdd) -> u``.
+``ctrl(state, params, y, v, r, rd, rdd) -> u``, and the integrator ``step`` is one of
+:data:`INTEGRATORS`.
 """
 from __future__ import annotations
 
@@ -64,14 +65,18 @@ def disturbance_vector(t, win, wsig, wdt, w):
 
 
 @kernel
-def integrate(deriv, x, u, du, dist, p, dt, method, k1, k2, k3, k4, xt):
-    """Advance ``x`` by ``dt`` with explicit Euler (method 0) or classical RK4 (1)."""
+def euler(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt):
+    """Advance ``x`` by ``dt`` with explicit Euler (``k2..k4, xt`` unused)."""
+    deriv(x, u, du, dist, p, k1)
+    for i in range(x.shape[0]):
+        x[i] += dt * k1[i]
+
+
+@kernel
+def rk4(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt):
+    """Advance ``x`` by ``dt`` with the classical fourth-order Runge-Kutta method."""
     n = x.shape[0]
     deriv(x, u, du, dist, p, k1)
-    if method == 0.0:
-        for i in range(n):
-            x[i] += dt * k1[i]
-        return
     for i in range(n):
         xt[i] = x[i] + 0.5 * dt * k1[i]
     deriv(xt, u, du, dist, p, k2)
@@ -85,6 +90,32 @@ def integrate(deriv, x, u, du, dist, p, dt, method, k1, k2, k3, k4, xt):
         x[i] += dt * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
 
 
+#: the integrators, in the order of ``METHODS`` (``cfg[E_METHOD]`` indexes it)
+INTEGRATORS = (euler, rk4)
+
+
+@kernel
+def integrate(deriv, x, u, du, dist, p, dt, method, k1, k2, k3, k4, xt):
+    """Advance ``x`` by ``dt`` with explicit Euler (method 0) or classical RK4 (1); for
+    callers outside the loop (the loop binds its integrator, see :func:`run_loop`)."""
+    if method == 0.0:
+        euler(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt)
+    else:
+        rk4(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt)
+
+
+@kernel
+def held_command(hist, m, ts):
+    """(u, du) of command ``m`` of the ring buffer ``hist`` (0 before the first one);
+    ``du`` is the backward difference per period, /Ts."""
+    if m < 0:
+        return 0.0, 0.0
+    h = hist.shape[0]
+    u = hist[m % h]
+    up = hist[(m - 1) % h] if m >= 1 else 0.0
+    return u, (u - up) / ts
+
+
 @kernel
 def delayed_command(hist, t, tau, ts):
     """(u, du) of the command history seen at time ``t`` through the dead time ``tau``.
@@ -92,13 +123,7 @@ def delayed_command(hist, t, tau, ts):
     ``hist`` is a ring buffer of past commands, one per period; before the first
     command the line holds 0. ``du`` is the backward difference per period, /Ts.
     """
-    m = int(math.floor((t - tau) / ts + 1e-9))
-    if m < 0:
-        return 0.0, 0.0
-    h = hist.shape[0]
-    u = hist[m % h]
-    up = hist[(m - 1) % h] if m >= 1 else 0.0
-    return u, (u - up) / ts
+    return held_command(hist, int(math.floor((t - tau) / ts + 1e-9)), ts)
 
 
 @kernel
@@ -118,36 +143,49 @@ def sense(y, noise, k, sigma, n_over, quant):
 
 
 @kernel
-def plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, wdt, w, k1, k2, k3, k4, xt):
+def plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, wdt, w, k1, k2, k3, k4, xt):
     """Integrate the plant over period ``k``, ``[k Ts, (k + 1) Ts)``, in ``nsub`` inner steps.
 
     ``hist`` is the command ring buffer of :func:`delayed_command` (entry ``k`` already
     written); an inner step containing a switch of the delayed command is split there.
-    ``w`` receives the disturbance channels; ``k1..k4, xt`` are work arrays of len(x).
-    Shared by :func:`run_loop` and the hardware-in-the-loop virtual rig.
+    ``step`` is the integrator (:data:`INTEGRATORS`); ``w`` receives the disturbance
+    channels; ``k1..k4, xt`` are work arrays of len(x). Shared by :func:`run_loop` and the hardware-in-the-loop virtual rig.
     """
     h = ts / nsub
+    # With tau = q Ts + r the delayed command switches once per period, at t_sw = k Ts + r,
+    # from command m - 1 to command m = k - q. Worked out once here rather than per inner
+    # step: the division and ring-buffer modulo of delayed_command at every inner step
+    # cost ~20 % of the flagship loop. Same decisions as delayed_command (1e-9 Ts slack).
+    m = k - int(math.floor(tau / ts + 1e-9))
+    tsw = m * ts + tau
+    u0, du0 = held_command(hist, m - 1, ts)
+    u1, du1 = held_command(hist, m, ts)
+    slack = 1e-9 * ts
     for j in range(nsub):
         ta = (k * nsub + j) * h
         tb = ta + h
-        ns = math.floor((ta - tau) / ts + 1e-9) + 1.0
-        tsw = ns * ts + tau
-        if tsw > ta + 1e-12 and tsw < tb - 1e-12:
-            ua, dua = delayed_command(hist, ta, tau, ts)
+        # two call sites of the integrator, neither inside a three-way branch: numba
+        # then prunes the reference counting of the inlined calls (a call per branch
+        # left ~20 increfs per inner step in the compiled loop)
+        if ta >= tsw - slack:
+            ua, dua, tc, dt = u1, du1, ta, h
+        elif tsw > ta + 1e-12 and tsw < tb - 1e-12:
             disturbance_vector(ta, dist, wsig, wdt, w)
-            integrate(deriv, x, ua, dua, w, pp, tsw - ta, method, k1, k2, k3, k4, xt)
-            ua, dua = delayed_command(hist, tsw, tau, ts)
-            disturbance_vector(tsw, dist, wsig, wdt, w)
-            integrate(deriv, x, ua, dua, w, pp, tb - tsw, method, k1, k2, k3, k4, xt)
+            step(deriv, x, u0, du0, w, pp, tsw - ta, k1, k2, k3, k4, xt)
+            ua, dua, tc, dt = u1, du1, tsw, tb - tsw
         else:
-            ua, dua = delayed_command(hist, ta, tau, ts)
-            disturbance_vector(ta, dist, wsig, wdt, w)
-            integrate(deriv, x, ua, dua, w, pp, h, method, k1, k2, k3, k4, xt)
+            ua, dua, tc, dt = u0, du0, ta, h
+        disturbance_vector(tc, dist, wsig, wdt, w)
+        step(deriv, x, ua, dua, w, pp, dt, k1, k2, k3, k4, xt)
 
 
 @kernel
-def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
+def run_loop(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
     """Run the closed loop in place: ``x`` plant state, ``cs`` controller state.
+
+    ``step`` is the plant integrator, ``INTEGRATORS[cfg[E_METHOD]]``; the entries
+    :data:`LOOPS` bind it (a branch on the method inside the compiled loop would keep
+    numba from pruning the reference counting of the arrays around it: ~20 % of a run).
 
     ``trace`` (rows, N_TR + nx) receives every ``E_DECIM``-th period (rows may be 0);
     ``met`` (N_MET) receives the streaming metrics. Stops at the first period whose
@@ -155,7 +193,6 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig,
     """
     ts = cfg[E_TS]
     nsub = int(cfg[E_NSUB])
-    method = cfg[E_METHOD]
     nctrl = int(cfg[E_NCTRL])
     kstart = int(cfg[E_KSTART])
     tau = cfg[E_TAU]
@@ -250,10 +287,10 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig,
                 met[M_ITAE] += (t - m0) * ae * ts
                 if ae > met[M_MAXE]:
                     met[M_MAXE] = ae
-        ua, dua = delayed_command(hist, t, tau, ts)
-        disturbance_vector(t, dist, wsig, wdt, w)
-        d0 = w[0]
         if trace.shape[0] > 0 and k % decim == 0 and nrec < trace.shape[0]:
+            ua, dua = delayed_command(hist, t, tau, ts)
+            disturbance_vector(t, dist, wsig, wdt, w)
+            d0 = w[0]
             trace[nrec, TR_T] = t
             trace[nrec, TR_R] = r
             trace[nrec, TR_RD] = rd
@@ -268,7 +305,7 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig,
                 trace[nrec, N_TR + i] = x[i]
             nrec += 1
         # plant over [t, t + Ts): inner steps, split at switches of the delayed command
-        plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, wdt, w, k1, k2, k3, k4, xt)
+        plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, wdt, w, k1, k2, k3, k4, xt)
         bad = False
         for i in range(nx):
             if not math.isfinite(x[i]) or abs(x[i]) > xlim:
@@ -281,3 +318,23 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig,
     met[M_STATUS] = status
     met[M_TSTOP] = t_stop
     met[M_NREC] = nrec
+
+
+
+# The loop specialised to each integrator. Called by name, the integrator is inlined
+# into the compiled loop; passed as an argument it would stay a call with seven array
+# arguments per inner step (flagship run: 1.9 ms with these entries, 2.2 ms without).
+@kernel
+def run_loop_euler(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
+    """:func:`run_loop` with explicit Euler."""
+    run_loop(deriv, euler, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met)
+
+
+@kernel
+def run_loop_rk4(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
+    """:func:`run_loop` with classical RK4."""
+    run_loop(deriv, rk4, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met)
+
+
+#: loop entries in the order of ``METHODS``
+LOOPS = (run_loop_euler, run_loop_rk4)

@@ -76,12 +76,14 @@ def noise_for(seed, n: int, sensor: Sensor) -> np.ndarray:
     return rng.standard_normal((n, sensor.oversample))
 
 
-def kernels_for(backend: str, plant: Plant, ctrl: Controller):
+def kernels_for(backend: str, plant: Plant, ctrl: Controller, loop: Loop):
+    """``(loop entry, deriv, output, ctrl step)`` for ``backend``: the kernels as written
+    (``"python"``) or their numba twins. The entry is :func:`~looplab.engine.loop.run_loop`
+    bound to ``loop.integrator``."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
-    if backend == "python":
-        return L.run_loop, plant.deriv, plant.output, ctrl.step
-    return compiled(L.run_loop), compiled(plant.deriv), compiled(plant.output), compiled(ctrl.step)
+    ks = (L.LOOPS[L.METHODS.index(loop.integrator)], plant.deriv, plant.output, ctrl.step)
+    return ks if backend == "python" else tuple(compiled(k) for k in ks)
 
 
 def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor: Sensor = Sensor(),
@@ -108,7 +110,7 @@ def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor:
     met = np.zeros(L.N_MET)
     x = np.array(plant.x0, dtype=float)
     cs = np.array(ctrl.state0, dtype=float)
-    run, deriv, output, step = kernels_for(backend, plant, ctrl)
+    run, deriv, output, step = kernels_for(backend, plant, ctrl, loop)
     dist = np.ascontiguousarray(disturbance, dtype=float).reshape(-1, 3)
     run(deriv, output, step, np.asarray(plant.params, float), np.asarray(ctrl.params, float), cs, x,
         cfg, refarr, phi, gam, dist, wsig, noise, trace, met)
