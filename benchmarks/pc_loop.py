@@ -57,7 +57,7 @@ def closed_loop_nlsys(scenario):
     pp, cp = np.asarray(plant.params, float), np.asarray(ctrl.params, float)
     deriv, step = plant.deriv, ctrl.step
     w = np.zeros(1)
-    k1, k2, k3, k4, xt = (np.zeros(nx) for _ in range(5))
+    k1, k2, k3, k4 = (np.zeros(nx) for _ in range(4))
     tmp = np.zeros(4)
 
     def update(t, x, u, params):
@@ -80,7 +80,16 @@ def closed_loop_nlsys(scenario):
             hist[k % hlen] = min(max(uk, umin), umax)
         ua, dua = L.delayed_command(hist, i * h, tau, ts)
         xp = x[:nx]
-        L.integrate(deriv, xp, ua, dua, w, pp, h, method, k1, k2, k3, k4, xt)
+        # the plant step as a python-control user writes it: looplab's own integrators
+        # run lanes of runs, whose extra indexing would slow this contestant down
+        deriv(xp, ua, dua, w, pp, k1)
+        if method == 0.0:
+            xp += h * k1
+        else:
+            deriv(xp + 0.5 * h * k1, ua, dua, w, pp, k2)
+            deriv(xp + 0.5 * h * k2, ua, dua, w, pp, k3)
+            deriv(xp + h * k3, ua, dua, w, pp, k4)
+            xp += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
         return x
 
     def output(t, x, u, params):

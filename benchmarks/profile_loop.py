@@ -1,21 +1,25 @@
-"""Where the compiled loop's time goes: one flagship run, one thread, CPU seconds.
+"""Where the compiled loop's time goes, and what interleaving runs ("lanes") buys.
 
-Times the compiled kernels themselves (no Python around them):
+One thread, CPU seconds, the compiled kernels themselves (no Python around them), on the
+flagship scenario (5312 periods, 21 248 RK4 steps per run):
 
-* ``run_loop``: the whole closed loop (5312 periods, 21 248 RK4 steps);
-* ``rk4`` alone over the same 21 248 RK4 steps (the plant: 4 ``deriv`` calls each),
-  called by name so that it is inlined as it is in ``run_loop``;
-* ``deriv`` alone, 84 992 calls on the same state (throughput: no dependency between calls);
-* ``deriv`` chained, 84 992 calls where each call's input is the previous call's output
-  (latency: what RK4 imposes, since each stage needs the previous stage's slope).
+* ``run_loop`` with 1, 2, 4, 8 and 16 lanes: seconds per run;
+* ``rk4`` alone over the same 21 248 steps, with 1, 4 and 8 lanes (the plant: 4
+  ``deriv`` calls per step and lane), called by name so that it is inlined as in
+  ``run_loop``;
+* ``deriv`` alone, 84 992 calls on the same state (throughput: no dependency between
+  calls) and chained (each call's input is the previous call's output: the latency that
+  RK4 imposes on one run, since each stage needs the previous stage's slope).
 
-The ratio of the last two shows whether the loop is bound by the latency of one
-dependency chain (one run) or by arithmetic throughput. Usage:
-``python benchmarks/profile_loop.py``.
+The ratio of the last two is why lanes help: one run is bound by the latency of one
+dependency chain, and independent chains overlap. Usage:
+``python benchmarks/profile_loop.py`` (writes ``benchmarks/results/profile_loop.json``).
 """
 from __future__ import annotations
 
 import json
+import pathlib
+import platform
 import time
 
 import numba
@@ -27,18 +31,24 @@ from looplab.engine.simulate import kernels_for, noise_for, pack_config, referen
 from looplab.setups.birotor import BirotorScenario, build
 from looplab.signals.reference import smoother_matrices
 
-
 RK4 = compiled(L.rk4)  # called by name below, so inlined as run_loop inlines its integrator
+OUT = pathlib.Path(__file__).parent / "results" / "profile_loop.json"
 
 
-@numba.njit
-def _integrate_only(deriv, x0, pp, n, h):
-    x = x0.copy()
-    k1, k2, k3, k4, xt = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
-    w = np.zeros(1)
+@numba.njit(_nrt=False)  # as the loop cores: no reference counting
+def _integrate_core(deriv, x, pp, n, h, k1, k2, k3, k4, xt, w, u, du):
+    nl = x.shape[0]
     for i in range(n):
-        RK4(deriv, x, 1e-4 * ((i // 500) % 3 - 1), 0.0, w, pp, h, k1, k2, k3, k4, xt)
-    return x[0]
+        for l in range(nl):
+            u[l] = 1e-4 * ((i // 500) % 3 - 1)
+        RK4(deriv, x, u, du, w, pp, h, k1, k2, k3, k4, xt)
+    return x[0, 0]
+
+
+def _integrate_only(deriv, x0, pp, n, h):
+    nl, nx = x0.shape
+    work = [np.zeros((nl, nx)) for _ in range(5)]
+    return _integrate_core(deriv, x0.copy(), pp, n, h, *work, np.zeros((nl, 1)), np.zeros(nl), np.zeros(nl))
 
 
 @numba.njit
@@ -80,36 +90,48 @@ def main():
     cfg[L.E_WDT] = 1.0
     n = int(cfg[L.E_NCTRL])
     nsub = int(cfg[L.E_NSUB])
-    refarr = reference_array(ref, n)
+    refarr = reference_array(ref, n)[None]
     phi, gam = smoother_matrices(ctrl.Ts, ref.T)
-    noise = noise_for(1, n, sensor)
-    run, deriv, output, step = kernels_for("numba", plant, ctrl, loop)
+    run, core, deriv, output, step = kernels_for("numba", plant, ctrl, loop)
     pp = np.asarray(plant.params, float)
+    cp = np.asarray(ctrl.params, float)
     x0 = np.array([10.0, 5.0, 2e-4, 1.3e-4])
 
-    def full():
-        met = np.zeros(L.N_MET)
-        run(deriv, output, step, pp, np.asarray(ctrl.params, float), ctrl.state0.copy(), plant.x0.copy(), cfg,
-            refarr, phi, gam, dist, np.zeros((0, 1)), noise, np.zeros((0, L.N_TR + 4)), met)
+    def full(nl):
+        noise = np.stack([noise_for(seed, n, sensor) for seed in range(nl)])
+        zeros = np.zeros(nl, dtype=np.int64)
+
+        def go():
+            met = np.zeros((nl, L.N_MET))
+            run(core, deriv, output, step, np.tile(pp, (nl, 1)), np.tile(cp, (nl, 1)), np.tile(ctrl.state0, (nl, 1)),
+                np.tile(plant.x0, (nl, 1)), cfg, refarr, zeros, phi, gam, np.zeros((nl, 0, 3)), np.zeros((1, 0, 1)),
+                zeros, noise, np.zeros((nl, 0, L.N_TR + 4)), met)
+        return go
 
     steps = n * nsub
     h = ctrl.Ts / nsub
-    full()
-    _integrate_only(deriv, x0, pp, 10, h)
+    out = {"machine": f"{platform.processor() or platform.machine()}, numba {numba.__version__}",
+           "periods": n, "rk4_steps": steps, "deriv_calls": 4 * steps}
+    for nl in (1, 2, 4, 8, 16):
+        go = full(nl)
+        go()
+        t = cpu(go, 7)
+        out[f"run_loop_{nl}_lanes_s_per_run"] = t / nl
+        out[f"run_loop_{nl}_lanes_periods_per_s_one_core"] = n * nl / t
+    for nl in (1, 4, 8):
+        xs, ps = np.tile(x0, (nl, 1)), np.tile(pp, (nl, 1))
+        _integrate_only(deriv, xs, ps, 10, h)
+        out[f"rk4_{nl}_lanes_ns_per_step_and_lane"] = 1e9 * cpu(lambda: _integrate_only(deriv, xs, ps, steps, h)) / (
+            steps * nl)
     _deriv_independent(deriv, x0, pp, 10)
     _deriv_chained(deriv, x0, pp, 10, h)
-    t_full = cpu(full)
-    t_int = cpu(lambda: _integrate_only(deriv, x0, pp, steps, h))
-    t_ind = cpu(lambda: _deriv_independent(deriv, x0, pp, 4 * steps))
-    t_chain = cpu(lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h))
-    out = {
-        "periods": n, "rk4_steps": steps, "deriv_calls": 4 * steps,
-        "run_loop_s": t_full, "run_loop_periods_per_s_one_core": n / t_full,
-        "integrate_only_s": t_int, "plant_share": t_int / t_full,
-        "deriv_independent_ns": 1e9 * t_ind / (4 * steps), "deriv_chained_ns": 1e9 * t_chain / (4 * steps),
-    }
+    out["deriv_independent_ns"] = 1e9 * cpu(lambda: _deriv_independent(deriv, x0, pp, 4 * steps)) / (4 * steps)
+    out["deriv_chained_ns"] = 1e9 * cpu(lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h)) / (4 * steps)
     out["latency_over_throughput"] = out["deriv_chained_ns"] / out["deriv_independent_ns"]
-    out["periods_per_s_if_throughput_bound_one_core"] = n / (t_full - t_int + t_ind)
+    out["plant_share_1_lane"] = out["rk4_1_lanes_ns_per_step_and_lane"] * 1e-9 * steps / out[
+        "run_loop_1_lanes_s_per_run"]
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))
 
 

@@ -9,6 +9,7 @@ import pytest
 from looplab.analysis import metrics as M
 from looplab.engine import loop as L
 from looplab.engine.batch import run_batch, run_metrics, run_results
+from looplab.engine.result import metrics_dict
 from looplab.engine.simulate import simulate as engine_simulate
 from looplab.setups.birotor import BirotorScenario, build, simulate
 from looplab.setups.birotor_batch import monte_carlo, summarize
@@ -80,6 +81,33 @@ def test_results_do_not_depend_on_chunking_or_threads():
         assert one.metrics["iae"] == ref[j, L.M_IAE]
 
 
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_results_do_not_depend_on_how_runs_are_interleaved_in_lanes(integrator):
+    # runs of one configuration share a lane group; here healthy and diverging runs
+    # (Lambda = 10 is unstable) are mixed in one group, with traces on
+    base = BirotorScenario(duration=10.0, metric_window=(5.0, 10.0))
+    jobs = []
+    for i in range(6):
+        s = base.replace(lam=10.0) if i in (1, 4) else base.replace(lam=2.0 + 0.25 * i)
+        plant, ctrl, ref, loop, sensor, dist = build(s)
+        loop = replace(loop, integrator=integrator, decimate=3)
+        jobs.append((plant, ctrl, ref, loop, sensor, dist, i))
+    ref_met, ref_tr = run_batch(jobs, record=True, lanes=1)
+    assert [ref_met[i, L.M_STATUS] for i in range(6)] == [0, 1, 0, 0, 1, 0]
+    for lanes in (2, 4, 8):
+        met, tr = run_batch(jobs, record=True, lanes=lanes)
+        np.testing.assert_array_equal(met, ref_met)
+        for a, b in zip(tr, ref_tr):
+            np.testing.assert_array_equal(a, b)
+    for i, job in enumerate(jobs):  # and every lane equals the interpreted run alone
+        one = engine_simulate(*job[:6], seed=job[6], backend="python")
+        lane = metrics_dict(ref_met[i])
+        assert one.metrics.keys() == lane.keys()
+        for k, v in one.metrics.items():
+            assert lane[k] == (v if isinstance(v, str) or v is None else pytest.approx(v, rel=1e-9)), k
+        np.testing.assert_allclose(one["y"], ref_tr[i][:, L.TR_Y], rtol=1e-9, atol=1e-12)
+
+
 def test_mixed_jobs_keep_their_order_and_a_divergent_run_stops_alone():
     base = BirotorScenario(duration=10.0, metric_window=(5.0, 10.0))
     scen = [base, base.replace(controller="pid-ff"), base.replace(lam=10.0),
@@ -131,6 +159,8 @@ def test_bad_input_names_the_field():
         run_batch(jobs, backend="fortran")
     with pytest.raises(ValueError, match="chunk=0"):
         run_batch(jobs, chunk=0)
+    with pytest.raises(ValueError, match="lanes=0"):
+        run_batch(jobs, lanes=0)
     with pytest.raises(ValueError, match="backend='cuda'"):
         monte_carlo([BirotorScenario(duration=6.0)], [0], backend="cuda")
 
@@ -144,7 +174,7 @@ def test_cache_folder_is_off_by_default_and_keyed_by_kernel_code(monkeypatch, tm
     monkeypatch.setenv("LOOPLAB_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(K, "_HASHES", {})
     d1 = K._cache_dir(L.run_loop)
-    assert d1.startswith(str(tmp_path)) and d1 == K._cache_dir(L.integrate)  # one key for the whole kernel set
+    assert d1.startswith(str(tmp_path)) and d1 == K._cache_dir(L.rk4)  # one key for the whole kernel set
 
     def extra(x):  # registering (or editing) any kernel selects another folder
         return x + 1.0
@@ -152,4 +182,4 @@ def test_cache_folder_is_off_by_default_and_keyed_by_kernel_code(monkeypatch, tm
     monkeypatch.setattr(K, "_KERNELS", {**K._KERNELS, id(extra): extra})
     assert K._cache_dir(L.run_loop) != d1
     assert K._code_bytes(L.run_loop.__code__) == K._code_bytes(L.run_loop.__code__)
-    assert K._code_bytes(L.run_loop.__code__) != K._code_bytes(L.integrate.__code__)
+    assert K._code_bytes(L.run_loop.__code__) != K._code_bytes(L.rk4.__code__)

@@ -30,21 +30,30 @@ from .simulate import BACKENDS, kernels_for, noise_for, pack_config, reference_a
 #: 8 MB is ~190 flagship runs, plenty to keep both cores busy between chunks
 CHUNK_BYTES = 8 * 2 ** 20
 
+#: runs interleaved per core by the compiled loop (see looplab.engine.loop): 8 measured
+#: best on the flagship batch (benchmarks/results/lanes.json)
+LANES = 8
+
 
 @kernel(parallel=True)
-def run_batch_kernel(run_loop, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx,
-                     noise, trace, met):
-    """Run ``met.shape[0]`` closed loops; row ``i`` of every stacked array belongs to run ``i``.
+def run_batch_kernel(run_loop, core, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
+                     widx, noise, trace, met):
+    """Run ``met.shape[0]`` closed loops, ``lanes`` at a time; row ``i`` of every stacked
+    array belongs to run ``i``, and all share ``cfg``, ``phi`` and ``gam``.
 
-    ``run_loop`` is an entry of :data:`looplab.engine.loop.LOOPS` (or its twin), passed in rather
-    than called by name so that it is called, not inlined, into the parallel loop: the
-    single run and the batch then share one compiled loop and the batch compiles fast.
-    ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per distinct reference
-    or disturbance signal); ``trace`` is (runs, rows, columns) with rows 0 for metrics only.
+    ``run_loop`` is :func:`looplab.engine.loop.run_loop` and ``core`` its loop core (or
+    their twins), passed in rather than called by name so that they are called, not
+    inlined, into the parallel loop: the single run and the batch then share one
+    compiled loop and the batch compiles fast. ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per
+    distinct reference or disturbance signal); ``trace`` is (runs, rows, columns) with
+    rows 0 for metrics only.
     """
-    for i in prange(met.shape[0]):
-        run_loop(deriv, output, ctrl, pp[i], cp[i], cs[i], x[i], cfg[i], ref[ridx[i]], phi[i], gam[i], dist[i],
-                 wsig[widx[i]], noise[i], trace[i], met[i])
+    n = met.shape[0]
+    for g in prange((n + lanes - 1) // lanes):
+        a = g * lanes
+        b = min(a + lanes, n)
+        run_loop(core, deriv, output, ctrl, pp[a:b], cp[a:b], cs[a:b], x[a:b], cfg, ref, ridx[a:b], phi, gam, dist[a:b],
+                 wsig, widx[a:b], noise[a:b], trace[a:b], met[a:b])
 
 
 @dataclass
@@ -95,7 +104,8 @@ def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
             warr = cache[wkey][1]
         darr = np.ascontiguousarray(dist, dtype=float).reshape(-1, 3)
         nrec = (n + loop.decimate - 1) // loop.decimate if record else 0
-        key = (plant.deriv, loop.integrator, plant.output, ctrl.step, len(plant.params), len(ctrl.params), len(ctrl.state0),
+        # lanes share the configuration: it is part of the key
+        key = (plant.deriv, loop.integrator, plant.output, ctrl.step, cfg.tobytes(), len(plant.params), len(ctrl.params), len(ctrl.state0),
                len(plant.x0), n, refarr.shape[1], sensor.oversample, warr.shape, nrec)
         out.append(_Prepared(key, cfg, refarr, phi, gam, darr, warr, seed, sensor, nrec))
     return out
@@ -110,13 +120,15 @@ def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: in
     return max(1, min(4096, CHUNK_BYTES // per_run))
 
 
-def _run_group(idx, prep, jobs, backend, chunk, record, tick):
+def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     """Run the jobs ``idx`` (one structure) chunk by chunk; yields (job index, met row, trace)."""
     first = jobs[idx[0]]
     plant, ctrl = first[0], first[1]
     p0 = prep[idx[0]]
-    loop, deriv, output, step = kernels_for(backend, plant, ctrl, first[3])
+    loop, core, deriv, output, step = kernels_for(backend, plant, ctrl, first[3])
     kern = run_batch_kernel if backend == "python" else compiled(run_batch_kernel)
+    if backend == "python":
+        lanes = 1  # interleaving buys nothing interpreted
     n = int(p0.cfg[L.E_NCTRL])
     nx = len(plant.x0)
     ncol = L.N_TR + nx
@@ -130,13 +142,10 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick):
         cp = np.stack([np.asarray(jobs[j][1].params, float) for j in part])
         cs = np.stack([np.asarray(jobs[j][1].state0, float) for j in part])
         x = np.stack([np.asarray(jobs[j][0].x0, float) for j in part])
-        cfg = np.stack([prep[j].cfg for j in part])
-        phi = np.stack([prep[j].phi for j in part])
-        gam = np.stack([prep[j].gam for j in part])
         # shared tables: one row per distinct array, indexed per run
         refs, ridx = _table([prep[j].ref for j in part])
         wsigs, widx = _table([prep[j].wsig for j in part])
-        nw = max(1, max(prep[j].dist.shape[0] for j in part))
+        nw = max(prep[j].dist.shape[0] for j in part)
         # windows (0, 0, 0) are never active (t_on <= t < t_off fails), so padding adds nothing
         dist = np.zeros((m, nw, 3))
         for r, j in enumerate(part):
@@ -148,16 +157,16 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick):
         trace = np.zeros((m, p0.nrec, ncol))
         met = np.zeros((m, L.N_MET))
         if backend == "python":
-            kern(loop, deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise, trace,
-                 met)
+            kern(loop, core, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs, widx,
+                 noise, trace, met)
         else:
             import numba
 
-            # hand out runs a few at a time: a diverged run ends early and must not leave a
-            # core idle behind a static split
-            with numba.parallel_chunksize(4):
-                kern(loop, deriv, output, step, pp, cp, cs, x, cfg, refs, ridx, phi, gam, dist, wsigs, widx, noise,
-                     trace, met)
+            # hand out one lane group at a time: a diverged run ends early and must not
+            # leave a core idle behind a static split
+            with numba.parallel_chunksize(1):
+                kern(loop, core, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs,
+                     widx, noise, trace, met)
         for r, j in enumerate(part):
             yield j, met[r], (trace[r] if record else None)
         if tick is not None:
@@ -176,7 +185,7 @@ def _table(arrays):
 
 
 def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | None = None,
-              progress: bool = False):
+              progress: bool = False, lanes: int = LANES):
     """Run every job; returns ``(met, traces)``.
 
     Parameters
@@ -194,6 +203,9 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
         run per call when interpreted). The results do not depend on it.
     progress : bool
         Show a tqdm bar over the runs.
+    lanes : int
+        Runs of one configuration interleaved per core by the compiled loop (1: one run
+        at a time). The results do not depend on it.
 
     Returns
     -------
@@ -204,6 +216,8 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    if not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool) and 1 <= lanes <= 64):
+        raise ValueError(f"lanes={lanes!r}: must be a whole number from 1 to 64")
     jobs = list(jobs)
     prep = _prepare(jobs, record, {})
     groups: dict[tuple, list[int]] = {}
@@ -220,7 +234,7 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
         tick = bar.update
     try:
         for idx in groups.values():
-            for j, m, tr in _run_group(idx, prep, jobs, backend, chunk, record, tick):
+            for j, m, tr in _run_group(idx, prep, jobs, backend, chunk, record, tick, int(lanes)):
                 met[j] = m
                 if record:
                     traces[j] = tr[:int(m[L.M_NREC])].copy()

@@ -13,13 +13,24 @@ the sum of the active torque windows ``(t_on, t_off, value)``; every channel get
 sampled signal ``wsig[floor(t / wdt), channel]`` (e.g. a zero-order-held white noise
 for a stochastic disturbance), held over each inner step.
 
+The loop runs several independent closed loops ("lanes") in lock-step: every per-run
+array has a leading lane axis, and the lanes share the configuration (period, dead
+time, inner steps, run length). A single run is one lane. Why lanes: one run is a single
+chain of dependent floating-point operations (each RK4 stage waits for the previous
+stage's slope), so a core runs it at the latency of that chain; interleaving the stages
+of a few runs lets the core overlap their chains (measured: an RK4 step of the flagship
+plant costs 72 ns alone, 22 ns per run with 4 lanes, 19 ns with 8;
+``benchmarks/profile_loop.py``). Each lane computes exactly what it would alone, so the
+results do not depend on how runs are grouped into lanes.
+
 Everything here is a kernel (see :mod:`looplab._kernel`): plain functions of numbers
 and arrays that run interpreted or compiled. The model and controller are passed in
 as functions with the signatures
 
 ``deriv(x, u, du, w, p, dx)``, ``output(x, p) -> y`` and
-``ctrl(state, params, y, v, r, rd, rdd) -> u``, and the integrator ``step`` is one of
-:data:`INTEGRATORS`.
+``ctrl(state, params, y, v, r, rd, rdd) -> u``
+
+(one lane's arrays each), and the integrator ``step`` is one of :data:`INTEGRATORS`.
 """
 from __future__ import annotations
 
@@ -65,29 +76,46 @@ def disturbance_vector(t, win, wsig, wdt, w):
 
 
 @kernel
-def euler(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt):
-    """Advance ``x`` by ``dt`` with explicit Euler (``k2..k4, xt`` unused)."""
-    deriv(x, u, du, dist, p, k1)
-    for i in range(x.shape[0]):
-        x[i] += dt * k1[i]
+def euler(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
+    """Advance every lane of ``x`` (lanes, states) by ``dt`` with explicit Euler;
+    ``u, du`` per lane, ``k2..k4, xt`` unused."""
+    nl, n = x.shape
+    for l in range(nl):
+        deriv(x[l], u[l], du[l], w[l], p[l], k1[l])
+    for l in range(nl):
+        for i in range(n):
+            x[l, i] += dt * k1[l, i]
 
 
 @kernel
-def rk4(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt):
-    """Advance ``x`` by ``dt`` with the classical fourth-order Runge-Kutta method."""
-    n = x.shape[0]
-    deriv(x, u, du, dist, p, k1)
-    for i in range(n):
-        xt[i] = x[i] + 0.5 * dt * k1[i]
-    deriv(xt, u, du, dist, p, k2)
-    for i in range(n):
-        xt[i] = x[i] + 0.5 * dt * k2[i]
-    deriv(xt, u, du, dist, p, k3)
-    for i in range(n):
-        xt[i] = x[i] + dt * k3[i]
-    deriv(xt, u, du, dist, p, k4)
-    for i in range(n):
-        x[i] += dt * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
+def rk4(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
+    """Advance every lane of ``x`` (lanes, states) by ``dt`` with classical RK4.
+
+    Stage by stage across the lanes, so that the lanes' independent slopes overlap.
+    Lanes that have stopped are integrated too (their results are not read): a branch
+    around the calls would keep numba from pruning the reference counting of the row
+    views, which costs more than the arithmetic."""
+    nl, n = x.shape
+    for l in range(nl):
+        deriv(x[l], u[l], du[l], w[l], p[l], k1[l])
+    for l in range(nl):
+        for i in range(n):
+            xt[l, i] = x[l, i] + 0.5 * dt * k1[l, i]
+    for l in range(nl):
+        deriv(xt[l], u[l], du[l], w[l], p[l], k2[l])
+    for l in range(nl):
+        for i in range(n):
+            xt[l, i] = x[l, i] + 0.5 * dt * k2[l, i]
+    for l in range(nl):
+        deriv(xt[l], u[l], du[l], w[l], p[l], k3[l])
+    for l in range(nl):
+        for i in range(n):
+            xt[l, i] = x[l, i] + dt * k3[l, i]
+    for l in range(nl):
+        deriv(xt[l], u[l], du[l], w[l], p[l], k4[l])
+    for l in range(nl):
+        for i in range(n):
+            x[l, i] += dt * (k1[l, i] + 2.0 * k2[l, i] + 2.0 * k3[l, i] + k4[l, i]) / 6.0
 
 
 #: the integrators, in the order of ``METHODS`` (``cfg[E_METHOD]`` indexes it)
@@ -95,13 +123,10 @@ INTEGRATORS = (euler, rk4)
 
 
 @kernel
-def integrate(deriv, x, u, du, dist, p, dt, method, k1, k2, k3, k4, xt):
-    """Advance ``x`` by ``dt`` with explicit Euler (method 0) or classical RK4 (1); for
-    callers outside the loop (the loop binds its integrator, see :func:`run_loop`)."""
-    if method == 0.0:
-        euler(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt)
-    else:
-        rk4(deriv, x, u, du, dist, p, dt, k1, k2, k3, k4, xt)
+def disturbance_lanes(t, dist, wsig, widx, wdt, w):
+    """:func:`disturbance_vector` for every lane: ``dist[l]`` windows, ``wsig[widx[l]]``."""
+    for l in range(w.shape[0]):
+        disturbance_vector(t, dist[l], wsig[widx[l]], wdt, w[l])
 
 
 @kernel
@@ -143,53 +168,62 @@ def sense(y, noise, k, sigma, n_over, quant):
 
 
 @kernel
-def plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, wdt, w, k1, k2, k3, k4, xt):
-    """Integrate the plant over period ``k``, ``[k Ts, (k + 1) Ts)``, in ``nsub`` inner steps.
+def plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, widx, wdt, w, cmd,
+                 k1, k2, k3, k4, xt):
+    """Integrate the lanes over period ``k``, ``[k Ts, (k + 1) Ts)``, in ``nsub`` inner steps.
 
-    ``hist`` is the command ring buffer of :func:`delayed_command` (entry ``k`` already
-    written); an inner step containing a switch of the delayed command is split there.
-    ``step`` is the integrator (:data:`INTEGRATORS`); ``w`` receives the disturbance
-    channels; ``k1..k4, xt`` are work arrays of len(x). Shared by :func:`run_loop` and the hardware-in-the-loop virtual rig.
+    ``hist`` (lanes, length) holds each lane's command ring buffer of
+    :func:`delayed_command` (entry ``k`` already written); an inner step containing a
+    switch of the delayed command is split there. ``step`` is the integrator
+    (:data:`INTEGRATORS`); ``w`` (lanes, channels) receives the disturbance channels;
+    ``cmd`` (4, lanes) and ``k1..k4, xt`` (lanes, states) are work arrays. Shared by
+    :func:`run_loop` and the hardware-in-the-loop virtual rig.
     """
     h = ts / nsub
+    nl = x.shape[0]
     # With tau = q Ts + r the delayed command switches once per period, at t_sw = k Ts + r,
     # from command m - 1 to command m = k - q. Worked out once here rather than per inner
-    # step: the division and ring-buffer modulo of delayed_command at every inner step
-    # cost ~20 % of the flagship loop. Same decisions as delayed_command (1e-9 Ts slack).
+    # step; the same decisions as delayed_command (1e-9 Ts slack).
     m = k - int(math.floor(tau / ts + 1e-9))
     tsw = m * ts + tau
-    u0, du0 = held_command(hist, m - 1, ts)
-    u1, du1 = held_command(hist, m, ts)
+    for l in range(nl):
+        cmd[0, l], cmd[1, l] = held_command(hist[l], m - 1, ts)
+        cmd[2, l], cmd[3, l] = held_command(hist[l], m, ts)
+    windows = dist.shape[1] > 0 or wsig.shape[1] > 0  # else w stays 0
     slack = 1e-9 * ts
     for j in range(nsub):
         ta = (k * nsub + j) * h
         tb = ta + h
-        # two call sites of the integrator, neither inside a three-way branch: numba
-        # then prunes the reference counting of the inlined calls (a call per branch
-        # left ~20 increfs per inner step in the compiled loop)
         if ta >= tsw - slack:
-            ua, dua, tc, dt = u1, du1, ta, h
+            src, tc, dt = 2, ta, h
         elif tsw > ta + 1e-12 and tsw < tb - 1e-12:
-            disturbance_vector(ta, dist, wsig, wdt, w)
-            step(deriv, x, u0, du0, w, pp, tsw - ta, k1, k2, k3, k4, xt)
-            ua, dua, tc, dt = u1, du1, tsw, tb - tsw
+            if windows:
+                disturbance_lanes(ta, dist, wsig, widx, wdt, w)
+            step(deriv, x, cmd[0], cmd[1], w, pp, tsw - ta, k1, k2, k3, k4, xt)
+            src, tc, dt = 2, tsw, tb - tsw
         else:
-            ua, dua, tc, dt = u0, du0, ta, h
-        disturbance_vector(tc, dist, wsig, wdt, w)
-        step(deriv, x, ua, dua, w, pp, dt, k1, k2, k3, k4, xt)
+            src, tc, dt = 0, ta, h
+        if windows:
+            disturbance_lanes(tc, dist, wsig, widx, wdt, w)
+        step(deriv, x, cmd[src], cmd[src + 1], w, pp, dt, k1, k2, k3, k4, xt)
 
 
 @kernel
-def run_loop(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
-    """Run the closed loop in place: ``x`` plant state, ``cs`` controller state.
+def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+              met, work, cmd, smo, hist, w, lanef, lanei, live):
+    """Run the lanes' closed loops in place: ``x`` (lanes, states) plant states, ``cs``
+    (lanes, n) controller states.
 
-    ``step`` is the plant integrator, ``INTEGRATORS[cfg[E_METHOD]]``; the entries
-    :data:`LOOPS` bind it (a branch on the method inside the compiled loop would keep
-    numba from pruning the reference counting of the arrays around it: ~20 % of a run).
+    Per lane ``l``: ``pp[l], cp[l]`` plant and controller parameters, ``ref[ridx[l]]`` its
+    reference table and ``wsig[widx[l]]`` its sampled disturbance (shared tables),
+    ``dist[l]`` its torque windows, ``noise[l]`` its sensor noise; ``trace[l]`` (rows,
+    N_TR + nx) receives every ``E_DECIM``-th period (rows may be 0) and ``met[l]`` (N_MET)
+    the streaming metrics. All lanes share ``cfg``, ``phi`` and ``gam``. A lane stops at
+    the first period whose state is not finite or leaves the limits, and is marked
+    diverged; the others go on.
 
-    ``trace`` (rows, N_TR + nx) receives every ``E_DECIM``-th period (rows may be 0);
-    ``met`` (N_MET) receives the streaming metrics. Stops at the first period whose
-    state is not finite or leaves the limits, and marks the run diverged.
+    ``step`` is the plant integrator, ``INTEGRATORS[cfg[E_METHOD]]``, bound by the
+    entries :data:`CORES`; the work arrays are :func:`run_loop`'s.
     """
     ts = cfg[E_TS]
     nsub = int(cfg[E_NSUB])
@@ -210,131 +244,171 @@ def run_loop(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist,
     decim = int(cfg[E_DECIM])
     vel = int(cfg[E_VEL])
     wdt = cfg[E_WDT]
-    w = np.zeros(max(1, wsig.shape[1]))
-    h = ts / nsub
-    nx = x.shape[0]
-    k1 = np.zeros(nx)
-    k2 = np.zeros(nx)
-    k3 = np.zeros(nx)
-    k4 = np.zeros(nx)
-    xt = np.zeros(nx)
-    s = np.zeros(4)
-    stmp = np.zeros(4)
-    hist = np.zeros(int(math.floor(tau / ts)) + 3)
-    for i in range(N_MET):
-        met[i] = 0.0
-    nrec = 0
-    nsat = 0
+    nl, nx = x.shape
+    k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    stmp = smo[nl]
+    u_prev, y_prev, phase0 = lanef[0], lanef[1], lanef[2]
+    nrec, nsat = lanei[0], lanei[1]
     nact = 0
-    u_prev = 0.0
-    y_prev = 0.0
-    phase0 = 0.0
-    status = STATUS_OK
-    t_stop = nctrl * ts
+    for l in range(nl):
+        for i in range(N_MET):
+            met[l, i] = 0.0
+        met[l, M_STATUS] = STATUS_OK
+        met[l, M_TSTOP] = nctrl * ts
+    nlive = nl
     for k in range(nctrl):
         t = k * ts
-        y = output(x, pp)
-        ym = sense(y, noise, k, sigma, nover, quant)
-        if k == 0:
-            y_prev = ym
-            for i in range(4):
-                s[i] = ym
-        if vel < 0:
-            v = (ym - y_prev) / ts
-        else:
-            v = x[vel]
-        y_prev = ym
         active = k >= kstart
-        # reference and its derivatives at t
-        if refkind == REF_SMOOTHED or not active:
-            r, rd, rdd = smoother_outputs(s, smt)
-            r_in = ref[k, 0] if active else ym
-            smoother_advance(s, r_in, phi, gam, stmp)
-        elif refkind == REF_CHIRP:
-            if k == kstart:
-                q = min(max(s[3] / cfg[E_CAMP], -1.0), 1.0)
-                phase0 = math.asin(q)
-            r, rd, rdd = chirp(t - kstart * ts, cfg[E_F0], cfg[E_F1], cfg[E_CDUR], cfg[E_CAMP], phase0)
-        else:
-            r = ref[k, 0]
-            rd = ref[k, 1]
-            rdd = ref[k, 2]
-        if active:
-            u = ctrl(cs, cp, ym, v, r, rd, rdd)
-        else:
-            u = 0.0
-        if not math.isfinite(u):
-            status = STATUS_DIVERGED
-            t_stop = t
-            break
-        uc = min(max(u, umin), umax)
         if active:
             nact += 1
-            if uc != u:
-                nsat += 1
-            if k > kstart:
-                met[M_TV] += abs(uc - u_prev)
-        u_prev = uc
-        hist[k % hist.shape[0]] = uc
-        # errors on the true output, rectangle rule at the ticks
-        if active:
-            e = r - y
-            ae = abs(e)
-            met[M_IAE_ALL] += ae * ts
-            if t >= m0 - 1e-9 and t < m1 - 1e-9:
-                met[M_IAE] += ae * ts
-                met[M_ISE] += e * e * ts
-                met[M_ITAE] += (t - m0) * ae * ts
-                if ae > met[M_MAXE]:
-                    met[M_MAXE] = ae
-        if trace.shape[0] > 0 and k % decim == 0 and nrec < trace.shape[0]:
-            ua, dua = delayed_command(hist, t, tau, ts)
-            disturbance_vector(t, dist, wsig, wdt, w)
-            d0 = w[0]
-            trace[nrec, TR_T] = t
-            trace[nrec, TR_R] = r
-            trace[nrec, TR_RD] = rd
-            trace[nrec, TR_RDD] = rdd
-            trace[nrec, TR_Y] = y
-            trace[nrec, TR_YM] = ym
-            trace[nrec, TR_V] = v
-            trace[nrec, TR_U] = uc
-            trace[nrec, TR_UA] = ua
-            trace[nrec, TR_DIST] = d0
-            for i in range(nx):
-                trace[nrec, N_TR + i] = x[i]
-            nrec += 1
-        # plant over [t, t + Ts): inner steps, split at switches of the delayed command
-        plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, wdt, w, k1, k2, k3, k4, xt)
-        bad = False
-        for i in range(nx):
-            if not math.isfinite(x[i]) or abs(x[i]) > xlim:
-                bad = True
-        if bad or abs(output(x, pp)) > ylim:
-            status = STATUS_DIVERGED
-            t_stop = t + ts
+        for l in range(nl):
+            if not live[l]:
+                continue
+            xl = x[l]
+            y = output(xl, pp[l])
+            ym = sense(y, noise[l], k, sigma, nover, quant)
+            sl = smo[l]
+            if k == 0:
+                y_prev[l] = ym
+                for i in range(4):
+                    sl[i] = ym
+            if vel < 0:
+                v = (ym - y_prev[l]) / ts
+            else:
+                v = xl[vel]
+            y_prev[l] = ym
+            # reference and its derivatives at t
+            if refkind == REF_SMOOTHED or not active:
+                r, rd, rdd = smoother_outputs(sl, smt)
+                r_in = ref[ridx[l], k, 0] if active else ym
+                smoother_advance(sl, r_in, phi, gam, stmp)
+            elif refkind == REF_CHIRP:
+                if k == kstart:
+                    q = min(max(sl[3] / cfg[E_CAMP], -1.0), 1.0)
+                    phase0[l] = math.asin(q)
+                r, rd, rdd = chirp(t - kstart * ts, cfg[E_F0], cfg[E_F1], cfg[E_CDUR], cfg[E_CAMP], phase0[l])
+            else:
+                r = ref[ridx[l], k, 0]
+                rd = ref[ridx[l], k, 1]
+                rdd = ref[ridx[l], k, 2]
+            if active:
+                u = ctrl(cs[l], cp[l], ym, v, r, rd, rdd)
+            else:
+                u = 0.0
+            if not math.isfinite(u):
+                live[l] = False
+                nlive -= 1
+                met[l, M_STATUS] = STATUS_DIVERGED
+                met[l, M_TSTOP] = t
+                met[l, M_SATFRAC] = nsat[l] / (nact - 1) if nact > 1 else 0.0
+                continue
+            uc = min(max(u, umin), umax)
+            if active:
+                if uc != u:
+                    nsat[l] += 1
+                if k > kstart:
+                    met[l, M_TV] += abs(uc - u_prev[l])
+            u_prev[l] = uc
+            hl = hist[l]
+            hl[k % hl.shape[0]] = uc
+            # errors on the true output, rectangle rule at the ticks
+            if active:
+                e = r - y
+                ae = abs(e)
+                met[l, M_IAE_ALL] += ae * ts
+                if t >= m0 - 1e-9 and t < m1 - 1e-9:
+                    met[l, M_IAE] += ae * ts
+                    met[l, M_ISE] += e * e * ts
+                    met[l, M_ITAE] += (t - m0) * ae * ts
+                    if ae > met[l, M_MAXE]:
+                        met[l, M_MAXE] = ae
+            tr = trace[l]
+            if tr.shape[0] > 0 and k % decim == 0 and nrec[l] < tr.shape[0]:
+                ua, dua = delayed_command(hl, t, tau, ts)
+                wl = w[l]
+                disturbance_vector(t, dist[l], wsig[widx[l]], wdt, wl)
+                row = nrec[l]
+                tr[row, TR_T] = t
+                tr[row, TR_R] = r
+                tr[row, TR_RD] = rd
+                tr[row, TR_RDD] = rdd
+                tr[row, TR_Y] = y
+                tr[row, TR_YM] = ym
+                tr[row, TR_V] = v
+                tr[row, TR_U] = uc
+                tr[row, TR_UA] = ua
+                tr[row, TR_DIST] = wl[0]
+                for i in range(nx):
+                    tr[row, N_TR + i] = xl[i]
+                nrec[l] = row + 1
+        if nlive == 0:
             break
-    met[M_SATFRAC] = nsat / nact if nact > 0 else 0.0
-    met[M_STATUS] = status
-    met[M_TSTOP] = t_stop
-    met[M_NREC] = nrec
+        # plant over [t, t + Ts): inner steps, split at switches of the delayed command
+        plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, widx, wdt, w, cmd,
+                     k1, k2, k3, k4, xt)
+        for l in range(nl):
+            if not live[l]:
+                continue
+            bad = False
+            for i in range(nx):
+                if not math.isfinite(x[l, i]) or abs(x[l, i]) > xlim:
+                    bad = True
+            if bad or abs(output(x[l], pp[l])) > ylim:
+                live[l] = False
+                nlive -= 1
+                met[l, M_STATUS] = STATUS_DIVERGED
+                met[l, M_TSTOP] = t + ts
+                met[l, M_SATFRAC] = nsat[l] / nact if nact > 0 else 0.0
+        if nlive == 0:
+            break
+    for l in range(nl):
+        if live[l]:
+            met[l, M_SATFRAC] = nsat[l] / nact if nact > 0 else 0.0
+        met[l, M_NREC] = nrec[l]
 
 
+# The loop specialised to each integrator, with numba's reference counting off: called
+# by name, the integrator is inlined into the loop, and with no reference counting the
+# row views of the lanes cost nothing. Reference counting on, the calls of the inlined
+# kernels on lane rows keep ~20 atomic increments per inner step that numba cannot prune
+# (flagship run, one lane: 3.1 ms with them, 1.8 ms without). Safe because the loop
+# allocates nothing: run_loop owns every array for the duration of the call.
+@kernel(_nrt=False, inline="never")
+def loop_euler(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met,
+               work, cmd, smo, hist, w, lanef, lanei, live):
+    """:func:`loop_body` with explicit Euler."""
+    loop_body(deriv, euler, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+              met, work, cmd, smo, hist, w, lanef, lanei, live)
 
-# The loop specialised to each integrator. Called by name, the integrator is inlined
-# into the compiled loop; passed as an argument it would stay a call with seven array
-# arguments per inner step (flagship run: 1.9 ms with these entries, 2.2 ms without).
+
+@kernel(_nrt=False, inline="never")
+def loop_rk4(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met,
+             work, cmd, smo, hist, w, lanef, lanei, live):
+    """:func:`loop_body` with classical RK4."""
+    loop_body(deriv, rk4, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+              met, work, cmd, smo, hist, w, lanef, lanei, live)
+
+
+#: loop cores in the order of ``METHODS``
+CORES = (loop_euler, loop_rk4)
+
+
 @kernel
-def run_loop_euler(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
-    """:func:`run_loop` with explicit Euler."""
-    run_loop(deriv, euler, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met)
+def run_loop(core, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+             met):
+    """Run the lanes' closed loops in place (see :func:`loop_body` for the arrays).
 
-
-@kernel
-def run_loop_rk4(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met):
-    """:func:`run_loop` with classical RK4."""
-    run_loop(deriv, rk4, output, ctrl, pp, cp, cs, x, cfg, ref, phi, gam, dist, wsig, noise, trace, met)
-
-
-#: loop entries in the order of ``METHODS``
-LOOPS = (run_loop_euler, run_loop_rk4)
+    ``core`` is the entry of :data:`CORES` for the integrator ``cfg[E_METHOD]``; this
+    function allocates its work arrays, so that the core itself allocates nothing.
+    """
+    nl, nx = x.shape
+    work = np.zeros((5, nl, nx))  # RK4 slopes k1..k4 and the stage state
+    cmd = np.zeros((4, nl))  # delayed command and its rate before and after the period's switch
+    smo = np.zeros((nl + 1, 4))  # each lane's smoother state, and a scratch row
+    hist = np.zeros((nl, int(math.floor(cfg[E_TAU] / cfg[E_TS])) + 3))  # command ring buffers
+    w = np.zeros((nl, max(1, wsig.shape[2])))  # disturbance channels
+    lanef = np.zeros((3, nl))  # previous command, previous measurement, chirp phase
+    lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods
+    live = np.ones(nl, dtype=np.bool_)
+    core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met, work, cmd,
+         smo, hist, w, lanef, lanei, live)
