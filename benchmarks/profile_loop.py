@@ -37,18 +37,18 @@ OUT = pathlib.Path(__file__).parent / "results" / "profile_loop.json"
 
 @numba.njit(_nrt=False)  # as the loop cores: no reference counting
 def _integrate_core(deriv, x, pp, n, h, k1, k2, k3, k4, xt, w, u, du):
-    nl = x.shape[0]
+    nl = pp.shape[0]
     for i in range(n):
         for l in range(nl):
             u[l] = 1e-4 * ((i // 500) % 3 - 1)
         RK4(deriv, x, u, du, w, pp, h, k1, k2, k3, k4, xt)
-    return x[0, 0]
+    return x[0]
 
 
 def _integrate_only(deriv, x0, pp, n, h):
     nl, nx = x0.shape
-    work = [np.zeros((nl, nx)) for _ in range(5)]
-    return _integrate_core(deriv, x0.copy(), pp, n, h, *work, np.zeros((nl, 1)), np.zeros(nl), np.zeros(nl))
+    work = [np.zeros(nl * nx) for _ in range(5)]
+    return _integrate_core(deriv, x0.ravel().copy(), pp, n, h, *work, np.zeros((nl, 1)), np.zeros(nl), np.zeros(nl))
 
 
 @numba.njit

@@ -10,12 +10,15 @@ cores. There is no second copy of the loop, the plant or the controllers.
 
 Memory stays bounded: the sensor noise is drawn per chunk of runs (numpy
 ``default_rng(seed)``, exactly as :func:`~looplab.engine.simulate.noise_for` draws it for a
-single run), and metrics-only runs keep no trace at all. Every run depends only on its own
+single run; the next chunk's while the kernel runs this one), and metrics-only runs keep
+no trace at all. Every run depends only on its own
 inputs, so results are bit-identical whatever the chunk size or the number of threads.
 """
 from __future__ import annotations
 
+import functools
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +38,7 @@ CHUNK_BYTES = 8 * 2 ** 20
 LANES = 8
 
 
-@kernel(parallel=True)
+@kernel(parallel=True, nogil=True)
 def run_batch_kernel(run_loop, core, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
                      widx, noise, trace, met):
     """Run ``met.shape[0]`` closed loops, ``lanes`` at a time; row ``i`` of every stacked
@@ -120,57 +123,71 @@ def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: in
     return max(1, min(4096, CHUNK_BYTES // per_run))
 
 
+def _pack(part, prep, jobs, n, nover, nrec, ncol):
+    """The kernel's stacked arrays for the runs ``part`` (noise drawn here, per run)."""
+    m = len(part)
+    pp = np.stack([np.asarray(jobs[j][0].params, float) for j in part])
+    cp = np.stack([np.asarray(jobs[j][1].params, float) for j in part])
+    cs = np.stack([np.asarray(jobs[j][1].state0, float) for j in part])
+    x = np.stack([np.asarray(jobs[j][0].x0, float) for j in part])
+    # shared tables: one row per distinct array, indexed per run
+    refs, ridx = _table([prep[j].ref for j in part])
+    wsigs, widx = _table([prep[j].wsig for j in part])
+    nw = max(prep[j].dist.shape[0] for j in part)
+    # windows (0, 0, 0) are never active (t_on <= t < t_off fails), so padding adds nothing
+    dist = np.zeros((m, nw, 3))
+    for r, j in enumerate(part):
+        d = prep[j].dist
+        dist[r, :d.shape[0]] = d
+    noise = np.empty((m, n, nover))
+    for r, j in enumerate(part):
+        noise[r] = noise_for(prep[j].seed, n, prep[j].sensor)
+    return pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, np.zeros((m, nrec, ncol)), np.zeros((m, L.N_MET))
+
+
 def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     """Run the jobs ``idx`` (one structure) chunk by chunk; yields (job index, met row, trace)."""
     first = jobs[idx[0]]
     plant, ctrl = first[0], first[1]
     p0 = prep[idx[0]]
     loop, core, deriv, output, step = kernels_for(backend, plant, ctrl, first[3])
-    kern = run_batch_kernel if backend == "python" else compiled(run_batch_kernel)
-    if backend == "python":
-        lanes = 1  # interleaving buys nothing interpreted
     n = int(p0.cfg[L.E_NCTRL])
-    nx = len(plant.x0)
-    ncol = L.N_TR + nx
+    ncol = L.N_TR + len(plant.x0)
     # interpreted runs gain nothing from chunks; one run per call keeps the progress bar live
     size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, 1 if (chunk is None and backend == "python")
                        else chunk)
-    for start in range(0, len(idx), size):
-        part = idx[start:start + size]
-        m = len(part)
-        pp = np.stack([np.asarray(jobs[j][0].params, float) for j in part])
-        cp = np.stack([np.asarray(jobs[j][1].params, float) for j in part])
-        cs = np.stack([np.asarray(jobs[j][1].state0, float) for j in part])
-        x = np.stack([np.asarray(jobs[j][0].x0, float) for j in part])
-        # shared tables: one row per distinct array, indexed per run
-        refs, ridx = _table([prep[j].ref for j in part])
-        wsigs, widx = _table([prep[j].wsig for j in part])
-        nw = max(prep[j].dist.shape[0] for j in part)
-        # windows (0, 0, 0) are never active (t_on <= t < t_off fails), so padding adds nothing
-        dist = np.zeros((m, nw, 3))
-        for r, j in enumerate(part):
-            d = prep[j].dist
-            dist[r, :d.shape[0]] = d
-        noise = np.empty((m, n, p0.sensor.oversample))
-        for r, j in enumerate(part):
-            noise[r] = noise_for(prep[j].seed, n, prep[j].sensor)
-        trace = np.zeros((m, p0.nrec, ncol))
-        met = np.zeros((m, L.N_MET))
-        if backend == "python":
-            kern(loop, core, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs, widx,
-                 noise, trace, met)
-        else:
-            import numba
+    parts = [idx[start:start + size] for start in range(0, len(idx), size)]
+    pack = functools.partial(_pack, prep=prep, jobs=jobs, n=n, nover=p0.sensor.oversample, nrec=p0.nrec, ncol=ncol)
+    if backend == "python":
+        for part in parts:
+            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = pack(part)
+            # interleaving buys nothing interpreted: one lane
+            run_batch_kernel(loop, core, deriv, output, step, 1, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam,
+                             dist, wsigs, widx, noise, trace, met)
+            for r, j in enumerate(part):
+                yield j, met[r], (trace[r] if record else None)
+            if tick is not None:
+                tick(len(part))
+        return
+    import numba
 
+    kern = compiled(run_batch_kernel)
+    # the next chunk's noise is drawn while the kernel (which releases the GIL) runs this one
+    with ThreadPoolExecutor(max_workers=1) as ex:
+        ahead = ex.submit(pack, parts[0])
+        for i, part in enumerate(parts):
+            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = ahead.result()
+            if i + 1 < len(parts):
+                ahead = ex.submit(pack, parts[i + 1])
             # hand out one lane group at a time: a diverged run ends early and must not
             # leave a core idle behind a static split
             with numba.parallel_chunksize(1):
-                kern(loop, core, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs,
-                     widx, noise, trace, met)
-        for r, j in enumerate(part):
-            yield j, met[r], (trace[r] if record else None)
-        if tick is not None:
-            tick(m)
+                kern(loop, core, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist,
+                     wsigs, widx, noise, trace, met)
+            for r, j in enumerate(part):
+                yield j, met[r], (trace[r] if record else None)
+            if tick is not None:
+                tick(len(part))
 
 
 def _table(arrays):

@@ -77,45 +77,44 @@ def disturbance_vector(t, win, wsig, wdt, w):
 
 @kernel
 def euler(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
-    """Advance every lane of ``x`` (lanes, states) by ``dt`` with explicit Euler;
-    ``u, du`` per lane, ``k2..k4, xt`` unused."""
-    nl, n = x.shape
+    """Advance every lane of ``x`` by ``dt`` with explicit Euler.
+
+    ``x`` and the work arrays ``k1..k4, xt`` hold the lanes' states one after the other
+    (lane ``l`` at ``[l n, (l + 1) n)``); ``u, du, w, p`` have a row per lane;
+    ``k2..k4, xt`` are unused here."""
+    nl = u.shape[0]
+    n = x.shape[0] // nl
     for l in range(nl):
-        deriv(x[l], u[l], du[l], w[l], p[l], k1[l])
-    for l in range(nl):
-        for i in range(n):
-            x[l, i] += dt * k1[l, i]
+        deriv(x[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k1[l * n:(l + 1) * n])
+    for i in range(x.shape[0]):
+        x[i] += dt * k1[i]
 
 
 @kernel
 def rk4(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
-    """Advance every lane of ``x`` (lanes, states) by ``dt`` with classical RK4.
+    """Advance every lane of ``x`` by ``dt`` with classical RK4 (layout as :func:`euler`).
 
-    Stage by stage across the lanes, so that the lanes' independent slopes overlap.
-    Lanes that have stopped are integrated too (their results are not read): a branch
-    around the calls would keep numba from pruning the reference counting of the row
-    views, which costs more than the arithmetic."""
-    nl, n = x.shape
+    Stage by stage across the lanes, so that the lanes' independent slopes overlap; the
+    stage updates run over all lanes' states at once, one flat loop each, which the
+    compiler vectorises. Lanes that have stopped are integrated too (nothing reads them)."""
+    nl = u.shape[0]
+    n = x.shape[0] // nl
     for l in range(nl):
-        deriv(x[l], u[l], du[l], w[l], p[l], k1[l])
+        deriv(x[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k1[l * n:(l + 1) * n])
+    for i in range(x.shape[0]):
+        xt[i] = x[i] + 0.5 * dt * k1[i]
     for l in range(nl):
-        for i in range(n):
-            xt[l, i] = x[l, i] + 0.5 * dt * k1[l, i]
+        deriv(xt[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k2[l * n:(l + 1) * n])
+    for i in range(x.shape[0]):
+        xt[i] = x[i] + 0.5 * dt * k2[i]
     for l in range(nl):
-        deriv(xt[l], u[l], du[l], w[l], p[l], k2[l])
+        deriv(xt[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k3[l * n:(l + 1) * n])
+    for i in range(x.shape[0]):
+        xt[i] = x[i] + dt * k3[i]
     for l in range(nl):
-        for i in range(n):
-            xt[l, i] = x[l, i] + 0.5 * dt * k2[l, i]
-    for l in range(nl):
-        deriv(xt[l], u[l], du[l], w[l], p[l], k3[l])
-    for l in range(nl):
-        for i in range(n):
-            xt[l, i] = x[l, i] + dt * k3[l, i]
-    for l in range(nl):
-        deriv(xt[l], u[l], du[l], w[l], p[l], k4[l])
-    for l in range(nl):
-        for i in range(n):
-            x[l, i] += dt * (k1[l, i] + 2.0 * k2[l, i] + 2.0 * k3[l, i] + k4[l, i]) / 6.0
+        deriv(xt[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k4[l * n:(l + 1) * n])
+    for i in range(x.shape[0]):
+        x[i] += dt * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
 
 
 #: the integrators, in the order of ``METHODS`` (``cfg[E_METHOD]`` indexes it)
@@ -130,14 +129,22 @@ def disturbance_lanes(t, dist, wsig, widx, wdt, w):
 
 
 @kernel
+def ring_index(m, h):
+    """``m mod h`` for ``m >= 0``, without the integer division while ``m < h``: the
+    loop sizes its command buffers to the whole run where it can, and five divisions
+    per lane and period cost ~15 % of a batch."""
+    return m if m < h else m % h
+
+
+@kernel
 def held_command(hist, m, ts):
     """(u, du) of command ``m`` of the ring buffer ``hist`` (0 before the first one);
     ``du`` is the backward difference per period, /Ts."""
     if m < 0:
         return 0.0, 0.0
     h = hist.shape[0]
-    u = hist[m % h]
-    up = hist[(m - 1) % h] if m >= 1 else 0.0
+    u = hist[ring_index(m, h)]
+    up = hist[ring_index(m - 1, h)] if m >= 1 else 0.0
     return u, (u - up) / ts
 
 
@@ -175,12 +182,14 @@ def plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, widx, w
     ``hist`` (lanes, length) holds each lane's command ring buffer of
     :func:`delayed_command` (entry ``k`` already written); an inner step containing a
     switch of the delayed command is split there. ``step`` is the integrator
-    (:data:`INTEGRATORS`); ``w`` (lanes, channels) receives the disturbance channels;
-    ``cmd`` (4, lanes) and ``k1..k4, xt`` (lanes, states) are work arrays. Shared by
+    (:data:`INTEGRATORS`); ``x`` holds the lanes' states one after the other (see
+    :func:`euler`), ``pp`` a row of plant parameters per lane; ``w`` (lanes, channels)
+    receives the disturbance channels; ``cmd`` (4, lanes) and ``k1..k4, xt`` (laid out
+    as ``x``) are work arrays. Shared by
     :func:`run_loop` and the hardware-in-the-loop virtual rig.
     """
     h = ts / nsub
-    nl = x.shape[0]
+    nl = pp.shape[0]
     # With tau = q Ts + r the delayed command switches once per period, at t_sw = k Ts + r,
     # from command m - 1 to command m = k - q. Worked out once here rather than per inner
     # step; the same decisions as delayed_command (1e-9 Ts slack).
@@ -211,8 +220,8 @@ def plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, widx, w
 @kernel
 def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
               met, work, cmd, smo, hist, w, lanef, lanei, live):
-    """Run the lanes' closed loops in place: ``x`` (lanes, states) plant states, ``cs``
-    (lanes, n) controller states.
+    """Run the lanes' closed loops in place: ``x`` the plant states, lane after lane (see
+    :func:`euler`), ``cs`` (lanes, n) the controller states.
 
     Per lane ``l``: ``pp[l], cp[l]`` plant and controller parameters, ``ref[ridx[l]]`` its
     reference table and ``wsig[widx[l]]`` its sampled disturbance (shared tables),
@@ -244,7 +253,8 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
     decim = int(cfg[E_DECIM])
     vel = int(cfg[E_VEL])
     wdt = cfg[E_WDT]
-    nl, nx = x.shape
+    nl = pp.shape[0]
+    nx = x.shape[0] // nl
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
     stmp = smo[nl]
     u_prev, y_prev, phase0 = lanef[0], lanef[1], lanef[2]
@@ -264,7 +274,7 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
         for l in range(nl):
             if not live[l]:
                 continue
-            xl = x[l]
+            xl = x[l * nx:(l + 1) * nx]
             y = output(xl, pp[l])
             ym = sense(y, noise[l], k, sigma, nover, quant)
             sl = smo[l]
@@ -310,7 +320,7 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
                     met[l, M_TV] += abs(uc - u_prev[l])
             u_prev[l] = uc
             hl = hist[l]
-            hl[k % hl.shape[0]] = uc
+            hl[ring_index(k, hl.shape[0])] = uc
             # errors on the true output, rectangle rule at the ticks
             if active:
                 e = r - y
@@ -351,9 +361,9 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
                 continue
             bad = False
             for i in range(nx):
-                if not math.isfinite(x[l, i]) or abs(x[l, i]) > xlim:
+                if not math.isfinite(x[l * nx + i]) or abs(x[l * nx + i]) > xlim:
                     bad = True
-            if bad or abs(output(x[l], pp[l])) > ylim:
+            if bad or abs(output(x[l * nx:(l + 1) * nx], pp[l])) > ylim:
                 live[l] = False
                 nlive -= 1
                 met[l, M_STATUS] = STATUS_DIVERGED
@@ -402,13 +412,22 @@ def run_loop(core, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam,
     function allocates its work arrays, so that the core itself allocates nothing.
     """
     nl, nx = x.shape
-    work = np.zeros((5, nl, nx))  # RK4 slopes k1..k4 and the stage state
+    xs = np.empty(nl * nx)  # the states lane after lane: the integrators' layout
+    for l in range(nl):
+        for i in range(nx):
+            xs[l * nx + i] = x[l, i]
+    work = np.zeros((5, nl * nx))  # RK4 slopes k1..k4 and the stage state, laid out as xs
     cmd = np.zeros((4, nl))  # delayed command and its rate before and after the period's switch
     smo = np.zeros((nl + 1, 4))  # each lane's smoother state, and a scratch row
-    hist = np.zeros((nl, int(math.floor(cfg[E_TAU] / cfg[E_TS])) + 3))  # command ring buffers
+    # command ring buffers: as long as the run (up to 65536 periods) so that they never wrap
+    ring = int(math.floor(cfg[E_TAU] / cfg[E_TS])) + 3
+    hist = np.zeros((nl, max(ring, min(int(cfg[E_NCTRL]) + 1, 65536))))
     w = np.zeros((nl, max(1, wsig.shape[2])))  # disturbance channels
     lanef = np.zeros((3, nl))  # previous command, previous measurement, chirp phase
     lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods
     live = np.ones(nl, dtype=np.bool_)
-    core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met, work, cmd,
+    core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met, work, cmd,
          smo, hist, w, lanef, lanei, live)
+    for l in range(nl):
+        for i in range(nx):
+            x[l, i] = xs[l * nx + i]

@@ -93,13 +93,12 @@ class RigCore:
         self.umax = cfg[L.E_UMAX]
         self.sigma, self.nover, self.quant = sensor.sigma, sensor.oversample, sensor.quantization
         self.deriv, self.output = plant.deriv, plant.output
-        # the engine's plant_period runs lanes: this rig is one lane, x a view of lane 0
+        # the engine's plant_period runs lanes: this rig is one lane
         self.pps = np.asarray(plant.params, float)[None]
         self.pp = self.pps[0]
-        self.xs = np.array(plant.x0, dtype=float)[None]
-        self.x = self.xs[0]
+        self.x = np.array(plant.x0, dtype=float)
         nx = self.x.shape[0]
-        self.work = [np.zeros((1, nx)) for _ in range(5)]
+        self.work = [np.zeros(nx) for _ in range(5)]
         self.cmd = np.zeros((4, 1))
         self.live = np.ones(1, dtype=bool)
         self.widx = np.zeros(1, dtype=np.int64)
@@ -212,7 +211,7 @@ class RigCore:
             u1, u2 = distribute(uc, self.params.u_lowest, self.umax)
             self.applied.append((k, uc, u1, u2))
             k1, k2, k3, k4, xt = self.work
-            L.plant_period(self.deriv, self.step, self.xs, self.pps, self.hists, k, self.ts, self.nsub, self.tau,
+            L.plant_period(self.deriv, self.step, self.x, self.pps, self.hists, k, self.ts, self.nsub, self.tau,
                            self.dist, self.wsig, self.widx, 1.0, self.w, self.cmd, k1, k2, k3, k4, xt)
             self.k = k + 1
             if self.n and self.k >= self.n:
