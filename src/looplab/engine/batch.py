@@ -114,13 +114,17 @@ def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
     return out
 
 
-def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: int | None) -> int:
+def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: int | None, unit: int = 1) -> int:
+    """Runs per kernel call: ``chunk``, or as many as fit in CHUNK_BYTES rounded down to a
+    multiple of ``unit`` (lanes x threads: a chunk whose lane groups do not share out
+    evenly leaves a core idle at its end)."""
     if chunk is not None:
         if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
             raise ValueError(f"chunk={chunk!r}: must be a whole number >= 1")
         return int(chunk)
     per_run = 8 * (n_periods * oversample + nrec * ncol) + 1
-    return max(1, min(4096, CHUNK_BYTES // per_run))
+    size = max(1, min(4096, CHUNK_BYTES // per_run))
+    return max(unit, size // unit * unit)
 
 
 def _pack(part, prep, jobs, n, nover, nrec, ncol):
@@ -154,8 +158,12 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     n = int(p0.cfg[L.E_NCTRL])
     ncol = L.N_TR + len(plant.x0)
     # interpreted runs gain nothing from chunks; one run per call keeps the progress bar live
-    size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, 1 if (chunk is None and backend == "python")
-                       else chunk)
+    if backend == "python":
+        size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, 1 if chunk is None else chunk)
+    else:
+        import numba
+
+        size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, chunk, lanes * numba.get_num_threads())
     parts = [idx[start:start + size] for start in range(0, len(idx), size)]
     pack = functools.partial(_pack, prep=prep, jobs=jobs, n=n, nover=p0.sensor.oversample, nrec=p0.nrec, ncol=ncol)
     if backend == "python":
@@ -169,8 +177,6 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
             if tick is not None:
                 tick(len(part))
         return
-    import numba
-
     kern = compiled(run_batch_kernel)
     # the next chunk's noise is drawn while the kernel (which releases the GIL) runs this one
     with ThreadPoolExecutor(max_workers=1) as ex:

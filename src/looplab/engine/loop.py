@@ -256,7 +256,6 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
     nl = pp.shape[0]
     nx = x.shape[0] // nl
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
-    stmp = smo[nl]
     u_prev, y_prev, phase0 = lanef[0], lanef[1], lanef[2]
     nrec, nsat = lanei[0], lanei[1]
     nact = 0
@@ -291,7 +290,7 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
             if refkind == REF_SMOOTHED or not active:
                 r, rd, rdd = smoother_outputs(sl, smt)
                 r_in = ref[ridx[l], k, 0] if active else ym
-                smoother_advance(sl, r_in, phi, gam, stmp)
+                smoother_advance(sl, r_in, phi, gam, smo[nl + l])  # a scratch row per lane
             elif refkind == REF_CHIRP:
                 if k == kstart:
                     q = min(max(sl[3] / cfg[E_CAMP], -1.0), 1.0)
@@ -418,7 +417,7 @@ def run_loop(core, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam,
             xs[l * nx + i] = x[l, i]
     work = np.zeros((5, nl * nx))  # RK4 slopes k1..k4 and the stage state, laid out as xs
     cmd = np.zeros((4, nl))  # delayed command and its rate before and after the period's switch
-    smo = np.zeros((nl + 1, 4))  # each lane's smoother state, and a scratch row
+    smo = np.zeros((2 * nl, 4))  # each lane's smoother state, then a scratch row per lane
     # command ring buffers: as long as the run (up to 65536 periods) so that they never wrap
     ring = int(math.floor(cfg[E_TAU] / cfg[E_TS])) + 3
     hist = np.zeros((nl, max(ring, min(int(cfg[E_NCTRL]) + 1, 65536))))
