@@ -92,7 +92,7 @@ def main():
     nsub = int(cfg[L.E_NSUB])
     refarr = reference_array(ref, n)[None]
     phi, gam = smoother_matrices(ctrl.Ts, ref.T)
-    run, core, deriv, output, step = kernels_for("numba", plant, ctrl, loop)
+    run, deriv, output, step = kernels_for("numba", plant, ctrl)
     pp = np.asarray(plant.params, float)
     cp = np.asarray(ctrl.params, float)
     x0 = np.array([10.0, 5.0, 2e-4, 1.3e-4])
@@ -103,7 +103,7 @@ def main():
 
         def go():
             met = np.zeros((nl, L.N_MET))
-            run(core, deriv, output, step, np.tile(pp, (nl, 1)), np.tile(cp, (nl, 1)), np.tile(ctrl.state0, (nl, 1)),
+            run(deriv, output, step, np.tile(pp, (nl, 1)), np.tile(cp, (nl, 1)), np.tile(ctrl.state0, (nl, 1)),
                 np.tile(plant.x0, (nl, 1)), cfg, refarr, zeros, phi, gam, np.zeros((nl, 0, 3)), np.zeros((1, 0, 1)),
                 zeros, noise, np.zeros((nl, 0, L.N_TR + 4)), met)
         return go

@@ -8,7 +8,8 @@ RK4 at the inner step 4 ms in every contestant.
 Contestants
 -----------
 a. looplab compiled (numba): one run through the public ``simulate`` (metrics only, and
-   with the full trace), and a batch of runs (different seeds) on all cores.
+   with the full trace), and a batch of runs (different seeds) on all cores, with the
+   default lanes (runs interleaved per core) and with one lane.
 b. looplab interpreted: the same kernels as plain Python.
 c. python-control 0.10: the same closed loop as a discrete ``nlsys`` at the inner step,
    run by ``input_output_response`` (see ``benchmarks/pc_loop.py`` for how and why).
@@ -141,7 +142,7 @@ def mem_batch(n_runs: int) -> dict:
 def cold_compile() -> dict:
     """Child process: cold compile time of the single-run and the batch kernels."""
     t0 = time.perf_counter()
-    from looplab.engine.batch import run_metrics
+    from looplab.engine.batch import LANES, run_metrics
     from looplab.setups.birotor import build, simulate
 
     t1 = time.perf_counter()
@@ -190,7 +191,7 @@ def main(argv=None) -> int:
     import numpy as np
 
     import pc_loop
-    from looplab.engine.batch import run_metrics
+    from looplab.engine.batch import LANES, run_metrics
     from looplab.setups.birotor import build, simulate
 
     s = flagship()
@@ -213,9 +214,15 @@ def main(argv=None) -> int:
     jobs = [(*rec, seed) for seed in range(nb)]
     run_metrics(jobs[:4])
     t, mets = timed(lambda: run_metrics(jobs), 1 if quick else 3)
-    C["looplab_compiled_batch"] = {**t, "runs": nb, "threads": numba.get_num_threads(),
+    C["looplab_compiled_batch"] = {**t, "runs": nb, "threads": numba.get_num_threads(), "lanes": LANES,
                                    "median_s_per_run": t["median_s"] / nb, "load": load(),
                                    "iae_seed1": mets[1]["iae"]}
+    # the same batch one run at a time per core: what interleaving lanes buys
+    run_metrics(jobs[:4], lanes=1)
+    t, mets1 = timed(lambda: run_metrics(jobs[: nb // 2], lanes=1), 1 if quick else 2)
+    C["looplab_compiled_batch_1lane"] = {**t, "runs": nb // 2, "threads": numba.get_num_threads(), "lanes": 1,
+                                         "median_s_per_run": t["median_s"] / (nb // 2), "load": load()}
+    assert [m["iae"] for m in mets1] == [m["iae"] for m in mets[: nb // 2]], "lanes changed a result"
     numba.set_num_threads(1)
     t1, _ = timed(lambda: run_metrics(jobs[: nb // 4]), 1 if quick else 2)
     numba.set_num_threads(info["numba_threads"])

@@ -33,21 +33,20 @@ from .simulate import BACKENDS, kernels_for, noise_for, pack_config, reference_a
 #: 8 MB is ~190 flagship runs, plenty to keep both cores busy between chunks
 CHUNK_BYTES = 8 * 2 ** 20
 
-#: runs interleaved per core by the compiled loop (see looplab.engine.loop): 8 measured
-#: best on the flagship batch (benchmarks/results/lanes.json)
+#: runs interleaved per core by the compiled loop (see looplab.engine.loop); 8 measured
+#: best on the flagship batch (6 and 12 within a few per cent; benchmarks/profile_loop.py)
 LANES = 8
 
 
 @kernel(parallel=True, nogil=True)
-def run_batch_kernel(run_loop, core, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
+def run_batch_kernel(run_loop, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
                      widx, noise, trace, met):
     """Run ``met.shape[0]`` closed loops, ``lanes`` at a time; row ``i`` of every stacked
     array belongs to run ``i``, and all share ``cfg``, ``phi`` and ``gam``.
 
-    ``run_loop`` is :func:`looplab.engine.loop.run_loop` and ``core`` its loop core (or
-    their twins), passed in rather than called by name so that they are called, not
-    inlined, into the parallel loop: the single run and the batch then share one
-    compiled loop and the batch compiles fast. ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per
+    ``run_loop`` is :func:`looplab.engine.loop.run_loop` (or its twin), passed in rather
+    than called by name so that it is called, not inlined, into the parallel loop: the
+    single run and the batch then share one compiled loop and the batch compiles fast. ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per
     distinct reference or disturbance signal); ``trace`` is (runs, rows, columns) with
     rows 0 for metrics only.
     """
@@ -55,7 +54,7 @@ def run_batch_kernel(run_loop, core, deriv, output, ctrl, lanes, pp, cp, cs, x, 
     for g in prange((n + lanes - 1) // lanes):
         a = g * lanes
         b = min(a + lanes, n)
-        run_loop(core, deriv, output, ctrl, pp[a:b], cp[a:b], cs[a:b], x[a:b], cfg, ref, ridx[a:b], phi, gam, dist[a:b],
+        run_loop(deriv, output, ctrl, pp[a:b], cp[a:b], cs[a:b], x[a:b], cfg, ref, ridx[a:b], phi, gam, dist[a:b],
                  wsig, widx[a:b], noise[a:b], trace[a:b], met[a:b])
 
 
@@ -108,7 +107,7 @@ def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
         darr = np.ascontiguousarray(dist, dtype=float).reshape(-1, 3)
         nrec = (n + loop.decimate - 1) // loop.decimate if record else 0
         # lanes share the configuration: it is part of the key
-        key = (plant.deriv, loop.integrator, plant.output, ctrl.step, cfg.tobytes(), len(plant.params), len(ctrl.params), len(ctrl.state0),
+        key = (plant.deriv, plant.output, ctrl.step, cfg.tobytes(), len(plant.params), len(ctrl.params), len(ctrl.state0),
                len(plant.x0), n, refarr.shape[1], sensor.oversample, warr.shape, nrec)
         out.append(_Prepared(key, cfg, refarr, phi, gam, darr, warr, seed, sensor, nrec))
     return out
@@ -154,7 +153,7 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     first = jobs[idx[0]]
     plant, ctrl = first[0], first[1]
     p0 = prep[idx[0]]
-    loop, core, deriv, output, step = kernels_for(backend, plant, ctrl, first[3])
+    loop, deriv, output, step = kernels_for(backend, plant, ctrl)
     n = int(p0.cfg[L.E_NCTRL])
     ncol = L.N_TR + len(plant.x0)
     # interpreted runs gain nothing from chunks; one run per call keeps the progress bar live
@@ -170,7 +169,7 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
         for part in parts:
             pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = pack(part)
             # interleaving buys nothing interpreted: one lane
-            run_batch_kernel(loop, core, deriv, output, step, 1, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam,
+            run_batch_kernel(loop, deriv, output, step, 1, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam,
                              dist, wsigs, widx, noise, trace, met)
             for r, j in enumerate(part):
                 yield j, met[r], (trace[r] if record else None)
@@ -188,7 +187,7 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
             # hand out one lane group at a time: a diverged run ends early and must not
             # leave a core idle behind a static split
             with numba.parallel_chunksize(1):
-                kern(loop, core, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist,
+                kern(loop, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist,
                      wsigs, widx, noise, trace, met)
             for r, j in enumerate(part):
                 yield j, met[r], (trace[r] if record else None)
@@ -267,19 +266,20 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
     return met, traces
 
 
-def run_metrics(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None):
+def run_metrics(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None,
+                lanes: int = LANES):
     """Run ``jobs`` (tuples ``(plant, ctrl, ref, loop, sensor, dist, seed)``) without traces;
     returns a list of metrics dicts in order."""
-    met, _ = run_batch(jobs, backend=backend, record=False, chunk=chunk, progress=progress)
+    met, _ = run_batch(jobs, backend=backend, record=False, chunk=chunk, progress=progress, lanes=lanes)
     return [metrics_dict(row) for row in met]
 
 
 def run_results(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None,
-                meta: list | None = None) -> list[SimResult]:
+                meta: list | None = None, lanes: int = LANES) -> list[SimResult]:
     """Run ``jobs`` with traces (each decimated by its ``loop.decimate``); a
     :class:`~looplab.engine.result.SimResult` per job, as :func:`simulate` returns."""
     jobs = list(jobs)
-    met, traces = run_batch(jobs, backend=backend, record=True, chunk=chunk, progress=progress)
+    met, traces = run_batch(jobs, backend=backend, record=True, chunk=chunk, progress=progress, lanes=lanes)
     out = []
     for i, job in enumerate(jobs):
         plant, ctrl, _, loop = job[:4]

@@ -30,7 +30,7 @@ as functions with the signatures
 ``deriv(x, u, du, w, p, dx)``, ``output(x, p) -> y`` and
 ``ctrl(state, params, y, v, r, rd, rdd) -> u``
 
-(one lane's arrays each), and the integrator ``step`` is one of :data:`INTEGRATORS`.
+(one lane's arrays each).
 """
 from __future__ import annotations
 
@@ -117,8 +117,13 @@ def rk4(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
         x[i] += dt * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
 
 
-#: the integrators, in the order of ``METHODS`` (``cfg[E_METHOD]`` indexes it)
-INTEGRATORS = (euler, rk4)
+@kernel
+def integrate(deriv, x, u, du, w, p, dt, method, k1, k2, k3, k4, xt):
+    """Advance every lane of ``x`` by ``dt`` with explicit Euler (``method`` 0) or RK4 (1)."""
+    if method == 0.0:
+        euler(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt)
+    else:
+        rk4(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt)
 
 
 @kernel
@@ -175,14 +180,14 @@ def sense(y, noise, k, sigma, n_over, quant):
 
 
 @kernel
-def plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, widx, wdt, w, cmd,
+def plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, widx, wdt, w, cmd,
                  k1, k2, k3, k4, xt):
     """Integrate the lanes over period ``k``, ``[k Ts, (k + 1) Ts)``, in ``nsub`` inner steps.
 
     ``hist`` (lanes, length) holds each lane's command ring buffer of
     :func:`delayed_command` (entry ``k`` already written); an inner step containing a
-    switch of the delayed command is split there. ``step`` is the integrator
-    (:data:`INTEGRATORS`); ``x`` holds the lanes' states one after the other (see
+    switch of the delayed command is split there. ``method`` selects the integrator
+    (index into ``METHODS``); ``x`` holds the lanes' states one after the other (see
     :func:`euler`), ``pp`` a row of plant parameters per lane; ``w`` (lanes, channels)
     receives the disturbance channels; ``cmd`` (4, lanes) and ``k1..k4, xt`` (laid out
     as ``x``) are work arrays. Shared by
@@ -203,22 +208,25 @@ def plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, widx, w
     for j in range(nsub):
         ta = (k * nsub + j) * h
         tb = ta + h
-        if ta >= tsw - slack:
-            src, tc, dt = 2, ta, h
-        elif tsw > ta + 1e-12 and tsw < tb - 1e-12:
+        # a step that contains the switch is integrated in two segments, before and after;
+        # one call site of the integrator keeps the compiled loop half the size
+        split = ta < tsw - slack and tsw > ta + 1e-12 and tsw < tb - 1e-12
+        for g in range(2 if split else 1):
+            if split:
+                src = 2 * g
+                tc = ta if g == 0 else tsw
+                dt = tsw - ta if g == 0 else tb - tsw
+            else:
+                src = 2 if ta >= tsw - slack else 0
+                tc = ta
+                dt = h
             if windows:
-                disturbance_lanes(ta, dist, wsig, widx, wdt, w)
-            step(deriv, x, cmd[0], cmd[1], w, pp, tsw - ta, k1, k2, k3, k4, xt)
-            src, tc, dt = 2, tsw, tb - tsw
-        else:
-            src, tc, dt = 0, ta, h
-        if windows:
-            disturbance_lanes(tc, dist, wsig, widx, wdt, w)
-        step(deriv, x, cmd[src], cmd[src + 1], w, pp, dt, k1, k2, k3, k4, xt)
+                disturbance_lanes(tc, dist, wsig, widx, wdt, w)
+            integrate(deriv, x, cmd[src], cmd[src + 1], w, pp, dt, method, k1, k2, k3, k4, xt)
 
 
-@kernel
-def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+@kernel(_nrt=False, inline="never")
+def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
               met, work, cmd, smo, hist, w, lanef, lanei, live):
     """Run the lanes' closed loops in place: ``x`` the plant states, lane after lane (see
     :func:`euler`), ``cs`` (lanes, n) the controller states.
@@ -231,11 +239,16 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
     the first period whose state is not finite or leaves the limits, and is marked
     diverged; the others go on.
 
-    ``step`` is the plant integrator, ``INTEGRATORS[cfg[E_METHOD]]``, bound by the
-    entries :data:`CORES`; the work arrays are :func:`run_loop`'s.
+    The work arrays are :func:`run_loop`'s.
+
+    Compiled with numba's reference counting off: with it, the calls of the inlined
+    kernels on lane rows keep ~20 atomic increments per inner step that numba cannot
+    prune (flagship run, one lane: 3.1 ms with them, 1.8 ms without). Safe because the
+    core allocates nothing: :func:`run_loop` owns every array for the duration of the call.
     """
     ts = cfg[E_TS]
     nsub = int(cfg[E_NSUB])
+    method = cfg[E_METHOD]
     nctrl = int(cfg[E_NCTRL])
     kstart = int(cfg[E_KSTART])
     tau = cfg[E_TAU]
@@ -353,7 +366,7 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
         if nlive == 0:
             break
         # plant over [t, t + Ts): inner steps, split at switches of the delayed command
-        plant_period(deriv, step, x, pp, hist, k, ts, nsub, tau, dist, wsig, widx, wdt, w, cmd,
+        plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, widx, wdt, w, cmd,
                      k1, k2, k3, k4, xt)
         for l in range(nl):
             if not live[l]:
@@ -376,39 +389,12 @@ def loop_body(deriv, step, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam
         met[l, M_NREC] = nrec[l]
 
 
-# The loop specialised to each integrator, with numba's reference counting off: called
-# by name, the integrator is inlined into the loop, and with no reference counting the
-# row views of the lanes cost nothing. Reference counting on, the calls of the inlined
-# kernels on lane rows keep ~20 atomic increments per inner step that numba cannot prune
-# (flagship run, one lane: 3.1 ms with them, 1.8 ms without). Safe because the loop
-# allocates nothing: run_loop owns every array for the duration of the call.
-@kernel(_nrt=False, inline="never")
-def loop_euler(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met,
-               work, cmd, smo, hist, w, lanef, lanei, live):
-    """:func:`loop_body` with explicit Euler."""
-    loop_body(deriv, euler, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
-              met, work, cmd, smo, hist, w, lanef, lanei, live)
-
-
-@kernel(_nrt=False, inline="never")
-def loop_rk4(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met,
-             work, cmd, smo, hist, w, lanef, lanei, live):
-    """:func:`loop_body` with classical RK4."""
-    loop_body(deriv, rk4, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
-              met, work, cmd, smo, hist, w, lanef, lanei, live)
-
-
-#: loop cores in the order of ``METHODS``
-CORES = (loop_euler, loop_rk4)
-
-
 @kernel
-def run_loop(core, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
              met):
-    """Run the lanes' closed loops in place (see :func:`loop_body` for the arrays).
+    """Run the lanes' closed loops in place (see :func:`loop_core` for the arrays).
 
-    ``core`` is the entry of :data:`CORES` for the integrator ``cfg[E_METHOD]``; this
-    function allocates its work arrays, so that the core itself allocates nothing.
+    Allocates the work arrays, so that the compiled core allocates nothing.
     """
     nl, nx = x.shape
     xs = np.empty(nl * nx)  # the states lane after lane: the integrators' layout
@@ -425,7 +411,7 @@ def run_loop(core, deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam,
     lanef = np.zeros((3, nl))  # previous command, previous measurement, chirp phase
     lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods
     live = np.ones(nl, dtype=np.bool_)
-    core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met, work, cmd,
+    loop_core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met, work, cmd,
          smo, hist, w, lanef, lanei, live)
     for l in range(nl):
         for i in range(nx):

@@ -76,13 +76,12 @@ def noise_for(seed, n: int, sensor: Sensor) -> np.ndarray:
     return rng.standard_normal((n, sensor.oversample))
 
 
-def kernels_for(backend: str, plant: Plant, ctrl: Controller, loop: Loop):
-    """``(run_loop, core, deriv, output, ctrl step)`` for ``backend``: the kernels as
-    written (``"python"``) or their numba twins; ``core`` is the loop core of
-    ``loop.integrator`` (:data:`~looplab.engine.loop.CORES`)."""
+def kernels_for(backend: str, plant: Plant, ctrl: Controller):
+    """``(run_loop, deriv, output, ctrl step)`` for ``backend``: the kernels as written
+    (``"python"``) or their numba twins."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
-    ks = (L.run_loop, L.CORES[L.METHODS.index(loop.integrator)], plant.deriv, plant.output, ctrl.step)
+    ks = (L.run_loop, plant.deriv, plant.output, ctrl.step)
     return ks if backend == "python" else tuple(compiled(k) for k in ks)
 
 
@@ -110,10 +109,10 @@ def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor:
     met = np.zeros(L.N_MET)
     x = np.array(plant.x0, dtype=float)
     cs = np.array(ctrl.state0, dtype=float)
-    run, core, deriv, output, step = kernels_for(backend, plant, ctrl, loop)
+    run, deriv, output, step = kernels_for(backend, plant, ctrl)
     dist = np.ascontiguousarray(disturbance, dtype=float).reshape(-1, 3)
     one = np.zeros(1, dtype=np.int64)  # the run is lane 0 of shared tables of one row
     # [None] views: the loop writes x, cs, trace and met in place through them
-    run(core, deriv, output, step, np.asarray(plant.params, float)[None], np.asarray(ctrl.params, float)[None], cs[None],
+    run(deriv, output, step, np.asarray(plant.params, float)[None], np.asarray(ctrl.params, float)[None], cs[None],
         x[None], cfg, refarr[None], one, phi, gam, dist[None], wsig[None], one, noise[None], trace[None], met[None])
     return SimResult.from_kernel(trace, met, plant, ctrl, loop, meta or {})

@@ -88,7 +88,7 @@ class RigCore:
         self.ts = ts
         self.n = n
         self.nsub = int(cfg[L.E_NSUB])
-        self.step = L.INTEGRATORS[int(cfg[L.E_METHOD])]
+        self.method = cfg[L.E_METHOD]
         self.tau = cfg[L.E_TAU]
         self.umax = cfg[L.E_UMAX]
         self.sigma, self.nover, self.quant = sensor.sigma, sensor.oversample, sensor.quantization
@@ -211,7 +211,7 @@ class RigCore:
             u1, u2 = distribute(uc, self.params.u_lowest, self.umax)
             self.applied.append((k, uc, u1, u2))
             k1, k2, k3, k4, xt = self.work
-            L.plant_period(self.deriv, self.step, self.x, self.pps, self.hists, k, self.ts, self.nsub, self.tau,
+            L.plant_period(self.deriv, self.x, self.pps, self.hists, k, self.ts, self.nsub, self.tau, self.method,
                            self.dist, self.wsig, self.widx, 1.0, self.w, self.cmd, k1, k2, k3, k4, xt)
             self.k = k + 1
             if self.n and self.k >= self.n:
