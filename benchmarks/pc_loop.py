@@ -89,7 +89,7 @@ def closed_loop_nlsys(scenario):
             deriv(xp + 0.5 * h * k1, ua, dua, w, pp, k2)
             deriv(xp + 0.5 * h * k2, ua, dua, w, pp, k3)
             deriv(xp + h * k3, ua, dua, w, pp, k4)
-            xp += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+            xp += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return x
 
     def output(t, x, u, params):

@@ -2,17 +2,19 @@
 
 A batch is a list of jobs ``(plant, ctrl, ref, loop, sensor, dist, seed)``, the records
 :func:`looplab.engine.simulate.simulate` takes. Jobs that share a structure (the same
-plant, output and controller kernels, the same vector sizes and run length) are stacked
-into arrays and handed to :func:`run_batch_kernel`, which calls the *same*
-:func:`looplab.engine.loop.run_loop` once per run inside a :func:`looplab._kernel.prange`
-loop: interpreted, that is a plain ``for``; compiled, numba spreads the runs over the
-cores. There is no second copy of the loop, the plant or the controllers.
+plant, output and controller kernels, the same vector sizes, run length and loop
+configuration) are stacked into arrays and handed to :func:`run_batch_kernel`, which
+calls the *same* :func:`looplab.engine.loop.run_loop` once per group of ``lanes`` runs
+inside a :func:`looplab._kernel.prange` loop: interpreted, that is a plain ``for`` (one
+lane); compiled, numba spreads the groups over the cores, and each core interleaves the
+runs of its group (see :mod:`looplab.engine.loop`). There is no second copy of the loop,
+the plant or the controllers.
 
 Memory stays bounded: the sensor noise is drawn per chunk of runs (numpy
 ``default_rng(seed)``, exactly as :func:`~looplab.engine.simulate.noise_for` draws it for a
 single run; the next chunk's while the kernel runs this one), and metrics-only runs keep
-no trace at all. Every run depends only on its own
-inputs, so results are bit-identical whatever the chunk size or the number of threads.
+no trace at all. Every run depends only on its own inputs, so results are bit-identical
+whatever the chunk size, the number of lanes or the number of threads.
 """
 from __future__ import annotations
 

@@ -113,8 +113,9 @@ def rk4(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
         xt[i] = x[i] + dt * k3[i]
     for l in range(nl):
         deriv(xt[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k4[l * n:(l + 1) * n])
+    c = dt / 6.0  # a product, not a division, on the chain from one step to the next
     for i in range(x.shape[0]):
-        x[i] += dt * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
+        x[i] += c * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @kernel

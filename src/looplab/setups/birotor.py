@@ -7,6 +7,7 @@ it into the engine's records; ``simulate`` runs it.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, fields, replace
 
@@ -138,6 +139,13 @@ class BirotorScenario:
         return d
 
 
+@functools.lru_cache(maxsize=32)
+def _rough_reference(steps: tuple, n: int, Ts: float) -> np.ndarray:
+    # memoised: a study builds the same schedule for every run, and evaluating it is
+    # ~0.1 ms, a tenth of a compiled flagship run
+    return schedule(np.arange(n) * Ts, steps)
+
+
 def build(s: BirotorScenario):
     """The engine's records for scenario ``s``: (plant, controller, reference, loop, sensor, disturbance)."""
     p = s.plant
@@ -161,7 +169,7 @@ def build(s: BirotorScenario):
         ref = Reference(kind="chirp", chirp=s.chirp)
     else:
         steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
-        ref = Reference(kind="smoothed", values=schedule(np.arange(n) * Ts, steps))
+        ref = Reference(kind="smoothed", values=_rough_reference(tuple(map(tuple, steps)), n, Ts).copy())
     sensor = Sensor(sigma=s.sigma, oversample=s.oversample, quantization=s.quantization)
     dist = dist_mod.windows(*s.disturbance) if s.disturbance else dist_mod.NONE
     return plant, ctrl, ref, loop, sensor, dist
