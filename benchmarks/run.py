@@ -213,7 +213,7 @@ def main(argv=None) -> int:
     nb = 100 if quick else 2000
     jobs = [(*rec, seed) for seed in range(nb)]
     run_metrics(jobs[:4])
-    t, mets = timed(lambda: run_metrics(jobs), 1 if quick else 3)
+    t, mets = timed(lambda: run_metrics(jobs), 1 if quick else 5)
     C["looplab_compiled_batch"] = {**t, "runs": nb, "threads": numba.get_num_threads(), "lanes": LANES,
                                    "median_s_per_run": t["median_s"] / nb, "load": load(),
                                    "iae_seed1": mets[1]["iae"]}
@@ -238,11 +238,22 @@ def main(argv=None) -> int:
                                     lambda: simulate(s, seed=1, backend="python", record=False))}
     print(f"  interpreted: {C['looplab_interpreted']['median_s']:.3f} s", flush=True)
 
-    # c. python-control
-    t, (iae_pc, _) = timed(lambda: pc_loop.run(s, 1), 1 if quick else 3)
-    C["python_control_nlsys"] = {**t, "iae": iae_pc, "load": load(),
+    # c. python-control, in rounds paired with looplab's single run: the machine's speed
+    # drifts by tens of percent within minutes, so the ratio is taken within each round
+    rounds, pc_times, ratios, iae_pc = (1 if quick else 5), [], [], None
+    for _ in range(rounds):
+        t, (iae_pc, _) = timed(lambda: pc_loop.run(s, 1), 1)
+        tl, _ = timed(lambda: simulate(s, seed=1, backend="numba", record=False), 10)
+        pc_times.append(t)
+        ratios.append(t["median_s"] / tl["median_s"])
+    C["python_control_nlsys"] = {"median_s": statistics.median(x["median_s"] for x in pc_times),
+                                 "min_s": min(x["min_s"] for x in pc_times),
+                                 "cpu_s": statistics.median(x["cpu_s"] for x in pc_times), "repeat": rounds,
+                                 "iae": iae_pc, "load": load(),
                                  "peak_mb": None if quick else peak_mb(lambda: pc_loop.run(s, 1))}
-    print(f"  python-control: {C['python_control_nlsys']['median_s']:.3f} s", flush=True)
+    res["single_paired"] = {"rounds": rounds, "ratios": ratios, "median_ratio": statistics.median(ratios)}
+    print(f"  python-control: {C['python_control_nlsys']['median_s']:.3f} s; paired ratio to the compiled "
+          f"single run {statistics.median(ratios):.0f} (rounds {', '.join(f'{r:.0f}' for r in ratios)})", flush=True)
 
     # the same contestants under the paper's own integration: explicit Euler at the 16 ms period
     # (one plant step per controller period instead of four RK4 steps: 16x fewer derivative calls)
@@ -320,7 +331,7 @@ def main(argv=None) -> int:
         res["reproduce_cold"] = {"wall_s": None, "note": "not measured (command absent or --quick)"}
 
     verdict = {
-        "single_speedup_vs_python_control": C["looplab_compiled_single"]["speedup_vs_python_control"],
+        "single_speedup_vs_python_control": res["single_paired"]["median_ratio"],
         "batch_periods_per_s": max(C["looplab_compiled_batch"]["periods_per_s"], b["periods_per_s"]),
         "study_s": res["study"]["total_s"],
         "reproduce_cold_s": res["reproduce_cold"]["wall_s"],
@@ -379,6 +390,15 @@ def markdown(res) -> str:
     per = b["wall_s"] / b["runs"]
     lines.append(f"| looplab_compiled_batch_1e4 (fresh process) | {per:.4g} | {b['cpu_s'] / b['runs']:.4g} | "
                  f"{b['periods_per_s']:.3g} | {pc / per:.1f} | {b['tracemalloc_peak_mb']:.1f} | {b['load']:.2f} |")
+    sp = res.get("single_paired")
+    if sp:
+        lines += ["", f"Single run against python-control in {sp['rounds']} paired rounds (one python-control run, "
+                  f"then 10 compiled runs, each round): ratios "
+                  + ", ".join(f"{r:.0f}" for r in sp["ratios"]) + f"; median {sp['median_ratio']:.0f} (the verdict)."]
+    cb = C["looplab_compiled_batch"]
+    lines += ["", f"Batch ({cb['runs']} runs, {cb.get('lanes', '-')} lanes, {cb.get('threads', '-')} threads), "
+              f"{cb['repeat']} repeats: median {cb['runs'] * res['scenario']['periods'] / cb['median_s']:.3g}, best "
+              f"{cb['runs'] * res['scenario']['periods'] / cb['min_s']:.3g} periods/s."]
     lines += ["", f"Eq. 24 of seed 1, compiled / interpreted / python-control: "
               + " / ".join(f"{v:.12g}" for v in res["agreement"]["iae_seed1"])
               + f" (largest relative difference {res['agreement']['max_rel_diff']:.1e}).", "",
