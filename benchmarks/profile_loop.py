@@ -4,7 +4,7 @@ One thread, CPU seconds, the compiled kernels themselves (no Python around them)
 flagship scenario (5312 periods, 21 248 RK4 steps per run):
 
 * ``run_loop`` with 1, 2, 4, 8 and 16 lanes: seconds per run;
-* ``rk4`` alone over the same 21 248 steps, with 1, 4 and 8 lanes (the plant: 4
+* ``rk4`` alone over 21 000 steps, with 1, 4 and 8 lanes (the plant: 4
   ``deriv`` calls per step and lane), called by name so that it is inlined as in
   ``run_loop``;
 * ``deriv`` alone, 84 992 calls on the same state (throughput: no dependency between
@@ -35,13 +35,14 @@ RK4 = compiled(L.rk4)  # called by name below, so inlined as run_loop inlines it
 OUT = pathlib.Path(__file__).parent / "results" / "profile_loop.json"
 
 
-@numba.njit(_nrt=False)  # as the loop cores: no reference counting
+@numba.njit(_nrt=False)  # as the loop core: no reference counting
 def _integrate_core(deriv, x, pp, n, h, k1, k2, k3, k4, xt, w, u, du):
     nl = pp.shape[0]
-    for i in range(n):
+    for b in range(n // 500):
         for l in range(nl):
-            u[l] = 1e-4 * ((i // 500) % 3 - 1)
-        RK4(deriv, x, u, du, w, pp, h, k1, k2, k3, k4, xt)
+            u[l] = 1e-4 * (b % 3 - 1)  # the command steps every 500 steps, as a loop's would
+        for i in range(500):
+            RK4(deriv, x, u, du, w, pp, h, k1, k2, k3, k4, xt)
     return x[0]
 
 
@@ -108,28 +109,37 @@ def main():
                 zeros, noise, np.zeros((nl, 0, L.N_TR + 4)), met)
         return go
 
-    steps = n * nsub
+    steps = n * nsub // 500 * 500
     h = ctrl.Ts / nsub
     out = {"machine": f"{platform.processor() or platform.machine()}, numba {numba.__version__}",
-           "periods": n, "rk4_steps": steps, "deriv_calls": 4 * steps}
-    for nl in (1, 2, 4, 8, 16):
-        go = full(nl)
-        go()
-        t = cpu(go, 7)
-        out[f"run_loop_{nl}_lanes_s_per_run"] = t / nl
-        out[f"run_loop_{nl}_lanes_periods_per_s_one_core"] = n * nl / t
+           "periods": n, "rk4_steps": steps, "deriv_calls": 4 * steps,
+           "note": "best of 7 rounds; each round times every configuration once, so that the machine's "
+                   "drifting speed affects all alike"}
+    lanes = (1, 2, 4, 8, 16)
+    runs = {nl: full(nl) for nl in lanes}
+    plants = {}
     for nl in (1, 4, 8):
         xs, ps = np.tile(x0, (nl, 1)), np.tile(pp, (nl, 1))
-        _integrate_only(deriv, xs, ps, 10, h)
-        out[f"rk4_{nl}_lanes_ns_per_step_and_lane"] = 1e9 * cpu(lambda: _integrate_only(deriv, xs, ps, steps, h)) / (
-            steps * nl)
+        plants[nl] = (lambda xs=xs, ps=ps: _integrate_only(deriv, xs, ps, steps, h))
+    for go in list(runs.values()) + list(plants.values()):
+        go()  # compile, warm
     _deriv_independent(deriv, x0, pp, 10)
     _deriv_chained(deriv, x0, pp, 10, h)
-    out["deriv_independent_ns"] = 1e9 * cpu(lambda: _deriv_independent(deriv, x0, pp, 4 * steps)) / (4 * steps)
-    out["deriv_chained_ns"] = 1e9 * cpu(lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h)) / (4 * steps)
+    best = {}
+    tests = {**{("run", nl): go for nl, go in runs.items()}, **{("rk4", nl): go for nl, go in plants.items()},
+             ("ind", 0): lambda: _deriv_independent(deriv, x0, pp, 4 * steps),
+             ("chain", 0): lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h)}
+    for _ in range(7):
+        for key, fn in tests.items():
+            best[key] = min(best.get(key, float("inf")), cpu(fn, 1))
+    for nl in lanes:
+        out[f"run_loop_{nl}_lanes_s_per_run"] = best["run", nl] / nl
+        out[f"run_loop_{nl}_lanes_periods_per_s_one_core"] = n * nl / best["run", nl]
+    for nl in plants:
+        out[f"rk4_{nl}_lanes_ns_per_step_and_lane"] = 1e9 * best["rk4", nl] / (steps * nl)
+    out["deriv_independent_ns"] = 1e9 * best["ind", 0] / (4 * steps)
+    out["deriv_chained_ns"] = 1e9 * best["chain", 0] / (4 * steps)
     out["latency_over_throughput"] = out["deriv_chained_ns"] / out["deriv_independent_ns"]
-    out["plant_share_1_lane"] = out["rk4_1_lanes_ns_per_step_and_lane"] * 1e-9 * steps / out[
-        "run_loop_1_lanes_s_per_run"]
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))

@@ -159,6 +159,32 @@ def cold_compile() -> dict:
     return {"import_s": t1 - t0, "single_ctc_s": t2 - t1, "batch_ctc_s": t3 - t2, "pid_ff_single_and_batch_s": t4 - t3}
 
 
+def kernel_only(jobs, repeat: int) -> dict:
+    """Time ``run_batch_kernel`` itself on ``jobs`` packed beforehand (one structure)."""
+    import numba
+
+    from looplab._kernel import compiled
+    from looplab.engine import batch as B
+    from looplab.engine import loop as L
+    from looplab.engine.simulate import kernels_for
+
+    prep = B._prepare(jobs, False, {})
+    p0 = prep[0]
+    arrays = B._pack(list(range(len(jobs))), prep, jobs, int(p0.cfg[L.E_NCTRL]), p0.sensor.oversample, 0,
+                     L.N_TR + len(jobs[0][0].x0))
+    run, deriv, output, step = kernels_for("numba", jobs[0][0], jobs[0][1])
+    kern = compiled(B.run_batch_kernel)
+
+    def go():
+        pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = arrays
+        with numba.parallel_chunksize(1):
+            kern(run, deriv, output, step, B.LANES, pp, cp, cs.copy(), x.copy(), p0.cfg, refs, ridx, p0.phi, p0.gam,
+                 dist, wsigs, widx, noise, trace, met)
+
+    go()
+    return timed(go, repeat)[0]
+
+
 def child(mode: str, arg: str = "") -> dict:
     cmd = [sys.executable, os.path.abspath(__file__), "--child", mode] + ([arg] if arg else [])
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
@@ -217,6 +243,13 @@ def main(argv=None) -> int:
     C["looplab_compiled_batch"] = {**t, "runs": nb, "threads": numba.get_num_threads(), "lanes": LANES,
                                    "median_s_per_run": t["median_s"] / nb, "load": load(),
                                    "iae_seed1": mets[1]["iae"]}
+    # the compiled batch kernel alone, on arrays packed beforehand (noise drawn): the
+    # engine's own throughput, without the per-run Python set-up and numpy noise drawing
+    nk = min(nb, 384)
+    C["looplab_compiled_batch_kernel_only"] = {**kernel_only(jobs[:nk], 1 if quick else 5), "runs": nk,
+                                               "threads": numba.get_num_threads(), "lanes": LANES, "load": load()}
+    C["looplab_compiled_batch_kernel_only"]["median_s_per_run"] = C["looplab_compiled_batch_kernel_only"][
+        "median_s"] / nk
     # the same batch one run at a time per core: what interleaving lanes buys
     run_metrics(jobs[:4], lanes=1)
     t, mets1 = timed(lambda: run_metrics(jobs[: nb // 2], lanes=1), 1 if quick else 2)

@@ -12,8 +12,8 @@ the plant or the controllers.
 
 Memory stays bounded: the sensor noise is drawn per chunk of runs (numpy
 ``default_rng(seed)``, exactly as :func:`~looplab.engine.simulate.noise_for` draws it for a
-single run; the next chunk's while the kernel runs this one), and metrics-only runs keep
-no trace at all. Every run depends only on its own inputs, so results are bit-identical
+single run, by a thread per core between kernel calls), and metrics-only runs keep no
+trace at all. Every run depends only on its own inputs, so results are bit-identical
 whatever the chunk size, the number of lanes or the number of threads.
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ from .._kernel import compiled, kernel, prange
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult, metrics_dict
-from .simulate import BACKENDS, kernels_for, noise_for, pack_config, reference_array
+from .simulate import BACKENDS, kernels_for, noise_into, pack_config, reference_array
 
 #: noise and trace bytes held at once, per chunk of runs (the dominant per-run arrays);
 #: 8 MB is ~190 flagship runs, plenty to keep both cores busy between chunks
@@ -128,8 +128,9 @@ def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: in
     return max(unit, size // unit * unit)
 
 
-def _pack(part, prep, jobs, n, nover, nrec, ncol):
-    """The kernel's stacked arrays for the runs ``part`` (noise drawn here, per run)."""
+def _pack(part, prep, jobs, n, nover, nrec, ncol, pool=None):
+    """The kernel's stacked arrays for the runs ``part`` (noise drawn here, per run, by
+    the threads of ``pool`` when given)."""
     m = len(part)
     pp = np.stack([np.asarray(jobs[j][0].params, float) for j in part])
     cp = np.stack([np.asarray(jobs[j][1].params, float) for j in part])
@@ -145,8 +146,15 @@ def _pack(part, prep, jobs, n, nover, nrec, ncol):
         d = prep[j].dist
         dist[r, :d.shape[0]] = d
     noise = np.empty((m, n, nover))
-    for r, j in enumerate(part):
-        noise[r] = noise_for(prep[j].seed, n, prep[j].sensor)
+
+    def draw(r):
+        noise_into(prep[part[r]].seed, prep[part[r]].sensor, noise[r])
+
+    if pool is None:
+        for r in range(m):
+            draw(r)
+    else:
+        list(pool.map(draw, range(m)))
     return pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, np.zeros((m, nrec, ncol)), np.zeros((m, L.N_MET))
 
 
@@ -179,13 +187,11 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
                 tick(len(part))
         return
     kern = compiled(run_batch_kernel)
-    # the next chunk's noise is drawn while the kernel (which releases the GIL) runs this one
-    with ThreadPoolExecutor(max_workers=1) as ex:
-        ahead = ex.submit(pack, parts[0])
-        for i, part in enumerate(parts):
-            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = ahead.result()
-            if i + 1 < len(parts):
-                ahead = ex.submit(pack, parts[i + 1])
+    # the noise is drawn by as many threads as the kernel runs on, between kernel calls:
+    # drawing it alongside the kernel would take a core from the kernel's threads
+    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
+        for part in parts:
+            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = pack(part, pool=pool)
             # hand out one lane group at a time: a diverged run ends early and must not
             # leave a core idle behind a static split
             with numba.parallel_chunksize(1):

@@ -136,10 +136,11 @@ def disturbance_lanes(t, dist, wsig, widx, wdt, w):
 
 @kernel
 def ring_index(m, h):
-    """``m mod h`` for ``m >= 0``, without the integer division while ``m < h``: the
-    loop sizes its command buffers to the whole run where it can, and five divisions
-    per lane and period cost ~15 % of a batch."""
-    return m if m < h else m % h
+    """``m mod h`` for ``m >= 0``; a bit mask when ``h`` is a power of two (the loop's
+    buffers are): five integer divisions per lane and period cost ~15 % of a batch."""
+    if h & (h - 1) == 0:
+        return m & (h - 1)
+    return m % h
 
 
 @kernel
@@ -405,9 +406,11 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist,
     work = np.zeros((5, nl * nx))  # RK4 slopes k1..k4 and the stage state, laid out as xs
     cmd = np.zeros((4, nl))  # delayed command and its rate before and after the period's switch
     smo = np.zeros((2 * nl, 4))  # each lane's smoother state, then a scratch row per lane
-    # command ring buffers: as long as the run (up to 65536 periods) so that they never wrap
-    ring = int(math.floor(cfg[E_TAU] / cfg[E_TS])) + 3
-    hist = np.zeros((nl, max(ring, min(int(cfg[E_NCTRL]) + 1, 65536))))
+    # command ring buffers, a power of two long (see ring_index)
+    ring = 1
+    while ring < int(math.floor(cfg[E_TAU] / cfg[E_TS])) + 3:
+        ring *= 2
+    hist = np.zeros((nl, ring))
     w = np.zeros((nl, max(1, wsig.shape[2])))  # disturbance channels
     lanef = np.zeros((3, nl))  # previous command, previous measurement, chirp phase
     lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods

@@ -70,10 +70,17 @@ def noise_for(seed, n: int, sensor: Sensor) -> np.ndarray:
     """Standard normal draws, one row per period, from numpy's PCG64 with ``seed``.
 
     Drawn outside the kernel so that every backend sees the same numbers."""
+    return noise_into(seed, sensor, np.empty((n, sensor.oversample)))
+
+
+def noise_into(seed, sensor: Sensor, out: np.ndarray) -> np.ndarray:
+    """:func:`noise_for` written into ``out`` (periods, oversample); numpy releases the
+    GIL while it draws, so threads can fill a batch's rows at once."""
     if sensor.sigma == 0.0:
-        return np.zeros((n, sensor.oversample))
-    rng = np.random.default_rng(seed)
-    return rng.standard_normal((n, sensor.oversample))
+        out[...] = 0.0
+    else:
+        np.random.default_rng(seed).standard_normal(out=out)
+    return out
 
 
 def kernels_for(backend: str, plant: Plant, ctrl: Controller):
