@@ -128,9 +128,9 @@ def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: in
     return max(unit, size // unit * unit)
 
 
-def _pack(part, prep, jobs, n, nover, nrec, ncol, pool=None):
-    """The kernel's stacked arrays for the runs ``part`` (noise drawn here, per run, by
-    the threads of ``pool`` when given)."""
+def _pack(part, prep, jobs, n, nover, nrec, ncol, pool=None, threads=1):
+    """The kernel's stacked arrays for the runs ``part`` (noise drawn here, per run; by
+    ``threads`` threads of ``pool`` when given)."""
     m = len(part)
     pp = np.stack([np.asarray(jobs[j][0].params, float) for j in part])
     cp = np.stack([np.asarray(jobs[j][1].params, float) for j in part])
@@ -147,14 +147,14 @@ def _pack(part, prep, jobs, n, nover, nrec, ncol, pool=None):
         dist[r, :d.shape[0]] = d
     noise = np.empty((m, n, nover))
 
-    def draw(r):
-        noise_into(prep[part[r]].seed, prep[part[r]].sensor, noise[r])
+    def draw(rows):
+        for r in rows:
+            noise_into(prep[part[r]].seed, prep[part[r]].sensor, noise[r])
 
     if pool is None:
-        for r in range(m):
-            draw(r)
-    else:
-        list(pool.map(draw, range(m)))
+        draw(range(m))
+    else:  # one slice of the chunk per thread
+        list(pool.map(draw, [range(i, m, threads) for i in range(threads)]))
     return pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, np.zeros((m, nrec, ncol)), np.zeros((m, L.N_MET))
 
 
@@ -189,9 +189,10 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     kern = compiled(run_batch_kernel)
     # the noise is drawn by as many threads as the kernel runs on, between kernel calls:
     # drawing it alongside the kernel would take a core from the kernel's threads
-    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
+    threads = numba.get_num_threads()
+    with ThreadPoolExecutor(max_workers=threads) as pool:
         for part in parts:
-            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = pack(part, pool=pool)
+            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = pack(part, pool=pool, threads=threads)
             # hand out one lane group at a time: a diverged run ends early and must not
             # leave a core idle behind a static split
             with numba.parallel_chunksize(1):
