@@ -19,7 +19,7 @@ time, inner steps, run length). A single run is one lane. Why lanes: one run is 
 chain of dependent floating-point operations (each RK4 stage waits for the previous
 stage's slope), so a core runs it at the latency of that chain; interleaving the stages
 of a few runs lets the core overlap their chains (measured: an RK4 step of the flagship
-plant costs 72 ns alone, 22 ns per run with 4 lanes, 19 ns with 8;
+plant costs 73 ns alone, 19 ns per run with 4 lanes, 17 ns with 8;
 ``benchmarks/profile_loop.py``). Each lane computes exactly what it would alone, so the
 results do not depend on how runs are grouped into lanes.
 
@@ -137,7 +137,7 @@ def disturbance_lanes(t, dist, wsig, widx, wdt, w):
 @kernel
 def ring_index(m, h):
     """``m mod h`` for ``m >= 0``; a bit mask when ``h`` is a power of two (the loop's
-    buffers are): five integer divisions per lane and period cost ~15 % of a batch."""
+    buffers are): an integer division is slow, and the loop needs five per lane and period."""
     if h & (h - 1) == 0:
         return m & (h - 1)
     return m % h
@@ -244,8 +244,8 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
     The work arrays are :func:`run_loop`'s.
 
     Compiled with numba's reference counting off: with it, the calls of the inlined
-    kernels on lane rows keep ~20 atomic increments per inner step that numba cannot
-    prune (flagship run, one lane: 3.1 ms with them, 1.8 ms without). Safe because the
+    kernels on lane rows keep atomic increments and decrements per inner step that numba
+    cannot prune, and they dominated the loop in a ``perf`` profile. Safe because the
     core allocates nothing: :func:`run_loop` owns every array for the duration of the call.
     """
     ts = cfg[E_TS]

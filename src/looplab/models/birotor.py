@@ -173,8 +173,8 @@ def static_curve(alpha, c0, c1, c2, c3, c4):
     """u = F(alpha) of Eq. 22 (alpha in deg, result in s).
 
     Estrin's scheme rather than Horner's: its dependency chain is three multiply-adds
-    deep instead of four, and every RK4 stage of the plant waits on this polynomial
-    (flagship run 6 % faster, single and in lanes; the values agree to ~1e-16)."""
+    deep instead of four, and every RK4 stage of the plant waits on this polynomial (the
+    two forms agree to ~1e-16 relative)."""
     a2 = alpha * alpha
     return (c0 + alpha * c1) + a2 * ((c2 + alpha * c3) + a2 * c4)
 
