@@ -18,6 +18,7 @@ whatever the chunk size, the number of lanes or the number of threads.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 from concurrent.futures import ThreadPoolExecutor
@@ -166,36 +167,27 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     loop, deriv, output, step = kernels_for(backend, plant, ctrl)
     n = int(p0.cfg[L.E_NCTRL])
     ncol = L.N_TR + len(plant.x0)
-    # interpreted runs gain nothing from chunks; one run per call keeps the progress bar live
     if backend == "python":
+        # interpreted runs gain nothing from chunks or lanes; one run per call keeps the
+        # progress bar live
         size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, 1 if chunk is None else chunk)
+        kern, lanes, threads, schedule = run_batch_kernel, 1, 1, contextlib.nullcontext
     else:
         import numba
 
-        size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, chunk, lanes * numba.get_num_threads())
+        threads = numba.get_num_threads()
+        size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, chunk, lanes * threads)
+        # hand out one lane group at a time: a diverged run ends early and must not leave
+        # a core idle behind a static split
+        kern, schedule = compiled(run_batch_kernel), functools.partial(numba.parallel_chunksize, 1)
     parts = [idx[start:start + size] for start in range(0, len(idx), size)]
-    pack = functools.partial(_pack, prep=prep, jobs=jobs, n=n, nover=p0.sensor.oversample, nrec=p0.nrec, ncol=ncol)
-    if backend == "python":
-        for part in parts:
-            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = pack(part)
-            # interleaving buys nothing interpreted: one lane
-            run_batch_kernel(loop, deriv, output, step, 1, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam,
-                             dist, wsigs, widx, noise, trace, met)
-            for r, j in enumerate(part):
-                yield j, met[r], (trace[r] if record else None)
-            if tick is not None:
-                tick(len(part))
-        return
-    kern = compiled(run_batch_kernel)
     # the noise is drawn by as many threads as the kernel runs on, between kernel calls:
     # drawing it alongside the kernel would take a core from the kernel's threads
-    threads = numba.get_num_threads()
-    with ThreadPoolExecutor(max_workers=threads) as pool:
+    with ThreadPoolExecutor(max_workers=threads) if threads > 1 else contextlib.nullcontext() as pool:
         for part in parts:
-            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = pack(part, pool=pool, threads=threads)
-            # hand out one lane group at a time: a diverged run ends early and must not
-            # leave a core idle behind a static split
-            with numba.parallel_chunksize(1):
+            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = _pack(
+                part, prep, jobs, n, p0.sensor.oversample, p0.nrec, ncol, pool=pool, threads=threads)
+            with schedule():
                 kern(loop, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist,
                      wsigs, widx, noise, trace, met)
             for r, j in enumerate(part):

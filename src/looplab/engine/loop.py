@@ -227,6 +227,15 @@ def plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, widx,
             integrate(deriv, x, cmd[src], cmd[src + 1], w, pp, dt, method, k1, k2, k3, k4, xt)
 
 
+@kernel
+def stop_lane(met, t_stop, nsat, nact):
+    """Mark a lane's metrics ``met`` diverged at ``t_stop``, with its saturated fraction
+    over the ``nact`` active periods that applied a command."""
+    met[M_STATUS] = STATUS_DIVERGED
+    met[M_TSTOP] = t_stop
+    met[M_SATFRAC] = nsat / nact if nact > 0 else 0.0
+
+
 @kernel(_nrt=False, inline="never")
 def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
               met, work, cmd, smo, hist, w, lanef, lanei, live):
@@ -320,11 +329,9 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
             else:
                 u = 0.0
             if not math.isfinite(u):
+                stop_lane(met[l], t, nsat[l], nact - 1)  # this period's command never applied
                 live[l] = False
                 nlive -= 1
-                met[l, M_STATUS] = STATUS_DIVERGED
-                met[l, M_TSTOP] = t
-                met[l, M_SATFRAC] = nsat[l] / (nact - 1) if nact > 1 else 0.0
                 continue
             uc = min(max(u, umin), umax)
             if active:
@@ -378,11 +385,9 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
                 if not math.isfinite(x[l * nx + i]) or abs(x[l * nx + i]) > xlim:
                     bad = True
             if bad or abs(output(x[l * nx:(l + 1) * nx], pp[l])) > ylim:
+                stop_lane(met[l], t + ts, nsat[l], nact)
                 live[l] = False
                 nlive -= 1
-                met[l, M_STATUS] = STATUS_DIVERGED
-                met[l, M_TSTOP] = t + ts
-                met[l, M_SATFRAC] = nsat[l] / nact if nact > 0 else 0.0
         if nlive == 0:
             break
     for l in range(nl):
@@ -415,8 +420,8 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist,
     lanef = np.zeros((3, nl))  # previous command, previous measurement, chirp phase
     lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods
     live = np.ones(nl, dtype=np.bool_)
-    loop_core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met, work, cmd,
-         smo, hist, w, lanef, lanei, live)
+    loop_core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met,
+              work, cmd, smo, hist, w, lanef, lanei, live)
     for l in range(nl):
         for i in range(nx):
             x[l, i] = xs[l * nx + i]
