@@ -27,8 +27,9 @@ import numpy as np
 
 from looplab._kernel import compiled
 from looplab.engine import loop as L
-from looplab.engine.simulate import kernels_for, noise_for, pack_config, reference_array
+from looplab.engine.simulate import kernels_for, pack_config, reference_array
 from looplab.setups.birotor import BirotorScenario, build
+from looplab.signals.pcg64 import pcg64_state
 from looplab.signals.reference import smoother_matrices
 
 RK4 = compiled(L.rk4)  # called by name below, so inlined as run_loop inlines its integrator
@@ -99,14 +100,14 @@ def main():
     x0 = np.array([10.0, 5.0, 2e-4, 1.3e-4])
 
     def full(nl):
-        noise = np.stack([noise_for(seed, n, sensor) for seed in range(nl)])
+        rng = np.stack([pcg64_state(seed) for seed in range(nl)])
         zeros = np.zeros(nl, dtype=np.int64)
 
         def go():
             met = np.zeros((nl, L.N_MET))
             run(deriv, output, step, np.tile(pp, (nl, 1)), np.tile(cp, (nl, 1)), np.tile(ctrl.state0, (nl, 1)),
                 np.tile(plant.x0, (nl, 1)), cfg, refarr, zeros, phi, gam, np.zeros((nl, 0, 3)), np.zeros((1, 0, 1)),
-                zeros, noise, np.zeros((nl, 0, L.N_TR + 4)), met)
+                zeros, rng.copy(), np.zeros((nl, 0, L.N_TR + 4)), met)
         return go
 
     steps = n * nsub // 500 * 500

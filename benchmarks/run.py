@@ -170,16 +170,15 @@ def kernel_only(jobs, repeat: int) -> dict:
 
     prep = B._prepare(jobs, False, {})
     p0 = prep[0]
-    arrays = B._pack(list(range(len(jobs))), prep, jobs, int(p0.cfg[L.E_NCTRL]), p0.sensor.oversample, 0,
-                     L.N_TR + len(jobs[0][0].x0))
+    arrays = B._pack(list(range(len(jobs))), prep, jobs, 0, L.N_TR + len(jobs[0][0].x0))
     run, deriv, output, step = kernels_for("numba", jobs[0][0], jobs[0][1])
     kern = compiled(B.run_batch_kernel)
 
     def go():
-        pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = arrays
+        pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, trace, met = arrays
         with numba.parallel_chunksize(1):
             kern(run, deriv, output, step, B.LANES, pp, cp, cs.copy(), x.copy(), p0.cfg, refs, ridx, p0.phi, p0.gam,
-                 dist, wsigs, widx, noise, trace, met)
+                 dist, wsigs, widx, rng.copy(), trace, met)
 
     go()
     return timed(go, repeat)[0]
@@ -243,8 +242,8 @@ def main(argv=None) -> int:
     C["looplab_compiled_batch"] = {**t, "runs": nb, "threads": numba.get_num_threads(), "lanes": LANES,
                                    "median_s_per_run": t["median_s"] / nb, "load": load(),
                                    "iae_seed1": mets[1]["iae"]}
-    # the compiled batch kernel alone, on arrays packed beforehand (noise drawn): the
-    # engine's own throughput, without the per-run Python set-up and numpy noise drawing
+    # the compiled batch kernel alone, on arrays packed beforehand (generators seeded):
+    # the engine's own throughput, without the per-run Python set-up
     nk = min(nb, 384)
     C["looplab_compiled_batch_kernel_only"] = {**kernel_only(jobs[:nk], 1 if quick else 5), "runs": nk,
                                                "threads": numba.get_num_threads(), "lanes": LANES, "load": load()}

@@ -140,17 +140,17 @@ def test_monte_carlo_backends_agree_and_summarize():
     assert len({m["iae"] for m in a[0]}) == 3
 
 
-def test_metrics_only_batch_memory_is_bounded_by_the_chunk_not_the_batch():
+def test_metrics_only_batch_holds_neither_noise_nor_traces():
     jobs = _jobs(BirotorScenario(duration=20.0, metric_window=(5.0, 20.0)), range(3000))
     run_batch(jobs[:2])  # compile outside the measurement
-    n = int(20.0 / 0.016)
-    all_noise = 3000 * n * 8  # bytes, had every run's noise been drawn at once
+    one_runs_noise = int(20.0 / 0.016) * 8  # bytes
     tracemalloc.start()
-    met, traces = run_batch(jobs, chunk=100)
+    met, traces = run_batch(jobs)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert traces is None and met.shape == (3000, L.N_MET)
-    assert peak < all_noise / 4
+    # per run: parameters, states, generator and metrics, far less than its noise
+    assert peak / 3000 < one_runs_noise / 4
 
 
 def test_bad_input_names_the_field():

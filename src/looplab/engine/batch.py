@@ -10,18 +10,18 @@ lane); compiled, numba spreads the groups over the cores, and each core interlea
 runs of its group (see :mod:`looplab.engine.loop`). There is no second copy of the loop,
 the plant or the controllers.
 
-Memory stays bounded: the sensor noise is drawn per chunk of runs (numpy
-``default_rng(seed)``, exactly as :func:`~looplab.engine.simulate.noise_for` draws it for a
-single run, by a thread per core between kernel calls), and metrics-only runs keep no
-trace at all. Every run depends only on its own inputs, so results are bit-identical
-whatever the chunk size, the number of lanes or the number of threads.
+Memory stays bounded: each run draws its sensor noise inside the loop from its own
+seed's stream (numpy's ``default_rng(seed)`` numbers, :mod:`looplab.signals.pcg64`), so a
+run holds 32 bytes of generator state instead of its noise; metrics-only runs keep no
+trace, and traces are held per chunk of runs. Every run depends only on its own inputs,
+so results are bit-identical whatever the chunk size, the number of lanes or the number
+of threads.
 """
 from __future__ import annotations
 
 import contextlib
 import functools
 import math
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,11 +30,15 @@ from .._kernel import compiled, kernel, prange
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult, metrics_dict
-from .simulate import BACKENDS, kernels_for, noise_into, pack_config, reference_array
+from ..signals.pcg64 import pcg64_state
+from .simulate import BACKENDS, kernels_for, pack_config, reference_array
 
-#: noise and trace bytes held at once, per chunk of runs (the dominant per-run arrays);
-#: 8 MB is ~190 flagship runs, plenty to keep both cores busy between chunks
+#: trace bytes held at once, per chunk of runs (8 MB: ~110 flagship runs with full traces)
 CHUNK_BYTES = 8 * 2 ** 20
+
+#: most runs per kernel call: ~0.3 s of a flagship batch on 2 cores, so a progress bar
+#: moves; the tail of each call (the last lane group) costs well under 1 % at this size
+MAX_CHUNK = 1024
 
 #: runs interleaved per core by the compiled loop (see looplab.engine.loop); 8 measured
 #: best on the flagship batch (6 and 12 within a few per cent; benchmarks/profile_loop.py)
@@ -43,7 +47,7 @@ LANES = 8
 
 @kernel(parallel=True, nogil=True)
 def run_batch_kernel(run_loop, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
-                     widx, noise, trace, met):
+                     widx, rng, trace, met):
     """Run ``met.shape[0]`` closed loops, ``lanes`` at a time; row ``i`` of every stacked
     array belongs to run ``i``, and all share ``cfg``, ``phi`` and ``gam``.
 
@@ -58,12 +62,12 @@ def run_batch_kernel(run_loop, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, r
         a = g * lanes
         b = min(a + lanes, n)
         run_loop(deriv, output, ctrl, pp[a:b], cp[a:b], cs[a:b], x[a:b], cfg, ref, ridx[a:b], phi, gam, dist[a:b],
-                 wsig, widx[a:b], noise[a:b], trace[a:b], met[a:b])
+                 wsig, widx[a:b], rng[a:b], trace[a:b], met[a:b])
 
 
 @dataclass
 class _Prepared:
-    """One job packed for the kernel (everything but the noise, drawn per chunk)."""
+    """One job packed for the kernel (its arrays shared with jobs alike: one per batch)."""
 
     key: tuple
     cfg: np.ndarray
@@ -73,7 +77,6 @@ class _Prepared:
     dist: np.ndarray
     wsig: np.ndarray
     seed: object
-    sensor: object
     nrec: int
 
 
@@ -111,27 +114,25 @@ def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
         nrec = (n + loop.decimate - 1) // loop.decimate if record else 0
         # lanes share the configuration: it is part of the key
         key = (plant.deriv, plant.output, ctrl.step, cfg.tobytes(), len(plant.params), len(ctrl.params), len(ctrl.state0),
-               len(plant.x0), n, refarr.shape[1], sensor.oversample, warr.shape, nrec)
-        out.append(_Prepared(key, cfg, refarr, phi, gam, darr, warr, seed, sensor, nrec))
+               len(plant.x0), n, refarr.shape[1], warr.shape, nrec)
+        out.append(_Prepared(key, cfg, refarr, phi, gam, darr, warr, seed, nrec))
     return out
 
 
-def _chunk_size(n_periods: int, oversample: int, nrec: int, ncol: int, chunk: int | None, unit: int = 1) -> int:
-    """Runs per kernel call: ``chunk``, or as many as fit in CHUNK_BYTES rounded down to a
-    multiple of ``unit`` (lanes x threads: a chunk whose lane groups do not share out
-    evenly leaves a core idle at its end)."""
+def _chunk_size(nrec: int, ncol: int, chunk: int | None, unit: int = 1) -> int:
+    """Runs per kernel call: ``chunk``, or as many as fit in CHUNK_BYTES (at most
+    MAX_CHUNK) rounded down to a multiple of ``unit`` (lanes x threads: a chunk whose lane
+    groups do not share out evenly leaves a core idle at its end)."""
     if chunk is not None:
         if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
             raise ValueError(f"chunk={chunk!r}: must be a whole number >= 1")
         return int(chunk)
-    per_run = 8 * (n_periods * oversample + nrec * ncol) + 1
-    size = max(1, min(4096, CHUNK_BYTES // per_run))
+    size = max(1, min(MAX_CHUNK, CHUNK_BYTES // (8 * nrec * ncol + 1)))
     return max(unit, size // unit * unit)
 
 
-def _pack(part, prep, jobs, n, nover, nrec, ncol, pool=None, threads=1):
-    """The kernel's stacked arrays for the runs ``part`` (noise drawn here, per run; by
-    ``threads`` threads of ``pool`` when given)."""
+def _pack(part, prep, jobs, nrec, ncol):
+    """The kernel's stacked arrays for the runs ``part``."""
     m = len(part)
     pp = np.stack([np.asarray(jobs[j][0].params, float) for j in part])
     cp = np.stack([np.asarray(jobs[j][1].params, float) for j in part])
@@ -146,17 +147,8 @@ def _pack(part, prep, jobs, n, nover, nrec, ncol, pool=None, threads=1):
     for r, j in enumerate(part):
         d = prep[j].dist
         dist[r, :d.shape[0]] = d
-    noise = np.empty((m, n, nover))
-
-    def draw(rows):
-        for r in rows:
-            noise_into(prep[part[r]].seed, prep[part[r]].sensor, noise[r])
-
-    if pool is None:
-        draw(range(m))
-    else:  # one slice of the chunk per thread
-        list(pool.map(draw, [range(i, m, threads) for i in range(threads)]))
-    return pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, np.zeros((m, nrec, ncol)), np.zeros((m, L.N_MET))
+    rng = np.stack([pcg64_state(prep[j].seed) for j in part])
+    return pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, np.zeros((m, nrec, ncol)), np.zeros((m, L.N_MET))
 
 
 def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
@@ -165,35 +157,29 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     plant, ctrl = first[0], first[1]
     p0 = prep[idx[0]]
     loop, deriv, output, step = kernels_for(backend, plant, ctrl)
-    n = int(p0.cfg[L.E_NCTRL])
     ncol = L.N_TR + len(plant.x0)
     if backend == "python":
         # interpreted runs gain nothing from chunks or lanes; one run per call keeps the
         # progress bar live
-        size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, 1 if chunk is None else chunk)
-        kern, lanes, threads, schedule = run_batch_kernel, 1, 1, contextlib.nullcontext
+        size = _chunk_size(p0.nrec, ncol, 1 if chunk is None else chunk)
+        kern, lanes, schedule = run_batch_kernel, 1, contextlib.nullcontext
     else:
         import numba
 
-        threads = numba.get_num_threads()
-        size = _chunk_size(n, p0.sensor.oversample, p0.nrec, ncol, chunk, lanes * threads)
+        size = _chunk_size(p0.nrec, ncol, chunk, lanes * numba.get_num_threads())
         # hand out one lane group at a time: a diverged run ends early and must not leave
         # a core idle behind a static split
         kern, schedule = compiled(run_batch_kernel), functools.partial(numba.parallel_chunksize, 1)
-    parts = [idx[start:start + size] for start in range(0, len(idx), size)]
-    # the noise is drawn by as many threads as the kernel runs on, between kernel calls:
-    # drawing it alongside the kernel would take a core from the kernel's threads
-    with ThreadPoolExecutor(max_workers=threads) if threads > 1 else contextlib.nullcontext() as pool:
-        for part in parts:
-            pp, cp, cs, x, refs, ridx, dist, wsigs, widx, noise, trace, met = _pack(
-                part, prep, jobs, n, p0.sensor.oversample, p0.nrec, ncol, pool=pool, threads=threads)
-            with schedule():
-                kern(loop, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist,
-                     wsigs, widx, noise, trace, met)
-            for r, j in enumerate(part):
-                yield j, met[r], (trace[r] if record else None)
-            if tick is not None:
-                tick(len(part))
+    for start in range(0, len(idx), size):
+        part = idx[start:start + size]
+        pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, trace, met = _pack(part, prep, jobs, p0.nrec, ncol)
+        with schedule():
+            kern(loop, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs,
+                 widx, rng, trace, met)
+        for r, j in enumerate(part):
+            yield j, met[r], (trace[r] if record else None)
+        if tick is not None:
+            tick(len(part))
 
 
 def _table(arrays):
@@ -222,8 +208,8 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
         False: metrics only (no trace memory). True: each job's trace, decimated by its
         ``loop.decimate``.
     chunk : int or None
-        Runs per kernel call (None: as many as fit in ~8 MB of noise and traces, one
-        run per call when interpreted). The results do not depend on it.
+        Runs per kernel call (None: as many as fit in ~8 MB of traces, at most
+        ``MAX_CHUNK``; one run per call when interpreted). The results do not depend on it.
     progress : bool
         Show a tqdm bar over the runs.
     lanes : int

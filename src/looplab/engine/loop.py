@@ -40,6 +40,7 @@ import numpy as np
 
 from .._kernel import kernel
 from ..signals.disturbance import disturbance_at
+from ..signals.pcg64 import standard_normal
 from ..signals.reference import chirp, smoother_advance, smoother_outputs
 
 # configuration vector
@@ -166,15 +167,17 @@ def delayed_command(hist, t, tau, ts):
 
 
 @kernel
-def sense(y, noise, k, sigma, n_over, quant):
-    """Sensor: mean of ``n_over`` readings ``y + sigma n``, each quantised to ``quant``."""
+def sense(y, rng, sigma, n_over, quant):
+    """Sensor: mean of ``n_over`` readings ``y + sigma n``, each quantised to ``quant``;
+    the ``n`` are the next standard normals of the stream ``rng`` (see
+    :mod:`looplab.signals.pcg64`), drawn only when ``sigma`` is not 0."""
     if sigma == 0.0 and quant == 0.0:
         return y
     acc = 0.0
     for j in range(n_over):
         yr = y
         if sigma != 0.0:
-            yr += sigma * noise[k, j]
+            yr += sigma * standard_normal(rng)
         if quant > 0.0:
             yr = quant * math.floor(yr / quant + 0.5)
         acc += yr
@@ -237,14 +240,16 @@ def stop_lane(met, t_stop, nsat, nact):
 
 
 @kernel(_nrt=False, inline="never")
-def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace,
               met, work, cmd, smo, hist, w, lanef, lanei, live):
     """Run the lanes' closed loops in place: ``x`` the plant states, lane after lane (see
     :func:`euler`), ``cs`` (lanes, n) the controller states.
 
     Per lane ``l``: ``pp[l], cp[l]`` plant and controller parameters, ``ref[ridx[l]]`` its
     reference table and ``wsig[widx[l]]`` its sampled disturbance (shared tables),
-    ``dist[l]`` its torque windows, ``noise[l]`` its sensor noise; ``trace[l]`` (rows,
+    ``dist[l]`` its torque windows, ``rng[l]`` its sensor noise stream (the state of
+    :mod:`looplab.signals.pcg64`, advanced in place: numpy's ``default_rng(seed)``
+    stream, ``n_over`` draws per period from period 0); ``trace[l]`` (rows,
     N_TR + nx) receives every ``E_DECIM``-th period (rows may be 0) and ``met[l]`` (N_MET)
     the streaming metrics. All lanes share ``cfg``, ``phi`` and ``gam``. A lane stops at
     the first period whose state is not finite or leaves the limits, and is marked
@@ -299,7 +304,7 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
                 continue
             xl = x[l * nx:(l + 1) * nx]
             y = output(xl, pp[l])
-            ym = sense(y, noise[l], k, sigma, nover, quant)
+            ym = sense(y, rng[l], sigma, nover, quant)
             sl = smo[l]
             if k == 0:
                 y_prev[l] = ym
@@ -397,7 +402,7 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
 
 
 @kernel
-def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace,
+def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace,
              met):
     """Run the lanes' closed loops in place (see :func:`loop_core` for the arrays).
 
@@ -420,7 +425,7 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist,
     lanef = np.zeros((3, nl))  # previous command, previous measurement, chirp phase
     lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods
     live = np.ones(nl, dtype=np.bool_)
-    loop_core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, noise, trace, met,
+    loop_core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace, met,
               work, cmd, smo, hist, w, lanef, lanei, live)
     for l in range(nl):
         for i in range(nx):

@@ -7,6 +7,7 @@ import numpy as np
 
 from .._kernel import compiled
 from ..signals.disturbance import NONE as NO_DISTURBANCE
+from ..signals.pcg64 import pcg64_state, quiet
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult
@@ -67,20 +68,20 @@ def reference_array(ref: Reference, n: int) -> np.ndarray:
 
 
 def noise_for(seed, n: int, sensor: Sensor) -> np.ndarray:
-    """Standard normal draws, one row per period, from numpy's PCG64 with ``seed``.
+    """The sensor noise of a run with ``seed``: standard normal draws, one row per
+    period, ``default_rng(seed).standard_normal((n, sensor.oversample))``.
 
-    Drawn outside the kernel so that every backend sees the same numbers."""
-    return noise_into(seed, sensor, np.empty((n, sensor.oversample)))
+    The loop draws exactly these numbers itself, one at a time, from
+    :func:`~looplab.signals.pcg64.pcg64_state` (``seed``); this array is the definition,
+    for tools outside the engine (benchmark contestants, tests)."""
+    return np.random.default_rng(seed).standard_normal((n, sensor.oversample))
 
 
-def noise_into(seed, sensor: Sensor, out: np.ndarray) -> np.ndarray:
-    """:func:`noise_for` written into ``out`` (periods, oversample); numpy releases the
-    GIL while it draws, so threads can fill a batch's rows at once."""
-    if sensor.sigma == 0.0:
-        out[...] = 0.0
-    else:
-        np.random.default_rng(seed).standard_normal(out=out)
-    return out
+def _interpreted_loop(*args):
+    """:func:`looplab.engine.loop.run_loop` as written, numpy's wrap-around warnings of
+    the noise stream's modular arithmetic silenced (see :mod:`looplab.signals.pcg64`)."""
+    with quiet():
+        return L.run_loop(*args)
 
 
 def kernels_for(backend: str, plant: Plant, ctrl: Controller):
@@ -88,8 +89,9 @@ def kernels_for(backend: str, plant: Plant, ctrl: Controller):
     (``"python"``) or their numba twins."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
-    ks = (L.run_loop, plant.deriv, plant.output, ctrl.step)
-    return ks if backend == "python" else tuple(compiled(k) for k in ks)
+    if backend == "python":
+        return _interpreted_loop, plant.deriv, plant.output, ctrl.step
+    return tuple(compiled(k) for k in (L.run_loop, plant.deriv, plant.output, ctrl.step))
 
 
 def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor: Sensor = Sensor(),
@@ -109,7 +111,7 @@ def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor:
     n = int(cfg[L.E_NCTRL])
     refarr = reference_array(ref, n)
     phi, gam = smoother_matrices(ctrl.Ts, ref.T)
-    noise = noise_for(seed, n, sensor)
+    rng = pcg64_state(seed)[None]
     nrec = (n + loop.decimate - 1) // loop.decimate if loop.record else 0
     nx = len(plant.x0)
     trace = np.zeros((nrec, L.N_TR + nx))
@@ -121,5 +123,5 @@ def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor:
     one = np.zeros(1, dtype=np.int64)  # the run is lane 0 of shared tables of one row
     # [None] views: the loop writes x, cs, trace and met in place through them
     run(deriv, output, step, np.asarray(plant.params, float)[None], np.asarray(ctrl.params, float)[None], cs[None],
-        x[None], cfg, refarr[None], one, phi, gam, dist[None], wsig[None], one, noise[None], trace[None], met[None])
+        x[None], cfg, refarr[None], one, phi, gam, dist[None], wsig[None], one, rng, trace[None], met[None])
     return SimResult.from_kernel(trace, met, plant, ctrl, loop, meta or {})

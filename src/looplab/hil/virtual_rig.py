@@ -28,6 +28,7 @@ from ..engine import loop as L
 from ..engine.simulate import pack_config
 from ..models.birotor import TABLE2, BirotorParams, distribute
 from ..setups.birotor import PAPER_SIGMA, BirotorScenario, build
+from ..signals.pcg64 import pcg64_state, quiet
 from . import protocol as P
 
 HOLD_PERIODS = 1  # missing commands answered by holding before the safe output
@@ -107,7 +108,7 @@ class RigCore:
         self.wsig = np.zeros((1, 0, 1))
         self.hists = np.zeros((1, int(math.floor(self.tau / ts)) + 3))
         self.hist = self.hists[0]
-        self.rng = np.random.default_rng(self.seed)
+        self.rng = pcg64_state(self.seed)  # the engine's noise stream (looplab.signals.pcg64)
         self.k = 0  # the tick whose measurement is out and whose command is awaited
         self.t0 = now
         self.cmds: dict[int, P.Command] = {}
@@ -223,11 +224,8 @@ class RigCore:
                 self.state = "done"
                 return []
         y = self.output(self.x, self.pp)
-        if self.sigma != 0.0:
-            row = self.rng.standard_normal(self.nover).reshape(1, -1)
-        else:
-            row = np.zeros((1, self.nover))
-        ym = L.sense(y, row, 0, self.sigma, self.nover, self.quant)
+        with quiet():
+            ym = L.sense(y, self.rng, self.sigma, self.nover, self.quant)
         flags, self.flags = self.flags, 0
         self.meas_sent_at = now
         self.measured.append((self.k, ym, y))
