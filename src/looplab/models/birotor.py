@@ -182,13 +182,9 @@ def static_curve(alpha, c0, c1, c2, c3, c4):
 @kernel
 def distribute(u, u_lowest, u_max):
     """Fig. 4: one signed command to the two rotors' pulse widths (u1, u2)."""
-    if u >= u_max:
-        return u_lowest + u_max, u_lowest
-    if u <= -u_max:
-        return u_lowest, u_lowest + u_max
-    if u > 0.0:
-        return u_lowest + u, u_lowest
-    return u_lowest, u_lowest - u
+    # min/max rather than branches: the sign of a noisy command is a coin toss, and the
+    # plant evaluates this at every RK4 stage (adding 0.0 leaves u_lowest exact)
+    return u_lowest + min(max(u, 0.0), u_max), u_lowest + min(max(-u, 0.0), u_max)
 
 
 @kernel
