@@ -3,7 +3,7 @@
 One thread, CPU seconds, the compiled kernels themselves (no Python around them), on the
 flagship scenario (5312 periods, 21 248 RK4 steps per run):
 
-* ``run_loop`` with 1, 2, 4, 8 and 16 lanes: seconds per run;
+* ``run_loop`` with 1, 2, 4, 8, 12, 16 and 32 lanes: seconds per run;
 * ``rk4`` alone over 21 000 steps, with 1, 4 and 8 lanes (the plant: 4
   ``deriv`` calls per step and lane), called by name so that it is inlined as in
   ``run_loop``;
@@ -116,7 +116,7 @@ def main():
            "periods": n, "rk4_steps": steps, "deriv_calls": 4 * steps,
            "note": "best of 7 rounds; each round times every configuration once, so that the machine's "
                    "drifting speed affects all alike"}
-    lanes = (1, 2, 4, 8, 16)
+    lanes = (1, 2, 4, 8, 12, 16, 32)
     runs = {nl: full(nl) for nl in lanes}
     plants = {}
     for nl in (1, 4, 8):

@@ -94,7 +94,7 @@ def test_results_do_not_depend_on_how_runs_are_interleaved_in_lanes(integrator):
         jobs.append((plant, ctrl, ref, loop, sensor, dist, i))
     ref_met, ref_tr = run_batch(jobs, record=True, lanes=1)
     assert [ref_met[i, L.M_STATUS] for i in range(6)] == [0, 1, 0, 0, 1, 0]
-    for lanes in (2, 4, 8):
+    for lanes in (2, 4, 8, 16):  # 16: more lanes than runs
         met, tr = run_batch(jobs, record=True, lanes=lanes)
         np.testing.assert_array_equal(met, ref_met)
         for a, b in zip(tr, ref_tr):

@@ -40,9 +40,11 @@ CHUNK_BYTES = 8 * 2 ** 20
 #: moves; the tail of each call (the last lane group) costs well under 1 % at this size
 MAX_CHUNK = 1024
 
-#: runs interleaved per core by the compiled loop (see looplab.engine.loop); 8 measured
-#: best on the flagship batch (6 and 12 within a few per cent; benchmarks/profile_loop.py)
-LANES = 8
+#: runs interleaved per core by the compiled loop (see looplab.engine.loop). One core,
+#: flagship loop (benchmarks/profile_loop.py): 8 lanes 9.9e6 periods/s, 16 lanes 1.07e7,
+#: 32 lanes 1.10e7. 16, because groups are handed to the cores whole: the 100 seeds of
+#: one study point make 7 groups of 16 (52 and 48 runs per core) but 4 of 32 (64 and 36)
+LANES = 16
 
 
 @kernel(parallel=True, nogil=True)
