@@ -12,8 +12,22 @@ flagship scenario (5312 periods, 21 248 RK4 steps per run):
   RK4 imposes on one run, since each stage needs the previous stage's slope).
 
 The ratio of the last two is why lanes help: one run is bound by the latency of one
-dependency chain, and independent chains overlap. Usage:
-``python benchmarks/profile_loop.py`` (writes ``benchmarks/results/profile_loop.json``).
+dependency chain, and independent chains overlap. Also:
+
+* ``run_loop`` with 1 and 16 lanes at 1, 2, 4 and 8 inner steps per period (the slope is
+  the cost of an RK4 step, the intercept the rest of a period), and with the sensor
+  noise off or negligible (sigma 1e-300: every draw made, the dynamics of no noise);
+* the same RK4 step written on scalars (a measuring stick: the arithmetic alone, no
+  arrays; checked against the library's step);
+* one normal of the loop's generator (``looplab.signals.pcg64``) against numpy's
+  ``Generator.standard_normal``, in a tight loop;
+* the 2000-run flagship batch (both cores, wall clock) with 8, 12 and 16 lanes, median
+  of 5 interleaved rounds.
+
+Usage:
+``python benchmarks/profile_loop.py [--out FILE]`` (default
+``benchmarks/results/profile_loop.json``). ``NUMBA_LOOP_VECTORIZE=0`` in the environment
+shows what the compiler's loop vectoriser does for one lane and for sixteen.
 """
 from __future__ import annotations
 
@@ -22,13 +36,17 @@ import pathlib
 import platform
 import time
 
+import statistics
+
 import numba
 import numpy as np
 
 from looplab._kernel import compiled
+from looplab.models import birotor as BM
 from looplab.engine import loop as L
 from looplab.engine.simulate import kernels_for, pack_config, reference_array
 from looplab.setups.birotor import BirotorScenario, build
+from looplab.signals import pcg64 as R
 from looplab.signals.pcg64 import pcg64_state
 from looplab.signals.reference import smoother_matrices
 
@@ -76,6 +94,52 @@ def _deriv_chained(deriv, x0, pp, n, h):
     return x[0]
 
 
+DISTRIBUTE = compiled(BM.distribute)
+STATIC = compiled(BM.static_curve)
+NORMAL = compiled(R.standard_normal)
+
+
+@numba.njit
+def _rk4_scalars(p, a, w, u, n, h):
+    """``n`` RK4 steps of the plant's (alpha, omega) in the "delay" reading on scalars,
+    with the model's own distribute and static curve; the actuator states are constant."""
+    u1, u2 = DISTRIBUTE(u, p[BM.P_ULOW], 1e300)
+    mc = p[BM.P_GAIN] * (u1 - u2)
+    for _ in range(n):
+        k10 = w
+        k11 = (mc - p[BM.P_D] * w - p[BM.P_GAIN] * STATIC(a, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
+                                                          p[BM.P_C4])) * p[BM.P_KACC]
+        a2, w2 = a + 0.5 * h * k10, w + 0.5 * h * k11
+        k20 = w2
+        k21 = (mc - p[BM.P_D] * w2 - p[BM.P_GAIN] * STATIC(a2, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
+                                                           p[BM.P_C4])) * p[BM.P_KACC]
+        a3, w3 = a + 0.5 * h * k20, w + 0.5 * h * k21
+        k30 = w3
+        k31 = (mc - p[BM.P_D] * w3 - p[BM.P_GAIN] * STATIC(a3, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
+                                                           p[BM.P_C4])) * p[BM.P_KACC]
+        a4, w4 = a + h * k30, w + h * k31
+        k40 = w4
+        k41 = (mc - p[BM.P_D] * w4 - p[BM.P_GAIN] * STATIC(a4, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
+                                                           p[BM.P_C4])) * p[BM.P_KACC]
+        c = h / 6.0
+        a += c * (k10 + 2.0 * k20 + 2.0 * k30 + k40)
+        w += c * (k11 + 2.0 * k21 + 2.0 * k31 + k41)
+    return a, w
+
+
+@numba.njit(_nrt=False)
+def _rk4_arrays(deriv, x, pp, n, h, k1, k2, k3, k4, xt, w, u, du):
+    for _ in range(n):
+        RK4(deriv, x, u, du, w, pp, h, k1, k2, k3, k4, xt)
+    return x[0]
+
+
+@numba.njit
+def _normals(st, out):
+    for i in range(out.shape[0]):
+        out[i] = NORMAL(st)
+
+
 def cpu(fn, repeat=15):
     best = float("inf")
     for _ in range(repeat):
@@ -85,7 +149,30 @@ def cpu(fn, repeat=15):
     return best
 
 
+def batch_lanes(s, rounds=5):
+    """Median periods/s of the 2000-run flagship batch on all cores, per lane count."""
+    from looplab.engine.batch import run_metrics
+
+    jobs = [(*build(s), seed) for seed in range(2000)]
+    counts = (8, 12, 16)
+    for nl in counts:
+        run_metrics(jobs[:32], lanes=nl)
+    times = {nl: [] for nl in counts}
+    for _ in range(rounds):
+        for nl in counts:
+            t = time.perf_counter()
+            run_metrics(jobs, lanes=nl)
+            times[nl].append(time.perf_counter() - t)
+    n = int(round(s.duration / s.Ts))
+    return {str(nl): len(jobs) * n / statistics.median(ts) for nl, ts in times.items()}
+
+
 def main():
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(OUT), help="JSON file to write (default: %(default)s)")
+    out_path = pathlib.Path(ap.parse_args().out)
     s = BirotorScenario()
     plant, ctrl, ref, loop, sensor, dist = build(s)
     cfg = pack_config(plant, ctrl, ref, loop, sensor)
@@ -99,14 +186,17 @@ def main():
     cp = np.asarray(ctrl.params, float)
     x0 = np.array([10.0, 5.0, 2e-4, 1.3e-4])
 
-    def full(nl):
+    def full(nl, **change):
         rng = np.stack([pcg64_state(seed) for seed in range(nl)])
         zeros = np.zeros(nl, dtype=np.int64)
+        c = cfg.copy()
+        for name, value in change.items():
+            c[getattr(L, name)] = value
 
         def go():
             met = np.zeros((nl, L.N_MET))
             run(deriv, output, step, np.tile(pp, (nl, 1)), np.tile(cp, (nl, 1)), np.tile(ctrl.state0, (nl, 1)),
-                np.tile(plant.x0, (nl, 1)), cfg, refarr, zeros, phi, gam, np.zeros((nl, 0, 3)), np.zeros((1, 0, 1)),
+                np.tile(plant.x0, (nl, 1)), c, refarr, zeros, phi, gam, np.zeros((nl, 0, 3)), np.zeros((1, 0, 1)),
                 zeros, rng.copy(), np.zeros((nl, 0, L.N_TR + 4)), met)
         return go
 
@@ -130,6 +220,28 @@ def main():
     tests = {**{("run", nl): go for nl, go in runs.items()}, **{("rk4", nl): go for nl, go in plants.items()},
              ("ind", 0): lambda: _deriv_independent(deriv, x0, pp, 4 * steps),
              ("chain", 0): lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h)}
+    split = {}
+    for nl in (1, 16):
+        for k in (1, 2, 4, 8):
+            split[nl, f"nsub{k}"] = full(nl, E_NSUB=k)
+        split[nl, "sigma0"] = full(nl, E_SIGMA=0.0)
+        split[nl, "sigma_tiny"] = full(nl, E_SIGMA=1e-300)
+    assert pp[BM.P_ACT] == 0.0, "the scalar measuring stick is written for the delay reading"
+    xa = x0.copy()
+    one = [np.zeros(4) for _ in range(5)]
+    _rk4_arrays(deriv, xa, pp[None], steps, h, *one, np.zeros((1, 1)), np.full(1, 1e-4), np.zeros(1))
+    a, w = _rk4_scalars(pp, x0[0], x0[1], 1e-4, steps, h)
+    assert abs(a - xa[0]) <= 1e-9 * abs(xa[0]) and abs(w - xa[1]) <= 1e-9 * max(1.0, abs(xa[1])), (a, w, xa)
+    draws = np.empty(2_000_000)
+    for go in split.values():
+        go()
+    tests.update({("split", key): go for key, go in split.items()})
+    tests[("scalar", 0)] = lambda: _rk4_scalars(pp, x0[0], x0[1], 1e-4, steps, h)
+    tests[("arrays", 0)] = lambda: _rk4_arrays(deriv, x0.copy(), pp[None], steps, h, *one, np.zeros((1, 1)),
+                                               np.full(1, 1e-4), np.zeros(1))
+    tests[("ours", 0)] = lambda: _normals(pcg64_state(1), draws)
+    tests[("numpy", 0)] = lambda: np.random.default_rng(1).standard_normal(out=draws)
+    _normals(pcg64_state(1), draws[:10])
     for _ in range(7):
         for key, fn in tests.items():
             best[key] = min(best.get(key, float("inf")), cpu(fn, 1))
@@ -141,8 +253,20 @@ def main():
     out["deriv_independent_ns"] = 1e9 * best["ind", 0] / (4 * steps)
     out["deriv_chained_ns"] = 1e9 * best["chain", 0] / (4 * steps)
     out["latency_over_throughput"] = out["deriv_chained_ns"] / out["deriv_independent_ns"]
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(out, indent=2) + "\n")
+    for (nl, name) in split:
+        out[f"run_loop_{nl}_lanes_{name}_ns_per_lane_period"] = 1e9 * best["split", (nl, name)] / (n * nl)
+    for nl in (1, 16):
+        t = [out[f"run_loop_{nl}_lanes_nsub{k}_ns_per_lane_period"] for k in (1, 2, 4, 8)]
+        slope, icpt = np.polyfit([1, 2, 4, 8], t, 1)
+        out[f"run_loop_{nl}_lanes_ns_per_rk4_step"] = slope
+        out[f"run_loop_{nl}_lanes_ns_per_period_besides_the_plant"] = icpt
+    out["rk4_scalars_ns_per_step"] = 1e9 * best["scalar", 0] / steps
+    out["rk4_arrays_one_lane_ns_per_step"] = 1e9 * best["arrays", 0] / steps
+    out["normal_ours_compiled_ns"] = 1e9 * best["ours", 0] / draws.shape[0]
+    out["normal_numpy_ns"] = 1e9 * best["numpy", 0] / draws.shape[0]
+    out["batch_2000_runs_periods_per_s_by_lanes"] = batch_lanes(s)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    out_path.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))
 
 

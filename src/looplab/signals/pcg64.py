@@ -6,11 +6,11 @@ These kernels compute that same stream from a 4-word state, so a compiled loop d
 each run's noise itself, one number at a time, in every lane of every thread.
 
 Why by hand: numba can use a numpy ``Generator`` passed in, but cannot create one from
-a seed inside compiled code, nor hand one to each run of a ``prange``; drawing every
-run's noise with numpy beforehand instead cost a batch a sixth of its time (the draws
-hold a core, the set-up holds the GIL) and ~42 kB per run. The port is exact:
-``tests/test_pcg64.py`` checks it bit for bit against numpy, tail and wedge branches
-of the ziggurat included.
+a seed inside compiled code, nor hand one to each run of a ``prange``. Drawing every
+run's noise with numpy beforehand instead held the batch to 1.18e7 periods/s against
+1.79e7 for its kernel alone, and cost ~42 kB per run (docs/performance.md). The port is
+exact: ``tests/test_pcg64.py`` checks it bit for bit against numpy, the tail and wedge
+branches of the ziggurat included.
 
 The state is ``uint64[4]``: the 128-bit LCG state (high word, low word), then the
 increment (high, low). Arithmetic is modulo 2**64 by design; interpreted, numpy warns
