@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._kernel import compiled, kernel, prange
+from ..signals.pcg64 import pcg64_state
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult, metrics_dict
-from ..signals.pcg64 import pcg64_state
 from .simulate import BACKENDS, kernels_for, pack_config, reference_array
 
 #: trace bytes held at once, per chunk of runs (8 MB: ~110 flagship runs with full traces)
@@ -41,8 +41,8 @@ CHUNK_BYTES = 8 * 2 ** 20
 MAX_CHUNK = 1024
 
 #: runs interleaved per core by the compiled loop (see looplab.engine.loop). One core,
-#: flagship loop (benchmarks/profile_loop.py): 8 lanes 9.9e6 periods/s, 16 lanes 1.07e7,
-#: 32 lanes 1.10e7. 16, because groups are handed to the cores whole: the 100 seeds of
+#: flagship loop (benchmarks/results/profile_loop.json): 8 lanes 9.2e6 periods/s, 16 lanes
+#: 1.06e7, 32 lanes 1.08e7. 16, because groups are handed to the cores whole: the 100 seeds of
 #: one study point make 7 groups of 16 (52 and 48 runs per core) but 4 of 32 (64 and 36)
 LANES = 16
 
@@ -69,7 +69,8 @@ def run_batch_kernel(run_loop, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, r
 
 @dataclass
 class _Prepared:
-    """One job packed for the kernel (its arrays shared with jobs alike: one per batch)."""
+    """One job's configuration and tables, packed for the kernel (its parameters, states
+    and generator are stacked per chunk by :func:`_pack`)."""
 
     key: tuple
     cfg: np.ndarray
