@@ -19,7 +19,7 @@ time, inner steps, run length). A single run is one lane. Why lanes: one run is 
 chain of dependent floating-point operations (each RK4 stage waits for the previous
 stage's slope), so a core runs it at the latency of that chain; interleaving the stages
 of a few runs lets the core overlap their chains (measured: an RK4 step of the flagship
-plant costs 73 ns alone, 19 ns per run with 4 lanes, 17 ns with 8;
+plant costs 74 ns alone, 19 ns per run with 4 lanes, 17 ns with 8;
 ``benchmarks/profile_loop.py``). Each lane computes exactly what it would alone, so the
 results do not depend on how runs are grouped into lanes.
 

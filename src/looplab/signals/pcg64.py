@@ -28,7 +28,9 @@ from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat
 
 from .._kernel import kernel
 
-# PCG's default 128-bit multiplier (numpy's PCG_DEFAULT_MULTIPLIER_HIGH / _LOW)
+# Every constant is a np.uint64, so both runtimes stay in uint64: numba turns uint64 mixed
+# with a plain int into float64. PCG's default 128-bit multiplier (numpy's
+# PCG_DEFAULT_MULTIPLIER_HIGH / _LOW):
 MULT_HI = np.uint64(2549297995355413924)
 MULT_LO = np.uint64(4865540595714422341)
 M32 = np.uint64(0xFFFFFFFF)
