@@ -14,9 +14,12 @@ objects is the smallest mechanism that keeps both.
 from __future__ import annotations
 
 import hashlib
+import inspect
 import os
 import sys
 import types
+
+import numpy as np
 
 _KERNELS: dict[int, types.FunctionType] = {}
 _TWINS: dict[int, object] = {}
@@ -145,3 +148,122 @@ def compiled(fn, **jit_options):
         if isinstance(value, types.FunctionType) and id(value) in _KERNELS:
             g[name] = compiled(value)
     return twin
+
+
+# -- statically bound kernels: what a new process loads from numba's on-disk cache ----------
+
+_BOUND: dict[tuple, object] = {}
+
+
+def _names(code) -> set[str]:
+    out = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            out |= _names(c)
+    return out
+
+
+def _const_repr(v) -> str | None:
+    """A stable text of a module constant a twin may freeze, or None for other globals."""
+    if isinstance(v, (bool, int, float, str, tuple, np.generic)):
+        return repr(v)
+    if isinstance(v, np.ndarray) and v.size <= 1 << 16:
+        return hashlib.sha256(v.tobytes()).hexdigest() + str(v.dtype) + str(v.shape)
+    return None
+
+
+def closure(fns) -> list:
+    """Every kernel that compiling ``fns`` compiles: the kernels themselves and, recursively,
+    the kernels their code names as module globals; sorted by file and name."""
+    seen: dict[int, types.FunctionType] = {}
+    todo = list(fns)
+    while todo:
+        f = todo.pop()
+        if id(f) in seen:
+            continue
+        seen[id(f)] = f
+        for name in _names(f.__code__):
+            v = f.__globals__.get(name)
+            if isinstance(v, types.FunctionType) and id(v) in _KERNELS:
+                todo.append(v)
+    return sorted(seen.values(), key=lambda f: (f.__code__.co_filename, f.__qualname__))
+
+
+def closure_digest(fns, extra: str = "") -> str:
+    """Hash of what compiling ``fns`` depends on: the bytecode of every kernel in their
+    :func:`closure`, the module constants those kernels read, their numba options, and
+    the numba and Python versions. Any change to any of them gives another digest."""
+    import numba
+
+    h = hashlib.sha256(f"{numba.__version__} {sys.version} {extra} inline={os.environ.get('LOOPLAB_INLINE', '1')}"
+                       .encode())
+    for k in closure(fns):
+        h.update(_code_bytes(k.__code__))
+        h.update(repr(sorted(_OPTIONS.get(id(k), {}).items())).encode())
+        consts = sorted((n, _const_repr(k.__globals__[n])) for n in _names(k.__code__)
+                        if n in k.__globals__ and _const_repr(k.__globals__[n]) is not None)
+        h.update(repr(consts).encode())
+    return h.hexdigest()[:20]
+
+
+def cache_root() -> str:
+    """Root of looplab's numba cache: ``LOOPLAB_CACHE_DIR``, else ``~/.cache/looplab/numba``."""
+    return os.environ.get("LOOPLAB_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "looplab", "numba")
+
+
+def bound(fn, backend: str, **kernels):
+    """``fn`` with its kernel-valued arguments ``kernels`` fixed: a function of the others.
+
+    Why: numba keys a cached function that takes a jitted function as an argument by that
+    dispatcher object, so a new process never finds the entry; and a non-inlined call with
+    function arguments makes the caller uncacheable ("dynamic globals"). The bound function
+    instead names its kernels as module globals of a small generated wrapper, which numba
+    caches on disk like any function. Each binding gets a cache folder of its own, keyed by
+    :func:`closure_digest` of ``fn`` and the bound kernels, so a stale or foreign entry is
+    never read (numba itself checks only the wrapper's source file stamp, not its callees).
+    ``LOOPLAB_NUMBA_CACHE=0`` turns the disk cache off.
+
+    ``backend`` ``"python"`` gives the same wrapper over the kernels as written; ``"numba"``
+    the cached twin. One object per (fn, backend, kernels) in a process.
+    """
+    key = (id(fn), backend, tuple(sorted((n, id(k)) for n, k in kernels.items())))
+    hit = _BOUND.get(key)
+    if hit is not None:
+        return hit
+    for name, k in kernels.items():
+        if id(k) not in _KERNELS:
+            raise TypeError(f"{name}={getattr(k, '__qualname__', k)!r} is not a looplab kernel")
+    params = list(inspect.signature(fn).parameters)
+    unknown = set(kernels) - set(params)
+    if unknown:
+        raise TypeError(f"{fn.__qualname__} has no argument {sorted(unknown)[0]!r}")
+    free = [p for p in params if p not in kernels]
+    call = ", ".join(f"K_{p}" if p in kernels else p for p in params)
+    wname = f"{fn.__name__}__bound"
+    src = f"def {wname}({', '.join(free)}):\n    return FN({call})\n"
+    if backend == "python":
+        g = {"FN": fn, "__name__": fn.__module__, **{f"K_{n}": k for n, k in kernels.items()}}
+        exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
+        out = g[wname]
+    elif backend == "numba":
+        import numba
+
+        g = {"FN": compiled(fn), "__name__": fn.__module__, **{f"K_{n}": compiled(k) for n, k in kernels.items()}}
+        # a real file name: numba's cache locator needs one (the folder key makes it safe)
+        exec(compile(src, inspect.getfile(fn), "exec"), g)
+        wrapper = g[wname]
+        wrapper.__qualname__ = wname
+        use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
+        saved = numba.config.CACHE_DIR
+        try:
+            if use_cache:
+                numba.config.CACHE_DIR = os.path.join(
+                    cache_root(), closure_digest([fn, *kernels.values()], repr(sorted(kernels))))
+            out = numba.njit(cache=use_cache, error_model="numpy", **_OPTIONS.get(id(fn), {}))(wrapper)
+        finally:
+            numba.config.CACHE_DIR = saved
+    else:
+        raise ValueError(f"backend={backend!r}: allowed python, numba")
+    _BOUND[key] = out
+    return out

@@ -17,6 +17,7 @@ from .._json import to_jsonable
 
 # (group, module): group None registers top-level commands
 MODULES = (
+    (None, "looplab.interfaces.cli_models"),
     ("birotor", "looplab.interfaces.cli_birotor"),
     ("birotor", "looplab.interfaces.cli_tune"),
     (None, "looplab.interfaces.cli_reproduce"),
