@@ -1,0 +1,364 @@
+"""Run the general engine: pack the records of :mod:`looplab.engine.system`, call the
+loop of :mod:`looplab.engine.mimo_loop` (one run, or a batch over lanes and cores), and
+name what comes back.
+
+The loop is bound per (plant, controller, reference) kernels with
+:func:`looplab._kernel.bound`, so a new process loads the compiled loop from numba's disk
+cache instead of compiling it again. The same seed gives the same bits on every backend
+and in every lane.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from .._kernel import bound
+from ..signals.pcg64 import pcg64_state, quiet
+from . import mimo_loop as K
+from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
+
+BACKENDS = ("python", "numba")
+#: the integrator kernel of each method (index of mimo_loop.METHODS)
+INTEGRATORS = {K.M_EULER: K.euler_lanes, K.M_RK4: K.rk4_lanes, K.M_ROS: K.rosenbrock_lanes,
+               K.M_DISCRETE: K.discrete_lanes}
+#: runs interleaved per core in a compiled batch (see looplab.engine.loop)
+LANES = 8
+
+
+def process_seed(seed):
+    """The seed of a run's process-noise stream: the first child of ``SeedSequence(seed)``
+    (the sensor stream is ``default_rng(seed)`` itself)."""
+    return np.random.SeedSequence(seed).spawn(1)[0]
+
+
+@dataclass
+class Packed:
+    """One run's configuration and per-run arrays, as the loop takes them."""
+
+    key: tuple
+    cfg: np.ndarray
+    shared: tuple  # src, dly, brk, odl, umin, umax, sig, quant, ylim
+    per_run: tuple  # pp, cp, cs, rp, rs, x, win, wsig, wq, rng, rng2
+    nrec: int
+    ncol: int
+    nmet: int
+
+
+def _pow2(n: int) -> int:
+    r = 1
+    while r < n:
+        r *= 2
+    return r
+
+
+def pack(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: Run, sensors: Sensors = Sensors(),
+         dist: Disturbances = Disturbances(), seed=0) -> Packed:
+    """Check that the records fit together and pack them (errors name the field)."""
+    Ts = ctrl.Ts
+    n = int(math.floor(run.duration / Ts + 1e-9))
+    if n < 1:
+        raise ValueError(f"duration={run.duration!r}: shorter than one controller period Ts={Ts!r}")
+    ny, nu, nw = len(plant.outputs), len(plant.inputs), len(plant.disturbances)
+    nsub, method = run.substeps, float(K.METHODS.index(run.integrator))
+    if plant.kind == "discrete":
+        q = Ts / plant.sample_time
+        if abs(q - round(q)) > 1e-9 * max(1.0, q) or round(q) < 1:
+            raise ValueError(f"Ts={Ts!r}: must be a whole multiple of the plant's sample time {plant.sample_time!r}")
+        nsub, method = int(round(q)), K.M_DISCRETE
+        for i, (_, d) in enumerate(plant.channels):
+            qd = d / plant.sample_time
+            if abs(qd - round(qd)) > 1e-9 * max(1.0, qd):
+                raise ValueError(f"channel {plant.channel_names[i]}: dead time {d!r} is not a whole number of the "
+                                 f"discrete plant's samples ({plant.sample_time!r})")
+    odl = np.zeros(ny)
+    for i, d in enumerate(plant.output_delay):
+        q = d / Ts
+        if abs(q - round(q)) > 1e-9 * max(1.0, q):
+            raise ValueError(f"output_delay of {plant.outputs[i]}: {d!r} is not a whole number of controller periods "
+                             f"(Ts={Ts!r}); fold it into the input channels for a fractional delay")
+        odl[i] = round(q)
+    src = np.array([c[0] for c in plant.channels], dtype=np.int64)
+    dly = np.array([c[1] for c in plant.channels], dtype=float)
+    offs = sorted({float(d - Ts * math.floor(d / Ts + 1e-9)) for d in dly})
+    brk = np.array([o for o in offs if 1e-9 * Ts < o < Ts * (1 - 1e-9)], dtype=float)
+    nring = _pow2(int(math.floor(float(dly.max(initial=0.0)) / Ts)) + 3)
+    sig, quant = sensors.vectors(ny)
+    cfg = np.zeros(K.N_CFG)
+    cfg[K.C_TS] = Ts
+    cfg[K.C_NSUB] = nsub
+    cfg[K.C_METHOD] = method
+    cfg[K.C_NCTRL] = n
+    cfg[K.C_KSTART] = int(math.ceil(run.t_control / Ts - 1e-9))
+    cfg[K.C_NOVER] = sensors.oversample
+    t0, t1 = run.metric_window if run.metric_window is not None else (run.t_control, run.duration)
+    cfg[K.C_M0], cfg[K.C_M1] = t0, t1
+    cfg[K.C_DECIM] = run.decimate
+    cfg[K.C_XLIM] = run.x_limit
+    cfg[K.C_WDT] = dist.signal_dt
+    cfg[K.C_NRING] = nring
+    if not (math.isfinite(dist.signal_dt) and dist.signal_dt > 0):
+        raise ValueError(f"signal_dt={dist.signal_dt!r}: the disturbance grid step must be > 0")
+    win = np.zeros((len(dist.windows), 4))
+    for i, w in enumerate(dist.windows):
+        if len(w) != 4:
+            raise ValueError(f"disturbance window {w!r}: need (t_on, t_off, value, input name)")
+        if w[3] not in plant.disturbances:
+            raise ValueError(f"disturbance window: {w[3]!r} is not a disturbance input of {plant.name} "
+                             f"(allowed: {', '.join(plant.disturbances) or 'none'})")
+        win[i] = (float(w[0]), float(w[1]), float(w[2]), plant.disturbances.index(w[3]))
+    if not np.isfinite(win).all():
+        raise ValueError("disturbance windows: values must be finite")
+    wq = np.zeros(nw)
+    for name, q in dict(dist.noise).items():
+        if name not in plant.disturbances:
+            raise ValueError(f"disturbance noise: {name!r} is not a disturbance input of {plant.name} "
+                             f"(allowed: {', '.join(plant.disturbances) or 'none'})")
+        if not (math.isfinite(q) and q >= 0):
+            raise ValueError(f"disturbance noise {name}={q!r}: the intensity must be >= 0")
+        wq[plant.disturbances.index(name)] = q
+    if dist.signal is None:
+        wsig = np.zeros((0, nw))
+    else:
+        wsig = np.ascontiguousarray(dist.signal, dtype=float).reshape(len(dist.signal), -1)
+        if wsig.shape[1] != nw:
+            raise ValueError(f"disturbance signal: {wsig.shape[1]} columns for {nw} disturbance inputs")
+        if not np.isfinite(wsig).all():
+            raise ValueError("disturbance signal: NaN or infinite values are not allowed")
+    ncol = 1 + 3 * ny + nu + len(src) + nw + plant.nx
+    nrec = (n + run.decimate - 1) // run.decimate if run.record else 0
+    nmet = K.N_MHEAD + K.N_MOUT * ny + K.N_MIN * nu
+    shared = (src, dly, brk, odl, np.maximum(np.array(plant.u_min), -1e300), np.minimum(np.array(plant.u_max), 1e300),
+              sig, quant, np.array(plant.y_limit))
+    per_run = (plant.params, ctrl.params, ctrl.state0, ref.params, ref.state0, plant.x0, win, wsig, wq,
+               pcg64_state(seed), pcg64_state(process_seed(seed)))
+    key = (plant.deriv, plant.output, ctrl.step, ref.kernel, cfg.tobytes(), tuple(a.tobytes() for a in shared),
+           tuple(np.shape(a) for a in per_run), nrec)
+    return Packed(key, cfg, shared, per_run, nrec, ncol, nmet)
+
+
+def _loop(backend: str, plant: SystemPlant, ctrl: SystemController, ref: SystemReference, method: float,
+          batch: bool):
+    if backend not in BACKENDS:
+        raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    fn = K.run_batch_lanes if batch else K.run_lanes
+    integ = bound(INTEGRATORS[method], backend, deriv=plant.deriv)
+    return bound(fn, backend, integ=integ, output=plant.output, ctrl=ctrl.step, reference=ref.kernel)
+
+
+def _call(fn, backend, args):
+    if backend == "python":
+        with quiet():  # the noise stream's modular arithmetic (see looplab.signals.pcg64)
+            return fn(*args)
+    return fn(*args)
+
+
+@dataclass
+class SystemResult:
+    """One closed-loop run of the general engine (python-control's ``TimeResponseData``
+    conventions: ``time``, ``outputs``, ``inputs``, ``states``, ``to_pandas()``).
+
+    Attributes
+    ----------
+    time : ndarray
+        Controller ticks recorded.
+    signals : dict
+        Named traces: each output ``y`` (true), ``y_meas``, ``y_ref``; each command
+        input; each plant input channel (after its dead time); each disturbance input;
+        each state.
+    metrics : dict
+        ``status`` (``"ok"``, ``"diverged"``: a state or output left its limits, or
+        ``"bad_command"``: the controller returned NaN or inf), ``t_stop``, ``iae``
+        (sum over outputs), and per output ``{iae, ise, itae, max_abs_error}`` under
+        ``"outputs"``, per input ``{saturated_fraction, total_variation}`` under ``"inputs"``.
+    units : dict
+        Unit of each signal (``""`` when the plant does not say).
+    """
+
+    time: np.ndarray
+    signals: dict
+    metrics: dict
+    meta: dict = field(default_factory=dict)
+    output_names: tuple = ()
+    input_names: tuple = ()
+    state_names: tuple = ()
+    units: dict = field(default_factory=dict)
+
+    @property
+    def outputs(self) -> np.ndarray:
+        return np.vstack([self.signals[n] for n in self.output_names])
+
+    @property
+    def inputs(self) -> np.ndarray:
+        return np.vstack([self.signals[n] for n in self.input_names])
+
+    @property
+    def states(self) -> np.ndarray:
+        return np.vstack([self.signals[n] for n in self.state_names])
+
+    @property
+    def status(self) -> str:
+        return self.metrics["status"]
+
+    def __getitem__(self, name):
+        return self.time if name in ("t", "time") else self.signals[name]
+
+    def to_pandas(self):
+        """A DataFrame indexed by time; ``df.attrs["units"]`` maps each column to its unit."""
+        import pandas as pd
+
+        df = pd.DataFrame({"time": self.time, **self.signals}).set_index("time")
+        df.attrs["units"] = {k: self.units.get(k, "") for k in ["time", *self.signals]}
+        return df
+
+    def plot(self, title: str | None = None):
+        """Outputs with their references and measurements above, commands below; labelled
+        axes with units. Returns the figure."""
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
+        for n in self.output_names:
+            line, = axes[0].plot(self.time, self.signals[n], lw=1.2, label=n)
+            axes[0].plot(self.time, self.signals[f"{n}_ref"], lw=0.9, ls="--", color=line.get_color(),
+                         label=f"{n} reference")
+        for n in self.input_names:
+            axes[1].step(self.time, self.signals[n], where="post", lw=0.9, label=n)
+
+        def label(names):
+            us = sorted({self.units.get(n, "") for n in names} - {""})
+            return f" [{', '.join(us)}]" if us else ""
+
+        axes[0].set_ylabel("outputs" + label(self.output_names))
+        axes[1].set_ylabel("commands" + label(self.input_names))
+        axes[1].set_xlabel(f"time [{self.units.get('time', 's')}]")
+        for ax in axes:
+            ax.legend(loc="best", fontsize=8)
+            ax.grid(alpha=0.3)
+        m = self.meta
+        axes[0].set_title(title or f"{m.get('plant', 'plant')} under {m.get('controller', 'controller')}")
+        fig.tight_layout()
+        return fig
+
+
+def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
+    status = {K.STATUS_OK: "ok", K.STATUS_DIVERGED: "diverged", K.STATUS_BAD_COMMAND: "bad_command"}[
+        float(met[K.MH_STATUS])]
+    ok = status == "ok"
+    outs = {}
+    for i, n in enumerate(plant.outputs):
+        b = K.N_MHEAD + K.N_MOUT * i
+        outs[n] = {k: (float(met[b + j]) if ok else None)
+                   for j, k in enumerate(("iae", "ise", "itae", "max_abs_error"))}
+    ins = {}
+    mu = K.N_MHEAD + K.N_MOUT * len(plant.outputs)
+    for j, n in enumerate(plant.inputs):
+        b = mu + K.N_MIN * j
+        ins[n] = {"saturated_fraction": float(met[b + K.MI_SAT]), "total_variation": float(met[b + K.MI_TV])}
+    total = sum(v["iae"] for v in outs.values()) if ok else None
+    return {"status": status, "t_stop": float(met[K.MH_TSTOP]), "iae": total, "outputs": outs, "inputs": ins}
+
+
+def _result(trace, met, plant, ctrl, meta) -> SystemResult:
+    nrec = int(met[K.MH_NREC])
+    tr = trace[:nrec]
+    ny, nu = len(plant.outputs), len(plant.inputs)
+    cols: list[str] = []
+    cols += [f"{n}_ref" for n in plant.outputs]
+    cols += list(plant.outputs)
+    cols += [f"{n}_meas" for n in plant.outputs]
+    cols += list(plant.inputs)
+    cols += list(plant.channel_names)
+    cols += list(plant.disturbances)
+    cols += list(plant.states)
+    sig = {}
+    for i, c in enumerate(cols):
+        if c not in sig:  # a state that is also an output keeps the output's trace
+            sig[c] = tr[:, 1 + i].copy()
+    units = {"time": plant.units.get("time", "s")}
+    for n in plant.outputs:
+        u = plant.unit(n)
+        units.update({n: u, f"{n}_ref": u, f"{n}_meas": u})
+    for j, n in enumerate(plant.inputs):
+        units[n] = plant.unit(n)
+    for c, (j, _) in zip(plant.channel_names, plant.channels):
+        units[c] = plant.unit(plant.inputs[j])
+    for n in plant.disturbances + plant.states:
+        units[n] = plant.unit(n)
+    info = {"plant": plant.name, "controller": ctrl.name, "Ts": ctrl.Ts, **ctrl.info, **meta}
+    del ny, nu
+    return SystemResult(tr[:, 0].copy(), sig, _metrics(met, plant), info, plant.outputs, plant.inputs, plant.states,
+                        units)
+
+
+def simulate_system(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: Run,
+                    sensors: Sensors = Sensors(), dist: Disturbances = Disturbances(), seed=0,
+                    backend: str = "numba", meta: dict | None = None) -> SystemResult:
+    """Simulate one closed loop of the general engine.
+
+    Parameters
+    ----------
+    plant, ctrl, ref, run, sensors, dist
+        The records of :mod:`looplab.engine.system`.
+    seed : int or None
+        Selects the sensor noise (numpy's ``default_rng(seed)`` stream) and the process
+        noise (:func:`process_seed`); the same seed gives the same bits on every backend.
+    backend : str
+        ``"numba"`` (compiled; loaded from the disk cache after the first call) or
+        ``"python"`` (the same kernels interpreted).
+
+    Returns
+    -------
+    SystemResult
+    """
+    pk = pack(plant, ctrl, ref, run, sensors, dist, seed)
+    fn = _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], batch=False)
+    per = tuple(np.ascontiguousarray(a)[None] for a in pk.per_run)
+    trace = np.zeros((1, pk.nrec, pk.ncol))
+    met = np.zeros((1, pk.nmet))
+    x = per[5].copy()
+    cs = per[2].copy()
+    rs = per[4].copy()
+    _call(fn, backend, (per[0], per[1], cs, per[3], rs, x, pk.cfg, *pk.shared, *per[6:], trace, met))
+    return _result(trace[0], met[0], plant, ctrl, meta or {})
+
+
+Job = tuple  # (plant, ctrl, ref, run, sensors, dist, seed)
+
+
+def run_system_batch(jobs: Sequence[Job], backend: str = "numba", record: bool = False, lanes: int = LANES,
+                     meta: Sequence[dict] | None = None) -> list:
+    """Run many closed loops: jobs of one structure are stacked and run ``lanes`` at a
+    time on every core. Returns a :class:`SystemResult` per job (with traces when
+    ``record``; metrics only otherwise, ``time`` empty). Results do not depend on
+    ``lanes`` or on how jobs are grouped."""
+    if not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool) and 1 <= lanes <= 64):
+        raise ValueError(f"lanes={lanes!r}: must be a whole number from 1 to 64")
+    jobs = [tuple(j) for j in jobs]
+    packed = []
+    for j in jobs:
+        if len(j) != 7:
+            raise ValueError(f"job: need (plant, ctrl, ref, run, sensors, dist, seed), got {len(j)} items")
+        plant, ctrl, ref, run, sensors, dist, seed = j
+        if not record:
+            run = replace(run, record=False)
+        packed.append(pack(plant, ctrl, ref, run, sensors, dist, seed))
+    groups: dict[tuple, list[int]] = {}
+    for i, p in enumerate(packed):
+        groups.setdefault(p.key, []).append(i)
+    out: list[Any] = [None] * len(jobs)
+    for idx in groups.values():
+        p0 = packed[idx[0]]
+        plant, ctrl, ref = jobs[idx[0]][:3]
+        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], batch=True)
+        per = [np.ascontiguousarray(np.stack([packed[i].per_run[a] for i in idx])) for a in range(len(p0.per_run))]
+        trace = np.zeros((len(idx), p0.nrec, p0.ncol))
+        met = np.zeros((len(idx), p0.nmet))
+        nl = 1 if backend == "python" else int(lanes)
+        _call(fn, backend, (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, *p0.shared, *per[6:],
+                            trace, met))
+        for r, i in enumerate(idx):
+            pl, ct = jobs[i][0], jobs[i][1]
+            out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}))
+    return out

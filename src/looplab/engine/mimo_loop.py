@@ -1,0 +1,519 @@
+"""The general sampled-data loop: a multi-input multi-output plant under a discrete controller.
+
+Per controller period ``Ts``, for every lane (an independent run, see below):
+
+1. the plant's outputs ``y = output(x, uc)`` are evaluated (``uc`` the plant's input
+   channels just before this period's command: a sample is taken before the actuator
+   updates, so a feedthrough is no algebraic loop); an output dead time (whole periods)
+   delays ``y``; each output's sensor adds ``sigma_i`` times a standard normal per reading,
+   averages ``oversample`` readings, quantises each to ``quant_i``;
+2. the frame the controller reads is filled, one column per output: the measurement, its
+   finite-difference rate ``(ym_k - ym_{k-1}) / Ts``, and the reference channel with its
+   first two derivatives from the reference kernel;
+3. the controller writes one command per input; each is saturated at its limits and
+   enters that input's command history;
+4. the plant is integrated over the period in ``nsub`` inner steps. Its input *channels*
+   are delayed copies of the commands: channel ``c`` is input ``src[c]`` seen through the
+   dead time ``delay[c]`` (an input delay is one channel per input; an input-output
+   delay, MATLAB's IODelay, one channel per input-output pair). An inner step that
+   contains a switching instant of any channel is split there, so a fractional dead time
+   is exact. Disturbance inputs get step windows, a sampled signal, and in-loop white
+   noise (a held normal draw per inner step).
+
+Kernel signatures (one lane's arrays each):
+
+``integ(x, uc, w, p, dt, live, ws, jac, piv)``
+    one integrator step of every lane: one of ``*_lanes`` below with the plant's
+    ``deriv(x, uc, w, p, dx)`` bound into it. ``deriv`` of continuous plants: fills
+    ``dx = f(x, uc, w)``; of discrete plants: fills ``dx`` with the
+    next state (one plant sample is one inner step);
+``output(x, uc, p, y)``
+    fills ``y``;
+``ctrl(s, p, frame, u)``
+    ``frame`` (N_FRAME, ny): rows F_Y, F_V, F_R, F_RD, F_RDD; writes ``u`` (nu);
+``reference(s, p, t, r)``
+    writes ``r`` (3, ny): each reference channel and its two derivatives at ``t``.
+
+Every kernel is passed in, and the whole loop is inlined into the wrapper that
+:func:`looplab._kernel.bound` makes per plant, controller and reference, so a new process
+loads it from numba's disk cache.
+
+Lanes: every per-run array has a leading lane axis and each integrator stage is
+evaluated for every lane before the next (see :mod:`looplab.engine.loop` for why: the
+lanes' dependency chains overlap on one core). Each lane computes what it would alone.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._kernel import kernel, prange
+from ..signals.pcg64 import standard_normal
+from .loop import ring_index, sense
+
+# configuration vector
+(C_TS, C_NSUB, C_METHOD, C_NCTRL, C_KSTART, C_NOVER, C_M0, C_M1, C_DECIM, C_XLIM, C_WDT, C_NRING) = range(12)
+N_CFG = 12
+METHODS = ("euler", "rk4", "rosenbrock", "discrete")
+M_EULER, M_RK4, M_ROS, M_DISCRETE = 0.0, 1.0, 2.0, 3.0
+
+# controller frame rows
+F_Y, F_V, F_R, F_RD, F_RDD = range(5)
+N_FRAME = 5
+
+# metrics: a head, then 4 per output, then 2 per input
+MH_STATUS, MH_TSTOP, MH_NREC = range(3)
+N_MHEAD = 3
+MO_IAE, MO_ISE, MO_ITAE, MO_MAXE = range(4)
+N_MOUT = 4
+MI_SAT, MI_TV = range(2)
+N_MIN = 2
+STATUS_OK, STATUS_DIVERGED, STATUS_BAD_COMMAND = 0.0, 1.0, 2.0
+
+# Rosenbrock ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999): L-stable, order 2
+ROS_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+
+
+@kernel
+def discrete_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+    """One sample of a discrete plant for every live lane: ``x <- deriv(x, ...)``."""
+    k1 = ws[0]
+    for l in range(x.shape[0]):
+        if live[l]:
+            deriv(x[l], uc[l], w[l], pp[l], k1[l])
+            for i in range(x.shape[1]):
+                x[l, i] = k1[l, i]
+
+
+@kernel
+def euler_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+    """Explicit Euler over ``dt`` for every live lane."""
+    k1 = ws[0]
+    for l in range(x.shape[0]):
+        if live[l]:
+            deriv(x[l], uc[l], w[l], pp[l], k1[l])
+            for i in range(x.shape[1]):
+                x[l, i] += dt * k1[l, i]
+
+
+@kernel
+def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+    """Classical RK4 over ``dt`` for every live lane, stage by stage across the lanes (so
+    that their independent slopes overlap); one call site of ``deriv``, which the compiler
+    inlines, keeps the compiled loop small. ``ws`` (6, lanes, nx): slopes and stage state."""
+    nl = x.shape[0]
+    nx = x.shape[1]
+    xt = ws[4]
+    for st in range(4):
+        a = dt if st == 3 else 0.5 * dt  # weight of the previous slope in this stage's state
+        for l in range(nl):
+            if not live[l]:
+                continue
+            if st == 0:
+                for i in range(nx):
+                    xt[l, i] = x[l, i]
+            else:
+                kp = ws[st - 1]
+                for i in range(nx):
+                    xt[l, i] = x[l, i] + a * kp[l, i]
+            deriv(xt[l], uc[l], w[l], pp[l], ws[st][l])
+    c = dt / 6.0
+    k1, k2, k3, k4 = ws[0], ws[1], ws[2], ws[3]
+    for l in range(nl):
+        if live[l]:
+            for i in range(nx):
+                x[l, i] += c * (k1[l, i] + 2.0 * k2[l, i] + 2.0 * k3[l, i] + k4[l, i])
+
+
+@kernel
+def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+    """One step of the L-stable Rosenbrock method ROS2 (Verwer, Spee, Blom and
+    Hundsdorfer 1999, gamma = 1 + 1/sqrt 2) for every live lane, for stiff plants::
+
+        (I - g dt J) a1 = f(x);  (I - g dt J) a2 = f(x + dt a1) - 2 a1;  x += dt (1.5 a1 + 0.5 a2)
+
+    ``J`` by forward differences (nx + 2 slope evaluations per step), one LU factorisation
+    per step. Second order: the step is chosen by the convergence check of
+    :func:`looplab.engine.mimo.step_convergence`."""
+    nl = x.shape[0]
+    nx = x.shape[1]
+    k1, a2, xt, f0 = ws[0], ws[2], ws[4], ws[5]
+    gdt = ROS_GAMMA * dt
+    for l in range(nl):
+        if not live[l]:
+            continue
+        xl = x[l]
+        # column nx is f(x) itself, the others the perturbed slopes of J
+        for j in range(nx + 1):
+            for i in range(nx):
+                xt[l, i] = xl[i]
+            dlt = 1.0
+            if j < nx:
+                dlt = 1.4901161193847656e-08 * max(1.0, abs(xl[j]))
+                xt[l, j] = xl[j] + dlt
+            deriv(xt[l], uc[l], w[l], pp[l], f0[l] if j < nx else k1[l])
+            if j < nx:
+                for i in range(nx):
+                    jac[l, i, j] = f0[l, i]
+        for j in range(nx):
+            dlt = 1.4901161193847656e-08 * max(1.0, abs(xl[j]))
+            for i in range(nx):
+                jac[l, i, j] = -gdt * (jac[l, i, j] - k1[l, i]) / dlt
+            jac[l, j, j] += 1.0
+        lu_factor(jac[l], piv[l])
+        a1 = ws[1][l]
+        for i in range(nx):
+            a1[i] = k1[l, i]
+        lu_apply(jac[l], piv[l], a1)
+        for i in range(nx):
+            xt[l, i] = xl[i] + dt * a1[i]
+    for l in range(nl):
+        if live[l]:
+            deriv(xt[l], uc[l], w[l], pp[l], f0[l])
+    for l in range(nl):
+        if not live[l]:
+            continue
+        a1 = ws[1][l]
+        for i in range(nx):
+            a2[l, i] = f0[l, i] - 2.0 * a1[i]
+        lu_apply(jac[l], piv[l], a2[l])
+        for i in range(nx):
+            x[l, i] += dt * (1.5 * a1[i] + 0.5 * a2[l, i])
+
+
+@kernel
+def lu_factor(a, piv):
+    """LU factors of ``a`` in place with partial pivoting; ``piv[k]`` the row swapped
+    into row ``k`` (see :func:`lu_apply`).
+
+    Written by hand because it runs inside the compiled loop, per lane and inner step,
+    where numpy's LAPACK call would allocate; tests compare it with ``numpy.linalg.solve``."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                p = i
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp
+        d = a[k, k]
+        if d == 0.0:
+            d = 1e-300
+        for i in range(k + 1, n):
+            f = a[i, k] / d
+            a[i, k] = f
+            for j in range(k + 1, n):
+                a[i, j] -= f * a[k, j]
+
+
+@kernel
+def lu_apply(a, piv, b):
+    """Solve with the factors of :func:`lu_factor`: ``b`` becomes ``A^-1 b``."""
+    n = b.shape[0]
+    for k in range(n):
+        p = int(piv[k])
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+        for i in range(k + 1, n):
+            b[i] -= a[i, k] * b[k]
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, n):
+            acc -= a[i, j] * b[j]
+        d = a[i, i]
+        b[i] = acc / (d if d != 0.0 else 1e-300)
+
+
+@kernel
+def channel_values(hist, src, dly, t, ts, ucl):
+    """The plant's input channels at ``t``: channel ``c`` is command input ``src[c]`` of
+    the period ``floor((t - dly[c]) / Ts)`` (0 before the first command)."""
+    nring = hist.shape[1]
+    for c in range(src.shape[0]):
+        m = int(math.floor((t - dly[c]) / ts + 1e-9))
+        if m < 0:
+            ucl[c] = 0.0
+        else:
+            ucl[c] = hist[int(src[c]), ring_index(m, nring)]
+
+
+@kernel
+def disturbance_values(t, win, wsig, wdt, noise, wl):
+    """Disturbance inputs at ``t``: the sampled signal ``wsig`` (held on a grid of ``wdt``),
+    plus the active windows ``win`` rows ``(t_on, t_off, value, input)``, plus ``noise``."""
+    nw = wl.shape[0]
+    ns = wsig.shape[0]
+    for c in range(nw):
+        v = noise[c]
+        if ns > 0:
+            i = int(math.floor(t / wdt + 1e-9))
+            if i > ns - 1:
+                i = ns - 1
+            v += wsig[i, c]
+        wl[c] = v
+    for i in range(win.shape[0]):
+        if win[i, 0] <= t < win[i, 1]:
+            wl[int(win[i, 3])] += win[i, 2]
+
+
+@kernel
+def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live,
+                      ws, jac, piv):
+    """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
+
+    ``brk`` holds the switching offsets of the channels within a period (each dead time
+    modulo Ts, sorted, those in (0, Ts)); an inner step containing one is split there.
+    ``wq`` (lanes, nw): white-noise intensities; each inner step draws one normal per
+    noisy input from the lane's stream ``rng2[l]`` and holds ``sqrt(q / h)`` times it."""
+    ts = cfg[C_TS]
+    nsub = int(cfg[C_NSUB])
+    method = cfg[C_METHOD]
+    wdt = cfg[C_WDT]
+    h = ts / nsub
+    nl = x.shape[0]
+    nw = w.shape[1]
+    nb = brk.shape[0]
+    t0 = k * ts
+    for j in range(nsub):
+        ta = t0 + j * h
+        tb = ta + h
+        for l in range(nl):
+            if live[l]:
+                for c in range(nw):
+                    q = wq[l, c]
+                    noise[l, c] = math.sqrt(q / h) * standard_normal(rng2[l]) if q > 0.0 else 0.0
+        tc = ta
+        ib = 0
+        while tc < tb - 1e-12 * ts:
+            te = tb
+            # the next switching instant inside (tc, tb), if any; discrete plants hold
+            # their input over the sample and are not split
+            if method != M_DISCRETE:
+                while ib < nb and t0 + brk[ib] <= tc + 1e-12 * ts:
+                    ib += 1
+                if ib < nb and t0 + brk[ib] < tb - 1e-12 * ts:
+                    te = t0 + brk[ib]
+            tm = 0.5 * (tc + te)
+            for l in range(nl):
+                if live[l]:
+                    channel_values(hist[l], src, dly, tm, ts, uc[l])
+                    disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
+            integ(x, uc, w, pp, te - tc, live, ws, jac, piv)
+            tc = te
+
+
+@kernel
+def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax,
+              sig, quant, ylim, win, wsig, wq, rng, rng2, trace, met, work):
+    """Run the lanes' closed loops in place (the loop of this module's docstring).
+
+    Per lane ``l``: ``pp[l], cp[l], rp[l]`` plant, controller and reference parameters;
+    ``cs[l], rs[l]`` controller and reference states; ``x[l]`` the plant state;
+    ``win[l]`` disturbance windows; ``wsig[l]`` a sampled disturbance; ``wq[l]`` white
+    noise intensities; ``rng[l]``, ``rng2[l]`` the sensor and process noise streams
+    (:mod:`looplab.signals.pcg64`); ``trace[l]`` receives every ``C_DECIM``-th period
+    (columns: t, r, y, ym, u, uc, w, x); ``met[l]`` the metrics (layout ``M*``).
+    Shared: ``cfg``, the channels ``src, dly`` and their switch offsets ``brk``, the
+    output delays ``odl`` (whole periods), the limits and sensor settings per signal.
+    ``work`` is the tuple of scratch arrays of :func:`work_arrays`.
+
+    A lane stops at the first period whose command is not finite (status 2), or whose
+    state is not finite or beyond ``C_XLIM``, or whose output leaves ``ylim`` (status 1).
+    """
+    (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live) = work
+    ts = cfg[C_TS]
+    nctrl = int(cfg[C_NCTRL])
+    kstart = int(cfg[C_KSTART])
+    nover = int(cfg[C_NOVER])
+    m0 = cfg[C_M0]
+    m1 = cfg[C_M1]
+    decim = int(cfg[C_DECIM])
+    xlim = cfg[C_XLIM]
+    nl = x.shape[0]
+    nx = x.shape[1]
+    ny = ybuf.shape[1]
+    nu = ubuf.shape[1]
+    nc = uc.shape[1]
+    nw = w.shape[1]
+    nring = hist.shape[2]
+    nyr = yhist.shape[2]
+    o_r = 1
+    o_y = o_r + ny
+    o_ym = o_y + ny
+    o_u = o_ym + ny
+    o_uc = o_u + nu
+    o_w = o_uc + nc
+    o_x = o_w + nw
+    for l in range(nl):
+        for i in range(met.shape[1]):
+            met[l, i] = 0.0
+        met[l, MH_STATUS] = STATUS_OK
+        met[l, MH_TSTOP] = nctrl * ts
+        live[l] = True
+    nact = 0
+    nlive = nl
+    for k in range(nctrl):
+        t = k * ts
+        active = k >= kstart
+        if active:
+            nact += 1
+        for l in range(nl):
+            if not live[l]:
+                continue
+            output(x[l], uc[l], pp[l], ybuf[l])
+            for i in range(ny):
+                yhist[l, i, ring_index(k, nyr)] = ybuf[l, i]
+            fr = frame[l]
+            for i in range(ny):
+                q = int(odl[i])
+                yd = yhist[l, i, ring_index(k - q, nyr)] if k >= q else yhist[l, i, 0]
+                ym = sense(yd, rng[l], sig[i], nover, quant[i])
+                fr[F_Y, i] = ym
+                fr[F_V, i] = (ym - ymprev[l, i]) / ts if k > 0 else 0.0
+                ymprev[l, i] = ym
+            reference(rs[l], rp[l], t, rbuf[l])
+            for i in range(ny):
+                fr[F_R, i] = rbuf[l, 0, i]
+                fr[F_RD, i] = rbuf[l, 1, i]
+                fr[F_RDD, i] = rbuf[l, 2, i]
+            ul = ubuf[l]
+            if active:
+                ctrl(cs[l], cp[l], fr, ul)
+            else:
+                for j in range(nu):
+                    ul[j] = 0.0
+            bad = False
+            for j in range(nu):
+                if not math.isfinite(ul[j]):
+                    bad = True
+            if bad:
+                met[l, MH_STATUS] = STATUS_BAD_COMMAND
+                met[l, MH_TSTOP] = t
+                live[l] = False
+                nlive -= 1
+                continue
+            slot = ring_index(k, nring)
+            mu = N_MHEAD + N_MOUT * ny
+            for j in range(nu):
+                u = ul[j]
+                v = min(max(u, umin[j]), umax[j])
+                if active:
+                    if v != u:
+                        met[l, mu + N_MIN * j + MI_SAT] += 1.0
+                    if k > kstart:
+                        met[l, mu + N_MIN * j + MI_TV] += abs(v - hist[l, j, ring_index(k - 1, nring)])
+                ul[j] = v
+                hist[l, j, slot] = v
+            if active and t >= m0 - 1e-9 and t < m1 - 1e-9:
+                for i in range(ny):
+                    e = fr[F_R, i] - ybuf[l, i]
+                    ae = abs(e)
+                    b = N_MHEAD + N_MOUT * i
+                    met[l, b + MO_IAE] += ae * ts
+                    met[l, b + MO_ISE] += e * e * ts
+                    met[l, b + MO_ITAE] += (t - m0) * ae * ts
+                    if ae > met[l, b + MO_MAXE]:
+                        met[l, b + MO_MAXE] = ae
+            tr = trace[l]
+            row = int(met[l, MH_NREC])
+            if tr.shape[0] > 0 and k % decim == 0 and row < tr.shape[0]:
+                tr[row, 0] = t
+                for i in range(ny):
+                    tr[row, o_r + i] = fr[F_R, i]
+                    tr[row, o_y + i] = ybuf[l, i]
+                    tr[row, o_ym + i] = fr[F_Y, i]
+                for j in range(nu):
+                    tr[row, o_u + j] = ul[j]
+                for c in range(nc):
+                    tr[row, o_uc + c] = uc[l, c]
+                for c in range(nw):
+                    tr[row, o_w + c] = w[l, c]
+                for i in range(nx):
+                    tr[row, o_x + i] = x[l, i]
+                met[l, MH_NREC] = row + 1
+        if nlive == 0:
+            break
+        plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live,
+                          ws, jac, piv)
+        for l in range(nl):
+            if not live[l]:
+                continue
+            bad = False
+            for i in range(nx):
+                if not math.isfinite(x[l, i]) or abs(x[l, i]) > xlim:
+                    bad = True
+            if not bad:
+                output(x[l], uc[l], pp[l], ybuf[l])
+                for i in range(ny):
+                    if not abs(ybuf[l, i]) <= ylim[i]:
+                        bad = True
+            if bad:
+                met[l, MH_STATUS] = STATUS_DIVERGED
+                met[l, MH_TSTOP] = t + ts
+                live[l] = False
+                nlive -= 1
+        if nlive == 0:
+            break
+    mu = N_MHEAD + N_MOUT * ny
+    for l in range(nl):
+        for j in range(nu):
+            met[l, mu + N_MIN * j + MI_SAT] = met[l, mu + N_MIN * j + MI_SAT] / nact if nact > 0 else 0.0
+
+
+@kernel
+def run_lanes(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax, sig,
+              quant, ylim, win, wsig, wq, rng, rng2, trace, met):
+    """Allocate the scratch arrays and run :func:`mimo_loop` on these lanes."""
+    nl = x.shape[0]
+    nx = x.shape[1]
+    ny = sig.shape[0]
+    nu = umin.shape[0]
+    nc = src.shape[0]
+    nw = wq.shape[1]
+    nring = int(cfg[C_NRING])
+    qmax = 0
+    for i in range(ny):
+        qmax = max(qmax, int(odl[i]))
+    nyr = 1
+    while nyr < qmax + 2:
+        nyr *= 2
+    ws = np.zeros((6, nl, nx))
+    jac = np.zeros((nl, nx, nx))
+    piv = np.zeros((nl, nx), dtype=np.int64)
+    uc = np.zeros((nl, nc))
+    w = np.zeros((nl, nw))
+    noise = np.zeros((nl, nw))
+    hist = np.zeros((nl, nu, nring))
+    yhist = np.zeros((nl, ny, nyr))
+    frame = np.zeros((nl, N_FRAME, ny))
+    ybuf = np.zeros((nl, ny))
+    ubuf = np.zeros((nl, nu))
+    rbuf = np.zeros((nl, 3, ny))
+    ymprev = np.zeros((nl, ny))
+    live = np.ones(nl, dtype=np.bool_)
+    mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax, sig,
+              quant, ylim, win, wsig, wq, rng, rng2, trace, met,
+              (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live))
+
+
+@kernel(parallel=True)
+def run_batch_lanes(integ, output, ctrl, reference, lanes, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin,
+                    umax, sig, quant, ylim, win, wsig, wq, rng, rng2, trace, met):
+    """:func:`run_lanes` over ``met.shape[0]`` runs, ``lanes`` at a time, the groups
+    spread over the cores; row ``i`` of each per-run array belongs to run ``i``."""
+    n = met.shape[0]
+    for g in prange((n + lanes - 1) // lanes):
+        a = g * lanes
+        b = min(a + lanes, n)
+        run_lanes(integ, output, ctrl, reference, pp[a:b], cp[a:b], cs[a:b], rp[a:b], rs[a:b], x[a:b], cfg, src,
+                  dly, brk, odl, umin, umax, sig, quant, ylim, win[a:b], wsig[a:b], wq[a:b], rng[a:b], rng2[a:b],
+                  trace[a:b], met[a:b])

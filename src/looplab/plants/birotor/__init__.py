@@ -1,0 +1,103 @@
+"""The double-rotor aeromechanical testbed (Varga et al. 2021) in the registry.
+
+Its own controllers, the CTC and the PID-FF, run the paper's set-up on the tuned
+single-output loop of :mod:`looplab.engine.loop` (the smoother that follows the
+measurement during the start-up, Eq. 24 over 5-85 s): ``looplab simulate birotor
+--controller ctc`` gives the numbers of ``looplab birotor simulate``. The generic
+controllers (``pi``, ``pid``) run it on the general engine through :mod:`.system`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...controllers.pid_ff import PIDFFGains
+from ...models.birotor import TABLE2, BirotorParams
+from ...registry import ControllerModel, PlantModel, Scenario, register_plant
+from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE
+from .system import birotor_system
+
+SENSOR_SIGMA = 0.5053  # deg, the paper's simulated sensor noise
+
+
+@dataclass(frozen=True)
+class CTCParams:
+    """The CTC of Eq. 10 and Eq. 23: ``lam`` the gain Lambda (1/s); ``inverse_gain`` the
+    reading of Eq. 23 (``consistent`` 2/(A L) or ``printed`` 2L/A)."""
+
+    lam: float = 2.25
+    inverse_gain: str = "consistent"
+
+
+class _Own(ControllerModel):
+    plants = ("birotor",)
+
+    def build(self, params, plant, Ts):
+        raise ValueError(f"controller {self.name!r} runs on the birotor's own loop (looplab.setups.birotor)")
+
+
+class CTC(_Own):
+    name = "ctc"
+    summary = "one-parameter Computed Torque Control (Eqs. 10, 23)"
+    Params = CTCParams
+
+
+class PIDFF(_Own):
+    name = "pid-ff"
+    summary = "PID with the static-curve feedforward (Table 3)"
+    Params = PIDFFGains
+
+
+@register_plant
+class Birotor(PlantModel):
+    name = "birotor"
+    summary = "double-rotor aeromechanical testbed, tilt angle under a dead time (Varga et al. 2021, Table 2)"
+    source = "Varga, Eigner, Rudas and Tar 2021, Eqs. 15-22 and Table 2"
+    Params = BirotorParams
+    controllers = {"ctc": CTC(), "pid-ff": PIDFF()}
+    default_controller = "ctc"
+
+    def system(self, params: BirotorParams):
+        return birotor_system(params)
+
+    def scenario(self) -> Scenario:
+        return Scenario(Ts=0.016, duration=PAPER_DURATION, reference={"alpha": list(PAPER_SCHEDULE)}, substeps=4,
+                        t_control=5.0, sigma=SENSOR_SIGMA, metric_window=(5.0, PAPER_DURATION))
+
+    def controller_defaults(self, controller: str) -> dict:
+        if controller == "pid-ff":
+            return {}
+        if controller in ("pi", "pid"):
+            return {"kp": (2e-5,), "ki": (1e-5,)}
+        return {}
+
+    def _scenario(self, params, controller, cparams, s: Scenario):
+        from ...setups.birotor import BirotorScenario
+
+        if s.reference != self.scenario().reference or s.disturbances or s.noise:
+            raise ValueError("birotor: the own controllers take the paper's reference; use 'looplab birotor' "
+                             "for other references and disturbances")
+        extra = {"lam": cparams.lam, "inverse_gain": cparams.inverse_gain} if controller.name == "ctc" else \
+            {"pid": cparams}
+        return BirotorScenario(plant=params, model=TABLE2, controller=controller.name, Ts=s.Ts, duration=s.duration,
+                               t_control=s.t_control, sigma=s.sigma, oversample=s.oversample,
+                               quantization=s.quantization, inner_step=s.Ts / s.substeps, integrator=s.integrator,
+                               metric_window=s.metric_window or (5.0, min(PAPER_DURATION, s.duration)), **extra)
+
+    def simulate(self, params, controller, cparams, scenario, seed=0, backend="numba"):
+        if controller.name not in self.controllers:
+            return super().simulate(params, controller, cparams, scenario, seed=seed, backend=backend)
+        from ...setups.birotor import simulate
+
+        return simulate(self._scenario(params, controller, cparams, scenario), seed=seed, backend=backend)
+
+    def batch(self, points, seeds, backend="numba"):
+        if all(c.name not in self.controllers for _, c, _, _ in points):
+            return super().batch(points, seeds, backend)
+        if any(c.name not in self.controllers for _, c, _, _ in points):
+            raise ValueError("birotor: a sweep mixes the own and the generic controllers")
+        from ...setups.birotor_batch import monte_carlo
+
+        return monte_carlo([self._scenario(*pt) for pt in points], list(seeds), backend=backend)
+
+
+__all__ = ["Birotor", "CTCParams", "BirotorParams", "TABLE2"]

@@ -1,0 +1,387 @@
+"""One registry of plants, controllers and studies; the CLI derives its commands from it.
+
+Roles (each a small class with a name, a one-line summary and frozen, validated
+parameters whose docstring gives the units):
+
+* :class:`PlantModel`: ``system(params) -> SystemPlant`` and a default :class:`Scenario`;
+  plant-bound controllers (such as the birotor's CTC) are listed in ``controllers``.
+* :class:`ControllerModel`: ``build(params, plant, Ts) -> SystemController``; a generic
+  controller works on any plant, a plant-bound one only on its own.
+* :class:`Study`: ``run(out, backend, quick) -> (payload, text)``: a source's figures,
+  claims and report (``looplab reproduce NAME``).
+
+Built-in plants live in ``looplab/plants/<name>/`` and register themselves on import;
+:func:`plant` imports the folder of the name it is asked for, :func:`load_all` every
+folder. A plant or controller defined elsewhere registers the same way
+(``@register_plant`` in any module), and the CLI loads such modules with
+``--plugin FILE.py`` or the ``LOOPLAB_PLUGINS`` variable (paths or module names, separated
+by the path separator).
+
+Names over positions: settings are ``name=value`` pairs, resolved against the plant's
+parameters, the controller's parameters and the scenario's fields (a name in two of
+them is an error that says so); packing into arrays is the framework's business.
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import importlib.util
+import math
+import os
+import pkgutil
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from .engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant
+
+_PLANTS: dict[str, "PlantModel"] = {}
+_CONTROLLERS: dict[str, "ControllerModel"] = {}
+_STUDIES: dict[str, "Study"] = {}
+_LOADED: set[str] = set()
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A run of a registered plant: every choice besides the plant's and the controller's
+    parameters. Time is in the plant's time unit.
+
+    Attributes
+    ----------
+    Ts : float
+        Controller period.
+    duration : float
+        Run length.
+    reference : dict
+        Set points: output name -> level (a step at t = 0) or ``[(t, level), ...]``.
+    substeps : int
+        Inner integration steps per period (continuous plants).
+    integrator : str
+        ``"rk4"``, ``"euler"`` or ``"rosenbrock"`` (stiff plants).
+    t_control : float
+        Before it every command is 0.
+    sigma, oversample, quantization
+        Sensor noise per reading (output units), readings per period, quantisation.
+    metric_window : tuple or None
+        (t0, t1) of the error metrics (default: control start to the end).
+    disturbances : tuple
+        ``(t_on, t_off, value, input name)`` windows on the disturbance inputs.
+    noise : dict
+        White-noise intensity per disturbance input.
+    """
+
+    Ts: float = 1.0
+    duration: float = 100.0
+    reference: Mapping = field(default_factory=dict)
+    substeps: int = 10
+    integrator: str = "rk4"
+    t_control: float = 0.0
+    sigma: float = 0.0
+    oversample: int = 1
+    quantization: float = 0.0
+    metric_window: tuple | None = None
+    disturbances: tuple = ()
+    noise: Mapping = field(default_factory=dict)
+
+    def run(self) -> Run:
+        return Run(duration=self.duration, substeps=self.substeps, integrator=self.integrator,
+                   t_control=self.t_control, metric_window=self.metric_window)
+
+    def sensors(self) -> Sensors:
+        return Sensors(self.sigma, self.oversample, self.quantization)
+
+    def disturbance(self) -> Disturbances:
+        return Disturbances(windows=tuple(self.disturbances), noise=dict(self.noise))
+
+
+class PlantModel:
+    """A plant in the registry. Subclasses set ``name``, ``summary``, ``Params`` (a frozen
+    dataclass whose defaults are the source's values) and implement :meth:`system`."""
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    source: ClassVar[str] = ""
+    Params: ClassVar[type] = type(None)
+    #: plant-bound controllers (name -> ControllerModel) besides the generic ones
+    controllers: ClassVar[dict] = {}
+    default_controller: ClassVar[str] = "pi"
+
+    def system(self, params) -> SystemPlant:
+        raise NotImplementedError
+
+    def scenario(self) -> Scenario:
+        """The default run (a set-point step on the first output)."""
+        return Scenario()
+
+    def controller_defaults(self, controller: str) -> dict:
+        """Default settings of a generic controller on this plant (e.g. tuned gains)."""
+        return {}
+
+    def params(self, **changes):
+        return self.Params(**changes)
+
+    def simulate(self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0,
+                 backend: str = "numba"):
+        """One run: a result with ``metrics``, ``to_pandas()`` and ``plot()``."""
+        from .engine.mimo import simulate_system
+        from .engine.references import steps
+
+        plant = self.system(params)
+        ctrl = controller.build(cparams, plant, scenario.Ts)
+        ref = steps(plant.outputs, scenario.reference)
+        return simulate_system(plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance(),
+                               seed=seed, backend=backend,
+                               meta={"scenario": describe(scenario), "seed": seed})
+
+    def batch(self, points, seeds, backend: str = "numba") -> list:
+        """Metrics of every point ``(params, controller, cparams, scenario)`` under every
+        seed (a list per point), on the compiled batch: lanes on every core."""
+        from .engine.mimo import run_system_batch
+        from .engine.references import steps
+
+        seeds = list(seeds)
+        jobs = []
+        for params, controller, cparams, scenario in points:
+            plant = self.system(params)
+            ctrl = controller.build(cparams, plant, scenario.Ts)
+            ref = steps(plant.outputs, scenario.reference)
+            run, sens, dist = scenario.run(), scenario.sensors(), scenario.disturbance()
+            jobs += [(plant, ctrl, ref, run, sens, dist, s) for s in seeds]
+        res = run_system_batch(jobs, backend=backend)
+        n = len(seeds)
+        return [[r.metrics for r in res[i * n:(i + 1) * n]] for i in range(len(points))]
+
+
+class ControllerModel:
+    """A controller in the registry: ``name``, ``summary``, ``Params`` and :meth:`build`.
+    ``plants`` lists the plants it is bound to (empty: any plant)."""
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    Params: ClassVar[type] = type(None)
+    plants: ClassVar[tuple] = ()
+
+    def build(self, params, plant: SystemPlant, Ts: float) -> SystemController:
+        raise NotImplementedError
+
+
+class Study:
+    """A source's reproduction: ``looplab reproduce NAME``."""
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    default_out: ClassVar[str] = ""
+
+    def run(self, args) -> tuple[dict, str]:
+        raise NotImplementedError
+
+
+def register_plant(cls):
+    """Class decorator: register a :class:`PlantModel` subclass under its ``name``."""
+    _check_name(cls, "plant")
+    _PLANTS[cls.name] = cls()
+    return cls
+
+
+def register_controller(cls):
+    """Class decorator: register a :class:`ControllerModel` subclass under its ``name``."""
+    _check_name(cls, "controller")
+    _CONTROLLERS[cls.name] = cls()
+    return cls
+
+
+def register_study(cls):
+    _check_name(cls, "study")
+    _STUDIES[cls.name] = cls()
+    return cls
+
+
+def _check_name(cls, role):
+    if not (isinstance(cls.name, str) and cls.name and cls.name == cls.name.strip().lower()):
+        raise ValueError(f"{role} {cls.__name__}: name must be a non-empty lower-case string, got {cls.name!r}")
+
+
+def _import_folder(name: str) -> None:
+    mod = f"looplab.plants.{name.replace('-', '_')}"
+    if importlib.util.find_spec(mod) is not None:
+        importlib.import_module(mod)
+
+
+def load_all() -> None:
+    """Import every plant folder, the generic controllers and the studies."""
+    from . import plants
+
+    for m in pkgutil.iter_modules(plants.__path__):
+        if m.ispkg:
+            importlib.import_module(f"looplab.plants.{m.name}")
+    _generic()
+
+
+def _generic() -> None:
+    importlib.import_module("looplab.controllers.registered")
+
+
+def load_plugins(paths: str | list | None = None) -> None:
+    """Import plugin modules: file paths or dotted module names (default:
+    ``LOOPLAB_PLUGINS``, separated by the path separator)."""
+    if paths is None:
+        paths = [p for p in os.environ.get("LOOPLAB_PLUGINS", "").split(os.pathsep) if p]
+    elif isinstance(paths, str):
+        paths = [paths]
+    for p in paths:
+        if p.endswith(".py") or os.sep in p:
+            if not os.path.isfile(p):
+                raise ValueError(f"--plugin {p!r}: no such file")
+            real = os.path.realpath(p)
+            if real in _LOADED:  # once per process: a second import would register new kernels
+                continue
+            _LOADED.add(real)
+            modname = "looplab_plugin_" + os.path.splitext(os.path.basename(p))[0].replace("-", "_")
+            spec = importlib.util.spec_from_file_location(modname, p)
+            assert spec is not None and spec.loader is not None
+            mod = importlib.util.module_from_spec(spec)
+            import sys
+
+            sys.modules[modname] = mod
+            spec.loader.exec_module(mod)
+        else:
+            importlib.import_module(p)
+
+
+def plant(name: str) -> PlantModel:
+    """The registered plant ``name`` (its folder imported on demand)."""
+    if name not in _PLANTS:
+        _import_folder(name)
+    if name not in _PLANTS:
+        load_all()
+    if name not in _PLANTS:
+        raise ValueError(f"plant {name!r}: not registered (registered: {', '.join(sorted(_PLANTS))})")
+    return _PLANTS[name]
+
+
+def controller(name: str, plant_model: PlantModel | None = None) -> ControllerModel:
+    """The controller ``name``: one bound to ``plant_model`` first, else a generic one."""
+    if plant_model is not None and name in plant_model.controllers:
+        return plant_model.controllers[name]
+    _generic()
+    if name not in _CONTROLLERS:
+        avail = sorted(set(_CONTROLLERS) | set(plant_model.controllers if plant_model else ()))
+        where = f" for plant {plant_model.name!r}" if plant_model else ""
+        raise ValueError(f"controller {name!r}: not registered{where} (allowed: {', '.join(avail)})")
+    c = _CONTROLLERS[name]
+    if c.plants and plant_model is not None and plant_model.name not in c.plants:
+        raise ValueError(f"controller {name!r} is bound to {', '.join(c.plants)}, not to {plant_model.name!r}")
+    return c
+
+
+get_controller = controller
+
+
+def study(name: str) -> Study:
+    load_studies()
+    if name not in _STUDIES:
+        raise ValueError(f"study {name!r}: not registered (registered: {', '.join(sorted(_STUDIES))})")
+    return _STUDIES[name]
+
+
+def load_studies() -> None:
+    importlib.import_module("looplab.studies.registered")
+
+
+def plants() -> dict:
+    load_all()
+    return dict(sorted(_PLANTS.items()))
+
+
+def controllers() -> dict:
+    _generic()
+    return dict(sorted(_CONTROLLERS.items()))
+
+
+def studies() -> dict:
+    load_studies()
+    return dict(sorted(_STUDIES.items()))
+
+
+# -- settings by name -------------------------------------------------------------------
+
+def _coerce(cls_field, value, owner: str):
+    """``value`` (text from the CLI or a Python value) as the field's type."""
+    name = cls_field.name
+    default = cls_field.default if cls_field.default is not dataclasses.MISSING else None
+    if not isinstance(value, str):
+        return value
+    text = value.strip()
+    if isinstance(default, bool):
+        if text.lower() in ("1", "true", "yes", "on"):
+            return True
+        if text.lower() in ("0", "false", "no", "off"):
+            return False
+        raise ValueError(f"{name}={value!r}: allowed true or false ({owner})")
+    if isinstance(default, str):
+        return text
+    if isinstance(default, int) and not isinstance(default, bool):
+        try:
+            return int(text)
+        except ValueError:
+            raise ValueError(f"{name}={value!r}: must be a whole number ({owner})") from None
+    if isinstance(default, (tuple, list)) or (default is None and "," in text):
+        try:
+            return tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise ValueError(f"{name}={value!r}: must be comma-separated numbers ({owner})") from None
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"{name}={value!r}: must be a number ({owner})") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name}={value!r}: must be a finite number ({owner})")
+    return v
+
+
+def split_settings(settings: Mapping[str, Any], plant_model: PlantModel, ctrl_model: ControllerModel,
+                   base: Scenario) -> tuple:
+    """Resolve ``name=value`` settings into (plant params, controller params, scenario)."""
+    owners = {"plant": {f.name: f for f in fields(plant_model.Params)},
+              "controller": {f.name: f for f in fields(ctrl_model.Params)},
+              "scenario": {f.name: f for f in fields(Scenario) if f.name not in ("reference", "noise",
+                                                                                 "disturbances")}}
+    out: dict[str, dict] = {"plant": {}, "controller": {}, "scenario": {}}
+    for name, value in settings.items():
+        hits = [o for o, fs in owners.items() if name in fs]
+        if not hits:
+            allowed = sorted(set().union(*owners.values()))
+            raise ValueError(f"--set {name}: unknown setting for {plant_model.name} under {ctrl_model.name} "
+                             f"(allowed: {', '.join(allowed)})")
+        if len(hits) > 1:
+            raise ValueError(f"--set {name}: ambiguous, a setting of both the {hits[0]} and the {hits[1]}")
+        o = hits[0]
+        out[o][name] = _coerce(owners[o][name], value, o)
+    defaults = plant_model.controller_defaults(ctrl_model.name)
+    p = plant_model.Params(**out["plant"])
+    c = ctrl_model.Params(**{**defaults, **out["controller"]})
+    s = replace(base, **out["scenario"])
+    return p, c, s
+
+
+def describe(obj) -> dict:
+    """A JSON-able dict of a dataclass's fields."""
+    d = {}
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        d[f.name] = v.tolist() if isinstance(v, np.ndarray) else v
+    return d
+
+
+def simulate(plant_name: str, controller: str | None = None, seed=0, backend: str = "numba",
+             **settings):
+    """Simulate a registered plant under a registered controller.
+
+    ``settings`` are named plant parameters, controller parameters or :class:`Scenario`
+    fields (for example ``looplab.registry.simulate("wood-berry", "pi", kp=(0.4, -0.08))``).
+    Returns the run's result (``metrics``, ``to_pandas()``, ``plot()``)."""
+    pm = plant(plant_name)
+    cm = get_controller(controller or pm.default_controller, pm)
+    p, c, s = split_settings(settings, pm, cm, pm.scenario())
+    return pm.simulate(p, cm, c, s, seed=seed, backend=backend)

@@ -1,0 +1,61 @@
+"""The studies of the registry (``looplab reproduce NAME``): each source's reproduction."""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from ..registry import Study, register_study
+
+
+def _headless() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")  # the report is written to files
+
+
+@register_study
+class Birotor(Study):
+    name = "birotor"
+    summary = "the CTC paper's simulation studies (Varga et al. 2021): figures, claims, report"
+    default_out = "results/birotor"
+
+    def run(self, args):
+        _headless()
+        from ..report.birotor import write_report
+        from .birotor.reproduce import claims_json, reproduce
+
+        out = args.out or self.default_out
+        t0 = time.perf_counter()
+        say = None if args.json else (lambda msg: print(f"looplab reproduce birotor: {msg}", file=sys.stderr))
+        res = reproduce(seeds=args.seeds, other_seeds=args.other_seeds, backend=args.backend,
+                        euler_seeds=args.euler_seeds, readings=args.readings, progress=say)
+        cmd = (f"looplab reproduce birotor --out {out} --seeds {args.seeds} --other-seeds {args.other_seeds} "
+               f"--backend {args.backend}")
+        if say:
+            say(f"studies done in {res['timing_s']:.1f} s; writing the report")
+        paths = write_report(res, Path(out), command=cmd)
+        wall = time.perf_counter() - t0
+        payload = claims_json(res, paths["report_md"])
+        payload["report_html"] = str(paths["report_html"])
+        payload["wall_s"] = wall
+        c = res["counts"]
+        lines = [f"report: {paths['report_md']} (and {paths['report_html'].name}, figures and CSV in {paths['out']})",
+                 f"default reading: {res['default_reading']}; most claims reproduced by: {res['best_reading']}",
+                 "simulation claims matched per reading: " + ", ".join(
+                     f"{rd} {c[rd]['simulation_matched']}/{c[rd]['simulation_testable']}" for rd in res["readings"]),
+                 f"wall time {wall:.1f} s"]
+        return payload, "\n".join(lines)
+
+
+@register_study
+class Ch06(Study):
+    name = "ch06"
+    summary = "book chapter 6 (Blachuta & Grygiel): Table 2, curves over h and noise, claims, Monte Carlo"
+    default_out = "results/ch06"
+
+    def run(self, args):
+        _headless()
+        from .ch06.study import cli_run
+
+        return cli_run(args.out or self.default_out, args.backend)

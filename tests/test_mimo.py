@@ -1,0 +1,217 @@
+"""The general engine against independent solutions: scipy's exact discretisation with
+integer delay lines (Wood-Berry), the exact solution of a fractionally delayed integrator,
+numpy's linear solver, scipy's Radau on a stiff problem, numpy's noise stream; backends and
+lanes bit for bit; a plant registered from a file outside the package."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+import scipy.signal
+from scipy.integrate import solve_ivp
+
+from looplab import registry as R
+from looplab._kernel import bound, kernel
+from looplab.controllers.multiloop_pid import MultiLoopPID, multiloop_pid
+from looplab.engine import mimo_loop as K
+from looplab.engine.mimo import run_system_batch, simulate_system
+from looplab.engine.references import steps
+from looplab.engine.system import Disturbances, Run, Sensors
+from looplab.interfaces.cli import main
+from looplab.plants.lti import from_lti
+from looplab.plants.wood_berry import BLT_PI
+
+PLUGIN = str(Path(__file__).parent / "plugins" / "two_tank.py")
+WB = {"k": [[12.8, -18.9], [6.6, -19.4]], "T": [[16.7, 21.0], [10.9, 14.4]], "theta": [[1, 3], [7, 3]]}
+
+
+def wood_berry_by_hand(kp, ki, r, n, Ts=1.0):
+    """Wood-Berry under diagonal PI, written independently: each element discretised
+    exactly (ZOH, scipy.signal.cont2discrete), its dead time an integer delay line, the
+    PI a backward rectangle; y sampled before the period's command."""
+    ad, bd = np.zeros((2, 2)), np.zeros((2, 2))
+    for i in range(2):
+        for j in range(2):
+            T, k = WB["T"][i][j], WB["k"][i][j]
+            ss = tuple(np.array([[v]]) for v in (-1.0 / T, k / T, 1.0, 0.0))
+            A, B, _, _, _ = scipy.signal.cont2discrete(ss, Ts, method="zoh")
+            ad[i, j], bd[i, j] = A[0, 0], B[0, 0]
+    z = np.zeros((2, 2))  # element outputs
+    u_hist = np.zeros((n + 10, 2))
+    integ = np.zeros(2)
+    ys = np.zeros((n, 2))
+    for k in range(n):
+        y = z.sum(axis=1)
+        ys[k] = y
+        e = np.asarray(r) - y
+        integ += np.asarray(ki) * Ts * e
+        u_hist[k] = np.asarray(kp) * e + integ
+        for i in range(2):
+            for j in range(2):
+                m = k - WB["theta"][i][j]
+                z[i, j] = ad[i, j] * z[i, j] + bd[i, j] * (u_hist[m, j] if m >= 0 else 0.0)
+    return ys, u_hist[:n]
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_wood_berry_under_pi_equals_the_exact_discrete_solution(backend, capsys):
+    kp = BLT_PI["kc"]
+    ki = tuple(k / t for k, t in zip(BLT_PI["kc"], BLT_PI["tau_i"]))
+    ys, us = wood_berry_by_hand(kp, ki, (1.0, 0.0), 100)
+    # from Python
+    res = R.simulate("wood-berry", "pi", backend=backend)
+    assert res.status == "ok"
+    np.testing.assert_allclose(res["xD"], ys[:, 0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res["xB"], ys[:, 1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res["R"], us[:, 0], rtol=0, atol=1e-9)
+    # from the command line: the IAE of each loop, by hand
+    assert main(["simulate", "wood-berry", "--controller", "pi", "--json", "--backend", backend]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["outputs"]["xD"]["iae"] == pytest.approx(np.sum(np.abs(1.0 - ys[:, 0])), abs=1e-8)
+    assert out["outputs"]["xB"]["iae"] == pytest.approx(np.sum(np.abs(ys[:, 1])), abs=1e-8)
+
+
+def test_a_ten_percent_gain_error_is_seen():
+    ys, _ = wood_berry_by_hand(BLT_PI["kc"], (0.0452, -0.00318), (1.0, 0.0), 60)
+    res = R.simulate("wood-berry", "pi", k21=6.6 * 1.1, ki=(0.0452, -0.00318), duration=60.0)
+    assert np.max(np.abs(res["xB"] - ys[:, 1])) > 1e-3
+
+
+def test_fractional_input_delay_is_exact():
+    """dx/dt = u(t - 0.35) under u_k = 1 - x_k: x_{k+1} = x_k + 0.35 u_{k-1} + 0.65 u_k."""
+    plant = from_lti(control.tf([1.0], [1.0, 0.0]), input_delay=0.35)
+    ctrl = multiloop_pid(MultiLoopPID(kp=1.0, ki=0.0), 1.0, plant.outputs, plant.inputs, plant.u_min, plant.u_max)
+    for integ in ("euler", "rk4"):
+        res = simulate_system(plant, ctrl, steps(plant.outputs, {plant.outputs[0]: 1.0}),
+                              Run(duration=20.0, substeps=1, integrator=integ), backend="python")
+        x, u_prev, xs = 0.0, 0.0, []
+        for _ in range(20):
+            xs.append(x)
+            u = 1.0 - x
+            x = x + 0.35 * u_prev + 0.65 * u
+            u_prev = u
+        np.testing.assert_allclose(res[plant.outputs[0]], xs, rtol=0, atol=1e-12)
+
+
+def test_backends_and_lanes_give_the_same_bits_with_both_noises():
+    import dataclasses
+
+    base = R.plant("wood-berry").system(R.plant("wood-berry").Params())
+    plant = dataclasses.replace(base, disturbances=("feed",), params=base.params)
+    # a disturbance input on the first state (a copy of the matrices with G = e_1)
+    from looplab.plants.lti import lti_matrices, pack_lti
+
+    A, B, _, C, D = lti_matrices(base)
+    G = np.zeros((A.shape[0], 1))
+    G[0, 0] = 0.05
+    plant = dataclasses.replace(plant, params=pack_lti(A, B, G, C, D))
+    ctrl = R.get_controller("pi").build(R.get_controller("pi").Params(kp=(0.375, -0.075), ki=(0.045, -0.003)),
+                                        plant, 1.0)
+    ref = steps(plant.outputs, {"xD": [(0, 0.0), (5, 1.0)]})
+    run = Run(duration=40.0, substeps=4)
+    sens = Sensors(sigma=(0.01, 0.02), oversample=2)
+    dist = Disturbances(windows=((10.0, 20.0, 0.3, "feed"),), noise={"feed": 0.5})
+    jobs = [(plant, ctrl, ref, run, sens, dist, s) for s in range(1, 12)]
+    one = [simulate_system(*j[:6], seed=j[6], backend="python") for j in jobs[:3]]
+    for lanes in (1, 8):
+        batch = run_system_batch(jobs, backend="numba", record=True, lanes=lanes)
+        for a, b in zip(one, batch):
+            for name in ("xD", "xB", "xD_meas", "R", "S", "feed"):
+                assert np.array_equal(a[name], b[name]), (lanes, name)
+            assert a.metrics == b.metrics
+    # the sensor noise is numpy's default_rng(seed) stream, output after output, 2 readings
+    r = one[0]
+    z = np.random.default_rng(1).standard_normal((40, 2, 2))
+    np.testing.assert_allclose(r["xD_meas"] - r["xD"], 0.01 * z[:, 0].mean(axis=1), atol=1e-13)
+    np.testing.assert_allclose(r["xB_meas"] - r["xB"], 0.02 * z[:, 1].mean(axis=1), atol=1e-13)
+    assert np.all(r["feed"][10:20] != 0.0)
+
+
+def test_lu_kernels_agree_with_numpy():
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 5, 9):
+        a = rng.standard_normal((n, n)) + n * np.eye(n) * (rng.random() < 0.5)
+        b = rng.standard_normal(n)
+        m, piv, z = a.copy(), np.zeros(n, dtype=np.int64), b.copy()
+        K.lu_factor(m, piv)
+        K.lu_apply(m, piv, z)
+        np.testing.assert_allclose(z, np.linalg.solve(a, b), rtol=1e-10, atol=1e-12)
+
+
+@kernel
+def robertson(x, uc, w, p, dx):
+    """Robertson's stiff chemical kinetics (Hairer and Wanner, Solving ODEs II)."""
+    dx[0] = -0.04 * x[0] + 1e4 * x[1] * x[2]
+    dx[1] = 0.04 * x[0] - 1e4 * x[1] * x[2] - 3e7 * x[1] * x[1]
+    dx[2] = 3e7 * x[1] * x[1]
+
+
+def _ros(h, t_end, backend="python"):
+    step = bound(K.rosenbrock_lanes, backend, deriv=robertson)
+    x = np.array([[1.0, 0.0, 0.0]])
+    ws, jac, piv = np.zeros((6, 1, 3)), np.zeros((1, 3, 3)), np.zeros((1, 3), dtype=np.int64)
+    live = np.ones(1, dtype=np.bool_)
+    for _ in range(int(round(t_end / h))):
+        step(x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), h, live, ws, jac, piv)
+    return x[0]
+
+
+def test_rosenbrock_on_a_stiff_problem_against_radau_with_second_order_convergence():
+    ref = solve_ivp(lambda t, x: [-0.04 * x[0] + 1e4 * x[1] * x[2], 0.04 * x[0] - 1e4 * x[1] * x[2] - 3e7 * x[1] ** 2,
+                                  3e7 * x[1] ** 2], (0, 2.0), [1, 0, 0], method="Radau", rtol=1e-12, atol=1e-14).y[:, -1]
+    errs = [np.max(np.abs(_ros(h, 2.0) - ref)) for h in (0.001, 0.0005, 0.00025)]
+    assert errs[0] < 1e-8
+    assert 3.0 < errs[0] / errs[1] < 5.0 and 3.0 < errs[1] / errs[2] < 5.0  # order 2
+    assert np.array_equal(_ros(0.001, 0.2), _ros(0.001, 0.2, "numba"))
+
+
+def test_plant_from_a_file_outside_the_package_runs_through_simulate_and_sweep(capsys):
+    assert main(["simulate", "two-tank", "--plugin", PLUGIN, "--json", "--backend", "python"]) == 0
+    py = json.loads(capsys.readouterr().out)
+    assert main(["simulate", "two-tank", "--plugin", PLUGIN, "--json"]) == 0
+    nb = json.loads(capsys.readouterr().out)
+    assert py["status"] == "ok" and py["iae"] == nb["iae"]
+    assert main(["sweep", "two-tank", "--plugin", PLUGIN, "--vary", "kp=2,5", "--seeds", "3",
+                 "--set", "sigma=0.05", "--json"]) == 0
+    sw = json.loads(capsys.readouterr().out)
+    assert [r["kp"] for r in sw["rows"]] == ["2", "5"] and all(r["diverged"] == 0 for r in sw["rows"])
+    assert sw["rows"][0]["iae_mean"] != sw["rows"][1]["iae_mean"]
+
+
+def test_list_names_plants_controllers_and_studies(capsys):
+    assert main(["list", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"wood-berry", "birotor"} <= set(out["plants"])
+    assert {"pi", "pid"} <= set(out["controllers"]) and {"birotor", "ch06"} <= set(out["studies"])
+    assert out["plants"]["birotor"]["own_controllers"] == ["ctc", "pid-ff"]
+
+
+def test_birotor_through_the_registry_keeps_eq24(capsys):
+    assert main(["simulate", "birotor", "--controller", "ctc", "--set", "lam=2.25", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["iae"] == 38.994543122842835
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["simulate", "wood-berry", "--set", "nosuch=1"], "--set nosuch: unknown setting"),
+    (["simulate", "wood-berry", "--set", "kp=1,2,3"], "kp=[1.0, 2.0, 3.0]: need 2 value(s)"),
+    (["simulate", "wood-berry", "--set", "T11=-1"], "T11=-1.0: a time constant must be > 0 min"),
+    (["simulate", "nosuch"], "plant 'nosuch': not registered"),
+    (["simulate", "wood-berry", "--controller", "ctc"], "controller 'ctc': not registered"),
+    (["sweep", "wood-berry", "--vary", "Ts=1,1"], "a value is listed twice"),
+    (["simulate", "wood-berry", "--plot", "/nonexistent/dir/p.png"], "--plot '/nonexistent/dir/p.png'"),
+])
+def test_bad_input_is_one_line_and_exit_2(argv, needle, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1
+
+
+def test_a_diverging_loop_stops_says_when_and_exits_3(capsys):
+    code = main(["simulate", "wood-berry", "--set", "kp=40,-40", "--set", "ki=0,0", "--json", "--backend", "python"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 3 and out["status"] == "diverged" and 0 < out["t_stop"] < 100
+    assert math.isfinite(out["t_stop"])
