@@ -1,12 +1,14 @@
 """The sampled-data loop: a continuous plant under a discrete controller.
 
 Per controller period ``Ts``: the sensor samples the plant output (Gaussian noise,
-N-sample average, quantisation), a velocity estimate is formed, the reference is
-advanced, the controller computes a command, the command is saturated and enters the
-dead-time line; then the plant is integrated over the period in ``n_sub`` fixed inner
-steps (explicit Euler or RK4) with the delayed, zero-order-held command. A dead time
-that is not a whole number of inner steps is exact: an inner step that contains a
-switching instant of the delayed command is split there.
+N-sample average, quantisation); the controller frame (:mod:`looplab.engine.frame`,
+the same kernel the HIL host and the board program run) forms the velocity estimate,
+advances the reference, checks the measurement against the limit, calls the controller
+and saturates the command, which enters the dead-time line; then the plant is
+integrated over the period in ``n_sub`` fixed inner steps (explicit Euler or RK4) with
+the delayed, zero-order-held command. A dead time that is not a whole number of inner
+steps is exact: an inner step that contains a switching instant of the delayed command
+is split there.
 
 Disturbances enter the plant as a vector ``w`` (one entry per channel): channel 0 gets
 the sum of the active torque windows ``(t_on, t_off, value)``; every channel gets the
@@ -41,7 +43,8 @@ import numpy as np
 from .._kernel import kernel
 from ..signals.disturbance import disturbance_at
 from ..signals.pcg64 import standard_normal
-from ..signals.reference import chirp, smoother_advance, smoother_outputs
+from ..signals.reference import chirp
+from .frame import FAULT_NONE, N_FRAME, controller_frame, frame_reset
 
 # configuration vector
 (E_TS, E_NSUB, E_METHOD, E_NCTRL, E_KSTART, E_TAU, E_UMIN, E_UMAX, E_SIGMA, E_NOVER,
@@ -60,6 +63,10 @@ TRACE_NAMES = ("t", "ref", "ref_d", "ref_dd", "y", "y_meas", "v_est", "u", "u_ap
 (M_IAE, M_ISE, M_ITAE, M_MAXE, M_SATFRAC, M_TV, M_STATUS, M_TSTOP, M_NREC, M_IAE_ALL) = range(10)
 N_MET = 10
 STATUS_OK, STATUS_DIVERGED = 0.0, 1.0
+
+# per-lane numbers (a row per lane): the controller frame's state, then the loop's own
+LF_UPREV, LF_PHASE = N_FRAME, N_FRAME + 1  # previous applied command, chirp phase
+N_LANEF = N_FRAME + 2
 
 
 @kernel
@@ -251,9 +258,13 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
     :mod:`looplab.signals.pcg64`, advanced in place: numpy's ``default_rng(seed)``
     stream, ``n_over`` draws per period from period 0); ``trace[l]`` (rows,
     N_TR + nx) receives every ``E_DECIM``-th period (rows may be 0) and ``met[l]`` (N_MET)
-    the streaming metrics. All lanes share ``cfg``, ``phi`` and ``gam``. A lane stops at
-    the first period whose state is not finite or leaves the limits, and is marked
-    diverged; the others go on.
+    the streaming metrics. All lanes share ``cfg``, ``phi`` and ``gam``. The controller
+    side of each period is :func:`looplab.engine.frame.controller_frame` (the HIL host's
+    and the board program's too). A lane stops, marked diverged, at the first period
+    whose frame faults (the MEASUREMENT beyond ``E_YLIM``, or a command that is not
+    finite: checked before the command is applied, as a rig can) or whose plant state is
+    not finite or leaves ``E_XLIM`` after the integration (the simulator's numerical
+    guard); the others go on.
 
     The work arrays are :func:`run_loop`'s.
 
@@ -285,14 +296,16 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
     nl = pp.shape[0]
     nx = x.shape[0] // nl
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
-    u_prev, y_prev, phase0 = lanef[0], lanef[1], lanef[2]
     nrec, nsat = lanei[0], lanei[1]
+    smooth = refkind == REF_SMOOTHED
+    vstate = vel >= 0
     nact = 0
     for l in range(nl):
         for i in range(N_MET):
             met[l, i] = 0.0
         met[l, M_STATUS] = STATUS_OK
         met[l, M_TSTOP] = nctrl * ts
+        frame_reset(lanef[l])
     nlive = nl
     for k in range(nctrl):
         t = k * ts
@@ -306,45 +319,40 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
             y = output(xl, pp[l])
             ym = sense(y, rng[l], sigma, nover, quant)
             sl = smo[l]
-            if k == 0:
-                y_prev[l] = ym
-                for i in range(4):
-                    sl[i] = ym
-            if vel < 0:
-                v = (ym - y_prev[l]) / ts
-            else:
-                v = xl[vel]
-            y_prev[l] = ym
-            # reference and its derivatives at t
-            if refkind == REF_SMOOTHED or not active:
-                r, rd, rdd = smoother_outputs(sl, smt)
-                r_in = ref[ridx[l], k, 0] if active else ym
-                smoother_advance(sl, r_in, phi, gam, smo[nl + l])  # a scratch row per lane
-            elif refkind == REF_CHIRP:
+            fl = lanef[l]
+            # a reference other than the smoother's, once controlled (the frame smooths
+            # the measurement during the spin-up either way)
+            rx, rdx, rddx = 0.0, 0.0, 0.0
+            if active and refkind == REF_CHIRP:
                 if k == kstart:
                     q = min(max(sl[3] / cfg[E_CAMP], -1.0), 1.0)
-                    phase0[l] = math.asin(q)
-                r, rd, rdd = chirp(t - kstart * ts, cfg[E_F0], cfg[E_F1], cfg[E_CDUR], cfg[E_CAMP], phase0[l])
-            else:
-                r = ref[ridx[l], k, 0]
-                rd = ref[ridx[l], k, 1]
-                rdd = ref[ridx[l], k, 2]
-            if active:
-                u = ctrl(cs[l], cp[l], ym, v, r, rd, rdd)
-            else:
-                u = 0.0
-            if not math.isfinite(u):
-                stop_lane(met[l], t, nsat[l], nact - 1)  # this period's command never applied
+                    fl[LF_PHASE] = math.asin(q)
+                rx, rdx, rddx = chirp(t - kstart * ts, cfg[E_F0], cfg[E_F1], cfg[E_CDUR], cfg[E_CAMP],
+                                      fl[LF_PHASE])
+            elif active and refkind == REF_DIRECT:
+                rx = ref[ridx[l], k, 0]
+                rdx = ref[ridx[l], k, 1]
+                rddx = ref[ridx[l], k, 2]
+            vx = xl[vel] if vstate else 0.0
+            # the controller side of the period: velocity, reference, limit check on the
+            # measurement, controller, saturation (looplab.engine.frame, shared with the
+            # HIL host and the board program)
+            uc, u, v, r, rd, rdd, fault = controller_frame(
+                ctrl, cs[l], cp[l], fl, sl, smo[nl + l], k, ym, vstate, vx, ref[ridx[l], k, 0], smooth,
+                rx, rdx, rddx, kstart, ts, smt, phi, gam, umin, umax, ylim)
+            if fault != FAULT_NONE:
+                # measurement beyond the limit or command not finite: this period's
+                # command is never applied
+                stop_lane(met[l], t, nsat[l], nact - 1 if active else nact)
                 live[l] = False
                 nlive -= 1
                 continue
-            uc = min(max(u, umin), umax)
             if active:
                 if uc != u:
                     nsat[l] += 1
                 if k > kstart:
-                    met[l, M_TV] += abs(uc - u_prev[l])
-            u_prev[l] = uc
+                    met[l, M_TV] += abs(uc - fl[LF_UPREV])
+            fl[LF_UPREV] = uc
             hl = hist[l]
             hl[ring_index(k, hl.shape[0])] = uc
             # errors on the true output, rectangle rule at the ticks
@@ -385,11 +393,13 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
         for l in range(nl):
             if not live[l]:
                 continue
+            # the simulator's numerical guard (no rig has one): a plant state that is not
+            # finite or leaves x_limit; the angle limit is the frame's, on the measurement
             bad = False
             for i in range(nx):
                 if not math.isfinite(x[l * nx + i]) or abs(x[l * nx + i]) > xlim:
                     bad = True
-            if bad or abs(output(x[l * nx:(l + 1) * nx], pp[l])) > ylim:
+            if bad:
                 stop_lane(met[l], t + ts, nsat[l], nact)
                 live[l] = False
                 nlive -= 1
@@ -422,7 +432,7 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist,
         ring *= 2
     hist = np.zeros((nl, ring))
     w = np.zeros((nl, max(1, wsig.shape[2])))  # disturbance channels
-    lanef = np.zeros((3, nl))  # previous command, previous measurement, chirp phase
+    lanef = np.zeros((nl, N_LANEF))  # per lane: the frame state (looplab.engine.frame), u_prev, chirp phase
     lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods
     live = np.ones(nl, dtype=np.bool_)
     loop_core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace, met,

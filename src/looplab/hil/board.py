@@ -4,8 +4,9 @@ Copy this file to the board (``/lib/looplab_hil.py``) next to its own sensor and
 code. It uses only what those interpreters have: ``struct``, ``bytes``/``bytearray``,
 no dataclasses; the CRC is computed bit by bit because their ``binascii`` lacks
 ``crc_hqx``. It is a second implementation of ``protocol.py`` on purpose, for the other
-end of the wire; ``tests/test_hil_board.py`` runs it in a real MicroPython interpreter
-and checks it byte for byte against the host's.
+end of the wire; ``tests/test_hil_protocol.py`` checks it byte for byte against the
+host's (``test_board_codec_matches_the_host_byte_for_byte``) and runs it in a real
+MicroPython interpreter (``test_board_codec_in_micropython``).
 
 A board's loop, per period of Ts (integer ticks, see ``docs/hil-protocol.md``)::
 

@@ -1,9 +1,12 @@
 """The controller side of a HIL run: looplab's controller kernel against a serial port.
 
 :class:`HostCore` holds the controller without input/output: it is handed bytes and a
-time and returns frames. Per MEASUREMENT k it does what the engine's loop does on the
-controller side (velocity by difference, the four-lag smoother, the controller kernel
-of the set-up, saturation at +-u_max, the Fig. 4 split) and answers COMMAND k.
+time and returns frames. Per MEASUREMENT k it runs the engine's controller frame
+(:func:`looplab.engine.frame.controller_frame`: velocity by difference over the
+measurement gap, the four-lag smoother, the limit check on the measurement, the
+controller kernel of the set-up, saturation to the loop's limits), splits the command
+(Fig. 4) and answers COMMAND k. A missing tick advances the smoother
+(:func:`~looplab.engine.frame.frame_skip`), so the next velocity spans the gap.
 
 Faults (all logged in ``events``):
 
@@ -35,7 +38,8 @@ from ..engine import loop as L
 from ..engine.simulate import pack_config, reference_array
 from ..models.birotor import distribute
 from ..setups.birotor import BirotorScenario, build
-from ..signals.reference import smoother_advance, smoother_matrices, smoother_outputs
+from ..engine.frame import FAULT_ANGLE, FAULT_NONE, FR_KPREV, N_FRAME, controller_frame, frame_reset, frame_skip
+from ..signals.reference import smoother_matrices
 from . import protocol as P
 
 HELLO_INTERVAL = 0.1  # s between HELLO retries
@@ -102,6 +106,8 @@ class HostCore:
         self.ctrl_info = dict(ctrl.info)
         self.s = np.zeros(4)
         self.stmp = np.zeros(4)
+        self.fs = np.zeros(N_FRAME)  # the controller frame's state
+        frame_reset(self.fs)
         if not (isinstance(grace, (int, float)) and 0.0 < grace < 1.0):
             raise ValueError(f"grace={grace!r}: must be in (0, 1) periods")
         self.grace = grace
@@ -125,8 +131,6 @@ class HostCore:
         self.expected = 0
         self.k_last = None
         self.r_last = None
-        self.y_prev = None
-        self.ym_last = 0.0
         self.u_last = 0.0
         self.misses = 0
         self.seen_errors = 0
@@ -150,13 +154,8 @@ class HostCore:
         self.u_last = u
         return self._send(P.Command(k, u, u1, u2, flags))
 
-    def _advance_reference(self, k, ym):
-        """Smoother step of tick k; returns (r, r', r'') at tick k (the engine's order)."""
-        active = k >= self.kstart
-        r, rd, rdd = smoother_outputs(self.s, self.smt)
-        smoother_advance(self.s, self.refv[k] if active else ym, self.phi, self.gam, self.stmp)
+    def _record_reference(self, k, r, rd, rdd):
         self.rec["ref"][k], self.rec["ref_d"][k], self.rec["ref_dd"][k] = r, rd, rdd
-        return r, rd, rdd
 
     def _finish(self, now, status) -> list[bytes]:
         if self.state == "done":
@@ -168,8 +167,9 @@ class HostCore:
 
     def _missing(self, k, now, how) -> list[bytes]:
         """Tick k had no measurement: advance the reference, hold or go safe."""
-        if self.y_prev is not None:
-            self._advance_reference(k, self.ym_last)
+        if self.fs[FR_KPREV] >= 0.0:  # keep the smoother on the tick grid
+            self._record_reference(k, *frame_skip(self.fs, self.s, self.stmp, k, self.refv[k], self.kstart,
+                                                  self.smt, self.phi, self.gam))
         if how == "tick number":
             # found only when a later tick arrived: too late to command, the rig's
             # watchdog has answered it (lock-step, or a measurement lost early)
@@ -320,31 +320,19 @@ class HostCore:
         if self.misses > self.hold_periods:
             self._event(now, "link_restored", tick=k)
         self.misses = 0
-        # the controller side of the engine's loop, step for step
-        if self.y_prev is None:
-            self.y_prev = ym
-            self.s[:] = ym
-            gap = 1
-        else:
-            gap = k - self.k_last
-        v = (ym - self.y_prev) / self.ts if gap == 1 else (ym - self.y_prev) / (gap * self.ts)
-        self.y_prev = ym
-        self.ym_last = ym
-        r, rd, rdd = self._advance_reference(k, ym)
+        # the engine's controller frame, the same kernel
+        uc, u, v, r, rd, rdd, fault = controller_frame(
+            self.step, self.cs, self.cp, self.fs, self.s, self.stmp, k, ym, False, 0.0, self.refv[k], True,
+            0.0, 0.0, 0.0, self.kstart, self.ts, self.smt, self.phi, self.gam, self.umin, self.umax, self.ylim)
+        self._record_reference(k, r, rd, rdd)
         self.rec["y_meas"][k], self.rec["y"][k], self.rec["v_est"][k] = ym, m.alpha_true, v
         self.k_last, self.r_last, self.expected = k, now, k + 1
-        flags = 0
-        if k >= self.kstart:
-            u = self.step(self.cs, self.cp, ym, v, r, rd, rdd)
-        else:
-            u, flags = 0.0, P.CF_SPINUP
-        if abs(ym) > self.ylim or not math.isfinite(u):
-            what = f"|alpha|={abs(ym):.1f} deg beyond {self.ylim}" if abs(ym) > self.ylim else f"u={u!r}"
+        if fault != FAULT_NONE:
+            what = (f"|alpha|={abs(ym):.1f} deg beyond {self.ylim:g}" if fault == FAULT_ANGLE else f"u={u!r}")
             self._event(now, "diverged", tick=k, detail=what + ": safe output")
-            out.append(self._command(k, 0.0, P.CF_SAFE))
+            out.append(self._command(k, uc, P.CF_SAFE))  # the frame's safe output, u = 0
             return out + self._finish(now, "diverged")
-        uc = min(max(u, self.umin), self.umax)
-        out.append(self._command(k, uc, flags))
+        out.append(self._command(k, uc, P.CF_SPINUP if k < self.kstart else 0))
         if k == self.n - 1:
             out += self._finish(now, "complete")
         return out

@@ -4,16 +4,17 @@ The program has four layers, in this order in the generated file:
 
 1. the kernels (from :mod:`.kernels`: the simulator's own source);
 2. the configuration (numbers from the parameter file and the options);
-3. pure logic that runs anywhere (tick arithmetic, the per-period loop that mirrors the
-   engine's, the distribution to pulse widths with hard limits, the setpoint parser, a
+3. pure logic that runs anywhere (tick arithmetic, the per-period loop around the
+   engine's controller frame, the distribution to pulse widths with hard limits, the setpoint parser, a
    quadrature decoder); the tests run it under MicroPython;
 4. hardware glue per target (CircuitPython: ``analogio``, ``pwmio``, ``rotaryio``,
    ``supervisor``; MicroPython: ``machine``), imported only inside ``Hardware`` so the
    file imports cleanly without a board.
 
-Why hand-written here: this is the board side of the engine's loop (sensor, smoother,
-command, distribution), kept to the engine's order of operations so the tests can check
-the board's commands against a simulation period by period.
+Why hand-written here: this is the glue around the kernels (sensor calibration, tick
+grid, setpoint, distribution to duties); the controller side of a period itself is the
+engine's ``controller_frame`` kernel, so the tests can check the board's commands
+against a simulation period by period, bit for bit.
 """
 from __future__ import annotations
 
@@ -135,7 +136,9 @@ def pulse_to_duty(pulse):
 
 def rotor_duties(u):
     """Fig. 4 distribution of the signed command u (s) to the two ESC duties, with hard
-    limits: each rotor's pulse stays in [u_lowest, u_lowest + u_max] above PULSE_BASE."""
+    limits: each rotor's pulse stays in [u_lowest, u_lowest + u_max] above PULSE_BASE.
+    The clamp to +-U_MAX is the distribution's domain, a hardware limit; the command's
+    saturation is the frame's [U_SAT_MIN, U_SAT_MAX] (the engine's loop limits, inside it)."""
     uc = min(max(u, -U_MAX), U_MAX)
     u1, u2 = distribute(uc, U_LOWEST, U_MAX)
     u1 = min(max(u1, U_LOWEST), U_LOWEST + U_MAX)
@@ -144,41 +147,54 @@ def rotor_duties(u):
 
 
 class Loop:
-    """One control period, in the engine's order: velocity Delta y / Ts, reference from
-    the four-lag smoother (fed the measured angle during the spin-up), controller step
-    (u = 0 during the spin-up: both rotors at u_lowest), saturation. A non-finite command
-    or an angle beyond ANGLE_LIMIT latches the safe output u = 0."""
+    """The controller side of each period: the engine's controller frame
+    (``controller_frame``, copied above from looplab.engine.frame), so the board does the
+    simulator's arithmetic in the simulator's order: velocity by difference over the
+    measurement gap, the four-lag smoother (fed the measured angle during the spin-up),
+    the angle limit on the MEASUREMENT before commanding, the controller step (u = 0
+    during the spin-up: both rotors at u_lowest), saturation to [U_SAT_MIN, U_SAT_MAX]. A
+    measurement beyond ANGLE_LIMIT, a non-finite command or ``stop`` latches the safe
+    output u = 0. ``k`` is the tick number: a tick whose deadline was overrun is passed
+    to ``skip``, so the next velocity divides by the time that really passed."""
 
     def __init__(self):
         self.k = 0
         self.cs = list(CTRL_STATE0)
         self.s = [0.0, 0.0, 0.0, 0.0]
         self.tmp = [0.0, 0.0, 0.0, 0.0]
-        self.y_prev = 0.0
+        self.fs = [0.0] * N_FRAME
+        frame_reset(self.fs)
         self.fault = ""
+
+    def skip(self, setpoint):
+        """Tick k had no measurement (its deadline was overrun): keep the reference on the
+        tick grid; no command."""
+        frame_skip(self.fs, self.s, self.tmp, self.k, setpoint, K_START, SMOOTHER_T, PHI, GAM)
+        self.k += 1
+
+    def stop(self, why):
+        """Latch the safe output from outside (the serial ``stop``)."""
+        if self.fs[FR_FAULT] == FAULT_NONE:
+            self.fs[FR_FAULT] = FAULT_STOP
+        if not self.fault:
+            self.fault = why
 
     def step(self, y, setpoint):
         """Returns (u saturated, r, v) for the measured angle y and the rough setpoint."""
         k = self.k
         self.k = k + 1
-        if k == 0:
-            self.y_prev = y
-            for i in range(4):
-                self.s[i] = y
-        v = (y - self.y_prev) / TS
-        self.y_prev = y
-        active = k >= K_START
-        r, rd, rdd = smoother_outputs(self.s, SMOOTHER_T)
-        smoother_advance(self.s, setpoint if active else y, PHI, GAM, self.tmp)
-        if not self.fault and not (-ANGLE_LIMIT <= y <= ANGLE_LIMIT):
-            self.fault = "angle %.2f deg beyond +-%g" % (y, ANGLE_LIMIT)
-        u = 0.0
-        if active and not self.fault:
-            u = CONTROLLER_STEP(self.cs, CTRL_PARAMS, y, v, r, rd, rdd)
-            if not math.isfinite(u):
+        uc, u, v, r, rd, rdd, fault = controller_frame(CONTROLLER_STEP, self.cs, CTRL_PARAMS, self.fs, self.s,
+                                                       self.tmp, k, y, False, 0.0, setpoint, True, 0.0, 0.0, 0.0,
+                                                       K_START, TS, SMOOTHER_T, PHI, GAM, U_SAT_MIN, U_SAT_MAX,
+                                                       ANGLE_LIMIT)
+        if fault != FAULT_NONE and not self.fault:
+            if fault == FAULT_ANGLE:
+                self.fault = "angle %.2f deg beyond +-%g" % (y, ANGLE_LIMIT)
+            elif fault == FAULT_COMMAND:
                 self.fault = "non-finite command at tick %d" % k
-                u = 0.0
-        return min(max(u, -U_MAX), U_MAX), r, v
+            else:
+                self.fault = "stopped"
+        return uc, r, v
 
 
 class Setpoint:
@@ -239,14 +255,16 @@ def run(hw, max_ticks=None):
     start = hw.now()
     n = 0
     while max_ticks is None or n < max_ticks:
-        ticker.wait(hw.now, hw.sleep_ms)
+        missed = ticker.wait(hw.now, hw.sleep_ms)
         y = volts_to_angle(counts_to_volts(hw.read_counts(N_OVERSAMPLE)))
         det = hw.detents()
         err = sp.feed(hw.serial_text(), det)
         if err:
             hw.log("# " + err)
-        if sp.stop and not loop.fault:
-            loop.fault = "stop command"
+        if sp.stop:
+            loop.stop("stop command")
+        for _ in range(missed):  # overrun deadlines: ticks without a measurement
+            loop.skip(sp.value(loop.k * TS, det))
         target = sp.value(loop.k * TS, det)
         uc, r, v = loop.step(y, target)
         uc, u1, u2, d1, d2 = rotor_duties(uc)

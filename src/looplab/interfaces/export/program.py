@@ -26,8 +26,10 @@ from ... import __version__
 from ...controllers.ctc import ctc_params, ctc_step
 from ...controllers.ctc import N_STATE as CTC_NSTATE
 from ...controllers.pid_ff import TABLE3, pid_ff_params, pid_ff_state, pid_ff_step
+from ...engine import frame
+from ...engine.frame import controller_frame, frame_reset, frame_skip
 from ...models.birotor import TABLE2, BirotorParams, distribute
-from ...setups.birotor import CTC_TS
+from ...setups.birotor import CTC_TS, SENSOR_RANGE
 from ...signals.reference import PAPER_SCHEDULE, SMOOTHER_T, smoother_advance, smoother_matrices, smoother_outputs
 from . import board
 from .kernels import kernel_source
@@ -35,8 +37,9 @@ from .kernels import kernel_source
 TARGETS = ("circuitpython", "micropython")
 CONTROLLERS = ("ctc", "pid-ff")
 SETPOINT_SOURCES = ("knob", "schedule")
-#: the kernels every program carries, besides the controller's
-SHARED_KERNELS = (distribute, smoother_outputs, smoother_advance)
+#: the kernels every program carries, besides the controller's: the engine's controller
+#: frame (and through it the smoother) and the Fig. 4 distribution
+SHARED_KERNELS = (controller_frame, frame_skip, frame_reset, distribute, smoother_outputs, smoother_advance)
 STEPS = {"ctc": ctc_step, "pid-ff": pid_ff_step}
 
 
@@ -134,7 +137,7 @@ class ExportSpec:
     setpoint: str = "knob"
     knob_deg: float = 2.0
     setpoint_limit: float = 60.0
-    angle_limit: float = 85.0
+    angle_limit: float = SENSOR_RANGE
     log_every: int = 1
     inverse_gain: str = "consistent"
     board: BoardConfig = field(default_factory=BoardConfig)
@@ -161,6 +164,9 @@ class ExportSpec:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name}={v!r}: must be a finite number > 0")
+        if self.angle_limit > SENSOR_RANGE:
+            raise ValueError(f"angle_limit={self.angle_limit!r}: beyond the sensor's range of +-{SENSOR_RANGE:g} "
+                             "deg no measurement can trip it")
         if not (isinstance(self.log_every, int) and self.log_every >= 1):
             raise ValueError(f"log_every={self.log_every!r}: must be a whole number >= 1")
 
@@ -174,6 +180,15 @@ class ExportSpec:
     def k_start(self) -> int:
         """First controlled period, as the engine computes it from t_control."""
         return int(math.ceil(self.spinup / self.Ts - 1e-9))
+
+    def command_limits(self):
+        """(u_min, u_max) of the command: the engine's loop limits for this controller
+        (``looplab.setups.birotor.build``), which the board's frame saturates to."""
+        from ...setups.birotor import build
+        from .replay import scenario_for
+
+        loop = build(scenario_for(self))[3]
+        return loop.u_min, loop.u_max
 
     def controller_arrays(self):
         """(packed parameters, initial state) of the controller kernel."""
@@ -204,6 +219,7 @@ def _lit(v) -> str:
 def config_source(spec: ExportSpec) -> str:
     p, s0 = spec.controller_arrays()
     phi, gam = smoother_matrices(spec.Ts, SMOOTHER_T)
+    u_min, u_max = spec.command_limits()
     b = spec.board
     m = spec.params
     f = b.pwm_freq
@@ -231,6 +247,8 @@ def config_source(spec: ExportSpec) -> str:
         f"GAM = {_lit([float(x) for x in gam])}",
         f"U_LOWEST = {_lit(float(m.u_lowest))}  # s",
         f"U_MAX = {_lit(float(m.u_max))}  # s",
+        f"U_SAT_MIN = {_lit(float(u_min))}  # s, the command's saturation: the engine's loop limits",
+        f"U_SAT_MAX = {_lit(float(u_max))}  # s",
         f"PULSE_BASE = {_lit(float(b.pulse_base))}  # s, ESC pulse at zero command",
         f"PWM_FREQ = {_lit(float(f))}  # Hz",
         f"DUTY_MIN = {duty_min}  # hard limits of the ESC duty (u_lowest .. u_lowest + u_max)",
@@ -249,7 +267,9 @@ def config_source(spec: ExportSpec) -> str:
         "INITIAL_SETPOINT = 0.0",
         f"SETPOINT_LIMIT = {_lit(float(spec.setpoint_limit))}",
         f"SCHEDULE = {_lit([(float(a), float(v)) for a, v in spec.schedule])}",
-        f"ANGLE_LIMIT = {_lit(float(spec.angle_limit))}",
+        f"ANGLE_LIMIT = {_lit(float(spec.angle_limit))}  # deg; the engine's: the sensor range {SENSOR_RANGE:g}",
+        f"N_FRAME = {frame.N_FRAME}",
+        f"FAULT_STOP = {_lit(frame.FAULT_STOP)}",
         f"LOG_EVERY = {spec.log_every}",
     ]
     return "\n".join(lines) + "\n"

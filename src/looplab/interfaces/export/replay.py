@@ -20,8 +20,8 @@ from ...setups.birotor import BirotorScenario, build
 from .precision import NUMBER_TYPES, convert
 
 #: the program's module constants that hold numbers the arithmetic reads
-_NUMERIC = ("CTRL_PARAMS", "CTRL_STATE0", "TS", "SMOOTHER_T", "PHI_DATA", "GAM", "U_LOWEST", "U_MAX", "DEG",
-            "ANGLE_LIMIT", "SETPOINT_LIMIT", "KNOB_DEG", "INITIAL_SETPOINT", "SCHEDULE")
+_NUMERIC = ("CTRL_PARAMS", "CTRL_STATE0", "TS", "SMOOTHER_T", "PHI_DATA", "GAM", "U_LOWEST", "U_MAX", "U_SAT_MIN",
+            "U_SAT_MAX", "DEG", "ANGLE_LIMIT", "SETPOINT_LIMIT", "KNOB_DEG", "INITIAL_SETPOINT", "SCHEDULE")
 
 
 def load_program(src: str, number: str = "float64") -> dict:
