@@ -65,10 +65,10 @@ def test_divergence_is_reported_with_its_time(cli_json, cli):
     # the lag reading leaves the sensor range at tau = 0.2 s (the delay reading oscillates, bounded)
     out = cli_json("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", *SHORT)
     assert out["status"] == "diverged"
-    assert 5.0 < out["t_diverged"] < 20.0  # measured: 9.872 s (seed 0)
+    assert 5.0 < out["t_diverged"] < 20.0  # measured: 9.888 s (seed 0), the first reading beyond 90 deg
     assert out["iae_5_85"] is None
     rc, text, _ = cli("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", *SHORT)
-    assert rc == 0 and "DIVERGED at t = 9.872 s" in text
+    assert rc == 0 and "DIVERGED at t = 9.888 s" in text
 
 
 def test_human_output_and_files(cli, tmp_path):

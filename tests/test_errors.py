@@ -65,9 +65,10 @@ def test_ctc_with_tau_0_2_diverges_early_and_says_when():
     r = simulate(s, seed=0, backend="numba")
     assert r.status == "diverged"
     t_div = r.metrics["t_stop"]
-    assert s.t_control < t_div < 20.0  # measured: 9.87 s (seed 0)
-    # stopped there: the trace ends at the divergence, inside the sensor's range until then
-    assert r.time[-1] <= t_div and np.all(np.isfinite(r["y"])) and np.max(np.abs(r["y"])) <= 90.0
+    assert s.t_control < t_div < 20.0  # measured: 9.888 s (seed 0)
+    # stopped there: the trace ends at the first MEASUREMENT beyond the sensor's range (the
+    # controller frame's rule, docs/rig.md), the measured angle inside it until then
+    assert r.time[-1] <= t_div and np.all(np.isfinite(r["y"])) and np.max(np.abs(r["y_meas"])) <= 90.0
     # metrics are undefined, not NaN or overflowed numbers
     for k in ("iae", "ise", "itae", "max_abs_error"):
         assert r.metrics[k] is None
