@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 OUT    ?= results/birotor
 
-.PHONY: run test bench install clean
+.PHONY: run test bench lint install clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (set PYTHON=...)"; exit 2; }
@@ -29,6 +29,19 @@ run: $(STAMP)
 
 test: $(STAMP) node_modules/.installed
 	$(PY) -m pytest
+
+# ruff and mypy over the modules that are lint-clean so far (the general engine, the
+# registry, the plants, the CLI derived from them); the older modules are not yet
+LINT_PATHS := src/looplab/engine/mimo.py src/looplab/engine/mimo_loop.py src/looplab/engine/system.py \
+	src/looplab/engine/references.py src/looplab/registry.py src/looplab/plants \
+	src/looplab/controllers/multiloop_pid.py src/looplab/controllers/registered.py \
+	src/looplab/interfaces/cli_models.py src/looplab/studies/registered.py tests/test_mimo.py tests/plugins
+MYPY_PATHS := src/looplab/engine/system.py src/looplab/engine/mimo.py src/looplab/registry.py \
+	src/looplab/plants/lti.py src/looplab/plants/function.py
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check $(LINT_PATHS)
+	$(VENV)/bin/mypy $(MYPY_PATHS)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py

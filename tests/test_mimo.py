@@ -161,8 +161,10 @@ def _ros(h, t_end, backend="python"):
 
 
 def test_rosenbrock_on_a_stiff_problem_against_radau_with_second_order_convergence():
-    ref = solve_ivp(lambda t, x: [-0.04 * x[0] + 1e4 * x[1] * x[2], 0.04 * x[0] - 1e4 * x[1] * x[2] - 3e7 * x[1] ** 2,
-                                  3e7 * x[1] ** 2], (0, 2.0), [1, 0, 0], method="Radau", rtol=1e-12, atol=1e-14).y[:, -1]
+    def f(t, x):
+        return [-0.04 * x[0] + 1e4 * x[1] * x[2], 0.04 * x[0] - 1e4 * x[1] * x[2] - 3e7 * x[1] ** 2, 3e7 * x[1] ** 2]
+
+    ref = solve_ivp(f, (0, 2.0), [1, 0, 0], method="Radau", rtol=1e-12, atol=1e-14).y[:, -1]
     errs = [np.max(np.abs(_ros(h, 2.0) - ref)) for h in (0.001, 0.0005, 0.00025)]
     assert errs[0] < 1e-8
     assert 3.0 < errs[0] / errs[1] < 5.0 and 3.0 < errs[1] / errs[2] < 5.0  # order 2

@@ -256,7 +256,7 @@ def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
     for j, n in enumerate(plant.inputs):
         b = mu + K.N_MIN * j
         ins[n] = {"saturated_fraction": float(met[b + K.MI_SAT]), "total_variation": float(met[b + K.MI_TV])}
-    total = sum(v["iae"] for v in outs.values()) if ok else None
+    total = sum(float(v["iae"] or 0.0) for v in outs.values()) if ok else None
     return {"status": status, "t_stop": float(met[K.MH_TSTOP]), "iae": total, "outputs": outs, "inputs": ins}
 
 

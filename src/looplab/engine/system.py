@@ -39,7 +39,8 @@ def _names(kind: str, names: Any, n: int | None = None) -> tuple[str, ...]:
     names = tuple(names)
     for nm in names:
         if not (isinstance(nm, str) and _NAME.match(nm)):
-            raise ValueError(f"{kind}: {nm!r} is not a valid signal name (a letter, then letters, digits and _ . [ ] - >)")
+            raise ValueError(f"{kind}: {nm!r} is not a valid signal name "
+                             "(a letter, then letters, digits and _ . [ ] - >)")
     if len(set(names)) != len(names):
         raise ValueError(f"{kind}={list(names)!r}: names must be unique")
     if n is not None and len(names) != n:
@@ -138,7 +139,8 @@ class SystemPlant:
         set_(self, "u_max", _vec("u_max", self.u_max or None, nu, math.inf))
         for j in range(nu):
             if not self.u_min[j] < self.u_max[j]:
-                raise ValueError(f"{self.inputs[j]}: u_min={self.u_min[j]!r}, u_max={self.u_max[j]!r}: need u_min < u_max")
+                raise ValueError(f"{self.inputs[j]}: u_min={self.u_min[j]!r}, u_max={self.u_max[j]!r}: "
+                                 "need u_min < u_max")
         set_(self, "y_limit", _vec("y_limit", self.y_limit or None, ny, math.inf))
         if self.kind not in ("continuous", "discrete"):
             raise ValueError(f"kind={self.kind!r}: allowed continuous, discrete")

@@ -147,16 +147,18 @@ def from_lti(sys, input_delay=None, output_delay=None, io_delay=None, name: str 
     else:
         if x0 is not None:
             raise ValueError("x0: only for a plant with one realisation (delays that depend on the input alone)")
-        blocks, channels, states = [], [], []
+        blocks: list = []
+        chans: list[tuple[int, float]] = []
+        snames: list[str] = []
         for i in range(ny):
             for j in range(nu):
-                g = (tf[i, j] if tf is not None else control.ss2tf(ss[i, j]))
+                g = tf[i, j] if tf is not None else control.ss2tf(ss[i, j])  # type: ignore[index]
                 if np.allclose(np.asarray(g.num[0][0], dtype=float), 0.0):
                     continue
                 r = control.tf2ss(g)
                 blocks.append((i, r))
-                channels.append((j, float(total[i, j])))
-                states += [f"x{i}{j}_{k}" for k in range(r.nstates)]
+                chans.append((j, float(total[i, j])))
+                snames += [f"x{i}{j}_{k}" for k in range(r.nstates)]
         nx = sum(r.nstates for _, r in blocks)
         nc = len(blocks)
         A, B, C, D = np.zeros((nx, nx)), np.zeros((nx, nc)), np.zeros((ny, nx)), np.zeros((ny, nc))
@@ -168,8 +170,8 @@ def from_lti(sys, input_delay=None, output_delay=None, io_delay=None, name: str 
             C[i, o:o + n] = np.asarray(r.C).ravel()
             D[i, c] = float(np.asarray(r.D).ravel()[0])
             o += n
-        channels = tuple(channels)
-        states = tuple(states)
+        channels = tuple(chans)
+        states = tuple(snames)
         x_init = np.zeros(nx)
     cnames = tuple(f"{in_names[j]}_applied" for j, _ in channels) if single else tuple(
         f"{in_names[j]}->{out_names[i]}" for (i, _), (j, _) in zip(blocks, channels))

@@ -1,7 +1,8 @@
 """The birotor as a plant of the general engine: the model's own kernels behind the
-general signatures (kernels call kernels by their global names, which the compiled
-backend rebinds to their twins: hence the imports by name; one input, the signed pulse width; one output, the tilt angle; one
-disturbance input, a torque), so that any registered controller can run it."""
+general signatures (one input, the signed pulse width; one output, the tilt angle; one
+disturbance input, a torque), so that any registered controller can run it. Kernels call
+kernels by their global names, which the compiled backend rebinds to their twins: hence
+the imports by name."""
 from __future__ import annotations
 
 from ..._kernel import kernel
@@ -31,5 +32,5 @@ def birotor_system(params: bm.BirotorParams) -> SystemPlant:
                        states=("angle", "angle_rate", "a1", "a2"), inputs=("u",), outputs=("alpha",),
                        disturbances=("torque",), channels=((0, params.tau),), u_min=(-params.u_max,),
                        u_max=(params.u_max,), y_limit=(90.0,), name="birotor",
-                       units={"time": "s", "alpha": "deg", "angle": "deg", "angle_rate": "deg/s", "u": "s", "u_applied": "s",
-                              "torque": "N m", "a1": "s", "a2": "s"})
+                       units={"time": "s", "alpha": "deg", "angle": "deg", "angle_rate": "deg/s", "u": "s",
+                              "u_applied": "s", "torque": "N m", "a1": "s", "a2": "s"})
