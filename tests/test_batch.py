@@ -163,23 +163,3 @@ def test_bad_input_names_the_field():
         run_batch(jobs, lanes=0)
     with pytest.raises(ValueError, match="backend='cuda'"):
         monte_carlo([BirotorScenario(duration=6.0)], [0], backend="cuda")
-
-
-def test_cache_folder_is_off_by_default_and_keyed_by_kernel_code(monkeypatch, tmp_path):
-    from looplab import _kernel as K
-
-    monkeypatch.delenv("LOOPLAB_NUMBA_CACHE", raising=False)
-    assert K._cache_dir(L.run_loop) is None
-    monkeypatch.setenv("LOOPLAB_NUMBA_CACHE", "1")
-    monkeypatch.setenv("LOOPLAB_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(K, "_HASHES", {})
-    d1 = K._cache_dir(L.run_loop)
-    assert d1.startswith(str(tmp_path)) and d1 == K._cache_dir(L.rk4)  # one key for the whole kernel set
-
-    def extra(x):  # registering (or editing) any kernel selects another folder
-        return x + 1.0
-
-    monkeypatch.setattr(K, "_KERNELS", {**K._KERNELS, id(extra): extra})
-    assert K._cache_dir(L.run_loop) != d1
-    assert K._code_bytes(L.run_loop.__code__) == K._code_bytes(L.run_loop.__code__)
-    assert K._code_bytes(L.run_loop.__code__) != K._code_bytes(L.rk4.__code__)

@@ -49,9 +49,6 @@ def is_kernel(fn) -> bool:
     return id(fn) in _KERNELS
 
 
-_HASHES: dict[frozenset, str] = {}
-
-
 def _code_bytes(code) -> bytes:
     """A process-independent serialisation of a code object (marshal's is not: it
     depends on reference counts)."""
@@ -60,48 +57,6 @@ def _code_bytes(code) -> bytes:
     for c in code.co_consts:
         parts.append(_code_bytes(c) if isinstance(c, types.CodeType) else repr(c).encode())
     return b"\0".join(parts)
-
-
-def _cache_dir(fn) -> str | None:
-    """On-disk cache folder for ``fn``'s twin, or None when caching is off.
-
-    numba checks a cached function against its own source file's time stamp only, not
-    the kernels it calls (a twin inlines its rebound callees) nor the module constants
-    it freezes. So the folder is keyed by a hash of what this process would compile:
-    the bytecode of every registered kernel, the number/str/tuple globals of their
-    modules, and the numba and Python versions. Any change selects a fresh folder; a
-    stale one is never read. ``LOOPLAB_CACHE_DIR`` moves the root (default
-    ``~/.cache/looplab/numba``).
-
-    Off unless ``LOOPLAB_NUMBA_CACHE=1``: numba 0.68 keys a cached function that takes
-    another jitted function as an argument (``run_loop``, ``integrate``, the batch
-    kernel: the expensive ones) by that dispatcher object, so a new process never finds
-    its entry, recompiles and appends another file. Only the leaf kernels (plant,
-    controllers, references) are reused, which saves little (docs/performance.md).
-    """
-    if os.environ.get("LOOPLAB_NUMBA_CACHE", "0") != "1":
-        return None
-    import numba
-
-    key = frozenset(_KERNELS)
-    digest = _HASHES.get(key)
-    if digest is None:
-        opts = sorted((_KERNELS[i].__qualname__, repr(sorted(o.items()))) for i, o in _OPTIONS.items())
-        inline = os.environ.get("LOOPLAB_INLINE", "1")
-        h = hashlib.sha256(f"{numba.__version__} {sys.version} {opts!r} inline={inline}".encode())
-        seen_modules = {}
-        for k in sorted(_KERNELS.values(), key=lambda f: (f.__code__.co_filename, f.__qualname__)):
-            h.update(_code_bytes(k.__code__))
-            seen_modules[k.__code__.co_filename] = k.__globals__
-        for name in sorted(seen_modules):
-            g = seen_modules[name]
-            consts = sorted((n, repr(v)) for n, v in g.items()
-                            if isinstance(v, (bool, int, float, str, tuple)) and not n.startswith("__"))
-            h.update(repr((name, consts)).encode())
-        digest = _HASHES[key] = h.hexdigest()[:20]
-    root = os.environ.get("LOOPLAB_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "looplab", "numba")
-    return os.path.join(root, digest)
 
 
 def compiled(fn, **jit_options):
@@ -122,8 +77,7 @@ def compiled(fn, **jit_options):
     for name, value in list(g.items()):
         if value is prange:
             g[name] = numba.prange
-    cache_dir = _cache_dir(fn)
-    opts = {"cache": cache_dir is not None, "error_model": "numpy"}
+    opts = {"error_model": "numpy"}
     if os.environ.get("LOOPLAB_INLINE", "1") != "0":
         # Inline each twin into the twins that call it by name (numba IR inlining; the
         # arithmetic is unchanged, so results stay bit-identical). Measured on the
@@ -134,14 +88,7 @@ def compiled(fn, **jit_options):
         opts["inline"] = "always"
     opts.update(_OPTIONS.get(id(fn), {}))
     opts.update(jit_options)
-    saved = numba.config.CACHE_DIR
-    try:
-        if opts["cache"]:
-            # numba picks the cache locator when the dispatcher is made: point it at our dir
-            numba.config.CACHE_DIR = cache_dir
-        twin = numba.njit(**opts)(clone)
-    finally:
-        numba.config.CACHE_DIR = saved
+    twin = numba.njit(**opts)(clone)
     _TWINS[id(fn)] = twin  # registered before recursing, so cycles end
     # numba reads globals at first compilation: rebinding callees now is in time.
     for name, value in list(g.items()):
@@ -200,8 +147,14 @@ def closure_digest(fns, extra: str = "") -> str:
     for k in closure(fns):
         h.update(_code_bytes(k.__code__))
         h.update(repr(sorted(_OPTIONS.get(id(k), {}).items())).encode())
-        consts = sorted((n, _const_repr(k.__globals__[n])) for n in _names(k.__code__)
+        names = _names(k.__code__)
+        consts = sorted((n, _const_repr(k.__globals__[n])) for n in names
                         if n in k.__globals__ and _const_repr(k.__globals__[n]) is not None)
+        # constants read as attributes of a module (``L.E_TS``): any name of the code that the module has
+        for m in sorted(n for n in names if isinstance(k.__globals__.get(n), types.ModuleType)):
+            mod = k.__globals__[m]
+            consts += sorted((f"{m}.{n}", _const_repr(getattr(mod, n))) for n in names
+                             if _const_repr(getattr(mod, n, None)) is not None)
         h.update(repr(consts).encode())
     return h.hexdigest()[:20]
 
@@ -212,58 +165,210 @@ def cache_root() -> str:
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "looplab", "numba")
 
 
+def _is_bound(k) -> bool:
+    return getattr(k, "_looplab_bound", None) is not None
+
+
+def _inlined(fn) -> bool:
+    """Whether ``fn``'s twin is inlined into the twins that call it by name (see :func:`compiled`)."""
+    inline = "always" if os.environ.get("LOOPLAB_INLINE", "1") != "0" else "never"
+    return _OPTIONS.get(id(fn), {}).get("inline", inline) == "always"
+
+
+def _describe(kernels: dict) -> str:
+    """A process-independent text of a binding: argument names and the kernels, nested."""
+    def one(k):
+        if _is_bound(k):
+            f, ks = k._looplab_bound
+            return f"{f.__module__}.{f.__qualname__}[{_describe(ks)}]"
+        return f"{k.__module__}.{k.__qualname__}"
+    return ", ".join(f"{n}={one(k)}" for n, k in sorted(kernels.items()))
+
+
+def _roots(kernels: dict) -> list:
+    out = []
+    for k in kernels.values():
+        if _is_bound(k):
+            f, ks = k._looplab_bound
+            out += [f, *_roots(ks)]
+        else:
+            out.append(k)
+    return out
+
+
+def _key(fn, backend, kernels: dict) -> tuple:
+    return (id(fn), backend, tuple(sorted((n, id(k)) for n, k in kernels.items())))
+
+
+def _hand_offs(fn, names: set) -> dict:
+    """Where ``fn`` hands its arguments ``names`` on: ``{callee: {callee argument: name}}``
+    for every kernel that ``fn`` calls by name with some of them (read from its source).
+
+    The binding is exact only when every call site hands on the same arguments in the same
+    places, and no argument in ``names`` is handed to another one: otherwise TypeError."""
+    import ast
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    out: dict[str, dict] = {}
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)):
+            continue
+        handed = [a for a in [*node.args, *(kw.value for kw in node.keywords)]
+                  if isinstance(a, ast.Name) and a.id in names]
+        if not handed:
+            continue
+        callee = fn.__globals__.get(node.func.id)
+        if node.func.id in names or not (isinstance(callee, types.FunctionType) and id(callee) in _KERNELS):
+            raise TypeError(f"{fn.__qualname__} hands a bound kernel to {node.func.id}, which is not a kernel it "
+                            "calls by name: bind that one first")
+        params = list(inspect.signature(callee).parameters)
+        m = {params[i]: a.id for i, a in enumerate(node.args) if isinstance(a, ast.Name) and a.id in names}
+        m.update({kw.arg: kw.value.id for kw in node.keywords if isinstance(kw.value, ast.Name) and kw.value.id in names})
+        if out.setdefault(node.func.id, m) != m:
+            raise TypeError(f"{fn.__qualname__} calls {node.func.id} with different bound kernels at different places")
+    return out
+
+
+def _specialised(fn, kernels: dict, values: dict):
+    """``fn`` recompiled from its source without the arguments ``kernels``: they become
+    module globals (``values``, the twins), next to the twins of every other kernel of its
+    module. A kernel that ``fn`` hands some of them on to is left as it is when it is
+    inlined (the handed value then only names a callee); one that is not inlined
+    (``inline="never"``, e.g. the loop core compiled without reference counting) is replaced
+    by an inlined adapter that drops them and calls the callee's own bound form. So no
+    jitted function is passed across a call boundary: that would make numba lower the
+    dispatcher as a process address ("dynamic globals") and refuse to cache the caller.
+
+    Recompiled rather than wrapped: a wrapper would have to inline ``fn``, and numba copies
+    an inlined body (measured: the loop core's first compile 13 s instead of 7 s)."""
+    import ast
+
+    compiled(fn)  # builds the module's globals of twins
+    g = dict(_GLOBALS[id(fn.__globals__)])
+    for name, handed in _hand_offs(fn, set(kernels)).items():
+        callee = fn.__globals__[name]
+        if not _inlined(callee):
+            g[name] = _adapter(callee, {p: kernels[a] for p, a in handed.items()})
+    g.update(values)
+    g["__name__"] = fn.__module__
+    # the whole module is recompiled, not just the function: CPython 3.11 compiles a method
+    # call on an imported module differently, so only then is the bytecode the same
+    filename = inspect.getfile(fn)
+    with open(filename, encoding="utf-8") as f:
+        text = f.read()
+
+    def code_of(tree):
+        for c in compile(tree, filename, "exec").co_consts:
+            if isinstance(c, types.CodeType) and c.co_name == fn.__name__ \
+                    and c.co_firstlineno == fn.__code__.co_firstlineno:
+                return c
+        raise RuntimeError(f"{fn.__qualname__}: not a module-level function of {filename}; cannot bind it")
+
+    # the source on disk must be the code this process runs (the cache key is its bytecode)
+    if _code_bytes(code_of(ast.parse(text))) != _code_bytes(fn.__code__):
+        raise RuntimeError(f"{fn.__qualname__}: {filename} changed since it was imported; restart to bind it")
+    tree = ast.parse(text)
+    node = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == fn.__name__
+                and (n.decorator_list[0] if n.decorator_list else n).lineno == fn.__code__.co_firstlineno)
+    stored = {n.id for n in ast.walk(node) if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del))}
+    if stored & set(kernels):
+        raise TypeError(f"{fn.__qualname__} assigns its kernel argument {sorted(stored & set(kernels))[0]!r}")
+    args = node.args
+    if args.defaults or args.kw_defaults or args.kwonlyargs or args.vararg or args.kwarg or args.posonlyargs:
+        raise TypeError(f"{fn.__qualname__}: only plain positional arguments can be bound")
+    args.args = [x for x in args.args if x.arg not in kernels]
+    out = types.FunctionType(code_of(tree), g, fn.__name__)
+    out.__qualname__ = fn.__qualname__ + "__bound"
+    return out
+
+
+def _adapter(fn, kernels: dict):
+    """An inlined stand-in for ``fn`` (same arguments) that drops ``kernels`` and calls
+    ``bound(fn, "numba", **kernels)`` with the others."""
+    import numba
+
+    target = bound(fn, "numba", **kernels)
+    params = list(inspect.signature(fn).parameters)
+    src = (f"def {fn.__name__}({', '.join(params)}):\n"
+           f"    return TARGET({', '.join(p for p in params if p not in kernels)})\n")
+    g = {"TARGET": target, "__name__": fn.__module__}
+    exec(compile(src, inspect.getfile(fn), "exec"), g)
+    return numba.njit(inline="always", error_model="numpy")(g[fn.__name__])
+
+
 def bound(fn, backend: str, **kernels):
     """``fn`` with its kernel-valued arguments ``kernels`` fixed: a function of the others.
 
     Why: numba keys a cached function that takes a jitted function as an argument by that
     dispatcher object, so a new process never finds the entry; and a non-inlined call with
     function arguments makes the caller uncacheable ("dynamic globals"). The bound function
-    instead names its kernels as module globals of a small generated wrapper, which numba
-    caches on disk like any function. Each binding gets a cache folder of its own, keyed by
-    :func:`closure_digest` of ``fn`` and the bound kernels, so a stale or foreign entry is
-    never read (numba itself checks only the wrapper's source file stamp, not its callees).
-    ``LOOPLAB_NUMBA_CACHE=0`` turns the disk cache off.
+    instead is ``fn`` recompiled from its source with those arguments turned into module
+    globals (:func:`_specialised`), which numba caches on disk like any function; a kernel
+    that ``fn`` hands them on to without inlining it gets a bound form of its own, so that
+    no function value crosses a call boundary. Each binding gets a cache folder of its own
+    (:func:`cache_dir`), keyed by :func:`closure_digest` of ``fn`` and every bound kernel, so
+    a stale or foreign entry is never read (numba itself checks only the source file's
+    stamp, not the callees nor the module constants). ``LOOPLAB_NUMBA_CACHE=0`` turns the
+    disk cache off; ``LOOPLAB_CACHE_DIR`` moves it (:func:`cache_root`).
 
-    ``backend`` ``"python"`` gives the same wrapper over the kernels as written; ``"numba"``
-    the cached twin. One object per (fn, backend, kernels) in a process.
+    A bound kernel's value may itself be a bound function (of either backend). The bound
+    function is compiled with ``fn``'s own numba options (e.g. ``parallel=True``).
+
+    ``backend`` ``"python"`` gives a wrapper that calls ``fn`` with the kernels as written;
+    ``"numba"`` the cached specialised twin. One object per (fn, backend, kernels) in a process.
     """
-    key = (id(fn), backend, tuple(sorted((n, id(k)) for n, k in kernels.items())))
+    if backend not in ("python", "numba"):
+        raise ValueError(f"backend={backend!r}: allowed python, numba")
+    key = _key(fn, backend, kernels)
     hit = _BOUND.get(key)
     if hit is not None:
         return hit
+    if id(fn) not in _KERNELS:
+        raise TypeError(f"{getattr(fn, '__qualname__', fn)!r} is not a looplab kernel")
     for name, k in kernels.items():
-        if id(k) not in _KERNELS:
+        if id(k) not in _KERNELS and not _is_bound(k) and not (backend == "python" and callable(k)):
             raise TypeError(f"{name}={getattr(k, '__qualname__', k)!r} is not a looplab kernel")
     params = list(inspect.signature(fn).parameters)
     unknown = set(kernels) - set(params)
     if unknown:
         raise TypeError(f"{fn.__qualname__} has no argument {sorted(unknown)[0]!r}")
+    # values on this backend: kernels as written or twins; bound ones rebound to the backend
+    values = {}
+    for n, k in kernels.items():
+        if _is_bound(k):
+            f, ks = k._looplab_bound
+            values[n] = bound(f, backend, **ks)
+        else:
+            values[n] = k if backend == "python" else compiled(k)
     free = [p for p in params if p not in kernels]
     call = ", ".join(f"K_{p}" if p in kernels else p for p in params)
     wname = f"{fn.__name__}__bound"
     src = f"def {wname}({', '.join(free)}):\n    return FN({call})\n"
     if backend == "python":
-        g = {"FN": fn, "__name__": fn.__module__, **{f"K_{n}": k for n, k in kernels.items()}}
+        g = {"FN": fn, "__name__": fn.__module__, **{f"K_{n}": v for n, v in values.items()}}
         exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
         out = g[wname]
-    elif backend == "numba":
+    else:
         import numba
 
-        g = {"FN": compiled(fn), "__name__": fn.__module__, **{f"K_{n}": compiled(k) for n, k in kernels.items()}}
-        # a real file name: numba's cache locator needs one (the folder key makes it safe)
-        exec(compile(src, inspect.getfile(fn), "exec"), g)
-        wrapper = g[wname]
-        wrapper.__qualname__ = wname
+        spec = _specialised(fn, kernels, values)
         use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
+        opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
         saved = numba.config.CACHE_DIR
         try:
             if use_cache:
-                numba.config.CACHE_DIR = os.path.join(
-                    cache_root(), closure_digest([fn, *kernels.values()], repr(sorted(kernels))))
-            out = numba.njit(cache=use_cache, error_model="numpy", **_OPTIONS.get(id(fn), {}))(wrapper)
+                # numba picks the cache locator when the dispatcher is made: point it at our dir
+                numba.config.CACHE_DIR = cache_dir(fn, kernels)
+            out = numba.njit(cache=use_cache, **opts)(spec)
         finally:
             numba.config.CACHE_DIR = saved
-    else:
-        raise ValueError(f"backend={backend!r}: allowed python, numba")
-    _BOUND[key] = out
+    out._looplab_bound = (fn, dict(kernels))
+    if all(id(k) in _KERNELS or _is_bound(k) for k in kernels.values()):
+        _BOUND[key] = out  # (a plain callable on the interpreted backend is not kept: its id may be reused)
     return out
+
+
+def cache_dir(fn, kernels: dict) -> str:
+    """The on-disk cache folder of ``bound(fn, "numba", **kernels)``."""
+    return os.path.join(cache_root(), closure_digest([fn, *_roots(kernels)], _describe(kernels)))

@@ -19,19 +19,19 @@ of threads.
 """
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernel import compiled, kernel, prange
+from .._kernel import bound, kernel, prange
 from ..signals.pcg64 import pcg64_state
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult, metrics_dict
-from .simulate import BACKENDS, kernels_for, pack_config, reference_array
+from ..signals.pcg64 import quiet
+from .simulate import BACKENDS, loop_for, pack_config, reference_array
 
 #: trace bytes held at once, per chunk of runs (8 MB: ~110 flagship runs with full traces)
 CHUNK_BYTES = 8 * 2 ** 20
@@ -48,14 +48,16 @@ LANES = 16
 
 
 @kernel(parallel=True, nogil=True)
-def run_batch_kernel(run_loop, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
+def run_batch_kernel(run_loop, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
                      widx, rng, trace, met):
     """Run ``met.shape[0]`` closed loops, ``lanes`` at a time; row ``i`` of every stacked
     array belongs to run ``i``, and all share ``cfg``, ``phi`` and ``gam``.
 
-    ``run_loop`` is :func:`looplab.engine.loop.run_loop` (or its twin), passed in rather
-    than called by name so that it is called, not inlined, into the parallel loop: the
-    single run and the batch then share one compiled loop and the batch compiles fast. ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per
+    ``run_loop`` is :func:`looplab.engine.loop.run_loop` with its model and controller
+    bound (:func:`looplab.engine.simulate.loop_for`), passed in rather than called by name
+    so that it is called, not inlined, into the parallel loop: the single run and the batch
+    then share one compiled loop and the batch compiles fast. Bind this kernel in turn
+    (:func:`batch_for`) to call it compiled: numba then caches it on disk. ``ref[ridx[i]]`` and ``wsig[widx[i]]`` are shared tables (one per
     distinct reference or disturbance signal); ``trace`` is (runs, rows, columns) with
     rows 0 for metrics only.
     """
@@ -63,8 +65,16 @@ def run_batch_kernel(run_loop, deriv, output, ctrl, lanes, pp, cp, cs, x, cfg, r
     for g in prange((n + lanes - 1) // lanes):
         a = g * lanes
         b = min(a + lanes, n)
-        run_loop(deriv, output, ctrl, pp[a:b], cp[a:b], cs[a:b], x[a:b], cfg, ref, ridx[a:b], phi, gam, dist[a:b],
+        run_loop(pp[a:b], cp[a:b], cs[a:b], x[a:b], cfg, ref, ridx[a:b], phi, gam, dist[a:b],
                  wsig, widx[a:b], rng[a:b], trace[a:b], met[a:b])
+
+
+def batch_for(backend: str, plant, ctrl):
+    """:func:`run_batch_kernel` with the loop of ``plant`` and ``ctrl`` bound: a function
+    ``kern(lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace, met)``;
+    on ``"numba"`` parallel over the cores and loaded from numba's on-disk cache when an
+    earlier process compiled the same kernels."""
+    return bound(run_batch_kernel, backend, run_loop=loop_for(backend, plant, ctrl))
 
 
 @dataclass
@@ -159,25 +169,25 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
     first = jobs[idx[0]]
     plant, ctrl = first[0], first[1]
     p0 = prep[idx[0]]
-    loop, deriv, output, step = kernels_for(backend, plant, ctrl)
+    kern = batch_for(backend, plant, ctrl)
     ncol = L.N_TR + len(plant.x0)
     if backend == "python":
         # interpreted runs gain nothing from chunks or lanes; one run per call keeps the
         # progress bar live
         size = _chunk_size(p0.nrec, ncol, 1 if chunk is None else chunk)
-        kern, lanes, schedule = run_batch_kernel, 1, contextlib.nullcontext
+        lanes, schedule = 1, quiet
     else:
         import numba
 
         size = _chunk_size(p0.nrec, ncol, chunk, lanes * numba.get_num_threads())
         # hand out one lane group at a time: a diverged run ends early and must not leave
         # a core idle behind a static split
-        kern, schedule = compiled(run_batch_kernel), functools.partial(numba.parallel_chunksize, 1)
+        schedule = functools.partial(numba.parallel_chunksize, 1)
     for start in range(0, len(idx), size):
         part = idx[start:start + size]
         pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, trace, met = _pack(part, prep, jobs, p0.nrec, ncol)
         with schedule():
-            kern(loop, deriv, output, step, lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs,
+            kern(lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs,
                  widx, rng, trace, met)
         for r, j in enumerate(part):
             yield j, met[r], (trace[r] if record else None)

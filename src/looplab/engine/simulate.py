@@ -1,11 +1,12 @@
 """Run one closed loop on the interpreted or the compiled backend."""
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
 
-from .._kernel import compiled
+from .._kernel import bound, compiled
 from ..signals.disturbance import NONE as NO_DISTURBANCE
 from ..signals.pcg64 import pcg64_state, quiet
 from ..signals.reference import smoother_matrices
@@ -94,6 +95,16 @@ def kernels_for(backend: str, plant: Plant, ctrl: Controller):
     return tuple(compiled(k) for k in (L.run_loop, plant.deriv, plant.output, ctrl.step))
 
 
+def loop_for(backend: str, plant: Plant, ctrl: Controller):
+    """:func:`looplab.engine.loop.run_loop` with the model and controller fixed
+    (:func:`looplab._kernel.bound`): a function of the arrays, ``run(pp, cp, cs, x, cfg, ref,
+    ridx, phi, gam, dist, wsig, widx, rng, trace, met)``. On ``"numba"`` it is loaded from
+    numba's on-disk cache when an earlier process compiled the same kernels."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    return bound(L.run_loop, backend, deriv=plant.deriv, output=plant.output, ctrl=ctrl.step)
+
+
 def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor: Sensor = Sensor(),
              disturbance: np.ndarray = NO_DISTURBANCE, seed: int | None = 0, backend: str = "python",
              meta: dict | None = None, wsig: np.ndarray | None = None, wdt: float = 1.0) -> SimResult:
@@ -118,10 +129,11 @@ def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor:
     met = np.zeros(L.N_MET)
     x = np.array(plant.x0, dtype=float)
     cs = np.array(ctrl.state0, dtype=float)
-    run, deriv, output, step = kernels_for(backend, plant, ctrl)
+    run = loop_for(backend, plant, ctrl)
     dist = np.ascontiguousarray(disturbance, dtype=float).reshape(-1, 3)
     one = np.zeros(1, dtype=np.int64)  # the run is lane 0 of shared tables of one row
     # [None] views: the loop writes x, cs, trace and met in place through them
-    run(deriv, output, step, np.asarray(plant.params, float)[None], np.asarray(ctrl.params, float)[None], cs[None],
-        x[None], cfg, refarr[None], one, phi, gam, dist[None], wsig[None], one, rng, trace[None], met[None])
+    with quiet() if backend == "python" else contextlib.nullcontext():
+        run(np.asarray(plant.params, float)[None], np.asarray(ctrl.params, float)[None], cs[None], x[None], cfg,
+            refarr[None], one, phi, gam, dist[None], wsig[None], one, rng, trace[None], met[None])
     return SimResult.from_kernel(trace, met, plant, ctrl, loop, meta or {})

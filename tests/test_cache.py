@@ -1,0 +1,142 @@
+"""numba's on-disk cache of bound kernels (looplab._kernel.bound): keyed by what is compiled,
+and loaded, not recompiled, by a new process."""
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from looplab import _kernel as K
+
+TINY = '''
+from looplab._kernel import kernel
+
+GAIN = {gain}
+
+
+@kernel
+def double(x):
+    return {body}
+
+
+@kernel(inline="never", _nrt=False)
+def inner(g, x, out):
+    for i in range(x.shape[0]):
+        out[i] = g(x[i])
+
+
+@kernel
+def outer(g, x, out):
+    inner(g, x, out)
+'''
+
+
+def _load(path, name, gain="2.0", body="GAIN * x"):
+    path.write_text(TINY.format(gain=gain, body=body))
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_cache_folder_is_keyed_by_kernel_code_and_module_constants(tmp_path, monkeypatch):
+    monkeypatch.setenv("LOOPLAB_CACHE_DIR", str(tmp_path / "cache"))
+    f = tmp_path / "tiny_kernels.py"
+    a = _load(f, "tiny_a")
+    d1 = K.cache_dir(a.outer, {"g": a.double})
+    assert d1.startswith(str(tmp_path / "cache"))
+    assert K.cache_dir(_load(f, "tiny_a").outer, {"g": _load(f, "tiny_a").double}) == d1  # same code: same folder
+    assert K.cache_dir(a.outer, {"g": _load(f, "tiny_a", gain="3.0").double}) != d1  # a constant a kernel reads
+    assert K.cache_dir(a.outer, {"g": _load(f, "tiny_a", body="GAIN + x").double}) != d1  # a kernel's body
+    assert K.cache_dir(a.inner, {"g": a.double}) != d1  # another function
+    monkeypatch.setenv("LOOPLAB_INLINE", "0")
+    assert K.cache_dir(a.outer, {"g": a.double}) != d1
+    assert K._code_bytes(a.outer.__code__) != K._code_bytes(a.inner.__code__)
+
+
+def test_bound_is_a_function_of_the_other_arguments_on_both_backends(tmp_path, monkeypatch):
+    monkeypatch.setenv("LOOPLAB_CACHE_DIR", str(tmp_path / "cache"))
+    m = _load(tmp_path / "tiny_kernels2.py", "tiny_f")
+    x = np.arange(4.0)
+    for backend in ("python", "numba"):
+        out = np.zeros(4)
+        K.bound(m.outer, backend, g=m.double)(x, out)
+        assert out.tolist() == [0.0, 2.0, 4.0, 6.0]
+        assert K.bound(m.outer, backend, g=m.double) is K.bound(m.outer, backend, g=m.double)
+    with pytest.raises(TypeError, match="no argument 'h'"):
+        K.bound(m.outer, "numba", h=m.double)
+    with pytest.raises(TypeError, match="not a looplab kernel"):
+        K.bound(m.outer, "numba", g=len)
+    with pytest.raises(ValueError, match="backend='cuda'"):
+        K.bound(m.outer, "cuda", g=m.double)
+
+
+CHILD = '''
+import json, sys, warnings
+import numba
+warnings.simplefilter("error", numba.NumbaWarning)  # "cannot cache" fails the run
+import numpy as np
+from looplab import _kernel as K
+sys.path.insert(0, sys.argv[1])
+import tiny_kernels3 as m
+out = np.zeros(3)
+run = K.bound(m.outer, "numba", g=m.double)
+run(np.arange(3.0), out)
+core = K.bound(m.inner, "numba", g=m.double)  # what outer calls: in the cached code already
+report = {"out": out.tolist(), "hits": sum(run.stats.cache_hits.values()),
+          "misses": sum(run.stats.cache_misses.values()), "core_compiled": len(core.signatures)}
+if len(sys.argv) > 2:  # the engine's own single run and batch
+    from looplab.engine.batch import batch_for, run_metrics
+    from looplab.engine.simulate import loop_for
+    from looplab.setups.birotor import BirotorScenario, build, simulate
+    s = BirotorScenario(duration=6.0)
+    plant, ctrl = build(s)[:2]
+    report["iae"] = simulate(s, seed=1, backend="numba").metrics["iae"]
+    report["batch"] = [r["iae"] for r in run_metrics([(*build(s), seed) for seed in (1, 2)], backend="numba")]
+    for name, d in (("loop", loop_for("numba", plant, ctrl)), ("batch", batch_for("numba", plant, ctrl))):
+        report[name + "_hits"] = sum(d.stats.cache_hits.values())
+        report[name + "_misses"] = sum(d.stats.cache_misses.values())
+print(json.dumps(report))
+'''
+
+
+def _child(tmp_path, *extra):
+    env = {**os.environ, "LOOPLAB_CACHE_DIR": str(tmp_path / "cache"), "LOOPLAB_NUMBA_CACHE": "1"}
+    env.pop("LOOPLAB_INLINE", None)
+    r = subprocess.run([sys.executable, "-c", CHILD, str(tmp_path), *extra], env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "NumbaWarning" not in r.stderr, r.stderr[-3000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_a_second_process_loads_a_bound_kernel_from_the_cache(tmp_path):
+    (tmp_path / "tiny_kernels3.py").write_text(TINY.format(gain="2.0", body="GAIN * x"))
+    first = _child(tmp_path)
+    assert first["out"] == [0.0, 2.0, 4.0] and first["hits"] == 0 and first["misses"] == 1
+    second = _child(tmp_path)
+    assert second["out"] == first["out"]
+    assert second["hits"] == 1 and second["misses"] == 0
+    assert second["core_compiled"] == 0  # the non-inlined callee came with the cached code
+    # an edited kernel selects another folder: compiled again, not a stale entry
+    (tmp_path / "tiny_kernels3.py").write_text(TINY.format(gain="3.0", body="GAIN * x"))
+    third = _child(tmp_path)
+    assert third["out"] == [0.0, 3.0, 6.0] and third["hits"] == 0 and third["misses"] == 1
+    assert len(os.listdir(tmp_path / "cache")) == 4  # outer and inner, for each version
+
+
+def test_a_second_process_loads_the_engine_loop_and_batch_from_the_cache(tmp_path):
+    (tmp_path / "tiny_kernels3.py").write_text(TINY.format(gain="2.0", body="GAIN * x"))
+    first = _child(tmp_path, "engine")
+    assert first["loop_misses"] == 1 and first["batch_misses"] == 1
+    second = _child(tmp_path, "engine")
+    assert second["loop_hits"] == 1 and second["loop_misses"] == 0
+    assert second["batch_hits"] == 1 and second["batch_misses"] == 0
+    assert second["iae"] == first["iae"] and second["batch"] == first["batch"]
+    assert second["batch"][0] == first["iae"]  # a batch lane computes what the single run does
