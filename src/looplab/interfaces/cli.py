@@ -15,16 +15,19 @@ import sys
 
 from .._json import to_jsonable
 
-# (group, module): group None registers top-level commands
+# (group, module, commands): group None registers top-level commands; ``commands`` names
+# the (sub)commands the module registers, so that a command line imports only the module
+# it runs (start-up time: the others pull in scipy.stats, scipy.optimize, ...); None:
+# not known before import (always imported unless the command line names another module's)
 MODULES = (
-    (None, "looplab.interfaces.cli_models"),
-    ("birotor", "looplab.interfaces.cli_birotor"),
-    ("birotor", "looplab.interfaces.cli_tune"),
-    (None, "looplab.interfaces.cli_reproduce"),
-    ("identify", "looplab.interfaces.cli_identify"),
-    (None, "looplab.interfaces.cli_export"),
-    ("hil", "looplab.interfaces.cli_hil"),
-    (None, "looplab.interfaces.cli_runs"),
+    (None, "looplab.interfaces.cli_models", None),
+    ("birotor", "looplab.interfaces.cli_birotor", ("simulate", "sweep", "robustness")),
+    ("birotor", "looplab.interfaces.cli_tune", ("tune",)),
+    (None, "looplab.interfaces.cli_reproduce", ("reproduce",)),
+    ("identify", "looplab.interfaces.cli_identify", ("static", "dynamic", "synthetic")),
+    (None, "looplab.interfaces.cli_export", ("export",)),
+    ("hil", "looplab.interfaces.cli_hil", ("serve", "run", "bench")),
+    (None, "looplab.interfaces.cli_runs", ("runs", "compare")),
 )
 GROUP_HELP = {
     "birotor": "the double-rotor testbed: simulate, sweep, robustness, tune",
@@ -42,7 +45,23 @@ class _Parser(argparse.ArgumentParser):
         raise CLIError(f"{self.prog}: {message}")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def modules_for(argv) -> list[tuple]:
+    """The entries of MODULES that parsing ``argv`` needs: the one that declares its
+    command (and subcommand), else all of them (help, an unknown command: the full list)."""
+    cmd = argv[0] if argv else None
+    sub = argv[1] if len(argv) > 1 else None
+    groups = {g for g, _, _ in MODULES if g is not None}
+    if cmd in groups:
+        mine = [e for e in MODULES if e[0] == cmd]
+        named = [e for e in mine if e[2] is not None and sub in e[2]]
+        return named or mine
+    named = [e for e in MODULES if e[0] is None and e[2] is not None and cmd in e[2]]
+    return named or list(MODULES)
+
+
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The command line's parser: every command, or (``argv`` given) the commands that
+    parsing ``argv`` needs (:func:`modules_for`)."""
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--json", action="store_true", help="print machine-readable JSON")
     top = _Parser(prog="looplab", description="Design, simulate, tune, identify and deploy tracking controllers.")
@@ -51,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     top.add_argument("--version", action="version", version=f"looplab {__version__}")
     sub = top.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     groups = {}
-    for group, modname in MODULES:
+    for group, modname, _ in (MODULES if argv is None else modules_for(argv)):
         if importlib.util.find_spec(modname) is None:
             continue
         mod = importlib.import_module(modname)
@@ -69,7 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
-        parser = build_parser()
+        parser = build_parser(argv)
         args = parser.parse_args(argv)
         func = getattr(args, "func", None)
         if func is None:

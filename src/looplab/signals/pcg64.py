@@ -22,11 +22,28 @@ from __future__ import annotations
 import math
 
 import numpy as np
-# numpy's ziggurat tables (its ziggurat_constants.h), as numba ships them for its own
-# port of Generator.standard_normal; copied nowhere else
-from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r
-
 from .._kernel import kernel
+
+
+def _ziggurat_tables():
+    """numpy's ziggurat tables (its ziggurat_constants.h), as numba ships them for its own
+    port of Generator.standard_normal; copied nowhere else. Read from numba's file without
+    importing numba (0.25 s), so that the interpreted backend and the command line's start
+    do not pay for it; the module needs only numpy."""
+    import importlib.util
+    import os
+
+    spec = importlib.util.find_spec("numba")  # locates the package, imports nothing
+    path = os.path.join(os.path.dirname(spec.origin), "np", "random", "_constants.py") if spec else None
+    if path is None or not os.path.exists(path):
+        from numba.np.random import _constants as mod
+    else:
+        mod = importlib.util.module_from_spec(importlib.util.spec_from_file_location("_looplab_ziggurat", path))
+        mod.__spec__.loader.exec_module(mod)
+    return mod.fi_double, mod.ki_double, mod.wi_double, mod.ziggurat_nor_inv_r, mod.ziggurat_nor_r
+
+
+fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r = _ziggurat_tables()
 
 # Every constant is a np.uint64, so both runtimes stay in uint64: numba turns uint64 mixed
 # with a plain int into float64. PCG's default 128-bit multiplier (numpy's
