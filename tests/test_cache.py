@@ -140,3 +140,20 @@ def test_a_second_process_loads_the_engine_loop_and_batch_from_the_cache(tmp_pat
     assert second["batch_hits"] == 1 and second["batch_misses"] == 0
     assert second["iae"] == first["iae"] and second["batch"] == first["batch"]
     assert second["batch"][0] == first["iae"]  # a batch lane computes what the single run does
+
+
+def test_cli_modules_declare_the_commands_they_register():
+    # the command line imports only the module that declares a command (start-up time)
+    import argparse
+    import importlib
+
+    from looplab.interfaces import cli
+
+    for _, modname, cmds in cli.MODULES:
+        if cmds is None or importlib.util.find_spec(modname) is None:
+            continue
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(modname).register(sub, argparse.ArgumentParser(add_help=False))
+        assert set(sub.choices) == set(cmds), modname
+    assert [m for _, m, _ in cli.modules_for(["birotor", "simulate", "--json"])] == ["looplab.interfaces.cli_birotor"]
+    assert len(cli.modules_for(["--help"])) == len(cli.MODULES)
