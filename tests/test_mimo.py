@@ -217,3 +217,33 @@ def test_a_diverging_loop_stops_says_when_and_exits_3(capsys):
     out = json.loads(capsys.readouterr().out)
     assert code == 3 and out["status"] == "diverged" and 0 < out["t_stop"] < 100
     assert math.isfinite(out["t_stop"])
+
+
+EXAMPLE = str(Path(__file__).parent.parent / "examples" / "wood_berry.toml")
+
+
+def test_a_plant_file_gives_the_registered_plant_bit_for_bit(capsys):
+    from looplab.plants.from_file import load_plant
+
+    a = R.simulate(load_plant(EXAMPLE), "pi", backend="python")
+    b = R.simulate("wood-berry", "pi", backend="python")
+    for name in ("xD", "xB", "R", "S"):
+        assert np.array_equal(a[name], b[name])
+    assert main(["simulate", EXAMPLE, "--controller", "pi", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["iae"] == b.metrics["iae"]
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("[plant]\nnum = [[[1.0]]]\n", "[plant] den: a transfer matrix needs both num and den"),
+    ("[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\nbogus = 1\n", "[plant] bogus: unknown key"),
+    ("[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\ninput_delay = [-1.0]\n", "dead times must be finite and >= 0"),
+    ("[plant]\nA = [[-1.0]]\nB = [[1.0]]\nC = [[1.0]]\n", "[plant] D: a state space needs A, B, C and D"),
+    ("[plant\n", "Expected"),
+    ("[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\n[scenario]\nTs = 1\nwhat = 2\n", "[scenario] what: unknown key"),
+])
+def test_a_bad_plant_file_is_named_with_its_key(text, needle, tmp_path, capsys):
+    f = tmp_path / "p.toml"
+    f.write_text(text)
+    assert main(["simulate", str(f)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert str(f) in err and needle in err and len(err.splitlines()) == 1

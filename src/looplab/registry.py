@@ -374,14 +374,14 @@ def describe(obj) -> dict:
     return d
 
 
-def simulate(plant_name: str, controller: str | None = None, seed=0, backend: str = "numba",
-             **settings):
-    """Simulate a registered plant under a registered controller.
+def simulate(plant_name, controller: str | None = None, seed=0, backend: str = "numba", **settings):
+    """Simulate a registered plant (a name, or a :class:`PlantModel` such as
+    :func:`looplab.plants.from_file.load_plant` gives) under a registered controller.
 
     ``settings`` are named plant parameters, controller parameters or :class:`Scenario`
     fields (for example ``looplab.registry.simulate("wood-berry", "pi", kp=(0.4, -0.08))``).
     Returns the run's result (``metrics``, ``to_pandas()``, ``plot()``)."""
-    pm = plant(plant_name)
+    pm = plant_name if isinstance(plant_name, PlantModel) else plant(plant_name)
     cm = get_controller(controller or pm.default_controller, pm)
     p, c, s = split_settings(settings, pm, cm, pm.scenario())
     return pm.simulate(p, cm, c, s, seed=seed, backend=backend)

@@ -469,10 +469,14 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
             met[l, mu + N_MIN * j + MI_SAT] = met[l, mu + N_MIN * j + MI_SAT] / nact if nact > 0 else 0.0
 
 
-@kernel
+@kernel(inline="never")
 def run_lanes(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax, sig,
               quant, ylim, win, wsig, wq, rng, rng2, trace, met):
-    """Allocate the scratch arrays and run :func:`mimo_loop` on these lanes."""
+    """Allocate the scratch arrays and run :func:`mimo_loop` on these lanes.
+
+    Not inlined into its callers: the batch kernel then calls the same compiled loop as a
+    single run instead of compiling it again inside its parallel loop (measured on
+    Wood-Berry: the batch's first compile 63 s inlined, a few seconds called)."""
     nl = x.shape[0]
     nx = x.shape[1]
     ny = sig.shape[0]

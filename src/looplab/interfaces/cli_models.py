@@ -35,7 +35,12 @@ def _models(args):
     R.load_plugins(None)
     for p in getattr(args, "plugin", None) or []:
         R.load_plugins(p)
-    pm = R.plant(args.plant)
+    if args.plant.endswith(".toml"):
+        from ..plants.from_file import load_plant
+
+        pm = load_plant(args.plant)
+    else:
+        pm = R.plant(args.plant)
     cm = R.get_controller(args.controller or pm.default_controller, pm)
     return R, pm, cm
 
@@ -175,7 +180,8 @@ def register(sub, common) -> None:
                            description=helptext + ". --set NAME=VALUE takes a plant parameter, a controller "
                            "parameter or a scenario field (Ts, duration, substeps, integrator, sigma, ...); "
                            "tuple values are comma-separated. 'looplab list' shows the names.")
-        p.add_argument("plant", help="registered plant name (see 'looplab list')")
+        p.add_argument("plant", help="registered plant name (see 'looplab list'), or a plant file FILE.toml "
+                                     "(a linear plant: docs/adding-a-plant.md)")
         p.add_argument("--controller", default=None, help="controller name (default: the plant's)")
         p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a setting (repeatable)")
         p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
