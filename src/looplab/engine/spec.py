@@ -1,7 +1,10 @@
-"""What the engine runs: a plant, a controller, a reference, a sensor and a loop set-up.
+"""What the single-output loop of :mod:`looplab.engine.loop` runs: a plant, a controller,
+a reference, a sensor and a loop set-up.
 
 These are small frozen records holding *packed* arrays and kernel functions, so that one
-record runs on every backend. Model modules build them (see :mod:`looplab.setups`).
+record runs on every backend. The flagship's set-up builds them (:mod:`looplab.setups.birotor`),
+and chapter 6's studies; the general multi-input multi-output engine has its own records
+with named signals (:mod:`looplab.engine.system`).
 """
 from __future__ import annotations
 
@@ -28,7 +31,9 @@ class Plant:
     """A continuous plant with an actuator dead time.
 
     ``deriv(x, u, du, disturbance, p, dx)`` and ``output(x, p)`` are kernels;
-    ``params`` their packed parameters; ``x0`` the initial state; ``tau`` the dead time (s).
+    ``params`` their packed parameters; ``x0`` the initial state; ``tau`` the dead time (s);
+    ``y_limit``: a *measurement* beyond it stops the run as diverged, before the period's
+    command (the rule of the controller frame, :mod:`looplab.engine.frame`).
     """
 
     deriv: Callable
@@ -38,7 +43,7 @@ class Plant:
     tau: float = 0.0
     state_names: tuple = ()
     name: str = "plant"
-    y_limit: float = math.inf  # |y| beyond it counts as divergence (e.g. a sensor's range)
+    y_limit: float = math.inf  # a measurement beyond it counts as divergence (e.g. a sensor's range)
 
     def __post_init__(self):
         _finite("tau", self.tau, nonneg=True)
@@ -111,7 +116,12 @@ class Loop:
     metric_window : tuple or None
         (t0, t1) of the error metrics; default: control start to the end.
     decimate : int
-        Record every n-th period in the traces (``record=False``: metrics only).
+        Record every n-th period in the traces.
+    record : bool
+        False: metrics only, no traces.
+    x_limit : float
+        A plant state beyond it (or not finite) after a period's integration stops the run
+        as diverged: a guard of the simulator, which a real rig does not have.
     """
 
     duration: float

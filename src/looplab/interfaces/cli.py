@@ -20,7 +20,7 @@ from .._json import to_jsonable
 # it runs (start-up time: the others pull in scipy.stats, scipy.optimize, ...); None:
 # not known before import (always imported unless the command line names another module's)
 MODULES = (
-    (None, "looplab.interfaces.cli_models", None),
+    (None, "looplab.interfaces.cli_models", ("list", "simulate", "sweep")),
     ("birotor", "looplab.interfaces.cli_birotor", ("simulate", "sweep", "robustness")),
     ("birotor", "looplab.interfaces.cli_tune", ("tune",)),
     (None, "looplab.interfaces.cli_reproduce", ("reproduce",)),

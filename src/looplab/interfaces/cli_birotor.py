@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from ..models.birotor import ACTUATORS, INVERSE_GAINS
+from ..models.birotor import ACTUATORS, INVERSE_GAINS, TABLE2
 from ..setups.birotor import CONTROLLERS, PAPER_LAMBDAS, BirotorScenario
 from ..setups.birotor import simulate as run_scenario
 from ..signals.reference import PAPER_DURATION
@@ -22,7 +22,7 @@ DEFAULT_SEEDS = 100
 
 def _add_model_options(p, with_set=True) -> None:
     p.add_argument("--actuator", choices=ACTUATORS, default=None,
-                   help="reading of Eq. 17 for the plant (default: the nominal model's, 'lag' for Table 2)")
+                   help=f"reading of Eq. 17 for the plant (default: the nominal model's, '{TABLE2.actuator}' for Table 2)")
     p.add_argument("--inverse-gain", choices=INVERSE_GAINS, default="consistent",
                    help="Eq. 23 gain: consistent 2/(A L) or the printed 2L/A (default consistent)")
     opt.add_params_option(p)

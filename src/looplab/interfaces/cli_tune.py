@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..models.birotor import ACTUATORS, INVERSE_GAINS
+from ..models.birotor import ACTUATORS, INVERSE_GAINS, TABLE2
 from ..setups.birotor import BirotorScenario
 from ..signals.reference import PAPER_DURATION
 from ..tuning.robust import CONTROLLERS, LAMBDA_BOUNDS, OBJECTIVES, SETS, tune
@@ -97,7 +97,7 @@ def register(sub, common) -> None:
     p.add_argument("--maxfev", type=opt.positive_int, default=60,
                    help="most objective evaluations (default 60)")
     p.add_argument("--actuator", choices=ACTUATORS, default=None,
-                   help="reading of Eq. 17 (default: the nominal model's, 'lag' for Table 2)")
+                   help=f"reading of Eq. 17 (default: the nominal model's, '{TABLE2.actuator}' for Table 2)")
     p.add_argument("--inverse-gain", choices=INVERSE_GAINS, default="consistent",
                    help="Eq. 23 gain: consistent 2/(A L) or the printed 2L/A (default consistent)")
     opt.add_params_option(p)
