@@ -1,5 +1,5 @@
 """Book chapter 6: model, filters, tuning rule, Table 2, the claims' predicates and the
-Monte Carlo check in looplab's engine."""
+Monte Carlo check on looplab's general engine (more in test_ch06_engine.py)."""
 import math
 
 import control as ct
@@ -11,7 +11,7 @@ from scipy.integrate import quad
 
 from looplab.models.ch06 import (Ch06Params, butterworth, build_system, control_path, disturbance_model,
                                  kalman_filter, noise_intensity, noise_model)
-from looplab.studies.ch06.cases import TABLE2, evaluate, lqg_for, open_loop_path, qdr, table2, table2_verdicts
+from looplab.studies.ch06.cases import TABLE2, evaluate, lqg_for, open_loop_path, table2, table2_verdicts
 from looplab.studies.ch06.claims import check_claims
 from looplab.studies.ch06.simulation import MCSettings, engine_plant, lqg_monte_carlo, pid_controller, pid_monte_carlo
 from looplab.tuning.reaction_curve import two_point_fit
@@ -137,16 +137,20 @@ def test_engine_backends_agree_on_the_chapter_loop():
     ctrl = pid_controller(0.93, 0.95, 0.24, 0.2)
     a = realisation(sys, ctrl, 10.0, 10, 5, "python")
     b = realisation(sys, ctrl, 10.0, 10, 5, "numba")
-    np.testing.assert_allclose(a[1], b[1], rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(a[2], b[2], rtol=1e-9, atol=1e-12)
+    # the general engine: the same seed gives the same bits on both backends
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2], b[2])
     assert engine_plant(sys).params[0] == sys.n
     assert np.std(a[1]) > 0.1  # the noise does reach the loop
+    c = realisation(sys, ctrl, 10.0, 10, 6, "numba")
+    assert not np.array_equal(c[1], b[1])  # and another seed is another realisation
 
 
 @pytest.mark.parametrize("filt", ["none", "kalman"])
 def test_monte_carlo_in_the_engine_agrees_with_the_exact_variance(filt):
-    # 3 seeds x 1500 s at h = 0.2: the standard error of var{y} is about 1.3 % (from the
-    # exact autocovariance); the held-sample noise of the engine biases var by < 0.1 %
+    # 3 seeds x 1500 s at h = 0.2 on the general engine's in-loop noise: the standard error
+    # of var{y} is about 1.3 % (from the exact autocovariance); the held-sample noise of the
+    # engine biases var by < 0.1 %
     sys = build_system(Ch06Params(), filt, 0.2)
     mc = MCSettings(duration=1500.0, warmup=50.0, substeps=40, seeds=(11, 12, 13))
     opt = {"none": (0.9383, 0.9647, 0.2199), "kalman": (1.4118, 1.5648, 0.6619)}[filt]

@@ -65,8 +65,10 @@ def write_report(res: dict, out: Path) -> Path:
     if res["monte_carlo"]:
         m0 = res["monte_carlo"][0]
         a("\n## Monte Carlo check in looplab's engine\n")
-        a(f"Each loop simulated by `looplab.engine.simulate` (LTI kernels, looplab's PID / the LQG step, "
-          f"RK4 with {m0['substeps']} inner steps per period, white noise as held samples of variance 1/dt), "
+        a(f"Each loop simulated on the general engine, every seed of every loop in one compiled batch "
+          f"(`looplab.engine.mimo.run_system_batch`; the plant `ch06`: LTI kernels, looplab's PID / the LQG "
+          f"step behind the frame signature; RK4 with {m0['substeps']} inner steps per period; white noise as "
+          f"the engine's in-loop process noise, one normal per inner step dt held at variance 1/dt), "
           f"{len(m0['seeds'])} seeds x {m0['duration']:g} s, first {m0['warmup']:g} s dropped "
           f"({m0['samples_per_seed']} samples per seed). The estimate is compared with the exact variance of "
           "the model the engine integrates (held-sample noise); 'bias' is how far that model's variance is "

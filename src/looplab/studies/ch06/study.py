@@ -20,7 +20,7 @@ from .cases import TABLE2_H, TABLE2_PARAMS, evaluate, lqg_for, sampled, table2, 
 from .claims import check_claims
 from .report import write_report
 from .robustness import loop_frequency_response, lqg_tf, modulus_margin, pid_tf, sampled_path
-from .simulation import MCSettings, lqg_controller, lqg_monte_carlo, pid_controller, pid_monte_carlo, realisation
+from .simulation import MCSettings, lqg_case, lqg_controller, monte_carlo_many, pid_case, pid_controller, realisation
 from .sweeps import H_GRID, sweep
 
 
@@ -46,14 +46,15 @@ def robustness(rows: list[dict]) -> tuple[dict, dict]:
 
 
 def monte_carlo_checks(rows: list[dict], mc: MCSettings) -> list[dict]:
-    """The Table-2 loops (QDR, optimal PID, LQG for each filter) in the engine."""
-    out = []
+    """The Table-2 loops (QDR, optimal PID, LQG for each filter) on the general engine,
+    every seed of every loop in one compiled batch."""
+    cases = []
     for r in rows:
         sys = build_system(TABLE2_PARAMS, r["filter"], TABLE2_H)
         for half in ("rule", "optimal"):
-            out.append(pid_monte_carlo(sys, r[half], mc, f"{half} PID, {r['filter']}"))
-        out.append(lqg_monte_carlo(sys, lqg_for(sys), mc, f"MV LQG, {r['filter']}"))
-    return out
+            cases.append(pid_case(sys, r[half], f"{half} PID, {r['filter']}"))
+        cases.append(lqg_case(sys, lqg_for(sys), f"MV LQG, {r['filter']}"))
+    return monte_carlo_many(cases, mc)
 
 
 def definition_check() -> dict:
@@ -169,7 +170,7 @@ def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCS
 
 def cli_run(out_dir="results/ch06", backend: str = "numba") -> tuple[dict, str]:
     """``looplab reproduce ch06``: run :func:`reproduce`; returns ``(payload, text)``."""
-    from ...engine.simulate import BACKENDS
+    from ...engine.mimo import BACKENDS
 
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
