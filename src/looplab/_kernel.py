@@ -230,6 +230,10 @@ def _hand_offs(fn, names: set) -> dict:
     return out
 
 
+class _NoSource(Exception):
+    """No source file that compiles to the running code of a kernel."""
+
+
 def _specialised(fn, kernels: dict, values: dict):
     """``fn`` recompiled from its source without the arguments ``kernels``: they become
     module globals (``values``, the twins), next to the twins of every other kernel of its
@@ -255,19 +259,26 @@ def _specialised(fn, kernels: dict, values: dict):
     # the whole module is recompiled, not just the function: CPython 3.11 compiles a method
     # call on an imported module differently, so only then is the bytecode the same
     filename = inspect.getfile(fn)
-    with open(filename, encoding="utf-8") as f:
-        text = f.read()
+    try:
+        with open(filename, encoding="utf-8") as f:
+            text = f.read()
+    except OSError as exc:
+        raise _NoSource(str(exc)) from None
 
     def code_of(tree):
         for c in compile(tree, filename, "exec").co_consts:
             if isinstance(c, types.CodeType) and c.co_name == fn.__name__ \
                     and c.co_firstlineno == fn.__code__.co_firstlineno:
                 return c
-        raise RuntimeError(f"{fn.__qualname__}: not a module-level function of {filename}; cannot bind it")
+        raise _NoSource(f"{fn.__qualname__}: not a module-level function of {filename}")
 
     # the source on disk must be the code this process runs (the cache key is its bytecode)
-    if _code_bytes(code_of(ast.parse(text))) != _code_bytes(fn.__code__):
-        raise RuntimeError(f"{fn.__qualname__}: {filename} changed since it was imported; restart to bind it")
+    try:
+        tree = ast.parse(text)
+    except SyntaxError as exc:
+        raise _NoSource(str(exc)) from None
+    if _code_bytes(code_of(tree)) != _code_bytes(fn.__code__):
+        raise _NoSource(f"{fn.__qualname__}: {filename} changed since it was imported")
     tree = ast.parse(text)
     node = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == fn.__name__
                 and (n.decorator_list[0] if n.decorator_list else n).lineno == fn.__code__.co_firstlineno)
@@ -352,8 +363,15 @@ def bound(fn, backend: str, **kernels):
     else:
         import numba
 
-        spec = _specialised(fn, kernels, values)
         use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
+        try:
+            spec = _specialised(fn, kernels, values)
+        except _NoSource:
+            # no source that matches the running code (edited since import, or generated):
+            # a wrapper over the twin, compiled in this process only
+            g = {"FN": compiled(fn), "__name__": fn.__module__, **{f"K_{n}": v for n, v in values.items()}}
+            exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
+            spec, use_cache = g[wname], False
         opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
         saved = numba.config.CACHE_DIR
         try:
