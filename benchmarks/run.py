@@ -163,21 +163,18 @@ def kernel_only(jobs, repeat: int) -> dict:
     """Time ``run_batch_kernel`` itself on ``jobs`` packed beforehand (one structure)."""
     import numba
 
-    from looplab._kernel import compiled
     from looplab.engine import batch as B
     from looplab.engine import loop as L
-    from looplab.engine.simulate import kernels_for
 
     prep = B._prepare(jobs, False, {})
     p0 = prep[0]
     arrays = B._pack(list(range(len(jobs))), prep, jobs, 0, L.N_TR + len(jobs[0][0].x0))
-    run, deriv, output, step = kernels_for("numba", jobs[0][0], jobs[0][1])
-    kern = compiled(B.run_batch_kernel)
+    kern = B.batch_for("numba", jobs[0][0], jobs[0][1])
 
     def go():
         pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, trace, met = arrays
         with numba.parallel_chunksize(1):
-            kern(run, deriv, output, step, B.LANES, pp, cp, cs.copy(), x.copy(), p0.cfg, refs, ridx, p0.phi, p0.gam,
+            kern(B.LANES, pp, cp, cs.copy(), x.copy(), p0.cfg, refs, ridx, p0.phi, p0.gam,
                  dist, wsigs, widx, rng.copy(), trace, met)
 
     go()
@@ -185,8 +182,11 @@ def kernel_only(jobs, repeat: int) -> dict:
 
 
 def child(mode: str, arg: str = "") -> dict:
+    """Run ``mode`` in a fresh process with an empty numba cache (a cold start)."""
     cmd = [sys.executable, os.path.abspath(__file__), "--child", mode] + ([arg] if arg else [])
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    with tempfile.TemporaryDirectory() as cache:
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True,
+                             env={**os.environ, "LOOPLAB_CACHE_DIR": cache}).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -208,7 +208,7 @@ def main(argv=None) -> int:
           f"numba {info['numba']}, control {info['control']}", flush=True)
     res = {"machine": info, "scenario": {}, "contestants": {}, "study": {}, "targets": TARGETS}
 
-    # compile time, cold, in a fresh process (the numba on-disk cache is off by default)
+    # compile time, cold, in a fresh process with an empty on-disk cache
     res["compile"] = child("compile")
     print(f"  compile (cold): {res['compile']}", flush=True)
 
@@ -357,7 +357,8 @@ def main(argv=None) -> int:
     if probe.returncode == 0 and not quick:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            p = subprocess.run([exe, "reproduce", "birotor", "--out", tmp], capture_output=True, text=True)
+            p = subprocess.run([exe, "reproduce", "birotor", "--out", tmp], capture_output=True, text=True,
+                               env={**os.environ, "LOOPLAB_CACHE_DIR": os.path.join(tmp, "cache")})
             res["reproduce_cold"] = {"wall_s": time.perf_counter() - t0, "rc": p.returncode, "load": load()}
     else:
         res["reproduce_cold"] = {"wall_s": None, "note": "not measured (command absent or --quick)"}
@@ -399,6 +400,9 @@ def main(argv=None) -> int:
     with open(md, "w") as fh:
         fh.write(markdown(res))
     print(f"\n  written {args.out} and {md}")
+    if not quick:
+        # start-up of the command line in new processes, cold and warm cache (startup.json)
+        subprocess.run([sys.executable, os.path.join(HERE, "startup.py")], check=True)
     return 0
 
 
