@@ -247,3 +247,48 @@ def test_a_bad_plant_file_is_named_with_its_key(text, needle, tmp_path, capsys):
     assert main(["simulate", str(f)]) == 2
     err = capsys.readouterr().err.strip()
     assert str(f) in err and needle in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_the_general_engine_computes_the_flagship_bit_for_bit(backend):
+    """The paper's CTC run on the general engine (smoothed steps, dead-time channel, the
+    CTC behind the frame signature) equals the tuned single-output loop to the last bit."""
+    from looplab.plants.birotor.system import general_engine_run
+    from looplab.setups.birotor import BirotorScenario, simulate
+
+    s = BirotorScenario()
+    a = simulate(s, seed=1, backend=backend)
+    b = general_engine_run(s, seed=1, backend=backend)
+    assert b.metrics["iae"] == a.metrics["iae"] == 38.994543122842835
+    for na, nb in (("y", "alpha"), ("ref", "alpha_ref"), ("ref_d", None), ("y_meas", "alpha_meas"), ("u", "u"),
+                   ("u_applied", "u_applied")):
+        if nb is not None:
+            assert np.array_equal(a.signals[na], b.signals[nb]), na
+
+
+def test_reference_model_and_chirp_against_independent_solutions():
+    from looplab.engine.references import chirps, reference_model, smoothed_steps
+
+    # a second-order reference model x_M under a unit step, against python-control's step response
+    wn, z = 2.0, 0.7
+    A = [[0.0, 1.0], [-wn * wn, -2 * z * wn]]
+    B = [[0.0], [wn * wn]]
+    plant = from_lti(control.tf([1.0], [1.0, 0.0]))
+    ctrl = multiloop_pid(MultiLoopPID(kp=0.0, ki=0.0), 0.05, plant.outputs, plant.inputs, plant.u_min, plant.u_max)
+    ref = reference_model(plant.outputs, A, B, [[1.0, 0.0]], [1.0], 0.05)
+    res = simulate_system(plant, ctrl, ref, Run(duration=5.0), backend="python")
+    t = res.time
+    step = control.step_response(control.tf([wn * wn], [1.0, 2 * z * wn, wn * wn]), T=t)
+    np.testing.assert_allclose(res[f"{plant.outputs[0]}_ref"], np.ravel(step.outputs), atol=1e-10)
+    # chirp: its derivatives are those of its own samples (central differences)
+    ch = chirps(plant.outputs, {plant.outputs[0]: {"f0": 0.1, "f1": 1.0, "duration": 4.0, "amplitude": 2.0}})
+    r = np.zeros((3, 1))
+    vals = []
+    for tt in (1.0 - 1e-5, 1.0, 1.0 + 1e-5):
+        ch.kernel(ch.state0, ch.params, tt, True, np.zeros(1), r)
+        vals.append(r.copy())
+    assert (vals[2][0, 0] - vals[0][0, 0]) / 2e-5 == pytest.approx(vals[1][1, 0], rel=1e-6)
+    assert (vals[2][1, 0] - vals[0][1, 0]) / 2e-5 == pytest.approx(vals[1][2, 0], rel=1e-5)
+    # a reference discretised for another period is refused before any work
+    with pytest.raises(ValueError, match="discretised for Ts=0.1"):
+        simulate_system(plant, ctrl, smoothed_steps(plant.outputs, {}, 0.1), Run(duration=1.0))

@@ -58,6 +58,8 @@ def pack(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: 
          dist: Disturbances = Disturbances(), seed=0) -> Packed:
     """Check that the records fit together and pack them (errors name the field)."""
     Ts = ctrl.Ts
+    if ref.Ts and abs(ref.Ts - Ts) > 1e-12 * Ts:
+        raise ValueError(f"reference {ref.name!r}: discretised for Ts={ref.Ts!r}, the controller's period is {Ts!r}")
     n = int(math.floor(run.duration / Ts + 1e-9))
     if n < 1:
         raise ValueError(f"duration={run.duration!r}: shorter than one controller period Ts={Ts!r}")
@@ -82,8 +84,10 @@ def pack(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: 
         odl[i] = round(q)
     src = np.array([c[0] for c in plant.channels], dtype=np.int64)
     dly = np.array([c[1] for c in plant.channels], dtype=float)
-    offs = sorted({float(d - Ts * math.floor(d / Ts + 1e-9)) for d in dly})
-    brk = np.array([o for o in offs if 1e-9 * Ts < o < Ts * (1 - 1e-9)], dtype=float)
+    # channels whose dead time is not whole periods, by their switching offset in a period
+    off = [float(d - Ts * math.floor(d / Ts + 1e-9)) for d in dly]
+    brk = np.array(sorted((c for c in range(len(dly)) if 1e-9 * Ts < off[c] < Ts * (1 - 1e-9)),
+                          key=lambda c: off[c]), dtype=np.int64)
     nring = _pow2(int(math.floor(float(dly.max(initial=0.0)) / Ts)) + 3)
     sig, quant = sensors.vectors(ny)
     cfg = np.zeros(K.N_CFG)

@@ -31,8 +31,10 @@ Kernel signatures (one lane's arrays each):
     fills ``y``;
 ``ctrl(s, p, frame, u)``
     ``frame`` (N_FRAME, ny): rows F_Y, F_V, F_R, F_RD, F_RDD; writes ``u`` (nu);
-``reference(s, p, t, r)``
-    writes ``r`` (3, ny): each reference channel and its two derivatives at ``t``.
+``reference(s, p, t, active, ym, r)``
+    writes ``r`` (3, ny): each reference channel and its two derivatives at ``t``;
+    ``active`` is False during the uncontrolled start-up and ``ym`` holds this period's
+    measurements (a prefilter may follow the measurement until control starts).
 
 Every kernel is passed in, and the whole loop is inlined into the wrapper that
 :func:`looplab._kernel.bound` makes per plant, controller and reference, so a new process
@@ -270,10 +272,14 @@ def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, 
                       ws, jac, piv):
     """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
 
-    ``brk`` holds the switching offsets of the channels within a period (each dead time
-    modulo Ts, sorted, those in (0, Ts)); an inner step containing one is split there.
-    ``wq`` (lanes, nw): white-noise intensities; each inner step draws one normal per
-    noisy input from the lane's stream ``rng2[l]`` and holds ``sqrt(q / h)`` times it."""
+    ``brk`` lists the channels whose dead time is not a whole number of periods, in the
+    order of their switching offset within a period; channel ``c`` switches at
+    ``(k - q_c) Ts + dly[c]`` (``q_c`` whole periods of its dead time), and an inner step
+    that contains a switching instant is split there. The instants are formed exactly as
+    the flagship loop forms its one (:func:`looplab.engine.loop.plant_period`), so both
+    loops integrate the same segments. ``wq`` (lanes, nw): white-noise intensities; each
+    inner step draws one normal per noisy input from the lane's stream ``rng2[l]`` and
+    holds ``sqrt(q / h)`` times it."""
     ts = cfg[C_TS]
     nsub = int(cfg[C_NSUB])
     method = cfg[C_METHOD]
@@ -282,9 +288,9 @@ def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, 
     nl = x.shape[0]
     nw = w.shape[1]
     nb = brk.shape[0]
-    t0 = k * ts
+    slack = 1e-9 * ts
     for j in range(nsub):
-        ta = t0 + j * h
+        ta = (k * nsub + j) * h
         tb = ta + h
         for l in range(nl):
             if live[l]:
@@ -293,25 +299,30 @@ def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, 
                     noise[l, c] = math.sqrt(q / h) * standard_normal(rng2[l]) if q > 0.0 else 0.0
         tc = ta
         ib = 0
-        while tc < tb - 1e-12 * ts:
+        while tc < tb - 1e-12:
             te = tb
             # the next switching instant inside (tc, tb), if any; discrete plants hold
             # their input over the sample and are not split
             if method != M_DISCRETE:
-                while ib < nb and t0 + brk[ib] <= tc + 1e-12 * ts:
+                while ib < nb:
+                    c = int(brk[ib])
+                    tsw = (k - math.floor(dly[c] / ts + 1e-9)) * ts + dly[c]
+                    if tsw > tc + 1e-12 and tsw > ta + slack:
+                        if tsw < tb - 1e-12:
+                            te = tsw
+                        break
                     ib += 1
-                if ib < nb and t0 + brk[ib] < tb - 1e-12 * ts:
-                    te = t0 + brk[ib]
             tm = 0.5 * (tc + te)
             for l in range(nl):
                 if live[l]:
                     channel_values(hist[l], src, dly, tm, ts, uc[l])
                     disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
-            integ(x, uc, w, pp, te - tc, live, ws, jac, piv)
+            # a step with no switch in it is h itself: (ta + h) - ta is not h to the last bit
+            integ(x, uc, w, pp, h if (tc == ta and te == tb) else te - tc, live, ws, jac, piv)
             tc = te
 
 
-@kernel
+@kernel(_nrt=False, inline="never")
 def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax,
               sig, quant, ylim, win, wsig, wq, rng, rng2, trace, met, work):
     """Run the lanes' closed loops in place (the loop of this module's docstring).
@@ -328,6 +339,10 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
 
     A lane stops at the first period whose command is not finite (status 2), or whose
     state is not finite or beyond ``C_XLIM``, or whose output leaves ``ylim`` (status 1).
+
+    Compiled without numba's reference counting, as the flagship loop's core is (its
+    atomic increments per array view dominated that loop's profile): safe because it
+    allocates nothing; :func:`run_lanes` owns every array for the call.
     """
     (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live) = work
     ts = cfg[C_TS]
@@ -380,7 +395,7 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
                 fr[F_Y, i] = ym
                 fr[F_V, i] = (ym - ymprev[l, i]) / ts if k > 0 else 0.0
                 ymprev[l, i] = ym
-            reference(rs[l], rp[l], t, rbuf[l])
+            reference(rs[l], rp[l], t, active, fr[F_Y], rbuf[l])
             for i in range(ny):
                 fr[F_R, i] = rbuf[l, 0, i]
                 fr[F_RD, i] = rbuf[l, 1, i]
@@ -433,8 +448,8 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
                     tr[row, o_ym + i] = fr[F_Y, i]
                 for j in range(nu):
                     tr[row, o_u + j] = ul[j]
-                for c in range(nc):
-                    tr[row, o_uc + c] = uc[l, c]
+                # the channels as the plant sees them from t on (this period's command included)
+                channel_values(hist[l], src, dly, t, ts, tr[row, o_uc:o_uc + nc])
                 for c in range(nw):
                     tr[row, o_w + c] = w[l, c]
                 for i in range(nx):

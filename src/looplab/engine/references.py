@@ -1,4 +1,4 @@
-"""Reference generators for the general engine, as kernels ``ref(s, p, t, r)``.
+"""Reference generators for the general engine, as kernels ``ref(s, p, t, active, ym, r)``.
 
 Each writes ``r`` (3, ny): row 0 the reference of every output channel at ``t``, rows 1
 and 2 its first and second derivatives (zero for piecewise-constant signals). The
@@ -14,11 +14,12 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .._kernel import kernel
+from ..signals.reference import chirp, smoother_advance, smoother_matrices, smoother_outputs
 from .system import SystemReference
 
 
 @kernel
-def steps_ref(s, p, t, r):
+def steps_ref(s, p, t, active, ym, r):
     """Piecewise-constant levels. ``p = [ny, n, t_1..t_n, levels (n rows of ny)]``: row
     ``i`` holds from ``t_i`` on; before ``t_1`` every channel is 0."""
     ny = int(p[0])
@@ -38,7 +39,7 @@ def steps_ref(s, p, t, r):
 
 
 @kernel
-def sine_ref(s, p, t, r):
+def sine_ref(s, p, t, active, ym, r):
     """``offset + amplitude sin(2 pi f t + phase)`` per channel, with exact derivatives.
     ``p = [ny, then per channel: offset, amplitude, f (Hz), phase (rad)]``."""
     ny = int(p[0])
@@ -53,7 +54,7 @@ def sine_ref(s, p, t, r):
 
 
 @kernel
-def recorded_ref(s, p, t, r):
+def recorded_ref(s, p, t, active, ym, r):
     """A recorded reference held between samples: ``p = [ny, n, dt, samples (n rows of
     ny)]``; after the last sample it holds the last one. Derivatives are 0."""
     ny = int(p[0])
@@ -131,3 +132,171 @@ def recorded(outputs: Sequence[str], samples: np.ndarray, dt: float) -> SystemRe
     if not np.isfinite(a).all():
         raise ValueError("reference samples: NaN or infinite values are not allowed")
     return SystemReference(recorded_ref, np.concatenate([[len(outputs), len(a), dt], a.ravel()]), name="recorded")
+
+
+@kernel
+def smoothed_ref(s, p, t, active, ym, r):
+    """Set-point steps through the four-lag smoother of time constant ``T`` (the CTC
+    paper's trajectory generator), r and its two derivatives from the smoother's state.
+
+    ``p = [ny, T, phi (16), gam (4), then a steps_ref table]``; ``s`` holds 4 states per
+    channel, 4 scratch values and a started flag. The smoother starts at the first
+    measurement, and until control starts it follows the measurement, so that control
+    starts without a jump (the flagship loop's rule)."""
+    ny = int(p[0])
+    T = p[1]
+    phi = p[2:18].reshape((4, 4))
+    gam = p[18:22]
+    tab = p[22:]
+    tmp = s[4 * ny:4 * ny + 4]
+    steps_ref(s, tab, t, active, ym, r)  # the rough set points into r[0]
+    first = s[4 * ny + 4] == 0.0
+    s[4 * ny + 4] = 1.0
+    for i in range(ny):
+        si = s[4 * i:4 * i + 4]
+        if first:
+            for j in range(4):
+                si[j] = ym[i]
+        r_in = r[0, i] if active else ym[i]
+        a, b, c = smoother_outputs(si, T)
+        r[0, i] = a
+        r[1, i] = b
+        r[2, i] = c
+        smoother_advance(si, r_in, phi, gam, tmp)
+
+
+@kernel
+def chirp_ref(s, p, t, active, ym, r):
+    """A linear chirp per channel from ``t0`` on (0 before): ``p = [ny, then per channel
+    f0, f1 (Hz), duration, amplitude, phase (rad), t0]``; the frequency stays at ``f1``
+    after ``duration``. Exact derivatives."""
+    ny = int(p[0])
+    for i in range(ny):
+        b = 1 + 6 * i
+        if t < p[b + 5]:
+            r[0, i] = 0.0
+            r[1, i] = 0.0
+            r[2, i] = 0.0
+        else:
+            a, d, dd = chirp(t - p[b + 5], p[b], p[b + 1], p[b + 2], p[b + 3], p[b + 4])
+            r[0, i] = a
+            r[1, i] = d
+            r[2, i] = dd
+
+
+@kernel
+def model_ref(s, p, t, active, ym, r):
+    """A linear reference model driven by set-point steps (e.g. chapter 9's x_M):
+    ``x_M' = A x_M + B c(t)``, reference ``r = C x_M``, ``r' = C x_M'``,
+    ``r'' = C A x_M'`` (c piecewise constant), discretised exactly over each period.
+
+    ``p = [ny, nm, nc, Ts, Ad, Bd, A, B, C, then a steps_ref table of the nc commands]``;
+    ``s`` holds x_M, then nm + nc scratch values."""
+    ny = int(p[0])
+    nm = int(p[1])
+    nc = int(p[2])
+    o = 4
+    iad = o
+    ibd = iad + nm * nm
+    ia = ibd + nm * nc
+    ib = ia + nm * nm
+    ic = ib + nm * nc
+    itab = ic + ny * nm
+    xm = s[:nm]
+    xd = s[nm:2 * nm]
+    cmd = s[2 * nm:2 * nm + nc]
+    # the command at t: the steps table writes row 0 of r, whose width ny may differ from nc
+    n = int(p[itab + 1])
+    row = -1
+    for k in range(n):
+        if t >= p[itab + 2 + k] - 1e-9:
+            row = k
+    for j in range(nc):
+        cmd[j] = p[itab + 2 + n + row * nc + j] if row >= 0 else 0.0
+    for i in range(nm):
+        acc = 0.0
+        for j in range(nm):
+            acc += p[ia + i * nm + j] * xm[j]
+        for j in range(nc):
+            acc += p[ib + i * nc + j] * cmd[j]
+        xd[i] = acc
+    for i in range(ny):
+        a = 0.0
+        d = 0.0
+        dd = 0.0
+        for j in range(nm):
+            a += p[ic + i * nm + j] * xm[j]
+            d += p[ic + i * nm + j] * xd[j]
+            acc = 0.0
+            for q in range(nm):
+                acc += p[ia + j * nm + q] * xd[q]
+            dd += p[ic + i * nm + j] * acc
+        r[0, i] = a
+        r[1, i] = d
+        r[2, i] = dd
+    # advance x_M over the period with the command held (exact ZOH)
+    for i in range(nm):
+        acc = 0.0
+        for j in range(nm):
+            acc += p[iad + i * nm + j] * xm[j]
+        for j in range(nc):
+            acc += p[ibd + i * nc + j] * cmd[j]
+        xd[i] = acc
+    for i in range(nm):
+        xm[i] = xd[i]
+
+
+def smoothed_steps(outputs: Sequence[str], spec: Mapping[str, object], Ts: float, T: float = 0.2) -> SystemReference:
+    """Set-point steps through the four-lag smoother of time constant ``T`` (s) at the
+    controller period ``Ts`` (:func:`smoothed_ref`)."""
+    phi, gam = smoother_matrices(Ts, T)
+    tab = steps(outputs, spec).params
+    p = np.concatenate([[len(outputs), T], phi.ravel(), gam, tab])
+    return SystemReference(smoothed_ref, p, np.zeros(4 * len(outputs) + 5), name="smoothed steps", Ts=Ts)
+
+
+def chirps(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> SystemReference:
+    """Linear chirps: ``spec`` maps an output to ``{"f0", "f1" (Hz), "duration",
+    "amplitude", "phase" (rad), "t0"}``; outputs not named stay at 0."""
+    chans = _channels(outputs, spec, "chirp")
+    p = [len(outputs)]
+    for c in chans:
+        c = c or {}
+        dur = float(c.get("duration", 1.0))
+        if not dur > 0:
+            raise ValueError(f"reference chirp: duration={dur!r}: must be > 0")
+        p += [float(c.get("f0", 0.0)), float(c.get("f1", 0.0)), dur, float(c.get("amplitude", 0.0)),
+              float(c.get("phase", 0.0)), float(c.get("t0", 0.0))]
+    return SystemReference(chirp_ref, np.array(p), name="chirp")
+
+
+def reference_model(outputs: Sequence[str], A, B, C, commands: Mapping[str, object] | Sequence, Ts: float,
+                    x0=None) -> SystemReference:
+    """A linear reference model ``x_M' = A x_M + B c``, ``r = C x_M`` (one row of C per
+    output), driven by piecewise-constant commands ``c``: ``commands`` is a list with one
+    entry per column of B, each a level or ``[(t, level), ...]`` (as :func:`steps`)."""
+    from scipy.linalg import expm
+
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    C = np.asarray(C, dtype=float).reshape(len(outputs), A.shape[0])
+    nm, nc = B.shape
+    if A.shape != (nm, nm):
+        raise ValueError(f"reference model: A is {A.shape}, need ({nm}, {nm})")
+    if not (np.isfinite(A).all() and np.isfinite(B).all() and np.isfinite(C).all()):
+        raise ValueError("reference model: A, B and C must be finite")
+    cmds = list(commands.values()) if isinstance(commands, Mapping) else list(commands)
+    if len(cmds) != nc:
+        raise ValueError(f"reference model: {len(cmds)} command(s) for the {nc} column(s) of B")
+    names = tuple(f"c{j}" for j in range(nc))
+    tab = steps(names, dict(zip(names, cmds))).params
+    m = np.zeros((nm + nc, nm + nc))
+    m[:nm, :nm] = A * Ts
+    m[:nm, nm:] = B * Ts
+    e = expm(m)
+    p = np.concatenate([[len(outputs), nm, nc, Ts], e[:nm, :nm].ravel(), e[:nm, nm:].ravel(), A.ravel(), B.ravel(),
+                        C.ravel(), tab])
+    s0 = np.zeros(2 * nm + nc)
+    if x0 is not None:
+        s0[:nm] = np.asarray(x0, dtype=float).reshape(nm)
+    return SystemReference(model_ref, p, s0, name="reference model", Ts=Ts)

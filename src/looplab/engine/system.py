@@ -181,13 +181,15 @@ class SystemController:
 
 @dataclass(frozen=True)
 class SystemReference:
-    """A reference generator: ``kernel(s, p, t, r)`` writes ``r`` (3, ny), each channel
-    and its first two derivatives at ``t`` (see :mod:`looplab.engine.references`)."""
+    """A reference generator: ``kernel(s, p, t, active, ym, r)`` writes ``r`` (3, ny), each
+    channel and its first two derivatives at ``t`` (see :mod:`looplab.engine.references`);
+    ``s`` is its state, ``active`` False before control starts, ``ym`` the measurements."""
 
     kernel: Callable
     params: np.ndarray
     state0: np.ndarray = field(default_factory=lambda: np.zeros(1))
     name: str = "reference"
+    Ts: float = 0.0  # the controller period it was discretised for (0: any)
 
     def __post_init__(self):
         object.__setattr__(self, "params", np.ascontiguousarray(self.params, dtype=float).reshape(-1))

@@ -6,6 +6,8 @@ the imports by name."""
 from __future__ import annotations
 
 from ..._kernel import kernel
+from ...controllers.ctc import ctc_step
+from ...engine.mimo_loop import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemPlant
 from ...models import birotor as bm
 from ...models.birotor import deriv as _deriv
@@ -34,3 +36,36 @@ def birotor_system(params: bm.BirotorParams) -> SystemPlant:
                        u_max=(params.u_max,), y_limit=(90.0,), name="birotor",
                        units={"time": "s", "alpha": "deg", "angle": "deg", "angle_rate": "deg/s", "u": "s",
                               "u_applied": "s", "torque": "N m", "a1": "s", "a2": "s"})
+
+
+@kernel
+def ctc_frame(s, p, frame, u):
+    """The CTC kernel (Eqs. 10, 23) behind the general engine's controller signature."""
+    u[0] = ctc_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
+
+
+def general_engine_run(scenario, seed=1, backend="numba"):
+    """The flagship's CTC run of a :class:`~looplab.setups.birotor.BirotorScenario` on the
+    general engine (smoothed steps, the CTC through :func:`ctc_frame`): a cross-check of
+    the two engines, which compute the same loop (the tests compare their Eq. 24)."""
+    import numpy as np
+
+    from ...controllers.ctc import N_STATE, ctc_params
+    from ...engine.mimo import simulate_system
+    from ...engine.references import smoothed_steps
+    from ...engine.system import Run, Sensors, SystemController
+    from ...signals.reference import PAPER_SCHEDULE
+
+    s = scenario
+    if s.controller != "ctc" or s.reference not in ("paper", "steps"):
+        raise ValueError("general_engine_run: the CTC on a step schedule only")
+    plant = birotor_system(s.plant)
+    plant = type(plant)(**{**plant.__dict__, "x0": np.array([s.alpha0, 0.0, s.plant.u_lowest, s.plant.u_lowest])})
+    ctrl = SystemController(ctc_frame, ctc_params(s.lam, s.controller_model, s.Ts, s.inverse_gain), np.zeros(N_STATE),
+                            s.Ts, name="ctc")
+    steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
+    ref = smoothed_steps(plant.outputs, {"alpha": [tuple(x) for x in steps]}, s.Ts)
+    run = Run(duration=s.total_time, substeps=max(1, int(round(s.Ts / s.inner_step))), integrator=s.integrator,
+              t_control=s.t_control, metric_window=s.metric_window)
+    return simulate_system(plant, ctrl, ref, run, Sensors(s.sigma, s.oversample, s.quantization), seed=seed,
+                           backend=backend)
