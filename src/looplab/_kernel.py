@@ -100,6 +100,8 @@ def compiled(fn, **jit_options):
 # -- statically bound kernels: what a new process loads from numba's on-disk cache ----------
 
 _BOUND: dict[tuple, object] = {}
+with open(__file__, "rb") as _f:
+    _MECHANISM = hashlib.sha256(_f.read()).digest()
 
 
 def _names(code) -> set[str]:
@@ -139,11 +141,14 @@ def closure(fns) -> list:
 def closure_digest(fns, extra: str = "") -> str:
     """Hash of what compiling ``fns`` depends on: the bytecode of every kernel in their
     :func:`closure`, the module constants those kernels read, their numba options, and
-    the numba and Python versions. Any change to any of them gives another digest."""
+    the numba and Python versions, and this module's own text (how a binding is compiled:
+    an entry cached by another version of the mechanism is never read). Any change to any
+    of them gives another digest."""
     import numba
 
     h = hashlib.sha256(f"{numba.__version__} {sys.version} {extra} inline={os.environ.get('LOOPLAB_INLINE', '1')}"
                        .encode())
+    h.update(_MECHANISM)
     for k in closure(fns):
         h.update(_code_bytes(k.__code__))
         h.update(repr(sorted(_OPTIONS.get(id(k), {}).items())).encode())

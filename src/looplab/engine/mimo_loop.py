@@ -269,7 +269,7 @@ def disturbance_values(t, win, wsig, wdt, noise, wl):
 
 @kernel
 def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live,
-                      ws, jac, piv):
+                      ws, jac, piv, chv, tsw_c):
     """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
 
     ``brk`` lists the channels whose dead time is not a whole number of periods, in the
@@ -288,15 +288,34 @@ def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, 
     nl = x.shape[0]
     nw = w.shape[1]
     nb = brk.shape[0]
+    nc = src.shape[0]
+    nring = hist.shape[2]
     slack = 1e-9 * ts
+    # each channel switches once per period, from command m - 1 to m = k - q_c, at
+    # (k - q_c) Ts + dly[c]: its two values and the instant, worked out once per period
+    # (``chv`` (2, lanes, nc), ``tsw_c`` (nc))
+    for c in range(nc):
+        m = k - int(math.floor(dly[c] / ts + 1e-9))
+        tsw_c[c] = m * ts + dly[c]
+        for l in range(nl):
+            jj = int(src[c])
+            chv[0, l, c] = hist[l, jj, ring_index(m - 1, nring)] if m >= 1 else 0.0
+            chv[1, l, c] = hist[l, jj, ring_index(m, nring)] if m >= 0 else 0.0
+    # disturbance inputs stay 0 (as allocated) unless something drives them
+    driven = win.shape[1] > 0 or wsig.shape[1] > 0
+    for l in range(nl):
+        for c in range(nw):
+            if wq[l, c] > 0.0:
+                driven = True
     for j in range(nsub):
         ta = (k * nsub + j) * h
         tb = ta + h
-        for l in range(nl):
-            if live[l]:
-                for c in range(nw):
-                    q = wq[l, c]
-                    noise[l, c] = math.sqrt(q / h) * standard_normal(rng2[l]) if q > 0.0 else 0.0
+        if driven:
+            for l in range(nl):
+                if live[l]:
+                    for c in range(nw):
+                        q = wq[l, c]
+                        noise[l, c] = math.sqrt(q / h) * standard_normal(rng2[l]) if q > 0.0 else 0.0
         tc = ta
         ib = 0
         while tc < tb - 1e-12:
@@ -315,8 +334,10 @@ def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, 
             tm = 0.5 * (tc + te)
             for l in range(nl):
                 if live[l]:
-                    channel_values(hist[l], src, dly, tm, ts, uc[l])
-                    disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
+                    for c in range(nc):
+                        uc[l, c] = chv[1, l, c] if tm >= tsw_c[c] else chv[0, l, c]
+                    if driven:
+                        disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
             # a step with no switch in it is h itself: (ta + h) - ta is not h to the last bit
             integ(x, uc, w, pp, h if (tc == ta and te == tb) else te - tc, live, ws, jac, piv)
             tc = te
@@ -344,7 +365,7 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
     atomic increments per array view dominated that loop's profile): safe because it
     allocates nothing; :func:`run_lanes` owns every array for the call.
     """
-    (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live) = work
+    (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live, chv, tsw_c) = work
     ts = cfg[C_TS]
     nctrl = int(cfg[C_NCTRL])
     kstart = int(cfg[C_KSTART])
@@ -458,7 +479,7 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
         if nlive == 0:
             break
         plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live,
-                          ws, jac, piv)
+                          ws, jac, piv, chv, tsw_c)
         for l in range(nl):
             if not live[l]:
                 continue
@@ -519,9 +540,11 @@ def run_lanes(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
     rbuf = np.zeros((nl, 3, ny))
     ymprev = np.zeros((nl, ny))
     live = np.ones(nl, dtype=np.bool_)
+    chv = np.zeros((2, nl, nc))
+    tsw_c = np.zeros(nc)
     mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax, sig,
               quant, ylim, win, wsig, wq, rng, rng2, trace, met,
-              (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live))
+              (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live, chv, tsw_c))
 
 
 @kernel(parallel=True)
