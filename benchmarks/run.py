@@ -142,7 +142,7 @@ def mem_batch(n_runs: int) -> dict:
 def cold_compile() -> dict:
     """Child process: cold compile time of the single-run and the batch kernels."""
     t0 = time.perf_counter()
-    from looplab.engine.batch import LANES, run_metrics
+    from looplab.engine.batch import run_metrics
     from looplab.setups.birotor import build, simulate
 
     t1 = time.perf_counter()
@@ -385,7 +385,7 @@ def main(argv=None) -> int:
         pm = "-" if c.get("peak_mb") is None else f"{c['peak_mb']:.1f}"
         print(f"  {name:<34} {c['s_per_run']:>10.3g} {c['periods_per_s']:>11.3g} "
               f"{c['speedup_vs_python_control']:>12.1f} {pm:>8}")
-    print(f"  Eq. 24 (seed 1) compiled / interpreted / python-control: "
+    print("  Eq. 24 (seed 1) compiled / interpreted / python-control: "
           + " / ".join(f"{v:.10g}" for v in same))
     print()
     for k, v in res["verdict"].items():
@@ -403,6 +403,8 @@ def main(argv=None) -> int:
     if not quick:
         # start-up of the command line in new processes, cold and warm cache (startup.json)
         subprocess.run([sys.executable, os.path.join(HERE, "startup.py")], check=True)
+        # the general (MIMO) engine against the tuned loop; its batch (general_engine.json)
+        subprocess.run([sys.executable, os.path.join(HERE, "general_engine.py")], check=True)
     return 0
 
 
@@ -435,7 +437,7 @@ def markdown(res) -> str:
     lines += ["", f"Batch ({cb['runs']} runs, {cb.get('lanes', '-')} lanes, {cb.get('threads', '-')} threads), "
               f"{cb['repeat']} repeats: median {cb['runs'] * res['scenario']['periods'] / cb['median_s']:.3g}, best "
               f"{cb['runs'] * res['scenario']['periods'] / cb['min_s']:.3g} periods/s."]
-    lines += ["", f"Eq. 24 of seed 1, compiled / interpreted / python-control: "
+    lines += ["", "Eq. 24 of seed 1, compiled / interpreted / python-control: "
               + " / ".join(f"{v:.12g}" for v in res["agreement"]["iae_seed1"])
               + f" (largest relative difference {res['agreement']['max_rel_diff']:.1e}).", "",
               f"Compile (cold process, no on-disk cache): import {cc['import_s']:.1f} s, CTC single run "

@@ -31,6 +31,10 @@ COMMANDS = {
     "help": (["--help"], None),
     "simulate_ctc": (["birotor", "simulate", "--controller", "ctc", "--json"], 1.0),
     "sweep_6x1000": (["birotor", "sweep", "--lambdas", "1.75,2,2.25,2.5,2.75,3", "--seeds", "1000", "--json"], 3.0),
+    # the general engine, a MIMO plant with four dead times
+    "simulate_wood_berry": (["simulate", "wood-berry", "--controller", "pi", "--json"], None),
+    "sweep_wood_berry_2x500": (["sweep", "wood-berry", "--vary", "kp=0.375,-0.075;0.3,-0.06", "--seeds", "500",
+                                "--set", "sigma=0.01", "--json"], None),
 }
 
 

@@ -1,7 +1,6 @@
 """Board programs: generated from the kernels, portable, same arithmetic as the simulator."""
 import inspect
 import json
-import math
 
 import numpy as np
 import pytest

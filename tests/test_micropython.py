@@ -3,7 +3,6 @@ under Node.js, installed by ``make test``): the controller step equals CPython's
 board loop equals the simulator's, and the glue runs on stub hardware modules."""
 import binascii
 import shutil
-import struct
 import subprocess
 from pathlib import Path
 

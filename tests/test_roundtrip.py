@@ -7,10 +7,8 @@ Each leg is checked against an independent figure: the true parameters, CPython'
 step, and the simulator's Eq. 24.
 """
 import json
-import os
 import subprocess
 import sys
-import time
 
 import pytest
 

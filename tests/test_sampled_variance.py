@@ -3,7 +3,6 @@ import math
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 from scipy.integrate import quad_vec
 
 from looplab.analysis.sampled_variance import (ClosedLoop, SampledPlant, lqg_variance, pid_closed_loop,

@@ -81,7 +81,7 @@ def _plot(ra, rb, path):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(2, 1, sharex=True, figsize=(9, 5.5))
-    da, db = ra["df"], rb["df"]
+    da = ra["df"]
     ax[0].plot(da["time"], da["ref"], "k--", lw=0.9, label="reference")
     for r, style in ((ra, "-"), (rb, "-")):
         iae = r["iae_trace"]

@@ -1,0 +1,81 @@
+"""The general (MIMO) engine against the tuned single-output loop, and its batch.
+
+* The flagship run (``BirotorScenario()``, CTC Lambda = 2.25, noise on, RK4 at 4 ms) on
+  both engines: they compute the same bits (``tests/test_mimo.py``), so the ratio is
+  the general engine's price. Paired rounds (one of each, alternately), median.
+* Wood-Berry under the BLT PI with sensor noise: the compiled batch's controller periods
+  per second over 2000 runs, and one run.
+
+Usage: ``python benchmarks/general_engine.py [--out benchmarks/results/general_engine.json]``
+(``make bench`` runs it).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import statistics
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _best(f, n):
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t0)
+    return min(ts)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=os.path.join(HERE, "results", "general_engine.json"))
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args(argv)
+    from looplab import registry as R
+    from looplab.plants.birotor.system import general_engine_run
+    from looplab.setups.birotor import BirotorScenario, simulate
+
+    s = BirotorScenario()
+    a = simulate(s, seed=1, backend="numba")
+    b = general_engine_run(s, seed=1, backend="numba")
+    assert a.metrics["iae"] == b.metrics["iae"], "the engines disagree"
+    tuned, general = [], []
+    for _ in range(args.rounds):
+        tuned.append(_best(lambda: simulate(s, seed=1, backend="numba"), 10))
+        general.append(_best(lambda: general_engine_run(s, seed=1, backend="numba"), 10))
+    pm = R.plant("wood-berry")
+    cm = R.get_controller("pi", pm)
+    p, c, sc = R.split_settings({"sigma": "0.01"}, pm, cm, pm.scenario())
+    pm.batch([(p, cm, c, sc)], range(16))  # compile or load
+    n_runs = 2000
+    t0 = time.perf_counter()
+    pm.batch([(p, cm, c, sc)], range(n_runs))
+    t_batch = time.perf_counter() - t0
+    periods = n_runs * int(sc.duration / sc.Ts)
+    one = _best(lambda: pm.simulate(p, cm, c, sc, seed=1), 10)
+    res = {
+        "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), "cpus": os.cpu_count(),
+        "python": platform.python_version(), "load": os.getloadavg()[0],
+        "flagship_single_run_s": {"tuned_loop": statistics.median(tuned), "general_engine": statistics.median(general),
+                                  "ratio": statistics.median(general) / statistics.median(tuned),
+                                  "eq24": a.metrics["iae"]},
+        "wood_berry": {"single_run_s": one, "batch_runs": n_runs, "batch_s": t_batch,
+                       "controller_periods_per_s": periods / t_batch},
+    }
+    f = res["flagship_single_run_s"]
+    print(f"flagship single run: tuned {f['tuned_loop'] * 1e3:.2f} ms, general {f['general_engine'] * 1e3:.2f} ms "
+          f"(x{f['ratio']:.2f}); Wood-Berry: one run {one * 1e3:.2f} ms, batch {periods / t_batch:.3g} periods/s")
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    with open(args.out, "w") as fh:
+        json.dump(res, fh, indent=2)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
