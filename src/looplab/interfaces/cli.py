@@ -102,10 +102,16 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("looplab: interrupted", file=sys.stderr)
         return 130
-    if getattr(args, "json", False):
-        print(json.dumps(to_jsonable(payload), indent=2))
-    elif text:
-        print(text)
+    try:
+        if getattr(args, "json", False):
+            print(json.dumps(to_jsonable(payload), indent=2))
+        elif text:
+            print(text)
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader left (``looplab list | head``): not an error of ours
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return int(payload.get("exit_code", 0)) if isinstance(payload, dict) else 0
 
 
