@@ -292,3 +292,34 @@ def test_reference_model_and_chirp_against_independent_solutions():
     # a reference discretised for another period is refused before any work
     with pytest.raises(ValueError, match="discretised for Ts=0.1"):
         simulate_system(plant, ctrl, smoothed_steps(plant.outputs, {}, 0.1), Run(duration=1.0))
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_a_cascade_runs_its_outer_loop_every_nth_period(backend):
+    """Position P every 5 periods around a velocity PI on a double integrator, against
+    the exact ZOH solution written here (RK4 is exact on a double integrator)."""
+    from looplab.controllers.cascade import cascade
+
+    A, B, C = [[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], np.eye(2)
+    plant = from_lti(control.ss(A, B, C, np.zeros((2, 1))), outputs=("pos", "vel"), inputs=("force",))
+    h = 0.01
+    outer = multiloop_pid(MultiLoopPID(kp=2.0, ki=0.0), 5 * h, plant.outputs, ("v_set",), (-1e300,), (1e300,))
+    inner = multiloop_pid(MultiLoopPID(kp=8.0, ki=20.0, pairing=(1,)), h, plant.outputs, plant.inputs, plant.u_min,
+                          plant.u_max)
+    ctrl = cascade(outer, inner, feeds=[1], ny=2)
+    res = simulate_system(plant, ctrl, steps(plant.outputs, {"pos": 1.0}), Run(duration=3.0), backend=backend)
+    x = np.zeros(2)
+    vset, integ, pos = 0.0, 0.0, []
+    for k in range(300):
+        pos.append(x[0])
+        if k % 5 == 0:
+            vset = 2.0 * (1.0 - x[0])
+        e = vset - x[1]
+        integ += 20.0 * h * e
+        u = 8.0 * e + integ
+        x = np.array([x[0] + h * x[1] + 0.5 * h * h * u, x[1] + h * u])
+    np.testing.assert_allclose(res["pos"], pos, rtol=0, atol=1e-12)
+    assert abs(res["pos"][-1] - 1.0) < 0.05
+    with pytest.raises(ValueError, match="not a whole multiple"):
+        cascade(multiloop_pid(MultiLoopPID(kp=1.0, ki=0.0), 0.015, plant.outputs, ("v",), (-1.0,), (1.0,)), inner,
+                feeds=[1], ny=2)
