@@ -323,3 +323,30 @@ def test_a_cascade_runs_its_outer_loop_every_nth_period(backend):
     with pytest.raises(ValueError, match="not a whole multiple"):
         cascade(multiloop_pid(MultiLoopPID(kp=1.0, ki=0.0), 0.015, plant.outputs, ("v",), (-1.0,), (1.0,)), inner,
                 feeds=[1], ny=2)
+
+
+def test_step_convergence_estimates_the_true_error_of_the_inner_step():
+    """Euler at 4 inner steps per minute on Wood-Berry: the Richardson estimate against the
+    error from the exact discrete solution, and the observed orders of Euler and RK4."""
+    from looplab.engine.mimo import step_convergence
+
+    pm = R.plant("wood-berry")
+    cm = R.get_controller("pi", pm)
+    p, c, s = R.split_settings({"substeps": "4", "integrator": "euler"}, pm, cm, pm.scenario())
+    plant = pm.system(p)
+    ctrl = cm.build(c, plant, s.Ts)
+    ref = steps(plant.outputs, s.reference)
+    chk = step_convergence(plant, ctrl, ref, s.run(), backend="python")
+    res = simulate_system(plant, ctrl, ref, s.run(), backend="python")
+    ys, _ = wood_berry_by_hand(c.kp, c.ki, (1.0, 0.0), 100)
+    true = np.max(np.abs(res.outputs - ys.T))
+    assert 0.5 * true < chk["error_estimate"] < 2.0 * true
+    assert chk["observed_order"] == pytest.approx(1.0, abs=0.15) and not chk["ok"]
+    rk = step_convergence(plant, ctrl, ref, replace_run(s.run(), "rk4"), backend="python")
+    assert rk["observed_order"] == pytest.approx(4.0, abs=0.3) and rk["ok"]
+
+
+def replace_run(run, integrator):
+    import dataclasses
+
+    return dataclasses.replace(run, integrator=integrator)

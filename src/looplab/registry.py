@@ -134,6 +134,18 @@ class PlantModel:
                                seed=seed, backend=backend,
                                meta={"scenario": describe(scenario), "seed": seed})
 
+    def step_check(self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0,
+                   backend: str = "numba") -> dict:
+        """:func:`looplab.engine.mimo.step_convergence` of this run's inner step."""
+        from .engine.mimo import step_convergence
+        from .engine.references import steps
+
+        plant = self.system(params)
+        ctrl = controller.build(cparams, plant, scenario.Ts)
+        ref = steps(plant.outputs, scenario.reference)
+        return step_convergence(plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance(),
+                                seed=seed, backend=backend)
+
     def batch(self, points, seeds, backend: str = "numba") -> list:
         """Metrics of every point ``(params, controller, cparams, scenario)`` under every
         seed (a list per point), on the compiled batch: lanes on every core."""

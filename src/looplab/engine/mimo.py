@@ -366,3 +366,37 @@ def run_system_batch(jobs: Sequence[Job], backend: str = "numba", record: bool =
             pl, ct = jobs[i][0], jobs[i][1]
             out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}))
     return out
+
+
+def step_convergence(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: Run,
+                     sensors: Sensors = Sensors(), dist: Disturbances = Disturbances(), seed=0,
+                     backend: str = "numba", tol: float = 1e-6) -> dict:
+    """Is the inner step small enough? Runs the loop with ``run.substeps`` inner steps per
+    period, then with twice and four times as many, and compares the recorded outputs.
+
+    With ``d1 = max|y(n) - y(2n)|`` and ``d2 = max|y(2n) - y(4n)|``, ``d1 / d2`` estimates
+    ``2^p`` (p the integrator's observed order: 4 for RK4, 1 for Euler, 2 for ROS2 on a
+    smooth problem) and the error of the run at ``n`` steps is about ``d1 * 2^p / (2^p - 1)``
+    (Richardson). The verdict is ``error <= tol * max(1, max|y|)``. White process noise is
+    drawn per inner step, so the check runs without it (the sensor noise, drawn per
+    period, stays). Discrete plants have no inner step to choose: refused."""
+    if plant.kind == "discrete":
+        raise ValueError("step_convergence: a discrete plant's step is its sample time")
+    quiet_dist = replace(dist, noise={})
+    ys = []
+    for m in (1, 2, 4):
+        r = simulate_system(plant, ctrl, ref, replace(run, substeps=run.substeps * m, record=True, decimate=1),
+                            sensors, quiet_dist, seed=seed, backend=backend)
+        if r.status != "ok":
+            raise ValueError(f"step_convergence: the run with {run.substeps * m} inner steps per period {r.status} "
+                             f"at t = {r.metrics['t_stop']:g}")
+        ys.append(r.outputs)
+    d1 = float(np.max(np.abs(ys[0] - ys[1])))
+    d2 = float(np.max(np.abs(ys[1] - ys[2])))
+    ratio = d1 / d2 if d2 > 0 else math.inf
+    p_obs = math.log2(ratio) if 0 < ratio < math.inf else None
+    k = 2.0 ** p_obs if p_obs and p_obs > 0.5 else 2.0
+    err = d1 * k / (k - 1.0)
+    scale = max(1.0, float(np.max(np.abs(ys[0]))))
+    return {"substeps": run.substeps, "integrator": run.integrator, "diff_n_2n": d1, "diff_2n_4n": d2,
+            "observed_order": p_obs, "error_estimate": err, "tolerance": tol * scale, "ok": err <= tol * scale}

@@ -76,6 +76,9 @@ def _simulate(args):
     payload = {"plant": pm.name, "controller": cm.name, "seed": args.seed, "backend": args.backend,
                **_summary(res), "settings": R.describe(c), "scenario": R.describe(s), "sim_wall_s": wall}
     payload["exit_code"] = STATUS_EXIT.get(res.metrics["status"], 3)
+    if args.check_step:
+        chk = pm.step_check(p, cm, c, s, seed=args.seed, backend=args.backend)
+        payload["step_check"] = chk
     if args.save_trace:
         res.to_pandas().to_csv(args.save_trace)
         payload["trace"] = args.save_trace
@@ -90,6 +93,12 @@ def _simulate(args):
     for name, v in res.metrics.get("outputs", {}).items():
         if v["iae"] is not None:
             lines.append(f"  {name}: IAE {v['iae']:.6g}, ISE {v['ise']:.6g}, max |e| {v['max_abs_error']:.6g}")
+    if "step_check" in payload:
+        sc = payload["step_check"]
+        order = "-" if sc["observed_order"] is None else f"{sc['observed_order']:.2f}"
+        verdict = "ok" if sc["ok"] else "too coarse"
+        lines.append(f"  inner step: {sc['substeps']} per period ({sc['integrator']}), error ~{sc['error_estimate']:.2g}"
+                     f" (observed order {order}): {verdict} against {sc['tolerance']:.2g}")
     return payload, "\n".join(lines)
 
 
@@ -190,6 +199,9 @@ def register(sub, common) -> None:
             p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
             p.add_argument("--plot", default=None, help="write a figure (PNG, PDF or SVG)")
             p.add_argument("--save-trace", default=None, help="write the traces as CSV")
+            p.add_argument("--check-step", action="store_true",
+                           help="also run with 2x and 4x the inner steps and report the step's error estimate "
+                                "(Richardson) and the observed order")
             p.set_defaults(func=_simulate)
         else:
             p.add_argument("--vary", action="append", metavar="NAME=V1,V2,...",
