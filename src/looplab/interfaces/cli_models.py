@@ -97,8 +97,9 @@ def _simulate(args):
         sc = payload["step_check"]
         order = "-" if sc["observed_order"] is None else f"{sc['observed_order']:.2f}"
         verdict = "ok" if sc["ok"] else "too coarse"
-        lines.append(f"  inner step: {sc['substeps']} per period ({sc['integrator']}), error ~{sc['error_estimate']:.2g}"
-                     f" (observed order {order}): {verdict} against {sc['tolerance']:.2g}")
+        lines.append(f"  inner step: {sc['substeps']} per period ({sc['integrator']}), "
+                     f"error ~{sc['error_estimate']:.2g} (observed order {order}): {verdict} "
+                     f"against {sc['tolerance']:.2g}")
     return payload, "\n".join(lines)
 
 
