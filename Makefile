@@ -35,7 +35,7 @@ test: $(STAMP) node_modules/.installed
 LINT_PATHS := src/looplab/engine/mimo.py src/looplab/engine/mimo_loop.py src/looplab/engine/system.py \
 	src/looplab/engine/references.py src/looplab/registry.py src/looplab/plants \
 	src/looplab/controllers/multiloop_pid.py src/looplab/controllers/registered.py src/looplab/controllers/cascade.py \
-	src/looplab/interfaces/cli_models.py src/looplab/studies/registered.py tests/test_mimo.py tests/plugins \
+	src/looplab/cli/systems.py src/looplab/studies/registered.py tests/test_mimo.py tests/plugins \
 	src/looplab/studies/ch06/simulation.py tests/test_ch06.py tests/test_ch06_engine.py
 MYPY_PATHS := src/looplab/engine/system.py src/looplab/engine/mimo.py src/looplab/registry.py \
 	src/looplab/plants/lti.py src/looplab/plants/function.py src/looplab/plants/ch06 src/looplab/studies/ch06/simulation.py

@@ -19,7 +19,7 @@ dependency chain, and independent chains overlap. Also:
   noise off or negligible (sigma 1e-300: every draw made, the dynamics of no noise);
 * the same RK4 step written on scalars (a measuring stick: the arithmetic alone, no
   arrays; checked against the library's step);
-* one normal of the loop's generator (``looplab.signals.pcg64``) against numpy's
+* one normal of the loop's generator (``looplab.core.pcg64``) against numpy's
   ``Generator.standard_normal``, in a tight loop;
 * the 2000-run flagship batch (both cores, wall clock) with 8, 12 and 16 lanes, median
   of 5 interleaved rounds.
@@ -41,13 +41,13 @@ import statistics
 import numba
 import numpy as np
 
-from looplab._kernel import compiled
+from looplab.core.kernel import compiled
 from looplab.models import birotor as BM
 from looplab.engine import loop as L
 from looplab.engine.simulate import kernels_for, pack_config, reference_array
 from looplab.setups.birotor import BirotorScenario, build
-from looplab.signals import pcg64 as R
-from looplab.signals.pcg64 import pcg64_state
+from looplab.core import pcg64 as R
+from looplab.core.pcg64 import pcg64_state
 from looplab.signals.reference import smoother_matrices
 
 RK4 = compiled(L.rk4)  # called by name below, so inlined as run_loop inlines its integrator

@@ -3,7 +3,7 @@
 Each command runs first with an empty numba cache (``LOOPLAB_CACHE_DIR`` a fresh folder:
 "cold", what the first call ever on a machine pays, compilation included), then again in
 new processes with that cache filled ("warm": the median of ``--repeat`` calls). The
-compiled loop and batch are loaded from numba's on-disk cache then (``looplab._kernel.bound``).
+compiled loop and batch are loaded from numba's on-disk cache then (``looplab.core.kernel.bound``).
 
 Targets (issue 10, on the project's 2-core machine, warm): ``birotor simulate --controller
 ctc --json`` <= 1.0 s, ``birotor sweep --lambdas 1.75,...,3 --seeds 1000 --json`` <= 3 s.

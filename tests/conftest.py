@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from looplab.interfaces.cli import main
+from looplab.cli.main import main
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""numba's on-disk cache of bound kernels (looplab._kernel.bound): keyed by what is compiled,
+"""numba's on-disk cache of bound kernels (looplab.core.kernel.bound): keyed by what is compiled,
 and loaded, not recompiled, by a new process."""
 from __future__ import annotations
 
@@ -11,10 +11,9 @@ import sys
 import numpy as np
 import pytest
 
-from looplab import _kernel as K
-
+from looplab.core import kernel as K
 TINY = '''
-from looplab._kernel import kernel
+from looplab.core.kernel import kernel
 
 GAIN = {gain}
 
@@ -81,7 +80,7 @@ import json, sys, warnings
 import numba
 warnings.simplefilter("error", numba.NumbaWarning)  # "cannot cache" fails the run
 import numpy as np
-from looplab import _kernel as K
+from looplab.core import kernel as K
 sys.path.insert(0, sys.argv[1])
 import tiny_kernels3 as m
 out = np.zeros(3)
@@ -146,13 +145,12 @@ def test_cli_modules_declare_the_commands_they_register():
     import argparse
     import importlib
 
-    from looplab.interfaces import cli
-
+    from looplab.cli import main as cli
     for _, modname, cmds in cli.MODULES:
         if cmds is None or importlib.util.find_spec(modname) is None:
             continue
         sub = argparse.ArgumentParser().add_subparsers()
         importlib.import_module(modname).register(sub, argparse.ArgumentParser(add_help=False))
         assert set(sub.choices) == set(cmds), modname
-    assert [m for _, m, _ in cli.modules_for(["birotor", "simulate", "--json"])] == ["looplab.interfaces.cli_birotor"]
+    assert [m for _, m, _ in cli.modules_for(["birotor", "simulate", "--json"])] == ["looplab.cli.birotor"]
     assert len(cli.modules_for(["--help"])) == len(cli.MODULES)

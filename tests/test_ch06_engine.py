@@ -17,7 +17,7 @@ from looplab.engine.mimo import run_system_batch, simulate_system
 from looplab.engine.references import steps
 from looplab.engine.simulate import n_periods, simulate
 from looplab.engine.system import Disturbances, Run, Sensors
-from looplab.interfaces.cli import main
+from looplab.cli.main import main
 from looplab.models.ch06 import Ch06Params, build_system
 from looplab.models.lti import lti_deriv, lti_output, zoh_noise_covariance
 from looplab.plants.ch06 import Ch06PlantParams

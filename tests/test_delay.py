@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from looplab._kernel import kernel
+from looplab.core.kernel import kernel
 from looplab.engine.simulate import simulate
 from looplab.engine.spec import Controller, Loop, Plant, Reference, Sensor
 

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
-from looplab._kernel import kernel
+from looplab.core.kernel import kernel
 from looplab.engine.simulate import simulate as engine_simulate
 from looplab.engine.spec import Controller, Loop, Plant, Reference, Sensor
 from looplab.models.birotor import TABLE2, BirotorParams

@@ -9,10 +9,10 @@ from looplab.controllers.ctc import ctc_step
 from looplab.controllers.pid import pid_update
 from looplab.controllers.pid_ff import pid_ff_step
 from looplab.engine.loop import run_loop
-from looplab.interfaces.cli import main
-from looplab.interfaces.export import ExportSpec, NotPortable, generate, kernel_source
-from looplab.interfaces.export.precision import F30, to_f30
-from looplab.interfaces.export.replay import closed_loop, load_program
+from looplab.cli.main import main
+from looplab.deploy.export import ExportSpec, NotPortable, generate, kernel_source
+from looplab.deploy.export.precision import F30, to_f30
+from looplab.deploy.export.replay import closed_loop, load_program
 from looplab.models.birotor import TABLE2, distribute, static_curve
 from looplab.setups.birotor import BirotorScenario, simulate
 from looplab.signals.reference import smoother_advance, smoother_outputs

@@ -9,18 +9,18 @@ import shutil
 import numpy as np
 import pytest
 
-from looplab._kernel import compiled
+from looplab.core.kernel import compiled
 from looplab.engine import loop as L
 from looplab.engine.frame import (FAULT_ANGLE, FAULT_NONE, N_FRAME, controller_frame, frame_reset,
                                   frame_skip)
 from looplab.engine.simulate import noise_for, pack_config, reference_array
-from looplab.hil import protocol as P
-from looplab.hil.host import HostCore
-from looplab.interfaces.export import ExportSpec, generate
-from looplab.interfaces.export.micropython import find_port, run_micropython
-from looplab.interfaces.export.replay import load_program
+from looplab.deploy.hil import protocol as P
+from looplab.deploy.hil.host import HostCore
+from looplab.deploy.export import ExportSpec, generate
+from looplab.deploy.export.micropython import find_port, run_micropython
+from looplab.deploy.export.replay import load_program
 from looplab.setups.birotor import SENSOR_RANGE, BirotorScenario, build, simulate
-from looplab.signals.pcg64 import pcg64_state, quiet
+from looplab.core.pcg64 import pcg64_state, quiet
 from looplab.signals.reference import smoother_matrices
 
 KSTART = 313  # 5 s of spin-up at 16 ms

@@ -10,11 +10,11 @@ import sys
 import numpy as np
 import pytest
 
-from looplab.hil import protocol as P
-from looplab.hil.bench import run_in_process
-from looplab.hil.host import HostCore
-from looplab.hil.transport import FaultPlan
-from looplab.hil.virtual_rig import RigCore
+from looplab.deploy.hil import protocol as P
+from looplab.deploy.hil.bench import run_in_process
+from looplab.deploy.hil.host import HostCore
+from looplab.deploy.hil.transport import FaultPlan
+from looplab.deploy.hil.virtual_rig import RigCore
 from looplab.models.birotor import TABLE2
 from looplab.setups.birotor import BirotorScenario, simulate
 
@@ -150,8 +150,8 @@ def test_everything_at_once_stays_within_limits(seed):
 
 
 def test_killing_the_rig_process_mid_run_is_a_logged_disconnect():
-    from looplab.hil.host import run_serial
-    from looplab.hil.transport import SerialTransport
+    from looplab.deploy.hil.host import run_serial
+    from looplab.deploy.hil.transport import SerialTransport
 
     proc = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", "--no-realtime", "--seed", "1"],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -187,7 +187,7 @@ def test_killing_the_rig_process_mid_run_is_a_logged_disconnect():
 def test_cli_bench_reports_faults_and_stays_deterministic(capsys):
     import json
 
-    from looplab.interfaces.cli import main
+    from looplab.cli.main import main
 
     argv = ["hil", "bench", "--duration", "10", "--seed", "2", "--drop", "0.05", "--fault-seed", "4", "--json"]
     assert main(argv) == 0
@@ -218,7 +218,7 @@ def test_dropped_commands_over_a_pty_are_covered_by_the_rig_watchdog(capsys):
     fault wrapper: each lost command is held by the rig and reported back."""
     import json
 
-    from looplab.interfaces.cli import main
+    from looplab.cli.main import main
 
     from test_hil_protocol import _serve, serve_log
 

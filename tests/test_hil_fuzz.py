@@ -5,8 +5,7 @@ import struct
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from looplab.hil import protocol as P
-
+from looplab.deploy.hil import protocol as P
 from test_hil_protocol import crc16_bitwise
 
 SETTINGS = settings(max_examples=300, derandomize=True, deadline=None,

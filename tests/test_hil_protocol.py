@@ -9,10 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from looplab.hil import protocol as P
-from looplab.hil.bench import run_in_process
-from looplab.hil.host import HostCore
-from looplab.hil.virtual_rig import RigCore
+from looplab.deploy.hil import protocol as P
+from looplab.deploy.hil.bench import run_in_process
+from looplab.deploy.hil.host import HostCore
+from looplab.deploy.hil.virtual_rig import RigCore
 from looplab.setups.birotor import BirotorScenario, simulate
 
 
@@ -112,8 +112,8 @@ def serve_log(proc):
 
 
 def test_lockstep_over_a_pseudo_terminal_equals_the_simulation():
-    from looplab.hil.host import run_serial
-    from looplab.hil.transport import SerialTransport
+    from looplab.deploy.hil.host import run_serial
+    from looplab.deploy.hil.transport import SerialTransport
 
     proc, port = _serve(["--no-realtime", "--seed", "4", "--once"])
     try:
@@ -134,7 +134,7 @@ def test_lockstep_over_a_pseudo_terminal_equals_the_simulation():
 def test_cli_hil_run_saves_a_lockstep_run(tmp_path, capsys):
     import json
 
-    from looplab.interfaces.cli import main
+    from looplab.cli.main import main
     from looplab.store import RunStore
 
     proc, port = _serve(["--no-realtime", "--seed", "6", "--once"])
@@ -154,7 +154,7 @@ def test_cli_hil_run_saves_a_lockstep_run(tmp_path, capsys):
 
 
 def test_cli_hil_errors_are_one_line(capsys, tmp_path):
-    from looplab.interfaces.cli import main
+    from looplab.cli.main import main
 
     assert main(["hil", "run", "--port", str(tmp_path / "no-such-tty")]) == 2
     err = capsys.readouterr().err
@@ -169,7 +169,7 @@ def test_realtime_smoke(capsys):
     """Real time, 6 s: bounds generous enough for a loaded machine (no timing asserted)."""
     import json
 
-    from looplab.interfaces.cli import main
+    from looplab.cli.main import main
 
     proc, port = _serve(["--seed", "1", "--once"])
     try:
@@ -187,7 +187,7 @@ def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys
     simulation's plant/model split of the robustness study)."""
     import json
 
-    from looplab.interfaces.cli import main
+    from looplab.cli.main import main
     from looplab.models.birotor import TABLE2
     from looplab.models.params_io import save_params
 
@@ -211,8 +211,8 @@ def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys
     assert abs(out["iae"] - exact.metrics["iae"]) > 1e-6
 
 
-# -- the board side (looplab.hil.board), in CPython and in a real MicroPython --------------
-from looplab.hil import board as B  # noqa: E402
+# -- the board side (looplab.deploy.hil.board), in CPython and in a real MicroPython --------------
+from looplab.deploy.hil import board as B  # noqa: E402
 
 STREAM_MSGS = [P.Hello(7, 0.016, 5312), P.Params(7, 0.016, 1.3e-4, 6e-4, 5312, 1),
                P.Measurement(3, -12.5, math.nan, 1), P.Command(3, -2e-4, 1.3e-4, 3.3e-4, 0), P.Bye()]
@@ -259,8 +259,8 @@ def test_board_codec_in_micropython():
     import binascii
     import inspect
 
-    from looplab.interfaces.export.kernels import kernel_source
-    from looplab.interfaces.export.micropython import run_micropython, unavailable_reason
+    from looplab.deploy.export.kernels import kernel_source
+    from looplab.deploy.export.micropython import run_micropython, unavailable_reason
     from looplab.models.birotor import distribute
 
     why = unavailable_reason()

@@ -9,7 +9,7 @@ from looplab.identification.dynamic import fit_dynamic
 from looplab.identification.openloop import simulate_open_loop
 from looplab.identification.static import fit_static, ramp_lag
 from looplab.identification.synthetic import ramp_data, step_data, write_csv
-from looplab.interfaces.cli import main
+from looplab.cli.main import main
 from looplab.models.birotor import TABLE2, static_curve
 from looplab.models.params_io import load_params
 

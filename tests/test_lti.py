@@ -7,7 +7,7 @@ import pytest
 import scipy.linalg as sla
 from scipy.integrate import quad_vec
 
-from looplab._kernel import compiled
+from looplab.core.kernel import compiled
 from looplab.controllers.pid import PID, pid_step
 from looplab.engine.simulate import simulate
 from looplab.engine.spec import Controller, Loop, Plant, Reference

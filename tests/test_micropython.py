@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from looplab.interfaces.export import ExportSpec, generate
-from looplab.interfaces.export.micropython import find_port, run_micropython
-from looplab.interfaces.export.replay import STEP_REPLAY, load_program
+from looplab.deploy.export import ExportSpec, generate
+from looplab.deploy.export.micropython import find_port, run_micropython
+from looplab.deploy.export.replay import STEP_REPLAY, load_program
 from looplab.setups.birotor import BirotorScenario, simulate
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -15,13 +15,13 @@ import scipy.signal
 from scipy.integrate import solve_ivp
 
 from looplab import registry as R
-from looplab._kernel import bound, kernel
+from looplab.core.kernel import bound, kernel
 from looplab.controllers.multiloop_pid import MultiLoopPID, multiloop_pid
 from looplab.engine import mimo_loop as K
 from looplab.engine.mimo import run_system_batch, simulate_system
 from looplab.engine.references import steps
 from looplab.engine.system import Disturbances, Run, Sensors
-from looplab.interfaces.cli import main
+from looplab.cli.main import main
 from looplab.plants.lti import from_lti
 from looplab.plants.wood_berry import BLT_PI
 

@@ -12,8 +12,8 @@ import sys
 
 import pytest
 
-from looplab.interfaces.cli import main
-from looplab.interfaces.export.micropython import unavailable_reason
+from looplab.cli.main import main
+from looplab.deploy.export.micropython import unavailable_reason
 from looplab.models.params_io import load_params
 from looplab.models.birotor import TABLE2
 from looplab.setups.birotor import BirotorScenario, simulate

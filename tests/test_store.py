@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from looplab.interfaces.cli import main
+from looplab.cli.main import main
 from looplab.setups.birotor import BirotorScenario, simulate
 from looplab.store import RunStore, save_result
 from looplab.store import runs as runs_mod
@@ -76,10 +76,10 @@ def test_compare_recomputes_eq24_from_the_traces(tmp_path, sims, capsys):
 
 
 def test_hil_run_is_stored_with_its_event_log(tmp_path):
-    from looplab.hil.bench import run_in_process
-    from looplab.hil.host import HostCore
-    from looplab.hil.transport import FaultPlan
-    from looplab.hil.virtual_rig import RigCore
+    from looplab.deploy.hil.bench import run_in_process
+    from looplab.deploy.hil.host import HostCore
+    from looplab.deploy.hil.transport import FaultPlan
+    from looplab.deploy.hil.virtual_rig import RigCore
 
     res, _, _ = run_in_process(HostCore(SC), RigCore(seed=1), to_host=FaultPlan(drop=0.05, seed=3, start_at=0.1))
     st = RunStore(tmp_path)

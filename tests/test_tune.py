@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from looplab.interfaces.cli import main
+from looplab.cli.main import main
 from looplab.setups.birotor import BirotorScenario
 from looplab.setups.birotor_batch import monte_carlo
 from looplab.tuning.robust import DIVERGED_PENALTY, tune, uncertainty_set

@@ -1,3 +1,3 @@
-from looplab.interfaces.cli import main
+from looplab.cli.main import main
 
 raise SystemExit(main())

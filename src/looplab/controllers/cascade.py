@@ -7,7 +7,7 @@ period / inner period, a whole number) the outer controller runs on the frame as
 engine filled it and writes its commands; the inner controller then runs on a copy of
 the frame in which the reference of each fed output is the outer command (its two
 derivatives 0), and writes the plant's commands. Both controllers are ordinary
-registered kernels; the composite binds them (:func:`looplab._kernel.bound`), so it
+registered kernels; the composite binds them (:func:`looplab.core.kernel.bound`), so it
 runs compiled and cached like any controller.
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .._kernel import bound, kernel
+from ..core.kernel import bound, kernel
 from ..engine.mimo_loop import F_R, F_RD, F_RDD, N_FRAME
 from ..engine.system import SystemController
 

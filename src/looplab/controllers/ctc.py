@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..models.birotor import INVERSE_GAINS, BirotorParams, static_curve
 
 DEG = math.pi / 180.0

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..models.lti import discretize, period_quadratic
 
 

@@ -20,7 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..engine.mimo_loop import F_R, F_Y
 from ..engine.system import SystemController
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 
 # parameter vector layout (effective parallel gains)
 (Q_KP, Q_KI, Q_KD, Q_A, Q_TS, Q_UMIN, Q_UMAX, Q_AW, Q_TT, Q_DMEAS, Q_IFWD, Q_BETA) = range(12)

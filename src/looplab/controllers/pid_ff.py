@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..models.birotor import BirotorParams, static_curve
 from .pid import N_PARAMS as N_PID
 from .pid import PID, pid_update

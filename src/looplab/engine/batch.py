@@ -5,13 +5,13 @@ A batch is a list of jobs ``(plant, ctrl, ref, loop, sensor, dist, seed)``, the 
 plant, output and controller kernels, the same vector sizes, run length and loop
 configuration) are stacked into arrays and handed to :func:`run_batch_kernel`, which
 calls the *same* :func:`looplab.engine.loop.run_loop` once per group of ``lanes`` runs
-inside a :func:`looplab._kernel.prange` loop: interpreted, that is a plain ``for`` (one
+inside a :func:`looplab.core.kernel.prange` loop: interpreted, that is a plain ``for`` (one
 lane); compiled, numba spreads the groups over the cores, and each core interleaves the
 runs of its group (see :mod:`looplab.engine.loop`). There is no second copy of the loop,
 the plant or the controllers.
 
 Memory stays bounded: each run draws its sensor noise inside the loop from its own
-seed's stream (numpy's ``default_rng(seed)`` numbers, :mod:`looplab.signals.pcg64`), so a
+seed's stream (numpy's ``default_rng(seed)`` numbers, :mod:`looplab.core.pcg64`), so a
 run holds 32 bytes of generator state instead of its noise; metrics-only runs keep no
 trace, and traces are held per chunk of runs. Every run depends only on its own inputs,
 so results are bit-identical whatever the chunk size, the number of lanes or the number
@@ -25,12 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernel import bound, kernel, prange
-from ..signals.pcg64 import pcg64_state
+from ..core.kernel import bound, kernel, prange
+from ..core.pcg64 import pcg64_state
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult, metrics_dict
-from ..signals.pcg64 import quiet
+from ..core.pcg64 import quiet
 from .simulate import BACKENDS, loop_for, pack_config, reference_array
 
 #: trace bytes held at once, per chunk of runs (8 MB: ~110 flagship runs with full traces)

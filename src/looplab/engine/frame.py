@@ -18,7 +18,7 @@ Per measurement of tick ``k`` (the angle ``ym``, as the sensor gave it):
 5. saturation to ``[umin, umax]``; under a fault the output is the safe ``u = 0``.
 
 Callers: the engine's loop (:func:`looplab.engine.loop.loop_core`, one call per lane
-and period, compiled), the HIL host (:class:`looplab.hil.host.HostCore`, interpreted)
+and period, compiled), the HIL host (:class:`looplab.deploy.hil.host.HostCore`, interpreted)
 and the exported board program (``looplab export``: the exporter copies this source
 into the program, as it copies the controllers, and its ``Loop`` calls it under
 MicroPython/CircuitPython). So the three do the same arithmetic in the same order,
@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..signals.reference import smoother_advance, smoother_outputs
 
 # frame state (one row per loop)

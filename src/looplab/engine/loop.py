@@ -25,7 +25,7 @@ plant costs 74 ns alone, 19 ns per run with 4 lanes, 17 ns with 8;
 ``benchmarks/profile_loop.py``). Each lane computes exactly what it would alone, so the
 results do not depend on how runs are grouped into lanes.
 
-Everything here is a kernel (see :mod:`looplab._kernel`): plain functions of numbers
+Everything here is a kernel (see :mod:`looplab.core.kernel`): plain functions of numbers
 and arrays that run interpreted or compiled. The model and controller are passed in
 as functions with the signatures
 
@@ -40,9 +40,9 @@ import math
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..signals.disturbance import disturbance_at
-from ..signals.pcg64 import standard_normal
+from ..core.pcg64 import standard_normal
 from ..signals.reference import chirp
 from .frame import FAULT_NONE, N_FRAME, controller_frame, frame_reset
 
@@ -177,7 +177,7 @@ def delayed_command(hist, t, tau, ts):
 def sense(y, rng, sigma, n_over, quant):
     """Sensor: mean of ``n_over`` readings ``y + sigma n``, each quantised to ``quant``;
     the ``n`` are the next standard normals of the stream ``rng`` (see
-    :mod:`looplab.signals.pcg64`), drawn only when ``sigma`` is not 0."""
+    :mod:`looplab.core.pcg64`), drawn only when ``sigma`` is not 0."""
     if sigma == 0.0 and quant == 0.0:
         return y
     acc = 0.0
@@ -255,7 +255,7 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
     Per lane ``l``: ``pp[l], cp[l]`` plant and controller parameters, ``ref[ridx[l]]`` its
     reference table and ``wsig[widx[l]]`` its sampled disturbance (shared tables),
     ``dist[l]`` its torque windows, ``rng[l]`` its sensor noise stream (the state of
-    :mod:`looplab.signals.pcg64`, advanced in place: numpy's ``default_rng(seed)``
+    :mod:`looplab.core.pcg64`, advanced in place: numpy's ``default_rng(seed)``
     stream, ``n_over`` draws per period from period 0); ``trace[l]`` (rows,
     N_TR + nx) receives every ``E_DECIM``-th period (rows may be 0) and ``met[l]`` (N_MET)
     the streaming metrics. All lanes share ``cfg``, ``phi`` and ``gam``. The controller

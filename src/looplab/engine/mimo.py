@@ -3,7 +3,7 @@ loop of :mod:`looplab.engine.mimo_loop` (one run, or a batch over lanes and core
 name what comes back.
 
 The loop is bound per (plant, controller, reference) kernels with
-:func:`looplab._kernel.bound`, so a new process loads the compiled loop from numba's disk
+:func:`looplab.core.kernel.bound`, so a new process loads the compiled loop from numba's disk
 cache instead of compiling it again. The same seed gives the same bits on every backend
 and in every lane.
 """
@@ -15,8 +15,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._kernel import bound
-from ..signals.pcg64 import pcg64_state, quiet
+from ..core.kernel import bound
+from ..core.pcg64 import pcg64_state, quiet
 from . import mimo_loop as K
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
@@ -154,7 +154,7 @@ def _loop(backend: str, plant: SystemPlant, ctrl: SystemController, ref: SystemR
 
 def _call(fn, backend, args):
     if backend == "python":
-        with quiet():  # the noise stream's modular arithmetic (see looplab.signals.pcg64)
+        with quiet():  # the noise stream's modular arithmetic (see looplab.core.pcg64)
             return fn(*args)
     return fn(*args)
 

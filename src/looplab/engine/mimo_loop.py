@@ -37,7 +37,7 @@ Kernel signatures (one lane's arrays each):
     measurements (a prefilter may follow the measurement until control starts).
 
 Every kernel is passed in, and the whole loop is inlined into the wrapper that
-:func:`looplab._kernel.bound` makes per plant, controller and reference, so a new process
+:func:`looplab.core.kernel.bound` makes per plant, controller and reference, so a new process
 loads it from numba's disk cache.
 
 Lanes: every per-run array has a leading lane axis and each integrator stage is
@@ -50,8 +50,8 @@ import math
 
 import numpy as np
 
-from .._kernel import kernel, prange
-from ..signals.pcg64 import standard_normal
+from ..core.kernel import kernel, prange
+from ..core.pcg64 import standard_normal
 from .loop import ring_index, sense
 
 # configuration vector
@@ -352,7 +352,7 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
     ``cs[l], rs[l]`` controller and reference states; ``x[l]`` the plant state;
     ``win[l]`` disturbance windows; ``wsig[l]`` a sampled disturbance; ``wq[l]`` white
     noise intensities; ``rng[l]``, ``rng2[l]`` the sensor and process noise streams
-    (:mod:`looplab.signals.pcg64`); ``trace[l]`` receives every ``C_DECIM``-th period
+    (:mod:`looplab.core.pcg64`); ``trace[l]`` receives every ``C_DECIM``-th period
     (columns: t, r, y, ym, u, uc, w, x); ``met[l]`` the metrics (layout ``M*``).
     Shared: ``cfg``, the channels ``src, dly`` and their switch offsets ``brk``, the
     output delays ``odl`` (whole periods), the limits and sensor settings per signal.

@@ -13,7 +13,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..signals.reference import chirp, smoother_advance, smoother_matrices, smoother_outputs
 from .system import SystemReference
 

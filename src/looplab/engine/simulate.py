@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from .._kernel import bound, compiled
+from ..core.kernel import bound, compiled
 from ..signals.disturbance import NONE as NO_DISTURBANCE
-from ..signals.pcg64 import pcg64_state, quiet
+from ..core.pcg64 import pcg64_state, quiet
 from ..signals.reference import smoother_matrices
 from . import loop as L
 from .result import SimResult
@@ -73,14 +73,14 @@ def noise_for(seed, n: int, sensor: Sensor) -> np.ndarray:
     period, ``default_rng(seed).standard_normal((n, sensor.oversample))``.
 
     The loop draws exactly these numbers itself, one at a time, from
-    :func:`~looplab.signals.pcg64.pcg64_state` (``seed``); this array is the definition,
+    :func:`~looplab.core.pcg64.pcg64_state` (``seed``); this array is the definition,
     for tools outside the engine (benchmark contestants, tests)."""
     return np.random.default_rng(seed).standard_normal((n, sensor.oversample))
 
 
 def _interpreted_loop(*args):
     """:func:`looplab.engine.loop.run_loop` as written, numpy's wrap-around warnings of
-    the noise stream's modular arithmetic silenced (see :mod:`looplab.signals.pcg64`)."""
+    the noise stream's modular arithmetic silenced (see :mod:`looplab.core.pcg64`)."""
     with quiet():
         return L.run_loop(*args)
 
@@ -97,7 +97,7 @@ def kernels_for(backend: str, plant: Plant, ctrl: Controller):
 
 def loop_for(backend: str, plant: Plant, ctrl: Controller):
     """:func:`looplab.engine.loop.run_loop` with the model and controller fixed
-    (:func:`looplab._kernel.bound`): a function of the arrays, ``run(pp, cp, cs, x, cfg, ref,
+    (:func:`looplab.core.kernel.bound`): a function of the arrays, ``run(pp, cp, cs, x, cfg, ref,
     ridx, phi, gam, dist, wsig, widx, rng, trace, met)``. On ``"numba"`` it is loaded from
     numba's on-disk cache when an earlier process compiled the same kernels."""
     if backend not in BACKENDS:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..engine.simulate import simulate
 from ..engine.spec import Controller, Loop, Plant, Reference, Sensor
 from ..models import birotor as bm

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 
 # packed layout: [nx, nw, A (row-major), b, G (row-major), c]
 P_NX, P_NW = 0, 1

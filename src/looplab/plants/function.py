@@ -23,7 +23,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .._kernel import is_kernel, kernel
+from ..core.kernel import is_kernel, kernel
 from ..engine.system import SystemPlant
 
 

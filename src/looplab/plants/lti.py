@@ -19,7 +19,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 from ..engine.system import SystemPlant
 
 # packed layout: [nx, nc, nw, ny, A (nx*nx), B (nx*nc), G (nx*nw), C (ny*nx), D (ny*nc)]

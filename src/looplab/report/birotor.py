@@ -11,7 +11,7 @@ import pandas as pd
 from ..studies.birotor import (fig08_lambdas, fig09_ranking, fig11_chirp, fig12_disturbance,
                                fig15_pid_ff, fig16_robustness)
 from ..studies.birotor.readings import INTEGRATIONS
-from .._json import to_jsonable
+from ..core.jsonable import to_jsonable
 from .document import Document, to_html, to_markdown
 from .figures import readings_figure, save_csv, save_png
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 
 
 def windows(*items) -> np.ndarray:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .._kernel import kernel
+from ..core.kernel import kernel
 
 #: the paper's main trajectory: (start time s, level deg)
 PAPER_SCHEDULE = ((0.0, 0.0), (15.0, 40.0), (25.0, -40.0), (35.0, 20.0), (45.0, -20.0),

@@ -26,7 +26,7 @@ import sqlite3
 import subprocess
 from pathlib import Path
 
-from .._json import to_jsonable
+from ..core.jsonable import to_jsonable
 
 KINDS = ("simulation", "hil", "rig")
 SCHEMA = """

@@ -5,7 +5,7 @@ kernels by their global names, which the compiled backend rebinds to their twins
 the imports by name."""
 from __future__ import annotations
 
-from ..._kernel import kernel
+from ...core.kernel import kernel
 from ...controllers.ctc import ctc_step
 from ...engine.mimo_loop import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemPlant

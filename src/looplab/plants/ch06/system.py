@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._kernel import kernel
+from ...core.kernel import kernel
 from ...controllers.lqg import MVLQG, design_mv_lqg
 from ...controllers.lqg import dss_step as _dss_step
 from ...controllers.pid import PID

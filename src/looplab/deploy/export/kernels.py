@@ -18,7 +18,7 @@ import math
 import textwrap
 import types
 
-from ..._kernel import is_kernel
+from ...core.kernel import is_kernel
 
 #: builtins a portable kernel may use (all exist in MicroPython)
 BUILTINS = frozenset({"min", "max", "abs", "range", "int", "float", "len", "round"})

@@ -4,7 +4,7 @@
 
 The program's controller functions are looplab's simulation kernels (copied by
 ``inspect.getsource``); the hardware settings come from the ``[board]`` table of the
-parameter file or the options (see :mod:`looplab.interfaces.export.program`).
+parameter file or the options (see :mod:`looplab.deploy.export.program`).
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..models.birotor import INVERSE_GAINS
 from . import options as opt
-from .export.program import CONTROLLERS, SETPOINT_SOURCES, TARGETS, BoardConfig, ExportSpec, generate
+from ..deploy.export.program import CONTROLLERS, SETPOINT_SOURCES, TARGETS, BoardConfig, ExportSpec, generate
 
 
 def _pins(text: str) -> tuple:
@@ -50,7 +50,7 @@ def _export(args):
         payload["lambda"] = spec.lam
     check_text = ""
     if args.check:
-        from .export.replay import check_program
+        from ..deploy.export.replay import check_program
 
         plant = None if args.check_plant is None else opt.nominal_params(args.check_plant)
         c = check_program(src, spec, seed=args.seed, plant=plant)

@@ -24,11 +24,11 @@ import time
 
 import numpy as np
 
-from ..engine import loop as L
-from ..engine.simulate import pack_config
-from ..models.birotor import TABLE2, BirotorParams, distribute
-from ..setups.birotor import PAPER_SIGMA, BirotorScenario, build
-from ..signals.pcg64 import pcg64_state, quiet
+from ...engine import loop as L
+from ...engine.simulate import pack_config
+from ...models.birotor import TABLE2, BirotorParams, distribute
+from ...setups.birotor import PAPER_SIGMA, BirotorScenario, build
+from ...core.pcg64 import pcg64_state, quiet
 from . import protocol as P
 
 HOLD_PERIODS = 1  # missing commands answered by holding before the safe output
@@ -108,7 +108,7 @@ class RigCore:
         self.wsig = np.zeros((1, 0, 1))
         self.hists = np.zeros((1, int(math.floor(self.tau / ts)) + 3))
         self.hist = self.hists[0]
-        self.rng = pcg64_state(self.seed)  # the engine's noise stream (looplab.signals.pcg64)
+        self.rng = pcg64_state(self.seed)  # the engine's noise stream (looplab.core.pcg64)
         self.k = 0  # the tick whose measurement is out and whose command is awaited
         self.t0 = now
         self.cmds: dict[int, P.Command] = {}

@@ -30,7 +30,7 @@ def _prob(name):
 
 
 def _serve(args):
-    from ..hil.virtual_rig import RigCore, serve_pty
+    from ..deploy.hil.virtual_rig import RigCore, serve_pty
 
     if args.lockstep_timeout <= 0:
         raise ValueError(f"--lockstep-timeout={args.lockstep_timeout!r}: must be > 0")
@@ -60,8 +60,8 @@ class _Null:
 
 
 def _run(args):
-    from ..hil.host import HostCore, run_serial
-    from ..hil.transport import FaultPlan, FaultyTransport, SerialTransport
+    from ..deploy.hil.host import HostCore, run_serial
+    from ..deploy.hil.transport import FaultPlan, FaultyTransport, SerialTransport
     from ..setups.birotor import BirotorScenario
 
     if not (args.duration > 5.0):
@@ -117,10 +117,10 @@ def _run(args):
 
 
 def _bench(args):
-    from ..hil.bench import run_in_process
-    from ..hil.host import HostCore
-    from ..hil.transport import FaultPlan
-    from ..hil.virtual_rig import RigCore
+    from ..deploy.hil.bench import run_in_process
+    from ..deploy.hil.host import HostCore
+    from ..deploy.hil.transport import FaultPlan
+    from ..deploy.hil.virtual_rig import RigCore
     from ..setups.birotor import BirotorScenario
 
     if not (args.duration > 5.0):

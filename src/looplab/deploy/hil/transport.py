@@ -4,7 +4,7 @@ A transport has ``write(frame)`` (one whole frame per call) and ``read(timeout) 
 (what has arrived, ``b""`` after ``timeout`` seconds); a lost link raises
 :class:`LinkDown`. Three kinds: a pyserial port (host side, a real board or the virtual
 rig's pseudo-terminal), a raw file descriptor (the virtual rig's pty master) and an
-in-process link on a virtual clock (deterministic tests, see :mod:`looplab.hil.bench`).
+in-process link on a virtual clock (deterministic tests, see :mod:`looplab.deploy.hil.bench`).
 
 :class:`FaultyTransport` wraps any of them and drops, corrupts, delays or duplicates
 frames with a seeded RNG, or cuts the link at a given time: faults live in the

@@ -2,7 +2,7 @@
 
 Every command is a function ``handler(args) -> (payload, text)``: ``payload`` is what
 ``--json`` prints, ``text`` what a person reads. Command groups live in their own modules
-(``cli_*.py``), each with ``register(subparsers, common)``. Bad input raises
+(``cli/*.py``), each with ``register(subparsers, common)``. Bad input raises
 ``ValueError`` (or :class:`CLIError`) and becomes one line on stderr with exit code 2.
 """
 from __future__ import annotations
@@ -13,21 +13,21 @@ import importlib.util
 import json
 import sys
 
-from .._json import to_jsonable
+from ..core.jsonable import to_jsonable
 
 # (group, module, commands): group None registers top-level commands; ``commands`` names
 # the (sub)commands the module registers, so that a command line imports only the module
 # it runs (start-up time: the others pull in scipy.stats, scipy.optimize, ...); None:
 # not known before import (always imported unless the command line names another module's)
 MODULES = (
-    (None, "looplab.interfaces.cli_models", ("list", "simulate", "sweep")),
-    ("birotor", "looplab.interfaces.cli_birotor", ("simulate", "sweep", "robustness")),
-    ("birotor", "looplab.interfaces.cli_tune", ("tune",)),
-    (None, "looplab.interfaces.cli_reproduce", ("reproduce",)),
-    ("identify", "looplab.interfaces.cli_identify", ("static", "dynamic", "synthetic")),
-    (None, "looplab.interfaces.cli_export", ("export",)),
-    ("hil", "looplab.interfaces.cli_hil", ("serve", "run", "bench")),
-    (None, "looplab.interfaces.cli_runs", ("runs", "compare")),
+    (None, "looplab.cli.systems", ("list", "simulate", "sweep")),
+    ("birotor", "looplab.cli.birotor", ("simulate", "sweep", "robustness")),
+    ("birotor", "looplab.cli.tune", ("tune",)),
+    (None, "looplab.cli.reproduce", ("reproduce",)),
+    ("identify", "looplab.cli.identify", ("static", "dynamic", "synthetic")),
+    (None, "looplab.cli.export", ("export",)),
+    ("hil", "looplab.cli.hil", ("serve", "run", "bench")),
+    (None, "looplab.cli.runs", ("runs", "compare")),
 )
 GROUP_HELP = {
     "birotor": "the double-rotor testbed: simulate, sweep, robustness, tune",

@@ -33,13 +33,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..analysis import metrics as M
-from ..engine import loop as L
-from ..engine.simulate import pack_config, reference_array
-from ..models.birotor import distribute
-from ..setups.birotor import BirotorScenario, build
-from ..engine.frame import FAULT_ANGLE, FAULT_NONE, FR_KPREV, N_FRAME, controller_frame, frame_reset, frame_skip
-from ..signals.reference import smoother_matrices
+from ...analysis import metrics as M
+from ...engine import loop as L
+from ...engine.simulate import pack_config, reference_array
+from ...models.birotor import distribute
+from ...setups.birotor import BirotorScenario, build
+from ...engine.frame import FAULT_ANGLE, FAULT_NONE, FR_KPREV, N_FRAME, controller_frame, frame_reset, frame_skip
+from ...signals.reference import smoother_matrices
 from . import protocol as P
 
 HELLO_INTERVAL = 0.1  # s between HELLO retries

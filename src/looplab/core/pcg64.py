@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .._kernel import kernel
+from .kernel import kernel
 
 
 def _ziggurat_tables():

@@ -1,0 +1,1 @@
+"""What every layer uses: the kernel mechanism, numpy's noise stream as kernels, JSON conversion."""

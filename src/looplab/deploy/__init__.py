@@ -1,0 +1,1 @@
+"""From simulation to hardware: the board program's export and hardware in the loop."""
