@@ -19,6 +19,17 @@ from .system import SystemReference
 
 
 @kernel
+def step_row(p, o, t):
+    """The row of the steps table at ``p[o:]`` (``[ny, n, t_1..t_n, ...]``) that holds at
+    ``t``: the last with ``t_i <= t``; -1 before the first."""
+    row = -1
+    for k in range(int(p[o + 1])):
+        if t >= p[o + 2 + k] - 1e-9:
+            row = k
+    return row
+
+
+@kernel
 def steps_ref(s, p, t, active, ym, r):
     """Piecewise-constant levels. ``p = [ny, n, t_1..t_n, levels (n rows of ny)]``: row
     ``i`` holds from ``t_i`` on; before ``t_1`` every channel is 0."""
@@ -28,10 +39,7 @@ def steps_ref(s, p, t, active, ym, r):
         r[0, i] = 0.0
         r[1, i] = 0.0
         r[2, i] = 0.0
-    row = -1
-    for k in range(n):
-        if t >= p[2 + k] - 1e-9:
-            row = k
+    row = step_row(p, 0, t)
     if row >= 0:
         base = 2 + n + row * ny
         for i in range(ny):
@@ -207,10 +215,7 @@ def model_ref(s, p, t, active, ym, r):
     cmd = s[2 * nm:2 * nm + nc]
     # the command at t: the steps table writes row 0 of r, whose width ny may differ from nc
     n = int(p[itab + 1])
-    row = -1
-    for k in range(n):
-        if t >= p[itab + 2 + k] - 1e-9:
-            row = k
+    row = step_row(p, itab, t)
     for j in range(nc):
         cmd[j] = p[itab + 2 + n + row * nc + j] if row >= 0 else 0.0
     for i in range(nm):
