@@ -30,18 +30,14 @@ run: $(STAMP)
 test: $(STAMP) node_modules/.installed
 	$(PY) -m pytest
 
-# ruff and mypy over the modules that are lint-clean so far (the general engine, the
-# registry, the plants, the CLI derived from them); the older modules are not yet
-LINT_PATHS := src/looplab/engine/mimo.py src/looplab/engine/mimo_loop.py src/looplab/engine/system.py \
-	src/looplab/engine/references.py src/looplab/registry.py src/looplab/plants \
-	src/looplab/controllers/multiloop_pid.py src/looplab/controllers/registered.py src/looplab/controllers/cascade.py \
-	src/looplab/cli/systems.py src/looplab/studies/registered.py tests/test_mimo.py tests/plugins \
-	src/looplab/studies/ch06/simulation.py tests/test_ch06.py tests/test_ch06_engine.py
-MYPY_PATHS := src/looplab/engine/system.py src/looplab/engine/mimo.py src/looplab/registry.py \
-	src/looplab/plants/lti.py src/looplab/plants/function.py src/looplab/plants/ch06 src/looplab/studies/ch06/simulation.py
+# ruff (lint and format) over the whole tree; mypy over the core, the engine, the registry,
+# the plants, the new controllers and the command line
+MYPY_PATHS := src/looplab/core src/looplab/engine src/looplab/registry.py src/looplab/plants src/looplab/cli \
+	src/looplab/controllers/multiloop_pid.py src/looplab/controllers/cascade.py src/looplab/studies/ch06/simulation.py
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check $(LINT_PATHS)
+	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff format --check src tests benchmarks
 	$(VENV)/bin/mypy $(MYPY_PATHS)
 
 bench: $(STAMP)

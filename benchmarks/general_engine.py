@@ -9,6 +9,7 @@
 Usage: ``python benchmarks/general_engine.py [--out benchmarks/results/general_engine.json]``
 (``make bench`` runs it).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,17 +60,28 @@ def main(argv=None) -> int:
     periods = n_runs * int(sc.duration / sc.Ts)
     one = _best(lambda: pm.simulate(p, cm, c, sc, seed=1), 10)
     res = {
-        "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), "cpus": os.cpu_count(),
-        "python": platform.python_version(), "load": os.getloadavg()[0],
-        "flagship_single_run_s": {"tuned_loop": statistics.median(tuned), "general_engine": statistics.median(general),
-                                  "ratio": statistics.median(general) / statistics.median(tuned),
-                                  "eq24": a.metrics["iae"]},
-        "wood_berry": {"single_run_s": one, "batch_runs": n_runs, "batch_s": t_batch,
-                       "controller_periods_per_s": periods / t_batch},
+        "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "load": os.getloadavg()[0],
+        "flagship_single_run_s": {
+            "tuned_loop": statistics.median(tuned),
+            "general_engine": statistics.median(general),
+            "ratio": statistics.median(general) / statistics.median(tuned),
+            "eq24": a.metrics["iae"],
+        },
+        "wood_berry": {
+            "single_run_s": one,
+            "batch_runs": n_runs,
+            "batch_s": t_batch,
+            "controller_periods_per_s": periods / t_batch,
+        },
     }
     f = res["flagship_single_run_s"]
-    print(f"flagship single run: tuned {f['tuned_loop'] * 1e3:.2f} ms, general {f['general_engine'] * 1e3:.2f} ms "
-          f"(x{f['ratio']:.2f}); Wood-Berry: one run {one * 1e3:.2f} ms, batch {periods / t_batch:.3g} periods/s")
+    print(
+        f"flagship single run: tuned {f['tuned_loop'] * 1e3:.2f} ms, general {f['general_engine'] * 1e3:.2f} ms "
+        f"(x{f['ratio']:.2f}); Wood-Berry: one run {one * 1e3:.2f} ms, batch {periods / t_batch:.3g} periods/s"
+    )
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(res, fh, indent=2)

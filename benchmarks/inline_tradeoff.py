@@ -6,6 +6,7 @@ Prints CPU seconds of the compile and CPU milliseconds per run (the best of thre
 checks that both settings give the same Eq. 24 for every run, bit for bit.
 Usage: ``python benchmarks/inline_tradeoff.py``.
 """
+
 from __future__ import annotations
 
 import json
@@ -35,16 +36,25 @@ def child():
         c = time.process_time()
         mets = run_metrics(jobs)
         best = min(best, time.process_time() - c)
-    print(json.dumps({"compile_cpu_s": compile_s, "cpu_ms_per_run": 1e3 * best / len(jobs),
-                      "iae": [m["iae"] for m in mets], "load": os.getloadavg()[0]}))
+    print(
+        json.dumps(
+            {
+                "compile_cpu_s": compile_s,
+                "cpu_ms_per_run": 1e3 * best / len(jobs),
+                "iae": [m["iae"] for m in mets],
+                "load": os.getloadavg()[0],
+            }
+        )
+    )
 
 
 def main():
     out = {}
     for mode in ("1", "0"):
         env = {**os.environ, "LOOPLAB_INLINE": mode}
-        p = subprocess.run([sys.executable, os.path.abspath(__file__), "--child"], env=env, check=True,
-                           capture_output=True, text=True)
+        p = subprocess.run(
+            [sys.executable, os.path.abspath(__file__), "--child"], env=env, check=True, capture_output=True, text=True
+        )
         out[mode] = json.loads(p.stdout.strip().splitlines()[-1])
     same = out["1"].pop("iae") == out["0"].pop("iae")
     print(json.dumps({"inline": out["1"], "no_inline": out["0"], "identical_iae": same}, indent=2))

@@ -20,6 +20,7 @@ Python (one source of truth), so the two simulators compute the same closed loop
 their Eq. 24 agrees to rounding; what differs is the machinery around it.
 ``input_output_response`` then loops over the 21 250 steps in Python.
 """
+
 from __future__ import annotations
 
 import math
@@ -64,8 +65,8 @@ def closed_loop_nlsys(scenario):
         x = np.array(x, dtype=float)
         i = int(round(t / h))
         k, j = divmod(i, nsub)
-        s = x[IS:IS + 4]
-        hist = x[IH:IH + hlen]
+        s = x[IS : IS + 4]
+        hist = x[IH : IH + hlen]
         if j == 0:  # controller tick
             ym = x[0] + sigma * u[0] if sigma != 0.0 else x[0]
             if k == 0:
@@ -76,7 +77,7 @@ def closed_loop_nlsys(scenario):
             active = k >= kstart
             r, rd, rdd = smoother_outputs(s, ref.T)
             smoother_advance(s, u[1] if active else ym, phi, gam, tmp)
-            uk = step(x[IE:IE + 1], cp, ym, v, r, rd, rdd) if active else 0.0
+            uk = step(x[IE : IE + 1], cp, ym, v, r, rd, rdd) if active else 0.0
             hist[k % hlen] = min(max(uk, umin), umax)
         ua, dua = L.delayed_command(hist, i * h, tau, ts)
         xp = x[:nx]
@@ -96,13 +97,21 @@ def closed_loop_nlsys(scenario):
         return np.array([x[0], x[IS + 3]])  # true angle, smoothed reference of this tick
 
     nstate = IH + hlen
-    sys = ct.nlsys(update, output, inputs=["noise", "r_rough"], outputs=["alpha", "ref"], states=nstate,
-                   dt=h, name="birotor_ctc")
+    sys = ct.nlsys(
+        update, output, inputs=["noise", "r_rough"], outputs=["alpha", "ref"], states=nstate, dt=h, name="birotor_ctc"
+    )
     timepts = np.arange(n * nsub) * h
     x0 = np.zeros(nstate)
     x0[:nx] = plant.x0
-    info = {"ts": ts, "nsub": nsub, "n": n, "kstart": kstart, "sensor": sensor, "rough": rough,
-            "window": loop.metric_window}
+    info = {
+        "ts": ts,
+        "nsub": nsub,
+        "n": n,
+        "kstart": kstart,
+        "sensor": sensor,
+        "rough": rough,
+        "window": loop.metric_window,
+    }
     return sys, timepts, x0, info
 
 

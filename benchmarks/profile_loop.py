@@ -29,6 +29,7 @@ Usage:
 ``benchmarks/results/profile_loop.json``). ``NUMBA_LOOP_VECTORIZE=0`` in the environment
 shows what the compiler's loop vectoriser does for one lane and for sixteen.
 """
+
 from __future__ import annotations
 
 import json
@@ -107,20 +108,24 @@ def _rk4_scalars(p, a, w, u, n, h):
     mc = p[BM.P_GAIN] * (u1 - u2)
     for _ in range(n):
         k10 = w
-        k11 = (mc - p[BM.P_D] * w - p[BM.P_GAIN] * STATIC(a, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
-                                                          p[BM.P_C4])) * p[BM.P_KACC]
+        k11 = (
+            mc - p[BM.P_D] * w - p[BM.P_GAIN] * STATIC(a, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
+        ) * p[BM.P_KACC]
         a2, w2 = a + 0.5 * h * k10, w + 0.5 * h * k11
         k20 = w2
-        k21 = (mc - p[BM.P_D] * w2 - p[BM.P_GAIN] * STATIC(a2, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
-                                                           p[BM.P_C4])) * p[BM.P_KACC]
+        k21 = (
+            mc - p[BM.P_D] * w2 - p[BM.P_GAIN] * STATIC(a2, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
+        ) * p[BM.P_KACC]
         a3, w3 = a + 0.5 * h * k20, w + 0.5 * h * k21
         k30 = w3
-        k31 = (mc - p[BM.P_D] * w3 - p[BM.P_GAIN] * STATIC(a3, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
-                                                           p[BM.P_C4])) * p[BM.P_KACC]
+        k31 = (
+            mc - p[BM.P_D] * w3 - p[BM.P_GAIN] * STATIC(a3, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
+        ) * p[BM.P_KACC]
         a4, w4 = a + h * k30, w + h * k31
         k40 = w4
-        k41 = (mc - p[BM.P_D] * w4 - p[BM.P_GAIN] * STATIC(a4, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3],
-                                                           p[BM.P_C4])) * p[BM.P_KACC]
+        k41 = (
+            mc - p[BM.P_D] * w4 - p[BM.P_GAIN] * STATIC(a4, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
+        ) * p[BM.P_KACC]
         c = h / 6.0
         a += c * (k10 + 2.0 * k20 + 2.0 * k30 + k40)
         w += c * (k11 + 2.0 * k21 + 2.0 * k31 + k41)
@@ -195,31 +200,56 @@ def main():
 
         def go():
             met = np.zeros((nl, L.N_MET))
-            run(deriv, output, step, np.tile(pp, (nl, 1)), np.tile(cp, (nl, 1)), np.tile(ctrl.state0, (nl, 1)),
-                np.tile(plant.x0, (nl, 1)), c, refarr, zeros, phi, gam, np.zeros((nl, 0, 3)), np.zeros((1, 0, 1)),
-                zeros, rng.copy(), np.zeros((nl, 0, L.N_TR + 4)), met)
+            run(
+                deriv,
+                output,
+                step,
+                np.tile(pp, (nl, 1)),
+                np.tile(cp, (nl, 1)),
+                np.tile(ctrl.state0, (nl, 1)),
+                np.tile(plant.x0, (nl, 1)),
+                c,
+                refarr,
+                zeros,
+                phi,
+                gam,
+                np.zeros((nl, 0, 3)),
+                np.zeros((1, 0, 1)),
+                zeros,
+                rng.copy(),
+                np.zeros((nl, 0, L.N_TR + 4)),
+                met,
+            )
+
         return go
 
     steps = n * nsub // 500 * 500
     h = ctrl.Ts / nsub
-    out = {"machine": f"{platform.processor() or platform.machine()}, numba {numba.__version__}",
-           "periods": n, "rk4_steps": steps, "deriv_calls": 4 * steps,
-           "note": "best of 7 rounds; each round times every configuration once, so that the machine's "
-                   "drifting speed affects all alike"}
+    out = {
+        "machine": f"{platform.processor() or platform.machine()}, numba {numba.__version__}",
+        "periods": n,
+        "rk4_steps": steps,
+        "deriv_calls": 4 * steps,
+        "note": "best of 7 rounds; each round times every configuration once, so that the machine's "
+        "drifting speed affects all alike",
+    }
     lanes = (1, 2, 4, 8, 12, 16, 32)
     runs = {nl: full(nl) for nl in lanes}
     plants = {}
     for nl in (1, 4, 8):
         xs, ps = np.tile(x0, (nl, 1)), np.tile(pp, (nl, 1))
-        plants[nl] = (lambda xs=xs, ps=ps: _integrate_only(deriv, xs, ps, steps, h))
+        plants[nl] = lambda xs=xs, ps=ps: _integrate_only(deriv, xs, ps, steps, h)
     for go in list(runs.values()) + list(plants.values()):
         go()  # compile, warm
     _deriv_independent(deriv, x0, pp, 10)
     _deriv_chained(deriv, x0, pp, 10, h)
     best = {}
-    tests = {**{("run", nl): go for nl, go in runs.items()}, **{("rk4", nl): go for nl, go in plants.items()},
-             ("ind", 0): lambda: _deriv_independent(deriv, x0, pp, 4 * steps),
-             ("chain", 0): lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h)}
+    tests = {
+        **{("run", nl): go for nl, go in runs.items()},
+        **{("rk4", nl): go for nl, go in plants.items()},
+        ("ind", 0): lambda: _deriv_independent(deriv, x0, pp, 4 * steps),
+        ("chain", 0): lambda: _deriv_chained(deriv, x0, pp, 4 * steps, h),
+    }
     split = {}
     for nl in (1, 16):
         for k in (1, 2, 4, 8):
@@ -237,8 +267,9 @@ def main():
         go()
     tests.update({("split", key): go for key, go in split.items()})
     tests[("scalar", 0)] = lambda: _rk4_scalars(pp, x0[0], x0[1], 1e-4, steps, h)
-    tests[("arrays", 0)] = lambda: _rk4_arrays(deriv, x0.copy(), pp[None], steps, h, *one, np.zeros((1, 1)),
-                                               np.full(1, 1e-4), np.zeros(1))
+    tests[("arrays", 0)] = lambda: _rk4_arrays(
+        deriv, x0.copy(), pp[None], steps, h, *one, np.zeros((1, 1)), np.full(1, 1e-4), np.zeros(1)
+    )
     tests[("ours", 0)] = lambda: _normals(pcg64_state(1), draws)
     tests[("numpy", 0)] = lambda: np.random.default_rng(1).standard_normal(out=draws)
     _normals(pcg64_state(1), draws[:10])
@@ -253,7 +284,7 @@ def main():
     out["deriv_independent_ns"] = 1e9 * best["ind", 0] / (4 * steps)
     out["deriv_chained_ns"] = 1e9 * best["chain", 0] / (4 * steps)
     out["latency_over_throughput"] = out["deriv_chained_ns"] / out["deriv_independent_ns"]
-    for (nl, name) in split:
+    for nl, name in split:
         out[f"run_loop_{nl}_lanes_{name}_ns_per_lane_period"] = 1e9 * best["split", (nl, name)] / (n * nl)
     for nl in (1, 16):
         t = [out[f"run_loop_{nl}_lanes_nsub{k}_ns_per_lane_period"] for k in (1, 2, 4, 8)]

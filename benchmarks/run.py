@@ -25,6 +25,7 @@ is recorded with them because other processes share the two cores.
 
 Usage: ``python benchmarks/run.py [--quick] [--out benchmarks/results/bench.json]``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,9 +44,15 @@ import tracemalloc
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
-TARGETS = {"single_speedup_vs_python_control": 500.0, "batch_periods_per_s": 1.5e7, "study_s": 10.0,
-           "reproduce_cold_s": 60.0, "batch_1e4_peak_mb": 300.0,
-           "paper_euler_single_speedup_vs_python_control": 500.0, "paper_euler_batch_periods_per_s": 1.5e7}
+TARGETS = {
+    "single_speedup_vs_python_control": 500.0,
+    "batch_periods_per_s": 1.5e7,
+    "study_s": 10.0,
+    "reproduce_cold_s": 60.0,
+    "batch_1e4_peak_mb": 300.0,
+    "paper_euler_single_speedup_vs_python_control": 500.0,
+    "paper_euler_batch_periods_per_s": 1.5e7,
+}
 
 
 def machine() -> dict:
@@ -63,10 +70,18 @@ def machine() -> dict:
                     break
     except OSError:
         pass
-    return {"date_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "cpu": cpu,
-            "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(), "python": platform.python_version(),
-            "numpy": numpy.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
-            "control": control.__version__, "platform": platform.platform()}
+    return {
+        "date_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "numba_threads": numba.get_num_threads(),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "control": control.__version__,
+        "platform": platform.platform(),
+    }
 
 
 def load() -> float:
@@ -84,8 +99,7 @@ def timed(fn, repeat: int):
         out = fn()
         ts.append(time.perf_counter() - t)
         cpu.append(time.process_time() - c)
-    return {"median_s": statistics.median(ts), "min_s": min(ts), "cpu_s": statistics.median(cpu),
-            "repeat": repeat}, out
+    return {"median_s": statistics.median(ts), "min_s": min(ts), "cpu_s": statistics.median(cpu), "repeat": repeat}, out
 
 
 def rss_mb(field: str = "VmRSS") -> float:
@@ -104,7 +118,7 @@ def peak_mb(fn) -> float:
     tracemalloc.start()
     try:
         fn()
-        return tracemalloc.get_traced_memory()[1] / 2 ** 20
+        return tracemalloc.get_traced_memory()[1] / 2**20
     finally:
         tracemalloc.stop()
 
@@ -131,12 +145,21 @@ def mem_batch(n_runs: int) -> dict:
     mets = run_metrics(jobs)
     wall = time.perf_counter() - t
     cpu_s = time.process_time() - c
-    peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     rss = rss_mb("VmHWM")
     ok = sum(m["status"] == "ok" for m in mets)
-    return {"runs": n_runs, "wall_s": wall, "cpu_s": cpu_s, "tracemalloc_peak_mb": peak, "max_rss_mb": rss, "ok": ok,
-            "rss_before_batch_mb": rss0, "max_rss_before_batch_mb": peak0, "load": load()}
+    return {
+        "runs": n_runs,
+        "wall_s": wall,
+        "cpu_s": cpu_s,
+        "tracemalloc_peak_mb": peak,
+        "max_rss_mb": rss,
+        "ok": ok,
+        "rss_before_batch_mb": rss0,
+        "max_rss_before_batch_mb": peak0,
+        "load": load(),
+    }
 
 
 def cold_compile() -> dict:
@@ -174,8 +197,24 @@ def kernel_only(jobs, repeat: int) -> dict:
     def go():
         pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, trace, met = arrays
         with numba.parallel_chunksize(1):
-            kern(B.LANES, pp, cp, cs.copy(), x.copy(), p0.cfg, refs, ridx, p0.phi, p0.gam,
-                 dist, wsigs, widx, rng.copy(), trace, met)
+            kern(
+                B.LANES,
+                pp,
+                cp,
+                cs.copy(),
+                x.copy(),
+                p0.cfg,
+                refs,
+                ridx,
+                p0.phi,
+                p0.gam,
+                dist,
+                wsigs,
+                widx,
+                rng.copy(),
+                trace,
+                met,
+            )
 
     go()
     return timed(go, repeat)[0]
@@ -185,8 +224,9 @@ def child(mode: str, arg: str = "") -> dict:
     """Run ``mode`` in a fresh process with an empty numba cache (a cold start)."""
     cmd = [sys.executable, os.path.abspath(__file__), "--child", mode] + ([arg] if arg else [])
     with tempfile.TemporaryDirectory() as cache:
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True,
-                             env={**os.environ, "LOOPLAB_CACHE_DIR": cache}).stdout
+        out = subprocess.run(
+            cmd, check=True, capture_output=True, text=True, env={**os.environ, "LOOPLAB_CACHE_DIR": cache}
+        ).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -204,8 +244,11 @@ def main(argv=None) -> int:
 
     quick = args.quick
     info = machine()
-    print(f"looplab benchmark, {info['date_utc']}, {info['cpu']}, {info['cores']} cores, "
-          f"numba {info['numba']}, control {info['control']}", flush=True)
+    print(
+        f"looplab benchmark, {info['date_utc']}, {info['cpu']}, {info['cores']} cores, "
+        f"numba {info['numba']}, control {info['control']}",
+        flush=True,
+    )
     res = {"machine": info, "scenario": {}, "contestants": {}, "study": {}, "targets": TARGETS}
 
     # compile time, cold, in a fresh process with an empty on-disk cache
@@ -221,53 +264,92 @@ def main(argv=None) -> int:
 
     s = flagship()
     n_periods = int(round(s.duration / s.Ts))
-    res["scenario"] = {**{k: v for k, v in s.describe().items()}, "periods": n_periods,
-                       "inner_steps": n_periods * int(round(s.Ts / s.inner_step))}
+    res["scenario"] = {
+        **{k: v for k, v in s.describe().items()},
+        "periods": n_periods,
+        "inner_steps": n_periods * int(round(s.Ts / s.inner_step)),
+    }
     simulate(s, seed=0, backend="numba")  # warm: compile this process's twins
     C = res["contestants"]
 
     # a. compiled, single run
     t, r = timed(lambda: simulate(s, seed=1, backend="numba", record=False), 5 if quick else 30)
-    C["looplab_compiled_single"] = {**t, "iae": r.metrics["iae"], "load": load(),
-                                    "peak_mb": peak_mb(lambda: simulate(s, seed=1, backend="numba", record=False))}
+    C["looplab_compiled_single"] = {
+        **t,
+        "iae": r.metrics["iae"],
+        "load": load(),
+        "peak_mb": peak_mb(lambda: simulate(s, seed=1, backend="numba", record=False)),
+    }
     t, r = timed(lambda: simulate(s, seed=1, backend="numba", record=True), 5 if quick else 30)
-    C["looplab_compiled_single_trace"] = {**t, "iae": r.metrics["iae"], "load": load(),
-                                          "peak_mb": peak_mb(lambda: simulate(s, seed=1, backend="numba"))}
+    C["looplab_compiled_single_trace"] = {
+        **t,
+        "iae": r.metrics["iae"],
+        "load": load(),
+        "peak_mb": peak_mb(lambda: simulate(s, seed=1, backend="numba")),
+    }
     # a. compiled, batch over all cores
     rec = build(s)
     nb = 100 if quick else 2000
     jobs = [(*rec, seed) for seed in range(nb)]
     run_metrics(jobs[:4])
     t, mets = timed(lambda: run_metrics(jobs), 1 if quick else 5)
-    C["looplab_compiled_batch"] = {**t, "runs": nb, "threads": numba.get_num_threads(), "lanes": LANES,
-                                   "median_s_per_run": t["median_s"] / nb, "load": load(),
-                                   "iae_seed1": mets[1]["iae"]}
+    C["looplab_compiled_batch"] = {
+        **t,
+        "runs": nb,
+        "threads": numba.get_num_threads(),
+        "lanes": LANES,
+        "median_s_per_run": t["median_s"] / nb,
+        "load": load(),
+        "iae_seed1": mets[1]["iae"],
+    }
     # the compiled batch kernel alone, on arrays packed beforehand (generators seeded):
     # the engine's own throughput, without the per-run Python set-up
     nk = min(nb, 384)
-    C["looplab_compiled_batch_kernel_only"] = {**kernel_only(jobs[:nk], 1 if quick else 5), "runs": nk,
-                                               "threads": numba.get_num_threads(), "lanes": LANES, "load": load()}
-    C["looplab_compiled_batch_kernel_only"]["median_s_per_run"] = C["looplab_compiled_batch_kernel_only"][
-        "median_s"] / nk
+    C["looplab_compiled_batch_kernel_only"] = {
+        **kernel_only(jobs[:nk], 1 if quick else 5),
+        "runs": nk,
+        "threads": numba.get_num_threads(),
+        "lanes": LANES,
+        "load": load(),
+    }
+    C["looplab_compiled_batch_kernel_only"]["median_s_per_run"] = (
+        C["looplab_compiled_batch_kernel_only"]["median_s"] / nk
+    )
     # the same batch one run at a time per core: what interleaving lanes buys
     run_metrics(jobs[:4], lanes=1)
     t, mets1 = timed(lambda: run_metrics(jobs[: nb // 2], lanes=1), 1 if quick else 2)
-    C["looplab_compiled_batch_1lane"] = {**t, "runs": nb // 2, "threads": numba.get_num_threads(), "lanes": 1,
-                                         "median_s_per_run": t["median_s"] / (nb // 2), "load": load()}
+    C["looplab_compiled_batch_1lane"] = {
+        **t,
+        "runs": nb // 2,
+        "threads": numba.get_num_threads(),
+        "lanes": 1,
+        "median_s_per_run": t["median_s"] / (nb // 2),
+        "load": load(),
+    }
     assert [m["iae"] for m in mets1] == [m["iae"] for m in mets[: nb // 2]], "lanes changed a result"
     numba.set_num_threads(1)
     t1, _ = timed(lambda: run_metrics(jobs[: nb // 4]), 1 if quick else 2)
     numba.set_num_threads(info["numba_threads"])
-    C["looplab_compiled_batch_1thread"] = {**t1, "runs": nb // 4, "median_s_per_run": t1["median_s"] / (nb // 4),
-                                           "load": load()}
-    print(f"  compiled: single {C['looplab_compiled_single']['median_s'] * 1e3:.2f} ms, batch "
-          f"{C['looplab_compiled_batch']['median_s_per_run'] * 1e3:.3f} ms/run", flush=True)
+    C["looplab_compiled_batch_1thread"] = {
+        **t1,
+        "runs": nb // 4,
+        "median_s_per_run": t1["median_s"] / (nb // 4),
+        "load": load(),
+    }
+    print(
+        f"  compiled: single {C['looplab_compiled_single']['median_s'] * 1e3:.2f} ms, batch "
+        f"{C['looplab_compiled_batch']['median_s_per_run'] * 1e3:.3f} ms/run",
+        flush=True,
+    )
 
     # b. interpreted
     t, r = timed(lambda: simulate(s, seed=1, backend="python", record=False), 1 if quick else 3)
-    C["looplab_interpreted"] = {**t, "iae": r.metrics["iae"], "load": load(),
-                                "peak_mb": None if quick else peak_mb(
-                                    lambda: simulate(s, seed=1, backend="python", record=False))}
+    C["looplab_interpreted"] = {
+        **t,
+        "iae": r.metrics["iae"],
+        "load": load(),
+        "peak_mb": None if quick else peak_mb(lambda: simulate(s, seed=1, backend="python", record=False)),
+    }
     print(f"  interpreted: {C['looplab_interpreted']['median_s']:.3f} s", flush=True)
 
     # c. python-control, in rounds paired with looplab's single run: the machine's speed
@@ -278,14 +360,21 @@ def main(argv=None) -> int:
         tl, _ = timed(lambda: simulate(s, seed=1, backend="numba", record=False), 10)
         pc_times.append(t)
         ratios.append(t["median_s"] / tl["median_s"])
-    C["python_control_nlsys"] = {"median_s": statistics.median(x["median_s"] for x in pc_times),
-                                 "min_s": min(x["min_s"] for x in pc_times),
-                                 "cpu_s": statistics.median(x["cpu_s"] for x in pc_times), "repeat": rounds,
-                                 "iae": iae_pc, "load": load(),
-                                 "peak_mb": None if quick else peak_mb(lambda: pc_loop.run(s, 1))}
+    C["python_control_nlsys"] = {
+        "median_s": statistics.median(x["median_s"] for x in pc_times),
+        "min_s": min(x["min_s"] for x in pc_times),
+        "cpu_s": statistics.median(x["cpu_s"] for x in pc_times),
+        "repeat": rounds,
+        "iae": iae_pc,
+        "load": load(),
+        "peak_mb": None if quick else peak_mb(lambda: pc_loop.run(s, 1)),
+    }
     res["single_paired"] = {"rounds": rounds, "ratios": ratios, "median_ratio": statistics.median(ratios)}
-    print(f"  python-control: {C['python_control_nlsys']['median_s']:.3f} s; paired ratio to the compiled "
-          f"single run {statistics.median(ratios):.0f} (rounds {', '.join(f'{r:.0f}' for r in ratios)})", flush=True)
+    print(
+        f"  python-control: {C['python_control_nlsys']['median_s']:.3f} s; paired ratio to the compiled "
+        f"single run {statistics.median(ratios):.0f} (rounds {', '.join(f'{r:.0f}' for r in ratios)})",
+        flush=True,
+    )
 
     # the same contestants under the paper's own integration: explicit Euler at the 16 ms period
     # (one plant step per controller period instead of four RK4 steps: 16x fewer derivative calls)
@@ -307,9 +396,12 @@ def main(argv=None) -> int:
     for c in P.values():
         c["speedup_vs_python_control"] = P["python_control_nlsys"]["s_per_run"] / c["s_per_run"]
     res["paper_integration"] = {"integrator": "euler", "inner_step_s": pe.inner_step, "contestants": P}
-    print(f"  paper integration (Euler, 16 ms): single {P['looplab_compiled_single']['s_per_run'] * 1e3:.2f} ms, "
-          f"batch {P['looplab_compiled_batch']['periods_per_s']:.3g} periods/s, python-control "
-          f"{P['python_control_nlsys']['s_per_run']:.3f} s", flush=True)
+    print(
+        f"  paper integration (Euler, 16 ms): single {P['looplab_compiled_single']['s_per_run'] * 1e3:.2f} ms, "
+        f"batch {P['looplab_compiled_batch']['periods_per_s']:.3g} periods/s, python-control "
+        f"{P['python_control_nlsys']['s_per_run']:.3f} s",
+        flush=True,
+    )
 
     for name, c in C.items():
         per_run = c.get("median_s_per_run", c["median_s"])
@@ -337,19 +429,30 @@ def main(argv=None) -> int:
     t2 = time.perf_counter()
     c2 = time.process_time()
     n_runs = len(PAPER_LAMBDAS) * seeds + 2 * len(rb["cases"]) * seeds
-    res["study"] = {"seeds": seeds, "lambdas": len(PAPER_LAMBDAS), "robustness_cases": len(rb["cases"]),
-                    "runs": n_runs, "fig9_s": t1_ - t0, "fig16_s": t2 - t1_, "total_s": t2 - t0, "cpu_s": c2 - c0,
-                    "load": load(),
-                    "best_lambda": sw["best_lambda"]}
+    res["study"] = {
+        "seeds": seeds,
+        "lambdas": len(PAPER_LAMBDAS),
+        "robustness_cases": len(rb["cases"]),
+        "runs": n_runs,
+        "fig9_s": t1_ - t0,
+        "fig16_s": t2 - t1_,
+        "total_s": t2 - t0,
+        "cpu_s": c2 - c0,
+        "load": load(),
+        "best_lambda": sw["best_lambda"],
+    }
     print(f"  Fig. 9 + Fig. 16 study, {seeds} seeds: {t2 - t0:.2f} s ({n_runs} runs)", flush=True)
 
     # 10^4-run metrics-only batch, fresh process
     res["batch_1e4"] = child("mem", str(1000 if quick else 10000))
     b = res["batch_1e4"]
     b["periods_per_s"] = b["runs"] * n_periods / b["wall_s"]
-    print(f"  10^4 batch: {b['wall_s']:.1f} s, {b['periods_per_s']:.3g} periods/s, tracemalloc peak "
-          f"{b['tracemalloc_peak_mb']:.1f} MB, max RSS {b['max_rss_mb']:.0f} MB (before the batch: "
-          f"{b['rss_before_batch_mb']:.0f} MB, peak {b['max_rss_before_batch_mb']:.0f} MB)", flush=True)
+    print(
+        f"  10^4 batch: {b['wall_s']:.1f} s, {b['periods_per_s']:.3g} periods/s, tracemalloc peak "
+        f"{b['tracemalloc_peak_mb']:.1f} MB, max RSS {b['max_rss_mb']:.0f} MB (before the batch: "
+        f"{b['rss_before_batch_mb']:.0f} MB, peak {b['max_rss_before_batch_mb']:.0f} MB)",
+        flush=True,
+    )
 
     # cold `looplab reproduce birotor`, if that command exists
     exe = shutil.which("looplab") or os.path.join(os.path.dirname(sys.executable), "looplab")
@@ -357,8 +460,12 @@ def main(argv=None) -> int:
     if probe.returncode == 0 and not quick:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            p = subprocess.run([exe, "reproduce", "birotor", "--out", tmp], capture_output=True, text=True,
-                               env={**os.environ, "LOOPLAB_CACHE_DIR": os.path.join(tmp, "cache")})
+            p = subprocess.run(
+                [exe, "reproduce", "birotor", "--out", tmp],
+                capture_output=True,
+                text=True,
+                env={**os.environ, "LOOPLAB_CACHE_DIR": os.path.join(tmp, "cache")},
+            )
             res["reproduce_cold"] = {"wall_s": time.perf_counter() - t0, "rc": p.returncode, "load": load()}
     else:
         res["reproduce_cold"] = {"wall_s": None, "note": "not measured (command absent or --quick)"}
@@ -383,10 +490,11 @@ def main(argv=None) -> int:
     print(f"  {'contestant':<34} {'s/run':>10} {'periods/s':>11} {'x py-control':>12} {'peak MB':>8}")
     for name, c in C.items():
         pm = "-" if c.get("peak_mb") is None else f"{c['peak_mb']:.1f}"
-        print(f"  {name:<34} {c['s_per_run']:>10.3g} {c['periods_per_s']:>11.3g} "
-              f"{c['speedup_vs_python_control']:>12.1f} {pm:>8}")
-    print("  Eq. 24 (seed 1) compiled / interpreted / python-control: "
-          + " / ".join(f"{v:.10g}" for v in same))
+        print(
+            f"  {name:<34} {c['s_per_run']:>10.3g} {c['periods_per_s']:>11.3g} "
+            f"{c['speedup_vs_python_control']:>12.1f} {pm:>8}"
+        )
+    print("  Eq. 24 (seed 1) compiled / interpreted / python-control: " + " / ".join(f"{v:.10g}" for v in same))
     print()
     for k, v in res["verdict"].items():
         m = v["measured"]
@@ -412,57 +520,87 @@ def markdown(res) -> str:
     """The tables of docs/performance.md, from one benchmark run."""
     m = res["machine"]
     C = res["contestants"]
-    lines = [f"Measured {m['date_utc']} on {m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}, "
-             f"numba {m['numba']}, python-control {m['control']} (`make bench`).", "",
-             "| contestant | s per run | CPU s per run | controller periods/s | x python-control | peak MB (tracemalloc) "
-             "| load avg |", "|---|---:|---:|---:|---:|---:|---:|"]
+    lines = [
+        f"Measured {m['date_utc']} on {m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}, "
+        f"numba {m['numba']}, python-control {m['control']} (`make bench`).",
+        "",
+        "| contestant | s per run | CPU s per run | controller periods/s | x python-control | peak MB (tracemalloc) "
+        "| load avg |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
     for name, c in C.items():
         runs = c.get("runs", 1)
         pm = "-" if c.get("peak_mb") is None else f"{c['peak_mb']:.1f}"
-        lines.append(f"| {name} | {c['s_per_run']:.4g} | {c['cpu_s'] / runs:.4g} | {c['periods_per_s']:.3g} | "
-                     f"{c['speedup_vs_python_control']:.1f} | {pm} | {c['load']:.2f} |")
+        lines.append(
+            f"| {name} | {c['s_per_run']:.4g} | {c['cpu_s'] / runs:.4g} | {c['periods_per_s']:.3g} | "
+            f"{c['speedup_vs_python_control']:.1f} | {pm} | {c['load']:.2f} |"
+        )
     cc = res["compile"]
     b = res["batch_1e4"]
     st = res["study"]
     pc = C["python_control_nlsys"]["s_per_run"]
     per = b["wall_s"] / b["runs"]
-    lines.append(f"| looplab_compiled_batch_1e4 (fresh process) | {per:.4g} | {b['cpu_s'] / b['runs']:.4g} | "
-                 f"{b['periods_per_s']:.3g} | {pc / per:.1f} | {b['tracemalloc_peak_mb']:.1f} | {b['load']:.2f} |")
+    lines.append(
+        f"| looplab_compiled_batch_1e4 (fresh process) | {per:.4g} | {b['cpu_s'] / b['runs']:.4g} | "
+        f"{b['periods_per_s']:.3g} | {pc / per:.1f} | {b['tracemalloc_peak_mb']:.1f} | {b['load']:.2f} |"
+    )
     sp = res.get("single_paired")
     if sp:
-        lines += ["", f"Single run against python-control in {sp['rounds']} paired rounds (one python-control run, "
-                  f"then 10 compiled runs, each round): ratios "
-                  + ", ".join(f"{r:.0f}" for r in sp["ratios"]) + f"; median {sp['median_ratio']:.0f} (the verdict)."]
+        lines += [
+            "",
+            f"Single run against python-control in {sp['rounds']} paired rounds (one python-control run, "
+            f"then 10 compiled runs, each round): ratios "
+            + ", ".join(f"{r:.0f}" for r in sp["ratios"])
+            + f"; median {sp['median_ratio']:.0f} (the verdict).",
+        ]
     cb = C["looplab_compiled_batch"]
-    lines += ["", f"Batch ({cb['runs']} runs, {cb.get('lanes', '-')} lanes, {cb.get('threads', '-')} threads), "
-              f"{cb['repeat']} repeats: median {cb['runs'] * res['scenario']['periods'] / cb['median_s']:.3g}, best "
-              f"{cb['runs'] * res['scenario']['periods'] / cb['min_s']:.3g} periods/s."]
-    lines += ["", "Eq. 24 of seed 1, compiled / interpreted / python-control: "
-              + " / ".join(f"{v:.12g}" for v in res["agreement"]["iae_seed1"])
-              + f" (largest relative difference {res['agreement']['max_rel_diff']:.1e}).", "",
-              f"Compile (cold process, no on-disk cache): import {cc['import_s']:.1f} s, CTC single run "
-              f"{cc['single_ctc_s']:.1f} s, CTC batch kernel {cc['batch_ctc_s']:.1f} s, PID-FF single + batch "
-              f"{cc['pid_ff_single_and_batch_s']:.1f} s.", "",
-              f"Fig. 9 + Fig. 16 study, {st['seeds']} seeds per point ({st['lambdas']} Lambdas + {st['robustness_cases']} "
-              f"cases x 2 controllers = {st['runs']} runs), warm: {st['total_s']:.2f} s "
-              f"(Fig. 9 {st['fig9_s']:.2f} s, Fig. 16 {st['fig16_s']:.2f} s), {st['cpu_s']:.1f} CPU s over both cores, "
-              f"load {st['load']:.2f}.", "",
-              f"{b['runs']}-run metrics-only batch in a fresh process: {b['wall_s']:.1f} s, {b['cpu_s']:.1f} CPU s "
-              f"({b['periods_per_s']:.3g} periods/s wall, load {b['load']:.2f}), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
-              f"process RSS before the batch (kernels compiled) {b['rss_before_batch_mb']:.0f} MB (peak so far "
-              f"{b['max_rss_before_batch_mb']:.0f} MB), process peak RSS (VmHWM) {b['max_rss_mb']:.0f} MB.",
-              ""]
+    lines += [
+        "",
+        f"Batch ({cb['runs']} runs, {cb.get('lanes', '-')} lanes, {cb.get('threads', '-')} threads), "
+        f"{cb['repeat']} repeats: median {cb['runs'] * res['scenario']['periods'] / cb['median_s']:.3g}, best "
+        f"{cb['runs'] * res['scenario']['periods'] / cb['min_s']:.3g} periods/s.",
+    ]
+    lines += [
+        "",
+        "Eq. 24 of seed 1, compiled / interpreted / python-control: "
+        + " / ".join(f"{v:.12g}" for v in res["agreement"]["iae_seed1"])
+        + f" (largest relative difference {res['agreement']['max_rel_diff']:.1e}).",
+        "",
+        f"Compile (cold process, no on-disk cache): import {cc['import_s']:.1f} s, CTC single run "
+        f"{cc['single_ctc_s']:.1f} s, CTC batch kernel {cc['batch_ctc_s']:.1f} s, PID-FF single + batch "
+        f"{cc['pid_ff_single_and_batch_s']:.1f} s.",
+        "",
+        f"Fig. 9 + Fig. 16 study, {st['seeds']} seeds per point ({st['lambdas']} Lambdas + {st['robustness_cases']} "
+        f"cases x 2 controllers = {st['runs']} runs), warm: {st['total_s']:.2f} s "
+        f"(Fig. 9 {st['fig9_s']:.2f} s, Fig. 16 {st['fig16_s']:.2f} s), {st['cpu_s']:.1f} CPU s over both cores, "
+        f"load {st['load']:.2f}.",
+        "",
+        f"{b['runs']}-run metrics-only batch in a fresh process: {b['wall_s']:.1f} s, {b['cpu_s']:.1f} CPU s "
+        f"({b['periods_per_s']:.3g} periods/s wall, load {b['load']:.2f}), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
+        f"process RSS before the batch (kernels compiled) {b['rss_before_batch_mb']:.0f} MB (peak so far "
+        f"{b['max_rss_before_batch_mb']:.0f} MB), process peak RSS (VmHWM) {b['max_rss_mb']:.0f} MB.",
+        "",
+    ]
     rc = res["reproduce_cold"]
-    lines.append("`looplab reproduce birotor`, cold: " + ("not measured" if rc["wall_s"] is None else
-                                                          f"{rc['wall_s']:.1f} s (exit {rc['rc']})") + ".")
+    lines.append(
+        "`looplab reproduce birotor`, cold: "
+        + ("not measured" if rc["wall_s"] is None else f"{rc['wall_s']:.1f} s (exit {rc['rc']})")
+        + "."
+    )
     pi = res.get("paper_integration")
     if pi:
-        lines += ["", f"Under the paper's own integration (explicit {pi['integrator']} at {pi['inner_step_s'] * 1e3:.0f} ms, "
-                  "one plant step per controller period), same scenario otherwise:", "",
-                  "| contestant | s per run | controller periods/s | x python-control |", "|---|---:|---:|---:|"]
+        lines += [
+            "",
+            f"Under the paper's own integration (explicit {pi['integrator']} at {pi['inner_step_s'] * 1e3:.0f} ms, "
+            "one plant step per controller period), same scenario otherwise:",
+            "",
+            "| contestant | s per run | controller periods/s | x python-control |",
+            "|---|---:|---:|---:|",
+        ]
         for name, c in pi["contestants"].items():
-            lines.append(f"| {name} | {c['s_per_run']:.4g} | {c['periods_per_s']:.3g} | "
-                         f"{c['speedup_vs_python_control']:.1f} |")
+            lines.append(
+                f"| {name} | {c['s_per_run']:.4g} | {c['periods_per_s']:.3g} | {c['speedup_vs_python_control']:.1f} |"
+            )
     lines += ["", "| target | measured | goal | verdict |", "|---|---:|---:|---|"]
     for k, v in res["verdict"].items():
         meas = "-" if v["measured"] is None else f"{v['measured']:.3g}"

@@ -11,6 +11,7 @@ ctc --json`` <= 1.0 s, ``birotor sweep --lambdas 1.75,...,3 --seeds 1000 --json`
 Usage: ``python benchmarks/startup.py [--repeat 3] [--out benchmarks/results/startup.json]``
 (``make bench`` runs it after ``benchmarks/run.py``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,8 +34,20 @@ COMMANDS = {
     "sweep_6x1000": (["birotor", "sweep", "--lambdas", "1.75,2,2.25,2.5,2.75,3", "--seeds", "1000", "--json"], 3.0),
     # the general engine, a MIMO plant with four dead times
     "simulate_wood_berry": (["simulate", "wood-berry", "--controller", "pi", "--json"], None),
-    "sweep_wood_berry_2x500": (["sweep", "wood-berry", "--vary", "kp=0.375,-0.075;0.3,-0.06", "--seeds", "500",
-                                "--set", "sigma=0.01", "--json"], None),
+    "sweep_wood_berry_2x500": (
+        [
+            "sweep",
+            "wood-berry",
+            "--vary",
+            "kp=0.375,-0.075;0.3,-0.06",
+            "--seeds",
+            "500",
+            "--set",
+            "sigma=0.01",
+            "--json",
+        ],
+        None,
+    ),
 }
 
 
@@ -56,21 +69,34 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="warm calls per command (the median is reported)")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "startup.json"))
     args = ap.parse_args(argv)
-    res = {"when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), "cpus": os.cpu_count(),
-           "python": platform.python_version(), "commands": {}}
+    res = {
+        "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "commands": {},
+    }
     for name, (cmd, target) in COMMANDS.items():
         with tempfile.TemporaryDirectory() as cache:  # each command cold on its own
             l0 = load()
             cold = wall(cmd, cache)
             warm = [wall(cmd, cache) for _ in range(args.repeat)]
-            row = {"command": "looplab " + " ".join(cmd), "cold_s": round(cold, 3),
-                   "warm_median_s": round(statistics.median(warm), 3), "warm_s": [round(w, 3) for w in warm],
-                   "target_warm_s": target, "load_before": round(l0, 2), "load_after": round(load(), 2)}
+            row = {
+                "command": "looplab " + " ".join(cmd),
+                "cold_s": round(cold, 3),
+                "warm_median_s": round(statistics.median(warm), 3),
+                "warm_s": [round(w, 3) for w in warm],
+                "target_warm_s": target,
+                "load_before": round(l0, 2),
+                "load_after": round(load(), 2),
+            }
             if target is not None:
                 row["met"] = row["warm_median_s"] <= target
             res["commands"][name] = row
-            print(f"  {row['command']}: cold {cold:.2f} s, warm {row['warm_median_s']:.2f} s "
-                  f"(target {target}), load {l0:.2f}", flush=True)
+            print(
+                f"  {row['command']}: cold {cold:.2f} s, warm {row['warm_median_s']:.2f} s "
+                f"(target {target}), load {l0:.2f}",
+                flush=True,
+            )
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(res, fh, indent=2)

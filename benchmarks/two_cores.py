@@ -8,6 +8,7 @@ they share the core's execution units and slow each other down. Prints and write
 ``benchmarks/results/two_cores.json``: seconds per run alone and together, and the
 throughput of two processes over one. Usage: ``python benchmarks/two_cores.py``.
 """
+
 from __future__ import annotations
 
 import json
@@ -40,18 +41,23 @@ def child(start_at: float) -> None:
 def run(n: int) -> list[float]:
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
     start = time.time() + 60.0  # after every child has compiled
-    procs = [subprocess.Popen([sys.executable, __file__, "--child", str(start)], env=env, stdout=subprocess.PIPE,
-                              text=True) for _ in range(n)]
+    procs = [
+        subprocess.Popen([sys.executable, __file__, "--child", str(start)], env=env, stdout=subprocess.PIPE, text=True)
+        for _ in range(n)
+    ]
     return [json.loads(p.communicate()[0].strip().splitlines()[-1])["s_per_run"] for p in procs]
 
 
 def main() -> None:
     alone = run(1)[0]
     together = run(2)
-    out = {"s_per_run_alone": alone, "s_per_run_two_processes": together,
-           "slowdown_each": [t / alone for t in together],
-           "throughput_two_over_one": sum(alone / t for t in together),
-           "load_avg": os.getloadavg()[0]}
+    out = {
+        "s_per_run_alone": alone,
+        "s_per_run_two_processes": together,
+        "slowdown_each": [t / alone for t in together],
+        "throughput_two_over_one": sum(alone / t for t in together),
+        "load_avg": os.getloadavg()[0],
+    }
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))

@@ -1,4 +1,5 @@
 """Shared test helpers: run the CLI in-process, and a quick scenario."""
+
 from __future__ import annotations
 
 import json

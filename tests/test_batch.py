@@ -1,4 +1,5 @@
 """The compiled batch runs the same kernels as the interpreted engine, to the same numbers."""
+
 import tracemalloc
 from dataclasses import replace
 
@@ -110,8 +111,12 @@ def test_results_do_not_depend_on_how_runs_are_interleaved_in_lanes(integrator):
 
 def test_mixed_jobs_keep_their_order_and_a_divergent_run_stops_alone():
     base = BirotorScenario(duration=10.0, metric_window=(5.0, 10.0))
-    scen = [base, base.replace(controller="pid-ff"), base.replace(lam=10.0),
-            base.replace(plant=base.plant.scaled(tau=2.0), disturbance=((6.0, 6.5, 0.02),))]
+    scen = [
+        base,
+        base.replace(controller="pid-ff"),
+        base.replace(lam=10.0),
+        base.replace(plant=base.plant.scaled(tau=2.0), disturbance=((6.0, 6.5, 0.02),)),
+    ]
     jobs = [job for s in scen for job in _jobs(s, [0, 1])]
     got = run_metrics(jobs, backend="numba", chunk=3)
     for job, m in zip(jobs, got):

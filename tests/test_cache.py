@@ -1,5 +1,6 @@
 """numba's on-disk cache of bound kernels (looplab.core.kernel.bound): keyed by what is compiled,
 and loaded, not recompiled, by a new process."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -12,7 +13,8 @@ import numpy as np
 import pytest
 
 from looplab.core import kernel as K
-TINY = '''
+
+TINY = """
 from looplab.core.kernel import kernel
 
 GAIN = {gain}
@@ -32,7 +34,7 @@ def inner(g, x, out):
 @kernel
 def outer(g, x, out):
     inner(g, x, out)
-'''
+"""
 
 
 def _load(path, name, gain="2.0", body="GAIN * x"):
@@ -75,7 +77,7 @@ def test_bound_is_a_function_of_the_other_arguments_on_both_backends(tmp_path, m
         K.bound(m.outer, "cuda", g=m.double)
 
 
-CHILD = '''
+CHILD = """
 import json, sys, warnings
 import numba
 warnings.simplefilter("error", numba.NumbaWarning)  # "cannot cache" fails the run
@@ -101,14 +103,15 @@ if len(sys.argv) > 2:  # the engine's own single run and batch
         report[name + "_hits"] = sum(d.stats.cache_hits.values())
         report[name + "_misses"] = sum(d.stats.cache_misses.values())
 print(json.dumps(report))
-'''
+"""
 
 
 def _child(tmp_path, *extra):
     env = {**os.environ, "LOOPLAB_CACHE_DIR": str(tmp_path / "cache"), "LOOPLAB_NUMBA_CACHE": "1"}
     env.pop("LOOPLAB_INLINE", None)
-    r = subprocess.run([sys.executable, "-c", CHILD, str(tmp_path), *extra], env=env, capture_output=True, text=True,
-                       timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-c", CHILD, str(tmp_path), *extra], env=env, capture_output=True, text=True, timeout=600
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     assert "NumbaWarning" not in r.stderr, r.stderr[-3000:]
     return json.loads(r.stdout.strip().splitlines()[-1])
@@ -146,6 +149,7 @@ def test_cli_modules_declare_the_commands_they_register():
     import importlib
 
     from looplab.cli import main as cli
+
     for _, modname, cmds in cli.MODULES:
         if cmds is None or importlib.util.find_spec(modname) is None:
             continue

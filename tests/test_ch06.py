@@ -1,5 +1,6 @@
 """Book chapter 6: model, filters, tuning rule, Table 2, the claims' predicates and the
 Monte Carlo check on looplab's general engine (more in test_ch06_engine.py)."""
+
 import math
 
 import control as ct
@@ -9,8 +10,16 @@ import pytest
 import scipy.signal as ssig
 from scipy.integrate import quad
 
-from looplab.models.ch06 import (Ch06Params, butterworth, build_system, control_path, disturbance_model,
-                                 kalman_filter, noise_intensity, noise_model)
+from looplab.models.ch06 import (
+    Ch06Params,
+    butterworth,
+    build_system,
+    control_path,
+    disturbance_model,
+    kalman_filter,
+    noise_intensity,
+    noise_model,
+)
 from looplab.studies.ch06.cases import TABLE2, evaluate, lqg_for, open_loop_path, table2, table2_verdicts
 from looplab.studies.ch06.claims import check_claims
 from looplab.studies.ch06.simulation import MCSettings, engine_plant, lqg_monte_carlo, pid_controller, pid_monte_carlo
@@ -52,7 +61,7 @@ def test_kalman_filter_is_python_controls_lqe():
     p = Ch06Params()
     d = disturbance_model(p)
     eta = noise_intensity(p)
-    L, _, _ = ct.lqe(d.A, d.b.reshape(-1, 1), d.c.reshape(1, -1), np.eye(1), np.array([[eta ** 2]]))
+    L, _, _ = ct.lqe(d.A, d.b.reshape(-1, 1), d.c.reshape(1, -1), np.eye(1), np.array([[eta**2]]))
     kf = kalman_filter(p)
     np.testing.assert_allclose(kf.b, np.asarray(L).ravel(), rtol=1e-8)
     np.testing.assert_allclose(kf.A, d.A - np.outer(kf.b, d.c), rtol=1e-8)
@@ -61,6 +70,7 @@ def test_kalman_filter_is_python_controls_lqe():
 def test_two_point_fit_against_the_analytic_step_response():
     # K_c = 1/(1 + 0.5 s)^2: y(t) = 1 - (1 + t/T) e^{-t/T}, crossings by bisection on it
     from scipy.optimize import brentq
+
     T = 0.5
     y = lambda t: 1 - (1 + t / T) * math.exp(-t / T)  # noqa: E731
     t1, t2 = brentq(lambda t: y(t) - 0.632, 0.01, 5), brentq(lambda t: y(t) - 0.283, 0.01, 5)
@@ -92,6 +102,7 @@ def test_table2_reproduced(rows):
 def test_table2_verdict_can_fail(rows):
     # a 2 % error in a setting must be caught
     import copy
+
     r = copy.deepcopy(rows)
     r[2]["optimal"]["k_P"] *= 1.02
     assert any(c["verdict"] == "differs" for c in table2_verdicts(r))
@@ -134,6 +145,7 @@ def test_bad_input_names_the_field():
 def test_engine_backends_agree_on_the_chapter_loop():
     sys = build_system(Ch06Params(), "butterworth", 0.2)
     from looplab.studies.ch06.simulation import realisation
+
     ctrl = pid_controller(0.93, 0.95, 0.24, 0.2)
     a = realisation(sys, ctrl, 10.0, 10, 5, "python")
     b = realisation(sys, ctrl, 10.0, 10, 5, "numba")
@@ -165,14 +177,24 @@ def test_monte_carlo_in_the_engine_agrees_with_the_exact_variance(filt):
 
 def test_reproduce_writes_the_report_and_the_json_shape(tmp_path):
     from looplab.studies.ch06 import reproduce
-    r = reproduce(tmp_path, h_grid=(0.2,), settings=("wide", "noiseless"),
-                  mc=MCSettings(duration=200.0, warmup=20.0, substeps=20, seeds=(1,)), workers=1, figures_on=False)
+
+    r = reproduce(
+        tmp_path,
+        h_grid=(0.2,),
+        settings=("wide", "noiseless"),
+        mc=MCSettings(duration=200.0, warmup=20.0, substeps=20, seeds=(1,)),
+        workers=1,
+        figures_on=False,
+    )
     assert [row["filter"] for row in r["table2"]] == ["none", "butterworth", "kalman"]
     for row in r["table2"]:
         assert set(row["rule"]) == set(row["optimal"]) == {"k_P", "T_I", "T_D", "std_y"}
     assert r["table2_ok"] and r["definition_check"]["reproduces"] == "sampled"
-    assert {c["id"] for c in r["claims"]} >= {"filters-hurt-noiseless", "kalman-barely-helps-lqg",
-                                               "optimal-pid-close-to-lqg"}
+    assert {c["id"] for c in r["claims"]} >= {
+        "filters-hurt-noiseless",
+        "kalman-barely-helps-lqg",
+        "optimal-pid-close-to-lqg",
+    }
     assert len(r["monte_carlo"]) == 9
     text = (tmp_path / "report.md").read_text()
     assert "Table 2 overall: **reproduced**" in text and (tmp_path / "result.json").exists()

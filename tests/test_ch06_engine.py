@@ -2,6 +2,7 @@
 controllers (the chapter's PID and MV LQG) against independent references: the old
 single-output engine's run of the same loop, the exact sampled-data variances, the
 python-control matrices; and the same bits on both backends."""
+
 import json
 import math
 
@@ -31,8 +32,14 @@ H = 0.2
 
 
 def _old_plant(sys):
-    return spec.Plant(deriv=lti_deriv, output=lti_output, params=sys.lti().pack(), x0=np.zeros(sys.n),
-                      state_names=sys.state_names, name="old")
+    return spec.Plant(
+        deriv=lti_deriv,
+        output=lti_output,
+        params=sys.lti().pack(),
+        x0=np.zeros(sys.n),
+        state_names=sys.state_names,
+        name="old",
+    )
 
 
 def _old_pid(k_P, T_I, T_D, h):
@@ -76,11 +83,17 @@ def test_pid_loop_without_noise_is_the_old_engines_run(filt):
     n = n_periods(loop, H)
     vals = np.zeros((n, 3))
     vals[:, 0] = 1.0
-    old = simulate(_old_plant(sys), _old_pid(*OPT_NONE, H), spec.Reference(kind="direct", values=vals), loop,
-                   backend="numba")
+    old = simulate(
+        _old_plant(sys), _old_pid(*OPT_NONE, H), spec.Reference(kind="direct", values=vals), loop, backend="numba"
+    )
     plant = ch06_plant(sys)
-    new = simulate_system(plant, pid_controller(*OPT_NONE, H), steps(plant.outputs, {"z": 1.0}),
-                          Run(duration=20.0, substeps=10), backend="numba")
+    new = simulate_system(
+        plant,
+        pid_controller(*OPT_NONE, H),
+        steps(plant.outputs, {"z": 1.0}),
+        Run(duration=20.0, substeps=10),
+        backend="numba",
+    )
     assert old.status == new.status == "ok" and len(new.time) == len(old.time) == n
     np.testing.assert_array_equal(new.time, old.time)
     np.testing.assert_allclose(new["z"], old.signals["y"], rtol=1e-12, atol=1e-12)
@@ -103,11 +116,19 @@ def test_the_old_monte_carlo_noise_gives_the_old_engines_run():
     ref = spec.Reference(kind="direct", values=np.zeros((n, 3)))
     plant = ch06_plant(sys)
     lq = lqg_for(sys)
-    for old_ctrl, new_ctrl in ((_old_pid(*OPT_NONE, H), pid_controller(*OPT_NONE, H)),
-                               (spec.Controller(dss_step, lq.pack(), lq.initial_state(), H), lqg_controller(lq))):
+    for old_ctrl, new_ctrl in (
+        (_old_pid(*OPT_NONE, H), pid_controller(*OPT_NONE, H)),
+        (spec.Controller(dss_step, lq.pack(), lq.initial_state(), H), lqg_controller(lq)),
+    ):
         old = simulate(_old_plant(sys), old_ctrl, ref, loop, wsig=w, wdt=dt, backend="numba")
-        new = simulate_system(plant, new_ctrl, steps(plant.outputs, {}), Run(duration=dur, substeps=nsub),
-                              dist=Disturbances(signal=w, signal_dt=dt), backend="numba")
+        new = simulate_system(
+            plant,
+            new_ctrl,
+            steps(plant.outputs, {}),
+            Run(duration=dur, substeps=nsub),
+            dist=Disturbances(signal=w, signal_dt=dt),
+            backend="numba",
+        )
         np.testing.assert_allclose(new["z"], old.signals["y"], rtol=1e-11, atol=1e-12)
         np.testing.assert_allclose(new["u"], old.signals["u"], rtol=1e-11, atol=1e-12)
         assert np.std(new["y"]) > 0.1
@@ -150,8 +171,18 @@ def test_in_loop_noise_is_the_held_sample_model():
     plant = ch06_plant(sys)
     nsub = 8
     q = {"xi_d": 2.0, "xi_n": 0.5}
-    jobs = [(plant, pid_controller(*OPT_NONE, H), steps(plant.outputs, {}), Run(duration=2 * H, substeps=nsub),
-             Sensors(), Disturbances(noise=q), s) for s in range(4000)]
+    jobs = [
+        (
+            plant,
+            pid_controller(*OPT_NONE, H),
+            steps(plant.outputs, {}),
+            Run(duration=2 * H, substeps=nsub),
+            Sensors(),
+            Disturbances(noise=q),
+            s,
+        )
+        for s in range(4000)
+    ]
     res = run_system_batch(jobs, record=True)
     X = np.array([[r[nm][1] for nm in sys.state_names] for r in res])  # the state at t = h
     W = zoh_noise_covariance(sys.A, sys.C * np.sqrt([q["xi_d"], q["xi_n"]]), H, nsub)
@@ -175,8 +206,13 @@ def test_monte_carlo_variance_agrees_with_sampled_variance_and_the_verdict_can_f
         assert r[s]["ok"] and abs(r[s]["z"]) <= 4, r[s]
         assert abs(r[s]["bias_rel"]) < 2e-3 and r[s]["std_error"] < 0.03 * r[s]["var_engine_model"]
     # the same runs judged against another loop's exact variance (the QDR PID) must fail
-    wrong = monte_carlo(sys, pid_controller(*OPT_NONE, H),
-                        lambda sp: pid_closed_loop(sp, settings=(2.8003, 0.7037, 0.1759)), mc, "wrong")
+    wrong = monte_carlo(
+        sys,
+        pid_controller(*OPT_NONE, H),
+        lambda sp: pid_closed_loop(sp, settings=(2.8003, 0.7037, 0.1759)),
+        mc,
+        "wrong",
+    )
     assert not wrong["ok"] and wrong["y"]["var_mc"] == r["y"]["var_mc"]
 
 
@@ -188,8 +224,10 @@ def test_simulate_command(capsys):
     sp = SampledPlant.build(*(lambda s: (s.A, s.b, s.C, s.d_y, s.d))(build_system(Ch06Params(), "none", H)), H)
     var_y = pid_variance(sp, *OPT_NONE).var_y
     assert 0.5 * var_y < out["outputs"]["y"]["ise"] / 100.0 < 1.5 * var_y
-    assert main(["simulate", "ch06", "--controller", "mv-lqg", "--json", "--set", "filter=kalman",
-                 "--set", "duration=40"]) == 0
+    assert (
+        main(["simulate", "ch06", "--controller", "mv-lqg", "--json", "--set", "filter=kalman", "--set", "duration=40"])
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["status"] == "ok"
     assert main(["list", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)["plants"]["ch06"]

@@ -1,5 +1,6 @@
 """``looplab birotor simulate | sweep | robustness``: JSON shape, agreement with the library,
 and the error paths (one line, exit code 2, no traceback)."""
+
 from __future__ import annotations
 
 import json
@@ -25,8 +26,20 @@ def lib_iae(seed=0, **kw):
 
 def test_simulate_json_shape_and_value(cli_json):
     out = cli_json("birotor", "simulate", "--seed", "3", *SHORT)
-    for key in ("iae_5_85", "ise", "itae", "max_abs_error", "saturated_fraction", "total_variation_u",
-                "status", "seed", "scenario", "metric_window", "lambda", "controller"):
+    for key in (
+        "iae_5_85",
+        "ise",
+        "itae",
+        "max_abs_error",
+        "saturated_fraction",
+        "total_variation_u",
+        "status",
+        "seed",
+        "scenario",
+        "metric_window",
+        "lambda",
+        "controller",
+    ):
         assert key in out, key
     assert out["status"] == "ok" and "t_diverged" not in out
     assert out["metric_window"] == list(WINDOW)
@@ -162,8 +175,12 @@ def test_unknown_name_lists_every_allowed_name(cli):
 def test_entry_point_runs_as_a_program():
     exe = Path(sys.executable).with_name("looplab")
     assert exe.is_file(), f"{exe}: the console script is not installed (pip install -e .)"
-    p = subprocess.run([str(exe), "birotor", "simulate", "--no-noise", "--backend", "python", "--duration", "10",
-                        "--json"], capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [str(exe), "birotor", "simulate", "--no-noise", "--backend", "python", "--duration", "10", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["status"] == "ok" and out["iae_5_85"] > 0

@@ -12,6 +12,7 @@ F(alpha) and d alpha' change, and the controller integrates with the rectangle r
 the test checks a small absolute error at Ts = 1 ms *and* first-order convergence, which
 a wrong model (the printed inverse gain, an error of the factor L^2) cannot pass.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,8 +33,18 @@ T_END = 8.0  # s: e_int has decayed to < 1e-4 of its peak by then
 
 def run(Ts, ref="constant", inverse_gain="consistent", lam=LAM):
     plant = TABLE2.replace(tau=0.0, actuator="delay", u_max=1.0)
-    s = BirotorScenario(plant=plant, lam=lam, inverse_gain=inverse_gain, Ts=Ts, inner_step=Ts / 4, sigma=0.0,
-                        t_control=0.0, alpha0=ALPHA0, duration=T_END, metric_window=(0.0, T_END))
+    s = BirotorScenario(
+        plant=plant,
+        lam=lam,
+        inverse_gain=inverse_gain,
+        Ts=Ts,
+        inner_step=Ts / 4,
+        sigma=0.0,
+        t_control=0.0,
+        alpha0=ALPHA0,
+        duration=T_END,
+        metric_window=(0.0, T_END),
+    )
     p, ctrl, _, loop, _, dist = build(s)
     t = np.arange(n_periods(loop, Ts)) * Ts
     if ref == "constant":
@@ -41,8 +52,9 @@ def run(Ts, ref="constant", inverse_gain="consistent", lam=LAM):
     else:  # 20 deg at 0.2 Hz: the reference's own derivatives enter through alpha''_N
         w, a = 2 * math.pi * 0.2, 20.0
         vals = np.column_stack([a * np.sin(w * t), a * w * np.cos(w * t), -a * w * w * np.sin(w * t)])
-    r = simulate(p, ctrl, Reference(kind="direct", values=vals), loop, Sensor(velocity=1), dist, seed=None,
-                 backend="numba")
+    r = simulate(
+        p, ctrl, Reference(kind="direct", values=vals), loop, Sensor(velocity=1), dist, seed=None, backend="numba"
+    )
     assert r.status == "ok"
     assert np.max(np.abs(r["u"])) < 1e-3  # far from the (removed) saturation
     e = r["ref"] - r["y"]
@@ -51,7 +63,7 @@ def run(Ts, ref="constant", inverse_gain="consistent", lam=LAM):
     e0, ed0 = vals[0, 0] - ALPHA0, vals[0, 1] - 0.0  # released at rest
     c = (0.0, e0, (ed0 + 2 * lam * e0) / 2)
     tt = r.time
-    analytic = sum(c[l] * tt ** l for l in range(3)) * np.exp(-lam * tt)
+    analytic = sum(c[l] * tt**l for l in range(3)) * np.exp(-lam * tt)
     return float(np.max(np.abs(e_int - analytic))), float(np.max(np.abs(analytic)))
 
 

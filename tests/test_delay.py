@@ -6,6 +6,7 @@ equal the analytic integral of the staircase u(t - tau) to rounding. A command a
 a fraction of an inner step too early or too late would change x by (u_k - u_{k-1}) times
 that fraction, which a random staircase makes visible.
 """
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Chunks of a Monte Carlo on a Dask cluster on loopback give the local numbers exactly."""
+
 import os
 
 import pytest
@@ -19,8 +20,9 @@ def cluster():
     old = os.environ.get("LOOPLAB_INLINE")
     os.environ["LOOPLAB_INLINE"] = "0"
     try:
-        c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                     dashboard_address=None)
+        c = distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        )
     finally:
         if old is None:
             del os.environ["LOOPLAB_INLINE"]

@@ -1,5 +1,6 @@
 """Bad input is refused with a message naming the field, the value and what is allowed;
 a diverging run stops early and says when, with no NaN or overflowing metrics."""
+
 from __future__ import annotations
 
 import math
@@ -17,31 +18,58 @@ from looplab.setups.birotor import BirotorScenario, simulate
 NAN, INF = float("nan"), float("inf")
 
 
-@pytest.mark.parametrize("kw,needle", [
-    (dict(theta=0.0), "theta=0.0"), (dict(theta=-0.03), "theta=-0.03"), (dict(theta=NAN), "theta=nan"),
-    (dict(tau=-0.01), "tau=-0.01"), (dict(d=INF), "d=inf"), (dict(A=0.0), "A=0.0"),
-    (dict(u_max=0.0), "u_max=0.0"), (dict(actuator="spring"), "actuator='spring'"),
-    (dict(actuator="lag", t_rise=0.0), "t_rise"), (dict(c3=NAN), "c3=nan"),
-])
+@pytest.mark.parametrize(
+    "kw,needle",
+    [
+        (dict(theta=0.0), "theta=0.0"),
+        (dict(theta=-0.03), "theta=-0.03"),
+        (dict(theta=NAN), "theta=nan"),
+        (dict(tau=-0.01), "tau=-0.01"),
+        (dict(d=INF), "d=inf"),
+        (dict(A=0.0), "A=0.0"),
+        (dict(u_max=0.0), "u_max=0.0"),
+        (dict(actuator="spring"), "actuator='spring'"),
+        (dict(actuator="lag", t_rise=0.0), "t_rise"),
+        (dict(c3=NAN), "c3=nan"),
+    ],
+)
 def test_plant_parameters_are_checked(kw, needle):
     with pytest.raises(ValueError, match=needle.replace("(", r"\(")) as exc:
         BirotorParams(**kw)
     assert "must" in str(exc.value) or "allowed" in str(exc.value) or "needs" in str(exc.value)
 
 
-@pytest.mark.parametrize("kw,needle", [
-    (dict(Ts=0.0), "Ts=0.0"), (dict(Ts=-0.016), "Ts=-0.016"), (dict(duration=0.0), "duration=0.0"),
-    (dict(duration=NAN), "duration=nan"), (dict(lam=0.0), "lam=0.0"), (dict(lam=INF), "lam=inf"),
-    (dict(sigma=-1.0), "sigma=-1.0"), (dict(alpha0=NAN), "alpha0=nan"),
-    (dict(t_control=90.0), "t_control=90.0"), (dict(controller="lqr"), "controller='lqr'"),
-])
+@pytest.mark.parametrize(
+    "kw,needle",
+    [
+        (dict(Ts=0.0), "Ts=0.0"),
+        (dict(Ts=-0.016), "Ts=-0.016"),
+        (dict(duration=0.0), "duration=0.0"),
+        (dict(duration=NAN), "duration=nan"),
+        (dict(lam=0.0), "lam=0.0"),
+        (dict(lam=INF), "lam=inf"),
+        (dict(sigma=-1.0), "sigma=-1.0"),
+        (dict(alpha0=NAN), "alpha0=nan"),
+        (dict(t_control=90.0), "t_control=90.0"),
+        (dict(controller="lqr"), "controller='lqr'"),
+    ],
+)
 def test_scenario_is_checked(kw, needle):
     with pytest.raises(ValueError, match=needle):
         BirotorScenario(**kw)
 
 
-@pytest.mark.parametrize("kw", [dict(duration=0.0), dict(duration=-1.0), dict(duration=NAN), dict(duration=1.0, substeps=0),
-                                dict(duration=1.0, integrator="rk45"), dict(duration=1.0, t_control=-1.0)])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(duration=0.0),
+        dict(duration=-1.0),
+        dict(duration=NAN),
+        dict(duration=1.0, substeps=0),
+        dict(duration=1.0, integrator="rk45"),
+        dict(duration=1.0, t_control=-1.0),
+    ],
+)
 def test_loop_is_checked(kw):
     with pytest.raises(ValueError):
         Loop(**kw)
@@ -101,8 +129,7 @@ def test_exploding_plant_stops_without_overflow(backend):
     loop = Loop(duration=100.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an overflow warning would fail here
-        r = engine_simulate(plant, ctrl, Reference(kind="direct", values=np.zeros((10000, 3))), loop,
-                            backend=backend)
+        r = engine_simulate(plant, ctrl, Reference(kind="direct", values=np.zeros((10000, 3))), loop, backend=backend)
     assert r.status == "diverged"
     # the engine's state limit (1e12) is crossed at ln(1e12)/50 = 0.55 s
     assert r.metrics["t_stop"] == pytest.approx(math.log(1e12) / 50, abs=0.02)

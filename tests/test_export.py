@@ -1,4 +1,5 @@
 """Board programs: generated from the kernels, portable, same arithmetic as the simulator."""
+
 import inspect
 import json
 
@@ -23,10 +24,13 @@ def _body(fn):
     return "\n".join(l for l in lines if not l.startswith("@kernel"))
 
 
-@pytest.mark.parametrize("controller, kernels", [
-    ("ctc", (ctc_step, static_curve, distribute, smoother_outputs, smoother_advance)),
-    ("pid-ff", (pid_ff_step, pid_update, static_curve, distribute, smoother_outputs, smoother_advance)),
-])
+@pytest.mark.parametrize(
+    "controller, kernels",
+    [
+        ("ctc", (ctc_step, static_curve, distribute, smoother_outputs, smoother_advance)),
+        ("pid-ff", (pid_ff_step, pid_update, static_curve, distribute, smoother_outputs, smoother_advance)),
+    ],
+)
 def test_program_carries_the_kernels_verbatim(controller, kernels):
     src = generate(ExportSpec(controller=controller))
     for fn in kernels:
@@ -35,6 +39,7 @@ def test_program_carries_the_kernels_verbatim(controller, kernels):
     ns = load_program(src)
     # the constants are the modules' own values
     from looplab.controllers import ctc, pid
+
     if controller == "ctc":
         assert ns["DEG"] == ctc.DEG
         assert ns["C_LAMBDA"] == ctc.C_LAMBDA and ns["S_EINT"] == ctc.S_EINT
@@ -58,7 +63,7 @@ def test_board_loop_reproduces_the_engine_period_by_period():
         src = generate(ExportSpec(controller=controller, lam=lam))
         res, r_b, iae = closed_loop(src, s, seed=4)
         np.testing.assert_array_equal(res["u"], nat["u"])
-        np.testing.assert_allclose(r_b[50 * int(1 / s.period):], nat["ref"][50 * int(1 / s.period):], atol=1e-12)
+        np.testing.assert_allclose(r_b[50 * int(1 / s.period) :], nat["ref"][50 * int(1 / s.period) :], atol=1e-12)
         assert iae == pytest.approx(nat.metrics["iae"], rel=1e-9)
 
 
@@ -79,8 +84,8 @@ def test_single_precision_bound_on_eq24():
 def test_float30_emulation():
     assert to_f30(1.0) == 1.0 and to_f30(0.1) == 0.09999999403953552
     x = F30(0.1) * 3
-    assert isinstance(x, F30) and abs(float(x) - 0.3) < 2 ** -20
-    assert abs(to_f30(1 / 3) - 1 / 3) <= 2 ** -21 / 3 * 2  # 21 mantissa bits
+    assert isinstance(x, F30) and abs(float(x) - 0.3) < 2**-20
+    assert abs(to_f30(1 / 3) - 1 / 3) <= 2**-21 / 3 * 2  # 21 mantissa bits
 
 
 def test_distribution_and_hard_limits():
@@ -159,9 +164,25 @@ def test_cli_export_check(tmp_path, capsys):
 def test_cli_export_and_errors(tmp_path, capsys):
     out = tmp_path / "code.py"
     params = tmp_path / "rig.toml"
-    params.write_text('[birotor]\ntheta = 0.03\n[board]\npwm_freq = 100.0\nknob_pins = []\n')
-    assert main(["export", "circuitpython", "--controller", "ctc", "--lambda", "2.75", "--params", str(params),
-                 "-o", str(out), "--json"]) == 0
+    params.write_text("[birotor]\ntheta = 0.03\n[board]\npwm_freq = 100.0\nknob_pins = []\n")
+    assert (
+        main(
+            [
+                "export",
+                "circuitpython",
+                "--controller",
+                "ctc",
+                "--lambda",
+                "2.75",
+                "--params",
+                str(params),
+                "-o",
+                str(out),
+                "--json",
+            ]
+        )
+        == 0
+    )
     info = json.loads(capsys.readouterr().out)
     assert info["period_s"] == 0.016 and info["lambda"] == 2.75
     ns = load_program(out.read_text())
@@ -171,6 +192,6 @@ def test_cli_export_and_errors(tmp_path, capsys):
     assert main(["export", "micropython", "--period", "0.0125", "-o", str(out)]) == 2
     assert "whole number of milliseconds" in capsys.readouterr().err
     assert main(["export", "circuitpython", "--esc-pins", "D5", "-o", str(out)]) == 2
-    params.write_text('[birotor]\n[board]\nvolts = 3\n')
+    params.write_text("[birotor]\n[board]\nvolts = 3\n")
     assert main(["export", "circuitpython", "--params", str(params), "-o", str(out)]) == 2
     assert "unknown key 'volts'" in capsys.readouterr().err

@@ -2,6 +2,7 @@
 program: fed the same measurements, the three issue the same commands bit for bit,
 including a tick without a measurement (the velocity spans the gap) and a measurement
 beyond the angle limit (safe output before commanding)."""
+
 import binascii
 import math
 import shutil
@@ -11,8 +12,7 @@ import pytest
 
 from looplab.core.kernel import compiled
 from looplab.engine import loop as L
-from looplab.engine.frame import (FAULT_ANGLE, FAULT_NONE, N_FRAME, controller_frame, frame_reset,
-                                  frame_skip)
+from looplab.engine.frame import FAULT_ANGLE, FAULT_NONE, N_FRAME, controller_frame, frame_reset, frame_skip
 from looplab.engine.simulate import noise_for, pack_config, reference_array
 from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.host import HostCore
@@ -81,8 +81,9 @@ def _micropython_board(src, ys, skip=()):
     if shutil.which("node") is None or find_port() is None:
         pytest.skip("MicroPython (npm WebAssembly port under Node.js) is not installed: run `npm ci`")
     hexin = binascii.hexlify(np.ascontiguousarray(ys, dtype="<f8").tobytes()).decode()
-    out = run_micropython(BOARD_REPLAY.replace("SKIP", repr(set(skip)) if skip else "set()"),
-                          files={"/lib/prog.py": src, "/y.hex": hexin}).splitlines()
+    out = run_micropython(
+        BOARD_REPLAY.replace("SKIP", repr(set(skip)) if skip else "set()"), files={"/lib/prog.py": src, "/y.hex": hexin}
+    ).splitlines()
     return np.frombuffer(binascii.unhexlify(out[0].strip()), dtype="<f8"), (out[1] if len(out) > 1 else "")
 
 
@@ -108,9 +109,31 @@ def _frame_direct(s, ys, skip=(), numba=False):
             v.append(math.nan)
             faults.append(FAULT_NONE)
             continue
-        out = frame(step, cs, cp, fs, sm, tmp, k, float(y), False, 0.0, refv[k], True, 0.0, 0.0, 0.0,
-                    int(cfg[L.E_KSTART]), cfg[L.E_TS], cfg[L.E_SMT], phi, gam, cfg[L.E_UMIN], cfg[L.E_UMAX],
-                    cfg[L.E_YLIM])
+        out = frame(
+            step,
+            cs,
+            cp,
+            fs,
+            sm,
+            tmp,
+            k,
+            float(y),
+            False,
+            0.0,
+            refv[k],
+            True,
+            0.0,
+            0.0,
+            0.0,
+            int(cfg[L.E_KSTART]),
+            cfg[L.E_TS],
+            cfg[L.E_SMT],
+            phi,
+            gam,
+            cfg[L.E_UMIN],
+            cfg[L.E_UMAX],
+            cfg[L.E_YLIM],
+        )
         u.append(out[0])
         v.append(out[2])
         faults.append(out[6])
@@ -177,10 +200,26 @@ def _engine_with_final_state(s, seed):
     run, deriv, output, step = kernels_for("numba", plant, ctrl)
     one = np.zeros(1, dtype=np.int64)
     with quiet():
-        run(deriv, output, step, np.asarray(plant.params, float)[None], np.asarray(ctrl.params, float)[None],
-            cs[None], x[None], cfg, reference_array(ref, n)[None], one, phi, gam,
-            np.ascontiguousarray(dist, float).reshape(-1, 3)[None], np.zeros((1, 0, 1)), one,
-            pcg64_state(seed)[None], trace[None], met[None])
+        run(
+            deriv,
+            output,
+            step,
+            np.asarray(plant.params, float)[None],
+            np.asarray(ctrl.params, float)[None],
+            cs[None],
+            x[None],
+            cfg,
+            reference_array(ref, n)[None],
+            one,
+            phi,
+            gam,
+            np.ascontiguousarray(dist, float).reshape(-1, 3)[None],
+            np.zeros((1, 0, 1)),
+            one,
+            pcg64_state(seed)[None],
+            trace[None],
+            met[None],
+        )
     return trace[: int(met[L.M_NREC])], met, x, plant, sensor, n
 
 

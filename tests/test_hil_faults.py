@@ -2,6 +2,7 @@
 clock so that every run is deterministic: the controller side never exceeds the
 limits, goes to the safe output within two periods of losing the link, and its event
 log names every injected fault."""
+
 import os
 import signal
 import subprocess
@@ -77,8 +78,9 @@ def test_dropped_frames_are_each_reported_and_held():
 
 
 def test_corrupted_frames_are_rejected_by_crc_never_used():
-    res, rig, up, down = run(to_rig=FaultPlan(corrupt=0.05, seed=5, start_at=0.1),
-                             to_host=FaultPlan(corrupt=0.05, seed=6, start_at=0.1))
+    res, rig, up, down = run(
+        to_rig=FaultPlan(corrupt=0.05, seed=5, start_at=0.1), to_host=FaultPlan(corrupt=0.05, seed=6, start_at=0.1)
+    )
     bad_meas = injected_ticks(down, "corrupt", P.T_MEASUREMENT)
     assert len(bad_meas) > 10 and res.metrics["parser"]["crc_errors"] > 0
     assert event_ticks(res.events, "measurement_missing") == bad_meas
@@ -153,8 +155,12 @@ def test_killing_the_rig_process_mid_run_is_a_logged_disconnect():
     from looplab.deploy.hil.host import run_serial
     from looplab.deploy.hil.transport import SerialTransport
 
-    proc = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", "--no-realtime", "--seed", "1"],
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "looplab", "hil", "serve", "--no-realtime", "--seed", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
     try:
         port = proc.stdout.readline().strip()
         host = HostCore(BirotorScenario(duration=60.0), session=2)
@@ -224,8 +230,9 @@ def test_dropped_commands_over_a_pty_are_covered_by_the_rig_watchdog(capsys):
 
     proc, port = _serve(["--no-realtime", "--lockstep-timeout", "0.05", "--seed", "2", "--once"])
     try:
-        rc = main(["hil", "run", "--port", port, "--duration", "7", "--fault-drop", "0.03", "--fault-seed", "5",
-                   "--json"])
+        rc = main(
+            ["hil", "run", "--port", port, "--duration", "7", "--fault-drop", "0.03", "--fault-seed", "5", "--json"]
+        )
         out = json.loads(capsys.readouterr().out)
         proc.wait(timeout=30)
     finally:

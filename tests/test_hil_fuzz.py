@@ -1,5 +1,6 @@
 """The frame parser under hypothesis: arbitrary bytes, truncations and bit flips never
 crash it, and it never returns a frame whose CRC is wrong."""
+
 import struct
 
 from hypothesis import HealthCheck, given, settings
@@ -8,8 +9,7 @@ from hypothesis import strategies as st
 from looplab.deploy.hil import protocol as P
 from test_hil_protocol import crc16_bitwise
 
-SETTINGS = settings(max_examples=300, derandomize=True, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=300, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 f64 = st.floats(allow_nan=False, width=64)
 messages = st.one_of(
@@ -36,19 +36,21 @@ def check_frames(out):
 def test_arbitrary_bytes_never_crash_nor_give_bad_frames(data, chunk):
     p = P.Parser()
     for i in range(0, len(data), chunk):
-        check_frames(p.feed(data[i:i + chunk]))
+        check_frames(p.feed(data[i : i + chunk]))
 
 
 @SETTINGS
-@given(st.lists(st.tuples(st.binary(max_size=40).map(lambda b: b.replace(b"\xa5", b"")), frames), max_size=8),
-       st.integers(1, 50))
+@given(
+    st.lists(st.tuples(st.binary(max_size=40).map(lambda b: b.replace(b"\xa5", b"")), frames), max_size=8),
+    st.integers(1, 50),
+)
 def test_every_frame_between_garbage_is_recovered(parts, chunk):
     # garbage without the sync byte cannot forge a frame, so every frame must come out
     stream = b"".join(g + f for g, f in parts)
     p = P.Parser()
     out = []
     for i in range(0, len(stream), chunk):
-        out += p.feed(stream[i:i + chunk])
+        out += p.feed(stream[i : i + chunk])
     check_frames(out)
     assert [fr.raw for fr in out] == [f for _, f in parts]
 

@@ -1,5 +1,6 @@
 """HIL frames: CRC against its published check value, round trips, resync, and a
 fault-free lock-step run over a real pseudo-terminal equal to the simulation."""
+
 import math
 import os
 import struct
@@ -42,13 +43,16 @@ def test_frame_layout_byte_by_byte():
     assert struct.unpack("<H", f[27:29])[0] == crc16_bitwise(f[2:27])
 
 
-@pytest.mark.parametrize("msg", [
-    P.Hello(session=513, ts=0.016, n_ticks=5312),
-    P.Params(session=9, ts=0.008, u_lowest=1.3e-4, u_max=6e-4, n_ticks=0, flags=P.PF_LOCKSTEP),
-    P.Measurement(tick=2**32 - 1, alpha=-39.99, alpha_true=math.inf, flags=0xFF),
-    P.Command(tick=12, u=-6e-4, u1=1.3e-4, u2=7.3e-4, flags=P.CF_SAFE),
-    P.Bye(),
-])
+@pytest.mark.parametrize(
+    "msg",
+    [
+        P.Hello(session=513, ts=0.016, n_ticks=5312),
+        P.Params(session=9, ts=0.008, u_lowest=1.3e-4, u_max=6e-4, n_ticks=0, flags=P.PF_LOCKSTEP),
+        P.Measurement(tick=2**32 - 1, alpha=-39.99, alpha_true=math.inf, flags=0xFF),
+        P.Command(tick=12, u=-6e-4, u1=1.3e-4, u2=7.3e-4, flags=P.CF_SAFE),
+        P.Bye(),
+    ],
+)
 def test_round_trip_each_message(msg):
     frames = P.Parser().feed(P.encode(msg, 65535))
     assert len(frames) == 1 and frames[0].msg == msg and frames[0].seq == 65535
@@ -62,7 +66,7 @@ def test_resync_after_garbage_truncation_and_bad_crc():
     stream = b"\x00\xa5\xa5\x5a\xff" + a[:9] + bytes(bad) + b"junk" + a + b
     p = P.Parser()
     # fed one byte at a time: the parser must not depend on read boundaries
-    got = [fr for i in range(len(stream)) for fr in p.feed(stream[i:i + 1])]
+    got = [fr for i in range(len(stream)) for fr in p.feed(stream[i : i + 1])]
     assert [fr.msg.tick for fr in got] == [1, 2]
     assert p.crc_errors >= 1
 
@@ -98,8 +102,13 @@ def _serve(args):
 
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     log = tempfile.NamedTemporaryFile("w+", suffix=".log", delete=False)
-    proc = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", "--verbose", *args],
-                            stdout=subprocess.PIPE, stderr=log, text=True, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "looplab", "hil", "serve", "--verbose", *args],
+        stdout=subprocess.PIPE,
+        stderr=log,
+        text=True,
+        env=env,
+    )
     proc.log = log.name
     port = proc.stdout.readline().strip()
     assert port.startswith("/dev/"), port
@@ -139,8 +148,24 @@ def test_cli_hil_run_saves_a_lockstep_run(tmp_path, capsys):
 
     proc, port = _serve(["--no-realtime", "--seed", "6", "--once"])
     try:
-        rc = main(["hil", "run", "--port", port, "--controller", "ctc", "--lambda", "2.5", "--duration", "7",
-                   "--save", "--store", str(tmp_path), "--json"])
+        rc = main(
+            [
+                "hil",
+                "run",
+                "--port",
+                port,
+                "--controller",
+                "ctc",
+                "--lambda",
+                "2.5",
+                "--duration",
+                "7",
+                "--save",
+                "--store",
+                str(tmp_path),
+                "--json",
+            ]
+        )
         out = json.loads(capsys.readouterr().out)
         assert proc.wait(timeout=30) == 0, serve_log(proc)
     finally:
@@ -196,8 +221,7 @@ def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys
     save_params(tmp_path / "model.toml", TABLE2)
     proc, port = _serve(["--no-realtime", "--seed", "3", "--once", "--params", str(tmp_path / "rig.toml")])
     try:
-        rc = main(["hil", "run", "--port", port, "--duration", "7", "--params", str(tmp_path / "model.toml"),
-                   "--json"])
+        rc = main(["hil", "run", "--port", port, "--duration", "7", "--params", str(tmp_path / "model.toml"), "--json"])
         out = json.loads(capsys.readouterr().out)
         assert rc == 0, (out["events"][-4:], serve_log(proc))
     finally:
@@ -214,8 +238,13 @@ def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys
 # -- the board side (looplab.deploy.hil.board), in CPython and in a real MicroPython --------------
 from looplab.deploy.hil import board as B  # noqa: E402
 
-STREAM_MSGS = [P.Hello(7, 0.016, 5312), P.Params(7, 0.016, 1.3e-4, 6e-4, 5312, 1),
-               P.Measurement(3, -12.5, math.nan, 1), P.Command(3, -2e-4, 1.3e-4, 3.3e-4, 0), P.Bye()]
+STREAM_MSGS = [
+    P.Hello(7, 0.016, 5312),
+    P.Params(7, 0.016, 1.3e-4, 6e-4, 5312, 1),
+    P.Measurement(3, -12.5, math.nan, 1),
+    P.Command(3, -2e-4, 1.3e-4, 3.3e-4, 0),
+    P.Bye(),
+]
 
 
 def _stream():
@@ -281,8 +310,10 @@ w = H.Watchdog(1.3e-4, 6e-4, distribute)
 w.offer((0, 2e-4) + distribute(2e-4, 1.3e-4, 6e-4) + (0,), 0)
 print(w.close(0)[3], w.close(1)[3], w.close(2)[0])
 """
-    out = run_micropython(code, files={"/lib/looplab_hil.py": inspect.getsource(B),
-                                           "/lib/looplab_kernels.py": kernel_source([distribute])}).split()
+    out = run_micropython(
+        code,
+        files={"/lib/looplab_hil.py": inspect.getsource(B), "/lib/looplab_kernels.py": kernel_source([distribute])},
+    ).split()
     assert out[0] == "0x29b1"
     assert out[1:6] == [binascii.hexlify(f).decode() for f in frames]
     assert out[6] == binascii.hexlify(P.encode(P.Measurement(9, 1.25, -3.5, 2), 5)).decode()

@@ -1,4 +1,5 @@
 """Identification from rig logs: CSV validation, static curve, dynamic fit, CLI."""
+
 import json
 
 import numpy as np
@@ -24,14 +25,20 @@ def _good_rows(n=12):
     return "".join(f"{0.016 * k:.3f},0.0,{-4.0 + 0.01 * k}\n" for k in range(n))
 
 
-@pytest.mark.parametrize("body, needle", [
-    ("time,u\n0,0\n", "line 1: missing column 'alpha'"),
-    ("time,u,alpha\n" + "0.000,0,1\n0.016,0,nan\n", "line 3: alpha='nan'"),
-    ("time,u,alpha\n# comment\n0.000,0,1\n\n0.016,0,1\n0.016,0,2\n", "line 6: duplicate time 0.016 (same as line 5)"),
-    ("time,u,alpha\n0.000,0,1\n0.032,0,1\n0.016,0,2\n", "line 4: time 0.016 goes back"),
-    ("time,u,alpha\n0.000,x,1\n", "line 2: u='x' is not a number"),
-    ("time,u,alpha\n0.000,0,1\n0.016,0,1\n", "2 data rows; need at least 10"),
-])
+@pytest.mark.parametrize(
+    "body, needle",
+    [
+        ("time,u\n0,0\n", "line 1: missing column 'alpha'"),
+        ("time,u,alpha\n" + "0.000,0,1\n0.016,0,nan\n", "line 3: alpha='nan'"),
+        (
+            "time,u,alpha\n# comment\n0.000,0,1\n\n0.016,0,1\n0.016,0,2\n",
+            "line 6: duplicate time 0.016 (same as line 5)",
+        ),
+        ("time,u,alpha\n0.000,0,1\n0.032,0,1\n0.016,0,2\n", "line 4: time 0.016 goes back"),
+        ("time,u,alpha\n0.000,x,1\n", "line 2: u='x' is not a number"),
+        ("time,u,alpha\n0.000,0,1\n0.016,0,1\n", "2 data rows; need at least 10"),
+    ],
+)
 def test_csv_errors_name_the_line(tmp_path, body, needle):
     p = _write(tmp_path, body)
     with pytest.raises(ValueError) as exc:
@@ -40,8 +47,9 @@ def test_csv_errors_name_the_line(tmp_path, body, needle):
 
 
 def test_csv_column_mapping_and_cli_exit_code(tmp_path, capsys):
-    p = _write(tmp_path, "t,cmd,angle,extra\n" + "".join(
-        f"{0.016 * k:.3f},{1e-5 * k},{2.0 * k},7\n" for k in range(12)))
+    p = _write(
+        tmp_path, "t,cmd,angle,extra\n" + "".join(f"{0.016 * k:.3f},{1e-5 * k},{2.0 * k},7\n" for k in range(12))
+    )
     d = read_rig_csv(p, {"time": "t", "u": "cmd", "alpha": "angle"})
     assert len(d) == 12 and d.alpha[3] == 6.0 and list(d.lines[:2]) == [2, 3]
     assert main(["identify", "static", str(p)]) == 2
@@ -124,8 +132,24 @@ def test_cli_identify_chain_writes_params(tmp_path):
     assert main(["identify", "static", str(ramp), "--delay", "model", "-o", str(rig)]) == 0
     p1 = load_params(rig)
     assert p1.c1 == pytest.approx(true.c1, rel=0.02) and p1.theta == TABLE2.theta
-    assert main(["identify", "dynamic", str(steps), "--static", str(rig), "--fit", "theta",
-                 "-o", str(rig), "--plot", str(fig)]) == 0
+    assert (
+        main(
+            [
+                "identify",
+                "dynamic",
+                str(steps),
+                "--static",
+                str(rig),
+                "--fit",
+                "theta",
+                "-o",
+                str(rig),
+                "--plot",
+                str(fig),
+            ]
+        )
+        == 0
+    )
     p2 = load_params(rig)
     assert p2.c1 == p1.c1 and p2.theta == pytest.approx(0.032, rel=0.01)
     assert fig.stat().st_size > 10_000
@@ -135,8 +159,26 @@ def test_cli_identify_chain_writes_params(tmp_path):
 
 def test_cli_synthetic_logs(tmp_path):
     out = tmp_path / "steps.csv"
-    assert main(["identify", "synthetic", "steps", "-o", str(out), "--set", "theta=0.031", "--seed", "3",
-                 "--angles", "10,-10", "--hold", "4"]) == 0
+    assert (
+        main(
+            [
+                "identify",
+                "synthetic",
+                "steps",
+                "-o",
+                str(out),
+                "--set",
+                "theta=0.031",
+                "--seed",
+                "3",
+                "--angles",
+                "10,-10",
+                "--hold",
+                "4",
+            ]
+        )
+        == 0
+    )
     d = read_rig_csv(out)
     ref = step_data(TABLE2.replace(theta=0.031), angles=(10.0, -10.0), hold=4.0, seed=3)
     np.testing.assert_array_equal(d.alpha, ref.alpha)

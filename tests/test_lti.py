@@ -1,4 +1,5 @@
 """The general LTI plant: kernels, exact discretisation (Van Loan) and the engine run."""
+
 import math
 
 import control as ct
@@ -56,6 +57,7 @@ def test_period_quadratic_matches_quadrature():
         F, g, _ = discretize(A, b, G, t) if t > 0 else (np.eye(3), np.zeros(3), None)
         P = np.column_stack([F, g])
         return P.T @ M @ P
+
     np.testing.assert_allclose(Q, quad_vec(integrand, 0, h, epsabs=1e-12)[0] / h, atol=1e-10)
     IW = quad_vec(lambda t: discretize(A, b, G, t)[2] if t > 0 else np.zeros((3, 3)), 0, h, epsabs=1e-12)[0]
     assert qw == pytest.approx(np.trace(M @ IW) / h, rel=1e-9)
@@ -67,7 +69,7 @@ def test_held_white_noise_covariance_closed_form():
     a, h = 3.0, 0.4
     A, G = np.array([[-a]]), np.array([[1.0]])
     gam = (1 - math.exp(-a * h)) / a
-    assert zoh_noise_covariance(A, G, h, 1)[0, 0] == pytest.approx(gam ** 2 / h, rel=1e-12)
+    assert zoh_noise_covariance(A, G, h, 1)[0, 0] == pytest.approx(gam**2 / h, rel=1e-12)
     exact = (1 - math.exp(-2 * a * h)) / (2 * a)
     assert discretize(A, [0.0], G, h)[2][0, 0] == pytest.approx(exact, rel=1e-12)
     # finer holds converge to the exact covariance, error O(dt^2)

@@ -1,4 +1,5 @@
 """The Lyapunov check of Eq. 7: -Q = A^T P + P A for the error dynamics of Eq. 3."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -20,7 +21,7 @@ def test_lambda_design_is_stable_with_a_triple_pole(lam):
     # the characteristic polynomial is exactly (s + lam)^3
     np.testing.assert_allclose(np.poly(chk.A), np.poly([-lam] * 3), rtol=1e-12)
     np.testing.assert_allclose(chk.A.T @ chk.P + chk.P @ chk.A, -np.eye(3), atol=1e-10)
-    assert ctc_gains(lam) == pytest.approx((lam ** 3, 3 * lam ** 2, 3 * lam))
+    assert ctc_gains(lam) == pytest.approx((lam**3, 3 * lam**2, 3 * lam))
 
 
 def test_P_is_the_integral_of_Eq_7():
@@ -29,11 +30,14 @@ def test_P_is_the_integral_of_Eq_7():
     np.testing.assert_allclose(chk.P, P, rtol=1e-6)
 
 
-@pytest.mark.parametrize("ki,kp,kd", [
-    (10.733, 0.0, 2.649),   # the paper's literal Eq. 26 reading: no s term (digest C1)
-    (10.0, 1.0, 2.0),       # Routh-Hurwitz: kd kp < ki
-    (-1.0, 3.0, 3.0),       # negative integral gain
-])
+@pytest.mark.parametrize(
+    "ki,kp,kd",
+    [
+        (10.733, 0.0, 2.649),  # the paper's literal Eq. 26 reading: no s term (digest C1)
+        (10.0, 1.0, 2.0),  # Routh-Hurwitz: kd kp < ki
+        (-1.0, 3.0, 3.0),  # negative integral gain
+    ],
+)
 def test_unstable_gains_are_reported_unstable(ki, kp, kd):
     chk = lyapunov_check(ki, kp, kd)
     assert not chk.stable

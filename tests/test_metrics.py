@@ -1,4 +1,5 @@
 """Metrics on hand-computed signals, and the engine's streamed metrics vs the post-hoc ones."""
+
 from __future__ import annotations
 
 import math

@@ -1,6 +1,7 @@
 """Exported board programs in a real MicroPython interpreter (the npm WebAssembly port
 under Node.js, installed by ``make test``): the controller step equals CPython's, the
 board loop equals the simulator's, and the glue runs on stub hardware modules."""
+
 import binascii
 import shutil
 import subprocess
@@ -89,8 +90,11 @@ def test_programs_compile_under_micropython(micropython):
             files[f"/lib/{name}.py"] = generate(ExportSpec(target=target, controller=controller))
             code.append(f"import {name}; print('{name}', {name}.TS_MS, {name}.K_START, {name}.rotor_duties(1e-4)[3:])")
     out = micropython("\n".join(code), files=files).splitlines()
-    assert out == [f"p_{t}_{c} {ms} {ks} (4030, 3703)" for t in ("circuitpython", "micropython")
-                   for c, ms, ks in (("ctc", 16, 313), ("pid_ff", 8, 625))]
+    assert out == [
+        f"p_{t}_{c} {ms} {ks} (4030, 3703)"
+        for t in ("circuitpython", "micropython")
+        for c, ms, ks in (("ctc", 16, 313), ("pid_ff", 8, 625))
+    ]
 
 
 CIRCUITPYTHON_STUBS = {

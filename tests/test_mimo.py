@@ -2,6 +2,7 @@
 integer delay lines (Wood-Berry), the exact solution of a fractionally delayed integrator,
 numpy's linear solver, scipy's Radau on a stiff problem, numpy's noise stream; backends and
 lanes bit for bit; a plant registered from a file outside the package."""
+
 from __future__ import annotations
 
 import json
@@ -86,8 +87,13 @@ def test_fractional_input_delay_is_exact():
     plant = from_lti(control.tf([1.0], [1.0, 0.0]), input_delay=0.35)
     ctrl = multiloop_pid(MultiLoopPID(kp=1.0, ki=0.0), 1.0, plant.outputs, plant.inputs, plant.u_min, plant.u_max)
     for integ in ("euler", "rk4"):
-        res = simulate_system(plant, ctrl, steps(plant.outputs, {plant.outputs[0]: 1.0}),
-                              Run(duration=20.0, substeps=1, integrator=integ), backend="python")
+        res = simulate_system(
+            plant,
+            ctrl,
+            steps(plant.outputs, {plant.outputs[0]: 1.0}),
+            Run(duration=20.0, substeps=1, integrator=integ),
+            backend="python",
+        )
         x, u_prev, xs = 0.0, 0.0, []
         for _ in range(20):
             xs.append(x)
@@ -109,8 +115,9 @@ def test_backends_and_lanes_give_the_same_bits_with_both_noises():
     G = np.zeros((A.shape[0], 1))
     G[0, 0] = 0.05
     plant = dataclasses.replace(plant, params=pack_lti(A, B, G, C, D))
-    ctrl = R.get_controller("pi").build(R.get_controller("pi").Params(kp=(0.375, -0.075), ki=(0.045, -0.003)),
-                                        plant, 1.0)
+    ctrl = R.get_controller("pi").build(
+        R.get_controller("pi").Params(kp=(0.375, -0.075), ki=(0.045, -0.003)), plant, 1.0
+    )
     ref = steps(plant.outputs, {"xD": [(0, 0.0), (5, 1.0)]})
     run = Run(duration=40.0, substeps=4)
     sens = Sensors(sigma=(0.01, 0.02), oversample=2)
@@ -177,8 +184,24 @@ def test_plant_from_a_file_outside_the_package_runs_through_simulate_and_sweep(c
     assert main(["simulate", "two-tank", "--plugin", PLUGIN, "--json"]) == 0
     nb = json.loads(capsys.readouterr().out)
     assert py["status"] == "ok" and py["iae"] == nb["iae"]
-    assert main(["sweep", "two-tank", "--plugin", PLUGIN, "--vary", "kp=2,5", "--seeds", "3",
-                 "--set", "sigma=0.05", "--json"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "two-tank",
+                "--plugin",
+                PLUGIN,
+                "--vary",
+                "kp=2,5",
+                "--seeds",
+                "3",
+                "--set",
+                "sigma=0.05",
+                "--json",
+            ]
+        )
+        == 0
+    )
     sw = json.loads(capsys.readouterr().out)
     assert [r["kp"] for r in sw["rows"]] == ["2", "5"] and all(r["diverged"] == 0 for r in sw["rows"])
     assert sw["rows"][0]["iae_mean"] != sw["rows"][1]["iae_mean"]
@@ -197,15 +220,18 @@ def test_birotor_through_the_registry_keeps_eq24(capsys):
     assert json.loads(capsys.readouterr().out)["iae"] == 38.994543122842835
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["simulate", "wood-berry", "--set", "nosuch=1"], "--set nosuch: unknown setting"),
-    (["simulate", "wood-berry", "--set", "kp=1,2,3"], "kp=[1.0, 2.0, 3.0]: need 2 value(s)"),
-    (["simulate", "wood-berry", "--set", "T11=-1"], "T11=-1.0: a time constant must be > 0 min"),
-    (["simulate", "nosuch"], "plant 'nosuch': not registered"),
-    (["simulate", "wood-berry", "--controller", "ctc"], "controller 'ctc': not registered"),
-    (["sweep", "wood-berry", "--vary", "Ts=1,1"], "a value is listed twice"),
-    (["simulate", "wood-berry", "--plot", "/nonexistent/dir/p.png"], "--plot '/nonexistent/dir/p.png'"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["simulate", "wood-berry", "--set", "nosuch=1"], "--set nosuch: unknown setting"),
+        (["simulate", "wood-berry", "--set", "kp=1,2,3"], "kp=[1.0, 2.0, 3.0]: need 2 value(s)"),
+        (["simulate", "wood-berry", "--set", "T11=-1"], "T11=-1.0: a time constant must be > 0 min"),
+        (["simulate", "nosuch"], "plant 'nosuch': not registered"),
+        (["simulate", "wood-berry", "--controller", "ctc"], "controller 'ctc': not registered"),
+        (["sweep", "wood-berry", "--vary", "Ts=1,1"], "a value is listed twice"),
+        (["simulate", "wood-berry", "--plot", "/nonexistent/dir/p.png"], "--plot '/nonexistent/dir/p.png'"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(argv, needle, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
@@ -233,14 +259,23 @@ def test_a_plant_file_gives_the_registered_plant_bit_for_bit(capsys):
     assert json.loads(capsys.readouterr().out)["iae"] == b.metrics["iae"]
 
 
-@pytest.mark.parametrize("text, needle", [
-    ("[plant]\nnum = [[[1.0]]]\n", "[plant] den: a transfer matrix needs both num and den"),
-    ("[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\nbogus = 1\n", "[plant] bogus: unknown key"),
-    ("[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\ninput_delay = [-1.0]\n", "dead times must be finite and >= 0"),
-    ("[plant]\nA = [[-1.0]]\nB = [[1.0]]\nC = [[1.0]]\n", "[plant] D: a state space needs A, B, C and D"),
-    ("[plant\n", "Expected"),
-    ("[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\n[scenario]\nTs = 1\nwhat = 2\n", "[scenario] what: unknown key"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("[plant]\nnum = [[[1.0]]]\n", "[plant] den: a transfer matrix needs both num and den"),
+        ("[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\nbogus = 1\n", "[plant] bogus: unknown key"),
+        (
+            "[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\ninput_delay = [-1.0]\n",
+            "dead times must be finite and >= 0",
+        ),
+        ("[plant]\nA = [[-1.0]]\nB = [[1.0]]\nC = [[1.0]]\n", "[plant] D: a state space needs A, B, C and D"),
+        ("[plant\n", "Expected"),
+        (
+            "[plant]\nnum = [[[1.0]]]\nden = [[[1.0, 1.0]]]\n[scenario]\nTs = 1\nwhat = 2\n",
+            "[scenario] what: unknown key",
+        ),
+    ],
+)
 def test_a_bad_plant_file_is_named_with_its_key(text, needle, tmp_path, capsys):
     f = tmp_path / "p.toml"
     f.write_text(text)
@@ -260,8 +295,14 @@ def test_the_general_engine_computes_the_flagship_bit_for_bit(backend):
     a = simulate(s, seed=1, backend=backend)
     b = general_engine_run(s, seed=1, backend=backend)
     assert b.metrics["iae"] == a.metrics["iae"] == 38.994543122842835
-    for na, nb in (("y", "alpha"), ("ref", "alpha_ref"), ("ref_d", None), ("y_meas", "alpha_meas"), ("u", "u"),
-                   ("u_applied", "u_applied")):
+    for na, nb in (
+        ("y", "alpha"),
+        ("ref", "alpha_ref"),
+        ("ref_d", None),
+        ("y_meas", "alpha_meas"),
+        ("u", "u"),
+        ("u_applied", "u_applied"),
+    ):
         if nb is not None:
             assert np.array_equal(a.signals[na], b.signals[nb]), na
 
@@ -304,8 +345,9 @@ def test_a_cascade_runs_its_outer_loop_every_nth_period(backend):
     plant = from_lti(control.ss(A, B, C, np.zeros((2, 1))), outputs=("pos", "vel"), inputs=("force",))
     h = 0.01
     outer = multiloop_pid(MultiLoopPID(kp=2.0, ki=0.0), 5 * h, plant.outputs, ("v_set",), (-1e300,), (1e300,))
-    inner = multiloop_pid(MultiLoopPID(kp=8.0, ki=20.0, pairing=(1,)), h, plant.outputs, plant.inputs, plant.u_min,
-                          plant.u_max)
+    inner = multiloop_pid(
+        MultiLoopPID(kp=8.0, ki=20.0, pairing=(1,)), h, plant.outputs, plant.inputs, plant.u_min, plant.u_max
+    )
     ctrl = cascade(outer, inner, feeds=[1], ny=2)
     res = simulate_system(plant, ctrl, steps(plant.outputs, {"pos": 1.0}), Run(duration=3.0), backend=backend)
     x = np.zeros(2)
@@ -321,8 +363,12 @@ def test_a_cascade_runs_its_outer_loop_every_nth_period(backend):
     np.testing.assert_allclose(res["pos"], pos, rtol=0, atol=1e-12)
     assert abs(res["pos"][-1] - 1.0) < 0.05
     with pytest.raises(ValueError, match="not a whole multiple"):
-        cascade(multiloop_pid(MultiLoopPID(kp=1.0, ki=0.0), 0.015, plant.outputs, ("v",), (-1.0,), (1.0,)), inner,
-                feeds=[1], ny=2)
+        cascade(
+            multiloop_pid(MultiLoopPID(kp=1.0, ki=0.0), 0.015, plant.outputs, ("v",), (-1.0,), (1.0,)),
+            inner,
+            feeds=[1],
+            ny=2,
+        )
 
 
 def test_step_convergence_estimates_the_true_error_of_the_inner_step():

@@ -1,4 +1,5 @@
 """The engine's noise stream is numpy's ``default_rng(seed)``, bit for bit, interpreted and compiled."""
+
 import numba
 import numpy as np
 import pytest
@@ -7,7 +8,8 @@ from looplab.core.kernel import compiled
 from looplab.engine.simulate import noise_for
 from looplab.setups.birotor import BirotorScenario, build, simulate
 from looplab.core import pcg64 as R
-SEEDS = [0, 1, 12345, 2 ** 63 + 11, np.random.SeedSequence(7, spawn_key=(3,))]
+
+SEEDS = [0, 1, 12345, 2**63 + 11, np.random.SeedSequence(7, spawn_key=(3,))]
 
 
 @pytest.mark.parametrize("seed", SEEDS, ids=repr)

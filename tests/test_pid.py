@@ -1,4 +1,5 @@
 """The general discrete PID against python-control, and its anti-windup and bumpless switch."""
+
 from __future__ import annotations
 
 import control as ct
@@ -33,8 +34,9 @@ def test_parallel_and_ideal_forms_agree():
     ideal = PID(kp=2.0, ki=0.8, kd=0.3, Ts=TS, Tf=0.1, form="ideal")
     par = PID(kp=2.0, ki=1.6, kd=0.6, Ts=TS, Tf=0.1, form="parallel")
     w = np.logspace(-2, 1.5, 20)
-    np.testing.assert_allclose(freq_points(ideal.transfer_function(), w, TS),
-                               freq_points(par.transfer_function(), w, TS), rtol=1e-12)
+    np.testing.assert_allclose(
+        freq_points(ideal.transfer_function(), w, TS), freq_points(par.transfer_function(), w, TS), rtol=1e-12
+    )
 
 
 def plant_d():
@@ -146,8 +148,18 @@ def test_derivative_on_measurement_has_no_setpoint_kick():
     assert calm(1.0, 0.0) == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize("kw", [dict(Ts=0.0), dict(Ts=-0.1), dict(kp=float("nan")), dict(Tf=-1.0),
-                                dict(form="series"), dict(anti_windup="magic"), dict(u_min=1.0, u_max=0.0)])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(Ts=0.0),
+        dict(Ts=-0.1),
+        dict(kp=float("nan")),
+        dict(Tf=-1.0),
+        dict(form="series"),
+        dict(anti_windup="magic"),
+        dict(u_min=1.0, u_max=0.0),
+    ],
+)
 def test_bad_settings_are_refused(kw):
     args = dict(kp=1.0, Ts=0.1)
     args.update(kw)

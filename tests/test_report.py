@@ -1,4 +1,5 @@
 """The birotor report: files, the claims table in Markdown and HTML, the CLI and its JSON."""
+
 import json
 
 import pandas as pd
@@ -26,8 +27,19 @@ def test_every_figure_has_its_png_and_csv(written):
     for name in ("fig08", "fig09", "fig11", "fig12", "fig15", "fig16", "readings"):
         png = out / f"{name}.png"
         assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    for name in ("fig08", "fig09", "fig11", "fig11_traces", "fig12", "fig12_recovery", "fig15", "fig16",
-                 "readings_fig09", "claims", "euler_headline"):
+    for name in (
+        "fig08",
+        "fig09",
+        "fig11",
+        "fig11_traces",
+        "fig12",
+        "fig12_recovery",
+        "fig15",
+        "fig16",
+        "readings_fig09",
+        "claims",
+        "euler_headline",
+    ):
         df = pd.read_csv(out / f"{name}.csv")
         assert len(df) > 0
     long = pd.read_csv(out / "claims.csv")
@@ -81,14 +93,30 @@ def test_document_renders_the_same_blocks_in_both_formats(tmp_path):
 
 
 def test_cli_reproduce_json_and_bad_input(cli, tmp_path):
-    rc, out, err = cli("reproduce", "birotor", "--out", tmp_path / "r", "--seeds", 2, "--other-seeds", 2,
-                       "--euler-seeds", 0, "--readings", default_reading(), "--json")
+    rc, out, err = cli(
+        "reproduce",
+        "birotor",
+        "--out",
+        tmp_path / "r",
+        "--seeds",
+        2,
+        "--other-seeds",
+        2,
+        "--euler-seeds",
+        0,
+        "--readings",
+        default_reading(),
+        "--json",
+    )
     assert rc == 0, err
     payload = json.loads(out)
     assert {"claims", "default_reading", "report"} <= set(payload)
     assert (tmp_path / "r" / "report.md").is_file() and payload["report"].endswith("report.md")
-    for argv, words in ((["--seeds", "0"], ["--seeds", "'0'"]), (["--readings", "delay/foo"], ["delay/foo"]),
-                        (["--backend", "gpu"], ["gpu"])):
+    for argv, words in (
+        (["--seeds", "0"], ["--seeds", "'0'"]),
+        (["--readings", "delay/foo"], ["delay/foo"]),
+        (["--backend", "gpu"], ["gpu"]),
+    ):
         rc, out, err = cli("reproduce", "birotor", "--out", tmp_path / "x", *argv)
         assert rc == 2 and out == ""
         assert len(err.strip().splitlines()) == 1 and all(w in err for w in words), err

@@ -6,6 +6,7 @@ in MicroPython and, over a pseudo-terminal, against the virtual rig (the true pl
 Each leg is checked against an independent figure: the true parameters, CPython's
 step, and the simulator's Eq. 24.
 """
+
 import json
 import subprocess
 import sys
@@ -46,8 +47,22 @@ def test_simulate_identify_export_micropython_and_serial_rig(tmp_path, capsys):
     assert ident.theta != TABLE2.theta
 
     code = tmp_path / "code.py"
-    rep = cli_json(capsys, "export", "micropython", "--controller", "ctc", "--lambda", "2.25", "--params", str(rig),
-                   "-o", str(code), "--check", "--check-plant", str(true_toml))
+    rep = cli_json(
+        capsys,
+        "export",
+        "micropython",
+        "--controller",
+        "ctc",
+        "--lambda",
+        "2.25",
+        "--params",
+        str(rig),
+        "-o",
+        str(code),
+        "--check",
+        "--check-plant",
+        str(true_toml),
+    )
     chk = rep["check"]
     assert chk["micropython_steps"] > 4000
     assert chk["micropython_max_rel_diff"] <= 1e-9  # the board's arithmetic is the simulator's
@@ -57,14 +72,43 @@ def test_simulate_identify_export_micropython_and_serial_rig(tmp_path, capsys):
     assert chk["iae_simulator"] == pytest.approx(chk["iae_exact_model"], rel=0.05)
 
     # the same controller over a serial link against the virtual rig (true plant)
-    serve = subprocess.Popen([sys.executable, "-m", "looplab", "hil", "serve", "--params", str(true_toml),
-                              "--seed", "1", "--no-realtime", "--once"], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
+    serve = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "looplab",
+            "hil",
+            "serve",
+            "--params",
+            str(true_toml),
+            "--seed",
+            "1",
+            "--no-realtime",
+            "--once",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         port = serve.stdout.readline().strip()
         assert port.startswith("/dev/"), serve.stderr.read()
-        hil = cli_json(capsys, "hil", "run", "--port", port, "--controller", "ctc", "--lambda", "2.25",
-                       "--params", str(rig), "--save", "--store", str(tmp_path / "store"))
+        hil = cli_json(
+            capsys,
+            "hil",
+            "run",
+            "--port",
+            port,
+            "--controller",
+            "ctc",
+            "--lambda",
+            "2.25",
+            "--params",
+            str(rig),
+            "--save",
+            "--store",
+            str(tmp_path / "store"),
+        )
     finally:
         try:
             serve.wait(timeout=30)

@@ -1,12 +1,20 @@
 """Exact sampled-data variances, the chapter-6 PID as looplab's PID, the MV LQG design."""
+
 import math
 
 import numpy as np
 import pytest
 from scipy.integrate import quad_vec
 
-from looplab.analysis.sampled_variance import (ClosedLoop, SampledPlant, lqg_variance, pid_closed_loop,
-                                               pid_matrices, pid_variance, sample_variance_sd)
+from looplab.analysis.sampled_variance import (
+    ClosedLoop,
+    SampledPlant,
+    lqg_variance,
+    pid_closed_loop,
+    pid_matrices,
+    pid_variance,
+    sample_variance_sd,
+)
 from looplab.controllers.lqg import MVLQG, design_mv_lqg, kalman_gain
 from looplab.controllers.pid import PID
 from looplab.models.ch06 import Ch06Params, build_system
@@ -15,7 +23,9 @@ from looplab.models.lti import discretize
 Z = np.exp(1j * np.array([0.1, 0.7, 1.9, 3.0]))
 
 
-@pytest.mark.parametrize("kp,ti,td,h", [(2.8146, 0.7045, 0.1761, 0.2), (0.93, 1.5, 0.0, 0.5), (1.2, math.inf, 0.3, 0.1)])
+@pytest.mark.parametrize(
+    "kp,ti,td,h", [(2.8146, 0.7045, 0.1761, 0.2), (0.93, 1.5, 0.0, 0.5), (1.2, math.inf, 0.3, 0.1)]
+)
 def test_chapter_pid_is_looplab_pid(kp, ti, td, h):
     # Eq. 15 by hand, looplab's PID.transfer_function, and the Eq. 18 matrices
     eq15 = kp * (1 + (0 if math.isinf(ti) else h / ti) * Z / (Z - 1) + (td / h) * (Z - 1) / Z)
@@ -38,20 +48,22 @@ def test_scalar_loop_closed_form():
     F, g, W = math.exp(-a * h), (1 - math.exp(-a * h)) / a, (1 - math.exp(-2 * a * h)) / (2 * a)
     phi = F - g * kp
     v = pid_variance(sp, kp, math.inf, 0.0)
-    assert v.var_y == pytest.approx(W / (1 - phi ** 2), rel=1e-12)
-    assert v.var_u == pytest.approx(kp ** 2 * W / (1 - phi ** 2), rel=1e-12)
+    assert v.var_y == pytest.approx(W / (1 - phi**2), rel=1e-12)
+    assert v.var_u == pytest.approx(kp**2 * W / (1 - phi**2), rel=1e-12)
     # the continuous variance averaged over the period, by quadrature of
     # var x(ih + t) = [F(t) g(t)] cov([x; u]) [F(t) g(t)]' + W(t)
-    S = v.var_y * np.array([[1.0, -kp], [-kp, kp ** 2]])
+    S = v.var_y * np.array([[1.0, -kp], [-kp, kp**2]])
 
     def var_t(t):
         Ft, gt, Wt = math.exp(-a * t), (1 - math.exp(-a * t)) / a, (1 - math.exp(-2 * a * t)) / (2 * a)
         m = np.array([Ft, gt])
         return m @ S @ m + Wt
+
     avg = quad_vec(var_t, 0, h, epsabs=1e-14)[0] / h
     assert v.var_y_cont == pytest.approx(avg, rel=1e-10)
     # looplab's PID object gives the same closed loop
     from looplab.analysis.sampled_variance import loop_variance
+
     v2 = loop_variance(pid_closed_loop(sp, pid=PID.standard(kp, math.inf, 0.0, Ts=h)), sp)
     assert v2.var_y == pytest.approx(v.var_y, rel=1e-12)
 
@@ -67,8 +79,8 @@ def test_sample_variance_sd_of_ar1():
     # AR(1) s+ = phi s + w: Var(mean s^2) = (2 sigma^4/N) (1 + phi^2)/(1 - phi^2) for large N
     phi, N = 0.8, 200000
     cl = ClosedLoop(np.array([[phi]]), np.eye(1), np.eye(1), 1, np.zeros(1))
-    var = 1 / (1 - phi ** 2)
-    want = math.sqrt(2 * var ** 2 / N * (1 + phi ** 2) / (1 - phi ** 2))
+    var = 1 / (1 - phi**2)
+    want = math.sqrt(2 * var**2 / N * (1 + phi**2) / (1 - phi**2))
     assert sample_variance_sd(cl, np.ones(1), N, max_lag=500) == pytest.approx(want, rel=1e-3)
 
 
@@ -109,6 +121,7 @@ def test_lq_law_matches_brute_force_riccati_iteration(table2_system):
     sys, sp = table2_system
     from looplab.controllers.lqg import lq_gain
     from looplab.models.lti import period_quadratic
+
     idx = sys.plant_indices()
     Ap, bp, dp = sys.A[np.ix_(idx, idx)], sys.b[idx], sys.d_y[idx]
     Fp, gp, _ = discretize(Ap, bp, np.zeros((len(idx), 1)), 0.2)

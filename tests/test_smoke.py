@@ -1,4 +1,5 @@
 """The engine runs both backends to the same numbers."""
+
 import numpy as np
 
 from looplab.setups.birotor import BirotorScenario, simulate

@@ -4,6 +4,7 @@ Independent truths: python-control's ZOH discretisation of (1/(0.2 s + 1))^4 (an
 s and s^2 times it, for the derivatives), the continuous step response at the sample
 points, and central finite differences of the smoother's own output.
 """
+
 from __future__ import annotations
 
 import control as ct

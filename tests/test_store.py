@@ -1,5 +1,6 @@
 """The runs store: round trips, the CLI, Eq. 24 from the trace, and atomic saves
 (exceptions and SIGKILL between every step leave no listed half-record)."""
+
 import json
 import subprocess
 import sys
@@ -62,8 +63,9 @@ def test_compare_recomputes_eq24_from_the_traces(tmp_path, sims, capsys):
     st = RunStore(tmp_path)
     a, b = (save_result(r, store=st) for r in sims)
     png = tmp_path / "fig8.png"
-    rc, out, _ = cli(capsys, "compare", a, b, "--store", str(tmp_path), "--window", "5,10", "--plot", str(png),
-                     "--json")
+    rc, out, _ = cli(
+        capsys, "compare", a, b, "--store", str(tmp_path), "--window", "5,10", "--plot", str(png), "--json"
+    )
     d = json.loads(out)
     assert rc == 0 and png.stat().st_size > 10_000
     # the engine streams Eq. 24 during the run; the store recomputes it from the trace
@@ -176,8 +178,10 @@ def board_log(path, res, drop=(), fault_from=None):
         u = res["u"][k]
         u1, u2 = distribute(u, TABLE2.u_lowest, TABLE2.u_max)
         fault = "stop command" if fault_from is not None and t >= fault_from else ""
-        lines.append("%d,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%s" % (round(t * 1000), res["y_meas"][k], res["ref"][k],
-                                                                 0.0, u * 1e6, u1 * 1e6, u2 * 1e6, 0, fault))
+        lines.append(
+            "%d,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%s"
+            % (round(t * 1000), res["y_meas"][k], res["ref"][k], 0.0, u * 1e6, u1 * 1e6, u2 * 1e6, 0, fault)
+        )
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -188,8 +192,21 @@ def test_a_board_log_is_imported_as_a_rig_run_and_compared(tmp_path, sims, capsy
     st = RunStore(tmp_path)
     sim_id = save_result(sims[0], store=st)
     log = board_log(tmp_path / "board.csv", sims[0])
-    rc, out, _ = cli(capsys, "runs", "import", str(log), "--controller", "ctc", "--lambda", "2.25",
-                     "--window", "5,10", "--store", str(tmp_path), "--json")
+    rc, out, _ = cli(
+        capsys,
+        "runs",
+        "import",
+        str(log),
+        "--controller",
+        "ctc",
+        "--lambda",
+        "2.25",
+        "--window",
+        "5,10",
+        "--store",
+        str(tmp_path),
+        "--json",
+    )
     rid = json.loads(out)["run_id"]
     rec = st.get(rid)
     df = read_board_log(log)
@@ -214,13 +231,19 @@ def test_a_log_with_skipped_deadlines_weighs_each_sample_by_its_interval(tmp_pat
     assert gaps == pytest.approx(full, rel=0.02) and gaps != full
 
 
-@pytest.mark.parametrize("edit, msg", [
-    (lambda L: [L[0], L[1].replace("u1_us,", "")] + L[2:], "header lacks column(s) u1_us"),
-    (lambda L: L[:5] + [L[3]] + L[5:], "b.csv:6: t_ms=16 does not increase (previous 32)"),
-    (lambda L: L[:4] + [L[4].replace(L[4].split(",")[1], "abc", 1)] + L[5:], "b.csv:5: alpha_deg='abc' is not a number"),
-    (lambda L: L[:4] + [L[4].replace(L[4].split(",")[2], "nan", 1)] + L[5:], "b.csv:5: r_deg='nan' is not finite"),
-    (lambda L: L[:2], "needs at least 2 data lines, found 0"),
-])
+@pytest.mark.parametrize(
+    "edit, msg",
+    [
+        (lambda L: [L[0], L[1].replace("u1_us,", "")] + L[2:], "header lacks column(s) u1_us"),
+        (lambda L: L[:5] + [L[3]] + L[5:], "b.csv:6: t_ms=16 does not increase (previous 32)"),
+        (
+            lambda L: L[:4] + [L[4].replace(L[4].split(",")[1], "abc", 1)] + L[5:],
+            "b.csv:5: alpha_deg='abc' is not a number",
+        ),
+        (lambda L: L[:4] + [L[4].replace(L[4].split(",")[2], "nan", 1)] + L[5:], "b.csv:5: r_deg='nan' is not finite"),
+        (lambda L: L[:2], "needs at least 2 data lines, found 0"),
+    ],
+)
 def test_bad_board_logs_name_the_line_and_field(tmp_path, sims, edit, msg):
     from looplab.store.rig_log import read_board_log
 
@@ -239,8 +262,9 @@ def test_a_faulted_log_has_no_eq24(tmp_path, sims):
 
 
 def test_birotor_simulate_save(tmp_path, capsys):
-    rc, out, _ = cli(capsys, "birotor", "simulate", "--seed", "1", "--duration", "10", "--save", "--store",
-                     str(tmp_path), "--json")
+    rc, out, _ = cli(
+        capsys, "birotor", "simulate", "--seed", "1", "--duration", "10", "--save", "--store", str(tmp_path), "--json"
+    )
     d = json.loads(out)
     df, rec = RunStore(tmp_path).load(d["run_id"])
     sim = simulate(BirotorScenario(duration=10.0, metric_window=(5.0, 10.0)), seed=1)

@@ -1,4 +1,5 @@
 """The paper's studies on short runs: shapes, and the facts physics or arithmetic fix."""
+
 import math
 
 import numpy as np
@@ -6,8 +7,15 @@ import pytest
 
 from looplab.models.birotor import TABLE2
 from looplab.setups.birotor import BirotorScenario
-from looplab.studies.birotor import (claims, fig09_ranking, fig11_chirp, fig12_disturbance, fig15_pid_ff,
-                                     fig16_robustness, readings)
+from looplab.studies.birotor import (
+    claims,
+    fig09_ranking,
+    fig11_chirp,
+    fig12_disturbance,
+    fig15_pid_ff,
+    fig16_robustness,
+    readings,
+)
 from looplab.studies.birotor.reproduce import measure
 
 SHORT = dict(duration=30.0, metric_window=(5.0, 30.0))
@@ -105,16 +113,31 @@ def test_robustness_damping_is_immaterial_and_settling_is_reported():
         if c["case"].startswith("d "):
             assert abs(c["ctc"]["rel_change"]) < 0.01 and abs(c["pid-ff"]["rel_change"]) < 0.01
     assert {(s["case"], s["controller"]) for s in res["settling"]} == {
-        ("nominal", "ctc"), ("nominal", "pid-ff"), ("tau x2.5", "ctc"), ("tau x2.5", "pid-ff")}
+        ("nominal", "ctc"),
+        ("nominal", "pid-ff"),
+        ("tau x2.5", "ctc"),
+        ("tau x2.5", "pid-ff"),
+    }
     nominal_ctc = next(s for s in res["settling"] if s["case"] == "nominal" and s["controller"] == "ctc")
     assert nominal_ctc["stable"]
 
 
 def _fake(onset, removal, best=2.25):
-    return {"fig12": {"threshold_deg": 1.0, "cases": [
-        {"duration_s": 10.0, "recovery_onset_s": onset, "recovery_removal_s": removal, "peak_deviation_deg": 15.0,
-         "status": "ok"}]},
-            "fig09": {"best_lambda": best, "ranking": [best], "runner_up": None, "separated": None, "seeds": 3}}
+    return {
+        "fig12": {
+            "threshold_deg": 1.0,
+            "cases": [
+                {
+                    "duration_s": 10.0,
+                    "recovery_onset_s": onset,
+                    "recovery_removal_s": removal,
+                    "peak_deviation_deg": 15.0,
+                    "status": "ok",
+                }
+            ],
+        },
+        "fig09": {"best_lambda": best, "ranking": [best], "runner_up": None, "separated": None, "seeds": 3},
+    }
 
 
 def test_claim_predicates_use_their_stated_criteria():
@@ -154,5 +177,6 @@ def test_measure_gives_every_study_and_every_claim_a_verdict(measured):
         assert r["verdict"]["delay/consistent"] == r["verdict"]["again"]
     best, counts = claims.best_reading(rows)
     assert best == "delay/consistent"  # the tie goes to the first
-    assert counts[best]["simulation_testable"] == sum(
-        1 for c in claims.CLAIMS if c.kind in ("simulation", "model")) - 1  # S15 is not testable
+    assert (
+        counts[best]["simulation_testable"] == sum(1 for c in claims.CLAIMS if c.kind in ("simulation", "model")) - 1
+    )  # S15 is not testable

@@ -1,4 +1,5 @@
 """Robust tuning: the uncertainty set, the optimum against a brute-force scan, the CLI."""
+
 import json
 
 import numpy as np
@@ -36,15 +37,18 @@ def _objective(lam, cases, seeds, objective="mean"):
     nominal = BASE.plant
     scen = [BASE.replace(plant=nominal.scaled(**f), model=nominal, lam=lam) for _, f in cases]
     res = monte_carlo(scen, seeds)
-    per_case = [np.mean([m["iae"] if m["status"] == "ok" else DIVERGED_PENALTY * (2 - m["t_stop"] / BASE.duration)
-                         for m in row]) for row in res]
+    per_case = [
+        np.mean(
+            [m["iae"] if m["status"] == "ok" else DIVERGED_PENALTY * (2 - m["t_stop"] / BASE.duration) for m in row]
+        )
+        for row in res
+    ]
     return float(np.mean(per_case) if objective == "mean" else np.max(per_case))
 
 
 @pytest.mark.parametrize("objective", ["mean", "worst"])
 def test_ctc_tuning_finds_the_minimum_of_a_brute_force_scan(objective):
-    out = tune("ctc", uncertainty=0.2, seeds=2, objective=objective, kind="axes", base=BASE,
-               lambda_bounds=(1.2, 3.5))
+    out = tune("ctc", uncertainty=0.2, seeds=2, objective=objective, kind="axes", base=BASE, lambda_bounds=(1.2, 3.5))
     cases = uncertainty_set(0.2, "axes")
     lam = out["gains"]["lambda"]
     assert 1.2 <= lam <= 3.5
@@ -70,13 +74,18 @@ def test_pid_ff_tuning_is_reproducible_and_not_worse_than_table3():
 
 
 def test_tune_cli_json_and_bad_input(capsys):
-    rc = main(["birotor", "tune", "--seeds", "2", "--duration", "10", "--set", "axes", "--uncertainty", "0.1",
-               "--json"])
+    rc = main(
+        ["birotor", "tune", "--seeds", "2", "--duration", "10", "--set", "axes", "--uncertainty", "0.1", "--json"]
+    )
     out = json.loads(capsys.readouterr().out)
     assert rc == 0
     assert set(out["gains"]) == {"lambda"} and out["seeds"] == 2 and len(out["set"]["cases"]) == 9
-    for argv, word in ((["--uncertainty", "1.5"], "1.5"), (["--objective", "best"], "best"),
-                       (["--lambda-bounds", "3,1"], "3,1"), (["--seeds", "0"], "0")):
+    for argv, word in (
+        (["--uncertainty", "1.5"], "1.5"),
+        (["--objective", "best"], "best"),
+        (["--lambda-bounds", "3,1"], "3,1"),
+        (["--seeds", "0"], "0"),
+    ):
         rc = main(["birotor", "tune", *argv])
         err = capsys.readouterr().err
         assert rc == 2 and err.count("\n") == 1 and err.startswith("looplab: error:") and word in err

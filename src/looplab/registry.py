@@ -21,6 +21,7 @@ Names over positions: settings are ``name=value`` pairs, resolved against the pl
 parameters, the controller's parameters and the scenario's fields (a name in two of
 them is an error that says so); packing into arrays is the framework's business.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -85,8 +86,13 @@ class Scenario:
     noise: Mapping = field(default_factory=dict)
 
     def run(self) -> Run:
-        return Run(duration=self.duration, substeps=self.substeps, integrator=self.integrator,
-                   t_control=self.t_control, metric_window=self.metric_window)
+        return Run(
+            duration=self.duration,
+            substeps=self.substeps,
+            integrator=self.integrator,
+            t_control=self.t_control,
+            metric_window=self.metric_window,
+        )
 
     def sensors(self) -> Sensors:
         return Sensors(self.sigma, self.oversample, self.quantization)
@@ -121,8 +127,9 @@ class PlantModel:
     def params(self, **changes):
         return self.Params(**changes)
 
-    def simulate(self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0,
-                 backend: str = "numba"):
+    def simulate(
+        self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0, backend: str = "numba"
+    ):
         """One run: a result with ``metrics``, ``to_pandas()`` and ``plot()``."""
         from .engine.mimo import simulate_system
         from .engine.references import steps
@@ -130,12 +137,21 @@ class PlantModel:
         plant = self.system(params)
         ctrl = controller.build(cparams, plant, scenario.Ts)
         ref = steps(plant.outputs, scenario.reference)
-        return simulate_system(plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance(),
-                               seed=seed, backend=backend,
-                               meta={"scenario": describe(scenario), "seed": seed})
+        return simulate_system(
+            plant,
+            ctrl,
+            ref,
+            scenario.run(),
+            scenario.sensors(),
+            scenario.disturbance(),
+            seed=seed,
+            backend=backend,
+            meta={"scenario": describe(scenario), "seed": seed},
+        )
 
-    def step_check(self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0,
-                   backend: str = "numba") -> dict:
+    def step_check(
+        self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0, backend: str = "numba"
+    ) -> dict:
         """:func:`looplab.engine.mimo.step_convergence` of this run's inner step."""
         from .engine.mimo import step_convergence
         from .engine.references import steps
@@ -143,8 +159,9 @@ class PlantModel:
         plant = self.system(params)
         ctrl = controller.build(cparams, plant, scenario.Ts)
         ref = steps(plant.outputs, scenario.reference)
-        return step_convergence(plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance(),
-                                seed=seed, backend=backend)
+        return step_convergence(
+            plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance(), seed=seed, backend=backend
+        )
 
     def batch(self, points, seeds, backend: str = "numba") -> list:
         """Metrics of every point ``(params, controller, cparams, scenario)`` under every
@@ -162,7 +179,7 @@ class PlantModel:
             jobs += [(plant, ctrl, ref, run, sens, dist, s) for s in seeds]
         res = run_system_batch(jobs, backend=backend)
         n = len(seeds)
-        return [[r.metrics for r in res[i * n:(i + 1) * n]] for i in range(len(points))]
+        return [[r.metrics for r in res[i * n : (i + 1) * n]] for i in range(len(points))]
 
 
 class ControllerModel:
@@ -318,6 +335,7 @@ def studies() -> dict:
 
 # -- settings by name -------------------------------------------------------------------
 
+
 def _coerce(cls_field, value, owner: str):
     """``value`` (text from the CLI or a Python value) as the field's type."""
     name = cls_field.name
@@ -352,20 +370,24 @@ def _coerce(cls_field, value, owner: str):
     return v
 
 
-def split_settings(settings: Mapping[str, Any], plant_model: PlantModel, ctrl_model: ControllerModel,
-                   base: Scenario) -> tuple:
+def split_settings(
+    settings: Mapping[str, Any], plant_model: PlantModel, ctrl_model: ControllerModel, base: Scenario
+) -> tuple:
     """Resolve ``name=value`` settings into (plant params, controller params, scenario)."""
-    owners = {"plant": {f.name: f for f in fields(plant_model.Params)},
-              "controller": {f.name: f for f in fields(ctrl_model.Params)},
-              "scenario": {f.name: f for f in fields(Scenario) if f.name not in ("reference", "noise",
-                                                                                 "disturbances")}}
+    owners = {
+        "plant": {f.name: f for f in fields(plant_model.Params)},
+        "controller": {f.name: f for f in fields(ctrl_model.Params)},
+        "scenario": {f.name: f for f in fields(Scenario) if f.name not in ("reference", "noise", "disturbances")},
+    }
     out: dict[str, dict] = {"plant": {}, "controller": {}, "scenario": {}}
     for name, value in settings.items():
         hits = [o for o, fs in owners.items() if name in fs]
         if not hits:
             allowed = sorted(set().union(*owners.values()))
-            raise ValueError(f"--set {name}: unknown setting for {plant_model.name} under {ctrl_model.name} "
-                             f"(allowed: {', '.join(allowed)})")
+            raise ValueError(
+                f"--set {name}: unknown setting for {plant_model.name} under {ctrl_model.name} "
+                f"(allowed: {', '.join(allowed)})"
+            )
         if len(hits) > 1:
             raise ValueError(f"--set {name}: ambiguous, a setting of both the {hits[0]} and the {hits[1]}")
         o = hits[0]

@@ -1,5 +1,6 @@
 """A plant defined outside the package: two coupled tanks (Torricelli outflows), registered
 from this file with ``looplab --plugin tests/plugins/two_tank.py`` or LOOPLAB_PLUGINS."""
+
 import math
 from dataclasses import dataclass
 
@@ -31,9 +32,21 @@ class TwoTank(PlantModel):
     Params = TankParams
 
     def system(self, p):
-        return from_function(tanks, states=("h1", "h2"), inputs=("q",), outputs=("h2",), x0=(10.0, 10.0),
-                             u_min=(0.0,), u_max=(200.0,), input_delay=0.3, a1=p.a1, a2=p.a2, area=p.area, g=p.g,
-                             units={"h1": "cm", "h2": "cm", "q": "cm^3/s"})
+        return from_function(
+            tanks,
+            states=("h1", "h2"),
+            inputs=("q",),
+            outputs=("h2",),
+            x0=(10.0, 10.0),
+            u_min=(0.0,),
+            u_max=(200.0,),
+            input_delay=0.3,
+            a1=p.a1,
+            a2=p.a2,
+            area=p.area,
+            g=p.g,
+            units={"h1": "cm", "h2": "cm", "q": "cm^3/s"},
+        )
 
     def scenario(self):
         return Scenario(Ts=0.5, duration=200.0, reference={"h2": 15.0}, substeps=5)

@@ -1,5 +1,6 @@
 """Error and effort metrics of a recorded run (uniformly sampled signals, rectangle rule,
 the same rule the engine streams, so post-hoc and streamed figures agree)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -86,6 +87,12 @@ def band_errors(t, e, freq, bands) -> list[dict]:
         if not np.any(m):
             out.append({"band_hz": [lo, hi], "rms_error": None, "max_abs_error": None, "n": 0})
             continue
-        out.append({"band_hz": [lo, hi], "rms_error": float(np.sqrt(np.mean(e[m] ** 2))),
-                    "max_abs_error": float(np.max(np.abs(e[m]))), "n": int(np.sum(m))})
+        out.append(
+            {
+                "band_hz": [lo, hi],
+                "rms_error": float(np.sqrt(np.mean(e[m] ** 2))),
+                "max_abs_error": float(np.max(np.abs(e[m]))),
+                "n": int(np.sum(m)),
+            }
+        )
     return out

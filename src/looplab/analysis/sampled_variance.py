@@ -11,6 +11,7 @@ Two readings of "std y" are returned: the sampled ``var{y_i}`` (the chapter's Eq
 which reproduces Table 2) and the period average of the continuous ``var y(t)``
 (the cost of the LQG problem, Eq. 29), which adds the intersample motion.
 """
+
 from __future__ import annotations
 
 import math
@@ -103,8 +104,12 @@ class LoopVariance:
         return math.sqrt(self.var_y_cont)
 
     def as_dict(self) -> dict:
-        return {"std_y": self.std_y, "std_u": self.std_u, "std_y_cont": self.std_y_cont,
-                "spectral_radius": self.spectral_radius}
+        return {
+            "std_y": self.std_y,
+            "std_u": self.std_u,
+            "std_y_cont": self.std_y_cont,
+            "spectral_radius": self.spectral_radius,
+        }
 
 
 UNSTABLE = LoopVariance(math.inf, math.inf, math.inf, math.inf)
@@ -148,8 +153,19 @@ class SampledPlant:
         F, g, W0 = discretize(A, b, C, h)
         d_y = np.asarray(d_y, float)
         Q, qw = period_quadratic(A, b, C, np.outer(d_y, d_y), h)
-        return cls(A, np.asarray(b, float), np.asarray(C, float), d_y, np.asarray(d, float), float(h),
-                   F, g, W0 if W is None else np.asarray(W, float), Q, qw)
+        return cls(
+            A,
+            np.asarray(b, float),
+            np.asarray(C, float),
+            d_y,
+            np.asarray(d, float),
+            float(h),
+            F,
+            g,
+            W0 if W is None else np.asarray(W, float),
+            Q,
+            qw,
+        )
 
 
 def pid_matrices(k_P: float, T_I: float, T_D: float, h: float):

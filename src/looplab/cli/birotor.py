@@ -4,6 +4,7 @@
 controller keeps the nominal model: Table 2, or the ``--params`` file. Metrics are on the
 true angle; ``iae_5_85`` is Eq. 24 (deg s) over [5 s, min(85 s, duration)).
 """
+
 from __future__ import annotations
 
 import sys
@@ -21,31 +22,51 @@ DEFAULT_SEEDS = 100
 
 
 def _add_model_options(p, with_set=True) -> None:
-    p.add_argument("--actuator", choices=ACTUATORS, default=None,
-                   help=f"reading of Eq. 17 for the plant (default: the nominal model's, '{TABLE2.actuator}' for Table 2)")
-    p.add_argument("--inverse-gain", choices=INVERSE_GAINS, default="consistent",
-                   help="Eq. 23 gain: consistent 2/(A L) or the printed 2L/A (default consistent)")
+    p.add_argument(
+        "--actuator",
+        choices=ACTUATORS,
+        default=None,
+        help=f"reading of Eq. 17 for the plant (default: the nominal model's, '{TABLE2.actuator}' for Table 2)",
+    )
+    p.add_argument(
+        "--inverse-gain",
+        choices=INVERSE_GAINS,
+        default="consistent",
+        help="Eq. 23 gain: consistent 2/(A L) or the printed 2L/A (default consistent)",
+    )
     opt.add_params_option(p)
     if with_set:
         opt.add_set_option(p)
     p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
-    p.add_argument("--duration", type=opt.positive_float, default=PAPER_DURATION,
-                   help=f"simulated time, s (default {PAPER_DURATION:g}; {EQ24_START:g} < duration <= {MAX_DURATION:g})")
+    p.add_argument(
+        "--duration",
+        type=opt.positive_float,
+        default=PAPER_DURATION,
+        help=f"simulated time, s (default {PAPER_DURATION:g}; {EQ24_START:g} < duration <= {MAX_DURATION:g})",
+    )
 
 
 def _base_scenario(args, **extra) -> tuple[BirotorScenario, dict]:
     """The scenario of the common options, and the plant changes of ``--set``."""
     if args.duration <= EQ24_START:
-        raise ValueError(f"--duration {args.duration:g}: must be > {EQ24_START:g} s (Eq. 24 starts at "
-                         f"{EQ24_START:g} s)")
+        raise ValueError(
+            f"--duration {args.duration:g}: must be > {EQ24_START:g} s (Eq. 24 starts at {EQ24_START:g} s)"
+        )
     if args.duration > MAX_DURATION:
         raise ValueError(f"--duration {args.duration:g}: must be <= {MAX_DURATION:g} s")
     nominal = opt.nominal_params(args.params, args.actuator)
     plant_ch, scen_ch = opt.split_assignments(getattr(args, "set", []))
     plant = opt.altered_plant(nominal, plant_ch)
     window = (EQ24_START, min(PAPER_DURATION, args.duration))
-    s = BirotorScenario(plant=plant, model=nominal, inverse_gain=args.inverse_gain, duration=args.duration,
-                        metric_window=window, **scen_ch, **extra)
+    s = BirotorScenario(
+        plant=plant,
+        model=nominal,
+        inverse_gain=args.inverse_gain,
+        duration=args.duration,
+        metric_window=window,
+        **scen_ch,
+        **extra,
+    )
     return s, plant_ch
 
 
@@ -62,14 +83,26 @@ def _simulate(args):
     seed = None if args.no_noise else args.seed
     r = run_scenario(s, seed=seed if seed is not None else 0, backend=args.backend)
     m = r.metrics
-    payload = {"controller": s.controller, "iae_5_85": m["iae"], "ise": m["ise"], "itae": m["itae"],
-               "max_abs_error": m["max_abs_error"], "iae_control": m["iae_control"],
-               "saturated_fraction": m["saturated_fraction"], "total_variation_u": m["total_variation_u"],
-               "status": m["status"]}
+    payload = {
+        "controller": s.controller,
+        "iae_5_85": m["iae"],
+        "ise": m["ise"],
+        "itae": m["itae"],
+        "max_abs_error": m["max_abs_error"],
+        "iae_control": m["iae_control"],
+        "saturated_fraction": m["saturated_fraction"],
+        "total_variation_u": m["total_variation_u"],
+        "status": m["status"],
+    }
     if m["status"] == "diverged":
         payload["t_diverged"] = m["t_stop"]
-    payload.update(metric_window=list(s.metric_window), seed=seed, backend=args.backend, plant_changes=plant_ch,
-                   scenario=s.describe())
+    payload.update(
+        metric_window=list(s.metric_window),
+        seed=seed,
+        backend=args.backend,
+        plant_changes=plant_ch,
+        scenario=s.describe(),
+    )
     if s.controller == "ctc":
         payload["lambda"] = s.lam
     if args.save_trace:
@@ -87,8 +120,9 @@ def _simulate(args):
 
         payload["run_id"] = save_result(r, kind="simulation", store=args.store, params=s.plant)
     head = f"birotor {s.controller}" + (f" Lambda={s.lam:g}" if s.controller == "ctc" else "")
-    head += f", actuator {s.plant.actuator}, inverse gain {s.inverse_gain}, " + \
-        ("no noise" if seed is None else f"seed {seed}")
+    head += f", actuator {s.plant.actuator}, inverse gain {s.inverse_gain}, " + (
+        "no noise" if seed is None else f"seed {seed}"
+    )
     if plant_ch:
         head += ", plant " + ", ".join(f"{k}={v}" for k, v in plant_ch.items())
     lines = [head]
@@ -97,12 +131,14 @@ def _simulate(args):
     else:
         lines.append("  status              ok")
         w0, w1 = s.metric_window
-        lines += [f"  IAE {w0:g}-{w1:g} s (Eq. 24) {m['iae']:10.3f} deg s",
-                  f"  ISE                 {m['ise']:10.3f} deg^2 s",
-                  f"  ITAE                {m['itae']:10.3f} deg s^2",
-                  f"  max |e|             {m['max_abs_error']:10.3f} deg",
-                  f"  saturated           {100 * m['saturated_fraction']:10.1f} % of control periods",
-                  f"  total variation u   {m['total_variation_u']:10.3e} s"]
+        lines += [
+            f"  IAE {w0:g}-{w1:g} s (Eq. 24) {m['iae']:10.3f} deg s",
+            f"  ISE                 {m['ise']:10.3f} deg^2 s",
+            f"  ITAE                {m['itae']:10.3f} deg s^2",
+            f"  max |e|             {m['max_abs_error']:10.3f} deg",
+            f"  saturated           {100 * m['saturated_fraction']:10.1f} % of control periods",
+            f"  total variation u   {m['total_variation_u']:10.3e} s",
+        ]
     for key in ("trace", "plot", "run_id"):
         if key in payload:
             lines.append(f"  {key:<19} {payload[key]}")
@@ -118,18 +154,23 @@ def _sweep(args):
     from ..studies.birotor.sweep import lambda_sweep
 
     s, plant_ch = _base_scenario(args, controller="ctc")
-    out = lambda_sweep(args.lambdas, args.seeds, base=s, backend=args.backend, progress=_progress(args),
-                       scheduler=args.scheduler)
+    out = lambda_sweep(
+        args.lambdas, args.seeds, base=s, backend=args.backend, progress=_progress(args), scheduler=args.scheduler
+    )
     out["metric"] = "iae_5_85"
     out["metric_window"] = list(s.metric_window)
     out["plant_changes"] = plant_ch
     w0, w1 = s.metric_window
-    lines = [f"CTC Lambda sweep: Eq. 24 IAE over {w0:g}-{w1:g} s (deg s), {out['seeds']} noise seeds, "
-             f"actuator {s.plant.actuator}, inverse gain {s.inverse_gain}",
-             f"  {'Lambda':>7} {'mean':>10} {'std':>9} {'min':>10} {'max':>10} {'diverged':>9}"]
+    lines = [
+        f"CTC Lambda sweep: Eq. 24 IAE over {w0:g}-{w1:g} s (deg s), {out['seeds']} noise seeds, "
+        f"actuator {s.plant.actuator}, inverse gain {s.inverse_gain}",
+        f"  {'Lambda':>7} {'mean':>10} {'std':>9} {'min':>10} {'max':>10} {'diverged':>9}",
+    ]
     for row in out["rows"]:
-        lines.append(f"  {row['lambda']:7.3g} {_fmt(row['mean']):>10} {_fmt(row['std']):>9} {_fmt(row['min']):>10} "
-                     f"{_fmt(row['max']):>10} {row['n_diverged']:>4}/{row['n']}")
+        lines.append(
+            f"  {row['lambda']:7.3g} {_fmt(row['mean']):>10} {_fmt(row['std']):>9} {_fmt(row['min']):>10} "
+            f"{_fmt(row['max']):>10} {row['n_diverged']:>4}/{row['n']}"
+        )
     lines.append(f"  best Lambda: {out['best_lambda'] if out['best_lambda'] is not None else 'none (all diverged)'}")
     return out, "\n".join(lines)
 
@@ -139,8 +180,15 @@ def _robustness(args):
     from ..studies.birotor.robustness import robustness_table
 
     s, _ = _base_scenario(args)
-    out = robustness_table(args.seeds, base=s, backend=args.backend, factor=args.factor,
-                           tau_factor=args.tau_factor, progress=_progress(args), scheduler=args.scheduler)
+    out = robustness_table(
+        args.seeds,
+        base=s,
+        backend=args.backend,
+        factor=args.factor,
+        tau_factor=args.tau_factor,
+        progress=_progress(args),
+        scheduler=args.scheduler,
+    )
     out["metric"] = "iae_5_85"
     out["metric_window"] = list(s.metric_window)
     w0, w1 = s.metric_window
@@ -151,17 +199,23 @@ def _robustness(args):
             txt += f" ({sm['n_diverged']}/{sm['n']} div. from {sm['first_divergence_s']:.1f} s)"
         return txt
 
-    lines = [f"Fig. 16: plant altered, controllers keep the nominal model; Eq. 24 IAE {w0:g}-{w1:g} s (deg s), "
-             f"{out['seeds']} seeds, actuator {s.plant.actuator}",
-             f"  {'case':<13} {'CTC (Lambda=' + format(out['lambda'], 'g') + ')':<36} PID-FF (Table 3)"]
+    lines = [
+        f"Fig. 16: plant altered, controllers keep the nominal model; Eq. 24 IAE {w0:g}-{w1:g} s (deg s), "
+        f"{out['seeds']} seeds, actuator {s.plant.actuator}",
+        f"  {'case':<13} {'CTC (Lambda=' + format(out['lambda'], 'g') + ')':<36} PID-FF (Table 3)",
+    ]
     for row in out["cases"]:
         lines.append(f"  {row['case']:<13} {cell(row['ctc']):<36} {cell(row['pid-ff'])}")
     return out, "\n".join(lines)
 
 
 def register(sub, common) -> None:
-    p = sub.add_parser("simulate", parents=[common], help="one closed-loop run and its metrics",
-                       description="Simulate the paper's trajectory once; prints Eq. 24 and the other metrics.")
+    p = sub.add_parser(
+        "simulate",
+        parents=[common],
+        help="one closed-loop run and its metrics",
+        description="Simulate the paper's trajectory once; prints Eq. 24 and the other metrics.",
+    )
     p.add_argument("--controller", choices=CONTROLLERS, default="ctc")
     p.add_argument("--lambda", dest="lam", type=opt.positive_float, default=2.25, help="CTC gain Lambda, 1/s")
     noise = p.add_mutually_exclusive_group()
@@ -174,20 +228,34 @@ def register(sub, common) -> None:
     p.add_argument("--store", metavar="DIR", default=None, help="runs store (default $LOOPLAB_STORE, else results/)")
     p.set_defaults(func=_simulate)
 
-    p = sub.add_parser("sweep", parents=[common], help="CTC Lambda sweep over noise seeds (Fig. 8-9)",
-                       description="Eq. 24 mean and spread per Lambda over noise seeds, and the best Lambda.")
-    p.add_argument("--lambdas", type=opt.lambda_list, default=list(PAPER_LAMBDAS),
-                   help="comma-separated Lambdas, 1/s (default the paper's 1.75,2,2.25,2.5,2.75,3)")
-    p.add_argument("--seeds", type=opt.positive_int, default=DEFAULT_SEEDS,
-                   help=f"number of noise seeds (default {DEFAULT_SEEDS})")
+    p = sub.add_parser(
+        "sweep",
+        parents=[common],
+        help="CTC Lambda sweep over noise seeds (Fig. 8-9)",
+        description="Eq. 24 mean and spread per Lambda over noise seeds, and the best Lambda.",
+    )
+    p.add_argument(
+        "--lambdas",
+        type=opt.lambda_list,
+        default=list(PAPER_LAMBDAS),
+        help="comma-separated Lambdas, 1/s (default the paper's 1.75,2,2.25,2.5,2.75,3)",
+    )
+    p.add_argument(
+        "--seeds", type=opt.positive_int, default=DEFAULT_SEEDS, help=f"number of noise seeds (default {DEFAULT_SEEDS})"
+    )
     p.add_argument("--scheduler", default=None, help="Dask scheduler address, or 'local'")
     _add_model_options(p)
     p.set_defaults(func=_sweep)
 
-    p = sub.add_parser("robustness", parents=[common], help="CTC and PID-FF on altered plants (Fig. 16)",
-                       description="Both controllers keep the nominal model while the plant is altered.")
-    p.add_argument("--seeds", type=opt.positive_int, default=DEFAULT_SEEDS,
-                   help=f"number of noise seeds (default {DEFAULT_SEEDS})")
+    p = sub.add_parser(
+        "robustness",
+        parents=[common],
+        help="CTC and PID-FF on altered plants (Fig. 16)",
+        description="Both controllers keep the nominal model while the plant is altered.",
+    )
+    p.add_argument(
+        "--seeds", type=opt.positive_int, default=DEFAULT_SEEDS, help=f"number of noise seeds (default {DEFAULT_SEEDS})"
+    )
     p.add_argument("--factor", type=opt.positive_float, default=0.25, help="relative change (default 0.25)")
     p.add_argument("--tau-factor", type=opt.positive_float, default=2.5, help="dead-time multiplier (default 2.5)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address, or 'local'")

@@ -1,4 +1,5 @@
 """``looplab hil serve`` (the virtual rig on a pseudo-terminal) and ``looplab hil run``."""
+
 from __future__ import annotations
 
 import argparse
@@ -26,6 +27,7 @@ def _prob(name):
         if not 0.0 <= v <= 1.0:
             raise argparse.ArgumentTypeError(f"{name}={text!r}: must be a probability in [0, 1]")
         return v
+
     return conv
 
 
@@ -39,12 +41,22 @@ def _serve(args):
     def announce(path):
         # first line of stdout, alone, so a script can read it: PORT=$(... | head -1)
         print(path, flush=True)
-        print(f"looplab hil serve: virtual rig on {path} ({'real time' if args.realtime else 'lock-step'}, "
-              f"seed {args.seed}); Ctrl-C stops", file=sys.stderr, flush=True)
+        print(
+            f"looplab hil serve: virtual rig on {path} ({'real time' if args.realtime else 'lock-step'}, "
+            f"seed {args.seed}); Ctrl-C stops",
+            file=sys.stderr,
+            flush=True,
+        )
 
     try:
-        serve_pty(rig, realtime=args.realtime, once=args.once, lockstep_timeout=args.lockstep_timeout,
-                  announce=announce, log=sys.stderr if args.verbose else _Null())
+        serve_pty(
+            rig,
+            realtime=args.realtime,
+            once=args.once,
+            lockstep_timeout=args.lockstep_timeout,
+            announce=announce,
+            log=sys.stderr if args.verbose else _Null(),
+        )
     except KeyboardInterrupt:
         pass
     payload = {"runs": rig.runs, "events": rig.events[-50:], "seed": args.seed, "realtime": args.realtime}
@@ -66,19 +78,32 @@ def _run(args):
 
     if not (args.duration > 5.0):
         raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
-    sc = BirotorScenario(plant=_plant(args), controller=args.controller, lam=args.lam, duration=args.duration,
-                         metric_window=(5.0, min(85.0, args.duration)))
+    sc = BirotorScenario(
+        plant=_plant(args),
+        controller=args.controller,
+        lam=args.lam,
+        duration=args.duration,
+        metric_window=(5.0, min(85.0, args.duration)),
+    )
     if not args.disconnect_after > 0:
         raise ValueError(f"--disconnect-after={args.disconnect_after!r}: must be > 0 s")
     host = HostCore(sc, grace=args.grace, disconnect_s=args.disconnect_after)
     tr = SerialTransport(args.port, baudrate=args.baud)
-    faults = FaultPlan(drop=args.fault_drop, corrupt=args.fault_corrupt, duplicate=args.fault_duplicate,
-                       delay=args.fault_delay, seed=args.fault_seed)
+    faults = FaultPlan(
+        drop=args.fault_drop,
+        corrupt=args.fault_corrupt,
+        duplicate=args.fault_duplicate,
+        delay=args.fault_delay,
+        seed=args.fault_seed,
+    )
     import time
 
     t_start = time.monotonic()
-    link = FaultyTransport(tr, faults, lambda: time.monotonic() - t_start) if any(
-        (args.fault_drop, args.fault_corrupt, args.fault_duplicate, args.fault_delay)) else tr
+    link = (
+        FaultyTransport(tr, faults, lambda: time.monotonic() - t_start)
+        if any((args.fault_drop, args.fault_corrupt, args.fault_duplicate, args.fault_delay))
+        else tr
+    )
     try:
         res = run_serial(host, link)
     finally:
@@ -88,9 +113,15 @@ def _run(args):
     if res.status == "refused":
         raise ValueError(f"--port {args.port}: {res.events[-1]['detail']}")
     m = res.metrics
-    payload = {"status": m["status"], "iae": m["iae"], "metrics": m, "events": res.events,
-               "controller": args.controller, "lambda": args.lam if args.controller == "ctc" else None,
-               "port": args.port}
+    payload = {
+        "status": m["status"],
+        "iae": m["iae"],
+        "metrics": m,
+        "events": res.events,
+        "controller": args.controller,
+        "lambda": args.lam if args.controller == "ctc" else None,
+        "port": args.port,
+    }
     if args.save:
         from ..store import save_result
 
@@ -103,13 +134,15 @@ def _run(args):
     for ev in res.events:
         counts[ev["event"]] = counts.get(ev["event"], 0) + 1
     iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
-    lines = [f"hil run on {args.port}: {args.controller}"
-             + (f" lambda={args.lam}" if args.controller == "ctc" else "")
-             + f", {m['ticks_commanded']} ticks ({'lock-step' if res.meta['lockstep'] else 'real time'})",
-             f"Eq. 24 IAE (5..{sc.metric_window[1]:g} s, {m['iae_on']}): {iae}, coverage {m['coverage']:.3f}",
-             f"status: {m['status']}; held {m['ticks_held']}, safe {m['ticks_safe']}, "
-             f"max |u| {m['max_abs_u']:.3g} s (limit {m['u_max']:.3g} s)",
-             "events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none")]
+    lines = [
+        f"hil run on {args.port}: {args.controller}"
+        + (f" lambda={args.lam}" if args.controller == "ctc" else "")
+        + f", {m['ticks_commanded']} ticks ({'lock-step' if res.meta['lockstep'] else 'real time'})",
+        f"Eq. 24 IAE (5..{sc.metric_window[1]:g} s, {m['iae_on']}): {iae}, coverage {m['coverage']:.3f}",
+        f"status: {m['status']}; held {m['ticks_held']}, safe {m['ticks_safe']}, "
+        f"max |u| {m['max_abs_u']:.3g} s (limit {m['u_max']:.3g} s)",
+        "events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none"),
+    ]
     if args.save:
         lines.append(f"saved as run {payload['run_id']}")
     payload["exit_code"] = 0 if m["status"] in ("ok", "degraded") else 1
@@ -126,54 +159,93 @@ def _bench(args):
     if not (args.duration > 5.0):
         raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
     plant = _plant(args)
-    sc = BirotorScenario(plant=plant, controller=args.controller, lam=args.lam, duration=args.duration,
-                         metric_window=(5.0, min(85.0, args.duration)))
-    kw = dict(drop=args.drop, corrupt=args.corrupt, duplicate=args.duplicate, delay=args.delay,
-              delay_s=args.delay_s, start_at=0.1, disconnect_at=args.disconnect_at)
-    res, rig, _ = run_in_process(HostCore(sc, grace=args.grace), RigCore(plant, seed=args.seed),
-                                 to_rig=FaultPlan(seed=2 * args.fault_seed, **kw),
-                                 to_host=FaultPlan(seed=2 * args.fault_seed + 1, **kw))
+    sc = BirotorScenario(
+        plant=plant,
+        controller=args.controller,
+        lam=args.lam,
+        duration=args.duration,
+        metric_window=(5.0, min(85.0, args.duration)),
+    )
+    kw = dict(
+        drop=args.drop,
+        corrupt=args.corrupt,
+        duplicate=args.duplicate,
+        delay=args.delay,
+        delay_s=args.delay_s,
+        start_at=0.1,
+        disconnect_at=args.disconnect_at,
+    )
+    res, rig, _ = run_in_process(
+        HostCore(sc, grace=args.grace),
+        RigCore(plant, seed=args.seed),
+        to_rig=FaultPlan(seed=2 * args.fault_seed, **kw),
+        to_host=FaultPlan(seed=2 * args.fault_seed + 1, **kw),
+    )
     m = res.metrics
     counts = {}
     for ev in res.events + rig.events:
         counts[ev["event"]] = counts.get(ev["event"], 0) + 1
-    payload = {"status": m["status"], "iae": m["iae"], "metrics": m, "event_counts": counts,
-               "faults": kw, "seed": args.seed, "fault_seed": args.fault_seed}
+    payload = {
+        "status": m["status"],
+        "iae": m["iae"],
+        "metrics": m,
+        "event_counts": counts,
+        "faults": kw,
+        "seed": args.seed,
+        "fault_seed": args.fault_seed,
+    }
     if args.save:
         from ..store import save_result
 
         payload["run_id"] = save_result(res, kind="hil", store=args.store, params=plant)
     iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
-    text = (f"in-process HIL (virtual clock), {args.controller}, seed {args.seed}, fault seed {args.fault_seed}\n"
-            f"Eq. 24 IAE: {iae} ({m['iae_on']}), coverage {m['coverage']:.4f}, status {m['status']}\n"
-            f"ticks safe {m['ticks_safe']}, held {m['ticks_held']}, max |u| {m['max_abs_u']:.3g} s "
-            f"(limit {m['u_max']:.3g})\n"
-            "events (host and rig): " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none"))
+    text = (
+        f"in-process HIL (virtual clock), {args.controller}, seed {args.seed}, fault seed {args.fault_seed}\n"
+        f"Eq. 24 IAE: {iae} ({m['iae_on']}), coverage {m['coverage']:.4f}, status {m['status']}\n"
+        f"ticks safe {m['ticks_safe']}, held {m['ticks_held']}, max |u| {m['max_abs_u']:.3g} s "
+        f"(limit {m['u_max']:.3g})\n"
+        "events (host and rig): " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none")
+    )
     if args.save:
         text += f"\nsaved as run {payload['run_id']}"
     return payload, text
 
 
 def register(sub, common):
-    p = sub.add_parser("serve", parents=[common], help="serve the simulated testbed on a pseudo-terminal",
-                       description="Run the simulated double-rotor testbed as a serial device. The first "
-                                   "line of stdout is the device path to pass to `hil run --port`.")
+    p = sub.add_parser(
+        "serve",
+        parents=[common],
+        help="serve the simulated testbed on a pseudo-terminal",
+        description="Run the simulated double-rotor testbed as a serial device. The first "
+        "line of stdout is the device path to pass to `hil run --port`.",
+    )
     p.add_argument("--params", help="parameter file (TOML) of the simulated rig")
     p.add_argument("--actuator", choices=ACTUATORS, help="actuator reading of Eq. 17")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--sigma", type=float, default=PAPER_SIGMA, help=f"sensor noise, deg (default {PAPER_SIGMA})")
-    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
-                   help="answer at the controller period in real time (default), or lock-step: "
-                        "as fast as the host answers")
-    p.add_argument("--lockstep-timeout", type=float, default=1.0,
-                   help="lock-step: seconds to wait for a command before counting it missing")
+    p.add_argument(
+        "--realtime",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="answer at the controller period in real time (default), or lock-step: as fast as the host answers",
+    )
+    p.add_argument(
+        "--lockstep-timeout",
+        type=float,
+        default=1.0,
+        help="lock-step: seconds to wait for a command before counting it missing",
+    )
     p.add_argument("--once", action="store_true", help="exit after one run")
     p.add_argument("--verbose", action="store_true", help="log the rig's events on stderr")
     p.set_defaults(func=_serve)
 
-    p = sub.add_parser("run", parents=[common], help="run a controller against a serial port",
-                       description="Run looplab's controller against PORT (the virtual rig or a board "
-                                   "speaking docs/hil-protocol.md), record the run, print Eq. 24.")
+    p = sub.add_parser(
+        "run",
+        parents=[common],
+        help="run a controller against a serial port",
+        description="Run looplab's controller against PORT (the virtual rig or a board "
+        "speaking docs/hil-protocol.md), record the run, print Eq. 24.",
+    )
     p.add_argument("--port", required=True, help="serial device, e.g. /dev/pts/3 or /dev/ttyACM0")
     p.add_argument("--baud", type=int, default=115200)
     p.add_argument("--controller", choices=("ctc", "pid-ff"), default="ctc")
@@ -181,22 +253,38 @@ def register(sub, common):
     p.add_argument("--duration", type=float, default=85.0, help="run length, s (default 85)")
     p.add_argument("--params", help="parameter file (TOML): the controller's model")
     p.add_argument("--actuator", choices=ACTUATORS, help=argparse.SUPPRESS)
-    p.add_argument("--grace", type=float, default=0.5,
-                   help="periods a measurement may be late before the tick counts as missing (0..1, default 0.5)")
-    p.add_argument("--disconnect-after", type=float, default=0.5,
-                   help="seconds without a measurement that end the run as link_lost (default 0.5)")
+    p.add_argument(
+        "--grace",
+        type=float,
+        default=0.5,
+        help="periods a measurement may be late before the tick counts as missing (0..1, default 0.5)",
+    )
+    p.add_argument(
+        "--disconnect-after",
+        type=float,
+        default=0.5,
+        help="seconds without a measurement that end the run as link_lost (default 0.5)",
+    )
     p.add_argument("--save", action="store_true", help="save the run in the runs store")
     p.add_argument("--store", help="runs store directory (default $LOOPLAB_STORE or results/)")
     p.add_argument("--events", help="also write the event log to this JSON file")
     for name in ("drop", "corrupt", "duplicate", "delay"):
-        p.add_argument(f"--fault-{name}", type=_prob(f"--fault-{name}"), default=0.0,
-                       help=f"inject: probability to {name} each frame the host sends")
+        p.add_argument(
+            f"--fault-{name}",
+            type=_prob(f"--fault-{name}"),
+            default=0.0,
+            help=f"inject: probability to {name} each frame the host sends",
+        )
     p.add_argument("--fault-seed", type=int, default=0)
     p.set_defaults(func=_run)
 
-    p = sub.add_parser("bench", parents=[common], help="host and virtual rig in one process, with link faults",
-                       description="Run the HIL host against the virtual rig in one process on a virtual "
-                                   "clock (deterministic), injecting faults into both directions.")
+    p = sub.add_parser(
+        "bench",
+        parents=[common],
+        help="host and virtual rig in one process, with link faults",
+        description="Run the HIL host against the virtual rig in one process on a virtual "
+        "clock (deterministic), injecting faults into both directions.",
+    )
     p.add_argument("--controller", choices=("ctc", "pid-ff"), default="ctc")
     p.add_argument("--lambda", dest="lam", type=float, default=2.25)
     p.add_argument("--duration", type=float, default=85.0)

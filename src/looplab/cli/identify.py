@@ -7,6 +7,7 @@ parameter file (TOML, ``-o``) that every command reads with ``--params``::
     looplab identify static ramp.csv -o rig.toml
     looplab identify dynamic steps.csv --static rig.toml -o rig.toml --plot fig6.png
 """
+
 from __future__ import annotations
 
 import datetime as _dt
@@ -53,15 +54,24 @@ def _static(args):
     k = int(round(delay / ts)) if delay else 0
     fit = fit_static(data.alpha, data.u, order=args.order, level=args.level, delay_samples=k)
     params = fit.apply(base, source=f"identify static {data.path}")
-    payload = {"file": data.path, **fit.summary(), "delay_s": k * ts, "coefficients": dict(zip(
-        [f"c{i}" for i in range(MAX_ORDER + 1)], fit.padded()))}
+    payload = {
+        "file": data.path,
+        **fit.summary(),
+        "delay_s": k * ts,
+        "coefficients": dict(zip([f"c{i}" for i in range(MAX_ORDER + 1)], fit.padded())),
+    }
     if args.output:
-        save_params(args.output, params, {**_meta(args.params), "static": {
-            "data": data.path, "date": _now(), "delay_s": k * ts, **fit.summary()}})
+        save_params(
+            args.output,
+            params,
+            {**_meta(args.params), "static": {"data": data.path, "date": _now(), "delay_s": k * ts, **fit.summary()}},
+        )
         payload["output"] = str(args.output)
-    lines = [f"static curve u = F(alpha), order {fit.order}, {fit.n} samples of {data.path}"
-             + (f", alpha paired with u {k * ts:.3g} s earlier" if k else ""),
-             f"  angles {fit.alpha_range[0]:.1f} .. {fit.alpha_range[1]:.1f} deg (F is known only there)"]
+    lines = [
+        f"static curve u = F(alpha), order {fit.order}, {fit.n} samples of {data.path}"
+        + (f", alpha paired with u {k * ts:.3g} s earlier" if k else ""),
+        f"  angles {fit.alpha_range[0]:.1f} .. {fit.alpha_range[1]:.1f} deg (F is known only there)",
+    ]
     for i, (c, se, (lo, hi)) in enumerate(zip(fit.coeffs, fit.stderr, fit.ci)):
         lines.append(f"  c{i} = {c: .4e}  +- {se:.2e}   {fit.level:.0%} CI [{lo: .4e}, {hi: .4e}]")
     lines.append(f"  R^2 = {fit.r2:.6f}, residual std = {fit.resid_std:.3e} s")
@@ -78,11 +88,21 @@ def _dynamic(args):
     if args.actuator:
         start = start.replace(actuator=args.actuator)
     fit = fit_dynamic(data, start, names, inner_step=args.inner_step, level=args.level, backend=args.backend)
-    payload = {"file": data.path, **fit.summary(), "start": {n: getattr(start, n) for n in names},
-               "actuator": start.actuator}
+    payload = {
+        "file": data.path,
+        **fit.summary(),
+        "start": {n: getattr(start, n) for n in names},
+        "actuator": start.actuator,
+    }
     if args.output:
-        save_params(args.output, fit.params.replace(source=f"identify dynamic {data.path}"),
-                    {**_meta(args.static), "dynamic": {"data": data.path, "date": _now(), "start_file": args.static, **fit.summary()}})
+        save_params(
+            args.output,
+            fit.params.replace(source=f"identify dynamic {data.path}"),
+            {
+                **_meta(args.static),
+                "dynamic": {"data": data.path, "date": _now(), "start_file": args.static, **fit.summary()},
+            },
+        )
         payload["output"] = str(args.output)
     if args.plot:
         plot_fit(data, fit, args.plot)
@@ -92,8 +112,10 @@ def _dynamic(args):
         lines.append(f"  {n:7s}= {v: .5g}  +- {se:.2g}   {fit.level:.0%} CI [{lo:.5g}, {hi:.5g}]")
     lines.append(f"  rmse = {fit.rmse:.4g} deg after {fit.nfev} least-squares evaluations")
     if fit.at_bound:
-        lines.append(f"  warning: {', '.join(fit.at_bound)} at a bound of the search; its interval is not meaningful "
-                     "(the record does not determine it, or the static curve is off)")
+        lines.append(
+            f"  warning: {', '.join(fit.at_bound)} at a bound of the search; its interval is not meaningful "
+            "(the record does not determine it, or the static curve is off)"
+        )
     if args.output:
         lines.append(f"wrote {args.output}")
     if args.plot:
@@ -111,17 +133,27 @@ def _synthetic(args):
         if len(args.alpha_range) != 2 or args.alpha_range[0] >= args.alpha_range[1]:
             raise ValueError(f"--alpha-range {args.alpha_range}: give lo,hi with lo < hi")
         lo, hi = args.alpha_range
-        data = ramp_data(plant, alpha_range=(lo, hi), duration=args.duration, sigma=args.sigma, seed=args.seed,
-                         backend=args.backend)
+        data = ramp_data(
+            plant, alpha_range=(lo, hi), duration=args.duration, sigma=args.sigma, seed=args.seed, backend=args.backend
+        )
     else:
-        data = step_data(plant, angles=tuple(args.angles), hold=args.hold, sigma=args.sigma, seed=args.seed,
-                         backend=args.backend)
-    note = (f"looplab identify synthetic {args.kind}: simulated rig, seed {args.seed}, sensor noise "
-            f"{args.sigma:g} deg; plant: " + ", ".join(f"{k}={getattr(plant, k)!r}" for k in
-                                                     ("theta", "d", "tau", "t_rise", "actuator")))
+        data = step_data(
+            plant, angles=tuple(args.angles), hold=args.hold, sigma=args.sigma, seed=args.seed, backend=args.backend
+        )
+    note = (
+        f"looplab identify synthetic {args.kind}: simulated rig, seed {args.seed}, sensor noise "
+        f"{args.sigma:g} deg; plant: "
+        + ", ".join(f"{k}={getattr(plant, k)!r}" for k in ("theta", "d", "tau", "t_rise", "actuator"))
+    )
     write_csv(data, args.output, note)
-    payload = {"kind": args.kind, "output": str(args.output), "rows": len(data), "seed": args.seed,
-               "sigma": args.sigma, "plant": plant.as_dict()}
+    payload = {
+        "kind": args.kind,
+        "output": str(args.output),
+        "rows": len(data),
+        "seed": args.seed,
+        "sigma": args.sigma,
+        "plant": plant.as_dict(),
+    }
     return payload, f"wrote {args.output}: {len(data)} rows ({args.kind}, {note.split(': ', 1)[1]})"
 
 
@@ -159,30 +191,57 @@ def _order(text: str) -> int:
 
 def register(sub, common) -> None:
     cols_help = "rename columns: NAME=HEADER pairs for time, u, alpha (e.g. alpha=angle,u=cmd)"
-    p = sub.add_parser("static", parents=[common], help="fit the static curve u = F(alpha) from a slow ramp",
-                       description="Fit u = F(alpha) (Eq. 22) to a slow-ramp rig log by linear least squares.")
+    p = sub.add_parser(
+        "static",
+        parents=[common],
+        help="fit the static curve u = F(alpha) from a slow ramp",
+        description="Fit u = F(alpha) (Eq. 22) to a slow-ramp rig log by linear least squares.",
+    )
     p.add_argument("csv", metavar="RAMP.csv", help="rig log with columns time, u, alpha")
     p.add_argument("--order", type=_order, default=4, help=f"polynomial order, 1..{MAX_ORDER} (default 4)")
     p.add_argument("--columns", default=None, help=cols_help)
     p.add_argument("--level", type=_level, default=0.95, help="confidence level of the intervals (default 0.95)")
-    p.add_argument("--delay", type=_delay, default="0", metavar="SECONDS|model",
-                   help="pair alpha with u this much earlier (the actuator lag on the ramp); 'model': "
-                        "tau (+ t_rise for the lag/taylor readings) of --params or Table 2 (default 0, the paper's "
-                        "direct reading)")
+    p.add_argument(
+        "--delay",
+        type=_delay,
+        default="0",
+        metavar="SECONDS|model",
+        help="pair alpha with u this much earlier (the actuator lag on the ramp); 'model': "
+        "tau (+ t_rise for the lag/taylor readings) of --params or Table 2 (default 0, the paper's "
+        "direct reading)",
+    )
     opt.add_params_option(p)
-    p.add_argument("-o", "--output", default=None, metavar="rig.toml",
-                   help="write the parameter file (other fields from --params or Table 2)")
+    p.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        metavar="rig.toml",
+        help="write the parameter file (other fields from --params or Table 2)",
+    )
     p.set_defaults(func=_static)
 
-    p = sub.add_parser("dynamic", parents=[common], help="fit Theta, d (tau, t_rise) to step responses",
-                       description="Fit the simulated open-loop response to recorded step responses "
-                                   "(scipy.optimize.least_squares).")
+    p = sub.add_parser(
+        "dynamic",
+        parents=[common],
+        help="fit Theta, d (tau, t_rise) to step responses",
+        description="Fit the simulated open-loop response to recorded step responses (scipy.optimize.least_squares).",
+    )
     p.add_argument("csv", metavar="STEPS.csv", help="rig log with columns time, u, alpha (uniform period)")
-    p.add_argument("--static", "--params", dest="static", default=None, metavar="rig.toml",
-                   help="parameter file with the static curve (from identify static) and the start values")
+    p.add_argument(
+        "--static",
+        "--params",
+        dest="static",
+        default=None,
+        metavar="rig.toml",
+        help="parameter file with the static curve (from identify static) and the start values",
+    )
     p.add_argument("--fit", default="theta,d", help=f"parameters to fit, from {', '.join(FIT_NAMES)} (default theta,d)")
-    p.add_argument("--actuator", choices=("delay", "lag", "taylor"), default=None,
-                   help="reading of Eq. 17 for the model (default: the start file's)")
+    p.add_argument(
+        "--actuator",
+        choices=("delay", "lag", "taylor"),
+        default=None,
+        help="reading of Eq. 17 for the model (default: the start file's)",
+    )
     p.add_argument("--columns", default=None, help=cols_help)
     p.add_argument("--level", type=_level, default=0.95, help="confidence level of the intervals (default 0.95)")
     p.add_argument("--inner-step", type=opt.positive_float, default=0.004, help="plant integration step, s")
@@ -191,20 +250,35 @@ def register(sub, common) -> None:
     p.add_argument("--plot", default=None, metavar="fig.png", help="measured vs model plot (Fig. 6 style)")
     p.set_defaults(func=_dynamic)
 
-    p = sub.add_parser("synthetic", parents=[common], help="write a simulated rig log (ramp or steps) for trying the fits",
-                       description="Simulate the rig open loop from known parameters and write its log as CSV.")
+    p = sub.add_parser(
+        "synthetic",
+        parents=[common],
+        help="write a simulated rig log (ramp or steps) for trying the fits",
+        description="Simulate the rig open loop from known parameters and write its log as CSV.",
+    )
     p.add_argument("kind", choices=("ramp", "steps"), help="slow ramp (for static) or command steps (for dynamic)")
     p.add_argument("-o", "--output", required=True, metavar="FILE.csv")
     opt.add_params_option(p)
     p.add_argument("--actuator", choices=("delay", "lag", "taylor"), default=None, help="reading of Eq. 17")
-    p.add_argument("--set", dest="set", action="append", type=opt.assignment, default=[], metavar="NAME=VALUE",
-                   help="alter the simulated plant (names of BirotorParams)")
+    p.add_argument(
+        "--set",
+        dest="set",
+        action="append",
+        type=opt.assignment,
+        default=[],
+        metavar="NAME=VALUE",
+        help="alter the simulated plant (names of BirotorParams)",
+    )
     p.add_argument("--sigma", type=opt.nonneg_float, default=0.5, help="sensor noise per sample, deg (0.5)")
     p.add_argument("--seed", type=opt.nonneg_int, default=0, help="noise seed (0)")
     p.add_argument("--duration", type=opt.positive_float, default=300.0, help="ramp length, s (300)")
     p.add_argument("--alpha-range", type=_floats, default=[-50.0, 50.0], help="ramp angles lo,hi, deg (-50,50)")
-    p.add_argument("--angles", type=_floats, default=list(STEP_ANGLES),
-                   help="step targets, deg (" + ",".join(f"{a:g}" for a in STEP_ANGLES) + ")")
+    p.add_argument(
+        "--angles",
+        type=_floats,
+        default=list(STEP_ANGLES),
+        help="step targets, deg (" + ",".join(f"{a:g}" for a in STEP_ANGLES) + ")",
+    )
     p.add_argument("--hold", type=opt.positive_float, default=8.0, help="s per step (8)")
     p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (default) or python")
     p.set_defaults(func=_synthetic)

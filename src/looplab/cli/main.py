@@ -5,6 +5,7 @@ Every command is a function ``handler(args) -> (payload, text)``: ``payload`` is
 (``cli/*.py``), each with ``register(subparsers, common)``. Bad input raises
 ``ValueError`` (or :class:`CLIError`) and becomes one line on stderr with exit code 2.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -70,7 +71,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     top.add_argument("--version", action="version", version=f"looplab {__version__}")
     sub = top.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     groups = {}
-    for group, modname, _ in (MODULES if argv is None else modules_for(argv)):
+    for group, modname, _ in MODULES if argv is None else modules_for(argv):
         if importlib.util.find_spec(modname) is None:
             continue
         mod = importlib.import_module(modname)

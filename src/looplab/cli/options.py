@@ -5,6 +5,7 @@ The ``type=`` functions raise :class:`argparse.ArgumentTypeError`, which argpars
 as ``argument --opt: <message>``; the CLI turns that into one line and exit code 2.
 Each message names the value and what is allowed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -77,15 +78,15 @@ def lambda_list(text: str) -> list[float]:
     """``"1.75,2,2.25"`` -> [1.75, 2.0, 2.25]; each a finite number > 0."""
     items = [s.strip() for s in text.split(",")]
     if not text.strip() or any(not s for s in items):
-        raise argparse.ArgumentTypeError(
-            f"{text!r} does not parse: give comma-separated numbers > 0, e.g. 1.75,2,2.25")
+        raise argparse.ArgumentTypeError(f"{text!r} does not parse: give comma-separated numbers > 0, e.g. 1.75,2,2.25")
     out = []
     for s in items:
         try:
             v = float(s)
         except ValueError:
             raise argparse.ArgumentTypeError(
-                f"{text!r} does not parse: {s!r} is not a number; give comma-separated numbers > 0") from None
+                f"{text!r} does not parse: {s!r} is not a number; give comma-separated numbers > 0"
+            ) from None
         if not (math.isfinite(v) and v > 0):
             raise argparse.ArgumentTypeError(f"{text!r}: Lambda={s} is not allowed; each must be a finite number > 0")
         out.append(v)
@@ -122,7 +123,8 @@ def split_assignments(pairs) -> tuple[dict, dict]:
     """(plant changes, scenario changes) of a list of ``assignment`` results.
 
     A name given twice is an error (which one was meant is not ours to guess)."""
-    plant, scen = {}, {}
+    plant: dict[str, object] = {}
+    scen: dict[str, object] = {}
     for name, value in pairs or ():
         target = scen if name in SCENARIO_SET_NAMES else plant
         if name in target:
@@ -132,15 +134,25 @@ def split_assignments(pairs) -> tuple[dict, dict]:
 
 
 def add_set_option(parser) -> None:
-    parser.add_argument("--set", dest="set", action="append", type=assignment, default=[], metavar="NAME=VALUE",
-                        help="alter the simulated plant (the controller keeps the nominal model); "
-                             f"names: {', '.join(SET_NAMES)}")
+    parser.add_argument(
+        "--set",
+        dest="set",
+        action="append",
+        type=assignment,
+        default=[],
+        metavar="NAME=VALUE",
+        help=f"alter the simulated plant (the controller keeps the nominal model); names: {', '.join(SET_NAMES)}",
+    )
 
 
 def add_params_option(parser) -> None:
-    parser.add_argument("--params", metavar="FILE.toml", default=None,
-                        help="parameter file ([birotor] table): the nominal model of plant and controller "
-                             "(default: the paper's Table 2)")
+    parser.add_argument(
+        "--params",
+        metavar="FILE.toml",
+        default=None,
+        help="parameter file ([birotor] table): the nominal model of plant and controller "
+        "(default: the paper's Table 2)",
+    )
 
 
 def nominal_params(path=None, actuator: str | None = None) -> BirotorParams:

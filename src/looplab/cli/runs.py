@@ -1,4 +1,5 @@
 """``looplab runs list|show|export|gc`` and ``looplab compare A B``."""
+
 from __future__ import annotations
 
 import argparse
@@ -22,17 +23,23 @@ def _list(args):
     if not rows:
         text = f"no runs in {st.root}"
     else:
-        lines = [f"{'id':<23} {'created':<25} {'kind':<10} {'controller':<10} {'seed':>5} {'IAE':>9} "
-                 f"{'status':<9} {'rows':>6}"]
+        lines = [
+            f"{'id':<23} {'created':<25} {'kind':<10} {'controller':<10} {'seed':>5} {'IAE':>9} "
+            f"{'status':<9} {'rows':>6}"
+        ]
         for r in rows:
             flag = "" if r["trace_present"] else "  (trace file missing)"
-            lines.append(f"{r['id']:<23} {r['created']:<25} {r['kind']:<10} {r['controller'] or '-':<10} "
-                         f"{'-' if r['seed'] is None else r['seed']:>5} {_fmt(r['iae']):>9} "
-                         f"{r['status'] or '-':<9} {r['n_rows']:>6}{flag}")
+            lines.append(
+                f"{r['id']:<23} {r['created']:<25} {r['kind']:<10} {r['controller'] or '-':<10} "
+                f"{'-' if r['seed'] is None else r['seed']:>5} {_fmt(r['iae']):>9} "
+                f"{r['status'] or '-':<9} {r['n_rows']:>6}{flag}"
+            )
         text = "\n".join(lines)
     if orphans:
-        text += (f"\n{len(orphans)} file(s) in {st.traces} belong to no run (interrupted saves); "
-                 "`looplab runs gc` removes them")
+        text += (
+            f"\n{len(orphans)} file(s) in {st.traces} belong to no run (interrupted saves); "
+            "`looplab runs gc` removes them"
+        )
     return payload, text
 
 
@@ -45,15 +52,18 @@ def _show(args):
     if not args.events:
         payload["events"] = counts
     m = rec["metrics"]
-    lines = [f"run {rec['id']} ({rec['kind']}, {rec['created']})",
-             f"controller: {rec['controller'] or '-'}; seed: {'-' if rec['seed'] is None else rec['seed']}",
-             f"Eq. 24 IAE: {_fmt(rec['iae'])} deg*s; status: {rec['status'] or '-'}",
-             f"trace: {rec['trace']} ({rec['n_rows']} rows, sha256 {rec['sha256'][:12]}...)",
-             f"looplab {rec['looplab_version']}, git {rec['git_rev'] or 'unknown'}"]
+    lines = [
+        f"run {rec['id']} ({rec['kind']}, {rec['created']})",
+        f"controller: {rec['controller'] or '-'}; seed: {'-' if rec['seed'] is None else rec['seed']}",
+        f"Eq. 24 IAE: {_fmt(rec['iae'])} deg*s; status: {rec['status'] or '-'}",
+        f"trace: {rec['trace']} ({rec['n_rows']} rows, sha256 {rec['sha256'][:12]}...)",
+        f"looplab {rec['looplab_version']}, git {rec['git_rev'] or 'unknown'}",
+    ]
     other = {k: v for k, v in m.items() if k not in ("iae", "status") and not isinstance(v, dict)}
     if other:
-        lines.append("metrics: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                                             for k, v in other.items()))
+        lines.append(
+            "metrics: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in other.items())
+        )
     if counts:
         lines.append("events: " + ", ".join(f"{k} x{v}" for k, v in counts.items()))
     return payload, "\n".join(lines)
@@ -81,9 +91,11 @@ def _import(args):
         meta["parameters"] = load_params(args.params).as_dict()
     rid = _store(args).save(df, args.kind, meta, metrics)
     iae = "-" if metrics["iae"] is None else f"{metrics['iae']:.3f} deg*s"
-    text = (f"imported {args.log} as run {rid} ({args.kind}, {len(df)} rows, {df['time'].iloc[-1]:.2f} s)\n"
-            f"Eq. 24 IAE on the measured angle: {iae}; status {metrics['status']}; "
-            f"overruns {metrics['overruns']}")
+    text = (
+        f"imported {args.log} as run {rid} ({args.kind}, {len(df)} rows, {df['time'].iloc[-1]:.2f} s)\n"
+        f"Eq. 24 IAE on the measured angle: {iae}; status {metrics['status']}; "
+        f"overruns {metrics['overruns']}"
+    )
     return {"run_id": rid, "metrics": metrics, "rows": len(df)}, text
 
 
@@ -105,13 +117,18 @@ def _compare(args):
     w = f"{args.window[0]:g}..{args.window[1]:g} s"
 
     def line(r):
-        return (f"{r['id']} ({r['kind']}, {r['controller'] or '-'}): Eq. 24 IAE over {w} = "
-                f"{_fmt(r['iae_trace'])} deg*s on {r['angle']} (stored {_fmt(r['iae_stored'])}, "
-                f"coverage {r['coverage']:.3f})" + (f"; {r['note']}" if r["note"] else ""))
+        return (
+            f"{r['id']} ({r['kind']}, {r['controller'] or '-'}): Eq. 24 IAE over {w} = "
+            f"{_fmt(r['iae_trace'])} deg*s on {r['angle']} (stored {_fmt(r['iae_stored'])}, "
+            f"coverage {r['coverage']:.3f})" + (f"; {r['note']}" if r["note"] else "")
+        )
 
-    lines = ["A " + line(a), "B " + line(b),
-             f"IAE A - B: {_fmt(out['iae_difference'])} deg*s; RMS angle difference: "
-             f"{_fmt(out['rms_angle_difference'])} deg"]
+    lines = [
+        "A " + line(a),
+        "B " + line(b),
+        f"IAE A - B: {_fmt(out['iae_difference'])} deg*s; RMS angle difference: "
+        f"{_fmt(out['rms_angle_difference'])} deg",
+    ]
     if args.plot:
         lines.append(f"wrote {out['plot']}")
     return out, "\n".join(lines)
@@ -135,9 +152,13 @@ def register(sub, common):
     p.add_argument("id")
     p.add_argument("-o", "--output", required=True, help="CSV file to write")
     p.set_defaults(func=_export)
-    p = rs.add_parser("import", parents=[common, store], help="store a board's run log (CSV) as a run",
-                      description="Store the log an exported board program streams on its USB serial "
-                                  "(t_ms,alpha_deg,r_deg,setpoint_deg,u_us,u1_us,u2_us,overruns,fault).")
+    p = rs.add_parser(
+        "import",
+        parents=[common, store],
+        help="store a board's run log (CSV) as a run",
+        description="Store the log an exported board program streams on its USB serial "
+        "(t_ms,alpha_deg,r_deg,setpoint_deg,u_us,u1_us,u2_us,overruns,fault).",
+    )
     p.add_argument("log", help="the board's CSV log")
     p.add_argument("--kind", choices=("rig", "hil", "simulation"), default="rig")
     p.add_argument("--controller", choices=("ctc", "pid-ff"), default=None, help="what ran on the board")
@@ -149,9 +170,13 @@ def register(sub, common):
     p = rs.add_parser("gc", parents=[common, store], help="remove files left by interrupted saves")
     p.set_defaults(func=_gc)
 
-    p = sub.add_parser("compare", parents=[common, store], help="overlay two saved runs, Eq. 24 of each",
-                       description="Overlay runs A and B (e.g. simulation and experiment, Fig. 8 style) "
-                                   "and give Eq. 24 for each and their difference.")
+    p = sub.add_parser(
+        "compare",
+        parents=[common, store],
+        help="overlay two saved runs, Eq. 24 of each",
+        description="Overlay runs A and B (e.g. simulation and experiment, Fig. 8 style) "
+        "and give Eq. 24 for each and their difference.",
+    )
     p.add_argument("a")
     p.add_argument("b")
     p.add_argument("--plot", help="write the overlay as PNG")

@@ -5,6 +5,7 @@ Every registered plant and controller is reachable without a line here naming it
 controller's parameters and the scenario's fields (:func:`looplab.registry.split_settings`).
 ``--plugin FILE.py`` (or ``LOOPLAB_PLUGINS``) imports modules that register more plants.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -73,8 +74,16 @@ def _simulate(args):
     t0 = time.perf_counter()
     res = pm.simulate(p, cm, c, s, seed=args.seed, backend=args.backend)
     wall = time.perf_counter() - t0
-    payload = {"plant": pm.name, "controller": cm.name, "seed": args.seed, "backend": args.backend,
-               **_summary(res), "settings": R.describe(c), "scenario": R.describe(s), "sim_wall_s": wall}
+    payload = {
+        "plant": pm.name,
+        "controller": cm.name,
+        "seed": args.seed,
+        "backend": args.backend,
+        **_summary(res),
+        "settings": R.describe(c),
+        "scenario": R.describe(s),
+        "sim_wall_s": wall,
+    }
     payload["exit_code"] = STATUS_EXIT.get(res.metrics["status"], 3)
     if args.check_step:
         chk = pm.step_check(p, cm, c, s, seed=args.seed, backend=args.backend)
@@ -88,8 +97,10 @@ def _simulate(args):
         matplotlib.use("Agg")
         res.plot().savefig(args.plot, dpi=120)
         payload["plot"] = args.plot
-    lines = [f"{pm.name} under {cm.name}: status {res.metrics['status']}"
-             + (f" at t = {res.metrics['t_stop']:g}" if res.metrics["status"] != "ok" else "")]
+    lines = [
+        f"{pm.name} under {cm.name}: status {res.metrics['status']}"
+        + (f" at t = {res.metrics['t_stop']:g}" if res.metrics["status"] != "ok" else "")
+    ]
     for name, v in res.metrics.get("outputs", {}).items():
         if v["iae"] is not None:
             lines.append(f"  {name}: IAE {v['iae']:.6g}, ISE {v['ise']:.6g}, max |e| {v['max_abs_error']:.6g}")
@@ -97,9 +108,11 @@ def _simulate(args):
         sc = payload["step_check"]
         order = "-" if sc["observed_order"] is None else f"{sc['observed_order']:.2f}"
         verdict = "ok" if sc["ok"] else "too coarse"
-        lines.append(f"  inner step: {sc['substeps']} per period ({sc['integrator']}), "
-                     f"error ~{sc['error_estimate']:.2g} (observed order {order}): {verdict} "
-                     f"against {sc['tolerance']:.2g}")
+        lines.append(
+            f"  inner step: {sc['substeps']} per period ({sc['integrator']}), "
+            f"error ~{sc['error_estimate']:.2g} (observed order {order}): {verdict} "
+            f"against {sc['tolerance']:.2g}"
+        )
     return payload, "\n".join(lines)
 
 
@@ -142,14 +155,23 @@ def _sweep(args):
         mean = sum(ok) / len(ok) if ok else None
         sd = math.sqrt(sum((v - mean) ** 2 for v in ok) / (len(ok) - 1)) if len(ok) > 1 else None
         rows.append({**pt, "iae_mean": mean, "iae_sd": sd, "runs": n, "diverged": n - len(ok)})
-    payload = {"plant": pm.name, "controller": cm.name, "seeds": n, "backend": args.backend, "rows": rows,
-               "runs": n * len(points), "batch_wall_s": wall}
+    payload = {
+        "plant": pm.name,
+        "controller": cm.name,
+        "seeds": n,
+        "backend": args.backend,
+        "rows": rows,
+        "runs": n * len(points),
+        "batch_wall_s": wall,
+    }
     head = [k for k, _ in axes]
     lines = ["  ".join(f"{h:>14}" for h in head + ["IAE mean", "IAE sd", "diverged"])]
     for r in rows:
-        cells = [str(r[h]) for h in head] + ["-" if r["iae_mean"] is None else f"{r['iae_mean']:.6g}",
-                                             "-" if r["iae_sd"] is None else f"{r['iae_sd']:.3g}",
-                                             f"{r['diverged']}/{n}"]
+        cells = [str(r[h]) for h in head] + [
+            "-" if r["iae_mean"] is None else f"{r['iae_mean']:.6g}",
+            "-" if r["iae_sd"] is None else f"{r['iae_sd']:.3g}",
+            f"{r['diverged']}/{n}",
+        ]
         lines.append("  ".join(f"{c:>14}" for c in cells))
     return payload, "\n".join(lines)
 
@@ -163,12 +185,23 @@ def _list(args):
     plants = R.plants()
     ctrls = R.controllers()
     studies = R.studies()
-    payload = {"plants": {n: {"summary": m.summary, "source": m.source, "default_controller": m.default_controller,
-                              "own_controllers": sorted(m.controllers)} for n, m in plants.items()},
-               "controllers": {n: m.summary for n, m in ctrls.items()},
-               "studies": {n: m.summary for n, m in studies.items()}}
-    lines = ["plants:"] + [f"  {n:<14} {m.summary}" + (f" (own controllers: {', '.join(sorted(m.controllers))})"
-                                                        if m.controllers else "") for n, m in plants.items()]
+    payload = {
+        "plants": {
+            n: {
+                "summary": m.summary,
+                "source": m.source,
+                "default_controller": m.default_controller,
+                "own_controllers": sorted(m.controllers),
+            }
+            for n, m in plants.items()
+        },
+        "controllers": {n: m.summary for n, m in ctrls.items()},
+        "studies": {n: m.summary for n, m in studies.items()},
+    }
+    lines = ["plants:"] + [
+        f"  {n:<14} {m.summary}" + (f" (own controllers: {', '.join(sorted(m.controllers))})" if m.controllers else "")
+        for n, m in plants.items()
+    ]
     lines += ["controllers (any plant):"] + [f"  {n:<14} {m.summary}" for n, m in ctrls.items()]
     lines += ["studies (looplab reproduce NAME):"] + [f"  {n:<14} {m.summary}" for n, m in studies.items()]
     return payload, "\n".join(lines)
@@ -178,20 +211,33 @@ def register(sub, common) -> None:
     from .options import positive_int
 
     def plugin(p):
-        p.add_argument("--plugin", action="append", metavar="FILE.py",
-                       help="import a module that registers plants or controllers (repeatable; also LOOPLAB_PLUGINS)")
+        p.add_argument(
+            "--plugin",
+            action="append",
+            metavar="FILE.py",
+            help="import a module that registers plants or controllers (repeatable; also LOOPLAB_PLUGINS)",
+        )
 
     p = sub.add_parser("list", parents=[common], help="the registered plants, controllers and studies")
     plugin(p)
     p.set_defaults(func=_list)
-    for name, helptext in (("simulate", "simulate a registered plant under a controller"),
-                           ("sweep", "sweep settings of a registered plant over seeds (compiled batch)")):
-        p = sub.add_parser(name, parents=[common], help=helptext,
-                           description=helptext + ". --set NAME=VALUE takes a plant parameter, a controller "
-                           "parameter or a scenario field (Ts, duration, substeps, integrator, sigma, ...); "
-                           "tuple values are comma-separated. 'looplab list' shows the names.")
-        p.add_argument("plant", help="registered plant name (see 'looplab list'), or a plant file FILE.toml "
-                                     "(a linear plant: docs/adding-a-plant.md)")
+    for name, helptext in (
+        ("simulate", "simulate a registered plant under a controller"),
+        ("sweep", "sweep settings of a registered plant over seeds (compiled batch)"),
+    ):
+        p = sub.add_parser(
+            name,
+            parents=[common],
+            help=helptext,
+            description=helptext + ". --set NAME=VALUE takes a plant parameter, a controller "
+            "parameter or a scenario field (Ts, duration, substeps, integrator, sigma, ...); "
+            "tuple values are comma-separated. 'looplab list' shows the names.",
+        )
+        p.add_argument(
+            "plant",
+            help="registered plant name (see 'looplab list'), or a plant file FILE.toml "
+            "(a linear plant: docs/adding-a-plant.md)",
+        )
         p.add_argument("--controller", default=None, help="controller name (default: the plant's)")
         p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a setting (repeatable)")
         p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
@@ -200,13 +246,20 @@ def register(sub, common) -> None:
             p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
             p.add_argument("--plot", default=None, help="write a figure (PNG, PDF or SVG)")
             p.add_argument("--save-trace", default=None, help="write the traces as CSV")
-            p.add_argument("--check-step", action="store_true",
-                           help="also run with 2x and 4x the inner steps and report the step's error estimate "
-                                "(Richardson) and the observed order")
+            p.add_argument(
+                "--check-step",
+                action="store_true",
+                help="also run with 2x and 4x the inner steps and report the step's error estimate "
+                "(Richardson) and the observed order",
+            )
             p.set_defaults(func=_simulate)
         else:
-            p.add_argument("--vary", action="append", metavar="NAME=V1,V2,...",
-                           help="values of a setting (repeatable: the grid of all combinations); a value listed "
-                                "twice is an error; separate tuple values with ';'")
+            p.add_argument(
+                "--vary",
+                action="append",
+                metavar="NAME=V1,V2,...",
+                help="values of a setting (repeatable: the grid of all combinations); a value listed "
+                "twice is an error; separate tuple values with ';'",
+            )
             p.add_argument("--seeds", type=positive_int, default=10, help="noise seeds per point (default 10)")
             p.set_defaults(func=_sweep)

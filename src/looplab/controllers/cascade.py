@@ -10,6 +10,7 @@ derivatives 0), and writes the plant's commands. Both controllers are ordinary
 registered kernels; the composite binds them (:func:`looplab.core.kernel.bound`), so it
 runs compiled and cached like any controller.
 """
+
 from __future__ import annotations
 
 import math
@@ -38,12 +39,12 @@ def cascade_step(outer, inner, s, p, frame, u):
     nuo = int(p[H_NUO])
     ny = int(p[H_NY])
     fm = N_HEAD
-    po = p[fm + nuo:fm + nuo + npo]
-    pi = p[fm + nuo + npo:fm + nuo + npo + npi]
-    so = s[1:1 + nso]
-    si = s[1 + nso:1 + nso + nsi]
-    uo = s[1 + nso + nsi:1 + nso + nsi + nuo]
-    fi = s[1 + nso + nsi + nuo:1 + nso + nsi + nuo + N_FRAME * ny].reshape((N_FRAME, ny))
+    po = p[fm + nuo : fm + nuo + npo]
+    pi = p[fm + nuo + npo : fm + nuo + npo + npi]
+    so = s[1 : 1 + nso]
+    si = s[1 + nso : 1 + nso + nsi]
+    uo = s[1 + nso + nsi : 1 + nso + nsi + nuo]
+    fi = s[1 + nso + nsi + nuo : 1 + nso + nsi + nuo + N_FRAME * ny].reshape((N_FRAME, ny))
     if int(s[0]) % n == 0:
         outer(so, po, frame, uo)
     s[0] += 1.0
@@ -58,8 +59,9 @@ def cascade_step(outer, inner, s, p, frame, u):
     inner(si, pi, fi, u)
 
 
-def cascade(outer: SystemController, inner: SystemController, feeds: Sequence[int], ny: int,
-            name: str = "cascade") -> SystemController:
+def cascade(
+    outer: SystemController, inner: SystemController, feeds: Sequence[int], ny: int, name: str = "cascade"
+) -> SystemController:
     """The composite of ``outer`` (period ``outer.Ts``) around ``inner`` (``inner.Ts``).
 
     ``feeds[j]`` is the output whose reference the outer command ``j`` sets for the inner
@@ -75,8 +77,11 @@ def cascade(outer: SystemController, inner: SystemController, feeds: Sequence[in
     p = np.concatenate([head, feeds, outer.params, inner.params])
     s = np.concatenate([[0.0], outer.state0, inner.state0, np.zeros(len(feeds)), np.zeros(N_FRAME * ny)])
     step = bound(cascade_step, "python", outer=outer.step, inner=inner.step)
-    info = {"outer": {"name": outer.name, "Ts": outer.Ts, **outer.info},
-            "inner": {"name": inner.name, "Ts": inner.Ts, **inner.info}, "feeds": feeds}
+    info = {
+        "outer": {"name": outer.name, "Ts": outer.Ts, **outer.info},
+        "inner": {"name": inner.name, "Ts": inner.Ts, **inner.info},
+        "feeds": feeds,
+    }
     if not math.isfinite(float(np.sum(p))):
         raise ValueError("cascade: parameters must be finite")
     return SystemController(step, p, s, inner.Ts, name=name, info=info)

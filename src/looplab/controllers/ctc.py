@@ -6,6 +6,7 @@ the error poles at the triple -Lambda. Inverse dynamics (Eq. 23):
 ``u = g [Theta alpha''_des (rad/s^2) + d alpha' (deg/s)] + F(alpha)`` with the gain
 ``g = 2/(A L)`` (consistent with Eq. 21) or the printed ``2 L / A``.
 """
+
 from __future__ import annotations
 
 import math
@@ -50,10 +51,10 @@ def ctc_params(lam: float, model: BirotorParams, Ts: float, reading: str = "cons
     p[C_LAMBDA], p[C_THETA], p[C_D] = lam, model.theta, model.d
     p[C_GAIN] = inverse_gain(model, reading)
     p[C_TS] = Ts
-    p[C_C0:C_C4 + 1] = model.static_coeffs
+    p[C_C0 : C_C4 + 1] = model.static_coeffs
     return p
 
 
 def ctc_gains(lam: float) -> tuple[float, float, float]:
     """(K_I, K_P, K_D) of Eq. 10."""
-    return lam ** 3, 3 * lam ** 2, 3 * lam
+    return lam**3, 3 * lam**2, 3 * lam

@@ -15,6 +15,7 @@ the residual is checked).
 The engine-facing step :func:`dss_step` runs the filter and the law as one discrete
 linear controller of the measured signal.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -98,8 +99,9 @@ def kalman_gain(F, W, d) -> np.ndarray:
     den = float(dcol.ravel() @ Sd)
     res = W + F @ (S - np.outer(Sd, Sd) / den) @ F.T - S
     if not np.all(np.isfinite(S)) or np.abs(res).max() > 1e-8 * max(1.0, np.abs(S).max()):
-        raise ValueError("kalman_gain: the filter Riccati equation has no reliable solution "
-                         f"(residual {np.abs(res).max():.3g})")
+        raise ValueError(
+            f"kalman_gain: the filter Riccati equation has no reliable solution (residual {np.abs(res).max():.3g})"
+        )
     return Sd / den
 
 

@@ -1,4 +1,5 @@
 """The Lyapunov check of Eq. 7 for the error dynamics e''' + K_D e'' + K_P e' + K_I e = 0."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -35,4 +36,4 @@ def lyapunov_check(ki: float, kp: float, kd: float, Q: np.ndarray | None = None)
 
 def lyapunov_check_lambda(lam: float) -> LyapunovCheck:
     """The check for the one-parameter design K_I = L^3, K_P = 3 L^2, K_D = 3 L."""
-    return lyapunov_check(lam ** 3, 3 * lam ** 2, 3 * lam)
+    return lyapunov_check(lam**3, 3 * lam**2, 3 * lam)

@@ -12,6 +12,7 @@ The integral is not advanced in a period whose command saturates in the directio
 error pushes (conditional integration, the simplest anti-windup). ``kd = 0`` and
 ``Tf = 0`` give a PI. Inputs no loop drives get 0.
 """
+
 from __future__ import annotations
 
 import math
@@ -112,8 +113,15 @@ class MultiLoopPID:
         return out
 
 
-def multiloop_pid(gains: MultiLoopPID, Ts: float, outputs: Sequence[str], inputs: Sequence[str],
-                  u_min: Sequence[float], u_max: Sequence[float], name: str = "pid") -> SystemController:
+def multiloop_pid(
+    gains: MultiLoopPID,
+    Ts: float,
+    outputs: Sequence[str],
+    inputs: Sequence[str],
+    u_min: Sequence[float],
+    u_max: Sequence[float],
+    name: str = "pid",
+) -> SystemController:
     """The engine controller of ``gains`` on a plant with these outputs and inputs."""
     nu = len(inputs)
     nloop = min(nu, len(outputs)) if gains.pairing is None else len(gains.pairing)
@@ -128,8 +136,19 @@ def multiloop_pid(gains: MultiLoopPID, Ts: float, outputs: Sequence[str], inputs
         raise ValueError(f"Ts={Ts!r}: must be > 0")
     p = [nloop, nu, Ts]
     for i in range(nloop):
-        p += [pair[i], i, g["kp"][i], g["ki"][i], g["kd"][i], g["Tf"][i], g["b"][i], max(u_min[i], -1e300),
-              min(u_max[i], 1e300)]
-    info = {"loops": [f"{outputs[pair[i]]} -> {inputs[i]}" for i in range(nloop)],
-            **{k: v.tolist() for k, v in g.items()}}
+        p += [
+            pair[i],
+            i,
+            g["kp"][i],
+            g["ki"][i],
+            g["kd"][i],
+            g["Tf"][i],
+            g["b"][i],
+            max(u_min[i], -1e300),
+            min(u_max[i], 1e300),
+        ]
+    info = {
+        "loops": [f"{outputs[pair[i]]} -> {inputs[i]}" for i in range(nloop)],
+        **{k: v.tolist() for k, v in g.items()},
+    }
     return SystemController(multiloop_pid_step, np.array(p), np.zeros(N_S * nloop), Ts, name=name, info=info)

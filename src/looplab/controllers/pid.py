@@ -13,6 +13,7 @@ filter ``1/(Tf s + 1)``, discretised exactly (``"exact"``: a = 1 - exp(-Ts/Tf)) 
 the backward difference (``"backward"``: a = Ts/(Tf + Ts), python-control's
 ``backward_diff`` of ``Kd s/(Tf s + 1)``). Tf = 0 gives the unfiltered difference.
 """
+
 from __future__ import annotations
 
 import math
@@ -135,9 +136,13 @@ class PID:
             raise ValueError(f"Tf={self.Tf!r}, Tt={self.Tt!r}: must be >= 0")
         if not self.u_min < self.u_max:
             raise ValueError(f"u_min={self.u_min!r}, u_max={self.u_max!r}: need u_min < u_max")
-        for name, allowed in (("form", FORMS), ("anti_windup", ANTI_WINDUP),
-                              ("derivative_on", ("error", "measurement")),
-                              ("integrator", INTEGRATORS), ("dfilter", DFILTERS)):
+        for name, allowed in (
+            ("form", FORMS),
+            ("anti_windup", ANTI_WINDUP),
+            ("derivative_on", ("error", "measurement")),
+            ("integrator", INTEGRATORS),
+            ("dfilter", DFILTERS),
+        ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name}={getattr(self, name)!r}: allowed {', '.join(allowed)}")
 

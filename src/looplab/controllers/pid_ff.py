@@ -5,6 +5,7 @@ first-order filter T_D on the derivative, plus the static curve as feedforward (
 printed ``A (L/2) F(alpha)`` mixes a torque with a pulse width; the digest checks that
 reading and finds it unstable). The PID part is looplab's general PID, not a copy.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,4 +1,5 @@
 """The generic controllers of the registry: they work on any registered plant."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -43,8 +44,9 @@ class PID(ControllerModel):
     Params = PIDParams
 
     def build(self, params: PIDParams, plant: SystemPlant, Ts: float) -> SystemController:
-        g = MultiLoopPID(kp=params.kp, ki=params.ki, kd=params.kd, Tf=params.Tf, b=params.b,
-                         pairing=params.pairing or None)
+        g = MultiLoopPID(
+            kp=params.kp, ki=params.ki, kd=params.kd, Tf=params.Tf, b=params.b, pairing=params.pairing or None
+        )
         return multiloop_pid(g, Ts, plant.outputs, plant.inputs, plant.u_min, plant.u_max, name=self.name)
 
 

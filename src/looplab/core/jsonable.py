@@ -1,4 +1,5 @@
 """Turning results into JSON: one converter for the CLI, the reports and the runs store."""
+
 from __future__ import annotations
 
 import math

@@ -11,6 +11,7 @@ callee cannot be called from a compiled caller; decorating everything with ``nji
 would in turn leave no interpreted runtime. Re-binding globals of copied function
 objects is the smallest mechanism that keeps both.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -52,8 +53,13 @@ def is_kernel(fn) -> bool:
 def _code_bytes(code) -> bytes:
     """A process-independent serialisation of a code object (marshal's is not: it
     depends on reference counts)."""
-    parts = [code.co_code, repr(code.co_names).encode(), repr(code.co_varnames).encode(),
-             code.co_filename.encode(), code.co_qualname.encode()]
+    parts = [
+        code.co_code,
+        repr(code.co_names).encode(),
+        repr(code.co_varnames).encode(),
+        code.co_filename.encode(),
+        code.co_qualname.encode(),
+    ]
     for c in code.co_consts:
         parts.append(_code_bytes(c) if isinstance(c, types.CodeType) else repr(c).encode())
     return b"\0".join(parts)
@@ -146,20 +152,27 @@ def closure_digest(fns, extra: str = "") -> str:
     of them gives another digest."""
     import numba
 
-    h = hashlib.sha256(f"{numba.__version__} {sys.version} {extra} inline={os.environ.get('LOOPLAB_INLINE', '1')}"
-                       .encode())
+    h = hashlib.sha256(
+        f"{numba.__version__} {sys.version} {extra} inline={os.environ.get('LOOPLAB_INLINE', '1')}".encode()
+    )
     h.update(_MECHANISM)
     for k in closure(fns):
         h.update(_code_bytes(k.__code__))
         h.update(repr(sorted(_OPTIONS.get(id(k), {}).items())).encode())
         names = _names(k.__code__)
-        consts = sorted((n, _const_repr(k.__globals__[n])) for n in names
-                        if n in k.__globals__ and _const_repr(k.__globals__[n]) is not None)
+        consts = sorted(
+            (n, _const_repr(k.__globals__[n]))
+            for n in names
+            if n in k.__globals__ and _const_repr(k.__globals__[n]) is not None
+        )
         # constants read as attributes of a module (``L.E_TS``): any name of the code that the module has
         for m in sorted(n for n in names if isinstance(k.__globals__.get(n), types.ModuleType)):
             mod = k.__globals__[m]
-            consts += sorted((f"{m}.{n}", _const_repr(getattr(mod, n))) for n in names
-                             if _const_repr(getattr(mod, n, None)) is not None)
+            consts += sorted(
+                (f"{m}.{n}", _const_repr(getattr(mod, n)))
+                for n in names
+                if _const_repr(getattr(mod, n, None)) is not None
+            )
         h.update(repr(consts).encode())
     return h.hexdigest()[:20]
 
@@ -167,7 +180,8 @@ def closure_digest(fns, extra: str = "") -> str:
 def cache_root() -> str:
     """Root of looplab's numba cache: ``LOOPLAB_CACHE_DIR``, else ``~/.cache/looplab/numba``."""
     return os.environ.get("LOOPLAB_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "looplab", "numba")
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "looplab", "numba"
+    )
 
 
 def _is_bound(k) -> bool:
@@ -182,11 +196,13 @@ def _inlined(fn) -> bool:
 
 def _describe(kernels: dict) -> str:
     """A process-independent text of a binding: argument names and the kernels, nested."""
+
     def one(k):
         if _is_bound(k):
             f, ks = k._looplab_bound
             return f"{f.__module__}.{f.__qualname__}[{_describe(ks)}]"
         return f"{k.__module__}.{k.__qualname__}"
+
     return ", ".join(f"{n}={one(k)}" for n, k in sorted(kernels.items()))
 
 
@@ -219,17 +235,26 @@ def _hand_offs(fn, names: set) -> dict:
     for node in ast.walk(tree):
         if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)):
             continue
-        handed = [a for a in [*node.args, *(kw.value for kw in node.keywords)]
-                  if isinstance(a, ast.Name) and a.id in names]
+        handed = [
+            a for a in [*node.args, *(kw.value for kw in node.keywords)] if isinstance(a, ast.Name) and a.id in names
+        ]
         if not handed:
             continue
         callee = fn.__globals__.get(node.func.id)
         if node.func.id in names or not (isinstance(callee, types.FunctionType) and id(callee) in _KERNELS):
-            raise TypeError(f"{fn.__qualname__} hands a bound kernel to {node.func.id}, which is not a kernel it "
-                            "calls by name: bind that one first")
+            raise TypeError(
+                f"{fn.__qualname__} hands a bound kernel to {node.func.id}, which is not a kernel it "
+                "calls by name: bind that one first"
+            )
         params = list(inspect.signature(callee).parameters)
         m = {params[i]: a.id for i, a in enumerate(node.args) if isinstance(a, ast.Name) and a.id in names}
-        m.update({kw.arg: kw.value.id for kw in node.keywords if isinstance(kw.value, ast.Name) and kw.value.id in names})
+        m.update(
+            {
+                str(kw.arg): kw.value.id
+                for kw in node.keywords
+                if isinstance(kw.value, ast.Name) and kw.value.id in names
+            }
+        )
         if out.setdefault(node.func.id, m) != m:
             raise TypeError(f"{fn.__qualname__} calls {node.func.id} with different bound kernels at different places")
     return out
@@ -272,8 +297,11 @@ def _specialised(fn, kernels: dict, values: dict):
 
     def code_of(tree):
         for c in compile(tree, filename, "exec").co_consts:
-            if isinstance(c, types.CodeType) and c.co_name == fn.__name__ \
-                    and c.co_firstlineno == fn.__code__.co_firstlineno:
+            if (
+                isinstance(c, types.CodeType)
+                and c.co_name == fn.__name__
+                and c.co_firstlineno == fn.__code__.co_firstlineno
+            ):
                 return c
         raise _NoSource(f"{fn.__qualname__}: not a module-level function of {filename}")
 
@@ -285,8 +313,13 @@ def _specialised(fn, kernels: dict, values: dict):
     if _code_bytes(code_of(tree)) != _code_bytes(fn.__code__):
         raise _NoSource(f"{fn.__qualname__}: {filename} changed since it was imported")
     tree = ast.parse(text)
-    node = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == fn.__name__
-                and (n.decorator_list[0] if n.decorator_list else n).lineno == fn.__code__.co_firstlineno)
+    node = next(
+        n
+        for n in tree.body
+        if isinstance(n, ast.FunctionDef)
+        and n.name == fn.__name__
+        and (n.decorator_list[0] if n.decorator_list else n).lineno == fn.__code__.co_firstlineno
+    )
     stored = {n.id for n in ast.walk(node) if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del))}
     if stored & set(kernels):
         raise TypeError(f"{fn.__qualname__} assigns its kernel argument {sorted(stored & set(kernels))[0]!r}")
@@ -306,8 +339,10 @@ def _adapter(fn, kernels: dict):
 
     target = bound(fn, "numba", **kernels)
     params = list(inspect.signature(fn).parameters)
-    src = (f"def {fn.__name__}({', '.join(params)}):\n"
-           f"    return TARGET({', '.join(p for p in params if p not in kernels)})\n")
+    src = (
+        f"def {fn.__name__}({', '.join(params)}):\n"
+        f"    return TARGET({', '.join(p for p in params if p not in kernels)})\n"
+    )
     g = {"TARGET": target, "__name__": fn.__module__}
     exec(compile(src, inspect.getfile(fn), "exec"), g)
     return numba.njit(inline="always", error_model="numpy")(g[fn.__name__])
@@ -378,14 +413,15 @@ def bound(fn, backend: str, **kernels):
             exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
             spec, use_cache = g[wname], False
         opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
-        saved = numba.config.CACHE_DIR
+        config = numba.config  # numba sets its configuration as module attributes at run time
+        saved = getattr(config, "CACHE_DIR")
         try:
             if use_cache:
                 # numba picks the cache locator when the dispatcher is made: point it at our dir
-                numba.config.CACHE_DIR = cache_dir(fn, kernels)
+                setattr(config, "CACHE_DIR", cache_dir(fn, kernels))
             out = numba.njit(cache=use_cache, **opts)(spec)
         finally:
-            numba.config.CACHE_DIR = saved
+            setattr(config, "CACHE_DIR", saved)
     out._looplab_bound = (fn, dict(kernels))
     if all(id(k) in _KERNELS or _is_bound(k) for k in kernels.values()):
         _BOUND[key] = out  # (a plain callable on the interpreted backend is not kept: its id may be reused)

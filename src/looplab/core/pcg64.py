@@ -17,6 +17,7 @@ increment (high, low). Arithmetic is modulo 2**64 by design; interpreted, numpy 
 on every wrapped scalar product, so callers run these under
 ``np.errstate(over="ignore")`` (:func:`quiet`).
 """
+
 from __future__ import annotations
 
 import math

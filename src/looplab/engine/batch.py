@@ -17,6 +17,7 @@ trace, and traces are held per chunk of runs. Every run depends only on its own 
 so results are bit-identical whatever the chunk size, the number of lanes or the number
 of threads.
 """
+
 from __future__ import annotations
 
 import functools
@@ -34,7 +35,7 @@ from ..core.pcg64 import quiet
 from .simulate import BACKENDS, loop_for, pack_config, reference_array
 
 #: trace bytes held at once, per chunk of runs (8 MB: ~110 flagship runs with full traces)
-CHUNK_BYTES = 8 * 2 ** 20
+CHUNK_BYTES = 8 * 2**20
 
 #: most runs per kernel call: ~0.3 s of a flagship batch on 2 cores, so a progress bar
 #: moves; the tail of each call (the last lane group) costs well under 1 % at this size
@@ -48,8 +49,7 @@ LANES = 16
 
 
 @kernel(parallel=True, nogil=True)
-def run_batch_kernel(run_loop, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig,
-                     widx, rng, trace, met):
+def run_batch_kernel(run_loop, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace, met):
     """Run ``met.shape[0]`` closed loops, ``lanes`` at a time; row ``i`` of every stacked
     array belongs to run ``i``, and all share ``cfg``, ``phi`` and ``gam``.
 
@@ -65,8 +65,23 @@ def run_batch_kernel(run_loop, lanes, pp, cp, cs, x, cfg, ref, ridx, phi, gam, d
     for g in prange((n + lanes - 1) // lanes):
         a = g * lanes
         b = min(a + lanes, n)
-        run_loop(pp[a:b], cp[a:b], cs[a:b], x[a:b], cfg, ref, ridx[a:b], phi, gam, dist[a:b],
-                 wsig, widx[a:b], rng[a:b], trace[a:b], met[a:b])
+        run_loop(
+            pp[a:b],
+            cp[a:b],
+            cs[a:b],
+            x[a:b],
+            cfg,
+            ref,
+            ridx[a:b],
+            phi,
+            gam,
+            dist[a:b],
+            wsig,
+            widx[a:b],
+            rng[a:b],
+            trace[a:b],
+            met[a:b],
+        )
 
 
 def batch_for(backend: str, plant, ctrl):
@@ -102,7 +117,9 @@ def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
         elif len(job) == 9:
             plant, ctrl, ref, loop, sensor, dist, seed, wsig, wdt = job
         else:
-            raise ValueError(f"job: need (plant, ctrl, ref, loop, sensor, dist, seed[, wsig, wdt]), got {len(job)} items")
+            raise ValueError(
+                f"job: need (plant, ctrl, ref, loop, sensor, dist, seed[, wsig, wdt]), got {len(job)} items"
+            )
         cfg = pack_config(plant, ctrl, ref, loop, sensor)
         if not (math.isfinite(wdt) and wdt > 0):
             raise ValueError(f"wdt={wdt!r}: the disturbance grid step must be > 0")
@@ -126,8 +143,20 @@ def _prepare(jobs, record: bool, cache: dict) -> list[_Prepared]:
         darr = np.ascontiguousarray(dist, dtype=float).reshape(-1, 3)
         nrec = (n + loop.decimate - 1) // loop.decimate if record else 0
         # lanes share the configuration: it is part of the key
-        key = (plant.deriv, plant.output, ctrl.step, cfg.tobytes(), len(plant.params), len(ctrl.params), len(ctrl.state0),
-               len(plant.x0), n, refarr.shape[1], warr.shape, nrec)
+        key = (
+            plant.deriv,
+            plant.output,
+            ctrl.step,
+            cfg.tobytes(),
+            len(plant.params),
+            len(ctrl.params),
+            len(ctrl.state0),
+            len(plant.x0),
+            n,
+            refarr.shape[1],
+            warr.shape,
+            nrec,
+        )
         out.append(_Prepared(key, cfg, refarr, phi, gam, darr, warr, seed, nrec))
     return out
 
@@ -159,7 +188,7 @@ def _pack(part, prep, jobs, nrec, ncol):
     dist = np.zeros((m, nw, 3))
     for r, j in enumerate(part):
         d = prep[j].dist
-        dist[r, :d.shape[0]] = d
+        dist[r, : d.shape[0]] = d
     rng = np.stack([pcg64_state(prep[j].seed) for j in part])
     return pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, np.zeros((m, nrec, ncol)), np.zeros((m, L.N_MET))
 
@@ -184,11 +213,10 @@ def _run_group(idx, prep, jobs, backend, chunk, record, tick, lanes):
         # a core idle behind a static split
         schedule = functools.partial(numba.parallel_chunksize, 1)
     for start in range(0, len(idx), size):
-        part = idx[start:start + size]
+        part = idx[start : start + size]
         pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, trace, met = _pack(part, prep, jobs, p0.nrec, ncol)
         with schedule():
-            kern(lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs,
-                 widx, rng, trace, met)
+            kern(lanes, pp, cp, cs, x, p0.cfg, refs, ridx, p0.phi, p0.gam, dist, wsigs, widx, rng, trace, met)
         for r, j in enumerate(part):
             yield j, met[r], (trace[r] if record else None)
         if tick is not None:
@@ -206,8 +234,14 @@ def _table(arrays):
     return np.ascontiguousarray(np.stack(rows)), index
 
 
-def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | None = None,
-              progress: bool = False, lanes: int = LANES):
+def run_batch(
+    jobs,
+    backend: str = "numba",
+    record: bool = False,
+    chunk: int | None = None,
+    progress: bool = False,
+    lanes: int = LANES,
+):
     """Run every job; returns ``(met, traces)``.
 
     Parameters
@@ -246,7 +280,7 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
     for i, p in enumerate(prep):
         groups.setdefault(p.key, []).append(i)
     met = np.zeros((len(jobs), L.N_MET))
-    traces = [None] * len(jobs) if record else None
+    traces: list | None = [None] * len(jobs) if record else None
     bar = None
     tick = None
     if progress:
@@ -258,24 +292,29 @@ def run_batch(jobs, backend: str = "numba", record: bool = False, chunk: int | N
         for idx in groups.values():
             for j, m, tr in _run_group(idx, prep, jobs, backend, chunk, record, tick, int(lanes)):
                 met[j] = m
-                if record:
-                    traces[j] = tr[:int(m[L.M_NREC])].copy()
+                if traces is not None:
+                    traces[j] = tr[: int(m[L.M_NREC])].copy()
     finally:
         if bar is not None:
             bar.close()
     return met, traces
 
 
-def run_metrics(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None,
-                lanes: int = LANES):
+def run_metrics(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None, lanes: int = LANES):
     """Run ``jobs`` (tuples ``(plant, ctrl, ref, loop, sensor, dist, seed)``) without traces;
     returns a list of metrics dicts in order."""
     met, _ = run_batch(jobs, backend=backend, record=False, chunk=chunk, progress=progress, lanes=lanes)
     return [metrics_dict(row) for row in met]
 
 
-def run_results(jobs, backend: str = "numba", progress: bool = False, chunk: int | None = None,
-                meta: list | None = None, lanes: int = LANES) -> list[SimResult]:
+def run_results(
+    jobs,
+    backend: str = "numba",
+    progress: bool = False,
+    chunk: int | None = None,
+    meta: list | None = None,
+    lanes: int = LANES,
+) -> list[SimResult]:
     """Run ``jobs`` with traces (each decimated by its ``loop.decimate``); a
     :class:`~looplab.engine.result.SimResult` per job, as :func:`simulate` returns."""
     jobs = list(jobs)

@@ -5,6 +5,7 @@ worker; the worker compiles the kernels once per process and reuses them. Runs a
 independent and their noise is drawn from each job's own seed, so the numbers equal a
 local run's bit for bit, however the chunks are spread.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -34,8 +35,12 @@ def client_for(scheduler: str, n_workers: int = 2):
     if not isinstance(scheduler, str) or not scheduler:
         raise ValueError(f"scheduler={scheduler!r}: allowed 'local' or an address like tcp://host:8786")
     if scheduler == "local":
-        with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with (
+            LocalCluster(
+                n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+            ) as cluster,
+            Client(cluster) as client,
+        ):
             yield client
         return
     if "://" not in scheduler:
@@ -48,8 +53,9 @@ def client_for(scheduler: str, n_workers: int = 2):
         yield client
 
 
-def run_metrics_distributed(jobs, scheduler, backend: str = "numba", chunk: int = DEFAULT_CHUNK,
-                            progress: bool = False):
+def run_metrics_distributed(
+    jobs, scheduler, backend: str = "numba", chunk: int = DEFAULT_CHUNK, progress: bool = False
+):
     """Like :func:`looplab.engine.batch.run_metrics`, on a Dask cluster.
 
     ``scheduler``: an address (``tcp://host:port``), ``"local"`` (a ``LocalCluster`` of two
@@ -58,7 +64,7 @@ def run_metrics_distributed(jobs, scheduler, backend: str = "numba", chunk: int 
     if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
         raise ValueError(f"chunk={chunk!r}: must be a whole number >= 1")
     jobs = list(jobs)
-    parts = [jobs[i:i + chunk] for i in range(0, len(jobs), chunk)]
+    parts = [jobs[i : i + chunk] for i in range(0, len(jobs), chunk)]
     if hasattr(scheduler, "map") and hasattr(scheduler, "gather"):
         return _on_client(scheduler, parts, backend, progress)
     with client_for(scheduler) as client:

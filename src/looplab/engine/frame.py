@@ -33,6 +33,7 @@ measurements and its own clock. So the limit is checked on the measurement, befo
 command is issued, and the velocity divides by the time that really passed between two
 measurements (a lost or overrun tick makes the gap two periods, not one).
 """
+
 from __future__ import annotations
 
 import math
@@ -57,8 +58,31 @@ def frame_reset(fs):
 
 
 @kernel
-def controller_frame(ctrl, cs, cp, fs, s, tmp, k, ym, vstate, vx, r_in, smooth, rx, rdx, rddx,
-                     kstart, ts, smt, phi, gam, umin, umax, ylim):
+def controller_frame(
+    ctrl,
+    cs,
+    cp,
+    fs,
+    s,
+    tmp,
+    k,
+    ym,
+    vstate,
+    vx,
+    r_in,
+    smooth,
+    rx,
+    rdx,
+    rddx,
+    kstart,
+    ts,
+    smt,
+    phi,
+    gam,
+    umin,
+    umax,
+    ylim,
+):
     """The controller side of tick ``k`` for the measurement ``ym``; see the module.
 
     ``ctrl(cs, cp, y, v, r, rd, rdd) -> u`` is the controller kernel with its state and

@@ -34,6 +34,7 @@ as functions with the signatures
 
 (one lane's arrays each).
 """
+
 from __future__ import annotations
 
 import math
@@ -47,9 +48,32 @@ from ..signals.reference import chirp
 from .frame import FAULT_NONE, N_FRAME, controller_frame, frame_reset
 
 # configuration vector
-(E_TS, E_NSUB, E_METHOD, E_NCTRL, E_KSTART, E_TAU, E_UMIN, E_UMAX, E_SIGMA, E_NOVER,
- E_QUANT, E_REFKIND, E_SMT, E_F0, E_F1, E_CDUR, E_CAMP, E_M0, E_M1, E_YLIM, E_DECIM,
- E_VEL, E_XLIM, E_WDT) = range(24)
+(
+    E_TS,
+    E_NSUB,
+    E_METHOD,
+    E_NCTRL,
+    E_KSTART,
+    E_TAU,
+    E_UMIN,
+    E_UMAX,
+    E_SIGMA,
+    E_NOVER,
+    E_QUANT,
+    E_REFKIND,
+    E_SMT,
+    E_F0,
+    E_F1,
+    E_CDUR,
+    E_CAMP,
+    E_M0,
+    E_M1,
+    E_YLIM,
+    E_DECIM,
+    E_VEL,
+    E_XLIM,
+    E_WDT,
+) = range(24)
 N_CFG = 24
 METHODS = ("euler", "rk4")
 REF_SMOOTHED, REF_CHIRP, REF_DIRECT = 0.0, 1.0, 2.0
@@ -93,7 +117,7 @@ def euler(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
     nl = u.shape[0]
     n = x.shape[0] // nl
     for l in range(nl):
-        deriv(x[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k1[l * n:(l + 1) * n])
+        deriv(x[l * n : (l + 1) * n], u[l], du[l], w[l], p[l], k1[l * n : (l + 1) * n])
     for i in range(x.shape[0]):
         x[i] += dt * k1[i]
 
@@ -108,19 +132,19 @@ def rk4(deriv, x, u, du, w, p, dt, k1, k2, k3, k4, xt):
     nl = u.shape[0]
     n = x.shape[0] // nl
     for l in range(nl):
-        deriv(x[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k1[l * n:(l + 1) * n])
+        deriv(x[l * n : (l + 1) * n], u[l], du[l], w[l], p[l], k1[l * n : (l + 1) * n])
     for i in range(x.shape[0]):
         xt[i] = x[i] + 0.5 * dt * k1[i]
     for l in range(nl):
-        deriv(xt[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k2[l * n:(l + 1) * n])
+        deriv(xt[l * n : (l + 1) * n], u[l], du[l], w[l], p[l], k2[l * n : (l + 1) * n])
     for i in range(x.shape[0]):
         xt[i] = x[i] + 0.5 * dt * k2[i]
     for l in range(nl):
-        deriv(xt[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k3[l * n:(l + 1) * n])
+        deriv(xt[l * n : (l + 1) * n], u[l], du[l], w[l], p[l], k3[l * n : (l + 1) * n])
     for i in range(x.shape[0]):
         xt[i] = x[i] + dt * k3[i]
     for l in range(nl):
-        deriv(xt[l * n:(l + 1) * n], u[l], du[l], w[l], p[l], k4[l * n:(l + 1) * n])
+        deriv(xt[l * n : (l + 1) * n], u[l], du[l], w[l], p[l], k4[l * n : (l + 1) * n])
     c = dt / 6.0  # a product, not a division, on the chain from one step to the next
     for i in range(x.shape[0]):
         x[i] += c * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -192,8 +216,7 @@ def sense(y, rng, sigma, n_over, quant):
 
 
 @kernel
-def plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, widx, wdt, w, cmd,
-                 k1, k2, k3, k4, xt):
+def plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, widx, wdt, w, cmd, k1, k2, k3, k4, xt):
     """Integrate the lanes over period ``k``, ``[k Ts, (k + 1) Ts)``, in ``nsub`` inner steps.
 
     ``hist`` (lanes, length) holds each lane's command ring buffer of
@@ -247,8 +270,34 @@ def stop_lane(met, t_stop, nsat, nact):
 
 
 @kernel(_nrt=False, inline="never")
-def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace,
-              met, work, cmd, smo, hist, w, lanef, lanei, live):
+def loop_core(
+    deriv,
+    output,
+    ctrl,
+    pp,
+    cp,
+    cs,
+    x,
+    cfg,
+    ref,
+    ridx,
+    phi,
+    gam,
+    dist,
+    wsig,
+    widx,
+    rng,
+    trace,
+    met,
+    work,
+    cmd,
+    smo,
+    hist,
+    w,
+    lanef,
+    lanei,
+    live,
+):
     """Run the lanes' closed loops in place: ``x`` the plant states, lane after lane (see
     :func:`euler`), ``cs`` (lanes, n) the controller states.
 
@@ -315,7 +364,7 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
         for l in range(nl):
             if not live[l]:
                 continue
-            xl = x[l * nx:(l + 1) * nx]
+            xl = x[l * nx : (l + 1) * nx]
             y = output(xl, pp[l])
             ym = sense(y, rng[l], sigma, nover, quant)
             sl = smo[l]
@@ -327,8 +376,7 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
                 if k == kstart:
                     q = min(max(sl[3] / cfg[E_CAMP], -1.0), 1.0)
                     fl[LF_PHASE] = math.asin(q)
-                rx, rdx, rddx = chirp(t - kstart * ts, cfg[E_F0], cfg[E_F1], cfg[E_CDUR], cfg[E_CAMP],
-                                      fl[LF_PHASE])
+                rx, rdx, rddx = chirp(t - kstart * ts, cfg[E_F0], cfg[E_F1], cfg[E_CDUR], cfg[E_CAMP], fl[LF_PHASE])
             elif active and refkind == REF_DIRECT:
                 rx = ref[ridx[l], k, 0]
                 rdx = ref[ridx[l], k, 1]
@@ -338,8 +386,30 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
             # measurement, controller, saturation (looplab.engine.frame, shared with the
             # HIL host and the board program)
             uc, u, v, r, rd, rdd, fault = controller_frame(
-                ctrl, cs[l], cp[l], fl, sl, smo[nl + l], k, ym, vstate, vx, ref[ridx[l], k, 0], smooth,
-                rx, rdx, rddx, kstart, ts, smt, phi, gam, umin, umax, ylim)
+                ctrl,
+                cs[l],
+                cp[l],
+                fl,
+                sl,
+                smo[nl + l],
+                k,
+                ym,
+                vstate,
+                vx,
+                ref[ridx[l], k, 0],
+                smooth,
+                rx,
+                rdx,
+                rddx,
+                kstart,
+                ts,
+                smt,
+                phi,
+                gam,
+                umin,
+                umax,
+                ylim,
+            )
             if fault != FAULT_NONE:
                 # measurement beyond the limit or command not finite: this period's
                 # command is never applied
@@ -388,8 +458,7 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
         if nlive == 0:
             break
         # plant over [t, t + Ts): inner steps, split at switches of the delayed command
-        plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, widx, wdt, w, cmd,
-                     k1, k2, k3, k4, xt)
+        plant_period(deriv, x, pp, hist, k, ts, nsub, tau, method, dist, wsig, widx, wdt, w, cmd, k1, k2, k3, k4, xt)
         for l in range(nl):
             if not live[l]:
                 continue
@@ -412,8 +481,7 @@ def loop_core(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist
 
 
 @kernel
-def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace,
-             met):
+def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace, met):
     """Run the lanes' closed loops in place (see :func:`loop_core` for the arrays).
 
     Allocates the work arrays, so that the compiled core allocates nothing.
@@ -435,8 +503,34 @@ def run_loop(deriv, output, ctrl, pp, cp, cs, x, cfg, ref, ridx, phi, gam, dist,
     lanef = np.zeros((nl, N_LANEF))  # per lane: the frame state (looplab.engine.frame), u_prev, chirp phase
     lanei = np.zeros((2, nl), dtype=np.int64)  # trace rows written, saturated periods
     live = np.ones(nl, dtype=np.bool_)
-    loop_core(deriv, output, ctrl, pp, cp, cs, xs, cfg, ref, ridx, phi, gam, dist, wsig, widx, rng, trace, met,
-              work, cmd, smo, hist, w, lanef, lanei, live)
+    loop_core(
+        deriv,
+        output,
+        ctrl,
+        pp,
+        cp,
+        cs,
+        xs,
+        cfg,
+        ref,
+        ridx,
+        phi,
+        gam,
+        dist,
+        wsig,
+        widx,
+        rng,
+        trace,
+        met,
+        work,
+        cmd,
+        smo,
+        hist,
+        w,
+        lanef,
+        lanei,
+        live,
+    )
     for l in range(nl):
         for i in range(nx):
             x[l, i] = xs[l * nx + i]

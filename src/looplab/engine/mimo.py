@@ -7,6 +7,7 @@ The loop is bound per (plant, controller, reference) kernels with
 cache instead of compiling it again. The same seed gives the same bits on every backend
 and in every lane.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,8 +23,12 @@ from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, S
 
 BACKENDS = ("python", "numba")
 #: the integrator kernel of each method (index of mimo_loop.METHODS)
-INTEGRATORS = {K.M_EULER: K.euler_lanes, K.M_RK4: K.rk4_lanes, K.M_ROS: K.rosenbrock_lanes,
-               K.M_DISCRETE: K.discrete_lanes}
+INTEGRATORS = {
+    K.M_EULER: K.euler_lanes,
+    K.M_RK4: K.rk4_lanes,
+    K.M_ROS: K.rosenbrock_lanes,
+    K.M_DISCRETE: K.discrete_lanes,
+}
 #: runs interleaved per core in a compiled batch (see looplab.engine.loop)
 LANES = 8
 
@@ -54,8 +59,15 @@ def _pow2(n: int) -> int:
     return r
 
 
-def pack(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: Run, sensors: Sensors = Sensors(),
-         dist: Disturbances = Disturbances(), seed=0) -> Packed:
+def pack(
+    plant: SystemPlant,
+    ctrl: SystemController,
+    ref: SystemReference,
+    run: Run,
+    sensors: Sensors = Sensors(),
+    dist: Disturbances = Disturbances(),
+    seed=0,
+) -> Packed:
     """Check that the records fit together and pack them (errors name the field)."""
     Ts = ctrl.Ts
     if ref.Ts and abs(ref.Ts - Ts) > 1e-12 * Ts:
@@ -73,21 +85,27 @@ def pack(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: 
         for i, (_, d) in enumerate(plant.channels):
             qd = d / plant.sample_time
             if abs(qd - round(qd)) > 1e-9 * max(1.0, qd):
-                raise ValueError(f"channel {plant.channel_names[i]}: dead time {d!r} is not a whole number of the "
-                                 f"discrete plant's samples ({plant.sample_time!r})")
+                raise ValueError(
+                    f"channel {plant.channel_names[i]}: dead time {d!r} is not a whole number of the "
+                    f"discrete plant's samples ({plant.sample_time!r})"
+                )
     odl = np.zeros(ny)
     for i, d in enumerate(plant.output_delay):
         q = d / Ts
         if abs(q - round(q)) > 1e-9 * max(1.0, q):
-            raise ValueError(f"output_delay of {plant.outputs[i]}: {d!r} is not a whole number of controller periods "
-                             f"(Ts={Ts!r}); fold it into the input channels for a fractional delay")
+            raise ValueError(
+                f"output_delay of {plant.outputs[i]}: {d!r} is not a whole number of controller periods "
+                f"(Ts={Ts!r}); fold it into the input channels for a fractional delay"
+            )
         odl[i] = round(q)
     src = np.array([c[0] for c in plant.channels], dtype=np.int64)
     dly = np.array([c[1] for c in plant.channels], dtype=float)
     # channels whose dead time is not whole periods, by their switching offset in a period
     off = [float(d - Ts * math.floor(d / Ts + 1e-9)) for d in dly]
-    brk = np.array(sorted((c for c in range(len(dly)) if 1e-9 * Ts < off[c] < Ts * (1 - 1e-9)),
-                          key=lambda c: off[c]), dtype=np.int64)
+    brk = np.array(
+        sorted((c for c in range(len(dly)) if 1e-9 * Ts < off[c] < Ts * (1 - 1e-9)), key=lambda c: off[c]),
+        dtype=np.int64,
+    )
     nring = _pow2(int(math.floor(float(dly.max(initial=0.0)) / Ts)) + 3)
     sig, quant = sensors.vectors(ny)
     cfg = np.zeros(K.N_CFG)
@@ -110,16 +128,20 @@ def pack(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: 
         if len(w) != 4:
             raise ValueError(f"disturbance window {w!r}: need (t_on, t_off, value, input name)")
         if w[3] not in plant.disturbances:
-            raise ValueError(f"disturbance window: {w[3]!r} is not a disturbance input of {plant.name} "
-                             f"(allowed: {', '.join(plant.disturbances) or 'none'})")
+            raise ValueError(
+                f"disturbance window: {w[3]!r} is not a disturbance input of {plant.name} "
+                f"(allowed: {', '.join(plant.disturbances) or 'none'})"
+            )
         win[i] = (float(w[0]), float(w[1]), float(w[2]), plant.disturbances.index(w[3]))
     if not np.isfinite(win).all():
         raise ValueError("disturbance windows: values must be finite")
     wq = np.zeros(nw)
     for name, q in dict(dist.noise).items():
         if name not in plant.disturbances:
-            raise ValueError(f"disturbance noise: {name!r} is not a disturbance input of {plant.name} "
-                             f"(allowed: {', '.join(plant.disturbances) or 'none'})")
+            raise ValueError(
+                f"disturbance noise: {name!r} is not a disturbance input of {plant.name} "
+                f"(allowed: {', '.join(plant.disturbances) or 'none'})"
+            )
         if not (math.isfinite(q) and q >= 0):
             raise ValueError(f"disturbance noise {name}={q!r}: the intensity must be >= 0")
         wq[plant.disturbances.index(name)] = q
@@ -134,17 +156,44 @@ def pack(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: 
     ncol = 1 + 3 * ny + nu + len(src) + nw + plant.nx
     nrec = (n + run.decimate - 1) // run.decimate if run.record else 0
     nmet = K.N_MHEAD + K.N_MOUT * ny + K.N_MIN * nu
-    shared = (src, dly, brk, odl, np.maximum(np.array(plant.u_min), -1e300), np.minimum(np.array(plant.u_max), 1e300),
-              sig, quant, np.array(plant.y_limit))
-    per_run = (plant.params, ctrl.params, ctrl.state0, ref.params, ref.state0, plant.x0, win, wsig, wq,
-               pcg64_state(seed), pcg64_state(process_seed(seed)))
-    key = (plant.deriv, plant.output, ctrl.step, ref.kernel, cfg.tobytes(), tuple(a.tobytes() for a in shared),
-           tuple(np.shape(a) for a in per_run), nrec)
+    shared = (
+        src,
+        dly,
+        brk,
+        odl,
+        np.maximum(np.array(plant.u_min), -1e300),
+        np.minimum(np.array(plant.u_max), 1e300),
+        sig,
+        quant,
+        np.array(plant.y_limit),
+    )
+    per_run = (
+        plant.params,
+        ctrl.params,
+        ctrl.state0,
+        ref.params,
+        ref.state0,
+        plant.x0,
+        win,
+        wsig,
+        wq,
+        pcg64_state(seed),
+        pcg64_state(process_seed(seed)),
+    )
+    key = (
+        plant.deriv,
+        plant.output,
+        ctrl.step,
+        ref.kernel,
+        cfg.tobytes(),
+        tuple(a.tobytes() for a in shared),
+        tuple(np.shape(a) for a in per_run),
+        nrec,
+    )
     return Packed(key, cfg, shared, per_run, nrec, ncol, nmet)
 
 
-def _loop(backend: str, plant: SystemPlant, ctrl: SystemController, ref: SystemReference, method: float,
-          batch: bool):
+def _loop(backend: str, plant: SystemPlant, ctrl: SystemController, ref: SystemReference, method: float, batch: bool):
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
     fn = K.run_batch_lanes if batch else K.run_lanes
@@ -224,9 +273,10 @@ class SystemResult:
 
         fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
         for n in self.output_names:
-            line, = axes[0].plot(self.time, self.signals[n], lw=1.2, label=n)
-            axes[0].plot(self.time, self.signals[f"{n}_ref"], lw=0.9, ls="--", color=line.get_color(),
-                         label=f"{n} reference")
+            (line,) = axes[0].plot(self.time, self.signals[n], lw=1.2, label=n)
+            axes[0].plot(
+                self.time, self.signals[f"{n}_ref"], lw=0.9, ls="--", color=line.get_color(), label=f"{n} reference"
+            )
         for n in self.input_names:
             axes[1].step(self.time, self.signals[n], where="post", lw=0.9, label=n)
 
@@ -248,13 +298,15 @@ class SystemResult:
 
 def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
     status = {K.STATUS_OK: "ok", K.STATUS_DIVERGED: "diverged", K.STATUS_BAD_COMMAND: "bad_command"}[
-        float(met[K.MH_STATUS])]
+        float(met[K.MH_STATUS])
+    ]
     ok = status == "ok"
     outs = {}
     for i, n in enumerate(plant.outputs):
         b = K.N_MHEAD + K.N_MOUT * i
-        outs[n] = {k: (float(met[b + j]) if ok else None)
-                   for j, k in enumerate(("iae", "ise", "itae", "max_abs_error"))}
+        outs[n] = {
+            k: (float(met[b + j]) if ok else None) for j, k in enumerate(("iae", "ise", "itae", "max_abs_error"))
+        }
     ins = {}
     mu = K.N_MHEAD + K.N_MOUT * len(plant.outputs)
     for j, n in enumerate(plant.inputs):
@@ -292,13 +344,22 @@ def _result(trace, met, plant, ctrl, meta) -> SystemResult:
         units[n] = plant.unit(n)
     info = {"plant": plant.name, "controller": ctrl.name, "Ts": ctrl.Ts, **ctrl.info, **meta}
     del ny, nu
-    return SystemResult(tr[:, 0].copy(), sig, _metrics(met, plant), info, plant.outputs, plant.inputs, plant.states,
-                        units)
+    return SystemResult(
+        tr[:, 0].copy(), sig, _metrics(met, plant), info, plant.outputs, plant.inputs, plant.states, units
+    )
 
 
-def simulate_system(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: Run,
-                    sensors: Sensors = Sensors(), dist: Disturbances = Disturbances(), seed=0,
-                    backend: str = "numba", meta: dict | None = None) -> SystemResult:
+def simulate_system(
+    plant: SystemPlant,
+    ctrl: SystemController,
+    ref: SystemReference,
+    run: Run,
+    sensors: Sensors = Sensors(),
+    dist: Disturbances = Disturbances(),
+    seed=0,
+    backend: str = "numba",
+    meta: dict | None = None,
+) -> SystemResult:
     """Simulate one closed loop of the general engine.
 
     Parameters
@@ -331,8 +392,13 @@ def simulate_system(plant: SystemPlant, ctrl: SystemController, ref: SystemRefer
 Job = tuple  # (plant, ctrl, ref, run, sensors, dist, seed)
 
 
-def run_system_batch(jobs: Sequence[Job], backend: str = "numba", record: bool = False, lanes: int = LANES,
-                     meta: Sequence[dict] | None = None) -> list:
+def run_system_batch(
+    jobs: Sequence[Job],
+    backend: str = "numba",
+    record: bool = False,
+    lanes: int = LANES,
+    meta: Sequence[dict] | None = None,
+) -> list:
     """Run many closed loops: jobs of one structure are stacked and run ``lanes`` at a
     time on every core. Returns a :class:`SystemResult` per job (with traces when
     ``record``; metrics only otherwise, ``time`` empty). Results do not depend on
@@ -360,17 +426,26 @@ def run_system_batch(jobs: Sequence[Job], backend: str = "numba", record: bool =
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))
         met = np.zeros((len(idx), p0.nmet))
         nl = 1 if backend == "python" else int(lanes)
-        _call(fn, backend, (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, *p0.shared, *per[6:],
-                            trace, met))
+        _call(
+            fn, backend, (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, *p0.shared, *per[6:], trace, met)
+        )
         for r, i in enumerate(idx):
             pl, ct = jobs[i][0], jobs[i][1]
             out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}))
     return out
 
 
-def step_convergence(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, run: Run,
-                     sensors: Sensors = Sensors(), dist: Disturbances = Disturbances(), seed=0,
-                     backend: str = "numba", tol: float = 1e-6) -> dict:
+def step_convergence(
+    plant: SystemPlant,
+    ctrl: SystemController,
+    ref: SystemReference,
+    run: Run,
+    sensors: Sensors = Sensors(),
+    dist: Disturbances = Disturbances(),
+    seed=0,
+    backend: str = "numba",
+    tol: float = 1e-6,
+) -> dict:
     """Is the inner step small enough? Runs the loop with ``run.substeps`` inner steps per
     period, then with twice and four times as many, and compares the recorded outputs.
 
@@ -385,18 +460,36 @@ def step_convergence(plant: SystemPlant, ctrl: SystemController, ref: SystemRefe
     quiet_dist = replace(dist, noise={})
     ys = []
     for m in (1, 2, 4):
-        r = simulate_system(plant, ctrl, ref, replace(run, substeps=run.substeps * m, record=True, decimate=1),
-                            sensors, quiet_dist, seed=seed, backend=backend)
+        r = simulate_system(
+            plant,
+            ctrl,
+            ref,
+            replace(run, substeps=run.substeps * m, record=True, decimate=1),
+            sensors,
+            quiet_dist,
+            seed=seed,
+            backend=backend,
+        )
         if r.status != "ok":
-            raise ValueError(f"step_convergence: the run with {run.substeps * m} inner steps per period {r.status} "
-                             f"at t = {r.metrics['t_stop']:g}")
+            raise ValueError(
+                f"step_convergence: the run with {run.substeps * m} inner steps per period {r.status} "
+                f"at t = {r.metrics['t_stop']:g}"
+            )
         ys.append(r.outputs)
     d1 = float(np.max(np.abs(ys[0] - ys[1])))
     d2 = float(np.max(np.abs(ys[1] - ys[2])))
     ratio = d1 / d2 if d2 > 0 else math.inf
     p_obs = math.log2(ratio) if 0 < ratio < math.inf else None
-    k = 2.0 ** p_obs if p_obs and p_obs > 0.5 else 2.0
+    k = 2.0**p_obs if p_obs and p_obs > 0.5 else 2.0
     err = d1 * k / (k - 1.0)
     scale = max(1.0, float(np.max(np.abs(ys[0]))))
-    return {"substeps": run.substeps, "integrator": run.integrator, "diff_n_2n": d1, "diff_2n_4n": d2,
-            "observed_order": p_obs, "error_estimate": err, "tolerance": tol * scale, "ok": err <= tol * scale}
+    return {
+        "substeps": run.substeps,
+        "integrator": run.integrator,
+        "diff_n_2n": d1,
+        "diff_2n_4n": d2,
+        "observed_order": p_obs,
+        "error_estimate": err,
+        "tolerance": tol * scale,
+        "ok": err <= tol * scale,
+    }

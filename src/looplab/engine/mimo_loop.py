@@ -44,6 +44,7 @@ Lanes: every per-run array has a leading lane axis and each integrator stage is
 evaluated for every lane before the next (see :mod:`looplab.engine.loop` for why: the
 lanes' dependency chains overlap on one core). Each lane computes what it would alone.
 """
+
 from __future__ import annotations
 
 import math
@@ -268,8 +269,9 @@ def disturbance_values(t, win, wsig, wdt, noise, wl):
 
 
 @kernel
-def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live,
-                      ws, jac, piv, chv, tsw_c):
+def plant_period_mimo(
+    integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live, ws, jac, piv, chv, tsw_c
+):
     """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
 
     ``brk`` lists the channels whose dead time is not a whole number of periods, in the
@@ -344,8 +346,36 @@ def plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, 
 
 
 @kernel(_nrt=False, inline="never")
-def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax,
-              sig, quant, ylim, win, wsig, wq, rng, rng2, trace, met, work):
+def mimo_loop(
+    integ,
+    output,
+    ctrl,
+    reference,
+    pp,
+    cp,
+    cs,
+    rp,
+    rs,
+    x,
+    cfg,
+    src,
+    dly,
+    brk,
+    odl,
+    umin,
+    umax,
+    sig,
+    quant,
+    ylim,
+    win,
+    wsig,
+    wq,
+    rng,
+    rng2,
+    trace,
+    met,
+    work,
+):
     """Run the lanes' closed loops in place (the loop of this module's docstring).
 
     Per lane ``l``: ``pp[l], cp[l], rp[l]`` plant, controller and reference parameters;
@@ -470,7 +500,7 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
                 for j in range(nu):
                     tr[row, o_u + j] = ul[j]
                 # the channels as the plant sees them from t on (this period's command included)
-                channel_values(hist[l], src, dly, t, ts, tr[row, o_uc:o_uc + nc])
+                channel_values(hist[l], src, dly, t, ts, tr[row, o_uc : o_uc + nc])
                 for c in range(nw):
                     tr[row, o_w + c] = w[l, c]
                 for i in range(nx):
@@ -478,8 +508,9 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
                 met[l, MH_NREC] = row + 1
         if nlive == 0:
             break
-        plant_period_mimo(integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live,
-                          ws, jac, piv, chv, tsw_c)
+        plant_period_mimo(
+            integ, x, pp, hist, src, dly, brk, k, cfg, win, wsig, wq, rng2, noise, uc, w, live, ws, jac, piv, chv, tsw_c
+        )
         for l in range(nl):
             if not live[l]:
                 continue
@@ -506,8 +537,35 @@ def mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
 
 
 @kernel(inline="never")
-def run_lanes(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax, sig,
-              quant, ylim, win, wsig, wq, rng, rng2, trace, met):
+def run_lanes(
+    integ,
+    output,
+    ctrl,
+    reference,
+    pp,
+    cp,
+    cs,
+    rp,
+    rs,
+    x,
+    cfg,
+    src,
+    dly,
+    brk,
+    odl,
+    umin,
+    umax,
+    sig,
+    quant,
+    ylim,
+    win,
+    wsig,
+    wq,
+    rng,
+    rng2,
+    trace,
+    met,
+):
     """Allocate the scratch arrays and run :func:`mimo_loop` on these lanes.
 
     Not inlined into its callers: the batch kernel then calls the same compiled loop as a
@@ -542,20 +600,101 @@ def run_lanes(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, d
     live = np.ones(nl, dtype=np.bool_)
     chv = np.zeros((2, nl, nc))
     tsw_c = np.zeros(nc)
-    mimo_loop(integ, output, ctrl, reference, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin, umax, sig,
-              quant, ylim, win, wsig, wq, rng, rng2, trace, met,
-              (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live, chv, tsw_c))
+    mimo_loop(
+        integ,
+        output,
+        ctrl,
+        reference,
+        pp,
+        cp,
+        cs,
+        rp,
+        rs,
+        x,
+        cfg,
+        src,
+        dly,
+        brk,
+        odl,
+        umin,
+        umax,
+        sig,
+        quant,
+        ylim,
+        win,
+        wsig,
+        wq,
+        rng,
+        rng2,
+        trace,
+        met,
+        (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, rbuf, ymprev, live, chv, tsw_c),
+    )
 
 
 @kernel(parallel=True)
-def run_batch_lanes(integ, output, ctrl, reference, lanes, pp, cp, cs, rp, rs, x, cfg, src, dly, brk, odl, umin,
-                    umax, sig, quant, ylim, win, wsig, wq, rng, rng2, trace, met):
+def run_batch_lanes(
+    integ,
+    output,
+    ctrl,
+    reference,
+    lanes,
+    pp,
+    cp,
+    cs,
+    rp,
+    rs,
+    x,
+    cfg,
+    src,
+    dly,
+    brk,
+    odl,
+    umin,
+    umax,
+    sig,
+    quant,
+    ylim,
+    win,
+    wsig,
+    wq,
+    rng,
+    rng2,
+    trace,
+    met,
+):
     """:func:`run_lanes` over ``met.shape[0]`` runs, ``lanes`` at a time, the groups
     spread over the cores; row ``i`` of each per-run array belongs to run ``i``."""
     n = met.shape[0]
     for g in prange((n + lanes - 1) // lanes):
         a = g * lanes
         b = min(a + lanes, n)
-        run_lanes(integ, output, ctrl, reference, pp[a:b], cp[a:b], cs[a:b], rp[a:b], rs[a:b], x[a:b], cfg, src,
-                  dly, brk, odl, umin, umax, sig, quant, ylim, win[a:b], wsig[a:b], wq[a:b], rng[a:b], rng2[a:b],
-                  trace[a:b], met[a:b])
+        run_lanes(
+            integ,
+            output,
+            ctrl,
+            reference,
+            pp[a:b],
+            cp[a:b],
+            cs[a:b],
+            rp[a:b],
+            rs[a:b],
+            x[a:b],
+            cfg,
+            src,
+            dly,
+            brk,
+            odl,
+            umin,
+            umax,
+            sig,
+            quant,
+            ylim,
+            win[a:b],
+            wsig[a:b],
+            wq[a:b],
+            rng[a:b],
+            rng2[a:b],
+            trace[a:b],
+            met[a:b],
+        )

@@ -6,6 +6,7 @@ builders return a :class:`~looplab.engine.system.SystemReference` with the param
 packed; a generator is chosen per run, not per channel, and each builder takes one
 entry per output channel.
 """
+
 from __future__ import annotations
 
 import math
@@ -122,11 +123,15 @@ def sine(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> Sys
     """Sinusoids: ``spec`` maps an output to ``{"amplitude", "frequency" (Hz), "phase"
     (rad), "offset"}`` (missing keys 0)."""
     chans = _channels(outputs, spec, "sine")
-    p = [len(outputs)]
+    p: list[float] = [float(len(outputs))]
     for c in chans:
         c = c or {}
-        p += [float(c.get("offset", 0.0)), float(c.get("amplitude", 0.0)), float(c.get("frequency", 0.0)),
-              float(c.get("phase", 0.0))]
+        p += [
+            float(c.get("offset", 0.0)),
+            float(c.get("amplitude", 0.0)),
+            float(c.get("frequency", 0.0)),
+            float(c.get("phase", 0.0)),
+        ]
     return SystemReference(sine_ref, np.array(p), name="sine")
 
 
@@ -156,12 +161,12 @@ def smoothed_ref(s, p, t, active, ym, r):
     phi = p[2:18].reshape((4, 4))
     gam = p[18:22]
     tab = p[22:]
-    tmp = s[4 * ny:4 * ny + 4]
+    tmp = s[4 * ny : 4 * ny + 4]
     steps_ref(s, tab, t, active, ym, r)  # the rough set points into r[0]
     first = s[4 * ny + 4] == 0.0
     s[4 * ny + 4] = 1.0
     for i in range(ny):
-        si = s[4 * i:4 * i + 4]
+        si = s[4 * i : 4 * i + 4]
         if first:
             for j in range(4):
                 si[j] = ym[i]
@@ -211,8 +216,8 @@ def model_ref(s, p, t, active, ym, r):
     ic = ib + nm * nc
     itab = ic + ny * nm
     xm = s[:nm]
-    xd = s[nm:2 * nm]
-    cmd = s[2 * nm:2 * nm + nc]
+    xd = s[nm : 2 * nm]
+    cmd = s[2 * nm : 2 * nm + nc]
     # the command at t: the steps table writes row 0 of r, whose width ny may differ from nc
     n = int(p[itab + 1])
     row = step_row(p, itab, t)
@@ -264,19 +269,26 @@ def chirps(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> S
     """Linear chirps: ``spec`` maps an output to ``{"f0", "f1" (Hz), "duration",
     "amplitude", "phase" (rad), "t0"}``; outputs not named stay at 0."""
     chans = _channels(outputs, spec, "chirp")
-    p = [len(outputs)]
+    p: list[float] = [float(len(outputs))]
     for c in chans:
         c = c or {}
         dur = float(c.get("duration", 1.0))
         if not dur > 0:
             raise ValueError(f"reference chirp: duration={dur!r}: must be > 0")
-        p += [float(c.get("f0", 0.0)), float(c.get("f1", 0.0)), dur, float(c.get("amplitude", 0.0)),
-              float(c.get("phase", 0.0)), float(c.get("t0", 0.0))]
+        p += [
+            float(c.get("f0", 0.0)),
+            float(c.get("f1", 0.0)),
+            dur,
+            float(c.get("amplitude", 0.0)),
+            float(c.get("phase", 0.0)),
+            float(c.get("t0", 0.0)),
+        ]
     return SystemReference(chirp_ref, np.array(p), name="chirp")
 
 
-def reference_model(outputs: Sequence[str], A, B, C, commands: Mapping[str, object] | Sequence, Ts: float,
-                    x0=None) -> SystemReference:
+def reference_model(
+    outputs: Sequence[str], A, B, C, commands: Mapping[str, object] | Sequence, Ts: float, x0=None
+) -> SystemReference:
     """A linear reference model ``x_M' = A x_M + B c``, ``r = C x_M`` (one row of C per
     output), driven by piecewise-constant commands ``c``: ``commands`` is a list with one
     entry per column of B, each a level or ``[(t, level), ...]`` (as :func:`steps`)."""
@@ -299,8 +311,9 @@ def reference_model(outputs: Sequence[str], A, B, C, commands: Mapping[str, obje
     m[:nm, :nm] = A * Ts
     m[:nm, nm:] = B * Ts
     e = expm(m)
-    p = np.concatenate([[len(outputs), nm, nc, Ts], e[:nm, :nm].ravel(), e[:nm, nm:].ravel(), A.ravel(), B.ravel(),
-                        C.ravel(), tab])
+    p = np.concatenate(
+        [[len(outputs), nm, nc, Ts], e[:nm, :nm].ravel(), e[:nm, nm:].ravel(), A.ravel(), B.ravel(), C.ravel(), tab]
+    )
     s0 = np.zeros(2 * nm + nc)
     if x0 is not None:
         s0[:nm] = np.asarray(x0, dtype=float).reshape(nm)

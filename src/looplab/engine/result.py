@@ -1,5 +1,6 @@
 """Simulation results: named time series and metrics (python-control's TimeResponseData
 is the convention: ``.time``, ``.outputs``, ``.inputs``, ``.states``, ``to_pandas()``, ``plot()``)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -9,15 +10,20 @@ import numpy as np
 from . import loop as L
 
 METRIC_NAMES = {
-    L.M_IAE: "iae", L.M_ISE: "ise", L.M_ITAE: "itae", L.M_MAXE: "max_abs_error",
-    L.M_SATFRAC: "saturated_fraction", L.M_TV: "total_variation_u", L.M_IAE_ALL: "iae_control",
+    L.M_IAE: "iae",
+    L.M_ISE: "ise",
+    L.M_ITAE: "itae",
+    L.M_MAXE: "max_abs_error",
+    L.M_SATFRAC: "saturated_fraction",
+    L.M_TV: "total_variation_u",
+    L.M_IAE_ALL: "iae_control",
 }
 
 
 def metrics_dict(met: np.ndarray) -> dict:
     """Named metrics of a kernel metrics vector; error metrics are None if the run diverged."""
     diverged = met[L.M_STATUS] == L.STATUS_DIVERGED
-    out = {}
+    out: dict[str, object] = {}
     for idx, name in METRIC_NAMES.items():
         out[name] = None if diverged else float(met[idx])
     out["status"] = "diverged" if diverged else "ok"
@@ -76,7 +82,11 @@ class SimResult:
 
     @property
     def states(self):
-        return np.vstack([self.signals[n] for n in self.state_names]) if self.state_names else np.zeros((0, len(self.time)))
+        return (
+            np.vstack([self.signals[n] for n in self.state_names])
+            if self.state_names
+            else np.zeros((0, len(self.time)))
+        )
 
     @property
     def error(self):

@@ -1,4 +1,5 @@
 """Run one closed loop on the interpreted or the compiled backend."""
+
 from __future__ import annotations
 
 import contextlib
@@ -105,9 +106,19 @@ def loop_for(backend: str, plant: Plant, ctrl: Controller):
     return bound(L.run_loop, backend, deriv=plant.deriv, output=plant.output, ctrl=ctrl.step)
 
 
-def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor: Sensor = Sensor(),
-             disturbance: np.ndarray = NO_DISTURBANCE, seed: int | None = 0, backend: str = "python",
-             meta: dict | None = None, wsig: np.ndarray | None = None, wdt: float = 1.0) -> SimResult:
+def simulate(
+    plant: Plant,
+    ctrl: Controller,
+    ref: Reference,
+    loop: Loop,
+    sensor: Sensor = Sensor(),
+    disturbance: np.ndarray = NO_DISTURBANCE,
+    seed: int | None = 0,
+    backend: str = "python",
+    meta: dict | None = None,
+    wsig: np.ndarray | None = None,
+    wdt: float = 1.0,
+) -> SimResult:
     """Simulate one closed loop; returns a :class:`SimResult`.
 
     ``seed`` selects the sensor noise (numpy ``default_rng``); the same seed gives the
@@ -134,6 +145,21 @@ def simulate(plant: Plant, ctrl: Controller, ref: Reference, loop: Loop, sensor:
     one = np.zeros(1, dtype=np.int64)  # the run is lane 0 of shared tables of one row
     # [None] views: the loop writes x, cs, trace and met in place through them
     with quiet() if backend == "python" else contextlib.nullcontext():
-        run(np.asarray(plant.params, float)[None], np.asarray(ctrl.params, float)[None], cs[None], x[None], cfg,
-            refarr[None], one, phi, gam, dist[None], wsig[None], one, rng, trace[None], met[None])
+        run(
+            np.asarray(plant.params, float)[None],
+            np.asarray(ctrl.params, float)[None],
+            cs[None],
+            x[None],
+            cfg,
+            refarr[None],
+            one,
+            phi,
+            gam,
+            dist[None],
+            wsig[None],
+            one,
+            rng,
+            trace[None],
+            met[None],
+        )
     return SimResult.from_kernel(trace, met, plant, ctrl, loop, meta or {})

@@ -6,11 +6,12 @@ record runs on every backend. The flagship's set-up builds them (:mod:`looplab.s
 and chapter 6's studies; the general multi-input multi-output engine has its own records
 with named signals (:mod:`looplab.engine.system`).
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -74,7 +75,7 @@ class Reference:
     kind: str = "smoothed"
     values: np.ndarray | None = None
     T: float = 0.2
-    chirp: object = None
+    chirp: Any = None
 
 
 @dataclass(frozen=True)
@@ -86,7 +87,7 @@ class Sensor:
     sigma: float = 0.0
     oversample: int = 1
     quantization: float = 0.0
-    velocity: object = "difference"
+    velocity: Any = "difference"
 
     def __post_init__(self):
         _finite("sigma", self.sigma, nonneg=True)

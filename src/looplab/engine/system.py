@@ -5,6 +5,7 @@ arrays of :mod:`looplab.engine.mimo_loop` happens in :mod:`looplab.engine.mimo`.
 authors normally do not make these by hand: a registered plant or controller
 (:mod:`looplab.registry`) builds them from named parameters.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,8 +40,9 @@ def _names(kind: str, names: Any, n: int | None = None) -> tuple[str, ...]:
     names = tuple(names)
     for nm in names:
         if not (isinstance(nm, str) and _NAME.match(nm)):
-            raise ValueError(f"{kind}: {nm!r} is not a valid signal name "
-                             "(a letter, then letters, digits and _ . [ ] - >)")
+            raise ValueError(
+                f"{kind}: {nm!r} is not a valid signal name (a letter, then letters, digits and _ . [ ] - >)"
+            )
     if len(set(names)) != len(names):
         raise ValueError(f"{kind}={list(names)!r}: names must be unique")
     if n is not None and len(names) != n:
@@ -118,8 +120,10 @@ class SystemPlant:
         allnames = self.states + self.inputs + outs + self.disturbances
         dup = sorted({n for n in allnames if allnames.count(n) > 1})
         if dup:
-            raise ValueError(f"plant {self.name!r}: signal name {dup[0]!r} is used twice (states, inputs, outputs "
-                             "and disturbances need distinct names)")
+            raise ValueError(
+                f"plant {self.name!r}: signal name {dup[0]!r} is used twice (states, inputs, outputs "
+                "and disturbances need distinct names)"
+            )
         ch = self.channels or tuple((j, 0.0) for j in range(nu))
         for c in ch:
             if len(c) != 2 or not (0 <= int(c[0]) < nu) or not (math.isfinite(c[1]) and c[1] >= 0):
@@ -139,8 +143,9 @@ class SystemPlant:
         set_(self, "u_max", _vec("u_max", self.u_max or None, nu, math.inf))
         for j in range(nu):
             if not self.u_min[j] < self.u_max[j]:
-                raise ValueError(f"{self.inputs[j]}: u_min={self.u_min[j]!r}, u_max={self.u_max[j]!r}: "
-                                 "need u_min < u_max")
+                raise ValueError(
+                    f"{self.inputs[j]}: u_min={self.u_min[j]!r}, u_max={self.u_max[j]!r}: need u_min < u_max"
+                )
         set_(self, "y_limit", _vec("y_limit", self.y_limit or None, ny, math.inf))
         if self.kind not in ("continuous", "discrete"):
             raise ValueError(f"kind={self.kind!r}: allowed continuous, discrete")

@@ -18,6 +18,7 @@ Every problem is reported as one line naming the file and the line number.
 Why not ``pandas.read_csv``: its errors do not name the offending line of the file
 (comments and blank lines shift its row numbers), and naming the line is the point here.
 """
+
 from __future__ import annotations
 
 import csv
@@ -67,8 +68,10 @@ class RigData:
         if len(bad):
             i = int(bad[0]) + 1
             line = int(self.lines[i]) if self.lines is not None else i + 2
-            raise ValueError(f"{self.path}: line {line}: time step {dt[i - 1]:.6g} s differs from the "
-                             f"period {ts:.6g} s by more than {rel_tol:.0%}; resample to a uniform period")
+            raise ValueError(
+                f"{self.path}: line {line}: time step {dt[i - 1]:.6g} s differs from the "
+                f"period {ts:.6g} s by more than {rel_tol:.0%}; resample to a uniform period"
+            )
         return ts
 
 
@@ -103,8 +106,11 @@ def read_rig_csv(path, columns: dict | None = None, min_points: int = 10) -> Rig
     names = {c: c for c in COLUMNS}
     names.update(columns or {})
     with path.open(newline="") as fh:
-        rows = [(n, row) for n, row in enumerate(csv.reader(fh), start=1)
-                if row and any(f.strip() for f in row) and not row[0].lstrip().startswith("#")]
+        rows = [
+            (n, row)
+            for n, row in enumerate(csv.reader(fh), start=1)
+            if row and any(f.strip() for f in row) and not row[0].lstrip().startswith("#")
+        ]
     if not rows:
         raise ValueError(f"{path}: empty file; need a header with columns {', '.join(names.values())}")
     header_line, header = rows[0]
@@ -112,8 +118,9 @@ def read_rig_csv(path, columns: dict | None = None, min_points: int = 10) -> Rig
     idx = {}
     for key, name in names.items():
         if name not in header:
-            raise ValueError(f"{path}: line {header_line}: missing column {name!r} ({key}); "
-                             f"header has {', '.join(header)}")
+            raise ValueError(
+                f"{path}: line {header_line}: missing column {name!r} ({key}); header has {', '.join(header)}"
+            )
         idx[key] = header.index(name)
     t, u, a, lines = [], [], [], []
     for n, row in rows[1:]:
@@ -133,8 +140,10 @@ def read_rig_csv(path, columns: dict | None = None, min_points: int = 10) -> Rig
             if vals["time"] == t[-1]:
                 raise ValueError(f"{path}: line {n}: duplicate time {vals['time']!r} (same as line {lines[-1]})")
             if vals["time"] < t[-1]:
-                raise ValueError(f"{path}: line {n}: time {vals['time']!r} goes back from {t[-1]!r} "
-                                 f"(line {lines[-1]}); time must increase")
+                raise ValueError(
+                    f"{path}: line {n}: time {vals['time']!r} goes back from {t[-1]!r} "
+                    f"(line {lines[-1]}); time must increase"
+                )
         t.append(vals["time"])
         u.append(vals["u"])
         a.append(vals["alpha"])

@@ -12,6 +12,7 @@ residuals, which sensor noise gives and model error does not).
 d is hard to identify from short records: with Table 2 values the free decay time
 constant 2 Theta / d is about half an hour. Its interval says so; read it.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -70,10 +71,19 @@ class DynamicFit:
     at_bound: tuple = ()
 
     def summary(self) -> dict:
-        return {"fit": {n: {"value": float(v), "stderr": float(s), "ci": [float(a), float(b)]}
-                        for n, v, s, (a, b) in zip(self.names, self.values, self.stderr, self.ci)},
-                "level": self.level, "rmse_deg": self.rmse, "n": self.n, "nfev": self.nfev, "Ts": self.Ts,
-                "optimizer": self.message, "at_bound": list(self.at_bound)}
+        return {
+            "fit": {
+                n: {"value": float(v), "stderr": float(s), "ci": [float(a), float(b)]}
+                for n, v, s, (a, b) in zip(self.names, self.values, self.stderr, self.ci)
+            },
+            "level": self.level,
+            "rmse_deg": self.rmse,
+            "n": self.n,
+            "nfev": self.nfev,
+            "Ts": self.Ts,
+            "optimizer": self.message,
+            "at_bound": list(self.at_bound),
+        }
 
 
 def parse_fit_names(text: str) -> tuple:
@@ -98,9 +108,17 @@ def initial_angle(data: RigData, window: int = 25) -> float:
     return float(np.mean(data.alpha[:m]))
 
 
-def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_step: float = 0.004,
-                level: float = 0.95, backend: str = "numba", max_nfev: int = 200, grid_span: float = 2.0,
-                grid_points: int = 25) -> DynamicFit:
+def fit_dynamic(
+    data: RigData,
+    start: BirotorParams,
+    fit=("theta", "d"),
+    inner_step: float = 0.004,
+    level: float = 0.95,
+    backend: str = "numba",
+    max_nfev: int = 200,
+    grid_span: float = 2.0,
+    grid_points: int = 25,
+) -> DynamicFit:
     """Fit ``fit`` (names of :data:`FIT_NAMES`) so the simulated angle matches ``data``.
 
     ``start`` gives the starting values and every parameter not fitted (the static curve
@@ -149,8 +167,7 @@ def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_s
             if best is None or c < best[0]:
                 best = (c, k)
         z0[i] = best[1]
-    sol = optimize.least_squares(residuals, z0, bounds=(lower, upper),
-                                 x_scale="jac", diff_step=1e-6, max_nfev=max_nfev)
+    sol = optimize.least_squares(residuals, z0, bounds=(lower, upper), x_scale="jac", diff_step=1e-6, max_nfev=max_nfev)
     z = sol.x
     n, p = len(data.alpha), len(names)
     if n <= p:
@@ -168,15 +185,30 @@ def fit_dynamic(data: RigData, start: BirotorParams, fit=("theta", "d"), inner_s
     se = np.full(p, np.inf)  # a parameter the data do not move has no finite interval
     se[live] = np.sqrt(np.diag(cov_l))
     q = stats.t.ppf(0.5 + level / 2, dof)
-    at_bound = tuple(nm for nm, zi, lo, hi in zip(names, z, lower, upper)
-                     if zi <= lo + 1e-9 * max(1.0, abs(lo)) or zi >= hi * (1 - 1e-9) or nm in dead)
+    at_bound = tuple(
+        nm
+        for nm, zi, lo, hi in zip(names, z, lower, upper)
+        if zi <= lo + 1e-9 * max(1.0, abs(lo)) or zi >= hi * (1 - 1e-9) or nm in dead
+    )
     fitted = start.replace(**{nm: float(v) for nm, v in zip(names, values)}, source="identify dynamic")
     yhat = model(z)
     if not np.all(np.isfinite(yhat)):
         raise ValueError("dynamic fit: the fitted model diverges on this record; check the static curve and --fit")
-    return DynamicFit(fitted, names, values, se, np.column_stack([values - q * se, values + q * se]),
-                      float(np.sqrt(np.mean((yhat - data.alpha) ** 2))), n, int(sol.nfev), level, yhat, Ts,
-                      sol.message, at_bound)
+    return DynamicFit(
+        fitted,
+        names,
+        values,
+        se,
+        np.column_stack([values - q * se, values + q * se]),
+        float(np.sqrt(np.mean((yhat - data.alpha) ** 2))),
+        n,
+        int(sol.nfev),
+        level,
+        yhat,
+        Ts,
+        sol.message,
+        at_bound,
+    )
 
 
 def plot_fit(data: RigData, fit: DynamicFit, path) -> None:

@@ -6,6 +6,7 @@ saturation) with the plant kernel :func:`looplab.models.birotor.deriv`; the only
 piece is a pass-through "controller" that plays the recorded command back, fed as the
 engine's direct reference. Nothing of the model is retyped here.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,10 +31,20 @@ def playback_step(s, p, y, v, r, rd, rdd):
     return r
 
 
-def simulate_open_loop(params: BirotorParams, Ts: float, u, alpha0: float, omega0: float = 0.0,
-                       inner_step: float = 0.004, sigma: float = 0.0, oversample: int = 1, seed=0,
-                       backend: str = "python", preroll: float = PREROLL,
-                       y_limit: float = Y_LIMIT):
+def simulate_open_loop(
+    params: BirotorParams,
+    Ts: float,
+    u,
+    alpha0: float,
+    omega0: float = 0.0,
+    inner_step: float = 0.004,
+    sigma: float = 0.0,
+    oversample: int = 1,
+    seed=0,
+    backend: str = "python",
+    preroll: float = PREROLL,
+    y_limit: float = Y_LIMIT,
+):
     """Response of the plant ``params`` to the command sequence ``u`` (one per period ``Ts``).
 
     The plant starts at ``alpha0`` (deg), ``omega0`` (deg/s) with the actuator settled at
@@ -55,16 +66,22 @@ def simulate_open_loop(params: BirotorParams, Ts: float, u, alpha0: float, omega
     n = len(cmd)
     x0 = bm.initial_state(params, alpha0, omega0)
     x0[2], x0[3] = bm.distribute(float(min(max(u[0], -params.u_max), params.u_max)), params.u_lowest, 1e300)
-    plant = Plant(bm.deriv, bm.output, params.pack(), x0, tau=frac,
-                  state_names=("alpha", "alpha_dot", "a1", "a2"), name="birotor", y_limit=y_limit)
+    plant = Plant(
+        bm.deriv,
+        bm.output,
+        params.pack(),
+        x0,
+        tau=frac,
+        state_names=("alpha", "alpha_dot", "a1", "a2"),
+        name="birotor",
+        y_limit=y_limit,
+    )
     ctrl = Controller(playback_step, np.zeros(1), np.zeros(1), Ts, name="playback")
     ref = Reference(kind="direct", values=np.column_stack([cmd, np.zeros(n), np.zeros(n)]))
     substeps = max(1, int(round(Ts / inner_step)))
     # the duration sits half a period past the last tick so rounding never drops it
-    loop = Loop(duration=(n + 0.5) * Ts, substeps=substeps, integrator="rk4",
-                u_min=-params.u_max, u_max=params.u_max)
-    res = simulate(plant, ctrl, ref, loop, Sensor(sigma=sigma, oversample=oversample), seed=seed,
-                   backend=backend)
+    loop = Loop(duration=(n + 0.5) * Ts, substeps=substeps, integrator="rk4", u_min=-params.u_max, u_max=params.u_max)
+    res = simulate(plant, ctrl, ref, loop, Sensor(sigma=sigma, oversample=oversample), seed=seed, backend=backend)
     y, ym = res["y"][npre:], res["y_meas"][npre:]
     if len(y) < len(u):  # diverged: pad so residuals stay defined, and say so
         pad = np.full(len(u) - len(y), np.nan)

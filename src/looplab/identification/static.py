@@ -5,6 +5,7 @@ On a slow enough ramp the arm is nearly stationary, so Eq. 21 holds sample by sa
 Confidence intervals are the t-distribution intervals on the covariance
 ``s^2 (X^T X)^-1`` (s^2 the residual variance on n - p degrees of freedom).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -66,9 +67,17 @@ class StaticFit:
         return base.replace(c0=c[0], c1=c[1], c2=c[2], c3=c[3], c4=c[4], source=source)
 
     def summary(self) -> dict:
-        return {"order": self.order, "coeffs": self.coeffs.tolist(), "stderr": self.stderr.tolist(),
-                "ci": self.ci.tolist(), "level": self.level, "r2": self.r2, "resid_std": self.resid_std,
-                "n": self.n, "alpha_range": list(self.alpha_range)}
+        return {
+            "order": self.order,
+            "coeffs": self.coeffs.tolist(),
+            "stderr": self.stderr.tolist(),
+            "ci": self.ci.tolist(),
+            "level": self.level,
+            "r2": self.r2,
+            "resid_std": self.resid_std,
+            "n": self.n,
+            "alpha_range": list(self.alpha_range),
+        }
 
 
 def ramp_lag(params: BirotorParams) -> float:
@@ -125,5 +134,13 @@ def fit_static(alpha, u, order: int = 4, level: float = 0.95, delay_samples: int
     if ss_tot == 0:
         raise ValueError("static fit: u does not vary; a ramp must sweep the command")
     r2 = 1.0 - float(resid @ resid) / ss_tot
-    return StaticFit(coeffs, se, np.column_stack([coeffs - q * se, coeffs + q * se]), r2, float(np.sqrt(s2)),
-                     n, level, (float(alpha.min()), float(alpha.max())))
+    return StaticFit(
+        coeffs,
+        se,
+        np.column_stack([coeffs - q * se, coeffs + q * se]),
+        r2,
+        float(np.sqrt(s2)),
+        n,
+        level,
+        (float(alpha.min()), float(alpha.max())),
+    )

@@ -4,6 +4,7 @@ A slow command ramp (for ``identify static``) and a sequence of command steps (f
 ``identify dynamic``), both run open loop through the engine from known parameters,
 with the engine's sensor noise. Same seed, same file.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,13 +37,21 @@ def equilibrium_angle(params: BirotorParams, u: float, near: float = 0.0) -> flo
 
 
 def _data(time, u, alpha, label):
-    return RigData(np.asarray(time, float), np.asarray(u, float), np.asarray(alpha, float), label,
-                   np.arange(2, len(time) + 2))
+    return RigData(
+        np.asarray(time, float), np.asarray(u, float), np.asarray(alpha, float), label, np.arange(2, len(time) + 2)
+    )
 
 
-def ramp_data(params: BirotorParams = TABLE2, alpha_range=(-50.0, 50.0), duration: float = 300.0,
-              Ts: float = 0.016, sigma: float = 0.5, oversample: int = 1, seed: int = 0,
-              backend: str = "python") -> RigData:
+def ramp_data(
+    params: BirotorParams = TABLE2,
+    alpha_range=(-50.0, 50.0),
+    duration: float = 300.0,
+    Ts: float = 0.016,
+    sigma: float = 0.5,
+    oversample: int = 1,
+    seed: int = 0,
+    backend: str = "python",
+) -> RigData:
     """Slow command ramp (the Fig. 5 experiment): from rest at u = 0 down to
     F(alpha_lo), then up to F(alpha_hi), at one rate, ``duration`` s in all."""
     lo, hi = (static_command(params, a) for a in alpha_range)
@@ -53,16 +62,25 @@ def ramp_data(params: BirotorParams = TABLE2, alpha_range=(-50.0, 50.0), duratio
     path = abs(lo) + (hi - lo)
     s = path * t / t[-1]
     u = np.where(s <= abs(lo), -s if lo < 0 else s, lo + (s - abs(lo)) * np.sign(hi - lo))
-    _, ym, status = simulate_open_loop(params, Ts, u, params.rest_angle(), sigma=sigma, oversample=oversample,
-                                       seed=seed, backend=backend)
+    _, ym, status = simulate_open_loop(
+        params, Ts, u, params.rest_angle(), sigma=sigma, oversample=oversample, seed=seed, backend=backend
+    )
     if status != "ok":
         raise ValueError("ramp: the simulated rig diverged; narrow alpha_range")
     return _data(t, u, ym, "<synthetic ramp>")
 
 
-def step_data(params: BirotorParams = TABLE2, angles=STEP_ANGLES, hold: float = 8.0, lead: float = 2.0,
-              Ts: float = 0.016, sigma: float = 0.5, oversample: int = 1, seed: int = 0,
-              backend: str = "python") -> RigData:
+def step_data(
+    params: BirotorParams = TABLE2,
+    angles=STEP_ANGLES,
+    hold: float = 8.0,
+    lead: float = 2.0,
+    Ts: float = 0.016,
+    sigma: float = 0.5,
+    oversample: int = 1,
+    seed: int = 0,
+    backend: str = "python",
+) -> RigData:
     """Command steps to the static commands of ``angles``, each held ``hold`` s, after
     ``lead`` s at u = 0 from rest at the rest angle (the Fig. 6 experiment)."""
     n = int(math.floor((lead + hold * len(angles)) / Ts))
@@ -70,8 +88,9 @@ def step_data(params: BirotorParams = TABLE2, angles=STEP_ANGLES, hold: float = 
     u = np.zeros(n)
     for i, a in enumerate(angles):
         u[t >= lead + i * hold - 1e-9] = static_command(params, a)
-    _, ym, status = simulate_open_loop(params, Ts, u, params.rest_angle(), sigma=sigma, oversample=oversample,
-                                       seed=seed, backend=backend)
+    _, ym, status = simulate_open_loop(
+        params, Ts, u, params.rest_angle(), sigma=sigma, oversample=oversample, seed=seed, backend=backend
+    )
     if status != "ok":
         raise ValueError("steps: the simulated rig diverged; use smaller angles")
     return _data(t, u, ym, "<synthetic steps>")

@@ -12,6 +12,7 @@ Plant state ``x = [alpha (deg), alpha_dot (deg/s), a1, a2]``; ``a1, a2`` are the
 rotors' effective pulse widths in the first-order-lag actuator reading and unused
 otherwise. The plant input is the *delayed* command (the engine holds the dead time).
 """
+
 from __future__ import annotations
 
 import math
@@ -139,7 +140,7 @@ class BirotorParams:
         """Parameter vector read by :func:`deriv` (index constants ``P_*``)."""
         p = np.zeros(N_PARAMS)
         p[P_THETA], p[P_D], p[P_TRISE], p[P_L], p[P_A] = self.theta, self.d, self.t_rise, self.L, self.A
-        p[P_C0:P_C4 + 1] = self.static_coeffs
+        p[P_C0 : P_C4 + 1] = self.static_coeffs
         p[P_ULOW] = self.u_lowest
         p[P_ACT] = ACTUATORS.index(self.actuator)
         p[P_GAIN] = self.torque_gain

@@ -26,6 +26,7 @@ Ambiguous readings are explicit options: the Butterworth order (2 reproduces Tab
 and what ``K_n^1 + K_n^2`` adds in the mixed noise (``"equal-variance"``: each term
 already scaled to ``sigma_n``; ``"unit-gain"``: each with k = 1).
 """
+
 from __future__ import annotations
 
 import math
@@ -173,7 +174,7 @@ def noise_model(p: Ch06Params) -> Block:
         blk = _sum(wide, narrow)
     if p.sigma_n == 0.0:
         return blk.scaled(0.0)
-    return _normalised(blk, p.sigma_n ** 2)
+    return _normalised(blk, p.sigma_n**2)
 
 
 def noise_intensity(p: Ch06Params) -> float:
@@ -189,7 +190,7 @@ def butterworth(order: int, h: float) -> Block:
     if order == 1:
         return block_from_tf([1.0], [1.0 / w, 1.0])
     if order == 2:
-        return block_from_tf([1.0], [1.0 / w ** 2, math.sqrt(2.0) / w, 1.0])
+        return block_from_tf([1.0], [1.0 / w**2, math.sqrt(2.0) / w, 1.0])
     raise ValueError(f"butterworth_order={order!r}: allowed 1, 2")
 
 
@@ -203,8 +204,8 @@ def kalman_filter(p: Ch06Params) -> Block:
         raise ValueError(f"sigma_n={p.sigma_n!r}: the continuous Kalman filter needs noise (sigma_n > 0)")
     d = disturbance_model(p)
     # filter ARE A P + P A' - P c c' P / eta^2 + b b' = 0 is the control ARE of (A', c)
-    P = sla.solve_continuous_are(d.A.T, d.c.reshape(-1, 1), np.outer(d.b, d.b), np.array([[eta ** 2]]))
-    k = P @ d.c / eta ** 2
+    P = sla.solve_continuous_are(d.A.T, d.c.reshape(-1, 1), np.outer(d.b, d.b), np.array([[eta**2]]))
+    k = P @ d.c / eta**2
     return Block(d.A - np.outer(k, d.c), k, d.c.copy())
 
 

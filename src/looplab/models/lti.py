@@ -20,6 +20,7 @@ period-averaged quadratic form of the continuous output, the weights of a sample
 LQ problem) and :func:`zoh_noise_covariance` (the noise covariance of a *simulated*
 loop whose white noise is a held sample per inner step, to quantify that approximation).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -125,8 +126,15 @@ def pack(A, b, G, c) -> np.ndarray:
     A = np.atleast_2d(np.asarray(A, dtype=float))
     n = A.shape[0]
     G = np.asarray(G, dtype=float).reshape(n, -1)
-    return np.concatenate(([float(n), float(G.shape[1])], A.ravel(), np.asarray(b, float).ravel(),
-                           G.ravel(), np.asarray(c, float).ravel()))
+    return np.concatenate(
+        (
+            [float(n), float(G.shape[1])],
+            A.ravel(),
+            np.asarray(b, float).ravel(),
+            G.ravel(),
+            np.asarray(c, float).ravel(),
+        )
+    )
 
 
 def discretize(A, b, G, h: float):
@@ -191,14 +199,14 @@ def period_quadratic(A, b, G, M, h: float):
     # three-level Van Loan exponential [[-A, I, 0], [0, -A, GG'], [0, 0, A']].
     T = np.zeros((3 * n, 3 * n))
     T[:n, :n] = -A
-    T[:n, n:2 * n] = np.eye(n)
-    T[n:2 * n, n:2 * n] = -A
-    T[n:2 * n, 2 * n:] = G @ G.T
-    T[2 * n:, 2 * n:] = A.T
+    T[:n, n : 2 * n] = np.eye(n)
+    T[n : 2 * n, n : 2 * n] = -A
+    T[n : 2 * n, 2 * n :] = G @ G.T
+    T[2 * n :, 2 * n :] = A.T
     E3 = sla.expm(T * h)
     # Van Loan (1978), Theorem 1: the (1, 3) block premultiplied by e^{Ah} is the integral
-    F = E3[2 * n:, 2 * n:].T
-    IW = F @ E3[:n, 2 * n:]
+    F = E3[2 * n :, 2 * n :].T
+    IW = F @ E3[:n, 2 * n :]
     IW = 0.5 * (IW + IW.T)
     qw = float(np.trace(M @ IW)) / h
     return 0.5 * (Q + Q.T), qw

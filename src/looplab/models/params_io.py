@@ -8,6 +8,7 @@ Layout::
     ...
     [meta]             # free-form provenance (source data, fit quality, date)
 """
+
 from __future__ import annotations
 
 import tomllib

@@ -27,6 +27,7 @@
 
 Every error names the file and the key.
 """
+
 from __future__ import annotations
 
 import math
@@ -37,8 +38,24 @@ from typing import Any
 
 from ..registry import PlantModel, Scenario
 
-_PLANT_KEYS = {"name", "inputs", "outputs", "num", "den", "A", "B", "C", "D", "io_delay", "input_delay",
-               "output_delay", "dt", "u_min", "u_max", "units"}
+_PLANT_KEYS = {
+    "name",
+    "inputs",
+    "outputs",
+    "num",
+    "den",
+    "A",
+    "B",
+    "C",
+    "D",
+    "io_delay",
+    "input_delay",
+    "output_delay",
+    "dt",
+    "u_min",
+    "u_max",
+    "units",
+}
 
 
 @dataclass(frozen=True)
@@ -115,10 +132,18 @@ class FilePlant(PlantModel):
                 raise
             raise ValueError(f"{self.path}: [plant]: {str(exc).splitlines()[0]}") from None
         try:
-            return from_lti(sys, input_delay=p.get("input_delay"), output_delay=p.get("output_delay"),
-                            io_delay=p.get("io_delay"), name=self.name, inputs=p.get("inputs"),
-                            outputs=p.get("outputs"), u_min=p.get("u_min"), u_max=p.get("u_max"),
-                            units=p.get("units"))
+            return from_lti(
+                sys,
+                input_delay=p.get("input_delay"),
+                output_delay=p.get("output_delay"),
+                io_delay=p.get("io_delay"),
+                name=self.name,
+                inputs=p.get("inputs"),
+                outputs=p.get("outputs"),
+                u_min=p.get("u_min"),
+                u_max=p.get("u_max"),
+                units=p.get("units"),
+            )
         except ValueError as exc:
             raise ValueError(f"{self.path}: [plant] {str(exc).splitlines()[0]}") from None
 
@@ -129,7 +154,10 @@ class FilePlant(PlantModel):
         if bad:
             raise ValueError(f"{self.path}: [scenario] {bad[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
         try:
-            return Scenario(**{k: (tuple(v) if isinstance(v, list) and k != "reference" else v) for k, v in sc.items()})
+            values: dict[str, Any] = {
+                k: (tuple(v) if isinstance(v, list) and k != "reference" else v) for k, v in sc.items()
+            }
+            return Scenario(**values)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{self.path}: [scenario] {exc}") from None
 

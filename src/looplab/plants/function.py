@@ -16,6 +16,7 @@ named parameters. It returns the derivative as a tuple (or the next state for
 function is given. Written in the subset numba compiles (plain arithmetic, ``math``), it
 runs on both backends; looplab generates the kernels around it and packs the parameters.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -49,10 +50,23 @@ def _generate(fn: Callable, head: str, call_args: str, n: int, target: str, gnam
     return kernel(g[gname])
 
 
-def from_function(f: Callable, states: Sequence[str], inputs: Sequence[str], outputs: Sequence[str],
-                  output: Callable | None = None, x0=None, disturbances: Sequence[str] = (), name: str | None = None,
-                  units: dict | None = None, u_min=None, u_max=None, input_delay=None, kind: str = "continuous",
-                  sample_time: float = 0.0, **params) -> SystemPlant:
+def from_function(
+    f: Callable,
+    states: Sequence[str],
+    inputs: Sequence[str],
+    outputs: Sequence[str],
+    output: Callable | None = None,
+    x0=None,
+    disturbances: Sequence[str] = (),
+    name: str | None = None,
+    units: dict | None = None,
+    u_min=None,
+    u_max=None,
+    input_delay=None,
+    kind: str = "continuous",
+    sample_time: float = 0.0,
+    **params,
+) -> SystemPlant:
     """A :class:`~looplab.engine.system.SystemPlant` from a plain derivative function.
 
     ``params`` override the function's default parameter values by name; ``input_delay``
@@ -73,8 +87,9 @@ def from_function(f: Callable, states: Sequence[str], inputs: Sequence[str], out
         raise ValueError(f"{f.__name__}: parameter {bad}={params.get(bad)!r} must be finite")
     pargs = ", ".join(f"p[{i}]" for i in range(len(names)))
     wargs = "w, " if has_w else ""
-    deriv = _generate(f, "x, uc, w, p, dx", f"x, uc, {wargs}{pargs}".rstrip(", "), len(states), "dx",
-                      f"{f.__name__}__deriv")
+    deriv = _generate(
+        f, "x, uc, w, p, dx", f"x, uc, {wargs}{pargs}".rstrip(", "), len(states), "dx", f"{f.__name__}__deriv"
+    )
     if output is None:
         missing = [o for o in outputs if o not in states]
         if missing:
@@ -90,17 +105,32 @@ def from_function(f: Callable, states: Sequence[str], inputs: Sequence[str], out
         if oargs[:2] != ["x", "u"]:
             raise ValueError(f"{output.__name__}: the first two arguments must be x and u")
         onames = [n for n, _ in _params_of(output, ("x", "u"))]
-        if onames != names[:len(onames)]:
-            raise ValueError(f"{output.__name__}: its parameters must be the first ones of {f.__name__} "
-                             f"({', '.join(names)}), in order")
+        if onames != names[: len(onames)]:
+            raise ValueError(
+                f"{output.__name__}: its parameters must be the first ones of {f.__name__} "
+                f"({', '.join(names)}), in order"
+            )
         oargs_s = ", ".join(f"p[{i}]" for i in range(len(onames)))
-        out_k = _generate(output, "x, uc, p, y", f"x, uc, {oargs_s}".rstrip(", "), len(outputs), "y",
-                          f"{output.__name__}__output")
+        out_k = _generate(
+            output, "x, uc, p, y", f"x, uc, {oargs_s}".rstrip(", "), len(outputs), "y", f"{output.__name__}__output"
+        )
         state_names, outputs_decl = states, outputs
     nu = len(inputs)
     din = np.zeros(nu) if input_delay is None else np.broadcast_to(np.asarray(input_delay, dtype=float), (nu,))
-    return SystemPlant(deriv, out_k, values, np.zeros(len(states)) if x0 is None else np.asarray(x0, dtype=float),
-                       state_names, inputs, outputs_decl, disturbances=tuple(disturbances),
-                       channels=tuple((j, float(din[j])) for j in range(nu)),
-                       u_min=() if u_min is None else u_min, u_max=() if u_max is None else u_max,
-                       kind=kind, sample_time=sample_time, name=name or f.__name__, units=units or {})
+    return SystemPlant(
+        deriv,
+        out_k,
+        values,
+        np.zeros(len(states)) if x0 is None else np.asarray(x0, dtype=float),
+        state_names,
+        inputs,
+        outputs_decl,
+        disturbances=tuple(disturbances),
+        channels=tuple((j, float(din[j])) for j in range(nu)),
+        u_min=() if u_min is None else u_min,
+        u_max=() if u_max is None else u_max,
+        kind=kind,
+        sample_time=sample_time,
+        name=name or f.__name__,
+        units=units or {},
+    )

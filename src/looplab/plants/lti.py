@@ -13,6 +13,7 @@ splits an inner step at each switching instant).
 A discrete system (``dt > 0``) becomes a discrete plant of that sample time; its delays
 must then be whole samples.
 """
+
 from __future__ import annotations
 
 from typing import Any, Sequence
@@ -93,9 +94,19 @@ def _names(given, default: Sequence[str], kind: str) -> tuple:
     return given
 
 
-def from_lti(sys, input_delay=None, output_delay=None, io_delay=None, name: str | None = None,
-             inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None,
-             u_min=None, u_max=None, units: dict | None = None, x0=None) -> SystemPlant:
+def from_lti(
+    sys,
+    input_delay=None,
+    output_delay=None,
+    io_delay=None,
+    name: str | None = None,
+    inputs: Sequence[str] | None = None,
+    outputs: Sequence[str] | None = None,
+    u_min=None,
+    u_max=None,
+    units: dict | None = None,
+    x0=None,
+) -> SystemPlant:
     """A :class:`~looplab.engine.system.SystemPlant` of a python-control LTI system.
 
     Parameters
@@ -165,21 +176,36 @@ def from_lti(sys, input_delay=None, output_delay=None, io_delay=None, name: str 
         o = 0
         for c, (i, r) in enumerate(blocks):
             n = r.nstates
-            A[o:o + n, o:o + n] = r.A
-            B[o:o + n, c] = np.asarray(r.B).ravel()
-            C[i, o:o + n] = np.asarray(r.C).ravel()
+            A[o : o + n, o : o + n] = r.A
+            B[o : o + n, c] = np.asarray(r.B).ravel()
+            C[i, o : o + n] = np.asarray(r.C).ravel()
             D[i, c] = float(np.asarray(r.D).ravel()[0])
             o += n
         channels = tuple(chans)
         states = tuple(snames)
         x_init = np.zeros(nx)
-    cnames = tuple(f"{in_names[j]}_applied" for j, _ in channels) if single else tuple(
-        f"{in_names[j]}->{out_names[i]}" for (i, _), (j, _) in zip(blocks, channels))
-    return SystemPlant(lti_mimo_deriv, lti_mimo_output, pack_lti(A, B, None, C, D), x_init, states, in_names,
-                       out_names, channels=channels, u_min=() if u_min is None else u_min,
-                       u_max=() if u_max is None else u_max, kind="discrete" if dt else "continuous",
-                       sample_time=float(dt or 0.0), name=name or (sys.name or "lti"), units=units or {},
-                       channel_names=cnames)
+    cnames = (
+        tuple(f"{in_names[j]}_applied" for j, _ in channels)
+        if single
+        else tuple(f"{in_names[j]}->{out_names[i]}" for (i, _), (j, _) in zip(blocks, channels))
+    )
+    return SystemPlant(
+        lti_mimo_deriv,
+        lti_mimo_output,
+        pack_lti(A, B, None, C, D),
+        x_init,
+        states,
+        in_names,
+        out_names,
+        channels=channels,
+        u_min=() if u_min is None else u_min,
+        u_max=() if u_max is None else u_max,
+        kind="discrete" if dt else "continuous",
+        sample_time=float(dt or 0.0),
+        name=name or (sys.name or "lti"),
+        units=units or {},
+        channel_names=cnames,
+    )
 
 
 def is_lti(plant: SystemPlant) -> bool:
@@ -193,7 +219,6 @@ def lti_matrices(plant: SystemPlant):
     o = N_HEAD
     out = []
     for r, c in ((nx, nx), (nx, nc), (nx, nw), (ny, nx), (ny, nc)):
-        out.append(p[o:o + r * c].reshape(r, c))
+        out.append(p[o : o + r * c].reshape(r, c))
         o += r * c
     return tuple(out)
-

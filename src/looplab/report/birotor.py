@@ -1,5 +1,6 @@
 """The report of ``looplab reproduce birotor``: figures (PNG), their data (CSV), the claims
 table and ``report.md`` / ``report.html``, all from one :func:`reproduce` result."""
+
 from __future__ import annotations
 
 import json
@@ -8,8 +9,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..studies.birotor import (fig08_lambdas, fig09_ranking, fig11_chirp, fig12_disturbance,
-                               fig15_pid_ff, fig16_robustness)
+from ..studies.birotor import (
+    fig08_lambdas,
+    fig09_ranking,
+    fig11_chirp,
+    fig12_disturbance,
+    fig15_pid_ff,
+    fig16_robustness,
+)
 from ..studies.birotor.readings import INTEGRATIONS
 from ..core.jsonable import to_jsonable
 from .document import Document, to_html, to_markdown
@@ -47,25 +54,53 @@ def write_figures(m: dict, out: Path) -> dict:
 
 
 def _claims_long(rows) -> pd.DataFrame:
-    return pd.DataFrame([{"id": r["id"], "kind": r["kind"], "claim": r["claim"], "source": r["source"],
-                          "criterion": r["criterion"], "reading": rd, "measured": r["measured"][rd],
-                          "verdict": r["verdict"][rd]} for r in rows for rd in r["measured"]])
+    return pd.DataFrame(
+        [
+            {
+                "id": r["id"],
+                "kind": r["kind"],
+                "claim": r["claim"],
+                "source": r["source"],
+                "criterion": r["criterion"],
+                "reading": rd,
+                "measured": r["measured"][rd],
+                "verdict": r["verdict"][rd],
+            }
+            for r in rows
+            for rd in r["measured"]
+        ]
+    )
 
 
 def _euler_table(res) -> tuple[list, list]:
-    header = ["reading", "integration", "seeds", "CTC Eq. 24 at Lambda 2.25 [deg s]", "best Lambda",
-              "PID-FF Eq. 24 [deg s]"]
+    header = [
+        "reading",
+        "integration",
+        "seeds",
+        "CTC Eq. 24 at Lambda 2.25 [deg s]",
+        "best Lambda",
+        "PID-FF Eq. 24 [deg s]",
+    ]
     rows = []
     for rd in res["readings"]:
         m = res["measurements"][rd]
         r225 = next(r for r in m["fig09"]["rows"] if abs(r["lambda"] - 2.25) < 1e-9)
         pid = next(c for c in m["fig16"]["cases"] if c["case"] == "nominal")["pid-ff"]
-        rows.append([rd, "RK4, 4 ms inner step", m["fig09"]["seeds"], _stat(r225), m["fig09"]["best_lambda"],
-                     _stat(pid)])
+        rows.append(
+            [rd, "RK4, 4 ms inner step", m["fig09"]["seeds"], _stat(r225), m["fig09"]["best_lambda"], _stat(pid)]
+        )
         e = res["euler"].get(rd)
         if e:
-            rows.append([rd, "Euler at 0.016 s (paper's script)", e["seeds"], _stat(e["ctc_2_25"]), e["best_lambda"],
-                         _stat(e["pid_ff"])])
+            rows.append(
+                [
+                    rd,
+                    "Euler at 0.016 s (paper's script)",
+                    e["seeds"],
+                    _stat(e["ctc_2_25"]),
+                    e["best_lambda"],
+                    _stat(e["pid_ff"]),
+                ]
+            )
     return header, rows
 
 
@@ -85,135 +120,269 @@ def build_document(res: dict, files: dict, command: str) -> Document:
 
     doc.h(1, "What was run")
     v = res["versions"]
-    doc.items([f"command: `{command}`",
-               f"date: {res['date']}; wall time {res['timing_s']:.1f} s on backend `{res['backend']}`",
-               f"noise seeds: {res['seeds']} for the Monte Carlo figures (Fig. 9, Fig. 16) under the default reading "
-               f"`{default}`, {res['other_seeds']} under each other reading; the traces shown are seed "
-               f"{m['fig08']['seed']}",
-               "integration: RK4 with a 4 ms inner step under the 0.016 s CTC period (0.008 s PID-FF); the paper's "
-               "explicit Euler at 0.016 s is compared in *Integration*",
-               "versions: " + ", ".join(f"{k} {val}" for k, val in v.items())])
-    doc.p("Every number below comes from this run. A claim's verdict is computed by a stated predicate on "
-          "measured numbers (module `looplab.studies.birotor.claims`); nothing is entered by hand.")
+    doc.items(
+        [
+            f"command: `{command}`",
+            f"date: {res['date']}; wall time {res['timing_s']:.1f} s on backend `{res['backend']}`",
+            f"noise seeds: {res['seeds']} for the Monte Carlo figures (Fig. 9, Fig. 16) under the default reading "
+            f"`{default}`, {res['other_seeds']} under each other reading; the traces shown are seed "
+            f"{m['fig08']['seed']}",
+            "integration: RK4 with a 4 ms inner step under the 0.016 s CTC period (0.008 s PID-FF); the paper's "
+            "explicit Euler at 0.016 s is compared in *Integration*",
+            "versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
+        ]
+    )
+    doc.p(
+        "Every number below comes from this run. A claim's verdict is computed by a stated predicate on "
+        "measured numbers (module `looplab.studies.birotor.claims`); nothing is entered by hand."
+    )
 
     doc.h(1, "Which reading reproduces the paper")
     best = res["best_reading"]
-    hdr = ["reading", "simulation + model claims matched", "experiment claims matched (vs our simulation)",
-           "seeds"]
-    trows = [[rd + (" (default)" if rd == default else ""),
-              f"{counts[rd]['simulation_matched']} / {counts[rd]['simulation_testable']}",
-              f"{counts[rd]['experiment_matched']} / {counts[rd]['experiment_testable']}",
-              res["measurements"][rd]["fig09"]["seeds"]] for rd in res["readings"]]
+    hdr = ["reading", "simulation + model claims matched", "experiment claims matched (vs our simulation)", "seeds"]
+    trows = [
+        [
+            rd + (" (default)" if rd == default else ""),
+            f"{counts[rd]['simulation_matched']} / {counts[rd]['simulation_testable']}",
+            f"{counts[rd]['experiment_matched']} / {counts[rd]['experiment_testable']}",
+            res["measurements"][rd]["fig09"]["seeds"],
+        ]
+        for rd in res["readings"]
+    ]
     doc.table(hdr, trows)
     if best == default:
-        doc.p(f"**`{best}` reproduces the most simulation claims and is the package's default reading** "
-              f"(`BirotorParams.actuator = \"{best.split('/')[0]}\"`, `BirotorScenario.inverse_gain = "
-              f"\"{best.split('/')[1]}\"`). Ties would be broken by the experiment claims, then by the order "
-              "delay, lag, taylor.")
+        doc.p(
+            f"**`{best}` reproduces the most simulation claims and is the package's default reading** "
+            f'(`BirotorParams.actuator = "{best.split("/")[0]}"`, `BirotorScenario.inverse_gain = '
+            f'"{best.split("/")[1]}"`). Ties would be broken by the experiment claims, then by the order '
+            "delay, lag, taylor."
+        )
     else:
-        doc.p(f"**The package's default reading `{default}` is not the one that reproduces the most claims: "
-              f"`{best}` does.** The defaults should be changed to it.")
+        doc.p(
+            f"**The package's default reading `{default}` is not the one that reproduces the most claims: "
+            f"`{best}` does.** The defaults should be changed to it."
+        )
 
     doc.h(1, f"Claims table (default reading `{default}`)")
-    doc.table(["id", "claim", "paper", "criterion", "measured", "verdict"],
-              [[r["id"], r["claim"] + ("" if r["kind"] != "experiment" else " (EXPERIMENT claim)"), r["source"],
-                r["criterion"], r["measured"][default], r["verdict"][default]] for r in rows])
+    doc.table(
+        ["id", "claim", "paper", "criterion", "measured", "verdict"],
+        [
+            [
+                r["id"],
+                r["claim"] + ("" if r["kind"] != "experiment" else " (EXPERIMENT claim)"),
+                r["source"],
+                r["criterion"],
+                r["measured"][default],
+                r["verdict"][default],
+            ]
+            for r in rows
+        ],
+    )
     doc.h(2, "Verdicts under every reading")
     doc.p("yes = matched, no = not matched, n/t = not testable. The measured values behind each cell follow.")
-    doc.table(["id", "kind"] + res["readings"],
-              [[r["id"], r["kind"]] + [MARK[r["matched"][rd]] for rd in res["readings"]] for r in rows])
+    doc.table(
+        ["id", "kind"] + res["readings"],
+        [[r["id"], r["kind"]] + [MARK[r["matched"][rd]] for rd in res["readings"]] for r in rows],
+    )
     doc.h(2, "Measured under every reading")
     for r in rows:
         if r["kind"] == "simulation" and all(v is None for v in r["matched"].values()):
             doc.p(f"**{r['id']}** {r['claim']}: not testable ({r['measured'][default]}).")
             continue
         doc.p(f"**{r['id']}** {r['claim']} ({r['source']}). Criterion: {r['criterion']}.")
-        doc.table(["reading", "measured", "verdict"], [[rd, r["measured"][rd], r["verdict"][rd]]
-                                                       for rd in res["readings"]])
+        doc.table(
+            ["reading", "measured", "verdict"], [[rd, r["measured"][rd], r["verdict"][rd]] for rd in res["readings"]]
+        )
 
     doc.h(1, f"Figures (default reading `{default}`)")
     f8 = m["fig08"]
-    doc.figure("fig08.png", "Fig. 8: CTC tracking (left) and command u (right) for the six Lambda values, seed "
-               f"{f8['seed']}. Eq. 24 of the runs shown: " + ", ".join(
-                   f"{r['lambda']:g}: {_f(r['iae'], 0)}" for r in f8["rows"]) + " deg s. Saturated fraction (mean of "
-               f"{f8['seeds']} seeds): " + ", ".join(f"{100 * (r['sat_fraction'] or 0):.1f} %" for r in f8["rows"])
-               + ". Data: fig08.csv.")
+    doc.figure(
+        "fig08.png",
+        "Fig. 8: CTC tracking (left) and command u (right) for the six Lambda values, seed "
+        f"{f8['seed']}. Eq. 24 of the runs shown: "
+        + ", ".join(f"{r['lambda']:g}: {_f(r['iae'], 0)}" for r in f8["rows"])
+        + " deg s. Saturated fraction (mean of "
+        f"{f8['seeds']} seeds): "
+        + ", ".join(f"{100 * (r['sat_fraction'] or 0):.1f} %" for r in f8["rows"])
+        + ". Data: fig08.csv.",
+    )
     f9 = m["fig09"]
-    doc.figure("fig09.png", f"Fig. 9: Eq. 24 over {f9['seeds']} noise seeds per Lambda; best Lambda "
-               f"{f9['best_lambda']} 1/s (paper: 2.25 in simulation, 2.75 in the experiment). Data: fig09.csv.")
-    doc.table(["Lambda [1/s]", "mean [deg s]", "std", "sem", "min", "max", "diverged", "rank"],
-              [[r["lambda"], _f(r["mean"]), _f(r["std"]), _f(r["sem"], 2), _f(r["min"]), _f(r["max"]),
-                f"{r['n_diverged']}/{r['n']}", r["rank"]] for r in f9["rows"]])
+    doc.figure(
+        "fig09.png",
+        f"Fig. 9: Eq. 24 over {f9['seeds']} noise seeds per Lambda; best Lambda "
+        f"{f9['best_lambda']} 1/s (paper: 2.25 in simulation, 2.75 in the experiment). Data: fig09.csv.",
+    )
+    doc.table(
+        ["Lambda [1/s]", "mean [deg s]", "std", "sem", "min", "max", "diverged", "rank"],
+        [
+            [
+                r["lambda"],
+                _f(r["mean"]),
+                _f(r["std"]),
+                _f(r["sem"], 2),
+                _f(r["min"]),
+                _f(r["max"]),
+                f"{r['n_diverged']}/{r['n']}",
+                r["rank"],
+            ]
+            for r in f9["rows"]
+        ],
+    )
     f11 = m["fig11"]
-    doc.figure("fig11.png", f"Fig. 11 (an experiment in the paper, simulated here): chirp at Lambda "
-               f"{f11['lambda']:g} 1/s, seed {f11['seed']}, swept to the stated 0.57 Hz and to 0.8 Hz at the same "
-               "rate (duration not in the paper: 120 s to 0.57 Hz). Bin classes: almost perfect RMS <= 1.5 deg, "
-               "acceptable <= 4.5 deg, stability loss |e| >= 30 deg or divergence. Data: fig11.csv (bins), "
-               "fig11_traces.csv.")
-    doc.table(["sweep to [Hz]", "band [Hz]", "paper", "measured class", "RMS [deg]", "max |e| [deg]"],
-              [[sw["f1"], f"{b['band_hz'][0]:g}-{b['band_hz'][1]:.3g}", b["stated"], b["class"], _f(b["rms_error"]),
-                _f(b["max_abs_error"])] for sw in f11["sweeps"] for b in sw["paper_bands"]])
+    doc.figure(
+        "fig11.png",
+        f"Fig. 11 (an experiment in the paper, simulated here): chirp at Lambda "
+        f"{f11['lambda']:g} 1/s, seed {f11['seed']}, swept to the stated 0.57 Hz and to 0.8 Hz at the same "
+        "rate (duration not in the paper: 120 s to 0.57 Hz). Bin classes: almost perfect RMS <= 1.5 deg, "
+        "acceptable <= 4.5 deg, stability loss |e| >= 30 deg or divergence. Data: fig11.csv (bins), "
+        "fig11_traces.csv.",
+    )
+    doc.table(
+        ["sweep to [Hz]", "band [Hz]", "paper", "measured class", "RMS [deg]", "max |e| [deg]"],
+        [
+            [
+                sw["f1"],
+                f"{b['band_hz'][0]:g}-{b['band_hz'][1]:.3g}",
+                b["stated"],
+                b["class"],
+                _f(b["rms_error"]),
+                _f(b["max_abs_error"]),
+            ]
+            for sw in f11["sweeps"]
+            for b in sw["paper_bands"]
+        ],
+    )
     fr = m["free"]
-    doc.p(f"Free oscillation of the model (u = 0, no noise, released at 0 deg): {_f(fr['measured_hz'], 3)} Hz "
-          f"about the rest angle {_f(fr.get('rest_angle_deg'), 2)} deg; linearised {fr['linearised_hz']:.3f} Hz "
-          "(paper: 'around 0.5 Hz').")
+    doc.p(
+        f"Free oscillation of the model (u = 0, no noise, released at 0 deg): {_f(fr['measured_hz'], 3)} Hz "
+        f"about the rest angle {_f(fr.get('rest_angle_deg'), 2)} deg; linearised {fr['linearised_hz']:.3f} Hz "
+        "(paper: 'around 0.5 Hz')."
+    )
     f12 = m["fig12"]
-    doc.figure("fig12.png", f"Fig. 12: CTC at Lambda {f12['lambda']:g} 1/s under a torque of {f12['torque_nm']:+.4f} "
-               f"N m (one third of the largest control torque {f12['max_torque_nm']:.4f} N m) from "
-               f"{f12['onset_s']:g} s (onset and sign are our choice; the paper gives neither). Recovery: the "
-               f"deviation from the undisturbed run (same seed) stays below {f12['threshold_deg']:g} deg. "
-               "Data: fig12.csv, fig12_recovery.csv.")
-    doc.table(["duration [s]", "on-off [s]", "peak deviation [deg]", "recovery after onset [s]",
-               "recovery after removal [s]"],
-              [[c["duration_s"], f"{c['t_on']:g}-{c['t_off']:g}", _f(c["peak_deviation_deg"]),
-                _f(c["recovery_onset_s"], 2), _f(c["recovery_removal_s"], 2)] for c in f12["cases"]])
-    doc.p("How the recovery times depend on the threshold (the claim uses "
-          f"{f12['threshold_deg']:g} deg): " + "; ".join(
-              f"{c['duration_s']:g} s disturbance: " + ", ".join(
-                  f"{x['threshold_deg']:g} deg -> {_f(x['recovery_onset_s'])} / {_f(x['recovery_removal_s'])} s"
-                  for x in c["sensitivity"]) for c in f12["cases"]) + " (after onset / after removal).")
+    doc.figure(
+        "fig12.png",
+        f"Fig. 12: CTC at Lambda {f12['lambda']:g} 1/s under a torque of {f12['torque_nm']:+.4f} "
+        f"N m (one third of the largest control torque {f12['max_torque_nm']:.4f} N m) from "
+        f"{f12['onset_s']:g} s (onset and sign are our choice; the paper gives neither). Recovery: the "
+        f"deviation from the undisturbed run (same seed) stays below {f12['threshold_deg']:g} deg. "
+        "Data: fig12.csv, fig12_recovery.csv.",
+    )
+    doc.table(
+        [
+            "duration [s]",
+            "on-off [s]",
+            "peak deviation [deg]",
+            "recovery after onset [s]",
+            "recovery after removal [s]",
+        ],
+        [
+            [
+                c["duration_s"],
+                f"{c['t_on']:g}-{c['t_off']:g}",
+                _f(c["peak_deviation_deg"]),
+                _f(c["recovery_onset_s"], 2),
+                _f(c["recovery_removal_s"], 2),
+            ]
+            for c in f12["cases"]
+        ],
+    )
+    doc.p(
+        "How the recovery times depend on the threshold (the claim uses "
+        f"{f12['threshold_deg']:g} deg): "
+        + "; ".join(
+            f"{c['duration_s']:g} s disturbance: "
+            + ", ".join(
+                f"{x['threshold_deg']:g} deg -> {_f(x['recovery_onset_s'])} / {_f(x['recovery_removal_s'])} s"
+                for x in c["sensitivity"]
+            )
+            for c in f12["cases"]
+        )
+        + " (after onset / after removal)."
+    )
     f15 = m["fig15"]
-    doc.figure("fig15.png", f"Fig. 15: PID-FF (Table 3, 0.008 s) against CTC (Lambda {f15['lambda']:g}), seed "
-               f"{f15['seed']}. Mean Eq. 24 over {f15['seeds']} seeds: CTC {_f(f15['ctc']['iae_mean'], 0)}, PID-FF "
-               f"{_f(f15['pid-ff']['iae_mean'], 0)} deg s; mean overshoot at the steps: CTC "
-               f"{100 * (f15['ctc']['overshoot_rel_mean'] or 0):.0f} %, PID-FF "
-               f"{100 * (f15['pid-ff']['overshoot_rel_mean'] or 0):.0f} % of the step. Data: fig15.csv.")
+    doc.figure(
+        "fig15.png",
+        f"Fig. 15: PID-FF (Table 3, 0.008 s) against CTC (Lambda {f15['lambda']:g}), seed "
+        f"{f15['seed']}. Mean Eq. 24 over {f15['seeds']} seeds: CTC {_f(f15['ctc']['iae_mean'], 0)}, PID-FF "
+        f"{_f(f15['pid-ff']['iae_mean'], 0)} deg s; mean overshoot at the steps: CTC "
+        f"{100 * (f15['ctc']['overshoot_rel_mean'] or 0):.0f} %, PID-FF "
+        f"{100 * (f15['pid-ff']['overshoot_rel_mean'] or 0):.0f} % of the step. Data: fig15.csv.",
+    )
     f16 = m["fig16"]
-    doc.figure("fig16.png", f"Fig. 16: altered plant, controllers keep Table 2; {f16['seeds']} seeds per bar. "
-               "Data: fig16.csv.")
-    doc.table(["case", "CTC Eq. 24 [deg s]", "CTC change", "PID-FF Eq. 24 [deg s]", "PID-FF change"],
-              [[c["case"], _stat(c["ctc"]), _pct(c["ctc"]["rel_change"]), _stat(c["pid-ff"]),
-                _pct(c["pid-ff"]["rel_change"])] for c in f16["cases"]])
-    doc.p("Settling check of the stability claims (run extended to 115 s, max |e| over 105-115 s, "
-          f"{f16['settling'][0]['late_max_e_n']} seeds; stable if no run diverged and below "
-          f"{f16['settled_max_deg']:g} deg): " + "; ".join(
-              f"{s['case']} {s['controller']}: " + (f"{s['late_max_e_n_diverged']} diverged"
-                                                    if s["late_max_e_n_diverged"] else
-                                                    f"{_f(s['late_max_e_mean'])} deg") +
-              (" (stable)" if s["stable"] else " (NOT stable)") for s in f16["settling"]) + ".")
+    doc.figure(
+        "fig16.png", f"Fig. 16: altered plant, controllers keep Table 2; {f16['seeds']} seeds per bar. Data: fig16.csv."
+    )
+    doc.table(
+        ["case", "CTC Eq. 24 [deg s]", "CTC change", "PID-FF Eq. 24 [deg s]", "PID-FF change"],
+        [
+            [
+                c["case"],
+                _stat(c["ctc"]),
+                _pct(c["ctc"]["rel_change"]),
+                _stat(c["pid-ff"]),
+                _pct(c["pid-ff"]["rel_change"]),
+            ]
+            for c in f16["cases"]
+        ],
+    )
+    doc.p(
+        "Settling check of the stability claims (run extended to 115 s, max |e| over 105-115 s, "
+        f"{f16['settling'][0]['late_max_e_n']} seeds; stable if no run diverged and below "
+        f"{f16['settled_max_deg']:g} deg): "
+        + "; ".join(
+            f"{s['case']} {s['controller']}: "
+            + (
+                f"{s['late_max_e_n_diverged']} diverged"
+                if s["late_max_e_n_diverged"]
+                else f"{_f(s['late_max_e_mean'])} deg"
+            )
+            + (" (stable)" if s["stable"] else " (NOT stable)")
+            for s in f16["settling"]
+        )
+        + "."
+    )
 
     doc.h(1, "Readings compared")
-    doc.figure("readings.png", "Mean Eq. 24 of the CTC against Lambda under each of the six readings "
-               "(data: readings_fig09.csv). The claims under every reading are in claims.csv.")
-    doc.table(["reading", "CTC Eq. 24 at 2.25 [deg s]", "best Lambda", "PID-FF [deg s]", "CTC tau x2.5",
-               "recovery 10 s dist. (onset/removal) [s]", "chirp loss onset [Hz]"],
-              [_reading_row(rd, res["measurements"][rd]) for rd in res["readings"]])
+    doc.figure(
+        "readings.png",
+        "Mean Eq. 24 of the CTC against Lambda under each of the six readings "
+        "(data: readings_fig09.csv). The claims under every reading are in claims.csv.",
+    )
+    doc.table(
+        [
+            "reading",
+            "CTC Eq. 24 at 2.25 [deg s]",
+            "best Lambda",
+            "PID-FF [deg s]",
+            "CTC tau x2.5",
+            "recovery 10 s dist. (onset/removal) [s]",
+            "chirp loss onset [Hz]",
+        ],
+        [_reading_row(rd, res["measurements"][rd]) for rd in res["readings"]],
+    )
 
     doc.h(1, "Integration: RK4 (ours) against the paper's explicit Euler at 0.016 s")
     h, rr = _euler_table(res)
     doc.table(h, rr)
-    doc.p("The paper's script integrates with explicit Euler at the 0.016 s control period; our default is RK4 "
-          "with a 4 ms inner step (" + ", ".join(f"`{k}`: {v['integrator']} at {1000 * v['inner_step']:g} ms"
-                                                 for k, v in INTEGRATIONS.items()) +
-          "). The claims are evaluated under RK4. Best Lambda: the lowest mean among the Lambdas with no diverged "
-          "run.")
+    doc.p(
+        "The paper's script integrates with explicit Euler at the 0.016 s control period; our default is RK4 "
+        "with a 4 ms inner step ("
+        + ", ".join(f"`{k}`: {v['integrator']} at {1000 * v['inner_step']:g} ms" for k, v in INTEGRATIONS.items())
+        + "). The claims are evaluated under RK4. Best Lambda: the lowest mean among the Lambdas with no diverged "
+        "run."
+    )
 
     doc.h(1, "Ambiguities of the paper and what we chose")
     doc.items(NOTES)
     doc.h(1, "Files")
-    doc.items([f"{k}: " + ", ".join(v) for k, v in files.items()] +
-              ["readings: readings.png, readings_fig09.csv", "claims: claims.csv (every claim under every "
-               "reading), claims.json", "integration: euler_headline.csv"])
+    doc.items(
+        [f"{k}: " + ", ".join(v) for k, v in files.items()]
+        + [
+            "readings: readings.png, readings_fig09.csv",
+            "claims: claims.csv (every claim under every reading), claims.json",
+            "integration: euler_headline.csv",
+        ]
+    )
     return doc
 
 
@@ -227,10 +396,15 @@ def _reading_row(rd, m):
     tau = next(s for s in m["fig16"]["settling"] if s["case"].startswith("tau x") and s["controller"] == "ctc")
     c10 = next(c for c in m["fig12"]["cases"] if abs(c["duration_s"] - 10) < 1e-9)
     sw = next(s for s in m["fig11"]["sweeps"] if abs(s["f1"] - 0.8) < 1e-9)
-    return [rd, _stat(r225), m["fig09"]["best_lambda"], _stat(nom["pid-ff"]),
-            "stable" if tau["stable"] else "NOT stable",
-            f"{_f(c10['recovery_onset_s'])} / {_f(c10['recovery_removal_s'])}",
-            _f(sw["loss_onset_hz"], 3) if sw["loss_onset_hz"] is not None else "none to 0.8"]
+    return [
+        rd,
+        _stat(r225),
+        m["fig09"]["best_lambda"],
+        _stat(nom["pid-ff"]),
+        "stable" if tau["stable"] else "NOT stable",
+        f"{_f(c10['recovery_onset_s'])} / {_f(c10['recovery_removal_s'])}",
+        _f(sw["loss_onset_hz"], 3) if sw["loss_onset_hz"] is not None else "none to 0.8",
+    ]
 
 
 NOTES = [
@@ -288,4 +462,3 @@ def write_report(res: dict, out, command: str = "looplab reproduce birotor") -> 
     payload = claims_json(res, md)
     (out / "claims.json").write_text(json.dumps(to_jsonable(payload, drop_keys=("run", "runs", "nominal")), indent=2))
     return {"report_md": md, "report_html": html, "out": out, "claims_json": out / "claims.json"}
-

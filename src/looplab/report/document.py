@@ -5,6 +5,7 @@ same blocks render to both formats, so the two never disagree. Hand-written beca
 environment has no Markdown library and the subset needed is small; text is escaped for
 HTML, and ``**bold**`` / ``code`` spans in paragraphs and cells are converted.
 """
+
 from __future__ import annotations
 
 import base64
@@ -84,8 +85,13 @@ code,pre{background:#f4f4f4}pre{padding:0.6em;overflow-x:auto}"""
 
 def to_html(doc: Document, base: Path, embed: bool = True) -> str:
     """HTML with the figures embedded as base64 PNG (``embed``) or linked relatively."""
-    out = ["<!DOCTYPE html>", "<html><head><meta charset='utf-8'>", f"<title>{html.escape(doc.title)}</title>",
-           f"<style>{_CSS}</style></head><body>", f"<h1>{_inline(doc.title)}</h1>"]
+    out = [
+        "<!DOCTYPE html>",
+        "<html><head><meta charset='utf-8'>",
+        f"<title>{html.escape(doc.title)}</title>",
+        f"<style>{_CSS}</style></head><body>",
+        f"<h1>{_inline(doc.title)}</h1>",
+    ]
     for b in doc.blocks:
         kind = b[0]
         if kind == "h":
@@ -103,8 +109,10 @@ def to_html(doc: Document, base: Path, embed: bool = True) -> str:
             p = Path(base) / src
             if embed and p.is_file():
                 src = "data:image/png;base64," + base64.b64encode(p.read_bytes()).decode()
-            out.append(f"<figure><img src='{src}' alt='{html.escape(b[2], quote=True)}'>"
-                       f"<figcaption>{_inline(b[2])}</figcaption></figure>")
+            out.append(
+                f"<figure><img src='{src}' alt='{html.escape(b[2], quote=True)}'>"
+                f"<figcaption>{_inline(b[2])}</figcaption></figure>"
+            )
         elif kind == "code":
             out.append(f"<pre><code>{html.escape(b[1])}</code></pre>")
     out.append("</body></html>")

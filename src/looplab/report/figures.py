@@ -1,4 +1,5 @@
 """Figure and data helpers of the reports: PNG and CSV writers, the readings figure."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -38,14 +39,15 @@ def readings_figure(measurements: dict, default: str):
         val = [r["mean"] for r in rows if r["mean"] is not None and not r["n_diverged"]]
         div = [r["lambda"] for r in rows if r["n_diverged"]]
         lw = 2.2 if rd == default else 1.0
-        line, = ax.plot(lam, val, "o-", lw=lw, ms=4, label=f"{rd} ({m['fig09']['seeds']} seeds)", color=f"C{i}")
+        (line,) = ax.plot(lam, val, "o-", lw=lw, ms=4, label=f"{rd} ({m['fig09']['seeds']} seeds)", color=f"C{i}")
         for x in div:  # at the top of the axes, whatever the data range
             ax.plot([x], [0.97 - 0.03 * i], "x", color=line.get_color(), ms=8, transform=ax.get_xaxis_transform())
     ax.set_yscale("log")
     ax.set_xlabel(r"$\Lambda$ [1/s]")
     ax.set_ylabel("mean Eq. 24 [deg s] (log)")
     ax.axvline(2.25, color="k", ls="--", lw=0.8)
-    ax.set_title("Eq. 24 against Lambda under each reading (x: some run diverged; dashed: paper's optimum 2.25)",
-                 fontsize=9)
+    ax.set_title(
+        "Eq. 24 against Lambda under each reading (x: some run diverged; dashed: paper's optimum 2.25)", fontsize=9
+    )
     ax.legend(fontsize=8)
     return fig

@@ -5,6 +5,7 @@ model (they differ in the robustness study), the controller and its gain, the ac
 and inverse-gain readings, reference, noise, start-up and integration. ``build`` turns
 it into the engine's records; ``simulate`` runs it.
 """
+
 from __future__ import annotations
 
 import functools
@@ -114,8 +115,10 @@ class BirotorScenario:
         if not (isinstance(self.alpha0, (int, float)) and math.isfinite(self.alpha0)):
             raise ValueError(f"alpha0={self.alpha0!r}: must be a finite number (deg)")
         if self.t_control >= self.total_time:
-            raise ValueError(f"t_control={self.t_control!r}: must be < the run length {self.total_time!r} s "
-                             "(control would never start)")
+            raise ValueError(
+                f"t_control={self.t_control!r}: must be < the run length {self.total_time!r} s "
+                "(control would never start)"
+            )
 
     def replace(self, **changes) -> "BirotorScenario":
         return replace(self, **changes)
@@ -133,8 +136,11 @@ class BirotorScenario:
         return self.t_control + self.chirp.duration if self.reference == "chirp" else self.duration
 
     def describe(self) -> dict:
-        d = {f.name: getattr(self, f.name) for f in fields(self)
-             if f.name not in ("plant", "model", "pid", "chirp", "steps", "disturbance")}
+        d = {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if f.name not in ("plant", "model", "pid", "chirp", "steps", "disturbance")
+        }
         d["actuator"] = self.plant.actuator
         return d
 
@@ -150,20 +156,46 @@ def build(s: BirotorScenario):
     """The engine's records for scenario ``s``: (plant, controller, reference, loop, sensor, disturbance)."""
     p = s.plant
     model = s.controller_model
-    plant = Plant(bm.deriv, bm.output, p.pack(), bm.initial_state(p, s.alpha0), tau=p.tau,
-                  state_names=("alpha", "alpha_dot", "a1", "a2"), name="birotor", y_limit=SENSOR_RANGE)
+    plant = Plant(
+        bm.deriv,
+        bm.output,
+        p.pack(),
+        bm.initial_state(p, s.alpha0),
+        tau=p.tau,
+        state_names=("alpha", "alpha_dot", "a1", "a2"),
+        name="birotor",
+        y_limit=SENSOR_RANGE,
+    )
     Ts = s.period
     if s.controller == "ctc":
-        ctrl = Controller(ctc_step, ctc_params(s.lam, model, Ts, s.inverse_gain), np.zeros(CTC_NSTATE), Ts,
-                          name="ctc", info={"lambda": s.lam, "inverse_gain": s.inverse_gain})
+        ctrl = Controller(
+            ctc_step,
+            ctc_params(s.lam, model, Ts, s.inverse_gain),
+            np.zeros(CTC_NSTATE),
+            Ts,
+            name="ctc",
+            info={"lambda": s.lam, "inverse_gain": s.inverse_gain},
+        )
     else:
-        ctrl = Controller(pid_ff_step, pid_ff_params(s.pid, model), pid_ff_state(s.pid), Ts, name="pid-ff",
-                          info={"kp": s.pid.kp, "ki": s.pid.ki, "kd": s.pid.kd, "td": s.pid.td})
+        ctrl = Controller(
+            pid_ff_step,
+            pid_ff_params(s.pid, model),
+            pid_ff_state(s.pid),
+            Ts,
+            name="pid-ff",
+            info={"kp": s.pid.kp, "ki": s.pid.ki, "kd": s.pid.kd, "td": s.pid.td},
+        )
     T = s.total_time
     substeps = max(1, int(round(Ts / s.inner_step)))
-    loop = Loop(duration=T, t_control=s.t_control, substeps=substeps, integrator=s.integrator,
-                u_min=-p.u_max, u_max=p.u_max, metric_window=s.metric_window if s.reference != "chirp"
-                else (s.t_control, T))
+    loop = Loop(
+        duration=T,
+        t_control=s.t_control,
+        substeps=substeps,
+        integrator=s.integrator,
+        u_min=-p.u_max,
+        u_max=p.u_max,
+        metric_window=s.metric_window if s.reference != "chirp" else (s.t_control, T),
+    )
     n = n_periods(loop, Ts)
     if s.reference == "chirp":
         ref = Reference(kind="chirp", chirp=s.chirp)
@@ -175,10 +207,10 @@ def build(s: BirotorScenario):
     return plant, ctrl, ref, loop, sensor, dist
 
 
-def simulate(s: BirotorScenario, seed: int | None = 0, backend: str = "python", record: bool = True,
-             decimate: int = 1):
+def simulate(s: BirotorScenario, seed: int | None = 0, backend: str = "python", record: bool = True, decimate: int = 1):
     """Run scenario ``s``; ``seed`` selects the noise."""
     plant, ctrl, ref, loop, sensor, dist = build(s)
     loop = replace(loop, record=record, decimate=decimate)
-    return engine_simulate(plant, ctrl, ref, loop, sensor, dist, seed=seed, backend=backend,
-                           meta={"scenario": s.describe(), "seed": seed})
+    return engine_simulate(
+        plant, ctrl, ref, loop, sensor, dist, seed=seed, backend=backend, meta={"scenario": s.describe(), "seed": seed}
+    )

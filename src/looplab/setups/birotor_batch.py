@@ -1,4 +1,5 @@
 """Monte Carlo over noise seeds for lists of birotor scenarios."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,8 +9,13 @@ from ..engine.simulate import BACKENDS
 from .birotor import BirotorScenario, build
 
 
-def monte_carlo(scenarios: list[BirotorScenario], seeds, backend: str = "numba", progress: bool = False,
-                scheduler: str | None = None):
+def monte_carlo(
+    scenarios: list[BirotorScenario],
+    seeds,
+    backend: str = "numba",
+    progress: bool = False,
+    scheduler: str | None = None,
+):
     """Metrics of every scenario under every seed: a list (per scenario) of lists (per seed).
 
     ``backend``: ``"numba"`` runs the compiled batch (all cores), ``"python"`` the
@@ -32,7 +38,7 @@ def monte_carlo(scenarios: list[BirotorScenario], seeds, backend: str = "numba",
     else:
         flat = run_metrics(jobs, backend=backend, progress=progress)
     n = len(seeds)
-    return [flat[i * n:(i + 1) * n] for i in range(len(scenarios))]
+    return [flat[i * n : (i + 1) * n] for i in range(len(scenarios))]
 
 
 def summarize(metrics: list[dict], key: str = "iae") -> dict:
@@ -41,8 +47,12 @@ def summarize(metrics: list[dict], key: str = "iae") -> dict:
     div = [m["t_stop"] for m in metrics if m["status"] != "ok"]
     out = {"n": len(metrics), "n_diverged": len(div), "first_divergence_s": min(div) if div else None}
     if len(vals):
-        out.update(mean=float(vals.mean()), std=float(vals.std(ddof=1)) if len(vals) > 1 else 0.0,
-                   min=float(vals.min()), max=float(vals.max()))
+        out.update(
+            mean=float(vals.mean()),
+            std=float(vals.std(ddof=1)) if len(vals) > 1 else 0.0,
+            min=float(vals.min()),
+            max=float(vals.max()),
+        )
     else:
         out.update(mean=None, std=None, min=None, max=None)
     return out

@@ -1,4 +1,5 @@
 """Additive disturbance torque schedules: a list of windows ``(t_on, t_off, value)``."""
+
 from __future__ import annotations
 
 import numpy as np

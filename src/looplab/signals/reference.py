@@ -5,6 +5,7 @@ the reference and its first two derivatives exactly, which the CTC law needs:
 ``alpha_N = s4``, ``alpha_N' = (s3 - s4)/T``, ``alpha_N'' = (s2 - 2 s3 + s4)/T^2``.
 It is discretised exactly for a zero-order-held input (matrix exponential).
 """
+
 from __future__ import annotations
 
 import functools
@@ -17,8 +18,16 @@ from scipy.linalg import expm
 from ..core.kernel import kernel
 
 #: the paper's main trajectory: (start time s, level deg)
-PAPER_SCHEDULE = ((0.0, 0.0), (15.0, 40.0), (25.0, -40.0), (35.0, 20.0), (45.0, -20.0),
-                  (55.0, 30.0), (65.0, -30.0), (75.0, 0.0))
+PAPER_SCHEDULE = (
+    (0.0, 0.0),
+    (15.0, 40.0),
+    (25.0, -40.0),
+    (35.0, 20.0),
+    (45.0, -20.0),
+    (55.0, 30.0),
+    (65.0, -30.0),
+    (75.0, 0.0),
+)
 PAPER_DURATION = 85.0
 SMOOTHER_T = 0.2
 N_LAGS = 4

@@ -4,6 +4,7 @@ Eq. 24 of each run is recomputed from its trace (rectangle rule over the window,
 engine's rule) next to the figure stored with it; their difference is reported, and
 the RMS difference of the two angle traces on the first run's time grid.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -46,9 +47,20 @@ def run_summary(df, rec, window):
         even = np.all(np.abs(np.diff(t) - dt) <= 1e-9 * max(1.0, dt))
         # a board's log may skip deadlines (overruns): then each sample weighs its own dt
         iae = M.iae(t, e0, t0, t1) if even else iae_samples(t, e0, t0, t1)
-    return {"id": rec["id"], "kind": rec["kind"], "controller": rec["controller"], "status": rec["status"],
-            "iae_stored": rec["iae"], "iae_trace": iae, "angle": which, "note": note,
-            "coverage": float(np.count_nonzero(have & win) / max(1, win.sum())), "t": t, "y": y, "df": df}
+    return {
+        "id": rec["id"],
+        "kind": rec["kind"],
+        "controller": rec["controller"],
+        "status": rec["status"],
+        "iae_stored": rec["iae"],
+        "iae_trace": iae,
+        "angle": which,
+        "note": note,
+        "coverage": float(np.count_nonzero(have & win) / max(1, win.sum())),
+        "t": t,
+        "y": y,
+        "df": df,
+    }
 
 
 def compare_runs(store: RunStore, a: str, b: str, window=(5.0, 85.0), plot=None) -> dict:
@@ -65,10 +77,15 @@ def compare_runs(store: RunStore, a: str, b: str, window=(5.0, 85.0), plot=None)
     d = ra["y"][m] - yb
     d = d[np.isfinite(d)]
     rms = float(np.sqrt(np.mean(d * d))) if len(d) else None
-    out = {"window": [t0, t1], "a": {k: v for k, v in ra.items() if k not in ("t", "y", "df")},
-           "b": {k: v for k, v in rb.items() if k not in ("t", "y", "df")},
-           "iae_difference": (ra["iae_trace"] - rb["iae_trace"]) if None not in (ra["iae_trace"], rb["iae_trace"])
-           else None, "rms_angle_difference": rms}
+    out = {
+        "window": [t0, t1],
+        "a": {k: v for k, v in ra.items() if k not in ("t", "y", "df")},
+        "b": {k: v for k, v in rb.items() if k not in ("t", "y", "df")},
+        "iae_difference": (ra["iae_trace"] - rb["iae_trace"])
+        if None not in (ra["iae_trace"], rb["iae_trace"])
+        else None,
+        "rms_angle_difference": rms,
+    }
     if plot:
         out["plot"] = str(_plot(ra, rb, plot))
     return out

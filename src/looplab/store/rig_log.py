@@ -9,6 +9,7 @@ streams one CSV line per period on its USB serial::
 the paper's Eq. 24 window 5..85 s applies as in the simulation. Lines starting with
 ``#`` are comments. The angle is the *measured* one: Eq. 24 of a rig run is taken on it.
 """
+
 from __future__ import annotations
 
 import math
@@ -43,8 +44,9 @@ def read_board_log(path):
                 header = [p.strip() for p in parts]
                 missing = [c for c in COLUMNS if c not in header]
                 if missing:
-                    raise ValueError(f"{path}:{lineno}: header lacks column(s) {', '.join(missing)}; "
-                                     f"expected {','.join(COLUMNS)}")
+                    raise ValueError(
+                        f"{path}:{lineno}: header lacks column(s) {', '.join(missing)}; expected {','.join(COLUMNS)}"
+                    )
                 continue
             if len(parts) != len(header):
                 raise ValueError(f"{path}:{lineno}: {len(parts)} fields, expected {len(header)}")
@@ -60,18 +62,28 @@ def read_board_log(path):
                 vals[c] = v
             vals["fault"] = rec["fault"].strip()
             if rows and vals["t_ms"] <= rows[-1]["t_ms"]:
-                raise ValueError(f"{path}:{lineno}: t_ms={vals['t_ms']:g} does not increase "
-                                 f"(previous {rows[-1]['t_ms']:g})")
+                raise ValueError(
+                    f"{path}:{lineno}: t_ms={vals['t_ms']:g} does not increase (previous {rows[-1]['t_ms']:g})"
+                )
             rows.append(vals)
     if len(rows) < 2:
         raise ValueError(f"{path}: needs at least 2 data lines, found {len(rows)}")
     t = np.array([r["t_ms"] for r in rows]) / 1000.0
     col = lambda c: np.array([r[c] for r in rows])  # noqa: E731
-    return pd.DataFrame({
-        "time": t, "ref": col("r_deg"), "setpoint": col("setpoint_deg"), "y": np.full(len(t), np.nan),
-        "y_meas": col("alpha_deg"), "u": col("u_us") * 1e-6, "u1": col("u1_us") * 1e-6,
-        "u2": col("u2_us") * 1e-6, "overruns": col("overruns").astype(np.int64),
-        "fault": [r["fault"] for r in rows]})
+    return pd.DataFrame(
+        {
+            "time": t,
+            "ref": col("r_deg"),
+            "setpoint": col("setpoint_deg"),
+            "y": np.full(len(t), np.nan),
+            "y_meas": col("alpha_deg"),
+            "u": col("u_us") * 1e-6,
+            "u1": col("u1_us") * 1e-6,
+            "u2": col("u2_us") * 1e-6,
+            "overruns": col("overruns").astype(np.int64),
+            "fault": [r["fault"] for r in rows],
+        }
+    )
 
 
 def iae_samples(t, e, t0, t1) -> float:
@@ -93,8 +105,14 @@ def log_run(path, window=(5.0, 85.0)):
     covers = t[0] <= t0 + 1e-9 and t[-1] >= t1 - 1.5 * np.median(np.diff(t))
     iae = iae_samples(t, df["ref"] - df["y_meas"], t0, t1) if covers and not faults else None
     partial = iae_samples(t, df["ref"] - df["y_meas"], t0, t1)
-    metrics = {"iae": iae, "iae_partial": partial, "iae_on": "measured angle", "metric_window": [t0, t1],
-               "status": ("fault: " + "; ".join(faults)) if faults else ("ok" if covers else "short"),
-               "overruns": int(df["overruns"].max()), "t_stop": float(t[-1]),
-               "max_abs_u": float(np.max(np.abs(df["u"])))}
+    metrics = {
+        "iae": iae,
+        "iae_partial": partial,
+        "iae_on": "measured angle",
+        "metric_window": [t0, t1],
+        "status": ("fault: " + "; ".join(faults)) if faults else ("ok" if covers else "short"),
+        "overruns": int(df["overruns"].max()),
+        "t_stop": float(t[-1]),
+        "max_abs_u": float(np.max(np.abs(df["u"]))),
+    }
     return df, metrics

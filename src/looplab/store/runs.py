@@ -14,6 +14,7 @@ trace of the run, a temporary file, or a complete trace without a row (an *orpha
 never listed; :meth:`RunStore.gc` removes both kinds). The row holds the trace's
 SHA-256, so a trace changed on disk after the fact is reported, not read silently.
 """
+
 from __future__ import annotations
 
 import datetime as _dt
@@ -47,8 +48,23 @@ CREATE TABLE IF NOT EXISTS runs (
     metrics TEXT NOT NULL,
     events TEXT NOT NULL
 )"""
-COLUMNS = ("id", "created", "kind", "controller", "seed", "iae", "status", "n_rows", "trace", "sha256",
-           "looplab_version", "git_rev", "meta", "metrics", "events")
+COLUMNS = (
+    "id",
+    "created",
+    "kind",
+    "controller",
+    "seed",
+    "iae",
+    "status",
+    "n_rows",
+    "trace",
+    "sha256",
+    "looplab_version",
+    "git_rev",
+    "meta",
+    "metrics",
+    "events",
+)
 TMP_PREFIX = ".tmp-"
 
 
@@ -71,12 +87,15 @@ def git_revision() -> str | None:
     here = Path(__file__).resolve().parent
     rev = None
     try:
-        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=5)
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
         if out.returncode == 0:
             rev = out.stdout.strip()
-            st = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
-                                capture_output=True, text=True, timeout=10)
+            st = subprocess.run(
+                ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True,
+                text=True,
+                timeout=10,
+            )
             if st.returncode == 0 and st.stdout.strip():
                 rev += "+dirty"
     except (OSError, subprocess.SubprocessError):
@@ -123,8 +142,7 @@ class RunStore:
 
         self.traces.mkdir(parents=True, exist_ok=True)
         table = pa.Table.from_pandas(frame, preserve_index=False)
-        table = table.replace_schema_metadata({**(table.schema.metadata or {}),
-                                               b"looplab": _dumps(meta).encode()})
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"looplab": _dumps(meta).encode()})
         tmp = self.traces / f"{TMP_PREFIX}{run_id}.parquet"
         final = self.traces / f"{run_id}.parquet"
         try:
@@ -144,8 +162,10 @@ class RunStore:
         con = self._connect()
         try:
             with con:
-                con.execute(f"INSERT INTO runs ({', '.join(COLUMNS)}) VALUES ({', '.join('?' * len(COLUMNS))})",
-                            [row[c] for c in COLUMNS])
+                con.execute(
+                    f"INSERT INTO runs ({', '.join(COLUMNS)}) VALUES ({', '.join('?' * len(COLUMNS))})",
+                    [row[c] for c in COLUMNS],
+                )
         finally:
             con.close()
 
@@ -164,12 +184,23 @@ class RunStore:
         meta = {**meta, "looplab_version": __version__, "git_rev": git_revision(), "kind": kind}
         path, digest = self._write_trace(frame, run_id, meta)
         iae = metrics.get("iae")
-        row = {"id": run_id, "created": now.isoformat(timespec="seconds"), "kind": kind,
-               "controller": meta.get("controller"), "seed": meta.get("seed") if isinstance(meta.get("seed"), int)
-               else None, "iae": float(iae) if isinstance(iae, (int, float)) and math.isfinite(iae) else None,
-               "status": metrics.get("status"), "n_rows": len(frame), "trace": path.name, "sha256": digest,
-               "looplab_version": __version__, "git_rev": meta["git_rev"], "meta": _dumps(meta),
-               "metrics": _dumps(metrics), "events": _dumps(list(events or []))}
+        row = {
+            "id": run_id,
+            "created": now.isoformat(timespec="seconds"),
+            "kind": kind,
+            "controller": meta.get("controller"),
+            "seed": meta.get("seed") if isinstance(meta.get("seed"), int) else None,
+            "iae": float(iae) if isinstance(iae, (int, float)) and math.isfinite(iae) else None,
+            "status": metrics.get("status"),
+            "n_rows": len(frame),
+            "trace": path.name,
+            "sha256": digest,
+            "looplab_version": __version__,
+            "git_rev": meta["git_rev"],
+            "meta": _dumps(meta),
+            "metrics": _dumps(metrics),
+            "events": _dumps(list(events or [])),
+        }
         try:
             self._insert(row)
         except BaseException:
@@ -184,8 +215,9 @@ class RunStore:
         con = self._connect()
         try:
             q = "SELECT id, created, kind, controller, seed, iae, status, n_rows, trace FROM runs"
-            rows = con.execute(q + (" WHERE kind = ?" if kind else "") + " ORDER BY created DESC, id DESC",
-                               (kind,) if kind else ()).fetchall()
+            rows = con.execute(
+                q + (" WHERE kind = ?" if kind else "") + " ORDER BY created DESC, id DESC", (kind,) if kind else ()
+            ).fetchall()
         finally:
             con.close()
         out = []

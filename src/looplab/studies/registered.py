@@ -1,4 +1,5 @@
 """The studies of the registry (``looplab reproduce NAME``): each source's reproduction."""
+
 from __future__ import annotations
 
 import sys
@@ -28,10 +29,18 @@ class Birotor(Study):
         out = args.out or self.default_out
         t0 = time.perf_counter()
         say = None if args.json else (lambda msg: print(f"looplab reproduce birotor: {msg}", file=sys.stderr))
-        res = reproduce(seeds=args.seeds, other_seeds=args.other_seeds, backend=args.backend,
-                        euler_seeds=args.euler_seeds, readings=args.readings, progress=say)
-        cmd = (f"looplab reproduce birotor --out {out} --seeds {args.seeds} --other-seeds {args.other_seeds} "
-               f"--backend {args.backend}")
+        res = reproduce(
+            seeds=args.seeds,
+            other_seeds=args.other_seeds,
+            backend=args.backend,
+            euler_seeds=args.euler_seeds,
+            readings=args.readings,
+            progress=say,
+        )
+        cmd = (
+            f"looplab reproduce birotor --out {out} --seeds {args.seeds} --other-seeds {args.other_seeds} "
+            f"--backend {args.backend}"
+        )
         if say:
             say(f"studies done in {res['timing_s']:.1f} s; writing the report")
         paths = write_report(res, Path(out), command=cmd)
@@ -40,11 +49,13 @@ class Birotor(Study):
         payload["report_html"] = str(paths["report_html"])
         payload["wall_s"] = wall
         c = res["counts"]
-        lines = [f"report: {paths['report_md']} (and {paths['report_html'].name}, figures and CSV in {paths['out']})",
-                 f"default reading: {res['default_reading']}; most claims reproduced by: {res['best_reading']}",
-                 "simulation claims matched per reading: " + ", ".join(
-                     f"{rd} {c[rd]['simulation_matched']}/{c[rd]['simulation_testable']}" for rd in res["readings"]),
-                 f"wall time {wall:.1f} s"]
+        lines = [
+            f"report: {paths['report_md']} (and {paths['report_html'].name}, figures and CSV in {paths['out']})",
+            f"default reading: {res['default_reading']}; most claims reproduced by: {res['best_reading']}",
+            "simulation claims matched per reading: "
+            + ", ".join(f"{rd} {c[rd]['simulation_matched']}/{c[rd]['simulation_testable']}" for rd in res["readings"]),
+            f"wall time {wall:.1f} s",
+        ]
         return payload, "\n".join(lines)
 
 

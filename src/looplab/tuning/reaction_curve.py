@@ -7,6 +7,7 @@ control path with its filter: ``t1``, ``t2`` are where the response reaches 63.2
 add ``h/2`` (Eq. 21): ``L = tau + h/2``. Settings (Table 1): P ``T/(kL)``; PI
 ``0.9 T/(kL), 3.33 L``; PID ``1.2 T/(kL), 2 L, 0.5 L``.
 """
+
 from __future__ import annotations
 
 import math

@@ -17,6 +17,7 @@ length, ``t_stop`` when it diverged): far above any stable run, and graded so th
 and later divergences score better. A flat penalty would leave the optimiser blind when
 every nearby candidate diverges somewhere (the Table 3 PID-FF on the +-25 % corners).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -77,14 +78,21 @@ class _Evaluator:
         out = []
         for _, factors in self.cases:
             s = self.base.replace(plant=nominal.scaled(**factors), model=nominal, controller=self.controller)
-            out.append(s.replace(lam=gains["lambda"]) if self.controller == "ctc" else
-                       s.replace(pid=PIDFFGains(kp=gains["kp"], ki=gains["ki"], kd=gains["kd"],
-                                                td=self.base.pid.td, Ts=self.base.pid.Ts)))
+            out.append(
+                s.replace(lam=gains["lambda"])
+                if self.controller == "ctc"
+                else s.replace(
+                    pid=PIDFFGains(
+                        kp=gains["kp"], ki=gains["ki"], kd=gains["kd"], td=self.base.pid.td, Ts=self.base.pid.Ts
+                    )
+                )
+            )
         return out
 
     def runs(self, gains):
-        return monte_carlo(self.scenarios(gains), self.seeds, backend=self.backend, progress=self.progress,
-                           scheduler=self.scheduler)
+        return monte_carlo(
+            self.scenarios(gains), self.seeds, backend=self.backend, progress=self.progress, scheduler=self.scheduler
+        )
 
     def score(self, gains, objective):
         res = self.runs(gains)
@@ -129,9 +137,19 @@ def _one_client(scheduler):
         yield client
 
 
-def tune(controller: str = "ctc", uncertainty: float = 0.25, seeds=10, objective: str = "mean",
-         kind: str = "corners", base: BirotorScenario = BirotorScenario(), backend: str = "numba",
-         scheduler=None, lambda_bounds=LAMBDA_BOUNDS, maxfev: int = 60, progress: bool = False) -> dict:
+def tune(
+    controller: str = "ctc",
+    uncertainty: float = 0.25,
+    seeds=10,
+    objective: str = "mean",
+    kind: str = "corners",
+    base: BirotorScenario = BirotorScenario(),
+    backend: str = "numba",
+    scheduler=None,
+    lambda_bounds=LAMBDA_BOUNDS,
+    maxfev: int = 60,
+    progress: bool = False,
+) -> dict:
     """Choose the gains minimising the expected or worst-case Eq. 24 over the set.
 
     Parameters
@@ -184,8 +202,12 @@ def tune(controller: str = "ctc", uncertainty: float = 0.25, seeds=10, objective
     with _one_client(scheduler) as sched:
         ev = _Evaluator(base, controller, cases, seeds, backend, sched, progress)
         if controller == "ctc":
-            res = minimize_scalar(lambda lam: ev.score({"lambda": float(lam)}, objective), bounds=(lo, hi),
-                                  method="bounded", options={"xatol": 1e-3, "maxiter": maxfev})
+            res = minimize_scalar(
+                lambda lam: ev.score({"lambda": float(lam)}, objective),
+                bounds=(lo, hi),
+                method="bounded",
+                options={"xatol": 1e-3, "maxiter": maxfev},
+            )
             paper = {"lambda": 2.25}
             # Brent finds a local minimum: the paper's grid of Fig. 8 guards against a poor one,
             # and the best of every evaluation is the answer
@@ -194,8 +216,10 @@ def tune(controller: str = "ctc", uncertainty: float = 0.25, seeds=10, objective
                     ev.score({"lambda": lam}, objective)
             best = min(ev.history, key=lambda h: h["objective"])
             gains = {"lambda": best["lambda"]}
-            message = (f"minimize_scalar(bounded, xatol=1e-3) on [{lo:g}, {hi:g}]: {res.message} "
-                       f"({res.nfev} evaluations, x = {res.x:.4f}), then the Fig. 8 grid; best of all kept")
+            message = (
+                f"minimize_scalar(bounded, xatol=1e-3) on [{lo:g}, {hi:g}]: {res.message} "
+                f"({res.nfev} evaluations, x = {res.x:.4f}), then the Fig. 8 grid; best of all kept"
+            )
         else:
             start = base.pid
             x0 = np.log([start.kp, start.ki, start.kd])
@@ -205,9 +229,12 @@ def tune(controller: str = "ctc", uncertainty: float = 0.25, seeds=10, objective
                 return ev.score({"kp": float(kp), "ki": float(ki), "kd": float(kd)}, objective)
 
             simplex = np.vstack([x0] + [x0 + 0.3 * np.eye(3)[i] for i in range(3)])
-            res = minimize(f, x0, method="Nelder-Mead",
-                           options={"initial_simplex": simplex, "maxfev": int(maxfev), "xatol": 1e-3,
-                                    "fatol": 1e-3})
+            res = minimize(
+                f,
+                x0,
+                method="Nelder-Mead",
+                options={"initial_simplex": simplex, "maxfev": int(maxfev), "xatol": 1e-3, "fatol": 1e-3},
+            )
             best = min(ev.history, key=lambda h: h["objective"])
             gains = {k: best[k] for k in ("kp", "ki", "kd")}
             paper = {"kp": TABLE3.kp, "ki": TABLE3.ki, "kd": TABLE3.kd}
@@ -218,11 +245,21 @@ def tune(controller: str = "ctc", uncertainty: float = 0.25, seeds=10, objective
         ref_dist = distribution(ev, paper)
     evaluations = ev.history
     return {
-        "controller": controller, "objective": objective,
-        "set": {"kind": kind, "uncertainty": uncertainty, "parameters": list(UNCERTAIN),
-                "cases": [{"case": n, "factors": f} for n, f in cases]},
-        "seeds": len(seeds), "gains": gains, "value": value, "n_diverged": best["n_diverged"],
+        "controller": controller,
+        "objective": objective,
+        "set": {
+            "kind": kind,
+            "uncertainty": uncertainty,
+            "parameters": list(UNCERTAIN),
+            "cases": [{"case": n, "factors": f} for n, f in cases],
+        },
+        "seeds": len(seeds),
+        "gains": gains,
+        "value": value,
+        "n_diverged": best["n_diverged"],
         "reference": {"gains": paper, "value": ref_value, "overall": ref_dist["overall"]},
-        "distribution": dist, "evaluations": evaluations, "optimizer": message,
+        "distribution": dist,
+        "evaluations": evaluations,
+        "optimizer": message,
         "scenario": base.describe(),
     }

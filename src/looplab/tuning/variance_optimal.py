@@ -6,6 +6,7 @@ settings. The chapter amends Powell's line searches with a scan of the stable ra
 here an unstable or inadmissible point gets a large finite penalty that grows with the
 violation, which keeps scipy's bracketing line search inside the stable region.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,13 @@ class OptimalPID:
     message: str
 
 
-def optimal_pid(variance: Callable[[float, float, float], float], start, xtol: float = 1e-6,
-                ftol: float = 1e-12, maxfev: int = 20000) -> OptimalPID:
+def optimal_pid(
+    variance: Callable[[float, float, float], float],
+    start,
+    xtol: float = 1e-6,
+    ftol: float = 1e-12,
+    maxfev: int = 20000,
+) -> OptimalPID:
     """Minimise ``variance(k_P, T_I, T_D)`` (``inf`` when unstable) from ``start``.
 
     Parameters
@@ -59,6 +65,7 @@ def optimal_pid(variance: Callable[[float, float, float], float], start, xtol: f
             return PENALTY * (1.0 + viol)
         v = variance(kp, ti, td)
         return v if math.isfinite(v) else PENALTY
+
     res = minimize(obj, x0, method="Powell", options={"xtol": xtol, "ftol": ftol, "maxfev": maxfev})
     kp, ti, td = (float(v) for v in res.x)
     val = float(res.fun)

@@ -16,6 +16,7 @@ grid, setpoint, distribution to duties); the controller side of a period itself 
 engine's ``controller_frame`` kernel, so the tests can check the board's commands
 against a simulation period by period, bit for bit.
 """
+
 from __future__ import annotations
 
 LOGIC = r'''
@@ -296,16 +297,16 @@ def ticks_diff(t1, t2):
     return ((t1 - t2 + _TICKS_HALF) & _TICKS_MAX) - _TICKS_HALF
 '''
 
-TICKS_MICROPYTHON = r'''
+TICKS_MICROPYTHON = r"""
 def ticks_add(ticks, delta):
     return time.ticks_add(ticks, delta)
 
 
 def ticks_diff(t1, t2):
     return time.ticks_diff(t1, t2)
-'''
+"""
 
-HARDWARE_CIRCUITPYTHON = r'''
+HARDWARE_CIRCUITPYTHON = r"""
 # ---------------------------------------------------------------------------------------
 # hardware glue: CircuitPython (tested with stub modules only; flash and check on the rig)
 # ---------------------------------------------------------------------------------------
@@ -352,9 +353,9 @@ class Hardware:
 
     def log(self, line):
         print(line)
-'''
+"""
 
-HARDWARE_MICROPYTHON = r'''
+HARDWARE_MICROPYTHON = r"""
 # ---------------------------------------------------------------------------------------
 # hardware glue: MicroPython (tested with stub modules only; flash and check on the rig)
 # ---------------------------------------------------------------------------------------
@@ -407,10 +408,10 @@ class Hardware:
 
     def log(self, line):
         print(line)
-'''
+"""
 
-MAIN = r'''
+MAIN = r"""
 
 if __name__ == "__main__":
     run(Hardware())
-'''
+"""

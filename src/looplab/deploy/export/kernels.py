@@ -10,6 +10,7 @@ read only numbers, other kernels, ``math`` and a few builtins, and call no attri
 except ``math.*`` (so no numpy, no ``.shape``). Lists stand in for arrays; a 2-D array
 indexed ``a[i, j]`` is served by the board's small ``Mat`` class.
 """
+
 from __future__ import annotations
 
 import dis
@@ -23,8 +24,30 @@ from ...core.kernel import is_kernel
 #: builtins a portable kernel may use (all exist in MicroPython)
 BUILTINS = frozenset({"min", "max", "abs", "range", "int", "float", "len", "round"})
 #: attributes of ``math`` a portable kernel may use (all in MicroPython's math module)
-MATH = frozenset({"floor", "ceil", "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan",
-                  "atan2", "pi", "e", "isfinite", "isnan", "isinf", "fabs", "copysign", "tanh"})
+MATH = frozenset(
+    {
+        "floor",
+        "ceil",
+        "sqrt",
+        "exp",
+        "log",
+        "sin",
+        "cos",
+        "tan",
+        "asin",
+        "acos",
+        "atan",
+        "atan2",
+        "pi",
+        "e",
+        "isfinite",
+        "isnan",
+        "isinf",
+        "fabs",
+        "copysign",
+        "tanh",
+    }
+)
 
 
 class NotPortable(ValueError):
@@ -55,8 +78,9 @@ def _check_attributes(fn) -> None:
             if ins.opname in ("LOAD_ATTR", "LOAD_METHOD"):
                 base = prev.argval if prev is not None and prev.opname == "LOAD_GLOBAL" else None
                 if not (base == "math" and ins.argval in MATH):
-                    raise NotPortable(f"kernel {fn.__name__}: attribute .{ins.argval} is not portable to "
-                                      "MicroPython (only math.* is)")
+                    raise NotPortable(
+                        f"kernel {fn.__name__}: attribute .{ins.argval} is not portable to MicroPython (only math.* is)"
+                    )
             prev = ins
 
 
@@ -91,13 +115,16 @@ def collect(entries) -> tuple[list, dict]:
                 visit(v)
             elif isinstance(v, (int, float)) and not isinstance(v, bool):
                 if name in consts and consts[name] != v:
-                    raise NotPortable(f"constant {name} is {consts[name]!r} in {origin[name]} and {v!r} in "
-                                      f"{fn.__module__}: the board program would need both")
+                    raise NotPortable(
+                        f"constant {name} is {consts[name]!r} in {origin[name]} and {v!r} in "
+                        f"{fn.__module__}: the board program would need both"
+                    )
                 consts[name] = v
                 origin[name] = fn.__module__
             else:
-                raise NotPortable(f"kernel {fn.__name__}: global {name!r} ({type(v).__name__}) is not "
-                                  "portable to MicroPython")
+                raise NotPortable(
+                    f"kernel {fn.__name__}: global {name!r} ({type(v).__name__}) is not portable to MicroPython"
+                )
         order.append(fn)
 
     for fn in entries:
@@ -111,8 +138,9 @@ def kernel_source(entries) -> str:
     out = []
     for name in sorted(consts):
         v = consts[name]
-        out.append(f"{name} = {v!r}" if not (isinstance(v, float) and not math.isfinite(v)) else
-                   f"{name} = float({str(v)!r})")
+        out.append(
+            f"{name} = {v!r}" if not (isinstance(v, float) and not math.isfinite(v)) else f"{name} = float({str(v)!r})"
+        )
     out.append("")
     for fn in order:
         mod = fn.__module__

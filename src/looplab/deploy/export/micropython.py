@@ -9,6 +9,7 @@ Used by the tests to run exported board programs, and available to any caller::
 Files can be placed in the interpreter's file system first (``files={"/lib/board.py": ...}``);
 ``/lib`` is on MicroPython's import path.
 """
+
 from __future__ import annotations
 
 import json
@@ -78,8 +79,9 @@ def unavailable_reason() -> str | None:
     return None
 
 
-def run_micropython(code: str, files: dict | None = None, timeout: float = 120.0,
-                    heapsize: int = 32 * 1024 * 1024) -> str:
+def run_micropython(
+    code: str, files: dict | None = None, timeout: float = 120.0, heapsize: int = 32 * 1024 * 1024
+) -> str:
     """Run ``code`` in MicroPython; returns its stdout. Raises :class:`MicroPythonError`."""
     why = unavailable_reason()
     if why:
@@ -88,8 +90,9 @@ def run_micropython(code: str, files: dict | None = None, timeout: float = 120.0
     with tempfile.TemporaryDirectory() as tmp:
         runner = Path(tmp) / "run.mjs"
         runner.write_text(RUNNER)
-        proc = subprocess.run(["node", str(runner), str(find_port())], input=job, capture_output=True,
-                              text=True, timeout=timeout)
+        proc = subprocess.run(
+            ["node", str(runner), str(find_port())], input=job, capture_output=True, text=True, timeout=timeout
+        )
     if proc.returncode != 0:
         raise MicroPythonError(proc.stderr.strip() or f"node exited with {proc.returncode}")
     return proc.stdout

@@ -11,6 +11,7 @@ plain single precision. Both are emulations on the host (IEEE single rounding vi
 Why by hand: numpy's float32 scalars give single precision but no 30-bit boxing, and
 the generated program runs on Python floats and lists, not arrays.
 """
+
 from __future__ import annotations
 
 import math
@@ -49,15 +50,23 @@ def _make(name: str, rnd):
             if not isinstance(b, (int, float)):
                 return NotImplemented
             return wrap(op(float(rnd(float(a))), float(rnd(float(b)))))
+
         return f
 
     ns = {
-        "__add__": binop(lambda a, b: a + b), "__radd__": binop(lambda a, b: b + a),
-        "__sub__": binop(lambda a, b: a - b), "__rsub__": binop(lambda a, b: b - a),
-        "__mul__": binop(lambda a, b: a * b), "__rmul__": binop(lambda a, b: b * a),
-        "__truediv__": binop(lambda a, b: a / b), "__rtruediv__": binop(lambda a, b: b / a),
-        "__neg__": lambda a: wrap(-float(a)), "__pos__": lambda a: a, "__abs__": lambda a: wrap(abs(float(a))),
-        "__repr__": lambda a: f"{name}({float(a)!r})", "__slots__": (),
+        "__add__": binop(lambda a, b: a + b),
+        "__radd__": binop(lambda a, b: b + a),
+        "__sub__": binop(lambda a, b: a - b),
+        "__rsub__": binop(lambda a, b: b - a),
+        "__mul__": binop(lambda a, b: a * b),
+        "__rmul__": binop(lambda a, b: b * a),
+        "__truediv__": binop(lambda a, b: a / b),
+        "__rtruediv__": binop(lambda a, b: b / a),
+        "__neg__": lambda a: wrap(-float(a)),
+        "__pos__": lambda a: a,
+        "__abs__": lambda a: wrap(abs(float(a))),
+        "__repr__": lambda a: f"{name}({float(a)!r})",
+        "__slots__": (),
     }
     cls = type(name, (float,), ns)
     cls.__new__ = lambda c, v=0.0: float.__new__(c, rnd(float(v)))

@@ -7,6 +7,7 @@ floating-point constant converted to a reduced-precision number type
 value in, command out) as the controller of the engine's loop, so a board program can
 be scored with Eq. 24 exactly as the simulator scores its own controller.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,8 +21,24 @@ from ...setups.birotor import BirotorScenario, build
 from .precision import NUMBER_TYPES, convert
 
 #: the program's module constants that hold numbers the arithmetic reads
-_NUMERIC = ("CTRL_PARAMS", "CTRL_STATE0", "TS", "SMOOTHER_T", "PHI_DATA", "GAM", "U_LOWEST", "U_MAX", "U_SAT_MIN",
-            "U_SAT_MAX", "DEG", "ANGLE_LIMIT", "SETPOINT_LIMIT", "KNOB_DEG", "INITIAL_SETPOINT", "SCHEDULE")
+_NUMERIC = (
+    "CTRL_PARAMS",
+    "CTRL_STATE0",
+    "TS",
+    "SMOOTHER_T",
+    "PHI_DATA",
+    "GAM",
+    "U_LOWEST",
+    "U_MAX",
+    "U_SAT_MIN",
+    "U_SAT_MAX",
+    "DEG",
+    "ANGLE_LIMIT",
+    "SETPOINT_LIMIT",
+    "KNOB_DEG",
+    "INITIAL_SETPOINT",
+    "SCHEDULE",
+)
 
 
 def load_program(src: str, number: str = "float64") -> dict:
@@ -39,8 +56,9 @@ def load_program(src: str, number: str = "float64") -> dict:
     return ns
 
 
-def closed_loop(src: str, scenario: BirotorScenario, seed: int = 0, number: str = "float64",
-                duty_quantized: bool = False):
+def closed_loop(
+    src: str, scenario: BirotorScenario, seed: int = 0, number: str = "float64", duty_quantized: bool = False
+):
     """Simulate ``scenario`` with the program's ``Loop`` as the controller.
 
     The program receives the engine's measured angle each period and the scenario's
@@ -71,8 +89,7 @@ def closed_loop(src: str, scenario: BirotorScenario, seed: int = 0, number: str 
 
     ctrl = Controller(step, np.zeros(1), np.zeros(1), Ts, name=f"board-{number}")
     # the program runs its own spin-up, so the engine calls it from the first period
-    res = engine_simulate(plant, ctrl, ref, replace(loop, t_control=0.0), sensor, dist, seed=seed,
-                          backend="python")
+    res = engine_simulate(plant, ctrl, ref, replace(loop, t_control=0.0), sensor, dist, seed=seed, backend="python")
     r_b = np.array(refs)
     n = min(len(r_b), len(res.time))
     t, y = res.time[:n], res["y"][:n]
@@ -80,7 +97,6 @@ def closed_loop(src: str, scenario: BirotorScenario, seed: int = 0, number: str 
     m = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
     iae = float(np.sum(np.abs(r_b[:n][m] - y[m])) * Ts) if res.status == "ok" else math.inf
     return res, r_b, iae
-
 
 
 STEP_REPLAY = """
@@ -115,9 +131,15 @@ def scenario_for(spec, plant=None) -> BirotorScenario:
     from ...controllers.pid_ff import TABLE3
 
     extra = {"Ts": spec.Ts} if spec.controller == "ctc" else {"pid": replace(TABLE3, Ts=spec.Ts)}
-    return BirotorScenario(plant=spec.params if plant is None else plant, model=spec.params,
-                           controller=spec.controller, lam=spec.lam,
-                           inverse_gain=spec.inverse_gain, t_control=spec.k_start * spec.Ts, **extra)
+    return BirotorScenario(
+        plant=spec.params if plant is None else plant,
+        model=spec.params,
+        controller=spec.controller,
+        lam=spec.lam,
+        inverse_gain=spec.inverse_gain,
+        t_control=spec.k_start * spec.Ts,
+        **extra,
+    )
 
 
 def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant=None) -> dict:
@@ -131,9 +153,16 @@ def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant
 
     s = scenario_for(spec, plant)
     nat = simulate_scenario(s, seed=seed)
-    out = {"scenario": {"controller": s.controller, "lambda": s.lam if s.controller == "ctc" else None,
-                        "actuator": s.plant.actuator, "seed": seed, "metric_window": list(s.metric_window)},
-           "iae_simulator": nat.metrics["iae"]}
+    out = {
+        "scenario": {
+            "controller": s.controller,
+            "lambda": s.lam if s.controller == "ctc" else None,
+            "actuator": s.plant.actuator,
+            "seed": seed,
+            "metric_window": list(s.metric_window),
+        },
+        "iae_simulator": nat.metrics["iae"],
+    }
     if plant is not None:
         out["iae_exact_model"] = simulate_scenario(s.replace(model=None), seed=seed).metrics["iae"]
     for number in ("float64", "float32", "float30"):

@@ -5,9 +5,19 @@ in-process links and the fault-injecting wrapper; ``virtual_rig``: the simulated
 testbed as a device; ``host``: looplab's controller against a port; ``bench``: both in
 one process on a virtual clock (deterministic tests).
 """
+
 from .host import HilResult, HostCore, run_serial
 from .transport import FaultPlan, FaultyTransport, LinkDown, SerialTransport
 from .virtual_rig import RigCore, serve_pty
 
-__all__ = ["HilResult", "HostCore", "run_serial", "FaultPlan", "FaultyTransport", "LinkDown",
-           "SerialTransport", "RigCore", "serve_pty"]
+__all__ = [
+    "HilResult",
+    "HostCore",
+    "run_serial",
+    "FaultPlan",
+    "FaultyTransport",
+    "LinkDown",
+    "SerialTransport",
+    "RigCore",
+    "serve_pty",
+]

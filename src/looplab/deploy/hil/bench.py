@@ -5,6 +5,7 @@ latency of ``latency`` s plus 10 bits per byte at ``baud``), but time is simulat
 the driver jumps from one event to the next (a rig tick, a frame arriving, a host
 deadline). A seed gives one run, whatever the machine's load: the fault tests use it.
 """
+
 from __future__ import annotations
 
 from .host import HostCore
@@ -12,9 +13,15 @@ from .transport import FaultPlan, FaultyTransport, VirtualClock, VirtualEnd
 from .virtual_rig import RigCore
 
 
-def run_in_process(host: HostCore, rig: RigCore, to_rig: FaultPlan | None = None,
-                   to_host: FaultPlan | None = None, latency: float = 5e-4, baud: float = 115200.0,
-                   max_time: float | None = None):
+def run_in_process(
+    host: HostCore,
+    rig: RigCore,
+    to_rig: FaultPlan | None = None,
+    to_host: FaultPlan | None = None,
+    latency: float = 5e-4,
+    baud: float = 115200.0,
+    max_time: float | None = None,
+):
     """Run ``host`` against ``rig``; ``to_rig`` faults host -> rig frames, ``to_host`` the
     others. Returns ``(HilResult, rig, (host_side, rig_side) transports)``."""
     clock = VirtualClock()

@@ -18,6 +18,7 @@ A board's loop, per period of Ts (integer ticks, see ``docs/hil-protocol.md``)::
 with ``watchdog = Watchdog(u_lowest, u_max, distribute)``, ``distribute`` from the
 exported program (the simulator's kernel).
 """
+
 import struct
 
 SYNC = b"\xa5\x5a"
@@ -80,7 +81,7 @@ class Parser:
             end = 6 + n + 2
             if len(buf) < end:
                 break
-            if struct.unpack_from("<H", buf, 6 + n)[0] != crc16(buf[2:6 + n]):
+            if struct.unpack_from("<H", buf, 6 + n)[0] != crc16(buf[2 : 6 + n]):
                 self.errors += 1
                 buf = buf[1:]
                 continue

@@ -24,6 +24,7 @@ Faults (all logged in ``events``):
 In lock-step (the rig says so in PARAMS) time carries no information: missing ticks
 are found from the tick numbers, and the rig's own watchdog holds or zeroes the output.
 """
+
 from __future__ import annotations
 
 import math
@@ -82,8 +83,15 @@ class HostCore:
     """The controller of ``scenario`` (its ``plant`` is the controller's model and limits)
     as a HIL host. ``grace``: fraction of a period a measurement may be late."""
 
-    def __init__(self, scenario: BirotorScenario, grace: float = 0.5, disconnect_s: float = 0.5,
-                 lockstep_disconnect_s: float = 5.0, session: int | None = None, hold_periods: int = 0):
+    def __init__(
+        self,
+        scenario: BirotorScenario,
+        grace: float = 0.5,
+        disconnect_s: float = 0.5,
+        lockstep_disconnect_s: float = 5.0,
+        session: int | None = None,
+        hold_periods: int = 0,
+    ):
         if scenario.reference == "chirp":
             raise ValueError("reference='chirp': hil run supports the schedule references (paper, steps)")
         plant, ctrl, ref, loop, sensor, _ = build(scenario)
@@ -168,8 +176,9 @@ class HostCore:
     def _missing(self, k, now, how) -> list[bytes]:
         """Tick k had no measurement: advance the reference, hold or go safe."""
         if self.fs[FR_KPREV] >= 0.0:  # keep the smoother on the tick grid
-            self._record_reference(k, *frame_skip(self.fs, self.s, self.stmp, k, self.refv[k], self.kstart,
-                                                  self.smt, self.phi, self.gam))
+            self._record_reference(
+                k, *frame_skip(self.fs, self.s, self.stmp, k, self.refv[k], self.kstart, self.smt, self.phi, self.gam)
+            )
         if how == "tick number":
             # found only when a later tick arrived: too late to command, the rig's
             # watchdog has answered it (lock-step, or a measurement lost early)
@@ -204,9 +213,12 @@ class HostCore:
             return None
         if not self.timed:
             return self.r_last + self.disconnect_s
-        return min(self.r_last + (self.expected - self.k_last + self.grace) * self.ts
-                   if self.k_last is not None else self.r_last + (self.expected + 1.0 + self.grace) * self.ts,
-                   self.r_last + self.disconnect_s)
+        return min(
+            self.r_last + (self.expected - self.k_last + self.grace) * self.ts
+            if self.k_last is not None
+            else self.r_last + (self.expected + 1.0 + self.grace) * self.ts,
+            self.r_last + self.disconnect_s,
+        )
 
     def poll(self, now: float) -> list[bytes]:
         out = []
@@ -224,8 +236,7 @@ class HostCore:
             if now < dl:
                 break
             if now >= self.r_last + self.disconnect_s:
-                self._event(now, "disconnect", tick=self.expected,
-                            detail=f"no measurement for {self.disconnect_s} s")
+                self._event(now, "disconnect", tick=self.expected, detail=f"no measurement for {self.disconnect_s} s")
                 out += self._finish(now, "link_lost")
                 break
             k = self.expected
@@ -250,15 +261,25 @@ class HostCore:
         frames = self.parser.feed(data)
         errs = self.parser.errors()
         if errs > self.seen_errors:
-            self._event(now, "corrupt_frame", tick=self.expected, count=errs - self.seen_errors,
-                        detail="CRC or format check failed; skipped")
+            self._event(
+                now,
+                "corrupt_frame",
+                tick=self.expected,
+                count=errs - self.seen_errors,
+                detail="CRC or format check failed; skipped",
+            )
             self.seen_errors = errs
         for fr in frames:
             if self.state == "done":
                 break
             if fr.seq in self.rx_seqs:
-                self._event(now, "duplicate_frame", tick=getattr(fr.msg, "tick", None), seq=fr.seq,
-                            detail="same sequence number; discarded")
+                self._event(
+                    now,
+                    "duplicate_frame",
+                    tick=getattr(fr.msg, "tick", None),
+                    seq=fr.seq,
+                    detail="same sequence number; discarded",
+                )
                 continue
             if self.last_rx_seq is not None and fr.seq != (self.last_rx_seq + 1) & 0xFFFF:
                 gap = (fr.seq - self.last_rx_seq - 1) & 0xFFFF
@@ -282,8 +303,12 @@ class HostCore:
             self._event(now, "params_refused", detail=f"rig period {m.ts} s != controller period {self.ts} s")
             return [self._send(P.Bye())]
         if abs(m.u_max - self.umax) > 1e-15 or abs(m.u_lowest - self.u_lowest) > 1e-15:
-            self._event(now, "params_differ", detail=f"rig u_max={m.u_max}, u_lowest={m.u_lowest}; host "
-                        f"u_max={self.umax}, u_lowest={self.u_lowest}: the host's limits apply")
+            self._event(
+                now,
+                "params_differ",
+                detail=f"rig u_max={m.u_max}, u_lowest={m.u_lowest}; host "
+                f"u_max={self.umax}, u_lowest={self.u_lowest}: the host's limits apply",
+            )
         self.rig_params = m
         self.timed = not (m.flags & P.PF_LOCKSTEP)
         if not self.timed:  # the rig's own timeout paces a lost frame: wait longer than it
@@ -303,8 +328,12 @@ class HostCore:
             return []
         out = []
         if m.flags & P.MF_CMD_MISSING:
-            self._event(now, "rig_command_missing", tick=k - 1,
-                        detail="rig applied u = 0" if m.flags & P.MF_RIG_SAFE else "rig held the last command")
+            self._event(
+                now,
+                "rig_command_missing",
+                tick=k - 1,
+                detail="rig applied u = 0" if m.flags & P.MF_RIG_SAFE else "rig held the last command",
+            )
         if m.flags & P.MF_CMD_LATE:
             self._event(now, "rig_command_late", tick=k - 1)
         if m.flags & P.MF_CMD_BAD:
@@ -322,13 +351,35 @@ class HostCore:
         self.misses = 0
         # the engine's controller frame, the same kernel
         uc, u, v, r, rd, rdd, fault = controller_frame(
-            self.step, self.cs, self.cp, self.fs, self.s, self.stmp, k, ym, False, 0.0, self.refv[k], True,
-            0.0, 0.0, 0.0, self.kstart, self.ts, self.smt, self.phi, self.gam, self.umin, self.umax, self.ylim)
+            self.step,
+            self.cs,
+            self.cp,
+            self.fs,
+            self.s,
+            self.stmp,
+            k,
+            ym,
+            False,
+            0.0,
+            self.refv[k],
+            True,
+            0.0,
+            0.0,
+            0.0,
+            self.kstart,
+            self.ts,
+            self.smt,
+            self.phi,
+            self.gam,
+            self.umin,
+            self.umax,
+            self.ylim,
+        )
         self._record_reference(k, r, rd, rdd)
         self.rec["y_meas"][k], self.rec["y"][k], self.rec["v_est"][k] = ym, m.alpha_true, v
         self.k_last, self.r_last, self.expected = k, now, k + 1
         if fault != FAULT_NONE:
-            what = (f"|alpha|={abs(ym):.1f} deg beyond {self.ylim:g}" if fault == FAULT_ANGLE else f"u={u!r}")
+            what = f"|alpha|={abs(ym):.1f} deg beyond {self.ylim:g}" if fault == FAULT_ANGLE else f"u={u!r}"
             self._event(now, "diverged", tick=k, detail=what + ": safe output")
             out.append(self._command(k, uc, P.CF_SAFE))  # the frame's safe output, u = 0
             return out + self._finish(now, "diverged")
@@ -373,20 +424,34 @@ class HostCore:
             "max_abs_error": M.max_abs(t, e, t0, t1) if n_win >= 2 else None,
             "iae_on": "true angle (simulated rig)" if use_true else "measured angle",
             "coverage": float(np.count_nonzero(have & win) / n_win) if n_win else 0.0,
-            "ticks_commanded": ticks, "ticks_held": hold, "ticks_safe": safe,
+            "ticks_commanded": ticks,
+            "ticks_held": hold,
+            "ticks_safe": safe,
             "ticks_missing": int(np.count_nonzero(~have[:last])),
             # as the rig reported in its measurement flags (lost with the link: not counted)
             "rig_ticks_without_command": rig_missing,
             "rig_commands_late": int(np.count_nonzero(mf & P.MF_CMD_LATE)),
             "rig_commands_refused": int(np.count_nonzero(mf & P.MF_CMD_BAD)),
-            "max_abs_u": umax_seen, "u_max": float(self.umax),
-            "status": status, "t_stop": float(t[last - 1]) if last else 0.0,
-            "parser": {"crc_errors": self.parser.crc_errors, "malformed": self.parser.malformed,
-                       "bytes_skipped": self.parser.bytes_skipped, "frames": self.parser.frames},
+            "max_abs_u": umax_seen,
+            "u_max": float(self.umax),
+            "status": status,
+            "t_stop": float(t[last - 1]) if last else 0.0,
+            "parser": {
+                "crc_errors": self.parser.crc_errors,
+                "malformed": self.parser.malformed,
+                "bytes_skipped": self.parser.bytes_skipped,
+                "frames": self.parser.frames,
+            },
         }
-        meta = {"kind": "hil", "controller": self.ctrl_name, "Ts": self.ts, **self.ctrl_info,
-                "scenario": self.scenario.describe(), "lockstep": not self.timed,
-                "parameters": self.scenario.controller_model.as_dict()}
+        meta = {
+            "kind": "hil",
+            "controller": self.ctrl_name,
+            "Ts": self.ts,
+            **self.ctrl_info,
+            "scenario": self.scenario.describe(),
+            "lockstep": not self.timed,
+            "parameters": self.scenario.controller_model.as_dict(),
+        }
         return HilResult(t, sig, met, list(self.events), meta)
 
 

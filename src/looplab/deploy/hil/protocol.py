@@ -14,6 +14,7 @@ Written by hand because the framing is the contract with a microcontroller: no l
 frames a serial byte stream this way, and the board side (a few lines of ``struct``)
 must be able to match it byte for byte.
 """
+
 from __future__ import annotations
 
 import binascii
@@ -84,8 +85,7 @@ class Params:
     FMT = struct.Struct("<BHBdddI")
 
     def pack(self) -> bytes:
-        return self.FMT.pack(self.version, self.session, self.flags, self.ts, self.u_lowest, self.u_max,
-                             self.n_ticks)
+        return self.FMT.pack(self.version, self.session, self.flags, self.ts, self.u_lowest, self.u_max, self.n_ticks)
 
     @classmethod
     def unpack(cls, b):
@@ -201,7 +201,7 @@ class Parser:
                 # keep a trailing first sync byte: it may be the start of a frame
                 keep = 1 if buf[-1:] == SYNC[:1] else 0
                 self.bytes_skipped += len(buf) - keep
-                del buf[:len(buf) - keep]
+                del buf[: len(buf) - keep]
                 break
             if i > 0:
                 self.bytes_skipped += i
@@ -220,14 +220,14 @@ class Parser:
             end = HEADER.size + n + CRC.size
             if len(buf) < end:
                 break
-            body = bytes(buf[2:HEADER.size + n])
+            body = bytes(buf[2 : HEADER.size + n])
             (crc,) = CRC.unpack_from(buf, HEADER.size + n)
             if crc != crc16(body):
                 self.crc_errors += 1
                 self.bytes_skipped += 1
                 del buf[:1]
                 continue
-            out.append(Frame(typ, seq, cls.unpack(body[HEADER.size - 2:]), bytes(buf[:end])))
+            out.append(Frame(typ, seq, cls.unpack(body[HEADER.size - 2 :]), bytes(buf[:end])))
             self.frames += 1
             del buf[:end]
         return out

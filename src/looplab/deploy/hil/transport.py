@@ -10,6 +10,7 @@ in-process link on a virtual clock (deterministic tests, see :mod:`looplab.deplo
 frames with a seeded RNG, or cuts the link at a given time: faults live in the
 transport, never in the controller.
 """
+
 from __future__ import annotations
 
 import errno

@@ -15,6 +15,7 @@ tick is *missing*; the first missing command holds the previous output, the seco
 and later ones apply the safe output u = 0 (both rotors at u_lowest), so the rotors
 are idle at most two periods after commands stop.
 """
+
 from __future__ import annotations
 
 import math
@@ -52,13 +53,28 @@ class RigCore:
         Announced to the host: the rig waits for each command (the driver's choice).
     """
 
-    def __init__(self, params: BirotorParams = TABLE2, seed: int = 0, sigma: float = PAPER_SIGMA,
-                 oversample: int = 1, quantization: float = 0.0, inner_step: float = 0.004,
-                 integrator: str = "rk4", alpha0: float = 0.0, lockstep: bool = False):
+    def __init__(
+        self,
+        params: BirotorParams = TABLE2,
+        seed: int = 0,
+        sigma: float = PAPER_SIGMA,
+        oversample: int = 1,
+        quantization: float = 0.0,
+        inner_step: float = 0.004,
+        integrator: str = "rk4",
+        alpha0: float = 0.0,
+        lockstep: bool = False,
+    ):
         self.params = params
         self.seed = seed
-        self.opts = dict(sigma=sigma, oversample=oversample, quantization=quantization,
-                         inner_step=inner_step, integrator=integrator, alpha0=alpha0)
+        self.opts = dict(
+            sigma=sigma,
+            oversample=oversample,
+            quantization=quantization,
+            inner_step=inner_step,
+            integrator=integrator,
+            alpha0=alpha0,
+        )
         BirotorScenario(plant=params, **self.opts)  # validate now, not at the first HELLO
         self.lockstep = lockstep
         self.parser = P.Parser()
@@ -143,8 +159,9 @@ class RigCore:
             if isinstance(m, P.Hello):
                 if self.state == "running" and m.session == self.session:
                     flags = P.PF_LOCKSTEP if self.lockstep else 0
-                    out.append(self._send(P.Params(m.session, self.ts, self.params.u_lowest,
-                                                   self.params.u_max, self.n, flags)))
+                    out.append(
+                        self._send(P.Params(m.session, self.ts, self.params.u_lowest, self.params.u_max, self.n, flags))
+                    )
                 else:
                     out += self._start(m, now)
             elif isinstance(m, P.Bye):
@@ -175,8 +192,15 @@ class RigCore:
             ok = abs(e1 - c.u1) <= 1e-12 and abs(e2 - c.u2) <= 1e-12
         if not ok:
             self.flags |= P.MF_CMD_BAD
-            self._event(now, "command_bad", tick=c.tick, u=c.u, u1=c.u1, u2=c.u2,
-                        detail=f"outside +-u_max={self.umax} or not the Fig. 4 split")
+            self._event(
+                now,
+                "command_bad",
+                tick=c.tick,
+                u=c.u,
+                u1=c.u1,
+                u2=c.u2,
+                detail=f"outside +-u_max={self.umax} or not the Fig. 4 split",
+            )
             return
         self.cmds[c.tick] = c
 
@@ -212,8 +236,28 @@ class RigCore:
             u1, u2 = distribute(uc, self.params.u_lowest, self.umax)
             self.applied.append((k, uc, u1, u2))
             k1, k2, k3, k4, xt = self.work
-            L.plant_period(self.deriv, self.x, self.pps, self.hists, k, self.ts, self.nsub, self.tau, self.method,
-                           self.dist, self.wsig, self.widx, 1.0, self.w, self.cmd, k1, k2, k3, k4, xt)
+            L.plant_period(
+                self.deriv,
+                self.x,
+                self.pps,
+                self.hists,
+                k,
+                self.ts,
+                self.nsub,
+                self.tau,
+                self.method,
+                self.dist,
+                self.wsig,
+                self.widx,
+                1.0,
+                self.w,
+                self.cmd,
+                k1,
+                k2,
+                k3,
+                k4,
+                xt,
+            )
             self.k = k + 1
             if self.n and self.k >= self.n:
                 self._event(now, "run_complete", tick=k)
@@ -232,8 +276,16 @@ class RigCore:
         return [self._send(P.Measurement(self.k, ym, y, flags))]
 
 
-def serve_pty(rig: RigCore, realtime: bool = True, once: bool = False, lockstep_timeout: float = 1.0,
-              host_timeout: float = 2.0, announce=None, stop=None, log=sys.stderr):
+def serve_pty(
+    rig: RigCore,
+    realtime: bool = True,
+    once: bool = False,
+    lockstep_timeout: float = 1.0,
+    host_timeout: float = 2.0,
+    announce=None,
+    stop=None,
+    log=sys.stderr,
+):
     """Serve ``rig`` on a new pseudo-terminal until killed (or one run with ``once``).
 
     ``announce(path)`` is called with the device path the host opens (pyserial);
@@ -271,8 +323,11 @@ def serve_pty(rig: RigCore, realtime: bool = True, once: bool = False, lockstep_
             for f in rig.receive(data, now):
                 tr.write(f)
             if rig.state == "running":
-                due = (now >= rig.next_tick_time()) if realtime else (
-                    rig.command_ready() or now - rig.meas_sent_at >= lockstep_timeout)
+                due = (
+                    (now >= rig.next_tick_time())
+                    if realtime
+                    else (rig.command_ready() or now - rig.meas_sent_at >= lockstep_timeout)
+                )
                 if due:
                     for f in rig.tick(now):
                         tr.write(f)

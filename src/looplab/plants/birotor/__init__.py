@@ -6,6 +6,7 @@ measurement during the start-up, Eq. 24 over 5-85 s): ``looplab simulate birotor
 --controller ctc`` gives the numbers of ``looplab birotor simulate``. The generic
 controllers (``pi``, ``pid``) run it on the general engine through :mod:`.system`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -60,8 +61,15 @@ class Birotor(PlantModel):
         return birotor_system(params)
 
     def scenario(self) -> Scenario:
-        return Scenario(Ts=0.016, duration=PAPER_DURATION, reference={"alpha": list(PAPER_SCHEDULE)}, substeps=4,
-                        t_control=5.0, sigma=SENSOR_SIGMA, metric_window=(5.0, PAPER_DURATION))
+        return Scenario(
+            Ts=0.016,
+            duration=PAPER_DURATION,
+            reference={"alpha": list(PAPER_SCHEDULE)},
+            substeps=4,
+            t_control=5.0,
+            sigma=SENSOR_SIGMA,
+            metric_window=(5.0, PAPER_DURATION),
+        )
 
     def controller_defaults(self, controller: str) -> dict:
         if controller == "pid-ff":
@@ -74,14 +82,28 @@ class Birotor(PlantModel):
         from ...setups.birotor import BirotorScenario
 
         if s.reference != self.scenario().reference or s.disturbances or s.noise:
-            raise ValueError("birotor: the own controllers take the paper's reference; use 'looplab birotor' "
-                             "for other references and disturbances")
-        extra = {"lam": cparams.lam, "inverse_gain": cparams.inverse_gain} if controller.name == "ctc" else \
-            {"pid": cparams}
-        return BirotorScenario(plant=params, model=TABLE2, controller=controller.name, Ts=s.Ts, duration=s.duration,
-                               t_control=s.t_control, sigma=s.sigma, oversample=s.oversample,
-                               quantization=s.quantization, inner_step=s.Ts / s.substeps, integrator=s.integrator,
-                               metric_window=s.metric_window or (5.0, min(PAPER_DURATION, s.duration)), **extra)
+            raise ValueError(
+                "birotor: the own controllers take the paper's reference; use 'looplab birotor' "
+                "for other references and disturbances"
+            )
+        extra = (
+            {"lam": cparams.lam, "inverse_gain": cparams.inverse_gain} if controller.name == "ctc" else {"pid": cparams}
+        )
+        return BirotorScenario(
+            plant=params,
+            model=TABLE2,
+            controller=controller.name,
+            Ts=s.Ts,
+            duration=s.duration,
+            t_control=s.t_control,
+            sigma=s.sigma,
+            oversample=s.oversample,
+            quantization=s.quantization,
+            inner_step=s.Ts / s.substeps,
+            integrator=s.integrator,
+            metric_window=s.metric_window or (5.0, min(PAPER_DURATION, s.duration)),
+            **extra,
+        )
 
     def simulate(self, params, controller, cparams, scenario, seed=0, backend="numba"):
         if controller.name not in self.controllers:

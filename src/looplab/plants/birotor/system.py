@@ -3,6 +3,7 @@ general signatures (one input, the signed pulse width; one output, the tilt angl
 disturbance input, a torque), so that any registered controller can run it. Kernels call
 kernels by their global names, which the compiled backend rebinds to their twins: hence
 the imports by name."""
+
 from __future__ import annotations
 
 from ...core.kernel import kernel
@@ -28,14 +29,36 @@ def birotor_output(x, uc, p, y):
 
 def birotor_system(params: bm.BirotorParams) -> SystemPlant:
     if params.actuator == "taylor":
-        raise ValueError("actuator='taylor': the general engine does not pass the command's rate; use the own "
-                         "controllers (ctc, pid-ff) or another reading")
-    return SystemPlant(birotor_deriv, birotor_output, params.pack(), bm.initial_state(params),
-                       states=("angle", "angle_rate", "a1", "a2"), inputs=("u",), outputs=("alpha",),
-                       disturbances=("torque",), channels=((0, params.tau),), u_min=(-params.u_max,),
-                       u_max=(params.u_max,), y_limit=(90.0,), name="birotor",
-                       units={"time": "s", "alpha": "deg", "angle": "deg", "angle_rate": "deg/s", "u": "s",
-                              "u_applied": "s", "torque": "N m", "a1": "s", "a2": "s"})
+        raise ValueError(
+            "actuator='taylor': the general engine does not pass the command's rate; use the own "
+            "controllers (ctc, pid-ff) or another reading"
+        )
+    return SystemPlant(
+        birotor_deriv,
+        birotor_output,
+        params.pack(),
+        bm.initial_state(params),
+        states=("angle", "angle_rate", "a1", "a2"),
+        inputs=("u",),
+        outputs=("alpha",),
+        disturbances=("torque",),
+        channels=((0, params.tau),),
+        u_min=(-params.u_max,),
+        u_max=(params.u_max,),
+        y_limit=(90.0,),
+        name="birotor",
+        units={
+            "time": "s",
+            "alpha": "deg",
+            "angle": "deg",
+            "angle_rate": "deg/s",
+            "u": "s",
+            "u_applied": "s",
+            "torque": "N m",
+            "a1": "s",
+            "a2": "s",
+        },
+    )
 
 
 @kernel
@@ -61,11 +84,18 @@ def general_engine_run(scenario, seed=1, backend="numba"):
         raise ValueError("general_engine_run: the CTC on a step schedule only")
     plant = birotor_system(s.plant)
     plant = type(plant)(**{**plant.__dict__, "x0": np.array([s.alpha0, 0.0, s.plant.u_lowest, s.plant.u_lowest])})
-    ctrl = SystemController(ctc_frame, ctc_params(s.lam, s.controller_model, s.Ts, s.inverse_gain), np.zeros(N_STATE),
-                            s.Ts, name="ctc")
+    ctrl = SystemController(
+        ctc_frame, ctc_params(s.lam, s.controller_model, s.Ts, s.inverse_gain), np.zeros(N_STATE), s.Ts, name="ctc"
+    )
     steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
     ref = smoothed_steps(plant.outputs, {"alpha": [tuple(x) for x in steps]}, s.Ts)
-    run = Run(duration=s.total_time, substeps=max(1, int(round(s.Ts / s.inner_step))), integrator=s.integrator,
-              t_control=s.t_control, metric_window=s.metric_window)
-    return simulate_system(plant, ctrl, ref, run, Sensors(s.sigma, s.oversample, s.quantization), seed=seed,
-                           backend=backend)
+    run = Run(
+        duration=s.total_time,
+        substeps=max(1, int(round(s.Ts / s.inner_step))),
+        integrator=s.integrator,
+        t_control=s.t_control,
+        metric_window=s.metric_window,
+    )
+    return simulate_system(
+        plant, ctrl, ref, run, Sensors(s.sigma, s.oversample, s.quantization), seed=seed, backend=backend
+    )

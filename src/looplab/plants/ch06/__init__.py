@@ -7,6 +7,7 @@ noise of std 1, no filter) under unit-intensity white noise for 200 s;
 ``looplab reproduce ch06`` runs the chapter's Monte Carlo on the same plant and
 controllers (:mod:`looplab.studies.ch06.simulation`).
 """
+
 from __future__ import annotations
 
 import math

@@ -13,6 +13,7 @@ The adapters call the existing kernels by their global names (the compiled backe
 rebinds module globals to the numba twins), so the PID and the LQG arithmetic exist once:
 :func:`looplab.controllers.pid.pid_step` and :func:`looplab.controllers.lqg.dss_step`.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -50,18 +51,27 @@ def ch06_plant(sys: Ch06System, name: str | None = None) -> SystemPlant:
     A = np.asarray(sys.A, dtype=float)
     n = A.shape[0]
     C = np.vstack([sys.d, sys.d_y])
-    units = {"time": "s", "u": "1", "u_applied": "1", "z": "1", "y": "1", "xi_d": "1/sqrt(s)",
-             "xi_n": "1/sqrt(s)"}
-    return SystemPlant(lti_mimo_deriv, lti_mimo_output, pack_lti(A, sys.b.reshape(n, 1), sys.C, C, np.zeros((2, 1))),
-                       np.zeros(n), states=sys.state_names, inputs=("u",), outputs=OUTPUTS,
-                       disturbances=DISTURBANCES, name=name or f"ch06-{sys.filter}", units=units)
+    units = {"time": "s", "u": "1", "u_applied": "1", "z": "1", "y": "1", "xi_d": "1/sqrt(s)", "xi_n": "1/sqrt(s)"}
+    return SystemPlant(
+        lti_mimo_deriv,
+        lti_mimo_output,
+        pack_lti(A, sys.b.reshape(n, 1), sys.C, C, np.zeros((2, 1))),
+        np.zeros(n),
+        states=sys.state_names,
+        inputs=("u",),
+        outputs=OUTPUTS,
+        disturbances=DISTURBANCES,
+        name=name or f"ch06-{sys.filter}",
+        units=units,
+    )
 
 
 def pid_controller(k_P: float, T_I: float, T_D: float, h: float) -> SystemController:
     """The chapter's PID ``k_P (1 + (h/T_I) z/(z-1) + (T_D/h)(z-1)/z)`` as looplab's PID."""
     pid = PID.standard(k_P, T_I, T_D, Ts=h, integrator="backward", Tf=0.0)
-    return SystemController(ch06_pid_step, pid.pack(), pid.initial_state(), h, name="pid",
-                            info={"k_P": k_P, "T_I": T_I, "T_D": T_D})
+    return SystemController(
+        ch06_pid_step, pid.pack(), pid.initial_state(), h, name="pid", info={"k_P": k_P, "T_I": T_I, "T_D": T_D}
+    )
 
 
 def lqg_controller(lqg: MVLQG) -> SystemController:

@@ -11,6 +11,7 @@ The default controller is the diagonal PI tuned by Luyben's biggest-log-modulus 
 (Luyben 1986, "Simple method for tuning SISO controllers in multivariable systems"):
 ``kc = (0.375, -0.075)``, ``tau_I = (8.29, 23.6) min``, so ``ki = kc / tau_I``.
 """
+
 from __future__ import annotations
 
 from ...registry import PlantModel, Scenario, register_plant

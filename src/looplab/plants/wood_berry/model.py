@@ -1,4 +1,5 @@
 """The Wood-Berry column as a python-control transfer matrix with its dead times."""
+
 from __future__ import annotations
 
 import math

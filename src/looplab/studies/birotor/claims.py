@@ -7,6 +7,7 @@ returns) and gives ``matched``, ``not matched`` (with the measured reason) or ``
 testable`` (the paper gives no data to simulate it). The thresholds are the module
 constants below, printed in the report next to each claim.
 """
+
 from __future__ import annotations
 
 import math
@@ -86,8 +87,11 @@ def _fluctuating(m):
     if any(x is None for x in ratios):
         return "a run diverged", False, "a run diverged, no ratio"
     ok = min(ratios) >= FLUCTUATION_RATIO_MIN
-    return (f"TV(u) / TV(u, noise-free) = {min(ratios):.0f} ... {max(ratios):.0f}", ok,
-            "" if ok else f"ratio below {FLUCTUATION_RATIO_MIN:g}")
+    return (
+        f"TV(u) / TV(u, noise-free) = {min(ratios):.0f} ... {max(ratios):.0f}",
+        ok,
+        "" if ok else f"ratio below {FLUCTUATION_RATIO_MIN:g}",
+    )
 
 
 def _monotone(key, label):
@@ -99,9 +103,13 @@ def _monotone(key, label):
         rho = float(spearmanr([r["lambda"] for r in rows], vals).statistic)
         ok = rho >= MONOTONE_RHO_MIN and vals[-1] > vals[0]
         fmt = (lambda v: f"{100 * v:.1f} %") if key == "sat_fraction" else (lambda v: f"{v:.2f} s")
-        return (f"{label} {fmt(vals[0])} (Lambda {rows[0]['lambda']:g}) -> {fmt(vals[-1])} "
-                f"(Lambda {rows[-1]['lambda']:g}); Spearman rho = {rho:.2f}", ok,
-                "" if ok else f"rho below {MONOTONE_RHO_MIN:g} or no increase")
+        return (
+            f"{label} {fmt(vals[0])} (Lambda {rows[0]['lambda']:g}) -> {fmt(vals[-1])} "
+            f"(Lambda {rows[-1]['lambda']:g}); Spearman rho = {rho:.2f}",
+            ok,
+            "" if ok else f"rho below {MONOTONE_RHO_MIN:g} or no increase",
+        )
+
     return check
 
 
@@ -114,6 +122,7 @@ def _optimum(target):
         txt = f"best {best} 1/s ({sep} runner-up {f9['runner_up']}); ranking {rk}; {f9['seeds']} seeds"
         ok = best is not None and abs(best - target) < 1e-9
         return txt, ok, "" if ok else f"best Lambda is {best}, not {target:g}"
+
     return check
 
 
@@ -125,10 +134,13 @@ def _recovery(duration):
             return f"run {c['status']}", False, "a run diverged"
         lo, hi = RECOVERY_RANGE_S
         ok = lo <= on <= hi and lo <= off <= hi
-        txt = (f"after onset {_f(on)} s, after removal {_f(off)} s (peak deviation "
-               f"{_f(c['peak_deviation_deg'])} deg, threshold {m['fig12']['threshold_deg']:g} deg)")
+        txt = (
+            f"after onset {_f(on)} s, after removal {_f(off)} s (peak deviation "
+            f"{_f(c['peak_deviation_deg'])} deg, threshold {m['fig12']['threshold_deg']:g} deg)"
+        )
         bad = [n for n, v in (("onset", on), ("removal", off)) if not lo <= v <= hi]
         return txt, ok, "" if ok else f"{' and '.join(bad)} outside {lo:g}-{hi:g} s"
+
     return check
 
 
@@ -149,8 +161,11 @@ def _ctc_unaffected(m):
         if abs(s["rel_change"]) > UNAFFECTED_REL:
             bad.append(c["case"])
     ok = not bad
-    return ("change of mean Eq. 24 vs nominal: " + ", ".join(parts), ok,
-            "" if ok else f"beyond +-{UNAFFECTED_REL:.0%}: {', '.join(bad)}")
+    return (
+        "change of mean Eq. 24 vs nominal: " + ", ".join(parts),
+        ok,
+        "" if ok else f"beyond +-{UNAFFECTED_REL:.0%}: {', '.join(bad)}",
+    )
 
 
 def _pid_sensitive(par):
@@ -168,6 +183,7 @@ def _pid_sensitive(par):
                 hits.append(c["case"])
         ok = bool(hits)
         return "PID-FF change vs nominal: " + ", ".join(parts), ok, "" if ok else "no case beyond the criterion"
+
     return check
 
 
@@ -208,8 +224,11 @@ def _much_less_accurate(m):
         return f"CTC {a['n_diverged']} / PID-FF {b['n_diverged']} runs diverged", False, "a run diverged"
     x = b["mean"] / a["mean"]
     ok = x >= MUCH_LESS_ACCURATE_X
-    return (f"Eq. 24: PID-FF {b['mean']:.0f} vs CTC {a['mean']:.0f} deg s (x {x:.1f}; {m['fig16']['seeds']} seeds)",
-            ok, "" if ok else f"ratio below {MUCH_LESS_ACCURATE_X:g}")
+    return (
+        f"Eq. 24: PID-FF {b['mean']:.0f} vs CTC {a['mean']:.0f} deg s (x {x:.1f}; {m['fig16']['seeds']} seeds)",
+        ok,
+        "" if ok else f"ratio below {MUCH_LESS_ACCURATE_X:g}",
+    )
 
 
 def _overshoots(m):
@@ -218,13 +237,17 @@ def _overshoots(m):
     if p is None or c is None:
         return "a run diverged", False, "a run diverged"
     ok = p >= OVERSHOOT_REL_MIN and p >= OVERSHOOT_VS_CTC_X * c
-    return (f"mean overshoot: PID-FF {100 * p:.0f} % vs CTC {100 * c:.0f} % of the step ({f['seeds']} seeds)", ok,
-            "" if ok else "below the criterion")
+    return (
+        f"mean overshoot: PID-FF {100 * p:.0f} % vs CTC {100 * c:.0f} % of the step ({f['seeds']} seeds)",
+        ok,
+        "" if ok else "below the criterion",
+    )
 
 
 def _not_testable(reason):
     def check(m):
         return reason, None, reason
+
     return check
 
 
@@ -232,8 +255,11 @@ def _natural(m):
     f = m["free"]["measured_hz"]
     lo, hi = NATURAL_RANGE_HZ
     ok = f is not None and lo <= f <= hi
-    return (f"free oscillation {_f(f, 3)} Hz (linearised {m['free']['linearised_hz']:.3f} Hz)", ok,
-            "" if ok else f"outside {lo:g}-{hi:g} Hz")
+    return (
+        f"free oscillation {_f(f, 3)} Hz (linearised {m['free']['linearised_hz']:.3f} Hz)",
+        ok,
+        "" if ok else f"outside {lo:g}-{hi:g} Hz",
+    )
 
 
 def _chirp_band(lo_hz, stated):
@@ -247,8 +273,12 @@ def _chirp_band(lo_hz, stated):
             if sb is not None:
                 extra = f"; 0.57 Hz sweep: {sb['class']} ({_f(sb['rms_error'])} deg)"
         ok = band["class"] == stated
-        return (f"{band['class']} (RMS {_f(band['rms_error'])}, max {_f(band['max_abs_error'])} deg){extra}", ok,
-                "" if ok else f"measured {band['class']}")
+        return (
+            f"{band['class']} (RMS {_f(band['rms_error'])}, max {_f(band['max_abs_error'])} deg){extra}",
+            ok,
+            "" if ok else f"measured {band['class']}",
+        )
+
     return check
 
 
@@ -265,68 +295,177 @@ def _loss_onset(m):
 
 _bound = f"{GOOD_MEAN_ABS_DEG * EQ24_SPAN_S:.0f}"
 CLAIMS: tuple[Claim, ...] = (
-    Claim("S1", "Good trajectory tracking for all six Lambda values", "Sec. 4, Fig. 8", "simulation",
-          f"no diverged run and mean Eq. 24 <= {_bound} deg s (mean |e| <= {GOOD_MEAN_ABS_DEG:g} deg) for every "
-          "Lambda, Fig. 9 Monte Carlo", _good_tracking),
-    Claim("S2", "u(t) is highly fluctuating for all Lambda", "Sec. 4, Fig. 8", "simulation",
-          f"total variation of u >= {FLUCTUATION_RATIO_MIN:g} x that of the noise-free run, every Lambda",
-          _fluctuating),
-    Claim("S3", "The fluctuation of u grows with Lambda", "Sec. 4, Fig. 8", "simulation",
-          f"Spearman rho(Lambda, TV(u)) >= {MONOTONE_RHO_MIN:g} and TV(3.0) > TV(1.75)",
-          _monotone("tv_u", "TV(u)")),
-    Claim("S4", "u saturates more often as Lambda grows", "Sec. 4, Fig. 8", "simulation",
-          f"Spearman rho(Lambda, saturated fraction) >= {MONOTONE_RHO_MIN:g} and sat(3.0) > sat(1.75)",
-          _monotone("sat_fraction", "saturated")),
-    Claim("S5", "The optimal Lambda by Eq. 24 is 2.25 1/s in simulation", "Sec. 4, Fig. 9: 2.25 1/s",
-          "simulation", "the lowest mean Eq. 24 over the seeds (no diverged run) is at Lambda = 2.25",
-          _optimum(2.25)),
-    Claim("S6", "About 10 s to recover after onset and after removal of a 10 s disturbance (1/3 max torque)",
-          "Sec. 4, Fig. 12: ~10 s", "simulation",
-          f"both recovery times within {RECOVERY_RANGE_S[0]:g}-{RECOVERY_RANGE_S[1]:g} s (deviation from the "
-          "undisturbed run below the threshold)", _recovery(10.0)),
-    Claim("S7", "About 10 s to recover after onset and after removal of a 1 s disturbance",
-          "Sec. 4, Fig. 12: ~10 s", "simulation",
-          f"both recovery times within {RECOVERY_RANGE_S[0]:g}-{RECOVERY_RANGE_S[1]:g} s", _recovery(1.0)),
-    Claim("S8", "CTC is unaffected by +-25 % in Theta, d, tau and the static set", "Sec. 4, Fig. 16",
-          "simulation", f"every one of the 8 cases: no diverged run and |change of mean Eq. 24| <= "
-          f"{UNAFFECTED_REL:.0%}", _ctc_unaffected),
-    Claim("S9", "PID-FF behaves significantly differently when Theta changes by +-25 %", "Sec. 4, Fig. 16",
-          "simulation", f"Theta +25 % or -25 %: |change| > {UNAFFECTED_REL:.0%} and > {SIGNIFICANT_Z:g} standard "
-          "errors, or diverged", _pid_sensitive("theta")),
-    Claim("S10", "PID-FF behaves significantly differently when the static set changes by +-25 %",
-          "Sec. 4, Fig. 16", "simulation", f"static +25 % or -25 %: |change| > {UNAFFECTED_REL:.0%} and > "
-          f"{SIGNIFICANT_Z:g} standard errors, or diverged", _pid_sensitive("static")),
-    Claim("S11", "CTC loses stability when tau is 2.5 x 0.08 = 0.2 s", "Sec. 4, Fig. 16", "simulation",
-          "at tau x 2.5 some run diverges or max |e| over 105-115 s (30 s after the last step) >= 5 deg",
-          _ctc_unstable),
-    Claim("S12", "PID-FF stays stable at tau = 0.2 s, with very low quality tracking", "Sec. 4, Fig. 16",
-          "simulation", f"at tau x 2.5 no run diverges, max |e| over 105-115 s < 5 deg, and mean Eq. 24 > "
-          f"{_bound} deg s", _pid_stable_poor),
-    Claim("S13", "PID-FF tracking is much less accurate than CTC", "Sec. 4, Fig. 15", "simulation",
-          f"mean Eq. 24 of PID-FF >= {MUCH_LESS_ACCURATE_X:g} x that of CTC (Lambda 2.25), nominal plant",
-          _much_less_accurate),
-    Claim("S14", "PID-FF reaches the constant sections with considerable over- or undershoots", "Sec. 4, Fig. 15",
-          "simulation", f"mean overshoot >= {OVERSHOOT_REL_MIN:.0%} of the step and >= {OVERSHOOT_VS_CTC_X:g} x "
-          "the CTC's", _overshoots),
-    Claim("S15", "A less aggressive PID set removes the peaks but settles in 7-8 s", "Sec. 4, text on Fig. 15",
-          "simulation", "needs the less aggressive gains", _not_testable("the paper gives no gains for that set")),
-    Claim("M1", "The free (uncontrolled) natural frequency is around 0.5 Hz", "Sec. 4, text on Fig. 11",
-          "model", f"free oscillation of the model within {NATURAL_RANGE_HZ[0]:g}-{NATURAL_RANGE_HZ[1]:g} Hz",
-          _natural),
-    Claim("E1", "The optimal Lambda in the experiment is 2.75 1/s", "Sec. 4, Fig. 9: 2.75 1/s (experiment)",
-          "experiment", "our simulation's best Lambda is 2.75 (an experiment claim; our model is a simulation)",
-          _optimum(2.75)),
-    Claim("E2", "Chirp (Lambda 2.75): almost perfect tracking up to 0.3 Hz", "Sec. 4, Fig. 11 (experiment)",
-          "experiment", "band 0.001-0.3 Hz classed almost perfect (RMS <= 5 % of 30 deg) in the 0.8 Hz sweep",
-          _chirp_band(0.001, "almost perfect")),
-    Claim("E3", "Chirp: still acceptable up to 0.45 Hz", "Sec. 4, Fig. 11 (experiment)", "experiment",
-          "band 0.3-0.45 Hz classed acceptable (5 % < RMS <= 15 % of 30 deg)", _chirp_band(0.3, "acceptable")),
-    Claim("E4", "Chirp: low-grade fidelity from 0.45 to 0.65-0.7 Hz", "Sec. 4, Fig. 11 (experiment)",
-          "experiment", "band 0.45-0.65 Hz classed low-grade (RMS > 15 % of 30 deg, bounded)",
-          _chirp_band(0.45, "low-grade")),
-    Claim("E5", "Chirp: stability loss around 0.75-0.8 Hz", "Sec. 4, Fig. 11 (experiment)", "experiment",
-          f"first 0.025 Hz bin with |e| >= 30 deg or divergence starts within {LOSS_ONSET_RANGE_HZ[0]:g}-"
-          f"{LOSS_ONSET_RANGE_HZ[1]:g} Hz", _loss_onset),
+    Claim(
+        "S1",
+        "Good trajectory tracking for all six Lambda values",
+        "Sec. 4, Fig. 8",
+        "simulation",
+        f"no diverged run and mean Eq. 24 <= {_bound} deg s (mean |e| <= {GOOD_MEAN_ABS_DEG:g} deg) for every "
+        "Lambda, Fig. 9 Monte Carlo",
+        _good_tracking,
+    ),
+    Claim(
+        "S2",
+        "u(t) is highly fluctuating for all Lambda",
+        "Sec. 4, Fig. 8",
+        "simulation",
+        f"total variation of u >= {FLUCTUATION_RATIO_MIN:g} x that of the noise-free run, every Lambda",
+        _fluctuating,
+    ),
+    Claim(
+        "S3",
+        "The fluctuation of u grows with Lambda",
+        "Sec. 4, Fig. 8",
+        "simulation",
+        f"Spearman rho(Lambda, TV(u)) >= {MONOTONE_RHO_MIN:g} and TV(3.0) > TV(1.75)",
+        _monotone("tv_u", "TV(u)"),
+    ),
+    Claim(
+        "S4",
+        "u saturates more often as Lambda grows",
+        "Sec. 4, Fig. 8",
+        "simulation",
+        f"Spearman rho(Lambda, saturated fraction) >= {MONOTONE_RHO_MIN:g} and sat(3.0) > sat(1.75)",
+        _monotone("sat_fraction", "saturated"),
+    ),
+    Claim(
+        "S5",
+        "The optimal Lambda by Eq. 24 is 2.25 1/s in simulation",
+        "Sec. 4, Fig. 9: 2.25 1/s",
+        "simulation",
+        "the lowest mean Eq. 24 over the seeds (no diverged run) is at Lambda = 2.25",
+        _optimum(2.25),
+    ),
+    Claim(
+        "S6",
+        "About 10 s to recover after onset and after removal of a 10 s disturbance (1/3 max torque)",
+        "Sec. 4, Fig. 12: ~10 s",
+        "simulation",
+        f"both recovery times within {RECOVERY_RANGE_S[0]:g}-{RECOVERY_RANGE_S[1]:g} s (deviation from the "
+        "undisturbed run below the threshold)",
+        _recovery(10.0),
+    ),
+    Claim(
+        "S7",
+        "About 10 s to recover after onset and after removal of a 1 s disturbance",
+        "Sec. 4, Fig. 12: ~10 s",
+        "simulation",
+        f"both recovery times within {RECOVERY_RANGE_S[0]:g}-{RECOVERY_RANGE_S[1]:g} s",
+        _recovery(1.0),
+    ),
+    Claim(
+        "S8",
+        "CTC is unaffected by +-25 % in Theta, d, tau and the static set",
+        "Sec. 4, Fig. 16",
+        "simulation",
+        f"every one of the 8 cases: no diverged run and |change of mean Eq. 24| <= {UNAFFECTED_REL:.0%}",
+        _ctc_unaffected,
+    ),
+    Claim(
+        "S9",
+        "PID-FF behaves significantly differently when Theta changes by +-25 %",
+        "Sec. 4, Fig. 16",
+        "simulation",
+        f"Theta +25 % or -25 %: |change| > {UNAFFECTED_REL:.0%} and > {SIGNIFICANT_Z:g} standard errors, or diverged",
+        _pid_sensitive("theta"),
+    ),
+    Claim(
+        "S10",
+        "PID-FF behaves significantly differently when the static set changes by +-25 %",
+        "Sec. 4, Fig. 16",
+        "simulation",
+        f"static +25 % or -25 %: |change| > {UNAFFECTED_REL:.0%} and > {SIGNIFICANT_Z:g} standard errors, or diverged",
+        _pid_sensitive("static"),
+    ),
+    Claim(
+        "S11",
+        "CTC loses stability when tau is 2.5 x 0.08 = 0.2 s",
+        "Sec. 4, Fig. 16",
+        "simulation",
+        "at tau x 2.5 some run diverges or max |e| over 105-115 s (30 s after the last step) >= 5 deg",
+        _ctc_unstable,
+    ),
+    Claim(
+        "S12",
+        "PID-FF stays stable at tau = 0.2 s, with very low quality tracking",
+        "Sec. 4, Fig. 16",
+        "simulation",
+        f"at tau x 2.5 no run diverges, max |e| over 105-115 s < 5 deg, and mean Eq. 24 > {_bound} deg s",
+        _pid_stable_poor,
+    ),
+    Claim(
+        "S13",
+        "PID-FF tracking is much less accurate than CTC",
+        "Sec. 4, Fig. 15",
+        "simulation",
+        f"mean Eq. 24 of PID-FF >= {MUCH_LESS_ACCURATE_X:g} x that of CTC (Lambda 2.25), nominal plant",
+        _much_less_accurate,
+    ),
+    Claim(
+        "S14",
+        "PID-FF reaches the constant sections with considerable over- or undershoots",
+        "Sec. 4, Fig. 15",
+        "simulation",
+        f"mean overshoot >= {OVERSHOOT_REL_MIN:.0%} of the step and >= {OVERSHOOT_VS_CTC_X:g} x the CTC's",
+        _overshoots,
+    ),
+    Claim(
+        "S15",
+        "A less aggressive PID set removes the peaks but settles in 7-8 s",
+        "Sec. 4, text on Fig. 15",
+        "simulation",
+        "needs the less aggressive gains",
+        _not_testable("the paper gives no gains for that set"),
+    ),
+    Claim(
+        "M1",
+        "The free (uncontrolled) natural frequency is around 0.5 Hz",
+        "Sec. 4, text on Fig. 11",
+        "model",
+        f"free oscillation of the model within {NATURAL_RANGE_HZ[0]:g}-{NATURAL_RANGE_HZ[1]:g} Hz",
+        _natural,
+    ),
+    Claim(
+        "E1",
+        "The optimal Lambda in the experiment is 2.75 1/s",
+        "Sec. 4, Fig. 9: 2.75 1/s (experiment)",
+        "experiment",
+        "our simulation's best Lambda is 2.75 (an experiment claim; our model is a simulation)",
+        _optimum(2.75),
+    ),
+    Claim(
+        "E2",
+        "Chirp (Lambda 2.75): almost perfect tracking up to 0.3 Hz",
+        "Sec. 4, Fig. 11 (experiment)",
+        "experiment",
+        "band 0.001-0.3 Hz classed almost perfect (RMS <= 5 % of 30 deg) in the 0.8 Hz sweep",
+        _chirp_band(0.001, "almost perfect"),
+    ),
+    Claim(
+        "E3",
+        "Chirp: still acceptable up to 0.45 Hz",
+        "Sec. 4, Fig. 11 (experiment)",
+        "experiment",
+        "band 0.3-0.45 Hz classed acceptable (5 % < RMS <= 15 % of 30 deg)",
+        _chirp_band(0.3, "acceptable"),
+    ),
+    Claim(
+        "E4",
+        "Chirp: low-grade fidelity from 0.45 to 0.65-0.7 Hz",
+        "Sec. 4, Fig. 11 (experiment)",
+        "experiment",
+        "band 0.45-0.65 Hz classed low-grade (RMS > 15 % of 30 deg, bounded)",
+        _chirp_band(0.45, "low-grade"),
+    ),
+    Claim(
+        "E5",
+        "Chirp: stability loss around 0.75-0.8 Hz",
+        "Sec. 4, Fig. 11 (experiment)",
+        "experiment",
+        f"first 0.025 Hz bin with |e| >= 30 deg or divergence starts within {LOSS_ONSET_RANGE_HZ[0]:g}-"
+        f"{LOSS_ONSET_RANGE_HZ[1]:g} Hz",
+        _loss_onset,
+    ),
 )
 
 
@@ -339,8 +478,16 @@ def evaluate(measurements: dict[str, dict]) -> list[dict]:
     """
     out = []
     for c in CLAIMS:
-        row = {"id": c.id, "claim": c.claim, "source": c.source, "kind": c.kind, "criterion": c.criterion,
-               "measured": {}, "verdict": {}, "matched": {}}
+        row = {
+            "id": c.id,
+            "claim": c.claim,
+            "source": c.source,
+            "kind": c.kind,
+            "criterion": c.criterion,
+            "measured": {},
+            "verdict": {},
+            "matched": {},
+        }
         for reading, m in measurements.items():
             try:
                 text, ok, why = c.check(m)
@@ -348,8 +495,9 @@ def evaluate(measurements: dict[str, dict]) -> list[dict]:
                 text, ok, why = f"not measured ({type(exc).__name__}: {exc})", None, "not measured"
             row["measured"][reading] = text
             row["matched"][reading] = ok
-            row["verdict"][reading] = (MATCHED if ok else f"{NOT_MATCHED}: {why}") if ok is not None \
-                else f"{NOT_TESTABLE}: {why}"
+            row["verdict"][reading] = (
+                (MATCHED if ok else f"{NOT_MATCHED}: {why}") if ok is not None else f"{NOT_TESTABLE}: {why}"
+            )
         out.append(row)
     return out
 
@@ -362,10 +510,12 @@ def counts(rows: list[dict]) -> dict[str, dict]:
     for r in readings:
         sim = [row["matched"][r] for row in rows if row["kind"] in ("simulation", "model")]
         exp = [row["matched"][r] for row in rows if row["kind"] == "experiment"]
-        out[r] = {"simulation_matched": sum(1 for v in sim if v), "simulation_testable": sum(1 for v in sim
-                                                                                               if v is not None),
-                  "experiment_matched": sum(1 for v in exp if v), "experiment_testable": sum(1 for v in exp
-                                                                                             if v is not None)}
+        out[r] = {
+            "simulation_matched": sum(1 for v in sim if v),
+            "simulation_testable": sum(1 for v in sim if v is not None),
+            "experiment_matched": sum(1 for v in exp if v),
+            "experiment_testable": sum(1 for v in exp if v is not None),
+        }
     return out
 
 

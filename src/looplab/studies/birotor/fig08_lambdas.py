@@ -6,6 +6,7 @@ u over the run) and the fraction of control periods spent in saturation, and one
 noise-free run per Lambda gives the fluctuation the trajectory alone needs, so that
 "highly fluctuating" can be stated as a ratio.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,11 +50,27 @@ def run(base: BirotorScenario, lambdas=PAPER_LAMBDAS, seed: int = 1, seeds=5, ba
         sat = summarize(mets, "saturated_fraction")
         tv0 = q.metrics["total_variation_u"] if q.status == "ok" else None
         ratio = tv["mean"] / tv0 if (tv["mean"] is not None and tv0) else None
-        rows.append({"lambda": lam, "iae": r.metrics["iae"], "status": r.status, "t_stop": r.metrics["t_stop"],
-                     "tv_u": tv["mean"], "sat_fraction": sat["mean"], "n_diverged": tv["n_diverged"],
-                     "tv_u_noise_free": tv0, "fluctuation_ratio": ratio})
-    return {"lambdas": lams, "seed": seed, "seeds": len(seed_list), "runs": runs, "rows": rows,
-            "scenario": base.describe()}
+        rows.append(
+            {
+                "lambda": lam,
+                "iae": r.metrics["iae"],
+                "status": r.status,
+                "t_stop": r.metrics["t_stop"],
+                "tv_u": tv["mean"],
+                "sat_fraction": sat["mean"],
+                "n_diverged": tv["n_diverged"],
+                "tv_u_noise_free": tv0,
+                "fluctuation_ratio": ratio,
+            }
+        )
+    return {
+        "lambdas": lams,
+        "seed": seed,
+        "seeds": len(seed_list),
+        "runs": runs,
+        "rows": rows,
+        "scenario": base.describe(),
+    }
 
 
 def table(result: dict) -> pd.DataFrame:

@@ -4,6 +4,7 @@ The runs themselves are :func:`looplab.studies.birotor.sweep.lambda_sweep`; this
 adds the ranking, the standard error of each mean and whether the best Lambda is
 distinguishable from the runner-up, then draws and tabulates it.
 """
+
 from __future__ import annotations
 
 import math
@@ -49,8 +50,16 @@ def run(base: BirotorScenario, seeds=100, lambdas=PAPER_LAMBDAS, backend: str = 
 def table(result: dict) -> pd.DataFrame:
     cols = ["lambda", "mean", "std", "sem", "min", "max", "n", "n_diverged", "first_divergence_s", "rank"]
     df = pd.DataFrame([{c: r.get(c) for c in cols} for r in result["rows"]])
-    return df.rename(columns={"lambda": "lambda_1_per_s", "mean": "eq24_mean_deg_s", "std": "eq24_std_deg_s",
-                              "sem": "eq24_sem_deg_s", "min": "eq24_min_deg_s", "max": "eq24_max_deg_s"})
+    return df.rename(
+        columns={
+            "lambda": "lambda_1_per_s",
+            "mean": "eq24_mean_deg_s",
+            "std": "eq24_std_deg_s",
+            "sem": "eq24_sem_deg_s",
+            "min": "eq24_min_deg_s",
+            "max": "eq24_max_deg_s",
+        }
+    )
 
 
 def plot(result: dict, title_extra: str = ""):
@@ -62,14 +71,28 @@ def plot(result: dict, title_extra: str = ""):
     for row in result["rows"]:
         lam = row["lambda"]
         if row["mean"] is None:
-            ax.annotate("all runs diverged", (lam, 0), rotation=90, fontsize=8, ha="center", va="bottom",
-                        xycoords=("data", "axes fraction"))
+            ax.annotate(
+                "all runs diverged",
+                (lam, 0),
+                rotation=90,
+                fontsize=8,
+                ha="center",
+                va="bottom",
+                xycoords=("data", "axes fraction"),
+            )
             continue
         ax.plot([lam, lam], [row["min"], row["max"]], color="0.6", lw=6, solid_capstyle="butt")
         ax.errorbar(lam, row["mean"], yerr=row["std"], fmt="o", color="C0", capsize=4)
         if row["n_diverged"]:
-            ax.annotate(f"{row['n_diverged']} diverged", (lam, row["max"]), fontsize=7, ha="center",
-                        xytext=(0, 4), textcoords="offset points", color="C3")
+            ax.annotate(
+                f"{row['n_diverged']} diverged",
+                (lam, row["max"]),
+                fontsize=7,
+                ha="center",
+                xytext=(0, 4),
+                textcoords="offset points",
+                color="C3",
+            )
     best = result.get("best_lambda")
     if best is not None:
         ax.axvline(best, color="C2", ls=":", lw=1, label=rf"best $\Lambda$ = {best:g} 1/s")
@@ -78,6 +101,8 @@ def plot(result: dict, title_extra: str = ""):
     ax.set_ylabel("Eq. 24: $\\int_5^{85} |\\alpha^N - \\alpha|\\,dt$ [deg s]")
     ax.set_xticks(result["lambdas"])
     ax.legend(fontsize=8, loc="best")
-    ax.set_title(f"Fig. 9: Eq. 24 over {result['seeds']} noise seeds (dot: mean, bar: +-1 std, grey: min-max)"
-                 f"{title_extra}", fontsize=9)
+    ax.set_title(
+        f"Fig. 9: Eq. 24 over {result['seeds']} noise seeds (dot: mean, bar: +-1 std, grey: min-max){title_extra}",
+        fontsize=9,
+    )
     return fig

@@ -14,6 +14,7 @@ criteria stated as module constants (relative to the amplitude A = 30 deg):
 * ``low-grade``: worse, but still bounded;
 * ``stability loss``: |e| reaches A in the bin, or the run diverged before or in it.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,8 +34,12 @@ ACCEPTABLE_RMS = 0.15  # x amplitude
 LOSS_MAX = 1.0  # x amplitude
 CLASSES = ("almost perfect", "acceptable", "low-grade", "stability loss")
 #: the paper's bands (Hz) and the class it states for each
-PAPER_BANDS = (((0.001, 0.3), "almost perfect"), ((0.3, 0.45), "acceptable"), ((0.45, 0.65), "low-grade"),
-               ((0.75, 0.8), "stability loss"))
+PAPER_BANDS = (
+    ((0.001, 0.3), "almost perfect"),
+    ((0.3, 0.45), "acceptable"),
+    ((0.45, 0.65), "low-grade"),
+    ((0.75, 0.8), "stability loss"),
+)
 
 
 def sweep_chirp(f1: float, f0: float = 0.001, amplitude: float = 30.0) -> Chirp:
@@ -71,8 +76,13 @@ def _bands_of(res, chirp: Chirp, t_control: float, bands) -> list[dict]:
     return out
 
 
-def run(base: BirotorScenario, seed: int = 1, lam: float = CHIRP_LAMBDA, f1s=(STATED_F1, EXTENDED_F1),
-        backend: str = "numba") -> dict:
+def run(
+    base: BirotorScenario,
+    seed: int = 1,
+    lam: float = CHIRP_LAMBDA,
+    f1s=(STATED_F1, EXTENDED_F1),
+    backend: str = "numba",
+) -> dict:
     """Both sweeps: traces, 0.025 Hz bins with their class, and the paper's bands.
 
     Returns
@@ -91,8 +101,10 @@ def run(base: BirotorScenario, seed: int = 1, lam: float = CHIRP_LAMBDA, f1s=(ST
         edges = np.arange(0.0, f1 + 1e-9, BIN_HZ)
         if edges[-1] < f1 - 1e-9:
             edges = np.append(edges, f1)
-        bins = [(float(a), float(b) + (1e-9 if i == len(edges) - 2 else 0.0))
-                for i, (a, b) in enumerate(zip(edges[:-1], edges[1:]))]
+        bins = [
+            (float(a), float(b) + (1e-9 if i == len(edges) - 2 else 0.0))
+            for i, (a, b) in enumerate(zip(edges[:-1], edges[1:]))
+        ]
         binrows = _bands_of(r, ch, s.t_control, bins)
         paper = [((lo, min(hi, f1 + 1e-9)), cls) for (lo, hi), cls in PAPER_BANDS if lo < f1]
         prow = _bands_of(r, ch, s.t_control, [b for b, _ in paper])
@@ -100,13 +112,30 @@ def run(base: BirotorScenario, seed: int = 1, lam: float = CHIRP_LAMBDA, f1s=(ST
             row["stated"] = stated
         onset = next((b["band_hz"][0] for b in binrows if b["class"] == "stability loss"), None)
         f_stop = float(ch.frequency(r.metrics["t_stop"] - s.t_control)) if r.status != "ok" else None
-        out.append({"f1": f1, "chirp": {"f0": ch.f0, "f1": ch.f1, "duration_s": ch.duration,
-                                        "amplitude_deg": ch.amplitude},
-                    "run": r, "status": r.status, "t_stop": r.metrics["t_stop"], "f_stop": f_stop,
-                    "bins": binrows, "paper_bands": prow, "loss_onset_hz": onset})
-    return {"lambda": lam, "seed": seed, "sweeps": out, "criteria": {
-        "bin_hz": BIN_HZ, "almost_perfect_rms_le": f"{PERFECT_RMS:.0%} of A", "acceptable_rms_le":
-        f"{ACCEPTABLE_RMS:.0%} of A", "stability_loss": "|e| >= A in the bin or the run diverged"}}
+        out.append(
+            {
+                "f1": f1,
+                "chirp": {"f0": ch.f0, "f1": ch.f1, "duration_s": ch.duration, "amplitude_deg": ch.amplitude},
+                "run": r,
+                "status": r.status,
+                "t_stop": r.metrics["t_stop"],
+                "f_stop": f_stop,
+                "bins": binrows,
+                "paper_bands": prow,
+                "loss_onset_hz": onset,
+            }
+        )
+    return {
+        "lambda": lam,
+        "seed": seed,
+        "sweeps": out,
+        "criteria": {
+            "bin_hz": BIN_HZ,
+            "almost_perfect_rms_le": f"{PERFECT_RMS:.0%} of A",
+            "acceptable_rms_le": f"{ACCEPTABLE_RMS:.0%} of A",
+            "stability_loss": "|e| >= A in the bin or the run diverged",
+        },
+    }
 
 
 def table(result: dict) -> pd.DataFrame:
@@ -114,9 +143,17 @@ def table(result: dict) -> pd.DataFrame:
     rows = []
     for sw in result["sweeps"]:
         for b in sw["bins"]:
-            rows.append({"sweep_f1_hz": sw["f1"], "f_lo_hz": b["band_hz"][0], "f_hi_hz": round(b["band_hz"][1], 6),
-                         "rms_error_deg": b["rms_error"], "max_abs_error_deg": b["max_abs_error"],
-                         "class": b["class"], "samples": b["n"]})
+            rows.append(
+                {
+                    "sweep_f1_hz": sw["f1"],
+                    "f_lo_hz": b["band_hz"][0],
+                    "f_hi_hz": round(b["band_hz"][1], 6),
+                    "rms_error_deg": b["rms_error"],
+                    "max_abs_error_deg": b["max_abs_error"],
+                    "class": b["class"],
+                    "samples": b["n"],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -126,9 +163,18 @@ def traces(result: dict) -> pd.DataFrame:
     for sw in result["sweeps"]:
         r = sw["run"]
         t0 = 5.0
-        frames.append(pd.DataFrame({"sweep_f1_hz": sw["f1"], "time_s": r.time, "ref_deg": r["ref"],
-                                    "alpha_deg": r["y"], "u_s": r["u"],
-                                    "freq_hz": np.where(r.time >= t0, _freq(sw, r.time - t0), 0.0)}))
+        frames.append(
+            pd.DataFrame(
+                {
+                    "sweep_f1_hz": sw["f1"],
+                    "time_s": r.time,
+                    "ref_deg": r["ref"],
+                    "alpha_deg": r["y"],
+                    "u_s": r["u"],
+                    "freq_hz": np.where(r.time >= t0, _freq(sw, r.time - t0), 0.0),
+                }
+            )
+        )
     return pd.concat(frames, ignore_index=True)
 
 
@@ -144,8 +190,7 @@ def plot(result: dict):
     sw = result["sweeps"]
     fig = Figure(figsize=(11, 3.0 * (len(sw) + 1)), layout="constrained")
     axes = fig.subplots(len(sw) + 1, 1, squeeze=False)[:, 0]
-    colors = {"almost perfect": "#d9f0d3", "acceptable": "#fff7bc", "low-grade": "#fdd0a2",
-              "stability loss": "#fcbba1"}
+    colors = {"almost perfect": "#d9f0d3", "acceptable": "#fff7bc", "low-grade": "#fdd0a2", "stability loss": "#fcbba1"}
     for ax, s in zip(axes, sw):
         r = s["run"]
         m = r.time >= 5.0
@@ -155,8 +200,12 @@ def plot(result: dict):
         for b in s["bins"]:
             ax.axvspan(b["band_hz"][0], b["band_hz"][1], color=colors[b["class"]], lw=0, zorder=0)
         status = "" if s["status"] == "ok" else f"; diverged at {s['t_stop']:.1f} s ({s['f_stop']:.3f} Hz)"
-        ax.set_title(f"sweep 0.001 -> {s['f1']:g} Hz in {s['chirp']['duration_s']:.1f} s, "
-                     rf"$\Lambda$ = {result['lambda']:g} 1/s, seed {result['seed']}{status}", fontsize=9, loc="left")
+        ax.set_title(
+            f"sweep 0.001 -> {s['f1']:g} Hz in {s['chirp']['duration_s']:.1f} s, "
+            rf"$\Lambda$ = {result['lambda']:g} 1/s, seed {result['seed']}{status}",
+            fontsize=9,
+            loc="left",
+        )
         ax.set_ylabel(r"$\alpha$ [deg]")
         ax.set_xlabel("instantaneous reference frequency [Hz] (background: class of each 0.025 Hz bin)")
         ax.set_ylim(-60, 60)
@@ -168,8 +217,9 @@ def plot(result: dict):
         ax.plot(x, y, "o-", ms=3, color=f"C{i}", label=f"sweep to {s['f1']:g} Hz")
     amp = sw[0]["chirp"]["amplitude_deg"]
     ax.axhline(PERFECT_RMS * amp, color="g", ls="--", lw=0.8, label=f"almost perfect <= {PERFECT_RMS * amp:g} deg")
-    ax.axhline(ACCEPTABLE_RMS * amp, color="orange", ls="--", lw=0.8,
-               label=f"acceptable <= {ACCEPTABLE_RMS * amp:g} deg")
+    ax.axhline(
+        ACCEPTABLE_RMS * amp, color="orange", ls="--", lw=0.8, label=f"acceptable <= {ACCEPTABLE_RMS * amp:g} deg"
+    )
     for (lo, hi), cls in PAPER_BANDS:
         ax.axvline(lo, color="0.5", ls=":", lw=0.8)
     ax.set_yscale("log")
@@ -186,8 +236,14 @@ def free_oscillation(base: BirotorScenario, duration: float = 60.0, backend: str
     linearised value of :meth:`BirotorParams.natural_frequency`."""
     # control starts one period before the end, so no command reaches the plant (dead
     # time) within the analysed [0, duration)
-    s = base.replace(controller="ctc", reference="paper", duration=duration + base.Ts, t_control=duration,
-                     sigma=0.0, metric_window=(0.0, duration))
+    s = base.replace(
+        controller="ctc",
+        reference="paper",
+        duration=duration + base.Ts,
+        t_control=duration,
+        sigma=0.0,
+        metric_window=(0.0, duration),
+    )
     r = simulate(s, seed=None, backend=backend)
     if r.status != "ok":
         return {"measured_hz": None, "linearised_hz": base.plant.natural_frequency(), "status": r.status}
@@ -201,5 +257,10 @@ def free_oscillation(base: BirotorScenario, duration: float = 60.0, backend: str
         # crossing instants by linear interpolation between the samples around them
         tc = t[up] - y[up] * (t[up + 1] - t[up]) / (y[up + 1] - y[up])
         f = float((len(tc) - 1) / (tc[-1] - tc[0]))
-    return {"measured_hz": f, "linearised_hz": base.plant.natural_frequency(), "status": r.status,
-            "amplitude_deg": float(np.ptp(y) / 2), "rest_angle_deg": base.plant.rest_angle()}
+    return {
+        "measured_hz": f,
+        "linearised_hz": base.plant.natural_frequency(),
+        "status": r.status,
+        "amplitude_deg": float(np.ptp(y) / 2),
+        "rest_angle_deg": base.plant.rest_angle(),
+    }

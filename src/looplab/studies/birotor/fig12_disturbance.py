@@ -16,6 +16,7 @@ deviation stays below ``threshold`` (default 1 deg, two noise sigmas), measured 
 * a shorter one (the 1 s one): after onset from t_on through the whole transient (the disturbance
   ends before any recovery), after removal from t_off.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,9 +37,17 @@ LONG_S = 5.0
 SENSITIVITY_DEG = (0.5, 1.0, 2.0)
 
 
-def run(base: BirotorScenario, seed: int = 1, lam: float = DIST_LAMBDA, onset: float = ONSET_S,
-        durations=DURATIONS_S, sign: float = 1.0, fraction: float = 1.0 / 3.0, threshold: float = THRESHOLD_DEG,
-        backend: str = "numba") -> dict:
+def run(
+    base: BirotorScenario,
+    seed: int = 1,
+    lam: float = DIST_LAMBDA,
+    onset: float = ONSET_S,
+    durations=DURATIONS_S,
+    sign: float = 1.0,
+    fraction: float = 1.0 / 3.0,
+    threshold: float = THRESHOLD_DEG,
+    backend: str = "numba",
+) -> dict:
     """Disturbed and undisturbed runs and the recovery times.
 
     Returns
@@ -64,8 +73,17 @@ def run(base: BirotorScenario, seed: int = 1, lam: float = DIST_LAMBDA, onset: f
         if t_off >= s0.duration:
             raise ValueError(f"onset={onset!r}: the {dur:g} s disturbance must end before {s0.duration:g} s")
         r = simulate(s0.replace(disturbance=((t_on, t_off, torque),)), seed=seed, backend=backend)
-        row = {"duration_s": float(dur), "t_on": t_on, "t_off": t_off, "run": r, "status": r.status,
-               "peak_deviation_deg": None, "recovery_onset_s": None, "recovery_removal_s": None, "sensitivity": []}
+        row = {
+            "duration_s": float(dur),
+            "t_on": t_on,
+            "t_off": t_off,
+            "run": r,
+            "status": r.status,
+            "peak_deviation_deg": None,
+            "recovery_onset_s": None,
+            "recovery_removal_s": None,
+            "sensitivity": [],
+        }
         if r.status == "ok" and nominal.status == "ok":
             dev = r["y"] - nominal["y"]
             long_window = dur >= LONG_S
@@ -73,13 +91,25 @@ def run(base: BirotorScenario, seed: int = 1, lam: float = DIST_LAMBDA, onset: f
             row["recovery_onset_s"] = recovery_time(r.time, dev, t_on, threshold, t_off if long_window else None)
             row["recovery_removal_s"] = recovery_time(r.time, dev, t_off, threshold)
             row["sensitivity"] = [
-                {"threshold_deg": thr,
-                 "recovery_onset_s": recovery_time(r.time, dev, t_on, thr, t_off if long_window else None),
-                 "recovery_removal_s": recovery_time(r.time, dev, t_off, thr)} for thr in SENSITIVITY_DEG]
+                {
+                    "threshold_deg": thr,
+                    "recovery_onset_s": recovery_time(r.time, dev, t_on, thr, t_off if long_window else None),
+                    "recovery_removal_s": recovery_time(r.time, dev, t_off, thr),
+                }
+                for thr in SENSITIVITY_DEG
+            ]
         cases.append(row)
-    return {"lambda": lam, "seed": seed, "torque_nm": torque, "max_torque_nm": s0.plant.max_torque,
-            "onset_s": float(onset), "sign": float(sign), "threshold_deg": threshold, "nominal": nominal,
-            "cases": cases}
+    return {
+        "lambda": lam,
+        "seed": seed,
+        "torque_nm": torque,
+        "max_torque_nm": s0.plant.max_torque,
+        "onset_s": float(onset),
+        "sign": float(sign),
+        "threshold_deg": threshold,
+        "nominal": nominal,
+        "cases": cases,
+    }
 
 
 def table(result: dict) -> pd.DataFrame:
@@ -119,8 +149,11 @@ def plot(result: dict):
         a.plot(nom.time, nom["y"], color="0.6", lw=0.7, label="undisturbed")
         a.plot(r.time, r["y"], "C0", lw=0.8, label="disturbed")
         a.set_ylabel(r"$\alpha$ [deg]")
-        a.set_title(f"{c['duration_s']:g} s disturbance of {result['torque_nm']:+.4f} N m from {c['t_on']:g} s",
-                    fontsize=9, loc="left")
+        a.set_title(
+            f"{c['duration_s']:g} s disturbance of {result['torque_nm']:+.4f} N m from {c['t_on']:g} s",
+            fontsize=9,
+            loc="left",
+        )
         a.legend(fontsize=7, loc="upper right")
         b.plot(r.time, r["disturbance"], "C3", lw=1.0, label="disturbance torque")
         for lim in (result["max_torque_nm"], -result["max_torque_nm"]):
@@ -128,23 +161,35 @@ def plot(result: dict):
         b.set_ylabel("torque [N m]")
         b.legend(fontsize=7, loc="upper right")
         if c["status"] == "ok":
-            dev = r["y"] - nom["y"][:len(r.time)]
+            dev = r["y"] - nom["y"][: len(r.time)]
             d.plot(r.time, dev, "C0", lw=0.8, label="disturbed - undisturbed")
             for lim in (thr, -thr):
                 d.axhline(lim, color="g", ls=":", lw=0.8)
             texts = []
-            for t_ev, rec, lab, col in ((c["t_on"], c["recovery_onset_s"], "after onset", "C2"),
-                                        (c["t_off"], c["recovery_removal_s"], "after removal", "C4")):
+            for t_ev, rec, lab, col in (
+                (c["t_on"], c["recovery_onset_s"], "after onset", "C2"),
+                (c["t_off"], c["recovery_removal_s"], "after removal", "C4"),
+            ):
                 if rec is not None and math.isfinite(rec):
                     d.axvline(t_ev + rec, color=col, lw=0.9, ls="-" if col == "C2" else "--")
                     texts.append(f"recovered {rec:.1f} s {lab} (at {t_ev + rec:.1f} s)")
                 else:
                     texts.append(f"not recovered {lab}" if rec is not None else f"{lab}: run diverged")
-            d.text(0.99, 0.95, "\n".join(texts), transform=d.transAxes, ha="right", va="top", fontsize=7,
-                   bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+            d.text(
+                0.99,
+                0.95,
+                "\n".join(texts),
+                transform=d.transAxes,
+                ha="right",
+                va="top",
+                fontsize=7,
+                bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
+            )
         d.set_ylabel("deviation [deg]")
         d.set_xlabel(f"time [s] (green dotted: +-{thr:g} deg recovery threshold)")
         d.set_xlim(c["t_on"] - 5, min(nom.time[-1], c["t_off"] + 20))
-    fig.suptitle(rf"Fig. 12: CTC, $\Lambda$ = {result['lambda']:g} 1/s, seed {result['seed']}; "
-                 "dashed: largest control torque")
+    fig.suptitle(
+        rf"Fig. 12: CTC, $\Lambda$ = {result['lambda']:g} 1/s, seed {result['seed']}; "
+        "dashed: largest control torque"
+    )
     return fig

@@ -6,6 +6,7 @@ step of the rough schedule (levels L0 -> L1 at t_s) the largest excursion of the
 angle beyond L1, ``max sign(L1 - L0) (alpha - L1)`` over the section [t_s, t_s + 10 s),
 as a fraction of the step |L1 - L0|.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,8 +32,9 @@ def overshoots(t, y, steps=PAPER_SCHEDULE, section: float = 10.0) -> list[dict]:
         if not np.any(m):
             continue
         over = max(0.0, float(np.max(np.sign(step) * (y[m] - l1))))
-        out.append({"t_step_s": t1, "from_deg": l0, "to_deg": l1, "overshoot_deg": over,
-                    "overshoot_rel": over / abs(step)})
+        out.append(
+            {"t_step_s": t1, "from_deg": l0, "to_deg": l1, "overshoot_deg": over, "overshoot_rel": over / abs(step)}
+        )
     return out
 
 
@@ -60,11 +62,15 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
                 continue
             iaes.append(r.metrics["iae"])
             rel.extend(o["overshoot_rel"] for o in overshoots(r.time, r["y"]))
-        out[ctrl] = {"run": shown, "status": shown.status, "n_diverged": ndiv,
-                     "iae_mean": float(np.mean(iaes)) if iaes and not ndiv else None,
-                     "iae_std": float(np.std(iaes, ddof=1)) if len(iaes) > 1 and not ndiv else None,
-                     "overshoot_rel_mean": float(np.mean(rel)) if rel else None,
-                     "overshoots": overshoots(shown.time, shown["y"]) if shown.status == "ok" else []}
+        out[ctrl] = {
+            "run": shown,
+            "status": shown.status,
+            "n_diverged": ndiv,
+            "iae_mean": float(np.mean(iaes)) if iaes and not ndiv else None,
+            "iae_std": float(np.std(iaes, ddof=1)) if len(iaes) > 1 and not ndiv else None,
+            "overshoot_rel_mean": float(np.mean(rel)) if rel else None,
+            "overshoots": overshoots(shown.time, shown["y"]) if shown.status == "ok" else [],
+        }
     return out
 
 
@@ -72,9 +78,17 @@ def table(result: dict) -> pd.DataFrame:
     a, b = result["ctc"]["run"], result["pid-ff"]["run"]
     n = min(len(a.time), len(b.time) // 2)  # PID-FF runs at half the CTC period
     tb = b.time[: 2 * n : 2]
-    return pd.DataFrame({"time_s": a.time[:n], "ref_deg": a["ref"][:n], "alpha_ctc_deg": a["y"][:n],
-                         "u_ctc_s": a["u"][:n], "time_pidff_s": tb, "alpha_pidff_deg": b["y"][: 2 * n : 2],
-                         "u_pidff_s": b["u"][: 2 * n : 2]})
+    return pd.DataFrame(
+        {
+            "time_s": a.time[:n],
+            "ref_deg": a["ref"][:n],
+            "alpha_ctc_deg": a["y"][:n],
+            "u_ctc_s": a["u"][:n],
+            "time_pidff_s": tb,
+            "alpha_pidff_deg": b["y"][: 2 * n : 2],
+            "u_pidff_s": b["u"][: 2 * n : 2],
+        }
+    )
 
 
 def plot(result: dict, u_max: float = 6e-4):
@@ -85,8 +99,11 @@ def plot(result: dict, u_max: float = 6e-4):
     ctc, pid = result["ctc"], result["pid-ff"]
     a.plot(ctc["run"].time, ctc["run"]["ref"], "k--", lw=0.8, label=r"$\alpha^N$")
     for name, d, col in (("CTC", ctc, "C0"), ("PID-FF", pid, "C1")):
-        lab = f"{name}: Eq. 24 = {d['iae_mean']:.0f} deg s (mean of {result['seeds']} seeds)" \
-            if d["iae_mean"] is not None else f"{name}: diverged in {d['n_diverged']} seeds"
+        lab = (
+            f"{name}: Eq. 24 = {d['iae_mean']:.0f} deg s (mean of {result['seeds']} seeds)"
+            if d["iae_mean"] is not None
+            else f"{name}: diverged in {d['n_diverged']} seeds"
+        )
         a.plot(d["run"].time, d["run"]["y"], col, lw=0.8, label=lab)
     a.set_ylabel(r"$\alpha$ [deg]")
     a.legend(fontsize=7, loc="upper right")

@@ -11,6 +11,7 @@ A stable loop has settled there to the noise level (the slowest PID-FF error pol
 -0.38 1/s, has decayed by e^-11); one that has lost stability keeps oscillating
 (bounded by the saturation) or leaves the sensor range (the run stops as diverged).
 """
+
 from __future__ import annotations
 
 import math
@@ -35,8 +36,14 @@ def _change(row, nom):
     return rel, (row["mean"] - nom["mean"]) / se if se > 0 else math.inf
 
 
-def run(base: BirotorScenario, seeds=100, factor: float = 0.25, tau_factor: float = 2.5, settle_seeds=10,
-        backend: str = "numba") -> dict:
+def run(
+    base: BirotorScenario,
+    seeds=100,
+    factor: float = 0.25,
+    tau_factor: float = 2.5,
+    settle_seeds=10,
+    backend: str = "numba",
+) -> dict:
     """The robustness table with changes against nominal and the settling check.
 
     Returns
@@ -61,9 +68,16 @@ def run(base: BirotorScenario, seeds=100, factor: float = 0.25, tau_factor: floa
     scen, keys = [], []
     for name, factors in picked:
         for ctrl in CONTROLLERS:
-            scen.append(base.replace(plant=base.plant.scaled(**factors), model=base.plant, controller=ctrl,
-                                     lam=ROBUSTNESS_LAMBDA, duration=SETTLE_DURATION,
-                                     metric_window=SETTLE_WINDOW))
+            scen.append(
+                base.replace(
+                    plant=base.plant.scaled(**factors),
+                    model=base.plant,
+                    controller=ctrl,
+                    lam=ROBUSTNESS_LAMBDA,
+                    duration=SETTLE_DURATION,
+                    metric_window=SETTLE_WINDOW,
+                )
+            )
             keys.append((name, ctrl))
     nset = list(range(settle_seeds)) if isinstance(settle_seeds, int) else list(settle_seeds)
     mc = monte_carlo(scen, nset, backend=backend)
@@ -71,8 +85,9 @@ def run(base: BirotorScenario, seeds=100, factor: float = 0.25, tau_factor: floa
     for (name, ctrl), mets in zip(keys, mc):
         sm = summarize(mets, "max_abs_error")
         stable = sm["n_diverged"] == 0 and sm["mean"] is not None and sm["mean"] < SETTLED_MAX_DEG
-        settling.append({"case": name, "controller": ctrl, **{f"late_max_e_{k}": v for k, v in sm.items()},
-                         "stable": stable})
+        settling.append(
+            {"case": name, "controller": ctrl, **{f"late_max_e_{k}": v for k, v in sm.items()}, "stable": stable}
+        )
     res["settling"] = settling
     res["settle_window_s"] = list(SETTLE_WINDOW)
     res["settled_max_deg"] = SETTLED_MAX_DEG
@@ -84,10 +99,21 @@ def table(result: dict) -> pd.DataFrame:
     for c in result["cases"]:
         for ctrl in CONTROLLERS:
             s = c[ctrl]
-            rows.append({"case": c["case"], "controller": ctrl, "eq24_mean_deg_s": s["mean"],
-                         "eq24_std_deg_s": s["std"], "eq24_min_deg_s": s["min"], "eq24_max_deg_s": s["max"],
-                         "n": s["n"], "n_diverged": s["n_diverged"], "first_divergence_s": s["first_divergence_s"],
-                         "rel_change_vs_nominal": s["rel_change"], "z_vs_nominal": s["z"]})
+            rows.append(
+                {
+                    "case": c["case"],
+                    "controller": ctrl,
+                    "eq24_mean_deg_s": s["mean"],
+                    "eq24_std_deg_s": s["std"],
+                    "eq24_min_deg_s": s["min"],
+                    "eq24_max_deg_s": s["max"],
+                    "n": s["n"],
+                    "n_diverged": s["n_diverged"],
+                    "first_divergence_s": s["first_divergence_s"],
+                    "rel_change_vs_nominal": s["rel_change"],
+                    "z_vs_nominal": s["z"],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -107,11 +133,25 @@ def plot(result: dict):
             s = c[ctrl]
             xi = x[i] + (j - 0.5) * w
             if s["mean"] is None or s["n_diverged"]:
-                ax.annotate(f"{s['n_diverged']}/{s['n']}\ndiverged", (xi, 0.03), xycoords=("data", "axes fraction"),
-                            ha="center", fontsize=7, color=col)
+                ax.annotate(
+                    f"{s['n_diverged']}/{s['n']}\ndiverged",
+                    (xi, 0.03),
+                    xycoords=("data", "axes fraction"),
+                    ha="center",
+                    fontsize=7,
+                    color=col,
+                )
             if s["mean"] is not None:
-                ax.bar(xi, s["mean"], w, yerr=s["std"], color=col, capsize=3, label=label if i == 0 else None,
-                       alpha=0.5 if s["n_diverged"] else 1.0)
+                ax.bar(
+                    xi,
+                    s["mean"],
+                    w,
+                    yerr=s["std"],
+                    color=col,
+                    capsize=3,
+                    label=label if i == 0 else None,
+                    alpha=0.5 if s["n_diverged"] else 1.0,
+                )
         ax.bar(0, 0, 0, color=col, label=label)  # legend entry even if the first case diverged
     ax.set_yscale("log")
     ax.set_xticks(x, [c["case"] for c in cases], rotation=30, ha="right")
@@ -119,6 +159,9 @@ def plot(result: dict):
     h, lab = ax.get_legend_handles_labels()
     uniq = dict(zip(lab, h))
     ax.legend(uniq.values(), uniq.keys(), fontsize=8, loc="upper left")
-    ax.set_title(f"Fig. 16: altered plant, controllers keep Table 2; {result['seeds']} noise seeds per bar "
-                 "(+-1 std); faded: mean of the runs that did not diverge", fontsize=9)
+    ax.set_title(
+        f"Fig. 16: altered plant, controllers keep Table 2; {result['seeds']} noise seeds per bar "
+        "(+-1 std); faded: mean of the runs that did not diverge",
+        fontsize=9,
+    )
     return fig

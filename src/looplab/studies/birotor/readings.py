@@ -6,6 +6,7 @@ or ``taylor``) together with an inverse-model gain of Eq. 23
 written ``"delay/consistent"``. Which reading reproduces the paper is measured by
 :mod:`looplab.studies.birotor.reproduce`, not assumed here.
 """
+
 from __future__ import annotations
 
 from ...models.birotor import ACTUATORS, INVERSE_GAINS, BirotorParams
@@ -15,8 +16,10 @@ READINGS = tuple(f"{a}/{g}" for a in ACTUATORS for g in INVERSE_GAINS)
 
 #: integration of the plant: the package default (RK4, 4 ms inner step) and the
 #: paper's script (explicit Euler at the 0.016 s control period)
-INTEGRATIONS = {"rk4-4ms": {"integrator": "rk4", "inner_step": 0.004},
-                "euler-16ms": {"integrator": "euler", "inner_step": 0.016}}
+INTEGRATIONS = {
+    "rk4-4ms": {"integrator": "rk4", "inner_step": 0.004},
+    "euler-16ms": {"integrator": "euler", "inner_step": 0.016},
+}
 DEFAULT_INTEGRATION = "rk4-4ms"
 
 
@@ -33,8 +36,9 @@ def default_reading() -> str:
     return f"{BirotorParams().actuator}/{BirotorScenario().inverse_gain}"
 
 
-def scenario(reading: str, base: BirotorScenario | None = None, integration: str = DEFAULT_INTEGRATION,
-             **changes) -> BirotorScenario:
+def scenario(
+    reading: str, base: BirotorScenario | None = None, integration: str = DEFAULT_INTEGRATION, **changes
+) -> BirotorScenario:
     """``base`` (default: the package's defaults) under ``reading`` and ``integration``.
 
     The actuator form is set on the plant and on the controller's model alike (the
@@ -45,5 +49,6 @@ def scenario(reading: str, base: BirotorScenario | None = None, integration: str
         raise ValueError(f"integration={integration!r}: allowed {', '.join(INTEGRATIONS)}")
     base = BirotorScenario() if base is None else base
     model = None if base.model is None else base.model.replace(actuator=act)
-    return base.replace(plant=base.plant.replace(actuator=act), model=model, inverse_gain=gain,
-                        **INTEGRATIONS[integration], **changes)
+    return base.replace(
+        plant=base.plant.replace(actuator=act), model=model, inverse_gain=gain, **INTEGRATIONS[integration], **changes
+    )

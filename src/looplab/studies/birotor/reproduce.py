@@ -6,6 +6,7 @@ with fewer seeds), evaluates the claims, picks the reading that reproduces the m
 adds the headline numbers under the paper's own integration (explicit Euler at
 0.016 s). Writing the report is :mod:`looplab.report`'s job.
 """
+
 from __future__ import annotations
 
 import datetime as _dt
@@ -31,8 +32,14 @@ def _check_count(name, v, lo=1):
     return v
 
 
-def measure(reading: str, seeds: int = 100, backend: str = "numba", integration: str = DEFAULT_INTEGRATION,
-            base: BirotorScenario | None = None, quick: bool = False) -> dict:
+def measure(
+    reading: str,
+    seeds: int = 100,
+    backend: str = "numba",
+    integration: str = DEFAULT_INTEGRATION,
+    base: BirotorScenario | None = None,
+    quick: bool = False,
+) -> dict:
     """Every study of the paper's simulation sections under ``reading``.
 
     ``seeds`` drives the Monte Carlo figures (Fig. 9, Fig. 16); ``quick`` shortens the
@@ -73,8 +80,14 @@ def headline_integration(readings, seeds: int, backend: str = "numba", integrati
         sw = lambda_sweep([1.75, 2.0, 2.25, 2.5, 2.75, 3.0], seeds, base=s, backend=backend)
         pid = summarize(monte_carlo([s.replace(controller="pid-ff")], list(range(seeds)), backend=backend)[0])
         ctc225 = next(r for r in sw["rows"] if abs(r["lambda"] - 2.25) < 1e-9)
-        out[rd] = {"ctc_2_25": ctc225, "best_lambda": sw["best_lambda"], "rows": sw["rows"], "pid_ff": pid,
-                   "seeds": seeds, "integration": integration}
+        out[rd] = {
+            "ctc_2_25": ctc225,
+            "best_lambda": sw["best_lambda"],
+            "rows": sw["rows"],
+            "pid_ff": pid,
+            "seeds": seeds,
+            "integration": integration,
+        }
     return out
 
 
@@ -86,13 +99,26 @@ def versions() -> dict:
 
     from ... import __version__
 
-    return {"looplab": __version__, "python": platform.python_version(), "numpy": numpy.__version__,
-            "scipy": scipy.__version__, "numba": numba.__version__, "matplotlib": matplotlib.__version__,
-            "platform": platform.platform()}
+    return {
+        "looplab": __version__,
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "matplotlib": matplotlib.__version__,
+        "platform": platform.platform(),
+    }
 
 
-def reproduce(seeds: int = 100, other_seeds: int = 20, backend: str = "numba", readings=READINGS,
-              euler_seeds: int | None = None, quick: bool = False, progress=None) -> dict:
+def reproduce(
+    seeds: int = 100,
+    other_seeds: int = 20,
+    backend: str = "numba",
+    readings=READINGS,
+    euler_seeds: int | None = None,
+    quick: bool = False,
+    progress=None,
+) -> dict:
     """Run the study under each reading and evaluate the claims.
 
     Parameters
@@ -138,18 +164,35 @@ def reproduce(seeds: int = 100, other_seeds: int = 20, backend: str = "numba", r
         t = time.perf_counter()
         euler = headline_integration(readings, ne, backend=backend)
         euler["_timing_s"] = time.perf_counter() - t
-    return {"measurements": meas, "claims": rows, "counts": counts, "default_reading": default,
-            "best_reading": best, "readings": readings, "euler": euler, "seeds": seeds, "other_seeds": other_seeds,
-            "backend": backend, "versions": versions(),
-            "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "timing_s": time.perf_counter() - t0}
+    return {
+        "measurements": meas,
+        "claims": rows,
+        "counts": counts,
+        "default_reading": default,
+        "best_reading": best,
+        "readings": readings,
+        "euler": euler,
+        "seeds": seeds,
+        "other_seeds": other_seeds,
+        "backend": backend,
+        "versions": versions(),
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "timing_s": time.perf_counter() - t0,
+    }
 
 
 def claims_json(result: dict, report_path=None) -> dict:
     """The ``--json`` payload: the claims table, the default reading and the report path."""
-    rows = [{k: row[k] for k in ("id", "claim", "source", "kind", "criterion", "measured", "verdict")}
-            for row in result["claims"]]
-    return {"claims": rows, "default_reading": result["default_reading"], "best_reading": result["best_reading"],
-            "counts": result["counts"], "seeds": {"default_reading": result["seeds"], "other_readings":
-                                                   result["other_seeds"]},
-            "report": None if report_path is None else str(report_path), "timing_s": result["timing_s"]}
+    rows = [
+        {k: row[k] for k in ("id", "claim", "source", "kind", "criterion", "measured", "verdict")}
+        for row in result["claims"]
+    ]
+    return {
+        "claims": rows,
+        "default_reading": result["default_reading"],
+        "best_reading": result["best_reading"],
+        "counts": result["counts"],
+        "seeds": {"default_reading": result["seeds"], "other_readings": result["other_seeds"]},
+        "report": None if report_path is None else str(report_path),
+        "timing_s": result["timing_s"],
+    }

@@ -5,6 +5,7 @@ set A, c0..c4 together; tau by ``tau_factor``) while the controller keeps the ba
 scenario's plant as its model, as in the paper. CTC runs with Lambda = 2.25, PID-FF with
 the Table 3 gains.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,8 +40,15 @@ def robustness_cases(factor=0.25, tau_factor=2.5) -> list[tuple[str, dict]]:
     return cases
 
 
-def robustness_table(seeds, base: BirotorScenario = BirotorScenario(), backend="numba", factor=0.25,
-                     tau_factor=2.5, progress=False, scheduler=None) -> dict:
+def robustness_table(
+    seeds,
+    base: BirotorScenario = BirotorScenario(),
+    backend="numba",
+    factor=0.25,
+    tau_factor=2.5,
+    progress=False,
+    scheduler=None,
+) -> dict:
     """Eq. 24 statistics of CTC and PID-FF on each altered plant.
 
     Parameters
@@ -68,8 +76,9 @@ def robustness_table(seeds, base: BirotorScenario = BirotorScenario(), backend="
     for _, factors in cases:
         altered = nominal.scaled(**factors)
         for ctrl in CONTROLLERS:
-            scenarios.append(base.replace(plant=altered, model=nominal, controller=ctrl, lam=ROBUSTNESS_LAMBDA,
-                                          pid=TABLE3))
+            scenarios.append(
+                base.replace(plant=altered, model=nominal, controller=ctrl, lam=ROBUSTNESS_LAMBDA, pid=TABLE3)
+            )
     results = monte_carlo(scenarios, seed_list, backend=backend, progress=progress, scheduler=scheduler)
     rows = []
     for i, (name, factors) in enumerate(cases):
@@ -77,6 +86,10 @@ def robustness_table(seeds, base: BirotorScenario = BirotorScenario(), backend="
         for j, ctrl in enumerate(CONTROLLERS):
             row[ctrl] = summarize(results[2 * i + j], "iae")
         rows.append(row)
-    return {"seeds": len(seed_list), "cases": rows, "lambda": ROBUSTNESS_LAMBDA,
-            "pid_gains": {"kp": TABLE3.kp, "ki": TABLE3.ki, "kd": TABLE3.kd, "td": TABLE3.td, "Ts": TABLE3.Ts},
-            "scenario": base.describe()}
+    return {
+        "seeds": len(seed_list),
+        "cases": rows,
+        "lambda": ROBUSTNESS_LAMBDA,
+        "pid_gains": {"kp": TABLE3.kp, "ki": TABLE3.ki, "kd": TABLE3.kd, "td": TABLE3.td, "Ts": TABLE3.Ts},
+        "scenario": base.describe(),
+    }

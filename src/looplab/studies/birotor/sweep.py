@@ -3,6 +3,7 @@
 One Lambda is one scenario; every scenario runs under every seed (a Monte Carlo over the
 sensor noise), so each row gives the mean and spread of Eq. 24, not one lucky seed.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,8 +34,9 @@ def _check_seeds(seeds) -> list[int]:
     return seeds
 
 
-def lambda_sweep(lambdas, seeds, base: BirotorScenario = BirotorScenario(), backend="numba", progress=False,
-                 scheduler=None) -> dict:
+def lambda_sweep(
+    lambdas, seeds, base: BirotorScenario = BirotorScenario(), backend="numba", progress=False, scheduler=None
+) -> dict:
     """Eq. 24 statistics of the CTC for each Lambda over the noise seeds.
 
     Parameters
@@ -67,5 +69,4 @@ def lambda_sweep(lambdas, seeds, base: BirotorScenario = BirotorScenario(), back
         rows.append({"lambda": lam, **summarize(mets, "iae")})
     clean = [r for r in rows if r["n_diverged"] == 0 and r["mean"] is not None]
     best = min(clean, key=lambda r: r["mean"])["lambda"] if clean else None
-    return {"lambdas": lams, "seeds": len(seed_list), "rows": rows, "best_lambda": best,
-            "scenario": base.describe()}
+    return {"lambdas": lams, "seeds": len(seed_list), "rows": rows, "best_lambda": best, "scenario": base.describe()}

@@ -3,6 +3,7 @@ benchmark for a noise setting, an analog filter and a sampling period.
 
 Table 2 of the chapter (wide-band noise, ``std{n} = 1``, ``h = 0.2``) is :data:`TABLE2`.
 """
+
 from __future__ import annotations
 
 import math
@@ -91,9 +92,17 @@ def evaluate(p: Ch06Params, filter: str, h: float, objective: str = "sampled", s
     v_opt = pid_variance(sp, *x_opt)
     lq = lqg_for(sys)
     v_lqg = lqg_variance(lq, sp)
-    return {"filter": filter, "h": h, "noise": p.noise, "sigma_n": p.sigma_n,
-            "rule": _settings(x_rule, v_rule), "rule_fit": q, "optimal": _settings(x_opt, v_opt),
-            "optimal_evaluations": opt.n_evaluations, "lqg": v_lqg.as_dict()}
+    return {
+        "filter": filter,
+        "h": h,
+        "noise": p.noise,
+        "sigma_n": p.sigma_n,
+        "rule": _settings(x_rule, v_rule),
+        "rule_fit": q,
+        "optimal": _settings(x_opt, v_opt),
+        "optimal_evaluations": opt.n_evaluations,
+        "lqg": v_lqg.as_dict(),
+    }
 
 
 def table2(objective: str = "sampled") -> list[dict]:
@@ -128,7 +137,15 @@ def table2_verdicts(rows: list[dict], tol: float = 0.01) -> list[dict]:
                 if not ok and flat and key != "std_y":
                     same = abs(r[half]["std_y"] - r["at_printed_settings"][half]["std_y"]) <= 1e-3 * r[half]["std_y"]
                     verdict = "flat optimum" if same else "differs"
-                out.append({"filter": r["filter"], "half": half, "quantity": key, "printed": src, "ours": ours,
-                            "rel_diff": rel, "verdict": verdict})
+                out.append(
+                    {
+                        "filter": r["filter"],
+                        "half": half,
+                        "quantity": key,
+                        "printed": src,
+                        "ours": ours,
+                        "rel_diff": rel,
+                        "verdict": verdict,
+                    }
+                )
     return out
-

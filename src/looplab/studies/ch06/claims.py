@@ -5,6 +5,7 @@ it was decided on. The thresholds are our reading of the chapter's qualitative w
 ("very small", "close"); they are constants here, and the evidence lists every number,
 so a reader can apply another threshold.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,8 +24,15 @@ def _get(df, setting, h, filt, ctrl, col="std_y"):
 
 
 def _claim(cid, source, predicate, holds, evidence, note=""):
-    return {"id": cid, "source": source, "predicate": predicate,
-            "verdict": "holds" if holds else "does not hold", "holds": bool(holds), "evidence": evidence, "note": note}
+    return {
+        "id": cid,
+        "source": source,
+        "predicate": predicate,
+        "verdict": "holds" if holds else "does not hold",
+        "holds": bool(holds),
+        "evidence": evidence,
+        "note": note,
+    }
 
 
 def check_claims(df: pd.DataFrame, robustness: dict | None = None, h_table: float = 0.2) -> list[dict]:
@@ -37,10 +45,15 @@ def check_claims(df: pd.DataFrame, robustness: dict | None = None, h_table: floa
             for c in ("rule", "optimal", "lqg"):
                 a, b = _get(df, "noiseless", h, "none", c), _get(df, "noiseless", h, "butterworth", c)
                 ev.append({"h": h, "controller": c, "std_y_none": a, "std_y_butterworth": b, "worse": b > a})
-        out.append(_claim("filters-hurt-noiseless",
-                          "Sect. 4.2: all control systems behave worse when the anti-aliasing filter is used in the noiseless case",
-                          "sigma_n = 0: std{y} with Butterworth > without filter, for QDR PID, optimal PID and LQG at every h",
-                          all(e["worse"] for e in ev), ev))
+        out.append(
+            _claim(
+                "filters-hurt-noiseless",
+                "Sect. 4.2: all control systems behave worse when the anti-aliasing filter is used in the noiseless case",
+                "sigma_n = 0: std{y} with Butterworth > without filter, for QDR PID, optimal PID and LQG at every h",
+                all(e["worse"] for e in ev),
+                ev,
+            )
+        )
     # 2. small noise and PID: both filters hurt
     if "negligible" in set(df.setting):
         ev = []
@@ -49,13 +62,24 @@ def check_claims(df: pd.DataFrame, robustness: dict | None = None, h_table: floa
                 a = _get(df, "negligible", h, "none", c)
                 for f in ("butterworth", "kalman"):
                     b = _get(df, "negligible", h, f, c)
-                    ev.append({"h": h, "controller": c, "filter": f, "std_y_none": a, "std_y_filter": b, "worse": b > a})
+                    ev.append(
+                        {"h": h, "controller": c, "filter": f, "std_y_none": a, "std_y_filter": b, "worse": b > a}
+                    )
         bad = [e for e in ev if not e["worse"]]
-        out.append(_claim("filters-hurt-small-noise-pid",
-                          "Sect. 4.2: this is also true in the case of small noise level and PID controllers",
-                          "std{n} = 0.01: std{y} of QDR and optimal PID with either filter > without, at every h",
-                          not bad, ev, note="; ".join(f"fails at h={e['h']:g} ({e['controller']}, {e['filter']}: "
-                                                      f"{e['std_y_filter']:.4f} vs {e['std_y_none']:.4f})" for e in bad)))
+        out.append(
+            _claim(
+                "filters-hurt-small-noise-pid",
+                "Sect. 4.2: this is also true in the case of small noise level and PID controllers",
+                "std{n} = 0.01: std{y} of QDR and optimal PID with either filter > without, at every h",
+                not bad,
+                ev,
+                note="; ".join(
+                    f"fails at h={e['h']:g} ({e['controller']}, {e['filter']}: "
+                    f"{e['std_y_filter']:.4f} vs {e['std_y_none']:.4f})"
+                    for e in bad
+                ),
+            )
+        )
     if "wide" in set(df.setting):
         # 3. CT Kalman filter: very small improvement for LQG, growing with h
         ev = []
@@ -65,51 +89,78 @@ def check_claims(df: pd.DataFrame, robustness: dict | None = None, h_table: floa
         short = [e for e in ev if e["h"] <= h_table + 1e-9]
         imp = [e["improvement"] for e in ev]
         holds = all(e["improvement"] <= SMALL_GAIN for e in short) and imp[-1] >= imp[0]
-        out.append(_claim("kalman-barely-helps-lqg",
-                          "Sect. 4.2: very small improvement is attained in MV LQG system at very high noise level and longer sampling periods",
-                          f"wide-band noise, std{{n}} = 1: LQG std{{y}} improves by <= {SMALL_GAIN:.0%} with the CT Kalman filter "
-                          f"for h <= {h_table:g}, and the improvement grows with h",
-                          holds, ev, note=f"largest improvement {max(imp):.1%} at h = {ev[int(np.argmax(imp))]['h']:g}"))
+        out.append(
+            _claim(
+                "kalman-barely-helps-lqg",
+                "Sect. 4.2: very small improvement is attained in MV LQG system at very high noise level and longer sampling periods",
+                f"wide-band noise, std{{n}} = 1: LQG std{{y}} improves by <= {SMALL_GAIN:.0%} with the CT Kalman filter "
+                f"for h <= {h_table:g}, and the improvement grows with h",
+                holds,
+                ev,
+                note=f"largest improvement {max(imp):.1%} at h = {ev[int(np.argmax(imp))]['h']:g}",
+            )
+        )
         # 4. LQG control magnitude independent of the filter
         ev = []
         for h in hs:
             us = [_get(df, "wide", h, f, "lqg", "std_u") for f in ("none", "butterworth", "kalman")]
             ev.append({"h": h, "std_u": us, "spread": max(us) / min(us) - 1.0})
-        out.append(_claim("lqg-u-independent-of-filter",
-                          "Sect. 4.2: the control magnitudes [of MV LQG] do not depend on the type of filter used",
-                          f"wide-band noise, std{{n}} = 1: max/min of LQG std{{u}} over the three filters <= 1 + {SAME_U:.0%} at every h",
-                          all(e["spread"] <= SAME_U for e in ev), ev))
+        out.append(
+            _claim(
+                "lqg-u-independent-of-filter",
+                "Sect. 4.2: the control magnitudes [of MV LQG] do not depend on the type of filter used",
+                f"wide-band noise, std{{n}} = 1: max/min of LQG std{{u}} over the three filters <= 1 + {SAME_U:.0%} at every h",
+                all(e["spread"] <= SAME_U for e in ev),
+                ev,
+            )
+        )
         # 5. filters help QDR PID at high noise, but quality stays poor
         a = _get(df, "wide", h_table, "none", "rule")
         b = _get(df, "wide", h_table, "butterworth", "rule")
         k = _get(df, "wide", h_table, "kalman", "rule")
         lq = min(_get(df, "wide", h_table, f, "lqg") for f in ("none", "butterworth", "kalman"))
-        out.append(_claim("filters-help-qdr-but-poor",
-                          "Sect. 4.2: analog filtering makes restricted sense only for PID controllers with QDR tuning and high noise level; "
-                          "the quality of control remains then very poor",
-                          f"h = {h_table:g}, std{{n}} = 1: QDR std{{y}} with Butterworth and with Kalman < without, "
-                          f"and the best of them > {1 + POOR:.2f} x the best LQG",
-                          b < a and k < a and min(b, k) > (1 + POOR) * lq,
-                          {"qdr_none": a, "qdr_butterworth": b, "qdr_kalman": k, "lqg_best": lq}))
+        out.append(
+            _claim(
+                "filters-help-qdr-but-poor",
+                "Sect. 4.2: analog filtering makes restricted sense only for PID controllers with QDR tuning and high noise level; "
+                "the quality of control remains then very poor",
+                f"h = {h_table:g}, std{{n}} = 1: QDR std{{y}} with Butterworth and with Kalman < without, "
+                f"and the best of them > {1 + POOR:.2f} x the best LQG",
+                b < a and k < a and min(b, k) > (1 + POOR) * lq,
+                {"qdr_none": a, "qdr_butterworth": b, "qdr_kalman": k, "lqg_best": lq},
+            )
+        )
         # 6. optimal PID without filter close to LQG
         ev = []
         for s in ("wide", "mixed", "narrow"):
             if s in set(df.setting):
                 o, l = _get(df, s, h_table, "none", "optimal"), _get(df, s, h_table, "none", "lqg")
                 ev.append({"noise": s, "std_y_optimal_pid": o, "std_y_lqg": l, "ratio": o / l})
-        out.append(_claim("optimal-pid-close-to-lqg",
-                          "Sect. 4.2: even at large noise level very good results close to the LQG benchmark can be obtained without any analog filter",
-                          f"h = {h_table:g}, std{{n}} = 1, no filter: optimal-PID std{{y}} <= {1 + CLOSE:.2f} x LQG std{{y}}, for each noise type",
-                          all(e["ratio"] <= 1 + CLOSE for e in ev), ev))
+        out.append(
+            _claim(
+                "optimal-pid-close-to-lqg",
+                "Sect. 4.2: even at large noise level very good results close to the LQG benchmark can be obtained without any analog filter",
+                f"h = {h_table:g}, std{{n}} = 1, no filter: optimal-PID std{{y}} <= {1 + CLOSE:.2f} x LQG std{{y}}, for each noise type",
+                all(e["ratio"] <= 1 + CLOSE for e in ev),
+                ev,
+            )
+        )
     if robustness:
         # 7. robustness: filters and PID reduce the modulus margin
         mm = robustness
-        holds = (mm["optimal"]["none"] > max(mm["optimal"]["butterworth"], mm["optimal"]["kalman"])
-                 and mm["lqg"]["none"] > max(mm["lqg"]["butterworth"], mm["lqg"]["kalman"])
-                 and all(mm["lqg"][f] > mm["optimal"][f] for f in ("none", "butterworth", "kalman")))
-        out.append(_claim("filters-reduce-robustness",
-                          "Sect. 4.2 / Fig. 8: PID systems are less robust than the MV LQG ones; anti-aliasing filters make this even worse",
-                          f"h = {h_table:g}, std{{n}} = 1: modulus margin min|1+L| of optimal PID and of LQG is largest without a filter, "
-                          "and LQG's exceeds optimal PID's for every filter",
-                          holds, mm))
+        holds = (
+            mm["optimal"]["none"] > max(mm["optimal"]["butterworth"], mm["optimal"]["kalman"])
+            and mm["lqg"]["none"] > max(mm["lqg"]["butterworth"], mm["lqg"]["kalman"])
+            and all(mm["lqg"][f] > mm["optimal"][f] for f in ("none", "butterworth", "kalman"))
+        )
+        out.append(
+            _claim(
+                "filters-reduce-robustness",
+                "Sect. 4.2 / Fig. 8: PID systems are less robust than the MV LQG ones; anti-aliasing filters make this even worse",
+                f"h = {h_table:g}, std{{n}} = 1: modulus margin min|1+L| of optimal PID and of LQG is largest without a filter, "
+                "and LQG's exceeds optimal PID's for every filter",
+                holds,
+                mm,
+            )
+        )
     return out

@@ -1,4 +1,5 @@
 """Figures of the chapter-6 study (PNG; the data behind each go to CSV beside them)."""
+
 from __future__ import annotations
 
 import matplotlib
@@ -39,10 +40,17 @@ def plane(df, h: float, path) -> None:
     for setting, mk in (("noiseless", "o"), ("wide", "s")):
         sub = df[(df.setting == setting) & np.isclose(df.h, h)]
         for _, r in sub.iterrows():
-            ax.scatter(r.std_y, r.std_u, color=COLORS[r.controller], marker=mk, s=40,
-                       facecolors="none" if r["filter"] != "none" else COLORS[r.controller])
-            ax.annotate(f"{r['filter'][0].upper()}", (r.std_y, r.std_u), fontsize=7, xytext=(3, 3),
-                        textcoords="offset points")
+            ax.scatter(
+                r.std_y,
+                r.std_u,
+                color=COLORS[r.controller],
+                marker=mk,
+                s=40,
+                facecolors="none" if r["filter"] != "none" else COLORS[r.controller],
+            )
+            ax.annotate(
+                f"{r['filter'][0].upper()}", (r.std_y, r.std_u), fontsize=7, xytext=(3, 3), textcoords="offset points"
+            )
     for c, col in COLORS.items():
         ax.plot([], [], "o", color=col, label=LABELS[c])
     ax.plot([], [], "ko", label="std{n} = 0")

@@ -1,4 +1,5 @@
 """``report.md`` of the chapter-6 reproduction: every number comes from the result dict."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -14,35 +15,51 @@ def write_report(res: dict, out: Path) -> Path:
     L = []
     a = L.append
     a("# Chapter 6: sampled-data PID, anti-aliasing filters and the MV LQG benchmark\n")
-    a(f"Source: {res['source']}. Produced by `looplab reproduce ch06` "
-      f"(`looplab.studies.ch06.reproduce`) in {res['seconds']} s.\n")
-    a("Readings (see `docs/ch06.md`): the lost state-space blocks rebuilt as "
-      "y = K_c u + K_d xi_d, y_2 = y + K_n xi_n, z = K_f y_2; Butterworth of order 2 at pi/h; "
-      "Table 2 uses the wide-band noise K_n^1 with std{n} = 1 at h = 0.2; std{y} is the sampled "
-      "std{y_i} of Eq. 24.\n")
+    a(
+        f"Source: {res['source']}. Produced by `looplab reproduce ch06` "
+        f"(`looplab.studies.ch06.reproduce`) in {res['seconds']} s.\n"
+    )
+    a(
+        "Readings (see `docs/ch06.md`): the lost state-space blocks rebuilt as "
+        "y = K_c u + K_d xi_d, y_2 = y + K_n xi_n, z = K_f y_2; Butterworth of order 2 at pi/h; "
+        "Table 2 uses the wide-band noise K_n^1 with std{n} = 1 at h = 0.2; std{y} is the sampled "
+        "std{y_i} of Eq. 24.\n"
+    )
     a("## Table 2\n")
-    a("Printed value, ours, relative difference and verdict (within 1 %; the flat Butterworth "
-      "optimum may differ more in its settings if std{y} is the same at ours and at the printed ones).\n")
+    a(
+        "Printed value, ours, relative difference and verdict (within 1 %; the flat Butterworth "
+        "optimum may differ more in its settings if std{y} is the same at ours and at the printed ones).\n"
+    )
     a("| row | half | quantity | printed | ours | diff | verdict |")
     a("|---|---|---|---|---|---|---|")
     for c in res["table2_cells"]:
-        a(f"| {FILTER_NAMES[c['filter']]} | {'QDR' if c['half'] == 'rule' else 'optimal'} | {c['quantity']} | "
-          f"{c['printed']:g} | {_f(c['ours'])} | {100 * c['rel_diff']:+.2f} % | {c['verdict']} |")
+        a(
+            f"| {FILTER_NAMES[c['filter']]} | {'QDR' if c['half'] == 'rule' else 'optimal'} | {c['quantity']} | "
+            f"{c['printed']:g} | {_f(c['ours'])} | {100 * c['rel_diff']:+.2f} % | {c['verdict']} |"
+        )
     a(f"\nTable 2 overall: **{'reproduced' if res['table2_ok'] else 'NOT reproduced'}**.\n")
-    a("std{y_i} at the *printed* settings, std{u_i} and the period-averaged continuous std y(t) at ours "
-      "(not in the book), and the MV LQG benchmark at the same conditions:\n")
-    a("| row | std{y_i} at printed QDR | at printed optimum | std{u_i} QDR | std{u_i} optimum | "
-      "std y(t) QDR | std y(t) optimum | LQG std{y_i} | LQG std{u_i} |")
+    a(
+        "std{y_i} at the *printed* settings, std{u_i} and the period-averaged continuous std y(t) at ours "
+        "(not in the book), and the MV LQG benchmark at the same conditions:\n"
+    )
+    a(
+        "| row | std{y_i} at printed QDR | at printed optimum | std{u_i} QDR | std{u_i} optimum | "
+        "std y(t) QDR | std y(t) optimum | LQG std{y_i} | LQG std{u_i} |"
+    )
     a("|---|---|---|---|---|---|---|---|---|")
     for r in res["table2"]:
-        a(f"| {FILTER_NAMES[r['filter']]} | {_f(r['at_printed_settings']['rule'])} | "
-          f"{_f(r['at_printed_settings']['optimal'])} | {_f(r['std_u']['rule'], 3)} | {_f(r['std_u']['optimal'], 3)} | "
-          f"{_f(r['std_y_cont']['rule'])} | {_f(r['std_y_cont']['optimal'])} | {_f(r['lqg']['std_y'])} | "
-          f"{_f(r['lqg']['std_u'], 3)} |")
+        a(
+            f"| {FILTER_NAMES[r['filter']]} | {_f(r['at_printed_settings']['rule'])} | "
+            f"{_f(r['at_printed_settings']['optimal'])} | {_f(r['std_u']['rule'], 3)} | {_f(r['std_u']['optimal'], 3)} | "
+            f"{_f(r['std_y_cont']['rule'])} | {_f(r['std_y_cont']['optimal'])} | {_f(r['lqg']['std_y'])} | "
+            f"{_f(r['lqg']['std_u'], 3)} |"
+        )
     d = res["definition_check"]
     a("\n### Which std{y}?\n")
-    a("Optimal PID without filter when minimising the sampled var{y_i} (Eq. 22) and when minimising "
-      "the period average of the continuous var y(t):\n")
+    a(
+        "Optimal PID without filter when minimising the sampled var{y_i} (Eq. 22) and when minimising "
+        "the period average of the continuous var y(t):\n"
+    )
     a("| objective | k_P | T_I | T_D | largest deviation from the printed settings |")
     a("|---|---|---|---|---|")
     a(f"| printed | {d['printed']['k_P']:g} | {d['printed']['T_I']:g} | {d['printed']['T_D']:g} | |")
@@ -65,22 +82,26 @@ def write_report(res: dict, out: Path) -> Path:
     if res["monte_carlo"]:
         m0 = res["monte_carlo"][0]
         a("\n## Monte Carlo check in looplab's engine\n")
-        a(f"Each loop simulated on the general engine, every seed of every loop in one compiled batch "
-          f"(`looplab.engine.mimo.run_system_batch`; the plant `ch06`: LTI kernels, looplab's PID / the LQG "
-          f"step behind the frame signature; RK4 with {m0['substeps']} inner steps per period; white noise as "
-          f"the engine's in-loop process noise, one normal per inner step dt held at variance 1/dt), "
-          f"{len(m0['seeds'])} seeds x {m0['duration']:g} s, first {m0['warmup']:g} s dropped "
-          f"({m0['samples_per_seed']} samples per seed). The estimate is compared with the exact variance of "
-          "the model the engine integrates (held-sample noise); 'bias' is how far that model's variance is "
-          "from the continuous model's. Standard error from the exact autocovariance; verdict: "
-          "|MC - model| <= 4 standard errors.\n")
+        a(
+            f"Each loop simulated on the general engine, every seed of every loop in one compiled batch "
+            f"(`looplab.engine.mimo.run_system_batch`; the plant `ch06`: LTI kernels, looplab's PID / the LQG "
+            f"step behind the frame signature; RK4 with {m0['substeps']} inner steps per period; white noise as "
+            f"the engine's in-loop process noise, one normal per inner step dt held at variance 1/dt), "
+            f"{len(m0['seeds'])} seeds x {m0['duration']:g} s, first {m0['warmup']:g} s dropped "
+            f"({m0['samples_per_seed']} samples per seed). The estimate is compared with the exact variance of "
+            "the model the engine integrates (held-sample noise); 'bias' is how far that model's variance is "
+            "from the continuous model's. Standard error from the exact autocovariance; verdict: "
+            "|MC - model| <= 4 standard errors.\n"
+        )
         a("| loop | signal | MC var | engine-model var | continuous-model var | std. error | z | bias | verdict |")
         a("|---|---|---|---|---|---|---|---|---|")
         for m in res["monte_carlo"]:
             for s in ("y", "u"):
                 v = m[s]
-                a(f"| {m['case']} | {s} | {v['var_mc']:.4g} | {v['var_engine_model']:.4g} | {v['var_exact']:.4g} | "
-                  f"{v['std_error']:.2g} | {v['z']:+.2f} | {100 * v['bias_rel']:+.3f} % | {'ok' if v['ok'] else 'FAIL'} |")
+                a(
+                    f"| {m['case']} | {s} | {v['var_mc']:.4g} | {v['var_engine_model']:.4g} | {v['var_exact']:.4g} | "
+                    f"{v['std_error']:.2g} | {v['z']:+.2f} | {100 * v['bias_rel']:+.3f} % | {'ok' if v['ok'] else 'FAIL'} |"
+                )
         a(f"\nMonte Carlo overall: **{'agrees' if res['monte_carlo_ok'] else 'DISAGREES'}**.\n")
     a("## Figures\n")
     for f in res["files"]:

@@ -6,6 +6,7 @@ from ``u_i`` to ``z_i`` (control path and filter), ``G(z) = d' (zI - F)^{-1} g``
 gain is ``L = K G`` for the PID on ``e = -z`` and ``L = -C G`` for the LQG controller
 ``u = C(z) z``.
 """
+
 from __future__ import annotations
 
 import numpy as np

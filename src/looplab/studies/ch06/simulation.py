@@ -20,6 +20,7 @@ integrates (the test: agreement within sampling error) and with the continuous m
 exact variance (the size of the bias). RK4's own error per inner step is of order
 ``(|lambda| dt)^5 / 120`` (< 1e-6 here).
 """
+
 from __future__ import annotations
 
 import math
@@ -29,8 +30,13 @@ from typing import Callable
 
 import numpy as np
 
-from ...analysis.sampled_variance import (SampledPlant, lqg_closed_loop, loop_variance, pid_closed_loop,
-                                          sample_variance_sd)
+from ...analysis.sampled_variance import (
+    SampledPlant,
+    lqg_closed_loop,
+    loop_variance,
+    pid_closed_loop,
+    sample_variance_sd,
+)
 from ...controllers.lqg import MVLQG
 from ...engine.mimo import LANES, run_system_batch, simulate_system
 from ...engine.references import steps
@@ -39,8 +45,20 @@ from ...models.ch06 import Ch06System
 from ...models.lti import zoh_noise_covariance
 from ...plants.ch06.system import DISTURBANCES, NOISE, ch06_plant, lqg_controller, pid_controller
 
-__all__ = ["MCSettings", "NOISE", "engine_plant", "pid_controller", "lqg_controller", "monte_carlo",
-           "monte_carlo_many", "pid_case", "lqg_case", "pid_monte_carlo", "lqg_monte_carlo", "realisation"]
+__all__ = [
+    "MCSettings",
+    "NOISE",
+    "engine_plant",
+    "pid_controller",
+    "lqg_controller",
+    "monte_carlo",
+    "monte_carlo_many",
+    "pid_case",
+    "lqg_case",
+    "pid_monte_carlo",
+    "lqg_monte_carlo",
+    "realisation",
+]
 
 
 def engine_plant(sys: Ch06System) -> SystemPlant:
@@ -107,7 +125,7 @@ def monte_carlo_many(cases, mc: MCSettings) -> list[dict]:
     res = run_system_batch(jobs, backend=mc.backend, record=True, lanes=lanes)
     out = []
     for c, (sys, ctrl, closed_loop_of, label) in enumerate(cases):
-        out.append(_statistics(sys, ctrl, closed_loop_of, label, mc, res[c * ns:(c + 1) * ns]))
+        out.append(_statistics(sys, ctrl, closed_loop_of, label, mc, res[c * ns : (c + 1) * ns]))
     return out
 
 
@@ -128,27 +146,46 @@ def _statistics(sys, ctrl, closed_loop_of, label, mc, results) -> dict:
         y = r.signals["y"][k0:]
         u = r.signals["u"][k0:]
         n = len(r.time)
-        ys.append(float(np.mean(y ** 2)))
-        us.append(float(np.mean(u ** 2)))
+        ys.append(float(np.mean(y**2)))
+        us.append(float(np.mean(u**2)))
     assert n is not None
     N = n - k0
-    out = {"case": label, "h": h, "duration": mc.duration, "warmup": mc.warmup, "substeps": mc.substeps,
-           "seeds": list(mc.seeds), "samples_per_seed": N, "backend": mc.backend,
-           "engine": "looplab.engine.mimo.run_system_batch", "noise": "in-loop process noise (process_seed(seed))"}
+    out = {
+        "case": label,
+        "h": h,
+        "duration": mc.duration,
+        "warmup": mc.warmup,
+        "substeps": mc.substeps,
+        "seeds": list(mc.seeds),
+        "samples_per_seed": N,
+        "backend": mc.backend,
+        "engine": "looplab.engine.mimo.run_system_batch",
+        "noise": "in-loop process noise (process_seed(seed))",
+    }
     nx = sys.n
     rows = {"y": np.concatenate([sys.d_y, np.zeros(cl_zoh.Phi.shape[0] - nx)]), "u": cl_zoh.t_u}
     for name, est, ve, vz in (("y", ys, v_exact.var_y, v_zoh.var_y), ("u", us, v_exact.var_u, v_zoh.var_u)):
         se = sample_variance_sd(cl_zoh, rows[name], N, max_lag=4000) / math.sqrt(len(est))
         m = float(np.mean(est))
-        out[name] = {"var_mc": m, "var_engine_model": vz, "var_exact": ve, "std_error": se,
-                     "z": (m - vz) / se, "bias_rel": (vz - ve) / ve, "std_mc": math.sqrt(m),
-                     "std_exact": math.sqrt(ve), "ok": abs(m - vz) <= 4.0 * se, "per_seed": est}
+        out[name] = {
+            "var_mc": m,
+            "var_engine_model": vz,
+            "var_exact": ve,
+            "std_error": se,
+            "z": (m - vz) / se,
+            "bias_rel": (vz - ve) / ve,
+            "std_mc": math.sqrt(m),
+            "std_exact": math.sqrt(ve),
+            "ok": abs(m - vz) <= 4.0 * se,
+            "per_seed": est,
+        }
     out["ok"] = out["y"]["ok"] and out["u"]["ok"]
     return out
 
 
-def monte_carlo(sys: Ch06System, ctrl: SystemController, closed_loop_of: Callable, mc: MCSettings,
-                label: str = "") -> dict:
+def monte_carlo(
+    sys: Ch06System, ctrl: SystemController, closed_loop_of: Callable, mc: MCSettings, label: str = ""
+) -> dict:
     """Simulate ``ctrl`` on ``sys`` with the general engine for every seed (one compiled
     batch); compare the sampled variances of y and u with the exact ones.
 
@@ -178,12 +215,20 @@ def lqg_monte_carlo(sys: Ch06System, lqg: MVLQG, mc: MCSettings, label: str = ""
     return monte_carlo_many([lqg_case(sys, lqg, label)], mc)[0]
 
 
-def realisation(sys: Ch06System, ctrl: SystemController, duration: float, substeps: int = 40, seed: int = 1,
-                backend: str = "numba"):
+def realisation(
+    sys: Ch06System, ctrl: SystemController, duration: float, substeps: int = 40, seed: int = 1, backend: str = "numba"
+):
     """One engine run under the chapter's white noises: ``(t, y(ih), u_i)`` (Figs. 13-14)."""
     plant = ch06_plant(sys)
-    res = simulate_system(plant, ctrl, _zero_reference(plant), Run(duration=duration, substeps=substeps),
-                          dist=Disturbances(noise=dict(NOISE)), seed=seed, backend=backend)
+    res = simulate_system(
+        plant,
+        ctrl,
+        _zero_reference(plant),
+        Run(duration=duration, substeps=substeps),
+        dist=Disturbances(noise=dict(NOISE)),
+        seed=seed,
+        backend=backend,
+    )
     if res.status != "ok":
         raise ValueError(f"realisation: the loop diverged at t={res.metrics['t_stop']:.4g} s")
     return res.time, res.signals["y"], res.signals["u"]

@@ -3,6 +3,7 @@ noise type, the qualitative claims, and a Monte Carlo check in looplab's engine.
 
 Entry point: :func:`reproduce` (``looplab reproduce ch06``).
 """
+
 from __future__ import annotations
 
 import json
@@ -22,7 +23,6 @@ from .report import write_report
 from .robustness import loop_frequency_response, lqg_tf, modulus_margin, pid_tf, sampled_path
 from .simulation import MCSettings, lqg_case, lqg_controller, monte_carlo_many, pid_case, pid_controller, realisation
 from .sweeps import H_GRID, sweep
-
 
 
 def robustness(rows: list[dict]) -> tuple[dict, dict]:
@@ -64,12 +64,24 @@ def definition_check() -> dict:
     c = evaluate(TABLE2_PARAMS, "none", TABLE2_H, "continuous")["optimal"]
     printed = dict(zip(("k_P", "T_I", "T_D"), (0.9383, 0.9647, 0.2199)))
     dev = lambda o: max(abs(o[k] - v) / v for k, v in printed.items())  # noqa: E731
-    return {"printed": printed, "sampled": s, "continuous": c, "max_rel_dev_sampled": dev(s),
-            "max_rel_dev_continuous": dev(c), "reproduces": "sampled" if dev(s) < dev(c) else "continuous"}
+    return {
+        "printed": printed,
+        "sampled": s,
+        "continuous": c,
+        "max_rel_dev_sampled": dev(s),
+        "max_rel_dev_continuous": dev(c),
+        "reproduces": "sampled" if dev(s) < dev(c) else "continuous",
+    }
 
 
-def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCSettings(), workers: int = 2,
-              figures_on: bool = True) -> dict:
+def reproduce(
+    out_dir,
+    h_grid=H_GRID,
+    settings=None,
+    mc: MCSettings | None = MCSettings(),
+    workers: int = 2,
+    figures_on: bool = True,
+) -> dict:
     """Run the whole chapter-6 reproduction and write ``report.md``, PNGs and CSVs to ``out_dir``.
 
     Parameters
@@ -108,9 +120,13 @@ def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCS
     df.to_csv(out / "sweep.csv", index=False)
     files.append("sweep.csv")
     if figures_on:
-        titles = {"wide": "wide-band noise, std{n} = 1 (Fig. 10)", "mixed": "mixed noise, std{n} = 1 (Fig. 11)",
-                  "narrow": "narrow-band noise, std{n} = 1 (Fig. 12)", "negligible": "std{n} = 0.01 (Fig. 9)",
-                  "noiseless": "no noise (Fig. 6)"}
+        titles = {
+            "wide": "wide-band noise, std{n} = 1 (Fig. 10)",
+            "mixed": "mixed noise, std{n} = 1 (Fig. 11)",
+            "narrow": "narrow-band noise, std{n} = 1 (Fig. 12)",
+            "negligible": "std{n} = 0.01 (Fig. 9)",
+            "noiseless": "no noise (Fig. 6)",
+        }
         for s in sorted(set(df.setting)):
             name = f"fig_h_{s}.png"
             figures.vs_h(df, s, titles.get(s, s), out / name)
@@ -118,12 +134,19 @@ def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCS
             files += [name, f"fig_h_{s}.csv"]
         if {"noiseless", "wide"} <= set(df.setting):
             figures.plane(df, TABLE2_H, out / "fig7_plane.png")
-            df[np.isclose(df.h, TABLE2_H) & df.setting.isin(["noiseless", "wide"])].to_csv(out / "fig7_plane.csv", index=False)
+            df[np.isclose(df.h, TABLE2_H) & df.setting.isin(["noiseless", "wide"])].to_csv(
+                out / "fig7_plane.csv", index=False
+            )
             files += ["fig7_plane.png", "fig7_plane.csv"]
         figures.nyquist(curves, out / "fig8_nyquist.png")
         w, _ = loop_frequency_response(pid_tf(rows[0]["optimal"], TABLE2_H), TABLE2_H)
-        nyq = pd.DataFrame({"omega": w, **{f"{k} re": v.real for k, v in curves.items()},
-                            **{f"{k} im": v.imag for k, v in curves.items()}})
+        nyq = pd.DataFrame(
+            {
+                "omega": w,
+                **{f"{k} re": v.real for k, v in curves.items()},
+                **{f"{k} im": v.imag for k, v in curves.items()},
+            }
+        )
         nyq.to_csv(out / "fig8_nyquist.csv", index=False)
         files += ["fig8_nyquist.png", "fig8_nyquist.csv"]
         backend = mc.backend if mc is not None else "numba"
@@ -131,23 +154,37 @@ def reproduce(out_dir, h_grid=H_GRID, settings=None, mc: MCSettings | None = MCS
             p = replace(TABLE2_PARAMS, noise=noise)
             sys = build_system(p, "none", TABLE2_H)
             opt = evaluate(p, "none", TABLE2_H)["optimal"]
-            tr = {"optimal PID, no filter": realisation(sys, pid_controller(opt["k_P"], opt["T_I"], opt["T_D"], TABLE2_H), 60.0,
-                                                        backend=backend),
-                  "MV LQG, no filter": realisation(sys, lqg_controller(lqg_for(sys)), 60.0, backend=backend)}
+            tr = {
+                "optimal PID, no filter": realisation(
+                    sys, pid_controller(opt["k_P"], opt["T_I"], opt["T_D"], TABLE2_H), 60.0, backend=backend
+                ),
+                "MV LQG, no filter": realisation(sys, lqg_controller(lqg_for(sys)), 60.0, backend=backend),
+            }
             name = f"fig13_{noise}_realisation"
             figures.realisations(tr, out / f"{name}.png")
-            pd.DataFrame({"t": tr["MV LQG, no filter"][0],
-                          **{f"{k} {s}": v[i] for k, v in tr.items() for i, s in ((1, "y"), (2, "u"))}}).to_csv(
-                out / f"{name}.csv", index=False)
+            pd.DataFrame(
+                {
+                    "t": tr["MV LQG, no filter"][0],
+                    **{f"{k} {s}": v[i] for k, v in tr.items() for i, s in ((1, "y"), (2, "u"))},
+                }
+            ).to_csv(out / f"{name}.csv", index=False)
             files += [f"{name}.png", f"{name}.csv"]
     result = {
-        "study": "ch06", "source": "Blachuta & Grygiel, Sampled-Data PID Control and Anti-aliasing Filters (book ch. 6)",
-        "table2": [{"filter": r["filter"], "rule": {k: r["rule"][k] for k in ("k_P", "T_I", "T_D", "std_y")},
-                    "optimal": {k: r["optimal"][k] for k in ("k_P", "T_I", "T_D", "std_y")},
-                    "printed": r["printed"], "std_u": {"rule": r["rule"]["std_u"], "optimal": r["optimal"]["std_u"]},
-                    "std_y_cont": {"rule": r["rule"]["std_y_cont"], "optimal": r["optimal"]["std_y_cont"]},
-                    "at_printed_settings": {k: v["std_y"] for k, v in r["at_printed_settings"].items()},
-                    "lqg": r["lqg"]} for r in rows],
+        "study": "ch06",
+        "source": "Blachuta & Grygiel, Sampled-Data PID Control and Anti-aliasing Filters (book ch. 6)",
+        "table2": [
+            {
+                "filter": r["filter"],
+                "rule": {k: r["rule"][k] for k in ("k_P", "T_I", "T_D", "std_y")},
+                "optimal": {k: r["optimal"][k] for k in ("k_P", "T_I", "T_D", "std_y")},
+                "printed": r["printed"],
+                "std_u": {"rule": r["rule"]["std_u"], "optimal": r["optimal"]["std_u"]},
+                "std_y_cont": {"rule": r["rule"]["std_y_cont"], "optimal": r["optimal"]["std_y_cont"]},
+                "at_printed_settings": {k: v["std_y"] for k, v in r["at_printed_settings"].items()},
+                "lqg": r["lqg"],
+            }
+            for r in rows
+        ],
         "table2_cells": cells,
         "table2_ok": all(c["verdict"] != "differs" for c in cells),
         "definition_check": dcheck,
@@ -181,12 +218,14 @@ def cli_run(out_dir="results/ch06", backend: str = "numba") -> tuple[dict, str]:
     res = reproduce(out_dir, mc=MCSettings(backend=backend))
     n_ok = sum(c["holds"] for c in res["claims"])
     cells = res["table2_cells"]
-    lines = [f"report: {Path(out_dir) / 'report.md'} (figures and CSV beside it)",
-             f"Table 2: {sum(c['verdict'] != 'differs' for c in cells)}/{len(cells)} cells within 1 % "
-             f"(or the flat Butterworth optimum): {'reproduced' if res['table2_ok'] else 'NOT reproduced'}",
-             f"claims: {n_ok}/{len(res['claims'])} hold" + "".join(
-                 f"; {c['id']} does not ({c['note']})" for c in res["claims"] if not c["holds"]),
-             f"Monte Carlo in the engine: {'agrees' if res['monte_carlo_ok'] else 'DISAGREES'} with the exact variances "
-             f"({len(res['monte_carlo'])} loops)",
-             f"wall time {res['seconds']} s"]
+    lines = [
+        f"report: {Path(out_dir) / 'report.md'} (figures and CSV beside it)",
+        f"Table 2: {sum(c['verdict'] != 'differs' for c in cells)}/{len(cells)} cells within 1 % "
+        f"(or the flat Butterworth optimum): {'reproduced' if res['table2_ok'] else 'NOT reproduced'}",
+        f"claims: {n_ok}/{len(res['claims'])} hold"
+        + "".join(f"; {c['id']} does not ({c['note']})" for c in res["claims"] if not c["holds"]),
+        f"Monte Carlo in the engine: {'agrees' if res['monte_carlo_ok'] else 'DISAGREES'} with the exact variances "
+        f"({len(res['monte_carlo'])} loops)",
+        f"wall time {res['seconds']} s",
+    ]
     return res, "\n".join(lines)

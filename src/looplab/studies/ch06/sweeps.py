@@ -1,5 +1,6 @@
 """The chapter's curves as functions of the sampling period and of the noise type
 (Figs. 6, 9-12), and the std{u}-std{y} plane at h = 0.2 (Fig. 7)."""
+
 from __future__ import annotations
 
 import pandas as pd
@@ -24,9 +25,17 @@ def rows_of(point: dict, setting: str) -> list[dict]:
     out = []
     for ctrl in CONTROLLERS:
         v = point[ctrl]
-        row = {"setting": setting, "noise": point["noise"], "sigma_n": point["sigma_n"], "h": point["h"],
-               "filter": point["filter"], "controller": ctrl, "std_y": v["std_y"], "std_u": v["std_u"],
-               "std_y_cont": v["std_y_cont"]}
+        row = {
+            "setting": setting,
+            "noise": point["noise"],
+            "sigma_n": point["sigma_n"],
+            "h": point["h"],
+            "filter": point["filter"],
+            "controller": ctrl,
+            "std_y": v["std_y"],
+            "std_u": v["std_u"],
+            "std_y_cont": v["std_y_cont"],
+        }
         for k in ("k_P", "T_I", "T_D"):
             row[k] = v.get(k)
         out.append(row)
