@@ -319,7 +319,22 @@ def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
 def _result(trace, met, plant, ctrl, meta) -> SystemResult:
     nrec = int(met[K.MH_NREC])
     tr = trace[:nrec]
-    ny, nu = len(plant.outputs), len(plant.inputs)
+    cols, units = _columns(plant)
+    sig = {c: tr[:, i].copy() for c, i in cols.items()}
+    info = {"plant": plant.name, "controller": ctrl.name, "Ts": ctrl.Ts, **ctrl.info, **meta}
+    return SystemResult(
+        tr[:, 0].copy(), sig, _metrics(met, plant), info, plant.outputs, plant.inputs, plant.states, dict(units)
+    )
+
+
+_COLUMNS: dict[int, tuple] = {}
+
+
+def _columns(plant: SystemPlant) -> tuple[dict, dict]:
+    """Trace column of each named signal, and the units (worked out once per plant)."""
+    hit = _COLUMNS.get(id(plant))
+    if hit is not None and hit[0] is plant:
+        return hit[1], hit[2]
     cols: list[str] = []
     cols += [f"{n}_ref" for n in plant.outputs]
     cols += list(plant.outputs)
@@ -328,10 +343,10 @@ def _result(trace, met, plant, ctrl, meta) -> SystemResult:
     cols += list(plant.channel_names)
     cols += list(plant.disturbances)
     cols += list(plant.states)
-    sig = {}
+    index: dict[str, int] = {}
     for i, c in enumerate(cols):
-        if c not in sig:  # a state that is also an output keeps the output's trace
-            sig[c] = tr[:, 1 + i].copy()
+        if c not in index:  # a state that is also an output keeps the output's trace
+            index[c] = 1 + i
     units = {"time": plant.units.get("time", "s")}
     for n in plant.outputs:
         u = plant.unit(n)
@@ -342,11 +357,10 @@ def _result(trace, met, plant, ctrl, meta) -> SystemResult:
         units[c] = plant.unit(plant.inputs[j])
     for n in plant.disturbances + plant.states:
         units[n] = plant.unit(n)
-    info = {"plant": plant.name, "controller": ctrl.name, "Ts": ctrl.Ts, **ctrl.info, **meta}
-    del ny, nu
-    return SystemResult(
-        tr[:, 0].copy(), sig, _metrics(met, plant), info, plant.outputs, plant.inputs, plant.states, units
-    )
+    if len(_COLUMNS) > 256:
+        _COLUMNS.clear()
+    _COLUMNS[id(plant)] = (plant, index, units)  # the plant kept: its id stays its own
+    return index, units
 
 
 def simulate_system(
@@ -407,13 +421,23 @@ def run_system_batch(
         raise ValueError(f"lanes={lanes!r}: must be a whole number from 1 to 64")
     jobs = [tuple(j) for j in jobs]
     packed = []
+    # jobs that share their records differ in the seed alone: pack the records once (the
+    # jobs list keeps them alive, so their ids stay unique for the call)
+    templates: dict[tuple, Packed] = {}
     for j in jobs:
         if len(j) != 7:
             raise ValueError(f"job: need (plant, ctrl, ref, run, sensors, dist, seed), got {len(j)} items")
         plant, ctrl, ref, run, sensors, dist, seed = j
-        if not record:
-            run = replace(run, record=False)
-        packed.append(pack(plant, ctrl, ref, run, sensors, dist, seed))
+        tkey = tuple(id(v) for v in j[:6])
+        base = templates.get(tkey)
+        if base is None:
+            base = templates[tkey] = pack(
+                plant, ctrl, ref, run if record else replace(run, record=False), sensors, dist, 0
+            )
+        streams = (pcg64_state(seed), pcg64_state(process_seed(seed)))
+        packed.append(
+            Packed(base.key, base.cfg, base.shared, base.per_run[:9] + streams, base.nrec, base.ncol, base.nmet)
+        )
     groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(packed):
         groups.setdefault(p.key, []).append(i)
