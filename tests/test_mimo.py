@@ -396,3 +396,16 @@ def replace_run(run, integrator):
     import dataclasses
 
     return dataclasses.replace(run, integrator=integrator)
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["simulate", "wood-berry", "--set", "metric_window=5"], "metric_window=5.0: need two numbers t0,t1"),
+        (["simulate", "wood-berry", "--set", "t_control=200"], "t_control=200.0: must be < the run length"),
+    ],
+)
+def test_scenario_fields_are_checked_before_any_work(argv, needle, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1

@@ -294,7 +294,16 @@ class Run:
             raise ValueError(f"t_control={self.t_control!r}: must be a finite number >= 0")
         if not (isinstance(self.decimate, (int, np.integer)) and self.decimate >= 1):
             raise ValueError(f"decimate={self.decimate!r}: must be a whole number >= 1")
+        if self.t_control >= self.duration:
+            raise ValueError(
+                f"t_control={self.t_control!r}: must be < the run length {self.duration!r} (control would never start)"
+            )
         if self.metric_window is not None:
-            t0, t1 = self.metric_window
-            if not (math.isfinite(t0) and math.isfinite(t1) and 0 <= t0 < t1):
-                raise ValueError(f"metric_window={self.metric_window!r}: need 0 <= t0 < t1")
+            mw = self.metric_window
+            if not (
+                isinstance(mw, (tuple, list))
+                and len(mw) == 2
+                and all(isinstance(v, (int, float)) and math.isfinite(v) for v in mw)
+                and 0 <= mw[0] < mw[1]
+            ):
+                raise ValueError(f"metric_window={mw!r}: need two numbers t0,t1 with 0 <= t0 < t1")
