@@ -158,3 +158,63 @@ def test_cli_modules_declare_the_commands_they_register():
         assert set(sub.choices) == set(cmds), modname
     assert [m for _, m, _ in cli.modules_for(["birotor", "simulate", "--json"])] == ["looplab.cli.birotor"]
     assert len(cli.modules_for(["--help"])) == len(cli.MODULES)
+
+
+TWO = """
+from looplab.core.kernel import kernel
+
+
+@kernel
+def double(x):
+    return 2.0 * x
+
+
+@kernel
+def triple(x):
+    return 3.0 * x
+
+
+@kernel(inline="never", _nrt=False)
+def inner(g, x, out):
+    for i in range(x.shape[0]):
+        out[i] = g(x[i])
+
+
+@kernel
+def outer(g, x, out):
+    inner(g, x, out)
+"""
+
+RUN_TWO = """
+import sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+import two_bindings as m
+from looplab.core.kernel import bound
+out = []
+for name in sys.argv[2:]:
+    y = np.zeros(3)
+    bound(m.outer, "numba", g=getattr(m, name))(np.arange(3.0), y)
+    out.append(y.tolist())
+print(out)
+"""
+
+
+def test_two_bindings_compiled_in_two_processes_load_side_by_side(tmp_path):
+    """numba names a compiled function by its qualified name and a per-process counter: two
+    bindings of one kernel, each compiled first in a process of its own, got the same symbol,
+    and a third process that loaded both from the cache ran one binding's code for the other
+    (seen as the general engine's flagship run failing after a Wood-Berry run)."""
+    (tmp_path / "two_bindings.py").write_text(TWO)
+    env = {**os.environ, "LOOPLAB_CACHE_DIR": str(tmp_path / "cache")}
+
+    def run(*names):
+        p = subprocess.run(
+            [sys.executable, "-c", RUN_TWO, str(tmp_path), *names], capture_output=True, text=True, env=env, check=True
+        )
+        return json.loads(p.stdout.strip().splitlines()[-1])
+
+    assert run("double") == [[0.0, 2.0, 4.0]]
+    assert run("triple") == [[0.0, 3.0, 6.0]]
+    assert run("double", "triple") == [[0.0, 2.0, 4.0], [0.0, 3.0, 6.0]]
+    assert run("triple", "double") == [[0.0, 3.0, 6.0], [0.0, 2.0, 4.0]]

@@ -409,3 +409,19 @@ def test_scenario_fields_are_checked_before_any_work(argv, needle, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1
+
+
+def test_both_engines_stop_a_diverging_run_at_the_same_measurement():
+    """The controller frame's rule on the general engine: the first measurement beyond the
+    sensor's 90 deg stops the run before its command, at the tick the tuned loop stops."""
+    from looplab.models.birotor import TABLE2
+    from looplab.plants.birotor.system import general_engine_run
+    from looplab.setups.birotor import BirotorScenario, simulate
+
+    lag = TABLE2.replace(actuator="lag")
+    for s in (BirotorScenario(plant=lag.replace(tau=0.2), model=lag), BirotorScenario(lam=10.0)):
+        a = simulate(s, seed=1, backend="numba")
+        b = general_engine_run(s, seed=1, backend="numba")
+        assert a.metrics["status"] == b.metrics["status"] == "diverged"
+        assert a.metrics["t_stop"] == b.metrics["t_stop"] < s.duration
+        assert np.abs(b["alpha_meas"][-1]) <= 90.0  # the stopping tick is not recorded

@@ -328,7 +328,11 @@ def _specialised(fn, kernels: dict, values: dict):
         raise TypeError(f"{fn.__qualname__}: only plain positional arguments can be bound")
     args.args = [x for x in args.args if x.arg not in kernels]
     out = types.FunctionType(code_of(tree), g, fn.__name__)
-    out.__qualname__ = fn.__qualname__ + "__bound"
+    # numba names a compiled function by module, qualified name and a per-process counter:
+    # two bindings of one kernel compiled in two processes can get the same symbol, and a
+    # process that loads both from the cache then links one binding's calls to the other's
+    # code. The binding's own digest in the name keeps the symbols apart.
+    out.__qualname__ = f"{fn.__qualname__}__bound_{closure_digest([fn, *_roots(kernels)], _describe(kernels))[:12]}"
     return out
 
 

@@ -345,6 +345,16 @@ def plant_period_mimo(
             tc = te
 
 
+@kernel
+def stop_lane_mimo(met, status, t_stop, nact, nu, mu):
+    """Mark a lane's metrics ``met`` stopped (``status``) at ``t_stop``, its saturated
+    fractions over the ``nact`` active periods that applied a command."""
+    met[MH_STATUS] = status
+    met[MH_TSTOP] = t_stop
+    for j in range(nu):
+        met[mu + N_MIN * j + MI_SAT] = met[mu + N_MIN * j + MI_SAT] / nact if nact > 0 else 0.0
+
+
 @kernel(_nrt=False, inline="never")
 def mimo_loop(
     integ,
@@ -388,8 +398,10 @@ def mimo_loop(
     output delays ``odl`` (whole periods), the limits and sensor settings per signal.
     ``work`` is the tuple of scratch arrays of :func:`work_arrays`.
 
-    A lane stops at the first period whose command is not finite (status 2), or whose
-    state is not finite or beyond ``C_XLIM``, or whose output leaves ``ylim`` (status 1).
+    A lane stops at the first period whose measurement leaves ``ylim`` or is not finite
+    (status 1, before that period's command: the controller frame's rule), whose command is
+    not finite (status 2), or after whose integration a state is not finite or beyond
+    ``C_XLIM`` (status 1, a guard of the simulator).
 
     Compiled without numba's reference counting, as the flagship loop's core is (its
     atomic increments per array view dominated that loop's profile): safe because it
@@ -425,6 +437,7 @@ def mimo_loop(
         met[l, MH_STATUS] = STATUS_OK
         met[l, MH_TSTOP] = nctrl * ts
         live[l] = True
+    mu = N_MHEAD + N_MOUT * ny  # where the per-input metrics start
     nact = 0
     nlive = nl
     for k in range(nctrl):
@@ -446,6 +459,17 @@ def mimo_loop(
                 fr[F_Y, i] = ym
                 fr[F_V, i] = (ym - ymprev[l, i]) / ts if k > 0 else 0.0
                 ymprev[l, i] = ym
+            # the controller frame's rule (looplab.engine.frame, docs/rig.md): a measurement
+            # beyond its limit (or not finite) stops the run before this period's command
+            out = False
+            for i in range(ny):
+                if not abs(fr[F_Y, i]) <= ylim[i]:
+                    out = True
+            if out:
+                stop_lane_mimo(met[l], STATUS_DIVERGED, t, nact - 1 if active else nact, nu, mu)
+                live[l] = False
+                nlive -= 1
+                continue
             reference(rs[l], rp[l], t, active, fr[F_Y], rbuf[l])
             for i in range(ny):
                 fr[F_R, i] = rbuf[l, 0, i]
@@ -462,13 +486,11 @@ def mimo_loop(
                 if not math.isfinite(ul[j]):
                     bad = True
             if bad:
-                met[l, MH_STATUS] = STATUS_BAD_COMMAND
-                met[l, MH_TSTOP] = t
+                stop_lane_mimo(met[l], STATUS_BAD_COMMAND, t, nact - 1 if active else nact, nu, mu)
                 live[l] = False
                 nlive -= 1
                 continue
             slot = ring_index(k, nring)
-            mu = N_MHEAD + N_MOUT * ny
             for j in range(nu):
                 u = ul[j]
                 v = min(max(u, umin[j]), umax[j])
@@ -514,26 +536,21 @@ def mimo_loop(
         for l in range(nl):
             if not live[l]:
                 continue
+            # a guard of the simulator alone: a state not finite or beyond the state limit
             bad = False
             for i in range(nx):
                 if not math.isfinite(x[l, i]) or abs(x[l, i]) > xlim:
                     bad = True
-            if not bad:
-                output(x[l], uc[l], pp[l], ybuf[l])
-                for i in range(ny):
-                    if not abs(ybuf[l, i]) <= ylim[i]:
-                        bad = True
             if bad:
-                met[l, MH_STATUS] = STATUS_DIVERGED
-                met[l, MH_TSTOP] = t + ts
+                stop_lane_mimo(met[l], STATUS_DIVERGED, t + ts, nact, nu, mu)
                 live[l] = False
                 nlive -= 1
         if nlive == 0:
             break
-    mu = N_MHEAD + N_MOUT * ny
     for l in range(nl):
-        for j in range(nu):
-            met[l, mu + N_MIN * j + MI_SAT] = met[l, mu + N_MIN * j + MI_SAT] / nact if nact > 0 else 0.0
+        if live[l]:
+            for j in range(nu):
+                met[l, mu + N_MIN * j + MI_SAT] = met[l, mu + N_MIN * j + MI_SAT] / nact if nact > 0 else 0.0
 
 
 @kernel(inline="never")

@@ -75,7 +75,8 @@ class SystemPlant:
     u_min, u_max : tuple of float
         Command limits per input (the engine saturates).
     y_limit : tuple of float
-        |y_i| beyond it counts as divergence (e.g. a sensor's range).
+        A measurement |y_i| beyond it (or not finite) stops the run before that period's
+        command, as the controller frame does (e.g. a sensor's range).
     kind : str
         ``"continuous"`` or ``"discrete"``.
     sample_time : float
