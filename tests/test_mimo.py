@@ -6,7 +6,6 @@ lanes bit for bit; a plant registered from a file outside the package."""
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import control
@@ -242,7 +241,6 @@ def test_a_diverging_loop_stops_says_when_and_exits_3(capsys):
     code = main(["simulate", "wood-berry", "--set", "kp=40,-40", "--set", "ki=0,0", "--json", "--backend", "python"])
     out = json.loads(capsys.readouterr().out)
     assert code == 3 and out["status"] == "diverged" and 0 < out["t_stop"] < 100
-    assert math.isfinite(out["t_stop"])
 
 
 EXAMPLE = str(Path(__file__).parent.parent / "examples" / "wood_berry.toml")

@@ -35,7 +35,7 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from .engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant
+from .engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
 _PLANTS: dict[str, "PlantModel"] = {}
 _CONTROLLERS: dict[str, "ControllerModel"] = {}
@@ -127,23 +127,26 @@ class PlantModel:
     def params(self, **changes):
         return self.Params(**changes)
 
-    def simulate(
-        self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0, backend: str = "numba"
-    ):
-        """One run: a result with ``metrics``, ``to_pandas()`` and ``plot()``."""
-        from .engine.mimo import simulate_system
+    def records(
+        self, params, controller: "ControllerModel", cparams, scenario: Scenario
+    ) -> tuple[SystemPlant, SystemController, SystemReference, Run, Sensors, Disturbances]:
+        """The general engine's records of one run: ``(plant, ctrl, ref, run, sensors, dist)``
+        (the set points of ``scenario.reference`` as steps)."""
         from .engine.references import steps
 
         plant = self.system(params)
         ctrl = controller.build(cparams, plant, scenario.Ts)
         ref = steps(plant.outputs, scenario.reference)
+        return plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance()
+
+    def simulate(
+        self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0, backend: str = "numba"
+    ):
+        """One run: a result with ``metrics``, ``to_pandas()`` and ``plot()``."""
+        from .engine.mimo import simulate_system
+
         return simulate_system(
-            plant,
-            ctrl,
-            ref,
-            scenario.run(),
-            scenario.sensors(),
-            scenario.disturbance(),
+            *self.records(params, controller, cparams, scenario),
             seed=seed,
             backend=backend,
             meta={"scenario": describe(scenario), "seed": seed},
@@ -154,29 +157,19 @@ class PlantModel:
     ) -> dict:
         """:func:`looplab.engine.mimo.step_convergence` of this run's inner step."""
         from .engine.mimo import step_convergence
-        from .engine.references import steps
 
-        plant = self.system(params)
-        ctrl = controller.build(cparams, plant, scenario.Ts)
-        ref = steps(plant.outputs, scenario.reference)
-        return step_convergence(
-            plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance(), seed=seed, backend=backend
-        )
+        return step_convergence(*self.records(params, controller, cparams, scenario), seed=seed, backend=backend)
 
     def batch(self, points, seeds, backend: str = "numba") -> list:
         """Metrics of every point ``(params, controller, cparams, scenario)`` under every
         seed (a list per point), on the compiled batch: lanes on every core."""
         from .engine.mimo import run_system_batch
-        from .engine.references import steps
 
         seeds = list(seeds)
         jobs = []
-        for params, controller, cparams, scenario in points:
-            plant = self.system(params)
-            ctrl = controller.build(cparams, plant, scenario.Ts)
-            ref = steps(plant.outputs, scenario.reference)
-            run, sens, dist = scenario.run(), scenario.sensors(), scenario.disturbance()
-            jobs += [(plant, ctrl, ref, run, sens, dist, s) for s in seeds]
+        for point in points:
+            rec = self.records(*point)
+            jobs += [(*rec, s) for s in seeds]
         res = run_system_batch(jobs, backend=backend)
         n = len(seeds)
         return [[r.metrics for r in res[i * n : (i + 1) * n]] for i in range(len(points))]

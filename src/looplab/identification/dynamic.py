@@ -18,8 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, stats
-
 from ..models.birotor import TABLE2, BirotorParams
 from .csvdata import RigData
 from .openloop import simulate_open_loop
@@ -167,6 +165,8 @@ def fit_dynamic(
             if best is None or c < best[0]:
                 best = (c, k)
         z0[i] = best[1]
+    from scipy import optimize  # scipy.optimize and scipy.stats cost ~0.4 s of every CLI start
+
     sol = optimize.least_squares(residuals, z0, bounds=(lower, upper), x_scale="jac", diff_step=1e-6, max_nfev=max_nfev)
     z = sol.x
     n, p = len(data.alpha), len(names)
@@ -184,6 +184,8 @@ def fit_dynamic(
     values = z * x0
     se = np.full(p, np.inf)  # a parameter the data do not move has no finite interval
     se[live] = np.sqrt(np.diag(cov_l))
+    from scipy import stats
+
     q = stats.t.ppf(0.5 + level / 2, dof)
     at_bound = tuple(
         nm

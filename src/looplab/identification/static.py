@@ -11,8 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
-
 from ..models.birotor import BirotorParams
 
 #: BirotorParams holds c0..c4, so the order is 1..4
@@ -129,6 +127,8 @@ def fit_static(alpha, u, order: int = 4, level: float = 0.95, delay_samples: int
     coeffs = b * k
     cov = cov_b * np.outer(k, k)
     se = np.sqrt(np.diag(cov))
+    from scipy import stats  # imported here: ~0.3 s of every CLI start otherwise
+
     q = stats.t.ppf(0.5 + level / 2, dof)
     ss_tot = float(np.sum((u - u.mean()) ** 2))
     if ss_tot == 0:

@@ -136,9 +136,9 @@ def from_lti(
     else:
         raise ValueError(f"plant: {type(sys).__name__} is not a python-control StateSpace or TransferFunction")
     ny, nu = sys.noutputs, sys.ninputs
-    dt = sys.dt if sys.dt not in (None, True) else (0 if sys.dt is None else None)
-    if dt is None:
+    if sys.dt is True:
         raise ValueError("plant: a discrete system needs a numeric sample time dt (dt=True is not enough)")
+    dt = float(sys.dt or 0.0)  # python-control: 0 or None continuous, > 0 discrete
     din = _delays("input_delay", input_delay, nu)
     dout = _delays("output_delay", output_delay, ny)
     dio = np.zeros((ny, nu)) if io_delay is None else np.asarray(io_delay, dtype=float).reshape(ny, nu)
@@ -206,10 +206,6 @@ def from_lti(
         units=units or {},
         channel_names=cnames,
     )
-
-
-def is_lti(plant: SystemPlant) -> bool:
-    return plant.deriv is lti_mimo_deriv
 
 
 def lti_matrices(plant: SystemPlant):

@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from ..core.kernel import kernel
 
@@ -75,6 +74,8 @@ def _smoother_matrices(Ts: float, T: float) -> tuple[np.ndarray, np.ndarray]:
             a[0, N_LAGS] = 1.0 / T  # input column
         else:
             a[i, i - 1] = 1.0 / T
+    from scipy.linalg import expm  # here: scipy.linalg is ~0.2 s of every CLI start
+
     m = expm(a * Ts)
     return m[:N_LAGS, :N_LAGS].copy(), m[:N_LAGS, N_LAGS].copy()
 

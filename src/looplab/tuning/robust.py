@@ -25,7 +25,6 @@ import itertools
 import math
 
 import numpy as np
-from scipy.optimize import minimize, minimize_scalar
 
 from ..controllers.pid_ff import TABLE3, PIDFFGains
 from ..setups.birotor import PAPER_LAMBDAS, BirotorScenario
@@ -198,6 +197,8 @@ def tune(
         raise ValueError(f"lambda_bounds={lambda_bounds!r}: need 0 < low < high")
     if not (isinstance(maxfev, (int, np.integer)) and maxfev >= 4):
         raise ValueError(f"maxfev={maxfev!r}: must be a whole number >= 4")
+    from scipy.optimize import minimize, minimize_scalar  # here: ~0.2 s of every CLI start otherwise
+
     cases = uncertainty_set(uncertainty, kind)
     with _one_client(scheduler) as sched:
         ev = _Evaluator(base, controller, cases, seeds, backend, sched, progress)

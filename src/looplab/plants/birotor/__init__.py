@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...controllers.pid_ff import PIDFFGains
+from ...controllers.pid_ff import TABLE3, PIDFFGains
 from ...models.birotor import TABLE2, BirotorParams
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE
@@ -75,7 +75,14 @@ class Birotor(PlantModel):
         if controller == "pid-ff":
             return {}
         if controller in ("pi", "pid"):
-            return {"kp": (2e-5,), "ki": (1e-5,)}
+            # Table 3's PID (ideal form) in the parallel form of the generic controllers,
+            # without the static-curve feedforward of PID-FF: stable, and the comparison
+            # shows what the feedforward buys
+            g = TABLE3
+            gains = {"kp": (g.kp,), "ki": (g.kp * g.ki,)}
+            if controller == "pid":
+                gains.update(kd=(g.kp * g.kd,), Tf=(g.td,))
+            return gains
         return {}
 
     def _scenario(self, params, controller, cparams, s: Scenario):
