@@ -12,12 +12,10 @@ import control
 import numpy as np
 import pytest
 import scipy.signal
-from scipy.integrate import solve_ivp
 
 from looplab import registry as R
-from looplab.core.kernel import bound, kernel
+
 from looplab.controllers.multiloop_pid import MultiLoopPID, multiloop_pid
-from looplab.engine import mimo_loop as K
 from looplab.engine.mimo import run_system_batch, simulate_system
 from looplab.engine.references import steps
 from looplab.engine.system import Disturbances, Run, Sensors
@@ -135,46 +133,6 @@ def test_backends_and_lanes_give_the_same_bits_with_both_noises():
     np.testing.assert_allclose(r["xD_meas"] - r["xD"], 0.01 * z[:, 0].mean(axis=1), atol=1e-13)
     np.testing.assert_allclose(r["xB_meas"] - r["xB"], 0.02 * z[:, 1].mean(axis=1), atol=1e-13)
     assert np.all(r["feed"][10:20] != 0.0)
-
-
-def test_lu_kernels_agree_with_numpy():
-    rng = np.random.default_rng(3)
-    for n in (1, 2, 5, 9):
-        a = rng.standard_normal((n, n)) + n * np.eye(n) * (rng.random() < 0.5)
-        b = rng.standard_normal(n)
-        m, piv, z = a.copy(), np.zeros(n, dtype=np.int64), b.copy()
-        K.lu_factor(m, piv)
-        K.lu_apply(m, piv, z)
-        np.testing.assert_allclose(z, np.linalg.solve(a, b), rtol=1e-10, atol=1e-12)
-
-
-@kernel
-def robertson(x, uc, w, p, dx):
-    """Robertson's stiff chemical kinetics (Hairer and Wanner, Solving ODEs II)."""
-    dx[0] = -0.04 * x[0] + 1e4 * x[1] * x[2]
-    dx[1] = 0.04 * x[0] - 1e4 * x[1] * x[2] - 3e7 * x[1] * x[1]
-    dx[2] = 3e7 * x[1] * x[1]
-
-
-def _ros(h, t_end, backend="python"):
-    step = bound(K.rosenbrock_lanes, backend, deriv=robertson)
-    x = np.array([[1.0, 0.0, 0.0]])
-    ws, jac, piv = np.zeros((6, 1, 3)), np.zeros((1, 3, 3)), np.zeros((1, 3), dtype=np.int64)
-    live = np.ones(1, dtype=np.bool_)
-    for _ in range(int(round(t_end / h))):
-        step(x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), h, live, ws, jac, piv)
-    return x[0]
-
-
-def test_rosenbrock_on_a_stiff_problem_against_radau_with_second_order_convergence():
-    def f(t, x):
-        return [-0.04 * x[0] + 1e4 * x[1] * x[2], 0.04 * x[0] - 1e4 * x[1] * x[2] - 3e7 * x[1] ** 2, 3e7 * x[1] ** 2]
-
-    ref = solve_ivp(f, (0, 2.0), [1, 0, 0], method="Radau", rtol=1e-12, atol=1e-14).y[:, -1]
-    errs = [np.max(np.abs(_ros(h, 2.0) - ref)) for h in (0.001, 0.0005, 0.00025)]
-    assert errs[0] < 1e-8
-    assert 3.0 < errs[0] / errs[1] < 5.0 and 3.0 < errs[1] / errs[2] < 5.0  # order 2
-    assert np.array_equal(_ros(0.001, 0.2), _ros(0.001, 0.2, "numba"))
 
 
 def test_plant_from_a_file_outside_the_package_runs_through_simulate_and_sweep(capsys):

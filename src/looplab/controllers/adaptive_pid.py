@@ -47,7 +47,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.kernel import kernel
-from ..engine.mimo_loop import F_R, F_RD, F_V, F_Y, lu_apply, lu_factor
+from ..engine.integrators import lu_apply, lu_factor
+from ..engine.mimo_loop import F_R, F_RD, F_V, F_Y
 from ..engine.system import SystemController
 from ..registry import ControllerModel
 

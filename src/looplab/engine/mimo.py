@@ -18,16 +18,17 @@ import numpy as np
 
 from ..core.kernel import bound
 from ..core.pcg64 import pcg64_state, quiet
+from . import integrators as I
 from . import mimo_loop as K
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
 BACKENDS = ("python", "numba")
-#: the integrator kernel of each method (index of mimo_loop.METHODS)
+#: the integrator kernel of each method (index of integrators.METHODS)
 INTEGRATORS = {
-    K.M_EULER: K.euler_lanes,
-    K.M_RK4: K.rk4_lanes,
-    K.M_ROS: K.rosenbrock_lanes,
-    K.M_DISCRETE: K.discrete_lanes,
+    I.M_EULER: I.euler_lanes,
+    I.M_RK4: I.rk4_lanes,
+    I.M_ROS: I.rosenbrock_lanes,
+    I.M_DISCRETE: I.discrete_lanes,
 }
 #: runs interleaved per core in a compiled batch (see looplab.engine.loop)
 LANES = 8
@@ -76,12 +77,12 @@ def pack(
     if n < 1:
         raise ValueError(f"duration={run.duration!r}: shorter than one controller period Ts={Ts!r}")
     ny, nu, nw = len(plant.outputs), len(plant.inputs), len(plant.disturbances)
-    nsub, method = run.substeps, float(K.METHODS.index(run.integrator))
+    nsub, method = run.substeps, float(I.METHODS.index(run.integrator))
     if plant.kind == "discrete":
         q = Ts / plant.sample_time
         if abs(q - round(q)) > 1e-9 * max(1.0, q) or round(q) < 1:
             raise ValueError(f"Ts={Ts!r}: must be a whole multiple of the plant's sample time {plant.sample_time!r}")
-        nsub, method = int(round(q)), K.M_DISCRETE
+        nsub, method = int(round(q)), I.M_DISCRETE
         for i, (_, d) in enumerate(plant.channels):
             qd = d / plant.sample_time
             if abs(qd - round(qd)) > 1e-9 * max(1.0, qd):
@@ -121,6 +122,7 @@ def pack(
     cfg[K.C_XLIM] = run.x_limit
     cfg[K.C_WDT] = dist.signal_dt
     cfg[K.C_NRING] = nring
+    cfg[K.C_JEVERY] = run.jacobian_every
     if not (math.isfinite(dist.signal_dt) and dist.signal_dt > 0):
         raise ValueError(f"signal_dt={dist.signal_dt!r}: the disturbance grid step must be > 0")
     win = np.zeros((len(dist.windows), 4))

@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .mimo_loop import METHODS
+from .integrators import METHODS
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\[\]\->]*$")
 
@@ -282,6 +282,11 @@ class Run:
         False: metrics only.
     x_limit : float
         A state beyond it counts as divergence.
+    jacobian_every : int
+        Rosenbrock only: inner steps on one Jacobian (and one factorised ``I - g dt J``);
+        1 renews it every step. ROS2 keeps order 2 with a kept Jacobian (it is a W-method),
+        so a larger value trades the cost of ``nx + 1`` slope evaluations and an LU per step
+        for stability margin; choose it with the same convergence check as the step.
     """
 
     duration: float
@@ -292,12 +297,15 @@ class Run:
     decimate: int = 1
     record: bool = True
     x_limit: float = 1e12
+    jacobian_every: int = 1
 
     def __post_init__(self):
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"duration={self.duration!r}: must be a finite number > 0")
         if not (isinstance(self.substeps, (int, np.integer)) and self.substeps >= 1):
             raise ValueError(f"substeps={self.substeps!r}: must be a whole number >= 1")
+        if not (isinstance(self.jacobian_every, (int, np.integer)) and self.jacobian_every >= 1):
+            raise ValueError(f"jacobian_every={self.jacobian_every!r}: must be a whole number >= 1")
         allowed = tuple(m for m in METHODS if m != "discrete")
         if self.integrator not in allowed:
             raise ValueError(f"integrator={self.integrator!r}: allowed {', '.join(allowed)}")
