@@ -70,6 +70,13 @@ class Scenario:
         ``(t_on, t_off, value, input name)`` windows on the disturbance inputs.
     noise : dict
         White-noise intensity per disturbance input.
+    signal : ndarray or None
+        A recorded disturbance: (rows, number of disturbance inputs) samples, columns in
+        the plant's order, each held for ``signal_dt`` (an influent file, a load profile).
+    signal_dt : float
+        The signal's sample interval.
+    jacobian_every : int
+        Rosenbrock: inner steps on one Jacobian (see :class:`looplab.engine.system.Run`).
     """
 
     Ts: float = 1.0
@@ -84,6 +91,9 @@ class Scenario:
     metric_window: tuple | None = None
     disturbances: tuple = ()
     noise: Mapping = field(default_factory=dict)
+    signal: Any = None
+    signal_dt: float = 1.0
+    jacobian_every: int = 1
 
     def run(self) -> Run:
         return Run(
@@ -92,13 +102,21 @@ class Scenario:
             integrator=self.integrator,
             t_control=self.t_control,
             metric_window=self.metric_window,
+            jacobian_every=self.jacobian_every,
         )
 
     def sensors(self) -> Sensors:
         return Sensors(self.sigma, self.oversample, self.quantization)
 
     def disturbance(self) -> Disturbances:
-        return Disturbances(windows=tuple(self.disturbances), noise=dict(self.noise))
+        sig = None if self.signal is None else np.asarray(self.signal, dtype=float)
+        if sig is not None and (sig.ndim != 2 or not np.isfinite(sig).all()):
+            raise ValueError(f"signal: shape {sig.shape}, need finite (rows, disturbance inputs) samples")
+        if sig is not None and not (math.isfinite(self.signal_dt) and self.signal_dt > 0):
+            raise ValueError(f"signal_dt={self.signal_dt!r}: must be > 0")
+        return Disturbances(
+            windows=tuple(self.disturbances), noise=dict(self.noise), signal=sig, signal_dt=self.signal_dt
+        )
 
 
 class PlantModel:
@@ -119,6 +137,22 @@ class PlantModel:
     def scenario(self) -> Scenario:
         """The default run (a set-point step on the first output)."""
         return Scenario()
+
+    def scenarios(self) -> dict:
+        """Named runs besides the default: name -> a function giving its :class:`Scenario`
+        (called only when chosen, so a recorded signal is read only then);
+        ``looplab simulate PLANT --scenario NAME``."""
+        return {}
+
+    def scenario_named(self, name: str | None) -> Scenario:
+        """The scenario called ``name`` (None or ``"default"``: :meth:`scenario`)."""
+        if name in (None, "default"):
+            return self.scenario()
+        named = self.scenarios()
+        if name not in named:
+            allowed = ", ".join(["default", *named])
+            raise ValueError(f"--scenario {name!r}: {self.name} has {allowed}")
+        return named[name]()
 
     def controller_defaults(self, controller: str) -> dict:
         """Default settings of a generic controller on this plant (e.g. tuned gains)."""
@@ -420,7 +454,9 @@ def split_settings(
     owners = {
         "plant": {f.name: f for f in fields(plant_model.Params)},
         "controller": {f.name: f for f in fields(ctrl_model.Params)},
-        "scenario": {f.name: f for f in fields(Scenario) if f.name not in ("reference", "noise", "disturbances")},
+        "scenario": {
+            f.name: f for f in fields(Scenario) if f.name not in ("reference", "noise", "disturbances", "signal")
+        },
     }
     out: dict[str, dict] = {"plant": {}, "controller": {}, "scenario": {}}
     for name, value in settings.items():
@@ -447,18 +483,31 @@ def describe(obj) -> dict:
     d = {}
     for f in fields(obj):
         v = getattr(obj, f.name)
-        d[f.name] = v.tolist() if isinstance(v, np.ndarray) else v
+        if isinstance(v, np.ndarray):
+            # a recorded signal is data, not a setting: its shape, not its thousands of values
+            v = v.tolist() if v.size <= 64 else f"array {' x '.join(map(str, v.shape))}"
+        d[f.name] = v
     return d
 
 
-def simulate(plant_name, controller: str | None = None, seed=0, backend: str = "numba", **settings):
+def simulate(
+    plant_name,
+    controller: str | None = None,
+    seed=0,
+    backend: str = "numba",
+    scenario: "str | Scenario | None" = None,
+    **settings,
+):
     """Simulate a registered plant (a name, or a :class:`PlantModel` such as
     :func:`looplab.plants.from_file.load_plant` gives) under a registered controller.
 
-    ``settings`` are named plant parameters, controller parameters or :class:`Scenario`
-    fields (for example ``looplab.registry.simulate("wood-berry", "pi", kp=(0.4, -0.08))``).
+    ``scenario``: one of the plant's named scenarios, or a :class:`Scenario` (default: the
+    plant's default). ``settings`` are named plant parameters, controller parameters or
+    :class:`Scenario` fields (for example
+    ``looplab.registry.simulate("wood-berry", "pi", kp=(0.4, -0.08))``).
     Returns the run's result (``metrics``, ``to_pandas()``, ``plot()``)."""
     pm = plant_name if isinstance(plant_name, PlantModel) else plant(plant_name)
     cm = get_controller(controller or pm.default_controller, pm)
-    p, c, s = split_settings(settings, pm, cm, pm.scenario())
+    base = scenario if isinstance(scenario, Scenario) else pm.scenario_named(scenario)
+    p, c, s = split_settings(settings, pm, cm, base)
     return pm.simulate(p, cm, c, s, seed=seed, backend=backend)

@@ -60,7 +60,7 @@ def _simulate(args):
     check_output(args.plot, "--plot", kind="figure")
     check_output(args.save_trace, "--save-trace")
     R, pm, cm = _models(args)
-    p, c, s = R.split_settings(_assignments(args.set), pm, cm, pm.scenario())
+    p, c, s = R.split_settings(_assignments(args.set), pm, cm, pm.scenario_named(args.scenario))
     t0 = time.perf_counter()
     res = pm.simulate(p, cm, c, s, seed=args.seed, backend=args.backend)
     wall = time.perf_counter() - t0
@@ -153,10 +153,11 @@ def _sweep(args):
     if not axes:
         raise ValueError("--vary: give at least one NAME=V1,V2,... to sweep")
     seeds = list(range(1, args.seeds + 1))
+    scenario = pm.scenario_named(args.scenario)
     points, runs = [], []
     for combo in itertools.product(*[vals for _, vals in axes]):
         st = {**base, **{k: v for (k, _), v in zip(axes, combo)}}
-        p, c, s = R.split_settings(st, pm, cm, pm.scenario())
+        p, c, s = R.split_settings(st, pm, cm, scenario)
         points.append(dict(zip([k for k, _ in axes], combo)))
         runs.append((p, cm, c, s))
     t0 = time.perf_counter()
@@ -206,6 +207,7 @@ def _list(args):
                 "source": m.source,
                 "default_controller": m.default_controller,
                 "own_controllers": sorted(m.controllers),
+                "scenarios": ["default", *m.scenarios()],
             }
             for n, m in plants.items()
         },
@@ -213,7 +215,9 @@ def _list(args):
         "studies": {n: m.summary for n, m in studies.items()},
     }
     lines = ["plants:"] + [
-        f"  {n:<14} {m.summary}" + (f" (own controllers: {', '.join(sorted(m.controllers))})" if m.controllers else "")
+        f"  {n:<14} {m.summary}"
+        + (f" (own controllers: {', '.join(sorted(m.controllers))})" if m.controllers else "")
+        + (f" (scenarios: {', '.join(m.scenarios())})" if m.scenarios() else "")
         for n, m in plants.items()
     ]
     lines += ["controllers (any plant):"] + [f"  {n:<14} {m.summary}" for n, m in ctrls.items()]
@@ -259,6 +263,12 @@ def register(sub, common) -> None:
         )
         p.add_argument("--controller", default=None, help="controller name (default: the plant's)")
         p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a setting (repeatable)")
+        p.add_argument(
+            "--scenario",
+            default=None,
+            metavar="NAME",
+            help="one of the plant's named scenarios (default: its default; 'looplab list' names them)",
+        )
         p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
         plugin(p)
         if name == "simulate":
