@@ -13,6 +13,7 @@ import pytest
 
 from looplab.analysis.frequency import margins_of
 from looplab.analysis.linearize import LinearPlant, linearize_plant, operating_point
+from looplab.cli.main import main
 
 
 def _cont(sys):
@@ -406,3 +407,42 @@ def test_bsm1_linearised_at_its_equilibrium_with_the_influent():
     lin = pm.linearize(x0=xe, u0=u, w0=w0)
     assert np.max(np.linalg.eigvals(lin.A).real) < 0
     assert dict(zip(lin.outputs, lin.y0))["r5.S_O"] == pytest.approx(xe[plant.states.index("r5.S_O")])
+
+
+def test_analyze_takes_the_disturbance_operating_value_from_the_command_line(capsys):
+    """``--w0 inflow=3`` at a level of 4: the valve's equilibrium is q / sqrt(h) = 1.5 and
+    the plant's pole -u / (2 sqrt(h) area) (the same known equilibrium as above)."""
+    from dataclasses import dataclass
+
+    from looplab import registry as R
+    from looplab.plants.function import from_function
+
+    @dataclass(frozen=True)
+    class TankParams:
+        area: float = 2.0  # m^2
+
+    @R.register_plant
+    class Tank(R.PlantModel):
+        name = "tank-w0-test"
+        summary = "a tank drained by a valve (a test plant)"
+        Params = TankParams
+
+        def system(self, params):
+            return from_function(
+                _outflow_tank, ("h",), ("valve",), ("h",), disturbances=("inflow",), x0=(1.0,), area=params.area
+            )
+
+        def scenario(self):
+            return R.Scenario(Ts=0.1, duration=10.0, reference={"h": 4.0})
+
+        def controller_defaults(self, controller):
+            return {"kp": (-0.5,), "ki": (-0.1,)}
+
+    assert main(["analyze", "tank-w0-test", "--at", "h=4", "--w0", "inflow=3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    op = out["operating_point"]
+    assert op["inputs"]["valve"] == pytest.approx(1.5, rel=1e-9)
+    assert op["disturbances"] == {"inflow": 3.0}
+    assert out["linear_plant"]["A"][0][0] == pytest.approx(-1.5 / (2 * 2.0 * 2.0), rel=1e-6)
+    assert main(["analyze", "tank-w0-test", "--w0", "rain=1"]) == 2
+    assert "w0 'rain': not a disturbance input" in capsys.readouterr().err

@@ -271,14 +271,21 @@ def _controller(pm, cm, c, s, plant):
     return cm.build(c, plant, s.Ts)
 
 
-def analyze_loop(plant_name: str, controller: str | None = None, at: dict | None = None, settings: dict | None = None):
+def analyze_loop(
+    plant_name: str,
+    controller: str | None = None,
+    at: dict | None = None,
+    settings: dict | None = None,
+    w0: dict | None = None,
+):
     """The loop of a registered plant and controller, linearised around an operating point:
     ``(loop, info)`` with the :class:`Loop` and a dict of the operating point, the linear
     plant (``info["lin"]``: :class:`~looplab.analysis.linearize.LinearPlant`) and its channels.
 
     ``at`` names outputs or inputs and their values (default: each output at the scenario's
     first set point); ``settings`` are ``name=value`` plant or controller settings as
-    ``looplab simulate --set`` takes them."""
+    ``looplab simulate --set`` takes them; ``w0`` the disturbance inputs' operating values
+    by name (default 0)."""
     from .. import registry as R
     from .linearize import linearize_controller, linearize_plant
 
@@ -287,7 +294,7 @@ def analyze_loop(plant_name: str, controller: str | None = None, at: dict | None
     p, c, s = R.split_settings(settings or {}, pm, cm, pm.scenario())
     plant = pm.system(p)
     point = pm.set_points(plant.outputs) if not at else dict(at)
-    lin = linearize_plant(plant, at=point)
+    lin = linearize_plant(plant, at=point, w0=w0 or None)
     ctrl = _controller(pm, cm, c, s, plant)
     # the controller's own period (the birotor's PID-FF runs Table 3's 8 ms, not the scenario's 16 ms)
     Ts = ctrl.Ts
@@ -304,6 +311,7 @@ def analyze_loop(plant_name: str, controller: str | None = None, at: dict | None
             "states": dict(zip(plant.states, lin.x0.tolist())),
             "inputs": dict(zip(plant.inputs, lin.u0.tolist())),
             "outputs": dict(zip(plant.outputs, lin.y0.tolist())),
+            "disturbances": dict(zip(plant.disturbances, [] if lin.w0 is None else lin.w0.tolist())),
         },
         "units": {n: plant.unit(n) for n in (*plant.inputs, *plant.outputs)},
         "linear_plant": {"A": lin.A.tolist(), "B": lin.B.tolist(), "C": lin.C.tolist(), "D": lin.D.tolist()},

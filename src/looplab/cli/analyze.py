@@ -1,4 +1,4 @@
-"""``looplab analyze PLANT --controller NAME [--at name=value ...] [--plot FILE]``: the loop
+"""``looplab analyze PLANT --controller NAME [--at name=value ...] [--w0 name=value ...] [--plot FILE]``: the loop
 linearised around an operating point, in the frequency domain.
 
 Prints the operating point, the loop's gain, phase and delay margins per loop (SISO: also
@@ -67,11 +67,15 @@ def _plot(loop, info, path):
 
 def _run(args):
     opt.check_output(args.plot, "--plot", kind="figure")
-    at = {}
+    at, w0 = {}, {}
     for k, v in args.at or []:
         if k in at:
             raise ValueError(f"--at {k}: given twice")
         at[k] = v
+    for k, v in args.w0 or []:
+        if k in w0:
+            raise ValueError(f"--w0 {k}: given twice")
+        w0[k] = v
     settings = {}
     for it in args.set or []:
         if "=" not in it:
@@ -85,7 +89,7 @@ def _run(args):
     for path in args.plugin or []:
         R.load_plugins(path)
 
-    loop, info = analyze_loop(args.plant, args.controller, at, settings)
+    loop, info = analyze_loop(args.plant, args.controller, at, settings, w0=w0)
     margins = loop.margins()
     sens = loop.sensitivity()
     stable = loop.stable()
@@ -160,6 +164,13 @@ def register(sub, common) -> None:
         metavar="NAME=VALUE",
         help="operating point: an output or input at a value (repeatable; default: each output at "
         "the scenario's first set point)",
+    )
+    p.add_argument(
+        "--w0",
+        action="append",
+        type=opt.operating_value,
+        metavar="NAME=VALUE",
+        help="a disturbance input's operating value, e.g. a tank's inflow (repeatable; default 0)",
     )
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a plant or controller setting (repeatable)")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write Bode, Nyquist and singular values")

@@ -116,7 +116,7 @@ class ExportSpec:
     controller : str
         ``"ctc"`` or ``"pid-ff"``.
     lam : float
-        CTC gain Lambda, 1/s.
+        CTC gain Lambda, 1/s (default 2.25, as the CLI's).
     params : BirotorParams
         The controller's model (from ``--params``).
     period : float or None
@@ -136,7 +136,7 @@ class ExportSpec:
 
     target: str = "circuitpython"
     controller: str = "ctc"
-    lam: float = 2.75
+    lam: float = 2.25
     params: BirotorParams = TABLE2
     period: float | None = None
     oversample: int = 50
