@@ -364,6 +364,14 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
     ss_row, x_ol = steady_state_check()
     rows.append(ss_row)
     bench, c2, fig = None, None, None
+    from ...plants.bsm1.simulate import open_loop_commands
+    from .case1_study import run_case1
+
+    try:
+        c1_rows, c1 = run_case1(x_ol, open_loop_commands(), out, quick=quick, backend=backend)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        c1_rows, c1 = [_row("Case 1 (DO3-5 by K_La3-5)", "-", f"failed: {exc}", "not reproduced")], {}
+    rows += c1_rows
     if quick:
         rows.append(
             _row(
@@ -379,6 +387,9 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
             rows += crows
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
             rows.append(_row("Case 2 identification, tuning and Table 6", "-", f"failed: {exc}", "not reproduced"))
+    if c2 is not None and "model" in c2:
+        rows += fig11_case2_rows(c2)
+    rows += m4_summary_rows(rows)
     doc = Document("Book chapter 1: BSM1 under multivariable PI control (Wahab, Katebi, Balderud)")
     doc.p(
         "Plant: looplab's BSM1 (five ASM1 reactors, 10-layer Takacs settler; Alex et al. 2008 parameters), "
@@ -430,12 +441,13 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
         )
         for name, cap in c2.get("figures", []):
             doc.figure(name, cap)
+    case1_report(doc, c1, quick)
     doc.h(1, "Not reproduced here")
     doc.items(
         [
-            "Case 1 (DO3-5 by K_La3-5) identification, Tables 1, 3 and 5 on our plant: not run (time).",
-            "Case 1 figures (DRGA of the three models, Figs. 2-3, 6, 8-12): not drawn (no Case 1 model); Case 2's DRGA, singular values and S, S G are.",
             "The storm influent: bsm2-python ships no storm file (give one with --influent-file).",
+            "bsm2-python's raininfluent.csv is corrupted (values rounded to 2 decimals, Q in thousands, three "
+            "flows with a thousands separator); Case 1 reads it through studies/ch01/rain.py, which undoes that.",
         ]
     )
     md = out / "report.md"
@@ -452,5 +464,163 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
         payload["benchmark"] = bench
     if c2 is not None:
         payload["case2"] = c2
+    if c1:
+        payload["case1"] = c1
     (out / "ch01.json").write_text(json.dumps(to_jsonable(payload), indent=1))
     return payload
+
+
+def fig11_case2_rows(c2: dict) -> list:
+    """Fig. 11 read as Case 2: sigma_max (I+GK)^-1 G at 1e-2 rad/min of the Case-2 designs."""
+    import control
+
+    from ...analysis.interaction import loop_sensitivities, pi_controller
+
+    m = c2["model"]
+    sys = control.ss(np.array(m["Ac"]), np.array(m["Bc"]), np.array(m["C"]), 0)
+    w = np.array([14.4])
+    lv = {}
+    for meth, e in c2["table6"].items():
+        ls = loop_sensitivities(sys, pi_controller(e["kp"], e["ki"]), w)
+        lv[meth] = float(20 * np.log10(ls["sigma_max_SG"][0]))
+    order = sorted(lv, key=lambda k: -lv[k])
+    printed = ["M2", "M4", "M3"]
+    return [
+        _row(
+            "Fig. 11 read as Case 2: sigma_max (I+GK)^-1 G at 1e-2 rad/min, dB (M2 > M4 > M3)",
+            "M2 50-55, M4 40-45, M3 30-35",
+            ", ".join(f"{k} {v:.1f}" for k, v in lv.items()) + f" (order {'>'.join(order)})",
+            order == printed or "not reproduced",
+            "G in (g/m3) per (m3/d, 1/d): the largest singular value mixes the units; M1 is not applicable in Case 2",
+        )
+    ]
+
+
+def case1_report(doc, c1: dict, quick: bool) -> None:
+    """Case 1's section of the report (tables and figures)."""
+    from .case1_study import LOOPS, METHODS, TABLE1, TABLE3, TABLE5
+
+    doc.h(1, "Case 1 (DO3, DO4, DO5 by K_La3, K_La4, K_La5)")
+    doc.p(
+        "Operating point: the open-loop steady state (K_La 240/240/84 1/d; DO 1.72/2.43/0.49 mg/l). Our plant's "
+        "linearisation there: G(0)^-1 = "
+        + str(np.round(np.linalg.inv(c1["G0_lin_ol"]), 2).tolist())
+        + " (Table 3 constant K_i: [[68.11, 0.238, -6.3], [-18.7, 64.95, -16.63], [-5.09, -11.7, 62.33]]); "
+        "RGA " + str(np.round(c1["rga_lin_ol"], 3).tolist()) + "."
+    )
+    if quick or "vaf" not in c1:
+        doc.p("--quick: the identification, tunings, set-point and rejection runs are skipped.")
+        return
+    doc.p(
+        "Identification: independent PRBS on K_La3-5 (+-10 % of 240/240/84 1/d, clock 0.005 d), sampled at 0.001 d; "
+        "constant influent days 0-3; dry and rain days 7-11 from the open-loop state at day 7; mean and trend removed; "
+        "N4SID (nfoursid, 10 block rows) on the first 3/4, VAF on the last 1/4 simulated from x = 0. Dry and rain in "
+        "two readings: K_La only (u), and with Q_in, S_NH,in, S_S,in as measured inputs (u+d, Eq. 4)."
+    )
+    vrows = []
+    for kind in ("constant", "dry", "rain"):
+        vrows.append([kind, "printed", ", ".join(f"{x:g}" for x in TABLE1[kind])])
+        for key in [kind] if kind == "constant" else [kind, kind + "+d"]:
+            vrows.append(
+                [
+                    kind,
+                    "ours (" + ("u+d" if key.endswith("+d") else "u") + ")",
+                    ", ".join(f"{x:.2f}" for x in c1["vaf"][key]),
+                ]
+            )
+    doc.table(["model", "", "VAF % (DO3, DO4, DO5)"], vrows)
+    doc.p(
+        "Steady-state RGAs of our models (dry and rain: u+d; u only in ch01.json): "
+        + "; ".join(f"{k} {np.round(v, 3).tolist()}" for k, v in c1["rga"].items())
+    )
+    trows = []
+    for kind, t in c1["tunings"].items():
+        for meth in METHODS:
+            e = t[meth]
+            p3 = TABLE3[kind][meth]
+            trows.append(
+                [
+                    kind,
+                    meth,
+                    ", ".join(f"{k} {v:g}" for k, v in p3.items()),
+                    f"rho {e['rho']:.4g}, eps {e['eps']:.4g}"
+                    + (f", w_b {e['w_b']:g}" if "w_b" in e else "")
+                    + (f", alpha {e['alpha']:g}" if "alpha" in e else ""),
+                    str(np.round(e["K"], 3).tolist()),
+                    f"{e['cost']:.4g}",
+                ]
+            )
+    doc.h(2, "Tunings (Table 3's analog; Lyapunov cost Eq. 33-34, Q = 1e6 on the integrators, R = 1e-3 I, 2-norm)")
+    doc.table(
+        ["model", "method", "Table 3 scalars (start)", "ours", "K (the matrix the scalars multiply)", "||P||"], trows
+    )
+    doc.h(2, "Set-point tests (Table 5's analog)")
+    doc.p(
+        "Constant influent, from the open-loop steady state, the set points step to DO3 1.5, DO4 3, DO5 2 mg/l at "
+        "t = 0.01 d together; 30-s PI with K_La limits 0-360 1/d. OS: largest excursion beyond the set point in % of "
+        "the step; T_s: last exit from a band of 2 % (5 %) of the step, read on the 0.001-d grid; SSQ: integral of "
+        "(r - y)^2 over 0.3 d, (mg/l)^2 d. Readings: our Lyapunov-tuned gains; Table 3's printed constant gains "
+        "(rho K_c, eps K_i etc.) run on our plant."
+    )
+    t5rows = []
+    for reading, tab in c1["table5"].items():
+        for meth in METHODS:
+            e = tab.get(meth, {})
+            for i, lp in enumerate(LOOPS):
+                pr = TABLE5[meth][i]
+                if e.get("status") != "ok":
+                    t5rows.append([reading, meth, lp, f"{pr[0]} / {pr[1]} / {pr[2]:.3g}", e.get("status", "-")])
+                    continue
+                v = e[lp]
+                t5rows.append(
+                    [
+                        reading,
+                        meth,
+                        lp,
+                        f"{pr[0]} / {pr[1]} / {pr[2]:.3g}",
+                        f"{v['os']:.1f} / {v['ts_2pct']:.1f} ({v['ts_5pct']:.1f}) / {v['ssq']:.3g}",
+                    ]
+                )
+    doc.table(
+        ["gains", "method", "loop", "printed OS % / T_s min / SSQ", "ours OS % / T_s 2 % (5 %) min / SSQ"], t5rows
+    )
+    rrows = []
+    for key, runs in c1.get("rejection", {}).items():
+        for meth, v in runs.items():
+            rrows.append(
+                [
+                    key,
+                    meth,
+                    ", ".join(f"{x:.4f}" for x in v["rms"]) if v.get("status") == "ok" else v["status"],
+                    ", ".join(f"{x:.2f}" for x in v.get("saturated", [])),
+                ]
+            )
+    doc.h(2, "Disturbance rejection (Fig. 6's runs), days 7.5-10")
+    doc.table(
+        ["influent / tuning", "method", "RMS r - y, mg/l (DO3, DO4, DO5)", "fraction of time K_La3-5 at a limit"], rrows
+    )
+    for name, cap in c1.get("figures", []):
+        doc.figure(name, cap)
+
+
+def m4_summary_rows(rows: list) -> list:
+    """'M4 is best for tracking and rejection' from the Case-1 rows it rests on: tracking =
+    lowest SSQ in every loop (Table 5's runs), rejection = lowest output error (Fig. 6's)."""
+    track = {r["claim"]: r["verdict"] for r in rows if "lowest SSQ per loop" in r["claim"]}
+    rej = {r["claim"]: r["verdict"] for r in rows if r["claim"].startswith("Fig. 6 ")}
+    if not track or not rej:
+        return []
+    ok_t = [k for k, v in track.items() if v == "reproduced"]
+    ok_r = [k for k, v in rej.items() if v == "reproduced"]
+    return [
+        _row(
+            "Case 1: M4 best for set-point tracking and disturbance rejection",
+            "M4 (Sect. 5, Table 5, Fig. 6)",
+            f"tracking (lowest SSQ in every loop): {len(ok_t)} of {len(track)} readings; "
+            f"rejection (lowest RMS error): {len(ok_r)} of {len(rej)} readings",
+            "reproduced"
+            if len(ok_t) == len(track) and len(ok_r) == len(rej)
+            else ("partly" if ok_t and ok_r else "not reproduced"),
+            "readings: " + "; ".join(f"{k}: {v}" for k, v in {**track, **rej}.items()),
+        )
+    ]
