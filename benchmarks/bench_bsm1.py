@@ -1,16 +1,28 @@
 """BSM1, 14 days of the dry influent: looplab (general engine, compiled ROS2) against
-bsm2-python 0.0.16 on this machine in the same run.
+bsm2-python 0.0.16 on this machine in the same process, like for like.
 
-Two pairs, from the same open-loop steady state:
+* open loop: the same plant and commands in both, from the same open-loop equilibrium;
+* closed loop: the same loop in both, looplab's default strategy (COST 2002: PI on S_O,5 = 2
+  by K_La5, PI on S_NO,2 = 1 by Q_intr, K = 500 / 15000, T_i = 0.001 / 0.05 d, T_t =
+  0.0002 / 0.03 d, limits 360 1/d and 92230 m3/d, ideal sensors, K_La3,4 = 240) from its
+  closed-loop equilibrium: on bsm2-python's plant it runs through
+  :func:`looplab.plants.bsm1.peer.bsm2_python_default_control` (the same discrete PI each
+  bsm2-python step). bsm2-python's own ``BSM1CL`` is not that loop (and its PID does not
+  integrate: see that function), so it is not timed here (``--bsm1cl`` runs it).
 
-* open loop (the same plant and commands in both: the matched comparison of speed and of
-  the effluent averages over days 7-14);
-* each simulator's own default closed loop (looplab: the COST 2002 strategy at a 30 s
-  period; bsm2-python: its ``BSM1CL``, a different tuning with sensor and actuator lags,
-  K_La3,4 = 201.3 1/d, noise off): speed, and the averages side by side.
+Rows: looplab with a Jacobian every step (``k = 1``) and every ``--jacobian-every`` steps
+(the W-method, the speed row), each at 30 s; bsm2-python at 30 s (the controller period of
+looplab's loop: the like-for-like pair) and at its default 1 min (PI every minute).
+The speedups are bsm2-python's wall time over looplab's ``k`` row; the differences are the
+max relative differences of the flow-weighted effluent averages (S_NH, S_NO, S_S, TSS) over
+days 7-14 (the last file row, 13.99 d, bsm2-python's end).
+
+``--convergence``: bsm2-python at 1, 0.5 and 0.25 min (its operator splitting converges
+to looplab's solution). ``--readings``: the readings of the chapter's Benchmark row
+(:mod:`looplab.plants.bsm1.readings`).
 
 Writes benchmarks/results/bsm1.json and prints a table. Run: ``.venv/bin/python
-benchmarks/bench_bsm1.py [--days 14]``.
+benchmarks/bench_bsm1.py [--days 14] [--jacobian-every 10] [--convergence] [--readings]``.
 """
 
 from __future__ import annotations
@@ -24,57 +36,129 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "src"))
 
+TS = 1 / 2880  # the ROS2 step (and PI period) the step-convergence check asks for: 30 s
+#: Jacobian reuse chosen by the convergence check (docs/ch01.md "The engine and the step")
+K_DEFAULT = 10
+KEYS = ("S_NH", "S_NO", "S_S", "TSS")
+
+
+def _rel(a: dict, b: dict) -> float:
+    return max(abs(a[k] - b[k]) / abs(b[k]) for k in KEYS)
+
+
+def _timed(fn, *a, **kw):
+    t0 = time.perf_counter()
+    r = fn(*a, **kw)
+    return r, time.perf_counter() - t0
+
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--days", type=float, default=14.0)
+    ap.add_argument("--jacobian-every", type=int, default=K_DEFAULT)
+    ap.add_argument("--convergence", action="store_true", help="bsm2-python at 1, 0.5, 0.25 min too")
+    ap.add_argument("--readings", action="store_true", help="the readings of the chapter's Benchmark row")
+    ap.add_argument("--bsm1cl", action="store_true", help="bsm2-python's own BSM1CL too (slow: ~6 min)")
     a = ap.parse_args()
-    from looplab.plants.bsm1.benchmark import benchmark_run, open_loop_steady_state
-    from looplab.plants.bsm1.peer import bsm2_python_run, effluent_averages, looplab_averages
-    from looplab.plants.bsm1.simulate import run_open_loop
+    import numpy as np
 
+    from looplab.plants.bsm1.benchmark import open_loop_steady_state
+    from looplab.plants.bsm1.peer import (
+        bsm2_python_default_control,
+        bsm2_python_run,
+        effluent_averages,
+        looplab_averages,
+    )
+    from looplab.plants.bsm1.simulate import (
+        DefaultControl,
+        closed_loop_steady_state,
+        run_default_control,
+        run_open_loop,
+    )
+
+    k = a.jacobian_every
     window = (a.days / 2, min(a.days, 14.0 - 1.0 / 96.0))  # bsm2-python stops at the file's last row
     x_ol = open_loop_steady_state()
-    # warm the compiled loop (disk cache) so the timing is the run, not the compile
-    ts = 1 / 2880  # the step the convergence check asks for (1 min corrupts the settler)
-    run_open_loop(x_ol, 0.01, ts, "dry")
-    t0 = time.time()
-    ol = run_open_loop(x_ol, a.days - ts, ts, "dry")
-    ol_wall = time.time() - t0
-    peer_ol = bsm2_python_run(x_ol, "dry", False, a.days)
-    cl = benchmark_run("dry", "default", days=a.days)
-    peer_cl = bsm2_python_run(x_ol, "dry", True, a.days)
-    rows = {
-        "open_loop": {
-            "looplab_s": ol_wall,
-            "bsm2_python_s": peer_ol["wall_s"],
-            "speedup": peer_ol["wall_s"] / ol_wall,
-            "looplab_avg": looplab_averages(ol, window),
-            "bsm2_python_avg": effluent_averages(peer_ol["time"], peer_ol["effluent"], window),
-        },
-        "closed_loop": {
-            "looplab_s": cl["wall_s"],
-            "bsm2_python_s": peer_cl["wall_s"],
-            "speedup": peer_cl["wall_s"] / cl["wall_s"],
-            "looplab_avg": looplab_averages(cl["result"], window),
-            "bsm2_python_avg": effluent_averages(peer_cl["time"], peer_cl["effluent"], window),
-            "looplab_eval": cl["evaluation"],
-        },
-    }
-    for r in rows.values():
-        r["max_rel_diff_avg"] = max(abs(r["looplab_avg"][k] - v) / abs(v) for k, v in r["bsm2_python_avg"].items())
-    out = {"days": a.days, "window": window, **rows}
+    x_cl, kla5, q_intr = closed_loop_steady_state(x_ol, DefaultControl())
+    # warm the compiled loops (disk cache) so the timings are the runs, not the compiles
+    run_open_loop(x_ol, 0.01, TS, "dry", jacobian_every=k)
+    run_default_control(x_cl, kla5, q_intr, "dry", 0.01, TS, jacobian_every=k)
+
+    def peer_avg(p):
+        return effluent_averages(p["time_after"], p["effluent"], window)
+
+    rows: dict = {}
+    # open loop
+    ol = {}
+    for kk in (1, k):
+        r, w = _timed(run_open_loop, x_ol, a.days - TS, TS, "dry", jacobian_every=kk)
+        ol[f"looplab_k{kk}"] = {"wall_s": w, "avg": looplab_averages(r, window)}
+    for h in (1 / 1440, 1 / 2880):
+        p = bsm2_python_run(x_ol, "dry", False, a.days, timestep=h)
+        ol[f"bsm2_python_{h * 86400:g}s"] = {"wall_s": p["wall_s"], "avg": peer_avg(p)}
+    rows["open_loop"] = ol
+    # closed loop, the same loop in both
+    cl = {}
+    for kk in (1, k):
+        r, w = _timed(run_default_control, x_cl, kla5, q_intr, "dry", a.days, TS, jacobian_every=kk)
+        cl[f"looplab_k{kk}"] = {"wall_s": w, "avg": looplab_averages(r, window)}
+    for h in (1 / 2880, 1 / 1440):
+        p = bsm2_python_default_control(x_cl, kla5, q_intr, "dry", a.days, timestep=h)
+        cl[f"bsm2_python_{h * 86400:g}s"] = {
+            "wall_s": p["wall_s"],
+            "avg": peer_avg(p),
+            "kla5_avg": float(np.mean(p["kla5"])),
+            "q_intr_avg": float(np.mean(p["q_intr"])),
+        }
+    rows["closed_loop"] = cl
+    for name, grp in rows.items():
+        ref = grp["looplab_k1"]["avg"]
+        fast = grp[f"looplab_k{k}"]
+        for key, v in grp.items():
+            v["max_rel_diff_vs_looplab_k1"] = _rel(v["avg"], ref)
+            if key.startswith("bsm2_python"):
+                v["speedup_of_looplab_k"] = v["wall_s"] / fast["wall_s"]
+                v["max_rel_diff_vs_looplab_k"] = _rel(fast["avg"], v["avg"])
+    if a.convergence:
+        conv = {"open_loop": {}, "closed_loop": {}}
+        for h in (1 / 1440, 1 / 2880, 1 / 5760):
+            p = bsm2_python_run(x_ol, "dry", False, a.days, timestep=h)
+            conv["open_loop"][f"{h * 86400:g}s"] = peer_avg(p)
+            p = bsm2_python_default_control(x_cl, kla5, q_intr, "dry", a.days, timestep=h)
+            conv["closed_loop"][f"{h * 86400:g}s"] = peer_avg(p)
+        for grp, d in conv.items():
+            ref = rows[grp]["looplab_k1"]["avg"]
+            for v in d.values():
+                v["rel_diff_vs_looplab"] = {kk: (v[kk] - ref[kk]) / ref[kk] for kk in KEYS}
+        rows["bsm2_python_step_convergence"] = conv
+    if a.bsm1cl:
+        p = bsm2_python_run(x_ol, "dry", True, a.days)
+        m, sel = p["m"], (p["time_after"] >= window[0]) & (p["time_after"] < window[1])
+        rows["bsm2_python_BSM1CL"] = {
+            "wall_s": p["wall_s"],
+            "avg": peer_avg(p),
+            "so5_avg": float(np.mean(m.y_out5_all[sel, 7])),
+            "sno2_avg": float(np.mean(m.y_out2_all[sel, 8])),
+        }
+    if a.readings:
+        from looplab.plants.bsm1.readings import PRINTED, benchmark_readings
+
+        rows["benchmark_row_readings"] = {"printed": PRINTED, **benchmark_readings(x_ol, days=a.days)}
+    out = {"days": a.days, "window": window, "step_s": TS * 86400, "jacobian_every": k, **rows}
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     with open(os.path.join(HERE, "results", "bsm1.json"), "w") as f:
         json.dump(out, f, indent=1)
-    print(f"BSM1 {a.days:g} d dry influent, averages over days {window[0]:g}-{window[1]:g}")
-    print(f"{'run':12s} {'looplab s':>10s} {'bsm2-py s':>10s} {'speedup':>8s}  {'max rel diff of averages':>25s}")
-    for k, r in rows.items():
-        print(
-            f"{k:12s} {r['looplab_s']:10.2f} {r['bsm2_python_s']:10.2f} {r['speedup']:8.2f}  {r['max_rel_diff_avg']:25.4f}"
-        )
-        print("   looplab    ", {kk: round(v, 4) for kk, v in r["looplab_avg"].items()})
-        print("   bsm2-python", {kk: round(v, 4) for kk, v in r["bsm2_python_avg"].items()})
+    print(f"BSM1 {a.days:g} d dry influent, flow-weighted averages over days {window[0]:g}-{window[1]:.3f}")
+    print(f"{'run':12s} {'who':22s} {'wall s':>8s} {'speedup':>8s} {'vs looplab k':>13s}  averages")
+    for name in ("open_loop", "closed_loop"):
+        for key, v in rows[name].items():
+            sp = f"{v['speedup_of_looplab_k']:8.2f}" if "speedup_of_looplab_k" in v else " " * 8
+            dd = f"{v['max_rel_diff_vs_looplab_k']:13.4%}" if "max_rel_diff_vs_looplab_k" in v else " " * 13
+            av = {kk: round(x, 4) for kk, x in v["avg"].items()}
+            print(f"{name:12s} {key:22s} {v['wall_s']:8.2f} {sp} {dd}  {av}")
+    for key in ("bsm2_python_step_convergence", "bsm2_python_BSM1CL", "benchmark_row_readings"):
+        if key in rows:
+            print(key, json.dumps(rows[key], indent=1))
 
 
 if __name__ == "__main__":

@@ -75,18 +75,33 @@ def _violations(c: np.ndarray, limit: float, dt: float, T: float) -> dict:
 
 
 def evaluate(
-    result, window=(7.0, 14.0), influent_signal=None, asm1: ASM1Params = ASM1_15C, layout: PlantLayout = BSM1_LAYOUT
+    result,
+    window=(7.0, 14.0),
+    influent_signal=None,
+    asm1: ASM1Params = ASM1_15C,
+    layout: PlantLayout = BSM1_LAYOUT,
+    sample_every: int = 1,
 ) -> dict:
     """The evaluation of a BSM1 run (a :class:`~looplab.engine.mimo.SystemResult` recorded
     every period) over ``window`` (d).
 
     ``influent_signal``: the run's ``(signal, dt)``; the influent flow at each tick is read
-    from it (the trace's disturbance column holds the value of the period before)."""
+    from it (the trace's disturbance column holds the value of the period before).
+    ``sample_every``: use every n-th recorded tick only, each standing for ``n`` periods
+    (e.g. 30 with a 30 s period: the 15-min samples of an evaluation on the influent
+    file's grid)."""
+    if not (isinstance(sample_every, (int, np.integer)) and sample_every >= 1):
+        raise ValueError(f"sample_every={sample_every!r}: must be a whole number >= 1")
     t = np.asarray(result.time)
     if t.size < 2:
         raise ValueError("evaluate: the run has fewer than 2 recorded ticks (record every period)")
     dt = float(t[1] - t[0])
     sel = (t >= window[0] - 1e-9) & (t < window[1] - 1e-9)
+    if sample_every > 1:
+        keep = np.zeros_like(sel)
+        keep[np.flatnonzero(sel)[::sample_every]] = True
+        sel = keep
+        dt *= sample_every
     if not sel.any():
         raise ValueError(f"window={window!r}: no recorded tick inside (the run ends at {t[-1]:g} d)")
     T = float(sel.sum() * dt)

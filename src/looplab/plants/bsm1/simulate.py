@@ -116,9 +116,11 @@ def run_open_loop(
     asm1: ASM1Params = ASM1_15C,
     layout: PlantLayout = BSM1_LAYOUT,
     settler: SettlerParams = TAKACS_BSM1,
+    jacobian_every: int = 1,
 ):
     """The open loop (constant commands) from ``x0`` over ``days`` at step ``Ts`` (d); the
-    run records ``t = days`` too (its last row is the state at the end)."""
+    run records ``t = days`` too (its last row is the state at the end). ``jacobian_every``:
+    ROS2 steps on one Jacobian (:class:`~looplab.engine.system.Run`)."""
     plant = bsm1_system(asm1, layout, settler, x0=x0)
     u = open_loop_commands(layout) if commands is None else np.asarray(commands, dtype=float)
     if (u < 0).any():
@@ -126,7 +128,9 @@ def run_open_loop(
         raise ValueError(f"{INPUTS[j]}={float(u[j])!r}: must be >= 0 (a flow or K_La)")
     ctrl = constant_command(u, len(OUTPUTS), Ts)
     n = int(round(days / Ts))
-    run = Run(duration=(n + 1) * Ts, substeps=1, integrator="rosenbrock", decimate=decimate)
+    run = Run(
+        duration=(n + 1) * Ts, substeps=1, integrator="rosenbrock", decimate=decimate, jacobian_every=jacobian_every
+    )
     return simulate_system(
         plant,
         ctrl,
@@ -274,11 +278,13 @@ def run_default_control(
     seed: int = 0,
     check_step: bool = False,
     layout: PlantLayout = BSM1_LAYOUT,
+    substeps: int = 1,
+    jacobian_every: int = 1,
 ):
     """The default strategy from the state ``x0`` with the commands (``kla5_0``, ``q_intr_0``)
     in its integrals (a steady state), over ``days`` of ``influent_kind`` at controller
-    period ``Ts`` d (one ROS2 step per period). Returns the run, or with ``check_step`` the
-    step-convergence verdict too."""
+    period ``Ts`` d (``substeps`` ROS2 steps per period, ``jacobian_every`` of them on one
+    Jacobian). Returns the run, or with ``check_step`` the step-convergence verdict too."""
     delay = [0.0] * len(OUTPUTS)
     delay[OUTPUTS.index("r2.S_NO")] = control.no3_sensor_delay
     plant = bsm1_system(layout=layout, x0=x0, output_delay=delay)
@@ -289,7 +295,7 @@ def run_default_control(
     ref = steps(OUTPUTS, control.reference())
     sigma = [0.0] * len(OUTPUTS)
     sigma[OUTPUTS.index("r2.S_NO")] = control.no3_sensor_sigma
-    run = Run(duration=days, substeps=1, integrator="rosenbrock")
+    run = Run(duration=days, substeps=substeps, integrator="rosenbrock", jacobian_every=jacobian_every)
     dist = _dist(influent_kind, path)
     sensors = Sensors(sigma=sigma)
     res = simulate_system(
