@@ -56,15 +56,15 @@ def _woodberry_call():
 
     packed = [M.pack(plant, ctrl, ref, replace(run, record=False), sensors, dist, s) for s in range(N_BATCH)]
     p0 = packed[0]
-    fn = M._loop("numba", plant, ctrl, ref, p0.cfg[K.C_METHOD], batch=True)
     per = [np.ascontiguousarray(np.stack([q.per_run[a] for q in packed])) for a in range(len(p0.per_run))]
+    fn = M._loop("numba", plant, ctrl, ref, p0.cfg[K.C_METHOD], True, M.sizes(p0, per))
     periods = N_BATCH * int(p0.cfg[K.C_NCTRL])
 
     def call():
         x, cs, rs = per[5].copy(), per[2].copy(), per[4].copy()
         trace = np.zeros((N_BATCH, 0, p0.ncol))
         met = np.zeros((N_BATCH, p0.nmet))
-        fn(M.LANES, per[0], per[1], cs, per[3], rs, x, p0.cfg, *p0.shared, *per[6:], trace, met)
+        fn(M.LANES, per[0], per[1], cs, per[3], rs, x, p0.cfg, p0.shared, *per[6:], trace, met)
         return met
 
     return call, periods
@@ -74,7 +74,8 @@ def _single(case: str):
     from looplab.plants.birotor.system import general_engine_run
     from looplab.setups.birotor import BirotorScenario, simulate
 
-    s = BirotorScenario()
+    inner = os.environ.get("LOOPLAB_BENCH_INNER_STEP")
+    s = BirotorScenario(inner_step=float(inner)) if inner else BirotorScenario()
     f = general_engine_run if case == "general" else simulate
     return (lambda: f(s, seed=1, backend="numba")), int(round(s.total_time / s.Ts))
 
@@ -122,7 +123,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=2)
     ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--inner-step", type=float, default=None, help="the flagship's inner step, s (default 0.004)")
     args = ap.parse_args(argv)
+    if args.inner_step is not None:
+        os.environ["LOOPLAB_BENCH_INNER_STEP"] = repr(args.inner_step)
     tmp = tempfile.mkdtemp(prefix="looplab-instr-")
     cache = os.environ.get("LOOPLAB_CACHE_DIR") or os.path.join(tmp, "cache")
     env = {

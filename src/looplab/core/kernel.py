@@ -188,6 +188,20 @@ def _is_bound(k) -> bool:
     return getattr(k, "_looplab_bound", None) is not None
 
 
+def _is_const(v) -> bool:
+    """Whether ``v`` is a number that :func:`bound` may fix as a compile-time constant."""
+    return isinstance(v, (bool, int, float, np.bool_, np.integer, np.floating))
+
+
+def _const(v):
+    """``v`` as the plain Python number numba freezes into the code."""
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    return float(v)
+
+
 def _inlined(fn) -> bool:
     """Whether ``fn``'s twin is inlined into the twins that call it by name (see :func:`compiled`)."""
     inline = "always" if os.environ.get("LOOPLAB_INLINE", "1") != "0" else "never"
@@ -198,6 +212,8 @@ def _describe(kernels: dict) -> str:
     """A process-independent text of a binding: argument names and the kernels, nested."""
 
     def one(k):
+        if _is_const(k):
+            return f"{type(_const(k)).__name__}:{_const(k)!r}"
         if _is_bound(k):
             f, ks = k._looplab_bound
             return f"{f.__module__}.{f.__qualname__}[{_describe(ks)}]"
@@ -209,6 +225,8 @@ def _describe(kernels: dict) -> str:
 def _roots(kernels: dict) -> list:
     out = []
     for k in kernels.values():
+        if _is_const(k):
+            continue
         if _is_bound(k):
             f, ks = k._looplab_bound
             out += [f, *_roots(ks)]
@@ -218,15 +236,20 @@ def _roots(kernels: dict) -> list:
 
 
 def _key(fn, backend, kernels: dict) -> tuple:
-    return (id(fn), backend, tuple(sorted((n, id(k)) for n, k in kernels.items())))
+    def one(k):
+        return ("const", type(_const(k)).__name__, _const(k)) if _is_const(k) else id(k)
+
+    return (id(fn), backend, tuple(sorted((n, one(k)) for n, k in kernels.items())))
 
 
-def _hand_offs(fn, names: set) -> dict:
+def _hand_offs(fn, names: set, consts: set = frozenset()) -> dict:
     """Where ``fn`` hands its arguments ``names`` on: ``{callee: {callee argument: name}}``
     for every kernel that ``fn`` calls by name with some of them (read from its source).
 
     The binding is exact only when every call site hands on the same arguments in the same
-    places, and no argument in ``names`` is handed to another one: otherwise TypeError."""
+    places, and no kernel in ``names`` is handed to a function that is not a kernel:
+    otherwise TypeError. The constants ``consts`` (a subset of ``names``) may be handed to
+    anything (``range(nx)``); to a kernel, they are bound into it as its kernels are."""
     import ast
     import textwrap
 
@@ -241,7 +264,10 @@ def _hand_offs(fn, names: set) -> dict:
         if not handed:
             continue
         callee = fn.__globals__.get(node.func.id)
-        if node.func.id in names or not (isinstance(callee, types.FunctionType) and id(callee) in _KERNELS):
+        is_kernel = isinstance(callee, types.FunctionType) and id(callee) in _KERNELS
+        if not is_kernel and node.func.id not in names and all(a.id in consts for a in handed):
+            continue  # a constant handed to a builtin or a numpy function
+        if node.func.id in names or not is_kernel:
             raise TypeError(
                 f"{fn.__qualname__} hands a bound kernel to {node.func.id}, which is not a kernel it "
                 "calls by name: bind that one first"
@@ -280,7 +306,8 @@ def _specialised(fn, kernels: dict, values: dict):
 
     compiled(fn)  # builds the module's globals of twins
     g = dict(_GLOBALS[id(fn.__globals__)])
-    for name, handed in _hand_offs(fn, set(kernels)).items():
+    consts = {n for n, k in kernels.items() if _is_const(k)}
+    for name, handed in _hand_offs(fn, set(kernels), consts).items():
         callee = fn.__globals__[name]
         if not _inlined(callee):
             g[name] = _adapter(callee, {p: kernels[a] for p, a in handed.items()})
@@ -322,7 +349,7 @@ def _specialised(fn, kernels: dict, values: dict):
     )
     stored = {n.id for n in ast.walk(node) if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del))}
     if stored & set(kernels):
-        raise TypeError(f"{fn.__qualname__} assigns its kernel argument {sorted(stored & set(kernels))[0]!r}")
+        raise TypeError(f"{fn.__qualname__} assigns its bound argument {sorted(stored & set(kernels))[0]!r}")
     args = node.args
     if args.defaults or args.kw_defaults or args.kwonlyargs or args.vararg or args.kwarg or args.posonlyargs:
         raise TypeError(f"{fn.__qualname__}: only plain positional arguments can be bound")
@@ -370,6 +397,13 @@ def bound(fn, backend: str, **kernels):
     A bound kernel's value may itself be a bound function (of either backend). The bound
     function is compiled with ``fn``'s own numba options (e.g. ``parallel=True``).
 
+    A value may also be a number (bool, int or float): a *constant*. Compiled, it becomes a
+    module global, which numba freezes into the code, so that LLVM folds it: the sizes of a
+    loop's signals (its trip counts), or a feature a run does not use (``driven=False``),
+    cost nothing at run time. Constants are part of the binding's key and of its cache
+    folder's digest; each set of values is a compilation of its own. Interpreted, they are
+    passed as the arguments they are.
+
     ``backend`` ``"python"`` gives a wrapper that calls ``fn`` with the kernels as written;
     ``"numba"`` the cached specialised twin. One object per (fn, backend, kernels) in a process.
     """
@@ -382,8 +416,13 @@ def bound(fn, backend: str, **kernels):
     if id(fn) not in _KERNELS:
         raise TypeError(f"{getattr(fn, '__qualname__', fn)!r} is not a looplab kernel")
     for name, k in kernels.items():
-        if id(k) not in _KERNELS and not _is_bound(k) and not (backend == "python" and callable(k)):
-            raise TypeError(f"{name}={getattr(k, '__qualname__', k)!r} is not a looplab kernel")
+        if (
+            id(k) not in _KERNELS
+            and not _is_bound(k)
+            and not _is_const(k)
+            and not (backend == "python" and callable(k))
+        ):
+            raise TypeError(f"{name}={getattr(k, '__qualname__', k)!r} is not a looplab kernel nor a number")
     params = list(inspect.signature(fn).parameters)
     unknown = set(kernels) - set(params)
     if unknown:
@@ -391,7 +430,9 @@ def bound(fn, backend: str, **kernels):
     # values on this backend: kernels as written or twins; bound ones rebound to the backend
     values = {}
     for n, k in kernels.items():
-        if _is_bound(k):
+        if _is_const(k):
+            values[n] = _const(k)
+        elif _is_bound(k):
             f, ks = k._looplab_bound
             values[n] = bound(f, backend, **ks)
         else:
@@ -427,7 +468,7 @@ def bound(fn, backend: str, **kernels):
         finally:
             setattr(config, "CACHE_DIR", saved)
     out._looplab_bound = (fn, dict(kernels))
-    if all(id(k) in _KERNELS or _is_bound(k) for k in kernels.values()):
+    if all(id(k) in _KERNELS or _is_bound(k) or _is_const(k) for k in kernels.values()):
         _BOUND[key] = out  # (a plain callable on the interpreted backend is not kept: its id may be reused)
     return out
 

@@ -199,7 +199,37 @@ def pack(
     return Packed(key, cfg, shared, per_run, nrec, ncol, nmet)
 
 
-def _loop(backend: str, plant: SystemPlant, ctrl: SystemController, ref: SystemReference, method: float, batch: bool):
+def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> dict:
+    """The constants the loop is bound with (:func:`looplab.engine.mimo_loop.mimo_loop`):
+    the signals' sizes, the fractional channels, whether a disturbance input is driven (in
+    any of the runs ``per_run``, stacked; default: this one) and whether an output has a
+    dead time."""
+    src, dly, brk, odl = p.shared[:4]
+    per = per_run if per_run is not None else p.per_run
+    win, wsig, wq = per[6], per[7], per[8]
+    return {
+        "nx": int(np.shape(p.per_run[5])[-1]),
+        "ny": int(odl.shape[0]),
+        "nu": int(p.shared[4].shape[0]),
+        "nc": int(src.shape[0]),
+        "nw": int(np.shape(wq)[-1]),
+        "nb": int(brk.shape[0]),
+        "driven": bool(np.shape(win)[-2] > 0 or np.shape(wsig)[-2] > 0 or np.any(np.asarray(wq) > 0.0)),
+        "odelay": bool(np.any(odl > 0)),
+    }
+
+
+def _loop(
+    backend: str,
+    plant: SystemPlant,
+    ctrl: SystemController,
+    ref: SystemReference,
+    method: float,
+    batch: bool,
+    consts: dict,
+):
+    """The bound loop: the kernels and the constants of :func:`sizes` fixed (a compiled
+    loop per set, each loaded from the disk cache after its first compile)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
     fn = K.run_batch_lanes if batch else K.run_lanes
@@ -211,6 +241,7 @@ def _loop(backend: str, plant: SystemPlant, ctrl: SystemController, ref: SystemR
         output=plant.output,
         ctrl=ctrl.step,
         reference=ref.kernel,
+        **consts,
     )
 
 
@@ -451,14 +482,14 @@ def simulate_system(
     SystemResult
     """
     pk = pack(plant, ctrl, ref, run, sensors, dist, seed)
-    fn = _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], batch=False)
+    fn = _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], False, sizes(pk))
     per = tuple(np.ascontiguousarray(a)[None] for a in pk.per_run)
     trace = np.zeros((1, pk.nrec, pk.ncol))
     met = np.zeros((1, pk.nmet))
     x = per[5].copy()
     cs = per[2].copy()
     rs = per[4].copy()
-    _call(fn, backend, (per[0], per[1], cs, per[3], rs, x, pk.cfg, *pk.shared, *per[6:], trace, met))
+    _call(fn, backend, (per[0], per[1], cs, per[3], rs, x, pk.cfg, pk.shared, *per[6:], trace, met))
     return _result(trace[0], met[0], plant, ctrl, meta or {})
 
 
@@ -504,13 +535,13 @@ def run_system_batch(
     for idx in groups.values():
         p0 = packed[idx[0]]
         plant, ctrl, ref = jobs[idx[0]][:3]
-        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], batch=True)
         per = [np.ascontiguousarray(np.stack([packed[i].per_run[a] for i in idx])) for a in range(len(p0.per_run))]
+        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0, per))
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))
         met = np.zeros((len(idx), p0.nmet))
         nl = 1 if backend == "python" else int(lanes)
         _call(
-            fn, backend, (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, *p0.shared, *per[6:], trace, met)
+            fn, backend, (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, p0.shared, *per[6:], trace, met)
         )
         for r, i in enumerate(idx):
             pl, ct = jobs[i][0], jobs[i][1]

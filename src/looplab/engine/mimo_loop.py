@@ -147,6 +147,9 @@ def plant_period_mimo(
     piv,
     chv,
     tsw_c,
+    nc,
+    nw,
+    nb,
     driven,
 ):
     """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
@@ -159,16 +162,15 @@ def plant_period_mimo(
     loops integrate the same segments. ``wq`` (lanes, nw): white-noise intensities; each
     inner step draws one normal per noisy input from the lane's stream ``rng2[l]`` and
     holds ``sqrt(q / h)`` times it. ``driven``: whether any disturbance input is driven
-    (:func:`is_driven`); else they stay 0, as allocated."""
+    (:func:`is_driven`); else they stay 0, as allocated. ``nc``, ``nw``, ``nb``: the number
+    of channels, of disturbance inputs and of fractional channels (``brk``), constants of the
+    binding (see :func:`mimo_loop`)."""
     ts = cfg[C_TS]
     nsub = int(cfg[C_NSUB])
     method = cfg[C_METHOD]
     wdt = cfg[C_WDT]
     h = ts / nsub
     nl = x.shape[0]
-    nw = w.shape[1]
-    nb = brk.shape[0]
-    nc = src.shape[0]
     nring = hist.shape[2]
     slack = 1e-9 * ts
     # each channel switches once per period, from command m - 1 to m = k - q_c, at
@@ -233,6 +235,14 @@ def mimo_loop(
     output,
     ctrl,
     reference,
+    nx,
+    ny,
+    nu,
+    nc,
+    nw,
+    nb,
+    driven,
+    odelay,
     pp,
     cp,
     cs,
@@ -240,15 +250,7 @@ def mimo_loop(
     rs,
     x,
     cfg,
-    src,
-    dly,
-    brk,
-    odl,
-    umin,
-    umax,
-    sig,
-    quant,
-    ylim,
+    shared,
     win,
     wsig,
     wq,
@@ -266,9 +268,17 @@ def mimo_loop(
     noise intensities; ``rng[l]``, ``rng2[l]`` the sensor and process noise streams
     (:mod:`looplab.core.pcg64`); ``trace[l]`` receives every ``C_DECIM``-th period
     (columns: t, r, y, ym, u, uc, w, x); ``met[l]`` the metrics (layout ``M*``).
-    Shared: ``cfg``, the channels ``src, dly`` and their switch offsets ``brk``, the
-    output delays ``odl`` (whole periods), the limits and sensor settings per signal.
-    ``work`` is the tuple of scratch arrays of :func:`work_arrays`.
+    Shared: ``cfg``, and ``shared``: the channels ``src, dly`` and their switch offsets
+    ``brk``, the output delays ``odl`` (whole periods), the limits and sensor settings per
+    signal ``umin, umax, sig, quant, ylim`` (one tuple: numba compiles a call of more than
+    30 arguments as a call with ``*args``, which it cannot inline).
+    ``work`` is the tuple of scratch arrays of :func:`run_lanes`.
+
+    ``nx, ny, nu, nc, nw``: the numbers of states, outputs, inputs, channels and disturbance
+    inputs; ``nb`` of fractional channels; ``driven``: whether a disturbance input is driven
+    (:func:`is_driven`); ``odelay``: whether an output has a dead time. The engine binds them
+    as constants with the kernels (:func:`looplab.core.kernel.bound`), so the compiled loop
+    knows its trip counts and drops the features a run does not use.
 
     A lane stops at the first period whose measurement leaves ``ylim`` or is not finite
     (status 1, before that period's command: the controller frame's rule), whose command is
@@ -280,6 +290,7 @@ def mimo_loop(
     allocates nothing; :func:`run_lanes` owns every array for the call.
     """
     (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, ymprev, live, chv, tsw_c) = work
+    (src, dly, brk, odl, umin, umax, sig, quant, ylim) = shared
     ts = cfg[C_TS]
     nctrl = int(cfg[C_NCTRL])
     kstart = int(cfg[C_KSTART])
@@ -289,11 +300,6 @@ def mimo_loop(
     decim = int(cfg[C_DECIM])
     xlim = cfg[C_XLIM]
     nl = x.shape[0]
-    nx = x.shape[1]
-    ny = ybuf.shape[1]
-    nu = ubuf.shape[1]
-    nc = uc.shape[1]
-    nw = w.shape[1]
     nring = hist.shape[2]
     nyr = yhist.shape[2]
     o_r = 1
@@ -310,7 +316,6 @@ def mimo_loop(
         met[l, MH_TSTOP] = nctrl * ts
         live[l] = True
     mu = N_MHEAD + N_MOUT * ny  # where the per-input metrics start
-    driven = is_driven(win, wsig, wq)  # a property of the run: decided once, not per period
     nact = 0
     nlive = nl
     for k in range(nctrl):
@@ -322,12 +327,15 @@ def mimo_loop(
             if not live[l]:
                 continue
             output(x[l], uc[l], pp[l], ybuf[l])
-            for i in range(ny):
-                yhist[l, i, ring_index(k, nyr)] = ybuf[l, i]
+            if odelay:
+                for i in range(ny):
+                    yhist[l, i, ring_index(k, nyr)] = ybuf[l, i]
             fr = frame[l]
             for i in range(ny):
-                q = int(odl[i])
-                yd = yhist[l, i, ring_index(k - q, nyr)] if k >= q else yhist[l, i, 0]
+                yd = ybuf[l, i]
+                if odelay:
+                    q = int(odl[i])
+                    yd = yhist[l, i, ring_index(k - q, nyr)] if k >= q else yhist[l, i, 0]
                 ym = sense(yd, rng[l], sig[i], nover, quant[i])
                 fr[F_Y, i] = ym
                 fr[F_V, i] = (ym - ymprev[l, i]) / ts if k > 0 else 0.0
@@ -426,6 +434,9 @@ def mimo_loop(
             piv,
             chv,
             tsw_c,
+            nc,
+            nw,
+            nb,
             driven,
         )
         for l in range(nl):
@@ -455,6 +466,14 @@ def run_lanes(
     output,
     ctrl,
     reference,
+    nx,
+    ny,
+    nu,
+    nc,
+    nw,
+    nb,
+    driven,
+    odelay,
     pp,
     cp,
     cs,
@@ -462,15 +481,7 @@ def run_lanes(
     rs,
     x,
     cfg,
-    src,
-    dly,
-    brk,
-    odl,
-    umin,
-    umax,
-    sig,
-    quant,
-    ylim,
+    shared,
     win,
     wsig,
     wq,
@@ -484,12 +495,8 @@ def run_lanes(
     Not inlined into its callers: the batch kernel then calls the same compiled loop as a
     single run instead of compiling it again inside its parallel loop (measured on
     Wood-Berry: the batch's first compile 63 s inlined, a few seconds called)."""
+    odl = shared[3]
     nl = x.shape[0]
-    nx = x.shape[1]
-    ny = sig.shape[0]
-    nu = umin.shape[0]
-    nc = src.shape[0]
-    nw = wq.shape[1]
     nring = int(cfg[C_NRING])
     qmax = 0
     for i in range(ny):
@@ -520,6 +527,14 @@ def run_lanes(
         output,
         ctrl,
         reference,
+        nx,
+        ny,
+        nu,
+        nc,
+        nw,
+        nb,
+        driven,
+        odelay,
         pp,
         cp,
         cs,
@@ -527,15 +542,7 @@ def run_lanes(
         rs,
         x,
         cfg,
-        src,
-        dly,
-        brk,
-        odl,
-        umin,
-        umax,
-        sig,
-        quant,
-        ylim,
+        shared,
         win,
         wsig,
         wq,
@@ -554,6 +561,14 @@ def run_batch_lanes(
     output,
     ctrl,
     reference,
+    nx,
+    ny,
+    nu,
+    nc,
+    nw,
+    nb,
+    driven,
+    odelay,
     lanes,
     pp,
     cp,
@@ -562,15 +577,7 @@ def run_batch_lanes(
     rs,
     x,
     cfg,
-    src,
-    dly,
-    brk,
-    odl,
-    umin,
-    umax,
-    sig,
-    quant,
-    ylim,
+    shared,
     win,
     wsig,
     wq,
@@ -591,6 +598,14 @@ def run_batch_lanes(
             output,
             ctrl,
             reference,
+            nx,
+            ny,
+            nu,
+            nc,
+            nw,
+            nb,
+            driven,
+            odelay,
             pp[a:b],
             cp[a:b],
             cs[a:b],
@@ -598,15 +613,7 @@ def run_batch_lanes(
             rs[a:b],
             x[a:b],
             cfg,
-            src,
-            dly,
-            brk,
-            odl,
-            umin,
-            umax,
-            sig,
-            quant,
-            ylim,
+            shared,
             win[a:b],
             wsig[a:b],
             wq[a:b],
