@@ -153,16 +153,24 @@ def smoothed_ref(s, p, t, active, ym, r):
     paper's trajectory generator), r and its two derivatives from the smoother's state.
 
     ``p = [ny, T, phi (16), gam (4), then a steps_ref table]``; ``s`` holds 4 states per
-    channel, 4 scratch values and a started flag. The smoother starts at the first
-    measurement, and until control starts it follows the measurement, so that control
-    starts without a jump (the flagship loop's rule)."""
+    channel, 4 scratch values, a started flag and the steps table's row + 1. The smoother
+    starts at the first measurement, and until control starts it follows the measurement,
+    so that control starts without a jump (the flagship loop's rule).
+
+    The row of the table is found from the last one (times only grow from period to
+    period, and the table's times are sorted): the same row as :func:`step_row`'s scan,
+    without the scan each period."""
     ny = int(p[0])
     T = p[1]
     phi = p[2:18].reshape((4, 4))
     gam = p[18:22]
-    tab = p[22:]
+    n = int(p[23])
     tmp = s[4 * ny : 4 * ny + 4]
-    steps_ref(s, tab, t, active, ym, r)  # the rough set points into r[0]
+    row = int(s[4 * ny + 5]) - 1
+    while row + 1 < n and t >= p[24 + row + 1] - 1e-9:
+        row += 1
+    s[4 * ny + 5] = row + 1.0
+    base = 24 + n + row * ny  # the row's levels in the table p[22:] (see steps_ref)
     first = s[4 * ny + 4] == 0.0
     s[4 * ny + 4] = 1.0
     for i in range(ny):
@@ -170,7 +178,7 @@ def smoothed_ref(s, p, t, active, ym, r):
         if first:
             for j in range(4):
                 si[j] = ym[i]
-        r_in = r[0, i] if active else ym[i]
+        r_in = (p[base + i] if row >= 0 else 0.0) if active else ym[i]
         a, b, c = smoother_outputs(si, T)
         r[0, i] = a
         r[1, i] = b
@@ -262,7 +270,7 @@ def smoothed_steps(outputs: Sequence[str], spec: Mapping[str, object], Ts: float
     phi, gam = smoother_matrices(Ts, T)
     tab = steps(outputs, spec).params
     p = np.concatenate([[len(outputs), T], phi.ravel(), gam, tab])
-    return SystemReference(smoothed_ref, p, np.zeros(4 * len(outputs) + 5), name="smoothed steps", Ts=Ts)
+    return SystemReference(smoothed_ref, p, np.zeros(4 * len(outputs) + 6), name="smoothed steps", Ts=Ts)
 
 
 def chirps(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> SystemReference:
