@@ -38,7 +38,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "src"))
 
 TS = 1 / 2880  # the ROS2 step (and PI period) the step-convergence check asks for: 30 s
 #: Jacobian reuse chosen by the convergence check (docs/ch01.md "The engine and the step")
-K_DEFAULT = 10
+K_DEFAULT = 5
 KEYS = ("S_NH", "S_NO", "S_S", "TSS")
 
 

@@ -130,3 +130,8 @@ def test_readings_reject_an_unknown_name(x_ol):
 
     with pytest.raises(ValueError, match="allowed"):
         benchmark_readings(x_ol, names=("ideal", "made-up"))
+
+
+def test_cli_refuses_a_bad_jacobian_reuse(cli):
+    rc, _, err = cli("bsm1", "simulate", "--jacobian-every", "0")
+    assert rc == 2 and "--jacobian-every=0" in err and len(err.strip().splitlines()) == 1

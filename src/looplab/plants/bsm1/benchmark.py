@@ -47,9 +47,14 @@ def benchmark_run(
     backend: str = "numba",
     control_params: DefaultControl = DefaultControl(),
     window=(7.0, 14.0),
+    jacobian_every: int = 1,
 ) -> dict:
     """One benchmark run; returns the evaluation, the steady-state commands, the wall time
-    and the run itself under ``"result"`` (not JSON)."""
+    and the run itself under ``"result"`` (not JSON). ``jacobian_every``: ROS2 steps on one
+    Jacobian in the dynamic run (the W-method; 5 changes the dry 14-day averages by at most
+    0.03 % at the 30-s step, benchmarks/bench_bsm1.py)."""
+    if not (isinstance(jacobian_every, int) and jacobian_every >= 1):
+        raise ValueError(f"--jacobian-every={jacobian_every!r}: must be a whole number >= 1")
     if control not in CONTROLS:
         raise ValueError(f"--control={control!r}: allowed {', '.join(CONTROLS)}")
     if sensor not in SENSORS:
@@ -61,12 +66,14 @@ def benchmark_run(
     x_ol = open_loop_steady_state()
     t0 = time.time()
     if control == "open-loop":
-        res = run_open_loop(x_ol, days - Ts, Ts, influent_kind, path, backend=backend)
+        res = run_open_loop(x_ol, days - Ts, Ts, influent_kind, path, backend=backend, jacobian_every=jacobian_every)
         start = {}
     else:
         cp = replace(control_params, **SENSORS[sensor])
         x_cl, kla5, q_intr = closed_loop_steady_state(x_ol, cp, Ts=Ts, backend=backend)
-        res = run_default_control(x_cl, kla5, q_intr, influent_kind, days, Ts, cp, path, backend=backend)
+        res = run_default_control(
+            x_cl, kla5, q_intr, influent_kind, days, Ts, cp, path, backend=backend, jacobian_every=jacobian_every
+        )
         start = {"kla5": kla5, "q_intr": q_intr}
     wall = time.time() - t0
     if res.status != "ok":
@@ -77,6 +84,7 @@ def benchmark_run(
         "sensor": sensor,
         "Ts_d": Ts,
         "days": days,
+        "jacobian_every": jacobian_every,
         "steady_state_commands": start,
         "evaluation": evaluate(res, window, signal),
         "wall_s": wall,

@@ -64,6 +64,7 @@ def _simulate(args):
         Ts=args.Ts,
         sensor=args.sensor,
         backend=args.backend,
+        jacobian_every=args.jacobian_every,
     )
     out.pop("result")
     ev = out["evaluation"]
@@ -107,6 +108,12 @@ def register(sub, common) -> None:
     p.add_argument("--Ts", type=_positive("--Ts"), default=None, help="controller period / ROS2 step, d")
     p.add_argument(
         "--sensor", default="ideal", choices=["ideal", "cost2002"], help="nitrate sensor (cost2002: 10 min, sd 0.1)"
+    )
+    p.add_argument(
+        "--jacobian-every",
+        type=int,
+        default=1,
+        help="ROS2 steps on one Jacobian (default 1; 5 keeps the 14-day averages within 0.03 %% at 30 s)",
     )
     p.add_argument("--backend", default="numba", choices=["numba", "python"])
     p.set_defaults(func=_simulate)

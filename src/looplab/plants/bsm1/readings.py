@@ -18,6 +18,10 @@ each one's AE (Eq. 35), NH4 and NO3 beside the printed row.
   influent, then 14 days of dry weather, then the evaluated file): the evaluated run starts
   from the state at the end of a first 14-day dry run (the PI integrals from that run's
   last commands);
+* ``dry-third-cycle``: one more 14-day dry run after ``dry-after-dry`` (is the start a
+  periodic state by then?);
+* ``protocol-cost2002``: ``dry-after-dry`` with the Copp 2002 nitrate sensor in both runs
+  (the protocol's start and the strategy's sensor together);
 * ``bsm1-2008-tuning``: the updated IWA tuning that bsm2-python and the 2008 MATLAB code
   use (K_O = 25, T_i = 0.002 d, T_t = 0.001 d; Q_intr K = 10000, T_i = 0.025 d,
   T_t = 0.015 d), ideal sensors.
@@ -45,6 +49,8 @@ READINGS = (
     "kla5-max-240",
     "controller-15s",
     "dry-after-dry",
+    "dry-third-cycle",
+    "protocol-cost2002",
     "bsm1-2008-tuning",
 )
 TUNING_2008 = DefaultControl(k_o=25.0, ti_o=0.002, tt_o=0.001, k_n=10000.0, ti_n=0.025, tt_n=0.015)
@@ -71,10 +77,19 @@ def benchmark_readings(x_open, names=READINGS, days: float = 14.0, backend: str 
     out: dict = {}
     cache: dict = {}
 
+    def restart(r, cp):
+        # the next 14 days from the end of run ``r``; the PI integrals from its last commands
+        x1 = r.states[:, -1]
+        k1, q1 = float(r.signals["KLa5_applied"][-1]), float(r.signals["Q_intr_applied"][-1])
+        return run_default_control(x1, k1, q1, "dry", days, _TS, cp, backend=backend)
+
+    def cached(key, make):
+        if key not in cache:
+            cache[key] = make()
+        return cache[key]
+
     def ideal_run():
-        if "ideal" not in cache:
-            cache["ideal"] = run_default_control(x_cl, kla5, q_intr, "dry", days, _TS, base, backend=backend)
-        return cache["ideal"]
+        return cached("ideal", lambda: run_default_control(x_cl, kla5, q_intr, "dry", days, _TS, base, backend=backend))
 
     for name in names:
         t0 = time.time()
@@ -83,11 +98,15 @@ def benchmark_readings(x_open, names=READINGS, days: float = 14.0, backend: str 
             every = int(round((1.0 / 96.0) / _TS)) if name == "sampled-15min" else 1
             ev = evaluate(r, window, sig, sample_every=every)
             row = _row(ev, "effluent_time_avg" if name == "time-average" else "effluent_avg")
-        elif name == "dry-after-dry":
-            first = ideal_run()
-            x1 = first.states[:, -1]
-            k1, q1 = float(first.signals["KLa5_applied"][-1]), float(first.signals["Q_intr_applied"][-1])
-            r = run_default_control(x1, k1, q1, "dry", days, _TS, base, backend=backend)
+        elif name in ("dry-after-dry", "dry-third-cycle"):
+            r = cached("dry2", lambda: restart(ideal_run(), base))
+            if name == "dry-third-cycle":
+                r = restart(r, base)
+            row = _row(evaluate(r, window, sig))
+        elif name == "protocol-cost2002":
+            cp = replace(base, no3_sensor_delay=10.0 / 1440.0, no3_sensor_sigma=0.1)
+            first = run_default_control(x_cl, kla5, q_intr, "dry", days, _TS, cp, backend=backend)
+            r = restart(first, cp)
             row = _row(evaluate(r, window, sig))
         else:
             cp, ts = base, _TS
