@@ -135,3 +135,8 @@ def test_readings_reject_an_unknown_name(x_ol):
 def test_cli_refuses_a_bad_jacobian_reuse(cli):
     rc, _, err = cli("bsm1", "simulate", "--jacobian-every", "0")
     assert rc == 2 and "--jacobian-every=0" in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_refuses_the_protocol_start_for_the_open_loop(cli):
+    rc, _, err = cli("bsm1", "simulate", "--control", "open-loop", "--start", "dry-after-dry")
+    assert rc == 2 and "--start='dry-after-dry'" in err and len(err.strip().splitlines()) == 1

@@ -65,6 +65,7 @@ def _simulate(args):
         sensor=args.sensor,
         backend=args.backend,
         jacobian_every=args.jacobian_every,
+        start=args.start,
     )
     out.pop("result")
     ev = out["evaluation"]
@@ -108,6 +109,12 @@ def register(sub, common) -> None:
     p.add_argument("--Ts", type=_positive("--Ts"), default=None, help="controller period / ROS2 step, d")
     p.add_argument(
         "--sensor", default="ideal", choices=["ideal", "cost2002"], help="nitrate sensor (cost2002: 10 min, sd 0.1)"
+    )
+    p.add_argument(
+        "--start",
+        default="steady-state",
+        choices=["steady-state", "dry-after-dry"],
+        help="closed loop: from the constant influent's equilibrium, or after a first 14-day dry run (the protocol)",
     )
     p.add_argument(
         "--jacobian-every",
