@@ -263,8 +263,22 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
                 "rho": g.rho,
                 "eps": g.eps,
                 "cost": cost,
+                "stable_on_model": bool(np.isfinite(cost)),
                 **g.extra,
             }
+        unstable = [m for m, e in tunings[kind].items() if not e["stable_on_model"]]
+        rows.append(
+            _row(
+                f"Table 3 {kind}: M1-M4 Lyapunov-tuned on our {kind} model (a stable loop on the model)",
+                "4 designs",
+                "stable: "
+                + (", ".join(m for m in METHODS if m not in unstable) or "none")
+                + ("; no stable scalars found from Table 3's (cost inf): " + ", ".join(unstable) if unstable else ""),
+                not unstable,
+                "Nelder-Mead on log(rho), log(eps) from Table 3's scalars; an unstable start has cost inf and the "
+                "search stays there",
+            )
+        )
     data["tunings"] = {
         k: {
             m: {a: np.asarray(b).tolist() if isinstance(b, np.ndarray) else b for a, b in e.items()}
@@ -306,7 +320,8 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
                 ),
                 best == "M4",
                 f"RMS of r - y over DO3-5, days {REJECT[2]:g}-{REJECT[1]:g}, mg/l; own = the {kind} (u+d) model's "
-                "Lyapunov tuning, constant-model = the constant model's",
+                "Lyapunov tuning (see the Table 3 row: unstable designs are run as found), constant-model = the "
+                "constant model's",
             )
         )
     data["figures"] = case1_figures(syss, models, lin["lin"], tunings, traces, rtraces, out)
@@ -398,17 +413,39 @@ def _loop_rows(meas: dict, meas_p: dict) -> list:
             )
         )
         order = sorted(m, key=lambda k: -m[k]["SG_fig11_db"])
+        lv = {k: v["SG_fig11_db"] for k, v in m.items()}
         rows.append(
             _row(
                 f"Fig. 11 ({label}, Case 1): sigma_max (I+GK)^-1 G at 1e-2 rad/min, dB",
                 "M2 50-55, M4 40-45, M3 30-35, M1 15-20",
-                ", ".join(f"{k} {v['SG_fig11_db']:.1f}" for k, v in m.items()) + f" (order {'>'.join(order)})",
-                order == ["M2", "M4", "M3", "M1"] or "not reproduced",
-                "G in (mg/l)/(1/d); with K_La in 1/h add 27.6 dB, 1/min add 63.2 dB; reproduced = the printed order "
-                "(levels depend on the unstated unit)",
+                ", ".join(f"{k} {v:.1f}" for k, v in lv.items()) + f" (order {'>'.join(order)})",
+                fig11_verdict(lv, order),
+                "G in (mg/l)/(1/d); with K_La in 1/h add 27.6 dB, 1/min add 63.2 dB (the chapter states no unit); "
+                "levels checked against the printed bands under each of the three units",
             )
         )
     return rows
+
+
+UNIT_OFFSETS_DB = {"1/d": 0.0, "1/h": 20 * np.log10(24.0), "1/min": 20 * np.log10(1440.0)}
+
+
+def fig11_verdict(levels: dict, order: list) -> str:
+    """Fig. 11's printed order (M2 > M4 > M3 > M1, methods present) and bands (dB) under
+    each reading of the K_La unit."""
+    printed = [k for k in ("M2", "M4", "M3", "M1") if k in levels]
+    in_band = [
+        u
+        for u, off in UNIT_OFFSETS_DB.items()
+        if all(FIG11_DB[k][0] - 2.5 <= v + off <= FIG11_DB[k][1] + 2.5 for k, v in levels.items())
+    ]
+    o = "order reproduced" if order == printed else "order not reproduced"
+    b = (
+        f"levels in the bands with K_La in {in_band[0]}"
+        if in_band
+        else "levels outside the bands under 1/d, 1/h, 1/min"
+    )
+    return "reproduced" if order == printed and in_band else f"{o}; {b}"
 
 
 def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:

@@ -249,7 +249,7 @@ def case2(x_ol: np.ndarray, bench: dict, backend: str) -> tuple[list, dict]:
             "M2 (Case 1)",
             ", ".join(f"{k} {v['low']:.3f} (peak {v['peak']:.2f})" for k, v in lf.items()),
             lowest == "M2",
-            "checked on Case 2 (we have no Case 1 model)",
+            "read on Case 2; the chapter says it of Case 1 (the Fig. 9 rows)",
         )
     )
     done = [k for k in t6 if "ae" in t6[k]]
@@ -483,14 +483,15 @@ def fig11_case2_rows(c2: dict) -> list:
     for meth, e in c2["table6"].items():
         ls = loop_sensitivities(sys, pi_controller(e["kp"], e["ki"]), w)
         lv[meth] = float(20 * np.log10(ls["sigma_max_SG"][0]))
+    from .case1_study import fig11_verdict
+
     order = sorted(lv, key=lambda k: -lv[k])
-    printed = ["M2", "M4", "M3"]
     return [
         _row(
             "Fig. 11 read as Case 2: sigma_max (I+GK)^-1 G at 1e-2 rad/min, dB (M2 > M4 > M3)",
             "M2 50-55, M4 40-45, M3 30-35",
             ", ".join(f"{k} {v:.1f}" for k, v in lv.items()) + f" (order {'>'.join(order)})",
-            order == printed or "not reproduced",
+            fig11_verdict(lv, order),
             "G in (g/m3) per (m3/d, 1/d): the largest singular value mixes the units; M1 is not applicable in Case 2",
         )
     ]
@@ -548,11 +549,21 @@ def case1_report(doc, c1: dict, quick: bool) -> None:
                     + (f", alpha {e['alpha']:g}" if "alpha" in e else ""),
                     str(np.round(e["K"], 3).tolist()),
                     f"{e['cost']:.4g}",
+                    "yes" if e.get("stable_on_model") else "no",
                 ]
             )
     doc.h(2, "Tunings (Table 3's analog; Lyapunov cost Eq. 33-34, Q = 1e6 on the integrators, R = 1e-3 I, 2-norm)")
     doc.table(
-        ["model", "method", "Table 3 scalars (start)", "ours", "K (the matrix the scalars multiply)", "||P||"], trows
+        [
+            "model",
+            "method",
+            "Table 3 scalars (start)",
+            "ours",
+            "K (the matrix the scalars multiply)",
+            "||P||",
+            "stable on the model",
+        ],
+        trows,
     )
     doc.h(2, "Set-point tests (Table 5's analog)")
     doc.p(
