@@ -17,12 +17,6 @@ def test_reproduce_ch01_quick(cli, tmp_path):
     ss = [r for r in pl["claims"] if r["claim"].startswith("BSM1 open-loop steady state")][0]
     assert ss["verdict"] == "reproduced"
     assert "Claims" in (tmp_path / "report.md").read_text()
-
-
-def test_reproduce_ch01_quick_has_case1_linear_checks(cli, tmp_path):
-    rc, out, err = cli("reproduce", "ch01", "--out", tmp_path, "--quick", "--json")
-    assert rc == 0, err
-    rows = {r["claim"]: r for r in json.loads(out)["claims"]}
     ki = [r for c, r in rows.items() if c.startswith("Case 1 constant: Table 3's K_i")][0]
     assert ki["verdict"] == "reproduced"
     assert any(c.startswith("Case 1 identification") and r["verdict"] == "not run (--quick)" for c, r in rows.items())
