@@ -70,9 +70,10 @@ def _simulate(args):
     out.pop("result")
     ev = out["evaluation"]
     a = ev["effluent_avg"]
+    origin = "the steady state" if out["start"] == "steady-state" else "a first 14-day dry run"
     text = "\n".join(
         [
-            f"BSM1 {args.influent} influent, control {args.control}, {args.days:g} d from the steady state, "
+            f"BSM1 {args.influent} influent, control {args.control}, {args.days:g} d from {origin}, "
             f"evaluation days {ev['window_d'][0]:g}-{ev['window_d'][1]:g} ({out['wall_s']:.1f} s)",
             f"EQ {ev['eq']:.1f} kg PU/d | AE {ev['ae']:.2f} kWh/d (Eq. 35, K_La in 1/h) "
             f"[{ev['ae_bsm1_2008']:.1f} by the 2008 formula] | PE {ev['pe']:.1f} kWh/d [{ev['pe_bsm1_2008']:.1f}]",
