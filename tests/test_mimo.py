@@ -127,6 +127,8 @@ def test_backends_and_lanes_give_the_same_bits_with_both_noises():
             for name in ("xD", "xB", "xD_meas", "R", "S", "feed"):
                 assert np.array_equal(a[name], b[name]), (lanes, name)
             assert a.metrics == b.metrics
+            assert a.final_state == b.final_state and a.final_time == b.final_time == 40.0
+            assert np.array_equal(a.final_controller_state, b.final_controller_state)
     # the sensor noise is numpy's default_rng(seed) stream, output after output, 2 readings
     r = one[0]
     z = np.random.default_rng(1).standard_normal((40, 2, 2))
@@ -401,3 +403,44 @@ def test_traced_controller_state_comes_back_as_a_named_trace(backend):
         dataclasses.replace(ctrl, traced=("a",) * 2)
     with pytest.raises(ValueError, match="plant has signals"):
         simulate_system(plant, dataclasses.replace(ctrl, traced=(plant.outputs[0],)), ref, Run(duration=1.0))
+
+
+def test_final_states_are_the_exact_states_at_the_end_of_the_run():
+    """A first-order lag K / (tau s + 1) under a sampled PI: the exact ZOH recursion
+    (math.exp, written here) gives the state at every tick. The run's last record is the
+    state at (n - 1) Ts, its final state the one at n Ts after the last period (not the last
+    record), its final controller state the PI's integral after the last step; a batch
+    returns the same, and a stopped run the state it stopped in."""
+    import dataclasses
+    import math
+
+    K, tau, Ts, n, kp, ki = 2.0, 0.5, 0.1, 20, 0.8, 0.6
+    plant = from_lti(control.ss([[-1.0 / tau]], [[K / tau]], [[1.0]], [[0.0]]))
+    ctrl = dataclasses.replace(
+        multiloop_pid(MultiLoopPID(kp=kp, ki=ki), Ts, plant.outputs, plant.inputs, plant.u_min, plant.u_max),
+        traced=("integral",),
+    )
+    ref = steps(plant.outputs, {plant.outputs[0]: 1.0})
+    run = Run(duration=n * Ts, substeps=20)
+    res = simulate_system(plant, ctrl, ref, run, backend="python")
+    a = math.exp(-Ts / tau)
+    x, integ, xs = 0.0, 0.0, []
+    for _ in range(n):
+        xs.append(x)
+        e = 1.0 - x
+        integ += ki * Ts * e
+        x = a * x + K * (1.0 - a) * (kp * e + integ)
+    state = plant.states[0]
+    np.testing.assert_allclose(res[state], xs, rtol=0, atol=1e-9)
+    assert res.final_state[state] == pytest.approx(x, abs=1e-9)
+    assert abs(res.final_state[state] - res[state][-1]) > 1e-3  # one period past the last record
+    assert res.final_time == pytest.approx(n * Ts, abs=1e-12) and res.final_time == res.metrics["t_stop"]
+    assert res.final_controller["integral"] == pytest.approx(integ, abs=1e-9)
+    for b in run_system_batch([(plant, ctrl, ref, run, Sensors(), Disturbances(), s) for s in range(3)], "python"):
+        assert b.final_state == res.final_state and b.final_controller == res.final_controller
+    # a run stopped by its measurement limit ends in the state of the tick it stopped at
+    low = dataclasses.replace(plant, y_limit=(0.7,))
+    r = simulate_system(low, ctrl, ref, run, backend="python")
+    k = next(i for i, v in enumerate(xs) if v > 0.7)
+    assert r.status == "diverged" and r.final_time == pytest.approx(k * Ts)
+    assert r.final_state[state] == pytest.approx(xs[k], abs=1e-9) and r.final_time < res.final_time

@@ -260,7 +260,11 @@ class SystemResult:
     Attributes
     ----------
     time : ndarray
-        Controller ticks recorded.
+        Controller ticks recorded: ``k Ts`` for the periods ``k = 0, decimate, ...`` up to
+        the last period ``n - 1`` (``n = floor(duration / Ts)``). Each row holds what the
+        controller saw at the start of its period (so the states there are the states at
+        ``k Ts``); the plant is then integrated over the period, so a run ends at ``n Ts``,
+        one period after its last record: that end is :attr:`final_state`.
     signals : dict
         Named traces: each output ``y`` (true), ``y_meas``, ``y_ref``; each command
         input; each plant input channel (after its dead time); each disturbance input;
@@ -272,6 +276,15 @@ class SystemResult:
         ``"outputs"``, per input ``{saturated_fraction, total_variation}`` under ``"inputs"``.
     units : dict
         Unit of each signal (``""`` when the plant does not say).
+    final_time : float
+        When the run ended: ``n Ts`` for a run that went to its end, else the time it
+        stopped (``metrics["t_stop"]``).
+    final_state : dict
+        The plant state at ``final_time``, by the plant's state names: after the last
+        period's integration (a stopped run: the state it stopped in, not integrated further).
+    final_controller_state : ndarray
+        The controller's state vector at ``final_time`` (after its last step); its leading
+        entries are the ``traced`` ones, named in :attr:`final_controller`.
     """
 
     time: np.ndarray
@@ -282,6 +295,15 @@ class SystemResult:
     input_names: tuple = ()
     state_names: tuple = ()
     units: dict = field(default_factory=dict)
+    final_time: float = math.nan
+    final_state: dict = field(default_factory=dict)
+    final_controller_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    controller_state_names: tuple = ()
+
+    @property
+    def final_controller(self) -> dict:
+        """The controller's named (``traced``) states at ``final_time``."""
+        return {n: float(self.final_controller_state[j]) for j, n in enumerate(self.controller_state_names)}
 
     @property
     def outputs(self) -> np.ndarray:
@@ -404,7 +426,9 @@ def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
     return {"status": status, "t_stop": float(met[K.MH_TSTOP]), "iae": total, "outputs": outs, "inputs": ins}
 
 
-def _result(trace, met, plant, ctrl, meta) -> SystemResult:
+def _result(trace, met, plant, ctrl, meta, x, cs) -> SystemResult:
+    """Name what one run's arrays hold: its trace rows, metrics, final plant state ``x``
+    and final controller state ``cs`` (the loop integrates and steps them in place)."""
     nrec = int(met[K.MH_NREC])
     tr = trace[:nrec]
     cols, units = _columns(plant)
@@ -413,7 +437,18 @@ def _result(trace, met, plant, ctrl, meta) -> SystemResult:
     sig.update({c: tr[:, first + j].copy() for j, c in enumerate(ctrl.traced)})
     info = {"plant": plant.name, "controller": ctrl.name, "Ts": ctrl.Ts, **ctrl.info, **meta}
     return SystemResult(
-        tr[:, 0].copy(), sig, _metrics(met, plant), info, plant.outputs, plant.inputs, plant.states, dict(units)
+        tr[:, 0].copy(),
+        sig,
+        _metrics(met, plant),
+        info,
+        plant.outputs,
+        plant.inputs,
+        plant.states,
+        dict(units),
+        float(met[K.MH_TSTOP]),
+        {n: float(x[i]) for i, n in enumerate(plant.states)},
+        np.array(cs, dtype=float),
+        ctrl.traced,
     )
 
 
@@ -490,7 +525,7 @@ def simulate_system(
     cs = per[2].copy()
     rs = per[4].copy()
     _call(fn, backend, (per[0], per[1], cs, per[3], rs, x, pk.cfg, pk.shared, *per[6:], trace, met))
-    return _result(trace[0], met[0], plant, ctrl, meta or {})
+    return _result(trace[0], met[0], plant, ctrl, meta or {}, x[0], cs[0])
 
 
 Job = tuple  # (plant, ctrl, ref, run, sensors, dist, seed)
@@ -506,7 +541,8 @@ def run_system_batch(
     """Run many closed loops: jobs of one structure are stacked and run ``lanes`` at a
     time on every core. Returns a :class:`SystemResult` per job (with traces when
     ``record``; metrics only otherwise, ``time`` empty). Results do not depend on
-    ``lanes`` or on how jobs are grouped."""
+    ``lanes`` or on how jobs are grouped; each carries its final plant and controller
+    states (:attr:`SystemResult.final_state`), as a single run does."""
     if not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool) and 1 <= lanes <= 64):
         raise ValueError(f"lanes={lanes!r}: must be a whole number from 1 to 64")
     jobs = [tuple(j) for j in jobs]
@@ -537,6 +573,8 @@ def run_system_batch(
         plant, ctrl, ref = jobs[idx[0]][:3]
         per = [np.ascontiguousarray(np.stack([packed[i].per_run[a] for i in idx])) for a in range(len(p0.per_run))]
         fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0, per))
+        # per[2] (controller states), per[4] (reference states) and per[5] (plant states)
+        # are the stacks' own copies: the loop advances them in place to the final states
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))
         met = np.zeros((len(idx), p0.nmet))
         nl = 1 if backend == "python" else int(lanes)
@@ -545,7 +583,7 @@ def run_system_batch(
         )
         for r, i in enumerate(idx):
             pl, ct = jobs[i][0], jobs[i][1]
-            out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}))
+            out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}), per[5][r], per[2][r])
     return out
 
 
