@@ -80,9 +80,12 @@ def main():
     window = (a.days / 2, min(a.days, 14.0 - 1.0 / 96.0))  # bsm2-python stops at the file's last row
     x_ol = open_loop_steady_state()
     x_cl, kla5, q_intr = closed_loop_steady_state(x_ol, DefaultControl())
-    # warm the compiled loops (disk cache) so the timings are the runs, not the compiles
+    # warm the compiled loops (disk cache) so the timings are the runs, not the compiles;
+    # bsm2-python's units are numba-jitted too (its first run compiles them: ~10 s)
     run_open_loop(x_ol, 0.01, TS, "dry", jacobian_every=k)
     run_default_control(x_cl, kla5, q_intr, "dry", 0.01, TS, jacobian_every=k)
+    bsm2_python_run(x_ol, "dry", False, 0.01)
+    bsm2_python_default_control(x_cl, kla5, q_intr, "dry", 0.01)
 
     def peer_avg(p):
         return effluent_averages(p["time_after"], p["effluent"], window)
@@ -144,9 +147,25 @@ def main():
         from looplab.plants.bsm1.readings import PRINTED, benchmark_readings
 
         rows["benchmark_row_readings"] = {"printed": PRINTED, **benchmark_readings(x_ol, days=a.days)}
-    out = {"days": a.days, "window": window, "step_s": TS * 86400, "jacobian_every": k, **rows}
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    with open(os.path.join(HERE, "results", "bsm1.json"), "w") as f:
+    stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    optional = ("bsm2_python_step_convergence", "bsm2_python_BSM1CL", "benchmark_row_readings")
+    for key in optional:
+        if key in rows:
+            rows[key]["computed_at"] = stamp
+    path = os.path.join(HERE, "results", "bsm1.json")
+    out = {"days": a.days, "window": window, "step_s": TS * 86400, "jacobian_every": k, "computed_at": stamp, **rows}
+    # the optional sections not rerun are kept from the last run that computed them (each
+    # carries its computed_at), so a plain run does not drop them
+    try:
+        with open(path) as f:
+            old = json.load(f)
+    except (OSError, ValueError):
+        old = {}
+    for key in optional:
+        if key not in out and key in old and old.get("days") == a.days:
+            out[key] = old[key]
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
         json.dump(out, f, indent=1)
     print(f"BSM1 {a.days:g} d dry influent, flow-weighted averages over days {window[0]:g}-{window[1]:.3f}")
     print(f"{'run':12s} {'who':22s} {'wall s':>8s} {'speedup':>8s} {'vs looplab k':>13s}  averages")
