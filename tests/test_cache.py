@@ -34,6 +34,17 @@ def inner(g, x, out):
 @kernel
 def outer(g, x, out):
     inner(g, x, out)
+
+
+@kernel(inline="never", _nrt=False)
+def inner_n(g, n, x, out):
+    for i in range(n):
+        out[i] = g(x[i])
+
+
+@kernel
+def outer_n(g, n, x, out):
+    inner_n(g, n, x, out)
 """
 
 
@@ -75,6 +86,26 @@ def test_bound_is_a_function_of_the_other_arguments_on_both_backends(tmp_path, m
         K.bound(m.outer, "numba", g=len)
     with pytest.raises(ValueError, match="backend='cuda'"):
         K.bound(m.outer, "cuda", g=m.double)
+
+
+def test_numbers_bind_as_constants_keyed_into_the_folder(tmp_path, monkeypatch):
+    """A number bound with the kernels (a loop's size) is a constant of the compiled code,
+    handed on through a callee that is not inlined; each value is a binding and a cache
+    folder of its own (an int and the equal float too); interpreted, it is the argument."""
+    monkeypatch.setenv("LOOPLAB_CACHE_DIR", str(tmp_path / "cache"))
+    m = _load(tmp_path / "tiny_kernels4.py", "tiny_n")
+    x = np.arange(4.0)
+    for backend in ("python", "numba"):
+        for n in (2, 3):
+            out = np.zeros(4)
+            K.bound(m.outer_n, backend, g=m.double, n=n)(x, out)
+            assert out.tolist() == [2.0 * v if i < n else 0.0 for i, v in enumerate(x)]
+        assert K.bound(m.outer_n, backend, g=m.double, n=2) is K.bound(m.outer_n, backend, g=m.double, n=2)
+        assert K.bound(m.outer_n, backend, g=m.double, n=2) is not K.bound(m.outer_n, backend, g=m.double, n=3)
+    dirs = {K.cache_dir(m.outer_n, {"g": m.double, "n": v}) for v in (2, 3, 2.0, True)}
+    assert len(dirs) == 4
+    with pytest.raises(TypeError, match="nor a number"):
+        K.bound(m.outer_n, "numba", g=m.double, n="2")
 
 
 CHILD = """
