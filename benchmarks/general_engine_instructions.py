@@ -20,7 +20,9 @@ compiled code alone; 0 for the batch, whose work runs on the worker thread).
 Both processes compile for ``NUMBA_CPU_NAME=haswell`` (numba keys its cache by the CPU, and
 valgrind's virtual CPU lacks the host's AVX-512), so the counts are of AVX2 code.
 
-Usage: ``python benchmarks/general_engine_instructions.py [--reps 2] [--cases general,tuned,woodberry]``
+Usage: ``python benchmarks/general_engine_instructions.py [--reps 2] [--cases general,tuned,woodberry]
+[--inner-step 0.016]`` (``--inner-step``: the flagship's inner step, default the scenario's 4 ms;
+counts at two steps split a period into its inner steps and the rest)
 (needs ``valgrind``; takes minutes: callgrind runs ~50x slower than native). Prints a table and
 the JSON of the counts. ``LOOPLAB_CACHE_DIR`` / ``NUMBA_CACHE_DIR`` are set to a private
 temporary folder unless given.
