@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core.kernel import bound
+from ..core.kernel import bound, is_kernel
 from ..core.pcg64 import pcg64_state, quiet
 from . import integrators as I
 from . import mimo_loop as K
@@ -232,8 +232,16 @@ def _loop(
     loop per set, each loaded from the disk cache after its first compile)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    kernels = (plant.deriv, plant.output, ctrl.step, ref.kernel)
+    # bound() keys its bindings by every kernel and constant (a few us per call); a run's
+    # Python set-up is ~35 us, so the hit is looked up here by the kernels' ids first
+    # (kernels stay registered, so their ids stay theirs)
+    key = (batch, backend, method, *(id(k) for k in kernels), *consts.values())
+    hit = _LOOPS.get(key)
+    if hit is not None:
+        return hit
     fn = K.run_batch_lanes if batch else K.run_lanes
-    return bound(
+    out = bound(
         fn,
         backend,
         integ=INTEGRATORS[method],
@@ -243,6 +251,12 @@ def _loop(
         reference=ref.kernel,
         **consts,
     )
+    if all(is_kernel(k) for k in kernels):
+        _LOOPS[key] = out
+    return out
+
+
+_LOOPS: dict[tuple, Any] = {}
 
 
 def _call(fn, backend, args):
