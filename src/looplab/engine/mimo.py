@@ -40,6 +40,14 @@ def process_seed(seed):
     return np.random.SeedSequence(seed).spawn(1)[0]
 
 
+def _process_stream(seed, wq: np.ndarray) -> np.ndarray:
+    """The process-noise stream's state: :func:`process_seed`'s; zeros for a run without
+    white process noise, which never draws from it (~40 us of seeding saved per run)."""
+    if not np.any(wq > 0.0):
+        return np.zeros(4, dtype=np.uint64)
+    return pcg64_state(process_seed(seed))
+
+
 @dataclass
 class Packed:
     """One run's configuration and per-run arrays, as the loop takes them."""
@@ -183,7 +191,7 @@ def pack(
         wsig,
         wq,
         pcg64_state(seed),
-        pcg64_state(process_seed(seed)),
+        _process_stream(seed, wq),
     )
     key = (
         plant.deriv,
@@ -574,7 +582,7 @@ def run_system_batch(
             base = templates[tkey] = pack(
                 plant, ctrl, ref, run if record else replace(run, record=False), sensors, dist, 0
             )
-        streams = (pcg64_state(seed), pcg64_state(process_seed(seed)))
+        streams = (pcg64_state(seed), _process_stream(seed, base.per_run[8]))
         packed.append(
             Packed(base.key, base.cfg, base.shared, base.per_run[:9] + streams, base.nrec, base.ncol, base.nmet)
         )
