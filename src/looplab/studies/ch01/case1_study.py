@@ -184,6 +184,21 @@ def _sensitivity_measures(sys, kp, ki) -> dict:
     }
 
 
+def stable_start(sys, method: str, start: dict, tries: int = 10) -> tuple[dict, int]:
+    """``start`` with ``rho`` and ``eps`` divided by 10 until the loop on ``sys`` is stable
+    (at most ``tries`` times; small enough gains always are for M1, whose ``Ki`` is
+    ``eps G(0)^-1``). Returns the start and the number of divisions."""
+    from ...tuning.mimo_pi import lyapunov_cost, tune
+
+    p = dict(start)
+    for k in range(tries + 1):
+        g = tune(sys, method, **p)
+        if np.isfinite(lyapunov_cost(sys, g.kp, g.ki)[1]):
+            return p, k
+        p = {**p, **{n: p[n] / 10 for n in ("rho", "eps") if n in p}}
+    return dict(start), 0
+
+
 def _argbest(d: dict, key, low=True):
     return min(d, key=lambda k: d[k][key]) if low else max(d, key=lambda k: d[k][key])
 
@@ -255,7 +270,8 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
     for kind, s in syss.items():
         tunings[kind] = {}
         for meth in METHODS:
-            g, cost = optimise_scalars(s, meth, TABLE3[kind][meth], q=1e6, r=1e-3)
+            start, shrunk = stable_start(s, meth, TABLE3[kind][meth])
+            g, cost = optimise_scalars(s, meth, start, q=1e6, r=1e-3)
             tunings[kind][meth] = {
                 "kp": g.kp,
                 "ki": g.ki,
@@ -264,19 +280,22 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
                 "eps": g.eps,
                 "cost": cost,
                 "stable_on_model": bool(np.isfinite(cost)),
+                "start_divided_by": 10**shrunk,
                 **g.extra,
             }
         unstable = [m for m, e in tunings[kind].items() if not e["stable_on_model"]]
+        shrunk_m = [f"{m} (/{e['start_divided_by']:g})" for m, e in tunings[kind].items() if e["start_divided_by"] > 1]
         rows.append(
             _row(
                 f"Table 3 {kind}: M1-M4 Lyapunov-tuned on our {kind} model (a stable loop on the model)",
                 "4 designs",
                 "stable: "
                 + (", ".join(m for m in METHODS if m not in unstable) or "none")
-                + ("; no stable scalars found from Table 3's (cost inf): " + ", ".join(unstable) if unstable else ""),
+                + ("; no stable scalars found (cost inf): " + ", ".join(unstable) if unstable else "")
+                + ("; started from Table 3's scalars divided by: " + ", ".join(shrunk_m) if shrunk_m else ""),
                 not unstable,
-                "Nelder-Mead on log(rho), log(eps) from Table 3's scalars; an unstable start has cost inf and the "
-                "search stays there",
+                "Nelder-Mead on log(rho), log(eps) from Table 3's scalars; where the loop on our model is unstable "
+                "there (cost inf, the search cannot move), from those scalars divided by 10 until it is stable",
             )
         )
     data["tunings"] = {
