@@ -647,9 +647,9 @@ def case1_figures(syss, models, lin, tunings, traces, rtraces, out: Path) -> lis
     # singular values (identified and the plant's linearisation)
     A, B, Cm = lin
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    ax.loglog(w, singular_values(control.ss(A, B, Cm, 0), w), color="k", lw=0.8)
-    for kind, s in syss.items():
-        ax.loglog(w, singular_values(s, w), lw=1.0, label=[f"{kind} model", None, None])
+    ax.loglog(w, singular_values(control.ss(A, B, Cm, 0), w), color="k", lw=0.8, label=["linearised plant", None, None])
+    for (kind, s), c in zip(syss.items(), ("C0", "C1", "C2")):
+        ax.loglog(w, singular_values(s, w), color=c, lw=1.0, label=[f"{kind} model", None, None])
     ax.set_xlabel("frequency [rad/d]")
     ax.set_ylabel("singular values of G [(mg/l) / (1/d)]")
     ax.set_title("BSM1 Case 1 (DO3-5 by K_La3-5): identified models; black: the plant linearised at K_La 240/240/84")
