@@ -140,3 +140,23 @@ def test_cli_refuses_a_bad_jacobian_reuse(cli):
 def test_cli_refuses_the_protocol_start_for_the_open_loop(cli):
     rc, _, err = cli("bsm1", "simulate", "--control", "open-loop", "--start", "dry-after-dry")
     assert rc == 2 and "--start='dry-after-dry'" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_run_continues_where_the_last_one_ended(x_cl):
+    """``end_of_run`` (the protocol's dry-after-dry start): two runs of 60 periods, the second
+    from the first's final plant state and PI integrals, end where one run of 120 ends
+    (constant influent, so the file's restart at row 0 changes nothing; the loop starts off
+    its equilibrium, so it moves)."""
+    from looplab.plants.bsm1.simulate import end_of_run
+
+    x, kla5, q_intr = x_cl
+    half = 60.5 * TS  # a run has floor(duration / Ts) periods
+    one = run_default_control(x, kla5 + 30.0, q_intr, "constant", 120.5 * TS, TS)
+    first = run_default_control(x, kla5 + 30.0, q_intr, "constant", half, TS)
+    second = run_default_control(*end_of_run(first), "constant", half, TS)
+    assert one.final_time == pytest.approx(120 * TS) and first.final_time == pytest.approx(60 * TS)
+    x_one, k_one, q_one = end_of_run(one)
+    x_two, k_two, q_two = end_of_run(second)
+    assert np.ptp(one.signals["KLa5_applied"]) > 10.0
+    np.testing.assert_allclose(x_two, x_one, rtol=1e-12, atol=1e-12)
+    assert (k_two, q_two) == pytest.approx((k_one, q_one), rel=1e-12)

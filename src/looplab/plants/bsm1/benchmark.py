@@ -13,7 +13,15 @@ import numpy as np
 
 from .evaluation import evaluate
 from .influent import influent
-from .simulate import CONTROLS, DefaultControl, closed_loop_steady_state, polish, run_default_control, run_open_loop
+from .simulate import (
+    CONTROLS,
+    DefaultControl,
+    closed_loop_steady_state,
+    end_of_run,
+    polish,
+    run_default_control,
+    run_open_loop,
+)
 
 REFERENCE = os.path.join(os.path.dirname(__file__), "reference", "bsm2_python_steady_state.json")
 #: the controller period (and ROS2 step) of the default strategy's runs, d (30 s): the
@@ -59,7 +67,7 @@ def benchmark_run(
     ``start`` (default strategy only): ``"steady-state"``, the closed-loop equilibrium of the
     constant influent; ``"dry-after-dry"``, the benchmark protocol's start (Copp 2002: the
     constant influent, then 14 days of dry weather, then the evaluated file), the state at
-    the end of a first 14-day dry run, its PI integrals from that run's last commands. On
+    the end of a first 14-day dry run, with its PI integrals. On
     the dry file with the COST 2002 sensor it gives AE 7241.22 kWh/d, NH4 2.523, NO3 12.429
     (the chapter's Benchmark row: 7241.27, 2.528, 12.439)."""
     if start not in STARTS:
@@ -88,9 +96,7 @@ def benchmark_run(
             first = run_default_control(x_cl, kla5, q_intr, "dry", 14.0, Ts, cp, backend=backend)
             if first.status != "ok":
                 raise RuntimeError(f"BSM1 first dry run {first.status} at t = {first.metrics['t_stop']:g} d")
-            x_cl = first.states[:, -1]
-            kla5 = float(first.signals["KLa5_applied"][-1])
-            q_intr = float(first.signals["Q_intr_applied"][-1])
+            x_cl, kla5, q_intr = end_of_run(first)
         res = run_default_control(
             x_cl, kla5, q_intr, influent_kind, days, Ts, cp, path, backend=backend, jacobian_every=jacobian_every
         )

@@ -16,8 +16,7 @@ each one's AE (Eq. 35), NH4 and NO3 beside the printed row.
 * ``controller-15s``: the PI every 15 s (nearer the benchmark's continuous PI);
 * ``dry-after-dry``: the protocol's start (Copp 2002; Alex et al. 2008 Sect. 3: constant
   influent, then 14 days of dry weather, then the evaluated file): the evaluated run starts
-  from the state at the end of a first 14-day dry run (the PI integrals from that run's
-  last commands);
+  from the state where a first 14-day dry run ended (its plant state and PI integrals);
 * ``dry-third-cycle``: one more 14-day dry run after ``dry-after-dry`` (is the start a
   periodic state by then?);
 * ``protocol-cost2002``: ``dry-after-dry`` with the Copp 2002 nitrate sensor in both runs
@@ -36,7 +35,7 @@ import numpy as np
 
 from .evaluation import evaluate
 from .influent import influent
-from .simulate import DefaultControl, closed_loop_steady_state, run_default_control
+from .simulate import DefaultControl, closed_loop_steady_state, end_of_run, run_default_control
 
 #: the chapter's Table 6 "Benchmark" row
 PRINTED = {"ae": 7241.27, "S_NH": 2.528, "S_NO": 12.439}
@@ -78,9 +77,9 @@ def benchmark_readings(x_open, names=READINGS, days: float = 14.0, backend: str 
     cache: dict = {}
 
     def restart(r, cp):
-        # the next 14 days from the end of run ``r``; the PI integrals from its last commands
-        x1 = r.states[:, -1]
-        k1, q1 = float(r.signals["KLa5_applied"][-1]), float(r.signals["Q_intr_applied"][-1])
+        # the next 14 days from where run ``r`` ended: its final plant state and PI integrals
+        # (the sensor's dead-time buffer and noise stream start afresh)
+        x1, k1, q1 = end_of_run(r)
         return run_default_control(x1, k1, q1, "dry", days, _TS, cp, backend=backend)
 
     def cached(key, make):

@@ -307,3 +307,15 @@ def run_default_control(
         )
         return res, chk
     return res
+
+
+def end_of_run(result) -> tuple[np.ndarray, float, float]:
+    """Where a :func:`run_default_control` run ended, to start the next one there: the plant
+    state at its ``final_time`` and the two PI integrals (K_La5, Q_intr) after its last
+    step (the engine's ``final_state`` / ``final_controller_state``)."""
+    names = result.state_names
+    if len(result.final_state) != NX or len(result.final_controller_state) != len(INPUTS):
+        raise ValueError("end_of_run: the run carries no final plant and controller state")
+    x = np.array([result.final_state[n] for n in names], dtype=float)
+    s = np.asarray(result.final_controller_state, dtype=float)
+    return x, float(s[4]), float(s[5])
