@@ -48,25 +48,40 @@ def euler_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
 @kernel
 def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     """Classical RK4 over ``dt`` for every live lane, stage by stage across the lanes (so
-    that their independent slopes overlap); one call site of ``deriv``, which the compiler
-    inlines, keeps the compiled loop small. ``ws`` (6, lanes, nx): slopes and stage state."""
+    that their independent slopes overlap). ``ws`` (6, lanes, nx): slopes and stage state.
+
+    Written out stage by stage, as the flagship's tuned loop is (:func:`looplab.engine.loop.rk4`):
+    four call sites of ``deriv`` (each inlined), stage 1 on ``x`` itself, and the stage states
+    of all lanes formed in one loop each (a stopped lane's stage state is scratch: its slope is
+    not evaluated and its state not updated). Against one call site in a loop over the stages:
+    the flagship on the general engine 3919 -> 3139 native instructions per controller period,
+    Wood-Berry's batch 22787 -> 18821 (``benchmarks/general_engine_instructions.py``); the same
+    arithmetic, so the same bits."""
     nl = x.shape[0]
     nx = x.shape[1]
-    xt = ws[4]
-    for st in range(4):
-        a = dt if st == 3 else 0.5 * dt  # weight of the previous slope in this stage's state
-        for l in range(nl):
-            if not live[l]:
-                continue
-            if st == 0:
-                for i in range(nx):
-                    xt[l, i] = x[l, i]
-            else:
-                for i in range(nx):
-                    xt[l, i] = x[l, i] + a * ws[st - 1, l, i]
-            deriv(xt[l], uc[l], w[l], pp[l], ws[st, l])
+    k1, k2, k3, k4, xt = ws[0], ws[1], ws[2], ws[3], ws[4]
+    for l in range(nl):
+        if live[l]:
+            deriv(x[l], uc[l], w[l], pp[l], k1[l])
+    for l in range(nl):
+        for i in range(nx):
+            xt[l, i] = x[l, i] + 0.5 * dt * k1[l, i]
+    for l in range(nl):
+        if live[l]:
+            deriv(xt[l], uc[l], w[l], pp[l], k2[l])
+    for l in range(nl):
+        for i in range(nx):
+            xt[l, i] = x[l, i] + 0.5 * dt * k2[l, i]
+    for l in range(nl):
+        if live[l]:
+            deriv(xt[l], uc[l], w[l], pp[l], k3[l])
+    for l in range(nl):
+        for i in range(nx):
+            xt[l, i] = x[l, i] + dt * k3[l, i]
+    for l in range(nl):
+        if live[l]:
+            deriv(xt[l], uc[l], w[l], pp[l], k4[l])
     c = dt / 6.0
-    k1, k2, k3, k4 = ws[0], ws[1], ws[2], ws[3]
     for l in range(nl):
         if live[l]:
             for i in range(nx):
@@ -165,7 +180,10 @@ def lu_factor(a, piv):
         if d == 0.0:
             d = 1e-300
         for i in range(k + 1, n):
-            f = a[i, k] / d
+            f = a[i, k]
+            if f == 0.0:
+                continue  # sparse Jacobians (BSM1: 2.9 % nonzero): most rows need no update
+            f = f / d
             a[i, k] = f
             for j in range(k + 1, n):
                 a[i, j] -= f * a[k, j]
@@ -181,8 +199,13 @@ def lu_apply(a, piv, b):
             tmp = b[k]
             b[k] = b[p]
             b[p] = tmp
-        for i in range(k + 1, n):
-            b[i] -= a[i, k] * b[k]
+    # the row swaps of lu_factor are applied to whole rows (L's columns included), so the
+    # permutation can be applied first and L solved row by row (contiguous)
+    for i in range(1, n):
+        acc = b[i]
+        for k in range(i):
+            acc -= a[i, k] * b[k]
+        b[i] = acc
     for i in range(n - 1, -1, -1):
         acc = b[i]
         for j in range(i + 1, n):
