@@ -92,3 +92,15 @@ def test_sensitivity_plus_complementary_is_identity_and_matches_feedback():
     np.testing.assert_allclose(out["T"], ref, atol=1e-10)
     # integral action: |S| -> 0 at low frequency
     assert out["sigma_max_S"][0] < 0.05
+
+
+def test_frequency_response_keeps_the_callers_order_of_frequencies():
+    """python-control sorts the frequencies it is given; the response comes back in the
+    order asked (a repeated frequency too), equal to evaluating G(jw) directly."""
+    import control
+
+    from looplab.analysis.interaction import frequency_response
+
+    G = control.tf([[[1], [2]], [[3], [1, 1]]], [[[1, 1], [2, 1]], [[1, 3], [1, 2]]])
+    w = np.array([10.0, 0.1, 1.0, 0.1])
+    np.testing.assert_allclose(frequency_response(G, w), np.stack([G(1j * x) for x in w]), rtol=1e-12)

@@ -65,8 +65,10 @@ def frequency_response(sys: Any, omega: np.ndarray) -> np.ndarray:
     if (omega < 0).any() or not np.isfinite(omega).all():
         raise ValueError("omega: frequencies must be finite and >= 0 (rad per time unit)")
     fr = control.frequency_response(sys, omega, squeeze=False)
-    resp = np.asarray(fr.complex)  # (ny, nu, nw)
-    return np.moveaxis(resp, -1, 0)
+    resp = np.moveaxis(np.asarray(fr.complex), -1, 0)  # (nw, ny, nu)
+    # python-control returns the frequencies sorted: give them back in the caller's order
+    got = np.asarray(fr.omega, dtype=float)
+    return resp[np.searchsorted(got, omega)] if not np.array_equal(got, omega) else resp
 
 
 def dynamic_rga(sys: Any, omega: np.ndarray) -> np.ndarray:
