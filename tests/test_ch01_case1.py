@@ -100,9 +100,9 @@ def test_step_metrics_bad_input():
 
 def test_rain_file_read_as_the_bsm1_rain_influent():
     from looplab.plants.bsm1.influent import influent
-    from looplab.studies.ch01.rain import dry_mismatch, rain_influent
+    from looplab.plants.bsm1.rain_file import dry_mismatch
 
-    sig, dt = rain_influent()
+    sig, dt = influent("rain")
     dry, dt_dry = influent("dry")
     assert sig.shape == dry.shape and dt == pytest.approx(dt_dry)
     assert dry_mismatch() < 1e-3  # the first week is the dry week (2-decimal rounding)

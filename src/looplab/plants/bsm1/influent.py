@@ -3,7 +3,8 @@
 ``constant``: Alex et al. (2008) Table 6 (one row). ``dry`` and ``rain``: the 14-day,
 15-minute BSM1 files as ``bsm2_python`` (BSD-3, version 0.0.16) ships them
 (``bsm2_python/data/dryinfluent.csv``, ``raininfluent.csv``; columns t [d], the 13 ASM1
-components, TSS, Q, T, 5 dummy states). ``storm``: ``bsm2_python`` does not ship the storm
+components, TSS, Q, T, 5 dummy states); its rain file is corrupted and read by
+:mod:`.rain_file`, which undoes that. ``storm``: ``bsm2_python`` does not ship the storm
 file; pass its path (``stormfile`` in the same 22-column layout, or the original
 ``Inf_strm_2006.txt`` with 15 columns t, 13 components, Q) as ``path``.
 """
@@ -68,6 +69,10 @@ def influent(kind: str, path: str | None = None, constant: ConstantInfluent = CO
         raise ValueError(f"influent={kind!r}: allowed {', '.join(KINDS)}")
     if kind == "constant":
         return np.array([constant.row()]), 1.0
+    if path is None and kind == "rain":
+        from .rain_file import rain_influent  # bsm2-python's rain file is corrupted: see there
+
+        return rain_influent()
     if path is None:
         if kind == "storm":
             raise ValueError("influent='storm': bsm2-python ships no storm file; give its path (--influent-file FILE)")

@@ -51,12 +51,8 @@ def _io() -> list:
 
 
 def influent_signal(kind: str) -> tuple[np.ndarray, float]:
-    """``(signal, dt)``: the plant's constant and dry influents; rain from :mod:`.rain`
-    (bsm2-python's file is corrupted, see there)."""
-    if kind == "rain":
-        from .rain import rain_influent
-
-        return rain_influent()
+    """``(signal, dt)``: the plant's influent (rain: bsm2-python's corrupted file read as the
+    BSM1 file it came from, :mod:`looplab.plants.bsm1.rain_file`)."""
     return influent(kind)
 
 

@@ -447,7 +447,7 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
         [
             "The storm influent: bsm2-python ships no storm file (give one with --influent-file).",
             "bsm2-python's raininfluent.csv is corrupted (values rounded to 2 decimals, Q in thousands, three "
-            "flows with a thousands separator); Case 1 reads it through studies/ch01/rain.py, which undoes that.",
+            "flows with a thousands separator); plants/bsm1/rain_file.py reads it as the BSM1 file, undoing that.",
         ]
     )
     md = out / "report.md"

@@ -5,7 +5,7 @@ published: every value is rounded to two decimals (the time column too: ``3.11``
 ``299/96 = 3.1146`` d), the flow Q_in is written in thousands of m3/d (``21.477`` for the
 dry file's 21477), and three flows carry a thousands separator (``30.044.50`` for
 30044.50 m3/d, rows 998, 1000 and 1001), which makes numpy's reader (and so
-``plants.bsm1.influent("rain")``) fail. This module reads it as the BSM1 file it came from:
+a plain table reader) fail. This module reads it as the BSM1 file it came from:
 96 rows a day (t = row / 96 d), Q times 1000 (a separator-written value as its digits).
 The first seven days are the dry weather (the BSM1 definition); :func:`dry_mismatch`
 measures that against the dry file (0.005 in every column: the rounding).
@@ -57,7 +57,7 @@ def rain_influent(path: str | None = None) -> tuple[np.ndarray, float]:
 
 def dry_mismatch() -> float:
     """Largest |rain - dry| over the first seven days, relative to each column's range."""
-    from ...plants.bsm1.influent import influent
+    from .influent import influent
 
     dry, _ = influent("dry")
     rain, _ = rain_influent()
