@@ -152,3 +152,23 @@ def test_cli_bad_input_is_one_line(cli):
     assert rc == 2 and "--days='-3': must be a finite number > 0" in err and "conv" not in err
     rc, _, err = cli("bsm1", "simulate", "--influent", "storm", "--control", "open-loop")
     assert rc == 2 and "storm" in err
+
+
+def test_registry_scenarios_run_the_influent_files_as_bsm1_simulate_does():
+    """``looplab simulate bsm1 --scenario dry``: the dry file as the scenario's recorded
+    signal, the same run as the plant's own open loop from the same state."""
+    from looplab import registry as R
+    from looplab.plants.bsm1.benchmark import open_loop_steady_state
+    from looplab.plants.bsm1.simulate import run_open_loop
+
+    pm = R.plant("bsm1")
+    dry = pm.scenario_named("dry")
+    sig, dt = influent("dry")
+    assert np.array_equal(dry.signal, sig) and dry.signal_dt == dt and dry.duration == 14.0
+    assert pm.scenario_named("rain").signal.shape == sig.shape
+    ts = dry.Ts
+    res = R.simulate("bsm1", "open-loop", scenario="dry", duration=40 * ts)
+    own = run_open_loop(open_loop_steady_state(), 39 * ts, ts, "dry")
+    for name in ("r5.S_NH", "r2.S_NO", "settler.TSS[10]"):
+        np.testing.assert_array_equal(res[name][:40], own[name][:40])
+    assert np.ptp(res["r5.S_NH"]) > 0.01  # the file moves the plant

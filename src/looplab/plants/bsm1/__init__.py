@@ -11,7 +11,7 @@ Cross-checked against ``bsm2-python`` (tests/test_bsm1_reference.py).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -114,8 +114,8 @@ class BSM1(PlantModel):
         return bsm1_system(params.asm1, params.layout, params.settler, x0=x0)
 
     def scenario(self) -> Scenario:
-        # the constant influent as windows on the disturbance inputs (the registry's
-        # scenario carries no recorded signal; `looplab bsm1 simulate` runs the files)
+        """One day of the constant influent (as windows on the disturbance inputs), the
+        default strategy's set points, ROS2 at the 30-s period."""
         windows = tuple((0.0, 1e9, v, n) for v, n in zip(CONSTANT_INFLUENT.row(), DISTURBANCES))
         return Scenario(
             Ts=1.0 / 2880.0,
@@ -125,3 +125,18 @@ class BSM1(PlantModel):
             integrator="rosenbrock",
             disturbances=windows,
         )
+
+    def scenarios(self) -> dict:
+        """The benchmark's 14-day dry and rain files as recorded signals (``looplab simulate
+        bsm1 --scenario dry --controller default``; the evaluation of days 7-14 is
+        ``looplab bsm1 simulate``'s). From the open-loop steady state."""
+        from .influent import influent
+
+        def file_run(kind):
+            def make():
+                sig, dt = influent(kind)
+                return replace(self.scenario(), duration=14.0, disturbances=(), signal=sig, signal_dt=dt)
+
+            return make
+
+        return {"dry": file_run("dry"), "rain": file_run("rain")}
