@@ -159,6 +159,26 @@ def benchmark_row(backend: str) -> tuple[list, dict]:
         ),
         _row("Benchmark row avg NO3-N effluent, mg/l", f"{no0}", f"{a['S_NO']:.3f}", abs(a["S_NO"] / no0 - 1) < 0.02),
     ]
+    # the other reading (plants/bsm1/readings.py): the protocol's start (a first 14-day dry
+    # run) and Copp 2002's nitrate sensor; Table 6's percentages stay against the row above,
+    # from the same start as the M2-M4 runs
+    pro = benchmark_run("dry", "default", backend=backend, sensor="cost2002", start="dry-after-dry")
+    ep = pro["evaluation"]
+    note = "protocol start (after a first 14-day dry run) + COST 2002 nitrate sensor"
+    for label, ours, printed in (
+        ("AE, kWh/d", ep["ae"], ae0),
+        ("avg NH4-N effluent, mg/l", ep["effluent_avg"]["S_NH"], nh0),
+        ("avg NO3-N effluent, mg/l", ep["effluent_avg"]["S_NO"], no0),
+    ):
+        rows.append(
+            _row(
+                f"Benchmark row {label}, read with the {note}",
+                f"{printed}",
+                f"{ours:.3f} ({100 * (ours / printed - 1):+.2f} %)",
+                abs(ours / printed - 1) < 0.005,
+            )
+        )
+    out["protocol_cost2002"] = {k: v for k, v in pro.items() if k != "result"}
     return rows, out
 
 
