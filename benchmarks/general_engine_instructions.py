@@ -9,6 +9,9 @@ counted process, under callgrind, loads from it):
 * ``tuned``: the same run on the tuned single-output loop;
 * ``woodberry``: the compiled Wood-Berry batch (BLT PI, sensor noise 0.01, 64 runs in lanes
   of 8, one worker thread), packed once and the bound batch kernel called directly.
+* ``batch-general`` / ``batch-tuned``: the flagship's batch of 64 seeds, metrics only, as a
+  sweep runs it (``run_system_batch`` on records built once / the tuned loop's ``monte_carlo``),
+  Python included (not in the default cases).
 
 One counted process builds and runs every case once, then runs each ``reps`` times between
 two callgrind dumps (``--dump-before=getppid``; ``os.getppid()`` marks them), so import,
@@ -38,7 +41,7 @@ import subprocess
 import sys
 import tempfile
 
-CASES = ("general", "tuned", "woodberry")
+CASES = ("general", "tuned", "woodberry", "batch-general", "batch-tuned")
 N_BATCH = 64
 
 
@@ -72,6 +75,42 @@ def _woodberry_call():
     return call, periods
 
 
+def _flagship_batch(case: str):
+    """The flagship's batch (``BirotorScenario()``, ``N_BATCH`` seeds, metrics only) as a sweep
+    runs it: the tuned loop's ``monte_carlo``, or the general engine's ``run_system_batch`` on
+    the records of ``general_engine_run`` (built once, as a registered flagship would)."""
+    import dataclasses
+
+    from looplab.engine import mimo as M
+    from looplab.plants.birotor import system as BS
+    from looplab.setups.birotor import BirotorScenario
+    from looplab.setups.birotor_batch import monte_carlo
+
+    s = BirotorScenario()
+    seeds = list(range(N_BATCH))
+    periods = N_BATCH * int(round(s.total_time / s.Ts))
+    if case == "batch-tuned":
+        return (lambda: monte_carlo([s], seeds, backend="numba")), periods
+    recs = []
+
+    def capture(*a, **k):
+        recs.append(a)
+        raise StopIteration
+
+    run_system = M.simulate_system
+    M.simulate_system = capture
+    try:
+        BS.general_engine_run(s, seed=0)
+    except StopIteration:
+        pass
+    finally:
+        M.simulate_system = run_system
+    plant, ctrl, ref, run, sensors = recs[0]
+    run, dist = dataclasses.replace(run, record=False), M.Disturbances()
+    jobs = [(plant, ctrl, ref, run, sensors, dist, sd) for sd in seeds]
+    return (lambda: M.run_system_batch(jobs, backend="numba")), periods
+
+
 def _single(case: str):
     from looplab.plants.birotor.system import general_engine_run
     from looplab.setups.birotor import BirotorScenario, simulate
@@ -85,7 +124,10 @@ def _single(case: str):
 def child(cases: list, n: int) -> None:
     """Build (or load) and run every case once, uncounted; then run each ``n`` times, a
     callgrind dump (``os.getppid``, see :func:`main`) before and after each."""
-    calls = {c: (_woodberry_call() if c == "woodberry" else _single(c)) for c in cases}
+    calls = {
+        c: (_woodberry_call() if c == "woodberry" else _flagship_batch(c) if c.startswith("batch") else _single(c))
+        for c in cases
+    }
     for f, _ in calls.values():
         f()
     periods = {}
@@ -124,7 +166,7 @@ def _dump_totals(out: str) -> list:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=2)
-    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--cases", default=",".join(CASES[:3]))
     ap.add_argument("--inner-step", type=float, default=None, help="the flagship's inner step, s (default 0.004)")
     args = ap.parse_args(argv)
     if args.inner_step is not None:

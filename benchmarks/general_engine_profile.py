@@ -1,5 +1,6 @@
 """Where a compiled loop's instructions go, per machine instruction (callgrind), for the cases of
-``general_engine_instructions.py`` (``general``, ``tuned``, ``woodberry``).
+``general_engine_instructions.py`` (``general``, ``tuned``, ``woodberry``, ``batch-general``,
+``batch-tuned``).
 
 numba's compiled code has no symbols, so callgrind's per-instruction counts (``--dump-instr=yes``)
 are joined here with a disassembly of the code itself: the counted process writes its executable
@@ -36,7 +37,12 @@ def child(case: str, reps: int, out: str) -> None:
     sys.path.insert(0, HERE)
     import general_engine_instructions as G
 
-    f, periods = G._woodberry_call() if case == "woodberry" else G._single(case)
+    if case == "woodberry":
+        f, periods = G._woodberry_call()
+    elif case.startswith("batch"):
+        f, periods = G._flagship_batch(case)
+    else:
+        f, periods = G._single(case)
     f()
     os.getppid()  # dump: what came before
     for _ in range(reps):
@@ -96,7 +102,7 @@ def _costs(path: str, names: dict) -> tuple[collections.Counter, collections.Cou
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("case", choices=("general", "tuned", "woodberry"))
+    ap.add_argument("case", choices=("general", "tuned", "woodberry", "batch-general", "batch-tuned"))
     ap.add_argument("--reps", type=int, default=2)
     ap.add_argument("--out", default=None, help="folder for annotate_<case>.txt (default: a temporary one)")
     args = ap.parse_args(argv)
