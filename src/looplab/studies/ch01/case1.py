@@ -32,6 +32,7 @@ from ...identification.subspace import detrend, identify, prbs, vaf
 from ...plants.bsm1.influent import influent
 from ...plants.bsm1.model import INPUTS, NX, OUTPUTS, bsm1_system, state_index
 from ...plants.bsm1.simulate import polish, residual
+from .case2 import embed_gains
 
 Y1 = ("r3.S_O", "r4.S_O", "r5.S_O")
 U1_INDEX = (2, 3, 4)  # K_La3, K_La4, K_La5: loop i drives input U1_INDEX[i] from output Y1[i]
@@ -201,13 +202,8 @@ def gains_on_bsm1(kp3: np.ndarray, ki3: np.ndarray, u_base: np.ndarray) -> MimoP
     """Case-1 gains (3 x 3: K_La3-5 by DO3-5) on the BSM1 inputs and outputs; the other
     commands held at ``u_base``; K_La in [0, 360] 1/d with the default K_La5 loop's
     anti-windup."""
-    nu, ny = len(INPUTS), len(OUTPUTS)
-    kp = np.zeros((nu, ny))
-    ki = np.zeros((nu, ny))
-    for a, j in enumerate(U1_INDEX):
-        for b, o in enumerate(Y1):
-            kp[j, OUTPUTS.index(o)] = kp3[a, b]
-            ki[j, OUTPUTS.index(o)] = ki3[a, b]
+    nu = len(INPUTS)
+    kp, ki = embed_gains(kp3, ki3, U1_INDEX, Y1)
     u0 = np.asarray(u_base, dtype=float).copy()
     u0[list(U1_INDEX)] = 0.0
     lo = np.full(nu, -np.inf)

@@ -81,16 +81,23 @@ def identify_case2(u, y, order: int = 4, block_rows: int = 10, fit_fraction: flo
     return m, vaf(yv, m.simulate(uv))
 
 
+def embed_gains(kp_loops, ki_loops, inputs, outputs) -> tuple[np.ndarray, np.ndarray]:
+    """Gains of a square sub-loop (rows: BSM1 input indices ``inputs``; columns: outputs by
+    name ``outputs``) as full (BSM1 inputs x BSM1 outputs) matrices, zero elsewhere."""
+    kp = np.zeros((len(INPUTS), len(OUTPUTS)))
+    ki = np.zeros_like(kp)
+    for a, j in enumerate(inputs):
+        for b, o in enumerate(outputs):
+            kp[j, OUTPUTS.index(o)] = kp_loops[a, b]
+            ki[j, OUTPUTS.index(o)] = ki_loops[a, b]
+    return kp, ki
+
+
 def gains_on_bsm1(kp2: np.ndarray, ki2: np.ndarray, u_ss) -> MimoPI:
     """Case-2 gains (2 x 2: inputs Q_intr, K_La5 by outputs S_NO,2, S_O,5) spread on the
     BSM1 inputs and outputs; the other commands at their open-loop values."""
-    nu, ny = len(INPUTS), len(OUTPUTS)
-    kp = np.zeros((nu, ny))
-    ki = np.zeros((nu, ny))
-    for a, j in enumerate(U2_INDEX):
-        for b, o in enumerate(Y2):
-            kp[j, OUTPUTS.index(o)] = kp2[a, b]
-            ki[j, OUTPUTS.index(o)] = ki2[a, b]
+    nu = len(INPUTS)
+    kp, ki = embed_gains(kp2, ki2, U2_INDEX, Y2)
     u0 = open_loop_commands()
     u0[4] = u0[5] = 0.0
     lo = np.full(nu, -np.inf)
