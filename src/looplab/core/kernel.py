@@ -242,7 +242,7 @@ def _key(fn, backend, kernels: dict) -> tuple:
     return (id(fn), backend, tuple(sorted((n, one(k)) for n, k in kernels.items())))
 
 
-def _hand_offs(fn, names: set, consts: set = frozenset()) -> dict:
+def _hand_offs(fn, names: set, consts: "set | frozenset" = frozenset()) -> dict:
     """Where ``fn`` hands its arguments ``names`` on: ``{callee: {callee argument: name}}``
     for every kernel that ``fn`` calls by name with some of them (read from its source).
 
