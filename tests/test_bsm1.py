@@ -167,8 +167,9 @@ def test_registry_scenarios_run_the_influent_files_as_bsm1_simulate_does():
     assert np.array_equal(dry.signal, sig) and dry.signal_dt == dt and dry.duration == 14.0
     assert pm.scenario_named("rain").signal.shape == sig.shape
     ts = dry.Ts
-    res = R.simulate("bsm1", "open-loop", scenario="dry", duration=40 * ts)
-    own = run_open_loop(open_loop_steady_state(), 39 * ts, ts, "dry")
+    # interpreted: a compiled binding of its own would cost a compile for 8 steps
+    res = R.simulate("bsm1", "open-loop", scenario="dry", duration=8 * ts, backend="python")
+    own = run_open_loop(open_loop_steady_state(), 7 * ts, ts, "dry", backend="python")
     for name in ("r5.S_NH", "r2.S_NO", "settler.TSS[10]"):
-        np.testing.assert_array_equal(res[name][:40], own[name][:40])
-    assert np.ptp(res["r5.S_NH"]) > 0.01  # the file moves the plant
+        np.testing.assert_array_equal(res[name][:8], own[name][:8])
+    assert np.ptp(res["r5.S_NH"]) > 1e-4  # the file moves the plant

@@ -64,7 +64,7 @@ def exact_level(t, tau=2.0):
     return h * math.exp(-(t - t0) / tau)
 
 
-@pytest.mark.parametrize("backend", ["python", "numba"])
+@pytest.mark.parametrize("backend", ["python"])  # a recorded signal on numba, same bits: tests/test_bsm1_dynamic.py
 def test_a_named_scenario_runs_its_recorded_signal(backend):
     res = R.simulate("leaky-tank-test", "pi", backend=backend, scenario="recorded-inflow")
     assert res.status == "ok"
