@@ -163,17 +163,11 @@ def _dump_totals(out: str) -> list:
     return totals
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reps", type=int, default=2)
-    ap.add_argument("--cases", default=",".join(CASES[:3]))
-    ap.add_argument("--inner-step", type=float, default=None, help="the flagship's inner step, s (default 0.004)")
-    args = ap.parse_args(argv)
-    if args.inner_step is not None:
-        os.environ["LOOPLAB_BENCH_INNER_STEP"] = repr(args.inner_step)
-    tmp = tempfile.mkdtemp(prefix="looplab-instr-")
+def counting_env(tmp: str) -> dict:
+    """The environment of a counted child process: its own numba cache under ``tmp`` (unless
+    one is given) and one compile target for the native and the counted run."""
     cache = os.environ.get("LOOPLAB_CACHE_DIR") or os.path.join(tmp, "cache")
-    env = {
+    return {
         **os.environ,
         "LOOPLAB_CACHE_DIR": cache,
         "NUMBA_CACHE_DIR": os.environ.get("NUMBA_CACHE_DIR") or os.path.join(cache, "numba"),
@@ -184,6 +178,18 @@ def main(argv=None) -> int:
         "NUMBA_NUM_THREADS": "1",
         "NUMBA_THREADING_LAYER": "workqueue",
     }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=2)
+    ap.add_argument("--cases", default=",".join(CASES[:3]))
+    ap.add_argument("--inner-step", type=float, default=None, help="the flagship's inner step, s (default 0.004)")
+    args = ap.parse_args(argv)
+    if args.inner_step is not None:
+        os.environ["LOOPLAB_BENCH_INNER_STEP"] = repr(args.inner_step)
+    tmp = tempfile.mkdtemp(prefix="looplab-instr-")
+    env = counting_env(tmp)
     cases = [c for c in args.cases.split(",") if c]
     for c in cases:
         if c not in CASES:

@@ -109,16 +109,10 @@ def main(argv=None) -> int:
     tmp = tempfile.mkdtemp(prefix="looplab-profile-")
     out = args.out or tmp
     os.makedirs(out, exist_ok=True)
-    cache = os.environ.get("LOOPLAB_CACHE_DIR") or os.path.join(tmp, "cache")
-    env = {
-        **os.environ,
-        "LOOPLAB_CACHE_DIR": cache,
-        "NUMBA_CACHE_DIR": os.environ.get("NUMBA_CACHE_DIR") or os.path.join(cache, "numba"),
-        "NUMBA_CPU_NAME": "haswell",
-        "NUMBA_CPU_FEATURES": "",
-        "NUMBA_NUM_THREADS": "1",
-        "NUMBA_THREADING_LAYER": "workqueue",
-    }
+    sys.path.insert(0, HERE)
+    from general_engine_instructions import counting_env
+
+    env = counting_env(tmp)
     me = [sys.executable, os.path.abspath(__file__), "--child", args.case]
     subprocess.run([*me, "1", tmp], env=env, check=True, capture_output=True)  # compile natively first
     cg = os.path.join(tmp, "cg.out")
