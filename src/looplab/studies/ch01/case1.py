@@ -51,12 +51,6 @@ def _io() -> list:
     return [state_index(o) for o in Y1]
 
 
-def influent_signal(kind: str) -> tuple[np.ndarray, float]:
-    """``(signal, dt)``: the plant's influent (rain: bsm2-python's corrupted file read as the
-    BSM1 file it came from, :mod:`looplab.plants.bsm1.rain_file`)."""
-    return influent(kind)
-
-
 def linearise(x: np.ndarray, u: np.ndarray, w=None, rel: float = 1e-6):
     """The plant's Jacobian at ``(x, u)``: ``(A, B, C)`` with ``B`` on K_La3-5 and ``C``
     picking DO3-5 (forward differences of the derivative, step ``rel`` of each state's
@@ -129,7 +123,7 @@ def window_state(x0: np.ndarray, u: np.ndarray, kind: str, start: float, backend
     """The open-loop state at day ``start`` of influent ``kind`` from ``x0`` (commands ``u``)."""
     if start <= 0:
         return np.asarray(x0, dtype=float)
-    sig, dt = influent_signal(kind)
+    sig, dt = influent(kind)
     n = int(round(start / TS_ID))
     ctrl = constant_command(u, len(OUTPUTS), TS_ID)
     res = _run(
@@ -160,7 +154,7 @@ def excite(
         F[j, OUTPUTS.index(Y1[i])] = 1.0
         ref[:, OUTPUTS.index(Y1[i])] = e[:, i]
     ctrl = reference_feedforward(F, u_op, TS_ID, name="prbs")
-    sig, dt = influent_signal(kind)
+    sig, dt = influent(kind)
     first = int(round(t0 / dt))
     dist = Disturbances(signal=np.ascontiguousarray(sig[first:]), signal_dt=dt)
     per = int(round(SAMPLE / TS_ID))
@@ -232,7 +226,7 @@ def closed_loop(
     for j in U1_INDEX:
         i0[j] = u_start[j]
     ctrl = mimo_pi(gains, TS_CL, OUTPUTS, INPUTS, integral0=i0, name=name)
-    sig, dt = influent_signal(kind)
+    sig, dt = influent(kind)
     first = int(round(start / dt))
     dist = Disturbances(signal=np.ascontiguousarray(sig[first:]), signal_dt=dt)
     return _run(bsm1_system(x0=x0), ctrl, steps(OUTPUTS, schedule), days, dist, 1, backend, f"{name} {kind}")
