@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..core.kernel import kernel
 
 METHODS = ("euler", "rk4", "rosenbrock", "discrete")
@@ -21,6 +23,20 @@ M_EULER, M_RK4, M_ROS, M_DISCRETE = 0.0, 1.0, 2.0, 3.0
 
 # Rosenbrock ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999): L-stable, order 2
 ROS_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+
+
+@kernel
+def integrator_scratch(nl, nx, jevery):
+    """The arrays every integrator is handed, for ``nl`` lanes of ``nx`` states: ``ws`` the
+    stages' scratch, ``jac`` and ``piv`` what the Rosenbrock method keeps between steps, with
+    ``piv[l, nx]`` its Jacobian's reuse count ``jevery`` (``Run.jacobian_every``). Here, by the
+    integrators, so that their layout is this module's business alone."""
+    ws = np.zeros((6, nl, nx))
+    jac = np.zeros((nl, nx + 1, nx))
+    piv = np.zeros((nl, nx + 2), dtype=np.int64)
+    for l in range(nl):
+        piv[l, nx] = jevery
+    return ws, jac, piv
 
 
 @kernel

@@ -57,7 +57,7 @@ import numpy as np
 
 from ..core.kernel import kernel, prange
 from ..core.pcg64 import standard_normal
-from .integrators import M_DISCRETE
+from .integrators import M_DISCRETE, integrator_scratch
 from .loop import ring_index, sense
 
 # configuration vector
@@ -504,11 +504,7 @@ def run_lanes(
     nyr = 1
     while nyr < qmax + 2:
         nyr *= 2
-    ws = np.zeros((6, nl, nx))
-    jac = np.zeros((nl, nx + 1, nx))
-    piv = np.zeros((nl, nx + 2), dtype=np.int64)
-    for l in range(nl):
-        piv[l, nx] = int(cfg[C_JEVERY])
+    ws, jac, piv = integrator_scratch(nl, nx, int(cfg[C_JEVERY]))
     uc = np.zeros((nl, nc))
     w = np.zeros((nl, nw))
     noise = np.zeros((nl, nw))
