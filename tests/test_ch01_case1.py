@@ -148,3 +148,32 @@ def test_m4_printed_gains_track_the_set_points(op):
     res = C.closed_loop(C.gains_on_bsm1(kp, ki, u), x, u, sched, 0.1, name="M4")
     final = [res.signals[o][-1] for o in C.Y1]
     assert final == pytest.approx(C.SET_POINTS, abs=0.02)
+
+
+def test_simulated_noise_immunity_is_the_linear_loops_covariance(op):
+    """The noise-immunity run's DO and K_La RMS against the stationary covariance of the
+    loop linearised at the set-point state (the ZOH plant and the discrete PI, driven by
+    the sensors' white noise), from scipy's discrete Lyapunov solver."""
+    from scipy.linalg import expm, solve_discrete_lyapunov
+
+    from looplab.studies.ch01.case1_study import DO_SENSOR_SD, noise_runs
+
+    x_ol, u_ol, _ = op
+    x_sp, u_sp = C.set_point_state(x_ol, u_ol)
+    kp, ki = printed_gains()["M4"]
+    sim = noise_runs({"M4": (kp, ki)}, x_sp, u_sp, "numba")["M4"]
+    A, B, Cy = C.linearise(x_sp, u_sp)
+    ts, nx = C.TS_CL, A.shape[0]
+    M = expm(np.block([[A, B], [np.zeros((3, nx + 3))]]) * ts)
+    Ad, Bd = M[:nx, :nx], M[:nx, nx:]
+    # d = [dx; integrals]: du = s - Kp (C dx + n), s+ = s - Ts Ki (C dx + n)
+    Acl = np.block([[Ad - Bd @ kp @ Cy, Bd], [-ts * ki @ Cy, np.eye(3)]])
+    Bn = np.vstack([-Bd @ kp, -ts * ki])
+    P = solve_discrete_lyapunov(Acl, DO_SENSOR_SD**2 * Bn @ Bn.T)
+    Cd = np.hstack([Cy, np.zeros((3, 3))])
+    Cu = np.hstack([-kp @ Cy, np.eye(3)])
+    do_rms = np.sqrt(np.diag(Cd @ P @ Cd.T))
+    kla_rms = np.sqrt(np.diag(Cu @ P @ Cu.T + DO_SENSOR_SD**2 * kp @ kp.T))
+    # 1440 samples of a short-memory response: the RMS estimates are good to a few per cent
+    assert sim["do_rms"] == pytest.approx(do_rms, rel=0.05)
+    assert sim["kla_rms"] == pytest.approx(kla_rms, rel=0.05)

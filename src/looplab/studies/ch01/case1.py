@@ -27,7 +27,7 @@ import numpy as np
 from ...controllers.mimo_pi import MimoPI, constant_command, mimo_pi, reference_feedforward
 from ...engine.mimo import simulate_system
 from ...engine.references import recorded, steps
-from ...engine.system import Disturbances, Run
+from ...engine.system import Disturbances, Run, Sensors
 from ...identification.subspace import detrend, identify, prbs, vaf
 from ...plants.bsm1.influent import influent
 from ...plants.bsm1.model import INPUTS, NX, OUTPUTS, bsm1_system, state_index
@@ -105,13 +105,26 @@ def set_point_state(x_ol: np.ndarray, u_ol: np.ndarray, tol: float = 1e-9, max_i
     raise RuntimeError(f"Case 1 set-point state: DO error {np.max(np.abs(e)):.2e} after {max_iter} Newton steps")
 
 
-def _run(plant, ctrl, ref, duration: float, dist: Disturbances, decimate: int, backend: str, what: str):
+def _run(
+    plant,
+    ctrl,
+    ref,
+    duration: float,
+    dist: Disturbances,
+    decimate: int,
+    backend: str,
+    what: str,
+    sensors: Sensors = Sensors(),
+    seed: int = 0,
+):
     res = simulate_system(
         plant,
         ctrl,
         ref,
         Run(duration=duration, substeps=1, integrator="rosenbrock", decimate=decimate),
+        sensors=sensors,
         dist=dist,
+        seed=seed,
         backend=backend,
     )
     if res.status != "ok":
@@ -218,10 +231,12 @@ def closed_loop(
     start: float = 0.0,
     backend: str = "numba",
     name: str = "mpi",
+    sensors: Sensors = Sensors(),
+    seed: int = 0,
 ):
     """The multivariable PI from ``x0`` (its integrals at ``u_start``'s K_La) under
     ``schedule`` (``steps`` spec: output -> level or [(t, level)]) for ``days`` of influent
-    ``kind`` from its day ``start``."""
+    ``kind`` from its day ``start``; ``sensors`` measure every output (noise stream ``seed``)."""
     i0 = np.zeros(len(INPUTS))
     for j in U1_INDEX:
         i0[j] = u_start[j]
@@ -229,7 +244,9 @@ def closed_loop(
     sig, dt = influent(kind)
     first = int(round(start / dt))
     dist = Disturbances(signal=np.ascontiguousarray(sig[first:]), signal_dt=dt)
-    return _run(bsm1_system(x0=x0), ctrl, steps(OUTPUTS, schedule), days, dist, 1, backend, f"{name} {kind}")
+    return _run(
+        bsm1_system(x0=x0), ctrl, steps(OUTPUTS, schedule), days, dist, 1, backend, f"{name} {kind}", sensors, seed
+    )
 
 
 def hold_schedule(x0) -> dict:

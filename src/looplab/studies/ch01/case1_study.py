@@ -14,12 +14,17 @@ Measures chosen where the chapter names none (each stated in the rows' notes):
   chapter's set points (1.5, 3, 2) at t = 0.01 d, all three at once, constant influent;
   metrics in :mod:`.setpoint_metrics` (band 2 % and 5 % of the step; SSQ the integral of
   the squared error over the 0.3-d test, (mg/l)^2 d; the sample sum is 1000 times it on
-  the 0.001-d grid, so its ranking is the same).
+  the 0.001-d grid, so its ranking is the same). A second reading ("one loop at a time"):
+  from the set-point state, each loop's set point stepped by +10 % in a run of its own, the
+  others held at theirs; the largest deviation of the held loops is its coupling.
 * |S| at low frequency: sigma_max S at 0.1 rad/d; its peak over 0.1-1e4 rad/d; the
   stability margin read as 1 / ||S||_inf (the distance of the loop's return difference
   from singularity).
 * noise immunity: sigma_max T at 1000 rad/d (0.69 rad/min, past every closed-loop
-  bandwidth: measurement noise to output), and ||K S||_inf (noise to the K_La);
+  bandwidth: measurement noise to output), and ||K S||_inf (noise to the K_La); and in
+  simulation: 0.5 d at the set points with BSM1's class-A DO sensors (white noise, sd 0.25
+  mg/l, the same stream for every design), the RMS of the K_La3-5 commands about their
+  mean and of the true DO3-5 about their set points;
   bandwidth: the lowest frequency where sigma_max S reaches 1/sqrt 2.
 * Fig. 11: sigma_max (I + G K)^-1 G at 1e-2 rad/min = 14.4 rad/d in dB, G in (mg/l) per
   (1/d); with K_La in 1/h add 27.6 dB, in 1/min 63.2 dB (the chapter states no unit).
@@ -83,6 +88,18 @@ W_NOISE = 1000.0  # rad/d
 GRID = np.logspace(-1, 4, 400)  # rad/d
 T_STEP = 0.01  # d
 SETPOINT_DAYS = 0.3
+STEP_FRACTION = 0.1  # Table 5's second reading: one set point stepped by +10 %, the others held
+# BSM1's class-A DO sensor: bsm2-python's STD_SO5 (0.025 of the range) times MAX_SO5 (10 mg/l)
+DO_SENSOR_SD = 0.25  # mg/l
+NOISE_DAYS = 0.5
+NOTE_ALL = (
+    "step from the open-loop steady state to 1.5/3/2 mg/l at t = 0.01 d, constant influent; T_s in min, SSQ in "
+    "(mg/l)^2 d"
+)
+NOTE_ONE = (
+    "from the set-point state, one loop's set point stepped by +10 % at t = 0.01 d (its own run), the others held; "
+    "constant influent; T_s in min, SSQ in (mg/l)^2 d"
+)
 REJECT = (7.0, 10.0, 7.5)  # start, end, evaluation start (d of the influent)
 
 
@@ -312,11 +329,20 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
     rows += _loop_rows(meas, meas_p)
     # set-point tests (Table 5)
     sp = {"lyapunov": {m: (e["kp"], e["ki"]) for m, e in tunings["constant"].items()}, "printed_gains": printed_gains()}
-    t5, traces = {}, {}
+    t5, traces, notes = {}, {}, {}
+    x_sp, u_sp = lin["x_sp"], np.asarray(lin["u_sp"])
     for reading, gains in sp.items():
         t5[reading], traces[reading] = setpoint_tests(gains, x_ol, u_ol, backend)
+        notes[reading] = NOTE_ALL
+    for reading, gains in sp.items():
+        key = f"{reading}, one loop at a time"
+        t5[key] = single_loop_tests(gains, x_sp, u_sp, backend)
+        notes[key] = NOTE_ONE
     data["table5"] = t5
-    rows += _table5_rows(t5)
+    rows += _table5_rows(t5, notes)
+    noise = {reading: noise_runs(gains, x_sp, u_sp, backend) for reading, gains in sp.items()}
+    data["noise"] = noise
+    rows += _noise_rows(noise)
     # rejection (Fig. 6): each condition's own tuning, and the constant model's tuning
     rej, rtraces = {}, {}
     const_gains = {m: (e["kp"], e["ki"]) for m, e in tunings["constant"].items()}
@@ -502,7 +528,105 @@ def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:
     return table, traces
 
 
-def _table5_rows(t5: dict) -> list:
+def single_loop_tests(gains: dict, x_sp, u_sp, backend: str) -> dict:
+    """Table 5's second reading (module docstring): per method and loop, that loop's metrics
+    in its own run, and ``coupling``, the largest |y - r| of the two held loops, mg/l."""
+    from . import case1 as C
+    from .setpoint_metrics import BANDS, step_metrics
+
+    held = dict(zip(C.Y1, C.SET_POINTS))
+    table = {}
+    for meth, (kp, ki) in gains.items():
+        entry: dict = {"status": "ok"}
+        for loop, o, r in zip(LOOPS, C.Y1, C.SET_POINTS):
+            r1 = r * (1.0 + STEP_FRACTION)
+            sched = {**held, o: [(0.0, r), (T_STEP, r1)]}
+            try:
+                res = C.closed_loop(
+                    C.gains_on_bsm1(kp, ki, u_sp), x_sp, u_sp, sched, SETPOINT_DAYS, backend=backend, name=meth
+                )
+            except RuntimeError as exc:
+                entry = {"status": str(exc)}
+                break
+            ms = {b: step_metrics(res.time, res.signals[o], T_STEP, r1, band=b) for b in BANDS}
+            after = res.time >= T_STEP
+            entry[loop] = {
+                "os": ms[0.02].overshoot_pct,
+                "ts_2pct": ms[0.02].settling_min,
+                "ts_5pct": ms[0.05].settling_min,
+                "ssq": ms[0.02].ssq_integral,
+                "ssq_sum": ms[0.02].ssq_sum,
+                "coupling": max(
+                    float(np.max(np.abs(res.signals[oo][after] - rr))) for oo, rr in held.items() if oo != o
+                ),
+            }
+        table[meth] = entry
+    return table
+
+
+def noise_runs(gains: dict, x_sp, u_sp, backend: str) -> dict:
+    """The noise-immunity runs (module docstring): per method, the RMS of K_La3-5 about their
+    means (1/d) and of the true DO3-5 about their set points (mg/l)."""
+    from . import case1 as C
+    from ...engine.system import Sensors
+
+    sd = [DO_SENSOR_SD if o in C.Y1 else 0.0 for o in C.OUTPUTS]
+    out = {}
+    for meth, (kp, ki) in gains.items():
+        try:
+            res = C.closed_loop(
+                C.gains_on_bsm1(kp, ki, u_sp),
+                x_sp,
+                u_sp,
+                dict(zip(C.Y1, C.SET_POINTS)),
+                NOISE_DAYS,
+                backend=backend,
+                name=meth,
+                sensors=Sensors(sigma=sd),
+                seed=7,
+            )
+        except RuntimeError as exc:
+            out[meth] = {"status": str(exc)}
+            continue
+        kla = [res.signals[C.INPUTS[j]] for j in C.U1_INDEX]
+        out[meth] = {
+            "status": "ok",
+            "kla_rms": [float(np.sqrt(np.mean((k - np.mean(k)) ** 2))) for k in kla],
+            "do_rms": [float(np.sqrt(np.mean((res.signals[o] - r) ** 2))) for o, r in zip(C.Y1, C.SET_POINTS)],
+        }
+    return out
+
+
+def _noise_rows(noise: dict) -> list:
+    rows = []
+    for reading, runs in noise.items():
+        ok = {m: v for m, v in runs.items() if v.get("status") == "ok"}
+        if len(ok) < len(runs):
+            failed = ", ".join(m for m in runs if m not in ok)
+            rows.append(_row(f"M1 best noise immunity, simulated ({reading})", "M1", f"runs failed: {failed}", False))
+            continue
+        kla = {m: float(np.sqrt(np.mean(np.square(v["kla_rms"])))) for m, v in ok.items()}
+        do = {m: float(np.sqrt(np.mean(np.square(v["do_rms"])))) for m, v in ok.items()}
+        best_k, best_d = min(kla, key=kla.get), min(do, key=do.get)
+        rows.append(
+            _row(
+                f"M1 best noise immunity, simulated with noisy DO sensors ({reading})",
+                "M1 (lowest command and output noise)",
+                f"lowest K_La RMS {best_k}, lowest DO RMS {best_d} (K_La RMS, 1/d: "
+                + ", ".join(f"{m} {v:.3g}" for m, v in kla.items())
+                + "; DO RMS, mg/l: "
+                + ", ".join(f"{m} {v:.3g}" for m, v in do.items())
+                + ")",
+                best_k == "M1" and best_d == "M1",
+                f"0.5 d at the set points, constant influent, white noise sd {DO_SENSOR_SD:g} mg/l on DO3-5 "
+                "(BSM1 class-A sensor), the same stream for every design; RMS over DO3-5 / K_La3-5",
+            )
+        )
+    return rows
+
+
+def _table5_rows(t5: dict, notes: dict) -> list:
+    """The Table 5 rows of each reading ``t5[reading]``; ``notes[reading]`` says how it was run."""
     rows = []
     for reading, tab in t5.items():
         ok = {m: e for m, e in tab.items() if e.get("status") == "ok"}
@@ -523,8 +647,7 @@ def _table5_rows(t5: dict) -> list:
                     + "; ".join(f"{lp}: " + " ".join(f"{m} {ok[m][lp][key]:.3g}" for m in METHODS) for lp in LOOPS)
                     + ")",
                     best == printed,
-                    "step from the open-loop steady state to 1.5/3/2 mg/l at t = 0.01 d, constant influent; "
-                    "T_s in min, SSQ in (mg/l)^2 d",
+                    notes[reading],
                 )
             )
         worst = [max(ok, key=lambda m, lp=lp: ok[m][lp]["ts_2pct"]) for lp in LOOPS]

@@ -591,7 +591,9 @@ def case1_report(doc, c1: dict, quick: bool) -> None:
         "t = 0.01 d together; 30-s PI with K_La limits 0-360 1/d. OS: largest excursion beyond the set point in % of "
         "the step; T_s: last exit from a band of 2 % (5 %) of the step, read on the 0.001-d grid; SSQ: integral of "
         "(r - y)^2 over 0.3 d, (mg/l)^2 d. Readings: our Lyapunov-tuned gains; Table 3's printed constant gains "
-        "(rho K_c, eps K_i etc.) run on our plant."
+        "(rho K_c, eps K_i etc.) run on our plant. The chapter names no step, so a second reading ('one loop at "
+        "a time'): from the set-point state, one set point stepped by +10 % in a run of its own, the others held; "
+        "its coupling is the largest |y - r| of the held loops."
     )
     t5rows = []
     for reading, tab in c1["table5"].items():
@@ -610,11 +612,35 @@ def case1_report(doc, c1: dict, quick: bool) -> None:
                         lp,
                         f"{pr[0]} / {pr[1]} / {pr[2]:.3g}",
                         f"{v['os']:.1f} / {v['ts_2pct']:.1f} ({v['ts_5pct']:.1f}) / {v['ssq']:.3g}",
+                        f"{v['coupling']:.3g}" if "coupling" in v else "-",
                     ]
                 )
     doc.table(
-        ["gains", "method", "loop", "printed OS % / T_s min / SSQ", "ours OS % / T_s 2 % (5 %) min / SSQ"], t5rows
+        [
+            "gains",
+            "method",
+            "loop",
+            "printed OS % / T_s min / SSQ",
+            "ours OS % / T_s 2 % (5 %) min / SSQ",
+            "coupling, mg/l",
+        ],
+        t5rows,
     )
+    if c1.get("noise"):
+        doc.h(2, "Noise immunity in simulation (DO sensors with white noise, sd 0.25 mg/l)")
+        doc.table(
+            ["gains", "method", "RMS K_La3-5 about the mean, 1/d", "RMS DO3-5 about the set points, mg/l"],
+            [
+                [reading, meth]
+                + (
+                    [", ".join(f"{x:.3g}" for x in v["kla_rms"]), ", ".join(f"{x:.3g}" for x in v["do_rms"])]
+                    if v.get("status") == "ok"
+                    else [v["status"], "-"]
+                )
+                for reading, runs in c1["noise"].items()
+                for meth, v in runs.items()
+            ],
+        )
     rrows = []
     for key, runs in c1.get("rejection", {}).items():
         for meth, v in runs.items():
