@@ -15,7 +15,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..core.kernel import kernel
-from ..signals.reference import chirp, smoother_advance, smoother_matrices, smoother_outputs
+from ..signals.reference import chirp, smoother_advance_packed, smoother_matrices, smoother_outputs
 from .system import SystemReference
 
 
@@ -162,8 +162,6 @@ def smoothed_ref(s, p, t, active, ym, r):
     without the scan each period."""
     ny = int(p[0])
     T = p[1]
-    phi = p[2:18].reshape((4, 4))
-    gam = p[18:22]
     n = int(p[23])
     tmp = s[4 * ny : 4 * ny + 4]
     row = int(s[4 * ny + 5]) - 1
@@ -183,7 +181,7 @@ def smoothed_ref(s, p, t, active, ym, r):
         r[0, i] = a
         r[1, i] = b
         r[2, i] = c
-        smoother_advance(si, r_in, phi, gam, tmp)
+        smoother_advance_packed(si, r_in, p, 2, tmp)  # Phi at p[2:18], Gam at p[18:22]
 
 
 @kernel

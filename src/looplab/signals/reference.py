@@ -99,6 +99,22 @@ def smoother_advance(s, r, phi, gam, tmp):
 
 
 @kernel
+def smoother_advance_packed(s, r, m, o, tmp):
+    """:func:`smoother_advance` with Phi and Gam read from a flat vector: Phi row by row at
+    ``m[o : o + 16]``, Gam at ``m[o + 16 : o + 20]`` (the general engine's reference packs
+    them so). The same products summed in the same order, so the same bits. Why not a
+    ``(4, 4)`` view of ``m``: numba's reshape calls its C helper each time (153 machine
+    instructions per call, each controller period of the general engine's smoothed steps)."""
+    for i in range(4):
+        acc = m[o + 16 + i] * r
+        for j in range(4):
+            acc += m[o + 4 * i + j] * s[j]
+        tmp[i] = acc
+    for i in range(4):
+        s[i] = tmp[i]
+
+
+@kernel
 def chirp(t, f0, f1, duration, amp, phase0):
     """Linear chirp ``amp sin(2 pi (f0 t + (f1 - f0) t^2 / (2 D)) + phase0)`` and its
     first two time derivatives; the frequency stays at ``f1`` after ``duration``."""
