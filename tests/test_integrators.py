@@ -43,12 +43,66 @@ def van_der_pol(x, uc, w, p, dx):
     dx[1] = (1.0 - x[0] * x[0]) * x[1] - x[0]
 
 
-def _ros(deriv, x0, h, t_end, every=1, backend="python"):
+def _lu(a, b, sparse):
+    n = len(b)
+    m, piv, z = a.copy(), np.zeros((n + 2) ** 2 if sparse else n + 2, dtype=np.int64), b.copy()
+    (I.lu_factor_sparse if sparse else I.lu_factor)(m, piv)
+    (I.lu_apply_sparse if sparse else I.lu_apply)(m, piv, z)
+    return m, piv[:n], z
+
+
+def _sparse_cases():
+    """Sparse matrices with a known pattern: a tridiagonal one (no fill-in), an arrow with
+    its dense row and column first (full fill-in), one with zeros on the diagonal (every
+    column pivots), and random patterns of 5-30 % density."""
+    rng = np.random.default_rng(11)
+    n = 12
+    tri = (
+        np.diag(rng.uniform(2, 3, n)) + np.diag(rng.standard_normal(n - 1), 1) + np.diag(rng.standard_normal(n - 1), -1)
+    )
+    yield "tridiagonal", tri, 0
+    arrow = np.diag(rng.uniform(1, 2, n))
+    arrow[0, :], arrow[:, 0] = rng.standard_normal(n), rng.standard_normal(n)
+    yield "arrow", arrow, n * (n - 1) - 2 * (n - 1)
+    perm = np.eye(n)[rng.permutation(n)]
+    swapped = perm @ (tri + 0.1 * arrow)
+    np.fill_diagonal(swapped, 0.0)
+    yield "zero diagonal", swapped, None
+    for k in range(20):
+        a = rng.standard_normal((n, n)) * (rng.random((n, n)) < rng.uniform(0.05, 0.3)) + np.diag(rng.uniform(0, 2, n))
+        yield f"random {k}", a, None
+
+
+@pytest.mark.parametrize("name,a,fill", list(_sparse_cases()), ids=lambda v: v if isinstance(v, str) else "")
+def test_the_sparse_lu_is_the_dense_one_bit_for_bit(name, a, fill):
+    """The factors on their nonzero pattern (what ROS2 uses) equal the dense kernels' bits
+    (factors, pivots, solution) and numpy's solve; the pattern holds the fill-in."""
+    n = a.shape[0]
+    b = np.random.default_rng(n).standard_normal(n)
+    md, pd, zd = _lu(a, b, sparse=False)
+    ms, ps, zs = _lu(a, b, sparse=True)
+    assert np.array_equal(md, ms) and np.array_equal(pd, ps)
+    assert np.array_equal(zd.view(np.int64), zs.view(np.int64))
+    np.testing.assert_allclose(zs, np.linalg.solve(a, b), rtol=1e-12, atol=1e-12)
+    if name == "zero diagonal":
+        assert (pd != np.arange(n)).sum() >= n // 2  # the pivoting case pivots
+    full = np.zeros((n + 2) ** 2, dtype=np.int64)
+    m = a.copy()
+    I.lu_factor_sparse(m, full)
+    lp, up, li, ui, _, _ = I._sparse_offsets(n)
+    nnz_l, nnz_u = full[lp + n], full[up + n]
+    assert nnz_l == np.count_nonzero(np.tril(m, -1)) and nnz_u == np.count_nonzero(np.triu(m, 1))
+    if fill is not None:
+        assert nnz_l + nnz_u == fill + np.count_nonzero(a - np.diag(np.diag(a)))
+
+
+def _ros(deriv, x0, h, t_end, every=1, backend="python", sparse=True):
     step = bound(I.rosenbrock_lanes, backend, deriv=deriv)
     n = len(x0)
     x = np.array([x0], dtype=float)
-    ws, jac, piv = np.zeros((6, 1, n)), np.zeros((1, n + 1, n)), np.zeros((1, n + 2), dtype=np.int64)
-    piv[0, n] = every
+    ws, jac, piv = I.integrator_scratch(1, n, every)
+    if not sparse:
+        piv = piv[:, : n + 2].copy()
     live = np.ones(1, dtype=np.bool_)
     for _ in range(int(round(t_end / h))):
         step(x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), h, live, ws, jac, piv)
@@ -64,6 +118,7 @@ def test_rosenbrock_on_a_stiff_problem_against_radau_with_second_order_convergen
     assert errs[0] < 1e-8
     assert 3.0 < errs[0] / errs[1] < 5.0 and 3.0 < errs[1] / errs[2] < 5.0  # order 2
     assert np.array_equal(_ros(robertson, [1, 0, 0], 0.001, 0.2), _ros(robertson, [1, 0, 0], 0.001, 0.2, 1, "numba"))
+    assert np.array_equal(_ros(robertson, [1, 0, 0], 0.001, 0.2), _ros(robertson, [1, 0, 0], 0.001, 0.2, sparse=False))
 
 
 def test_a_kept_jacobian_keeps_order_two_the_w_method():
@@ -116,3 +171,53 @@ def test_kept_jacobian_in_the_loop_matches_a_fresh_one(delay):
     assert not np.array_equal(kept["xs"], fresh["xs"])
     if delay:
         assert np.array_equal(kept["xs"], _stiff_loop(8, "numba", delay)["xs"])
+
+
+@kernel
+def ring_of_six(x, uc, w, p, dx):
+    """A stiff ring: each state driven by the one before (row i: columns i - 1 and i)."""
+    dx[0] = x[5] * x[5] - 50.0 * x[0]
+    for i in range(1, 6):
+        dx[i] = x[i - 1] - (1.0 + 10.0 * i) * x[i] * x[i] * x[i]
+
+
+RING = np.eye(6, dtype=bool) | np.roll(np.eye(6, dtype=bool), -1, axis=1)
+
+
+def test_jacobian_groups_share_no_row():
+    g = I.jacobian_groups(RING)
+    ng, nx = int(g[0]), 6
+    gptr, cols = g[1 : nx + 2], g[nx + 2 : 2 * nx + 2]
+    assert ng == 2  # a ring of even length: every other column
+    assert sorted(cols) == list(range(nx))
+    for k in range(ng):
+        members = cols[gptr[k] : gptr[k + 1]]
+        assert not (RING[:, members].sum(axis=1) > 1).any()
+    with pytest.raises(ValueError, match="jacobian_pattern"):
+        I.jacobian_groups(np.ones((3, 4), dtype=bool))
+
+
+def _ring(groups, every):
+    x = np.array([[1.0, 0.5, 0.2, 0.1, 0.3, 0.7]])
+    ws, jac, piv = I.integrator_scratch_grouped(1, 6, every, groups)
+    live = np.ones(1, dtype=np.bool_)
+    for _ in range(40):
+        I.rosenbrock_lanes(
+            ring_of_six, x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), 0.01, live, ws, jac, piv
+        )
+    return x[0]
+
+
+@pytest.mark.parametrize("every", [1, 3])
+def test_grouped_jacobian_is_the_column_by_column_one_bit_for_bit(every):
+    """With a complete pattern one slope per group gives every entry as its own column's
+    slope does (the entries off the pattern the same -0.0); an incomplete pattern mixes
+    two columns and moves the result (why the pattern must hold every dependence)."""
+    plain = _ring(np.zeros(0, dtype=np.int64), every)
+    grouped = _ring(I.jacobian_groups(RING), every)
+    assert np.array_equal(plain.view(np.int64), grouped.view(np.int64))
+    dense = np.ones((6, 6), dtype=bool)
+    assert np.array_equal(plain.view(np.int64), _ring(I.jacobian_groups(dense), every).view(np.int64))
+    missing = RING.copy()
+    missing[0, 5] = False  # x5 -> f0 left out: J[0, 5] is lost
+    assert not np.array_equal(plain, _ring(I.jacobian_groups(missing), every))

@@ -3,8 +3,13 @@
 Each is a kernel ``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv)``: ``deriv(x, uc, w, p,
 dx)`` the plant's slope (of a discrete plant: its next state), ``x`` (lanes, nx) the states,
 ``live`` which lanes still run, ``ws`` (6, lanes, nx) the stages' scratch, and ``jac``
-(lanes, nx + 1, nx) and ``piv`` (lanes, nx + 2) what the Rosenbrock method keeps between
-steps (its Jacobian's factors and their bookkeeping; the others ignore them).
+(lanes, nx + 1, nx) and ``piv`` (lanes, ``(nx + 2)**2`` and the Jacobian's column groups,
+if any) what the Rosenbrock method keeps between steps (its Jacobian's factors, their
+pattern and bookkeeping; the others ignore them): :func:`integrator_scratch_grouped`.
+
+ROS2's cost on BSM1 (145 states, J 2.9 % nonzero; one lane, 30 s steps, a Jacobian every
+5 steps; the integrator alone, this machine): 52 us a step dense, 23-27 us with the factors
+on their pattern, 12.6 us with the Jacobian from its 14 column groups, the same bits each.
 
 Written by hand because they run inside the compiled loop, per lane and inner step; the
 tests compare them with scipy's ``solve_ivp`` and with exact solutions.
@@ -30,13 +35,64 @@ def integrator_scratch(nl, nx, jevery):
     """The arrays every integrator is handed, for ``nl`` lanes of ``nx`` states: ``ws`` the
     stages' scratch, ``jac`` and ``piv`` what the Rosenbrock method keeps between steps, with
     ``piv[l, nx]`` its Jacobian's reuse count ``jevery`` (``Run.jacobian_every``). Here, by the
-    integrators, so that their layout is this module's business alone."""
+    integrators, so that their layout is this module's business alone. No Jacobian pattern:
+    :func:`integrator_scratch_grouped` with none."""
+    return integrator_scratch_grouped(nl, nx, jevery, np.zeros(0, dtype=np.int64))
+
+
+@kernel
+def integrator_scratch_grouped(nl, nx, jevery, groups):
+    """:func:`integrator_scratch` with the column groups of a plant's Jacobian pattern
+    (:func:`jacobian_groups`; an empty array: none).
+
+    ``piv`` (lanes, ``(nx + 2)**2 + groups.size``): the pivots and the two counters, then
+    the nonzero pattern of the factors (:func:`lu_factor_sparse`), then ``groups``. A
+    ``piv`` of only ``nx + 2`` columns makes :func:`rosenbrock_lanes` factorise and solve
+    densely, one of ``(nx + 2)**2`` on the pattern (the same bits either way)."""
     ws = np.zeros((6, nl, nx))
     jac = np.zeros((nl, nx + 1, nx))
-    piv = np.zeros((nl, nx + 2), dtype=np.int64)
+    w0 = (nx + 2) * (nx + 2)
+    piv = np.zeros((nl, w0 + groups.shape[0]), dtype=np.int64)
     for l in range(nl):
         piv[l, nx] = jevery
+        for i in range(groups.shape[0]):
+            piv[l, w0 + i] = groups[i]
     return ws, jac, piv
+
+
+def jacobian_groups(pattern) -> np.ndarray:
+    """Column groups of a Jacobian with the structural nonzero pattern ``pattern`` (nx, nx;
+    ``pattern[i, j]``: ``f_i`` may depend on ``x_j``) for :func:`integrator_scratch_grouped`:
+    columns that share no row, perturbed together, so that one slope gives each of them
+    (Curtis, Powell and Reid 1974), chosen greedily in column order.
+
+    The pattern must hold every dependence, not only the nonzeros at one state: a missing
+    entry would mix two columns' slopes (with it complete, ``J`` is the column-by-column one
+    bit for bit). Returns int64: the number of groups ``ng``, the groups' starts (``nx + 1``
+    slots, ``ng + 1`` used), their columns (``nx``), the pattern's column starts (``nx + 1``)
+    and row indices (its nonzeros). Plain Python: it runs once, when a run is packed."""
+    pat = np.asarray(pattern, dtype=bool)
+    if pat.ndim != 2 or pat.shape[0] != pat.shape[1] or pat.shape[0] < 1:
+        raise ValueError(f"jacobian_pattern: need a square (nx, nx) array, got shape {pat.shape}")
+    nx = pat.shape[0]
+    rows = [np.flatnonzero(pat[:, j]) for j in range(nx)]
+    taken: list[np.ndarray] = []  # per group: the rows its columns fill
+    members: list[list[int]] = []
+    for j in range(nx):
+        for g, used in enumerate(taken):
+            if not used[rows[j]].any():
+                break
+        else:
+            taken.append(np.zeros(nx, dtype=bool))
+            members.append([])
+            g = len(taken) - 1
+        taken[g][rows[j]] = True
+        members[g].append(j)
+    ng = len(members)
+    gptr = np.zeros(nx + 1, dtype=np.int64)
+    gptr[1 : ng + 1] = np.cumsum([len(m) for m in members])
+    cptr = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
+    return np.concatenate([[ng], gptr, np.concatenate(members), cptr, np.concatenate(rows)]).astype(np.int64)
 
 
 @kernel
@@ -118,9 +174,16 @@ def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     are renewed sooner when ``dt`` changes (a step split at a switching instant). Kept per
     lane: ``jac[l, :nx]`` the factors, ``jac[l, nx, 0]`` the ``dt`` they were made for,
     ``piv[l, nx + 1]`` the steps taken on them. The step itself is chosen by the convergence
-    check of :func:`looplab.engine.mimo.step_convergence`."""
+    check of :func:`looplab.engine.mimo.step_convergence`.
+
+    With a ``piv`` of ``(nx + 2)**2`` columns (:func:`integrator_scratch`) the factors are
+    made and applied on their nonzero pattern (:func:`lu_factor_sparse`), else densely
+    (:func:`lu_factor`): the same arithmetic on the nonzero terms, so the same bits."""
     nl = x.shape[0]
     nx = x.shape[1]
+    w0 = (nx + 2) * (nx + 2)
+    sparse = piv.shape[1] >= w0
+    grouped = piv.shape[1] > w0
     k1, a2, xt, f0 = ws[0], ws[2], ws[4], ws[5]
     gdt = ROS_GAMMA * dt
     for l in range(nl):
@@ -129,32 +192,56 @@ def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
         xl = x[l]
         lu = jac[l, :nx]
         fresh = piv[l, nx + 1] >= piv[l, nx] or jac[l, nx, 0] != dt
-        # column nx is f(x) itself, the others the perturbed slopes of J
-        for j in range(0 if fresh else nx, nx + 1):
+        for i in range(nx):
+            xt[l, i] = xl[i]
+        deriv(xt[l], uc[l], w[l], pp[l], k1[l])
+        if fresh and grouped:
+            # a group's columns share no row of the pattern: one slope gives them all, and
+            # each entry off the pattern is the -0.0 that a column by itself gives there
+            pg = piv[l, w0:]
             for i in range(nx):
-                xt[l, i] = xl[i]
-            dlt = 1.0
-            if j < nx:
+                for j in range(nx):
+                    lu[i, j] = -0.0
+            for g in range(pg[0]):
+                for t in range(pg[1 + g], pg[2 + g]):
+                    j = pg[nx + 2 + t]
+                    xt[l, j] = xl[j] + 1.4901161193847656e-08 * max(1.0, abs(xl[j]))
+                deriv(xt[l], uc[l], w[l], pp[l], f0[l])
+                for t in range(pg[1 + g], pg[2 + g]):
+                    j = pg[nx + 2 + t]
+                    xt[l, j] = xl[j]
+                    dlt = 1.4901161193847656e-08 * max(1.0, abs(xl[j]))
+                    for s in range(pg[2 * nx + 2 + j], pg[2 * nx + 3 + j]):
+                        i = pg[3 * nx + 3 + s]
+                        lu[i, j] = -gdt * (f0[l, i] - k1[l, i]) / dlt
+            for j in range(nx):
+                lu[j, j] += 1.0
+        elif fresh:
+            # column j of W from the slope with x_j perturbed (one strided pass over W)
+            for j in range(nx):
+                for i in range(nx):
+                    xt[l, i] = xl[i]
                 dlt = 1.4901161193847656e-08 * max(1.0, abs(xl[j]))
                 xt[l, j] = xl[j] + dlt
-            deriv(xt[l], uc[l], w[l], pp[l], f0[l] if j < nx else k1[l])
-            if j < nx:
+                deriv(xt[l], uc[l], w[l], pp[l], f0[l])
                 for i in range(nx):
-                    lu[i, j] = f0[l, i]
-        if fresh:
-            for j in range(nx):
-                dlt = 1.4901161193847656e-08 * max(1.0, abs(xl[j]))
-                for i in range(nx):
-                    lu[i, j] = -gdt * (lu[i, j] - k1[l, i]) / dlt
+                    lu[i, j] = -gdt * (f0[l, i] - k1[l, i]) / dlt
                 lu[j, j] += 1.0
-            lu_factor(lu, piv[l])
+        if fresh:
+            if sparse:
+                lu_factor_sparse(lu, piv[l])
+            else:
+                lu_factor(lu, piv[l])
             jac[l, nx, 0] = dt
             piv[l, nx + 1] = 0
         piv[l, nx + 1] += 1
         a1 = ws[1][l]
         for i in range(nx):
             a1[i] = k1[l, i]
-        lu_apply(lu, piv[l], a1)
+        if sparse:
+            lu_apply_sparse(lu, piv[l], a1)
+        else:
+            lu_apply(lu, piv[l], a1)
         for i in range(nx):
             xt[l, i] = xl[i] + dt * a1[i]
     for l in range(nl):
@@ -166,7 +253,10 @@ def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
         a1 = ws[1][l]
         for i in range(nx):
             a2[l, i] = f0[l, i] - 2.0 * a1[i]
-        lu_apply(jac[l, :nx], piv[l], a2[l])
+        if sparse:
+            lu_apply_sparse(jac[l, :nx], piv[l], a2[l])
+        else:
+            lu_apply(jac[l, :nx], piv[l], a2[l])
         for i in range(nx):
             x[l, i] += dt * (1.5 * a1[i] + 0.5 * a2[l, i])
 
@@ -225,6 +315,122 @@ def lu_apply(a, piv, b):
     for i in range(n - 1, -1, -1):
         acc = b[i]
         for j in range(i + 1, n):
+            acc -= a[i, j] * b[j]
+        d = a[i, i]
+        b[i] = acc / (d if d != 0.0 else 1e-300)
+
+
+@kernel
+def _sparse_offsets(n):
+    """Where :func:`lu_factor_sparse` keeps the pattern in a ``piv`` row of ``(n + 2)**2``:
+    after the pivots (``n``) and the two counters of :func:`rosenbrock_lanes`, L's column
+    starts (``n + 1``), U's row starts (``n + 1``), L's row indices and U's column indices
+    (``n (n - 1) / 2`` each), and two scratch vectors of ``n``."""
+    lp = n + 2
+    up = lp + n + 1
+    li = up + n + 1
+    ui = li + n * (n - 1) // 2
+    rid = ui + n * (n - 1) // 2
+    return lp, up, li, ui, rid, rid + n
+
+
+@kernel
+def lu_factor_sparse(a, piv):
+    """:func:`lu_factor` on the nonzeros: the same factors, bit for bit, and their pattern.
+
+    ``a`` (n, n) dense; ``piv`` a row of at least ``(n + 2)**2`` (layout:
+    :func:`_sparse_offsets`). Each pivot row's nonzeros to the right of the diagonal (U's
+    row ``k``, final once it is the pivot row) are listed, and the rows below with a nonzero
+    in column ``k`` are updated on those columns only; a term skipped is ``f * 0``, which
+    leaves a nonzero entry as it was (a zero may end as -0 for +0). The rows of L's column
+    ``k`` are kept as row identities and mapped to their final positions at the end (later
+    pivots still swap whole rows). BSM1 (145 states, J 2.9 % nonzero): 1744 nonzeros in
+    L + U of 21025.
+
+    Written by hand for the reason :func:`lu_factor` is (a sparse LU of scipy's cannot run
+    in the compiled loop); the tests compare it with ``numpy.linalg.solve`` and with
+    :func:`lu_factor` bit for bit."""
+    n = a.shape[0]
+    lp, up, li, ui, rid, tmp = _sparse_offsets(n)
+    for i in range(n):
+        piv[rid + i] = i
+    cl = 0
+    cu = 0
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        m = 0
+        for i in range(k + 1, n):
+            v = a[i, k]
+            if v != 0.0:
+                piv[tmp + m] = i
+                m += 1
+                if abs(v) > big:
+                    big = abs(v)
+                    p = i
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                tmp_v = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp_v
+            r = piv[rid + k]
+            piv[rid + k] = piv[rid + p]
+            piv[rid + p] = r
+        d = a[k, k]
+        if d == 0.0:
+            d = 1e-300
+        u0 = cu
+        piv[up + k] = cu
+        for j in range(k + 1, n):
+            if a[k, j] != 0.0:
+                piv[ui + cu] = j
+                cu += 1
+        piv[lp + k] = cl
+        # rows with a nonzero in column k before the swap: after it the list still holds
+        # them (row p now holds the old row k, checked for zero here as every row is)
+        for s in range(m):
+            i = piv[tmp + s]
+            f = a[i, k]
+            if f == 0.0:
+                continue
+            f = f / d
+            a[i, k] = f
+            piv[li + cl] = piv[rid + i]
+            cl += 1
+            for t in range(u0, cu):
+                j = piv[ui + t]
+                a[i, j] -= f * a[k, j]
+    piv[lp + n] = cl
+    piv[up + n] = cu
+    for q in range(n):
+        piv[tmp + piv[rid + q]] = q
+    for t in range(cl):
+        piv[li + t] = piv[tmp + piv[li + t]]
+
+
+@kernel
+def lu_apply_sparse(a, piv, b):
+    """:func:`lu_apply` on the pattern of :func:`lu_factor_sparse`: the same terms in the
+    same order, less the zero ones, so the same bits. L is applied column by column (each
+    ``b[i]`` still receives its terms in increasing ``k``), U row by row."""
+    n = b.shape[0]
+    lp, up, li, ui, _, _ = _sparse_offsets(n)
+    for k in range(n):
+        p = int(piv[k])
+        if p != k:
+            v = b[k]
+            b[k] = b[p]
+            b[p] = v
+    for k in range(n):
+        bk = b[k]
+        for t in range(piv[lp + k], piv[lp + k + 1]):
+            i = piv[li + t]
+            b[i] -= a[i, k] * bk
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for t in range(piv[up + i], piv[up + i + 1]):
+            j = piv[ui + t]
             acc -= a[i, j] * b[j]
         d = a[i, i]
         b[i] = acc / (d if d != 0.0 else 1e-300)
