@@ -221,3 +221,38 @@ def test_grouped_jacobian_is_the_column_by_column_one_bit_for_bit(every):
     missing = RING.copy()
     missing[0, 5] = False  # x5 -> f0 left out: J[0, 5] is lost
     assert not np.array_equal(plain, _ring(I.jacobian_groups(missing), every))
+
+
+def test_bsm1s_probed_pattern_holds_its_numeric_jacobians():
+    """BSM1's structural pattern (plants/bsm1/pattern.py, probed at random states) holds
+    the nonzeros of forward-difference Jacobians at states it was not probed at: the stored
+    200-day state, bsm2-python's start (a settler far from equilibrium), the same under the
+    dry file's first rows and BSM1's own limits (K_La 0 and 360, Q_intr 0), and random
+    states of another seed; and it gives the 14 groups the speed figures rest on."""
+    from looplab.plants.bsm1.benchmark import reference_state
+    from looplab.plants.bsm1.influent import influent
+    from looplab.plants.bsm1.model import NX, bsm1_deriv, bsm1_system, bsm2_python_initial_state
+    from looplab.plants.bsm1.pattern import _probe_point, jacobian_pattern
+    from looplab.plants.bsm1.simulate import open_loop_commands
+
+    p = bsm1_system().params
+    pat = jacobian_pattern(p)
+    assert int(I.jacobian_groups(pat)[0]) == 14
+    u0 = open_loop_commands()
+    sig = influent("dry")[0]
+    rng = np.random.default_rng(12345)
+    cases = [(reference_state(), u0, sig[0]), (bsm2_python_initial_state(), u0, sig[40])]
+    for kla, qi in ((0.0, 0.0), (360.0, 92230.0)):
+        u = u0.copy()
+        u[4], u[5] = kla, qi
+        cases.append((reference_state(), u, sig[200]))
+    cases += [_probe_point(rng) for _ in range(3)]
+    for x, u, w in cases:
+        f0, f = np.zeros(NX), np.zeros(NX)
+        bsm1_deriv(x.copy(), u, np.asarray(w, dtype=float), p, f0)
+        for j in range(NX):
+            xp = x.copy()
+            xp[j] += 1.4901161193847656e-08 * max(1.0, abs(x[j]))
+            bsm1_deriv(xp, u, np.asarray(w, dtype=float), p, f)
+            outside = (f != f0) & ~pat[:, j]
+            assert not outside.any(), (j, np.flatnonzero(outside))
