@@ -205,6 +205,11 @@ def optimise_scalars(
         g = tune(sys, method, **p)
         return lyapunov_cost(sys, g.kp, g.ki, q, r, q_on, norm)[1]
 
-    res = minimize(cost, pack(base), method="Nelder-Mead", options={"maxiter": maxiter, "xatol": 1e-4, "fatol": 1e-9})
+    # an unstable loop costs inf on purpose; Nelder-Mead's convergence test then subtracts
+    # infinities, which numpy would report as a warning to the user on every such search
+    with np.errstate(invalid="ignore"):
+        res = minimize(
+            cost, pack(base), method="Nelder-Mead", options={"maxiter": maxiter, "xatol": 1e-4, "fatol": 1e-9}
+        )
     p = unpack(res.x)
     return tune(sys, method, **p), float(res.fun)

@@ -226,8 +226,6 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
     if quick:
         rows.append(_row("Case 1 identification, Tables 1, 3, 5, DRGA, Figs. 6, 9, 11", "-", "-", "not run (--quick)"))
         return rows, data
-    from ...analysis.interaction import rga_steady_state
-    from ...tuning.mimo_pi import optimise_scalars
     from . import case1 as C
 
     # identification at the three conditions
@@ -235,93 +233,25 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
     x7 = C.window_state(x_ol, u_ol, "dry", C.WINDOWS["dry"][0], backend=backend)
     for kind in ("dry", "rain"):
         ex[kind] = C.excite(x7, u_ol, kind, C.WINDOWS[kind], backend=backend)
-    models, vafs = {}, {}
-    for kind in ("constant", "dry", "rain"):
-        for with_d in (False, True) if kind != "constant" else (False,):
-            key = kind + ("+d" if with_d else "")
-            m, v = C.identify_case1(ex[kind], C.ORDERS[kind], with_d=with_d)
-            models[key], vafs[key] = m, v
+    models, vafs = _identify(ex)
     data["vaf"] = {k: v.tolist() for k, v in vafs.items()}
     for kind in ("constant", "dry", "rain"):
-        keys = [kind] if kind == "constant" else [kind, kind + "+d"]
-        ours = "; ".join(
-            f"{'u+d' if k.endswith('+d') else 'u only'}: " + ", ".join(f"{x:.2f}" for x in vafs[k]) for k in keys
-        )
-        best = vafs[keys[-1]]
-        rows.append(
-            _row(
-                f"Table 1 {kind}: VAF (Eq. 7) of the order-{C.ORDERS[kind]} model on the held-out quarter, % (DO3, DO4, DO5)",
-                ", ".join(f"{x:g}" for x in TABLE1[kind]),
-                ours,
-                bool((best >= 80).all()) or "not reproduced",
-                "reproduced = every VAF >= 80 % (the chapter: 'around 85 % and above'); u+d: Q_in, S_NH,in, S_S,in "
-                "as measured inputs (Eq. 4)"
-                if kind != "constant"
-                else "PRBS +-10 % of K_La, clock 7.2 min, days 0-3",
-            )
-        )
+        rows.append(_vaf_row(kind, vafs))
     # models for design: constant; dry and rain from the u+d identification (B_p part)
     design = {"constant": "constant", "dry": "dry+d", "rain": "rain+d"}
     syss = {kind: C.plant_part(models[key]) for kind, key in design.items()}
-    rgas = {kind: rga_steady_state(s) for kind, s in syss.items()}
+    rgas = _rgas(syss)
     data["rga"] = {k: v.tolist() for k, v in rgas.items()}
-    data["rga_u_only"] = {k: rga_steady_state(C.plant_part(models[k])).tolist() for k in ("dry", "rain")}
-    for kind, L in rgas.items():
-        d = float(np.max(np.abs(L - np.array(EQ_RGA[kind]))))
-        ordering = kind != "constant"
-        rows.append(
-            _row(
-                f"Case 1 {kind} steady-state RGA (Eq. {EQ_NO[kind]}) of our identified model",
-                "diag " + ", ".join(f"{v:.3f}" for v in np.diag(EQ_RGA[kind])),
-                "diag " + ", ".join(f"{v:.3f}" for v in np.diag(L)) + f"; max |diff| {d:.3f}",
-                d < 0.1 if not ordering else (bool((np.diag(L) > 1).all()) or "not reproduced"),
-                "constant: within 0.1 per entry; dry/rain: reproduced = every diagonal > 1 (the chapter's "
-                "'large values on the diagonal, negative off-diagonal'); the DC gain of a 3-day identification "
-                "is the gain of the fast (hours) modes",
-            )
-        )
+    data["rga_u_only"] = {
+        k: v.tolist() for k, v in _rgas({k: C.plant_part(models[k]) for k in ("dry", "rain")}).items()
+    }
+    rows += [_rga_row(kind, L) for kind, L in rgas.items()]
     rows += _drga_rows(syss, data)
     rows.append(_bandwidth_row(syss["constant"], data))
     # tunings (Table 3's analog)
-    tunings = {}
-    for kind, s in syss.items():
-        tunings[kind] = {}
-        for meth in METHODS:
-            start, shrunk = stable_start(s, meth, TABLE3[kind][meth])
-            g, cost = optimise_scalars(s, meth, start, q=1e6, r=1e-3)
-            tunings[kind][meth] = {
-                "kp": g.kp,
-                "ki": g.ki,
-                "K": g.K,
-                "rho": g.rho,
-                "eps": g.eps,
-                "cost": cost,
-                "stable_on_model": bool(np.isfinite(cost)),
-                "start_divided_by": 10**shrunk,
-                **g.extra,
-            }
-        unstable = [m for m, e in tunings[kind].items() if not e["stable_on_model"]]
-        shrunk_m = [f"{m} (/{e['start_divided_by']:g})" for m, e in tunings[kind].items() if e["start_divided_by"] > 1]
-        rows.append(
-            _row(
-                f"Table 3 {kind}: M1-M4 Lyapunov-tuned on our {kind} model (a stable loop on the model)",
-                "4 designs",
-                "stable: "
-                + (", ".join(m for m in METHODS if m not in unstable) or "none")
-                + ("; no stable scalars found (cost inf): " + ", ".join(unstable) if unstable else "")
-                + ("; started from Table 3's scalars divided by: " + ", ".join(shrunk_m) if shrunk_m else ""),
-                not unstable,
-                "Nelder-Mead on log(rho), log(eps) from Table 3's scalars; where the loop on our model is unstable "
-                "there (cost inf, the search cannot move), from those scalars divided by 10 until it is stable",
-            )
-        )
-    data["tunings"] = {
-        k: {
-            m: {a: np.asarray(b).tolist() if isinstance(b, np.ndarray) else b for a, b in e.items()}
-            for m, e in v.items()
-        }
-        for k, v in tunings.items()
-    }
+    tunings = {kind: _tune(s, kind) for kind, s in syss.items()}
+    rows += [_tuning_row(kind, t) for kind, t in tunings.items()]
+    data["tunings"] = _listed(tunings)
     # loop analysis on the constant model
     meas = {m: _sensitivity_measures(syss["constant"], e["kp"], e["ki"]) for m, e in tunings["constant"].items()}
     meas_p = {m: _sensitivity_measures(syss["constant"], *g) for m, g in printed_gains().items()}
@@ -350,27 +280,157 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
         own = {m: (e["kp"], e["ki"]) for m, e in tunings[kind].items()}
         for reading, gains in (("own", own), ("constant-model", const_gains)):
             rej[f"{kind}/{reading}"], rtraces[f"{kind}/{reading}"] = rejection_runs(gains, x7, u_ol, kind, backend)
+    # the chapter states neither the operating point nor the excitation amplitude of its dry and
+    # rain models: a second reading, around the set-point state (where those loops run) with
+    # PRBS +-30 % of its K_La
+    x7_sp = C.window_state(x_sp, u_sp, "dry", C.WINDOWS["dry"][0], backend=backend)
+    ex30 = {k: C.excite(x7_sp, u_sp, k, C.WINDOWS[k], amp=AMP_ALT, backend=backend) for k in ("dry", "rain")}
+    models30, vafs30 = _identify(ex30)
+    data["vaf_prbs30"] = {k: v.tolist() for k, v in vafs30.items()}
+    syss30 = {k: C.plant_part(models30[k + "+d"]) for k in ("dry", "rain")}
+    rgas30 = _rgas(syss30)
+    data["rga_prbs30"] = {k: v.tolist() for k, v in rgas30.items()}
+    tun30 = {k: _tune(s, k) for k, s in syss30.items()}
+    data["tunings_prbs30"] = _listed(tun30)
+    for kind in ("dry", "rain"):
+        rows.append(_vaf_row(kind, vafs30, ALT_LABEL))
+        rows.append(_rga_row(kind, rgas30[kind], ALT_LABEL))
+        rows.append(_tuning_row(kind, tun30[kind], ALT_LABEL))
+        own = {m: (e["kp"], e["ki"]) for m, e in tun30[kind].items()}
+        rej[f"{kind}/own{ALT_LABEL}"], _ = rejection_runs(own, x7, u_ol, kind, backend)
     data["rejection"] = rej
-    for key, runs in rej.items():
-        kind, reading = key.split("/")
-        ok = {m: v for m, v in runs.items() if v.get("status") == "ok"}
-        best = min(ok, key=lambda m: ok[m]["rms_total"]) if ok else None
-        rows.append(
-            _row(
-                f"Fig. 6 {kind} ({reading} tuning): M4 lowest output error ('M4 best for rejection')",
-                "M4",
-                ", ".join(
-                    f"{m} {v['rms_total']:.4f}" if v.get("status") == "ok" else f"{m} {v['status']}"
-                    for m, v in runs.items()
-                ),
-                best == "M4",
-                f"RMS of r - y over DO3-5, days {REJECT[2]:g}-{REJECT[1]:g}, mg/l; own = the {kind} (u+d) model's "
-                "Lyapunov tuning (see the Table 3 row: unstable designs are run as found), constant-model = the "
-                "constant model's",
-            )
-        )
+    rows += [_rejection_row(key, runs) for key, runs in rej.items()]
     data["figures"] = case1_figures(syss, models, lin["lin"], tunings, traces, rtraces, out)
     return rows, data
+
+
+AMP_ALT = 0.3  # the second dry/rain identification: PRBS +-30 % of the set-point state's K_La
+ALT_LABEL = ", at the set points, PRBS +-30 %"
+
+
+def _identify(ex: dict) -> tuple[dict, dict]:
+    """Models and VAFs of each condition's excitation data: ``kind`` (K_La only) and, for
+    dry and rain, ``kind+d`` (the measured influent as inputs too, Eq. 4)."""
+    from . import case1 as C
+
+    models, vafs = {}, {}
+    for kind, d in ex.items():
+        for with_d in (False, True) if kind != "constant" else (False,):
+            key = kind + ("+d" if with_d else "")
+            models[key], vafs[key] = C.identify_case1(d, C.ORDERS[kind], with_d=with_d)
+    return models, vafs
+
+
+def _rgas(syss: dict) -> dict:
+    from ...analysis.interaction import rga_steady_state
+
+    return {kind: rga_steady_state(s) for kind, s in syss.items()}
+
+
+def _listed(tunings: dict) -> dict:
+    return {
+        k: {
+            m: {a: np.asarray(b).tolist() if isinstance(b, np.ndarray) else b for a, b in e.items()}
+            for m, e in v.items()
+        }
+        for k, v in tunings.items()
+    }
+
+
+def _vaf_row(kind: str, vafs: dict, label: str = "") -> dict:
+    from . import case1 as C
+
+    keys = [kind] if kind == "constant" else [kind, kind + "+d"]
+    ours = "; ".join(
+        f"{'u+d' if k.endswith('+d') else 'u only'}: " + ", ".join(f"{x:.2f}" for x in vafs[k]) for k in keys
+    )
+    best = vafs[keys[-1]]
+    return _row(
+        f"Table 1 {kind}{label}: VAF (Eq. 7) of the order-{C.ORDERS[kind]} model on the held-out quarter, % "
+        "(DO3, DO4, DO5)",
+        ", ".join(f"{x:g}" for x in TABLE1[kind]),
+        ours,
+        bool((best >= 80).all()) or "not reproduced",
+        "reproduced = every VAF >= 80 % (the chapter: 'around 85 % and above'); u+d: Q_in, S_NH,in, S_S,in "
+        "as measured inputs (Eq. 4); "
+        + (
+            f"PRBS +-{100 * AMP_ALT:g} % of the set-point state's K_La"
+            if label
+            else "PRBS +-10 % of the open-loop K_La (240/240/84 1/d)"
+        )
+        + ", clock 7.2 min"
+        if kind != "constant"
+        else "PRBS +-10 % of K_La, clock 7.2 min, days 0-3",
+    )
+
+
+def _rga_row(kind: str, L, label: str = "") -> dict:
+    d = float(np.max(np.abs(L - np.array(EQ_RGA[kind]))))
+    ordering = kind != "constant"
+    return _row(
+        f"Case 1 {kind}{label} steady-state RGA (Eq. {EQ_NO[kind]}) of our identified model",
+        "diag " + ", ".join(f"{v:.3f}" for v in np.diag(EQ_RGA[kind])),
+        "diag " + ", ".join(f"{v:.3f}" for v in np.diag(L)) + f"; max |diff| {d:.3f}",
+        d < 0.1 if not ordering else (bool((np.diag(L) > 1).all()) or "not reproduced"),
+        "constant: within 0.1 per entry; dry/rain: reproduced = every diagonal > 1 (the chapter's "
+        "'large values on the diagonal, negative off-diagonal'); the DC gain of a 3-day identification "
+        "is the gain of the fast (hours) modes",
+    )
+
+
+def _tune(s, kind: str) -> dict:
+    """M1-M4 Lyapunov-tuned on the model ``s`` from Table 3's ``kind`` scalars."""
+    from ...tuning.mimo_pi import optimise_scalars
+
+    out = {}
+    for meth in METHODS:
+        start, shrunk = stable_start(s, meth, TABLE3[kind][meth])
+        g, cost = optimise_scalars(s, meth, start, q=1e6, r=1e-3)
+        out[meth] = {
+            "kp": g.kp,
+            "ki": g.ki,
+            "K": g.K,
+            "rho": g.rho,
+            "eps": g.eps,
+            "cost": cost,
+            "stable_on_model": bool(np.isfinite(cost)),
+            "start_divided_by": 10**shrunk,
+            **g.extra,
+        }
+    return out
+
+
+def _tuning_row(kind: str, tun: dict, label: str = "") -> dict:
+    unstable = [m for m, e in tun.items() if not e["stable_on_model"]]
+    shrunk_m = [f"{m} (/{e['start_divided_by']:g})" for m, e in tun.items() if e["start_divided_by"] > 1]
+    return _row(
+        f"Table 3 {kind}{label}: M1-M4 Lyapunov-tuned on our {kind} model (a stable loop on the model)",
+        "4 designs",
+        "stable: "
+        + (", ".join(m for m in METHODS if m not in unstable) or "none")
+        + ("; no stable scalars found (cost inf): " + ", ".join(unstable) if unstable else "")
+        + ("; started from Table 3's scalars divided by: " + ", ".join(shrunk_m) if shrunk_m else ""),
+        not unstable,
+        "Nelder-Mead on log(rho), log(eps) from Table 3's scalars; where the loop on our model is unstable "
+        "there (cost inf, the search cannot move), from those scalars divided by 10 until it is stable",
+    )
+
+
+def _rejection_row(key: str, runs: dict) -> dict:
+    kind, reading = key.split("/")
+    ok = {m: v for m, v in runs.items() if v.get("status") == "ok"}
+    best = min(ok, key=lambda m: ok[m]["rms_total"]) if ok else None
+    return _row(
+        f"Fig. 6 {kind} ({reading} tuning): M4 lowest output error ('M4 best for rejection')",
+        "M4",
+        ", ".join(
+            f"{m} {v['rms_total']:.4f}" if v.get("status") == "ok" else f"{m} {v['status']}" for m, v in runs.items()
+        ),
+        best == "M4",
+        f"RMS of r - y over DO3-5, days {REJECT[2]:g}-{REJECT[1]:g}, mg/l; own = the {kind} (u+d) model's "
+        "Lyapunov tuning (see the Table 3 row: unstable designs are run as found), constant-model = the "
+        "constant model's",
+    )
 
 
 def _drga_rows(syss, data) -> list:

@@ -549,10 +549,21 @@ def case1_report(doc, c1: dict, quick: bool) -> None:
                     ", ".join(f"{x:.2f}" for x in c1["vaf"][key]),
                 ]
             )
+        for key in [kind, kind + "+d"] if kind + "+d" in c1.get("vaf_prbs30", {}) else []:
+            vrows.append(
+                [
+                    kind,
+                    "ours (" + ("u+d" if key.endswith("+d") else "u") + ", at the set points, PRBS +-30 %)",
+                    ", ".join(f"{x:.2f}" for x in c1["vaf_prbs30"][key]),
+                ]
+            )
     doc.table(["model", "", "VAF % (DO3, DO4, DO5)"], vrows)
     doc.p(
         "Steady-state RGAs of our models (dry and rain: u+d; u only in ch01.json): "
         + "; ".join(f"{k} {np.round(v, 3).tolist()}" for k, v in c1["rga"].items())
+        + ". The chapter states neither the operating point nor the amplitude of its dry and rain excitation; "
+        "around the set-point state with PRBS +-30 % of its K_La (u+d): "
+        + "; ".join(f"{k} {np.round(v, 3).tolist()}" for k, v in c1.get("rga_prbs30", {}).items())
     )
     trows = []
     for kind, t in c1["tunings"].items():
