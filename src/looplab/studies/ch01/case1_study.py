@@ -556,7 +556,6 @@ def fig11_verdict(levels: dict, order: list) -> str:
 def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:
     """Table 5's runs (module docstring) for each method's (Kp, Ki)."""
     from . import case1 as C
-    from .setpoint_metrics import BANDS, step_metrics
 
     y0 = {o: float(x_ol[C.state_index(o)]) for o in C.Y1}
     sched = {o: [(0.0, y0[o]), (T_STEP, r)] for o, r in zip(C.Y1, C.SET_POINTS)}
@@ -571,14 +570,7 @@ def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:
             continue
         entry = {"status": "ok"}
         for loop, o, r in zip(LOOPS, C.Y1, C.SET_POINTS):
-            ms = {b: step_metrics(res.time, res.signals[o], T_STEP, r, band=b) for b in BANDS}
-            entry[loop] = {
-                "os": ms[0.02].overshoot_pct,
-                "ts_2pct": ms[0.02].settling_min,
-                "ts_5pct": ms[0.05].settling_min,
-                "ssq": ms[0.02].ssq_integral,
-                "ssq_sum": ms[0.02].ssq_sum,
-            }
+            entry[loop] = _step_entry(res.time, res.signals[o], r)
         table[meth] = entry
         traces[meth] = {
             "t": res.time,
@@ -588,11 +580,24 @@ def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:
     return table, traces
 
 
+def _step_entry(t, y, r: float) -> dict:
+    """One loop's Table 5 metrics for its step to ``r`` at ``T_STEP`` (:mod:`.setpoint_metrics`)."""
+    from .setpoint_metrics import BANDS, step_metrics
+
+    ms = {b: step_metrics(t, y, T_STEP, r, band=b) for b in BANDS}
+    return {
+        "os": ms[0.02].overshoot_pct,
+        "ts_2pct": ms[0.02].settling_min,
+        "ts_5pct": ms[0.05].settling_min,
+        "ssq": ms[0.02].ssq_integral,
+        "ssq_sum": ms[0.02].ssq_sum,
+    }
+
+
 def single_loop_tests(gains: dict, x_sp, u_sp, backend: str) -> dict:
     """Table 5's second reading (module docstring): per method and loop, that loop's metrics
     in its own run, and ``coupling``, the largest |y - r| of the two held loops, mg/l."""
     from . import case1 as C
-    from .setpoint_metrics import BANDS, step_metrics
 
     held = dict(zip(C.Y1, C.SET_POINTS))
     table = {}
@@ -608,14 +613,9 @@ def single_loop_tests(gains: dict, x_sp, u_sp, backend: str) -> dict:
             except RuntimeError as exc:
                 entry = {"status": str(exc)}
                 break
-            ms = {b: step_metrics(res.time, res.signals[o], T_STEP, r1, band=b) for b in BANDS}
             after = res.time >= T_STEP
             entry[loop] = {
-                "os": ms[0.02].overshoot_pct,
-                "ts_2pct": ms[0.02].settling_min,
-                "ts_5pct": ms[0.05].settling_min,
-                "ssq": ms[0.02].ssq_integral,
-                "ssq_sum": ms[0.02].ssq_sum,
+                **_step_entry(res.time, res.signals[o], r1),
                 "coupling": max(
                     float(np.max(np.abs(res.signals[oo][after] - rr))) for oo, rr in held.items() if oo != o
                 ),
