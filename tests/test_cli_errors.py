@@ -5,6 +5,7 @@ option, the path and the problem, exit 2; file messages that name the file and t
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 
@@ -177,7 +178,11 @@ def test_simulate_is_documented():
 
 
 def test_output_checker_directly(tmp_path):
-    opt.check_output(str(tmp_path / "new" / "deeper"), "--out", kind="dir")  # made later: fine
+    opt.check_output(str(tmp_path / "new" / "deeper"), "--out", kind="dir")  # made now, before the work
+    assert (tmp_path / "new" / "deeper").is_dir()
+    if os.path.isdir("/proc/self"):  # a folder os.access calls writable for root, which refuses a mkdir
+        with pytest.raises(opt.OptionError, match="cannot be made"):
+            opt.check_output("/proc/looplab-out", "--out", kind="dir")
     opt.check_output(str(tmp_path / "a.png"), "--plot", kind="figure")
     with pytest.raises(ValueError, match="no suffix"):
         opt.check_output(str(tmp_path / "a"), "--plot", kind="figure")

@@ -230,6 +230,12 @@ def check_output(path, option: str, kind: str = "file", suffixes: tuple | None =
             raise OptionError(option, path, f"{shown}: {top!r} is a file, so the folder cannot be made")
         if not os.access(top, os.W_OK):
             raise OptionError(option, path, f"{shown}: folder {top!r} is not writable")
+        # os.access says yes to root everywhere, and some file systems (/proc, a read-only
+        # mount) refuse only when asked: make the folder now, before the work, to know
+        try:
+            os.makedirs(path, exist_ok=True)
+        except OSError as exc:
+            raise OptionError(option, path, f"{shown}: cannot be made ({exc.strerror})") from None
         return
     if path.endswith(("/", os.sep)) or os.path.isdir(path):
         raise OptionError(option, path, f"{shown}: is a folder; give a file name")
