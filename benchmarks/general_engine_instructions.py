@@ -24,8 +24,9 @@ Both processes compile for ``NUMBA_CPU_NAME=haswell`` (numba keys its cache by t
 valgrind's virtual CPU lacks the host's AVX-512), so the counts are of AVX2 code.
 
 Usage: ``python benchmarks/general_engine_instructions.py [--reps 2] [--cases general,tuned,woodberry]
-[--inner-step 0.016]`` (``--inner-step``: the flagship's inner step, default the scenario's 4 ms;
-counts at two steps split a period into its inner steps and the rest)
+[--inner-step 0.016] [--lanes 16]`` (``--inner-step``: the flagship's inner step, default the scenario's 4 ms;
+counts at two steps split a period into its inner steps and the rest; ``--lanes``: the general
+batch's lanes, default ``engine.mimo.LANES``)
 (needs ``valgrind``; takes minutes: callgrind runs ~50x slower than native). Prints a table and
 the JSON of the counts. ``LOOPLAB_CACHE_DIR`` / ``NUMBA_CACHE_DIR`` are set to a private
 temporary folder unless given.
@@ -78,7 +79,7 @@ def _woodberry_call():
 def _flagship_batch(case: str):
     """The flagship's batch (``BirotorScenario()``, ``N_BATCH`` seeds, metrics only) as a sweep
     runs it: the tuned loop's ``monte_carlo``, or the general engine's ``run_system_batch`` on
-    the records of ``general_engine_run`` (built once, as a registered flagship would)."""
+    the records of ``general_engine_records`` (built once, as a sweep does)."""
     import dataclasses
 
     from looplab.engine import mimo as M
@@ -91,24 +92,11 @@ def _flagship_batch(case: str):
     periods = N_BATCH * int(round(s.total_time / s.Ts))
     if case == "batch-tuned":
         return (lambda: monte_carlo([s], seeds, backend="numba")), periods
-    recs = []
-
-    def capture(*a, **k):
-        recs.append(a)
-        raise StopIteration
-
-    run_system = M.simulate_system
-    M.simulate_system = capture
-    try:
-        BS.general_engine_run(s, seed=0)
-    except StopIteration:
-        pass
-    finally:
-        M.simulate_system = run_system
-    plant, ctrl, ref, run, sensors = recs[0]
-    run, dist = dataclasses.replace(run, record=False), M.Disturbances()
+    plant, ctrl, ref, run, sensors, dist = BS.general_engine_records(s)
+    run = dataclasses.replace(run, record=False)
     jobs = [(plant, ctrl, ref, run, sensors, dist, sd) for sd in seeds]
-    return (lambda: M.run_system_batch(jobs, backend="numba")), periods
+    lanes = int(os.environ.get("LOOPLAB_BENCH_LANES", M.LANES))
+    return (lambda: M.run_system_batch(jobs, backend="numba", lanes=lanes)), periods
 
 
 def _single(case: str):
@@ -185,9 +173,12 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=2)
     ap.add_argument("--cases", default=",".join(CASES[:3]))
     ap.add_argument("--inner-step", type=float, default=None, help="the flagship's inner step, s (default 0.004)")
+    ap.add_argument("--lanes", type=int, default=None, help="lanes of the batch-general case (default mimo.LANES)")
     args = ap.parse_args(argv)
     if args.inner_step is not None:
         os.environ["LOOPLAB_BENCH_INNER_STEP"] = repr(args.inner_step)
+    if args.lanes is not None:
+        os.environ["LOOPLAB_BENCH_LANES"] = str(args.lanes)
     tmp = tempfile.mkdtemp(prefix="looplab-instr-")
     env = counting_env(tmp)
     cases = [c for c in args.cases.split(",") if c]

@@ -385,6 +385,40 @@ def test_both_engines_stop_a_diverging_run_at_the_same_measurement():
         assert np.abs(b["alpha_meas"][-1]) <= 90.0  # the stopping tick is not recorded
 
 
+def test_the_flagships_monte_carlo_on_the_general_engine_is_the_tuned_loops():
+    """The sweep's Monte Carlo on the general engine (``engine="general"``) returns the tuned
+    loop's metrics dicts: the same keys in the same order and the same numbers, bit for bit,
+    over what its records cover (torque windows, a custom schedule, oversampling and
+    quantisation, a start angle, Euler, a run that diverges), interpreted (the compiled loop's
+    bits are the flagship test's above)."""
+    from looplab.setups.birotor import BirotorScenario
+    from looplab.setups.birotor_batch import monte_carlo
+
+    base = BirotorScenario(duration=7.0, metric_window=(5.0, 7.0))
+    scen = [
+        base,
+        base.replace(lam=10.0),  # diverges at 7.6 s (the last scenario); up to 7 s it stays up
+        base.replace(disturbance=((5.5, 6.0, 0.05), (5.8, 6.5, -0.02))),
+        base.replace(reference="steps", steps=((0.0, 0.0), (5.5, 20.0), (6.5, -10.0))),
+        base.replace(oversample=3, quantization=0.1, alpha0=3.0),
+        base.replace(integrator="euler", inner_step=0.016),
+        base.replace(duration=12.0, metric_window=(5.0, 12.0), lam=10.0),
+    ]
+    a = monte_carlo(scen, [0, 1], backend="python", engine="tuned")
+    b = monte_carlo(scen, [0, 1], backend="python", engine="general")
+    assert a == b
+    assert [list(m) for r in b for m in r] == [list(m) for r in a for m in r]
+    assert b[-1][0]["status"] == "diverged" and 5.0 < b[-1][0]["t_stop"] < 12.0
+    assert all(m["status"] == "ok" and m["iae_control"] >= m["iae"] > 0 for r in b[:-1] for m in r)
+    # what the general records do not cover runs on the tuned loop under "auto", and is refused under "general"
+    pid = [base.replace(controller="pid-ff")]
+    assert monte_carlo(pid, [0], backend="python", engine="auto") == monte_carlo(pid, [0], backend="python")
+    with pytest.raises(ValueError, match="controller='pid-ff'"):
+        monte_carlo(pid, [0], backend="python", engine="general")
+    with pytest.raises(ValueError, match="engine='fast'"):
+        monte_carlo([base], [0], backend="python", engine="fast")
+
+
 @pytest.mark.parametrize("backend", ["python", "numba"])
 def test_traced_controller_state_comes_back_as_a_named_trace(backend):
     """A pure integral controller: its command is its integral state, so the traced state

@@ -294,8 +294,10 @@ class SystemResult:
     metrics : dict
         ``status`` (``"ok"``, ``"diverged"``: a state or output left its limits, or
         ``"bad_command"``: the controller returned NaN or inf), ``t_stop``, ``iae``
-        (sum over outputs), and per output ``{iae, ise, itae, max_abs_error}`` under
-        ``"outputs"``, per input ``{saturated_fraction, total_variation}`` under ``"inputs"``.
+        (sum over outputs), and per output ``{iae, ise, itae, max_abs_error, iae_control}`` under
+        ``"outputs"`` (the four over the metric window; ``iae_control`` over every period
+        after control starts), per input ``{saturated_fraction, total_variation}`` under
+        ``"inputs"``.
     units : dict
         Unit of each signal (``""`` when the plant does not say).
     final_time : float
@@ -437,7 +439,8 @@ def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
     for i, n in enumerate(plant.outputs):
         b = K.N_MHEAD + K.N_MOUT * i
         outs[n] = {
-            k: (float(met[b + j]) if ok else None) for j, k in enumerate(("iae", "ise", "itae", "max_abs_error"))
+            k: (float(met[b + j]) if ok else None)
+            for j, k in enumerate(("iae", "ise", "itae", "max_abs_error", "iae_control"))
         }
     ins = {}
     mu = K.N_MHEAD + K.N_MOUT * len(plant.outputs)
@@ -553,21 +556,12 @@ def simulate_system(
 Job = tuple  # (plant, ctrl, ref, run, sensors, dist, seed)
 
 
-def run_system_batch(
-    jobs: Sequence[Job],
-    backend: str = "numba",
-    record: bool = False,
-    lanes: int = LANES,
-    meta: Sequence[dict] | None = None,
-) -> list:
-    """Run many closed loops: jobs of one structure are stacked and run ``lanes`` at a
-    time on every core. Returns a :class:`SystemResult` per job (with traces when
-    ``record``; metrics only otherwise, ``time`` empty). Results do not depend on
-    ``lanes`` or on how jobs are grouped; each carries its final plant and controller
-    states (:attr:`SystemResult.final_state`), as a single run does."""
+def _batch_groups(jobs: Sequence[Job], backend: str, record: bool, lanes: int):
+    """Pack ``jobs``, stack the jobs of one structure and run each stack ``lanes`` at a time;
+    yields per stack ``(idx, trace, met, x, cs)``: the jobs' indices and their rows of traces,
+    metrics, final plant states and final controller states."""
     if not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool) and 1 <= lanes <= 64):
         raise ValueError(f"lanes={lanes!r}: must be a whole number from 1 to 64")
-    jobs = [tuple(j) for j in jobs]
     packed = []
     # jobs that share their records differ in the seed alone: pack the records once (the
     # jobs list keeps them alive, so their ids stay unique for the call)
@@ -589,7 +583,6 @@ def run_system_batch(
     groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(packed):
         groups.setdefault(p.key, []).append(i)
-    out: list[Any] = [None] * len(jobs)
     for idx in groups.values():
         p0 = packed[idx[0]]
         plant, ctrl, ref = jobs[idx[0]][:3]
@@ -600,12 +593,50 @@ def run_system_batch(
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))
         met = np.zeros((len(idx), p0.nmet))
         nl = 1 if backend == "python" else int(lanes)
-        _call(
-            fn, backend, (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, p0.shared, *per[6:], trace, met)
-        )
+        args = (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, p0.shared, *per[6:], trace, met)
+        if backend == "python":
+            _call(fn, backend, args)
+        else:
+            import numba
+
+            # hand out one lane group at a time (as the tuned batch does): a run that stops
+            # early, or a core busy with another process, must not leave the other core idle
+            # behind a static split
+            with numba.parallel_chunksize(1):
+                fn(*args)
+        yield idx, trace, met, per[5], per[2]
+
+
+def run_system_batch(
+    jobs: Sequence[Job],
+    backend: str = "numba",
+    record: bool = False,
+    lanes: int = LANES,
+    meta: Sequence[dict] | None = None,
+) -> list:
+    """Run many closed loops: jobs of one structure are stacked and run ``lanes`` at a
+    time on every core. Returns a :class:`SystemResult` per job (with traces when
+    ``record``; metrics only otherwise, ``time`` empty). Results do not depend on
+    ``lanes`` or on how jobs are grouped; each carries its final plant and controller
+    states (:attr:`SystemResult.final_state`), as a single run does."""
+    jobs = [tuple(j) for j in jobs]
+    out: list[Any] = [None] * len(jobs)
+    for idx, trace, met, x, cs in _batch_groups(jobs, backend, record, lanes):
         for r, i in enumerate(idx):
             pl, ct = jobs[i][0], jobs[i][1]
-            out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}), per[5][r], per[2][r])
+            out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}), x[r], cs[r])
+    return out
+
+
+def run_system_metrics(jobs: Sequence[Job], backend: str = "numba", lanes: int = LANES) -> list:
+    """:func:`run_system_batch` without traces, the metrics alone: per job the dict of
+    :attr:`SystemResult.metrics` (the same numbers; no result object per job, which a sweep of
+    thousands of runs would pay for in Python)."""
+    jobs = [tuple(j) for j in jobs]
+    out: list[Any] = [None] * len(jobs)
+    for idx, _, met, _, _ in _batch_groups(jobs, backend, False, lanes):
+        for r, i in enumerate(idx):
+            out[i] = _metrics(met[r], jobs[i][0])
     return out
 
 

@@ -68,11 +68,11 @@ N_CFG = 13
 F_Y, F_V, F_R, F_RD, F_RDD = range(5)
 N_FRAME = 5
 
-# metrics: a head, then 4 per output, then 2 per input
+# metrics: a head, then 5 per output (the window's four, the IAE over all controlled periods), then 2 per input
 MH_STATUS, MH_TSTOP, MH_NREC = range(3)
 N_MHEAD = 3
-MO_IAE, MO_ISE, MO_ITAE, MO_MAXE = range(4)
-N_MOUT = 4
+MO_IAE, MO_ISE, MO_ITAE, MO_MAXE, MO_IAC = range(5)
+N_MOUT = 5
 MI_SAT, MI_TV = range(2)
 N_MIN = 2
 STATUS_OK, STATUS_DIVERGED, STATUS_BAD_COMMAND = 0.0, 1.0, 2.0
@@ -290,6 +290,12 @@ def mimo_loop(
     allocates nothing; :func:`run_lanes` owns every array for the call.
     """
     (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, ymprev, live, chv, tsw_c) = work
+    # never true (run_lanes' callers pack x with nx columns), but past it the compiler knows
+    # x.shape[1] == nx, a constant of the binding: the integrator's loops over a lane's states
+    # (``range(x.shape[1])``) get a known trip count and are unrolled (the flagship's batch
+    # 2250 -> 1941 instructions per lane and period, benchmarks/general_engine_instructions.py)
+    if x.shape[1] != nx:
+        raise ValueError("mimo_loop: the plant states' width differs from the bound nx")
     (src, dly, brk, odl, umin, umax, sig, quant, ylim) = shared
     ts = cfg[C_TS]
     nctrl = int(cfg[C_NCTRL])
@@ -379,16 +385,19 @@ def mimo_loop(
                         met[l, mu + N_MIN * j + MI_TV] += abs(v - hist[l, j, ring_index(k - 1, nring)])
                 ul[j] = v
                 hist[l, j, slot] = v
-            if active and t >= m0 - 1e-9 and t < m1 - 1e-9:
+            if active:
+                window = t >= m0 - 1e-9 and t < m1 - 1e-9
                 for i in range(ny):
                     e = fr[F_R, i] - ybuf[l, i]
                     ae = abs(e)
                     b = N_MHEAD + N_MOUT * i
-                    met[l, b + MO_IAE] += ae * ts
-                    met[l, b + MO_ISE] += e * e * ts
-                    met[l, b + MO_ITAE] += (t - m0) * ae * ts
-                    if ae > met[l, b + MO_MAXE]:
-                        met[l, b + MO_MAXE] = ae
+                    met[l, b + MO_IAC] += ae * ts
+                    if window:
+                        met[l, b + MO_IAE] += ae * ts
+                        met[l, b + MO_ISE] += e * e * ts
+                        met[l, b + MO_ITAE] += (t - m0) * ae * ts
+                        if ae > met[l, b + MO_MAXE]:
+                            met[l, b + MO_MAXE] = ae
             tr = trace[l]
             row = int(met[l, MH_NREC])
             if tr.shape[0] > 0 and k % decim == 0 and row < tr.shape[0]:

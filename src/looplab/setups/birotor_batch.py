@@ -9,12 +9,22 @@ from ..engine.simulate import BACKENDS
 from .birotor import BirotorScenario, build
 
 
+#: the loops a Monte Carlo can run on: the tuned single-output loop (:mod:`looplab.engine.loop`),
+#: the general engine (:mod:`looplab.engine.mimo`), or the general engine where it runs every
+#: scenario and the tuned loop otherwise (the same numbers either way)
+ENGINES = ("tuned", "general", "auto")
+#: runs interleaved per core on the general engine (the tuned batch's 16: its per-group work,
+#: inner-step bookkeeping and period set-up, then serves twice the lanes)
+GENERAL_LANES = 16
+
+
 def monte_carlo(
     scenarios: list[BirotorScenario],
     seeds,
     backend: str = "numba",
     progress: bool = False,
     scheduler: str | None = None,
+    engine: str = "tuned",
 ):
     """Metrics of every scenario under every seed: a list (per scenario) of lists (per seed).
 
@@ -22,11 +32,24 @@ def monte_carlo(
     interpreted engine; both run the same kernels and give the same numbers.
     ``progress``: a tqdm bar over the runs. ``scheduler``: a Dask scheduler address
     (``tcp://host:port``) or ``"local"`` (a loopback ``LocalCluster``) to hand chunks of
-    runs to a cluster; None runs here. Each run's noise comes from its seed alone, so
-    every choice gives the same numbers."""
+    runs to a cluster; None runs here. ``engine``: one of :data:`ENGINES`; the general engine
+    runs what :func:`looplab.plants.birotor.system.general_engine_records` covers (the CTC on a
+    step schedule), here (not on a scheduler), and returns the tuned loop's metrics dicts with
+    the same numbers. Each run's noise comes from its seed alone, so every choice gives the
+    same numbers."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine={engine!r}: allowed {', '.join(ENGINES)}")
+    if engine == "general" and scheduler is not None:
+        raise ValueError(f"engine='general' with scheduler={scheduler!r}: the general engine runs here only")
     seeds = list(seeds)
+    n = len(seeds)
+    if engine != "tuned" and scheduler is None:
+        records = _general_records(scenarios, strict=engine == "general")
+        if records is not None:
+            flat = _general_metrics(records, seeds, backend, progress)
+            return [flat[i * n : (i + 1) * n] for i in range(len(scenarios))]
     jobs = []
     for s in scenarios:
         rec = build(s)
@@ -37,8 +60,69 @@ def monte_carlo(
         flat = run_metrics_distributed(jobs, scheduler, backend=backend, progress=progress)
     else:
         flat = run_metrics(jobs, backend=backend, progress=progress)
-    n = len(seeds)
     return [flat[i * n : (i + 1) * n] for i in range(len(scenarios))]
+
+
+def _general_records(scenarios, strict: bool):
+    """The general engine's records of every scenario (metrics only), or None where one of them
+    is not covered (``strict``: its ValueError)."""
+    from dataclasses import replace
+
+    from ..plants.birotor.system import general_engine_records
+
+    out = []
+    for s in scenarios:
+        try:
+            plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
+        except ValueError:
+            if strict:
+                raise
+            return None
+        out.append((plant, ctrl, ref, replace(run, record=False), sensors, dist))
+    return out
+
+
+def _general_metrics(records, seeds, backend: str, progress: bool) -> list:
+    """Every record under every seed on the general engine, as the tuned loop's metrics dicts
+    (:func:`looplab.engine.result.metrics_dict`: the same keys in the same order; a command that
+    is not finite counts as diverged there too)."""
+    from ..engine.mimo import run_system_metrics
+
+    jobs = [(*rec, seed) for rec in records for seed in seeds]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), desc="runs", unit="run")
+    flat = []
+    step = 1024  # runs per call, so that a progress bar moves
+    for a in range(0, len(jobs), step if bar is not None else max(1, len(jobs))):
+        part = jobs[a : a + step] if bar is not None else jobs
+        flat.extend(_as_tuned(m) for m in run_system_metrics(part, backend=backend, lanes=GENERAL_LANES))
+        if bar is not None:
+            bar.update(len(part))
+    if bar is not None:
+        bar.close()
+    return flat
+
+
+def _as_tuned(m: dict) -> dict:
+    """A general-engine metrics dict of the birotor (output ``alpha``, input ``u``) in the
+    layout of :func:`looplab.engine.result.metrics_dict`."""
+    ok = m["status"] == "ok"
+    o = m["outputs"]["alpha"]
+    u = m["inputs"]["u"]
+    return {
+        "iae": o["iae"],
+        "ise": o["ise"],
+        "itae": o["itae"],
+        "max_abs_error": o["max_abs_error"],
+        "saturated_fraction": u["saturated_fraction"] if ok else None,
+        "total_variation_u": u["total_variation"] if ok else None,
+        "iae_control": o["iae_control"],
+        "status": "ok" if ok else "diverged",
+        "t_stop": m["t_stop"],
+    }
 
 
 def summarize(metrics: list[dict], key: str = "iae") -> dict:

@@ -67,21 +67,30 @@ def ctc_frame(s, p, frame, u):
     u[0] = ctc_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
 
 
-def general_engine_run(scenario, seed=1, backend="numba"):
-    """The flagship's CTC run of a :class:`~looplab.setups.birotor.BirotorScenario` on the
-    general engine (smoothed steps, the CTC through :func:`ctc_frame`): a cross-check of
-    the two engines, which compute the same loop (the tests compare their Eq. 24)."""
+def general_engine_records(scenario):
+    """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
+    disturbances) that run a :class:`~looplab.setups.birotor.BirotorScenario` on the general
+    engine: the flagship's loop (the smoother that follows the measurement during the start-up,
+    Eq. 24 over the metric window), the same bits as the tuned loop of
+    :func:`looplab.setups.birotor.build` (``tests/test_mimo.py``).
+
+    Covers the CTC on a step schedule (``reference`` ``"paper"`` or ``"steps"``), with any
+    plant and model, sensor, integrator, start angle and torque windows. Raises ValueError for
+    what only the tuned loop runs: the PID-FF, the chirp, the ``"taylor"`` actuator (it needs the
+    command's rate)."""
     import numpy as np
 
     from ...controllers.ctc import N_STATE, ctc_params
-    from ...engine.mimo import simulate_system
     from ...engine.references import smoothed_steps
-    from ...engine.system import Run, Sensors, SystemController
+    from ...engine.system import Disturbances, Run, Sensors, SystemController
     from ...signals.reference import PAPER_SCHEDULE
 
     s = scenario
     if s.controller != "ctc" or s.reference not in ("paper", "steps"):
-        raise ValueError("general_engine_run: the CTC on a step schedule only")
+        raise ValueError(
+            f"general engine: controller={s.controller!r}, reference={s.reference!r}: the CTC on a step "
+            "schedule only ('paper' or 'steps')"
+        )
     plant = birotor_system(s.plant)
     plant = type(plant)(**{**plant.__dict__, "x0": np.array([s.alpha0, 0.0, s.plant.u_lowest, s.plant.u_lowest])})
     ctrl = SystemController(
@@ -96,6 +105,15 @@ def general_engine_run(scenario, seed=1, backend="numba"):
         t_control=s.t_control,
         metric_window=s.metric_window,
     )
-    return simulate_system(
-        plant, ctrl, ref, run, Sensors(s.sigma, s.oversample, s.quantization), seed=seed, backend=backend
-    )
+    dist = Disturbances(windows=tuple((float(a), float(b), float(v), "torque") for a, b, v in s.disturbance))
+    return plant, ctrl, ref, run, Sensors(s.sigma, s.oversample, s.quantization), dist
+
+
+def general_engine_run(scenario, seed=1, backend="numba"):
+    """The flagship's CTC run of a :class:`~looplab.setups.birotor.BirotorScenario` on the
+    general engine (:func:`general_engine_records`): a cross-check of the two engines, which
+    compute the same loop (the tests compare their Eq. 24)."""
+    from ...engine.mimo import simulate_system
+
+    plant, ctrl, ref, run, sensors, dist = general_engine_records(scenario)
+    return simulate_system(plant, ctrl, ref, run, sensors, dist, seed=seed, backend=backend)
