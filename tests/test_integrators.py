@@ -75,8 +75,9 @@ def _sparse_cases():
 
 @pytest.mark.parametrize("name,a,fill", list(_sparse_cases()), ids=lambda v: v if isinstance(v, str) else "")
 def test_the_sparse_lu_is_the_dense_one_bit_for_bit(name, a, fill):
-    """The factors on their nonzero pattern (what ROS2 uses) equal the dense kernels' bits
-    (factors, pivots, solution) and numpy's solve; the pattern holds the fill-in."""
+    """The factors on their nonzero pattern (what ROS2 uses), scanned or on the structure
+    of a known pattern, equal the dense kernels' bits (factors, pivots, solution) and
+    numpy's solve; the pattern holds the fill-in."""
     n = a.shape[0]
     b = np.random.default_rng(n).standard_normal(n)
     md, pd, zd = _lu(a, b, sparse=False)
@@ -86,6 +87,14 @@ def test_the_sparse_lu_is_the_dense_one_bit_for_bit(name, a, fill):
     np.testing.assert_allclose(zs, np.linalg.solve(a, b), rtol=1e-12, atol=1e-12)
     if name == "zero diagonal":
         assert (pd != np.arange(n)).sum() >= n // 2  # the pivoting case pivots
+    # on the structure of the pattern's factors (ROS2 with a plant's pattern), the scan
+    # taking over at the first pivot off the diagonal
+    sym = I.jacobian_groups(a != 0.0)
+    my, py, zy = a.copy(), np.zeros((n + 2) ** 2, dtype=np.int64), b.copy()
+    I.lu_factor_symbolic(my, py, sym, 3 * n + 3 + int(np.count_nonzero(a)))
+    I.lu_apply_sparse(my, py, zy)
+    assert np.array_equal(md, my) and np.array_equal(pd, py[:n])
+    assert np.array_equal(zd.view(np.int64), zy.view(np.int64))
     full = np.zeros((n + 2) ** 2, dtype=np.int64)
     m = a.copy()
     I.lu_factor_sparse(m, full)

@@ -70,7 +70,10 @@ def jacobian_groups(pattern) -> np.ndarray:
     entry would mix two columns' slopes (with it complete, ``J`` is the column-by-column one
     bit for bit). Returns int64: the number of groups ``ng``, the groups' starts (``nx + 1``
     slots, ``ng + 1`` used), their columns (``nx``), the pattern's column starts (``nx + 1``)
-    and row indices (its nonzeros). Plain Python: it runs once, when a run is packed."""
+    and row indices (its nonzeros), then the structure of the factors of ``I - g dt J``
+    without pivoting (for :func:`lu_factor_symbolic`): L's column starts (``nx + 1``) and
+    rows, U's row starts (``nx + 1``) and columns. Plain Python: it runs once, when a run
+    is packed."""
     pat = np.asarray(pattern, dtype=bool)
     if pat.ndim != 2 or pat.shape[0] != pat.shape[1] or pat.shape[0] < 1:
         raise ValueError(f"jacobian_pattern: need a square (nx, nx) array, got shape {pat.shape}")
@@ -92,7 +95,20 @@ def jacobian_groups(pattern) -> np.ndarray:
     gptr = np.zeros(nx + 1, dtype=np.int64)
     gptr[1 : ng + 1] = np.cumsum([len(m) for m in members])
     cptr = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
-    return np.concatenate([[ng], gptr, np.concatenate(members), cptr, np.concatenate(rows)]).astype(np.int64)
+    # the factors' structure without pivoting (W = I - g dt J: the pattern and the diagonal)
+    s = pat | np.eye(nx, dtype=bool)
+    lrows, ucols = [], []
+    for k in range(nx):
+        below = np.flatnonzero(s[k + 1 :, k]) + k + 1
+        right = np.flatnonzero(s[k, k + 1 :]) + k + 1
+        s[np.ix_(below, right)] = True
+        lrows.append(below)
+        ucols.append(right)
+    lptr = np.concatenate([[0], np.cumsum([len(r) for r in lrows])])
+    uptr = np.concatenate([[0], np.cumsum([len(c) for c in ucols])])
+    parts = [[ng], gptr, np.concatenate(members), cptr, np.concatenate(rows)]
+    parts += [lptr, np.concatenate(lrows), uptr, np.concatenate(ucols)]
+    return np.concatenate(parts).astype(np.int64)
 
 
 @kernel
@@ -228,7 +244,10 @@ def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
                     lu[i, j] = -gdt * (f0[l, i] - k1[l, i]) / dlt
                 lu[j, j] += 1.0
         if fresh:
-            if sparse:
+            if grouped:
+                pg = piv[l, w0:]
+                lu_factor_symbolic(lu, piv[l], pg, 3 * nx + 3 + pg[3 * nx + 2])
+            elif sparse:
                 lu_factor_sparse(lu, piv[l])
             else:
                 lu_factor(lu, piv[l])
@@ -351,12 +370,20 @@ def lu_factor_sparse(a, piv):
     in the compiled loop); the tests compare it with ``numpy.linalg.solve`` and with
     :func:`lu_factor` bit for bit."""
     n = a.shape[0]
-    lp, up, li, ui, rid, tmp = _sparse_offsets(n)
+    _, _, _, _, rid, _ = _sparse_offsets(n)
     for i in range(n):
         piv[rid + i] = i
-    cl = 0
-    cu = 0
-    for k in range(n):
+    lu_factor_sparse_from(a, piv, 0, 0, 0)
+
+
+@kernel
+def lu_factor_sparse_from(a, piv, k0, cl, cu):
+    """Steps ``k0 ..`` of :func:`lu_factor_sparse`, the steps before them done (``cl``, ``cu``
+    the nonzeros of L and U listed so far), and the mapping of L's rows at the end: each
+    column ``k`` scanned for its nonzeros and its pivot, each pivot row for U's row."""
+    n = a.shape[0]
+    lp, up, li, ui, rid, tmp = _sparse_offsets(n)
+    for k in range(k0, n):
         p = k
         big = abs(a[k, k])
         m = 0
@@ -407,6 +434,60 @@ def lu_factor_sparse(a, piv):
         piv[tmp + piv[rid + q]] = q
     for t in range(cl):
         piv[li + t] = piv[tmp + piv[li + t]]
+
+
+@kernel
+def lu_factor_symbolic(a, piv, sym, o):
+    """:func:`lu_factor_sparse` of a matrix whose nonzeros lie in a known pattern, on the
+    structure of that pattern's factors without pivoting (``sym[o:]``, from
+    :func:`jacobian_groups`: L's rows per column, U's columns per row, fill-in included):
+    column ``k``'s candidates and pivot row ``k``'s columns are read from it instead of
+    scanned (BSM1: 1777 candidates against 21025). The numeric nonzeros among them are
+    listed as the scan lists them, so the factors and lists are the same, bit for bit. At
+    the first column whose pivot is not on the diagonal the structure no longer holds; the
+    scan takes over from there (:func:`lu_factor_sparse_from`), the steps before it done."""
+    n = a.shape[0]
+    lp, up, li, ui, rid, _ = _sparse_offsets(n)
+    for i in range(n):
+        piv[rid + i] = i
+    slp = o
+    sli = o + n + 1
+    sup = sli + sym[slp + n]
+    sui = sup + n + 1
+    cl = 0
+    cu = 0
+    for k in range(n):
+        big = abs(a[k, k])
+        for t in range(sym[slp + k], sym[slp + k + 1]):
+            if abs(a[sym[sli + t], k]) > big:
+                lu_factor_sparse_from(a, piv, k, cl, cu)
+                return
+        piv[k] = k
+        d = a[k, k]
+        if d == 0.0:
+            d = 1e-300
+        u0 = cu
+        piv[up + k] = cu
+        for t in range(sym[sup + k], sym[sup + k + 1]):
+            j = sym[sui + t]
+            if a[k, j] != 0.0:
+                piv[ui + cu] = j
+                cu += 1
+        piv[lp + k] = cl
+        for t in range(sym[slp + k], sym[slp + k + 1]):
+            i = sym[sli + t]
+            f = a[i, k]
+            if f == 0.0:
+                continue
+            f = f / d
+            a[i, k] = f
+            piv[li + cl] = i
+            cl += 1
+            for s in range(u0, cu):
+                j = piv[ui + s]
+                a[i, j] -= f * a[k, j]
+    piv[lp + n] = cl
+    piv[up + n] = cu
 
 
 @kernel
