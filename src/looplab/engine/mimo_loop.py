@@ -183,6 +183,14 @@ def plant_period_mimo(
             jj = int(src[c])
             chv[0, l, c] = hist[l, jj, ring_index(m - 1, nring)] if m >= 1 else 0.0
             chv[1, l, c] = hist[l, jj, ring_index(m, nring)] if m >= 0 else 0.0
+    if nb == 0:
+        # no channel switches inside the period: every dead time is whole periods, so each
+        # channel switches within 1e-9 Ts of the period's start (brk holds the others, see
+        # looplab.engine.mimo.pack), and every inner step's midpoint (h / 2 later) lies after
+        # it: the steps' rule below picks chv[1] in each, set here once for the period
+        for l in range(nl):
+            for c in range(nc):
+                uc[l, c] = chv[1, l, c]
     for j in range(nsub):
         ta = (k * nsub + j) * h
         tb = ta + h
@@ -207,12 +215,14 @@ def plant_period_mimo(
                         break
                     ib += 1
             tm = 0.5 * (tc + te)
-            for l in range(nl):
-                if live[l]:
-                    for c in range(nc):
-                        uc[l, c] = chv[1, l, c] if tm >= tsw_c[c] else chv[0, l, c]
-                    if driven:
-                        disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
+            if nb > 0 or driven:
+                for l in range(nl):
+                    if live[l]:
+                        if nb > 0:
+                            for c in range(nc):
+                                uc[l, c] = chv[1, l, c] if tm >= tsw_c[c] else chv[0, l, c]
+                        if driven:
+                            disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
             # a step with no switch in it is h itself: (ta + h) - ta is not h to the last bit
             integ(deriv, x, uc, w, pp, h if (tc == ta and te == tb) else te - tc, live, ws, jac, piv)
             tc = te
