@@ -11,18 +11,33 @@ bsm2-python 0.0.16 on this machine in the same process, like for like.
   integrate: see that function), so it is not timed here (``--bsm1cl`` runs it).
 
 Rows: looplab with a Jacobian every step (``k = 1``) and every ``--jacobian-every`` steps
-(the W-method, the speed row), each at 30 s; bsm2-python at 30 s (the controller period of
-looplab's loop: the like-for-like pair) and at its default 1 min (PI every minute).
-The speedups are bsm2-python's wall time over looplab's ``k`` row; the differences are the
-max relative differences of the flow-weighted effluent averages (S_NH, S_NO, S_S, TSS) over
-days 7-14 (the last file row, 13.99 d, bsm2-python's end).
+(the W-method, the speed row: the median of ``--repeat`` runs, each listed), each at 30 s;
+bsm2-python at 30 s (the controller period of looplab's loop: the like-for-like pair) and
+at its default 1 min (PI every minute). The speedups are bsm2-python's wall time over
+looplab's ``k`` row; the differences are the max relative differences of the flow-weighted
+effluent averages (S_NH, S_NO, S_S, TSS) over days 7-14 (the last file row, 13.99 d,
+bsm2-python's end). ``jacobian`` says how ROS2 formed its Jacobian: from BSM1's 14 column
+groups (:mod:`looplab.plants.bsm1.pattern`, where the engine takes a plant's pattern:
+``SystemPlant.jacobian_pattern``) or column by column (145 slopes); the LU is on its
+nonzero pattern either way, and both give the same bits. Where the engine takes the
+pattern, a ``looplab_k<k>_columns`` row runs the same loop without it.
+
+Measured 2026-12-16 (this 2-core machine, shared; the closed loop, 14 d):
+
+========================================  =======  ==================================
+looplab, k = 5                            wall s   vs bsm2-python 30 s (21.7-23.7 s)
+========================================  =======  ==================================
+dense LU, 146 slopes (before issue 11)    2.8      8.5x
+LU on its pattern, 146 slopes             1.2-1.6  14-17x
+LU on its pattern, 14 column groups       0.93-1.0 22-23x (engine change of issue 11)
+========================================  =======  ==================================
 
 ``--convergence``: bsm2-python at 1, 0.5 and 0.25 min (its operator splitting converges
 to looplab's solution). ``--readings``: the readings of the chapter's Benchmark row
 (:mod:`looplab.plants.bsm1.readings`).
 
 Writes benchmarks/results/bsm1.json and prints a table. Run: ``.venv/bin/python
-benchmarks/bench_bsm1.py [--days 14] [--jacobian-every 10] [--convergence] [--readings]``.
+benchmarks/bench_bsm1.py [--days 14] [--jacobian-every 10] [--repeat 3] [--convergence] [--readings]``.
 """
 
 from __future__ import annotations
@@ -56,6 +71,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--days", type=float, default=14.0)
     ap.add_argument("--jacobian-every", type=int, default=K_DEFAULT)
+    ap.add_argument("--repeat", type=int, default=3, help="runs of looplab's k row (the median is timed)")
     ap.add_argument("--convergence", action="store_true", help="bsm2-python at 1, 0.5, 0.25 min too")
     ap.add_argument("--readings", action="store_true", help="the readings of the chapter's Benchmark row")
     ap.add_argument("--bsm1cl", action="store_true", help="bsm2-python's own BSM1CL too (slow: ~6 min)")
@@ -90,12 +106,46 @@ def main():
     def peer_avg(p):
         return effluent_averages(p["time_after"], p["effluent"], window)
 
+    from looplab.engine.system import SystemPlant
+
+    grouped = "jacobian_pattern" in SystemPlant.__dataclass_fields__
+    jacobian = "14 column groups (plants/bsm1/pattern.py)" if grouped else "column by column (145 slopes)"
+
+    def timed_k(fn, *args, kk):
+        """``fn`` at Jacobian reuse ``kk``: one run, or for the speed row the median of
+        ``--repeat`` (each wall time kept)."""
+        walls = []
+        for _ in range(a.repeat if kk == k else 1):
+            r, w = _timed(fn, *args, jacobian_every=kk)
+            walls.append(w)
+        row = {"wall_s": float(np.median(walls)), "avg": looplab_averages(r, window)}
+        if len(walls) > 1:
+            row["walls_s"] = walls
+        return row
+
+    def without_pattern(fn):
+        """``fn`` with BSM1's plant built without its Jacobian pattern (column by column)."""
+        import dataclasses
+
+        import looplab.plants.bsm1.simulate as S
+
+        def run(*args, **kw):
+            orig = S.bsm1_system
+            S.bsm1_system = lambda *p, **q: dataclasses.replace(orig(*p, **q), jacobian_pattern=None)
+            try:
+                return fn(*args, **kw)
+            finally:
+                S.bsm1_system = orig
+
+        return run
+
     rows: dict = {}
     # open loop
     ol = {}
     for kk in (1, k):
-        r, w = _timed(run_open_loop, x_ol, a.days - TS, TS, "dry", jacobian_every=kk)
-        ol[f"looplab_k{kk}"] = {"wall_s": w, "avg": looplab_averages(r, window)}
+        ol[f"looplab_k{kk}"] = timed_k(run_open_loop, x_ol, a.days - TS, TS, "dry", kk=kk)
+    if grouped:
+        ol[f"looplab_k{k}_columns"] = timed_k(without_pattern(run_open_loop), x_ol, a.days - TS, TS, "dry", kk=k)
     for h in (1 / 1440, 1 / 2880):
         p = bsm2_python_run(x_ol, "dry", False, a.days, timestep=h)
         ol[f"bsm2_python_{h * 86400:g}s"] = {"wall_s": p["wall_s"], "avg": peer_avg(p)}
@@ -103,8 +153,11 @@ def main():
     # closed loop, the same loop in both
     cl = {}
     for kk in (1, k):
-        r, w = _timed(run_default_control, x_cl, kla5, q_intr, "dry", a.days, TS, jacobian_every=kk)
-        cl[f"looplab_k{kk}"] = {"wall_s": w, "avg": looplab_averages(r, window)}
+        cl[f"looplab_k{kk}"] = timed_k(run_default_control, x_cl, kla5, q_intr, "dry", a.days, TS, kk=kk)
+    if grouped:
+        cl[f"looplab_k{k}_columns"] = timed_k(
+            without_pattern(run_default_control), x_cl, kla5, q_intr, "dry", a.days, TS, kk=k
+        )
     for h in (1 / 2880, 1 / 1440):
         p = bsm2_python_default_control(x_cl, kla5, q_intr, "dry", a.days, timestep=h)
         cl[f"bsm2_python_{h * 86400:g}s"] = {
@@ -153,7 +206,17 @@ def main():
         if key in rows:
             rows[key]["computed_at"] = stamp
     path = os.path.join(HERE, "results", "bsm1.json")
-    out = {"days": a.days, "window": window, "step_s": TS * 86400, "jacobian_every": k, "computed_at": stamp, **rows}
+    out = {
+        "days": a.days,
+        "window": window,
+        "step_s": TS * 86400,
+        "jacobian_every": k,
+        "jacobian": jacobian,
+        "lu": "on its nonzero pattern",
+        "repeat": a.repeat,
+        "computed_at": stamp,
+        **rows,
+    }
     # the optional sections not rerun are kept from the last run that computed them (each
     # carries its computed_at), so a plain run does not drop them
     try:
@@ -168,6 +231,7 @@ def main():
     with open(path, "w") as f:
         json.dump(out, f, indent=1)
     print(f"BSM1 {a.days:g} d dry influent, flow-weighted averages over days {window[0]:g}-{window[1]:.3f}")
+    print(f"looplab: ROS2 at {TS * 86400:g} s, Jacobian {jacobian}, LU on its nonzero pattern")
     print(f"{'run':12s} {'who':22s} {'wall s':>8s} {'speedup':>8s} {'vs looplab k':>13s}  averages")
     for name in ("open_loop", "closed_loop"):
         for key, v in rows[name].items():
