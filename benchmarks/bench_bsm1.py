@@ -18,19 +18,25 @@ looplab's ``k`` row; the differences are the max relative differences of the flo
 effluent averages (S_NH, S_NO, S_S, TSS) over days 7-14 (the last file row, 13.99 d,
 bsm2-python's end). ``jacobian`` says how ROS2 formed its Jacobian: from BSM1's 14 column
 groups (:mod:`looplab.plants.bsm1.pattern`, where the engine takes a plant's pattern:
-``SystemPlant.jacobian_pattern``) or column by column (145 slopes); the LU is on its
+``SystemPlant.jacobian_pattern``) or column by column (146 slopes); the LU is on its
 nonzero pattern either way, and both give the same bits. Where the engine takes the
 pattern, a ``looplab_k<k>_columns`` row runs the same loop without it.
 
-Measured 2026-12-16 (this 2-core machine, shared; the closed loop, 14 d):
+Measured 2026-12-16 (this 2-core machine, shared; closed loop, 14 d, k = 5; each row's
+bsm2-python at 30 s in the same process):
 
-========================================  =======  ==================================
-looplab, k = 5                            wall s   vs bsm2-python 30 s (21.7-23.7 s)
-========================================  =======  ==================================
-dense LU, 146 slopes (before issue 11)    2.8      8.5x
-LU on its pattern, 146 slopes             1.2-1.6  14-17x
-LU on its pattern, 14 column groups       0.93-1.0 22-23x (engine change of issue 11)
-========================================  =======  ==================================
+=============================================  ======  ===========  =======  ===========
+looplab's ROS2                                 wall s  bsm2-py 30s  speedup  averages
+=============================================  ======  ===========  =======  ===========
+dense LU, 146 slopes a Jacobian (18:37)         2.78    23.7 s       8.5x     within 0.23 %
+LU on its nonzero pattern, 146 slopes (20:35)   1.08    17.3 s       16.0x    within 0.23 %
++ 15 slopes (14 groups), LU on the pattern's    0.46    17.9 s       38.8x    within 0.23 %
+  factors: the engine change of issue 11
+  (20:33, measured on a copy of the tree)
+=============================================  ======  ===========  =======  ===========
+
+The three give the same bits (the averages are equal to the last digit); against
+bsm2-python's default 1-min step the last row is 22.9x.
 
 ``--convergence``: bsm2-python at 1, 0.5 and 0.25 min (its operator splitting converges
 to looplab's solution). ``--readings``: the readings of the chapter's Benchmark row
@@ -109,7 +115,7 @@ def main():
     from looplab.engine.system import SystemPlant
 
     grouped = "jacobian_pattern" in SystemPlant.__dataclass_fields__
-    jacobian = "14 column groups (plants/bsm1/pattern.py)" if grouped else "column by column (145 slopes)"
+    jacobian = "14 column groups (plants/bsm1/pattern.py)" if grouped else "column by column (146 slopes)"
 
     def timed_k(fn, *args, kk):
         """``fn`` at Jacobian reuse ``kk``: one run, or for the speed row the median of
