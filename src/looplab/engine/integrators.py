@@ -77,6 +77,19 @@ def jacobian_groups(pattern) -> np.ndarray:
     pat = np.asarray(pattern, dtype=bool)
     if pat.ndim != 2 or pat.shape[0] != pat.shape[1] or pat.shape[0] < 1:
         raise ValueError(f"jacobian_pattern: need a square (nx, nx) array, got shape {pat.shape}")
+    key = (pat.shape[0], np.packbits(pat).tobytes())
+    hit = _GROUPS.get(key)
+    if hit is None:
+        if len(_GROUPS) > 64:
+            _GROUPS.clear()
+        hit = _GROUPS[key] = _jacobian_groups(pat)  # ~5 ms for BSM1; each run is packed anew
+    return hit.copy()
+
+
+_GROUPS: dict[tuple, np.ndarray] = {}
+
+
+def _jacobian_groups(pat: np.ndarray) -> np.ndarray:
     nx = pat.shape[0]
     rows = [np.flatnonzero(pat[:, j]) for j in range(nx)]
     taken: list[np.ndarray] = []  # per group: the rows its columns fill
