@@ -265,3 +265,16 @@ def test_bsm1s_probed_pattern_holds_its_numeric_jacobians():
             bsm1_deriv(xp, u, np.asarray(w, dtype=float), p, f)
             outside = (f != f0) & ~pat[:, j]
             assert not outside.any(), (j, np.flatnonzero(outside))
+
+
+def test_bsm1_hands_its_pattern_to_an_engine_that_takes_one():
+    """BSM1's plant carries its pattern where ``SystemPlant`` has the field (issue 11's
+    engine change); before that change the test has nothing to check."""
+    from looplab.engine.system import SystemPlant
+    from looplab.plants.bsm1.model import bsm1_system
+    from looplab.plants.bsm1.pattern import jacobian_pattern
+
+    if "jacobian_pattern" not in SystemPlant.__dataclass_fields__:
+        pytest.skip("the engine takes no Jacobian pattern yet (SystemPlant.jacobian_pattern)")
+    plant = bsm1_system()
+    assert np.array_equal(plant.jacobian_pattern, jacobian_pattern(plant.params))
