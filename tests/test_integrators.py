@@ -267,14 +267,23 @@ def test_bsm1s_probed_pattern_holds_its_numeric_jacobians():
             assert not outside.any(), (j, np.flatnonzero(outside))
 
 
-def test_bsm1_hands_its_pattern_to_an_engine_that_takes_one():
-    """BSM1's plant carries its pattern where ``SystemPlant`` has the field (issue 11's
-    engine change); before that change the test has nothing to check."""
+def test_bsm1_hands_its_pattern_to_the_engine():
+    """BSM1's plant carries its pattern; a pattern of the wrong shape is refused by name."""
     from looplab.engine.system import SystemPlant
     from looplab.plants.bsm1.model import bsm1_system
     from looplab.plants.bsm1.pattern import jacobian_pattern
 
-    if "jacobian_pattern" not in SystemPlant.__dataclass_fields__:
-        pytest.skip("the engine takes no Jacobian pattern yet (SystemPlant.jacobian_pattern)")
     plant = bsm1_system()
     assert np.array_equal(plant.jacobian_pattern, jacobian_pattern(plant.params))
+    with pytest.raises(ValueError, match=r"jacobian_pattern: need shape \(145, 145\)"):
+        SystemPlant(
+            plant.deriv,
+            plant.output,
+            plant.params,
+            plant.x0,
+            states=plant.states,
+            inputs=plant.inputs,
+            outputs=plant.outputs,
+            disturbances=plant.disturbances,
+            jacobian_pattern=np.ones((3, 3), dtype=bool),
+        )

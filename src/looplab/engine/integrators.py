@@ -152,41 +152,52 @@ def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     that their independent slopes overlap). ``ws`` (6, lanes, nx): slopes and stage state.
 
     Written out stage by stage, as the flagship's tuned loop is (:func:`looplab.engine.loop.rk4`):
-    four call sites of ``deriv`` (each inlined), stage 1 on ``x`` itself, and the stage states
-    of all lanes formed in one loop each (a stopped lane's stage state is scratch: its slope is
-    not evaluated and its state not updated). Against one call site in a loop over the stages:
-    the flagship on the general engine 3919 -> 3139 native instructions per controller period,
-    Wood-Berry's batch 22787 -> 18821 (``benchmarks/general_engine_instructions.py``); the same
-    arithmetic, so the same bits."""
+    four call sites of ``deriv`` (each inlined), stage 1 on ``x`` itself (against one call site in
+    a loop over the stages: the flagship on the general engine 3919 -> 3139 native instructions
+    per controller period, Wood-Berry's batch 22787 -> 18821), and the stage states of all lanes
+    formed in one flat loop each over all lanes' states (``a.flat[j]``: element ``j`` of a
+    C-contiguous array, a pointer offset). The compiler vectorises these flat loops (checking at
+    run time that the arrays do not overlap); loops per lane over its few states it does not:
+    the flagship's batch (64 seeds, 16 lanes) 1851 -> 1589 instructions per lane and period
+    against the tuned loop's 1770, Wood-Berry's batch 17761 -> 17200. A stopped lane's stage
+    state is scratch: its slope is not evaluated, and once a lane has stopped the final update
+    runs lane by lane, so that its state stays put. The same arithmetic, so the same bits.
+    Counted by ``benchmarks/general_engine_instructions.py --cases batch-general,batch-tuned --lanes 16``."""
     nl = x.shape[0]
     nx = x.shape[1]
+    n = nl * nx
     k1, k2, k3, k4, xt = ws[0], ws[1], ws[2], ws[3], ws[4]
+    xf, k1f, k2f, k3f, k4f, xtf = x.flat, k1.flat, k2.flat, k3.flat, k4.flat, xt.flat
+    every = True
     for l in range(nl):
         if live[l]:
             deriv(x[l], uc[l], w[l], pp[l], k1[l])
-    for l in range(nl):
-        for i in range(nx):
-            xt[l, i] = x[l, i] + 0.5 * dt * k1[l, i]
+        else:
+            every = False
+    for j in range(n):
+        xtf[j] = xf[j] + 0.5 * dt * k1f[j]
     for l in range(nl):
         if live[l]:
             deriv(xt[l], uc[l], w[l], pp[l], k2[l])
-    for l in range(nl):
-        for i in range(nx):
-            xt[l, i] = x[l, i] + 0.5 * dt * k2[l, i]
+    for j in range(n):
+        xtf[j] = xf[j] + 0.5 * dt * k2f[j]
     for l in range(nl):
         if live[l]:
             deriv(xt[l], uc[l], w[l], pp[l], k3[l])
-    for l in range(nl):
-        for i in range(nx):
-            xt[l, i] = x[l, i] + dt * k3[l, i]
+    for j in range(n):
+        xtf[j] = xf[j] + dt * k3f[j]
     for l in range(nl):
         if live[l]:
             deriv(xt[l], uc[l], w[l], pp[l], k4[l])
     c = dt / 6.0
-    for l in range(nl):
-        if live[l]:
-            for i in range(nx):
-                x[l, i] += c * (k1[l, i] + 2.0 * k2[l, i] + 2.0 * k3[l, i] + k4[l, i])
+    if every:
+        for j in range(n):
+            xf[j] += c * (k1f[j] + 2.0 * k2f[j] + 2.0 * k3f[j] + k4f[j])
+    else:
+        for l in range(nl):
+            if live[l]:
+                for i in range(nx):
+                    x[l, i] += c * (k1[l, i] + 2.0 * k2[l, i] + 2.0 * k3[l, i] + k4[l, i])
 
 
 @kernel

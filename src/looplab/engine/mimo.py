@@ -179,6 +179,10 @@ def pack(
         sig,
         quant,
         np.array(plant.y_limit),
+        # ROS2's column groups of the plant's Jacobian pattern (empty: column by column)
+        I.jacobian_groups(plant.jacobian_pattern)
+        if plant.jacobian_pattern is not None and run.integrator == "rosenbrock"
+        else np.zeros(0, dtype=np.int64),
     )
     per_run = (
         plant.params,

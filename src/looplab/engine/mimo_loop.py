@@ -57,7 +57,7 @@ import numpy as np
 
 from ..core.kernel import kernel, prange
 from ..core.pcg64 import standard_normal
-from .integrators import M_DISCRETE, integrator_scratch
+from .integrators import M_DISCRETE, integrator_scratch_grouped
 from .loop import ring_index, sense
 
 # configuration vector
@@ -306,7 +306,7 @@ def mimo_loop(
     # 2250 -> 1941 instructions per lane and period, benchmarks/general_engine_instructions.py)
     if x.shape[1] != nx:
         raise ValueError("mimo_loop: the plant states' width differs from the bound nx")
-    (src, dly, brk, odl, umin, umax, sig, quant, ylim) = shared
+    (src, dly, brk, odl, umin, umax, sig, quant, ylim, _jg) = shared
     ts = cfg[C_TS]
     nctrl = int(cfg[C_NCTRL])
     kstart = int(cfg[C_KSTART])
@@ -523,7 +523,7 @@ def run_lanes(
     nyr = 1
     while nyr < qmax + 2:
         nyr *= 2
-    ws, jac, piv = integrator_scratch(nl, nx, int(cfg[C_JEVERY]))
+    ws, jac, piv = integrator_scratch_grouped(nl, nx, int(cfg[C_JEVERY]), shared[9])
     uc = np.zeros((nl, nc))
     w = np.zeros((nl, nw))
     noise = np.zeros((nl, nw))

@@ -83,6 +83,12 @@ class SystemPlant:
         Discrete plants: the plant's sample period, s (the inner step).
     units : dict
         Unit of each named signal (time under ``"time"``).
+    jacobian_pattern : ndarray or None
+        Optional (nx, nx) bool: ``[i, j]`` where the derivative ``f_i`` may depend on
+        ``x_j`` (every dependence, not the nonzeros at one state). Given, the Rosenbrock
+        integrator forms its Jacobian from one slope per group of columns that share no row
+        (:func:`looplab.engine.integrators.jacobian_groups`); with a complete pattern, the
+        same bits as column by column.
     """
 
     deriv: Callable
@@ -103,6 +109,7 @@ class SystemPlant:
     name: str = "plant"
     units: dict = field(default_factory=dict)
     channel_names: tuple = ()
+    jacobian_pattern: np.ndarray | None = None
 
     def __post_init__(self):
         nx = len(np.atleast_1d(self.x0))
@@ -138,6 +145,11 @@ class SystemPlant:
             set_(self, "channel_names", names)
         set_(self, "channel_names", _names("channel_names", self.channel_names, len(ch)))
         set_(self, "output_delay", _vec("output_delay", self.output_delay or None, ny, 0.0))
+        if self.jacobian_pattern is not None:
+            jp = np.asarray(self.jacobian_pattern, dtype=bool)
+            if jp.shape != (nx, nx):
+                raise ValueError(f"jacobian_pattern: need shape ({nx}, {nx}) (states x states), got {jp.shape}")
+            set_(self, "jacobian_pattern", jp)
         if min(self.output_delay) < 0:
             raise ValueError(f"output_delay={list(self.output_delay)!r}: must be >= 0 s")
         set_(self, "u_min", _vec("u_min", self.u_min or None, nu, -math.inf))

@@ -24,7 +24,7 @@ def monte_carlo(
     backend: str = "numba",
     progress: bool = False,
     scheduler: str | None = None,
-    engine: str = "tuned",
+    engine: str = "auto",
 ):
     """Metrics of every scenario under every seed: a list (per scenario) of lists (per seed).
 

@@ -350,13 +350,8 @@ def bsm1_system(
         raise ValueError(f"x0: need {NX} values (the BSM1 state), got shape {x0.shape}")
     big = math.inf
     params = pack_params(asm1, layout, settler)
-    extra = {}
-    if "jacobian_pattern" in SystemPlant.__dataclass_fields__:
-        # the Jacobian's structural pattern, for ROS2's grouped slopes (.pattern), where
-        # the engine takes one (issue 11: SystemPlant.jacobian_pattern)
-        from .pattern import jacobian_pattern
+    from .pattern import jacobian_pattern  # imports this module: here, not at the top
 
-        extra["jacobian_pattern"] = jacobian_pattern(params)
     return SystemPlant(
         bsm1_deriv,
         bsm1_output,
@@ -371,7 +366,8 @@ def bsm1_system(
         output_delay=tuple(output_delay) if output_delay is not None else (),
         name=name,
         units=UNITS,
-        **extra,
+        # the Jacobian's structural pattern: ROS2 forms J from 14 slopes, not 145 (.pattern)
+        jacobian_pattern=jacobian_pattern(params),
     )
 
 
