@@ -121,6 +121,19 @@ def test_evaluation_formulas_against_bsm2_python_and_eq35_units():
     )
 
 
+def test_shipped_influent_files_are_bsm2_pythons_byte_for_byte():
+    import os
+
+    import bsm2_python
+
+    from looplab.plants.bsm1.influent import data_file
+
+    for name in ("dry", "rain"):
+        theirs = os.path.join(os.path.dirname(bsm2_python.__file__), "data", f"{name}influent.csv")
+        with open(data_file(name), "rb") as a, open(theirs, "rb") as b:
+            assert a.read() == b.read(), name
+
+
 def test_influent_files_and_bad_input(tmp_path):
     sig, dt = influent("dry")
     assert sig.shape == (1344, 14) and dt == pytest.approx(1 / 96)

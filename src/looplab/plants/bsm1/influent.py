@@ -1,8 +1,8 @@
 """BSM1 influents as the engine's recorded disturbance signal.
 
 ``constant``: Alex et al. (2008) Table 6 (one row). ``dry`` and ``rain``: the 14-day,
-15-minute BSM1 files as ``bsm2_python`` (BSD-3, version 0.0.16) ships them
-(``bsm2_python/data/dryinfluent.csv``, ``raininfluent.csv``; columns t [d], the 13 ASM1
+15-minute BSM1 files as ``bsm2_python`` (BSD-3, version 0.0.16) ships them, shipped here in
+``data/`` (``dryinfluent.csv``, ``raininfluent.csv``; columns t [d], the 13 ASM1
 components, TSS, Q, T, 5 dummy states); its rain file is corrupted and read by
 :mod:`.rain_file`, which undoes that. ``storm``: ``bsm2_python`` does not ship the storm
 file; pass its path (``stormfile`` in the same 22-column layout, or the original
@@ -23,14 +23,13 @@ KINDS = ("constant", "dry", "rain", "storm")
 FILE_DT = 1.0 / 96.0
 
 
-def _bsm2_python_file(name: str) -> str:
-    try:
-        import bsm2_python
-    except ImportError as exc:  # pragma: no cover - bsm2-python is a test dependency
-        raise ValueError(
-            f"influent={name!r}: needs the data file shipped by bsm2-python (pip install bsm2-python)"
-        ) from exc
-    return os.path.join(os.path.dirname(bsm2_python.__file__), "data", f"{name}influent.csv")
+#: the shipped copies of bsm2-python's influent files (data/README.md)
+DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
+
+
+def data_file(name: str) -> str:
+    """The path of the shipped ``{name}influent.csv`` (``dry``, ``rain``)."""
+    return os.path.join(DATA, f"{name}influent.csv")
 
 
 def read_influent_file(path: str) -> np.ndarray:
@@ -76,7 +75,7 @@ def influent(kind: str, path: str | None = None, constant: ConstantInfluent = CO
     if path is None:
         if kind == "storm":
             raise ValueError("influent='storm': bsm2-python ships no storm file; give its path (--influent-file FILE)")
-        path = _bsm2_python_file(kind)
+        path = data_file(kind)
     data = read_influent_file(path)
     dt = float(np.mean(np.diff(data[:, 0])))
     if math.isclose(dt, FILE_DT, rel_tol=1e-4):

@@ -13,7 +13,6 @@ measures that against the dry file (0.005 in every column: the rounding).
 
 from __future__ import annotations
 
-import os
 
 import numpy as np
 
@@ -22,11 +21,9 @@ Q_COL = 15  # bsm2_python's 22-column layout: t, 13 ASM1 components, TSS, Q, T, 
 
 
 def _path() -> str:
-    try:
-        import bsm2_python
-    except ImportError as exc:  # pragma: no cover - a declared test dependency
-        raise ValueError("influent 'rain': needs bsm2-python's data file (pip install bsm2-python)") from exc
-    return os.path.join(os.path.dirname(bsm2_python.__file__), "data", "raininfluent.csv")
+    from .influent import data_file
+
+    return data_file("rain")
 
 
 def _flow(cell: str) -> float:

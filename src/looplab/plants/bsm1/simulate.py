@@ -18,8 +18,8 @@ from ...engine.mimo import simulate_system, step_convergence
 from ...engine.references import steps
 from ...engine.system import Disturbances, Run, Sensors
 from .influent import influent
-from .model import INPUTS, NX, OUTPUTS, bsm1_deriv, bsm1_system
-from .params import ASM1_15C, BSM1_LAYOUT, TAKACS_BSM1, ASM1Params, PlantLayout, SettlerParams
+from .model import INPUTS, NX, OUTPUTS, bsm1_deriv, bsm1_system, pack_params
+from .params import ASM1_15C, BSM1_LAYOUT, CONSTANT_INFLUENT, TAKACS_BSM1, ASM1Params, PlantLayout, SettlerParams
 
 CONTROLS = ("default", "open-loop")
 #: an equilibrium: max |f_i(x) / max(|x_i|, 1)| below this, 1/d
@@ -144,10 +144,12 @@ def run_open_loop(
 
 def residual(x, commands=None, w=None, layout: PlantLayout = BSM1_LAYOUT) -> np.ndarray:
     """``f(x)`` of the open loop at ``commands`` and the influent row ``w`` (default constant)."""
-    p = bsm1_system(layout=layout).params
+    # the packed parameters alone: a SystemPlant per call (its Jacobian pattern included) cost
+    # the Newton polish 1.3 s of its 2 s
+    p = pack_params(ASM1_15C, layout, TAKACS_BSM1)
     u = open_loop_commands(layout) if commands is None else np.asarray(commands, dtype=float)
     if w is None:
-        w = influent("constant")[0][0]
+        w = CONSTANT_INFLUENT.row()
     dx = np.zeros(NX)
     bsm1_deriv(np.array(x, dtype=float), u, np.asarray(w, dtype=float), p, dx)
     return dx
