@@ -410,11 +410,16 @@ def test_the_flagships_monte_carlo_on_the_general_engine_is_the_tuned_loops():
     assert [list(m) for r in b for m in r] == [list(m) for r in a for m in r]
     assert b[-1][0]["status"] == "diverged" and 5.0 < b[-1][0]["t_stop"] < 12.0
     assert all(m["status"] == "ok" and m["iae_control"] >= m["iae"] > 0 for r in b[:-1] for m in r)
+    # the PID-FF likewise, with a torque window
+    pid = [base.replace(controller="pid-ff"), base.replace(controller="pid-ff", disturbance=((5.5, 6.0, 0.05),))]
+    a = monte_carlo(pid, [0, 1], backend="python", engine="tuned")
+    assert monte_carlo(pid, [0, 1], backend="python", engine="general") == a
+    assert all(m["status"] == "ok" and m["iae"] > 0 for r in a for m in r)
     # what the general records do not cover runs on the tuned loop under "auto", and is refused under "general"
-    pid = [base.replace(controller="pid-ff")]
-    assert monte_carlo(pid, [0], backend="python", engine="auto") == monte_carlo(pid, [0], backend="python")
-    with pytest.raises(ValueError, match="controller='pid-ff'"):
-        monte_carlo(pid, [0], backend="python", engine="general")
+    chirp = [base.replace(reference="chirp")]
+    assert monte_carlo(chirp, [0], backend="python", engine="auto") == monte_carlo(chirp, [0], backend="python")
+    with pytest.raises(ValueError, match="reference='chirp'"):
+        monte_carlo(chirp, [0], backend="python", engine="general")
     with pytest.raises(ValueError, match="engine='fast'"):
         monte_carlo([base], [0], backend="python", engine="fast")
 

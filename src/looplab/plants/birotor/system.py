@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from ...core.kernel import kernel
 from ...controllers.ctc import ctc_step
+from ...controllers.pid_ff import pid_ff_step
 from ...engine.mimo_loop import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemPlant
 from ...models import birotor as bm
@@ -67,6 +68,13 @@ def ctc_frame(s, p, frame, u):
     u[0] = ctc_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
 
 
+@kernel
+def pid_ff_frame(s, p, frame, u):
+    """The PID with nonlinear feedforward (Eqs. 25-26) behind the general engine's controller
+    signature."""
+    u[0] = pid_ff_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
+
+
 def general_engine_records(scenario):
     """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
     disturbances) that run a :class:`~looplab.setups.birotor.BirotorScenario` on the general
@@ -74,33 +82,40 @@ def general_engine_records(scenario):
     Eq. 24 over the metric window), the same bits as the tuned loop of
     :func:`looplab.setups.birotor.build` (``tests/test_mimo.py``).
 
-    Covers the CTC on a step schedule (``reference`` ``"paper"`` or ``"steps"``), with any
-    plant and model, sensor, integrator, start angle and torque windows. Raises ValueError for
-    what only the tuned loop runs: the PID-FF, the chirp, the ``"taylor"`` actuator (it needs the
-    command's rate)."""
+    Covers the CTC and the PID-FF on a step schedule (``reference`` ``"paper"`` or ``"steps"``),
+    with any plant and model, sensor, integrator, start angle and torque windows. Raises
+    ValueError for what only the tuned loop runs: the chirp, the ``"taylor"`` actuator (it
+    needs the command's rate)."""
     import numpy as np
 
     from ...controllers.ctc import N_STATE, ctc_params
+    from ...controllers.pid_ff import pid_ff_params, pid_ff_state
     from ...engine.references import smoothed_steps
     from ...engine.system import Disturbances, Run, Sensors, SystemController
     from ...signals.reference import PAPER_SCHEDULE
 
     s = scenario
-    if s.controller != "ctc" or s.reference not in ("paper", "steps"):
+    if s.controller not in ("ctc", "pid-ff") or s.reference not in ("paper", "steps"):
         raise ValueError(
-            f"general engine: controller={s.controller!r}, reference={s.reference!r}: the CTC on a step "
-            "schedule only ('paper' or 'steps')"
+            f"general engine: controller={s.controller!r}, reference={s.reference!r}: the CTC or the "
+            "PID-FF on a step schedule only ('paper' or 'steps')"
         )
     plant = birotor_system(s.plant)
     plant = type(plant)(**{**plant.__dict__, "x0": np.array([s.alpha0, 0.0, s.plant.u_lowest, s.plant.u_lowest])})
-    ctrl = SystemController(
-        ctc_frame, ctc_params(s.lam, s.controller_model, s.Ts, s.inverse_gain), np.zeros(N_STATE), s.Ts, name="ctc"
-    )
+    Ts = s.period  # the PID-FF's own (Table 3's), the CTC's Ts
+    if s.controller == "ctc":
+        ctrl = SystemController(
+            ctc_frame, ctc_params(s.lam, s.controller_model, Ts, s.inverse_gain), np.zeros(N_STATE), Ts, name="ctc"
+        )
+    else:
+        ctrl = SystemController(
+            pid_ff_frame, pid_ff_params(s.pid, s.controller_model), pid_ff_state(s.pid), Ts, name="pid-ff"
+        )
     steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
-    ref = smoothed_steps(plant.outputs, {"alpha": [tuple(x) for x in steps]}, s.Ts)
+    ref = smoothed_steps(plant.outputs, {"alpha": [tuple(x) for x in steps]}, Ts)
     run = Run(
         duration=s.total_time,
-        substeps=max(1, int(round(s.Ts / s.inner_step))),
+        substeps=max(1, int(round(Ts / s.inner_step))),
         integrator=s.integrator,
         t_control=s.t_control,
         metric_window=s.metric_window,
