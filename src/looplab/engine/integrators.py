@@ -119,7 +119,7 @@ def _jacobian_groups(pat: np.ndarray) -> np.ndarray:
         ucols.append(right)
     lptr = np.concatenate([[0], np.cumsum([len(r) for r in lrows])])
     uptr = np.concatenate([[0], np.cumsum([len(c) for c in ucols])])
-    parts = [[ng], gptr, np.concatenate(members), cptr, np.concatenate(rows)]
+    parts: list[np.ndarray] = [np.array([ng]), gptr, np.concatenate(members), cptr, np.concatenate(rows)]
     parts += [lptr, np.concatenate(lrows), uptr, np.concatenate(ucols)]
     return np.concatenate(parts).astype(np.int64)
 
