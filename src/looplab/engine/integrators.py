@@ -207,7 +207,8 @@ def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
 
         W a1 = f(x);  W a2 = f(x + dt a1) - 2 a1;  x += dt (1.5 a1 + 0.5 a2),  W = I - g dt J
 
-    ``J`` by forward differences (nx + 1 slope evaluations), factorised once. ROS2 is a
+    ``J`` by forward differences (nx + 1 slope evaluations; with a plant's pattern one per
+    group of columns that share no row, plus one), factorised once. ROS2 is a
     W-method: it keeps order 2 with any ``J`` (Verwer et al. 1999, Sect. 2), and stays
     L-stable while ``J`` is the true Jacobian. So ``J`` and the factors of ``W`` may be kept
     for ``piv[l, nx]`` steps (``Run.jacobian_every``; 1 is a fresh Jacobian every step) and
@@ -257,13 +258,13 @@ def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
             for j in range(nx):
                 lu[j, j] += 1.0
         elif fresh:
-            # column j of W from the slope with x_j perturbed (one strided pass over W)
+            # column j of W from the slope with x_j perturbed (one strided pass over W); the
+            # stage state is x but for that entry, put back after the slope
             for j in range(nx):
-                for i in range(nx):
-                    xt[l, i] = xl[i]
                 dlt = 1.4901161193847656e-08 * max(1.0, abs(xl[j]))
                 xt[l, j] = xl[j] + dlt
                 deriv(xt[l], uc[l], w[l], pp[l], f0[l])
+                xt[l, j] = xl[j]
                 for i in range(nx):
                     lu[i, j] = -gdt * (f0[l, i] - k1[l, i]) / dlt
                 lu[j, j] += 1.0
