@@ -247,6 +247,9 @@ def test_bsm1s_probed_pattern_holds_its_numeric_jacobians():
     p = bsm1_system().params
     pat = jacobian_pattern(p)
     assert int(I.jacobian_groups(pat)[0]) == 14
+    # pattern.py's account of the probing: 621 entries after 4 probes, and no more up to 16
+    assert int(jacobian_pattern(p, probes=4).sum()) == int(pat.sum()) == 621
+    assert np.array_equal(jacobian_pattern(p, probes=16), pat)
     u0 = open_loop_commands()
     sig = influent("dry")[0]
     rng = np.random.default_rng(12345)
