@@ -1,12 +1,17 @@
 """The controller side of a HIL run: looplab's controller kernel against a serial port.
 
 :class:`HostCore` holds the controller without input/output: it is handed bytes and a
-time and returns frames. Per MEASUREMENT k it runs the engine's controller frame
-(:func:`looplab.engine.frame.controller_frame`: velocity by difference over the
-measurement gap, the four-lag smoother, the limit check on the measurement, the
-controller kernel of the set-up, saturation to the loop's limits), splits the command
-(Fig. 4) and answers COMMAND k. A missing tick advances the smoother
-(:func:`~looplab.engine.frame.frame_skip`), so the next velocity spans the gap.
+time and returns frames. Its records are the general engine's
+(:func:`looplab.plants.birotor.system.general_engine_records`: the scenario's controller
+kernel, its reference schedule through the four-lag smoother, the loop's limits). Per
+MEASUREMENT k it runs the engine's controller frame
+(:func:`looplab.engine.frame.controller_frame`: the rate by difference over the
+measurement gap, the reference, the limit check on the measurement, the controller
+kernel, saturation to the plant's command limits), splits the command (Fig. 4) and
+answers COMMAND k. A missing tick advances the reference
+(:func:`~looplab.engine.frame.frame_skip`), so the next rate spans the gap. So a
+fault-free run computes what :func:`looplab.engine.mimo.simulate_system` computes for the
+same measurements, bit for bit.
 
 Faults (all logged in ``events``):
 
@@ -35,12 +40,25 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...analysis import metrics as M
-from ...engine import loop as L
-from ...engine.simulate import pack_config, reference_array
+from ...engine import mimo_loop as K
+from ...engine.frame import (
+    F_R,
+    F_RD,
+    F_RDD,
+    F_V,
+    FAULT_LIMIT,
+    FAULT_NONE,
+    FS_KPREV,
+    N_FRAME,
+    N_FS,
+    controller_frame,
+    frame_reset,
+    frame_skip,
+)
+from ...engine.mimo import pack
 from ...models.birotor import distribute
-from ...setups.birotor import BirotorScenario, build
-from ...engine.frame import FAULT_ANGLE, FAULT_NONE, FR_KPREV, N_FRAME, controller_frame, frame_reset, frame_skip
-from ...signals.reference import smoother_matrices
+from ...plants.birotor.system import general_engine_records
+from ...setups.birotor import BirotorScenario
 from . import protocol as P
 
 HELLO_INTERVAL = 0.1  # s between HELLO retries
@@ -94,27 +112,38 @@ class HostCore:
     ):
         if scenario.reference == "chirp":
             raise ValueError("reference='chirp': hil run supports the schedule references (paper, steps)")
-        plant, ctrl, ref, loop, sensor, _ = build(scenario)
-        cfg = pack_config(plant, ctrl, ref, loop, sensor)
+        plant, ctrl, ref, run, sensors, dist = general_engine_records(scenario)
+        # the engine's own packing: its period count, start of control, limits, metric window
+        pk = pack(plant, ctrl, ref, run, sensors, dist)
         self.scenario = scenario
         self.ts = ctrl.Ts
-        self.n = int(cfg[L.E_NCTRL])
-        self.kstart = int(cfg[L.E_KSTART])
-        self.umin, self.umax = cfg[L.E_UMIN], cfg[L.E_UMAX]
+        self.n = int(pk.cfg[K.C_NCTRL])
+        self.kstart = int(pk.cfg[K.C_KSTART])
+        self.window = (float(pk.cfg[K.C_M0]), float(pk.cfg[K.C_M1]))
+        (_, _, _, _, self.umin, self.umax_v, _, _, self.ylim, _, self.vsrc) = pk.shared
+        self.umax = float(plant.u_max[0])  # the rotors' range (Fig. 4), as the rig announces it
+        self.y_limit = float(plant.y_limit[0])
         self.u_lowest = scenario.controller_model.u_lowest
-        self.smt = cfg[L.E_SMT]
-        self.window = (cfg[L.E_M0], cfg[L.E_M1])
-        self.ylim = cfg[L.E_YLIM]
-        self.refv = reference_array(ref, self.n)[:, 0]
-        self.phi, self.gam = smoother_matrices(self.ts, ref.T)
         self.step = ctrl.step
         self.cp = np.asarray(ctrl.params, float)
         self.cs = np.array(ctrl.state0, dtype=float)
+        self.reference = ref.kernel
+        self.rp = np.asarray(ref.params, float)
+        self.rs = np.array(ref.state0, dtype=float)
         self.ctrl_name = ctrl.name
-        self.ctrl_info = dict(ctrl.info)
-        self.s = np.zeros(4)
-        self.stmp = np.zeros(4)
-        self.fs = np.zeros(N_FRAME)  # the controller frame's state
+        sc = scenario
+        self.ctrl_info = dict(ctrl.info) or (
+            {"lambda": sc.lam, "inverse_gain": sc.inverse_gain}
+            if sc.controller == "ctc"
+            else {"kp": sc.pid.kp, "ki": sc.pid.ki, "kd": sc.pid.kd, "td": sc.pid.td}
+        )
+        # the controller frame's arrays (looplab.engine.frame), one output and one input
+        self.fs = np.zeros(N_FS + 1)
+        self.fr = np.zeros((N_FRAME, 1))
+        self.ym = np.zeros(1)
+        self.vx = np.zeros(1)
+        self.u_raw = np.zeros(1)
+        self.u_sat = np.zeros(1)
         frame_reset(self.fs)
         if not (isinstance(grace, (int, float)) and 0.0 < grace < 1.0):
             raise ValueError(f"grace={grace!r}: must be in (0, 1) periods")
@@ -162,8 +191,9 @@ class HostCore:
         self.u_last = u
         return self._send(P.Command(k, u, u1, u2, flags))
 
-    def _record_reference(self, k, r, rd, rdd):
-        self.rec["ref"][k], self.rec["ref_d"][k], self.rec["ref_dd"][k] = r, rd, rdd
+    def _record_reference(self, k):
+        fr = self.fr
+        self.rec["ref"][k], self.rec["ref_d"][k], self.rec["ref_dd"][k] = fr[F_R, 0], fr[F_RD, 0], fr[F_RDD, 0]
 
     def _finish(self, now, status) -> list[bytes]:
         if self.state == "done":
@@ -175,10 +205,9 @@ class HostCore:
 
     def _missing(self, k, now, how) -> list[bytes]:
         """Tick k had no measurement: advance the reference, hold or go safe."""
-        if self.fs[FR_KPREV] >= 0.0:  # keep the smoother on the tick grid
-            self._record_reference(
-                k, *frame_skip(self.fs, self.s, self.stmp, k, self.refv[k], self.kstart, self.smt, self.phi, self.gam)
-            )
+        if self.fs[FS_KPREV] >= 0.0:  # keep the reference on the tick grid
+            frame_skip(self.reference, self.rs, self.rp, self.fs, self.fr, k, self.ts, k >= self.kstart)
+            self._record_reference(k)
         if how == "tick number":
             # found only when a later tick arrived: too late to command, the rig's
             # watchdog has answered it (lock-step, or a measurement lost early)
@@ -349,37 +378,38 @@ class HostCore:
         if self.misses > self.hold_periods:
             self._event(now, "link_restored", tick=k)
         self.misses = 0
-        # the engine's controller frame, the same kernel
-        uc, u, v, r, rd, rdd, fault = controller_frame(
+        # the engine's controller frame, the same kernel with the engine's arguments
+        self.ym[0] = ym
+        fault = controller_frame(
             self.step,
+            self.reference,
             self.cs,
             self.cp,
+            self.rs,
+            self.rp,
             self.fs,
-            self.s,
-            self.stmp,
+            self.fr,
+            self.ym,
+            self.vx,
+            self.vsrc,
+            self.u_raw,
+            self.u_sat,
             k,
-            ym,
-            False,
-            0.0,
-            self.refv[k],
-            True,
-            0.0,
-            0.0,
-            0.0,
-            self.kstart,
             self.ts,
-            self.smt,
-            self.phi,
-            self.gam,
+            k >= self.kstart,
             self.umin,
-            self.umax,
+            self.umax_v,
             self.ylim,
         )
-        self._record_reference(k, r, rd, rdd)
-        self.rec["y_meas"][k], self.rec["y"][k], self.rec["v_est"][k] = ym, m.alpha_true, v
+        uc = float(self.u_sat[0])
+        self._record_reference(k)
+        self.rec["y_meas"][k], self.rec["y"][k], self.rec["v_est"][k] = ym, m.alpha_true, self.fr[F_V, 0]
         self.k_last, self.r_last, self.expected = k, now, k + 1
         if fault != FAULT_NONE:
-            what = f"|alpha|={abs(ym):.1f} deg beyond {self.ylim:g}" if fault == FAULT_ANGLE else f"u={u!r}"
+            if fault == FAULT_LIMIT:
+                what = f"|alpha|={abs(ym):.1f} deg beyond {self.y_limit:g}"
+            else:
+                what = f"u={float(self.u_raw[0])!r}"
             self._event(now, "diverged", tick=k, detail=what + ": safe output")
             out.append(self._command(k, uc, P.CF_SAFE))  # the frame's safe output, u = 0
             return out + self._finish(now, "diverged")

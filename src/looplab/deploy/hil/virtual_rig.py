@@ -2,13 +2,14 @@
 
 :class:`RigCore` is the rig without input/output (it is handed bytes and a time and
 returns frames), so the same code serves a pseudo-terminal in real time, in lock-step,
-or an in-process link on a virtual clock. Its plant is looplab's own: the set-up's
-plant record (``looplab.models.birotor.deriv``), the engine's sensor kernel and
-:func:`looplab.engine.loop.plant_period` (the engine's inner loop, dead time through
-``delayed_command``). Per tick ``k`` it samples the angle and sends MEASUREMENT k;
-the COMMAND for tick k enters the dead-time line and the plant is integrated over
-``[k Ts, (k+1) Ts)`` before MEASUREMENT k+1: the order of the engine's loop, so a
-fault-free lock-step run reproduces :func:`looplab.setups.birotor.simulate`.
+or an in-process link on a virtual clock. Its plant is the general engine's: the
+birotor's plant record (:func:`looplab.plants.birotor.system.general_engine_records`)
+stepped by :class:`looplab.engine.stepper.PlantStepper` (the engine's sensor kernel, its
+dead-time history and :func:`looplab.engine.mimo_loop.plant_period_mimo`). Per tick ``k``
+it samples the angle and sends MEASUREMENT k; the COMMAND for tick k enters the dead-time
+history and the plant is integrated over ``[k Ts, (k+1) Ts)`` before MEASUREMENT k+1:
+the order of the engine's loop, so a fault-free lock-step run reproduces
+:func:`looplab.engine.mimo.simulate_system` of the same scenario.
 
 Watchdog (the board's own): a command that has not arrived when the rig closes its
 tick is *missing*; the first missing command holds the previous output, the second
@@ -23,16 +24,16 @@ import os
 import sys
 import time
 
-import numpy as np
 
-from ...engine import loop as L
-from ...engine.simulate import pack_config
+from ...engine.stepper import PlantStepper
+from ...engine.system import Disturbances
 from ...models.birotor import TABLE2, BirotorParams, distribute
-from ...setups.birotor import PAPER_SIGMA, BirotorScenario, build
-from ...core.pcg64 import pcg64_state, quiet
+from ...plants.birotor.system import general_engine_records
+from ...setups.birotor import PAPER_SIGMA, BirotorScenario
 from . import protocol as P
 
 HOLD_PERIODS = 1  # missing commands answered by holding before the safe output
+CTC_PERIOD = 0.016  # s, a period to validate the plant with before a HELLO names the run's
 
 
 class RigCore:
@@ -43,8 +44,7 @@ class RigCore:
     params : BirotorParams
         The simulated plant.
     seed : int
-        Sensor-noise seed; noise row k is the k-th draw of numpy ``default_rng(seed)``,
-        as in the engine.
+        Sensor-noise seed: the general engine's stream of that seed (looplab.core.pcg64).
     sigma, oversample, quantization : float, int, float
         Sensor as in :class:`looplab.setups.birotor.BirotorScenario`.
     inner_step, integrator, alpha0 : float, str, float
@@ -75,7 +75,9 @@ class RigCore:
             integrator=integrator,
             alpha0=alpha0,
         )
-        BirotorScenario(plant=params, **self.opts)  # validate now, not at the first HELLO
+        # validate now, not at the first HELLO (the general engine's plant record refuses what
+        # it cannot run)
+        general_engine_records(BirotorScenario(plant=params, **self._scenario_opts(CTC_PERIOD, 1)))
         self.lockstep = lockstep
         self.parser = P.Parser()
         self.seq = 0
@@ -85,6 +87,10 @@ class RigCore:
         self.runs = 0
 
     # -- helpers ---------------------------------------------------------------------
+    def _scenario_opts(self, ts, n):
+        # a scenario only for its plant records: control from t = 0 (the rig has no start-up)
+        return dict(Ts=ts, duration=max(n, 1) * ts, t_control=0.0, **self.opts)
+
     def _send(self, msg) -> bytes:
         f = P.encode(msg, self.seq)
         self.seq = (self.seq + 1) & 0xFFFF
@@ -99,32 +105,13 @@ class RigCore:
             self._event(now, "hello_rejected", detail=f"period {ts!r} s outside [1e-4, 1]")
             return []
         n = int(hello.n_ticks)
-        sc = BirotorScenario(plant=self.params, Ts=ts, duration=max(n, 1) * ts, **self.opts)
-        plant, ctrl, ref, loop, sensor, _ = build(sc)
-        cfg = pack_config(plant, ctrl, ref, loop, sensor)
+        sc = BirotorScenario(plant=self.params, **self._scenario_opts(ts, n))
+        plant, _, _, run, sensors, _ = general_engine_records(sc)
         self.ts = ts
         self.n = n
-        self.nsub = int(cfg[L.E_NSUB])
-        self.method = cfg[L.E_METHOD]
-        self.tau = cfg[L.E_TAU]
-        self.umax = cfg[L.E_UMAX]
-        self.sigma, self.nover, self.quant = sensor.sigma, sensor.oversample, sensor.quantization
-        self.deriv, self.output = plant.deriv, plant.output
-        # the engine's plant_period runs lanes: this rig is one lane
-        self.pps = np.asarray(plant.params, float)[None]
-        self.pp = self.pps[0]
-        self.x = np.array(plant.x0, dtype=float)
-        nx = self.x.shape[0]
-        self.work = [np.zeros(nx) for _ in range(5)]
-        self.cmd = np.zeros((4, 1))
-        self.live = np.ones(1, dtype=bool)
-        self.widx = np.zeros(1, dtype=np.int64)
-        self.w = np.zeros((1, 1))
-        self.dist = np.zeros((1, 0, 3))
-        self.wsig = np.zeros((1, 0, 1))
-        self.hists = np.zeros((1, int(math.floor(self.tau / ts)) + 3))
-        self.hist = self.hists[0]
-        self.rng = pcg64_state(self.seed)  # the engine's noise stream (looplab.core.pcg64)
+        self.umax = float(plant.u_max[0])
+        # the general engine's plant, one lane, stepped by this rig (no disturbance input driven)
+        self.stepper = PlantStepper(plant, run, ts, sensors, seed=self.seed, dist=Disturbances())
         self.k = 0  # the tick whose measurement is out and whose command is awaited
         self.t0 = now
         self.cmds: dict[int, P.Command] = {}
@@ -232,44 +219,21 @@ class RigCore:
                 u = c.u
             uc = min(max(u, -self.umax), self.umax)
             self.last_u = uc
-            self.hist[k % self.hist.shape[0]] = uc
+            self.stepper.command(k, [uc])
             u1, u2 = distribute(uc, self.params.u_lowest, self.umax)
             self.applied.append((k, uc, u1, u2))
-            k1, k2, k3, k4, xt = self.work
-            L.plant_period(
-                self.deriv,
-                self.x,
-                self.pps,
-                self.hists,
-                k,
-                self.ts,
-                self.nsub,
-                self.tau,
-                self.method,
-                self.dist,
-                self.wsig,
-                self.widx,
-                1.0,
-                self.w,
-                self.cmd,
-                k1,
-                k2,
-                k3,
-                k4,
-                xt,
-            )
+            ok = self.stepper.advance(k)
             self.k = k + 1
             if self.n and self.k >= self.n:
                 self._event(now, "run_complete", tick=k)
                 self.state = "done"
                 return []
-            if not all(math.isfinite(v) for v in self.x):
+            if not ok:
                 self._event(now, "plant_diverged", tick=self.k)
                 self.state = "done"
                 return []
-        y = self.output(self.x, self.pp)
-        with quiet():
-            ym = L.sense(y, self.rng, self.sigma, self.nover, self.quant)
+        ym = float(self.stepper.measure(self.k)[0])
+        y = float(self.stepper.y[0])
         flags, self.flags = self.flags, 0
         self.meas_sent_at = now
         self.measured.append((self.k, ym, y))
