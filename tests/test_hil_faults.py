@@ -17,7 +17,14 @@ from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.transport import FaultPlan
 from looplab.deploy.hil.virtual_rig import RigCore
 from looplab.models.birotor import TABLE2
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.system import general_engine_run
+from looplab.setups.birotor import BirotorScenario
+
+
+def simulate(s, seed):
+    """The general engine's run of ``s`` (interpreted): what a fault-free HIL run reproduces."""
+    return general_engine_run(s, seed=seed, backend="python")
+
 
 SC = BirotorScenario(duration=16.0, metric_window=(5.0, 16.0))
 UMAX, ULOW = TABLE2.u_max, TABLE2.u_lowest
@@ -56,7 +63,7 @@ def assert_within_limits(res, rig):
 def test_no_faults_is_the_simulation():
     res, rig, _, _ = run()
     sim = simulate(SC, seed=3)
-    np.testing.assert_array_equal(res["y"], sim["y"])
+    np.testing.assert_array_equal(res["y"], sim["alpha"])
     assert res.status == "ok" and res.metrics["ticks_missing"] == 0
 
 

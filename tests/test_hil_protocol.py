@@ -14,7 +14,13 @@ from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.virtual_rig import RigCore
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.system import general_engine_run
+from looplab.setups.birotor import BirotorScenario
+
+
+def simulate(s, seed):
+    """The general engine's run of ``s`` (interpreted): what a fault-free HIL run reproduces."""
+    return general_engine_run(s, seed=seed, backend="python")
 
 
 def crc16_bitwise(data: bytes) -> int:
@@ -83,9 +89,9 @@ def test_in_process_run_reproduces_the_simulation_exactly():
     sim = simulate(s, seed=5)
     res, _, _ = run_in_process(HostCore(s), RigCore(seed=5))
     assert res.status == "ok" and res.events[-1]["event"] == "run_complete"
-    np.testing.assert_array_equal(res["y"], sim["y"])
+    np.testing.assert_array_equal(res["y"], sim["alpha"])
     np.testing.assert_array_equal(res["u"], sim["u"])
-    np.testing.assert_array_equal(res["y_meas"], sim["y_meas"])
+    np.testing.assert_array_equal(res["y_meas"], sim["alpha_meas"])
     assert res.metrics["iae"] == pytest.approx(sim.metrics["iae"], rel=1e-12)
 
 
@@ -136,7 +142,7 @@ def test_lockstep_over_a_pseudo_terminal_equals_the_simulation():
             proc.kill()
     sim = simulate(s, seed=4)
     assert res.status == "ok" and res.meta["lockstep"]
-    np.testing.assert_array_equal(res["y"], sim["y"])
+    np.testing.assert_array_equal(res["y"], sim["alpha"])
     np.testing.assert_array_equal(res["u"], sim["u"])
 
 
