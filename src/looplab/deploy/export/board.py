@@ -24,17 +24,18 @@ LOGIC = r'''
 # pure logic (no hardware): runs under CPython, MicroPython and CircuitPython
 # ---------------------------------------------------------------------------------------
 class Mat:
-    """A row-major matrix that answers m[i, j], as the kernels index numpy arrays."""
+    """A row-major matrix that answers m[i, j] (read and write), as the kernels index
+    numpy arrays: the controller frame's rows (N_FRAME, one column per output)."""
 
-    def __init__(self, rows, cols, data):
+    def __init__(self, rows, cols, data=None):
         self.cols = cols
-        self.data = list(data)
+        self.data = list(data) if data is not None else [0.0] * (rows * cols)
 
     def __getitem__(self, ij):
         return self.data[ij[0] * self.cols + ij[1]]
 
-
-PHI = Mat(4, 4, PHI_DATA)
+    def __setitem__(self, ij, v):
+        self.data[ij[0] * self.cols + ij[1]] = v
 
 
 class Ticker:
@@ -149,34 +150,45 @@ def rotor_duties(u):
 
 class Loop:
     """The controller side of each period: the engine's controller frame
-    (``controller_frame``, copied above from looplab.engine.frame), so the board does the
-    simulator's arithmetic in the simulator's order: velocity by difference over the
-    measurement gap, the four-lag smoother (fed the measured angle during the spin-up),
-    the angle limit on the MEASUREMENT before commanding, the controller step (u = 0
-    during the spin-up: both rotors at u_lowest), saturation to [U_SAT_MIN, U_SAT_MAX]. A
-    measurement beyond ANGLE_LIMIT, a non-finite command or ``stop`` latches the safe
-    output u = 0. ``k`` is the tick number: a tick whose deadline was overrun is passed
-    to ``skip``, so the next velocity divides by the time that really passed."""
+    (``controller_frame``, copied above from looplab.engine.frame: the kernel the engine's
+    loop and the HIL host call), so the board does the simulator's arithmetic in the
+    simulator's order: the rate by difference over the measurement gap, the reference
+    (``smoothed_setpoint_ref``: the four-lag smoother fed the rough set point the loop
+    writes into its state, the measured angle during the spin-up), the angle limit on the
+    MEASUREMENT before commanding, the controller (``CONTROLLER_FRAME``; u = 0 during the
+    spin-up: both rotors at u_lowest), saturation to [U_SAT_MIN, U_SAT_MAX]. A measurement
+    beyond ANGLE_LIMIT, a non-finite command or ``stop`` latches the safe output u = 0.
+    ``k`` is the tick number: a tick whose deadline was overrun is passed to ``skip``, so
+    the next rate divides by the time that really passed."""
 
     def __init__(self):
         self.k = 0
         self.cs = list(CTRL_STATE0)
-        self.s = [0.0, 0.0, 0.0, 0.0]
-        self.tmp = [0.0, 0.0, 0.0, 0.0]
-        self.fs = [0.0] * N_FRAME
+        self.rs = list(REF_STATE0)
+        self.fs = [0.0] * (N_FS + 1)
         frame_reset(self.fs)
+        self.fr = Mat(N_FRAME, 1)
+        self.ym = [0.0]
+        self.vx = [0.0]
+        self.vsrc = [-1]  # the rate by difference: no velocity sensor
+        self.u = [0.0]
+        self.uc = [0.0]
+        self.umin = [U_SAT_MIN]
+        self.umax = [U_SAT_MAX]
+        self.ylim = [ANGLE_LIMIT]
         self.fault = ""
 
     def skip(self, setpoint):
         """Tick k had no measurement (its deadline was overrun): keep the reference on the
         tick grid; no command."""
-        frame_skip(self.fs, self.s, self.tmp, self.k, setpoint, K_START, SMOOTHER_T, PHI, GAM)
+        self.rs[SETPOINT_SLOT] = setpoint
+        frame_skip(smoothed_setpoint_ref, self.rs, REF_PARAMS, self.fs, self.fr, self.k, TS, self.k >= K_START)
         self.k += 1
 
     def stop(self, why):
         """Latch the safe output from outside (the serial ``stop``)."""
-        if self.fs[FR_FAULT] == FAULT_NONE:
-            self.fs[FR_FAULT] = FAULT_STOP
+        if self.fs[FS_FAULT] == FAULT_NONE:
+            self.fs[FS_FAULT] = FAULT_STOP
         if not self.fault:
             self.fault = why
 
@@ -184,18 +196,19 @@ class Loop:
         """Returns (u saturated, r, v) for the measured angle y and the rough setpoint."""
         k = self.k
         self.k = k + 1
-        uc, u, v, r, rd, rdd, fault = controller_frame(CONTROLLER_STEP, self.cs, CTRL_PARAMS, self.fs, self.s,
-                                                       self.tmp, k, y, False, 0.0, setpoint, True, 0.0, 0.0, 0.0,
-                                                       K_START, TS, SMOOTHER_T, PHI, GAM, U_SAT_MIN, U_SAT_MAX,
-                                                       ANGLE_LIMIT)
+        self.rs[SETPOINT_SLOT] = setpoint
+        self.ym[0] = y
+        fault = controller_frame(CONTROLLER_FRAME, smoothed_setpoint_ref, self.cs, CTRL_PARAMS, self.rs, REF_PARAMS,
+                                 self.fs, self.fr, self.ym, self.vx, self.vsrc, self.u, self.uc, k, TS, k >= K_START,
+                                 self.umin, self.umax, self.ylim)
         if fault != FAULT_NONE and not self.fault:
-            if fault == FAULT_ANGLE:
+            if fault == FAULT_LIMIT:
                 self.fault = "angle %.2f deg beyond +-%g" % (y, ANGLE_LIMIT)
             elif fault == FAULT_COMMAND:
                 self.fault = "non-finite command at tick %d" % k
             else:
                 self.fault = "stopped"
-        return uc, r, v
+        return self.uc[0], self.fr[F_R, 0], self.fr[F_V, 0]
 
 
 class Setpoint:

@@ -24,26 +24,34 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from ... import __version__
+from ...controllers import rfpt, smc
 from ...controllers.ctc import ctc_params, ctc_step
 from ...controllers.ctc import N_STATE as CTC_NSTATE
 from ...controllers.pid_ff import TABLE3, pid_ff_params, pid_ff_state, pid_ff_step
-from ...controllers.rfpt import ctc_rfpt_step
-from ...controllers.smc import smc_step
 from ...engine import frame
 from ...engine.frame import controller_frame, frame_reset, frame_skip
+from ...engine.references import setpoint_slot, smoothed_setpoint_ref, smoothed_setpoints
 from ...models.birotor import TABLE2, BirotorParams, distribute
+from ...plants.birotor.system import ctc_frame, pid_ff_frame
 from ...setups.birotor import CTC_TS, SENSOR_RANGE
-from ...signals.reference import PAPER_SCHEDULE, SMOOTHER_T, smoother_advance, smoother_matrices, smoother_outputs
+from ...signals.reference import PAPER_SCHEDULE, SMOOTHER_T
 from . import board
+from .frames import ctc_rfpt_frame, smc_frame
 from .kernels import kernel_source
 
 TARGETS = ("circuitpython", "micropython")
 CONTROLLERS = ("ctc", "pid-ff", "smc", "ctc-rfpt")
 SETPOINT_SOURCES = ("knob", "schedule")
 #: the kernels every program carries, besides the controller's: the engine's controller
-#: frame (and through it the smoother) and the Fig. 4 distribution
-SHARED_KERNELS = (controller_frame, frame_skip, frame_reset, distribute, smoother_outputs, smoother_advance)
-STEPS = {"ctc": ctc_step, "pid-ff": pid_ff_step, "smc": smc_step, "ctc-rfpt": ctc_rfpt_step}
+#: frame, the reference it calls (set points written from outside through the four-lag
+#: smoother) and the Fig. 4 distribution
+SHARED_KERNELS = (controller_frame, frame_skip, frame_reset, smoothed_setpoint_ref, distribute)
+#: each controller's step (scalar signature) and its general form ``ctrl(s, p, frame, u)``,
+#: which the controller frame calls
+STEPS = {"ctc": ctc_step, "pid-ff": pid_ff_step, "smc": smc.smc_step, "ctc-rfpt": rfpt.ctc_rfpt_step}
+FRAMES = {"ctc": ctc_frame, "pid-ff": pid_ff_frame, "smc": smc_frame, "ctc-rfpt": ctc_rfpt_frame}
+#: the output of the rough set point in the reference's state (one output)
+SETPOINT_SLOT = setpoint_slot(1, 0)
 
 
 @dataclass(frozen=True)
@@ -195,21 +203,24 @@ class ExportSpec:
         return int(math.ceil(self.spinup / self.Ts - 1e-9))
 
     def command_limits(self):
-        """(u_min, u_max) of the command: the engine's loop limits for this controller
-        (``looplab.setups.birotor.build``), which the board's frame saturates to."""
-        from ...setups.birotor import build
+        """(u_min, u_max) of the command: the general engine's plant limits for this
+        scenario (:func:`looplab.plants.birotor.system.general_engine_records`), which the
+        board's frame saturates to, as the engine's does."""
+        from ...plants.birotor.system import general_engine_records
         from .replay import scenario_for
 
-        loop = build(scenario_for(self))[3]
-        return loop.u_min, loop.u_max
+        plant = general_engine_records(scenario_for(self))[0]
+        return plant.u_min[0], plant.u_max[0]
 
     def controller_arrays(self):
         """(packed parameters, initial state) of the controller kernel."""
         if self.controller == "ctc":
             return ctc_params(self.lam, self.params, self.Ts, self.inverse_gain), [0.0] * CTC_NSTATE
-        if self.controller in ("smc", "ctc-rfpt"):
-            c = self.beyond_record().record(self.params, self.Ts, self.inverse_gain)
-            return c.params, [float(x) for x in c.state0]
+        if self.controller == "smc":
+            return smc.smc_params(self.beyond_record(), self.params, self.Ts, self.inverse_gain), [0.0] * smc.N_STATE
+        if self.controller == "ctc-rfpt":
+            p = rfpt.rfpt_params(self.beyond_record(), self.params, self.Ts, self.inverse_gain)
+            return p, [0.0] * rfpt.N_STATE
         gains = TABLE3 if self.period is None else _replace_ts(TABLE3, self.Ts)
         return pid_ff_params(gains, self.params), list(pid_ff_state(gains))
 
@@ -243,7 +254,7 @@ def _lit(v) -> str:
 
 def config_source(spec: ExportSpec) -> str:
     p, s0 = spec.controller_arrays()
-    phi, gam = smoother_matrices(spec.Ts, SMOOTHER_T)
+    ref = smoothed_setpoints(("alpha",), spec.Ts, SMOOTHER_T)
     u_min, u_max = spec.command_limits()
     b = spec.board
     m = spec.params
@@ -262,6 +273,7 @@ def config_source(spec: ExportSpec) -> str:
         f"TARGET = {spec.target!r}",
         f"CONTROLLER = {spec.controller!r}",
         f"CONTROLLER_STEP = {STEPS[spec.controller].__name__}",
+        f"CONTROLLER_FRAME = {FRAMES[spec.controller].__name__}  # the step behind the frame's signature",
         f"CTRL_PARAMS = {_lit([float(x) for x in p])}",
         f"CTRL_STATE0 = {_lit([float(x) for x in s0])}",
         f"TS = {_lit(float(spec.Ts))}  # s, control period",
@@ -270,8 +282,10 @@ def config_source(spec: ExportSpec) -> str:
         f"ARM_S = {_lit(float(spec.arm))}",
         f"N_OVERSAMPLE = {spec.oversample}",
         f"SMOOTHER_T = {_lit(float(SMOOTHER_T))}",
-        f"PHI_DATA = {_lit([float(x) for x in phi.ravel()])}",
-        f"GAM = {_lit([float(x) for x in gam])}",
+        # the reference: looplab.engine.references.smoothed_setpoints (ny, T, Phi, Gam)
+        f"REF_PARAMS = {_lit([float(x) for x in ref.params])}",
+        f"REF_STATE0 = {_lit([float(x) for x in ref.state0])}",
+        f"SETPOINT_SLOT = {SETPOINT_SLOT}  # where the loop writes the rough set point in the reference's state",
         f"U_LOWEST = {_lit(float(m.u_lowest))}  # s",
         f"U_MAX = {_lit(float(m.u_max))}  # s",
         f"U_SAT_MIN = {_lit(float(u_min))}  # s, the command's saturation: the engine's loop limits",
@@ -296,6 +310,7 @@ def config_source(spec: ExportSpec) -> str:
         f"SCHEDULE = {_lit([(float(a), float(v)) for a, v in spec.schedule])}",
         f"ANGLE_LIMIT = {_lit(float(spec.angle_limit))}  # deg; the engine's: the sensor range {SENSOR_RANGE:g}",
         f"N_FRAME = {frame.N_FRAME}",
+        f"N_FS = {frame.N_FS}",
         f"FAULT_STOP = {_lit(frame.FAULT_STOP)}",
         f"LOG_EVERY = {spec.log_every}",
     ]
@@ -325,7 +340,7 @@ def board_log_header() -> str:
 
 def generate(spec: ExportSpec) -> str:
     """The board program's source text."""
-    kernels = kernel_source([STEPS[spec.controller], *SHARED_KERNELS])
+    kernels = kernel_source([STEPS[spec.controller], FRAMES[spec.controller], *SHARED_KERNELS])
     ticks = board.TICKS_CIRCUITPYTHON if spec.target == "circuitpython" else board.TICKS_MICROPYTHON
     hw = board.HARDWARE_CIRCUITPYTHON if spec.target == "circuitpython" else board.HARDWARE_MICROPYTHON
     parts = [

@@ -4,8 +4,9 @@
 touched: the glue imports its modules only inside ``Hardware``), optionally with every
 floating-point constant converted to a reduced-precision number type
 (:mod:`.precision`). :func:`closed_loop` runs the program's per-period ``Loop`` (sensor
-value in, command out) as the controller of the engine's loop, so a board program can
-be scored with Eq. 24 exactly as the simulator scores its own controller.
+value in, command out) as the controller of the general engine's loop
+(:func:`looplab.engine.mimo.simulate_system`, interpreted), so a board program can be
+scored with Eq. 24 exactly as the simulator scores its own controller.
 """
 
 from __future__ import annotations
@@ -15,9 +16,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from ...engine.simulate import simulate as engine_simulate
-from ...engine.spec import Controller
-from ...setups.birotor import BirotorScenario, build
+from ...engine.frame import F_Y
+from ...engine.mimo import simulate_system
+from ...engine.system import SystemController
+from ...plants.birotor.system import general_engine_records
+from ...setups.birotor import BirotorScenario
 from .precision import NUMBER_TYPES, convert
 
 #: the program's module constants that hold numbers the arithmetic reads
@@ -26,8 +29,8 @@ _NUMERIC = (
     "CTRL_STATE0",
     "TS",
     "SMOOTHER_T",
-    "PHI_DATA",
-    "GAM",
+    "REF_PARAMS",
+    "REF_STATE0",
     "U_LOWEST",
     "U_MAX",
     "U_SAT_MIN",
@@ -52,7 +55,6 @@ def load_program(src: str, number: str = "float64") -> dict:
         for name in _NUMERIC:
             if name in ns:
                 ns[name] = convert(ns[name], t)
-        ns["PHI"] = ns["Mat"](4, 4, ns["PHI_DATA"])
     return ns
 
 
@@ -68,7 +70,7 @@ def closed_loop(
     Eq. 24 on the program's own reference over the scenario's metric window.
     """
     ns = load_program(src, number)
-    plant, _, ref, loop, sensor, dist = build(scenario)
+    plant, _, ref, run, sensors, dist = general_engine_records(scenario)
     Ts = float(ns["TS"])
     if abs(Ts - scenario.period) > 1e-6 * scenario.period:  # float30 holds 0.016 to ~5e-8
         raise ValueError(f"program period {Ts!r} s differs from the scenario's {scenario.period!r} s")
@@ -77,22 +79,23 @@ def closed_loop(
     f = float(ns["PWM_FREQ"])
     num = NUMBER_TYPES[number]
 
-    def step(cs, cp, y, v, r, rd, rdd):
+    def step(s, p, frame, u):  # the general controller signature, interpreted only
         k = prog.k
         sp = ns["schedule_level"](k * Ts)
-        u, r_b, _ = prog.step(num(float(y)), sp)
+        uc, r_b, _ = prog.step(num(float(frame[F_Y, 0])), sp)
         refs.append(float(r_b))
         if duty_quantized:
-            _, _, _, d1, d2 = ns["rotor_duties"](u)
-            return (d1 - d2) / (65535.0 * f)  # pulse difference: the signed command applied
-        return float(u)
+            _, _, _, d1, d2 = ns["rotor_duties"](uc)
+            u[0] = (d1 - d2) / (65535.0 * f)  # pulse difference: the signed command applied
+        else:
+            u[0] = float(uc)
 
-    ctrl = Controller(step, np.zeros(1), np.zeros(1), Ts, name=f"board-{number}")
+    ctrl = SystemController(step, np.zeros(1), np.zeros(1), scenario.period, name=f"board-{number}")
     # the program runs its own spin-up, so the engine calls it from the first period
-    res = engine_simulate(plant, ctrl, ref, replace(loop, t_control=0.0), sensor, dist, seed=seed, backend="python")
+    res = simulate_system(plant, ctrl, ref, replace(run, t_control=0.0), sensors, dist, seed=seed, backend="python")
     r_b = np.array(refs)
     n = min(len(r_b), len(res.time))
-    t, y = res.time[:n], res["y"][:n]
+    t, y = res.time[:n], res["alpha"][:n]
     t0, t1 = scenario.metric_window
     m = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
     iae = float(np.sum(np.abs(r_b[:n][m] - y[m])) * Ts) if res.status == "ok" else math.inf
@@ -149,17 +152,20 @@ def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant
     30-bit floats, and with the PWM duty quantisation; and the MicroPython step against
     CPython's on the simulated trace. With a ``plant`` other than the model, also the
     simulator's controller with the exact model (``iae_exact_model``)."""
-    from ...setups.birotor import simulate as simulate_scenario
     from .micropython import unavailable_reason
 
     s = scenario_for(spec, plant)
-    if spec.controller in ("smc", "ctc-rfpt"):
-        from ...plants.birotor.beyond import simulate_with
 
-        rec = spec.beyond_record()
+    def simulate_scenario(sc, seed):
+        """The general engine's run of ``sc`` under the exported controller (interpreted;
+        smc and ctc-rfpt replace the scenario's CTC, with the scenario's controller model)."""
+        pl, c, ref, run, sens, dist = general_engine_records(sc)
+        if spec.controller in ("smc", "ctc-rfpt"):
+            from .program import FRAMES
 
-        def simulate_scenario(sc, seed):  # the exported controller, not the scenario's CTC
-            return simulate_with(sc, rec, seed=seed)
+            p, s0 = replace(spec, params=sc.controller_model).controller_arrays()
+            c = SystemController(FRAMES[spec.controller], p, np.array(s0, float), spec.Ts, name=spec.controller)
+        return simulate_system(pl, c, ref, run, sens, dist, seed=seed, backend="python")
 
     nat = simulate_scenario(s, seed=seed)
     out = {
@@ -181,7 +187,8 @@ def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant
     if why is None:
         ns = load_program(src)
         k0 = int(math.ceil(s.t_control / s.period - 1e-9))
-        rows = np.column_stack([nat[n][k0:] for n in ("y_meas", "v_est", "ref", "ref_d", "ref_dd")])
+        names = ("alpha_meas", "alpha_meas_rate", "alpha_ref", "alpha_ref_d", "alpha_ref_dd")
+        rows = np.column_stack([nat[n][k0:] for n in names])
         st = list(ns["CTRL_STATE0"])
         u_cpy = np.array([ns["CONTROLLER_STEP"](st, ns["CTRL_PARAMS"], *map(float, r)) for r in rows])
         u_mpy = micropython_steps(src, rows)
