@@ -1,5 +1,6 @@
-"""``looplab export micropython --plant srm --controller fpid``: the program's controller step
-in the real MicroPython equals the simulator's kernel (as the CTC's does)."""
+"""``looplab export micropython --plant srm --controller fpid``: the program's step (the engine's
+controller frame around the FPID kernel) in the real MicroPython issues the general engine's
+commands bit for bit (as the CTC's board program does)."""
 
 from __future__ import annotations
 
@@ -21,8 +22,11 @@ def test_fpid_program_steps_as_the_simulator_in_micropython(tmp_path):
     )
     assert payload["check"]["steps"] == 200
     assert payload["check"]["max_rel_diff"] == 0.0  # the same doubles, the same operations
+    # the engine's applied commands of the simulated run, bit for bit: one frame for both
+    assert payload["check"]["equal_to_engine"] and payload["check"]["engine_max_abs_diff"] == 0.0
     src = out.read_text()
     assert "def fuzzy_eval(" in src and "def fpid_step(" in src and "import numpy" not in src
+    assert "def controller_frame(" in src and "def held_setpoint_ref(" in src
 
 
 def test_cli_export_plant_and_bad_controller(tmp_path):

@@ -5,10 +5,16 @@ and initial state, and a fixed-period loop around two hardware hooks.
     looplab export micropython --plant srm --controller fpid -o code.py
 
 The program defines ``step(y, r) -> u`` (one controller period: measurements and references
-per plant output, commands per plant input) over the kernel the simulator runs, and
-``main()``, which calls ``read_outputs()`` and ``write_inputs(u)`` every period; those two
-hooks are the board's I/O and are left to the user (they raise until written). The
-arithmetic is checked in the real MicroPython by :func:`check_generic` (tests do).
+per plant output, commands per plant input) and ``main()``, which calls ``read_outputs()``
+and ``write_inputs(u)`` every period; those two hooks are the board's I/O and are left to
+the user (they raise until written). ``step`` is the engine's controller frame
+(:func:`looplab.engine.frame.controller_frame`, copied with the controller: the kernel the
+engine's loop, the HIL host and the flagship's board program call): each output's rate by
+difference over the measurement gap, the references (handed in and held,
+:func:`.setpoints.held_setpoint_ref`), the limit check on the measurements, the controller
+kernel (from the scenario's start of control on), saturation to the plant's command
+limits. :func:`check_generic` runs it in the real MicroPython against the engine's run, bit
+for bit (tests do).
 """
 
 from __future__ import annotations
@@ -19,9 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ...engine.mimo_loop import F_R, F_Y, N_FRAME
-from ...engine.system import SystemController, SystemPlant
+from ...engine.frame import N_FRAME, N_FS, controller_frame, frame_reset
+from ...engine.system import Run, SystemController, SystemPlant
 from .kernels import kernel_source
+from .setpoints import held_setpoint_ref
 
 HEADER = '''"""looplab board program: {controller} on {plant} ({target}), period {period_ms:g} ms.
 
@@ -66,28 +73,48 @@ class Mat:
 '''
 
 FOOTER = '''
+N_FRAME = {nframe}  # the controller frame's rows (N_FS, its state's head, comes with the kernels)
 PERIOD_MS = {period_ms!r}
+TS = {ts!r}  # s, the controller period
+K_START = {kstart!r}  # the first controlled period (before it every command is 0)
 NY = {ny}
 NU = {nu}
-F_Y_ROW = {fy}
-F_R_ROW = {fr}
 OUTPUTS = {outputs!r}
 INPUTS = {inputs!r}
 # packed as text: a long list literal exhausts MicroPython's parser stack
 P = [float(x) for x in "{params}".split(",")]
 S = [float(x) for x in "{state}".split(",")]
-FRAME = Mat({nframe}, NY)
+U_MIN = [float(x) for x in "{u_min}".split(",")]  # the command limits per input (the engine's)
+U_MAX = [float(x) for x in "{u_max}".split(",")]
+Y_LIMIT = [float(x) for x in "{y_limit}".split(",")]  # a measurement beyond it latches the safe output 0
+# the controller frame's arrays (looplab.engine.frame)
+FS = [0.0] * (N_FS + NY)
+frame_reset(FS)
+FRAME = Mat(N_FRAME, NY)
+RP = [float(NY)]
+RS = [0.0] * (3 * NY)  # the references, their rates and second derivatives (held_setpoint_ref)
+YM = [0.0] * NY
+VX = [0.0] * NY
+VSRC = [-1] * NY  # every rate by difference of the measurements
 U = [0.0] * NU
+UC = [0.0] * NU
+TICK = [0, 0.0]  # the next period's number, the latched fault (FAULT_*)
 
 
-def step(y, r):
-    """One controller period: measured outputs y and references r (lists, one per output)
-    -> the commands (a list, one per input)."""
+def step(y, r, rd=None, rdd=None):
+    """One controller period: measured outputs y and references r (lists, one per output;
+    optionally the references' first and second derivatives) -> the commands to apply (a
+    list, one per input: saturated; 0 before control starts and after a fault)."""
+    k = TICK[0]
+    TICK[0] = k + 1
     for i in range(NY):
-        FRAME[F_Y_ROW, i] = y[i]
-        FRAME[F_R_ROW, i] = r[i]
-    {step_name}(S, P, FRAME, U)
-    return U
+        YM[i] = y[i]
+        RS[i] = r[i]
+        RS[NY + i] = rd[i] if rd is not None else 0.0
+        RS[2 * NY + i] = rdd[i] if rdd is not None else 0.0
+    TICK[1] = controller_frame({step_name}, held_setpoint_ref, S, P, RS, RP, FS, FRAME, YM, VX, VSRC, U, UC, k, TS,
+                               k >= K_START, U_MIN, U_MAX, Y_LIMIT)
+    return UC
 
 
 def read_outputs():
@@ -117,8 +144,11 @@ if __name__ == "__main__":
 '''
 
 
-def generate_generic(plant: SystemPlant, ctrl: SystemController, reference, target: str = "micropython") -> str:
-    """The board program's source for ``ctrl`` on ``plant``; ``reference`` is the set point per output."""
+def generate_generic(
+    plant: SystemPlant, ctrl: SystemController, reference, target: str = "micropython", run: Run | None = None
+) -> str:
+    """The board program's source for ``ctrl`` on ``plant``; ``reference`` is the set point per
+    output; ``run``: its ``t_control`` starts control (default: from the first period)."""
     if target not in ("micropython", "circuitpython"):
         raise ValueError(f"target={target!r}: allowed micropython, circuitpython")
     ref = [float(v) for v in reference]
@@ -127,62 +157,102 @@ def generate_generic(plant: SystemPlant, ctrl: SystemController, reference, targ
     period_ms = ctrl.Ts * 1000.0
     if abs(period_ms - round(period_ms)) > 1e-9 or round(period_ms) < 1:
         raise ValueError(f"Ts={ctrl.Ts!r}: a board program needs a whole number of milliseconds >= 1")
+    # the engine's start of control (looplab.engine.mimo.pack)
+    kstart = int(math.ceil(run.t_control / ctrl.Ts - 1e-9)) if run is not None else 0
 
     def floats(a):
+        # the engine's clamp of an infinite command limit (looplab.engine.mimo.pack)
         return [float(v) if math.isfinite(v) else (1e300 if v > 0 else -1e300) for v in np.asarray(a, dtype=float)]
 
+    def text(a):
+        return ",".join(repr(float(v)) for v in a)
+
     src = HEADER.format(controller=ctrl.name, plant=plant.name, target=target, period_ms=period_ms)
-    src += kernel_source([ctrl.step])
+    src += kernel_source([ctrl.step, controller_frame, frame_reset, held_setpoint_ref])
     src += FOOTER.format(
         period_ms=int(round(period_ms)),
+        ts=float(ctrl.Ts),
+        kstart=kstart,
         ny=len(plant.outputs),
         nu=len(plant.inputs),
-        fy=F_Y,
-        fr=F_R,
         outputs=list(plant.outputs),
         inputs=list(plant.inputs),
-        params=",".join(repr(v) for v in floats(ctrl.params)),
-        state=",".join(repr(v) for v in floats(ctrl.state0)),
-        nframe=N_FRAME,
+        params=text(floats(ctrl.params)),
+        state=text(floats(ctrl.state0)),
+        u_min=text(floats(plant.u_min)),
+        u_max=text(floats(plant.u_max)),
+        y_limit=text(plant.y_limit),  # inf as "inf": MicroPython's float() reads it
         step_name=ctrl.step.__name__,
+        nframe=N_FRAME,
         reference=ref,
     )
     return src
 
 
-def check_generic(src: str, plant: SystemPlant, ctrl: SystemController, frames: np.ndarray) -> dict:
-    """Step the program in the real MicroPython and the kernel in CPython through the same
-    (measurement, reference) pairs: ``frames`` (n, 2, ny). Returns the largest relative
-    difference of the commands and the number of periods."""
+def _frame_rows(frames: np.ndarray, ny: int) -> np.ndarray:
+    """``frames`` as (n, 4, ny): measurement, reference and its two derivatives (a (n, 2, ny)
+    of measurements and references holds the references still)."""
+    fr = np.asarray(frames, dtype=float)
+    if fr.ndim != 3 or fr.shape[1] not in (2, 4) or fr.shape[2] != ny:
+        raise ValueError(f"frames: shape {fr.shape}: need (periods, 2 or 4, {ny})")
+    if fr.shape[1] == 2:
+        fr = np.concatenate([fr, np.zeros((fr.shape[0], 2, ny))], axis=1)
+    return fr
+
+
+def check_generic(
+    src: str, plant: SystemPlant, ctrl: SystemController, frames: np.ndarray, u_engine=None, run: Run | None = None
+) -> dict:
+    """Step the program in the real MicroPython and the engine's controller frame in CPython
+    (the same kernels, interpreted) through the same periods: ``frames`` (n, 4, ny) of the
+    measurements, references and their two derivatives per period (or (n, 2, ny) without the
+    derivatives). ``u_engine`` (n, nu): the commands the engine's run applied, which the
+    program's must equal. Returns the largest relative and absolute differences of the
+    commands (against the CPython frame, and against ``u_engine`` when given) and the number
+    of periods."""
     from .micropython import run_micropython
 
-    n = len(frames)
-    ys = [[float(v) for v in f[0]] for f in frames]
-    rs = [[float(v) for v in f[1]] for f in frames]
-    rows = "\n".join(",".join(repr(v) for v in y + r) for y, r in zip(ys, rs))
-    ny = len(plant.outputs)
+    ny, nu = len(plant.outputs), len(plant.inputs)
+    fr4 = _frame_rows(frames, ny)
+    n = len(fr4)
+    rows = "\n".join(",".join(repr(float(v)) for v in f.ravel()) for f in fr4)
     code = (
         "import board_program as b\n"
         "for line in open('/frames.txt'):\n"
         "    v = [float(x) for x in line.split(',')]\n"
-        f"    u = b.step(v[:{ny}], v[{ny}:])\n"
-        "    print(repr(u[0]))\n"
+        f"    u = b.step(v[:{ny}], v[{ny}:{2 * ny}], v[{2 * ny}:{3 * ny}], v[{3 * ny}:{4 * ny}])\n"
+        "    print(','.join(repr(x) for x in u))\n"
     )
     out = run_micropython(code, files={"/lib/board_program.py": src, "/frames.txt": rows + "\n"}, timeout=300)
-    board = np.array([float(x) for x in out.split()])
+    board = np.array([[float(x) for x in line.split(",")] for line in out.split()]).reshape(-1, nu)
+    # the engine's controller frame, interpreted, on the same periods and limits
+    kstart = int(math.ceil(run.t_control / ctrl.Ts - 1e-9)) if run is not None else 0
     s = ctrl.state0.copy()
-    fr = np.zeros((N_FRAME, len(plant.outputs)))
-    u = np.zeros(len(plant.inputs))
-    ours = np.zeros(n)
+    fs = np.zeros(N_FS + ny)
+    frame_reset(fs)
+    fr = np.zeros((N_FRAME, ny))
+    rs = np.zeros(3 * ny)
+    rp = np.array([float(ny)])
+    u, uc, vx, vsrc = np.zeros(nu), np.zeros(nu), np.zeros(ny), np.full(ny, -1, dtype=np.int64)
+    umin, umax = np.maximum(plant.u_min, -1e300), np.minimum(plant.u_max, 1e300)
+    ylim = np.array(plant.y_limit)
+    ours = np.zeros((n, nu))
     for k in range(n):
-        fr[F_Y] = frames[k][0]
-        fr[F_R] = frames[k][1]
-        ctrl.step(s, ctrl.params, fr, u)
-        ours[k] = u[0]
+        rs[:] = fr4[k, 1:].ravel()
+        controller_frame(
+            ctrl.step, held_setpoint_ref, s, ctrl.params, rs, rp, fs, fr, fr4[k, 0].copy(), vx, vsrc, u, uc, k,
+            ctrl.Ts, k >= kstart, umin, umax, ylim,
+        )  # fmt: skip
+        ours[k] = uc
     if board.shape != ours.shape:
-        raise RuntimeError(f"MicroPython printed {board.size} commands for {n} periods")
+        raise RuntimeError(f"MicroPython printed {board.shape[0]} commands for {n} periods")
     rel = np.abs(board - ours) / np.maximum(np.abs(ours), 1e-300)
-    return {"max_rel_diff": float(rel.max()), "max_abs_diff": float(np.abs(board - ours).max()), "steps": n}
+    res = {"max_rel_diff": float(rel.max()), "max_abs_diff": float(np.abs(board - ours).max()), "steps": n}
+    if u_engine is not None:
+        ue = np.asarray(u_engine, dtype=float).reshape(n, nu)
+        res["engine_max_abs_diff"] = float(np.abs(board - ue).max())
+        res["equal_to_engine"] = bool(np.array_equal(board, ue))
+    return res
 
 
 def export_plant(
@@ -208,7 +278,7 @@ def export_plant(
         float(v[-1][1]) if isinstance(v, (list, tuple)) else float(v)
         for v in (levels.get(o, 0.0) for o in plant.outputs)
     ]
-    src = generate_generic(plant, ctrl, refs, target)
+    src = generate_generic(plant, ctrl, refs, target, run)
     out = Path(output)
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(src)
@@ -225,17 +295,21 @@ def export_plant(
     text = f"wrote {out} ({payload['lines']} lines): {cm.name} on {pm.name}, period {ctrl.Ts * 1000:g} ms, for {target}"
     if check:
         short = simulate_system(plant, ctrl, ref, _replace(run, duration=steps * ctrl.Ts), sens, dist, backend="python")
+        sig = short.signals
         fr = np.stack(
             [
-                np.column_stack([short.signals[f"{o}_meas"] for o in plant.outputs]),
-                np.column_stack([short.signals[f"{o}_ref"] for o in plant.outputs]),
+                np.column_stack([sig[f"{o}{part}"] for o in plant.outputs])
+                for part in ("_meas", "_ref", "_ref_d", "_ref_dd")
             ],
             axis=1,
         )
-        res = check_generic(src, plant, ctrl, fr)
+        u_eng = np.column_stack([sig[i] for i in plant.inputs])
+        res = check_generic(src, plant, ctrl, fr, u_engine=u_eng, run=run)
         payload["check"] = res
         text += (
-            f"\ncheck: the program's step in MicroPython against the simulator's kernel over {res['steps']} periods "
-            f"of the simulated run: max relative difference {res['max_rel_diff']:.3g}"
+            f"\ncheck: the program's step in MicroPython against the engine's controller frame over {res['steps']} "
+            f"periods of the simulated run: max relative difference {res['max_rel_diff']:.3g}; the engine's "
+            f"commands {'reproduced bit for bit' if res['equal_to_engine'] else 'differ'} "
+            f"(max |difference| {res['engine_max_abs_diff']:.3g})"
         )
     return payload, text
