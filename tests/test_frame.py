@@ -1,7 +1,9 @@
-"""One controller frame (looplab.engine.frame) in the engine, the HIL host and the board
-program: fed the same measurements, the three issue the same commands bit for bit,
-including a tick without a measurement (the velocity spans the gap) and a measurement
-beyond the angle limit (safe output before commanding)."""
+"""One controller frame (looplab.engine.frame) in the general engine, the HIL host and the
+board programs: fed the same measurements, the three issue the same commands bit for bit,
+including a tick without a measurement (the rate spans the gap) and a measurement beyond
+the angle limit (safe output before commanding). The engine is the general one
+(:func:`looplab.plants.birotor.system.general_engine_run`, interpreted: the kernels as
+written), the board program runs in CPython and in the real MicroPython."""
 
 import binascii
 import math
@@ -11,19 +13,35 @@ import numpy as np
 import pytest
 
 from looplab.core.kernel import compiled
-from looplab.engine import loop as L
-from looplab.engine.frame import FAULT_ANGLE, FAULT_NONE, N_FRAME, controller_frame, frame_reset, frame_skip
-from looplab.engine.simulate import noise_for, pack_config, reference_array
-from looplab.deploy.hil import protocol as P
-from looplab.deploy.hil.host import HostCore
 from looplab.deploy.export import ExportSpec, generate
 from looplab.deploy.export.micropython import find_port, run_micropython
 from looplab.deploy.export.replay import load_program
-from looplab.setups.birotor import SENSOR_RANGE, BirotorScenario, build, simulate
-from looplab.core.pcg64 import pcg64_state, quiet
-from looplab.signals.reference import smoother_matrices
+from looplab.deploy.hil import protocol as P
+from looplab.deploy.hil.bench import run_in_process
+from looplab.deploy.hil.host import HostCore
+from looplab.deploy.hil.virtual_rig import RigCore
+from looplab.engine.frame import (
+    F_R,
+    F_RDD,
+    F_V,
+    FAULT_LIMIT,
+    FAULT_NONE,
+    N_FRAME,
+    N_FS,
+    controller_frame,
+    frame_reset,
+    frame_skip,
+)
+from looplab.engine.stepper import PlantStepper
+from looplab.models.birotor import TABLE2
+from looplab.plants.birotor.system import general_engine_records, general_engine_run
+from looplab.setups.birotor import SENSOR_RANGE, BirotorScenario
 
 KSTART = 313  # 5 s of spin-up at 16 ms
+
+
+def _engine(s, seed):
+    return general_engine_run(s, seed=seed, backend="python")
 
 
 def _host(s, ys, skip=()):
@@ -88,56 +106,35 @@ def _micropython_board(src, ys, skip=()):
 
 
 def _frame_direct(s, ys, skip=(), numba=False):
-    """The frame kernel itself, driven as the host drives it (python or its numba twin)."""
-    plant, ctrl, ref, loop, sensor, _ = build(s)
-    cfg = pack_config(plant, ctrl, ref, loop, sensor)
-    n = int(cfg[L.E_NCTRL])
-    refv = reference_array(ref, n)[:, 0]
-    phi, gam = smoother_matrices(ctrl.Ts, ref.T)
-    frame, skipf, step = controller_frame, frame_skip, ctrl.step
+    """The general frame kernel itself with the engine's records, driven as the host drives
+    it (interpreted, or its numba twin): commands, rates and faults per tick."""
+    plant, ctrl, ref, run, _, _ = general_engine_records(s)
+    kstart = int(math.ceil(run.t_control / ctrl.Ts - 1e-9))
+    frame, skipf, step, refk = controller_frame, frame_skip, ctrl.step, ref.kernel
     if numba:
-        frame, skipf, step = compiled(controller_frame), compiled(frame_skip), compiled(ctrl.step)
-    cs = np.array(ctrl.state0, float)
-    cp = np.asarray(ctrl.params, float)
-    fs, sm, tmp = np.zeros(N_FRAME), np.zeros(4), np.zeros(4)
+        frame, skipf, step, refk = compiled(frame), compiled(skipf), compiled(step), compiled(refk)
+    cs, rs = ctrl.state0.copy(), ref.state0.copy()
+    fs, fr = np.zeros(N_FS + 1), np.zeros((N_FRAME, 1))
     frame_reset(fs)
-    u, v, faults = [], [], []
+    u, uc = np.zeros(1), np.zeros(1)
+    vsrc = np.full(1, -1, dtype=np.int64)
+    umin, umax, ylim = np.array(plant.u_min), np.array(plant.u_max), np.array(plant.y_limit)
+    out_u, out_v, faults = [], [], []
     for k, y in enumerate(ys):
         if k in skip:
-            skipf(fs, sm, tmp, k, refv[k], int(cfg[L.E_KSTART]), cfg[L.E_SMT], phi, gam)
-            u.append(math.nan)
-            v.append(math.nan)
+            skipf(refk, rs, ref.params, fs, fr, k, ctrl.Ts, k >= kstart)
+            out_u.append(math.nan)
+            out_v.append(math.nan)
             faults.append(FAULT_NONE)
             continue
-        out = frame(
-            step,
-            cs,
-            cp,
-            fs,
-            sm,
-            tmp,
-            k,
-            float(y),
-            False,
-            0.0,
-            refv[k],
-            True,
-            0.0,
-            0.0,
-            0.0,
-            int(cfg[L.E_KSTART]),
-            cfg[L.E_TS],
-            cfg[L.E_SMT],
-            phi,
-            gam,
-            cfg[L.E_UMIN],
-            cfg[L.E_UMAX],
-            cfg[L.E_YLIM],
-        )
-        u.append(out[0])
-        v.append(out[2])
-        faults.append(out[6])
-    return np.array(u), np.array(v), np.array(faults)
+        f = frame(
+            step, refk, cs, ctrl.params, rs, ref.params, fs, fr, np.array([float(y)]), np.zeros(1), vsrc, u, uc, k,
+            ctrl.Ts, k >= kstart, umin, umax, ylim,
+        )  # fmt: skip
+        out_u.append(uc[0])
+        out_v.append(fr[F_V, 0])
+        faults.append(f)
+    return np.array(out_u), np.array(out_v), np.array(faults)
 
 
 def _host_u(cmds, n):
@@ -145,28 +142,47 @@ def _host_u(cmds, n):
 
 
 def test_engine_host_and_board_issue_the_same_commands():
-    """The engine's measured angles through the host and the board (CPython and
-    MicroPython): the engine's commands, bit for bit, spin-up and saturation included."""
+    """The general engine's measured angles through the host, the board (CPython and
+    MicroPython) and the frame kernel's numba twin: the engine's commands, bit for bit,
+    spin-up and saturation included; the host's rates and references are the engine's."""
     s = BirotorScenario(controller="ctc", lam=2.25, duration=12.0, metric_window=(5.0, 12.0))
-    nat = simulate(s, seed=3, backend="numba")
-    ys, u_eng = nat["y_meas"], nat["u"]
+    nat = _engine(s, seed=3)
+    ys, u_eng = nat["alpha_meas"], nat["u"]
     src = generate(ExportSpec(lam=2.25, setpoint="schedule"))
     cmds, host = _host(s, ys)
     np.testing.assert_array_equal(_host_u(cmds, len(ys)), u_eng)
-    np.testing.assert_array_equal(host.result().signals["v_est"], nat["v_est"])
-    np.testing.assert_array_equal(_board(src, ys)[0], u_eng)
+    rec = host.result().signals
+    for ours, theirs in (("v_est", "meas_rate"), ("ref", "ref"), ("ref_d", "ref_d"), ("ref_dd", "ref_dd")):
+        np.testing.assert_array_equal(rec[ours], nat[f"alpha_{theirs}"], err_msg=ours)
+    u_b, loop = _board(src, ys)
+    np.testing.assert_array_equal(u_b, u_eng)
+    assert loop.fr[F_R, 0] == nat["alpha_ref"][-1] and loop.fr[F_RDD, 0] == nat["alpha_ref_dd"][-1]
     np.testing.assert_array_equal(_frame_direct(s, ys, numba=True)[0], u_eng)
     u_mpy, fault = _micropython_board(src, ys)
     np.testing.assert_array_equal(u_mpy, u_eng)
     assert fault == "" and np.all(u_eng[:KSTART] == 0.0) and np.any(np.abs(u_eng) == s.plant.u_max)
 
 
-def test_a_tick_without_measurement_the_velocity_spans_the_gap():
-    """Tick 400 lost (host) or overrun (board): the smoother still advances, the next
-    velocity is (y401 - y399) / (2 Ts); host, board (CPython, MicroPython) and the frame
-    kernel (interpreted and compiled) agree bit for bit."""
+def test_pid_ff_board_and_host_issue_the_engines_commands():
+    """The PID-FF (its own 8 ms period, Table 3) through the same frame: host and board
+    (CPython, MicroPython) equal the general engine bit for bit."""
+    s = BirotorScenario(controller="pid-ff", duration=8.0, metric_window=(5.0, 8.0))
+    nat = _engine(s, seed=2)
+    ys, u_eng = nat["alpha_meas"], nat["u"]
+    cmds, _ = _host(s, ys)
+    np.testing.assert_array_equal(_host_u(cmds, len(ys)), u_eng)
+    src = generate(ExportSpec(controller="pid-ff", setpoint="schedule", target="micropython"))
+    np.testing.assert_array_equal(_board(src, ys)[0], u_eng)
+    np.testing.assert_array_equal(_micropython_board(src, ys)[0], u_eng)
+    assert np.all(u_eng[:625] == 0.0) and u_eng[625] != 0.0
+
+
+def test_a_tick_without_measurement_the_rate_spans_the_gap():
+    """Tick 400 lost (host) or overrun (board): the reference still advances, the next rate
+    is (y401 - y399) / (2 Ts); host, board (CPython, MicroPython) and the frame kernel
+    (interpreted and compiled) agree bit for bit."""
     s = BirotorScenario(controller="ctc", lam=2.25, duration=8.0, metric_window=(5.0, 8.0))
-    ys = simulate(s, seed=5, backend="numba")["y_meas"]
+    ys = _engine(s, seed=5)["alpha_meas"]
     skip = (400,)
     u_py, v_py, _ = _frame_direct(s, ys, skip)
     u_nb, v_nb, _ = _frame_direct(s, ys, skip, numba=True)
@@ -185,67 +201,35 @@ def test_a_tick_without_measurement_the_velocity_spans_the_gap():
     assert not np.array_equal(_frame_direct(s, ys)[0][401:], u_py[401:])
 
 
-def _engine_with_final_state(s, seed):
-    """simulate() of ``s`` on the numba backend, also returning the final plant state."""
-    from looplab.engine.simulate import kernels_for
-
-    plant, ctrl, ref, loop, sensor, dist = build(s)
-    cfg = pack_config(plant, ctrl, ref, loop, sensor)
-    cfg[L.E_WDT] = 1.0
-    n = int(cfg[L.E_NCTRL])
-    phi, gam = smoother_matrices(ctrl.Ts, ref.T)
-    nx = len(plant.x0)
-    trace, met = np.zeros((n, L.N_TR + nx)), np.zeros(L.N_MET)
-    x, cs = np.array(plant.x0, float), np.array(ctrl.state0, float)
-    run, deriv, output, step = kernels_for("numba", plant, ctrl)
-    one = np.zeros(1, dtype=np.int64)
-    with quiet():
-        run(
-            deriv,
-            output,
-            step,
-            np.asarray(plant.params, float)[None],
-            np.asarray(ctrl.params, float)[None],
-            cs[None],
-            x[None],
-            cfg,
-            reference_array(ref, n)[None],
-            one,
-            phi,
-            gam,
-            np.ascontiguousarray(dist, float).reshape(-1, 3)[None],
-            np.zeros((1, 0, 1)),
-            one,
-            pcg64_state(seed)[None],
-            trace[None],
-            met[None],
-        )
-    return trace[: int(met[L.M_NREC])], met, x, plant, sensor, n
-
-
 def test_a_measurement_beyond_the_limit_trips_all_three_at_the_same_tick():
-    """CTC at Lambda = 10 diverges. The engine stops at the first tick whose MEASUREMENT
-    (noise included) is beyond the sensor range; the host and the board, fed the engine's
-    measurements and that one, issue the engine's commands until then and the safe
-    output u = 0 at that tick."""
+    """CTC at Lambda = 10 diverges. The engine stops at the first tick K whose MEASUREMENT
+    (noise included) is beyond the sensor range, before commanding. That measurement is
+    the plant stepper's (the engine's plant, driven with the engine's commands, measures
+    what the engine's loop measured up to K); the host and the board, fed the engine's
+    measurements and that one, issue the engine's commands until K and the safe output
+    u = 0 at K (latched after it)."""
     s = BirotorScenario(controller="ctc", lam=10.0, duration=12.0, metric_window=(5.0, 12.0))
-    tr, met, x, plant, sensor, n = _engine_with_final_state(s, seed=1)
-    assert met[L.M_STATUS] == L.STATUS_DIVERGED
-    K = len(tr)
-    assert met[L.M_TSTOP] == K * s.period
-    # the measurement of tick K, as the engine's sensor took it (one reading, no quantisation)
-    ym_k = (0.0 + (plant.output(x, np.asarray(plant.params, float)) + sensor.sigma * noise_for(1, n, sensor)[K, 0])) / 1
-    assert abs(ym_k) > SENSOR_RANGE and np.all(np.abs(tr[:, L.TR_YM]) <= SENSOR_RANGE)
-    ys = np.append(tr[:, L.TR_YM], ym_k)
-    u_eng = tr[:, L.TR_U]
+    nat = _engine(s, seed=1)
+    assert nat.status == "diverged"
+    K = len(nat.time)
+    assert nat.metrics["t_stop"] == K * s.period  # the period of the tripping measurement: not recorded
+    plant, ctrl, _, run, sensors, dist = general_engine_records(s)
+    st = PlantStepper(plant, run, ctrl.Ts, sensors, seed=1, dist=dist)
+    for k in range(K):
+        assert st.measure(k)[0] == nat["alpha_meas"][k] and st.y[0] == nat["alpha"][k]
+        st.command(k, [nat["u"][k]])
+        st.advance(k)
+    ym_k = st.measure(K)[0]
+    assert abs(ym_k) > SENSOR_RANGE and np.all(np.abs(nat["alpha_meas"]) <= SENSOR_RANGE)
+    ys = np.append(nat["alpha_meas"], ym_k)
+    u_eng = nat["u"]
     cmds, host = _host(s, ys)
-    u_host = _host_u(cmds, len(ys))
-    np.testing.assert_array_equal(u_host[:K], u_eng)
+    np.testing.assert_array_equal(_host_u(cmds, len(ys))[:K], u_eng)
     assert cmds[K] == (0.0, P.CF_SAFE) and host.status == "diverged"
     assert any(e["event"] == "diverged" and e["tick"] == K for e in host.events)
-    u_f, _, faults = _frame_direct(s, ys, numba=True)
+    u_f, _, faults = _frame_direct(s, ys)
     np.testing.assert_array_equal(u_f[:K], u_eng)
-    assert u_f[K] == 0.0 and faults[K] == FAULT_ANGLE and np.all(faults[:K] == FAULT_NONE)
+    assert u_f[K] == 0.0 and faults[K] == FAULT_LIMIT and np.all(faults[:K] == FAULT_NONE)
     src = generate(ExportSpec(lam=10.0, setpoint="schedule"))
     u_b, loop = _board(src, ys)
     np.testing.assert_array_equal(u_b[:K], u_eng)
@@ -255,13 +239,38 @@ def test_a_measurement_beyond_the_limit_trips_all_three_at_the_same_tick():
     assert np.all(u_mpy[K:] == 0.0) and fault.startswith("angle")
 
 
+@pytest.mark.parametrize("controller, actuator", [("ctc", "delay"), ("pid-ff", "lag"), ("ctc", "taylor")])
+def test_lockstep_rig_and_host_reproduce_the_general_engine(controller, actuator):
+    """The virtual rig (the engine's plant through engine.stepper) and the host (the engine's
+    frame) in lock-step: every trace of the general engine's run, bit for bit, the Taylor
+    reading of the actuator (it reads the command's rate) included."""
+    plant = TABLE2.replace(actuator=actuator)
+    s = BirotorScenario(plant=plant, controller=controller, duration=7.0, metric_window=(5.0, 7.0))
+    nat = _engine(s, seed=4)
+    res, rig, _ = run_in_process(HostCore(s), RigCore(plant, seed=4, lockstep=True))
+    assert res.status == "ok" and nat.status == "ok"
+    for ours, theirs in (
+        ("y", "alpha"),
+        ("y_meas", "alpha_meas"),
+        ("v_est", "alpha_meas_rate"),
+        ("ref", "alpha_ref"),
+        ("ref_d", "alpha_ref_d"),
+        ("ref_dd", "alpha_ref_dd"),
+        ("u", "u"),
+    ):
+        np.testing.assert_array_equal(res[ours], nat[theirs], err_msg=ours)
+    applied = [a[1] for a in rig.applied]  # the last command may still be on the wire at BYE
+    assert len(applied) >= len(nat.time) - 1
+    np.testing.assert_array_equal(applied, nat["u"][: len(applied)])
+    assert res.metrics["iae"] == pytest.approx(nat.metrics["iae"], rel=1e-12)
+
+
 def test_board_limits_are_the_engines():
-    """The program saturates to the loop's limits and trips at the sensor range, as the
-    engine does; an angle limit beyond the sensor's range is refused."""
-    s = BirotorScenario()
-    plant, ctrl, ref, loop, sensor, _ = build(s)
+    """The program saturates to the general engine's command limits and trips at the sensor
+    range, as the engine does; an angle limit beyond the sensor's range is refused."""
+    plant = general_engine_records(BirotorScenario())[0]
     ns = load_program(generate(ExportSpec()))
-    assert (ns["U_SAT_MIN"], ns["U_SAT_MAX"]) == (loop.u_min, loop.u_max)
-    assert ns["ANGLE_LIMIT"] == plant.y_limit == SENSOR_RANGE
+    assert ([ns["U_SAT_MIN"]], [ns["U_SAT_MAX"]]) == (list(plant.u_min), list(plant.u_max))
+    assert [ns["ANGLE_LIMIT"]] == list(plant.y_limit) == [SENSOR_RANGE]
     with pytest.raises(ValueError, match="sensor's range"):
         ExportSpec(angle_limit=95.0)
