@@ -9,14 +9,25 @@ import pytest
 from looplab.controllers.ctc import ctc_step
 from looplab.controllers.pid import pid_update
 from looplab.controllers.pid_ff import pid_ff_step
-from looplab.engine.loop import run_loop
 from looplab.cli.main import main
 from looplab.deploy.export import ExportSpec, NotPortable, generate, kernel_source
 from looplab.deploy.export.precision import F30, to_f30
 from looplab.deploy.export.replay import closed_loop, load_program
+from looplab.engine.frame import controller_frame, frame_skip
+from looplab.engine.mimo_loop import run_lanes
+from looplab.engine.references import smoothed_setpoint_ref
 from looplab.models.birotor import TABLE2, distribute, static_curve
-from looplab.setups.birotor import BirotorScenario, simulate
-from looplab.signals.reference import smoother_advance, smoother_outputs
+from looplab.plants.birotor.system import ctc_frame, general_engine_run, pid_ff_frame
+from looplab.setups.birotor import BirotorScenario
+from looplab.signals.reference import smoother_read, smoother_step
+
+#: what every flagship program carries: the engine's controller frame and its reference
+FRAME_KERNELS = (controller_frame, frame_skip, smoothed_setpoint_ref, smoother_read, smoother_step, distribute)
+
+
+def simulate(s, seed):
+    """The general engine's run of ``s`` (interpreted)."""
+    return general_engine_run(s, seed=seed, backend="python")
 
 
 def _body(fn):
@@ -27,8 +38,8 @@ def _body(fn):
 @pytest.mark.parametrize(
     "controller, kernels",
     [
-        ("ctc", (ctc_step, static_curve, distribute, smoother_outputs, smoother_advance)),
-        ("pid-ff", (pid_ff_step, pid_update, static_curve, distribute, smoother_outputs, smoother_advance)),
+        ("ctc", (ctc_step, ctc_frame, static_curve, *FRAME_KERNELS)),
+        ("pid-ff", (pid_ff_step, pid_ff_frame, pid_update, static_curve, *FRAME_KERNELS)),
     ],
 )
 def test_program_carries_the_kernels_verbatim(controller, kernels):
@@ -49,21 +60,24 @@ def test_program_carries_the_kernels_verbatim(controller, kernels):
 
 def test_portability_check_rejects_numpy_and_attributes():
     with pytest.raises(NotPortable, match="not portable"):
-        kernel_source([run_loop])  # np.zeros and .shape
+        kernel_source([run_lanes])  # np.zeros and .shape
     with pytest.raises(NotPortable, match="not a looplab kernel"):
         kernel_source([lambda s, p: 0.0])
 
 
 def test_board_loop_reproduces_the_engine_period_by_period():
-    """The program's Loop, fed the engine's measured angles and the schedule, issues the
-    engine's commands (same spin-up, smoother, velocity, saturation): CTC and PID-FF."""
+    """The program's Loop as the controller of the general engine's loop, fed its measured
+    angles and the schedule, issues the engine's own controller's commands (same spin-up,
+    smoother, rate, saturation: one frame): CTC and PID-FF."""
     for controller, lam in (("ctc", 2.75), ("pid-ff", 2.25)):
         s = BirotorScenario(controller=controller, lam=lam, duration=30.0, metric_window=(5.0, 30.0))
         nat = simulate(s, seed=4)
         src = generate(ExportSpec(controller=controller, lam=lam))
         res, r_b, iae = closed_loop(src, s, seed=4)
         np.testing.assert_array_equal(res["u"], nat["u"])
-        np.testing.assert_allclose(r_b[50 * int(1 / s.period) :], nat["ref"][50 * int(1 / s.period) :], atol=1e-12)
+        np.testing.assert_allclose(
+            r_b[50 * int(1 / s.period) :], nat["alpha_ref"][50 * int(1 / s.period) :], atol=1e-12
+        )
         assert iae == pytest.approx(nat.metrics["iae"], rel=1e-9)
 
 
