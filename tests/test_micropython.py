@@ -13,9 +13,17 @@ import pytest
 from looplab.deploy.export import ExportSpec, generate
 from looplab.deploy.export.micropython import find_port, run_micropython
 from looplab.deploy.export.replay import STEP_REPLAY, load_program
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.system import general_engine_run
+from looplab.setups.birotor import BirotorScenario
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the general engine's traces the controller step reads: y, v, r, r', r''
+STEP_INPUTS = ("alpha_meas", "alpha_meas_rate", "alpha_ref", "alpha_ref_d", "alpha_ref_dd")
+
+
+def simulate(s, seed):
+    """The general engine's run of ``s`` (interpreted)."""
+    return general_engine_run(s, seed=seed, backend="python")
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +52,7 @@ def test_controller_step_equals_cpython(micropython, controller, lam):
     s = BirotorScenario(controller=controller, lam=lam)
     res = simulate(s, seed=1)
     k0 = int(np.ceil(s.t_control / s.period - 1e-9))  # the engine's first controlled period
-    rows = np.column_stack([res[n][k0:] for n in ("y_meas", "v_est", "ref", "ref_d", "ref_dd")])
+    rows = np.column_stack([res[n][k0:] for n in STEP_INPUTS])
     src = generate(ExportSpec(controller=controller, lam=lam))
     ns = load_program(src)
     st = list(ns["CTRL_STATE0"])
@@ -72,13 +80,14 @@ print(binascii.hexlify(b''.join(out)).decode())
 
 
 def test_board_loop_in_micropython_equals_the_engine(micropython):
-    """The whole per-period logic (spin-up, smoother, velocity, saturation) in MicroPython,
-    fed the engine's measured angles, issues the engine's saturated commands."""
+    """The whole per-period logic (the engine's controller frame: spin-up, smoother, rate,
+    saturation) in MicroPython, fed the general engine's measured angles, issues the
+    engine's saturated commands bit for bit."""
     s = BirotorScenario(controller="ctc", lam=2.25, duration=40.0, metric_window=(5.0, 40.0))
     res = simulate(s, seed=2)
     src = generate(ExportSpec(lam=2.25, setpoint="schedule"))
-    u = _unhex(micropython(LOOP_REPLAY, files={"/lib/prog.py": src, "/y.hex": _hex(res["y_meas"])}))
-    assert np.max(np.abs(u - res["u"])) <= 1e-9 * np.max(np.abs(res["u"]))
+    u = _unhex(micropython(LOOP_REPLAY, files={"/lib/prog.py": src, "/y.hex": _hex(res["alpha_meas"])}))
+    np.testing.assert_array_equal(u, res["u"])
     assert np.all(u[:313] == 0.0) and u[313] != 0.0  # 5 s spin-up: ticks 0..312
 
 
