@@ -209,3 +209,28 @@ def test_cli_export_and_errors(tmp_path, capsys):
     params.write_text("[birotor]\n[board]\nvolts = 3\n")
     assert main(["export", "circuitpython", "--params", str(params), "-o", str(out)]) == 2
     assert "unknown key 'volts'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("controller", ["smc", "ctc-rfpt"])
+def test_beyond_controllers_board_loop_is_the_engines(controller):
+    """The sliding mode and the CTC with RFPT behind the general controller signature
+    (deploy/export/frames.py): the program's Loop as the controller of the general engine
+    issues the commands of the engine running that kernel itself, bit for bit."""
+    from dataclasses import replace
+
+    from looplab.deploy.export.program import FRAMES
+    from looplab.deploy.export.replay import scenario_for
+    from looplab.engine.mimo import simulate_system
+    from looplab.engine.system import SystemController
+    from looplab.plants.birotor.system import general_engine_records
+
+    spec = ExportSpec(controller=controller, lam=2.5, setpoint="schedule")
+    s = replace(scenario_for(spec), duration=20.0, metric_window=(5.0, 20.0))
+    plant, _, ref, run, sens, dist = general_engine_records(s)
+    p, s0 = spec.controller_arrays()
+    ctrl = SystemController(FRAMES[controller], p, np.array(s0), spec.Ts, name=controller)
+    nat = simulate_system(plant, ctrl, ref, run, sens, dist, seed=2, backend="python")
+    res, _, iae = closed_loop(generate(spec), s, seed=2)
+    assert nat.status == res.status == "ok"
+    np.testing.assert_array_equal(res["u"], nat["u"])
+    assert iae == pytest.approx(nat.metrics["iae"], rel=1e-9)
