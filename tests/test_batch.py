@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from looplab.analysis import metrics as M
-from looplab.engine import loop as L
+from looplab.engine import result as L
 from looplab.engine.batch import run_batch, run_metrics, run_results
 from looplab.engine.result import metrics_dict
 from looplab.engine.simulate import simulate as engine_simulate

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from looplab.controllers.mimo_pi import MimoPI, constant_command, mimo_pi, mimo_pi_step
-from looplab.engine.mimo_loop import F_R, F_Y
+from looplab.engine.frame import F_R, F_Y
 
 
 def test_kernel_is_the_law_with_saturation_and_back_calculation():

@@ -16,7 +16,7 @@ import scipy.linalg
 from looplab.controllers import fpid as FP
 from looplab.controllers import nnpid as NN
 from looplab.engine.mimo import simulate_system
-from looplab.engine.mimo_loop import F_R, F_Y
+from looplab.engine.frame import F_R, F_Y
 from looplab.plants.bldc import BLDC, ARXParams, StateSpaceParams, state_space_plant
 from looplab.plants.srm import SRM, SRMParams, srm_plant
 

@@ -210,7 +210,7 @@ def test_diag_lti_is_the_continuous_controller():
 def test_pid_lowpass_registered_controller_pairs_and_runs():
     from looplab import registry
     from looplab.controllers.diagonal_lti import PIDLowpass, PIDLowpassParams
-    from looplab.engine.mimo_loop import F_R, F_Y, N_FRAME
+    from looplab.engine.frame import F_R, F_Y, N_FRAME
 
     pm = registry.plant("wood-berry")
     plant = pm.system(pm.params())

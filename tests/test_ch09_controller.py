@@ -22,7 +22,7 @@ from looplab.controllers.adaptive_pid import (
     plant_cb,
 )
 from looplab.engine.mimo import simulate_system
-from looplab.engine.mimo_loop import F_R, F_RD, F_V, F_Y
+from looplab.engine.frame import F_R, F_RD, F_V, F_Y
 from looplab.engine.system import Run
 from looplab.plants.ch09 import chapter_params, controller_of, reference_of, system_of
 from looplab.plants.ch09.model import missile, unstable
@@ -190,13 +190,12 @@ def _replay(r, ctrl, ref):
     ym = np.vstack([r[f"{n}_meas"] for n in r.output_names]).T
     m, ts = ym.shape[1], ctrl.Ts
     cs, rs = ctrl.state0.copy(), ref.state0.copy()
-    frame, rbuf, u = np.zeros((5, m)), np.zeros((3, m)), np.zeros(m)
+    frame, u = np.zeros((5, m)), np.zeros(m)
     states, cmds = [], []
     for k in range(len(ym)):
         frame[F_Y] = ym[k]
         frame[F_V] = (ym[k] - ym[k - 1]) / ts if k else 0.0
-        ref.kernel(rs, ref.params, k * ts, True, frame[F_Y], rbuf)
-        frame[F_R], frame[F_RD], frame[F_RD + 1] = rbuf
+        ref.kernel(rs, ref.params, k * ts, True, frame)  # rows F_R, F_RD, F_RDD
         adaptive_pid_step(cs, ctrl.params, frame, u)
         states.append(cs.copy())
         cmds.append(u.copy())

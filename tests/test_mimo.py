@@ -281,11 +281,13 @@ def test_reference_model_and_chirp_against_independent_solutions():
     np.testing.assert_allclose(res[f"{plant.outputs[0]}_ref"], np.ravel(step.outputs), atol=1e-10)
     # chirp: its derivatives are those of its own samples (central differences)
     ch = chirps(plant.outputs, {plant.outputs[0]: {"f0": 0.1, "f1": 1.0, "duration": 4.0, "amplitude": 2.0}})
-    r = np.zeros((3, 1))
+    from looplab.engine.frame import F_R, N_FRAME
+
+    fr = np.zeros((N_FRAME, 1))
     vals = []
     for tt in (1.0 - 1e-5, 1.0, 1.0 + 1e-5):
-        ch.kernel(ch.state0, ch.params, tt, True, np.zeros(1), r)
-        vals.append(r.copy())
+        ch.kernel(ch.state0, ch.params, tt, True, fr)
+        vals.append(fr[F_R:].copy())  # rows r, r', r
     assert (vals[2][0, 0] - vals[0][0, 0]) / 2e-5 == pytest.approx(vals[1][1, 0], rel=1e-6)
     assert (vals[2][1, 0] - vals[0][1, 0]) / 2e-5 == pytest.approx(vals[1][2, 0], rel=1e-5)
     # a reference discretised for another period is refused before any work

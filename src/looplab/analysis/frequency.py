@@ -227,7 +227,7 @@ def _frame_adapter(step):
     signature ``(s, p, frame, u)``. Plain Python: :func:`linearize_controller` calls it
     interpreted, the same arithmetic as the tuned loop's interpreted backend; the frame's
     rate estimate is the tuned loop's ``(y_k - y_{k-1}) / Ts``."""
-    from ..engine.mimo_loop import F_R, F_RD, F_RDD, F_V, F_Y
+    from ..engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 
     def frame_step(s, p, frame, u):
         u[0] = step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])

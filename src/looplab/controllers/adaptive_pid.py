@@ -48,7 +48,7 @@ import numpy as np
 
 from ..core.kernel import kernel
 from ..engine.integrators import lu_apply, lu_factor
-from ..engine.mimo_loop import F_R, F_RD, F_V, F_Y
+from ..engine.frame import F_R, F_RD, F_V, F_Y
 from ..engine.system import SystemController
 from ..registry import ControllerModel
 

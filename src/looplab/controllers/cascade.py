@@ -19,7 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from ..core.kernel import bound, kernel
-from ..engine.mimo_loop import F_R, F_RD, F_RDD, N_FRAME
+from ..engine.frame import F_R, F_RD, F_RDD, N_FRAME
 from ..engine.system import SystemController
 
 # params head: ratio, outer state/param sizes, inner state/param sizes, outer commands, outputs

@@ -26,7 +26,7 @@ from typing import Sequence
 import numpy as np
 
 from ..core.kernel import kernel
-from ..engine.mimo_loop import F_R, F_Y
+from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController
 
 # params: [ny, nu, Ts, Kp (nu*ny, row-major), Ki (nu*ny), u0 (nu), u_min (nu), u_max (nu), aw (nu)]

@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from ..core.kernel import kernel
-from ..engine.mimo_loop import F_R, F_Y
+from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController
 
 # params: [nloop, nu, Ts, then per loop L_* (9 values)]

@@ -1,37 +1,42 @@
 """One controller frame: the controller side of one control period, written once.
 
-Per measurement of tick ``k`` (the angle ``ym``, as the sensor gave it):
+Per measurement of tick ``k`` (the outputs ``ym``, as the sensors gave them):
 
-1. velocity by difference over the *actual* gap since the previous measurement,
-   ``(ym - y_prev) / ((k - k_prev) Ts)`` (one period when no tick was lost, so exactly
-   ``Delta y / Ts``); the first measurement initialises the history (v = 0) and the
-   four-lag smoother (all four states at ``ym``);
-2. the reference at ``k``: the smoother's outputs, then the smoother advanced with the
-   rough reference ``r_in`` held over the period (with the measurement itself before
-   ``kstart``: during the uncontrolled spin-up the reference follows the angle); or a
-   reference given by the caller (``smooth`` false: the engine's chirp and direct
-   tables, once control has started);
-3. the limit check on the MEASUREMENT, before commanding: a reading beyond ``ylim``
-   (or not a number) latches the fault ``FAULT_ANGLE``;
-4. the controller kernel ``ctrl`` (``u = 0`` during the spin-up: both rotors at
-   u_lowest); a command that is not finite latches ``FAULT_COMMAND``;
-5. saturation to ``[umin, umax]``; under a fault the output is the safe ``u = 0``.
+1. each output's rate by difference over the *actual* gap since the previous
+   measurement, ``(ym - y_prev) / ((k - k_prev) Ts)`` (one period when no tick was lost,
+   so exactly ``Delta y / Ts``), or a velocity the caller measured (``vsrc[i] >= 0``: the
+   simulator's ``Sensors(velocity=...)``, a state of the simulated plant); the first
+   measurement has rate 0;
+2. the references at ``t = k Ts``: the reference kernel writes the frame's rows F_R,
+   F_RD, F_RDD from its state (it may follow the measurement until control starts, as
+   the flagship's smoother does);
+3. the limit check on the MEASUREMENT, before commanding: a reading beyond ``ylim`` (or
+   not a number) latches the fault ``FAULT_LIMIT``;
+4. the controller kernel (``u = 0`` before control starts); a command that is not finite
+   latches ``FAULT_COMMAND``;
+5. saturation to ``[umin, umax]`` into ``uc``; under a fault ``uc`` is the safe 0.
 
-Callers: the engine's loop (:func:`looplab.engine.loop.loop_core`, one call per lane
-and period, compiled), the HIL host (:class:`looplab.deploy.hil.host.HostCore`, interpreted)
-and the exported board program (``looplab export``: the exporter copies this source
-into the program, as it copies the controllers, and its ``Loop`` calls it under
-MicroPython/CircuitPython). So the three do the same arithmetic in the same order,
-bit for bit; ``tests/test_frame.py`` checks that.
+Callers: the engine's loop (:func:`looplab.engine.mimo_loop.mimo_loop`, once per lane and
+period, compiled), the HIL host (:class:`looplab.deploy.hil.host.HostCore`, interpreted)
+and the exported board programs (``looplab export``: the exporter copies this source into
+the program, as it copies the controllers, and the program calls it under
+MicroPython/CircuitPython). So the three do the same arithmetic in the same order, bit for
+bit; ``tests/test_frame.py`` checks that.
 
-State, each a flat array (a list on a board) so that every runtime indexes it alike:
-``fs`` (``N_FRAME``: previous measurement, its tick, the latched fault), ``s`` the
-smoother's four states, ``tmp`` four scratch numbers.
+Arrays, flat or (rows, outputs), indexed alike by every runtime (lists and the board's
+``Mat`` on a board; no slices, which a list copies): ``fs`` the frame's state (``N_FS``
+numbers, then each output's previous measurement), ``fr`` (``N_FRAME``, ny) what the
+controller reads, ``u`` and ``uc`` (nu) the raw and the applied commands.
+
+Kernel signatures: the controller ``ctrl(s, p, frame, u)`` (reads ``frame``, writes
+``u``); the reference ``reference(s, p, t, active, frame)`` (reads row F_Y, writes rows
+F_R, F_RD, F_RDD).
 
 Why these rules (docs/rig.md, "One controller frame"): a real controller sees only its
 measurements and its own clock. So the limit is checked on the measurement, before the
-command is issued, and the velocity divides by the time that really passed between two
-measurements (a lost or overrun tick makes the gap two periods, not one).
+command is issued, and the rate divides by the time that really passed between two
+measurements (a lost or overrun tick makes the gap two periods, not one). The simulator
+stops a run at a fault (the run's status says which); a board latches the safe output.
 """
 
 from __future__ import annotations
@@ -39,104 +44,84 @@ from __future__ import annotations
 import math
 
 from ..core.kernel import kernel
-from ..signals.reference import smoother_advance, smoother_outputs
 
-# frame state (one row per loop)
-(FR_YPREV, FR_KPREV, FR_FAULT) = range(3)
-N_FRAME = 3
-#: the latched fault in ``fs[FR_FAULT]``: none, angle beyond the limit, command not finite,
-#: stopped from outside (a board's ``stop`` line)
-FAULT_NONE, FAULT_ANGLE, FAULT_COMMAND, FAULT_STOP = 0.0, 1.0, 2.0, 3.0
+#: rows of the frame the controller reads, one column per output: the measurement, its
+#: rate, the reference and its first two derivatives
+F_Y, F_V, F_R, F_RD, F_RDD = range(5)
+N_FRAME = 5
+
+#: the frame's state: the tick of the previous measurement (-1: none yet), the latched
+#: fault; then each output's previous measurement
+FS_KPREV, FS_FAULT = range(2)
+N_FS = 2
+
+#: the latched fault in ``fs[FS_FAULT]``: none, a measurement beyond its limit, a command not
+#: finite, stopped from outside (a board's ``stop`` line)
+FAULT_NONE, FAULT_LIMIT, FAULT_COMMAND, FAULT_STOP = 0.0, 1.0, 2.0, 3.0
 
 
 @kernel
 def frame_reset(fs):
     """A frame that has seen no measurement and no fault."""
-    fs[FR_YPREV] = 0.0
-    fs[FR_KPREV] = -1.0
-    fs[FR_FAULT] = FAULT_NONE
+    fs[FS_KPREV] = -1.0
+    fs[FS_FAULT] = FAULT_NONE
+    for i in range(N_FS, len(fs)):
+        fs[i] = 0.0
 
 
 @kernel
-def controller_frame(
-    ctrl,
-    cs,
-    cp,
-    fs,
-    s,
-    tmp,
-    k,
-    ym,
-    vstate,
-    vx,
-    r_in,
-    smooth,
-    rx,
-    rdx,
-    rddx,
-    kstart,
-    ts,
-    smt,
-    phi,
-    gam,
-    umin,
-    umax,
-    ylim,
-):
-    """The controller side of tick ``k`` for the measurement ``ym``; see the module.
+def controller_frame(ctrl, reference, cs, cp, rs, rp, fs, fr, ym, vx, vsrc, u, uc, k, ts, active, umin, umax, ylim):
+    """The controller side of tick ``k`` for the measurements ``ym``; see the module.
 
-    ``ctrl(cs, cp, y, v, r, rd, rdd) -> u`` is the controller kernel with its state and
-    parameters. ``vstate``: use the velocity ``vx`` instead of the difference (the
-    engine's ``Sensor(velocity=i)``, a state of the simulated plant; a rig passes False).
-    ``smooth``: the reference comes from the smoother fed ``r_in``; else, once
-    controlled, it is ``(rx, rdx, rddx)`` (during the spin-up the smoother follows the
-    measurement either way). ``phi, gam``: the smoother's ZOH matrices for ``ts``.
-
-    Returns ``(uc, u, v, r, rd, rdd, fault)``: the command to apply (saturated; 0 under
-    a fault), the controller's raw command, the velocity and the reference used, and
-    the fault (``FAULT_*``; latched in ``fs``: once set, every later frame outputs 0).
-    """
-    active = k >= kstart
-    if fs[FR_KPREV] < 0.0:  # the first measurement
-        fs[FR_YPREV] = ym
-        fs[FR_KPREV] = k - 1.0
-        for i in range(4):
-            s[i] = ym
-    if vstate:
-        v = vx
-    else:
-        # (k - k_prev) Ts is exactly Ts for consecutive ticks: Delta y / Ts bit for bit
-        v = (ym - fs[FR_YPREV]) / ((k - fs[FR_KPREV]) * ts)
-    fs[FR_YPREV] = ym
-    fs[FR_KPREV] = k
-    if smooth or not active:
-        r, rd, rdd = smoother_outputs(s, smt)
-        smoother_advance(s, r_in if active else ym, phi, gam, tmp)
-    else:
-        r, rd, rdd = rx, rdx, rddx
-    fault = fs[FR_FAULT]
-    if fault == FAULT_NONE and not (abs(ym) <= ylim):  # beyond the limit, or not a number
-        fault = FAULT_ANGLE
-    u = 0.0
-    if active and fault == FAULT_NONE:
-        u = ctrl(cs, cp, ym, v, r, rd, rdd)
-        if not math.isfinite(u):
-            fault = FAULT_COMMAND
-    fs[FR_FAULT] = fault
-    uc = 0.0
+    ``cs, cp``: the controller's state and parameters; ``rs, rp`` the reference's;
+    ``vx``: velocities measured by the caller, used for the outputs with ``vsrc[i] >= 0``;
+    ``active``: control has started (before it the command is 0); ``umin, umax`` per
+    input, ``ylim`` per output. Fills ``fr``, ``u`` (the controller's raw command) and
+    ``uc`` (saturated; 0 under a fault). Returns the fault (``FAULT_*``, latched in ``fs``:
+    once set, every later frame commands 0)."""
+    ny = len(ym)
+    first = fs[FS_KPREV] < 0.0
+    # (k - k_prev) Ts is exactly Ts for consecutive ticks: Delta y / Ts bit for bit
+    gap = (k - fs[FS_KPREV]) * ts
+    for i in range(ny):
+        y = ym[i]
+        fr[F_Y, i] = y
+        if vsrc[i] >= 0:
+            fr[F_V, i] = vx[i]
+        elif first:
+            fr[F_V, i] = 0.0
+        else:
+            fr[F_V, i] = (y - fs[N_FS + i]) / gap
+        fs[N_FS + i] = y
+    fs[FS_KPREV] = k
+    reference(rs, rp, k * ts, active, fr)
+    fault = fs[FS_FAULT]
     if fault == FAULT_NONE:
-        uc = min(max(u, umin), umax)
-    return uc, u, v, r, rd, rdd, fault
+        for i in range(ny):
+            if not abs(fr[F_Y, i]) <= ylim[i]:  # beyond the limit, or not a number
+                fault = FAULT_LIMIT
+    nu = len(u)
+    for j in range(nu):
+        u[j] = 0.0
+    if active and fault == FAULT_NONE:
+        ctrl(cs, cp, fr, u)
+        for j in range(nu):
+            if not math.isfinite(u[j]):
+                fault = FAULT_COMMAND
+    fs[FS_FAULT] = fault
+    for j in range(nu):
+        uc[j] = min(max(u[j], umin[j]), umax[j]) if fault == FAULT_NONE else 0.0
+    return fault
 
 
 @kernel
-def frame_skip(fs, s, tmp, k, r_in, kstart, smt, phi, gam):
-    """Tick ``k`` had no measurement (lost, or its deadline overrun): keep the reference
-    on the tick grid. The smoother is advanced as :func:`controller_frame` would have,
-    with the last measurement standing in for the missing one during the spin-up; the
-    velocity history is kept, so the next measurement's velocity spans the gap.
-    Nothing happens before the first measurement. Returns ``(r, rd, rdd)`` at ``k``."""
-    r, rd, rdd = smoother_outputs(s, smt)
-    if fs[FR_KPREV] >= 0.0:
-        smoother_advance(s, r_in if k >= kstart else fs[FR_YPREV], phi, gam, tmp)
-    return r, rd, rdd
+def frame_skip(reference, rs, rp, fs, fr, k, ts, active):
+    """Tick ``k`` had no measurement (lost, or its deadline overrun): keep the reference on
+    the tick grid. The reference is advanced as :func:`controller_frame` would have, with
+    the last measurements standing in for the missing ones (row F_Y); the rate history is
+    kept, so the next measurement's rate spans the gap. Nothing happens before the first
+    measurement. The references at ``k`` are left in ``fr``."""
+    if fs[FS_KPREV] >= 0.0:
+        for i in range(len(fs) - N_FS):
+            fr[F_Y, i] = fs[N_FS + i]
+        reference(rs, rp, k * ts, active, fr)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mimo_loop import F_R, F_V, F_Y, N_FRAME
+from .frame import F_R, F_V, F_Y, N_FRAME
 from .system import SystemController, SystemPlant
 
 
@@ -64,14 +64,21 @@ def _f(plant: SystemPlant, x, uc, w=None):
     ``uc`` and disturbance values ``w`` (the kernel's vector; None: zeros)."""
     dx = np.zeros(plant.nx)
     w = np.zeros(max(1, len(plant.disturbances))) if w is None else np.asarray(w, float)
-    plant.deriv(np.asarray(x, float), np.asarray(uc, float), w, plant.params, dx)
+    plant.deriv(np.asarray(x, float), _with_rates(plant, uc), w, plant.params, dx)
     return dx
 
 
 def _g(plant: SystemPlant, x, uc):
     y = np.zeros(len(plant.outputs))
-    plant.output(np.asarray(x, float), np.asarray(uc, float), plant.params, y)
+    plant.output(np.asarray(x, float), _with_rates(plant, uc), plant.params, y)
     return y
+
+
+def _with_rates(plant: SystemPlant, uc):
+    """The kernels' ``uc``: the channels, then (``input_rates``) their rates, 0 at an
+    operating point."""
+    uc = np.asarray(uc, float)
+    return np.concatenate([uc, np.zeros(len(uc))]) if plant.input_rates else uc
 
 
 def _channels(plant: SystemPlant, u):

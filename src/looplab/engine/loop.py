@@ -45,7 +45,7 @@ from ..core.kernel import kernel
 from ..signals.disturbance import disturbance_at
 from ..core.pcg64 import standard_normal
 from ..signals.reference import chirp
-from .frame import FAULT_NONE, N_FRAME, controller_frame, frame_reset
+from .frame_siso import FAULT_NONE, N_FRAME, controller_frame, frame_reset
 
 # configuration vector
 (

@@ -54,7 +54,7 @@ class Packed:
 
     key: tuple
     cfg: np.ndarray
-    shared: tuple  # src, dly, brk, odl, umin, umax, sig, quant, ylim
+    shared: tuple  # src, dly, brk, odl, umin, umax, sig, quant, ylim, jacobian groups, vsrc
     per_run: tuple  # pp, cp, cs, rp, rs, x, win, wsig, wq, rng, rng2
     nrec: int
     ncol: int
@@ -131,6 +131,7 @@ def pack(
     cfg[K.C_WDT] = dist.signal_dt
     cfg[K.C_NRING] = nring
     cfg[K.C_JEVERY] = run.jacobian_every
+    cfg[K.C_RATES] = 1.0 if plant.input_rates else 0.0
     if not (math.isfinite(dist.signal_dt) and dist.signal_dt > 0):
         raise ValueError(f"signal_dt={dist.signal_dt!r}: the disturbance grid step must be > 0")
     win = np.zeros((len(dist.windows), 4))
@@ -166,7 +167,7 @@ def pack(
     clash = set(ctrl.traced) & set(_columns(plant)[0])
     if clash:
         raise ValueError(f"traced {', '.join(sorted(clash))}: the plant has signals of that name; rename them")
-    ncol = 1 + 3 * ny + nu + len(src) + nw + plant.nx + len(ctrl.traced)
+    ncol = 1 + 6 * ny + nu + len(src) + nw + plant.nx + len(ctrl.traced)
     nrec = (n + run.decimate - 1) // run.decimate if run.record else 0
     nmet = K.N_MHEAD + K.N_MOUT * ny + K.N_MIN * nu
     shared = (
@@ -183,6 +184,7 @@ def pack(
         I.jacobian_groups(plant.jacobian_pattern)
         if plant.jacobian_pattern is not None and run.integrator == "rosenbrock"
         else np.zeros(0, dtype=np.int64),
+        sensors.velocity_sources(plant),
     )
     per_run = (
         plant.params,
@@ -269,6 +271,23 @@ def _loop(
 
 
 _LOOPS: dict[tuple, Any] = {}
+
+
+def loop_for(
+    backend: str,
+    plant: SystemPlant,
+    ctrl: SystemController,
+    ref: SystemReference,
+    run: Run,
+    sensors: Sensors = Sensors(),
+    dist: Disturbances = Disturbances(),
+    batch: bool = False,
+):
+    """The bound loop (``batch``: the parallel batch kernel) that runs these records: on
+    ``"numba"`` a numba dispatcher, whose ``stats`` say whether this process compiled it or
+    loaded it from the disk cache."""
+    pk = pack(plant, ctrl, ref, run, sensors, dist)
+    return _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], batch, sizes(pk))
 
 
 def _call(fn, backend, args):
@@ -493,6 +512,9 @@ def _columns(plant: SystemPlant) -> tuple[dict, dict]:
     cols += [f"{n}_ref" for n in plant.outputs]
     cols += list(plant.outputs)
     cols += [f"{n}_meas" for n in plant.outputs]
+    cols += [f"{n}_ref_d" for n in plant.outputs]
+    cols += [f"{n}_ref_dd" for n in plant.outputs]
+    cols += [f"{n}_meas_rate" for n in plant.outputs]
     cols += list(plant.inputs)
     cols += list(plant.channel_names)
     cols += list(plant.disturbances)
@@ -505,6 +527,8 @@ def _columns(plant: SystemPlant) -> tuple[dict, dict]:
     for n in plant.outputs:
         u = plant.unit(n)
         units.update({n: u, f"{n}_ref": u, f"{n}_meas": u})
+        tu = plant.units.get("time", "s")
+        units.update({f"{n}_ref_d": f"{u}/{tu}", f"{n}_ref_dd": f"{u}/{tu}^2", f"{n}_meas_rate": f"{u}/{tu}"})
     for j, n in enumerate(plant.inputs):
         units[n] = plant.unit(n)
     for c, (j, _) in zip(plant.channel_names, plant.channels):

@@ -7,11 +7,13 @@ Per controller period ``Ts``, for every lane (an independent run, see below):
    updates, so a feedthrough is no algebraic loop); an output dead time (whole periods)
    delays ``y``; each output's sensor adds ``sigma_i`` times a standard normal per reading,
    averages ``oversample`` readings, quantises each to ``quant_i``;
-2. the frame the controller reads is filled, one column per output: the measurement, its
-   finite-difference rate ``(ym_k - ym_{k-1}) / Ts``, and the reference channel with its
-   first two derivatives from the reference kernel;
-3. the controller writes one command per input; each is saturated at its limits and
-   enters that input's command history;
+2. the controller frame (:func:`looplab.engine.frame.controller_frame`, the kernel the HIL
+   host and the board programs run too) fills what the controller reads, one column per
+   output: the measurement, its finite-difference rate ``(ym_k - ym_{k-1}) / Ts`` (or a
+   state, ``Sensors(velocity=...)``), the reference channel with its first two derivatives
+   from the reference kernel; checks the measurements against their limits; calls the
+   controller, one command per input, and saturates each at its limits;
+3. each applied command enters that input's command history;
 4. the plant is integrated over the period in ``nsub`` inner steps. Its input *channels*
    are delayed copies of the commands: channel ``c`` is input ``src[c]`` seen through the
    dead time ``delay[c]`` (an input delay is one channel per input; an input-output
@@ -35,10 +37,11 @@ Kernel signatures (one lane's arrays each):
     fills ``y``;
 ``ctrl(s, p, frame, u)``
     ``frame`` (N_FRAME, ny): rows F_Y, F_V, F_R, F_RD, F_RDD; writes ``u`` (nu);
-``reference(s, p, t, active, ym, r)``
-    writes ``r`` (3, ny): each reference channel and its two derivatives at ``t``;
-    ``active`` is False during the uncontrolled start-up and ``ym`` holds this period's
-    measurements (a prefilter may follow the measurement until control starts).
+``reference(s, p, t, active, frame)``
+    writes the frame's rows F_R, F_RD, F_RDD: each reference channel and its two
+    derivatives at ``t``; ``active`` is False during the uncontrolled start-up and row
+    F_Y holds this period's measurements (a prefilter may follow the measurement until
+    control starts).
 
 Every kernel is passed in, and the whole loop is inlined into the wrapper that
 :func:`looplab.core.kernel.bound` makes per plant, controller and reference, so a new process
@@ -57,16 +60,16 @@ import numpy as np
 
 from ..core.kernel import kernel, prange
 from ..core.pcg64 import standard_normal
+from .frame import F_R, F_RD, F_RDD, F_V, F_Y, FAULT_COMMAND, FAULT_NONE, N_FRAME, N_FS, controller_frame, frame_reset
 from .integrators import M_DISCRETE, integrator_scratch_grouped
 from .loop import ring_index, sense
 
 # configuration vector
-(C_TS, C_NSUB, C_METHOD, C_NCTRL, C_KSTART, C_NOVER, C_M0, C_M1, C_DECIM, C_XLIM, C_WDT, C_NRING, C_JEVERY) = range(13)
-N_CFG = 13
+(C_TS, C_NSUB, C_METHOD, C_NCTRL, C_KSTART, C_NOVER, C_M0, C_M1, C_DECIM, C_XLIM, C_WDT, C_NRING, C_JEVERY, C_RATES) = (
+    range(14)
+)
+N_CFG = 14
 
-# controller frame rows
-F_Y, F_V, F_R, F_RD, F_RDD = range(5)
-N_FRAME = 5
 
 # metrics: a head, then 5 per output (the window's four, the IAE over all controlled periods), then 2 per input
 MH_STATUS, MH_TSTOP, MH_NREC = range(3)
@@ -151,6 +154,7 @@ def plant_period_mimo(
     nw,
     nb,
     driven,
+    rates,
 ):
     """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
 
@@ -164,7 +168,8 @@ def plant_period_mimo(
     holds ``sqrt(q / h)`` times it. ``driven``: whether any disturbance input is driven
     (:func:`is_driven`); else they stay 0, as allocated. ``nc``, ``nw``, ``nb``: the number
     of channels, of disturbance inputs and of fractional channels (``brk``), constants of the
-    binding (see :func:`mimo_loop`)."""
+    binding (see :func:`mimo_loop`); ``rates``: whether ``uc`` carries the channels' rates
+    after them (``SystemPlant.input_rates``; ``chv`` then holds ``2 nc`` values per lane)."""
     ts = cfg[C_TS]
     nsub = int(cfg[C_NSUB])
     method = cfg[C_METHOD]
@@ -181,15 +186,22 @@ def plant_period_mimo(
         tsw_c[c] = m * ts + dly[c]
         for l in range(nl):
             jj = int(src[c])
-            chv[0, l, c] = hist[l, jj, ring_index(m - 1, nring)] if m >= 1 else 0.0
-            chv[1, l, c] = hist[l, jj, ring_index(m, nring)] if m >= 0 else 0.0
+            a = hist[l, jj, ring_index(m - 1, nring)] if m >= 1 else 0.0
+            b = hist[l, jj, ring_index(m, nring)] if m >= 0 else 0.0
+            chv[0, l, c] = a
+            chv[1, l, c] = b
+            if rates:
+                # the held command's backward difference per period (SystemPlant.input_rates)
+                a2 = hist[l, jj, ring_index(m - 2, nring)] if m >= 2 else 0.0
+                chv[0, l, nc + c] = (a - a2) / ts if m >= 1 else 0.0
+                chv[1, l, nc + c] = (b - a) / ts if m >= 0 else 0.0
     if nb == 0:
         # no channel switches inside the period: every dead time is whole periods, so each
         # channel switches within 1e-9 Ts of the period's start (brk holds the others, see
         # looplab.engine.mimo.pack), and every inner step's midpoint (h / 2 later) lies after
         # it: the steps' rule below picks chv[1] in each, set here once for the period
         for l in range(nl):
-            for c in range(nc):
+            for c in range(nc * (2 if rates else 1)):
                 uc[l, c] = chv[1, l, c]
     for j in range(nsub):
         ta = (k * nsub + j) * h
@@ -221,6 +233,8 @@ def plant_period_mimo(
                         if nb > 0:
                             for c in range(nc):
                                 uc[l, c] = chv[1, l, c] if tm >= tsw_c[c] else chv[0, l, c]
+                                if rates:
+                                    uc[l, nc + c] = chv[1, l, nc + c] if tm >= tsw_c[c] else chv[0, l, nc + c]
                         if driven:
                             disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
             # a step with no switch in it is h itself: (ta + h) - ta is not h to the last bit
@@ -277,7 +291,7 @@ def mimo_loop(
     ``win[l]`` disturbance windows; ``wsig[l]`` a sampled disturbance; ``wq[l]`` white
     noise intensities; ``rng[l]``, ``rng2[l]`` the sensor and process noise streams
     (:mod:`looplab.core.pcg64`); ``trace[l]`` receives every ``C_DECIM``-th period
-    (columns: t, r, y, ym, u, uc, w, x); ``met[l]`` the metrics (layout ``M*``).
+    (columns: t, r, y, ym, r', r'', the measurement's rate, u, uc, w, x); ``met[l]`` the metrics (layout ``M*``).
     Shared: ``cfg``, and ``shared``: the channels ``src, dly`` and their switch offsets
     ``brk``, the output delays ``odl`` (whole periods), the limits and sensor settings per
     signal ``umin, umax, sig, quant, ylim`` (one tuple: numba compiles a call of more than
@@ -299,14 +313,14 @@ def mimo_loop(
     atomic increments per array view dominated that loop's profile): safe because it
     allocates nothing; :func:`run_lanes` owns every array for the call.
     """
-    (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, ymprev, live, chv, tsw_c) = work
+    (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, uraw, ymeas, vx, fsl, live, chv, tsw_c) = work
     # never true (run_lanes' callers pack x with nx columns), but past it the compiler knows
     # x.shape[1] == nx, a constant of the binding: the integrator's loops over a lane's states
     # (``range(x.shape[1])``) get a known trip count and are unrolled (the flagship's batch
     # 2250 -> 1941 instructions per lane and period, benchmarks/general_engine_instructions.py)
     if x.shape[1] != nx:
         raise ValueError("mimo_loop: the plant states' width differs from the bound nx")
-    (src, dly, brk, odl, umin, umax, sig, quant, ylim, _jg) = shared
+    (src, dly, brk, odl, umin, umax, sig, quant, ylim, _jg, vsrc) = shared
     ts = cfg[C_TS]
     nctrl = int(cfg[C_NCTRL])
     kstart = int(cfg[C_KSTART])
@@ -321,7 +335,10 @@ def mimo_loop(
     o_r = 1
     o_y = o_r + ny
     o_ym = o_y + ny
-    o_u = o_ym + ny
+    o_rd = o_ym + ny
+    o_rdd = o_rd + ny
+    o_v = o_rdd + ny
+    o_u = o_v + ny
     o_uc = o_u + nu
     o_w = o_uc + nc
     o_x = o_w + nw
@@ -331,6 +348,7 @@ def mimo_loop(
         met[l, MH_STATUS] = STATUS_OK
         met[l, MH_TSTOP] = nctrl * ts
         live[l] = True
+        frame_reset(fsl[l])
     mu = N_MHEAD + N_MOUT * ny  # where the per-input metrics start
     nact = 0
     nlive = nl
@@ -347,53 +365,55 @@ def mimo_loop(
                 for i in range(ny):
                     yhist[l, i, ring_index(k, nyr)] = ybuf[l, i]
             fr = frame[l]
+            yml = ymeas[l]
             for i in range(ny):
                 yd = ybuf[l, i]
                 if odelay:
                     q = int(odl[i])
                     yd = yhist[l, i, ring_index(k - q, nyr)] if k >= q else yhist[l, i, 0]
-                ym = sense(yd, rng[l], sig[i], nover, quant[i])
-                fr[F_Y, i] = ym
-                fr[F_V, i] = (ym - ymprev[l, i]) / ts if k > 0 else 0.0
-                ymprev[l, i] = ym
-            # the controller frame's rule (looplab.engine.frame, docs/rig.md): a measurement
-            # beyond its limit (or not finite) stops the run before this period's command
-            out = False
-            for i in range(ny):
-                if not abs(fr[F_Y, i]) <= ylim[i]:
-                    out = True
-            if out:
-                stop_lane_mimo(met[l], STATUS_DIVERGED, t, nact - 1 if active else nact, nu, mu)
-                live[l] = False
-                nlive -= 1
-                continue
-            # the frame's rows F_R, F_RD, F_RDD are the reference's (3, ny) output itself
-            reference(rs[l], rp[l], t, active, fr[F_Y], fr[F_R : F_RDD + 1])
+                yml[i] = sense(yd, rng[l], sig[i], nover, quant[i])
+                if vsrc[i] >= 0:
+                    vx[l, i] = x[l, int(vsrc[i])]
+            # the controller side of the period (looplab.engine.frame: shared with the HIL host
+            # and the board programs): rates, references, the limit on the measurement before
+            # the command, the controller, saturation
             ul = ubuf[l]
-            if active:
-                ctrl(cs[l], cp[l], fr, ul)
-            else:
-                for j in range(nu):
-                    ul[j] = 0.0
-            bad = False
-            for j in range(nu):
-                if not math.isfinite(ul[j]):
-                    bad = True
-            if bad:
-                stop_lane_mimo(met[l], STATUS_BAD_COMMAND, t, nact - 1 if active else nact, nu, mu)
+            fault = controller_frame(
+                ctrl,
+                reference,
+                cs[l],
+                cp[l],
+                rs[l],
+                rp[l],
+                fsl[l],
+                fr,
+                yml,
+                vx[l],
+                vsrc,
+                uraw[l],
+                ul,
+                k,
+                ts,
+                active,
+                umin,
+                umax,
+                ylim,
+            )
+            if fault != FAULT_NONE:
+                # this period's command is never applied
+                status = STATUS_BAD_COMMAND if fault == FAULT_COMMAND else STATUS_DIVERGED
+                stop_lane_mimo(met[l], status, t, nact - 1 if active else nact, nu, mu)
                 live[l] = False
                 nlive -= 1
                 continue
             slot = ring_index(k, nring)
             for j in range(nu):
-                u = ul[j]
-                v = min(max(u, umin[j]), umax[j])
+                v = ul[j]
                 if active:
-                    if v != u:
+                    if v != uraw[l, j]:
                         met[l, mu + N_MIN * j + MI_SAT] += 1.0
                     if k > kstart:
                         met[l, mu + N_MIN * j + MI_TV] += abs(v - hist[l, j, ring_index(k - 1, nring)])
-                ul[j] = v
                 hist[l, j, slot] = v
             if active:
                 window = t >= m0 - 1e-9 and t < m1 - 1e-9
@@ -416,12 +436,17 @@ def mimo_loop(
                     tr[row, o_r + i] = fr[F_R, i]
                     tr[row, o_y + i] = ybuf[l, i]
                     tr[row, o_ym + i] = fr[F_Y, i]
+                    tr[row, o_rd + i] = fr[F_RD, i]
+                    tr[row, o_rdd + i] = fr[F_RDD, i]
+                    tr[row, o_v + i] = fr[F_V, i]
                 for j in range(nu):
                     tr[row, o_u + j] = ul[j]
                 # the channels as the plant sees them from t on (this period's command included)
                 channel_values(hist[l], src, dly, t, ts, tr[row, o_uc : o_uc + nc])
-                for c in range(nw):
-                    tr[row, o_w + c] = w[l, c]
+                # the disturbance inputs at t: windows and signal at t, the in-loop noise as
+                # last drawn (w itself holds the last inner step's values)
+                if driven:
+                    disturbance_values(t, win[l], wsig[l], cfg[C_WDT], noise[l], tr[row, o_w : o_w + nw])
                 for i in range(nx):
                     tr[row, o_x + i] = x[l, i]
                 for j in range(tr.shape[1] - o_x - nx):  # the controller's traced states
@@ -457,6 +482,7 @@ def mimo_loop(
             nw,
             nb,
             driven,
+            cfg[C_RATES] > 0.0,
         )
         for l in range(nl):
             if not live[l]:
@@ -524,7 +550,8 @@ def run_lanes(
     while nyr < qmax + 2:
         nyr *= 2
     ws, jac, piv = integrator_scratch_grouped(nl, nx, int(cfg[C_JEVERY]), shared[9])
-    uc = np.zeros((nl, nc))
+    ncr = nc * (2 if cfg[C_RATES] > 0.0 else 1)  # the channels, then their rates
+    uc = np.zeros((nl, ncr))
     w = np.zeros((nl, nw))
     noise = np.zeros((nl, nw))
     hist = np.zeros((nl, nu, nring))
@@ -532,9 +559,12 @@ def run_lanes(
     frame = np.zeros((nl, N_FRAME, ny))
     ybuf = np.zeros((nl, ny))
     ubuf = np.zeros((nl, nu))
-    ymprev = np.zeros((nl, ny))
+    uraw = np.zeros((nl, nu))
+    ymeas = np.zeros((nl, ny))
+    vx = np.zeros((nl, ny))
+    fsl = np.zeros((nl, N_FS + ny))
     live = np.ones(nl, dtype=np.bool_)
-    chv = np.zeros((2, nl, nc))
+    chv = np.zeros((2, nl, ncr))
     tsw_c = np.zeros(nc)
     mimo_loop(
         integ,
@@ -565,7 +595,7 @@ def run_lanes(
         rng2,
         trace,
         met,
-        (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, ymprev, live, chv, tsw_c),
+        (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, uraw, ymeas, vx, fsl, live, chv, tsw_c),
     )
 
 

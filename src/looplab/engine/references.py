@@ -1,7 +1,8 @@
-"""Reference generators for the general engine, as kernels ``ref(s, p, t, active, ym, r)``.
+"""Reference generators for the general engine, as kernels ``ref(s, p, t, active, frame)``.
 
-Each writes ``r`` (3, ny): row 0 the reference of every output channel at ``t``, rows 1
-and 2 its first and second derivatives (zero for piecewise-constant signals). The
+Each writes the controller frame's rows (:mod:`looplab.engine.frame`) F_R, F_RD and F_RDD:
+the reference of every output channel at ``t`` and its first and second derivatives (zero
+for piecewise-constant signals); it may read row F_Y, this period's measurements. The
 builders return a :class:`~looplab.engine.system.SystemReference` with the parameters
 packed; a generator is chosen per run, not per channel, and each builder takes one
 entry per output channel.
@@ -15,7 +16,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..core.kernel import kernel
-from ..signals.reference import chirp, smoother_advance_packed, smoother_matrices, smoother_outputs
+from ..signals.reference import chirp, smoother_matrices, smoother_read, smoother_step
+from .frame import F_R, F_RD, F_RDD, F_Y
 from .system import SystemReference
 
 
@@ -31,24 +33,24 @@ def step_row(p, o, t):
 
 
 @kernel
-def steps_ref(s, p, t, active, ym, r):
+def steps_ref(s, p, t, active, fr):
     """Piecewise-constant levels. ``p = [ny, n, t_1..t_n, levels (n rows of ny)]``: row
     ``i`` holds from ``t_i`` on; before ``t_1`` every channel is 0."""
     ny = int(p[0])
     n = int(p[1])
     for i in range(ny):
-        r[0, i] = 0.0
-        r[1, i] = 0.0
-        r[2, i] = 0.0
+        fr[F_R, i] = 0.0
+        fr[F_RD, i] = 0.0
+        fr[F_RDD, i] = 0.0
     row = step_row(p, 0, t)
     if row >= 0:
         base = 2 + n + row * ny
         for i in range(ny):
-            r[0, i] = p[base + i]
+            fr[F_R, i] = p[base + i]
 
 
 @kernel
-def sine_ref(s, p, t, active, ym, r):
+def sine_ref(s, p, t, active, fr):
     """``offset + amplitude sin(2 pi f t + phase)`` per channel, with exact derivatives.
     ``p = [ny, then per channel: offset, amplitude, f (Hz), phase (rad)]``."""
     ny = int(p[0])
@@ -57,13 +59,13 @@ def sine_ref(s, p, t, active, ym, r):
         w = 2.0 * math.pi * p[b + 2]
         a = p[b + 1]
         ph = w * t + p[b + 3]
-        r[0, i] = p[b] + a * math.sin(ph)
-        r[1, i] = a * w * math.cos(ph)
-        r[2, i] = -a * w * w * math.sin(ph)
+        fr[F_R, i] = p[b] + a * math.sin(ph)
+        fr[F_RD, i] = a * w * math.cos(ph)
+        fr[F_RDD, i] = -a * w * w * math.sin(ph)
 
 
 @kernel
-def recorded_ref(s, p, t, active, ym, r):
+def recorded_ref(s, p, t, active, fr):
     """A recorded reference held between samples: ``p = [ny, n, dt, samples (n rows of
     ny)]``; after the last sample it holds the last one. Derivatives are 0."""
     ny = int(p[0])
@@ -74,9 +76,9 @@ def recorded_ref(s, p, t, active, ym, r):
     if k < 0:
         k = 0
     for i in range(ny):
-        r[0, i] = p[3 + k * ny + i]
-        r[1, i] = 0.0
-        r[2, i] = 0.0
+        fr[F_R, i] = p[3 + k * ny + i]
+        fr[F_RD, i] = 0.0
+        fr[F_RDD, i] = 0.0
 
 
 def _channels(outputs: Sequence[str], spec: Mapping[str, object], what: str) -> list:
@@ -148,7 +150,24 @@ def recorded(outputs: Sequence[str], samples: np.ndarray, dt: float) -> SystemRe
 
 
 @kernel
-def smoothed_ref(s, p, t, active, ym, r):
+def smoothed_channel(s, p, i, ny, first, r_in, fr):
+    """Channel ``i`` of a smoothed reference: the four-lag smoother at ``s[4 i : 4 i + 4]``
+    (started at the measurement when ``first``) gives the reference and its two
+    derivatives, then takes one exact step with ``r_in`` held (Phi at ``p[2:18]``, Gam at
+    ``p[18:22]``, the scratch at ``s[4 ny : 4 ny + 4]``)."""
+    o = 4 * i
+    if first:
+        for j in range(4):
+            s[o + j] = fr[F_Y, i]
+    a, b, c = smoother_read(s, o, p[1])
+    fr[F_R, i] = a
+    fr[F_RD, i] = b
+    fr[F_RDD, i] = c
+    smoother_step(s, o, r_in, p, 2, s, 4 * ny)
+
+
+@kernel
+def smoothed_ref(s, p, t, active, fr):
     """Set-point steps through the four-lag smoother of time constant ``T`` (the CTC
     paper's trajectory generator), r and its two derivatives from the smoother's state.
 
@@ -161,9 +180,7 @@ def smoothed_ref(s, p, t, active, ym, r):
     period, and the table's times are sorted): the same row as :func:`step_row`'s scan,
     without the scan each period."""
     ny = int(p[0])
-    T = p[1]
     n = int(p[23])
-    tmp = s[4 * ny : 4 * ny + 4]
     row = int(s[4 * ny + 5]) - 1
     while row + 1 < n and t >= p[24 + row + 1] - 1e-9:
         row += 1
@@ -172,20 +189,81 @@ def smoothed_ref(s, p, t, active, ym, r):
     first = s[4 * ny + 4] == 0.0
     s[4 * ny + 4] = 1.0
     for i in range(ny):
-        si = s[4 * i : 4 * i + 4]
-        if first:
-            for j in range(4):
-                si[j] = ym[i]
-        r_in = (p[base + i] if row >= 0 else 0.0) if active else ym[i]
-        a, b, c = smoother_outputs(si, T)
-        r[0, i] = a
-        r[1, i] = b
-        r[2, i] = c
-        smoother_advance_packed(si, r_in, p, 2, tmp)  # Phi at p[2:18], Gam at p[18:22]
+        r_in = (p[base + i] if row >= 0 else 0.0) if active else fr[F_Y, i]
+        smoothed_channel(s, p, i, ny, first, r_in, fr)
 
 
 @kernel
-def chirp_ref(s, p, t, active, ym, r):
+def smoothed_setpoint_ref(s, p, t, active, fr):
+    """Set points given from outside (a board's serial line or knob, a HIL host's
+    schedule) through the four-lag smoother: :func:`smoothed_ref` with the rough set point
+    of channel ``i`` read from ``s[setpoint_slot(ny, i)]``, which the caller writes before
+    each frame. ``p = [ny, T, phi (16), gam (4)]``."""
+    ny = int(p[0])
+    first = s[4 * ny + 4] == 0.0
+    s[4 * ny + 4] = 1.0
+    for i in range(ny):
+        r_in = s[4 * ny + 6 + i] if active else fr[F_Y, i]
+        smoothed_channel(s, p, i, ny, first, r_in, fr)
+
+
+def setpoint_slot(ny: int, i: int) -> int:
+    """Where :func:`smoothed_setpoint_ref` reads channel ``i``'s rough set point in its state."""
+    return 4 * ny + 6 + i
+
+
+@kernel
+def smoothed_start_table_ref(s, p, t, active, fr):
+    """The flagship loop's "direct" reference: a table of r, r', r'' per controller period
+    once control has started; before it the four-lag smoother follows the measurement (so
+    :func:`smoothed_ref`'s start-up). ``p = [ny, T, phi (16), gam (4), Ts, n, table (n rows
+    of 3 ny: r, r', r'' per channel)]``; ``s`` as :func:`smoothed_ref`'s. After the last
+    row the table holds it."""
+    ny = int(p[0])
+    first = s[4 * ny + 4] == 0.0
+    s[4 * ny + 4] = 1.0
+    if active:
+        k = int(math.floor(t / p[22] + 1e-9))
+        n = int(p[23])
+        if k > n - 1:
+            k = n - 1
+        for i in range(ny):
+            b = 24 + 3 * (k * ny + i)
+            fr[F_R, i] = p[b]
+            fr[F_RD, i] = p[b + 1]
+            fr[F_RDD, i] = p[b + 2]
+    else:
+        for i in range(ny):
+            smoothed_channel(s, p, i, ny, first, fr[F_Y, i], fr)
+
+
+@kernel
+def smoothed_start_chirp_ref(s, p, t, active, fr):
+    """The flagship's Fig. 11 reference: the four-lag smoother follows the measurement until
+    control starts; from then a linear chirp of amplitude ``A`` whose phase continues the
+    smoother's last output, ``asin(clip(s_4 / A))``, from ``t0`` = the start of control.
+    One channel. ``p = [1, T, phi (16), gam (4), f0, f1 (Hz), duration, A]``; ``s`` holds
+    :func:`smoothed_ref`'s ten values, then the phase, ``t0`` and a started flag."""
+    first = s[8] == 0.0
+    s[8] = 1.0
+    if first:
+        for j in range(4):
+            s[j] = fr[F_Y, 0]
+    if active:
+        if s[12] == 0.0:
+            s[12] = 1.0
+            s[10] = math.asin(min(max(s[3] / p[25], -1.0), 1.0))
+            s[11] = t
+        a, d, dd = chirp(t - s[11], p[22], p[23], p[24], p[25], s[10])
+        fr[F_R, 0] = a
+        fr[F_RD, 0] = d
+        fr[F_RDD, 0] = dd
+    else:
+        smoothed_channel(s, p, 0, 1, False, fr[F_Y, 0], fr)
+
+
+@kernel
+def chirp_ref(s, p, t, active, fr):
     """A linear chirp per channel from ``t0`` on (0 before): ``p = [ny, then per channel
     f0, f1 (Hz), duration, amplitude, phase (rad), t0]``; the frequency stays at ``f1``
     after ``duration``. Exact derivatives."""
@@ -193,18 +271,18 @@ def chirp_ref(s, p, t, active, ym, r):
     for i in range(ny):
         b = 1 + 6 * i
         if t < p[b + 5]:
-            r[0, i] = 0.0
-            r[1, i] = 0.0
-            r[2, i] = 0.0
+            fr[F_R, i] = 0.0
+            fr[F_RD, i] = 0.0
+            fr[F_RDD, i] = 0.0
         else:
             a, d, dd = chirp(t - p[b + 5], p[b], p[b + 1], p[b + 2], p[b + 3], p[b + 4])
-            r[0, i] = a
-            r[1, i] = d
-            r[2, i] = dd
+            fr[F_R, i] = a
+            fr[F_RD, i] = d
+            fr[F_RDD, i] = dd
 
 
 @kernel
-def model_ref(s, p, t, active, ym, r):
+def model_ref(s, p, t, active, fr):
     """A linear reference model driven by set-point steps (e.g. chapter 9's x_M):
     ``x_M' = A x_M + B c(t)``, reference ``r = C x_M``, ``r' = C x_M'``,
     ``r'' = C A x_M'`` (c piecewise constant), discretised exactly over each period.
@@ -247,9 +325,9 @@ def model_ref(s, p, t, active, ym, r):
             for q in range(nm):
                 acc += p[ia + j * nm + q] * xd[q]
             dd += p[ic + i * nm + j] * acc
-        r[0, i] = a
-        r[1, i] = d
-        r[2, i] = dd
+        fr[F_R, i] = a
+        fr[F_RD, i] = d
+        fr[F_RDD, i] = dd
     # advance x_M over the period with the command held (exact ZOH)
     for i in range(nm):
         acc = 0.0
@@ -269,6 +347,49 @@ def smoothed_steps(outputs: Sequence[str], spec: Mapping[str, object], Ts: float
     tab = steps(outputs, spec).params
     p = np.concatenate([[len(outputs), T], phi.ravel(), gam, tab])
     return SystemReference(smoothed_ref, p, np.zeros(4 * len(outputs) + 6), name="smoothed steps", Ts=Ts)
+
+
+def smoothed_start_table(outputs: Sequence[str], table, Ts: float, T: float = 0.2) -> SystemReference:
+    """A table of references and their two derivatives per controller period ``Ts``
+    (``table`` (n, 3 ny): r, r', r'' of each channel in turn) from the start of control;
+    before it the four-lag smoother of ``T`` (s) follows the measurement
+    (:func:`smoothed_start_table_ref`)."""
+    ny = len(outputs)
+    a = np.ascontiguousarray(table, dtype=float).reshape(len(table), -1)
+    if a.shape[1] != 3 * ny or len(a) < 1:
+        raise ValueError(f"reference table: shape {a.shape}, need (periods >= 1, {3 * ny}): r, r', r'' per output")
+    if not np.isfinite(a).all():
+        raise ValueError("reference table: values must be finite")
+    phi, gam = smoother_matrices(Ts, T)
+    p = np.concatenate([[ny, T], phi.ravel(), gam, [Ts, len(a)], a.ravel()])
+    return SystemReference(smoothed_start_table_ref, p, np.zeros(4 * ny + 6), name="table", Ts=Ts)
+
+
+def smoothed_start_chirp(
+    outputs: Sequence[str], f0: float, f1: float, duration: float, amplitude: float, Ts: float, T: float = 0.2
+) -> SystemReference:
+    """One output's chirp from the start of control, its phase continuing the start-up
+    smoother (:func:`smoothed_start_chirp_ref`)."""
+    if len(outputs) != 1:
+        raise ValueError(f"chirp with a smoothed start: one output, not {len(outputs)}")
+    for name, v in (("f0", f0), ("f1", f1), ("duration", duration), ("amplitude", amplitude)):
+        if not math.isfinite(v):
+            raise ValueError(f"chirp {name}={v!r}: must be finite")
+    if not (duration > 0 and amplitude > 0):
+        raise ValueError(f"chirp duration={duration!r}, amplitude={amplitude!r}: both must be > 0")
+    phi, gam = smoother_matrices(Ts, T)
+    p = np.concatenate([[1.0, T], phi.ravel(), gam, [f0, f1, duration, amplitude]])
+    return SystemReference(smoothed_start_chirp_ref, p, np.zeros(13), name="chirp", Ts=Ts)
+
+
+def smoothed_setpoints(outputs: Sequence[str], Ts: float, T: float = 0.2) -> SystemReference:
+    """Set points written from outside each period (:func:`smoothed_setpoint_ref`; the slot
+    of each is :func:`setpoint_slot`) through the four-lag smoother of time constant ``T``
+    (s) at the controller period ``Ts``."""
+    phi, gam = smoother_matrices(Ts, T)
+    p = np.concatenate([[len(outputs), T], phi.ravel(), gam])
+    ny = len(outputs)
+    return SystemReference(smoothed_setpoint_ref, p, np.zeros(5 * ny + 6), name="smoothed set points", Ts=Ts)
 
 
 def chirps(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> SystemReference:

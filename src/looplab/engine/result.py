@@ -8,16 +8,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import loop as L
+
+# the single-output loop's traces (then the plant states) and metrics vector, as
+# :func:`looplab.engine.simulate.tuned_arrays` lays out the general engine's
+(TR_T, TR_R, TR_RD, TR_RDD, TR_Y, TR_YM, TR_V, TR_U, TR_UA, TR_DIST) = range(10)
+N_TR = 10
+TRACE_NAMES = ("t", "ref", "ref_d", "ref_dd", "y", "y_meas", "v_est", "u", "u_applied", "disturbance")
+(M_IAE, M_ISE, M_ITAE, M_MAXE, M_SATFRAC, M_TV, M_STATUS, M_TSTOP, M_NREC, M_IAE_ALL) = range(10)
+N_MET = 10
+STATUS_OK, STATUS_DIVERGED = 0.0, 1.0
 
 METRIC_NAMES = {
-    L.M_IAE: "iae",
-    L.M_ISE: "ise",
-    L.M_ITAE: "itae",
-    L.M_MAXE: "max_abs_error",
-    L.M_SATFRAC: "saturated_fraction",
-    L.M_TV: "total_variation_u",
-    L.M_IAE_ALL: "iae_control",
+    M_IAE: "iae",
+    M_ISE: "ise",
+    M_ITAE: "itae",
+    M_MAXE: "max_abs_error",
+    M_SATFRAC: "saturated_fraction",
+    M_TV: "total_variation_u",
+    M_IAE_ALL: "iae_control",
 }
 
 
@@ -121,12 +129,12 @@ def read_trace_csv(path):
 
 def metrics_dict(met: np.ndarray) -> dict:
     """Named metrics of a kernel metrics vector; error metrics are None if the run diverged."""
-    diverged = met[L.M_STATUS] == L.STATUS_DIVERGED
+    diverged = met[M_STATUS] == STATUS_DIVERGED
     out: dict[str, object] = {}
     for idx, name in METRIC_NAMES.items():
         out[name] = None if diverged else float(met[idx])
     out["status"] = "diverged" if diverged else "ok"
-    out["t_stop"] = float(met[L.M_TSTOP])
+    out["t_stop"] = float(met[M_TSTOP])
     return out
 
 
@@ -157,15 +165,15 @@ class SimResult:
 
     @classmethod
     def from_kernel(cls, trace, met, plant, ctrl, loop, meta):
-        nrec = int(met[L.M_NREC])
+        nrec = int(met[M_NREC])
         tr = trace[:nrec]
         names = plant.state_names or tuple(f"x{i}" for i in range(len(plant.x0)))
-        sig = {name: tr[:, i].copy() for i, name in enumerate(L.TRACE_NAMES) if name != "t"}
+        sig = {name: tr[:, i].copy() for i, name in enumerate(TRACE_NAMES) if name != "t"}
         for i, name in enumerate(names):
-            sig[name] = tr[:, L.N_TR + i].copy()
+            sig[name] = tr[:, N_TR + i].copy()
         m = metrics_dict(met)
         info = {"plant": plant.name, "controller": ctrl.name, "Ts": ctrl.Ts, **ctrl.info, **meta}
-        return cls(tr[:, L.TR_T].copy(), sig, m, info, tuple(names), trace_units(plant.name, sig))
+        return cls(tr[:, TR_T].copy(), sig, m, info, tuple(names), trace_units(plant.name, sig))
 
     # python-control style accessors
     @property

@@ -89,6 +89,11 @@ class SystemPlant:
         integrator forms its Jacobian from one slope per group of columns that share no row
         (:func:`looplab.engine.integrators.jacobian_groups`); with a complete pattern, the
         same bits as column by column.
+    input_rates : bool
+        True: ``uc`` carries after the channels each channel's rate, the backward
+        difference of its held commands per period ``(u_m - u_{m-1}) / Ts`` (0 before the
+        first command), for a model that reads the command's rate (the birotor's Taylor
+        reading of the actuator, Eq. 17).
     """
 
     deriv: Callable
@@ -110,6 +115,7 @@ class SystemPlant:
     units: dict = field(default_factory=dict)
     channel_names: tuple = ()
     jacobian_pattern: np.ndarray | None = None
+    input_rates: bool = False
 
     def __post_init__(self):
         nx = len(np.atleast_1d(self.x0))
@@ -209,9 +215,10 @@ class SystemController:
 
 @dataclass(frozen=True)
 class SystemReference:
-    """A reference generator: ``kernel(s, p, t, active, ym, r)`` writes ``r`` (3, ny), each
-    channel and its first two derivatives at ``t`` (see :mod:`looplab.engine.references`);
-    ``s`` is its state, ``active`` False before control starts, ``ym`` the measurements."""
+    """A reference generator: ``kernel(s, p, t, active, frame)`` writes the controller
+    frame's rows F_R, F_RD, F_RDD (:mod:`looplab.engine.frame`), each channel and its first
+    two derivatives at ``t`` (see :mod:`looplab.engine.references`); ``s`` is its state,
+    ``active`` False before control starts, row F_Y the measurements."""
 
     kernel: Callable
     params: np.ndarray
@@ -234,10 +241,25 @@ class Sensors:
     sigma: Any = 0.0
     oversample: int = 1
     quantization: Any = 0.0
+    #: ``{output name: state name}``: that output's rate in the controller frame is the
+    #: state (a velocity sensor, exact), not the difference of its measurements
+    velocity: Any = ()
 
     def __post_init__(self):
         if not (isinstance(self.oversample, (int, np.integer)) and self.oversample >= 1):
             raise ValueError(f"oversample={self.oversample!r}: must be a whole number >= 1")
+        object.__setattr__(self, "velocity", tuple(sorted(dict(self.velocity).items())))
+
+    def velocity_sources(self, plant) -> np.ndarray:
+        """Per output, the index of the state its rate is read from (-1: by difference)."""
+        v = np.full(len(plant.outputs), -1, dtype=np.int64)
+        for out, state in self.velocity:
+            if out not in plant.outputs:
+                raise ValueError(f"velocity: {out!r} is not an output (outputs: {', '.join(plant.outputs)})")
+            if state not in plant.states:
+                raise ValueError(f"velocity of {out}: {state!r} is not a state (states: {', '.join(plant.states)})")
+            v[plant.outputs.index(out)] = plant.states.index(state)
+        return v
 
     def vectors(self, ny: int) -> tuple[np.ndarray, np.ndarray]:
         sig = np.array(_vec("sigma", self.sigma, ny))

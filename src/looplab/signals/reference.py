@@ -115,6 +115,30 @@ def smoother_advance_packed(s, r, m, o, tmp):
 
 
 @kernel
+def smoother_read(s, o, T):
+    """(alpha_N, alpha_N', alpha_N'') of the smoother whose four states are ``s[o : o + 4]``.
+
+    Indexed from an offset rather than on a slice: a board program's lists copy a slice, so
+    the controller frame's kernels never take one (see :mod:`looplab.engine.frame`)."""
+    return s[o + 3], (s[o + 2] - s[o + 3]) / T, (s[o + 1] - 2.0 * s[o + 2] + s[o + 3]) / (T * T)
+
+
+@kernel
+def smoother_step(s, o, r, m, mo, tmp, to):
+    """One exact ZOH step of the smoother ``s[o : o + 4]`` with the input ``r`` held over
+    the period: Phi row by row at ``m[mo : mo + 16]``, Gam at ``m[mo + 16 : mo + 20]``;
+    ``tmp[to : to + 4]`` is scratch. Flat, not a ``(4, 4)`` view: numba's reshape calls its
+    C helper each time (153 machine instructions per call, each controller period)."""
+    for i in range(4):
+        acc = m[mo + 16 + i] * r
+        for j in range(4):
+            acc += m[mo + 4 * i + j] * s[o + j]
+        tmp[to + i] = acc
+    for i in range(4):
+        s[o + i] = tmp[to + i]
+
+
+@kernel
 def chirp(t, f0, f1, duration, amp, phase0):
     """Linear chirp ``amp sin(2 pi (f0 t + (f1 - f0) t^2 / (2 D)) + phase0)`` and its
     first two time derivatives; the frequency stays at ``f1`` after ``duration``."""

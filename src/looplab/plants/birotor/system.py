@@ -9,7 +9,7 @@ from __future__ import annotations
 from ...core.kernel import kernel
 from ...controllers.ctc import ctc_step
 from ...controllers.pid_ff import pid_ff_step
-from ...engine.mimo_loop import F_R, F_RD, F_RDD, F_V, F_Y
+from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemPlant
 from ...models import birotor as bm
 from ...models.birotor import deriv as _deriv
@@ -18,9 +18,16 @@ from ...models.birotor import output as _output
 
 @kernel
 def birotor_deriv(x, uc, w, p, dx):
-    """Eq. 20 with the delayed command ``uc[0]`` (its rate is not available here, so the
-    Taylor reading of Eq. 17 sees 0) and the disturbance torque ``w[0]``."""
+    """Eq. 20 with the delayed command ``uc[0]`` and the disturbance torque ``w[0]`` (the
+    delay and lag readings of the actuator, which do not read the command's rate)."""
     _deriv(x, uc[0], 0.0, w, p, dx)
+
+
+@kernel
+def birotor_deriv_rate(x, uc, w, p, dx):
+    """:func:`birotor_deriv` with the delayed command's rate ``uc[1]``, which the Taylor
+    reading of the actuator (Eq. 17) reads (the plant declares ``input_rates``)."""
+    _deriv(x, uc[0], uc[1], w, p, dx)
 
 
 @kernel
@@ -29,13 +36,9 @@ def birotor_output(x, uc, p, y):
 
 
 def birotor_system(params: bm.BirotorParams) -> SystemPlant:
-    if params.actuator == "taylor":
-        raise ValueError(
-            "actuator='taylor': the general engine does not pass the command's rate; use the own "
-            "controllers (ctc, pid-ff) or another reading"
-        )
+    taylor = params.actuator == "taylor"
     return SystemPlant(
-        birotor_deriv,
+        birotor_deriv_rate if taylor else birotor_deriv,
         birotor_output,
         params.pack(),
         bm.initial_state(params),
@@ -47,6 +50,7 @@ def birotor_system(params: bm.BirotorParams) -> SystemPlant:
         u_min=(-params.u_max,),
         u_max=(params.u_max,),
         y_limit=(90.0,),
+        input_rates=taylor,
         name="birotor",
         units={
             "time": "s",
@@ -83,9 +87,7 @@ def general_engine_records(scenario):
     :func:`looplab.setups.birotor.build` (``tests/test_mimo.py``).
 
     Covers the CTC and the PID-FF on a step schedule (``reference`` ``"paper"`` or ``"steps"``),
-    with any plant and model, sensor, integrator, start angle and torque windows. Raises
-    ValueError for what only the tuned loop runs: the chirp, the ``"taylor"`` actuator (it
-    needs the command's rate)."""
+    with any plant and model, sensor, integrator, start angle and torque windows."""
     import numpy as np
 
     from ...controllers.ctc import N_STATE, ctc_params

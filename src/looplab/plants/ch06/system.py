@@ -23,7 +23,7 @@ from ...controllers.lqg import MVLQG, design_mv_lqg
 from ...controllers.lqg import dss_step as _dss_step
 from ...controllers.pid import PID
 from ...controllers.pid import pid_step as _pid_step
-from ...engine.mimo_loop import F_R, F_RD, F_RDD, F_V, F_Y
+from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemController, SystemPlant
 from ...models.ch06 import Ch06System
 from ..lti import lti_matrices, lti_mimo_deriv, lti_mimo_output, pack_lti

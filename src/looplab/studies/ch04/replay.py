@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...engine.mimo_loop import F_R, F_Y, N_FRAME
+from ...engine.frame import F_R, F_Y, N_FRAME
 from ...engine.mimo import SystemResult
 from ...engine.system import SystemController
 
