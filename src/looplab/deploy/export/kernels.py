@@ -8,7 +8,8 @@ simulator runs; nothing is retyped.
 It also checks portability to MicroPython/CircuitPython from the bytecode: a kernel may
 read only numbers, other kernels, ``math`` and a few builtins, and call no attribute
 except ``math.*`` (so no numpy, no ``.shape``). Lists stand in for arrays; a 2-D array
-indexed ``a[i, j]`` is served by the board's small ``Mat`` class.
+indexed ``a[i, j]`` (read, or written: the controller frame's rows) is served by the
+board's small ``Mat`` class.
 """
 
 from __future__ import annotations

@@ -1,8 +1,11 @@
 """Generate a self-contained board program (CircuitPython ``code.py`` or MicroPython
 ``main.py``) that runs a looplab controller on the double-rotor testbed.
 
-The controller arithmetic is the simulator's kernels (:mod:`.kernels`); the numbers come
-from the parameter file and the options; the rest is :mod:`.board`.
+The controller arithmetic is the simulator's kernels (:mod:`.kernels`): the general
+engine's controller frame (:func:`looplab.engine.frame.controller_frame`, with one output
+and one input), the controller behind the frame's signature (``ctc_frame``, ...) and the
+reference :func:`looplab.engine.references.smoothed_setpoint_ref`; the numbers come from
+the parameter file and the options; the rest is :mod:`.board`.
 
 Assumptions stated once (each an option, or a ``[board]`` table in the parameter file):
 
