@@ -244,25 +244,30 @@ def test_a_bad_plant_file_is_named_with_its_key(text, needle, tmp_path, capsys):
 
 @pytest.mark.parametrize("backend", ["python", "numba"])
 def test_the_general_engine_computes_the_flagship_bit_for_bit(backend):
-    """The paper's CTC run on the general engine (smoothed steps, dead-time channel, the
-    CTC behind the frame signature) equals the tuned single-output loop to the last bit."""
+    """The paper's CTC run in the birotor's general records (smoothed steps, dead-time
+    channel, the CTC behind the frame signature) equals the run of the single-output records
+    (:func:`looplab.setups.birotor.build`: the model's and the controller's kernels behind bound
+    adapters, the reference as a per-period table) to the last bit."""
+    from looplab.engine.simulate import simulate as engine_simulate
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.setups.birotor import BirotorScenario, build
 
     s = BirotorScenario()
-    a = simulate(s, seed=1, backend=backend)
+    a = engine_simulate(*build(s), seed=1, backend=backend)
     b = general_engine_run(s, seed=1, backend=backend)
     assert b.metrics["iae"] == a.metrics["iae"] == 38.994543122842835
     for na, nb in (
         ("y", "alpha"),
         ("ref", "alpha_ref"),
-        ("ref_d", None),
+        ("ref_d", "alpha_ref_d"),
+        ("ref_dd", "alpha_ref_dd"),
         ("y_meas", "alpha_meas"),
+        ("v_est", "alpha_meas_rate"),
         ("u", "u"),
         ("u_applied", "u_applied"),
+        ("disturbance", "torque"),
     ):
-        if nb is not None:
-            assert np.array_equal(a.signals[na], b.signals[nb]), na
+        assert np.array_equal(a.signals[na], b.signals[nb]), na
 
 
 def test_reference_model_and_chirp_against_independent_solutions():
@@ -371,16 +376,17 @@ def test_scenario_fields_are_checked_before_any_work(argv, needle, capsys):
     assert needle in err and len(err.splitlines()) == 1
 
 
-def test_both_engines_stop_a_diverging_run_at_the_same_measurement():
-    """The controller frame's rule on the general engine: the first measurement beyond the
-    sensor's 90 deg stops the run before its command, at the tick the tuned loop stops."""
+def test_both_records_stop_a_diverging_run_at_the_same_measurement():
+    """The controller frame's rule: the first measurement beyond the sensor's 90 deg stops
+    the run before its command, at the same tick in both forms of the flagship's records."""
+    from looplab.engine.simulate import simulate as engine_simulate
     from looplab.models.birotor import TABLE2
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.setups.birotor import BirotorScenario, build
 
     lag = TABLE2.replace(actuator="lag")
     for s in (BirotorScenario(plant=lag.replace(tau=0.2), model=lag), BirotorScenario(lam=10.0)):
-        a = simulate(s, seed=1, backend="numba")
+        a = engine_simulate(*build(s), seed=1, backend="numba")
         b = general_engine_run(s, seed=1, backend="numba")
         assert a.metrics["status"] == b.metrics["status"] == "diverged"
         assert a.metrics["t_stop"] == b.metrics["t_stop"] < s.duration
@@ -393,10 +399,14 @@ def test_the_flagships_monte_carlo_on_the_general_engine_is_the_tuned_loops():
     over what its records cover (torque windows, a custom schedule, oversampling and
     quantisation, a start angle, Euler, a run that diverges), interpreted (the compiled loop's
     bits are the flagship test's above)."""
+    from dataclasses import replace
+
+    from looplab.models.birotor import TABLE2
     from looplab.setups.birotor import BirotorScenario
     from looplab.setups.birotor_batch import monte_carlo
 
     base = BirotorScenario(duration=7.0, metric_window=(5.0, 7.0))
+    taylor = replace(TABLE2, actuator="taylor")
     scen = [
         base,
         base.replace(lam=10.0),  # diverges at 7.6 s (the last scenario); up to 7 s it stays up
@@ -417,11 +427,11 @@ def test_the_flagships_monte_carlo_on_the_general_engine_is_the_tuned_loops():
     a = monte_carlo(pid, [0, 1], backend="python", engine="tuned")
     assert monte_carlo(pid, [0, 1], backend="python", engine="general") == a
     assert all(m["status"] == "ok" and m["iae"] > 0 for r in a for m in r)
-    # what the general records do not cover runs on the tuned loop under "auto", and is refused under "general"
-    chirp = [base.replace(reference="chirp")]
-    assert monte_carlo(chirp, [0], backend="python", engine="auto") == monte_carlo(chirp, [0], backend="python")
-    with pytest.raises(ValueError, match="reference='chirp'"):
-        monte_carlo(chirp, [0], backend="python", engine="general")
+    # the chirp and the Taylor reading of the actuator (the command's rate) likewise
+    other = [base.replace(reference="chirp", chirp=replace(base.chirp, duration=4.0)), base.replace(plant=taylor)]
+    assert monte_carlo(other, [0], backend="python", engine="general") == monte_carlo(
+        other, [0], backend="python", engine="tuned"
+    )
     with pytest.raises(ValueError, match="engine='fast'"):
         monte_carlo([base], [0], backend="python", engine="fast")
 

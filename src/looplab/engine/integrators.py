@@ -151,7 +151,7 @@ def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     """Classical RK4 over ``dt`` for every live lane, stage by stage across the lanes (so
     that their independent slopes overlap). ``ws`` (6, lanes, nx): slopes and stage state.
 
-    Written out stage by stage, as the flagship's tuned loop is (:func:`looplab.engine.loop.rk4`):
+    Written out stage by stage:
     four call sites of ``deriv`` (each inlined), stage 1 on ``x`` itself (against one call site in
     a loop over the stages: the flagship on the general engine 3919 -> 3139 native instructions
     per controller period, Wood-Berry's batch 22787 -> 18821), and the stage states of all lanes

@@ -30,7 +30,7 @@ INTEGRATORS = {
     I.M_ROS: I.rosenbrock_lanes,
     I.M_DISCRETE: I.discrete_lanes,
 }
-#: runs interleaved per core in a compiled batch (see looplab.engine.loop)
+#: runs interleaved per core in a compiled batch (see looplab.engine.mimo_loop)
 LANES = 8
 
 

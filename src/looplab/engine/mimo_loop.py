@@ -48,8 +48,11 @@ Every kernel is passed in, and the whole loop is inlined into the wrapper that
 loads it from numba's disk cache.
 
 Lanes: every per-run array has a leading lane axis and each integrator stage is
-evaluated for every lane before the next (see :mod:`looplab.engine.loop` for why: the
-lanes' dependency chains overlap on one core). Each lane computes what it would alone.
+evaluated for every lane before the next. Why: one run is a single chain of dependent
+floating-point operations (each RK4 stage waits for the previous stage's slope), so a core
+runs it at the latency of that chain; interleaving the stages of a few runs lets the core
+overlap their chains. Each lane computes what it would alone, so the results do not depend
+on how runs are grouped into lanes.
 """
 
 from __future__ import annotations
@@ -62,7 +65,6 @@ from ..core.kernel import kernel, prange
 from ..core.pcg64 import standard_normal
 from .frame import F_R, F_RD, F_RDD, F_V, F_Y, FAULT_COMMAND, FAULT_NONE, N_FRAME, N_FS, controller_frame, frame_reset
 from .integrators import M_DISCRETE, integrator_scratch_grouped
-from .loop import ring_index, sense
 
 # configuration vector
 (C_TS, C_NSUB, C_METHOD, C_NCTRL, C_KSTART, C_NOVER, C_M0, C_M1, C_DECIM, C_XLIM, C_WDT, C_NRING, C_JEVERY, C_RATES) = (
@@ -79,6 +81,33 @@ N_MOUT = 5
 MI_SAT, MI_TV = range(2)
 N_MIN = 2
 STATUS_OK, STATUS_DIVERGED, STATUS_BAD_COMMAND = 0.0, 1.0, 2.0
+
+
+@kernel
+def ring_index(m, h):
+    """``m mod h`` for ``m >= 0``; a bit mask when ``h`` is a power of two (the loop's
+    buffers are): an integer division is slow, and the loop needs several per lane and period."""
+    if h & (h - 1) == 0:
+        return m & (h - 1)
+    return m % h
+
+
+@kernel
+def sense(y, rng, sigma, n_over, quant):
+    """Sensor: mean of ``n_over`` readings ``y + sigma n``, each quantised to ``quant``;
+    the ``n`` are the next standard normals of the stream ``rng`` (see
+    :mod:`looplab.core.pcg64`), drawn only when ``sigma`` is not 0."""
+    if sigma == 0.0 and quant == 0.0:
+        return y
+    acc = 0.0
+    for j in range(n_over):
+        yr = y
+        if sigma != 0.0:
+            yr += sigma * standard_normal(rng)
+        if quant > 0.0:
+            yr = quant * math.floor(yr / quant + 0.5)
+        acc += yr
+    return acc / n_over
 
 
 @kernel
@@ -161,9 +190,7 @@ def plant_period_mimo(
     ``brk`` lists the channels whose dead time is not a whole number of periods, in the
     order of their switching offset within a period; channel ``c`` switches at
     ``(k - q_c) Ts + dly[c]`` (``q_c`` whole periods of its dead time), and an inner step
-    that contains a switching instant is split there. The instants are formed exactly as
-    the flagship loop forms its one (:func:`looplab.engine.loop.plant_period`), so both
-    loops integrate the same segments. ``wq`` (lanes, nw): white-noise intensities; each
+    that contains a switching instant is split there. ``wq`` (lanes, nw): white-noise intensities; each
     inner step draws one normal per noisy input from the lane's stream ``rng2[l]`` and
     holds ``sqrt(q / h)`` times it. ``driven``: whether any disturbance input is driven
     (:func:`is_driven`); else they stay 0, as allocated. ``nc``, ``nw``, ``nb``: the number

@@ -138,6 +138,26 @@ def metrics_dict(met: np.ndarray) -> dict:
     return out
 
 
+def siso_metrics(m: dict) -> dict:
+    """A general-engine metrics dict (:attr:`looplab.engine.mimo.SystemResult.metrics`) of a loop
+    with one output and one input in the layout of :func:`metrics_dict` (a command that is not
+    finite counts as diverged there too)."""
+    ok = m["status"] == "ok"
+    (o,) = m["outputs"].values()
+    (u,) = m["inputs"].values()
+    return {
+        "iae": o["iae"],
+        "ise": o["ise"],
+        "itae": o["itae"],
+        "max_abs_error": o["max_abs_error"],
+        "saturated_fraction": u["saturated_fraction"] if ok else None,
+        "total_variation_u": u["total_variation"] if ok else None,
+        "iae_control": o["iae_control"],
+        "status": "ok" if ok else "diverged",
+        "t_stop": m["t_stop"],
+    }
+
+
 @dataclass
 class SimResult:
     """One closed-loop run.
@@ -174,6 +194,31 @@ class SimResult:
         m = metrics_dict(met)
         info = {"plant": plant.name, "controller": ctrl.name, "Ts": ctrl.Ts, **ctrl.info, **meta}
         return cls(tr[:, TR_T].copy(), sig, m, info, tuple(names), trace_units(plant.name, sig))
+
+    @classmethod
+    def from_system(cls, res, plant, state_names: tuple = (), meta: dict | None = None) -> "SimResult":
+        """The single-output view of the general-engine result ``res`` of ``plant`` (a
+        :class:`~looplab.engine.system.SystemPlant` with one output, one input and one
+        channel): its traces under this class's names, the states renamed ``state_names``
+        in order (default: the plant's own names)."""
+        (o,), (i,) = plant.outputs, plant.inputs
+        sig = res.signals
+        names = tuple(state_names) or tuple(plant.states)
+        out = {
+            "ref": sig[f"{o}_ref"],
+            "ref_d": sig[f"{o}_ref_d"],
+            "ref_dd": sig[f"{o}_ref_dd"],
+            "y": sig[o],
+            "y_meas": sig[f"{o}_meas"],
+            "v_est": sig[f"{o}_meas_rate"],
+            "u": sig[i],
+            "u_applied": sig[plant.channel_names[0]],
+            "disturbance": sig[plant.disturbances[0]] if plant.disturbances else np.zeros_like(res.time),
+        }
+        for new, old in zip(names, plant.states):
+            out[new] = sig[old]
+        info = {**res.meta, **(meta or {})}
+        return cls(res.time, out, siso_metrics(res.metrics), info, names, trace_units(plant.name, out))
 
     # python-control style accessors
     @property

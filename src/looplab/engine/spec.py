@@ -1,4 +1,4 @@
-"""What the single-output loop of :mod:`looplab.engine.loop` runs: a plant, a controller,
+"""A loop with one input and one output in the flagship's terms: a plant, a controller,
 a reference, a sensor and a loop set-up.
 
 These are small frozen records holding *packed* arrays and kernel functions, so that one
@@ -15,7 +15,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .loop import METHODS
+#: the single-output loop's integrators (the general engine's continuous ones)
+METHODS = ("euler", "rk4", "rosenbrock")
 
 
 def _finite(name, v, positive=False, nonneg=False):

@@ -17,7 +17,7 @@ import numpy as np
 from ..controllers.ctc import ctc_params, ctc_step
 from ..controllers.ctc import N_STATE as CTC_NSTATE
 from ..controllers.pid_ff import TABLE3, PIDFFGains, pid_ff_params, pid_ff_state, pid_ff_step
-from ..engine.simulate import n_periods, simulate as engine_simulate
+from ..engine.simulate import n_periods
 from ..engine.spec import Controller, Loop, Plant, Reference, Sensor
 from ..models import birotor as bm
 from ..models.birotor import TABLE2, BirotorParams
@@ -27,6 +27,8 @@ from ..signals.reference import PAPER_DURATION, PAPER_SCHEDULE, Chirp, schedule
 CONTROLLERS = ("ctc", "pid-ff")
 REFERENCES = ("paper", "chirp", "steps")
 PAPER_SIGMA = 0.5053  # deg, the simulation's sensor noise
+#: the plant states' names in the flagship's results
+STATE_NAMES = ("alpha", "alpha_dot", "a1", "a2")
 SENSOR_RANGE = 90.0  # deg, the tilt sensor's range: beyond it the run counts as diverged
 CTC_TS = 0.016
 # Fig. 8 and Fig. 9 of the paper
@@ -162,7 +164,7 @@ def build(s: BirotorScenario):
         p.pack(),
         bm.initial_state(p, s.alpha0),
         tau=p.tau,
-        state_names=("alpha", "alpha_dot", "a1", "a2"),
+        state_names=STATE_NAMES,
         name="birotor",
         y_limit=SENSOR_RANGE,
     )
@@ -208,7 +210,9 @@ def build(s: BirotorScenario):
 
 
 def simulate(s: BirotorScenario, seed: int | None = 0, backend: str = "python", record: bool = True, decimate: int = 1):
-    """Simulate the paper's closed loop once (the tuned loop of :mod:`looplab.engine.loop`).
+    """Simulate the paper's closed loop once, on the general engine
+    (:func:`looplab.plants.birotor.system.general_engine_records`; :func:`build` gives the same
+    loop in the single-output records of :mod:`looplab.engine.spec`, bit for bit).
 
     Parameters
     ----------
@@ -233,8 +237,12 @@ def simulate(s: BirotorScenario, seed: int | None = 0, backend: str = "python", 
         ``time``, ``signals`` (``ref``, ``y``, ``u``, ...), ``to_pandas()`` (units in
         ``df.attrs["units"]``), ``step_metrics()`` and ``plot()``.
     """
-    plant, ctrl, ref, loop, sensor, dist = build(s)
-    loop = replace(loop, record=record, decimate=decimate)
-    return engine_simulate(
-        plant, ctrl, ref, loop, sensor, dist, seed=seed, backend=backend, meta={"scenario": s.describe(), "seed": seed}
-    )
+    from ..engine.mimo import simulate_system
+    from ..engine.result import SimResult
+    from ..plants.birotor.system import general_engine_records
+
+    plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
+    run = replace(run, record=record, decimate=decimate)
+    meta = {"scenario": s.describe(), "seed": seed}
+    res = simulate_system(plant, ctrl, ref, run, sensors, dist, seed=seed, backend=backend, meta=meta)
+    return SimResult.from_system(res, plant, STATE_NAMES)

@@ -9,9 +9,11 @@ from ..engine.simulate import BACKENDS
 from .birotor import BirotorScenario, build
 
 
-#: the loops a Monte Carlo can run on: the tuned single-output loop (:mod:`looplab.engine.loop`),
-#: the general engine (:mod:`looplab.engine.mimo`), or the general engine where it runs every
-#: scenario and the tuned loop otherwise (the same numbers either way)
+#: the records a Monte Carlo runs on the general engine: ``"tuned"`` the single-output records of
+#: :func:`build` (:mod:`looplab.engine.batch`, the controller behind a bound adapter),
+#: ``"general"`` the birotor's own general records
+#: (:func:`looplab.plants.birotor.system.general_engine_records`), ``"auto"`` the general ones
+#: where they cover every scenario (the same numbers every way)
 ENGINES = ("tuned", "general", "auto")
 #: runs interleaved per core on the general engine (the tuned batch's 16: its per-group work,
 #: inner-step bookkeeping and period set-up, then serves twice the lanes)
@@ -87,6 +89,7 @@ def _general_metrics(records, seeds, backend: str, progress: bool) -> list:
     (:func:`looplab.engine.result.metrics_dict`: the same keys in the same order; a command that
     is not finite counts as diverged there too)."""
     from ..engine.mimo import run_system_metrics
+    from ..engine.result import siso_metrics
 
     jobs = [(*rec, seed) for rec in records for seed in seeds]
     bar = None
@@ -98,31 +101,12 @@ def _general_metrics(records, seeds, backend: str, progress: bool) -> list:
     step = 1024  # runs per call, so that a progress bar moves
     for a in range(0, len(jobs), step if bar is not None else max(1, len(jobs))):
         part = jobs[a : a + step] if bar is not None else jobs
-        flat.extend(_as_tuned(m) for m in run_system_metrics(part, backend=backend, lanes=GENERAL_LANES))
+        flat.extend(siso_metrics(m) for m in run_system_metrics(part, backend=backend, lanes=GENERAL_LANES))
         if bar is not None:
             bar.update(len(part))
     if bar is not None:
         bar.close()
     return flat
-
-
-def _as_tuned(m: dict) -> dict:
-    """A general-engine metrics dict of the birotor (output ``alpha``, input ``u``) in the
-    layout of :func:`looplab.engine.result.metrics_dict`."""
-    ok = m["status"] == "ok"
-    o = m["outputs"]["alpha"]
-    u = m["inputs"]["u"]
-    return {
-        "iae": o["iae"],
-        "ise": o["ise"],
-        "itae": o["itae"],
-        "max_abs_error": o["max_abs_error"],
-        "saturated_fraction": u["saturated_fraction"] if ok else None,
-        "total_variation_u": u["total_variation"] if ok else None,
-        "iae_control": o["iae_control"],
-        "status": "ok" if ok else "diverged",
-        "t_stop": m["t_stop"],
-    }
 
 
 def summarize(metrics: list[dict], key: str = "iae") -> dict:

@@ -1,9 +1,9 @@
 """The double-rotor aeromechanical testbed (Varga et al. 2021) in the registry.
 
 Its own controllers, the CTC and the PID-FF of the paper and the sliding mode (Eq. 13)
-and the CTC with the RFPT block of :mod:`.beyond`, run the paper's set-up on the tuned
-single-output loop of :mod:`looplab.engine.loop` (the smoother that follows the
-measurement during the start-up, Eq. 24 over 5-85 s): ``looplab simulate birotor
+and the CTC with the RFPT block of :mod:`.beyond`, run the paper's set-up (the smoother
+that follows the measurement during the start-up, Eq. 24 over 5-85 s) on the general
+engine, in the single-output records of :mod:`looplab.engine.simulate`: ``looplab simulate birotor
 --controller smc --set k=520`` gives the numbers of ``looplab birotor simulate
 --controller smc --k 520``. The generic controllers (``pi``, ``pid``) run it on the
 general engine through :mod:`.system`.

@@ -86,41 +86,54 @@ def general_engine_records(scenario):
     Eq. 24 over the metric window), the same bits as the tuned loop of
     :func:`looplab.setups.birotor.build` (``tests/test_mimo.py``).
 
-    Covers the CTC and the PID-FF on a step schedule (``reference`` ``"paper"`` or ``"steps"``),
-    with any plant and model, sensor, integrator, start angle and torque windows."""
+    Covers the CTC and the PID-FF on every reference (``"paper"``, ``"steps"``, ``"chirp"``),
+    with any plant and model (every actuator reading), sensor, integrator, start angle and
+    torque windows."""
     import numpy as np
 
     from ...controllers.ctc import N_STATE, ctc_params
     from ...controllers.pid_ff import pid_ff_params, pid_ff_state
-    from ...engine.references import smoothed_steps
+    from ...engine.references import smoothed_start_chirp, smoothed_steps
     from ...engine.system import Disturbances, Run, Sensors, SystemController
     from ...signals.reference import PAPER_SCHEDULE
 
     s = scenario
-    if s.controller not in ("ctc", "pid-ff") or s.reference not in ("paper", "steps"):
-        raise ValueError(
-            f"general engine: controller={s.controller!r}, reference={s.reference!r}: the CTC or the "
-            "PID-FF on a step schedule only ('paper' or 'steps')"
-        )
+    if s.controller not in ("ctc", "pid-ff"):
+        raise ValueError(f"general engine: controller={s.controller!r}: the CTC or the PID-FF")
     plant = birotor_system(s.plant)
     plant = type(plant)(**{**plant.__dict__, "x0": np.array([s.alpha0, 0.0, s.plant.u_lowest, s.plant.u_lowest])})
     Ts = s.period  # the PID-FF's own (Table 3's), the CTC's Ts
     if s.controller == "ctc":
         ctrl = SystemController(
-            ctc_frame, ctc_params(s.lam, s.controller_model, Ts, s.inverse_gain), np.zeros(N_STATE), Ts, name="ctc"
+            ctc_frame,
+            ctc_params(s.lam, s.controller_model, Ts, s.inverse_gain),
+            np.zeros(N_STATE),
+            Ts,
+            name="ctc",
+            info={"lambda": s.lam, "inverse_gain": s.inverse_gain},
         )
     else:
+        g = s.pid
         ctrl = SystemController(
-            pid_ff_frame, pid_ff_params(s.pid, s.controller_model), pid_ff_state(s.pid), Ts, name="pid-ff"
+            pid_ff_frame,
+            pid_ff_params(g, s.controller_model),
+            pid_ff_state(g),
+            Ts,
+            name="pid-ff",
+            info={"kp": g.kp, "ki": g.ki, "kd": g.kd, "td": g.td},
         )
-    steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
-    ref = smoothed_steps(plant.outputs, {"alpha": [tuple(x) for x in steps]}, Ts)
+    if s.reference == "chirp":
+        c = s.chirp
+        ref = smoothed_start_chirp(plant.outputs, c.f0, c.f1, c.duration, c.amplitude, Ts)
+    else:
+        steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
+        ref = smoothed_steps(plant.outputs, {"alpha": [tuple(x) for x in steps]}, Ts)
     run = Run(
         duration=s.total_time,
         substeps=max(1, int(round(Ts / s.inner_step))),
         integrator=s.integrator,
         t_control=s.t_control,
-        metric_window=s.metric_window,
+        metric_window=s.metric_window if s.reference != "chirp" else (s.t_control, s.total_time),
     )
     dist = Disturbances(windows=tuple((float(a), float(b), float(v), "torque") for a, b, v in s.disturbance))
     return plant, ctrl, ref, run, Sensors(s.sigma, s.oversample, s.quantization), dist
