@@ -1,6 +1,7 @@
 """Book chapter 6 on the general engine: the registered plant ``ch06`` and its own
 controllers (the chapter's PID and MV LQG) against independent references: the old
-single-output engine's run of the same loop, the exact sampled-data variances, the
+single-output records' run of the same loop (the model's own LTI kernels and the PID and
+LQG steps behind the engine's adapters, :mod:`looplab.engine.simulate`), the exact sampled-data variances, the
 python-control matrices; and the same bits on both backends."""
 
 import json
@@ -77,14 +78,14 @@ def test_plant_matrices_are_the_models(filt):
 @pytest.mark.parametrize("filt", ["none", "kalman"])
 def test_pid_loop_without_noise_is_the_old_engines_run(filt):
     """A unit set-point step on z under the chapter's PID: the adapter-run loop of the
-    general engine against the old single-output engine's run of the same loop."""
+    general engine against the single-output records' run of the same loop."""
     sys = build_system(Ch06Params(), filt, H)
     loop = spec.Loop(duration=20.0, substeps=10, integrator="rk4")
     n = n_periods(loop, H)
     vals = np.zeros((n, 3))
     vals[:, 0] = 1.0
     old = simulate(
-        _old_plant(sys), _old_pid(*OPT_NONE, H), spec.Reference(kind="direct", values=vals), loop, backend="numba"
+        _old_plant(sys), _old_pid(*OPT_NONE, H), spec.Reference(kind="direct", values=vals), loop, backend="python"
     )
     plant = ch06_plant(sys)
     new = simulate_system(
@@ -120,7 +121,7 @@ def test_the_old_monte_carlo_noise_gives_the_old_engines_run():
         (_old_pid(*OPT_NONE, H), pid_controller(*OPT_NONE, H)),
         (spec.Controller(dss_step, lq.pack(), lq.initial_state(), H), lqg_controller(lq)),
     ):
-        old = simulate(_old_plant(sys), old_ctrl, ref, loop, wsig=w, wdt=dt, backend="numba")
+        old = simulate(_old_plant(sys), old_ctrl, ref, loop, wsig=w, wdt=dt, backend="python")
         new = simulate_system(
             plant,
             new_ctrl,
