@@ -11,7 +11,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from looplab.signals.reference import PAPER_SCHEDULE, schedule, smoother_advance, smoother_matrices, smoother_outputs
+from looplab.signals.reference import PAPER_SCHEDULE, schedule, smoother_matrices, smoother_read, smoother_step
 
 T = 0.2
 
@@ -19,11 +19,13 @@ T = 0.2
 def run_smoother(u, Ts):
     """(r, r', r'') at each tick; the input u[k] is held over [k Ts, (k+1) Ts)."""
     phi, gam = smoother_matrices(Ts, T)
-    s, tmp = np.zeros(4), np.zeros(4)
+    m = np.concatenate([phi.ravel(), gam])  # Phi row by row, then Gam: the kernels' flat layout
+    s = np.zeros(6)  # the four states at offset 2, as a reference's state holds them
+    tmp = np.zeros(4)
     out = np.zeros((len(u), 3))
     for k, uk in enumerate(u):
-        out[k] = smoother_outputs(s, T)
-        smoother_advance(s, uk, phi, gam, tmp)
+        out[k] = smoother_read(s, 2, T)
+        smoother_step(s, 2, uk, m, 0, tmp, 0)
     return out
 
 
