@@ -1,10 +1,14 @@
-"""The flagship's Monte Carlo on its two loops: the tuned loop (``engine="tuned"``) against the
-general engine (``engine="general"``; ``"auto"``, the default, picks it for the CTC and the
-PID-FF on step schedules), in one process, alternating rounds after a warm-up of each.
+"""The flagship's Monte Carlo in its two forms of records, on the one (general) engine: the
+single-output records (``engine="tuned"``: ``looplab.setups.birotor.build`` run by
+``looplab.engine.batch`` through bound adapter kernels) against the birotor's own general
+records (``engine="general"``: ``plants/birotor/system.py: general_engine_records``;
+``"auto"``, the default, picks them for the CTC and the PID-FF), in one process, alternating
+rounds after a warm-up of each. (Before issue 10 ``"tuned"`` was a second, tuned loop; that loop
+is gone, so the ratio is now the price of the adapters.)
 
 Cases: the sweep of ``looplab birotor sweep --lambdas 1.75,2,2.25,2.5,2.75,3 --seeds 1000``
 (6 x 1000 CTC runs) and the PID-FF of Table 3, with and without a torque window (2 x 200).
-Each round checks that both loops return the same metrics dicts, bit for bit.
+Each round checks that both forms return the same metrics dicts, bit for bit.
 
 Writes benchmarks/results/flagship_sweep.json and prints a table. Run:
 ``.venv/bin/python benchmarks/bench_flagship_sweep.py [--rounds 3]``.

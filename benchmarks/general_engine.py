@@ -1,8 +1,14 @@
-"""The general (MIMO) engine against the tuned single-output loop, and its batch.
+"""The flagship's two forms of records on the one (general) engine, and Wood-Berry's batch.
 
-* The flagship run (``BirotorScenario()``, CTC Lambda = 2.25, noise on, RK4 at 4 ms) on
-  both engines: they compute the same bits (``tests/test_mimo.py``), so the ratio is
-  the general engine's price. Paired rounds (one of each, alternately), median.
+* The flagship run (``BirotorScenario()``, CTC Lambda = 2.25, noise on, RK4 at 4 ms) in its
+  single-output records (``looplab.setups.birotor.build`` run by
+  ``looplab.engine.simulate.simulate``: the controller and plant behind bound adapter
+  kernels; "tuned records") and in its own general records
+  (``plants/birotor/system.py: general_engine_run``; "general records"), and through the
+  public ``looplab.setups.birotor.simulate`` (the general records, named as a ``SimResult``).
+  There is one loop since issue 10 (the tuned single-output loop is gone), so the ratio is the
+  adapters' price, not a second engine's. They compute the same bits (checked here). Paired
+  rounds (one of each, alternately), median of the rounds' bests.
 * Wood-Berry under the BLT PI with sensor noise: the compiled batch's controller periods
   per second over 2000 runs, and one run.
 
@@ -40,17 +46,21 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args(argv)
     from looplab import registry as R
+    from looplab.engine.simulate import simulate as simulate_records
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.setups.birotor import BirotorScenario, build, simulate
 
     s = BirotorScenario()
-    a = simulate(s, seed=1, backend="numba")
+    rec = build(s)
+    a = simulate_records(*rec, seed=1, backend="numba")
     b = general_engine_run(s, seed=1, backend="numba")
-    assert a.metrics["iae"] == b.metrics["iae"], "the engines disagree"
-    tuned, general = [], []
+    c = simulate(s, seed=1, backend="numba")
+    assert a.metrics["iae"] == b.metrics["iae"] == c.metrics["iae"], "the two forms of records disagree"
+    tuned, general, public = [], [], []
     for _ in range(args.rounds):
-        tuned.append(_best(lambda: simulate(s, seed=1, backend="numba"), 10))
+        tuned.append(_best(lambda: simulate_records(*rec, seed=1, backend="numba"), 10))
         general.append(_best(lambda: general_engine_run(s, seed=1, backend="numba"), 10))
+        public.append(_best(lambda: simulate(s, seed=1, backend="numba"), 10))
     pm = R.plant("wood-berry")
     cm = R.get_controller("pi", pm)
     p, c, sc = R.split_settings({"sigma": "0.01"}, pm, cm, pm.scenario())
@@ -67,9 +77,10 @@ def main(argv=None) -> int:
         "python": platform.python_version(),
         "load": os.getloadavg()[0],
         "flagship_single_run_s": {
-            "tuned_loop": statistics.median(tuned),
-            "general_engine": statistics.median(general),
-            "ratio": statistics.median(general) / statistics.median(tuned),
+            "tuned_records": statistics.median(tuned),
+            "general_records": statistics.median(general),
+            "setups_simulate": statistics.median(public),
+            "ratio_general_over_tuned": statistics.median(general) / statistics.median(tuned),
             "eq24": a.metrics["iae"],
         },
         "wood_berry": {
@@ -81,8 +92,10 @@ def main(argv=None) -> int:
     }
     f = res["flagship_single_run_s"]
     print(
-        f"flagship single run: tuned {f['tuned_loop'] * 1e3:.2f} ms, general {f['general_engine'] * 1e3:.2f} ms "
-        f"(x{f['ratio']:.2f}); Wood-Berry: one run {one * 1e3:.2f} ms, batch {periods / t_batch:.3g} periods/s"
+        f"flagship single run: tuned records {f['tuned_records'] * 1e3:.2f} ms, general records "
+        f"{f['general_records'] * 1e3:.2f} ms (x{f['ratio_general_over_tuned']:.2f}), setups simulate "
+        f"{f['setups_simulate'] * 1e3:.2f} ms; Wood-Berry: one run {one * 1e3:.2f} ms, batch "
+        f"{periods / t_batch:.3g} periods/s"
     )
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as fh:

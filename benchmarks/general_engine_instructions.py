@@ -1,16 +1,23 @@
-"""Instructions per controller period of the general engine and the tuned loop, counted by
-callgrind (wall-clock time on a shared, loaded machine is noise; an instruction count is not).
+"""Instructions per controller period of the general engine, the flagship in its two forms of
+records, counted by callgrind (wall-clock time on a shared, loaded machine is noise; an
+instruction count is not).
+
+There is one engine since issue 10 (the tuned single-output loop is gone): ``tuned`` now means
+the flagship's single-output records (``looplab.setups.birotor.build``, ``looplab.engine.spec``)
+run on the general engine through bound adapter kernels, ``general`` its own general records.
 
 Three cases, each warm (a first, native process compiles into a private numba cache; the
 counted process, under callgrind, loads from it):
 
-* ``general``: the flagship scenario (``BirotorScenario()``) on the general engine
+* ``general``: the flagship scenario (``BirotorScenario()``) in its general records
   (``general_engine_run``);
-* ``tuned``: the same run on the tuned single-output loop;
+* ``tuned``: the same run in the single-output records (``looplab.engine.simulate.simulate``
+  of ``build(s)``);
 * ``woodberry``: the compiled Wood-Berry batch (BLT PI, sensor noise 0.01, 64 runs in lanes
   of 8, one worker thread), packed once and the bound batch kernel called directly.
 * ``batch-general`` / ``batch-tuned``: the flagship's batch of 64 seeds, metrics only, as a
-  sweep runs it (``run_system_batch`` on records built once / the tuned loop's ``monte_carlo``),
+  sweep runs it (``run_system_batch`` on records built once / ``monte_carlo(engine="tuned")``:
+  the single-output records through ``looplab.engine.batch``),
   Python included (not in the default cases).
 
 One counted process builds and runs every case once, then runs each ``reps`` times between
@@ -78,8 +85,8 @@ def _woodberry_call():
 
 def _flagship_batch(case: str):
     """The flagship's batch (``BirotorScenario()``, ``N_BATCH`` seeds, metrics only) as a sweep
-    runs it: the tuned loop's ``monte_carlo``, or the general engine's ``run_system_batch`` on
-    the records of ``general_engine_records`` (built once, as a sweep does)."""
+    runs it: ``monte_carlo(engine="tuned")`` (the single-output records), or ``run_system_batch``
+    on the records of ``general_engine_records`` (built once, as a sweep does)."""
     import dataclasses
 
     from looplab.engine import mimo as M
@@ -91,7 +98,7 @@ def _flagship_batch(case: str):
     seeds = list(range(N_BATCH))
     periods = N_BATCH * int(round(s.total_time / s.Ts))
     if case == "batch-tuned":
-        return (lambda: monte_carlo([s], seeds, backend="numba")), periods
+        return (lambda: monte_carlo([s], seeds, backend="numba", engine="tuned")), periods
     plant, ctrl, ref, run, sensors, dist = BS.general_engine_records(s)
     run = dataclasses.replace(run, record=False)
     jobs = [(plant, ctrl, ref, run, sensors, dist, sd) for sd in seeds]
@@ -100,13 +107,16 @@ def _flagship_batch(case: str):
 
 
 def _single(case: str):
+    from looplab.engine.simulate import simulate
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.setups.birotor import BirotorScenario, build
 
     inner = os.environ.get("LOOPLAB_BENCH_INNER_STEP")
     s = BirotorScenario(inner_step=float(inner)) if inner else BirotorScenario()
-    f = general_engine_run if case == "general" else simulate
-    return (lambda: f(s, seed=1, backend="numba")), int(round(s.total_time / s.Ts))
+    if case == "general":
+        return (lambda: general_engine_run(s, seed=1, backend="numba")), int(round(s.total_time / s.Ts))
+    rec = build(s)
+    return (lambda: simulate(*rec, seed=1, backend="numba")), int(round(s.total_time / s.Ts))
 
 
 def child(cases: list, n: int) -> None:

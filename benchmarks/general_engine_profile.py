@@ -1,6 +1,7 @@
 """Where a compiled loop's instructions go, per machine instruction (callgrind), for the cases of
 ``general_engine_instructions.py`` (``general``, ``tuned``, ``woodberry``, ``batch-general``,
-``batch-tuned``).
+``batch-tuned``; one engine: ``tuned`` is the flagship's single-output records on the general
+engine through bound adapters, ``general`` its own general records).
 
 numba's compiled code has no symbols, so callgrind's per-instruction counts (``--dump-instr=yes``)
 are joined here with a disassembly of the code itself: the counted process writes its executable

@@ -1,9 +1,12 @@
 """Compile time against run time of IR inlining (``LOOPLAB_INLINE=1``, the default, or 0).
 
-For each setting, a fresh process compiles the CTC and PID-FF loops (single run and
-batch) on the flagship scenario, then runs a 200-run batch (100 of each) three times.
-Prints CPU seconds of the compile and CPU milliseconds per run (the best of three), and
-checks that both settings give the same Eq. 24 for every run, bit for bit.
+For each setting, a fresh process (with an empty numba cache of its own) compiles the CTC
+and PID-FF loops of the flagship on the general engine, the one loop since issue 10: the
+single run (``looplab.setups.birotor.simulate``) and the batch
+(``setups.birotor_batch.monte_carlo(engine="general")``, what ``looplab birotor sweep``
+runs), both on the birotor's general records. Then it runs a 200-run batch (100 of each)
+three times. Prints CPU seconds of the compile and CPU milliseconds per run (the best of
+three), and checks that both settings give the same Eq. 24 for every run, bit for bit.
 Usage: ``python benchmarks/inline_tradeoff.py``.
 """
 
@@ -13,34 +16,33 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 
 def child():
-    from looplab.engine.batch import run_metrics
-    from looplab.setups.birotor import BirotorScenario, build, simulate
+    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.setups.birotor_batch import monte_carlo
 
     s = BirotorScenario()
     sp = s.replace(controller="pid-ff")
     c0 = time.process_time()
     simulate(s, backend="numba", record=False)
-    rec = build(s)
-    run_metrics([(*rec, 0)])
+    monte_carlo([s], [0], engine="general")
     simulate(sp, backend="numba", record=False)
-    recp = build(sp)
-    run_metrics([(*recp, 0)])
+    monte_carlo([sp], [0], engine="general")
     compile_s = time.process_time() - c0
-    jobs = [(*rec, i) for i in range(100)] + [(*recp, i) for i in range(100)]
     best = float("inf")
     for _ in range(3):
         c = time.process_time()
-        mets = run_metrics(jobs)
+        res = monte_carlo([s, sp], range(100), engine="general")
         best = min(best, time.process_time() - c)
+    mets = res[0] + res[1]
     print(
         json.dumps(
             {
                 "compile_cpu_s": compile_s,
-                "cpu_ms_per_run": 1e3 * best / len(jobs),
+                "cpu_ms_per_run": 1e3 * best / len(mets),
                 "iae": [m["iae"] for m in mets],
                 "load": os.getloadavg()[0],
             }
@@ -51,10 +53,15 @@ def child():
 def main():
     out = {}
     for mode in ("1", "0"):
-        env = {**os.environ, "LOOPLAB_INLINE": mode}
-        p = subprocess.run(
-            [sys.executable, os.path.abspath(__file__), "--child"], env=env, check=True, capture_output=True, text=True
-        )
+        with tempfile.TemporaryDirectory() as cache:  # a cold compile in each setting
+            env = {**os.environ, "LOOPLAB_INLINE": mode, "LOOPLAB_CACHE_DIR": cache}
+            p = subprocess.run(
+                [sys.executable, os.path.abspath(__file__), "--child"],
+                env=env,
+                check=True,
+                capture_output=True,
+                text=True,
+            )
         out[mode] = json.loads(p.stdout.strip().splitlines()[-1])
     same = out["1"].pop("iae") == out["0"].pop("iae")
     print(json.dumps({"inline": out["1"], "no_inline": out["0"], "identical_iae": same}, indent=2))

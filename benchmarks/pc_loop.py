@@ -27,10 +27,21 @@ import math
 
 import numpy as np
 
-from looplab.engine import loop as L
-from looplab.engine.simulate import noise_for, pack_config, reference_array
+from looplab.engine.simulate import n_periods, noise_for
 from looplab.setups.birotor import build
 from looplab.signals.reference import smoother_advance, smoother_matrices, smoother_outputs
+
+
+def delayed_command(hist, t, tau, ts):
+    """(u, du) of the ring buffer of past commands ``hist`` (one per period, 0 before the
+    first) seen at ``t`` through the dead time ``tau``; ``du`` the backward difference per
+    period, /Ts. The contestant's own delay line, as a python-control user writes it."""
+    m = int(math.floor((t - tau) / ts + 1e-9))
+    if m < 0:
+        return 0.0, 0.0
+    u = hist[m % hist.shape[0]]
+    up = hist[(m - 1) % hist.shape[0]] if m >= 1 else 0.0
+    return u, (u - up) / ts
 
 
 def closed_loop_nlsys(scenario):
@@ -41,17 +52,21 @@ def closed_loop_nlsys(scenario):
     plant, ctrl, ref, loop, sensor, dist = build(scenario)
     if len(dist):
         raise ValueError("the python-control contestant has no disturbance windows")
-    cfg = pack_config(plant, ctrl, ref, loop, sensor)
-    ts, nsub, n = ctrl.Ts, int(cfg[L.E_NSUB]), int(cfg[L.E_NCTRL])
+    if ref.kind != "smoothed":
+        raise ValueError(f"reference kind={ref.kind!r}: the python-control contestant takes the rough schedule")
+    # the loop's constants from the scenario's records, as the engine derives them
+    ts, nsub, n = ctrl.Ts, int(loop.substeps), n_periods(loop, ctrl.Ts)
     h = ts / nsub
     tau = plant.tau
     if abs(tau / h - round(tau / h)) > 1e-9:
         raise ValueError(f"tau={tau!r}: must be a whole number of inner steps h={h!r} here")
-    kstart = int(cfg[L.E_KSTART])
-    umin, umax, sigma = cfg[L.E_UMIN], cfg[L.E_UMAX], sensor.sigma
-    method = cfg[L.E_METHOD]
+    kstart = int(math.ceil(loop.t_control / ts - 1e-9))
+    umin, umax, sigma = loop.u_min, loop.u_max, sensor.sigma
+    if loop.integrator not in ("euler", "rk4"):
+        raise ValueError(f"integrator={loop.integrator!r}: the python-control contestant has euler and rk4")
+    method = 0.0 if loop.integrator == "euler" else 1.0
     phi, gam = smoother_matrices(ts, ref.T)
-    rough = reference_array(ref, n)[:, 0]
+    rough = np.asarray(ref.values, dtype=float).reshape(-1)[:n]
     hlen = int(math.floor(tau / ts)) + 3
     nx = len(plant.x0)
     IE, IS, IY, IH = nx, nx + 1, nx + 5, nx + 6  # state offsets
@@ -79,7 +94,7 @@ def closed_loop_nlsys(scenario):
             smoother_advance(s, u[1] if active else ym, phi, gam, tmp)
             uk = step(x[IE : IE + 1], cp, ym, v, r, rd, rdd) if active else 0.0
             hist[k % hlen] = min(max(uk, umin), umax)
-        ua, dua = L.delayed_command(hist, i * h, tau, ts)
+        ua, dua = delayed_command(hist, i * h, tau, ts)
         xp = x[:nx]
         # the plant step as a python-control user writes it: looplab's own integrators
         # run lanes of runs, whose extra indexing would slow this contestant down

@@ -1,28 +1,33 @@
 """Where the compiled loop's time goes, and what interleaving runs ("lanes") buys.
 
 One thread, CPU seconds, the compiled kernels themselves (no Python around them), on the
-flagship scenario (5312 periods, 21 248 RK4 steps per run):
+flagship scenario (5312 periods, 21 248 RK4 steps per run) in its general records
+(``plants/birotor/system.py: general_engine_records``) on the general engine, the one loop
+since issue 10 (``engine/mimo_loop.py``; before it this script profiled the tuned
+single-output loop, now deleted):
 
-* ``run_loop`` with 1, 2, 4, 8, 12, 16 and 32 lanes: seconds per run;
-* ``rk4`` alone over 21 000 steps, with 1, 4 and 8 lanes (the plant: 4
+* the bound ``run_lanes`` (one call on this thread, arrays packed beforehand by
+  ``benchmarks/packed_batch.py``) with 1, 2, 4, 8, 12, 16 and 32 lanes: seconds per run;
+* ``rk4_lanes`` alone over 21 000 steps, with 1, 4 and 8 lanes (the plant: 4
   ``deriv`` calls per step and lane), called by name so that it is inlined as in
-  ``run_loop``;
-* ``deriv`` alone, 84 992 calls on the same state (throughput: no dependency between
-  calls) and chained (each call's input is the previous call's output: the latency that
-  RK4 imposes on one run, since each stage needs the previous stage's slope).
+  the loop;
+* the plant's general ``deriv`` (``birotor_deriv``) alone, 84 000 calls on the same state
+  (throughput: no dependency between calls) and chained (each call's input is the previous
+  call's output: the latency that RK4 imposes on one run, since each stage needs the
+  previous stage's slope).
 
 The ratio of the last two is why lanes help: one run is bound by the latency of one
 dependency chain, and independent chains overlap. Also:
 
-* ``run_loop`` with 1 and 16 lanes at 1, 2, 4 and 8 inner steps per period (the slope is
+* ``run_lanes`` with 1 and 16 lanes at 1, 2, 4 and 8 inner steps per period (the slope is
   the cost of an RK4 step, the intercept the rest of a period), and with the sensor
   noise off or negligible (sigma 1e-300: every draw made, the dynamics of no noise);
 * the same RK4 step written on scalars (a measuring stick: the arithmetic alone, no
   arrays; checked against the library's step);
 * one normal of the loop's generator (``looplab.core.pcg64``) against numpy's
   ``Generator.standard_normal``, in a tight loop;
-* the 2000-run flagship batch (both cores, wall clock) with 8, 12 and 16 lanes, median
-  of 5 interleaved rounds.
+* the 2000-run flagship batch (both cores, wall clock, ``engine.mimo.run_system_metrics`` on
+  the general records) with 8, 12 and 16 lanes, median of 5 interleaved rounds.
 
 Usage:
 ``python benchmarks/profile_loop.py [--out FILE]`` (default
@@ -33,52 +38,63 @@ shows what the compiler's loop vectoriser does for one lane and for sixteen.
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import platform
-import time
-
 import statistics
+import sys
+import time
+from dataclasses import replace
 
 import numba
 import numpy as np
 
-from looplab.core.kernel import compiled
-from looplab.models import birotor as BM
-from looplab.engine import loop as L
-from looplab.engine.simulate import kernels_for, pack_config, reference_array
-from looplab.setups.birotor import BirotorScenario, build
-from looplab.core import pcg64 as R
-from looplab.core.pcg64 import pcg64_state
-from looplab.signals.reference import smoother_matrices
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-RK4 = compiled(L.rk4)  # called by name below, so inlined as run_loop inlines its integrator
+import packed_batch  # noqa: E402
+from looplab.core import pcg64 as R  # noqa: E402
+from looplab.core.kernel import compiled  # noqa: E402
+from looplab.core.pcg64 import pcg64_state  # noqa: E402
+from looplab.engine import integrators as I  # noqa: E402
+from looplab.models import birotor as BM  # noqa: E402
+from looplab.plants.birotor.system import birotor_deriv, general_engine_records  # noqa: E402
+from looplab.setups.birotor import BirotorScenario  # noqa: E402
+
+RK4 = compiled(I.rk4_lanes)  # called by name below, so inlined as the loop inlines its integrator
+DERIV = compiled(birotor_deriv)
 OUT = pathlib.Path(__file__).parent / "results" / "profile_loop.json"
 
 
 @numba.njit(_nrt=False)  # as the loop core: no reference counting
-def _integrate_core(deriv, x, pp, n, h, k1, k2, k3, k4, xt, w, u, du):
+def _integrate_core(deriv, x, uc, w, pp, n, h, live, ws, jac, piv):
     nl = pp.shape[0]
     for b in range(n // 500):
         for l in range(nl):
-            u[l] = 1e-4 * (b % 3 - 1)  # the command steps every 500 steps, as a loop's would
+            uc[l, 0] = 1e-4 * (b % 3 - 1)  # the command steps every 500 steps, as a loop's would
         for i in range(500):
-            RK4(deriv, x, u, du, w, pp, h, k1, k2, k3, k4, xt)
-    return x[0]
+            RK4(deriv, x, uc, w, pp, h, live, ws, jac, piv)
+    return x[0, 0]
+
+
+def _scratch(nl, nx):
+    ws, jac, piv = I.integrator_scratch_grouped(nl, nx, 1, np.zeros(0, dtype=np.int64))
+    return np.zeros((nl, 2)), np.zeros((nl, 1)), np.ones(nl, dtype=np.bool_), ws, jac, piv
 
 
 def _integrate_only(deriv, x0, pp, n, h):
     nl, nx = x0.shape
-    work = [np.zeros(nl * nx) for _ in range(5)]
-    return _integrate_core(deriv, x0.ravel().copy(), pp, n, h, *work, np.zeros((nl, 1)), np.zeros(nl), np.zeros(nl))
+    uc, w, live, ws, jac, piv = _scratch(nl, nx)
+    return _integrate_core(deriv, x0.copy(), uc, w, pp, n, h, live, ws, jac, piv)
 
 
 @numba.njit
 def _deriv_independent(deriv, x0, pp, n):
     dx = np.zeros(4)
     w = np.zeros(1)
+    uc = np.array([1e-4, 0.0])
     acc = 0.0
     for i in range(n):
-        deriv(x0, 1e-4, 0.0, w, pp, dx)  # same input every call: calls can overlap
+        deriv(x0, uc, w, pp, dx)  # same input every call: calls can overlap
         acc += dx[1]
     return acc
 
@@ -88,8 +104,9 @@ def _deriv_chained(deriv, x0, pp, n, h):
     x = x0.copy()
     dx = np.zeros(4)
     w = np.zeros(1)
+    uc = np.array([1e-4, 0.0])
     for i in range(n):
-        deriv(x, 1e-4, 0.0, w, pp, dx)
+        deriv(x, uc, w, pp, dx)
         for j in range(4):
             x[j] += h * dx[j]  # the next call waits for this one
     return x[0]
@@ -133,10 +150,10 @@ def _rk4_scalars(p, a, w, u, n, h):
 
 
 @numba.njit(_nrt=False)
-def _rk4_arrays(deriv, x, pp, n, h, k1, k2, k3, k4, xt, w, u, du):
+def _rk4_arrays(deriv, x, uc, w, pp, n, h, live, ws, jac, piv):
     for _ in range(n):
-        RK4(deriv, x, u, du, w, pp, h, k1, k2, k3, k4, xt)
-    return x[0]
+        RK4(deriv, x, uc, w, pp, h, live, ws, jac, piv)
+    return x[0, 0]
 
 
 @numba.njit
@@ -156,17 +173,18 @@ def cpu(fn, repeat=15):
 
 def batch_lanes(s, rounds=5):
     """Median periods/s of the 2000-run flagship batch on all cores, per lane count."""
-    from looplab.engine.batch import run_metrics
+    from looplab.engine.mimo import run_system_metrics
 
-    jobs = [(*build(s), seed) for seed in range(2000)]
+    rec = general_engine_records(s)
+    jobs = [(*rec, seed) for seed in range(2000)]
     counts = (8, 12, 16)
     for nl in counts:
-        run_metrics(jobs[:32], lanes=nl)
+        run_system_metrics(jobs[:32], lanes=nl)
     times = {nl: [] for nl in counts}
     for _ in range(rounds):
         for nl in counts:
             t = time.perf_counter()
-            run_metrics(jobs, lanes=nl)
+            run_system_metrics(jobs, lanes=nl)
             times[nl].append(time.perf_counter() - t)
     n = int(round(s.duration / s.Ts))
     return {str(nl): len(jobs) * n / statistics.median(ts) for nl, ts in times.items()}
@@ -179,49 +197,19 @@ def main():
     ap.add_argument("--out", default=str(OUT), help="JSON file to write (default: %(default)s)")
     out_path = pathlib.Path(ap.parse_args().out)
     s = BirotorScenario()
-    plant, ctrl, ref, loop, sensor, dist = build(s)
-    cfg = pack_config(plant, ctrl, ref, loop, sensor)
-    cfg[L.E_WDT] = 1.0
-    n = int(cfg[L.E_NCTRL])
-    nsub = int(cfg[L.E_NSUB])
-    refarr = reference_array(ref, n)[None]
-    phi, gam = smoother_matrices(ctrl.Ts, ref.T)
-    run, deriv, output, step = kernels_for("numba", plant, ctrl)
+    plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
+    run = replace(run, record=False)
+    n = int(round(s.duration / s.Ts))
+    nsub = run.substeps
     pp = np.asarray(plant.params, float)
-    cp = np.asarray(ctrl.params, float)
     x0 = np.array([10.0, 5.0, 2e-4, 1.3e-4])
+    deriv = DERIV
 
-    def full(nl, **change):
-        rng = np.stack([pcg64_state(seed) for seed in range(nl)])
-        zeros = np.zeros(nl, dtype=np.int64)
-        c = cfg.copy()
-        for name, value in change.items():
-            c[getattr(L, name)] = value
-
-        def go():
-            met = np.zeros((nl, L.N_MET))
-            run(
-                deriv,
-                output,
-                step,
-                np.tile(pp, (nl, 1)),
-                np.tile(cp, (nl, 1)),
-                np.tile(ctrl.state0, (nl, 1)),
-                np.tile(plant.x0, (nl, 1)),
-                c,
-                refarr,
-                zeros,
-                phi,
-                gam,
-                np.zeros((nl, 0, 3)),
-                np.zeros((1, 0, 1)),
-                zeros,
-                rng.copy(),
-                np.zeros((nl, 0, L.N_TR + 4)),
-                met,
-            )
-
-        return go
+    def full(nl, substeps=None, sigma=None):
+        r = run if substeps is None else replace(run, substeps=substeps)
+        sn = sensors if sigma is None else replace(sensors, sigma=sigma)
+        rec = (plant, ctrl, ref, r, sn, dist)
+        return packed_batch.packed([(*rec, seed) for seed in range(nl)], nl, batch=False)[0]
 
     steps = n * nsub // 500 * 500
     h = ctrl.Ts / nsub
@@ -253,13 +241,15 @@ def main():
     split = {}
     for nl in (1, 16):
         for k in (1, 2, 4, 8):
-            split[nl, f"nsub{k}"] = full(nl, E_NSUB=k)
-        split[nl, "sigma0"] = full(nl, E_SIGMA=0.0)
-        split[nl, "sigma_tiny"] = full(nl, E_SIGMA=1e-300)
+            split[nl, f"nsub{k}"] = full(nl, substeps=k)
+        split[nl, "sigma0"] = full(nl, sigma=0.0)
+        split[nl, "sigma_tiny"] = full(nl, sigma=1e-300)
     assert pp[BM.P_ACT] == 0.0, "the scalar measuring stick is written for the delay reading"
-    xa = x0.copy()
-    one = [np.zeros(4) for _ in range(5)]
-    _rk4_arrays(deriv, xa, pp[None], steps, h, *one, np.zeros((1, 1)), np.full(1, 1e-4), np.zeros(1))
+    xa = x0[None].copy()
+    one = _scratch(1, 4)
+    one[0][0, 0] = 1e-4
+    _rk4_arrays(deriv, xa, *one[:2], pp[None], steps, h, *one[2:])
+    xa = xa[0]
     a, w = _rk4_scalars(pp, x0[0], x0[1], 1e-4, steps, h)
     assert abs(a - xa[0]) <= 1e-9 * abs(xa[0]) and abs(w - xa[1]) <= 1e-9 * max(1.0, abs(xa[1])), (a, w, xa)
     draws = np.empty(2_000_000)
@@ -267,9 +257,7 @@ def main():
         go()
     tests.update({("split", key): go for key, go in split.items()})
     tests[("scalar", 0)] = lambda: _rk4_scalars(pp, x0[0], x0[1], 1e-4, steps, h)
-    tests[("arrays", 0)] = lambda: _rk4_arrays(
-        deriv, x0.copy(), pp[None], steps, h, *one, np.zeros((1, 1)), np.full(1, 1e-4), np.zeros(1)
-    )
+    tests[("arrays", 0)] = lambda: _rk4_arrays(deriv, x0[None].copy(), *one[:2], pp[None], steps, h, *one[2:])
     tests[("ours", 0)] = lambda: _normals(pcg64_state(1), draws)
     tests[("numpy", 0)] = lambda: np.random.default_rng(1).standard_normal(out=draws)
     _normals(pcg64_state(1), draws[:10])

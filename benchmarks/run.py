@@ -5,11 +5,21 @@ Lambda = 2.25, the Table 2 plant (80 ms dead time; the package's default actuato
 recorded in the JSON), sensor noise on (sigma = 0.5053 deg), controller period 16 ms, plant
 RK4 at the inner step 4 ms in every contestant.
 
+There is one engine, the general one (``looplab.engine.mimo``). The flagship reaches it in
+two forms of records: its own general records (``plants/birotor/system.py:
+general_engine_records``; what ``looplab.setups.birotor.simulate`` and ``looplab birotor
+sweep`` run) and the single-output records of ``looplab.setups.birotor.build``
+(``looplab.engine.spec``), run through bound adapter kernels by ``looplab.engine.batch``. Both
+give the same bits.
+
 Contestants
 -----------
 a. looplab compiled (numba): one run through the public ``simulate`` (metrics only, and
-   with the full trace), and a batch of runs (different seeds) on all cores, with the
-   default lanes (runs interleaved per core) and with one lane.
+   with the full trace), and a batch of runs (different seeds) on all cores: the
+   single-output records (``engine.batch.run_metrics``) with the default lanes (runs
+   interleaved per core), with one lane and with one thread; the general records
+   (``setups.birotor_batch.monte_carlo(engine="general")``); and the bound batch kernel
+   alone on arrays packed beforehand (``benchmarks/packed_batch.py``), both forms.
 b. looplab interpreted: the same kernels as plain Python.
 c. python-control 0.10: the same closed loop as a discrete ``nlsys`` at the inner step,
    run by ``input_output_response`` (see ``benchmarks/pc_loop.py`` for how and why).
@@ -182,40 +192,12 @@ def cold_compile() -> dict:
     return {"import_s": t1 - t0, "single_ctc_s": t2 - t1, "batch_ctc_s": t3 - t2, "pid_ff_single_and_batch_s": t4 - t3}
 
 
-def kernel_only(jobs, repeat: int) -> dict:
-    """Time ``run_batch_kernel`` itself on ``jobs`` packed beforehand (one structure)."""
-    import numba
+def kernel_only(jobs, repeat: int, lanes: int) -> dict:
+    """Time the general engine's bound batch kernel itself (``run_batch_lanes``) on ``jobs``
+    packed beforehand (one structure; ``benchmarks/packed_batch.py``)."""
+    import packed_batch
 
-    from looplab.engine import batch as B
-    from looplab.engine import loop as L
-
-    prep = B._prepare(jobs, False, {})
-    p0 = prep[0]
-    arrays = B._pack(list(range(len(jobs))), prep, jobs, 0, L.N_TR + len(jobs[0][0].x0))
-    kern = B.batch_for("numba", jobs[0][0], jobs[0][1])
-
-    def go():
-        pp, cp, cs, x, refs, ridx, dist, wsigs, widx, rng, trace, met = arrays
-        with numba.parallel_chunksize(1):
-            kern(
-                B.LANES,
-                pp,
-                cp,
-                cs.copy(),
-                x.copy(),
-                p0.cfg,
-                refs,
-                ridx,
-                p0.phi,
-                p0.gam,
-                dist,
-                wsigs,
-                widx,
-                rng.copy(),
-                trace,
-                met,
-            )
-
+    go, _ = packed_batch.packed(jobs, lanes)
     go()
     return timed(go, repeat)[0]
 
@@ -260,7 +242,9 @@ def main(argv=None) -> int:
 
     import pc_loop
     from looplab.engine.batch import LANES, run_metrics
+    from looplab.plants.birotor.system import general_engine_records
     from looplab.setups.birotor import build, simulate
+    from looplab.setups.birotor_batch import GENERAL_LANES, monte_carlo
 
     s = flagship()
     n_periods = int(round(s.duration / s.Ts))
@@ -306,7 +290,7 @@ def main(argv=None) -> int:
     # the engine's own throughput, without the per-run Python set-up
     nk = min(nb, 384)
     C["looplab_compiled_batch_kernel_only"] = {
-        **kernel_only(jobs[:nk], 1 if quick else 5),
+        **kernel_only(jobs[:nk], 1 if quick else 5, LANES),
         "runs": nk,
         "threads": numba.get_num_threads(),
         "lanes": LANES,
@@ -314,6 +298,30 @@ def main(argv=None) -> int:
     }
     C["looplab_compiled_batch_kernel_only"]["median_s_per_run"] = (
         C["looplab_compiled_batch_kernel_only"]["median_s"] / nk
+    )
+    # the same Monte Carlo on the birotor's own general records (what `looplab birotor sweep`
+    # runs: setups.birotor_batch.monte_carlo, engine="general"; the same numbers)
+    monte_carlo([s], range(4), engine="general")
+    t, mg = timed(lambda: monte_carlo([s], range(nb), engine="general"), 1 if quick else 5)
+    assert [m["iae"] for m in mg[0]] == [m["iae"] for m in mets], "the two forms of records disagree"
+    C["looplab_compiled_batch_general_records"] = {
+        **t,
+        "runs": nb,
+        "threads": numba.get_num_threads(),
+        "lanes": GENERAL_LANES,
+        "median_s_per_run": t["median_s"] / nb,
+        "load": load(),
+    }
+    rec_g = general_engine_records(s)
+    C["looplab_compiled_batch_general_records_kernel_only"] = {
+        **kernel_only([(*rec_g, seed) for seed in range(nk)], 1 if quick else 5, GENERAL_LANES),
+        "runs": nk,
+        "threads": numba.get_num_threads(),
+        "lanes": GENERAL_LANES,
+        "load": load(),
+    }
+    C["looplab_compiled_batch_general_records_kernel_only"]["median_s_per_run"] = (
+        C["looplab_compiled_batch_general_records_kernel_only"]["median_s"] / nk
     )
     # the same batch one run at a time per core: what interleaving lanes buys
     run_metrics(jobs[:4], lanes=1)
@@ -472,7 +480,11 @@ def main(argv=None) -> int:
 
     verdict = {
         "single_speedup_vs_python_control": res["single_paired"]["median_ratio"],
-        "batch_periods_per_s": max(C["looplab_compiled_batch"]["periods_per_s"], b["periods_per_s"]),
+        "batch_periods_per_s": max(
+            C["looplab_compiled_batch"]["periods_per_s"],
+            C["looplab_compiled_batch_general_records"]["periods_per_s"],
+            b["periods_per_s"],
+        ),
         "study_s": res["study"]["total_s"],
         "reproduce_cold_s": res["reproduce_cold"]["wall_s"],
         "batch_1e4_peak_mb": b["max_rss_mb"],
@@ -487,11 +499,11 @@ def main(argv=None) -> int:
         res["verdict"][k] = {"measured": v, "target": goal, "met": met}
 
     print()
-    print(f"  {'contestant':<34} {'s/run':>10} {'periods/s':>11} {'x py-control':>12} {'peak MB':>8}")
+    print(f"  {'contestant':<52} {'s/run':>10} {'periods/s':>11} {'x py-control':>12} {'peak MB':>8}")
     for name, c in C.items():
         pm = "-" if c.get("peak_mb") is None else f"{c['peak_mb']:.1f}"
         print(
-            f"  {name:<34} {c['s_per_run']:>10.3g} {c['periods_per_s']:>11.3g} "
+            f"  {name:<52} {c['s_per_run']:>10.3g} {c['periods_per_s']:>11.3g} "
             f"{c['speedup_vs_python_control']:>12.1f} {pm:>8}"
         )
     print("  Eq. 24 (seed 1) compiled / interpreted / python-control: " + " / ".join(f"{v:.10g}" for v in same))
@@ -500,7 +512,7 @@ def main(argv=None) -> int:
         m = v["measured"]
         shown = "-" if m is None else f"{m:.3g}"
         state = "n/a" if v["met"] is None else ("met" if v["met"] else "MISSED")
-        print(f"  target {k:<34} {shown:>10} (target {v['target']:.3g}): {state}")
+        print(f"  target {k:<44} {shown:>10} (target {v['target']:.3g}): {state}")
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(res, fh, indent=2)
@@ -511,7 +523,7 @@ def main(argv=None) -> int:
     if not quick:
         # start-up of the command line in new processes, cold and warm cache (startup.json)
         subprocess.run([sys.executable, os.path.join(HERE, "startup.py")], check=True)
-        # the general (MIMO) engine against the tuned loop; its batch (general_engine.json)
+        # the flagship's two forms of records on the general engine; Wood-Berry's batch (general_engine.json)
         subprocess.run([sys.executable, os.path.join(HERE, "general_engine.py")], check=True)
         # each chapter's own benchmark (``benchmarks/bench_<name>.py``, writing results/<name>.json)
         for name in sorted(os.listdir(HERE)):

@@ -1,7 +1,8 @@
 """How much a second core adds on this machine, independent of looplab's threading.
 
-Runs the same single-threaded workload (a 400-run flagship batch, 8 lanes, one numba
-thread) in one process alone, then in two processes at once (both compile first, then
+Runs the same single-threaded workload (a 400-run flagship batch on the general engine, the
+birotor's general records, ``setups.birotor_batch.monte_carlo(engine="general")``, 16 lanes,
+one numba thread) in one process alone, then in two processes at once (both compile first, then
 start together). If the machine's two vCPUs were independent cores, each of the two
 processes would run as fast as the one alone; on two hyperthreads of one physical core
 they share the core's execution units and slow each other down. Prints and writes
@@ -22,20 +23,20 @@ OUT = pathlib.Path(__file__).parent / "results" / "two_cores.json"
 
 
 def child(start_at: float) -> None:
-    from looplab.engine.batch import run_metrics
-    from looplab.setups.birotor import BirotorScenario, build
+    from looplab.setups.birotor import BirotorScenario
+    from looplab.setups.birotor_batch import monte_carlo
 
-    rec = build(BirotorScenario())
-    jobs = [(*rec, seed) for seed in range(400)]
-    run_metrics(jobs[:16])  # compile
+    s = BirotorScenario()
+    seeds = list(range(400))
+    monte_carlo([s], seeds[:16], engine="general")  # compile or load
     while time.time() < start_at:
         time.sleep(0.01)
     best = float("inf")
     for _ in range(3):
         t = time.perf_counter()
-        run_metrics(jobs)
+        monte_carlo([s], seeds, engine="general")
         best = min(best, time.perf_counter() - t)
-    print(json.dumps({"s_per_run": best / len(jobs)}))
+    print(json.dumps({"s_per_run": best / len(seeds)}))
 
 
 def run(n: int) -> list[float]:
