@@ -31,7 +31,7 @@ Both processes compile for ``NUMBA_CPU_NAME=haswell`` (numba keys its cache by t
 valgrind's virtual CPU lacks the host's AVX-512), so the counts are of AVX2 code.
 
 Usage: ``python benchmarks/general_engine_instructions.py [--reps 2] [--cases general,tuned,woodberry]
-[--inner-step 0.016] [--lanes 16]`` (``--inner-step``: the flagship's inner step, default the scenario's 4 ms;
+[--inner-step 0.016] [--lanes 16] [--out FILE]`` (``--inner-step``: the flagship's inner step, default the scenario's 4 ms;
 counts at two steps split a period into its inner steps and the rest; ``--lanes``: the general
 batch's lanes, default ``engine.mimo.LANES``)
 (needs ``valgrind``; takes minutes: callgrind runs ~50x slower than native). Prints a table and
@@ -184,6 +184,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", default=",".join(CASES[:3]))
     ap.add_argument("--inner-step", type=float, default=None, help="the flagship's inner step, s (default 0.004)")
     ap.add_argument("--lanes", type=int, default=None, help="lanes of the batch-general case (default mimo.LANES)")
+    ap.add_argument("--out", default=None, help="also write the JSON of the counts to this file")
     args = ap.parse_args(argv)
     if args.inner_step is not None:
         os.environ["LOOPLAB_BENCH_INNER_STEP"] = repr(args.inner_step)
@@ -227,6 +228,10 @@ def main(argv=None) -> int:
             res[f"ratio_{k}"] = res["general"][k] / res["tuned"][k]
         print(f"general / tuned: x{res['ratio_per_period']:.3f} (native calls x{res['ratio_native_per_period']:.3f})")
     print(json.dumps(res, indent=2))
+    if args.out:
+        os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+        with open(args.out, "w") as fh:
+            json.dump({"cases": cases, "reps": args.reps, "lanes": args.lanes, "counts": res}, fh, indent=2)
     return 0
 
 

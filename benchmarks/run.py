@@ -139,20 +139,34 @@ def flagship():
     return BirotorScenario()  # 85 s, CTC Lambda 2.25, Table 2 (lag), noise on, inner step 4 ms
 
 
-def mem_batch(n_runs: int) -> dict:
-    """Child process: a metrics-only batch of ``n_runs`` flagship runs; its time and memory."""
+def mem_batch(n_runs: int, records: str = "general") -> dict:
+    """Child process: a metrics-only batch of ``n_runs`` flagship runs; its time and memory.
+
+    ``records``: ``"general"`` the birotor's general records
+    (``setups.birotor_batch.monte_carlo(engine="general")``, what ``looplab birotor sweep``
+    runs), ``"tuned"`` the single-output records (``engine.batch.run_metrics``)."""
     from looplab.engine.batch import run_metrics
     from looplab.setups.birotor import build
+    from looplab.setups.birotor_batch import monte_carlo
 
-    rec = build(flagship())
-    run_metrics([(*rec, s) for s in range(2)])  # compile
+    s = flagship()
+    if records == "general":
+
+        def batch(seeds):
+            return monte_carlo([s], seeds, engine="general")[0]
+    else:
+        rec = build(s)
+
+        def batch(seeds):
+            return run_metrics([(*rec, seed) for seed in seeds])
+
+    batch(range(2))  # compile
     rss0 = rss_mb()
     peak0 = rss_mb("VmHWM")
-    jobs = [(*rec, s) for s in range(n_runs)]
     tracemalloc.start()
     c = time.process_time()
     t = time.perf_counter()
-    mets = run_metrics(jobs)
+    mets = batch(range(n_runs))
     wall = time.perf_counter() - t
     cpu_s = time.process_time() - c
     peak = tracemalloc.get_traced_memory()[1] / 2**20
@@ -161,6 +175,7 @@ def mem_batch(n_runs: int) -> dict:
     ok = sum(m["status"] == "ok" for m in mets)
     return {
         "runs": n_runs,
+        "records": records,
         "wall_s": wall,
         "cpu_s": cpu_s,
         "tracemalloc_peak_mb": peak,
@@ -202,14 +217,21 @@ def kernel_only(jobs, repeat: int, lanes: int) -> dict:
     return timed(go, repeat)[0]
 
 
-def child(mode: str, arg: str = "") -> dict:
-    """Run ``mode`` in a fresh process with an empty numba cache (a cold start)."""
-    cmd = [sys.executable, os.path.abspath(__file__), "--child", mode] + ([arg] if arg else [])
-    with tempfile.TemporaryDirectory() as cache:
+def child(mode: str, *args: str, cache: str | None = None) -> dict:
+    """Run ``mode`` in a fresh process; with an empty numba cache (a cold start), or with the
+    cache folder ``cache`` (a warm start once an earlier child has filled it)."""
+    cmd = [sys.executable, os.path.abspath(__file__), "--child", mode, *args]
+
+    def go(folder):
         out = subprocess.run(
-            cmd, check=True, capture_output=True, text=True, env={**os.environ, "LOOPLAB_CACHE_DIR": cache}
+            cmd, check=True, capture_output=True, text=True, env={**os.environ, "LOOPLAB_CACHE_DIR": folder}
         ).stdout
-    return json.loads(out.strip().splitlines()[-1])
+        return json.loads(out.strip().splitlines()[-1])
+
+    if cache is not None:
+        return go(cache)
+    with tempfile.TemporaryDirectory() as folder:
+        return go(folder)
 
 
 def main(argv=None) -> int:
@@ -220,7 +242,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.child:
         mode = args.child[0]
-        res = mem_batch(int(args.child[1])) if mode == "mem" else cold_compile()
+        res = mem_batch(int(args.child[1]), *args.child[2:]) if mode == "mem" else cold_compile()
         print(json.dumps(res))
         return 0
 
@@ -452,15 +474,30 @@ def main(argv=None) -> int:
     print(f"  Fig. 9 + Fig. 16 study, {seeds} seeds: {t2 - t0:.2f} s ({n_runs} runs)", flush=True)
 
     # 10^4-run metrics-only batch, fresh process
-    res["batch_1e4"] = child("mem", str(1000 if quick else 10000))
+    n_mem = str(1000 if quick else 10000)
+    res["batch_1e4"] = child("mem", n_mem, "general")
     b = res["batch_1e4"]
-    b["periods_per_s"] = b["runs"] * n_periods / b["wall_s"]
+    # the same batch in the single-output records (cold), and in a process whose numba cache an
+    # earlier one filled (warm: no compiler in the process, so its peak is the batch's own)
+    res["batch_1e4_tuned_records"] = child("mem", n_mem, "tuned")
+    with tempfile.TemporaryDirectory() as cache:
+        child("mem", "2", "general", cache=cache)
+        res["batch_1e4_warm_cache"] = child("mem", n_mem, "general", cache=cache)
+    for key in ("batch_1e4", "batch_1e4_tuned_records", "batch_1e4_warm_cache"):
+        res[key]["periods_per_s"] = res[key]["runs"] * n_periods / res[key]["wall_s"]
     print(
         f"  10^4 batch: {b['wall_s']:.1f} s, {b['periods_per_s']:.3g} periods/s, tracemalloc peak "
         f"{b['tracemalloc_peak_mb']:.1f} MB, max RSS {b['max_rss_mb']:.0f} MB (before the batch: "
         f"{b['rss_before_batch_mb']:.0f} MB, peak {b['max_rss_before_batch_mb']:.0f} MB)",
         flush=True,
     )
+    for key in ("batch_1e4_tuned_records", "batch_1e4_warm_cache"):
+        x = res[key]
+        print(
+            f"  {key}: {x['wall_s']:.1f} s, {x['periods_per_s']:.3g} periods/s, max RSS {x['max_rss_mb']:.0f} MB "
+            f"(before the batch: {x['rss_before_batch_mb']:.0f} MB, peak {x['max_rss_before_batch_mb']:.0f} MB)",
+            flush=True,
+        )
 
     # cold `looplab reproduce birotor`, if that command exists
     exe = shutil.which("looplab") or os.path.join(os.path.dirname(sys.executable), "looplab")
@@ -591,12 +628,25 @@ def markdown(res) -> str:
         f"(Fig. 9 {st['fig9_s']:.2f} s, Fig. 16 {st['fig16_s']:.2f} s), {st['cpu_s']:.1f} CPU s over both cores, "
         f"load {st['load']:.2f}.",
         "",
-        f"{b['runs']}-run metrics-only batch in a fresh process: {b['wall_s']:.1f} s, {b['cpu_s']:.1f} CPU s "
+        f"{b['runs']}-run metrics-only batch ({b.get('records', 'tuned')} records) in a fresh process with an "
+        f"empty numba cache: {b['wall_s']:.1f} s, {b['cpu_s']:.1f} CPU s "
         f"({b['periods_per_s']:.3g} periods/s wall, load {b['load']:.2f}), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
         f"process RSS before the batch (kernels compiled) {b['rss_before_batch_mb']:.0f} MB (peak so far "
         f"{b['max_rss_before_batch_mb']:.0f} MB), process peak RSS (VmHWM) {b['max_rss_mb']:.0f} MB.",
         "",
     ]
+    for key, what in (
+        ("batch_1e4_tuned_records", "in the single-output records, empty numba cache"),
+        ("batch_1e4_warm_cache", "in the general records, numba cache filled by an earlier process"),
+    ):
+        x = res.get(key)
+        if x:
+            lines += [
+                f"The same batch {what}: {x['wall_s']:.1f} s ({x['periods_per_s']:.3g} periods/s, load "
+                f"{x['load']:.2f}), process RSS before the batch {x['rss_before_batch_mb']:.0f} MB (peak so far "
+                f"{x['max_rss_before_batch_mb']:.0f} MB), process peak RSS {x['max_rss_mb']:.0f} MB.",
+                "",
+            ]
     rc = res["reproduce_cold"]
     lines.append(
         "`looplab reproduce birotor`, cold: "
