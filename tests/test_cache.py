@@ -125,11 +125,11 @@ report = {"out": out.tolist(), "hits": sum(run.stats.cache_hits.values()),
 if len(sys.argv) > 2:  # the engine's own single run and batch
     from looplab.engine.batch import run_metrics
     from looplab.engine.mimo import loop_for
-    from looplab.engine.simulate import system_records
-    from looplab.setups.birotor import BirotorScenario, build, simulate
+    from looplab.engine.simulate import simulate, system_records
+    from looplab.setups.birotor import BirotorScenario, build
     s = BirotorScenario(duration=6.0)
     recs = system_records(*build(s))
-    report["iae"] = simulate(s, seed=1, backend="numba").metrics["iae"]
+    report["iae"] = simulate(*build(s), seed=1, backend="numba").metrics["iae"]
     report["batch"] = [r["iae"] for r in run_metrics([(*build(s), seed) for seed in (1, 2)], backend="numba")]
     for name, d in (("loop", loop_for("numba", *recs)), ("batch", loop_for("numba", *recs, batch=True))):
         report[name + "_hits"] = sum(d.stats.cache_hits.values())

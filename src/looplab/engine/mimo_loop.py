@@ -154,7 +154,7 @@ def is_driven(win, wsig, wq):
     return driven
 
 
-@kernel
+@kernel(inline="always")  # hands the bound deriv to the bound integ: only inlined can it bind them
 def plant_period_mimo(
     integ,
     deriv,
