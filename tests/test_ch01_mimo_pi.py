@@ -48,8 +48,8 @@ def test_constant_command_and_bad_shapes():
 
 
 def test_mimo_pi_controller_model_on_wood_berry_reaches_the_set_point():
-    # the registered class (the lookup by name needs controllers/registered.py to import
-    # this module: a change asked of the lead); diagonal BLT PI as matrices
+    # the registered class (the registry finds the module by its @register_controller);
+    # diagonal BLT PI as matrices
     from looplab.controllers.mimo_pi import MimoPIController, MimoPIParams
     from looplab.engine.mimo import simulate_system
     from looplab.engine.references import steps

@@ -172,6 +172,17 @@ def test_list_names_plants_controllers_and_studies(capsys):
     assert {"wood-berry", "birotor"} <= set(out["plants"])
     assert {"pi", "pid"} <= set(out["controllers"]) and {"birotor", "ch06"} <= set(out["studies"])
     assert out["plants"]["birotor"]["own_controllers"] == ["ctc", "ctc-rfpt", "pid-ff", "smc"]
+    # every module of looplab.controllers that registers a controller is found, and no other
+    import pathlib
+
+    import looplab.controllers as C
+
+    registering = {p.stem for p in pathlib.Path(C.__path__[0]).glob("*.py") if "@register_controller" in p.read_text()}
+    assert {"registered", "fpid", "nnpid", "mimo_pi", "diagonal_lti"} <= registering
+    import sys
+
+    assert all(f"looplab.controllers.{m}" in sys.modules for m in registering)
+    assert {"fpid", "cpid", "nnpid", "mimo-pi", "pid-lowpass"} <= set(out["controllers"])
 
 
 def test_birotor_through_the_registry_keeps_eq24(capsys):

@@ -314,7 +314,21 @@ def load_all() -> None:
 
 
 def _generic() -> None:
-    importlib.import_module("looplab.controllers.registered")
+    """Import every module of ``looplab.controllers`` that registers a controller (found by its
+    ``@register_controller`` text, so the others are not imported): a new generic controller
+    touches its own module only."""
+    from . import controllers
+
+    folder = controllers.__path__[0]
+    for m in sorted(pkgutil.iter_modules(controllers.__path__), key=lambda m: m.name):
+        path = os.path.join(folder, m.name, "__init__.py") if m.ispkg else os.path.join(folder, m.name + ".py")
+        try:
+            with open(path, encoding="utf-8") as f:
+                found = "@register_controller" in f.read()
+        except OSError:
+            continue
+        if found:
+            importlib.import_module(f"looplab.controllers.{m.name}")
 
 
 def load_plugins(paths: str | list | None = None) -> None:

@@ -1,4 +1,6 @@
-"""The generic controllers of the registry: they work on any registered plant."""
+"""The PID family of the registry's generic controllers (they work on any registered plant).
+Other generic controllers register themselves in their own modules of this package; the
+registry finds them (:func:`looplab.registry.load_all`)."""
 
 from __future__ import annotations
 
@@ -7,12 +9,6 @@ from dataclasses import dataclass
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
 from .multiloop_pid import MultiLoopPID, multiloop_pid
-
-# generic controllers that register themselves in their own modules
-from . import diagonal_lti as _diagonal_lti  # noqa: F401  (pid-lowpass)
-from . import fpid as _fpid  # noqa: F401  (fpid, cpid)
-from . import nnpid as _nnpid  # noqa: F401  (nnpid)
-from . import mimo_pi as _mimo_pi  # noqa: F401  (mimo-pi)
 
 
 @dataclass(frozen=True)
