@@ -98,7 +98,7 @@ def test_discretize_equals_c2d_and_the_exact_sampled_response_of_a_fractional_de
 
 def test_birotor_operating_point_is_an_equilibrium_on_the_static_curve():
     from looplab import registry as R
-    from looplab.models.birotor import TABLE2
+    from looplab.plants.birotor.model import TABLE2
 
     pm = R.plant("birotor")
     plant = pm.system(TABLE2)
@@ -147,7 +147,7 @@ def test_wood_berry_sampled_plant_is_its_exact_step_response():
 def test_linearize_from_python_gives_python_control_objects():
     from looplab.analysis.frequency import analyze_loop
     from looplab.analysis.linearize import linearize
-    from looplab.models.birotor import TABLE2
+    from looplab.plants.birotor.model import TABLE2
 
     lin = linearize("birotor", at={"alpha": 10.0})
     assert isinstance(lin.ss, control.StateSpace)
@@ -332,8 +332,8 @@ def test_smc_linearised_is_eq13_linearised_by_hand():
     """Eq. 13 around rest (e = -dy, v = (1 - 1/z) dy / Ts, tanh'(0) = 1): K(z) by hand
     against the finite-difference linearisation of the tuned loop's own step."""
     from looplab.analysis.linearize import linearize_controller
-    from looplab.controllers import smc
-    from looplab.models.birotor import static_curve
+    from looplab.plants.birotor import smc
+    from looplab.plants.birotor.model import static_curve
 
     ctrl = _smc_controller()
     p = ctrl.params
@@ -361,7 +361,7 @@ def test_smc_linearised_instability_is_the_simulated_limit_cycle():
     15 rad/s; the noise-free nonlinear run holds a bounded oscillation (the tanh saturates)
     at that frequency at a constant set point."""
     from looplab.analysis.frequency import analyze_loop
-    from looplab.setups.birotor import BirotorScenario
+    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.beyond import SMC, simulate_with
 
     loop, _ = analyze_loop("birotor", "smc", {"alpha": 0.0})

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from looplab.setups.birotor import BirotorScenario
+from looplab.plants.birotor.setup import BirotorScenario
 from looplab.studies.birotor import claims as birotor_claims
 from looplab.studies.birotor_compare import compare as K
 from looplab.studies.birotor_compare import contenders as C
@@ -188,7 +188,7 @@ def test_one_loop_compiled_gives_the_interpreted_bits():
 def test_one_loop_refuses_a_foreign_controller():
     from looplab.engine.spec import Controller
     from looplab.plants.birotor.one_loop import shared
-    from looplab.controllers.ctc import ctc_step
+    from looplab.plants.birotor.ctc import ctc_step
 
     ok = Controller(ctc_step, np.zeros(3), np.zeros(1), 0.016, name="ctc")
     assert shared(shared(ok)).params.tolist() == [0.0, 0.0, 0.0, 0.0]

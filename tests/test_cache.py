@@ -126,7 +126,7 @@ if len(sys.argv) > 2:  # the engine's own single run and batch
     from looplab.engine.batch import run_metrics
     from looplab.engine.mimo import loop_for
     from looplab.engine.simulate import simulate, system_records
-    from looplab.setups.birotor import BirotorScenario, build
+    from looplab.plants.birotor.setup import BirotorScenario, build
     s = BirotorScenario(duration=6.0)
     recs = system_records(*build(s))
     report["iae"] = simulate(*build(s), seed=1, backend="numba").metrics["iae"]

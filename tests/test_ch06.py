@@ -10,7 +10,7 @@ import pytest
 import scipy.signal as ssig
 from scipy.integrate import quad
 
-from looplab.models.ch06 import (
+from looplab.plants.ch06.model import (
     Ch06Params,
     butterworth,
     build_system,

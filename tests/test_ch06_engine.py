@@ -20,8 +20,8 @@ from looplab.engine.references import steps
 from looplab.engine.simulate import n_periods, simulate
 from looplab.engine.system import Disturbances, Run, Sensors
 from looplab.cli.main import main
-from looplab.models.ch06 import Ch06Params, build_system
-from looplab.models.lti import lti_deriv, lti_output, zoh_noise_covariance
+from looplab.plants.ch06.model import Ch06Params, build_system
+from looplab.engine.lti import lti_deriv, lti_output, zoh_noise_covariance
 from looplab.plants.ch06 import Ch06PlantParams
 from looplab.plants.ch06.system import NOISE, ch06_plant, design_lqg, lqg_controller, pid_controller
 from looplab.plants.lti import lti_matrices

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from looplab.models.birotor import PARAM_NAMES, TABLE2
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.model import PARAM_NAMES, TABLE2
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 from looplab.engine.result import read_trace_csv
 
 SHORT = ("--duration", "20")

@@ -161,7 +161,7 @@ def test_reproduce_help_text(capsys):
 
 
 def test_scaled_parameters_say_so_in_their_source():
-    from looplab.models.birotor import TABLE2
+    from looplab.plants.birotor.model import TABLE2
 
     p = TABLE2.scaled(theta=1.25)
     assert p.theta == pytest.approx(1.25 * TABLE2.theta)
@@ -170,7 +170,7 @@ def test_scaled_parameters_say_so_in_their_source():
 
 
 def test_simulate_is_documented():
-    from looplab.setups.birotor import simulate
+    from looplab.plants.birotor.setup import simulate
 
     doc = simulate.__doc__
     for word in ("backend", "Returns", "SimResult", "numba", "python", "seed"):

@@ -23,8 +23,8 @@ from scipy.integrate import cumulative_trapezoid
 
 from looplab.engine.simulate import n_periods, simulate
 from looplab.engine.spec import Reference, Sensor
-from looplab.models.birotor import TABLE2
-from looplab.setups.birotor import BirotorScenario, build
+from looplab.plants.birotor.model import TABLE2
+from looplab.plants.birotor.setup import BirotorScenario, build
 
 LAM = 2.25
 ALPHA0 = 10.0  # deg, the initial offset

@@ -12,8 +12,8 @@ import pytest
 from looplab.core.kernel import kernel
 from looplab.engine.simulate import simulate as engine_simulate
 from looplab.engine.spec import Controller, Loop, Plant, Reference, Sensor
-from looplab.models.birotor import TABLE2, BirotorParams
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.model import TABLE2, BirotorParams
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 NAN, INF = float("nan"), float("inf")
 

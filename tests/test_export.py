@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from looplab.controllers.ctc import ctc_step
+from looplab.plants.birotor.ctc import ctc_step
 from looplab.controllers.pid import pid_update
-from looplab.controllers.pid_ff import pid_ff_step
+from looplab.plants.birotor.pid_ff import pid_ff_step
 from looplab.cli.main import main
 from looplab.deploy.export import ExportSpec, NotPortable, generate, kernel_source
 from looplab.deploy.export.precision import F30, to_f30
@@ -16,9 +16,9 @@ from looplab.deploy.export.replay import closed_loop, load_program
 from looplab.engine.frame import controller_frame, frame_skip
 from looplab.engine.mimo_loop import run_lanes
 from looplab.engine.references import smoothed_setpoint_ref
-from looplab.models.birotor import TABLE2, distribute, static_curve
+from looplab.plants.birotor.model import TABLE2, distribute, static_curve
 from looplab.plants.birotor.system import ctc_frame, general_engine_run, pid_ff_frame
-from looplab.setups.birotor import BirotorScenario
+from looplab.plants.birotor.setup import BirotorScenario
 from looplab.signals.reference import smoother_read, smoother_step
 
 #: what every flagship program carries: the engine's controller frame and its reference
@@ -49,7 +49,8 @@ def test_program_carries_the_kernels_verbatim(controller, kernels):
     assert "\n@kernel" not in src and "import numpy" not in src and "np." not in src
     ns = load_program(src)
     # the constants are the modules' own values
-    from looplab.controllers import ctc, pid
+    from looplab.controllers import pid
+    from looplab.plants.birotor import ctc
 
     if controller == "ctc":
         assert ns["DEG"] == ctc.DEG

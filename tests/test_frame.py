@@ -33,9 +33,9 @@ from looplab.engine.frame import (
     frame_skip,
 )
 from looplab.engine.stepper import PlantStepper
-from looplab.models.birotor import TABLE2
+from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.system import general_engine_records, general_engine_run
-from looplab.setups.birotor import SENSOR_RANGE, BirotorScenario
+from looplab.plants.birotor.setup import SENSOR_RANGE, BirotorScenario
 
 KSTART = 313  # 5 s of spin-up at 16 ms
 

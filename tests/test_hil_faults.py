@@ -16,9 +16,9 @@ from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.transport import FaultPlan
 from looplab.deploy.hil.virtual_rig import RigCore
-from looplab.models.birotor import TABLE2
+from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.system import general_engine_run
-from looplab.setups.birotor import BirotorScenario
+from looplab.plants.birotor.setup import BirotorScenario
 
 
 def simulate(s, seed):

@@ -15,7 +15,7 @@ from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.virtual_rig import RigCore
 from looplab.plants.birotor.system import general_engine_run
-from looplab.setups.birotor import BirotorScenario
+from looplab.plants.birotor.setup import BirotorScenario
 
 
 def simulate(s, seed):
@@ -219,8 +219,8 @@ def test_rig_params_file_is_the_plant_and_host_params_the_model(tmp_path, capsys
     import json
 
     from looplab.cli.main import main
-    from looplab.models.birotor import TABLE2
-    from looplab.models.params_io import save_params
+    from looplab.plants.birotor.model import TABLE2
+    from looplab.plants.birotor.params_io import save_params
 
     true = TABLE2.replace(theta=0.022, d=8e-7)
     save_params(tmp_path / "rig.toml", true)
@@ -274,7 +274,7 @@ def test_board_codec_matches_the_host_byte_for_byte():
 
 
 def test_board_watchdog_holds_once_then_goes_safe():
-    from looplab.models.birotor import distribute
+    from looplab.plants.birotor.model import distribute
 
     w = B.Watchdog(1.3e-4, 6e-4, distribute)
     cmd = lambda k, u: (k, u, *distribute(u, 1.3e-4, 6e-4), 0)  # noqa: E731
@@ -296,7 +296,7 @@ def test_board_codec_in_micropython():
 
     from looplab.deploy.export.kernels import kernel_source
     from looplab.deploy.export.micropython import run_micropython, unavailable_reason
-    from looplab.models.birotor import distribute
+    from looplab.plants.birotor.model import distribute
 
     why = unavailable_reason()
     if why:

@@ -11,8 +11,8 @@ from looplab.identification.openloop import simulate_open_loop
 from looplab.identification.static import fit_static, ramp_lag
 from looplab.identification.synthetic import ramp_data, step_data, write_csv
 from looplab.cli.main import main
-from looplab.models.birotor import TABLE2, static_curve
-from looplab.models.params_io import load_params
+from looplab.plants.birotor.model import TABLE2, static_curve
+from looplab.plants.birotor.params_io import load_params
 
 
 def _write(tmp_path, text, name="log.csv"):

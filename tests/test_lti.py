@@ -12,7 +12,7 @@ from looplab.core.kernel import compiled
 from looplab.controllers.pid import PID, pid_step
 from looplab.engine.simulate import simulate
 from looplab.engine.spec import Controller, Loop, Plant, Reference
-from looplab.models.lti import LTIPlant, discretize, lti_deriv, lti_output, period_quadratic, zoh_noise_covariance
+from looplab.engine.lti import LTIPlant, discretize, lti_deriv, lti_output, period_quadratic, zoh_noise_covariance
 
 
 def _random_plant(seed=0, n=3, nw=2):

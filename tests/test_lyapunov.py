@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
-from looplab.controllers.ctc import ctc_gains
+from looplab.plants.birotor.ctc import ctc_gains
 from looplab.controllers.lyapunov import lyapunov_check, lyapunov_check_lambda
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from looplab.analysis import metrics as M
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 T = np.arange(0.0, 2.0, 0.5)  # 0, 0.5, 1, 1.5 (rectangle rule, dt = 0.5)
 E = np.array([1.0, -2.0, 3.0, -4.0])

@@ -257,11 +257,11 @@ def test_a_bad_plant_file_is_named_with_its_key(text, needle, tmp_path, capsys):
 def test_the_general_engine_computes_the_flagship_bit_for_bit(backend):
     """The paper's CTC run in the birotor's general records (smoothed steps, dead-time
     channel, the CTC behind the frame signature) equals the run of the single-output records
-    (:func:`looplab.setups.birotor.build`: the model's and the controller's kernels behind bound
+    (:func:`looplab.plants.birotor.setup.build`: the model's and the controller's kernels behind bound
     adapters, the reference as a per-period table) to the last bit."""
     from looplab.engine.simulate import simulate as engine_simulate
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, build
+    from looplab.plants.birotor.setup import BirotorScenario, build
 
     s = BirotorScenario()
     a = engine_simulate(*build(s), seed=1, backend=backend)
@@ -391,9 +391,9 @@ def test_both_records_stop_a_diverging_run_at_the_same_measurement():
     """The controller frame's rule: the first measurement beyond the sensor's 90 deg stops
     the run before its command, at the same tick in both forms of the flagship's records."""
     from looplab.engine.simulate import simulate as engine_simulate
-    from looplab.models.birotor import TABLE2
+    from looplab.plants.birotor.model import TABLE2
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, build
+    from looplab.plants.birotor.setup import BirotorScenario, build
 
     lag = TABLE2.replace(actuator="lag")
     for s in (BirotorScenario(plant=lag.replace(tau=0.2), model=lag), BirotorScenario(lam=10.0)):
@@ -412,9 +412,9 @@ def test_the_flagships_monte_carlo_on_the_general_engine_is_the_tuned_loops():
     bits are the flagship test's above)."""
     from dataclasses import replace
 
-    from looplab.models.birotor import TABLE2
-    from looplab.setups.birotor import BirotorScenario
-    from looplab.setups.birotor_batch import monte_carlo
+    from looplab.plants.birotor.model import TABLE2
+    from looplab.plants.birotor.setup import BirotorScenario
+    from looplab.plants.birotor.monte_carlo import monte_carlo
 
     base = BirotorScenario(duration=7.0, metric_window=(5.0, 7.0))
     taylor = replace(TABLE2, actuator="taylor")

@@ -200,7 +200,7 @@ def _tf_close(p, num, den, rel=1e-6):
 
 
 def test_birotor_linearised_equals_the_analytic_derivative_of_eq20():
-    from looplab.models.birotor import DEG, TABLE2, static_curve
+    from looplab.plants.birotor.model import DEG, TABLE2, static_curve
 
     # Eq. 20 about alpha0: Theta alpha'' = g u - d alpha' - g F(alpha), g = A L / 2 (rad/s^2 on deg)
     a0 = 10.0

@@ -136,7 +136,7 @@ def test_quick_plots_have_units_titles_and_legends_that_hide_nothing():
 
     matplotlib.use("Agg")
     from looplab import registry as R
-    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.plants.birotor.setup import BirotorScenario, simulate
 
     fig = simulate(BirotorScenario(duration=8.0, metric_window=(5.0, 8.0)), seed=1).plot()
     a, b = fig.axes

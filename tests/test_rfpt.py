@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from looplab.controllers.rfpt import RS_DEF, RFPTParams, rfpt_map
-from looplab.models.birotor import TABLE2
+from looplab.plants.birotor.rfpt import RS_DEF, RFPTParams, rfpt_map
+from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.beyond import CTCRFPT, simulate_with
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 
 @pytest.mark.parametrize("kind", [0.0, 1.0])

@@ -17,8 +17,8 @@ from looplab.analysis.sampled_variance import (
 )
 from looplab.controllers.lqg import MVLQG, design_mv_lqg, kalman_gain
 from looplab.controllers.pid import PID
-from looplab.models.ch06 import Ch06Params, build_system
-from looplab.models.lti import discretize
+from looplab.plants.ch06.model import Ch06Params, build_system
+from looplab.engine.lti import discretize
 
 Z = np.exp(1j * np.array([0.1, 0.7, 1.9, 3.0]))
 
@@ -120,7 +120,7 @@ def test_lq_law_matches_brute_force_riccati_iteration(table2_system):
     # the DARE with the cross term (scipy) against iterating the Riccati recursion
     sys, sp = table2_system
     from looplab.controllers.lqg import lq_gain
-    from looplab.models.lti import period_quadratic
+    from looplab.engine.lti import period_quadratic
 
     idx = sys.plant_indices()
     Ap, bp, dp = sys.A[np.ix_(idx, idx)], sys.b[idx], sys.d_y[idx]

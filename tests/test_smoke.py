@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 
 def test_backends_agree_with_noise_delay_and_saturation():

@@ -64,7 +64,7 @@ def test_simresult_units_and_step_metrics_in_the_cli(cli_json):
     sm = out["step_metrics"]["y"]
     assert sm["unit"] == "deg" and sm["summary"]["steps"] == 8  # the start-up and the 7 set-point changes
     assert [round(s["to"]) for s in sm["steps"][1:]] == [40, -40, 20, -20, 30, -30, 0]
-    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.plants.birotor.setup import BirotorScenario, simulate
 
     df = simulate(BirotorScenario(duration=6.0, metric_window=(5.0, 6.0)), seed=1).to_pandas()
     u = df.attrs["units"]

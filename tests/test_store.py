@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from looplab.cli.main import main
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 from looplab.store import RunStore, save_result
 from looplab.store import runs as runs_mod
 
@@ -111,7 +111,7 @@ def test_an_exception_in_either_step_leaves_nothing(tmp_path, sims, monkeypatch)
 
 KILLER = textwrap.dedent("""
     import os, signal, sys
-    from looplab.setups.birotor import BirotorScenario, simulate
+    from looplab.plants.birotor.setup import BirotorScenario, simulate
     from looplab.store import RunStore, save_result
     from looplab.store import runs as R
     where = sys.argv[2]
@@ -170,7 +170,7 @@ def test_bad_kind_is_one_clear_error(tmp_path, sims):
 def board_log(path, res, drop=(), fault_from=None):
     """A log in the board program's format (docs/rig.md) made from a simulation."""
     lines = ["# looplab board log", "t_ms,alpha_deg,r_deg,setpoint_deg,u_us,u1_us,u2_us,overruns,fault"]
-    from looplab.models.birotor import TABLE2, distribute
+    from looplab.plants.birotor.model import TABLE2, distribute
 
     for k, t in enumerate(res.time):
         if k in drop:

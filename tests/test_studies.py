@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from looplab.models.birotor import TABLE2
-from looplab.setups.birotor import BirotorScenario
+from looplab.plants.birotor.model import TABLE2
+from looplab.plants.birotor.setup import BirotorScenario
 from looplab.studies.birotor import (
     claims,
     fig09_ranking,

@@ -12,7 +12,7 @@ import pytest
 from looplab.cli.main import main
 from looplab.engine.result import column_header, read_trace_csv, split_header, write_trace_csv
 from looplab.identification.csvdata import read_rig_csv
-from looplab.setups.birotor import BirotorScenario, simulate
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 SHORT = ("--duration", "8", "--backend", "python")
 

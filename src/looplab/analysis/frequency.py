@@ -260,9 +260,9 @@ def _controller(pm, cm, c, s, plant):
     if pm.name == "birotor" and cm.name == "ctc":
         import numpy as np
 
-        from ..controllers.ctc import N_STATE, ctc_params
+        from ..plants.birotor.ctc import N_STATE, ctc_params
         from ..engine.system import SystemController
-        from ..models.birotor import TABLE2
+        from ..plants.birotor.model import TABLE2
         from ..plants.birotor.system import ctc_frame
 
         return SystemController(

@@ -3,7 +3,7 @@
 A continuous plant ``dx = A x + b u + C xi`` (xi unit white noise) is sampled every ``h``
 (signal ``z_i = d' x(ih)``) by a discrete linear controller whose command is held. Over
 one period the plant is exactly ``x_{i+1} = F x_i + g u_i + w_i``, ``cov w = W``
-(:func:`looplab.models.lti.discretize`, Van Loan), so the closed loop is a discrete
+(:func:`looplab.engine.lti.discretize`, Van Loan), so the closed loop is a discrete
 linear system ``xi_{i+1} = Phi xi_i + Omega w_i`` whose covariance solves the discrete
 Lyapunov equation ``V = Phi V Phi' + Omega W Omega'`` (scipy).
 
@@ -22,7 +22,7 @@ import scipy.linalg as sla
 
 from ..controllers.lqg import MVLQG
 from ..controllers.pid import PID
-from ..models.lti import discretize, period_quadratic
+from ..engine.lti import discretize, period_quadratic
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,7 @@ class SampledPlant:
     F, g, W : ndarray
         Exact sampled model (Eqs. 44-46).
     Q, qw : ndarray, float
-        Period averages of ``y(t)^2`` (:func:`looplab.models.lti.period_quadratic`).
+        Period averages of ``y(t)^2`` (:func:`looplab.engine.lti.period_quadratic`).
     """
 
     A: np.ndarray
@@ -148,7 +148,7 @@ class SampledPlant:
     @classmethod
     def build(cls, A, b, C, d_y, d, h: float, W=None) -> "SampledPlant":
         """``W`` replaces the exact noise covariance (e.g. the simulated ZOH noise of
-        :func:`looplab.models.lti.zoh_noise_covariance`)."""
+        :func:`looplab.engine.lti.zoh_noise_covariance`)."""
         A = np.atleast_2d(np.asarray(A, float))
         F, g, W0 = discretize(A, b, C, h)
         d_y = np.asarray(d_y, float)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import sys
 
 from ..engine.result import write_trace_csv
-from ..models.birotor import ACTUATORS, INVERSE_GAINS, TABLE2
-from ..setups.birotor import CONTROLLERS, PAPER_LAMBDAS, BirotorScenario
-from ..setups.birotor import simulate as run_scenario
+from ..plants.birotor.model import ACTUATORS, INVERSE_GAINS, TABLE2
+from ..plants.birotor.setup import CONTROLLERS, PAPER_LAMBDAS, BirotorScenario
+from ..plants.birotor.setup import simulate as run_scenario
 from ..plants.birotor import beyond
 from ..signals.reference import PAPER_DURATION
 from . import options as opt

@@ -13,7 +13,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ..models.birotor import INVERSE_GAINS
+from ..plants.birotor.model import INVERSE_GAINS
 from . import options as opt
 from ..deploy.export.program import CONTROLLERS, SETPOINT_SOURCES, TARGETS, BoardConfig, ExportSpec, generate
 from ..plants.birotor import beyond

@@ -6,8 +6,8 @@ import argparse
 import json
 import sys
 
-from ..models.birotor import ACTUATORS, TABLE2
-from ..setups.birotor import PAPER_SIGMA
+from ..plants.birotor.model import ACTUATORS, TABLE2
+from ..plants.birotor.setup import PAPER_SIGMA
 from . import options as opt
 
 
@@ -74,7 +74,7 @@ class _Null:
 def _run(args):
     from ..deploy.hil.host import HostCore, run_serial
     from ..deploy.hil.transport import FaultPlan, FaultyTransport, SerialTransport
-    from ..setups.birotor import BirotorScenario
+    from ..plants.birotor.setup import BirotorScenario
 
     opt.check_output(args.events, "--events")
     if not (args.duration > 5.0):
@@ -155,7 +155,7 @@ def _bench(args):
     from ..deploy.hil.host import HostCore
     from ..deploy.hil.transport import FaultPlan
     from ..deploy.hil.virtual_rig import RigCore
-    from ..setups.birotor import BirotorScenario
+    from ..plants.birotor.setup import BirotorScenario
 
     if not (args.duration > 5.0):
         raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")

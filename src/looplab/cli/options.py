@@ -13,8 +13,8 @@ import math
 import os
 import re
 
-from ..models.birotor import ACTUATORS, PARAM_NAMES, TABLE2, BirotorParams
-from ..models.params_io import load_params
+from ..plants.birotor.model import ACTUATORS, PARAM_NAMES, TABLE2, BirotorParams
+from ..plants.birotor.params_io import load_params
 
 #: scenario (sensor and run) names that ``--set`` accepts besides the plant's
 SCENARIO_SET_NAMES = ("sigma", "oversample", "quantization", "alpha0", "t_control")
@@ -101,7 +101,7 @@ def lambda_list(text: str) -> list[float]:
 def assignment(text: str, names=SET_NAMES) -> tuple[str, object]:
     """``"theta=0.03"`` -> ("theta", 0.03), checked against ``names``.
 
-    ``actuator`` takes a word (one of :data:`looplab.models.birotor.ACTUATORS`),
+    ``actuator`` takes a word (one of :data:`looplab.plants.birotor.model.ACTUATORS`),
     ``oversample`` a whole number, every other name a finite number."""
     name, sep, value = text.partition("=")
     name, value = name.strip(), value.strip()
@@ -280,7 +280,7 @@ DEFAULT_LAMBDA = 2.25
 
 
 def load_params_file(path, option: str = "--params") -> BirotorParams:
-    """:func:`looplab.models.params_io.load_params` with errors naming the option and the file."""
+    """:func:`looplab.plants.birotor.params_io.load_params` with errors naming the option and the file."""
     check_input(path, option)
     try:
         return load_params(path)

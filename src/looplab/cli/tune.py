@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..models.birotor import ACTUATORS, INVERSE_GAINS, TABLE2
-from ..setups.birotor import BirotorScenario
+from ..plants.birotor.model import ACTUATORS, INVERSE_GAINS, TABLE2
+from ..plants.birotor.setup import BirotorScenario
 from ..signals.reference import PAPER_DURATION
 from ..tuning.robust import CONTROLLERS, LAMBDA_BOUNDS, OBJECTIVES, SETS, tune
 from . import options as opt

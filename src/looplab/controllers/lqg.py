@@ -2,7 +2,7 @@
 
 Control law: the continuous cost ``J = lim (1/Nh) E int (y^2 + lam u^2) dt`` under a
 zero-order hold is a discrete LQ problem with a cross term (Eq. 35); its weights
-``Q1, q12, q2`` are period averages of ``y^2`` (:func:`looplab.models.lti.period_quadratic`)
+``Q1, q12, q2`` are period averages of ``y^2`` (:func:`looplab.engine.lti.period_quadratic`)
 and the gain comes from the discrete Riccati equation with the cross term
 (``scipy.linalg.solve_discrete_are(..., s=q12)``, Eq. 40). It acts on the plant states
 only (control path and disturbance; noise and filter states have no weight).
@@ -24,7 +24,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..core.kernel import kernel
-from ..models.lti import discretize, period_quadratic
+from ..engine.lti import discretize, period_quadratic
 
 
 @dataclass(frozen=True)

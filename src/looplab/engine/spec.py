@@ -2,7 +2,7 @@
 a reference, a sensor and a loop set-up.
 
 These are small frozen records holding *packed* arrays and kernel functions, so that one
-record runs on every backend. The flagship's set-up builds them (:mod:`looplab.setups.birotor`),
+record runs on every backend. The flagship's set-up builds them (:mod:`looplab.plants.birotor.setup`),
 and chapter 6's studies; the general multi-input multi-output engine has its own records
 with named signals (:mod:`looplab.engine.system`).
 """

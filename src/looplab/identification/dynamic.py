@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from ..models.birotor import TABLE2, BirotorParams
+from ..plants.birotor.model import TABLE2, BirotorParams
 from .csvdata import RigData
 from .openloop import simulate_open_loop
 

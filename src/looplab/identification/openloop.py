@@ -2,7 +2,7 @@
 
 Identification compares a rig log with the *simulated* response to the same command.
 The simulation is the engine's loop (dead time, actuator reading, RK4 inner steps,
-saturation) with the plant kernel :func:`looplab.models.birotor.deriv`; the only new
+saturation) with the plant kernel :func:`looplab.plants.birotor.model.deriv`; the only new
 piece is a pass-through "controller" that plays the recorded command back, fed as the
 engine's direct reference. Nothing of the model is retyped here.
 """
@@ -16,8 +16,8 @@ import numpy as np
 from ..core.kernel import kernel
 from ..engine.simulate import simulate
 from ..engine.spec import Controller, Loop, Plant, Reference, Sensor
-from ..models import birotor as bm
-from ..models.birotor import BirotorParams
+from ..plants.birotor import model as bm
+from ..plants.birotor.model import BirotorParams
 
 #: seconds of the first command replayed before the record (the actuator settles on it)
 PREROLL = 0.25

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..models.birotor import TABLE2, BirotorParams, static_curve
+from ..plants.birotor.model import TABLE2, BirotorParams, static_curve
 from .csvdata import RigData, write_rig_csv
 from .openloop import simulate_open_loop
 

@@ -26,9 +26,9 @@ import math
 
 import numpy as np
 
-from ..controllers.pid_ff import TABLE3, PIDFFGains
-from ..setups.birotor import PAPER_LAMBDAS, BirotorScenario
-from ..setups.birotor_batch import monte_carlo, summarize
+from ..plants.birotor.pid_ff import TABLE3, PIDFFGains
+from ..plants.birotor.setup import PAPER_LAMBDAS, BirotorScenario
+from ..plants.birotor.monte_carlo import monte_carlo, summarize
 
 UNCERTAIN = ("theta", "d", "tau", "static")
 SETS = ("corners", "axes")
@@ -166,7 +166,7 @@ def tune(
     base : BirotorScenario
         Everything else (nominal plant, actuator reading, noise, reference, run length).
     backend, scheduler
-        Passed to :func:`looplab.setups.birotor_batch.monte_carlo`.
+        Passed to :func:`looplab.plants.birotor.monte_carlo.monte_carlo`.
     lambda_bounds : (float, float)
         Search interval of Lambda, 1/s.
     maxfev : int

@@ -8,8 +8,8 @@ call kernels by their global names, hence the imports by name."""
 
 from __future__ import annotations
 
-from ...controllers.rfpt import ctc_rfpt_step
-from ...controllers.smc import smc_step
+from ...plants.birotor.rfpt import ctc_rfpt_step
+from ...plants.birotor.smc import smc_step
 from ...core.kernel import kernel
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 

@@ -27,16 +27,16 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from ... import __version__
-from ...controllers import rfpt, smc
-from ...controllers.ctc import ctc_params, ctc_step
-from ...controllers.ctc import N_STATE as CTC_NSTATE
-from ...controllers.pid_ff import TABLE3, pid_ff_params, pid_ff_state, pid_ff_step
+from ...plants.birotor import rfpt, smc
+from ...plants.birotor.ctc import ctc_params, ctc_step
+from ...plants.birotor.ctc import N_STATE as CTC_NSTATE
+from ...plants.birotor.pid_ff import TABLE3, pid_ff_params, pid_ff_state, pid_ff_step
 from ...engine import frame
 from ...engine.frame import controller_frame, frame_reset, frame_skip
 from ...engine.references import setpoint_slot, smoothed_setpoint_ref, smoothed_setpoints
-from ...models.birotor import TABLE2, BirotorParams, distribute
+from ...plants.birotor.model import TABLE2, BirotorParams, distribute
 from ...plants.birotor.system import ctc_frame, pid_ff_frame
-from ...setups.birotor import CTC_TS, SENSOR_RANGE
+from ...plants.birotor.setup import CTC_TS, SENSOR_RANGE
 from ...signals.reference import PAPER_SCHEDULE, SMOOTHER_T
 from . import board
 from .frames import ctc_rfpt_frame, smc_frame

@@ -20,7 +20,7 @@ from ...engine.frame import F_Y
 from ...engine.mimo import simulate_system
 from ...engine.system import SystemController
 from ...plants.birotor.system import general_engine_records
-from ...setups.birotor import BirotorScenario
+from ...plants.birotor.setup import BirotorScenario
 from .precision import NUMBER_TYPES, convert
 
 #: the program's module constants that hold numbers the arithmetic reads
@@ -131,7 +131,7 @@ def micropython_steps(src: str, rows) -> np.ndarray:
 def scenario_for(spec, plant=None) -> BirotorScenario:
     """The paper's 85 s run of the exported controller (model ``spec.params``) on
     ``plant`` (default: the model itself)."""
-    from ...controllers.pid_ff import TABLE3
+    from ...plants.birotor.pid_ff import TABLE3
 
     extra = {"pid": replace(TABLE3, Ts=spec.Ts)} if spec.controller == "pid-ff" else {"Ts": spec.Ts}
     return BirotorScenario(

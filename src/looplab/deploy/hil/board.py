@@ -96,7 +96,7 @@ class Watchdog:
     passed the limits, else hold once, then the safe output u = 0 (both rotors idle).
 
     ``distribute`` is the Fig. 4 signal distribution: the simulator's kernel
-    ``looplab.models.birotor.distribute``, which the exported board program carries
+    ``looplab.plants.birotor.model.distribute``, which the exported board program carries
     (``looplab export``); it is passed in so that the board never holds a retyped copy.
     """
 

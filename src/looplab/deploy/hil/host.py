@@ -56,9 +56,9 @@ from ...engine.frame import (
     frame_skip,
 )
 from ...engine.mimo import pack
-from ...models.birotor import distribute
+from ...plants.birotor.model import distribute
 from ...plants.birotor.system import general_engine_records
-from ...setups.birotor import BirotorScenario
+from ...plants.birotor.setup import BirotorScenario
 from . import protocol as P
 
 HELLO_INTERVAL = 0.1  # s between HELLO retries

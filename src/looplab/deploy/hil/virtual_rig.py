@@ -27,9 +27,9 @@ import time
 
 from ...engine.stepper import PlantStepper
 from ...engine.system import Disturbances
-from ...models.birotor import TABLE2, BirotorParams, distribute
+from ...plants.birotor.model import TABLE2, BirotorParams, distribute
 from ...plants.birotor.system import general_engine_records
-from ...setups.birotor import PAPER_SIGMA, BirotorScenario
+from ...plants.birotor.setup import PAPER_SIGMA, BirotorScenario
 from . import protocol as P
 
 HOLD_PERIODS = 1  # missing commands answered by holding before the safe output
@@ -46,7 +46,7 @@ class RigCore:
     seed : int
         Sensor-noise seed: the general engine's stream of that seed (looplab.core.pcg64).
     sigma, oversample, quantization : float, int, float
-        Sensor as in :class:`looplab.setups.birotor.BirotorScenario`.
+        Sensor as in :class:`looplab.plants.birotor.setup.BirotorScenario`.
     inner_step, integrator, alpha0 : float, str, float
         Plant integration as in the scenario.
     lockstep : bool

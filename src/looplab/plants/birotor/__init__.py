@@ -13,10 +13,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-from ...controllers.pid_ff import TABLE3, PIDFFGains
-from ...controllers.rfpt import RFPTParams
-from ...controllers.smc import SMCParams
-from ...models.birotor import INVERSE_GAINS, TABLE2, BirotorParams
+from .pid_ff import TABLE3, PIDFFGains
+from .rfpt import RFPTParams
+from .smc import SMCParams
+from .model import INVERSE_GAINS, TABLE2, BirotorParams
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE
 from .system import birotor_system
@@ -37,7 +37,7 @@ class _Own(ControllerModel):
     plants = ("birotor",)
 
     def build(self, params, plant, Ts):
-        raise ValueError(f"controller {self.name!r} runs on the birotor's own loop (looplab.setups.birotor)")
+        raise ValueError(f"controller {self.name!r} runs on the birotor's own loop (looplab.plants.birotor.setup)")
 
 
 class CTC(_Own):
@@ -59,7 +59,7 @@ def _check_reading(reading) -> None:
 
 @dataclass(frozen=True)
 class SMCSettings(SMCParams):
-    """:class:`~looplab.controllers.smc.SMCParams` and ``inverse_gain``, the reading of
+    """:class:`~looplab.plants.birotor.smc.SMCParams` and ``inverse_gain``, the reading of
     Eq. 23 (as the CTC's: ``consistent`` or ``printed``)."""
 
     inverse_gain: str = "consistent"
@@ -71,7 +71,7 @@ class SMCSettings(SMCParams):
 
 @dataclass(frozen=True)
 class CTCRFPTSettings(RFPTParams):
-    """:class:`~looplab.controllers.rfpt.RFPTParams` and ``inverse_gain``, the reading of
+    """:class:`~looplab.plants.birotor.rfpt.RFPTParams` and ``inverse_gain``, the reading of
     Eq. 23 (as the CTC's: ``consistent`` or ``printed``)."""
 
     inverse_gain: str = "consistent"
@@ -135,7 +135,7 @@ class Birotor(PlantModel):
         return {}
 
     def _scenario(self, params, controller, cparams, s: Scenario):
-        from ...setups.birotor import BirotorScenario
+        from .setup import BirotorScenario
 
         if s.reference != self.scenario().reference or s.disturbances or s.noise:
             raise ValueError(
@@ -174,7 +174,7 @@ class Birotor(PlantModel):
 
             r = simulate_with(s, _spec(controller, cparams), seed=seed, backend=backend)
         else:
-            from ...setups.birotor import simulate
+            from .setup import simulate
 
             r = simulate(s, seed=seed, backend=backend)
         # the general engine's per-output figures, so that 'looplab simulate' prints Eq. 24

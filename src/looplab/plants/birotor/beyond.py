@@ -1,6 +1,6 @@
 """The birotor's controllers beyond the paper's experiments: the sliding mode of Eq. 13
-(:mod:`looplab.controllers.smc`) and the CTC with the RFPT block
-(:mod:`looplab.controllers.rfpt`), on the flagship's tuned loop.
+(:mod:`looplab.plants.birotor.smc`) and the CTC with the RFPT block
+(:mod:`looplab.plants.birotor.rfpt`), on the flagship's tuned loop.
 
 Each parameter record knows how to build its engine controller (:meth:`record`), so a
 scenario runs any of them without a string dispatch in the set-up: the set-up's records
@@ -14,16 +14,16 @@ from dataclasses import fields, replace
 
 import numpy as np
 
-from ...controllers import rfpt, smc
+from . import rfpt, smc
 from ...engine.spec import Controller
 from ...engine.simulate import simulate as engine_simulate
-from ...models.birotor import BirotorParams
-from ...setups.birotor import BirotorScenario, build
+from .model import BirotorParams
+from .setup import BirotorScenario, build
 from . import presets
 
 
 class SMC(smc.SMCParams):
-    """:class:`~looplab.controllers.smc.SMCParams` that builds its engine controller."""
+    """:class:`~looplab.plants.birotor.smc.SMCParams` that builds its engine controller."""
 
     name = "smc"
 
@@ -39,7 +39,7 @@ class SMC(smc.SMCParams):
 
 
 class CTCRFPT(rfpt.RFPTParams):
-    """:class:`~looplab.controllers.rfpt.RFPTParams` that builds its engine controller."""
+    """:class:`~looplab.plants.birotor.rfpt.RFPTParams` that builds its engine controller."""
 
     name = "ctc-rfpt"
 
@@ -69,7 +69,7 @@ def build_with(s: BirotorScenario, spec):
 
 
 def simulate_with(s: BirotorScenario, spec, seed=0, backend="python", record=True, decimate=1):
-    """:func:`looplab.setups.birotor.simulate` with the controller ``spec``."""
+    """:func:`looplab.plants.birotor.setup.simulate` with the controller ``spec``."""
     plant, ctrl, ref, loop, sensor, dist = build_with(s, spec)
     loop = replace(loop, record=record, decimate=decimate)
     meta = {"scenario": s.describe(), "seed": seed, "controller": ctrl.name, "controller_params": ctrl.info}

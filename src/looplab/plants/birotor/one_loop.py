@@ -22,10 +22,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from ...controllers.ctc import ctc_step
-from ...controllers.pid_ff import pid_ff_step
-from ...controllers.rfpt import ctc_rfpt_step
-from ...controllers.smc import smc_step
+from .ctc import ctc_step
+from .pid_ff import pid_ff_step
+from .rfpt import ctc_rfpt_step
+from .smc import smc_step
 from ...core.kernel import kernel
 from ...engine.spec import Controller
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ...controllers.pid_ff import TABLE3, PIDFFGains
+from .pid_ff import TABLE3, PIDFFGains
 
 _FULL_RUN = "looplab reproduce birotor-compare --seeds 40 (2026-12-16)"
 

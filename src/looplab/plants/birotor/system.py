@@ -7,13 +7,13 @@ the imports by name."""
 from __future__ import annotations
 
 from ...core.kernel import kernel
-from ...controllers.ctc import ctc_step
-from ...controllers.pid_ff import pid_ff_step
+from .ctc import ctc_step
+from .pid_ff import pid_ff_step
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemPlant
-from ...models import birotor as bm
-from ...models.birotor import deriv as _deriv
-from ...models.birotor import output as _output
+from . import model as bm
+from .model import deriv as _deriv
+from .model import output as _output
 
 
 @kernel
@@ -81,18 +81,18 @@ def pid_ff_frame(s, p, frame, u):
 
 def general_engine_records(scenario):
     """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
-    disturbances) that run a :class:`~looplab.setups.birotor.BirotorScenario` on the general
+    disturbances) that run a :class:`~looplab.plants.birotor.setup.BirotorScenario` on the general
     engine: the flagship's loop (the smoother that follows the measurement during the start-up,
     Eq. 24 over the metric window), the same bits as the tuned loop of
-    :func:`looplab.setups.birotor.build` (``tests/test_mimo.py``).
+    :func:`looplab.plants.birotor.setup.build` (``tests/test_mimo.py``).
 
     Covers the CTC and the PID-FF on every reference (``"paper"``, ``"steps"``, ``"chirp"``),
     with any plant and model (every actuator reading), sensor, integrator, start angle and
     torque windows."""
     import numpy as np
 
-    from ...controllers.ctc import N_STATE, ctc_params
-    from ...controllers.pid_ff import pid_ff_params, pid_ff_state
+    from .ctc import N_STATE, ctc_params
+    from .pid_ff import pid_ff_params, pid_ff_state
     from ...engine.references import smoothed_start_chirp, smoothed_steps
     from ...engine.system import Disturbances, Run, Sensors, SystemController
     from ...signals.reference import PAPER_SCHEDULE
@@ -140,7 +140,7 @@ def general_engine_records(scenario):
 
 
 def general_engine_run(scenario, seed=1, backend="numba"):
-    """The flagship's CTC run of a :class:`~looplab.setups.birotor.BirotorScenario` on the
+    """The flagship's CTC run of a :class:`~looplab.plants.birotor.setup.BirotorScenario` on the
     general engine (:func:`general_engine_records`): a cross-check of the two engines, which
     compute the same loop (the tests compare their Eq. 24)."""
     from ...engine.mimo import simulate_system

@@ -1,5 +1,5 @@
 """Book chapter 6 (Blachuta & Grygiel) in the registry: the control path, disturbance,
-noise and analog filter of :mod:`looplab.models.ch06` as one LTI plant with the two white
+noise and analog filter of :mod:`looplab.plants.ch06.model` as one LTI plant with the two white
 noises as disturbance inputs, and the chapter's own controllers, its PID and the MV LQG.
 
 ``looplab simulate ch06 --controller pid`` runs the Table-2 loop (h = 0.2 s, wide-band
@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from ...models.ch06 import FILTERS, Ch06Params, build_system
+from .model import FILTERS, Ch06Params, build_system
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from .system import NOISE, ch06_plant, design_lqg, lqg_controller, pid_controller
 
@@ -63,7 +63,7 @@ class Ch06PlantParams(Ch06Params):
             raise ValueError(f"h={self.h!r}: the sampling period must be a finite number > 0 s")
 
     def model(self) -> Ch06Params:
-        """The :class:`~looplab.models.ch06.Ch06Params` part."""
+        """The :class:`~looplab.plants.ch06.model.Ch06Params` part."""
         return Ch06Params(**{f.name: getattr(self, f.name) for f in fields(Ch06Params)})
 
 

@@ -1,5 +1,5 @@
 """The chapter-6 loop on the general engine: the continuous system of
-:func:`looplab.models.ch06.build_system` as a :class:`~looplab.engine.system.SystemPlant`
+:func:`looplab.plants.ch06.model.build_system` as a :class:`~looplab.engine.system.SystemPlant`
 made of the general LTI kernels, and the chapter's two controllers behind the engine's
 frame signature.
 
@@ -25,7 +25,7 @@ from ...controllers.pid import PID
 from ...controllers.pid import pid_step as _pid_step
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemController, SystemPlant
-from ...models.ch06 import Ch06System
+from .model import Ch06System
 from ..lti import lti_matrices, lti_mimo_deriv, lti_mimo_output, pack_lti
 
 #: the chapter's white noises: unit two-sided spectral density on both inputs

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ...setups.birotor import PAPER_LAMBDAS, BirotorScenario, simulate
-from ...setups.birotor_batch import monte_carlo, summarize
+from ...plants.birotor.setup import PAPER_LAMBDAS, BirotorScenario, simulate
+from ...plants.birotor.monte_carlo import monte_carlo, summarize
 
 
 def run(base: BirotorScenario, lambdas=PAPER_LAMBDAS, seed: int = 1, seeds=5, backend: str = "numba") -> dict:

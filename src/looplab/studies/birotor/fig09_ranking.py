@@ -11,7 +11,7 @@ import math
 
 import pandas as pd
 
-from ...setups.birotor import PAPER_LAMBDAS, BirotorScenario
+from ...plants.birotor.setup import PAPER_LAMBDAS, BirotorScenario
 from .sweep import lambda_sweep
 
 

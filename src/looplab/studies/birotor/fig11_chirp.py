@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from ...analysis.metrics import band_errors
-from ...setups.birotor import BirotorScenario, simulate
+from ...plants.birotor.setup import BirotorScenario, simulate
 from ...signals.reference import Chirp
 
 CHIRP_LAMBDA = 2.75

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from ...analysis.metrics import recovery_time
-from ...setups.birotor import BirotorScenario, simulate
+from ...plants.birotor.setup import BirotorScenario, simulate
 
 DIST_LAMBDA = 2.25
 ONSET_S = 40.0

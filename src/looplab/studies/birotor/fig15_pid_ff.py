@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ...setups.birotor import BirotorScenario, simulate
+from ...plants.birotor.setup import BirotorScenario, simulate
 from ...signals.reference import PAPER_SCHEDULE
 
 CTC_LAMBDA = 2.25

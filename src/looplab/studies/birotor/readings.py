@@ -9,8 +9,8 @@ written ``"delay/consistent"``. Which reading reproduces the paper is measured b
 
 from __future__ import annotations
 
-from ...models.birotor import ACTUATORS, INVERSE_GAINS, BirotorParams
-from ...setups.birotor import BirotorScenario
+from ...plants.birotor.model import ACTUATORS, INVERSE_GAINS, BirotorParams
+from ...plants.birotor.setup import BirotorScenario
 
 READINGS = tuple(f"{a}/{g}" for a in ACTUATORS for g in INVERSE_GAINS)
 

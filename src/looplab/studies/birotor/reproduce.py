@@ -13,8 +13,8 @@ import datetime as _dt
 import platform
 import time
 
-from ...setups.birotor import BirotorScenario
-from ...setups.birotor_batch import monte_carlo, summarize
+from ...plants.birotor.setup import BirotorScenario
+from ...plants.birotor.monte_carlo import monte_carlo, summarize
 from . import claims as claims_mod
 from . import fig08_lambdas, fig09_ranking, fig11_chirp, fig12_disturbance, fig15_pid_ff, fig16_robustness
 from .readings import DEFAULT_INTEGRATION, READINGS, default_reading, parse, scenario

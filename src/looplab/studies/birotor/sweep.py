@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 
-from ...setups.birotor import BirotorScenario
-from ...setups.birotor_batch import monte_carlo, summarize
+from ...plants.birotor.setup import BirotorScenario
+from ...plants.birotor.monte_carlo import monte_carlo, summarize
 
 
 def _check_lambdas(lambdas) -> list[float]:
@@ -49,7 +49,7 @@ def lambda_sweep(
         Everything but Lambda (plant, model, actuator reading, noise, ...); the controller
         is forced to ``"ctc"``.
     backend, progress, scheduler
-        Passed to :func:`looplab.setups.birotor_batch.monte_carlo`.
+        Passed to :func:`looplab.plants.birotor.monte_carlo.monte_carlo`.
 
     Returns
     -------

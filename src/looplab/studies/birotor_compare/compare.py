@@ -14,8 +14,8 @@ import numpy as np
 
 from ...analysis.metrics import recovery_time
 from ...engine.batch import run_metrics, run_results
-from ...setups.birotor import BirotorScenario
-from ...setups.birotor_batch import summarize
+from ...plants.birotor.setup import BirotorScenario
+from ...plants.birotor.monte_carlo import summarize
 from ..birotor.claims import UNAFFECTED_REL
 from ..birotor.fig11_chirp import sweep_chirp
 from ..birotor.fig12_disturbance import DURATIONS_S, ONSET_S, THRESHOLD_DEG

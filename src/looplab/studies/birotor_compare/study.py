@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ...core.jsonable import to_jsonable
 from ...report.document import Document, to_html, to_markdown
-from ...setups.birotor import BirotorScenario
+from ...plants.birotor.setup import BirotorScenario
 from . import compare as K
 from . import contenders as C
 
@@ -40,7 +40,7 @@ def run_study(out, seeds: int = 40, quick: bool = False, backend: str = "numba",
     if g is not None:
         from dataclasses import replace
 
-        from ...controllers.pid_ff import TABLE3
+        from ...plants.birotor.pid_ff import TABLE3
 
         pid = replace(TABLE3, kp=g["kp"], ki=g["ki"], source="less aggressive, no overshoot peaks")
         conts.append(C.Contender(g_label, "grid of K_P, K_I scalings, no overshoot peaks", "pid-ff", pid=pid))

@@ -12,7 +12,7 @@ import numpy as np
 
 from ...analysis.sampled_variance import SampledPlant, lqg_variance, pid_variance
 from ...controllers.lqg import MVLQG, design_mv_lqg
-from ...models.ch06 import Ch06Params, Ch06System, analog_filter, build_system, control_path
+from ...plants.ch06.model import Ch06Params, Ch06System, analog_filter, build_system, control_path
 from ...tuning.reaction_curve import qdr_settings, two_point_fit
 from ...tuning.variance_optimal import optimal_pid
 

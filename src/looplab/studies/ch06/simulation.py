@@ -1,7 +1,7 @@
 """The chapter-6 loops on looplab's general engine, and the Monte Carlo check of the exact
 variances.
 
-The continuous system of :func:`looplab.models.ch06.build_system` runs as the registered
+The continuous system of :func:`looplab.plants.ch06.model.build_system` runs as the registered
 plant ``ch06`` (:func:`looplab.plants.ch06.system.ch06_plant`: the general LTI kernels,
 command ``u``, outputs ``z`` and ``y``, the two white noises as the disturbance inputs
 ``xi_d`` and ``xi_n``); the PID is looplab's own (:func:`~looplab.controllers.pid.pid_step`
@@ -14,7 +14,7 @@ White noise of unit intensity is the engine's in-loop process noise
 standard normal of the run's process-noise stream (:func:`looplab.engine.mimo.process_seed`
 of the seed), scaled by ``sqrt(q/dt)`` and held over the step. That is a slightly
 different process from continuous white noise; its exact effect is
-:func:`looplab.models.lti.zoh_noise_covariance` (a held sample of variance ``q/dt`` per
+:func:`looplab.engine.lti.zoh_noise_covariance` (a held sample of variance ``q/dt`` per
 inner step), so every run is compared both with the variance of the model the engine
 integrates (the test: agreement within sampling error) and with the continuous model's
 exact variance (the size of the bias). RK4's own error per inner step is of order
@@ -41,8 +41,8 @@ from ...controllers.lqg import MVLQG
 from ...engine.mimo import LANES, run_system_batch, simulate_system
 from ...engine.references import steps
 from ...engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant
-from ...models.ch06 import Ch06System
-from ...models.lti import zoh_noise_covariance
+from ...plants.ch06.model import Ch06System
+from ...engine.lti import zoh_noise_covariance
 from ...plants.ch06.system import DISTURBANCES, NOISE, ch06_plant, lqg_controller, pid_controller
 
 __all__ = [

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ...models.ch06 import build_system
+from ...plants.ch06.model import build_system
 from . import figures
 from .cases import TABLE2_H, TABLE2_PARAMS, evaluate, lqg_for, sampled, table2, table2_verdicts
 from .claims import check_claims

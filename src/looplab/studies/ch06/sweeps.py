@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ...models.ch06 import FILTERS, Ch06Params
+from ...plants.ch06.model import FILTERS, Ch06Params
 from .cases import evaluate
 
 H_GRID = (0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)

@@ -63,8 +63,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.kernel import kernel
-from ..models.birotor import BirotorParams, static_curve
+from ...core.kernel import kernel
+from .model import BirotorParams, static_curve
 from .ctc import inverse_gain
 
 DEG = math.pi / 180.0

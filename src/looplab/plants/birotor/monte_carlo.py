@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..engine.batch import run_metrics
-from ..engine.simulate import BACKENDS
-from .birotor import BirotorScenario, build
+from ...engine.batch import run_metrics
+from ...engine.simulate import BACKENDS
+from .setup import BirotorScenario, build
 
 
 #: the records a Monte Carlo runs on the general engine: ``"tuned"`` the single-output records of
@@ -57,7 +57,7 @@ def monte_carlo(
         rec = build(s)
         jobs.extend((*rec, seed) for seed in seeds)
     if scheduler is not None:
-        from ..engine.distributed import run_metrics_distributed
+        from ...engine.distributed import run_metrics_distributed
 
         flat = run_metrics_distributed(jobs, scheduler, backend=backend, progress=progress)
     else:
@@ -70,7 +70,7 @@ def _general_records(scenarios, strict: bool):
     is not covered (``strict``: its ValueError)."""
     from dataclasses import replace
 
-    from ..plants.birotor.system import general_engine_records
+    from .system import general_engine_records
 
     out = []
     for s in scenarios:
@@ -88,8 +88,8 @@ def _general_metrics(records, seeds, backend: str, progress: bool) -> list:
     """Every record under every seed on the general engine, as the tuned loop's metrics dicts
     (:func:`looplab.engine.result.metrics_dict`: the same keys in the same order; a command that
     is not finite counts as diverged there too)."""
-    from ..engine.mimo import run_system_metrics
-    from ..engine.result import siso_metrics
+    from ...engine.mimo import run_system_metrics
+    from ...engine.result import siso_metrics
 
     jobs = [(*rec, seed) for rec in records for seed in seeds]
     bar = None

@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.signal as ssig
 
-from .lti import LTIPlant
+from ...engine.lti import LTIPlant
 
 NOISE_TYPES = ("wide", "narrow", "mixed")
 FILTERS = ("none", "butterworth", "kalman")

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from ..core.kernel import kernel
-from ..models.birotor import INVERSE_GAINS, BirotorParams, static_curve
+from ...core.kernel import kernel
+from .model import INVERSE_GAINS, BirotorParams, static_curve
 
 DEG = math.pi / 180.0
 C_LAMBDA, C_THETA, C_D, C_GAIN, C_TS, C_C0, C_C1, C_C2, C_C3, C_C4 = range(10)

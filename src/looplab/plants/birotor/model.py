@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
-from ..core.kernel import kernel
+from ...core.kernel import kernel
 
 DEG = math.pi / 180.0
 

@@ -7,7 +7,7 @@ block asks for
 
 ``alpha''_des = alpha''_N + 2 Lambda e' + Lambda^2 e + K tanh(S / w)``  (deg/s^2),
 
-and the inverse-dynamics block is the CTC's (Eq. 23, :mod:`looplab.controllers.ctc`):
+and the inverse-dynamics block is the CTC's (Eq. 23, :mod:`looplab.plants.birotor.ctc`):
 ``u = g [Theta alpha''_des (rad/s^2) + d alpha' (deg/s)] + F(alpha)``. With an exact model
 and no delay the loop then realises Eq. 13b, whose solution is
 ``sinh(S(t)/w) = sinh(S(0)/w) exp(-K t / w)``: S falls at the rate K while ``|S| >> w``
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.kernel import kernel
-from ..models.birotor import BirotorParams, static_curve
+from ...core.kernel import kernel
+from .model import BirotorParams, static_curve
 from .ctc import inverse_gain
 
 DEG = math.pi / 180.0

@@ -14,15 +14,15 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from ..controllers.ctc import ctc_params, ctc_step
-from ..controllers.ctc import N_STATE as CTC_NSTATE
-from ..controllers.pid_ff import TABLE3, PIDFFGains, pid_ff_params, pid_ff_state, pid_ff_step
-from ..engine.simulate import n_periods
-from ..engine.spec import Controller, Loop, Plant, Reference, Sensor
-from ..models import birotor as bm
-from ..models.birotor import TABLE2, BirotorParams
-from ..signals import disturbance as dist_mod
-from ..signals.reference import PAPER_DURATION, PAPER_SCHEDULE, Chirp, schedule
+from .ctc import ctc_params, ctc_step
+from .ctc import N_STATE as CTC_NSTATE
+from .pid_ff import TABLE3, PIDFFGains, pid_ff_params, pid_ff_state, pid_ff_step
+from ...engine.simulate import n_periods
+from ...engine.spec import Controller, Loop, Plant, Reference, Sensor
+from . import model as bm
+from .model import TABLE2, BirotorParams
+from ...signals import disturbance as dist_mod
+from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE, Chirp, schedule
 
 CONTROLLERS = ("ctc", "pid-ff")
 REFERENCES = ("paper", "chirp", "steps")
@@ -237,9 +237,9 @@ def simulate(s: BirotorScenario, seed: int | None = 0, backend: str = "python", 
         ``time``, ``signals`` (``ref``, ``y``, ``u``, ...), ``to_pandas()`` (units in
         ``df.attrs["units"]``), ``step_metrics()`` and ``plot()``.
     """
-    from ..engine.mimo import simulate_system
-    from ..engine.result import SimResult
-    from ..plants.birotor.system import general_engine_records
+    from ...engine.mimo import simulate_system
+    from ...engine.result import SimResult
+    from .system import general_engine_records
 
     plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
     run = replace(run, record=record, decimate=decimate)

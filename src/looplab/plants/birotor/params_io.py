@@ -17,7 +17,7 @@ from pathlib import Path
 
 import tomli_w
 
-from .birotor import TABLE2, BirotorParams
+from .model import TABLE2, BirotorParams
 
 _FIELDS = {f.name: f for f in fields(BirotorParams)}
 

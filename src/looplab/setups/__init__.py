@@ -1,1 +1,0 @@
-"""Set-ups: a plant, a controller, a reference and a loop assembled for the engine."""
