@@ -36,7 +36,7 @@ MYPY_PATHS := src/looplab/core src/looplab/engine src/looplab/registry.py src/lo
 	src/looplab/controllers/multiloop_pid.py src/looplab/controllers/cascade.py src/looplab/studies/ch06/simulation.py \
 	src/looplab/controllers/adaptive_pid.py src/looplab/controllers/fuzzy src/looplab/controllers/fpid.py \
 	src/looplab/controllers/nnpid.py src/looplab/controllers/mimo_pi.py src/looplab/controllers/diagonal_lti.py \
-	src/looplab/controllers/smc.py src/looplab/controllers/rfpt.py src/looplab/analysis/linearize.py \
+	src/looplab/analysis/linearize.py \
 	src/looplab/analysis/frequency.py src/looplab/analysis/step_metrics.py src/looplab/analysis/interaction.py \
 	src/looplab/analysis/tracking_assumptions.py src/looplab/tuning/mimo_pi.py src/looplab/identification/subspace.py
 

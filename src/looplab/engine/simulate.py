@@ -205,9 +205,9 @@ def simulate(
 
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
-    recs = system_records(plant, ctrl, ref, loop, sensor, disturbance, wsig, wdt)
-    pk = M.pack(*recs, seed=seed)
-    fn = M._loop(backend, recs[0], recs[1], recs[2], pk.cfg[M.K.C_METHOD], False, M.sizes(pk))
+    sp, sc, sr, run, sens, dist = system_records(plant, ctrl, ref, loop, sensor, disturbance, wsig, wdt)
+    pk = M.pack(sp, sc, sr, run, sens, dist, seed=seed)
+    fn = M._loop(backend, sp, sc, sr, pk.cfg[M.K.C_METHOD], False, M.sizes(pk))
     per = tuple(np.ascontiguousarray(a)[None] for a in pk.per_run)
     trace = np.zeros((1, pk.nrec, pk.ncol))
     met = np.zeros((1, pk.nmet))
@@ -216,5 +216,5 @@ def simulate(
         backend,
         (per[0], per[1], per[2].copy(), per[3], per[4].copy(), per[5].copy(), pk.cfg, pk.shared, *per[6:], trace, met),
     )
-    tr, m = tuned_arrays(trace[0], met[0], len(recs[0].disturbances), recs[0].nx)
+    tr, m = tuned_arrays(trace[0], met[0], len(sp.disturbances), sp.nx)
     return SimResult.from_kernel(tr, m, plant, ctrl, loop, meta or {})

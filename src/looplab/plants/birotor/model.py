@@ -16,6 +16,7 @@ otherwise. The plant input is the *delayed* command (the engine holds the dead t
 from __future__ import annotations
 
 import math
+from typing import Any
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
@@ -125,7 +126,7 @@ class BirotorParams:
     def scaled(self, **factors) -> "BirotorParams":
         """A copy with named parameters multiplied; ``static=`` scales A and c0..c4 together.
         The copy's ``source`` says what was scaled (it is no longer the table it came from)."""
-        ch = {}
+        ch: dict[str, Any] = {}
         for name, k in factors.items():
             if name == "static":
                 for n in ("A", "c0", "c1", "c2", "c3", "c4"):

@@ -52,7 +52,7 @@ def monte_carlo(
         if records is not None:
             flat = _general_metrics(records, seeds, backend, progress)
             return [flat[i * n : (i + 1) * n] for i in range(len(scenarios))]
-    jobs = []
+    jobs: list[tuple] = []
     for s in scenarios:
         rec = build(s)
         jobs.extend((*rec, seed) for seed in seeds)
@@ -97,7 +97,7 @@ def _general_metrics(records, seeds, backend: str, progress: bool) -> list:
         from tqdm import tqdm
 
         bar = tqdm(total=len(jobs), desc="runs", unit="run")
-    flat = []
+    flat: list[dict] = []
     step = 1024  # runs per call, so that a progress bar moves
     for a in range(0, len(jobs), step if bar is not None else max(1, len(jobs))):
         part = jobs[a : a + step] if bar is not None else jobs
