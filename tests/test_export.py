@@ -215,7 +215,7 @@ def test_cli_export_and_errors(tmp_path, capsys):
 @pytest.mark.parametrize("controller", ["smc", "ctc-rfpt"])
 def test_beyond_controllers_board_loop_is_the_engines(controller):
     """The sliding mode and the CTC with RFPT behind the general controller signature
-    (deploy/export/frames.py): the program's Loop as the controller of the general engine
+    (plants/birotor/system.py): the program's Loop as the controller of the general engine
     issues the commands of the engine running that kernel itself, bit for bit."""
     from dataclasses import replace
 

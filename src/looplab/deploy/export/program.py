@@ -39,7 +39,7 @@ from ...plants.birotor.system import ctc_frame, pid_ff_frame
 from ...plants.birotor.setup import CTC_TS, SENSOR_RANGE
 from ...signals.reference import PAPER_SCHEDULE, SMOOTHER_T
 from . import board
-from .frames import ctc_rfpt_frame, smc_frame
+from ...plants.birotor.system import ctc_rfpt_frame, smc_frame
 from .kernels import kernel_source
 
 TARGETS = ("circuitpython", "micropython")

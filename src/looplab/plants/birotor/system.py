@@ -9,6 +9,8 @@ from __future__ import annotations
 from ...core.kernel import kernel
 from .ctc import ctc_step
 from .pid_ff import pid_ff_step
+from .rfpt import ctc_rfpt_step
+from .smc import smc_step
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemPlant
 from . import model as bm
@@ -77,6 +79,18 @@ def pid_ff_frame(s, p, frame, u):
     """The PID with nonlinear feedforward (Eqs. 25-26) behind the general engine's controller
     signature."""
     u[0] = pid_ff_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
+
+
+@kernel
+def smc_frame(s, p, frame, u):
+    """The sliding-mode controller (Eq. 13) behind the general controller signature."""
+    u[0] = smc_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
+
+
+@kernel
+def ctc_rfpt_frame(s, p, frame, u):
+    """The CTC with the RFPT block behind the general controller signature."""
+    u[0] = ctc_rfpt_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
 
 
 def general_engine_records(scenario):
