@@ -1,5 +1,5 @@
 """The flagship's Monte Carlo in its two forms of records, on the one (general) engine: the
-single-output records (``engine="tuned"``: ``looplab.setups.birotor.build`` run by
+single-output records (``engine="tuned"``: ``looplab.plants.birotor.setup.build`` run by
 ``looplab.engine.batch`` through bound adapter kernels) against the birotor's own general
 records (``engine="general"``: ``plants/birotor/system.py: general_engine_records``;
 ``"auto"``, the default, picks them for the CTC and the PID-FF), in one process, alternating
@@ -32,8 +32,8 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=3)
     a = ap.parse_args()
-    from looplab.setups.birotor import BirotorScenario
-    from looplab.setups.birotor_batch import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario
+    from looplab.plants.birotor.monte_carlo import monte_carlo
 
     cases = {
         "ctc sweep 6 x 1000": ([BirotorScenario(controller="ctc", lam=lam) for lam in LAMBDAS], range(1000)),

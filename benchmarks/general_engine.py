@@ -1,11 +1,11 @@
 """The flagship's two forms of records on the one (general) engine, and Wood-Berry's batch.
 
 * The flagship run (``BirotorScenario()``, CTC Lambda = 2.25, noise on, RK4 at 4 ms) in its
-  single-output records (``looplab.setups.birotor.build`` run by
+  single-output records (``looplab.plants.birotor.setup.build`` run by
   ``looplab.engine.simulate.simulate``: the controller and plant behind bound adapter
   kernels; "tuned records") and in its own general records
   (``plants/birotor/system.py: general_engine_run``; "general records"), and through the
-  public ``looplab.setups.birotor.simulate`` (the general records, named as a ``SimResult``).
+  public ``looplab.plants.birotor.setup.simulate`` (the general records, named as a ``SimResult``).
   There is one loop since issue 10 (the tuned single-output loop is gone), so the ratio is the
   adapters' price, not a second engine's. They compute the same bits (checked here). Paired
   rounds (one of each, alternately), median of the rounds' bests.
@@ -48,7 +48,7 @@ def main(argv=None) -> int:
     from looplab import registry as R
     from looplab.engine.simulate import simulate as simulate_records
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, build, simulate
+    from looplab.plants.birotor.setup import BirotorScenario, build, simulate
 
     s = BirotorScenario()
     rec = build(s)

@@ -3,7 +3,7 @@ records, counted by callgrind (wall-clock time on a shared, loaded machine is no
 instruction count is not).
 
 There is one engine since issue 10 (the tuned single-output loop is gone): ``tuned`` now means
-the flagship's single-output records (``looplab.setups.birotor.build``, ``looplab.engine.spec``)
+the flagship's single-output records (``looplab.plants.birotor.setup.build``, ``looplab.engine.spec``)
 run on the general engine through bound adapter kernels, ``general`` its own general records.
 
 Three cases, each warm (a first, native process compiles into a private numba cache; the
@@ -91,8 +91,8 @@ def _flagship_batch(case: str):
 
     from looplab.engine import mimo as M
     from looplab.plants.birotor import system as BS
-    from looplab.setups.birotor import BirotorScenario
-    from looplab.setups.birotor_batch import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario
+    from looplab.plants.birotor.monte_carlo import monte_carlo
 
     s = BirotorScenario()
     seeds = list(range(N_BATCH))
@@ -109,7 +109,7 @@ def _flagship_batch(case: str):
 def _single(case: str):
     from looplab.engine.simulate import simulate
     from looplab.plants.birotor.system import general_engine_run
-    from looplab.setups.birotor import BirotorScenario, build
+    from looplab.plants.birotor.setup import BirotorScenario, build
 
     inner = os.environ.get("LOOPLAB_BENCH_INNER_STEP")
     s = BirotorScenario(inner_step=float(inner)) if inner else BirotorScenario()

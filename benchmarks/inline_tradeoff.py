@@ -2,7 +2,7 @@
 
 For each setting, a fresh process (with an empty numba cache of its own) compiles the CTC
 and PID-FF loops of the flagship on the general engine, the one loop since issue 10: the
-single run (``looplab.setups.birotor.simulate``) and the batch
+single run (``looplab.plants.birotor.setup.simulate``) and the batch
 (``setups.birotor_batch.monte_carlo(engine="general")``, what ``looplab birotor sweep``
 runs), both on the birotor's general records. Then it runs a 200-run batch (100 of each)
 three times. Prints CPU seconds of the compile and CPU milliseconds per run (the best of
@@ -21,8 +21,8 @@ import time
 
 
 def child():
-    from looplab.setups.birotor import BirotorScenario, simulate
-    from looplab.setups.birotor_batch import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario, simulate
+    from looplab.plants.birotor.monte_carlo import monte_carlo
 
     s = BirotorScenario()
     sp = s.replace(controller="pid-ff")

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from looplab.engine.simulate import n_periods, noise_for
-from looplab.setups.birotor import build
+from looplab.plants.birotor.setup import build
 from looplab.signals.reference import smoother_advance, smoother_matrices, smoother_outputs
 
 

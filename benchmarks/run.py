@@ -7,8 +7,8 @@ RK4 at the inner step 4 ms in every contestant.
 
 There is one engine, the general one (``looplab.engine.mimo``). The flagship reaches it in
 two forms of records: its own general records (``plants/birotor/system.py:
-general_engine_records``; what ``looplab.setups.birotor.simulate`` and ``looplab birotor
-sweep`` run) and the single-output records of ``looplab.setups.birotor.build``
+general_engine_records``; what ``looplab.plants.birotor.setup.simulate`` and ``looplab birotor
+sweep`` run) and the single-output records of ``looplab.plants.birotor.setup.build``
 (``looplab.engine.spec``), run through bound adapter kernels by ``looplab.engine.batch``. Both
 give the same bits.
 
@@ -33,7 +33,7 @@ Peak memory per contestant is tracemalloc's peak (Python and numpy allocations) 
 separate, untimed repetition. Timings are wall-clock seconds; the machine's load average
 is recorded with them because other processes share the two cores.
 
-Usage: ``python benchmarks/run.py [--quick] [--out benchmarks/results/bench.json]``.
+Usage: ``python benchmarks/run.py [--quick] [--no-extras] [--out benchmarks/results/bench.json]``.
 """
 
 from __future__ import annotations
@@ -134,7 +134,7 @@ def peak_mb(fn) -> float:
 
 
 def flagship():
-    from looplab.setups.birotor import BirotorScenario
+    from looplab.plants.birotor.setup import BirotorScenario
 
     return BirotorScenario()  # 85 s, CTC Lambda 2.25, Table 2 (lag), noise on, inner step 4 ms
 
@@ -146,8 +146,8 @@ def mem_batch(n_runs: int, records: str = "general") -> dict:
     (``setups.birotor_batch.monte_carlo(engine="general")``, what ``looplab birotor sweep``
     runs), ``"tuned"`` the single-output records (``engine.batch.run_metrics``)."""
     from looplab.engine.batch import run_metrics
-    from looplab.setups.birotor import build
-    from looplab.setups.birotor_batch import monte_carlo
+    from looplab.plants.birotor.setup import build
+    from looplab.plants.birotor.monte_carlo import monte_carlo
 
     s = flagship()
     if records == "general":
@@ -191,7 +191,7 @@ def cold_compile() -> dict:
     """Child process: cold compile time of the single-run and the batch kernels."""
     t0 = time.perf_counter()
     from looplab.engine.batch import run_metrics
-    from looplab.setups.birotor import build, simulate
+    from looplab.plants.birotor.setup import build, simulate
 
     t1 = time.perf_counter()
     s = flagship()
@@ -238,6 +238,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small counts (checks the script, not the machine)")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "bench.json"))
+    ap.add_argument(
+        "--no-extras", action="store_true", help="skip startup.py, general_engine.py and the bench_*.py scripts"
+    )
     ap.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
@@ -265,8 +268,8 @@ def main(argv=None) -> int:
     import pc_loop
     from looplab.engine.batch import LANES, run_metrics
     from looplab.plants.birotor.system import general_engine_records
-    from looplab.setups.birotor import build, simulate
-    from looplab.setups.birotor_batch import GENERAL_LANES, monte_carlo
+    from looplab.plants.birotor.setup import build, simulate
+    from looplab.plants.birotor.monte_carlo import GENERAL_LANES, monte_carlo
 
     s = flagship()
     n_periods = int(round(s.duration / s.Ts))
@@ -446,7 +449,7 @@ def main(argv=None) -> int:
     # the Fig. 9 + Fig. 16 study, warm
     from looplab.studies.birotor.robustness import robustness_table
     from looplab.studies.birotor.sweep import lambda_sweep
-    from looplab.setups.birotor import PAPER_LAMBDAS
+    from looplab.plants.birotor.setup import PAPER_LAMBDAS
 
     lambda_sweep(PAPER_LAMBDAS, 1)
     robustness_table(1)
@@ -557,7 +560,7 @@ def main(argv=None) -> int:
     with open(md, "w") as fh:
         fh.write(markdown(res))
     print(f"\n  written {args.out} and {md}")
-    if not quick:
+    if not quick and not args.no_extras:
         # start-up of the command line in new processes, cold and warm cache (startup.json)
         subprocess.run([sys.executable, os.path.join(HERE, "startup.py")], check=True)
         # the flagship's two forms of records on the general engine; Wood-Berry's batch (general_engine.json)
