@@ -129,7 +129,7 @@ def _frame_direct(s, ys, skip=(), numba=False):
             continue
         f = frame(
             step, refk, cs, ctrl.params, rs, ref.params, fs, fr, np.array([float(y)]), np.zeros(1), vsrc, u, uc, k,
-            ctrl.Ts, k >= kstart, umin, umax, ylim,
+            ctrl.Ts, k >= kstart, umin, umax, ylim, 1, 1,
         )  # fmt: skip
         out_u.append(uc[0])
         out_v.append(fr[F_V, 0])

@@ -70,16 +70,19 @@ def frame_reset(fs):
 
 
 @kernel
-def controller_frame(ctrl, reference, cs, cp, rs, rp, fs, fr, ym, vx, vsrc, u, uc, k, ts, active, umin, umax, ylim):
+def controller_frame(
+    ctrl, reference, cs, cp, rs, rp, fs, fr, ym, vx, vsrc, u, uc, k, ts, active, umin, umax, ylim, ny, nu
+):
     """The controller side of tick ``k`` for the measurements ``ym``; see the module.
 
     ``cs, cp``: the controller's state and parameters; ``rs, rp`` the reference's;
     ``vx``: velocities measured by the caller, used for the outputs with ``vsrc[i] >= 0``;
     ``active``: control has started (before it the command is 0); ``umin, umax`` per
-    input, ``ylim`` per output. Fills ``fr``, ``u`` (the controller's raw command) and
+    input, ``ylim`` per output; ``ny``, ``nu`` the numbers of outputs and inputs (constants of
+    the engine's compiled loop, so its loops here have known trip counts). Fills ``fr``, ``u``
+    (the controller's raw command) and
     ``uc`` (saturated; 0 under a fault). Returns the fault (``FAULT_*``, latched in ``fs``:
     once set, every later frame commands 0)."""
-    ny = len(ym)
     first = fs[FS_KPREV] < 0.0
     # (k - k_prev) Ts is exactly Ts for consecutive ticks: Delta y / Ts bit for bit
     gap = (k - fs[FS_KPREV]) * ts
@@ -100,7 +103,6 @@ def controller_frame(ctrl, reference, cs, cp, rs, rp, fs, fr, ym, vx, vsrc, u, u
         for i in range(ny):
             if not abs(fr[F_Y, i]) <= ylim[i]:  # beyond the limit, or not a number
                 fault = FAULT_LIMIT
-    nu = len(u)
     for j in range(nu):
         u[j] = 0.0
     if active and fault == FAULT_NONE:

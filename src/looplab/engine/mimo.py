@@ -230,6 +230,7 @@ def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> dict:
         "nb": int(brk.shape[0]),
         "driven": bool(np.shape(win)[-2] > 0 or np.shape(wsig)[-2] > 0 or np.any(np.asarray(wq) > 0.0)),
         "odelay": bool(np.any(odl > 0)),
+        "rates": bool(p.cfg[K.C_RATES] > 0.0),
     }
 
 

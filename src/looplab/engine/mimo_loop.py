@@ -294,6 +294,7 @@ def mimo_loop(
     nb,
     driven,
     odelay,
+    rates,
     pp,
     cp,
     cs,
@@ -327,7 +328,8 @@ def mimo_loop(
 
     ``nx, ny, nu, nc, nw``: the numbers of states, outputs, inputs, channels and disturbance
     inputs; ``nb`` of fractional channels; ``driven``: whether a disturbance input is driven
-    (:func:`is_driven`); ``odelay``: whether an output has a dead time. The engine binds them
+    (:func:`is_driven`); ``odelay``: whether an output has a dead time; ``rates``: whether the
+    plant reads its channels' rates (``SystemPlant.input_rates``). The engine binds them
     as constants with the kernels (:func:`looplab.core.kernel.bound`), so the compiled loop
     knows its trip counts and drops the features a run does not use.
 
@@ -425,6 +427,8 @@ def mimo_loop(
                 umin,
                 umax,
                 ylim,
+                ny,
+                nu,
             )
             if fault != FAULT_NONE:
                 # this period's command is never applied
@@ -509,7 +513,7 @@ def mimo_loop(
             nw,
             nb,
             driven,
-            cfg[C_RATES] > 0.0,
+            rates,
         )
         for l in range(nl):
             if not live[l]:
@@ -546,6 +550,7 @@ def run_lanes(
     nb,
     driven,
     odelay,
+    rates,
     pp,
     cp,
     cs,
@@ -577,7 +582,7 @@ def run_lanes(
     while nyr < qmax + 2:
         nyr *= 2
     ws, jac, piv = integrator_scratch_grouped(nl, nx, int(cfg[C_JEVERY]), shared[9])
-    ncr = nc * (2 if cfg[C_RATES] > 0.0 else 1)  # the channels, then their rates
+    ncr = nc * (2 if rates else 1)  # the channels, then their rates
     uc = np.zeros((nl, ncr))
     w = np.zeros((nl, nw))
     noise = np.zeros((nl, nw))
@@ -607,6 +612,7 @@ def run_lanes(
         nb,
         driven,
         odelay,
+        rates,
         pp,
         cp,
         cs,
@@ -641,6 +647,7 @@ def run_batch_lanes(
     nb,
     driven,
     odelay,
+    rates,
     lanes,
     pp,
     cp,
@@ -678,6 +685,7 @@ def run_batch_lanes(
             nb,
             driven,
             odelay,
+            rates,
             pp[a:b],
             cp[a:b],
             cs[a:b],

@@ -200,7 +200,7 @@ class Loop:
         self.ym[0] = y
         fault = controller_frame(CONTROLLER_FRAME, smoothed_setpoint_ref, self.cs, CTRL_PARAMS, self.rs, REF_PARAMS,
                                  self.fs, self.fr, self.ym, self.vx, self.vsrc, self.u, self.uc, k, TS, k >= K_START,
-                                 self.umin, self.umax, self.ylim)
+                                 self.umin, self.umax, self.ylim, 1, 1)
         if fault != FAULT_NONE and not self.fault:
             if fault == FAULT_LIMIT:
                 self.fault = "angle %.2f deg beyond +-%g" % (y, ANGLE_LIMIT)

@@ -113,7 +113,7 @@ def step(y, r, rd=None, rdd=None):
         RS[NY + i] = rd[i] if rd is not None else 0.0
         RS[2 * NY + i] = rdd[i] if rdd is not None else 0.0
     TICK[1] = controller_frame({step_name}, held_setpoint_ref, S, P, RS, RP, FS, FRAME, YM, VX, VSRC, U, UC, k, TS,
-                               k >= K_START, U_MIN, U_MAX, Y_LIMIT)
+                               k >= K_START, U_MIN, U_MAX, Y_LIMIT, NY, NU)
     return UC
 
 
@@ -241,7 +241,7 @@ def check_generic(
         rs[:] = fr4[k, 1:].ravel()
         controller_frame(
             ctrl.step, held_setpoint_ref, s, ctrl.params, rs, rp, fs, fr, fr4[k, 0].copy(), vx, vsrc, u, uc, k,
-            ctrl.Ts, k >= kstart, umin, umax, ylim,
+            ctrl.Ts, k >= kstart, umin, umax, ylim, len(vsrc), len(u),
         )  # fmt: skip
         ours[k] = uc
     if board.shape != ours.shape:

@@ -400,6 +400,8 @@ class HostCore:
             self.umin,
             self.umax_v,
             self.ylim,
+            len(self.ym),
+            len(self.u_raw),
         )
         uc = float(self.u_sat[0])
         self._record_reference(k)
