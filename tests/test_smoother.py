@@ -21,11 +21,10 @@ def run_smoother(u, Ts):
     phi, gam = smoother_matrices(Ts, T)
     m = np.concatenate([phi.ravel(), gam])  # Phi row by row, then Gam: the kernels' flat layout
     s = np.zeros(6)  # the four states at offset 2, as a reference's state holds them
-    tmp = np.zeros(4)
     out = np.zeros((len(u), 3))
     for k, uk in enumerate(u):
         out[k] = smoother_read(s, 2, T)
-        smoother_step(s, 2, uk, m, 0, tmp, 0)
+        smoother_step(s, 2, uk, m, 0)
     return out
 
 

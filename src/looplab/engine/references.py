@@ -163,7 +163,7 @@ def smoothed_channel(s, p, i, ny, first, r_in, fr):
     fr[F_R, i] = a
     fr[F_RD, i] = b
     fr[F_RDD, i] = c
-    smoother_step(s, o, r_in, p, 2, s, 4 * ny)
+    smoother_step(s, o, r_in, p, 2)
 
 
 @kernel

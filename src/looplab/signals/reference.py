@@ -124,18 +124,32 @@ def smoother_read(s, o, T):
 
 
 @kernel
-def smoother_step(s, o, r, m, mo, tmp, to):
+def smoother_row(r, m, mo, i, x0, x1, x2, x3):
+    """Row ``i`` of the step: ``Gam_i r + sum_j Phi_ij x_j``, summed in that order."""
+    acc = m[mo + 16 + i] * r
+    acc += m[mo + 4 * i] * x0
+    acc += m[mo + 4 * i + 1] * x1
+    acc += m[mo + 4 * i + 2] * x2
+    acc += m[mo + 4 * i + 3] * x3
+    return acc
+
+
+@kernel
+def smoother_step(s, o, r, m, mo):
     """One exact ZOH step of the smoother ``s[o : o + 4]`` with the input ``r`` held over
-    the period: Phi row by row at ``m[mo : mo + 16]``, Gam at ``m[mo + 16 : mo + 20]``;
-    ``tmp[to : to + 4]`` is scratch. Flat, not a ``(4, 4)`` view: numba's reshape calls its
-    C helper each time (153 machine instructions per call, each controller period)."""
-    for i in range(4):
-        acc = m[mo + 16 + i] * r
-        for j in range(4):
-            acc += m[mo + 4 * i + j] * s[o + j]
-        tmp[to + i] = acc
-    for i in range(4):
-        s[o + i] = tmp[to + i]
+    the period: Phi row by row at ``m[mo : mo + 16]``, Gam at ``m[mo + 16 : mo + 20]``.
+    Flat, not a ``(4, 4)`` view: numba's reshape calls its C helper each time (153 machine
+    instructions per call, each controller period). The old states are read into locals
+    first: written back into the array they came from, they would otherwise have to be
+    read again after each store (the compiler cannot rule out that the array aliases ``m``)."""
+    x0 = s[o]
+    x1 = s[o + 1]
+    x2 = s[o + 2]
+    x3 = s[o + 3]
+    s[o] = smoother_row(r, m, mo, 0, x0, x1, x2, x3)
+    s[o + 1] = smoother_row(r, m, mo, 1, x0, x1, x2, x3)
+    s[o + 2] = smoother_row(r, m, mo, 2, x0, x1, x2, x3)
+    s[o + 3] = smoother_row(r, m, mo, 3, x0, x1, x2, x3)
 
 
 @kernel

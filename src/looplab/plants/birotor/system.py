@@ -6,6 +6,8 @@ the imports by name."""
 
 from __future__ import annotations
 
+import functools
+
 from ...core.kernel import kernel
 from .ctc import ctc_step
 from .pid_ff import pid_ff_step
@@ -93,6 +95,7 @@ def ctc_rfpt_frame(s, p, frame, u):
     u[0] = ctc_rfpt_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
 
 
+@functools.lru_cache(maxsize=512)
 def general_engine_records(scenario):
     """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
     disturbances) that run a :class:`~looplab.plants.birotor.setup.BirotorScenario` on the general
@@ -102,7 +105,9 @@ def general_engine_records(scenario):
 
     Covers the CTC and the PID-FF on every reference (``"paper"``, ``"steps"``, ``"chirp"``),
     with any plant and model (every actuator reading), sensor, integrator, start angle and
-    torque windows."""
+    torque windows. Memoised per scenario (a frozen record): the records are never changed
+    by the engine, and building them (the smoother's exponential, the steps table) is a tenth
+    of a compiled run."""
     import numpy as np
 
     from .ctc import N_STATE, ctc_params
