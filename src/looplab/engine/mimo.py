@@ -542,6 +542,27 @@ def _columns(plant: SystemPlant) -> tuple[dict, dict]:
     return index, units
 
 
+_PACKED: dict[tuple, tuple] = {}
+
+
+def _packed(plant, ctrl, ref, run, sensors, dist, seed) -> Packed:
+    """:func:`pack`, its checks and packing done once per set of records: a run of the same
+    records with another seed differs in its two noise streams only (as in the batch). The
+    records are kept with the entry, so their ids stay theirs while it lives."""
+    key = (id(plant), id(ctrl), id(ref), run, id(sensors), id(dist))
+    try:
+        hit = _PACKED.get(key)
+    except TypeError:  # a run record with an unhashable field: pack it as it is
+        return pack(plant, ctrl, ref, run, sensors, dist, seed)
+    if hit is None or not all(a is b for a, b in zip(hit[0], (plant, ctrl, ref, sensors, dist))):
+        if len(_PACKED) > 64:
+            _PACKED.clear()
+        hit = _PACKED[key] = ((plant, ctrl, ref, sensors, dist), pack(plant, ctrl, ref, run, sensors, dist, 0))
+    base = hit[1]
+    streams = (pcg64_state(seed), _process_stream(seed, base.per_run[8]))
+    return Packed(base.key, base.cfg, base.shared, base.per_run[:9] + streams, base.nrec, base.ncol, base.nmet)
+
+
 def simulate_system(
     plant: SystemPlant,
     ctrl: SystemController,
@@ -570,7 +591,7 @@ def simulate_system(
     -------
     SystemResult
     """
-    pk = pack(plant, ctrl, ref, run, sensors, dist, seed)
+    pk = _packed(plant, ctrl, ref, run, sensors, dist, seed)
     fn = _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], False, sizes(pk))
     per = tuple(np.ascontiguousarray(a)[None] for a in pk.per_run)
     trace = np.zeros((1, pk.nrec, pk.ncol))
