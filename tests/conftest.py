@@ -3,6 +3,15 @@
 from __future__ import annotations
 
 import json
+import os
+
+# The suite compiles its kernels without numba's IR inlining (looplab.core.kernel.compiled):
+# the same arithmetic in the same order, so the same bits (every backend test still compares
+# compiled with interpreted), at about half the compile time of a cold cache, which is most of
+# the suite's time on a clean machine. What users run, inlined, is checked by tests/test_cache.py's
+# child processes (the flagship's single run and batch, compiled and loaded from the cache),
+# `make run` (Eq. 24 and the claims table) and `make bench`. Set LOOPLAB_INLINE=1 to test that way.
+os.environ.setdefault("LOOPLAB_INLINE", "0")
 
 import pytest
 

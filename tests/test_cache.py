@@ -66,8 +66,8 @@ def test_cache_folder_is_keyed_by_kernel_code_and_module_constants(tmp_path, mon
     assert K.cache_dir(a.outer, {"g": _load(f, "tiny_a", gain="3.0").double}) != d1  # a constant a kernel reads
     assert K.cache_dir(a.outer, {"g": _load(f, "tiny_a", body="GAIN + x").double}) != d1  # a kernel's body
     assert K.cache_dir(a.inner, {"g": a.double}) != d1  # another function
-    monkeypatch.setenv("LOOPLAB_INLINE", "0")
-    assert K.cache_dir(a.outer, {"g": a.double}) != d1
+    monkeypatch.setenv("LOOPLAB_INLINE", "1" if os.environ.get("LOOPLAB_INLINE", "1") == "0" else "0")
+    assert K.cache_dir(a.outer, {"g": a.double}) != d1  # the other inlining
     assert K._code_bytes(a.outer.__code__) != K._code_bytes(a.inner.__code__)
 
 
