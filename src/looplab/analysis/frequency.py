@@ -225,8 +225,8 @@ NOT_LINEARISABLE = {
 def _frame_adapter(step):
     """A tuned-loop step ``step(s, p, y, v, r, rd, rdd) -> u`` behind the general engine's
     signature ``(s, p, frame, u)``. Plain Python: :func:`linearize_controller` calls it
-    interpreted, the same arithmetic as the tuned loop's interpreted backend; the frame's
-    rate estimate is the tuned loop's ``(y_k - y_{k-1}) / Ts``."""
+    interpreted, the same arithmetic as the engine's interpreted backend; the frame's
+    rate estimate is the engine's ``(y_k - y_{k-1}) / Ts``."""
     from ..engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 
     def frame_step(s, p, frame, u):
@@ -237,7 +237,7 @@ def _frame_adapter(step):
 
 def _own_birotor_controller(pm, cm, c, s):
     """The birotor's own PID-FF or SMC exactly as ``looplab simulate birotor --controller NAME``
-    builds it for the tuned loop (its record's step, parameters and state), behind the frame."""
+    builds it for the single-output records (its record's step, parameters and state), behind the frame."""
     from ..engine.system import SystemController
     from ..plants.birotor import _spec
     from ..plants.birotor.beyond import build_with

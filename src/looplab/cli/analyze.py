@@ -7,7 +7,7 @@ whether the linearised closed loop is stable; ``--plot`` draws Bode magnitude an
 the Nyquist curve and (MIMO) the singular values. See :mod:`looplab.analysis.frequency`.
 
 The birotor's own controllers: ``ctc``, ``pid-ff`` (at its own 8 ms period) and ``smc`` are
-linearised as the tuned loop runs them; ``ctc-rfpt`` is refused with the reason (its RFPT
+linearised as the engine runs them; ``ctc-rfpt`` is refused with the reason (its RFPT
 block's ring buffer is a time-varying realisation, so one period's Jacobian is no LTI model).
 """
 
@@ -153,7 +153,7 @@ def register(sub, common) -> None:
         "exactly sampled under a zero-order hold, dead times exact) and print the loop's gain, phase and "
         "delay margins, sensitivity peaks and closed-loop stability; --plot draws Bode, Nyquist and "
         "singular values. The birotor's own ctc, pid-ff (at its 8 ms period) and smc are linearised as "
-        "the tuned loop runs them; ctc-rfpt is refused with the reason.",
+        "the engine runs them; ctc-rfpt is refused with the reason.",
     )
     p.add_argument("plant", help="registered plant name (see 'looplab list')")
     p.add_argument("--controller", default=None, help="controller name (default: the plant's)")

@@ -29,7 +29,7 @@ METRIC_NAMES = {
 }
 
 
-#: units of the tuned loop's traces per plant it serves (its plant record carries none);
+#: units of the single-output records' traces per plant (their plant record carries none);
 #: "output", "rate", "accel", "command", "disturbance", then the states by name
 _UNITS = {
     "birotor": {
@@ -70,7 +70,7 @@ TRACE_LABELS = {
 
 
 def trace_units(plant_name: str, names) -> dict:
-    """Unit of each trace of the tuned loop (``""`` where unknown), ``time`` in s."""
+    """Unit of each trace of a single-output run (``""`` where unknown), ``time`` in s."""
     table = _UNITS.get(plant_name, {})
     out = {"time": "s"}
     for n in names:

@@ -1,6 +1,6 @@
 """The birotor's controllers beyond the paper's experiments: the sliding mode of Eq. 13
 (:mod:`looplab.plants.birotor.smc`) and the CTC with the RFPT block
-(:mod:`looplab.plants.birotor.rfpt`), on the flagship's tuned loop.
+(:mod:`looplab.plants.birotor.rfpt`), in the flagship's single-output records.
 
 Each parameter record knows how to build its engine controller (:meth:`record`), so a
 scenario runs any of them without a string dispatch in the set-up: the set-up's records

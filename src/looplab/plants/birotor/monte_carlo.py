@@ -36,7 +36,7 @@ def monte_carlo(
     (``tcp://host:port``) or ``"local"`` (a loopback ``LocalCluster``) to hand chunks of
     runs to a cluster; None runs here. ``engine``: one of :data:`ENGINES`; the general engine
     runs what :func:`looplab.plants.birotor.system.general_engine_records` covers (the CTC on a
-    step schedule), here (not on a scheduler), and returns the tuned loop's metrics dicts with
+    step schedule), here (not on a scheduler), and returns the single-output metrics dicts with
     the same numbers. Each run's noise comes from its seed alone, so every choice gives the
     same numbers."""
     if backend not in BACKENDS:
@@ -85,7 +85,7 @@ def _general_records(scenarios, strict: bool):
 
 
 def _general_metrics(records, seeds, backend: str, progress: bool) -> list:
-    """Every record under every seed on the general engine, as the tuned loop's metrics dicts
+    """Every record under every seed on the general engine, as the single-output metrics dicts
     (:func:`looplab.engine.result.metrics_dict`: the same keys in the same order; a command that
     is not finite counts as diverged there too)."""
     from ...engine.mimo import run_system_metrics

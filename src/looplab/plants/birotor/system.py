@@ -100,7 +100,7 @@ def general_engine_records(scenario):
     """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
     disturbances) that run a :class:`~looplab.plants.birotor.setup.BirotorScenario` on the general
     engine: the flagship's loop (the smoother that follows the measurement during the start-up,
-    Eq. 24 over the metric window), the same bits as the tuned loop of
+    Eq. 24 over the metric window), the same bits as the single-output records of
     :func:`looplab.plants.birotor.setup.build` (``tests/test_mimo.py``).
 
     Covers the CTC and the PID-FF on every reference (``"paper"``, ``"steps"``, ``"chirp"``),
