@@ -310,7 +310,7 @@ def test_analyze_birotor_pid_ff_at_its_own_period(cli):
     rc, out, err = cli("analyze", "birotor", "--controller", "pid-ff", "--json")
     assert rc == 0, err
     d = json.loads(out)
-    assert d["Ts"] == 0.008  # Table 3's PID period, as the tuned loop runs it (the scenario's is 16 ms)
+    assert d["Ts"] == 0.008  # Table 3's PID period, as the engine runs it (the scenario's is 16 ms)
     assert d["closed_loop_stable"] is True
     (m,) = d["margins"]
     for k in ("gain_margin", "phase_margin", "w_gain_crossover", "w_phase_crossover"):
@@ -330,7 +330,7 @@ def _smc_controller():
 
 def test_smc_linearised_is_eq13_linearised_by_hand():
     """Eq. 13 around rest (e = -dy, v = (1 - 1/z) dy / Ts, tanh'(0) = 1): K(z) by hand
-    against the finite-difference linearisation of the tuned loop's own step."""
+    against the finite-difference linearisation of the controller's own step."""
     from looplab.analysis.linearize import linearize_controller
     from looplab.plants.birotor import smc
     from looplab.plants.birotor.model import static_curve
