@@ -124,7 +124,7 @@ def _jacobian_groups(pat: np.ndarray) -> np.ndarray:
     return np.concatenate(parts).astype(np.int64)
 
 
-@kernel
+@kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def discrete_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     """One sample of a discrete plant for every live lane: ``x <- deriv(x, ...)``."""
     k1 = ws[0]
@@ -135,7 +135,7 @@ def discrete_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
                 x[l, i] = k1[l, i]
 
 
-@kernel
+@kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def euler_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     """Explicit Euler over ``dt`` for every live lane."""
     k1 = ws[0]
@@ -146,7 +146,7 @@ def euler_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
                 x[l, i] += dt * k1[l, i]
 
 
-@kernel
+@kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     """Classical RK4 over ``dt`` for every live lane, stage by stage across the lanes (so
     that their independent slopes overlap). ``ws`` (6, lanes, nx): slopes and stage state.
@@ -200,7 +200,7 @@ def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
                     x[l, i] += c * (k1[l, i] + 2.0 * k2[l, i] + 2.0 * k3[l, i] + k4[l, i])
 
 
-@kernel
+@kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
     """One step of the L-stable Rosenbrock method ROS2 (Verwer, Spee, Blom and
     Hundsdorfer 1999, gamma = 1 + 1/sqrt 2) for every live lane, for stiff plants::
