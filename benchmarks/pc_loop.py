@@ -29,7 +29,7 @@ import numpy as np
 
 from looplab.engine.simulate import n_periods, noise_for
 from looplab.plants.birotor.setup import build
-from looplab.signals.reference import smoother_advance, smoother_matrices, smoother_outputs
+from looplab.signals.reference import smoother_matrices, smoother_read, smoother_step
 
 
 def delayed_command(hist, t, tau, ts):
@@ -66,6 +66,7 @@ def closed_loop_nlsys(scenario):
         raise ValueError(f"integrator={loop.integrator!r}: the python-control contestant has euler and rk4")
     method = 0.0 if loop.integrator == "euler" else 1.0
     phi, gam = smoother_matrices(ts, ref.T)
+    m = np.concatenate([phi.ravel(), gam])  # the smoother kernels' flat layout: Phi by rows, Gam
     rough = np.asarray(ref.values, dtype=float).reshape(-1)[:n]
     hlen = int(math.floor(tau / ts)) + 3
     nx = len(plant.x0)
@@ -74,7 +75,6 @@ def closed_loop_nlsys(scenario):
     deriv, step = plant.deriv, ctrl.step
     w = np.zeros(1)
     k1, k2, k3, k4 = (np.zeros(nx) for _ in range(4))
-    tmp = np.zeros(4)
 
     def update(t, x, u, params):
         x = np.array(x, dtype=float)
@@ -90,8 +90,8 @@ def closed_loop_nlsys(scenario):
             v = (ym - x[IY]) / ts
             x[IY] = ym
             active = k >= kstart
-            r, rd, rdd = smoother_outputs(s, ref.T)
-            smoother_advance(s, u[1] if active else ym, phi, gam, tmp)
+            r, rd, rdd = smoother_read(s, 0, ref.T)
+            smoother_step(s, 0, u[1] if active else ym, m, 0)
             uk = step(x[IE : IE + 1], cp, ym, v, r, rd, rdd) if active else 0.0
             hist[k % hlen] = min(max(uk, umin), umax)
         ua, dua = delayed_command(hist, i * h, tau, ts)

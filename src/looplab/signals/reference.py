@@ -81,40 +81,6 @@ def _smoother_matrices(Ts: float, T: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 @kernel
-def smoother_outputs(s, T):
-    """(alpha_N, alpha_N', alpha_N'') from the smoother state ``s``."""
-    return s[3], (s[2] - s[3]) / T, (s[1] - 2.0 * s[2] + s[3]) / (T * T)
-
-
-@kernel
-def smoother_advance(s, r, phi, gam, tmp):
-    """One exact ZOH step of the smoother with input ``r`` held over the period."""
-    for i in range(4):
-        acc = gam[i] * r
-        for j in range(4):
-            acc += phi[i, j] * s[j]
-        tmp[i] = acc
-    for i in range(4):
-        s[i] = tmp[i]
-
-
-@kernel
-def smoother_advance_packed(s, r, m, o, tmp):
-    """:func:`smoother_advance` with Phi and Gam read from a flat vector: Phi row by row at
-    ``m[o : o + 16]``, Gam at ``m[o + 16 : o + 20]`` (the general engine's reference packs
-    them so). The same products summed in the same order, so the same bits. Why not a
-    ``(4, 4)`` view of ``m``: numba's reshape calls its C helper each time (153 machine
-    instructions per call, each controller period of the general engine's smoothed steps)."""
-    for i in range(4):
-        acc = m[o + 16 + i] * r
-        for j in range(4):
-            acc += m[o + 4 * i + j] * s[j]
-        tmp[i] = acc
-    for i in range(4):
-        s[i] = tmp[i]
-
-
-@kernel
 def smoother_read(s, o, T):
     """(alpha_N, alpha_N', alpha_N'') of the smoother whose four states are ``s[o : o + 4]``.
 

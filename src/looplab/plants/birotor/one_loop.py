@@ -2,7 +2,7 @@
 RFPT), for studies that run them side by side.
 
 Why: the engine compiles one loop per controller kernel (the controller is inlined into
-the loop, :func:`looplab.engine.simulate.loop_for`), plus one parallel batch kernel per
+the loop, :func:`looplab.engine.mimo.loop_for`), plus one parallel batch kernel per
 loop. On a cold numba cache that is ~13 s of CPU per loop and ~3.5 s per batch kernel, and
 ``looplab reproduce birotor-compare --quick`` spent 68 of its 73 s compiling four of each.
 :func:`shared` gives a controller record whose step is :func:`any_step`: the four
