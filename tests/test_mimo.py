@@ -22,6 +22,7 @@ from looplab.engine.system import Disturbances, Run, Sensors
 from looplab.cli.main import main
 from looplab.plants.lti import from_lti
 from looplab.plants.wood_berry import BLT_PI
+from pinned import EQ24_SEED1, close_across_machines
 
 PLUGIN = str(Path(__file__).parent / "plugins" / "two_tank.py")
 WB = {"k": [[12.8, -18.9], [6.6, -19.4]], "T": [[16.7, 21.0], [10.9, 14.4]], "theta": [[1, 3], [7, 3]]}
@@ -187,7 +188,7 @@ def test_list_names_plants_controllers_and_studies(capsys):
 
 def test_birotor_through_the_registry_keeps_eq24(capsys):
     assert main(["simulate", "birotor", "--controller", "ctc", "--set", "lam=2.25", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["iae"] == 38.994543122842835
+    assert close_across_machines(json.loads(capsys.readouterr().out)["iae"], EQ24_SEED1)
 
 
 @pytest.mark.parametrize(
@@ -266,7 +267,8 @@ def test_the_general_engine_computes_the_flagship_bit_for_bit(backend):
     s = BirotorScenario()
     a = engine_simulate(*build(s), seed=1, backend=backend)
     b = general_engine_run(s, seed=1, backend=backend)
-    assert b.metrics["iae"] == a.metrics["iae"] == 38.994543122842835
+    assert b.metrics["iae"] == a.metrics["iae"]  # bit for bit: one machine, one backend
+    assert close_across_machines(a.metrics["iae"], EQ24_SEED1)
     for na, nb in (
         ("y", "alpha"),
         ("ref", "alpha_ref"),

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from looplab.analysis.step_metrics import response_steps, step_info, step_segments, step_summary
+from pinned import EQ24_SEED1, close_across_machines
 
 
 @pytest.mark.parametrize("zeta", [0.2, 0.5, 1.2])
@@ -60,7 +61,7 @@ def test_results_carry_step_metrics_and_units():
 
 def test_simresult_units_and_step_metrics_in_the_cli(cli_json):
     out = cli_json("birotor", "simulate", "--seed", "1", "--backend", "python")
-    assert out["iae_5_85"] == 38.994543122842835  # Eq. 24 unchanged by the additions
+    assert close_across_machines(out["iae_5_85"], EQ24_SEED1)  # Eq. 24 unchanged by the additions
     sm = out["step_metrics"]["y"]
     assert sm["unit"] == "deg" and sm["summary"]["steps"] == 8  # the start-up and the 7 set-point changes
     assert [round(s["to"]) for s in sm["steps"][1:]] == [40, -40, 20, -20, 30, -30, 0]

@@ -57,8 +57,10 @@ def _serve(args):
             announce=announce,
             log=sys.stderr if args.verbose else _Null(),
         )
-    except KeyboardInterrupt:
-        pass
+    except KeyboardInterrupt:  # Ctrl-C is how a server is stopped: report what it served
+        from ..core.interrupt import consumed
+
+        consumed()
     payload = {"runs": rig.runs, "events": rig.events[-50:], "seed": args.seed, "realtime": args.realtime}
     return payload, f"served {rig.runs} run(s)"
 

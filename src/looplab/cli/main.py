@@ -109,6 +109,20 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    from ..core import interrupt
+
+    # Ctrl-C: exit 130 with one line, also when it lands inside a compile or while worker
+    # processes run (core/interrupt.py says why KeyboardInterrupt alone is not enough)
+    message = json.dumps({"error": "interrupted", "field": None, "value": None}) if "--json" in argv else None
+    with interrupt.handling(message or "looplab: interrupted"):
+        try:
+            return _main(argv)
+        except KeyboardInterrupt:
+            interrupt.unwound()
+            return interrupt.EXIT_STATUS
+
+
+def _main(argv) -> int:
     try:
         parser = build_parser(argv)
         args = parser.parse_args(argv)
@@ -126,9 +140,9 @@ def main(argv=None) -> int:
         else:
             print(f"looplab: error: {msg}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("looplab: interrupted", file=sys.stderr)
-        return 130
+    from ..core.interrupt import check
+
+    check()  # an interrupt swallowed inside a compile: nothing printed as if the run had ended
     try:
         if getattr(args, "json", False):
             print(json.dumps(to_jsonable(payload), indent=2))

@@ -16,6 +16,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..core.interrupt import check as check_interrupt
+
 
 @dataclass
 class Document:
@@ -53,6 +55,7 @@ def _md_cell(x) -> str:
 
 
 def to_markdown(doc: Document) -> str:
+    check_interrupt()  # a report is made to be written: none after a Ctrl-C
     out = [f"# {doc.title}", ""]
     for b in doc.blocks:
         kind = b[0]
@@ -102,6 +105,7 @@ code,pre{background:#f4f4f4}pre{padding:0.6em;overflow-x:auto}"""
 
 def to_html(doc: Document, base: Path, embed: bool = True) -> str:
     """HTML with the figures embedded as base64 PNG (``embed``) or linked relatively."""
+    check_interrupt()
     out = [
         "<!DOCTYPE html>",
         "<html><head><meta charset='utf-8'>",

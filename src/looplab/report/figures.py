@@ -6,6 +6,8 @@ from pathlib import Path
 
 import matplotlib
 
+from ..core.interrupt import check as _check_interrupt
+
 matplotlib.use("Agg")  # reports are written headless; no window, no display needed
 
 DPI = 110
@@ -13,6 +15,7 @@ DPI = 110
 
 def save_png(fig, path: Path) -> Path:
     """Write a matplotlib figure as PNG and release it."""
+    _check_interrupt()  # a run interrupted during a compile writes nothing
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
@@ -21,6 +24,7 @@ def save_png(fig, path: Path) -> Path:
 
 
 def save_csv(df, path: Path) -> Path:
+    _check_interrupt()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     df.to_csv(path, index=False, float_format="%.8g")

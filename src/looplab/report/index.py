@@ -29,8 +29,9 @@ def claims_score(payload: dict) -> dict | None:
         return None
     given = payload.get("claims_score")
     if isinstance(given, dict) and "matched" in given and "total" in given:
+        # the study scored itself by the one rule (report.claims.score): print its own text
         k, n = int(given["matched"]), int(given["total"])
-        return {"matched": k, "total": n, "text": f"{k}/{n} claims reproduced"}
+        return {"matched": k, "total": n, "text": given.get("text") or f"{k}/{n} claims reproduced"}
     claims = payload.get("claims")
     if not isinstance(claims, list) or not claims:
         return None

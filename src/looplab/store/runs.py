@@ -27,6 +27,7 @@ import sqlite3
 import subprocess
 from pathlib import Path
 
+from ..core.interrupt import check as check_interrupt
 from ..core.jsonable import to_jsonable
 
 KINDS = ("simulation", "hil", "rig")
@@ -175,6 +176,7 @@ class RunStore:
         and its metadata; returns the new run's id."""
         from .. import __version__
 
+        check_interrupt()  # a run interrupted during a compile stores nothing
         if kind not in KINDS:
             raise ValueError(f"kind={kind!r}: allowed {', '.join(KINDS)}")
         if "time" not in frame.columns:
