@@ -30,6 +30,7 @@ import importlib.util
 import math
 import os
 import pkgutil
+import re
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, ClassVar, Mapping
 
@@ -233,6 +234,53 @@ class PlantModel:
         return [[r.metrics for r in res[i * n : (i + 1) * n]] for i in range(len(points))]
 
 
+@dataclass(frozen=True)
+class ObjectParams:
+    """A plant object (``from_lti``, ``from_function``) carries its numbers: no named
+    parameters to set."""
+
+
+class SystemModel(PlantModel):
+    """A :class:`PlantModel` around a plant object (a
+    :class:`~looplab.engine.system.SystemPlant` from :func:`looplab.plants.lti.from_lti` or
+    :func:`looplab.plants.function.from_function`), so that :func:`simulate`, ``sweep`` and the
+    command line run it as they run a registered plant, without registering it.
+
+    Its default run is a unit set-point step on the first output at t = 0 (``Ts`` 1, 100 time
+    units, as :class:`Scenario`); ``scenario`` replaces it."""
+
+    Params = ObjectParams
+
+    def __init__(self, system: SystemPlant, scenario: "Scenario | None" = None, summary: str = ""):
+        if not isinstance(system, SystemPlant):
+            raise TypeError(
+                f"plant: a SystemPlant (from_lti, from_function) or a PlantModel, got {type(system).__name__}"
+            )
+        self._system = system
+        self.name = system.name  # type: ignore[misc]
+        self.summary = summary or f"a plant object ({len(system.outputs)} output(s), {len(system.inputs)} input(s))"  # type: ignore[misc]
+        self._scenario = scenario if scenario is not None else Scenario(reference={system.outputs[0]: 1.0})
+
+    def system(self, params) -> SystemPlant:
+        return self._system
+
+    def scenario(self) -> Scenario:
+        return self._scenario
+
+
+def as_model(plant_like) -> PlantModel:
+    """A registered plant's name, a :class:`PlantModel` or a plant object -> the model."""
+    if isinstance(plant_like, PlantModel):
+        return plant_like
+    if isinstance(plant_like, SystemPlant):
+        return SystemModel(plant_like)
+    if isinstance(plant_like, str):
+        return plant(plant_like)
+    raise TypeError(
+        f"plant: a registered name, a PlantModel or a plant object (from_lti, from_function), got {type(plant_like).__name__}"
+    )
+
+
 class ControllerModel:
     """A controller in the registry: ``name``, ``summary``, ``Params`` and :meth:`build`.
     ``plants`` lists the plants it is bound to (empty: any plant)."""
@@ -298,6 +346,8 @@ def _check_name(cls, role):
 
 
 def _import_folder(name: str) -> None:
+    if not re.fullmatch(r"[a-z][a-z0-9_-]*", name):  # not a folder's name: nothing to import
+        return
     mod = f"looplab.plants.{name.replace('-', '_')}"
     if importlib.util.find_spec(mod) is not None:
         importlib.import_module(mod)
@@ -512,15 +562,17 @@ def simulate(
     scenario: "str | Scenario | None" = None,
     **settings,
 ):
-    """Simulate a registered plant (a name, or a :class:`PlantModel` such as
-    :func:`looplab.plants.from_file.load_plant` gives) under a registered controller.
+    """Simulate a plant (a registered name, a :class:`PlantModel` such as
+    :func:`looplab.plants.from_file.load_plant` gives, or a plant object of
+    :func:`looplab.plants.lti.from_lti` / :func:`looplab.plants.function.from_function`) under a
+    registered controller.
 
     ``scenario``: one of the plant's named scenarios, or a :class:`Scenario` (default: the
     plant's default). ``settings`` are named plant parameters, controller parameters or
     :class:`Scenario` fields (for example
     ``looplab.registry.simulate("wood-berry", "pi", kp=(0.4, -0.08))``).
     Returns the run's result (``metrics``, ``to_pandas()``, ``plot()``)."""
-    pm = plant_name if isinstance(plant_name, PlantModel) else plant(plant_name)
+    pm = as_model(plant_name)
     cm = get_controller(controller or pm.default_controller, pm)
     base = scenario if isinstance(scenario, Scenario) else pm.scenario_named(scenario)
     p, c, s = split_settings(settings, pm, cm, base)

@@ -84,6 +84,10 @@ EXIT_DIVERGED = 3
 def _simulate(args):
     opt.check_output(args.save_trace, "--save-trace")
     opt.check_output(args.plot, "--plot", kind="figure")
+    if args.save:
+        from ..store import RunStore
+
+        RunStore(args.store)  # a store that cannot be made: one line now, not after the run
     spec = beyond.spec_from_args(args)  # smc, ctc-rfpt: run on the CTC's scenario
     pid = beyond.pid_gains_from_args(args)  # pid-ff: the --gains set (Table 3 by default)
     extra = {"controller": "ctc" if spec is not None else args.controller, "lam": args.lam}

@@ -258,6 +258,15 @@ def check_output(path, option: str, kind: str = "file", suffixes: tuple | None =
         raise OptionError(option, path, f"{shown}: folder {d!r} is not writable")
     if os.path.exists(path) and not os.access(path, os.W_OK):
         raise OptionError(option, path, f"{shown}: the file exists and is not writable")
+    if not os.path.exists(path):
+        # os.access says yes to root everywhere, and some file systems (/proc, a read-only
+        # mount) refuse only when asked: create the file now, before the work, and remove it
+        try:
+            with open(path, "xb"):
+                pass
+            os.remove(path)
+        except OSError as exc:
+            raise OptionError(option, path, f"{shown}: cannot be written ({exc.strerror})") from None
 
 
 def check_input(path, option: str) -> None:

@@ -39,10 +39,27 @@ def _models(args):
         from ..plants.from_file import load_plant
 
         pm = load_plant(args.plant)
+    elif args.plant.split(":", 1)[0].strip().lower() in ("tf", "fopdt") and ":" in args.plant:
+        pm = _text_plant(args.plant)
     else:
         pm = R.plant(args.plant)
     cm = R.get_controller(args.controller or pm.default_controller, pm)
     return R, pm, cm
+
+
+def _text_plant(text: str):
+    """``"tf: exp(-0.5*s)/(s+1)^3"`` or ``"fopdt: k=1, T=2, theta=0.5"`` (as ``tune pid
+    --plant`` reads them) as a plant object: one input ``u``, one output ``y``."""
+    import control
+
+    from ..plants.lti import from_lti
+    from ..registry import SystemModel
+    from ..tuning.pid_rules import parse_plant
+
+    sp = parse_plant(text)
+    sys = control.tf(list(sp.num), list(sp.den), inputs=["u"], outputs=["y"])
+    plant = from_lti(sys, io_delay=[[sp.delay]], name="plant")
+    return SystemModel(plant, summary=f"the transfer function {text.partition(':')[2].strip()}")
 
 
 def _summary(res) -> dict:

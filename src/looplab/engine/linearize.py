@@ -217,18 +217,86 @@ class LinearPlant:
     dt: float = 0.0  # 0: continuous; else the discrete plant's sample time
     w0: np.ndarray | None = None  # the disturbance inputs' operating values (None: zeros)
 
-    @property
-    def ss(self):
-        """The delay-free part as a python-control ``StateSpace`` (see :meth:`channel_ss`)."""
-        return self.channel_ss()
+    def _selector(self) -> np.ndarray:
+        """``S`` (channels x inputs): channel ``c`` carries input ``src[c]``."""
+        S = np.zeros((len(self.src), len(self.inputs)))
+        for c, j in enumerate(self.src):
+            S[c, j] = 1.0
+        return S
 
-    def frd(self, w):
-        """The plant's frequency response with its dead times exact, as a python-control
-        ``FrequencyResponseData`` (``w`` in rad per time unit)."""
+    def _named(self, sys, name: str):
         import control
 
-        w = np.asarray(w, dtype=float)
-        return control.frd(np.moveaxis(self.frequency_response(w), 0, -1), w)
+        return control.ss(
+            sys.A, sys.B, sys.C, sys.D, sys.dt, inputs=list(self.inputs), outputs=list(self.outputs), name=name
+        )
+
+    @property
+    def ss(self):
+        """The plant with its dead times dropped, as a python-control ``StateSpace`` of the
+        plant's shape and signal names (inputs, outputs; the states named as the plant's).
+        For the dead times: :meth:`frd` (exact) or :meth:`pade` (rational, named as such)."""
+        import control
+
+        return control.ss(
+            self.A,
+            self.B @ self._selector(),
+            self.C,
+            self.D @ self._selector(),
+            self.dt if self.dt else 0,
+            inputs=list(self.inputs),
+            outputs=list(self.outputs),
+            states=list(self.states) if len(self.states) == self.A.shape[0] else None,
+            name="plant, dead times dropped",
+        )
+
+    def frd(self, w=None):
+        """The plant's frequency response with its dead times exact, as a python-control
+        ``FrequencyResponseData`` with the plant's signal names (``w`` in rad per time unit;
+        default 500 points over four decades around the plant's poles and dead times), which
+        python-control's ``bode_plot``, ``stability_margins`` and ``feedback`` accept."""
+        import control
+
+        w = self._grid() if w is None else np.asarray(w, dtype=float)
+        return control.frd(
+            np.moveaxis(self.frequency_response(w), 0, -1),
+            w,
+            inputs=list(self.inputs),
+            outputs=list(self.outputs),
+            name="plant, exact dead times",
+        )
+
+    def _grid(self) -> np.ndarray:
+        scales = [abs(p) for p in np.linalg.eigvals(self.A) if abs(p) > 0] if self.A.size and not self.dt else []
+        scales += [1.0 / d for d in (*self.delay, *self.output_delay) if d > 0]
+        lo, hi = (min(scales), max(scales)) if scales else (1.0, 1.0)
+        top = math.pi / self.dt if self.dt else 100.0 * hi
+        return np.logspace(math.log10(lo / 100.0), math.log10(top), 500)
+
+    def pade(self, order: int = 5):
+        """The plant with each dead time replaced by its Padé approximant of ``order``
+        (python-control's ``pade``): a continuous ``StateSpace`` with the plant's signal names.
+        An approximation, named as such; :meth:`frd` keeps the dead times exact."""
+        import control
+
+        if self.dt:
+            raise ValueError("pade: the plant is discrete; its dead times are whole samples already (channel_ss)")
+        if not (isinstance(order, int) and order >= 1):
+            raise ValueError(f"order={order!r}: a whole number >= 1")
+
+        def delays(ds):
+            blocks = []
+            for d in ds:
+                if d > 0:
+                    num, den = control.pade(float(d), order)
+                    blocks.append(control.ss(control.tf(num, den)))
+                else:
+                    blocks.append(control.ss([], [], [], [[1.0]]))
+            return control.append(*blocks)
+
+        sel = control.ss([], [], [], self._selector())
+        sys = control.series(sel, delays(self.delay), self.channel_ss(), delays(self.output_delay))
+        return self._named(sys, f"plant, dead times as Pade order {order}")
 
     def channel_ss(self):
         """The delay-free part, channels to outputs, as a python-control ``StateSpace``."""

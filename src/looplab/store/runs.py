@@ -126,7 +126,12 @@ class RunStore:
         self.index = self.root / "runs.sqlite"
         self.traces = self.root / "runs"
         if self.root.exists() and not self.root.is_dir():
-            raise ValueError(f"--store {self.root}: not a directory")
+            raise ValueError(f"--store {str(self.root)!r}: exists and is not a folder")
+        top = self.root
+        while not top.exists() and top != top.parent:
+            top = top.parent
+        if not top.is_dir():
+            raise ValueError(f"--store {str(self.root)!r}: {str(top)!r} is a file, so the folder cannot be made")
 
     # -- low level -------------------------------------------------------------------
     def _connect(self) -> sqlite3.Connection:
