@@ -6,7 +6,13 @@ import control
 import numpy as np
 import pytest
 
-from looplab.analysis.step_metrics import response_steps, step_info, step_segments, step_summary
+from looplab.analysis.step_metrics import (
+    declares_start_step,
+    response_steps,
+    step_info,
+    step_segments,
+    step_summary,
+)
 from pinned import EQ24_SEED1, close_across_machines
 
 
@@ -55,7 +61,7 @@ def test_results_carry_step_metrics_and_units():
     ref = step_info(res.time, res["xD"], 1.0)
     assert step == ref
     assert res.to_pandas().attrs["units"]["R"] == "lb/min"
-    steps = response_steps(res.time, res["xD"], res["xD_ref"])
+    steps = response_steps(res.time, res["xD"], res["xD_ref"], start_is_step=True)  # {"xD": 1.0}: from t = 0
     assert steps == sm["xD"]["steps"]
 
 
@@ -63,8 +69,10 @@ def test_simresult_units_and_step_metrics_in_the_cli(cli_json):
     out = cli_json("birotor", "simulate", "--seed", "1", "--backend", "python")
     assert close_across_machines(out["iae_5_85"], EQ24_SEED1)  # Eq. 24 unchanged by the additions
     sm = out["step_metrics"]["y"]
-    assert sm["unit"] == "deg" and sm["summary"]["steps"] == 8  # the start-up and the 7 set-point changes
-    assert [round(s["to"]) for s in sm["steps"][1:]] == [40, -40, 20, -20, 30, -30, 0]
+    # the 7 set-point changes of the paper's schedule; the start of control at 5 s is no step
+    assert sm["unit"] == "deg" and sm["summary"]["steps"] == 7
+    assert [round(s["to"]) for s in sm["steps"]] == [40, -40, 20, -20, 30, -30, 0]
+    assert [round(s["t_step"]) for s in sm["steps"]] == [15, 25, 35, 45, 55, 65, 75]
     from looplab.plants.birotor.setup import BirotorScenario, simulate
 
     df = simulate(BirotorScenario(duration=6.0, metric_window=(5.0, 6.0)), seed=1).to_pandas()
@@ -76,3 +84,20 @@ def test_wood_berry_simulate_json_has_step_metrics(cli_json):
     out = cli_json("simulate", "wood-berry", "--backend", "python")
     s = out["step_metrics"]["xD"]["summary"]
     assert s["steps"] == 1 and s["overshoot_pct_max"] > 0 and s["settling_time_max"] is not None
+
+
+def test_only_declared_steps_count():
+    """The start of control and a disturbance under a constant reference are no steps; a set
+    point given from t = 0 is one (issue: 1690 % 'overshoot' of the start of control)."""
+    t = np.linspace(0.0, 10.0, 1001)
+    y = 0.5 + 0.1 * np.sin(t)  # an output that a disturbance moves
+    r = np.zeros_like(t)
+    assert response_steps(t, y, r) == []
+    r_start = np.where(t < 0.5, np.linspace(0.5, 0.0, len(t)), 0.0)  # a reference starting up from y
+    assert response_steps(t, y, r_start) == []
+    y1 = 1.0 - np.exp(-t)
+    (step,) = response_steps(t, y1, np.ones_like(t), start_is_step=True)
+    assert step["t_step"] == 0.0 and step["to"] == 1.0
+    assert declares_start_step({"xD": 1.0}, "xD", 0.0) and not declares_start_step({"xD": 1.0}, "xB", 0.0)
+    assert declares_start_step({"y": [(0.0, 2.0), (5.0, 1.0)]}, "y", 0.0)
+    assert not declares_start_step({"y": [(3.0, 2.0)]}, "y", 0.0)

@@ -121,13 +121,36 @@ def step_segments(t, r, y=None, rel_tol: float = 1e-9) -> list[tuple[int, int]]:
     return segs
 
 
-def response_steps(t, y, r, band: float = BAND, rise: tuple = RISE) -> list[dict]:
+def response_steps(t, y, r, band: float = BAND, rise: tuple = RISE, start_is_step: bool = False) -> list[dict]:
     """:func:`step_info` of every step of ``r`` in the record ``(t, y)``; the set point of a
-    step is ``r`` at the end of its segment."""
+    step is ``r`` at the end of its segment.
+
+    Only the reference's own steps count: a change of ``r`` starts one. The record's start is a
+    step only when the caller says the reference declares one there (``start_is_step``: a set
+    point given from t = 0, where the output starts elsewhere); the start of control, or an
+    output that a disturbance moves under a constant reference, is not a step."""
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     r = np.asarray(r, dtype=float)
-    return [step_info(t[a:b], y[a:b], float(r[b - 1]), band, rise) for a, b in step_segments(t, r, y)]
+    segs = step_segments(t, r, y if start_is_step else None)
+    if not start_is_step:  # a reference that moves right at the start is starting up (from the measurement)
+        segs = [(a, b) for a, b in segs if a > 0]
+    return [step_info(t[a:b], y[a:b], float(r[b - 1]), band, rise) for a, b in segs]
+
+
+def declares_start_step(reference, output: str, t_start: float) -> bool:
+    """Whether a scenario's ``reference`` (output -> level, or ``[(t, level), ...]``)
+    declares a step of ``output`` at the record's start ``t_start``: a level given from t = 0,
+    or a schedule whose first entry is at or before ``t_start``."""
+    if not isinstance(reference, dict) or output not in reference:
+        return False
+    v = reference[output]
+    if isinstance(v, (int, float)):
+        return True
+    if isinstance(v, (list, tuple)) and v:
+        first = v[0]
+        return isinstance(first, (list, tuple)) and float(first[0]) <= t_start + 1e-9
+    return False
 
 
 def step_summary(steps: list[dict]) -> dict:

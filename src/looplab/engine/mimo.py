@@ -382,16 +382,21 @@ class SystemResult:
 
     def step_metrics(self, band: float = 0.02) -> dict:
         """Per output: rise and settling time, overshoot, undershoot and steady-state error
-        of every step of its reference after control starts
+        of every step its reference declares after control starts
         (:mod:`looplab.analysis.step_metrics`, python-control's definitions) and the worst of
         them (``summary``); times in the plant's time unit."""
-        from ..analysis.step_metrics import response_steps, step_summary
+        from ..analysis.step_metrics import declares_start_step, response_steps, step_summary
 
-        t0 = float((self.meta.get("scenario") or {}).get("t_control", 0.0) or 0.0)
+        scenario = self.meta.get("scenario") or {}
+        t0 = float(scenario.get("t_control", 0.0) or 0.0)
         k = int(np.searchsorted(self.time, t0 - 1e-9))
         out = {}
         for n in self.output_names:
-            steps = response_steps(self.time[k:], self.signals[n][k:], self.signals[f"{n}_ref"][k:], band=band)
+            # only the steps the scenario declares: not the start of control, not a disturbance
+            start = declares_start_step(scenario.get("reference"), n, t0)
+            steps = response_steps(
+                self.time[k:], self.signals[n][k:], self.signals[f"{n}_ref"][k:], band=band, start_is_step=start
+            )
             out[n] = {"unit": self.units.get(n, ""), "steps": steps, "summary": step_summary(steps)}
         return out
 

@@ -1,14 +1,19 @@
 """Chapter 1, Case 1 (DO3-5 by K_La3-5) end to end on looplab's BSM1, and the chapter's
-claims about it as rows (printed, ours, verdict).
+claims about it as rows of the one claims rule (docs/claims.md, :mod:`.readings`).
 
 ``quick``: the linearisation at the operating point only (seconds), against Table 3's
-constant-influent K_i and K_c and Eq. 10. The full run adds the excitation runs (constant
-3 d, dry and rain 4 d after a 7-day dry pre-run), the identified models (Table 1, Eqs.
-10-12, DRGA), the Lyapunov-tuned M1-M4 (Table 3's analog), the set-point tests (Table 5),
-the dry/rain rejection runs (Fig. 6) and the loop analysis (Figs. 9 and 11); about
-four minutes on two cores.
+constant-influent K_i and K_c and Eq. 10; every other row says ``not run (--quick)``. The
+full run adds the excitation runs (constant 3 d, dry and rain 4 d after a 7-day dry
+pre-run), the identified models (Table 1, Eqs. 10-12, DRGA), the Lyapunov-tuned M1-M4
+(Table 3's analog), the set-point tests (Table 5), the dry/rain rejection runs (Fig. 6) and
+the loop analysis (Figs. 9 and 11).
 
-Measures chosen where the chapter names none (each stated in the rows' notes):
+Each row carries its reading (:mod:`.readings`): the default runs Table 3's printed gains
+on our plant; re-tuned gains (Eq. 34 on our identified models), the set-point
+identification, Table 5's one-loop-at-a-time step, the 5 % band and the K_La units of Fig.
+11 are readings of their own.
+
+Measures chosen where the chapter names none (each stated in the rows):
 
 * Table 5: the step is from the open-loop steady state (DO 1.72, 2.43, 0.49 mg/l) to the
   chapter's set points (1.5, 3, 2) at t = 0.01 d, all three at once, constant influent;
@@ -28,8 +33,8 @@ Measures chosen where the chapter names none (each stated in the rows' notes):
   bandwidth: the lowest frequency where sigma_max S reaches 1/sqrt 2.
 * Fig. 11: sigma_max (I + G K)^-1 G at 1e-2 rad/min = 14.4 rad/d in dB, G in (mg/l) per
   (1/d); with K_La in 1/h add 27.6 dB, in 1/min 63.2 dB (the chapter states no unit).
-* rejection (Fig. 6): RMS of r - y per loop over days 7.5-10 of the dry and rain influent
-  under each condition's own tuning, from the open-loop state at day 7.
+* rejection (Fig. 6): RMS of r - y per loop over days 7.5-10 of the dry and rain influent,
+  from the open-loop state at day 7.
 """
 
 from __future__ import annotations
@@ -38,40 +43,80 @@ from pathlib import Path
 
 import numpy as np
 
+from .readings import (
+    AT_SETPOINTS,
+    BAND_5,
+    DEFAULT_READING,
+    KLA_PER_H,
+    KLA_PER_MIN,
+    ONE_LOOP,
+    RETUNED,
+    RETUNED_CONSTANT,
+    both,
+    margin,
+    margin_text,
+    printed_matrix,
+    row,
+)
+
 # the chapter's printed Case-1 numbers
 TABLE1 = {"constant": (96.65, 96.05, 91.4), "dry": (87.81, 88.85, 84.84), "rain": (87.28, 89.41, 82.83)}
-EQ_RGA = {
-    "constant": [[1.042, -0.017, -0.024], [-0.009, 1.059, -0.049], [-0.032, -0.041, 1.073]],
-    "dry": [[1.508, -0.104, -0.401], [0.560, 2.076, -1.640], [-1.068, -0.974, 3.041]],
-    "rain": [[1.588, -0.052, -0.540], [0.185, 1.492, -0.675], [-0.777, -0.439, 2.217]],
+ORDERS = {"constant": 6, "dry": 4, "rain": 4}  # Table 1's model orders
+KINDS = ("constant", "dry", "rain")
+# Eqs. 10-12 as printed (rows of the matrix)
+EQ_RGA_PRINTED = {
+    "constant": ("1.042 -0.017 -0.024", "-0.009 1.059 -0.049", "-0.032 -0.041 1.073"),
+    "dry": ("1.508 -0.104 -0.401", "0.560 2.076 -1.640", "-1.068 -0.974 3.041"),
+    "rain": ("1.588 -0.052 -0.540", "0.185 1.492 -0.675", "-0.777 -0.439 2.217"),
 }
+EQ_RGA = {k: printed_matrix(v)[0].tolist() for k, v in EQ_RGA_PRINTED.items()}
 EQ_NO = {"constant": 10, "dry": 11, "rain": 12}
-KI_CONST = [[68.11, 0.238, -6.30], [-18.7, 64.95, -16.63], [-5.09, -11.7, 62.33]]
-KC_CONST = [[0.164, 0.004, 0.01], [0.0, 0.183, 0.003], [0.003, 0.002, 0.144]]
-K3_CONST = [[0.013, -0.0, -0.001], [0.001, 0.013, -0.0], [0.0, 0.001, 0.011]]
-K4_CONST = [[37.029, 0.165, -0.860], [-6.271, 37.464, 0.004], [-1.665, -3.497, 32.878]]
-# Table 3's scalars: the start of our Lyapunov tuning (w_b read as rad/d; alpha for dry and
-# rain read 0.995/0.996, see study.printed_checks)
-TABLE3 = {
+# Table 3 as printed: the matrices (K_i of M1 and M2, K_c of M2, K of M3 and M4) and the
+# scalars of each method (w_b is Table 3's omega, read as rad/d)
+TABLE3_PRINTED = {
     "constant": {
-        "M1": {"eps": 126.0},
-        "M2": {"rho": 283.0, "eps": 545.0},
-        "M3": {"rho": 4800.0, "eps": 2581800.0, "w_b": 53.0},
-        "M4": {"rho": 2.0, "eps": 1250.0, "alpha": 0.98},
+        "K_i": ("68.11 0.238 -6.30", "-18.7 64.95 -16.63", "-5.09 -11.7 62.33"),
+        "K_c": ("0.164 0.004 0.01", "0.0 0.183 0.003", "0.003 0.002 0.144"),
+        "K3": ("0.013 -0.0 -0.001", "0.001 0.013 -0.0", "0.0 0.001 0.011"),
+        "K4": ("37.029 0.165 -0.860", "-6.271 37.464 0.004", "-1.665 -3.497 32.878"),
+        "M1": {"eps": "126"},
+        "M2": {"rho": "283", "eps": "545"},
+        "M3": {"rho": "4800", "eps": "2581800", "w_b": "53"},
+        "M4": {"rho": "2", "eps": "1250", "alpha": "0.98"},
     },
     "dry": {
-        "M1": {"eps": 195.0},
-        "M2": {"rho": 166.0, "eps": 510.0},
-        "M3": {"rho": 4000.0, "eps": 1326700.0, "w_b": 50.0},
-        "M4": {"rho": 2.0, "eps": 8669.0, "alpha": 0.995},
+        "K_i": ("59.14 26.06 -40.77", "-37.30 124.33 -65.83", "-9.23 -23.39 28.20"),
+        "K_c": ("0.201 -0.04 -0.02", "0.009 0.127 -0.232", "-0.019 -0.014 0.297"),
+        "K3": ("0.014 0.0 0.0", "0.003 0.015 0.002", "0.001 0.002 0.014"),
+        "K4": ("25.530 -2.595 -8.371", "0.097 21.744 -17.936", "-5.620 -2.438 12.232"),
+        "M1": {"eps": "195"},
+        "M2": {"rho": "166", "eps": "510"},
+        "M3": {"rho": "4000", "eps": "1326700", "w_b": "50"},
+        "M4": {"rho": "2", "eps": "8669", "alpha": "0.95"},
     },
     "rain": {
-        "M1": {"eps": 239.0},
-        "M2": {"rho": 500.0, "eps": 784.0},
-        "M3": {"rho": 9300.0, "eps": 1733700.0, "w_b": 100.0},
-        "M4": {"rho": 13.8, "eps": 4914.0, "alpha": 0.996},
+        "K_i": ("75.294 13.37 -41.365", "-18.162 80.695 -39.243", "-20.946 -19.925 38.292"),
+        "K_c": ("0.159 -0.088 0.185", "-0.063 0.113 0.002", "-0.041 -0.043 0.131"),
+        "K3": ("0.013 0.002 0.004", "-0.001 0.016 -0.0", "0.003 0.011 0.031"),
+        "K4": ("25.849 -4.399 1.839", "-9.249 21.571 -5.454", "-6.849 -5.581 14.655"),
+        "M1": {"eps": "239"},
+        "M2": {"rho": "500", "eps": "784"},
+        "M3": {"rho": "9300", "eps": "1733700", "w_b": "100"},
+        "M4": {"rho": "13.8", "eps": "4914", "alpha": "0.96"},
     },
 }
+KI_CONST, KC_CONST, K3_CONST, K4_CONST = (
+    printed_matrix(TABLE3_PRINTED["constant"][k])[0].tolist() for k in ("K_i", "K_c", "K3", "K4")
+)
+#: the start of our Lyapunov tuning: Table 3's scalars, M4's alpha held there; for dry and
+#: rain alpha is the re-read 0.995/0.996 (the printed 0.95/0.96 give no printed K: the
+#: printed checks), so the re-tuned reading (readings.RETUNED) carries that re-read
+TABLE3 = {
+    kind: {m: {k: float(v) for k, v in TABLE3_PRINTED[kind][m].items()} for m in ("M1", "M2", "M3", "M4")}
+    for kind in KINDS
+}
+TABLE3["dry"]["M4"]["alpha"] = 0.995
+TABLE3["rain"]["M4"]["alpha"] = 0.996
 # Table 5: (OS %, T_s min, SSQ) per loop and method
 TABLE5 = {
     "M1": [(6.7, 28, 4.18e-5), (8.3, 43.2, 3.08e-4), (25, 57.6, 9.8e-4)],
@@ -103,31 +148,34 @@ NOTE_ONE = (
 REJECT = (7.0, 10.0, 7.5)  # start, end, evaluation start (d of the influent)
 
 
-def _row(claim, printed, ours, ok, note=""):
-    verdict = ok if isinstance(ok, str) else ("reproduced" if ok else "not reproduced")
-    return {"claim": claim, "printed": printed, "ours": ours, "verdict": verdict, "note": note}
-
-
 def _rel(a, b) -> float:
     a, b = np.asarray(a, float), np.asarray(b, float)
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
-def printed_gains() -> dict:
-    """Table 3's constant-influent gains as (Kp, Ki): the printed matrices times the
-    printed scalars (the printed K_i is G(0)^-1 itself, study.printed_checks)."""
-    ki, kc, k3, k4 = (np.array(m) for m in (KI_CONST, KC_CONST, K3_CONST, K4_CONST))
+def printed_gains(kind: str = "constant") -> dict:
+    """Table 3's ``kind`` gains as (Kp, Ki): the printed matrices times the printed scalars
+    (the printed K_i is G(0)^-1 itself, study.printed_checks)."""
+    t = TABLE3_PRINTED[kind]
+    ki, kc, k3, k4 = (printed_matrix(t[k])[0] for k in ("K_i", "K_c", "K3", "K4"))
+    s = {m: {k: float(v) for k, v in t[m].items()} for m in METHODS}
     return {
-        "M1": (0 * ki, 126.0 * ki),
-        "M2": (283.0 * kc, 545.0 * ki),
-        "M3": (4800.0 * k3, 2581800.0 * k3),
-        "M4": (2.0 * k4, 1250.0 * k4),
+        "M1": (0 * ki, s["M1"]["eps"] * ki),
+        "M2": (s["M2"]["rho"] * kc, s["M2"]["eps"] * ki),
+        "M3": (s["M3"]["rho"] * k3, s["M3"]["eps"] * k3),
+        "M4": (s["M4"]["rho"] * k4, s["M4"]["eps"] * k4),
     }
+
+
+ABOUT = margin("about").value
+#: Sect. 3's "good models ... VAF at around 85 % and above", read by the rule's 'about'
+VAF_FLOOR = 85.0 * (1.0 - ABOUT)
 
 
 def linear_checks(x_ol, u_ol) -> tuple[list, dict]:
     """The plant's linearisation at the open-loop point and at the set points against
-    Table 3's constant K_i (= G(0)^-1) and K_c (= (C B)^-1) and Eq. 10."""
+    Table 3's constant K_i (= G(0)^-1) and K_c (= (C B)^-1) and Eq. 10: looplab's own
+    comparisons (the chapter identifies its models; it never linearises the plant)."""
     from ...analysis.interaction import rga
     from . import case1 as C
 
@@ -140,30 +188,48 @@ def linear_checks(x_ol, u_ol) -> tuple[list, dict]:
     e_ol, e_sp = _rel(np.linalg.inv(G0), KI_CONST), _rel(np.linalg.inv(G0sp), KI_CONST)
     ec_ol, ec_sp = _rel(np.linalg.inv(CB), KC_CONST), _rel(np.linalg.inv(C2 @ B2), KC_CONST)
     L = rga(G0)
+    eL = _rel(L, EQ_RGA["constant"])
+    about = margin_text("about") + "; here ||ours - printed||_F / ||printed||_F <= 0.2"
     rows = [
-        _row(
-            "Case 1 constant: Table 3's K_i (= G(0)^-1) is our plant's linearised G(0)^-1 at the open-loop point",
-            "K_i constant (Table 3)",
-            f"rel. error {100 * e_ol:.1f} % at K_La 240/240/84; {100 * e_sp:.1f} % at the set points "
-            f"(K_La {u_sp[2]:.1f}/{u_sp[3]:.1f}/{u_sp[4]:.1f})",
-            e_ol < 0.1,
-            "Frobenius norm of the difference / norm of the printed matrix; the chapter names no operating point",
+        row(
+            "Table 3's constant K_i (= G(0)^-1) is about our plant's linearised G(0)^-1 at the open-loop point",
+            where="Table 3 (constant); Eq. 18",
+            origin="looplab",
+            source_value="K_i constant: " + "; ".join(TABLE3_PRINTED["constant"]["K_i"]),
+            tolerance=about,
+            result=(
+                f"rel. error {100 * e_ol:.1f} % at K_La 240/240/84; {100 * e_sp:.1f} % at the set points "
+                f"(K_La {u_sp[2]:.1f}/{u_sp[3]:.1f}/{u_sp[4]:.1f})",
+                e_ol <= ABOUT,
+                "the chapter names no operating point; our check of where its constant model was identified",
+            ),
         ),
-        _row(
-            "Case 1 constant: Table 3's M2 K_c (= (C B)^-1) is our linearised (C B)^-1",
-            "K_c constant (Table 3)",
-            f"rel. error {100 * ec_ol:.1f} % at the open-loop point; {100 * ec_sp:.1f} % at the set points",
-            ec_ol < 0.1,
-            "C B: the initial slopes of DO per K_La (Eq. 20), 1/d per mg/l",
+        row(
+            "Table 3's constant M2 K_c (= (C B)^-1) is about our linearised (C B)^-1 at the open-loop point",
+            where="Table 3 (constant); Eqs. 19-20",
+            origin="looplab",
+            source_value="K_c constant: " + "; ".join(TABLE3_PRINTED["constant"]["K_c"]),
+            tolerance=about,
+            result=(
+                f"rel. error {100 * ec_ol:.1f} % at the open-loop point; {100 * ec_sp:.1f} % at the set points",
+                ec_ol <= ABOUT,
+                "C B: the initial slopes of DO per K_La (Eq. 20), 1/d per mg/l",
+            ),
         ),
-        _row(
-            "Case 1 constant RGA (Eq. 10) from our linearisation",
-            "diag 1.042, 1.059, 1.073",
-            "diag "
-            + ", ".join(f"{v:.3f}" for v in np.diag(L))
-            + f"; max |diff| {np.max(np.abs(L - EQ_RGA['constant'])):.3f}",
-            float(np.max(np.abs(L - np.array(EQ_RGA["constant"])))) < 0.05,
-            "Eq. 9 on -C A^-1 B of the 145-state Jacobian",
+        row(
+            "Eq. 10 (constant RGA) is about the RGA of our linearised plant at the open-loop point",
+            where="Eq. 10",
+            origin="looplab",
+            source_value="diag " + ", ".join(f"{v:.3f}" for v in np.diag(EQ_RGA["constant"])),
+            tolerance=about,
+            result=(
+                "diag "
+                + ", ".join(f"{v:.3f}" for v in np.diag(L))
+                + f"; max |diff| {np.max(np.abs(L - EQ_RGA['constant'])):.3f}; rel. {100 * eL:.1f} %",
+                eL <= ABOUT,
+                "Eq. 9 on -C A^-1 B of the 145-state Jacobian (the chapter's Eq. 10 is of its identified model: "
+                "the source row is the identified one)",
+            ),
         ),
     ]
     data = {
@@ -220,12 +286,40 @@ def _argbest(d: dict, key, low=True):
     return min(d, key=lambda k: d[k][key]) if low else max(d, key=lambda k: d[k][key])
 
 
+AMP_ALT = 0.3  # the second dry/rain identification: PRBS +-30 % of the set-point state's K_La
+ALT_LABEL = ", at the set points, PRBS +-30 %"  # the data keys of that identification
+#: Table 5's runs: data key -> reading (gains, step)
+TABLE5_READINGS = {
+    "printed_gains": DEFAULT_READING,
+    "printed_gains, one loop at a time": ONE_LOOP,
+    "lyapunov": RETUNED,
+    "lyapunov, one loop at a time": both(RETUNED, ONE_LOOP),
+}
+TABLE5_NOTES = {
+    "printed_gains": "Table 3's printed gains; " + NOTE_ALL,
+    "printed_gains, one loop at a time": "Table 3's printed gains; " + NOTE_ONE,
+    "lyapunov": "our Eq.-34 tuning on our constant model; " + NOTE_ALL,
+    "lyapunov, one loop at a time": "our Eq.-34 tuning on our constant model; " + NOTE_ONE,
+}
+#: Fig. 9 and 11's measures and the noise runs: data key -> reading (gains)
+GAINS_READINGS = {"printed_gains": DEFAULT_READING, "lyapunov": RETUNED}
+#: Fig. 6's runs: data key suffix -> (reading, how the gains were made)
+REJECTION_READINGS = {
+    "printed": (DEFAULT_READING, "Table 3's printed gains of the condition"),
+    "own": (RETUNED, "our Eq.-34 tuning on the condition's own (u+d) model, identified at the open-loop point"),
+    "constant-model": (RETUNED_CONSTANT, "our Eq.-34 tuning on our constant model"),
+    "own" + ALT_LABEL: (
+        both(RETUNED, AT_SETPOINTS),
+        "our Eq.-34 tuning on the condition's own (u+d) model, identified at the set points (PRBS +-30 %)",
+    ),
+}
+
+
 def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba") -> tuple[list, dict]:
     rows, lin = linear_checks(x_ol, u_ol)
     data = {k: v for k, v in lin.items() if k not in ("lin", "x_sp")}
     if quick:
-        rows.append(_row("Case 1 identification, Tables 1, 3, 5, DRGA, Figs. 6, 9, 11", "-", "-", "not run (--quick)"))
-        return rows, data
+        return rows + case1_rows(None), data
     from . import case1 as C
 
     # identification at the three conditions
@@ -235,50 +329,39 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
         ex[kind] = C.excite(x7, u_ol, kind, C.WINDOWS[kind], backend=backend)
     models, vafs = _identify(ex)
     data["vaf"] = {k: v.tolist() for k, v in vafs.items()}
-    for kind in ("constant", "dry", "rain"):
-        rows.append(_vaf_row(kind, vafs))
     # models for design: constant; dry and rain from the u+d identification (B_p part)
     design = {"constant": "constant", "dry": "dry+d", "rain": "rain+d"}
     syss = {kind: C.plant_part(models[key]) for kind, key in design.items()}
-    rgas = _rgas(syss)
-    data["rga"] = {k: v.tolist() for k, v in rgas.items()}
+    data["rga"] = {k: v.tolist() for k, v in _rgas(syss).items()}
     data["rga_u_only"] = {
         k: v.tolist() for k, v in _rgas({k: C.plant_part(models[k]) for k in ("dry", "rain")}).items()
     }
-    rows += [_rga_row(kind, L) for kind, L in rgas.items()]
-    rows += _drga_rows(syss, data)
-    rows.append(_bandwidth_row(syss["constant"], data))
+    _drga_measures(syss, data)
+    _bandwidth_measure(syss["constant"], data)
     # tunings (Table 3's analog)
     tunings = {kind: _tune(s, kind) for kind, s in syss.items()}
-    rows += [_tuning_row(kind, t) for kind, t in tunings.items()]
     data["tunings"] = _listed(tunings)
     # loop analysis on the constant model
     meas = {m: _sensitivity_measures(syss["constant"], e["kp"], e["ki"]) for m, e in tunings["constant"].items()}
     meas_p = {m: _sensitivity_measures(syss["constant"], *g) for m, g in printed_gains().items()}
     data["loop_measures"] = {"lyapunov": meas, "printed_gains": meas_p}
-    rows += _loop_rows(meas, meas_p)
     # set-point tests (Table 5)
     sp = {"lyapunov": {m: (e["kp"], e["ki"]) for m, e in tunings["constant"].items()}, "printed_gains": printed_gains()}
-    t5, traces, notes = {}, {}, {}
+    t5, traces = {}, {}
     x_sp, u_sp = lin["x_sp"], np.asarray(lin["u_sp"])
     for reading, gains in sp.items():
         t5[reading], traces[reading] = setpoint_tests(gains, x_ol, u_ol, backend)
-        notes[reading] = NOTE_ALL
     for reading, gains in sp.items():
-        key = f"{reading}, one loop at a time"
-        t5[key] = single_loop_tests(gains, x_sp, u_sp, backend)
-        notes[key] = NOTE_ONE
+        t5[f"{reading}, one loop at a time"] = single_loop_tests(gains, x_sp, u_sp, backend)
     data["table5"] = t5
-    rows += _table5_rows(t5, notes)
-    noise = {reading: noise_runs(gains, x_sp, u_sp, backend) for reading, gains in sp.items()}
-    data["noise"] = noise
-    rows += _noise_rows(noise)
-    # rejection (Fig. 6): each condition's own tuning, and the constant model's tuning
+    data["noise"] = {reading: noise_runs(gains, x_sp, u_sp, backend) for reading, gains in sp.items()}
+    # rejection (Fig. 6): Table 3's printed gains of each condition, our tuning on each
+    # condition's own model, and our tuning on the constant model
     rej, rtraces = {}, {}
     const_gains = {m: (e["kp"], e["ki"]) for m, e in tunings["constant"].items()}
     for kind in ("dry", "rain"):
         own = {m: (e["kp"], e["ki"]) for m, e in tunings[kind].items()}
-        for reading, gains in (("own", own), ("constant-model", const_gains)):
+        for reading, gains in (("printed", printed_gains(kind)), ("own", own), ("constant-model", const_gains)):
             rej[f"{kind}/{reading}"], rtraces[f"{kind}/{reading}"] = rejection_runs(gains, x7, u_ol, kind, backend)
     # the chapter states neither the operating point nor the excitation amplitude of its dry and
     # rain models: a second reading, around the set-point state (where those loops run) with
@@ -288,24 +371,50 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
     models30, vafs30 = _identify(ex30)
     data["vaf_prbs30"] = {k: v.tolist() for k, v in vafs30.items()}
     syss30 = {k: C.plant_part(models30[k + "+d"]) for k in ("dry", "rain")}
-    rgas30 = _rgas(syss30)
-    data["rga_prbs30"] = {k: v.tolist() for k, v in rgas30.items()}
+    data["rga_prbs30"] = {k: v.tolist() for k, v in _rgas(syss30).items()}
     tun30 = {k: _tune(s, k) for k, s in syss30.items()}
     data["tunings_prbs30"] = _listed(tun30)
     for kind in ("dry", "rain"):
-        rows.append(_vaf_row(kind, vafs30, ALT_LABEL))
-        rows.append(_rga_row(kind, rgas30[kind], ALT_LABEL))
-        rows.append(_tuning_row(kind, tun30[kind], ALT_LABEL))
         own = {m: (e["kp"], e["ki"]) for m, e in tun30[kind].items()}
         rej[f"{kind}/own{ALT_LABEL}"], _ = rejection_runs(own, x7, u_ol, kind, backend)
     data["rejection"] = rej
-    rows += [_rejection_row(key, runs) for key, runs in rej.items()]
     data["figures"] = case1_figures(syss, models, lin["lin"], tunings, traces, rtraces, out)
-    return rows, data
+    return rows + case1_rows(data), data
 
 
-AMP_ALT = 0.3  # the second dry/rain identification: PRBS +-30 % of the set-point state's K_La
-ALT_LABEL = ", at the set points, PRBS +-30 %"
+def case1_rows(d: dict | None) -> list:
+    """Every full-run row of Case 1, from the run's data ``d`` (None under --quick: every
+    row then says ``not run (--quick)``)."""
+
+    def get(*keys):
+        v = d
+        for k in keys:
+            if v is None:
+                return None
+            v = v.get(k)
+        return v
+
+    rows = [_vaf_row(kind, get("vaf")) for kind in KINDS]
+    rows += [_vaf_row(kind, get("vaf_prbs30"), AT_SETPOINTS) for kind in ("dry", "rain")]
+    rows += [_rga_row(kind, get("rga", kind)) for kind in KINDS]
+    rows += [_rga_row(kind, get("rga_prbs30", kind), AT_SETPOINTS) for kind in ("dry", "rain")]
+    rows += _drga_rows(d)
+    rows.append(_bandwidth_row(get("open_loop_bandwidth_rad_d")))
+    for kind in KINDS:
+        rows += _tuning_rows(kind, get("tunings", kind))
+    for kind in ("dry", "rain"):
+        rows += _tuning_rows(kind, get("tunings_prbs30", kind), AT_SETPOINTS)
+    for key, reading in GAINS_READINGS.items():
+        rows += _loop_rows(get("loop_measures", key), reading)
+    for key, reading in TABLE5_READINGS.items():
+        rows += _table5_rows(get("table5", key), reading, TABLE5_NOTES[key])
+    for key, reading in GAINS_READINGS.items():
+        rows.append(_noise_row(get("noise", key), reading))
+    for kind in ("dry", "rain"):
+        for suffix, (reading, how) in REJECTION_READINGS.items():
+            rows.append(_rejection_row(kind, get("rejection", f"{kind}/{suffix}"), reading, how, get("tunings", kind)))
+    rows.append(m4_summary_row(rows, quick=d is None))
+    return rows
 
 
 def _identify(ex: dict) -> tuple[dict, dict]:
@@ -337,47 +446,6 @@ def _listed(tunings: dict) -> dict:
     }
 
 
-def _vaf_row(kind: str, vafs: dict, label: str = "") -> dict:
-    from . import case1 as C
-
-    keys = [kind] if kind == "constant" else [kind, kind + "+d"]
-    ours = "; ".join(
-        f"{'u+d' if k.endswith('+d') else 'u only'}: " + ", ".join(f"{x:.2f}" for x in vafs[k]) for k in keys
-    )
-    best = vafs[keys[-1]]
-    return _row(
-        f"Table 1 {kind}{label}: VAF (Eq. 7) of the order-{C.ORDERS[kind]} model on the held-out quarter, % "
-        "(DO3, DO4, DO5)",
-        ", ".join(f"{x:g}" for x in TABLE1[kind]),
-        ours,
-        bool((best >= 80).all()) or "not reproduced",
-        "reproduced = every VAF >= 80 % (the chapter: 'around 85 % and above'); u+d: Q_in, S_NH,in, S_S,in "
-        "as measured inputs (Eq. 4); "
-        + (
-            f"PRBS +-{100 * AMP_ALT:g} % of the set-point state's K_La"
-            if label
-            else "PRBS +-10 % of the open-loop K_La (240/240/84 1/d)"
-        )
-        + ", clock 7.2 min"
-        if kind != "constant"
-        else "PRBS +-10 % of K_La, clock 7.2 min, days 0-3",
-    )
-
-
-def _rga_row(kind: str, L, label: str = "") -> dict:
-    d = float(np.max(np.abs(L - np.array(EQ_RGA[kind]))))
-    ordering = kind != "constant"
-    return _row(
-        f"Case 1 {kind}{label} steady-state RGA (Eq. {EQ_NO[kind]}) of our identified model",
-        "diag " + ", ".join(f"{v:.3f}" for v in np.diag(EQ_RGA[kind])),
-        "diag " + ", ".join(f"{v:.3f}" for v in np.diag(L)) + f"; max |diff| {d:.3f}",
-        d < 0.1 if not ordering else (bool((np.diag(L) > 1).all()) or "not reproduced"),
-        "constant: within 0.1 per entry; dry/rain: reproduced = every diagonal > 1 (the chapter's "
-        "'large values on the diagonal, negative off-diagonal'); the DC gain of a 3-day identification "
-        "is the gain of the fast (hours) modes",
-    )
-
-
 def _tune(s, kind: str) -> dict:
     """M1-M4 Lyapunov-tuned on the model ``s`` from Table 3's ``kind`` scalars."""
     from ...tuning.mimo_pi import optimise_scalars
@@ -400,157 +468,561 @@ def _tune(s, kind: str) -> dict:
     return out
 
 
-def _tuning_row(kind: str, tun: dict, label: str = "") -> dict:
-    unstable = [m for m, e in tun.items() if not e["stable_on_model"]]
-    shrunk_m = [f"{m} (/{e['start_divided_by']:g})" for m, e in tun.items() if e["start_divided_by"] > 1]
-    return _row(
-        f"Table 3 {kind}{label}: M1-M4 Lyapunov-tuned on our {kind} model (a stable loop on the model)",
-        "4 designs",
-        "stable: "
-        + (", ".join(m for m in METHODS if m not in unstable) or "none")
-        + ("; no stable scalars found (cost inf): " + ", ".join(unstable) if unstable else "")
-        + ("; started from Table 3's scalars divided by: " + ", ".join(shrunk_m) if shrunk_m else ""),
-        not unstable,
-        "Nelder-Mead on log(rho), log(eps) from Table 3's scalars; where the loop on our model is unstable "
-        "there (cost inf, the search cannot move), from those scalars divided by 10 until it is stable",
+# -- the rows ------------------------------------------------------------------------------
+IDENT_NOTE = {
+    DEFAULT_READING: "PRBS +-10 % of the open-loop K_La (240/240/84 1/d), clock 7.2 min",
+    AT_SETPOINTS: f"PRBS +-{100 * AMP_ALT:g} % of the set-point state's K_La, clock 7.2 min",
+}
+
+
+def _vaf_row(kind: str, vafs: dict | None, reading: str = DEFAULT_READING) -> dict:
+    """Sect. 3's 'good models ... VAF at around 85 % and above' on our Table 1 model."""
+    keys = [kind] if kind == "constant" else [kind + "+d", kind]
+    result = None
+    if vafs is not None:
+        v = np.asarray(vafs[keys[0]], dtype=float)
+        mean = float(v.mean())
+        ours = ("u+d" if kind != "constant" else "u") + ": " + ", ".join(f"{x:.2f}" for x in v) + f" (mean {mean:.2f})"
+        if kind != "constant":
+            ours += "; u only: " + ", ".join(f"{x:.2f}" for x in vafs[kind])
+        why = (
+            ("days 0-3, PRBS +-10 % of K_La, clock 7.2 min" if kind == "constant" else IDENT_NOTE[reading])
+            + "; VAF on the held-out quarter"
+            + (
+                "; u+d: Q_in, S_NH,in, S_S,in as measured inputs (Eq. 4), the model judged"
+                if kind != "constant"
+                else ""
+            )
+            + ("" if mean >= VAF_FLOOR else f"; mean {mean:.1f} % below {VAF_FLOOR:g} %")
+        )
+        result = (ours, mean >= VAF_FLOOR, why)
+    return row(
+        f"Table 1 {kind}: a good model, VAF (Eq. 7) on average around 85 % and above (order {ORDERS[kind]}; DO3-5)",
+        where="Table 1; Sect. 3 ('On average, good models ... VAF at around 85% and above')",
+        source_value="around 85 % and above (Table 1: " + ", ".join(f"{x:g}" for x in TABLE1[kind]) + ")",
+        tolerance=margin_text("about") + f"; here the model's mean VAF >= {VAF_FLOOR:g} % (85 % less 20 %)",
+        result=result,
+        reading=reading,
     )
 
 
-def _rejection_row(key: str, runs: dict) -> dict:
-    kind, reading = key.split("/")
-    ok = {m: v for m, v in runs.items() if v.get("status") == "ok"}
-    best = min(ok, key=lambda m: ok[m]["rms_total"]) if ok else None
-    return _row(
-        f"Fig. 6 {kind} ({reading} tuning): M4 lowest output error ('M4 best for rejection')",
-        "M4",
-        ", ".join(
-            f"{m} {v['rms_total']:.4f}" if v.get("status") == "ok" else f"{m} {v['status']}" for m, v in runs.items()
-        ),
-        best == "M4",
-        f"RMS of r - y over DO3-5, days {REJECT[2]:g}-{REJECT[1]:g}, mg/l; own = the {kind} (u+d) model's "
-        "Lyapunov tuning (see the Table 3 row: unstable designs are run as found), constant-model = the "
-        "constant model's",
+def _rga_row(kind: str, L, reading: str = DEFAULT_READING) -> dict:
+    printed, half = printed_matrix(EQ_RGA_PRINTED[kind])
+    result = None
+    if L is not None:
+        L = np.asarray(L, dtype=float)
+        diff = np.abs(L - printed)
+        d = float(diff.max())
+        ok = bool((diff <= half * (1 + 1e-12)).all())
+        why = "" if ok else f"max |diff| {d:.3f} against +-0.0005"
+        if kind != "constant":
+            why += "; diagonal " + ("all positive" if (np.diag(L) > 0).all() else "not all positive")
+            why += " (Eq. %d: 1.5-3.0)" % EQ_NO[kind]
+        why += "; the DC gain of a 3-day identification is the gain of its fast (hours) modes"
+        result = ("diag " + ", ".join(f"{v:.3f}" for v in np.diag(L)) + f"; max |diff| {d:.3f}", ok, why.lstrip("; "))
+    return row(
+        f"Case 1 {kind}: the steady-state RGA (Eq. 9) of our identified model is Eq. {EQ_NO[kind]}",
+        where=f"Eq. {EQ_NO[kind]}",
+        source_value="; ".join(EQ_RGA_PRINTED[kind]),
+        tolerance="+-0.0005 (printed digits), every entry",
+        result=result,
+        reading=reading,
     )
 
 
-def _drga_rows(syss, data) -> list:
+DRGA_CLOSE = ABOUT  # 'close to zero' read on the RGA's scale: 20 % of its unit row sum
+DRGA_DEEP = margin("significant").value  # 'a deep valley': 10 % of that scale
+
+
+def _drga_measures(syss, data) -> None:
     from ...analysis.interaction import dynamic_rga
 
-    rows = []
-    w = np.logspace(-1, 1, 50)
-    D = dynamic_rga(syss["constant"], w)
     off = ~np.eye(3, dtype=bool)
-    worst = float(np.max(np.abs(D.real[:, off])))
-    data["drga_const_offdiag_max"] = worst
-    rows.append(
-        _row(
-            "DRGA constant: Re of the off-diagonal elements close to zero over 0.1-10 rad/d",
-            "close to zero",
-            f"max |Re lambda_ij| {worst:.3f}",
-            worst < 0.1,
-            "reproduced = every off-diagonal |Re lambda| < 0.1 on 0.1-10 rad/d",
-        )
-    )
-    wh = np.logspace(1, 3, 80)
+    D = dynamic_rga(syss["constant"], np.logspace(-1, 1, 50))
+    data["drga_const_offdiag_max"] = float(np.max(np.abs(D.real[:, off])))
+    depth = {}
     for kind in ("dry", "rain"):
-        Dh = dynamic_rga(syss[kind], wh).real[:, off]
-        depth = float(np.max(np.minimum(Dh[0], Dh[-1]) - Dh.min(axis=0)))
+        Dh = dynamic_rga(syss[kind], np.logspace(1, 3, 80)).real[:, off]
+        depth[kind] = float(np.max(np.minimum(Dh[0], Dh[-1]) - Dh.min(axis=0)))
+    data["drga_valley_depth"] = depth
+
+
+def _drga_rows(d: dict | None) -> list:
+    worst = None if d is None else d["drga_const_offdiag_max"]
+    rows = [
+        row(
+            "DRGA constant: the real part of the off-diagonal elements very close to zero over 0.1-10 rad/d",
+            where="Sect. 3.1.2, Fig. 3",
+            source_value="very close to zero",
+            tolerance=margin_text("about")
+            + f"; 'close to zero' read on the RGA's scale: every off-diagonal |Re lambda| <= {DRGA_CLOSE:g} "
+            "(20 % of its unit row sum)",
+            result=None
+            if worst is None
+            else (f"max |Re lambda_ij| {worst:.3f}", worst <= DRGA_CLOSE, "our constant model (order 6)"),
+        )
+    ]
+    for kind in ("dry", "rain"):
+        depth = None if d is None else d["drga_valley_depth"][kind]
         rows.append(
-            _row(
+            row(
                 f"DRGA {kind}: a deep valley in some off-diagonal Re lambda at high frequency",
-                "a deep valley",
-                f"deepest interior dip {depth:.3f} below the lower end value (10-1000 rad/d)",
-                depth > 0.2,
-                "reproduced = an off-diagonal Re lambda dips > 0.2 below both ends of 10-1000 rad/d",
+                where="Sect. 3.1.2, Fig. 3",
+                source_value="a deep valley",
+                tolerance=margin_text("significant")
+                + f"; 'deep' (not in the rule's table) read as 'markedly': an off-diagonal Re lambda dips at least "
+                f"{DRGA_DEEP:g} (10 % of the RGA's unit row sum) below both ends of 10-1000 rad/d",
+                result=None
+                if depth is None
+                else (
+                    f"deepest interior dip {depth:.3f}",
+                    depth >= DRGA_DEEP,
+                    f"our {kind} (u+d) model identified at the open-loop point",
+                ),
             )
         )
     return rows
 
 
-def _bandwidth_row(sys, data) -> dict:
+def _bandwidth_measure(sys, data) -> None:
     from ...analysis.interaction import singular_values
 
     sv = singular_values(sys, GRID)[:, 0]
     below = np.nonzero(sv < sv[0] / np.sqrt(2))[0]
-    wb = float(GRID[below[0]]) if below.size else float("nan")
-    data["open_loop_bandwidth_rad_d"] = wb
-    return _row(
-        "Case 1 open-loop bandwidth 0.02 rad/min (28.8 rad/d)",
-        "0.02 rad/min",
-        f"{wb / 1440:.3f} rad/min ({wb:.0f} rad/d)",
-        bool(np.isfinite(wb) and 0.5 <= wb / 28.8 <= 2),
-        "sigma_max G falls to 1/sqrt 2 of its value at 0.1 rad/d; reproduced = within a factor 2",
+    data["open_loop_bandwidth_rad_d"] = float(GRID[below[0]]) if below.size else float("nan")
+
+
+def _bandwidth_row(wb) -> dict:
+    from ...report.claims import within_printed
+
+    result = None
+    if wb is not None:
+        ok, _ = within_printed(wb / 1440, "0.02")
+        result = (
+            f"{wb / 1440:.3f} rad/min ({wb:.0f} rad/d)",
+            ok,
+            "sigma_max G of our constant model falls to 1/sqrt 2 of its value at 0.1 rad/d",
+        )
+    return row(
+        "Case 1 open-loop bandwidth 0.02 rad/min",
+        where="Sect. 5.1",
+        source_value="0.02 rad/min (28.8 rad/d)",
+        tolerance="+-0.005 rad/min (printed digits)",
+        result=result,
     )
 
 
-def _loop_rows(meas: dict, meas_p: dict) -> list:
+def _scalars_text(t: dict) -> str:
+    return "; ".join(m + " " + ", ".join(f"{k} {v}" for k, v in t[m].items() if k != "w_b") for m in METHODS)
+
+
+def _tuning_rows(kind: str, tun: dict | None, reading: str = DEFAULT_READING) -> list:
+    """Table 3 (the printed scalars are Eq. 34's optimum: not testable without the chapter's
+    model) and looplab's own check that our Eq.-34 tuning gives a stable loop."""
+    src_result = stable_result = None
+    if tun is not None:
+        unstable = [m for m, e in tun.items() if not e["stable_on_model"]]
+        shrunk = [f"{m} (/{e['start_divided_by']:g})" for m, e in tun.items() if e["start_divided_by"] > 1]
+        ours = "; ".join(
+            f"{m} "
+            + (
+                "no stable scalars (cost inf)"
+                if m in unstable
+                else ", ".join([f"rho {e['rho']:.3g}"] * (m != "M1") + [f"eps {e['eps']:.4g}"])
+            )
+            for m, e in tun.items()
+        )
+        seen = []
+        m2, m1 = tun["M2"], tun["M1"]
+        if m2["stable_on_model"] and m2["rho"] < 1e-6 * TABLE3[kind]["M2"]["rho"]:
+            seen.append(
+                f"M2's optimum rho {m2['rho']:.1e} removes its proportional term: M2 collapses into M1 "
+                f"(eps {m2['eps']:.4g} and {m1['eps']:.4g}, the same cost)"
+            )
+        if unstable:
+            seen.append(
+                "no stable scalars for " + ", ".join(unstable) + " (started at Table 3's, divided by 10 up to 1e10)"
+            )
+        if shrunk:
+            seen.append("stable only from Table 3's scalars divided by " + ", ".join(shrunk))
+        if kind != "constant":
+            seen.append(f"M4 tuned at alpha {tun['M4'].get('alpha', float('nan')):g} (the re-read of Table 3's)")
+        src_result = (
+            ours,
+            None,
+            "Eq. 34's optimum belongs to the chapter's identified model, which is not printed; what we see on our "
+            f"{kind} model: " + ("; ".join(seen) if seen else "stable optima, none of them Table 3's scalars"),
+        )
+        stable_result = (
+            "stable: " + (", ".join(m for m in METHODS if m not in unstable) or "none"),
+            not unstable,
+            "; ".join(seen),
+        )
+    where = "Table 3; Sect. 4.2 (Eqs. 26-34)"
+    return [
+        row(
+            f"Table 3 {kind}: the printed scalars minimise ||P|| (Eq. 34) for each method",
+            where=where,
+            source_value=_scalars_text(TABLE3_PRINTED[kind]),
+            tolerance="+-half a unit of each printed scalar (printed digits)",
+            result=src_result,
+            reading=reading,
+        ),
+        row(
+            f"Our Eq.-34 tuning on our {kind} model gives a stable loop for every method (M1-M4)",
+            where=where,
+            origin="looplab",
+            source_value="4 designs",
+            tolerance=margin_text("stable") + "; here the loop on the identified model (a finite Lyapunov cost)",
+            result=stable_result,
+            reading=reading,
+        ),
+    ]
+
+
+def _order_text(m: dict, key: str) -> str:
+    return " < ".join(sorted(m, key=lambda k: m[k][key]))
+
+
+def _loop_rows(m: dict | None, reading: str) -> list:
+    """Fig. 9 and Fig. 11 (Case 1) on our constant model, under ``reading``'s gains."""
+    gains = "Table 3's printed gains" if reading == DEFAULT_READING else "our Eq.-34 tuning"
+    where9 = "Sect. 5.1, Fig. 9"
     rows = []
-    for label, m in (("Lyapunov-tuned", meas), ("Table 3's printed gains", meas_p)):
-        low = _argbest(m, "S_low")
-        peak = _argbest(m, "S_peak", low=False)
-        marg = _argbest(m, "margin")
-        rows.append(
-            _row(
-                f"Fig. 9 ({label}): M2 lowest |S| at low frequency, but the worst peak and the lowest stability margin",
-                "M2, M2, M2",
-                f"lowest sigma_max S(0.1 rad/d) {low}; highest peak {peak}; lowest 1/||S||_inf {marg} ("
-                + ", ".join(f"{k} {v['S_low']:.2e}/{v['S_peak']:.2f}" for k, v in m.items())
-                + ")",
-                low == peak == marg == "M2" or (f"partly: lowest |S| {low}" if low == "M2" else False),
-                "S(0.1 rad/d) / ||S||_inf per method; margin 1/||S||_inf",
-            )
+    res = None
+    if m is not None:
+        order = sorted(m, key=lambda k: m[k]["S_low"])
+        res = (
+            f"order {' < '.join(order)} (" + ", ".join(f"{k} {v['S_low']:.2e}" for k, v in m.items()) + ")",
+            order == ["M2", "M4", "M3", "M1"],
+            f"sigma_max S at 0.1 rad/d on our constant model, {gains}",
         )
-        tn = _argbest(m, "T_noise")
-        ks = _argbest(m, "KS_peak")
-        bw = _argbest(m, "bandwidth")
-        rows.append(
-            _row(
-                f"Fig. 9 ({label}): M1 best noise immunity but lowest closed-loop bandwidth",
-                "M1, M1",
-                f"lowest sigma_max T(1000 rad/d) {tn}; lowest ||K S||_inf {ks}; lowest bandwidth {bw} ("
-                + ", ".join(
-                    f"{k} T {v['T_noise']:.3f} KS {v['KS_peak']:.0f} wB {v['bandwidth']:.0f}" for k, v in m.items()
-                )
-                + ")",
-                tn == "M1" and bw == "M1",
-                "noise immunity read as sigma_max T past the bandwidth (noise to output); ||K S||_inf (noise to K_La) "
-                "beside it; bandwidth rad/d",
-            )
+    rows.append(
+        row(
+            "Fig. 9: |S| at low frequency lowest for M2, followed by M4 and M3; higher for M1 than the others",
+            where=where9,
+            source_value="M2 < M4 < M3 < M1",
+            tolerance="the order of sigma_max S at 0.1 rad/d (no qualitative word)",
+            result=res,
+            reading=reading,
         )
-        order = sorted(m, key=lambda k: -m[k]["SG_fig11_db"])
-        lv = {k: v["SG_fig11_db"] for k, v in m.items()}
+    )
+    res = None
+    if m is not None:
+        others = [k for k in m if k != "M2"]
+        ratio = min(m["M2"]["S_peak"] / m[k]["S_peak"] for k in others)
+        res = (
+            "||S||_inf "
+            + ", ".join(f"{k} {v['S_peak']:.3f}" for k, v in m.items())
+            + f"; M2 / largest other {ratio:.2f}",
+            ratio >= margin("much").value,
+            f"peak of sigma_max S over 0.1-1e4 rad/d (the margin 1/||S||_inf), {gains}",
+        )
+    rows.append(
+        row(
+            "Fig. 9: M2's worst-case gain much worse than the others' (so the lowest stability margin)",
+            where=where9,
+            source_value="M2 much worse",
+            tolerance=margin_text("much") + "; here M2's ||S||_inf at least 2 x every other method's",
+            result=res,
+            reading=reading,
+        )
+    )
+    res = None
+    if m is not None:
+        tn, bw = _argbest(m, "T_noise"), _argbest(m, "bandwidth")
+        res = (
+            f"lowest sigma_max T(1000 rad/d) {tn}; lowest bandwidth {bw}; lowest ||K S||_inf {_argbest(m, 'KS_peak')} ("
+            + ", ".join(f"{k} T {v['T_noise']:.3f} KS {v['KS_peak']:.0f} wB {v['bandwidth']:.0f}" for k, v in m.items())
+            + ")",
+            tn == "M1" and bw == "M1",
+            f"noise immunity read as sigma_max T past the bandwidth (noise to output); bandwidth rad/d; {gains}",
+        )
+    rows.append(
+        row(
+            "Fig. 9: M1 the best noise immunity but the lowest closed-loop bandwidth",
+            where=where9,
+            source_value="M1, M1",
+            tolerance="the order: M1 lowest sigma_max T at 1000 rad/d and lowest bandwidth (sigma_max S reaching 1/sqrt 2)",
+            result=res,
+            reading=reading,
+        )
+    )
+    levels = None if m is None else {k: v["SG_fig11_db"] for k, v in m.items()}
+    rows += fig11_rows(levels, reading, case=1, note=f"our constant model, {gains}")
+    return rows
+
+
+UNIT_OFFSETS_DB = {DEFAULT_READING: 0.0, KLA_PER_H: 20 * np.log10(24.0), KLA_PER_MIN: 20 * np.log10(1440.0)}
+UNIT_NAMES = {DEFAULT_READING: "1/d", KLA_PER_H: "1/h", KLA_PER_MIN: "1/min"}
+
+
+def fig11_rows(levels: dict | None, reading: str, case: int, note: str, units=tuple(UNIT_OFFSETS_DB)) -> list:
+    """Fig. 11's order (M2 > M4 > M3 > M1, the methods present) and its printed levels (dB,
+    each band's ends +-0.5 dB) under each reading of the K_La unit, from sigma_max (I + G K)^-1 G
+    at 1e-2 rad/min (``levels``, dB with G per 1/d; None: not run)."""
+    methods = [k for k in ("M2", "M4", "M3", "M1") if case == 1 or k != "M1"]
+    bands = ", ".join(f"{k} {FIG11_DB[k][0]}-{FIG11_DB[k][1]}" for k in methods)
+    where = "Sect. 5.1, Fig. 11"
+    res = None
+    if levels is not None:
+        order = sorted(levels, key=lambda k: -levels[k])
+        res = (
+            ", ".join(f"{k} {v:.1f}" for k, v in levels.items()) + f" dB (order {' > '.join(order)})",
+            order == methods,
+            note,
+        )
+    rows = [
+        row(
+            f"Fig. 11 (Case {case}): sigma_max (I+GK)^-1 G at 1e-2 rad/min highest for M2, then "
+            + ", ".join(methods[1:]),
+            where=where,
+            source_value=" > ".join(methods),
+            tolerance="the order (no qualitative word)",
+            result=res,
+            reading=reading,
+        )
+    ]
+    for unit in units:
+        res = None
+        if levels is not None:
+            off = UNIT_OFFSETS_DB[unit]
+            inside = all(FIG11_DB[k][0] - 0.5 <= v + off <= FIG11_DB[k][1] + 0.5 for k, v in levels.items())
+            res = (
+                ", ".join(f"{k} {v + off:.1f}" for k, v in levels.items()) + f" dB (G per {UNIT_NAMES[unit]})",
+                inside,
+                note,
+            )
         rows.append(
-            _row(
-                f"Fig. 11 ({label}, Case 1): sigma_max (I+GK)^-1 G at 1e-2 rad/min, dB",
-                "M2 50-55, M4 40-45, M3 30-35, M1 15-20",
-                ", ".join(f"{k} {v:.1f}" for k, v in lv.items()) + f" (order {'>'.join(order)})",
-                fig11_verdict(lv, order),
-                "G in (mg/l)/(1/d); with K_La in 1/h add 27.6 dB, 1/min add 63.2 dB (the chapter states no unit); "
-                "levels checked against the printed bands under each of the three units",
+            row(
+                f"Fig. 11 (Case {case}): the levels of sigma_max (I+GK)^-1 G at 1e-2 rad/min, dB",
+                where=where,
+                source_value=bands,
+                tolerance="+-0.5 dB on each band's ends (printed digits)",
+                result=res,
+                reading=both(reading, unit),
             )
         )
     return rows
 
 
-UNIT_OFFSETS_DB = {"1/d": 0.0, "1/h": 20 * np.log10(24.0), "1/min": 20 * np.log10(1440.0)}
-
-
-def fig11_verdict(levels: dict, order: list) -> str:
-    """Fig. 11's printed order (M2 > M4 > M3 > M1, methods present) and bands (dB) under
-    each reading of the K_La unit."""
-    printed = [k for k in ("M2", "M4", "M3", "M1") if k in levels]
-    in_band = [
-        u
-        for u, off in UNIT_OFFSETS_DB.items()
-        if all(FIG11_DB[k][0] - 2.5 <= v + off <= FIG11_DB[k][1] + 2.5 for k, v in levels.items())
-    ]
-    o = "order reproduced" if order == printed else "order not reproduced"
-    b = (
-        f"levels in the bands with K_La in {in_band[0]}"
-        if in_band
-        else "levels outside the bands under 1/d, 1/h, 1/min"
+def _noise_row(runs: dict | None, reading: str) -> dict:
+    res = None
+    if runs is not None:
+        ok = {m: v for m, v in runs.items() if v.get("status") == "ok"}
+        if len(ok) < len(runs):
+            res = ("runs failed: " + ", ".join(m for m in runs if m not in ok), False, "")
+        else:
+            kla = {m: float(np.sqrt(np.mean(np.square(v["kla_rms"])))) for m, v in ok.items()}
+            do = {m: float(np.sqrt(np.mean(np.square(v["do_rms"])))) for m, v in ok.items()}
+            best_k, best_d = min(kla, key=kla.get), min(do, key=do.get)
+            res = (
+                f"lowest K_La RMS {best_k}, lowest DO RMS {best_d} (K_La RMS, 1/d: "
+                + ", ".join(f"{m} {v:.3g}" for m, v in kla.items())
+                + "; DO RMS, mg/l: "
+                + ", ".join(f"{m} {v:.3g}" for m, v in do.items())
+                + ")",
+                best_k == "M1" and best_d == "M1",
+                f"0.5 d at the set points, constant influent, white noise sd {DO_SENSOR_SD:g} mg/l on DO3-5 "
+                "(BSM1 class-A sensor), the same stream for every design; RMS over DO3-5 / K_La3-5; "
+                + ("Table 3's printed gains" if reading == DEFAULT_READING else "our Eq.-34 tuning"),
+            )
+    return row(
+        "M1 the best noise immunity, simulated with noisy DO sensors (lowest K_La and DO noise)",
+        where="Sect. 5.1 (Fig. 9's claim, in simulation)",
+        origin="looplab",
+        source_value="M1",
+        tolerance="the order: M1 lowest RMS of K_La3-5 about their means and of DO3-5 about the set points",
+        result=res,
+        reading=reading,
     )
-    return "reproduced" if order == printed and in_band else f"{o}; {b}"
+
+
+def _table5_rows(tab: dict | None, reading: str, note: str) -> list:
+    """Table 5's rows under ``reading`` (its gains and step; T_s rows twice: 2 % and 5 % bands)."""
+    where = "Table 5; Sect. 5"
+    fail = None
+    ok: dict = {}
+    if tab is not None:
+        ok = {m: e for m, e in tab.items() if e.get("status") == "ok"}
+        if len(ok) < len(METHODS):
+            fail = ("runs failed: " + ", ".join(m for m in tab if m not in ok), False, note)
+
+    def res(fn):
+        if tab is None:
+            return None
+        return fail or fn()
+
+    def lowest(key, idx):
+        def fn():
+            best = [min(ok, key=lambda m, lp=lp: ok[m][lp][key]) for lp in LOOPS]
+            printed = [min(TABLE5, key=lambda m, i=i: TABLE5[m][i][idx]) for i in range(3)]
+            return (
+                ", ".join(best)
+                + " ("
+                + "; ".join(f"{lp}: " + " ".join(f"{m} {ok[m][lp][key]:.3g}" for m in METHODS) for lp in LOOPS)
+                + ")",
+                best == printed,
+                note,
+            )
+
+        return fn
+
+    def printed_lowest(idx):
+        return ", ".join(min(TABLE5, key=lambda m, i=i: TABLE5[m][i][idx]) for i in range(3))
+
+    order = "the order (each loop's lowest; no qualitative word)"
+    rows = [
+        row(
+            "Table 5: the lowest SSQ in each loop (DO3, DO4, DO5)",
+            where=where,
+            source_value=printed_lowest(2),
+            tolerance=order,
+            result=res(lowest("ssq", 2)),
+            reading=reading,
+        ),
+        row(
+            "Table 5: the lowest OS in each loop (DO3, DO4, DO5)",
+            where=where,
+            source_value=printed_lowest(0),
+            tolerance=order,
+            result=res(lowest("os", 0)),
+            reading=reading,
+        ),
+    ]
+
+    def slight():
+        rel = {lp: (ok["M3"][lp]["os"] - ok["M4"][lp]["os"]) / ok["M4"][lp]["os"] for lp in LOOPS}
+        return (
+            ", ".join(
+                f"{lp} M3 {ok['M3'][lp]['os']:.2f} / M4 {ok['M4'][lp]['os']:.2f} % ({100 * r:+.0f} %)"
+                for lp, r in rel.items()
+            ),
+            all(0 < r < margin("slight").value for r in rel.values()),
+            note,
+        )
+
+    rows.append(
+        row(
+            "Sect. 5: M3 has a slightly bigger overshoot than M4",
+            where="Sect. 5 (Table 5 itself prints M3 < M4 on DO3 and DO4)",
+            source_value="M3 slightly above M4",
+            tolerance=margin_text("slight")
+            + "; here M3's OS above M4's by more than 0 and less than 10 % in every loop",
+            result=res(slight),
+            reading=reading,
+        )
+    )
+    for band, key, r in (("2 %", "ts_2pct", reading), ("5 %", "ts_5pct", both(reading, BAND_5))):
+
+        def worst(key=key):
+            slow = [max(ok, key=lambda m, lp=lp: ok[m][lp][key]) for lp in LOOPS]
+            big = [max(ok, key=lambda m, lp=lp: ok[m][lp]["os"]) for lp in LOOPS]
+            return (
+                f"slowest {', '.join(slow)}; largest OS {', '.join(big)}",
+                slow == ["M1"] * 3 and big == ["M1"] * 3,
+                note,
+            )
+
+        def table_ts(key=key):
+            ts = [ok["M4"][lp][key] for lp in LOOPS]
+            return (
+                ", ".join(f"{v:.2f}" for v in ts) + " min",
+                all(abs(v - float(p)) <= 0.005 for v, p in zip(ts, ("2.85", "2.88", "2.80"))),
+                note,
+            )
+
+        def text_ts(key=key):
+            ts = [ok["M4"][lp][key] for lp in LOOPS]
+            lo, hi = 10 * (1 - ABOUT), 15 * (1 + ABOUT)
+            return (", ".join(f"{v:.1f}" for v in ts) + " min", all(lo <= v <= hi for v in ts), note)
+
+        rows += [
+            row(
+                f"Table 5: the lowest T_s in each loop (DO3, DO4, DO5), {band} band",
+                where=where,
+                source_value=printed_lowest(1),
+                tolerance=order,
+                result=res(lowest(key, 1)),
+                reading=r,
+            ),
+            row(
+                f"Sect. 5: M1 the worst, the slowest response and the largest overshoot in every loop ({band} band)",
+                where="Sect. 5, Table 5",
+                source_value="M1 slowest in 3/3, largest OS in 3/3",
+                tolerance="the order (no qualitative word)",
+                result=res(worst),
+                reading=r,
+            ),
+            row(
+                f"Table 5: M4's T_s 2.85, 2.88, 2.80 min ({band} band)",
+                where="Table 5",
+                source_value="2.85, 2.88, 2.80 min",
+                tolerance="+-0.005 min (printed digits)",
+                result=res(table_ts),
+                reading=r,
+            ),
+            row(
+                f"Sect. 5: M4 settles in about 10-15 minutes ({band} band)",
+                where="Sect. 5 ('the settling time is about 10-15 minutes as shown in Table 5')",
+                source_value="about 10-15 min",
+                tolerance=margin_text("about") + "; here every loop's T_s in 8-18 min",
+                result=res(text_ts),
+                reading=r,
+            ),
+        ]
+    return rows
+
+
+def _rejection_row(kind: str, runs: dict | None, reading: str, how: str, own_tuning: dict | None) -> dict:
+    res = None
+    if runs is not None:
+        ok = {m: v for m, v in runs.items() if v.get("status") == "ok"}
+        best = min(ok, key=lambda m: ok[m]["rms_total"]) if ok else None
+        why = f"RMS of r - y over DO3-5, days {REJECT[2]:g}-{REJECT[1]:g}, mg/l; {how}"
+        if reading == RETUNED and own_tuning is not None and own_tuning["M2"]["rho"] < 1e-6 * TABLE3[kind]["M2"]["rho"]:
+            why += f"; M2's tuned rho {own_tuning['M2']['rho']:.1e}: M2 runs as M1"
+        res = (
+            ", ".join(
+                f"{m} {v['rms_total']:.4f}" if v.get("status") == "ok" else f"{m} {v['status']}"
+                for m, v in runs.items()
+            ),
+            best == "M4",
+            why,
+        )
+    return row(
+        f"Fig. 6 {kind}: M4 the lowest output error",
+        where="Sect. 5, Fig. 6 ('In all cases ... lower output error for M4')",
+        source_value="M4",
+        tolerance="the order: M4 lowest RMS of r - y over DO3-5 (no qualitative word)",
+        result=res,
+        reading=reading,
+    )
+
+
+def m4_summary_row(rows: list, quick: bool = False) -> dict:
+    """'M4 best for tracking and rejection' from the default reading's rows it rests on:
+    Table 5's lowest SSQ in every loop and Fig. 6's lowest error under dry and rain."""
+    mine = [r for r in rows if r["reading"] == DEFAULT_READING]
+    track = [r for r in mine if r["claim"].startswith("Table 5: the lowest SSQ")]
+    rej = [r for r in mine if r["claim"].startswith("Fig. 6 ")]
+    res = None
+    if not quick:
+        res = (
+            "tracking (Table 5's lowest SSQ in every loop): "
+            + ", ".join(r["verdict"] for r in track)
+            + "; rejection (Fig. 6, dry and rain): "
+            + ", ".join(r["verdict"] for r in rej),
+            bool(track and rej) and all(r["verdict"] == "reproduced" for r in track + rej),
+            "Table 3's printed gains on our plant",
+        )
+    return row(
+        "Case 1: M4 the best for set-point tracking and disturbance rejection",
+        where="Sect. 5, Table 5, Fig. 6; Sect. 6",
+        source_value="M4",
+        tolerance="the rows it rests on (default reading): Table 5's lowest SSQ per loop, Fig. 6 dry and rain",
+        result=res,
+    )
 
 
 def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:
@@ -655,90 +1127,6 @@ def noise_runs(gains: dict, x_sp, u_sp, backend: str) -> dict:
             "do_rms": [float(np.sqrt(np.mean((res.signals[o] - r) ** 2))) for o, r in zip(C.Y1, C.SET_POINTS)],
         }
     return out
-
-
-def _noise_rows(noise: dict) -> list:
-    rows = []
-    for reading, runs in noise.items():
-        ok = {m: v for m, v in runs.items() if v.get("status") == "ok"}
-        if len(ok) < len(runs):
-            failed = ", ".join(m for m in runs if m not in ok)
-            rows.append(_row(f"M1 best noise immunity, simulated ({reading})", "M1", f"runs failed: {failed}", False))
-            continue
-        kla = {m: float(np.sqrt(np.mean(np.square(v["kla_rms"])))) for m, v in ok.items()}
-        do = {m: float(np.sqrt(np.mean(np.square(v["do_rms"])))) for m, v in ok.items()}
-        best_k, best_d = min(kla, key=kla.get), min(do, key=do.get)
-        rows.append(
-            _row(
-                f"M1 best noise immunity, simulated with noisy DO sensors ({reading})",
-                "M1 (lowest command and output noise)",
-                f"lowest K_La RMS {best_k}, lowest DO RMS {best_d} (K_La RMS, 1/d: "
-                + ", ".join(f"{m} {v:.3g}" for m, v in kla.items())
-                + "; DO RMS, mg/l: "
-                + ", ".join(f"{m} {v:.3g}" for m, v in do.items())
-                + ")",
-                best_k == "M1" and best_d == "M1",
-                f"0.5 d at the set points, constant influent, white noise sd {DO_SENSOR_SD:g} mg/l on DO3-5 "
-                "(BSM1 class-A sensor), the same stream for every design; RMS over DO3-5 / K_La3-5",
-            )
-        )
-    return rows
-
-
-def _table5_rows(t5: dict, notes: dict) -> list:
-    """The Table 5 rows of each reading ``t5[reading]``; ``notes[reading]`` says how it was run."""
-    rows = []
-    for reading, tab in t5.items():
-        ok = {m: e for m, e in tab.items() if e.get("status") == "ok"}
-        if len(ok) < 4:
-            rows.append(
-                _row(f"Table 5 ({reading})", "-", "runs failed: " + ", ".join(m for m in tab if m not in ok), False)
-            )
-            continue
-        for key, label in (("ssq", "SSQ"), ("ts_2pct", "T_s (2 % band)"), ("ts_5pct", "T_s (5 % band)"), ("os", "OS")):
-            best = [min(ok, key=lambda m, lp=lp: ok[m][lp][key]) for lp in LOOPS]
-            printed = [min(TABLE5, key=lambda m, i=i: TABLE5[m][i][{"os": 0, "ssq": 2}.get(key, 1)]) for i in range(3)]
-            rows.append(
-                _row(
-                    f"Table 5 ({reading}): lowest {label} per loop (DO3, DO4, DO5)",
-                    ", ".join(printed),
-                    ", ".join(best)
-                    + " ("
-                    + "; ".join(f"{lp}: " + " ".join(f"{m} {ok[m][lp][key]:.3g}" for m in METHODS) for lp in LOOPS)
-                    + ")",
-                    best == printed,
-                    notes[reading],
-                )
-            )
-        worst = [max(ok, key=lambda m, lp=lp: ok[m][lp]["ts_2pct"]) for lp in LOOPS]
-        os_worst = [max(ok, key=lambda m, lp=lp: ok[m][lp]["os"]) for lp in LOOPS]
-        rows.append(
-            _row(
-                f"Table 5 ({reading}): M1 worst (slowest and largest overshoot) in every loop",
-                "M1 slowest in 3/3, largest OS in 3/3",
-                f"slowest {', '.join(worst)}; largest OS {', '.join(os_worst)}",
-                worst == ["M1"] * 3 and os_worst == ["M1"] * 3,
-            )
-        )
-        m4_vs_m3 = [ok["M4"][lp]["os"] < ok["M3"][lp]["os"] for lp in LOOPS]
-        rows.append(
-            _row(
-                f"Table 5 text ({reading}): M3 'slightly bigger overshoot than M4'",
-                "in the text; Table 5 itself: M3 < M4 on DO3, DO4",
-                ", ".join(f"{lp} M3 {ok['M3'][lp]['os']:.1f} / M4 {ok['M4'][lp]['os']:.1f} %" for lp in LOOPS),
-                all(m4_vs_m3),
-            )
-        )
-        ts4 = [ok["M4"][lp]["ts_2pct"] for lp in LOOPS]
-        rows.append(
-            _row(
-                f"Table 5 ({reading}): M4 settles in 2.8-2.9 min (table) / 'about 10-15 minutes' (text)",
-                "2.85, 2.88, 2.80 min",
-                ", ".join(f"{v:.1f}" for v in ts4) + " min (2 % band)",
-                "table: " + ("yes" if max(ts4) <= 5 else "no") + "; text: " + ("yes" if max(ts4) <= 15 else "no"),
-            )
-        )
-    return rows
 
 
 def rejection_runs(gains: dict, x7, u_ol, kind: str, backend: str) -> tuple[dict, dict]:

@@ -22,8 +22,16 @@ class Ch01(Study):
         payload = run_study(out, quick=quick, backend=backend)
         payload["wall_s"] = time.perf_counter() - t0
         rows = payload["claims"]
-        ok = sum(1 for r in rows if r["verdict"] == "reproduced")
+        sc = payload["claims_score"]
         lines = [f"report: {payload['report_md']} (and report.html, ch01.json in {out})"]
-        lines += [f"  {r['claim']}: printed {r['printed']} | ours {r['ours']} | {r['verdict']}" for r in rows]
-        lines.append(f"claims reproduced: {ok} of {len(rows)}; wall {payload['wall_s']:.1f} s")
+        lines += [
+            f"  [{r['origin']}, {r['reading']}] {r['claim']}: source {r['source_value']} | ours {r['ours']} | "
+            f"{r['tolerance']} | {r['verdict']}"
+            for r in rows
+        ]
+        add = sc["additions"]
+        lines.append(
+            f"{sc['text']} (default reading {payload['default_reading']!r}; looplab's additions "
+            f"{add['matched']}/{add['total']}); wall {payload['wall_s']:.1f} s"
+        )
         return payload, "\n".join(lines)

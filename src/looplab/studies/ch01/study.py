@@ -1,8 +1,16 @@
 """Chapter 1's reproduction: the printed numbers checked, BSM1 against bsm2-python, the
 benchmark row, and Case 2 (identification, RGA, M2/M3/M4, Table 6) on looplab's BSM1.
 
-``quick``: the printed checks and the steady state only (seconds); the full study runs
-the BSM1 dry-weather closed loops (minutes each on two cores).
+Every claims row follows the one rule (docs/claims.md): its tolerance (the printed digits,
+or the margin of the text's word), its reading and its origin (the chapter's claim, or a
+comparison looplab adds). The default reading, named before anything runs, is
+:data:`.readings.DEFAULT_READING` with :data:`.readings.DEFAULT_CHOICES` (each choice and
+its reason); the headline is ``report.claims.score`` over the chapter's rows of that
+reading.
+
+``quick``: the printed checks and the steady state only (seconds); every row whose
+criterion needs the full run says ``not run (--quick)``. The full study runs the BSM1
+dry-weather closed loops (minutes each on two cores).
 """
 
 from __future__ import annotations
@@ -13,114 +21,207 @@ from pathlib import Path
 import numpy as np
 
 from ...core.jsonable import to_jsonable
+from ...report.claims import NOT_REPRODUCED, NOT_RUN_QUICK, readings_summary, score, within_printed
+from .case1_study import EQ_RGA_PRINTED, TABLE3_PRINTED
+from .readings import (
+    ALPHA_REREAD,
+    BENCH_EQUILIBRIUM,
+    DEFAULT_CHOICES,
+    DEFAULT_READING,
+    FIG11_CASE2,
+    READINGS,
+    carried,
+    digit_insertions,
+    half_unit,
+    margin,
+    margin_text,
+    printed_matrix,
+    row,
+)
 
-# the chapter's printed numbers (Table 3 Case 1, Table 4 Case 2, Eqs. 11-12, 16, Table 6)
-KI = {
-    "dry": [[59.14, 26.06, -40.77], [-37.30, 124.33, -65.83], [-9.23, -23.39, 28.20]],
-    "rain": [[75.294, 13.37, -41.365], [-18.162, 80.695, -39.243], [-20.946, -19.925, 38.292]],
+# the chapter's printed Case-2 numbers (Table 4, Eqs. 14 and 16)
+TABLE4_PRINTED = {
+    "constant": {
+        "K_c": ("181.673 29.368", "1.627 0.511"),
+        "K_i": ("3427 -5302", "3.5 36.9"),
+        "K4": ("1694.5 -564.1", "11.3 8.7"),
+        "alpha": "0.988",
+    },
+    "dry": {
+        "K_c": ("283.386 -494.794", "0.058 0.635"),
+        "K_i": ("5642.8 6996", "2.2 7.5"),
+        "K4": ("4483.1 4624.4", "1.7 6.2"),
+        "alpha": "0.985",
+    },
 }
-KC = {
-    "dry": [[0.201, -0.04, -0.02], [0.009, 0.127, -0.232], [-0.019, -0.014, 0.297]],
-    "rain": [[0.159, -0.088, 0.185], [-0.063, 0.113, 0.002], [-0.041, -0.043, 0.131]],
+EQ_RGA2_PRINTED = {"constant": ("0.682 0.318", "0.318 0.682"), "dry": ("1.558 -0.558", "-0.558 1.558")}
+EQ_RGA2_NO = {"constant": 14, "dry": 16}
+EQ_RGA1_PRINTED = EQ_RGA_PRINTED  # Eqs. 10-12 (case1_study)
+EQ_RGA1_NO = {"constant": 10, "dry": 11, "rain": 12}
+RGA14_U2 = "0.682"
+# Table 6 as printed: AE (kWh/d), NH4-N and NO3-N (mg/l), and the percentages
+TABLE6_PRINTED = {
+    "Benchmark": ("7241.27", "2.528", "12.439"),
+    "M2": ("6532.14", "3.029", "12.489"),
+    "M3": ("6387.12", "2.267", "14.53"),
+    "M4": ("6376.11", "2.411", "12.045"),
 }
-K4 = {
-    "dry": [[25.530, -2.595, -8.371], [0.097, 21.744, -17.936], [-5.620, -2.438, 12.232]],
-    "rain": [[25.849, -4.399, 1.839], [-9.249, 21.571, -5.454], [-6.849, -5.581, 14.655]],
+TABLE6_PCT_PRINTED = {
+    "M2": ("-9.8", "+19.8", "+0.4"),
+    "M3": ("-11.7", "-10.3", "+16.8"),
+    "M4": ("-11.9", "-4.6", "-3.2"),
 }
-EQ_RGA = {
-    "dry": [[1.508, -0.104, -0.401], [0.560, 2.076, -1.640], [-1.068, -0.974, 3.041]],
-    "rain": [[1.588, -0.052, -0.540], [0.185, 1.492, -0.675], [-0.777, -0.439, 2.217]],
-}
-ALPHA = {"dry": (0.95, 0.995), "rain": (0.96, 0.996)}  # printed, read
-KI2_CONST = [[3427.0, -5302.0], [3.5, 36.9]]
-KC2_CONST = [[181.673, 29.368], [1.627, 0.511]]
-K42_CONST = [[1694.5, -564.1], [11.3, 8.7]]
-RGA16_DRY = 1.558
-RGA14_U2 = 0.682
-TABLE6 = {
-    "Benchmark": (7241.27, 2.528, 12.439),
-    "M2": (6532.14, 3.029, 12.489),
-    "M3": (6387.12, 2.267, 14.53),
-    "M4": (6376.11, 2.411, 12.045),
-}
-TABLE6_PCT = {"M2": (-9.8, 19.8, 0.4), "M3": (-11.7, -10.3, 16.8), "M4": (-11.9, -4.6, -3.2)}
 # the chapter's Case-2 dry-model scalars (Table 4), the starting point of our tuning
 TABLE4_DRY = {
     "M2": {"rho": 31.038, "eps": 117.231},
     "M3": {"rho": 4000.0, "eps": 1326700.0},
     "M4": {"rho": 25.0, "eps": 3183.0, "alpha": 0.985},
 }
+QUANTITIES = ("AE", "NH4", "NO3")
 
 
-def _row(claim, printed, ours, ok, note=""):
-    verdict = ok if isinstance(ok, str) else ("reproduced" if ok else "not reproduced")
-    return {"claim": claim, "printed": printed, "ours": ours, "verdict": verdict, "note": note}
+def _rga_of_inverse(ki):
+    from ...analysis.interaction import rga
+
+    return rga(np.linalg.inv(ki))
+
+
+def _m4(ki, kc, alpha):
+    from ...tuning.mimo_pi import m4_matrix
+
+    return m4_matrix(np.linalg.inv(ki), np.linalg.inv(kc), float(alpha))
+
+
+def _entrywise(ours, printed, tol) -> tuple[bool, str]:
+    diff = np.abs(np.asarray(ours) - printed)
+    worst = np.unravel_index(np.argmax(diff / tol), diff.shape)
+    ok = bool((diff <= tol * (1 + 1e-12)).all())
+    i, j = (int(x) + 1 for x in worst)
+    return ok, (
+        f"max |diff| {diff.max():.4g}; worst entry ({i},{j}): {np.asarray(ours)[worst]:.4f} against "
+        f"{printed[worst]:g} +- {tol[worst]:.2g} ({diff[worst] / tol[worst]:.2f} x the tolerance)"
+    )
+
+
+def _rga_check(label: str, eq_no: int, ki_rows, eq_rows, where: str) -> dict:
+    """RGA(printed K_i^-1) against the printed RGA: the printed K_i is G(0)^-1 of the model
+    whose RGA the chapter prints (Eqs. 9, 18)."""
+    ki, hki = printed_matrix(ki_rows)
+    eq, heq = printed_matrix(eq_rows)
+    L = _rga_of_inverse(ki)
+    tol = heq + carried(_rga_of_inverse, [(ki, hki)])
+    ok, text = _entrywise(L, eq, tol)
+    return row(
+        f"{label}: the RGA of the printed K_i^-1 is Eq. {eq_no} (K_i = G(0)^-1)",
+        where=where,
+        source_value=f"Eq. {eq_no}: " + "; ".join(eq_rows),
+        tolerance=f"+-0.0005 (Eq. {eq_no}'s printed digits) + K_i's printed half units carried through "
+        f"RGA(K_i^-1) (first order, worst case; at most {float((tol - heq).max()):.2g})",
+        result=(
+            "RGA " + "; ".join(" ".join(f"{v:.4f}" for v in r) for r in L),
+            ok,
+            text,
+        ),
+    )
+
+
+def _m4_checks(label: str, t: dict, where: str, data: dict, key: str) -> list:
+    """Eq. 25 from the printed K_i (= G(0)^-1) and K_c (= (C B)^-1) against the printed M4 K,
+    at the printed alpha (the default) and at the alpha one dropped digit away that fits."""
+    ki, hki = printed_matrix(t["K_i"])
+    kc, hkc = printed_matrix(t["K_c"])
+    k4, hk4 = printed_matrix(t["K4"])
+    pa = t["alpha"]
+
+    def rel(a):
+        return float(np.linalg.norm(_m4(ki, kc, a) - k4) / np.linalg.norm(k4))
+
+    from scipy.optimize import minimize_scalar
+
+    best = float(minimize_scalar(rel, bounds=(0.9, 1.0), method="bounded").x)
+    data[f"m4_alpha_best_{key}"] = best
+    reread = min(digit_insertions(pa), key=lambda a: rel(float(a)))
+    data[f"m4_alpha_reread_{key}"] = reread
+    rows = []
+    for alpha, reading in ((pa, DEFAULT_READING), (reread, ALPHA_REREAD)):
+        K = _m4(ki, kc, alpha)
+        tol = hk4 + carried(_m4, [(ki, hki), (kc, hkc), (float(alpha), half_unit(alpha))])
+        ok, text = _entrywise(K, k4, tol)
+        why = text + f"; the alpha that fits best: {best:.4f} ({100 * rel(best):.2f} %)"
+        if reading == ALPHA_REREAD:
+            why += f"; {alpha}: of the numbers one digit longer than the printed {pa}, the one that fits best"
+        rows.append(
+            row(
+                f"{label}: the printed M4 K is Eq. 25, [alpha G(0) + (1-alpha) C B]^-1 of the printed K_i and K_c",
+                where=where,
+                source_value=f"K: {'; '.join(t['K4'])} (alpha {pa})",
+                tolerance="+-half a unit of each printed entry of K + the printed K_i, K_c and alpha's half units "
+                "carried through Eq. 25 (first order, worst case)",
+                result=(f"alpha {alpha}: rel. error {100 * rel(alpha):.2f} % (Frobenius)", ok, why),
+                reading=reading,
+                alpha=alpha,
+            )
+        )
+    return rows
+
+
+def _pct_check(meth: str) -> dict:
+    """Table 6's printed percentages against its own printed values."""
+
+    def pct(v, b):
+        return 100.0 * (v / b - 1.0)
+
+    vals, base = TABLE6_PRINTED[meth], TABLE6_PRINTED["Benchmark"]
+    ours, oks, tols, parts = [], [], [], []
+    for q, v, b, p in zip(QUANTITIES, vals, base, TABLE6_PCT_PRINTED[meth]):
+        x = pct(float(v), float(b))
+        extra = float(carried(pct, [(float(v), half_unit(v)), (float(b), half_unit(b))]))
+        ok, tol = within_printed(x, p, extra)
+        ours.append(x)
+        oks.append(ok)
+        tols.append(tol)
+        if not ok:
+            parts.append(f"{q}: {x:+.3f} % from the table's values, printed {p} % (+- {tol:.3f})")
+    why = "; ".join(parts)
+    if meth == "M3" and not oks[0]:
+        why += (
+            " (-11.7 would be the truncation of -11.80; the table rounds elsewhere: M2's AE -9.79 -> -9.8, "
+            "M4's NO3 -3.17 -> -3.2)"
+        )
+    return row(
+        f"Table 6 {meth}: the printed percentages (AE, NH4, NO3) follow from the table's values",
+        where="Table 6",
+        source_value=", ".join(TABLE6_PCT_PRINTED[meth]),
+        tolerance="+-0.05 (printed digits) + the values' printed half units carried through (at most "
+        f"{max(tols) - 0.05:.2g})",
+        result=(", ".join(f"{x:+.3f}" for x in ours), all(oks), why),
+    )
 
 
 def printed_checks() -> tuple[list, dict]:
-    from scipy.optimize import minimize_scalar
-
-    from ...analysis.interaction import rga
-    from ...tuning.mimo_pi import m4_matrix
-
+    """The printed numbers against each other (Tables 3, 4, 6; Eqs. 10-16, 25)."""
     rows, data = [], {}
-    for case in ("dry", "rain"):
-        L = rga(np.linalg.inv(KI[case]))
-        d = float(np.max(np.abs(L - np.array(EQ_RGA[case]))))
+    for kind in ("constant", "dry", "rain"):
+        t = TABLE3_PRINTED[kind]
+        where = f"Table 3 ({kind}); Eq. {EQ_RGA1_NO[kind]}"
+        rows.append(_rga_check(f"Case 1 {kind}", EQ_RGA1_NO[kind], t["K_i"], EQ_RGA1_PRINTED[kind], where))
+        rows += _m4_checks(
+            f"Case 1 {kind}",
+            {"K_i": t["K_i"], "K_c": t["K_c"], "K4": t["K4"], "alpha": t["M4"]["alpha"]},
+            f"Table 3 ({kind}); Eq. 25",
+            data,
+            kind,
+        )
+    for kind in ("constant", "dry"):
+        t = TABLE4_PRINTED[kind]
+        label = f"Case 2 {kind}" + (" (u2)" if kind == "constant" else "")
         rows.append(
-            _row(
-                f"Case 1 {case}: printed K_i = G(0)^-1 (its RGA is Eq. {11 if case == 'dry' else 12})",
-                f"Eq. {11 if case == 'dry' else 12}",
-                f"max |diff| {d:.4f}",
-                d < 5e-3,
+            _rga_check(
+                label, EQ_RGA2_NO[kind], t["K_i"], EQ_RGA2_PRINTED[kind], f"Table 4 ({kind}); Eq. {EQ_RGA2_NO[kind]}"
             )
         )
-
-        def err(a, case=case):
-            K = m4_matrix(np.linalg.inv(KI[case]), np.linalg.inv(KC[case]), a)
-            return float(np.linalg.norm(K - np.array(K4[case])) / np.linalg.norm(K4[case]))
-
-        pa, ra = ALPHA[case]
-        best = minimize_scalar(err, bounds=(0.9, 1.0), method="bounded").x
-        rows.append(
-            _row(
-                f"Case 1 {case}: printed M4 K = Eq. 25 [alpha G(0) + (1-alpha) CB]^-1",
-                f"alpha {pa}",
-                f"error {100 * err(pa):.0f} % at {pa}; {100 * err(ra):.2f} % at {ra}; best alpha {best:.4f}",
-                err(ra) < 0.01 and err(pa) > 0.5,
-                f"alpha read {ra} (a dropped digit)",
-            )
-        )
-        data[f"m4_alpha_best_{case}"] = best
-
-    def err2(a):
-        K = m4_matrix(np.linalg.inv(KI2_CONST), np.linalg.inv(KC2_CONST), a)
-        return float(np.linalg.norm(K - np.array(K42_CONST)) / np.linalg.norm(K42_CONST))
-
-    best2 = minimize_scalar(err2, bounds=(0.95, 1.0), method="bounded").x
-    rows.append(
-        _row(
-            "Case 2 constant: printed M4 K = Eq. 25",
-            "alpha 0.988",
-            f"error {100 * err2(0.988):.1f} % at 0.988; best alpha {best2:.4f} ({100 * err2(best2):.3f} %)",
-            "differs (explained)",
-            "the printed alpha is not the one that gives the printed K",
-        )
-    )
-    ae0, nh0, no0 = TABLE6["Benchmark"]
-    for m, pct in TABLE6_PCT.items():
-        ae, nh, no = TABLE6[m]
-        mine = (100 * (ae / ae0 - 1), 100 * (nh / nh0 - 1), 100 * (no / no0 - 1))
-        ok = all(abs(a - b) <= 0.06 for a, b in zip(mine, pct))
-        rows.append(
-            _row(
-                f"Table 6 {m} percentages (AE, NH4, NO3)",
-                ", ".join(f"{v:+.1f}" for v in pct),
-                ", ".join(f"{v:+.2f}" for v in mine),
-                ok or "differs (explained)",
-                "" if ok else "M3 AE: -11.80 % from the table's own values, printed -11.7 %",
-            )
-        )
+        rows += _m4_checks(label, t, f"Table 4 ({kind}); Eq. 25", data, f"case2_{kind}")
+    rows += [_pct_check(m) for m in TABLE6_PCT_PRINTED]
     return rows, data
 
 
@@ -132,57 +233,70 @@ def steady_state_check() -> tuple[dict, np.ndarray]:
     x = open_loop_steady_state()
     eff = effluent(x)
     worst = max(abs(float(eff[k]) - v) / abs(v) for k, v in ref["effluent"].items() if v != 0)
-    return _row(
+    return row(
         "BSM1 open-loop steady state = bsm2-python's 200-day state (every effluent component)",
-        "within 1e-4",
-        f"max rel. diff {worst:.1e}",
-        worst < 1e-4,
+        where="Copp (2002), the plant the chapter runs",
+        origin="looplab",
+        source_value="bsm2-python 0.0.16, 200 days of constant influent",
+        tolerance="1e-4 relative, every effluent component (bsm2-python's state moves 6e-10 over its last day)",
+        result=(f"max rel. diff {worst:.1e}", worst < 1e-4, ""),
     ), x
 
 
-def benchmark_row(backend: str) -> tuple[list, dict]:
+def benchmark_row(backend: str) -> dict:
+    """The benchmark runs: the default strategy on the dry influent from the closed-loop
+    equilibrium of the constant influent with ideal sensors, and by Copp (2002)'s protocol
+    (after a first 14-day dry run) with its nitrate sensor."""
     from ...plants.bsm1.benchmark import benchmark_run
 
     out = benchmark_run("dry", "default", backend=backend)
-    ev = out["evaluation"]
-    a = ev["effluent_avg"]
-    ae0, nh0, no0 = TABLE6["Benchmark"]
-    rows = [
-        _row(
-            "Benchmark row AE (Eq. 35, K_La in 1/h), kWh/d", f"{ae0}", f"{ev['ae']:.2f}", abs(ev["ae"] / ae0 - 1) < 0.01
-        ),
-        _row(
-            "Benchmark row avg NH4-N effluent, mg/l",
-            f"{nh0}",
-            f"{a['S_NH']:.3f} (flow-weighted; time avg {ev['effluent_time_avg']['S_NH']:.3f})",
-            abs(a["S_NH"] / nh0 - 1) < 0.05,
-        ),
-        _row("Benchmark row avg NO3-N effluent, mg/l", f"{no0}", f"{a['S_NO']:.3f}", abs(a["S_NO"] / no0 - 1) < 0.02),
-    ]
-    # the other reading (plants/bsm1/readings.py): the protocol's start (a first 14-day dry
-    # run) and Copp 2002's nitrate sensor; Table 6's percentages stay against the row above,
-    # from the same start as the M2-M4 runs
     pro = benchmark_run("dry", "default", backend=backend, sensor="cost2002", start="dry-after-dry")
-    ep = pro["evaluation"]
-    note = "protocol start (after a first 14-day dry run) + COST 2002 nitrate sensor"
-    for label, ours, printed in (
-        ("AE, kWh/d", ep["ae"], ae0),
-        ("avg NH4-N effluent, mg/l", ep["effluent_avg"]["S_NH"], nh0),
-        ("avg NO3-N effluent, mg/l", ep["effluent_avg"]["S_NO"], no0),
-    ):
-        rows.append(
-            _row(
-                f"Benchmark row {label}, read with the {note}",
-                f"{printed}",
-                f"{ours:.3f} ({100 * (ours / printed - 1):+.2f} %)",
-                abs(ours / printed - 1) < 0.005,
-            )
-        )
     out["protocol_cost2002"] = {k: v for k, v in pro.items() if k != "result"}
-    return rows, out
+    return out
 
 
-def case2(x_ol: np.ndarray, bench: dict, backend: str) -> tuple[list, dict]:
+def benchmark_rows(bench: dict | None) -> list:
+    """Table 6's benchmark row (printed digits) under the default reading (Copp 2002's
+    protocol and sensor) and under the equilibrium start with ideal sensors."""
+    rows = []
+    for reading, pick, how in (
+        (
+            DEFAULT_READING,
+            lambda b: b["protocol_cost2002"]["evaluation"],
+            "Copp (2002)'s protocol start and nitrate sensor",
+        ),
+        (BENCH_EQUILIBRIUM, lambda b: b["evaluation"], "from the constant-influent equilibrium, ideal sensors"),
+    ):
+        ev = None if bench is None else pick(bench)
+        for q, printed, unit in zip(QUANTITIES, TABLE6_PRINTED["Benchmark"], ("kWh/d", "mg/l", "mg/l")):
+            res = None
+            if ev is not None:
+                ours = {"AE": ev["ae"], "NH4": ev["effluent_avg"]["S_NH"], "NO3": ev["effluent_avg"]["S_NO"]}[q]
+                ok, tol = within_printed(ours, printed)
+                why = f"{100 * (ours / float(printed) - 1):+.3f} % off; {how}"
+                if q == "NH4" and "effluent_time_avg" in ev:
+                    why += f"; flow-weighted (time average {ev['effluent_time_avg']['S_NH']:.3f})"
+                res = (
+                    f"{ours:.3f}",
+                    ok,
+                    why + "; the text states no accuracy for its row: the printed digits judge it",
+                )
+            rows.append(
+                row(
+                    f"Table 6 benchmark row: {q}" + (" (Eq. 35, K_La in 1/h)" if q == "AE" else " effluent average"),
+                    where="Table 6 (Copp 2002's default strategy, dry influent, days 7-14)",
+                    source_value=f"{printed} {unit}",
+                    tolerance=f"+-{half_unit(printed):g} (printed digits)",
+                    result=res,
+                    reading=reading,
+                )
+            )
+    return rows
+
+
+def case2(x_ol: np.ndarray, backend: str) -> dict:
+    """Case 2 on our identification at u2: the model, M2-M4 tuned by Eq. 34 from Table 4's
+    dry scalars, and Table 6's dry runs."""
     from ...analysis.interaction import rga_steady_state, singular_values
     from ...plants.bsm1.simulate import DefaultControl, closed_loop_steady_state
     from ...tuning.mimo_pi import dc_gain, optimise_scalars
@@ -197,22 +311,6 @@ def case2(x_ol: np.ndarray, bench: dict, backend: str) -> tuple[list, dict]:
     w = np.logspace(-1, 3, 200)
     sv = singular_values(sys, w)
     wb = float(w[np.argmax(sv[:, 0] < sv[0, 0] / np.sqrt(2))]) if (sv[:, 0] < sv[0, 0] / np.sqrt(2)).any() else 1.0
-    rows = [
-        _row(
-            "Case 2 model VAF (Eq. 7) on the held-out quarter, % (S_NO2, DO5)",
-            "97.03, 92.23 (constant)",
-            f"{v[0]:.2f}, {v[1]:.2f}",
-            bool((v > 85).all()),
-            "our excitation: PRBS +-10 %, clock 0.05 d",
-        ),
-        _row(
-            "Case 2 RGA lambda_11 at u2 (Eq. 14)",
-            f"{RGA14_U2}",
-            f"{L[0, 0]:.3f}",
-            "not comparable exactly",
-            "depends on the identified model (the chapter's matrices are not printed)",
-        ),
-    ]
     x_cl, kla5, q_intr = closed_loop_steady_state(x_ol, DefaultControl(), backend=backend)
     results = {"vaf": v.tolist(), "rga": L.tolist(), "G0": G0.tolist(), "CB": (m.C @ m.Bc).tolist(), "w_b": wb}
     t6 = {}
@@ -239,54 +337,204 @@ def case2(x_ol: np.ndarray, bench: dict, backend: str) -> tuple[list, dict]:
         t6[meth] = entry
     results["table6"] = t6
     results["model"] = {"Ac": m.Ac.tolist(), "Bc": m.Bc.tolist(), "C": m.C.tolist()}
+    designs = {k: {"kp": e["kp"], "ki": e["ki"]} for k, e in t6.items()}
     try:
-        results["figures"] = case2_figures(sys, {k: {"kp": v["kp"], "ki": v["ki"]} for k, v in t6.items()}, _OUT[0])
+        results["figures"] = case2_figures(sys, designs, _OUT[0])
     except (ValueError, np.linalg.LinAlgError) as exc:  # a figure must not sink the study
         results["figures_error"] = str(exc)
-    b = bench["evaluation"]
-    base = (b["ae"], b["effluent_avg"]["S_NH"], b["effluent_avg"]["S_NO"])
-    for meth, e in t6.items():
-        if "ae" not in e:
-            rows.append(_row(f"Table 6 {meth} (ours)", str(TABLE6[meth]), f"run {e['status']}", False))
-            continue
-        pct = [100 * (e["ae"] / base[0] - 1), 100 * (e["nh4"] / base[1] - 1), 100 * (e["no3"] / base[2] - 1)]
-        e["pct"] = pct
-        rows.append(
-            _row(
-                f"Table 6 {meth}: AE, NH4, NO3 (% vs our benchmark row)",
-                ", ".join(f"{p:+.1f}" for p in TABLE6_PCT[meth]),
-                ", ".join(f"{p:+.1f}" for p in pct),
-                "ours (own identification)",
-                f"AE {e['ae']:.0f} kWh/d, NH4 {e['nh4']:.3f}, NO3 {e['no3']:.3f} mg/l",
-            )
+    results["sensitivity"] = low_frequency_sensitivity(sys, designs)
+    results["fig11_db"] = fig11_case2_levels(sys, t6)
+    return results
+
+
+def case2_rows(c2: dict | None, bench: dict | None) -> list:
+    """Case 2's rows (Table 2, Eq. 14, Table 6 and its text, Fig. 10, Fig. 11 read as Case 2)
+    on our identification and tuning; ``c2`` None: not run."""
+    from .case1_study import VAF_FLOOR, fig11_rows
+
+    t6 = None if c2 is None else c2["table6"]
+    done = [] if t6 is None else [k for k in t6 if "ae" in t6[k]]
+    base = None
+    if bench is not None:
+        b = bench["evaluation"]
+        base = (b["ae"], b["effluent_avg"]["S_NH"], b["effluent_avg"]["S_NO"])
+    rows = []
+    res = None
+    if c2 is not None:
+        v = np.asarray(c2["vaf"])
+        res = (
+            f"S_NO2 {v[0]:.2f}, DO5 {v[1]:.2f} (mean {v.mean():.2f})",
+            float(v.mean()) >= VAF_FLOOR,
+            "our excitation: PRBS +-10 % of u2, clock 0.05 d, 8 days; VAF on the held-out quarter",
         )
-    lf = low_frequency_sensitivity(sys, {k: {"kp": v["kp"], "ki": v["ki"]} for k, v in t6.items()})
-    results["sensitivity"] = lf
-    lowest = min(lf, key=lambda k: lf[k]["low"])
     rows.append(
-        _row(
-            "M2 lowest |S| at low frequency (sigma_max S at 0.1 rad/d)",
-            "M2 (Case 1)",
-            ", ".join(f"{k} {v['low']:.3f} (peak {v['peak']:.2f})" for k, v in lf.items()),
-            lowest == "M2",
-            "read on Case 2; the chapter says it of Case 1 (the Fig. 9 rows)",
+        row(
+            "Table 2 constant: a good Case-2 model, VAF (Eq. 7) on average around 85 % and above (order 4)",
+            where="Table 2; Sect. 3",
+            source_value="around 85 % and above (Table 2: DO5 92.23, SNO2 97.03)",
+            tolerance=margin_text("about") + f"; here the model's mean VAF >= {VAF_FLOOR:g} % (85 % less 20 %)",
+            result=res,
         )
     )
-    done = [k for k in t6 if "ae" in t6[k]]
-    if done:
-        best = min(done, key=lambda k: t6[k]["ae"])
-        rows.append(_row("Table 6: M4 lowest AE of the MPI designs", "M4", best, best == "M4"))
-    if "M3" in done:
-        low = t6["M3"]["q_intr_avg"] < 0.5 * bench["evaluation"]["q_intr_avg"]
+    res = None
+    if c2 is not None:
+        lam = float(c2["rga"][0][0])
+        ok, _ = within_printed(lam, RGA14_U2)
+        res = (f"{lam:.3f}", ok, "our identified model at u2 (the chapter's matrices are not printed)")
+    rows.append(
+        row(
+            "Case 2 at u2: RGA lambda_11 of our identified model is Eq. 14's",
+            where="Eq. 14",
+            source_value=RGA14_U2,
+            tolerance="+-0.0005 (printed digits)",
+            result=res,
+        )
+    )
+    for meth in ("M2", "M3", "M4"):
+        res = None
+        if t6 is not None and base is not None:
+            e = t6[meth]
+            if "ae" not in e:
+                res = (f"run {e['status']}", False, "the dry run failed")
+            else:
+                pct = [100 * (e["ae"] / base[0] - 1), 100 * (e["nh4"] / base[1] - 1), 100 * (e["no3"] / base[2] - 1)]
+                e["pct"] = pct
+                oks = [within_printed(p, s)[0] for p, s in zip(pct, TABLE6_PCT_PRINTED[meth])]
+                res = (
+                    ", ".join(f"{p:+.2f}" for p in pct),
+                    all(oks),
+                    f"AE {e['ae']:.0f} kWh/d, NH4 {e['nh4']:.3f}, NO3 {e['no3']:.3f} mg/l against our benchmark run "
+                    "from the same start (the constant-influent equilibrium); our identification and Eq.-34 tuning",
+                )
         rows.append(
-            _row(
-                "Case 2: M3 'has no control on S_NO2' (low Q_intr)",
-                "yes",
-                f"mean Q_intr {t6['M3']['q_intr_avg']:.0f} vs benchmark {bench['evaluation']['q_intr_avg']:.0f} m3/d",
-                low,
+            row(
+                f"Table 6 {meth}: AE, NH4, NO3 against the benchmark, %",
+                where="Table 6",
+                source_value=", ".join(TABLE6_PCT_PRINTED[meth]),
+                tolerance="+-0.05 (printed digits), each",
+                result=res,
             )
         )
-    return rows, results
+    res = None
+    if t6 is not None and base is not None:
+        res = (
+            ", ".join(f"{k} {t6[k]['ae']:.0f}" for k in done) + f" against {base[0]:.0f} kWh/d",
+            len(done) == 3 and all(t6[k]["ae"] < base[0] for k in done),
+            "",
+        )
+    rows.append(
+        row(
+            "Sect. 5.2: a lower aeration energy with MPID (M2, M3, M4 each below the benchmark)",
+            where="Sect. 5.2, Table 6",
+            source_value="M2, M3, M4 < benchmark",
+            tolerance="the direction (no qualitative word)",
+            result=res,
+        )
+    )
+    res = None
+    if t6 is not None and base is not None:
+        e = t6["M4"]
+        res = (
+            "M4 NH4 "
+            + (f"{e['nh4']:.3f}, NO3 {e['no3']:.3f}" if "nh4" in e else e.get("status", "-"))
+            + f" against {base[1]:.3f}, {base[2]:.3f} mg/l",
+            "nh4" in e and e["nh4"] < base[1] and e["no3"] < base[2],
+            "",
+        )
+    rows.append(
+        row(
+            "Sect. 5.2: better nitrogen removal with M4, both NH4 and NO3 below the benchmark's",
+            where="Sect. 5.2, Table 6",
+            source_value="M4 NH4, NO3 < benchmark",
+            tolerance="the direction (no qualitative word)",
+            result=res,
+        )
+    )
+    res = None
+    if t6 is not None:
+        best = min(done, key=lambda k: t6[k]["ae"]) if done else None
+        res = (str(best), best == "M4", ", ".join(f"{k} {t6[k]['ae']:.1f}" for k in done) + " kWh/d")
+    rows.append(
+        row(
+            "Table 6: M4 the lowest AE of the MPID designs",
+            where="Table 6",
+            source_value="M4",
+            tolerance="the order (no qualitative word)",
+            result=res,
+        )
+    )
+    res = None
+    if t6 is not None and bench is not None:
+        qb = bench["evaluation"]["q_intr_avg"]
+        if "M3" in done:
+            q3 = t6["M3"]["q_intr_avg"]
+            res = (
+                f"mean Q_intr {q3:.0f} against the benchmark's {qb:.0f} m3/d (ratio {qb / q3:.2f})",
+                qb / q3 >= margin("much").value,
+                "",
+            )
+        else:
+            res = ("M3's run failed", False, "")
+    rows.append(
+        row(
+            "Sect. 5: M3 'has no control on S_NO2', evident from the low value of Q_intr",
+            where="Sect. 5 (Fig. 7)",
+            source_value="low Q_intr",
+            tolerance=margin_text("much") + "; here the benchmark's mean Q_intr at least 2 x M3's",
+            result=res,
+        )
+    )
+    lf = None if c2 is None else c2["sensitivity"]
+    res = None
+    if lf is not None:
+        top = max(lf, key=lambda k: lf[k]["low"])
+        res = (
+            ", ".join(f"{k} {v['low']:.3f}" for k, v in lf.items()) + f" (highest {top})",
+            top == "M2",
+            "sigma_max S at 0.1 rad/d",
+        )
+    rows.append(
+        row(
+            "Fig. 10 (Case 2): M2 the worst disturbance rejection, the highest |S| at low frequency",
+            where="Sect. 5.1, Fig. 10",
+            source_value="M2 highest",
+            tolerance="the order (no qualitative word)",
+            result=res,
+        )
+    )
+    res = None
+    if lf is not None:
+        top = max(lf, key=lambda k: lf[k]["peak"])
+        res = (
+            ", ".join(f"{k} {v['peak']:.4f}" for k, v in lf.items()) + f" (highest {top})",
+            top == "M3",
+            "||S||_inf over 0.1-1e4 rad/d",
+        )
+    rows.append(
+        row(
+            "Fig. 10 (Case 2): M3 a lower stability margin than M4 and M2 (the highest ||S||_inf)",
+            where="Sect. 5.1, Fig. 10",
+            source_value="M3 lowest margin",
+            tolerance="the order (no qualitative word)",
+            result=res,
+        )
+    )
+    rows += fig11_rows(
+        None if c2 is None else c2["fig11_db"],
+        FIG11_CASE2,
+        case=2,
+        note="our Case-2 tuning; G in (g/m3) per (m3/d, 1/d): the largest singular value mixes the units",
+        units=(DEFAULT_READING,),
+    )
+    return rows
+
+
+def failed(rows: list, what: str, exc: Exception) -> list:
+    """Rows that could not be judged because their run failed: not reproduced, saying so."""
+    for r in rows:
+        if r["verdict"] == NOT_RUN_QUICK:
+            r.update(verdict=NOT_REPRODUCED, ours=f"failed: {exc}", why=f"the {what} run failed")
+    return rows
 
 
 def case2_figures(sys, designs: dict, out: Path) -> list:
@@ -375,6 +623,42 @@ def _figure(bench_res, out: Path) -> str | None:
 _OUT: list = [Path(".")]
 
 
+def fig11_case2_levels(sys, t6: dict) -> dict:
+    """Fig. 11 read as Case 2: sigma_max (I+GK)^-1 G at 1e-2 rad/min (14.4 rad/d), dB, of the
+    Case-2 designs."""
+    from ...analysis.interaction import loop_sensitivities, pi_controller
+
+    w = np.array([14.4])
+    out = {}
+    for meth, e in t6.items():
+        ls = loop_sensitivities(sys, pi_controller(e["kp"], e["ki"]), w)
+        out[meth] = float(20 * np.log10(ls["sigma_max_SG"][0]))
+    return out
+
+
+CLAIM_COLUMNS = ["claim", "where", "reading", "source", "ours", "tolerance", "verdict", "why"]
+
+
+def _claims_table(doc, rows: list) -> None:
+    ordered = sorted(rows, key=lambda r: r["reading"] != DEFAULT_READING)  # stable: default first
+    doc.table(
+        CLAIM_COLUMNS,
+        [
+            [
+                r["claim"],
+                r["where"],
+                r["reading"],
+                str(r["source_value"]),
+                str(r["ours"]),
+                r["tolerance"],
+                r["verdict"],
+                r["why"],
+            ]
+            for r in ordered
+        ],
+    )
+
+
 def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
     from ...report.document import Document, to_html, to_markdown
 
@@ -385,56 +669,99 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
     rows.append(ss_row)
     bench, c2, fig = None, None, None
     from ...plants.bsm1.simulate import open_loop_commands
-    from .case1_study import run_case1
+    from .case1_study import case1_rows, linear_checks, run_case1
 
     try:
         c1_rows, c1 = run_case1(x_ol, open_loop_commands(), out, quick=quick, backend=backend)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-        c1_rows, c1 = [_row("Case 1 (DO3-5 by K_La3-5)", "-", f"failed: {exc}", "not reproduced")], {}
+        c1_rows, c1 = linear_checks(x_ol, open_loop_commands())[0] + failed(case1_rows(None), "Case 1", exc), {}
     rows += c1_rows
-    if quick:
-        rows.append(
-            _row(
-                "Benchmark row (AE 7241.27, NH4 2.528, NO3 12.439) and Case 2 / Table 6", "-", "-", "not run (--quick)"
-            )
-        )
-    else:
-        brows, bench = benchmark_row(backend)
-        rows += brows
+    if not quick:
+        bench = benchmark_row(backend)
         fig = _figure(bench.pop("result"), out)
+        bench.get("protocol_cost2002", {}).pop("result", None)
+    rows += benchmark_rows(bench)
+    if quick:
+        rows += case2_rows(None, None)
+    else:
         try:
-            crows, c2 = case2(x_ol, bench, backend)
-            rows += crows
+            c2 = case2(x_ol, backend)
+            rows += case2_rows(c2, bench)
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-            rows.append(_row("Case 2 identification, tuning and Table 6", "-", f"failed: {exc}", "not reproduced"))
-    if c2 is not None and "model" in c2:
-        rows += fig11_case2_rows(c2)
-    rows += m4_summary_rows(rows)
+            rows += failed(case2_rows(None, None), "Case 2", exc)
+    sc = score(rows, DEFAULT_READING)
+    summary = readings_summary(rows, DEFAULT_READING)
     doc = Document("Book chapter 1: BSM1 under multivariable PI control (Wahab, Katebi, Balderud)")
+    doc.p(
+        f"**{sc['text']}** (the chapter's claims under the default reading, docs/claims.md; looplab's additions "
+        f"{sc['additions']['matched']}/{sc['additions']['total']} apart)."
+        + (" `--quick`: the rows that need the full run say so." if quick else "")
+    )
     doc.p(
         "Plant: looplab's BSM1 (five ASM1 reactors, 10-layer Takacs settler; Alex et al. 2008 parameters), "
         "cross-checked against bsm2-python 0.0.16. AE is Eq. 35 read with K_La in 1/h (0.4032 = 0.0007 * 24^2, "
         "7.8408 = 0.3267 * 24), which is the COST evaluation's own formula; read literally with 1/d it gives millions of kWh/d."
     )
-    doc.h(1, "Claims")
-    doc.table(
-        ["claim", "printed", "ours", "verdict", "note"],
-        [[r["claim"], r["printed"], r["ours"], r["verdict"], r["note"]] for r in rows],
+    doc.h(1, "Readings")
+    doc.p(
+        f"The default reading (`{DEFAULT_READING}`), named in `studies/ch01/readings.py` before anything runs: "
+        "what it takes where the chapter leaves a choice open, and why."
     )
+    doc.table(["open in the chapter", "the default takes", "why"], [[k, c, w] for k, (c, w) in DEFAULT_CHOICES.items()])
+    doc.p(
+        "The other readings, each changing one or two of these choices (their rows are in the tables beside the default's):"
+    )
+    doc.table(["reading", "what it changes"], [[k, v] for k, v in READINGS.items() if k != DEFAULT_READING])
+    doc.p(
+        "Rows judged under each reading (the chapter's claims only; an alternative reading holds only the rows it "
+        "changes, so these are not scores of a whole reading, and none of them is the headline):"
+    )
+    doc.table(
+        ["reading", "the chapter's claims", "looplab's additions"],
+        [
+            [
+                k + (" (default: the headline)" if s["default"] else ""),
+                s["text"],
+                f"{s['additions']['matched']}/{s['additions']['total']}",
+            ]
+            for k, s in summary.items()
+        ],
+    )
+    doc.h(1, "The chapter's claims")
+    _claims_table(doc, [r for r in rows if r["origin"] == "source"])
+    doc.h(1, "looplab's additions")
+    doc.p("Comparisons the chapter does not make (our linearisation, bsm2-python, our tuning's stability, noise runs).")
+    _claims_table(doc, [r for r in rows if r["origin"] == "looplab"])
     if bench is not None:
         ev = bench["evaluation"]
+        ep = bench["protocol_cost2002"]["evaluation"]
         doc.h(1, "Benchmark row (default strategy, dry influent, days 7-14)")
         doc.table(
-            ["quantity", "chapter", "looplab"],
+            ["quantity", "chapter", "Copp 2002 protocol + sensor (default)", "equilibrium start, ideal sensors"],
             [
-                ["AE (Eq. 35), kWh/d", "7241.27", f"{ev['ae']:.2f}"],
-                ["AE (BSM1 2008 formula), kWh/d", "-", f"{ev['ae_bsm1_2008']:.1f}"],
-                ["PE (COST 2002 / BSM1 2008), kWh/d", "-", f"{ev['pe']:.1f} / {ev['pe_bsm1_2008']:.1f}"],
-                ["EQ, kg PU/d", "-", f"{ev['eq']:.1f}"],
-                ["avg NH4-N, mg/l", "2.528", f"{ev['effluent_avg']['S_NH']:.3f}"],
-                ["avg NO3-N, mg/l", "12.439", f"{ev['effluent_avg']['S_NO']:.3f}"],
-                ["S_NH > 4 mg/l, % of time", "-", f"{ev['violations']['S_NH']['percent']:.2f}"],
-                ["N_tot > 18 mg/l, % of time", "-", f"{ev['violations']['N_tot']['percent']:.2f}"],
+                ["AE (Eq. 35), kWh/d", "7241.27", f"{ep['ae']:.2f}", f"{ev['ae']:.2f}"],
+                ["AE (BSM1 2008 formula), kWh/d", "-", f"{ep['ae_bsm1_2008']:.1f}", f"{ev['ae_bsm1_2008']:.1f}"],
+                [
+                    "PE (COST 2002 / BSM1 2008), kWh/d",
+                    "-",
+                    f"{ep['pe']:.1f} / {ep['pe_bsm1_2008']:.1f}",
+                    f"{ev['pe']:.1f} / {ev['pe_bsm1_2008']:.1f}",
+                ],
+                ["EQ, kg PU/d", "-", f"{ep['eq']:.1f}", f"{ev['eq']:.1f}"],
+                ["avg NH4-N, mg/l", "2.528", f"{ep['effluent_avg']['S_NH']:.3f}", f"{ev['effluent_avg']['S_NH']:.3f}"],
+                ["avg NO3-N, mg/l", "12.439", f"{ep['effluent_avg']['S_NO']:.3f}", f"{ev['effluent_avg']['S_NO']:.3f}"],
+                [
+                    "S_NH > 4 mg/l, % of time",
+                    "-",
+                    f"{ep['violations']['S_NH']['percent']:.2f}",
+                    f"{ev['violations']['S_NH']['percent']:.2f}",
+                ],
+                [
+                    "N_tot > 18 mg/l, % of time",
+                    "-",
+                    f"{ep['violations']['N_tot']['percent']:.2f}",
+                    f"{ev['violations']['N_tot']['percent']:.2f}",
+                ],
             ],
         )
     if fig:
@@ -466,6 +793,7 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
     doc.items(
         [
             "The storm influent: bsm2-python ships no storm file (give one with --influent-file).",
+            "Table 4's printed Case-2 gains are not run (Case 2 runs the chapter's procedure on our identification).",
             "bsm2-python's raininfluent.csv is corrupted (values rounded to 2 decimals, Q in thousands, three "
             "flows with a thousands separator); plants/bsm1/rain_file.py reads it as the BSM1 file, undoing that.",
         ]
@@ -475,6 +803,11 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
     (out / "report.html").write_text(to_html(doc, out))
     payload = {
         "claims": rows,
+        "default_reading": DEFAULT_READING,
+        "claims_score": sc,
+        "readings": READINGS,
+        "default_choices": {k: {"choice": c, "why": w} for k, (c, w) in DEFAULT_CHOICES.items()},
+        "readings_summary": summary,
         "printed": data,
         "quick": quick,
         "report_md": str(md),
@@ -488,33 +821,6 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
         payload["case1"] = c1
     (out / "ch01.json").write_text(json.dumps(to_jsonable(payload), indent=1))
     return payload
-
-
-def fig11_case2_rows(c2: dict) -> list:
-    """Fig. 11 read as Case 2: sigma_max (I+GK)^-1 G at 1e-2 rad/min of the Case-2 designs."""
-    import control
-
-    from ...analysis.interaction import loop_sensitivities, pi_controller
-
-    m = c2["model"]
-    sys = control.ss(np.array(m["Ac"]), np.array(m["Bc"]), np.array(m["C"]), 0)
-    w = np.array([14.4])
-    lv = {}
-    for meth, e in c2["table6"].items():
-        ls = loop_sensitivities(sys, pi_controller(e["kp"], e["ki"]), w)
-        lv[meth] = float(20 * np.log10(ls["sigma_max_SG"][0]))
-    from .case1_study import fig11_verdict
-
-    order = sorted(lv, key=lambda k: -lv[k])
-    return [
-        _row(
-            "Fig. 11 read as Case 2: sigma_max (I+GK)^-1 G at 1e-2 rad/min, dB (M2 > M4 > M3)",
-            "M2 50-55, M4 40-45, M3 30-35",
-            ", ".join(f"{k} {v:.1f}" for k, v in lv.items()) + f" (order {'>'.join(order)})",
-            fig11_verdict(lv, order),
-            "G in (g/m3) per (m3/d, 1/d): the largest singular value mixes the units; M1 is not applicable in Case 2",
-        )
-    ]
 
 
 def case1_report(doc, c1: dict, quick: bool) -> None:
@@ -669,26 +975,3 @@ def case1_report(doc, c1: dict, quick: bool) -> None:
     )
     for name, cap in c1.get("figures", []):
         doc.figure(name, cap)
-
-
-def m4_summary_rows(rows: list) -> list:
-    """'M4 is best for tracking and rejection' from the Case-1 rows it rests on: tracking =
-    lowest SSQ in every loop (Table 5's runs), rejection = lowest output error (Fig. 6's)."""
-    track = {r["claim"]: r["verdict"] for r in rows if "lowest SSQ per loop" in r["claim"]}
-    rej = {r["claim"]: r["verdict"] for r in rows if r["claim"].startswith("Fig. 6 ")}
-    if not track or not rej:
-        return []
-    ok_t = [k for k, v in track.items() if v == "reproduced"]
-    ok_r = [k for k, v in rej.items() if v == "reproduced"]
-    return [
-        _row(
-            "Case 1: M4 best for set-point tracking and disturbance rejection",
-            "M4 (Sect. 5, Table 5, Fig. 6)",
-            f"tracking (lowest SSQ in every loop): {len(ok_t)} of {len(track)} readings; "
-            f"rejection (lowest RMS error): {len(ok_r)} of {len(rej)} readings",
-            "reproduced"
-            if len(ok_t) == len(track) and len(ok_r) == len(rej)
-            else ("partly" if ok_t and ok_r else "not reproduced"),
-            "readings: " + "; ".join(f"{k}: {v}" for k, v in {**track, **rej}.items()),
-        )
-    ]

@@ -11,15 +11,24 @@ import numpy as np
 from ...controllers.fpid import CPID, FPID, S_KD, S_KI, S_KP, FPIDParams, fpid
 from ...engine.mimo import simulate_system
 from ...plants.srm import FIG16, SRM, SRMParams
+from ...report.claims import NOT_REPRODUCED, NOT_TESTABLE, REPRODUCED, claim_row, margin, margin_text
 from .metrics import load_figures, step_figures
 from .replay import replay
 
 REF = FIG16["omega_ref"]
 T_LOAD = FIG16["t_load"]
-#: "no overshoot": below this, % of the set point (a trace within it looks flat on Fig. 16)
-NO_OVERSHOOT_PCT = 0.5
-#: "gains return to their initial values": within this fraction of K_0
-GAIN_RETURN = 0.01
+#: the one rule's margins (docs/claims.md), taken from report.claims, never chosen here:
+#: "significantly" (the chapter's word for every FPID advantage): at least 10 % better
+SIGNIFICANT = margin("significant").value
+#: "no overshoot" and "changed into their initial values": no qualitative word of the rule
+#: names them; the closest is 'zero_error' ("no offset": at most 1 % of the step), applied to
+#: the overshoot (% of the 100 rad/s step) and to each gain's deviation from its K_0
+ZERO = margin("zero_error").value
+NO_OVERSHOOT_PCT = 100 * ZERO
+GAIN_RETURN = ZERO
+#: a gain "is tuned" when its range over the run exceeds the same 1 % of K_0: a gain that never
+#: leaves the return band cannot be told from one that returned, and is not judged on it
+GAIN_MOVES = ZERO
 #: controller period per inverter reading, s (the k_c reading's loop has poles at
 #: -1.3e3 +- 5.2e4 j, which a 1 ms controller cannot follow)
 TS = {"literal": 1e-3, "window": 1e-3, "kc": 1e-5}
@@ -75,6 +84,23 @@ def readings(quick: bool) -> list[Reading]:
     return out
 
 
+#: the default reading, named before anything runs: the package's defaults (``FPIDParams()``,
+#: ``SRMParams()``), each the plainest reading of what the chapter prints or leaves open: the
+#: literal inverter of Eq. 16 (the digest's check: the only reading giving the described Fig. 16),
+#: the derivative started from e_0 (a sampled PID's usual start, no kick), Table 1 with the
+#: classic Delta-Ki, Delta-Kd tables of Liu 2004 (the tables the chapter's adjustment principles
+#: come from), seven evenly spaced triangles, e = r - y (Eq. 1), ke = kec = 0.03 (the 100 rad/s
+#: step to the universe's edge), ku = 1 (the universe [-0.6, 0.6] in gain units) and the gain
+#: integrated into the integral (I += Ki Ts e)
+DEFAULT = Reading("literal", False, FPIDParams())
+DEFAULT_WHY = (
+    "the package's defaults (FPIDParams(), SRMParams()): the literal inverter of Eq. 16 (the only one "
+    "giving the described Fig. 16), no derivative kick, Table 1 with Liu's Delta-Ki and Delta-Kd tables, "
+    "seven evenly spaced triangles, e = r - y, ke = kec = 0.03 (the step to the universe's edge), ku = 1 "
+    "(the output universe in gain units), I += Ki Ts e"
+)
+
+
 def _records(rd: Reading, duration: float):
     srm = SRM()
     sc = replace(srm.scenario(), Ts=TS[rd.inverter], duration=duration, substeps=4 if rd.inverter != "kc" else 2)
@@ -118,9 +144,13 @@ def run(quick: bool, backend: str) -> dict:
                 g = replay(fpid(p, job[1].Ts, job[0]), r, {"Kp": S_KP, "Ki": S_KI, "Kd": S_KD}, backend=backend)
                 k0 = {"Kp": p.kp0, "Ki": p.ki0, "Kd": p.kd0}
                 before = r.time < T_LOAD
-                row["gain_return_dev"] = max(
-                    max(abs(g[k][before][-1] - k0[k]), abs(g[k][-1] - k0[k])) / k0[k] for k in k0
-                )
+                # each gain's deviation from K_0 just before the load and at the end, and its range
+                # over the run, as fractions of K_0
+                row["gain_dev"] = {
+                    k: float(max(abs(g[k][before][-1] - k0[k]), abs(g[k][-1] - k0[k])) / k0[k]) for k in k0
+                }
+                row["gain_moved"] = {k: float((g[k].max() - g[k].min()) / k0[k]) for k in k0}
+                row["gain_return_dev"] = max(row["gain_dev"].values())
                 row["gain_range"] = {k: [float(g[k].min()), float(g[k].max())] for k in k0}
                 row["replay_mismatch"] = g["max_command_mismatch"]
                 traces[rd.name] = (r, g)
@@ -134,68 +164,212 @@ def run(quick: bool, backend: str) -> dict:
     return {"rows": rows, "traces": traces, "baselines": base}
 
 
-def _less(a, b):
-    """a < b for figures that may be None (never reached: infinitely long)."""
-    if a is None:
+def significantly_less(ours, theirs) -> bool:
+    """FPID's figure is 'significantly' below the C-PID's: shorter by at least the rule's 10 %
+    of the C-PID's (``report.claims.MARGINS['significant']``). ``None`` is never reached
+    (infinitely long): a figure that never comes is never shorter, one against never always is."""
+    if ours is None:
         return False
-    return b is None or a < b
+    if theirs is None:
+        return True
+    if not theirs > 0:
+        return False
+    return (theirs - ours) / theirs >= SIGNIFICANT * (1 - 1e-12)
+
+
+def no_overshoot(overshoot_pct: float) -> bool:
+    """'No overshoot': at most 1 % of the step (the rule's 'zero_error' margin)."""
+    return overshoot_pct <= NO_OVERSHOOT_PCT * (1 + 1e-12)
+
+
+def gains_tuned(moved: dict) -> bool:
+    """'The three parameters are tuned dynamically': each moves by more than 1 % of its K_0."""
+    return all(v > GAIN_MOVES for v in moved.values())
+
+
+def gains_return(dev: dict, moved: dict) -> bool | None:
+    """'The three parameters are also changed into their initial values': judged on the gains that
+    move (a gain that never leaves K_0's band cannot fail it); ``None`` (not testable) when none does."""
+    judged = [k for k in dev if moved[k] > GAIN_MOVES]
+    if not judged:
+        return None
+    return all(dev[k] <= GAIN_RETURN * (1 + 1e-12) for k in judged)
+
+
+def _rel(ours, theirs) -> str:
+    if ours is None or theirs is None:
+        return ""
+    return f" ({100 * (ours - theirs) / theirs:+.1f} %)" if theirs else ""
 
 
 def claims(f: dict, c: dict) -> dict:
-    """Sect. 6.1's claims for one FPID reading against its C-PID: each True/False (None: the run failed)."""
+    """Sect. 6.1's claims for one FPID reading against its C-PID: each True/False, or None (not
+    testable: the run failed, or no gain moves for 'gains return')."""
     if f["status"] != "ok" or c["status"] != "ok":
         return {k: None for k in CLAIMS}
     return {
-        "cpid_overshoots": c["overshoot_pct"] > NO_OVERSHOOT_PCT,
-        "no_overshoot": f["overshoot_pct"] <= NO_OVERSHOOT_PCT,
-        "shorter_settling": _less(f["settling_s"], c["settling_s"]),
-        "smaller_dip": f["dip"] < c["dip"],
-        "shorter_recovery": _less(f["recovery_s"], c["recovery_s"]),
-        "gains_return": f["gain_return_dev"] <= GAIN_RETURN,
+        "no_overshoot": no_overshoot(f["overshoot_pct"]),
+        "shorter_settling": significantly_less(f["settling_s"], c["settling_s"]),
+        "smaller_dip": significantly_less(f["dip"], c["dip"]),
+        "shorter_recovery": significantly_less(f["recovery_s"], c["recovery_s"]),
+        "gains_tuned": gains_tuned(f["gain_moved"]),
+        "gains_return": gains_return(f["gain_dev"], f["gain_moved"]),
     }
 
 
-#: claim -> (the chapter's words, our predicate)
+def _ours(key: str, f: dict, c: dict) -> str:
+    if f["status"] != "ok" or c["status"] != "ok":
+        return f"FPID run {f['status']}, C-PID run {c['status']}"
+    fx = {"shorter_settling": "settling_s", "smaller_dip": "dip", "shorter_recovery": "recovery_s"}
+    if key == "no_overshoot":
+        return f"FPID {f['overshoot_pct']:.2f} % (C-PID {c['overshoot_pct']:.2f} %)"
+    if key in fx:
+        a, b = f[fx[key]], c[fx[key]]
+        unit = "rad/s" if key == "smaller_dip" else "s"
+        fa = "never" if a is None else f"{a:.3f}"
+        fb = "never" if b is None else f"{b:.3f}"
+        return f"FPID {fa}, C-PID {fb} {unit}{_rel(a, b)}"
+    if key == "gains_tuned":
+        return "range / K0: " + ", ".join(f"{k} {100 * v:.2f} %" for k, v in f["gain_moved"].items())
+    judged = [k for k in f["gain_dev"] if f["gain_moved"][k] > GAIN_MOVES]
+    return "deviation from K0: " + ", ".join(
+        f"{k} {100 * v:.2f} %" + ("" if k in judged else " (never moves)") for k, v in f["gain_dev"].items()
+    )
+
+
+def _why(key: str, ok, f: dict, c: dict) -> str:
+    if f["status"] != "ok" or c["status"] != "ok":
+        return "a run failed: nothing to compare"
+    if key == "gains_return":
+        still = [k for k in f["gain_moved"] if f["gain_moved"][k] <= GAIN_MOVES]
+        if ok is None:
+            return "no gain moves by more than 1 % of K0 in this reading: not testable"
+        note = (
+            f"{', '.join(still)} never move in this reading (judged on {', '.join(k for k in f['gain_moved'] if k not in still)} alone)"
+            if still
+            else ""
+        )
+        if ok:
+            return note
+        bad = [k for k in f["gain_dev"] if k not in still and f["gain_dev"][k] > GAIN_RETURN]
+        off = ", ".join(f"{k} ends {100 * f['gain_dev'][k]:.2f} % off its K0" for k in bad)
+        return "; ".join(x for x in (off + f" (the margin allows {100 * GAIN_RETURN:g} %)", note) if x)
+    if ok:
+        return ""
+    if key == "no_overshoot":
+        return f"the FPID overshoots {f['overshoot_pct']:.2f} % of the step, the margin allows {NO_OVERSHOOT_PCT:g} %"
+    if key == "gains_tuned":
+        return "; ".join(f"{k} moves {100 * v:.2f} % of K0" for k, v in f["gain_moved"].items() if v <= GAIN_MOVES)
+    fx = {"shorter_settling": "settling_s", "smaller_dip": "dip", "shorter_recovery": "recovery_s"}[key]
+    a, b = f[fx], c[fx]
+    if a is None:
+        return "the FPID never gets there"
+    return f"FPID {_rel(a, b).strip(' ()') or 'n/a'} against the C-PID; 'significantly' asks for -10 % or better"
+
+
+def claim_rows(f: dict, c: dict, reading: str) -> list[dict]:
+    """The claims table's rows (report.claims.claim_row) of one FPID reading against its C-PID."""
+    res = f["claims"]
+    out = []
+    for key, (claim, where, said, tol) in CLAIMS.items():
+        ok = res[key]
+        v = NOT_TESTABLE if ok is None else (REPRODUCED if ok else NOT_REPRODUCED)
+        out.append(
+            claim_row(
+                claim,
+                where=where,
+                origin="source",
+                reading=reading,
+                source_value=said,
+                ours=_ours(key, f, c),
+                tolerance=tol,
+                verdict=v,
+                why=_why(key, ok, f, c),
+                key=key,
+                plant="SRM",
+                variant=f["reading"],
+            )
+        )
+    return out
+
+
+_SIG = margin_text("significant")
+#: claim -> (the chapter's words, where, what the source says, tolerance / margin). "The FPID
+#: controller can improve the performance of the system significantly. It has advantages of ...":
+#: the word qualifies each advantage listed after it. "C-PID overshoots" is the comparison's
+#: premise, not a claim (docs/claims.md), and has no row; the C-PID's own figures are context.
 CLAIMS = {
-    "cpid_overshoots": (
-        "C-PID overshoots (FPID's 'no overshoot' is an advantage over it)",
-        f"C-PID overshoot > {NO_OVERSHOOT_PCT} %",
+    "no_overshoot": (
+        "FPID: 'no overshoot'",
+        "Sect. 6.1, Fig. 16",
+        "no overshoot",
+        f"{margin_text('zero_error')}; here the overshoot, at most {NO_OVERSHOOT_PCT:g} % of the 100 rad/s step",
     ),
-    "no_overshoot": ("FPID: 'no overshoot'", f"FPID overshoot <= {NO_OVERSHOOT_PCT} % of 100 rad/s"),
-    "shorter_settling": ("FPID: 'shorter adjusting time'", "2 % settling time of FPID < C-PID's"),
-    "smaller_dip": ("at the 50 N m load: 'the drop of the angular speed is smaller'", "FPID's dip < C-PID's"),
+    "shorter_settling": (
+        "FPID improves 'significantly': 'shorter adjusting time'",
+        "Sect. 6.1, Fig. 16",
+        "shorter (significantly)",
+        f"{_SIG}; 2 % settling time, FPID <= 0.9 x C-PID",
+    ),
+    "smaller_dip": (
+        "at the 50 N m load: 'the drop of the angular speed is smaller' (significantly)",
+        "Sect. 6.1, Fig. 16",
+        "smaller (significantly)",
+        f"{_SIG}; speed dip after the load, FPID <= 0.9 x C-PID",
+    ),
     "shorter_recovery": (
-        "after the load: 'the transition time is shorter'",
-        "time to re-enter +-1 % of 100 rad/s: FPID < C-PID",
+        "after the load: 'the transition time is shorter' (significantly)",
+        "Sect. 6.1, Fig. 16",
+        "shorter (significantly)",
+        f"{_SIG}; time to re-enter +-1 % of 100 rad/s, FPID <= 0.9 x C-PID",
+    ),
+    "gains_tuned": (
+        "Fig. 17: 'the three parameters are tuned dynamically'",
+        "Sect. 6.1, Fig. 17",
+        "Kp, Ki and Kd all vary",
+        f"each gain's range over the run > {100 * GAIN_MOVES:g} % of its K0 (the return band of the next row)",
     ),
     "gains_return": (
-        "Fig. 17: at steady state the gains 'are also changed into their initial values'",
-        f"Kp, Ki, Kd within {100 * GAIN_RETURN:g} % of K0 just before the load and at the end",
+        "Fig. 17: at steady state the three parameters 'are also changed into their initial values'",
+        "Sect. 6.1, Fig. 17",
+        "back at K0 = 5, 7, 2",
+        f"{margin_text('zero_error')}; here each gain that moves within {100 * GAIN_RETURN:g} % of its K0 "
+        "just before the load and at the end (a gain that never moves is not judged)",
     ),
+}
+
+#: short names of the claims for the per-reading tables
+SHORT = {
+    "no_overshoot": "no overshoot",
+    "shorter_settling": "settling",
+    "smaller_dip": "dip",
+    "shorter_recovery": "recovery",
+    "gains_tuned": "gains tuned",
+    "gains_return": "gains return",
 }
 
 
 def ranked(rows: list[dict]) -> list[dict]:
-    """FPID readings by the number of claims they reproduce (most first, the grid's order among equals)."""
+    """FPID readings by the number of claims they reproduce (most first, the grid's order among
+    equals): for the best-of-N summary and its figure, never the headline."""
     f = [r for r in rows if r["fpid"]]
-    return sorted(f, key=lambda r: -sum(bool(v) for v in r["claims"].values()))
-
-
-def gains_of(traces, name) -> dict:
-    return traces[name][1]
+    return sorted(f, key=lambda r: -sum(v is True for v in r["claims"].values()))
 
 
 def summary_numbers(rows) -> dict:
-    """How many FPID readings reproduce each claim."""
+    """How many FPID readings reproduce each claim (and how many could not judge it)."""
     f = [r for r in rows if r["fpid"]]
-    return {k: int(sum(bool(r["claims"][k]) for r in f)) for k in CLAIMS} | {"readings": len(f)}
+    out = {k: int(sum(r["claims"][k] is True for r in f)) for k in CLAIMS}
+    out["untestable"] = {k: int(sum(r["claims"][k] is None for r in f)) for k in CLAIMS}
+    out["readings"] = len(f)
+    return out
 
 
 def max_replay_mismatch(rows) -> float:
     return float(max((r.get("replay_mismatch", 0.0) for r in rows), default=0.0))
 
 
-__all__ = ["run", "readings", "claims", "CLAIMS", "ranked", "summary_numbers", "np"]
+__all__ = ["run", "readings", "claims", "claim_rows", "CLAIMS", "DEFAULT", "ranked", "summary_numbers", "np"]
 
 
 def continuous_poles() -> dict:

@@ -30,10 +30,12 @@ class Ch09(Study):
         lines = [f"report: {paths['report_md']} (and report.html)"]
         for name, v in payload["examples"].items():
             lines.append(
-                f"{name}: assumptions {v['assumptions']} case {v['case']}; |e_y({v['duration']:g} s)| = "
+                f"{name}: assumptions "
+                + ", ".join(f"{k} {'holds' if ok else 'fails'}" for k, ok in v["assumptions"].items())
+                + f"; case {v['case']}; |e_y({v['duration']:g} s)| = "
                 + ", ".join(f"{x:.2e}" for x in v["abs_e_y_final"])
                 + f"; max |u| = {v['max_abs_u']:.3g} ({v['status']})"
             )
         s = payload["claims_score"]
-        lines.append(f"claims reproduced: {s['matched']}/{s['total']}; wall {time.perf_counter() - t0:.1f} s")
+        lines.append(f"claims: {s['text']}; wall {time.perf_counter() - t0:.1f} s")
         return payload, "\n".join(lines)

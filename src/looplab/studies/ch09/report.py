@@ -30,7 +30,8 @@ def _figure(name: str, run: dict, cont: dict, path: Path) -> None:
         ax[1, i].semilogy(t, np.abs(e) + 1e-12, lw=0.8, label="sampled loop (engine)")
         ec = np.abs(cont["trace"]["y_M"][i] - cont["trace"]["y"][i]) + 1e-12
         ax[1, i].semilogy(cont["trace"]["t"], ec, lw=0.8, alpha=0.7, label="continuous loop (solve_ivp)")
-        ax[1, i].axhline(0.05, color="r", lw=0.6, ls=":", label="0.05")
+        lim = 0.01 * run["y_M_range"][i]
+        ax[1, i].axhline(lim, color="r", lw=0.6, ls=":", label=f"{lim:.2g} (1 % of y_M's range: zero_error margin)")
         ax[1, i].set_ylabel(f"|e_y{i + 1}| [1]")
         ax[1, i].legend(fontsize=7, loc="upper right")
     for k, key in enumerate(("K_P1", "K_D1", "K_P2", "K_D2")):
@@ -56,11 +57,38 @@ def _figure(name: str, run: dict, cont: dict, path: Path) -> None:
 
 
 def _fmt(v, d=3):
-    if isinstance(v, float):
-        return f"{v:.{d}g}"
-    if isinstance(v, (list, tuple)):
+    """A number, list or dict with ``d`` significant digits (never a raw repr)."""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):.{d}g}"
+    if isinstance(v, (list, tuple, np.ndarray)):
         return "[" + ", ".join(_fmt(x, d) for x in v) + "]"
+    if isinstance(v, dict):
+        return "; ".join(f"{k} {_fmt(x, d)}" for k, x in v.items())
+    if v is None:
+        return "-"
     return str(v)
+
+
+def _held(ok: dict) -> str:
+    """``{"1": True, ...}`` as "1-4 hold" / "1, 2 hold; 3, 4 fail"."""
+    good = [k for k, v in ok.items() if v]
+    bad = [k for k, v in ok.items() if not v]
+    if not bad:
+        return f"{good[0]}-{good[-1]} hold" if len(good) > 1 else f"{good[0]} holds"
+    return (", ".join(good) + " hold; " if good else "") + ", ".join(bad) + " fail"
+
+
+def _reading(rd: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in rd.items())
+
+
+CLAIM_HEADER = ["claim", "where", "reading", "source says", "ours", "tolerance / margin", "verdict", "why"]
+
+
+def _claim_cells(c: dict) -> list:
+    return [c["claim"], c["where"], c["reading"], c["source_value"], c["ours"], c["tolerance"], c["verdict"], c["why"]]
 
 
 def _zeros(zs):
@@ -85,9 +113,43 @@ def write_report(res: dict, out: Path, command: str) -> dict:
         + (" **Quick mode: short runs, not the 100 s criterion.**" if res["quick"] else "")
     )
     doc.h(1, "Claims")
-    doc.table(
-        ["claim", "source", "ours", "verdict"],
-        [[c["claim"], c["source"], c["ours"], "reproduced" if c["holds"] else "NOT reproduced"] for c in res["claims"]],
+    from ...report.claims import readings_summary, score
+
+    default = res["default_reading"]
+    sc = score(res["claims"], default)
+    doc.p(
+        f"**{sc['text']}** (the rule of docs/claims.md: the source's claims of the default reading; "
+        f"looplab's additions {sc['additions']['matched']}/{sc['additions']['total']}"
+        + (f", {sc['additions']['untested']} not judged" if sc["additions"]["untested"] else "")
+        + f"). Default reading `{default}`, named before the run: {res['default_reading_why']}"
+        + (
+            " **Quick mode: rows whose criterion needs the 100 s runs are `not run (--quick)`, not judged.**"
+            if res["quick"]
+            else ""
+        )
+    )
+    src = [c for c in res["claims"] if c["origin"] == "source"]
+    src.sort(key=lambda c: c["reading"] != default)  # the default reading first, then every other one
+    doc.h(2, "The chapter's claims")
+    doc.table(CLAIM_HEADER, [_claim_cells(c) for c in src])
+    doc.h(2, "looplab's additions (not in the chapter; scored apart)")
+    doc.table(CLAIM_HEADER, [_claim_cells(c) for c in res["claims"] if c["origin"] == "looplab"])
+    per = readings_summary(res["claims"], default)
+    judged = {k: v for k, v in per.items() if v["total"]}
+    best = max(judged, key=lambda k: (judged[k]["matched"] / judged[k]["total"], judged[k]["total"]), default=None)
+    doc.p(
+        "Every reading's own score (docs/claims.md, 4; not the headline): "
+        + "; ".join(
+            f"`{k}`{' (default)' if v['default'] else ''} {v['matched']}/{v['total']}"
+            + (f", {v['untested']} not judged" if v["untested"] else "")
+            for k, v in per.items()
+        )
+        + (
+            f". Best of {len(judged)} readings (each over its own rows): `{best}`, "
+            f"{judged[best]['matched']}/{judged[best]['total']}."
+            if best
+            else "."
+        )
     )
     for name, v in res["examples"].items():
         title, fig_no = LABELS[name]
@@ -96,10 +158,10 @@ def write_report(res: dict, out: Path, command: str) -> dict:
         doc.table(
             ["quantity", "value"],
             [
-                ["Assumptions 1-4", _fmt(a["ok"]) + (f" (case {a['case']})" if a["case"] else "")],
+                ["Assumptions 1-4", _held(a["ok"]) + (f" (case {a['case']})" if a["case"] else "")],
                 ["failures", "; ".join(a["failures"]) or "none"],
-                ["CB", _fmt(a["CB"])],
-                ["CAB", _fmt(a["CAB"])],
+                ["CB", _fmt(a["CB"], 4)],
+                ["CAB", _fmt(a["CAB"], 4)],
                 ["invariant zeros", _zeros(a["zeros"])],
                 ["open-loop poles", _zeros(a["open_loop_poles"])],
                 ["min |lambda(M11) lambda(A_M) - 1|", _fmt(a["min_abs_product_minus_1"])],
@@ -132,7 +194,7 @@ def write_report(res: dict, out: Path, command: str) -> dict:
         [
             [
                 f"{r['Ts'] * 1e3:g}",
-                _fmt(r["readings"]),
+                _reading(r["readings"]),
                 r["status"],
                 f"{r['t_stop']:g}",
                 _fmt(r["abs_e_y_final"]),
@@ -162,10 +224,10 @@ def write_report(res: dict, out: Path, command: str) -> dict:
         rows.append(
             [
                 r["example"] + (" (default)" if r["default"] else ""),
-                ", ".join(f"{k}={v}" for k, v in r["readings"].items()),
-                _fmt(r["assumptions"]),
+                _reading(r["readings"]),
+                _held(r["assumptions"]),
                 "; ".join(r["failures"]) or "-",
-                _fmt(r["CAB"]) if r["example"] == "missile" else _fmt(r["CB"]),
+                _fmt(r["CAB"], 4) if r["example"] == "missile" else _fmt(r["CB"], 4),
                 "(see above)"
                 if r["default"]
                 else (
@@ -217,7 +279,7 @@ def write_report(res: dict, out: Path, command: str) -> dict:
                 r["example"],
                 r["rel"],
                 r["seed"],
-                _fmt(r["assumptions"]),
+                _held(r["assumptions"]),
                 r["status"],
                 _fmt(r["abs_e_y_final"]),
                 f"{r['max_abs_u']:.3g}",

@@ -20,6 +20,18 @@ from ...engine.mimo import simulate_system
 from ...engine.system import Run, Sensors
 from ...plants.ch09 import chapter_params, reference_of, system_of
 from ...plants.ch09.model import A_ROW7, B_SIGN, C_EX2, C_ROW1, D_I, Example, missile, unstable
+from ...report.claims import (
+    NOT_REPRODUCED,
+    NOT_RUN_QUICK,
+    NOT_TESTABLE,
+    REPRODUCED,
+    claim_row,
+    margin,
+    margin_text,
+    readings_summary,
+    score,
+    verdict,
+)
 from .continuous import simulate_continuous
 
 #: controller period per example, s, and RK4 steps per period. The missile's sampled
@@ -29,7 +41,20 @@ from .continuous import simulate_continuous
 #: it is ~0.2. Example 2 (CB = I, CAB ~ 4) tracks its continuous loop at 1 ms.
 TS = {"missile": 1e-4, "unstable": 1e-3}
 SUBSTEPS = {"missile": 1, "unstable": 2}
-TOL_E = 0.05  # |e_y(T)| per channel (the issue's criterion; the chapter gives no number)
+#: the run length that judges "asymptotic tracking" (the chapter gives no duration)
+T_FULL = 100.0
+#: the OCR readings of the default reading (the model's defaults, ``looplab.plants.ch09.model``)
+MISSILE_DEFAULT = {"a_row7": "symmetric", "b": "printed", "c_row1": "append", "d_i": "leading"}
+UNSTABLE_DEFAULT = {"c": "identity"}
+#: the reading the headline score counts, named before anything runs (docs/claims.md, 4)
+DEFAULT_READING = "ocr-default"
+DEFAULT_READING_WHY = (
+    "every OCR defect of Section 5 read as the model's defaults: the missile's A row 7 symmetric (the mirror of "
+    "row 8), B as printed (-1 at (7,1), (8,2)), C row 1 with a trailing 0 (the mirror of row 2), d_i with a "
+    "leading 0 (on the actuator states); Example 2's C = [I 0]. They are the readings the matrices' structure "
+    "supports (CB = 0 and CAB = 2073 I > 0 for the Case A gains the chapter uses; CB = I for Case B), chosen "
+    "before any run. Remark 1's overshoot is read as the input's peak over the first second, across every h swept."
+)
 #: the tuned multi-loop PI's start and input range (about the adaptive loop's max |u|)
 TUNED_PI: dict[str, dict[str, Any]] = {
     "missile": {"start": (0.5, 0.5, 0.5, 0.5), "u_limit": 3.0},
@@ -94,6 +119,7 @@ def engine_run(
     y = r.outputs
     ym = np.vstack([r[f"{n}_ref"] for n in plant.outputs])
     e = ym - y
+    last = r.time >= 0.9 * duration  # the last tenth of the requested run (empty if it stopped before)
     res = {
         "status": r.status,
         "Ts": ts,
@@ -105,6 +131,9 @@ def engine_run(
         "max_abs_u_first_1s": float(np.abs(r.inputs[:, r.time < 1.0]).max()),
         "rms_e_y_last_10s": np.sqrt(np.mean(e[:, r.time >= r.time[-1] - 10.0] ** 2, axis=1)).tolist(),
         "windows": _windows(r.time, e, max(duration / 10, ts)),
+        # the reference's range per channel (the zero_error margin's scale) and the error's last tenth
+        "y_M_range": (ym.max(axis=1) - ym.min(axis=1)).tolist(),
+        "max_abs_e_y_last_tenth": np.abs(e[:, last]).max(axis=1).tolist() if last.any() else None,
     }
     # the input's overshoot over the ideal input u* (Eq. 10) in the first second (Remark 1)
     first = r.time < 1.0
@@ -114,6 +143,7 @@ def engine_run(
     # the engine's traces of the gains: after each period's step (row k: the gains of period k + 1)
     g = gain_matrices(r, ex.B.shape[1])
     res["max_abs_gain"] = {k: float(np.abs(v).max()) for k, v in g.items()}  # up to the stop if it diverged
+    res["gains_finite"] = bool(all(np.isfinite(v).all() for v in g.values()))
     if r.status == "ok":
         res["gains_final"] = {k: v[-1].tolist() for k, v in g.items()}
         n = len(r.time)
@@ -171,6 +201,7 @@ def well_posedness(ex: Example, h_scale: float, duration: float = 1.0) -> dict:
     dets = [float(np.linalg.det(np.eye(CB.shape[0]) + k @ CB)) for k in r.gains["K_D1"]]
     return {
         "h_scale": h_scale,
+        "duration": duration,
         "success": r.success,
         "t_end": float(r.t[-1]),
         "min_det": float(min(dets)),
@@ -210,10 +241,11 @@ def _perturbed(ex: Example, rel: float, seed: int) -> np.ndarray:
 def reproduce(quick: bool = False, backend: str = "numba", progress=None) -> dict:
     say = progress or (lambda msg: None)
     t_all = time.perf_counter()
-    T = 1.0 if quick else 100.0
+    T = 1.0 if quick else T_FULL
     T_side = 0.2 if quick else 30.0
     examples = {"missile": missile(), "unstable": unstable()}
     res: dict = {"source": SOURCE, "quick": quick, "Ts": TS, "substeps": SUBSTEPS, "duration": T, "examples": {}}
+    res["default_reading"], res["default_reading_why"] = DEFAULT_READING, DEFAULT_READING_WHY
     res["side_duration"] = T_side
     for name, ex in examples.items():
         say(f"{name}: assumptions, sampled run ({T:g} s), continuous run")
@@ -240,19 +272,18 @@ def reproduce(quick: bool = False, backend: str = "numba", progress=None) -> dic
         a = _assumptions(ex)
         row = {"example": exname, "readings": rd, "assumptions": a["ok"], "case": a["case"], "failures": a["failures"]}
         row["CB"], row["CAB"], row["zeros"] = a["CB"], a["CAB"], a["zeros"]
-        default = rd in (
-            {"a_row7": "symmetric", "b": "printed", "c_row1": "append", "d_i": "leading"},
-            {"c": "identity"},
-        )
+        default = rd in (MISSILE_DEFAULT, UNSTABLE_DEFAULT)
         row["default"] = default
-        # a run for every reading except the default one (already run) and the rank-deficient one
-        if not default and a["ok"]["1"] and not quick:
+        row["reading"] = reading_label(exname, rd)
+        row["rank_C"], row["m"] = int(np.linalg.matrix_rank(ex.C)), int(ex.C.shape[0])
+        # a run for every reading except the default one (already run) and one whose C ties the outputs
+        if not default and row["rank_C"] == row["m"] and not quick:
             if all(a["ok"].values()):
                 ch = {}
             else:  # the chapter's settings regardless (which case the controller assumes: the example's)
                 ch = {"loop": "delay"} if ex.case == "B" else {}
             r = engine_run(ex, T_side if not all(a["ok"].values()) else T, backend, **ch)
-            row["run"] = {k: r[k] for k in ("status", "t_stop", "duration", "abs_e_y_final", "max_abs_u")}
+            row["run"] = _brief(r) | {k: r[k] for k in ("windows", "gains_finite") if k in r}
         rows.append(row)
     res["readings"] = rows
     # beyond the chapter: fixed gains
@@ -320,6 +351,13 @@ def reproduce(quick: bool = False, backend: str = "numba", progress=None) -> dic
     return res
 
 
+def reading_label(example: str, rd: dict) -> str:
+    """The default reading's name, or the options that differ from it (``missile: d_i=trailing``)."""
+    base = MISSILE_DEFAULT if example == "missile" else UNSTABLE_DEFAULT
+    diff = {k: v for k, v in rd.items() if base.get(k) != v}
+    return DEFAULT_READING if not diff else f"{example}: " + ", ".join(f"{k}={v}" for k, v in diff.items())
+
+
 def _brief(r: dict) -> dict:
     keys = (
         "status",
@@ -330,81 +368,389 @@ def _brief(r: dict) -> dict:
         "max_abs_u",
         "max_abs_u_first_1s",
         "max_abs_u_minus_u_star_first_1s",
+        "y_M_range",
+        "max_abs_e_y_last_tenth",
     )
     out = {k: r[k] for k in keys if k in r}
     if "max_abs_gain" in r:
         out["max_abs_gain"] = max(r["max_abs_gain"].values())
+    if "gains_finite" in r:
+        out["gains_finite"] = r["gains_finite"]
     return out
 
 
+def _mat(v) -> str:
+    """A small matrix as ``[[2073, 0], [0, 2073]]`` (4 significant digits)."""
+    return "[" + ", ".join("[" + ", ".join(f"{x:.4g}" for x in row) + "]" for row in v) + "]"
+
+
+def _g(v) -> str:
+    """A list of numbers as ``[0.000448, 0.00106]`` (3 significant digits)."""
+    return "[" + ", ".join(f"{x:.3g}" for x in v) + "]"
+
+
+def _zero_error(r: dict, T: float) -> tuple[bool | None, str]:
+    """Asymptotic tracking on one run by the zero_error margin: status ok over ``T`` s, max |e_y| over the
+    last tenth at most 1 % of the reference's range per channel, and the windowed maxima still falling
+    (the last window the smallest). ``None``: the run is shorter than ``T`` and did not diverge."""
+    if r["status"] != "ok":
+        return False, f"diverged at t = {r['t_stop']:.3g} s"
+    if r["duration"] < T:
+        return None, f"a {r['duration']:g} s run only"
+    m = margin("zero_error").value
+    lim = [m * x for x in r["y_M_range"]]
+    last = r["max_abs_e_y_last_tenth"]
+    w = r.get("windows")
+    falls = w is None or (len(w) >= 3 and all(max(w[-1][1:]) < max(x[1:]) for x in w[:-1]))
+    ok = all(a <= b for a, b in zip(last, lim)) and falls
+    text = f"max |e_y| over the last tenth {_g(last)} against 1 % of the reference's range {_g(lim)}"
+    if w is not None:
+        text += "; windowed maxima " + ("falling to the end" if falls else "not falling to the end")
+    return ok, text
+
+
+def _spearman(x, y) -> float:
+    from scipy.stats import spearmanr
+
+    if len(x) < 3:
+        return float("nan")
+    return float(spearmanr(x, y).statistic)
+
+
 def claims(res: dict) -> list:
-    """The chapter's claims, each a predicate on what the text says."""
+    """The chapter's claims (``origin="source"``) and looplab's additions (``"looplab"``), each a
+    :func:`report.claims.claim_row` judged by docs/claims.md: the margin of the text's word, the
+    reading it was judged under, ``not run (--quick)`` where the criterion needs the full run."""
+    quick = res["quick"]
+    T = T_FULL
+    exact = "exact: ranks, eigenvalue signs and the signs of CB, CAB (no margin)"
+    track_tol = (
+        margin_text("zero_error") + f"; max |e_y| per channel over the last tenth of a {T:g} s run (the chapter "
+        "gives no duration), its windowed maxima falling to the end"
+    )
+    bounded_tol = margin_text("stable") + f"; every adaptive gain finite over a {T:g} s run"
+    quick_why = f"the criterion needs the {T:g} s run; --quick runs {res['duration']:g} s"
     out = []
-    T = res["duration"]
-    for name, fig in (("missile", "Fig. 2"), ("unstable", "Fig. 3")):
-        ex = res["examples"][name]
-        a, e = ex["assumptions"], ex["engine"]
+
+    def assumption_row(name: str, a: dict, reading: str, where: str):
         case = "A" if name == "missile" else "B"
         holds = all(a["ok"].values()) and a["case"] == case
+        ok = ", ".join(k for k, v in a["ok"].items() if v) or "none"
+        bad = ", ".join(k for k, v in a["ok"].items() if not v)
         out.append(
-            {
-                "claim": f"{name}: Assumptions 1-4 hold, Case {case}",
-                "source": "Section 5 (implied: Theorem 1 / Corollary 1 applied)",
-                "ours": f"{a['ok']}, case {a['case']}, CB = {a['CB']}, CAB = {a['CAB']}",
-                "holds": holds,
-            }
-        )
-        ef = e["abs_e_y_final"]
-        w = e["windows"]
-        decays = len(w) >= 3 and all(max(w[-1][1:]) < max(w[i][1:]) for i in range(len(w) - 1))
-        out.append(
-            {
-                "claim": f"{name}: asymptotic output tracking, e_y -> 0",
-                "source": f"{fig}, no numbers; criterion here |e_y({T:g} s)| < {TOL_E} per channel and the "
-                "last window's max |e_y| the smallest",
-                "ours": f"|e_y({T:g})| = [{ef[0]:.2e}, {ef[1]:.2e}] (sampled); continuous "
-                f"[{ex['continuous']['abs_e_y_final'][0]:.2e}, {ex['continuous']['abs_e_y_final'][1]:.2e}]",
-                "holds": bool(e["status"] == "ok" and max(ef) < TOL_E and decays),
-            }
-        )
-        if "gain_change_last_tenth" in e:
-            ch0, ch1 = e["gain_change_first_tenth"], e["gain_change_last_tenth"]
-            out.append(
-                {
-                    "claim": f"{name}: the adaptive gains stay bounded",
-                    "source": f"Theorem 1 / Corollary 1, {fig}",
-                    "ours": f"max |K| = {max(e['max_abs_gain'].values()):.3g}; largest change in the first tenth "
-                    f"{ch0:.3g}, in the last tenth {ch1:.3g}",
-                    "holds": bool(np.isfinite(ch1) and ch1 < 0.1 * max(ch0, 1e-12)),
-                }
+            claim_row(
+                f"{name}: Assumptions 1-4 hold, Case {case}",
+                where=where,
+                reading=reading,
+                source_value=f"Case {case} (Section 5 applies {'Theorem 1' if case == 'A' else 'Corollary 1'})",
+                ours=f"hold: {ok}"
+                + (f"; fail: {bad}" if bad else "")
+                + f"; case {a['case'] or '-'}; CB = {_mat(a['CB'])}, "
+                f"CAB = {_mat(a['CAB'])}",
+                tolerance=exact,
+                verdict=verdict(holds),
+                why="" if holds else "; ".join(a["failures"]),
             )
-    for name in ("missile",):  # Remark 1 is Case A's (through K_P0 = gamma_I H2; Case B has K_P0 = 0)
-        rows = [r for r in res["remark1"] if r["example"] == name and r["status"] == "ok"]
-        rows.sort(key=lambda r: r["h_scale"])
-        # "large h_ij causes large overshoot of inputs at first": from the chapter's h upward the
-        # early input peak does not fall (5 % slack) and at the largest h that runs it is at least
-        # twice the chapter's
-        up = [r for r in rows if r["h_scale"] >= 1.0]
-        peaks = [r["max_abs_u_first_1s"] for r in up]
-        mono = len(peaks) >= 2 and all(b >= 0.95 * a for a, b in zip(peaks, peaks[1:])) and peaks[-1] >= 2 * peaks[0]
+        )
+
+    def tracking_row(name: str, r: dict | None, reading: str, where: str, extra: str = "", tied: bool = False):
+        claim = f"{name}: asymptotic output tracking, e_y -> 0"
+        if r is None:  # not run: --quick, or a reading whose C ties the outputs (then no input tracks)
+            out.append(
+                claim_row(
+                    claim,
+                    where=where,
+                    reading=reading,
+                    source_value="e_y -> 0 (figure only)",
+                    ours="not run" + ("" if tied else " (--quick)"),
+                    tolerance=track_tol,
+                    verdict=NOT_REPRODUCED if tied else NOT_RUN_QUICK,
+                    why="rank C < m: y = C x + d_o ties the outputs for every input while y_M's channels are "
+                    "independent, so no input tracks"
+                    if tied
+                    else quick_why,
+                )
+            )
+            return
+        ef = r["abs_e_y_final"]
+        ours = f"|e_y({r['duration']:g} s)| = {_g(ef)}" + extra
+        if quick:
+            out.append(
+                claim_row(
+                    claim,
+                    where=where,
+                    reading=reading,
+                    source_value="e_y -> 0 (figure only)",
+                    ours=ours,
+                    tolerance=track_tol,
+                    verdict=NOT_RUN_QUICK,
+                    why=quick_why,
+                )
+            )
+            return
+        ok, text = _zero_error(r, T)
         out.append(
-            {
-                "claim": f"{name}: Remark 1, larger h_ij -> larger input overshoot at first",
-                "source": "Remark 1 (qualitative; test: from the chapter's h up the early peak does not fall, "
-                "and at the largest h that runs it is >= 2x the chapter's)",
-                "ours": "max |u| over the first second for H1, H2 scaled by "
-                + ", ".join(f"{r['h_scale']:g}: {r['max_abs_u_first_1s']:.3g}" for r in rows)
-                + "; max |u - u*| (u* of Eq. 10): "
-                + ", ".join(f"{r['max_abs_u_minus_u_star_first_1s']:.3g}" for r in rows)
-                + "; diverged at: "
-                + (
-                    ", ".join(
-                        f"{r['h_scale']:g}" for r in res["remark1"] if r["example"] == name and r["status"] != "ok"
-                    )
-                    or "none"
-                ),
-                "holds": bool(mono),
-            }
+            claim_row(
+                claim,
+                where=where,
+                reading=reading,
+                source_value="e_y -> 0 (figure only)",
+                ours=ours + "; " + text,
+                tolerance=track_tol,
+                verdict=verdict(ok),
+                why="" if ok else text,
+            )
+        )
+
+    def bounded_row(name: str, r: dict | None, reading: str, where: str):
+        claim = f"{name}: the adaptive gains stay bounded"
+        if r is None:
+            return
+        mk = r["max_abs_gain"]
+        mk = max(mk.values()) if isinstance(mk, dict) else mk
+        ours = f"max |K| = {mk:.3g}" if mk is not None and np.isfinite(mk) else "max |K| not finite"
+        if "gain_change_last_tenth" in r:
+            ours += (
+                f"; largest change in the first tenth {r['gain_change_first_tenth']:.3g}, "
+                f"in the last {r['gain_change_last_tenth']:.3g}"
+            )
+        if quick:
+            v, why = NOT_RUN_QUICK, quick_why
+        elif r["status"] != "ok":
+            v, why = NOT_REPRODUCED, f"the loop diverged at t = {r['t_stop']:.3g} s"
+        elif r["duration"] < T:
+            v, why = NOT_TESTABLE, f"a {r['duration']:g} s run only"
+        else:
+            ok = bool(r.get("gains_finite", True))
+            v, why = verdict(ok), "" if ok else "a gain is not finite"
+        out.append(
+            claim_row(
+                claim,
+                where=where,
+                reading=reading,
+                source_value="bounded (Theorem 1 / Corollary 1)",
+                ours=ours,
+                tolerance=bounded_tol,
+                verdict=v,
+                why=why,
+            )
+        )
+
+    for name, fig in (("missile", "Fig. 2"), ("unstable", "Fig. 3")):
+        ex = res["examples"][name]
+        thm = "Theorem 1" if name == "missile" else "Corollary 1"
+        assumption_row(name, ex["assumptions"], DEFAULT_READING, f"Section 5 ({thm} applied)")
+        c = ex["continuous"]["abs_e_y_final"]
+        tracking_row(name, ex["engine"], DEFAULT_READING, f"Section 5, {fig}", f" (sampled), {_g(c)} (continuous)")
+        bounded_row(name, ex["engine"], DEFAULT_READING, f"{thm}, {fig}")
+    # every other OCR reading: its own verdicts (not in the headline)
+    for r in res["readings"]:
+        if r["default"]:
+            continue
+        name, fig = r["example"], ("Fig. 2" if r["example"] == "missile" else "Fig. 3")
+        thm = "Theorem 1" if name == "missile" else "Corollary 1"
+        a = {"ok": r["assumptions"], "case": r["case"], "CB": r["CB"], "CAB": r["CAB"], "failures": r["failures"]}
+        assumption_row(name, a, r["reading"], f"Section 5 ({thm} applied)")
+        run = r.get("run")
+        tracking_row(name, run, r["reading"], f"Section 5, {fig}", tied=r["rank_C"] < r["m"])
+        if run is not None:
+            bounded_row(name, run, r["reading"], f"{thm}, {fig}")
+    out.extend(_remark1_rows(res))
+    out.append(_corollary1_row(res))
+    out.extend(_additions(res))
+    return out
+
+
+def _remark1_rows(res: dict) -> list:
+    """Remark 1, Case A (through K_P0 = gamma_I H2; Case B has K_P0 = 0): "taking large h_ij causes the
+    large over shoot of inputs at first time range". The monotone margin over the swept h; the default
+    reading takes the input's peak over the first second across every h whose run reaches 1 s."""
+    reach = 0.0 if res["quick"] else 1.0  # --quick: its short runs shown, not judged
+    runs = sorted(
+        (r for r in res["remark1"] if r["example"] == "missile" and r["t_stop"] >= reach and "max_abs_u_first_1s" in r),
+        key=lambda r: r["h_scale"],
+    )
+    diverged = [r["h_scale"] for r in res["remark1"] if r["example"] == "missile" and r["status"] != "ok"]
+    tol = margin_text("monotone") + "; over the h scales swept whose sampled run reaches 1 s"
+    readings = (
+        (DEFAULT_READING, "max |u| over the first second", "max_abs_u_first_1s", 0.0),
+        (
+            "Remark 1: overshoot over u*",
+            "max |u - u*| over the first second (u* of Eq. 10)",
+            "max_abs_u_minus_u_star_first_1s",
+            0.0,
+        ),
+        ("Remark 1: h from the chapter's up", "max |u| over the first second, h scale >= 1", "max_abs_u_first_1s", 1.0),
+    )
+    out = []
+    m = margin("monotone").value
+    for reading, what, key, h_min in readings:
+        sel = [r for r in runs if r["h_scale"] >= h_min and key in r]
+        h = [r["h_scale"] for r in sel]
+        v = [r[key] for r in sel]
+        rho = _spearman(h, v)
+        ours = (
+            f"{what} at H1, H2 x "
+            + ", ".join(f"{a:g}: {b:.3g}" for a, b in zip(h, v))
+            + (f"; Spearman {rho:.2f}" if np.isfinite(rho) else "; Spearman - (fewer than 3 runs)")
+            + ("; diverged (sampled loop, 0.1 ms) at x " + ", ".join(f"{x:g}" for x in diverged) if diverged else "")
+        )
+        if res["quick"]:
+            vd, why = (
+                NOT_RUN_QUICK,
+                f"the criterion needs the sweep of 1 s runs; --quick runs {res['side_duration']:g} s",
+            )
+        else:
+            # Spearman's rho of a few ranks is a ratio of integers (0.9 = 1 - 12/120): compare it with the
+            # margin to rounding, not below
+            mono = bool(np.isfinite(rho) and rho >= m - 1e-12)
+            ok = mono and v[-1] > v[0]
+            vd = verdict(ok)
+            why = "" if ok else (f"Spearman {rho:.2f} < {m:g}" if not mono else "the last not beyond the first")
+            lo = min(range(len(v)), key=lambda i: v[i]) if v else 0
+            if not ok and lo > 0:
+                why += f": the peak falls from x {h[0]:g} to x {h[lo]:g} ({v[0]:.3g} -> {v[lo]:.3g})"
+                why += " and grows beyond" if lo < len(v) - 1 else ""
+        out.append(
+            claim_row(
+                "missile: Remark 1, larger h_ij -> larger input overshoot at first",
+                where="Remark 1",
+                reading=reading,
+                source_value="large h_ij causes large overshoot of inputs at first (through K_P0)",
+                ours=ours,
+                tolerance=tol,
+                verdict=vd,
+                why=why,
+            )
+        )
+    return out
+
+
+def _corollary1_row(res: dict) -> dict:
+    """Corollary 1: with H2 = 0 and any h_1j > 0 the error system is asymptotically stable and the gains
+    bounded. Judged on the chapter's continuous loop of Example 2 with H1 scaled (a run that fails is a
+    counterexample at any length)."""
+    wp = res["well_posed"]
+    bad = [r for r in wp if not r["success"]]
+    ours = "; ".join(
+        f"H1 = {r['h_scale']:g} I: "
+        + ("ok" if r["success"] else f"fails at {r['t_end']:.3g} s")
+        + f", min det(I + K_D1 CB) {r['min_det']:.2g}, max |u| {r['max_abs_u']:.2g}"
+        for r in wp
+    )
+    if bad:
+        b = bad[0]
+        vd = NOT_REPRODUCED
+        why = (
+            f"at H1 = {b['h_scale']:g} I det(I + K_D1 CB) reaches {b['min_det']:.2g} at t = {b['t_end']:.3g} s and "
+            f"|u| {b['max_abs_u']:.1e}: the implicit command of Eq. 5 ceases to exist (the proof assumes it does)"
+        )
+    elif res["quick"]:
+        vd, why = NOT_RUN_QUICK, "no counterexample in the quick sweep; a pass needs the full sweep"
+    else:
+        vd, why = REPRODUCED, ""
+    return claim_row(
+        "unstable: Corollary 1, stable with bounded gains for any h_1j > 0",
+        where="Corollary 1",
+        source_value="any h_1j > 0 (H2 = 0)",
+        ours=ours + f" (continuous loop, Radau, {wp[0]['duration']:g} s runs)",
+        tolerance=margin_text("stable") + "; the chapter's continuous loop of Example 2 with H1 scaled",
+        verdict=vd,
+        why=why,
+        reading=DEFAULT_READING,
+    )
+
+
+def _additions(res: dict) -> list:
+    """looplab's additions (not in the chapter; scored apart)."""
+    out = []
+    quick = res["quick"]
+    T = T_FULL
+    about = margin("about").value
+    for name in ("missile", "unstable"):
+        ex = res["examples"][name]
+        e, c = ex["engine"], ex["continuous"]
+        pairs = list(zip(e["abs_e_y_final"], c["abs_e_y_final"])) + [(e["max_abs_u"], c["max_abs_u"])]
+        rel = [abs(a - b) / abs(b) if b else float("inf") for a, b in pairs]
+        ok = e["status"] == "ok" and c["success"] and max(rel) <= about
+        out.append(
+            claim_row(
+                f"{name}: the sampled loop (engine, Ts = {res['Ts'][name] * 1e3:g} ms) follows the continuous one",
+                origin="looplab",
+                where="looplab: engine against solve_ivp",
+                source_value="-",
+                ours=f"|e_y({e['duration']:g} s)| {_g(e['abs_e_y_final'])} against {_g(c['abs_e_y_final'])}, max |u| "
+                f"{e['max_abs_u']:.3g} against {c['max_abs_u']:.3g}: largest difference {max(rel):.1%}",
+                tolerance=margin_text("about") + "; |e_y(T)| per channel and max |u|",
+                verdict=verdict(ok),
+                why="" if ok else f"largest relative difference {max(rel):.1%}",
+                reading=DEFAULT_READING,
+            )
+        )
+    for name in ("missile", "unstable"):
+        rows = [r for r in res["perturbations"] if r["example"] == name]
+        ours = "; ".join(
+            f"rel {r['rel']:g}: {r['status']}, max |e_y| last tenth "
+            + (_g(r["max_abs_e_y_last_tenth"]) if r.get("max_abs_e_y_last_tenth") else "-")
+            for r in rows
+        )
+        if quick:
+            vd, why = NOT_RUN_QUICK, f"the criterion needs the {T:g} s runs"
+        else:
+            judged = [_zero_error(r, T) for r in rows]
+            ok = all(j[0] for j in judged)
+            vd, why = verdict(ok), "; ".join(j[1] for j in judged if not j[0])
+        out.append(
+            claim_row(
+                f"{name}: the same controller tracks plants with A entries x (1 + rel U(-1, 1)), rel 0.1-0.3",
+                origin="looplab",
+                where="looplab: perturbed plants",
+                source_value="- (the chapter claims unknown A, B, C; it runs one plant)",
+                ours=ours,
+                tolerance=margin_text("zero_error") + f"; per channel over the last tenth of {T:g} s runs",
+                verdict=vd,
+                why=why,
+                reading=DEFAULT_READING,
+            )
+        )
+    li = res["loop_ignored"]
+    if li["status"] != "ok":
+        vd, why = REPRODUCED, ""
+    elif quick:
+        vd, why = NOT_RUN_QUICK, f"--quick runs {li['duration']:g} s"
+    else:
+        vd, why = NOT_REPRODUCED, f"no divergence over {li['duration']:g} s"
+    out.append(
+        claim_row(
+            "unstable: Case B's algebraic loop ignored (e_y' from the previous command) diverges",
+            origin="looplab",
+            where="looplab: loop='delay'",
+            source_value="-",
+            ours=f"{li['status']} at t = {li['t_stop']:.3g} s, max |u| {li['max_abs_u']:.3g}",
+            tolerance=margin_text("stable") + " (its negation: the run diverges)",
+            verdict=vd,
+            why=why,
+            reading=DEFAULT_READING,
+        )
+    )
+    for name, v in (res.get("tuned_pi") or {}).items():
+        ev = v["nominal"]
+        rng = res["examples"][name]["engine"]["y_M_range"]
+        lim = [margin("zero_error").value * x for x in rng]
+        steady = ev["max_abs_e_y_last_10s"]
+        ok = ev["status"] == "ok" and any(a > b for a, b in zip(steady, lim))
+        out.append(
+            claim_row(
+                f"{name}: no fixed multi-loop PI tracks the sinusoids (the tuned one keeps a steady error)",
+                origin="looplab",
+                where="looplab: internal model principle, tuned PI",
+                source_value="-",
+                ours=f"max |e_y| over the last 10 s {_g(steady)} against 1 % of the range {_g(lim)}",
+                tolerance=margin_text("zero_error") + " (its negation: a channel's steady error beyond it)",
+                verdict=verdict(ok),
+                why="" if ok else "the tuned PI meets the zero_error margin",
+                reading=DEFAULT_READING,
+            )
         )
     return out
 
@@ -424,17 +770,21 @@ def json_payload(res: dict, report_md: str | None = None) -> dict:
             "continuous_abs_e_y_final": v["continuous"]["abs_e_y_final"],
             "gains_final": e.get("gains_final"),
         }
-    k = sum(bool(c["holds"]) for c in res["claims"])
+    keep = ("status", "t_stop", "duration", "abs_e_y_final", "max_abs_e_y_last_tenth", "y_M_range", "max_abs_u")
     return {
         "study": "ch09",
         "quick": res["quick"],
         "Ts": res["Ts"],
         "examples": ex,
-        "claims": [{k2: c[k2] for k2 in ("claim", "source", "ours", "holds")} for c in res["claims"]],
-        "claims_score": {"matched": k, "total": len(res["claims"])},
+        "default_reading": res["default_reading"],
+        "default_reading_why": res["default_reading_why"],
+        "claims": res["claims"],
+        "claims_score": score(res["claims"], res["default_reading"]),
+        # every reading's own score: a best-of-N figure is read from here, labelled, never the headline
+        "readings_scores": readings_summary(res["claims"], res["default_reading"]),
         "readings": [
-            {k2: r[k2] for k2 in ("example", "readings", "default", "assumptions", "case", "failures")}
-            | ({"run": r["run"]} if "run" in r else {})
+            {k2: r[k2] for k2 in ("example", "readings", "reading", "default", "assumptions", "case", "failures")}
+            | ({"run": {k2: r["run"][k2] for k2 in keep if k2 in r["run"]}} if "run" in r else {})
             for r in res["readings"]
         ],
         "wall_s": res["wall_s"],
