@@ -20,8 +20,9 @@ from looplab.plants.ch06.model import (
     noise_intensity,
     noise_model,
 )
-from looplab.studies.ch06.cases import TABLE2, evaluate, lqg_for, open_loop_path, table2, table2_verdicts
-from looplab.studies.ch06.claims import check_claims
+from looplab.report.claims import ORIGINS, VERDICTS, score
+from looplab.studies.ch06.cases import TABLE2, TABLE2_TEXT, evaluate, lqg_for, open_loop_path, table2
+from looplab.studies.ch06.claims import DEFAULT_READING, check_claims, table2_claims
 from looplab.studies.ch06.simulation import MCSettings, engine_plant, lqg_monte_carlo, pid_controller, pid_monte_carlo
 from looplab.tuning.reaction_curve import two_point_fit
 
@@ -84,28 +85,58 @@ def rows():
     return table2()
 
 
-def test_table2_reproduced(rows):
-    cells = table2_verdicts(rows)
-    assert len(cells) == 24
-    bad = [c for c in cells if c["verdict"] == "differs"]
-    assert not bad, bad
-    # only the flat Butterworth optimum may use the allowance, and only for its settings
-    for c in cells:
-        if c["verdict"] == "flat optimum":
-            assert c["filter"] == "butterworth" and c["half"] == "optimal" and c["quantity"] != "std_y"
-    # the printed std{y_i} are 2-digit roundings of ours
-    for r in rows:
+#: Table 2 of the seed text (lines "PID $k_P = 2.8146$ 0.78 ..."), typed here: k_P, T_I, T_D, std{y_i}
+SEED_TABLE2 = {
+    "none": {"rule": ("2.8146", "0.7045", "0.1761", "0.78"), "optimal": ("0.9383", "0.9647", "0.2199", "0.50")},
+    "butterworth": {"rule": ("2.2328", "0.8843", "0.2211", "0.71"), "optimal": ("0.9293", "0.9486", "0.2427", "0.50")},
+    "kalman": {"rule": ("1.8621", "1.6319", "0.4080", "0.55"), "optimal": ("1.4118", "1.5648", "0.6619", "0.53")},
+}
+
+
+def test_table2_transcription_is_the_seed_texts():
+    for f, halves in SEED_TABLE2.items():
+        for half, cells in halves.items():
+            assert tuple(TABLE2_TEXT[f][half][k] for k in ("k_P", "T_I", "T_D", "std_y")) == cells
+            assert TABLE2[f][half] == tuple(float(c) for c in cells)
+
+
+def test_table2_under_the_claims_rule(rows):
+    t2 = table2_claims(rows)
+    assert len(t2) == 24
+    by = {(c["evidence"]["filter"], c["evidence"]["half"], c["evidence"]["quantity"]): c for c in t2}
+    for (f, half, key), c in by.items():
+        printed = SEED_TABLE2[f][half][("k_P", "T_I", "T_D", "std_y").index(key)]
+        assert c["source_value"] == printed and c["origin"] == "source" and c["reading"] == DEFAULT_READING
+        ours, src = c["ours"], float(printed)
+        # the tolerance: half a unit of the printed digit, + the chapter's Powell stop (Eq. 23, eps = 0.01)
+        # for the optimal settings only
+        decimals = len(printed.split(".")[1])
+        tol = 0.5 * 10.0**-decimals + (0.01 if half == "optimal" and key != "std_y" else 0.0)
+        assert (c["verdict"] == "reproduced") == (abs(ours - src) <= tol * (1 + 1e-12)), c
+    # every printed std{y_i} (two digits) is a rounding of ours
+    for f in SEED_TABLE2:
         for half in ("rule", "optimal"):
-            assert round(r[half]["std_y"], 2) == TABLE2[r["filter"]][half][3]
+            assert by[(f, half, "std_y")]["verdict"] == "reproduced"
+            assert f"{by[(f, half, 'std_y')]['ours']:.2f}" == SEED_TABLE2[f][half][3]
+    # the optimal settings within the Powell stop, but the flat Butterworth optimum's T_I (1.1 % off)
+    off = {k for k, c in by.items() if k[1] == "optimal" and c["verdict"] != "reproduced"}
+    assert off == {("butterworth", "optimal", "T_I")}
+    # the QDR settings are 0.1-0.5 % off: within 1 %, but not within their printed digits
+    for k, c in by.items():
+        if k[1] == "rule" and k[2] != "std_y":
+            assert c["verdict"] == "not reproduced" and abs(c["evidence"]["rel_diff"]) < 0.01
 
 
 def test_table2_verdict_can_fail(rows):
-    # a 2 % error in a setting must be caught
     import copy
 
     r = copy.deepcopy(rows)
-    r[2]["optimal"]["k_P"] *= 1.02
-    assert any(c["verdict"] == "differs" for c in table2_verdicts(r))
+    ok = {c["id"]: c["verdict"] for c in table2_claims(r)}
+    assert ok["table2-kalman-optimal-k_P"] == "reproduced"
+    r[2]["optimal"]["k_P"] += 0.0102  # just beyond the Powell stop + the printed half unit
+    r[0]["optimal"]["std_y"] += 0.006  # 0.5100: no longer rounds to 0.50
+    bad = {c["id"]: c["verdict"] for c in table2_claims(r)}
+    assert bad["table2-kalman-optimal-k_P"] == bad["table2-none-optimal-std_y"] == "not reproduced"
 
 
 def test_sampled_definition_not_the_continuous_one_gives_the_printed_optimum():
@@ -129,6 +160,75 @@ def test_claim_predicates_can_fail():
     better = {("noiseless", 0.2, "butterworth", c): 0.05 for c in ("rule", "optimal", "lqg")}
     assert check_claims(_df({**base, **worse}))[0]["holds"]
     assert not check_claims(_df({**base, **better}))[0]["holds"]
+
+
+def _wide_df(std_u_lqg, qdr_filtered=0.55, lqg=0.46, optimal=0.50, hs=(0.2,)):
+    # the wide-band points of check_claims: LQG std{u} per filter, the filtered QDR std{y} and the
+    # references it is contrasted with
+    rows = []
+    for h in hs:
+        for f in ("none", "butterworth", "kalman"):
+            rows.append(dict(setting="wide", h=h, filter=f, controller="lqg", std_y=lqg, std_u=std_u_lqg[f]))
+            rows.append(dict(setting="wide", h=h, filter=f, controller="optimal", std_y=optimal, std_u=1.0))
+            qdr = 1.0 if f == "none" else qdr_filtered
+            rows.append(dict(setting="wide", h=h, filter=f, controller="rule", std_y=qdr, std_u=1.0))
+    return pd.DataFrame(rows)
+
+
+def _by_id(rows):
+    return {c["id"]: c for c in rows}
+
+
+def test_the_margins_of_the_words_are_the_rules():
+    # 'do not depend on the filter' ('unaffected'): every filter's std{u} within 5 % of the no-filter one
+    c = _by_id(check_claims(_wide_df({"none": 1.0, "butterworth": 1.049, "kalman": 0.951})))
+    assert c["lqg-u-independent-of-filter"]["verdict"] == "reproduced"
+    c = _by_id(check_claims(_wide_df({"none": 1.0, "butterworth": 1.051, "kalman": 1.0})))
+    assert c["lqg-u-independent-of-filter"]["verdict"] == "not reproduced"
+    # the chapter's own spread at h = 1 (0.904 / 0.995 / 1.007: 11.4 %) fails, as the 15 % limit did not
+    c = _by_id(check_claims(_wide_df({"none": 0.90395, "butterworth": 0.994537, "kalman": 1.006689})))
+    assert c["lqg-u-independent-of-filter"]["verdict"] == "not reproduced"
+    assert "11.4%" in c["lqg-u-independent-of-filter"]["why"]
+    # 'very poor' ('very_low_quality'): >= 5 x the good reference, each contrast a row
+    u = {"none": 1.0, "butterworth": 1.0, "kalman": 1.0}
+    c = _by_id(check_claims(_wide_df(u, qdr_filtered=0.55, lqg=0.46, optimal=0.50)))
+    assert c["filters-help-qdr"]["verdict"] == "reproduced"
+    assert c["filters-help-qdr-but-poor"]["verdict"] == "not reproduced"  # 1.2 x the LQG
+    assert c["filters-help-qdr-but-poor-vs-optimal-pid"]["verdict"] == "not reproduced"  # 1.1 x the optimal PID
+    c = _by_id(check_claims(_wide_df(u, qdr_filtered=0.9, lqg=0.17, optimal=0.181)))
+    assert c["filters-help-qdr-but-poor"]["verdict"] == "reproduced"  # 5.3 x
+    assert c["filters-help-qdr-but-poor-vs-optimal-pid"]["verdict"] == "not reproduced"  # 4.97 x
+    # 'close to' / 'very similar' ('about'): within 20 %
+    assert _by_id(check_claims(_wide_df(u, lqg=0.42, optimal=0.50)))["optimal-pid-close-to-lqg"]["holds"]  # 1.19
+    assert not _by_id(check_claims(_wide_df(u, lqg=0.41, optimal=0.50)))["optimal-pid-close-to-lqg"]["holds"]  # 1.22
+    c = _by_id(check_claims(_wide_df(u, lqg=0.41, optimal=0.50, hs=(0.2, 1.0))))
+    assert c["optimal-pid-similar-to-lqg-over-h"]["verdict"] == "not reproduced"
+
+
+def test_a_short_grid_of_periods_shows_no_claim_at_every_h():
+    u = {"none": 1.0, "butterworth": 1.0, "kalman": 1.0}
+    df = _wide_df(u, lqg=0.46, optimal=0.50, hs=(0.2, 1.0))
+    full = _by_id(check_claims(df))
+    short = _by_id(check_claims(df, complete=False))
+    # holds on the two periods: 'at every h' needs the full grid
+    assert full["lqg-u-independent-of-filter"]["verdict"] == "reproduced"
+    assert short["lqg-u-independent-of-filter"]["verdict"] == "not run (--quick)"
+    assert not short["lqg-u-independent-of-filter"]["holds"]
+    # fails on the two periods: a counterexample is one on any grid
+    assert short["kalman-barely-helps-lqg"]["verdict"] == "not reproduced"
+    # the claims at h = 0.2 alone are judged as they are
+    assert short["optimal-pid-close-to-lqg"]["verdict"] == full["optimal-pid-close-to-lqg"]["verdict"] == "reproduced"
+
+
+def test_every_claim_row_follows_the_rule(rows):
+    df = _wide_df({"none": 1.0, "butterworth": 1.0, "kalman": 1.0}, hs=(0.2, 1.0))
+    claims = table2_claims(rows) + check_claims(df)
+    for c in claims:
+        assert c["verdict"] in VERDICTS and c["origin"] in ORIGINS and c["reading"] == DEFAULT_READING
+        assert c["tolerance"].strip() and c["claim"] and c["where"]
+        assert c["holds"] == (c["verdict"] == "reproduced") and c["note"] == c["why"]
+    s = score(claims, DEFAULT_READING)
+    assert s["total"] == len(claims) and s["matched"] == sum(c["holds"] for c in claims)
 
 
 def test_bad_input_names_the_field():
@@ -189,15 +289,20 @@ def test_reproduce_writes_the_report_and_the_json_shape(tmp_path):
     assert [row["filter"] for row in r["table2"]] == ["none", "butterworth", "kalman"]
     for row in r["table2"]:
         assert set(row["rule"]) == set(row["optimal"]) == {"k_P", "T_I", "T_D", "std_y"}
-    assert r["table2_ok"] and r["definition_check"]["reproduces"] == "sampled"
+    assert r["definition_check"]["reproduces"] == "sampled"
     assert {c["id"] for c in r["claims"]} >= {
         "filters-hurt-noiseless",
         "kalman-barely-helps-lqg",
         "optimal-pid-close-to-lqg",
     }
+    assert r["default_reading"] == DEFAULT_READING and r["claims_score"] == score(r["claims"], DEFAULT_READING)
+    # Table 2's QDR settings are off in their printed digits: Table 2 is not reproduced as a whole
+    assert not r["table2_ok"] and r["table2_score"]["total"] == 24
     assert len(r["monte_carlo"]) == 9
     text = (tmp_path / "report.md").read_text()
-    assert "Table 2 overall: **reproduced**" in text and (tmp_path / "result.json").exists()
+    assert f"**Claims (docs/claims.md): {r['claims_score']['text']}**" in text and (tmp_path / "result.json").exists()
+    assert "### The source's claims" in text and "### looplab's additions" in text
+    assert "| claim | where | reading | source | ours | tolerance / margin | verdict | why |" in text
     assert r["mode"] == "full" and "quick mode" not in text
 
 
@@ -222,7 +327,6 @@ def test_quick_mode_shortens_only_the_sweep_and_the_monte_carlo(tmp_path):
         "source": "s",
         "seconds": 1.0,
         "mode_note": q["shortened"],
-        "table2_cells": [],
         "table2_ok": True,
         "table2": [],
         "definition_check": {

@@ -61,6 +61,32 @@ class Packed:
     nmet: int
 
 
+#: an output with a reference of its own whose measurement gets this many times the
+#: reference's scale (its largest |level| or its range; the output's starting value if that is
+#: larger) away from zero has diverged, where the plant declares no bound of its own
+#: (``SystemPlant.y_limit``): a loop of the wrong sign, say, stops as "diverged" and says when,
+#: rather than running on to an IAE of 1e7 with status ok
+DIVERGENCE_SPAN_FACTOR = 10.0
+
+
+def divergence_limits(plant: SystemPlant, ref: SystemReference) -> np.ndarray:
+    """Each output's bound on its measurement: the plant's ``y_limit``, else (an output with a
+    reference of its own, ``ref.span``) :data:`DIVERGENCE_SPAN_FACTOR` times the larger of the
+    reference's scale and the output's starting value; else none (inf)."""
+    lim = np.array(plant.y_limit, dtype=float)
+    if len(ref.span) != len(lim):
+        return lim
+    y0 = np.zeros(len(lim))
+    try:  # the output at the initial state, the commands at zero (the kernel as written)
+        plant.output(plant.x0.copy(), np.zeros(len(plant.channels) * (2 if plant.input_rates else 1)), plant.params, y0)
+    except Exception:  # noqa: BLE001 - a kernel that cannot run interpreted here: no default bound
+        return lim
+    for i, span in enumerate(ref.span):
+        if math.isinf(lim[i]) and span > 0 and math.isfinite(y0[i]):
+            lim[i] = DIVERGENCE_SPAN_FACTOR * max(span, abs(float(y0[i])))
+    return lim
+
+
 def _pow2(n: int) -> int:
     r = 1
     while r < n:
@@ -179,7 +205,7 @@ def pack(
         np.minimum(np.array(plant.u_max), 1e300),
         sig,
         quant,
-        np.array(plant.y_limit),
+        divergence_limits(plant, ref),
         # ROS2's column groups of the plant's Jacobian pattern (empty: column by column)
         I.jacobian_groups(plant.jacobian_pattern)
         if plant.jacobian_pattern is not None and run.integrator == "rosenbrock"

@@ -118,7 +118,14 @@ def steps(outputs: Sequence[str], spec: Mapping[str, object]) -> SystemReference
                     lv = v
             levels[k, i] = lv
     p = np.concatenate([[ny, len(times)], times, levels.ravel()])
-    return SystemReference(steps_ref, p, name="steps")
+    span = tuple(_span([v for _, v in sc]) if c is not None else 0.0 for sc, c in zip(sched, chans))
+    return SystemReference(steps_ref, p, name="steps", span=span)
+
+
+def _span(levels) -> float:
+    """A reference's scale: its largest |level| or its range, whichever is larger."""
+    a = np.asarray(levels, dtype=float)
+    return float(max(np.max(np.abs(a)), np.ptp(a))) if a.size else 0.0
 
 
 def sine(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> SystemReference:
@@ -134,7 +141,8 @@ def sine(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> Sys
             float(c.get("frequency", 0.0)),
             float(c.get("phase", 0.0)),
         ]
-    return SystemReference(sine_ref, np.array(p), name="sine")
+    span = tuple(abs(float((c or {}).get("offset", 0.0))) + abs(float((c or {}).get("amplitude", 0.0))) for c in chans)
+    return SystemReference(sine_ref, np.array(p), name="sine", span=span)
 
 
 def recorded(outputs: Sequence[str], samples: np.ndarray, dt: float) -> SystemReference:
@@ -146,7 +154,10 @@ def recorded(outputs: Sequence[str], samples: np.ndarray, dt: float) -> SystemRe
         raise ValueError(f"reference dt={dt!r}: must be > 0")
     if not np.isfinite(a).all():
         raise ValueError("reference samples: NaN or infinite values are not allowed")
-    return SystemReference(recorded_ref, np.concatenate([[len(outputs), len(a), dt], a.ravel()]), name="recorded")
+    span = tuple(_span(a[:, i]) for i in range(a.shape[1]))
+    return SystemReference(
+        recorded_ref, np.concatenate([[len(outputs), len(a), dt], a.ravel()]), name="recorded", span=span
+    )
 
 
 @kernel
@@ -344,9 +355,11 @@ def smoothed_steps(outputs: Sequence[str], spec: Mapping[str, object], Ts: float
     """Set-point steps through the four-lag smoother of time constant ``T`` (s) at the
     controller period ``Ts`` (:func:`smoothed_ref`)."""
     phi, gam = smoother_matrices(Ts, T)
-    tab = steps(outputs, spec).params
-    p = np.concatenate([[len(outputs), T], phi.ravel(), gam, tab])
-    return SystemReference(smoothed_ref, p, np.zeros(4 * len(outputs) + 6), name="smoothed steps", Ts=Ts)
+    table = steps(outputs, spec)
+    p = np.concatenate([[len(outputs), T], phi.ravel(), gam, table.params])
+    return SystemReference(
+        smoothed_ref, p, np.zeros(4 * len(outputs) + 6), name="smoothed steps", Ts=Ts, span=table.span
+    )
 
 
 def smoothed_start_table(outputs: Sequence[str], table, Ts: float, T: float = 0.2) -> SystemReference:
@@ -410,7 +423,8 @@ def chirps(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> S
             float(c.get("phase", 0.0)),
             float(c.get("t0", 0.0)),
         ]
-    return SystemReference(chirp_ref, np.array(p), name="chirp")
+    span = tuple(abs(float((c or {}).get("amplitude", 0.0))) for c in chans)
+    return SystemReference(chirp_ref, np.array(p), name="chirp", span=span)
 
 
 def reference_model(

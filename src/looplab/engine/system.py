@@ -225,9 +225,14 @@ class SystemReference:
     state0: np.ndarray = field(default_factory=lambda: np.zeros(1))
     name: str = "reference"
     Ts: float = 0.0  # the controller period it was discretised for (0: any)
+    #: per output, the reference's scale (its largest |level| or its range, whichever is
+    #: larger; 0: the output has no reference of its own), for the default divergence bound
+    #: (:data:`looplab.engine.mimo.DIVERGENCE_SPAN_FACTOR`); empty: not known
+    span: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "params", np.ascontiguousarray(self.params, dtype=float).reshape(-1))
+        object.__setattr__(self, "span", tuple(float(v) for v in self.span))
         s = np.ascontiguousarray(self.state0, dtype=float).reshape(-1)
         object.__setattr__(self, "state0", s if s.size else np.zeros(1))
 

@@ -16,11 +16,26 @@ from ...plants.ch06.model import Ch06Params, Ch06System, analog_filter, build_sy
 from ...tuning.reaction_curve import qdr_settings, two_point_fit
 from ...tuning.variance_optimal import optimal_pid
 
-#: Table 2 as printed: (k_P, T_I, T_D, std{y_i}) of the QDR rule and of the optimum
+#: Table 2 as printed (strings: the printed digits set each cell's tolerance), per filter and
+#: half (QDR rule, optimum): k_P, T_I, T_D, std{y_i}; typed from the seed text
+TABLE2_TEXT = {
+    "none": {
+        "rule": {"k_P": "2.8146", "T_I": "0.7045", "T_D": "0.1761", "std_y": "0.78"},
+        "optimal": {"k_P": "0.9383", "T_I": "0.9647", "T_D": "0.2199", "std_y": "0.50"},
+    },
+    "butterworth": {
+        "rule": {"k_P": "2.2328", "T_I": "0.8843", "T_D": "0.2211", "std_y": "0.71"},
+        "optimal": {"k_P": "0.9293", "T_I": "0.9486", "T_D": "0.2427", "std_y": "0.50"},
+    },
+    "kalman": {
+        "rule": {"k_P": "1.8621", "T_I": "1.6319", "T_D": "0.4080", "std_y": "0.55"},
+        "optimal": {"k_P": "1.4118", "T_I": "1.5648", "T_D": "0.6619", "std_y": "0.53"},
+    },
+}
+#: the same as numbers: (k_P, T_I, T_D, std{y_i}) of the QDR rule and of the optimum
 TABLE2 = {
-    "none": {"rule": (2.8146, 0.7045, 0.1761, 0.78), "optimal": (0.9383, 0.9647, 0.2199, 0.50)},
-    "butterworth": {"rule": (2.2328, 0.8843, 0.2211, 0.71), "optimal": (0.9293, 0.9486, 0.2427, 0.50)},
-    "kalman": {"rule": (1.8621, 1.6319, 0.4080, 0.55), "optimal": (1.4118, 1.5648, 0.6619, 0.53)},
+    f: {half: tuple(float(v[k]) for k in ("k_P", "T_I", "T_D", "std_y")) for half, v in halves.items()}
+    for f, halves in TABLE2_TEXT.items()
 }
 TABLE2_H = 0.2
 TABLE2_PARAMS = Ch06Params(sigma_n=1.0, noise="wide")
@@ -116,36 +131,3 @@ def table2(objective: str = "sampled") -> list[dict]:
         r["at_printed_settings"] = at_printed
         rows.append(r)
     return rows
-
-
-def table2_verdicts(rows: list[dict], tol: float = 0.01) -> list[dict]:
-    """Per cell: printed, ours, relative difference, verdict (within ``tol``).
-
-    The Butterworth optimum is flat: its settings may differ more, provided that the std
-    at our settings and at the printed ones agree (verdict ``"flat optimum"``).
-    """
-    out = []
-    for r in rows:
-        for half in ("rule", "optimal"):
-            flat = r["filter"] == "butterworth" and half == "optimal"
-            for key in KEYS + ("std_y",):
-                src = r["printed"][half][key]
-                ours = r[half][key]
-                rel = (ours - src) / src
-                ok = abs(rel) <= tol
-                verdict = "ok" if ok else "differs"
-                if not ok and flat and key != "std_y":
-                    same = abs(r[half]["std_y"] - r["at_printed_settings"][half]["std_y"]) <= 1e-3 * r[half]["std_y"]
-                    verdict = "flat optimum" if same else "differs"
-                out.append(
-                    {
-                        "filter": r["filter"],
-                        "half": half,
-                        "quantity": key,
-                        "printed": src,
-                        "ours": ours,
-                        "rel_diff": rel,
-                        "verdict": verdict,
-                    }
-                )
-    return out

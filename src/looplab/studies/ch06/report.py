@@ -29,19 +29,32 @@ def write_report(res: dict, out: Path) -> Path:
         "Table 2 uses the wide-band noise K_n^1 with std{n} = 1 at h = 0.2; std{y} is the sampled "
         "std{y_i} of Eq. 24.\n"
     )
+    sc = res.get("claims_score") or {"text": "no claims"}
+    a(
+        f"**Claims (docs/claims.md): {sc['text']}**, counted over the source's claims of the default reading "
+        f"(`{res.get('default_reading', 'default')}`: the readings below, named in "
+        "`looplab.studies.ch06.claims.DEFAULT_READING` before anything runs). Every number is an exact "
+        "computation, so no row needs a noise band.\n"
+    )
     a("## Table 2\n")
     a(
-        "Printed value, ours, relative difference and verdict (within 1 %; the flat Butterworth "
-        "optimum may differ more in its settings if std{y} is the same at ours and at the printed ones).\n"
+        "Each printed cell is a claim (the first rows of the claims table below): ours rounds to the printed value "
+        "(half a unit of its last digit). The optimal settings are fixed only to the chapter's own stop of "
+        "Powell's search, ||p^j - p^(j-1)|| < 0.01 (Eq. 23): their tolerance is 0.01 plus the printed half unit. "
+        "The QDR settings come from a rule, with no search: printed digits only.\n"
     )
-    a("| row | half | quantity | printed | ours | diff | verdict |")
-    a("|---|---|---|---|---|---|---|")
-    for c in res["table2_cells"]:
+    t2 = [c for c in res["claims"] if str(c.get("id", "")).startswith("table2-")]
+    a("| row | half | quantity | printed | ours | diff | tolerance | verdict |")
+    a("|---|---|---|---|---|---|---|---|")
+    for c in t2:
+        e = c["evidence"]
         a(
-            f"| {FILTER_NAMES[c['filter']]} | {'QDR' if c['half'] == 'rule' else 'optimal'} | {c['quantity']} | "
-            f"{c['printed']:g} | {_f(c['ours'])} | {100 * c['rel_diff']:+.2f} % | {c['verdict']} |"
+            f"| {FILTER_NAMES[e['filter']]} | {'QDR' if e['half'] == 'rule' else 'optimal'} | {e['quantity']} | "
+            f"{c['source_value']} | {_f(c['ours'])} | {100 * e['rel_diff']:+.2f} % | {c['tolerance']} | "
+            f"{c['verdict']} |"
         )
-    a(f"\nTable 2 overall: **{'reproduced' if res['table2_ok'] else 'NOT reproduced'}**.\n")
+    n_ok = sum(c["verdict"] == "reproduced" for c in t2)
+    a(f"\nTable 2: **{n_ok}/{len(t2)} printed cells reproduced**.\n")
     a(
         "std{y_i} at the *printed* settings, std{u_i} and the period-averaged continuous std y(t) at ours "
         "(not in the book), and the MV LQG benchmark at the same conditions:\n"
@@ -72,11 +85,29 @@ def write_report(res: dict, out: Path) -> Path:
         a(f"| {k} | {_f(o['k_P'])} | {_f(o['T_I'])} | {_f(o['T_D'])} | {100 * d['max_rel_dev_' + k]:.2f} % |")
     a(f"\nThe **{d['reproduces']}** variance reproduces Table 2.\n")
     a("## Claims\n")
-    a("| claim | source | predicate | verdict | note |")
-    a("|---|---|---|---|---|")
-    for c in res["claims"]:
-        a(f"| {c['id']} | {c['source']} | {c['predicate']} | **{c['verdict']}** | {c['note']} |")
-    a("\nThe numbers behind each predicate are in `result.json` (`claims[].evidence`) and `sweep.csv`.\n")
+    a(
+        "The source's claims (Table 2's cells, then Sect. 4.2's sentences) and looplab's additions, apart; "
+        "each with the tolerance or the margin of its word (docs/claims.md) and the reading it was judged under. "
+        "The headline counts the source's rows of the default reading.\n"
+    )
+    for origin, title in (("source", "The source's claims"), ("looplab", "looplab's additions")):
+        rows = [c for c in res["claims"] if c.get("origin", "source") == origin]
+        a(f"### {title}\n")
+        if not rows:
+            a("None: the chapter's study adds no comparison of its own to the claims.\n")
+            continue
+        a("| claim | where | reading | source | ours | tolerance / margin | verdict | why |")
+        a("|---|---|---|---|---|---|---|---|")
+        for c in rows:
+            ours = _f(c["ours"]) if isinstance(c["ours"], float) else c["ours"]
+            a(
+                f"| {c['claim']} | {c['where']} | {c['reading']} | {c['source_value']} | {ours} | {c['tolerance']} | "
+                f"**{c['verdict']}** | {c['why']} |"
+            )
+        a("")
+    a(
+        "Each row's predicate and the numbers behind it are in `result.json` (`claims[].predicate`, `.evidence`) and `sweep.csv`.\n"
+    )
     mm = res["robustness"]
     a("Modulus margins min |1 + L(e^{jwh})| at h = 0.2, std{n} = 1:\n")
     a("| controller | none | Butterworth | Kalman |")

@@ -17,8 +17,9 @@ import pandas as pd
 
 from ...plants.ch06.model import build_system
 from . import figures
-from .cases import TABLE2_H, TABLE2_PARAMS, evaluate, lqg_for, sampled, table2, table2_verdicts
-from .claims import check_claims
+from ...report.claims import REPRODUCED, score
+from .cases import TABLE2_H, TABLE2_PARAMS, evaluate, lqg_for, sampled, table2
+from .claims import DEFAULT_READING, check_claims, table2_claims
 from .report import write_report
 from .robustness import loop_frequency_response, lqg_tf, modulus_margin, pid_tf, sampled_path
 from .simulation import MCSettings, lqg_case, lqg_controller, monte_carlo_many, pid_case, pid_controller, realisation
@@ -148,7 +149,9 @@ def reproduce(
     Returns
     -------
     dict
-        ``{"table2": [...], "table2_cells": [...], "claims": [...], "monte_carlo": [...], ...}``.
+        ``{"table2": [...], "claims": [...], "claims_score": {...}, "monte_carlo": [...], ...}``; the
+        claims are the rows of :mod:`.claims` (Table 2's printed cells, then Sect. 4.2's sentences),
+        scored by :func:`looplab.report.claims.score` over :data:`.claims.DEFAULT_READING`.
     """
     t0 = time.time()
     out = Path(out_dir)
@@ -159,10 +162,12 @@ def reproduce(
     if not any(math.isclose(h, TABLE2_H) for h in h_grid):
         h_grid = tuple(sorted(h_grid + (TABLE2_H,)))
     rows = table2()
-    cells = table2_verdicts(rows)
     df = sweep(settings, h_grid, workers)
     mm, curves = robustness(rows)
-    claims = check_claims(df, mm, TABLE2_H)
+    t2 = table2_claims(rows)
+    # a shortened grid of periods (the quick mode) cannot show a claim 'at every h'
+    complete = all(any(math.isclose(h, g) for g in h_grid) for h in H_GRID)
+    claims = t2 + check_claims(df, mm, TABLE2_H, complete=complete)
     dcheck = definition_check()
     mcs = monte_carlo_checks(rows, mc) if mc is not None else []
     files = []
@@ -234,10 +239,13 @@ def reproduce(
             }
             for r in rows
         ],
-        "table2_cells": cells,
-        "table2_ok": all(c["verdict"] != "differs" for c in cells),
+        "table2_ok": all(c["verdict"] == REPRODUCED for c in t2),
         "definition_check": dcheck,
+        "default_reading": DEFAULT_READING,
         "claims": claims,
+        "claims_score": score(claims, DEFAULT_READING),
+        "table2_score": score(t2, DEFAULT_READING),
+        "sect42_score": score(claims[len(t2) :], DEFAULT_READING),
         "robustness": mm,
         "monte_carlo": mcs,
         "monte_carlo_ok": all(m["ok"] for m in mcs) if mcs else None,
@@ -274,15 +282,14 @@ def cli_run(
     except OSError as exc:
         raise ValueError(f"out={str(out_dir)!r}: cannot create the folder ({exc.strerror})") from None
     res = reproduce(out_dir, h_grid=ms["h_grid"], mc=ms["mc"], mode=ms["shortened"])
-    n_ok = sum(c["holds"] for c in res["claims"])
-    cells = res["table2_cells"]
+    sc, t2, s42 = res["claims_score"], res["table2_score"], res["sect42_score"]
+    failed = [c for c in res["claims"] if c["verdict"] != REPRODUCED]
     lines = [
         *(["QUICK MODE: " + ms["shortened"].split(": ", 1)[1]] if quick else []),
         f"report: {Path(out_dir) / 'report.md'} (figures and CSV beside it)",
-        f"Table 2: {sum(c['verdict'] != 'differs' for c in cells)}/{len(cells)} cells within 1 % "
-        f"(or the flat Butterworth optimum): {'reproduced' if res['table2_ok'] else 'NOT reproduced'}",
-        f"claims: {n_ok}/{len(res['claims'])} hold"
-        + "".join(f"; {c['id']} does not ({c['note']})" for c in res["claims"] if not c["holds"]),
+        f"claims (docs/claims.md): {sc['text']}: Table 2's printed cells {t2['matched']}/{t2['total']}, "
+        f"Sect. 4.2's sentences {s42['matched']}/{s42['total']}",
+        *(f"  not reproduced: {c['claim']} ({c['why']})" for c in failed),
         f"Monte Carlo in the engine: {'agrees' if res['monte_carlo_ok'] else 'DISAGREES'} with the exact variances "
         f"({len(res['monte_carlo'])} loops)",
         f"wall time {res['seconds']} s",

@@ -56,6 +56,14 @@ class Ch07(Study):
             + ", ".join(f"{v:.4g}" for v in d["pid"]["k_d"]),
             f"BLT: k_c = {d['blt']['k_c'][0]:.4g}, {d['blt']['k_c'][1]:.4g}; tau_I = {d['blt']['tau_i'][0]:.4g}, "
             f"{d['blt']['tau_i'][1]:.4g} min (F = {d['blt']['F']:.4g})",
-            f"claims reproduced: {d['claims_reproduced']} of {d['claims_total']}; wall {pl['wall_s']:.1f} s",
+            f"claims (docs/claims.md): {d['claims_score']['text']}; "
+            + "; ".join(
+                f"reading {name}: {r['matched']}/{r['total']}"
+                + (f", {r['untested']} not judged" if r["untested"] else "")
+                for name, r in d["readings"].items()
+                if not r["default"]
+            )
+            + f"; looplab's additions (BLT): {d['claims_score']['additions']['matched']}/"
+            f"{d['claims_score']['additions']['total']}; wall {pl['wall_s']:.1f} s",
         ]
         return pl, "\n".join(lines)

@@ -14,7 +14,7 @@ from ...report.document import Document, to_html, to_markdown
 from ...tuning import multiloop as M
 from .closed_loop import step_run
 from .experiment import EQ54, EQ55
-from .study import GAMMA1, fmt, printed
+from .study import GAMMA1, NOISE_BAND_SD, fmt, printed
 
 PLANT53 = "Wood-Berry variant of Eq. 53 (signs of P12, P22 changed)"
 
@@ -223,10 +223,14 @@ def write(res: dict, out: Path, command: str, backend: str) -> dict:
         "seeds": _fig_seeds(res, out),
     }
     doc = Document("Book chapter 7 (Saeki and Kishi): multi-loop PID by data-driven loop shaping")
-    n_ok = sum(1 for c in res["claims"] if c["verdict"] == "reproduced")
+    sc = res["claims_score"]
+    other = [f"{name}: {r['text']}" for name, r in res["readings"].items() if not r["default"]]
     doc.p(
         f"Reproduced with `{command}` ({'quick: fewer seeds and sweeps' if res['quick'] else 'full run'}; "
-        f"{res['timing_s']:.0f} s). Claims reproduced: **{n_ok} of {len(res['claims'])}**."
+        f"{res['timing_s']:.0f} s). Claims (docs/claims.md): **{sc['text']}**, the source's claims of the default "
+        f"reading `{res['default_reading']}` (named in `looplab.studies.ch07.study.DEFAULT_READING` before anything "
+        f"runs: the chapter's data were noisy). Second reading, {'; '.join(other)}. looplab's additions (BLT, "
+        f"which the chapter never mentions): {sc['additions']['matched']}/{sc['additions']['total']}, not in the headline."
     )
     doc.h(1, "What was run")
     o = res["options"]
@@ -248,29 +252,32 @@ def write(res: dict, out: Path, command: str, backend: str) -> dict:
         ]
     )
     doc.h(1, "Claims")
-    doc.table(
-        [
-            "claim",
-            "source",
-            "ours (noise-free)",
-            "ours over noise seeds (mean ± sd)",
-            "rel. error",
-            "criterion",
-            "verdict",
-        ],
-        [
-            [
-                c["claim"],
-                fmt(c["source"]),
-                fmt(c["ours"]),
-                c["ours_noisy"] or "",
-                "" if c["rel_error"] is None else f"{c['rel_error']:+.1%}",
-                c["criterion"],
-                c["verdict"],
-            ]
-            for c in res["claims"]
-        ],
+    doc.p(
+        "Rule (docs/claims.md): a printed gain is reproduced when ours rounds to it (half a unit of its last digit). "
+        "The chapter's data were noisy, so in the default reading `noisy` the tolerance is the spread of our designs "
+        f"over the same noise ({NOISE_BAND_SD:g} standard deviations over the seeds, plus the printed half unit) and "
+        "ours is their mean; in the reading `noise-free` it is the printed digits alone. Each row states its "
+        "tolerance or the margin of its word and its reading."
     )
+    for origin, title in (("source", "The chapter's claims"), ("looplab", "looplab's additions")):
+        doc.h(2, title)
+        doc.table(
+            ["claim", "where", "reading", "source", "ours", "tolerance / margin", "verdict", "why"],
+            [
+                [
+                    c["claim"],
+                    c["where"],
+                    c["reading"] + (" (default)" if c["reading"] == res["default_reading"] else ""),
+                    c["source_value"],
+                    fmt(c["ours"]),
+                    c["tolerance"],
+                    c["verdict"],
+                    c["why"],
+                ]
+                for c in res["claims"]
+                if c["origin"] == origin
+            ],
+        )
     sp, sd = res["seeds"]["pi"], res["seeds"]["pid"]
     doc.p(
         f"Noise seeds: PI {sp['seeds']} seeds, {sp['n_stable']} stable closed loops ({sp['n_failed']} designs failed); "

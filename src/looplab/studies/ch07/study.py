@@ -16,14 +16,24 @@ from ...tuning import multiloop as M
 from .closed_loop import step_metrics, step_run
 from ...tuning.ddls import near_optimal
 from .experiment import EQ54, EQ55, DesignOptions, design_from_engine, experiments
+from ...report.claims import (
+    NOT_RUN_QUICK,
+    NOT_TESTABLE,
+    claim_row,
+    margin,
+    margin_text,
+    printed_tolerance,
+    readings_summary,
+    score,
+    verdict,
+    within_printed,
+)
 
 GAMMA1 = 1.5
 #: the gamma2 values of the extension (not in the text's Section 5)
 GAMMA2S = (1.2, 1.0, 0.9)
 #: designs within this fraction of the optimal J (near-optimal gain ranges)
 NEAR_REL = 0.01
-#: the issue's goal for the noise-free design
-TOL_KI, TOL_KP = 0.05, 0.25
 FLIP = np.array([1.0, -1.0])  # Eq. 53's plant -> the original column: loop 2 changes sign
 
 
@@ -176,82 +186,278 @@ def comparison(designs: dict, T: float, backend: str) -> list[dict]:
     return rows
 
 
-def _verdict(ok: bool) -> str:
-    return "reproduced" if ok else "not reproduced"
+# -- claims (docs/claims.md) -----------------------------------------------------------------
+#: the reading the headline counts, named before anything runs: "noisy", as the chapter's data
+#: were (Section 5: "measurement noises with zero mean values and variances 0.0001 are given at
+#: the output y_1 and y_2"); the verdict on a printed gain is then judged on designs from noisy
+#: data, with the tolerance the noise justifies (docs/claims.md, section 1). "noise-free" (the
+#: same experiments without the noise) is the second reading, judged on the printed digits alone.
+DEFAULT_READING = "noisy"
+READINGS = ("noisy", "noise-free")
+#: the noise band: a printed gain is one draw of the chapter's noise, so it is reproduced when it
+#: lies within this many standard deviations (over our seeds) of our mean, plus its printed half unit
+NOISE_BAND_SD = 2.0
+#: Eqs. 54 and 55 as printed (strings: the printed digits set the tolerance)
+EQ54_TEXT = {"k_p": ("0.279", "0.0698"), "k_i": ("0.0368", "0.00834")}
+EQ55_TEXT = {"k_p": ("0.383", "0.118"), "k_i": ("0.0798", "0.0246"), "k_d": ("0.477", "0.247")}
+#: Luyben's BLT tuning of the original column as Luyben (1986) prints it (the chapter never mentions it)
+BLT_TEXT = {"k_c": ("0.375", "-0.075"), "tau_i": ("8.29", "23.6")}
+#: the words with no margin in docs/claims.md, judged in their direction only
+LARGER = "'larger than' gamma1 (a plain comparative, not in docs/claims.md): strictly above 1.5"
+
+
+def _every_seed(ok: bool, quick: bool) -> str:
+    """A claim 'for every seed' in the quick mode's few seeds: a failure is a counterexample,
+    a pass needs the full run's seeds (``not run (--quick)``)."""
+    return NOT_RUN_QUICK if ok and quick else verdict(ok)
+
+
+QUICK_WHY = " [quick mode: judged on the full run's seeds only]"
+
+
+def _gain_rows(res: dict) -> list[dict]:
+    rows = []
+    for variant, text, num in (("pi", EQ54_TEXT, "54"), ("pid", EQ55_TEXT, "55")):
+        st = res["seeds"][variant]["stats"]
+        n_ok = res["seeds"][variant]["seeds"] - res["seeds"][variant]["n_failed"]
+        near = res["near_optimal"][variant]
+        for k in _names(variant):
+            for i in range(2):
+                printed_text = text[k][i]
+                src = float(printed_text)
+                lo, hi = near[k][i]
+                inside = lo <= src <= hi
+                near_text = (
+                    f"; the printed {printed_text} lies {'inside' if inside else 'outside'} our near-optimal range "
+                    f"[{lo:.4g}, {hi:.4g}] (noise-free designs within {NEAR_REL:.0%} of the optimal J)"
+                )
+                base = {
+                    "claim": f"Eq. {num} {k}[{i + 1}]",
+                    "where": f"Sect. 5, Eq. {num}",
+                    "source_value": printed_text,
+                }
+                # the default reading: the mean over the noise seeds, within the noise band
+                mean = st[k]["mean"][i] if st[k]["mean"] else None
+                sd = st[k]["std"][i] if st[k]["std"] else None
+                if sd is None:
+                    rows.append(
+                        claim_row(
+                            **base,
+                            reading="noisy",
+                            ours=mean,
+                            tolerance="noise band: needs at least 2 seeds",
+                            verdict=NOT_TESTABLE,
+                            why=f"{n_ok} design(s) from noisy data: no spread to judge the printed value against",
+                            rel_error=None,
+                        )
+                    )
+                else:
+                    ok, tol = within_printed(mean, printed_text, NOISE_BAND_SD * sd)
+                    rel = (mean - src) / src
+                    rows.append(
+                        claim_row(
+                            **base,
+                            reading="noisy",
+                            ours=mean,
+                            tolerance=(
+                                f"+-{tol:.3g} ({NOISE_BAND_SD:g} sd of {n_ok} noise seeds = {NOISE_BAND_SD * sd:.3g}, "
+                                f"+ {printed_tolerance(printed_text):g} printed digits)"
+                            ),
+                            # the band's spread needs the full run's seeds, in either direction
+                            verdict=NOT_RUN_QUICK if res["quick"] else verdict(ok),
+                            why=(
+                                f"mean {mean:.4g} +- {sd:.2g} (sd) over {n_ok} seeds, {rel:+.1%} from {printed_text}: "
+                                + (
+                                    f"{abs(mean - src) / sd:.1f} sd, within the band"
+                                    if ok
+                                    else f"{abs(mean - src) / sd:.1f} sd away, outside the band"
+                                )
+                                + near_text
+                                + (QUICK_WHY if res["quick"] else "")
+                            ),
+                            rel_error=rel,
+                            sd=sd,
+                            n_seeds=n_ok,
+                        )
+                    )
+                # the second reading: the noise-free design, on the printed digits alone
+                v = res["designs"][variant][k][i]
+                ok, tol = within_printed(v, printed_text)
+                rel = (v - src) / src
+                rows.append(
+                    claim_row(
+                        **base,
+                        reading="noise-free",
+                        ours=v,
+                        tolerance=f"+-{tol:g} (printed digits)",
+                        verdict=verdict(ok),
+                        why=f"{v:.4g} is {rel:+.1%} from {printed_text}" + near_text,
+                        rel_error=rel,
+                    )
+                )
+    return rows
+
+
+def _figure_rows(res: dict) -> list[dict]:
+    rows = []
+    for variant, label in (("pi", "Fig. 10"), ("pid", "Fig. 13")):
+        evp = res["evaluation"][f"{variant}_printed"]
+        base = {
+            "claim": f"{label}: max sigma(S_I) tends to become larger than gamma1 = 1.5 ((17) only necessary)",
+            "where": f"Sect. 5, {label}",
+            "source_value": "> 1.5",
+            "tolerance": LARGER,
+        }
+        printed_text = f"; the printed gains give {evp['max_sigma_S_I']:.3g}"
+        seeds = [r for r in res["seeds"][variant]["rows"] if "error" not in r]
+        vals = [r["max_sigma_S_I"] for r in seeds if r["stable"] and math.isfinite(r["max_sigma_S_I"])]
+        if vals:
+            ok = min(vals) > GAMMA1 and len(vals) == len(seeds)
+            rows.append(
+                claim_row(
+                    **base,
+                    reading="noisy",
+                    ours=min(vals),
+                    verdict=_every_seed(ok, res["quick"]),
+                    why=f"{min(vals):.3g} to {max(vals):.3g} over the {len(vals)} stable designs of {len(seeds)} from "
+                    "noisy data" + printed_text + (QUICK_WHY if ok and res["quick"] else ""),
+                )
+            )
+        else:
+            rows.append(
+                claim_row(
+                    **base, reading="noisy", ours=None, verdict=NOT_TESTABLE, why="no stable design from noisy data"
+                )
+            )
+        ev = res["evaluation"][variant]
+        rows.append(
+            claim_row(
+                **base,
+                reading="noise-free",
+                ours=ev["max_sigma_S_I"],
+                verdict=verdict(ev["stable"] and ev["max_sigma_S_I"] > GAMMA1),
+                why=f"{ev['max_sigma_S_I']:.3g} for the noise-free design" + printed_text,
+            )
+        )
+    return rows
+
+
+def _step_rows(res: dict) -> list[dict]:
+    rows = []
+    zero = margin("zero_error").value
+    for variant, label in (("pi", "Figs. 11-12"), ("pid", "Figs. 14-15")):
+        base = {
+            "claim": f"{label}: the step responses settle (stable, zero steady-state error)",
+            "where": f"Sect. 5, {label}",
+            "source_value": "stable, e(inf) = 0",
+            "tolerance": margin_text("stable") + "; " + margin_text("zero_error"),
+        }
+        for reading, steps, stable, what in (
+            (
+                "noisy",
+                res["steps"][f"{variant}_noisy0"],
+                all(r["stable"] for r in res["seeds"][variant]["rows"] if "error" not in r),
+                "the design from seed 0's noisy data (Figs. 8-9's records); every seed's design stable by the "
+                "generalised Nyquist criterion",
+            ),
+            ("noise-free", res["steps"][variant], res["evaluation"][variant]["stable"], "the noise-free design"),
+        ):
+            worst = max(abs(m[f"final_error_{o}"]) for m in steps.values() for o in ("xD", "xB"))
+            runs_ok = all(m["status"] == "ok" for m in steps.values())
+            ok = runs_ok and stable and worst <= zero
+            quick = res["quick"] and reading == "noisy"
+            rows.append(
+                claim_row(
+                    **base,
+                    reading=reading,
+                    ours=f"worst |error| at t = {res['T_step']:g}: {worst:.1e}",
+                    verdict=_every_seed(ok, quick),
+                    why=f"{what}: runs {'ok' if runs_ok else 'diverged'}, "
+                    f"{'stable' if stable else 'NOT stable'}, worst final error {worst:.1e} of a unit step"
+                    + (QUICK_WHY if ok and quick else ""),
+                )
+            )
+    return rows
+
+
+def _noise_rows(res: dict) -> list[dict]:
+    """Sect. 7: 'our method seems considerably robust against noises of the plant input output
+    signals obtained in the closed-loop operation', read as: every design from noisy data is
+    a stable loop ('stable'), none of the LPs fails."""
+    rows = []
+    for variant, label in (("pi", "PI (Eq. 54)"), ("pid", "PID + lowpass (Eq. 55)")):
+        sd = res["seeds"][variant]
+        n = sd["seeds"]
+        st = sd["stats"]
+        spread = ", ".join(
+            f"{k}[{i + 1}] {st[k]['min'][i]:.3g} to {st[k]['max'][i]:.3g}"
+            for k in _names(variant)
+            for i in range(2)
+            if st[k]["min"] is not None
+        )
+        base = {
+            "claim": f"Sect. 7: the method is considerably robust against the noise of the closed-loop data, {label}",
+            "where": "Sect. 7 (conclusion)",
+            "source_value": "robust against noise",
+            "tolerance": margin_text("stable") + " (every design from noisy data; no failed design)",
+        }
+        ok = sd["n_failed"] == 0 and sd["n_stable"] == n and n > 0
+        rows.append(
+            claim_row(
+                **base,
+                reading="noisy",
+                ours=f"{sd['n_stable']} of {n} stable, {sd['n_failed']} failed",
+                verdict=_every_seed(ok, res["quick"]),
+                why=f"{sd['n_stable']} of {n} noisy designs stable, {sd['n_failed']} LPs failed; the gains range over "
+                f"{spread}" + (QUICK_WHY if ok and res["quick"] else ""),
+            )
+        )
+        rows.append(
+            claim_row(
+                **base,
+                reading="noise-free",
+                ours=None,
+                verdict=NOT_TESTABLE,
+                why="the noise-free reading has no noise to be robust against",
+            )
+        )
+    return rows
+
+
+def _blt_rows(res: dict) -> list[dict]:
+    """looplab's addition: Luyben's BLT on the original column (the chapter never mentions it),
+    against Luyben's printed values; it does not depend on the chapter's data, so it is listed
+    under the default reading only."""
+    rows = []
+    b = res["blt"]
+    for k in ("k_c", "tau_i"):
+        for i in range(2):
+            printed_text = BLT_TEXT[k][i]
+            ok, tol = within_printed(b[k][i], printed_text)
+            rows.append(
+                claim_row(
+                    f"BLT (Luyben 1986) {k}[{i + 1}]",
+                    where="Luyben (1986), not in the chapter",
+                    origin="looplab",
+                    reading=DEFAULT_READING,
+                    source_value=printed_text,
+                    ours=b[k][i],
+                    tolerance=f"+-{tol:g} (printed digits)",
+                    verdict=verdict(ok),
+                    why=f"{b[k][i]:.5g} {'rounds' if ok else 'does not round'} to {printed_text} (the same in "
+                    "either reading: BLT does not use the chapter's data)",
+                    rel_error=(b[k][i] - float(printed_text)) / float(printed_text),
+                )
+            )
+    return rows
 
 
 def claims(res: dict) -> list[dict]:
-    """The claims table: the source's value, ours, a verdict on what the text says."""
-    rows = []
-    for variant, eq in (("pi", EQ54), ("pid", EQ55)):
-        ours = res["designs"][variant]
-        st = res["seeds"][variant]["stats"]
-        for k in _names(variant):
-            tol = TOL_KI if k == "k_i" else TOL_KP
-            for i in range(2):
-                src = eq[k][i]
-                v = ours[k][i]
-                mean = st[k]["mean"][i] if st[k]["mean"] else None
-                sd = st[k]["std"][i] if st[k]["std"] else None
-                rel = (v - src) / src
-                rows.append(
-                    {
-                        "claim": f"Eq. {'54' if variant == 'pi' else '55'} {k}[{i + 1}]",
-                        "source": src,
-                        "ours": v,
-                        "ours_noisy": None if mean is None else f"{mean:.4g} ± {sd or 0:.2g}",
-                        "rel_error": rel,
-                        "criterion": f"noise-free within {tol:.0%}",
-                        "verdict": _verdict(abs(rel) <= tol),
-                    }
-                )
-    for variant, label in (("pi", "Fig. 10"), ("pid", "Fig. 13")):
-        ev = res["evaluation"][variant]
-        evp = res["evaluation"][f"{variant}_printed"]
-        rows.append(
-            {
-                "claim": f"{label}: max sigma(S_I) exceeds gamma1 = 1.5 ((17) only necessary)",
-                "source": "> 1.5",
-                "ours": ev["max_sigma_S_I"],
-                "ours_noisy": f"printed gains: {evp['max_sigma_S_I']:.3g}",
-                "rel_error": None,
-                "criterion": "max sigma(S_I) > 1.5",
-                "verdict": _verdict(ev["max_sigma_S_I"] > GAMMA1 and evp["max_sigma_S_I"] > GAMMA1),
-            }
-        )
-    for variant, label in (("pi", "Figs. 11-12"), ("pid", "Figs. 14-15")):
-        steps = res["steps"][variant]
-        ok = all(
-            m["status"] == "ok" and abs(m[f"final_error_{o}"]) < 0.01 for m in steps.values() for o in ("xD", "xB")
-        )
-        worst = max(abs(m[f"final_error_{o}"]) for m in steps.values() for o in ("xD", "xB"))
-        rows.append(
-            {
-                "claim": f"{label}: stable step responses, zero steady-state error",
-                "source": "stable, e(inf) = 0",
-                "ours": f"worst |error| at t = {res['T_step']:g}: {worst:.1e}",
-                "ours_noisy": "",
-                "rel_error": None,
-                "criterion": "status ok and |final error| < 0.01 for both steps",
-                "verdict": _verdict(ok and res["evaluation"][variant]["stable"]),
-            }
-        )
-    b = res["blt"]
-    for k, src in (("k_c", BLT_PI["kc"]), ("tau_i", BLT_PI["tau_i"])):
-        for i in range(2):
-            rel = (b[k][i] - src[i]) / src[i]
-            rows.append(
-                {
-                    "claim": f"BLT (Luyben 1986) {k}[{i + 1}]",
-                    "source": src[i],
-                    "ours": b[k][i],
-                    "ours_noisy": "",
-                    "rel_error": rel,
-                    "criterion": "within 1 %",
-                    "verdict": _verdict(abs(rel) <= 0.01),
-                }
-            )
-    return rows
+    """The claims table (docs/claims.md): each of the chapter's claims under both readings
+    (:data:`READINGS`; the headline counts :data:`DEFAULT_READING`), then looplab's BLT rows."""
+    rows = _gain_rows(res) + _figure_rows(res) + _step_rows(res) + _noise_rows(res) + _blt_rows(res)
+    order = {r: i for i, r in enumerate(READINGS)}
+    return sorted(rows, key=lambda r: (r["origin"] != "source", order.get(r["reading"], 9)))
 
 
 def run_all(quick: bool = False, seeds: int = 20, backend: str = "python") -> dict:
@@ -305,8 +511,17 @@ def run_all(quick: bool = False, seeds: int = 20, backend: str = "python") -> di
         v: {o: next(r for r in res["comparison"] if r["controller"] == name)[f"step_{o}"] for o in ("xD", "xB")}
         for v, name in (("pi", "DDLS PI (ours)"), ("pid", "DDLS PID+LP (ours)"))
     }
+    # the noisy reading's step responses: the design from seed 0's noisy data (Figs. 8-9)
+    for v in ("pi", "pid"):
+        g = to_original(gains[f"{v}_noisy0"])
+        res["steps"][f"{v}_noisy0"] = {
+            o: step_metrics(step_run(WoodBerryParams(), g, o, T=T_step, backend=backend), o) for o in ("xD", "xB")
+        }
     res["controllers"] = ctrls
     res["claims"] = claims(res)
+    res["default_reading"] = DEFAULT_READING
+    res["claims_score"] = score(res["claims"], DEFAULT_READING)
+    res["readings"] = readings_summary(res["claims"], DEFAULT_READING)
     res["timing_s"] = time.perf_counter() - t0
     return res
 
@@ -329,9 +544,10 @@ def payload(res: dict) -> dict:
         "near_optimal": res["near_optimal"],
         "gamma2": res["gamma2"],
         "noise_rate": res["noise_rate"],
+        "default_reading": res["default_reading"],
         "claims": res["claims"],
-        "claims_reproduced": sum(1 for c in res["claims"] if c["verdict"] == "reproduced"),
-        "claims_total": len(res["claims"]),
+        "claims_score": res["claims_score"],
+        "readings": res["readings"],
         "options": res["options"],
         "quick": res["quick"],
         "timing_s": res["timing_s"],
