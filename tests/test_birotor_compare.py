@@ -1,5 +1,5 @@
-"""The birotor comparison's pieces, and the two reviewed claim predicates (S12 of the CTC
-paper, chapter 6's "the Kalman filter barely helps LQG")."""
+"""The birotor comparison's pieces, and reviewed claim predicates (S11/S12 of the CTC paper
+under the rule of docs/claims.md, chapter 6's "the Kalman filter barely helps LQG")."""
 
 import math
 
@@ -68,10 +68,18 @@ def test_recommendation_rule_ties_and_simplicity():
 
 
 def test_static_claim_criterion():
-    mc = {"CTC": {"nominal": _st(40.0), "static +25%": _st(47.0), "static -25%": _st(33.0)}}
+    """'unaffected': every case within 5 % of the nominal (docs/claims.md), no divergence."""
+    mc = {"CTC": {"nominal": _st(40.0), "static +25%": _st(41.9), "static -25%": _st(38.1)}}
     assert K.static_claim(mc, "CTC")["matched"]
-    mc["CTC"]["static -25%"] = _st(100.0)
+    mc["CTC"]["static +25%"] = _st(42.1)  # +5.25 %: passed the old 20 %
     assert not K.static_claim(mc, "CTC")["matched"]
+    mc["CTC"]["static +25%"] = _st(40.0, div=1)
+    assert not K.static_claim(mc, "CTC")["matched"]
+
+
+def test_s15_range_is_the_printed_7_to_8_s_within_its_digits():
+    assert K.s15_range() == (6.5, 8.5)
+    assert C.PEAKS_ELIMINATED == 0.01  # 'removes the error': 1 % of the step (docs/claims.md)
 
 
 def test_a_short_monte_carlo_runs_every_kind_of_contender():
@@ -83,39 +91,80 @@ def test_a_short_monte_carlo_runs_every_kind_of_contender():
         assert st["n"] == 1 and st["n_diverged"] == 0 and st["mean"] > 0 and st["tv_u"] > 0
 
 
-# -- S12 (birotor claims): "PID-FF still remains stable with very low quality tracking" ----
-def _fig16(nominal_mean, tau_mean, tau_std=2.0, stable=True, n=20, div=0):
-    def summ(mean, std):
-        return {"mean": mean, "std": std, "n": n, "n_diverged": div if mean == tau_mean else 0}
+# -- S11, S12 (birotor claims): "[the CTC] loses its stability when dead-time is increased by
+# factor 2.5 ..., while the same time PID-FF still remains stable with very low quality
+# trajectory tracking" (Sec. 4); the rule's margins typed from docs/claims.md: "very low
+# quality" >= 5 x the good reference it is contrasted with, "stable" = no run diverged
+def _fig16(pid_nominal, pid_tau, ctc_nominal=36.8, n=20, pid_div=0, ctc_div=0):
+    def summ(mean, div=0):
+        return {"mean": None if div == n else mean, "std": 2.0, "n": n, "n_diverged": div}
 
-    nom = summ(nominal_mean, 2.0)
-    tau = summ(tau_mean, tau_std)
-    se = math.hypot(tau_std / math.sqrt(n), 2.0 / math.sqrt(n))
-    tau["rel_change"], tau["z"] = tau_mean / nominal_mean - 1, (tau_mean - nominal_mean) / se
-    settle = {
-        "case": "tau x2.5",
-        "controller": "pid-ff",
-        "stable": stable,
-        "late_max_e_n_diverged": div,
-        "late_max_e_n": n,
-        "late_max_e_mean": 1.0,
-    }
+    def settle(ctrl, div):
+        late = 28.0 if ctrl == "ctc" else 1.0  # the CTC oscillates (bounded), the PID-FF settles
+        return {
+            "case": "tau x2.5",
+            "controller": ctrl,
+            "stable": not div and late < 5.0,
+            "late_max_e_n_diverged": 0,
+            "late_max_e_n": 10,
+            "late_max_e_mean": late,
+        }
+
     return {
         "fig16": {
-            "cases": [{"case": "nominal", "pid-ff": nom, "ctc": nom}, {"case": "tau x2.5", "pid-ff": tau, "ctc": tau}],
-            "settling": [settle],
+            "cases": [
+                {"case": "nominal", "pid-ff": summ(pid_nominal), "ctc": summ(ctc_nominal)},
+                {"case": "tau x2.5", "pid-ff": summ(pid_tau, pid_div), "ctc": summ(1055.0, ctc_div)},
+            ],
+            "settling": [settle("pid-ff", pid_div), settle("ctc", ctc_div)],
             "seeds": n,
         }
     }
 
 
-def test_s12_needs_quality_lost_to_the_dead_time_not_the_nominal_level():
-    s12 = next(c for c in birotor_claims.CLAIMS if c.id == "S12")
-    # the Table 3 PID-FF is already poor on the nominal plant (~254 deg s): unchanged is not a match
-    assert s12.check(_fig16(254.4, 256.8))[1] is False
-    assert s12.check(_fig16(254.4, 600.0))[1] is True
-    assert s12.check(_fig16(254.4, 600.0, stable=False))[1] is False
-    assert s12.check(_fig16(254.4, 600.0, tau_std=2000.0))[1] is False  # not significant
+def _s12(contrast):
+    return next(c for c in birotor_claims.CLAIMS if c.id == "S12" and c.variant == contrast)
+
+
+def test_s12_very_low_quality_against_the_ctcs_nominal_needs_five_times():
+    s12 = _s12("vs-ctc-nominal")
+    assert s12.default and birotor_claims.S12_DEFAULT_CONTRAST == "vs-ctc-nominal"
+    # the paper's situation: the Table 3 PID-FF at tau x 2.5 (~257 deg s) against the CTC's 36.8: x 7
+    assert s12.check(_fig16(254.4, 256.8))[1] is True
+    assert s12.check(_fig16(254.4, 4.99 * 36.8))[1] is False  # below 5 x: not 'very low quality'
+    assert s12.check(_fig16(254.4, 5.01 * 36.8))[1] is True
+    ours, ok, why = s12.check(_fig16(254.4, 150.0))
+    assert ok is False and "below x 5" in why and "x 4.08" in ours
+    # 'still remains stable': a diverged run fails it, however poor the tracking
+    assert s12.check(_fig16(254.4, 600.0, pid_div=1))[1] is False
+
+
+def test_s12_against_its_own_nominal_is_the_other_reading():
+    s12 = _s12("vs-own-nominal")
+    assert not s12.default
+    assert s12.check(_fig16(254.4, 256.8))[1] is False  # x 1.01: the dead time barely changes it
+    assert s12.check(_fig16(254.4, 4.9 * 254.4))[1] is False
+    assert s12.check(_fig16(254.4, 5.1 * 254.4))[1] is True
+    rows = birotor_claims.evaluate({"r": _fig16(254.4, 256.8)})
+    got = {r["reading"]: r["verdict"] for r in rows if r["id"] == "S12"}
+    assert got == {"r": "reproduced", "r; S12 vs-own-nominal": "not reproduced"}
+
+
+def test_s11_loses_stability_by_the_rules_margin_and_by_settling():
+    def s11(variant):
+        return next(c for c in birotor_claims.CLAIMS if c.id == "S11" and c.variant == variant)
+
+    default, settles = s11("diverges"), s11("no-longer-settles")
+    assert default.default and not settles.default and birotor_claims.S11_DEFAULT_READING == "diverges"
+    assert default.check(_fig16(254.4, 256.8, ctc_div=3))[1] is True
+    # a bounded oscillation (28 deg, saturated) is 'stable' by the rule's margin ...
+    ours, ok, why = default.check(_fig16(254.4, 256.8))
+    assert ok is False and "28.0 deg" in ours and "bounded" in why
+    # ... and unstable when 'loses stability' is read as 'no longer settles'
+    assert settles.check(_fig16(254.4, 256.8))[1] is True
+    m = _fig16(254.4, 256.8)
+    m["fig16"]["settling"][1]["stable"] = True
+    assert settles.check(m)[1] is False
 
 
 # -- chapter 6: "very small improvement ... at very high noise level and longer sampling periods"

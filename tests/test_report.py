@@ -44,16 +44,27 @@ def test_every_figure_has_its_png_and_csv(written):
         assert len(df) > 0
     long = pd.read_csv(out / "claims.csv")
     assert len(long) == len(claims.CLAIMS) * len(res["readings"])
-    assert set(long["reading"]) == set(res["readings"])
+    assert set(long["paper_reading"]) == set(res["readings"])
+    assert {"tolerance", "reading", "origin", "verdict", "why"} <= set(long.columns)
 
 
 def test_markdown_holds_the_claims_table_under_every_reading(written):
     res, paths, out = written
     md = paths["report_md"].read_text()
-    assert "| id | claim | paper | criterion | measured | verdict |" in md
+    header = "| id | claim | where | paper | criterion | ours | tolerance | reading | verdict | why |"
+    assert md.count(header) == 2  # the paper's claims, and looplab's additions: two tables
+    assert "## The paper's claims" in md and "## looplab's additions" in md
     for c in claims.CLAIMS:
         assert f"| {c.id} |" in md
     assert "| id | kind | " + " | ".join(res["readings"]) + " |" in md
+    # the headline is the payload's one score, and the best of the readings is labelled
+    assert f"Headline: **{res['claims_score']['text']}**" in md
+    assert f"best of {len(res['readings'])} readings" in md
+    assert (
+        "S12 (vs-own-nominal)" in md
+        and "S11 (no-longer-settles)" in md
+        and "| delay/consistent; S12 vs-own-nominal |" in md
+    )
     for name in ("fig08.png", "fig09.png", "fig11.png", "fig12.png", "fig15.png", "fig16.png", "readings.png"):
         assert f"]({name})" in md
     assert "Euler at 0.016 s" in md and "Ambiguities" in md
@@ -65,17 +76,25 @@ def test_html_is_self_contained(written):
     html = paths["report_html"].read_text()
     assert html.count("data:image/png;base64,") == 7
     assert "<table>" in html and "src='fig" not in html
+    assert "**" not in html  # every bold span rendered (none broken across a code span)
 
 
 def test_claims_json_shape(written):
     res, paths, out = written
+    from looplab.report.claims import VERDICTS, score
+
     payload = json.loads((out / "claims.json").read_text())
-    assert payload["default_reading"] == default_reading()
+    assert payload["default_reading"] == default_reading() and payload["default_reading_reason"]
     assert payload["report"] == str(paths["report_md"])
-    assert len(payload["claims"]) == len(claims.CLAIMS)
+    assert len(payload["claims"]) == len(claims.CLAIMS) * len(res["readings"])
     for row in payload["claims"]:
-        assert {"id", "claim", "source", "measured", "verdict"} <= set(row)
-        assert set(row["measured"]) == set(row["verdict"]) == set(res["readings"])
+        fields = {"claim", "where", "origin", "reading", "source_value", "ours", "tolerance", "verdict", "why"}
+        assert fields <= set(row)
+        assert row["verdict"] in VERDICTS and row["tolerance"]
+    # one scoring path: the payload's score is the rule's score of its rows
+    assert payload["claims_score"] == score(payload["claims"], payload["default_reading"])
+    assert payload["best_of_readings"]["label"] == "best of 2 readings"
+    assert set(payload["readings_scores"]) == set(res["readings"])
 
 
 def test_document_renders_the_same_blocks_in_both_formats(tmp_path):
@@ -110,7 +129,11 @@ def test_cli_reproduce_json_and_bad_input(cli, tmp_path):
     )
     assert rc == 0, err
     payload = json.loads(out)
-    assert {"claims", "default_reading", "report"} <= set(payload)
+    assert {"claims", "default_reading", "claims_score", "report"} <= set(payload)
+    from looplab.report.index import claims_score
+
+    # reproduce all's index prints the study's own score
+    assert claims_score(payload)["text"] == payload["claims_score"]["text"]
     assert (tmp_path / "r" / "report.md").is_file() and payload["report"].endswith("report.md")
     for argv, words in (
         (["--seeds", "0"], ["--seeds", "'0'"]),

@@ -27,8 +27,10 @@ def test_readings_are_the_six_combinations_and_set_both_options():
     assert s.plant.actuator == "taylor" and s.model.actuator == "taylor" and s.inverse_gain == "printed"
     e = readings.scenario("lag/consistent", integration="euler-16ms")
     assert (e.integrator, e.inner_step) == ("euler", 0.016)
-    d = readings.default_reading()
-    assert d == f"{BirotorScenario().plant.actuator}/{BirotorScenario().inverse_gain}"
+    # the default reading is stated in code before any run, and the package's defaults select it
+    assert readings.default_reading() == readings.DEFAULT_READING == "delay/consistent"
+    assert readings.package_reading() == f"{BirotorScenario().plant.actuator}/{BirotorScenario().inverse_gain}"
+    assert readings.package_reading() == readings.DEFAULT_READING
     with pytest.raises(ValueError, match="reading='delay'.*allowed delay/consistent"):
         readings.parse("delay")
 
@@ -140,21 +142,66 @@ def _fake(onset, removal, best=2.25):
     }
 
 
-def test_claim_predicates_use_their_stated_criteria():
-    s6 = next(c for c in claims.CLAIMS if c.id == "S6")
-    lo, hi = claims.RECOVERY_RANGE_S
+def _claim(cid, contrast=None):
+    return next(c for c in claims.CLAIMS if c.id == cid and c.variant == contrast)
+
+
+def test_claim_predicates_use_the_rules_margins():
+    """The margins of docs/claims.md, typed here: 'about' is within 20 % (about 10 s: 8-12 s),
+    a printed 2.25 is +-0.005."""
+    s6 = _claim("S6")
     assert s6.check(_fake(10.0, 9.0))[1] is True
-    assert s6.check(_fake(lo, hi))[1] is True
-    assert s6.check(_fake(3.0, 9.0))[1] is False
+    assert s6.check(_fake(8.0, 12.0))[1] is True
+    assert s6.check(_fake(7.9, 10.0))[1] is False  # inside the old 5-15 s, outside 'about 10 s'
+    assert s6.check(_fake(10.0, 12.1))[1] is False
     assert s6.check(_fake(math.inf, 9.0))[1] is False
-    s5 = next(c for c in claims.CLAIMS if c.id == "S5")
+    s5 = _claim("S5")
     assert s5.check(_fake(1, 1, best=2.25))[1] is True and s5.check(_fake(1, 1, best=2.5))[1] is False
     rows = claims.evaluate({"a": _fake(10.0, 9.0), "b": _fake(3.0, 9.0)})
-    r6 = next(r for r in rows if r["id"] == "S6")
-    assert r6["verdict"] == {"a": "matched", "b": "not matched: onset outside 5-15 s"}
-    # a claim whose study is missing is reported as such, never as matched
-    r1 = next(r for r in rows if r["id"] == "S1")
-    assert r1["matched"] == {"a": None, "b": None} and r1["verdict"]["a"].startswith("not testable: not measured")
+    r6 = {r["reading"]: r for r in rows if r["id"] == "S6"}
+    assert r6["a"]["verdict"] == "reproduced" and r6["a"]["why"] == ""
+    assert r6["b"]["verdict"] == "not reproduced" and r6["b"]["why"] == "onset outside 8-12 s"
+    assert "20 %" in r6["a"]["tolerance"]
+    # every row: the rule's fields; S11 and S12 once per variant, the other variant its own reading
+    for r in rows:
+        assert r["origin"] == "source" and r["tolerance"] and r["reading"]
+    s12 = sorted(r["reading"] for r in rows if r["id"] == "S12" and r["paper_reading"] == "a")
+    assert s12 == ["a", "a; S12 vs-own-nominal"]
+    s11 = sorted(r["reading"] for r in rows if r["id"] == "S11" and r["paper_reading"] == "a")
+    assert s11 == ["a", "a; S11 no-longer-settles"]
+    # a claim whose study is missing is reported as such, never as reproduced
+    r1 = [r for r in rows if r["id"] == "S1"]
+    assert [r["verdict"] for r in r1] == ["not testable"] * 2 and r1[0]["ours"].startswith("not measured")
+    # experiment claims are the rig's: not testable, whatever our simulation gives
+    assert {r["verdict"] for r in rows if r["kind"] == "experiment"} == {"not testable"}
+    e1 = next(r for r in rows if r["id"] == "E1" and r["reading"] == "a")
+    assert "our simulation differs from it" in e1["why"]  # _fake's optimum is 2.25, the rig's 2.75
+
+
+def _fig16_cases(ctc_changes, pid_changes=None, n=100):
+    pid_changes = pid_changes or {}
+
+    def summ(rel, z=50.0):
+        return {"mean": 40.0 * (1 + rel), "std": 1.0, "n": n, "n_diverged": 0, "rel_change": rel, "z": z}
+
+    cases = [{"case": "nominal", "ctc": summ(0.0), "pid-ff": summ(0.0)}]
+    for name, rel in ctc_changes.items():
+        cases.append({"case": name, "ctc": summ(rel), "pid-ff": summ(pid_changes.get(name, 0.0))})
+    return {"fig16": {"cases": cases, "seeds": n}}
+
+
+def test_unaffected_and_significantly_use_five_and_ten_percent():
+    s8, s9 = _claim("S8"), _claim("S9")
+    ok = _fig16_cases({"theta +25%": 0.049, "theta -25%": -0.049, "static +25%": 0.0})
+    assert s8.check(ok)[1] is True
+    bad = _fig16_cases({"theta +25%": 0.06, "theta -25%": 0.0})  # passed the old 20 %
+    assert s8.check(bad)[1] is False and "theta +25%" in s8.check(bad)[2]
+    # 'significantly different': |change| >= 10 % and beyond 3 standard errors
+    assert s9.check(_fig16_cases({"theta +25%": 0.0}, {"theta +25%": 0.11}))[1] is True
+    assert s9.check(_fig16_cases({"theta +25%": 0.0}, {"theta +25%": 0.09}))[1] is False
+    weak = _fig16_cases({"theta +25%": 0.0}, {"theta +25%": 0.5})
+    weak["fig16"]["cases"][1]["pid-ff"]["z"] = 2.9
+    assert s9.check(weak)[1] is False
 
 
 @pytest.fixture(scope="module")
@@ -166,17 +213,21 @@ def test_measure_gives_every_study_and_every_claim_a_verdict(measured):
     for key in ("fig08", "fig09", "fig11", "free", "fig12", "fig15", "fig16"):
         assert key in measured
     assert len(measured["fig08"]["rows"]) == 6 and len(measured["fig08"]["runs"]) == 6
+    from looplab.report.claims import score
+    from looplab.studies.birotor.reproduce import paper_readings_scores
+
     rows = claims.evaluate({"delay/consistent": measured, "again": measured})
-    assert len(rows) == len(claims.CLAIMS)
+    assert len(rows) == 2 * len(claims.CLAIMS)
+    by = {(r["id"], r["variant"], r["paper_reading"]): r for r in rows}
     for r in rows:
-        assert set(r["verdict"]) == {"delay/consistent", "again"}
-        for rd, v in r["verdict"].items():
-            ok = r["matched"][rd]
-            assert v.startswith({True: "matched", False: "not matched", None: "not testable"}[ok])
-            assert "not measured" not in r["measured"][rd]
-        assert r["verdict"]["delay/consistent"] == r["verdict"]["again"]
-    best, counts = claims.best_reading(rows)
-    assert best == "delay/consistent"  # the tie goes to the first
-    assert (
-        counts[best]["simulation_testable"] == sum(1 for c in claims.CLAIMS if c.kind in ("simulation", "model")) - 1
-    )  # S15 is not testable
+        assert r["verdict"] in ("reproduced", "not reproduced", "not testable")
+        assert "not measured" not in r["ours"]
+        twin = by[(r["id"], r["variant"], "again" if r["paper_reading"] == "delay/consistent" else "delay/consistent")]
+        assert (r["verdict"], r["ours"]) == (twin["verdict"], twin["ours"])
+    per, best = paper_readings_scores(rows, ["delay/consistent", "again"], "delay/consistent")
+    assert best["reading"] == "delay/consistent" and best["label"] == "best of 2 readings"  # the tie: the default
+    sc = score(rows, "delay/consistent")
+    assert per["delay/consistent"]["matched"] == sc["matched"]
+    # judged: the simulation and model claims (S11, S12 once: their default variants), less S15
+    assert sc["total"] == sum(1 for c in claims.CLAIMS if c.kind in ("simulation", "model") and c.default) - 1
+    assert sc["untested"] == 1 + sum(1 for c in claims.CLAIMS if c.kind == "experiment")

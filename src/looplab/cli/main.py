@@ -114,6 +114,10 @@ def main(argv=None) -> int:
     # Ctrl-C: exit 130 with one line, also when it lands inside a compile or while worker
     # processes run (core/interrupt.py says why KeyboardInterrupt alone is not enough)
     message = json.dumps({"error": "interrupted", "field": None, "value": None}) if "--json" in argv else None
+    from ..core import kernel
+
+    if "--json" not in argv and sys.stderr.isatty():  # a person at a terminal: say why it waits
+        kernel.COMPILE_NOTICE = lambda text: print(f"looplab: {text}", file=sys.stderr, flush=True)
     with interrupt.handling(message or "looplab: interrupted"):
         try:
             return _main(argv)

@@ -473,6 +473,34 @@ def bound(fn, backend: str, **kernels):
     return out
 
 
+#: ``notice(text)`` for a compile about to start (the command line prints it on a terminal);
+#: None: silent (a library call, a test)
+COMPILE_NOTICE = None
+
+
+_NOTICED = [False]
+
+
+def announce_compile(fn, kernels: dict, what: str) -> None:
+    """Before the first call of ``bound(fn, "numba", **kernels)``: if it will compile rather
+    than load from the disk cache, one line through :data:`COMPILE_NOTICE` (once per process:
+    the compiles after it belong to the same wait)."""
+    if COMPILE_NOTICE is None or _NOTICED[0] or os.environ.get("LOOPLAB_NUMBA_CACHE", "1") == "0":
+        return
+    if not is_cached(fn, kernels):
+        _NOTICED[0] = True
+        COMPILE_NOTICE(f"compiling {what} (first run only, usually 10-40 s on 2 cores; cached for the next runs)")
+
+
+def is_cached(fn, kernels: dict) -> bool:
+    """Whether the disk cache holds a compiled ``bound(fn, "numba", **kernels)`` (numba's
+    index file in its folder): then its first call loads rather than compiles."""
+    for _, _, names in os.walk(cache_dir(fn, kernels)):  # numba files it under a folder of its own
+        if any(name.endswith(".nbi") for name in names):
+            return True
+    return False
+
+
 def cache_dir(fn, kernels: dict) -> str:
     """The on-disk cache folder of ``bound(fn, "numba", **kernels)``."""
     return os.path.join(cache_root(), closure_digest([fn, *_roots(kernels)], _describe(kernels)))

@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core.kernel import bound, is_kernel
+from ..core.kernel import announce_compile, bound, is_kernel
 from ..core.pcg64 import pcg64_state, quiet
 from . import integrators as I
 from . import mimo_loop as K
@@ -282,9 +282,7 @@ def _loop(
     if hit is not None:
         return hit
     fn = K.run_batch_lanes if batch else K.run_lanes
-    out = bound(
-        fn,
-        backend,
+    kw = dict(
         integ=INTEGRATORS[method],
         deriv=plant.deriv,
         output=plant.output,
@@ -292,6 +290,9 @@ def _loop(
         reference=ref.kernel,
         **consts,
     )
+    out = bound(fn, backend, **kw)
+    if backend == "numba":
+        announce_compile(fn, kw, f"the {'batch' if batch else 'simulation'} loop of {plant.name} under {ctrl.name}")
     if all(is_kernel(k) for k in kernels):
         _LOOPS[key] = out
     return out

@@ -17,14 +17,13 @@ from ..studies.birotor import (
     fig15_pid_ff,
     fig16_robustness,
 )
+from ..studies.birotor import claims as claims_mod
 from ..studies.birotor.readings import INTEGRATIONS
 from ..core.jsonable import to_jsonable
 from .document import Document, anchor, to_html, to_markdown
 from .figures import readings_figure, save_csv, save_png
 
 INTEGRATION_HEADING = "Integration: RK4 (ours) against the paper's explicit Euler at 0.016 s"
-
-MARK = {True: "yes", False: "no", None: "n/t"}
 
 
 def _f(x, nd=1):
@@ -55,23 +54,66 @@ def write_figures(m: dict, out: Path) -> dict:
     return files
 
 
+CLAIMS_CSV_COLUMNS = (
+    "id",
+    "kind",
+    "origin",
+    "claim",
+    "where",
+    "reading",
+    "paper_reading",
+    "variant",
+    "source_value",
+    "criterion",
+    "ours",
+    "tolerance",
+    "verdict",
+    "why",
+)
+
+#: the columns of both claims tables (docs/claims.md: tolerance and reading in each)
+CLAIM_HEADER = ["id", "claim", "where", "paper", "criterion", "ours", "tolerance", "reading", "verdict", "why"]
+
+
 def _claims_long(rows) -> pd.DataFrame:
-    return pd.DataFrame(
-        [
-            {
-                "id": r["id"],
-                "kind": r["kind"],
-                "claim": r["claim"],
-                "source": r["source"],
-                "criterion": r["criterion"],
-                "reading": rd,
-                "measured": r["measured"][rd],
-                "verdict": r["verdict"][rd],
-            }
-            for r in rows
-            for rd in r["measured"]
-        ]
-    )
+    return pd.DataFrame([{k: r.get(k) for k in CLAIMS_CSV_COLUMNS} for r in rows])
+
+
+def _claim_cells(r: dict) -> list:
+    claim = r["claim"] + (" (EXPERIMENT claim)" if r["kind"] == "experiment" else "")
+    if r.get("variant"):
+        claim += f" [{r['variant']}]"
+    return [
+        r["id"],
+        claim,
+        r["where"],
+        r["source_value"],
+        r["criterion"],
+        r["ours"],
+        r["tolerance"],
+        r["reading"],
+        r["verdict"],
+        r["why"],
+    ]
+
+
+_MARK = {"reproduced": "yes", "not reproduced": "no", "not testable": "n/t", "not run (--quick)": "q"}
+
+
+def _line_key(r: dict) -> tuple:
+    return (r["id"], r.get("variant"))
+
+
+def _matrix(rows: list[dict], readings: list[str]) -> tuple[list, list]:
+    """yes/no/n/t per claim (S11 and S12 once per variant) and reading of the paper."""
+    cell = {(_line_key(r), r["paper_reading"]): r for r in rows}
+    keys = list(dict.fromkeys(_line_key(r) for r in rows))
+    kind = {_line_key(r): r["kind"] for r in rows}
+    out = []
+    for k in keys:
+        label = k[0] + (f" ({k[1]})" if k[1] else "")
+        out.append([label, kind[k]] + [_MARK[cell[(k, rd)]["verdict"]] if (k, rd) in cell else "-" for rd in readings])
+    return ["id", "kind"] + list(readings), out
 
 
 def _euler_table(res) -> tuple[list, list]:
@@ -116,7 +158,6 @@ def _stat(s):
 def build_document(res: dict, files: dict, command: str) -> Document:
     default = res["default_reading"]
     m = res["measurements"][default]
-    counts = res["counts"]
     rows = res["claims"]
     doc = Document("Reproduction of Varga, Eigner, Rudas and Tar (2021): the simulation studies")
 
@@ -136,64 +177,68 @@ def build_document(res: dict, files: dict, command: str) -> Document:
     )
     doc.p(
         "Every number below comes from this run. A claim's verdict is computed by a stated predicate on "
-        "measured numbers (module `looplab.studies.birotor.claims`); nothing is entered by hand."
+        "measured numbers (module `looplab.studies.birotor.claims`, judged by the rule of docs/claims.md); nothing "
+        "is entered by hand."
     )
 
-    doc.h(1, "Which reading reproduces the paper")
-    best = res["best_reading"]
-    hdr = ["reading", "simulation + model claims matched", "experiment claims matched (vs our simulation)", "seeds"]
-    trows = [
-        [
-            rd + (" (default)" if rd == default else ""),
-            f"{counts[rd]['simulation_matched']} / {counts[rd]['simulation_testable']}",
-            f"{counts[rd]['experiment_matched']} / {counts[rd]['experiment_testable']}",
-            res["measurements"][rd]["fig09"]["seeds"],
-        ]
-        for rd in res["readings"]
-    ]
-    doc.table(hdr, trows)
-    if best == default:
-        doc.p(
-            f"**`{best}` reproduces the most simulation claims and is the package's default reading** "
-            f'(`BirotorParams.actuator = "{best.split("/")[0]}"`, `BirotorScenario.inverse_gain = '
-            f'"{best.split("/")[1]}"`). Ties would be broken by the experiment claims, then by the order '
-            "delay, lag, taylor."
-        )
-    else:
-        doc.p(
-            f"**The package's default reading `{default}` is not the one that reproduces the most claims: "
-            f"`{best}` does.** The defaults should be changed to it."
-        )
-
-    doc.h(1, f"Claims table (default reading `{default}`)")
+    sc = res["claims_score"]
+    best = res["best_of_readings"]
+    per = res["readings_scores"]
+    doc.h(1, "Claims")
+    doc.p(
+        f"Headline: **{sc['text']}**. That is the paper's claims under the default reading `{default}`, named "
+        "in the code before the run (`looplab.studies.birotor.readings.DEFAULT_READING`); the rule is "
+        f"docs/claims.md, scored by `looplab.report.claims.score`. Why this reading: {res['default_reading_reason']}."
+    )
+    doc.p(
+        "Each qualitative word is judged by its one margin in `looplab.report.claims.MARGINS` (the tolerance column), "
+        "a printed number within half a unit of its last printed digit. Not judged: S15 (the paper gives no gains for "
+        "its less aggressive set) and the experiment claims E1-E5 (measured on the rig, which we do not have; our "
+        "simulation's value is beside them). S12's 'very low quality' is read against the CTC's nominal tracking "
+        f"(`{claims_mod.S12_DEFAULT_CONTRAST}`, the default: the sentence contrasts the PID-FF with the CTC, and "
+        "docs/claims.md measures 'very low quality' against the good tracking it is contrasted with) and, as a row of "
+        "its own that the headline does not count, against the PID-FF's own nominal run (`vs-own-nominal`). S11's "
+        f"'loses its stability' is read by the rule's margin of 'stable' (`{claims_mod.S11_DEFAULT_READING}`, the "
+        "default: some run diverged) and, as a row the headline does not count, as a loop that no longer settles "
+        "(`no-longer-settles`: still oscillating 30 s after the last step, bounded by the saturation)."
+    )
+    mine = [r for r in rows if r["paper_reading"] == default]
+    doc.h(2, f"The paper's claims (default reading `{default}`)")
+    doc.table(CLAIM_HEADER, [_claim_cells(r) for r in mine if r["origin"] == "source"])
+    doc.h(2, "looplab's additions (scored apart)")
+    adds = [r for r in mine if r["origin"] == "looplab"]
     doc.table(
-        ["id", "claim", "paper", "criterion", "measured", "verdict"],
-        [
-            [
-                r["id"],
-                r["claim"] + ("" if r["kind"] != "experiment" else " (EXPERIMENT claim)"),
-                r["source"],
-                r["criterion"],
-                r["measured"][default],
-                r["verdict"][default],
-            ]
-            for r in rows
+        CLAIM_HEADER,
+        [_claim_cells(r) for r in adds]
+        or [
+            ["-", "none: this study tests only the paper's claims (looplab reproduce birotor-compare adds others)"]
+            + ["-"] * (len(CLAIM_HEADER) - 2)
         ],
     )
-    doc.h(2, "Verdicts under every reading")
-    doc.p("yes = matched, no = not matched, n/t = not testable. The measured values behind each cell follow.")
-    doc.table(
-        ["id", "kind"] + res["readings"],
-        [[r["id"], r["kind"]] + [MARK[r["matched"][rd]] for rd in res["readings"]] for r in rows],
+    doc.h(2, "Every reading of the paper")
+    doc.p(
+        "The same claims under each reading, each scored apart by the same rule; "
+        + "; ".join(f"`{rd}`{' (default)' if v['default'] else ''} {v['text'].split(' (')[0]}" for rd, v in per.items())
+        + f" ({best['text']}). yes = reproduced, no = not reproduced, n/t = not testable; the measured "
+        "values behind each cell follow."
     )
+    h, mrows = _matrix(rows, res["readings"])
+    doc.table(h, mrows)
     doc.h(2, "Measured under every reading")
-    for r in rows:
-        if r["kind"] == "simulation" and all(v is None for v in r["matched"].values()):
-            doc.p(f"**{r['id']}** {r['claim']}: not testable ({r['measured'][default]}).")
+    for key in dict.fromkeys(_line_key(r) for r in rows):
+        sel = [r for r in rows if _line_key(r) == key]
+        first = next((r for r in sel if r["paper_reading"] == default), sel[0])
+        label = first["id"] + (f" [{first['variant']}]" if first.get("variant") else "")
+        if all(r["verdict"] == "not testable" for r in sel) and first["kind"] != "experiment":
+            doc.p(f"**{label}** {first['claim']}: not testable ({first['why']}).")
             continue
-        doc.p(f"**{r['id']}** {r['claim']} ({r['source']}). Criterion: {r['criterion']}.")
+        doc.p(
+            f"**{label}** {first['claim']} ({first['where']}; the paper: '{first['source_value']}'). "
+            f"Measured: {first['criterion']}. Tolerance: {first['tolerance']}."
+        )
         doc.table(
-            ["reading", "measured", "verdict"], [[rd, r["measured"][rd], r["verdict"][rd]] for rd in res["readings"]]
+            ["reading", "ours", "verdict", "why"],
+            [[r["reading"], r["ours"], r["verdict"], r["why"]] for r in sel],
         )
 
     doc.h(1, f"Figures (default reading `{default}`)")
@@ -427,12 +472,13 @@ NOTES = [
     "(the duration is not stated: 120 s to 0.57 Hz is our choice). The chirp is an experiment in the paper.",
     "Disturbance (Fig. 12): onset (40 s) and sign (+) are our choice; the paper gives only the magnitude (one third "
     "of the largest control torque) and the durations (10 s, 1 s).",
-    "Criteria for words like 'unaffected', 'about 10 s', 'much less accurate' are module constants of "
-    "`looplab.studies.birotor.claims`, printed with each claim, and the same for every reading. They were set before the readings were compared claim by claim; the one change "
-    "after a first look moved the settling window of S11/S12 from 77-85 s to 105-115 s, because PID-FF's own slow "
-    "transient after the 75 s step was still inside the first window (stable and unstable loops are then "
-    "separated by 1 deg against 28 deg or divergence).",
-    "Experiment claims (E*) are compared with our simulation only; the rig is not modelled beyond Table 2. The "
+    "Criteria for words like 'unaffected', 'about 10 s', 'much less accurate' are the one margin per word of "
+    "docs/claims.md (`looplab.report.claims.MARGINS`), the same in every chapter and for every reading, printed "
+    "in each row's tolerance. 'Good' tracking (S1) has no margin there yet: it keeps looplab's 5 % of the 40 deg "
+    "step. The settling check (max |e| over 105-115 s) is shown beside S11/S12; 'stable' is judged by the "
+    "rule's margin, no run diverged.",
+    "Experiment claims (E*) were measured on the rig, which we do not have: they are not testable (docs/claims.md, "
+    "section 1), and our simulation's value stands beside each; the rig is not modelled beyond Table 2. The "
     "experiment-only statements (experiment slightly better than simulation, manual pushes neutralised) are not "
     "claims of the simulation and are not tabulated.",
 ]

@@ -45,12 +45,13 @@ class Birotor(Study):
         payload = claims_json(res, paths["report_md"])
         payload["report_html"] = str(paths["report_html"])
         payload["wall_s"] = wall
-        c = res["counts"]
+        per = res["readings_scores"]
         lines = [
             f"report: {paths['report_md']} (and {paths['report_html'].name}, figures and CSV in {paths['out']})",
-            f"default reading: {res['default_reading']}; most claims reproduced by: {res['best_reading']}",
-            "simulation claims matched per reading: "
-            + ", ".join(f"{rd} {c[rd]['simulation_matched']}/{c[rd]['simulation_testable']}" for rd in res["readings"]),
+            f"claims: {res['claims_score']['text']} (docs/claims.md; default reading stated before the run)",
+            "per reading: "
+            + ", ".join(f"{rd} {per[rd]['matched']}/{per[rd]['total']}" for rd in per)
+            + f"; {res['best_of_readings']['text']}",
             f"wall time {wall:.1f} s",
         ]
         return payload, "\n".join(lines)

@@ -15,7 +15,12 @@ and decays with the rate ``K / w`` inside the boundary layer (tests/test_smc.py 
 
 Units: K in deg/s^2 (the most corrective acceleration), w in deg/s (the boundary layer's
 half-width), Lambda in 1/s. The paper gives no values of K and w (the controller is named
-for comparison only); the defaults are looplab's robust tuning (docs/birotor-compare.md).
+for comparison only). The defaults (K = 60, w = 6) are an illustration, not a tuning, and
+they perform poorly on this rig: K is below the 268 deg/s^2 that the Fig. 12 push causes,
+so the 10 s push is never rejected, and the static set -25 % costs about 950 deg s of
+Eq. 24 (``looplab reproduce birotor-compare``; docs/birotor-compare.md). looplab's robust
+tuning is :data:`looplab.plants.birotor.presets.TUNED` ``["smc-tuned"]`` (Lambda 2.53,
+K 520, w 193).
 """
 
 from __future__ import annotations

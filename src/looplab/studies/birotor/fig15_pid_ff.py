@@ -46,7 +46,9 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
     dict
         Per controller (``"ctc"``, ``"pid-ff"``): ``run`` (SimResult of ``seed``, not
         JSON), ``iae_mean``/``iae_std`` over the seeds (None if any diverged),
-        ``n_diverged``, ``overshoot_rel_mean`` (mean over steps and seeds) and
+        ``n_diverged``, ``overshoot_rel_mean`` (mean over steps and seeds),
+        ``overshoot_rel_sem`` (the standard error of that mean over the seeds: the
+        per-seed means' standard deviation over sqrt(seeds); None below 2 seeds) and
         ``overshoots`` (per step, seed ``seed``).
     """
     seed_list = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
@@ -54,14 +56,17 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
     for ctrl in CONTROLLERS:
         s = base.replace(controller=ctrl, lam=lam)
         shown = simulate(s, seed=seed, backend=backend)
-        iaes, rel, ndiv = [], [], 0
+        iaes, rel, per_seed, ndiv = [], [], [], 0
         for sd in seed_list:
             r = shown if sd == seed else simulate(s, seed=sd, backend=backend)
             if r.status != "ok":
                 ndiv += 1
                 continue
             iaes.append(r.metrics["iae"])
-            rel.extend(o["overshoot_rel"] for o in overshoots(r.time, r["y"]))
+            mine = [o["overshoot_rel"] for o in overshoots(r.time, r["y"])]
+            rel.extend(mine)
+            if mine:
+                per_seed.append(float(np.mean(mine)))
         out[ctrl] = {
             "run": shown,
             "status": shown.status,
@@ -69,6 +74,9 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
             "iae_mean": float(np.mean(iaes)) if iaes and not ndiv else None,
             "iae_std": float(np.std(iaes, ddof=1)) if len(iaes) > 1 and not ndiv else None,
             "overshoot_rel_mean": float(np.mean(rel)) if rel else None,
+            "overshoot_rel_sem": float(np.std(per_seed, ddof=1) / np.sqrt(len(per_seed)))
+            if len(per_seed) > 1
+            else None,
             "overshoots": overshoots(shown.time, shown["y"]) if shown.status == "ok" else [],
         }
     return out

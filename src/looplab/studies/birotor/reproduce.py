@@ -1,10 +1,12 @@
 """The paper's whole simulation study under every reading, and the claims table.
 
 :func:`measure` runs every figure's study for one reading; :func:`reproduce` runs it for
-all six readings (the package's default reading with the full Monte Carlo, the others
-with fewer seeds), evaluates the claims, picks the reading that reproduces the most and
-adds the headline numbers under the paper's own integration (explicit Euler at
-0.016 s). Writing the report is :mod:`looplab.report`'s job.
+all six readings (the default reading, :data:`readings.DEFAULT_READING`, named before the
+run, with the full Monte Carlo; the others with fewer seeds), evaluates the claims by the
+rule of docs/claims.md, scores the default reading (the headline, ``claims_score``) and each
+other reading apart (a best-of-6 figure is labelled as such), and adds the headline numbers
+under the paper's own integration (explicit Euler at 0.016 s). Writing the report is
+:mod:`looplab.report`'s job.
 """
 
 from __future__ import annotations
@@ -15,9 +17,10 @@ import time
 
 from ...plants.birotor.setup import BirotorScenario
 from ...plants.birotor.monte_carlo import monte_carlo, summarize
+from ...report.claims import readings_summary, score
 from . import claims as claims_mod
 from . import fig08_lambdas, fig09_ranking, fig11_chirp, fig12_disturbance, fig15_pid_ff, fig16_robustness
-from .readings import DEFAULT_INTEGRATION, READINGS, default_reading, parse, scenario
+from .readings import DEFAULT_INTEGRATION, DEFAULT_READING_REASON, READINGS, default_reading, parse, scenario
 from .sweep import lambda_sweep
 
 FIGURE_SEED = 1  # the noise seed of the traces shown in the figures
@@ -136,9 +139,12 @@ def reproduce(
     -------
     dict
         ``measurements`` {reading: :func:`measure` result}, ``claims`` (rows of
-        :func:`claims.evaluate`), ``counts``, ``default_reading`` (the package's current
-        default), ``best_reading`` (most matched simulation claims), ``euler``,
-        ``seeds``, ``other_seeds``, ``versions``, ``date``, ``timing_s``.
+        :func:`claims.evaluate`), ``default_reading`` (:data:`readings.DEFAULT_READING`,
+        named before the run) and its ``default_reading_reason``, ``claims_score`` (the
+        headline: ``report.claims.score`` of the default reading), ``readings_scores``
+        (every reading of the paper scored apart) and ``best_of_readings`` (the best of
+        them, labelled "best of N readings": never the headline), ``euler``, ``seeds``,
+        ``other_seeds``, ``versions``, ``date``, ``timing_s``.
     """
     _check_count("seeds", seeds)
     _check_count("other_seeds", other_seeds)
@@ -156,7 +162,7 @@ def reproduce(
         say(f"reading {rd}: {n} seeds")
         meas[rd] = measure(rd, seeds=n, backend=backend, quick=quick)
     rows = claims_mod.evaluate({rd: meas[rd] for rd in readings})
-    best, counts = claims_mod.best_reading(rows)
+    per, best = paper_readings_scores(rows, readings, default)
     ne = other_seeds if euler_seeds is None else euler_seeds
     euler = {}
     if ne:
@@ -167,9 +173,11 @@ def reproduce(
     return {
         "measurements": meas,
         "claims": rows,
-        "counts": counts,
         "default_reading": default,
-        "best_reading": best,
+        "default_reading_reason": DEFAULT_READING_REASON,
+        "claims_score": score(rows, default),
+        "readings_scores": per,
+        "best_of_readings": best,
         "readings": readings,
         "euler": euler,
         "seeds": seeds,
@@ -181,17 +189,36 @@ def reproduce(
     }
 
 
+def paper_readings_scores(rows: list[dict], readings, default: str) -> tuple[dict, dict]:
+    """Every reading of the paper scored apart (``report.claims.readings_summary`` over the
+    rows of the paper's readings; the other variants of S11 and S12 are rows of their own, not a reading
+    of the whole table), and the best of them, labelled ``"best of N readings"``: ties go
+    to the default, then to the order of ``readings``. Never the headline."""
+    order = list(readings)
+    per = readings_summary([r for r in rows if r["reading"] in order], default)
+    per = {rd: per[rd] for rd in order if rd in per}
+    name = max(per, key=lambda rd: (per[rd]["matched"], rd == default, -order.index(rd)))
+    best = {
+        "label": f"best of {len(per)} readings",
+        "reading": name,
+        "score": per[name],
+        "text": f"best of {len(per)} readings: {name}, {per[name]['text'].split(' (')[0]} (not the headline)",
+    }
+    return per, best
+
+
 def claims_json(result: dict, report_path=None) -> dict:
-    """The ``--json`` payload: the claims table, the default reading and the report path."""
-    rows = [
-        {k: row[k] for k in ("id", "claim", "source", "kind", "criterion", "measured", "verdict")}
-        for row in result["claims"]
-    ]
+    """The ``--json`` payload: the claims rows (every reading), the default reading and its
+    reason, the headline ``claims_score``, every reading's score and the labelled best of
+    them, and the report path."""
     return {
-        "claims": rows,
+        "claims": result["claims"],
         "default_reading": result["default_reading"],
-        "best_reading": result["best_reading"],
-        "counts": result["counts"],
+        "default_reading_reason": result["default_reading_reason"],
+        "s12_default_contrast": claims_mod.S12_DEFAULT_CONTRAST,
+        "claims_score": result["claims_score"],
+        "readings_scores": result["readings_scores"],
+        "best_of_readings": result["best_of_readings"],
         "seeds": {"default_reading": result["seeds"], "other_readings": result["other_seeds"]},
         "report": None if report_path is None else str(report_path),
         "timing_s": result["timing_s"],

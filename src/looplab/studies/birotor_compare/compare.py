@@ -16,7 +16,7 @@ from ...analysis.metrics import recovery_time
 from ...engine.batch import run_metrics, run_results
 from ...plants.birotor.setup import BirotorScenario
 from ...plants.birotor.monte_carlo import summarize
-from ..birotor.claims import UNAFFECTED_REL
+from ...report.claims import margin, printed_tolerance
 from ..birotor.fig11_chirp import sweep_chirp
 from ..birotor.fig12_disturbance import DURATIONS_S, ONSET_S, THRESHOLD_DEG
 from ..birotor.robustness import robustness_cases
@@ -26,8 +26,17 @@ CHIRP_F1 = 0.8  # Hz: the paper describes bands to 0.8 Hz (its stated end, 0.57 
 TAU_GRID = tuple(round(0.08 + 0.02 * i, 2) for i in range(17))  # 0.08 .. 0.40 s
 #: the recommendation's cases: the nominal plant and the +-25 % ones of Fig. 16
 ROBUST_CASES = ("nominal", "theta", "d ", "tau +", "tau -", "static")
-QUALITY_X = 3.0  # "quality lost": mean Eq. 24 above this many times the controller's nominal
-S15_RANGE_S = (7.0, 8.0)
+#: "quality lost" on the dead-time grid (looplab's own boundary, not a claim of the paper):
+#: mean Eq. 24 above this many times the controller's nominal
+QUALITY_X = 3.0
+#: S15's settling time as the paper prints it, "7-8 s"; judged within its printed digits
+S15_PRINTED_S = ("7", "8")
+
+
+def s15_range() -> tuple[float, float]:
+    """The printed 7-8 s widened by half a unit of its last digit at each end (docs/claims.md)."""
+    lo, hi = S15_PRINTED_S
+    return float(lo) - printed_tolerance(lo), float(hi) + printed_tolerance(hi)
 
 
 def cases(base: BirotorScenario) -> list[tuple[str, BirotorScenario]]:
@@ -183,9 +192,10 @@ def recommend(mc: dict) -> dict:
 
 
 def static_claim(mc: dict, label: str) -> dict:
-    """ "Unaffected by the static set +-25 %" (the paper's Fig. 16 claim, the criterion of
-    :mod:`..birotor.claims`: mean Eq. 24 within UNAFFECTED_REL of the nominal, no divergence)
-    for one controller."""
+    """ "Unaffected by the static set +-25 %" (the paper's Fig. 16 claim) for one controller,
+    by the rule's margin ``report.claims.MARGINS["unaffected"]``: the mean Eq. 24 of each case
+    within 5 % of the nominal's, no divergence."""
+    rel_max = margin("unaffected").value
     cs = mc[label]
     nom = cs["nominal"]["mean"]
     parts, ok = [], True
@@ -196,7 +206,7 @@ def static_claim(mc: dict, label: str) -> dict:
             parts.append(f"{k}: {v['n_diverged']}/{v['n']} diverged")
             continue
         rel = v["mean"] / nom - 1.0
-        ok &= abs(rel) <= UNAFFECTED_REL
+        ok &= abs(rel) <= rel_max
         parts.append(f"{k}: {v['mean']:.1f} deg s ({100 * rel:+.0f} %)")
     return {"controller": label, "nominal": nom, "measured": "; ".join(parts), "matched": ok}
 
@@ -204,7 +214,8 @@ def static_claim(mc: dict, label: str) -> dict:
 def s15_claim(gentle: dict, base: BirotorScenario, which: str = "chosen") -> dict:
     """S15: "a less aggressive tuning removes the peaks, but the settling time grows to
     7-8 s": the mean 2 % settling time of the chosen set over the trajectory's steps, noise
-    free. ``which``: ``"chosen_less"`` (no gain above Table 3's) or ``"chosen"`` (any set)."""
+    free, within the printed 7-8 s (:func:`s15_range`). ``which``: ``"chosen_less"`` (no gain
+    above Table 3's) or ``"chosen"`` (any set)."""
     from ...signals.reference import PAPER_SCHEDULE
 
     reading = "gains <= Table 3" if which == "chosen_less" else "any gains of the grid"
@@ -221,7 +232,7 @@ def s15_claim(gentle: dict, base: BirotorScenario, which: str = "chosen") -> dic
     st5 = C.settling_times(r.time, r["y"], PAPER_SCHEDULE, 0.05)
     mean2 = float(np.mean(st2)) if all(math.isfinite(x) for x in st2) else math.inf
     mean5 = float(np.mean(st5)) if all(math.isfinite(x) for x in st5) else math.inf
-    lo, hi = S15_RANGE_S
+    lo, hi = s15_range()
     return {
         "controller": f"PID-FF, {reading}",
         "matched": lo <= mean2 <= hi,

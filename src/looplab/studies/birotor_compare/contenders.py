@@ -25,6 +25,7 @@ from ...plants.birotor.beyond import CTCRFPT, SMC, build_with
 from ...plants.birotor.one_loop import shared_records
 from ...plants.birotor.presets import PID_FF_GAINS, TUNED
 from ...plants.birotor.setup import BirotorScenario
+from ...report.claims import margin
 from ...tuning import robust
 
 
@@ -204,11 +205,19 @@ GENTLE_KP = (0.5, 1.0, 2.0, 4.0, 8.0)
 GENTLE_KI = (1.0, 0.5, 0.25, 0.1, 0.05, 0.02)
 
 
-def gentle_pid(base: BirotorScenario, backend: str = "numba", overshoot_max: float = 0.02, grid=None) -> dict:
+#: "these temporal peaks can be totally eliminated": the largest overshoot at the steps at
+#: most this fraction of the step, the margin of "removes the error" in the rule
+#: (``report.claims.MARGINS["zero_error"]``: 1 % of the step)
+PEAKS_ELIMINATED = margin("zero_error").value
+
+
+def gentle_pid(
+    base: BirotorScenario, backend: str = "numba", overshoot_max: float = PEAKS_ELIMINATED, grid=None
+) -> dict:
     """The "less aggressive" PID-FF of the paper (Section 4) by a stated criterion: over a
     grid of K_P and K_I scalings of Table 3 (K_D, T_D kept), the set with the lowest
     noise-free Eq. 24 among those whose largest overshoot at the trajectory's steps is at
-    most ``overshoot_max`` of the step ("no overshoot peaks").
+    most ``overshoot_max`` of the step ("the peaks totally eliminated": :data:`PEAKS_ELIMINATED`).
 
     Two readings of "less aggressive", each a result: ``chosen_less``, no gain above Table
     3's (both factors <= 1); ``chosen``, any set of the grid without peaks."""

@@ -34,13 +34,13 @@ class BirotorCompare(Study):
                 else "none"
             ),
         ]
-        for cl in p["claims"]:
-            lines.append(
-                f"{cl['id']}: {cl['verdict']}: "
-                + "; ".join(
-                    f"{r['controller']}: {r['measured']}" for r in cl["rows"] if r["controller"] == cl["verdict_row"]
-                )
-            )
+        sc = p["claims_score"]
+        lines.append(
+            f"claims: {sc['text']} (the paper's, default reading); looplab's additions "
+            f"{sc['additions']['matched']}/{sc['additions']['total']}"
+        )
+        for r in p["claims"]:
+            lines.append(f"{r['id']} [{r['origin']}, {r['reading']}] {r['controller']}: {r['verdict']}")
         lines.append(f"wall time {p['wall_s']:.1f} s")
         slim = {k: v for k, v in p.items() if k not in ("monte_carlo", "tau_boundary", "gentle_pid")}
         return slim, "\n".join(lines)

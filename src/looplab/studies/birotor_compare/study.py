@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from ...core.jsonable import to_jsonable
+from ...report.claims import REPRODUCED, claim_row, margin_text, printed_tolerance, score, verdict
 from ...report.document import Document, to_html, to_markdown
 from ...plants.birotor.setup import BirotorScenario
 from . import compare as K
@@ -16,6 +17,84 @@ from . import contenders as C
 
 QUICK_SEEDS, QUICK_TAU_SEEDS, QUICK_REC_SEEDS = 4, 2, 2
 FULL_TAU_SEEDS, FULL_REC_SEEDS, TUNE_SEEDS, TUNE_MAXFEV = 10, 10, 16, 80
+
+#: the reading the headline counts, stated before any run (docs/claims.md, section 4)
+DEFAULT_READING = "default"
+DEFAULT_READING_REASON = (
+    "every run with the paper's sensor noise (sigma = 0.5053 deg), as its Fig. 16; S15's 'less aggressive' read "
+    "literally, as no gain above Table 3's (the other reading, any set of the grid, is a row of its own)"
+)
+#: S15's second reading of "less aggressive"
+S15_ANY_GAINS = "default; S15 any gains of the grid"
+#: the paper's controller, whose row of C1 is the paper's claim; the rest are looplab's additions
+PAPER_CTC = "CTC (paper, Lambda 2.25)"
+
+
+def claim_rows(mc: dict, conts, gentle: dict, base: BirotorScenario, backend: str) -> list[dict]:
+    """The claims table by the rule of docs/claims.md (``report.claims.claim_row``).
+
+    C1, "the CTC is unaffected by the static set +-25 %" (Fig. 16): the paper's claim for
+    the paper's CTC (origin ``source``); the same question for the tuned CTC, the RFPT block,
+    the sliding mode and the noise-free runs is looplab's (origin ``looplab``: the paper gives
+    no RFPT or sliding-mode results, it names them as future work and as the alternative).
+    S15, "a less aggressive PID-FF removes the peaks but settles in 7-8 s": the paper's claim,
+    on looplab's grid of Table 3's K_P and K_I (the paper gives no gains), under both readings
+    of "less aggressive"."""
+    unaffected = margin_text("unaffected") + "; no run diverged"
+    rows = []
+    c1 = [K.static_claim(mc, c.label) for c in conts if c.label.startswith(("CTC", "SMC"))]
+    c1 += K.static_noise_free(base, backend)
+    for r in c1:
+        paper = r["controller"] == PAPER_CTC
+        rows.append(
+            claim_row(
+                "CTC unaffected by the static set +-25 %"
+                if paper
+                else f"{r['controller']}: unaffected by the static set +-25 %",
+                where="Varga et al. 2021, Sec. 4, Fig. 16" if paper else "looplab's addition",
+                origin="source" if paper else "looplab",
+                reading=DEFAULT_READING,
+                source_value="unaffected by all types of investigated model alternations" if paper else "n/a",
+                ours=r["measured"],
+                tolerance=unaffected,
+                verdict=verdict(r["matched"]),
+                why="" if r["matched"] else "the change of mean Eq. 24 exceeds the margin",
+                id="C1",
+                controller=r["controller"],
+            )
+        )
+    lo, hi = K.s15_range()
+    tol = (
+        f"+-{printed_tolerance(K.S15_PRINTED_S[0]):g} s (printed digits): {lo:g}-{hi:g} s; the peaks removed: largest "
+        f"overshoot at most {100 * C.PEAKS_ELIMINATED:g} % of the step (the margin of 'removes the error', "
+        "MARGINS['zero_error'])"
+    )
+    for which, reading in (("chosen_less", DEFAULT_READING), ("chosen", S15_ANY_GAINS)):
+        r = K.s15_claim(gentle, base, which)
+        ok = r["matched"]
+        why = ""
+        if not ok:
+            why = (
+                "no set of the grid removes the peaks"
+                if gentle[which] is None
+                else f"mean settling {r['mean_2pct_s']:.2f} s, outside {lo:g}-{hi:g} s"
+            )
+        rows.append(
+            claim_row(
+                "A less aggressive PID-FF removes the peaks, but settles in 7-8 s",
+                where="Varga et al. 2021, Sec. 4 (Fig. 15 discussion)",
+                origin="source",
+                reading=reading,
+                source_value="7-8 s",
+                ours=r["measured"],
+                tolerance=tol,
+                verdict=verdict(ok),
+                why=why,
+                id="S15",
+                controller=r["controller"],
+            )
+        )
+    return rows
 
 
 def run_study(out, seeds: int = 40, quick: bool = False, backend: str = "numba", say=None) -> dict:
@@ -52,31 +131,7 @@ def run_study(out, seeds: int = 40, quick: bool = False, backend: str = "numba",
     say("stability boundary in tau")
     taus = K.tau_boundary(conts, base, range(QUICK_TAU_SEEDS if quick else FULL_TAU_SEEDS), backend)
     pick = K.recommend(mc)
-    claims = [
-        {
-            "id": "C1",
-            "claim": "CTC unaffected by the static set +-25 % (Fig. 16); does the RFPT block make it hold?",
-            "source": "Varga et al. 2021, Section 4 (Fig. 16); future work, Section 5",
-            "criterion": f"mean Eq. 24 within {100 * K.UNAFFECTED_REL:.0f} % of the nominal plant's, no divergence",
-            "rows": [K.static_claim(mc, c.label) for c in conts if c.label.startswith(("CTC", "SMC"))]
-            + K.static_noise_free(base, backend),
-        },
-        {
-            "id": "S15",
-            "claim": "a less aggressive PID-FF removes the peaks, but settles in 7-8 s",
-            "source": "Varga et al. 2021, Section 4 (Fig. 15 discussion)",
-            "criterion": f"mean 2 % settling time over the trajectory's steps in [{K.S15_RANGE_S[0]:g}, "
-            f"{K.S15_RANGE_S[1]:g}] s for the best set with overshoot <= {100 * gentle['overshoot_max']:g} %",
-            "rows": [K.s15_claim(gentle, base, "chosen_less"), K.s15_claim(gentle, base, "chosen")],
-        },
-    ]
-    for cl in claims:
-        # the verdict's row: the tuned RFPT (C1), the literal "less aggressive" reading (S15)
-        subject = (
-            [r for r in cl["rows"] if r["controller"] == "CTC + RFPT (tuned)"] if cl["id"] == "C1" else cl["rows"][:1]
-        )
-        cl["verdict"] = "matched" if subject and subject[0]["matched"] else "not matched"
-        cl["verdict_row"] = subject[0]["controller"] if subject else None
+    claims = claim_rows(mc, conts, gentle, base, backend)
     payload = {
         "study": "birotor-compare",
         "seeds": n,
@@ -94,12 +149,33 @@ def run_study(out, seeds: int = 40, quick: bool = False, backend: str = "numba",
         "tau_boundary": taus,
         "recommendation": pick,
         "claims": claims,
+        "default_reading": DEFAULT_READING,
+        "default_reading_reason": DEFAULT_READING_REASON,
+        "claims_score": score(claims, DEFAULT_READING),
     }
     paths = write(payload, out)
     payload.update(paths)
     payload["wall_s"] = time.perf_counter() - t0
     (out / "results.json").write_text(json.dumps(to_jsonable(payload), indent=1))
     return payload
+
+
+CLAIM_HEADER = ["id", "claim", "where", "paper", "ours", "tolerance", "reading", "verdict", "why"]
+
+
+def _claim_cells(r: dict) -> list:
+    v = r["verdict"]
+    return [
+        r["id"],
+        r["claim"],
+        r["where"],
+        r["source_value"],
+        r["ours"],
+        r["tolerance"],
+        r["reading"],
+        f"**{v}**" if v == REPRODUCED else v,
+        r["why"],
+    ]
 
 
 def _cell(st) -> str:
@@ -274,22 +350,17 @@ def write(p: dict, out: Path) -> dict:
     )
     d.figure("tau_boundary.png", "Eq. 24 against the plant's dead time (grid 0.08-0.40 s).")
     d.h(1, "Claims")
-    for cl in p["claims"]:
-        d.p(
-            f"**{cl['id']}** {cl['claim']} ({cl['source']}). Criterion: {cl['criterion']}. "
-            f"Verdict (row {cl['verdict_row']}): **{cl['verdict']}**."
-        )
-        d.table(
-            ["controller", "measured", "verdict"],
-            [
-                [
-                    r.get("controller", "PID-FF (less aggressive)"),
-                    r["measured"],
-                    "matched" if r["matched"] else "not matched",
-                ]
-                for r in cl["rows"]
-            ],
-        )
+    sc = p["claims_score"]
+    add = sc["additions"]
+    d.p(
+        f"Headline (docs/claims.md): {sc['text']}, the paper's claims under the default reading "
+        f"`{p['default_reading']}` ({p['default_reading_reason']}). looplab's additions, scored apart: "
+        f"{add['matched']}/{add['total']} reproduced."
+    )
+    d.h(2, "The paper's claims")
+    d.table(CLAIM_HEADER, [_claim_cells(r) for r in p["claims"] if r["origin"] == "source"])
+    d.h(2, "looplab's additions (not claims of the paper; scored apart)")
+    d.table(CLAIM_HEADER, [_claim_cells(r) for r in p["claims"] if r["origin"] == "looplab"])
     md = out / "report.md"
     md.write_text(to_markdown(d))
     html = out / "report.html"
