@@ -39,12 +39,12 @@ class Margin:
 #: one margin per qualitative word (docs/claims.md prints this table)
 MARGINS: dict[str, Margin] = {
     "significant": Margin(
-        ("significantly", "considerably", "markedly", "clearly", "substantially"),
+        ("significantly", "considerably", "markedly", "clearly", "substantially", "considerable"),
         0.10,
         "a relative difference of at least 10 % in the stated direction (and beyond 3 standard errors where the runs are noisy)",
     ),
     "much": Margin(
-        ("much", "far", "many times"),
+        ("much", "far", "many times", "highly"),
         2.0,
         "a ratio of at least 2 in the stated direction",
     ),
@@ -54,7 +54,7 @@ MARGINS: dict[str, Margin] = {
         "an error measure at least 5 times that of the good reference it is contrasted with",
     ),
     "slight": Margin(
-        ("slightly", "minor", "barely", "a little", "marginally"),
+        ("slightly", "minor", "barely", "a little", "marginally", "very small"),
         0.10,
         "a relative difference in the stated direction of more than 0 and less than 10 %",
     ),
@@ -64,7 +64,7 @@ MARGINS: dict[str, Margin] = {
         "every value within 5 % of the reference value (spread / reference at most 5 %)",
     ),
     "about": Margin(
-        ("about", "around", "approximately", "roughly", "close to"),
+        ("about", "around", "approximately", "roughly", "close to", "very similar", "almost the same"),
         0.20,
         "within 20 % of the stated value (a stated range widened by 20 % of its ends)",
     ),
@@ -73,17 +73,39 @@ MARGINS: dict[str, Margin] = {
         0.90,
         "Spearman rank correlation of at least 0.9 in the stated direction, and last beyond first",
     ),
+    "good_tracking": Margin(
+        ("good tracking", "tracks well", "accurate tracking"),
+        0.05,
+        "a mean absolute error of at most 5 % of the reference's step, and no run diverged",
+    ),
+    "direction": Margin(
+        ("worse", "better", "less", "more", "larger", "smaller", "higher", "lower"),
+        0.0,
+        "a plain comparative: strictly in the stated direction, beyond 3 standard errors where the runs are noisy",
+    ),
     "stable": Margin(
         ("stable", "bounded"),
         0.0,
         "no run diverged: every state within the plant's bounds over the whole run",
     ),
     "zero_error": Margin(
-        ("zero steady-state error", "no offset", "removes the error"),
+        ("zero steady-state error", "no offset", "removes the error", "e -> 0", "no overshoot", "eliminated"),
         0.01,
-        "the final error at most 1 % of the step (or of the reference's range)",
+        "at most 1 % of the step (or of the reference's range): the final error, over the run's last tenth, or the overshoot",
     ),
 }
+
+
+#: the standard errors a noisy difference must exceed ("significant", "direction")
+NOISY_STANDARD_ERRORS = 3.0
+#: a rank correlation or ratio compared with its margin allows this much for float rounding
+#: (a Spearman rho of exactly 0.9 computes as 0.8999999999999998)
+ROUNDING = 1e-12
+
+
+def at_least(value: float, bound: float) -> bool:
+    """``value >= bound`` but for float rounding (:data:`ROUNDING`)."""
+    return value >= bound - ROUNDING * max(1.0, abs(bound))
 
 
 def margin(key: str) -> Margin:

@@ -32,19 +32,19 @@ from typing import Callable
 
 from scipy.stats import spearmanr
 
+from ...report.claims import NOISY_STANDARD_ERRORS as RULE_STANDARD_ERRORS
 from ...report.claims import NOT_TESTABLE, claim_row, margin, margin_text, printed_tolerance, verdict
 
 # -- constants that are not a qualitative word's margin ---------------------------------------
 #: Eq. 24 integrates |e| over 5-85 s: a mean |e| is Eq. 24 over this span
 EQ24_SPAN_S = 80.0
-#: S1's "good trajectory tracking": the rule has no margin for "good" yet (docs/claims.md);
-#: mean |e| at most 5 % of the trajectory's 40 deg step, i.e. Eq. 24 <= 160 deg s
-GOOD_STEP_FRACTION = 0.05
+#: S1's "good trajectory tracking": the rule's 'good_tracking' margin (docs/claims.md), mean
+#: |e| at most 5 % of the trajectory's 40 deg step, i.e. Eq. 24 <= 160 deg s
+GOOD_STEP_FRACTION = margin("good_tracking").value
 TRAJECTORY_STEP_DEG = 40.0
 GOOD_MEAN_ABS_DEG = GOOD_STEP_FRACTION * TRAJECTORY_STEP_DEG
-#: the "3 standard errors" of MARGINS["significant"] where the runs are noisy (the margin's
-#: record holds the 10 %; its meaning states the 3 standard errors)
-NOISY_STANDARD_ERRORS = 3.0
+#: the "3 standard errors" of MARGINS["significant"] where the runs are noisy
+NOISY_STANDARD_ERRORS = RULE_STANDARD_ERRORS
 #: the values the paper states (as printed)
 S5_OPTIMUM = "2.25"  # 1/s, Fig. 9, simulation
 E1_OPTIMUM = "2.75"  # 1/s, Fig. 9, experiment
@@ -407,7 +407,7 @@ def _loss_onset(m):
 
 _bound = f"{GOOD_MEAN_ABS_DEG * EQ24_SPAN_S:.0f}"
 _GOOD_TOL = (
-    f"'good' (no margin in docs/claims.md yet): mean |e| <= {100 * GOOD_STEP_FRACTION:g} % of the "
+    f"'good tracking': mean |e| <= {100 * GOOD_STEP_FRACTION:g} % of the "
     f"{TRAJECTORY_STEP_DEG:g} deg step (Eq. 24 <= {_bound} deg s), no run diverged"
 )
 _EXPERIMENT_TOL = "none: an experiment on the rig (docs/claims.md section 1: hardware we do not have)"
