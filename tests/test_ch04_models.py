@@ -2,7 +2,9 @@
 exact zero-order-hold discretisation (scipy), the ARX recursion by hand, Eq. 10 against the
 Control Tutorials motor's transfer function (python-control), the FPID's FLC against
 scikit-fuzzy, the NN-PID's update against a numpy matrix implementation; compiled steps
-equal interpreted ones bit for bit."""
+equal interpreted ones bit for bit. The offline tuning: differential evolution on test
+functions of known optimum, its criterion against the plain loop; the chapter's own BLDC
+motor: Eq. 10 stepped by semi-implicit Euler by hand against Eq. 25 typed from the seed."""
 
 from __future__ import annotations
 
@@ -256,3 +258,112 @@ def test_bad_settings_are_one_line():
         NN.NNPIDParams(gain_scale=(1.0, 0.0, 1.0))
     with pytest.raises(ValueError, match="sample_time"):
         ARXParams(sample_time=0.0)
+
+
+# -- the offline tuning (studies/ch04/tuning.py): DE as the GA's stand-in, the exact criterion ---
+
+
+def test_de_finds_the_known_optimum_of_test_functions():
+    from looplab.studies.ch04 import tuning as T
+
+    def rosen(x):  # Rosenbrock: minimum 0 at (1, 1, 1)
+        x = np.asarray(x)
+        return float(np.sum(100.0 * (x[1:] - x[:-1] ** 2) ** 2 + (1 - x[:-1]) ** 2))
+
+    r = T.tune(rosen, [(-2.0, 2.0)] * 3, seed=0)
+    np.testing.assert_allclose(r["x"], [1.0, 1.0, 1.0], atol=1e-5)
+    assert r["fun"] < 1e-10 and r["history"] and r["history"][-1] >= r["fun"] - 1e-12
+
+    # a bowl whose minimum is the chapter's printed gains: DE would find them if they were the optimum
+    def bowl(x):
+        return float((x[0] - 5) ** 2 + 3 * (x[1] - 7) ** 2 + 10 * (x[2] - 2) ** 2 + 0.5 * (x[0] - 5) * (x[1] - 7))
+
+    r = T.tune(bowl, [(0.0, 5000.0)] * 3, seed=1)
+    np.testing.assert_allclose(r["x"], [5.0, 7.0, 2.0], atol=1e-4)
+
+
+@pytest.mark.parametrize("kick", [False, True])
+def test_tuning_criterion_is_the_sum_of_eq23_over_fig16s_run(kick):
+    """The doubling formula against the plain loop of _zoh_loop (the exact discretisation the
+    engine is checked against above) over Fig. 16's 20 s with the load at 10 s."""
+    from looplab.studies.ch04 import tuning as T
+
+    crit = T.Criterion(kick=kick)
+    om = _zoh_loop(SRMParams(), kick, 20.0, 1e-3, 10.0)
+    ref = 0.5 * np.sum((100.0 - om) ** 2)
+    assert crit((5.0, 7.0, 2.0)) == pytest.approx(ref, rel=1e-9)
+    t, w = crit.response((5.0, 7.0, 2.0))
+    np.testing.assert_allclose(w, om, rtol=0, atol=1e-9)
+    # other gains, and an unstable set (the penalty: above every stable value)
+    assert crit((20.0, 3.0, 0.5)) < crit((5.0, 7.0, 2.0)) < T.CAP
+    assert crit((1.0, 1.0, 3000.0)) >= T.CAP
+    assert np.max(np.abs(crit.poles((1.0, 1.0, 3000.0)))) >= 1.0
+
+
+def test_tuning_rows_judge_each_printed_gain_on_its_digits():
+    from looplab.report.claims import NOT_REPRODUCED, REPRODUCED
+    from looplab.studies.ch04 import tuning as T
+
+    res = {
+        "rows": [
+            {
+                "reading": T.DEFAULT,
+                "gains": [5.4, 7.6, 2.2],
+                "J": 1.0,
+                "J_printed": 2.0,
+                "at_bound": [],
+            }
+        ]
+    }
+    rows = {r["key"]: r for r in T.claim_rows(res)}
+    assert rows["tuned_Kp"]["verdict"] == REPRODUCED and rows["tuned_Ki"]["verdict"] == NOT_REPRODUCED
+    assert rows["tuned_Kd"]["verdict"] == REPRODUCED and rows["tuned_Kp"]["tolerance"] == "+-0.5 (printed digits)"
+    assert all(r["origin"] == "source" and r["reading"] == "default" for r in rows.values())
+    assert [r["source_value"] for r in rows.values()] == ["5", "7", "2"]  # Sect. 6.1, as printed
+
+
+# -- the chapter's own BLDC motor (plants/bldc: Eq. 10 whose Euler form is Eq. 25) --------------
+
+
+def _euler_eq10(p: StateSpaceParams, u, T=1e-3):
+    """Eq. 10 stepped by semi-implicit Euler by hand: the current first, the speed with the new current."""
+    i = w = 0.0
+    out = []
+    for uk in u:
+        out.append(w)
+        i = i + T * (-p.R * i - p.kv * w + uk) / p.L
+        w = w + T * (p.kt * i - p.B * w) / p.J
+    return np.array(out)
+
+
+def _eq25(u):
+    """Eq. 25 typed from the seed: y(k) = 0.417 y(k-1) + 0.102 y(k-2) + 3.058 u(k-1)."""
+    y = np.zeros(len(u))
+    for k in range(1, len(u)):
+        y[k] = 0.417 * y[k - 1] + (0.102 * y[k - 2] if k >= 2 else 0.0) + 3.058 * u[k - 1]
+    return y
+
+
+def test_chapter_motor_euler_form_is_eq25():
+    import control
+
+    from looplab.plants.bldc import ChapterMotorParams, chapter_motor, semi_implicit_euler
+
+    p = chapter_motor()
+    assert all(getattr(ChapterMotorParams(), k) == getattr(p, k) for k in ("R", "L", "kv", "kt", "J", "B"))
+    assert p.kv == p.kt and p.B / p.J == pytest.approx(10.0) and p.L == 1e-3
+    u = np.random.default_rng(3).normal(0, 1, 400)
+    np.testing.assert_allclose(_euler_eq10(p, u), _eq25(u), rtol=1e-10, atol=1e-10)
+    assert semi_implicit_euler(p, 1e-3) == pytest.approx((0.417, 0.102, 3.058), rel=1e-12)
+    # a 10 % error in a parameter breaks the match
+    for k in ("R", "kv", "J"):
+        bad = replace(p, **{k: 1.1 * getattr(p, k)})
+        assert np.max(np.abs(_euler_eq10(bad, u) - _eq25(u))) > 0.05
+    # the continuous motor has Eq. 25's DC gain (3.058 / (1 - 0.417 - 0.102) = 6.358)
+    A, B, C, D = p.matrices()
+    G = control.ss(A, B[:, :1], C, D[:, :1])
+    assert float(control.dcgain(G)) == pytest.approx(3.058 / (1 - 0.417 - 0.102), rel=1e-9)
+    # ... and no negative pole: Eq. 25's -0.173 is the Euler step's, not the motor's
+    assert np.all(np.linalg.eigvals(A).real < 0) and np.roots([1, -0.417, -0.102]).min() == pytest.approx(
+        -0.173, abs=1e-3
+    )

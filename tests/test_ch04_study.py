@@ -14,6 +14,8 @@ from looplab.report.claims import NOT_REPRODUCED, NOT_TESTABLE, REPRODUCED, VERD
 from looplab.report.index import claims_score
 from looplab.studies.ch04 import bldc as B
 from looplab.studies.ch04 import srm as S
+from looplab.studies.ch04 import srm_nl as N
+from looplab.studies.ch04 import tuning as T
 
 # -- the margins, as docs/claims.md prints them (typed here, not imported) -----------------
 
@@ -227,7 +229,9 @@ def test_reproduce_ch04_quick_claims_follow_the_rule(quick):
     assert sc == score(rows, "default")
     assert claims_score(payload)["text"] == sc["text"] and sc["text"] in text.splitlines()[1]
     default = [r for r in rows if r["reading"] == "default"]
-    assert len(default) == len(S.CLAIMS) + len(B.CLAIMS) == sc["total"] + sc["untested"]
+    src = [r for r in default if r["origin"] == "source"]
+    # Figs. 16-17 (6), Figs. 18-19 (5), k_w of Eq. 12 (1), the three printed initial gains (3)
+    assert len(src) == len(S.CLAIMS) + len(B.CLAIMS) + 1 + 3 == sc["total"] + sc["untested"]
     # the default SRM reading: settling -0.2 %, recovery -1.2 %: not 'significantly' shorter
     got = {(r["plant"], r["key"]): r for r in default}
     assert got[("SRM", "shorter_settling")]["verdict"] == NOT_REPRODUCED
@@ -251,9 +255,75 @@ def test_reproduce_ch04_quick_report(quick):
     tables = _tables(md)
     src = tables["The source's claims (default reading)"]
     assert "tolerance / margin" in src[0] and "reading" in src[0]
-    assert len(src) - 1 == len(S.CLAIMS) + len(B.CLAIMS)
+    assert len(src) - 1 == len(S.CLAIMS) + len(B.CLAIMS) + 1 + 3
     assert "## looplab's additions" in md.replace("### ", "## ")
     assert payload["claims_score"]["text"] in md
     # every table fits the report's 1200 px column (the page at 1280 px), wrapping at spaces
     for title, rows in tables.items():
         assert min_content_px(rows) <= 1200, title
+
+
+# -- issue 31: the nonlinear SRM, the offline tuning, the chapter's own BLDC motor ---------------
+
+
+def test_reproduce_ch04_quick_nonlinear_srm_rows(quick):
+    out, payload, text = quick
+    rows = payload["claims"]
+    kw = [r for r in rows if r["key"] == "kw_from_eq12"]
+    assert len(kw) == 1 and kw[0]["origin"] == "source" and kw[0]["reading"] == "default"
+    assert kw[0]["source_value"] == "0.05" and kw[0]["ours"].startswith("2.00") and kw[0]["verdict"] == NOT_REPRODUCED
+    nl = [r for r in rows if r["plant"] == N.PLANT]
+    assert nl and all(r["origin"] == "looplab" for r in nl)
+    assert {r["reading"] for r in nl} == {"default", N.LABELS["ku-kw"]}
+    assert {r["key"] for r in nl} == set(S.CLAIMS)
+    runs = payload["srm_nonlinear"]["rows"]
+    assert len(runs) == 4 and all(r["status"] == "ok" for r in runs)
+    assert all(r["replay_mismatch"] == 0.0 for r in runs if r["fpid"])
+    cal = payload["srm_nonlinear"]["calibrations"]["ku"]
+    assert cal["steady_noload"]["ku"] == pytest.approx(22.45) and cal["steady_noload"]["kw"] == pytest.approx(2.0)
+    assert payload["default_reading_is"]["srm_nonlinear"] == N.DEFAULT == "ku"
+
+
+def test_reproduce_ch04_quick_tuning_rows(quick):
+    out, payload, text = quick
+    rows = [r for r in payload["claims"] if r["key"].startswith("tuned_")]
+    default = {r["key"]: r for r in rows if r["reading"] == "default"}
+    assert set(default) == {"tuned_Kp", "tuned_Ki", "tuned_Kd"}
+    assert [default[k]["source_value"] for k in ("tuned_Kp", "tuned_Ki", "tuned_Kd")] == ["5", "7", "2"]
+    assert {r["reading"] for r in rows} == {"default", *[t.name for t in T.TUNINGS[1:]]}
+    tun = {r["reading"]: r for r in payload["tuning"]["rows"]}
+    d = tun[T.DEFAULT]
+    # the criterion's own optimum: no bound binds, it beats the printed gains, the loop is stable
+    assert d["at_bound"] == [] and d["J"] < d["J_printed"] and d["stable"]
+    assert "stand-in" in payload["tuning"]["optimiser"]
+    # in the box [0, 2 K0] the optimum sits on the box (the printed gains are not its minimum)
+    assert tun["ISE, no kick, box [0, 2 K0]"]["at_bound"]
+
+
+def test_reproduce_ch04_quick_bldc_plant_readings(quick):
+    out, payload, text = quick
+    per = {d["reading"]: d for d in payload["bldc"]["per_reading"]}
+    chapter = B.reading_name(B.DEFAULT, "eq10-chapter")
+    tutorial = B.reading_name(B.DEFAULT, "eq10-tutorial")
+    assert chapter in per and tutorial in per and payload["bldc"]["default_plant"] == "eq25"
+    rows = [r for r in payload["claims"] if r["plant"] == "BLDC"]
+    assert {r["reading"] for r in rows} >= {"default", chapter, tutorial}
+    # the chapter's motor (Eq. 25's continuous original) settles as Eq. 25 does; the tutorial
+    # motor (seconds of time constant) does not settle in its 5 s run
+    assert per[chapter]["steady"] == per[chapter]["seeds"]
+    assert per[tutorial]["steady"] == 0
+
+
+def test_reproduce_ch04_quick_new_figures_in_the_report(quick):
+    out, payload, text = quick
+    md = (out / "report.md").read_text()
+    for f in (
+        "srm_nonlinear_characteristics.png",
+        "fig16_srm_nonlinear.png",
+        "tuning_de.png",
+        "fig18_bldc_plants.png",
+    ):
+        assert (
+            f"figures/{f}" in payload["files"] and f"figures/{f}" in md and (out / "figures" / f).stat().st_size > 1000
+        )
+    assert "differential_evolution" in md and "stand-in" in md

@@ -1,6 +1,8 @@
 """The brushless DC motor of the book's chapter 4 (Song & Liu) in the registry: ``bldc``,
-the discrete ARX model the chapter simulates (Eq. 25), and ``bldc-ss``, the phase model
-of Eq. 10 with a documented parameter set (:mod:`.model`).
+the discrete ARX model the chapter simulates (Eq. 25), ``bldc-ss``, the phase model
+of Eq. 10 with a documented parameter set (the Control Tutorials motor), and ``bldc-eq10``,
+Eq. 10 with the chapter's own motor: the parameters whose semi-implicit Euler form is Eq. 25
+(:mod:`.model`).
 
 ``looplab simulate bldc --controller nnpid`` runs Fig. 18's case: a 10 rad/s step under
 the BP-network PID; ``looplab reproduce ch04`` compares it with the C-PID.
@@ -8,12 +10,28 @@ the BP-network PID; ``looplab reproduce ch04`` compares it with the C-PID.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ...controllers import fpid as _fpid  # noqa: F401  (registers fpid, cpid)
 from ...controllers import nnpid as _nnpid  # noqa: F401  (registers nnpid)
 from ...registry import PlantModel, Scenario, register_plant
-from .model import ARXParams, StateSpaceParams, arx_plant, state_space_plant
+from .model import ARXParams, StateSpaceParams, arx_plant, chapter_motor, semi_implicit_euler, state_space_plant
 
-__all__ = ["BLDC", "BLDCStateSpace", "ARXParams", "StateSpaceParams", "arx_plant", "state_space_plant", "FIG18"]
+__all__ = [
+    "BLDC",
+    "BLDCStateSpace",
+    "BLDCChapterMotor",
+    "ChapterMotorParams",
+    "ARXParams",
+    "StateSpaceParams",
+    "arx_plant",
+    "state_space_plant",
+    "chapter_motor",
+    "semi_implicit_euler",
+    "FIG18",
+]
+
+_CH = chapter_motor()
 
 #: Fig. 18's run: a 10 rad/s step, no load; 300 samples
 FIG18 = {"omega_ref": 10.0, "samples": 300}
@@ -53,3 +71,33 @@ class BLDCStateSpace(PlantModel):
         if controller == "cpid":
             return {"kp0": 100.0, "ki0": 200.0, "kd0": 10.0}  # the tutorial's PID
         return {}
+
+
+@dataclass(frozen=True)
+class ChapterMotorParams(StateSpaceParams):
+    """Eq. 10's parameters with the chapter's motor as defaults (:func:`.model.chapter_motor`:
+    Eq. 25 is their semi-implicit Euler form at 1 ms; k_v = k_t, B/J = 10 1/s and L = 1 mH
+    assumed). Units as :class:`StateSpaceParams`."""
+
+    R: float = _CH.R
+    L: float = _CH.L
+    kv: float = _CH.kv
+    kt: float = _CH.kt
+    J: float = _CH.J
+    B: float = _CH.B
+
+
+@register_plant
+class BLDCChapterMotor(PlantModel):
+    name = "bldc-eq10"
+    summary = "brushless DC motor phase model (book ch. 4, Eq. 10) with the chapter's motor (Eq. 25 its Euler form)"
+    source = "Eq. 10 of ch. 4; values: the parameters whose semi-implicit Euler form at 1 ms is Eq. 25"
+    Params = ChapterMotorParams
+    default_controller = "nnpid"
+
+    def system(self, params: ChapterMotorParams):
+        return state_space_plant(params)
+
+    def scenario(self) -> Scenario:
+        ts = ARXParams().sample_time
+        return Scenario(Ts=ts, duration=FIG18["samples"] * ts, reference={"omega": FIG18["omega_ref"]}, substeps=10)

@@ -10,6 +10,23 @@ the chapter prints no values; :class:`StateSpaceParams` defaults to the DC-motor
 University of Michigan *Control Tutorials for MATLAB and Simulink* ("DC Motor Speed:
 System Modeling": J = 0.01 kg m^2, b = 0.1 N m s, K = 0.01 (k_v = k_t), R = 1 ohm,
 L = 0.5 H), a documented set, not the chapter's motor.
+
+**The chapter's own motor** (:func:`chapter_motor`): Eq. 25 is exactly Eq. 10 stepped by the
+semi-implicit Euler rule at a period T (the current first, then the speed with the new
+current)::
+
+    i(k+1) = i(k) + T (-R i(k) - k_v w(k) + u(k)) / L
+    w(k+1) = w(k) + T (k_t i(k+1) - B w(k)) / J
+
+whose speed obeys ``w(k) = (al + de - be ep) w(k-1) - al de w(k-2) + ga ep u(k-1)`` with
+``al = 1 - T R/L``, ``de = 1 - T B/J``, ``be = T k_v/L``, ``ep = T k_t/J``, ``ga = T/L``: Eq. 25's
+structure, one input sample of delay and no zero (forward Euler gives two samples of delay,
+a zero-order hold a zero). Eq. 25's three numbers fix three combinations; with T = 1 ms (the
+sample time read for Eq. 25), k_v = k_t (SI units), B/J = 10 1/s (the tutorial motor's ratio)
+and L = 1 mH (assumed), they give R = 1.103 ohm, k_v = k_t = 0.1537 V s/rad, J = 5.03e-5
+kg m^2, B = 5.03e-4 N m s/rad: a small motor with the chapter's DC gain (6.358 rad/s per
+command unit) whose electrical time constant (0.91 ms) is shorter than the period, which is
+why Eq. 25 has a negative pole (-0.173) no sampled continuous motor has.
 """
 
 from __future__ import annotations
@@ -155,3 +172,42 @@ def state_space_plant(params: StateSpaceParams = StateSpaceParams()) -> SystemPl
         name="bldc-ss",
         units={"time": "s", "i_a": "A", "omega": "rad/s", "u": "V", "u_applied": "V", "T_L": "N m"},
     )
+
+
+#: the assumptions that make Eq. 25 the chapter's Eq. 10 (module docstring)
+CHAPTER_MOTOR = {"T": 1e-3, "b_over_j": 10.0, "L": 1e-3}
+
+
+def chapter_motor(
+    a1: float = 0.417,
+    a2: float = 0.102,
+    b1: float = 3.058,
+    T: float = CHAPTER_MOTOR["T"],
+    b_over_j: float = CHAPTER_MOTOR["b_over_j"],
+    L: float = CHAPTER_MOTOR["L"],
+) -> StateSpaceParams:
+    """Eq. 10's parameters whose semi-implicit Euler form at period ``T`` is Eq. 25
+    (``y(k) = a1 y(k-1) + a2 y(k-2) + b1 u(k-1)``), with k_v = k_t, B/J = ``b_over_j`` and
+    inductance ``L`` (module docstring)."""
+    for n, v in (("T", T), ("b_over_j", b_over_j), ("L", L)):
+        if not (math.isfinite(v) and (v > 0 or (n == "b_over_j" and v >= 0))):
+            raise ValueError(f"{n}={v!r}: must be a finite number > 0")
+    de = 1.0 - T * b_over_j
+    if not de > 0:
+        raise ValueError(f"b_over_j={b_over_j!r}: T B/J must stay below 1")
+    al = -a2 / de
+    k = (al + de - a1) / b1  # be ep / (ga ep) = k_v
+    if not k > 0:
+        raise ValueError(f"a1={a1!r}, a2={a2!r}, b1={b1!r}: no positive k_v with B/J = {b_over_j!r}")
+    ga = T / L
+    ep = b1 / ga
+    J = T * k / ep
+    return StateSpaceParams(R=(1.0 - al) * L / T, L=L, kv=k, kt=k, J=J, B=b_over_j * J)
+
+
+def semi_implicit_euler(params: StateSpaceParams, T: float) -> tuple[float, float, float]:
+    """``(a1, a2, b1)`` of the speed recursion of Eq. 10 stepped by semi-implicit Euler at ``T``."""
+    al = 1.0 - T * params.R / params.L
+    de = 1.0 - T * params.B / params.J
+    be, ep, ga = T * params.kv / params.L, T * params.kt / params.J, T / params.L
+    return al + de - be * ep, -al * de, ga * ep

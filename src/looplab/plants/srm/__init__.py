@@ -4,6 +4,10 @@ Liu, Eqs. 14-17, Sect. 6.1 parameters) in the registry.
 ``looplab simulate srm --controller fpid`` runs Fig. 16's case: a 100 rad/s speed step,
 a 50 N m load at 10 s, under the fuzzy self-tuning PID; ``--controller cpid`` under the
 chapter's C-PID (Kp = 5, Ki = 7, Kd = 2). ``looplab reproduce ch04`` compares them.
+
+``srm-nl`` is the same loop with the nonlinear average torque of Eq. 12 in place of the
+small-signal Eq. 14 (:mod:`.nonlinear`: the quasi-linear flux-linkage and torque
+characteristics, what the chapter leaves out assumed and tagged).
 """
 
 from __future__ import annotations
@@ -11,8 +15,19 @@ from __future__ import annotations
 from ...controllers import fpid as _fpid  # noqa: F401  (registers fpid, cpid)
 from ...registry import PlantModel, Scenario, register_plant
 from .model import READINGS, SRMParams, srm_plant
+from .nonlinear import CALIBRATIONS, SRMNonlinearParams, srm_nonlinear_plant
 
-__all__ = ["SRM", "SRMParams", "srm_plant", "READINGS", "FIG16"]
+__all__ = [
+    "SRM",
+    "SRMNonlinear",
+    "SRMParams",
+    "SRMNonlinearParams",
+    "srm_plant",
+    "srm_nonlinear_plant",
+    "READINGS",
+    "CALIBRATIONS",
+    "FIG16",
+]
 
 #: Fig. 16's run: period, length, set point, load step
 FIG16 = {"Ts": 1e-3, "duration": 20.0, "omega_ref": 100.0, "t_load": 10.0, "load": 50.0}
@@ -40,3 +55,16 @@ class SRM(PlantModel):
             substeps=4,
             disturbances=((f["t_load"], f["duration"] + 1.0, f["load"], "T_L"),),
         )
+
+
+@register_plant
+class SRMNonlinear(SRM):
+    name = "srm-nl"
+    summary = (
+        "switched reluctance motor, nonlinear average torque (book ch. 4, Eq. 12, quasi-linear flux; "
+        "Eqs. 15-17, Sect. 6.1); s, rad/s"
+    )
+    Params = SRMNonlinearParams
+
+    def system(self, params: SRMNonlinearParams):
+        return srm_nonlinear_plant(params)

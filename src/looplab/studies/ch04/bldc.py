@@ -13,7 +13,16 @@ import numpy as np
 from ...controllers.fpid import CPID, FPIDParams
 from ...controllers.nnpid import NNPID, S_KD, S_KI, S_KP, NNPIDParams, nnpid
 from ...engine.mimo import simulate_system
-from ...plants.bldc import BLDC, FIG18, ARXParams
+from ...plants.bldc import (
+    BLDC,
+    FIG18,
+    ARXParams,
+    BLDCChapterMotor,
+    BLDCStateSpace,
+    ChapterMotorParams,
+    StateSpaceParams,
+)
+from ...registry import Scenario
 from ...report.claims import NOT_REPRODUCED, REPRODUCED, claim_row, margin, margin_text
 from .metrics import step_figures
 from .replay import replay
@@ -66,28 +75,71 @@ DEFAULT_WHY = (
 )
 
 
+#: the plant of Figs. 18-19, a reading too: (label, model, parameters, scenario). Eq. 25 is
+#: what Sect. 6.2 says it simulates ("the discrete form of the BLDCM used in this chapter"); the
+#: chapter's own Sect. 4.1 model is Eq. 10, here with the parameters whose semi-implicit Euler
+#: form at 1 ms is Eq. 25 (plants.bldc.model.chapter_motor), run in continuous time; the Control
+#: Tutorials motor is Eq. 10 with a documented set (not the chapter's), over its own time scale
+#: (10 ms periods, 5 s: its speed settles in seconds, not in Eq. 25's 300 samples)
+_FIG18_1MS = Scenario(Ts=1e-3, duration=FIG18["samples"] * 1e-3, reference={"omega": FIG18["omega_ref"]}, substeps=10)
+PLANTS = {
+    "eq25": ("Eq. 25 (ARX, Sect. 6.2)", BLDC, ARXParams(), None),
+    "eq10-chapter": (
+        "Eq. 10, the chapter's motor (Eq. 25 its Euler form)",
+        BLDCChapterMotor,
+        ChapterMotorParams(),
+        _FIG18_1MS,
+    ),
+    "eq10-tutorial": (
+        "Eq. 10, Control Tutorials motor",
+        BLDCStateSpace,
+        StateSpaceParams(),
+        Scenario(Ts=0.01, duration=5.0, reference={"omega": FIG18["omega_ref"]}, substeps=10),
+    ),
+}
+#: the default plant, named before anything runs: Eq. 25, the model Sect. 6.2 prints as the one
+#: its Figs. 18-19 come from; the two Eq. 10 motors are readings run with the default NN-PID
+DEFAULT_PLANT = "eq25"
+
+
+def reading_name(nn: str, plant: str) -> str:
+    """A BLDC reading's name: the NN-PID reading, and the plant where it is not Eq. 25."""
+    return nn if plant == DEFAULT_PLANT else f"{nn}; plant {PLANTS[plant][0]}"
+
+
 @dataclass(frozen=True)
 class Case:
     reading: str
     seed: int
 
 
+def cases(quick: bool) -> list[tuple[str, str, str]]:
+    """(reading name, NN-PID reading, plant) of the grid: every NN-PID reading on Eq. 25 (the
+    first four when quick), the default NN-PID on each Eq. 10 motor."""
+    names = list(READINGS)[:4] if quick else list(READINGS)
+    out = [(n, n, DEFAULT_PLANT) for n in names]
+    out += [(reading_name(DEFAULT, k), DEFAULT, k) for k in PLANTS if k != DEFAULT_PLANT]
+    return out
+
+
 def run(quick: bool, backend: str = "python") -> dict:
     """Every (reading, seed): the NN-PID run, its gains (replayed), the C-PID at its first gains,
-    the figures and the claims. The loops are 300 samples: interpreted is fast enough."""
+    the figures and the claims. The loops are 300-500 samples: interpreted is fast enough."""
     seeds = range(2) if quick else range(5)
-    names = list(READINGS)[:4] if quick else list(READINGS)
-    bldc = BLDC()
-    sc = bldc.scenario()
-    plant = bldc.system(ARXParams())
     rows, traces = [], {}
-    for name in names:
+    for name, nn_name, plant_key in cases(quick):
+        _, Model, pparams, scen = PLANTS[plant_key]
+        bldc = Model()
+        sc = scen if scen is not None else bldc.scenario()
+        plant = bldc.system(pparams)
         for seed in seeds:
-            p = replace(READINGS[name], seed=seed)
-            rec = bldc.records(ARXParams(), NNPID(), p, sc)
+            p = replace(READINGS[nn_name], seed=seed)
+            rec = bldc.records(pparams, NNPID(), p, sc)
             r = simulate_system(*rec, backend=backend, meta={"reading": name})
             row = {
                 "reading": name,
+                "nn_reading": nn_name,
+                "plant": plant_key,
                 "seed": seed,
                 "status": r.status,
                 "nn": step_figures(r.time, r["omega"], REF) if r.status == "ok" else None,
@@ -111,7 +163,7 @@ def run(quick: bool, backend: str = "python") -> dict:
             else:
                 kp, ki, kd = k0
             cp = FPIDParams(kp0=kp, ki0=ki, kd0=kd, kick=True, fuzzy=False)
-            rc = simulate_system(*bldc.records(ARXParams(), CPID(), cp, sc), backend=backend)
+            rc = simulate_system(*bldc.records(pparams, CPID(), cp, sc), backend=backend)
             row["cpid_status"] = rc.status
             row["cpid"] = step_figures(rc.time, rc["omega"], REF) if rc.status == "ok" else None
             if r.status == "ok":

@@ -267,8 +267,9 @@ def _why(key: str, ok, f: dict, c: dict) -> str:
     return f"FPID {_rel(a, b).strip(' ()') or 'n/a'} against the C-PID; 'significantly' asks for -10 % or better"
 
 
-def claim_rows(f: dict, c: dict, reading: str) -> list[dict]:
-    """The claims table's rows (report.claims.claim_row) of one FPID reading against its C-PID."""
+def claim_rows(f: dict, c: dict, reading: str, origin: str = "source", plant: str = "SRM") -> list[dict]:
+    """The claims table's rows (report.claims.claim_row) of one FPID reading against its C-PID
+    (``origin``/``plant``: the nonlinear SRM's rows are looplab's, the chapter's on another model)."""
     res = f["claims"]
     out = []
     for key, (claim, where, said, tol) in CLAIMS.items():
@@ -278,7 +279,7 @@ def claim_rows(f: dict, c: dict, reading: str) -> list[dict]:
             claim_row(
                 claim,
                 where=where,
-                origin="source",
+                origin=origin,
                 reading=reading,
                 source_value=said,
                 ours=_ours(key, f, c),
@@ -286,7 +287,7 @@ def claim_rows(f: dict, c: dict, reading: str) -> list[dict]:
                 verdict=v,
                 why=_why(key, ok, f, c),
                 key=key,
-                plant="SRM",
+                plant=plant,
                 variant=f["reading"],
             )
         )

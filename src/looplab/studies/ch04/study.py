@@ -12,6 +12,8 @@ import numpy as np
 from ...report.document import Document, to_html, to_markdown
 from . import bldc as B
 from . import srm as S
+from . import srm_nl as N
+from . import tuning as T
 
 
 def _fmt(v, nd=2):
@@ -111,13 +113,74 @@ def _fig19(bldc_res, cases, path: Path):
     plt.close(fig)
 
 
+def _fig_tuning(tune_res, path: Path):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for r in tune_res["rows"]:
+        h = np.array(r["history"], dtype=float)
+        h[h >= T.CAP] = np.nan  # generations with no stable gain vector (the penalty) are not drawn
+        axes[0].semilogy(range(1, len(h) + 1), h, lw=1.1, label=r["reading"])
+        axes[0].axhline(r["J_printed"], lw=0.6, ls=":", color=axes[0].lines[-1].get_color())
+    axes[0].set_xlabel("generation")
+    axes[0].set_ylabel("best criterion J = sum 1/2 e^2 [(rad/s)^2]")
+    axes[0].set_title("differential evolution (the GA's stand-in); dotted: J at 5, 7, 2", fontsize=10)
+    tt, _, w_k0 = tune_res["rows"][0]["trace"]
+    axes[1].plot(tt, w_k0, lw=1.1, color="k", label="printed gains 5, 7, 2")
+    for r in tune_res["rows"]:
+        t, w, _ = r["trace"]
+        axes[1].plot(t, w, lw=1.0, label=f"DE: {', '.join(f'{g:.3g}' for g in r['gains'])} ({r['reading']})")
+    axes[1].axhline(T.FIG16["omega_ref"], color="k", lw=0.6, ls=":")
+    axes[1].set_xlabel("time [s]")
+    axes[1].set_ylabel("speed omega [rad/s]")
+    axes[1].set_title("C-PID on the small-signal SRM (Fig. 16's run), exact ZOH")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fig_bldc_plants(bldc_res, path: Path):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(B.PLANTS), figsize=(13, 4.0))
+    for ax, (key, (label, *_)) in zip(axes, B.PLANTS.items()):
+        name = B.reading_name(B.DEFAULT, key)
+        r, rc, _ = bldc_res["traces"][(name, 0)]
+        ax.plot(r.time, r["omega"], lw=1.2, label="NN-PID (seed 0)")
+        if rc is not None and rc.status == "ok":
+            ax.plot(rc.time, rc["omega"], lw=1.0, ls="--", label="C-PID at its first gains")
+        ax.axhline(B.REF, color="k", lw=0.6, ls=":")
+        ax.set_ylim(0, 1.3 * B.REF)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("speed omega [rad/s]")
+        ax.set_title(label, fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Fig. 18 per plant reading ({B.DEFAULT}), 10 rad/s step", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 #: the study's default reading, named before anything runs (the headline counts it alone, docs/claims.md):
 #: the SRM's and the BLDC's, each with its reason (srm.DEFAULT, bldc.DEFAULT)
 DEFAULT_READING = "default"
 DEFAULT_READING_IS = {
     "srm": S.DEFAULT.name,
+    "srm_nonlinear": N.DEFAULT,
+    "tuning": T.DEFAULT,
     "bldc": B.DEFAULT,
-    "why": {"srm": S.DEFAULT_WHY, "bldc": B.DEFAULT_WHY},
+    "bldc_plant": B.DEFAULT_PLANT,
+    "why": {
+        "srm": S.DEFAULT_WHY,
+        "srm_nonlinear": N.DEFAULT_WHY,
+        "tuning": T.DEFAULT_WHY,
+        "bldc": B.DEFAULT_WHY,
+        "bldc_plant": "Eq. 25 is the model Sect. 6.2 prints as the one Figs. 18-19 come from",
+    },
 }
 
 #: the columns of both claims tables (the source's, looplab's additions)
@@ -152,6 +215,11 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
     t0 = time.perf_counter()
     srm_res = S.run(quick, backend)
     t_srm = time.perf_counter() - t0
+    nl_res = N.run(quick, backend)
+    t_nl = time.perf_counter() - t0 - t_srm
+    t1 = time.perf_counter()
+    tune_res = T.run(quick)
+    t_tune = time.perf_counter() - t1
     bldc_res = B.run(quick)
     t_all = time.perf_counter() - t0
 
@@ -169,8 +237,15 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
     if B.DEFAULT not in {r["reading"] for r in brows}:
         raise RuntimeError(f"ch04: the default BLDC reading {B.DEFAULT!r} was not run")
     bldc_claims = B.claim_rows(brows, B.DEFAULT, DEFAULT_READING)
-    claims = srm_claims + bldc_claims
+    nl_claims = [N.kw_row(DEFAULT_READING)] + N.claim_rows(nl_res, DEFAULT_READING)
+    tune_claims = T.claim_rows(tune_res, DEFAULT_READING)
+    claims = srm_claims + nl_claims + tune_claims + bldc_claims
     headline = score(claims, DEFAULT_READING)
+    t_sum = readings_summary(tune_claims, DEFAULT_READING)
+    t_order = [DEFAULT_READING if t.name == T.DEFAULT else t.name for t in T.TUNINGS]
+    t_best, t_best_score = _best_of(t_sum, t_order)
+    t_default = t_sum[DEFAULT_READING]
+    kw_default = score([nl_claims[0]], DEFAULT_READING)
 
     # best of N readings, per plant (labelled, never the headline)
     s_order = [DEFAULT_READING if r is default else r["reading"] for r in frows]
@@ -195,6 +270,13 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
             "total": b_best_score["total"],
             "tied": sum(b_sum[n]["matched"] == b_best_score["matched"] for n in b_order),
         },
+        "tuning": {
+            "label": f"best of {len(t_order)} readings",
+            "reading": T.DEFAULT if t_best == DEFAULT_READING else t_best,
+            "matched": t_best_score["matched"],
+            "total": t_best_score["total"],
+            "tied": sum(t_sum[n]["matched"] == t_best_score["matched"] for n in t_order),
+        },
     }
     s_default = s_sum[DEFAULT_READING]
     b_default = b_sum[DEFAULT_READING]
@@ -217,6 +299,10 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
     cases = [(f"{B.DEFAULT}, seed {k}", (B.DEFAULT, k)) for k in range(min(3, nseeds))]
     _fig18(bldc_res, cases, figs / "fig18_bldc_speed.png")
     _fig19(bldc_res, cases, figs / "fig19_nnpid_gains.png")
+    N.fig_characteristics(figs / "srm_nonlinear_characteristics.png")
+    N.fig_speed(nl_res, {"C-PID, small-signal (Eq. 14)": srm_res["traces"][cpid0][0]}, figs / "fig16_srm_nonlinear.png")
+    _fig_tuning(tune_res, figs / "tuning_de.png")
+    _fig_bldc_plants(bldc_res, figs / "fig18_bldc_plants.png")
 
     doc = Document("Book chapter 4 (Song & Liu): fuzzy self-tuning PID on an SRM, NN-PID on a BLDC")
     doc.p(
@@ -230,21 +316,29 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
         "is a named reading; docs/ch04.md describes each."
     )
     doc.p(
-        f"Runs: {len(rows)} SRM loops ({backend} backend), {len(brows)} BLDC NN-PID loops "
-        f"and as many C-PIDs (interpreted); {t_srm:.1f} s and {t_all:.1f} s in all"
+        f"Runs: {len(rows)} SRM loops ({backend} backend; {t_srm:.1f} s), {len(nl_res['rows'])} on the "
+        f"nonlinear SRM ({t_nl:.1f} s), {len(tune_res['rows'])} offline tunings ({t_tune:.1f} s), "
+        f"{len(brows)} BLDC NN-PID loops and as many C-PIDs (interpreted); {t_all:.1f} s in all"
         f"{' (--quick: a reduced grid)' if quick else ''}. Gains are replayed from the recorded "
         f"measurements by the same kernels (largest command mismatch of a replay: "
-        f"{max(S.max_replay_mismatch(rows), max((r.get('replay_mismatch', 0.0) for r in brows), default=0.0)):.1e})."
+        f"{max(S.max_replay_mismatch(rows), S.max_replay_mismatch(nl_res['rows']), max((r.get('replay_mismatch', 0.0) for r in brows), default=0.0)):.1e})."
     )
     doc.h(1, "Score")
     doc.p(
         f"**{headline['text']}** (the source's claims under the default reading; docs/claims.md). "
-        f"SRM: {s_default['matched']}/{s_default['total']}; BLDC: {b_default['matched']}/{b_default['total']}."
+        f"SRM (Figs. 16-17): {s_default['matched']}/{s_default['total']}; SRM k_w of Eq. 12: "
+        f"{kw_default['matched']}/{kw_default['total']}; initial gains by offline tuning: "
+        f"{t_default['matched']}/{t_default['total']}; BLDC: {b_default['matched']}/{b_default['total']}."
     )
     doc.items(
         [
             f"Default reading, named in the code before anything runs. SRM: *{S.DEFAULT.name}*, because "
-            f"it is {S.DEFAULT_WHY}. BLDC: *{B.DEFAULT}*, because it is {B.DEFAULT_WHY}.",
+            f"it is {S.DEFAULT_WHY}. Nonlinear SRM: calibration *{N.DEFAULT}*: {N.DEFAULT_WHY}. Offline "
+            f"tuning: *{T.DEFAULT}*: {T.DEFAULT_WHY}. BLDC: *{B.DEFAULT}* on *{B.PLANTS[B.DEFAULT_PLANT][0]}*, "
+            f"because it is {B.DEFAULT_WHY}; the plant because {DEFAULT_READING_IS['why']['bldc_plant']}.",
+            f"Not the headline, {best_of['tuning']['label']} (offline tuning): {best_of['tuning']['matched']}/"
+            f"{best_of['tuning']['total']} under *{best_of['tuning']['reading']}*"
+            + (f" ({best_of['tuning']['tied']} readings tie)" if best_of["tuning"]["tied"] > 1 else ""),
             f"Not the headline, {best_of['srm']['label']} (SRM): {best_of['srm']['matched']}/{best_of['srm']['total']} "
             f"under *{best_of['srm']['reading']}*"
             + (f" ({best_of['srm']['tied']} readings tie)" if best_of["srm"]["tied"] > 1 else ""),
@@ -347,6 +441,153 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
             for i, r in enumerate(frows)
         ],
     )
+    # -- the nonlinear SRM (Eqs. 12-13) --------------------------------------------------------
+    nlp = {c: N.SRMNonlinearParams.calibrated(c) for c in N.CALIBRATIONS}
+    doc.h(1, "SRM, nonlinear: Eq. 12's average torque under the C-PID and the FPID")
+    doc.p(
+        "The chapter derives its small-signal loop (Eq. 14) from Eq. 12, the average torque of the "
+        "quasi-linear model with a flat-topped current, by Eq. 13, and runs Fig. 16 on the small-signal "
+        "loop only. Here Eq. 12 replaces Eq. 14 in Fig. 8's loop (plant `srm-nl`, "
+        "`plants/srm/nonlinear.py`): J dw/dt = T_av(U_s, w) - B w - T_L with the literal inverter and "
+        "the speed filter of Sect. 6.1. The chapter prints none of Eq. 12's quantities; the assumed "
+        "ones (three phases as in the cited Chen & Gu machine, 8 rotor teeth, 15 deg rise, turn-on 3 deg "
+        "before th_1, turn-off at alignment, L_max = 8 L_min, the knee of the quasi-linear flux, current "
+        "chopping below base speed at 1.5 times the no-load flat-top current, a PWM supply of twice the "
+        "loaded voltage) are tagged in the parameters' docstrings. Eq. 12's scale is set by a calibration "
+        "(a reading): under *ku* (the default) Eq. 13's dT/dU_s is the printed k_u = 22.45 N m/V at "
+        "Fig. 16's no-load operating point. The chapter's comparison on this model is looplab's "
+        "addition (the table above); the source row is k_w."
+    )
+    doc.figure(
+        "figures/srm_nonlinear_characteristics.png",
+        "The quasi-linear flux-linkage psi(theta, i) [mWb against A] and torque T(theta, i) [N m against "
+        "mechanical deg] characteristics of one phase (calibration ku); Eq. 12 is m N_r / (2 pi) times the "
+        "area of the loop between the unaligned line and the aligned curve up to the flat-top current.",
+    )
+    doc.table(
+        [
+            "calibration",
+            "C = T w^2 / U_s^2",
+            "L_min uH",
+            "L_max uH",
+            "i_sat A",
+            "i_lim A",
+            "U_dc V",
+            "no-load 100 rad/s: U_s V, k_u, k_w",
+            "loaded: U_s V, k_u, k_w",
+        ],
+        [
+            [
+                ("**default** " if c == N.DEFAULT else "") + c,
+                f"{q.constant():.6g}",
+                f"{1e6 * q.L_min:.4g}",
+                f"{1e6 * q.L_max:.4g}",
+                f"{q.i_sat:.0f}",
+                f"{q.i_lim:.0f}",
+                f"{q.U_dc:.3g}",
+                "{U_s:.4g}, {ku:.4g}, {kw:.3g}".format(**q.steady_state(0.0)),
+                "{U_s:.4g}, {ku:.4g}, {kw:.3g}".format(**q.steady_state(T.FIG16["load"])),
+            ]
+            for c, q in nlp.items()
+        ],
+    )
+    doc.figure(
+        "figures/fig16_srm_nonlinear.png",
+        "Fig. 16's run on the nonlinear SRM: speed [rad/s] against time [s] under the C-PID (dashed) and the "
+        "FPID (solid, the default FPID reading), both calibrations; grey: the small-signal C-PID.",
+    )
+    doc.table(
+        [
+            "calibration",
+            "controller",
+            "status",
+            "overshoot %",
+            "settling s",
+            "dip rad/s",
+            "recovery s",
+            "largest U_s V",
+            "u at a limit, last 5 s %",
+            "gain range % (Kp Ki Kd)",
+        ],
+        [
+            [
+                r["reading"],
+                r["controller"],
+                r["status"],
+                _fmt(r.get("overshoot_pct")),
+                _fmt(r.get("settling_s"), 3),
+                _fmt(r.get("dip")),
+                _fmt(r.get("recovery_s"), 3),
+                _fmt(r.get("U_s_max")),
+                _fmt(r.get("u_at_limit_pct"), 1),
+                " ".join(f"{100 * v:.1f}" for v in r["gain_moved"].values()) if "gain_moved" in r else "-",
+            ]
+            for r in nl_res["rows"]
+        ],
+    )
+    c_ku = next(r for r in nl_res["rows"] if r["calibration"] == N.DEFAULT and not r["fpid"])
+    doc.p(
+        f"Under *{N.DEFAULT}* the C-PID overshoots {c_ku.get('overshoot_pct', float('nan')):.2f} %: the "
+        "comparison's premise (the C-PID overshoots) does not hold on the nonlinear model, whose speed slope "
+        "k_w = 2 (not 0.05) damps the loop and whose torque is capped by the chopping limit at the start. "
+        + "Under *ku-kw* the slope dT/dU_s at Fig. 16's steady state is "
+        + f"{nlp['ku-kw'].steady_state(0.0)['ku']:.4g} N m/V, "
+        + f"{nlp['ku-kw'].steady_state(0.0)['ku'] / 22.45:.2g} times the printed k_u: the loop settles into a "
+        + "limit cycle bounded by the PWM duty (the command at a limit "
+        + ", ".join(
+            f"{r['u_at_limit_pct']:.0f} % ({r['controller']})"
+            for r in nl_res["rows"]
+            if r["calibration"] == "ku-kw" and "u_at_limit_pct" in r
+        )
+        + " of the last 5 s)."
+    )
+
+    # -- the offline tuning (DE as the GA's stand-in) ------------------------------------------
+    doc.h(1, "The initial gains: offline tuning (differential evolution as the GA's stand-in)")
+    doc.p(
+        "Sect. 2 and 5.1: K_p0, K_i0, K_d0 'are the initial PID parameters obtained by NCD or GA'; Sect. 6.1 "
+        "prints 5, 7, 2. Neither the GA's settings nor NCD's constraint bounds are printed. The criterion is "
+        "the chapter's one performance index, Eq. 23's J = e^2 / 2, summed over Fig. 16's run (100 rad/s step, "
+        "50 N m at 10 s, 20 s at 1 ms) of the C-PID on the small-signal loop, computed exactly (zero-order "
+        "hold, matrix powers by doubling; `studies/ch04/tuning.py`). The optimiser is "
+        "`scipy.optimize.differential_evolution`, scipy's well-kept evolutionary optimiser, a stand-in for "
+        "the chapter's GA (not the GA itself), seed 0"
+        + ("" if quick else " (seeds 1 and 2 as a check: their spread is in the table)")
+        + ". Each printed gain is a row: DE's gain against it within half a unit of its last digit."
+    )
+    doc.figure(
+        "figures/tuning_de.png",
+        "Left: the best criterion J [(rad/s)^2] per DE generation (dotted: J at the printed 5, 7, 2). Right: "
+        "Fig. 16's run [rad/s against s] at the printed gains and at DE's.",
+    )
+    doc.table(
+        [
+            "reading",
+            "Kp",
+            "Ki",
+            "Kd",
+            "J at DE's gains",
+            "J at 5, 7, 2",
+            "generations / evaluations",
+            "bound reached",
+            "seed spread (Kp Ki Kd)",
+        ],
+        [
+            [
+                ("**default** " if r["reading"] == T.DEFAULT else "") + r["reading"],
+                f"{r['gains'][0]:.4g}",
+                f"{r['gains'][1]:.4g}",
+                f"{r['gains'][2]:.4g}",
+                f"{r['J']:.6g}",
+                f"{r['J_printed']:.6g}",
+                f"{r['nit']} / {r['nfev']}",
+                "; ".join(r["at_bound"]) or "none",
+                " ".join(f"{v:.2g}" for v in r["seed_spread"]) if len(r["seeds"]) > 1 else "one seed (--quick)",
+            ]
+            for r in tune_res["rows"]
+        ],
+    )
+
     doc.h(1, "BLDC: C-PID against NN-PID (Figs. 18-19)")
     doc.p(
         "Plant: the ARX model Eq. 25 at 1 ms samples (the chapter gives none), a 10 rad/s step, "
@@ -356,6 +597,23 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
     )
     doc.figure("figures/fig18_bldc_speed.png", f"Fig. 18: BLDC speed under NN-PID and C-PID ({B.DEFAULT}).")
     doc.figure("figures/fig19_nnpid_gains.png", f"Fig. 19: the NN-PID's gains ({B.DEFAULT}).")
+    ch = B.ChapterMotorParams()
+    doc.p(
+        "The plant is a reading too. Eq. 25 (the default) is the model Sect. 6.2 says Figs. 18-19 come from. "
+        "The chapter's own Sect. 4.1 model is Eq. 10; Eq. 25 is exactly Eq. 10 stepped by the semi-implicit "
+        "Euler rule (current first, then speed), which fixes three combinations of its parameters; with "
+        "T = 1 ms, k_v = k_t, B/J = 10 1/s and L = 1 mH assumed (`plants.bldc.model.chapter_motor`): "
+        f"R = {ch.R:.4g} ohm, L = {1e3 * ch.L:.3g} mH, k_v = k_t = {ch.kv:.4g} V s/rad, J = {ch.J:.4g} kg m^2, "
+        f"B = {ch.B:.4g} N m s/rad (plant `bldc-eq10`), run here in continuous time (RK4, 10 steps a period). "
+        "The Control Tutorials motor (`bldc-ss`, a documented motor, not the chapter's) is kept as a reading, "
+        "over its own time scale (10 ms periods, 5 s). Both run the default NN-PID and are judged as any "
+        "reading (the table below)."
+    )
+    doc.figure(
+        "figures/fig18_bldc_plants.png",
+        "Fig. 18 on each plant reading: speed [rad/s] against time [s] under the NN-PID (seed 0) and the "
+        "C-PID at its first gains.",
+    )
     doc.h(2, "Claims per reading (seeds reproducing each)")
     doc.table(
         ["reading", "seeds", *[B.SHORT[k] for k in B.CLAIMS]],
@@ -416,6 +674,10 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
                 "best_of_n": best_of["bldc"],
                 "per_reading": {n: f"{v['matched']}/{v['total']}" for n, v in b_sum.items()},
             },
+            "tuning": {
+                "best_of_n": best_of["tuning"],
+                "per_reading": {n: f"{v['matched']}/{v['total']}" for n, v in t_sum.items()},
+            },
         },
         "srm": {
             "default_reading": S.DEFAULT.name,
@@ -427,13 +689,45 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
             "counts": cnt,
             "rows": [_plain(r) for r in rows],
         },
-        "bldc": {"default_reading": B.DEFAULT, "per_reading": per, "rows": [_plain(r) for r in brows]},
+        "srm_nonlinear": {
+            "default_calibration": N.DEFAULT,
+            "calibrations": {
+                c: {
+                    "constant": q.constant(),
+                    "L_min": q.L_min,
+                    "L_max": q.L_max,
+                    "i_sat": q.i_sat,
+                    "i_lim": q.i_lim,
+                    "U_dc": q.U_dc,
+                    "steady_noload": q.steady_state(0.0),
+                    "steady_loaded": q.steady_state(T.FIG16["load"]),
+                }
+                for c, q in nlp.items()
+            },
+            "rows": [_plain(r) for r in nl_res["rows"]],
+        },
+        "tuning": {
+            "optimiser": "scipy.optimize.differential_evolution (a stand-in for the chapter's GA)",
+            "criterion": "Eq. 23 summed over Fig. 16's run: sum_k (100 - omega_k)^2 / 2, k < 20000",
+            "default_reading": T.DEFAULT,
+            "printed": T.PRINTED,
+            "rows": [{k: v for k, v in r.items() if k != "trace"} for r in tune_res["rows"]],
+        },
+        "bldc": {
+            "default_reading": B.DEFAULT,
+            "default_plant": B.DEFAULT_PLANT,
+            "plants": {k: v[0] for k, v in B.PLANTS.items()},
+            "chapter_motor": {k: getattr(ch, k) for k in ("R", "L", "kv", "kt", "J", "B")},
+            "per_reading": per,
+            "rows": [_plain(r) for r in brows],
+        },
         "files": ["report.md", "report.html", "results.json", *sorted(f"figures/{p.name}" for p in figs.glob("*.png"))],
     }
     (out / "results.json").write_text(json.dumps(payload, indent=1, default=float), encoding="utf-8")
     text = [
         f"looplab reproduce ch04: {out}/report.md, report.html ({t_all:.1f} s)",
         f"{headline['text']} (SRM {s_default['matched']}/{s_default['total']}, "
+        f"k_w {kw_default['matched']}/{kw_default['total']}, tuning {t_default['matched']}/{t_default['total']}, "
         f"BLDC {b_default['matched']}/{b_default['total']}; docs/claims.md)",
         *[f"  {r['plant']}: {r['claim']}: {r['verdict']} ({r['ours']})" for r in src_rows],
         f"not the headline: SRM {best_of['srm']['label']}: {best_of['srm']['matched']}/{best_of['srm']['total']} "
