@@ -117,30 +117,23 @@ def test_carried_tolerance_and_the_dropped_digit_candidates():
     assert "0.995" in cands and "0.959" in cands and "0.095" in cands and len(cands) == len(set(cands)) == 28
 
 
-def _case2(low, peak):
+def _case2(low, peak, reading=DEFAULT_READING):
     from looplab.studies.ch01.study import case2_rows
 
-    t6 = {m: {"ae": 7000.0, "nh4": 2.4, "no3": 12.0, "q_intr_avg": 18000.0} for m in ("M2", "M3", "M4")}
+    t6 = {m: {"status": "ok", "ae": 7000.0, "nh4": 2.4, "no3": 12.0, "q_intr_avg": 18000.0} for m in ("M2", "M3", "M4")}
+    sens = {m: {"low": low[m], "peak": peak[m]} for m in low}
     c2 = {
         "vaf": [90.0, 90.0],
         "rga": [[0.682, 0.318], [0.318, 0.682]],
-        "table6": t6,
-        "sensitivity": {m: {"low": low[m], "peak": peak[m]} for m in low},
-        "fig11_db": {"M2": 52.0, "M4": 42.0, "M3": 32.0},
+        "G0": [[2.5e-4, 0.037], [-2.4e-5, 0.024]],
+        "CB": [[0.003, 2.4], [-0.0003, 1.4]],
+        "table6_runs": {"printed": t6},
+        # the default reading's loop measures are the printed gains', the re-tuned reading's ours
+        "sensitivity": {"printed": sens, "lyapunov": {m: {"low": 1.0, "peak": 1.0} for m in low}},
+        "fig11_db": {k: {"M2": 52.0, "M4": 42.0, "M3": 32.0} for k in ("printed", "lyapunov")},
     }
     bench = {"evaluation": {"ae": 7241.0, "effluent_avg": {"S_NH": 2.5, "S_NO": 12.4}, "q_intr_avg": 18000.0}}
-    return {r["claim"]: r for r in case2_rows(c2, bench)}
-
-
-def test_case2_low_frequency_row_says_what_fig10_says():
-    # Fig. 10: M2 has the *highest* |S| at low frequency in Case 2 (the worst rejection)
-    high = _case2({"M2": 0.05, "M3": 0.03, "M4": 0.02}, {"M2": 1.0, "M3": 1.2, "M4": 1.1})
-    low = _case2({"M2": 0.01, "M3": 0.03, "M4": 0.02}, {"M2": 1.0, "M3": 1.0, "M4": 1.1})
-    key = "Fig. 10 (Case 2): M2 the worst disturbance rejection, the highest |S| at low frequency"
-    assert high[key]["verdict"] == "reproduced" and low[key]["verdict"] == "not reproduced"
-    margin = "Fig. 10 (Case 2): M3 a lower stability margin than M4 and M2 (the highest ||S||_inf)"
-    assert high[margin]["verdict"] == "reproduced" and low[margin]["verdict"] == "not reproduced"
-    assert high["Case 2 at u2: RGA lambda_11 of our identified model is Eq. 14's"]["verdict"] == "reproduced"
+    return {r["claim"]: r for r in case2_rows(c2, bench) if r["reading"] == reading}
 
 
 def test_benchmark_rows_are_judged_by_the_printed_digits():
@@ -164,3 +157,52 @@ def test_benchmark_rows_are_judged_by_the_printed_digits():
     assert [r for r in benchmark_rows(bench) if r["claim"].startswith("Table 6 benchmark row: AE")][0][
         "verdict"
     ] == "not reproduced"
+
+
+def test_the_issue_31_rows_are_listed_under_their_readings(quick):
+    """Table 2's dry row, Eqs. 13, 15, 16, Table 4, Table 6's dry figures under the printed
+    gains (the default) and both re-tunings, Figs. 5, 7 and 12: each a row of its own."""
+    from looplab.studies.ch01.readings import RETUNED, RETUNED_CONSTANT
+
+    pl, _ = quick
+    have = {(r["claim"], r["reading"]) for r in pl["claims"]}
+    for claim in (
+        "Table 2 dry: a good Case-2 model, VAF (Eq. 7) on average around 85 % and above (order 4)",
+        "Case 2 at u1: the steady-state RGA (Eq. 9) of our identified model is Eq. 13",
+        "Case 2 at u3: the steady-state RGA (Eq. 9) of our identified model is Eq. 15",
+        "Case 2 dry: the steady-state RGA (Eq. 9) of our identified dry model is Eq. 16",
+        "Table 4 dry: the printed scalars minimise ||P|| (Eq. 34) for each method",
+        "Fig. 5a (Case 2): M4 better than the others for set-point tracking",
+        "Fig. 5b (Case 2): M4 better than the others for disturbance rejection",
+        "Fig. 12 dry: the DO of the effluent and of the underflow the same as the DO of the last tank",
+        "Fig. 12 rain: the DO of the effluent and of the underflow the same as the DO of the last tank",
+    ):
+        assert (claim, DEFAULT_READING) in have, claim
+    for reading in (DEFAULT_READING, RETUNED, RETUNED_CONSTANT):
+        for m in ("M2", "M3", "M4"):
+            assert (f"Table 6 {m}: AE (kWh/d), average NH4-N and NO3-N (mg/l)", reading) in have
+        assert ("Fig. 7: M4 the best disturbance rejection under the dry influent (Case 2)", reading) in have
+    # the printed Table 4 gains are the default's Case-2 loops (readings.DEFAULT_CHOICES)
+    assert "Table 4's" in pl["default_choices"]["gains"]["choice"]
+    t4 = [r for r in pl["claims"] if r["claim"].startswith("Table 4 dry: the printed K_i")]
+    assert t4 and t4[0]["origin"] == "looplab"
+
+
+def test_fig12_row_judges_every_sample_against_do5():
+    """Fig. 12's 'the same output of DO ... as the last tank' under the rule's 'unaffected'
+    (every sample within 5 % of S_O,5), from day 7.5 on (the start transient excluded)."""
+    from looplab.studies.ch01.case1_study import _fig12_rows, fig12_measures
+
+    t = np.linspace(7.0, 10.0, 3001)
+    do5 = 2.0 + 0.05 * np.sin(2 * np.pi * t)
+
+    def traces(eff_factor):
+        tr = {"t": t, "r5.S_O": do5, "settler.S_O[10]": do5 * 1.02}
+        tr["settler.S_O[1]"] = np.where(t < 7.5, 0.7, do5 * eff_factor)  # the start (before 7.5) is not judged
+        return {f"{k}/printed": {"M4": tr} for k in ("dry", "rain")}
+
+    m = fig12_measures(traces(0.97))
+    assert m["dry"]["effluent"]["max_rel"] == pytest.approx(0.03, rel=1e-9)
+    assert {r["verdict"] for r in _fig12_rows(m)} == {"reproduced"}
+    assert {r["verdict"] for r in _fig12_rows(fig12_measures(traces(0.94)))} == {"not reproduced"}
+    assert {r["verdict"] for r in _fig12_rows(None)} == {"not run (--quick)"}

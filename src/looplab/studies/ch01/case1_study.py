@@ -378,6 +378,8 @@ def run_case1(x_ol, u_ol, out: Path, quick: bool = False, backend: str = "numba"
         own = {m: (e["kp"], e["ki"]) for m, e in tun30[kind].items()}
         rej[f"{kind}/own{ALT_LABEL}"], _ = rejection_runs(own, x7, u_ol, kind, backend)
     data["rejection"] = rej
+    data["fig12"] = fig12_measures(rtraces)
+    data["_fig2"] = _fig2_traces(ex, models)
     data["figures"] = case1_figures(syss, models, lin["lin"], tunings, traces, rtraces, out)
     return rows + case1_rows(data), data
 
@@ -414,7 +416,22 @@ def case1_rows(d: dict | None) -> list:
         for suffix, (reading, how) in REJECTION_READINGS.items():
             rows.append(_rejection_row(kind, get("rejection", f"{kind}/{suffix}"), reading, how, get("tunings", kind)))
     rows.append(m4_summary_row(rows, quick=d is None))
+    rows += _fig12_rows(get("fig12"))
     return rows
+
+
+def _fig2_traces(ex: dict, models: dict) -> dict:
+    """Fig. 2a-b: DO4 measured and simulated (the u+d model from x = 0) over the held-out
+    quarter of the dry and rain excitations, deviations from the trend (mg/l)."""
+    from ...identification.subspace import detrend
+
+    out = {}
+    for kind in ("dry", "rain"):
+        d = ex[kind]
+        n = int(len(d["u"]) * 0.75)
+        uv = detrend(np.hstack([d["u"], d["d"]])[n:])
+        out[kind] = {"t": d["t"][n:], "y": detrend(d["y"][n:])[:, 1], "yhat": models[kind + "+d"].simulate(uv)[:, 1]}
+    return out
 
 
 def _identify(ex: dict) -> tuple[dict, dict]:
@@ -1157,8 +1174,64 @@ def rejection_runs(gains: dict, x7, u_ol, kind: str, backend: str) -> tuple[dict
         rms = [float(np.sqrt(np.mean((r - res.signals[o][sel]) ** 2))) for o, r in zip(C.Y1, C.SET_POINTS)]
         sat = [float(res.metrics["inputs"][C.INPUTS[j]]["saturated_fraction"]) for j in C.U1_INDEX]
         out[meth] = {"status": "ok", "rms": rms, "rms_total": float(np.sqrt(np.mean(np.square(rms)))), "saturated": sat}
-        traces[meth] = {"t": res.time + start, **{o: res.signals[o] for o in C.Y1}}
+        traces[meth] = {"t": res.time + start, **{o: res.signals[o] for o in C.Y1 + FIG12_EXTRA}}
     return out, traces
+
+
+#: Fig. 12's traces beside DO3-5: the anoxic tanks' DO, the effluent's (the settler's top
+#: layer) and the underflow's (its bottom layer); the settler is non-reactive
+FIG12_EXTRA = ("r1.S_O", "r2.S_O", "settler.S_O[1]", "settler.S_O[10]")
+FIG12_UNAFFECTED = margin("unaffected").value
+
+
+def fig12_measures(rtraces: dict) -> dict:
+    """Fig. 12: under M4 with Table 3's printed gains of each influent (the default's Fig. 6
+    runs), the largest |S_O - S_O,5| / S_O,5 of the effluent and the underflow over days
+    7.5-10, sample by sample, and their means there."""
+    out = {}
+    for kind in ("dry", "rain"):
+        tr = rtraces.get(f"{kind}/printed", {}).get("M4")
+        if tr is None:
+            out[kind] = {"status": "M4's run failed"}
+            continue
+        sel = tr["t"] >= REJECT[2]
+        ref = tr["r5.S_O"][sel]
+        e = {"status": "ok", "DO5_mean": float(ref.mean())}
+        for name, key in (("effluent", "settler.S_O[1]"), ("underflow", "settler.S_O[10]")):
+            x = tr[key][sel]
+            e[name] = {"max_rel": float(np.max(np.abs(x - ref) / ref)), "mean": float(x.mean())}
+        out[kind] = e
+    return out
+
+
+def _fig12_rows(m: dict | None) -> list:
+    rows = []
+    for kind in ("dry", "rain"):
+        res = None
+        if m is not None:
+            e = m[kind]
+            if e.get("status") != "ok":
+                res = (e.get("status", "-"), False, "")
+            else:
+                worst = max(e["effluent"]["max_rel"], e["underflow"]["max_rel"])
+                res = (
+                    f"largest |S_O - S_O,5| / S_O,5: effluent {100 * e['effluent']['max_rel']:.2f} %, underflow "
+                    f"{100 * e['underflow']['max_rel']:.2f} % (means {e['effluent']['mean']:.3f}, "
+                    f"{e['underflow']['mean']:.3f} against DO5 {e['DO5_mean']:.3f} mg/l)",
+                    worst <= FIG12_UNAFFECTED,
+                    f"M4 with Table 3's printed {kind} gains, days {REJECT[2]:g}-{REJECT[1]:g}, every 30-s sample; "
+                    "effluent: the settler's top layer, underflow: its bottom layer",
+                )
+        rows.append(
+            row(
+                f"Fig. 12 {kind}: the DO of the effluent and of the underflow the same as the DO of the last tank",
+                where="Sect. 5.2, Fig. 12",
+                source_value="the same as DO5",
+                tolerance=margin_text("unaffected") + "; here every sample within 5 % of S_O,5 at the same time",
+                result=res,
+            )
+        )
+    return rows
 
 
 def case1_figures(syss, models, lin, tunings, traces, rtraces, out: Path) -> list:
@@ -1268,4 +1341,9 @@ def case1_figures(syss, models, lin, tunings, traces, rtraces, out: Path) -> lis
         fig.savefig(out / "case1_rejection.png", dpi=100)
         plt.close(fig)
         names.append(("case1_rejection.png", "Case 1 disturbance rejection (Fig. 6's runs): DO5 under dry and rain"))
+    from .figures import fig12
+
+    f12 = fig12(rtraces, out)
+    if f12:
+        names.append(f12)
     return names

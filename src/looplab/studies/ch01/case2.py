@@ -30,16 +30,25 @@ TS = 1.0 / 3000.0  # the engine's period (28.8 s, so that SAMPLE is 30 periods)
 SET_POINTS = {"r2.S_NO": 1.0, "r5.S_O": 2.0}
 
 
-def operating_point(x_ol: np.ndarray, u_op=U2, n_steps: int = 10) -> tuple[np.ndarray, np.ndarray]:
+def operating_point(x_ol: np.ndarray, u_op=U2, n_steps: int = 10, tries: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """The open-loop equilibrium at ũ (K_La3,4 = 240 1/d), by Newton continuation from the
-    open-loop steady state ``x_ol``. Returns (x, commands)."""
+    open-loop steady state ``x_ol`` in ``n_steps`` equal steps of the commands (twice as
+    many, up to ``tries`` times, where a step's Newton polish does not converge: ũ3's
+    Q_intr needs 20). Returns (x, commands)."""
     u0 = open_loop_commands()
     u1 = u0.copy()
     u1[5], u1[4] = u_op
-    x = np.asarray(x_ol, dtype=float)
-    for k in range(1, n_steps + 1):
-        x = polish(x, u0 + (u1 - u0) * k / n_steps)
-    return x, u1
+    for attempt in range(tries):
+        n = n_steps * 2**attempt
+        x = np.asarray(x_ol, dtype=float)
+        try:
+            for k in range(1, n + 1):
+                x = polish(x, u0 + (u1 - u0) * k / n)
+            return x, u1
+        except RuntimeError:
+            if attempt == tries - 1:
+                raise
+    raise AssertionError("unreachable")
 
 
 def excite(x_op, u_op, days: float, amp=(0.1, 0.1), seed: int = 1, backend: str = "numba"):
@@ -72,13 +81,63 @@ def excite(x_op, u_op, days: float, amp=(0.1, 0.1), seed: int = 1, backend: str 
     return u, y
 
 
-def identify_case2(u, y, order: int = 4, block_rows: int = 10, fit_fraction: float = 0.75):
-    """The model from the first ``fit_fraction`` of the data, VAF (Eq. 7) on the rest."""
+def excite_window(
+    x_start, u_op, kind: str, window: tuple, amp=(0.1, 0.1), hold: int = 5, seed: int = 1, backend: str = "numba"
+) -> dict:
+    """Case 1's excitation path (``case1.excite``) on Case 2's inputs: PRBS on (Q_intr,
+    K_La5) around ``u_op`` (the commands) over ``window`` (days of influent ``kind``) from
+    ``x_start``, the state at the window's start; sampled at ``SAMPLE``: inputs ``u`` (n, 2),
+    outputs ``y`` (n, 2: S_NO,2, S_O,5), the measured disturbances ``d`` (n, 3: Q_in,
+    S_NH,in, S_S,in; the chapter's B_d, Sect. 4) and the influent days ``t``."""
+    from .case1 import D1
+
+    t0, t1 = window
+    n = int(round((t1 - t0) / SAMPLE))
+    u_op = np.asarray(u_op, dtype=float)
+    e = prbs(n, 2, hold=hold, seed=seed) * np.array([amp[0] * u_op[5], amp[1] * u_op[4]])
+    F = np.zeros((len(INPUTS), len(OUTPUTS)))
+    ref = np.zeros((n, len(OUTPUTS)))
+    for i, j in enumerate(U2_INDEX):
+        F[j, OUTPUTS.index(Y2[i])] = 1.0
+        ref[:, OUTPUTS.index(Y2[i])] = e[:, i]
+    ctrl = reference_feedforward(F, u_op, TS, name="prbs")
+    sig, dt = influent(kind)
+    first = int(round(t0 / dt))
+    per = int(round(SAMPLE / TS))
+    res = simulate_system(
+        bsm1_system(x0=x_start),
+        ctrl,
+        recorded(OUTPUTS, ref, SAMPLE),
+        Run(duration=n * SAMPLE, substeps=1, integrator="rosenbrock", decimate=per),
+        dist=Disturbances(signal=np.ascontiguousarray(sig[first:]), signal_dt=dt),
+        backend=backend,
+    )
+    if res.status != "ok":
+        raise RuntimeError(f"Case 2 {kind} excitation run {res.status} at t = {res.metrics['t_stop']:g} d")
+    u = np.column_stack([res.signals[INPUTS[j]] for j in U2_INDEX])
+    y = np.column_stack([res.signals[o] for o in Y2])
+    d = np.column_stack([res.signals[k] for k in D1])
+    return {"u": u[:n], "y": y[:n], "d": d[:n], "t": res.time[:n] + t0}
+
+
+def identify_case2(u, y, order: int = 4, block_rows: int = 10, fit_fraction: float = 0.75, d=None):
+    """The model from the first ``fit_fraction`` of the data, VAF (Eq. 7) on the rest
+    (simulated from x = 0). ``d`` (n, k): measured disturbances, inputs after (Q_intr,
+    K_La5) (Eq. 4; Case 1's ``u+d``)."""
+    if d is not None:
+        u = np.hstack([u, d])
     n = int(len(u) * fit_fraction)
     m = identify(u[:n], y[:n], order, SAMPLE, block_rows=block_rows)
     uv = detrend(u[n:])
     yv = detrend(y[n:])
     return m, vaf(yv, m.simulate(uv))
+
+
+def plant_part(m):
+    """The continuous model from (Q_intr, K_La5) only (``B_p``), a python-control state space."""
+    import control
+
+    return control.ss(m.Ac, m.Bc[:, :2], m.C, np.zeros((2, 2)))
 
 
 def embed_gains(kp_loops, ki_loops, inputs, outputs) -> tuple[np.ndarray, np.ndarray]:

@@ -32,18 +32,25 @@ DEFAULT_CHOICES = {
         "hypothesis, which the printed K supports and the text does not state",
     ),
     "gains": (
-        "Case 1's closed loops (Table 5, Figs. 6, 9, 11, the noise runs) run Table 3's printed gains "
-        "(eps K_i, rho K_c, rho K, eps K of each column) on our plant; Case 2 (Table 6, Fig. 10) runs "
-        "the chapter's procedure on our own identification at u2 (Eq. 34), the only Case-2 loop run here",
-        "the printed gains are the chapter's own controllers as printed; they were designed on a "
+        "the closed loops run the chapter's printed gains (eps K_i, rho K_c, rho K, eps K of each column) "
+        "on our plant: Table 3's in Case 1 (Table 5, Figs. 6, 9, 11, 12, the noise runs), Table 4's in "
+        "Case 2 (the dry column in Table 6 and Fig. 7; the constant column in Figs. 5 and 10 and Fig. 11 "
+        "read as Case 2, on our u2 model)",
+        "the printed gains are the chapter's own controllers as printed; Table 3's were designed on a "
         "constant model that our plant reproduces (our linearised G(0)^-1 is Table 3's constant K_i "
-        "within 6 %); a re-tuning rests on our identification and on what Eqs. 26-34 leave open",
+        "within 6 %); a re-tuning rests on our identification and on what Eqs. 26-34 leave open. "
+        "(Case 2 took this choice once Table 4's gains were run, issue 31; before, our u2 tuning was "
+        "its only loop: that is now the reading 'gains re-tuned: the constant model's tuning')",
     ),
     "identification": (
         "the dry and rain models identified around the open-loop point (K_La 240/240/84 1/d) with "
-        "PRBS +-10 % of K_La, the procedure of the constant model; measured influent as inputs (Eq. 4)",
+        "PRBS +-10 % of K_La, the procedure of the constant model; measured influent as inputs (Eq. 4); "
+        "Case 2's dry model the same path around u2's commands (Q_intr 58104 m3/d, K_La5 210 1/d), "
+        "days 7-14 of the dry file",
         "the chapter states one procedure for its three models, and its constant model sits at the "
-        "open-loop point (Table 3's K_i is our G(0)^-1 there within 6 %, 27 % at the set points)",
+        "open-loop point (Table 3's K_i is our G(0)^-1 there within 6 %, 27 % at the set points); "
+        "Case 2's design point is u2 (Sect. 3.1.1), and at its 0.01-d sampling Case 1's days 7-11 "
+        "hold 400 samples, days 7-14 700",
     ),
     "benchmark": (
         "the benchmark row by Copp (2002)'s protocol: constant influent to steady state, 14 days of "
@@ -84,9 +91,12 @@ READINGS = {
     ALPHA_REREAD: "each printed alpha read with one digit restored: of the numbers one inserted digit away from "
     "it, the one whose Eq. 25 K is nearest the printed K (Case 1 dry 0.95 -> 0.995, rain 0.96 -> 0.996; each row "
     "names its alpha)",
-    RETUNED: "Case 1's closed loops with M1-M4 tuned by Eq. 34 on our identified model (Table 3's scalars the start), "
-    "not Table 3's gains; M4's alpha held at Table 3's, for dry and rain the re-read 0.995/0.996",
-    RETUNED_CONSTANT: "Fig. 6's runs with the constant model's Eq.-34 tuning",
+    RETUNED: "the closed loops with the designs tuned by Eq. 34 on our identified model of the condition, not the "
+    "printed gains: Case 1 M1-M4 from Table 3's scalars (M4's alpha held at Table 3's, for dry and rain the "
+    "re-read 0.995/0.996); Case 2 M2-M4 from Table 4's dry scalars, on our dry model (Table 6, Fig. 7) and our "
+    "u2 model (Figs. 5, 10, 11)",
+    RETUNED_CONSTANT: "Fig. 6's runs (Case 1) and Table 6's and Fig. 7's (Case 2) with the constant model's Eq.-34 "
+    "tuning (Case 2: our u2 model, from Table 4's dry scalars)",
     AT_SETPOINTS: "dry and rain identified around the set-point state (K_La 222.9/274.1/137.7 1/d) with PRBS "
     "+-30 % of those K_La",
     BENCH_EQUILIBRIUM: "the benchmark row from the closed-loop equilibrium of the constant influent, ideal "

@@ -1,5 +1,6 @@
 """Chapter 1's reproduction: the printed numbers checked, BSM1 against bsm2-python, the
-benchmark row, and Case 2 (identification, RGA, M2/M3/M4, Table 6) on looplab's BSM1.
+benchmark row, and Case 2 (identifications at u1, u2, u3 and dry, RGA, Table 4's printed gains and
+our M2/M3/M4, Table 6, Figs. 5, 7, 10) on looplab's BSM1; Figs. 2 and 12 from the Case 1 runs.
 
 Every claims row follows the one rule (docs/claims.md): its tolerance (the printed digits,
 or the margin of the text's word), its reading and its origin (the chapter's claim, or a
@@ -23,6 +24,16 @@ import numpy as np
 from ...core.jsonable import to_jsonable
 from ...report.claims import NOT_REPRODUCED, NOT_RUN_QUICK, readings_summary, score, within_printed
 from .case1_study import EQ_RGA_PRINTED, TABLE3_PRINTED
+from .case2_study import (
+    CONSTANT_READINGS,
+    EQ_NO2,
+    EQ_RGA2_PRINTED as EQ_RGA2_ALL,
+    FIG7_DAYS,
+    TABLE2,
+    TABLE4_PRINTED,
+    TABLE6_READINGS,
+    case2_more_rows,
+)
 from .readings import (
     ALPHA_REREAD,
     BENCH_EQUILIBRIUM,
@@ -30,30 +41,16 @@ from .readings import (
     DEFAULT_READING,
     FIG11_CASE2,
     READINGS,
+    both,
     carried,
     digit_insertions,
     half_unit,
-    margin,
     margin_text,
     printed_matrix,
     row,
 )
 
-# the chapter's printed Case-2 numbers (Table 4, Eqs. 14 and 16)
-TABLE4_PRINTED = {
-    "constant": {
-        "K_c": ("181.673 29.368", "1.627 0.511"),
-        "K_i": ("3427 -5302", "3.5 36.9"),
-        "K4": ("1694.5 -564.1", "11.3 8.7"),
-        "alpha": "0.988",
-    },
-    "dry": {
-        "K_c": ("283.386 -494.794", "0.058 0.635"),
-        "K_i": ("5642.8 6996", "2.2 7.5"),
-        "K4": ("4483.1 4624.4", "1.7 6.2"),
-        "alpha": "0.985",
-    },
-}
+# the chapter's printed Case-2 numbers (Table 4, Eqs. 13-16: case2_study)
 EQ_RGA2_PRINTED = {"constant": ("0.682 0.318", "0.318 0.682"), "dry": ("1.558 -0.558", "-0.558 1.558")}
 EQ_RGA2_NO = {"constant": 14, "dry": 16}
 EQ_RGA1_PRINTED = EQ_RGA_PRINTED  # Eqs. 10-12 (case1_study)
@@ -70,12 +67,6 @@ TABLE6_PCT_PRINTED = {
     "M2": ("-9.8", "+19.8", "+0.4"),
     "M3": ("-11.7", "-10.3", "+16.8"),
     "M4": ("-11.9", "-4.6", "-3.2"),
-}
-# the chapter's Case-2 dry-model scalars (Table 4), the starting point of our tuning
-TABLE4_DRY = {
-    "M2": {"rho": 31.038, "eps": 117.231},
-    "M3": {"rho": 4000.0, "eps": 1326700.0},
-    "M4": {"rho": 25.0, "eps": 3183.0, "alpha": 0.985},
 }
 QUANTITIES = ("AE", "NH4", "NO3")
 
@@ -294,70 +285,64 @@ def benchmark_rows(bench: dict | None) -> list:
     return rows
 
 
-def case2(x_ol: np.ndarray, backend: str) -> dict:
-    """Case 2 on our identification at u2: the model, M2-M4 tuned by Eq. 34 from Table 4's
-    dry scalars, and Table 6's dry runs."""
-    from ...analysis.interaction import rga_steady_state, singular_values
+def case2(x_ol: np.ndarray, backend: str) -> tuple[dict, dict]:
+    """Case 2 on our identifications: the model at u2 (Table 2 constant, Eq. 14), at u1 and
+    u3 (Eqs. 13, 15) and under the dry influent (Table 2 dry, Eq. 16); Table 4's printed gains
+    and M2-M4 tuned by Eq. 34 (from Table 4's dry scalars) on our u2 and dry models; Table 6's
+    dry runs under each (case2_study.TABLE6_READINGS); Fig. 5's runs and Fig. 10's loop
+    measures under the printed constant gains and our u2 tuning. Returns the data and the
+    traces of the figures (not in ch01.json)."""
     from ...plants.bsm1.simulate import DefaultControl, closed_loop_steady_state
-    from ...tuning.mimo_pi import dc_gain, optimise_scalars
     from . import case2 as C
+    from . import case2_study as S
 
     x_op, u_op = C.operating_point(x_ol)
-    u, y = C.excite(x_op, u_op, 8.0, backend=backend)
+    u, y = C.excite(x_op, u_op, S.EXCITE_DAYS, backend=backend)
     m, v = C.identify_case2(u, y)
     sys = m.continuous()
-    L = rga_steady_state(sys)
-    G0 = dc_gain(m.Ac, m.Bc, m.C)
-    w = np.logspace(-1, 3, 200)
-    sv = singular_values(sys, w)
-    wb = float(w[np.argmax(sv[:, 0] < sv[0, 0] / np.sqrt(2))]) if (sv[:, 0] < sv[0, 0] / np.sqrt(2)).any() else 1.0
-    x_cl, kla5, q_intr = closed_loop_steady_state(x_ol, DefaultControl(), backend=backend)
-    results = {"vaf": v.tolist(), "rga": L.tolist(), "G0": G0.tolist(), "CB": (m.C @ m.Bc).tolist(), "w_b": wb}
-    t6 = {}
-    for meth in ("M2", "M3", "M4"):
-        start = dict(TABLE4_DRY[meth])
-        if meth == "M3":
-            start["w_b"] = wb
-        g, cost = optimise_scalars(sys, meth, start, q=1e6, r=1e-3)
-        gains = C.gains_on_bsm1(g.kp, g.ki, None)
-        res, ev = C.dry_run(gains, x_cl, kla5, q_intr, backend=backend, name=meth)
-        entry = {"rho": g.rho, "eps": g.eps, "kp": g.kp.tolist(), "ki": g.ki.tolist(), "cost": cost, **g.extra}
-        if ev is None:
-            entry["status"] = res.status
-        else:
-            entry.update(
-                {
-                    "ae": ev["ae"],
-                    "nh4": ev["effluent_avg"]["S_NH"],
-                    "no3": ev["effluent_avg"]["S_NO"],
-                    "q_intr_avg": ev["q_intr_avg"],
-                    "eq": ev["eq"],
-                }
-            )
-        t6[meth] = entry
-    results["table6"] = t6
+    results = S._model_data(m, sys, v)
+    wb = S.bandwidth(sys)
+    results["w_b"] = wb
     results["model"] = {"Ac": m.Ac.tolist(), "Bc": m.Bc.tolist(), "C": m.C.tolist()}
-    designs = {k: {"kp": e["kp"], "ki": e["ki"]} for k, e in t6.items()}
+    results["points"] = S.identify_points(x_ol, backend=backend)
+    dry, sys_dry, fig2c = S.identify_dry(x_ol, backend=backend)
+    results["dry_model"] = dry
+    tun_u2 = S.tune_on(sys, wb)
+    tun_dry = S.tune_on(sys_dry, dry["w_b"])
+    results["table4_tunings"] = {"constant": tun_u2, "dry": tun_dry}
+    x_cl, kla5, q_intr = closed_loop_steady_state(x_ol, DefaultControl(), backend=backend)
+    gains6 = {
+        "printed": S.printed_gains("dry"),
+        "own": {k: (e["kp"], e["ki"]) for k, e in tun_dry.items()},
+        "constant-model": {k: (e["kp"], e["ki"]) for k, e in tun_u2.items()},
+    }
+    t6, t6_traces = {}, {}
+    for key, g in gains6.items():
+        t6[key], t6_traces[key] = S.dry_runs(g, x_cl, kla5, q_intr, backend=backend)
+    results["table6_runs"] = t6
+    gains_c = {"printed": S.printed_gains("constant"), "lyapunov": gains6["constant-model"]}
+    u_cl = u_op.copy()
+    u_cl[4], u_cl[5] = kla5, q_intr
+    f5, f5_traces = {}, {}
+    for key, g in gains_c.items():
+        f5[key], f5_traces[key] = S.fig5_runs(g, x_op, u_op, x_cl, u_cl, backend=backend)
+    results["fig5"] = f5
+    designs = {key: {k: {"kp": kp, "ki": ki} for k, (kp, ki) in g.items()} for key, g in gains_c.items()}
+    results["sensitivity"] = {key: low_frequency_sensitivity(sys, d) for key, d in designs.items()}
+    results["fig11_db"] = {key: fig11_case2_levels(sys, d) for key, d in designs.items()}
     try:
         results["figures"] = case2_figures(sys, designs, _OUT[0])
     except (ValueError, np.linalg.LinAlgError) as exc:  # a figure must not sink the study
         results["figures_error"] = str(exc)
-    results["sensitivity"] = low_frequency_sensitivity(sys, designs)
-    results["fig11_db"] = fig11_case2_levels(sys, t6)
-    return results
+    traces = {"fig2c": fig2c, "table6": t6_traces, "fig5": f5_traces}
+    return results, traces
 
 
 def case2_rows(c2: dict | None, bench: dict | None) -> list:
-    """Case 2's rows (Table 2, Eq. 14, Table 6 and its text, Fig. 10, Fig. 11 read as Case 2)
-    on our identification and tuning; ``c2`` None: not run."""
+    """Case 2's rows (Table 2, Eqs. 13-16, Table 4, Table 6 and its text, Figs. 5, 7 and 10,
+    Fig. 11 read as Case 2); ``c2`` None: not run."""
     from .case1_study import VAF_FLOOR, fig11_rows
 
-    t6 = None if c2 is None else c2["table6"]
-    done = [] if t6 is None else [k for k in t6 if "ae" in t6[k]]
-    base = None
-    if bench is not None:
-        b = bench["evaluation"]
-        base = (b["ae"], b["effluent_avg"]["S_NH"], b["effluent_avg"]["S_NO"])
     rows = []
     res = None
     if c2 is not None:
@@ -390,142 +375,52 @@ def case2_rows(c2: dict | None, bench: dict | None) -> list:
             result=res,
         )
     )
-    for meth in ("M2", "M3", "M4"):
+    rows += case2_more_rows(c2, bench)
+    for key, (reading, how) in CONSTANT_READINGS.items():
+        lf = None if c2 is None else c2["sensitivity"][key]
         res = None
-        if t6 is not None and base is not None:
-            e = t6[meth]
-            if "ae" not in e:
-                res = (f"run {e['status']}", False, "the dry run failed")
-            else:
-                pct = [100 * (e["ae"] / base[0] - 1), 100 * (e["nh4"] / base[1] - 1), 100 * (e["no3"] / base[2] - 1)]
-                e["pct"] = pct
-                oks = [within_printed(p, s)[0] for p, s in zip(pct, TABLE6_PCT_PRINTED[meth])]
-                res = (
-                    ", ".join(f"{p:+.2f}" for p in pct),
-                    all(oks),
-                    f"AE {e['ae']:.0f} kWh/d, NH4 {e['nh4']:.3f}, NO3 {e['no3']:.3f} mg/l against our benchmark run "
-                    "from the same start (the constant-influent equilibrium); our identification and Eq.-34 tuning",
-                )
+        if lf is not None:
+            top = max(lf, key=lambda k: lf[k]["low"])
+            res = (
+                ", ".join(f"{k} {v['low']:.3f}" for k, v in lf.items()) + f" (highest {top})",
+                top == "M2",
+                f"sigma_max S at 0.1 rad/d on our u2 model; {how}",
+            )
         rows.append(
             row(
-                f"Table 6 {meth}: AE, NH4, NO3 against the benchmark, %",
-                where="Table 6",
-                source_value=", ".join(TABLE6_PCT_PRINTED[meth]),
-                tolerance="+-0.05 (printed digits), each",
+                "Fig. 10 (Case 2): M2 the worst disturbance rejection, the highest |S| at low frequency",
+                where="Sect. 5.1, Fig. 10",
+                source_value="M2 highest",
+                tolerance="the order (no qualitative word)",
                 result=res,
+                reading=reading,
             )
         )
-    res = None
-    if t6 is not None and base is not None:
-        res = (
-            ", ".join(f"{k} {t6[k]['ae']:.0f}" for k in done) + f" against {base[0]:.0f} kWh/d",
-            len(done) == 3 and all(t6[k]["ae"] < base[0] for k in done),
-            "",
-        )
-    rows.append(
-        row(
-            "Sect. 5.2: a lower aeration energy with MPID (M2, M3, M4 each below the benchmark)",
-            where="Sect. 5.2, Table 6",
-            source_value="M2, M3, M4 < benchmark",
-            tolerance="the direction (no qualitative word)",
-            result=res,
-        )
-    )
-    res = None
-    if t6 is not None and base is not None:
-        e = t6["M4"]
-        res = (
-            "M4 NH4 "
-            + (f"{e['nh4']:.3f}, NO3 {e['no3']:.3f}" if "nh4" in e else e.get("status", "-"))
-            + f" against {base[1]:.3f}, {base[2]:.3f} mg/l",
-            "nh4" in e and e["nh4"] < base[1] and e["no3"] < base[2],
-            "",
-        )
-    rows.append(
-        row(
-            "Sect. 5.2: better nitrogen removal with M4, both NH4 and NO3 below the benchmark's",
-            where="Sect. 5.2, Table 6",
-            source_value="M4 NH4, NO3 < benchmark",
-            tolerance="the direction (no qualitative word)",
-            result=res,
-        )
-    )
-    res = None
-    if t6 is not None:
-        best = min(done, key=lambda k: t6[k]["ae"]) if done else None
-        res = (str(best), best == "M4", ", ".join(f"{k} {t6[k]['ae']:.1f}" for k in done) + " kWh/d")
-    rows.append(
-        row(
-            "Table 6: M4 the lowest AE of the MPID designs",
-            where="Table 6",
-            source_value="M4",
-            tolerance="the order (no qualitative word)",
-            result=res,
-        )
-    )
-    res = None
-    if t6 is not None and bench is not None:
-        qb = bench["evaluation"]["q_intr_avg"]
-        if "M3" in done:
-            q3 = t6["M3"]["q_intr_avg"]
+        res = None
+        if lf is not None:
+            top = max(lf, key=lambda k: lf[k]["peak"])
             res = (
-                f"mean Q_intr {q3:.0f} against the benchmark's {qb:.0f} m3/d (ratio {qb / q3:.2f})",
-                qb / q3 >= margin("much").value,
-                "",
+                ", ".join(f"{k} {v['peak']:.4f}" for k, v in lf.items()) + f" (highest {top})",
+                top == "M3",
+                f"||S||_inf over 0.1-1e4 rad/d on our u2 model; {how}",
             )
-        else:
-            res = ("M3's run failed", False, "")
-    rows.append(
-        row(
-            "Sect. 5: M3 'has no control on S_NO2', evident from the low value of Q_intr",
-            where="Sect. 5 (Fig. 7)",
-            source_value="low Q_intr",
-            tolerance=margin_text("much") + "; here the benchmark's mean Q_intr at least 2 x M3's",
-            result=res,
+        rows.append(
+            row(
+                "Fig. 10 (Case 2): M3 a lower stability margin than M4 and M2 (the highest ||S||_inf)",
+                where="Sect. 5.1, Fig. 10",
+                source_value="M3 lowest margin",
+                tolerance="the order (no qualitative word)",
+                result=res,
+                reading=reading,
+            )
         )
-    )
-    lf = None if c2 is None else c2["sensitivity"]
-    res = None
-    if lf is not None:
-        top = max(lf, key=lambda k: lf[k]["low"])
-        res = (
-            ", ".join(f"{k} {v['low']:.3f}" for k, v in lf.items()) + f" (highest {top})",
-            top == "M2",
-            "sigma_max S at 0.1 rad/d",
+        rows += fig11_rows(
+            None if c2 is None else c2["fig11_db"][key],
+            both(reading, FIG11_CASE2),
+            case=2,
+            note=f"our u2 model, {how}; G in (g/m3) per (m3/d, 1/d): the largest singular value mixes the units",
+            units=(DEFAULT_READING,),
         )
-    rows.append(
-        row(
-            "Fig. 10 (Case 2): M2 the worst disturbance rejection, the highest |S| at low frequency",
-            where="Sect. 5.1, Fig. 10",
-            source_value="M2 highest",
-            tolerance="the order (no qualitative word)",
-            result=res,
-        )
-    )
-    res = None
-    if lf is not None:
-        top = max(lf, key=lambda k: lf[k]["peak"])
-        res = (
-            ", ".join(f"{k} {v['peak']:.4f}" for k, v in lf.items()) + f" (highest {top})",
-            top == "M3",
-            "||S||_inf over 0.1-1e4 rad/d",
-        )
-    rows.append(
-        row(
-            "Fig. 10 (Case 2): M3 a lower stability margin than M4 and M2 (the highest ||S||_inf)",
-            where="Sect. 5.1, Fig. 10",
-            source_value="M3 lowest margin",
-            tolerance="the order (no qualitative word)",
-            result=res,
-        )
-    )
-    rows += fig11_rows(
-        None if c2 is None else c2["fig11_db"],
-        FIG11_CASE2,
-        case=2,
-        note="our Case-2 tuning; G in (g/m3) per (m3/d, 1/d): the largest singular value mixes the units",
-        units=(DEFAULT_READING,),
-    )
     return rows
 
 
@@ -538,8 +433,9 @@ def failed(rows: list, what: str, exc: Exception) -> list:
 
 
 def case2_figures(sys, designs: dict, out: Path) -> list:
-    """DRGA (real part of lambda_11), singular values of G, and sigma_max of S and of S G
-    per design (chapter Figs. 4, 5, 9-11) for the identified Case-2 model."""
+    """DRGA (real part), singular values of G, and sigma_max of S and of S G per design
+    (chapter Figs. 4, 8b, 10, 11b) for our u2 model; ``designs``: reading key -> method ->
+    {kp, ki} (case2_study.CONSTANT_READINGS)."""
     import matplotlib.pyplot as plt
 
     from ...analysis.interaction import dynamic_rga, loop_sensitivities, pi_controller, singular_values
@@ -553,34 +449,41 @@ def case2_figures(sys, designs: dict, out: Path) -> list:
     ax[0].set_xlabel("frequency [rad/d]")
     ax[0].set_ylabel("dynamic RGA [1]")
     ax[0].legend(fontsize=8)
-    ax[0].set_title("BSM1 Case 2 (S_NO2, DO5 by Q_intr, K_La5): DRGA")
+    ax[0].set_title("BSM1 Case 2 (S_NO2, DO5 by Q_intr, K_La5): DRGA", fontsize=9)
     sv = singular_values(sys, w)
     ax[1].loglog(w, sv[:, 0], label="sigma_max")
     ax[1].loglog(w, sv[:, -1], label="sigma_min")
     ax[1].set_xlabel("frequency [rad/d]")
-    ax[1].set_ylabel("singular value of G [g/m3 per unit input]")
+    ax[1].set_ylabel("singular value of G [(mg/l) per (m3/d) or (1/d)]")
     ax[1].legend(fontsize=8)
-    ax[1].set_title("singular values of the identified model")
+    ax[1].set_title("singular values of the identified u2 model", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "case2_drga_sv.png", dpi=110)
     plt.close(fig)
-    names.append(("case2_drga_sv.png", "Case 2 identified model: dynamic RGA and singular values"))
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for meth, g in designs.items():
-        ls = loop_sensitivities(sys, pi_controller(g["kp"], g["ki"]), w)
-        ax[0].loglog(w, ls["sigma_max_S"], label=meth)
-        ax[1].loglog(w, ls["sigma_max_SG"], label=meth)
-    ax[0].set_ylabel("sigma_max S [1]")
-    ax[1].set_ylabel("sigma_max (I + G K)^-1 G")
-    for a in ax:
+    names.append(("case2_drga_sv.png", "Case 2 identified model at u2: dynamic RGA and singular values"))
+    fig, ax = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    for row_, (key, (reading, how)) in enumerate(CONSTANT_READINGS.items()):
+        for meth, g in designs[key].items():
+            ls = loop_sensitivities(sys, pi_controller(g["kp"], g["ki"]), w)
+            ax[row_, 0].loglog(w, ls["sigma_max_S"], label=meth)
+            ax[row_, 1].loglog(w, ls["sigma_max_SG"], label=meth)
+        ax[row_, 0].set_ylabel("sigma_max S [1]")
+        ax[row_, 1].set_ylabel("sigma_max (I + G K)^-1 G [(mg/l) per unit input]")
+        ax[row_, 0].set_title(f"Case 2 sensitivity (Fig. 10): {how}", fontsize=8)
+        ax[row_, 1].set_title(f"input disturbance (Fig. 11b): {how}", fontsize=8)
+        for a in ax[row_]:
+            a.legend(fontsize=8)
+    for a in ax[1]:
         a.set_xlabel("frequency [rad/d]")
-        a.legend(fontsize=8)
-    ax[0].set_title("Case 2 sensitivity, M2/M3/M4 (Lyapunov-tuned)")
-    ax[1].set_title("Case 2 input-disturbance response")
     fig.tight_layout()
     fig.savefig(out / "case2_sensitivity.png", dpi=110)
     plt.close(fig)
-    names.append(("case2_sensitivity.png", "Case 2: largest singular value of S and of S G per design"))
+    names.append(
+        (
+            "case2_sensitivity.png",
+            "Case 2: largest singular value of S and of S G per design (printed gains; our tuning)",
+        )
+    )
     return names
 
 
@@ -621,6 +524,28 @@ def _figure(bench_res, out: Path) -> str | None:
 
 
 _OUT: list = [Path(".")]
+
+
+def _days(res, window) -> dict | None:
+    """Every 4th sample of a run's Case-2 traces within ``window`` (d)."""
+    if res is None:
+        return None
+    from .case2_study import TRACE_KEYS
+
+    sel = np.nonzero((res.time >= window[0]) & (res.time <= window[1]))[0][::4]
+    return {"t": res.time[sel], **{k: res.signals[k][sel] for k in TRACE_KEYS}}
+
+
+def _chapter_figures(fig2_case1, c2_traces: dict, bench_trace, out: Path) -> list:
+    """Figs. 2, 5 and 7 (Fig. 12 is among Case 1's figures), the default reading's gains."""
+    from . import figures as F
+
+    made = [
+        F.fig2(fig2_case1, c2_traces.get("fig2c"), out),
+        F.fig5(c2_traces.get("fig5", {}).get("printed"), out, "Table 4's printed constant gains"),
+        F.fig7(c2_traces.get("table6", {}).get("printed"), out, "Table 4's printed dry gains", bench_trace),
+    ]
+    return [m for m in made if m]
 
 
 def fig11_case2_levels(sys, t6: dict) -> dict:
@@ -676,19 +601,25 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
         c1_rows, c1 = linear_checks(x_ol, open_loop_commands())[0] + failed(case1_rows(None), "Case 1", exc), {}
     rows += c1_rows
+    fig2_case1 = c1.pop("_fig2", None) if c1 else None
+    bench_trace = None
     if not quick:
         bench = benchmark_row(backend)
-        fig = _figure(bench.pop("result"), out)
+        bench_res = bench.pop("result")
+        fig = _figure(bench_res, out)
+        bench_trace = _days(bench_res, FIG7_DAYS)
         bench.get("protocol_cost2002", {}).pop("result", None)
     rows += benchmark_rows(bench)
+    c2_traces: dict = {}
     if quick:
         rows += case2_rows(None, None)
     else:
         try:
-            c2 = case2(x_ol, backend)
+            c2, c2_traces = case2(x_ol, backend)
             rows += case2_rows(c2, bench)
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
             rows += failed(case2_rows(None, None), "Case 2", exc)
+    new_figures = [] if quick else _chapter_figures(fig2_case1, c2_traces, bench_trace, out)
     sc = score(rows, DEFAULT_READING)
     summary = readings_summary(rows, DEFAULT_READING)
     doc = Document("Book chapter 1: BSM1 under multivariable PI control (Wahab, Katebi, Balderud)")
@@ -767,33 +698,14 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
     if fig:
         doc.figure(fig, "BSM1 dry influent under the default strategy: S_O,5 and S_NO,2 (top), K_La5, Q_intr")
     if c2 is not None:
-        doc.h(1, "Case 2 on our identification")
-        doc.p(
-            f"VAF {c2['vaf']}, RGA(0) {np.round(c2['rga'], 3).tolist()}, G(0) {np.round(c2['G0'], 6).tolist()}, w_b {c2['w_b']:.3g} rad/d."
-        )
-        doc.table(
-            ["method", "rho", "eps", "AE kWh/d", "NH4", "NO3", "% (AE, NH4, NO3)"],
-            [
-                [
-                    k,
-                    f"{e['rho']:.4g}",
-                    f"{e['eps']:.4g}",
-                    f"{e.get('ae', float('nan')):.1f}",
-                    f"{e.get('nh4', float('nan')):.3f}",
-                    f"{e.get('no3', float('nan')):.3f}",
-                    ", ".join(f"{p:+.1f}" for p in e.get("pct", [])),
-                ]
-                for k, e in c2["table6"].items()
-            ],
-        )
-        for name, cap in c2.get("figures", []):
-            doc.figure(name, cap)
+        case2_report(doc, c2)
+    for name, cap in new_figures:
+        doc.figure(name, cap)
     case1_report(doc, c1, quick)
     doc.h(1, "Not reproduced here")
     doc.items(
         [
             "The storm influent: bsm2-python ships no storm file (give one with --influent-file).",
-            "Table 4's printed Case-2 gains are not run (Case 2 runs the chapter's procedure on our identification).",
             "bsm2-python's raininfluent.csv is corrupted (values rounded to 2 decimals, Q in thousands, three "
             "flows with a thousands separator); plants/bsm1/rain_file.py reads it as the BSM1 file, undoing that.",
         ]
@@ -821,6 +733,171 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
         payload["case1"] = c1
     (out / "ch01.json").write_text(json.dumps(to_jsonable(payload), indent=1))
     return payload
+
+
+def _mat(m, fmt=".3f") -> str:
+    return "; ".join(" ".join(format(v, fmt) for v in r) for r in np.asarray(m, dtype=float))
+
+
+SHORT6 = {"printed": "Table 4's printed", "own": "ours on our dry model", "constant-model": "ours on our u2 model"}
+SHORT5 = {"printed": "Table 4's printed", "lyapunov": "ours on our u2 model"}
+
+
+def case2_report(doc, c2: dict) -> None:
+    """Case 2's section of the report: the models (Table 2, Eqs. 13-16), Table 4 against ours,
+    Table 6's dry figures beside the printed ones under each reading, Figs. 5 and 7's measures."""
+    from .case2_study import METHODS2, TABLE4_PRINTED as T4
+
+    doc.h(1, "Case 2 (S_NO,2 and DO5 by Q_intr and K_La5)")
+    doc.p(
+        "Identification: PRBS +-10 % of the operating point's (Q_intr, K_La5), clock 0.05 d, sampled at the chapter's "
+        "0.01 d, nfoursid order 4 on the first 3/4, VAF (Eq. 7) on the last 1/4 simulated from x = 0. Constant "
+        "influent: 8 days at each of u1, u2, u3 (the open-loop equilibrium there, K_La3,4 = 240 1/d). Dry: days 7-14 "
+        "of the dry file around u2's commands from the open-loop state at day 7, Q_in, S_NH,in, S_S,in as measured "
+        "inputs (u+d, Eq. 4; Case 1's path). G(0) in (mg/l) per (m3/d) (column 1) and per (1/d) (column 2); "
+        "rows S_NO,2, DO5."
+    )
+    pts = c2.get("points", {})
+    dry = c2.get("dry_model", {})
+    mrows = [
+        [
+            "u2 (constant)",
+            "92.23 / 97.03",
+            f"{c2['vaf'][1]:.2f} / {c2['vaf'][0]:.2f}",
+            "; ".join(EQ_RGA2_ALL["u2"]),
+            _mat(c2["rga"]),
+            _mat(c2["G0"], ".3g"),
+        ],
+    ]
+    for k in ("u1", "u3"):
+        if k in pts:
+            d = pts[k]
+            mrows.append(
+                [
+                    f"{k} (constant; S_NO,2 {d['y_op'][0]:.2f}, DO5 {d['y_op'][1]:.2f} mg/l)",
+                    "-",
+                    f"{d['vaf'][1]:.2f} / {d['vaf'][0]:.2f}",
+                    "; ".join(EQ_RGA2_ALL[k]),
+                    _mat(d["rga"]),
+                    _mat(d["G0"], ".3g"),
+                ]
+            )
+    if dry:
+        for key in ("u+d", "u"):
+            d = dry[key]
+            mrows.append(
+                [
+                    f"dry ({key})",
+                    " / ".join(TABLE2["dry"]),
+                    f"{d['vaf'][1]:.2f} / {d['vaf'][0]:.2f}",
+                    "; ".join(EQ_RGA2_ALL["dry"]),
+                    _mat(d["rga"]),
+                    _mat(d["G0"], ".3g"),
+                ]
+            )
+    doc.table(
+        ["model", "Table 2 VAF % (DO5 / SNO2)", "ours (DO5 / SNO2)", "printed RGA(0) (Eqs. 13-16)", "ours", "our G(0)"],
+        mrows,
+    )
+    doc.p(
+        f"Eq. numbers: u1 {EQ_NO2['u1']}, u2 {EQ_NO2['u2']}, u3 {EQ_NO2['u3']}, dry {EQ_NO2['dry']}. M3's design "
+        f"frequency on our models (sigma_max G at 1/sqrt 2): u2 {c2['w_b']:.3g} rad/d"
+        + (f", dry {dry['w_b']:.3g} rad/d" if dry else "")
+        + " (Table 4 prints omega 0.027 and 0.002, no unit)."
+    )
+    tun = c2.get("table4_tunings", {})
+    if tun:
+        doc.h(2, "Table 4: the printed gains against ours")
+        trows = []
+        for kind, model in (("constant", {"G0": c2["G0"], "CB": c2["CB"]}), ("dry", dry.get("u+d"))):
+            t = T4[kind]
+            if model is not None:
+                trows.append([kind, "K_i = G(0)^-1", "; ".join(t["K_i"]), _mat(np.linalg.inv(model["G0"]), ".4g")])
+                trows.append([kind, "K_c = (C B)^-1", "; ".join(t["K_c"]), _mat(np.linalg.inv(model["CB"]), ".4g")])
+            for meth in METHODS2:
+                e = tun.get(kind, {}).get(meth)
+                if e is None:
+                    continue
+                printed = ", ".join(f"{k} {v}" for k, v in t[meth].items())
+                mat = {"M3": "K3", "M4": "K4"}.get(meth)
+                ours = f"rho {e['rho']:.4g}, eps {e['eps']:.4g}" + ("" if e["stable_on_model"] else " (unstable)")
+                trows.append(
+                    [
+                        kind,
+                        meth,
+                        printed + (f"; K {'; '.join(t[mat])}" if mat else ""),
+                        ours + f"; K {_mat(e['K'], '.4g')}",
+                    ]
+                )
+        doc.table(
+            ["Table 4 column", "quantity", "printed", "ours (our model; Eq. 34 from Table 4's dry scalars)"], trows
+        )
+    t6 = c2.get("table6_runs", {})
+    if t6:
+        T6, P6 = TABLE6_PRINTED, TABLE6_PCT_PRINTED
+        doc.h(2, "Table 6 (dry influent, days 7-14): ours beside the printed")
+        doc.p(
+            "Each design from the set-point equilibrium of the constant influent; percentages against our benchmark "
+            "run from the same start (the table's benchmark row: above). Gains: Table 4's printed dry column (the "
+            "default reading); ours: Eq. 34 from Table 4's dry scalars on our dry (u+d) model, or on our u2 model."
+        )
+        rows6 = []
+        for meth in METHODS2:
+            rows6.append([meth, "printed", *T6[meth], ", ".join(P6[meth]), "-", "-"])
+            for key, (reading, how) in TABLE6_READINGS.items():
+                e = t6.get(key, {}).get(meth, {})
+                if e.get("status") != "ok":
+                    rows6.append([meth, how, e.get("status", "-"), "-", "-", "-", "-", "-"])
+                    continue
+                f7 = e["fig7"]
+                rows6.append(
+                    [
+                        meth,
+                        f"{SHORT6[key]} [{reading}]",
+                        f"{e['ae']:.2f}",
+                        f"{e['nh4']:.3f}",
+                        f"{e['no3']:.3f}",
+                        ", ".join(f"{p:+.1f}" for p in e.get("pct", [])),
+                        f"{e['q_intr_avg']:.0f}",
+                        f"{f7['rms'][0]:.3f} / {f7['rms'][1]:.3f} ({f7['rel_rms']:.3f})",
+                    ]
+                )
+        doc.table(
+            [
+                "method",
+                "gains",
+                "AE kWh/d",
+                "avg NH4-N mg/l",
+                "avg NO3-N mg/l",
+                "% (AE, NH4, NO3)",
+                "mean Q_intr m3/d",
+                "Fig. 7 RMS r - y S_NO2 / DO5 mg/l (relative)",
+            ],
+            rows6,
+        )
+    f5 = c2.get("fig5", {})
+    if f5:
+        doc.h(2, "Fig. 5's runs (constant influent)")
+        doc.p(
+            "(a) from u2's equilibrium the set points step to S_NO,2 1 and DO5 2 mg/l at 0.01 d; (b) at the set points "
+            "the influent flow +20 % at 0.01 d; 1 day each. RMS of r - y after the step, mg/l, and the relative RMS "
+            "over both loops ((r - y) / r)."
+        )
+        frows = []
+        for key, (reading, how) in CONSTANT_READINGS.items():
+            for test, runs in f5.get(key, {}).items():
+                for meth, e in runs.items():
+                    frows.append(
+                        [f"{SHORT5[key]} [{reading}]", test, meth]
+                        + (
+                            [f"{e['rms'][0]:.4f}", f"{e['rms'][1]:.4f}", f"{e['rel_rms']:.4f}"]
+                            if e.get("status") == "ok"
+                            else [e.get("status", "-"), "-", "-"]
+                        )
+                    )
+        doc.table(["gains", "test", "method", "RMS S_NO2", "RMS DO5", "relative RMS"], frows)
+    for name, cap in c2.get("figures", []):
+        doc.figure(name, cap)
 
 
 def case1_report(doc, c1: dict, quick: bool) -> None:
