@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 OUT    ?= results/birotor
 
-.PHONY: run test bench lint install clean
+.PHONY: run test bench lint install clean mutate
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (set PYTHON=...)"; exit 2; }
@@ -47,6 +47,13 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+
+# mutation score of the kernel modules (cosmic-ray; docs/testing.md): not in `make test` nor CI,
+# it takes hours. MODULE=src/looplab/... runs one module, MAX_MUTANTS=N a random sample (SEED=...)
+mutate: $(STAMP)
+	@$(PY) -c 'import cosmic_ray' 2>/dev/null || $(PY) -m pip install --quiet -e '.[test,mutate]'
+	$(PY) tools/mutate/run.py $(foreach m,$(MODULE),--module $(m)) \
+		$(if $(MAX_MUTANTS),--max-mutants $(MAX_MUTANTS)) $(if $(SEED),--seed $(SEED))
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

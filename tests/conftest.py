@@ -12,6 +12,10 @@ import os
 # child processes (the flagship's single run and batch, compiled and loaded from the cache),
 # `make run` (Eq. 24 and the claims table) and `make bench`. Set LOOPLAB_INLINE=1 to test that way.
 os.environ.setdefault("LOOPLAB_INLINE", "0")
+# An interpreted first run (--backend auto) leaves a detached compile behind it at exit
+# (looplab.engine.auto): not from the suite, whose processes would outlive it; tests/test_first_run.py
+# turns it on for its own child and waits for it.
+os.environ.setdefault("LOOPLAB_BACKGROUND_COMPILE", "0")
 
 import pytest
 

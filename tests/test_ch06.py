@@ -299,7 +299,12 @@ def test_reproduce_writes_the_report_and_the_json_shape(tmp_path):
     # Table 2's QDR settings are off in their printed digits: Table 2 is not reproduced as a whole
     assert not r["table2_ok"] and r["table2_score"]["total"] == 24
     assert len(r["monte_carlo"]) == 9
+    # Sect. 4.1 (Figs. 4-5): its sentences are source rows, exact, and the open-loop Monte Carlo agrees
+    s41 = [c for c in r["claims"] if c["where"].startswith("Sect. 4.1")]
+    assert len(s41) == 5 and r["sect41_score"]["total"] == 5 and all(c["origin"] == "source" for c in s41)
+    assert r["open_loop"]["monte_carlo_ok"] and len(r["open_loop"]["monte_carlo"]) == 10
     text = (tmp_path / "report.md").read_text()
+    assert "## Open loop: filtering against the sampling period (Sect. 4.1, Figs. 4-5)" in text
     assert f"**Claims (docs/claims.md): {r['claims_score']['text']}**" in text and (tmp_path / "result.json").exists()
     assert "### The source's claims" in text and "### looplab's additions" in text
     assert "| claim | where | reading | source | ours | tolerance / margin | verdict | why |" in text

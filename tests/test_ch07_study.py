@@ -145,6 +145,9 @@ def test_reproduce_ch07_quick(tmp_path, capsys):
         "ch07.json",
         "fig10_sigma_pi.png",
         "fig_compare_steps.png",
+        "fig05_db10.png",
+        "fig19_22_hover_data.png",
+        "fig23_26_hover_steps.png",
     ):
         assert (out / name).is_file(), name
     # one scoring path: the payload's score is report.claims.score over the default reading
@@ -159,3 +162,12 @@ def test_reproduce_ch07_quick(tmp_path, capsys):
     assert "## The chapter's claims" in text and "## looplab's additions" in text and "BLT (Luyben)" in text
     assert "| claim | where | reading | source | ours | tolerance / margin | verdict | why |" in text
     assert d["claims_score"]["text"] in text
+    # Sect. 4.2's db10 (Figs. 4-5) and Section 6's hovering experiment: their rows, in both readings
+    for reading in ("noisy", "noise-free"):
+        e60 = _row(d["claims"], "Eq. 60 k_i[2]", reading)
+        assert e60["verdict"] == "not testable" and e60["source_value"] == "0.1309" and e60["origin"] == "source"
+        alpha = _row(d["claims"], "alpha = 0.5 is the value with which psi(t) can be close to -phi_db10(-t)", reading)
+        assert alpha["verdict"] == "reproduced"
+    assert d["hover"]["noise_free"]["evaluation"]["stable"] and 0.4 <= d["wavelet"]["best"]["alpha"] <= 0.6
+    assert "## Sect. 4.2: the filters against the db10 wavelet (Figs. 4-5)" in text
+    assert "## Section 6: the hovering experiment (Eqs. 56-60) on a stand-in" in text

@@ -19,7 +19,7 @@ SHORT = ("--duration", "20")
 WINDOW = (5.0, 20.0)
 
 
-def lib_iae(seed=0, **kw):
+def lib_iae(seed=1, **kw):  # seed 1: the CLI's default, as `looplab simulate birotor`'s
     s = BirotorScenario(duration=20.0, metric_window=WINDOW, **kw)
     return simulate(s, seed=seed, backend="numba").metrics["iae"]
 
@@ -77,13 +77,13 @@ def test_params_file_sets_the_nominal_model(cli_json, tmp_path):
 def test_divergence_is_reported_with_its_time(cli):
     # the lag reading leaves the sensor range at tau = 0.2 s (the delay reading oscillates, bounded);
     # a diverged run exits 3 (documented in the command's help), its JSON still on stdout
-    rc, raw, _ = cli("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", *SHORT, "--json")
+    rc, raw, _ = cli("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", "--seed", "0", *SHORT, "--json")
     out = json.loads(raw)
     assert rc == 3 and out["exit_code"] == 3
     assert out["status"] == "diverged"
     assert 5.0 < out["t_diverged"] < 20.0  # measured: 9.888 s (seed 0), the first reading beyond 90 deg
     assert out["iae_5_85"] is None
-    rc, text, _ = cli("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", *SHORT)
+    rc, text, _ = cli("birotor", "simulate", "--actuator", "lag", "--set", "tau=0.2", "--seed", "0", *SHORT)
     assert rc == 3 and "DIVERGED at t = 9.888 s" in text
 
 

@@ -17,8 +17,9 @@ import pytest
 EXIT_WITHIN_S = 3.0
 
 
-def _interrupt(argv, tmp_path, after_s):
-    env = {**os.environ, "LOOPLAB_CACHE_DIR": str(tmp_path / "empty-cache")}  # a first run ever
+def _interrupt(argv, tmp_path, after_s, cold=True):
+    # cold: a first run ever (an empty compile cache); else the machine's cache
+    env = {**os.environ, "LOOPLAB_CACHE_DIR": str(tmp_path / "empty-cache")} if cold else dict(os.environ)
     proc = subprocess.Popen(
         [sys.executable, "-m", "looplab", *argv],
         env=env,
@@ -40,7 +41,9 @@ def _interrupt(argv, tmp_path, after_s):
 
 
 def test_ctrl_c_during_the_first_compile_of_a_simulation(tmp_path):
-    rc, dt, out, err = _interrupt(["birotor", "simulate", "--controller", "ctc", "--save-trace", "t.csv"], tmp_path, 5.0)
+    rc, dt, out, err = _interrupt(
+        ["birotor", "simulate", "--controller", "ctc", "--backend", "numba", "--save-trace", "t.csv"], tmp_path, 5.0
+    )
     assert rc == 130, err
     assert dt < EXIT_WITHIN_S, dt
     assert err.strip().splitlines() == ["looplab: interrupted"], err  # no traceback, no ignored-exception text
@@ -49,7 +52,7 @@ def test_ctrl_c_during_the_first_compile_of_a_simulation(tmp_path):
 
 
 def test_ctrl_c_under_json_is_a_json_record(tmp_path):
-    rc, _, out, err = _interrupt(["birotor", "simulate", "--json"], tmp_path, 4.0)
+    rc, _, out, err = _interrupt(["birotor", "simulate", "--backend", "numba", "--json"], tmp_path, 4.0)
     assert rc == 130 and out == ""
     assert err.strip() == '{"error": "interrupted", "field": null, "value": null}'
 
@@ -62,3 +65,40 @@ def test_ctrl_c_of_a_study_with_worker_processes(tmp_path):
     assert len([ln for ln in err.splitlines() if "Traceback" in ln or "Exception ignored" in ln]) == 0, err
     written = [p for p in (tmp_path / "r").rglob("*") if p.is_file()] if (tmp_path / "r").exists() else []
     assert written == [], written
+
+
+SWEEP = ["sweep", "wood-berry", "--vary", "kp=0.375,-0.075;0.3,-0.06"]
+
+
+def _files(folder):
+    """The files under ``folder`` but the compile cache the child was given (``empty-cache``)."""
+    rel = (p.relative_to(folder) for p in folder.rglob("*") if p.is_file())
+    return sorted(str(r) for r in rel if r.parts[0] != "empty-cache")
+
+
+def test_ctrl_c_of_a_sweep_in_its_first_compile(tmp_path):
+    rc, dt, out, err = _interrupt([*SWEEP, "--seeds", "200"], tmp_path, 5.0)
+    assert rc == 130, err
+    assert dt < EXIT_WITHIN_S, dt
+    assert err.strip().splitlines() == ["looplab: interrupted"], err
+    assert out == ""  # no table of a sweep that did not end
+    assert _files(tmp_path) == []
+
+
+def test_ctrl_c_of_a_sweep_while_its_compiled_batch_runs(tmp_path):
+    """The batch is one compiled call per stack, and Python sees a signal only between calls: a
+    sweep of 2000 runs of 5000 min (~25 s on 2 loaded cores) stopped only when its batch ended
+    (8-15 s after Ctrl-C) when the batch ran whole; it runs in chunks of about 0.4 s now
+    (engine/mimo.py's CHUNK_S; at least one group of lanes per core, ~0.2 s of these runs). The
+    interrupt comes 12 s in, after the compiled loop is loaded from the cache (~3-7 s)."""
+    argv = [*SWEEP, "--set", "duration=5000"]  # runs of 0.02 s: packed in a blink, a lane group in 0.2 s
+    warm = subprocess.run(
+        [sys.executable, "-m", "looplab", *SWEEP, "--seeds", "1"], capture_output=True, text=True, timeout=600
+    )
+    assert warm.returncode == 0, warm.stderr  # the loop compiled and cached: the next run only loads it
+    rc, dt, out, err = _interrupt([*argv, "--seeds", "1000"], tmp_path, 12.0, cold=False)
+    assert rc == 130, err
+    assert dt < EXIT_WITHIN_S, dt
+    assert err.strip().splitlines() == ["looplab: interrupted"], err
+    assert out == ""
+    assert _files(tmp_path) == []

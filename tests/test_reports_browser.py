@@ -27,6 +27,8 @@ if TARGETS == "all":
     from looplab.registry import studies as _studies
 
     TARGETS = ",".join(sorted(_studies()))
+#: the width of the browser window a reader had (issue 26: chapter 4's table was cut off at 1280 px)
+PAGE_PX = 1280
 CHROMIUM = next((p for p in ("chromium", "chromium-browser", "/usr/bin/chromium") if shutil.which(p)), None)
 
 HARNESS = """<!DOCTYPE html><html><head><meta charset="utf-8"><title>harness</title></head><body>
@@ -35,10 +37,24 @@ const pages = %s;
 async function check(url) {
   return new Promise(resolve => {
     const f = document.createElement("iframe");
-    f.style.width = "1200px"; f.style.height = "900px";
+    f.style.width = "%dpx"; f.style.height = "900px"; f.style.border = "0";
     f.onload = async () => {
-      const d = f.contentDocument, r = {images: [], links: []};
+      const d = f.contentDocument, r = {images: [], links: [], stars: [], wide: []};
       if (!d) { resolve({error: "no access to " + url}); return; }
+      // literal ** in the text a reader sees (code and pre blocks may hold Python's power)
+      const walk = d.createTreeWalker(d.body, NodeFilter.SHOW_TEXT);
+      for (let n = walk.nextNode(); n; n = walk.nextNode()) {
+        if (n.parentElement.closest("code, pre, script, style")) continue;
+        if (n.nodeValue.includes("**")) r.stars.push(n.nodeValue.trim().slice(0, 80));
+      }
+      // a table wider than the page is cut off or scrolls the whole page sideways
+      const page = d.documentElement.clientWidth;
+      r.page = [page, d.documentElement.scrollWidth];
+      d.querySelectorAll("table").forEach((t, i) => {
+        const right = t.getBoundingClientRect().right;
+        if (right > page + 1 || t.scrollWidth > t.clientWidth + 1)
+          r.wide.push([i, Math.round(right), page, (t.rows[0] ? t.rows[0].innerText : "").slice(0, 60)]);
+      });
       for (const img of d.images) r.images.push([img.getAttribute("src").slice(0, 80), img.complete && img.naturalWidth > 0]);
       for (const a of d.querySelectorAll("a[href]")) {
         const h = a.getAttribute("href");
@@ -73,6 +89,11 @@ def test_all_writes_every_report_and_an_index(reports):
     for t in TARGETS.split(","):
         assert (reports / t / "report.md").is_file() and (reports / t / "report.html").is_file(), t
         assert f"{t}/report.html" in index_html and f"{t}/report.md" in idx
+        # every report links back to the index (issue 26, item 10), once, under its title
+        md = (reports / t / "report.md").read_text().splitlines()
+        assert md[0].startswith("# ") and "](../index.md)" in md[2] and "(../index.html)" in md[2], (t, md[:3])
+        rep_html = (reports / t / "report.html").read_text()
+        assert rep_html.count("href='../index.html'") == 1, t
     assert re.search(r"\d+/\d+ claims reproduced", idx)
     assert "--quick" in idx  # says the scores are a first look
     rep = (reports / TARGETS.split(",")[0] / "report.html").read_text()
@@ -85,7 +106,7 @@ def test_all_writes_every_report_and_an_index(reports):
 def test_reports_in_a_real_browser(reports, tmp_path):
     pages = ["index.html"] + [f"{t}/report.html" for t in TARGETS.split(",")]
     harness = reports / "_harness.html"
-    harness.write_text(HARNESS % json.dumps(pages))
+    harness.write_text(HARNESS % (json.dumps(pages), PAGE_PX))
     flags = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--allow-file-access-from-files"]
     run = subprocess.run(
         [*flags, "--enable-logging=stderr", "--v=0", "--virtual-time-budget=20000", "--dump-dom", harness.as_uri()],
@@ -103,6 +124,12 @@ def test_reports_in_a_real_browser(reports, tmp_path):
         bad_link = [h for h, ok in r["links"] if not ok]
         assert not bad_img, (page, bad_img)
         assert not bad_link, (page, bad_link)
+        # issue 26, item 10: the report defects a reader saw at 1280 px
+        assert not r["stars"], (page, "literal ** in the text", r["stars"])
+        assert not r["wide"], (page, "tables wider than the page [index, right edge, page width, header]", r["wide"])
+        assert r["page"][1] <= r["page"][0] + 1, (page, "the page scrolls sideways", r["page"])
+        if page != "index.html":
+            assert any(h == "../index.html" and ok for h, ok in r["links"]), (page, "no link back to the index")
     assert res["index.html"]["links"], "the index links no report"
     assert any(res[p]["images"] for p in pages[1:]), "no report has figures"
     console = [ln for ln in run.stderr.splitlines() if "CONSOLE" in ln]
@@ -112,7 +139,7 @@ def test_reports_in_a_real_browser(reports, tmp_path):
     for page in pages:
         png = shots / (page.replace("/", "_").replace(".html", "") + ".png")
         subprocess.run(
-            [*flags, f"--screenshot={png}", "--window-size=1200,1800", (reports / page).as_uri()],
+            [*flags, f"--screenshot={png}", f"--window-size={PAGE_PX},1800", (reports / page).as_uri()],
             capture_output=True,
             timeout=120,
         )
@@ -261,3 +288,30 @@ def test_all_iterates_the_registry_scores_claims_and_survives_a_failed_target(cl
     index = (tmp_path / "res" / "index.md").read_text()
     assert "2/3 claims reproduced" in index and "failed: RuntimeError: boom" in index
     assert "[report.html](zz-fine/report.html)" in index
+
+
+def test_a_report_links_back_to_the_index_once_under_its_title(tmp_path):
+    from looplab.report.document import Document, to_html, to_markdown
+    from looplab.report.index import link_to_index
+
+    doc = Document("A study")
+    doc.p("Its **findings**.")
+    (tmp_path / "report.md").write_text(to_markdown(doc))
+    (tmp_path / "report.html").write_text(to_html(doc, tmp_path))
+    assert sorted(p.name for p in link_to_index(tmp_path)) == ["report.html", "report.md"]
+    assert link_to_index(tmp_path) == []  # once
+    md = (tmp_path / "report.md").read_text().splitlines()
+    assert md[:4] == ["# A study", "", "[← every reproduction (the index)](../index.md) ([HTML](../index.html))", ""]
+    assert md[4] == "Its **findings**."
+    page = (tmp_path / "report.html").read_text()
+    assert page.count("href='../index.html'") == 1
+    assert page.index("</h1>") < page.index("href='../index.html'") < page.index("<strong>findings</strong>")
+
+
+def test_bold_that_holds_code_renders_as_bold():
+    """Chapter 9's quick-mode note printed literal ** around a code span."""
+    from looplab.report.document import _inline
+
+    got = _inline("**Quick mode: rows are `not run (--quick)`, not judged.**")
+    assert got == "<strong>Quick mode: rows are <code>not run (--quick)</code>, not judged.</strong>"
+    assert _inline("`x**2` and **y**") == "<code>x**2</code> and <strong>y</strong>"  # none inside code

@@ -87,7 +87,9 @@ def test_scenario_on_the_command_line_and_in_list(capsys):
 def test_an_unknown_scenario_is_one_line_and_exit_2(capsys):
     assert main(["simulate", "leaky-tank-test", "--scenario", "storm"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["looplab: error: --scenario 'storm': leaky-tank-test has default, recorded-inflow"]
+    assert err == [
+        "looplab: error: --scenario 'storm': not a scenario of leaky-tank-test; allowed: default, recorded-inflow"
+    ]
 
 
 def test_a_bad_signal_is_refused_before_the_run():

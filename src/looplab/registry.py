@@ -152,7 +152,7 @@ class PlantModel:
         named = self.scenarios()
         if name not in named:
             allowed = ", ".join(["default", *named])
-            raise ValueError(f"--scenario {name!r}: {self.name} has {allowed}")
+            raise ValueError(f"--scenario {name!r}: not a scenario of {self.name}; allowed: {allowed}")
         return named[name]()
 
     def controller_defaults(self, controller: str) -> dict:
@@ -219,9 +219,11 @@ class PlantModel:
 
         return step_convergence(*self.records(params, controller, cparams, scenario), seed=seed, backend=backend)
 
-    def batch(self, points, seeds, backend: str = "numba") -> list:
+    def batch(self, points, seeds, backend: str = "numba", chunk: int | None = None) -> list:
         """Metrics of every point ``(params, controller, cparams, scenario)`` under every
-        seed (a list per point), on the compiled batch: lanes on every core."""
+        seed (a list per point), on the compiled batch: lanes on every core, in chunks of
+        ``chunk`` runs (None: about ``engine.mimo.CHUNK_S`` of work each, so that Ctrl-C and a
+        progress bar are seen between two; the numbers do not depend on it)."""
         from .engine.mimo import run_system_batch
 
         seeds = list(seeds)
@@ -229,7 +231,7 @@ class PlantModel:
         for point in points:
             rec = self.records(*point)
             jobs += [(*rec, s) for s in seeds]
-        res = run_system_batch(jobs, backend=backend)
+        res = run_system_batch(jobs, backend=backend, chunk=chunk)
         n = len(seeds)
         return [[r.metrics for r in res[i * n : (i + 1) * n]] for i in range(len(points))]
 

@@ -21,9 +21,11 @@ BACKENDS = ("numba", "python")
 EQ24_START = 5.0  # s, the lower limit of Eq. 24
 MAX_DURATION = 1e4  # s: keeps the recorded trace (14 columns per 16 ms period) well under 100 MB
 DEFAULT_SEEDS = 100
+#: the noise seed of one run, as `looplab simulate birotor`'s: the Eq. 24 case the docs quote (38.995 deg s)
+DEFAULT_SEED = 1
 
 
-def _add_model_options(p, with_set=True) -> None:
+def _add_model_options(p, with_set=True, single_run=False) -> None:
     p.add_argument(
         "--actuator",
         choices=ACTUATORS,
@@ -39,7 +41,10 @@ def _add_model_options(p, with_set=True) -> None:
     opt.add_params_option(p)
     if with_set:
         opt.add_set_option(p)
-    p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
+    if single_run:
+        opt.add_backend_option(p)
+    else:
+        p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
     p.add_argument(
         "--duration",
         type=opt.positive_float,
@@ -96,7 +101,7 @@ def _simulate(args):
     if args.no_noise:
         extra["sigma"] = 0.0
     s, plant_ch = _base_scenario(args, **extra)
-    seed = None if args.no_noise else args.seed
+    seed = None if args.no_noise else (DEFAULT_SEED if args.seed is None else args.seed)
     if spec is None:
         r = run_scenario(s, seed=seed if seed is not None else 0, backend=args.backend)
     else:
@@ -119,7 +124,7 @@ def _simulate(args):
     payload.update(
         metric_window=list(s.metric_window),
         seed=seed,
-        backend=args.backend,
+        **opt.backend_fields(args.backend),  # what ran ("auto": numba where cached, else python)
         plant_changes=plant_ch,
         scenario=s.describe(),
     )
@@ -242,9 +247,12 @@ def _robustness(args):
     w0, w1 = s.metric_window
 
     def cell(sm):
+        first = f"first at {sm['first_divergence_s']:.1f} s" if sm["n_diverged"] else ""
+        if sm["n_diverged"] and sm["n_diverged"] >= sm["n"]:  # no run left to average
+            return f"diverged {sm['n_diverged']}/{sm['n']} ({first})"
         txt = f"{_fmt(sm['mean'], '.2f')} +- {_fmt(sm['std'], '.2f')}"
         if sm["n_diverged"]:
-            txt += f" ({sm['n_diverged']}/{sm['n']} div. from {sm['first_divergence_s']:.1f} s)"
+            txt += f" ({sm['n_diverged']}/{sm['n']} diverged, {first})"
         return txt
 
     lines = [
@@ -265,7 +273,13 @@ def register(sub, common) -> None:
         description="Simulate the paper's trajectory once; prints Eq. 24 and the other metrics. "
         f"Exit status: 0 ok, {EXIT_DIVERGED} the run diverged (metrics not defined), 2 bad input.",
     )
-    p.add_argument("--controller", choices=CONTROLLERS + tuple(beyond.BEYOND), default="ctc")
+    p.add_argument(
+        "--controller",
+        choices=CONTROLLERS + tuple(beyond.BEYOND),
+        default="ctc",
+        help="ctc (Computed Torque Control, Eqs. 10, 23; gain --lambda), pid-ff (PID with the static-curve "
+        "feedforward; --gains), smc (sliding mode, Eq. 13) or ctc-rfpt (CTC with the RFPT block) (default ctc)",
+    )
     beyond.add_options(p)
     beyond.add_gains_option(p)
     p.add_argument(
@@ -276,9 +290,16 @@ def register(sub, common) -> None:
         help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g}, the paper's simulated optimum)",
     )
     noise = p.add_mutually_exclusive_group()
-    noise.add_argument("--seed", type=opt.nonneg_int, default=0, help="noise seed (default 0)")
+    # default None, then DEFAULT_SEED: argparse takes "--seed 1" for the default 1 and would let it
+    # pass with --no-noise
+    noise.add_argument(
+        "--seed",
+        type=opt.nonneg_int,
+        default=None,
+        help=f"sensor-noise seed (default {DEFAULT_SEED}, as looplab simulate birotor)",
+    )
     noise.add_argument("--no-noise", action="store_true", help="noise-free sensor")
-    _add_model_options(p)
+    _add_model_options(p, single_run=True)
     p.add_argument("--save-trace", metavar="FILE.csv", default=None, help="write the time series (CSV)")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="write a plot of reference, angle and u")
     p.add_argument("--save", action="store_true", help="save the run in the runs store (docs/runs.md)")

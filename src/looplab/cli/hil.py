@@ -222,8 +222,8 @@ def register(sub, common):
         description="Run the simulated double-rotor testbed as a serial device. The first "
         "line of stdout is the device path to pass to `hil run --port`.",
     )
-    p.add_argument("--params", help="parameter file (TOML) of the simulated rig")
-    p.add_argument("--actuator", choices=ACTUATORS, help="actuator reading of Eq. 17")
+    p.add_argument("--params", help="parameter file (TOML) of the simulated rig (default: Table 2)")
+    p.add_argument("--actuator", choices=ACTUATORS, help="actuator reading of Eq. 17 (default: the parameter file's)")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--sigma", type=float, default=PAPER_SIGMA, help=f"sensor noise, deg (default {PAPER_SIGMA})")
     p.add_argument(
@@ -236,7 +236,7 @@ def register(sub, common):
         "--lockstep-timeout",
         type=float,
         default=1.0,
-        help="lock-step: seconds to wait for a command before counting it missing",
+        help="lock-step: seconds to wait for a command before counting it missing (default 1)",
     )
     p.add_argument("--once", action="store_true", help="exit after one run")
     p.add_argument("--verbose", action="store_true", help="log the rig's events on stderr")
@@ -251,8 +251,13 @@ def register(sub, common):
         "1 the run failed (diverged, link lost, safe stop), 2 bad input.",
     )
     p.add_argument("--port", required=True, help="serial device, e.g. /dev/pts/3 or /dev/ttyACM0")
-    p.add_argument("--baud", type=int, default=115200)
-    p.add_argument("--controller", choices=("ctc", "pid-ff"), default="ctc")
+    p.add_argument("--baud", type=int, default=115200, help="serial line rate, bit/s (default 115200)")
+    p.add_argument(
+        "--controller",
+        choices=("ctc", "pid-ff"),
+        default="ctc",
+        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc)",
+    )
     p.add_argument(
         "--lambda",
         dest="lam",
@@ -261,7 +266,7 @@ def register(sub, common):
         help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g})",
     )
     p.add_argument("--duration", type=float, default=85.0, help="run length, s (default 85)")
-    p.add_argument("--params", help="parameter file (TOML): the controller's model")
+    p.add_argument("--params", help="parameter file (TOML): the controller's model (default: Table 2)")
     p.add_argument("--actuator", choices=ACTUATORS, help=argparse.SUPPRESS)
     p.add_argument(
         "--grace",
@@ -283,9 +288,9 @@ def register(sub, common):
             f"--fault-{name}",
             type=_prob(f"--fault-{name}"),
             default=0.0,
-            help=f"inject: probability to {name} each frame the host sends",
+            help=f"inject: probability to {name} each frame the host sends, 0..1 (default 0)",
         )
-    p.add_argument("--fault-seed", type=int, default=0)
+    p.add_argument("--fault-seed", type=int, default=0, help="seed of the injected faults' random draws (default 0)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser(
@@ -295,18 +300,46 @@ def register(sub, common):
         description="Run the HIL host against the virtual rig in one process on a virtual "
         "clock (deterministic), injecting faults into both directions.",
     )
-    p.add_argument("--controller", choices=("ctc", "pid-ff"), default="ctc")
-    p.add_argument("--lambda", dest="lam", type=opt.positive_float, default=opt.DEFAULT_LAMBDA)
-    p.add_argument("--duration", type=float, default=85.0)
-    p.add_argument("--params", help="parameter file (TOML) of the rig and the controller's model")
-    p.add_argument("--actuator", choices=ACTUATORS)
-    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
-    p.add_argument("--grace", type=float, default=0.5)
+    p.add_argument(
+        "--controller",
+        choices=("ctc", "pid-ff"),
+        default="ctc",
+        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc)",
+    )
+    p.add_argument(
+        "--lambda",
+        dest="lam",
+        type=opt.positive_float,
+        default=opt.DEFAULT_LAMBDA,
+        help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g})",
+    )
+    p.add_argument("--duration", type=float, default=85.0, help="run length, s (default 85; > 5)")
+    p.add_argument("--params", help="parameter file (TOML) of the rig and the controller's model (default: Table 2)")
+    p.add_argument(
+        "--actuator", choices=ACTUATORS, help="reading of Eq. 17, rig and model (default: the parameter file's)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="the rig's sensor-noise seed (default 0)")
+    p.add_argument(
+        "--grace",
+        type=float,
+        default=0.5,
+        help="periods a measurement may be late before the tick counts as missing (0..1, default 0.5)",
+    )
     for name in ("drop", "corrupt", "duplicate", "delay"):
-        p.add_argument(f"--{name}", type=_prob(f"--{name}"), default=0.0, help=f"probability to {name} a frame")
-    p.add_argument("--delay-s", type=float, default=0.024, help="extra latency of a delayed frame, s")
-    p.add_argument("--disconnect-at", type=float, default=None, help="cut the link at this time, s")
-    p.add_argument("--fault-seed", type=int, default=0)
-    p.add_argument("--save", action="store_true")
-    p.add_argument("--store")
+        p.add_argument(
+            f"--{name}",
+            type=_prob(f"--{name}"),
+            default=0.0,
+            help=f"probability to {name} a frame, each direction, 0..1 (default 0)",
+        )
+    p.add_argument("--delay-s", type=float, default=0.024, help="extra latency of a delayed frame, s (default 0.024)")
+    p.add_argument("--disconnect-at", type=float, default=None, help="cut the link at this time, s (default: never)")
+    p.add_argument(
+        "--fault-seed",
+        type=int,
+        default=0,
+        help="seed of the injected faults' random draws (default 0; one stream per direction)",
+    )
+    p.add_argument("--save", action="store_true", help="save the run in the runs store (docs/runs.md)")
+    p.add_argument("--store", help="runs store directory (default $LOOPLAB_STORE, else results/)")
     p.set_defaults(func=_bench)

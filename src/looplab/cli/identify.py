@@ -44,10 +44,14 @@ def _read_csv(path, cols, min_points: int, option: str = "the rig log"):
     try:
         return read_rig_csv(path, cols, min_points=min_points)
     except UnicodeDecodeError as exc:
-        raise ValueError(
+        raise opt.OptionError(
+            option,
+            path,
             f"{option} {str(path)!r}: not UTF-8 text (byte {exc.start} is 0x{exc.object[exc.start]:02x}); "
-            "save the log as UTF-8 (or ASCII) CSV"
+            "save the log as UTF-8 (or ASCII) CSV",
         ) from None
+    except ValueError as exc:  # a missing column, a bad field: --json names the log and its path
+        raise opt.OptionError(option, path, str(exc).splitlines()[0] if str(exc) else "bad rig log") from None
 
 
 def _delay(text: str) -> str:
@@ -262,7 +266,9 @@ def register(sub, common) -> None:
     )
     p.add_argument("--columns", default=None, help=cols_help)
     p.add_argument("--level", type=_level, default=0.95, help="confidence level of the intervals (default 0.95)")
-    p.add_argument("--inner-step", type=opt.positive_float, default=0.004, help="plant integration step, s")
+    p.add_argument(
+        "--inner-step", type=opt.positive_float, default=0.004, help="plant integration step, s (default 0.004)"
+    )
     p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (default) or python")
     p.add_argument("-o", "--output", default=None, metavar="rig.toml", help="write the parameter file")
     p.add_argument("--plot", default=None, metavar="fig.png", help="measured vs model plot (Fig. 6 style)")
@@ -275,9 +281,16 @@ def register(sub, common) -> None:
         description="Simulate the rig open loop from known parameters and write its log as CSV.",
     )
     p.add_argument("kind", choices=("ramp", "steps"), help="slow ramp (for static) or command steps (for dynamic)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE.csv")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="FILE.csv", help="the rig log to write: CSV with time, u, alpha"
+    )
     opt.add_params_option(p)
-    p.add_argument("--actuator", choices=("delay", "lag", "taylor"), default=None, help="reading of Eq. 17")
+    p.add_argument(
+        "--actuator",
+        choices=("delay", "lag", "taylor"),
+        default=None,
+        help="reading of Eq. 17 (default: the parameter file's)",
+    )
     p.add_argument(
         "--set",
         dest="set",

@@ -118,6 +118,9 @@ def main(argv=None) -> int:
 
     if "--json" not in argv and sys.stderr.isatty():  # a person at a terminal: say why it waits
         kernel.COMPILE_NOTICE = lambda text: print(f"looplab: {text}", file=sys.stderr, flush=True)
+    from ..core import progress
+
+    progress.enable("--json" not in argv and sys.stderr.isatty())  # bars over long batches (core/progress.py)
     with interrupt.handling(message or "looplab: interrupted"):
         try:
             return _main(argv)

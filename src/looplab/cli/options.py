@@ -304,24 +304,45 @@ def load_params_file(path, option: str = "--params") -> BirotorParams:
 
 
 # -- errors as JSON ----------------------------------------------------------------------
-_FIELD = re.compile(r"(?:argument )?(--?[A-Za-z][\w-]*)")
+# an option at the start of a word ("argument --set", "--vary kp"), not a dash inside a path
+_FIELD = re.compile(r"(?:^|(?<=\s))(?:argument )?(--?[A-Za-z][\w-]*)")
 _VALUE = re.compile(r"'((?:[^'\\]|\\.)*)'")
+_QUOTED_OR_WORD = r"('(?:[^'\\]|\\.)*'|[^\s:'\"]+)"
+# a file's own error: "PATH: line N: ..." or "PATH:N: ..." (a CSV reader's)
+_FILE = re.compile(r"(\S+\.[A-Za-z0-9]+):(?:\d+:| line \d+:)")
 
 
 def error_record(message: str, exc: BaseException | None = None) -> dict:
     """``{"error": message, "field": option or setting, "value": its value}`` of a one-line
     error (``--json`` prints it on stderr); ``field`` and ``value`` are None when the message
-    names none."""
+    names none.
+
+    An :class:`OptionError` gives both. Otherwise they are read from the message: an option
+    at its start and the word or quoted text after it (``--set nosuch: ...`` -> ``--set``,
+    ``nosuch``), ``NAME=VALUE: ...`` (``T=-1.0: must be > 0`` -> ``T``, ``-1.0``), ``WORD
+    'VALUE': ...`` (``plant 'x': not registered`` -> ``plant``, ``x``) or a file's
+    ``PATH: line N: ...`` (``file``, the path)."""
     field = getattr(exc, "field", None)
     value = getattr(exc, "value", None)
     body = message.split(": ", 1)[1] if message.startswith("looplab ") and ": " in message else message
+    found = None
+    m = _FIELD.search(body)
+    if m and m.start() <= 12:
+        found = m.group(1)
+        after = re.match(re.escape(m.group(0)) + r"[ =]" + _QUOTED_OR_WORD + r"(?::|$)", body[m.start() :])
+        found_value = after.group(1) if after else None
+    elif m := re.match(r"([A-Za-z_][\w.\-\[\]]*)=" + _QUOTED_OR_WORD, body):
+        found, found_value = m.group(1), m.group(2)
+    elif m := re.match(r"([a-z][\w-]*) " + _QUOTED_OR_WORD + ":", body):
+        found, found_value = m.group(1), m.group(2)
+    elif m := _FILE.match(body):
+        found, found_value = "file", m.group(1)
+    else:
+        found_value = None
     if field is None:
-        m = _FIELD.search(body)
-        if m and m.start() <= 12:
-            field = m.group(1)
-        else:
-            m = re.match(r"([A-Za-z_][\w.\-\[\]]*)=", body)
-            field = m.group(1) if m else None
+        field = found
+        if value is None and found_value is not None:
+            value = found_value[1:-1] if found_value[:1] == "'" else found_value
     if value is None:
         m = _VALUE.search(body)
         if m:
@@ -336,3 +357,26 @@ def operating_value(text: str) -> tuple[str, float]:
     if not sep or not name.strip():
         raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE, e.g. alpha=10")
     return name.strip(), _number(value, name.strip())
+
+
+# -- --backend ---------------------------------------------------------------------------
+#: ``--backend`` of a single run; a sweep or a study takes numba or python (its runs compile)
+SINGLE_RUN_BACKENDS = ("auto", "numba", "python")
+SINGLE_RUN_BACKEND_HELP = (
+    "auto (default): the compiled loop where it is cached, else interpreted for a small run while "
+    "the loop compiles in the background for the next run (the same numbers; "
+    "LOOPLAB_BACKGROUND_COMPILE=0: no background compile); numba: compiled (10-40 s the first "
+    "time); python: interpreted"
+)
+
+
+def add_backend_option(p) -> None:
+    """``--backend`` of a single-run command (default auto: :mod:`looplab.engine.auto`)."""
+    p.add_argument("--backend", choices=SINGLE_RUN_BACKENDS, default="auto", help=SINGLE_RUN_BACKEND_HELP)
+
+
+def backend_fields(requested: str) -> dict:
+    """The payload's ``backend`` (what ran) and ``backend_requested`` (what ``--backend`` said)."""
+    from ..engine.auto import last_backend
+
+    return {"backend": last_backend() or requested, "backend_requested": requested}

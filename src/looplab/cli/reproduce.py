@@ -37,7 +37,11 @@ def _dispatch(args):
     if args.only is not None:
         raise ValueError(f"--only {args.only!r}: only with the target 'all'")
     check_output(args.out or study(args.target).default_out, "--out", kind="dir")
-    return study(args.target).run(args)
+    from ..core import progress
+
+    # bars over the study's batches at a terminal, the study's own lines above them
+    with progress.label(f"reproduce {args.target}"), progress.lines_above_bars():
+        return study(args.target).run(args)
 
 
 #: the target that runs every registered study
@@ -56,15 +60,42 @@ def _only(text: str | None, names) -> list[str]:
     return items
 
 
-def _run_all(args):
-    """Every registered study (or those of ``--only``) into ``OUT/<name>/``, then the index."""
+def _run_one(st, name: str, args, out) -> dict:
+    """One study of ``reproduce all`` into ``out/name``: its row of the index."""
     import copy
     import sys
     import time
+
+    from ..core import progress
+    from ..report.index import claims_score
+
+    sub = copy.copy(args)
+    sub.target, sub.out = name, str(out / name)
+    if not args.json:
+        print(f"looplab reproduce all: {name} -> {sub.out}", file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        with progress.label(f"reproduce {name}"):
+            payload, _ = st.run(sub)
+        err = None
+    except Exception as exc:  # one study's failure is a row of the index, not the end of the others
+        payload, err = {}, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+    return {
+        "target": name,
+        "summary": st.summary,
+        "folder": name,
+        "wall_s": time.perf_counter() - t0,
+        "error": err,
+        "score": claims_score(payload),
+    }
+
+
+def _run_all(args):
+    """Every registered study (or those of ``--only``) into ``OUT/<name>/``, then the index."""
     from pathlib import Path
 
     from ..registry import studies
-    from ..report.index import claims_score, write_index
+    from ..report.index import write_index
     from .options import check_output
 
     reg = studies()
@@ -74,28 +105,25 @@ def _run_all(args):
     for n in names:
         check_output(str(out / n), "--out", kind="dir")
     rows = []
-    for n in names:
-        st = reg[n]
-        sub = copy.copy(args)
-        sub.target, sub.out = n, str(out / n)
-        if not args.json:
-            print(f"looplab reproduce all: {n} -> {sub.out}", file=sys.stderr)
-        t0 = time.perf_counter()
+    from ..core import progress
+
+    with progress.lines_above_bars():
+        # a bar over the studies at a terminal (each study's batches get bars of their own)
+        bar = progress.bar(len(names), progress.enabled(), desc="reproduce all", unit="study")
         try:
-            payload, _ = st.run(sub)
-            err = None
-        except Exception as exc:  # one study's failure is a row of the index, not the end of the others
-            payload, err = {}, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
-        rows.append(
-            {
-                "target": n,
-                "summary": st.summary,
-                "folder": n,
-                "wall_s": time.perf_counter() - t0,
-                "error": err,
-                "score": claims_score(payload),
-            }
-        )
+            for n in names:
+                if bar is not None:
+                    bar.set_postfix_str(n)
+                rows.append(_run_one(reg[n], n, args, out))
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
+    from ..report.index import link_to_index
+
+    for r in rows:  # every report links back to the index written next
+        link_to_index(out / r["folder"])
     index = write_index(rows, out, quick=bool(getattr(args, "quick", False)))
     failed = [r["target"] for r in rows if r["error"]]
     lines = [f"index: {index['html']} ({len(rows)} targets)"]

@@ -87,7 +87,10 @@ def _import(args):
 
     opt.check_input(args.log, "log")
     opt.check_input(args.params, "--params")
-    df, metrics = log_run(args.log, window=args.window)
+    try:
+        df, metrics = log_run(args.log, window=args.window)
+    except ValueError as exc:  # a bad row or header: --json names the log and its path
+        raise opt.OptionError("log", args.log, str(exc).splitlines()[0] if str(exc) else "bad log") from None
     meta = {"source_file": str(args.log), "controller": args.controller, "note": args.note}
     if args.controller == "ctc":
         meta["lambda"] = args.lam
@@ -147,14 +150,14 @@ def register(sub, common):
     gp.set_defaults(_group_parser=gp)
 
     p = rs.add_parser("list", parents=[common, store], help="list saved runs, newest first")
-    p.add_argument("--kind", choices=("simulation", "hil", "rig"))
+    p.add_argument("--kind", choices=("simulation", "hil", "rig"), help="only the runs of this kind (default: all)")
     p.set_defaults(func=_list)
     p = rs.add_parser("show", parents=[common, store], help="metadata and metrics of one run")
     p.add_argument("id", help="run id (a unique prefix is enough)")
     p.add_argument("--events", action="store_true", help="with --json: the full event log")
     p.set_defaults(func=_show)
     p = rs.add_parser("export", parents=[common, store], help="write a run's trace as CSV")
-    p.add_argument("id")
+    p.add_argument("id", help="run id (a unique prefix is enough)")
     p.add_argument("-o", "--output", required=True, help="CSV file to write")
     p.set_defaults(func=_export)
     p = rs.add_parser(
@@ -165,12 +168,22 @@ def register(sub, common):
         "(t_ms,alpha_deg,r_deg,setpoint_deg,u_us,u1_us,u2_us,overruns,fault).",
     )
     p.add_argument("log", help="the board's CSV log")
-    p.add_argument("--kind", choices=("rig", "hil", "simulation"), default="rig")
-    p.add_argument("--controller", choices=("ctc", "pid-ff"), default=None, help="what ran on the board")
-    p.add_argument("--lambda", dest="lam", type=float, default=None)
-    p.add_argument("--params", help="the parameter file the board program was exported with")
-    p.add_argument("--note", default="", help="free text kept with the run")
-    p.add_argument("--window", type=_window, default=(5.0, 85.0), help="Eq. 24 window START,END s")
+    p.add_argument(
+        "--kind", choices=("rig", "hil", "simulation"), default="rig", help="what the log records (default rig)"
+    )
+    p.add_argument(
+        "--controller", choices=("ctc", "pid-ff"), default=None, help="what ran on the board (default: not recorded)"
+    )
+    p.add_argument(
+        "--lambda",
+        dest="lam",
+        type=float,
+        default=None,
+        help="the CTC gain Lambda the board ran, 1/s, kept with --controller ctc (default: not recorded)",
+    )
+    p.add_argument("--params", help="the parameter file the board program was exported with (default: none recorded)")
+    p.add_argument("--note", default="", help="free text kept with the run (default: none)")
+    p.add_argument("--window", type=_window, default=(5.0, 85.0), help="Eq. 24 window START,END, s (default 5,85)")
     p.set_defaults(func=_import)
     p = rs.add_parser("gc", parents=[common, store], help="remove files left by interrupted saves")
     p.set_defaults(func=_gc)
@@ -182,8 +195,8 @@ def register(sub, common):
         description="Overlay runs A and B (e.g. simulation and experiment, Fig. 8 style) "
         "and give Eq. 24 for each and their difference.",
     )
-    p.add_argument("a")
-    p.add_argument("b")
+    p.add_argument("a", help="run A's id (a unique prefix is enough)")
+    p.add_argument("b", help="run B's id")
     p.add_argument("--plot", help="write the overlay as PNG")
     p.add_argument("--window", type=_window, default=(5.0, 85.0), help="metric window START,END s (default 5,85)")
     p.set_defaults(func=_compare)

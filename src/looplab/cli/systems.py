@@ -8,8 +8,11 @@ controller's parameters and the scenario's fields (:func:`looplab.registry.split
 
 from __future__ import annotations
 
+import inspect
 import itertools
 import math
+import re
+import statistics
 import time
 
 BACKENDS = ("numba", "python")
@@ -38,7 +41,12 @@ def _models(args):
     if args.plant.endswith(".toml"):
         from ..plants.from_file import load_plant
 
-        pm = load_plant(args.plant)
+        try:
+            pm = load_plant(args.plant)
+        except ValueError as exc:  # --json names the plant file and its path
+            from .options import OptionError
+
+            raise OptionError("plant", args.plant, str(exc).splitlines()[0] if str(exc) else "bad plant file") from None
     elif args.plant.split(":", 1)[0].strip().lower() in ("tf", "fopdt") and ":" in args.plant:
         pm = _text_plant(args.plant)
     else:
@@ -81,11 +89,13 @@ def _simulate(args):
     t0 = time.perf_counter()
     res = pm.simulate(p, cm, c, s, seed=args.seed, backend=args.backend)
     wall = time.perf_counter() - t0
+    from .options import backend_fields
+
     payload = {
         "plant": pm.name,
         "controller": cm.name,
         "seed": args.seed,
-        "backend": args.backend,
+        **backend_fields(args.backend),  # what ran ("auto": numba where cached, else python)
         **_summary(res),
         "settings": R.describe(c),
         "scenario": R.describe(s),
@@ -127,6 +137,9 @@ def _simulate(args):
             f"error ~{sc['error_estimate']:.2g} (observed order {order}): {verdict} "
             f"against {sc['tolerance']:.2g}"
         )
+    for key in ("trace", "plot"):  # where the files went
+        if key in payload:
+            lines.append(f"  {key}: {payload[key]}")
     return payload, "\n".join(lines)
 
 
@@ -177,15 +190,19 @@ def _sweep(args):
         p, c, s = R.split_settings(st, pm, cm, scenario)
         points.append(dict(zip([k for k, _ in axes], combo)))
         runs.append((p, cm, c, s))
+    from ..core import progress
+
     t0 = time.perf_counter()
-    res = pm.batch(runs, seeds, backend=args.backend)
+    with progress.label(f"sweep {pm.name}"):  # a bar over the runs at a terminal (core/progress.py)
+        res = pm.batch(runs, seeds, backend=args.backend)
     wall = time.perf_counter() - t0
     rows = []
     n = len(seeds)
     for i, pt in enumerate(points):
         ok = [m["iae"] for m in res[i] if m["status"] == "ok"]
-        mean = sum(ok) / len(ok) if ok else None
-        sd = math.sqrt(sum((v - mean) ** 2 for v in ok) / (len(ok) - 1)) if len(ok) > 1 else None
+        # exactly rounded: runs that agree to the bit give sd 0 (not 1e-14 of a rounded sum)
+        mean = statistics.fmean(ok) if ok else None
+        sd = statistics.stdev(ok) if len(ok) > 1 and all(map(math.isfinite, ok)) else None
         rows.append({**pt, "iae_mean": mean, "iae_sd": sd, "runs": n, "diverged": n - len(ok)})
     payload = {
         "plant": pm.name,
@@ -214,6 +231,10 @@ def _list(args):
     R.load_plugins(None)
     for p in getattr(args, "plugin", None) or []:
         R.load_plugins(p)
+    if getattr(args, "plant", None):
+        return _list_plant(R, args.plant, args.controller)
+    if getattr(args, "controller", None):
+        raise ValueError(f"--controller {args.controller!r}: give the plant too (looplab list PLANT --controller NAME)")
     plants = R.plants()
     ctrls = R.controllers()
     studies = R.studies()
@@ -232,14 +253,266 @@ def _list(args):
         "studies": {n: m.summary for n, m in studies.items()},
     }
     lines = ["plants:"] + [
-        f"  {n:<14} {m.summary}"
+        f"  {n:<16} {m.summary}"
         + (f" (own controllers: {', '.join(sorted(m.controllers))})" if m.controllers else "")
         + (f" (scenarios: {', '.join(m.scenarios())})" if m.scenarios() else "")
         for n, m in plants.items()
     ]
-    lines += ["controllers (any plant):"] + [f"  {n:<14} {m.summary}" for n, m in ctrls.items()]
-    lines += ["studies (looplab reproduce NAME):"] + [f"  {n:<14} {m.summary}" for n, m in studies.items()]
+    lines += ["controllers (any plant):"] + [f"  {n:<16} {m.summary}" for n, m in ctrls.items()]
+    lines += ["studies (looplab reproduce NAME):"] + [f"  {n:<16} {m.summary}" for n, m in studies.items()]
+    lines.append("looplab list PLANT: a plant's parameters (defaults, units, bounds), controllers and scenarios")
     return payload, "\n".join(lines)
+
+
+# -- looplab list PLANT: what `simulate PLANT --set` takes ------------------------------------
+_SECTION = re.compile(r"^(Attributes|Parameters)\n-{3,}\n", re.M)
+_SETTABLE_SCENARIO = None  # the Scenario fields --set takes: registry.split_settings's
+
+
+def _doc_entries(cls) -> dict:
+    """name -> (description, shared): the numpydoc ``Attributes``/``Parameters`` entries of a
+    dataclass and its bases; ``shared`` when one entry names several fields (``c0, c1 : float``)."""
+    out: dict = {}
+    for klass in reversed(cls.__mro__):
+        doc = klass.__dict__.get("__doc__")
+        if not doc:
+            continue
+        text = inspect.cleandoc(doc)
+        m = _SECTION.search(text)
+        if not m:
+            continue
+        names, desc = None, []
+
+        def flush():
+            if names:
+                d = " ".join(desc).strip()
+                parts = _top_level_parts(_first_sentence(d))
+                # "sigma, oversample : noise, readings per period": one part each; but "zeta_wide,
+                # zeta_narrow : Damping of ... filters, 1" is one text with its unit
+                each = len(names) > 1 and len(parts) == len(names) and not any(_unit_like(p) for p in parts)
+                for i, n in enumerate(names):
+                    out[n] = (parts[i], False) if each else (d, len(names) > 1)
+
+        for line in text[m.end() :].splitlines():
+            if line and not line.startswith(" "):
+                if re.fullmatch(r"-{3,}", line.strip()):  # the next section's underline
+                    names = None
+                    break
+                flush()
+                names, desc = [n.strip() for n in line.split(" : ")[0].split(",")], []
+            elif line.strip():
+                desc.append(line.strip())
+            else:
+                flush()
+                names, desc = None, []
+        flush()
+    return out
+
+
+def _top_level_parts(text: str) -> list[str]:
+    """``text`` split at the commas outside parentheses."""
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        depth += ch in "([{"
+        depth -= ch in ")]}"
+        if ch == "," and depth == 0:
+            parts.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    return [*parts, cur.strip()]
+
+
+def _first_sentence(text: str) -> str:
+    return re.split(r"(?<=[a-z0-9)\]`])\.\s+(?=[A-Z`(])", text, maxsplit=1)[0].rstrip(".")
+
+
+#: words a unit is made of besides short symbols (kg, m3, deg, ...)
+_UNIT_WORDS = {"per", "min", "mol", "degC", "kWh", "output", "command", "unit", "units", "time"}
+_NOT_UNIT_WORDS = {"or", "and", "the", "of", "a", "an", "to", "at", "if", "in", "on", "by", "is"}
+
+
+def _unit_like(text: str) -> bool:
+    """``kg m^2``, ``N m s/deg``, ``mol % per lb/min``, ``1``: short symbols, numbers and a few
+    words; not a word such as ``quantisation``."""
+    text = text.strip()
+    if not (0 < len(text) <= 20 and re.fullmatch(r"[A-Za-z0-9^/%*. \-]+", text)):
+        return False
+    if text.startswith(".") or "..." in text:  # a list of units ("s, s/deg, ... s/deg^4"), one per field
+        return False
+    tokens = [t for t in re.split(r"[ /*^.\-]+", text) if t]
+    if not tokens or len(text.split()) > 4 or _NOT_UNIT_WORDS & set(tokens):  # "A" is an ampere, "a" a word
+        return False
+    return all(t.isdigit() or t == "%" or t in _UNIT_WORDS or re.fullmatch(r"[A-Za-z]{1,3}\d?", t) for t in tokens)
+
+
+def _unit(desc: str) -> str | None:
+    """The unit a description ends its first sentence with (``Viscous damping, N m s/deg.``),
+    or None when it names none."""
+    head = _first_sentence(desc)
+    if ", " not in head:
+        return None
+    tail = re.sub(r"\s*\([^()]*\)", "", head.rsplit(", ", 1)[1]).split(";")[0].strip()
+    return tail if _unit_like(tail) else None
+
+
+def _bound_text(message: str, name: str) -> str | None:
+    """``"theta=0: must be > 0"`` -> ``"> 0"``; the message's own words where it is not a
+    plain inequality; None when the message is about another field."""
+    m = re.match(rf"\s*{re.escape(name)}=\S+?:\s*(.*)", message)
+    if not m:
+        return None
+    text = m.group(1).strip().rstrip(".")
+    interval = re.search(r"in \s*[\[(]\s*-?[\d.e+-]+\s*,\s*-?[\d.e+-]+\s*[\])]", text)
+    if interval:
+        return interval.group(0)
+    ineq = re.findall(r"([<>]=?)\s*(-?\d[\d.e+-]*)", text)
+    if len(ineq) == 1:
+        return f"{ineq[0][0]} {ineq[0][1]}"
+    return text
+
+
+def _bounds(cls, name: str, default, base: dict) -> str | None:
+    """The bounds ``cls`` enforces on ``name``, found by asking it: the messages of the
+    values it refuses among 0, -1 and (a float) 1e12, or an unknown word (text)."""
+    if isinstance(default, bool) or not (isinstance(default, (int, float, str))):
+        return None
+    if isinstance(default, str):
+        probes = ["nosuch"]
+    else:  # a whole number is a count or an order: no huge probe (it may size an array)
+        probes = [0, -1] if isinstance(default, int) else [0.0, -1.0, 1e12]
+    found = []
+    for v in probes:
+        try:
+            cls(**{**base, name: v})
+        except (ValueError, TypeError) as exc:
+            t = _bound_text(str(exc).splitlines()[0] if str(exc) else "", name)
+            if t and t not in found:
+                found.append(t)
+    return "; ".join(found) or None
+
+
+def _field_rows(cls, defaults: dict | None = None, only=None, time_unit: str | None = None) -> list[dict]:
+    """One row per field of the dataclass ``cls``: name, default, unit, bounds, description."""
+    import dataclasses
+
+    from ..core.jsonable import to_jsonable
+
+    defaults = dict(defaults or {})
+    docs = _doc_entries(cls)
+    rows = []
+    for f in dataclasses.fields(cls):
+        if only is not None and f.name not in only:
+            continue
+        if f.name in defaults:
+            d = defaults[f.name]
+        elif f.default is not dataclasses.MISSING:
+            d = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            d = f.default_factory()
+        else:
+            d = None
+        desc = docs.get(f.name, ("where the values come from" if f.name == "source" else "", False))[0]
+        numeric = isinstance(d, (int, float)) and not isinstance(d, bool)
+        numeric = numeric or (isinstance(d, tuple) and d and all(isinstance(v, (int, float)) for v in d))
+        unit = _unit(desc) if (desc and numeric) else None  # a shared entry's unit is every field's
+        if unit is None and time_unit and f.name in ("Ts", "duration", "t_control", "signal_dt", "metric_window"):
+            unit = time_unit  # "Time is in the plant's time unit" (Scenario)
+        if unit == "time unit" and time_unit:
+            unit = time_unit
+        rows.append(
+            {
+                "name": f.name,
+                "default": to_jsonable(dataclasses.asdict(d) if dataclasses.is_dataclass(d) else d),
+                "unit": unit,
+                "bounds": _bounds(cls, f.name, d, defaults),
+                "description": desc,
+            }
+        )
+    return rows
+
+
+def _list_plant(R, name: str, controller: str | None):
+    """``looplab list PLANT``: the names ``simulate PLANT --set`` takes, with their defaults."""
+    import dataclasses
+
+    pm = R.plant(name)
+    ctrl = controller or pm.default_controller
+    cm = R.get_controller(ctrl, pm)
+    try:
+        system = pm.system(pm.Params())
+        units = dict(getattr(system, "units", None) or {})
+        signals = {
+            k: [{"name": n, "unit": units.get(n)} for n in getattr(system, k, ())]
+            for k in ("outputs", "inputs", "disturbances")
+        }
+    except Exception:  # a plant that cannot build its records here: its parameters still list
+        units, signals = {}, {}
+    tu = units.get("time")
+    scen = pm.scenario()
+    settable = [
+        f.name for f in dataclasses.fields(R.Scenario) if f.name not in ("reference", "noise", "disturbances", "signal")
+    ]
+    scen_rows = _field_rows(R.Scenario, R.describe(scen), only=settable, time_unit=tu)
+    for r in scen_rows:  # the bounds of a Scenario are the engine's, checked at run time
+        r["bounds"] = None
+    generic = R.controllers()
+    usable = {n: c.summary for n, c in pm.controllers.items()}
+    usable.update({n: c.summary for n, c in generic.items() if not c.plants or pm.name in c.plants})
+    crow = _field_rows(cm.Params, pm.controller_defaults(cm.name), time_unit=tu)
+    payload = {
+        "plant": pm.name,
+        "summary": pm.summary,
+        "source": pm.source,
+        "time_unit": tu,
+        "parameters": _field_rows(pm.Params),
+        "signals": signals,
+        "default_controller": pm.default_controller,
+        "controllers": dict(sorted(usable.items())),
+        "controller": {
+            "name": cm.name,
+            "settings": {r["name"]: {k: v for k, v in r.items() if k != "name"} for r in crow},
+        },
+        "scenarios": ["default", *pm.scenarios()],
+        "scenario": {
+            "reference": R.describe(scen).get("reference"),
+            "fields": {r["name"]: {k: v for k, v in r.items() if k != "name"} for r in scen_rows},
+        },
+    }
+
+    def table(rows):
+        out = [] if rows else ["  (none)"]
+        for r in rows:
+            d = r["default"]
+            shown = ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in d) if isinstance(d, list) else d
+            shown = f"{shown:g}" if isinstance(shown, float) else str(shown)
+            shown = shown if len(shown) <= 14 else shown[:11] + "..."
+            out.append(
+                f"  {r['name']:<16} {shown:<14} {r['unit'] or '-':<16} {r['bounds'] or '-':<14} "
+                + _first_sentence(r["description"])[:70]
+            )
+        return out
+
+    head = f"  {'name':<16} {'default':<14} {'unit':<16} {'bounds':<14} meaning"
+    lines = [f"{pm.name}: {pm.summary}", f"  source: {pm.source}" if pm.source else ""]
+    if tu:
+        lines.append(f"  time unit: {tu}")
+    for k in ("outputs", "inputs", "disturbances"):
+        if signals.get(k):
+            lines.append(
+                f"  {k}: " + ", ".join(s["name"] + (f" [{s['unit']}]" if s["unit"] else "") for s in signals[k])
+            )
+    lines += [
+        "plant parameters (--set NAME=VALUE; the defaults are the source's):",
+        head,
+        *table(payload["parameters"]),
+    ]
+    lines.append(f"controllers (--controller; default {pm.default_controller}):")
+    lines += [f"  {n:<16} {s}" for n, s in payload["controllers"].items()]
+    lines += [f"settings of controller {cm.name} (--set; --controller NAME here lists another's):", head, *table(crow)]
+    lines.append("scenarios (--scenario): " + ", ".join(payload["scenarios"]))
+    lines += ["scenario fields (--set; of the default scenario):", head, *table(scen_rows)]
+    return payload, "\n".join(ln for ln in lines if ln)
 
 
 def register(sub, common) -> None:
@@ -253,7 +526,22 @@ def register(sub, common) -> None:
             help="import a module that registers plants or controllers (repeatable; also LOOPLAB_PLUGINS)",
         )
 
-    p = sub.add_parser("list", parents=[common], help="the registered plants, controllers and studies")
+    p = sub.add_parser(
+        "list",
+        parents=[common],
+        help="the registered plants, controllers and studies; with PLANT: what simulate PLANT --set takes",
+        description="Without PLANT: the registered plants, controllers and studies. With PLANT: the plant's "
+        "parameters (default, unit where its docstring gives one, the bounds it enforces), its signals, the "
+        "controllers that run on it with the settings of one of them, its scenarios and the scenario fields: "
+        "every name 'looplab simulate PLANT --set NAME=VALUE' takes.",
+    )
+    p.add_argument("plant", nargs="?", default=None, help="a registered plant (default: list them all)")
+    p.add_argument(
+        "--controller",
+        default=None,
+        metavar="NAME",
+        help="with PLANT: list this controller's settings (default: the plant's default controller)",
+    )
     plugin(p)
     p.set_defaults(func=_list)
     for name, helptext in (
@@ -266,7 +554,7 @@ def register(sub, common) -> None:
             help=helptext,
             description=helptext + ". --set NAME=VALUE takes a plant parameter, a controller "
             "parameter or a scenario field (Ts, duration, substeps, integrator, sigma, ...); "
-            "tuple values are comma-separated. 'looplab list' shows the names."
+            "tuple values are comma-separated. 'looplab list PLANT' shows the names, defaults and units."
             + (
                 " Exit status: 0 ok, 3 the run diverged or the controller gave a bad command, 2 bad input."
                 if name == "simulate"
@@ -286,7 +574,12 @@ def register(sub, common) -> None:
             metavar="NAME",
             help="one of the plant's named scenarios (default: its default; 'looplab list' names them)",
         )
-        p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
+        if name == "simulate":
+            from .options import add_backend_option
+
+            add_backend_option(p)
+        else:
+            p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
         plugin(p)
         if name == "simulate":
             p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")

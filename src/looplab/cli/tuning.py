@@ -33,6 +33,7 @@ def _pid(args):
         for path in args.plugin:
             registry.load_plugins(path)
     plant = R.parse_plant(args.plant, at=at or None)
+    _check_stable_for_rule(plant, args.plant, args.rule, R.RULES)
     g = R.tune(
         plant,
         args.rule,
@@ -82,6 +83,24 @@ def _pid(args):
     return payload, "\n".join(lines)
 
 
+def _check_stable_for_rule(plant, text: str, rule: str, rules) -> None:
+    """The step-response rules (all but zn-ultimate and pidtune) model the plant by its
+    open-loop step response: an unstable plant has none, so say that, not what the model's
+    fit then trips over ("T=-1.0: must be > 0")."""
+    step_rules = [r for r in rules if r not in ("zn-ultimate", "pidtune")]
+    if rule not in step_rules:
+        return
+    poles = [p for p in plant.poles() if p.real > 1e-9 * max(1.0, abs(p))]
+    if not poles:
+        return
+    p = max(poles, key=lambda z: z.real)
+    at = f"{p.real:.4g}" if abs(p.imag) <= 1e-9 * max(1.0, abs(p)) else f"{p.real:.4g} +- {abs(p.imag):.4g}j"
+    raise ValueError(
+        f"--plant {text!r}: the plant is unstable (pole at s = {at}); --rule {rule} tunes from the open-loop "
+        f"step response and needs a stable plant (so do {', '.join(r for r in step_rules if r != rule)})"
+    )
+
+
 def _poly(c) -> str:
     n = len(c) - 1
     terms = [f"{v:.4g}" + (f" s^{n - k}" if n - k > 1 else " s" if n - k == 1 else "") for k, v in enumerate(c) if v]
@@ -89,12 +108,12 @@ def _poly(c) -> str:
 
 
 def _plant_ml(name: str):
-    from ..plants.wood_berry import CH07_EQ53, WoodBerryParams
+    from ..plants import wood_berry as W  # registers both columns (looplab list, simulate)
     from ..tuning.multiloop import wood_berry_matrix
 
     if name not in PLANTS_ML:
         raise ValueError(f"--plant {name!r}: allowed {', '.join(PLANTS_ML)}")
-    return wood_berry_matrix(WoodBerryParams() if name == "wood-berry" else CH07_EQ53)
+    return wood_berry_matrix({"wood-berry": W.WoodBerry, "wood-berry-ch07": W.WoodBerryCh07}[name].Params())
 
 
 def _multiloop(args):
@@ -218,8 +237,15 @@ def register(sub, common) -> None:
     )
     p.add_argument("--rule", required=True, help=f"one of {', '.join(RULES)}")
     p.add_argument("--form", default=None, choices=("P", "PI", "PID"), help="controller form (default: the rule's)")
-    p.add_argument("--lam", type=_pos, default=None, help="imc: closed-loop time constant (default max(theta, 0.1 T))")
-    p.add_argument("--tau-c", dest="tau_c", type=_pos, default=None, help="simc: tau_c (default theta)")
+    p.add_argument(
+        "--lam",
+        type=_pos,
+        default=None,
+        help="imc: closed-loop time constant, plant's time unit (default max(theta, 0.1 T))",
+    )
+    p.add_argument(
+        "--tau-c", dest="tau_c", type=_pos, default=None, help="simc: tau_c, plant's time unit (default theta)"
+    )
     p.add_argument("--phase-margin", type=_pos, default=None, help="pidtune: target phase margin, deg (default 60)")
     p.add_argument(
         "--ti-ratio",
@@ -240,11 +266,18 @@ def register(sub, common) -> None:
     p.add_argument(
         "--plant",
         default="wood-berry",
-        help="wood-berry (Wood and Berry 1973) or wood-berry-ch07 (the chapter-7 variant of Eq. 53)",
+        help="wood-berry (Wood and Berry 1973) or wood-berry-ch07 (the chapter-7 variant of Eq. 53), the "
+        "registered plants of those names (default wood-berry)",
     )
     p.add_argument("--method", required=True, help=f"one of {', '.join(METHODS_ML)}")
-    p.add_argument("--variant", default="pi", choices=("pi", "pid"), help="ddls: Eq. 54 PI or Eq. 55 PID + lowpass")
-    p.add_argument("--noise-var", type=_nonneg, default=1e-4, help="ddls: measurement-noise variance (default 1e-4)")
+    p.add_argument(
+        "--variant", default="pi", choices=("pi", "pid"), help="ddls: Eq. 54 PI or Eq. 55 PID + lowpass (default pi)"
+    )
+    p.add_argument(
+        "--noise-var", type=_nonneg, default=1e-4, help="ddls: measurement-noise variance, (mol %%)^2 (default 1e-4)"
+    )
     p.add_argument("--seed", type=int, default=0, help="ddls: noise seed (default 0)")
-    p.add_argument("--backend", default="python", choices=("python", "numba"), help="ddls: engine backend")
+    p.add_argument(
+        "--backend", default="python", choices=("python", "numba"), help="ddls: engine backend (default python)"
+    )
     p.set_defaults(func=_multiloop)

@@ -144,16 +144,27 @@ def closure(fns) -> list:
     return sorted(seen.values(), key=lambda f: (f.__code__.co_filename, f.__qualname__))
 
 
+def _numba_version() -> str:
+    """numba's version without importing it (~1 s: an interpreted first run asks whether the
+    compiled loop is cached, :func:`is_cached`, and needs numba for nothing else)."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("numba")
+    except metadata.PackageNotFoundError:  # numba without its metadata (vendored)
+        import numba
+
+        return numba.__version__
+
+
 def closure_digest(fns, extra: str = "") -> str:
     """Hash of what compiling ``fns`` depends on: the bytecode of every kernel in their
     :func:`closure`, the module constants those kernels read, their numba options, and
     the numba and Python versions, and this module's own text (how a binding is compiled:
     an entry cached by another version of the mechanism is never read). Any change to any
     of them gives another digest."""
-    import numba
-
     h = hashlib.sha256(
-        f"{numba.__version__} {sys.version} {extra} inline={os.environ.get('LOOPLAB_INLINE', '1')}".encode()
+        f"{_numba_version()} {sys.version} {extra} inline={os.environ.get('LOOPLAB_INLINE', '1')}".encode()
     )
     h.update(_MECHANISM)
     for k in closure(fns):

@@ -99,7 +99,8 @@ def run_batch(
         Runs per call of the engine (None: as many as fit in ~8 MB of traces; with a
         progress bar at most ``MAX_CHUNK``). The results do not depend on it.
     progress : bool
-        Show a tqdm bar over the runs.
+        Show a tqdm bar over the runs (False: where the command line shows bars,
+        :func:`looplab.core.progress.bar`, a transient one).
     lanes : int
         Runs of one configuration interleaved per core by the compiled loop (1: one run
         at a time). The results do not depend on it.
@@ -123,11 +124,9 @@ def run_batch(
     recs = _records(jobs)
     met = np.zeros((len(jobs), RS.N_MET))
     traces: list | None = [None] * len(jobs) if record else None
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from ..core import progress as P
 
-        bar = tqdm(total=len(jobs), desc="runs", unit="run")
+    bar = P.bar(len(jobs), True if progress else None)
     try:
         for a in range(0, len(jobs), size):
             part = recs[a : a + size]
@@ -138,8 +137,8 @@ def run_batch(
                     met[a + i] = m[r]
                     if traces is not None:
                         traces[a + i] = tr[r, : int(m[r, RS.M_NREC])].copy()
-            if bar is not None:
-                bar.update(len(part))
+                if bar is not None:  # per chunk of the engine (about CHUNK_S each)
+                    bar.update(len(idx))
     finally:
         if bar is not None:
             bar.close()

@@ -11,6 +11,7 @@ and in every lane.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
@@ -23,6 +24,10 @@ from . import mimo_loop as K
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
 BACKENDS = ("python", "numba")
+#: what a single run may ask for: a backend, or "auto" (:mod:`looplab.engine.auto`: compiled
+#: where the disk cache holds the loop, else interpreted for a small run); a batch takes
+#: "auto" as "numba"
+CHOICES = ("auto", *BACKENDS)
 #: the integrator kernel of each method (index of integrators.METHODS)
 INTEGRATORS = {
     I.M_EULER: I.euler_lanes,
@@ -260,6 +265,24 @@ def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> dict:
     }
 
 
+def _binding(
+    plant: SystemPlant, ctrl: SystemController, ref: SystemReference, method: float, batch: bool, consts: dict
+):
+    """``(fn, kernels)``: the loop kernel and what :func:`_loop` binds it with
+    (``bound(fn, backend, **kernels)``; :func:`looplab.core.kernel.is_cached` of them says
+    whether the compiled loop is on disk)."""
+    fn = K.run_batch_lanes if batch else K.run_lanes
+    kw = dict(
+        integ=INTEGRATORS[method],
+        deriv=plant.deriv,
+        output=plant.output,
+        ctrl=ctrl.step,
+        reference=ref.kernel,
+        **consts,
+    )
+    return fn, kw
+
+
 def _loop(
     backend: str,
     plant: SystemPlant,
@@ -281,15 +304,7 @@ def _loop(
     hit = _LOOPS.get(key)
     if hit is not None:
         return hit
-    fn = K.run_batch_lanes if batch else K.run_lanes
-    kw = dict(
-        integ=INTEGRATORS[method],
-        deriv=plant.deriv,
-        output=plant.output,
-        ctrl=ctrl.step,
-        reference=ref.kernel,
-        **consts,
-    )
+    fn, kw = _binding(plant, ctrl, ref, method, batch, consts)
     out = bound(fn, backend, **kw)
     if backend == "numba":
         announce_compile(fn, kw, f"the {'batch' if batch else 'simulation'} loop of {plant.name} under {ctrl.name}")
@@ -616,32 +631,58 @@ def simulate_system(
         Selects the sensor noise (numpy's ``default_rng(seed)`` stream) and the process
         noise (:func:`process_seed`); the same seed gives the same bits on every backend.
     backend : str
-        ``"numba"`` (compiled; loaded from the disk cache after the first call) or
-        ``"python"`` (the same kernels interpreted).
+        ``"numba"`` (compiled; loaded from the disk cache after the first call),
+        ``"python"`` (the same kernels interpreted) or ``"auto"`` (compiled where the disk
+        cache holds the loop, else interpreted for a small run, the loop then compiled in the
+        background for the next process: :mod:`looplab.engine.auto`; the same bits).
+        :func:`looplab.engine.auto.last_backend` says which ran.
 
     Returns
     -------
     SystemResult
     """
+    from .auto import run_one
+
     pk = _packed(plant, ctrl, ref, run, sensors, dist, seed)
-    fn = _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], False, sizes(pk))
     per = tuple(np.ascontiguousarray(a)[None] for a in pk.per_run)
     trace = np.zeros((1, pk.nrec, pk.ncol))
     met = np.zeros((1, pk.nmet))
     x = per[5].copy()
     cs = per[2].copy()
     rs = per[4].copy()
-    _call(fn, backend, (per[0], per[1], cs, per[3], rs, x, pk.cfg, pk.shared, *per[6:], trace, met))
+    run_one(backend, plant, ctrl, ref, pk, (per[0], per[1], cs, per[3], rs, x, pk.cfg, pk.shared, *per[6:], trace, met))
     return _result(trace[0], met[0], plant, ctrl, meta or {}, x[0], cs[0])
 
 
 Job = tuple  # (plant, ctrl, ref, run, sensors, dist, seed)
 
 
-def _batch_groups(jobs: Sequence[Job], backend: str, record: bool, lanes: int):
+#: seconds of work per call of the compiled batch (a stack is run in chunks of about this
+#: long: between two calls a Ctrl-C is seen and a progress bar moves; lanes are independent,
+#: so the chunks change no number)
+CHUNK_S = 0.4
+
+
+def _chunk_unit(backend: str, lanes: int) -> int:
+    """Runs that keep every core busy once: ``lanes`` per thread (1 interpreted)."""
+    if backend == "python":
+        return 1
+    import numba
+
+    return int(lanes) * int(numba.get_num_threads())
+
+
+def _batch_groups(jobs: Sequence[Job], backend: str, record: bool, lanes: int, chunk: int | None = None):
     """Pack ``jobs``, stack the jobs of one structure and run each stack ``lanes`` at a time;
-    yields per stack ``(idx, trace, met, x, cs)``: the jobs' indices and their rows of traces,
-    metrics, final plant states and final controller states."""
+    yields per chunk of a stack ``(idx, trace, met, x, cs)``: the jobs' indices and their rows
+    of traces, metrics, final plant states and final controller states. A stack runs in
+    chunks of ``chunk`` runs, or (None) of about :data:`CHUNK_S` seconds each (measured as it
+    goes, whole multiples of the runs that fill every core's lanes); the numbers do not
+    depend on it."""
+    if chunk is not None and not (isinstance(chunk, (int, np.integer)) and not isinstance(chunk, bool) and chunk >= 1):
+        raise ValueError(f"chunk={chunk!r}: must be a whole number >= 1")
+    if backend == "auto":  # a batch compiles: interpreted, its runs would take minutes
+        backend = "numba"
     if not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool) and 1 <= lanes <= 64):
         raise ValueError(f"lanes={lanes!r}: must be a whole number from 1 to 64")
     packed = []
@@ -675,18 +716,31 @@ def _batch_groups(jobs: Sequence[Job], backend: str, record: bool, lanes: int):
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))
         met = np.zeros((len(idx), p0.nmet))
         nl = 1 if backend == "python" else int(lanes)
-        args = (nl, per[0], per[1], per[2], per[3], per[4], per[5], p0.cfg, p0.shared, *per[6:], trace, met)
-        if backend == "python":
-            _call(fn, backend, args)
-        else:
-            import numba
+        unit = _chunk_unit(backend, nl)
+        n, a = len(idx), 0
+        size = int(chunk) if chunk is not None else 2 * unit
+        while a < n:
+            b = min(n, a + size)
+            # row slices of C-contiguous stacks: contiguous views, advanced in place
+            rows = [v[a:b] for v in per]
+            args = (nl, *rows[:6], p0.cfg, p0.shared, *rows[6:], trace[a:b], met[a:b])
+            t = time.perf_counter()
+            if backend == "python":
+                _call(fn, backend, args)
+            else:
+                import numba
 
-            # hand out one lane group at a time (as the tuned batch does): a run that stops
-            # early, or a core busy with another process, must not leave the other core idle
-            # behind a static split
-            with numba.parallel_chunksize(1):
-                fn(*args)
-        yield idx, trace, met, per[5], per[2]
+                # hand out one lane group at a time (as the tuned batch does): a run that stops
+                # early, or a core busy with another process, must not leave the other core idle
+                # behind a static split
+                with numba.parallel_chunksize(1):
+                    fn(*args)
+            dt = time.perf_counter() - t
+            yield idx[a:b], trace[a:b], met[a:b], per[5][a:b], per[2][a:b]
+            if chunk is None:  # about CHUNK_S of work next (at most 4x this one: a compile, a load)
+                want = (b - a) * CHUNK_S / max(dt, 1e-6)
+                size = max(unit, min(4 * size, unit * max(1, int(want // unit))))
+            a = b
 
 
 def run_system_batch(
@@ -695,30 +749,59 @@ def run_system_batch(
     record: bool = False,
     lanes: int = LANES,
     meta: Sequence[dict] | None = None,
+    progress: bool | None = None,
+    chunk: int | None = None,
 ) -> list:
     """Run many closed loops: jobs of one structure are stacked and run ``lanes`` at a
     time on every core. Returns a :class:`SystemResult` per job (with traces when
     ``record``; metrics only otherwise, ``time`` empty). Results do not depend on
-    ``lanes`` or on how jobs are grouped; each carries its final plant and controller
-    states (:attr:`SystemResult.final_state`), as a single run does."""
+    ``lanes``, on how jobs are grouped or on ``chunk`` (runs per call of the compiled loop;
+    None: about :data:`CHUNK_S` seconds of work each); each carries its final plant and
+    controller states (:attr:`SystemResult.final_state`), as a single run does.
+    ``progress``: a tqdm bar over the jobs (True), none (False), or the command line's choice
+    (None: :func:`looplab.core.progress.bar`)."""
+    from ..core import progress as P
+
     jobs = [tuple(j) for j in jobs]
     out: list[Any] = [None] * len(jobs)
-    for idx, trace, met, x, cs in _batch_groups(jobs, backend, record, lanes):
-        for r, i in enumerate(idx):
-            pl, ct = jobs[i][0], jobs[i][1]
-            out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}), x[r], cs[r])
+    bar = P.bar(len(jobs), progress)
+    try:
+        for idx, trace, met, x, cs in _batch_groups(jobs, backend, record, lanes, chunk):
+            for r, i in enumerate(idx):
+                pl, ct = jobs[i][0], jobs[i][1]
+                out[i] = _result(trace[r], met[r], pl, ct, (meta[i] if meta else {}), x[r], cs[r])
+            if bar is not None:
+                bar.update(len(idx))
+    finally:
+        if bar is not None:
+            bar.close()
     return out
 
 
-def run_system_metrics(jobs: Sequence[Job], backend: str = "numba", lanes: int = LANES) -> list:
+def run_system_metrics(
+    jobs: Sequence[Job],
+    backend: str = "numba",
+    lanes: int = LANES,
+    progress: bool | None = None,
+    chunk: int | None = None,
+) -> list:
     """:func:`run_system_batch` without traces, the metrics alone: per job the dict of
     :attr:`SystemResult.metrics` (the same numbers; no result object per job, which a sweep of
     thousands of runs would pay for in Python)."""
+    from ..core import progress as P
+
     jobs = [tuple(j) for j in jobs]
     out: list[Any] = [None] * len(jobs)
-    for idx, _, met, _, _ in _batch_groups(jobs, backend, False, lanes):
-        for r, i in enumerate(idx):
-            out[i] = _metrics(met[r], jobs[i][0])
+    bar = P.bar(len(jobs), progress)
+    try:
+        for idx, _, met, _, _ in _batch_groups(jobs, backend, False, lanes, chunk):
+            for r, i in enumerate(idx):
+                out[i] = _metrics(met[r], jobs[i][0])
+            if bar is not None:
+                bar.update(len(idx))
+    finally:
+        if bar is not None:
+            bar.close()
     return out
 
 

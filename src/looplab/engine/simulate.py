@@ -27,6 +27,8 @@ from .spec import Controller, Loop, Plant, Reference, Sensor
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant
 
 BACKENDS = ("python", "numba")
+#: what a single run may ask for: a backend, or "auto" (:mod:`looplab.engine.auto`)
+CHOICES = ("auto", *BACKENDS)
 
 
 def n_periods(loop: Loop, Ts: float) -> int:
@@ -200,20 +202,25 @@ def simulate(
     ``seed`` selects the sensor noise (numpy ``default_rng``); the same seed gives the
     same run on every backend. ``disturbance``: torque windows on channel 0;
     ``wsig`` (rows, channels): a sampled disturbance signal on a grid of ``wdt`` s.
+    ``backend``: ``"python"``, ``"numba"`` or ``"auto"`` (:mod:`looplab.engine.auto`: compiled
+    where the disk cache holds the loop, else interpreted for a small run; the same bits).
     """
     from . import mimo as M
+    from .auto import run_one
 
-    if backend not in BACKENDS:
-        raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
+    if backend not in CHOICES:
+        raise ValueError(f"backend={backend!r}: allowed {', '.join(CHOICES)}")
     sp, sc, sr, run, sens, dist = system_records(plant, ctrl, ref, loop, sensor, disturbance, wsig, wdt)
     pk = M.pack(sp, sc, sr, run, sens, dist, seed=seed)
-    fn = M._loop(backend, sp, sc, sr, pk.cfg[M.K.C_METHOD], False, M.sizes(pk))
     per = tuple(np.ascontiguousarray(a)[None] for a in pk.per_run)
     trace = np.zeros((1, pk.nrec, pk.ncol))
     met = np.zeros((1, pk.nmet))
-    M._call(
-        fn,
+    run_one(
         backend,
+        sp,
+        sc,
+        sr,
+        pk,
         (per[0], per[1], per[2].copy(), per[3], per[4].copy(), per[5].copy(), pk.cfg, pk.shared, *per[6:], trace, met),
     )
     tr, m = tuned_arrays(trace[0], met[0], len(sp.disturbances), sp.nx)

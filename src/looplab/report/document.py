@@ -91,10 +91,13 @@ def _spans(s: str) -> str:
 
 
 def _inline(text: str) -> str:
-    """Escaped text with ``code``, **bold**, *italic* and [links](href) (none inside code)."""
+    """Escaped text with ``code``, **bold**, *italic* and [links](href) (none inside code;
+    a bold or italic span may hold code: ``**see `x`**``)."""
     s = html.escape(str(text), quote=False)
-    parts = _CODE.split(s)  # odd items are code spans
-    return "".join(f"<code>{t}</code>" if i % 2 else _spans(t) for i, t in enumerate(parts))
+    parts = _CODE.split(s)  # odd items are code spans: kept out as placeholders while spans convert
+    held = [f"<code>{t}</code>" for t in parts[1::2]]
+    marked = "".join(f"\x00{i // 2}\x00" if i % 2 else t for i, t in enumerate(parts))
+    return re.sub(r"\x00(\d+)\x00", lambda m: held[int(m.group(1))], _spans(marked))
 
 
 _CSS = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;line-height:1.45}

@@ -52,6 +52,46 @@ def claims_score(payload: dict) -> dict | None:
     return {"matched": k, "total": n, "text": f"{k}/{n} claims reproduced{where}"}
 
 
+#: the line each report of ``reproduce all`` carries under its title (HTML, Markdown)
+BACK_HTML = "<p class='back'><a href='../index.html'>← every reproduction (the index)</a></p>"
+BACK_MD = "[← every reproduction (the index)](../index.md) ([HTML](../index.html))"
+
+
+def link_to_index(folder: Path) -> list[Path]:
+    """Put a link back to ``../index.html`` (``../index.md`` in Markdown) under the title of
+    ``folder``'s report.html and report.md, as ``reproduce all`` writes them next to its index
+    (a report written alone, with no index beside it, has none: its link would lead nowhere).
+    Once per file; returns the files changed."""
+    from ..core.interrupt import check
+
+    changed = []
+    for name in ("report.html", "report.md"):
+        f = Path(folder) / name
+        if not f.is_file():
+            continue
+        text = f.read_text(encoding="utf-8")
+        if "../index.html" in text:
+            continue
+        if name == "report.html":  # after the <h1> title (else at the top of the body)
+            tag = "</h1>" if "</h1>" in text else "<body>"
+            at = text.find(tag)
+            if at < 0:
+                continue
+            new = text[: at + len(tag)] + "\n" + BACK_HTML + text[at + len(tag) :]
+        else:  # a paragraph of its own under the "# title" line
+            lines = text.split("\n")
+            at = 1 if lines[0].startswith("# ") else 0
+            head = lines[:at] + ([""] if at else [])
+            rest = lines[at:]
+            if at and rest and rest[0] == "":
+                rest = rest[1:]
+            new = "\n".join(head + [BACK_MD, ""] + rest)
+        check()  # nothing rewritten after a Ctrl-C
+        f.write_text(new, encoding="utf-8")
+        changed.append(f)
+    return changed
+
+
 def write_index(rows: list[dict], out: Path, quick: bool = False) -> dict:
     """Write ``out/index.html`` and ``out/index.md``; ``rows`` as ``looplab reproduce all``
     makes them (target, summary, folder, wall_s, error, score). Returns both paths."""

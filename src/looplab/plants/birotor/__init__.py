@@ -27,7 +27,15 @@ SENSOR_SIGMA = 0.5053  # deg, the paper's simulated sensor noise
 @dataclass(frozen=True)
 class CTCParams:
     """The CTC of Eq. 10 and Eq. 23: ``lam`` the gain Lambda (1/s); ``inverse_gain`` the
-    reading of Eq. 23 (``consistent`` 2/(A L) or ``printed`` 2L/A)."""
+    reading of Eq. 23 (``consistent`` 2/(A L) or ``printed`` 2L/A).
+
+    Attributes
+    ----------
+    lam : float
+        The gain Lambda, 1/s.
+    inverse_gain : str
+        Reading of Eq. 23: ``consistent`` 2/(A L) or ``printed`` 2L/A.
+    """
 
     lam: float = 2.25
     inverse_gain: str = "consistent"

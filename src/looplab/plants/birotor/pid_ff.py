@@ -22,7 +22,23 @@ F_C0 = N_PID  # static coefficients follow the PID parameters
 
 @dataclass(frozen=True)
 class PIDFFGains:
-    """Table 3 of the paper: K_P (s/deg), K_I (1/s), K_D (s), T_D (s), period (s)."""
+    """Table 3 of the paper: K_P (s/deg), K_I (1/s), K_D (s), T_D (s), period (s).
+
+    Attributes
+    ----------
+    kp : float
+        Proportional gain K_P, s/deg.
+    ki : float
+        Integral gain K_I, 1/s.
+    kd : float
+        Derivative gain K_D, s.
+    td : float
+        Derivative filter time constant T_D, s.
+    Ts : float
+        Controller period, s.
+    source : str
+        Where the gains come from.
+    """
 
     kp: float = 5.33e-6
     ki: float = 1.50

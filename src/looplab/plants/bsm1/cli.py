@@ -56,17 +56,25 @@ def _steady(args):
 def _simulate(args):
     from .benchmark import benchmark_run
 
-    out = benchmark_run(
-        influent_kind=args.influent,
-        control=args.control,
-        path=args.influent_file,
-        days=args.days,
-        Ts=args.Ts,
-        sensor=args.sensor,
-        backend=args.backend,
-        jacobian_every=args.jacobian_every,
-        start=args.start,
-    )
+    try:
+        out = benchmark_run(
+            influent_kind=args.influent,
+            control=args.control,
+            path=args.influent_file,
+            days=args.days,
+            Ts=args.Ts,
+            sensor=args.sensor,
+            backend=args.backend,
+            jacobian_every=args.jacobian_every,
+            start=args.start,
+        )
+    except ValueError as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        if args.influent_file and msg.startswith("influent file"):  # --json names the option and the file
+            from ...cli.options import OptionError
+
+            raise OptionError("--influent-file", args.influent_file, msg) from None
+        raise
     out.pop("result")
     ev = out["evaluation"]
     a = ev["effluent_avg"]
@@ -90,7 +98,7 @@ def register(sub, common) -> None:
     from .simulate import CONTROLS
 
     p = sub.add_parser("steady-state", parents=[common], help="open-loop steady state under the constant influent")
-    p.add_argument("--influent", default="constant", choices=["constant"], help="influent (constant only)")
+    p.add_argument("--influent", default="constant", choices=["constant"], help="influent (constant only; the default)")
     p.add_argument("--days", type=_positive("--days"), default=200.0, help="days of constant influent (default 200)")
     p.add_argument(
         "--method",
@@ -98,24 +106,48 @@ def register(sub, common) -> None:
         choices=["polish", "engine"],
         help="polish: 10 d on the engine then Newton (default); engine: all days on the engine (minutes)",
     )
-    p.add_argument("--backend", default="numba", choices=["numba", "python"])
+    p.add_argument(
+        "--backend", default="numba", choices=["numba", "python"], help="numba (compiled, default) or python"
+    )
     p.set_defaults(func=_steady)
     p = sub.add_parser(
         "simulate", parents=[common], help="a dynamic influent from the steady state, days 7-14 evaluated"
     )
-    p.add_argument("--influent", default="dry", choices=[k for k in KINDS if k != "constant"])
-    p.add_argument("--influent-file", default=None, metavar="FILE", help="the influent file (needed for storm)")
-    p.add_argument("--control", default="default", choices=list(CONTROLS))
-    p.add_argument("--days", type=_positive("--days"), default=14.0)
-    p.add_argument("--Ts", type=_positive("--Ts"), default=None, help="controller period / ROS2 step, d")
     p.add_argument(
-        "--sensor", default="ideal", choices=["ideal", "cost2002"], help="nitrate sensor (cost2002: 10 min, sd 0.1)"
+        "--influent",
+        default="dry",
+        choices=[k for k in KINDS if k != "constant"],
+        help="the BSM1 dynamic influent: dry, rain (shipped files) or storm (--influent-file) (default dry)",
+    )
+    p.add_argument("--influent-file", default=None, metavar="FILE", help="the influent file (needed for storm)")
+    p.add_argument(
+        "--control",
+        default="default",
+        choices=list(CONTROLS),
+        help="default: the BSM1 default strategy (PI on S_O,5 by K_La5, PI on S_NO,2 by Q_intr); open-loop: "
+        "the commands (K_La1-5, Q_intr, Q_r, Q_w) held at BSM1's open-loop values (default default)",
+    )
+    p.add_argument(
+        "--days",
+        type=_positive("--days"),
+        default=14.0,
+        help="simulated days (default 14); evaluated: days 7-14, or the second half of a shorter run",
+    )
+    p.add_argument(
+        "--Ts", type=_positive("--Ts"), default=None, help="controller period / ROS2 step, d (default 1/2880 d = 30 s)"
+    )
+    p.add_argument(
+        "--sensor",
+        default="ideal",
+        choices=["ideal", "cost2002"],
+        help="nitrate sensor: ideal or cost2002 (10 min dead time, sd 0.1 g N/m3) (default ideal)",
     )
     p.add_argument(
         "--start",
         default="steady-state",
         choices=["steady-state", "dry-after-dry"],
-        help="closed loop: from the constant influent's equilibrium, or after a first 14-day dry run (the protocol)",
+        help="closed loop: from the constant influent's equilibrium (default), or after a first 14-day dry run "
+        "(the protocol)",
     )
     p.add_argument(
         "--jacobian-every",
@@ -123,5 +155,7 @@ def register(sub, common) -> None:
         default=1,
         help="ROS2 steps on one Jacobian (default 1; 5 keeps the 14-day averages within 0.03 %% at 30 s)",
     )
-    p.add_argument("--backend", default="numba", choices=["numba", "python"])
+    p.add_argument(
+        "--backend", default="numba", choices=["numba", "python"], help="numba (compiled, default) or python"
+    )
     p.set_defaults(func=_simulate)

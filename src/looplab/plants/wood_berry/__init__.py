@@ -14,10 +14,12 @@ The default controller is the diagonal PI tuned by Luyben's biggest-log-modulus 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ...registry import PlantModel, Scenario, register_plant
 from .model import CH07_EQ53, WoodBerryParams, wood_berry
 
-__all__ = ["WoodBerry", "WoodBerryParams", "wood_berry", "BLT_PI", "CH07_EQ53"]
+__all__ = ["WoodBerry", "WoodBerryParams", "wood_berry", "BLT_PI", "CH07_EQ53", "WoodBerryCh07", "WoodBerryCh07Params"]
 
 #: Luyben's BLT settings (kc, tau_I in min) for the column
 BLT_PI = {"kc": (0.375, -0.075), "tau_i": (8.29, 23.6)}
@@ -41,3 +43,29 @@ class WoodBerry(PlantModel):
             kc, ti = BLT_PI["kc"], BLT_PI["tau_i"]
             return {"kp": kc, "ki": tuple(k / t for k, t in zip(kc, ti))}
         return {}
+
+
+@dataclass(frozen=True)
+class WoodBerryCh07Params(WoodBerryParams):
+    """:class:`WoodBerryParams` with the defaults of the book's chapter 7, Eq. 53
+    (:data:`CH07_EQ53`): the signs of P12 and P22 changed, k12 = 18.9, k22 = 19.4."""
+
+    k12: float = CH07_EQ53.k12
+    k22: float = CH07_EQ53.k22
+    source: str = CH07_EQ53.source
+
+
+@register_plant
+class WoodBerryCh07(WoodBerry):
+    """The chapter-7 column (``tune multiloop --plant wood-berry-ch07``) as a plant of its own:
+    its second column is Wood-Berry's times -1 (G_ch07 = G diag(1, -1)), so the BLT PI with
+    the second loop's sign changed, K diag(1, -1), closes the same loop as the BLT PI on
+    the original column."""
+
+    name = "wood-berry-ch07"
+    summary = "Wood-Berry with the signs of P12, P22 changed (book ch. 7, Eq. 53; minutes)"
+    source = CH07_EQ53.source
+    Params = WoodBerryCh07Params
+
+    def controller_defaults(self, controller: str) -> dict:
+        return {k: (v[0], -v[1]) for k, v in super().controller_defaults(controller).items()}

@@ -12,7 +12,19 @@ from ..lti import from_lti
 @dataclass(frozen=True)
 class WoodBerryParams:
     """Gains (mol % per lb/min), time constants and dead times (min) of the four elements
-    ``G_ij`` (output i = xD, xB; input j = R, S). Defaults: Wood and Berry (1973)."""
+    ``G_ij`` (output i = xD, xB; input j = R, S). Defaults: Wood and Berry (1973).
+
+    Attributes
+    ----------
+    k11, k12, k21, k22 : float
+        Gains of G_ij, mol % per lb/min.
+    T11, T12, T21, T22 : float
+        Time constants of G_ij, min (> 0).
+    theta11, theta12, theta21, theta22 : float
+        Dead times of G_ij, min (>= 0).
+    source : str
+        Where the numbers come from.
+    """
 
     k11: float = 12.8
     k12: float = -18.9

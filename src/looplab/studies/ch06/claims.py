@@ -415,6 +415,198 @@ def _wide_claims(df, hs, h_table, every=None):
     return out
 
 
+# -- Sect. 4.1 (open loop, Figs. 4-5) ------------------------------------------------------
+SECT41 = "Sect. 4.1"
+MONOTONE = margin("monotone").value  # "increases with", "decreases with": Spearman rho >= 0.9
+GREAT = margin("significant").value  # "greatly improved": at least 10 % ('greatly': closest word)
+
+
+def _curve(ol: pd.DataFrame, noise: str, sigma: float, filt: str, col: str) -> pd.DataFrame:
+    sel = ol[(ol.noise == noise) & np.isclose(ol.sigma_n, sigma) & (ol["filter"] == filt)].sort_values("h")
+    return sel[["h", col]].rename(columns={col: "value"})
+
+
+def _monotone(c: pd.DataFrame, sign: int) -> tuple[bool, float, str]:
+    """``(ok, rho, text)``: the curve moves with h in the direction ``sign`` by the monotone margin."""
+    from scipy.stats import spearmanr
+
+    from ...report.claims import at_least
+
+    v = c["value"].to_numpy()
+    rho = float(spearmanr(c["h"], v).statistic) if len(v) > 2 else float("nan")
+    ok = bool(len(v) > 2 and at_least(sign * rho, MONOTONE) and sign * (v[-1] - v[0]) > 0)
+    text = f"rho = {rho:+.3f}, {v[0]:.4g} at h = {c['h'].iloc[0]:g} -> {v[-1]:.4g} at h = {c['h'].iloc[-1]:g} s"
+    return ok, rho, text
+
+
+def _ol_row(cid, claim, where, source_value, ours, tolerance, ok, why, predicate, evidence, origin="source"):
+    row = _row(cid, claim, where, source_value, ours, tolerance, ok, why, predicate, evidence)
+    row["origin"] = origin
+    return row
+
+
+def open_loop_claims(ol: pd.DataFrame, small: float, high: float) -> list[dict]:
+    """The rows of Sect. 4.1's sentences on Figs. 4-5, judged on the exact open-loop variances
+    ``ol`` (:func:`.open_loop.sweep`) at the small noise level ``small`` and the high one
+    ``high``; then looplab's comparisons on the same curves (origin ``looplab``).
+
+    Every sentence of Sect. 4.1 is about Fig. 4, the wide-band noise. "Filtration error" is
+    ``std(Delta d*)`` of the Butterworth filter (the only analog filter whose error moves with
+    h; the CT Kalman filter does not depend on h); the "influence of noise" and the
+    "deformation of the useful signal" are its two exact parts (:mod:`.open_loop`)."""
+    out = []
+    hs = sorted(ol.h.unique())
+    span = f"h = {hs[0]:g} to {hs[-1]:g} s ({len(hs)} periods)"
+    # 1. small noise: the error grows with h
+    c = _curve(ol, "wide", small, "butterworth", "std_raw")
+    ok, rho, text = _monotone(c, +1)
+    out.append(
+        _ol_row(
+            "ol-small-noise-error-grows",
+            "for small level of noise the only result is that filtration error increases with increasing sampling "
+            "period h",
+            f"{SECT41}, Fig. 4a",
+            "increases with h",
+            text,
+            margin_text("monotone"),
+            ok,
+            f"Butterworth, std{{n}} = {small:g}: std(Delta d*) {text}",
+            f"wide-band noise, std{{n}} = {small:g}, Butterworth at pi/h: std(Delta d*) = std{{d_i - s_i}} increases "
+            f"with h over {span}",
+            {"curve": c.to_dict("records"), "rho": rho},
+        )
+    )
+    # 2. ... because of the signal deformation: the part of the error the disturbance leaves
+    # grows, the noise's part does not
+    sig = _curve(ol, "wide", small, "butterworth", "std_raw_signal")
+    noi = _curve(ol, "wide", small, "butterworth", "std_raw_noise")
+    ok_s, rho_s, text_s = _monotone(sig, +1)
+    noise_up = noi["value"].iloc[-1] > noi["value"].iloc[0]
+    grow_sig = sig["value"].iloc[-1] ** 2 - sig["value"].iloc[0] ** 2
+    grow_tot = c["value"].iloc[-1] ** 2 - c["value"].iloc[0] ** 2
+    out.append(
+        _ol_row(
+            "ol-small-noise-due-to-deformation",
+            "this is due to the signal deformation caused by filtering",
+            f"{SECT41}, Fig. 4a",
+            "the growth is the signal's deformation",
+            f"signal part {text_s}; noise part {noi['value'].iloc[0]:.4g} -> {noi['value'].iloc[-1]:.4g}",
+            margin_text("monotone") + " (the signal's part); the noise's part does not grow",
+            ok_s and not noise_up,
+            f"std{{n}} = {small:g}: the deformation part of std(Delta d*) {text_s}, the noise part "
+            f"{'grows' if noise_up else 'falls'} ({noi['value'].iloc[0]:.4g} -> {noi['value'].iloc[-1]:.4g}); the "
+            f"deformation adds {grow_sig:.4g} of the error variance's growth {grow_tot:.4g}",
+            f"wide-band noise, std{{n}} = {small:g}, Butterworth: the disturbance's part of var(Delta d*) increases "
+            f"with h and the noise's part does not, over {span}",
+            {"signal": sig.to_dict("records"), "noise": noi.to_dict("records"), "rho_signal": rho_s},
+        )
+    )
+    # 3-4. high noise: two effects
+    for cid, col, sign, claim, word in (
+        (
+            "ol-high-noise-noise-falls",
+            "std_raw_noise",
+            -1,
+            "at high noise levels there are two effects: decreasing influence of noise with increasing sampling period",
+            "decreases with h",
+        ),
+        (
+            "ol-high-noise-deformation-grows",
+            "std_raw_signal",
+            +1,
+            "... accompanied by increasing deformation of the useful signal",
+            "increases with h",
+        ),
+    ):
+        c = _curve(ol, "wide", high, "butterworth", col)
+        ok, rho, text = _monotone(c, sign)
+        part = "noise's" if "noise" in col else "disturbance's (deformation)"
+        out.append(
+            _ol_row(
+                cid,
+                claim,
+                f"{SECT41}, Fig. 4a",
+                word,
+                text,
+                margin_text("monotone"),
+                ok,
+                f"Butterworth, std{{n}} = {high:g}: the {part} part of std(Delta d*) {text}",
+                f"wide-band noise, std{{n}} = {high:g}, Butterworth: the {part} part of std(Delta d*) {word} over {span}",
+                {"curve": c.to_dict("records"), "rho": rho},
+            )
+        )
+    # 5. "greatly improved" by the discrete Kalman filter after the Butterworth filter (Fig. 4b)
+    b = _curve(ol, "wide", high, "butterworth", "std_raw")
+    k = _curve(ol, "wide", high, "butterworth", "std_dtk")
+    rel = (b["value"].to_numpy() - k["value"].to_numpy()) / b["value"].to_numpy()
+    ok = bool(np.all(rel >= GREAT))
+    i_min = int(np.argmin(rel))
+    out.append(
+        _ol_row(
+            "ol-dt-kalman-greatly-improves",
+            "this situation becomes greatly improved when Butterworth filter is followed by a discrete-time Kalman "
+            "filter of (47)-(48)",
+            f"{SECT41}, Fig. 4b",
+            "greatly improved",
+            f"std(Delta d) below std(Delta d*) by {rel.min():.1%} to {rel.max():.1%}",
+            margin_text("significant") + " ('greatly': the closest word in docs/claims.md)",
+            ok,
+            f"std{{n}} = {high:g}: the smallest improvement is {rel[i_min]:.1%} at h = {b['h'].iloc[i_min]:g} s "
+            f"({k['value'].iloc[i_min]:.4f} against {b['value'].iloc[i_min]:.4f})"
+            + ("" if ok else f", below {GREAT:.0%}"),
+            f"wide-band noise, std{{n}} = {high:g}: std(Delta d) of Butterworth + DT Kalman at least {GREAT:.0%} below "
+            f"std(Delta d*) of Butterworth alone, at every h of {span}",
+            {"butterworth": b.to_dict("records"), "butterworth_dt_kalman": k.to_dict("records")},
+        )
+    )
+    # looplab's additions on the same curves (the text says nothing about them)
+    for noise, fig in (("wide", "Fig. 4a"), ("narrow", "Fig. 5a")):
+        kal = _curve(ol, noise, high, "kalman", "std_raw")
+        b = _curve(ol, noise, high, "butterworth", "std_raw")
+        better = kal["value"].to_numpy() < b["value"].to_numpy()
+        bad = [float(h) for h, ok_ in zip(b["h"], better) if not ok_]
+        out.append(
+            _ol_row(
+                f"ol-ct-kalman-vs-butterworth-{noise}",
+                f"{noise}-band noise, std{{n}} = {high:g}: the CT Kalman filter's std(Delta d*) is smaller than the "
+                "Butterworth filter's at every h",
+                f"{fig} (looplab's comparison)",
+                "smaller",
+                f"CT Kalman {kal['value'].iloc[0]:.4f} (every h); Butterworth {b['value'].min():.4f} to "
+                f"{b['value'].max():.4f}",
+                DIRECTION.format(word="smaller"),
+                not bad,
+                "smaller at every h" if not bad else "not smaller at h = " + ", ".join(f"{h:g}" for h in bad),
+                f"{noise}-band noise, std{{n}} = {high:g}: std(Delta d*) CT Kalman < Butterworth at every h of {span}",
+                {"kalman": kal.to_dict("records"), "butterworth": b.to_dict("records")},
+                origin="looplab",
+            )
+        )
+    b = _curve(ol, "narrow", high, "butterworth", "std_raw")
+    k = _curve(ol, "narrow", high, "butterworth", "std_dtk")
+    rel = (b["value"].to_numpy() - k["value"].to_numpy()) / b["value"].to_numpy()
+    bad = [float(h) for h, r in zip(b["h"], rel) if not r > 0]
+    out.append(
+        _ol_row(
+            "ol-dt-kalman-improves-narrow",
+            f"narrow-band noise, std{{n}} = {high:g}: the discrete Kalman filter after the Butterworth filter lowers "
+            "the error at every h (Fig. 5b, where the text says nothing)",
+            "Fig. 5b (looplab's comparison)",
+            "lower",
+            f"std(Delta d) below std(Delta d*) by {rel.min():.1%} to {rel.max():.1%}",
+            DIRECTION.format(word="lower"),
+            not bad,
+            f"smallest improvement {rel.min():.1%} at h = {b['h'].iloc[int(np.argmin(rel))]:g} s"
+            + ("" if not bad else "; not lower at h = " + ", ".join(f"{h:g}" for h in bad)),
+            f"narrow-band noise, std{{n}} = {high:g}: std(Delta d) < std(Delta d*) of the Butterworth filter at every h "
+            f"of {span}",
+            {"butterworth": b.to_dict("records"), "butterworth_dt_kalman": k.to_dict("records")},
+            origin="looplab",
+        )
+    )
+    return out
+
+
 def _robustness_claim(mm: dict, h_table: float) -> dict:
     # 7. robustness: PID less robust than LQG, and the filters reduce the modulus margin
     less = all(mm["lqg"][f] > mm["optimal"][f] for f in ("none", "butterworth", "kalman"))
@@ -454,6 +646,7 @@ __all__ = [
     "SAME_U",
     "SMALL_GAIN",
     "check_claims",
+    "open_loop_claims",
     "table2_claims",
     "table2_tolerance",
 ]

@@ -100,3 +100,49 @@ def realisations(traces: dict, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+SIGMA_COLORS = ("tab:green", "tab:orange", "tab:red", "tab:purple", "tab:brown")
+
+
+def open_loop(ol, noise: str, title: str, path) -> None:
+    """Figs. 4-5: (a) ``std(Delta d*) = std{d_i - s_i}`` of the raw sample against h for no
+    filter, the CT Butterworth and the CT Kalman filter; (b) ``std(Delta d) = std{d_i -
+    d^_{i|i}}`` after the discrete Kalman filter, with (a)'s Butterworth curve for comparison.
+    One colour per noise level std{n}. ``ol``: :func:`.open_loop.sweep`."""
+    sub = ol[ol.noise == noise]
+    sigmas = sorted(sub.sigma_n.unique())
+    fig, ax = plt.subplots(1, 2, figsize=(11.5, 4.4), sharey=True)
+    for s, col in zip(sigmas, SIGMA_COLORS):
+        g = {
+            f: sub[(sub.sigma_n == s) & (sub["filter"] == f)].sort_values("h")
+            for f in ("none", "butterworth", "kalman")
+        }
+        lab = f"std{{n}} = {s:g}"
+        ax[0].plot(
+            g["butterworth"].h, g["butterworth"].std_raw, "-", color=col, marker=".", label=f"CT Butterworth, {lab}"
+        )
+        ax[0].plot(g["kalman"].h, g["kalman"].std_raw, "--", color=col, label=f"CT Kalman, {lab}")
+        ax[0].plot(g["none"].h, g["none"].std_raw, ":", color=col, label=f"no filter, {lab}")
+        ax[1].plot(
+            g["butterworth"].h,
+            g["butterworth"].std_dtk,
+            "-",
+            color=col,
+            marker=".",
+            label=f"Butterworth + DT Kalman, {lab}",
+        )
+        ax[1].plot(g["butterworth"].h, g["butterworth"].std_raw, "-", color=col, lw=0.6, alpha=0.5)
+        ax[1].plot(g["none"].h, g["none"].std_dtk, "-.", color=col, label=f"DT Kalman alone, {lab}")
+    ax[0].set_ylabel("standard deviation (output units; std d = 1)")
+    ax[0].set_title("(a) std(Delta d*) = std{d_i - s_i}")
+    ax[1].set_title("(b) std(Delta d) = std{d_i - d^_i|i} (thin: (a)'s Butterworth)")
+    for a in ax:
+        a.set_xlabel("sampling period h [s]")
+        a.set_yscale("log")
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=6.5, ncol=1)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

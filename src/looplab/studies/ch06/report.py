@@ -11,6 +11,60 @@ def _f(x, d=4):
     return "-" if x is None else f"{x:.{d}f}"
 
 
+def _open_loop_section(a, ol: dict) -> None:
+    """Sect. 4.1 (Figs. 4-5): a few points of the exact curves and the Monte Carlo check."""
+    a("## Open loop: filtering against the sampling period (Sect. 4.1, Figs. 4-5)\n")
+    a(
+        "No control (u = 0): the sampler sees s = K_f (d + n). std(Delta d*) = std{d_i - s_i} is the raw sample's "
+        "error (no filter, the CT Butterworth filter at pi/h, the CT Kalman filter); std(Delta d) = std{d_i - "
+        "d^_{i|i}} the error of the discrete Kalman filter of Eqs. 47-49 run on the samples. Both exact: the "
+        "sampled model over h (Eqs. 44-46), the discrete Lyapunov equation, and the filtered error covariance of the "
+        "filter Riccati equation (`looplab.studies.ch06.open_loop`). Each error splits exactly into the part the "
+        "disturbance leaves (the deformation of the useful signal) and the part the noise leaves (the influence of "
+        f"noise). Noise levels std{{n}} = {', '.join(f'{s:g}' for s in ol['sigmas'])} (Fig. 4's are lost with the "
+        f"figure); {len(ol['h_grid'])} periods h = {ol['h_grid'][0]:g} to {ol['h_grid'][-1]:g} s. The signals are "
+        "in the output's units (std d = 1). All points: `open_loop.csv`.\n"
+    )
+    rows = ol["curves"]
+    pick = [ol["h_grid"][0], 0.2, 0.5, ol["h_grid"][-1]]
+    a(
+        "| noise | std{n} | h [s] | none | CT Butterworth (deformation, noise) | CT Kalman | Butterworth + DT Kalman | DT Kalman alone |"
+    )
+    a("|---|---|---|---|---|---|---|---|")
+    for noise in ol["noises"]:
+        for s in ol["sigmas"]:
+            for h in pick:
+                r = {
+                    c["filter"]: c for c in rows if c["noise"] == noise and c["sigma_n"] == s and abs(c["h"] - h) < 1e-9
+                }
+                if len(r) < 3:
+                    continue
+                b = r["butterworth"]
+                a(
+                    f"| {noise} | {s:g} | {h:g} | {_f(r['none']['std_raw'])} | {_f(b['std_raw'])} "
+                    f"({_f(b['std_raw_signal'])}, {_f(b['std_raw_noise'])}) | {_f(r['kalman']['std_raw'])} | "
+                    f"{_f(b['std_dtk'])} | {_f(r['none']['std_dtk'])} |"
+                )
+    mcs = ol.get("monte_carlo") or []
+    if mcs:
+        m0 = mcs[0]
+        a(
+            f"\nMonte Carlo check (`looplab.studies.ch06.open_loop.monte_carlo`): {m0['paths']} independent paths of the "
+            f"continuous system (wide-band noise, std{{n}} = 1), each stepped exactly {m0['substeps']} times a period "
+            f"from rest, 40 s dropped, then {m0['samples']} samples; the discrete Kalman filter run on the samples. "
+            "Standard error: the spread of the paths' means over sqrt(paths). Verdict: |MC - exact| <= "
+            "4 standard errors.\n"
+        )
+        a("| h [s] | filter | quantity | exact var | MC var | std. error | z | verdict |")
+        a("|---|---|---|---|---|---|---|---|")
+        for m in mcs:
+            a(
+                f"| {m['h']:g} | {m['filter']} | {m['quantity']} | {m['var_exact']:.5g} | {m['var_mc']:.5g} | "
+                f"{m['std_error']:.2g} | {m['z']:+.2f} | {'ok' if m['ok'] else 'FAIL'} |"
+            )
+        a(f"\nOpen-loop Monte Carlo overall: **{'agrees' if ol['monte_carlo_ok'] else 'DISAGREES'}**.\n")
+
+
 def write_report(res: dict, out: Path) -> Path:
     L = []
     a = L.append
@@ -84,9 +138,12 @@ def write_report(res: dict, out: Path) -> Path:
         o = d[k]
         a(f"| {k} | {_f(o['k_P'])} | {_f(o['T_I'])} | {_f(o['T_D'])} | {100 * d['max_rel_dev_' + k]:.2f} % |")
     a(f"\nThe **{d['reproduces']}** variance reproduces Table 2.\n")
+    ol = res.get("open_loop")
+    if ol:
+        _open_loop_section(a, ol)
     a("## Claims\n")
     a(
-        "The source's claims (Table 2's cells, then Sect. 4.2's sentences) and looplab's additions, apart; "
+        "The source's claims (Table 2's cells, Sect. 4.1's and Sect. 4.2's sentences) and looplab's additions, apart; "
         "each with the tolerance or the margin of its word (docs/claims.md) and the reading it was judged under. "
         "The headline counts the source's rows of the default reading.\n"
     )

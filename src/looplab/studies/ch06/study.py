@@ -17,9 +17,10 @@ import pandas as pd
 
 from ...plants.ch06.model import build_system
 from . import figures
+from . import open_loop as OL
 from ...report.claims import REPRODUCED, score
 from .cases import TABLE2_H, TABLE2_PARAMS, evaluate, lqg_for, sampled, table2
-from .claims import DEFAULT_READING, check_claims, table2_claims
+from .claims import DEFAULT_READING, check_claims, open_loop_claims, table2_claims
 from .report import write_report
 from .robustness import loop_frequency_response, lqg_tf, modulus_margin, pid_tf, sampled_path
 from .simulation import MCSettings, lqg_case, lqg_controller, monte_carlo_many, pid_case, pid_controller, realisation
@@ -32,6 +33,14 @@ from .sweeps import H_GRID, sweep
 #: definition check and the margins are not shortened.
 QUICK_H_GRID = (0.2, 1.0)
 QUICK_MC = MCSettings(duration=100.0, warmup=10.0, substeps=10, seeds=(1,), backend="python")
+#: the open-loop Monte Carlo check of Sect. 4.1 (wide-band noise, std{n} = 1, each filter at these
+#: periods): independent paths x samples per path; the quick mode runs fewer
+OPEN_LOOP_MC_H = (0.2, 1.0)
+OPEN_LOOP_MC = {"paths": 400, "samples": 200}
+QUICK_OPEN_LOOP_MC = {"paths": 150, "samples": 100}
+#: a Monte Carlo estimate agrees with the exact variance within this many standard errors (as the
+#: closed-loop check)
+OPEN_LOOP_MC_Z = 4.0
 
 
 def mode_settings(quick: bool = False, seeds: int | None = None, backend: str = "numba") -> dict:
@@ -65,8 +74,10 @@ def mode_settings(quick: bool = False, seeds: int | None = None, backend: str = 
             f"are tested at these periods only; the Monte Carlo check with {len(mc.seeds)} seed(s) x "
             f"{mc.duration:g} s and {mc.substeps} inner steps per period instead of {len(MCSettings().seeds)} x "
             f"{MCSettings().duration:g} s and {MCSettings().substeps}, on the interpreted backend (the same bits as "
-            "numba, without the compile wait), which also draws the realisation figures. Table 2, the definition check and the "
-            "modulus margins are exact computations and are not shortened."
+            "numba, without the compile wait), which also draws the realisation figures; the open-loop Monte Carlo check "
+            f"with {QUICK_OPEN_LOOP_MC['paths']} paths x {QUICK_OPEN_LOOP_MC['samples']} samples instead of "
+            f"{OPEN_LOOP_MC['paths']} x {OPEN_LOOP_MC['samples']}. Table 2, the open-loop curves of Sect. 4.1 (Figs. 4-5), "
+            "the definition check and the modulus margins are exact computations and are not shortened."
         )
     return {"h_grid": h_grid, "mc": mc, "quick": bool(quick), "shortened": shortened}
 
@@ -101,6 +112,40 @@ def monte_carlo_checks(rows: list[dict], mc: MCSettings) -> list[dict]:
             cases.append(pid_case(sys, r[half], f"{half} PID, {r['filter']}"))
         cases.append(lqg_case(sys, lqg_for(sys), f"MV LQG, {r['filter']}"))
     return monte_carlo_many(cases, mc)
+
+
+def open_loop_monte_carlo(ol, quick: bool = False) -> list[dict]:
+    """Sect. 4.1's exact variances against a Monte Carlo run of the continuous system
+    (:func:`.open_loop.monte_carlo`), wide-band noise at std{n} = 1, each filter at
+    :data:`OPEN_LOOP_MC_H`: agreement within :data:`OPEN_LOOP_MC_Z` standard errors."""
+    n = QUICK_OPEN_LOOP_MC if quick else OPEN_LOOP_MC
+    p = replace(TABLE2_PARAMS, noise="wide", sigma_n=OL.HIGH_NOISE)
+    out = []
+    for h in OPEN_LOOP_MC_H:
+        for f in OL.ANALOG:
+            ex = OL.point(p, f, h)
+            mc = OL.monte_carlo(p, f, h, paths=n["paths"], samples=n["samples"], seed=int(round(100 * h)))
+            for q, key in (("std(Delta d*)", "raw"), ("std(Delta d), DT Kalman", "dtk")):
+                if f"var_{key}" not in mc:
+                    continue
+                exact = ex[f"std_{key}"] ** 2
+                z = (mc[f"var_{key}"] - exact) / mc[f"se_{key}"]
+                out.append(
+                    {
+                        "h": h,
+                        "filter": f,
+                        "quantity": q,
+                        "var_exact": exact,
+                        "var_mc": mc[f"var_{key}"],
+                        "std_error": mc[f"se_{key}"],
+                        "z": z,
+                        "ok": abs(z) <= OPEN_LOOP_MC_Z,
+                        "paths": mc["paths"],
+                        "samples": mc["samples"],
+                        "substeps": mc["substeps"],
+                    }
+                )
+    return out
 
 
 def definition_check() -> dict:
@@ -150,7 +195,8 @@ def reproduce(
     -------
     dict
         ``{"table2": [...], "claims": [...], "claims_score": {...}, "monte_carlo": [...], ...}``; the
-        claims are the rows of :mod:`.claims` (Table 2's printed cells, then Sect. 4.2's sentences),
+        claims are the rows of :mod:`.claims` (Table 2's printed cells, Sect. 4.1's sentences on the
+        open-loop Figs. 4-5 with looplab's comparisons on them, then Sect. 4.2's sentences),
         scored by :func:`looplab.report.claims.score` over :data:`.claims.DEFAULT_READING`.
     """
     t0 = time.time()
@@ -167,13 +213,30 @@ def reproduce(
     t2 = table2_claims(rows)
     # a shortened grid of periods (the quick mode) cannot show a claim 'at every h'
     complete = all(any(math.isclose(h, g) for g in h_grid) for h in H_GRID)
-    claims = t2 + check_claims(df, mm, TABLE2_H, complete=complete)
+    s42 = check_claims(df, mm, TABLE2_H, complete=complete)
+    # Sect. 4.1 (Figs. 4-5): exact open-loop variances on their own grid of periods (never shortened)
+    ol = OL.sweep()
+    s41 = open_loop_claims(ol, OL.SMALL_NOISE, OL.HIGH_NOISE)
+    ol_mc = open_loop_monte_carlo(ol, quick=bool(mode))
+    claims = t2 + s41 + s42
     dcheck = definition_check()
     mcs = monte_carlo_checks(rows, mc) if mc is not None else []
     files = []
     df.to_csv(out / "sweep.csv", index=False)
     files.append("sweep.csv")
+    ol.to_csv(out / "open_loop.csv", index=False)
+    files.append("open_loop.csv")
     if figures_on:
+        for noise, (fig_no, what) in {"wide": ("4", "wide-band"), "narrow": ("5", "narrow-band")}.items():
+            name = f"fig{fig_no}_open_loop_{noise}"
+            figures.open_loop(
+                ol,
+                noise,
+                f"Fig. {fig_no}: {what} noise filtering, open loop (exact sampled variances)",
+                out / f"{name}.png",
+            )
+            ol[ol.noise == noise].to_csv(out / f"{name}.csv", index=False)
+            files += [f"{name}.png", f"{name}.csv"]
         titles = {
             "wide": "wide-band noise, std{n} = 1 (Fig. 10)",
             "mixed": "mixed noise, std{n} = 1 (Fig. 11)",
@@ -245,7 +308,16 @@ def reproduce(
         "claims": claims,
         "claims_score": score(claims, DEFAULT_READING),
         "table2_score": score(t2, DEFAULT_READING),
-        "sect42_score": score(claims[len(t2) :], DEFAULT_READING),
+        "sect41_score": score(s41, DEFAULT_READING),
+        "sect42_score": score(s42, DEFAULT_READING),
+        "open_loop": {
+            "h_grid": list(OL.H_OPEN),
+            "sigmas": list(OL.SIGMAS),
+            "noises": list(OL.FIGURE_NOISE),
+            "curves": ol.to_dict("records"),
+            "monte_carlo": ol_mc,
+            "monte_carlo_ok": all(m["ok"] for m in ol_mc),
+        },
         "robustness": mm,
         "monte_carlo": mcs,
         "monte_carlo_ok": all(m["ok"] for m in mcs) if mcs else None,
@@ -282,16 +354,18 @@ def cli_run(
     except OSError as exc:
         raise ValueError(f"out={str(out_dir)!r}: cannot create the folder ({exc.strerror})") from None
     res = reproduce(out_dir, h_grid=ms["h_grid"], mc=ms["mc"], mode=ms["shortened"])
-    sc, t2, s42 = res["claims_score"], res["table2_score"], res["sect42_score"]
+    sc, t2, s41, s42 = res["claims_score"], res["table2_score"], res["sect41_score"], res["sect42_score"]
     failed = [c for c in res["claims"] if c["verdict"] != REPRODUCED]
     lines = [
         *(["QUICK MODE: " + ms["shortened"].split(": ", 1)[1]] if quick else []),
         f"report: {Path(out_dir) / 'report.md'} (figures and CSV beside it)",
         f"claims (docs/claims.md): {sc['text']}: Table 2's printed cells {t2['matched']}/{t2['total']}, "
-        f"Sect. 4.2's sentences {s42['matched']}/{s42['total']}",
+        f"Sect. 4.1's sentences {s41['matched']}/{s41['total']}, Sect. 4.2's sentences {s42['matched']}/{s42['total']}"
+        f"; looplab's additions {sc['additions']['matched']}/{sc['additions']['total']}",
         *(f"  not reproduced: {c['claim']} ({c['why']})" for c in failed),
         f"Monte Carlo in the engine: {'agrees' if res['monte_carlo_ok'] else 'DISAGREES'} with the exact variances "
-        f"({len(res['monte_carlo'])} loops)",
+        f"({len(res['monte_carlo'])} loops); open loop (Sect. 4.1): "
+        f"{'agrees' if res['open_loop']['monte_carlo_ok'] else 'DISAGREES'} ({len(res['open_loop']['monte_carlo'])} variances)",
         f"wall time {res['seconds']} s",
     ]
     return res, "\n".join(lines)

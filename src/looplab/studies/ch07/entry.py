@@ -18,7 +18,10 @@ QUICK_SEEDS = 3
 @register_study
 class Ch07(Study):
     name = "ch07"
-    summary = "book ch. 7 (Saeki & Kishi): data-driven multi-loop PID on Wood-Berry (Eqs. 54-55) vs BLT, ZN, SIMC"
+    summary = (
+        "book ch. 7 (Saeki & Kishi): data-driven multi-loop PID on Wood-Berry (Eqs. 54-55) vs BLT, ZN, SIMC; "
+        "the filters against db10 (Figs. 4-5); Section 6 on a hovering stand-in"
+    )
     default_out = "results/ch07"
 
     def run(self, args):
@@ -63,7 +66,15 @@ class Ch07(Study):
                 for name, r in d["readings"].items()
                 if not r["default"]
             )
-            + f"; looplab's additions (BLT): {d['claims_score']['additions']['matched']}/"
+            + f"; looplab's additions (BLT, db10, hovering stand-in): {d['claims_score']['additions']['matched']}/"
             f"{d['claims_score']['additions']['total']}; wall {pl['wall_s']:.1f} s",
+            "db10 (Figs. 4-5): best alpha {:.3f} (the text: 0.5), rho {:.4f} at 0.5; hovering stand-in (Sect. 6): "
+            "noise-free design k_p {}; {} of {} noisy designs stable".format(
+                d["wavelet"]["best"]["alpha"],
+                d["wavelet"]["at_text_alpha"]["rho"],
+                ", ".join(f"{v:.4g}" for v in d["hover"]["noise_free"].get("gains", {}).get("k_p", [])) or "none",
+                d["hover"]["n_stable"],
+                d["hover"]["n_seeds"],
+            ),
         ]
         return pl, "\n".join(lines)

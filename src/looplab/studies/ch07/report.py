@@ -211,6 +211,215 @@ def comparison_table(res) -> tuple[list, list]:
     return header, rows
 
 
+def _fig_wavelet(res, out: Path) -> str:
+    from . import wavelet
+
+    p = out / "fig05_db10.png"
+    wavelet.figure(res["wavelet"], p)
+    tau, w = wavelet.fig5_curve()
+    with open(out / "fig05_db10.csv", "w", newline="") as f:
+        cw = csv.writer(f)
+        cw.writerow(["tau", "minus_psi_db10_minus_tau"])
+        cw.writerows(zip(tau[::8].tolist(), w[::8].tolist()))
+    return p.name
+
+
+def _fig_hover_data(res, out: Path, backend: str) -> str:
+    import matplotlib.pyplot as plt
+
+    from . import hover
+
+    recs = hover.experiments(hover.HoverDesign(), backend)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    for j, rec in enumerate(recs):
+        t = np.arange(rec.n) * rec.dt
+        for k, name in enumerate(("y1 (yaw)", "y2 (roll)")):
+            axes[0, j].plot(t, rec.y[:, k], lw=0.8, label=name)
+        for k in range(2):
+            axes[1, j].plot(t, rec.e[:, k], lw=0.8, label=f"e{k + 1}")
+        axes[0, j].set_title(f"r{j + 1} = {hover.HoverDesign().step:g} rad under Eq. 58 (seed 0)")
+        axes[1, j].set_xlabel("time [s]")
+    axes[0, 0].set_ylabel("measured outputs y [rad]")
+    axes[1, 0].set_ylabel("commands e [V]")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Figs. 19-22 on looplab's hovering stand-in (parameters assumed): the design data")
+    fig.tight_layout()
+    p = out / "fig19_22_hover_data.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p.name
+
+
+def _fig_hover_steps(res, out: Path) -> str:
+    import matplotlib.pyplot as plt
+
+    hv = res["hover"]
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    styles = {"Eq. 60 (printed)": "--", "ours, noise-free data": "-"}
+    rows = []
+    for key, v in hv["steps"].items():
+        name, o = key.split("|")
+        o = int(o)
+        for k in range(2):
+            axes[k, o].plot(v["t"], v["y"][:, k], styles.get(name, "-"), lw=1.0, label=name)
+        for t, y1, y2 in zip(v["t"][::50], v["y"][::50, 0], v["y"][::50, 1]):
+            rows.append([name, o + 1, t, y1, y2])
+    for o in range(2):
+        axes[0, o].set_title(f"step r{o + 1} = {hv['options']['step']:g} rad")
+        axes[1, o].set_xlabel("time [s]")
+    axes[0, 0].set_ylabel("y1 (yaw) [rad]")
+    axes[1, 0].set_ylabel("y2 (roll) [rad]")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Figs. 23-26 on looplab's hovering stand-in: set-point steps (linear loop, limits not reached)")
+    fig.tight_layout()
+    p = out / "fig23_26_hover_steps.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    with open(out / "fig23_26_hover_steps.csv", "w", newline="") as f:
+        cw = csv.writer(f)
+        cw.writerow(["controller", "step_on", "t_s", "y1_rad", "y2_rad"])
+        cw.writerows(rows)
+    return p.name
+
+
+def _wavelet_section(doc, res, fig: str) -> None:
+    wv = res["wavelet"]
+    b, a, nr = wv["best"], wv["at_text_alpha"], wv["at_text_alpha_not_reversed"]
+    doc.h(1, "Sect. 4.2: the filters against the db10 wavelet (Figs. 4-5)")
+    doc.p(
+        "Fig. 5 is PyWavelets' db10 mother wavelet (`pywt.Wavelet('db10').wavefun(level=10)`, support [0, 19]), "
+        "drawn as the chapter draws it, -phi_db10(-tau), moved onto [0, 19]. The text says alpha = 0.5 is the value "
+        "with which the filters' impulse response psi(t) (Fig. 4) can be close to it. Closeness is measured after the "
+        "best dilation, shift and amplitude (a wavelet is a family of them): the normalised correlation rho and the "
+        "relative L2 distance sqrt(1 - rho^2) (`looplab.studies.ch07.wavelet`)."
+    )
+    doc.table(
+        ["alpha", "template", "rho", "relative L2 distance", "dilation", "shift [s]"],
+        [
+            [
+                fmt(r["alpha"], ".3f"),
+                name,
+                fmt(r["rho"], ".4f"),
+                fmt(r["distance"], ".3f"),
+                fmt(r["dilation"], ".3f"),
+                fmt(r["shift"], ".2f"),
+            ]
+            for r, name in (
+                (a, "-phi_db10(-t) (reversed)"),
+                (nr, "-phi_db10(t) (not reversed)"),
+                (b, "reversed, best alpha"),
+            )
+        ],
+    )
+    doc.figure(
+        fig,
+        "Fig. 5 from PyWavelets (left); Fig. 4's psi(t) with the best-fitting reversed db10 (middle); rho against alpha (right).",
+    )
+
+
+def _hover_section(doc, res, figs: dict) -> None:
+    hv = res["hover"]
+    o = hv["options"]
+    doc.h(1, "Section 6: the hovering experiment (Eqs. 56-60) on a stand-in")
+    doc.p(
+        "The chapter ran Section 6 on a rig and prints no model, no data and not gamma_1, gamma_2, T or the sample "
+        "period; looplab runs the same procedure on a linear stand-in (`looplab.plants.hover`, registered as the "
+        "plant `hover`). What the chapter gives: yaw y1 and roll y2 (rad) of the arm, the pitch held by the PD "
+        "0.4 + 0.2 s/(1 + 0.01 s), voltages limited to +-5 V, a marginally stable 2x2 plant, the data controller "
+        "Eq. 58, the stabilising PD Eq. 59, 100 filters in [1e-2, 1e2] rad/s, one solve, the result Eq. 60. "
+        "Everything else is assumed (motor lag 50 ms, free yaw and roll with 0.5 s friction time constants, the "
+        "couplings through the pitch and the rotors' reaction torques; `looplab.plants.hover.model`). The printed "
+        "gains come from the rig's data, so their rows are `not testable`, ours beside (docs/claims.md, Hardware)."
+    )
+    doc.items(
+        [
+            f"Data: the engine, closed loop under Eq. 58 (derivative on the measurement), two experiments "
+            f"r1 = {o['step']:g} rad and r2 = {o['step']:g} rad, {o['T']:g} s sampled every {o['dt']:g} s; "
+            f"measurement noise std {o['noise_std']:g} rad (assumed: encoders and vibration), white, one reading per "
+            "sample; experiment j uses seed + 1000 j.",
+            f"Design: gamma1 = {o['gamma1']:g}, gamma2 = {fmt(o['gamma2'])} (neither printed), {o['n_filters']} filters "
+            f"in [{o['w_lo']:g}, {o['w_hi']:g}] rad/s, alpha = {o['alpha']:g}, the PID's derivative s/(0.01 s + 1) as in "
+            "Eqs. 58 and 60, K_a = Eq. 59 (its derivative filtered alike).",
+        ]
+    )
+    rows = []
+    for name, v in hv["printed"].items():
+        rows.append(
+            [
+                name + " (printed)",
+                ", ".join(fmt(x) for x in v["k_p"]),
+                ", ".join(fmt(x) for x in v["k_i"]),
+                ", ".join(fmt(x) for x in v["k_d"]),
+                fmt(v["max_real_pole"], ".3g"),
+                fmt(v["max_sigma_S_I"], ".3g"),
+                fmt(v["max_sigma_T_I"], ".3g"),
+                "yes" if v["stable"] else "NO",
+            ]
+        )
+    nf = hv["noise_free"]
+    if "error" not in nf:
+        g, ev = nf["gains"], nf["evaluation"]
+        rows.append(
+            [
+                "ours, noise-free data",
+                ", ".join(fmt(x) for x in g["k_p"]),
+                ", ".join(fmt(x) for x in g["k_i"]),
+                ", ".join(fmt(x) for x in g["k_d"]),
+                fmt(ev["max_real_pole"], ".3g"),
+                fmt(ev["max_sigma_S_I"], ".3g"),
+                fmt(ev["max_sigma_T_I"], ".3g"),
+                "yes" if ev["stable"] else "NO",
+            ]
+        )
+    else:
+        rows.append(["ours, noise-free data", nf["error"], "", "", "", "", "", ""])
+    st = hv["stats"]
+    rows.append(
+        [f"ours, noisy data ({hv['n_seeds']} seed{'s' if hv['n_seeds'] != 1 else ''})"]
+        + (
+            [", ".join(fmt(x) for x in st[k]["mean"]) for k in ("k_p", "k_i", "k_d")]
+            + ["", "", "", f"{hv['n_stable']} stable"]
+            if st["k_p"]["mean"]
+            else [f"no design: {hv['n_failed']} of {hv['n_seeds']} seeds infeasible", "", "", "", "", "", ""]
+        )
+    )
+    doc.p("The controllers on the stand-in (exact linear loop; max Re(pole) < 0: stable):")
+    doc.table(
+        ["controller", "k_p", "k_i", "k_d (s/(0.01 s + 1))", "max Re(pole)", "max σ(S_I)", "max σ(T_I)", "stable"], rows
+    )
+    doc.p(
+        "Why the noisy data give no design: the procedure needs K_a to meet the constraints on every filtered data set "
+        "(Theorem 1, q0 < 1). Where a filter's band holds more noise than plant response (the plant rolls off as "
+        "1/w^3), the records say y and e are unrelated, and K_a (whose derivative gains equal Eq. 58's) is falsified; "
+        "then no gain meets the constraints:"
+    )
+    doc.table(
+        ["noise std [rad]", "filtered data sets", "falsifying K_a", "from w [rad/s]"],
+        [[fmt(f["noise_std"]), f["n_sets"], f["n_falsified"], fmt(f["lowest_w"], ".3g")] for f in hv["falsified"]],
+    )
+    doc.figure(figs["hover_data"], "Figs. 19-22 on the stand-in: the design data (seed 0).")
+    sm = hv["step_metrics"]
+    doc.table(
+        ["controller", "step on", "peak [rad]", "overshoot", "other output's peak [rad]", "peak command [V]"],
+        [
+            [
+                k.split("|")[0],
+                f"y{int(k[-1]) + 1}",
+                fmt(v["peak"], ".4f"),
+                f"{100 * v['overshoot']:.1f} %",
+                fmt(v["cross_peak"], ".4f"),
+                fmt(v["peak_command"], ".3f"),
+            ]
+            for k, v in sm.items()
+        ],
+    )
+    doc.figure(figs["hover_steps"], "Figs. 23-26 on the stand-in: Eq. 60 (dashed) and our design (solid).")
+
+
 def write(res: dict, out: Path, command: str, backend: str) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     figs = {
@@ -222,6 +431,11 @@ def write(res: dict, out: Path, command: str, backend: str) -> dict:
         "compare": _fig_compare(res, out, backend),
         "seeds": _fig_seeds(res, out),
     }
+    if "wavelet" in res:
+        figs["db10"] = _fig_wavelet(res, out)
+    if "hover" in res:
+        figs["hover_data"] = _fig_hover_data(res, out, backend)
+        figs["hover_steps"] = _fig_hover_steps(res, out)
     doc = Document("Book chapter 7 (Saeki and Kishi): multi-loop PID by data-driven loop shaping")
     sc = res["claims_score"]
     other = [f"{name}: {r['text']}" for name, r in res["readings"].items() if not r["default"]]
@@ -230,7 +444,8 @@ def write(res: dict, out: Path, command: str, backend: str) -> dict:
         f"{res['timing_s']:.0f} s). Claims (docs/claims.md): **{sc['text']}**, the source's claims of the default "
         f"reading `{res['default_reading']}` (named in `looplab.studies.ch07.study.DEFAULT_READING` before anything "
         f"runs: the chapter's data were noisy). Second reading, {'; '.join(other)}. looplab's additions (BLT, "
-        f"which the chapter never mentions): {sc['additions']['matched']}/{sc['additions']['total']}, not in the headline."
+        "which the chapter never mentions; the time reversal of db10; the design on looplab's hovering stand-in): "
+        f"{sc['additions']['matched']}/{sc['additions']['total']}, not in the headline."
     )
     doc.h(1, "What was run")
     o = res["options"]
@@ -381,6 +596,10 @@ def write(res: dict, out: Path, command: str, backend: str) -> dict:
                 cells.append("" if not st else "; ".join(f"{m:.4g} ± {sd:.2g}" for m, sd in zip(st["mean"], st["std"])))
             rows.append([fmt(r["dt"]), r["variant"], r["n"], *cells])
         doc.table(["dt", "design", "seeds", "k_p (loop 1; loop 2)", "k_i", "k_d"], rows)
+    if "wavelet" in res:
+        _wavelet_section(doc, res, figs["db10"])
+    if "hover" in res:
+        _hover_section(doc, res, figs)
     doc.h(1, "Against the classical multi-loop tunings (original column)")
     doc.p(
         f"RGA(0)[1,1] = {res['rga'][0][0]:.3f}: the diagonal pairing. BLT: F = {res['blt']['F']:.3f}, L_cm = "

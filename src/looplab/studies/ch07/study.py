@@ -13,6 +13,7 @@ import numpy as np
 
 from ...plants.wood_berry import BLT_PI, CH07_EQ53, WoodBerryParams
 from ...tuning import multiloop as M
+from . import hover, wavelet
 from .closed_loop import step_metrics, step_run
 from ...tuning.ddls import near_optimal
 from .experiment import EQ54, EQ55, DesignOptions, design_from_engine, experiments
@@ -456,6 +457,11 @@ def claims(res: dict) -> list[dict]:
     """The claims table (docs/claims.md): each of the chapter's claims under both readings
     (:data:`READINGS`; the headline counts :data:`DEFAULT_READING`), then looplab's BLT rows."""
     rows = _gain_rows(res) + _figure_rows(res) + _step_rows(res) + _noise_rows(res) + _blt_rows(res)
+    # Sect. 4.2 (Figs. 4-5: the filters against db10) and Section 6 (the hovering experiment)
+    if "wavelet" in res:
+        rows += wavelet.claims_rows(res["wavelet"], READINGS, DEFAULT_READING)
+    if "hover" in res:
+        rows += hover.claims_rows(res["hover"], DEFAULT_READING)
     order = {r: i for i, r in enumerate(READINGS)}
     return sorted(rows, key=lambda r: (r["origin"] != "source", order.get(r["reading"], 9)))
 
@@ -518,6 +524,9 @@ def run_all(quick: bool = False, seeds: int = 20, backend: str = "python") -> di
             o: step_metrics(step_run(WoodBerryParams(), g, o, T=T_step, backend=backend), o) for o in ("xD", "xB")
         }
     res["controllers"] = ctrls
+    # Sect. 4.2's filters against db10 (PyWavelets), and Section 6 on the hovering stand-in
+    res["wavelet"] = wavelet.alpha_scan()
+    res["hover"] = hover.study(quick=quick, backend=backend)
     res["claims"] = claims(res)
     res["default_reading"] = DEFAULT_READING
     res["claims_score"] = score(res["claims"], DEFAULT_READING)
@@ -549,6 +558,8 @@ def payload(res: dict) -> dict:
         "claims_score": res["claims_score"],
         "readings": res["readings"],
         "options": res["options"],
+        "wavelet": res["wavelet"],
+        "hover": {k: v for k, v in res["hover"].items() if k != "steps"},
         "quick": res["quick"],
         "timing_s": res["timing_s"],
     }
