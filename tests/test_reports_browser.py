@@ -83,6 +83,9 @@ def reports(tmp_path_factory):
     return out
 
 
+# the module fixture runs `reproduce all --quick`: on a cold cache that alone can pass the suite's
+# 600 s per-test limit on 2 cores, and it is charged to the first test that uses it
+@pytest.mark.timeout(2400)
 def test_all_writes_every_report_and_an_index(reports):
     idx = (reports / "index.md").read_text()
     index_html = (reports / "index.html").read_text()
@@ -103,6 +106,7 @@ def test_all_writes_every_report_and_an_index(reports):
 @pytest.mark.skipif(
     CHROMIUM is None, reason="no headless browser: install Debian's chromium (apt-get install -y chromium)"
 )
+@pytest.mark.timeout(2400)
 def test_reports_in_a_real_browser(reports, tmp_path):
     pages = ["index.html"] + [f"{t}/report.html" for t in TARGETS.split(",")]
     harness = reports / "_harness.html"
