@@ -294,6 +294,13 @@ def export_plant(
     }
     text = f"wrote {out} ({payload['lines']} lines): {cm.name} on {pm.name}, period {ctrl.Ts * 1000:g} ms, for {target}"
     if check:
+        from .micropython import unavailable_reason
+
+        why = unavailable_reason()
+        if why:  # the program is written; the check needs the interpreter (as the flagship's export says)
+            payload["check"] = {"micropython": f"not run: {why}"}
+            return payload, text + f"\ncheck: MicroPython: not run: {why}"
+    if check:
         short = simulate_system(plant, ctrl, ref, _replace(run, duration=steps * ctrl.Ts), sens, dist, backend="python")
         sig = short.signals
         fr = np.stack(
