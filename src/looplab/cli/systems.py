@@ -14,6 +14,7 @@ import math
 import re
 import statistics
 import time
+from typing import Any
 
 BACKENDS = ("numba", "python")
 STATUS_EXIT = {"ok": 0, "diverged": 3, "bad_command": 3}
@@ -281,7 +282,7 @@ def _doc_entries(cls) -> dict:
         m = _SECTION.search(text)
         if not m:
             continue
-        names, desc = None, []
+        names, desc = None, []  # type: ignore[var-annotated]
 
         def flush():
             if names:
@@ -378,7 +379,7 @@ def _bounds(cls, name: str, default, base: dict) -> str | None:
     if isinstance(default, bool) or not (isinstance(default, (int, float, str))):
         return None
     if isinstance(default, str):
-        probes = ["nosuch"]
+        probes: list = ["nosuch"]
     else:  # a whole number is a count or an order: no huge probe (it may size an array)
         probes = [0, -1] if isinstance(default, int) else [0.0, -1.0, 1e12]
     found = []
@@ -413,7 +414,7 @@ def _field_rows(cls, defaults: dict | None = None, only=None, time_unit: str | N
         else:
             d = None
         desc = docs.get(f.name, ("where the values come from" if f.name == "source" else "", False))[0]
-        numeric = isinstance(d, (int, float)) and not isinstance(d, bool)
+        numeric: Any = isinstance(d, (int, float)) and not isinstance(d, bool)
         numeric = numeric or (isinstance(d, tuple) and d and all(isinstance(v, (int, float)) for v in d))
         unit = _unit(desc) if (desc and numeric) else None  # a shared entry's unit is every field's
         if unit is None and time_unit and f.name in ("Ts", "duration", "t_control", "signal_dt", "metric_window"):
@@ -423,7 +424,9 @@ def _field_rows(cls, defaults: dict | None = None, only=None, time_unit: str | N
         rows.append(
             {
                 "name": f.name,
-                "default": to_jsonable(dataclasses.asdict(d) if dataclasses.is_dataclass(d) else d),
+                "default": to_jsonable(
+                    dataclasses.asdict(d) if dataclasses.is_dataclass(d) and not isinstance(d, type) else d
+                ),
                 "unit": unit,
                 "bounds": _bounds(cls, f.name, d, defaults),
                 "description": desc,

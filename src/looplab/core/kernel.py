@@ -20,6 +20,8 @@ import os
 import sys
 import types
 
+from typing import Callable
+
 import numpy as np
 
 _KERNELS: dict[int, types.FunctionType] = {}
@@ -486,7 +488,7 @@ def bound(fn, backend: str, **kernels):
 
 #: ``notice(text)`` for a compile about to start (the command line prints it on a terminal);
 #: None: silent (a library call, a test)
-COMPILE_NOTICE = None
+COMPILE_NOTICE: "Callable[[str], None] | None" = None
 
 
 _NOTICED = [False]

@@ -13,12 +13,14 @@ runs is already open (a study's own). :func:`label` names the bars of a step
 
 from __future__ import annotations
 
+from typing import Any
+
 import contextlib
 import os
 import sys
 import threading
 
-_state = {"on": False, "stream": None, "pid": None}
+_state: dict[str, Any] = {"on": False, "stream": None, "pid": None}
 _labels: list[str] = []
 
 #: an automatic bar appears only after its batch has run this long (seconds; the environment's

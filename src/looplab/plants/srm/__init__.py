@@ -64,7 +64,7 @@ class SRMNonlinear(SRM):
         "switched reluctance motor, nonlinear average torque (book ch. 4, Eq. 12, quasi-linear flux; "
         "Eqs. 15-17, Sect. 6.1); s, rad/s"
     )
-    Params = SRMNonlinearParams
+    Params = SRMNonlinearParams  # type: ignore[assignment]  # the nonlinear model's own parameters
 
-    def system(self, params: SRMNonlinearParams):
+    def system(self, params: SRMNonlinearParams):  # type: ignore[override]
         return srm_nonlinear_plant(params)

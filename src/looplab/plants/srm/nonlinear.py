@@ -312,13 +312,13 @@ class SRMNonlinearParams:
     def constant(self) -> float:
         """Eq. 12's ``C`` in ``T = C U_s^2 / w^2``, N m s^2/V^2 ... (J / (V s)^2 = 1/H)."""
         return (
-            _geometry_constant(self.m, self.Nr, self.theta_on, self.theta_off, self.theta_1, self.L_max / self.L_min)
+            _geometry_constant(self.m, self.Nr, self.theta_on, self.theta_off, self.theta_1, self.L_max / self.L_min)  # type: ignore[operator]  # L_min, L_max, i_lim: set by __post_init__
             / self.L_min
         )
 
     def x_lim(self) -> float:
         """The cap on ``U_s / w`` (V s/rad) where Eq. 12's flat-top current reaches ``i_lim``."""
-        return self.i_lim * self.L_min / (self.theta_1 - self.theta_on)
+        return self.i_lim * self.L_min / (self.theta_1 - self.theta_on)  # type: ignore[operator]  # L_min, L_max, i_lim: set by __post_init__
 
     def torque(self, us: float, w: float) -> float:
         """The plant's average torque (Eq. 12 with the chopping cap), N m."""
@@ -330,7 +330,7 @@ class SRMNonlinearParams:
 
     def flat_top_current(self, us: float, w: float) -> float:
         """Eq. 12's flat-top current ``i_m = (U_s / w)(th_1 - th_on) / L_min``, A."""
-        return (us / w) * (self.theta_1 - self.theta_on) / self.L_min
+        return (us / w) * (self.theta_1 - self.theta_on) / self.L_min  # type: ignore[operator]  # L_min, L_max, i_lim: set by __post_init__
 
     def steady_state(self, load: float = 0.0, w: float = OMEGA_OP) -> dict:
         """The steady state of Eq. 15 at speed ``w``: torque, U_s, the command u_asr and Eq. 13's
@@ -342,7 +342,7 @@ class SRMNonlinearParams:
 
     def u_max(self) -> float:
         """The command u_asr at full duty (U_s = U_dc)."""
-        return self.U_dc / (self.kc * (1.0 if self.inverter == "kc" else self.T))
+        return self.U_dc / (self.kc * (1.0 if self.inverter == "kc" else self.T))  # type: ignore[operator]  # L_min, L_max, i_lim: set by __post_init__
 
     # -- the flux-linkage and torque characteristics (module docstring) ----------------------
 
