@@ -96,7 +96,7 @@ def test_ctrl_c_of_a_sweep_while_its_compiled_batch_runs(tmp_path):
         [sys.executable, "-m", "looplab", *SWEEP, "--seeds", "1"], capture_output=True, text=True, timeout=600
     )
     assert warm.returncode == 0, warm.stderr  # the loop compiled and cached: the next run only loads it
-    rc, dt, out, err = _interrupt([*argv, "--seeds", "1000"], tmp_path, 12.0, cold=False)
+    rc, dt, out, err = _interrupt([*argv, "--seeds", "6000"], tmp_path, 12.0, cold=False)  # far longer than 12 s
     assert rc == 130, err
     assert dt < EXIT_WITHIN_S, dt
     assert err.strip().splitlines() == ["looplab: interrupted"], err
