@@ -37,16 +37,20 @@ R_LITERAL, R_KC, R_WINDOW = range(3)
 
 
 @kernel
+def inverter_rate(r, kc, t, uc, us):
+    """dU_s/dt of the inverter (Eq. 16) in reading ``r``; ``uc`` = [u(t)] or, for the window
+    reading, [u(t), u(t - T)]. One copy for the quasi-linear and the nonlinear SRM."""
+    if r == R_LITERAL:
+        return (kc * t * uc[0] - us) / t
+    if r == R_KC:
+        return (kc * uc[0] - us) / t
+    return kc * (uc[0] - uc[1])
+
+
+@kernel
 def srm_deriv(x, uc, w, p, dx):
     """Eqs. 14-17 (module docstring); ``uc`` = [u(t)] or, for the window reading, [u(t), u(t - T)]."""
-    r = int(p[P_READ])
-    t = p[P_T]
-    if r == R_LITERAL:
-        dx[0] = (p[P_KC] * t * uc[0] - x[0]) / t
-    elif r == R_KC:
-        dx[0] = (p[P_KC] * uc[0] - x[0]) / t
-    else:
-        dx[0] = p[P_KC] * (uc[0] - uc[1])
+    dx[0] = inverter_rate(int(p[P_READ]), p[P_KC], p[P_T], uc, x[0])
     dx[1] = (p[P_KU] * x[0] - (p[P_B] + p[P_KW]) * x[1] - w[0]) / p[P_J]
     dx[2] = (p[P_KN] * x[1] - x[2]) / p[P_TW]
 

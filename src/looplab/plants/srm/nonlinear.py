@@ -68,7 +68,7 @@ import numpy as np
 from ...core.kernel import kernel
 from ...engine.system import SystemPlant
 from .model import READINGS as INVERTER_READINGS
-from .model import R_KC, R_LITERAL
+from .model import inverter_rate
 
 #: calibrations of Eq. 12's scale against the chapter's k_u, k_w (module docstring)
 CALIBRATIONS = ("ku", "ku-kw")
@@ -106,14 +106,7 @@ def average_torque(us, w, c, xlim):
 @kernel
 def srm_nl_deriv(x, uc, w, p, dx):
     """Fig. 8's loop with Eq. 12's torque (module docstring); states U_s, omega, omega_m."""
-    r = int(p[Q_READ])
-    t = p[Q_T]
-    if r == R_LITERAL:
-        dx[0] = (p[Q_KC] * t * uc[0] - x[0]) / t
-    elif r == R_KC:
-        dx[0] = (p[Q_KC] * uc[0] - x[0]) / t
-    else:
-        dx[0] = p[Q_KC] * (uc[0] - uc[1])
+    dx[0] = inverter_rate(int(p[Q_READ]), p[Q_KC], p[Q_T], uc, x[0])
     tq = average_torque(x[0], x[1], p[Q_C], p[Q_XLIM])
     dx[1] = (tq - p[Q_B] * x[1] - w[0]) / p[Q_J]
     dx[2] = (p[Q_KN] * x[1] - x[2]) / p[Q_TW]
