@@ -32,8 +32,8 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=3)
     a = ap.parse_args()
-    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.monte_carlo import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario
 
     cases = {
         "ctc sweep 6 x 1000": ([BirotorScenario(controller="ctc", lam=lam) for lam in LAMBDAS], range(1000)),

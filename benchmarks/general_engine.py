@@ -47,8 +47,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from looplab import registry as R
     from looplab.engine.simulate import simulate as simulate_records
-    from looplab.plants.birotor.system import general_engine_run
     from looplab.plants.birotor.setup import BirotorScenario, build, simulate
+    from looplab.plants.birotor.system import general_engine_run
 
     s = BirotorScenario()
     rec = build(s)
@@ -72,7 +72,7 @@ def main(argv=None) -> int:
     periods = n_runs * int(sc.duration / sc.Ts)
     one = _best(lambda: pm.simulate(p, cm, c, sc, seed=1), 10)
     res = {
-        "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "when": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "cpus": os.cpu_count(),
         "python": platform.python_version(),
         "load": os.getloadavg()[0],

@@ -91,8 +91,8 @@ def _flagship_batch(case: str):
 
     from looplab.engine import mimo as M
     from looplab.plants.birotor import system as BS
-    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.monte_carlo import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario
 
     s = BirotorScenario()
     seeds = list(range(N_BATCH))
@@ -108,8 +108,8 @@ def _flagship_batch(case: str):
 
 def _single(case: str):
     from looplab.engine.simulate import simulate
-    from looplab.plants.birotor.system import general_engine_run
     from looplab.plants.birotor.setup import BirotorScenario, build
+    from looplab.plants.birotor.system import general_engine_run
 
     inner = os.environ.get("LOOPLAB_BENCH_INNER_STEP")
     s = BirotorScenario(inner_step=float(inner)) if inner else BirotorScenario()

@@ -21,8 +21,8 @@ import time
 
 
 def child():
-    from looplab.plants.birotor.setup import BirotorScenario, simulate
     from looplab.plants.birotor.monte_carlo import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario, simulate
 
     s = BirotorScenario()
     sp = s.replace(controller="pid-ff")

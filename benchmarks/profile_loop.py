@@ -57,8 +57,8 @@ from looplab.core.kernel import compiled  # noqa: E402
 from looplab.core.pcg64 import pcg64_state  # noqa: E402
 from looplab.engine import integrators as I  # noqa: E402
 from looplab.plants.birotor import model as BM  # noqa: E402
-from looplab.plants.birotor.system import birotor_deriv, general_engine_records  # noqa: E402
 from looplab.plants.birotor.setup import BirotorScenario  # noqa: E402
+from looplab.plants.birotor.system import birotor_deriv, general_engine_records  # noqa: E402
 
 RK4 = compiled(I.rk4_lanes)  # called by name below, so inlined as the loop inlines its integrator
 DERIV = compiled(birotor_deriv)

@@ -81,7 +81,7 @@ def machine() -> dict:
     except OSError:
         pass
     return {
-        "date_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "date_utc": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "cpu": cpu,
         "cores": os.cpu_count(),
         "numba_threads": numba.get_num_threads(),
@@ -146,8 +146,8 @@ def mem_batch(n_runs: int, records: str = "general") -> dict:
     (``setups.birotor_batch.monte_carlo(engine="general")``, what ``looplab birotor sweep``
     runs), ``"tuned"`` the single-output records (``engine.batch.run_metrics``)."""
     from looplab.engine.batch import run_metrics
-    from looplab.plants.birotor.setup import build
     from looplab.plants.birotor.monte_carlo import monte_carlo
+    from looplab.plants.birotor.setup import build
 
     s = flagship()
     if records == "general":
@@ -267,9 +267,9 @@ def main(argv=None) -> int:
 
     import pc_loop
     from looplab.engine.batch import LANES, run_metrics
-    from looplab.plants.birotor.system import general_engine_records
-    from looplab.plants.birotor.setup import build, simulate
     from looplab.plants.birotor.monte_carlo import GENERAL_LANES, monte_carlo
+    from looplab.plants.birotor.setup import build, simulate
+    from looplab.plants.birotor.system import general_engine_records
 
     s = flagship()
     n_periods = int(round(s.duration / s.Ts))
@@ -447,9 +447,9 @@ def main(argv=None) -> int:
     res["agreement"] = {"iae_seed1": same, "max_rel_diff": float(np.ptp(same) / abs(same[0]))}
 
     # the Fig. 9 + Fig. 16 study, warm
+    from looplab.plants.birotor.setup import PAPER_LAMBDAS
     from looplab.studies.birotor.robustness import robustness_table
     from looplab.studies.birotor.sweep import lambda_sweep
-    from looplab.plants.birotor.setup import PAPER_LAMBDAS
 
     lambda_sweep(PAPER_LAMBDAS, 1)
     robustness_table(1)

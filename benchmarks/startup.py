@@ -162,7 +162,7 @@ def _cpu_model() -> str:
 
 def first_run(backends, out_path: str) -> int:
     res = {
-        "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "when": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "cpus": os.cpu_count(),
         "python": platform.python_version(),
         "cpu_model": _cpu_model(),
@@ -230,7 +230,7 @@ def main(argv=None) -> int:
         return first_run(backends, args.out or os.path.join(HERE, "results", "first_run.json"))
     args.out = args.out or os.path.join(HERE, "results", "startup.json")
     res = {
-        "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "when": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "cpus": os.cpu_count(),
         "python": platform.python_version(),
         "commands": {},

@@ -23,8 +23,8 @@ OUT = pathlib.Path(__file__).parent / "results" / "two_cores.json"
 
 
 def child(start_at: float) -> None:
-    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.monte_carlo import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario
 
     s = BirotorScenario()
     seeds = list(range(400))

@@ -159,7 +159,7 @@ def test_linearize_from_python_gives_python_control_objects():
     # the dead time stays an exact factor of the response
     w = np.array([3.0])
     G = lin.frd(w).frdata[0, 0, 0]
-    assert G == pytest.approx(lin.ss(1j * 3.0) * np.exp(-3j * TABLE2.tau), rel=1e-12)
+    assert pytest.approx(lin.ss(1j * 3.0) * np.exp(-3j * TABLE2.tau), rel=1e-12) == G
     loop, info = analyze_loop("wood-berry", "pi")
     S = loop.frd("S", w=[0.1]).frdata[:, :, 0]
     L = loop.frd("L_out", w=[0.1]).frdata[:, :, 0]
@@ -361,8 +361,8 @@ def test_smc_linearised_instability_is_the_simulated_limit_cycle():
     15 rad/s; the noise-free nonlinear run holds a bounded oscillation (the tanh saturates)
     at that frequency at a constant set point."""
     from looplab.analysis.frequency import analyze_loop
-    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.beyond import SMC, simulate_with
+    from looplab.plants.birotor.setup import BirotorScenario
 
     loop, _ = analyze_loop("birotor", "smc", {"alpha": 0.0})
     assert loop.stable() is False

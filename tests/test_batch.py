@@ -12,8 +12,8 @@ from looplab.engine import result as L
 from looplab.engine.batch import run_batch, run_metrics, run_results
 from looplab.engine.result import metrics_dict
 from looplab.engine.simulate import simulate as engine_simulate
-from looplab.plants.birotor.setup import BirotorScenario, build, simulate
 from looplab.plants.birotor.monte_carlo import monte_carlo, summarize
+from looplab.plants.birotor.setup import BirotorScenario, build, simulate
 
 SHORT = dict(duration=20.0, metric_window=(5.0, 20.0))
 METRICS = ("iae", "ise", "itae", "max_abs_error", "saturated_fraction", "total_variation_u", "iae_control")

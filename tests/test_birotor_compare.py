@@ -41,7 +41,7 @@ def test_cases_are_fig16_fig12_and_the_chirp():
     ]
     assert names[10:] == ["disturbance 10 s", "disturbance 1 s", "chirp to 0.8 Hz"]
     s = dict(K.cases(BirotorScenario()))
-    assert s["static +25%"].plant.A == pytest.approx(1.25 * 2296.2) and s["static +25%"].model.A == 2296.2
+    assert pytest.approx(1.25 * 2296.2) == s["static +25%"].plant.A and s["static +25%"].model.A == 2296.2
     assert s["disturbance 1 s"].disturbance[0][2] == pytest.approx(2296.2 * 0.3 * 6e-4 / 3)
 
 
@@ -236,8 +236,8 @@ def test_one_loop_compiled_gives_the_interpreted_bits():
 
 def test_one_loop_refuses_a_foreign_controller():
     from looplab.engine.spec import Controller
-    from looplab.plants.birotor.one_loop import shared
     from looplab.plants.birotor.ctc import ctc_step
+    from looplab.plants.birotor.one_loop import shared
 
     ok = Controller(ctc_step, np.zeros(3), np.zeros(1), 0.016, name="ctc")
     assert shared(shared(ok)).params.tolist() == [0.0, 0.0, 0.0, 0.0]

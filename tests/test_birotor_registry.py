@@ -13,11 +13,11 @@ import pytest
 
 from looplab import registry as R
 from looplab.cli.main import main
+from looplab.engine.result import read_trace_csv
 from looplab.plants.birotor.pid_ff import TABLE3
 from looplab.plants.birotor.presets import PID_FF_GAINS
 from looplab.studies.birotor.fig15_pid_ff import overshoots
 from looplab.studies.birotor_compare import contenders as C
-from looplab.engine.result import read_trace_csv
 
 PY = ["--backend", "python", "--json"]
 

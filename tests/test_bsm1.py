@@ -16,7 +16,7 @@ from looplab.plants.bsm1 import model as M
 from looplab.plants.bsm1.benchmark import REFERENCE, reference_state
 from looplab.plants.bsm1.evaluation import aeration_energy, pumping_energy
 from looplab.plants.bsm1.influent import influent, read_influent_file
-from looplab.plants.bsm1.params import ASM1Params, CONSTANT_INFLUENT, PlantLayout
+from looplab.plants.bsm1.params import CONSTANT_INFLUENT, ASM1Params, PlantLayout
 from looplab.plants.bsm1.simulate import open_loop_commands, polish, residual
 
 bsm2 = pytest.importorskip("bsm2_python")

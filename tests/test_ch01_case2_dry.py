@@ -214,11 +214,10 @@ def test_u3_equilibrium_is_an_equilibrium_of_bsm2_pythons_equations():
     """ũ3 (Q_intr 83007 m3/d, K_La5 84.84 1/d) needs 20 continuation steps; the state found
     is a steady state of bsm2-python's own ASM1 and settler equations."""
     pytest.importorskip("bsm2_python")
-    from test_bsm1 import _bsm2_derivative
-
     from looplab.plants.bsm1.benchmark import open_loop_steady_state
     from looplab.plants.bsm1.params import CONSTANT_INFLUENT
     from looplab.studies.ch01 import case2 as C
+    from test_bsm1 import _bsm2_derivative
 
     x, u = C.operating_point(open_loop_steady_state(), S.U3)
     assert (u[5], u[4]) == S.U3 and (u[2], u[3]) == (240.0, 240.0)

@@ -17,8 +17,8 @@ import scipy.linalg
 
 from looplab.controllers import fpid as FP
 from looplab.controllers import nnpid as NN
-from looplab.engine.mimo import simulate_system
 from looplab.engine.frame import F_R, F_Y
+from looplab.engine.mimo import simulate_system
 from looplab.plants.bldc import BLDC, ARXParams, StateSpaceParams, state_space_plant
 from looplab.plants.srm import SRM, SRMParams, srm_plant
 
@@ -351,7 +351,7 @@ def test_chapter_motor_euler_form_is_eq25():
 
     p = chapter_motor()
     assert all(getattr(ChapterMotorParams(), k) == getattr(p, k) for k in ("R", "L", "kv", "kt", "J", "B"))
-    assert p.kv == p.kt and p.B / p.J == pytest.approx(10.0) and p.L == 1e-3
+    assert p.kv == p.kt and pytest.approx(10.0) == p.B / p.J and p.L == 1e-3
     u = np.random.default_rng(3).normal(0, 1, 400)
     np.testing.assert_allclose(_euler_eq10(p, u), _eq25(u), rtol=1e-10, atol=1e-10)
     assert semi_implicit_euler(p, 1e-3) == pytest.approx((0.417, 0.102, 3.058), rel=1e-12)

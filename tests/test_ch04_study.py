@@ -23,9 +23,9 @@ from looplab.studies.ch04 import tuning as T
 def test_the_margins_are_the_rules():
     # docs/claims.md: 'significantly' >= 10 %; 'zero_error' (no offset) at most 1 % of the step;
     # 'about' within 20 %
-    assert S.SIGNIFICANT == pytest.approx(0.10) and B.SIGNIFICANT == pytest.approx(0.10)
-    assert S.NO_OVERSHOOT_PCT == pytest.approx(1.0) and S.GAIN_RETURN == pytest.approx(0.01)
-    assert B.NEARLY_NO_OVERSHOOT_PCT == pytest.approx(1.0) and B.SAME_SETTLING == pytest.approx(0.20)
+    assert pytest.approx(0.10) == S.SIGNIFICANT and pytest.approx(0.10) == B.SIGNIFICANT
+    assert pytest.approx(1.0) == S.NO_OVERSHOOT_PCT and pytest.approx(0.01) == S.GAIN_RETURN
+    assert pytest.approx(1.0) == B.NEARLY_NO_OVERSHOOT_PCT and pytest.approx(0.20) == B.SAME_SETTLING
 
 
 # -- the SRM's predicates on synthetic inputs -----------------------------------------------

@@ -12,8 +12,8 @@ from scipy.integrate import quad
 
 from looplab.plants.ch06.model import (
     Ch06Params,
-    butterworth,
     build_system,
+    butterworth,
     control_path,
     disturbance_model,
     kalman_filter,
@@ -77,7 +77,7 @@ def test_two_point_fit_against_the_analytic_step_response():
     t1, t2 = brentq(lambda t: y(t) - 0.632, 0.01, 5), brentq(lambda t: y(t) - 0.283, 0.01, 5)
     fit = two_point_fit(*open_loop_path(Ch06Params(), "none", 0.2))
     assert (fit.t1, fit.t2) == pytest.approx((t1, t2), abs=1e-10)
-    assert fit.T == pytest.approx(1.5 * (t1 - t2)) and fit.tau == pytest.approx(t1 - fit.T)
+    assert pytest.approx(1.5 * (t1 - t2)) == fit.T and fit.tau == pytest.approx(t1 - fit.T)
 
 
 @pytest.fixture(scope="module")

@@ -12,17 +12,17 @@ import pytest
 
 from looplab import registry as R
 from looplab.analysis.sampled_variance import SampledPlant, pid_closed_loop, pid_variance
+from looplab.cli.main import main
 from looplab.controllers.lqg import dss_step
 from looplab.controllers.pid import PID, pid_step
 from looplab.engine import spec
+from looplab.engine.lti import lti_deriv, lti_output, zoh_noise_covariance
 from looplab.engine.mimo import run_system_batch, simulate_system
 from looplab.engine.references import steps
 from looplab.engine.simulate import n_periods, simulate
 from looplab.engine.system import Disturbances, Run, Sensors
-from looplab.cli.main import main
-from looplab.plants.ch06.model import Ch06Params, build_system
-from looplab.engine.lti import lti_deriv, lti_output, zoh_noise_covariance
 from looplab.plants.ch06 import Ch06PlantParams
+from looplab.plants.ch06.model import Ch06Params, build_system
 from looplab.plants.ch06.system import NOISE, ch06_plant, design_lqg, lqg_controller, pid_controller
 from looplab.plants.lti import lti_matrices
 from looplab.studies.ch06.cases import lqg_for

@@ -13,8 +13,8 @@ from looplab.analysis.tracking_assumptions import (
     ideal_trajectories,
     invariant_zeros,
     p_xi,
-    stein_t11,
     partition,
+    stein_t11,
     xi_closed_loop,
 )
 from looplab.plants.ch09.model import missile, unstable

@@ -21,8 +21,8 @@ from looplab.controllers.adaptive_pid import (
     gain_names,
     plant_cb,
 )
-from looplab.engine.mimo import simulate_system
 from looplab.engine.frame import F_R, F_RD, F_V, F_Y
+from looplab.engine.mimo import simulate_system
 from looplab.engine.system import Run
 from looplab.plants.ch09 import chapter_params, controller_of, reference_of, system_of
 from looplab.plants.ch09.model import missile, unstable

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from looplab.engine.result import read_trace_csv
 from looplab.plants.birotor.model import PARAM_NAMES, TABLE2
 from looplab.plants.birotor.setup import BirotorScenario, simulate
-from looplab.engine.result import read_trace_csv
 
 SHORT = ("--duration", "20")
 WINDOW = (5.0, 20.0)

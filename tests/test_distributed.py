@@ -7,8 +7,8 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from looplab.engine.distributed import run_metrics_distributed  # noqa: E402
-from looplab.plants.birotor.setup import BirotorScenario, build  # noqa: E402
 from looplab.plants.birotor.monte_carlo import monte_carlo  # noqa: E402
+from looplab.plants.birotor.setup import BirotorScenario, build  # noqa: E402
 
 SHORT = dict(duration=8.0, metric_window=(5.0, 8.0))
 

@@ -6,19 +6,19 @@ import json
 import numpy as np
 import pytest
 
-from looplab.plants.birotor.ctc import ctc_step
-from looplab.controllers.pid import pid_update
-from looplab.plants.birotor.pid_ff import pid_ff_step
 from looplab.cli.main import main
+from looplab.controllers.pid import pid_update
 from looplab.deploy.export import ExportSpec, NotPortable, generate, kernel_source
 from looplab.deploy.export.precision import F30, to_f30
 from looplab.deploy.export.replay import closed_loop, load_program
 from looplab.engine.frame import controller_frame, frame_skip
 from looplab.engine.mimo_loop import run_lanes
 from looplab.engine.references import smoothed_setpoint_ref
+from looplab.plants.birotor.ctc import ctc_step
 from looplab.plants.birotor.model import TABLE2, distribute, static_curve
-from looplab.plants.birotor.system import ctc_frame, general_engine_run, pid_ff_frame
+from looplab.plants.birotor.pid_ff import pid_ff_step
 from looplab.plants.birotor.setup import BirotorScenario
+from looplab.plants.birotor.system import ctc_frame, general_engine_run, pid_ff_frame
 from looplab.signals.reference import smoother_read, smoother_step
 
 #: what every flagship program carries: the engine's controller frame and its reference

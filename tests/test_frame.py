@@ -34,8 +34,8 @@ from looplab.engine.frame import (
 )
 from looplab.engine.stepper import PlantStepper
 from looplab.plants.birotor.model import TABLE2
-from looplab.plants.birotor.system import general_engine_records, general_engine_run
 from looplab.plants.birotor.setup import SENSOR_RANGE, BirotorScenario
+from looplab.plants.birotor.system import general_engine_records, general_engine_run
 
 KSTART = 313  # 5 s of spin-up at 16 ms
 

@@ -17,8 +17,8 @@ from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.transport import FaultPlan
 from looplab.deploy.hil.virtual_rig import RigCore
 from looplab.plants.birotor.model import TABLE2
-from looplab.plants.birotor.system import general_engine_run
 from looplab.plants.birotor.setup import BirotorScenario
+from looplab.plants.birotor.system import general_engine_run
 
 
 def simulate(s, seed):
@@ -232,7 +232,6 @@ def test_dropped_commands_over_a_pty_are_covered_by_the_rig_watchdog(capsys):
     import json
 
     from looplab.cli.main import main
-
     from test_hil_protocol import _serve, serve_log
 
     proc, port = _serve(["--no-realtime", "--lockstep-timeout", "0.05", "--seed", "2", "--once"])

@@ -14,8 +14,8 @@ from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.virtual_rig import RigCore
-from looplab.plants.birotor.system import general_engine_run
 from looplab.plants.birotor.setup import BirotorScenario
+from looplab.plants.birotor.system import general_engine_run
 
 
 def simulate(s, seed):

@@ -5,12 +5,12 @@ import json
 import numpy as np
 import pytest
 
+from looplab.cli.main import main
 from looplab.identification.csvdata import read_rig_csv
 from looplab.identification.dynamic import fit_dynamic
 from looplab.identification.openloop import simulate_open_loop
 from looplab.identification.static import fit_static, ramp_lag
 from looplab.identification.synthetic import ramp_data, step_data, write_csv
-from looplab.cli.main import main
 from looplab.plants.birotor.model import TABLE2, static_curve
 from looplab.plants.birotor.params_io import load_params
 

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from looplab.controllers.multiloop_pid import MultiLoopPID, multiloop_pid
 from looplab.core.kernel import bound, kernel
 from looplab.engine import integrators as I
 from looplab.engine.mimo import simulate_system
 from looplab.engine.references import steps
 from looplab.engine.system import Run
-from looplab.controllers.multiloop_pid import MultiLoopPID, multiloop_pid
 from looplab.plants.function import from_function
 
 

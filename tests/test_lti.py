@@ -8,11 +8,11 @@ import pytest
 import scipy.linalg as sla
 from scipy.integrate import quad_vec
 
-from looplab.core.kernel import compiled
 from looplab.controllers.pid import PID, pid_step
+from looplab.core.kernel import compiled
+from looplab.engine.lti import LTIPlant, discretize, lti_deriv, lti_output, period_quadratic, zoh_noise_covariance
 from looplab.engine.simulate import simulate
 from looplab.engine.spec import Controller, Loop, Plant, Reference
-from looplab.engine.lti import LTIPlant, discretize, lti_deriv, lti_output, period_quadratic, zoh_noise_covariance
 
 
 def _random_plant(seed=0, n=3, nw=2):

@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
-from looplab.plants.birotor.ctc import ctc_gains
 from looplab.controllers.lyapunov import lyapunov_check, lyapunov_check_lambda
+from looplab.plants.birotor.ctc import ctc_gains
 
 
 @pytest.mark.parametrize("lam", [1.75, 2.25, 3.0])

@@ -13,8 +13,8 @@ import pytest
 from looplab.deploy.export import ExportSpec, generate
 from looplab.deploy.export.micropython import find_port, run_micropython
 from looplab.deploy.export.replay import STEP_REPLAY, load_program
-from looplab.plants.birotor.system import general_engine_run
 from looplab.plants.birotor.setup import BirotorScenario
+from looplab.plants.birotor.system import general_engine_run
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the general engine's traces the controller step reads: y, v, r, r', r''

@@ -14,12 +14,11 @@ import pytest
 import scipy.signal
 
 from looplab import registry as R
-
+from looplab.cli.main import main
 from looplab.controllers.multiloop_pid import MultiLoopPID, multiloop_pid
 from looplab.engine.mimo import run_system_batch, simulate_system
 from looplab.engine.references import steps
 from looplab.engine.system import Disturbances, Run, Sensors
-from looplab.cli.main import main
 from looplab.plants.lti import from_lti
 from looplab.plants.wood_berry import BLT_PI
 from pinned import EQ24_SEED1, close_across_machines
@@ -261,8 +260,8 @@ def test_the_general_engine_computes_the_flagship_bit_for_bit(backend):
     (:func:`looplab.plants.birotor.setup.build`: the model's and the controller's kernels behind bound
     adapters, the reference as a per-period table) to the last bit."""
     from looplab.engine.simulate import simulate as engine_simulate
-    from looplab.plants.birotor.system import general_engine_run
     from looplab.plants.birotor.setup import BirotorScenario, build
+    from looplab.plants.birotor.system import general_engine_run
 
     s = BirotorScenario()
     a = engine_simulate(*build(s), seed=1, backend=backend)
@@ -394,8 +393,8 @@ def test_both_records_stop_a_diverging_run_at_the_same_measurement():
     the run before its command, at the same tick in both forms of the flagship's records."""
     from looplab.engine.simulate import simulate as engine_simulate
     from looplab.plants.birotor.model import TABLE2
-    from looplab.plants.birotor.system import general_engine_run
     from looplab.plants.birotor.setup import BirotorScenario, build
+    from looplab.plants.birotor.system import general_engine_run
 
     lag = TABLE2.replace(actuator="lag")
     for s in (BirotorScenario(plant=lag.replace(tau=0.2), model=lag), BirotorScenario(lam=10.0)):
@@ -415,8 +414,8 @@ def test_the_flagships_monte_carlo_on_the_general_engine_is_the_tuned_loops():
     from dataclasses import replace
 
     from looplab.plants.birotor.model import TABLE2
-    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.monte_carlo import monte_carlo
+    from looplab.plants.birotor.setup import BirotorScenario
 
     base = BirotorScenario(duration=7.0, metric_window=(5.0, 7.0))
     taylor = replace(TABLE2, actuator="taylor")

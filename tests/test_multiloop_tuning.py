@@ -64,7 +64,6 @@ def test_nyquist_stability_against_routh():
 
 def test_multiloop_stability_matches_pade_poles(wb, blt):
     import control
-
     from scipy.linalg import block_diag
 
     def poles_stable(K):

@@ -4,10 +4,10 @@ import numba
 import numpy as np
 import pytest
 
+from looplab.core import pcg64 as R
 from looplab.core.kernel import compiled
 from looplab.engine.simulate import noise_for
 from looplab.plants.birotor.setup import BirotorScenario, build, simulate
-from looplab.core import pcg64 as R
 
 SEEDS = [0, 1, 12345, 2**63 + 11, np.random.SeedSequence(7, spawn_key=(3,))]
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from looplab.plants.birotor.rfpt import RS_DEF, RFPTParams, rfpt_map
-from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.beyond import CTCRFPT, simulate_with
+from looplab.plants.birotor.model import TABLE2
+from looplab.plants.birotor.rfpt import RS_DEF, RFPTParams, rfpt_map
 from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 

@@ -15,8 +15,8 @@ import pytest
 
 from looplab.cli.main import main
 from looplab.deploy.export.micropython import unavailable_reason
-from looplab.plants.birotor.params_io import load_params
 from looplab.plants.birotor.model import TABLE2
+from looplab.plants.birotor.params_io import load_params
 from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 TRUE = {"theta": 0.0323, "d": 1.06e-6, "tau": 0.085}

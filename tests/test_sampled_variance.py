@@ -17,8 +17,8 @@ from looplab.analysis.sampled_variance import (
 )
 from looplab.controllers.lqg import MVLQG, design_mv_lqg, kalman_gain
 from looplab.controllers.pid import PID
-from looplab.plants.ch06.model import Ch06Params, build_system
 from looplab.engine.lti import discretize
+from looplab.plants.ch06.model import Ch06Params, build_system
 
 Z = np.exp(1j * np.array([0.1, 0.7, 1.9, 3.0]))
 

@@ -5,12 +5,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from looplab.plants.birotor.smc import SMCParams, boundary_layer_solution
 from looplab.engine.simulate import simulate
 from looplab.engine.spec import Reference
-from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.beyond import SMC, build_with, simulate_with
+from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.setup import BirotorScenario
+from looplab.plants.birotor.smc import SMCParams, boundary_layer_solution
 
 LAM, K, W, TS = 2.25, 60.0, 6.0, 1e-3
 

@@ -84,7 +84,7 @@ def test_eq13_slopes_at_the_calibration_point_are_the_printed_ku_and_2():
     kw = -(p.torque(U0, OMEGA_REF + 1e-4) - p.torque(U0, OMEGA_REF - 1e-4)) / 2e-4
     assert ku == pytest.approx(KU_PRINTED, rel=1e-6)
     assert p.torque(U0, OMEGA_REF) == pytest.approx(100.0, rel=1e-12)
-    assert U0 == pytest.approx(2 * 100.0 / KU_PRINTED, rel=1e-12)  # 8.909 V
+    assert pytest.approx(2 * 100.0 / KU_PRINTED, rel=1e-12) == U0  # 8.909 V
     assert kw == pytest.approx(2.0, rel=1e-6) and abs(kw - KW_PRINTED) > 1.0
     # under the 50 N m load: k_w = 2 (B + T_L / w) = 3
     assert p.steady_state(LOAD)["kw"] == pytest.approx(3.0)

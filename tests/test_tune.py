@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from looplab.cli.main import main
-from looplab.plants.birotor.setup import BirotorScenario
 from looplab.plants.birotor.monte_carlo import monte_carlo
+from looplab.plants.birotor.setup import BirotorScenario
 from looplab.tuning.robust import DIVERGED_PENALTY, tune, uncertainty_set
 
 BASE = BirotorScenario(duration=12.0, metric_window=(5.0, 12.0))

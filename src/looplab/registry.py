@@ -31,16 +31,17 @@ import math
 import os
 import pkgutil
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, ClassVar, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
 from .engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
-_PLANTS: dict[str, "PlantModel"] = {}
-_CONTROLLERS: dict[str, "ControllerModel"] = {}
-_STUDIES: dict[str, "Study"] = {}
+_PLANTS: dict[str, PlantModel] = {}
+_CONTROLLERS: dict[str, ControllerModel] = {}
+_STUDIES: dict[str, Study] = {}
 _LOADED: set[str] = set()
 
 
@@ -187,7 +188,7 @@ class PlantModel:
         return linearize_plant(self.system(self.Params(**changes)), x0, u0, at, w0=w0)
 
     def records(
-        self, params, controller: "ControllerModel", cparams, scenario: Scenario
+        self, params, controller: ControllerModel, cparams, scenario: Scenario
     ) -> tuple[SystemPlant, SystemController, SystemReference, Run, Sensors, Disturbances]:
         """The general engine's records of one run: ``(plant, ctrl, ref, run, sensors, dist)``
         (the set points of ``scenario.reference`` as steps)."""
@@ -199,7 +200,7 @@ class PlantModel:
         return plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance()
 
     def simulate(
-        self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0, backend: str = "numba"
+        self, params, controller: ControllerModel, cparams, scenario: Scenario, seed=0, backend: str = "numba"
     ):
         """One run: a result with ``metrics``, ``to_pandas()`` and ``plot()``."""
         from .engine.mimo import simulate_system
@@ -212,7 +213,7 @@ class PlantModel:
         )
 
     def step_check(
-        self, params, controller: "ControllerModel", cparams, scenario: Scenario, seed=0, backend: str = "numba"
+        self, params, controller: ControllerModel, cparams, scenario: Scenario, seed=0, backend: str = "numba"
     ) -> dict:
         """:func:`looplab.engine.mimo.step_convergence` of this run's inner step."""
         from .engine.mimo import step_convergence
@@ -253,7 +254,7 @@ class SystemModel(PlantModel):
 
     Params = ObjectParams
 
-    def __init__(self, system: SystemPlant, scenario: "Scenario | None" = None, summary: str = ""):
+    def __init__(self, system: SystemPlant, scenario: Scenario | None = None, summary: str = ""):
         if not isinstance(system, SystemPlant):
             raise TypeError(
                 f"plant: a SystemPlant (from_lti, from_function) or a PlantModel, got {type(system).__name__}"
@@ -561,7 +562,7 @@ def simulate(
     controller: str | None = None,
     seed=0,
     backend: str = "numba",
-    scenario: "str | Scenario | None" = None,
+    scenario: str | Scenario | None = None,
     **settings,
 ):
     """Simulate a plant (a registered name, a :class:`PlantModel` such as

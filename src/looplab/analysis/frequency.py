@@ -260,8 +260,8 @@ def _controller(pm, cm, c, s, plant):
     if pm.name == "birotor" and cm.name == "ctc":
         import numpy as np
 
-        from ..plants.birotor.ctc import N_STATE, ctc_params
         from ..engine.system import SystemController
+        from ..plants.birotor.ctc import N_STATE, ctc_params
         from ..plants.birotor.model import TABLE2
         from ..plants.birotor.system import ctc_frame
 

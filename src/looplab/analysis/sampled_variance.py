@@ -146,7 +146,7 @@ class SampledPlant:
     qw: float
 
     @classmethod
-    def build(cls, A, b, C, d_y, d, h: float, W=None) -> "SampledPlant":
+    def build(cls, A, b, C, d_y, d, h: float, W=None) -> SampledPlant:
         """``W`` replaces the exact noise covariance (e.g. the simulated ZOH noise of
         :func:`looplab.engine.lti.zoh_noise_covariance`)."""
         A = np.atleast_2d(np.asarray(A, float))

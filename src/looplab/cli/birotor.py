@@ -10,10 +10,10 @@ from __future__ import annotations
 import sys
 
 from ..engine.result import write_trace_csv
+from ..plants.birotor import beyond
 from ..plants.birotor.model import ACTUATORS, INVERSE_GAINS, TABLE2
 from ..plants.birotor.setup import CONTROLLERS, PAPER_LAMBDAS, BirotorScenario
 from ..plants.birotor.setup import simulate as run_scenario
-from ..plants.birotor import beyond
 from ..signals.reference import PAPER_DURATION
 from . import options as opt
 

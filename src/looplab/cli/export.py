@@ -13,10 +13,10 @@ import argparse
 import os
 from pathlib import Path
 
-from ..plants.birotor.model import INVERSE_GAINS
-from . import options as opt
 from ..deploy.export.program import CONTROLLERS, SETPOINT_SOURCES, TARGETS, BoardConfig, ExportSpec, generate
 from ..plants.birotor import beyond
+from ..plants.birotor.model import INVERSE_GAINS
+from . import options as opt
 
 
 def _pins(text: str) -> tuple:

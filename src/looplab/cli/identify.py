@@ -16,15 +16,15 @@ from ..identification.csvdata import parse_columns, read_rig_csv
 from ..identification.dynamic import FIT_NAMES, fit_dynamic, parse_fit_names, plot_fit
 from ..identification.static import MAX_ORDER, fit_static, ramp_lag
 from ..identification.synthetic import STEP_ANGLES, ramp_data, step_data, write_csv
-from ..plants.birotor.params_io import save_params
 from ..plants.birotor.model import TABLE2
+from ..plants.birotor.params_io import save_params
 from . import options as opt
 
 BACKENDS = ("numba", "python")
 
 
 def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def _meta(path) -> dict:

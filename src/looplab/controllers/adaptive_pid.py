@@ -47,8 +47,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.kernel import kernel
-from ..engine.integrators import lu_apply, lu_factor
 from ..engine.frame import F_R, F_RD, F_V, F_Y
+from ..engine.integrators import lu_apply, lu_factor
 from ..engine.system import SystemController
 from ..registry import ControllerModel
 

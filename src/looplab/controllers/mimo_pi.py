@@ -20,8 +20,8 @@ Maciejowski, the chapter-1 blend); this module only runs them.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

@@ -16,8 +16,8 @@ error pushes (conditional integration, the simplest anti-windup). ``kd = 0`` and
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

@@ -147,7 +147,7 @@ class PID:
                 raise ValueError(f"{name}={getattr(self, name)!r}: allowed {', '.join(allowed)}")
 
     @classmethod
-    def standard(cls, kp: float, Ti: float, Td: float, **kw) -> "PID":
+    def standard(cls, kp: float, Ti: float, Td: float, **kw) -> PID:
         """ISA standard form kp (1 + 1/(Ti s) + Td s); ``Ti = inf`` for no integral."""
         if not Ti > 0:
             raise ValueError(f"Ti={Ti!r}: must be > 0 (inf for no integral action)")

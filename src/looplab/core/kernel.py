@@ -19,8 +19,7 @@ import inspect
 import os
 import sys
 import types
-
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -255,7 +254,7 @@ def _key(fn, backend, kernels: dict) -> tuple:
     return (id(fn), backend, tuple(sorted((n, one(k)) for n, k in kernels.items())))
 
 
-def _hand_offs(fn, names: set, consts: "set | frozenset" = frozenset()) -> dict:
+def _hand_offs(fn, names: set, consts: set | frozenset = frozenset()) -> dict:
     """Where ``fn`` hands its arguments ``names`` on: ``{callee: {callee argument: name}}``
     for every kernel that ``fn`` calls by name with some of them (read from its source).
 
@@ -472,14 +471,14 @@ def bound(fn, backend: str, **kernels):
             spec, use_cache = g[wname], False
         opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
         config = numba.config  # numba sets its configuration as module attributes at run time
-        saved = getattr(config, "CACHE_DIR")
+        saved = config.CACHE_DIR
         try:
             if use_cache:
                 # numba picks the cache locator when the dispatcher is made: point it at our dir
-                setattr(config, "CACHE_DIR", cache_dir(fn, kernels))
+                config.CACHE_DIR = cache_dir(fn, kernels)
             out = numba.njit(cache=use_cache, **opts)(spec)
         finally:
-            setattr(config, "CACHE_DIR", saved)
+            config.CACHE_DIR = saved
     out._looplab_bound = (fn, dict(kernels))
     if all(id(k) in _KERNELS or _is_bound(k) or _is_const(k) for k in kernels.values()):
         _BOUND[key] = out  # (a plain callable on the interpreted backend is not kept: its id may be reused)
@@ -488,7 +487,7 @@ def bound(fn, backend: str, **kernels):
 
 #: ``notice(text)`` for a compile about to start (the command line prints it on a terminal);
 #: None: silent (a library call, a test)
-COMPILE_NOTICE: "Callable[[str], None] | None" = None
+COMPILE_NOTICE: Callable[[str], None] | None = None
 
 
 _NOTICED = [False]

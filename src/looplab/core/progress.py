@@ -13,12 +13,11 @@ runs is already open (a study's own). :func:`label` names the bars of a step
 
 from __future__ import annotations
 
-from typing import Any
-
 import contextlib
 import os
 import sys
 import threading
+from typing import Any
 
 _state: dict[str, Any] = {"on": False, "stream": None, "pid": None}
 _labels: list[str] = []

@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-
 # the single-output loop's traces (then the plant states) and metrics vector, as
 # :func:`looplab.engine.simulate.tuned_arrays` lays out the general engine's
 (TR_T, TR_R, TR_RD, TR_RDD, TR_Y, TR_YM, TR_V, TR_U, TR_UA, TR_DIST) = range(10)
@@ -196,7 +195,7 @@ class SimResult:
         return cls(tr[:, TR_T].copy(), sig, m, info, tuple(names), trace_units(plant.name, sig))
 
     @classmethod
-    def from_system(cls, res, plant, state_names: tuple = (), meta: dict | None = None) -> "SimResult":
+    def from_system(cls, res, plant, state_names: tuple = (), meta: dict | None = None) -> SimResult:
         """The single-output view of the general-engine result ``res`` of ``plant`` (a
         :class:`~looplab.engine.system.SystemPlant` with one output, one input and one
         channel): its traces under this class's names, the states renamed ``state_names``

@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from ..plants.birotor.model import TABLE2, BirotorParams
 from .csvdata import RigData
 from .openloop import simulate_open_loop

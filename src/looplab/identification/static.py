@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from ..plants.birotor.model import BirotorParams
 
 #: BirotorParams holds c0..c4, so the order is 1..4

@@ -20,7 +20,7 @@ runs on both backends; looplab generates the kernels around it and packs the par
 from __future__ import annotations
 
 import inspect
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..core.jsonable import to_jsonable
+from ..studies.birotor import claims as claims_mod
 from ..studies.birotor import (
     fig08_lambdas,
     fig09_ranking,
@@ -17,9 +19,7 @@ from ..studies.birotor import (
     fig15_pid_ff,
     fig16_robustness,
 )
-from ..studies.birotor import claims as claims_mod
 from ..studies.birotor.readings import INTEGRATIONS
-from ..core.jsonable import to_jsonable
 from .document import Document, anchor, to_html, to_markdown
 from .figures import readings_figure, save_csv, save_png
 

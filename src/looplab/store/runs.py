@@ -186,7 +186,7 @@ class RunStore:
             raise ValueError(f"kind={kind!r}: allowed {', '.join(KINDS)}")
         if "time" not in frame.columns:
             raise ValueError("trace: needs a 'time' column")
-        now = _dt.datetime.now(_dt.timezone.utc)
+        now = _dt.datetime.now(_dt.UTC)
         run_id = now.strftime("%Y%m%d-%H%M%S-") + secrets.token_hex(3)
         meta = {**meta, "looplab_version": __version__, "git_rev": git_revision(), "kind": kind}
         path, digest = self._write_trace(frame, run_id, meta)

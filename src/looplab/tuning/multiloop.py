@@ -66,7 +66,7 @@ class DelayMatrix:
     def dc(self) -> np.ndarray:
         return np.array([[g.gain for g in row] for row in self.elements])
 
-    def scaled(self, extra_den: tuple) -> "DelayMatrix":
+    def scaled(self, extra_den: tuple) -> DelayMatrix:
         """Every element times ``1/extra_den(s)`` (e.g. a lowpass in series with the plant)."""
         el = [[SisoPlant(g.num, tuple(np.polymul(g.den, extra_den)), g.delay) for g in row] for row in self.elements]
         return DelayMatrix(el, self.outputs, self.inputs, self.name)

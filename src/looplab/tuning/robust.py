@@ -26,9 +26,9 @@ import math
 
 import numpy as np
 
+from ..plants.birotor.monte_carlo import monte_carlo, summarize
 from ..plants.birotor.pid_ff import TABLE3, PIDFFGains
 from ..plants.birotor.setup import PAPER_LAMBDAS, BirotorScenario
-from ..plants.birotor.monte_carlo import monte_carlo, summarize
 
 UNCERTAIN = ("theta", "d", "tau", "static")
 SETS = ("corners", "axes")

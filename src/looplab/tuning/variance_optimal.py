@@ -10,8 +10,8 @@ violation, which keeps scipy's bracketing line search inside the stable region.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.optimize import minimize

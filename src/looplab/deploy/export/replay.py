@@ -19,8 +19,8 @@ import numpy as np
 from ...engine.frame import F_Y
 from ...engine.mimo import simulate_system
 from ...engine.system import SystemController
-from ...plants.birotor.system import general_engine_records
 from ...plants.birotor.setup import BirotorScenario
+from ...plants.birotor.system import general_engine_records
 from .precision import NUMBER_TYPES, convert
 
 #: the program's module constants that hold numbers the arithmetic reads

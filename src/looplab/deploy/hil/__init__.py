@@ -11,13 +11,13 @@ from .transport import FaultPlan, FaultyTransport, LinkDown, SerialTransport
 from .virtual_rig import RigCore, serve_pty
 
 __all__ = [
-    "HilResult",
-    "HostCore",
-    "run_serial",
     "FaultPlan",
     "FaultyTransport",
+    "HilResult",
+    "HostCore",
     "LinkDown",
-    "SerialTransport",
     "RigCore",
+    "SerialTransport",
+    "run_serial",
     "serve_pty",
 ]

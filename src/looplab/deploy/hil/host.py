@@ -57,8 +57,8 @@ from ...engine.frame import (
 )
 from ...engine.mimo import pack
 from ...plants.birotor.model import distribute
-from ...plants.birotor.system import general_engine_records
 from ...plants.birotor.setup import BirotorScenario
+from ...plants.birotor.system import general_engine_records
 from . import protocol as P
 
 HELLO_INTERVAL = 0.1  # s between HELLO retries

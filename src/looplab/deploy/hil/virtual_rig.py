@@ -24,12 +24,11 @@ import os
 import sys
 import time
 
-
 from ...engine.stepper import PlantStepper
 from ...engine.system import Disturbances
 from ...plants.birotor.model import TABLE2, BirotorParams, distribute
-from ...plants.birotor.system import general_engine_records
 from ...plants.birotor.setup import PAPER_SIGMA, BirotorScenario
+from ...plants.birotor.system import general_engine_records
 from . import protocol as P
 
 HOLD_PERIODS = 1  # missing commands answered by holding before the safe output

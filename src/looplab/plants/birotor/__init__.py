@@ -13,12 +13,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from ...registry import ControllerModel, PlantModel, Scenario, register_plant
+from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE
+from .model import INVERSE_GAINS, TABLE2, BirotorParams
 from .pid_ff import TABLE3, PIDFFGains
 from .rfpt import RFPTParams
 from .smc import SMCParams
-from .model import INVERSE_GAINS, TABLE2, BirotorParams
-from ...registry import ControllerModel, PlantModel, Scenario, register_plant
-from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE
 from .system import birotor_system
 
 SENSOR_SIGMA = 0.5053  # deg, the paper's simulated sensor noise
@@ -215,4 +215,4 @@ def _spec(controller, cparams):
     return record(**{f.name: getattr(cparams, f.name) for f in fields(record)})
 
 
-__all__ = ["Birotor", "CTCParams", "BirotorParams", "TABLE2"]
+__all__ = ["TABLE2", "Birotor", "BirotorParams", "CTCParams"]

@@ -14,12 +14,11 @@ from dataclasses import fields, replace
 
 import numpy as np
 
-from . import rfpt, smc
-from ...engine.spec import Controller
 from ...engine.simulate import simulate as engine_simulate
+from ...engine.spec import Controller
+from . import presets, rfpt, smc
 from .model import BirotorParams
 from .setup import BirotorScenario, build
-from . import presets
 
 
 class SMC(smc.SMCParams):

@@ -16,8 +16,8 @@ otherwise. The plant input is the *delayed* command (the engine holds the dead t
 from __future__ import annotations
 
 import math
-from typing import Any
 from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -120,10 +120,10 @@ class BirotorParams:
         """Largest control torque A (L/2) u_max, N m."""
         return self.torque_gain * self.u_max
 
-    def replace(self, **changes) -> "BirotorParams":
+    def replace(self, **changes) -> BirotorParams:
         return replace(self, **changes)
 
-    def scaled(self, **factors) -> "BirotorParams":
+    def scaled(self, **factors) -> BirotorParams:
         """A copy with named parameters multiplied; ``static=`` scales A and c0..c4 together.
         The copy's ``source`` says what was scaled (it is no longer the table it came from)."""
         ch: dict[str, Any] = {}

@@ -8,7 +8,6 @@ from ...engine.batch import run_metrics
 from ...engine.simulate import BACKENDS
 from .setup import BirotorScenario, build
 
-
 #: the records a Monte Carlo runs on the general engine: ``"tuned"`` the single-output records of
 #: :func:`build` (:mod:`looplab.engine.batch`, the controller behind a bound adapter),
 #: ``"general"`` the birotor's own general records

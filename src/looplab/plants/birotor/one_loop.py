@@ -22,12 +22,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from ...core.kernel import kernel
+from ...engine.spec import Controller
 from .ctc import ctc_step
 from .pid_ff import pid_ff_step
 from .rfpt import ctc_rfpt_step
 from .smc import smc_step
-from ...core.kernel import kernel
-from ...engine.spec import Controller
 
 K_CTC, K_PID_FF, K_SMC, K_CTC_RFPT = 0.0, 1.0, 2.0, 3.0
 

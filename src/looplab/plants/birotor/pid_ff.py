@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...core.kernel import kernel
-from .model import BirotorParams, static_curve
 from ...controllers.pid import N_PARAMS as N_PID
 from ...controllers.pid import PID, pid_update
+from ...core.kernel import kernel
+from .model import BirotorParams, static_curve
 
 F_C0 = N_PID  # static coefficients follow the PID parameters
 

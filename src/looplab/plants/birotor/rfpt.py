@@ -64,8 +64,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
-from .model import BirotorParams, static_curve
 from .ctc import inverse_gain
+from .model import BirotorParams, static_curve
 
 DEG = math.pi / 180.0
 SIGMOIDS = ("tanh", "linear")

@@ -14,15 +14,15 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from .ctc import ctc_params, ctc_step
-from .ctc import N_STATE as CTC_NSTATE
-from .pid_ff import TABLE3, PIDFFGains, pid_ff_params, pid_ff_state, pid_ff_step
 from ...engine.simulate import n_periods
 from ...engine.spec import Controller, Loop, Plant, Reference, Sensor
-from . import model as bm
-from .model import TABLE2, BirotorParams
 from ...signals import disturbance as dist_mod
 from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE, Chirp, schedule
+from . import model as bm
+from .ctc import N_STATE as CTC_NSTATE
+from .ctc import ctc_params, ctc_step
+from .model import TABLE2, BirotorParams
+from .pid_ff import TABLE3, PIDFFGains, pid_ff_params, pid_ff_state, pid_ff_step
 
 CONTROLLERS = ("ctc", "pid-ff")
 REFERENCES = ("paper", "chirp", "steps")
@@ -122,7 +122,7 @@ class BirotorScenario:
                 "(control would never start)"
             )
 
-    def replace(self, **changes) -> "BirotorScenario":
+    def replace(self, **changes) -> BirotorScenario:
         return replace(self, **changes)
 
     @property

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
-from .model import BirotorParams, static_curve
 from .ctc import inverse_gain
+from .model import BirotorParams, static_curve
 
 DEG = math.pi / 180.0
 M_LAMBDA, M_K, M_W, M_THETA, M_D, M_GAIN, M_TS, M_C0 = range(8)

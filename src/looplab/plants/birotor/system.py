@@ -9,15 +9,15 @@ from __future__ import annotations
 import functools
 
 from ...core.kernel import kernel
-from .ctc import ctc_step
-from .pid_ff import pid_ff_step
-from .rfpt import ctc_rfpt_step
-from .smc import smc_step
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemPlant
 from . import model as bm
+from .ctc import ctc_step
 from .model import deriv as _deriv
 from .model import output as _output
+from .pid_ff import pid_ff_step
+from .rfpt import ctc_rfpt_step
+from .smc import smc_step
 
 
 @kernel
@@ -110,11 +110,11 @@ def general_engine_records(scenario):
     of a compiled run."""
     import numpy as np
 
-    from .ctc import N_STATE, ctc_params
-    from .pid_ff import pid_ff_params, pid_ff_state
     from ...engine.references import smoothed_start_chirp, smoothed_steps
     from ...engine.system import Disturbances, Run, Sensors, SystemController
     from ...signals.reference import PAPER_SCHEDULE
+    from .ctc import N_STATE, ctc_params
+    from .pid_ff import pid_ff_params, pid_ff_state
 
     s = scenario
     if s.controller not in ("ctc", "pid-ff"):

@@ -19,16 +19,16 @@ from .model import ARXParams, StateSpaceParams, arx_plant, chapter_motor, semi_i
 
 __all__ = [
     "BLDC",
-    "BLDCStateSpace",
-    "BLDCChapterMotor",
-    "ChapterMotorParams",
+    "FIG18",
     "ARXParams",
+    "BLDCChapterMotor",
+    "BLDCStateSpace",
+    "ChapterMotorParams",
     "StateSpaceParams",
     "arx_plant",
-    "state_space_plant",
     "chapter_motor",
     "semi_implicit_euler",
-    "FIG18",
+    "state_space_plant",
 ]
 
 _CH = chapter_motor()

@@ -32,20 +32,20 @@ from .simulate import DefaultControl, open_loop_commands
 
 __all__ = [
     "BSM1",
-    "BSM1Params",
+    "DISTURBANCES",
+    "INPUTS",
+    "OUTPUTS",
+    "STATES",
     "ASM1Params",
-    "PlantLayout",
-    "SettlerParams",
+    "BSM1Params",
     "ConstantInfluent",
     "DefaultControl",
+    "PlantLayout",
+    "SettlerParams",
     "bsm1_system",
     "effluent",
     "reactor",
     "settler_tss",
-    "STATES",
-    "INPUTS",
-    "OUTPUTS",
-    "DISTURBANCES",
 ]
 
 

@@ -13,7 +13,6 @@ measures that against the dry file (0.005 in every column: the rounding).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 ROWS_PER_DAY = 96

@@ -13,11 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from .model import FILTERS, Ch06Params, build_system
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
+from .model import FILTERS, Ch06Params, build_system
 from .system import NOISE, ch06_plant, design_lqg, lqg_controller, pid_controller
 
-__all__ = ["Ch06", "Ch06PlantParams", "PIDParams", "LQGParams", "NOISE"]
+__all__ = ["NOISE", "Ch06", "Ch06PlantParams", "LQGParams", "PIDParams"]
 
 
 @dataclass(frozen=True)

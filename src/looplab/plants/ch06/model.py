@@ -115,7 +115,7 @@ class Block:
         P = sla.solve_continuous_lyapunov(self.A, -np.outer(self.b, self.b))
         return float(self.c @ P @ self.c)
 
-    def scaled(self, k: float) -> "Block":
+    def scaled(self, k: float) -> Block:
         return Block(self.A, self.b, k * self.c)
 
     def transfer_function(self):

@@ -18,15 +18,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...core.kernel import kernel
 from ...controllers.lqg import MVLQG, design_mv_lqg
 from ...controllers.lqg import dss_step as _dss_step
 from ...controllers.pid import PID
 from ...controllers.pid import pid_step as _pid_step
+from ...core.kernel import kernel
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from ...engine.system import SystemController, SystemPlant
-from .model import Ch06System
 from ..lti import lti_matrices, lti_mimo_deriv, lti_mimo_output, pack_lti
+from .model import Ch06System
 
 #: the chapter's white noises: unit two-sided spectral density on both inputs
 NOISE = {"xi_d": 1.0, "xi_n": 1.0}

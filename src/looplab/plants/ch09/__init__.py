@@ -22,7 +22,7 @@ from ...controllers.adaptive_pid import AdaptivePIDParams, adaptive_pid
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from .model import A_ROW7, B_SIGN, C_EX2, C_ROW1, D_I, Example, missile, unstable
 
-__all__ = ["Missile", "Unstable", "MissileParams", "UnstableParams", "system_of", "reference_of", "controller_of"]
+__all__ = ["Missile", "MissileParams", "Unstable", "UnstableParams", "controller_of", "reference_of", "system_of"]
 
 
 def system_of(ex: Example, name: str, A=None, u_limit: float | None = None):

@@ -18,15 +18,15 @@ from .model import READINGS, SRMParams, srm_plant
 from .nonlinear import CALIBRATIONS, SRMNonlinearParams, srm_nonlinear_plant
 
 __all__ = [
-    "SRM",
-    "SRMNonlinear",
-    "SRMParams",
-    "SRMNonlinearParams",
-    "srm_plant",
-    "srm_nonlinear_plant",
-    "READINGS",
     "CALIBRATIONS",
     "FIG16",
+    "READINGS",
+    "SRM",
+    "SRMNonlinear",
+    "SRMNonlinearParams",
+    "SRMParams",
+    "srm_nonlinear_plant",
+    "srm_plant",
 ]
 
 #: Fig. 16's run: period, length, set point, load step

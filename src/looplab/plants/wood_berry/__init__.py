@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from ...registry import PlantModel, Scenario, register_plant
 from .model import CH07_EQ53, WoodBerryParams, wood_berry
 
-__all__ = ["WoodBerry", "WoodBerryParams", "wood_berry", "BLT_PI", "CH07_EQ53", "WoodBerryCh07", "WoodBerryCh07Params"]
+__all__ = ["BLT_PI", "CH07_EQ53", "WoodBerry", "WoodBerryCh07", "WoodBerryCh07Params", "WoodBerryParams", "wood_berry"]
 
 #: Luyben's BLT settings (kc, tau_I in min) for the column
 BLT_PI = {"kc": (0.375, -0.075), "tau_i": (8.29, 23.6)}

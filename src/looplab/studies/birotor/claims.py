@@ -27,8 +27,8 @@ in the row beside them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from scipy.stats import spearmanr
 

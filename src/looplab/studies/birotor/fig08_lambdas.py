@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ...plants.birotor.setup import PAPER_LAMBDAS, BirotorScenario, simulate
 from ...plants.birotor.monte_carlo import monte_carlo, summarize
+from ...plants.birotor.setup import PAPER_LAMBDAS, BirotorScenario, simulate
 
 
 def run(base: BirotorScenario, lambdas=PAPER_LAMBDAS, seed: int = 1, seeds=5, backend: str = "numba") -> dict:
@@ -88,8 +88,9 @@ def table(result: dict) -> pd.DataFrame:
 
 def plot(result: dict, u_max: float = 6e-4):
     """Six rows (one per Lambda): tracking on the left, the command u on the right."""
-    from ...report.figures import plain_ticks
     from matplotlib.figure import Figure
+
+    from ...report.figures import plain_ticks
 
     runs = result["runs"]
     fig = Figure(figsize=(12, 2.0 * len(runs) + 0.8), layout="constrained")

@@ -18,8 +18,8 @@ import math
 
 import pandas as pd
 
-from ...plants.birotor.setup import BirotorScenario
 from ...plants.birotor.monte_carlo import monte_carlo, summarize
+from ...plants.birotor.setup import BirotorScenario
 from .robustness import CONTROLLERS, ROBUSTNESS_LAMBDA, robustness_cases, robustness_table
 
 SETTLE_DURATION = 115.0

@@ -15,8 +15,8 @@ import datetime as _dt
 import platform
 import time
 
-from ...plants.birotor.setup import BirotorScenario
 from ...plants.birotor.monte_carlo import monte_carlo, summarize
+from ...plants.birotor.setup import BirotorScenario
 from ...report.claims import readings_summary, score
 from . import claims as claims_mod
 from . import fig08_lambdas, fig09_ranking, fig11_chirp, fig12_disturbance, fig15_pid_ff, fig16_robustness
@@ -184,7 +184,7 @@ def reproduce(
         "other_seeds": other_seeds,
         "backend": backend,
         "versions": versions(),
-        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "timing_s": time.perf_counter() - t0,
     }
 

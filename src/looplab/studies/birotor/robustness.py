@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 
+from ...plants.birotor.monte_carlo import monte_carlo, summarize
 from ...plants.birotor.pid_ff import TABLE3
 from ...plants.birotor.setup import BirotorScenario
-from ...plants.birotor.monte_carlo import monte_carlo, summarize
 from .sweep import _check_seeds
 
 ROBUSTNESS_LAMBDA = 2.25

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 
-from ...plants.birotor.setup import BirotorScenario
 from ...plants.birotor.monte_carlo import monte_carlo, summarize
+from ...plants.birotor.setup import BirotorScenario
 
 
 def _check_lambdas(lambdas) -> list[float]:

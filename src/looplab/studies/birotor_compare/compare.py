@@ -14,8 +14,8 @@ import numpy as np
 
 from ...analysis.metrics import recovery_time
 from ...engine.batch import run_metrics, run_results
-from ...plants.birotor.setup import BirotorScenario
 from ...plants.birotor.monte_carlo import summarize
+from ...plants.birotor.setup import BirotorScenario
 from ...report.claims import margin, printed_tolerance
 from ..birotor.fig11_chirp import sweep_chirp
 from ..birotor.fig12_disturbance import DURATIONS_S, ONSET_S, THRESHOLD_DEG

@@ -17,12 +17,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ...plants.birotor.pid_ff import TABLE3, PIDFFGains
 from ...engine.batch import run_metrics
-from ...plants.birotor.model import TABLE2
 from ...engine.simulate import simulate as engine_simulate
 from ...plants.birotor.beyond import CTCRFPT, SMC, build_with
+from ...plants.birotor.model import TABLE2
 from ...plants.birotor.one_loop import shared_records
+from ...plants.birotor.pid_ff import TABLE3, PIDFFGains
 from ...plants.birotor.presets import PID_FF_GAINS, TUNED
 from ...plants.birotor.setup import BirotorScenario
 from ...report.claims import margin

@@ -9,9 +9,9 @@ import time
 from pathlib import Path
 
 from ...core.jsonable import to_jsonable
+from ...plants.birotor.setup import BirotorScenario
 from ...report.claims import REPRODUCED, claim_row, margin_text, printed_tolerance, score, verdict
 from ...report.document import Document, to_html, to_markdown
-from ...plants.birotor.setup import BirotorScenario
 from . import compare as K
 from . import contenders as C
 

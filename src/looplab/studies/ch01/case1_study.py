@@ -1116,8 +1116,8 @@ def single_loop_tests(gains: dict, x_sp, u_sp, backend: str) -> dict:
 def noise_runs(gains: dict, x_sp, u_sp, backend: str) -> dict:
     """The noise-immunity runs (module docstring): per method, the RMS of K_La3-5 about their
     means (1/d) and of the true DO3-5 about their set points (mg/l)."""
-    from . import case1 as C
     from ...engine.system import Sensors
+    from . import case1 as C
 
     sd = [DO_SENSOR_SD if o in C.Y1 else 0.0 for o in C.OUTPUTS]
     out = {}

@@ -562,8 +562,8 @@ def _pct(e: dict, base) -> list:
 
 def table6_rows(t6: dict | None, bench: dict | None, reading: str, how: str) -> list:
     """Table 6 and its text under one reading's gains (``t6``: method -> run entry)."""
-    from .study import TABLE6_PCT_PRINTED, TABLE6_PRINTED
     from ...report.claims import within_printed
+    from .study import TABLE6_PCT_PRINTED, TABLE6_PRINTED
 
     have = t6 is not None and bench is not None
     done = [] if t6 is None else [k for k in METHODS2 if t6.get(k, {}).get("status") == "ok"]

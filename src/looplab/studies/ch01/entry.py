@@ -4,6 +4,7 @@ under multivariable PI control."""
 from __future__ import annotations
 
 import time
+
 from ...registry import Study, register_study
 
 

@@ -162,4 +162,4 @@ def fig12(rtraces: dict, out: Path):
     )
 
 
-__all__ = ["fig12", "fig2", "fig5", "fig7"]
+__all__ = ["fig2", "fig5", "fig7", "fig12"]

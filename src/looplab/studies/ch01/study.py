@@ -27,13 +27,13 @@ from .case1_study import EQ_RGA_PRINTED, TABLE3_PRINTED
 from .case2_study import (
     CONSTANT_READINGS,
     EQ_NO2,
-    EQ_RGA2_PRINTED as EQ_RGA2_ALL,
     FIG7_DAYS,
     TABLE2,
     TABLE4_PRINTED,
     TABLE6_READINGS,
     case2_more_rows,
 )
+from .case2_study import EQ_RGA2_PRINTED as EQ_RGA2_ALL
 from .readings import (
     ALPHA_REREAD,
     BENCH_EQUILIBRIUM,
@@ -746,7 +746,8 @@ SHORT5 = {"printed": "Table 4's printed", "lyapunov": "ours on our u2 model"}
 def case2_report(doc, c2: dict) -> None:
     """Case 2's section of the report: the models (Table 2, Eqs. 13-16), Table 4 against ours,
     Table 6's dry figures beside the printed ones under each reading, Figs. 5 and 7's measures."""
-    from .case2_study import METHODS2, TABLE4_PRINTED as T4
+    from .case2_study import METHODS2
+    from .case2_study import TABLE4_PRINTED as T4
 
     doc.h(1, "Case 2 (S_NO,2 and DO5 by Q_intr and K_La5)")
     doc.p(

@@ -370,7 +370,7 @@ def max_replay_mismatch(rows) -> float:
     return float(max((r.get("replay_mismatch", 0.0) for r in rows), default=0.0))
 
 
-__all__ = ["run", "readings", "claims", "claim_rows", "CLAIMS", "DEFAULT", "ranked", "summary_numbers", "np"]
+__all__ = ["CLAIMS", "DEFAULT", "claim_rows", "claims", "np", "ranked", "readings", "run", "summary_numbers"]
 
 
 def continuous_poles() -> dict:

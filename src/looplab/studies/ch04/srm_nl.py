@@ -9,7 +9,6 @@ steady state of Eq. 15 gives ``k_w = 2 (B + T_L / w)`` (2 at Fig. 16's no-load p
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from ...controllers.fpid import CPID, FPID, S_KD, S_KI, S_KP, FPIDParams, fpid
@@ -202,4 +201,4 @@ def fig_speed(res: dict, small_signal: dict, path) -> None:
     plt.close(fig)
 
 
-__all__ = ["run", "claim_rows", "kw_row", "DEFAULT", "DEFAULT_WHY", "LABELS"]
+__all__ = ["DEFAULT", "DEFAULT_WHY", "LABELS", "claim_rows", "kw_row", "run"]

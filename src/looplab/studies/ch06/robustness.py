@@ -9,8 +9,8 @@ gain is ``L = K G`` for the PID on ``e = -z`` and ``L = -C G`` for the LQG contr
 
 from __future__ import annotations
 
-import numpy as np
 import control as ct
+import numpy as np
 
 from ...analysis.sampled_variance import pid_matrices
 from ...controllers.lqg import MVLQG

@@ -25,38 +25,38 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from ...analysis.sampled_variance import (
     SampledPlant,
-    lqg_closed_loop,
     loop_variance,
+    lqg_closed_loop,
     pid_closed_loop,
     sample_variance_sd,
 )
 from ...controllers.lqg import MVLQG
+from ...engine.lti import zoh_noise_covariance
 from ...engine.mimo import LANES, run_system_batch, simulate_system
 from ...engine.references import steps
 from ...engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant
 from ...plants.ch06.model import Ch06System
-from ...engine.lti import zoh_noise_covariance
 from ...plants.ch06.system import DISTURBANCES, NOISE, ch06_plant, lqg_controller, pid_controller
 
 __all__ = [
-    "MCSettings",
     "NOISE",
+    "MCSettings",
     "engine_plant",
-    "pid_controller",
+    "lqg_case",
     "lqg_controller",
+    "lqg_monte_carlo",
     "monte_carlo",
     "monte_carlo_many",
     "pid_case",
-    "lqg_case",
+    "pid_controller",
     "pid_monte_carlo",
-    "lqg_monte_carlo",
     "realisation",
 ]
 

@@ -16,9 +16,9 @@ import numpy as np
 import pandas as pd
 
 from ...plants.ch06.model import build_system
+from ...report.claims import REPRODUCED, score
 from . import figures
 from . import open_loop as OL
-from ...report.claims import REPRODUCED, score
 from .cases import TABLE2_H, TABLE2_PARAMS, evaluate, lqg_for, sampled, table2
 from .claims import DEFAULT_READING, check_claims, open_loop_claims, table2_claims
 from .report import write_report

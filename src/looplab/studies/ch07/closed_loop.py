@@ -19,7 +19,7 @@ from ...controllers.diagonal_lti import diag_lti_step, diagonal_lti, loop_ss
 from ...engine.system import SystemController
 from ...tuning.multiloop import MultiLoopGains
 
-__all__ = ["diag_lti", "diag_lti_step", "loop_ss", "step_run", "step_metrics"]
+__all__ = ["diag_lti", "diag_lti_step", "loop_ss", "step_metrics", "step_run"]
 
 
 def diag_lti(gains: MultiLoopGains, Ts: float, nu: int = 2) -> SystemController:
@@ -38,8 +38,8 @@ def step_run(params, gains: MultiLoopGains, output: str, T: float = 200.0, Ts: f
 @lru_cache(maxsize=128)
 def _step_run(params, kp, ki, kd, tf, output, T, Ts, backend):
     gains = MultiLoopGains(kp, ki, kd, tf=tf)
-    from ...engine.references import steps
     from ...engine.mimo import simulate_system
+    from ...engine.references import steps
     from ...engine.system import Run, Sensors
     from ...plants.wood_berry import wood_berry
 

@@ -65,7 +65,7 @@ class DesignOptions:
                 raise ValueError(f"{name}={v!r}: must be > 0")
         if not (math.isfinite(self.noise_var) and self.noise_var >= 0):
             raise ValueError(f"noise_var={self.noise_var!r}: must be >= 0")
-        if self.T < 20 * self.dt:
+        if 20 * self.dt > self.T:
             raise ValueError(f"T={self.T!r}: need at least 20 samples of dt={self.dt!r}")
 
     def ddls(self) -> DDLSOptions:

@@ -34,7 +34,6 @@ from ...plants.hover.model import step_response
 from ...tuning.ddls import DDLSOptions, FilterBank, Record, design
 from ...tuning.multiloop import MultiLoopGains
 
-
 #: the step responses' length, s (Figs. 23-26's is not printed)
 STEP_T = 60.0
 

@@ -12,11 +12,6 @@ from dataclasses import replace
 import numpy as np
 
 from ...plants.wood_berry import BLT_PI, CH07_EQ53, WoodBerryParams
-from ...tuning import multiloop as M
-from . import hover, wavelet
-from .closed_loop import step_metrics, step_run
-from ...tuning.ddls import near_optimal
-from .experiment import EQ54, EQ55, DesignOptions, design_from_engine, experiments
 from ...report.claims import (
     NOT_RUN_QUICK,
     NOT_TESTABLE,
@@ -29,6 +24,11 @@ from ...report.claims import (
     verdict,
     within_printed,
 )
+from ...tuning import multiloop as M
+from ...tuning.ddls import near_optimal
+from . import hover, wavelet
+from .closed_loop import step_metrics, step_run
+from .experiment import EQ54, EQ55, DesignOptions, design_from_engine, experiments
 
 GAMMA1 = 1.5
 #: the gamma2 values of the extension (not in the text's Section 5)

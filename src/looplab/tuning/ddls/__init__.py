@@ -13,8 +13,8 @@ measured responses, with no plant model.
 * :mod:`.procedure`: the procedure of Section 4.3 end to end (:func:`design`).
 """
 
-from .procedure import DDLSOptions, DesignResult, design, near_optimal
 from .filters import FilterBank
+from .procedure import DDLSOptions, DesignResult, design, near_optimal
 from .signals import Record
 
 __all__ = ["DDLSOptions", "DesignResult", "FilterBank", "Record", "design", "near_optimal"]

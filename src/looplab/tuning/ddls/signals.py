@@ -55,7 +55,7 @@ class Record:
     def m(self) -> int:
         return self.e.shape[1]
 
-    def debiased(self) -> "Record":
+    def debiased(self) -> Record:
         """Step 1's bias removal: the values before the excitation (the first sample) taken off."""
         return Record(self.e - self.e[:1], self.y - self.y[:1], self.dt)
 
