@@ -51,8 +51,10 @@ _ENV = {
 os.environ.update(_ENV)
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import datetime  # noqa: E402
 import difflib  # noqa: E402
+import fcntl  # noqa: E402
 import hashlib  # noqa: E402
 import json  # noqa: E402
 import random  # noqa: E402
@@ -97,19 +99,28 @@ def load_config() -> dict:
     return cfg
 
 
+def _equivalent_files() -> list[Path]:
+    """equivalent.toml and every tools/mutate/equivalent/*.toml (one file per group of modules, so
+    that two people explaining survivors of different modules never edit the same file)."""
+    files = [EQUIVALENT] if EQUIVALENT.exists() else []
+    return files + sorted((HERE / "equivalent").glob("*.toml"))
+
+
 def load_equivalent() -> list[dict]:
-    if not EQUIVALENT.exists():
-        return []
-    with open(EQUIVALENT, "rb") as f:
-        return tomllib.load(f).get("equivalent", [])
+    out: list[dict] = []
+    for path in _equivalent_files():
+        with open(path, "rb") as f:
+            out += tomllib.load(f).get("equivalent", [])
+    return out
 
 
 def load_notes() -> dict:
-    """``[notes]`` of equivalent.toml: per module, what its open survivors have in common."""
-    if not EQUIVALENT.exists():
-        return {}
-    with open(EQUIVALENT, "rb") as f:
-        return tomllib.load(f).get("notes", {})
+    """``[notes]`` of the equivalent files: per module, what its open survivors have in common."""
+    out: dict = {}
+    for path in _equivalent_files():
+        with open(path, "rb") as f:
+            out.update(tomllib.load(f).get("notes", {}))
+    return out
 
 
 # -- the private tree ----------------------------------------------------------------------------
@@ -634,6 +645,36 @@ def write_doc(cfg: dict, results: dict) -> None:
 # -- command line ------------------------------------------------------------------------------
 
 
+@contextlib.contextmanager
+def _results_lock():
+    """Two runs (other modules, other --work folders) may end at the same time: each reads,
+    updates and writes results.json and docs/testing.md under one lock."""
+    with open(HERE / ".results.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _store(cfg: dict, m: str, r: dict, replace: bool) -> None:
+    results = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    old = results.get(m)
+    if (
+        not replace
+        and old is not None
+        and "error" not in old
+        and old.get("file_sha256") == r.get("file_sha256")
+        and old["sampled"] > r.get("sampled", 0)
+    ):
+        # a smaller sample of the same file does not replace a larger run
+        print(f"   kept the stored run of {m} ({old['sampled']} mutants, {old['date']}); --replace replaces it")
+        return
+    results[m] = r
+    RESULTS.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+    write_doc(cfg, results)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="make mutate", description=__doc__.split("\n\n")[0])
     p.add_argument("--module", action="append", help="a module path of the config (repeatable); default all")
@@ -696,21 +737,8 @@ def main(argv: list[str] | None = None) -> int:
         r["command"] = command
         summary.append(r)
         if not a.no_docs:
-            results = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
-            old = results.get(m)
-            if (
-                not a.replace
-                and old is not None
-                and "error" not in old
-                and old.get("file_sha256") == r.get("file_sha256")
-                and old["sampled"] > r.get("sampled", 0)
-            ):
-                # a smaller sample of the same file does not replace a larger run
-                print(f"   kept the stored run of {m} ({old['sampled']} mutants, {old['date']}); --replace replaces it")
-                continue
-            results[m] = r
-            RESULTS.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
-            write_doc(cfg, results)
+            with _results_lock():
+                _store(cfg, m, r, a.replace)
     killed = sum(r.get("killed", 0) for r in summary)
     tried = sum(r.get("tried", 0) for r in summary)
     print(f"\nmutate: {time.monotonic() - t0:.0f} s")
