@@ -44,6 +44,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
 	$(VENV)/bin/ruff format --check src tests benchmarks
 	$(VENV)/bin/mypy $(MYPY_PATHS)
+	$(PY) tools/layers.py
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py

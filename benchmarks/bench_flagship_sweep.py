@@ -1,14 +1,9 @@
-"""The flagship's Monte Carlo in its two forms of records, on the one (general) engine: the
-single-output records (``engine="tuned"``: ``looplab.plants.birotor.setup.build`` run by
-``looplab.engine.batch`` through bound adapter kernels) against the birotor's own general
-records (``engine="general"``: ``plants/birotor/system.py: general_engine_records``;
-``"auto"``, the default, picks them for the CTC and the PID-FF), in one process, alternating
-rounds after a warm-up of each. (Before issue 10 ``"tuned"`` was a second, tuned loop; that loop
-is gone, so the ratio is now the price of the adapters.)
+"""The flagship's Monte Carlo (``looplab.plants.birotor.monte_carlo``: the general engine's batch
+on ``plants/birotor/system.py: general_engine_records``), warm, in rounds after a warm-up.
 
 Cases: the sweep of ``looplab birotor sweep --lambdas 1.75,2,2.25,2.5,2.75,3 --seeds 1000``
 (6 x 1000 CTC runs) and the PID-FF of Table 3, with and without a torque window (2 x 200).
-Each round checks that both forms return the same metrics dicts, bit for bit.
+Each round checks that it returns the warm-up's metrics dicts, bit for bit.
 
 Writes benchmarks/results/flagship_sweep.json and prints a table. Run:
 ``.venv/bin/python benchmarks/bench_flagship_sweep.py [--rounds 3]``.
@@ -46,21 +41,19 @@ def main() -> int:
         ),
     }
     out = {"computed_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "load": os.getloadavg()[0], "cases": {}}
-    print(f"{'case':22s} {'tuned min s':>12s} {'general min s':>14s} {'ratio':>7s}  same metrics")
+    print(f"{'case':22s} {'min s':>8s} {'runs/s':>9s}  same metrics")
     for name, (scen, seeds) in cases.items():
         seeds = list(seeds)
-        ref = {eng: monte_carlo(scen, seeds, engine=eng) for eng in ("tuned", "general")}  # warm-up (compiles)
-        same = ref["tuned"] == ref["general"]
-        times: dict = {"tuned": [], "general": []}
+        ref = monte_carlo(scen, seeds)  # warm-up (compiles)
+        same, times = True, []
         for _ in range(a.rounds):
-            for eng in ("tuned", "general"):
-                t0 = time.perf_counter()
-                r = monte_carlo(scen, seeds, engine=eng)
-                times[eng].append(time.perf_counter() - t0)
-                same = same and r == ref["tuned"]
-        tt, tg = min(times["tuned"]), min(times["general"])
-        out["cases"][name] = {"tuned_s": times["tuned"], "general_s": times["general"], "ratio": tg / tt, "same": same}
-        print(f"{name:22s} {tt:12.3f} {tg:14.3f} {tg / tt:7.3f}  {same}")
+            t0 = time.perf_counter()
+            r = monte_carlo(scen, seeds)
+            times.append(time.perf_counter() - t0)
+            same = same and r == ref
+        runs = len(scen) * len(seeds)
+        out["cases"][name] = {"seconds": times, "runs": runs, "runs_per_s": runs / min(times), "same": same}
+        print(f"{name:22s} {min(times):8.3f} {runs / min(times):9.0f}  {same}")
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     with open(os.path.join(HERE, "results", "flagship_sweep.json"), "w") as f:
         json.dump(out, f, indent=1)

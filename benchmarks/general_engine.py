@@ -1,14 +1,10 @@
-"""The flagship's two forms of records on the one (general) engine, and Wood-Berry's batch.
+"""The flagship's single run on the general engine, and Wood-Berry's batch.
 
 * The flagship run (``BirotorScenario()``, CTC Lambda = 2.25, noise on, RK4 at 4 ms) in its
-  single-output records (``looplab.plants.birotor.setup.build`` run by
-  ``looplab.engine.simulate.simulate``: the controller and plant behind bound adapter
-  kernels; "tuned records") and in its own general records
-  (``plants/birotor/system.py: general_engine_run``; "general records"), and through the
-  public ``looplab.plants.birotor.setup.simulate`` (the general records, named as a ``SimResult``).
-  There is one loop since issue 10 (the tuned single-output loop is gone), so the ratio is the
-  adapters' price, not a second engine's. They compute the same bits (checked here). Paired
-  rounds (one of each, alternately), median of the rounds' bests.
+  general records (``plants/birotor/system.py: general_engine_run``; "general records") and
+  through the public ``looplab.plants.birotor.setup.simulate`` (the same records, with the
+  scenario in the result's meta). They compute the same bits (checked here). Paired rounds
+  (one of each, alternately), median of the rounds' bests.
 * Wood-Berry under the BLT PI with sensor noise: the compiled batch's controller periods
   per second over 2000 runs, and one run.
 
@@ -46,19 +42,15 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args(argv)
     from looplab import registry as R
-    from looplab.engine.simulate import simulate as simulate_records
-    from looplab.plants.birotor.setup import BirotorScenario, build, simulate
+    from looplab.plants.birotor.setup import BirotorScenario, simulate
     from looplab.plants.birotor.system import general_engine_run
 
     s = BirotorScenario()
-    rec = build(s)
-    a = simulate_records(*rec, seed=1, backend="numba")
     b = general_engine_run(s, seed=1, backend="numba")
     c = simulate(s, seed=1, backend="numba")
-    assert a.metrics["iae"] == b.metrics["iae"] == c.metrics["iae"], "the two forms of records disagree"
-    tuned, general, public = [], [], []
+    assert b.metrics["iae"] == c.metrics["iae"], "the records and the public simulate disagree"
+    general, public = [], []
     for _ in range(args.rounds):
-        tuned.append(_best(lambda: simulate_records(*rec, seed=1, backend="numba"), 10))
         general.append(_best(lambda: general_engine_run(s, seed=1, backend="numba"), 10))
         public.append(_best(lambda: simulate(s, seed=1, backend="numba"), 10))
     pm = R.plant("wood-berry")
@@ -77,11 +69,9 @@ def main(argv=None) -> int:
         "python": platform.python_version(),
         "load": os.getloadavg()[0],
         "flagship_single_run_s": {
-            "tuned_records": statistics.median(tuned),
             "general_records": statistics.median(general),
             "setups_simulate": statistics.median(public),
-            "ratio_general_over_tuned": statistics.median(general) / statistics.median(tuned),
-            "eq24": a.metrics["iae"],
+            "eq24": b.metrics["iae"],
         },
         "wood_berry": {
             "single_run_s": one,
@@ -92,8 +82,7 @@ def main(argv=None) -> int:
     }
     f = res["flagship_single_run_s"]
     print(
-        f"flagship single run: tuned records {f['tuned_records'] * 1e3:.2f} ms, general records "
-        f"{f['general_records'] * 1e3:.2f} ms (x{f['ratio_general_over_tuned']:.2f}), setups simulate "
+        f"flagship single run: general records {f['general_records'] * 1e3:.2f} ms, setups simulate "
         f"{f['setups_simulate'] * 1e3:.2f} ms; Wood-Berry: one run {one * 1e3:.2f} ms, batch "
         f"{periods / t_batch:.3g} periods/s"
     )

@@ -1,24 +1,17 @@
-"""Instructions per controller period of the general engine, the flagship in its two forms of
+"""Instructions per controller period of the general engine, the flagship in its general
 records, counted by callgrind (wall-clock time on a shared, loaded machine is noise; an
 instruction count is not).
 
-There is one engine since issue 10 (the tuned single-output loop is gone): ``tuned`` now means
-the flagship's single-output records (``looplab.plants.birotor.setup.build``, ``looplab.engine.spec``)
-run on the general engine through bound adapter kernels, ``general`` its own general records.
-
-Three cases, each warm (a first, native process compiles into a private numba cache; the
+The cases, each warm (a first, native process compiles into a private numba cache; the
 counted process, under callgrind, loads from it):
 
 * ``general``: the flagship scenario (``BirotorScenario()``) in its general records
   (``general_engine_run``);
-* ``tuned``: the same run in the single-output records (``looplab.engine.simulate.simulate``
-  of ``build(s)``);
 * ``woodberry``: the compiled Wood-Berry batch (BLT PI, sensor noise 0.01, 64 runs in lanes
   of 8, one worker thread), packed once and the bound batch kernel called directly.
-* ``batch-general`` / ``batch-tuned``: the flagship's batch of 64 seeds, metrics only, as a
-  sweep runs it (``run_system_batch`` on records built once / ``monte_carlo(engine="tuned")``:
-  the single-output records through ``looplab.engine.batch``),
-  Python included (not in the default cases).
+* ``batch-general`` / ``batch-mc``: the flagship's batch of 64 seeds, metrics only, as a
+  sweep runs it (``run_system_batch`` on records built once / ``monte_carlo``, which names
+  the metrics in single-output dicts), Python included (not in the default cases).
 
 One counted process builds and runs every case once, then runs each ``reps`` times between
 two callgrind dumps (``--dump-before=getppid``; ``os.getppid()`` marks them), so import,
@@ -30,7 +23,7 @@ compiled code alone; 0 for the batch, whose work runs on the worker thread).
 Both processes compile for ``NUMBA_CPU_NAME=haswell`` (numba keys its cache by the CPU, and
 valgrind's virtual CPU lacks the host's AVX-512), so the counts are of AVX2 code.
 
-Usage: ``python benchmarks/general_engine_instructions.py [--reps 2] [--cases general,tuned,woodberry]
+Usage: ``python benchmarks/general_engine_instructions.py [--reps 2] [--cases general,woodberry]
 [--inner-step 0.016] [--lanes 16] [--out FILE]`` (``--inner-step``: the flagship's inner step, default the scenario's 4 ms;
 counts at two steps split a period into its inner steps and the rest; ``--lanes``: the general
 batch's lanes, default ``engine.mimo.LANES``)
@@ -49,7 +42,7 @@ import subprocess
 import sys
 import tempfile
 
-CASES = ("general", "tuned", "woodberry", "batch-general", "batch-tuned")
+CASES = ("general", "woodberry", "batch-general", "batch-mc")
 N_BATCH = 64
 
 
@@ -85,7 +78,7 @@ def _woodberry_call():
 
 def _flagship_batch(case: str):
     """The flagship's batch (``BirotorScenario()``, ``N_BATCH`` seeds, metrics only) as a sweep
-    runs it: ``monte_carlo(engine="tuned")`` (the single-output records), or ``run_system_batch``
+    runs it: ``monte_carlo`` (its single-output metrics dicts), or ``run_system_batch``
     on the records of ``general_engine_records`` (built once, as a sweep does)."""
     import dataclasses
 
@@ -97,8 +90,8 @@ def _flagship_batch(case: str):
     s = BirotorScenario()
     seeds = list(range(N_BATCH))
     periods = N_BATCH * int(round(s.total_time / s.Ts))
-    if case == "batch-tuned":
-        return (lambda: monte_carlo([s], seeds, backend="numba", engine="tuned")), periods
+    if case == "batch-mc":
+        return (lambda: monte_carlo([s], seeds, backend="numba")), periods
     plant, ctrl, ref, run, sensors, dist = BS.general_engine_records(s)
     run = dataclasses.replace(run, record=False)
     jobs = [(plant, ctrl, ref, run, sensors, dist, sd) for sd in seeds]
@@ -107,16 +100,12 @@ def _flagship_batch(case: str):
 
 
 def _single(case: str):
-    from looplab.engine.simulate import simulate
-    from looplab.plants.birotor.setup import BirotorScenario, build
+    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.system import general_engine_run
 
     inner = os.environ.get("LOOPLAB_BENCH_INNER_STEP")
     s = BirotorScenario(inner_step=float(inner)) if inner else BirotorScenario()
-    if case == "general":
-        return (lambda: general_engine_run(s, seed=1, backend="numba")), int(round(s.total_time / s.Ts))
-    rec = build(s)
-    return (lambda: simulate(*rec, seed=1, backend="numba")), int(round(s.total_time / s.Ts))
+    return (lambda: general_engine_run(s, seed=1, backend="numba")), int(round(s.total_time / s.Ts))
 
 
 def child(cases: list, n: int) -> None:
@@ -181,7 +170,7 @@ def counting_env(tmp: str) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=2)
-    ap.add_argument("--cases", default=",".join(CASES[:3]))
+    ap.add_argument("--cases", default=",".join(CASES[:2]))
     ap.add_argument("--inner-step", type=float, default=None, help="the flagship's inner step, s (default 0.004)")
     ap.add_argument("--lanes", type=int, default=None, help="lanes of the batch-general case (default mimo.LANES)")
     ap.add_argument("--out", default=None, help="also write the JSON of the counts to this file")
@@ -223,10 +212,6 @@ def main(argv=None) -> int:
             f"(native call {native / n:.1f}; the rest is Python around it and worker threads)",
             flush=True,
         )
-    if "general" in res and "tuned" in res:
-        for k in ("per_period", "native_per_period"):
-            res[f"ratio_{k}"] = res["general"][k] / res["tuned"][k]
-        print(f"general / tuned: x{res['ratio_per_period']:.3f} (native calls x{res['ratio_native_per_period']:.3f})")
     print(json.dumps(res, indent=2))
     if args.out:
         os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

@@ -1,7 +1,6 @@
 """Where a compiled loop's instructions go, per machine instruction (callgrind), for the cases of
-``general_engine_instructions.py`` (``general``, ``tuned``, ``woodberry``, ``batch-general``,
-``batch-tuned``; one engine: ``tuned`` is the flagship's single-output records on the general
-engine through bound adapters, ``general`` its own general records).
+``general_engine_instructions.py`` (``general``: the flagship's general records, ``woodberry``,
+``batch-general``, ``batch-mc``).
 
 numba's compiled code has no symbols, so callgrind's per-instruction counts (``--dump-instr=yes``)
 are joined here with a disassembly of the code itself: the counted process writes its executable
@@ -103,7 +102,7 @@ def _costs(path: str, names: dict) -> tuple[collections.Counter, collections.Cou
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("case", choices=("general", "tuned", "woodberry", "batch-general", "batch-tuned"))
+    ap.add_argument("case", choices=("general", "woodberry", "batch-general", "batch-mc"))
     ap.add_argument("--reps", type=int, default=2)
     ap.add_argument("--out", default=None, help="folder for annotate_<case>.txt (default: a temporary one)")
     args = ap.parse_args(argv)

@@ -3,7 +3,7 @@
 For each setting, a fresh process (with an empty numba cache of its own) compiles the CTC
 and PID-FF loops of the flagship on the general engine, the one loop since issue 10: the
 single run (``looplab.plants.birotor.setup.simulate``) and the batch
-(``setups.birotor_batch.monte_carlo(engine="general")``, what ``looplab birotor sweep``
+(``looplab.plants.birotor.monte_carlo.monte_carlo``, what ``looplab birotor sweep``
 runs), both on the birotor's general records. Then it runs a 200-run batch (100 of each)
 three times. Prints CPU seconds of the compile and CPU milliseconds per run (the best of
 three), and checks that both settings give the same Eq. 24 for every run, bit for bit.
@@ -28,14 +28,14 @@ def child():
     sp = s.replace(controller="pid-ff")
     c0 = time.process_time()
     simulate(s, backend="numba", record=False)
-    monte_carlo([s], [0], engine="general")
+    monte_carlo([s], [0])
     simulate(sp, backend="numba", record=False)
-    monte_carlo([sp], [0], engine="general")
+    monte_carlo([sp], [0])
     compile_s = time.process_time() - c0
     best = float("inf")
     for _ in range(3):
         c = time.process_time()
-        res = monte_carlo([s, sp], range(100), engine="general")
+        res = monte_carlo([s, sp], range(100))
         best = min(best, time.process_time() - c)
     mets = res[0] + res[1]
     print(

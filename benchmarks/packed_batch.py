@@ -15,28 +15,16 @@ from dataclasses import replace
 import numpy as np
 
 
-def general_jobs(jobs):
-    """Jobs of :mod:`looplab.engine.batch` (single-output records, ``(plant, ctrl, ref, loop,
-    sensor, dist, seed)``) as the general engine's jobs (its bound adapters); general jobs
-    (``(plant, ctrl, ref, run, sensors, dist, seed)``) pass through."""
-    from looplab.engine import batch as B
-    from looplab.engine.system import SystemPlant
-
-    jobs = list(jobs)
-    if jobs and isinstance(jobs[0][0], SystemPlant):
-        return jobs
-    return B._records(jobs)
-
-
 def packed(jobs, lanes: int, backend: str = "numba", batch: bool = True):
-    """``(go, n_runs)``: ``go()`` runs ``jobs`` (all of one structure; metrics only) through the
+    """``(go, n_runs)``: ``go()`` runs ``jobs`` (the general engine's ``(plant, ctrl, ref, run,
+    sensors, dist, seed)``, all of one structure; metrics only) through the
     bound batch kernel ``lanes`` at a time, on arrays packed here; returns the metrics array.
     ``batch=False``: the bound single-run kernel (``run_lanes``) instead, every job a lane of
     one call on this thread (``lanes`` unused)."""
     from looplab.core.pcg64 import pcg64_state
     from looplab.engine import mimo as M
 
-    jobs = general_jobs(jobs)
+    jobs = list(jobs)
     plant, ctrl, ref, run, sensors, dist, _ = jobs[0]
     base = M.pack(plant, ctrl, ref, replace(run, record=False), sensors, dist, 0)
     rows = []

@@ -27,9 +27,12 @@ import math
 
 import numpy as np
 
-from looplab.engine.simulate import n_periods, noise_for
-from looplab.plants.birotor.setup import build
-from looplab.signals.reference import smoother_matrices, smoother_read, smoother_step
+from looplab.plants.birotor import model as bm
+from looplab.plants.birotor.ctc import N_STATE as CTC_NSTATE
+from looplab.plants.birotor.ctc import ctc_params, ctc_step
+from looplab.signals.reference import PAPER_SCHEDULE, schedule, smoother_matrices, smoother_read, smoother_step
+
+SMOOTHER_T = 0.2  # s, the paper's reference smoother (the engine's smoothed_steps default)
 
 
 def delayed_command(hist, t, tau, ts):
@@ -49,30 +52,37 @@ def closed_loop_nlsys(scenario):
     that is a whole number of inner steps: the engine's step splitting is not needed)."""
     import control as ct
 
-    plant, ctrl, ref, loop, sensor, dist = build(scenario)
-    if len(dist):
+    s = scenario
+    if s.disturbance:
         raise ValueError("the python-control contestant has no disturbance windows")
-    if ref.kind != "smoothed":
-        raise ValueError(f"reference kind={ref.kind!r}: the python-control contestant takes the rough schedule")
-    # the loop's constants from the scenario's records, as the engine derives them
-    ts, nsub, n = ctrl.Ts, int(loop.substeps), n_periods(loop, ctrl.Ts)
+    if s.reference == "chirp":
+        raise ValueError("reference='chirp': the python-control contestant takes the rough schedule")
+    # the loop's constants from the scenario, as the engine's records derive them
+    # (plants/birotor/system.py: general_engine_records)
+    ts = s.period
+    nsub = max(1, int(round(ts / s.inner_step)))
+    n = int(math.floor(s.total_time / ts + 1e-9))
     h = ts / nsub
-    tau = plant.tau
+    tau = s.plant.tau
     if abs(tau / h - round(tau / h)) > 1e-9:
         raise ValueError(f"tau={tau!r}: must be a whole number of inner steps h={h!r} here")
-    kstart = int(math.ceil(loop.t_control / ts - 1e-9))
-    umin, umax, sigma = loop.u_min, loop.u_max, sensor.sigma
-    if loop.integrator not in ("euler", "rk4"):
-        raise ValueError(f"integrator={loop.integrator!r}: the python-control contestant has euler and rk4")
-    method = 0.0 if loop.integrator == "euler" else 1.0
-    phi, gam = smoother_matrices(ts, ref.T)
+    kstart = int(math.ceil(s.t_control / ts - 1e-9))
+    umin, umax, sigma = -s.plant.u_max, s.plant.u_max, s.sigma
+    if s.integrator not in ("euler", "rk4"):
+        raise ValueError(f"integrator={s.integrator!r}: the python-control contestant has euler and rk4")
+    method = 0.0 if s.integrator == "euler" else 1.0
+    phi, gam = smoother_matrices(ts, SMOOTHER_T)
     m = np.concatenate([phi.ravel(), gam])  # the smoother kernels' flat layout: Phi by rows, Gam
-    rough = np.asarray(ref.values, dtype=float).reshape(-1)[:n]
+    steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
+    rough = schedule(np.arange(n) * ts, steps)
     hlen = int(math.floor(tau / ts)) + 3
-    nx = len(plant.x0)
+    x_init = bm.initial_state(s.plant, s.alpha0)
+    nx = len(x_init)
     IE, IS, IY, IH = nx, nx + 1, nx + 5, nx + 6  # state offsets
-    pp, cp = np.asarray(plant.params, float), np.asarray(ctrl.params, float)
-    deriv, step = plant.deriv, ctrl.step
+    pp = s.plant.pack()
+    if s.controller != "ctc" or CTC_NSTATE != 1:
+        raise ValueError(f"controller={s.controller!r}: the python-control contestant runs the CTC (one state)")
+    cp, step, deriv = ctc_params(s.lam, s.controller_model, ts, s.inverse_gain), ctc_step, bm.deriv
     w = np.zeros(1)
     k1, k2, k3, k4 = (np.zeros(nx) for _ in range(4))
 
@@ -90,7 +100,7 @@ def closed_loop_nlsys(scenario):
             v = (ym - x[IY]) / ts
             x[IY] = ym
             active = k >= kstart
-            r, rd, rdd = smoother_read(s, 0, ref.T)
+            r, rd, rdd = smoother_read(s, 0, SMOOTHER_T)
             smoother_step(s, 0, u[1] if active else ym, m, 0)
             uk = step(x[IE : IE + 1], cp, ym, v, r, rd, rdd) if active else 0.0
             hist[k % hlen] = min(max(uk, umin), umax)
@@ -117,15 +127,15 @@ def closed_loop_nlsys(scenario):
     )
     timepts = np.arange(n * nsub) * h
     x0 = np.zeros(nstate)
-    x0[:nx] = plant.x0
+    x0[:nx] = x_init
     info = {
         "ts": ts,
         "nsub": nsub,
         "n": n,
         "kstart": kstart,
-        "sensor": sensor,
+        "oversample": s.oversample,
         "rough": rough,
-        "window": loop.metric_window,
+        "window": s.metric_window,
     }
     return sys, timepts, x0, info
 
@@ -136,7 +146,8 @@ def run(scenario, seed):
 
     sys, timepts, x0, info = closed_loop_nlsys(scenario)
     n, nsub, ts = info["n"], info["nsub"], info["ts"]
-    noise = noise_for(seed, n, info["sensor"])[:, 0]
+    # the engine's sensor noise: numpy's default_rng(seed), one row of `oversample` per period
+    noise = np.random.default_rng(seed).standard_normal((n, info["oversample"]))[:, 0]
     u = np.vstack([np.repeat(noise, nsub), np.repeat(info["rough"], nsub)])
     resp = ct.input_output_response(sys, timepts, u, x0)
     y, r = resp.outputs[0, ::nsub], resp.outputs[1, ::nsub]

@@ -5,21 +5,17 @@ Lambda = 2.25, the Table 2 plant (80 ms dead time; the package's default actuato
 recorded in the JSON), sensor noise on (sigma = 0.5053 deg), controller period 16 ms, plant
 RK4 at the inner step 4 ms in every contestant.
 
-There is one engine, the general one (``looplab.engine.mimo``). The flagship reaches it in
-two forms of records: its own general records (``plants/birotor/system.py:
-general_engine_records``; what ``looplab.plants.birotor.setup.simulate`` and ``looplab birotor
-sweep`` run) and the single-output records of ``looplab.plants.birotor.setup.build``
-(``looplab.engine.spec``), run through bound adapter kernels by ``looplab.engine.batch``. Both
-give the same bits.
+There is one engine, the general one (``looplab.engine.mimo``), and one set of records: the
+flagship's general records (``plants/birotor/system.py: general_engine_records``; what
+``looplab.plants.birotor.setup.simulate`` and ``looplab birotor sweep`` run).
 
 Contestants
 -----------
 a. looplab compiled (numba): one run through the public ``simulate`` (metrics only, and
-   with the full trace), and a batch of runs (different seeds) on all cores: the
-   single-output records (``engine.batch.run_metrics``) with the default lanes (runs
-   interleaved per core), with one lane and with one thread; the general records
-   (``setups.birotor_batch.monte_carlo(engine="general")``); and the bound batch kernel
-   alone on arrays packed beforehand (``benchmarks/packed_batch.py``), both forms.
+   with the full trace), and a batch of runs (different seeds) on all cores
+   (``engine.mimo.run_system_metrics``) with the Monte Carlo's lanes (runs interleaved per
+   core), with one lane and with one thread; and the bound batch kernel alone on arrays packed
+   beforehand (``benchmarks/packed_batch.py``).
 b. looplab interpreted: the same kernels as plain Python.
 c. python-control 0.10: the same closed loop as a discrete ``nlsys`` at the inner step,
    run by ``input_output_response`` (see ``benchmarks/pc_loop.py`` for how and why).
@@ -140,25 +136,15 @@ def flagship():
 
 
 def mem_batch(n_runs: int, records: str = "general") -> dict:
-    """Child process: a metrics-only batch of ``n_runs`` flagship runs; its time and memory.
-
-    ``records``: ``"general"`` the birotor's general records
-    (``setups.birotor_batch.monte_carlo(engine="general")``, what ``looplab birotor sweep``
-    runs), ``"tuned"`` the single-output records (``engine.batch.run_metrics``)."""
-    from looplab.engine.batch import run_metrics
+    """Child process: a metrics-only batch of ``n_runs`` flagship runs; its time and memory
+    (the Monte Carlo of ``looplab birotor sweep``; ``records`` is recorded, the general
+    records being the only ones)."""
     from looplab.plants.birotor.monte_carlo import monte_carlo
-    from looplab.plants.birotor.setup import build
 
     s = flagship()
-    if records == "general":
 
-        def batch(seeds):
-            return monte_carlo([s], seeds, engine="general")[0]
-    else:
-        rec = build(s)
-
-        def batch(seeds):
-            return run_metrics([(*rec, seed) for seed in seeds])
+    def batch(seeds):
+        return monte_carlo([s], seeds)[0]
 
     batch(range(2))  # compile
     rss0 = rss_mb()
@@ -190,19 +176,18 @@ def mem_batch(n_runs: int, records: str = "general") -> dict:
 def cold_compile() -> dict:
     """Child process: cold compile time of the single-run and the batch kernels."""
     t0 = time.perf_counter()
-    from looplab.engine.batch import run_metrics
-    from looplab.plants.birotor.setup import build, simulate
+    from looplab.plants.birotor.monte_carlo import monte_carlo
+    from looplab.plants.birotor.setup import simulate
 
     t1 = time.perf_counter()
     s = flagship()
-    simulate(s.replace(duration=6.0, metric_window=(5.0, 6.0)), seed=0, backend="numba", record=False)
+    short = s.replace(duration=6.0, metric_window=(5.0, 6.0))
+    simulate(short, seed=0, backend="numba", record=False)
     t2 = time.perf_counter()
-    rec = build(s.replace(duration=6.0, metric_window=(5.0, 6.0)))
-    run_metrics([(*rec, 0), (*rec, 1)])
+    monte_carlo([short], [0, 1])
     t3 = time.perf_counter()
-    simulate(s.replace(controller="pid-ff", duration=6.0, metric_window=(5.0, 6.0)), seed=0, backend="numba")
-    rec = build(s.replace(controller="pid-ff", duration=6.0, metric_window=(5.0, 6.0)))
-    run_metrics([(*rec, 0), (*rec, 1)])
+    simulate(short.replace(controller="pid-ff"), seed=0, backend="numba")
+    monte_carlo([short.replace(controller="pid-ff")], [0, 1])
     t4 = time.perf_counter()
     return {"import_s": t1 - t0, "single_ctc_s": t2 - t1, "batch_ctc_s": t3 - t2, "pid_ff_single_and_batch_s": t4 - t3}
 
@@ -266,10 +251,15 @@ def main(argv=None) -> int:
     import numpy as np
 
     import pc_loop
-    from looplab.engine.batch import LANES, run_metrics
+    from looplab.engine.mimo import run_system_metrics
     from looplab.plants.birotor.monte_carlo import GENERAL_LANES, monte_carlo
-    from looplab.plants.birotor.setup import build, simulate
+    from looplab.plants.birotor.setup import simulate
     from looplab.plants.birotor.system import general_engine_records
+
+    LANES = GENERAL_LANES
+
+    def run_metrics(jobs, lanes=LANES):
+        return run_system_metrics(jobs, lanes=lanes)
 
     s = flagship()
     n_periods = int(round(s.duration / s.Ts))
@@ -297,7 +287,7 @@ def main(argv=None) -> int:
         "peak_mb": peak_mb(lambda: simulate(s, seed=1, backend="numba")),
     }
     # a. compiled, batch over all cores
-    rec = build(s)
+    rec = general_engine_records(s)
     nb = 100 if quick else 2000
     jobs = [(*rec, seed) for seed in range(nb)]
     run_metrics(jobs[:4])
@@ -324,12 +314,12 @@ def main(argv=None) -> int:
     C["looplab_compiled_batch_kernel_only"]["median_s_per_run"] = (
         C["looplab_compiled_batch_kernel_only"]["median_s"] / nk
     )
-    # the same Monte Carlo on the birotor's own general records (what `looplab birotor sweep`
-    # runs: setups.birotor_batch.monte_carlo, engine="general"; the same numbers)
-    monte_carlo([s], range(4), engine="general")
-    t, mg = timed(lambda: monte_carlo([s], range(nb), engine="general"), 1 if quick else 5)
-    assert [m["iae"] for m in mg[0]] == [m["iae"] for m in mets], "the two forms of records disagree"
-    C["looplab_compiled_batch_general_records"] = {
+    # the same batch as the Monte Carlo of `looplab birotor sweep` (plants.birotor.monte_carlo:
+    # its single-output metrics dicts built from the general ones; the same numbers)
+    monte_carlo([s], range(4))
+    t, mg = timed(lambda: monte_carlo([s], range(nb)), 1 if quick else 5)
+    assert [m["iae"] for m in mg[0]] == [m["iae"] for m in mets], "the Monte Carlo and the batch disagree"
+    C["looplab_compiled_monte_carlo"] = {
         **t,
         "runs": nb,
         "threads": numba.get_num_threads(),
@@ -337,17 +327,6 @@ def main(argv=None) -> int:
         "median_s_per_run": t["median_s"] / nb,
         "load": load(),
     }
-    rec_g = general_engine_records(s)
-    C["looplab_compiled_batch_general_records_kernel_only"] = {
-        **kernel_only([(*rec_g, seed) for seed in range(nk)], 1 if quick else 5, GENERAL_LANES),
-        "runs": nk,
-        "threads": numba.get_num_threads(),
-        "lanes": GENERAL_LANES,
-        "load": load(),
-    }
-    C["looplab_compiled_batch_general_records_kernel_only"]["median_s_per_run"] = (
-        C["looplab_compiled_batch_general_records_kernel_only"]["median_s"] / nk
-    )
     # the same batch one run at a time per core: what interleaving lanes buys
     run_metrics(jobs[:4], lanes=1)
     t, mets1 = timed(lambda: run_metrics(jobs[: nb // 2], lanes=1), 1 if quick else 2)
@@ -416,7 +395,7 @@ def main(argv=None) -> int:
     P = {}
     t, r = timed(lambda: simulate(pe, seed=1, backend="numba", record=False), 5 if quick else 30)
     P["looplab_compiled_single"] = {**t, "iae": r.metrics["iae"], "load": load()}
-    rec_e = build(pe)
+    rec_e = general_engine_records(pe)
     jobs_e = [(*rec_e, seed) for seed in range(nb)]
     run_metrics(jobs_e[:4])
     t, _ = timed(lambda: run_metrics(jobs_e), 1 if quick else 3)
@@ -480,13 +459,12 @@ def main(argv=None) -> int:
     n_mem = str(1000 if quick else 10000)
     res["batch_1e4"] = child("mem", n_mem, "general")
     b = res["batch_1e4"]
-    # the same batch in the single-output records (cold), and in a process whose numba cache an
-    # earlier one filled (warm: no compiler in the process, so its peak is the batch's own)
-    res["batch_1e4_tuned_records"] = child("mem", n_mem, "tuned")
+    # the same batch in a process whose numba cache an earlier one filled (warm: no compiler in
+    # the process, so its peak is the batch's own)
     with tempfile.TemporaryDirectory() as cache:
         child("mem", "2", "general", cache=cache)
         res["batch_1e4_warm_cache"] = child("mem", n_mem, "general", cache=cache)
-    for key in ("batch_1e4", "batch_1e4_tuned_records", "batch_1e4_warm_cache"):
+    for key in ("batch_1e4", "batch_1e4_warm_cache"):
         res[key]["periods_per_s"] = res[key]["runs"] * n_periods / res[key]["wall_s"]
     print(
         f"  10^4 batch: {b['wall_s']:.1f} s, {b['periods_per_s']:.3g} periods/s, tracemalloc peak "
@@ -494,7 +472,7 @@ def main(argv=None) -> int:
         f"{b['rss_before_batch_mb']:.0f} MB, peak {b['max_rss_before_batch_mb']:.0f} MB)",
         flush=True,
     )
-    for key in ("batch_1e4_tuned_records", "batch_1e4_warm_cache"):
+    for key in ("batch_1e4_warm_cache",):
         x = res[key]
         print(
             f"  {key}: {x['wall_s']:.1f} s, {x['periods_per_s']:.3g} periods/s, max RSS {x['max_rss_mb']:.0f} MB "
@@ -522,7 +500,7 @@ def main(argv=None) -> int:
         "single_speedup_vs_python_control": res["single_paired"]["median_ratio"],
         "batch_periods_per_s": max(
             C["looplab_compiled_batch"]["periods_per_s"],
-            C["looplab_compiled_batch_general_records"]["periods_per_s"],
+            C["looplab_compiled_monte_carlo"]["periods_per_s"],
             b["periods_per_s"],
         ),
         "study_s": res["study"]["total_s"],
@@ -563,7 +541,7 @@ def main(argv=None) -> int:
     if not quick and not args.no_extras:
         # start-up of the command line in new processes, cold and warm cache (startup.json)
         subprocess.run([sys.executable, os.path.join(HERE, "startup.py")], check=True)
-        # the flagship's two forms of records on the general engine; Wood-Berry's batch (general_engine.json)
+        # the flagship's single run and batch on the general engine; Wood-Berry's batch (general_engine.json)
         subprocess.run([sys.executable, os.path.join(HERE, "general_engine.py")], check=True)
         # each chapter's own benchmark (``benchmarks/bench_<name>.py``, writing results/<name>.json)
         for name in sorted(os.listdir(HERE)):
@@ -631,17 +609,14 @@ def markdown(res) -> str:
         f"(Fig. 9 {st['fig9_s']:.2f} s, Fig. 16 {st['fig16_s']:.2f} s), {st['cpu_s']:.1f} CPU s over both cores, "
         f"load {st['load']:.2f}.",
         "",
-        f"{b['runs']}-run metrics-only batch ({b.get('records', 'tuned')} records) in a fresh process with an "
+        f"{b['runs']}-run metrics-only batch in a fresh process with an "
         f"empty numba cache: {b['wall_s']:.1f} s, {b['cpu_s']:.1f} CPU s "
         f"({b['periods_per_s']:.3g} periods/s wall, load {b['load']:.2f}), tracemalloc peak of the batch {b['tracemalloc_peak_mb']:.1f} MB, "
         f"process RSS before the batch (kernels compiled) {b['rss_before_batch_mb']:.0f} MB (peak so far "
         f"{b['max_rss_before_batch_mb']:.0f} MB), process peak RSS (VmHWM) {b['max_rss_mb']:.0f} MB.",
         "",
     ]
-    for key, what in (
-        ("batch_1e4_tuned_records", "in the single-output records, empty numba cache"),
-        ("batch_1e4_warm_cache", "in the general records, numba cache filled by an earlier process"),
-    ):
+    for key, what in (("batch_1e4_warm_cache", "in the general records, numba cache filled by an earlier process"),):
         x = res.get(key)
         if x:
             lines += [

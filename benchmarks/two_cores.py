@@ -1,7 +1,7 @@
 """How much a second core adds on this machine, independent of looplab's threading.
 
 Runs the same single-threaded workload (a 400-run flagship batch on the general engine, the
-birotor's general records, ``setups.birotor_batch.monte_carlo(engine="general")``, 16 lanes,
+birotor's general records, ``looplab.plants.birotor.monte_carlo.monte_carlo``, 16 lanes,
 one numba thread) in one process alone, then in two processes at once (both compile first, then
 start together). If the machine's two vCPUs were independent cores, each of the two
 processes would run as fast as the one alone; on two hyperthreads of one physical core
@@ -28,13 +28,13 @@ def child(start_at: float) -> None:
 
     s = BirotorScenario()
     seeds = list(range(400))
-    monte_carlo([s], seeds[:16], engine="general")  # compile or load
+    monte_carlo([s], seeds[:16])  # compile or load
     while time.time() < start_at:
         time.sleep(0.01)
     best = float("inf")
     for _ in range(3):
         t = time.perf_counter()
-        monte_carlo([s], seeds, engine="general")
+        monte_carlo([s], seeds)
         best = min(best, time.perf_counter() - t)
     print(json.dumps({"s_per_run": best / len(seeds)}))
 

@@ -369,9 +369,9 @@ def test_smc_linearised_instability_is_the_simulated_limit_cycle():
     (m,) = loop.margins()
     lo, hi = sorted((m["w_phase_crossover"], m["w_gain_crossover"]))
     r = simulate_with(BirotorScenario(lam=2.25, sigma=0.0, duration=40.0), SMC(), seed=0, backend="python")
-    t, err = r.time, r.signals["y"] - r.signals["ref"]
+    t, err = r.time, r.signals["alpha"] - r.signals["alpha_ref"]
     sel = (t > 12.0) & (t < 15.0)  # a constant set point of the schedule
-    assert np.ptp(r.signals["ref"][sel]) < 1e-9
+    assert np.ptp(r.signals["alpha_ref"][sel]) < 1e-9
     e = err[sel] - err[sel].mean()
     assert 0.1 < np.ptp(e) < 2.0  # deg: a small sustained oscillation, not a divergence
     f = np.abs(np.fft.rfft(e * np.hanning(e.size)))

@@ -211,12 +211,12 @@ def _one_loop_pairs():
 
 
 def test_one_loop_runs_each_contender_with_its_own_kernel():
-    from looplab.engine.batch import run_results
-    from looplab.plants.birotor.one_loop import any_step
+    from looplab.engine.mimo import run_system_batch
+    from looplab.plants.birotor.one_loop import any_frame
 
     for c, direct, shared in _one_loop_pairs():
-        assert shared[1].step is any_step and direct[1].step is not any_step
-        a, b = run_results([(*direct, 3), (*shared, 3)], backend="python")
+        assert shared[1].step is any_frame and direct[1].step is not any_frame
+        a, b = run_system_batch([(*direct, 3), (*shared, 3)], backend="python", record=True)
         assert a.metrics["iae"] == b.metrics["iae"], c.label
         assert np.array_equal(a["u"], b["u"]), c.label
 
@@ -224,22 +224,22 @@ def test_one_loop_runs_each_contender_with_its_own_kernel():
 def test_one_loop_compiled_gives_the_interpreted_bits():
     """The study's numbers on numba are those of each controller's own kernel interpreted
     (one compile: the shared loop; single runs, so no batch kernel is compiled)."""
-    from looplab.engine.batch import run_results
+    from looplab.engine.mimo import run_system_batch
 
     base = BirotorScenario(duration=12.0, metric_window=(5.0, 12.0))
     for c, direct, shared in _one_loop_pairs():
-        (a,) = run_results([(*direct, 3)], backend="python")
+        (a,) = run_system_batch([(*direct, 3)], backend="python", record=True)
         b = c.simulate(base, seed=3, backend="numba")
         assert a.metrics["iae"] == b.metrics["iae"], c.label
-        assert np.array_equal(a["y"], b["y"]) and np.array_equal(a["u"], b["u"]), c.label
+        assert np.array_equal(a["alpha"], b["alpha"]) and np.array_equal(a["u"], b["u"]), c.label
 
 
 def test_one_loop_refuses_a_foreign_controller():
-    from looplab.engine.spec import Controller
-    from looplab.plants.birotor.ctc import ctc_step
+    from looplab.engine.system import SystemController
     from looplab.plants.birotor.one_loop import shared
+    from looplab.plants.birotor.system import ctc_frame
 
-    ok = Controller(ctc_step, np.zeros(3), np.zeros(1), 0.016, name="ctc")
+    ok = SystemController(ctc_frame, np.zeros(3), np.zeros(1), 0.016, name="ctc")
     assert shared(shared(ok)).params.tolist() == [0.0, 0.0, 0.0, 0.0]
     with pytest.raises(ValueError, match="not one of the birotor's controllers"):
-        shared(Controller(lambda *a: 0.0, np.zeros(1), np.zeros(1), 0.016, name="mine"))
+        shared(SystemController(lambda *a: None, np.zeros(1), np.zeros(1), 0.016, name="mine"))

@@ -123,14 +123,13 @@ core = K.bound(m.inner, "numba", g=m.double)  # what outer calls: in the cached 
 report = {"out": out.tolist(), "hits": sum(run.stats.cache_hits.values()),
           "misses": sum(run.stats.cache_misses.values()), "core_compiled": len(core.signatures)}
 if len(sys.argv) > 2:  # the engine's own single run and batch
-    from looplab.engine.batch import run_metrics
-    from looplab.engine.mimo import loop_for
-    from looplab.engine.simulate import simulate, system_records
-    from looplab.plants.birotor.setup import BirotorScenario, build
+    from looplab.engine.mimo import loop_for, run_system_metrics, simulate_system
+    from looplab.plants.birotor.setup import BirotorScenario
+    from looplab.plants.birotor.system import general_engine_records
     s = BirotorScenario(duration=6.0)
-    recs = system_records(*build(s))
-    report["iae"] = simulate(*build(s), seed=1, backend="numba").metrics["iae"]
-    report["batch"] = [r["iae"] for r in run_metrics([(*build(s), seed) for seed in (1, 2)], backend="numba")]
+    recs = general_engine_records(s)
+    report["iae"] = simulate_system(*recs, seed=1, backend="numba").metrics["iae"]
+    report["batch"] = [r["iae"] for r in run_system_metrics([(*recs, seed) for seed in (1, 2)], backend="numba")]
     for name, d in (("loop", loop_for("numba", *recs)), ("batch", loop_for("numba", *recs, batch=True))):
         report[name + "_hits"] = sum(d.stats.cache_hits.values())
         report[name + "_misses"] = sum(d.stats.cache_misses.values())

@@ -1,11 +1,9 @@
 """Book chapter 6 on the general engine: the registered plant ``ch06`` and its own
-controllers (the chapter's PID and MV LQG) against independent references: the old
-single-output records' run of the same loop (the model's own LTI kernels and the PID and
-LQG steps behind the engine's adapters, :mod:`looplab.engine.simulate`), the exact sampled-data variances, the
-python-control matrices; and the same bits on both backends."""
+controllers (the chapter's PID and MV LQG) against independent references: the loop with the
+plant discretised exactly (zero-order hold, scipy's matrix exponential), the exact sampled-data
+variances, the python-control matrices; and the same bits on both backends."""
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -13,13 +11,10 @@ import pytest
 from looplab import registry as R
 from looplab.analysis.sampled_variance import SampledPlant, pid_closed_loop, pid_variance
 from looplab.cli.main import main
-from looplab.controllers.lqg import dss_step
-from looplab.controllers.pid import PID, pid_step
-from looplab.engine import spec
-from looplab.engine.lti import lti_deriv, lti_output, zoh_noise_covariance
+from looplab.controllers.pid import pid_step
+from looplab.engine.lti import zoh_noise_covariance
 from looplab.engine.mimo import run_system_batch, simulate_system
 from looplab.engine.references import steps
-from looplab.engine.simulate import n_periods, simulate
 from looplab.engine.system import Disturbances, Run, Sensors
 from looplab.plants.ch06 import Ch06PlantParams
 from looplab.plants.ch06.model import Ch06Params, build_system
@@ -30,22 +25,6 @@ from looplab.studies.ch06.simulation import MCSettings, monte_carlo, pid_monte_c
 
 OPT_NONE = (0.9383, 0.9647, 0.2199)  # Table 2's printed optimum without a filter
 H = 0.2
-
-
-def _old_plant(sys):
-    return spec.Plant(
-        deriv=lti_deriv,
-        output=lti_output,
-        params=sys.lti().pack(),
-        x0=np.zeros(sys.n),
-        state_names=sys.state_names,
-        name="old",
-    )
-
-
-def _old_pid(k_P, T_I, T_D, h):
-    pid = PID.standard(k_P, T_I, T_D, Ts=h, integrator="backward", Tf=0.0)
-    return spec.Controller(pid_step, pid.pack(), pid.initial_state(), h, name="pid")
 
 
 def test_registered_with_its_own_controllers():
@@ -76,63 +55,35 @@ def test_plant_matrices_are_the_models(filt):
 
 
 @pytest.mark.parametrize("filt", ["none", "kalman"])
-def test_pid_loop_without_noise_is_the_old_engines_run(filt):
-    """A unit set-point step on z under the chapter's PID: the adapter-run loop of the
-    general engine against the single-output records' run of the same loop."""
+def test_pid_loop_without_noise_is_the_exactly_discretised_loop(filt):
+    """A unit set-point step on z under the chapter's PID: the engine's loop (RK4, 40 inner
+    steps a period: its truncation error near 1e-10 here, 3e-8 at ten) against the same loop with the plant discretised exactly (zero-order hold,
+    ``expm`` of the augmented matrix) and the PID's own step called once a period on the
+    measured z and its difference quotient."""
+    from scipy.linalg import expm
+
     sys = build_system(Ch06Params(), filt, H)
-    loop = spec.Loop(duration=20.0, substeps=10, integrator="rk4")
-    n = n_periods(loop, H)
-    vals = np.zeros((n, 3))
-    vals[:, 0] = 1.0
-    old = simulate(
-        _old_plant(sys), _old_pid(*OPT_NONE, H), spec.Reference(kind="direct", values=vals), loop, backend="python"
-    )
+    n = int(round(20.0 / H))
     plant = ch06_plant(sys)
-    new = simulate_system(
-        plant,
-        pid_controller(*OPT_NONE, H),
-        steps(plant.outputs, {"z": 1.0}),
-        Run(duration=20.0, substeps=10),
-        backend="numba",
-    )
-    assert old.status == new.status == "ok" and len(new.time) == len(old.time) == n
-    np.testing.assert_array_equal(new.time, old.time)
-    np.testing.assert_allclose(new["z"], old.signals["y"], rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(new["u"], old.signals["u"], rtol=1e-12, atol=1e-12)
-    X = np.vstack([old.signals[s] for s in sys.state_names]).T
-    np.testing.assert_allclose(new["y"], X @ sys.d_y, rtol=1e-12, atol=1e-12)
+    ctrl = pid_controller(*OPT_NONE, H)
+    new = simulate_system(plant, ctrl, steps(plant.outputs, {"z": 1.0}), Run(duration=20.0, substeps=40))
+    M = np.zeros((sys.n + 1, sys.n + 1))
+    M[: sys.n, : sys.n], M[: sys.n, sys.n] = sys.A, sys.b
+    E = expm(M * H)
+    Ad, bd = E[: sys.n, : sys.n], E[: sys.n, sys.n]
+    x, s, z_prev = np.zeros(sys.n), ctrl.state0.copy(), 0.0
+    z_ref, u_ref = [], []
+    for _ in range(n):
+        z = float(sys.d @ x)
+        u = pid_step(s, ctrl.params, z, (z - z_prev) / H, 1.0, 0.0, 0.0)
+        z_ref.append(z)
+        u_ref.append(u)
+        x, z_prev = Ad @ x + bd * u, z
+    assert new.status == "ok" and len(new.time) == n
+    np.testing.assert_allclose(new.time, np.arange(n) * H, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(new["z"], z_ref, rtol=1e-8, atol=1e-9)
+    np.testing.assert_allclose(new["u"], u_ref, rtol=1e-8, atol=1e-9)
     assert abs(new["u"]).max() > 0.5  # the step does reach the loop
-
-
-def test_the_old_monte_carlo_noise_gives_the_old_engines_run():
-    """The numpy-drawn held noise of the old Monte Carlo, fed to both engines as a sampled
-    disturbance, gives the same loop (PID and LQG): the engines differ only in how the
-    noise is drawn."""
-    sys = build_system(Ch06Params(), "butterworth", H)
-    nsub, dur = 20, 30.0
-    loop = spec.Loop(duration=dur, substeps=nsub, integrator="rk4")
-    n = n_periods(loop, H)
-    dt = H / nsub
-    w = np.random.default_rng(7).standard_normal((n * nsub + 1, 2)) / math.sqrt(dt)
-    ref = spec.Reference(kind="direct", values=np.zeros((n, 3)))
-    plant = ch06_plant(sys)
-    lq = lqg_for(sys)
-    for old_ctrl, new_ctrl in (
-        (_old_pid(*OPT_NONE, H), pid_controller(*OPT_NONE, H)),
-        (spec.Controller(dss_step, lq.pack(), lq.initial_state(), H), lqg_controller(lq)),
-    ):
-        old = simulate(_old_plant(sys), old_ctrl, ref, loop, wsig=w, wdt=dt, backend="python")
-        new = simulate_system(
-            plant,
-            new_ctrl,
-            steps(plant.outputs, {}),
-            Run(duration=dur, substeps=nsub),
-            dist=Disturbances(signal=w, signal_dt=dt),
-            backend="numba",
-        )
-        np.testing.assert_allclose(new["z"], old.signals["y"], rtol=1e-11, atol=1e-12)
-        np.testing.assert_allclose(new["u"], old.signals["u"], rtol=1e-11, atol=1e-12)
-        assert np.std(new["y"]) > 0.1
 
 
 def test_backends_give_the_same_bits():

@@ -173,7 +173,7 @@ def test_simulate_is_documented():
     from looplab.plants.birotor.setup import simulate
 
     doc = simulate.__doc__
-    for word in ("backend", "Returns", "SimResult", "numba", "python", "seed"):
+    for word in ("backend", "Returns", "SystemResult", "numba", "python", "seed"):
         assert word in doc, word
 
 

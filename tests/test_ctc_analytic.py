@@ -21,10 +21,12 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from looplab.engine.simulate import n_periods, simulate
-from looplab.engine.spec import Reference, Sensor
+from looplab.engine.mimo import simulate_system
+from looplab.engine.references import smoothed_start_table
+from looplab.engine.system import Sensors
 from looplab.plants.birotor.model import TABLE2
-from looplab.plants.birotor.setup import BirotorScenario, build
+from looplab.plants.birotor.setup import BirotorScenario
+from looplab.plants.birotor.system import general_engine_records
 
 LAM = 2.25
 ALPHA0 = 10.0  # deg, the initial offset
@@ -45,19 +47,19 @@ def run(Ts, ref="constant", inverse_gain="consistent", lam=LAM):
         duration=T_END,
         metric_window=(0.0, T_END),
     )
-    p, ctrl, _, loop, _, dist = build(s)
-    t = np.arange(n_periods(loop, Ts)) * Ts
+    p, ctrl, _, loop, _, dist = general_engine_records(s)
+    t = np.arange(int(math.floor(T_END / Ts + 1e-9))) * Ts
     if ref == "constant":
         vals = np.zeros((len(t), 3))
     else:  # 20 deg at 0.2 Hz: the reference's own derivatives enter through alpha''_N
         w, a = 2 * math.pi * 0.2, 20.0
         vals = np.column_stack([a * np.sin(w * t), a * w * np.cos(w * t), -a * w * w * np.sin(w * t)])
-    r = simulate(
-        p, ctrl, Reference(kind="direct", values=vals), loop, Sensor(velocity=1), dist, seed=None, backend="numba"
-    )
+    ref = smoothed_start_table(p.outputs, vals, Ts)
+    sensors = Sensors(velocity={"alpha": "angle_rate"})  # the true velocity
+    r = simulate_system(p, ctrl, ref, loop, sensors, dist, seed=None, backend="numba")
     assert r.status == "ok"
     assert np.max(np.abs(r["u"])) < 1e-3  # far from the (removed) saturation
-    e = r["ref"] - r["y"]
+    e = r["alpha_ref"] - r["alpha"]
     # the integral of ref - y, by the trapezoid rule: O(Ts^2), finer than the loop's own O(Ts)
     e_int = cumulative_trapezoid(e, r.time, initial=0.0)
     e0, ed0 = vals[0, 0] - ALPHA0, vals[0, 1] - 0.0  # released at rest

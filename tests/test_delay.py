@@ -15,31 +15,30 @@ import numpy as np
 import pytest
 
 from looplab.core.kernel import kernel
-from looplab.engine.simulate import simulate
-from looplab.engine.spec import Controller, Loop, Plant, Reference, Sensor
+from looplab.engine.mimo import simulate_system
+from looplab.engine.references import steps
+from looplab.engine.system import Run, SystemController, SystemPlant
 
 TS = 0.016
 N = 200
 
 
 @kernel
-def integrator_deriv(x, u, du, w, p, dx):
-    dx[0] = u
+def integrator_deriv(x, uc, w, p, dx):
+    dx[0] = uc[0]
 
 
 @kernel
-def integrator_output(x, p):
-    return x[0]
+def integrator_output(x, uc, p, y):
+    y[0] = x[0]
 
 
 @kernel
-def sequence_step(s, p, y, v, r, rd, rdd):
+def sequence_step(s, p, frame, u):
     """Plays back the command sequence ``p`` (one value per period)."""
     k = int(s[0])
     s[0] += 1.0
-    if k < p.shape[0]:
-        return p[k]
-    return 0.0
+    u[0] = p[k] if k < p.shape[0] else 0.0
 
 
 def staircase_integral(t, u, tau, Ts):
@@ -66,11 +65,19 @@ def staircase_at(t, u, tau, Ts):
 def test_integrator_sees_the_exactly_delayed_command(tau, substeps, integrator, backend):
     rng = np.random.default_rng(7)
     u = rng.uniform(-1.0, 1.0, N)
-    plant = Plant(integrator_deriv, integrator_output, np.zeros(1), np.zeros(1), tau=tau, state_names=("x",))
-    ctrl = Controller(sequence_step, u, np.zeros(1), TS)
-    loop = Loop(duration=N * TS, substeps=substeps, integrator=integrator)
-    ref = Reference(kind="direct", values=np.zeros((N, 3)))
-    r = simulate(plant, ctrl, ref, loop, Sensor(), seed=None, backend=backend)
+    plant = SystemPlant(
+        integrator_deriv,
+        integrator_output,
+        np.zeros(1),
+        np.zeros(1),
+        states=("x",),
+        inputs=("u",),
+        outputs=("y",),
+        channels=((0, tau),),
+    )
+    ctrl = SystemController(sequence_step, u, np.zeros(1), TS)
+    run = Run(duration=N * TS, substeps=substeps, integrator=integrator)
+    r = simulate_system(plant, ctrl, steps(plant.outputs, {}), run, seed=None, backend=backend)
     t = r.time
     np.testing.assert_allclose(r["u"], u)  # nothing saturates
     np.testing.assert_allclose(r["u_applied"], staircase_at(t, u, tau, TS), rtol=0, atol=1e-15)

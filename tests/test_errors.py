@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from looplab.core.kernel import kernel
-from looplab.engine.simulate import simulate as engine_simulate
-from looplab.engine.spec import Controller, Loop, Plant, Reference, Sensor
+from looplab.engine.mimo import simulate_system
+from looplab.engine.references import steps
+from looplab.engine.system import Run, Sensors, SystemController, SystemPlant
 from looplab.plants.birotor.model import TABLE2, BirotorParams
 from looplab.plants.birotor.setup import BirotorScenario, simulate
 
@@ -71,17 +72,15 @@ def test_scenario_is_checked(kw, needle):
     ],
 )
 def test_loop_is_checked(kw):
-    with pytest.raises(ValueError):
-        Loop(**kw)
+    with pytest.raises(ValueError, match=next(iter(kw)) if len(kw) == 1 else list(kw)[1]):
+        Run(**kw)
 
 
 def test_negative_delay_and_bad_sensor_are_refused():
-    with pytest.raises(ValueError, match="tau=-0.1"):
-        Plant(None, None, np.zeros(1), np.zeros(1), tau=-0.1)
-    with pytest.raises(ValueError, match="sigma=nan"):
-        Sensor(sigma=NAN)
+    with pytest.raises(ValueError, match="dead time >= 0"):
+        SystemPlant(None, None, np.zeros(1), np.zeros(1), ("x",), ("u",), ("y",), channels=((0, -0.1),))
     with pytest.raises(ValueError, match="oversample=0"):
-        Sensor(oversample=0)
+        Sensors(oversample=0)
 
 
 def test_ctc_with_tau_0_2_diverges_early_and_says_when():
@@ -96,10 +95,11 @@ def test_ctc_with_tau_0_2_diverges_early_and_says_when():
     assert s.t_control < t_div < 20.0  # measured: 9.888 s (seed 0)
     # stopped there: the trace ends at the first MEASUREMENT beyond the sensor's range (the
     # controller frame's rule, docs/rig.md), the measured angle inside it until then
-    assert r.time[-1] <= t_div and np.all(np.isfinite(r["y"])) and np.max(np.abs(r["y_meas"])) <= 90.0
+    assert r.time[-1] <= t_div and np.all(np.isfinite(r["alpha"])) and np.max(np.abs(r["alpha_meas"])) <= 90.0
     # metrics are undefined, not NaN or overflowed numbers
+    assert r.metrics["iae"] is None
     for k in ("iae", "ise", "itae", "max_abs_error"):
-        assert r.metrics[k] is None
+        assert r.metrics["outputs"]["alpha"][k] is None
 
 
 def test_same_plant_with_the_nominal_delay_stays_stable():
@@ -108,29 +108,29 @@ def test_same_plant_with_the_nominal_delay_stays_stable():
 
 
 @kernel
-def unstable_deriv(x, u, du, w, p, dx):
+def unstable_deriv(x, uc, w, p, dx):
     dx[0] = 50.0 * x[0]  # e-folds every 20 ms: overflows a float in ~14 s
 
 
 @kernel
-def unstable_output(x, p):
-    return x[0]
+def unstable_output(x, uc, p, y):
+    y[0] = x[0]
 
 
 @kernel
-def zero_step(s, p, y, v, r, rd, rdd):
-    return 0.0
+def zero_step(s, p, frame, u):
+    u[0] = 0.0
 
 
 @pytest.mark.parametrize("backend", ["python", "numba"])
 def test_exploding_plant_stops_without_overflow(backend):
-    plant = Plant(unstable_deriv, unstable_output, np.zeros(1), np.ones(1))
-    ctrl = Controller(zero_step, np.zeros(1), np.zeros(1), 0.01)
-    loop = Loop(duration=100.0)
+    plant = SystemPlant(unstable_deriv, unstable_output, np.zeros(1), np.ones(1), ("x",), ("u",), ("y",))
+    ctrl = SystemController(zero_step, np.zeros(1), np.zeros(1), 0.01)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an overflow warning would fail here
-        r = engine_simulate(plant, ctrl, Reference(kind="direct", values=np.zeros((10000, 3))), loop, backend=backend)
+        r = simulate_system(plant, ctrl, steps(plant.outputs, {}), Run(duration=100.0), backend=backend)
     assert r.status == "diverged"
     # the engine's state limit (1e12) is crossed at ln(1e12)/50 = 0.55 s
     assert r.metrics["t_stop"] == pytest.approx(math.log(1e12) / 50, abs=0.02)
-    assert all(v is None for k, v in r.metrics.items() if k in ("iae", "ise", "itae"))
+    assert r.metrics["iae"] is None
+    assert all(r.metrics["outputs"]["y"][k] is None for k in ("iae", "ise", "itae"))

@@ -18,7 +18,7 @@ from looplab.plants.birotor.ctc import ctc_step
 from looplab.plants.birotor.model import TABLE2, distribute, static_curve
 from looplab.plants.birotor.pid_ff import pid_ff_step
 from looplab.plants.birotor.setup import BirotorScenario
-from looplab.plants.birotor.system import ctc_frame, general_engine_run, pid_ff_frame
+from looplab.plants.birotor.system import ctc_frame, general_engine_records, general_engine_run, pid_ff_frame
 from looplab.signals.reference import smoother_read, smoother_step
 
 #: what every flagship program carries: the engine's controller frame and its reference
@@ -74,7 +74,7 @@ def test_board_loop_reproduces_the_engine_period_by_period():
         s = BirotorScenario(controller=controller, lam=lam, duration=30.0, metric_window=(5.0, 30.0))
         nat = simulate(s, seed=4)
         src = generate(ExportSpec(controller=controller, lam=lam))
-        res, r_b, iae = closed_loop(src, s, seed=4)
+        res, r_b, iae = closed_loop(src, general_engine_records(s), seed=4)
         np.testing.assert_array_equal(res["u"], nat["u"])
         np.testing.assert_allclose(
             r_b[50 * int(1 / s.period) :], nat["alpha_ref"][50 * int(1 / s.period) :], atol=1e-12
@@ -88,8 +88,8 @@ def test_single_precision_bound_on_eq24():
     Lambda = 2.75, seed 1) by under 5e-4 relative (measured: 7.9e-5, docs/rig.md)."""
     s = BirotorScenario(controller="ctc", lam=2.75)
     src = generate(ExportSpec(lam=2.75))
-    _, _, iae64 = closed_loop(src, s, seed=1)
-    res30, _, iae30 = closed_loop(src, s, seed=1, number="float30")
+    _, _, iae64 = closed_loop(src, general_engine_records(s), seed=1)
+    res30, _, iae30 = closed_loop(src, general_engine_records(s), seed=1, number="float30")
     assert res30.status == "ok"
     assert iae64 == pytest.approx(simulate(s, seed=1).metrics["iae"], rel=1e-9)
     assert abs(iae30 - iae64) / iae64 < 5e-4
@@ -222,10 +222,9 @@ def test_beyond_controllers_board_loop_is_the_engines(controller):
     from dataclasses import replace
 
     from looplab.deploy.export.program import FRAMES
-    from looplab.deploy.export.replay import scenario_for
     from looplab.engine.mimo import simulate_system
     from looplab.engine.system import SystemController
-    from looplab.plants.birotor.system import general_engine_records
+    from looplab.studies.birotor.export_case import scenario_for
 
     spec = ExportSpec(controller=controller, lam=2.5, setpoint="schedule")
     s = replace(scenario_for(spec), duration=20.0, metric_window=(5.0, 20.0))
@@ -233,7 +232,7 @@ def test_beyond_controllers_board_loop_is_the_engines(controller):
     p, s0 = spec.controller_arrays()
     ctrl = SystemController(FRAMES[controller], p, np.array(s0), spec.Ts, name=controller)
     nat = simulate_system(plant, ctrl, ref, run, sens, dist, seed=2, backend="python")
-    res, _, iae = closed_loop(generate(spec), s, seed=2)
+    res, _, iae = closed_loop(generate(spec), (plant, ctrl, ref, run, sens, dist), seed=2)
     assert nat.status == res.status == "ok"
     np.testing.assert_array_equal(res["u"], nat["u"])
     assert iae == pytest.approx(nat.metrics["iae"], rel=1e-9)

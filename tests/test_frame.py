@@ -19,7 +19,7 @@ from looplab.deploy.export.replay import load_program
 from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
-from looplab.deploy.hil.virtual_rig import RigCore
+from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.engine.frame import (
     F_R,
     F_RDD,
@@ -47,7 +47,7 @@ def _engine(s, seed):
 def _host(s, ys, skip=()):
     """Commands {tick: (u, flags)} of a lock-step HostCore fed ``ys`` (ticks in ``skip``
     never arrive), and the host."""
-    host = HostCore(s, session=7)
+    host = HostCore(host_case(s), session=7)
     host.hello(0.0)
     m = s.controller_model
     host.receive(P.encode(P.Params(7, host.ts, m.u_lowest, m.u_max, host.n, flags=P.PF_LOCKSTEP), 0), 0.0)
@@ -247,7 +247,7 @@ def test_lockstep_rig_and_host_reproduce_the_general_engine(controller, actuator
     plant = TABLE2.replace(actuator=actuator)
     s = BirotorScenario(plant=plant, controller=controller, duration=7.0, metric_window=(5.0, 7.0))
     nat = _engine(s, seed=4)
-    res, rig, _ = run_in_process(HostCore(s), RigCore(plant, seed=4, lockstep=True))
+    res, rig, _ = run_in_process(HostCore(host_case(s)), virtual_rig(plant, seed=4, lockstep=True))
     assert res.status == "ok" and nat.status == "ok"
     for ours, theirs in (
         ("y", "alpha"),

@@ -15,7 +15,7 @@ from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.transport import FaultPlan
-from looplab.deploy.hil.virtual_rig import RigCore
+from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.setup import BirotorScenario
 from looplab.plants.birotor.system import general_engine_run
@@ -31,7 +31,7 @@ UMAX, ULOW = TABLE2.u_max, TABLE2.u_lowest
 
 
 def run(to_rig=None, to_host=None, seed=3):
-    res, rig, (ht, rt) = run_in_process(HostCore(SC, session=1), RigCore(seed=seed), to_rig, to_host)
+    res, rig, (ht, rt) = run_in_process(HostCore(host_case(SC), session=1), virtual_rig(seed=seed), to_rig, to_host)
     return res, rig, ht.log if to_rig else [], rt.log if to_host else []
 
 
@@ -170,7 +170,7 @@ def test_killing_the_rig_process_mid_run_is_a_logged_disconnect():
     )
     try:
         port = proc.stdout.readline().strip()
-        host = HostCore(BirotorScenario(duration=60.0), session=2)
+        host = HostCore(host_case(BirotorScenario(duration=60.0)), session=2)
         tr = SerialTransport(port)
         ticks = {"n": 0}
 
@@ -216,14 +216,14 @@ def test_cli_bench_reports_faults_and_stays_deterministic(capsys):
 
 def test_hold_option_repeats_one_command_then_goes_safe():
     cut = FaultPlan(disconnect_at=9.0)
-    res, _, _ = run_in_process(HostCore(SC, session=1, hold_periods=1), RigCore(seed=3), cut, cut)[:3]
+    res, _, _ = run_in_process(HostCore(host_case(SC), session=1, hold_periods=1), virtual_rig(seed=3), cut, cut)[:3]
     k_last = np.nonzero(np.isfinite(res["y_meas"]))[0][-1]
     assert res["cmd_flags"][k_last + 1] & P.CF_HOLD and res["u"][k_last + 1] == res["u"][k_last]
     after = np.nonzero(np.isfinite(res["u"]))[0]
     after = after[after >= k_last + 2]
     assert len(after) > 10 and np.all(res["u"][after] == 0.0)
     with pytest.raises(ValueError, match="hold_periods=2: allowed 0 or 1"):
-        HostCore(SC, hold_periods=2)
+        HostCore(host_case(SC), hold_periods=2)
 
 
 def test_dropped_commands_over_a_pty_are_covered_by_the_rig_watchdog(capsys):

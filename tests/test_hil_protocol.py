@@ -13,7 +13,7 @@ import pytest
 from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
-from looplab.deploy.hil.virtual_rig import RigCore
+from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.plants.birotor.setup import BirotorScenario
 from looplab.plants.birotor.system import general_engine_run
 
@@ -87,7 +87,7 @@ def test_wrong_length_for_type_is_malformed_not_returned():
 def test_in_process_run_reproduces_the_simulation_exactly():
     s = BirotorScenario(duration=12.0, metric_window=(5.0, 12.0))
     sim = simulate(s, seed=5)
-    res, _, _ = run_in_process(HostCore(s), RigCore(seed=5))
+    res, _, _ = run_in_process(HostCore(host_case(s)), virtual_rig(seed=5))
     assert res.status == "ok" and res.events[-1]["event"] == "run_complete"
     np.testing.assert_array_equal(res["y"], sim["alpha"])
     np.testing.assert_array_equal(res["u"], sim["u"])
@@ -98,7 +98,7 @@ def test_in_process_run_reproduces_the_simulation_exactly():
 def test_pid_ff_in_process_matches_simulation():
     s = BirotorScenario(controller="pid-ff", duration=8.0, metric_window=(5.0, 8.0))
     sim = simulate(s, seed=2)
-    res, _, _ = run_in_process(HostCore(s), RigCore(seed=2))
+    res, _, _ = run_in_process(HostCore(host_case(s)), virtual_rig(seed=2))
     assert res.status == "ok"
     np.testing.assert_array_equal(res["u"], sim["u"])
 
@@ -134,7 +134,7 @@ def test_lockstep_over_a_pseudo_terminal_equals_the_simulation():
     try:
         s = BirotorScenario(duration=8.0, metric_window=(5.0, 8.0))
         tr = SerialTransport(port)
-        res = run_serial(HostCore(s), tr)
+        res = run_serial(HostCore(host_case(s)), tr)
         tr.close()
         assert proc.wait(timeout=30) == 0
     finally:

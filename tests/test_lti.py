@@ -9,10 +9,28 @@ import scipy.linalg as sla
 from scipy.integrate import quad_vec
 
 from looplab.controllers.pid import PID, pid_step
-from looplab.core.kernel import compiled
+from looplab.core.kernel import compiled, kernel
+from looplab.engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
 from looplab.engine.lti import LTIPlant, discretize, lti_deriv, lti_output, period_quadratic, zoh_noise_covariance
-from looplab.engine.simulate import simulate
-from looplab.engine.spec import Controller, Loop, Plant, Reference
+from looplab.engine.mimo import simulate_system
+from looplab.engine.references import steps
+from looplab.engine.system import Run, SystemController, SystemPlant
+
+
+@kernel
+def general_lti_deriv(x, uc, w, p, dx):
+    """The single-input LTI kernel behind the general engine's plant signature."""
+    lti_deriv(x, uc[0], 0.0, w, p, dx)
+
+
+@kernel
+def general_lti_output(x, uc, p, y):
+    y[0] = lti_output(x, p)
+
+
+@kernel
+def general_pid_step(s, p, frame, u):
+    u[0] = pid_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
 
 
 def _random_plant(seed=0, n=3, nw=2):
@@ -85,11 +103,21 @@ def test_engine_runs_lti_plant_like_the_exact_sampled_loop(backend):
     A, b, G, c = _random_plant(3)
     h, kp, n = 0.1, 0.8, 60
     lti = LTIPlant(A, b, G, c)
-    plant = Plant(lti_deriv, lti_output, lti.pack(), np.zeros(3))
+    plant = SystemPlant(
+        general_lti_deriv,
+        general_lti_output,
+        lti.pack(),
+        np.zeros(3),
+        states=("x0", "x1", "x2"),
+        inputs=("u",),
+        outputs=("y",),
+        disturbances=("w0", "w1"),
+    )
     pid = PID(kp=kp, Ts=h)
-    ctrl = Controller(pid_step, pid.pack(), pid.initial_state(), h)
-    ref = Reference(kind="direct", values=np.column_stack([np.ones(n), np.zeros(n), np.zeros(n)]))
-    res = simulate(plant, ctrl, ref, Loop(duration=n * h, substeps=20), backend=backend)
+    ctrl = SystemController(general_pid_step, pid.pack(), pid.initial_state(), h)
+    res = simulate_system(
+        plant, ctrl, steps(plant.outputs, {"y": 1.0}), Run(duration=n * h, substeps=20), backend=backend
+    )
     d = ct.c2d(ct.ss(A, b.reshape(-1, 1), c.reshape(1, -1), 0), h)
     x = np.zeros(3)
     ys = []

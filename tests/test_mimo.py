@@ -253,33 +253,20 @@ def test_a_bad_plant_file_is_named_with_its_key(text, needle, tmp_path, capsys):
     assert str(f) in err and needle in err and len(err.splitlines()) == 1
 
 
-@pytest.mark.parametrize("backend", ["python", "numba"])
-def test_the_general_engine_computes_the_flagship_bit_for_bit(backend):
+def test_the_flagships_eq24_is_the_pinned_value_on_both_backends():
     """The paper's CTC run in the birotor's general records (smoothed steps, dead-time
-    channel, the CTC behind the frame signature) equals the run of the single-output records
-    (:func:`looplab.plants.birotor.setup.build`: the model's and the controller's kernels behind bound
-    adapters, the reference as a per-period table) to the last bit."""
-    from looplab.engine.simulate import simulate as engine_simulate
-    from looplab.plants.birotor.setup import BirotorScenario, build
+    channel, the CTC behind the frame signature): Eq. 24 of seed 1 is the pinned value, and the
+    interpreted and the compiled backend give the same run to the last bit."""
+    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.system import general_engine_run
 
     s = BirotorScenario()
-    a = engine_simulate(*build(s), seed=1, backend=backend)
-    b = general_engine_run(s, seed=1, backend=backend)
-    assert b.metrics["iae"] == a.metrics["iae"]  # bit for bit: one machine, one backend
+    a = general_engine_run(s, seed=1, backend="python")
+    b = general_engine_run(s, seed=1, backend="numba")
     assert close_across_machines(a.metrics["iae"], EQ24_SEED1)
-    for na, nb in (
-        ("y", "alpha"),
-        ("ref", "alpha_ref"),
-        ("ref_d", "alpha_ref_d"),
-        ("ref_dd", "alpha_ref_dd"),
-        ("y_meas", "alpha_meas"),
-        ("v_est", "alpha_meas_rate"),
-        ("u", "u"),
-        ("u_applied", "u_applied"),
-        ("disturbance", "torque"),
-    ):
-        assert np.array_equal(a.signals[na], b.signals[nb]), na
+    assert b.metrics == a.metrics  # bit for bit: one machine, two backends
+    for name in a.signals:
+        assert np.array_equal(a.signals[name], b.signals[name]), name
 
 
 def test_reference_model_and_chirp_against_independent_solutions():
@@ -388,64 +375,21 @@ def test_scenario_fields_are_checked_before_any_work(argv, needle, capsys):
     assert needle in err and len(err.splitlines()) == 1
 
 
-def test_both_records_stop_a_diverging_run_at_the_same_measurement():
+def test_a_diverging_flagship_run_stops_at_the_first_measurement_beyond_the_sensor():
     """The controller frame's rule: the first measurement beyond the sensor's 90 deg stops
-    the run before its command, at the same tick in both forms of the flagship's records."""
-    from looplab.engine.simulate import simulate as engine_simulate
+    the run before its command: that tick is not recorded, the run stops one period after the
+    last recorded one."""
     from looplab.plants.birotor.model import TABLE2
-    from looplab.plants.birotor.setup import BirotorScenario, build
+    from looplab.plants.birotor.setup import BirotorScenario
     from looplab.plants.birotor.system import general_engine_run
 
     lag = TABLE2.replace(actuator="lag")
     for s in (BirotorScenario(plant=lag.replace(tau=0.2), model=lag), BirotorScenario(lam=10.0)):
-        a = engine_simulate(*build(s), seed=1, backend="numba")
         b = general_engine_run(s, seed=1, backend="numba")
-        assert a.metrics["status"] == b.metrics["status"] == "diverged"
-        assert a.metrics["t_stop"] == b.metrics["t_stop"] < s.duration
-        assert np.abs(b["alpha_meas"][-1]) <= 90.0  # the stopping tick is not recorded
-
-
-def test_the_flagships_monte_carlo_on_the_general_engine_is_the_tuned_loops():
-    """The sweep's Monte Carlo on the general engine (``engine="general"``) returns the tuned
-    loop's metrics dicts: the same keys in the same order and the same numbers, bit for bit,
-    over what its records cover (torque windows, a custom schedule, oversampling and
-    quantisation, a start angle, Euler, a run that diverges), interpreted (the compiled loop's
-    bits are the flagship test's above)."""
-    from dataclasses import replace
-
-    from looplab.plants.birotor.model import TABLE2
-    from looplab.plants.birotor.monte_carlo import monte_carlo
-    from looplab.plants.birotor.setup import BirotorScenario
-
-    base = BirotorScenario(duration=7.0, metric_window=(5.0, 7.0))
-    taylor = replace(TABLE2, actuator="taylor")
-    scen = [
-        base,
-        base.replace(lam=10.0),  # diverges at 7.6 s (the last scenario); up to 7 s it stays up
-        base.replace(disturbance=((5.5, 6.0, 0.05), (5.8, 6.5, -0.02))),
-        base.replace(reference="steps", steps=((0.0, 0.0), (5.5, 20.0), (6.5, -10.0))),
-        base.replace(oversample=3, quantization=0.1, alpha0=3.0),
-        base.replace(integrator="euler", inner_step=0.016),
-        base.replace(duration=12.0, metric_window=(5.0, 12.0), lam=10.0),
-    ]
-    a = monte_carlo(scen, [0, 1], backend="python", engine="tuned")
-    b = monte_carlo(scen, [0, 1], backend="python", engine="general")
-    assert a == b
-    assert [list(m) for r in b for m in r] == [list(m) for r in a for m in r]
-    assert b[-1][0]["status"] == "diverged" and 5.0 < b[-1][0]["t_stop"] < 12.0
-    assert all(m["status"] == "ok" and m["iae_control"] >= m["iae"] > 0 for r in b[:-1] for m in r)
-    # the PID-FF likewise, with a torque window
-    pid = [base.replace(controller="pid-ff"), base.replace(controller="pid-ff", disturbance=((5.5, 6.0, 0.05),))]
-    a = monte_carlo(pid, [0, 1], backend="python", engine="tuned")
-    assert monte_carlo(pid, [0, 1], backend="python", engine="general") == a
-    assert all(m["status"] == "ok" and m["iae"] > 0 for r in a for m in r)
-    # the chirp and the Taylor reading of the actuator (the command's rate) likewise
-    other = [base.replace(reference="chirp", chirp=replace(base.chirp, duration=4.0)), base.replace(plant=taylor)]
-    assert monte_carlo(other, [0], backend="python", engine="general") == monte_carlo(
-        other, [0], backend="python", engine="tuned"
-    )
-    with pytest.raises(ValueError, match="engine='fast'"):
-        monte_carlo([base], [0], backend="python", engine="fast")
+        assert b.metrics["status"] == "diverged"
+        assert b.metrics["t_stop"] < s.duration
+        assert b.metrics["t_stop"] == pytest.approx(b.time[-1] + s.Ts, abs=1e-9)
+        assert np.all(np.abs(b["alpha_meas"]) <= 90.0)  # the stopping tick is not recorded
 
 
 @pytest.mark.parametrize("backend", ["python", "numba"])

@@ -6,8 +6,7 @@ import pytest
 
 from looplab.core import pcg64 as R
 from looplab.core.kernel import compiled
-from looplab.engine.simulate import noise_for
-from looplab.plants.birotor.setup import BirotorScenario, build, simulate
+from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 SEEDS = [0, 1, 12345, 2**63 + 11, np.random.SeedSequence(7, spawn_key=(3,))]
 
@@ -48,10 +47,11 @@ def test_compiled_normals_equal_numpys_over_two_million_draws():
 
 
 @pytest.mark.parametrize("backend", ["python", "numba"])
-def test_the_loops_sensor_noise_is_noise_for(backend):
-    # y_meas - y is sigma times the mean of each period's `oversample` draws, in numpy's order
+def test_the_loops_sensor_noise_is_numpys_stream(backend):
+    # y_meas - y is sigma times the mean of each period's `oversample` draws of numpy's
+    # default_rng(seed), in numpy's order
     s = BirotorScenario(duration=3.0, t_control=1.0, metric_window=(1.0, 3.0), sigma=0.7, oversample=3)
     r = simulate(s, seed=5, backend=backend)
-    n = len(r["y"])
-    want = 0.7 * noise_for(5, n, build(s)[4]).mean(axis=1)
-    np.testing.assert_allclose(r["y_meas"] - r["y"], want, rtol=0, atol=1e-12)
+    n = len(r["alpha"])
+    want = 0.7 * np.random.default_rng(5).standard_normal((n, 3)).mean(axis=1)
+    np.testing.assert_allclose(r["alpha_meas"] - r["alpha"], want, rtol=0, atol=1e-12)

@@ -15,7 +15,7 @@ TWO = ["delay/consistent", "delay/printed"]
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
-    from looplab.report.birotor import write_report
+    from looplab.studies.birotor.report import write_report
 
     res = reproduce(seeds=2, other_seeds=2, euler_seeds=1, readings=TWO, quick=True)
     out = tmp_path_factory.mktemp("birotor")

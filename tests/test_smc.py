@@ -5,8 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from looplab.engine.simulate import simulate
-from looplab.engine.spec import Reference
+from looplab.engine.mimo import simulate_system
+from looplab.engine.references import smoothed_start_table
+from looplab.engine.system import Sensors
 from looplab.plants.birotor.beyond import SMC, build_with, simulate_with
 from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.setup import BirotorScenario
@@ -20,14 +21,16 @@ def _exact_run(k=K, w=W, step=30.0, duration=6.0):
     difference), a constant reference ``step`` deg away from the start."""
     plant = TABLE2.replace(tau=0.0, u_max=1.0)
     s = BirotorScenario(plant=plant, sigma=0.0, Ts=TS, inner_step=TS / 2, t_control=0.0, duration=duration)
-    pl, ctrl, _, loop, sensor, dist = build_with(s, SMC(lam=LAM, k=k, w=w))
+    pl, ctrl, _, loop, _, dist = build_with(s, SMC(lam=LAM, k=k, w=w))
     n = int(round(duration / TS))
-    ref = Reference(kind="direct", values=np.tile([step, 0.0, 0.0], (n, 1)))
-    loop = replace(loop, t_control=0.0, u_min=-1e9, u_max=1e9)
-    r = simulate(pl, ctrl, ref, loop, replace(sensor, velocity=1), dist, seed=None)
-    e = r["ref"] - r["y"]
-    S = (r["ref_d"] - r["v_est"]) + 2 * LAM * e + LAM**2 * np.cumsum(e) * TS  # Eq. 13a, the controller's e_int
-    return r["t"] - r["t"][0], S
+    ref = smoothed_start_table(pl.outputs, np.tile([step, 0.0, 0.0], (n, 1)), TS)
+    pl = replace(pl, u_min=(-1e9,), u_max=(1e9,))
+    sensors = Sensors(velocity={"alpha": "angle_rate"})  # the plant's velocity
+    r = simulate_system(pl, ctrl, ref, loop, sensors, dist, seed=None, backend="python")
+    e = r["alpha_ref"] - r["alpha"]
+    # Eq. 13a, the controller's e_int
+    S = (r["alpha_ref_d"] - r["alpha_meas_rate"]) + 2 * LAM * e + LAM**2 * np.cumsum(e) * TS
+    return r.time - r.time[0], S
 
 
 def test_S_follows_eq13b_into_the_boundary_layer():
@@ -87,7 +90,9 @@ def _exported_steps_equal(controller, spec):
     s = BirotorScenario(duration=40.0, metric_window=(5.0, 40.0))
     res = simulate_with(s, spec, seed=1)
     k0 = int(np.ceil(s.t_control / s.Ts - 1e-9))
-    rows = np.column_stack([res[n][k0:] for n in ("y_meas", "v_est", "ref", "ref_d", "ref_dd")])
+    rows = np.column_stack(
+        [res[n][k0:] for n in ("alpha_meas", "alpha_meas_rate", "alpha_ref", "alpha_ref_d", "alpha_ref_dd")]
+    )
     src = generate(ExportSpec(target="micropython", controller=controller, beyond=spec, lam=spec.lam))
     ns = load_program(src)
     st = list(ns["CTRL_STATE0"])

@@ -54,7 +54,7 @@ def test_cli_list_show_export_and_env_store(tmp_path, sims, capsys, monkeypatch)
     csv = tmp_path / "trace.csv"
     rc, _, _ = cli(capsys, "runs", "export", rid, "-o", str(csv))
     back = pd.read_csv(csv)
-    np.testing.assert_allclose(back["y"], sims[0]["y"], rtol=1e-15)
+    np.testing.assert_allclose(back["alpha"], sims[0]["alpha"], rtol=1e-15)
     rc, _, err = cli(capsys, "runs", "show", "nope")
     assert rc == 2 and err.count("\n") == 1 and "run 'nope': not in the store" in err
 
@@ -81,9 +81,11 @@ def test_hil_run_is_stored_with_its_event_log(tmp_path):
     from looplab.deploy.hil.bench import run_in_process
     from looplab.deploy.hil.host import HostCore
     from looplab.deploy.hil.transport import FaultPlan
-    from looplab.deploy.hil.virtual_rig import RigCore
+    from looplab.cli.rig_birotor import host_case, virtual_rig
 
-    res, _, _ = run_in_process(HostCore(SC), RigCore(seed=1), to_host=FaultPlan(drop=0.05, seed=3, start_at=0.1))
+    res, _, _ = run_in_process(
+        HostCore(host_case(SC)), virtual_rig(seed=1), to_host=FaultPlan(drop=0.05, seed=3, start_at=0.1)
+    )
     st = RunStore(tmp_path)
     rec = st.get(save_result(res, kind="hil", store=st))
     assert rec["kind"] == "hil" and rec["status"] == "degraded"
@@ -180,7 +182,7 @@ def board_log(path, res, drop=(), fault_from=None):
         fault = "stop command" if fault_from is not None and t >= fault_from else ""
         lines.append(
             "%d,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%s"
-            % (round(t * 1000), res["y_meas"][k], res["ref"][k], 0.0, u * 1e6, u1 * 1e6, u2 * 1e6, 0, fault)
+            % (round(t * 1000), res["alpha_meas"][k], res["alpha_ref"][k], 0.0, u * 1e6, u1 * 1e6, u2 * 1e6, 0, fault)
         )
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -215,7 +217,7 @@ def test_a_board_log_is_imported_as_a_rig_run_and_compared(tmp_path, sims, capsy
     # against the simulation's own Eq. 24 on its measured angle (the log rounds to 1e-3 deg)
     from looplab.analysis.metrics import iae
 
-    sim_meas = iae(sims[0].time, sims[0]["ref"] - sims[0]["y_meas"], 5.0, 10.0)
+    sim_meas = iae(sims[0].time, sims[0]["alpha_ref"] - sims[0]["alpha_meas"], 5.0, 10.0)
     assert abs(rec["iae"] - sim_meas) < 5 * 1e-3
     rc, out, _ = cli(capsys, "compare", sim_id, rid, "--window", "5,10", "--store", str(tmp_path), "--json")
     d = json.loads(out)
@@ -269,5 +271,5 @@ def test_birotor_simulate_save(tmp_path, capsys):
     df, rec = RunStore(tmp_path).load(d["run_id"])
     sim = simulate(BirotorScenario(duration=10.0, metric_window=(5.0, 10.0)), seed=1)
     assert rc == 0 and rec["iae"] == pytest.approx(d["iae_5_85"], rel=1e-12)
-    np.testing.assert_allclose(df["y"], sim["y"], rtol=1e-9, atol=1e-12)  # the CLI runs the numba backend
+    np.testing.assert_allclose(df["y"], sim["alpha"], rtol=1e-9, atol=1e-12)  # the CLI runs the numba backend
     assert rec["meta"]["parameters"]["theta"] == BirotorScenario().plant.theta

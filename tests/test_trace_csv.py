@@ -12,7 +12,7 @@ import pytest
 from looplab.cli.main import main
 from looplab.engine.result import column_header, read_trace_csv, split_header, write_trace_csv
 from looplab.identification.csvdata import read_rig_csv
-from looplab.plants.birotor.setup import BirotorScenario, simulate
+from looplab.plants.birotor.setup import BirotorScenario, simulate, trace_frame
 
 SHORT = ("--duration", "8", "--backend", "python")
 
@@ -49,7 +49,7 @@ def test_birotor_trace_has_units_and_reads_back_the_same_bits(tmp_path, capsys):
     assert {"y [deg]", "u [s]", "alpha [deg]", "alpha_dot [deg/s]", "disturbance [N m]"} <= set(header)
     r = simulate(BirotorScenario(duration=8.0), seed=1, backend="python")
     df = read_trace_csv(trace)
-    ref = r.to_pandas()
+    ref = trace_frame(r)  # the flagship's single-output layout
     assert list(df.columns) == list(ref.columns)
     np.testing.assert_array_equal(df.index.to_numpy(), ref.index.to_numpy())
     np.testing.assert_array_equal(df.to_numpy(), ref.to_numpy())  # bit for bit

@@ -8,7 +8,7 @@ import pytest
 from looplab.cli.main import main
 from looplab.plants.birotor.monte_carlo import monte_carlo
 from looplab.plants.birotor.setup import BirotorScenario
-from looplab.tuning.robust import DIVERGED_PENALTY, tune, uncertainty_set
+from looplab.studies.birotor.robust_tuning import DIVERGED_PENALTY, tune, uncertainty_set
 
 BASE = BirotorScenario(duration=12.0, metric_window=(5.0, 12.0))
 
@@ -92,7 +92,7 @@ def test_tune_cli_json_and_bad_input(capsys):
 
 
 def test_diverged_runs_score_above_any_stable_run_and_later_is_better():
-    from looplab.tuning.robust import run_score
+    from looplab.studies.birotor.robust_tuning import run_score
 
     ok = {"status": "ok", "iae": 300.0, "t_stop": 85.0}
     early = {"status": "diverged", "iae": None, "t_stop": 10.0}

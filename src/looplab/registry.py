@@ -18,8 +18,11 @@ folder. A plant or controller defined elsewhere registers the same way
 by the path separator).
 
 Names over positions: settings are ``name=value`` pairs, resolved against the plant's
-parameters, the controller's parameters and the scenario's fields (a name in two of
-them is an error that says so); packing into arrays is the framework's business.
+parameters, the controller's parameters and the scenario's fields, qualified by role
+(``plant.b``, ``controller.kp``, ``scenario.Ts``, ``plant.asm1.mu_H``) or unqualified where
+one role has the name (an ambiguous one is refused with the qualified choices); each value
+is checked against the bounds its field declares (:mod:`looplab.core.params`) before any
+work; packing into arrays is the framework's business.
 """
 
 from __future__ import annotations
@@ -220,21 +223,45 @@ class PlantModel:
 
         return step_convergence(*self.records(params, controller, cparams, scenario), seed=seed, backend=backend)
 
-    def batch(self, points, seeds, backend: str = "numba", chunk: int | None = None) -> list:
+    def batch(self, points, seeds, backend: str = "numba", chunk: int | None = None, scheduler=None) -> list:
         """Metrics of every point ``(params, controller, cparams, scenario)`` under every
         seed (a list per point), on the compiled batch: lanes on every core, in chunks of
         ``chunk`` runs (None: about ``engine.mimo.CHUNK_S`` of work each, so that Ctrl-C and a
-        progress bar are seen between two; the numbers do not depend on it)."""
-        from .engine.mimo import run_system_batch
+        progress bar are seen between two; the numbers do not depend on it).
+
+        ``scheduler``: a Dask scheduler address (``tcp://host:8786``), ``"local"`` (a
+        ``LocalCluster`` on loopback) or a ``distributed.Client`` (None: the one of an enclosing
+        ``engine.distributed.use_scheduler`` block, else here): Dask tasks of ``chunk`` runs
+        (None: ``engine.distributed.DEFAULT_CHUNK``), each worker building its points' records
+        from this model (the plugin files loaded here loaded there first); the numbers of the
+        local run bit for bit."""
+        from .engine.distributed import current_scheduler
 
         seeds = list(seeds)
-        jobs = []
-        for point in points:
-            rec = self.records(*point)
-            jobs += [(*rec, s) for s in seeds]
-        res = run_system_batch(jobs, backend=backend, chunk=chunk)
         n = len(seeds)
-        return [[r.metrics for r in res[i * n : (i + 1) * n]] for i in range(len(points))]
+        recs = [self.records(*point) for point in points]  # bad settings fail here, before any work
+        if scheduler is None:
+            scheduler = current_scheduler()  # 'looplab reproduce --scheduler' (engine.distributed.use_scheduler)
+        if scheduler is None:
+            from .engine.mimo import run_system_metrics
+
+            flat = run_system_metrics([(*rec, s) for rec in recs for s in seeds], backend=backend, chunk=chunk)
+        else:
+            from functools import partial
+
+            from .engine.distributed import DEFAULT_CHUNK, run_system_metrics_distributed
+
+            # a worker rebuilds the records (a plugin's kernels are made at its import there)
+            makers = [partial(self.records, *point) for point in points]
+            setup = partial(load_plugins, sorted(_LOADED)) if _LOADED else None
+            flat = run_system_metrics_distributed(
+                [(m, s) for m in makers for s in seeds],
+                scheduler,
+                backend=backend,
+                chunk=chunk or DEFAULT_CHUNK,
+                setup=setup,
+            )
+        return [flat[i * n : (i + 1) * n] for i in range(len(points))]
 
 
 @dataclass(frozen=True)
@@ -286,12 +313,15 @@ def as_model(plant_like) -> PlantModel:
 
 class ControllerModel:
     """A controller in the registry: ``name``, ``summary``, ``Params`` and :meth:`build`.
-    ``plants`` lists the plants it is bound to (empty: any plant)."""
+    ``plants`` lists the plants it is bound to (empty: any plant). ``exportable`` False keeps
+    it off the board (``looplab export``, ``hil``) even where its kernel's source would pass the
+    MicroPython check (a controller that needs numpy at run time, say)."""
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     Params: ClassVar[type] = type(None)
     plants: ClassVar[tuple] = ()
+    exportable: ClassVar[bool] = True
 
     def build(self, params, plant: SystemPlant, Ts: float) -> SystemController:
         raise NotImplementedError
@@ -358,30 +388,26 @@ def _import_folder(name: str) -> None:
 
 def load_all() -> None:
     """Import every plant folder, the generic controllers and the studies."""
-    from . import plants
-
-    for m in pkgutil.iter_modules(plants.__path__):
+    for m in pkgutil.iter_modules(_folders("looplab.plants")):
         if m.ispkg:
             importlib.import_module(f"looplab.plants.{m.name}")
     _generic()
 
 
-def _generic() -> None:
-    """Import every module of ``looplab.controllers`` that registers a controller (found by its
-    ``@register_controller`` text, so the others are not imported): a new generic controller
-    touches its own module only."""
-    from . import controllers
+def _folders(package: str) -> list[str]:
+    """The folders of a package of plug-ins (``looplab.plants``, ``looplab.controllers``,
+    ``looplab.studies``), found without importing it: the registry sits below them and
+    loads their modules by name, it depends on none of them (tools/layers.py)."""
+    spec = importlib.util.find_spec(package)
+    return list(spec.submodule_search_locations or []) if spec is not None else []
 
-    folder = controllers.__path__[0]
-    for m in sorted(pkgutil.iter_modules(controllers.__path__), key=lambda m: m.name):
-        path = os.path.join(folder, m.name, "__init__.py") if m.ispkg else os.path.join(folder, m.name + ".py")
-        try:
-            with open(path, encoding="utf-8") as f:
-                found = "@register_controller" in f.read()
-        except OSError:
-            continue
-        if found:
-            importlib.import_module(f"looplab.controllers.{m.name}")
+
+def _generic() -> None:
+    """Import every module of ``looplab.controllers``: each generic controller registers itself
+    with ``@register_controller`` in its own module, so a new one touches that module only
+    (a module that registers none, a helper, is imported all the same)."""
+    for m in sorted(pkgutil.iter_modules(_folders("looplab.controllers")), key=lambda m: m.name):
+        importlib.import_module(f"looplab.controllers.{m.name}")
 
 
 def load_plugins(paths: str | list | None = None) -> None:
@@ -448,13 +474,9 @@ def study(name: str) -> Study:
 
 
 def load_studies() -> None:
-    """Import the studies: :mod:`looplab.studies.registered` and every study folder's
-    ``entry`` module (``studies/<source>/entry.py``), so that a new source registers its
-    study in its own folder."""
-    from . import studies as _studies
-
-    importlib.import_module("looplab.studies.registered")
-    for root in _studies.__path__:
+    """Import every study folder's ``entry`` module (``studies/<source>/entry.py``): each
+    source registers its study in its own folder."""
+    for root in _folders("looplab.studies"):
         for name in sorted(os.listdir(root)):
             # the file, not find_spec: that would import the folder's __init__ (ch06's pulls in
             # scipy.signal, pandas and matplotlib, and `looplab --help` waited 1.2 s for it)
@@ -478,15 +500,43 @@ def studies() -> dict:
 
 
 # -- settings by name -------------------------------------------------------------------
+#: the roles a setting may be qualified with: ``plant.b``, ``controller.kp``, ``scenario.Ts``
+OWNERS = ("plant", "controller", "scenario")
+#: Scenario fields that are data, not settings (set them on the Scenario)
+_NOT_SETTINGS = ("reference", "noise", "disturbances", "signal")
 
 
-def _coerce(cls_field, value, owner: str):
-    """``value`` (text from the CLI or a Python value) as the field's type."""
-    name = cls_field.name
-    default = cls_field.default if cls_field.default is not dataclasses.MISSING else None
+def scenario_specs() -> dict:
+    """The bounds of the Scenario fields that ``--set`` takes (the engine checks them again
+    when it builds the run; here they fail before any work, with the qualified name)."""
+    from .core.params import Spec
+    from .engine.integrators import METHODS
+
+    return {
+        "Ts": Spec(gt=0),
+        "duration": Spec(gt=0),
+        "substeps": Spec(ge=1),
+        "integrator": Spec(choices=tuple(m for m in METHODS if m != "discrete")),
+        "t_control": Spec(ge=0),
+        "sigma": Spec(ge=0),
+        "oversample": Spec(ge=1),
+        "quantization": Spec(ge=0),
+        "signal_dt": Spec(gt=0),
+        "jacobian_every": Spec(ge=1),
+    }
+
+
+def _coerce(cls_field, value, owner: str, default=dataclasses.MISSING, name: str | None = None):
+    """``value`` (text from the CLI or a Python value) as the field's type (that of
+    ``default``, else of the field's own default)."""
+    name = name or cls_field.name
+    if default is dataclasses.MISSING:
+        default = cls_field.default if cls_field.default is not dataclasses.MISSING else None
     if not isinstance(value, str):
         return value
     text = value.strip()
+    if dataclasses.is_dataclass(default):
+        raise ValueError(f"{name}={value!r}: a record of parameters; set its fields ({name}.FIELD=VALUE)")
     if isinstance(default, bool):
         if text.lower() in ("1", "true", "yes", "on"):
             return True
@@ -514,34 +564,104 @@ def _coerce(cls_field, value, owner: str):
     return v
 
 
+def settable(plant_model: PlantModel, ctrl_model: ControllerModel, base: Scenario | None = None) -> dict:
+    """``{"plant": {path: (field, default, spec)}, "controller": ..., "scenario": ...}``: every
+    name ``--set`` takes, by role; a nested plant record (BSM1's ``asm1``) by dotted path
+    (``asm1.mu_H``) and as a whole (``asm1``, from Python only)."""
+    from .core.params import nodes, spec_of
+
+    scen_specs = scenario_specs()
+    cdefaults = plant_model.controller_defaults(ctrl_model.name)
+    table: dict[str, dict] = {}
+    table["plant"] = {p: (f, d, spec_of(f)) for p, (f, d) in nodes(plant_model.Params).items()}
+    table["controller"] = {
+        p: (f, cdefaults[p] if p in cdefaults else d, spec_of(f)) for p, (f, d) in nodes(ctrl_model.Params).items()
+    }
+    scen = base if base is not None else Scenario()
+    table["scenario"] = {
+        f.name: (f, getattr(scen, f.name), scen_specs.get(f.name))
+        for f in fields(Scenario)
+        if f.name not in _NOT_SETTINGS
+    }
+    return table
+
+
+def _resolve(name: str, table: dict, plant_model, ctrl_model) -> tuple[str, str]:
+    """``(owner, path)`` of a setting's name: qualified (``plant.asm1.mu_H``), or unqualified
+    and found in one place only (an exact path first, else a nested field's own name)."""
+    head, dot, rest = name.partition(".")
+    if dot and head in OWNERS:
+        if rest not in table[head]:
+            allowed = ", ".join(f"{head}.{p}" for p in sorted(table[head])) or "none"
+            raise ValueError(
+                f"--set {name}: no {head} setting {rest!r} for {plant_model.name} under {ctrl_model.name} (allowed: {allowed})"
+            )
+        return head, rest
+    hits = [(o, name) for o in OWNERS if name in table[o]]
+    if not hits:  # a nested field by its own name: mu_H -> plant.asm1.mu_H
+        hits = [(o, p) for o in OWNERS for p in table[o] if p.endswith("." + name)]
+    if not hits:
+        names = sorted({p for o in OWNERS for p in table[o] if not dataclasses.is_dataclass(table[o][p][1])})
+        raise ValueError(
+            f"--set {name}: unknown setting for {plant_model.name} under {ctrl_model.name} "
+            f"(allowed: {', '.join(names)})"
+        )
+    if len(hits) > 1:
+        choices = [f"{o}.{p}" for o, p in hits]
+        listed = ", ".join(choices[:-1]) + " or " + choices[-1]
+        raise ValueError(f"--set {name}: ambiguous: {listed}")
+    return hits[0]
+
+
+def _qualified(exc: ValueError, owner: str, cls, changed: bool) -> ValueError:
+    """A record's own refusal (``t_rise=0: the lag actuator needs ...``) named by its role."""
+    msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    if not changed:  # nothing set: the defaults' own problem, as it says it
+        return ValueError(msg)
+    first = re.split(r"[=:.\s]", msg, maxsplit=1)[0]
+    return ValueError(f"--set {owner}.{msg}" if first in {f.name for f in fields(cls)} else f"--set {owner}: {msg}")
+
+
 def split_settings(
     settings: Mapping[str, Any], plant_model: PlantModel, ctrl_model: ControllerModel, base: Scenario
 ) -> tuple:
-    """Resolve ``name=value`` settings into (plant params, controller params, scenario)."""
-    owners = {
-        "plant": {f.name: f for f in fields(plant_model.Params)},
-        "controller": {f.name: f for f in fields(ctrl_model.Params)},
-        "scenario": {
-            f.name: f for f in fields(Scenario) if f.name not in ("reference", "noise", "disturbances", "signal")
-        },
-    }
-    out: dict[str, dict] = {"plant": {}, "controller": {}, "scenario": {}}
+    """Resolve ``name=value`` settings into (plant params, controller params, scenario).
+
+    A name is qualified by its role (``plant.b``, ``controller.kp``, ``scenario.Ts``; a nested
+    plant parameter by its path, ``plant.asm1.mu_H``) or unqualified where only one role has
+    it. Every value is checked against its declared bounds here, before any work: a refusal
+    is one ``ValueError`` line naming the qualified setting, the value and what is allowed."""
+    from .core.params import check, with_changes
+
+    table = settable(plant_model, ctrl_model, base)
+    out: dict[str, dict] = {o: {} for o in OWNERS}
+    given: dict[tuple, str] = {}
     for name, value in settings.items():
-        hits = [o for o, fs in owners.items() if name in fs]
-        if not hits:
-            allowed = sorted(set().union(*owners.values()))
-            raise ValueError(
-                f"--set {name}: unknown setting for {plant_model.name} under {ctrl_model.name} "
-                f"(allowed: {', '.join(allowed)})"
-            )
-        if len(hits) > 1:
-            raise ValueError(f"--set {name}: ambiguous, a setting of both the {hits[0]} and the {hits[1]}")
-        o = hits[0]
-        out[o][name] = _coerce(owners[o][name], value, o)
+        o, path = _resolve(str(name).strip(), table, plant_model, ctrl_model)
+        if (o, path) in given:
+            raise ValueError(f"--set {o}.{path}: given twice (as {given[(o, path)]} and {name}); give it once")
+        given[(o, path)] = name
+        f, default, spec = table[o][path]
+        qual = f"--set {o}.{path}"
+        v = _coerce(f, value, o, default=default, name=qual)
+        check(qual, v, spec, default)
+        out[o][path] = v
     defaults = plant_model.controller_defaults(ctrl_model.name)
-    p = plant_model.Params(**out["plant"])
-    c = ctrl_model.Params(**{**defaults, **out["controller"]})
+    try:
+        p = with_changes(plant_model.Params, out["plant"])
+    except ValueError as exc:
+        raise _qualified(exc, "plant", plant_model.Params, bool(out["plant"])) from None
+    try:
+        c = with_changes(ctrl_model.Params, {**defaults, **out["controller"]})
+    except ValueError as exc:
+        raise _qualified(exc, "controller", ctrl_model.Params, bool(out["controller"])) from None
     s = replace(base, **out["scenario"])
+    if out["scenario"]:  # the run's own checks (t_control < duration, ...) before any work too
+        try:
+            s.run()
+            s.sensors()
+        except ValueError as exc:
+            raise ValueError(f"--set scenario.{exc}") from None
     return p, c, s
 
 
@@ -572,8 +692,10 @@ def simulate(
 
     ``scenario``: one of the plant's named scenarios, or a :class:`Scenario` (default: the
     plant's default). ``settings`` are named plant parameters, controller parameters or
-    :class:`Scenario` fields (for example
-    ``looplab.registry.simulate("wood-berry", "pi", kp=(0.4, -0.08))``).
+    :class:`Scenario` fields, as ``--set`` takes them: unqualified where one role has the name
+    (``looplab.registry.simulate("wood-berry", "pi", kp=(0.4, -0.08))``) or qualified by role
+    and path (``**{"plant.k21": 7.0, "controller.kp": (0.4, -0.08), "scenario.duration": 50}``);
+    a value outside its declared bounds raises ``ValueError`` before any work.
     Returns the run's result (``metrics``, ``to_pandas()``, ``plot()``)."""
     pm = as_model(plant_name)
     cm = get_controller(controller or pm.default_controller, pm)

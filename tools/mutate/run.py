@@ -340,7 +340,13 @@ def same_program(original: str, mutated: str) -> bool:
     """Whether the mutant compiles to the module itself (same syntax tree, constants by value)."""
     import ast
 
-    return ast.dump(ast.parse(original)) == ast.dump(ast.parse(mutated))
+    try:
+        tree = ast.parse(mutated)
+    except SyntaxError:
+        # an operator applied where Python has no such expression (`{**d}` -> `{+d}`): no program,
+        # so no mutant either (not counted, like the same program)
+        return True
+    return ast.dump(ast.parse(original)) == ast.dump(tree)
 
 
 def key_of(module: str, s: dict) -> tuple:

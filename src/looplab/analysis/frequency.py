@@ -209,66 +209,22 @@ class Loop:
         return bool(np.all(np.abs(cl.poles()) < 1.0))
 
 
-#: why a controller's one-period Jacobian is not an LTI model of it (analyze refuses it)
-NOT_LINEARISABLE = {
-    ("birotor", "ctc-rfpt"): (
-        "its RFPT block keeps the last 32 periods of deformed, desired and command values in a ring "
-        "buffer indexed by a period counter that grows every step, so one period's Jacobian is a "
-        "different state map each period (a time-varying realisation of the lag), not an LTI model "
-        "of the controller; what works instead: 'looplab analyze birotor --controller ctc --set lam=...' "
-        "for the CTC under the block (near the fixed point the block only corrects the response error), "
-        "and 'looplab birotor simulate --controller ctc-rfpt' for the loop itself"
-    ),
-}
-
-
-def _frame_adapter(step):
-    """A tuned-loop step ``step(s, p, y, v, r, rd, rdd) -> u`` behind the general engine's
-    signature ``(s, p, frame, u)``. Plain Python: :func:`linearize_controller` calls it
-    interpreted, the same arithmetic as the engine's interpreted backend; the frame's
-    rate estimate is the engine's ``(y_k - y_{k-1}) / Ts``."""
-    from ..engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
-
-    def frame_step(s, p, frame, u):
-        u[0] = step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
-
-    return frame_step
-
-
-def _own_birotor_controller(pm, cm, c, s):
-    """The birotor's own PID-FF or SMC exactly as ``looplab simulate birotor --controller NAME``
-    builds it for the single-output records (its record's step, parameters and state), behind the frame."""
-    from ..engine.system import SystemController
-    from ..plants.birotor import _spec
-    from ..plants.birotor.beyond import build_with
-
-    # the controller record is built on the controller's model (Table 2), not on the plant's parameters
-    bs = pm._scenario(pm.Params(), cm, c, s)
-    rec = build_with(bs, _spec(cm, c))[1]
-    return SystemController(_frame_adapter(rec.step), rec.params, rec.state0, rec.Ts, name=cm.name)
-
-
 def _controller(pm, cm, c, s, plant):
-    """The controller as the general engine runs it; the birotor's CTC through its frame
-    adapter, its PID-FF and SMC through their tuned-loop records (:func:`_own_birotor_controller`);
-    the controllers of :data:`NOT_LINEARISABLE` refused with the reason."""
-    why = NOT_LINEARISABLE.get((pm.name, cm.name))
+    """The controller as the general engine runs it: ``cm.build(c, plant, Ts)``, unless the
+    plant builds its own controllers for a loop itself. A plant model says so with two
+    optional members, looked up here by name (the generic layer names no plant):
+
+    * ``not_linearisable``: controller name -> why one period's Jacobian of that controller
+      is no LTI model of it (then ``looplab analyze`` refuses it with the reason);
+    * ``analysis_controller(controller, cparams, scenario)``: the
+      :class:`~looplab.engine.system.SystemController` its own loop runs, or None for
+      ``build``."""
+    why = getattr(pm, "not_linearisable", {}).get(cm.name)
     if why:
         raise ValueError(f"--controller {cm.name}: the {pm.name} loop under it cannot be linearised: {why}")
-    if pm.name == "birotor" and cm.name in ("pid-ff", "smc"):
-        return _own_birotor_controller(pm, cm, c, s)
-    if pm.name == "birotor" and cm.name == "ctc":
-        import numpy as np
-
-        from ..engine.system import SystemController
-        from ..plants.birotor.ctc import N_STATE, ctc_params
-        from ..plants.birotor.model import TABLE2
-        from ..plants.birotor.system import ctc_frame
-
-        return SystemController(
-            ctc_frame, ctc_params(c.lam, TABLE2, s.Ts, c.inverse_gain), np.zeros(N_STATE), s.Ts, name="ctc"
-        )
-    return cm.build(c, plant, s.Ts)
+    own = getattr(pm, "analysis_controller", None)
+    ctrl = own(cm, c, s) if own is not None else None
+    return ctrl if ctrl is not None else cm.build(c, plant, s.Ts)
 
 
 def analyze_loop(
@@ -296,7 +252,7 @@ def analyze_loop(
     point = pm.set_points(plant.outputs) if not at else dict(at)
     lin = linearize_plant(plant, at=point, w0=w0 or None)
     ctrl = _controller(pm, cm, c, s, plant)
-    # the controller's own period (the birotor's PID-FF runs Table 3's 8 ms, not the scenario's 16 ms)
+    # the controller's own period (a plant's own controller may run another than the scenario's)
     Ts = ctrl.Ts
     K = linearize_controller(ctrl, lin.y0, nu=len(plant.inputs))
     P = lin.discretize(Ts) if not lin.dt else lin.channel_ss()

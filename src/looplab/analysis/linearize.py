@@ -22,7 +22,7 @@ from ..engine.system import SystemPlant
 def linearize(plant, x0=None, u0=None, at: dict | None = None, w0=None, **settings) -> LinearPlant:
     """:class:`LinearPlant` of a plant around ``(x0, u0)`` or the equilibrium at ``at``.
 
-    ``plant`` is a registered name (``"birotor"``), a :class:`looplab.registry.PlantModel`
+    ``plant`` is a registered name (``looplab list`` names them), a :class:`looplab.registry.PlantModel`
     (then ``settings`` are its parameters by name) or a
     :class:`~looplab.engine.system.SystemPlant`. ``lin.ss`` is the python-control
     ``StateSpace`` of the delay-free part, ``lin.frd(w)`` the response with the dead times
@@ -31,7 +31,7 @@ def linearize(plant, x0=None, u0=None, at: dict | None = None, w0=None, **settin
     equilibrium needs them (BSM1's influent)::
 
         from looplab.analysis.linearize import linearize
-        lin = linearize("birotor", at={"alpha": 10.0})
+        lin = linearize("hover", at={"y1": 0.2})
     """
     if not isinstance(plant, SystemPlant):
         from .. import registry as R

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import sys
 
-from ..engine.result import write_trace_csv
+from ..engine.result import siso_metrics, write_trace_csv
 from ..plants.birotor import beyond
 from ..plants.birotor.model import ACTUATORS, INVERSE_GAINS, TABLE2
-from ..plants.birotor.setup import CONTROLLERS, PAPER_LAMBDAS, BirotorScenario
+from ..plants.birotor.setup import CONTROLLERS, PAPER_LAMBDAS, BirotorScenario, trace_frame
 from ..plants.birotor.setup import simulate as run_scenario
 from ..signals.reference import PAPER_DURATION
 from . import options as opt
@@ -102,11 +102,8 @@ def _simulate(args):
         extra["sigma"] = 0.0
     s, plant_ch = _base_scenario(args, **extra)
     seed = None if args.no_noise else (DEFAULT_SEED if args.seed is None else args.seed)
-    if spec is None:
-        r = run_scenario(s, seed=seed if seed is not None else 0, backend=args.backend)
-    else:
-        r = beyond.simulate_with(s, spec, seed=seed if seed is not None else 0, backend=args.backend)
-    m = r.metrics
+    r = run_scenario(s, seed=seed if seed is not None else 0, backend=args.backend, spec=spec)
+    m = siso_metrics(r.metrics)
     payload = {
         "controller": s.controller if spec is None else spec.name,
         "iae_5_85": m["iae"],
@@ -136,9 +133,10 @@ def _simulate(args):
     if spec is not None:
         payload["controller_params"] = dict(r.meta["controller_params"])
     if m["status"] == "ok":
-        payload["step_metrics"] = r.step_metrics()
+        payload["step_metrics"] = {"y": r.step_metrics()["alpha"]}  # the single output's name here
+    frame = trace_frame(r) if (args.save_trace or args.save) else None  # the single-output layout
     if args.save_trace:
-        write_trace_csv(r, args.save_trace)  # headers with units: "alpha [deg]"
+        write_trace_csv(frame, args.save_trace)  # headers with units: "alpha [deg]"
         payload["trace"] = args.save_trace
     if args.plot:
         import matplotlib
@@ -156,7 +154,7 @@ def _simulate(args):
     if args.save:
         from ..store import save_result
 
-        payload["run_id"] = save_result(r, kind="simulation", store=args.store, params=s.plant)
+        payload["run_id"] = save_result(r, kind="simulation", store=args.store, params=s.plant, frame=frame, metrics=m)
     head = f"birotor {payload['controller']}" + (f" Lambda={s.lam:g}" if s.controller == "ctc" else "")
     if s.controller == "pid-ff":
         head += f" gains {payload['gains']} (K_P={s.pid.kp:.4g} s/deg, K_I={s.pid.ki:.4g} 1/s, K_D={s.pid.kd:.4g} s)"

@@ -31,9 +31,13 @@ def _pins(text: str) -> tuple:
 def _export(args):
     opt.check_output(args.output, "-o")
     if args.plant is not None:  # a registered plant's generic controller (e.g. --plant srm --controller fpid)
+        from .. import registry as R
         from ..deploy.export.generic import export_plant
         from .systems import _assignments
 
+        R.load_plugins(None)
+        for path in args.plugin or []:
+            R.load_plugins(path)
         return export_plant(args.plant, args.controller, _assignments(args.set), args.target, args.output, args.check)
     if args.controller not in CONTROLLERS:
         raise ValueError(f"--controller {args.controller!r}: allowed {', '.join(CONTROLLERS)} (or give --plant NAME)")
@@ -91,7 +95,7 @@ def _export(args):
         payload["controller_params"] = repr(spec.beyond)
     check_text = ""
     if args.check:
-        from ..deploy.export.replay import check_program
+        from .rig_birotor import check_program
 
         plant = None if args.check_plant is None else opt.load_params_file(args.check_plant, "--check-plant")
         c = check_program(src, spec, seed=args.seed, plant=plant)
@@ -149,6 +153,7 @@ def register(sub, common) -> None:
             help="a registered plant (e.g. srm): export its --controller (e.g. fpid) as a generic program",
         )
         t.add_argument("--set", action="append", metavar="NAME=VALUE", help="with --plant: a setting (repeatable)")
+        t.add_argument("--plugin", action="append", metavar="FILE.py", help="a file that registers more plants")
         beyond.add_options(t)
         t.add_argument(
             "--lambda",

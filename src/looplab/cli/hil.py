@@ -1,4 +1,11 @@
-"""``looplab hil serve`` (the virtual rig on a pseudo-terminal) and ``looplab hil run``."""
+"""``looplab hil serve`` (the virtual rig on a pseudo-terminal) and ``looplab hil run``.
+
+Without ``--plant`` both are the double-rotor testbed's (its options: ``--params``,
+``--lambda``, ...); with ``--plant NAME`` (a registered plant, or one a ``--plugin`` file
+registers) any plant with one output and one input, under any controller, its settings
+given as ``--set NAME=VALUE``: the rig serves the plant of the settings, the host runs the
+controller on the plant's default scenario (:func:`looplab.deploy.hil.case.case_for`).
+"""
 
 from __future__ import annotations
 
@@ -31,12 +38,45 @@ def _prob(name):
     return conv
 
 
+def _generic_case(args):
+    """The registered (or plugin) plant's case of ``--plant``, ``--controller``, ``--set``."""
+    from ..deploy.hil.case import case_for
+    from .systems import _assignments, _models
+
+    if args.params or getattr(args, "actuator", None):
+        raise ValueError(
+            "--params/--actuator: the birotor's; with --plant give the plant's settings as --set NAME=VALUE"
+        )
+    _, pm, cm = _models(args)
+    return case_for(pm, cm.name, _assignments(args.set))
+
+
+def _generic_rig(args, lockstep):
+    from ..deploy.hil.virtual_rig import RigCore
+
+    case = _generic_case(args)
+    s = case.run
+    return RigCore(
+        case.plant,
+        seed=args.seed,
+        sensors=case.sensors,
+        substeps=s.substeps,
+        integrator=s.integrator,
+        lockstep=lockstep,
+    )
+
+
 def _serve(args):
-    from ..deploy.hil.virtual_rig import RigCore, serve_pty
+    from ..deploy.hil.virtual_rig import serve_pty
 
     if args.lockstep_timeout <= 0:
         raise ValueError(f"--lockstep-timeout={args.lockstep_timeout!r}: must be > 0")
-    rig = RigCore(_plant(args), seed=args.seed, sigma=args.sigma, lockstep=not args.realtime)
+    if args.plant is not None:
+        rig = _generic_rig(args, lockstep=not args.realtime)
+    else:
+        from .rig_birotor import virtual_rig
+
+        rig = virtual_rig(_plant(args), seed=args.seed, sigma=args.sigma, lockstep=not args.realtime)
 
     def announce(path):
         # first line of stdout, alone, so a script can read it: PORT=$(... | head -1)
@@ -73,24 +113,46 @@ class _Null:
         pass
 
 
+BIROTOR_CONTROLLERS = ("ctc", "pid-ff")
+
+
+def _birotor_case(args):
+    from .rig_birotor import paper_case
+
+    args.controller = args.controller or "ctc"
+    if args.controller not in BIROTOR_CONTROLLERS:
+        raise ValueError(
+            f"--controller {args.controller!r}: allowed {', '.join(BIROTOR_CONTROLLERS)} (or give --plant NAME)"
+        )
+    if not (args.duration > 5.0):
+        raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
+    return paper_case(_plant(args), args.controller, args.lam, args.duration)
+
+
+def _host_case(args):
+    if args.plant is None:
+        if args.duration is None:
+            args.duration = 85.0
+        return _birotor_case(args)
+    if args.duration is not None:  # the scenario's run length, as --set duration=... gives it
+        args.set = [*(args.set or []), f"duration={args.duration!r}"]
+    return _generic_case(args)
+
+
+def _window(case) -> tuple:
+    r = case.run
+    return r.metric_window or (r.t_control, r.duration)
+
+
 def _run(args):
     from ..deploy.hil.host import HostCore, run_serial
     from ..deploy.hil.transport import FaultPlan, FaultyTransport, SerialTransport
-    from ..plants.birotor.setup import BirotorScenario
 
     opt.check_output(args.events, "--events")
-    if not (args.duration > 5.0):
-        raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
-    sc = BirotorScenario(
-        plant=_plant(args),
-        controller=args.controller,
-        lam=args.lam,
-        duration=args.duration,
-        metric_window=(5.0, min(85.0, args.duration)),
-    )
+    case = _host_case(args)
     if not args.disconnect_after > 0:
         raise ValueError(f"--disconnect-after={args.disconnect_after!r}: must be > 0 s")
-    host = HostCore(sc, grace=args.grace, disconnect_s=args.disconnect_after)
+    host = HostCore(case, grace=args.grace, disconnect_s=args.disconnect_after)
     tr = SerialTransport(args.port, baudrate=args.baud)
     faults = FaultPlan(
         drop=args.fault_drop,
@@ -116,15 +178,18 @@ def _run(args):
     if res.status == "refused":
         raise ValueError(f"--port {args.port}: {res.events[-1]['detail']}")
     m = res.metrics
+    birotor = args.plant is None
     payload = {
         "status": m["status"],
         "iae": m["iae"],
         "metrics": m,
         "events": res.events,
-        "controller": args.controller,
-        "lambda": args.lam if args.controller == "ctc" else None,
+        "controller": args.controller if birotor else case.ctrl.name,
+        "lambda": args.lam if birotor and args.controller == "ctc" else None,
         "port": args.port,
     }
+    if not birotor:
+        payload["plant"] = case.plant.name
     if args.save:
         from ..store import save_result
 
@@ -136,39 +201,56 @@ def _run(args):
     counts = {}
     for ev in res.events:
         counts[ev["event"]] = counts.get(ev["event"], 0) + 1
-    iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
-    lines = [
-        f"hil run on {args.port}: {args.controller}"
-        + (f" lambda={args.lam}" if args.controller == "ctc" else "")
-        + f", {m['ticks_commanded']} ticks ({'lock-step' if res.meta['lockstep'] else 'real time'})",
-        f"Eq. 24 IAE (5..{sc.metric_window[1]:g} s, {m['iae_on']}): {iae}, coverage {m['coverage']:.3f}",
-        f"status: {m['status']}; held {m['ticks_held']}, safe {m['ticks_safe']}, "
-        f"max |u| {m['max_abs_u']:.3g} s (limit {m['u_max']:.3g} s)",
-        "events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none"),
-    ]
+    mode = "lock-step" if res.meta["lockstep"] else "real time"
+    if birotor:
+        iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
+        lines = [
+            f"hil run on {args.port}: {args.controller}"
+            + (f" lambda={args.lam}" if args.controller == "ctc" else "")
+            + f", {m['ticks_commanded']} ticks ({mode})",
+            f"Eq. 24 IAE (5..{_window(case)[1]:g} s, {m['iae_on']}): {iae}, coverage {m['coverage']:.3f}",
+            f"status: {m['status']}; held {m['ticks_held']}, safe {m['ticks_safe']}, "
+            f"max |u| {m['max_abs_u']:.3g} s (limit {m['u_max']:.3g} s)",
+        ]
+    else:
+        lines = _generic_lines(case, m, f"hil run on {args.port}", mode)
+    lines.append("events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none"))
     if args.save:
         lines.append(f"saved as run {payload['run_id']}")
     payload["exit_code"] = 0 if m["status"] in ("ok", "degraded") else 1
     return payload, "\n".join(lines)
 
 
+def _generic_lines(case, m, head, mode) -> list:
+    """The report of a generic plant's run, in the plant's own units."""
+    p = case.plant
+    yu, uu = p.units.get(p.outputs[0], ""), p.units.get(p.inputs[0], "")
+    t0, t1 = _window(case)
+    iae = "n/a" if m["iae"] is None else f"{m['iae']:.6g}"
+    return [
+        f"{head}: {case.ctrl.name} on {p.name}, {m['ticks_commanded']} ticks ({mode})",
+        f"IAE of {p.outputs[0]} ({t0:g}..{t1:g}, {m['iae_on']}): {iae} {yu}*{p.units.get('time', 's')}".rstrip()
+        + f", coverage {m['coverage']:.3f}",
+        f"status: {m['status']}; held {m['ticks_held']}, safe {m['ticks_safe']}, "
+        f"max |{p.inputs[0]}| {m['max_abs_u']:.3g} {uu} (limit {m['u_max']:.3g} {uu})".rstrip(),
+    ]
+
+
 def _bench(args):
     from ..deploy.hil.bench import run_in_process
     from ..deploy.hil.host import HostCore
     from ..deploy.hil.transport import FaultPlan
-    from ..deploy.hil.virtual_rig import RigCore
-    from ..plants.birotor.setup import BirotorScenario
 
-    if not (args.duration > 5.0):
-        raise ValueError(f"--duration={args.duration!r}: must be > 5 s (the start-up lasts 5 s)")
-    plant = _plant(args)
-    sc = BirotorScenario(
-        plant=plant,
-        controller=args.controller,
-        lam=args.lam,
-        duration=args.duration,
-        metric_window=(5.0, min(85.0, args.duration)),
-    )
+    birotor = args.plant is None
+    case = _host_case(args)
+    if birotor:
+        from .rig_birotor import virtual_rig
+
+        plant = _plant(args)
+        rig = virtual_rig(plant, seed=args.seed)
+    else:
+        plant = None
+        rig = _generic_rig(args, lockstep=False)
     kw = dict(
         drop=args.drop,
         corrupt=args.corrupt,
@@ -179,8 +261,8 @@ def _bench(args):
         disconnect_at=args.disconnect_at,
     )
     res, rig, _ = run_in_process(
-        HostCore(sc, grace=args.grace),
-        RigCore(plant, seed=args.seed),
+        HostCore(case, grace=args.grace),
+        rig,
         to_rig=FaultPlan(seed=2 * args.fault_seed, **kw),
         to_host=FaultPlan(seed=2 * args.fault_seed + 1, **kw),
     )
@@ -201,17 +283,32 @@ def _bench(args):
         from ..store import save_result
 
         payload["run_id"] = save_result(res, kind="hil", store=args.store, params=plant)
-    iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
-    text = (
-        f"in-process HIL (virtual clock), {args.controller}, seed {args.seed}, fault seed {args.fault_seed}\n"
-        f"Eq. 24 IAE: {iae} ({m['iae_on']}), coverage {m['coverage']:.4f}, status {m['status']}\n"
-        f"ticks safe {m['ticks_safe']}, held {m['ticks_held']}, max |u| {m['max_abs_u']:.3g} s "
-        f"(limit {m['u_max']:.3g})\n"
-        "events (host and rig): " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none")
-    )
+    events = "events (host and rig): " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none")
+    if birotor:
+        iae = "n/a" if m["iae"] is None else f"{m['iae']:.3f} deg*s"
+        text = (
+            f"in-process HIL (virtual clock), {args.controller}, seed {args.seed}, fault seed {args.fault_seed}\n"
+            f"Eq. 24 IAE: {iae} ({m['iae_on']}), coverage {m['coverage']:.4f}, status {m['status']}\n"
+            f"ticks safe {m['ticks_safe']}, held {m['ticks_held']}, max |u| {m['max_abs_u']:.3g} s "
+            f"(limit {m['u_max']:.3g})\n" + events
+        )
+    else:
+        payload["plant"] = case.plant.name
+        head = f"in-process HIL (virtual clock), seed {args.seed}, fault seed {args.fault_seed}"
+        text = "\n".join([*_generic_lines(case, m, head, "virtual clock"), events])
     if args.save:
         text += f"\nsaved as run {payload['run_id']}"
     return payload, text
+
+
+def _plant_options(p) -> None:
+    p.add_argument(
+        "--plant",
+        default=None,
+        help="a registered plant with one output and one input (default: the double-rotor testbed)",
+    )
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="with --plant: a setting (repeatable)")
+    p.add_argument("--plugin", action="append", metavar="FILE.py", help="a file that registers more plants")
 
 
 def register(sub, common):
@@ -223,6 +320,8 @@ def register(sub, common):
         "line of stdout is the device path to pass to `hil run --port`.",
     )
     p.add_argument("--params", help="parameter file (TOML) of the simulated rig (default: Table 2)")
+    p.add_argument("--controller", default=None, help="with --plant: the controller whose settings --set takes")
+    _plant_options(p)
     p.add_argument("--actuator", choices=ACTUATORS, help="actuator reading of Eq. 17 (default: the parameter file's)")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--sigma", type=float, default=PAPER_SIGMA, help=f"sensor noise, deg (default {PAPER_SIGMA})")
@@ -254,10 +353,11 @@ def register(sub, common):
     p.add_argument("--baud", type=int, default=115200, help="serial line rate, bit/s (default 115200)")
     p.add_argument(
         "--controller",
-        choices=("ctc", "pid-ff"),
-        default="ctc",
-        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc)",
+        default=None,
+        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc); "
+        "with --plant any of its controllers (default: the plant's)",
     )
+    _plant_options(p)
     p.add_argument(
         "--lambda",
         dest="lam",
@@ -265,7 +365,9 @@ def register(sub, common):
         default=opt.DEFAULT_LAMBDA,
         help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g})",
     )
-    p.add_argument("--duration", type=float, default=85.0, help="run length, s (default 85)")
+    p.add_argument(
+        "--duration", type=float, default=None, help="run length, s (default 85; with --plant: its scenario's)"
+    )
     p.add_argument("--params", help="parameter file (TOML): the controller's model (default: Table 2)")
     p.add_argument("--actuator", choices=ACTUATORS, help=argparse.SUPPRESS)
     p.add_argument(
@@ -302,10 +404,11 @@ def register(sub, common):
     )
     p.add_argument(
         "--controller",
-        choices=("ctc", "pid-ff"),
-        default="ctc",
-        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc)",
+        default=None,
+        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc); "
+        "with --plant any of its controllers (default: the plant's)",
     )
+    _plant_options(p)
     p.add_argument(
         "--lambda",
         dest="lam",
@@ -313,7 +416,9 @@ def register(sub, common):
         default=opt.DEFAULT_LAMBDA,
         help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g})",
     )
-    p.add_argument("--duration", type=float, default=85.0, help="run length, s (default 85; > 5)")
+    p.add_argument(
+        "--duration", type=float, default=None, help="run length, s (default 85; > 5; with --plant: its scenario's)"
+    )
     p.add_argument("--params", help="parameter file (TOML) of the rig and the controller's model (default: Table 2)")
     p.add_argument(
         "--actuator", choices=ACTUATORS, help="reading of Eq. 17, rig and model (default: the parameter file's)"

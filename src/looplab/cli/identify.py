@@ -1,4 +1,5 @@
-"""``looplab identify static | dynamic``: the testbed's model from rig logs.
+"""``looplab identify static | dynamic``: the testbed's model from rig logs; ``looplab identify
+fit``: any plant's named parameters from a log of its inputs and outputs.
 
 Rig logs are CSV files with columns ``time`` (s), ``u`` (signed command, s of pulse width)
 and ``alpha`` (deg); see :mod:`looplab.identification.csvdata`. Both commands write a
@@ -211,6 +212,31 @@ def _order(text: str) -> int:
     return v
 
 
+def _fit_any(args):
+    """``looplab identify fit LOG.csv --plant NAME --fit A,B``: any plant's named parameters."""
+    from ..identification.fit import fit_parameters, read_log
+    from .systems import _assignments, _models
+
+    opt.check_input(args.csv, "log")
+    args.controller = None
+    R, pm, cm = _models(args)
+    p, _, _ = R.split_settings(_assignments(args.set), pm, cm, pm.scenario())
+    names = tuple(n.strip() for n in args.fit.split(",") if n.strip())
+    try:
+        log = read_log(args.csv, pm.system(p))
+    except ValueError as exc:
+        raise opt.OptionError("log", args.csv, str(exc).splitlines()[0]) from None
+    fit = fit_parameters(pm, log, names, start=p, substeps=args.substeps, backend=args.backend)
+    payload = {"plant": pm.name, "file": str(args.csv), "periods": len(log.time), "Ts": log.period, **fit.summary()}
+    sets = " ".join(f"--set {n}={v!r}" for n, v in fit.values.items())
+    rmse = ", ".join(f"{o} {v:.4g}" for o, v in fit.rmse.items())
+    text = (
+        f"identified {', '.join(names)} of {pm.name} from {args.csv} ({len(log.time)} periods of "
+        f"{log.period:g}): {sets}\nRMS residual: {rmse} ({fit.nfev} evaluations; {fit.message})"
+    )
+    return payload, text
+
+
 def register(sub, common) -> None:
     cols_help = "rename columns: NAME=HEADER pairs for time, u, alpha (e.g. alpha=angle,u=cmd)"
     p = sub.add_parser(
@@ -273,6 +299,23 @@ def register(sub, common) -> None:
     p.add_argument("-o", "--output", default=None, metavar="rig.toml", help="write the parameter file")
     p.add_argument("--plot", default=None, metavar="fig.png", help="measured vs model plot (Fig. 6 style)")
     p.set_defaults(func=_dynamic)
+
+    p = sub.add_parser(
+        "fit",
+        parents=[common],
+        help="fit any plant's named parameters to a log of its inputs and outputs",
+        description="Fit named parameters of a registered (or --plugin) plant to a CSV log with the "
+        "columns time and the plant's inputs and outputs, by least squares on the general engine's "
+        "open-loop run (looplab.identification.fit).",
+    )
+    p.add_argument("csv", metavar="LOG.csv", help="the log: time, then one column per plant input and output")
+    p.add_argument("--plant", required=True, help="a registered plant (or one a --plugin file registers)")
+    p.add_argument("--fit", required=True, help="the parameters to fit, comma-separated (each > 0 at the start)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="start values and fixed parameters")
+    p.add_argument("--plugin", action="append", metavar="FILE.py", help="a file that registers more plants")
+    p.add_argument("--substeps", type=opt.positive_int, default=None, help="inner steps per period (the scenario's)")
+    p.add_argument("--backend", choices=BACKENDS, default="python", help="python (default) or numba")
+    p.set_defaults(func=_fit_any)
 
     p = sub.add_parser(
         "synthetic",

@@ -25,11 +25,11 @@ MODULES = (
     ("birotor", "looplab.cli.birotor", ("simulate", "sweep", "robustness")),
     ("birotor", "looplab.cli.tune", ("tune",)),
     (None, "looplab.cli.reproduce", ("reproduce",)),
-    ("identify", "looplab.cli.identify", ("static", "dynamic", "synthetic")),
+    ("identify", "looplab.cli.identify", ("static", "dynamic", "synthetic", "fit")),
     (None, "looplab.cli.export", ("export",)),
     ("hil", "looplab.cli.hil", ("serve", "run", "bench")),
     (None, "looplab.cli.runs", ("runs", "compare")),
-    ("tune", "looplab.cli.tuning", ("pid", "multiloop")),
+    ("tune", "looplab.cli.tuning", ("pid", "multiloop", "robust")),
     (None, "looplab.cli.analyze", ("analyze",)),
 )
 # A plant folder with a ``cli.py`` (``register(subparsers, common)`` and a one-line ``HELP``)
@@ -53,7 +53,7 @@ GROUP_HELP = {
     "birotor": "the double-rotor testbed: simulate, sweep, robustness, tune",
     "identify": "identify a plant from measurements",
     "hil": "hardware in the loop over a serial link",
-    "tune": "PID tuning rules and multi-loop designs for any plant",
+    "tune": "PID tuning rules, multi-loop designs and robust tuning over uncertainty, for any plant",
 }
 
 

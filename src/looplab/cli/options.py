@@ -99,7 +99,7 @@ def lambda_list(text: str) -> list[float]:
 
 
 def assignment(text: str, names=SET_NAMES) -> tuple[str, object]:
-    """``"theta=0.03"`` -> ("theta", 0.03), checked against ``names``.
+    """``"theta=0.03"`` (or ``"plant.theta=0.03"``) -> ("theta", 0.03), checked against ``names``.
 
     ``actuator`` takes a word (one of :data:`looplab.plants.birotor.model.ACTUATORS`),
     ``oversample`` a whole number, every other name a finite number."""
@@ -107,6 +107,10 @@ def assignment(text: str, names=SET_NAMES) -> tuple[str, object]:
     name, value = name.strip(), value.strip()
     if not sep or not name or not value:
         raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE, e.g. theta=0.03")
+    # qualified as the generic commands take them: plant.theta, scenario.sigma
+    role, dot, rest = name.partition(".")
+    if dot and ((role == "plant" and rest in PARAM_NAMES) or (role == "scenario" and rest in SCENARIO_SET_NAMES)):
+        name = rest
     if name not in names:
         raise argparse.ArgumentTypeError(f"unknown parameter {name!r}; allowed: {', '.join(names)}")
     if name in _STR_NAMES:

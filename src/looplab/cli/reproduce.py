@@ -1,15 +1,15 @@
 """``looplab reproduce TARGET``: rerun a source's studies and write its report.
 
-Targets are the registry's studies (:mod:`looplab.studies.registered` and every
-``studies/<source>/entry.py``): each has ``run(args) -> (payload, text)``; a new source
-registers a study and touches nothing here. ``looplab reproduce all --out results/`` runs
-every registered study (``--only`` picks some) into ``results/<name>/`` and writes
-``results/index.html`` (and ``index.md``) linking the reports, with each target's claims score.
+Targets are the registry's studies (every ``studies/<source>/entry.py``): each has
+``run(args) -> (payload, text)``; a new source registers a study and touches nothing here.
+``looplab reproduce all --out results/`` runs every registered study (``--only`` picks some)
+into ``results/<name>/`` and writes ``results/index.html`` (and ``index.md``) linking the
+reports, with each target's claims score.
 """
 
 from __future__ import annotations
 
-from ..engine.simulate import BACKENDS
+from ..engine.mimo import BACKENDS
 from .options import nonneg_int, positive_int
 
 
@@ -29,6 +29,22 @@ def _readings(text: str) -> list[str]:
 
 
 def _dispatch(args):
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler is None:
+        return _reproduce(args)
+    from ..engine.distributed import check_scheduler, use_scheduler
+    from .options import OptionError
+
+    try:
+        check_scheduler(scheduler)
+    except ValueError as exc:
+        raise OptionError("scheduler", scheduler, "--" + str(exc)) from None
+    # one client for every batch of the study (one LocalCluster for 'local')
+    with use_scheduler(scheduler):
+        return _reproduce(args)
+
+
+def _reproduce(args):
     from ..registry import study
     from .options import check_output
 
@@ -165,6 +181,14 @@ def register(sub, common) -> None:
         default=None,
         metavar="NAME,NAME",
         help=f"with {ALL}: run only these targets (comma-separated, each once)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="local|tcp://HOST:PORT",
+        help="hand the Monte Carlo batches of the flagship's studies (and of any plant's batch) to a Dask "
+        "cluster: 'local' or a dask-scheduler's address; the same numbers (README: running a large "
+        "sweep on a cluster)",
     )
     p.add_argument(
         "--seeds",

@@ -116,27 +116,42 @@ def _window(text):
     return (a, b)
 
 
+def _plant_of(st, rid) -> str | None:
+    """The plant a stored run names (``meta["scenario"]["plant"]``: any registered or user
+    plant's run); None for the double-rotor testbed's records, which predate the field."""
+    scen = (st.get(rid).get("meta") or {}).get("scenario") or {}
+    plant = scen.get("plant") if isinstance(scen, dict) else None
+    return plant if isinstance(plant, str) else None
+
+
 def _compare(args):
     from ..store.compare import compare_runs
 
     opt.check_output(args.plot, "--plot", kind="figure")
-    out = compare_runs(_store(args), args.a, args.b, window=args.window, plot=args.plot)
+    st = _store(args)
+    out = compare_runs(st, args.a, args.b, window=args.window, plot=args.plot)
     a, b = out["a"], out["b"]
     w = f"{args.window[0]:g}..{args.window[1]:g} s"
+    plants = {_plant_of(st, r["id"]) for r in (a, b)} - {None, "birotor"}
+    # the testbed's words and units (Eq. 24 on the angle, deg) unless a run is another plant's
+    what, unit, out_unit, signal = ("IAE", "", "", "output") if plants else ("Eq. 24 IAE", " deg*s", " deg", "angle")
+    out["plants"] = sorted(plants)
 
     def line(r):
         return (
-            f"{r['id']} ({r['kind']}, {r['controller'] or '-'}): Eq. 24 IAE over {w} = "
-            f"{_fmt(r['iae_trace'])} deg*s on {r['angle']} (stored {_fmt(r['iae_stored'])}, "
+            f"{r['id']} ({r['kind']}, {r['controller'] or '-'}): {what} over {w} = "
+            f"{_fmt(r['iae_trace'])}{unit} on {r['angle']} (stored {_fmt(r['iae_stored'])}, "
             f"coverage {r['coverage']:.3f})" + (f"; {r['note']}" if r["note"] else "")
         )
 
     lines = [
         "A " + line(a),
         "B " + line(b),
-        f"IAE A - B: {_fmt(out['iae_difference'])} deg*s; RMS angle difference: "
-        f"{_fmt(out['rms_angle_difference'])} deg",
+        f"IAE A - B: {_fmt(out['iae_difference'])}{unit}; RMS {signal} difference: "
+        f"{_fmt(out['rms_angle_difference'])}{out_unit}",
     ]
+    if plants:
+        lines.insert(0, "plant: " + ", ".join(sorted(plants)))
     if args.plot:
         lines.append(f"wrote {out['plot']}")
     return out, "\n".join(lines)

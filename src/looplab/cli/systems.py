@@ -171,6 +171,14 @@ def _values(text: str) -> list[str]:
 
 
 def _sweep(args):
+    if args.scheduler is not None:  # a typo must not wait for the plant's set-up
+        from ..engine.distributed import check_scheduler
+        from .options import OptionError
+
+        try:
+            check_scheduler(args.scheduler)
+        except ValueError as exc:
+            raise OptionError("scheduler", args.scheduler, "--" + str(exc)) from None
     R, pm, cm = _models(args)
     base = _assignments(args.set)
     axes = []
@@ -195,7 +203,7 @@ def _sweep(args):
 
     t0 = time.perf_counter()
     with progress.label(f"sweep {pm.name}"):  # a bar over the runs at a terminal (core/progress.py)
-        res = pm.batch(runs, seeds, backend=args.backend)
+        res = pm.batch(runs, seeds, backend=args.backend, scheduler=args.scheduler)
     wall = time.perf_counter() - t0
     rows = []
     n = len(seeds)
@@ -210,6 +218,7 @@ def _sweep(args):
         "controller": cm.name,
         "seeds": n,
         "backend": args.backend,
+        "scheduler": args.scheduler,
         "rows": rows,
         "runs": n * len(points),
         "batch_wall_s": wall,
@@ -393,45 +402,65 @@ def _bounds(cls, name: str, default, base: dict) -> str | None:
     return "; ".join(found) or None
 
 
-def _field_rows(cls, defaults: dict | None = None, only=None, time_unit: str | None = None) -> list[dict]:
-    """One row per field of the dataclass ``cls``: name, default, unit, bounds, description."""
+def _field_rows(cls, defaults: dict | None = None, only=None, time_unit: str | None = None, specs=None) -> list[dict]:
+    """One row per field of the dataclass ``cls``: name, default, unit, bounds, description; a
+    field holding a nested record (BSM1's ``asm1``) as one row per field of it, by dotted path.
+    Unit, bounds and meaning are the declared ones (:func:`looplab.core.params.param`); a
+    field declared without them falls back to its docstring's unit and to asking the class
+    which values it refuses. ``specs``: declared specs by name for a class that has none."""
     import dataclasses
 
     from ..core.jsonable import to_jsonable
+    from ..core.params import default_of, spec_of
 
     defaults = dict(defaults or {})
-    docs = _doc_entries(cls)
-    rows = []
-    for f in dataclasses.fields(cls):
-        if only is not None and f.name not in only:
-            continue
-        if f.name in defaults:
-            d = defaults[f.name]
-        elif f.default is not dataclasses.MISSING:
-            d = f.default
-        elif f.default_factory is not dataclasses.MISSING:
-            d = f.default_factory()
-        else:
-            d = None
-        desc = docs.get(f.name, ("where the values come from" if f.name == "source" else "", False))[0]
-        numeric: Any = isinstance(d, (int, float)) and not isinstance(d, bool)
-        numeric = numeric or (isinstance(d, tuple) and d and all(isinstance(v, (int, float)) for v in d))
-        unit = _unit(desc) if (desc and numeric) else None  # a shared entry's unit is every field's
-        if unit is None and time_unit and f.name in ("Ts", "duration", "t_control", "signal_dt", "metric_window"):
-            unit = time_unit  # "Time is in the plant's time unit" (Scenario)
-        if unit == "time unit" and time_unit:
-            unit = time_unit
-        rows.append(
-            {
-                "name": f.name,
-                "default": to_jsonable(
-                    dataclasses.asdict(d) if dataclasses.is_dataclass(d) and not isinstance(d, type) else d
-                ),
-                "unit": unit,
-                "bounds": _bounds(cls, f.name, d, defaults),
-                "description": desc,
-            }
-        )
+    rows: list[dict] = []
+
+    def walk(klass, inst, prefix: str, base: dict):
+        docs = _doc_entries(klass)
+        for f in dataclasses.fields(klass):
+            path = prefix + f.name
+            if only is not None and path not in only:
+                continue
+            if path in defaults:
+                d = defaults[path]
+            elif inst is not None:
+                d = getattr(inst, f.name)
+            else:
+                d = default_of(f)
+                d = None if d is dataclasses.MISSING else d
+            if dataclasses.is_dataclass(d) and not isinstance(d, type):
+                walk(type(d), d, path + ".", {})
+                continue
+            spec = spec_of(f) or (specs or {}).get(path)
+            desc = docs.get(f.name, ("where the values come from" if f.name == "source" else "", False))[0]
+            if spec is not None and spec.doc:
+                desc = spec.doc
+            numeric: Any = isinstance(d, (int, float)) and not isinstance(d, bool)
+            numeric = numeric or (isinstance(d, tuple) and d and all(isinstance(v, (int, float)) for v in d))
+            if spec is not None and spec.unit:
+                unit = spec.unit
+            else:
+                unit = _unit(desc) if (desc and numeric) else None  # a shared entry's unit is every field's
+            if unit is None and time_unit and f.name in ("Ts", "duration", "t_control", "signal_dt", "metric_window"):
+                unit = time_unit  # "Time is in the plant's time unit" (Scenario)
+            if unit == "time unit" and time_unit:
+                unit = time_unit
+            if spec is not None:  # declared: its bounds, no probing
+                bounds = spec.bounds_text()
+            else:
+                bounds = _bounds(klass, f.name, d, base)
+            rows.append(
+                {
+                    "name": path,
+                    "default": to_jsonable(d),
+                    "unit": unit,
+                    "bounds": bounds,
+                    "description": desc,
+                }
+            )
+
+    walk(cls, None, "", defaults)
     return rows
 
 
@@ -456,9 +485,12 @@ def _list_plant(R, name: str, controller: str | None):
     settable = [
         f.name for f in dataclasses.fields(R.Scenario) if f.name not in ("reference", "noise", "disturbances", "signal")
     ]
-    scen_rows = _field_rows(R.Scenario, R.describe(scen), only=settable, time_unit=tu)
-    for r in scen_rows:  # the bounds of a Scenario are the engine's, checked at run time
-        r["bounds"] = None
+    # the Scenario's bounds: those --set checks before any work (registry.split_settings); the
+    # other fields are bounded by the engine's run-time checks only, so none is shown for them
+    specs = R.scenario_specs()
+    scen_rows = _field_rows(R.Scenario, R.describe(scen), only=settable, time_unit=tu, specs=specs)
+    for r in scen_rows:
+        r["bounds"] = r["bounds"] if r["name"] in specs else None
     generic = R.controllers()
     usable = {n: c.summary for n, c in pm.controllers.items()}
     usable.update({n: c.summary for n, c in generic.items() if not c.plants or pm.name in c.plants})
@@ -506,15 +538,19 @@ def _list_plant(R, name: str, controller: str | None):
                 f"  {k}: " + ", ".join(s["name"] + (f" [{s['unit']}]" if s["unit"] else "") for s in signals[k])
             )
     lines += [
-        "plant parameters (--set NAME=VALUE; the defaults are the source's):",
+        "plant parameters (--set plant.NAME=VALUE, or NAME where no other role has it; the defaults are the source's):",
         head,
         *table(payload["parameters"]),
     ]
     lines.append(f"controllers (--controller; default {pm.default_controller}):")
     lines += [f"  {n:<16} {s}" for n, s in payload["controllers"].items()]
-    lines += [f"settings of controller {cm.name} (--set; --controller NAME here lists another's):", head, *table(crow)]
+    lines += [
+        f"settings of controller {cm.name} (--set controller.NAME=VALUE; --controller NAME here lists another's):",
+        head,
+        *table(crow),
+    ]
     lines.append("scenarios (--scenario): " + ", ".join(payload["scenarios"]))
-    lines += ["scenario fields (--set; of the default scenario):", head, *table(scen_rows)]
+    lines += ["scenario fields (--set scenario.NAME=VALUE; of the default scenario):", head, *table(scen_rows)]
     return payload, "\n".join(ln for ln in lines if ln)
 
 
@@ -604,4 +640,12 @@ def register(sub, common) -> None:
                 "twice is an error; separate tuple values with ';'",
             )
             p.add_argument("--seeds", type=positive_int, default=10, help="noise seeds per point (default 10)")
+            p.add_argument(
+                "--scheduler",
+                default=None,
+                metavar="local|tcp://HOST:PORT",
+                help="run the batch on a Dask cluster: 'local' (two worker processes on this machine) or "
+                "a dask-scheduler's address; the numbers equal the run without it, bit for bit "
+                "(README: running a large sweep on a cluster)",
+            )
             p.set_defaults(func=_sweep)

@@ -2,7 +2,8 @@
 
 The controller keeps the nominal model (Table 2 or ``--params``); the plant takes every
 case of the +-``--uncertainty`` box on Theta, d, tau and the static set. See
-:mod:`looplab.tuning.robust` for the objective and the optimisers.
+:mod:`looplab.studies.birotor.robust_tuning` (on :mod:`looplab.tuning.robust`) for the objective
+and the optimisers.
 """
 
 from __future__ import annotations
@@ -11,9 +12,8 @@ import argparse
 import sys
 
 from ..plants.birotor.model import ACTUATORS, INVERSE_GAINS, TABLE2
-from ..plants.birotor.setup import BirotorScenario
 from ..signals.reference import PAPER_DURATION
-from ..tuning.robust import CONTROLLERS, LAMBDA_BOUNDS, OBJECTIVES, SETS, tune
+from ..studies.birotor.robust_tuning import CONTROLLERS, LAMBDA_BOUNDS, OBJECTIVES, SETS, base_scenario, tune
 from . import options as opt
 
 BACKENDS = ("numba", "python")
@@ -47,13 +47,7 @@ def _tune(args):
             f"--duration {args.duration:g}: must be > {EQ24_START:g} s (Eq. 24 starts at {EQ24_START:g} s)"
         )
     nominal = opt.nominal_params(args.params, args.actuator)
-    base = BirotorScenario(
-        plant=nominal,
-        model=nominal,
-        inverse_gain=args.inverse_gain,
-        duration=args.duration,
-        metric_window=(EQ24_START, min(PAPER_DURATION, args.duration)),
-    )
+    base = base_scenario(nominal, args.inverse_gain, args.duration, (EQ24_START, min(PAPER_DURATION, args.duration)))
     progress = (not args.json) and sys.stderr.isatty()
     out = tune(
         args.controller,

@@ -281,3 +281,80 @@ def register(sub, common) -> None:
         "--backend", default="python", choices=("python", "numba"), help="ddls: engine backend (default python)"
     )
     p.set_defaults(func=_multiloop)
+
+    p = sub.add_parser(
+        "robust",
+        parents=[common],
+        help="robust gains of any plant's controller over seeds and a box on named plant parameters",
+        description="Choose the named gains of a controller minimising the mean or worst IAE over noise "
+        "seeds and the +-u box on named plant parameters, the same seeds for every candidate "
+        "(looplab.tuning.robust; one gain: bounded Brent on --bounds, several: Nelder-Mead in log-gains).",
+    )
+    p.add_argument("--plant", required=True, help="a registered plant (or one a --plugin file registers)")
+    p.add_argument("--controller", default=None, help="its controller (default: the plant's)")
+    p.add_argument("--gains", default="kp,ki", help="the controller settings to tune, comma-separated (default kp,ki)")
+    p.add_argument("--vary", required=True, help="the plant parameters the box spans, comma-separated")
+    p.add_argument("--uncertainty", type=_unit, default=0.2, help="relative half-width of the box (default 0.2)")
+    p.add_argument(
+        "--cases", choices=("corners", "axes"), default="corners", help="the box's corners (default) or its axes"
+    )
+    p.add_argument("--seeds", type=int, default=5, help="noise seeds 0..N-1 (default 5)")
+    p.add_argument("--objective", choices=("mean", "worst"), default="mean", help="mean (default) or worst case")
+    p.add_argument("--bounds", type=_interval, default=None, help="one gain: its search interval LOW,HIGH")
+    p.add_argument("--maxfev", type=int, default=60, help="most objective evaluations (default 60)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a setting (repeatable): the start gains, ...")
+    p.add_argument("--plugin", action="append", metavar="FILE.py", help="a file that registers more plants")
+    p.add_argument("--backend", choices=("numba", "python"), default="numba", help="numba (default) or python")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:port), or 'local'")
+    p.set_defaults(func=_robust)
+
+
+def _unit(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a number in [0, 1)") from None
+    if not 0.0 <= v < 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a number in [0, 1)")
+    return v
+
+
+def _interval(text: str) -> tuple:
+    parts = text.split(",")
+    try:
+        lo, hi = (float(s) for s in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: give LOW,HIGH (e.g. 0.1,2)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: need 0 < LOW < HIGH")
+    return lo, hi
+
+
+def _robust(args):
+    """``looplab tune robust --plant NAME --gains kp,ki --vary J,R``."""
+    from ..tuning.robust import tune_plant
+    from .systems import _assignments, _models
+
+    if args.seeds < 1:
+        raise ValueError(f"--seeds={args.seeds!r}: must be a whole number >= 1")
+    _, pm, cm = _models(args)
+    split = [n.strip() for n in (args.gains or "").split(",") if n.strip()]
+    vary = [n.strip() for n in (args.vary or "").split(",") if n.strip()]
+    out = tune_plant(
+        pm, cm.name, gains=split, vary=vary, uncertainty=args.uncertainty, seeds=args.seeds,
+        objective=args.objective, kind=args.cases, settings=_assignments(args.set), bounds=args.bounds,
+        backend=args.backend, maxfev=args.maxfev, scheduler=args.scheduler,
+    )  # fmt: skip
+    d, ref = out["distribution"]["overall"], out["reference"]
+    gains = ", ".join(f"{k} = {v:.4g}" for k, v in out["gains"].items())
+    lines = [
+        f"robust tuning of {cm.name} on {pm.name}: {args.objective} IAE over {args.seeds} seed(s) x "
+        f"{len(out['set']['cases'])} plants ({args.cases} of +-{100 * args.uncertainty:g}% on {', '.join(vary)})",
+        f"  chosen: {gains}   objective {_fmt(out['value'])}",
+        f"  start ({', '.join(f'{k} = {v:.4g}' for k, v in ref['gains'].items())}): objective {_fmt(ref['value'])}",
+        f"  chosen gains over all runs: mean {_fmt(d['mean'])}, worst {_fmt(d['max'])}, diverged "
+        f"{d['n_diverged']}/{d['n']}",
+    ]
+    lines += [f"  {c['case']:<28} {_fmt(c['mean']):>10}" for c in out["distribution"]["per_case"]]
+    lines.append(f"  {out['optimizer']}")
+    return out, "\n".join(lines)

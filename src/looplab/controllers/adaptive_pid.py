@@ -49,8 +49,9 @@ import numpy as np
 from ..core.kernel import kernel
 from ..engine.frame import F_R, F_RD, F_V, F_Y
 from ..engine.integrators import lu_apply, lu_factor
+from ..engine.lti_mimo import lti_matrices, lti_mimo_deriv
 from ..engine.system import SystemController
-from ..registry import ControllerModel
+from ..registry import ControllerModel, register_controller
 
 # params: head, then m x m matrices (row major) and diagonals
 P_M, P_TS, P_LOOP, P_TF = range(4)
@@ -376,8 +377,6 @@ def plant_cb(plant) -> np.ndarray:
     built by :func:`looplab.plants.lti.from_lti`: continuous, no feedthrough, no dead time
     (then the command's effect on ``y'`` is immediate and the algebraic loop is ``CB``).
     Anything else: ValueError naming ``cb``, the parameter to set instead."""
-    from ..plants.lti import lti_matrices, lti_mimo_deriv  # a plant-layer helper, imported when used
-
     name = getattr(plant, "name", "plant")
     why = None
     if plant.deriv is not lti_mimo_deriv:
@@ -402,6 +401,7 @@ def plant_cb(plant) -> np.ndarray:
     return C @ B @ S
 
 
+@register_controller
 class AdaptivePID(ControllerModel):
     """The generic registry entry (any square plant): ``build(params, plant, Ts)``.
 

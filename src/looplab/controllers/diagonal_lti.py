@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
@@ -130,11 +131,14 @@ class PIDLowpassParams:
         Output index of each loop (loop i drives input i); empty: output i.
     """
 
-    kp: tuple = (1.0,)
-    ki: tuple = (0.0,)
-    kd: tuple = (0.0,)
-    tf: tuple = (0.0,)
-    pairing: tuple = ()
+    kp: tuple = param((1.0,))
+    ki: tuple = param((0.0,))
+    kd: tuple = param((0.0,))
+    tf: tuple = param((0.0,), "time unit", ge=0)
+    pairing: tuple = param(())  # output indices: checked against the plant in build
+
+    def __post_init__(self):
+        validate(self)
 
 
 @register_controller
@@ -154,7 +158,7 @@ class PIDLowpass(ControllerModel):
             n = min(nu, ny)
         for k, v in vals.items():
             if len(v) not in (1, n):
-                raise ValueError(f"{k}={list(v)!r}: one value per loop ({n}) or one for all")
+                raise ValueError(f"{k}={[float(x) for x in v]!r}: one value per loop ({n}) or one for all")
             vals[k] = v * n if len(v) == 1 else v
         pairing = tuple(int(v) for v in params.pairing) or tuple(range(n))
         if len(pairing) != n or any(not 0 <= o < ny for o in pairing):

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
@@ -137,36 +138,23 @@ class FPIDParams:
         Index of the plant output the loop regulates (it drives input 0).
     """
 
-    kp0: float = 5.0
-    ki0: float = 7.0
-    kd0: float = 2.0
-    ke: float = 0.03
-    kec: float = 0.03
-    ku: float = 1.0
-    tables: str = "table1+liu"
-    mf: str = "tri"
-    grid_step: float = 0.01
-    integral: str = "integrated-gain"
-    Tf: float = 0.0
+    kp0: float = param(5.0)
+    ki0: float = param(7.0)
+    kd0: float = param(2.0)
+    ke: float = param(0.03)
+    kec: float = param(0.03)
+    ku: float = param(1.0)
+    tables: str = param("table1+liu", choices=tuple(TABLES))
+    mf: str = param("tri", choices=("tri", "trap", "gauss"))
+    grid_step: float = param(0.01, gt=0, le=0.6)
+    integral: str = param("integrated-gain", choices=tuple(INTEGRAL))
+    Tf: float = param(0.0, "s", ge=0)
     kick: bool = False
     fuzzy: bool = True
     output: int = 0
 
     def __post_init__(self):
-        for name in ("kp0", "ki0", "kd0", "ke", "kec", "ku", "grid_step", "Tf"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise ValueError(f"{name}={v!r}: must be a finite number")
-        if self.tables not in TABLES:
-            raise ValueError(f"tables={self.tables!r}: allowed {', '.join(TABLES)}")
-        if self.mf not in ("tri", "trap", "gauss"):
-            raise ValueError(f"mf={self.mf!r}: allowed tri, trap, gauss")
-        if self.integral not in INTEGRAL:
-            raise ValueError(f"integral={self.integral!r}: allowed {', '.join(INTEGRAL)}")
-        if self.Tf < 0:
-            raise ValueError(f"Tf={self.Tf!r}: must be >= 0 s")
-        if not 0 < self.grid_step <= 0.6:
-            raise ValueError(f"grid_step={self.grid_step!r}: must be in (0, 0.6]")
+        validate(self)
 
     def flc(self) -> FuzzySystem:
         """The FLC: inputs e, ec on [-3, 3]; outputs dKp, dKi, dKd on [-0.6, 0.6]; 49 rules."""

@@ -28,6 +28,7 @@ import numpy as np
 from ..core.kernel import kernel
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController
+from ..registry import ControllerModel, register_controller
 
 # params: [ny, nu, Ts, Kp (nu*ny, row-major), Ki (nu*ny), u0 (nu), u_min (nu), u_max (nu), aw (nu)]
 N_HEAD = 3
@@ -189,31 +190,23 @@ def _matrix(name: str, v, nu: int, ny: int) -> np.ndarray:
     return a.reshape(nu, ny)
 
 
-def _register():
-    from ..registry import ControllerModel, register_controller
+@register_controller
+class MimoPIController(ControllerModel):
+    name = "mimo-pi"
+    summary = "multivariable PI: matrix gains Kp, Ki (inputs x outputs), limits, back-calculation anti-windup"
+    Params = MimoPIParams
 
-    @register_controller
-    class MimoPIController(ControllerModel):
-        name = "mimo-pi"
-        summary = "multivariable PI: matrix gains Kp, Ki (inputs x outputs), limits, back-calculation anti-windup"
-        Params = MimoPIParams
-
-        def build(self, params: MimoPIParams, plant, Ts: float) -> SystemController:
-            nu, ny = len(plant.inputs), len(plant.outputs)
-            g = MimoPI(
-                _matrix("kp", params.kp, nu, ny),
-                _matrix("ki", params.ki, nu, ny),
-                np.resize(np.asarray(params.u0, dtype=float), nu),
-                np.asarray(plant.u_min),
-                np.asarray(plant.u_max),
-                np.resize(np.asarray(params.tt, dtype=float), nu),
-            )
-            return mimo_pi(g, Ts, plant.outputs, plant.inputs, name=self.name)
-
-    return MimoPIController
-
-
-MimoPIController = _register()
+    def build(self, params: MimoPIParams, plant, Ts: float) -> SystemController:
+        nu, ny = len(plant.inputs), len(plant.outputs)
+        g = MimoPI(
+            _matrix("kp", params.kp, nu, ny),
+            _matrix("ki", params.ki, nu, ny),
+            np.resize(np.asarray(params.u0, dtype=float), nu),
+            np.asarray(plant.u_min),
+            np.asarray(plant.u_max),
+            np.resize(np.asarray(params.tt, dtype=float), nu),
+        )
+        return mimo_pi(g, Ts, plant.outputs, plant.inputs, name=self.name)
 
 
 @kernel

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
@@ -199,34 +200,23 @@ class NNPIDParams:
         Index of the plant output the loop regulates (it drives input 0).
     """
 
-    eta: float = 0.001
-    alpha: float = 0.05
-    hidden: int = 5
+    eta: float = param(0.001, ge=0)
+    alpha: float = param(0.05, ge=0)
+    hidden: int = param(5, ge=1)  # a whole number: checked below
     bias: bool = False
-    form: str = "incremental"
-    jacobian: str = "sign"
-    dg: str = "exact"
-    init: str = "uniform"
-    w0: float = 0.5
+    form: str = param("incremental", choices=tuple(FORMS))
+    jacobian: str = param("sign", choices=tuple(JACOBIANS))
+    dg: str = param("exact", choices=tuple(DGS))
+    init: str = param("uniform", choices=("uniform",))
+    w0: float = param(0.5, ge=0)
     seed: int = 0
-    gain_scale: tuple = (1.0, 1.0, 1.0)
+    gain_scale: tuple = param((1.0, 1.0, 1.0), gt=0)  # three of them: checked below
     output: int = 0
 
     def __post_init__(self):
-        for n in ("eta", "alpha", "w0"):
-            val = getattr(self, n)
-            if not (isinstance(val, (int, float)) and math.isfinite(val) and val >= 0):
-                raise ValueError(f"{n}={val!r}: must be a finite number >= 0")
         if not (isinstance(self.hidden, int) and self.hidden >= 1):
             raise ValueError(f"hidden={self.hidden!r}: must be a whole number >= 1")
-        if self.form not in FORMS:
-            raise ValueError(f"form={self.form!r}: allowed {', '.join(FORMS)}")
-        if self.jacobian not in JACOBIANS:
-            raise ValueError(f"jacobian={self.jacobian!r}: allowed {', '.join(JACOBIANS)}")
-        if self.dg not in DGS:
-            raise ValueError(f"dg={self.dg!r}: allowed {', '.join(DGS)}")
-        if self.init != "uniform":
-            raise ValueError(f"init={self.init!r}: allowed uniform")
+        validate(self)
         gs = tuple(float(x) for x in self.gain_scale)
         if len(gs) != 3 or not all(math.isfinite(x) and x > 0 for x in gs):
             raise ValueError(f"gain_scale={self.gain_scale!r}: need three numbers > 0 (Kp, Ki, Kd)")

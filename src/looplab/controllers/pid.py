@@ -46,8 +46,9 @@ def pid_update(s, p, r, y, ff):
     # derivative source: the error, or minus the measurement (no setpoint kick)
     dsrc = -y if p[Q_DMEAS] != 0.0 else e
     if s[S_INIT] == 0.0:
+        # no derivative kick at the start; S_EPREV stays 0 (from rest): the forward integral's
+        # first period adds nothing, as Ts/(z - 1) (seeding it with e counted e_0 twice)
         s[S_DPREV] = dsrc
-        s[S_EPREV] = e
         s[S_INIT] = 1.0
     ts = p[Q_TS]
     raw = (dsrc - s[S_DPREV]) / ts

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..core.params import param, validate
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
 from .multiloop_pid import MultiLoopPID, multiloop_pid
@@ -31,12 +32,15 @@ class PIDParams:
         Output index of each loop (loop i drives input i); empty: output i.
     """
 
-    kp: tuple = (1.0,)
-    ki: tuple = (0.0,)
-    kd: tuple = (0.0,)
-    Tf: tuple = (0.0,)
-    b: tuple = (1.0,)
-    pairing: tuple = ()
+    kp: tuple = param((1.0,))
+    ki: tuple = param((0.0,))
+    kd: tuple = param((0.0,))
+    Tf: tuple = param((0.0,), "time unit", ge=0)
+    b: tuple = param((1.0,))
+    pairing: tuple = param(())  # output indices: checked against the plant in build
+
+    def __post_init__(self):
+        validate(self)
 
 
 @register_controller
@@ -61,8 +65,3 @@ class PI(PID):
         if any(v != 0.0 for v in params.kd):
             raise ValueError(f"kd={list(params.kd)!r}: the PI has no derivative term (use --controller pid)")
         return super().build(params, plant, Ts)
-
-
-from .adaptive_pid import AdaptivePID  # noqa: E402
-
-register_controller(AdaptivePID)

@@ -20,6 +20,7 @@ import os
 import sys
 import types
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -470,7 +471,7 @@ def bound(fn, backend: str, **kernels):
             exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
             spec, use_cache = g[wname], False
         opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
-        config = numba.config  # numba sets its configuration as module attributes at run time
+        config: Any = numba.config  # numba sets its configuration as module attributes at run time
         saved = config.CACHE_DIR
         try:
             if use_cache:
@@ -507,10 +508,8 @@ def announce_compile(fn, kernels: dict, what: str) -> None:
 def is_cached(fn, kernels: dict) -> bool:
     """Whether the disk cache holds a compiled ``bound(fn, "numba", **kernels)`` (numba's
     index file in its folder): then its first call loads rather than compiles."""
-    for _, _, names in os.walk(cache_dir(fn, kernels)):  # numba files it under a folder of its own
-        if any(name.endswith(".nbi") for name in names):
-            return True
-    return False
+    # numba files it under a folder of its own
+    return any(name.endswith(".nbi") for _, _, names in os.walk(cache_dir(fn, kernels)) for name in names)
 
 
 def cache_dir(fn, kernels: dict) -> str:

@@ -3,9 +3,8 @@
 Bars are off unless the command line turns them on (:func:`enable`, from ``cli/main.py``: no
 ``--json``, and stderr a terminal); a library call shows none unless asked (``progress=True``).
 The batches of the engine (:func:`looplab.engine.mimo.run_system_batch`,
-:func:`~looplab.engine.mimo.run_system_metrics`) and of the single-output engine
-(:func:`looplab.engine.batch.run_batch`, whose callers pass ``False``) take ``progress=None``
-(``False`` there) as "the command line's choice": a transient bar over their runs, shown only once the batch has taken more than
+:func:`~looplab.engine.mimo.run_system_metrics`) take ``progress=None`` as "the command
+line's choice": a transient bar over their runs, shown only once the batch has taken more than
 :data:`DELAY_S` (so that a batch of three runs does not flash one), and none where a bar over
 runs is already open (a study's own). :func:`label` names the bars of a step
 (``sweep wood-berry``, ``reproduce ch06``).

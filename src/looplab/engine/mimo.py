@@ -428,7 +428,7 @@ class SystemResult:
         of every step its reference declares after control starts
         (:mod:`looplab.analysis.step_metrics`, python-control's definitions) and the worst of
         them (``summary``); times in the plant's time unit."""
-        from ..analysis.step_metrics import declares_start_step, response_steps, step_summary
+        from .step_info import declares_start_step, response_steps, step_summary
 
         scenario = self.meta.get("scenario") or {}
         t0 = float(scenario.get("t_control", 0.0) or 0.0)

@@ -1,34 +1,29 @@
 """The testbed driven open loop by a recorded command, through looplab's own engine.
 
 Identification compares a rig log with the *simulated* response to the same command.
-The simulation is the engine's loop (dead time, actuator reading, RK4 inner steps,
-saturation) with the plant kernel :func:`looplab.plants.birotor.model.deriv`; the only new
-piece is a pass-through "controller" that plays the recorded command back, fed as the
-engine's direct reference. Nothing of the model is retyped here.
+The simulation is the general engine's loop (dead time, actuator reading, RK4 inner steps,
+saturation) on the plant record :func:`looplab.plants.birotor.system.birotor_system`,
+driven by the playback "controller" of :func:`looplab.identification.fit.playback` (any
+plant's open-loop run). Nothing of the model is retyped here.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
-from ..core.kernel import kernel
-from ..engine.simulate import simulate
-from ..engine.spec import Controller, Loop, Plant, Reference, Sensor
+from ..engine.system import Sensors
 from ..plants.birotor import model as bm
 from ..plants.birotor.model import BirotorParams
+from ..plants.birotor.system import birotor_system
+from .fit import playback
 
 #: seconds of the first command replayed before the record (the actuator settles on it)
 PREROLL = 0.25
 #: |alpha| (deg) beyond which a trial model counts as diverged (the arm is past vertical)
 Y_LIMIT = 180.0
-
-
-@kernel
-def playback_step(s, p, y, v, r, rd, rdd):
-    """Open loop: the command is the reference value (the recorded u of this period)."""
-    return r
 
 
 def simulate_open_loop(
@@ -63,26 +58,17 @@ def simulate_open_loop(
     m = int(math.floor(params.tau / Ts + 1e-9))
     frac = max(params.tau - m * Ts, 0.0)
     cmd = np.concatenate([np.full(npre + m, u[0]), u[: len(u) - m] if m else u])
-    n = len(cmd)
     x0 = bm.initial_state(params, alpha0, omega0)
     x0[2], x0[3] = bm.distribute(float(min(max(u[0], -params.u_max), params.u_max)), params.u_lowest, 1e300)
-    plant = Plant(
-        bm.deriv,
-        bm.output,
-        params.pack(),
-        x0,
-        tau=frac,
-        state_names=("alpha", "alpha_dot", "a1", "a2"),
-        name="birotor",
-        y_limit=y_limit,
+    # the plant record with the fraction of a period left as its dead time, this start
+    plant = replace(
+        birotor_system(params), x0=np.asarray(x0, dtype=float), channels=((0, frac),), y_limit=(float(y_limit),)
     )
-    ctrl = Controller(playback_step, np.zeros(1), np.zeros(1), Ts, name="playback")
-    ref = Reference(kind="direct", values=np.column_stack([cmd, np.zeros(n), np.zeros(n)]))
     substeps = max(1, int(round(Ts / inner_step)))
-    # the duration sits half a period past the last tick so rounding never drops it
-    loop = Loop(duration=(n + 0.5) * Ts, substeps=substeps, integrator="rk4", u_min=-params.u_max, u_max=params.u_max)
-    res = simulate(plant, ctrl, ref, loop, Sensor(sigma=sigma, oversample=oversample), seed=seed, backend=backend)
-    y, ym = res["y"][npre:], res["y_meas"][npre:]
+    res = playback(
+        plant, Ts, cmd[:, None], substeps=substeps, sensors=Sensors(sigma, oversample), seed=seed, backend=backend
+    )
+    y, ym = res["alpha"][npre:], res["alpha_meas"][npre:]
     if len(y) < len(u):  # diverged: pad so residuals stay defined, and say so
         pad = np.full(len(u) - len(y), np.nan)
         y, ym = np.concatenate([y, pad]), np.concatenate([ym, pad])

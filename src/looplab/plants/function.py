@@ -15,16 +15,25 @@ named parameters. It returns the derivative as a tuple (or the next state for
 ``kind="discrete"``). Outputs are states by name unless an ``output(x, u, **params)``
 function is given. Written in the subset numba compiles (plain arithmetic, ``math``), it
 runs on both backends; looplab generates the kernels around it and packs the parameters.
+
+The keyword defaults are the parameters' one declaration. :func:`function_params` makes
+the registry's parameter record from them (units and bounds added by name), and
+``from_function(..., params=record)`` reads a record back by name::
+
+    TankParams = function_params(tanks, a1=param(unit="cm^2", gt=0), g=param(unit="cm/s^2", gt=0))
+    plant = from_function(tanks, ..., params=TankParams(a1=0.08))
 """
 
 from __future__ import annotations
 
 import inspect
 from collections.abc import Callable, Sequence
+from dataclasses import fields, is_dataclass
 
 import numpy as np
 
 from ..core.kernel import is_kernel, kernel
+from ..core.params import function_params, param
 from ..engine.system import SystemPlant
 
 
@@ -65,12 +74,20 @@ def from_function(
     input_delay=None,
     kind: str = "continuous",
     sample_time: float = 0.0,
-    **params,
+    params=None,
+    **overrides,
 ) -> SystemPlant:
     """A :class:`~looplab.engine.system.SystemPlant` from a plain derivative function.
 
-    ``params`` override the function's default parameter values by name; ``input_delay``
+    ``params``: a parameter record (a dataclass instance, such as one of
+    ``function_params(f)``) whose fields are ``f``'s parameters by name; ``overrides`` change
+    the function's default parameter values (and the record's) by name; ``input_delay``
     is a dead time per input (s, fractional allowed)."""
+    given = dict(overrides)  # by name: the record's values, then the keyword overrides
+    if params is not None:
+        if not is_dataclass(params) or isinstance(params, type):
+            raise TypeError(f"params: a parameter record (e.g. function_params({f.__name__})()), got {params!r}")
+        given = {**{fl.name: getattr(params, fl.name) for fl in fields(params)}, **given}
     states, inputs, outputs = tuple(states), tuple(inputs), tuple(outputs)
     argnames = list(inspect.signature(f).parameters)
     has_w = "w" in argnames
@@ -78,13 +95,13 @@ def from_function(
         raise ValueError(f"{f.__name__}: the first two arguments must be x and u, got {argnames[:2]}")
     plist = _params_of(f, ("x", "u", "w"))
     names = [n for n, _ in plist]
-    unknown = sorted(set(params) - set(names))
+    unknown = sorted(set(given) - set(names))
     if unknown:
         raise ValueError(f"{f.__name__}: no parameter {unknown[0]!r} (parameters: {', '.join(names) or 'none'})")
-    values = np.array([float(params.get(n, v)) for n, v in plist])
+    values = np.array([float(given.get(n, v)) for n, v in plist])
     if not np.isfinite(values).all():
         bad = names[int(np.flatnonzero(~np.isfinite(values))[0])]
-        raise ValueError(f"{f.__name__}: parameter {bad}={params.get(bad)!r} must be finite")
+        raise ValueError(f"{f.__name__}: parameter {bad}={given.get(bad)!r} must be finite")
     pargs = ", ".join(f"p[{i}]" for i in range(len(names)))
     wargs = "w, " if has_w else ""
     deriv = _generate(
@@ -134,3 +151,6 @@ def from_function(
         name=name or f.__name__,
         units=units or {},
     )
+
+
+__all__ = ["from_function", "function_params", "param"]

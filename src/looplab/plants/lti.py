@@ -21,58 +21,11 @@ from typing import Any
 
 import numpy as np
 
-from ..core.kernel import kernel
+# the kernels and packing live in the engine (a controller reads a linear plant's matrices)
+from ..engine.lti_mimo import lti_matrices, lti_mimo_deriv, lti_mimo_output, pack_lti
 from ..engine.system import SystemPlant
 
-# packed layout: [nx, nc, nw, ny, A (nx*nx), B (nx*nc), G (nx*nw), C (ny*nx), D (ny*nc)]
-H_NX, H_NC, H_NW, H_NY = range(4)
-N_HEAD = 4
-
-
-@kernel
-def lti_mimo_deriv(x, uc, w, p, dx):
-    """``dx = A x + B uc + G w`` (for a discrete plant: the next state)."""
-    nx = int(p[H_NX])
-    nc = int(p[H_NC])
-    nw = int(p[H_NW])
-    ia = N_HEAD
-    ib = ia + nx * nx
-    ig = ib + nx * nc
-    for i in range(nx):
-        acc = 0.0
-        for j in range(nx):
-            acc += p[ia + i * nx + j] * x[j]
-        for j in range(nc):
-            acc += p[ib + i * nc + j] * uc[j]
-        for j in range(nw):
-            acc += p[ig + i * nw + j] * w[j]
-        dx[i] = acc
-
-
-@kernel
-def lti_mimo_output(x, uc, p, y):
-    """``y = C x + D uc``."""
-    nx = int(p[H_NX])
-    nc = int(p[H_NC])
-    nw = int(p[H_NW])
-    ny = int(p[H_NY])
-    ic = N_HEAD + nx * nx + nx * nc + nx * nw
-    idd = ic + ny * nx
-    for i in range(ny):
-        acc = 0.0
-        for j in range(nx):
-            acc += p[ic + i * nx + j] * x[j]
-        for j in range(nc):
-            acc += p[idd + i * nc + j] * uc[j]
-        y[i] = acc
-
-
-def pack_lti(A, B, G, C, D) -> np.ndarray:
-    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C, D))
-    nx = A.shape[0]
-    G = np.zeros((nx, 0)) if G is None else np.asarray(G, dtype=float).reshape(nx, -1)
-    head = [nx, B.shape[1], G.shape[1], C.shape[0]]
-    return np.concatenate([head, A.ravel(), B.ravel(), G.ravel(), C.ravel(), D.ravel()])
+__all__ = ["from_lti", "lti_matrices", "lti_mimo_deriv", "lti_mimo_output", "pack_lti"]
 
 
 def _delays(name: str, v: Any, n: int) -> np.ndarray:
@@ -207,15 +160,3 @@ def from_lti(
         units=units or {},
         channel_names=cnames,
     )
-
-
-def lti_matrices(plant: SystemPlant):
-    """(A, B, G, C, D) of a plant built by :func:`from_lti` (inputs = its channels)."""
-    p = plant.params
-    nx, nc, nw, ny = (int(v) for v in p[:N_HEAD])
-    o = N_HEAD
-    out = []
-    for r, c in ((nx, nx), (nx, nc), (nx, nw), (ny, nx), (ny, nc)):
-        out.append(p[o : o + r * c].reshape(r, c))
-        o += r * c
-    return tuple(out)

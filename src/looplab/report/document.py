@@ -206,9 +206,8 @@ def from_markdown(text: str) -> Document:
                 i += 1
             doc.items(items)
             continue
-        elif _FIG.match(st):
+        elif m := _FIG.match(st):
             flush()
-            m = _FIG.match(st)
             cap = m.group(1)
             # to_markdown repeats the caption in italics on the next paragraph line
             j = i + 1

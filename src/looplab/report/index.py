@@ -85,7 +85,7 @@ def link_to_index(folder: Path) -> list[Path]:
             rest = lines[at:]
             if at and rest and rest[0] == "":
                 rest = rest[1:]
-            new = "\n".join(head + [BACK_MD, ""] + rest)
+            new = "\n".join([*head, BACK_MD, "", *rest])
         check()  # nothing rewritten after a Ctrl-C
         f.write_text(new, encoding="utf-8")
         changed.append(f)

@@ -26,7 +26,21 @@ def _angle(df):
     raise ValueError("trace: needs a 'y' or 'y_meas' column")
 
 
+def _one_output(df):
+    """A general engine's trace (``<out>``, ``<out>_ref``, ``<out>_meas`` per output: any
+    plant's) in the layout compared here (``y``, ``ref``, ``y_meas``): its output with a
+    reference, where it has one only."""
+    if "ref" in df:
+        return df
+    refs = [c for c in df.columns if c.endswith("_ref") and c[:-4] in df.columns]
+    if len(refs) != 1 or "y" in df or "y_meas" in df:
+        return df
+    o = refs[0][:-4]
+    return df.rename(columns={refs[0]: "ref", o: "y", f"{o}_meas": "y_meas"})
+
+
 def run_summary(df, rec, window):
+    df = _one_output(df)
     for col in ("time", "ref"):
         if col not in df:
             raise ValueError(f"run {rec['id']}: trace has no {col!r} column")

@@ -50,7 +50,7 @@ def read_board_log(path):
                 continue
             if len(parts) != len(header):
                 raise ValueError(f"{path}:{lineno}: {len(parts)} fields, expected {len(header)}")
-            rec = dict(zip(header, parts))
+            rec = dict(zip(header, parts, strict=True))
             vals = {}
             for c in NUMERIC:
                 try:

@@ -300,8 +300,8 @@ class RunStore:
         return gone
 
 
-def save_result(result, kind: str = "simulation", store=None, params=None) -> str:
-    """Save a :class:`~looplab.engine.result.SimResult` (or a HIL record) in the store.
+def save_result(result, kind: str = "simulation", store=None, params=None, frame=None, metrics=None) -> str:
+    """Save a :class:`~looplab.engine.mimo.SystemResult` (or a HIL record) in the store.
 
     Parameters
     ----------
@@ -314,6 +314,11 @@ def save_result(result, kind: str = "simulation", store=None, params=None) -> st
         None: :func:`default_root`.
     params : BirotorParams or dict, optional
         The plant parameters to record (else ``meta["parameters"]`` if present).
+    frame : DataFrame, optional
+        The traces to store instead of ``result.to_pandas()`` (indexed by time; the
+        flagship's single-output layout, :func:`looplab.plants.birotor.setup.trace_frame`).
+    metrics : dict, optional
+        The metrics to store instead of ``result.metrics``.
 
     Returns
     -------
@@ -321,8 +326,9 @@ def save_result(result, kind: str = "simulation", store=None, params=None) -> st
         The run id.
     """
     st = store if isinstance(store, RunStore) else RunStore(store)
-    frame = result.to_pandas().reset_index()
+    frame = (result.to_pandas() if frame is None else frame).reset_index()
     meta = dict(getattr(result, "meta", {}) or {})
     if params is not None:
         meta["parameters"] = params.as_dict() if hasattr(params, "as_dict") else dict(params)
-    return st.save(frame, kind, meta, dict(result.metrics), getattr(result, "events", None))
+    m = dict(result.metrics if metrics is None else metrics)
+    return st.save(frame, kind, meta, m, getattr(result, "events", None))

@@ -1,5 +1,5 @@
 """Controller tuning: robust gains over noise and parameter uncertainty (:mod:`.robust`)."""
 
-from .robust import tune, uncertainty_set
+from .robust import tune_plant, uncertainty_set
 
-__all__ = ["tune", "uncertainty_set"]
+__all__ = ["tune_plant", "uncertainty_set"]

@@ -248,14 +248,15 @@ class FuzzySystem:
                     body += c
                 continue
             v.check_grid()
+            for t in v.terms:  # before sampling them: a linear term has no membership function
+                if t.kind == "linear":
+                    raise ValueError(f"output {v.name}: term {t.label}: linear terms need kind='sugeno'")
             s = v.sampled()
             # a cut crosses a sampled term at most once per monotone run of its samples
             cap = sum(_monotone_runs(row) for row in s)
             cap_max = max(cap_max, cap)
             body += [v.scale, v.grid[0], v.grid[-1], len(v.terms), len(v.grid), cap]
             for t in v.terms:
-                if t.kind == "linear":
-                    raise ValueError(f"output {v.name}: term {t.label}: linear terms need kind='sugeno'")
                 body += t.packed()
             body += list(v.grid) + list(s.ravel())
         rules = self._rule_rows()

@@ -27,7 +27,7 @@ import numpy as np
 
 from ...engine.frame import N_FRAME, N_FS, controller_frame, frame_reset
 from ...engine.system import Run, SystemController, SystemPlant
-from .kernels import kernel_source
+from .kernels import NotPortable, collect, kernel_source
 from .setpoints import held_setpoint_ref
 
 HEADER = '''"""looplab board program: {controller} on {plant} ({target}), period {period_ms:g} ms.
@@ -144,6 +144,23 @@ if __name__ == "__main__":
 '''
 
 
+def check_exportable(ctrl: SystemController, plant: SystemPlant, controller_model=None) -> None:
+    """Raise a one-line ``ValueError`` unless ``ctrl`` can run on a board: its model does not
+    declare ``exportable = False`` and its kernel (and every kernel it calls) reads only what
+    MicroPython has (:func:`looplab.deploy.export.kernels.collect`)."""
+    name = getattr(controller_model, "name", ctrl.name)
+    if controller_model is not None and not getattr(controller_model, "exportable", True):
+        raise ValueError(
+            f"--controller {name}: not exportable to a board (its model says so); export another controller"
+        )
+    try:
+        collect([ctrl.step])
+    except NotPortable as exc:
+        raise ValueError(
+            f"--controller {name} on {plant.name}: not exportable to a board: {str(exc).splitlines()[0]}"
+        ) from None
+
+
 def generate_generic(
     plant: SystemPlant, ctrl: SystemController, reference, target: str = "micropython", run: Run | None = None
 ) -> str:
@@ -167,6 +184,7 @@ def generate_generic(
     def text(a):
         return ",".join(repr(float(v)) for v in a)
 
+    check_exportable(ctrl, plant)
     src = HEADER.format(controller=ctrl.name, plant=plant.name, target=target, period_ms=period_ms)
     src += kernel_source([ctrl.step, controller_frame, frame_reset, held_setpoint_ref])
     src += FOOTER.format(
@@ -256,22 +274,23 @@ def check_generic(
 
 
 def export_plant(
-    plant_name: str, controller: str, settings: dict, target: str, output: str, check: bool = False, steps: int = 300
+    plant_name, controller: str, settings: dict, target: str, output: str, check: bool = False, steps: int = 300
 ) -> tuple[dict, str]:
     """``looplab export TARGET --plant NAME --controller NAME [--set K=V] -o FILE [--check]``:
-    resolve the registered plant and controller, write the program; with ``check``, step it
-    in the real MicroPython through the first ``steps`` periods of the simulated run and
-    compare its commands with the simulator's kernel."""
+    resolve the plant (a registered name, one a plugin registered, a ``PlantModel`` or a
+    plant object) and the controller, write the program; with ``check``, step it in the real
+    MicroPython through the first ``steps`` periods of the simulated run and compare its
+    commands with the simulator's kernel."""
     from dataclasses import replace as _replace
 
     from ... import registry as R
     from ...engine.mimo import simulate_system
 
-    R.load_all()
-    pm = R.plant(plant_name)
+    pm = R.as_model(plant_name)
     cm = R.controller(controller or pm.default_controller, pm)
     p, c, s = R.split_settings(settings, pm, cm, pm.scenario())
     plant, ctrl, ref, run, sens, dist = pm.records(p, cm, c, s)
+    check_exportable(ctrl, plant, cm)
     levels = dict(s.reference)
     # the program's set point: each output's final level in the scenario (a schedule: its last step)
     refs = [

@@ -1,11 +1,14 @@
 """Generate a self-contained board program (CircuitPython ``code.py`` or MicroPython
-``main.py``) that runs a looplab controller on the double-rotor testbed.
+``main.py``) that runs a looplab controller on the two-rotor rig (an analog tilt sensor,
+two ESCs; the double-rotor testbed).
 
 The controller arithmetic is the simulator's kernels (:mod:`.kernels`): the general
 engine's controller frame (:func:`looplab.engine.frame.controller_frame`, with one output
-and one input), the controller behind the frame's signature (``ctc_frame``, ...) and the
-reference :func:`looplab.engine.references.smoothed_setpoint_ref`; the numbers come from
-the parameter file and the options; the rest is :mod:`.board`.
+and one input), the controller record's kernel behind the frame's signature and the
+reference :func:`looplab.engine.references.smoothed_setpoint_ref`. Which record, its
+parameters and the command limits are the plant's records of the export
+(:mod:`looplab.studies.birotor.export_case`); the numbers come from the parameter file and
+the options; the rest is :mod:`.board`. Any other plant's program is :mod:`.generic`'s.
 
 Assumptions stated once (each an option, or a ``[board]`` table in the parameter file):
 
@@ -30,28 +33,21 @@ from ... import __version__
 from ...engine import frame
 from ...engine.frame import controller_frame, frame_reset, frame_skip
 from ...engine.references import setpoint_slot, smoothed_setpoint_ref, smoothed_setpoints
-from ...plants.birotor import rfpt, smc
-from ...plants.birotor.ctc import N_STATE as CTC_NSTATE
-from ...plants.birotor.ctc import ctc_params, ctc_step
 from ...plants.birotor.model import TABLE2, BirotorParams, distribute
-from ...plants.birotor.pid_ff import TABLE3, pid_ff_params, pid_ff_state, pid_ff_step
-from ...plants.birotor.setup import CTC_TS, SENSOR_RANGE
-from ...plants.birotor.system import ctc_frame, ctc_rfpt_frame, pid_ff_frame, smc_frame
+from ...plants.birotor.setup import SENSOR_RANGE
 from ...signals.reference import PAPER_SCHEDULE, SMOOTHER_T
+from ...studies.birotor import export_case as case
+from ...studies.birotor.export_case import CONTROLLERS, FRAMES, STEPS
 from . import board
 from .kernels import kernel_source
 
 TARGETS = ("circuitpython", "micropython")
-CONTROLLERS = ("ctc", "pid-ff", "smc", "ctc-rfpt")
 SETPOINT_SOURCES = ("knob", "schedule")
 #: the kernels every program carries, besides the controller's: the engine's controller
 #: frame, the reference it calls (set points written from outside through the four-lag
 #: smoother) and the Fig. 4 distribution
 SHARED_KERNELS = (controller_frame, frame_skip, frame_reset, smoothed_setpoint_ref, distribute)
-#: each controller's step (scalar signature) and its general form ``ctrl(s, p, frame, u)``,
-#: which the controller frame calls
-STEPS = {"ctc": ctc_step, "pid-ff": pid_ff_step, "smc": smc.smc_step, "ctc-rfpt": rfpt.ctc_rfpt_step}
-FRAMES = {"ctc": ctc_frame, "pid-ff": pid_ff_frame, "smc": smc_frame, "ctc-rfpt": ctc_rfpt_frame}
+__all__ = ["CONTROLLERS", "FRAMES", "STEPS", "TARGETS", "BoardConfig", "ExportSpec", "generate"]
 #: the output of the rough set point in the reference's state (one output)
 SETPOINT_SLOT = setpoint_slot(1, 0)
 
@@ -197,49 +193,32 @@ class ExportSpec:
     def Ts(self) -> float:
         if self.period is not None:
             return float(self.period)
-        return TABLE3.Ts if self.controller == "pid-ff" else CTC_TS
+        return case.default_period(self.controller)
 
     @property
     def k_start(self) -> int:
         """First controlled period, as the engine computes it from t_control."""
         return int(math.ceil(self.spinup / self.Ts - 1e-9))
 
-    def command_limits(self):
-        """(u_min, u_max) of the command: the general engine's plant limits for this
-        scenario (:func:`looplab.plants.birotor.system.general_engine_records`), which the
-        board's frame saturates to, as the engine's does."""
-        from ...plants.birotor.system import general_engine_records
-        from .replay import scenario_for
+    def records(self, plant=None):
+        """The general engine's records of the paper's run of this export on ``plant``
+        (default: the exported model): :func:`looplab.studies.birotor.export_case.records`."""
+        return case.records(self, plant)
 
-        plant = general_engine_records(scenario_for(self))[0]
+    def command_limits(self):
+        """(u_min, u_max) of the command: the general engine's plant limits of the export's
+        records, which the board's frame saturates to, as the engine's does."""
+        plant = self.records()[0]
         return plant.u_min[0], plant.u_max[0]
 
     def controller_arrays(self):
-        """(packed parameters, initial state) of the controller kernel."""
-        if self.controller == "ctc":
-            return ctc_params(self.lam, self.params, self.Ts, self.inverse_gain), [0.0] * CTC_NSTATE
-        if self.controller == "smc":
-            return smc.smc_params(self.beyond_record(), self.params, self.Ts, self.inverse_gain), [0.0] * smc.N_STATE
-        if self.controller == "ctc-rfpt":
-            p = rfpt.rfpt_params(self.beyond_record(), self.params, self.Ts, self.inverse_gain)
-            return p, [0.0] * rfpt.N_STATE
-        gains = TABLE3 if self.period is None else _replace_ts(TABLE3, self.Ts)
-        return pid_ff_params(gains, self.params), list(pid_ff_state(gains))
+        """(packed parameters, initial state) of the controller record."""
+        ctrl = self.records()[1]
+        return ctrl.params, list(ctrl.state0)
 
     def beyond_record(self):
         """The SMC / CTCRFPT record of this export (``beyond``, or the defaults with ``lam``)."""
-        from ...plants.birotor.beyond import BEYOND
-
-        rec = self.beyond if self.beyond is not None else BEYOND[self.controller](lam=self.lam)
-        if rec.name != self.controller:
-            raise ValueError(f"beyond={rec!r}: the parameters of {rec.name!r}, not of controller={self.controller!r}")
-        return rec
-
-
-def _replace_ts(gains, Ts):
-    from dataclasses import replace
-
-    return replace(gains, Ts=Ts)
+        return case.beyond_record(self)
 
 
 def _lit(v) -> str:
@@ -320,9 +299,7 @@ def config_source(spec: ExportSpec) -> str:
 
 
 def header(spec: ExportSpec) -> str:
-    what = f"CTC, Lambda = {spec.lam:g} 1/s" if spec.controller == "ctc" else "PID with nonlinear feedforward (Table 3)"
-    if spec.controller in ("smc", "ctc-rfpt"):
-        what = f"{spec.controller}: {spec.beyond_record()!r}"
+    what = case.summary(spec)
     name = "code.py" if spec.target == "circuitpython" else "main.py"
     date = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d")
     return (

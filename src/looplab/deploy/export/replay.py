@@ -5,8 +5,9 @@ touched: the glue imports its modules only inside ``Hardware``), optionally with
 floating-point constant converted to a reduced-precision number type
 (:mod:`.precision`). :func:`closed_loop` runs the program's per-period ``Loop`` (sensor
 value in, command out) as the controller of the general engine's loop
-(:func:`looplab.engine.mimo.simulate_system`, interpreted), so a board program can be
-scored with Eq. 24 exactly as the simulator scores its own controller.
+(:func:`looplab.engine.mimo.simulate_system`, interpreted) on the general engine's records
+of a run, so a board program can be scored with the simulator's IAE (Eq. 24 for the
+double-rotor testbed) exactly as the simulator scores its own controller.
 """
 
 from __future__ import annotations
@@ -19,8 +20,6 @@ import numpy as np
 from ...engine.frame import F_Y
 from ...engine.mimo import simulate_system
 from ...engine.system import SystemController
-from ...plants.birotor.setup import BirotorScenario
-from ...plants.birotor.system import general_engine_records
 from .precision import NUMBER_TYPES, convert
 
 #: the program's module constants that hold numbers the arithmetic reads
@@ -58,22 +57,22 @@ def load_program(src: str, number: str = "float64") -> dict:
     return ns
 
 
-def closed_loop(
-    src: str, scenario: BirotorScenario, seed: int = 0, number: str = "float64", duty_quantized: bool = False
-):
-    """Simulate ``scenario`` with the program's ``Loop`` as the controller.
+def closed_loop(src: str, records, seed: int = 0, number: str = "float64", duty_quantized: bool = False):
+    """Simulate the run of ``records`` (the general engine's ``(plant, ctrl, ref, run,
+    sensors, dist)`` of one output and one input) with the program's ``Loop`` as the
+    controller.
 
-    The program receives the engine's measured angle each period and the scenario's
-    schedule as its rough setpoint (``schedule_level``); it runs its own spin-up,
-    smoother and saturation. ``duty_quantized``: the plant gets the command the two
-    16-bit PWM duties actually encode. Returns ``(result, r_board, iae)`` with ``iae``
-    Eq. 24 on the program's own reference over the scenario's metric window.
+    The program receives the engine's measured output each period and its own schedule as
+    its rough setpoint (``schedule_level``); it runs its own spin-up, smoother and
+    saturation. ``duty_quantized``: the plant gets the command the two 16-bit PWM duties
+    actually encode. Returns ``(result, r_board, iae)`` with ``iae`` the IAE on the
+    program's own reference over the run's metric window.
     """
     ns = load_program(src, number)
-    plant, _, ref, run, sensors, dist = general_engine_records(scenario)
+    plant, ctrl, ref, run, sensors, dist = records
     Ts = float(ns["TS"])
-    if abs(Ts - scenario.period) > 1e-6 * scenario.period:  # float30 holds 0.016 to ~5e-8
-        raise ValueError(f"program period {Ts!r} s differs from the scenario's {scenario.period!r} s")
+    if abs(Ts - ctrl.Ts) > 1e-6 * ctrl.Ts:  # float30 holds 0.016 to ~5e-8
+        raise ValueError(f"program period {Ts!r} s differs from the run's {ctrl.Ts!r} s")
     prog = ns["Loop"]()
     refs: list = []
     f = float(ns["PWM_FREQ"])
@@ -90,13 +89,13 @@ def closed_loop(
         else:
             u[0] = float(uc)
 
-    ctrl = SystemController(step, np.zeros(1), np.zeros(1), scenario.period, name=f"board-{number}")
+    board = SystemController(step, np.zeros(1), np.zeros(1), ctrl.Ts, name=f"board-{number}")
     # the program runs its own spin-up, so the engine calls it from the first period
-    res = simulate_system(plant, ctrl, ref, replace(run, t_control=0.0), sensors, dist, seed=seed, backend="python")
+    res = simulate_system(plant, board, ref, replace(run, t_control=0.0), sensors, dist, seed=seed, backend="python")
     r_b = np.array(refs)
     n = min(len(r_b), len(res.time))
-    t, y = res.time[:n], res["alpha"][:n]
-    t0, t1 = scenario.metric_window
+    t, y = res.time[:n], res[plant.outputs[0]][:n]
+    t0, t1 = run.metric_window if run.metric_window is not None else (run.t_control, run.duration)
     m = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
     iae = float(np.sum(np.abs(r_b[:n][m] - y[m])) * Ts) if res.status == "ok" else math.inf
     return res, r_b, iae
@@ -126,74 +125,3 @@ def micropython_steps(src: str, rows) -> np.ndarray:
     hexin = binascii.hexlify(np.ascontiguousarray(rows, dtype="<f8").tobytes()).decode()
     out = run_micropython(STEP_REPLAY, files={"/lib/prog.py": src, "/trace.hex": hexin})
     return np.frombuffer(binascii.unhexlify(out.strip()), dtype="<f8")
-
-
-def scenario_for(spec, plant=None) -> BirotorScenario:
-    """The paper's 85 s run of the exported controller (model ``spec.params``) on
-    ``plant`` (default: the model itself)."""
-    from ...plants.birotor.pid_ff import TABLE3
-
-    extra = {"pid": replace(TABLE3, Ts=spec.Ts)} if spec.controller == "pid-ff" else {"Ts": spec.Ts}
-    return BirotorScenario(
-        plant=spec.params if plant is None else plant,
-        model=spec.params,
-        # smc, ctc-rfpt run on the CTC's scenario (looplab.plants.birotor.beyond)
-        controller="pid-ff" if spec.controller == "pid-ff" else "ctc",
-        lam=spec.lam,
-        inverse_gain=spec.inverse_gain,
-        t_control=spec.k_start * spec.Ts,
-        **extra,
-    )
-
-
-def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant=None) -> dict:
-    """Eq. 24 of the paper's run on ``plant`` (default: the exported model): the
-    simulator's controller, the program's loop in double, float32 and CircuitPython's
-    30-bit floats, and with the PWM duty quantisation; and the MicroPython step against
-    CPython's on the simulated trace. With a ``plant`` other than the model, also the
-    simulator's controller with the exact model (``iae_exact_model``)."""
-    from .micropython import unavailable_reason
-
-    s = scenario_for(spec, plant)
-
-    def simulate_scenario(sc, seed):
-        """The general engine's run of ``sc`` under the exported controller (interpreted;
-        smc and ctc-rfpt replace the scenario's CTC, with the scenario's controller model)."""
-        pl, c, ref, run, sens, dist = general_engine_records(sc)
-        if spec.controller in ("smc", "ctc-rfpt"):
-            from .program import FRAMES
-
-            p, s0 = replace(spec, params=sc.controller_model).controller_arrays()
-            c = SystemController(FRAMES[spec.controller], p, np.array(s0, float), spec.Ts, name=spec.controller)
-        return simulate_system(pl, c, ref, run, sens, dist, seed=seed, backend="python")
-
-    nat = simulate_scenario(s, seed=seed)
-    out = {
-        "scenario": {
-            "controller": spec.controller,
-            "lambda": s.lam if spec.controller != "pid-ff" else None,
-            "actuator": s.plant.actuator,
-            "seed": seed,
-            "metric_window": list(s.metric_window),
-        },
-        "iae_simulator": nat.metrics["iae"],
-    }
-    if plant is not None:
-        out["iae_exact_model"] = simulate_scenario(s.replace(model=None), seed=seed).metrics["iae"]
-    for number in ("float64", "float32", "float30"):
-        out[f"iae_board_{number}"] = closed_loop(src, s, seed=seed, number=number)[2]
-    out["iae_board_duty_quantized"] = closed_loop(src, s, seed=seed, duty_quantized=True)[2]
-    why = unavailable_reason() if micropython else "not requested"
-    if why is None:
-        ns = load_program(src)
-        k0 = int(math.ceil(s.t_control / s.period - 1e-9))
-        names = ("alpha_meas", "alpha_meas_rate", "alpha_ref", "alpha_ref_d", "alpha_ref_dd")
-        rows = np.column_stack([nat[n][k0:] for n in names])
-        st = list(ns["CTRL_STATE0"])
-        u_cpy = np.array([ns["CONTROLLER_STEP"](st, ns["CTRL_PARAMS"], *map(float, r)) for r in rows])
-        u_mpy = micropython_steps(src, rows)
-        out["micropython_steps"] = len(rows)
-        out["micropython_max_rel_diff"] = float(np.max(np.abs(u_mpy - u_cpy)) / np.max(np.abs(u_cpy)))
-    else:
-        out["micropython"] = f"not run: {why}"
-    return out

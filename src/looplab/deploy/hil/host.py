@@ -1,14 +1,15 @@
 """The controller side of a HIL run: looplab's controller kernel against a serial port.
 
 :class:`HostCore` holds the controller without input/output: it is handed bytes and a
-time and returns frames. Its records are the general engine's
-(:func:`looplab.plants.birotor.system.general_engine_records`: the scenario's controller
-kernel, its reference schedule through the four-lag smoother, the loop's limits). Per
-MEASUREMENT k it runs the engine's controller frame
+time and returns frames. Its records are the general engine's, of any plant with one
+output and one input (a :class:`~looplab.deploy.hil.case.RigCase`: the controller kernel,
+the reference, the loop's limits; :func:`~looplab.deploy.hil.case.case_for` makes one of a
+registered or user plant). Per MEASUREMENT k it runs the engine's controller frame
 (:func:`looplab.engine.frame.controller_frame`: the rate by difference over the
 measurement gap, the reference, the limit check on the measurement, the controller
-kernel, saturation to the plant's command limits), splits the command (Fig. 4) and
-answers COMMAND k. A missing tick advances the reference
+kernel, saturation to the plant's command limits), splits the command (the case's
+actuator: the birotor's Fig. 4, any other plant's the command itself) and answers
+COMMAND k. A missing tick advances the reference
 (:func:`~looplab.engine.frame.frame_skip`), so the next rate spans the gap. So a
 fault-free run computes what :func:`looplab.engine.mimo.simulate_system` computes for the
 same measurements, bit for bit.
@@ -56,10 +57,8 @@ from ...engine.frame import (
     frame_skip,
 )
 from ...engine.mimo import pack
-from ...plants.birotor.model import distribute
-from ...plants.birotor.setup import BirotorScenario
-from ...plants.birotor.system import general_engine_records
 from . import protocol as P
+from .case import RigCase
 
 HELLO_INTERVAL = 0.1  # s between HELLO retries
 HELLO_TRIES = 20
@@ -69,9 +68,9 @@ SIGNALS = ("ref", "ref_d", "ref_dd", "y", "y_meas", "v_est", "u", "u1", "u2")
 
 @dataclass
 class HilResult:
-    """A recorded HIL run (the layout of :class:`looplab.engine.result.SimResult`).
+    """A recorded HIL run (signals by name, as a simulation's result).
 
-    ``signals``: ``ref, ref_d, ref_dd, y`` (the rig's true angle, NaN on hardware),
+    ``signals``: ``ref, ref_d, ref_dd, y`` (the rig's true output, NaN on hardware),
     ``y_meas, v_est, u`` (the command sent), ``u1, u2`` and the integer ``cmd_flags``,
     ``meas_flags`` (``protocol.CF_*``, ``MF_*``); a tick without a measurement has NaN
     measurements. ``events`` is the fault log, ``metrics`` has ``iae`` (Eq. 24 over
@@ -98,32 +97,35 @@ class HilResult:
 
 
 class HostCore:
-    """The controller of ``scenario`` (its ``plant`` is the controller's model and limits)
-    as a HIL host. ``grace``: fraction of a period a measurement may be late."""
+    """The controller of ``case`` (a :class:`~looplab.deploy.hil.case.RigCase`, or the six
+    records ``(plant, ctrl, ref, run, sensors, dist)``; its plant is the controller's model
+    and limits) as a HIL host. ``grace``: fraction of a period a measurement may be late."""
 
     def __init__(
         self,
-        scenario: BirotorScenario,
+        case,
         grace: float = 0.5,
         disconnect_s: float = 0.5,
         lockstep_disconnect_s: float = 5.0,
         session: int | None = None,
         hold_periods: int = 0,
     ):
-        if scenario.reference == "chirp":
-            raise ValueError("reference='chirp': hil run supports the schedule references (paper, steps)")
-        plant, ctrl, ref, run, sensors, dist = general_engine_records(scenario)
+        if not isinstance(case, RigCase):
+            case = RigCase(*case)
+        plant, ctrl, ref, run, sensors, dist = case.records
         # the engine's own packing: its period count, start of control, limits, metric window
         pk = pack(plant, ctrl, ref, run, sensors, dist)
-        self.scenario = scenario
+        self.case = case
         self.ts = ctrl.Ts
         self.n = int(pk.cfg[K.C_NCTRL])
         self.kstart = int(pk.cfg[K.C_KSTART])
         self.window = (float(pk.cfg[K.C_M0]), float(pk.cfg[K.C_M1]))
         (_, _, _, _, self.umin, self.umax_v, _, _, self.ylim, _, self.vsrc) = pk.shared
-        self.umax = float(plant.u_max[0])  # the rotors' range (Fig. 4), as the rig announces it
+        self.umax = float(plant.u_max[0])  # the actuator's range, as the rig announces it
         self.y_limit = float(plant.y_limit[0])
-        self.u_lowest = scenario.controller_model.u_lowest
+        self.y_name, self.y_unit = plant.outputs[0], plant.units.get(plant.outputs[0], "")
+        self.u_lowest = float(case.actuator.u_lowest)
+        self.split = case.actuator.split
         self.step = ctrl.step
         self.cp = np.asarray(ctrl.params, float)
         self.cs = np.array(ctrl.state0, dtype=float)
@@ -131,12 +133,7 @@ class HostCore:
         self.rp = np.asarray(ref.params, float)
         self.rs = np.array(ref.state0, dtype=float)
         self.ctrl_name = ctrl.name
-        sc = scenario
-        self.ctrl_info = dict(ctrl.info) or (
-            {"lambda": sc.lam, "inverse_gain": sc.inverse_gain}
-            if sc.controller == "ctc"
-            else {"kp": sc.pid.kp, "ki": sc.pid.ki, "kd": sc.pid.kd, "td": sc.pid.td}
-        )
+        self.ctrl_info = dict(ctrl.info)
         # the controller frame's arrays (looplab.engine.frame), one output and one input
         self.fs = np.zeros(N_FS + 1)
         self.fr = np.zeros((N_FRAME, 1))
@@ -157,21 +154,21 @@ class HostCore:
         self.parser = P.Parser()
         self.seq = 0
         self.rx_seqs: list[int] = []
-        self.last_rx_seq = None
+        self.last_rx_seq: int | None = None
         self.state = "new"  # new | handshake | running | done
-        self.status = None
+        self.status: str | None = None
         self.timed = True
         self.events: list[dict] = []
         self.rec = {name: np.full(self.n, np.nan) for name in SIGNALS}
         self.rec["cmd_flags"] = np.zeros(self.n, dtype=np.int64)
         self.rec["meas_flags"] = np.zeros(self.n, dtype=np.int64)
         self.expected = 0
-        self.k_last = None
-        self.r_last = None
+        self.k_last: int | None = None
+        self.r_last: float = 0.0  # set when the run starts
         self.u_last = 0.0
         self.misses = 0
         self.seen_errors = 0
-        self.rig_params = None
+        self.rig_params: P.Params | None = None
 
     # -- helpers ---------------------------------------------------------------------
     def _send(self, msg) -> bytes:
@@ -183,7 +180,7 @@ class HostCore:
         self.events.append({"t": round(now, 6), "tick": tick, "event": kind, **detail})
 
     def _command(self, k, u, flags) -> bytes:
-        u1, u2 = distribute(u, self.u_lowest, self.umax)
+        u1, u2 = self.split(u, self.u_lowest, self.umax)
         self.rec["u"][k], self.rec["u1"][k], self.rec["u2"][k] = u, u1, u2
         if k == self.n - 1:
             flags |= P.CF_END
@@ -409,7 +406,7 @@ class HostCore:
         self.k_last, self.r_last, self.expected = k, now, k + 1
         if fault != FAULT_NONE:
             if fault == FAULT_LIMIT:
-                what = f"|alpha|={abs(ym):.1f} deg beyond {self.y_limit:g}"
+                what = f"|{self.y_name}|={abs(ym):.1f} {self.y_unit} beyond {self.y_limit:g}".replace("  ", " ")
             else:
                 what = f"u={float(self.u_raw[0])!r}"
             self._event(now, "diverged", tick=k, detail=what + ": safe output")
@@ -454,7 +451,9 @@ class HostCore:
             "iae_partial": iae,
             "ise": M.ise(t, e, t0, t1) if n_win >= 2 else None,
             "max_abs_error": M.max_abs(t, e, t0, t1) if n_win >= 2 else None,
-            "iae_on": "true angle (simulated rig)" if use_true else "measured angle",
+            "iae_on": f"true {self.case.output_word} (simulated rig)"
+            if use_true
+            else f"measured {self.case.output_word}",
             "coverage": float(np.count_nonzero(have & win) / n_win) if n_win else 0.0,
             "ticks_commanded": ticks,
             "ticks_held": hold,
@@ -480,9 +479,9 @@ class HostCore:
             "controller": self.ctrl_name,
             "Ts": self.ts,
             **self.ctrl_info,
-            "scenario": self.scenario.describe(),
+            "scenario": dict(self.case.describe),
             "lockstep": not self.timed,
-            "parameters": self.scenario.controller_model.as_dict(),
+            "parameters": dict(self.case.parameters),
         }
         return HilResult(t, sig, met, list(self.events), meta)
 

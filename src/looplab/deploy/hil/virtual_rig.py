@@ -1,20 +1,21 @@
-"""The simulated testbed as a serial device: the plant side of a HIL run.
+"""The simulated plant as a serial device: the plant side of a HIL run.
 
 :class:`RigCore` is the rig without input/output (it is handed bytes and a time and
 returns frames), so the same code serves a pseudo-terminal in real time, in lock-step,
-or an in-process link on a virtual clock. Its plant is the general engine's: the
-birotor's plant record (:func:`looplab.plants.birotor.system.general_engine_records`)
-stepped by :class:`looplab.engine.stepper.PlantStepper` (the engine's sensor kernel, its
-dead-time history and :func:`looplab.engine.mimo_loop.plant_period_mimo`). Per tick ``k``
-it samples the angle and sends MEASUREMENT k; the COMMAND for tick k enters the dead-time
-history and the plant is integrated over ``[k Ts, (k+1) Ts)`` before MEASUREMENT k+1:
-the order of the engine's loop, so a fault-free lock-step run reproduces
-:func:`looplab.engine.mimo.simulate_system` of the same scenario.
+or an in-process link on a virtual clock. Its plant is any general-engine plant record
+with one output and one input (:class:`looplab.engine.system.SystemPlant`: a registered
+plant's, a user's ``from_function``/``from_lti`` plant, the birotor's) stepped by
+:class:`looplab.engine.stepper.PlantStepper` (the engine's sensor kernel, its dead-time
+history and :func:`looplab.engine.mimo_loop.plant_period_mimo`). Per tick ``k`` it samples
+the output and sends MEASUREMENT k; the COMMAND for tick k enters the dead-time history and
+the plant is integrated over ``[k Ts, (k+1) Ts)`` before MEASUREMENT k+1: the order of the
+engine's loop, so a fault-free lock-step run reproduces
+:func:`looplab.engine.mimo.simulate_system` of the same records.
 
 Watchdog (the board's own): a command that has not arrived when the rig closes its
 tick is *missing*; the first missing command holds the previous output, the second
-and later ones apply the safe output u = 0 (both rotors at u_lowest), so the rotors
-are idle at most two periods after commands stop.
+and later ones apply the safe output u = 0, so the actuator is idle at most two periods
+after commands stop.
 """
 
 from __future__ import annotations
@@ -25,14 +26,11 @@ import sys
 import time
 
 from ...engine.stepper import PlantStepper
-from ...engine.system import Disturbances
-from ...plants.birotor.model import TABLE2, BirotorParams, distribute
-from ...plants.birotor.setup import PAPER_SIGMA, BirotorScenario
-from ...plants.birotor.system import general_engine_records
+from ...engine.system import Disturbances, Run, Sensors, SystemPlant
 from . import protocol as P
+from .case import Actuator
 
 HOLD_PERIODS = 1  # missing commands answered by holding before the safe output
-CTC_PERIOD = 0.016  # s, a period to validate the plant with before a HELLO names the run's
 
 
 class RigCore:
@@ -40,55 +38,64 @@ class RigCore:
 
     Parameters
     ----------
-    params : BirotorParams
-        The simulated plant.
+    plant : SystemPlant
+        The simulated plant (one output, one input), its initial state ``x0``.
     seed : int
         Sensor-noise seed: the general engine's stream of that seed (looplab.core.pcg64).
-    sigma, oversample, quantization : float, int, float
-        Sensor as in :class:`looplab.plants.birotor.setup.BirotorScenario`.
-    inner_step, integrator, alpha0 : float, str, float
-        Plant integration as in the scenario.
+    sensors : Sensors
+        The sensor (noise per reading, readings per period, quantisation).
+    inner_step : float or None
+        Integration step (the substeps per period follow from the period a HELLO names);
+        None: ``substeps`` per period.
+    substeps, integrator
+        Plant integration as in :class:`looplab.engine.system.Run`.
     lockstep : bool
         Announced to the host: the rig waits for each command (the driver's choice).
+    actuator : Actuator
+        How a command splits into the two values COMMAND carries (checked), and the floor
+        PARAMS announces.
     """
 
     def __init__(
         self,
-        params: BirotorParams = TABLE2,
+        plant: SystemPlant,
         seed: int = 0,
-        sigma: float = PAPER_SIGMA,
-        oversample: int = 1,
-        quantization: float = 0.0,
-        inner_step: float = 0.004,
+        sensors: Sensors = Sensors(),
+        inner_step: float | None = None,
+        substeps: int = 1,
         integrator: str = "rk4",
-        alpha0: float = 0.0,
         lockstep: bool = False,
+        actuator: Actuator = Actuator(),
     ):
-        self.params = params
+        if not isinstance(plant, SystemPlant):
+            raise TypeError(f"plant: a SystemPlant, got {type(plant).__name__}")
+        if len(plant.outputs) != 1 or len(plant.inputs) != 1:
+            raise ValueError(
+                f"plant {plant.name}: {len(plant.outputs)} output(s) and {len(plant.inputs)} input(s); the HIL "
+                "link carries one measurement and one command per period"
+            )
+        self.plant = plant
         self.seed = seed
-        self.opts = dict(
-            sigma=sigma,
-            oversample=oversample,
-            quantization=quantization,
-            inner_step=inner_step,
-            integrator=integrator,
-            alpha0=alpha0,
-        )
-        # validate now, not at the first HELLO (the general engine's plant record refuses what
-        # it cannot run)
-        general_engine_records(BirotorScenario(plant=params, **self._scenario_opts(CTC_PERIOD, 1)))
+        self.sensors = sensors
+        self.inner_step = inner_step
+        self.substeps = substeps
+        self.integrator = integrator
+        self.umax = float(plant.u_max[0])
+        self.u_lowest = float(actuator.u_lowest)
+        self.split = actuator.split
         self.lockstep = lockstep
         self.parser = P.Parser()
         self.seq = 0
         self.state = "idle"  # idle | running | done
-        self.session = None
+        self.session: int | None = None
         self.events: list[dict] = []
         self.runs = 0
 
     # -- helpers ---------------------------------------------------------------------
-    def _scenario_opts(self, ts, n):
-        # a scenario only for its plant records: control from t = 0 (the rig has no start-up)
-        return dict(Ts=ts, duration=max(n, 1) * ts, t_control=0.0, **self.opts)
+    def _run(self, ts, n) -> Run:
+        # control from t = 0 (the rig has no start-up); only the integration matters here
+        sub = max(1, int(round(ts / self.inner_step))) if self.inner_step else self.substeps
+        return Run(duration=max(n, 1) * ts, substeps=sub, integrator=self.integrator, t_control=0.0)
 
     def _send(self, msg) -> bytes:
         f = P.encode(msg, self.seq)
@@ -104,13 +111,10 @@ class RigCore:
             self._event(now, "hello_rejected", detail=f"period {ts!r} s outside [1e-4, 1]")
             return []
         n = int(hello.n_ticks)
-        sc = BirotorScenario(plant=self.params, **self._scenario_opts(ts, n))
-        plant, _, _, run, sensors, _ = general_engine_records(sc)
         self.ts = ts
         self.n = n
-        self.umax = float(plant.u_max[0])
         # the general engine's plant, one lane, stepped by this rig (no disturbance input driven)
-        self.stepper = PlantStepper(plant, run, ts, sensors, seed=self.seed, dist=Disturbances())
+        self.stepper = PlantStepper(self.plant, self._run(ts, n), ts, self.sensors, seed=self.seed, dist=Disturbances())
         self.k = 0  # the tick whose measurement is out and whose command is awaited
         self.t0 = now
         self.cmds: dict[int, P.Command] = {}
@@ -119,13 +123,13 @@ class RigCore:
         self.last_u = 0.0
         self.applied: list[tuple[int, float, float, float]] = []  # (tick, u, u1, u2)
         self.measured: list[tuple[int, float, float]] = []  # (tick, measured, true angle)
-        self.meas_sent_at = None
+        self.meas_sent_at: float | None = None
         self.session = hello.session
         self.state = "running"
         self.runs += 1
         self._event(now, "run_started", session=hello.session, ts=ts, n_ticks=n)
         flags = P.PF_LOCKSTEP if self.lockstep else 0
-        return [self._send(P.Params(hello.session, ts, self.params.u_lowest, self.params.u_max, n, flags))]
+        return [self._send(P.Params(hello.session, ts, self.u_lowest, self.umax, n, flags))]
 
     # -- the driver's interface ------------------------------------------------------
     def next_tick_time(self):
@@ -145,9 +149,7 @@ class RigCore:
             if isinstance(m, P.Hello):
                 if self.state == "running" and m.session == self.session:
                     flags = P.PF_LOCKSTEP if self.lockstep else 0
-                    out.append(
-                        self._send(P.Params(m.session, self.ts, self.params.u_lowest, self.params.u_max, self.n, flags))
-                    )
+                    out.append(self._send(P.Params(m.session, self.ts, self.u_lowest, self.umax, self.n, flags)))
                 else:
                     out += self._start(m, now)
             elif isinstance(m, P.Bye):
@@ -174,7 +176,7 @@ class RigCore:
             return
         ok = math.isfinite(c.u) and abs(c.u) <= self.umax * (1 + 1e-12)
         if ok:
-            e1, e2 = distribute(c.u, self.params.u_lowest, self.umax)
+            e1, e2 = self.split(c.u, self.u_lowest, self.umax)
             ok = abs(e1 - c.u1) <= 1e-12 and abs(e2 - c.u2) <= 1e-12
         if not ok:
             self.flags |= P.MF_CMD_BAD
@@ -185,7 +187,7 @@ class RigCore:
                 u=c.u,
                 u1=c.u1,
                 u2=c.u2,
-                detail=f"outside +-u_max={self.umax} or not the Fig. 4 split",
+                detail=f"outside +-u_max={self.umax} or not the actuator's split",
             )
             return
         self.cmds[c.tick] = c
@@ -219,7 +221,7 @@ class RigCore:
             uc = min(max(u, -self.umax), self.umax)
             self.last_u = uc
             self.stepper.command(k, [uc])
-            u1, u2 = distribute(uc, self.params.u_lowest, self.umax)
+            u1, u2 = self.split(uc, self.u_lowest, self.umax)
             self.applied.append((k, uc, u1, u2))
             ok = self.stepper.advance(k)
             self.k = k + 1

@@ -3,16 +3,17 @@
 Its own controllers, the CTC and the PID-FF of the paper and the sliding mode (Eq. 13)
 and the CTC with the RFPT block of :mod:`.beyond`, run the paper's set-up (the smoother
 that follows the measurement during the start-up, Eq. 24 over 5-85 s) on the general
-engine, in the single-output records of :mod:`looplab.engine.simulate`: ``looplab simulate birotor
+engine (:func:`looplab.plants.birotor.system.general_engine_records`): ``looplab simulate birotor
 --controller smc --set k=520`` gives the numbers of ``looplab birotor simulate
---controller smc --k 520``. The generic controllers (``pi``, ``pid``) run it on the
-general engine through :mod:`.system`.
+--controller smc --k 520``. The generic controllers (``pi``, ``pid``) run it through
+:func:`looplab.plants.birotor.system.birotor_system`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from ...core.params import param, validate
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE
 from .model import INVERSE_GAINS, TABLE2, BirotorParams
@@ -37,15 +38,18 @@ class CTCParams:
         Reading of Eq. 23: ``consistent`` 2/(A L) or ``printed`` 2L/A.
     """
 
-    lam: float = 2.25
-    inverse_gain: str = "consistent"
+    lam: float = param(2.25, "1/s", gt=0)
+    inverse_gain: str = param("consistent", choices=INVERSE_GAINS)
+
+    def __post_init__(self):
+        validate(self)
 
 
 class _Own(ControllerModel):
     plants = ("birotor",)
 
     def build(self, params, plant, Ts):
-        raise ValueError(f"controller {self.name!r} runs on the birotor's own loop (looplab.plants.birotor.setup)")
+        raise ValueError(f"controller {self.name!r} runs on the birotor's own loop (looplab.plants.birotor.system)")
 
 
 class CTC(_Own):
@@ -70,7 +74,7 @@ class SMCSettings(SMCParams):
     """:class:`~looplab.plants.birotor.smc.SMCParams` and ``inverse_gain``, the reading of
     Eq. 23 (as the CTC's: ``consistent`` or ``printed``)."""
 
-    inverse_gain: str = "consistent"
+    inverse_gain: str = param("consistent", choices=INVERSE_GAINS)
 
     def __post_init__(self):
         super().__post_init__()
@@ -82,7 +86,7 @@ class CTCRFPTSettings(RFPTParams):
     """:class:`~looplab.plants.birotor.rfpt.RFPTParams` and ``inverse_gain``, the reading of
     Eq. 23 (as the CTC's: ``consistent`` or ``printed``)."""
 
-    inverse_gain: str = "consistent"
+    inverse_gain: str = param("consistent", choices=INVERSE_GAINS)
 
     def __post_init__(self):
         super().__post_init__()
@@ -142,6 +146,41 @@ class Birotor(PlantModel):
             return gains
         return {}
 
+    #: why ``looplab analyze`` cannot linearise the loop under one of the own controllers
+    #: (:func:`looplab.analysis.frequency.analyze_loop` reads it)
+    not_linearisable = {
+        "ctc-rfpt": (
+            "its RFPT block keeps the last 32 periods of deformed, desired and command values in a ring "
+            "buffer indexed by a period counter that grows every step, so one period's Jacobian is a "
+            "different state map each period (a time-varying realisation of the lag), not an LTI model "
+            "of the controller; what works instead: 'looplab analyze birotor --controller ctc --set lam=...' "
+            "for the CTC under the block (near the fixed point the block only corrects the response error), "
+            "and 'looplab birotor simulate --controller ctc-rfpt' for the loop itself"
+        ),
+    }
+
+    def analysis_controller(self, controller, cparams, scenario: Scenario):
+        """The own controller as its loop runs it, for ``looplab analyze`` (None for a generic
+        one: its ``build``): the CTC's frame kernel on the controller's model (Table 2, not
+        the plant's parameters), the PID-FF and the SMC through their general records."""
+        if controller.name == "ctc":
+            import numpy as np
+
+            from ...engine.system import SystemController
+            from .ctc import N_STATE, ctc_params
+            from .system import ctc_frame
+
+            p = ctc_params(cparams.lam, TABLE2, scenario.Ts, cparams.inverse_gain)
+            return SystemController(ctc_frame, p, np.zeros(N_STATE), scenario.Ts, name="ctc")
+        if controller.name in ("pid-ff", "smc"):
+            from dataclasses import replace
+
+            from .beyond import build_with
+
+            bs = self._scenario(self.Params(), controller, cparams, scenario)
+            return replace(build_with(bs, _spec(controller, cparams))[1], name=controller.name, info={})
+        return None
+
     def _scenario(self, params, controller, cparams, s: Scenario):
         from .setup import BirotorScenario
 
@@ -176,31 +215,27 @@ class Birotor(PlantModel):
     def simulate(self, params, controller, cparams, scenario, seed=0, backend="numba"):
         if controller.name not in self.controllers:
             return super().simulate(params, controller, cparams, scenario, seed=seed, backend=backend)
+        from .beyond import simulate_with
+
         s = self._scenario(params, controller, cparams, scenario)
-        if controller.name in _BEYOND:
-            from .beyond import simulate_with
+        return simulate_with(s, _spec(controller, cparams), seed=seed, backend=backend)
 
-            r = simulate_with(s, _spec(controller, cparams), seed=seed, backend=backend)
-        else:
-            from .setup import simulate
-
-            r = simulate(s, seed=seed, backend=backend)
-        # the general engine's per-output figures, so that 'looplab simulate' prints Eq. 24
-        m = r.metrics
-        m["outputs"] = {"y": {k: m[k] for k in ("iae", "ise", "max_abs_error")}}
-        return r
-
-    def batch(self, points, seeds, backend="numba"):
+    def batch(self, points, seeds, backend="numba", chunk=None, scheduler=None):
         if all(c.name not in self.controllers for _, c, _, _ in points):
-            return super().batch(points, seeds, backend)
+            return super().batch(points, seeds, backend, chunk, scheduler)
         if any(c.name not in self.controllers for _, c, _, _ in points):
             raise ValueError("birotor: a sweep mixes the own and the generic controllers")
-        from ...engine.batch import run_metrics
+        from ...engine.mimo import run_system_metrics
         from .beyond import jobs_with
 
         seeds = list(seeds)
         jobs = [j for pt in points for j in jobs_with(self._scenario(*pt), _spec(pt[1], pt[2]), seeds)]
-        flat = run_metrics(jobs, backend=backend)
+        if scheduler is not None:
+            from ...engine.distributed import DEFAULT_CHUNK, run_system_metrics_distributed
+
+            flat = run_system_metrics_distributed(jobs, scheduler, backend=backend, chunk=chunk or DEFAULT_CHUNK)
+        else:
+            flat = run_system_metrics(jobs, backend=backend, chunk=chunk)
         n = len(seeds)
         return [flat[i * n : (i + 1) * n] for i in range(len(points))]
 

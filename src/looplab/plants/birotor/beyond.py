@@ -1,24 +1,27 @@
 """The birotor's controllers beyond the paper's experiments: the sliding mode of Eq. 13
 (:mod:`looplab.plants.birotor.smc`) and the CTC with the RFPT block
-(:mod:`looplab.plants.birotor.rfpt`), in the flagship's single-output records.
+(:mod:`looplab.plants.birotor.rfpt`), on the general engine.
 
-Each parameter record knows how to build its engine controller (:meth:`record`), so a
-scenario runs any of them without a string dispatch in the set-up: the set-up's records
-for the CTC are built, and the controller record is swapped (the CTC's period, start-up,
-smoother, saturation and Eq. 24 window stay). ``BEYOND`` names them for the CLI.
+Each parameter record knows how to build its engine controller (:meth:`record`, a
+:class:`~looplab.engine.system.SystemController`), so a scenario runs any of them without a
+string dispatch in the set-up: the general records of the CTC's scenario are built, and the
+controller record is swapped (the CTC's period, start-up, smoother, saturation and Eq. 24
+window stay). ``BEYOND`` names them for the CLI; :data:`OPTIONS` maps the options of
+``looplab birotor simulate`` onto the registry's settings.
 """
 
 from __future__ import annotations
 
-from dataclasses import fields, replace
+from dataclasses import fields
 
 import numpy as np
 
-from ...engine.simulate import simulate as engine_simulate
-from ...engine.spec import Controller
+from ...engine.system import SystemController
 from . import presets, rfpt, smc
 from .model import BirotorParams
-from .setup import BirotorScenario, build
+from .setup import BirotorScenario
+from .setup import simulate as simulate_scenario
+from .system import ctc_rfpt_frame, general_engine_records, smc_frame
 
 
 class SMC(smc.SMCParams):
@@ -26,9 +29,9 @@ class SMC(smc.SMCParams):
 
     name = "smc"
 
-    def record(self, model: BirotorParams, Ts: float, reading: str = "consistent") -> Controller:
-        return Controller(
-            smc.smc_step,
+    def record(self, model: BirotorParams, Ts: float, reading: str = "consistent") -> SystemController:
+        return SystemController(
+            smc_frame,
             smc.smc_params(self, model, Ts, reading),
             np.zeros(smc.N_STATE),
             Ts,
@@ -42,10 +45,10 @@ class CTCRFPT(rfpt.RFPTParams):
 
     name = "ctc-rfpt"
 
-    def record(self, model: BirotorParams, Ts: float, reading: str = "consistent") -> Controller:
+    def record(self, model: BirotorParams, Ts: float, reading: str = "consistent") -> SystemController:
         info = {f.name: getattr(self, f.name) for f in fields(self)}
-        return Controller(
-            rfpt.ctc_rfpt_step,
+        return SystemController(
+            ctc_rfpt_frame,
             rfpt.rfpt_params(self, model, Ts, reading),
             np.zeros(rfpt.N_STATE),
             Ts,
@@ -59,26 +62,39 @@ BEYOND = {"smc": SMC, "ctc-rfpt": CTCRFPT}
 
 
 def build_with(s: BirotorScenario, spec):
-    """The engine records of scenario ``s`` run by the controller ``spec`` (an
-    :class:`SMC` or :class:`CTCRFPT`; None: the scenario's own controller)."""
-    if spec is None:
-        return build(s)
-    plant, _, ref, loop, sensor, dist = build(s.replace(controller="ctc"))
-    return plant, spec.record(s.controller_model, s.Ts, s.inverse_gain), ref, loop, sensor, dist
+    """The general engine's records of scenario ``s`` run by the controller ``spec`` (an
+    :class:`SMC` or :class:`CTCRFPT` on the CTC's scenario; None: the scenario's own
+    controller): :func:`looplab.plants.birotor.system.general_engine_records`."""
+    return general_engine_records(s, spec)
 
 
 def simulate_with(s: BirotorScenario, spec, seed=0, backend="python", record=True, decimate=1):
     """:func:`looplab.plants.birotor.setup.simulate` with the controller ``spec``."""
-    plant, ctrl, ref, loop, sensor, dist = build_with(s, spec)
-    loop = replace(loop, record=record, decimate=decimate)
-    meta = {"scenario": s.describe(), "seed": seed, "controller": ctrl.name, "controller_params": ctrl.info}
-    return engine_simulate(plant, ctrl, ref, loop, sensor, dist, seed=seed, backend=backend, meta=meta)
+    return simulate_scenario(s, seed=seed, backend=backend, record=record, decimate=decimate, spec=spec)
 
 
 def jobs_with(s: BirotorScenario, spec, seeds):
-    """Batch jobs (:func:`looplab.engine.batch.run_metrics`) of ``s`` under ``spec``, one per seed."""
+    """General batch jobs (:func:`looplab.engine.mimo.run_system_metrics`) of ``s`` under
+    ``spec``, one per seed."""
     rec = build_with(s, spec)
     return [(*rec, seed) for seed in seeds]
+
+
+#: the options of ``looplab birotor simulate`` (argparse ``dest``, option) for each setting of
+#: the controllers here (the registry's names, ``looplab simulate birotor --set NAME=VALUE``)
+OPTIONS = {
+    "smc": {"lam": ("lam", "--lambda"), "k": ("k", "--k"), "w": ("w", "--w")},
+    "ctc-rfpt": {
+        "lam": ("lam", "--lambda"),
+        "k_c": ("rfpt_kc", "--rfpt-kc"),
+        "b_c": ("rfpt_bc", "--rfpt-bc"),
+        "a_c": ("rfpt_ac", "--rfpt-ac"),
+        "sigmoid": ("rfpt_sigmoid", "--rfpt-sigmoid"),
+        "t_acc": ("rfpt_t_acc", "--rfpt-t-acc"),
+        "pairing": ("rfpt_pairing", "--rfpt-pairing"),
+        "lag": ("rfpt_lag", "--rfpt-lag"),
+    },
+}
 
 
 def add_options(p) -> None:
@@ -126,28 +142,26 @@ def pid_gains_from_args(args):
     return presets.pid_ff_gains(name or "table3")
 
 
+def settings_from_args(args) -> dict:
+    """The registry's settings (``looplab simulate birotor --set NAME=VALUE``) of the
+    ``looplab birotor simulate`` options of ``args.controller`` (:data:`OPTIONS`); empty for
+    the controllers not of this module."""
+    table = OPTIONS.get(getattr(args, "controller", None), {})
+    return {name: getattr(args, dest) for name, (dest, _) in table.items()}
+
+
 def spec_from_args(args):
     """The controller record of ``args.controller`` if it is one of :data:`BEYOND`, else
     None; a bad value raises ValueError naming the option (before any work)."""
     name = getattr(args, "controller", None)
     if name not in BEYOND:
         return None
-    try:
-        if name == "smc":
-            return SMC(lam=args.lam, k=args.k, w=args.w)
-        return CTCRFPT(
-            lam=args.lam,
-            k_c=args.rfpt_kc,
-            b_c=args.rfpt_bc,
-            a_c=args.rfpt_ac,
-            sigmoid=args.rfpt_sigmoid,
-            t_acc=args.rfpt_t_acc,
-            pairing=args.rfpt_pairing,
-            lag=args.rfpt_lag,
-        )
-    except ValueError as exc:
-        field = str(exc).split("=", 1)[0]
-        opt = {"k": "--k", "w": "--w", "lam": "--lambda"}.get(
-            field, "--rfpt-" + field.replace("_", "-").replace("k-c", "kc").replace("b-c", "bc").replace("a-c", "ac")
-        )
-        raise ValueError(f"{opt}: {exc}") from None
+    record = BEYOND[name]
+    settings = settings_from_args(args)
+    # each setting alone on the defaults first: the error names its option
+    for field, (_, option) in OPTIONS[name].items():
+        try:
+            record(**{field: settings[field]})
+        except ValueError as exc:
+            raise ValueError(f"{option}: {exc}") from None
+    return record(**settings)

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.params import param, validate
 
 DEG = math.pi / 180.0
 
@@ -70,38 +71,26 @@ class BirotorParams:
         1/(1 + t_rise s)) or ``"taylor"`` (literal u(t-tau) - t_rise du/dt(t-tau)).
     """
 
-    theta: float = 0.0294
-    d: float = 5.3e-7
-    tau: float = 0.08
-    t_rise: float = 0.1578
-    L: float = 0.6
-    m: float = 0.51
-    A: float = 2296.2
-    c0: float = 2.390e-5
-    c1: float = 5.878e-6
-    c2: float = 4.102e-8
-    c3: float = 5.477e-10
-    c4: float = -1.119e-11
-    u_lowest: float = 1.3e-4
-    u_max: float = 6e-4
-    actuator: str = "delay"  # the reading that reproduces the most claims (docs/birotor-reproduction.md)
+    theta: float = param(0.0294, "kg m^2", gt=0)
+    d: float = param(5.3e-7, "N m s/deg", ge=0)
+    tau: float = param(0.08, "s", ge=0)
+    t_rise: float = param(0.1578, "s", ge=0)
+    L: float = param(0.6, "m", gt=0)
+    m: float = param(0.51, "kg", ge=0)
+    A: float = param(2296.2, "N/s", gt=0)
+    c0: float = param(2.390e-5, "s")
+    c1: float = param(5.878e-6, "s/deg")
+    c2: float = param(4.102e-8, "s/deg^2")
+    c3: float = param(5.477e-10, "s/deg^3")
+    c4: float = param(-1.119e-11, "s/deg^4")
+    u_lowest: float = param(1.3e-4, "s", ge=0)
+    u_max: float = param(6e-4, "s", gt=0)
+    # the reading that reproduces the most claims (docs/birotor-reproduction.md)
+    actuator: str = param("delay", choices=ACTUATORS)
     source: str = "Varga et al. 2021, Table 2"
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.name in ("actuator", "source"):
-                continue
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"{f.name}={v!r}: must be a finite number")
-        for name in ("theta", "L", "A", "u_max"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name}={getattr(self, name)!r}: must be > 0")
-        for name in ("tau", "t_rise", "d", "m", "u_lowest"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name}={getattr(self, name)!r}: must be >= 0")
-        if self.actuator not in ACTUATORS:
-            raise ValueError(f"actuator={self.actuator!r}: allowed {', '.join(ACTUATORS)}")
+        validate(self)  # the declared bounds; the cross-field check follows
         if self.actuator == "lag" and self.t_rise <= 0:
             raise ValueError("t_rise=0: the lag actuator needs t_rise > 0")
 

@@ -5,7 +5,7 @@ Why: the engine compiles one loop per controller kernel (the controller is inlin
 the loop, :func:`looplab.engine.mimo.loop_for`), plus one parallel batch kernel per
 loop. On a cold numba cache that is ~13 s of CPU per loop and ~3.5 s per batch kernel, and
 ``looplab reproduce birotor-compare --quick`` spent 68 of its 73 s compiling four of each.
-:func:`shared` gives a controller record whose step is :func:`any_step`: the four
+:func:`shared` gives a controller record whose step is :func:`any_frame`: the four
 controllers behind one branch on a code stored as the last parameter. A study whose runs
 all use it compiles one loop and one batch kernel.
 
@@ -23,44 +23,49 @@ from dataclasses import replace
 import numpy as np
 
 from ...core.kernel import kernel
-from ...engine.spec import Controller
+from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
+from ...engine.system import SystemController
 from .ctc import ctc_step
 from .pid_ff import pid_ff_step
 from .rfpt import ctc_rfpt_step
 from .smc import smc_step
+from .system import ctc_frame, ctc_rfpt_frame, pid_ff_frame, smc_frame
 
 K_CTC, K_PID_FF, K_SMC, K_CTC_RFPT = 0.0, 1.0, 2.0, 3.0
 
 
 @kernel
-def any_step(s, p, y, v, r, rd, rdd):
+def any_frame(s, p, frame, u):
     """The step of the controller whose code is ``p[-1]`` (:data:`CODES`), with ``s`` and
-    ``p`` as that controller's own (it reads only its leading parameters)."""
+    ``p`` as that controller's own (it reads only its leading parameters), behind the general
+    engine's controller signature."""
     code = p[p.shape[0] - 1]
+    y, v, r, rd, rdd = frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0]
     if code == K_CTC:
-        return ctc_step(s, p, y, v, r, rd, rdd)
-    if code == K_PID_FF:
-        return pid_ff_step(s, p, y, v, r, rd, rdd)
-    if code == K_SMC:
-        return smc_step(s, p, y, v, r, rd, rdd)
-    return ctc_rfpt_step(s, p, y, v, r, rd, rdd)
+        u[0] = ctc_step(s, p, y, v, r, rd, rdd)
+    elif code == K_PID_FF:
+        u[0] = pid_ff_step(s, p, y, v, r, rd, rdd)
+    elif code == K_SMC:
+        u[0] = smc_step(s, p, y, v, r, rd, rdd)
+    else:
+        u[0] = ctc_rfpt_step(s, p, y, v, r, rd, rdd)
 
 
-#: the controller kernels :func:`any_step` runs, by their code
-CODES = {id(ctc_step): K_CTC, id(pid_ff_step): K_PID_FF, id(smc_step): K_SMC, id(ctc_rfpt_step): K_CTC_RFPT}
+#: the controller kernels :func:`any_frame` runs, by their code
+CODES = {id(ctc_frame): K_CTC, id(pid_ff_frame): K_PID_FF, id(smc_frame): K_SMC, id(ctc_rfpt_frame): K_CTC_RFPT}
 
 
-def shared(ctrl: Controller) -> Controller:
-    """``ctrl`` run by :func:`any_step`: its parameters with the kernel's code appended."""
-    if ctrl.step is any_step:
+def shared(ctrl: SystemController) -> SystemController:
+    """``ctrl`` run by :func:`any_frame`: its parameters with the kernel's code appended."""
+    if ctrl.step is any_frame:
         return ctrl
     code = CODES.get(id(ctrl.step))
     if code is None:
         raise ValueError(f"controller {ctrl.name!r}: its step is not one of the birotor's controllers")
-    return replace(ctrl, step=any_step, params=np.append(np.asarray(ctrl.params, dtype=float), code))
+    return replace(ctrl, step=any_frame, params=np.append(np.asarray(ctrl.params, dtype=float), code))
 
 
 def shared_records(records):
-    """``(plant, ctrl, ref, loop, sensor, dist)`` with ``ctrl`` replaced by :func:`shared`."""
+    """``(plant, ctrl, ref, run, sensors, dist)`` with ``ctrl`` replaced by :func:`shared`."""
     plant, ctrl, *rest = records
     return (plant, shared(ctrl), *rest)

@@ -15,6 +15,7 @@ import numpy as np
 from ...controllers.pid import N_PARAMS as N_PID
 from ...controllers.pid import PID, pid_update
 from ...core.kernel import kernel
+from ...core.params import param, validate
 from .model import BirotorParams, static_curve
 
 F_C0 = N_PID  # static coefficients follow the PID parameters
@@ -40,12 +41,15 @@ class PIDFFGains:
         Where the gains come from.
     """
 
-    kp: float = 5.33e-6
-    ki: float = 1.50
-    kd: float = 0.37
-    td: float = 0.0079
-    Ts: float = 0.008
+    kp: float = param(5.33e-6, "s/deg")
+    ki: float = param(1.50, "1/s")
+    kd: float = param(0.37, "s")
+    td: float = param(0.0079, "s", ge=0)
+    Ts: float = param(0.008, "s", gt=0)
     source: str = "Varga et al. 2021, Table 3"
+
+    def __post_init__(self):
+        validate(self)
 
     def pid(self) -> PID:
         return PID(kp=self.kp, ki=self.ki, kd=self.kd, Ts=self.Ts, Tf=self.td, form="ideal")

@@ -64,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.params import param, validate
 from .ctc import inverse_gain
 from .model import BirotorParams, static_curve
 
@@ -109,28 +110,19 @@ class RFPTParams:
         None: from the controller's model, ``round(tau / Ts + 1.5 + t_acc / Ts)``.
     """
 
-    lam: float = 2.25
-    k_c: float = 1e5
-    b_c: float = -1.0
-    a_c: float = 5e-8
-    sigmoid: str = "tanh"
-    t_acc: float = 0.1
-    pairing: str = "delayed"
-    lag: int | None = None
+    lam: float = param(2.25, "1/s", gt=0)
+    k_c: float = param(1e5, "deg/s^2", gt=0)
+    b_c: float = param(-1.0)  # +1 or -1: checked below
+    a_c: float = param(5e-8, "s^2/deg", gt=0)
+    sigmoid: str = param("tanh", choices=SIGMOIDS)
+    t_acc: float = param(0.1, "s", ge=0)
+    pairing: str = param("delayed", choices=PAIRINGS)
+    lag: int | None = param(None, "periods")  # a whole number from 1 to RING - 1: checked below
 
     def __post_init__(self):
-        for name in ("lam", "k_c", "a_c"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r}: must be a finite number > 0")
+        validate(self)
         if self.b_c not in (1, -1):
             raise ValueError(f"b_c={self.b_c!r}: allowed +1 or -1")
-        if self.sigmoid not in SIGMOIDS:
-            raise ValueError(f"sigmoid={self.sigmoid!r}: allowed {', '.join(SIGMOIDS)}")
-        if self.pairing not in PAIRINGS:
-            raise ValueError(f"pairing={self.pairing!r}: allowed {', '.join(PAIRINGS)}")
-        if not (isinstance(self.t_acc, (int, float)) and math.isfinite(self.t_acc) and self.t_acc >= 0):
-            raise ValueError(f"t_acc={self.t_acc!r}: must be a finite number >= 0 (s)")
         if isinstance(self.lag, float) and self.lag.is_integer():
             # a whole number given as text (``--set lag=12``) arrives as a float
             object.__setattr__(self, "lag", int(self.lag))

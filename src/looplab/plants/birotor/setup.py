@@ -2,33 +2,23 @@
 
 ``BirotorScenario`` holds every choice of a run: the true plant and the controller's
 model (they differ in the robustness study), the controller and its gain, the actuator
-and inverse-gain readings, reference, noise, start-up and integration. ``build`` turns
-it into the engine's records; ``simulate`` runs it.
+and inverse-gain readings, reference, noise, start-up and integration.
+:func:`looplab.plants.birotor.system.general_engine_records` turns it into the general
+engine's records; ``simulate`` runs it.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field, fields, replace
 
-import numpy as np
-
-from ...engine.simulate import n_periods
-from ...engine.spec import Controller, Loop, Plant, Reference, Sensor
-from ...signals import disturbance as dist_mod
-from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE, Chirp, schedule
-from . import model as bm
-from .ctc import N_STATE as CTC_NSTATE
-from .ctc import ctc_params, ctc_step
+from ...signals.reference import PAPER_DURATION, PAPER_SCHEDULE, Chirp
 from .model import TABLE2, BirotorParams
-from .pid_ff import TABLE3, PIDFFGains, pid_ff_params, pid_ff_state, pid_ff_step
+from .pid_ff import TABLE3, PIDFFGains
 
 CONTROLLERS = ("ctc", "pid-ff")
 REFERENCES = ("paper", "chirp", "steps")
 PAPER_SIGMA = 0.5053  # deg, the simulation's sensor noise
-#: the plant states' names in the flagship's results
-STATE_NAMES = ("alpha", "alpha_dot", "a1", "a2")
 SENSOR_RANGE = 90.0  # deg, the tilt sensor's range: beyond it the run counts as diverged
 CTC_TS = 0.016
 # Fig. 8 and Fig. 9 of the paper
@@ -147,72 +137,48 @@ class BirotorScenario:
         return d
 
 
-@functools.lru_cache(maxsize=32)
-def _rough_reference(steps: tuple, n: int, Ts: float) -> np.ndarray:
-    # memoised: a study builds the same schedule for every run, and evaluating it is
-    # ~0.1 ms, a tenth of a compiled flagship run
-    return schedule(np.arange(n) * Ts, steps)
+#: the single-output names of a run's traces in the flagship's CSV files and runs store
+#: (``looplab birotor simulate --save-trace``, the HIL records' layout that
+#: :mod:`looplab.store.compare` reads), and the general engine's signal of each
+TRACE_COLUMNS = {
+    "ref": "alpha_ref",
+    "ref_d": "alpha_ref_d",
+    "ref_dd": "alpha_ref_dd",
+    "y": "alpha",
+    "y_meas": "alpha_meas",
+    "v_est": "alpha_meas_rate",
+    "u": "u",
+    "u_applied": "u_applied",
+    "disturbance": "torque",
+    "alpha": "angle",
+    "alpha_dot": "angle_rate",
+    "a1": "a1",
+    "a2": "a2",
+}
 
 
-def build(s: BirotorScenario):
-    """The engine's records for scenario ``s``: (plant, controller, reference, loop, sensor, disturbance)."""
-    p = s.plant
-    model = s.controller_model
-    plant = Plant(
-        bm.deriv,
-        bm.output,
-        p.pack(),
-        bm.initial_state(p, s.alpha0),
-        tau=p.tau,
-        state_names=STATE_NAMES,
-        name="birotor",
-        y_limit=SENSOR_RANGE,
-    )
-    Ts = s.period
-    if s.controller == "ctc":
-        ctrl = Controller(
-            ctc_step,
-            ctc_params(s.lam, model, Ts, s.inverse_gain),
-            np.zeros(CTC_NSTATE),
-            Ts,
-            name="ctc",
-            info={"lambda": s.lam, "inverse_gain": s.inverse_gain},
-        )
-    else:
-        ctrl = Controller(
-            pid_ff_step,
-            pid_ff_params(s.pid, model),
-            pid_ff_state(s.pid),
-            Ts,
-            name="pid-ff",
-            info={"kp": s.pid.kp, "ki": s.pid.ki, "kd": s.pid.kd, "td": s.pid.td},
-        )
-    T = s.total_time
-    substeps = max(1, int(round(Ts / s.inner_step)))
-    loop = Loop(
-        duration=T,
-        t_control=s.t_control,
-        substeps=substeps,
-        integrator=s.integrator,
-        u_min=-p.u_max,
-        u_max=p.u_max,
-        metric_window=s.metric_window if s.reference != "chirp" else (s.t_control, T),
-    )
-    n = n_periods(loop, Ts)
-    if s.reference == "chirp":
-        ref = Reference(kind="chirp", chirp=s.chirp)
-    else:
-        steps = PAPER_SCHEDULE if s.reference == "paper" else s.steps
-        ref = Reference(kind="smoothed", values=_rough_reference(tuple(map(tuple, steps)), n, Ts).copy())
-    sensor = Sensor(sigma=s.sigma, oversample=s.oversample, quantization=s.quantization)
-    dist = dist_mod.windows(*s.disturbance) if s.disturbance else dist_mod.NONE
-    return plant, ctrl, ref, loop, sensor, dist
+def trace_frame(res):
+    """The traces of a flagship run (a :class:`~looplab.engine.mimo.SystemResult` of
+    :func:`simulate`) as a DataFrame indexed by time under the single-output names of
+    :data:`TRACE_COLUMNS`; ``df.attrs["units"]`` the units."""
+    import pandas as pd
+
+    df = pd.DataFrame({"time": res.time, **{k: res.signals[v] for k, v in TRACE_COLUMNS.items()}})
+    df = df.set_index("time")
+    df.attrs["units"] = {"time": "s", **{k: res.units.get(v, "") for k, v in TRACE_COLUMNS.items()}}
+    return df
 
 
-def simulate(s: BirotorScenario, seed: int | None = 0, backend: str = "python", record: bool = True, decimate: int = 1):
+def simulate(
+    s: BirotorScenario,
+    seed: int | None = 0,
+    backend: str = "python",
+    record: bool = True,
+    decimate: int = 1,
+    spec=None,
+):
     """Simulate the paper's closed loop once, on the general engine
-    (:func:`looplab.plants.birotor.system.general_engine_records`; :func:`build` gives the same
-    loop in the single-output records of :mod:`looplab.engine.spec`, bit for bit).
+    (:func:`looplab.plants.birotor.system.general_engine_records`).
 
     Parameters
     ----------
@@ -223,26 +189,30 @@ def simulate(s: BirotorScenario, seed: int | None = 0, backend: str = "python", 
         Selects the sensor noise (numpy's ``default_rng(seed)``); None: no noise drawn.
     backend : str
         ``"python"`` (interpreted, the default here: no compilation on a first call from a
-        script or a test) or ``"numba"`` (compiled; what the ``looplab`` commands use, cached
-        on disk). Both give the same bits.
+        script or a test), ``"numba"`` (compiled; what the ``looplab`` commands use, cached
+        on disk) or ``"auto"``. All give the same bits.
     record : bool
         Keep the traces (False: metrics only).
     decimate : int
         Record every n-th control period.
+    spec : object or None
+        A controller record of :mod:`.beyond` (``SMC``, ``CTCRFPT``) run on the CTC's
+        scenario instead of ``s.controller``.
 
     Returns
     -------
-    SimResult
-        ``metrics`` (``iae`` is Eq. 24 over the metric window, deg s; ``status``),
-        ``time``, ``signals`` (``ref``, ``y``, ``u``, ...), ``to_pandas()`` (units in
-        ``df.attrs["units"]``), ``step_metrics()`` and ``plot()``.
+    SystemResult
+        ``metrics`` (``iae`` is Eq. 24 over the metric window, deg s; ``status``; per output
+        ``alpha`` and input ``u``), ``time``, ``signals`` (``alpha``, ``alpha_ref``, ``u``,
+        ...), ``to_pandas()`` (units in ``df.attrs["units"]``), ``step_metrics()`` and
+        ``plot()``; :func:`trace_frame` names the traces as the flagship's CSV files do.
     """
     from ...engine.mimo import simulate_system
-    from ...engine.result import SimResult
     from .system import general_engine_records
 
-    plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
+    plant, ctrl, ref, run, sensors, dist = general_engine_records(s, spec)
     run = replace(run, record=record, decimate=decimate)
     meta = {"scenario": s.describe(), "seed": seed}
-    res = simulate_system(plant, ctrl, ref, run, sensors, dist, seed=seed, backend=backend, meta=meta)
-    return SimResult.from_system(res, plant, STATE_NAMES)
+    if spec is not None:
+        meta.update(controller=ctrl.name, controller_params=dict(ctrl.info))
+    return simulate_system(plant, ctrl, ref, run, sensors, dist, seed=seed, backend=backend, meta=meta)

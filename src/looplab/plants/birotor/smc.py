@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.params import param, validate
 from .ctc import inverse_gain
 from .model import BirotorParams, static_curve
 
@@ -55,15 +56,12 @@ class SMCParams:
         w of Eq. 13b (the tanh boundary layer), deg/s.
     """
 
-    lam: float = 2.25
-    k: float = 60.0
-    w: float = 6.0
+    lam: float = param(2.25, "1/s", gt=0)
+    k: float = param(60.0, "deg/s^2", gt=0)
+    w: float = param(6.0, "deg/s", gt=0)
 
     def __post_init__(self):
-        for name in ("lam", "k", "w"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r}: must be a finite number > 0")
+        validate(self)
 
 
 @kernel

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
+
 from ...core.kernel import kernel
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
-from ...engine.system import SystemPlant
+from ...engine.system import SystemController, SystemPlant
 from . import model as bm
 from .ctc import ctc_step
 from .model import deriv as _deriv
@@ -95,35 +97,15 @@ def ctc_rfpt_frame(s, p, frame, u):
     u[0] = ctc_rfpt_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
 
 
-@functools.lru_cache(maxsize=512)
-def general_engine_records(scenario):
-    """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
-    disturbances) that run a :class:`~looplab.plants.birotor.setup.BirotorScenario` on the general
-    engine: the flagship's loop (the smoother that follows the measurement during the start-up,
-    Eq. 24 over the metric window), the same bits as the single-output records of
-    :func:`looplab.plants.birotor.setup.build` (``tests/test_mimo.py``).
-
-    Covers the CTC and the PID-FF on every reference (``"paper"``, ``"steps"``, ``"chirp"``),
-    with any plant and model (every actuator reading), sensor, integrator, start angle and
-    torque windows. Memoised per scenario (a frozen record): the records are never changed
-    by the engine, and building them (the smoother's exponential, the steps table) is a tenth
-    of a compiled run."""
-    import numpy as np
-
-    from ...engine.references import smoothed_start_chirp, smoothed_steps
-    from ...engine.system import Disturbances, Run, Sensors, SystemController
-    from ...signals.reference import PAPER_SCHEDULE
+def controller_record(s) -> SystemController:
+    """The general engine's controller of scenario ``s``'s own ``controller`` (the CTC of
+    Eqs. 10, 23 or the PID-FF of Table 3), on the controller's model (``s.controller_model``)."""
     from .ctc import N_STATE, ctc_params
     from .pid_ff import pid_ff_params, pid_ff_state
 
-    s = scenario
-    if s.controller not in ("ctc", "pid-ff"):
-        raise ValueError(f"general engine: controller={s.controller!r}: the CTC or the PID-FF")
-    plant = birotor_system(s.plant)
-    plant = type(plant)(**{**plant.__dict__, "x0": np.array([s.alpha0, 0.0, s.plant.u_lowest, s.plant.u_lowest])})
     Ts = s.period  # the PID-FF's own (Table 3's), the CTC's Ts
     if s.controller == "ctc":
-        ctrl = SystemController(
+        return SystemController(
             ctc_frame,
             ctc_params(s.lam, s.controller_model, Ts, s.inverse_gain),
             np.zeros(N_STATE),
@@ -131,9 +113,9 @@ def general_engine_records(scenario):
             name="ctc",
             info={"lambda": s.lam, "inverse_gain": s.inverse_gain},
         )
-    else:
+    if s.controller == "pid-ff":
         g = s.pid
-        ctrl = SystemController(
+        return SystemController(
             pid_ff_frame,
             pid_ff_params(g, s.controller_model),
             pid_ff_state(g),
@@ -141,6 +123,33 @@ def general_engine_records(scenario):
             name="pid-ff",
             info={"kp": g.kp, "ki": g.ki, "kd": g.kd, "td": g.td},
         )
+    raise ValueError(f"controller={s.controller!r}: allowed ctc, pid-ff")
+
+
+@functools.lru_cache(maxsize=512)
+def general_engine_records(scenario, spec=None):
+    """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
+    disturbances) that run a :class:`~looplab.plants.birotor.setup.BirotorScenario`: the
+    flagship's loop (the smoother that follows the measurement during the start-up, Eq. 24 over
+    the metric window).
+
+    ``spec``: None runs the scenario's own controller (the CTC or the PID-FF); a controller
+    record of :mod:`.beyond` (``SMC``, ``CTCRFPT``: anything with ``record(model, Ts,
+    reading) -> SystemController``) runs on the CTC's scenario instead (its period, start-up,
+    smoother, saturation and Eq. 24 window). Covers every reference (``"paper"``,
+    ``"steps"``, ``"chirp"``), plant and model (every actuator reading), sensor, integrator,
+    start angle and torque windows. Memoised per scenario (a frozen record): the records are
+    never changed by the engine, and building them (the smoother's exponential, the steps
+    table) is a tenth of a compiled run."""
+    from ...engine.references import smoothed_start_chirp, smoothed_steps
+    from ...engine.system import Disturbances, Run, Sensors
+    from ...signals.reference import PAPER_SCHEDULE
+
+    s = scenario if spec is None else scenario.replace(controller="ctc")
+    plant = birotor_system(s.plant)
+    plant = type(plant)(**{**plant.__dict__, "x0": np.array([s.alpha0, 0.0, s.plant.u_lowest, s.plant.u_lowest])})
+    Ts = s.period  # the PID-FF's own (Table 3's), the CTC's Ts
+    ctrl = controller_record(s) if spec is None else spec.record(s.controller_model, Ts, s.inverse_gain)
     if s.reference == "chirp":
         c = s.chirp
         ref = smoothed_start_chirp(plant.outputs, c.f0, c.f1, c.duration, c.amplitude, Ts)
@@ -159,9 +168,8 @@ def general_engine_records(scenario):
 
 
 def general_engine_run(scenario, seed=1, backend="numba"):
-    """The flagship's CTC run of a :class:`~looplab.plants.birotor.setup.BirotorScenario` on the
-    general engine (:func:`general_engine_records`): a cross-check of the two engines, which
-    compute the same loop (the tests compare their Eq. 24)."""
+    """One run of a :class:`~looplab.plants.birotor.setup.BirotorScenario` on the general engine
+    (:func:`general_engine_records`), the records as they are (a trace of every period)."""
     from ...engine.mimo import simulate_system
 
     plant, ctrl, ref, run, sensors, dist = general_engine_records(scenario)

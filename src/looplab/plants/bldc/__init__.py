@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from ...controllers import fpid as _fpid  # noqa: F401  (registers fpid, cpid)
 from ...controllers import nnpid as _nnpid  # noqa: F401  (registers nnpid)
+from ...core.params import like
 from ...registry import PlantModel, Scenario, register_plant
 from .model import ARXParams, StateSpaceParams, arx_plant, chapter_motor, semi_implicit_euler, state_space_plant
 
@@ -79,12 +80,12 @@ class ChapterMotorParams(StateSpaceParams):
     Eq. 25 is their semi-implicit Euler form at 1 ms; k_v = k_t, B/J = 10 1/s and L = 1 mH
     assumed). Units as :class:`StateSpaceParams`."""
 
-    R: float = _CH.R
-    L: float = _CH.L
-    kv: float = _CH.kv
-    kt: float = _CH.kt
-    J: float = _CH.J
-    B: float = _CH.B
+    R: float = like(StateSpaceParams, "R", _CH.R)
+    L: float = like(StateSpaceParams, "L", _CH.L)
+    kv: float = like(StateSpaceParams, "kv", _CH.kv)
+    kt: float = like(StateSpaceParams, "kt", _CH.kt)
+    J: float = like(StateSpaceParams, "J", _CH.J)
+    B: float = like(StateSpaceParams, "B", _CH.B)
 
 
 @register_plant

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.params import param, validate
 from ...engine.system import SystemPlant
 
 A_A1, A_A2, A_B1 = range(3)
@@ -67,13 +68,6 @@ def bldc_output(x, uc, p, y):
     y[0] = x[1]
 
 
-def _positive(obj, names):
-    for n in names:
-        v = getattr(obj, n)
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{n}={v!r}: must be a finite number > 0")
-
-
 @dataclass(frozen=True)
 class ARXParams:
     """Eq. 25's coefficients (the chapter's values) and the sample time it leaves open.
@@ -88,16 +82,13 @@ class ARXParams:
         s per sample (not given by the chapter; default 1 ms).
     """
 
-    a1: float = 0.417
-    a2: float = 0.102
-    b1: float = 3.058
-    sample_time: float = 1e-3
+    a1: float = param(0.417, "1")
+    a2: float = param(0.102, "1")
+    b1: float = param(3.058, "rad/s")
+    sample_time: float = param(1e-3, "s", gt=0)
 
     def __post_init__(self):
-        _positive(self, ("sample_time",))
-        for n in ("a1", "a2", "b1"):
-            if not math.isfinite(getattr(self, n)):
-                raise ValueError(f"{n}={getattr(self, n)!r}: must be finite")
+        validate(self)
 
     def dc_gain(self) -> float:
         return self.b1 / (1.0 - self.a1 - self.a2)
@@ -123,17 +114,15 @@ class StateSpaceParams:
         Viscous friction, N m s/rad.
     """
 
-    R: float = 1.0
-    L: float = 0.5
-    kv: float = 0.01
-    kt: float = 0.01
-    J: float = 0.01
-    B: float = 0.1
+    R: float = param(1.0, "ohm", gt=0)
+    L: float = param(0.5, "H", gt=0)
+    kv: float = param(0.01, "V s/rad", gt=0)
+    kt: float = param(0.01, "N m/A", gt=0)
+    J: float = param(0.01, "kg m^2", gt=0)
+    B: float = param(0.1, "N m s/rad", ge=0)
 
     def __post_init__(self):
-        _positive(self, ("R", "L", "kv", "kt", "J"))
-        if not (math.isfinite(self.B) and self.B >= 0):
-            raise ValueError(f"B={self.B!r}: must be a finite number >= 0")
+        validate(self)
 
     def matrices(self):
         """(A, B, C, D) of Eq. 10 with inputs [u, T_L], output omega."""

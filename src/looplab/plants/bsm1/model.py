@@ -324,6 +324,51 @@ UNITS = {
 }
 
 
+# -- the Jacobian's structural pattern (why and how it is probed: .pattern's docstring); here,
+# beside the kernel it probes, so that bsm1_system sets it without importing a module above
+
+#: random states the pattern is probed at
+PROBES = 8
+#: relative perturbations of each probe's columns
+PROBE_STEPS = (1e-6, 0.3)
+
+_CACHE: dict[bytes, np.ndarray] = {}
+
+
+def _probe_point(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    x = 10.0 ** rng.uniform(-2.0, 3.0, NX)
+    x[SETTLER0 + 70 : SETTLER0 + 80] = 10.0 ** rng.uniform(0.0, 4.0, 10)  # the settler's TSS layers
+    kla = rng.uniform(1.0, 360.0, 5)
+    u = np.array([*kla, rng.uniform(1e3, 1e5), rng.uniform(1e3, 4e4), rng.uniform(10.0, 1e3)])
+    w = np.array([*(10.0 ** rng.uniform(-1.0, 3.0, 13)), rng.uniform(1e4, 1e5)])
+    return x, u, w
+
+
+def jacobian_pattern(params: np.ndarray, probes: int = PROBES, seed: int = 0) -> np.ndarray:
+    """The structural pattern (NX, NX) bool of :func:`bsm1_deriv` on the packed
+    ``params``: ``[i, j]`` where ``f_i`` may depend on ``x_j`` (probed as :mod:`.pattern` says;
+    the diagonal always). Cached per ``params``; about 0.3 s interpreted the first time."""
+    params = np.ascontiguousarray(params, dtype=float)
+    key = params.tobytes() + bytes([probes % 256]) + seed.to_bytes(8, "little", signed=True)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        return hit.copy()
+    rng = np.random.default_rng(seed)
+    pat = np.eye(NX, dtype=bool)
+    f0, f = np.zeros(NX), np.zeros(NX)
+    for _ in range(probes):
+        x, u, w = _probe_point(rng)
+        bsm1_deriv(x.copy(), u, w, params, f0)
+        for rel in PROBE_STEPS:
+            for j in range(NX):
+                xp = x.copy()
+                xp[j] += rel * max(1.0, abs(x[j]))
+                bsm1_deriv(xp, u, w, params, f)
+                pat[:, j] |= f != f0  # NaN counts as a dependence
+    _CACHE[key] = pat
+    return pat.copy()
+
+
 def bsm1_system(
     asm1: ASM1Params = ASM1_15C,
     layout: PlantLayout = BSM1_LAYOUT,
@@ -350,8 +395,6 @@ def bsm1_system(
         raise ValueError(f"x0: need {NX} values (the BSM1 state), got shape {x0.shape}")
     big = math.inf
     params = pack_params(asm1, layout, settler)
-    from .pattern import jacobian_pattern  # imports this module: here, not at the top
-
     return SystemPlant(
         bsm1_deriv,
         bsm1_output,

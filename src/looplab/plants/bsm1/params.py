@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from ...core.params import param, validate
+
 #: the 13 ASM1 components in the order of Henze et al. (1987) / BSM1
 COMPONENTS = ("S_I", "S_S", "X_I", "X_S", "X_BH", "X_BA", "X_P", "S_O", "S_NO", "S_NH", "S_ND", "X_ND", "S_ALK")
 #: the particulate components (they settle; the solubles do not)
@@ -97,30 +99,30 @@ class ASM1Params:
         TSS per particulate COD (X_I, X_S, X_BH, X_BA, X_P), g SS/g COD.
     """
 
-    mu_H: float = 4.0
-    K_S: float = 10.0
-    K_OH: float = 0.2
-    K_NO: float = 0.5
-    b_H: float = 0.3
-    mu_A: float = 0.5
-    K_NH: float = 1.0
-    K_OA: float = 0.4
-    b_A: float = 0.05
-    eta_g: float = 0.8
-    k_a: float = 0.05
-    k_h: float = 3.0
-    K_X: float = 0.1
-    eta_h: float = 0.8
-    Y_H: float = 0.67
-    Y_A: float = 0.24
-    f_P: float = 0.08
-    i_XB: float = 0.08
-    i_XP: float = 0.06
-    cod_to_tss: float = 0.75
+    mu_H: float = param(4.0, "1/d", ge=0)
+    K_S: float = param(10.0, "g COD/m3", gt=0)
+    K_OH: float = param(0.2, "g O2/m3", gt=0)
+    K_NO: float = param(0.5, "g N/m3", gt=0)
+    b_H: float = param(0.3, "1/d", ge=0)
+    mu_A: float = param(0.5, "1/d", ge=0)
+    K_NH: float = param(1.0, "g N/m3", gt=0)
+    K_OA: float = param(0.4, "g O2/m3", gt=0)
+    b_A: float = param(0.05, "1/d", ge=0)
+    eta_g: float = param(0.8, "1", ge=0)
+    k_a: float = param(0.05, "m3/(g COD d)", ge=0)
+    k_h: float = param(3.0, "g X_S/(g X_BH COD d)", ge=0)
+    K_X: float = param(0.1, "g X_S/(g X_BH COD)", gt=0)
+    eta_h: float = param(0.8, "1", ge=0)
+    Y_H: float = param(0.67, "g X_BH COD/(g COD)", gt=0)
+    Y_A: float = param(0.24, "g X_BA COD/(g N)", gt=0)
+    f_P: float = param(0.08, "1", ge=0, le=1)
+    i_XB: float = param(0.08, "g N/g COD", ge=0)
+    i_XP: float = param(0.06, "g N/g COD", ge=0)
+    cod_to_tss: float = param(0.75, "g SS/g COD", gt=0)
     source: str = "Alex et al. 2008 (BSM1) Table 2, 15 degC"
 
     def __post_init__(self):
-        _check_finite(self, positive=("K_S", "K_OH", "K_NO", "K_NH", "K_OA", "K_X", "Y_H", "Y_A", "cod_to_tss"))
+        validate(self)
 
     def vector(self) -> tuple:
         return tuple(float(getattr(self, f.name)) for f in fields(self) if f.name != "source")
@@ -146,16 +148,16 @@ class PlantLayout:
         Wastage flow from the settler underflow, m3/d.
     """
 
-    volumes: tuple = (1000.0, 1000.0, 1333.0, 1333.0, 1333.0)
-    kla: tuple = (0.0, 0.0, 240.0, 240.0, 84.0)
-    so_sat: float = 8.0
-    q_intr: float = 55338.0
-    q_r: float = 18446.0
-    q_w: float = 385.0
+    volumes: tuple = param((1000.0, 1000.0, 1333.0, 1333.0, 1333.0), "m3", gt=0)
+    kla: tuple = param((0.0, 0.0, 240.0, 240.0, 84.0), "1/d", ge=0)
+    so_sat: float = param(8.0, "g O2/m3", gt=0)
+    q_intr: float = param(55338.0, "m3/d", ge=0)
+    q_r: float = param(18446.0, "m3/d", ge=0)
+    q_w: float = param(385.0, "m3/d", ge=0)
     source: str = "Alex et al. 2008 (BSM1) Sect. 2"
 
     def __post_init__(self):
-        _check_finite(self, positive=("volumes", "so_sat"), nonneg=("kla", "q_intr", "q_r", "q_w"))
+        validate(self)
         if len(self.volumes) != 5 or len(self.kla) != 5:
             raise ValueError(f"volumes={self.volumes!r}, kla={self.kla!r}: need 5 values each (one per reactor)")
 
@@ -186,19 +188,19 @@ class SettlerParams:
         Feed layer counted from the top (1..10).
     """
 
-    v0_max: float = 250.0
-    v0: float = 474.0
-    r_h: float = 0.000576
-    r_p: float = 0.00286
-    f_ns: float = 0.00228
-    X_t: float = 3000.0
-    area: float = 1500.0
-    height: float = 4.0
-    feed_layer: int = 5
+    v0_max: float = param(250.0, "m/d", gt=0)
+    v0: float = param(474.0, "m/d", gt=0)
+    r_h: float = param(0.000576, "m3/g SS", gt=0)
+    r_p: float = param(0.00286, "m3/g SS", gt=0)
+    f_ns: float = param(0.00228, "1", ge=0)
+    X_t: float = param(3000.0, "g SS/m3", gt=0)
+    area: float = param(1500.0, "m2", gt=0)
+    height: float = param(4.0, "m", gt=0)
+    feed_layer: int = param(5, ge=1, le=10)
     source: str = "Alex et al. 2008 (BSM1) Table 5; Takacs et al. 1991"
 
     def __post_init__(self):
-        _check_finite(self, positive=("v0_max", "v0", "r_h", "r_p", "X_t", "area", "height"), nonneg=("f_ns",))
+        validate(self)
         if not (isinstance(self.feed_layer, int) and 1 <= self.feed_layer <= 10):
             raise ValueError(f"feed_layer={self.feed_layer!r}: must be a whole number from 1 to 10")
 

@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .influent_files import data_file, read_influent_file
+
 ROWS_PER_DAY = 96
 Q_COL = 15  # bsm2_python's 22-column layout: t, 13 ASM1 components, TSS, Q, T, 5 dummies
 
 
 def _path() -> str:
-    from .influent import data_file
-
     return data_file("rain")
 
 
@@ -53,9 +53,7 @@ def rain_influent(path: str | None = None) -> tuple[np.ndarray, float]:
 
 def dry_mismatch() -> float:
     """Largest |rain - dry| over the first seven days, relative to each column's range."""
-    from .influent import influent
-
-    dry, _ = influent("dry")
+    dry = read_influent_file(data_file("dry"))[:, 1:]
     rain, _ = rain_influent()
     n = 7 * ROWS_PER_DAY
     span = np.maximum(np.ptp(dry[:n], axis=0), 1e-12)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ...controllers.mimo_pi import MimoPI, constant_command, mimo_pi
+from ...core.params import param, validate
 from ...engine.mimo import simulate_system, step_convergence
 from ...engine.references import steps
 from ...engine.system import Disturbances, Run, Sensors
@@ -58,19 +59,22 @@ class DefaultControl:
         Nitrate sensor noise standard deviation, g N/m3 (COST 2002: 0.1; 0: ideal).
     """
 
-    so5_ref: float = 2.0
-    sno2_ref: float = 1.0
-    k_o: float = 500.0
-    ti_o: float = 0.001
-    tt_o: float = 0.0002
-    kla5_max: float = 360.0
-    k_n: float = 15000.0
-    ti_n: float = 0.05
-    tt_n: float = 0.03
-    q_intr_max: float = 92230.0
-    no3_sensor_delay: float = 0.0
-    no3_sensor_sigma: float = 0.0
+    so5_ref: float = param(2.0, "g O2/m3", ge=0)
+    sno2_ref: float = param(1.0, "g N/m3", ge=0)
+    k_o: float = param(500.0, "1/d per g/m3")
+    ti_o: float = param(0.001, "d", gt=0)
+    tt_o: float = param(0.0002, "d", gt=0)
+    kla5_max: float = param(360.0, "1/d", gt=0)
+    k_n: float = param(15000.0, "m3/d per g N/m3")
+    ti_n: float = param(0.05, "d", gt=0)
+    tt_n: float = param(0.03, "d", gt=0)
+    q_intr_max: float = param(92230.0, "m3/d", gt=0)
+    no3_sensor_delay: float = param(0.0, "d", ge=0)
+    no3_sensor_sigma: float = param(0.0, "g N/m3", ge=0)
     source: str = "Copp 2002 (COST benchmark) default PI loops; Alex et al. 2008 Sect. 4"
+
+    def __post_init__(self):
+        validate(self)
 
     def gains(self, layout: PlantLayout = BSM1_LAYOUT) -> MimoPI:
         """The two loops as one :class:`MimoPI` on the BSM1 inputs and outputs (the other

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from ...core.params import param, validate
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from .model import FILTERS, Ch06Params, build_system
 from .system import NOISE, ch06_plant, design_lqg, lqg_controller, pid_controller
@@ -103,11 +104,10 @@ class LQGParams:
     """The LQG's weight ``lam`` on u^2 in the cost, (output unit / command unit)^2; 0 is
     the chapter's minimum-variance LQG."""
 
-    lam: float = 0.0
+    lam: float = param(0.0, ge=0)
 
     def __post_init__(self):
-        if not (isinstance(self.lam, (int, float)) and math.isfinite(self.lam) and self.lam >= 0):
-            raise ValueError(f"lam={self.lam!r}: must be a finite number >= 0")
+        validate(self)
 
 
 class ChapterPID(ControllerModel):

@@ -35,10 +35,11 @@ each). They are not fitted to anything: the chapter has nothing to fit them to.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+from ...core.params import param, validate
 
 #: the chapter's pitch PD, 0.4 + 0.2 s/(1 + 0.01 s) (Section 6)
 PITCH_PD = {"kp": 0.4, "kd": 0.2, "tf": 0.01}
@@ -82,32 +83,24 @@ class HoverParams:
         The chapter's +-5 V, on each command (``K_uv = I``: ASSUMED).
     """
 
-    tau_m: float = 0.05
-    k1: float = 2.0
-    T1: float = 0.5
-    k2: float = 2.0
-    T2: float = 0.5
-    c12: float = 0.2
-    c21: float = 0.3
-    kappa: float = 0.5
-    c_theta: float = 1.0
-    b_theta: float = 1.0
-    g_theta: float = 10.0
-    pd_kp: float = PITCH_PD["kp"]
-    pd_kd: float = PITCH_PD["kd"]
-    pd_tf: float = PITCH_PD["tf"]
-    v_limit: float = V_LIMIT
+    tau_m: float = param(0.05, "s", gt=0)
+    k1: float = param(2.0)
+    T1: float = param(0.5, "s", gt=0)
+    k2: float = param(2.0)
+    T2: float = param(0.5, "s", gt=0)
+    c12: float = param(0.2, "1")
+    c21: float = param(0.3, "1")
+    kappa: float = param(0.5)
+    c_theta: float = param(1.0)
+    b_theta: float = param(1.0, "1/s", ge=0)
+    g_theta: float = param(10.0, gt=0)
+    pd_kp: float = param(PITCH_PD["kp"])
+    pd_kd: float = param(PITCH_PD["kd"], "s")
+    pd_tf: float = param(PITCH_PD["tf"], "s", gt=0)
+    v_limit: float = param(V_LIMIT, "V", gt=0)
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise ValueError(f"{f.name}={v!r}: must be a finite number")
-        for name in ("tau_m", "T1", "T2", "pd_tf", "v_limit", "g_theta"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name}={getattr(self, name)!r}: must be > 0")
-        if self.b_theta < 0:
-            raise ValueError(f"b_theta={self.b_theta!r}: must be >= 0")
+        validate(self)
 
 
 def matrices(p: HoverParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

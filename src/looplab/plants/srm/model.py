@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.params import param, validate
 from ...engine.system import SystemPlant
 
 READINGS = ("literal", "kc", "window")
@@ -87,27 +88,18 @@ class SRMParams:
         Reading of Eq. 16: ``"literal"``, ``"kc"`` or ``"window"`` (module docstring).
     """
 
-    kc: float = 45.0
-    T: float = 0.5e-3
-    ku: float = 22.45
-    J: float = 1.0
-    B: float = 1.0
-    kn: float = 1.0
-    Tw: float = 1.5e-3
-    kw: float = 0.05
-    inverter: str = "literal"
+    kc: float = param(45.0, "V/V", gt=0)
+    T: float = param(0.5e-3, "s", gt=0)
+    ku: float = param(22.45, "N m/V", gt=0)
+    J: float = param(1.0, "kg m^2", gt=0)
+    B: float = param(1.0, "N m s/rad", ge=0)
+    kn: float = param(1.0, "1", gt=0)
+    Tw: float = param(1.5e-3, "s", gt=0)
+    kw: float = param(0.05, "N m s/rad", ge=0)
+    inverter: str = param("literal", choices=tuple(READINGS))
 
     def __post_init__(self):
-        for name in ("kc", "T", "ku", "J", "kn", "Tw"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r}: must be a finite number > 0")
-        for name in ("B", "kw"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
-                raise ValueError(f"{name}={v!r}: must be a finite number >= 0")
-        if self.inverter not in READINGS:
-            raise ValueError(f"inverter={self.inverter!r}: allowed {', '.join(READINGS)}")
+        validate(self)
 
     def transfer(self):
         """The loop's transfer functions as python-control objects: ``(G_u, G_L, G_w)``, from

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ...core.params import like
 from ...registry import PlantModel, Scenario, register_plant
 from .model import CH07_EQ53, WoodBerryParams, wood_berry
 
@@ -50,8 +51,8 @@ class WoodBerryCh07Params(WoodBerryParams):
     """:class:`WoodBerryParams` with the defaults of the book's chapter 7, Eq. 53
     (:data:`CH07_EQ53`): the signs of P12 and P22 changed, k12 = 18.9, k22 = 19.4."""
 
-    k12: float = CH07_EQ53.k12
-    k22: float = CH07_EQ53.k22
+    k12: float = like(WoodBerryParams, "k12", CH07_EQ53.k12)
+    k22: float = like(WoodBerryParams, "k22", CH07_EQ53.k22)
     source: str = CH07_EQ53.source
 
 

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from ...engine.system import SystemPlant
+from ...core.params import param, validate
 from ..lti import from_lti
+
+
+_GAIN = "mol % per lb/min"
 
 
 @dataclass(frozen=True)
@@ -26,31 +29,22 @@ class WoodBerryParams:
         Where the numbers come from.
     """
 
-    k11: float = 12.8
-    k12: float = -18.9
-    k21: float = 6.6
-    k22: float = -19.4
-    T11: float = 16.7
-    T12: float = 21.0
-    T21: float = 10.9
-    T22: float = 14.4
-    theta11: float = 1.0
-    theta12: float = 3.0
-    theta21: float = 7.0
-    theta22: float = 3.0
+    k11: float = param(12.8, _GAIN)
+    k12: float = param(-18.9, _GAIN)
+    k21: float = param(6.6, _GAIN)
+    k22: float = param(-19.4, _GAIN)
+    T11: float = param(16.7, "min", gt=0, what="a time constant")
+    T12: float = param(21.0, "min", gt=0, what="a time constant")
+    T21: float = param(10.9, "min", gt=0, what="a time constant")
+    T22: float = param(14.4, "min", gt=0, what="a time constant")
+    theta11: float = param(1.0, "min", ge=0, what="a dead time")
+    theta12: float = param(3.0, "min", ge=0, what="a dead time")
+    theta21: float = param(7.0, "min", ge=0, what="a dead time")
+    theta22: float = param(3.0, "min", ge=0, what="a dead time")
     source: str = "Wood and Berry 1973"
 
     def __post_init__(self):
-        for f in fields(self):
-            if f.name == "source":
-                continue
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise ValueError(f"{f.name}={v!r}: must be a finite number")
-            if f.name[0] == "T" and v <= 0:
-                raise ValueError(f"{f.name}={v!r}: a time constant must be > 0 min")
-            if f.name.startswith("theta") and v < 0:
-                raise ValueError(f"{f.name}={v!r}: a dead time must be >= 0 min")
+        validate(self)
 
 
 #: Saeki and Kishi's Section-5 plant (book chapter 7, Eq. 53): Wood-Berry with the signs of

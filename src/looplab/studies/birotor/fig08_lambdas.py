@@ -33,7 +33,7 @@ def run(base: BirotorScenario, lambdas=PAPER_LAMBDAS, seed: int = 1, seeds=5, ba
     Returns
     -------
     dict
-        ``lambdas``; ``runs`` (one :class:`SimResult` per Lambda, not JSON);
+        ``lambdas``; ``runs`` (one :class:`SystemResult` per Lambda, not JSON);
         ``rows`` (per Lambda: ``lambda``, ``iae`` of the shown run, ``status``,
         ``tv_u`` and ``sat_fraction`` means over the seeds, ``tv_u_noise_free`` and
         ``fluctuation_ratio`` = tv_u / tv_u_noise_free).
@@ -48,7 +48,7 @@ def run(base: BirotorScenario, lambdas=PAPER_LAMBDAS, seed: int = 1, seeds=5, ba
     for lam, r, q, mets in zip(lams, runs, quiet, mc):
         tv = summarize(mets, "total_variation_u")
         sat = summarize(mets, "saturated_fraction")
-        tv0 = q.metrics["total_variation_u"] if q.status == "ok" else None
+        tv0 = q.metrics["inputs"]["u"]["total_variation"] if q.status == "ok" else None
         ratio = tv["mean"] / tv0 if (tv["mean"] is not None and tv0) else None
         rows.append(
             {
@@ -78,10 +78,10 @@ def table(result: dict) -> pd.DataFrame:
     runs = result["runs"]
     n = max(len(r.time) for r in runs)
     longest = max(runs, key=lambda r: len(r.time))
-    cols = {"time_s": longest.time, "ref_deg": longest["ref"]}
+    cols = {"time_s": longest.time, "ref_deg": longest["alpha_ref"]}
     for lam, r in zip(result["lambdas"], runs):
         pad = n - len(r.time)  # a diverged run stops early: pad with NaN, marked as such
-        cols[f"alpha_deg_L{lam:g}"] = np.concatenate([r["y"], np.full(pad, np.nan)])
+        cols[f"alpha_deg_L{lam:g}"] = np.concatenate([r["alpha"], np.full(pad, np.nan)])
         cols[f"u_s_L{lam:g}"] = np.concatenate([r["u"], np.full(pad, np.nan)])
     return pd.DataFrame(cols)
 
@@ -97,8 +97,8 @@ def plot(result: dict, u_max: float = 6e-4):
     axes = fig.subplots(len(runs), 2, sharex=True, squeeze=False)
     for i, (lam, r, row) in enumerate(zip(result["lambdas"], runs, result["rows"])):
         a, b = axes[i]
-        a.plot(r.time, r["ref"], "k--", lw=0.9, label=r"$\alpha^N$ (reference)")
-        a.plot(r.time, r["y"], "C0", lw=0.8, label=r"$\alpha$ (true)")
+        a.plot(r.time, r["alpha_ref"], "k--", lw=0.9, label=r"$\alpha^N$ (reference)")
+        a.plot(r.time, r["alpha"], "C0", lw=0.8, label=r"$\alpha$ (true)")
         a.set_ylabel(r"$\alpha$ [deg]")
         iae = "diverged at %.1f s" % row["t_stop"] if row["status"] != "ok" else f"Eq. 24 = {row['iae']:.0f} deg s"
         a.set_title(rf"$\Lambda$ = {lam:.2f} 1/s: {iae}", fontsize=9, loc="left")

@@ -65,7 +65,7 @@ def _bands_of(res, chirp: Chirp, t_control: float, bands) -> list[dict]:
     t = res.time
     m = t >= t_control - 1e-9
     freq = chirp.frequency(t[m] - t_control)
-    out = band_errors(t[m], res.error[m], freq, bands)
+    out = band_errors(t[m], (res["alpha_ref"] - res["alpha"])[m], freq, bands)
     f_stop = None
     if res.status != "ok":
         f_stop = float(chirp.frequency(res.metrics["t_stop"] - t_control))
@@ -88,7 +88,7 @@ def run(
     Returns
     -------
     dict
-        ``sweeps``: per end frequency ``f1``, ``run`` (SimResult, not JSON), ``status``,
+        ``sweeps``: per end frequency ``f1``, ``run`` (SystemResult, not JSON), ``status``,
         ``t_stop``, ``f_stop`` (instantaneous frequency where a diverged run stopped),
         ``bins`` and ``paper_bands`` (``band_errors`` rows plus ``class``), ``loss_onset_hz``
         (lowest bin classed as stability loss; None if none) and the chirp record.
@@ -168,8 +168,8 @@ def traces(result: dict) -> pd.DataFrame:
                 {
                     "sweep_f1_hz": sw["f1"],
                     "time_s": r.time,
-                    "ref_deg": r["ref"],
-                    "alpha_deg": r["y"],
+                    "ref_deg": r["alpha_ref"],
+                    "alpha_deg": r["alpha"],
                     "u_s": r["u"],
                     "freq_hz": np.where(r.time >= t0, _freq(sw, r.time - t0), 0.0),
                 }
@@ -195,8 +195,8 @@ def plot(result: dict):
         r = s["run"]
         m = r.time >= 5.0
         f = _freq(s, r.time[m] - 5.0)
-        ax.plot(f, r["ref"][m], "k-", lw=0.5, label=r"$\alpha^N$ (chirp)")
-        ax.plot(f, r["y"][m], "C0", lw=0.5, label=r"$\alpha$ (true)")
+        ax.plot(f, r["alpha_ref"][m], "k-", lw=0.5, label=r"$\alpha^N$ (chirp)")
+        ax.plot(f, r["alpha"][m], "C0", lw=0.5, label=r"$\alpha$ (true)")
         for b in s["bins"]:
             ax.axvspan(b["band_hz"][0], b["band_hz"][1], color=colors[b["class"]], lw=0, zorder=0)
         status = "" if s["status"] == "ok" else f"; diverged at {s['t_stop']:.1f} s ({s['f_stop']:.3f} Hz)"
@@ -248,7 +248,7 @@ def free_oscillation(base: BirotorScenario, duration: float = 60.0, backend: str
     if r.status != "ok":
         return {"measured_hz": None, "linearised_hz": base.plant.natural_frequency(), "status": r.status}
     keep = r.time < duration - 1e-9
-    t, y = r.time[keep], r["y"][keep]
+    t, y = r.time[keep], r["alpha"][keep]
     y = y - np.mean(y)
     up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
     if len(up) < 2:

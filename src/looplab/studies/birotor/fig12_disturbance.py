@@ -54,8 +54,8 @@ def run(
     -------
     dict
         ``torque_nm``, ``onset_s``, ``sign``, ``threshold_deg``, ``nominal`` (the
-        undisturbed SimResult, not JSON) and ``cases``: per duration ``duration_s``,
-        ``t_on``, ``t_off``, ``run`` (SimResult), ``status``, ``peak_deviation_deg``,
+        undisturbed SystemResult, not JSON) and ``cases``: per duration ``duration_s``,
+        ``t_on``, ``t_off``, ``run`` (SystemResult), ``status``, ``peak_deviation_deg``,
         ``recovery_onset_s`` and ``recovery_removal_s`` (``inf``: not recovered in the
         window; None: a run diverged).
     """
@@ -85,7 +85,7 @@ def run(
             "sensitivity": [],
         }
         if r.status == "ok" and nominal.status == "ok":
-            dev = r["y"] - nominal["y"]
+            dev = r["alpha"] - nominal["alpha"]
             long_window = dur >= LONG_S
             row["peak_deviation_deg"] = float(np.max(np.abs(dev)))
             row["recovery_onset_s"] = recovery_time(r.time, dev, t_on, threshold, t_off if long_window else None)
@@ -115,15 +115,15 @@ def run(
 def table(result: dict) -> pd.DataFrame:
     """Traces: time, reference, undisturbed alpha and, per duration, alpha, deviation, torque."""
     nom = result["nominal"]
-    cols = {"time_s": nom.time, "ref_deg": nom["ref"], "alpha_undisturbed_deg": nom["y"]}
+    cols = {"time_s": nom.time, "ref_deg": nom["alpha_ref"], "alpha_undisturbed_deg": nom["alpha"]}
     for c in result["cases"]:
         r = c["run"]
         n = len(nom.time)
         pad = lambda v: np.concatenate([v[:n], np.full(max(0, n - len(v)), np.nan)])  # noqa: E731
         tag = f"{c['duration_s']:g}s"
-        cols[f"alpha_deg_{tag}"] = pad(r["y"])
-        cols[f"deviation_deg_{tag}"] = pad(r["y"]) - nom["y"]
-        cols[f"torque_nm_{tag}"] = pad(r["disturbance"])
+        cols[f"alpha_deg_{tag}"] = pad(r["alpha"])
+        cols[f"deviation_deg_{tag}"] = pad(r["alpha"]) - nom["alpha"]
+        cols[f"torque_nm_{tag}"] = pad(r["torque"])
     return pd.DataFrame(cols)
 
 
@@ -145,9 +145,9 @@ def plot(result: dict):
     for j, c in enumerate(cases):
         r = c["run"]
         a, b, d = axes[:, j]
-        a.plot(r.time, r["ref"], "k--", lw=0.8, label=r"$\alpha^N$")
-        a.plot(nom.time, nom["y"], color="0.6", lw=0.7, label="undisturbed")
-        a.plot(r.time, r["y"], "C0", lw=0.8, label="disturbed")
+        a.plot(r.time, r["alpha_ref"], "k--", lw=0.8, label=r"$\alpha^N$")
+        a.plot(nom.time, nom["alpha"], color="0.6", lw=0.7, label="undisturbed")
+        a.plot(r.time, r["alpha"], "C0", lw=0.8, label="disturbed")
         a.set_ylabel(r"$\alpha$ [deg]")
         a.set_title(
             f"{c['duration_s']:g} s disturbance of {result['torque_nm']:+.4f} N m from {c['t_on']:g} s",
@@ -155,13 +155,13 @@ def plot(result: dict):
             loc="left",
         )
         a.legend(fontsize=7, loc="upper right")
-        b.plot(r.time, r["disturbance"], "C3", lw=1.0, label="disturbance torque")
+        b.plot(r.time, r["torque"], "C3", lw=1.0, label="disturbance torque")
         for k, lim in enumerate((result["max_torque_nm"], -result["max_torque_nm"])):
             b.axhline(lim, color="k", ls="--", lw=0.8, label="largest control torque" if k == 0 else None)
         b.set_ylabel("torque [N m]")
         b.legend(fontsize=7, loc="upper right")
         if c["status"] == "ok":
-            dev = r["y"] - nom["y"][: len(r.time)]
+            dev = r["alpha"] - nom["alpha"][: len(r.time)]
             d.plot(r.time, dev, "C0", lw=0.8, label="disturbed - undisturbed")
             for k, lim in enumerate((thr, -thr)):
                 d.axhline(lim, color="g", ls=":", lw=0.8, label=f"+-{thr:g} deg recovery threshold" if k == 0 else None)

@@ -44,7 +44,7 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
     Returns
     -------
     dict
-        Per controller (``"ctc"``, ``"pid-ff"``): ``run`` (SimResult of ``seed``, not
+        Per controller (``"ctc"``, ``"pid-ff"``): ``run`` (SystemResult of ``seed``, not
         JSON), ``iae_mean``/``iae_std`` over the seeds (None if any diverged),
         ``n_diverged``, ``overshoot_rel_mean`` (mean over steps and seeds),
         ``overshoot_rel_sem`` (the standard error of that mean over the seeds: the
@@ -63,7 +63,7 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
                 ndiv += 1
                 continue
             iaes.append(r.metrics["iae"])
-            mine = [o["overshoot_rel"] for o in overshoots(r.time, r["y"])]
+            mine = [o["overshoot_rel"] for o in overshoots(r.time, r["alpha"])]
             rel.extend(mine)
             if mine:
                 per_seed.append(float(np.mean(mine)))
@@ -77,7 +77,7 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
             "overshoot_rel_sem": float(np.std(per_seed, ddof=1) / np.sqrt(len(per_seed)))
             if len(per_seed) > 1
             else None,
-            "overshoots": overshoots(shown.time, shown["y"]) if shown.status == "ok" else [],
+            "overshoots": overshoots(shown.time, shown["alpha"]) if shown.status == "ok" else [],
         }
     return out
 
@@ -89,11 +89,11 @@ def table(result: dict) -> pd.DataFrame:
     return pd.DataFrame(
         {
             "time_s": a.time[:n],
-            "ref_deg": a["ref"][:n],
-            "alpha_ctc_deg": a["y"][:n],
+            "ref_deg": a["alpha_ref"][:n],
+            "alpha_ctc_deg": a["alpha"][:n],
             "u_ctc_s": a["u"][:n],
             "time_pidff_s": tb,
-            "alpha_pidff_deg": b["y"][: 2 * n : 2],
+            "alpha_pidff_deg": b["alpha"][: 2 * n : 2],
             "u_pidff_s": b["u"][: 2 * n : 2],
         }
     )
@@ -107,14 +107,14 @@ def plot(result: dict, u_max: float = 6e-4):
     fig = Figure(figsize=(11, 6.5), layout="constrained")
     a, b, c = fig.subplots(3, 1, sharex=True)
     ctc, pid = result["ctc"], result["pid-ff"]
-    a.plot(ctc["run"].time, ctc["run"]["ref"], "k--", lw=0.8, label=r"$\alpha^N$")
+    a.plot(ctc["run"].time, ctc["run"]["alpha_ref"], "k--", lw=0.8, label=r"$\alpha^N$")
     for name, d, col in (("CTC", ctc, "C0"), ("PID-FF", pid, "C1")):
         lab = (
             f"{name}: Eq. 24 = {d['iae_mean']:.0f} deg s (mean of {result['seeds']} seeds)"
             if d["iae_mean"] is not None
             else f"{name}: diverged in {d['n_diverged']} seeds"
         )
-        a.plot(d["run"].time, d["run"]["y"], col, lw=0.8, label=lab)
+        a.plot(d["run"].time, d["run"]["alpha"], col, lw=0.8, label=lab)
     a.set_ylabel(r"$\alpha$ [deg]")
     a.legend(fontsize=7, loc="upper right")
     b.plot(ctc["run"].time, ctc["run"]["u"], "C0", lw=0.4, label=rf"CTC u ($\Lambda$ = {result['lambda']:g})")

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ...analysis.metrics import recovery_time
-from ...engine.batch import run_metrics, run_results
+from ...engine.mimo import run_system_batch
 from ...plants.birotor.monte_carlo import summarize
 from ...plants.birotor.setup import BirotorScenario
 from ...report.claims import margin, printed_tolerance
@@ -77,7 +77,7 @@ def monte_carlo(conts, case_list, seeds, backend) -> dict:
         jobs = []
         for _, s in case_list:
             jobs.extend(c.jobs(s, seeds))
-        met = run_metrics(jobs, backend=backend)
+        met = C.run_metrics(jobs, backend=backend)
         n = len(seeds)
         out[c.label] = {name: _stats(met[i * n : (i + 1) * n]) for i, (name, _) in enumerate(case_list)}
     return out
@@ -95,7 +95,7 @@ def recoveries(conts, base, seeds, backend, threshold=THRESHOLD_DEG) -> dict:
         for dur in DURATIONS_S:
             scen.append(base.replace(disturbance=((ONSET_S, ONSET_S + dur, torque),)))
         jobs = [j for s in scen for j in c.jobs(s, seeds)]
-        res = run_results(jobs, backend=backend)
+        res = run_system_batch(jobs, backend=backend, record=True)
         n = len(seeds)
         rows = {}
         for k, dur in enumerate(DURATIONS_S, start=1):
@@ -106,7 +106,7 @@ def recoveries(conts, base, seeds, backend, threshold=THRESHOLD_DEG) -> dict:
                     on.append(math.inf)
                     off.append(math.inf)
                     continue
-                dev = b["y"] - a["y"]
+                dev = b["alpha"] - a["alpha"]
                 t_on, t_off = ONSET_S, ONSET_S + dur
                 on.append(recovery_time(b.time, dev, t_on, threshold, t_off if dur >= 5.0 else None))
                 off.append(recovery_time(b.time, dev, t_off, threshold))
@@ -132,7 +132,7 @@ def tau_boundary(conts, base, seeds, backend, grid=TAU_GRID) -> dict:
         for tau in grid:
             s = base.replace(plant=nominal.replace(tau=tau), model=nominal)
             jobs.extend(c.jobs(s, seeds))
-        met = run_metrics(jobs, backend=backend)
+        met = C.run_metrics(jobs, backend=backend)
         n = len(seeds)
         rows = []
         for i, tau in enumerate(grid):
@@ -228,8 +228,8 @@ def s15_claim(gentle: dict, base: BirotorScenario, which: str = "chosen") -> dic
             f"{100 * gentle['overshoot_max']:g} %)",
         }
     r = ch["run"]
-    st2 = C.settling_times(r.time, r["y"], PAPER_SCHEDULE, 0.02)
-    st5 = C.settling_times(r.time, r["y"], PAPER_SCHEDULE, 0.05)
+    st2 = C.settling_times(r.time, r["alpha"], PAPER_SCHEDULE, 0.02)
+    st5 = C.settling_times(r.time, r["alpha"], PAPER_SCHEDULE, 0.05)
     mean2 = float(np.mean(st2)) if all(math.isfinite(x) for x in st2) else math.inf
     mean5 = float(np.mean(st5)) if all(math.isfinite(x) for x in st5) else math.inf
     lo, hi = s15_range()
@@ -268,7 +268,7 @@ def static_noise_free(base: BirotorScenario, backend: str = "numba") -> list[dic
         for name, factors in (("nominal", {}), ("static +25%", {"static": 1.25}), ("static -25%", {"static": 0.75})):
             s = clean.replace(plant=base.plant.scaled(**factors), model=base.plant)
             c = C.Contender(label, "", spec=spec)
-            m = run_metrics(c.jobs(s, [None]), backend=backend)
+            m = C.run_metrics(c.jobs(s, [None]), backend=backend)
             row[name] = summarize(m, "iae")
         mc[label] = row
     return [static_claim(mc, label) for label in mc]

@@ -17,8 +17,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ...engine.batch import run_metrics
-from ...engine.simulate import simulate as engine_simulate
+from ...engine.mimo import run_system_metrics, simulate_system
+from ...engine.result import siso_metrics
 from ...plants.birotor.beyond import CTCRFPT, SMC, build_with
 from ...plants.birotor.model import TABLE2
 from ...plants.birotor.one_loop import shared_records
@@ -26,7 +26,7 @@ from ...plants.birotor.pid_ff import TABLE3, PIDFFGains
 from ...plants.birotor.presets import PID_FF_GAINS, TUNED
 from ...plants.birotor.setup import BirotorScenario
 from ...report.claims import margin
-from ...tuning import robust
+from ..birotor import robust_tuning as robust
 
 
 @dataclass(frozen=True)
@@ -54,10 +54,10 @@ class Contender:
 
     def simulate(self, s: BirotorScenario, seed=0, backend: str = "numba"):
         """One run of ``s`` with its trace (``seed`` None: no noise drawn)."""
-        plant, ctrl, ref, loop, sensor, dist = self.records(s)
+        plant, ctrl, ref, run, sensors, dist = self.records(s)
         meta = {"scenario": self.scenario(s).describe(), "seed": seed, "controller": ctrl.name}
-        return engine_simulate(
-            plant, ctrl, ref, replace(loop, record=True), sensor, dist, seed=seed, backend=backend, meta=meta
+        return simulate_system(
+            plant, ctrl, ref, replace(run, record=True), sensors, dist, seed=seed, backend=backend, meta=meta
         )
 
     def jobs(self, s: BirotorScenario, seeds):
@@ -83,6 +83,12 @@ PRESETS = {
         for name in ("tuned-nominal", "tuned-box")
     },
 }
+
+
+def run_metrics(jobs, backend: str = "numba") -> list[dict]:
+    """The single-output metrics dicts (:func:`looplab.engine.result.siso_metrics`) of the
+    general batch jobs ``jobs`` (without traces)."""
+    return [siso_metrics(m) for m in run_system_metrics(jobs, backend=backend)]
 
 
 def paper_contenders() -> list[Contender]:
@@ -232,7 +238,7 @@ def gentle_pid(
         r = c.simulate(s, seed=None, backend=backend)
         row = {"kp_factor": fkp, "ki_factor": fki, "kp": pid.kp, "ki": pid.ki, "kd": pid.kd, "status": r.status}
         if r.status == "ok":
-            ov = overshoots(r.time, r["y"])
+            ov = overshoots(r.time, r["alpha"])
             row.update(iae=r.metrics["iae"], overshoot_max=max(o["overshoot_rel"] for o in ov), run=r)
         rows.append(row)
     ok = [r for r in rows if r["status"] == "ok" and r["overshoot_max"] <= overshoot_max]

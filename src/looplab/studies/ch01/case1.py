@@ -32,11 +32,10 @@ from ...identification.subspace import detrend, identify, prbs, vaf
 from ...plants.bsm1.influent import influent
 from ...plants.bsm1.model import INPUTS, NX, OUTPUTS, bsm1_system, state_index
 from ...plants.bsm1.simulate import polish, residual
-from .case2 import embed_gains
+from .case2 import D1, embed_gains
 
 Y1 = ("r3.S_O", "r4.S_O", "r5.S_O")
 U1_INDEX = (2, 3, 4)  # K_La3, K_La4, K_La5: loop i drives input U1_INDEX[i] from output Y1[i]
-D1 = ("Q_in", "in.S_NH", "in.S_S")  # the chapter's measured disturbances (Sect. 4)
 SET_POINTS = (1.5, 3.0, 2.0)  # mg/l (Sect. 5)
 SAMPLE = 0.001  # d (the chapter's Case-1 sampling)
 TS_ID = SAMPLE / 3  # d, the engine's period in the excitation runs (28.8 s)

@@ -40,6 +40,7 @@ Measures chosen where the chapter names none (each stated in the rows):
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -73,7 +74,7 @@ EQ_RGA = {k: printed_matrix(v)[0].tolist() for k, v in EQ_RGA_PRINTED.items()}
 EQ_NO = {"constant": 10, "dry": 11, "rain": 12}
 # Table 3 as printed: the matrices (K_i of M1 and M2, K_c of M2, K of M3 and M4) and the
 # scalars of each method (w_b is Table 3's omega, read as rad/d)
-TABLE3_PRINTED = {
+TABLE3_PRINTED: dict[str, dict[str, Any]] = {
     "constant": {
         "K_i": ("68.11 0.238 -6.30", "-18.7 64.95 -16.63", "-5.09 -11.7 62.33"),
         "K_c": ("0.164 0.004 0.01", "0.0 0.183 0.003", "0.003 0.002 0.144"),
@@ -534,7 +535,7 @@ def _rga_row(kind: str, L, reading: str = DEFAULT_READING) -> dict:
         why = "" if ok else f"max |diff| {d:.3f} against +-0.0005"
         if kind != "constant":
             why += "; diagonal " + ("all positive" if (np.diag(L) > 0).all() else "not all positive")
-            why += " (Eq. %d: 1.5-3.0)" % EQ_NO[kind]
+            why += f" (Eq. {EQ_NO[kind]:d}: 1.5-3.0)"
         why += "; the DC gain of a 3-day identification is the gain of its fast (hours) modes"
         result = ("diag " + ", ".join(f"{v:.3f}" for v in np.diag(L)) + f"; max |diff| {d:.3f}", ok, why.lstrip("; "))
     return row(
@@ -832,7 +833,7 @@ def _noise_row(runs: dict | None, reading: str) -> dict:
         else:
             kla = {m: float(np.sqrt(np.mean(np.square(v["kla_rms"])))) for m, v in ok.items()}
             do = {m: float(np.sqrt(np.mean(np.square(v["do_rms"])))) for m, v in ok.items()}
-            best_k, best_d = min(kla, key=kla.get), min(do, key=do.get)
+            best_k, best_d = min(kla, key=lambda m: kla[m]), min(do, key=lambda m: do[m])
             res = (
                 f"lowest K_La RMS {best_k}, lowest DO RMS {best_d} (K_La RMS, 1/d: "
                 + ", ".join(f"{m} {v:.3g}" for m, v in kla.items())
@@ -945,7 +946,7 @@ def _table5_rows(tab: dict | None, reading: str, note: str) -> list:
             ts = [ok["M4"][lp][key] for lp in LOOPS]
             return (
                 ", ".join(f"{v:.2f}" for v in ts) + " min",
-                all(abs(v - float(p)) <= 0.005 for v, p in zip(ts, ("2.85", "2.88", "2.80"))),
+                all(abs(v - float(p)) <= 0.005 for v, p in zip(ts, ("2.85", "2.88", "2.80"), strict=True)),
                 note,
             )
 
@@ -1047,7 +1048,7 @@ def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:
     from . import case1 as C
 
     y0 = {o: float(x_ol[C.state_index(o)]) for o in C.Y1}
-    sched = {o: [(0.0, y0[o]), (T_STEP, r)] for o, r in zip(C.Y1, C.SET_POINTS)}
+    sched = {o: [(0.0, y0[o]), (T_STEP, r)] for o, r in zip(C.Y1, C.SET_POINTS, strict=True)}
     table, traces = {}, {}
     for meth, (kp, ki) in gains.items():
         try:
@@ -1057,8 +1058,8 @@ def setpoint_tests(gains: dict, x_ol, u_ol, backend: str) -> tuple[dict, dict]:
         except RuntimeError as exc:
             table[meth] = {"status": str(exc)}
             continue
-        entry = {"status": "ok"}
-        for loop, o, r in zip(LOOPS, C.Y1, C.SET_POINTS):
+        entry: dict[str, Any] = {"status": "ok"}
+        for loop, o, r in zip(LOOPS, C.Y1, C.SET_POINTS, strict=True):
             entry[loop] = _step_entry(res.time, res.signals[o], r)
         table[meth] = entry
         traces[meth] = {
@@ -1088,11 +1089,11 @@ def single_loop_tests(gains: dict, x_sp, u_sp, backend: str) -> dict:
     in its own run, and ``coupling``, the largest |y - r| of the two held loops, mg/l."""
     from . import case1 as C
 
-    held = dict(zip(C.Y1, C.SET_POINTS))
+    held = dict(zip(C.Y1, C.SET_POINTS, strict=True))
     table = {}
     for meth, (kp, ki) in gains.items():
         entry: dict = {"status": "ok"}
-        for loop, o, r in zip(LOOPS, C.Y1, C.SET_POINTS):
+        for loop, o, r in zip(LOOPS, C.Y1, C.SET_POINTS, strict=True):
             r1 = r * (1.0 + STEP_FRACTION)
             sched = {**held, o: [(0.0, r), (T_STEP, r1)]}
             try:
@@ -1120,14 +1121,14 @@ def noise_runs(gains: dict, x_sp, u_sp, backend: str) -> dict:
     from . import case1 as C
 
     sd = [DO_SENSOR_SD if o in C.Y1 else 0.0 for o in C.OUTPUTS]
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for meth, (kp, ki) in gains.items():
         try:
             res = C.closed_loop(
                 C.gains_on_bsm1(kp, ki, u_sp),
                 x_sp,
                 u_sp,
-                dict(zip(C.Y1, C.SET_POINTS)),
+                dict(zip(C.Y1, C.SET_POINTS, strict=True)),
                 NOISE_DAYS,
                 backend=backend,
                 name=meth,
@@ -1141,7 +1142,9 @@ def noise_runs(gains: dict, x_sp, u_sp, backend: str) -> dict:
         out[meth] = {
             "status": "ok",
             "kla_rms": [float(np.sqrt(np.mean((k - np.mean(k)) ** 2))) for k in kla],
-            "do_rms": [float(np.sqrt(np.mean((res.signals[o] - r) ** 2))) for o, r in zip(C.Y1, C.SET_POINTS)],
+            "do_rms": [
+                float(np.sqrt(np.mean((res.signals[o] - r) ** 2))) for o, r in zip(C.Y1, C.SET_POINTS, strict=True)
+            ],
         }
     return out
 
@@ -1152,8 +1155,9 @@ def rejection_runs(gains: dict, x7, u_ol, kind: str, backend: str) -> tuple[dict
     from . import case1 as C
 
     start, end, ev = REJECT
-    sched = {o: r for o, r in zip(C.Y1, C.SET_POINTS)}
-    out, traces = {}, {}
+    sched = {o: r for o, r in zip(C.Y1, C.SET_POINTS, strict=True)}
+    out: dict[str, dict[str, Any]] = {}
+    traces = {}
     for meth, (kp, ki) in gains.items():
         try:
             res = C.closed_loop(
@@ -1171,7 +1175,7 @@ def rejection_runs(gains: dict, x7, u_ol, kind: str, backend: str) -> tuple[dict
             out[meth] = {"status": str(exc)}
             continue
         sel = res.time >= ev - start
-        rms = [float(np.sqrt(np.mean((r - res.signals[o][sel]) ** 2))) for o, r in zip(C.Y1, C.SET_POINTS)]
+        rms = [float(np.sqrt(np.mean((r - res.signals[o][sel]) ** 2))) for o, r in zip(C.Y1, C.SET_POINTS, strict=True)]
         sat = [float(res.metrics["inputs"][C.INPUTS[j]]["saturated_fraction"]) for j in C.U1_INDEX]
         out[meth] = {"status": "ok", "rms": rms, "rms_total": float(np.sqrt(np.mean(np.square(rms)))), "saturated": sat}
         traces[meth] = {"t": res.time + start, **{o: res.signals[o] for o in C.Y1 + FIG12_EXTRA}}
@@ -1196,7 +1200,7 @@ def fig12_measures(rtraces: dict) -> dict:
             continue
         sel = tr["t"] >= REJECT[2]
         ref = tr["r5.S_O"][sel]
-        e = {"status": "ok", "DO5_mean": float(ref.mean())}
+        e: dict[str, Any] = {"status": "ok", "DO5_mean": float(ref.mean())}
         for name, key in (("effluent", "settler.S_O[1]"), ("underflow", "settler.S_O[10]")):
             x = tr[key][sel]
             e[name] = {"max_rel": float(np.max(np.abs(x - ref) / ref)), "mean": float(x.mean())}
@@ -1252,7 +1256,7 @@ def case1_figures(syss, models, lin, tunings, traces, rtraces, out: Path) -> lis
             for i, o in enumerate(C.Y1):
                 ax[0, i].plot(tmin, d[o], color=colors[meth], lw=0.9, label=meth)
                 ax[1, i].plot(tmin, d[f"KLa{C.U1_INDEX[i] + 1}"], color=colors[meth], lw=0.9)
-        for i, o in enumerate(C.Y1):
+        for i in range(len(C.Y1)):
             ax[0, i].axhline(C.SET_POINTS[i], color="k", lw=0.5, ls="--")
             ax[0, i].set_ylabel(f"{LOOPS[i]} = S_O,{i + 3} [mg/l]")
             ax[1, i].set_ylabel(f"K_La{i + 3} [1/d]")
@@ -1269,7 +1273,7 @@ def case1_figures(syss, models, lin, tunings, traces, rtraces, out: Path) -> lis
     # DRGA
     w = np.logspace(-1, 4, 300)
     fig, ax = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
-    for a, (kind, s) in zip(ax, syss.items()):
+    for a, (kind, s) in zip(ax, syss.items(), strict=True):
         D = dynamic_rga(s, w).real
         for i in range(3):
             for j in range(3):
@@ -1292,7 +1296,7 @@ def case1_figures(syss, models, lin, tunings, traces, rtraces, out: Path) -> lis
     A, B, Cm = lin
     fig, ax = plt.subplots(figsize=(7, 4.5))
     ax.loglog(w, singular_values(control.ss(A, B, Cm, 0), w), color="k", lw=0.8, label=["linearised plant", None, None])
-    for (kind, s), c in zip(syss.items(), ("C0", "C1", "C2")):
+    for (kind, s), c in zip(syss.items(), ("C0", "C1", "C2"), strict=True):
         ax.loglog(w, singular_values(s, w), color=c, lw=1.0, label=[f"{kind} model", None, None])
     ax.set_xlabel("frequency [rad/d]")
     ax.set_ylabel("singular values of G [(mg/l) / (1/d)]")
@@ -1329,7 +1333,7 @@ def case1_figures(syss, models, lin, tunings, traces, rtraces, out: Path) -> lis
     # rejection traces (DO5)
     if any(rtraces.values()):
         fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-        for a, kind in zip(ax, ("dry", "rain")):
+        for a, kind in zip(ax, ("dry", "rain"), strict=True):
             for meth, d in rtraces.get(f"{kind}/constant-model", {}).items():
                 a.plot(d["t"], d["r5.S_O"], color=colors[meth], lw=0.7, label=meth)
             a.axhline(2.0, color="k", lw=0.5, ls="--")

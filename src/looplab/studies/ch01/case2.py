@@ -22,6 +22,8 @@ from ...plants.bsm1.influent import influent
 from ...plants.bsm1.model import INPUTS, OUTPUTS, bsm1_system
 from ...plants.bsm1.simulate import open_loop_commands, polish
 
+D1 = ("Q_in", "in.S_NH", "in.S_S")  # the chapter's measured disturbances (Sect. 4; Case 1's too)
+
 Y2 = ("r2.S_NO", "r5.S_O")
 U2_INDEX = (5, 4)  # Q_intr, K_La5: loop i drives input U2_INDEX[i] from output Y2[i]
 U2 = (58104.0, 210.0)
@@ -89,8 +91,6 @@ def excite_window(
     ``x_start``, the state at the window's start; sampled at ``SAMPLE``: inputs ``u`` (n, 2),
     outputs ``y`` (n, 2: S_NO,2, S_O,5), the measured disturbances ``d`` (n, 3: Q_in,
     S_NH,in, S_S,in; the chapter's B_d, Sect. 4) and the influent days ``t``."""
-    from .case1 import D1
-
     t0, t1 = window
     n = int(round((t1 - t0) / SAMPLE))
     u_op = np.asarray(u_op, dtype=float)

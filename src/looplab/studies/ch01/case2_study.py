@@ -94,6 +94,18 @@ FIG7_DAYS = (8.0, 10.0)
 FIG5_STEP_T = 0.01  # d
 FIG5_DAYS = 1.0
 FIG5_QIN_STEP = 0.2  # Fig. 5b: the influent flow +20 %
+# Table 6 as printed: AE (kWh/d), NH4-N and NO3-N (mg/l), and the percentages
+TABLE6_PRINTED = {
+    "Benchmark": ("7241.27", "2.528", "12.439"),
+    "M2": ("6532.14", "3.029", "12.489"),
+    "M3": ("6387.12", "2.267", "14.53"),
+    "M4": ("6376.11", "2.411", "12.045"),
+}
+TABLE6_PCT_PRINTED = {
+    "M2": ("-9.8", "+19.8", "+0.4"),
+    "M3": ("-11.7", "-10.3", "+16.8"),
+    "M4": ("-11.9", "-4.6", "-3.2"),
+}
 #: the Table 6 / Fig. 7 runs: data key -> (reading, how the gains were made)
 TABLE6_READINGS = {
     "printed": (DEFAULT_READING, "Table 4's printed dry gains"),
@@ -563,7 +575,6 @@ def _pct(e: dict, base) -> list:
 def table6_rows(t6: dict | None, bench: dict | None, reading: str, how: str) -> list:
     """Table 6 and its text under one reading's gains (``t6``: method -> run entry)."""
     from ...report.claims import within_printed
-    from .study import TABLE6_PCT_PRINTED, TABLE6_PRINTED
 
     have = t6 is not None and bench is not None
     done = [] if t6 is None else [k for k in METHODS2 if t6.get(k, {}).get("status") == "ok"]

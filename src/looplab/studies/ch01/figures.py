@@ -62,13 +62,11 @@ _ROWS2 = (
 )
 
 
-def fig5(traces: dict | None, out: Path, label: str):
+def fig5(traces: dict | None, out: Path, label: str, step_t: float):
     """Fig. 5: Case 2 under the constant influent, (a) set-point tracking, (b) disturbance
-    rejection (case2_study.fig5_runs), time in hours after the step."""
+    rejection (case2_study.fig5_runs), time in hours after the step at ``step_t`` (d)."""
     if not traces or not any(traces.values()):
         return None
-    from .case2_study import FIG5_STEP_T
-
     plt = _plt()
     fig, ax = plt.subplots(4, 2, figsize=(11, 9), sharex=True)
     for c, (test, title) in enumerate(
@@ -78,7 +76,7 @@ def fig5(traces: dict | None, out: Path, label: str):
         )
     ):
         for meth, d in traces.get(test, {}).items():
-            th = (d["t"] - FIG5_STEP_T) * 24
+            th = (d["t"] - step_t) * 24
             for r, (key, _, _) in enumerate(_ROWS2):
                 ax[r, c].plot(th, d[key], color=COLORS[meth], lw=0.9, label=meth)
         for r, (_, ylab, sp) in enumerate(_ROWS2):

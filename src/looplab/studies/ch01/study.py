@@ -27,9 +27,12 @@ from .case1_study import EQ_RGA_PRINTED, TABLE3_PRINTED
 from .case2_study import (
     CONSTANT_READINGS,
     EQ_NO2,
+    FIG5_STEP_T,
     FIG7_DAYS,
     TABLE2,
     TABLE4_PRINTED,
+    TABLE6_PCT_PRINTED,
+    TABLE6_PRINTED,
     TABLE6_READINGS,
     case2_more_rows,
 )
@@ -56,18 +59,6 @@ EQ_RGA2_NO = {"constant": 14, "dry": 16}
 EQ_RGA1_PRINTED = EQ_RGA_PRINTED  # Eqs. 10-12 (case1_study)
 EQ_RGA1_NO = {"constant": 10, "dry": 11, "rain": 12}
 RGA14_U2 = "0.682"
-# Table 6 as printed: AE (kWh/d), NH4-N and NO3-N (mg/l), and the percentages
-TABLE6_PRINTED = {
-    "Benchmark": ("7241.27", "2.528", "12.439"),
-    "M2": ("6532.14", "3.029", "12.489"),
-    "M3": ("6387.12", "2.267", "14.53"),
-    "M4": ("6376.11", "2.411", "12.045"),
-}
-TABLE6_PCT_PRINTED = {
-    "M2": ("-9.8", "+19.8", "+0.4"),
-    "M3": ("-11.7", "-10.3", "+16.8"),
-    "M4": ("-11.9", "-4.6", "-3.2"),
-}
 QUANTITIES = ("AE", "NH4", "NO3")
 
 
@@ -542,7 +533,7 @@ def _chapter_figures(fig2_case1, c2_traces: dict, bench_trace, out: Path) -> lis
 
     made = [
         F.fig2(fig2_case1, c2_traces.get("fig2c"), out),
-        F.fig5(c2_traces.get("fig5", {}).get("printed"), out, "Table 4's printed constant gains"),
+        F.fig5(c2_traces.get("fig5", {}).get("printed"), out, "Table 4's printed constant gains", FIG5_STEP_T),
         F.fig7(c2_traces.get("table6", {}).get("printed"), out, "Table 4's printed dry gains", bench_trace),
     ]
     return [m for m in made if m]

@@ -28,7 +28,7 @@ def replay(ctrl: SystemController, res: SystemResult, fields: dict, backend: str
     s = ctrl.state0.copy()
     frame = np.zeros((N_FRAME, ny))
     u = np.zeros(len(res.input_names))
-    out = {k: np.zeros(n) for k in fields}
+    out: dict = {k: np.zeros(n) for k in fields}  # the traces, then the mismatch (a float)
     uu = np.zeros(n)
     ym = np.column_stack([res.signals[f"{o}_meas"] for o in res.output_names])
     yr = np.column_stack([res.signals[f"{o}_ref"] for o in res.output_names])

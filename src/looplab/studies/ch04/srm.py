@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from ...controllers.fpid import CPID, FPID, S_KD, S_KI, S_KP, FPIDParams, fpid
 from ...engine.mimo import simulate_system
+from ...engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 from ...plants.srm import FIG16, SRM, SRMParams
 from ...report.claims import NOT_REPRODUCED, NOT_TESTABLE, REPRODUCED, claim_row, margin, margin_text
 from .metrics import load_figures, step_figures
@@ -101,7 +103,9 @@ DEFAULT_WHY = (
 )
 
 
-def _records(rd: Reading, duration: float):
+def _records(
+    rd: Reading, duration: float
+) -> tuple[tuple[SystemPlant, SystemController, SystemReference, Run, Sensors, Disturbances], FPIDParams]:
     srm = SRM()
     sc = replace(srm.scenario(), Ts=TS[rd.inverter], duration=duration, substeps=4 if rd.inverter != "kc" else 2)
     ctrl = CPID() if rd.flc is None else FPID()
@@ -117,17 +121,17 @@ def run(quick: bool, backend: str) -> dict:
     """Every reading's run and figures; the C-PID of each (inverter, kick) is the FPIDs' baseline."""
     duration = FIG16["duration"]
     rds = readings(quick)
-    jobs, params = [], []
+    jobs, params = [], []  # the records (plant, ctrl, ref, run, sensors, dist) of each reading
     for rd in rds:
         rec, p = _records(rd, duration)
-        jobs.append((*rec, 0))
+        jobs.append(rec)
         params.append(p)
     # one compiled run each (the batch kernel's parallel compile costs minutes on a loaded machine)
-    res = [simulate_system(*job[:6], seed=job[6], backend=backend) for job in jobs]
+    res = [simulate_system(*job, seed=0, backend=backend) for job in jobs]
     rows = []
-    traces = {}
-    for rd, p, r, job in zip(rds, params, res, jobs):
-        row = {
+    traces: dict[str, tuple] = {}
+    for rd, p, r, job in zip(rds, params, res, jobs, strict=True):
+        row: dict[str, Any] = {
             "reading": rd.name,
             "inverter": rd.inverter,
             "kick": rd.kick,
@@ -360,7 +364,7 @@ def ranked(rows: list[dict]) -> list[dict]:
 def summary_numbers(rows) -> dict:
     """How many FPID readings reproduce each claim (and how many could not judge it)."""
     f = [r for r in rows if r["fpid"]]
-    out = {k: int(sum(r["claims"][k] is True for r in f)) for k in CLAIMS}
+    out: dict[str, Any] = {k: int(sum(r["claims"][k] is True for r in f)) for k in CLAIMS}
     out["untestable"] = {k: int(sum(r["claims"][k] is None for r in f)) for k in CLAIMS}
     out["readings"] = len(f)
     return out

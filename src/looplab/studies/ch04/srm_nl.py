@@ -89,6 +89,7 @@ def run(quick: bool, backend: str) -> dict:
             if not fuzzy:
                 base = row
             else:
+                assert base is not None  # the C-PID runs first
                 row["claims"] = S.claims(row, base)
     return {"rows": rows, "traces": traces}
 
@@ -146,6 +147,7 @@ def fig_characteristics(path, params: SRMNonlinearParams = SRMNonlinearParams())
     import matplotlib.pyplot as plt
 
     p = params
+    assert p.i_sat is not None and p.i_lim is not None  # set by the calibration (SRMNonlinearParams.__post_init__)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     i = np.linspace(0, 1.1 * p.i_lim, 300)
     for frac in (0.0, 0.25, 0.5, 0.75, 1.0):
@@ -157,9 +159,9 @@ def fig_characteristics(path, params: SRMNonlinearParams = SRMNonlinearParams())
     axes[0].set_xlabel("phase current i [A]")
     axes[0].set_ylabel("flux linkage psi [mWb]")
     axes[0].set_title(f"quasi-linear psi(theta, i); knee i_sat = {p.i_sat:.0f} A (dotted)")
-    th = np.linspace(p.theta_1 - 5 * np.pi / 180, p.theta_1 + 2 * p.beta + 5 * np.pi / 180, 600)
+    ths = np.linspace(p.theta_1 - 5 * np.pi / 180, p.theta_1 + 2 * p.beta + 5 * np.pi / 180, 600)
     for cur in (0.5 * p.i_sat, p.i_sat, 0.5 * (p.i_sat + p.i_lim), p.i_lim):
-        axes[1].plot(np.degrees(th - p.theta_1), p.phase_torque(th, cur), lw=1.1, label=f"i = {cur:.0f} A")
+        axes[1].plot(np.degrees(ths - p.theta_1), p.phase_torque(ths, cur), lw=1.1, label=f"i = {cur:.0f} A")
     axes[1].axvline(np.degrees(p.theta_on - p.theta_1), color="g", lw=0.6, ls="--", label="theta_on")
     axes[1].axvline(np.degrees(p.theta_off - p.theta_1), color="r", lw=0.6, ls="--", label="theta_off")
     axes[1].set_xlabel("rotor angle theta - theta_1 [deg, mechanical]")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -57,9 +58,9 @@ def _fig17(srm_res, names, k0, path: Path):
     fig, axes = plt.subplots(3, 1, figsize=(9, 6.5), sharex=True)
     for label, name in names:
         r, g = srm_res["traces"][name]
-        for ax, k in zip(axes, ("Kp", "Ki", "Kd")):
+        for ax, k in zip(axes, ("Kp", "Ki", "Kd"), strict=True):
             ax.plot(r.time, g[k], lw=1.0, label=label)
-    for ax, k, v in zip(axes, ("Kp", "Ki", "Kd"), k0):
+    for ax, k, v in zip(axes, ("Kp", "Ki", "Kd"), k0, strict=True):
         ax.axhline(v, color="k", lw=0.6, ls=":")
         ax.set_ylabel(f"{k} [{'V s/rad' if k == 'Kp' else ('V/rad' if k == 'Ki' else 'V s^2/rad')}]")
         ax.grid(alpha=0.3)
@@ -100,9 +101,9 @@ def _fig19(bldc_res, cases, path: Path):
         r, _, g = bldc_res["traces"][key]
         if g is None:
             continue
-        for ax, k in zip(axes, ("Kp", "Ki", "Kd")):
+        for ax, k in zip(axes, ("Kp", "Ki", "Kd"), strict=True):
             ax.plot(1e3 * r.time, g[k], lw=1.0, label=label)
-    for ax, k in zip(axes, ("Kp", "Ki", "Kd")):
+    for ax, k in zip(axes, ("Kp", "Ki", "Kd"), strict=True):
         ax.set_ylabel(f"{k} [1 per rad/s]")
         ax.grid(alpha=0.3)
     axes[0].set_title("Fig. 19: NN-PID gains on the BLDC (incremental form, per sample)")
@@ -146,7 +147,7 @@ def _fig_bldc_plants(bldc_res, path: Path):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(B.PLANTS), figsize=(13, 4.0))
-    for ax, (key, (label, *_)) in zip(axes, B.PLANTS.items()):
+    for ax, (key, (label, *_)) in zip(axes, B.PLANTS.items(), strict=True):
         name = B.reading_name(B.DEFAULT, key)
         r, rc, _ = bldc_res["traces"][(name, 0)]
         ax.plot(r.time, r["omega"], lw=1.2, label="NN-PID (seed 0)")
@@ -168,7 +169,7 @@ def _fig_bldc_plants(bldc_res, path: Path):
 #: the study's default reading, named before anything runs (the headline counts it alone, docs/claims.md):
 #: the SRM's and the BLDC's, each with its reason (srm.DEFAULT, bldc.DEFAULT)
 DEFAULT_READING = "default"
-DEFAULT_READING_IS = {
+DEFAULT_READING_IS: dict[str, Any] = {
     "srm": S.DEFAULT.name,
     "srm_nonlinear": N.DEFAULT,
     "tuning": T.DEFAULT,
@@ -237,7 +238,7 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
     if B.DEFAULT not in {r["reading"] for r in brows}:
         raise RuntimeError(f"ch04: the default BLDC reading {B.DEFAULT!r} was not run")
     bldc_claims = B.claim_rows(brows, B.DEFAULT, DEFAULT_READING)
-    nl_claims = [N.kw_row(DEFAULT_READING)] + N.claim_rows(nl_res, DEFAULT_READING)
+    nl_claims = [N.kw_row(DEFAULT_READING), *N.claim_rows(nl_res, DEFAULT_READING)]
     tune_claims = T.claim_rows(tune_res, DEFAULT_READING)
     claims = srm_claims + nl_claims + tune_claims + bldc_claims
     headline = score(claims, DEFAULT_READING)
@@ -480,8 +481,8 @@ def reproduce(out: Path, quick: bool, backend: str) -> tuple[dict, str]:
             [
                 ("**default** " if c == N.DEFAULT else "") + c,
                 f"{q.constant():.6g}",
-                f"{1e6 * q.L_min:.4g}",
-                f"{1e6 * q.L_max:.4g}",
+                f"{1e6 * q.L_min:.4g}",  # type: ignore[operator]  # L_min, L_max: set by the calibration
+                f"{1e6 * q.L_max:.4g}",  # type: ignore[operator]
                 f"{q.i_sat:.0f}",
                 f"{q.i_lim:.0f}",
                 f"{q.U_dc:.3g}",

@@ -212,7 +212,7 @@ def tune(fun, bounds, seed: int = 0, maxiter: int = 1000, tol: float = 1e-8) -> 
 
 def _at_bound(x, bounds, rel=1e-6) -> list[str]:
     out = []
-    for name, v, (lo, hi) in zip(PRINTED, x, bounds):
+    for name, v, (lo, hi) in zip(PRINTED, x, bounds, strict=True):
         span = hi - lo
         if v <= lo + rel * span:
             out.append(f"{name} at its lower bound {lo:g}")
@@ -271,7 +271,7 @@ def claim_rows(res: dict, label_default: str = "default") -> list[dict]:
         for i, (name, printed) in enumerate(PRINTED.items()):
             ours = r["gains"][i]
             ok, tol = within_printed(ours, printed)
-            others = ", ".join(f"{n} {v:.4g}" for n, v in zip(PRINTED, r["gains"]))
+            others = ", ".join(f"{n} {v:.4g}" for n, v in zip(PRINTED, r["gains"], strict=True))
             why = (
                 f"DE (scipy, the GA's stand-in) on Eq. 23 summed over Fig. 16's run: {others}; "
                 f"J = {r['J']:.6g} there against {r['J_printed']:.6g} at the printed 5, 7, 2"

@@ -42,7 +42,7 @@ TABLE2_PARAMS = Ch06Params(sigma_n=1.0, noise="wide")
 KEYS = ("k_P", "T_I", "T_D")
 
 
-def open_loop_path(p: Ch06Params, filter: str, h: float):
+def open_loop_path(p: Ch06Params, filter: str, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``K_OL = K_c K_f`` (the reaction curve's system) as ``(A, b, c)``."""
     kc = control_path(p)
     kf = analog_filter(p, filter, h)
@@ -126,8 +126,11 @@ def table2(objective: str = "sampled") -> list[dict]:
     for filt, printed in TABLE2.items():
         r = evaluate(TABLE2_PARAMS, filt, TABLE2_H, objective)
         sp = sampled(build_system(TABLE2_PARAMS, filt, TABLE2_H))
-        at_printed = {half: pid_variance(sp, *printed[half][:3]).as_dict() for half in ("rule", "optimal")}
-        r["printed"] = {half: dict(zip(KEYS + ("std_y",), printed[half])) for half in ("rule", "optimal")}
+        at_printed = {}
+        for half in ("rule", "optimal"):
+            k_P, T_I, T_D, _ = printed[half]
+            at_printed[half] = pid_variance(sp, k_P, T_I, T_D).as_dict()
+        r["printed"] = {half: dict(zip((*KEYS, "std_y"), printed[half], strict=True)) for half in ("rule", "optimal")}
         r["at_printed_settings"] = at_printed
         rows.append(r)
     return rows

@@ -111,7 +111,7 @@ def table2_claims(rows: list[dict]) -> list[dict]:
     for r in rows:
         f = r["filter"]
         for half in ("rule", "optimal"):
-            for key in KEYS + ("std_y",):
+            for key in (*KEYS, "std_y"):
                 printed = TABLE2_TEXT[f][half][key]
                 ours = float(r[half][key])
                 tol, text = table2_tolerance(half, key, printed)
@@ -564,7 +564,7 @@ def open_loop_claims(ol: pd.DataFrame, small: float, high: float) -> list[dict]:
         kal = _curve(ol, noise, high, "kalman", "std_raw")
         b = _curve(ol, noise, high, "butterworth", "std_raw")
         better = kal["value"].to_numpy() < b["value"].to_numpy()
-        bad = [float(h) for h, ok_ in zip(b["h"], better) if not ok_]
+        bad = [float(h) for h, ok_ in zip(b["h"], better, strict=True) if not ok_]
         out.append(
             _ol_row(
                 f"ol-ct-kalman-vs-butterworth-{noise}",
@@ -585,7 +585,7 @@ def open_loop_claims(ol: pd.DataFrame, small: float, high: float) -> list[dict]:
     b = _curve(ol, "narrow", high, "butterworth", "std_raw")
     k = _curve(ol, "narrow", high, "butterworth", "std_dtk")
     rel = (b["value"].to_numpy() - k["value"].to_numpy()) / b["value"].to_numpy()
-    bad = [float(h) for h, r in zip(b["h"], rel) if not r > 0]
+    bad = [float(h) for h, r in zip(b["h"], rel, strict=True) if not r > 0]
     out.append(
         _ol_row(
             "ol-dt-kalman-improves-narrow",

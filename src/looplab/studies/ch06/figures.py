@@ -5,8 +5,8 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 COLORS = {"rule": "tab:red", "optimal": "tab:blue", "lqg": "tab:green"}
 STYLES = {"none": "-", "butterworth": "--", "kalman": ":"}
@@ -113,7 +113,7 @@ def open_loop(ol, noise: str, title: str, path) -> None:
     sub = ol[ol.noise == noise]
     sigmas = sorted(sub.sigma_n.unique())
     fig, ax = plt.subplots(1, 2, figsize=(11.5, 4.4), sharey=True)
-    for s, col in zip(sigmas, SIGMA_COLORS):
+    for s, col in zip(sigmas, SIGMA_COLORS, strict=False):
         g = {
             f: sub[(sub.sigma_n == s) & (sub["filter"] == f)].sort_values("h")
             for f in ("none", "butterworth", "kalman")

@@ -113,7 +113,7 @@ def point(p: Ch06Params, filter: str, h: float) -> dict:
     F, W, V, parts = _sampled(A, C, h)
     out = {"noise": p.noise, "sigma_n": p.sigma_n, "h": float(h), "filter": filter}
     out["std_raw"] = math.sqrt(max(float(err @ V @ err), 0.0))
-    for part, (_, Vp) in zip(("signal", "noise"), parts):
+    for part, (_, Vp) in zip(("signal", "noise"), parts, strict=True):
         out[f"std_raw_{part}"] = math.sqrt(max(float(err @ Vp @ err), 0.0))
     if filter in DT_KALMAN:
         kf, P = dt_kalman(F, W, d_s)
@@ -126,7 +126,7 @@ def point(p: Ch06Params, filter: str, h: float) -> dict:
         Phi = np.block([[F, np.zeros((n, n))], [kd @ F, (np.eye(n) - kd) @ F]])
         Om = np.vstack([np.eye(n), kd])
         row = np.r_[d_d, -d_d]
-        for part, (Wp, _) in zip(("signal", "noise"), parts):
+        for part, (Wp, _) in zip(("signal", "noise"), parts, strict=True):
             Vp = sla.solve_discrete_lyapunov(Phi, Om @ Wp @ Om.T)
             out[f"std_dtk_{part}"] = math.sqrt(max(float(row @ Vp @ row), 0.0))
     return out
@@ -163,7 +163,7 @@ def monte_carlo(
     F, W, _, _ = _sampled(A, C, h)
     kf = dt_kalman(F, W, d_s)[0] if filter in DT_KALMAN else None
     rng = np.random.default_rng(seed)
-    warm = int(math.ceil(40.0 / h))
+    warm = math.ceil(40.0 / h)
     x = np.zeros((paths, n))
     xh = np.zeros((paths, n))
     raw = np.zeros(paths)
@@ -178,7 +178,7 @@ def monte_carlo(
             raw += (x @ (d_d - d_s)) ** 2
             if kf is not None:
                 dtk += ((x - xh) @ d_d) ** 2
-    out = {"paths": paths, "samples": samples, "substeps": substeps, "seed": seed}
+    out: dict[str, float] = {"paths": paths, "samples": samples, "substeps": substeps, "seed": seed}
     for name, acc in (("raw", raw), ("dtk", dtk if kf is not None else None)):
         if acc is None:
             continue

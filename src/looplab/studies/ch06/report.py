@@ -66,7 +66,7 @@ def _open_loop_section(a, ol: dict) -> None:
 
 
 def write_report(res: dict, out: Path) -> Path:
-    L = []
+    L: list[str] = []
     a = L.append
     a("# Chapter 6: sampled-data PID, anti-aliasing filters and the MV LQG benchmark\n")
     a(

@@ -137,7 +137,7 @@ def _statistics(sys, ctrl, closed_loop_of, label, mc, results) -> dict:
     sp_zoh = SampledPlant.build(sys.A, sys.b, G, sys.d_y, sys.d, h, W=W_zoh)
     cl_exact, cl_zoh = closed_loop_of(sp_exact), closed_loop_of(sp_zoh)
     v_exact, v_zoh = loop_variance(cl_exact, sp_exact, False), loop_variance(cl_zoh, sp_zoh, False)
-    k0 = int(math.ceil(mc.warmup / h))
+    k0 = math.ceil(mc.warmup / h)
     ys, us = [], []
     n = None
     for r in results:

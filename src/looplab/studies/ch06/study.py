@@ -84,7 +84,7 @@ def mode_settings(quick: bool = False, seeds: int | None = None, backend: str = 
 
 def robustness(rows: list[dict]) -> tuple[dict, dict]:
     """Modulus margins and Nyquist curves of the Table-2 loops (h = 0.2, std{n} = 1)."""
-    mm = {"rule": {}, "optimal": {}, "lqg": {}}
+    mm: dict[str, dict[str, float]] = {"rule": {}, "optimal": {}, "lqg": {}}
     curves = {}
     for r in rows:
         f = r["filter"]
@@ -153,7 +153,7 @@ def definition_check() -> dict:
     of the period-averaged continuous var y(t), without a filter."""
     s = evaluate(TABLE2_PARAMS, "none", TABLE2_H, "sampled")["optimal"]
     c = evaluate(TABLE2_PARAMS, "none", TABLE2_H, "continuous")["optimal"]
-    printed = dict(zip(("k_P", "T_I", "T_D"), (0.9383, 0.9647, 0.2199)))
+    printed = dict(zip(("k_P", "T_I", "T_D"), (0.9383, 0.9647, 0.2199), strict=True))
     dev = lambda o: max(abs(o[k] - v) / v for k, v in printed.items())  # noqa: E731
     return {
         "printed": printed,
@@ -206,7 +206,7 @@ def reproduce(
         raise ValueError(f"workers={workers!r}: must be a whole number >= 1")
     h_grid = tuple(float(h) for h in h_grid)
     if not any(math.isclose(h, TABLE2_H) for h in h_grid):
-        h_grid = tuple(sorted(h_grid + (TABLE2_H,)))
+        h_grid = tuple(sorted((*h_grid, TABLE2_H)))
     rows = table2()
     df = sweep(settings, h_grid, workers)
     mm, curves = robustness(rows)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -29,7 +30,8 @@ from ...tuning.multiloop import MultiLoopGains, evaluate, wood_berry_matrix
 
 #: Eq. 54 and Eq. 55 as printed (Eq. 55's "0.0798s" read as K_I = 0.0798, a typo)
 EQ54 = {"k_p": (0.279, 0.0698), "k_i": (0.0368, 0.00834)}
-EQ55 = {"k_p": (0.383, 0.118), "k_i": (0.0798, 0.0246), "k_d": (0.477, 0.247), "lowpass": 0.1}
+#: gain pairs and the derivative lowpass, a float (hence ``Any``)
+EQ55: dict[str, Any] = {"k_p": (0.383, 0.118), "k_i": (0.0798, 0.0246), "k_d": (0.477, 0.247), "lowpass": 0.1}
 VARIANTS = ("pi", "pid")
 KA_READINGS = ("data", "plain")
 

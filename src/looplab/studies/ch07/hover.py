@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -36,6 +37,8 @@ from ...tuning.multiloop import MultiLoopGains
 
 #: the step responses' length, s (Figs. 23-26's is not printed)
 STEP_T = 60.0
+#: the printed controllers by equation (each mixes gain pairs and ``tf``, a float: hence ``Any``)
+_PRINTED: dict[str, dict[str, Any]] = {"Eq. 58": EQ58, "Eq. 59": EQ59, "Eq. 60": EQ60}
 
 
 @dataclass(frozen=True)
@@ -55,7 +58,7 @@ class HoverDesign:
     noise_std: float = 1e-3
     seed: int = 0
     method: str = "foh"
-    tf: float = EQ58["tf"]
+    tf: float = _PRINTED["Eq. 58"]["tf"]
 
     def __post_init__(self):
         for name in ("step", "T", "dt", "tf", "gamma1"):
@@ -75,7 +78,7 @@ class HoverDesign:
         )
 
     def K_a(self) -> MultiLoopGains:
-        return MultiLoopGains(EQ59["k_p"], EQ59["k_i"], EQ59["k_d"])
+        return _gains(EQ59)
 
 
 def _gains(d: dict) -> MultiLoopGains:
@@ -151,9 +154,9 @@ def study(quick: bool = False, seeds: int | None = None, backend: str = "python"
     n = seeds if seeds is not None else (1 if quick else 10)
     printed = {
         name: {**{k: list(v) for k, v in eq.items() if k != "tf"}, "tf": eq["tf"], **evaluate(_gains(eq), eq["tf"])}
-        for name, eq in (("Eq. 58", EQ58), ("Eq. 59", EQ59), ("Eq. 60", EQ60))
+        for name, eq in _PRINTED.items()
     }
-    out = {"options": asdict(base), "printed": printed, "quick": quick, "backend": backend}
+    out: dict[str, Any] = {"options": asdict(base), "printed": printed, "quick": quick, "backend": backend}
     out["noise_free"] = _safe(replace(base, noise_std=0.0), backend)
     rows = []
     for s in range(n):
@@ -175,7 +178,7 @@ def study(quick: bool = False, seeds: int | None = None, backend: str = "python"
     out["falsified"] = [falsified(replace(base, noise_std=v), backend) for v in (0.0, *levels)]
     # Figs. 23-26 on the stand-in: the printed Eq. 60 and our noise-free design, a step on each output
     steps = {}
-    designs = {"Eq. 60 (printed)": EQ60}
+    designs: dict[str, dict[str, Any]] = {"Eq. 60 (printed)": EQ60}
     if "error" not in out["noise_free"]:
         designs["ours, noise-free data"] = {**out["noise_free"]["gains"]}
     for name, g in designs.items():

@@ -220,7 +220,7 @@ def _fig_wavelet(res, out: Path) -> str:
     with open(out / "fig05_db10.csv", "w", newline="") as f:
         cw = csv.writer(f)
         cw.writerow(["tau", "minus_psi_db10_minus_tau"])
-        cw.writerows(zip(tau[::8].tolist(), w[::8].tolist()))
+        cw.writerows(zip(tau[::8].tolist(), w[::8].tolist(), strict=True))
     return p.name
 
 
@@ -264,7 +264,7 @@ def _fig_hover_steps(res, out: Path) -> str:
         o = int(o)
         for k in range(2):
             axes[k, o].plot(v["t"], v["y"][:, k], styles.get(name, "-"), lw=1.0, label=name)
-        for t, y1, y2 in zip(v["t"][::50], v["y"][::50, 0], v["y"][::50, 1]):
+        for t, y1, y2 in zip(v["t"][::50], v["y"][::50, 0], v["y"][::50, 1], strict=True):
             rows.append([name, o + 1, t, y1, y2])
     for o in range(2):
         axes[0, o].set_title(f"step r{o + 1} = {hv['options']['step']:g} rad")
@@ -593,7 +593,11 @@ def write(res: dict, out: Path, command: str, backend: str) -> dict:
             cells = []
             for k in ("k_p", "k_i", "k_d"):
                 st = r.get(k)
-                cells.append("" if not st else "; ".join(f"{m:.4g} ± {sd:.2g}" for m, sd in zip(st["mean"], st["std"])))
+                cells.append(
+                    ""
+                    if not st
+                    else "; ".join(f"{m:.4g} ± {sd:.2g}" for m, sd in zip(st["mean"], st["std"], strict=True))
+                )
             rows.append([fmt(r["dt"]), r["variant"], r["n"], *cells])
         doc.table(["dt", "design", "seeds", "k_p (loop 1; loop 2)", "k_i", "k_d"], rows)
     if "wavelet" in res:

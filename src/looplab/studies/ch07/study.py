@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +53,7 @@ def to_original(g: M.MultiLoopGains) -> M.MultiLoopGains:
 
 
 def _gains_dict(g: M.MultiLoopGains, variant: str) -> dict:
-    d = {"k_p": list(g.kp), "k_i": list(g.ki)}
+    d: dict[str, Any] = {"k_p": list(g.kp), "k_i": list(g.ki)}
     if variant == "pid":
         d["k_d"] = list(g.kd)
         d["lowpass"] = g.tf
@@ -137,7 +138,7 @@ def noise_rate_study(base: DesignOptions, backend: str, seeds: int = 5) -> list[
                     gs.append(_gains_dict(g, variant))
                 except ValueError:
                     continue
-            row = {"dt": dt, "variant": variant, "n": len(gs)}
+            row: dict[str, Any] = {"dt": dt, "variant": variant, "n": len(gs)}
             for k in _names(variant):
                 a = np.array([g[k] for g in gs])
                 row[k] = (
@@ -149,7 +150,7 @@ def noise_rate_study(base: DesignOptions, backend: str, seeds: int = 5) -> list[
 
 def sweeps(base: DesignOptions, backend: str, quick: bool) -> list[dict]:
     """Noise-free designs under each reading of the unstated choices."""
-    cases = [("alpha", a) for a in (0.3, 0.5, 1.0)]
+    cases: list[tuple[str, Any]] = [("alpha", a) for a in (0.3, 0.5, 1.0)]
     if not quick:
         cases += [("T", T) for T in (100.0, 200.0, 300.0)]
     cases += [("method", m) for m in ("foh", "zoh", "bilinear")]
@@ -240,7 +241,7 @@ def _gain_rows(res: dict) -> list[dict]:
                 # the default reading: the mean over the noise seeds, within the noise band
                 mean = st[k]["mean"][i] if st[k]["mean"] else None
                 sd = st[k]["std"][i] if st[k]["std"] else None
-                if sd is None:
+                if mean is None or sd is None:  # (a spread implies a mean)
                     rows.append(
                         claim_row(
                             **base,

@@ -149,7 +149,8 @@ def engine_run(
         n = len(r.time)
         # the gains' movement over the last and the first tenth: do they settle?
         tenth = max(n // 10, 1)
-        k0 = gain_matrices(dict(zip(ctrl.traced, ctrl.state0)), ex.B.shape[1])  # the initial gains
+        # the initial gains: the leading entries of the state (the rest is not traced)
+        k0 = gain_matrices(dict(zip(ctrl.traced, ctrl.state0, strict=False)), ex.B.shape[1])
         res["gain_change_first_tenth"] = float(max(np.abs(v[tenth - 1] - k0[k]).max() for k, v in g.items()))
         res["gain_change_last_tenth"] = float(max(np.abs(v[-1] - v[-tenth]).max() for v in g.values()))
         dec = max(n // 2000, 1)
@@ -278,11 +279,10 @@ def reproduce(quick: bool = False, backend: str = "numba", progress=None) -> dic
         row["rank_C"], row["m"] = int(np.linalg.matrix_rank(ex.C)), int(ex.C.shape[0])
         # a run for every reading except the default one (already run) and one whose C ties the outputs
         if not default and row["rank_C"] == row["m"] and not quick:
-            if all(a["ok"].values()):
-                ch = {}
-            else:  # the chapter's settings regardless (which case the controller assumes: the example's)
-                ch = {"loop": "delay"} if ex.case == "B" else {}
-            r = engine_run(ex, T_side if not all(a["ok"].values()) else T, backend, **ch)
+            side = not all(a["ok"].values())
+            # off the assumptions: the chapter's settings regardless (which case the controller assumes: the example's)
+            ch = {"loop": "delay"} if side and ex.case == "B" else {}
+            r = engine_run(ex, T_side if side else T, backend, **ch)
             row["run"] = _brief(r) | {k: r[k] for k in ("windows", "gains_finite") if k in r}
         rows.append(row)
     res["readings"] = rows
@@ -402,7 +402,7 @@ def _zero_error(r: dict, T: float) -> tuple[bool | None, str]:
     last = r["max_abs_e_y_last_tenth"]
     w = r.get("windows")
     falls = w is None or (len(w) >= 3 and all(max(w[-1][1:]) < max(x[1:]) for x in w[:-1]))
-    ok = all(a <= b for a, b in zip(last, lim)) and falls
+    ok = all(a <= b for a, b in zip(last, lim, strict=True)) and falls
     text = f"max |e_y| over the last tenth {_g(last)} against 1 % of the reference's range {_g(lim)}"
     if w is not None:
         text += "; windowed maxima " + ("falling to the end" if falls else "not falling to the end")
@@ -591,7 +591,7 @@ def _remark1_rows(res: dict) -> list:
         rho = _spearman(h, v)
         ours = (
             f"{what} at H1, H2 x "
-            + ", ".join(f"{a:g}: {b:.3g}" for a, b in zip(h, v))
+            + ", ".join(f"{a:g}: {b:.3g}" for a, b in zip(h, v, strict=True))
             + (f"; Spearman {rho:.2f}" if np.isfinite(rho) else "; Spearman - (fewer than 3 runs)")
             + ("; diverged (sampled loop, 0.1 ms) at x " + ", ".join(f"{x:g}" for x in diverged) if diverged else "")
         )
@@ -670,7 +670,7 @@ def _additions(res: dict) -> list:
     for name in ("missile", "unstable"):
         ex = res["examples"][name]
         e, c = ex["engine"], ex["continuous"]
-        pairs = list(zip(e["abs_e_y_final"], c["abs_e_y_final"])) + [(e["max_abs_u"], c["max_abs_u"])]
+        pairs = [*zip(e["abs_e_y_final"], c["abs_e_y_final"], strict=True), (e["max_abs_u"], c["max_abs_u"])]
         rel = [abs(a - b) / abs(b) if b else float("inf") for a, b in pairs]
         ok = e["status"] == "ok" and c["success"] and max(rel) <= about
         out.append(
@@ -738,7 +738,7 @@ def _additions(res: dict) -> list:
         rng = res["examples"][name]["engine"]["y_M_range"]
         lim = [margin("zero_error").value * x for x in rng]
         steady = ev["max_abs_e_y_last_10s"]
-        ok = ev["status"] == "ok" and any(a > b for a, b in zip(steady, lim))
+        ok = ev["status"] == "ok" and any(a > b for a, b in zip(steady, lim, strict=True))
         out.append(
             claim_row(
                 f"{name}: no fixed multi-loop PI tracks the sinusoids (the tuned one keeps a steady error)",

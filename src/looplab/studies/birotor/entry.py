@@ -1,4 +1,5 @@
-"""The studies of the registry (``looplab reproduce NAME``): each source's reproduction."""
+"""``looplab reproduce birotor``: the CTC paper's simulation studies (Varga et al. 2021),
+figures, claims and report."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..registry import Study, register_study
+from ...registry import Study, register_study
 
 
 @register_study
@@ -17,8 +18,8 @@ class Birotor(Study):
 
     def run(self, args):
         self.headless()
-        from ..report.birotor import write_report
-        from .birotor.reproduce import claims_json, reproduce
+        from .report import write_report
+        from .reproduce import claims_json, reproduce
 
         out = args.out or self.default_out
         seeds = args.seeds or 100
@@ -55,17 +56,3 @@ class Birotor(Study):
             f"wall time {wall:.1f} s",
         ]
         return payload, "\n".join(lines)
-
-
-@register_study
-class Ch06(Study):
-    name = "ch06"
-    summary = "book chapter 6 (Blachuta & Grygiel): Table 2, curves over h and noise, claims, Monte Carlo"
-    default_out = "results/ch06"
-
-    def run(self, args):
-        self.headless()
-        from .ch06.study import cli_run
-
-        quick = bool(getattr(args, "quick", False))
-        return cli_run(args.out or self.default_out, args.backend, quick=quick, seeds=getattr(args, "seeds", None))

@@ -9,9 +9,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..core.jsonable import to_jsonable
-from ..studies.birotor import claims as claims_mod
-from ..studies.birotor import (
+from ...core.jsonable import to_jsonable
+from ...report.document import Document, anchor, to_html, to_markdown
+from ...report.figures import readings_figure, save_csv, save_png
+from . import claims as claims_mod
+from . import (
     fig08_lambdas,
     fig09_ranking,
     fig11_chirp,
@@ -19,9 +21,7 @@ from ..studies.birotor import (
     fig15_pid_ff,
     fig16_robustness,
 )
-from ..studies.birotor.readings import INTEGRATIONS
-from .document import Document, anchor, to_html, to_markdown
-from .figures import readings_figure, save_csv, save_png
+from .readings import INTEGRATIONS
 
 INTEGRATION_HEADING = "Integration: RK4 (ours) against the paper's explicit Euler at 0.016 s"
 
@@ -505,7 +505,7 @@ def write_report(res: dict, out, command: str = "looplab reproduce birotor") -> 
     md.write_text(to_markdown(doc))
     html = out / "report.html"
     html.write_text(to_html(doc, out))
-    from ..studies.birotor.reproduce import claims_json
+    from .reproduce import claims_json
 
     payload = claims_json(res, md)
     (out / "claims.json").write_text(json.dumps(to_jsonable(payload, drop_keys=("run", "runs", "nominal")), indent=2))
