@@ -1,0 +1,267 @@
+"""The controllers of the book's chapter 10 (Pratumsuwan & Thongchaisuratkrul), one kernel.
+
+One loop (output ``output`` -> input 0), period ``Ts``, gains per sample as the text writes them::
+
+    e(k)   = y_m(k) - y_p(k),  De(k) = e(k) - e(k-1)                     Eqs. 9-10 / 18-19
+    mu(k)  = G[e(k), De(k)]              (Table 2; 0 without the pre-compensator)  Eqs. 11 / 20
+    y'_m   = y_m + mu,  e' = y'_m - y_p = e + mu,  De' = e'(k) - e'(k-1)  Eqs. 12-14 / 16-17, 21-23
+
+then per controller:
+
+* ``pid-eq8``: the positional PID of Eq. 8, ``u = K_P e + K_I sum e + K_D De``;
+* ``precomp-pid``: Eq. 15, the incremental PID on the pre-compensated error,
+  ``u(k) = u(k-1) + K_P De' + K_I e' + K_D (De'(k) - De'(k-1))``;
+* ``hybrid-fuzzy-pid``: the chapter's proposed scheme (Sect. 3, Fig. 14): the pre-compensator
+  (``precompensate``; off: the conventional hybrid of Fig. 9), then the switch: where
+  ``|e'| > e_0`` the two-layer FLC of Eq. 24, ``u = K_1 y'_m + F[e', De']`` (Table 1; ``K_1``
+  on the reference as printed, ``feedforward="none"`` drops it), else the PID of Eq. 15.
+
+Readings (the text leaves them open; docs/ch10.md): both PIDs start from rest (``e(-1) = 0``,
+``u(-1) = 0``), so Eq. 15 with ``mu = 0`` equals Eq. 8 to rounding while nothing saturates
+(tests/test_ch10_controllers.py); the incremental PID keeps the *limited* command as its
+``u(k-1)``; the switch reads ``|e'|`` (``switch_on``); in the hybrid the PID keeps its own ``u(k-1)``, held while
+the FLC acts (``switch="own"``) or set to the FLC's command (``switch="bumpless"``). The fuzzy
+sets are missing (Figs. 7, 11): evenly spaced triangles on [-1, 1] with the scales below
+(assumed). Max-min inference and centre of gravity for both (the text states it for the
+pre-compensator), on looplab's fuzzy engine (equal to scikit-fuzzy).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..core.kernel import kernel
+from ..core.params import param, validate
+from ..engine.frame import F_R, F_Y
+from ..engine.system import SystemController, SystemPlant
+from ..registry import ControllerModel, register_controller
+from .fuzzy import engine as FE
+from .fuzzy.engine import fuzzy_eval
+from .fuzzy.system import FuzzySystem, Rule, evenly_spaced, table_rules
+from .hybrid_fuzzy_pid_tables import EMPTY_READINGS, LABELS5, LABELS7, TABLE1, table2
+
+FORM_POSITIONAL, FORM_INCREMENTAL, FORM_HYBRID = 0, 1, 2
+FORMS = {"pid-eq8": FORM_POSITIONAL, "precomp-pid": FORM_INCREMENTAL, "hybrid-fuzzy-pid": FORM_HYBRID}
+# params
+(P_FORM, P_KP, P_KI, P_KD, P_K1, P_E0, P_PRE, P_FF, P_BUMP, P_UMIN, P_UMAX, P_OUT, P_NU, P_GB, P_FB, P_WF, P_SWE) = (
+    range(17)
+)
+N_P = 17
+# state: started, e(k-1), e'(k-1), De'(k-1), the sum of e, the PID's u(k-1), mu, branch (1: FLC)
+S_ON, S_EP, S_EPP, S_DEP, S_SUM, S_UP, S_MU, S_FLC = range(8)
+N_S = 8
+
+
+@kernel
+def hfpid_step(s, p, frame, u):
+    """One period (module docstring)."""
+    nu = int(p[P_NU])
+    o = int(p[P_OUT])
+    for j in range(nu):
+        u[j] = 0.0
+    r = frame[F_R, o]
+    e = r - frame[F_Y, o]
+    if s[S_ON] == 0.0:
+        s[S_ON] = 1.0  # from rest: e(-1) = e'(-1) = De'(-1) = 0, u(-1) = 0
+    de = e - s[S_EP]
+    s[S_EP] = e
+    lo = p[P_UMIN]
+    hi = p[P_UMAX]
+    form = int(p[P_FORM])
+    if form == FORM_POSITIONAL:
+        s[S_SUM] += e
+        v = p[P_KP] * e + p[P_KI] * s[S_SUM] + p[P_KD] * de
+        u[0] = min(max(v, lo), hi)
+        return
+    mu = 0.0
+    if p[P_PRE] != 0.0:
+        g = int(p[P_GB])
+        s[N_S] = e
+        s[N_S + 1] = de
+        fuzzy_eval(p, g, s, N_S)
+        mu = s[N_S + 2]
+    s[S_MU] = mu
+    ep = e + mu
+    dep = ep - s[S_EPP]
+    ddep = dep - s[S_DEP]
+    s[S_EPP] = ep
+    s[S_DEP] = dep
+    big = abs(e) if p[P_SWE] != 0.0 else abs(ep)
+    if form == FORM_HYBRID and big > p[P_E0]:
+        f = int(p[P_FB])
+        wf = int(p[P_WF])
+        s[wf] = ep
+        s[wf + 1] = dep
+        fuzzy_eval(p, f, s, wf)
+        v = p[P_FF] * p[P_K1] * (r + mu) + s[wf + 2]
+        v = min(max(v, lo), hi)
+        s[S_FLC] = 1.0
+        if p[P_BUMP] != 0.0:
+            s[S_UP] = v
+        u[0] = v
+        return
+    s[S_FLC] = 0.0
+    v = s[S_UP] + p[P_KP] * dep + p[P_KI] * ep + p[P_KD] * ddep
+    v = min(max(v, lo), hi)
+    s[S_UP] = v
+    u[0] = v
+
+
+@dataclass(frozen=True)
+class HybridFuzzyPIDParams:
+    """Settings of the chapter-10 controllers. *Text*: printed in Sect. 4 ("K_1 = 0.93,
+    K_P = 5.6, e_0 = 0.92"); *assumed*: not printed (docs/ch10.md).
+
+    Attributes
+    ----------
+    kp : float
+        Text: K_P = 5.6, command units per error unit.
+    ki, kd : float
+        Assumed: K_I = 0.02 and K_D = 0 per sample (not printed; "Ziegler-Nichols and
+        trial-error"; a K_D on the incremental form kicks the command end to end at each step).
+    k1 : float
+        Text: K_1 = 0.93, the feed-forward gain of Eq. 24.
+    e0 : float
+        Text: e_0 = 0.92, the switching threshold, error units (read as the potentiometer's volts).
+    precompensate : bool
+        The Table 2 pre-compensator (``pid-eq8``: unused).
+    feedforward : str
+        ``"reference"``: Eq. 24's ``K_1 y'_m`` as printed; ``"none"``: without it.
+    switch : str
+        ``"own"`` or ``"bumpless"`` (module docstring).
+    switch_on : str
+        The error the switch reads: ``"e'"`` (the pre-compensated one) or ``"e"``.
+    empty : str
+        Table 2's empty cells: ``"no-rule"`` or ``"zero"``.
+    e_span, de_span : float
+        Assumed: the error and its change per period at the edge of the universes, 4 V and
+        0.01 V (a 4 V step; the rig's top speed, 1.5 V/s, moves 0.0075 V per 5 ms period).
+    u_span : float
+        Assumed: the FLC's output at its universe's edge, 10 V (the full command).
+    mu_span : float
+        Assumed: the pre-compensator's largest correction, 1 V.
+    output : int
+        Index of the plant output the loop regulates (it drives input 0).
+    """
+
+    kp: float = param(5.6)
+    ki: float = param(0.02)
+    kd: float = param(0.0)
+    k1: float = param(0.93)
+    e0: float = param(0.92, ge=0)
+    precompensate: bool = True
+    feedforward: str = param("reference", choices=("reference", "none"))
+    switch: str = param("own", choices=("own", "bumpless"))
+    switch_on: str = param("e'", choices=("e'", "e"))
+    empty: str = param("no-rule", choices=EMPTY_READINGS)
+    e_span: float = param(4.0, gt=0)
+    de_span: float = param(0.01, gt=0)
+    u_span: float = param(10.0, gt=0)
+    mu_span: float = param(1.0, gt=0)
+    output: int = 0
+
+    def __post_init__(self):
+        validate(self)
+
+    def flc(self) -> FuzzySystem:
+        """Table 1: e', De' -> u, five triangles on [-1, 1] each."""
+        e = evenly_spaced("e", LABELS5, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.e_span)
+        de = evenly_spaced("de", LABELS5, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.de_span)
+        out = evenly_spaced("u", LABELS5, -1.0, 1.0, grid_step=0.01, scale=self.u_span)
+        return FuzzySystem((e, de), (out,), tuple(table_rules({"u": TABLE1}, "e", "de", LABELS5, LABELS5)))
+
+    def precompensator(self) -> FuzzySystem:
+        """Table 2 (its empty cells under ``empty``): e, De -> mu, seven triangles on [-1, 1]."""
+        e = evenly_spaced("e", LABELS7, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.e_span)
+        de = evenly_spaced("de", LABELS7, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.de_span)
+        out = evenly_spaced("mu", LABELS7, -1.0, 1.0, grid_step=0.01, scale=self.mu_span)
+        t = table2(self.empty)
+        rules = tuple(
+            Rule({"e": LABELS7[i], "de": LABELS7[j]}, {"mu": t[i][j]})
+            for i in range(7)
+            for j in range(7)
+            if t[i][j] is not None
+        )
+        return FuzzySystem((e, de), (out,), rules)
+
+
+def hybrid_fuzzy_pid(
+    params: HybridFuzzyPIDParams, Ts: float, plant: SystemPlant, form: str = "hybrid-fuzzy-pid"
+) -> SystemController:
+    """The engine controller of ``form`` (a key of :data:`FORMS`) on ``plant``."""
+    if not (isinstance(Ts, (int, float)) and math.isfinite(Ts) and Ts > 0):
+        raise ValueError(f"Ts={Ts!r}: must be > 0 s")
+    if not 0 <= params.output < len(plant.outputs):
+        raise ValueError(f"output={params.output!r}: allowed 0..{len(plant.outputs) - 1} ({', '.join(plant.outputs)})")
+    head = np.zeros(N_P)
+    head[P_FORM] = FORMS[form]
+    head[P_KP], head[P_KI], head[P_KD], head[P_K1], head[P_E0] = params.kp, params.ki, params.kd, params.k1, params.e0
+    head[P_PRE] = 1.0 if (params.precompensate and form != "pid-eq8") else 0.0
+    head[P_FF] = 1.0 if params.feedforward == "reference" else 0.0
+    head[P_BUMP] = 1.0 if params.switch == "bumpless" else 0.0
+    head[P_SWE] = 1.0 if params.switch_on == "e" else 0.0
+    head[P_UMIN] = max(plant.u_min[0], -1e300)
+    head[P_UMAX] = min(plant.u_max[0], 1e300)
+    head[P_OUT] = params.output
+    head[P_NU] = len(plant.inputs)
+    g = params.precompensator().pack()
+    f = params.flc().pack()
+    head[P_GB] = N_P
+    head[P_FB] = N_P + g.size
+    wg = int(g[FE.H_WORK])
+    head[P_WF] = N_S + wg
+    p = np.concatenate([head, g, f])
+    s0 = np.zeros(N_S + wg + int(f[FE.H_WORK]))
+    info = {
+        "loop": f"{plant.outputs[params.output]} -> {plant.inputs[0]}",
+        "form": form,
+        "kp": params.kp,
+        "ki": params.ki,
+        "kd": params.kd,
+        "k1": params.k1,
+        "e0": params.e0,
+        "precompensate": bool(head[P_PRE]),
+        "feedforward": params.feedforward,
+        "switch": params.switch,
+        "empty": params.empty,
+    }
+    return SystemController(
+        hfpid_step,
+        p,
+        s0,
+        Ts,
+        name=form,
+        info=info,
+        traced=("on", "e_prev", "e_pc_prev", "de_pc_prev", "sum_e", "u_pid_prev", "mu", "flc"),
+    )
+
+
+@register_controller
+class HybridFuzzyPID(ControllerModel):
+    name = "hybrid-fuzzy-pid"
+    summary = (
+        "pre-compensated hybrid fuzzy-PID (book ch. 10, Eqs. 16-24, Tables 1-2): FLC beyond |e'| > e0, "
+        "incremental PID inside"
+    )
+    Params = HybridFuzzyPIDParams
+
+    def build(self, params: HybridFuzzyPIDParams, plant: SystemPlant, Ts: float) -> SystemController:
+        return hybrid_fuzzy_pid(params, Ts, plant, form=self.name)
+
+
+@register_controller
+class PrecompPID(HybridFuzzyPID):
+    name = "precomp-pid"
+    summary = "fuzzy pre-compensated incremental PID (book ch. 10, Eqs. 9-15, Table 2)"
+
+
+@register_controller
+class PIDEq8(HybridFuzzyPID):
+    name = "pid-eq8"
+    summary = "positional discrete PID of the book's ch. 10, Eq. 8 (gains per sample)"
+
+    def build(self, params: HybridFuzzyPIDParams, plant: SystemPlant, Ts: float) -> SystemController:
+        return hybrid_fuzzy_pid(replace(params, precompensate=False), Ts, plant, form=self.name)
