@@ -102,9 +102,15 @@ def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant
     from ..engine.mimo import simulate_system
     from ..studies.birotor.export_case import records, scenario_for
 
+    def simulate(records6: tuple):
+        # named, not *records6: mypy takes a star argument of unknown length as filling
+        # every positional parameter, seed and backend included ("multiple values")
+        m_plant, ctrl, ref, run, sensors, dist = records6
+        return simulate_system(m_plant, ctrl, ref, run, sensors, dist, seed=seed, backend="python")
+
     s = scenario_for(spec, plant)
     rec = records(spec, scenario=s)
-    nat = simulate_system(*rec[:6], seed=seed, backend="python")
+    nat = simulate(rec[:6])
     out = {
         "scenario": {
             "controller": spec.controller,
@@ -117,7 +123,7 @@ def check_program(src: str, spec, seed: int = 1, micropython: bool = True, plant
     }
     if plant is not None:
         exact = records(spec, scenario=s.replace(model=None))
-        out["iae_exact_model"] = simulate_system(*exact[:6], seed=seed, backend="python").metrics["iae"]
+        out["iae_exact_model"] = simulate(exact[:6]).metrics["iae"]
     for number in ("float64", "float32", "float30"):
         out[f"iae_board_{number}"] = closed_loop(src, rec, seed=seed, number=number)[2]
     out["iae_board_duty_quantized"] = closed_loop(src, rec, seed=seed, duty_quantized=True)[2]

@@ -463,8 +463,9 @@ class SystemResult:
             us = sorted({self.units.get(n, "") for n in names} - {""})
             return f" [{', '.join(us)}]" if us else ""
 
-        axes[0].set_ylabel("outputs" + label(self.output_names))
-        axes[1].set_ylabel("commands" + label(self.input_names))
+        # "output [deg]" for one signal, "outputs [mol %]" for several
+        axes[0].set_ylabel(("output" if len(self.output_names) == 1 else "outputs") + label(self.output_names))
+        axes[1].set_ylabel(("command" if len(self.input_names) == 1 else "commands") + label(self.input_names))
         axes[1].set_xlabel(f"time [{self.units.get('time', 's')}]")
         for ax in axes:
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)

@@ -139,9 +139,12 @@ def read_rig_csv(path, columns: dict | None = None, min_points: int = 10) -> Rig
             raise ValueError(
                 f"{path}: line {header_line}: missing column {name!r} ({key}); header has {', '.join(header)}"
             )
-    t, u, a, lines = [], [], [], []
+    t: list[float] = []
+    u: list[float] = []
+    a: list[float] = []
+    lines: list[int] = []
     for n, row in rows[1:]:
-        vals = {}
+        vals: dict[str, float] = {}
         for key, j in idx.items():
             if j >= len(row):
                 raise ValueError(f"{path}: line {n}: {len(row)} fields, column {names[key]!r} missing")

@@ -122,7 +122,8 @@ def fit_dynamic(
 
     ``start`` gives the starting values and every parameter not fitted (the static curve
     from ``identify static``, A, L, u_lowest, u_max, the actuator reading). Theta is
-    first searched on ``grid_points`` ratios in [1/grid_span, grid_span] of its start.
+    first searched on ``grid_points`` ratios in [1/grid_span, grid_span] of its start (0: not
+    searched, the fit starts from ``start``'s Theta).
     """
     names = tuple(fit)
     for n in names:
@@ -165,7 +166,8 @@ def fit_dynamic(
             c = float(np.sum(residuals(z) ** 2))
             if best is None or c < best[0]:
                 best = (c, k)
-        z0[i] = best[1]
+        if best is not None:  # None when grid_points is 0: no grid, Theta's start as given
+            z0[i] = best[1]
     from scipy import optimize  # scipy.optimize and scipy.stats cost ~0.4 s of every CLI start
 
     sol = optimize.least_squares(residuals, z0, bounds=(lower, upper), x_scale="jac", diff_step=1e-6, max_nfev=max_nfev)

@@ -74,7 +74,7 @@ def _globals_read(fn) -> list[str]:
 def _check_attributes(fn) -> None:
     """Every attribute access must be ``math.<allowed>``."""
     for code in _codes(fn.__code__):
-        prev = None
+        prev: dis.Instruction | None = None
         for ins in dis.get_instructions(code):
             if ins.opname in ("LOAD_ATTR", "LOAD_METHOD"):
                 base = prev.argval if prev is not None and prev.opname == "LOAD_GLOBAL" else None
@@ -96,8 +96,10 @@ def _strip_decorator(src: str) -> str:
 
 def collect(entries) -> tuple[list, dict]:
     """(kernels in definition order, constants) needed by the ``entries`` kernels."""
-    order, consts, origin = [], {}, {}
-    seen = set()
+    order: list[types.FunctionType] = []
+    consts: dict[str, int | float] = {}
+    origin: dict[str, str] = {}  # the module that first gave each constant
+    seen: set[int] = set()
 
     def visit(fn):
         if id(fn) in seen:

@@ -67,10 +67,11 @@ def _make(name: str, rnd):
         "__abs__": lambda a: wrap(abs(float(a))),
         "__repr__": lambda a: f"{name}({float(a)!r})",
         "__slots__": (),
+        # in the namespace, not assigned after type(): the same class, and mypy can check it
+        "__new__": staticmethod(lambda c, v=0.0: float.__new__(c, rnd(float(v)))),
+        "__doc__": f"A float whose arithmetic is rounded by {rnd.__name__} after every operation.",
     }
     cls = type(name, (float,), ns)
-    cls.__new__ = lambda c, v=0.0: float.__new__(c, rnd(float(v)))
-    cls.__doc__ = f"A float whose arithmetic is rounded by {rnd.__name__} after every operation."
     return cls
 
 

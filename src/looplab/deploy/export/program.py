@@ -28,6 +28,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 from ... import __version__
 from ...engine import frame
@@ -97,7 +98,7 @@ class BoardConfig:
     @classmethod
     def from_file(cls, path, **overrides) -> BoardConfig:
         """The ``[board]`` table of a parameter file (if any), then ``overrides``."""
-        values = {}
+        values: dict[str, Any] = {}  # field -> value, checked by __post_init__
         if path is not None:
             table = tomllib.loads(Path(path).read_text()).get("board", {})
             names = {f.name for f in fields(cls)}

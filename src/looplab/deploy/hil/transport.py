@@ -126,6 +126,8 @@ class VirtualEnd:
 
     def write(self, data: bytes) -> None:
         peer = self.peer
+        if peer is None:  # built directly, not by pair(): no other end to deliver to
+            raise LinkDown("virtual link end has no peer (make ends with VirtualEnd.pair)")
         due = max(self.clock() + self.latency + 10.0 * len(data) / self.baud, peer._last_due)
         peer._last_due = due
         peer._inbox.append((due, bytes(data)))

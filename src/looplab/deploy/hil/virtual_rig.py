@@ -277,7 +277,9 @@ def serve_pty(
                 if realtime:
                     timeout = rig.next_tick_time() - now
                 else:
-                    timeout = 0.0 if rig.command_ready() else lockstep_timeout - (now - rig.meas_sent_at)
+                    # no measurement sent yet: command_ready() is True, no wait
+                    sent = rig.meas_sent_at
+                    timeout = 0.0 if rig.command_ready() or sent is None else lockstep_timeout - (now - sent)
             else:
                 timeout = 0.2
             try:
@@ -288,10 +290,11 @@ def serve_pty(
             for f in rig.receive(data, now):
                 tr.write(f)
             if rig.state == "running":
+                sent = rig.meas_sent_at
                 due = (
                     (now >= rig.next_tick_time())
                     if realtime
-                    else (rig.command_ready() or now - rig.meas_sent_at >= lockstep_timeout)
+                    else (rig.command_ready() or sent is None or now - sent >= lockstep_timeout)
                 )
                 if due:
                     for f in rig.tick(now):

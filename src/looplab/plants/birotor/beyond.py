@@ -146,7 +146,8 @@ def settings_from_args(args) -> dict:
     """The registry's settings (``looplab simulate birotor --set NAME=VALUE``) of the
     ``looplab birotor simulate`` options of ``args.controller`` (:data:`OPTIONS`); empty for
     the controllers not of this module."""
-    table = OPTIONS.get(getattr(args, "controller", None), {})
+    controller = getattr(args, "controller", None)
+    table = OPTIONS.get(controller, {}) if controller is not None else {}
     return {name: getattr(args, dest) for name, (dest, _) in table.items()}
 
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -296,7 +297,7 @@ class HydraulicCylinderParams:
 
 def hydraulic_cylinder_plant(params: HydraulicCylinderParams = HydraulicCylinderParams()) -> SystemPlant:
     """The engine plant of ``params.model``."""
-    common = {
+    common: dict[str, Any] = {  # SystemPlant keywords of both models, each of its own type
         "inputs": ("u",),
         "outputs": ("y_pot",),
         "disturbances": ("F_L",),

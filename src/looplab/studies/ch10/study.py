@@ -34,7 +34,7 @@ READINGS = {
     "switch-on-e-wide-de": {"switch_on": "e", "de_span": 0.03},
 }
 #: the controllers compared (name, registered controller, settings)
-CONTROLLERS = (
+CONTROLLERS: tuple[tuple[str, str, dict[str, object]], ...] = (
     ("PID (Eq. 8)", "pid-eq8", {}),
     ("pre-compensated PID (Eqs. 9-15)", "precomp-pid", {}),
     ("hybrid fuzzy PID (Fig. 9)", "hybrid-fuzzy-pid", {"precompensate": False}),
@@ -172,7 +172,7 @@ def reproduce(out: Path, quick: bool = False, backend: str = "numba", readings=N
     for reading in (
         readings if readings is not None else ([] if quick else [r for r in READINGS if r != DEFAULT_READING])
     ):
-        rr = {"step": {}}
+        rr: dict[str, dict[str, dict]] = {"step": {}}  # case -> controller label -> run
         for label, ctrl, settings in CONTROLLERS[2:]:
             rr["step"][label] = _run(ctrl, settings, "step", False, duration, backend, reading)
         other[reading] = rr
