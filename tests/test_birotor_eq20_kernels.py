@@ -121,3 +121,16 @@ def test_boundary_values_and_the_lag_actuators_rise_time():
     with pytest.raises(ValueError, match="actuator"):
         BirotorParams(actuator="Lag")
     assert BirotorParams(actuator="lag", t_rise=0.01).pack()[P_INVTR] == pytest.approx(100.0, rel=1e-14)
+
+
+def test_the_rise_time_may_be_zero_outside_the_lag_reading():
+    for act in ("delay", "taylor"):
+        p = BirotorParams(actuator=act, t_rise=0.0)
+        assert p.pack()[P_INVTR] == 0.0  # no 1/t_rise for a reading that has no lag state
+
+
+def test_rest_angle_skips_a_complex_pair_near_zero():
+    # F = 1e-8 (a^2 + 0.25)(a - 5)(a + 30): the real roots 5 and -30, a complex pair at +-0.5j
+    c4, c3, c2, c1, c0 = (1e-8 * v for v in np.poly([0.5j, -0.5j, 5.0, -30.0]).real)
+    p = BirotorParams(c0=c0, c1=c1, c2=c2, c3=c3, c4=c4)
+    assert p.rest_angle() == pytest.approx(5.0, rel=1e-9)

@@ -104,6 +104,7 @@ def test_a_lowpass_of_exactly_half_the_period_is_allowed():
     [
         (dict(kp=[1.0, 1.0], ki=[0.0], kd=[0.0, 0.0], tf=0.0, nu=2), r"one value per loop \(got 2, 1, 2, 2, 2\)"),
         (dict(kp=[1.0], ki=[0.0], kd=[0.0], tf=[0.0, 0.0], nu=2), r"one value per loop \(got 1, 1, 1, 2, 1\)"),
+        (dict(kp=[1.0, 1.0], ki=[0.0], kd=[0.0], tf=[0.0, 0.0], nu=2), r"one value per loop \(got 2, 1, 1, 2, 2\)"),
         (dict(kp=[1.0], ki=[0.0], kd=[0.0], tf=0.0, nu=2, pairing=[0, 1]), r"one value per loop \(got 1, 1, 1, 1, 2\)"),
         (dict(kp=[], ki=[], kd=[], tf=0.0, nu=2), "one value per loop"),
         (dict(kp=[1.0, 1.0], ki=[0.0, 0.0], kd=[0.0, 0.0], tf=0.0, nu=1), r"^kp: 2 loops for 1 inputs"),
@@ -148,6 +149,7 @@ def test_pid_lowpass_per_loop_values_and_pairing():
         (PIDLowpassParams(pairing=(0, 2)), r"^pairing=\[0, 2\]: one output index in 0..1 per loop \(2\)$"),
         (PIDLowpassParams(pairing=(0, -1)), r"^pairing=\[0, -1\]: one output index in 0..1 per loop \(2\)$"),
         (PIDLowpassParams(pairing=(0,)), r"^pairing=\[0\]: one output index"),
+        (PIDLowpassParams(pairing=(0, 1, 0)), r"^pairing=\[0, 1, 0\]: one output index in 0..1 per loop \(2\)$"),
     ],
 )
 def test_pid_lowpass_refusals(prm, message):

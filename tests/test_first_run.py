@@ -62,8 +62,8 @@ def test_flagship_first_run_interpreted_then_compiled_same_bits(empty_cache, mon
     assert auto.last_backend() == "numba"
     assert first.metrics["status"] == "ok"
     assert first.metrics["iae"].hex() == compiled.metrics["iae"].hex()
-    for k in ("ise", "itae", "max_abs_error", "total_variation_u"):
-        assert first.metrics[k] == compiled.metrics[k], k
+    assert first.metrics["outputs"] == compiled.metrics["outputs"]  # iae, ise, itae, max |e|: same bits
+    assert first.metrics["inputs"] == compiled.metrics["inputs"]  # saturation, total variation
     assert np.array_equal(first.signals["u"], compiled.signals["u"])
     # now on disk: "auto" loads it
     again = birotor_simulate(s, seed=1, backend="auto")

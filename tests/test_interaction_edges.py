@@ -24,6 +24,12 @@ def test_rga_refuses_what_is_not_a_square_finite_matrix(G):
         I.rga(G)
 
 
+def test_a_tall_or_wide_regular_matrix_is_refused_as_not_square():
+    for G in (np.array([[1.0, 0.0], [0.0, 2.0], [1.0, 1.0]]), np.array([[1.0, 0.0, 1.0], [0.0, 2.0, 1.0]])):
+        with pytest.raises(ValueError, match="square"):
+            I.rga(G)
+
+
 def test_rga_refuses_a_singular_matrix_and_takes_a_1x1_and_an_ill_conditioned_one():
     with pytest.raises(ValueError, match="singular"):
         I.rga(np.array([[1.0, 2.0], [2.0, 4.0]]))
@@ -84,8 +90,9 @@ def test_constant_controller_loop_against_the_matrix_formulas():
         assert out["sigma_min_S"][k] == pytest.approx(sv[-1], rel=1e-12)
         assert out["sigma_max_T"][k] == pytest.approx(np.linalg.svd(g @ K @ S, compute_uv=False)[0], rel=1e-10)
         assert out["sigma_max_SG"][k] == pytest.approx(np.linalg.svd(S @ g, compute_uv=False)[0], rel=1e-12)
-    with pytest.raises(ValueError, match="K: shape"):
-        I.loop_sensitivities(G, np.eye(3), w)
+    for bad in (np.eye(3), np.array([[0.2]])):  # too large, and one a broadcast would hide
+        with pytest.raises(ValueError, match="K: shape"):
+            I.loop_sensitivities(G, bad, w)
 
 
 def test_pi_controller_is_kp_plus_ki_over_s():

@@ -13,7 +13,7 @@ import pytest
 from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
-from looplab.controllers.lqg import MVLQG, design_mv_lqg, dss_step, lq_gain
+from looplab.controllers.lqg import MVLQG, design_mv_lqg, dss_step, kalman_gain, lq_gain
 
 
 def test_step_is_filter_then_law_then_prediction():
@@ -88,3 +88,23 @@ def test_plant_states_reading_other_states_are_refused():
     A = np.array([[-1.0, 2.0], [0.0, -1.0]])
     with pytest.raises(ValueError, match="^plant_idx: the plant states must not depend on the other states$"):
         lq_gain(A, np.array([1.0, 0.0]), np.array([1.0, 0.0]), [0], 0.1)
+
+
+def test_kalman_gain_of_a_dense_model_is_the_riccati_fixed_point():
+    F = np.array([[0.5, 0.2], [-0.1, 0.7]])
+    G = np.array([[1.0], [0.3]])
+    W, d = G @ G.T, np.array([1.0, 0.5])
+    S = W.copy()
+    for _ in range(2000):  # Eq. 49 as a fixed-point iteration, no measurement noise
+        Sd = S @ d
+        S = W + F @ (S - np.outer(Sd, Sd) / (d @ Sd)) @ F.T
+    np.testing.assert_allclose(kalman_gain(F, W, d), S @ d / (d @ S @ d), rtol=1e-9)
+
+
+def test_kalman_gain_without_noise_is_refused_not_nan():
+    # W = 0: Sigma = 0 and d' Sigma d = 0, no gain exists (it used to come back as nan)
+    with (
+        np.errstate(all="ignore"),
+        pytest.raises(ValueError, match="^kalman_gain: the filter Riccati equation has no reliable solution"),
+    ):
+        kalman_gain(np.array([[1.0, 1.0], [0.0, 1.0]]), np.zeros((2, 2)), np.array([1.0, 0.0]))

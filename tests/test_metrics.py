@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from looplab.engine.result import siso_metrics
+
 import math
 
 import numpy as np
@@ -71,8 +73,8 @@ def test_streamed_metrics_equal_post_hoc(controller):
     s = BirotorScenario(controller=controller, duration=25.0, metric_window=(5.0, 25.0))
     r = simulate(s, seed=1, backend="numba")
     assert r.status == "ok"
-    t, e = r.time, r["ref"] - r["y"]
-    m = r.metrics
+    t, e = r.time, r["alpha_ref"] - r["alpha"]
+    m = siso_metrics(r.metrics)
     assert m["iae"] == pytest.approx(M.iae(t, e, 5.0, 25.0), rel=1e-12)
     assert m["ise"] == pytest.approx(M.ise(t, e, 5.0, 25.0), rel=1e-12)
     assert m["itae"] == pytest.approx(M.itae(t, e, 5.0, 25.0), rel=1e-12)

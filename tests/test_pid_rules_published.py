@@ -265,3 +265,52 @@ def test_margins_without_delay_are_python_controls():
     assert mg["ms"] == pytest.approx(np.max(np.abs(1 / (1 + L))), rel=1e-3)
     assert mg["stable"] is True
     assert R.closed_loop_stable(p, R.PIDGains(kp=20.0)) is False  # beyond Ku = 8
+
+
+def test_more_edges_of_the_rules_and_the_readers(tmp_path):
+    # Cohen-Coon's P controller has no derivative
+    assert R.cohen_coon(R.FOPDT(2.0, 10.0, 2.0), "P").kd == 0.0
+    # a constant "transfer function" keeps its gain
+    assert R.parse_plant("tf: 2").gain == 2.0
+    # the half rule refuses an unstable real pole by name
+    with pytest.raises(ValueError, match="real stable"):
+        R.half_rule(R.SisoPlant((1.0,), (1.0, -1.0)), 1)
+    # a numerator that is exactly one term is kept
+    np.testing.assert_array_equal(R._trim_numerator(np.array([1.0]), np.array([1.0, 1.0])), [1.0])
+    np.testing.assert_array_equal(R._trim_numerator(np.array([1e-20, 1.0]), np.array([1.0, 1.0])), [1.0])
+    # a recorded step response: u defaults to 1, only u= is an option
+    t = np.linspace(0, 30, 600)
+    y = R.FOPDT(2.0, 3.0, 0.7).plant().step(t)
+    f = tmp_path / "step.csv"
+    f.write_text("time,y\n" + "\n".join(f"{float(a)!r},{float(b)!r}" for a, b in zip(t, y)))
+    p = R.parse_plant(f"step: {f}")
+    assert p.gain == pytest.approx(2.0, rel=1e-3)
+    assert R.parse_plant(f"step: {f}, u=2").gain == pytest.approx(1.0, rel=1e-3)
+    for bad in ("x=2", "a=2"):
+        with pytest.raises(ValueError, match="u=STEP"):
+            R.parse_plant(f"step: {f}, {bad}")
+
+
+def _lag(x, u):
+    return [-2.0 * x[0] + u[0]]
+
+
+def test_linearized_element_takes_the_plants_own_name():
+    from looplab.plants.function import from_function
+
+    plant = from_function(_lag, states=("x",), inputs=("u",), outputs=("x",), name="lag")
+    p = R.linearized_element(plant, "x", "u")
+    assert "lag" in p.name and p.gain == pytest.approx(0.5, rel=1e-6)
+
+
+def test_an_unstable_p_loop_has_a_negative_gain_margin_in_db():
+    p = R.SisoPlant((1.0,), (1.0, 3.0, 3.0, 1.0))
+    mg = R.margins(p, R.PIDGains(kp=20.0))  # Ku = 8: gm = 8/20
+    assert mg["gm"] == pytest.approx(0.4, rel=1e-6)
+    assert mg["gm_db"] == pytest.approx(20 * math.log10(0.4), rel=1e-6)
+
+
+def test_pidtune_of_a_negative_gain_plant_mirrors_the_positive_one():
+    pos = R.pidtune(R.SisoPlant((1.0,), (1.0, 3.0, 3.0, 1.0)), "PI")
+    neg = R.pidtune(R.SisoPlant((-1.0,), (1.0, 3.0, 3.0, 1.0)), "PI")
+    assert (neg.kp, neg.ki) == pytest.approx((-pos.kp, -pos.ki), rel=1e-9)

@@ -268,6 +268,29 @@ def test_smoothed_start_table_reads_its_rows_once_control_starts():
         smoothed_start_table(("a",), [[math.nan, 0.0, 0.0]], ts)
 
 
+def test_smoothed_start_table_of_two_outputs():
+    ts = 0.1
+    table = np.array([[1.0, 0.1, 0.01, -1.0, -0.1, -0.01], [2.0, 0.2, 0.02, -2.0, -0.2, -0.02]])
+    ref = smoothed_start_table(("a", "b"), table, ts)
+    s = ref.state0.copy()
+    fr, s = _at(ref, 0.0, active=False, y=np.array([0.5, -0.5]), s=s)
+    np.testing.assert_allclose(fr[F_R], [0.5, -0.5], rtol=1e-13)
+    fr, s = _at(ref, ts, s=s)
+    np.testing.assert_array_equal(fr[[F_R, F_RD, F_RDD]].T.ravel(), table[1])
+
+
+def test_smoothed_start_chirp_s_smoother_is_four_lags_of_0_2_s():
+    """Before control the smoother follows a measurement step from 0 to 1 (at the second
+    frame): its output is the Erlang-4 step response of T = 0.2 s (the default)."""
+    ts = 0.02
+    ref = smoothed_start_chirp(("y",), 0.1, 0.5, 4.0, 2.0, ts)
+    s = ref.state0.copy()
+    _at(ref, 0.0, active=False, y=0.0, s=s)
+    for k in range(1, 20):
+        fr, s = _at(ref, k * ts, active=False, y=1.0, s=s)
+        assert fr[F_R, 0] == pytest.approx(_erlang4((k - 1) * ts, 0.2)[0], rel=1e-9, abs=1e-13)
+
+
 def test_smoothed_start_chirp_continues_the_smoother_s_phase():
     ts, amp = 0.01, 2.0
     ref = smoothed_start_chirp(("y",), 0.1, 0.5, 4.0, amp, ts)

@@ -10,6 +10,6 @@ def test_backends_agree_with_noise_delay_and_saturation():
     a = simulate(s, seed=3, backend="python")
     b = simulate(s, seed=3, backend="numba")
     assert a.status == b.status == "ok"
-    assert a.metrics["saturated_fraction"] > 0
-    np.testing.assert_allclose(a["y"], b["y"], rtol=1e-9, atol=1e-12)
+    assert a.metrics["inputs"]["u"]["saturated_fraction"] > 0
+    np.testing.assert_allclose(a["alpha"], b["alpha"], rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(a.metrics["iae"], b.metrics["iae"], rtol=1e-9)

@@ -97,6 +97,8 @@ def test_non_negative_fields(name, value):
 def test_zero_friction_and_small_positive_values_are_allowed():
     p = SRMParams(B=0.0, kw=0.0, J=0.5, T=1e-4)
     assert (p.B, p.kw, p.J, p.T) == (0.0, 0.0, 0.5, 1e-4)
+    q = SRMParams(kc=0.5, ku=0.5, kn=0.5, Tw=0.5)  # any positive gain, below 1 too
+    assert (q.kc, q.ku, q.kn, q.Tw) == (0.5, 0.5, 0.5, 0.5)
 
 
 def test_unknown_reading_and_assignment_are_refused():

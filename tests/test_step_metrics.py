@@ -77,7 +77,7 @@ def test_simresult_units_and_step_metrics_in_the_cli(cli_json):
 
     df = simulate(BirotorScenario(duration=6.0, metric_window=(5.0, 6.0)), seed=1).to_pandas()
     u = df.attrs["units"]
-    assert u["y"] == "deg" and u["u"] == "s" and u["v_est"] == "deg/s" and u["time"] == "s"
+    assert u["alpha"] == "deg" and u["u"] == "s" and u["alpha_meas_rate"] == "deg/s" and u["time"] == "s"
 
 
 def test_wood_berry_simulate_json_has_step_metrics(cli_json):

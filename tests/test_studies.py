@@ -44,7 +44,7 @@ def test_disturbance_is_a_third_of_the_largest_torque_and_is_recovered_from():
         assert c["status"] == "ok"
         assert c["peak_deviation_deg"] > 1.0
         assert 0 < c["recovery_onset_s"] < math.inf and 0 < c["recovery_removal_s"] < math.inf
-        dev = c["run"]["y"] - res["nominal"]["y"]
+        dev = c["run"]["alpha"] - res["nominal"]["alpha"]
         t = c["run"].time
         # no deviation before the onset (same seed, same run); a + torque pushes alpha up first
         assert np.max(np.abs(dev[t < c["t_on"]])) == 0.0

@@ -98,7 +98,8 @@ def kalman_gain(F, W, d) -> np.ndarray:
     Sd = S @ dcol.ravel()
     den = float(dcol.ravel() @ Sd)
     res = W + F @ (S - np.outer(Sd, Sd) / den) @ F.T - S
-    if not np.all(np.isfinite(S)) or np.abs(res).max() > 1e-8 * max(1.0, np.abs(S).max()):
+    # `not ... <=`: a nan residual (d' Sigma d = 0, e.g. W = 0) fails too, instead of giving a nan gain
+    if not np.all(np.isfinite(S)) or not den > 0 or not np.abs(res).max() <= 1e-8 * max(1.0, np.abs(S).max()):
         raise ValueError(
             f"kalman_gain: the filter Riccati equation has no reliable solution (residual {np.abs(res).max():.3g})"
         )

@@ -86,8 +86,12 @@ class Spec:
         ``numeric``: the field holds numbers (its default does), so a word is refused too."""
         if self.choices:
             return None if value in self.choices else f"allowed {', '.join(map(str, self.choices))}"
-        if value is None or isinstance(value, bool) or (isinstance(value, str) and not numeric):
+        if not numeric and (value is None or isinstance(value, (bool, str))):
             return None  # a switch, a word, or "none given": only choices bound them
+        if numeric and (value is None or isinstance(value, bool)):
+            # a field whose default is a number holds a number: None or True is a slip
+            bounds = self.bounds_text()
+            return f"must be a finite number{' ' + bounds if bounds else ''}"
         many = isinstance(value, (tuple, list)) or type(value).__name__ == "ndarray"
         vals = tuple(value.ravel() if hasattr(value, "ravel") else value) if many else (value,)
         each = " (each value)" if many else ""

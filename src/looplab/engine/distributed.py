@@ -48,6 +48,18 @@ def check_scheduler(scheduler: str) -> str:
 
 
 @contextlib.contextmanager
+def _quiet(name: str, level: int = logging.ERROR):
+    """The logger ``name`` (and its children that inherit its level) at ``level`` meanwhile."""
+    log = logging.getLogger(name)
+    old = log.level
+    log.setLevel(level)
+    try:
+        yield
+    finally:
+        log.setLevel(old)
+
+
+@contextlib.contextmanager
 def client_for(scheduler: str, n_workers: int = 2):
     """A ``distributed.Client``: connected to ``scheduler`` (an address such as
     ``tcp://host:8786``) or, for ``"local"``, to a ``LocalCluster`` of ``n_workers``
@@ -59,6 +71,9 @@ def client_for(scheduler: str, n_workers: int = 2):
         raise ValueError(f"scheduler={scheduler!r}: the 'distributed' package is not installed") from exc
     if scheduler == "local":
         with (
+            # the in-process scheduler and nannies log each start at INFO; under a handler on the
+            # root logger (a host application's, a test runner's) that lands in --json output
+            _quiet("distributed"),
             # ERROR: a worker that has run numba's parallel loop outlives the nanny's 4 s wait for
             # its exit at the close and is killed (measured: 4 s of every close), with a warning
             # each that says nothing to the user
