@@ -333,17 +333,21 @@ class Study:
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     default_out: ClassVar[str] = ""
+    #: the backend when ``--backend`` is not given: ``"numba"`` for a study of batches; a study of
+    #: a few dozen short single runs may say ``"python"`` (the same bits on one machine), so that
+    #: its first run does not wait minutes of compiles
+    default_backend: ClassVar[str] = "numba"
 
     def run(self, args) -> tuple[dict, str]:
         raise NotImplementedError
 
     def options(self, args):
         """``(out, quick, backend)`` of the command line: the output folder (``--out``, else
-        :attr:`default_out`) as a ``Path``, ``--quick``, and ``--backend`` (default numba)."""
+        :attr:`default_out`) as a ``Path``, ``--quick``, and ``--backend`` (default :attr:`default_backend`)."""
         from pathlib import Path
 
         out = Path(getattr(args, "out", None) or self.default_out)
-        return out, bool(getattr(args, "quick", False)), getattr(args, "backend", None) or "numba"
+        return out, bool(getattr(args, "quick", False)), getattr(args, "backend", None) or self.default_backend
 
     @staticmethod
     def headless() -> None:

@@ -10,6 +10,11 @@ class Ch10(Study):
     name = "ch10"
     summary = "book ch. 10: PID, pre-compensated PID and hybrid fuzzy-PID on a hydraulic cylinder with a dead zone"
     default_out = "results/ch10"
+    # a few dozen single runs of a few seconds, no batch: interpreted, `reproduce ch10` takes
+    # 109 s (--quick 26 s); compiled on a cold cache --quick alone took 184 s, all compiles
+    # (2-core AMD EPYC, quiet). `--backend numba` pays off from the second run on. ("auto" does
+    # not help here: its per-binding budget compiles after 5 s of a binding's repeated runs.)
+    default_backend = "python"
 
     def run(self, args):
         self.headless()
