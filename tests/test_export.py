@@ -97,9 +97,9 @@ def test_single_precision_bound_on_eq24():
 
 
 def test_float30_emulation():
-    # exact by construction, on every CPU: 0.1 rounded to float32 (IEEE round-to-nearest, no
-    # arithmetic in between), not a value a simulation computed; so compared bit for bit
-    assert to_f30(1.0) == 1.0 and to_f30(0.1) == 0.09999999403953552
+    # exact by construction, on every CPU: no arithmetic but the rounding, and the expected value
+    # is written as the dyadic number it is (13421772 / 2**27), not as a computed value's digits
+    assert to_f30(1.0) == 1.0 and to_f30(0.1) == 13421772 * 2.0**-27
     x = F30(0.1) * 3
     assert isinstance(x, F30) and abs(float(x) - 0.3) < 2**-20
     assert abs(to_f30(1 / 3) - 1 / 3) <= 2**-21 / 3 * 2  # 21 mantissa bits

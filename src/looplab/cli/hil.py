@@ -301,6 +301,24 @@ def _bench(args):
     return payload, text
 
 
+def _host_controller_options(p) -> None:
+    """``--controller``, the plant options and ``--lambda`` of the host (``run`` and ``bench``)."""
+    p.add_argument(
+        "--controller",
+        default=None,
+        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc); "
+        "with --plant any of its controllers (default: the plant's)",
+    )
+    _plant_options(p)
+    p.add_argument(
+        "--lambda",
+        dest="lam",
+        type=opt.positive_float,
+        default=opt.DEFAULT_LAMBDA,
+        help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g})",
+    )
+
+
 def _plant_options(p) -> None:
     p.add_argument(
         "--plant",
@@ -351,20 +369,7 @@ def register(sub, common):
     )
     p.add_argument("--port", required=True, help="serial device, e.g. /dev/pts/3 or /dev/ttyACM0")
     p.add_argument("--baud", type=int, default=115200, help="serial line rate, bit/s (default 115200)")
-    p.add_argument(
-        "--controller",
-        default=None,
-        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc); "
-        "with --plant any of its controllers (default: the plant's)",
-    )
-    _plant_options(p)
-    p.add_argument(
-        "--lambda",
-        dest="lam",
-        type=opt.positive_float,
-        default=opt.DEFAULT_LAMBDA,
-        help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g})",
-    )
+    _host_controller_options(p)
     p.add_argument(
         "--duration", type=float, default=None, help="run length, s (default 85; with --plant: its scenario's)"
     )
@@ -402,20 +407,7 @@ def register(sub, common):
         description="Run the HIL host against the virtual rig in one process on a virtual "
         "clock (deterministic), injecting faults into both directions.",
     )
-    p.add_argument(
-        "--controller",
-        default=None,
-        help="the host's controller: ctc (gain --lambda) or pid-ff (Table 3) (default ctc); "
-        "with --plant any of its controllers (default: the plant's)",
-    )
-    _plant_options(p)
-    p.add_argument(
-        "--lambda",
-        dest="lam",
-        type=opt.positive_float,
-        default=opt.DEFAULT_LAMBDA,
-        help=f"CTC gain Lambda, 1/s (default {opt.DEFAULT_LAMBDA:g})",
-    )
+    _host_controller_options(p)
     p.add_argument(
         "--duration", type=float, default=None, help="run length, s (default 85; > 5; with --plant: its scenario's)"
     )
