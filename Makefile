@@ -27,8 +27,11 @@ run: $(STAMP)
 	$(VENV)/bin/looplab reproduce birotor --out $(OUT)
 	@echo "report: $(OUT)/report.md and $(OUT)/report.html"
 
+# one worker per core (TEST_JOBS=1 for one process); --dist loadfile keeps a file's tests, and so
+# its module fixtures (a study's reproduction, the browser test's `reproduce all`), on one worker
+TEST_JOBS ?= auto
 test: $(STAMP) node_modules/.installed
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadfile
 
 # ruff (lint and format) over the whole tree; mypy over the core, the engine, the registry,
 # the plants, the generic controllers, analysis, the studies but birotor's and ch01's last three,
