@@ -505,6 +505,77 @@ def announce_compile(fn, kernels: dict, what: str) -> None:
         COMPILE_NOTICE(f"compiling {what} (first run only, usually 10-40 s on 2 cores; cached for the next runs)")
 
 
+# -- a user's function, compiled alone before the loop that calls it --------------------------
+
+#: kernel id -> (the user's function, its argument kinds: "a" a float64 array, "f" a float64)
+_USER_FUNCTIONS: dict[int, tuple[Callable, str]] = {}
+_USER_CHECKED: set[int] = set()
+
+
+class KernelCompileError(ValueError):
+    """A user's function that numba cannot compile (one line: function, file, line, why)."""
+
+
+def declare_user_function(k, fn: Callable, argkinds: str) -> None:
+    """Say that kernel ``k`` calls the user's ``fn`` with arguments of ``argkinds`` ("a": a
+    float64 array, "f": a float64; e.g. ``"aaff"``), so that :func:`check_user_functions`
+    can compile ``fn`` alone before a loop around it is compiled."""
+    _USER_FUNCTIONS[id(k)] = (fn, argkinds)
+
+
+def _compile_failure(fn: Callable, exc: Exception) -> str:
+    import linecache
+    import re
+
+    text = str(exc)
+    where = inspect.getsourcefile(fn) or ""
+    line = None
+    # numba names the failing line of each frame, innermost last: the user's file's own line
+    for m in re.finditer(r'File "([^"]+)", line (\d+)|at (\S+) \((\d+)\)', text):
+        path, num = (m.group(1), m.group(2)) if m.group(1) else (m.group(3), m.group(4))
+        if where and os.path.abspath(path) == os.path.abspath(where):
+            line = int(num)
+    if line is None:
+        line = fn.__code__.co_firstlineno
+    src = linecache.getline(where, line).strip()
+    said = [
+        ln.strip()
+        for ln in text.splitlines()
+        if ln.strip() and not ln.strip().startswith(("Failed in", "During:", "File ", "raised from"))
+    ]
+    why = said[0] if said else type(exc).__name__
+    if why.endswith(":") and len(said) > 1:  # "No implementation of ... found for signature:" + ">>> add(...)"
+        why = f"{why} {said[1].lstrip('> ')}"
+    return (
+        f"{fn.__name__} ({os.path.basename(where)}:{line}: {src}): numba cannot compile it ({why}); "
+        "write it in the subset numba compiles (float arithmetic, math, tuples), or run it with --backend python"
+    )
+
+
+def check_user_functions(kernels) -> None:
+    """Compile alone each user's function that one of ``kernels`` calls (declared by
+    :func:`declare_user_function`), before the loop around them is compiled: a function numba
+    cannot compile then fails in about a second with one line naming it, its file, line and
+    the construct, instead of a 60-line numba traceback after the loop's 20-30 s compile.
+    Raises :class:`KernelCompileError` (a ``ValueError``)."""
+    import numba
+    from numba.core import errors
+
+    kinds = {"a": numba.float64[:], "f": numba.float64}
+    for k in kernels:
+        entry = _USER_FUNCTIONS.get(id(k))
+        if entry is None or id(entry[0]) in _USER_CHECKED:
+            continue
+        fn, argkinds = entry
+        # as the engine's loop compiles it: without numba's runtime (no allocation, no strings)
+        alone = numba.njit(_nrt=False, error_model="numpy")(compiled(fn).py_func)
+        try:
+            alone.compile(tuple(kinds[c] for c in argkinds))
+        except (errors.TypingError, errors.UnsupportedError, errors.LoweringError, NotImplementedError) as exc:
+            raise KernelCompileError(_compile_failure(fn, exc)) from None
+        _USER_CHECKED.add(id(fn))
+
+
 def is_cached(fn, kernels: dict) -> bool:
     """Whether the disk cache holds a compiled ``bound(fn, "numba", **kernels)`` (numba's
     index file in its folder): then its first call loads rather than compiles."""

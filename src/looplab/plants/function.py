@@ -32,7 +32,7 @@ from dataclasses import fields, is_dataclass
 
 import numpy as np
 
-from ..core.kernel import is_kernel, kernel
+from ..core.kernel import declare_user_function, is_kernel, kernel
 from ..core.params import function_params, param
 from ..engine.system import SystemPlant
 
@@ -107,6 +107,8 @@ def from_function(
     deriv = _generate(
         f, "x, uc, w, p, dx", f"x, uc, {wargs}{pargs}".rstrip(", "), len(states), "dx", f"{f.__name__}__deriv"
     )
+    # compiled alone before a loop around it: a function numba cannot compile fails in a second
+    declare_user_function(deriv, f, "aa" + ("a" if has_w else "") + "f" * len(names))
     if output is None:
         missing = [o for o in outputs if o not in states]
         if missing:
@@ -131,6 +133,7 @@ def from_function(
         out_k = _generate(
             output, "x, uc, p, y", f"x, uc, {oargs_s}".rstrip(", "), len(outputs), "y", f"{output.__name__}__output"
         )
+        declare_user_function(out_k, output, "aa" + "f" * len(onames))
         state_names, outputs_decl = states, outputs
     nu = len(inputs)
     din = np.zeros(nu) if input_delay is None else np.broadcast_to(np.asarray(input_delay, dtype=float), (nu,))
