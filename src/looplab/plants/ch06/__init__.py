@@ -10,7 +10,6 @@ controllers (:mod:`looplab.studies.ch06.simulation`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 from ...core.params import param, validate
@@ -53,15 +52,11 @@ class Ch06PlantParams(Ch06Params):
         scenario's ``Ts`` is normally the same.
     """
 
-    filter: str = "none"
-    h: float = 0.2
+    filter: str = param("none", choices=FILTERS, doc="analog filter in front of the sampler")
+    h: float = param(0.2, "s", gt=0, what="the sampling period", doc="period the Butterworth filter is designed for")
 
     def __post_init__(self):
-        super().__post_init__()
-        if self.filter not in FILTERS:
-            raise ValueError(f"filter={self.filter!r}: allowed {', '.join(FILTERS)}")
-        if not (isinstance(self.h, (int, float)) and math.isfinite(self.h) and self.h > 0):
-            raise ValueError(f"h={self.h!r}: the sampling period must be a finite number > 0 s")
+        super().__post_init__()  # validate(self): this record's fields and the parent's
 
     def model(self) -> Ch06Params:
         """The :class:`~looplab.plants.ch06.model.Ch06Params` part."""
@@ -84,19 +79,12 @@ class PIDParams:
     Defaults: Table 2's optimum without a filter.
     """
 
-    k_P: float = 0.9383
-    T_I: float = 0.9647
-    T_D: float = 0.2199
+    k_P: float = param(0.9383, "1", doc="proportional gain")
+    T_I: float = param(0.9647, "s", gt=0, doc="integral time")
+    T_D: float = param(0.2199, "s", ge=0, doc="derivative time")
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise ValueError(f"{f.name}={v!r}: must be a finite number")
-        if not self.T_I > 0:
-            raise ValueError(f"T_I={self.T_I!r}: must be > 0 s")
-        if self.T_D < 0:
-            raise ValueError(f"T_D={self.T_D!r}: must be >= 0 s")
+        validate(self)
 
 
 @dataclass(frozen=True)

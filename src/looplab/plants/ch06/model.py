@@ -36,6 +36,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.signal as ssig
 
+from ...core.params import param, validate
 from ...engine.lti import LTIPlant
 
 NOISE_TYPES = ("wide", "narrow", "mixed")
@@ -69,30 +70,19 @@ class Ch06Params:
         Reading of Eq. 58, see the module docstring.
     """
 
-    Tc: float = 0.5
-    Td: float = 2.0
-    var_d: float = 1.0
-    Tn: float = 0.05
-    zeta_wide: float = 1.0
-    zeta_narrow: float = 0.05
-    sigma_n: float = 1.0
-    noise: str = "wide"
-    butterworth_order: int = 2
-    mixed: str = "equal-variance"
+    Tc: float = param(0.5, "s", gt=0, doc="control-path time constant (double pole)")
+    Td: float = param(2.0, "s", gt=0, doc="disturbance time constant (double pole)")
+    var_d: float = param(1.0, "1", gt=0, doc="variance of the disturbance d(t)")
+    Tn: float = param(0.05, "s", gt=0, doc="noise-filter time constant")
+    zeta_wide: float = param(1.0, "1", gt=0, doc="damping of the wide-band noise filter")
+    zeta_narrow: float = param(0.05, "1", gt=0, doc="damping of the narrow-band noise filter")
+    sigma_n: float = param(1.0, "1", ge=0, doc="standard deviation of the continuous noise n(t)")
+    noise: str = param("wide", choices=NOISE_TYPES, doc="noise filter")
+    butterworth_order: int = param(2, choices=(1, 2), doc="order of the Butterworth anti-aliasing filter")
+    mixed: str = param("equal-variance", choices=MIXED_READINGS, doc="reading of Eq. 58")
 
     def __post_init__(self):
-        for name in ("Tc", "Td", "var_d", "Tn", "zeta_wide", "zeta_narrow"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"{name}={v!r}: must be a finite number > 0")
-        if not isinstance(self.sigma_n, (int, float)) or not math.isfinite(self.sigma_n) or self.sigma_n < 0:
-            raise ValueError(f"sigma_n={self.sigma_n!r}: must be a finite number >= 0")
-        if self.noise not in NOISE_TYPES:
-            raise ValueError(f"noise={self.noise!r}: allowed {', '.join(NOISE_TYPES)}")
-        if self.butterworth_order not in (1, 2):
-            raise ValueError(f"butterworth_order={self.butterworth_order!r}: allowed 1, 2")
-        if self.mixed not in MIXED_READINGS:
-            raise ValueError(f"mixed={self.mixed!r}: allowed {', '.join(MIXED_READINGS)}")
+        validate(self)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ...core.params import param, validate
 from ...controllers.adaptive_pid import AdaptivePIDParams, adaptive_pid
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from .model import A_ROW7, B_SIGN, C_EX2, C_ROW1, D_I, Example, missile, unstable
@@ -110,15 +111,13 @@ class MissileParams:
         ``"leading"`` or ``"trailing"``.
     """
 
-    a_row7: str = "symmetric"
-    b: str = "printed"
-    c_row1: str = "append"
-    d_i: str = "leading"
+    a_row7: str = param("symmetric", choices=tuple(A_ROW7), doc="reading of A's row 7")
+    b: str = param("printed", choices=tuple(B_SIGN), doc="reading of B's sign")
+    c_row1: str = param("append", choices=tuple(C_ROW1), doc="reading of C's row 1")
+    d_i: str = param("leading", choices=tuple(D_I), doc="reading of D_i")
 
     def __post_init__(self):
-        for f, table in (("a_row7", A_ROW7), ("b", B_SIGN), ("c_row1", C_ROW1), ("d_i", D_I)):
-            if getattr(self, f) not in table:
-                raise ValueError(f"{f}={getattr(self, f)!r}: allowed {', '.join(table)}")
+        validate(self)
 
     def example(self) -> Example:
         return missile(self.a_row7, self.b, self.c_row1, self.d_i)
@@ -134,11 +133,10 @@ class UnstableParams:
         ``"identity"`` or ``"printed-rows-2-3"``.
     """
 
-    c: str = "identity"
+    c: str = param("identity", choices=tuple(C_EX2), doc="reading of Example 2's C")
 
     def __post_init__(self):
-        if self.c not in C_EX2:
-            raise ValueError(f"c={self.c!r}: allowed {', '.join(C_EX2)}")
+        validate(self)
 
     def example(self) -> Example:
         return unstable(self.c)
@@ -160,11 +158,14 @@ class ChapterAdaptivePIDParams:
         Case B's algebraic loop: ``"solve"`` (with the plant's CB) or ``"delay"``.
     """
 
-    h1: float = -1.0
-    h2: float = -1.0
-    gamma: float = 1.0
-    gamma_I: float = 1.0
-    loop: str = "solve"
+    h1: float = param(-1.0, "1", doc="every h_1j; <= 0: the chapter's")
+    h2: float = param(-1.0, "1", doc="every h_2j (Case A); < 0: the chapter's")
+    gamma: float = param(1.0, "1", gt=0, doc="every Gamma (times I)")
+    gamma_I: float = param(1.0, "1", gt=0, doc="Eq. 18's scalar")
+    loop: str = param("solve", choices=("solve", "delay"), doc="Case B's algebraic loop")
+
+    def __post_init__(self):
+        validate(self)
 
 
 class _ChapterController(ControllerModel):
@@ -187,8 +188,6 @@ class _ChapterController(ControllerModel):
         if params.h2 >= 0 and ex.case == "A":
             ch["H2"] = (params.h2,)
         if ex.case == "B":
-            if params.loop not in ("solve", "delay"):
-                raise ValueError(f"loop={params.loop!r}: allowed solve, delay")
             ch["loop"] = params.loop
             ch["cb"] = tuple((C @ B).ravel()) if params.loop == "solve" else ()
         return adaptive_pid(chapter_params(ex, **ch), ex.B.shape[1], Ts, u_min=plant.u_min, u_max=plant.u_max)
