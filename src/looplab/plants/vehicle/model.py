@@ -1,0 +1,316 @@
+"""The 14-DOF vehicle of book ch. 3 (Hudha et al.): the 7-DOF ride model (Eqs. 1-11) and the
+7-DOF handling model (Eqs. 12-26) in one sign convention, ISO 8855, with the Calspan tyre
+(Eqs. 27-36, :mod:`.tyre`) and a pneumatic actuator per corner.
+
+**Axes** (ISO 8855): x forward, y left, z up; roll ``phi`` about x (> 0: the right side
+down, as in a left turn), pitch ``theta`` about y (> 0: nose down), yaw ``r`` about z (> 0:
+turning left); the steering-wheel angle ``delta_sw`` > 0 turns left (counter-clockwise).
+Corners fl, fr, rl, rr at ``x_i = (l_f, l_f, -l_r, -l_r)``, ``y_i = (w/2, -w/2, w/2, -w/2)``.
+
+**Ride** (Eqs. 1-11, their OCR slips fixed as docs/ch03.md lists; each corner's body point at
+``z_s,i = Z_s - x_i theta + y_i phi``, the print's Eq. 4):
+
+    F_i     = K_s,i (z_u,i - z_s,i) + C_s,i (z_u,i' - z_s,i')            Eq. 2
+    m_s Z_s''   = sum(F_i + F_p,i)                                        Eq. 1/5
+    I_yy theta'' = sum(-x_i (F_i + F_p,i)) - m_s b a_x + m_s g b theta    Eq. 6 + the handling pitch (26)
+    I_xx phi''   = sum( y_i (F_i + F_p,i)) + m_s b a_y + m_s g b phi      Eq. 7 + the handling roll (25)
+    m_u z_u,i''  = -F_i - F_p,i - K_t z_u,i                               Eqs. 8-11 (flat road)
+
+Eqs. 25-26 are the handling model's roll and pitch with their own stiffness ``k_phi`` and damping;
+here the suspension of Eqs. 6-7 *is* that stiffness and damping, and 25-26 add only the
+inertial moments ``m_s b a`` and the gravity terms ``m_s g b angle`` about the roll (= pitch)
+centre at ``b = h_cg - h_rc`` below the CG (Eq. 25's arm is ``c``, the CG height: the roll
+axis on the ground, CommonRoad's vehicle 1 too). Eq. 26 is printed with ``a_y``; read with
+``a_x`` (pitch follows the longitudinal acceleration).
+
+**Handling** (Eqs. 12-24): ``v_x' = a_x + v_y r``, ``v_y' = a_y - v_x r``, ``I_z r' = sum(x_i
+F_y,i - y_i F_x,i)`` with each tyre's force turned from its wheel's axes by the steer angle
+``delta = delta_sw / ratio`` (front wheels only). Slip angles and slips per wheel from the
+contact point's velocity (Eqs. 16-21 per axle in the print; here per wheel, with the track),
+``alpha_i = -atan(v_wy / |v_wx|)`` in the wheel's axes (> 0 gives a force to the left),
+``S_i = (v_wx - omega_i R_w) / |v_wx|`` (Eqs. 22-23; the same for traction). No drive or brake
+torque: the wheels roll freely, ``J_w omega_i' = R_w F_x,i`` (the print gives no wheel-spin
+equation), so the car slows in a turn by its front tyres' drag. No aligning moments (the
+print's M_z terms are not modelled anywhere in the chapter).
+
+**Loads**: ``F_z,i = F_z0,i - K_t z_u,i`` (the static split plus the tyre's deflection, which
+carries the load transfer the suspension and the actuators pass down) plus, for a roll centre
+above the ground, the geometric part ``-+ m_s h_rc a_y (l_r or l_f)/(L w)`` with ``a_y ~ v_x r``.
+The unsprung masses' own load transfer is left out.
+
+**Actuators**: ``F_p,i' = (u_i - F_p,i) / tau_p`` (assumed lag; the chapter names only the
+SDA80x75 cylinder), the command limited to ``+-A p_supply``. **Sensor**: the RMR's ``a_y`` is an
+accelerometer with a first-order low-pass ``tau_acc`` (a state, so that the output kernel,
+which does not see the steering input, can give it).
+
+**Speed**: the disturbance input ``v0`` (m/s) sets the run's speed; the states ``dv_x`` and
+``domega_i`` are the deviations from ``v0`` and ``v0 / R_w`` (a scenario has no initial
+state of its own: the speed goes in with the steering, as a recorded signal).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...core.kernel import kernel
+from ...engine.system import SystemPlant
+from .params import G, VehicleParams
+from .tyre import calspan_forces
+
+STATES = (
+    "Z_s",
+    "theta",
+    "phi",
+    "Z_s_dot",
+    "theta_dot",
+    "phi_dot",
+    "z_u_fl",
+    "z_u_fr",
+    "z_u_rl",
+    "z_u_rr",
+    "z_u_fl_dot",
+    "z_u_fr_dot",
+    "z_u_rl_dot",
+    "z_u_rr_dot",
+    "dv_x",
+    "v_y",
+    "r",
+    "domega_fl",
+    "domega_fr",
+    "domega_rl",
+    "domega_rr",
+    "psi",
+    "X",
+    "Y",
+    "F_p_fl",
+    "F_p_fr",
+    "F_p_rl",
+    "F_p_rr",
+    "a_y_acc",
+)
+INPUTS = ("u_fl", "u_fr", "u_rl", "u_rr")
+OUTPUTS = ("Z_s", "phi", "theta", "a_y", "Z_s_ddot", "r", "phi_dot")
+DISTURBANCES = ("delta_sw", "v0")
+CORNERS = ("fl", "fr", "rl", "rr")
+# state indices
+(S_ZS, S_TH, S_PH, S_DZS, S_DTH, S_DPH) = range(6)
+S_ZU, S_DZU, S_DVX, S_VY, S_R, S_DOM, S_PSI, S_X, S_Y, S_FP, S_AY = 6, 10, 14, 15, 16, 17, 21, 22, 23, 24, 28
+NX = 29
+
+# packed parameters
+(
+    P_MS,
+    P_MT,
+    P_MU,
+    P_LF,
+    P_LR,
+    P_W,
+    P_B,
+    P_HRC,
+    P_IXX,
+    P_IYY,
+    P_IZ,
+    P_JW,
+    P_KSF,
+    P_KSR,
+    P_CSF,
+    P_CSR,
+    P_KT,
+    P_RW,
+    P_RATIO,
+    P_TAUP,
+    P_TAUACC,
+    P_GAMMA,
+    P_FZ0,
+) = range(23)
+P_TYRE = P_FZ0 + 4
+N_P = P_TYRE + 15
+
+
+@kernel
+def corner_geometry(i, p):
+    """``(x_i, y_i, K_s, C_s)`` of corner ``i`` (0 fl, 1 fr, 2 rl, 3 rr)."""
+    if i < 2:
+        xi, ks, cs = p[P_LF], p[P_KSF], p[P_CSF]
+    else:
+        xi, ks, cs = -p[P_LR], p[P_KSR], p[P_CSR]
+    yi = 0.5 * p[P_W] if i % 2 == 0 else -0.5 * p[P_W]
+    return xi, yi, ks, cs
+
+
+@kernel
+def actuator_force(x, uc, p, i):
+    """The force corner ``i``'s actuator applies (its lag state, or the command if ideal)."""
+    if p[P_TAUP] > 0.0:
+        return x[S_FP + i]
+    return uc[i]
+
+
+@kernel
+def strut_force(x, p, i, xi, yi, ks, cs):
+    """Eq. 2: the suspension's force on the body at corner ``i`` (up > 0)."""
+    zs = x[S_ZS] - xi * x[S_TH] + yi * x[S_PH]
+    dzs = x[S_DZS] - xi * x[S_DTH] + yi * x[S_DPH]
+    return ks * (x[S_ZU + i] - zs) + cs * (x[S_DZU + i] - dzs)
+
+
+@kernel
+def heave_acceleration(x, uc, p):
+    """Eq. 1: the body's vertical acceleration at the CG."""
+    f = 0.0
+    for i in range(4):
+        xi, yi, ks, cs = corner_geometry(i, p)
+        f += strut_force(x, p, i, xi, yi, ks, cs) + actuator_force(x, uc, p, i)
+    return f / p[P_MS]
+
+
+@kernel
+def vehicle_deriv(x, uc, w, p, dx):
+    """The 14-DOF model with actuator and sensor states (module docstring)."""
+    # plain floats first: interpreted, numpy scalars' arithmetic is several times slower
+    v0 = float(w[1])
+    vx = v0 + float(x[S_DVX])
+    vy = float(x[S_VY])
+    r = float(x[S_R])
+    delta = float(w[0]) / float(p[P_RATIO])
+    cd, sd = math.cos(delta), math.sin(delta)
+    zs0, th, ph = float(x[S_ZS]), float(x[S_TH]), float(x[S_PH])
+    dzs0, dth, dph = float(x[S_DZS]), float(x[S_DTH]), float(x[S_DPH])
+    ms, mu_, kt, rw, jw = float(p[P_MS]), float(p[P_MU]), float(p[P_KT]), float(p[P_RW]), float(p[P_JW])
+    lf, lr, half = float(p[P_LF]), float(p[P_LR]), 0.5 * float(p[P_W])
+    taup, gamma = float(p[P_TAUP]), float(p[P_GAMMA])
+    tyre = p[P_TYRE:]
+    # the geometric load transfer's a_y (steady-state estimate), per unit axle share
+    dfz_unit = ms * float(p[P_HRC]) * vx * r / ((lf + lr) * 2.0 * half)
+    fxs = 0.0
+    fys = 0.0
+    mz = 0.0
+    fheave = 0.0
+    mpitch = 0.0
+    mroll = 0.0
+    for i in range(4):
+        if i < 2:
+            xi, ks, cs, share, c, s = lf, float(p[P_KSF]), float(p[P_CSF]), lr, cd, sd
+        else:
+            xi, ks, cs, share, c, s = -lr, float(p[P_KSR]), float(p[P_CSR]), lf, 1.0, 0.0
+        yi = half if i % 2 == 0 else -half
+        zu, dzu = float(x[S_ZU + i]), float(x[S_DZU + i])
+        fs = ks * (zu - (zs0 - xi * th + yi * ph)) + cs * (dzu - (dzs0 - xi * dth + yi * dph))  # Eq. 2
+        fp = float(x[S_FP + i]) if taup > 0.0 else float(uc[i])
+        fheave += fs + fp
+        mpitch += -xi * (fs + fp)
+        mroll += yi * (fs + fp)
+        dx[S_ZU + i] = dzu
+        dx[S_DZU + i] = (-fs - fp - kt * zu) / mu_
+        dfz = dfz_unit * share
+        fz = float(p[P_FZ0 + i]) - kt * zu + (dfz if yi < 0.0 else -dfz)
+        # the contact point's velocity in the wheel's axes
+        vxi = vx - r * yi
+        vyi = vy + r * xi
+        vwx = c * vxi + s * vyi
+        vwy = -s * vxi + c * vyi
+        alpha = -math.atan2(vwy, abs(vwx))
+        omega = v0 / rw + float(x[S_DOM + i])
+        slip = (vwx - omega * rw) / max(abs(vwx), 0.5)
+        slip = min(max(slip, -0.95), 0.95)
+        ftx, fty = calspan_forces(max(fz, 0.0), alpha, slip, gamma, tyre)
+        fxw = -ftx  # a braking slip's force points backwards
+        fxb = c * fxw - s * fty
+        fyb = s * fxw + c * fty
+        fxs += fxb
+        fys += fyb
+        mz += xi * fyb - yi * fxb
+        dx[S_DOM + i] = rw * ftx / jw
+        if taup > 0.0:
+            dx[S_FP + i] = (float(uc[i]) - float(x[S_FP + i])) / taup
+        else:
+            dx[S_FP + i] = 0.0
+    mt = float(p[P_MT])
+    ax = fxs / mt
+    ay = fys / mt
+    msb = ms * float(p[P_B])
+    dx[S_ZS] = dzs0
+    dx[S_TH] = dth
+    dx[S_PH] = dph
+    dx[S_DZS] = fheave / ms
+    dx[S_DTH] = (mpitch - msb * ax + msb * G * th) / float(p[P_IYY])
+    dx[S_DPH] = (mroll + msb * ay + msb * G * ph) / float(p[P_IXX])
+    dx[S_DVX] = ax + vy * r
+    dx[S_VY] = ay - vx * r
+    dx[S_R] = mz / float(p[P_IZ])
+    psi = float(x[S_PSI])
+    dx[S_PSI] = r
+    dx[S_X] = vx * math.cos(psi) - vy * math.sin(psi)
+    dx[S_Y] = vx * math.sin(psi) + vy * math.cos(psi)
+    dx[S_AY] = (ay - float(x[S_AY])) / float(p[P_TAUACC])
+
+
+@kernel
+def vehicle_output(x, uc, p, y):
+    y[0] = x[S_ZS]
+    y[1] = x[S_PH]
+    y[2] = x[S_TH]
+    y[3] = x[S_AY]
+    y[4] = heave_acceleration(x, uc, p)
+    y[5] = x[S_R]
+    y[6] = x[S_DPH]
+
+
+def pack(p: VehicleParams) -> np.ndarray:
+    v = np.zeros(N_P)
+    v[P_MS], v[P_MT], v[P_MU] = p.m_s, p.M, p.m_u
+    v[P_LF], v[P_LR], v[P_W], v[P_B], v[P_HRC] = p.l_f, p.l_r, p.w, p.b, p.h_rc
+    v[P_IXX], v[P_IYY], v[P_IZ], v[P_JW] = p.I_xx, p.I_yy, p.I_z, p.J_w
+    v[P_KSF], v[P_KSR], v[P_CSF], v[P_CSR], v[P_KT] = p.K_sf, p.K_sr, p.C_sf, p.C_sr, p.K_t
+    v[P_RW], v[P_RATIO], v[P_TAUP], v[P_TAUACC], v[P_GAMMA] = p.R_w, p.steering_ratio, p.tau_p, p.tau_acc, p.gamma
+    v[P_FZ0 : P_FZ0 + 4] = p.static_loads
+    v[P_TYRE:] = p.tyre_vector()
+    return v
+
+
+UNITS = {
+    "time": "s",
+    "Z_s": "m",
+    "phi": "rad",
+    "theta": "rad",
+    "a_y": "m/s^2",
+    "Z_s_ddot": "m/s^2",
+    "r": "rad/s",
+    "phi_dot": "rad/s",
+    "delta_sw": "rad",
+    "v0": "m/s",
+    **{u: "N" for u in INPUTS},
+    **{f"F_p_{c}": "N" for c in CORNERS},
+    "X": "m",
+    "Y": "m",
+    "psi": "rad",
+}
+
+
+def vehicle_plant(p: VehicleParams = VehicleParams()) -> SystemPlant:
+    """The engine plant: inputs the four actuator force commands (N, up on the body), the
+    disturbances ``delta_sw`` (rad) and ``v0`` (m/s), outputs :data:`OUTPUTS`."""
+    fmax = p.f_max
+    return SystemPlant(
+        vehicle_deriv,
+        vehicle_output,
+        pack(p),
+        np.zeros(NX),
+        states=STATES,
+        inputs=INPUTS,
+        outputs=OUTPUTS,
+        disturbances=DISTURBANCES,
+        u_min=(-fmax,) * 4,
+        u_max=(fmax,) * 4,
+        name="vehicle",
+        units=UNITS,
+    )
+
+
+def deriv(p: VehicleParams, x, u=(0.0, 0.0, 0.0, 0.0), delta_sw=0.0, v0=0.0) -> np.ndarray:
+    """The state derivative at ``x`` (for tests and linearisation)."""
+    dx = np.zeros(NX)
+    vehicle_deriv(np.asarray(x, dtype=float), np.asarray(u, dtype=float), np.array([delta_sw, v0]), pack(p), dx)
+    return dx

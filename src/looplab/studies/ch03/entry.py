@@ -1,0 +1,24 @@
+"""``looplab reproduce ch03``: PID and PID + roll-moment rejection of a pneumatic active roll control."""
+
+from __future__ import annotations
+
+from ...registry import Study, register_study
+
+
+@register_study
+class Ch03(Study):
+    name = "ch03"
+    summary = "book ch. 3: passive vs PID vs PID + roll-moment rejection on a 14-DOF vehicle (step steer, DLC)"
+    default_out = "results/ch03"
+    # a few dozen single 10-s runs of 1000 periods, no batch: interpreted (about 1.2 s a run on a
+    # quiet 2-core machine); a compile of the 29-state plant costs more than --quick's six runs
+    default_backend = "python"
+
+    def run(self, args):
+        self.headless()
+        from .study import reproduce
+
+        out, quick, backend = self.options(args)
+        # --quick runs interpreted whatever --backend says, as ch07's does: six 10 s runs take less
+        # than the loop's compile
+        return reproduce(out, quick=quick, backend=self.default_backend if quick else backend)
