@@ -173,7 +173,7 @@ def main():
             "q_intr_avg": float(np.mean(p["q_intr"])),
         }
     rows["closed_loop"] = cl
-    for name, grp in rows.items():
+    for _name, grp in rows.items():
         ref = grp["looplab_k1"]["avg"]
         fast = grp[f"looplab_k{k}"]
         for key, v in grp.items():

@@ -111,8 +111,8 @@ def design_timings(repeats: int) -> dict:
         t0 = time.perf_counter()
         res = design(r, opt, Ka)
         cold = time.perf_counter() - t0
-        whole, res = _times(lambda: design(r, opt, Ka), repeats)
-        sets, _ = _times(lambda: data_sets(r, opt), repeats)
+        whole, res = _times(lambda r=r, opt=opt, Ka=Ka: design(r, opt, Ka), repeats)
+        sets, _ = _times(lambda r=r, opt=opt: data_sets(r, opt), repeats)
         out[name] = {
             "first_call_s": cold,
             "design": whole,
@@ -141,7 +141,7 @@ def tune_timings(repeats: int) -> dict:
             at = dict([opts["--at"].split("=")]) if "--at" in opts else None
             at = {k: float(v) for k, v in at.items()} if at else None
 
-            def work():
+            def work(opts=opts, at=at):
                 p = R.parse_plant(opts["--plant"], at=at)
                 g = R.tune(
                     p,

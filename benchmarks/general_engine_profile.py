@@ -67,7 +67,9 @@ def _names(paths: list) -> dict:
     names a function once, in the first dump that meets it."""
     names: dict[str, str] = {}
     for path in paths:
-        for line in open(path):
+        with open(path) as f:
+            lines = f.read().splitlines()
+        for line in lines:
             m = re.match(r"c?fn=\((\d+)\) (.+)", line.strip())
             if m:
                 names.setdefault(m.group(1), m.group(2))
@@ -80,7 +82,9 @@ def _costs(path: str, names: dict) -> tuple[collections.Counter, collections.Cou
     by_addr: collections.Counter = collections.Counter()
     by_fn: collections.Counter = collections.Counter()
     fn, skip = "?", False
-    for line in open(path):
+    with open(path) as f:
+        lines = f.read().splitlines(keepends=True)
+    for line in lines:
         if line.startswith("fn="):
             m = re.match(r"fn=\((\d+)\)(?: (.*))?", line.strip())
             if m:

@@ -32,7 +32,7 @@ def packed(jobs, lanes: int, backend: str = "numba", batch: bool = True):
         if tuple(id(v) for v in j[:6]) != tuple(id(v) for v in jobs[0][:6]):
             raise ValueError("packed: the jobs must share their records (a Monte Carlo over seeds)")
         seed = j[6]
-        rows.append(base.per_run[:9] + (pcg64_state(seed), M._process_stream(seed, base.per_run[8])))
+        rows.append((*base.per_run[:9], pcg64_state(seed), M._process_stream(seed, base.per_run[8])))
     per = [np.ascontiguousarray(np.stack([r[a] for r in rows])) for a in range(len(base.per_run))]
     fn = M._loop(backend, plant, ctrl, ref, base.cfg[M.K.C_METHOD], batch, M.sizes(base, per))
     n = len(jobs)

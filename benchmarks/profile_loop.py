@@ -51,14 +51,14 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import packed_batch  # noqa: E402
-from looplab.core import pcg64 as R  # noqa: E402
-from looplab.core.kernel import compiled  # noqa: E402
-from looplab.core.pcg64 import pcg64_state  # noqa: E402
-from looplab.engine import integrators as I  # noqa: E402
-from looplab.plants.birotor import model as BM  # noqa: E402
-from looplab.plants.birotor.setup import BirotorScenario  # noqa: E402
-from looplab.plants.birotor.system import birotor_deriv, general_engine_records  # noqa: E402
+import packed_batch
+from looplab.core import pcg64 as R
+from looplab.core.kernel import compiled
+from looplab.core.pcg64 import pcg64_state
+from looplab.engine import integrators as I
+from looplab.plants.birotor import model as BM
+from looplab.plants.birotor.setup import BirotorScenario
+from looplab.plants.birotor.system import birotor_deriv, general_engine_records
 
 RK4 = compiled(I.rk4_lanes)  # called by name below, so inlined as the loop inlines its integrator
 DERIV = compiled(birotor_deriv)
@@ -71,7 +71,7 @@ def _integrate_core(deriv, x, uc, w, pp, n, h, live, ws, jac, piv):
     for b in range(n // 500):
         for l in range(nl):
             uc[l, 0] = 1e-4 * (b % 3 - 1)  # the command steps every 500 steps, as a loop's would
-        for i in range(500):
+        for _i in range(500):
             RK4(deriv, x, uc, w, pp, h, live, ws, jac, piv)
     return x[0, 0]
 
@@ -93,7 +93,7 @@ def _deriv_independent(deriv, x0, pp, n):
     w = np.zeros(1)
     uc = np.array([1e-4, 0.0])
     acc = 0.0
-    for i in range(n):
+    for _i in range(n):
         deriv(x0, uc, w, pp, dx)  # same input every call: calls can overlap
         acc += dx[1]
     return acc
@@ -105,7 +105,7 @@ def _deriv_chained(deriv, x0, pp, n, h):
     dx = np.zeros(4)
     w = np.zeros(1)
     uc = np.array([1e-4, 0.0])
-    for i in range(n):
+    for _i in range(n):
         deriv(x, uc, w, pp, dx)
         for j in range(4):
             x[j] += h * dx[j]  # the next call waits for this one

@@ -415,7 +415,7 @@ def main(argv=None) -> int:
         flush=True,
     )
 
-    for name, c in C.items():
+    for c in C.values():
         per_run = c.get("median_s_per_run", c["median_s"])
         c["s_per_run"] = per_run
         c["periods_per_s"] = n_periods / per_run

@@ -73,8 +73,8 @@ def frames(n=30, seed=1):
     rng = np.random.default_rng(seed)
     f = np.zeros((n, 5, M))
     t = np.arange(n)[:, None] * 0.1
-    f[:, F_R] = np.sin(t + [0.0, 1.0])
-    f[:, F_RD] = np.cos(t + [0.0, 1.0])
+    f[:, F_R] = np.sin(t + np.array([0.0, 1.0]))
+    f[:, F_RD] = np.cos(t + np.array([0.0, 1.0]))
     f[:, F_Y] = rng.normal(0, 0.5, (n, M))
     f[:, F_V] = rng.normal(0, 2.0, (n, M))
     return f

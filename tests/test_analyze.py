@@ -48,7 +48,7 @@ def test_dead_time_margins_use_the_exact_phase_not_pade():
     assert m["gain_margin"] == pytest.approx(1 / abs(_cont(L0)(np.array([wpc]))[0]), rel=1e-12)
     # Padé is close but not the same: the exact figure is the reference
     num, den = control.pade(theta, 6)
-    gm_p, pm_p, *_ = control.stability_margins(L0 * control.tf(num, den))
+    _gm_p, pm_p, *_ = control.stability_margins(L0 * control.tf(num, den))
     assert pm_p == pytest.approx(m["phase_margin"], abs=0.05)
 
 
@@ -91,7 +91,7 @@ def test_discretize_equals_c2d_and_the_exact_sampled_response_of_a_fractional_de
     for d in (1.0, 0.8, 1.3):  # whole and fractional dead times
         sys = LinearPlant(delay=(d,), **base).discretize(Ts)
         k = np.arange(20)
-        t, y = control.step_response(sys, T=k * Ts)
+        _t, y = control.step_response(sys, T=k * Ts)
         exact = np.where(k * Ts > d, 1 - np.exp(-(k * Ts - d) / tau), 0.0)
         np.testing.assert_allclose(np.ravel(y), exact, atol=1e-12)
 
@@ -136,7 +136,7 @@ def test_wood_berry_sampled_plant_is_its_exact_step_response():
     plant = pm.system(pm.Params())
     lin = linearize_plant(plant, at={"xD": 0.0, "xB": 0.0})
     P = lin.discretize(1.0)
-    t, y = control.step_response(P, T=np.arange(40.0))
+    _t, y = control.step_response(P, T=np.arange(40.0))
     # y[i, j, k]: output i for a unit step on input j; compare with the analytic sampled step
     k = np.arange(40.0)
     for i, (kk, T, th) in enumerate(((12.8, 16.7, 1.0), (6.6, 10.9, 7.0))):
@@ -160,7 +160,7 @@ def test_linearize_from_python_gives_python_control_objects():
     w = np.array([3.0])
     G = lin.frd(w).frdata[0, 0, 0]
     assert pytest.approx(lin.ss(1j * 3.0) * np.exp(-3j * TABLE2.tau), rel=1e-12) == G
-    loop, info = analyze_loop("wood-berry", "pi")
+    loop, _info = analyze_loop("wood-berry", "pi")
     S = loop.frd("S", w=[0.1]).frdata[:, :, 0]
     L = loop.frd("L_out", w=[0.1]).frdata[:, :, 0]
     np.testing.assert_allclose(S, np.linalg.inv(np.eye(2) + L), rtol=1e-12)
@@ -380,7 +380,7 @@ def test_smc_linearised_instability_is_the_simulated_limit_cycle():
 
 
 def test_ctc_rfpt_refused_with_the_reason(cli):
-    rc, out, err = cli("analyze", "birotor", "--controller", "ctc-rfpt")
+    rc, _out, err = cli("analyze", "birotor", "--controller", "ctc-rfpt")
     assert rc == 2
     line = [ln for ln in err.splitlines() if ln.strip()]
     assert len(line) == 1 and "Traceback" not in err

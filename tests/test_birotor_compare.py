@@ -227,7 +227,7 @@ def test_one_loop_compiled_gives_the_interpreted_bits():
     from looplab.engine.mimo import run_system_batch
 
     base = BirotorScenario(duration=12.0, metric_window=(5.0, 12.0))
-    for c, direct, shared in _one_loop_pairs():
+    for c, direct, _shared in _one_loop_pairs():
         (a,) = run_system_batch([(*direct, 3)], backend="python", record=True)
         b = c.simulate(base, seed=3, backend="numba")
         assert a.metrics["iae"] == b.metrics["iae"], c.label

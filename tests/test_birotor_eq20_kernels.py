@@ -90,7 +90,7 @@ def test_rest_angle_and_the_free_natural_frequency():
 
 def test_scaled_static_scales_a_and_the_curve_together():
     q = BirotorParams().scaled(static=1.25, theta=0.75)
-    assert q.A == pytest.approx(1.25 * A, rel=1e-15)
+    assert pytest.approx(1.25 * A, rel=1e-15) == q.A
     assert q.static_coeffs == pytest.approx(tuple(1.25 * c for c in C2), rel=1e-15)
     assert q.theta == pytest.approx(0.75 * THETA, rel=1e-15)
     assert q.L == L_ARM and "static x 1.25" in q.source and "theta x 0.75" in q.source

@@ -124,12 +124,12 @@ def test_chapter_motor_is_the_docstrings_small_motor_and_round_trips():
     m = chapter_motor()
     # the module's worked numbers (3 digits): R = 1.103 ohm, k_v = k_t = 0.1537, J = 5.03e-5, B = 5.03e-4
     assert (m.R, m.kv, m.J, m.B) == pytest.approx((1.103, 0.1537, 5.03e-5, 5.03e-4), rel=2e-3)
-    assert m.kv == m.kt and m.L == 1e-3 and m.B / m.J == pytest.approx(10.0, rel=1e-12)
+    assert m.kv == m.kt and m.L == 1e-3 and pytest.approx(10.0, rel=1e-12) == m.B / m.J
     # other assumptions still give Eq. 25 back at their own period
     for T, bj, L in ((2e-3, 0.0, 2e-3), (5e-4, 40.0, 1e-2)):
         p = chapter_motor(T=T, b_over_j=bj, L=L)
         assert semi_implicit_euler(p, T) == pytest.approx((0.417, 0.102, 3.058), rel=1e-10)
-        assert p.L == L and p.B == pytest.approx(bj * p.J, rel=1e-12, abs=0.0)
+        assert p.L == L and pytest.approx(bj * p.J, rel=1e-12, abs=0.0) == p.B
 
 
 def test_semi_implicit_euler_of_the_tutorial_motor_by_hand():

@@ -150,7 +150,7 @@ def test_influent_files_and_bad_input(tmp_path):
     neg.write_text("\n".join(",".join(["0.0"] + ["1"] * 13 + ["-5"]).replace("0.0", str(i)) for i in range(3)))
     with pytest.raises(ValueError, match="negative"):
         read_influent_file(str(neg))
-    with pytest.raises(ValueError, match="Q_intr=-1.0"):
+    with pytest.raises(ValueError, match=r"Q_intr=-1.0"):
         from looplab.plants.bsm1.simulate import run_open_loop
 
         u = open_loop_commands()

@@ -87,7 +87,7 @@ def test_an_output_not_fed_keeps_its_reference():
 def test_outer_period_must_be_a_whole_multiple(outer_ts):
     outer = SystemController(outer_probe, np.array([1.0]), np.zeros(1), outer_ts)
     inner = SystemController(inner_probe, np.array([float(NY)]), np.zeros(1), 0.01)
-    with pytest.raises(ValueError, match="is not a whole multiple of the inner 0.01"):
+    with pytest.raises(ValueError, match=r"is not a whole multiple of the inner 0.01"):
         cascade(outer, inner, feeds=[1], ny=NY)
 
 

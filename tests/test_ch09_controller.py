@@ -60,7 +60,7 @@ def _fixed_pi_by_hand(ex, Ts, nper, KI0, KP0):
     Y, U = [], []
     Eref = expm(refbig * Ts)  # the reference model's exact one-period map
     zm = np.concatenate([ex.x_M0, [1.0]])
-    for k in range(nper):
+    for _k in range(nper):
         xm = zm[:nm]
         zm = Eref @ zm
         y = ex.C @ x + ex.d_o

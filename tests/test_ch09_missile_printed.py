@@ -151,7 +151,7 @@ def test_the_engine_plant_has_the_printed_dynamics(which):
     ``y = C x + d_o`` with the typed matrices, at random states and inputs."""
     if which == "missile":
         ex = missile()
-        A = np.array([r if len(r) == 8 else r + [0.0] for r in A1])  # the default reading of row 7
+        A = np.array([r if len(r) == 8 else [*r, 0.0] for r in A1])  # the default reading of row 7
         B = np.zeros((8, 2))
         B[6, 0] = B[7, 1] = -1.0
         C = np.array([C1[0] + [0.0], C1[1]])

@@ -120,7 +120,7 @@ def test_tracking_uses_the_zero_error_margin():
     assert ok is True
     ok, text = study._zero_error(base | {"max_abs_e_y_last_tenth": [0.0099, 0.0201], "windows": falling}, 100.0)
     assert ok is False and "0.02" in text  # 1 % of channel 2's range 2
-    rising = falling[:-1] + [[90.0, 0.5, 0.5]]
+    rising = [*falling[:-1], [90.0, 0.5, 0.5]]
     assert study._zero_error(base | {"max_abs_e_y_last_tenth": [1e-3, 1e-3], "windows": rising}, 100.0)[0] is False
     assert study._zero_error(base | {"status": "diverged", "t_stop": 0.5}, 100.0)[0] is False
     assert study._zero_error(base | {"duration": 30.0}, 100.0)[0] is None

@@ -172,7 +172,7 @@ def test_bad_input_is_one_line_and_exit_2(cli, argv, needles):
 
 def test_unknown_name_lists_every_allowed_name(cli):
     _, _, err = cli("birotor", "simulate", "--set", "inertia=0.03")
-    for name in PARAM_NAMES + ("sigma", "oversample", "quantization", "alpha0", "t_control"):
+    for name in (*PARAM_NAMES, "sigma", "oversample", "quantization", "alpha0", "t_control"):
         assert name in err
 
 

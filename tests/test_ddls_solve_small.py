@@ -25,10 +25,10 @@ def test_box_lp():
     np.testing.assert_allclose(r["x"], [1.0, 2.0], atol=1e-9)
     assert r["J"] == pytest.approx(3.0, abs=1e-9) and r["active"] == 2 and "HiGHS" in r["solver"]
     # rows are scaled by their norm: a row written 1000 times larger is the same constraint
-    big = [_row([-1000, 0], -1000)] + BOX[1:]
+    big = [_row([-1000, 0], -1000), *BOX[1:]]
     assert S.solve_lp(np.array([1.0, 1.0]), big, tol=0.0)["J"] == pytest.approx(3.0, abs=1e-9)
     # a zero row (0 >= -1) is harmless
-    assert S.solve_lp(np.array([1.0, 1.0]), BOX + [_row([0, 0], -1)], tol=0.0)["J"] == pytest.approx(3.0, abs=1e-9)
+    assert S.solve_lp(np.array([1.0, 1.0]), [*BOX, _row([0, 0], -1)], tol=0.0)["J"] == pytest.approx(3.0, abs=1e-9)
 
 
 def test_strict_margin_tol():

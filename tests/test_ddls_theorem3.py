@@ -81,7 +81,7 @@ def test_satisfies_17_is_the_strict_ratio_of_norms():
 
 
 def test_theorem1_half_space_implies_17():
-    d, e, Phi, w = _data(9)
+    d, _e, _Phi, _w = _data(9)
     x_a = np.random.default_rng(10).normal(size=6)
     lin = C.theorem1(d, 1.4, x_a)
     rng = np.random.default_rng(11)

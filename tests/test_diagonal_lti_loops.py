@@ -69,7 +69,7 @@ def test_a_single_tf_applies_to_every_loop_and_the_default_pairing_is_output_i()
 
 @pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")  # scipy's note on an all-zero numerator
 def test_zero_gains_give_zero():
-    A, B, C, D = loop_ss(0.0, 0.0, 0.0, 0.0, 0.1)
+    _A, _B, C, D = loop_ss(0.0, 0.0, 0.0, 0.0, 0.1)
     assert D == 0.0 and not C.any()
 
 

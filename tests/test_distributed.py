@@ -80,9 +80,8 @@ def test_the_flagships_monte_carlo_on_the_cluster(cluster):
     local = monte_carlo(scen, range(5))
     remote = monte_carlo(scen, range(5), scheduler=cluster.scheduler_address)
     assert remote == local  # bit for bit, every metric of every run
-    with distributed.Client(cluster) as client:
-        with distributed.get_task_stream(client) as ts, use_scheduler(client):
-            around = monte_carlo(scen, range(5))  # as under 'looplab reproduce --scheduler'
+    with distributed.Client(cluster) as client, distributed.get_task_stream(client) as ts, use_scheduler(client):
+        around = monte_carlo(scen, range(5))  # as under 'looplab reproduce --scheduler'
     assert around == local and len(ts.data) == 1
 
 
@@ -97,7 +96,7 @@ def test_what_a_worker_cannot_import_is_one_line_here():
     pm = R.as_model(plant)
     cm = R.get_controller("pi", pm)
     p, c, s = R.split_settings({}, pm, cm, pm.scenario())
-    with pytest.raises(ValueError, match="^scheduler: a job cannot be sent to a worker") as exc:
+    with pytest.raises(ValueError, match=r"^scheduler: a job cannot be sent to a worker") as exc:
         run_system_metrics_distributed([(*pm.records(p, cm, c, s), 0)], "tcp://127.0.0.1:9")
     assert "\n" not in str(exc.value)
 

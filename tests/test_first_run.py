@@ -9,6 +9,7 @@ compile.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -188,10 +189,8 @@ def test_background_compile_fills_the_cache_for_the_next_run(tmp_path):
     assert (first["backend"], first["backend_requested"]) == ("python", "auto")
     pids = _lock_pids(str(cache))  # the parent has left (its pipes closed), the compile runs on
     assert len(pids) == 1 and pids[0] > 0
-    try:
+    with contextlib.suppress(ProcessLookupError):  # already done
         assert os.getsid(pids[0]) == pids[0]  # detached: a session of its own
-    except ProcessLookupError:
-        pass  # already done
     deadline = time.time() + 500
     while _lock_pids(str(cache)) and time.time() < deadline:
         time.sleep(0.5)

@@ -12,6 +12,7 @@ import shutil
 import numpy as np
 import pytest
 
+from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.core.kernel import compiled
 from looplab.deploy.export import ExportSpec, generate
 from looplab.deploy.export.micropython import find_port, run_micropython
@@ -19,7 +20,6 @@ from looplab.deploy.export.replay import load_program
 from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
-from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.engine.frame import (
     F_R,
     F_RDD,

@@ -14,7 +14,7 @@ from looplab.controllers.fuzzy.system import FuzzySystem, Rule, Term, Variable, 
 from looplab.controllers.fuzzy.tables import LABELS7, TABLE1_DKP
 
 pytest.importorskip("skfuzzy.control")
-from looplab.controllers.fuzzy.reference import to_skfuzzy  # noqa: E402
+from looplab.controllers.fuzzy.reference import to_skfuzzy
 
 
 def _random_var(rng, name, lo, hi, nterm, grid, on_grid: bool):

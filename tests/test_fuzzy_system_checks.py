@@ -113,18 +113,18 @@ def test_terms_at_their_edges_are_accepted():
 
 def test_variable_refusals():
     t = Term("A", "tri", (0.0, 0.5, 1.0))
-    with pytest.raises(ValueError, match="^variable v: needs at least one term$"):
+    with pytest.raises(ValueError, match=r"^variable v: needs at least one term$"):
         Variable("v", ())
     with pytest.raises(ValueError, match=r"^variable v: term labels \['A', 'A'\] must be unique$"):
         Variable("v", (t, t))
-    with pytest.raises(ValueError, match="^variable v: scale=inf: must be finite$"):
+    with pytest.raises(ValueError, match=r"^variable v: scale=inf: must be finite$"):
         Variable("v", (t,), (0.0, 1.0), math.inf)
     v = Variable("v", (t, Term("B", "tri", (0.5, 1.0, 1.0))), (0.0, 1.0))
     assert v.index("B") == 1
     with pytest.raises(ValueError, match=r"^variable v: no term 'C' \(allowed: A, B\)$"):
         v.index("C")
     for grid in ((0.0,), (0.0, 0.0, 1.0), (0.0, 1.0, 0.5)):
-        with pytest.raises(ValueError, match="^variable v: grid must have >= 2 increasing points$"):
+        with pytest.raises(ValueError, match=r"^variable v: grid must have >= 2 increasing points$"):
             Variable("v", (t,), grid).check_grid()
 
 
@@ -187,13 +187,13 @@ def test_rule_weights_at_0_and_1_are_accepted_and_scale_the_firing():
 def test_pack_refusals():
     s = small()
     lin = Variable("a", (Term("L", "linear", (1.0,)),), (0.0, 1.0))
-    with pytest.raises(ValueError, match="^input a: term L: linear terms are Sugeno outputs only$"):
+    with pytest.raises(ValueError, match=r"^input a: term L: linear terms are Sugeno outputs only$"):
         FuzzySystem((lin,), s.outputs, (Rule({"a": "L"}, {"y": "L"}),)).pack()
     out_lin = Variable("y", (Term("L", "linear", (1.0,)),), (0.0, 1.0))
-    with pytest.raises(ValueError, match="^output y: term L: linear terms need kind='sugeno'$"):
+    with pytest.raises(ValueError, match=r"^output y: term L: linear terms need kind='sugeno'$"):
         FuzzySystem(s.inputs, (out_lin,), (Rule({"a": "L"}, {"y": "L"}),)).pack()
     bad = Variable("y", (Term("L", "linear", (1.0, 2.0, 3.0)),))
-    with pytest.raises(ValueError, match="^output y: term L: a Sugeno consequent is linear with 1 or 2 coefficients$"):
+    with pytest.raises(ValueError, match=r"^output y: term L: a Sugeno consequent is linear with 1 or 2 coefficients$"):
         FuzzySystem(s.inputs, (bad,), (Rule({"a": "L"}, {"y": "L"}),), kind="sugeno").pack()
     with pytest.raises(ValueError, match=r"^evaluate: 2 inputs for 1 \(a\)$"):
         s.evaluate(0.1, 0.2)

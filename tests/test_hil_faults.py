@@ -11,11 +11,11 @@ import sys
 import numpy as np
 import pytest
 
+from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
 from looplab.deploy.hil.transport import FaultPlan
-from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.plants.birotor.model import TABLE2
 from looplab.plants.birotor.setup import BirotorScenario
 from looplab.plants.birotor.system import general_engine_run
@@ -61,7 +61,7 @@ def assert_within_limits(res, rig):
 
 
 def test_no_faults_is_the_simulation():
-    res, rig, _, _ = run()
+    res, _rig, _, _ = run()
     sim = simulate(SC, seed=3)
     np.testing.assert_array_equal(res["y"], sim["alpha"])
     assert res.status == "ok" and res.metrics["ticks_missing"] == 0

@@ -10,10 +10,10 @@ import sys
 import numpy as np
 import pytest
 
+from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.deploy.hil import protocol as P
 from looplab.deploy.hil.bench import run_in_process
 from looplab.deploy.hil.host import HostCore
-from looplab.cli.rig_birotor import host_case, virtual_rig
 from looplab.plants.birotor.setup import BirotorScenario
 from looplab.plants.birotor.system import general_engine_run
 
@@ -107,7 +107,7 @@ def _serve(args):
     import tempfile
 
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    log = tempfile.NamedTemporaryFile("w+", suffix=".log", delete=False)
+    log = tempfile.NamedTemporaryFile("w+", suffix=".log", delete=False)  # noqa: SIM115 - the server's stderr, read after it ends
     proc = subprocess.Popen(
         [sys.executable, "-m", "looplab", "hil", "serve", "--verbose", *args],
         stdout=subprocess.PIPE,

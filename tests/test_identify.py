@@ -63,7 +63,7 @@ def test_csv_column_mapping_and_cli_exit_code(tmp_path, capsys):
 def test_period_must_be_uniform(tmp_path):
     rows = [f"{t},0,0\n" for t in (0.0, 0.016, 0.032, 0.048, 0.1, 0.116, 0.132, 0.148, 0.164, 0.18)]
     d = read_rig_csv(_write(tmp_path, "time,u,alpha\n" + "".join(rows)))
-    with pytest.raises(ValueError, match="line 6: time step 0.052"):
+    with pytest.raises(ValueError, match=r"line 6: time step 0.052"):
         d.period()
 
 

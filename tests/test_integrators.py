@@ -98,7 +98,7 @@ def test_the_sparse_lu_is_the_dense_one_bit_for_bit(name, a, fill):
     full = np.zeros((n + 2) ** 2, dtype=np.int64)
     m = a.copy()
     I.lu_factor_sparse(m, full)
-    lp, up, li, ui, _, _ = I._sparse_offsets(n)
+    lp, up, _li, _ui, _, _ = I._sparse_offsets(n)
     nnz_l, nnz_u = full[lp + n], full[up + n]
     assert nnz_l == np.count_nonzero(np.tril(m, -1)) and nnz_u == np.count_nonzero(np.triu(m, 1))
     if fill is not None:

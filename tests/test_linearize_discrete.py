@@ -129,7 +129,7 @@ def test_w0_for_a_plant_without_disturbances_is_refused():
 def test_an_equilibrium_at_a_limit_is_taken_one_beyond_is_refused():
     plant = from_function(lag, ["x"], ["u"], ["x"], u_min=[-1.0], u_max=[2.0])
     for level in (2.0, -1.0):  # u = x at rest: exactly at the limit
-        x, u = operating_point(plant, {"x": level})
+        _x, u = operating_point(plant, {"x": level})
         assert u == pytest.approx([level], abs=1e-12)
     for level in (2.5, -1.5):
         with pytest.raises(
@@ -145,7 +145,7 @@ def test_a_large_equilibrium_is_accepted_relative_to_its_size():
     def quad(x, u):
         return (u[0] * 0.7 - x[0] * x[0] * 0.3 - x[0],)
 
-    x, u = operating_point(from_function(quad, ["x"], ["u"], ["x"]), {"x": 12345.678})
+    _x, u = operating_point(from_function(quad, ["x"], ["u"], ["x"]), {"x": 12345.678})
     assert u[0] == pytest.approx((0.3 * 12345.678**2 + 12345.678) / 0.7, rel=1e-12)
 
 

@@ -86,7 +86,7 @@ def test_a_negative_control_weight_is_refused(lam):
 def test_plant_states_reading_other_states_are_refused():
     # state 0 (plant) reads state 1 (not in plant_idx): the law cannot ignore it
     A = np.array([[-1.0, 2.0], [0.0, -1.0]])
-    with pytest.raises(ValueError, match="^plant_idx: the plant states must not depend on the other states$"):
+    with pytest.raises(ValueError, match=r"^plant_idx: the plant states must not depend on the other states$"):
         lq_gain(A, np.array([1.0, 0.0]), np.array([1.0, 0.0]), [0], 0.1)
 
 
@@ -105,6 +105,6 @@ def test_kalman_gain_without_noise_is_refused_not_nan():
     # W = 0: Sigma = 0 and d' Sigma d = 0, no gain exists (it used to come back as nan)
     with (
         np.errstate(all="ignore"),
-        pytest.raises(ValueError, match="^kalman_gain: the filter Riccati equation has no reliable solution"),
+        pytest.raises(ValueError, match=r"^kalman_gain: the filter Riccati equation has no reliable solution"),
     ):
         kalman_gain(np.array([[1.0, 1.0], [0.0, 1.0]]), np.zeros((2, 2)), np.array([1.0, 0.0]))

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from looplab.engine.result import siso_metrics
-
 import math
 
 import numpy as np
 import pytest
 
 from looplab.analysis import metrics as M
+from looplab.engine.result import siso_metrics
 from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 T = np.arange(0.0, 2.0, 0.5)  # 0, 0.5, 1, 1.5 (rectangle rule, dt = 0.5)

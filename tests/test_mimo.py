@@ -295,7 +295,7 @@ def test_reference_model_and_chirp_against_independent_solutions():
     assert (vals[2][0, 0] - vals[0][0, 0]) / 2e-5 == pytest.approx(vals[1][1, 0], rel=1e-6)
     assert (vals[2][1, 0] - vals[0][1, 0]) / 2e-5 == pytest.approx(vals[1][2, 0], rel=1e-5)
     # a reference discretised for another period is refused before any work
-    with pytest.raises(ValueError, match="discretised for Ts=0.1"):
+    with pytest.raises(ValueError, match=r"discretised for Ts=0.1"):
         simulate_system(plant, ctrl, smoothed_steps(plant.outputs, {}, 0.1), Run(duration=1.0))
 
 

@@ -5,8 +5,8 @@ controllers; the registered mimo-pi's scalar gains; the refusals."""
 
 from __future__ import annotations
 
-import re
 import math
+import re
 
 import control as ct
 import numpy as np

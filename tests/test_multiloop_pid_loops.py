@@ -4,8 +4,8 @@ the conditional integration at each limit, the defaults and broadcasting, the re
 
 from __future__ import annotations
 
-import re
 import math
+import re
 import warnings
 
 import numpy as np
@@ -93,7 +93,7 @@ def test_derivative_on_the_measurement_has_no_setpoint_kick_and_starts_without_o
 
 def test_more_outputs_than_inputs_pairs_the_first_ones():
     r, y = signals(ny=3)
-    u, ctrl, _ = run(MultiLoopPID(kp=1.0, ki=0.0), 0.1, r, y, nu=2)
+    u, _ctrl, _ = run(MultiLoopPID(kp=1.0, ki=0.0), 0.1, r, y, nu=2)
     np.testing.assert_allclose(u, r[:, :2] - y[:, :2], rtol=0, atol=1e-15)
     r, y = signals(ny=1)
     u, _, _ = run(MultiLoopPID(kp=1.0, ki=0.0), 0.1, r, y, nu=2)

@@ -92,7 +92,7 @@ def test_an_unstable_plant_under_a_step_response_rule(cli):
     assert "unstable" in line and "s = 1" in line and "zn" in line and "stable plant" in line
     assert "T=-1" not in line
     # a stable plant still tunes
-    rc, out, err = cli("tune", "pid", "--plant", "tf: 1/(s+1)^3", "--rule", "zn")
+    rc, _out, err = cli("tune", "pid", "--plant", "tf: 1/(s+1)^3", "--rule", "zn")
     assert rc == 0, err
 
 

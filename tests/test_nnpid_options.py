@@ -6,8 +6,8 @@ initial weights' range and the refusals."""
 
 from __future__ import annotations
 
-import re
 import math
+import re
 
 import control as ct
 import numpy as np

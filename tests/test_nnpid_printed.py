@@ -118,7 +118,7 @@ def test_momentum_carries_a_printed_fraction_of_the_last_increment():
     """With the error held at zero (r = y), the gradient term vanishes and Eq. 24 leaves
     ``dv(k) = alpha dv(k-1)`` exactly: the ratio of successive increments is the printed 0.05."""
     ctrl = NN.nnpid(NN.NNPIDParams(), 1e-3, srm_plant())
-    _, _, ov, odv, *_ = NN.nn_offsets(N_IN, N_HIDDEN)
+    _, _, _ov, odv, *_ = NN.nn_offsets(N_IN, N_HIDDEN)
     s = ctrl.state0.copy()
     u = np.zeros(1)
     fr = np.zeros((5, 2))

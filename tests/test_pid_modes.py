@@ -210,13 +210,13 @@ def test_non_finite_inputs_are_refused_by_name(name, bad):
     [{"Tt": -0.5}, {"Tf": -0.5}, {"u_min": 1.0, "u_max": 1.0}, {"u_min": 2.0, "u_max": 1.0}],
 )
 def test_bad_settings_are_refused(kw):
-    with pytest.raises(ValueError, match="must be >= 0|need u_min < u_max"):
+    with pytest.raises(ValueError, match=r"must be >= 0|need u_min < u_max"):
         PID(kp=1.0, **kw)
 
 
 @pytest.mark.parametrize("ti", [0.0, -0.5, -2.0])
 def test_standard_form_refuses_a_nonpositive_ti(ti):
-    with pytest.raises(ValueError, match="^Ti="):
+    with pytest.raises(ValueError, match=r"^Ti="):
         PID.standard(1.0, Ti=ti, Td=0.0)
 
 

@@ -43,7 +43,7 @@ def test_ultimate_point_with_dead_time_solves_the_phase_equation():
 
     p = R.parse_plant("tf: 12.8*exp(-1*s)/(16.7*s+1)")
     w = brentq(lambda x: x + math.atan(16.7 * x) - math.pi, 0.1, 3.0, xtol=1e-14)
-    Ku, Pu, w180 = R.ultimate(p)
+    Ku, _Pu, w180 = R.ultimate(p)
     assert w180 == pytest.approx(w, rel=1e-9)
     assert Ku == pytest.approx(math.hypot(1, 16.7 * w) / 12.8, rel=1e-9)
 
@@ -258,7 +258,7 @@ def test_oscillatory_plant_refused_by_step_rules_and_tuned_by_pidtune_on_the_non
     from looplab import registry
 
     p = R.parse_plant("plant: birotor, alpha, u", at={"alpha": 10.0})
-    with pytest.raises(ValueError, match="zeta = 0.000171 < 0.5"):
+    with pytest.raises(ValueError, match=r"zeta = 0.000171 < 0.5"):
         R.tune(p, "simc")
     with pytest.raises(ValueError, match="misses its step response"):
         R.fopdt_of(R.parse_plant("tf: (10*s+1)/(s+1)^3"))
@@ -280,7 +280,7 @@ def test_cli_tune_pid_on_a_nonlinear_registered_plant(capsys):
     from looplab.cli.main import main
 
     args = ["tune", "pid", "--plant", "plant: birotor, alpha, u", "--at", "alpha=10", "--rule", "pidtune"]
-    assert main(args + ["--form", "PID", "--phase-margin", "45", "--ti-ratio", "10", "--json"]) == 0
+    assert main([*args, "--form", "PID", "--phase-margin", "45", "--ti-ratio", "10", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["plant"]["operating_point"]["outputs"]["alpha"] == pytest.approx(10.0)
     assert out["margins"]["pm_deg"] == pytest.approx(45.0, abs=1.0)

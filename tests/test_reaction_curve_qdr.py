@@ -88,8 +88,8 @@ def test_optimal_pid_finds_a_known_minimum_and_respects_the_bounds():
     assert r.value == pytest.approx(3.0, abs=1e-8) and r.converged and r.n_evaluations > 0
     # the minimum of the function at negative gains: the search stays at k_P >= 0, T_D >= 0
     r = optimal_pid(lambda kp, ti, td: (kp + 1) ** 2 + (ti - 2) ** 2 + (td + 1) ** 2, (0.5, 1.0, 0.1))
-    assert r.k_P == pytest.approx(0.0, abs=1e-3) and r.T_D == pytest.approx(0.0, abs=1e-3)
-    assert r.T_I == pytest.approx(2.0, abs=1e-3)
+    assert r.k_P == pytest.approx(0.0, abs=1e-3) and pytest.approx(0.0, abs=1e-3) == r.T_D
+    assert pytest.approx(2.0, abs=1e-3) == r.T_I
 
     # an "unstable" region (inf) above k_P = 2 keeps the optimum at its edge
     def var(kp, ti, td):

@@ -23,7 +23,7 @@ def written(tmp_path_factory):
 
 
 def test_every_figure_has_its_png_and_csv(written):
-    res, paths, out = written
+    res, _paths, out = written
     for name in ("fig08", "fig09", "fig11", "fig12", "fig15", "fig16", "readings"):
         png = out / f"{name}.png"
         assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -49,7 +49,7 @@ def test_every_figure_has_its_png_and_csv(written):
 
 
 def test_markdown_holds_the_claims_table_under_every_reading(written):
-    res, paths, out = written
+    res, paths, _out = written
     md = paths["report_md"].read_text()
     header = "| id | claim | where | paper | criterion | ours | tolerance | reading | verdict | why |"
     assert md.count(header) == 2  # the paper's claims, and looplab's additions: two tables
@@ -72,7 +72,7 @@ def test_markdown_holds_the_claims_table_under_every_reading(written):
 
 
 def test_html_is_self_contained(written):
-    res, paths, out = written
+    _res, paths, _out = written
     html = paths["report_html"].read_text()
     assert html.count("data:image/png;base64,") == 7
     assert "<table>" in html and "src='fig" not in html

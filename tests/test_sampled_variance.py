@@ -91,7 +91,7 @@ def table2_system():
 
 
 def test_kalman_gain_without_measurement_noise_matches_eq49_iteration(table2_system):
-    sys, sp = table2_system
+    _sys, sp = table2_system
     kf = kalman_gain(sp.F, sp.W, sp.d)
     S = sp.W.copy()
     for _ in range(3000):  # Eq. 49 as a fixed-point iteration
@@ -118,7 +118,7 @@ def test_mv_lqg_is_minimal_and_beats_pid(table2_system):
 
 def test_lq_law_matches_brute_force_riccati_iteration(table2_system):
     # the DARE with the cross term (scipy) against iterating the Riccati recursion
-    sys, sp = table2_system
+    sys, _sp = table2_system
     from looplab.controllers.lqg import lq_gain
     from looplab.engine.lti import period_quadratic
 

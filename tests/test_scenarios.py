@@ -96,7 +96,7 @@ def test_a_bad_signal_is_refused_before_the_run():
     bad = R.Scenario(signal=np.array([[0.0], [math.nan]]), signal_dt=0.5)
     with pytest.raises(ValueError, match=r"signal: shape \(2, 1\), need finite"):
         bad.disturbance()
-    with pytest.raises(ValueError, match="signal_dt=0.0"):
+    with pytest.raises(ValueError, match=r"signal_dt=0.0"):
         R.Scenario(signal=INFLOW, signal_dt=0.0).disturbance()
 
 

@@ -16,11 +16,11 @@ import json
 
 import numpy as np
 import pytest
-from pinned import EQ24_SEED1, close_across_machines
 
 from looplab import registry as R
 from looplab.core.params import Spec, bounds_of, flatten, param, spec_of, unit_of, validate, with_changes
 from looplab.plants.function import from_function, function_params
+from pinned import EQ24_SEED1, close_across_machines
 
 
 # the DC motor of the Control Tutorials for MATLAB and Simulink ("DC Motor Speed"): J = 0.01

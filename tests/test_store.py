@@ -78,10 +78,10 @@ def test_compare_recomputes_eq24_from_the_traces(tmp_path, sims, capsys):
 
 
 def test_hil_run_is_stored_with_its_event_log(tmp_path):
+    from looplab.cli.rig_birotor import host_case, virtual_rig
     from looplab.deploy.hil.bench import run_in_process
     from looplab.deploy.hil.host import HostCore
     from looplab.deploy.hil.transport import FaultPlan
-    from looplab.cli.rig_birotor import host_case, virtual_rig
 
     res, _, _ = run_in_process(
         HostCore(host_case(SC)), virtual_rig(seed=1), to_host=FaultPlan(drop=0.05, seed=3, start_at=0.1)
@@ -181,8 +181,8 @@ def board_log(path, res, drop=(), fault_from=None):
         u1, u2 = distribute(u, TABLE2.u_lowest, TABLE2.u_max)
         fault = "stop command" if fault_from is not None and t >= fault_from else ""
         lines.append(
-            "%d,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%s"
-            % (round(t * 1000), res["alpha_meas"][k], res["alpha_ref"][k], 0.0, u * 1e6, u1 * 1e6, u2 * 1e6, 0, fault)
+            f"{round(t * 1000)},{res['alpha_meas'][k]:.3f},{res['alpha_ref'][k]:.3f},{0.0:.2f},"
+            f"{u * 1e6:.2f},{u1 * 1e6:.2f},{u2 * 1e6:.2f},0,{fault}"
         )
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -236,13 +236,13 @@ def test_a_log_with_skipped_deadlines_weighs_each_sample_by_its_interval(tmp_pat
 @pytest.mark.parametrize(
     "edit, msg",
     [
-        (lambda L: [L[0], L[1].replace("u1_us,", "")] + L[2:], "header lacks column(s) u1_us"),
-        (lambda L: L[:5] + [L[3]] + L[5:], "b.csv:6: t_ms=16 does not increase (previous 32)"),
+        (lambda L: [L[0], L[1].replace("u1_us,", ""), *L[2:]], "header lacks column(s) u1_us"),
+        (lambda L: [*L[:5], L[3], *L[5:]], "b.csv:6: t_ms=16 does not increase (previous 32)"),
         (
-            lambda L: L[:4] + [L[4].replace(L[4].split(",")[1], "abc", 1)] + L[5:],
+            lambda L: [*L[:4], L[4].replace(L[4].split(",")[1], "abc", 1), *L[5:]],
             "b.csv:5: alpha_deg='abc' is not a number",
         ),
-        (lambda L: L[:4] + [L[4].replace(L[4].split(",")[2], "nan", 1)] + L[5:], "b.csv:5: r_deg='nan' is not finite"),
+        (lambda L: [*L[:4], L[4].replace(L[4].split(",")[2], "nan", 1), *L[5:]], "b.csv:5: r_deg='nan' is not finite"),
         (lambda L: L[:2], "needs at least 2 data lines, found 0"),
     ],
 )

@@ -31,7 +31,7 @@ def test_readings_are_the_six_combinations_and_set_both_options():
     assert readings.default_reading() == readings.DEFAULT_READING == "delay/consistent"
     assert readings.package_reading() == f"{BirotorScenario().plant.actuator}/{BirotorScenario().inverse_gain}"
     assert readings.package_reading() == readings.DEFAULT_READING
-    with pytest.raises(ValueError, match="reading='delay'.*allowed delay/consistent"):
+    with pytest.raises(ValueError, match=r"reading='delay'.*allowed delay/consistent"):
         readings.parse("delay")
 
 
@@ -52,7 +52,7 @@ def test_disturbance_is_a_third_of_the_largest_torque_and_is_recovered_from():
         assert first > 0
     neg = fig12_disturbance.run(base, seed=None, onset=10.0, durations=(1.0,), sign=-1)
     assert neg["torque_nm"] == pytest.approx(-res["torque_nm"])
-    with pytest.raises(ValueError, match="onset=25.0"):
+    with pytest.raises(ValueError, match=r"onset=25.0"):
         fig12_disturbance.run(base, onset=25.0, durations=(10.0,))
 
 

@@ -9,7 +9,7 @@ import pytest
 from looplab.core.kernel import KernelCompileError, check_user_functions
 from looplab.plants.function import from_function
 
-PLUGIN = '''
+PLUGIN = """
 from looplab.plants.function import from_function, function_params
 from looplab.registry import PlantModel, register_plant
 
@@ -27,7 +27,7 @@ class Stringy(PlantModel):
 
     def system(self, p):
         return from_function(stringy, states=("w",), inputs=("v",), outputs=("w",), name="stringy-motor")
-'''
+"""
 
 
 def allocating(x, u, K=0.5):
@@ -66,8 +66,8 @@ def test_a_function_numba_compiles_passes_the_check():
 def test_the_cli_says_which_line_in_one_line_with_exit_2(cli, tmp_path):
     path = tmp_path / "stringy_plugin.py"
     path.write_text(PLUGIN)
-    rc, out, err = cli("simulate", "stringy-motor", "--plugin", path, "--controller", "pid", "--backend", "numba")
+    rc, _out, err = cli("simulate", "stringy-motor", "--plugin", path, "--controller", "pid", "--backend", "numba")
     assert rc == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
-    assert "stringy (stringy_plugin.py:7: label = \"w=\" + str(x[0])): numba cannot compile it" in lines[0]
+    assert 'stringy (stringy_plugin.py:7: label = "w=" + str(x[0])): numba cannot compile it' in lines[0]

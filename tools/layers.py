@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ast
 import fnmatch
+import itertools
 import sys
 from pathlib import Path
 
@@ -257,7 +258,7 @@ def main(argv: list[str]) -> int:
     allowed = []
     for comp in cycles(files, edges):
         path = cycle_path(comp, edges)
-        where = ", ".join(f"{rel(edges[a, b][0])}:{edges[a, b][1]}" for a, b in zip(path, path[1:], strict=False))
+        where = ", ".join(f"{rel(edges[a, b][0])}:{edges[a, b][1]}" for a, b in itertools.pairwise(path))
         extra = f" (component of {len(comp)}: {', '.join(comp)})" if len(comp) > len(path) - 1 else ""
         line = f"cycle: {' -> '.join(path)} ({where}){extra}"
         why = ALLOWED_CYCLES.get(frozenset(comp))

@@ -92,7 +92,7 @@ class Scenario:
     t_control: float = 0.0
     sigma: float = 0.0
     oversample: int = 1
-    quantization: float = 0.0
+    quantization: float | tuple = 0.0  # one step for every output, or one per output
     metric_window: tuple | None = None
     disturbances: tuple = ()
     noise: Mapping = field(default_factory=dict)
@@ -578,9 +578,7 @@ def settable(plant_model: PlantModel, ctrl_model: ControllerModel, base: Scenari
     cdefaults = plant_model.controller_defaults(ctrl_model.name)
     table: dict[str, dict] = {}
     table["plant"] = {p: (f, d, spec_of(f)) for p, (f, d) in nodes(plant_model.Params).items()}
-    table["controller"] = {
-        p: (f, cdefaults[p] if p in cdefaults else d, spec_of(f)) for p, (f, d) in nodes(ctrl_model.Params).items()
-    }
+    table["controller"] = {p: (f, cdefaults.get(p, d), spec_of(f)) for p, (f, d) in nodes(ctrl_model.Params).items()}
     scen = base if base is not None else Scenario()
     table["scenario"] = {
         f.name: (f, getattr(scen, f.name), scen_specs.get(f.name))

@@ -111,12 +111,9 @@ class Loop:
 
     def response(self, sys, w) -> np.ndarray:
         """(len(w), out, in) frequency response of a python-control system at ``w``."""
-        fr = sys(np.exp(1j * np.asarray(w) * self.Ts))
-        fr = np.asarray(fr)
-        if fr.ndim == 1:
-            fr = fr[None, None, :]
-        elif fr.ndim == 2:
-            fr = fr[None, :, :] if sys.ninputs == 1 and sys.noutputs == 1 else fr[:, :, None]
+        # squeeze=False: always (out, in, len(w)), whatever python-control's squeeze default is
+        # (with squeeze_frequency_response=True a one-input system came back (out, len(w)))
+        fr = np.asarray(sys(np.exp(1j * np.asarray(w) * self.Ts), squeeze=False))
         return np.moveaxis(fr, -1, 0)
 
     def loop_at_a_time(self, i: int):

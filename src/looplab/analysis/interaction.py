@@ -44,7 +44,7 @@ def rga(G: Any) -> np.ndarray:
 def steady_state_gain(sys: Any) -> np.ndarray:
     """``G(0)``: ``-C A^-1 B + D`` of a continuous LTI system (chapter 1 Eq. 8), by
     python-control's ``dcgain``; a matrix is returned as it is."""
-    if isinstance(sys, np.ndarray) or isinstance(sys, (list, tuple)):
+    if isinstance(sys, (np.ndarray, list, tuple)):
         return np.atleast_2d(np.asarray(sys, dtype=float))
     import control
 
@@ -85,7 +85,7 @@ def singular_values(sys: Any, omega: np.ndarray) -> np.ndarray:
 
 
 def _controller_response(K: Any, omega: np.ndarray, shape: tuple) -> np.ndarray:
-    if isinstance(K, np.ndarray) or isinstance(K, (list, tuple)):
+    if isinstance(K, (np.ndarray, list, tuple)):
         k = np.asarray(K, dtype=complex)
         if k.shape != shape:
             raise ValueError(f"K: shape {k.shape}, need {shape} (plant inputs x plant outputs)")
@@ -137,5 +137,5 @@ def pi_controller(kp: np.ndarray, ki: np.ndarray):
     ki = np.atleast_2d(np.asarray(ki, dtype=float))
     if kp.shape != ki.shape:
         raise ValueError(f"kp {kp.shape}, ki {ki.shape}: need the same shape (inputs x outputs)")
-    nu, ny = kp.shape
+    _nu, ny = kp.shape
     return control.ss(np.zeros((ny, ny)), np.eye(ny), ki, kp)

@@ -56,7 +56,7 @@ def nonneg_float(text: str) -> float:
 
 
 def _whole_at_least(text: str, lo: int) -> int:
-    what = "a whole number >= %d" % lo
+    what = f"a whole number >= {lo}"
     try:
         v = int(text)
     except ValueError:
@@ -335,9 +335,9 @@ def error_record(message: str, exc: BaseException | None = None) -> dict:
         found = m.group(1)
         after = re.match(re.escape(m.group(0)) + r"[ =]" + _QUOTED_OR_WORD + r"(?::|$)", body[m.start() :])
         found_value = after.group(1) if after else None
-    elif m := re.match(r"([A-Za-z_][\w.\-\[\]]*)=" + _QUOTED_OR_WORD, body):
-        found, found_value = m.group(1), m.group(2)
-    elif m := re.match(r"([a-z][\w-]*) " + _QUOTED_OR_WORD + ":", body):
+    elif (m := re.match(r"([A-Za-z_][\w.\-\[\]]*)=" + _QUOTED_OR_WORD, body)) or (
+        m := re.match(r"([a-z][\w-]*) " + _QUOTED_OR_WORD + ":", body)
+    ):
         found, found_value = m.group(1), m.group(2)
     elif m := _FILE.match(body):
         found, found_value = "file", m.group(1)

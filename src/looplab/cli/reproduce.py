@@ -170,7 +170,7 @@ def register(sub, common) -> None:
         + f"; {ALL}: every target above into OUT/<target>/ and OUT/index.html linking their reports with "
         "each target's claims score (a target that fails is a row of the index, and the exit status is 1).",
     )
-    p.add_argument("target", choices=sorted(targets) + [ALL], help="what to reproduce")
+    p.add_argument("target", choices=[*sorted(targets), ALL], help="what to reproduce")
     p.add_argument(
         "--out",
         default=None,
@@ -213,7 +213,13 @@ def register(sub, common) -> None:
         help="comma-separated readings ACTUATOR/GAIN to compare (default: all six; the default reading "
         "is always included)",
     )
-    p.add_argument("--backend", choices=BACKENDS, default="numba", help="numba (compiled, default) or python")
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default=None,
+        help="numba (compiled) or python; default: the study's own (numba, or python where a study's "
+        "first compiles would take longer than its runs)",
+    )
     p.add_argument(
         "--quick",
         action="store_true",

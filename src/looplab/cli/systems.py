@@ -224,7 +224,7 @@ def _sweep(args):
         "batch_wall_s": wall,
     }
     head = [k for k, _ in axes]
-    lines = ["  ".join(f"{h:>14}" for h in head + ["IAE mean", "IAE sd", "diverged"])]
+    lines = ["  ".join(f"{h:>14}" for h in [*head, "IAE mean", "IAE sd", "diverged"])]
     for r in rows:
         cells = [str(r[h]) for h in head] + [
             "-" if r["iae_mean"] is None else f"{r['iae_mean']:.6g}",
@@ -293,7 +293,7 @@ def _doc_entries(cls) -> dict:
             continue
         names, desc = None, []  # type: ignore[var-annotated]
 
-        def flush():
+        def flush(names, desc):
             if names:
                 d = " ".join(desc).strip()
                 parts = _top_level_parts(_first_sentence(d))
@@ -308,14 +308,14 @@ def _doc_entries(cls) -> dict:
                 if re.fullmatch(r"-{3,}", line.strip()):  # the next section's underline
                     names = None
                     break
-                flush()
+                flush(names, desc)
                 names, desc = [n.strip() for n in line.split(" : ")[0].split(",")], []
             elif line.strip():
                 desc.append(line.strip())
             else:
-                flush()
+                flush(names, desc)
                 names, desc = None, []
-        flush()
+        flush(names, desc)
     return out
 
 

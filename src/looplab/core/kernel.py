@@ -561,6 +561,8 @@ def check_user_functions(kernels) -> None:
     import numba
     from numba.core import errors
 
+    if numba.config.DISABLE_JIT:
+        return  # NUMBA_DISABLE_JIT: nothing is compiled (no twin has a py_func), so nothing to check
     kinds = {"a": numba.float64[:], "f": numba.float64}
     for k in kernels:
         entry = _USER_FUNCTIONS.get(id(k))
@@ -568,7 +570,8 @@ def check_user_functions(kernels) -> None:
             continue
         fn, argkinds = entry
         # as the engine's loop compiles it: without numba's runtime (no allocation, no strings)
-        alone = numba.njit(_nrt=False, error_model="numpy")(compiled(fn).py_func)
+        no_runtime: dict[str, Any] = {"_nrt": False, "error_model": "numpy"}  # (_nrt: not in numba's stubs)
+        alone = numba.njit(**no_runtime)(compiled(fn).py_func)
         try:
             alone.compile(tuple(kinds[c] for c in argkinds))
         except (errors.TypingError, errors.UnsupportedError, errors.LoweringError, NotImplementedError) as exc:

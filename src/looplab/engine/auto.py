@@ -33,6 +33,7 @@ of runs would take minutes.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import os
 import sys
 import time
@@ -311,10 +312,8 @@ def _child(todo) -> None:
             os.dup2(null, fd)
         for _, fd, *_ in todo:
             os.close(fd)
-        try:
+        with contextlib.suppress(OSError):
             os.nice(10)  # behind whatever the user runs next
-        except OSError:
-            pass
         KN.COMPILE_NOTICE = None
         for folder, _, thunk, fn, kw in todo:
             try:
@@ -324,9 +323,7 @@ def _child(todo) -> None:
             except BaseException:  # noqa: BLE001 - nothing to report to: the next run compiles
                 pass
             finally:
-                try:
+                with contextlib.suppress(OSError):
                     os.unlink(os.path.join(folder, LOCK))
-                except OSError:
-                    pass
     finally:
         os._exit(0)

@@ -95,7 +95,7 @@ def _jacobian_groups(pat: np.ndarray) -> np.ndarray:
     taken: list[np.ndarray] = []  # per group: the rows its columns fill
     members: list[list[int]] = []
     for j in range(nx):
-        for g, used in enumerate(taken):
+        for g, used in enumerate(taken):  # noqa: B007 - g is read after the break
             if not used[rows[j]].any():
                 break
         else:

@@ -403,7 +403,7 @@ class LinearPlant:
                     raise ValueError(f"output_delay of {self.outputs[i]}: not whole periods of Ts={Ts!r}")
             z = control.tf([1], [1, 0], Ts)
             rows_ = []
-            for i, q in enumerate(od):
+            for q in od:
                 rows_.append(control.ss(z**q if q else control.tf([1], [1], Ts)))
             sys = control.append(*rows_) * sys
         return sys

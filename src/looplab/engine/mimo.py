@@ -250,7 +250,7 @@ def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> dict:
     the signals' sizes, the fractional channels, whether a disturbance input is driven (in
     any of the runs ``per_run``, stacked; default: this one) and whether an output has a
     dead time."""
-    src, dly, brk, odl = p.shared[:4]
+    src, _dly, brk, odl = p.shared[:4]
     per = per_run if per_run is not None else p.per_run
     win, wsig, wq = per[6], per[7], per[8]
     return {
@@ -581,7 +581,7 @@ def _columns(plant: SystemPlant) -> tuple[dict, dict]:
         units.update({n: u, f"{n}_ref": u, f"{n}_meas": u})
         tu = plant.units.get("time", "s")
         units.update({f"{n}_ref_d": f"{u}/{tu}", f"{n}_ref_dd": f"{u}/{tu}^2", f"{n}_meas_rate": f"{u}/{tu}"})
-    for j, n in enumerate(plant.inputs):
+    for n in plant.inputs:
         units[n] = plant.unit(n)
     for c, (j, _) in zip(plant.channel_names, plant.channels):
         units[c] = plant.unit(plant.inputs[j])

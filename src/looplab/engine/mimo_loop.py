@@ -100,7 +100,7 @@ def sense(y, rng, sigma, n_over, quant):
     if sigma == 0.0 and quant == 0.0:
         return y
     acc = 0.0
-    for j in range(n_over):
+    for _j in range(n_over):
         yr = y
         if sigma != 0.0:
             yr += sigma * standard_normal(rng)

@@ -17,6 +17,7 @@ SHA-256, so a trace changed on disk after the fact is reported, not read silentl
 
 from __future__ import annotations
 
+import builtins
 import datetime as _dt
 import hashlib
 import json
@@ -26,9 +27,13 @@ import secrets
 import sqlite3
 import subprocess
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..core.interrupt import check as check_interrupt
 from ..core.jsonable import to_jsonable
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 KINDS = ("simulation", "hil", "rig")
 SCHEMA = """
@@ -78,7 +83,7 @@ def _dumps(obj) -> str:
     return json.dumps(to_jsonable(obj), sort_keys=True, allow_nan=False)
 
 
-_GIT = {}
+_GIT: dict[str, str | None] = {}  # the revision, looked up once per process
 
 
 def git_revision() -> str | None:
@@ -256,7 +261,7 @@ class RunStore:
             d[key] = json.loads(d[key])
         return d
 
-    def load(self, run_id: str):
+    def load(self, run_id: str) -> tuple[pd.DataFrame, dict[str, Any]]:
         """``(DataFrame, record)`` of a run; the trace's checksum is verified."""
         import pyarrow.parquet as pq
 
@@ -270,7 +275,7 @@ class RunStore:
 
     def export_csv(self, run_id: str, out) -> Path:
         """Write the trace of a run as CSV (atomically: temporary file, then rename)."""
-        df, rec = self.load(run_id)
+        df, _rec = self.load(run_id)
         out = Path(out)
         if out.parent and not out.parent.exists():
             raise ValueError(f"-o {out}: directory {out.parent} does not exist")
@@ -279,7 +284,8 @@ class RunStore:
         os.replace(tmp, out)
         return out
 
-    def orphans(self) -> list[Path]:
+    # `list` in the class body below names the method above, hence builtins.list
+    def orphans(self) -> builtins.list[Path]:
         """Files in ``runs/`` that no index row names: interrupted saves."""
         if not self.traces.is_dir():
             return []
@@ -292,7 +298,7 @@ class RunStore:
                 con.close()
         return sorted(p for p in self.traces.iterdir() if p.is_file() and p.name not in named)
 
-    def gc(self) -> list[Path]:
+    def gc(self) -> builtins.list[Path]:
         """Remove the orphans; returns what was removed."""
         gone = self.orphans()
         for p in gone:

@@ -21,6 +21,7 @@ Gains follow the plant's signs (a negative-gain loop gets negative ``kc``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,7 +36,8 @@ LUYBEN_ZN = (2.2, 1.2)
 class DelayMatrix:
     """``G[i][j]`` (output i, input j): each a :class:`SisoPlant` (rational part + dead time)."""
 
-    elements: tuple
+    # any rows of SisoPlants on input; __post_init__ stores them as a tuple of tuples
+    elements: Sequence[Sequence[SisoPlant]]
     outputs: tuple = ()
     inputs: tuple = ()
     name: str = "plant"

@@ -96,7 +96,7 @@ def summarize(metrics: list[dict], key: str = "iae") -> dict:
 class Evaluator:
     """The objective of every candidate of ``problem``; remembers each evaluation."""
 
-    def __init__(self, problem, summarize=summarize):
+    def __init__(self, problem, summarize=summarize) -> None:
         self.problem = problem
         self.cases = problem.cases
         self.summarize = summarize

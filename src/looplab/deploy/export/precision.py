@@ -82,7 +82,7 @@ NUMBER_TYPES = {"float64": float, "float32": F32, "float30": F30}
 
 def convert(value, number):
     """``value`` (a float, or a list/tuple of them, nested) in the number type."""
-    if isinstance(value, bool) or isinstance(value, int):
+    if isinstance(value, (bool, int)):
         return value
     if isinstance(value, float):
         return number(value)

@@ -117,7 +117,7 @@ class Watchdog:
             self.flags |= MF_CMD_LATE
             return
         e1, e2 = self.distribute(u, self.u_lowest, self.u_max) if abs(u) <= self.u_max else (-1.0, -1.0)
-        if not (u == u) or abs(e1 - u1) > 1e-12 or abs(e2 - u2) > 1e-12 or tick > current_tick + 4:
+        if u != u or abs(e1 - u1) > 1e-12 or abs(e2 - u2) > 1e-12 or tick > current_tick + 4:
             self.flags |= MF_CMD_BAD
             return
         if tick not in self.cmds:

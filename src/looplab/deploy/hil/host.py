@@ -312,7 +312,7 @@ class HostCore:
                 if gap < 0x8000:
                     self._event(now, "sequence_gap", seq=fr.seq, lost=gap)
             self.last_rx_seq = fr.seq
-            self.rx_seqs = (self.rx_seqs + [fr.seq])[-64:]
+            self.rx_seqs = ([*self.rx_seqs, fr.seq])[-64:]
             m = fr.msg
             if isinstance(m, P.Params) and self.state == "handshake":
                 out += self._params(m, now)

@@ -13,6 +13,7 @@ transport, never in the controller.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import math
 import os
@@ -59,10 +60,8 @@ class SerialTransport:
             raise LinkDown(f"read failed: {exc}") from None
 
     def close(self):
-        try:
+        with contextlib.suppress(self._exc):
             self.port.close()
-        except self._exc:
-            pass
 
 
 class FdTransport:

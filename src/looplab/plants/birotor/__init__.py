@@ -12,6 +12,7 @@ engine (:func:`looplab.plants.birotor.system.general_engine_records`): ``looplab
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 from ...core.params import param, validate
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
@@ -115,7 +116,7 @@ class Birotor(PlantModel):
     summary = "double-rotor aeromechanical testbed, tilt angle under a dead time (Varga et al. 2021, Table 2)"
     source = "Varga, Eigner, Rudas and Tar 2021, Eqs. 15-22 and Table 2"
     Params = BirotorParams
-    controllers = {"ctc": CTC(), "pid-ff": PIDFF(), "smc": SMC(), "ctc-rfpt": CTCRFPT()}
+    controllers: ClassVar[dict] = {"ctc": CTC(), "pid-ff": PIDFF(), "smc": SMC(), "ctc-rfpt": CTCRFPT()}
     default_controller = "ctc"
 
     def system(self, params: BirotorParams):
@@ -148,7 +149,7 @@ class Birotor(PlantModel):
 
     #: why ``looplab analyze`` cannot linearise the loop under one of the own controllers
     #: (:func:`looplab.analysis.frequency.analyze_loop` reads it)
-    not_linearisable = {
+    not_linearisable: ClassVar[dict] = {
         "ctc-rfpt": (
             "its RFPT block keeps the last 32 periods of deformed, desired and command values in a ring "
             "buffer indexed by a period counter that grows every step, so one period's Jacobian is a "

@@ -12,6 +12,7 @@ Cross-checked against ``bsm2-python`` (tests/test_bsm1_reference.py).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -102,7 +103,7 @@ class BSM1(PlantModel):
     summary = "BSM1 activated-sludge benchmark: 5 ASM1 reactors + 10-layer Takacs settler, 145 states (days)"
     source = "Copp 2002; Alex et al. 2008 (IWA BSM1); cross-checked against bsm2-python 0.0.16"
     Params = BSM1Params
-    controllers = {"open-loop": OpenLoop(), "default": Default()}
+    controllers: ClassVar[dict] = {"open-loop": OpenLoop(), "default": Default()}
     default_controller = "open-loop"
 
     def system(self, params: BSM1Params):

@@ -58,7 +58,7 @@ P_SOSAT = 25
 P_SET = 26  # v0_max, v0, r_h, r_p, f_ns, X_t, area, height, feed_layer
 P_OUT = 35  # state index of each output
 INPUTS = ("KLa1", "KLa2", "KLa3", "KLa4", "KLa5", "Q_intr", "Q_r", "Q_w")
-DISTURBANCES = tuple(f"in.{c}" for c in COMPONENTS) + ("Q_in",)
+DISTURBANCES = (*tuple(f"in.{c}" for c in COMPONENTS), "Q_in")
 STATES = tuple(f"r{r + 1}.{c}" for r in range(NR) for c in COMPONENTS) + tuple(
     f"settler.{k}[{i + 1}]" for k in SETTLER_COMPONENTS for i in range(NL)
 )
@@ -245,9 +245,7 @@ def bsm1_deriv(x, uc, w, p, dx):
         if i < 9:
             x_next = settler_clip(x[base + i + 1])
             jt_next = settling_flux(x_next, xmin, v0, v0max, rh, rp)
-            if i < f0 and x_next <= xt:
-                js_out = jt_cur
-            elif jt_cur < jt_next:
+            if (i < f0 and x_next <= xt) or jt_cur < jt_next:
                 js_out = jt_cur
             else:
                 js_out = jt_next

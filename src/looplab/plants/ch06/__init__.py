@@ -11,6 +11,7 @@ controllers (:mod:`looplab.studies.ch06.simulation`).
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 from ...core.params import param, validate
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
@@ -124,7 +125,7 @@ class Ch06(PlantModel):
     summary = "book ch. 6: 1/(1+0.5s)^2 under a coloured disturbance and sensor noise, optional analog filter"
     source = "Blachuta & Grygiel, Sampled-Data PID Control and Anti-aliasing Filters, Eqs. 54-58, Table 2"
     Params = Ch06PlantParams
-    controllers = {"pid": ChapterPID(), "mv-lqg": ChapterLQG()}
+    controllers: ClassVar[dict] = {"pid": ChapterPID(), "mv-lqg": ChapterLQG()}
     default_controller = "pid"
 
     def system(self, params: Ch06PlantParams):

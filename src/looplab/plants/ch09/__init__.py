@@ -15,11 +15,12 @@ Every OCR reconstruction is a parameter (:mod:`looplab.plants.ch09.model`).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
-from ...core.params import param, validate
 from ...controllers.adaptive_pid import AdaptivePIDParams, adaptive_pid
+from ...core.params import param, validate
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from .model import A_ROW7, B_SIGN, C_EX2, C_ROW1, D_I, Example, missile, unstable
 
@@ -199,7 +200,7 @@ _SETTINGS = {"ch09-missile": missile, "ch09-unstable": unstable}
 
 class _Chapter09(PlantModel):
     default_controller = "adaptive-pid"
-    controllers = {"adaptive-pid": _ChapterController()}
+    controllers: ClassVar[dict] = {"adaptive-pid": _ChapterController()}
 
     def system(self, params):
         return system_of(params.example(), self.name)

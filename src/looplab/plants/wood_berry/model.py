@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...engine.system import SystemPlant
 from ...core.params import param, validate
+from ...engine.system import SystemPlant
 from ..lti import from_lti
-
 
 _GAIN = "mol % per lb/min"
 

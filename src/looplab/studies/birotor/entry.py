@@ -21,7 +21,7 @@ class Birotor(Study):
         from .report import write_report
         from .reproduce import claims_json, reproduce
 
-        out = args.out or self.default_out
+        out, _, backend = self.options(args)
         seeds = args.seeds or 100
         quick = bool(getattr(args, "quick", False))
         t0 = time.perf_counter()
@@ -29,7 +29,7 @@ class Birotor(Study):
         res = reproduce(
             seeds=seeds,
             other_seeds=args.other_seeds,
-            backend=args.backend,
+            backend=backend,
             euler_seeds=args.euler_seeds,
             readings=args.readings,
             quick=quick,
@@ -37,7 +37,7 @@ class Birotor(Study):
         )
         cmd = (
             f"looplab reproduce birotor --out {out} --seeds {seeds} --other-seeds {args.other_seeds} "
-            f"--backend {args.backend}" + (" --quick" if quick else "")
+            f"--backend {backend}" + (" --quick" if quick else "")
         )
         if say:
             say(f"studies done in {res['timing_s']:.1f} s; writing the report")

@@ -100,7 +100,7 @@ def plot(result: dict, u_max: float = 6e-4):
         a.plot(r.time, r["alpha_ref"], "k--", lw=0.9, label=r"$\alpha^N$ (reference)")
         a.plot(r.time, r["alpha"], "C0", lw=0.8, label=r"$\alpha$ (true)")
         a.set_ylabel(r"$\alpha$ [deg]")
-        iae = "diverged at %.1f s" % row["t_stop"] if row["status"] != "ok" else f"Eq. 24 = {row['iae']:.0f} deg s"
+        iae = f"diverged at {row['t_stop']:.1f} s" if row["status"] != "ok" else f"Eq. 24 = {row['iae']:.0f} deg s"
         a.set_title(rf"$\Lambda$ = {lam:.2f} 1/s: {iae}", fontsize=9, loc="left")
         b.plot(r.time, r["u"], "C1", lw=0.4, label="u (saturated)")
         for lim in (u_max, -u_max):

@@ -17,6 +17,8 @@ criteria stated as module constants (relative to the amplitude A = 30 deg):
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pandas as pd
 
@@ -70,7 +72,7 @@ def _bands_of(res, chirp: Chirp, t_control: float, bands) -> list[dict]:
     if res.status != "ok":
         f_stop = float(chirp.frequency(res.metrics["t_stop"] - t_control))
     for b in out:
-        lo, hi = b["band_hz"]
+        _lo, hi = b["band_hz"]
         lost = f_stop is not None and f_stop < hi
         b["class"] = classify(b["rms_error"], b["max_abs_error"], chirp.amplitude, lost)
     return out
@@ -103,7 +105,7 @@ def run(
             edges = np.append(edges, f1)
         bins = [
             (float(a), float(b) + (1e-9 if i == len(edges) - 2 else 0.0))
-            for i, (a, b) in enumerate(zip(edges[:-1], edges[1:]))
+            for i, (a, b) in enumerate(itertools.pairwise(edges))
         ]
         binrows = _bands_of(r, ch, s.t_control, bins)
         paper = [((lo, min(hi, f1 + 1e-9)), cls) for (lo, hi), cls in PAPER_BANDS if lo < f1]
@@ -220,7 +222,7 @@ def plot(result: dict):
     ax.axhline(
         ACCEPTABLE_RMS * amp, color="orange", ls="--", lw=0.8, label=f"acceptable <= {ACCEPTABLE_RMS * amp:g} deg"
     )
-    for (lo, hi), cls in PAPER_BANDS:
+    for (lo, _hi), _cls in PAPER_BANDS:
         ax.axvline(lo, color="0.5", ls=":", lw=0.8)
     ax.set_yscale("log")
     ax.set_xlabel("frequency [Hz] (dotted: the paper's band edges 0.3, 0.45, 0.75 Hz)")

@@ -119,7 +119,7 @@ def table(result: dict) -> pd.DataFrame:
     for c in result["cases"]:
         r = c["run"]
         n = len(nom.time)
-        pad = lambda v: np.concatenate([v[:n], np.full(max(0, n - len(v)), np.nan)])  # noqa: E731
+        pad = lambda v, n=n: np.concatenate([v[:n], np.full(max(0, n - len(v)), np.nan)])  # noqa: E731
         tag = f"{c['duration_s']:g}s"
         cols[f"alpha_deg_{tag}"] = pad(r["alpha"])
         cols[f"deviation_deg_{tag}"] = pad(r["alpha"]) - nom["alpha"]

@@ -9,6 +9,9 @@ as a fraction of the step |L1 - L0|.
 
 from __future__ import annotations
 
+import itertools
+from typing import Any
+
 import numpy as np
 import pandas as pd
 
@@ -24,7 +27,7 @@ def overshoots(t, y, steps=PAPER_SCHEDULE, section: float = 10.0) -> list[dict]:
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     out = []
-    for (t0, l0), (t1, l1) in zip(steps[:-1], steps[1:]):
+    for (_t0, l0), (t1, l1) in itertools.pairwise(steps):
         step = l1 - l0
         if step == 0:
             continue
@@ -52,7 +55,8 @@ def run(base: BirotorScenario, seed: int = 1, seeds=5, lam: float = CTC_LAMBDA, 
         ``overshoots`` (per step, seed ``seed``).
     """
     seed_list = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
-    out = {"seed": seed, "seeds": len(seed_list), "lambda": lam}
+    # mixed values: the settings, then one dict per controller
+    out: dict[str, Any] = {"seed": seed, "seeds": len(seed_list), "lambda": lam}
     for ctrl in CONTROLLERS:
         s = base.replace(controller=ctrl, lam=lam)
         shown = simulate(s, seed=seed, backend=backend)

@@ -113,7 +113,7 @@ def _matrix(rows: list[dict], readings: list[str]) -> tuple[list, list]:
     for k in keys:
         label = k[0] + (f" ({k[1]})" if k[1] else "")
         out.append([label, kind[k]] + [_MARK[cell[(k, rd)]["verdict"]] if (k, rd) in cell else "-" for rd in readings])
-    return ["id", "kind"] + list(readings), out
+    return ["id", "kind", *list(readings)], out
 
 
 def _euler_table(res) -> tuple[list, list]:

@@ -30,7 +30,7 @@ def robustness_cases(factor=0.25, tau_factor=2.5) -> list[tuple[str, dict]]:
             raise ValueError(f"{name}={v!r}: must be a finite number > 0")
     if factor >= 1:
         raise ValueError(f"factor={factor!r}: must be < 1 (a plant parameter cannot shrink to <= 0)")
-    cases = [("nominal", {})]
+    cases: list[tuple[str, dict]] = [("nominal", {})]
     for par in ("theta", "d", "tau"):
         cases.append((f"{par} +{_pct(factor)}", {par: 1 + factor}))
         cases.append((f"{par} -{_pct(factor)}", {par: 1 - factor}))

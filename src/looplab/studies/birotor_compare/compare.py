@@ -9,6 +9,7 @@ as in the paper's Fig. 16. Each case runs every controller under the same seeds.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -176,12 +177,14 @@ def recommend(mc: dict) -> dict:
                 "worst_case": worst_case,
             }
         )
-    ok = [r for r in rows if r["worst_mean"] is not None]
-    best = min(ok, key=lambda r: r["worst_mean"]) if ok else None
+    rated = [r for r in rows if r["worst_mean"] is not None]
+    best = min(rated, key=lambda r: r["worst_mean"]) if rated else None
     tied = []
     if best is not None:
         tied = [
-            r for r in ok if r["worst_mean"] - best["worst_mean"] <= 2.0 * math.hypot(r["worst_se"], best["worst_se"])
+            r
+            for r in rated
+            if r["worst_mean"] - best["worst_mean"] <= 2.0 * math.hypot(r["worst_se"], best["worst_se"])
         ]
 
     def rank(r):
@@ -248,7 +251,7 @@ def s15_claim(gentle: dict, base: BirotorScenario, which: str = "chosen") -> dic
 
 #: the RFPT block with a step that only a clean acceleration measurement allows
 #: (-B_c A_c K_c = 0.5 of the response error per period, no filter)
-CLEAN_RFPT = dict(a_c=5e-6, t_acc=0.0)
+CLEAN_RFPT: dict[str, Any] = dict(a_c=5e-6, t_acc=0.0)  # Any: CTCRFPT's keywords
 
 
 def static_noise_free(base: BirotorScenario, backend: str = "numba") -> list[dict]:

@@ -12,6 +12,7 @@ log-parameters (the PID-FF's search).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 
@@ -42,7 +43,7 @@ class Contender:
     controller: str = "ctc"
     lam: float = 2.25
     pid: PIDFFGains = TABLE3
-    spec: object = None
+    spec: SMC | CTCRFPT | None = None
 
     def scenario(self, s: BirotorScenario) -> BirotorScenario:
         return s.replace(controller=self.controller, lam=self.lam, pid=self.pid)
@@ -147,6 +148,7 @@ def tune_beyond(
 
     cases = robust.uncertainty_set(uncertainty, "axes")
     seeds = list(seeds)
+    names: tuple[str, ...]  # the tuned parameters, 3 for SMC and 2 for CTC-RFPT
     if kind == "smc":
         d = SMC()
         names, x0 = ("lam", "k", "w"), np.log([d.lam, d.k, d.w])
@@ -155,8 +157,8 @@ def tune_beyond(
             v = np.exp(z)
             return lambda: Contender("smc", "", spec=SMC(lam=float(v[0]), k=float(v[1]), w=float(v[2])))
     elif kind == "ctc-rfpt":
-        d = CTCRFPT()
-        names, x0 = ("a_c", "t_acc"), np.log([d.a_c, d.t_acc])
+        d_rfpt = CTCRFPT()
+        names, x0 = ("a_c", "t_acc"), np.log([d_rfpt.a_c, d_rfpt.t_acc])
 
         def make_for(z):
             v = np.exp(z)
@@ -254,7 +256,7 @@ def settling_times(t, y, steps, band: float = 0.02, section: float = 10.0) -> li
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     out = []
-    for (_, l0), (t1, l1) in zip(steps[:-1], steps[1:]):
+    for (_, l0), (t1, l1) in itertools.pairwise(steps):
         size = abs(l1 - l0)
         if size == 0:
             continue

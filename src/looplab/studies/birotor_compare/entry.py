@@ -17,11 +17,10 @@ class BirotorCompare(Study):
     def run(self, args):
         from .study import run_study
 
-        out = args.out or self.default_out
-        quick = bool(getattr(args, "quick", False))
+        out, quick, backend = self.options(args)
         seeds = min(int(getattr(args, "seeds", 40) or 40), 40)
         say = None if args.json else (lambda msg: print(f"looplab reproduce birotor-compare: {msg}", file=sys.stderr))
-        p = run_study(out, seeds=seeds, quick=quick, backend=args.backend, say=say)
+        p = run_study(out, seeds=seeds, quick=quick, backend=backend, say=say)
         pick = p["recommendation"]["pick"]
         lines = [
             f"report: {p['report_md']} (and report.html, table.csv, figures in {out})",

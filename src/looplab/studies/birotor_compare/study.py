@@ -7,6 +7,7 @@ import json
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 from ...core.jsonable import to_jsonable
 from ...plants.birotor.setup import BirotorScenario
@@ -105,6 +106,7 @@ def run_study(out, seeds: int = 40, quick: bool = False, backend: str = "numba",
     out.mkdir(parents=True, exist_ok=True)
     base = BirotorScenario()
     n = QUICK_SEEDS if quick else int(seeds)
+    tuned: dict[str, Any]  # mixed values: the tuned parameters, the reports, a source line
     if quick:
         tuned = {"tuned": C.PRESETS, "reports": None, "source": "presets (C.PRESETS; --quick does not tune)"}
     else:
@@ -303,7 +305,7 @@ def write(p: dict, out: Path) -> dict:
     d.h(1, "Eq. 24 by case")
     d.p("Mean ± standard deviation over the seeds (deg s); diverged runs counted, not averaged.")
     for part in (cases[:6], cases[6:]):
-        d.table(["controller"] + part, [[c["label"]] + [_cell(mc[c["label"]][k]) for k in part] for c in conts])
+        d.table(["controller", *part], [[c["label"]] + [_cell(mc[c["label"]][k]) for k in part] for c in conts])
     d.figure("eq24_by_case.png", "Eq. 24 per case and controller (log scale).")
     d.h(1, "Nominal plant: error, effort, saturation; recovery after the Fig. 12 disturbances")
     rec = p["recovery"]

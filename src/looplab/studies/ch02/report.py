@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...report.markdown import claims_section, write_markdown
+
 
 def _fig12_13(runs, out: Path) -> tuple[Path, Path]:
     import matplotlib.pyplot as plt
@@ -224,33 +226,10 @@ def write_report(payload, runs, wmap, out: Path) -> dict:
                 f"{h['pixel_quantum_px']:g} px: mean error over the last tenth "
                 f"{[round(v, 3) for v in h['last_tenth_mean_px']]} px.",
             ]
-    sc = payload["claims_score"]
-    L += ["", f"## Claims ({sc['text']})", ""]
-    for origin, title in (("source", "The chapter's claims"), ("looplab", "looplab's additions")):
-        rows = [r for r in payload["claims"] if r["origin"] == origin]
-        if not rows:
-            continue
-        L += [
-            f"### {title}",
-            "",
-            "| claim | where | reading | source | ours | margin | verdict | why |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for r in rows:
-            L.append(
-                f"| {r['claim']} | {r['where']} | {r['reading']} | {r['source_value']} | {r['ours']} | "
-                f"{r['tolerance']} | {r['verdict']} | {r['why']} |"
-            )
-        L.append("")
+    L += ["", *claims_section(payload["claims"], payload["claims_score"]["text"], where=True)]
     L += [
         "What can be compared: the trends (integral action, stability). What cannot: the 0.5 px figure and the",
         "size of the error without K_I, which come from the rig's friction, camera and quantisation.",
     ]
-    from ...report.document import from_markdown, to_html
-
-    text = "\n".join(L) + "\n"
-    p = out / "report.md"
-    p.write_text(text)
-    h = out / "report.html"
-    h.write_text(to_html(from_markdown(text), out), encoding="utf-8")
+    p, h = write_markdown(out, L)
     return {"report_md": p, "report_html": h}

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...report.markdown import claims_section, write_markdown
+
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 
@@ -141,28 +143,6 @@ def write_report(payload, steps, sines, out: Path) -> dict:
                 f"| {name} | {a['max_abs_error']:.4g} {a['unit']} | {b['max_abs_error']:.4g} {b['unit']} | "
                 f"{b['amplitude_dB']:.3f} / {b['phase_rad']:.4f} | {h['amplitude_dB']:.3f} / {h['phase_rad']:.4f} |"
             )
-    sc = payload["claims_score"]
-    L += ["", f"## Claims ({sc['text']})", ""]
-    for origin, title in (("source", "The chapter's claims"), ("looplab", "looplab's additions")):
-        rows = [r for r in payload["claims"] if r["origin"] == origin]
-        if not rows:
-            continue
-        L += [
-            f"### {title}",
-            "",
-            "| claim | reading | source | ours | margin | verdict | why |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for r in rows:
-            L.append(
-                f"| {r['claim']} | {r['reading']} | {r['source_value']} | {r['ours']} | {r['tolerance']} | {r['verdict']} | {r['why']} |"
-            )
-        L.append("")
-    from ...report.document import from_markdown, to_html
-
-    text = "\n".join(L) + "\n"
-    p = out / "report.md"
-    p.write_text(text)
-    h = out / "report.html"
-    h.write_text(to_html(from_markdown(text), out), encoding="utf-8")
+    L += ["", *claims_section(payload["claims"], payload["claims_score"]["text"])]
+    p, h = write_markdown(out, L)
     return {"report_md": p, "report_html": h, **figs}

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...report.markdown import claims_section, write_markdown
+
 
 def _fig16(sw, sur, path):
     import matplotlib.pyplot as plt
@@ -139,29 +141,6 @@ def write_report(payload, resp, sw, sur, out: Path) -> dict:
             L.append(
                 f"scikit-learn MLPRegressor((5, 7), tanh, L-BFGS): test NMSE {sk['test_nmse']:.4g}, r {sk['test_r']:.4f}."
             )
-    sc = payload["claims_score"]
-    L += ["", f"## Claims ({sc['text']})", ""]
-    for origin, title in (("source", "The chapter's claims"), ("looplab", "looplab's additions")):
-        rows = [r for r in payload["claims"] if r["origin"] == origin]
-        if not rows:
-            continue
-        L += [
-            f"### {title}",
-            "",
-            "| claim | reading | source | ours | margin | verdict | why |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for r in rows:
-            L.append(
-                f"| {r['claim']} | {r['reading']} | {r['source_value']} | {r['ours']} | {r['tolerance']} | "
-                f"{r['verdict']} | {r['why']} |"
-            )
-        L.append("")
-    from ...report.document import from_markdown, to_html
-
-    text = "\n".join(L) + "\n"
-    p = out / "report.md"
-    p.write_text(text)
-    h = out / "report.html"
-    h.write_text(to_html(from_markdown(text), out), encoding="utf-8")
+    L += ["", *claims_section(payload["claims"], payload["claims_score"]["text"])]
+    p, h = write_markdown(out, L)
     return {"report_md": p, "report_html": h, **paths}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ...report.markdown import claims_section, write_markdown
+
 
 def _figure(runs, path):
     import matplotlib.pyplot as plt
@@ -64,29 +66,6 @@ def write_report(payload, runs, out: Path) -> dict:
             for key, d in rr.items():
                 for label, b in d.items():
                     L.append(f"| {name} | {key} | {label} | {b:.3g} |")
-    sc = payload["claims_score"]
-    L += ["", f"## Claims ({sc['text']})", ""]
-    for origin, title in (("source", "The chapter's claims"), ("looplab", "looplab's additions")):
-        rows = [r for r in payload["claims"] if r["origin"] == origin]
-        if not rows:
-            continue
-        L += [
-            f"### {title}",
-            "",
-            "| claim | reading | source | ours | margin | verdict | why |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for r in rows:
-            L.append(
-                f"| {r['claim']} | {r['reading']} | {r['source_value']} | {r['ours']} | {r['tolerance']} | "
-                f"{r['verdict']} | {r['why']} |"
-            )
-        L.append("")
-    from ...report.document import from_markdown, to_html
-
-    text = "\n".join(L) + "\n"
-    p = out / "report.md"
-    p.write_text(text)
-    h = out / "report.html"
-    h.write_text(to_html(from_markdown(text), out), encoding="utf-8")
+    L += ["", *claims_section(payload["claims"], payload["claims_score"]["text"])]
+    p, h = write_markdown(out, L)
     return {"report_md": p, "report_html": h, "figure": fig}

@@ -109,7 +109,7 @@ def theorem2_cone(d: DataSet, gamma2: float) -> Cone:
     # ||u||^2 = sum_i x_i^T Q_i x_i with Q_i the Gram matrix of loop i's regressors (Eq. 38);
     # Q_i = U_i^T Sigma_i U_i (eigen-decomposition, the text's SVD) gives the small factor
     # R = blockdiag(Sigma_i^1/2 U_i), ||u||^2 = ||R x||^2: v rows per loop instead of n
-    m, n, v = d.Phi.shape
+    m, _n, v = d.Phi.shape
     R = np.zeros((m * v, m * v))
     for i in range(m):
         Q = np.einsum("n,nk,nl->kl", d.weights, d.Phi[i], d.Phi[i])

@@ -146,12 +146,13 @@ def design(records: list[Record], opt: DDLSOptions, K_a: MultiLoopGains) -> Desi
             cones = [C.theorem2_cone(d, opt.gamma2) for d in sets]
         else:
             lin += [C.theorem3(d, opt.gamma2, x_a) for d in sets]
+    # the objective's weights per loop (m x v), then flat in the order of the solver's x
     if opt.objective is None:
-        c = np.zeros((m, opt.v))
-        c[:, 1] = 1.0
+        c_loops = np.zeros((m, opt.v))
+        c_loops[:, 1] = 1.0
     else:
-        c = np.broadcast_to(np.asarray(opt.objective, dtype=float)[: opt.v], (m, opt.v))
-    c = c.ravel()
+        c_loops = np.broadcast_to(np.asarray(opt.objective, dtype=float)[: opt.v], (m, opt.v))
+    c = c_loops.ravel()
     sol = solve_conic(c, lin, cones, opt.bounds, opt.tol) if cones else solve_lp(c, lin, opt.bounds, opt.tol)
     X = sol["x"].reshape(m, opt.v)
     gains = MultiLoopGains(
