@@ -142,5 +142,5 @@ def test_optimised_scalars_lower_the_cost():
     start = {"rho": 1.0, "eps": 1.0, "alpha": 0.9}
     g0 = tune((A, B, C), "M4", **start)
     c0 = lyapunov_cost((A, B, C), g0.kp, g0.ki, q=10.0, r=0.1)[1]
-    g, c = optimise_scalars((A, B, C), "M4", start, q=10.0, r=0.1)
+    _g, c = optimise_scalars((A, B, C), "M4", start, q=10.0, r=0.1)
     assert c < c0 and np.isfinite(c)

@@ -97,9 +97,9 @@ def test_table6_percentages_and_the_linearisation_rows(quick):
     verdicts = {m: _rows(pl, f"Table 6 {m}: the printed percentages")[0]["verdict"] for m in ("M2", "M3", "M4")}
     # M3's AE: 6387.12 / 7241.27 - 1 = -11.80 %, printed -11.7 %
     assert verdicts == {"M2": "reproduced", "M3": "not reproduced", "M4": "reproduced"}
-    ki = [r for r in pl["claims"] if r["claim"].startswith("Table 3's constant K_i")][0]
+    ki = next(r for r in pl["claims"] if r["claim"].startswith("Table 3's constant K_i"))
     assert ki["origin"] == "looplab" and ki["verdict"] == "reproduced"
-    ss = [r for r in pl["claims"] if r["claim"].startswith("BSM1 open-loop steady state")][0]
+    ss = next(r for r in pl["claims"] if r["claim"].startswith("BSM1 open-loop steady state"))
     assert ss["origin"] == "looplab" and ss["verdict"] == "reproduced"
 
 
@@ -154,9 +154,10 @@ def test_benchmark_rows_are_judged_by_the_printed_digits():
     assert other["Table 6 benchmark row: NH4 effluent average"] == "not reproduced"
     assert other["Table 6 benchmark row: AE (Eq. 35, K_La in 1/h)"] == "reproduced"
     bench["protocol_cost2002"]["evaluation"]["ae"] = 7241.22  # 0.05 kWh/d off: the printed 7241.27 is +-0.005
-    assert [r for r in benchmark_rows(bench) if r["claim"].startswith("Table 6 benchmark row: AE")][0][
-        "verdict"
-    ] == "not reproduced"
+    assert (
+        next(r for r in benchmark_rows(bench) if r["claim"].startswith("Table 6 benchmark row: AE"))["verdict"]
+        == "not reproduced"
+    )
 
 
 def test_the_issue_31_rows_are_listed_under_their_readings(quick):
@@ -206,3 +207,16 @@ def test_fig12_row_judges_every_sample_against_do5():
     assert {r["verdict"] for r in _fig12_rows(m)} == {"reproduced"}
     assert {r["verdict"] for r in _fig12_rows(fig12_measures(traces(0.94)))} == {"not reproduced"}
     assert {r["verdict"] for r in _fig12_rows(None)} == {"not run (--quick)"}
+
+
+def test_quick_draws_the_issue_31_figures_from_shortened_runs_and_says_so(quick):
+    """Issue 31: Figs. 2, 5, 7 and 12 in the --quick report too, each caption naming its
+    shortening; no claims row reads those runs (the rows still say not run)."""
+    pl, out = quick
+    md = (out / "report.md").read_text().splitlines()
+    for name in ("fig2_identification.png", "fig5_case2_constant.png", "fig7_case2_dry.png", "fig12_case1_do.png"):
+        line = next((ln for ln in md if ln.startswith("![") and ln.endswith(f"]({name})")), None)
+        assert line is not None and "(--quick: " in line, name
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    fig12 = [r for r in pl["claims"] if r["claim"].startswith("Fig. 12 ")]
+    assert len(fig12) == 2 and {r["verdict"] for r in fig12} == {NOT_RUN_QUICK}

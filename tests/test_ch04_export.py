@@ -17,7 +17,7 @@ def test_fpid_program_steps_as_the_simulator_in_micropython(tmp_path):
     from looplab.deploy.export.generic import export_plant
 
     out = tmp_path / "code.py"
-    payload, text = export_plant(
+    payload, _text = export_plant(
         "srm", "fpid", {"mf": "gauss", "tables": "liu"}, "micropython", str(out), check=True, steps=200
     )
     assert payload["check"]["steps"] == 200

@@ -233,7 +233,7 @@ def test_nnpid_equals_numpy_matrix_implementation(bias):
     ow, _, ov, *_ = NN.nn_offsets(nin, 5)
     np.testing.assert_allclose(s[ow : ow + 5 * nin].reshape(5, nin), W, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(s[ov : ov + 15].reshape(3, 5), V, rtol=1e-10, atol=1e-12)
-    W0, V0 = p.initial_weights()
+    W0, _V0 = p.initial_weights()
     assert np.abs(W - W0).max() > 1e-4  # it learned
 
 
@@ -292,7 +292,7 @@ def test_tuning_criterion_is_the_sum_of_eq23_over_fig16s_run(kick):
     om = _zoh_loop(SRMParams(), kick, 20.0, 1e-3, 10.0)
     ref = 0.5 * np.sum((100.0 - om) ** 2)
     assert crit((5.0, 7.0, 2.0)) == pytest.approx(ref, rel=1e-9)
-    t, w = crit.response((5.0, 7.0, 2.0))
+    _t, w = crit.response((5.0, 7.0, 2.0))
     np.testing.assert_allclose(w, om, rtol=0, atol=1e-9)
     # other gains, and an unstable set (the penalty: above every stable value)
     assert crit((20.0, 3.0, 0.5)) < crit((5.0, 7.0, 2.0)) < T.CAP

@@ -196,7 +196,7 @@ def quick(tmp_path_factory):
 
 
 def test_reproduce_ch04_quick_files_and_models(quick):
-    out, payload, text = quick
+    out, payload, _text = quick
     for f in payload["files"]:
         assert (out / f).is_file(), f
     srm = payload["srm"]
@@ -212,7 +212,7 @@ def test_reproduce_ch04_quick_files_and_models(quick):
 
 
 def test_reproduce_ch04_quick_claims_follow_the_rule(quick):
-    out, payload, text = quick
+    _out, payload, text = quick
     rows = payload["claims"]
     assert payload["default_reading"] == "default"
     assert payload["default_reading_is"]["srm"] == S.DEFAULT.name and payload["default_reading_is"]["bldc"] == B.DEFAULT
@@ -248,7 +248,7 @@ def test_reproduce_ch04_quick_claims_follow_the_rule(quick):
 
 
 def test_reproduce_ch04_quick_report(quick):
-    out, payload, text = quick
+    out, payload, _text = quick
     md = (out / "report.md").read_text()
     html = (out / "report.html").read_text()
     assert "<table>" in html
@@ -267,7 +267,7 @@ def test_reproduce_ch04_quick_report(quick):
 
 
 def test_reproduce_ch04_quick_nonlinear_srm_rows(quick):
-    out, payload, text = quick
+    _out, payload, _text = quick
     rows = payload["claims"]
     kw = [r for r in rows if r["key"] == "kw_from_eq12"]
     assert len(kw) == 1 and kw[0]["origin"] == "source" and kw[0]["reading"] == "default"
@@ -285,7 +285,7 @@ def test_reproduce_ch04_quick_nonlinear_srm_rows(quick):
 
 
 def test_reproduce_ch04_quick_tuning_rows(quick):
-    out, payload, text = quick
+    _out, payload, _text = quick
     rows = [r for r in payload["claims"] if r["key"].startswith("tuned_")]
     default = {r["key"]: r for r in rows if r["reading"] == "default"}
     assert set(default) == {"tuned_Kp", "tuned_Ki", "tuned_Kd"}
@@ -301,7 +301,7 @@ def test_reproduce_ch04_quick_tuning_rows(quick):
 
 
 def test_reproduce_ch04_quick_bldc_plant_readings(quick):
-    out, payload, text = quick
+    _out, payload, _text = quick
     per = {d["reading"]: d for d in payload["bldc"]["per_reading"]}
     chapter = B.reading_name(B.DEFAULT, "eq10-chapter")
     tutorial = B.reading_name(B.DEFAULT, "eq10-tutorial")
@@ -315,7 +315,7 @@ def test_reproduce_ch04_quick_bldc_plant_readings(quick):
 
 
 def test_reproduce_ch04_quick_new_figures_in_the_report(quick):
-    out, payload, text = quick
+    out, payload, _text = quick
     md = (out / "report.md").read_text()
     for f in (
         "srm_nonlinear_characteristics.png",

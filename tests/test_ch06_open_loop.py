@@ -3,6 +3,7 @@ period. The exact variances are checked against a frequency-domain integral (ind
 the Lyapunov and Riccati solutions), against the Kalman filter's optimality, and against a
 Monte Carlo run of the continuous system; the claims' predicates against curves that break them."""
 
+import itertools
 import math
 
 import numpy as np
@@ -43,7 +44,7 @@ def _spectral_raw_variance(p: Ch06Params, filt: str, h: float) -> float:
 
     # the narrow-band noise has a sharp peak at 1/T_n = 20 rad/s: integrate around it in pieces
     edges = [0.0, 5.0, 15.0, 19.0, 21.0, 25.0, 60.0, 200.0, np.inf]
-    return sum(quad(f, a, b, limit=400, epsabs=1e-12)[0] for a, b in zip(edges[:-1], edges[1:])) / math.pi
+    return sum(quad(f, a, b, limit=400, epsabs=1e-12)[0] for a, b in itertools.pairwise(edges)) / math.pi
 
 
 @pytest.mark.parametrize(

@@ -55,7 +55,7 @@ def test_theorem1_plane_is_sufficient_and_contains_k_a():
     rng = np.random.default_rng(3)
     d = _rand_set(rng)
     x_a = np.array([0.3, 0.1, -0.2, 0.05])
-    ok_a, r_a = C.satisfies_17(d, x_a, 1.5)
+    ok_a, _r_a = C.satisfies_17(d, x_a, 1.5)
     assert ok_a
     lin = C.theorem1(d, 1.5, x_a)
     assert lin.q0 < 1 and lin.a @ x_a > lin.b  # Lemma 3

@@ -151,7 +151,7 @@ def test_step_response_agrees_with_the_engine():
     sc = R.Scenario(Ts=0.002, duration=8.0, reference={"y1": 0.2}, substeps=1)
     res = pm.simulate(pm.Params(), c, cp, sc, backend="python")
     assert res.status == "ok"
-    t, y, e = step_response(HoverParams(), EQ58["k_p"], EQ58["k_i"], EQ58["k_d"], EQ58["tf"], 0, 0.2, 8.0, dt=0.002)
+    t, y, _e = step_response(HoverParams(), EQ58["k_p"], EQ58["k_i"], EQ58["k_d"], EQ58["tf"], 0, 0.2, 8.0, dt=0.002)
     n = min(len(t), len(res["y1"]))
     assert np.abs(np.asarray(res["y1"])[:n] - y[:n, 0]).max() < 0.02 * 0.2
     assert np.abs(np.asarray(res["e1_applied"])).max() <= 5.0
@@ -167,7 +167,7 @@ def noise_free():
 
 
 def test_ddls_on_the_stand_in(noise_free):
-    H, r = noise_free
+    _H, r = noise_free
     ev = r["evaluation"]
     assert r["K_a_inside"] and ev["stable"] and r["J"] > 0
     assert r["J"] == pytest.approx(sum(r["gains"]["k_i"]), rel=1e-9)
@@ -205,7 +205,7 @@ def test_hover_claims_rows(noise_free):
     rows = H.claims_rows(hv)
     src = [x for x in rows if x["origin"] == "source"]
     assert len(src) == 14 and all(x["verdict"] == NOT_TESTABLE and "Hardware" in x["tolerance"] for x in src)
-    nf = [x for x in src if x["reading"] == "noise-free" and x["claim"] == "Eq. 60 k_p[1]"][0]
+    nf = next(x for x in src if x["reading"] == "noise-free" and x["claim"] == "Eq. 60 k_p[1]")
     assert nf["source_value"] == "1.4549" and nf["ours"] == pytest.approx(r["gains"]["k_p"][0])
     look = {x["reading"]: x["verdict"] for x in rows if x["origin"] == "looplab"}
     assert look == {"noise-free": REPRODUCED, "noisy": NOT_REPRODUCED}

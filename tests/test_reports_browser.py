@@ -12,6 +12,7 @@ pytest temporary folder, printed).
 
 from __future__ import annotations
 
+import base64
 import html
 import json
 import os
@@ -55,7 +56,9 @@ async function check(url) {
         if (right > page + 1 || t.scrollWidth > t.clientWidth + 1)
           r.wide.push([i, Math.round(right), page, (t.rows[0] ? t.rows[0].innerText : "").slice(0, 60)]);
       });
-      for (const img of d.images) r.images.push([img.getAttribute("src").slice(0, 80), img.complete && img.naturalWidth > 0]);
+      for (const img of d.images)
+        r.images.push([img.getAttribute("src").slice(0, 80), img.complete && img.naturalWidth > 0,
+                       img.getAttribute("alt"), img.naturalWidth]);
       for (const a of d.querySelectorAll("a[href]")) {
         const h = a.getAttribute("href");
         if (h.startsWith("#")) { r.links.push([h, !!d.getElementById(decodeURIComponent(h.slice(1)))]); continue; }
@@ -70,6 +73,41 @@ async function check(url) {
 (async () => { const res = {}; for (const p of pages) res[p] = await check(p);
   document.getElementById("out").textContent = "RESULT " + JSON.stringify(res) + " END"; })();
 </script></body></html>"""
+
+
+#: issue 31's new figures, per chapter: the file each report must show (typed from the issue:
+#: ch01 Figs. 2, 5, 7, 12; ch04 the nonlinear SRM, the differential-evolution tuning and the
+#: chapter's BLDC reading; ch06 Figs. 4-5; ch07 Fig. 5's db10 and the hovering experiment);
+#: under --quick too, ch01's from shortened runs (studies/ch01/quick_figures.py)
+ISSUE31_FIGURES = {
+    "ch01": ("fig2_identification.png", "fig5_case2_constant.png", "fig7_case2_dry.png", "fig12_case1_do.png"),
+    "ch04": (
+        "figures/srm_nonlinear_characteristics.png",
+        "figures/fig16_srm_nonlinear.png",
+        "figures/tuning_de.png",
+        "figures/fig18_bldc_plants.png",
+    ),
+    "ch06": ("fig4_open_loop_wide.png", "fig5_open_loop_narrow.png"),
+    "ch07": ("fig05_db10.png", "fig19_22_hover_data.png", "fig23_26_hover_steps.png"),
+}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _issue31_targets() -> dict:
+    """The issue-31 chapters among the targets that run (LOOPLAB_BROWSER_TARGETS)."""
+    return {t: ISSUE31_FIGURES[t] for t in TARGETS.split(",") if t in ISSUE31_FIGURES}
+
+
+def _figure_captions(md: Path) -> list:
+    """(caption, file) of every figure of a report.md (``![caption](file)``, one a line)."""
+    return re.findall(r"^!\[(.*)\]\((\S+?)\)$", md.read_text(), re.M)
+
+
+def _png_width(path: Path) -> int:
+    """A PNG's width in pixels, from its IHDR chunk (bytes 16-19, big-endian)."""
+    head = path.read_bytes()[:24]
+    assert head[:8] == PNG_MAGIC and head[12:16] == b"IHDR", (path, "not a PNG")
+    return int.from_bytes(head[16:20], "big")
 
 
 @pytest.fixture(scope="module")
@@ -97,6 +135,17 @@ def test_all_writes_every_report_and_an_index(reports):
         assert md[0].startswith("# ") and "](../index.md)" in md[2] and "(../index.html)" in md[2], (t, md[:3])
         rep_html = (reports / t / "report.html").read_text()
         assert rep_html.count("href='../index.html'") == 1, t
+    # issue 31's figures by name: in report.md as a figure, the file a PNG, and in report.html
+    # embedded (its bytes, base64) or linked
+    for t, names in _issue31_targets().items():
+        captions = _figure_captions(reports / t / "report.md")
+        rep_html = (reports / t / "report.html").read_text()
+        for name in names:
+            assert name in [f for _, f in captions], (t, name, "not a figure of report.md")
+            png = reports / t / name
+            _png_width(png)
+            embedded = "src='data:image/png;base64," + base64.b64encode(png.read_bytes()).decode() + "'"
+            assert embedded in rep_html or f"src='{name}'" in rep_html, (t, name, "not in report.html")
     assert re.search(r"\d+/\d+ claims reproduced", idx)
     assert "--quick" in idx  # says the scores are a first look
     rep = (reports / TARGETS.split(",")[0] / "report.html").read_text()
@@ -124,7 +173,7 @@ def test_reports_in_a_real_browser(reports, tmp_path):
     for page in pages:
         r = res[page]
         assert "error" not in r, r
-        bad_img = [src for src, ok in r["images"] if not ok]
+        bad_img = [src for src, ok, *_ in r["images"] if not ok]
         bad_link = [h for h, ok in r["links"] if not ok]
         assert not bad_img, (page, bad_img)
         assert not bad_link, (page, bad_link)
@@ -136,6 +185,14 @@ def test_reports_in_a_real_browser(reports, tmp_path):
             assert any(h == "../index.html" and ok for h, ok in r["links"]), (page, "no link back to the index")
     assert res["index.html"]["links"], "the index links no report"
     assert any(res[p]["images"] for p in pages[1:]), "no report has figures"
+    # issue 31's figures by name: the image captioned as the file in report.md loaded, at the
+    # file's own pixel width (so it is that file, not another figure with the same caption)
+    for t, names in _issue31_targets().items():
+        loaded = {alt: width for _src, ok, alt, width in res[f"{t}/report.html"]["images"] if ok}
+        captions = _figure_captions(reports / t / "report.md")
+        for name in names:
+            cap = next(c for c, f in captions if f == name)
+            assert loaded.get(cap) == _png_width(reports / t / name), (t, name, "not loaded in the browser")
     console = [ln for ln in run.stderr.splitlines() if "CONSOLE" in ln]
     assert not console, console
     shots = Path(os.environ.get("LOOPLAB_TEST_OUTPUT", tmp_path))

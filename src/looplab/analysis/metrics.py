@@ -3,6 +3,8 @@ the same rule the engine streams, so post-hoc and streamed figures agree)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
@@ -81,7 +83,7 @@ def band_errors(t, e, freq, bands) -> list[dict]:
     t = np.asarray(t, dtype=float)
     e = np.asarray(e, dtype=float)
     freq = np.asarray(freq, dtype=float)
-    out = []
+    out: list[dict[str, Any]] = []
     for lo, hi in bands:
         m = (freq >= lo) & (freq < hi)
         if not np.any(m):

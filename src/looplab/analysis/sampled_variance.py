@@ -215,7 +215,10 @@ def pid_closed_loop(sp: SampledPlant, pid: PID | None = None, settings=None) -> 
     if pid is not None:
         ss = pid.state_space()
         return controller_closed_loop(sp.F, sp.g, sp.W, sp.d, ss.A, ss.B, ss.C, ss.D)
-    Fr, gr, dr, er = pid_matrices(*settings, sp.h)
+    if settings is None:
+        raise ValueError("pid_closed_loop: give pid= (a PID) or settings=(k_P, T_I, T_D)")
+    k_P, T_I, T_D = settings
+    Fr, gr, dr, er = pid_matrices(k_P, T_I, T_D, sp.h)
     return controller_closed_loop(sp.F, sp.g, sp.W, sp.d, Fr, gr, dr, er)
 
 

@@ -29,6 +29,8 @@ What the chapter leaves open is chosen here and named (the rows say it again):
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .readings import (
@@ -60,7 +62,7 @@ TABLE2 = {"constant": ("92.23", "97.03"), "dry": ("88.42", "85.63")}
 DRY_WINDOW = (7.0, 14.0)  # d of the dry file
 EXCITE_DAYS = 8.0  # the constant-influent excitations (as ũ2's)
 #: Table 4 as printed: the matrices (rows Q_intr, K_La5; columns S_NO,2, S_O,5) and scalars
-TABLE4_PRINTED = {
+TABLE4_PRINTED: dict[str, dict[str, Any]] = {  # mixed: matrices' rows, scalars, per-method dicts
     "constant": {
         "K_c": ("181.673 29.368", "1.627 0.511"),
         "K_i": ("3427 -5302", "3.5 36.9"),
@@ -190,7 +192,8 @@ def identify_dry(x_ol, backend: str = "numba") -> tuple[dict, object, dict]:
     m_u, v_u = C.identify_case2(ex["u"], ex["y"])
     m_d, v_d = C.identify_case2(ex["u"], ex["y"], d=ex["d"])
     sys = C.plant_part(m_d)
-    data = {"u+d": _model_data(m_d, sys, v_d), "u": _model_data(m_u, C.plant_part(m_u), v_u)}
+    # mixed values: the two models' data, the window, the bandwidth
+    data: dict[str, Any] = {"u+d": _model_data(m_d, sys, v_d), "u": _model_data(m_u, C.plant_part(m_u), v_u)}
     data["window"] = list(DRY_WINDOW)
     data["w_b"] = bandwidth(sys)
     n = int(len(ex["u"]) * 0.75)
@@ -207,7 +210,7 @@ def tune_on(sys, w_b: float) -> dict:
     from ...tuning.mimo_pi import optimise_scalars
     from .case1_study import stable_start
 
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for meth in METHODS2:
         start = dict(TABLE4_DRY[meth])
         if meth == "M3":
@@ -234,9 +237,9 @@ def _errors(t, sig: dict, window) -> dict:
     from . import case2 as C
 
     sel = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
-    out = {"rms": [], "mae": []}
+    out: dict[str, Any] = {"rms": [], "mae": []}  # per-loop lists, then the overall rel_rms
     rel = []
-    for o, name in zip(C.Y2, LOOPS2):
+    for o, _name in zip(C.Y2, LOOPS2):
         r = C.SET_POINTS[o]
         e = r - sig[o][sel]
         out["rms"].append(float(np.sqrt(np.mean(e**2))))
@@ -319,11 +322,13 @@ def fig5_runs(gains: dict, x_u2, u2, x_cl, u_cl, backend: str = "numba") -> tupl
 
     y0 = {o: float(x_u2[state_index(o)]) for o in C.Y2}
     track = {o: [(0.0, y0[o]), (FIG5_STEP_T, r)] for o, r in C.SET_POINTS.items()}
-    tests = {
+    # (initial state, initial inputs, set-point schedule, influent (signal, dt)) per test
+    tests: dict[str, tuple[Any, Any, dict, tuple]] = {
         "tracking": (x_u2, u2, track, influent("constant")),
         "rejection": (x_cl, u_cl, dict(C.SET_POINTS), _constant_with_flow_step(FIG5_QIN_STEP, FIG5_STEP_T)),
     }
-    out, traces = {}, {}
+    out: dict[str, dict[str, dict]] = {}
+    traces: dict[str, dict[str, dict]] = {}
     for test, (x0, u0, sched, signal) in tests.items():
         out[test], traces[test] = {}, {}
         for meth, (kp, ki) in gains.items():
@@ -414,6 +419,7 @@ def rga_rows(points: dict | None, dry: dict | None) -> list:
     d = None if dry is None else dry["u+d"]
     res = None
     if d is not None:
+        assert dry is not None  # d is dry's u+d model
         L = np.asarray(d["rga"])
         ok, why = _rga_entrywise(L, "dry")
         res = (
@@ -494,7 +500,8 @@ def table4_rows(models: dict | None, tunings: dict | None) -> list:
             ("K_i", "G(0)^-1", lambda d: np.linalg.inv(np.asarray(d["G0"]))),
             ("K_c", "(C B)^-1", lambda d: np.linalg.inv(np.asarray(d["CB"]))),
         ):
-            res = None
+            # (our value, within the margin or None where not testable, why): readings.row's result
+            res: tuple[str, bool | None, str] | None = None
             if m is not None:
                 ours = fn(m)
                 e = _row_rel(ours, printed_matrix(t[mat])[0])
@@ -586,6 +593,7 @@ def table6_rows(t6: dict | None, bench: dict | None, reading: str, how: str) -> 
     for meth in METHODS2:
         res = res_abs = None
         if have:
+            assert t6 is not None and base is not None  # have: both runs are there
             e = t6[meth]
             if meth not in done:
                 res = res_abs = (f"run {e['status']}", False, f"the dry run failed; {how}")
@@ -628,6 +636,7 @@ def table6_rows(t6: dict | None, bench: dict | None, reading: str, how: str) -> 
         )
     res = None
     if have:
+        assert t6 is not None and base is not None  # have: both runs are there
         res = (
             ", ".join(f"{k} {t6[k]['ae']:.0f}" for k in done) + f" against {base[0]:.0f} kWh/d",
             len(done) == 3 and all(t6[k]["ae"] < base[0] for k in done),
@@ -645,6 +654,7 @@ def table6_rows(t6: dict | None, bench: dict | None, reading: str, how: str) -> 
     )
     res = None
     if have:
+        assert t6 is not None and base is not None  # have: both runs are there
         e = t6["M4"]
         res = (
             "M4 NH4 "
@@ -679,6 +689,7 @@ def table6_rows(t6: dict | None, bench: dict | None, reading: str, how: str) -> 
     )
     res = None
     if have:
+        assert t6 is not None and bench is not None  # have: both runs are there
         qb = bench["evaluation"]["q_intr_avg"]
         if "M3" in done:
             q3 = t6["M3"]["q_intr_avg"]

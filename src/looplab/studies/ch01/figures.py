@@ -9,20 +9,26 @@ from pathlib import Path
 COLORS = {"M1": "C0", "M2": "C1", "M3": "C2", "M4": "C3"}
 
 
+def _noted(note: str) -> str:
+    """A caption's note (``--quick``'s shortening) after it, or nothing."""
+    return f" ({note})" if note else ""
+
+
 def _plt():
     import matplotlib.pyplot as plt
 
     return plt
 
 
-def fig2(case1: dict | None, case2c: dict | None, out: Path):
+def fig2(case1: dict | None, case2c: dict | None, out: Path, note: str = ""):
     """Fig. 2: model against plant over the validation quarter: (a) Case 1 dry, DO4; (b)
     Case 1 rain, DO4; (c) Case 2 dry, S_NO,2 and DO5 (deviations from the trend)."""
     if not case1 and not case2c:
         return None
     plt = _plt()
     fig, ax = plt.subplots(4, 1, figsize=(9, 10))
-    panels = []
+    # (title, y label, the run's data or None, output column or None for a 1-output model)
+    panels: list[tuple[str, str, dict | None, int | None]] = []
     for kind, lab in (("dry", "a"), ("rain", "b")):
         panels.append(
             (f"({lab}) Case 1, {kind} weather: DO4 = S_O,4", "DO4 deviation [mg/l]", (case1 or {}).get(kind), None)
@@ -42,7 +48,9 @@ def fig2(case1: dict | None, case2c: dict | None, out: Path):
         a.legend(fontsize=7)
     ax[-1].set_xlabel("time [d of the influent file]")
     fig.suptitle(
-        "Fig. 2: the identified models against the plant, held-out quarter (mean and trend removed)", fontsize=10
+        "Fig. 2: the identified models against the plant, held-out quarter (mean and trend removed)"
+        + (f"\n{note}" if note else ""),
+        fontsize=10,
     )
     fig.tight_layout()
     name = "fig2_identification.png"
@@ -50,7 +58,8 @@ def fig2(case1: dict | None, case2c: dict | None, out: Path):
     plt.close(fig)
     return (
         name,
-        "Fig. 2: identified models against BSM1 on the validation data: (a) Case 1 dry DO4, (b) Case 1 rain DO4, (c) Case 2 dry S_NO,2 and DO5",
+        "Fig. 2: identified models against BSM1 on the validation data: (a) Case 1 dry DO4, (b) Case 1 rain DO4, (c) Case 2 dry S_NO,2 and DO5"
+        + _noted(note),
     )
 
 
@@ -62,7 +71,7 @@ _ROWS2 = (
 )
 
 
-def fig5(traces: dict | None, out: Path, label: str, step_t: float):
+def fig5(traces: dict | None, out: Path, label: str, step_t: float, note: str = ""):
     """Fig. 5: Case 2 under the constant influent, (a) set-point tracking, (b) disturbance
     rejection (case2_study.fig5_runs), time in hours after the step at ``step_t`` (d)."""
     if not traces or not any(traces.values()):
@@ -86,18 +95,19 @@ def fig5(traces: dict | None, out: Path, label: str, step_t: float):
         ax[0, c].set_title(title, fontsize=9)
         ax[-1, c].set_xlabel("time after the step [h]")
         ax[0, c].legend(fontsize=8)
-    fig.suptitle(f"Fig. 5: Case 2, constant influent, {label}", fontsize=10)
+    fig.suptitle(f"Fig. 5: Case 2, constant influent, {label}" + (f"\n{note}" if note else ""), fontsize=10)
     fig.tight_layout()
     name = "fig5_case2_constant.png"
     fig.savefig(out / name, dpi=100)
     plt.close(fig)
     return (
         name,
-        f"Fig. 5: Case 2 under the constant influent, (a) set-point tracking, (b) disturbance rejection ({label})",
+        f"Fig. 5: Case 2 under the constant influent, (a) set-point tracking, (b) disturbance rejection ({label})"
+        + _noted(note),
     )
 
 
-def fig7(traces: dict | None, out: Path, label: str, bench: dict | None = None):
+def fig7(traces: dict | None, out: Path, label: str, bench: dict | None = None, note: str = ""):
     """Fig. 7: Case 2, days 8-10 of the dry influent (the Table 6 runs)."""
     if not traces:
         return None
@@ -115,15 +125,19 @@ def fig7(traces: dict | None, out: Path, label: str, bench: dict | None = None):
         ax[r].set_ylabel(ylab)
     ax[0].legend(fontsize=8, ncol=4)
     ax[-1].set_xlabel("time [d of the dry influent]")
-    ax[0].set_title(f"Fig. 7: Case 2, disturbance rejection under the dry influent, days 8-10 ({label})", fontsize=9)
+    ax[0].set_title(
+        f"Fig. 7: Case 2, disturbance rejection under the dry influent, days 8-10 ({label})"
+        + (f"\n{note}" if note else ""),
+        fontsize=9,
+    )
     fig.tight_layout()
     name = "fig7_case2_dry.png"
     fig.savefig(out / name, dpi=100)
     plt.close(fig)
-    return name, f"Fig. 7: Case 2 disturbance rejection under the dry influent, days 8-10 ({label})"
+    return name, f"Fig. 7: Case 2 disturbance rejection under the dry influent, days 8-10 ({label})" + _noted(note)
 
 
-def fig12(rtraces: dict, out: Path):
+def fig12(rtraces: dict, out: Path, note: str = ""):
     """Fig. 12: Case 1, the DO of every tank, the effluent and the underflow under M4 with
     Table 3's printed gains, (a) dry, (b) rain."""
     runs = {k: rtraces.get(f"{k}/printed", {}).get("M4") for k in ("dry", "rain")}
@@ -150,13 +164,16 @@ def fig12(rtraces: dict, out: Path):
         a.set_title(f"({lab}) {kind} influent: M4 with Table 3's printed {kind} gains", fontsize=9)
     ax[0].legend(fontsize=7, ncol=2)
     ax[-1].set_xlabel("time [d of the influent file]")
+    if note:
+        fig.suptitle(note, fontsize=9)
     fig.tight_layout()
     name = "fig12_case1_do.png"
     fig.savefig(out / name, dpi=100)
     plt.close(fig)
     return (
         name,
-        "Fig. 12: Case 1 plant DO (tanks 1-5, effluent, underflow), (a) dry, (b) rain; M4, Table 3's printed gains",
+        "Fig. 12: Case 1 plant DO (tanks 1-5, effluent, underflow), (a) dry, (b) rain; M4, Table 3's printed gains"
+        + _noted(note),
     )
 
 

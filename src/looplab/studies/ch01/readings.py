@@ -18,6 +18,7 @@ inputs carried through the formula (first order, worst case).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...report.claims import NOT_RUN_QUICK, claim_row, margin, margin_text, printed_tolerance, verdict
 
@@ -170,7 +171,7 @@ def half_unit(text: str) -> float:
     return printed_tolerance(text)
 
 
-def carried(f, inputs: list[tuple[np.ndarray, np.ndarray]], step: float = 1e-3) -> np.ndarray:
+def carried(f, inputs: list[tuple[ArrayLike, ArrayLike]], step: float = 1e-3) -> np.ndarray:
     """The first-order worst-case change of ``f(*values)`` when every printed input moves by
     its half unit: sum over inputs and entries of |df/dp| * half(p) (central differences of
     ``step`` half units). ``inputs``: (values, half units) per argument, arrays or scalars."""

@@ -9,8 +9,9 @@ comparison looplab adds). The default reading, named before anything runs, is
 its reason); the headline is ``report.claims.score`` over the chapter's rows of that
 reading.
 
-``quick``: the printed checks and the steady state only (seconds); every row whose
-criterion needs the full run says ``not run (--quick)``. The full study runs the BSM1
+``quick``: the printed checks and the steady state (seconds); every row whose
+criterion needs the full run says ``not run (--quick)``; Figs. 2, 5, 7 and 12 are drawn from
+shortened runs (:mod:`.quick_figures`: 20-30 s on two cores), judged by no row. The full study runs the BSM1
 dry-weather closed loops (minutes each on two cores).
 """
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -182,7 +184,8 @@ def _pct_check(meth: str) -> dict:
 
 def printed_checks() -> tuple[list, dict]:
     """The printed numbers against each other (Tables 3, 4, 6; Eqs. 10-16, 25)."""
-    rows, data = [], {}
+    rows: list = []
+    data: dict[str, Any] = {}  # mixed: the best-fitting alphas (floats) and re-read ones (text)
     for kind in ("constant", "dry", "rain"):
         t = TABLE3_PRINTED[kind]
         where = f"Table 3 ({kind}); Eq. {EQ_RGA1_NO[kind]}"
@@ -254,7 +257,7 @@ def benchmark_rows(bench: dict | None) -> list:
             res = None
             if ev is not None:
                 ours = {"AE": ev["ae"], "NH4": ev["effluent_avg"]["S_NH"], "NO3": ev["effluent_avg"]["S_NO"]}[q]
-                ok, tol = within_printed(ours, printed)
+                ok, _tol = within_printed(ours, printed)
                 why = f"{100 * (ours / float(printed) - 1):+.3f} % off; {how}"
                 if q == "NH4" and "effluent_time_avg" in ev:
                     why += f"; flow-weighted (time average {ev['effluent_time_avg']['S_NH']:.3f})"
@@ -453,7 +456,7 @@ def case2_figures(sys, designs: dict, out: Path) -> list:
     plt.close(fig)
     names.append(("case2_drga_sv.png", "Case 2 identified model at u2: dynamic RGA and singular values"))
     fig, ax = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
-    for row_, (key, (reading, how)) in enumerate(CONSTANT_READINGS.items()):
+    for row_, (key, (_reading, how)) in enumerate(CONSTANT_READINGS.items()):
         for meth, g in designs[key].items():
             ls = loop_sensitivities(sys, pi_controller(g["kp"], g["ki"]), w)
             ax[row_, 0].loglog(w, ls["sigma_max_S"], label=meth)
@@ -610,7 +613,12 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
             rows += case2_rows(c2, bench)
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
             rows += failed(case2_rows(None, None), "Case 2", exc)
-    new_figures = [] if quick else _chapter_figures(fig2_case1, c2_traces, bench_trace, out)
+    if quick:  # issue 31: the first look shows the new figures too, from shortened runs
+        from .quick_figures import quick_figures
+
+        new_figures = quick_figures(x_ol, out, backend)
+    else:
+        new_figures = _chapter_figures(fig2_case1, c2_traces, bench_trace, out)
     sc = score(rows, DEFAULT_READING)
     summary = readings_summary(rows, DEFAULT_READING)
     doc = Document("Book chapter 1: BSM1 under multivariable PI control (Wahab, Katebi, Balderud)")
@@ -690,6 +698,9 @@ def run_study(out: Path, quick: bool = False, backend: str = "numba") -> dict:
         doc.figure(fig, "BSM1 dry influent under the default strategy: S_O,5 and S_NO,2 (top), K_La5, Q_intr")
     if c2 is not None:
         case2_report(doc, c2)
+    if quick and new_figures:
+        doc.h(1, "Figs. 2, 5, 7 and 12 (--quick: from shortened runs)")
+        doc.p("No claims row reads these runs: each caption says how they were shortened from the full run's.")
     for name, cap in new_figures:
         doc.figure(name, cap)
     case1_report(doc, c1, quick)
@@ -876,7 +887,7 @@ def case2_report(doc, c2: dict) -> None:
             "over both loops ((r - y) / r)."
         )
         frows = []
-        for key, (reading, how) in CONSTANT_READINGS.items():
+        for key, (reading, _how) in CONSTANT_READINGS.items():
             for test, runs in f5.get(key, {}).items():
                 for meth, e in runs.items():
                     frows.append(

@@ -16,5 +16,5 @@ class Ch06(Study):
         self.headless()
         from .study import cli_run
 
-        quick = bool(getattr(args, "quick", False))
-        return cli_run(args.out or self.default_out, args.backend, quick=quick, seeds=getattr(args, "seeds", None))
+        out, quick, backend = self.options(args)
+        return cli_run(out, backend, quick=quick, seeds=getattr(args, "seeds", None))
