@@ -28,26 +28,15 @@ run: $(STAMP)
 	@echo "report: $(OUT)/report.md and $(OUT)/report.html"
 
 # one worker per core (TEST_JOBS=1 for one process); --dist loadfile keeps a file's tests, and so
-# its module fixtures (a study's reproduction, the browser test's `reproduce all`), on one worker
+# its module fixtures (a study's reproduction, the browser test's `reproduce all`), on one worker.
+# With a worker per core, BLAS's own threads would only oversubscribe the cores
 TEST_JOBS ?= auto
 test: $(STAMP) node_modules/.installed
-	$(PY) -m pytest -n $(TEST_JOBS) --dist loadfile
+	OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -n $(TEST_JOBS) --dist loadfile
 
-# ruff (lint and format) over the whole tree; mypy over the core, the engine, the registry,
-# the plants, the generic controllers, analysis, the studies but birotor's and ch01's last three,
-# report, signals, deploy, identification and the command line; the import layers (tools/layers.py)
-MYPY_PATHS := src/looplab/core src/looplab/engine src/looplab/registry.py src/looplab/plants src/looplab/cli \
-	src/looplab/controllers/multiloop_pid.py src/looplab/controllers/cascade.py \
-	src/looplab/controllers/adaptive_pid.py src/looplab/controllers/fuzzy src/looplab/controllers/fpid.py \
-	src/looplab/controllers/nnpid.py src/looplab/controllers/mimo_pi.py src/looplab/controllers/diagonal_lti.py \
-	src/looplab/analysis/linearize.py \
-	src/looplab/analysis/frequency.py src/looplab/analysis/step_metrics.py src/looplab/analysis/interaction.py \
-	src/looplab/analysis/tracking_assumptions.py src/looplab/tuning/mimo_pi.py \
-	src/looplab/report src/looplab/signals src/looplab/studies/__init__.py src/looplab/studies/ch04 src/looplab/studies/ch06 \
-	src/looplab/studies/ch07 src/looplab/studies/ch09 src/looplab/studies/ch10 src/looplab/store/__init__.py src/looplab/store/rig_log.py \
-	src/looplab/studies/ch01/__init__.py src/looplab/studies/ch01/case1_study.py src/looplab/studies/ch01/entry.py \
-	src/looplab/studies/ch01/readings.py src/looplab/studies/ch01/setpoint_metrics.py src/looplab/studies/ch01/case1.py \
-	src/looplab/studies/ch01/case2.py src/looplab/deploy src/looplab/tuning/robust.py src/looplab/identification
+# ruff (lint and format) over the whole tree; mypy over all of src/looplab; the import layers
+# (tools/layers.py)
+MYPY_PATHS := src/looplab
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks

@@ -16,7 +16,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import run  # noqa: E402  (sets NUMBA_DISABLE_JIT and the other variables first)
+import run
 
 
 def main() -> int:

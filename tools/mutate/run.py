@@ -171,10 +171,8 @@ def preload() -> None:
     import importlib
 
     for name in PRELOAD:
-        try:
+        with contextlib.suppress(Exception):  # a missing optional one just is not preloaded
             importlib.import_module(name)
-        except Exception:  # noqa: BLE001 - a missing optional one just is not preloaded
-            pass
     bad = [m for m in sys.modules if m == "looplab" or m.startswith("looplab.")]
     if bad:
         die(f"looplab was imported by the preload ({bad[0]}): the children would not see the mutants")

@@ -561,7 +561,8 @@ def check_user_functions(kernels) -> None:
     import numba
     from numba.core import errors
 
-    if numba.config.DISABLE_JIT:
+    config: Any = numba.config  # numba sets its configuration as module attributes at run time
+    if config.DISABLE_JIT:
         return  # NUMBA_DISABLE_JIT: nothing is compiled (no twin has a py_func), so nothing to check
     kinds = {"a": numba.float64[:], "f": numba.float64}
     for k in kernels:

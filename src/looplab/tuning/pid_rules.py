@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -382,8 +383,10 @@ def _step_file(text: str, body: str) -> SisoPlant:
     if not {"time", "y"} <= set(df.columns):
         raise ValueError(f"--plant {text!r}: the file needs columns time and y (has {', '.join(df.columns)})")
     m = fit_fopdt(df["time"].to_numpy(float), df["y"].to_numpy(float), u_step=u)
-    p = m.plant()
-    return SisoPlant(p.num, p.den, p.delay, name=f"FOPDT fit of {path}: k={m.k:.4g}, T={m.T:.4g}, theta={m.theta:.4g}")
+    fit = m.plant()
+    return SisoPlant(
+        fit.num, fit.den, fit.delay, name=f"FOPDT fit of {path}: k={m.k:.4g}, T={m.T:.4g}, theta={m.theta:.4g}"
+    )
 
 
 def parse_plant(text: str, at: dict | None = None) -> SisoPlant:
@@ -406,7 +409,7 @@ def parse_plant(text: str, at: dict | None = None) -> SisoPlant:
     if at and kind != "plant":
         raise ValueError(f"--at {next(iter(at))}: an operating point is only for --plant 'plant: NAME, OUT, IN'")
     if kind == "fopdt":
-        vals = {}
+        vals: dict[str, Any] = {}
         for part in body.split(","):
             key, eq, v = part.partition("=")
             if not eq:
@@ -422,7 +425,8 @@ def parse_plant(text: str, at: dict | None = None) -> SisoPlant:
     if kind == "plant":
         if body.count(",") != 2:
             _bad_plant(text)
-        return registered_element(*[v.strip() for v in body.split(",")], at=at)
+        name, out, inp = (v.strip() for v in body.split(","))
+        return registered_element(name, out, inp, at=at)
     if kind == "step":
         return _step_file(text, body)
     if kind != "tf":

@@ -26,6 +26,15 @@ from .system import birotor_system
 SENSOR_SIGMA = 0.5053  # deg, the paper's simulated sensor noise
 
 
+def _one_step(q: float | tuple) -> float:
+    """The scenario's quantisation step of the birotor's one output (a tuple of one allowed)."""
+    if isinstance(q, tuple):
+        if len(q) != 1:
+            raise ValueError(f"quantization={q!r}: the birotor has one output (alpha): give one step")
+        return float(q[0])
+    return float(q)
+
+
 @dataclass(frozen=True)
 class CTCParams:
     """The CTC of Eq. 10 and Eq. 23: ``lam`` the gain Lambda (1/s); ``inverse_gain`` the
@@ -206,7 +215,7 @@ class Birotor(PlantModel):
             t_control=s.t_control,
             sigma=s.sigma,
             oversample=s.oversample,
-            quantization=s.quantization,
+            quantization=_one_step(s.quantization),
             inner_step=s.Ts / s.substeps,
             integrator=s.integrator,
             metric_window=s.metric_window or (5.0, min(PAPER_DURATION, s.duration)),

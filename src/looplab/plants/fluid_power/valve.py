@@ -8,7 +8,11 @@ opening is ``max(+-x + lap, 0)``::
     Q_A = C_v [ max( x + lap, 0) r(p_S - p_A) - max(-x + lap, 0) r(p_A - p_T) ]   into chamber A
     Q_B = C_v [ max(-x + lap, 0) r(p_S - p_B) - max( x + lap, 0) r(p_B - p_T) ]   into chamber B
 
-with ``r`` the (smoothed) signed root of :mod:`.orifice`. **The coefficient** from the data
+with ``r`` the (smoothed) signed root of :mod:`.orifice`. **Per control edge**
+(:func:`valve_flow_a_edges`, :func:`valve_flow_b_edges`): each edge its own lap, ``lap_pa`` for
+P->A, ``lap_at`` A->T, ``lap_pb`` P->B, ``lap_bt`` B->T (a ground spool's edges differ by its
+tolerances, and a valve may be underlapped to tank only); :func:`valve_flow_a` is the case of
+one lap for all four. **The coefficient** from the data
 sheet: the nominal flow ``Q_N`` at full signal through one edge at ``dp_N`` per edge, so
 ``C_v = Q_N / ((1 + lap) sqrt(dp_N))`` (the opening at full signal is ``1 + lap``).
 
@@ -35,23 +39,36 @@ def edge_coefficient(q_nom: float, dp_nom: float, lap: float = 0.0) -> float:
 
 
 @kernel
-def valve_flow_a(x, lap, cv, ps, pt, pa, dp_lin):
-    """``Q_A``, into chamber A, at spool position ``x`` (clipped to [-1, 1]); module docstring."""
+def valve_flow_a_edges(x, lap_pa, lap_at, cv, ps, pt, pa, dp_lin):
+    """``Q_A``, into chamber A, at spool position ``x`` (clipped to [-1, 1]), the edges P->A and
+    A->T lapped by ``lap_pa`` and ``lap_at`` (module docstring)."""
     x = min(max(x, -1.0), 1.0)
     return cv * (
-        max(x + lap, 0.0) * sqrt_signed_smooth(ps - pa, dp_lin)
-        - max(-x + lap, 0.0) * sqrt_signed_smooth(pa - pt, dp_lin)
+        max(x + lap_pa, 0.0) * sqrt_signed_smooth(ps - pa, dp_lin)
+        - max(-x + lap_at, 0.0) * sqrt_signed_smooth(pa - pt, dp_lin)
     )
+
+
+@kernel
+def valve_flow_b_edges(x, lap_pb, lap_bt, cv, ps, pt, pb, dp_lin):
+    """``Q_B``, into chamber B, the edges P->B and B->T lapped by ``lap_pb`` and ``lap_bt``."""
+    x = min(max(x, -1.0), 1.0)
+    return cv * (
+        max(-x + lap_pb, 0.0) * sqrt_signed_smooth(ps - pb, dp_lin)
+        - max(x + lap_bt, 0.0) * sqrt_signed_smooth(pb - pt, dp_lin)
+    )
+
+
+@kernel
+def valve_flow_a(x, lap, cv, ps, pt, pa, dp_lin):
+    """``Q_A``, into chamber A, at spool position ``x`` (clipped to [-1, 1]); module docstring."""
+    return valve_flow_a_edges(x, lap, lap, cv, ps, pt, pa, dp_lin)
 
 
 @kernel
 def valve_flow_b(x, lap, cv, ps, pt, pb, dp_lin):
     """``Q_B``, into chamber B, at spool position ``x`` (clipped to [-1, 1]); module docstring."""
-    x = min(max(x, -1.0), 1.0)
-    return cv * (
-        max(-x + lap, 0.0) * sqrt_signed_smooth(ps - pb, dp_lin)
-        - max(x + lap, 0.0) * sqrt_signed_smooth(pb - pt, dp_lin)
-    )
+    return valve_flow_b_edges(x, lap, lap, cv, ps, pt, pb, dp_lin)
 
 
 @kernel

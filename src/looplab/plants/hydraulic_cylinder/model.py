@@ -17,7 +17,8 @@ the state-space model against it with python-control). The equal areas of Eq. 3 
 the piston side's, and ``m`` so that the full command opens the valve fully (readings).
 
 ``"fluid-power"``: the rig of Table 3 in :mod:`looplab.plants.fluid_power`, states
-``x_v, y, v, p_A, p_B``: the spool's first-order lag from the 0-100 % step time, four
+``x_v, y, v, p_A, p_B`` (and ``xd_v``, the spool's velocity, with ``spool="second-order"``):
+the spool's first- or second-order lag from the 0-100 % step time, four
 square-root edges with the overlap ``-d/u_max`` (the dead zone of Eq. 1 at no load), the
 asymmetric chambers, friction and the end stops. Stiff: run on the engine's Rosenbrock
 integrator (the default scenario does).
@@ -39,9 +40,11 @@ from ...core.kernel import kernel
 from ...core.params import param, validate
 from ...engine.system import SystemPlant
 from ..fluid_power.cylinder import chamber_rate_a, chamber_rate_b, end_stop_force, friction_force, hydraulic_damping
+from ..fluid_power.spool import second_order_wn, spool_accel_second, spool_rate_first
 from ..fluid_power.valve import critical_flow_coefficients, dead_zone, edge_coefficient, valve_flow_a, valve_flow_b
 
 MODELS = ("linear", "fluid-power")
+SPOOLS = ("first-order", "second-order")
 LPM = 1e-3 / 60.0  # m^3/s per l/min
 BAR = 1e5
 
@@ -72,8 +75,11 @@ BAR = 1e5
     N_KS,
     N_CS,
     N_POT,
-) = range(23)
-N_NP = 23
+    N_ORDER,
+    N_WN,
+    N_ZETA,
+) = range(26)
+N_NP = 26
 
 
 @kernel
@@ -93,11 +99,20 @@ def linear_output(x, uc, p, y):
 
 @kernel
 def fluid_deriv(x, uc, w, p, dx):
-    """The Table 3 rig (module docstring); x = [x_v, y, v, p_A, p_B]."""
+    """The Table 3 rig (module docstring); x = [x_v, y, v, p_A, p_B] (+ [xd_v], second order)."""
     tau = p[N_TAU]
     cmd = uc[0] / p[N_UMAX]
-    if tau > 0.0:
-        dx[0] = (cmd - x[0]) / tau
+    if p[N_ORDER] == 2.0:
+        if p[N_WN] > 0.0:
+            dx[0] = x[5]
+            dx[5] = spool_accel_second(x[0], x[5], cmd, p[N_WN], p[N_ZETA])
+            xv = x[0]
+        else:
+            dx[0] = 0.0
+            dx[5] = 0.0
+            xv = cmd
+    elif tau > 0.0:
+        dx[0] = spool_rate_first(x[0], cmd, tau)
         xv = x[0]
     else:
         dx[0] = 0.0
@@ -135,9 +150,15 @@ class HydraulicCylinderParams:
         Table 3: 5 bar per control edge, Pa.
     t_step : float
         Table 3: setting time of a 0-100 % signal jump, 60 ms.
+    spool : str
+        The spool's lag, fluid-power model only: ``"first-order"`` (``spool_tau``) or
+        ``"second-order"`` (``omega_n`` from ``t_step`` and ``spool_zeta``: within 5 % of the
+        command from ``t_step`` on; :mod:`looplab.plants.fluid_power.spool`).
     spool_tau : float
-        Assumed: the spool's first-order lag, 20 ms = ``t_step / 3`` (a 95 % rise in the step
-        time; 0: no lag). Fluid-power model only.
+        Assumed: the spool's first-order lag, 20 ms = ``t_step / 3`` (95.0 % at the step
+        time; ``t_step / ln 20`` = 20.03 ms reads it as the 5 % settling time; 0: no lag).
+    spool_zeta : float
+        Assumed: the second-order spool's damping, 0.7 (a data sheet gives none).
     ps : float
         Table 3: pump (supply) pressure 60 bar, Pa. ``pt``: tank, assumed 0 Pa.
     leak_q : float
@@ -178,7 +199,9 @@ class HydraulicCylinderParams:
     q_nom: float = param(1.5 * LPM, "m^3/s", gt=0)
     dp_nom: float = param(5.0 * BAR, "Pa", gt=0)
     t_step: float = param(0.060, "s", ge=0)
+    spool: str = param("first-order", choices=SPOOLS)
     spool_tau: float = param(0.020, "s", ge=0)
+    spool_zeta: float = param(0.7, "1", gt=0)
     ps: float = param(60.0 * BAR, "Pa", gt=0)
     pt: float = param(0.0, "Pa", ge=0)
     leak_q: float = param(0.01 * LPM, "m^3/s", ge=0)
@@ -232,6 +255,11 @@ class HydraulicCylinderParams:
     @property
     def tau(self) -> float:
         return self.spool_tau
+
+    @property
+    def spool_wn(self) -> float:
+        """The second-order spool's omega_n, rad/s, from ``t_step`` (0: no lag)."""
+        return second_order_wn(self.t_step, self.spool_zeta) if self.t_step > 0 else 0.0
 
     @property
     def total_mass(self) -> float:
@@ -335,14 +363,20 @@ def hydraulic_cylinder_plant(params: HydraulicCylinderParams = HydraulicCylinder
     p[N_STROKE], p[N_BETA], p[N_CI] = params.stroke, params.beta, params.leak_q / (params.ps - params.pt)
     p[N_MT], p[N_BP], p[N_FC], p[N_FS] = params.total_mass, params.B, params.Fc, params.Fs
     p[N_VS], p[N_VEPS], p[N_KS], p[N_CS], p[N_POT] = params.vs, params.veps, params.ks, params.cs, params.pot_gain
+    second = params.spool == "second-order"
+    p[N_ORDER] = 2.0 if second else 1.0
+    if second:
+        p[N_WN], p[N_ZETA] = params.spool_wn, params.spool_zeta
     pb0 = params.pt + (params.ps - params.pt) / 2.0
     pa0 = pb0 * params.area_b / params.area_a  # balanced: no net force at rest
+    x0 = [0.0, params.y0, 0.0, pa0, pb0] + ([0.0] if second else [])
+    states = ("x_v", "y_s", "v", "p_A", "p_B") + (("xd_v",) if second else ())
     return SystemPlant(
         fluid_deriv,
         fluid_output,
         p,
-        np.array([0.0, params.y0, 0.0, pa0, pb0]),
-        states=("x_v", "y_s", "v", "p_A", "p_B"),
-        units={**units, "y_s": "m", "p_A": "Pa", "p_B": "Pa", "x_v": "1"},
+        np.array(x0),
+        states=states,
+        units={**units, "y_s": "m", "p_A": "Pa", "p_B": "Pa", "x_v": "1", "xd_v": "1/s"},
         **common,
     )

@@ -1,0 +1,46 @@
+"""pidtune's crossover against the exact one it approximates on its grid.
+
+For a PI on a FOPDT ``e^{-theta s}/(T s + 1)`` the plant's phase at ``w`` is
+``-atan(w T) - w theta``; the PI must add ``phi = -180 deg + pm - arg P``, and ``ti_ratio``
+(wc Ti <= 3) asks ``tan(-phi) >= 1/3``. The phase falls with ``w``, so the largest admissible
+crossover is where ``arg P(j w*) = -180 deg + pm + atan(1/3)``, found here by brentq on that
+closed form. pidtune scans a log grid of ``n_grid / 5`` (80) points a decade from the fastest
+down, so its crossover lies at most one grid step (1/80 decade) below ``w*``; there
+``|L(j wc)| = 1`` and ``wc Ti = 3`` within the step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from looplab.tuning import pid_rules as R
+
+
+@pytest.mark.parametrize(("T", "theta", "pm"), [(10.0, 0.1, 60.0), (3.0, 0.02, 45.0), (20.0, 0.3, 50.0)])
+def test_pidtune_crossover_is_within_one_eightieth_of_a_decade_below_the_exact_one(T, theta, pm):
+    target = -math.pi + math.radians(pm) + math.atan(1.0 / 3.0)
+    w_star = brentq(lambda w: -math.atan(w * T) - w * theta - target, 1e-6, 1e3, xtol=1e-15)
+    plant = R.SisoPlant((1.0,), (T, 1.0), theta)
+    g = R.pidtune(plant, "PI", phase_margin=pm)
+    wc = g.model["wc"]
+    assert 0.0 <= math.log10(w_star / wc) <= 1.0 / 80.0
+    # the gain crossover is at wc: |P C| = 1 there, C = kp (1 + 1/(j w Ti))
+    P = 1.0 / complex(1.0, wc * T)  # |e^{-j w theta}| = 1
+    C = g.kp * (1.0 + 1.0 / (1j * wc * g.Ti))
+    assert abs(P * C) == pytest.approx(1.0, rel=1e-12)
+    assert wc * g.Ti <= 3.0 and wc * g.Ti == pytest.approx(3.0, rel=0.05)
+
+
+def test_fit_fopdt_of_a_response_that_crosses_both_levels_in_its_first_sample():
+    # 2 e^{-0.3 s}/(0.5 s + 1) sampled every 1 s from t = 0: y(1) is already 86 % of the final
+    # value, so the two-point start interpolates both crossings between t = 0 and t = 1
+    t = np.arange(20.0)
+    y = np.where(t > 0.3, 2.0 * (1.0 - np.exp(-(t - 0.3) / 0.5)), 0.0)
+    m = R.fit_fopdt(t, y)
+    assert m.k == pytest.approx(2.0, rel=1e-6)
+    assert m.T == pytest.approx(0.5, rel=1e-6)
+    assert m.theta == pytest.approx(0.3, rel=1e-6)
