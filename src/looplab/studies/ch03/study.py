@@ -117,7 +117,11 @@ def run(controller, settings, manoeuvre, backend, plant_changes=None, reading=DE
     return out
 
 
-def heun_check(backend) -> dict:
+def _ran(n: int = 1) -> None:
+    """A run done, for nobody (a call outside :func:`reproduce` draws no bar)."""
+
+
+def heun_check(backend, ran=_ran) -> dict:
     """The chapter's Heun at 0.01 s against the engine's RK4 at 0.01 s and 0.0025 s (the step
     steer, each controller): the largest roll difference, and whether Heun stayed bounded."""
     from .heun import heun_run
@@ -130,6 +134,7 @@ def heun_check(backend) -> dict:
         _, y, ok = heun_run(plant, c, np.asarray(sc.signal), sc.signal_dt, sc.duration)
         fine = pm.simulate(pp, cm, cp, replace(sc, substeps=4), backend=backend)
         coarse = pm.simulate(pp, cm, cp, sc, backend=backend)
+        ran(HEUN_RUNS)
         iphi = plant.outputs.index("phi")
         ref = np.asarray(fine.signals["phi"])
         n = min(len(ref), len(y))
@@ -142,10 +147,11 @@ def heun_check(backend) -> dict:
     return out
 
 
-def step_check(backend) -> dict:
+def step_check(backend, ran=_ran) -> dict:
     """The engine's convergence check (1x, 2x, 4x inner RK4 steps) of PID + RMR in the step steer."""
     pm, cm, pp, cp, sc = _records("pid-rmr", {}, "step-steer")
     chk = pm.step_check(pp, cm, cp, sc, backend=backend)
+    ran(STEP_CHECK_RUNS)
     return {k: chk[k] for k in ("substeps", "integrator", "observed_order", "error_estimate", "tolerance", "ok")}
 
 
@@ -220,15 +226,16 @@ def _label(k):
     return {"passive": "passive", "pid": "PID", "pid_rmr": "PID + RMR"}[k]
 
 
-def monte_carlo(backend, draws) -> dict:
+def monte_carlo(backend, draws, ran=_ran, phase=lambda text: None) -> dict:
     rng = np.random.default_rng(MC_SEED)
     counts = {(man, key): 0 for man in MANOEUVRES for key, _, _ in SIGNALS}
     samples = []
-    for _ in range(draws):
+    for i in range(draws):
         ch = {k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()}
         rec: dict = {"plant": ch}
+        phase(f"Monte Carlo, draw {i + 1} of {draws}")
         for man, sc in MANOEUVRES.items():
-            m = {lab: run(c, s, sc, backend, ch) for lab, c, s in CONTROLLERS}
+            m = {lab: _counted(ran, run(c, s, sc, backend, ch)) for lab, c, s in CONTROLLERS}
             for key, _, _ in SIGNALS:
                 ok = m["pid_rmr"][key] < m["pid"][key] < m["passive"][key]
                 counts[(man, key)] += ok
@@ -267,32 +274,78 @@ def monte_carlo(backend, draws) -> dict:
     }
 
 
+#: the simulations of :func:`heun_check` per controller (Heun, RK4 coarse and fine) and of
+#: :func:`step_check` (1x, 2x and 4x inner steps): what they add to the bar over the runs
+HEUN_RUNS = 3
+STEP_CHECK_RUNS = 3
+
+
+def _counted(ran, result):
+    ran(1)
+    return result
+
+
+def run_count(quick: bool) -> int:
+    """The runs :func:`reproduce` makes (the length of its bar)."""
+    n = len(MANOEUVRES) * len(CONTROLLERS)
+    if not quick:
+        n += (len(READINGS) - 1) * len(MANOEUVRES)  # PID + RMR under each other reading
+        n += MC_DRAWS["full"] * len(MANOEUVRES) * len(CONTROLLERS)
+        n += HEUN_RUNS * len(CONTROLLERS) + STEP_CHECK_RUNS
+    return n
+
+
 def _strip(runs):
     return {m: {c: {k: v for k, v in r.items() if k != "trace"} for c, r in d.items()} for m, d in runs.items()}
 
 
 def reproduce(out: Path, quick: bool = False, backend: str = "python", duration: float | None = None):
     """The study; ``duration`` shortens the manoeuvres' runs (None: the chapter's 10 s)."""
+    from ...core import progress
+
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     tyre = tyre_figures()
-    runs = {
-        man: {lab: run(c, s, sc, backend, duration=duration) for lab, c, s in CONTROLLERS}
-        for man, sc in MANOEUVRES.items()
-    }
-    rows = claims(runs, DEFAULT_READING)
-    other = {}
-    if not quick:
-        for reading in READINGS[1:]:
-            rr = {man: dict(runs[man]) for man in MANOEUVRES}
-            for man, sc in MANOEUVRES.items():
-                rr[man]["pid_rmr"] = run("pid-rmr", {}, sc, backend, reading=reading)
-            other[reading] = {m: {k: v for k, v in d["pid_rmr"].items() if k != "trace"} for m, d in rr.items()}
-            rows += claims(rr, reading)
-    mc = monte_carlo(backend, MC_DRAWS["quick" if quick else "full"])
-    rows += mc["rows"]
-    solver = {"heun": heun_check(backend), "rk4_step_check": step_check(backend)} if not quick else {}
+    # a bar over the runs at a terminal (none under --json, in a pipe or a library call), the
+    # phase beside it; closed on Ctrl-C too, so that "looplab: interrupted" has a line of its own
+    bar = None
+
+    def ran(n: int = 1) -> None:
+        if bar is not None:
+            bar.update(n)
+
+    def phase(text: str) -> None:
+        if bar is not None:
+            # drawn now only once the bar shows: tqdm's refresh ignores the bar's delay, and a bar
+            # drawn before its delay is not cleared by close (nor before "looplab: interrupted")
+            bar.set_postfix_str(text, refresh=bar.last_print_t >= bar.start_t + bar.delay)
+
+    try:
+        bar = progress.bar(run_count(quick), None, desc="ch03 runs")
+        runs = {}
+        for man, sc in MANOEUVRES.items():
+            phase(f"{man.replace('_', ' ')}, reading {DEFAULT_READING}")
+            runs[man] = {lab: _counted(ran, run(c, s, sc, backend, duration=duration)) for lab, c, s in CONTROLLERS}
+        rows = claims(runs, DEFAULT_READING)
+        other = {}
+        if not quick:
+            for reading in READINGS[1:]:
+                phase(f"PID + RMR, reading {reading}")
+                rr = {man: dict(runs[man]) for man in MANOEUVRES}
+                for man, sc in MANOEUVRES.items():
+                    rr[man]["pid_rmr"] = _counted(ran, run("pid-rmr", {}, sc, backend, reading=reading))
+                other[reading] = {m: {k: v for k, v in d["pid_rmr"].items() if k != "trace"} for m, d in rr.items()}
+                rows += claims(rr, reading)
+        mc = monte_carlo(backend, MC_DRAWS["quick" if quick else "full"], ran, phase)
+        rows += mc["rows"]
+        solver = {}
+        if not quick:
+            phase("Heun against RK4, step check")
+            solver = {"heun": heun_check(backend, ran), "rk4_step_check": step_check(backend, ran)}
+    finally:
+        if bar is not None:
+            bar.close()
     scored = score(rows, DEFAULT_READING)
     payload = {
         "study": "ch03",

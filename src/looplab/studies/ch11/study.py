@@ -103,38 +103,88 @@ def _key(ref: str, payload: float) -> str:
     return f"{ref}@{payload:g}kg"
 
 
-def run_all(duration, backend, reading, references=tuple(REFERENCES), labels=tuple(CONTROLLERS), plant_changes=None):
+def _ran() -> None:
+    """A run done, for nobody (a call outside :func:`reproduce` draws no bar)."""
+
+
+def run_all(
+    duration,
+    backend,
+    reading,
+    references=tuple(REFERENCES),
+    labels=tuple(CONTROLLERS),
+    plant_changes=None,
+    ran=_ran,
+):
     out: dict = {}
     for ref in references:
         for pl in PAYLOADS:
-            out[_key(ref, pl)] = {
-                lab: run(ref, pl, _settings(lab, reading), duration, backend, plant_changes) for lab in labels
-            }
+            d = out[_key(ref, pl)] = {}
+            for lab in labels:
+                d[lab] = run(ref, pl, _settings(lab, reading), duration, backend, plant_changes)
+                ran()
     return out
 
 
+def _reading_labels(reading: str) -> tuple[str, ...]:
+    """The controllers a reading reruns: the PID too only where the reading changes it (it does
+    not learn: else its default runs serve)."""
+    return ("DNN-PID-SIG", "DNN-PID-HYP") if not READINGS[reading]["pid"] else tuple(CONTROLLERS)
+
+
+def run_count(readings, draws: int) -> int:
+    """The runs :func:`reproduce` makes under ``readings`` (besides the default) and ``draws``
+    Monte Carlo draws: the length of its bar."""
+    n = len(REFERENCES) * len(PAYLOADS) * len(CONTROLLERS)
+    n += sum(len(READING_REFERENCES) * len(PAYLOADS) * len(_reading_labels(r)) for r in readings)
+    return n + draws * len(PAYLOADS) * len(CONTROLLERS)  # the Monte Carlo: the triangle, both payloads
+
+
 def reproduce(out: Path, quick: bool = False, backend: str = "python", readings=None):
+    from ...core import progress
+
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     duration = DURATION["quick" if quick else "full"]
+    if readings is None:
+        readings = [] if quick else [r for r in READINGS if r != DEFAULT_READING]
+    draws = 0 if quick else MC_DRAWS
     grad = gradient_check(points=50 if quick else 200)
-    runs = run_all(duration, backend, DEFAULT_READING)
-    rows = _claims(runs, DEFAULT_READING, quick) + _printed_rows(runs) + _additions(grad)
-    other = {}
-    for reading in (
-        readings if readings is not None else ([] if quick else [r for r in READINGS if r != DEFAULT_READING])
-    ):
-        shared = not READINGS[reading]["pid"]  # the PID does not learn: its default runs serve
-        labels = ("DNN-PID-SIG", "DNN-PID-HYP") if shared else tuple(CONTROLLERS)
-        rr = run_all(duration, backend, reading, READING_REFERENCES, labels)
-        if shared:
-            for k, d in rr.items():
-                d["PID"] = runs[k]["PID"]
-        other[reading] = rr
-        rows += _claims(rr, reading, quick)
-    mc = monte_carlo(duration, backend, 0 if quick else MC_DRAWS)
-    rows += mc["rows"]
+    # a bar over the runs at a terminal (none under --json, in a pipe or a library call), the
+    # phase beside it; closed on Ctrl-C too, so that "looplab: interrupted" has a line of its own
+    bar = None
+
+    def ran() -> None:
+        if bar is not None:
+            bar.update(1)
+
+    def phase(text: str) -> None:
+        if bar is not None:
+            # drawn now only once the bar shows: tqdm's refresh ignores the bar's delay, and a bar
+            # drawn before its delay is not cleared by close (nor before "looplab: interrupted")
+            bar.set_postfix_str(text, refresh=bar.last_print_t >= bar.start_t + bar.delay)
+
+    try:
+        bar = progress.bar(run_count(readings, draws), None, desc="ch11 runs")
+        phase(f"reading {DEFAULT_READING}")
+        runs = run_all(duration, backend, DEFAULT_READING, ran=ran)
+        rows = _claims(runs, DEFAULT_READING, quick) + _printed_rows(runs) + _additions(grad)
+        other = {}
+        for reading in readings:
+            phase(f"reading {reading}")
+            labels = _reading_labels(reading)
+            rr = run_all(duration, backend, reading, READING_REFERENCES, labels, ran=ran)
+            if "PID" not in labels:
+                for k, d in rr.items():
+                    d["PID"] = runs[k]["PID"]
+            other[reading] = rr
+            rows += _claims(rr, reading, quick)
+        mc = monte_carlo(duration, backend, draws, ran, phase)
+        rows += mc["rows"]
+    finally:
+        if bar is not None:
+            bar.close()
     sc = claims_score(rows, DEFAULT_READING)
     bands = {k: {lab: r["band_deg"] for lab, r in d.items()} for k, d in runs.items()}
     payload = {
@@ -398,16 +448,17 @@ def _additions(grad) -> list:
     ]
 
 
-def monte_carlo(duration, backend, draws) -> dict:
+def monte_carlo(duration, backend, draws, ran=_ran, phase=lambda text: None) -> dict:
     """The triangular reference at both payloads under the default reading, the assumed plant
     values drawn from :data:`MC_RANGES`: in how many draws each DNN-PID variant's band lies
     inside the PID's (a row each: reproduced where more than half do, docs/claims.md)."""
     rng = np.random.default_rng(MC_SEED)
     wins = {(lab, pl): 0 for lab in ("DNN-PID-SIG", "DNN-PID-HYP") for pl in PAYLOADS}
     samples = []
-    for _ in range(draws):
+    for i in range(draws):
         ch = {k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()}
-        res = run_all(duration, backend, DEFAULT_READING, ("triangular",), plant_changes=ch)
+        phase(f"Monte Carlo, draw {i + 1} of {draws}")
+        res = run_all(duration, backend, DEFAULT_READING, ("triangular",), plant_changes=ch, ran=ran)
         rec: dict = {"plant": ch}
         for pl in PAYLOADS:
             d = res[_key("triangular", pl)]
