@@ -18,6 +18,7 @@ import time
 
 import pytest
 
+from ctrl_c import exit_within_s
 from looplab.core import progress
 from looplab.studies.ch03 import report as ch03_report
 from looplab.studies.ch03 import study as ch03
@@ -111,11 +112,6 @@ def test_an_interrupted_study_leaves_no_bar_on_the_screen(monkeypatch, tmp_path,
         assert "ch03 runs:" in tty.getvalue() and re.search(r"\r +\r$", tty.getvalue()), repr(tty.getvalue())
 
 
-def _exit_within_s() -> float:
-    # as tests/test_interrupt.py: the watchdog's 1 s grace and the child's exit, stretched by load
-    return 3.0 * min(2.0, max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1)))
-
-
 def test_ctrl_c_during_the_ch03_runs(tmp_path):
     """At a terminal, Ctrl-C during a run, the bar up: exit 130, the bar cleared and
     "looplab: interrupted" on a line of its own, last."""
@@ -167,7 +163,7 @@ def test_ctrl_c_during_the_ch03_runs(tmp_path):
     # after printing its line: a shell shows 130 for both; the line and the clean screen are the
     # same (noted in the stop's note)
     assert proc.returncode in (130, -signal.SIGINT), text
-    assert dt < _exit_within_s(), dt
+    assert dt < exit_within_s(), dt
     lines = [ln.strip() for ln in re.split(r"[\r\n]", text) if ln.strip()]
     assert "/6 [" in text  # the bar was over the six runs
     assert lines[-1] == "looplab: interrupted", lines[-3:]

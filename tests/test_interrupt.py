@@ -12,13 +12,7 @@ import time
 
 import pytest
 
-
-#: the spec is 2 s; the suite runs on a loaded 2-core machine, so the watchdog's 1 s grace plus
-#: the child's own exit get a little more here, and up to twice that where more processes than
-#: cores run (the suite's own workers, a second job): a compiled chunk of the batch stretches with
-#: the load. Still far below what a batch run whole takes to stop (8-15 s at a load of 1)
-def exit_within_s() -> float:
-    return 3.0 * min(2.0, max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1)))
+from ctrl_c import exit_within_s
 
 
 def _interrupt(argv, tmp_path, after_s, cold=True):

@@ -523,6 +523,11 @@ def declare_user_function(k, fn: Callable, argkinds: str) -> None:
     _USER_FUNCTIONS[id(k)] = (fn, argkinds)
 
 
+def has_user_functions(kernels) -> bool:
+    """Whether one of ``kernels`` calls a user's function (:func:`declare_user_function`)."""
+    return any(id(k) in _USER_FUNCTIONS for k in kernels)
+
+
 def _compile_failure(fn: Callable, exc: Exception) -> str:
     import linecache
     import re

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.kernel import announce_compile, bound, check_user_functions, is_cached, is_kernel
+from ..core.kernel import announce_compile, bound, check_user_functions, has_user_functions, is_cached, is_kernel
 from ..core.pcg64 import pcg64_state, quiet
 from . import integrators as I
 from . import mimo_loop as K
@@ -306,8 +306,9 @@ def _loop(
     if hit is not None:
         return hit
     fn, kw = _binding(plant, ctrl, ref, method, batch, consts)
-    if backend == "numba" and not is_cached(fn, kw):
-        check_user_functions((plant.deriv, plant.output))  # a second, not the loop's compile, to say why
+    users = (plant.deriv, plant.output)
+    if backend == "numba" and has_user_functions(users) and not is_cached(fn, kw):
+        check_user_functions(users)  # a second, not the loop's compile, to say why
     out = bound(fn, backend, **kw)
     if backend == "numba":
         announce_compile(fn, kw, f"the {'batch' if batch else 'simulation'} loop of {plant.name} under {ctrl.name}")

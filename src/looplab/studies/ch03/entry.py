@@ -18,7 +18,5 @@ class Ch03(Study):
         self.headless()
         from .study import reproduce
 
-        out, quick, backend = self.options(args)
-        # --quick runs interpreted whatever --backend says, as ch07's does: six 10 s runs take less
-        # than the loop's compile
-        return reproduce(out, quick=quick, backend=self.default_backend if quick else backend)
+        out, quick, backend = self.options(args)  # --backend, else the study's own (python)
+        return reproduce(out, quick=quick, backend=backend)
