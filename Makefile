@@ -34,7 +34,8 @@ TEST_JOBS ?= auto
 test: $(STAMP) node_modules/.installed
 	OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -n $(TEST_JOBS) --dist loadfile
 
-# ruff (lint and format) over the whole tree; mypy over all of src/looplab; the import layers
+# ruff (lint and format) over the whole tree; mypy over all of src/looplab (core and engine under
+# --strict's flags: pyproject's [[tool.mypy.overrides]]); the import layers
 # (tools/layers.py)
 MYPY_PATHS := src/looplab
 

@@ -62,5 +62,5 @@ def test_registered():
 
     R.load_studies()
     assert R.study("ch02").default_out == "results/ch02"
-    assert R.study("ch02").default_backend == "python"
+    assert R.study("ch02").default_backend == "auto"  # nothing to compile: "auto" runs it interpreted
     assert R.plant("rrr3").default_controller == "visual-pid"

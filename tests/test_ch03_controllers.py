@@ -99,16 +99,16 @@ def test_manoeuvre_signals():
     from looplab.plants.vehicle.manoeuvres import signal
 
     s = signal("step-steer")
-    # 180 deg clockwise (ISO: negative) at 50 km/h after the ramp, 0 before t = 1 s
-    assert s.shape == (1001, 2)
+    # 180 deg clockwise (ISO: negative) after the ramp, 0 before t = 1 s; at 50 km/h (the
+    # scenario's initial v_x)
+    assert s.shape == (1001, 1)
     assert s[-1, 0] == -math.pi and s[50, 0] == 0.0
-    assert np.all(s[:, 1] == 50 / 3.6)
     d = signal("dlc")
-    assert np.all(d[:, 1] == 80 / 3.6)
     assert abs(d[:, 0].sum()) < 1e-9 and d[:, 0].max() == pytest.approx(math.radians(40.0), rel=1e-3)
     pm = R.plant("vehicle")
     assert set(pm.scenarios()) == {"step-steer", "dlc"}
     sc = pm.scenario_named("dlc")
     assert (sc.Ts, sc.duration, sc.signal_dt) == (0.01, 10.0, 0.01)
+    assert sc.x0 == {"v_x": 80 / 3.6} and pm.scenario_named("step-steer").x0 == {"v_x": 50 / 3.6}
     with pytest.raises(ValueError, match="allowed step-steer, dlc"):
         signal("slalom")

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from looplab.plants.vehicle.model import NX, S_AY, S_DVX, S_PH, S_R, deriv, pack, vehicle_deriv
+from looplab.plants.vehicle.model import NX, S_AY, S_PH, S_R, S_VX, deriv, pack, vehicle_deriv
 from looplab.plants.vehicle.params import VehicleParams
 
 P = VehicleParams()
@@ -43,8 +43,9 @@ def _step(f, x, h):
 
 
 def _steady_turn(p, sw, v0, duration=6.0, h=0.01):
-    """The passive car after ``duration`` s of the constant steering-wheel angle ``sw``."""
-    prm, w, u = pack(p), np.array([sw, v0]), np.zeros(4)
+    """The passive car after ``duration`` s of the constant steering-wheel angle ``sw``, from
+    the speed ``v0`` (rolling freely: no drive torque)."""
+    prm, w, u = pack(p), np.array([sw]), np.zeros(4)
 
     def f(x):
         d = np.zeros(NX)
@@ -52,13 +53,16 @@ def _steady_turn(p, sw, v0, duration=6.0, h=0.01):
         return d
 
     x = np.zeros(NX)
+    x[S_VX] = v0
     for _ in range(int(round(duration / h))):
         x = _step(f, x, h)
     return x
 
 
 def test_straight_running_is_an_equilibrium():
-    d = deriv(P, np.zeros(NX), v0=50 / 3.6)
+    x = np.zeros(NX)
+    x[S_VX] = 50 / 3.6
+    d = deriv(P, x)
     d[22] -= 50 / 3.6  # X' = v
     assert np.max(np.abs(d)) < 1e-9
 
@@ -152,7 +156,7 @@ def test_steady_yaw_gain_is_the_bicycle_models():
     # Calspan closed form at the static loads; a small steer (10 deg at the wheel, 0.85 m/s^2)
     sw, v0 = math.radians(10.0), 50 / 3.6
     x = _steady_turn(P, sw, v0)
-    v = v0 + x[S_DVX]
+    v = x[S_VX]
     L = 2.38
     cf, cr = 2 * _calpha(920 * G * 1.04 / L / 2), 2 * _calpha(920 * G * 1.34 / L / 2)
     K = 920 / L * (1.04 / cf - 1.34 / cr)
@@ -177,7 +181,7 @@ def test_steady_turn_against_commonroad_single_track():
     fz = p.M * G / 4
     q.tire.p_dy1 = 1.0
     q.tire.p_ky1 = -_calpha(fz) / fz
-    v = v0 + x[S_DVX]
+    v = x[S_VX]
     x0 = [0.0, 0.0, sw / 18.0, v, 0.0, 0.0, 0.0]
     sol = solve_ivp(lambda t, s: vehicle_dynamics_st(s, [0.0, 0.0], q), (0, 6.0), x0, rtol=1e-9, atol=1e-12)
     r_st = sol.y[5, -1]

@@ -64,7 +64,7 @@ def test_measures_are_the_filtered_traces():
     t = np.arange(1001) * 0.01
     rng = np.random.default_rng(0)
     sig = {k: rng.normal(size=t.size) * 0.01 for k in ("phi", "phi_dot", "Z_s_ddot", "Z_s", "a_y", "r", "Y")}
-    sig["v0"], sig["dv_x"] = np.full(t.size, 10.0), np.zeros(t.size)
+    sig["v_x"] = np.full(t.size, 10.0)
     m = measures(t, sig)
     b, a = butter(5, 5.0 / 50.0)  # 5 Hz of the 50 Hz Nyquist
     assert m["roll_peak_deg"] == pytest.approx(np.degrees(np.max(np.abs(filtfilt(b, a, sig["phi"])))), rel=1e-12)

@@ -281,7 +281,7 @@ def test_registered_plants_run_the_chapter_loop():
     "change, msg",
     [
         (dict(case="C"), "case='C'"),
-        (dict(H1=(0.5, -1.0)), "h_1j must be > 0"),
+        (dict(H1=(0.5, -1.0)), r"H1=\(0.5, -1.0\): must be a finite number > 0"),
         (dict(H2=(0.0,)), "Case A"),
         (dict(case="B", H2=(0.5,)), "Case B"),
         (dict(case="B", H2=(0.0,), loop="solve"), "cb="),
@@ -289,7 +289,7 @@ def test_registered_plants_run_the_chapter_loop():
         (dict(Gamma_P1=(1.0, 2.0, 3.0, 1.0)), "symmetric"),
         (dict(gamma_I=0.0), "gamma_I"),
         (dict(Tf=-1.0), "Tf"),
-        (dict(H1=(1.0, 2.0, 3.0)), "need 1, 2"),
+        (dict(H1=(1.0, 2.0, 3.0)), "need 1 or 2"),
     ],
 )
 def test_bad_settings_are_one_line_errors(change, msg):

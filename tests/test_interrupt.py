@@ -100,3 +100,40 @@ def test_ctrl_c_of_a_sweep_while_its_compiled_batch_runs(tmp_path):
     assert err.strip().splitlines() == ["looplab: interrupted"], err
     assert out == ""
     assert _files(tmp_path) == []
+
+
+def _alive_with(marker: str) -> list[int]:
+    """Pids of the processes whose environment holds ``marker`` (Linux /proc)."""
+    pids = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/environ", "rb") as f:
+                if marker.encode() in f.read():
+                    pids.append(int(d))
+        except OSError:
+            continue
+    return pids
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc for the left-over processes")
+def test_ctrl_c_of_the_flagship_study_ends_its_reading_processes(tmp_path):
+    # `reproduce birotor` measures its reading families in two spawned processes (core/parallel.py);
+    # Ctrl-C must end them too, not leave two compiles running behind the shell's prompt
+    old = os.environ.get("LOOPLAB_JOBS")
+    os.environ["LOOPLAB_JOBS"] = "2"
+    try:
+        rc, dt, _out, err = _interrupt(["reproduce", "birotor", "--quick", "--out", "r"], tmp_path, 10.0)
+    finally:
+        if old is None:
+            os.environ.pop("LOOPLAB_JOBS")
+        else:
+            os.environ["LOOPLAB_JOBS"] = old
+    # 130, or the signal itself after the line where it lands inside a compile (the shell shows 130 for both)
+    assert rc in (130, -signal.SIGINT), err
+    assert dt < exit_within_s(), dt
+    assert err.strip().splitlines()[-1] == "looplab: interrupted"
+    assert not [ln for ln in err.splitlines() if "Traceback" in ln or "Exception ignored" in ln], err
+    time.sleep(1.0)
+    assert _alive_with(str(tmp_path / "empty-cache")) == []

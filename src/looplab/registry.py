@@ -48,6 +48,17 @@ _STUDIES: dict[str, Study] = {}
 _LOADED: set[str] = set()
 
 
+def _x0_value(name: str, value) -> float:
+    """An initial state's value: a finite number (text from the CLI too)."""
+    try:
+        v = float(value.strip() if isinstance(value, str) else value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r}: must be a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name}={value!r}: must be a finite number")
+    return v
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A run of a registered plant: every choice besides the plant's and the controller's
@@ -82,6 +93,9 @@ class Scenario:
         The signal's sample interval.
     jacobian_every : int
         Rosenbrock: inner steps on one Jacobian (see :class:`looplab.engine.system.Run`).
+    x0 : dict
+        Initial state: state name (as the plant declares it) -> value, over the plant's own
+        ``x0`` (:meth:`initial_state`); the CLI's ``--set scenario.x0.NAME=VALUE``.
     """
 
     Ts: float = 1.0
@@ -99,6 +113,28 @@ class Scenario:
     signal: Any = None
     signal_dt: float = 1.0
     jacobian_every: int = 1
+    x0: Mapping = field(default_factory=dict)
+
+    def __post_init__(self):
+        # the values' own check here, the names' where the plant is known (initial_state)
+        if not isinstance(self.x0, Mapping):
+            raise ValueError(f"x0={self.x0!r}: must be a mapping state name -> value")
+        object.__setattr__(self, "x0", {str(k): _x0_value(f"x0.{k}", v) for k, v in self.x0.items()})
+
+    def initial_state(self, plant: SystemPlant) -> SystemPlant:
+        """``plant`` starting from :attr:`x0` (its own ``x0`` where a state is not named)."""
+        if not self.x0:
+            return plant
+        unknown = [k for k in self.x0 if k not in plant.states]
+        if unknown:
+            raise ValueError(
+                f"x0.{unknown[0]}={self.x0[unknown[0]]!r}: no such state of plant {plant.name!r} "
+                f"(allowed: {', '.join(plant.states)})"
+            )
+        x = plant.x0.copy()
+        for k, v in self.x0.items():
+            x[plant.states.index(k)] = v
+        return replace(plant, x0=x)
 
     def run(self) -> Run:
         return Run(
@@ -197,7 +233,7 @@ class PlantModel:
         (the set points of ``scenario.reference`` as steps)."""
         from .engine.references import steps
 
-        plant = self.system(params)
+        plant = scenario.initial_state(self.system(params))
         ctrl = controller.build(cparams, plant, scenario.Ts)
         ref = steps(plant.outputs, scenario.reference)
         return plant, ctrl, ref, scenario.run(), scenario.sensors(), scenario.disturbance()
@@ -334,8 +370,10 @@ class Study:
     summary: ClassVar[str] = ""
     default_out: ClassVar[str] = ""
     #: the backend when ``--backend`` is not given: ``"numba"`` for a study of batches; a study of
-    #: a few dozen short single runs may say ``"python"`` (the same bits on one machine), so that
-    #: its first run does not wait minutes of compiles
+    #: a few dozen short single runs says ``"auto"`` (the same bits on one machine): interpreted
+    #: until a run has left its bindings compiled in the disk cache, compiled from then on
+    #: (:func:`looplab.engine.auto.begin_study`), so that its first run does not wait minutes of
+    #: compiles nor its later runs the interpreter
     default_backend: ClassVar[str] = "numba"
 
     def run(self, args) -> tuple[dict, str]:
@@ -343,11 +381,21 @@ class Study:
 
     def options(self, args):
         """``(out, quick, backend)`` of the command line: the output folder (``--out``, else
-        :attr:`default_out`) as a ``Path``, ``--quick``, and ``--backend`` (default :attr:`default_backend`)."""
+        :attr:`default_out`) as a ``Path``, ``--quick``, and ``--backend`` (default :attr:`default_backend`;
+        ``"auto"``, which ``looplab reproduce`` resolves before the run, as
+        :func:`looplab.engine.auto.study_choice` says: a library's call records nothing)."""
         from pathlib import Path
 
         out = Path(getattr(args, "out", None) or self.default_out)
-        return out, bool(getattr(args, "quick", False)), getattr(args, "backend", None) or self.default_backend
+        quick = bool(getattr(args, "quick", False))
+        backend = getattr(args, "backend", None) or self.default_backend
+        if backend == "auto":
+            import inspect
+
+            from .engine.auto import study_choice
+
+            backend = study_choice(self.name, quick, inspect.getfile(type(self)))
+        return out, quick, backend
 
     @staticmethod
     def headless() -> None:
@@ -506,8 +554,10 @@ def studies() -> dict:
 # -- settings by name -------------------------------------------------------------------
 #: the roles a setting may be qualified with: ``plant.b``, ``controller.kp``, ``scenario.Ts``
 OWNERS = ("plant", "controller", "scenario")
-#: Scenario fields that are data, not settings (set them on the Scenario)
-_NOT_SETTINGS = ("reference", "noise", "disturbances", "signal")
+#: Scenario fields that are data, not settings (set them on the Scenario; x0 by state name)
+_NOT_SETTINGS = ("reference", "noise", "disturbances", "signal", "x0")
+#: ``--set scenario.x0.NAME=VALUE``: the initial state by the plant's state name
+_X0_SET = "scenario.x0."
 
 
 def scenario_specs() -> dict:
@@ -638,7 +688,12 @@ def split_settings(
     table = settable(plant_model, ctrl_model, base)
     out: dict[str, dict] = {o: {} for o in OWNERS}
     given: dict[tuple, str] = {}
+    x0 = {}
     for name, value in settings.items():
+        if str(name).strip().startswith(_X0_SET):
+            state = str(name).strip()[len(_X0_SET) :]
+            x0[state] = _x0_value(f"--set {_X0_SET}{state}", value)
+            continue
         o, path = _resolve(str(name).strip(), table, plant_model, ctrl_model)
         if (o, path) in given:
             raise ValueError(f"--set {o}.{path}: given twice (as {given[(o, path)]} and {name}); give it once")
@@ -658,6 +713,12 @@ def split_settings(
     except ValueError as exc:
         raise _qualified(exc, "controller", ctrl_model.Params, bool(out["controller"])) from None
     s = replace(base, **out["scenario"])
+    if x0:  # the state names are the plant's: checked on it, before any work
+        s = replace(s, x0={**s.x0, **x0})
+        try:
+            s.initial_state(plant_model.system(p))
+        except ValueError as exc:
+            raise ValueError(f"--set scenario.{exc}") from None
     if out["scenario"]:  # the run's own checks (t_control < duration, ...) before any work too
         try:
             s.run()

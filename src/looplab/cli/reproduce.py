@@ -9,7 +9,7 @@ reports, with each target's claims score.
 
 from __future__ import annotations
 
-from ..engine.mimo import BACKENDS
+from ..engine.mimo import CHOICES
 from .options import nonneg_int, positive_int
 
 
@@ -57,7 +57,36 @@ def _reproduce(args):
 
     # bars over the study's batches at a terminal, the study's own lines above them
     with progress.label(f"reproduce {args.target}"), progress.lines_above_bars():
-        return study(args.target).run(args)
+        return _run_study(study(args.target), args)
+
+
+def _run_study(st, args) -> tuple[dict, str]:
+    """``st.run(args)``; under the backend ``"auto"`` (``--backend auto``, or the study's
+    default) on the backend that :func:`looplab.engine.auto.begin_study` picks, the loops of an
+    interpreted run recorded for the background compile at exit, and the payload's ``backend``
+    (what ran) and ``backend_requested`` saying so."""
+    import copy
+    import inspect
+
+    from ..engine import auto
+
+    requested = getattr(args, "backend", None) or st.default_backend
+    if requested != "auto":
+        return st.run(args)
+    quick = bool(getattr(args, "quick", False))
+    with auto.study_auto(st.name, quick, inspect.getfile(type(st))) as ran:
+        sub = copy.copy(args)
+        sub.backend = ran.backend
+        payload, text = st.run(sub)
+    if ran.backend == "numba":
+        why = "every loop this study binds is in the disk cache"
+    elif ran.bindings and auto.background_enabled():
+        loops = f"{ran.bindings} loops compile" if ran.bindings > 1 else "loop compiles"
+        why = f"interpreted; its {loops} in the background for the next run"
+    else:
+        why = "interpreted" + ("" if ran.bindings else ": it binds no compiled loop")
+    payload = {**payload, "backend": ran.backend, "backend_requested": requested}
+    return payload, f"{text}\nbackend: {ran.backend} (auto: {why})" if text else text
 
 
 #: the target that runs every registered study
@@ -92,7 +121,7 @@ def _run_one(st, name: str, args, out) -> dict:
     t0 = time.perf_counter()
     try:
         with progress.label(f"reproduce {name}"):
-            payload, _ = st.run(sub)
+            payload, _ = _run_study(st, sub)
         err = None
     except Exception as exc:  # one study's failure is a row of the index, not the end of the others
         payload, err = {}, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
@@ -215,10 +244,13 @@ def register(sub, common) -> None:
     )
     p.add_argument(
         "--backend",
-        choices=BACKENDS,
+        choices=CHOICES,
         default=None,
-        help="numba (compiled) or python; default: the study's own (numba, or python where a study's "
-        "first compiles would take longer than its runs)",
+        help="numba (compiled), python, or auto: compiled where a previous run of the study (and mode) "
+        "left every loop it binds in the disk cache, else interpreted while they compile in the "
+        "background for the next run (the same numbers; LOOPLAB_BACKGROUND_COMPILE=0: no background "
+        "compile); default: the study's own (numba, or auto where a study's first compiles would "
+        "take longer than its runs)",
     )
     p.add_argument(
         "--quick",

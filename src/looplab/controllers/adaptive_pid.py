@@ -47,6 +47,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.params import param, validate
 from ..engine.frame import F_R, F_RD, F_V, F_Y
 from ..engine.integrators import lu_apply, lu_factor
 from ..engine.lti_mimo import lti_matrices, lti_mimo_deriv
@@ -57,6 +58,7 @@ from ..registry import ControllerModel, register_controller
 P_M, P_TS, P_LOOP, P_TF = range(4)
 N_HEAD = 4
 LOOPS = ("delay", "solve")
+CASES = ("A", "B")
 GAINS = ("K_P1", "K_D1", "K_P2", "K_D2")
 
 
@@ -213,27 +215,32 @@ def adaptive_pid_step(s, p, frame, u):
     _gain_update(s, sKD2, p, oGD2, m, sv, ymd, ts)
 
 
-def _matrix(name: str, v, m: int, diag_ok: bool = True) -> np.ndarray:
-    """``v`` as an m x m matrix: a scalar (times I), m values (a diagonal) or m*m values."""
+def _matrix(name: str, v, m: int, diag_ok: bool = True, full_ok: bool = True) -> np.ndarray:
+    """``v`` as an m x m matrix: a scalar (times I), m values (a diagonal) or m*m values
+    (row major; ``full_ok=False``: a diagonal only, H1 and H2 of Eq. 20). The record checked
+    every entry (finite, its bounds); the count needs ``m``, known only here."""
     a = np.asarray(v, dtype=float).ravel()
     if a.size == 1:
-        M = float(a[0]) * np.eye(m)
-    elif a.size == m and diag_ok:
-        M = np.diag(a)
-    elif a.size == m * m:
-        M = a.reshape(m, m)
-    else:
-        raise ValueError(f"{name}={a.tolist()!r}: need 1, {m} (a diagonal) or {m * m} (row major) values")
-    if not np.isfinite(M).all():
-        raise ValueError(f"{name}={a.tolist()!r}: must be finite")
-    return M
+        return float(a[0]) * np.eye(m)
+    if a.size == m and diag_ok:
+        return np.diag(a)
+    if a.size == m * m and full_ok:
+        return a.reshape(m, m)
+    if not full_ok:
+        raise ValueError(f"{name}={a.tolist()!r}: need 1 or {m} values (the diagonal, Eq. 20)")
+    raise ValueError(f"{name}={a.tolist()!r}: need 1, {m} (a diagonal) or {m * m} (row major) values")
 
 
 @dataclass(frozen=True)
 class AdaptivePIDParams:
-    """Settings of the adaptive PID (Eqs. 5, 18-20); matrices as 1 value (times I), m values
-    (a diagonal) or m*m values (row major). Units: ``u`` per ``y`` unit (proportional),
-    per ``y`` unit and s (integral), times s (derivative); time in s.
+    """Settings of the adaptive PID (Eqs. 5, 18-20); the Gammas as 1 value (times I), m
+    values (a diagonal) or m*m values (row major), H1 and H2 as 1 or m diagonal values.
+    Units: ``u`` per ``y`` unit (proportional), per ``y`` unit and time unit (integral), times
+    the time unit (derivative).
+
+    Every entry is checked here, before any work (finite, its bound; the case's H2); the
+    counts, Gamma's definiteness and Case B's CB need the plant's ``m`` and are checked
+    when the controller is built (:func:`adaptive_pid`), still before the run.
 
     Attributes
     ----------
@@ -252,23 +259,34 @@ class AdaptivePIDParams:
     cb : tuple
         The plant's ``CB`` (m*m, row major) for ``loop="solve"``.
     Tf : float
-        Time constant of a first-order lag on the output rate, s (0: none).
+        Time constant of a first-order lag on the output rate, time unit (0: none).
     K0 : tuple
         Initial adaptive gains ``K_P1, K_D1, K_P2, K_D2`` (each m*m, concatenated); empty: 0.
     """
 
-    case: str = "A"
-    H1: tuple = (0.5,)
-    H2: tuple = (0.5,)
-    gamma_I: float = 1.0
-    Gamma_P1: tuple = (1.0,)
-    Gamma_D1: tuple = (1.0,)
-    Gamma_P2: tuple = (1.0,)
-    Gamma_D2: tuple = (1.0,)
-    loop: str = "delay"
-    cb: tuple = ()
-    Tf: float = 0.0
-    K0: tuple = ()
+    case: str = param("A", choices=CASES, doc="A: Theorem 1 (CB = 0, CAB > 0, H2 > 0); B: Corollary 1 (CB > 0, H2 = 0)")
+    H1: tuple = param((0.5,), gt=0, doc="diagonal h_1j of Eq. 20: 1 value (every j) or m")
+    H2: tuple = param((0.5,), ge=0, doc="diagonal h_2j of Eq. 20: 1 value or m; Case A > 0, Case B 0")
+    gamma_I: float = param(1.0, gt=0, doc="K_I0 = gamma_I H1, K_P0 = gamma_I H2 (Eq. 18)")
+    Gamma_P1: tuple = param((1.0,), doc="adaptation gain of K_P1: 1 (times I), m or m*m values; symmetric PSD")
+    Gamma_D1: tuple = param((1.0,), doc="adaptation gain of K_D1: 1 (times I), m or m*m values; symmetric PSD")
+    Gamma_P2: tuple = param((1.0,), doc="adaptation gain of K_P2: 1 (times I), m or m*m values; symmetric PSD")
+    Gamma_D2: tuple = param((1.0,), doc="adaptation gain of K_D2: 1 (times I), m or m*m values; symmetric PSD")
+    loop: str = param("delay", choices=LOOPS, doc="Case B's algebraic loop: solve (needs CB) or delay")
+    cb: tuple = param((), doc="CB for loop=solve, m*m row major; empty: read from a linear plant")
+    Tf: float = param(0.0, "time unit", ge=0, doc="first-order lag on the output rate (0: none)")
+    K0: tuple = param((), doc="initial K_P1, K_D1, K_P2, K_D2 (each m*m, concatenated); empty: 0")
+
+    def __post_init__(self):
+        validate(self)
+        # the case's H2 (Theorem 1, Corollary 1) and loop: no plant needed, so here
+        h2 = np.asarray(self.H2, dtype=float).ravel()  # a number or numbers: validate saw to it
+        if self.case == "A" and not (h2 > 0).all():
+            raise ValueError(f"H2={self.H2!r}: Case A (Theorem 1) needs every h_2j > 0")
+        if self.case == "B" and (h2 != 0).any():
+            raise ValueError(f"H2={self.H2!r}: Case B (Corollary 1) needs H2 = 0")
+        if self.loop == "solve" and self.case != "B":
+            raise ValueError("loop='solve': only Case B has the algebraic loop (CB = 0 in Case A)")
 
 
 def adaptive_pid(
@@ -280,29 +298,16 @@ def adaptive_pid(
     u_max: tuple | None = None,
 ) -> SystemController:
     """The engine controller of ``params`` for an m-input m-output plant at period ``Ts``
-    (every setting checked here, one line naming it). ``u_min``, ``u_max``: the plant's
+    (the record checked every entry; here what needs ``m``: the counts, Gamma's definiteness,
+    CB; one line naming the setting, before any run). ``u_min``, ``u_max``: the plant's
     command limits (the engine saturates at them; Case B's loop needs the applied command)."""
     if not (isinstance(m, (int, np.integer)) and m >= 1):
         raise ValueError(f"m={m!r}: need a whole number >= 1 of inputs (= outputs)")
     if not (isinstance(Ts, (int, float)) and math.isfinite(Ts) and Ts > 0):
         raise ValueError(f"Ts={Ts!r}: must be a finite number > 0 s")
-    if params.case not in ("A", "B"):
-        raise ValueError(f"case={params.case!r}: allowed A (CB = 0, CAB > 0), B (CB > 0)")
-    if params.loop not in LOOPS:
-        raise ValueError(f"loop={params.loop!r}: allowed {', '.join(LOOPS)}")
-    H1 = _matrix("H1", params.H1, m)
-    H2 = _matrix("H2", params.H2, m)
-    for nm, H in (("H1", H1), ("H2", H2)):
-        if np.abs(H - np.diag(np.diag(H))).max() > 0:
-            raise ValueError(f"{nm}: must be diagonal (Eq. 20)")
-    if not (np.diag(H1) > 0).all():
-        raise ValueError(f"H1={np.diag(H1).tolist()!r}: every h_1j must be > 0 (Eq. 20)")
-    if params.case == "A" and not (np.diag(H2) > 0).all():
-        raise ValueError(f"H2={np.diag(H2).tolist()!r}: Case A (Theorem 1) needs every h_2j > 0")
-    if params.case == "B" and np.abs(H2).max() > 0:
-        raise ValueError(f"H2={np.diag(H2).tolist()!r}: Case B (Corollary 1) needs H2 = 0")
-    if not (math.isfinite(params.gamma_I) and params.gamma_I > 0):
-        raise ValueError(f"gamma_I={params.gamma_I!r}: must be > 0")
+    # the record checked every entry, the case's H2 and the loop; here what needs m
+    H1 = _matrix("H1", params.H1, m, full_ok=False)
+    H2 = _matrix("H2", params.H2, m, full_ok=False)
     G = {}
     for nm in ("Gamma_P1", "Gamma_D1", "Gamma_P2", "Gamma_D2"):
         M = _matrix(nm, getattr(params, nm), m)
@@ -310,15 +315,11 @@ def adaptive_pid(
             raise ValueError(f"{nm}={M.ravel().tolist()!r}: must be symmetric positive (semi)definite")
         G[nm] = M
     if params.loop == "solve":
-        if params.case != "B":
-            raise ValueError("loop='solve': only Case B has the algebraic loop (CB = 0 in Case A)")
         if len(params.cb) != m * m:
             raise ValueError(f"cb={list(params.cb)!r}: loop='solve' needs the plant's CB, {m * m} values (row major)")
         CB = _matrix("cb", params.cb, m, diag_ok=False)
     else:
         CB = np.zeros((m, m))
-    if not (math.isfinite(params.Tf) and params.Tf >= 0):
-        raise ValueError(f"Tf={params.Tf!r}: must be >= 0 s")
     o = _offsets(m)
     p = np.zeros(o["np"])
     p[P_M], p[P_TS], p[P_LOOP], p[P_TF] = m, Ts, float(LOOPS.index(params.loop)), params.Tf
@@ -344,8 +345,8 @@ def adaptive_pid(
     s0 = np.zeros(o["ns"])
     if params.K0:
         k0 = np.asarray(params.K0, dtype=float).ravel()
-        if k0.size != 4 * mm or not np.isfinite(k0).all():
-            raise ValueError(f"K0: {k0.size} values, need {4 * mm} finite (K_P1, K_D1, K_P2, K_D2, each {m}x{m})")
+        if k0.size != 4 * mm:
+            raise ValueError(f"K0: {k0.size} values, need {4 * mm} (K_P1, K_D1, K_P2, K_D2, each {m}x{m})")
         s0[o["sKP1"] : o["sKP1"] + 4 * mm] = k0
     info = {
         "case": params.case,

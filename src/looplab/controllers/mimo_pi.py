@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController
 from ..registry import ControllerModel, register_controller
@@ -159,7 +160,11 @@ def constant_command(u: Sequence[float] | np.ndarray, ny: int, Ts: float, name: 
 
 @dataclass(frozen=True)
 class MimoPIParams:
-    """Settings of the registered ``mimo-pi`` (matrices as row tuples, inputs x outputs).
+    """Settings of the registered ``mimo-pi`` (matrices as row tuples, inputs x outputs, or
+    flat row major, as ``--set controller.kp=1,0,0,2`` gives them).
+
+    Every entry is checked here, before any work; the counts against the plant's inputs
+    and outputs when the controller is built, still before the run.
 
     Attributes
     ----------
@@ -173,21 +178,44 @@ class MimoPIParams:
         Anti-windup tracking times, time unit (one per input, or one for all; inf: none).
     """
 
-    kp: tuple = (0.0,)
-    ki: tuple = (0.0,)
-    u0: tuple = (0.0,)
-    tt: tuple = (math.inf,)
+    kp: tuple = param((0.0,), doc="proportional gain, inputs x outputs, rows or row major; 1 value: times I")
+    ki: tuple = param((0.0,), doc="integral gain per time unit, inputs x outputs; 1 value: times I")
+    u0: tuple = param((0.0,), doc="operating-point commands: one per input, or one for all")
+    # inf: no anti-windup, so not finite; NaN still fails the bound
+    tt: tuple = param(
+        (math.inf,),
+        "time unit",
+        gt=0,
+        finite=False,
+        what="a tracking time",
+        doc="anti-windup tracking times (inf: none)",
+    )
+
+    def __post_init__(self):
+        validate(self)
 
 
 def _matrix(name: str, v, nu: int, ny: int) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
+    try:
+        a = np.asarray(v, dtype=float)
+    except ValueError:  # ragged rows (the record checked every entry is a number)
+        raise ValueError(f"{name}={v!r}: rows of unequal length (need {nu} rows of {ny}, inputs x outputs)") from None
     if a.size == 1:
         if nu != ny:
             raise ValueError(f"{name}={v!r}: a single value needs a square plant ({nu} inputs, {ny} outputs)")
         return float(a.ravel()[0]) * np.eye(nu)
     if a.size != nu * ny:
         raise ValueError(f"{name}: {a.size} values for a {nu} x {ny} matrix (inputs x outputs)")
+    if a.ndim > 1 and a.shape != (nu, ny):  # rows given: the right count in the wrong shape is a slip
+        raise ValueError(f"{name}: {a.shape[0]} rows of {a.shape[1]} for a {nu} x {ny} matrix (inputs x outputs)")
     return a.reshape(nu, ny)
+
+
+def _per_input(name: str, v, nu: int) -> np.ndarray:
+    a = np.asarray(v, dtype=float).ravel()
+    if a.size not in (1, nu):
+        raise ValueError(f"{name}={v!r}: need 1 or {nu} values (one per input)")
+    return np.resize(a, nu)
 
 
 @register_controller
@@ -201,10 +229,10 @@ class MimoPIController(ControllerModel):
         g = MimoPI(
             _matrix("kp", params.kp, nu, ny),
             _matrix("ki", params.ki, nu, ny),
-            np.resize(np.asarray(params.u0, dtype=float), nu),
+            _per_input("u0", params.u0, nu),
             np.asarray(plant.u_min),
             np.asarray(plant.u_max),
-            np.resize(np.asarray(params.tt, dtype=float), nu),
+            _per_input("tt", params.tt, nu),
         )
         return mimo_pi(g, Ts, plant.outputs, plant.inputs, name=self.name)
 

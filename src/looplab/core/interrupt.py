@@ -21,6 +21,8 @@ import os
 import signal
 import sys
 import threading
+from collections.abc import Iterator
+from types import FrameType
 
 #: how long the process may take to unwind by itself after Ctrl-C before the watchdog ends it
 GRACE_S = 1.0
@@ -91,7 +93,7 @@ def consumed() -> None:
     _interrupted.clear()
 
 
-def _inside_compile(frame) -> bool:
+def _inside_compile(frame: FrameType | None) -> bool:
     while frame is not None:
         if any(p in frame.f_code.co_filename for p in _NO_RAISE):
             return True
@@ -99,7 +101,7 @@ def _inside_compile(frame) -> bool:
     return False
 
 
-def _handler(signum, frame) -> None:
+def _handler(signum: int, frame: FrameType | None) -> None:
     if _interrupted.is_set():  # a second Ctrl-C: leave now
         _leave()
     _interrupted.set()
@@ -110,7 +112,7 @@ def _handler(signum, frame) -> None:
 
 
 @contextlib.contextmanager
-def handling(message: str = "looplab: interrupted"):
+def handling(message: str = "looplab: interrupted") -> Iterator[None]:
     """Install the handler for the block (main thread only; elsewhere a no-op), then put the
     previous one back."""
     global _message

@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Container
+from typing import TypeAlias
+
+#: what :func:`to_jsonable` returns: the types ``json.dumps`` writes
+JSON: TypeAlias = bool | int | float | str | list["JSON"] | dict[str, "JSON"] | None
 
 
-def to_jsonable(obj, drop_keys=()):
+def to_jsonable(obj: object, drop_keys: Container[object] = ()) -> JSON:
     """``obj`` as plain JSON types: numpy arrays and scalars to lists and numbers, records
     with ``as_dict()`` to dicts, non-finite floats to ``null`` / ``"inf"`` / ``"-inf"``
     (JSON has no NaN), anything else to its ``str``. Dict keys in ``drop_keys`` are left out."""

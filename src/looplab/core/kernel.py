@@ -19,23 +19,50 @@ import inspect
 import os
 import sys
 import types
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, Literal, Protocol, SupportsIndex, TypeAlias, TypeVar, cast, overload
 
 import numpy as np
 
-_KERNELS: dict[int, types.FunctionType] = {}
-_TWINS: dict[int, object] = {}
-_GLOBALS: dict[int, dict] = {}
-_OPTIONS: dict[int, dict] = {}
+if TYPE_CHECKING:
+    from numba.core.dispatcher import Dispatcher
+    from typing_extensions import TypeIs
+
+#: a kernel: a plain Python function (its arguments and result are the kernel's own)
+KernelFn: TypeAlias = Callable[..., Any]
+_F = TypeVar("_F", bound=KernelFn)
 
 
-def prange(*args):
+class Bound(Protocol):
+    """What :func:`bound` returns: a function of the arguments left, marked with its binding
+    (on ``"numba"`` a numba dispatcher, which the overloads of :func:`bound` say)."""
+
+    _looplab_bound: tuple[KernelFn, dict[str, Binding]]
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any: ...
+
+
+#: a number :func:`bound` may fix as a compile-time constant (:func:`_is_const`)
+Const: TypeAlias = "bool | int | float | np.bool_ | np.integer[Any] | np.floating[Any]"
+#: what :func:`bound` may fix an argument to: a kernel, a bound function or a number
+Binding: TypeAlias = "KernelFn | Bound | Const"
+
+_KERNELS: dict[int, KernelFn] = {}
+_TWINS: dict[int, Dispatcher[KernelFn]] = {}
+_GLOBALS: dict[int, dict[str, Any]] = {}  # a copy of a module's globals: whatever a module holds
+_OPTIONS: dict[int, dict[str, Any]] = {}  # numba options as njit takes them (numba checks the values)
+
+
+def prange(*args: SupportsIndex) -> range:
     """``range`` when interpreted; ``numba.prange`` in a twin (iterations must be independent)."""
     return range(*args)
 
 
-def kernel(fn=None, **jit_options):
+@overload
+def kernel(fn: _F, **jit_options: Any) -> _F: ...
+@overload
+def kernel(fn: None = None, **jit_options: Any) -> Callable[[_F], _F]: ...
+def kernel(fn: _F | None = None, **jit_options: Any) -> _F | Callable[[_F], _F]:
     """Mark ``fn`` as a kernel: interpreted as written, compiled by :func:`compiled`.
 
     ``@kernel(parallel=True)`` records numba options for the twin (e.g. a batch kernel
@@ -48,11 +75,11 @@ def kernel(fn=None, **jit_options):
     return fn
 
 
-def is_kernel(fn) -> bool:
+def is_kernel(fn: object) -> bool:
     return id(fn) in _KERNELS
 
 
-def _code_bytes(code) -> bytes:
+def _code_bytes(code: types.CodeType) -> bytes:
     """A process-independent serialisation of a code object (marshal's is not: it
     depends on reference counts)."""
     parts = [
@@ -67,13 +94,13 @@ def _code_bytes(code) -> bytes:
     return b"\0".join(parts)
 
 
-def compiled(fn, **jit_options):
+def compiled(fn: _F, **jit_options: Any) -> Dispatcher[_F]:
     """Numba twin of kernel ``fn`` (one twin per kernel, built on first request)."""
     if id(fn) not in _KERNELS:
         raise TypeError(f"{getattr(fn, '__qualname__', fn)!r} is not a looplab kernel")
     twin = _TWINS.get(id(fn))
     if twin is not None:
-        return twin
+        return cast("Dispatcher[_F]", twin)  # the twin registered for fn is fn's own
     import numba
 
     # One globals copy per source module, shared by all of that module's twins.
@@ -85,7 +112,7 @@ def compiled(fn, **jit_options):
     for name, value in list(g.items()):
         if value is prange:
             g[name] = numba.prange
-    opts = {"error_model": "numpy"}
+    opts: dict[str, Any] = {"error_model": "numpy"}  # numba's options (numba checks the values)
     if os.environ.get("LOOPLAB_INLINE", "1") != "0":
         # Inline each twin into the twins that call it by name (numba IR inlining; the
         # arithmetic is unchanged, so results stay bit-identical). Measured on the
@@ -102,17 +129,19 @@ def compiled(fn, **jit_options):
     for name, value in list(g.items()):
         if isinstance(value, types.FunctionType) and id(value) in _KERNELS:
             g[name] = compiled(value)
-    return twin
+    return cast("Dispatcher[_F]", twin)  # the twin of fn's code: fn's arguments and result
 
 
 # -- statically bound kernels: what a new process loads from numba's on-disk cache ----------
 
-_BOUND: dict[tuple, object] = {}
+#: a binding's key (:func:`_key`): kernel id, backend, and each argument's kernel id or constant
+_Key: TypeAlias = tuple[int, str, tuple[tuple[str, "int | tuple[str, str, bool | int | float]"], ...]]
+_BOUND: dict[_Key, Bound] = {}
 with open(__file__, "rb") as _f:
     _MECHANISM = hashlib.sha256(_f.read()).digest()
 
 
-def _names(code) -> set[str]:
+def _names(code: types.CodeType) -> set[str]:
     out = set(code.co_names)
     for c in code.co_consts:
         if isinstance(c, types.CodeType):
@@ -120,7 +149,7 @@ def _names(code) -> set[str]:
     return out
 
 
-def _const_repr(v) -> str | None:
+def _const_repr(v: object) -> str | None:
     """A stable text of a module constant a twin may freeze, or None for other globals."""
     if isinstance(v, (bool, int, float, str, tuple, np.generic)):
         return repr(v)
@@ -129,10 +158,10 @@ def _const_repr(v) -> str | None:
     return None
 
 
-def closure(fns) -> list:
+def closure(fns: Iterable[KernelFn]) -> list[KernelFn]:
     """Every kernel that compiling ``fns`` compiles: the kernels themselves and, recursively,
     the kernels their code names as module globals; sorted by file and name."""
-    seen: dict[int, types.FunctionType] = {}
+    seen: dict[int, KernelFn] = {}
     todo = list(fns)
     while todo:
         f = todo.pop()
@@ -156,10 +185,11 @@ def _numba_version() -> str:
     except metadata.PackageNotFoundError:  # numba without its metadata (vendored)
         import numba
 
-        return numba.__version__
+        version: str = numba.__version__
+        return version
 
 
-def closure_digest(fns, extra: str = "") -> str:
+def closure_digest(fns: Iterable[KernelFn], extra: str = "") -> str:
     """Hash of what compiling ``fns`` depends on: the bytecode of every kernel in their
     :func:`closure`, the module constants those kernels read, their numba options, and
     the numba and Python versions, and this module's own text (how a binding is compiled:
@@ -197,16 +227,16 @@ def cache_root() -> str:
     )
 
 
-def _is_bound(k) -> bool:
+def _is_bound(k: object) -> TypeIs[Bound]:
     return getattr(k, "_looplab_bound", None) is not None
 
 
-def _is_const(v) -> bool:
+def _is_const(v: object) -> TypeIs[Const]:
     """Whether ``v`` is a number that :func:`bound` may fix as a compile-time constant."""
     return isinstance(v, (bool, int, float, np.bool_, np.integer, np.floating))
 
 
-def _const(v):
+def _const(v: Const) -> bool | int | float:
     """``v`` as the plain Python number numba freezes into the code."""
     if isinstance(v, (bool, np.bool_)):
         return bool(v)
@@ -215,16 +245,17 @@ def _const(v):
     return float(v)
 
 
-def _inlined(fn) -> bool:
+def _inlined(fn: KernelFn) -> bool:
     """Whether ``fn``'s twin is inlined into the twins that call it by name (see :func:`compiled`)."""
     inline = "always" if os.environ.get("LOOPLAB_INLINE", "1") != "0" else "never"
-    return _OPTIONS.get(id(fn), {}).get("inline", inline) == "always"
+    option: object = _OPTIONS.get(id(fn), {}).get("inline", inline)
+    return option == "always"
 
 
-def _describe(kernels: dict) -> str:
+def _describe(kernels: Mapping[str, Binding]) -> str:
     """A process-independent text of a binding: argument names and the kernels, nested."""
 
-    def one(k):
+    def one(k: Binding) -> str:
         if _is_const(k):
             return f"{type(_const(k)).__name__}:{_const(k)!r}"
         if _is_bound(k):
@@ -235,8 +266,8 @@ def _describe(kernels: dict) -> str:
     return ", ".join(f"{n}={one(k)}" for n, k in sorted(kernels.items()))
 
 
-def _roots(kernels: dict) -> list:
-    out = []
+def _roots(kernels: Mapping[str, Binding]) -> list[KernelFn]:
+    out: list[KernelFn] = []
     for k in kernels.values():
         if _is_const(k):
             continue
@@ -248,14 +279,16 @@ def _roots(kernels: dict) -> list:
     return out
 
 
-def _key(fn, backend, kernels: dict) -> tuple:
-    def one(k):
+def _key(fn: KernelFn, backend: str, kernels: Mapping[str, Binding]) -> _Key:
+    def one(k: Binding) -> int | tuple[str, str, bool | int | float]:
         return ("const", type(_const(k)).__name__, _const(k)) if _is_const(k) else id(k)
 
     return (id(fn), backend, tuple(sorted((n, one(k)) for n, k in kernels.items())))
 
 
-def _hand_offs(fn, names: set, consts: set | frozenset = frozenset()) -> dict:
+def _hand_offs(
+    fn: KernelFn, names: set[str], consts: set[str] | frozenset[str] = frozenset()
+) -> dict[str, dict[str, str]]:
     """Where ``fn`` hands its arguments ``names`` on: ``{callee: {callee argument: name}}``
     for every kernel that ``fn`` calls by name with some of them (read from its source).
 
@@ -267,7 +300,7 @@ def _hand_offs(fn, names: set, consts: set | frozenset = frozenset()) -> dict:
     import textwrap
 
     tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
-    out: dict[str, dict] = {}
+    out: dict[str, dict[str, str]] = {}
     for node in ast.walk(tree):
         if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)):
             continue
@@ -276,7 +309,7 @@ def _hand_offs(fn, names: set, consts: set | frozenset = frozenset()) -> dict:
         ]
         if not handed:
             continue
-        callee = fn.__globals__.get(node.func.id)
+        callee: Any = fn.__globals__.get(node.func.id)  # a module global; a kernel past the check below
         is_kernel = isinstance(callee, types.FunctionType) and id(callee) in _KERNELS
         if not is_kernel and node.func.id not in names and all(a.id in consts for a in handed):
             continue  # a constant handed to a builtin or a numpy function
@@ -303,7 +336,7 @@ class _NoSource(Exception):
     """No source file that compiles to the running code of a kernel."""
 
 
-def _specialised(fn, kernels: dict, values: dict):
+def _specialised(fn: KernelFn, kernels: Mapping[str, Binding], values: Mapping[str, object]) -> types.FunctionType:
     """``fn`` recompiled from its source without the arguments ``kernels``: they become
     module globals (``values``, the twins), next to the twins of every other kernel of its
     module. A kernel that ``fn`` hands some of them on to is left as it is when it is
@@ -335,7 +368,7 @@ def _specialised(fn, kernels: dict, values: dict):
     except OSError as exc:
         raise _NoSource(str(exc)) from None
 
-    def code_of(tree):
+    def code_of(tree: ast.Module) -> types.CodeType:
         for c in compile(tree, filename, "exec").co_consts:
             if (
                 isinstance(c, types.CodeType)
@@ -376,7 +409,7 @@ def _specialised(fn, kernels: dict, values: dict):
     return out
 
 
-def _adapter(fn, kernels: dict):
+def _adapter(fn: KernelFn, kernels: Mapping[str, Binding]) -> Dispatcher[KernelFn]:
     """An inlined stand-in for ``fn`` (same arguments) that drops ``kernels`` and calls
     ``bound(fn, "numba", **kernels)`` with the others."""
     import numba
@@ -387,12 +420,18 @@ def _adapter(fn, kernels: dict):
         f"def {fn.__name__}({', '.join(params)}):\n"
         f"    return TARGET({', '.join(p for p in params if p not in kernels)})\n"
     )
-    g = {"TARGET": target, "__name__": fn.__module__}
+    g: dict[str, Any] = {"TARGET": target, "__name__": fn.__module__}  # the exec'd module's namespace
     exec(compile(src, inspect.getfile(fn), "exec"), g)
     return numba.njit(inline="always", error_model="numpy")(g[fn.__name__])
 
 
-def bound(fn, backend: str, **kernels):
+@overload
+def bound(fn: KernelFn, backend: Literal["numba"], **kernels: Binding) -> Dispatcher[KernelFn]: ...
+@overload
+def bound(fn: KernelFn, backend: Literal["python"], **kernels: Binding) -> Bound: ...
+@overload
+def bound(fn: KernelFn, backend: str, **kernels: Binding) -> KernelFn: ...
+def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the overloads say which
     """``fn`` with its kernel-valued arguments ``kernels`` fixed: a function of the others.
 
     Why: numba keys a cached function that takes a jitted function as an argument by that
@@ -441,7 +480,7 @@ def bound(fn, backend: str, **kernels):
     if unknown:
         raise TypeError(f"{fn.__qualname__} has no argument {sorted(unknown)[0]!r}")
     # values on this backend: kernels as written or twins; bound ones rebound to the backend
-    values = {}
+    values: dict[str, object] = {}
     for n, k in kernels.items():
         if _is_const(k):
             values[n] = _const(k)
@@ -455,9 +494,9 @@ def bound(fn, backend: str, **kernels):
     wname = f"{fn.__name__}__bound"
     src = f"def {wname}({', '.join(free)}):\n    return FN({call})\n"
     if backend == "python":
-        g = {"FN": fn, "__name__": fn.__module__, **{f"K_{n}": v for n, v in values.items()}}
+        g: dict[str, Any] = {"FN": fn, "__name__": fn.__module__, **{f"K_{n}": v for n, v in values.items()}}
         exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
-        out = g[wname]
+        out = g[wname]  # (Any: the exec'd function here, a numba dispatcher below)
     else:
         import numba
 
@@ -494,7 +533,7 @@ COMPILE_NOTICE: Callable[[str], None] | None = None
 _NOTICED = [False]
 
 
-def announce_compile(fn, kernels: dict, what: str) -> None:
+def announce_compile(fn: KernelFn, kernels: Mapping[str, Binding], what: str) -> None:
     """Before the first call of ``bound(fn, "numba", **kernels)``: if it will compile rather
     than load from the disk cache, one line through :data:`COMPILE_NOTICE` (once per process:
     the compiles after it belong to the same wait)."""
@@ -508,7 +547,7 @@ def announce_compile(fn, kernels: dict, what: str) -> None:
 # -- a user's function, compiled alone before the loop that calls it --------------------------
 
 #: kernel id -> (the user's function, its argument kinds: "a" a float64 array, "f" a float64)
-_USER_FUNCTIONS: dict[int, tuple[Callable, str]] = {}
+_USER_FUNCTIONS: dict[int, tuple[Callable[..., Any], str]] = {}
 _USER_CHECKED: set[int] = set()
 
 
@@ -516,19 +555,19 @@ class KernelCompileError(ValueError):
     """A user's function that numba cannot compile (one line: function, file, line, why)."""
 
 
-def declare_user_function(k, fn: Callable, argkinds: str) -> None:
+def declare_user_function(k: KernelFn, fn: Callable[..., Any], argkinds: str) -> None:
     """Say that kernel ``k`` calls the user's ``fn`` with arguments of ``argkinds`` ("a": a
     float64 array, "f": a float64; e.g. ``"aaff"``), so that :func:`check_user_functions`
     can compile ``fn`` alone before a loop around it is compiled."""
     _USER_FUNCTIONS[id(k)] = (fn, argkinds)
 
 
-def has_user_functions(kernels) -> bool:
+def has_user_functions(kernels: Iterable[object]) -> bool:
     """Whether one of ``kernels`` calls a user's function (:func:`declare_user_function`)."""
     return any(id(k) in _USER_FUNCTIONS for k in kernels)
 
 
-def _compile_failure(fn: Callable, exc: Exception) -> str:
+def _compile_failure(fn: Callable[..., Any], exc: Exception) -> str:
     import linecache
     import re
 
@@ -557,7 +596,7 @@ def _compile_failure(fn: Callable, exc: Exception) -> str:
     )
 
 
-def check_user_functions(kernels) -> None:
+def check_user_functions(kernels: Iterable[object]) -> None:
     """Compile alone each user's function that one of ``kernels`` calls (declared by
     :func:`declare_user_function`), before the loop around them is compiled: a function numba
     cannot compile then fails in about a second with one line naming it, its file, line and
@@ -585,13 +624,13 @@ def check_user_functions(kernels) -> None:
         _USER_CHECKED.add(id(fn))
 
 
-def is_cached(fn, kernels: dict) -> bool:
+def is_cached(fn: KernelFn, kernels: Mapping[str, Binding]) -> bool:
     """Whether the disk cache holds a compiled ``bound(fn, "numba", **kernels)`` (numba's
     index file in its folder): then its first call loads rather than compiles."""
     # numba files it under a folder of its own
     return any(name.endswith(".nbi") for _, _, names in os.walk(cache_dir(fn, kernels)) for name in names)
 
 
-def cache_dir(fn, kernels: dict) -> str:
+def cache_dir(fn: KernelFn, kernels: Mapping[str, Binding]) -> str:
     """The on-disk cache folder of ``bound(fn, "numba", **kernels)``."""
     return os.path.join(cache_root(), closure_digest([fn, *_roots(kernels)], _describe(kernels)))

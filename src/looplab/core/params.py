@@ -43,7 +43,7 @@ class Spec:
     upper one, ``choices`` the words a text parameter takes; ``finite`` refuses NaN and inf
     (set False where inf means "no limit"); ``what`` names the quantity in the refusal ("a time
     constant must be > 0 min" rather than "must be a finite number > 0"). A tuple value is
-    checked element by element."""
+    checked element by element (a tuple of rows: every entry of every row)."""
 
     unit: str = ""
     gt: float | None = None
@@ -93,7 +93,7 @@ class Spec:
             bounds = self.bounds_text()
             return f"must be a finite number{' ' + bounds if bounds else ''}"
         many = isinstance(value, (tuple, list)) or type(value).__name__ == "ndarray"
-        vals = tuple(value.ravel() if hasattr(value, "ravel") else value) if many else (value,)
+        vals = _flat(value) if many else (value,)
         each = " (each value)" if many else ""
         bounds = self.bounds_text()
         finite = f"must be a finite number{' ' + bounds if bounds else ''}{each}"
@@ -113,6 +113,17 @@ class Spec:
                     return f"{self.what} must be {bounds}{' ' + self.unit if self.unit else ''}{each}"
                 return finite
         return None
+
+
+def _flat(value: Any) -> tuple[Any, ...]:
+    """The values of a tuple, list or array, rows of a matrix (a tuple of tuples) in turn:
+    each checked alone, so ``((1.0, 2.0), (3.0, nan))`` names the matrix, not a row."""
+    if hasattr(value, "ravel"):
+        return tuple(value.ravel())
+    out: list[Any] = []
+    for v in value:
+        out.extend(_flat(v) if isinstance(v, (tuple, list)) or hasattr(v, "ravel") else (v,))
+    return tuple(out)
 
 
 def _is_np_number(v: Any) -> bool:

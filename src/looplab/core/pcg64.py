@@ -21,13 +21,15 @@ on every wrapped scalar product, so callers run these under
 from __future__ import annotations
 
 import math
+from typing import Any, TypeAlias
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .kernel import kernel
 
 
-def _ziggurat_tables():
+def _ziggurat_tables() -> tuple[NDArray[np.float64], NDArray[np.uint64], NDArray[np.float64], float, float]:
     """numpy's ziggurat tables (its ziggurat_constants.h), as numba ships them for its own
     port of Generator.standard_normal; copied nowhere else. Read from numba's file without
     importing numba (0.25 s), so that the interpreted backend and the command line's start
@@ -35,12 +37,16 @@ def _ziggurat_tables():
     import importlib.util
     import os
 
-    spec = importlib.util.find_spec("numba")  # locates the package, imports nothing
+    # Any: the module's attributes are the tables, typed nowhere; the spec, origin and loader
+    # of a file-system package are always there (None only for namespace or built-in ones)
+    mod: Any
+    spec: Any = importlib.util.find_spec("numba")  # locates the package, imports nothing
     path = os.path.join(os.path.dirname(spec.origin), "np", "random", "_constants.py") if spec else None
     if path is None or not os.path.exists(path):
         from numba.np.random import _constants as mod
     else:
-        mod = importlib.util.module_from_spec(importlib.util.spec_from_file_location("_looplab_ziggurat", path))
+        file_spec: Any = importlib.util.spec_from_file_location("_looplab_ziggurat", path)
+        mod = importlib.util.module_from_spec(file_spec)
         mod.__spec__.loader.exec_module(mod)
     return mod.fi_double, mod.ki_double, mod.wi_double, mod.ziggurat_nor_inv_r, mod.ziggurat_nor_r
 
@@ -68,24 +74,28 @@ U64 = np.uint64(64)
 INV_2_53 = 1.0 / 9007199254740992.0
 
 
-def pcg64_state(seed) -> np.ndarray:
+#: a run's seed (``default_rng(seed)`` is its sensor-noise stream; None: fresh entropy)
+Seed: TypeAlias = int | np.integer[Any] | None
+
+
+def pcg64_state(seed: Seed | np.random.SeedSequence) -> NDArray[np.uint64]:
     """The 4-word state of numpy's ``PCG64(seed)`` (``seed`` as ``default_rng`` takes it)."""
     s = np.random.PCG64(seed).state["state"]
     m = (1 << 64) - 1
     return np.array([s["state"] >> 64, s["state"] & m, s["inc"] >> 64, s["inc"] & m], dtype=np.uint64)
 
 
-def quiet():
+def quiet() -> np.errstate:
     """Context for calling these kernels interpreted: numpy scalars warn where the
     modular arithmetic wraps, which is what it is meant to do."""
     return np.errstate(over="ignore")
 
 
 @kernel
-def next_uint64(st):
+def next_uint64(st: NDArray[np.uint64]) -> np.uint64:
     """Advance ``st`` one step and return the next 64-bit word (PCG64, XSL-RR output)."""
-    hi = st[0]
-    lo = st[1]
+    hi: np.uint64 = st[0]
+    lo: np.uint64 = st[1]
     # the high word of lo * MULT_LO, from 32-bit halves (no product here exceeds 2**64)
     a0 = lo & M32
     a1 = lo >> S32
@@ -95,8 +105,8 @@ def next_uint64(st):
     carry_mul = a1 * MULT_LO_1 + (u >> S32) + (v >> S32)
     plo = lo * MULT_LO
     phi = carry_mul + hi * MULT_LO + lo * MULT_HI
-    nlo = plo + st[3]
-    nhi = phi + st[2] + (ONE if nlo < plo else ZERO)
+    nlo: np.uint64 = plo + st[3]
+    nhi: np.uint64 = phi + st[2] + (ONE if nlo < plo else ZERO)
     st[0] = nhi
     st[1] = nlo
     x = nhi ^ nlo
@@ -105,13 +115,13 @@ def next_uint64(st):
 
 
 @kernel
-def next_double(st):
+def next_double(st: NDArray[np.uint64]) -> float:
     """The next uniform double in [0, 1) (53 bits), as numpy's ``random()``."""
     return float(next_uint64(st) >> U11) * INV_2_53
 
 
 @kernel
-def standard_normal(st):
+def standard_normal(st: NDArray[np.uint64]) -> float:
     """The next standard normal of the stream, as numpy's ``Generator.standard_normal``
     (ziggurat of 256 layers; numpy's ``random_standard_normal``, step for step)."""
     while True:
@@ -120,7 +130,7 @@ def standard_normal(st):
         r = r >> U8
         sign = r & ONE
         rabs = (r >> ONE) & M52
-        x = float(rabs) * wi_double[idx]
+        x: float = float(rabs) * wi_double[idx]
         if sign == ONE:
             x = -x
         if rabs < ki_double[idx]:

@@ -16,7 +16,11 @@ import contextlib
 import os
 import sys
 import threading
-from typing import Any
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from tqdm import tqdm  # no type stubs: Any to mypy
 
 _state: dict[str, Any] = {"on": False, "stream": None, "pid": None}
 _labels: list[str] = []
@@ -33,7 +37,7 @@ def _delay() -> float:
         return DELAY_S
 
 
-def enable(on: bool = True, stream=None) -> None:
+def enable(on: bool = True, stream: TextIO | None = None) -> None:
     """Turn the automatic bars on (the command line, for a person at a terminal) or off, in this
     process only (a forked worker draws none)."""
     _state["on"] = bool(on)
@@ -41,8 +45,9 @@ def enable(on: bool = True, stream=None) -> None:
     _state["pid"] = os.getpid()
 
 
-def _stream():
-    return _state["stream"] or sys.stderr
+def _stream() -> TextIO:
+    stream: TextIO | None = _state["stream"]
+    return stream or sys.stderr
 
 
 def enabled() -> bool:
@@ -56,7 +61,7 @@ def enabled() -> bool:
 
 
 @contextlib.contextmanager
-def label(text: str):
+def label(text: str) -> Iterator[None]:
     """Name the automatic bars opened inside the block."""
     _labels.append(text)
     try:
@@ -75,7 +80,7 @@ def _run_bar_open() -> bool:
         return False
 
 
-def bar(total: int, progress: bool | None = None, desc: str | None = None, unit: str = "run"):
+def bar(total: int, progress: bool | None = None, desc: str | None = None, unit: str = "run") -> tqdm | None:
     """A tqdm bar over ``total`` items, or None: ``progress`` True always a bar, False never,
     None where the command line turned bars on and no bar over runs is open (then it shows only
     after :data:`DELAY_S` and clears itself when done)."""
@@ -109,7 +114,7 @@ class _LineWriter:
     """A stand-in for stderr while a bar is open: each line goes through ``tqdm.write``, so that
     the messages of a study (printed to ``sys.stderr``) land above the bar, not inside it."""
 
-    def __init__(self, stream):
+    def __init__(self, stream: TextIO) -> None:
         self._stream, self._buf = stream, ""
 
     def write(self, s: str) -> int:
@@ -135,12 +140,12 @@ class _LineWriter:
     def fileno(self) -> int:
         return self._stream.fileno()
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:  # whatever the wrapped stream has
         return getattr(self._stream, name)
 
 
 @contextlib.contextmanager
-def lines_above_bars():
+def lines_above_bars() -> Iterator[None]:
     """While the block runs with bars on, lines written to ``sys.stderr`` are printed above the
     bars (tqdm's "redirecting writing"); a no-op where bars are off."""
     if not enabled():

@@ -42,8 +42,18 @@ stops a run at a fault (the run's status says which); a board latches the safe o
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeAlias
 
+from ..core.arrays import Rows, Vec
 from ..core.kernel import kernel
+
+# The kernels below carry their types as type comments, not annotations: the board programs
+# copy their source as it is (looplab.deploy.export), and there these names do not exist.
+#: the controller kernel ``ctrl(s, p, frame, u)``
+Ctrl: TypeAlias = Callable[[Vec, Vec, Rows, Vec], None]
+#: the reference kernel ``reference(s, p, t, active, frame)``
+Reference: TypeAlias = Callable[[Vec, Vec, float, bool, Rows], None]
 
 #: rows of the frame the controller reads, one column per output: the measurement, its
 #: rate, the reference and its first two derivatives
@@ -62,6 +72,7 @@ FAULT_NONE, FAULT_LIMIT, FAULT_COMMAND, FAULT_STOP = 0.0, 1.0, 2.0, 3.0
 
 @kernel
 def frame_reset(fs):
+    # type: (Vec) -> None
     """A frame that has seen no measurement and no fault."""
     fs[FS_KPREV] = -1.0
     fs[FS_FAULT] = FAULT_NONE
@@ -73,6 +84,7 @@ def frame_reset(fs):
 def controller_frame(
     ctrl, reference, cs, cp, rs, rp, fs, fr, ym, vx, vsrc, u, uc, k, ts, active, umin, umax, ylim, ny, nu
 ):
+    # type: (Ctrl, Reference, Vec, Vec, Vec, Vec, Vec, Rows, Vec, Vec, Vec, Vec, Vec, int, float, bool, Vec, Vec, Vec, int, int) -> float
     """The controller side of tick ``k`` for the measurements ``ym``; see the module.
 
     ``cs, cp``: the controller's state and parameters; ``rs, rp`` the reference's;
@@ -118,6 +130,7 @@ def controller_frame(
 
 @kernel
 def frame_skip(reference, rs, rp, fs, fr, k, ts, active):
+    # type: (Reference, Vec, Vec, Vec, Rows, int, float, bool) -> None
     """Tick ``k`` had no measurement (lost, or its deadline overrun): keep the reference on
     the tick grid. The reference is advanced as :func:`controller_frame` would have, with
     the last measurements standing in for the missing ones (row F_Y); the rate history is

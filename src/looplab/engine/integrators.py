@@ -18,9 +18,13 @@ tests compare them with scipy's ``solve_ivp`` and with exact solutions.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeAlias
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from ..core.arrays import F64, I64, Bools
 from ..core.kernel import kernel
 
 METHODS = ("euler", "rk4", "rosenbrock", "discrete")
@@ -29,9 +33,14 @@ M_EULER, M_RK4, M_ROS, M_DISCRETE = 0.0, 1.0, 2.0, 3.0
 # Rosenbrock ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999): L-stable, order 2
 ROS_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
+#: a plant's slope ``deriv(x, uc, w, p, dx)`` (of a discrete plant: its next state, into ``dx``)
+Deriv: TypeAlias = Callable[[F64, F64, F64, F64, F64], None]
+#: an integrator step of every lane, ``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv)``
+Integrator: TypeAlias = Callable[[Deriv, F64, F64, F64, F64, float, Bools, F64, F64, I64], None]
+
 
 @kernel
-def integrator_scratch(nl, nx, jevery):
+def integrator_scratch(nl: int, nx: int, jevery: int) -> tuple[F64, F64, I64]:
     """The arrays every integrator is handed, for ``nl`` lanes of ``nx`` states: ``ws`` the
     stages' scratch, ``jac`` and ``piv`` what the Rosenbrock method keeps between steps, with
     ``piv[l, nx]`` its Jacobian's reuse count ``jevery`` (``Run.jacobian_every``). Here, by the
@@ -41,7 +50,7 @@ def integrator_scratch(nl, nx, jevery):
 
 
 @kernel
-def integrator_scratch_grouped(nl, nx, jevery, groups):
+def integrator_scratch_grouped(nl: int, nx: int, jevery: int, groups: I64) -> tuple[F64, F64, I64]:
     """:func:`integrator_scratch` with the column groups of a plant's Jacobian pattern
     (:func:`jacobian_groups`; an empty array: none).
 
@@ -60,7 +69,7 @@ def integrator_scratch_grouped(nl, nx, jevery, groups):
     return ws, jac, piv
 
 
-def jacobian_groups(pattern) -> np.ndarray:
+def jacobian_groups(pattern: ArrayLike) -> I64:
     """Column groups of a Jacobian with the structural nonzero pattern ``pattern`` (nx, nx;
     ``pattern[i, j]``: ``f_i`` may depend on ``x_j``) for :func:`integrator_scratch_grouped`:
     columns that share no row, perturbed together, so that one slope gives each of them
@@ -86,10 +95,10 @@ def jacobian_groups(pattern) -> np.ndarray:
     return hit.copy()
 
 
-_GROUPS: dict[tuple, np.ndarray] = {}
+_GROUPS: dict[tuple[int, bytes], I64] = {}
 
 
-def _jacobian_groups(pat: np.ndarray) -> np.ndarray:
+def _jacobian_groups(pat: NDArray[np.bool_]) -> I64:
     nx = pat.shape[0]
     rows = [np.flatnonzero(pat[:, j]) for j in range(nx)]
     taken: list[np.ndarray] = []  # per group: the rows its columns fill
@@ -125,7 +134,9 @@ def _jacobian_groups(pat: np.ndarray) -> np.ndarray:
 
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
-def discrete_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+def discrete_lanes(
+    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+) -> None:
     """One sample of a discrete plant for every live lane: ``x <- deriv(x, ...)``."""
     k1 = ws[0]
     for l in range(x.shape[0]):
@@ -136,7 +147,9 @@ def discrete_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
 
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
-def euler_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+def euler_lanes(
+    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+) -> None:
     """Explicit Euler over ``dt`` for every live lane."""
     k1 = ws[0]
     for l in range(x.shape[0]):
@@ -147,7 +160,9 @@ def euler_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
 
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
-def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+def rk4_lanes(
+    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+) -> None:
     """Classical RK4 over ``dt`` for every live lane, stage by stage across the lanes (so
     that their independent slopes overlap). ``ws`` (6, lanes, nx): slopes and stage state.
 
@@ -201,7 +216,9 @@ def rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
 
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
-def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
+def rosenbrock_lanes(
+    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+) -> None:
     """One step of the L-stable Rosenbrock method ROS2 (Verwer, Spee, Blom and
     Hundsdorfer 1999, gamma = 1 + 1/sqrt 2) for every live lane, for stiff plants::
 
@@ -306,7 +323,7 @@ def rosenbrock_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv):
 
 
 @kernel
-def lu_factor(a, piv):
+def lu_factor(a: F64, piv: I64) -> None:
     """LU factors of ``a`` in place with partial pivoting; ``piv[k]`` the row swapped
     into row ``k`` (see :func:`lu_apply`).
 
@@ -340,7 +357,7 @@ def lu_factor(a, piv):
 
 
 @kernel
-def lu_apply(a, piv, b):
+def lu_apply(a: F64, piv: I64, b: F64) -> None:
     """Solve with the factors of :func:`lu_factor`: ``b`` becomes ``A^-1 b``."""
     n = b.shape[0]
     for k in range(n):
@@ -365,7 +382,7 @@ def lu_apply(a, piv, b):
 
 
 @kernel
-def _sparse_offsets(n):
+def _sparse_offsets(n: int) -> tuple[int, int, int, int, int, int]:
     """Where :func:`lu_factor_sparse` keeps the pattern in a ``piv`` row of ``(n + 2)**2``:
     after the pivots (``n``) and the two counters of :func:`rosenbrock_lanes`, L's column
     starts (``n + 1``), U's row starts (``n + 1``), L's row indices and U's column indices
@@ -379,7 +396,7 @@ def _sparse_offsets(n):
 
 
 @kernel
-def lu_factor_sparse(a, piv):
+def lu_factor_sparse(a: F64, piv: I64) -> None:
     """:func:`lu_factor` on the nonzeros: the same factors, bit for bit, and their pattern.
 
     ``a`` (n, n) dense; ``piv`` a row of at least ``(n + 2)**2`` (layout:
@@ -402,7 +419,7 @@ def lu_factor_sparse(a, piv):
 
 
 @kernel
-def lu_factor_sparse_from(a, piv, k0, cl, cu):
+def lu_factor_sparse_from(a: F64, piv: I64, k0: int, cl: int, cu: int) -> None:
     """Steps ``k0 ..`` of :func:`lu_factor_sparse`, the steps before them done (``cl``, ``cu``
     the nonzeros of L and U listed so far), and the mapping of L's rows at the end: each
     column ``k`` scanned for its nonzeros and its pivot, each pivot row for U's row."""
@@ -462,7 +479,7 @@ def lu_factor_sparse_from(a, piv, k0, cl, cu):
 
 
 @kernel
-def lu_factor_symbolic(a, piv, sym, o):
+def lu_factor_symbolic(a: F64, piv: I64, sym: I64, o: int) -> None:
     """:func:`lu_factor_sparse` of a matrix whose nonzeros lie in a known pattern, on the
     structure of that pattern's factors without pivoting (``sym[o:]``, from
     :func:`jacobian_groups`: L's rows per column, U's columns per row, fill-in included):
@@ -516,7 +533,7 @@ def lu_factor_symbolic(a, piv, sym, o):
 
 
 @kernel
-def lu_apply_sparse(a, piv, b):
+def lu_apply_sparse(a: F64, piv: I64, b: F64) -> None:
     """:func:`lu_apply` on the pattern of :func:`lu_factor_sparse`: the same terms in the
     same order, less the zero ones, so the same bits. L is applied column by column (each
     ``b[i]`` still receives its terms in increasing ``k``), U row by row."""

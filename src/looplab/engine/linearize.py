@@ -20,15 +20,25 @@ transfer functions of LTI plants and the analytic derivative of the birotor's cu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..core.arrays import F64
 from .frame import F_R, F_V, F_Y, N_FRAME
 from .system import SystemController, SystemPlant
 
+if TYPE_CHECKING:
+    import control  # python-control has no type stubs: its systems are Any to mypy
 
-def disturbance_values(plant: SystemPlant, w0=None) -> np.ndarray:
+#: disturbance values as :func:`disturbance_values` takes them: by name, in order, or None (zeros)
+W0: TypeAlias = "dict[str, float] | ArrayLike | None"
+
+
+def disturbance_values(plant: SystemPlant, w0: W0 = None) -> F64:
     """The plant's disturbance inputs at their operating values, as the kernel takes them.
 
     ``w0``: None (all zero), a dict by disturbance name (names not given are zero) or a
@@ -59,7 +69,7 @@ def disturbance_values(plant: SystemPlant, w0=None) -> np.ndarray:
     return w
 
 
-def _f(plant: SystemPlant, x, uc, w=None):
+def _f(plant: SystemPlant, x: ArrayLike, uc: ArrayLike, w: ArrayLike | None = None) -> F64:
     """The plant's derivative (continuous) or next state (discrete) at ``x``, channel commands
     ``uc`` and disturbance values ``w`` (the kernel's vector; None: zeros)."""
     dx = np.zeros(plant.nx)
@@ -68,24 +78,24 @@ def _f(plant: SystemPlant, x, uc, w=None):
     return dx
 
 
-def _g(plant: SystemPlant, x, uc):
+def _g(plant: SystemPlant, x: ArrayLike, uc: ArrayLike) -> F64:
     y = np.zeros(len(plant.outputs))
     plant.output(np.asarray(x, float), _with_rates(plant, uc), plant.params, y)
     return y
 
 
-def _with_rates(plant: SystemPlant, uc):
+def _with_rates(plant: SystemPlant, uc: ArrayLike) -> np.ndarray:
     """The kernels' ``uc``: the channels, then (``input_rates``) their rates, 0 at an
     operating point."""
     uc = np.asarray(uc, float)
     return np.concatenate([uc, np.zeros(len(uc))]) if plant.input_rates else uc
 
 
-def _channels(plant: SystemPlant, u):
+def _channels(plant: SystemPlant, u: Sequence[float] | np.ndarray) -> F64:
     return np.array([u[j] for j, _ in plant.channels], dtype=float)
 
 
-def _jac(fun, z, h_rel=1e-6):
+def _jac(fun: Callable[[F64], ArrayLike], z: ArrayLike, h_rel: float = 1e-6) -> F64:
     """Central-difference Jacobian of ``fun`` at ``z``."""
     z = np.asarray(z, dtype=float)
     f0 = np.asarray(fun(z))
@@ -99,7 +109,7 @@ def _jac(fun, z, h_rel=1e-6):
     return J
 
 
-def prune(A, B, C, tol: float = 0.0, discrete: bool = False) -> np.ndarray:
+def prune(A: np.ndarray, B: np.ndarray, C: np.ndarray, tol: float = 0.0, discrete: bool = False) -> np.ndarray:
     """Indices of the states to keep: a state whose deviation never moves (its row of A and B
     zero; discrete: A's row the unit row, B's zero) or that nothing reads (its column of A,
     besides itself, and of C zero) is dropped, repeatedly. Exact for the input-output map (a
@@ -120,7 +130,13 @@ def prune(A, B, C, tol: float = 0.0, discrete: bool = False) -> np.ndarray:
     return np.array(keep, dtype=int)
 
 
-def operating_point(plant: SystemPlant, at: dict | None = None, x_guess=None, u_guess=None, w0=None) -> tuple:
+def operating_point(
+    plant: SystemPlant,
+    at: dict[str, float] | None = None,
+    x_guess: ArrayLike | None = None,
+    u_guess: ArrayLike | None = None,
+    w0: W0 = None,
+) -> tuple[F64, F64]:
     """An equilibrium ``(x0, u0)`` of ``plant`` with the named outputs and inputs at the
     values of ``at`` (``{"alpha": 10.0}``, ``{"R": 0.1}``); names not given are free.
 
@@ -150,13 +166,13 @@ def operating_point(plant: SystemPlant, at: dict | None = None, x_guess=None, u_
     ys = [(i, float(at[n])) for i, n in enumerate(plant.outputs) if n in at]
     discrete = plant.kind == "discrete"
 
-    def unpack(z):
+    def unpack(z: F64) -> tuple[F64, F64]:
         x = z[:nx]
         u = u0.copy()
         u[free_u] = z[nx:]
         return x, u
 
-    def res(z):
+    def res(z: F64) -> F64:
         x, u = unpack(z)
         uc = _channels(plant, u)
         dx = _f(plant, x, uc, w)
@@ -167,7 +183,7 @@ def operating_point(plant: SystemPlant, at: dict | None = None, x_guess=None, u_
 
     z0 = np.concatenate([x0, u0[free_u]])
 
-    def solve(**scaling):
+    def solve(**scaling: Any) -> tuple[Any, bool]:  # (scipy's OptimizeResult, found)
         sol = least_squares(res, z0, xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000, **scaling)
         scale = max(1.0, float(np.max(np.abs(sol.x))))
         return sol, np.max(np.abs(res(sol.x)), initial=0.0) <= 1e-8 * scale
@@ -205,15 +221,15 @@ class LinearPlant:
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
-    src: tuple
-    delay: tuple
-    output_delay: tuple
+    src: tuple[int, ...]
+    delay: tuple[float, ...]
+    output_delay: tuple[float, ...]
     x0: np.ndarray
     u0: np.ndarray
     y0: np.ndarray
-    inputs: tuple
-    outputs: tuple
-    states: tuple
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    states: tuple[str, ...]
     dt: float = 0.0  # 0: continuous; else the discrete plant's sample time
     w0: np.ndarray | None = None  # the disturbance inputs' operating values (None: zeros)
 
@@ -224,7 +240,7 @@ class LinearPlant:
             S[c, j] = 1.0
         return S
 
-    def _named(self, sys, name: str):
+    def _named(self, sys: control.StateSpace, name: str) -> control.StateSpace:
         import control
 
         return control.ss(
@@ -232,7 +248,7 @@ class LinearPlant:
         )
 
     @property
-    def ss(self):
+    def ss(self) -> control.StateSpace:
         """The plant with its dead times dropped, as a python-control ``StateSpace`` of the
         plant's shape and signal names (inputs, outputs; the states named as the plant's).
         For the dead times: :meth:`frd` (exact) or :meth:`pade` (rational, named as such)."""
@@ -250,7 +266,7 @@ class LinearPlant:
             name="plant, dead times dropped",
         )
 
-    def frd(self, w=None):
+    def frd(self, w: ArrayLike | None = None) -> control.FrequencyResponseData:
         """The plant's frequency response with its dead times exact, as a python-control
         ``FrequencyResponseData`` with the plant's signal names (``w`` in rad per time unit;
         default 500 points over four decades around the plant's poles and dead times), which
@@ -273,7 +289,7 @@ class LinearPlant:
         top = math.pi / self.dt if self.dt else 100.0 * hi
         return np.logspace(math.log10(lo / 100.0), math.log10(top), 500)
 
-    def pade(self, order: int = 5):
+    def pade(self, order: int = 5) -> control.StateSpace:
         """The plant with each dead time replaced by its Padé approximant of ``order``
         (python-control's ``pade``): a continuous ``StateSpace`` with the plant's signal names.
         An approximation, named as such; :meth:`frd` keeps the dead times exact."""
@@ -284,7 +300,7 @@ class LinearPlant:
         if not (isinstance(order, int) and order >= 1):
             raise ValueError(f"order={order!r}: a whole number >= 1")
 
-        def delays(ds):
+        def delays(ds: Sequence[float]) -> control.StateSpace:
             blocks = []
             for d in ds:
                 if d > 0:
@@ -298,13 +314,13 @@ class LinearPlant:
         sys = control.series(sel, delays(self.delay), self.channel_ss(), delays(self.output_delay))
         return self._named(sys, f"plant, dead times as Pade order {order}")
 
-    def channel_ss(self):
+    def channel_ss(self) -> control.StateSpace:
         """The delay-free part, channels to outputs, as a python-control ``StateSpace``."""
         import control
 
         return control.ss(self.A, self.B, self.C, self.D, self.dt if self.dt else 0)
 
-    def frequency_response(self, w) -> np.ndarray:
+    def frequency_response(self, w: ArrayLike) -> np.ndarray:
         """``G(jw)`` (len(w), ny, nu), each channel's dead time and each output's as the exact
         factor ``exp(-j w d)``; ``w`` in rad per time unit."""
         w = np.atleast_1d(np.asarray(w, dtype=float))
@@ -322,7 +338,7 @@ class LinearPlant:
             out[k] = np.exp(-1j * wk * np.asarray(self.output_delay))[:, None] * (Gc @ S)
         return out
 
-    def discretize(self, Ts: float):
+    def discretize(self, Ts: float) -> control.StateSpace:
         """The exact sampled plant from the held commands ``u_k`` to ``y_k = y(k Ts)``: a
         discrete python-control ``StateSpace`` (states: the plant's, then the commands held
         in the dead times, then the output delays). Dead times need not be whole periods."""
@@ -337,7 +353,7 @@ class LinearPlant:
         nx, nc = self.B.shape
         ny, nu = len(self.outputs), len(self.inputs)
 
-        def blocks(tau):
+        def blocks(tau: float) -> tuple[F64, F64]:
             # Phi(tau) = e^{A tau}, Gam(tau) = int_0^tau e^{A s} ds B  (one matrix exponential)
             M = np.zeros((nx + nc, nx + nc))
             M[:nx, :nx] = self.A
@@ -362,7 +378,7 @@ class LinearPlant:
         Bd = np.zeros((nz, nu))
         Ad[:nx, :nx] = Phi
 
-        def add_input(row_block, j, lag, mat):
+        def add_input(row_block: slice, j: int, lag: int, mat: F64) -> None:
             """Add ``mat`` times u_{k-lag} of input j into the rows ``row_block``."""
             if lag == 0:
                 Bd[row_block, j] += mat
@@ -410,7 +426,12 @@ class LinearPlant:
 
 
 def linearize_plant(
-    plant: SystemPlant, x0=None, u0=None, at: dict | None = None, prune_states: bool = True, w0=None
+    plant: SystemPlant,
+    x0: ArrayLike | None = None,
+    u0: ArrayLike | None = None,
+    at: dict[str, float] | None = None,
+    prune_states: bool = True,
+    w0: W0 = None,
 ) -> LinearPlant:
     """:class:`LinearPlant` of ``plant`` around ``(x0, u0)`` (given, or the equilibrium
     :func:`operating_point` finds for ``at``) with the disturbance inputs at ``w0`` (by name
@@ -451,8 +472,13 @@ def linearize_plant(
 
 
 def linearize_controller(
-    ctrl: SystemController, y0, r0=None, warmup: int = 3, nu: int | None = None, with_reference: bool = False
-):
+    ctrl: SystemController,
+    y0: ArrayLike,
+    r0: ArrayLike | None = None,
+    warmup: int = 3,
+    nu: int | None = None,
+    with_reference: bool = False,
+) -> control.StateSpace:
     """The controller's step around measurements ``y0`` and references ``r0`` (default
     ``y0``; their rates 0) as a discrete python-control ``StateSpace`` from the measurements
     to the commands: ``du = K(z) dy`` (its states: the controller's, then the previous
@@ -474,7 +500,7 @@ def linearize_controller(
     nu = _n_commands(ctrl, s, frame) if nu is None else nu
     ns = len(s)
 
-    def step(z, v):
+    def step(z: F64, v: F64) -> tuple[F64, F64]:
         """(next state, command) of augmented state z = [s, y_prev] and input v = [y, r]."""
         y, r = v[:ny], v[ny:]
         ss = z[:ns].copy()
@@ -499,7 +525,7 @@ def linearize_controller(
     return control.ss(Ja[np.ix_(k, k)], Jb[k], Jc[:, k], Jd, Ts)
 
 
-def _n_commands(ctrl: SystemController, s, frame) -> int:
+def _n_commands(ctrl: SystemController, s: F64, frame: F64) -> int:
     """How many commands the step writes (the controller does not say): the highest index
     it writes in a probe buffer filled with NaN, plus one."""
     probe = np.full(64, np.nan)

@@ -27,7 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike
 
+from ..core.arrays import F64
 from ..core.kernel import kernel
 
 # packed layout: [nx, nw, A (row-major), b, G (row-major), c]
@@ -36,7 +38,7 @@ P_HEAD = 2
 
 
 @kernel
-def lti_deriv(x, u, du, w, p, dx):
+def lti_deriv(x: F64, u: float, du: float, w: F64, p: F64, dx: F64) -> None:
     """dx = A x + b u + G w, read from the packed vector ``p``; ``du`` is unused."""
     n = int(p[P_NX])
     nw = int(p[P_NW])
@@ -54,7 +56,7 @@ def lti_deriv(x, u, du, w, p, dx):
 
 
 @kernel
-def lti_output(x, p):
+def lti_output(x: F64, p: F64) -> float:
     """y = c' x."""
     n = int(p[P_NX])
     nw = int(p[P_NW])
@@ -85,9 +87,9 @@ class LTIPlant:
     b: np.ndarray
     G: np.ndarray
     c: np.ndarray
-    state_names: tuple = ()
+    state_names: tuple[str, ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         A = np.atleast_2d(np.asarray(self.A, dtype=float))
         n = A.shape[0]
         if A.shape != (n, n):
@@ -95,6 +97,7 @@ class LTIPlant:
         b = np.asarray(self.b, dtype=float).reshape(-1)
         c = np.asarray(self.c, dtype=float).reshape(-1)
         G = np.asarray(self.G, dtype=float).reshape(n, -1) if np.size(self.G) else np.zeros((n, 0))
+        v: np.ndarray  # a 1-D array here, any of the four below
         for name, v, want in (("b", b, n), ("c", c, n)):
             if v.shape[0] != want:
                 raise ValueError(f"{name}: need {want} entries (the state size), got {v.shape[0]}")
@@ -110,18 +113,20 @@ class LTIPlant:
 
     @property
     def nx(self) -> int:
-        return self.A.shape[0]
+        n: int = self.A.shape[0]
+        return n
 
     @property
     def nw(self) -> int:
-        return self.G.shape[1]
+        n: int = self.G.shape[1]
+        return n
 
     def pack(self) -> np.ndarray:
         """The parameter vector read by :func:`lti_deriv` and :func:`lti_output`."""
         return pack(self.A, self.b, self.G, self.c)
 
 
-def pack(A, b, G, c) -> np.ndarray:
+def pack(A: ArrayLike, b: ArrayLike, G: ArrayLike, c: ArrayLike) -> np.ndarray:
     """Pack ``A, b, G, c`` into the kernels' parameter vector."""
     A = np.atleast_2d(np.asarray(A, dtype=float))
     n = A.shape[0]
@@ -137,7 +142,7 @@ def pack(A, b, G, c) -> np.ndarray:
     )
 
 
-def discretize(A, b, G, h: float):
+def discretize(A: ArrayLike, b: ArrayLike, G: ArrayLike, h: float) -> tuple[F64, F64, F64]:
     """Exact sampled-data model over a period ``h`` with a zero-order-held input.
 
     Returns ``F = e^{Ah}``, ``g = int_0^h e^{As} b ds`` and
@@ -165,7 +170,7 @@ def discretize(A, b, G, h: float):
     return F, g, 0.5 * (W + W.T)
 
 
-def period_quadratic(A, b, G, M, h: float):
+def period_quadratic(A: ArrayLike, b: ArrayLike, G: ArrayLike, M: ArrayLike, h: float) -> tuple[F64, float]:
     """Period averages of a quadratic form ``x(t)' M x(t)`` of the continuous state.
 
     With ``x(ih + t) = F(t) x_i + g(t) u_i + w(t)`` (ZOH input), returns ``Q`` of size
@@ -212,7 +217,7 @@ def period_quadratic(A, b, G, M, h: float):
     return 0.5 * (Q + Q.T), qw
 
 
-def zoh_noise_covariance(A, G, h: float, nsub: int):
+def zoh_noise_covariance(A: ArrayLike, G: ArrayLike, h: float, nsub: int) -> F64:
     """State-increment covariance over ``h`` when unit white noise is approximated, as in
     a simulation, by independent samples of variance ``1/dt`` held over each of the
     ``nsub`` inner steps ``dt = h/nsub``.

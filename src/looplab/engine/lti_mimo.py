@@ -10,7 +10,9 @@ python-control systems and re-exports these.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..core.arrays import F64
 from ..core.kernel import kernel
 from .system import SystemPlant
 
@@ -20,7 +22,7 @@ N_HEAD = 4
 
 
 @kernel
-def lti_mimo_deriv(x, uc, w, p, dx):
+def lti_mimo_deriv(x: F64, uc: F64, w: F64, p: F64, dx: F64) -> None:
     """``dx = A x + B uc + G w`` (for a discrete plant: the next state)."""
     nx = int(p[H_NX])
     nc = int(p[H_NC])
@@ -40,7 +42,7 @@ def lti_mimo_deriv(x, uc, w, p, dx):
 
 
 @kernel
-def lti_mimo_output(x, uc, p, y):
+def lti_mimo_output(x: F64, uc: F64, p: F64, y: F64) -> None:
     """``y = C x + D uc``."""
     nx = int(p[H_NX])
     nc = int(p[H_NC])
@@ -57,7 +59,7 @@ def lti_mimo_output(x, uc, p, y):
         y[i] = acc
 
 
-def pack_lti(A, B, G, C, D) -> np.ndarray:
+def pack_lti(A: ArrayLike, B: ArrayLike, G: ArrayLike | None, C: ArrayLike, D: ArrayLike) -> np.ndarray:
     A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C, D))
     nx = A.shape[0]
     G = np.zeros((nx, 0)) if G is None else np.asarray(G, dtype=float).reshape(nx, -1)
@@ -65,7 +67,7 @@ def pack_lti(A, B, G, C, D) -> np.ndarray:
     return np.concatenate([head, A.ravel(), B.ravel(), G.ravel(), C.ravel(), D.ravel()])
 
 
-def lti_matrices(plant: SystemPlant):
+def lti_matrices(plant: SystemPlant) -> tuple[np.ndarray, ...]:
     """(A, B, G, C, D) of a plant built by :func:`from_lti` (inputs = its channels)."""
     p = plant.params
     nx, nc, nw, ny = (int(v) for v in p[:N_HEAD])

@@ -12,17 +12,31 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeAlias, TypedDict, cast
 
 import numpy as np
 
-from ..core.kernel import announce_compile, bound, check_user_functions, has_user_functions, is_cached, is_kernel
-from ..core.pcg64 import pcg64_state, quiet
+from ..core.arrays import F64, U64
+from ..core.kernel import (
+    Binding,
+    KernelFn,
+    announce_compile,
+    bound,
+    check_user_functions,
+    has_user_functions,
+    is_cached,
+    is_kernel,
+)
+from ..core.pcg64 import Seed, pcg64_state, quiet
 from . import integrators as I
 from . import mimo_loop as K
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
+
+if TYPE_CHECKING:
+    import pandas as pd  # no type stubs here: its DataFrame is Any to mypy
+    from matplotlib.figure import Figure
 
 BACKENDS = ("python", "numba")
 #: what a single run may ask for: a backend, or "auto" (:mod:`looplab.engine.auto`: compiled
@@ -40,13 +54,13 @@ INTEGRATORS = {
 LANES = 8
 
 
-def process_seed(seed):
+def process_seed(seed: Seed) -> np.random.SeedSequence:
     """The seed of a run's process-noise stream: the first child of ``SeedSequence(seed)``
     (the sensor stream is ``default_rng(seed)`` itself)."""
     return np.random.SeedSequence(seed).spawn(1)[0]
 
 
-def _process_stream(seed, wq: np.ndarray) -> np.ndarray:
+def _process_stream(seed: Seed, wq: np.ndarray) -> U64:
     """The process-noise stream's state: :func:`process_seed`'s; zeros for a run without
     white process noise, which never draws from it (~40 us of seeding saved per run)."""
     if not np.any(wq > 0.0):
@@ -54,14 +68,18 @@ def _process_stream(seed, wq: np.ndarray) -> np.ndarray:
     return pcg64_state(process_seed(seed))
 
 
+#: a run's own arrays: ``pp, cp, cs, rp, rs, x, win, wsig, wq`` and its two noise streams ``rng, rng2``
+PerRun: TypeAlias = tuple[F64, F64, F64, F64, F64, F64, F64, F64, F64, U64, U64]
+
+
 @dataclass
 class Packed:
     """One run's configuration and per-run arrays, as the loop takes them."""
 
-    key: tuple
-    cfg: np.ndarray
-    shared: tuple  # src, dly, brk, odl, umin, umax, sig, quant, ylim, jacobian groups, vsrc
-    per_run: tuple  # pp, cp, cs, rp, rs, x, win, wsig, wq, rng, rng2
+    key: tuple[object, ...]
+    cfg: F64
+    shared: K.Shared  # src, dly, brk, odl, umin, umax, sig, quant, ylim, jacobian groups, vsrc
+    per_run: PerRun  # pp, cp, cs, rp, rs, x, win, wsig, wq, rng, rng2
     nrec: int
     ncol: int
     nmet: int
@@ -107,7 +125,7 @@ def pack(
     run: Run,
     sensors: Sensors = Sensors(),
     dist: Disturbances = Disturbances(),
-    seed=0,
+    seed: Seed = 0,
 ) -> Packed:
     """Check that the records fit together and pack them (errors name the field)."""
     Ts = ctrl.Ts
@@ -245,7 +263,21 @@ def pack(
     return Packed(key, cfg, shared, per_run, nrec, ncol, nmet)
 
 
-def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> dict:
+class Sizes(TypedDict):
+    """The constants a loop is bound with (:func:`sizes`)."""
+
+    nx: int
+    ny: int
+    nu: int
+    nc: int
+    nw: int
+    nb: int
+    driven: bool
+    odelay: bool
+    rates: bool
+
+
+def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> Sizes:
     """The constants the loop is bound with (:func:`looplab.engine.mimo_loop.mimo_loop`):
     the signals' sizes, the fractional channels, whether a disturbance input is driven (in
     any of the runs ``per_run``, stacked; default: this one) and whether an output has a
@@ -267,19 +299,24 @@ def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> dict:
 
 
 def _binding(
-    plant: SystemPlant, ctrl: SystemController, ref: SystemReference, method: float, batch: bool, consts: dict
-):
+    plant: SystemPlant,
+    ctrl: SystemController,
+    ref: SystemReference,
+    method: float,
+    batch: bool,
+    consts: Sizes,
+) -> tuple[KernelFn, dict[str, Binding]]:
     """``(fn, kernels)``: the loop kernel and what :func:`_loop` binds it with
     (``bound(fn, backend, **kernels)``; :func:`looplab.core.kernel.is_cached` of them says
     whether the compiled loop is on disk)."""
     fn = K.run_batch_lanes if batch else K.run_lanes
-    kw = dict(
+    kw: dict[str, Binding] = dict(
         integ=INTEGRATORS[method],
         deriv=plant.deriv,
         output=plant.output,
         ctrl=ctrl.step,
         reference=ref.kernel,
-        **consts,
+        **cast("dict[str, Binding]", consts),  # (a Sizes: its values are ints and bools)
     )
     return fn, kw
 
@@ -291,8 +328,8 @@ def _loop(
     ref: SystemReference,
     method: float,
     batch: bool,
-    consts: dict,
-):
+    consts: Sizes,
+) -> KernelFn:
     """The bound loop: the kernels and the constants of :func:`sizes` fixed (a compiled
     loop per set, each loaded from the disk cache after its first compile)."""
     if backend not in BACKENDS:
@@ -310,6 +347,8 @@ def _loop(
     if backend == "numba" and has_user_functions(users) and not is_cached(fn, kw):
         check_user_functions(users)  # a second, not the loop's compile, to say why
     out = bound(fn, backend, **kw)
+    if backend == "python" and PYTHON_LOOP_HOOK is not None:
+        out = PYTHON_LOOP_HOOK(fn, kw, out)  # a study's "auto" records what it would compile
     if backend == "numba":
         announce_compile(fn, kw, f"the {'batch' if batch else 'simulation'} loop of {plant.name} under {ctrl.name}")
     if all(is_kernel(k) for k in kernels):
@@ -317,7 +356,10 @@ def _loop(
     return out
 
 
-_LOOPS: dict[tuple, Any] = {}
+_LOOPS: dict[tuple[object, ...], KernelFn] = {}
+#: ``hook(fn, kernels, loop) -> loop`` for each new interpreted loop (set by a study's "auto",
+#: :func:`looplab.engine.auto.begin_study`, which records the bindings the run makes); None: none
+PYTHON_LOOP_HOOK: Callable[[KernelFn, dict[str, Binding], KernelFn], KernelFn] | None = None
 
 
 def loop_for(
@@ -329,7 +371,7 @@ def loop_for(
     sensors: Sensors = Sensors(),
     dist: Disturbances = Disturbances(),
     batch: bool = False,
-):
+) -> KernelFn:
     """The bound loop (``batch``: the parallel batch kernel) that runs these records: on
     ``"numba"`` a numba dispatcher, whose ``stats`` say whether this process compiled it or
     loaded it from the disk cache."""
@@ -337,7 +379,7 @@ def loop_for(
     return _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], batch, sizes(pk))
 
 
-def _call(fn, backend, args):
+def _call(fn: KernelFn, backend: str, args: tuple[Any, ...]) -> Any:  # Any: the loop's own result
     if backend == "python":
         with quiet():  # the noise stream's modular arithmetic (see looplab.core.pcg64)
             return fn(*args)
@@ -382,20 +424,20 @@ class SystemResult:
     """
 
     time: np.ndarray
-    signals: dict
-    metrics: dict
-    meta: dict = field(default_factory=dict)
-    output_names: tuple = ()
-    input_names: tuple = ()
-    state_names: tuple = ()
-    units: dict = field(default_factory=dict)
+    signals: dict[str, np.ndarray]
+    metrics: dict[str, Any]  # nested, as the docstring says (numbers, None, strings, dicts of them)
+    meta: dict[str, Any] = field(default_factory=dict)  # whatever the caller records with the run
+    output_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
+    state_names: tuple[str, ...] = ()
+    units: dict[str, str] = field(default_factory=dict)
     final_time: float = math.nan
-    final_state: dict = field(default_factory=dict)
+    final_state: dict[str, float] = field(default_factory=dict)
     final_controller_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    controller_state_names: tuple = ()
+    controller_state_names: tuple[str, ...] = ()
 
     @property
-    def final_controller(self) -> dict:
+    def final_controller(self) -> dict[str, float]:
         """The controller's named (``traced``) states at ``final_time``."""
         return {n: float(self.final_controller_state[j]) for j, n in enumerate(self.controller_state_names)}
 
@@ -413,12 +455,13 @@ class SystemResult:
 
     @property
     def status(self) -> str:
-        return self.metrics["status"]
+        status: str = self.metrics["status"]
+        return status
 
-    def __getitem__(self, name):
+    def __getitem__(self, name: str) -> np.ndarray:
         return self.time if name in ("t", "time") else self.signals[name]
 
-    def to_pandas(self):
+    def to_pandas(self) -> pd.DataFrame:
         """A DataFrame indexed by time; ``df.attrs["units"]`` maps each column to its unit."""
         import pandas as pd
 
@@ -426,7 +469,7 @@ class SystemResult:
         df.attrs["units"] = {k: self.units.get(k, "") for k in ["time", *self.signals]}
         return df
 
-    def step_metrics(self, band: float = 0.02) -> dict:
+    def step_metrics(self, band: float = 0.02) -> dict[str, dict[str, Any]]:
         """Per output: rise and settling time, overshoot, undershoot and steady-state error
         of every step its reference declares after control starts
         (:mod:`looplab.analysis.step_metrics`, python-control's definitions) and the worst of
@@ -436,7 +479,7 @@ class SystemResult:
         scenario = self.meta.get("scenario") or {}
         t0 = float(scenario.get("t_control", 0.0) or 0.0)
         k = int(np.searchsorted(self.time, t0 - 1e-9))
-        out = {}
+        out: dict[str, dict[str, Any]] = {}
         for n in self.output_names:
             # only the steps the scenario declares: not the start of control, not a disturbance
             start = declares_start_step(scenario.get("reference"), n, t0)
@@ -446,7 +489,7 @@ class SystemResult:
             out[n] = {"unit": self.units.get(n, ""), "steps": steps, "summary": step_summary(steps)}
         return out
 
-    def plot(self, title: str | None = None):
+    def plot(self, title: str | None = None) -> Figure:
         """Outputs with their references and measurements above, commands below; labelled
         axes with units, the legends beside the axes (they hide no trace), the title naming
         plant, controller and its parameters. Returns the figure."""
@@ -462,7 +505,7 @@ class SystemResult:
             u = self.units.get(n, "")
             axes[1].step(self.time, self.signals[n], where="post", lw=0.9, label=n + (f" [{u}]" if u else ""))
 
-        def label(names):
+        def label(names: Sequence[str]) -> str:
             us = sorted({self.units.get(n, "") for n in names} - {""})
             return f" [{', '.join(us)}]" if us else ""
 
@@ -481,12 +524,12 @@ class SystemResult:
         """``plant under controller, its parameters, Ts, seed`` for a figure."""
         m = self.meta
 
-        def fmt(v):
+        def fmt(v: object) -> str:
             if isinstance(v, (list, tuple)):
                 return "(" + ", ".join(fmt(x) for x in v) + ")"
             return f"{v:.4g}" if isinstance(v, float) else str(v)
 
-        def idle(k, v):  # a derivative gain or filter of 0, a set-point weight of 1: not news
+        def idle(k: str, v: object) -> bool:  # a derivative gain or filter of 0, a set-point weight of 1: not news
             vals = v if isinstance(v, (list, tuple)) else [v]
             return all(isinstance(x, (int, float)) and x == (1.0 if k == "b" else 0.0) for x in vals)
 
@@ -506,7 +549,7 @@ class SystemResult:
         return "\n".join(textwrap.wrap(text, 100))
 
 
-def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
+def _metrics(met: np.ndarray, plant: SystemPlant) -> dict[str, Any]:
     status = {K.STATUS_OK: "ok", K.STATUS_DIVERGED: "diverged", K.STATUS_BAD_COMMAND: "bad_command"}[
         float(met[K.MH_STATUS])
     ]
@@ -527,7 +570,15 @@ def _metrics(met: np.ndarray, plant: SystemPlant) -> dict:
     return {"status": status, "t_stop": float(met[K.MH_TSTOP]), "iae": total, "outputs": outs, "inputs": ins}
 
 
-def _result(trace, met, plant, ctrl, meta, x, cs) -> SystemResult:
+def _result(
+    trace: F64,
+    met: F64,
+    plant: SystemPlant,
+    ctrl: SystemController,
+    meta: Mapping[str, Any],
+    x: F64,
+    cs: F64,
+) -> SystemResult:
     """Name what one run's arrays hold: its trace rows, metrics, final plant state ``x``
     and final controller state ``cs`` (the loop integrates and steps them in place)."""
     nrec = int(met[K.MH_NREC])
@@ -553,10 +604,10 @@ def _result(trace, met, plant, ctrl, meta, x, cs) -> SystemResult:
     )
 
 
-_COLUMNS: dict[int, tuple] = {}
+_COLUMNS: dict[int, tuple[SystemPlant, dict[str, int], dict[str, str]]] = {}
 
 
-def _columns(plant: SystemPlant) -> tuple[dict, dict]:
+def _columns(plant: SystemPlant) -> tuple[dict[str, int], dict[str, str]]:
     """Trace column of each named signal, and the units (worked out once per plant)."""
     hit = _COLUMNS.get(id(plant))
     if hit is not None and hit[0] is plant:
@@ -594,10 +645,18 @@ def _columns(plant: SystemPlant) -> tuple[dict, dict]:
     return index, units
 
 
-_PACKED: dict[tuple, tuple] = {}
+_PACKED: dict[tuple[object, ...], tuple[tuple[object, ...], Packed]] = {}
 
 
-def _packed(plant, ctrl, ref, run, sensors, dist, seed) -> Packed:
+def _packed(
+    plant: SystemPlant,
+    ctrl: SystemController,
+    ref: SystemReference,
+    run: Run,
+    sensors: Sensors,
+    dist: Disturbances,
+    seed: Seed,
+) -> Packed:
     """:func:`pack`, its checks and packing done once per set of records: a run of the same
     records with another seed differs in its two noise streams only (as in the batch). The
     records are kept with the entry, so their ids stay theirs while it lives."""
@@ -622,9 +681,9 @@ def simulate_system(
     run: Run,
     sensors: Sensors = Sensors(),
     dist: Disturbances = Disturbances(),
-    seed=0,
+    seed: Seed = 0,
     backend: str = "numba",
-    meta: dict | None = None,
+    meta: dict[str, Any] | None = None,
 ) -> SystemResult:
     """Simulate one closed loop of the general engine.
 
@@ -659,7 +718,7 @@ def simulate_system(
     return _result(trace[0], met[0], plant, ctrl, meta or {}, x[0], cs[0])
 
 
-Job = tuple  # (plant, ctrl, ref, run, sensors, dist, seed)
+Job: TypeAlias = tuple[Any, ...]  # (plant, ctrl, ref, run, sensors, dist, seed): checked as it is unpacked
 
 
 #: seconds of work per call of the compiled batch (a stack is run in chunks of about this
@@ -677,7 +736,9 @@ def _chunk_unit(backend: str, lanes: int) -> int:
     return int(lanes) * int(numba.get_num_threads())
 
 
-def _batch_groups(jobs: Sequence[Job], backend: str, record: bool, lanes: int, chunk: int | None = None):
+def _batch_groups(
+    jobs: Sequence[Job], backend: str, record: bool, lanes: int, chunk: int | None = None
+) -> Iterator[tuple[list[int], F64, F64, np.ndarray, np.ndarray]]:
     """Pack ``jobs``, stack the jobs of one structure and run each stack ``lanes`` at a time;
     yields per chunk of a stack ``(idx, trace, met, x, cs)``: the jobs' indices and their rows
     of traces, metrics, final plant states and final controller states. A stack runs in
@@ -693,7 +754,7 @@ def _batch_groups(jobs: Sequence[Job], backend: str, record: bool, lanes: int, c
     packed = []
     # jobs that share their records differ in the seed alone: pack the records once (the
     # jobs list keeps them alive, so their ids stay unique for the call)
-    templates: dict[tuple, Packed] = {}
+    templates: dict[tuple[int, ...], Packed] = {}
     for j in jobs:
         if len(j) != 7:
             raise ValueError(f"job: need (plant, ctrl, ref, run, sensors, dist, seed), got {len(j)} items")
@@ -708,7 +769,7 @@ def _batch_groups(jobs: Sequence[Job], backend: str, record: bool, lanes: int, c
         packed.append(
             Packed(base.key, base.cfg, base.shared, base.per_run[:9] + streams, base.nrec, base.ncol, base.nmet)
         )
-    groups: dict[tuple, list[int]] = {}
+    groups: dict[tuple[object, ...], list[int]] = {}
     for i, p in enumerate(packed):
         groups.setdefault(p.key, []).append(i)
     for idx in groups.values():
@@ -753,10 +814,10 @@ def run_system_batch(
     backend: str = "numba",
     record: bool = False,
     lanes: int = LANES,
-    meta: Sequence[dict] | None = None,
+    meta: Sequence[dict[str, Any]] | None = None,
     progress: bool | None = None,
     chunk: int | None = None,
-) -> list:
+) -> list[SystemResult]:
     """Run many closed loops: jobs of one structure are stacked and run ``lanes`` at a
     time on every core. Returns a :class:`SystemResult` per job (with traces when
     ``record``; metrics only otherwise, ``time`` empty). Results do not depend on
@@ -789,7 +850,7 @@ def run_system_metrics(
     lanes: int = LANES,
     progress: bool | None = None,
     chunk: int | None = None,
-) -> list:
+) -> list[dict[str, Any]]:
     """:func:`run_system_batch` without traces, the metrics alone: per job the dict of
     :attr:`SystemResult.metrics` (the same numbers; no result object per job, which a sweep of
     thousands of runs would pay for in Python)."""
@@ -817,10 +878,10 @@ def step_convergence(
     run: Run,
     sensors: Sensors = Sensors(),
     dist: Disturbances = Disturbances(),
-    seed=0,
+    seed: Seed = 0,
     backend: str = "numba",
     tol: float = 1e-6,
-) -> dict:
+) -> dict[str, Any]:
     """Is the inner step small enough? Runs the loop with ``run.substeps`` inner steps per
     period, then with twice and four times as many, and compares the recorded outputs.
 

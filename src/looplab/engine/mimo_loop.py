@@ -58,13 +58,40 @@ on how runs are grouped into lanes.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeAlias
 
 import numpy as np
 
+from ..core.arrays import F64, I64, U64, Bools
 from ..core.kernel import kernel, prange
 from ..core.pcg64 import standard_normal
-from .frame import F_R, F_RD, F_RDD, F_V, F_Y, FAULT_COMMAND, FAULT_NONE, N_FRAME, N_FS, controller_frame, frame_reset
-from .integrators import M_DISCRETE, integrator_scratch_grouped
+from .frame import (
+    F_R,
+    F_RD,
+    F_RDD,
+    F_V,
+    F_Y,
+    FAULT_COMMAND,
+    FAULT_NONE,
+    N_FRAME,
+    N_FS,
+    Ctrl,
+    Reference,
+    controller_frame,
+    frame_reset,
+)
+from .integrators import M_DISCRETE, Deriv, Integrator, integrator_scratch_grouped
+
+#: the plant's outputs ``output(x, uc, p, y)``, into ``y``
+Output: TypeAlias = Callable[[F64, F64, F64, F64], None]
+#: what the lanes share: the channels ``src, dly``, their switch offsets ``brk``, the output
+#: delays ``odl``, ``umin, umax, sig, quant, ylim`` per signal, the Jacobian's column groups
+#: (:func:`looplab.engine.integrators.jacobian_groups`) and the velocity sources ``vsrc``
+Shared: TypeAlias = tuple[I64, F64, I64, F64, F64, F64, F64, F64, F64, I64, I64]
+#: the scratch of :func:`run_lanes`: ``ws, jac, piv`` (the integrator's), ``uc, w, noise, hist,
+#: yhist, frame, ybuf, ubuf, uraw, ymeas, vx, fsl``, ``live``, ``chv, tsw_c``
+Work: TypeAlias = tuple[F64, F64, I64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, Bools, F64, F64]
 
 # configuration vector
 (C_TS, C_NSUB, C_METHOD, C_NCTRL, C_KSTART, C_NOVER, C_M0, C_M1, C_DECIM, C_XLIM, C_WDT, C_NRING, C_JEVERY, C_RATES) = (
@@ -84,7 +111,7 @@ STATUS_OK, STATUS_DIVERGED, STATUS_BAD_COMMAND = 0.0, 1.0, 2.0
 
 
 @kernel
-def ring_index(m, h):
+def ring_index(m: int, h: int) -> int:
     """``m mod h`` for ``m >= 0``; a bit mask when ``h`` is a power of two (the loop's
     buffers are): an integer division is slow, and the loop needs several per lane and period."""
     if h & (h - 1) == 0:
@@ -93,7 +120,7 @@ def ring_index(m, h):
 
 
 @kernel
-def sense(y, rng, sigma, n_over, quant):
+def sense(y: float, rng: U64, sigma: float, n_over: int, quant: float) -> float:
     """Sensor: mean of ``n_over`` readings ``y + sigma n``, each quantised to ``quant``;
     the ``n`` are the next standard normals of the stream ``rng`` (see
     :mod:`looplab.core.pcg64`), drawn only when ``sigma`` is not 0."""
@@ -111,7 +138,7 @@ def sense(y, rng, sigma, n_over, quant):
 
 
 @kernel
-def channel_values(hist, src, dly, t, ts, ucl):
+def channel_values(hist: F64, src: I64, dly: F64, t: float, ts: float, ucl: F64) -> None:
     """The plant's input channels at ``t``: channel ``c`` is command input ``src[c]`` of
     the period ``floor((t - dly[c]) / Ts)`` (0 before the first command)."""
     nring = hist.shape[1]
@@ -124,7 +151,7 @@ def channel_values(hist, src, dly, t, ts, ucl):
 
 
 @kernel
-def disturbance_values(t, win, wsig, wdt, noise, wl):
+def disturbance_values(t: float, win: F64, wsig: F64, wdt: float, noise: F64, wl: F64) -> None:
     """Disturbance inputs at ``t``: the sampled signal ``wsig`` (held on a grid of ``wdt``),
     plus the active windows ``win`` rows ``(t_on, t_off, value, input)``, plus ``noise``."""
     nw = wl.shape[0]
@@ -143,10 +170,10 @@ def disturbance_values(t, win, wsig, wdt, noise, wl):
 
 
 @kernel
-def is_driven(win, wsig, wq):
+def is_driven(win: F64, wsig: F64, wq: F64) -> bool:
     """Whether something drives the disturbance inputs of these lanes: windows, a sampled
     signal, or a white-noise intensity above 0."""
-    driven = win.shape[1] > 0 or wsig.shape[1] > 0
+    driven: bool = win.shape[1] > 0 or wsig.shape[1] > 0
     for l in range(wq.shape[0]):
         for c in range(wq.shape[1]):
             if wq[l, c] > 0.0:
@@ -156,35 +183,35 @@ def is_driven(win, wsig, wq):
 
 @kernel(inline="always")  # hands the bound deriv to the bound integ: only inlined can it bind them
 def plant_period_mimo(
-    integ,
-    deriv,
-    x,
-    pp,
-    hist,
-    src,
-    dly,
-    brk,
-    k,
-    cfg,
-    win,
-    wsig,
-    wq,
-    rng2,
-    noise,
-    uc,
-    w,
-    live,
-    ws,
-    jac,
-    piv,
-    chv,
-    tsw_c,
-    nc,
-    nw,
-    nb,
-    driven,
-    rates,
-):
+    integ: Integrator,
+    deriv: Deriv,
+    x: F64,
+    pp: F64,
+    hist: F64,
+    src: I64,
+    dly: F64,
+    brk: I64,
+    k: int,
+    cfg: F64,
+    win: F64,
+    wsig: F64,
+    wq: F64,
+    rng2: U64,
+    noise: F64,
+    uc: F64,
+    w: F64,
+    live: Bools,
+    ws: F64,
+    jac: F64,
+    piv: I64,
+    chv: F64,
+    tsw_c: F64,
+    nc: int,
+    nw: int,
+    nb: int,
+    driven: bool,
+    rates: bool,
+) -> None:
     """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
 
     ``brk`` lists the channels whose dead time is not a whole number of periods, in the
@@ -270,7 +297,7 @@ def plant_period_mimo(
 
 
 @kernel
-def stop_lane_mimo(met, status, t_stop, nact, nu, mu):
+def stop_lane_mimo(met: F64, status: float, t_stop: float, nact: int, nu: int, mu: int) -> None:
     """Mark a lane's metrics ``met`` stopped (``status``) at ``t_stop``, its saturated
     fractions over the ``nact`` active periods that applied a command."""
     met[MH_STATUS] = status
@@ -281,37 +308,37 @@ def stop_lane_mimo(met, status, t_stop, nact, nu, mu):
 
 @kernel(_nrt=False, inline="never")
 def mimo_loop(
-    integ,
-    deriv,
-    output,
-    ctrl,
-    reference,
-    nx,
-    ny,
-    nu,
-    nc,
-    nw,
-    nb,
-    driven,
-    odelay,
-    rates,
-    pp,
-    cp,
-    cs,
-    rp,
-    rs,
-    x,
-    cfg,
-    shared,
-    win,
-    wsig,
-    wq,
-    rng,
-    rng2,
-    trace,
-    met,
-    work,
-):
+    integ: Integrator,
+    deriv: Deriv,
+    output: Output,
+    ctrl: Ctrl,
+    reference: Reference,
+    nx: int,
+    ny: int,
+    nu: int,
+    nc: int,
+    nw: int,
+    nb: int,
+    driven: bool,
+    odelay: bool,
+    rates: bool,
+    pp: F64,
+    cp: F64,
+    cs: F64,
+    rp: F64,
+    rs: F64,
+    x: F64,
+    cfg: F64,
+    shared: Shared,
+    win: F64,
+    wsig: F64,
+    wq: F64,
+    rng: U64,
+    rng2: U64,
+    trace: F64,
+    met: F64,
+    work: Work,
+) -> None:
     """Run the lanes' closed loops in place (the loop of this module's docstring).
 
     Per lane ``l``: ``pp[l], cp[l], rp[l]`` plant, controller and reference parameters;
@@ -537,36 +564,36 @@ def mimo_loop(
 
 @kernel(inline="never")
 def run_lanes(
-    integ,
-    deriv,
-    output,
-    ctrl,
-    reference,
-    nx,
-    ny,
-    nu,
-    nc,
-    nw,
-    nb,
-    driven,
-    odelay,
-    rates,
-    pp,
-    cp,
-    cs,
-    rp,
-    rs,
-    x,
-    cfg,
-    shared,
-    win,
-    wsig,
-    wq,
-    rng,
-    rng2,
-    trace,
-    met,
-):
+    integ: Integrator,
+    deriv: Deriv,
+    output: Output,
+    ctrl: Ctrl,
+    reference: Reference,
+    nx: int,
+    ny: int,
+    nu: int,
+    nc: int,
+    nw: int,
+    nb: int,
+    driven: bool,
+    odelay: bool,
+    rates: bool,
+    pp: F64,
+    cp: F64,
+    cs: F64,
+    rp: F64,
+    rs: F64,
+    x: F64,
+    cfg: F64,
+    shared: Shared,
+    win: F64,
+    wsig: F64,
+    wq: F64,
+    rng: U64,
+    rng2: U64,
+    trace: F64,
+    met: F64,
+) -> None:
     """Allocate the scratch arrays and run :func:`mimo_loop` on these lanes.
 
     Not inlined into its callers: the batch kernel then calls the same compiled loop as a
@@ -634,37 +661,37 @@ def run_lanes(
 
 @kernel(parallel=True)
 def run_batch_lanes(
-    integ,
-    deriv,
-    output,
-    ctrl,
-    reference,
-    nx,
-    ny,
-    nu,
-    nc,
-    nw,
-    nb,
-    driven,
-    odelay,
-    rates,
-    lanes,
-    pp,
-    cp,
-    cs,
-    rp,
-    rs,
-    x,
-    cfg,
-    shared,
-    win,
-    wsig,
-    wq,
-    rng,
-    rng2,
-    trace,
-    met,
-):
+    integ: Integrator,
+    deriv: Deriv,
+    output: Output,
+    ctrl: Ctrl,
+    reference: Reference,
+    nx: int,
+    ny: int,
+    nu: int,
+    nc: int,
+    nw: int,
+    nb: int,
+    driven: bool,
+    odelay: bool,
+    rates: bool,
+    lanes: int,
+    pp: F64,
+    cp: F64,
+    cs: F64,
+    rp: F64,
+    rs: F64,
+    x: F64,
+    cfg: F64,
+    shared: Shared,
+    win: F64,
+    wsig: F64,
+    wq: F64,
+    rng: U64,
+    rng2: U64,
+    trace: F64,
+    met: F64,
+) -> None:
     """:func:`run_lanes` over ``met.shape[0]`` runs, ``lanes`` at a time, the groups
     spread over the cores; row ``i`` of each per-run array belongs to run ``i``."""
     n = met.shape[0]

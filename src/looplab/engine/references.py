@@ -12,17 +12,24 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from typing import TypeAlias, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..core.arrays import F64, Rows, Vec  # noqa: F401 - Rows, Vec: read by the exported kernels' type comments
 from ..core.kernel import kernel
 from ..signals.reference import chirp, smoother_matrices, smoother_read, smoother_step
 from .frame import F_R, F_RD, F_RDD, F_Y
 from .system import SystemReference
 
+_T = TypeVar("_T")
+#: a set-point channel as :func:`steps` takes it: a level (a step at t = 0) or ``[(t, level), ...]``
+Schedule: TypeAlias = "float | Sequence[Sequence[float]]"
+
 
 @kernel
-def step_row(p, o, t):
+def step_row(p: F64, o: int, t: float) -> int:
     """The row of the steps table at ``p[o:]`` (``[ny, n, t_1..t_n, ...]``) that holds at
     ``t``: the last with ``t_i <= t``; -1 before the first."""
     row = -1
@@ -33,7 +40,7 @@ def step_row(p, o, t):
 
 
 @kernel
-def steps_ref(s, p, t, active, fr):
+def steps_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """Piecewise-constant levels. ``p = [ny, n, t_1..t_n, levels (n rows of ny)]``: row
     ``i`` holds from ``t_i`` on; before ``t_1`` every channel is 0."""
     ny = int(p[0])
@@ -50,7 +57,7 @@ def steps_ref(s, p, t, active, fr):
 
 
 @kernel
-def sine_ref(s, p, t, active, fr):
+def sine_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """``offset + amplitude sin(2 pi f t + phase)`` per channel, with exact derivatives.
     ``p = [ny, then per channel: offset, amplitude, f (Hz), phase (rad)]``."""
     ny = int(p[0])
@@ -65,7 +72,7 @@ def sine_ref(s, p, t, active, fr):
 
 
 @kernel
-def recorded_ref(s, p, t, active, fr):
+def recorded_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """A recorded reference held between samples: ``p = [ny, n, dt, samples (n rows of
     ny)]``; after the last sample it holds the last one. Derivatives are 0."""
     ny = int(p[0])
@@ -81,14 +88,14 @@ def recorded_ref(s, p, t, active, fr):
         fr[F_RDD, i] = 0.0
 
 
-def _channels(outputs: Sequence[str], spec: Mapping[str, object], what: str) -> list:
+def _channels(outputs: Sequence[str], spec: Mapping[str, _T], what: str) -> list[_T | None]:
     unknown = sorted(set(spec) - set(outputs))
     if unknown:
         raise ValueError(f"reference: {unknown[0]!r} is not an output (outputs: {', '.join(outputs)})")
     return [spec.get(name) for name in outputs]
 
 
-def steps(outputs: Sequence[str], spec: Mapping[str, object]) -> SystemReference:
+def steps(outputs: Sequence[str], spec: Mapping[str, Schedule]) -> SystemReference:
     """Set-point steps. ``spec`` maps an output name to a level (a step at t = 0) or to
     ``[(t, level), ...]``; outputs not named stay at 0.
 
@@ -122,7 +129,7 @@ def steps(outputs: Sequence[str], spec: Mapping[str, object]) -> SystemReference
     return SystemReference(steps_ref, p, name="steps", span=span)
 
 
-def _span(levels) -> float:
+def _span(levels: ArrayLike) -> float:
     """A reference's scale: its largest |level| or its range, whichever is larger."""
     a = np.asarray(levels, dtype=float)
     return float(max(np.max(np.abs(a)), np.ptp(a))) if a.size else 0.0
@@ -162,6 +169,8 @@ def recorded(outputs: Sequence[str], samples: np.ndarray, dt: float) -> SystemRe
 
 @kernel
 def smoothed_channel(s, p, i, ny, first, r_in, fr):
+    # type: (Vec, Vec, int, int, bool, float, Rows) -> None
+    # (types as a comment: a board program copies this source, where these names do not exist)
     """Channel ``i`` of a smoothed reference: the four-lag smoother at ``s[4 i : 4 i + 4]``
     (started at the measurement when ``first``) gives the reference and its two
     derivatives, then takes one exact step with ``r_in`` held (Phi at ``p[2:18]``, Gam at
@@ -178,7 +187,7 @@ def smoothed_channel(s, p, i, ny, first, r_in, fr):
 
 
 @kernel
-def smoothed_ref(s, p, t, active, fr):
+def smoothed_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """Set-point steps through the four-lag smoother of time constant ``T`` (the CTC
     paper's trajectory generator), r and its two derivatives from the smoother's state.
 
@@ -206,6 +215,8 @@ def smoothed_ref(s, p, t, active, fr):
 
 @kernel
 def smoothed_setpoint_ref(s, p, t, active, fr):
+    # type: (Vec, Vec, float, bool, Rows) -> None
+    # (types as a comment: a board program copies this source, where these names do not exist)
     """Set points given from outside (a board's serial line or knob, a HIL host's
     schedule) through the four-lag smoother: :func:`smoothed_ref` with the rough set point
     of channel ``i`` read from ``s[setpoint_slot(ny, i)]``, which the caller writes before
@@ -224,7 +235,7 @@ def setpoint_slot(ny: int, i: int) -> int:
 
 
 @kernel
-def smoothed_start_table_ref(s, p, t, active, fr):
+def smoothed_start_table_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """The flagship loop's "direct" reference: a table of r, r', r'' per controller period
     once control has started; before it the four-lag smoother follows the measurement (so
     :func:`smoothed_ref`'s start-up). ``p = [ny, T, phi (16), gam (4), Ts, n, table (n rows
@@ -249,7 +260,7 @@ def smoothed_start_table_ref(s, p, t, active, fr):
 
 
 @kernel
-def smoothed_start_chirp_ref(s, p, t, active, fr):
+def smoothed_start_chirp_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """The flagship's Fig. 11 reference: the four-lag smoother follows the measurement until
     control starts; from then a linear chirp of amplitude ``A`` whose phase continues the
     smoother's last output, ``asin(clip(s_4 / A))``, from ``t0`` = the start of control.
@@ -274,7 +285,7 @@ def smoothed_start_chirp_ref(s, p, t, active, fr):
 
 
 @kernel
-def chirp_ref(s, p, t, active, fr):
+def chirp_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """A linear chirp per channel from ``t0`` on (0 before): ``p = [ny, then per channel
     f0, f1 (Hz), duration, amplitude, phase (rad), t0]``; the frequency stays at ``f1``
     after ``duration``. Exact derivatives."""
@@ -293,7 +304,7 @@ def chirp_ref(s, p, t, active, fr):
 
 
 @kernel
-def model_ref(s, p, t, active, fr):
+def model_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """A linear reference model driven by set-point steps (e.g. chapter 9's x_M):
     ``x_M' = A x_M + B c(t)``, reference ``r = C x_M``, ``r' = C x_M'``,
     ``r'' = C A x_M'`` (c piecewise constant), discretised exactly over each period.
@@ -351,7 +362,7 @@ def model_ref(s, p, t, active, fr):
         xm[i] = xd[i]
 
 
-def smoothed_steps(outputs: Sequence[str], spec: Mapping[str, object], Ts: float, T: float = 0.2) -> SystemReference:
+def smoothed_steps(outputs: Sequence[str], spec: Mapping[str, Schedule], Ts: float, T: float = 0.2) -> SystemReference:
     """Set-point steps through the four-lag smoother of time constant ``T`` (s) at the
     controller period ``Ts`` (:func:`smoothed_ref`)."""
     phi, gam = smoother_matrices(Ts, T)
@@ -362,7 +373,9 @@ def smoothed_steps(outputs: Sequence[str], spec: Mapping[str, object], Ts: float
     )
 
 
-def smoothed_start_table(outputs: Sequence[str], table, Ts: float, T: float = 0.2) -> SystemReference:
+def smoothed_start_table(
+    outputs: Sequence[str], table: np.ndarray | Sequence[Sequence[float]], Ts: float, T: float = 0.2
+) -> SystemReference:
     """A table of references and their two derivatives per controller period ``Ts``
     (``table`` (n, 3 ny): r, r', r'' of each channel in turn) from the start of control;
     before it the four-lag smoother of ``T`` (s) follows the measurement
@@ -428,7 +441,13 @@ def chirps(outputs: Sequence[str], spec: Mapping[str, Mapping[str, float]]) -> S
 
 
 def reference_model(
-    outputs: Sequence[str], A, B, C, commands: Mapping[str, object] | Sequence, Ts: float, x0=None
+    outputs: Sequence[str],
+    A: ArrayLike,
+    B: ArrayLike,
+    C: ArrayLike,
+    commands: Mapping[str, Schedule] | Sequence[Schedule],
+    Ts: float,
+    x0: ArrayLike | None = None,
 ) -> SystemReference:
     """A linear reference model ``x_M' = A x_M + B c``, ``r = C x_M`` (one row of C per
     output), driven by piecewise-constant commands ``c``: ``commands`` is a list with one

@@ -4,7 +4,15 @@ and the metrics of a loop with one output and one input in a flat dict."""
 
 from __future__ import annotations
 
+import os
 import re
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import pandas as pd  # no type stubs here: its DataFrame is Any to mypy
+
+    from .mimo import SystemResult
 
 #: ``"alpha [deg]"`` -> name ``alpha``, unit ``deg`` (the axis-label style of the plots)
 _UNIT_HEADER = re.compile(r"^\s*(?P<name>.*?\S)\s*\[(?P<unit>[^\[\]]*)\]\s*$")
@@ -22,12 +30,12 @@ def split_header(header: str) -> tuple[str, str | None]:
     return (m["name"], m["unit"].strip()) if m else (header.strip(), None)
 
 
-def write_trace_csv(result, path) -> None:
+def write_trace_csv(result: SystemResult | pd.DataFrame, path: str | os.PathLike[str]) -> None:
     """Write ``result.to_pandas()`` (a :class:`~looplab.engine.mimo.SystemResult`; or a
     DataFrame indexed by time, units in ``attrs["units"]``) as CSV, each column header carrying
     its unit (``time [s]``, ``alpha [deg]``; :func:`column_header`). :func:`read_trace_csv`
     reads it back with the bare names and ``attrs["units"]``."""
-    df = result.to_pandas() if hasattr(result, "to_pandas") else result
+    df: pd.DataFrame = result.to_pandas() if hasattr(result, "to_pandas") else result
     units = df.attrs.get("units", {})
     df = df.copy()
     df.index.name = column_header(df.index.name or "time", units.get(df.index.name or "time", ""))
@@ -35,7 +43,7 @@ def write_trace_csv(result, path) -> None:
     df.to_csv(path)
 
 
-def read_trace_csv(path):
+def read_trace_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
     """A trace CSV (:func:`write_trace_csv`, or one with bare headers) as a DataFrame indexed
     by ``time``, the columns by their bare names; ``df.attrs["units"]`` maps each to the unit
     its header gave (``""`` where none)."""
@@ -56,7 +64,7 @@ def read_trace_csv(path):
     return df
 
 
-def siso_metrics(m: dict) -> dict:
+def siso_metrics(m: Mapping[str, Any]) -> dict[str, float | str | None]:
     """A general-engine metrics dict (:attr:`looplab.engine.mimo.SystemResult.metrics`) of a loop
     with one output and one input as one flat dict: the output's error metrics, the input's
     saturation and total variation (``saturated_fraction``, ``total_variation_u``), ``status``

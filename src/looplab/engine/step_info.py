@@ -23,8 +23,10 @@ Here, in the engine, because a run's result reports them (``SystemResult.step_me
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: settling band, fraction of the step (python-control's default SettlingTimeThreshold)
 BAND = 0.02
@@ -32,7 +34,9 @@ BAND = 0.02
 RISE = (0.1, 0.9)
 
 
-def step_info(t, y, setpoint: float, band: float = BAND, rise: tuple = RISE) -> dict:
+def step_info(
+    t: ArrayLike, y: ArrayLike, setpoint: float, band: float = BAND, rise: tuple[float, float] = RISE
+) -> dict[str, float | None]:
     """Step figures of one response segment ``y(t)`` that starts at the step.
 
     Parameters
@@ -65,7 +69,7 @@ def step_info(t, y, setpoint: float, band: float = BAND, rise: tuple = RISE) -> 
     t0, y0, yf = float(t[0]), float(y[0]), float(y[-1])
     d = y - y0
     df = yf - y0
-    out = {
+    out: dict[str, float | None] = {
         "t_step": t0,
         "from": y0,
         "to": float(setpoint),
@@ -100,7 +104,9 @@ def step_info(t, y, setpoint: float, band: float = BAND, rise: tuple = RISE) -> 
     return out
 
 
-def step_segments(t, r, y=None, rel_tol: float = 1e-9) -> list[tuple[int, int]]:
+def step_segments(
+    t: ArrayLike, r: ArrayLike, y: ArrayLike | None = None, rel_tol: float = 1e-9
+) -> list[tuple[int, int]]:
     """Index ranges ``(start, stop)`` of the steps of a reference ``r(t)``: a run of samples
     where ``r`` changes (one step, even if smoothed) starts a segment, which lasts until the
     next change. The record's start is a step too when ``y`` is given and ``r[0] != y[0]``."""
@@ -124,7 +130,14 @@ def step_segments(t, r, y=None, rel_tol: float = 1e-9) -> list[tuple[int, int]]:
     return segs
 
 
-def response_steps(t, y, r, band: float = BAND, rise: tuple = RISE, start_is_step: bool = False) -> list[dict]:
+def response_steps(
+    t: ArrayLike,
+    y: ArrayLike,
+    r: ArrayLike,
+    band: float = BAND,
+    rise: tuple[float, float] = RISE,
+    start_is_step: bool = False,
+) -> list[dict[str, float | None]]:
     """:func:`step_info` of every step of ``r`` in the record ``(t, y)``; the set point of a
     step is ``r`` at the end of its segment.
 
@@ -141,7 +154,7 @@ def response_steps(t, y, r, band: float = BAND, rise: tuple = RISE, start_is_ste
     return [step_info(t[a:b], y[a:b], float(r[b - 1]), band, rise) for a, b in segs]
 
 
-def declares_start_step(reference, output: str, t_start: float) -> bool:
+def declares_start_step(reference: object, output: str, t_start: float) -> bool:
     """Whether a scenario's ``reference`` (output -> level, or ``[(t, level), ...]``)
     declares a step of ``output`` at the record's start ``t_start``: a level given from t = 0,
     or a schedule whose first entry is at or before ``t_start``."""
@@ -156,17 +169,18 @@ def declares_start_step(reference, output: str, t_start: float) -> bool:
     return False
 
 
-def step_summary(steps: list[dict]) -> dict:
+def step_summary(steps: list[dict[str, float | None]]) -> dict[str, float | None]:
     """The worst of several steps: largest rise and settling time (None if any step never
     settles), largest overshoot and undershoot, largest |steady-state error|."""
     if not steps:
         return {"steps": 0}
 
-    def worst(key, absval=False):
+    def worst(key: str, absval: bool = False) -> float | None:
         vals = [s[key] for s in steps]
         if any(v is None for v in vals):
             return None
-        return max(vals, key=abs) if absval else max(vals)
+        known = cast("list[float]", vals)  # no None among them (just checked)
+        return max(known, key=abs) if absval else max(known)
 
     return {
         "steps": len(steps),

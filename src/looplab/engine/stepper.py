@@ -23,9 +23,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..core.arrays import F64
 from ..core.kernel import kernel
-from ..core.pcg64 import quiet
+from ..core.pcg64 import Seed, quiet
 from . import mimo_loop as K
 from .integrators import integrator_scratch_grouped
 from .mimo import INTEGRATORS, pack, sizes
@@ -34,14 +36,14 @@ from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, S
 
 
 @kernel
-def _no_controller(s, p, frame, u):
+def _no_controller(s: F64, p: F64, frame: F64, u: F64) -> None:
     """The controller slot of the packing: the stepper's commands come from outside."""
     for j in range(len(u)):
         u[j] = 0.0
 
 
 @kernel
-def _no_reference(s, p, t, active, frame):
+def _no_reference(s: F64, p: F64, t: float, active: bool, frame: F64) -> None:
     """The reference slot of the packing (unused)."""
 
 
@@ -69,9 +71,9 @@ class PlantStepper:
         run: Run,
         Ts: float,
         sensors: Sensors = Sensors(),
-        seed=0,
+        seed: Seed = 0,
         dist: Disturbances = Disturbances(),
-    ):
+    ) -> None:
         ctrl = SystemController(_no_controller, np.zeros(1), np.zeros(1), Ts, name="outside")
         pk = pack(plant, ctrl, SystemReference(_no_reference, np.zeros(1)), run, sensors, dist, seed)
         self.plant = plant
@@ -80,7 +82,7 @@ class PlantStepper:
         self.consts = sizes(pk)
         (self.src, self.dly, self.brk, self.odl, _, _, self.sig, self.quant, _, groups, self.vsrc) = pk.shared
         pp, _, _, _, _, x0, win, wsig, wq, rng, rng2 = pk.per_run
-        one = [np.ascontiguousarray(a)[None] for a in (pp, x0, win, wsig, wq, rng, rng2)]
+        one: list[np.ndarray] = [np.ascontiguousarray(a)[None] for a in (pp, x0, win, wsig, wq, rng, rng2)]
         self.pp, self.x, self.win, self.wsig, self.wq, self.rng, self.rng2 = one
         self.x = self.x.copy()
         self.integ = INTEGRATORS[self.cfg[K.C_METHOD]]
@@ -112,18 +114,21 @@ class PlantStepper:
     @property
     def state(self) -> np.ndarray:
         """The plant state now (a view: the stepper advances it in place)."""
-        return self.x[0]
+        row: np.ndarray = self.x[0]  # (numpy's stubs type a row as Any)
+        return row
 
     @property
     def applied(self) -> np.ndarray:
         """The plant's input channels as the last inner step saw them (then, for a plant
         with ``input_rates``, their rates)."""
-        return self.uc[0]
+        row: np.ndarray = self.uc[0]
+        return row
 
     def output(self) -> np.ndarray:
         """The plant outputs ``y = output(x, uc)`` now (a copy; no noise, no dead time)."""
         self.plant.output(self.x[0], self.uc[0], self.pp[0], self.ybuf[0])
-        return self.ybuf[0].copy()
+        y: np.ndarray = self.ybuf[0].copy()
+        return y
 
     def measure(self, k: int) -> np.ndarray:
         """The measurements of period ``k`` (the loop's step 1): the outputs, each through its
@@ -152,7 +157,7 @@ class PlantStepper:
         the rate is the difference of the measurements)."""
         return np.array([self.x[0, int(v)] if v >= 0 else 0.0 for v in self.vsrc])
 
-    def command(self, k: int, u) -> None:
+    def command(self, k: int, u: ArrayLike) -> None:
         """Enter the command of period ``k`` (one value per plant input) into the dead-time
         history (the loop's step 3)."""
         u = np.atleast_1d(np.asarray(u, dtype=float))

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
+from ..core.kernel import KernelFn
 from .integrators import METHODS
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\[\]\->]*$")
@@ -48,7 +48,7 @@ def _names(kind: str, names: Any, n: int | None = None) -> tuple[str, ...]:
         raise ValueError(f"{kind}={list(names)!r}: names must be unique")
     if n is not None and len(names) != n:
         raise ValueError(f"{kind}: {len(names)} names for {n} signals")
-    return names
+    return cast("tuple[str, ...]", names)  # each checked above to be a str
 
 
 @dataclass(frozen=True)
@@ -97,28 +97,28 @@ class SystemPlant:
         reading of the actuator, Eq. 17).
     """
 
-    deriv: Callable
-    output: Callable
+    deriv: KernelFn
+    output: KernelFn
     params: np.ndarray
     x0: np.ndarray
-    states: tuple
-    inputs: tuple
-    outputs: tuple
-    disturbances: tuple = ()
-    channels: tuple = ()
-    output_delay: tuple = ()
-    u_min: tuple = ()
-    u_max: tuple = ()
-    y_limit: tuple = ()
+    states: tuple[Any, ...]
+    inputs: tuple[Any, ...]
+    outputs: tuple[Any, ...]
+    disturbances: tuple[Any, ...] = ()
+    channels: tuple[Any, ...] = ()
+    output_delay: tuple[Any, ...] = ()
+    u_min: tuple[Any, ...] = ()
+    u_max: tuple[Any, ...] = ()
+    y_limit: tuple[Any, ...] = ()
     kind: str = "continuous"
     sample_time: float = 0.0
     name: str = "plant"
-    units: dict = field(default_factory=dict)
-    channel_names: tuple = ()
+    units: dict[str, str] = field(default_factory=dict)
+    channel_names: tuple[Any, ...] = ()
     jacobian_pattern: np.ndarray | None = None
     input_rates: bool = False
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         nx = len(np.atleast_1d(self.x0))
         set_ = object.__setattr__
         set_(self, "x0", np.asarray(self.x0, dtype=float).reshape(nx))
@@ -193,15 +193,15 @@ class SystemController:
     (an adaptive controller's gains, say), as they stand after each period's step.
     """
 
-    step: Callable
+    step: KernelFn
     params: np.ndarray
     state0: np.ndarray
     Ts: float
     name: str = "controller"
-    info: dict = field(default_factory=dict)
-    traced: tuple = ()
+    info: dict[str, Any] = field(default_factory=dict)
+    traced: tuple[Any, ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (isinstance(self.Ts, (int, float)) and math.isfinite(self.Ts) and self.Ts > 0):
             raise ValueError(f"Ts={self.Ts!r}: the controller period must be a finite number > 0 s")
         object.__setattr__(self, "params", np.ascontiguousarray(self.params, dtype=float).reshape(-1))
@@ -221,7 +221,7 @@ class SystemReference:
     two derivatives at ``t`` (see :mod:`looplab.engine.references`); ``s`` is its state,
     ``active`` False before control starts, row F_Y the measurements."""
 
-    kernel: Callable
+    kernel: KernelFn
     params: np.ndarray
     state0: np.ndarray = field(default_factory=lambda: np.zeros(1))
     name: str = "reference"
@@ -229,9 +229,9 @@ class SystemReference:
     #: per output, the reference's scale (its largest |level| or its range, whichever is
     #: larger; 0: the output has no reference of its own), for the default divergence bound
     #: (:data:`looplab.engine.mimo.DIVERGENCE_SPAN_FACTOR`); empty: not known
-    span: tuple = ()
+    span: tuple[Any, ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "params", np.ascontiguousarray(self.params, dtype=float).reshape(-1))
         object.__setattr__(self, "span", tuple(float(v) for v in self.span))
         s = np.ascontiguousarray(self.state0, dtype=float).reshape(-1)
@@ -251,12 +251,12 @@ class Sensors:
     #: state (a velocity sensor, exact), not the difference of its measurements
     velocity: Any = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (isinstance(self.oversample, (int, np.integer)) and self.oversample >= 1):
             raise ValueError(f"oversample={self.oversample!r}: must be a whole number >= 1")
         object.__setattr__(self, "velocity", tuple(sorted(dict(self.velocity).items())))
 
-    def velocity_sources(self, plant) -> np.ndarray:
+    def velocity_sources(self, plant: SystemPlant) -> np.ndarray:
         """Per output, the index of the state its rate is read from (-1: by difference)."""
         v = np.full(len(plant.outputs), -1, dtype=np.int64)
         for out, state in self.velocity:
@@ -293,8 +293,8 @@ class Disturbances:
         (rows, nw) samples held on a grid of ``signal_dt`` s (a recorded disturbance).
     """
 
-    windows: tuple = ()
-    noise: dict = field(default_factory=dict)
+    windows: tuple[Any, ...] = ()
+    noise: dict[str, float] = field(default_factory=dict)
     signal: Any = None
     signal_dt: float = 1.0
 
@@ -333,13 +333,13 @@ class Run:
     substeps: int = 1
     integrator: str = "rk4"
     t_control: float = 0.0
-    metric_window: tuple | None = None
+    metric_window: tuple[float, float] | None = None
     decimate: int = 1
     record: bool = True
     x_limit: float = 1e12
     jacobian_every: int = 1
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"duration={self.duration!r}: must be a finite number > 0")
         if not (isinstance(self.substeps, (int, np.integer)) and self.substeps >= 1):

@@ -29,6 +29,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable, Sequence
 from dataclasses import fields, is_dataclass
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ def _generate(fn: Callable, head: str, call_args: str, n: int, target: str, gnam
         kernel(fn)
     lines = [f"def {gname}({head}):", f"    v = F({call_args})"]
     lines += [f"    {target}[{i}] = v[{i}]" for i in range(n)]
-    g = {"F": fn, "__name__": fn.__module__}
+    g: dict[str, Any] = {"F": fn, "__name__": fn.__module__}  # the exec'd module's namespace
     exec(compile("\n".join(lines) + "\n", inspect.getfile(fn), "exec"), g)
     return kernel(g[gname])
 
@@ -115,7 +116,7 @@ def from_function(
             raise ValueError(f"output {missing[0]!r} is not a state: give output=FUNCTION(x, u, ...)")
         idx = [states.index(o) for o in outputs]
         src = "def _output(x, uc, p, y):\n" + "".join(f"    y[{i}] = x[{j}]\n" for i, j in enumerate(idx))
-        g = {"__name__": f.__module__}
+        g: dict[str, Any] = {"__name__": f.__module__}  # the exec'd module's namespace
         exec(compile(src, inspect.getfile(f), "exec"), g)
         out_k = kernel(g["_output"])
         state_names, outputs_decl = states, outputs

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.arrays import Vec  # noqa: F401 - read by the type comments of the kernels a board program copies
 from ..core.kernel import kernel
 
 #: the paper's main trajectory: (start time s, level deg)
@@ -82,6 +83,7 @@ def _smoother_matrices(Ts: float, T: float) -> tuple[np.ndarray, np.ndarray]:
 
 @kernel
 def smoother_read(s, o, T):
+    # type: (Vec, int, float) -> tuple[float, float, float]
     """(alpha_N, alpha_N', alpha_N'') of the smoother whose four states are ``s[o : o + 4]``.
 
     Indexed from an offset rather than on a slice: a board program's lists copy a slice, so
@@ -102,6 +104,7 @@ def smoother_row(r, m, mo, i, x0, x1, x2, x3):
 
 @kernel
 def smoother_step(s, o, r, m, mo):
+    # type: (Vec, int, float, Vec, int) -> None
     """One exact ZOH step of the smoother ``s[o : o + 4]`` with the input ``r`` held over
     the period: Phi row by row at ``m[mo : mo + 16]``, Gam at ``m[mo + 16 : mo + 20]``.
     Flat, not a ``(4, 4)`` view: numba's reshape calls its C helper each time (153 machine
@@ -120,6 +123,7 @@ def smoother_step(s, o, r, m, mo):
 
 @kernel
 def chirp(t, f0, f1, duration, amp, phase0):
+    # type: (float, float, float, float, float, float) -> tuple[float, float, float]
     """Linear chirp ``amp sin(2 pi (f0 t + (f1 - f0) t^2 / (2 D)) + phase0)`` and its
     first two time derivatives; the frequency stays at ``f1`` after ``duration``."""
     if t > duration:

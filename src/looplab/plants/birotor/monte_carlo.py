@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ...engine.mimo import BACKENDS
 from .setup import BirotorScenario
+
+if TYPE_CHECKING:
+    from ...engine.distributed import Scheduler
 
 #: runs interleaved per core on the general engine (16: the 100 seeds of one study point make
 #: 7 groups of 16, 52 and 48 runs per core, but 4 of 32, 64 and 36)
@@ -17,7 +22,7 @@ def monte_carlo(
     seeds,
     backend: str = "numba",
     progress: bool = False,
-    scheduler: str | None = None,
+    scheduler: Scheduler | None = None,
 ):
     """Metrics of every scenario under every seed: a list (per scenario) of lists (per seed),
     each the single-output dict of :func:`looplab.engine.result.siso_metrics` (``iae`` is

@@ -215,7 +215,7 @@ class _Chapter09(PlantModel):
     def records(self, params, controller, cparams, scenario):
         from ...engine.references import steps
 
-        plant = self.system(params)
+        plant = scenario.initial_state(self.system(params))
         ctrl = controller.build(cparams, plant, scenario.Ts)
         if scenario.reference:
             ref = steps(plant.outputs, scenario.reference)

@@ -9,7 +9,7 @@ hydraulic natural frequency and damping of the linearised valve-cylinder.
 
 **Friction**: viscous ``B v`` plus Coulomb ``F_C`` with the Stribeck rise to ``F_S`` at rest,
 ``(F_C + (F_S - F_C) exp(-(v / v_S)^2)) tanh(v / v_eps)``: the sign smoothed over ``v_eps`` so
-the model stays a smooth ODE for the stiff integrator.
+the model stays a smooth ODE for the stiff integrator; ``v_S <= 0``: no Stribeck rise (``F_C`` alone).
 
 **End stops**: beyond either end a stiff spring and damper push back, acting only while the
 piston is past the end (``k_s`` depth, ``c_s`` the velocity into the stop).

@@ -3,9 +3,10 @@ rejection for a pneumatically actuated active roll control) in the registry:
 ``looplab simulate vehicle --scenario step-steer --controller pid-rmr``.
 
 Inputs: the four actuator force commands ``u_fl, u_fr, u_rl, u_rr`` (N, up on the body,
-limited to the SDA80 cylinder's force at the assumed supply pressure); disturbances: the
-steering-wheel angle ``delta_sw`` (rad, > 0 left) and the run's speed ``v0`` (m/s), both from
-the scenario's recorded signal (:mod:`.manoeuvres`); outputs heave ``Z_s``, roll ``phi``,
+limited to the SDA80 cylinder's force at the assumed supply pressure); disturbance: the
+steering-wheel angle ``delta_sw`` (rad, > 0 left), the scenario's recorded signal
+(:mod:`.manoeuvres`); the speed is the scenario's initial state ``v_x`` (m/s; ``--set
+scenario.x0.v_x=20`` runs a manoeuvre at 72 km/h); outputs heave ``Z_s``, roll ``phi``,
 pitch ``theta``, the accelerometer's ``a_y``, the body's vertical acceleration ``Z_s_ddot``,
 yaw rate ``r`` and roll rate ``phi_dot``. Time in s. Model: :mod:`.model`; tyre: :mod:`.tyre`;
 parameters and their sources: :mod:`.params`; controllers: :mod:`.arc`.
@@ -24,7 +25,7 @@ from typing import ClassVar
 
 from ...registry import ControllerModel, PlantModel, Scenario, register_plant
 from .arc import ARCParams, ARCRMRParams, arc_controller
-from .manoeuvres import DT, DURATION, signal
+from .manoeuvres import DT, DURATION, signal, speed
 from .model import vehicle_plant
 from .params import VehicleParams
 
@@ -106,10 +107,11 @@ class Vehicle(PlantModel):
             integrator="rk4",
             signal=signal(kind),
             signal_dt=DT,
+            x0={"v_x": speed(kind)},
         )
 
 
 def with_manoeuvre(scenario: Scenario, kind: str, duration: float | None = None) -> Scenario:
-    """``scenario`` driven by manoeuvre ``kind`` over ``duration`` s."""
+    """``scenario`` driven by manoeuvre ``kind`` over ``duration`` s, at its speed."""
     d = scenario.duration if duration is None else duration
-    return replace(scenario, duration=d, signal=signal(kind, d), signal_dt=DT)
+    return replace(scenario, duration=d, signal=signal(kind, d), signal_dt=DT, x0={**scenario.x0, "v_x": speed(kind)})

@@ -9,8 +9,10 @@ are not printed, so both are synthetic and stated):
   over ``DLC_PERIOD`` s (out into the other lane), ``DLC_HOLD`` s straight, and the mirrored
   sine (back); the study reports the lateral offset it gives (about 3.5 m, the ISO lane offset).
 
-Each is a recorded signal of the plant's disturbance inputs ``(delta_sw, v0)`` held per
-``DT`` s, 10 s long as the chapter's runs (the engine holds the last row past its end).
+Each is a recorded signal of the plant's disturbance input ``delta_sw`` held per ``DT`` s,
+10 s long as the chapter's runs (the engine holds the last row past its end), and a speed
+(:func:`speed`) that the scenario sets as the initial state ``v_x`` (the car rolls freely from
+it: no drive torque is printed).
 """
 
 from __future__ import annotations
@@ -52,13 +54,22 @@ def dlc_angle(
     return out
 
 
+SPEEDS = {"step-steer": STEP_SPEED, "dlc": DLC_SPEED}
+
+
+def speed(kind: str) -> float:
+    """The initial speed of manoeuvre ``kind``, m/s."""
+    if kind not in SPEEDS:
+        raise ValueError(f"manoeuvre {kind!r}: allowed {', '.join(SPEEDS)}")
+    return SPEEDS[kind]
+
+
 def signal(kind: str, duration: float = DURATION, dt: float = DT) -> np.ndarray:
-    """``(rows, 2)``: the steering-wheel angle (rad) and the speed (m/s) of ``kind``
-    (``"step-steer"`` or ``"dlc"``), sampled at the middle of each hold (so a ramp is not late
-    by half a sample)."""
+    """``(rows, 1)``: the steering-wheel angle (rad) of ``kind`` (``"step-steer"`` or
+    ``"dlc"``), sampled at the middle of each hold (so a ramp is not late by half a sample)."""
     t = (np.arange(int(round(duration / dt)) + 1) + 0.5) * dt
     if kind == "step-steer":
-        return np.column_stack([step_steer_angle(t), np.full(t.size, STEP_SPEED)])
+        return step_steer_angle(t)[:, None]
     if kind == "dlc":
-        return np.column_stack([dlc_angle(t), np.full(t.size, DLC_SPEED)])
-    raise ValueError(f"manoeuvre {kind!r}: allowed step-steer, dlc")
+        return dlc_angle(t)[:, None]
+    raise ValueError(f"manoeuvre {kind!r}: allowed {', '.join(SPEEDS)}")

@@ -43,9 +43,11 @@ SDA80x75 cylinder), the command limited to ``+-A p_supply``. **Sensor**: the RMR
 accelerometer with a first-order low-pass ``tau_acc`` (a state, so that the output kernel,
 which does not see the steering input, can give it).
 
-**Speed**: the disturbance input ``v0`` (m/s) sets the run's speed; the states ``dv_x`` and
-``domega_i`` are the deviations from ``v0`` and ``v0 / R_w`` (a scenario has no initial
-state of its own: the speed goes in with the steering, as a recorded signal).
+**Speed**: the state ``v_x`` (m/s), set by the scenario's initial state (``Scenario.x0``:
+``{"v_x": 50 / 3.6}``; the plant's own ``x0`` is the car at rest); the wheel-spin states
+``domega_i`` are each wheel's spin less the free rolling ``v_x / R_w`` at the current speed
+(0 at the start: the wheels roll freely at whatever speed a scenario sets, whatever ``R_w``),
+``domega_i' = R_w F_x,i / J_w - v_x' / R_w``.
 """
 
 from __future__ import annotations
@@ -74,7 +76,7 @@ STATES = (
     "z_u_fr_dot",
     "z_u_rl_dot",
     "z_u_rr_dot",
-    "dv_x",
+    "v_x",
     "v_y",
     "r",
     "domega_fl",
@@ -92,11 +94,11 @@ STATES = (
 )
 INPUTS = ("u_fl", "u_fr", "u_rl", "u_rr")
 OUTPUTS = ("Z_s", "phi", "theta", "a_y", "Z_s_ddot", "r", "phi_dot")
-DISTURBANCES = ("delta_sw", "v0")
+DISTURBANCES = ("delta_sw",)
 CORNERS = ("fl", "fr", "rl", "rr")
 # state indices
 (S_ZS, S_TH, S_PH, S_DZS, S_DTH, S_DPH) = range(6)
-S_ZU, S_DZU, S_DVX, S_VY, S_R, S_DOM, S_PSI, S_X, S_Y, S_FP, S_AY = 6, 10, 14, 15, 16, 17, 21, 22, 23, 24, 28
+S_ZU, S_DZU, S_VX, S_VY, S_R, S_DOM, S_PSI, S_X, S_Y, S_FP, S_AY = 6, 10, 14, 15, 16, 17, 21, 22, 23, 24, 28
 NX = 29
 
 # packed parameters
@@ -170,8 +172,7 @@ def heave_acceleration(x, uc, p):
 def vehicle_deriv(x, uc, w, p, dx):
     """The 14-DOF model with actuator and sensor states (module docstring)."""
     # plain floats first: interpreted, numpy scalars' arithmetic is several times slower
-    v0 = float(w[1])
-    vx = v0 + float(x[S_DVX])
+    vx = float(x[S_VX])
     vy = float(x[S_VY])
     r = float(x[S_R])
     delta = float(w[0]) / float(p[P_RATIO])
@@ -212,7 +213,7 @@ def vehicle_deriv(x, uc, w, p, dx):
         vwx = c * vxi + s * vyi
         vwy = -s * vxi + c * vyi
         alpha = -math.atan2(vwy, abs(vwx))
-        omega = v0 / rw + float(x[S_DOM + i])
+        omega = vx / rw + float(x[S_DOM + i])
         slip = (vwx - omega * rw) / max(abs(vwx), 0.5)
         slip = min(max(slip, -0.95), 0.95)
         ftx, fty = calspan_forces(max(fz, 0.0), alpha, slip, gamma, tyre)
@@ -237,7 +238,10 @@ def vehicle_deriv(x, uc, w, p, dx):
     dx[S_DZS] = fheave / ms
     dx[S_DTH] = (mpitch - msb * ax + msb * G * th) / float(p[P_IYY])
     dx[S_DPH] = (mroll + msb * ay + msb * G * ph) / float(p[P_IXX])
-    dx[S_DVX] = ax + vy * r
+    dvx = ax + vy * r
+    dx[S_VX] = dvx
+    for i in range(4):  # the spin relative to free rolling at the current speed
+        dx[S_DOM + i] -= dvx / rw
     dx[S_VY] = ay - vx * r
     dx[S_R] = mz / float(p[P_IZ])
     psi = float(x[S_PSI])
@@ -280,7 +284,8 @@ UNITS = {
     "r": "rad/s",
     "phi_dot": "rad/s",
     "delta_sw": "rad",
-    "v0": "m/s",
+    "v_x": "m/s",
+    "v_y": "m/s",
     **{u: "N" for u in INPUTS},
     **{f"F_p_{c}": "N" for c in CORNERS},
     "X": "m",
@@ -291,7 +296,8 @@ UNITS = {
 
 def vehicle_plant(p: VehicleParams = VehicleParams()) -> SystemPlant:
     """The engine plant: inputs the four actuator force commands (N, up on the body), the
-    disturbances ``delta_sw`` (rad) and ``v0`` (m/s), outputs :data:`OUTPUTS`."""
+    disturbance ``delta_sw`` (rad), outputs :data:`OUTPUTS`; at rest until a scenario's
+    ``x0`` sets ``v_x``."""
     fmax = p.f_max
     return SystemPlant(
         vehicle_deriv,
@@ -309,8 +315,8 @@ def vehicle_plant(p: VehicleParams = VehicleParams()) -> SystemPlant:
     )
 
 
-def deriv(p: VehicleParams, x, u=(0.0, 0.0, 0.0, 0.0), delta_sw=0.0, v0=0.0) -> np.ndarray:
+def deriv(p: VehicleParams, x, u=(0.0, 0.0, 0.0, 0.0), delta_sw=0.0) -> np.ndarray:
     """The state derivative at ``x`` (for tests and linearisation)."""
     dx = np.zeros(NX)
-    vehicle_deriv(np.asarray(x, dtype=float), np.asarray(u, dtype=float), np.array([delta_sw, v0]), pack(p), dx)
+    vehicle_deriv(np.asarray(x, dtype=float), np.asarray(u, dtype=float), np.array([delta_sw]), pack(p), dx)
     return dx

@@ -15,6 +15,7 @@ import datetime as _dt
 import platform
 import time
 
+from ...core.parallel import default_jobs, map_processes
 from ...plants.birotor.monte_carlo import monte_carlo, summarize
 from ...plants.birotor.setup import BirotorScenario
 from ...report.claims import readings_summary, score
@@ -94,6 +95,42 @@ def headline_integration(readings, seeds: int, backend: str = "numba", integrati
     return out
 
 
+def families(readings) -> list[list[str]]:
+    """``readings`` grouped by the plant kernels they run, in order of first appearance.
+
+    Why: the compiled loops of a run are keyed by its kernels (plant, controller, reference,
+    integrator) and sizes, not by parameter values; the actuator readings ``delay`` and
+    ``lag`` and both inverse gains run the same plant kernel, ``taylor`` another (it reads
+    the command's rate). One family per process compiles each loop once, and two families
+    compile theirs side by side on two cores."""
+    from ...plants.birotor.system import birotor_system
+
+    out: dict[str, list[str]] = {}
+    for rd in readings:
+        key = birotor_system(scenario(rd).plant).deriv.__qualname__
+        out.setdefault(key, []).append(rd)
+    return list(out.values())
+
+
+def _measure_family(group, seeds, other_seeds, default, backend, quick, euler_seeds, say=None):
+    """:func:`measure` of each reading of ``group`` and its Euler headline (a piece of
+    :func:`reproduce`, run in a process of its own or in this one): ``(measurements,
+    euler, Euler seconds)``."""
+    say = say or (lambda msg: None)
+    meas = {}
+    for rd in group:
+        n = seeds if rd == default else other_seeds
+        say(f"reading {rd}: {n} seeds")
+        meas[rd] = measure(rd, seeds=n, backend=backend, quick=quick)
+    euler, t_euler = {}, 0.0
+    if euler_seeds:
+        say(f"Euler at 0.016 s ({', '.join(group)}): {euler_seeds} seeds")
+        t = time.perf_counter()
+        euler = headline_integration(group, euler_seeds, backend=backend)
+        t_euler = time.perf_counter() - t
+    return meas, euler, t_euler
+
+
 def versions() -> dict:
     import matplotlib
     import numba
@@ -121,6 +158,7 @@ def reproduce(
     euler_seeds: int | None = None,
     quick: bool = False,
     progress=None,
+    jobs: int | None = None,
 ) -> dict:
     """Run the study under each reading and evaluate the claims.
 
@@ -134,6 +172,10 @@ def reproduce(
         Seeds of the Euler/0.016 s headline (default: ``other_seeds``); 0 skips it.
     progress : callable or None
         Called with a one-line status per step.
+    jobs : int or None
+        Processes for the reading families (:func:`families`: readings that share their
+        compiled loops stay together); default :func:`looplab.core.parallel.default_jobs`.
+        The numbers do not depend on it.
 
     Returns
     -------
@@ -156,20 +198,27 @@ def reproduce(
         readings.insert(0, default)
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
-    meas = {}
-    for rd in [default] + [r for r in readings if r != default]:
-        n = seeds if rd == default else other_seeds
-        say(f"reading {rd}: {n} seeds")
-        meas[rd] = measure(rd, seeds=n, backend=backend, quick=quick)
+    ne = other_seeds if euler_seeds is None else euler_seeds
+    order = [default] + [r for r in readings if r != default]
+    groups = families(order)
+    pieces = [(g, seeds, other_seeds, default, backend, quick, ne) for g in groups]
+    jobs = min(default_jobs() if jobs is None else jobs, len(pieces))
+    if jobs > 1:
+        say(f"{len(order)} readings in {jobs} processes: " + "; ".join(", ".join(g) for g in groups))
+        parts = map_processes(_measure_family, pieces, jobs)
+    else:
+        parts = []
+        for p in pieces:
+            parts.append(_measure_family(*p, say=say))
+    meas = {rd: m for part in parts for rd, m in part[0].items()}
+    meas = {rd: meas[rd] for rd in order}
     rows = claims_mod.evaluate({rd: meas[rd] for rd in readings})
     per, best = paper_readings_scores(rows, readings, default)
-    ne = other_seeds if euler_seeds is None else euler_seeds
     euler = {}
     if ne:
-        say(f"Euler at 0.016 s: {ne} seeds")
-        t = time.perf_counter()
-        euler = headline_integration(readings, ne, backend=backend)
-        euler["_timing_s"] = time.perf_counter() - t
+        found = {rd: e for part in parts for rd, e in part[1].items()}
+        euler = {rd: found[rd] for rd in readings}
+        euler["_timing_s"] = sum(part[2] for part in parts)  # summed over the processes
     return {
         "measurements": meas,
         "claims": rows,

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ...analysis.metrics import recovery_time
+from ...engine.distributed import map_batches
 from ...engine.mimo import run_system_batch
 from ...plants.birotor.monte_carlo import summarize
 from ...plants.birotor.setup import BirotorScenario
@@ -70,6 +71,16 @@ def _stats(row: list[dict]) -> dict:
     return out
 
 
+def _run_metrics(jobs, backend, per_task) -> list[dict]:
+    """:func:`.contenders.run_metrics` here, or on the cluster of 'reproduce --scheduler'
+    (``engine.distributed.use_scheduler``) in Dask tasks of ``per_task`` runs: the same
+    numbers bit for bit."""
+    from ...engine.distributed import run_system_metrics_scheduled
+    from ...engine.result import siso_metrics
+
+    return [siso_metrics(m) for m in run_system_metrics_scheduled(jobs, backend=backend, task_runs=per_task)]
+
+
 def monte_carlo(conts, case_list, seeds, backend) -> dict:
     """Metrics of every contender on every case: ``{label: {case: stats}}``."""
     seeds = list(seeds)
@@ -78,7 +89,7 @@ def monte_carlo(conts, case_list, seeds, backend) -> dict:
         jobs = []
         for _, s in case_list:
             jobs.extend(c.jobs(s, seeds))
-        met = C.run_metrics(jobs, backend=backend)
+        met = _run_metrics(jobs, backend, max(1, len(seeds)))  # a task per case
         n = len(seeds)
         out[c.label] = {name: _stats(met[i * n : (i + 1) * n]) for i, (name, _) in enumerate(case_list)}
     return out
@@ -96,21 +107,22 @@ def recoveries(conts, base, seeds, backend, threshold=THRESHOLD_DEG) -> dict:
         for dur in DURATIONS_S:
             scen.append(base.replace(disturbance=((ONSET_S, ONSET_S + dur, torque),)))
         jobs = [j for s in scen for j in c.jobs(s, seeds)]
-        res = run_system_batch(jobs, backend=backend, record=True)
+        # one compiled batch here; under 'reproduce --scheduler' Dask tasks of its runs
+        res = map_batches(_alpha_traces, jobs, (backend,), chunk=max(1, len(seeds)))
         n = len(seeds)
         rows = {}
         for k, dur in enumerate(DURATIONS_S, start=1):
             on, off, peak = [], [], []
             for i in range(n):
                 a, b = res[i], res[k * n + i]
-                if a.status != "ok" or b.status != "ok":
+                if a["status"] != "ok" or b["status"] != "ok":
                     on.append(math.inf)
                     off.append(math.inf)
                     continue
                 dev = b["alpha"] - a["alpha"]
                 t_on, t_off = ONSET_S, ONSET_S + dur
-                on.append(recovery_time(b.time, dev, t_on, threshold, t_off if dur >= 5.0 else None))
-                off.append(recovery_time(b.time, dev, t_off, threshold))
+                on.append(recovery_time(b["time"], dev, t_on, threshold, t_off if dur >= 5.0 else None))
+                off.append(recovery_time(b["time"], dev, t_off, threshold))
                 peak.append(float(np.max(np.abs(dev))))
             rows[f"disturbance {dur:g} s"] = {
                 "recovery_onset_s": float(np.median(on)),
@@ -119,6 +131,13 @@ def recoveries(conts, base, seeds, backend, threshold=THRESHOLD_DEG) -> dict:
             }
         out[c.label] = rows
     return out
+
+
+def _alpha_traces(jobs, backend) -> list[dict]:
+    """Per job (run in one compiled batch): its status, time and alpha trace, the part of the
+    result :func:`recoveries` reads (what a Dask task sends back)."""
+    res = run_system_batch(jobs, backend=backend, record=True)
+    return [{"status": r.status, "time": r.time, "alpha": r["alpha"]} for r in res]
 
 
 def tau_boundary(conts, base, seeds, backend, grid=TAU_GRID) -> dict:
@@ -133,7 +152,7 @@ def tau_boundary(conts, base, seeds, backend, grid=TAU_GRID) -> dict:
         for tau in grid:
             s = base.replace(plant=nominal.replace(tau=tau), model=nominal)
             jobs.extend(c.jobs(s, seeds))
-        met = C.run_metrics(jobs, backend=backend)
+        met = _run_metrics(jobs, backend, max(1, len(seeds)))  # a task per case
         n = len(seeds)
         rows = []
         for i, tau in enumerate(grid):

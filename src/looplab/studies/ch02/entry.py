@@ -10,8 +10,9 @@ class Ch02(Study):
     name = "ch02"
     summary = "book ch. 2: saturated-integral visual PID of a redundant 3-RRR robot, kinematics, workspace, (47)-(48)"
     default_out = "results/ch02"
-    # plain numpy (the rig's multirate loop in plants/rrr3/sim.py): nothing to compile
-    default_backend = "python"
+    # plain numpy (the rig's multirate loop in plants/rrr3/sim.py): nothing to compile, so "auto"
+    # (the study's own: engine/auto.py) finds no binding and runs interpreted
+    default_backend = "auto"
 
     def run(self, args):
         self.headless()

@@ -89,7 +89,7 @@ def measures(t, sig) -> dict:
         "a_y_peak_m_s2": float(np.max(np.abs(sig["a_y"]))),
         "yaw_rate_peak_deg_s": float(np.degrees(np.max(np.abs(sig["r"])))),
         "lateral_offset_max_m": float(np.max(np.abs(sig["Y"]))),
-        "speed_end_km_h": float(3.6 * (sig["v0"][-1] + sig["dv_x"][-1])),
+        "speed_end_km_h": float(3.6 * sig["v_x"][-1]),
     }
 
 
@@ -109,7 +109,7 @@ def run(controller, settings, manoeuvre, backend, plant_changes=None, reading=DE
     pm, cm, pp, cp, sc = _records(controller, settings, manoeuvre, plant_changes, reading, duration)
     r = pm.simulate(pp, cm, cp, sc, backend=backend)
     t = np.asarray(r.time)
-    keep = ("phi", "phi_dot", "Z_s_ddot", "Z_s", "a_y", "r", "X", "Y", "psi", "v0", "dv_x", "delta_sw")
+    keep = ("phi", "phi_dot", "Z_s_ddot", "Z_s", "a_y", "r", "X", "Y", "psi", "v_x", "delta_sw")
     sig = {k: np.asarray(r.signals[k]) for k in keep}
     sig.update({f"u_{c}": np.asarray(r.signals[f"F_p_{c}"]) for c in ("fl", "fr", "rl", "rr")})
     out = {"status": r.metrics["status"], **measures(t, sig)}
@@ -129,7 +129,7 @@ def heun_check(backend, ran=_ran) -> dict:
     out = {}
     for label, ctrl, settings in CONTROLLERS:
         pm, cm, pp, cp, sc = _records(ctrl, settings, "step-steer")
-        plant = pm.system(pp)
+        plant = sc.initial_state(pm.system(pp))  # rolling at the manoeuvre's speed
         c = cm.build(cp, plant, sc.Ts)
         _, y, ok = heun_run(plant, c, np.asarray(sc.signal), sc.signal_dt, sc.duration)
         fine = pm.simulate(pp, cm, cp, replace(sc, substeps=4), backend=backend)
@@ -226,16 +226,37 @@ def _label(k):
     return {"passive": "passive", "pid": "PID", "pid_rmr": "PID + RMR"}[k]
 
 
-def monte_carlo(backend, draws, ran=_ran, phase=lambda text: None) -> dict:
+def monte_carlo(backend, draws, ran=_ran, phase=lambda text: None, duration=None) -> dict:
+    """``draws`` plants drawn from :data:`MC_RANGES`, each manoeuvre and controller on each
+    (``duration``: shorter runs, the tests'; None: the manoeuvres' 10 s)."""
+    from ...engine.distributed import map_runs
+
     rng = np.random.default_rng(MC_SEED)
     counts = {(man, key): 0 for man in MANOEUVRES for key, _, _ in SIGNALS}
     samples = []
-    for i in range(draws):
-        ch = {k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()}
+    plants = [{k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()} for _ in range(draws)]
+    # every draw's runs: here one after the other, or Dask tasks under 'reproduce --scheduler'
+    each = [(man, lab) for man in MANOEUVRES for lab, _, _ in CONTROLLERS]
+    jobs = [
+        (c, s, sc, backend, ch, DEFAULT_READING, duration)
+        for ch in plants
+        for sc in MANOEUVRES.values()
+        for _, c, s in CONTROLLERS
+    ]
+
+    def done(k: int) -> None:
+        ran(1)
+        if (k + 1) % len(each) == 0 and k + 1 < len(jobs):
+            phase(f"Monte Carlo, draw {(k + 1) // len(each) + 1} of {draws}")
+
+    if jobs:
+        phase(f"Monte Carlo, draw 1 of {draws}")
+    flat = map_runs(run, jobs, done)
+    for i, ch in enumerate(plants):
         rec: dict = {"plant": ch}
-        phase(f"Monte Carlo, draw {i + 1} of {draws}")
-        for man, sc in MANOEUVRES.items():
-            m = {lab: _counted(ran, run(c, s, sc, backend, ch)) for lab, c, s in CONTROLLERS}
+        got = dict(zip(each, flat[i * len(each) : (i + 1) * len(each)], strict=True))
+        for man in MANOEUVRES:
+            m = {lab: got[(man, lab)] for lab, _, _ in CONTROLLERS}
             for key, _, _ in SIGNALS:
                 ok = m["pid_rmr"][key] < m["pid"][key] < m["passive"][key]
                 counts[(man, key)] += ok

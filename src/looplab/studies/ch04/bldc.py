@@ -125,62 +125,70 @@ def cases(quick: bool) -> list[tuple[str, str, str]]:
 def run(quick: bool, backend: str = "python") -> dict:
     """Every (reading, seed): the NN-PID run, its gains (replayed), the C-PID at its first gains,
     the figures and the claims. The loops are 300-500 samples: interpreted is fast enough."""
+    from ...engine.distributed import map_runs
+
     seeds = range(2) if quick else range(5)
-    rows, traces = [], {}
-    for name, nn_name, plant_key in cases(quick):
-        _, Model, pparams, scen = PLANTS[plant_key]
-        bldc = Model()
-        sc = scen if scen is not None else bldc.scenario()
-        plant = bldc.system(pparams)
-        for seed in seeds:
-            p = replace(READINGS[nn_name], seed=seed)
-            rec = bldc.records(pparams, NNPID(), p, sc)
-            r = simulate_system(*rec, backend=backend, meta={"reading": name})
-            row = {
-                "reading": name,
-                "nn_reading": nn_name,
-                "plant": plant_key,
-                "seed": seed,
-                "status": r.status,
-                "nn": step_figures(r.time, r["omega"], REF) if r.status == "ok" else None,
-            }
-            g = None
-            if r.status == "ok":
-                g = replay(nnpid(p, sc.Ts, plant), r, {"Kp": S_KP, "Ki": S_KI, "Kd": S_KD})
-                row["replay_mismatch"] = g["max_command_mismatch"]
-                k0 = (g["Kp"][0], g["Ki"][0], g["Kd"][0])
-            else:
-                # the first gains from a one-period replay of the same controller
-                c = nnpid(p, sc.Ts, plant)
-                s = c.state0.copy()
-                fr = np.zeros((5, 1))
-                fr[2, 0] = REF
-                c.step(s, c.params, fr, np.zeros(1))
-                k0 = (s[S_KP], s[S_KI], s[S_KD])
-            row["k0"] = [float(v) for v in k0]
-            if p.form == "incremental":
-                kp, ki, kd = k0[0], k0[1] / sc.Ts, k0[2] * sc.Ts
-            else:
-                kp, ki, kd = k0
-            cp = FPIDParams(kp0=kp, ki0=ki, kd0=kd, kick=True, fuzzy=False)
-            rc = simulate_system(*bldc.records(pparams, CPID(), cp, sc), backend=backend)
-            row["cpid_status"] = rc.status
-            row["cpid"] = step_figures(rc.time, rc["omega"], REF) if rc.status == "ok" else None
-            if r.status == "ok":
-                tail = r.time >= 0.8 * r.time[-1]
-                row["tail_error_pct"] = float(100 * np.max(np.abs(r["omega"][tail] - REF)) / REF)
-            if g is not None:
-                tail = r.time >= 0.8 * r.time[-1]
-                # the smallest of the three gains' ranges over the run, of its first value
-                row["gain_moved"] = min(float(np.ptp(g[k]) / max(abs(g[k][0]), 1e-12)) for k in ("Kp", "Ki", "Kd"))
-                row["gain_drift"] = max(
-                    float(np.ptp(g[k][tail]) / max(abs(np.mean(g[k][tail])), 1e-12)) for k in ("Kp", "Ki", "Kd")
-                )
-                row["k_end"] = [float(g[k][-1]) for k in ("Kp", "Ki", "Kd")]
-            row["claims"] = claims(row)
-            rows.append(row)
-            traces[(name, seed)] = (r, rc, g)
+    jobs = [(name, nn_name, plant_key, seed, backend) for name, nn_name, plant_key in cases(quick) for seed in seeds]
+    # here one after the other, or Dask tasks under 'reproduce --scheduler'
+    done = map_runs(seed_run, jobs)
+    rows = [row for row, _ in done]
+    traces = {(job[0], job[3]): tr for job, (_, tr) in zip(jobs, done, strict=True)}
     return {"rows": rows, "traces": traces}
+
+
+def seed_run(name: str, nn_name: str, plant_key: str, seed: int, backend: str = "python") -> tuple[dict, tuple]:
+    """One (reading, seed) of :func:`run`: its row and its traces ``(NN-PID run, C-PID run,
+    replayed gains)``."""
+    _, Model, pparams, scen = PLANTS[plant_key]
+    bldc = Model()
+    sc = scen if scen is not None else bldc.scenario()
+    plant = bldc.system(pparams)
+    p = replace(READINGS[nn_name], seed=seed)
+    rec = bldc.records(pparams, NNPID(), p, sc)
+    r = simulate_system(*rec, backend=backend, meta={"reading": name})
+    row = {
+        "reading": name,
+        "nn_reading": nn_name,
+        "plant": plant_key,
+        "seed": seed,
+        "status": r.status,
+        "nn": step_figures(r.time, r["omega"], REF) if r.status == "ok" else None,
+    }
+    g = None
+    if r.status == "ok":
+        g = replay(nnpid(p, sc.Ts, plant), r, {"Kp": S_KP, "Ki": S_KI, "Kd": S_KD})
+        row["replay_mismatch"] = g["max_command_mismatch"]
+        k0 = (g["Kp"][0], g["Ki"][0], g["Kd"][0])
+    else:
+        # the first gains from a one-period replay of the same controller
+        c = nnpid(p, sc.Ts, plant)
+        s = c.state0.copy()
+        fr = np.zeros((5, 1))
+        fr[2, 0] = REF
+        c.step(s, c.params, fr, np.zeros(1))
+        k0 = (s[S_KP], s[S_KI], s[S_KD])
+    row["k0"] = [float(v) for v in k0]
+    if p.form == "incremental":
+        kp, ki, kd = k0[0], k0[1] / sc.Ts, k0[2] * sc.Ts
+    else:
+        kp, ki, kd = k0
+    cp = FPIDParams(kp0=kp, ki0=ki, kd0=kd, kick=True, fuzzy=False)
+    rc = simulate_system(*bldc.records(pparams, CPID(), cp, sc), backend=backend)
+    row["cpid_status"] = rc.status
+    row["cpid"] = step_figures(rc.time, rc["omega"], REF) if rc.status == "ok" else None
+    if r.status == "ok":
+        tail = r.time >= 0.8 * r.time[-1]
+        row["tail_error_pct"] = float(100 * np.max(np.abs(r["omega"][tail] - REF)) / REF)
+    if g is not None:
+        tail = r.time >= 0.8 * r.time[-1]
+        # the smallest of the three gains' ranges over the run, of its first value
+        row["gain_moved"] = min(float(np.ptp(g[k]) / max(abs(g[k][0]), 1e-12)) for k in ("Kp", "Ki", "Kd"))
+        row["gain_drift"] = max(
+            float(np.ptp(g[k][tail]) / max(abs(np.mean(g[k][tail])), 1e-12)) for k in ("Kp", "Ki", "Kd")
+        )
+        row["k_end"] = [float(g[k][-1]) for k in ("Kp", "Ki", "Kd")]
+    row["claims"] = claims(row)
+    return row, (r, rc, g)
 
 
 def claims(row: dict) -> dict:

@@ -224,11 +224,16 @@ def _at_bound(x, bounds, rel=1e-6) -> list[str]:
 def run(quick: bool) -> dict:
     """Each reading: DE's gains (seed 0; the full run also seeds 1 and 2, their spread), the
     criterion there and at the printed gains, and the step responses of both."""
+    from ...engine.distributed import map_runs
+
     seeds = (0,) if quick else (0, 1, 2)
     out = []
-    for t in TUNINGS:
-        crit = Criterion(kick=t.kick)
-        runs = [tune(crit, list(t.bounds), seed=s) for s in seeds]
+    crits = [Criterion(kick=t.kick) for t in TUNINGS]
+    # every reading's and seed's search: here one after the other, or Dask tasks under
+    # 'reproduce --scheduler' (each with its own copy of the criterion)
+    tuned = map_runs(tune, [(crit, list(t.bounds), s) for t, crit in zip(TUNINGS, crits, strict=True) for s in seeds])
+    for i, (t, crit) in enumerate(zip(TUNINGS, crits, strict=True)):
+        runs = tuned[i * len(seeds) : (i + 1) * len(seeds)]
         best = runs[0]
         spread = [float(np.ptp([r["x"][i] for r in runs])) for i in range(3)]
         tt, w_de = crit.response(best["x"])

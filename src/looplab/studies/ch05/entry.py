@@ -15,8 +15,9 @@ class Ch05(Study):
     )
     default_out = "results/ch05"
     # the runs are plain numpy (the platform's 13-body dynamics and six valve-cylinders at 1 ms):
-    # no engine kernel is compiled, so the backend does not matter
-    default_backend = "python"
+    # no engine kernel is compiled, so the backend does not matter ("auto" finds no binding and
+    # runs interpreted)
+    default_backend = "auto"
 
     def run(self, args):
         self.headless()

@@ -114,22 +114,39 @@ def monte_carlo_many(cases, mc: MCSettings) -> list[dict]:
     cases = list(cases)
     run = Run(duration=mc.duration, substeps=mc.substeps, integrator="rk4")
     dist = Disturbances(noise=dict(NOISE))
-    jobs = []
-    plants = []
+    from ...engine.distributed import map_batches
+
+    items = []
     for sys, ctrl, _, _ in cases:
         plant = ch06_plant(sys)
-        plants.append(plant)
-        jobs += [(plant, ctrl, _zero_reference(plant), run, Sensors(), dist, seed) for seed in mc.seeds]
+        k0 = math.ceil(mc.warmup / ctrl.Ts)
+        items += [((plant, ctrl, _zero_reference(plant), run, Sensors(), dist, seed), k0) for seed in mc.seeds]
     ns = len(mc.seeds)
     lanes = mc.lanes if mc.lanes is not None else max(1, min(LANES, ns // max(1, os.cpu_count() or 1)))
-    res = run_system_batch(jobs, backend=mc.backend, record=True, lanes=lanes)
+    # one compiled batch here; under 'reproduce --scheduler' a Dask task per loop (its seeds)
+    mom = map_batches(_batch_moments, items, (mc.backend, lanes), chunk=max(1, ns))
     out = []
     for c, (sys, ctrl, closed_loop_of, label) in enumerate(cases):
-        out.append(_statistics(sys, ctrl, closed_loop_of, label, mc, res[c * ns : (c + 1) * ns]))
+        out.append(_statistics(sys, ctrl, closed_loop_of, label, mc, mom[c * ns : (c + 1) * ns]))
     return out
 
 
-def _statistics(sys, ctrl, closed_loop_of, label, mc, results) -> dict:
+def _batch_moments(items, backend, lanes) -> list[dict]:
+    """Per ``(job, k0)`` of ``items`` (run in one compiled batch): the run's status, its length
+    and the mean squares of y and u from sample ``k0`` (the traces stay here: a Dask task
+    sends back these few numbers)."""
+    res = run_system_batch([j for j, _ in items], backend=backend, record=True, lanes=lanes)
+    out = []
+    for r, (_, k0) in zip(res, items, strict=True):
+        m = {"status": r.metrics["status"], "t_stop": r.metrics["t_stop"], "n": len(r.time)}
+        if m["status"] == "ok":
+            m["y"] = float(np.mean(r.signals["y"][k0:] ** 2))
+            m["u"] = float(np.mean(r.signals["u"][k0:] ** 2))
+        out.append(m)
+    return out
+
+
+def _statistics(sys, ctrl, closed_loop_of, label, mc, moments) -> dict:
     h = ctrl.Ts
     G = _noise_input_matrix(sys)
     sp_exact = SampledPlant.build(sys.A, sys.b, G, sys.d_y, sys.d, h)
@@ -140,14 +157,12 @@ def _statistics(sys, ctrl, closed_loop_of, label, mc, results) -> dict:
     k0 = math.ceil(mc.warmup / h)
     ys, us = [], []
     n = None
-    for r in results:
-        if r.metrics["status"] != "ok":
-            raise ValueError(f"monte carlo {label}: the loop diverged at t={r.metrics['t_stop']:.4g} s")
-        y = r.signals["y"][k0:]
-        u = r.signals["u"][k0:]
-        n = len(r.time)
-        ys.append(float(np.mean(y**2)))
-        us.append(float(np.mean(u**2)))
+    for r in moments:
+        if r["status"] != "ok":
+            raise ValueError(f"monte carlo {label}: the loop diverged at t={r['t_stop']:.4g} s")
+        n = r["n"]
+        ys.append(r["y"])
+        us.append(r["u"])
     assert n is not None
     N = n - k0
     out = {

@@ -118,33 +118,37 @@ def open_loop_monte_carlo(ol, quick: bool = False) -> list[dict]:
     """Sect. 4.1's exact variances against a Monte Carlo run of the continuous system
     (:func:`.open_loop.monte_carlo`), wide-band noise at std{n} = 1, each filter at
     :data:`OPEN_LOOP_MC_H`: agreement within :data:`OPEN_LOOP_MC_Z` standard errors."""
+    from ...engine.distributed import map_runs
+
     n = QUICK_OPEN_LOOP_MC if quick else OPEN_LOOP_MC
     p = replace(TABLE2_PARAMS, noise="wide", sigma_n=OL.HIGH_NOISE)
     out = []
-    for h in OPEN_LOOP_MC_H:
-        for f in OL.ANALOG:
-            ex = OL.point(p, f, h)
-            mc = OL.monte_carlo(p, f, h, paths=n["paths"], samples=n["samples"], seed=int(round(100 * h)))
-            for q, key in (("std(Delta d*)", "raw"), ("std(Delta d), DT Kalman", "dtk")):
-                if f"var_{key}" not in mc:
-                    continue
-                exact = ex[f"std_{key}"] ** 2
-                z = (mc[f"var_{key}"] - exact) / mc[f"se_{key}"]
-                out.append(
-                    {
-                        "h": h,
-                        "filter": f,
-                        "quantity": q,
-                        "var_exact": exact,
-                        "var_mc": mc[f"var_{key}"],
-                        "std_error": mc[f"se_{key}"],
-                        "z": z,
-                        "ok": abs(z) <= OPEN_LOOP_MC_Z,
-                        "paths": mc["paths"],
-                        "samples": mc["samples"],
-                        "substeps": mc["substeps"],
-                    }
-                )
+    points = [(h, f) for h in OPEN_LOOP_MC_H for f in OL.ANALOG]
+    # here one after the other, or a Dask task each under 'reproduce --scheduler'
+    jobs = [(p, f, h, n["paths"], n["samples"], 10, int(round(100 * h))) for h, f in points]  # 10: its default substeps
+    mcs = map_runs(OL.monte_carlo, jobs)
+    for (h, f), mc in zip(points, mcs, strict=True):
+        ex = OL.point(p, f, h)
+        for q, key in (("std(Delta d*)", "raw"), ("std(Delta d), DT Kalman", "dtk")):
+            if f"var_{key}" not in mc:
+                continue
+            exact = ex[f"std_{key}"] ** 2
+            z = (mc[f"var_{key}"] - exact) / mc[f"se_{key}"]
+            out.append(
+                {
+                    "h": h,
+                    "filter": f,
+                    "quantity": q,
+                    "var_exact": exact,
+                    "var_mc": mc[f"var_{key}"],
+                    "std_error": mc[f"se_{key}"],
+                    "z": z,
+                    "ok": abs(z) <= OPEN_LOOP_MC_Z,
+                    "paths": mc["paths"],
+                    "samples": mc["samples"],
+                    "substeps": mc["substeps"],
+                }
+            )
     return out
 
 

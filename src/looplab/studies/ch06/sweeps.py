@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
+from ...core.parallel import map_processes
 from ...plants.ch06.model import FILTERS, Ch06Params
 from .cases import evaluate
 
@@ -58,12 +59,5 @@ def sweep(settings=None, h_grid=H_GRID, workers: int = 1) -> pd.DataFrame:
             if not (isinstance(h, (int, float)) and 0 < h <= 10):
                 raise ValueError(f"h={h!r}: sampling periods must be in (0, 10] s")
             jobs += [(name, filt, float(h)) for filt in SETTINGS[name][1]]
-    if workers > 1:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as ex:
-            parts = list(ex.map(_point, jobs))
-    else:
-        parts = [_point(j) for j in jobs]
+    parts = map_processes(_point, [(j,) for j in jobs], workers)
     return pd.DataFrame([r for part in parts for r in part])

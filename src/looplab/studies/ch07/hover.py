@@ -158,9 +158,7 @@ def study(quick: bool = False, seeds: int | None = None, backend: str = "python"
     }
     out: dict[str, Any] = {"options": asdict(base), "printed": printed, "quick": quick, "backend": backend}
     out["noise_free"] = _safe(replace(base, noise_std=0.0), backend)
-    rows = []
-    for s in range(n):
-        rows.append({"seed": s, **_safe(replace(base, seed=s), backend)})
+    rows = noisy_designs(base, n, backend)
     out["noisy"] = rows
     ok = [r for r in rows if "error" not in r]
     stats = {}
@@ -221,6 +219,16 @@ def falsified(opt: HoverDesign, backend: str = "python") -> dict:
     }
 
 
+def noisy_designs(base: HoverDesign, seeds: int, backend: str) -> list[dict]:
+    """:func:`run_design` from the noisy data of each seed ``0 .. seeds - 1`` (a row each, its
+    error where the problem has no solution): here one after the other, or Dask tasks under
+    'reproduce --scheduler'."""
+    from ...engine.distributed import map_runs
+
+    outs = map_runs(_safe, [(replace(base, seed=s), backend) for s in range(seeds)])
+    return [{"seed": s, **r} for s, r in enumerate(outs)]
+
+
 def _safe(opt: HoverDesign, backend: str) -> dict:
     try:
         return run_design(opt, backend)
@@ -228,7 +236,7 @@ def _safe(opt: HoverDesign, backend: str) -> dict:
         return {"error": str(exc)}
 
 
-__all__ = ["EQ60_TEXT", "HoverDesign", "evaluate", "experiments", "run_design", "study"]
+__all__ = ["EQ60_TEXT", "HoverDesign", "evaluate", "experiments", "noisy_designs", "run_design", "study"]
 
 
 # -- claims (docs/claims.md) -----------------------------------------------------------------

@@ -64,14 +64,26 @@ def _names(variant):
     return ["k_p", "k_i"] + (["k_d"] if variant == "pid" else [])
 
 
+def _noisy_design(opt: DesignOptions, backend: str) -> dict:
+    """:func:`design_from_engine`'s gains and evaluation (what a Dask task sends back), or the
+    error of an infeasible or unbounded LP from this noise draw."""
+    try:
+        out = design_from_engine(opt, backend=backend)
+    except ValueError as exc:
+        return {"error": str(exc)}
+    return {"gains": out["gains"], "evaluation": out["evaluation"]}
+
+
 def seed_study(variant: str, seeds: int, backend: str, base: DesignOptions) -> dict:
     """Designs from noisy data, one per seed: gains, stability, max sigma."""
+    from ...engine.distributed import map_runs
+
     rows = []
-    for s in range(seeds):
-        try:
-            out = design_from_engine(replace(base, variant=variant, seed=s), backend=backend)
-        except ValueError as exc:  # an infeasible or unbounded LP from this noise draw
-            rows.append({"seed": s, "error": str(exc)})
+    # one design per seed: here one after the other, or Dask tasks under 'reproduce --scheduler'
+    outs = map_runs(_noisy_design, [(replace(base, variant=variant, seed=s), backend) for s in range(seeds)])
+    for s, out in enumerate(outs):
+        if "error" in out:  # an infeasible or unbounded LP from this noise draw
+            rows.append({"seed": s, "error": out["error"]})
             continue
         g = out["gains"]
         ev = out["evaluation"]
@@ -128,23 +140,21 @@ def gamma2_study(base: DesignOptions, backend: str) -> list[dict]:
 def noise_rate_study(base: DesignOptions, backend: str, seeds: int = 5) -> list[dict]:
     """How the noisy designs move with the sample period of the data (and of the noise:
     one reading per sample, the variance as printed), ``seeds`` seeds each."""
+    from ...engine.distributed import map_runs
+
     rows = []
-    for dt in (0.025, 0.05, 0.1):
-        for variant in ("pi", "pid"):
-            gs = []
-            for s in range(seeds):
-                try:
-                    g = design_from_engine(replace(base, variant=variant, dt=dt, seed=s), backend=backend)["gains"]
-                    gs.append(_gains_dict(g, variant))
-                except ValueError:
-                    continue
-            row: dict[str, Any] = {"dt": dt, "variant": variant, "n": len(gs)}
-            for k in _names(variant):
-                a = np.array([g[k] for g in gs])
-                row[k] = (
-                    {"mean": a.mean(axis=0).tolist(), "std": a.std(axis=0, ddof=1).tolist()} if len(a) > 1 else None
-                )
-            rows.append(row)
+    points = [(dt, variant) for dt in (0.025, 0.05, 0.1) for variant in ("pi", "pid")]
+    # every design: here one after the other, or Dask tasks under 'reproduce --scheduler'
+    jobs = [(replace(base, variant=v, dt=dt, seed=s), backend) for dt, v in points for s in range(seeds)]
+    outs = map_runs(_noisy_design, jobs)
+    for i, (dt, variant) in enumerate(points):
+        # an infeasible or unbounded LP from a noise draw: left out
+        gs = [_gains_dict(o["gains"], variant) for o in outs[i * seeds : (i + 1) * seeds] if "error" not in o]
+        row: dict[str, Any] = {"dt": dt, "variant": variant, "n": len(gs)}
+        for k in _names(variant):
+            a = np.array([g[k] for g in gs])
+            row[k] = {"mean": a.mean(axis=0).tolist(), "std": a.std(axis=0, ddof=1).tolist()} if len(a) > 1 else None
+        rows.append(row)
     return rows
 
 

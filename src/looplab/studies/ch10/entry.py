@@ -12,9 +12,9 @@ class Ch10(Study):
     default_out = "results/ch10"
     # a few dozen single runs of a few seconds, no batch: interpreted, `reproduce ch10` takes
     # 109 s (--quick 26 s); compiled on a cold cache --quick alone took 184 s, all compiles
-    # (2-core AMD EPYC, quiet). `--backend numba` pays off from the second run on. ("auto" does
-    # not help here: its per-binding budget compiles after 5 s of a binding's repeated runs.)
-    default_backend = "python"
+    # (2-core AMD EPYC, quiet). The study's "auto" (engine/auto.py): interpreted until a background
+    # compile has cached every binding a run made, compiled from then on (the same bits)
+    default_backend = "auto"
 
     def run(self, args):
         self.headless()

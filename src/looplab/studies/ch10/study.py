@@ -228,13 +228,20 @@ def monte_carlo(duration, backend, draws):
     """The step without load under the default reading, the assumed plant values drawn from
     :data:`MC_RANGES`: per metric, in how many draws the proposed scheme beats the conventional
     hybrid (a row per metric: reproduced where more than half do, docs/claims.md)."""
+    from ...engine.distributed import map_runs
+
     rng = np.random.default_rng(MC_SEED)
     wins = {m: 0 for m in ("rise_time_s", "overshoot_pct", "steady_state_error_V")}
     samples = []
-    for _ in range(draws):
-        ch = {k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()}
-        a = _run("hybrid-fuzzy-pid", {}, "step", False, duration, backend, DEFAULT_READING, ch)
-        b = _run("hybrid-fuzzy-pid", {"precompensate": False}, "step", False, duration, backend, DEFAULT_READING, ch)
+    plants = [{k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()} for _ in range(draws)]
+    # both hybrids per draw: here one after the other, or Dask tasks under 'reproduce --scheduler'
+    pair = ({}, {"precompensate": False})
+    jobs = [
+        ("hybrid-fuzzy-pid", s, "step", False, duration, backend, DEFAULT_READING, ch) for ch in plants for s in pair
+    ]
+    res = map_runs(_run, jobs)
+    for i, ch in enumerate(plants):
+        a, b = res[2 * i], res[2 * i + 1]
         rec = {"plant": ch}
         for m in wins:
             better = _better(m, a[m], b[m])

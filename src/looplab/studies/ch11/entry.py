@@ -12,8 +12,10 @@ class Ch11(Study):
     default_out = "results/ch11"
     # a few dozen single runs, no batch: interpreted, a 40 s run costs ~1.5 s of CPU and --quick
     # (24 runs of 4 s and the figure) ~10 s on this 2-core machine; compiled, the first compile
-    # alone is ~20 s, the full study then 11 s (`--backend numba`, the same bits)
-    default_backend = "python"
+    # alone is ~20 s, the full study then 11 s (`--backend numba`, the same bits). "auto"
+    # (engine/auto.py): interpreted until a background compile has cached every binding a run
+    # made, compiled from then on
+    default_backend = "auto"
 
     def run(self, args):
         self.headless()

@@ -114,7 +114,8 @@ def gradient_check(points: int = 200, seed: int = 11) -> dict:
         for _ in range(points):
             w0 = list(rng.uniform(-1, 1, 6) * np.array([1.0, 0.2, 0.2, 0.1, 0.5, 0.5]))
             ep, ei, ed, d = rng.uniform(-3, 3), rng.uniform(-2, 2), rng.uniform(-20, 20), rng.uniform(-2, 2)
-            g = D.dnn_pid_gradients(*w0, ep, ei, ed, d, kind, D.KD_CORRECTED)[:6]
+            # (mypy maps the list *w0 onto every parameter, then counts the six after it as too many)
+            g = D.dnn_pid_gradients(*w0, ep, ei, ed, d, kind, D.KD_CORRECTED)[:6]  # type: ignore[call-arg]
             for i in range(6):
                 # the five-point central difference: truncation ~h^4, rounding ~1e-16 / h
                 h = 1e-3 * max(1.0, abs(w0[i]))

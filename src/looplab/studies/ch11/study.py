@@ -452,13 +452,30 @@ def monte_carlo(duration, backend, draws, ran=_ran, phase=lambda text: None) -> 
     """The triangular reference at both payloads under the default reading, the assumed plant
     values drawn from :data:`MC_RANGES`: in how many draws each DNN-PID variant's band lies
     inside the PID's (a row each: reproduced where more than half do, docs/claims.md)."""
+    from ...engine.distributed import map_runs
+
     rng = np.random.default_rng(MC_SEED)
     wins = {(lab, pl): 0 for lab in ("DNN-PID-SIG", "DNN-PID-HYP") for pl in PAYLOADS}
     samples = []
-    for i in range(draws):
-        ch = {k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()}
-        phase(f"Monte Carlo, draw {i + 1} of {draws}")
-        res = run_all(duration, backend, DEFAULT_READING, ("triangular",), plant_changes=ch, ran=ran)
+    plants = [{k: float(rng.uniform(*r)) for k, r in MC_RANGES.items()} for _ in range(draws)]
+    # run_all's runs of every draw: here one after the other, or Dask tasks under 'reproduce --scheduler'
+    each = [(pl, lab) for pl in PAYLOADS for lab in CONTROLLERS]
+    jobs = [
+        ("triangular", pl, _settings(lab, DEFAULT_READING), duration, backend, ch) for ch in plants for pl, lab in each
+    ]
+
+    def done(k: int) -> None:
+        ran()
+        if (k + 1) % len(each) == 0 and k + 1 < len(jobs):
+            phase(f"Monte Carlo, draw {(k + 1) // len(each) + 1} of {draws}")
+
+    if jobs:
+        phase(f"Monte Carlo, draw 1 of {draws}")
+    flat = map_runs(run, jobs, done)
+    for i, ch in enumerate(plants):
+        res: dict = {}
+        for (pl, lab), r in zip(each, flat[i * len(each) : (i + 1) * len(each)], strict=True):
+            res.setdefault(_key("triangular", pl), {})[lab] = r
         rec: dict = {"plant": ch}
         for pl in PAYLOADS:
             d = res[_key("triangular", pl)]
