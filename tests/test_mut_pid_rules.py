@@ -44,3 +44,38 @@ def test_fit_fopdt_of_a_response_that_crosses_both_levels_in_its_first_sample():
     assert m.k == pytest.approx(2.0, rel=1e-6)
     assert m.T == pytest.approx(0.5, rel=1e-6)
     assert m.theta == pytest.approx(0.3, rel=1e-6)
+
+
+def test_pidtunes_grid_tops_out_at_100_times_the_fastest_corner():
+    # 1/(s + 1) under PI: the phase stays above -90 deg, every crossover is admissible (the PI
+    # adds -30 deg at most, wc Ti = 1/tan(30 deg) < 3): the docstring's top of the grid wins
+    g = R.pidtune(R.SisoPlant((1.0,), (1.0, 1.0)), "PI")
+    assert g.model["wc"] == 100.0
+    P = R.SisoPlant((1.0,), (0.5, 1.0))  # corner 2 rad per time unit
+    assert R.pidtune(P, "PI").model["wc"] == pytest.approx(200.0, rel=1e-12)
+
+
+def test_loop_frds_default_grid():
+    # corners 1 and 100: from 1e-4 to 1e5, nine decades of 3000/7 points
+    P = R.SisoPlant((1.0,), tuple(np.polymul([1.0, 1.0], [0.01, 1.0])))
+    f = R.loop_frd(P, R.PIDGains(1.0, 0.5))
+    assert len(f.omega) == int(3000 / 7 * 9) == 3857
+    assert f.omega[0] == pytest.approx(1e-4, rel=1e-12) and f.omega[-1] == pytest.approx(1e5, rel=1e-12)
+    # one corner: seven decades, the floor of 3000 points
+    assert len(R.loop_frd(R.SisoPlant((1.0,), (1.0, 1.0)), R.PIDGains(1.0, 0.5)).omega) == 3000
+
+
+def test_step_is_the_docstrings_interpolation_of_the_exact_lag():
+    # 1/(2 s + 1) e^{-0.5 s} on 1500 samples: python-control's response on max(4001, 4 x 1500)
+    # equally spaced points, interpolated; the lag's exact response 1 - e^{-t/2} on that grid
+    t = np.linspace(0.0, 5.0, 1500)
+    P = R.SisoPlant((1.0,), (2.0, 1.0), 0.5)
+    tt = np.clip(t - 0.5, 0.0, None)
+    grid = np.linspace(0.0, tt.max(), 6000)
+    want = np.interp(tt, grid, 1.0 - np.exp(-grid / 2.0))
+    assert np.abs(P.step(t) - want).max() < 1e-11
+    # a short record uses the 4001-point floor
+    t2 = np.linspace(0.0, 5.0, 50)
+    tt2 = np.clip(t2 - 0.5, 0.0, None)
+    g2 = np.linspace(0.0, tt2.max(), 4001)
+    assert np.abs(P.step(t2) - np.interp(tt2, g2, 1.0 - np.exp(-g2 / 2.0))).max() < 1e-11

@@ -116,9 +116,10 @@ def invariant_zeros(A, B, C) -> np.ndarray:
     M = rosenbrock(A, B, C)
     E = np.zeros_like(M)
     E[:n, :n] = np.eye(n)
-    # a random point of the pencil is regular iff the pencil is (the normal rank test)
-    s0 = 0.7137 + 0.3191j
-    if np.linalg.matrix_rank(M - s0 * E, tol=TOL * max(1.0, np.abs(M).max())) < n + m:
+    # the pencil is regular iff it has full rank at some point (the normal rank test); a point
+    # that happens to be an invariant zero loses rank there, so two points are tried
+    tol = TOL * max(1.0, np.abs(M).max())
+    if all(np.linalg.matrix_rank(M - s0 * E, tol=tol) < n + m for s0 in (0.7137 + 0.3191j, -0.4219 + 1.1732j)):
         raise ValueError("invariant zeros: the Rosenbrock pencil is singular (normal rank < n + m)")
     w = eig(M, E, right=False, homogeneous_eigvals=True)
     alpha, beta = w[0], w[1]

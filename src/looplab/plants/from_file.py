@@ -127,10 +127,12 @@ class FilePlant(PlantModel):
                 sys = control.ss(mats["A"], mats["B"], mats["C"], mats["D"], dt if dt else 0)
             else:
                 raise self._err("num", "give a transfer matrix (num, den) or a state space (A, B, C, D)")
-        except ValueError as exc:
+        except (ValueError, TypeError) as exc:
+            # python-control says TypeError of a number that is not one (num = [[["a"]]]), and
+            # some of its messages span lines: the whole message, on one line
             if str(exc).startswith(str(self.path)):
                 raise
-            raise ValueError(f"{self.path}: [plant]: {str(exc).splitlines()[0]}") from None
+            raise ValueError(f"{self.path}: [plant]: {' '.join(str(exc).split())}") from None
         try:
             return from_lti(
                 sys,
@@ -145,7 +147,13 @@ class FilePlant(PlantModel):
                 units=p.get("units"),
             )
         except ValueError as exc:
-            raise ValueError(f"{self.path}: [plant] {str(exc).splitlines()[0]}") from None
+            raise ValueError(f"{self.path}: [plant] {' '.join(str(exc).split())}") from None
+        except control.ControlMIMONotImplemented:
+            # a transfer matrix with one dead time per input is realised as one state space,
+            # which python-control does only with slycot: without it, say so in one line
+            raise self._err(
+                "num", "this transfer matrix needs slycot to be realised (not installed): give A, B, C, D instead"
+            ) from None
 
     def _read_scenario(self) -> Scenario:
         sc = self.doc.get("scenario", {})

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 METHODS = ("M1", "M2", "M3", "M4")
+#: the scalars each method's gains depend on
+SCALARS = {"M1": ("eps",), "M2": ("rho", "eps"), "M3": ("rho", "eps", "w_b"), "M4": ("rho", "eps", "alpha")}
 
 
 def _ss(sys):
@@ -183,12 +185,19 @@ def optimise_scalars(
     free: tuple = ("rho", "eps"),
     maxiter: int = 400,
 ) -> tuple[MimoPIGains, float]:
-    """Minimise ``||P||`` (Eq. 34) over the method's scalars named in ``free`` (M1: eps
-    only), from ``start`` (``rho``, ``eps``, ``alpha``, ``w_b``), by Nelder-Mead on their
+    """Minimise ``||P||`` (Eq. 34) over the method's scalars named in ``free`` (M1: eps;
+    M2: rho, eps; M3: those and w_b; M4: those and alpha; a named scalar the method does not
+    use is left out), from ``start`` (``rho``, ``eps``, ``alpha``, ``w_b``; a missing one takes
+    :func:`tune`'s default), by scipy's
+    Nelder-Mead (``xatol`` 1e-4, ``fatol`` 1e-9, at most ``maxiter`` iterations) on their
     logarithms (``alpha`` on its logit). Returns the gains and the cost."""
     from scipy.optimize import minimize
 
-    names = [f for f in free if not (method == "M1" and f == "rho")]
+    for f in free:
+        if f not in SCALARS["M4"] + ("w_b",):
+            raise ValueError(f"free: {f!r} is not one of rho, eps, alpha, w_b")
+    # a scalar the method does not use would only add a flat direction to the simplex
+    names = [f for f in free if f in SCALARS.get(method, ())]
     base = {"rho": 1.0, "eps": 1.0, "alpha": 0.5, "w_b": 1.0, **start}
 
     def unpack(z):

@@ -261,13 +261,14 @@ def is_stable(G: DelayMatrix, K: MultiLoopGains, w=None) -> bool:
     the phase as much as the positive one; on the arc ``det ~ c s^-n`` (``n`` loops with
     integral action) turns it by ``-n pi``. The loop is stable iff the net number of
     encirclements of the origin is zero."""
-    w = _grid(G, 20000) if w is None else np.asarray(w, dtype=float)
-    if w.size < 20000:
-        w = np.logspace(math.log10(w[0]), math.log10(w[-1]), 20000)
+    # the plant first: an integrator's grid has no time constant to start from
     for row in G.elements:
         for g in row:
             if np.any(g.poles().real >= 0):
                 raise ValueError(f"{G.name}: is_stable assumes a stable plant")
+    w = _grid(G, 20000) if w is None else np.asarray(w, dtype=float)
+    if w.size < 20000:
+        w = np.logspace(math.log10(w[0]), math.log10(w[-1]), 20000)
     n_int = sum(1 for v in K.ki if v != 0)
     d = np.linalg.det(np.eye(G.m)[None] + G.freq(w) @ K.freq(w))
     ph = np.unwrap(np.angle(d))

@@ -119,7 +119,9 @@ class SisoPlant:
         return np.roots(self.num) if len(self.num) > 1 else np.zeros(0)
 
     def step(self, t) -> np.ndarray:
-        """Unit-step response on ``t`` (exact for the rational part, shifted by the delay)."""
+        """Unit-step response on ``t``: python-control's response of the rational part on an
+        equally spaced grid of ``max(4001, 4 len(t))`` points from 0 to the last time less the
+        delay, linearly interpolated at ``t`` less the delay (exact up to that interpolation)."""
         import control
 
         t = np.asarray(t, dtype=float)
@@ -771,7 +773,12 @@ def pidtune(
     integral; ``ti_ratio`` keeps the integral corner ``1/Ti`` at or above ``wc/ti_ratio``
     (default 3: a PI lags at least 18 deg at crossover). MATLAB's own balance is not
     published; its documented example ``pidtune(tf(1,[1 3 3 1]),'PI')`` gives
-    ``Kp = 1.14, Ki = 0.454`` at ``wc = 0.52`` (``wc Ti = 1.3``)."""
+    ``Kp = 1.14, Ki = 0.454`` at ``wc = 0.52`` (``wc Ti = 1.3``).
+
+    The candidates run down a log grid from 100 times the plant's fastest corner frequency
+    (poles, zeros, 1/dead time) to 1e-3 times its slowest, ``n_grid / 5`` points a decade
+    (at least ``n_grid``): a plant whose phase never falls far enough (relative degree one,
+    no dead time) gets its crossover at the top of that grid."""
     if form not in ("PI", "PID"):
         raise ValueError(f"form={form!r}: pidtune gives PI or PID")
     if not (0 < phase_margin < 90):
@@ -817,7 +824,9 @@ def pidtune(
 
 
 def loop_frd(plant: SisoPlant, g: PIDGains, w=None):
-    """The loop ``L = P C`` as a python-control FRD on a dense log grid (exact delay)."""
+    """The loop ``L = P C`` as a python-control FRD (exact delay) on ``w``, by default a log
+    grid from 1e-4 times the plant's slowest corner frequency to 1e3 times its fastest,
+    3000/7 points a decade (at least 3000)."""
     import control
 
     if w is None:

@@ -1,0 +1,179 @@
+"""analysis/tracking_assumptions.py (book chapter 9) at its edges: the shapes refused, a singular
+Rosenbrock pencil (two identical inputs) at any scale, a regular one whose zeros sit on the
+normal-rank test's point, the relative tolerances of CB = 0 and of "> 0" (symmetric positive
+definite), each reason Assumption 4 gives, Eq. 17's constant d~ typed from
+../shared/notes/book-ch07-09.md, and Eq. 35's P_xi for any eps > 0."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+from scipy.linalg import solve_continuous_lyapunov
+
+from looplab.analysis.tracking_assumptions import (
+    _pd,
+    check_assumptions,
+    ideal_trajectories,
+    invariant_zeros,
+    p_xi,
+    rosenbrock,
+    xi_closed_loop,
+)
+from looplab.plants.ch09.model import unstable
+
+A2 = np.array([[0.0, 1.0], [-2.0, -3.0]])
+AM1 = np.array([[-1.0]])
+CM1 = np.array([[1.0]])
+
+
+def test_non_square_matrices_are_refused_in_either_orientation():
+    for A in (np.zeros((2, 3)), np.zeros((3, 2))):
+        with pytest.raises(ValueError, match=r"A: shape \(.*\), need a square matrix"):
+            rosenbrock(A, np.ones(2), np.ones((1, 2)))
+    for A_M in (np.zeros((1, 2)), np.zeros((2, 1))):
+        with pytest.raises(ValueError, match="A_M: shape"):
+            check_assumptions(A2, [[0.0], [1.0]], [[1.0, 0.0]], A_M, None, np.ones((1, 2)))
+    with pytest.raises(ValueError, match="B: must be finite"):
+        rosenbrock(A2, [[0.0], [np.nan]], [[1.0, 0.0]])
+
+
+def _twin_inputs(scale=1.0):
+    # two outputs, two identical input columns: [[A - sI, B], [C, 0]] has two equal columns for every s
+    A = scale * np.array([[-1.0, 0.2, 0.0], [0.0, -2.0, 0.3], [0.1, 0.0, -3.0]])
+    B = scale * np.array([[1.0, 1.0], [0.5, 0.5], [0.0, 0.0]])
+    C = scale * np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    return A, B, C
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e-12, 1e6])
+def test_a_singular_pencil_is_refused_at_any_scale(scale):
+    A, B, C = _twin_inputs(scale)
+    with pytest.raises(ValueError, match=r"Rosenbrock pencil is singular \(normal rank < n \+ m\)"):
+        invariant_zeros(A, B, C)
+    chk = check_assumptions(A, B, C, np.diag([-1.0, -2.0]), None, np.eye(2))
+    c3 = chk.checks["3"]
+    assert not c3.ok and "pencil is singular" in c3.why
+    assert chk.zeros.size == 0 and c3.values["zeros"] == [] and np.isnan(c3.values["max_real_part"])
+
+
+def test_zeros_at_the_rank_tests_point_are_still_zeros():
+    # a regular pencil loses rank exactly at its zeros: G(s) = (s - z)(s - conj z)/((s+1)(s+2)(s+3))
+    # with z the first point the normal rank is tried at (the second one decides)
+    for z in (0.7137 + 0.3191j, -0.4219 + 1.1732j):
+        sys = control.ss(control.tf([1.0, -2 * z.real, abs(z) ** 2], np.poly([-1.0, -2.0, -3.0])))
+        got = invariant_zeros(sys.A, sys.B, sys.C)
+        np.testing.assert_allclose(sorted(got, key=lambda v: v.imag), [z.conjugate(), z], rtol=1e-9)
+
+
+def test_pd_reads_symmetry_and_definiteness_relative_to_the_size():
+    # TOL = 1e-9 relative to max(1, |M|): an asymmetry of 5e-9 on entries of 10 is symmetric
+    sym, pd, lam = _pd(np.array([[10.0, 5e-9], [0.0, 10.0]]))
+    assert sym and pd and lam == pytest.approx(10.0)
+    assert not _pd(np.array([[10.0, 2e-8], [0.0, 10.0]]))[0]
+    assert not _pd(np.array([[1.0, 2e-9], [0.0, 1.0]]))[0]
+    # positive semidefinite is not > 0, nor a negative eigenvalue
+    assert _pd(np.diag([1.0, 0.0]))[:2] == (True, False)
+    assert _pd(np.diag([1.0, -0.5]))[:2] == (True, False) and _pd(np.diag([1.0, -0.5]))[2] == -0.5
+    assert _pd(np.diag([1.0, 2e-9]))[1] and not _pd(np.diag([100.0, 2e-8]))[1]
+    # the floor of the scale is 1: an eigenvalue of 1.05e-9 on a matrix of norm below 1 is > 0
+    assert _pd(np.diag([0.5, 1.05e-9]))[1] and not _pd(np.diag([0.5, 0.95e-9]))[1]
+    assert _pd(np.array([[0.5, 1.05e-9], [0.0, 0.5]]))[0] is False and _pd(np.array([[0.5, 0.95e-9], [0.0, 0.5]]))[0]
+
+
+def _case(B, C, A=A2):
+    return check_assumptions(A, np.asarray(B, float), np.asarray(C, float), AM1, None, CM1)
+
+
+def test_cb_zero_is_relative_to_b_times_c_at_least_one():
+    # |B| |C| = 10: CB = 5e-9 is below 1e-9 x 10, zero: Case A (CAB = 10 - 1.5e-8 > 0)
+    c = _case([[0.0], [1.0]], [[10.0, 5e-9]])
+    assert c.case == "A" and c.checks["4"].values["CB"] == [[5e-9]]
+    # |B| = 10, |C| = 1: CB = 1.05e-8 is above 1e-9 x 10, not zero: Case B
+    assert _case([[0.0], [10.0]], [[1.0, 1.05e-9]]).case == "B"
+    # |B| |C| = 1e-6 < 1: the floor 1 keeps CB = 1e-13 zero; CAB = 1e-6 > 1e-9: Case A
+    assert _case([[1e-10], [1e-3]], [[1e-3, 0.0]]).case == "A"
+
+
+def test_each_reason_of_assumption_4():
+    # CB = 0 and CAB not symmetric: with and without a positive definite symmetric part
+    A = np.array([[0.0, 1.0, 0.0, 0.0], [-1.0, -2.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, -2.0]])
+    B = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    C = np.array([[1.0, 0.0, 0.5, 0.0], [0.0, 0.0, 1.0, 0.0]])  # CAB = [[1, 0.5], [0, 1]]
+    AM, CM = np.diag([-1.0, -2.0]), np.eye(2)
+    c = check_assumptions(A, B, C, AM, None, CM)
+    assert (
+        c.case is None
+        and c.checks["4"].why == "CB = 0 but CAB is not > 0: not symmetric (its symmetric part is positive definite)"
+    )
+    C2 = np.array([[1.0, 0.0, 3.0, 0.0], [0.0, 0.0, 1.0, 0.0]])  # CAB = [[1, 3], [0, 1]]: sym part indefinite
+    c = check_assumptions(A, B, C2, AM, None, CM)
+    assert c.checks["4"].why == "CB = 0 but CAB is not > 0: not symmetric"
+    # CB != 0: symmetric but negative; not symmetric
+    c = _case([[0.0], [1.0]], [[0.0, -1.0]])
+    assert c.case is None and c.checks["4"].why == "CB != 0 and CB is not > 0: min eigenvalue -1 <= 0"
+    B3 = np.eye(4)[:, [1, 3]]
+    C3 = np.array([[0.0, 1.0, 0.0, 0.5], [0.0, 0.0, 0.0, 1.0]])  # CB = [[1, 0.5], [0, 1]]
+    c = check_assumptions(A, B3, C3, AM, None, CM)
+    assert c.case is None and c.checks["4"].why == "CB != 0 and CB is not > 0: not symmetric"
+    assert c.checks["4"].values["case"] is None and not c.ok
+    assert "Assumption 4 (relative degree <= 2, high-frequency gain > 0) fails" in c.failures()[-1]
+
+
+def test_d_tilde_is_eq_17s_constant():
+    # the notes: d~ := (S2 C_M B_M - T22) u_M + M21 d_i + M22 d_o
+    ex = unstable()
+    it = ideal_trajectories(ex.A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M)
+    rng = np.random.default_rng(3)
+    u_M = rng.normal(size=ex.B_M.shape[1])
+    d_i = rng.normal(size=ex.A.shape[0])
+    d_o = rng.normal(size=ex.C.shape[0])
+    want = (it.S2 @ ex.C_M @ ex.B_M - it.T22) @ u_M + it.M21 @ d_i + it.M22 @ d_o
+    np.testing.assert_allclose(it.d_tilde(ex.C_M, ex.B_M, u_M, d_i, d_o), want, rtol=1e-12, atol=1e-12)
+    # each term on its own
+    z_u, z_i, z_o = np.zeros_like(u_M), np.zeros_like(d_i), np.zeros_like(d_o)
+    np.testing.assert_allclose(it.d_tilde(ex.C_M, ex.B_M, z_u, d_i, z_o), it.M21 @ d_i, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(it.d_tilde(ex.C_M, ex.B_M, z_u, z_i, d_o), it.M22 @ d_o, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("eps", [0.05, 0.5, 3.0])
+def test_p_xi_solves_eq_34_for_any_positive_eps(eps):
+    H1, H2 = np.diag([0.7, 1.3]), np.diag([2.0, 0.4])
+    P = p_xi(H1, H2, eps)
+    Acl = xi_closed_loop(H1, H2, eps)
+    np.testing.assert_allclose(P, solve_continuous_lyapunov(Acl.T, -2 * eps * np.eye(4)), rtol=1e-9, atol=1e-12)
+    for bad in (0.0, -1.0, np.nan):
+        with pytest.raises(ValueError, match="eps="):
+            p_xi(H1, H2, bad)
+
+
+def test_a_zero_beyond_the_finite_threshold_is_a_count_mismatch():
+    # G(s) = (1 + d)/(s + 1000) - 1/(s + 2000): CB = d = 2e-9 (above the CB = 0 tolerance: Case B)
+    # puts the one zero near -1000/d = -5e11, past the 1e10 the QZ test counts as finite; Case B's
+    # normal form has n - m = 1 zero-dynamics state, so Assumption 3 reports the missing zero
+    d = 2e-9
+    A = 1e3 * np.diag([-1.0, -2.0])
+    chk = check_assumptions(A, np.array([[1.0], [1.0]]), np.array([[1 + d, -1.0]]), AM1, None, CM1)
+    assert chk.case == "B" and chk.zeros.size == 0
+    assert not chk.checks["3"].ok
+    assert chk.checks["3"].why == "0 finite zeros, but the normal form of Case B has 1 zero-dynamics states"
+
+
+def test_ideal_trajectories_of_many_reference_states_are_column_by_column():
+    ex = unstable()
+    it = ideal_trajectories(ex.A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M)
+    X = np.random.default_rng(4).normal(size=(ex.A_M.shape[0], 3))
+    xs = it.x_star(X, ex.u_M, ex.d_i, ex.d_o)
+    us = it.u_star(X, ex.u_M, ex.d_i, ex.d_o)
+    assert xs.shape == (ex.A.shape[0], 3) and us.shape == (ex.B.shape[1], 3)
+    for j in range(3):
+        np.testing.assert_allclose(xs[:, j], it.x_star(X[:, j], ex.u_M, ex.d_i, ex.d_o), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(us[:, j], it.u_star(X[:, j], ex.u_M, ex.d_i, ex.d_o), rtol=1e-12, atol=1e-12)
+
+
+def test_the_servo_rank_is_relative_to_max_one_and_r():
+    # R = [[-1, 1], [c, 0]]: singular values near sqrt 2 and |c|/sqrt 2; TOL = 1e-9 times max(1, |R|) = 1
+    for sv, full in ((1.05e-9, True), (0.95e-9, False)):
+        c = sv * np.sqrt(2.0)
+        chk = check_assumptions([[-1.0]], [[1.0]], [[c]], AM1, None, CM1)
+        assert chk.checks["1"].values["rank"] == (2 if full else 1)
