@@ -192,3 +192,17 @@ def test_ch07_noisy_designs_over_seeds(client):
     here, there = _both(client, H.noisy_designs, hd, 2, "python")
     assert _bits(there) == _bits(here)
     assert [r["seed"] for r in here] == [0, 1] and here[0]["gains"] != here[1]["gains"]
+
+
+def test_ch09_perturbed_plants(client):
+    from looplab.plants.ch09.model import missile, unstable
+    from looplab.studies.ch09 import study as S
+
+    examples = {"missile": missile(), "unstable": unstable()}
+    here, there = _both(client, S.perturbations, examples, 0.05, "python")
+    assert _bits(there) == _bits(here)
+    assert [(r["example"], r["seed"]) for r in here] == [
+        (n, seed) for n in ("missile", "unstable") for _, seed in S.PERTURBATIONS
+    ]
+    # the seeds draw different plants: their runs differ
+    assert here[0]["abs_e_y_final"] != here[1]["abs_e_y_final"]

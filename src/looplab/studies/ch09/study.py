@@ -239,6 +239,31 @@ def _perturbed(ex: Example, rel: float, seed: int) -> np.ndarray:
     return ex.A * (1.0 + rel * rng.uniform(-1.0, 1.0, ex.A.shape))
 
 
+#: (relative size, seed) of each example's perturbed plants (the quick study: the middle one)
+PERTURBATIONS = ((0.1, 1), (0.2, 2), (0.3, 3))
+
+
+def perturbation(name: str, ex: Example, rel: float, seed: int, duration: float, backend: str) -> dict:
+    """The chapter's controller on ``ex`` with A perturbed by ``rel`` (seed ``seed``): the
+    tracking assumptions rechecked and the run's brief (a job of
+    :func:`looplab.engine.distributed.map_runs`)."""
+    A = _perturbed(ex, rel, seed)
+    chk = check_assumptions(A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M)
+    r = engine_run(ex, duration, backend, A=A)
+    return {"example": name, "rel": rel, "seed": seed, "assumptions": chk.as_dict(), **_brief(r)}
+
+
+def perturbations(examples: dict, duration: float, backend: str, quick: bool = False) -> list[dict]:
+    """:func:`perturbation` of every example and :data:`PERTURBATIONS` (quick: the middle one),
+    in that order; on a Dask cluster inside ``looplab reproduce ch09 --scheduler`` (each
+    perturbed plant a task: the same numbers bit for bit)."""
+    from ...engine.distributed import map_runs
+
+    grid = PERTURBATIONS if not quick else PERTURBATIONS[1:2]
+    jobs = [(name, ex, rel, seed, duration, backend) for name, ex in examples.items() for rel, seed in grid]
+    return map_runs(perturbation, jobs)
+
+
 def reproduce(quick: bool = False, backend: str = "numba", progress=None) -> dict:
     say = progress or (lambda msg: None)
     t_all = time.perf_counter()
@@ -313,14 +338,7 @@ def reproduce(quick: bool = False, backend: str = "numba", progress=None) -> dic
         res["tuned_pi"] = tuned
     # plant perturbations: the same controller on perturbed plants (assumptions rechecked)
     say("perturbations")
-    pert = []
-    for name, ex in examples.items():
-        for rel, seed in ((0.1, 1), (0.2, 2), (0.3, 3)) if not quick else ((0.2, 2),):
-            A = _perturbed(ex, rel, seed)
-            chk = check_assumptions(A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M)
-            r = engine_run(ex, T if not quick else T_side, backend, A=A)
-            pert.append({"example": name, "rel": rel, "seed": seed, "assumptions": chk.as_dict(), **_brief(r)})
-    res["perturbations"] = pert
+    res["perturbations"] = perturbations(examples, T if not quick else T_side, backend, quick)
     # measurement noise, with and without a lag on the rate
     say("noise")
     noise = []
