@@ -50,11 +50,12 @@ bench: $(STAMP)
 
 # mutation score of the kernel modules (cosmic-ray; docs/testing.md): not in `make test` nor CI,
 # it takes hours. MODULE=src/looplab/... runs one module, MAX_MUTANTS=N a random sample (SEED=...),
-# WORK=/tmp/folder a private tree of its own (two runs at once need two)
+# WORK=/tmp/folder a private tree of its own (two runs at once need two), SURVIVORS=1 only the stored
+# run's survivors again (after new tests; the module's file unchanged)
 mutate: $(STAMP)
 	@$(PY) -c 'import cosmic_ray' 2>/dev/null || $(PY) -m pip install --quiet -e '.[test,mutate]'
 	$(PY) tools/mutate/run.py $(foreach m,$(MODULE),--module $(m)) \
-		$(if $(MAX_MUTANTS),--max-mutants $(MAX_MUTANTS)) $(if $(SEED),--seed $(SEED)) $(if $(WORK),--work $(WORK))
+		$(if $(MAX_MUTANTS),--max-mutants $(MAX_MUTANTS)) $(if $(SEED),--seed $(SEED)) $(if $(WORK),--work $(WORK)) $(if $(SURVIVORS),--survivors)
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -387,8 +387,20 @@ def record_cosmic_ray(db_path: Path, module_path: Path, done: list[tuple[dict, s
 
 
 def run_module(
-    cfg: dict, module: str, tree: Path, work: Path, cap: int, seed: int, fork: bool, baseline_only: bool = False
+    cfg: dict,
+    module: str,
+    tree: Path,
+    work: Path,
+    cap: int,
+    seed: int,
+    fork: bool,
+    baseline_only: bool = False,
+    stored: dict | None = None,
 ) -> dict | None:
+    """Mutate ``module`` and run its tests against each mutant. With ``stored`` (the stored
+    run of the same file, ``--survivors``) only that run's survivors are tried again, with the
+    tests as they are now; its killed mutants stay killed (a test added cannot revive one, and
+    the file is checked to be the one that run mutated)."""
     spec = cfg["modules"][module]
     st = cfg["settings"]
     path = tree / module
@@ -419,13 +431,27 @@ def run_module(
     original = path.read_text(encoding="utf-8")
     every = mutants(path)
     chosen = every
-    if cap and len(every) > cap:
+    wanted: set[tuple] = set()
+    if stored is not None:
+        if stored.get("file_sha256") != hashlib.sha256(original.encode()).hexdigest()[:16]:
+            die(
+                f"{module}: --survivors: the file changed since its stored run ({stored.get('date')}); run it again whole"
+            )
+        wanted = {(s["line"], s["col"], s["operator"], s["original"], s["mutated"]) for s in stored["survivors"]}
+        cols = {(w[1], w[2]) for w in wanted}
+        chosen = [m for m in every if (m["start"][1], m["operator"]) in cols]
+    elif cap and len(every) > cap:
         chosen = sorted(
             random.Random(seed).sample(every, cap), key=lambda m: (m["start"], m["end"], m["operator"], m["occurrence"])
         )
     print(
         f"   baseline passes in {base_s:.1f} s; per-mutant timeout {timeout:.0f} s; "
-        f"{len(chosen)} of {len(every)} mutants" + (f" (random sample, seed {seed})" if chosen is not every else ""),
+        + (
+            f"the {len(wanted)} survivors of the stored run ({stored['date']}, commit {stored['commit']})"
+            if stored is not None
+            else f"{len(chosen)} of {len(every)} mutants"
+            + (f" (random sample, seed {seed})" if chosen is not every else "")
+        ),
         flush=True,
     )
 
@@ -433,6 +459,11 @@ def run_module(
     done, survivors, counts = [], [], {"killed": 0, "timeout": 0, "survived": 0, "incompetent": 0, "no-mutation": 0}
     for i, m in enumerate(chosen, 1):
         with apply(path, m) as (before, after):
+            if stored is not None:
+                # a candidate at a survivor's column: tried only if it is that survivor
+                ln = changed_lines(before, after) if after is not None else (0, "", "")
+                if (ln[0], m["start"][1], m["operator"], ln[1], ln[2]) not in wanted:
+                    continue
             if after is None:
                 outcome, rc, secs, line = "no-mutation", 0, 0.0, (0, "", "")
             elif same_program(before, after):
@@ -462,6 +493,8 @@ def run_module(
             flush=True,
         )
     wall = time.monotonic() - t0
+    if stored is not None:
+        return _survivors_rerun(stored, tests, missing, counts, survivors, wall, len(wanted))
     record_cosmic_ray(logs / "session.sqlite", path, done)
 
     tried = len(chosen) - counts["no-mutation"] - counts["incompetent"]
@@ -494,6 +527,42 @@ def run_module(
         "wall_s": round(wall),
         "survivors": survivors,
     }
+
+
+def _survivors_rerun(
+    stored: dict, tests: list, missing: list, counts: dict, survivors: list, wall: float, wanted: int
+) -> dict:
+    """The stored run with its survivors re-tested: each one killed now moves to killed."""
+    tried_again = counts["killed"] + counts["timeout"] + counts["survived"]
+    if tried_again != wanted:
+        die(f"{stored['module']}: --survivors found {tried_again} of the {wanted} stored survivors; run it again whole")
+    c = dict(stored["counts"])
+    c["killed"] += counts["killed"]
+    c["timeout"] += counts["timeout"]
+    c["survived"] = counts["survived"]
+    killed = c["killed"] + c["timeout"]
+    r = dict(stored)
+    r.update(
+        counts=c,
+        killed=killed,
+        score=killed / stored["tried"] if stored["tried"] else None,
+        survivors=survivors,
+        tests=tests,
+        missing_tests=missing,
+        survivors_rerun={
+            "date": datetime.date.today().isoformat(),
+            "commit": git_head(),
+            "retested": wanted,
+            "killed_now": counts["killed"] + counts["timeout"],
+            "wall_s": round(wall),
+        },
+    )
+    print(
+        f"   {stored['module']}: {counts['killed'] + counts['timeout']} of the {wanted} survivors killed now; "
+        f"score {100 * (r['score'] or 0):.1f} %  [{wall:.0f} s]",
+        flush=True,
+    )
+    return r
 
 
 def git_head() -> str:
@@ -564,7 +633,14 @@ def render(cfg: dict, results: dict, equivalent: list[dict]) -> str:
             f"**`{module}`** ({r['date']}, commit {r['commit']}, file {r['file_sha256']}; "
             f"tests: {', '.join('`' + t + '`' for t in r['tests'])}"
             + (f"; deselected: {', '.join('`' + t + '`' for t in r['deselected'])}" if r["deselected"] else "")
-            + f"; command: `{r.get('command', '')}`)"
+            + f"; command: `{r.get('command', '')}`"
+            + (
+                f"; survivors re-tested {r['survivors_rerun']['date']} at commit {r['survivors_rerun']['commit']}"
+                f" (`--survivors`): {r['survivors_rerun']['killed_now']} of {r['survivors_rerun']['retested']} killed"
+                if r.get("survivors_rerun")
+                else ""
+            )
+            + ")"
         )
         lines.append("")
         if notes.get(module):
@@ -594,6 +670,7 @@ two cores.
     make mutate                                              # every module of tools/mutate/config.toml
     make mutate MODULE=src/looplab/controllers/pid.py        # one module (or several, space-separated)
     make mutate MODULE=src/looplab/engine/integrators.py MAX_MUTANTS=150 SEED=23   # a random sample
+    make mutate MODULE=src/looplab/tuning/mimo_pi.py SURVIVORS=1   # only the stored run's survivors, with today's tests
 
 - **Tool: cosmic-ray** 8.9 (the `mutate` extra). It writes one mutant at a time into the file,
   which is what a bug is, and the kernel's source, bytecode and numba twin are the mutant's.
@@ -629,7 +706,10 @@ two cores.
   (`1e300 + 1`) and an "incompetent" one (a pytest internal or usage error, no test run).
   "Score without equivalent" leaves the survivors explained as equivalent out of the count.
   A sample (MAX_MUTANTS) is drawn with the stated seed; a smaller sample of an unchanged file does
-  not replace a larger stored run (tools/mutate/results.json).
+  not replace a larger stored run (tools/mutate/results.json). `SURVIVORS=1` (`--survivors`) tries
+  only the stored run's survivors again, with the tests as they are now, and keeps its killed
+  mutants killed: valid while the module's file is the one that run mutated (checked by its
+  digest) and tests are only added, not weakened.
 
 """
 
@@ -690,6 +770,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--replace", action="store_true", help="store this run even if a larger one of the file is stored")
     p.add_argument("--render", action="store_true", help="only re-render docs/testing.md from results.json")
     p.add_argument("--baseline", action="store_true", help="run each module's tests unmutated, print the time")
+    p.add_argument(
+        "--survivors",
+        action="store_true",
+        help="try only the stored run's survivors again, with the tests as they are now (the file unchanged)",
+    )
     p.add_argument("--subprocess", action="store_true", help="one fresh `python -m pytest` per mutant (slower)")
     a = p.parse_args(argv)
     cfg = load_config()
@@ -726,7 +811,9 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"mutate: {len(modules)} module(s); private tree {tree}; "
         + (
-            f"at most {a.max_mutants} mutants per module, random sample with seed {seed}"
+            "the stored run's survivors again (--survivors)"
+            if a.survivors
+            else f"at most {a.max_mutants} mutants per module, random sample with seed {seed}"
             if a.max_mutants
             else "all mutants"
         ),
@@ -735,7 +822,14 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     summary = []
     for m in modules:
-        r = run_module(cfg, m, tree, work, a.max_mutants, seed, fork=not a.subprocess, baseline_only=a.baseline)
+        stored = None
+        if a.survivors:
+            stored = results.get(m)
+            if stored is None or "error" in stored:
+                die(f"{m}: --survivors: no stored run of this module")
+        r = run_module(
+            cfg, m, tree, work, a.max_mutants, seed, fork=not a.subprocess, baseline_only=a.baseline, stored=stored
+        )
         if r is None:
             continue
         r["command"] = command
