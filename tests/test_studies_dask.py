@@ -206,3 +206,32 @@ def test_ch09_perturbed_plants(client):
     ]
     # the seeds draw different plants: their runs differ
     assert here[0]["abs_e_y_final"] != here[1]["abs_e_y_final"]
+
+
+def test_ch08_data_set_and_network_seeds(client, monkeypatch):
+    from distributed import get_task_stream
+
+    from looplab.studies.ch08 import study as S
+
+    # a small design of the quick model (2 modes, 2 ms), interpreted, in chunks of 2 patterns
+    monkeypatch.setattr(S, "DATA_CHUNK", 2)
+    pts = S.design(3, S.DATA_SEEDS["train"])
+    C = S.dataset(pts, "python", quick=True)[0]
+    with use_scheduler(client), get_task_stream(client) as stream:
+        C2 = S.dataset(pts, "python", quick=True)[0]
+    assert _bits(C2) == _bits(C)
+    assert sum(t["key"].startswith("_call") for t in stream.data) == 2  # 3 patterns: chunks of 2 and 1
+    assert len(set(C.tolist())) == len(pts) and (C > 0).all()  # each pattern its own run
+    X = np.array([[p[k] for k in S.INPUTS] for p in pts])
+    Xt, Ct = X[::-1], C[::-1]  # (the held-out set: the same patterns, which the rows only report)
+    kv = np.linspace(0.0, S.KVC_MAX, 9)
+    sw = {"kvc": kv, "criterion": 1.0 + (kv / 3e5 - 1.0) ** 2}  # a U in K_vc (only the regret reads it)
+    rows, nets = S.train_seeds(X, C, Xt, Ct, sw, (0, 1))
+    with use_scheduler(client), get_task_stream(client) as stream:
+        rows2, nets2 = S.train_seeds(X, C, Xt, Ct, sw, (0, 1))
+    assert sum(t["key"].startswith("_call") for t in stream.data) == 2  # a task per seed
+    assert _bits(rows2) == _bits(rows)
+    for a, b in zip(nets, nets2, strict=True):
+        np.testing.assert_array_equal(b.theta, a.theta)
+        np.testing.assert_array_equal(b.predict(Xt), a.predict(Xt))
+    assert [r["seed"] for r in rows] == [0, 1] and rows[0]["train_nmse"] != rows[1]["train_nmse"]

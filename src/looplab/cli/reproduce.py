@@ -215,9 +215,9 @@ def register(sub, common) -> None:
         "--scheduler",
         default=None,
         metavar="local|tcp://HOST:PORT",
-        help="hand the Monte Carlo batches of the flagship's studies (and of any plant's batch) to a Dask "
-        "cluster: 'local' or a dask-scheduler's address; the same numbers (README: running a large "
-        "sweep on a cluster)",
+        help="hand every study's repeated runs (Monte Carlo batches, perturbed plants, chapter 8's "
+        "design points and network seeds) to a Dask cluster: 'local' or a dask-scheduler's address; "
+        "the same numbers (README: running a large sweep on a cluster)",
     )
     p.add_argument(
         "--seeds",

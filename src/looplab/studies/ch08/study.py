@@ -12,6 +12,11 @@ sign as printed (exact), the network's target ``log10 C`` standardised (the chap
 arm lies near 3e5 (in the controller's V per m^2 s), about 17 times the text's 17600, so the sweep runs to
 :data:`KVC_MAX` = 1e6 (12.5 x the text's maximum 80000), which plays the part of the text's
 "maximum K_vc" in Figs. 17-19. The text's own values (17600, 80000) are run too, as rows of their own.
+
+Under ``looplab reproduce ch08 --scheduler local|tcp://HOST:PORT`` the surrogate's data set (chunks
+of design points) and its network seeds (one training each) run as Dask tasks, with the same numbers
+bit for bit; the K_vc sweeps stay one compiled batch here, since the sweep's wall time is the
+simulator's side of the speed claim.
 """
 
 from __future__ import annotations
@@ -19,9 +24,10 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -37,6 +43,9 @@ from ...report.claims import (
     margin_text,
     score,
 )
+
+if TYPE_CHECKING:
+    from .network import Surrogate
 
 DEFAULT_READING = "deflection-sign"
 #: the other readings of Eq. 10 run in full (controller settings): the smoothed sign (an option
@@ -222,42 +231,83 @@ def _table1(backend: str, quick: bool) -> list:
     return [{**p, "printed": row[5], "ours": criterion(r)} for p, row, r in zip(pts, TABLE1, res)]
 
 
-def surrogate(backend: str, sw: dict) -> dict:
-    from .network import Surrogate, nmse_r, train
+#: design points per Dask task of the data set under ``reproduce --scheduler`` (~2 s of compiled runs)
+DATA_CHUNK = 32
 
-    train_pts, test_pts = design(N_TRAIN, DATA_SEEDS["train"]), design(N_TEST, DATA_SEEDS["test"])
-    res, wall_train = run_points(train_pts, backend)
-    res_t, wall_test = run_points(test_pts, backend)
-    X = np.array([[p[k] for k in INPUTS] for p in train_pts])
-    C = np.array([criterion(r) for r in res])
-    Xt = np.array([[p[k] for k in INPUTS] for p in test_pts])
-    Ct = np.array([criterion(r) for r in res_t])
+
+def criteria(points: list, backend: str, quick: bool = False) -> list[float]:
+    """The criterion of each pattern, from one batch of the engine (a job of
+    :func:`looplab.engine.distributed.map_batches`: its records are built where it runs)."""
+    res, _ = run_points(points, backend, quick=quick)
+    return [criterion(r) for r in res]
+
+
+def dataset(points: list, backend: str, quick: bool = False) -> tuple[np.ndarray, float]:
+    """The criteria of the design ``points`` and the wall time: one compiled batch here, chunks of
+    :data:`DATA_CHUNK` patterns as Dask tasks under ``reproduce --scheduler`` (each run is its own,
+    so the numbers are the same bit for bit)."""
+    from ...engine.distributed import map_batches
+
+    t0 = time.perf_counter()
+    c = map_batches(criteria, points, (backend, quick), chunk=DATA_CHUNK)
+    return np.array(c), time.perf_counter() - t0
+
+
+def net_grid() -> tuple[np.ndarray, np.ndarray]:
+    """The network's K_vc grid of the final run: the K_vc values and the network's inputs there."""
     kv = np.linspace(0.0, KVC_MAX, NET_POINTS)
-    Xs = np.array([[FINAL["theta_deg"], FINAL["m_t"], FINAL["kp"], FINAL["kd"], k] for k in kv])
+    return kv, np.array([[FINAL["theta_deg"], FINAL["m_t"], FINAL["kp"], FINAL["kd"], k] for k in kv])
+
+
+def train_seed(
+    X: np.ndarray, C: np.ndarray, Xt: np.ndarray, Ct: np.ndarray, sw: dict, seed: int
+) -> tuple[dict, Surrogate]:
+    """One network seed (a job of :func:`looplab.engine.distributed.map_runs`): the network
+    trained on ``(X, C)`` from the weights of ``seed``, and its row (fit, held-out fit, its K_vc
+    optimum and what that costs on the simulated sweep ``sw``: ``kvc`` and ``criterion``)."""
+    from .network import nmse_r, train
+
+    net = train(X, C, seed=seed)
+    a = nmse_r(net.predict_target(X), net.scaling.target(C))
+    b = nmse_r(net.predict_target(Xt), net.scaling.target(Ct))
+    kv, Xs = net_grid()
+    k_net = float(kv[int(np.argmin(net.predict(Xs)))])
+    row = {
+        "seed": seed,
+        "train_nmse": a[0],
+        "train_r": a[1],
+        "test_nmse": b[0],
+        "test_r": b[1],
+        "kvc_opt_network": k_net,
+        # the simulated criterion at the network's K_vc (the sweep interpolated) over its minimum
+        "regret": float(np.interp(k_net, sw["kvc"], sw["criterion"]) / sw["criterion"].min() - 1),
+        "iterations": int(getattr(net.result, "nit", 0)),
+    }
+    return row, net
+
+
+def train_seeds(
+    X: np.ndarray, C: np.ndarray, Xt: np.ndarray, Ct: np.ndarray, sw: dict, seeds: Iterable[int] = NET_SEEDS
+) -> tuple[list[dict], list[Surrogate]]:
+    """:func:`train_seed` for each of ``seeds``: one after the other here, one Dask task each
+    under ``reproduce --scheduler`` (a training draws only from its seed: the same numbers bit for
+    bit). Returns the rows and the networks, in seed order."""
+    from ...engine.distributed import map_runs
+
+    curve = {"kvc": np.asarray(sw["kvc"]), "criterion": np.asarray(sw["criterion"])}  # not the wall time
+    out = map_runs(train_seed, [(X, C, Xt, Ct, curve, int(s)) for s in seeds])
+    return [r for r, _ in out], [n for _, n in out]
+
+
+def surrogate(backend: str, sw: dict) -> dict:
+    train_pts, test_pts = design(N_TRAIN, DATA_SEEDS["train"]), design(N_TEST, DATA_SEEDS["test"])
+    C, wall_train = dataset(train_pts, backend)
+    Ct, wall_test = dataset(test_pts, backend)
+    X = np.array([[p[k] for k in INPUTS] for p in train_pts])
+    Xt = np.array([[p[k] for k in INPUTS] for p in test_pts])
+    kv, Xs = net_grid()
     kvc_sim = float(sw["kvc"][int(np.argmin(sw["criterion"]))])
-    seeds = []
-    nets: list[Surrogate] = []
-    for s in NET_SEEDS:
-        net = train(X, C, seed=s)
-        nets.append(net)
-        a = nmse_r(net.predict_target(X), net.scaling.target(C))
-        b = nmse_r(net.predict_target(Xt), net.scaling.target(Ct))
-        curve = net.predict(Xs)
-        seeds.append(
-            {
-                "seed": s,
-                "train_nmse": a[0],
-                "train_r": a[1],
-                "test_nmse": b[0],
-                "test_r": b[1],
-                "kvc_opt_network": float(kv[int(np.argmin(curve))]),
-                # the simulated criterion at the network's K_vc (the sweep interpolated) over its minimum
-                "regret": float(
-                    np.interp(kv[int(np.argmin(curve))], sw["kvc"], sw["criterion"]) / sw["criterion"].min() - 1
-                ),
-                "iterations": int(getattr(net.result, "nit", 0)),
-            }
-        )
+    seeds, nets = train_seeds(X, C, Xt, Ct, sw)
     first = seeds[0]
     # the speed ratio: the simulator's 41-point sweep (compiled batch, warm) against the
     # network's prediction of the same 41 points (best of many repeats: it takes microseconds)
