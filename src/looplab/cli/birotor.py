@@ -3,11 +3,18 @@
 ``--set NAME=VALUE`` alters the simulated plant (and the sensor/run settings) while the
 controller keeps the nominal model: Table 2, or the ``--params`` file. Metrics are on the
 true angle; ``iae_5_85`` is Eq. 24 (deg s) over [5 s, min(85 s, duration)).
+
+``simulate`` is a thin alias of ``looplab simulate birotor``: its options become the
+registry's settings (``--lambda`` -> ``controller.lam``, ``--gains`` -> ``controller.kp``...,
+``--set theta=...`` -> ``plant.theta``, ``--no-noise`` -> ``scenario.sigma=0``) and the run
+is ``Birotor.simulate`` (``--set alpha0`` -> ``scenario.x0.angle``); only ``--params`` keeps
+the set-up's own run (the registry's birotor has no controller's model apart from Table 2).
 """
 
 from __future__ import annotations
 
 import sys
+from dataclasses import fields
 
 from ..engine.result import siso_metrics, write_trace_csv
 from ..plants.birotor import beyond
@@ -86,26 +93,95 @@ def _fmt(v, spec=".3f") -> str:
 EXIT_DIVERGED = 3
 
 
+#: this command's ``--set`` names that are a state of the generic scenario's initial state
+#: (``scenario.x0.NAME``): the initial angle
+X0_SETS = {"alpha0": "angle"}
+
+
+def _uses_own_path(args, scen_ch: dict) -> bool:
+    """Whether this run needs a piece the generic path lacks: ``--params`` (the registry's
+    birotor keeps Table 2 as the controller's model)."""
+    return args.params is not None
+
+
+def _generic_settings(args, plant_ch: dict, scen_ch: dict, pid) -> dict:
+    """The qualified settings of ``looplab simulate birotor --set`` that this command's options
+    say (``controller.lam``, ``plant.theta``, ``scenario.duration``, ...)."""
+    settings: dict = {}
+    if args.actuator is not None:  # the nominal model's reading; a --set actuator=... alters the plant's
+        settings["plant.actuator"] = args.actuator
+    settings.update({f"plant.{k}": v for k, v in plant_ch.items()})
+    settings["scenario.duration"] = args.duration
+    # Eq. 24's window ends with a shorter run (the registry's default scenario keeps 5-85 s)
+    settings["scenario.metric_window"] = (EQ24_START, min(PAPER_DURATION, args.duration))
+    settings.update({f"scenario.x0.{X0_SETS[k]}" if k in X0_SETS else f"scenario.{k}": v for k, v in scen_ch.items()})
+    if args.no_noise:
+        settings["scenario.sigma"] = 0.0
+    if args.controller == "pid-ff":
+        settings.update({f"controller.{f.name}": getattr(pid, f.name) for f in fields(pid)})
+    else:
+        settings["controller.lam"] = args.lam
+        settings["controller.inverse_gain"] = args.inverse_gain
+        settings.update({f"controller.{k}": v for k, v in beyond.settings_from_args(args).items() if k != "lam"})
+    return settings
+
+
+def _generic_run(args, plant_ch: dict, scen_ch: dict, pid, seed: int):
+    """The run of ``looplab simulate birotor`` (the registry's ``Birotor.simulate``) with this
+    command's options: (result, simulated plant, PID-FF gains or None)."""
+    from .. import registry as R
+
+    pm = R.plant("birotor")
+    cm = R.get_controller(args.controller, pm)
+    settings = _generic_settings(args, plant_ch, scen_ch, pid)
+    p, c, sc = R.split_settings(settings, pm, cm, pm.scenario())
+    r = pm.simulate(p, cm, c, sc, seed=seed, backend=args.backend)
+    return r, p, (c if args.controller == "pid-ff" else None)
+
+
+def _own_run(args, s: BirotorScenario, spec, seed: int):
+    """The set-up's own run (:func:`looplab.plants.birotor.setup.simulate`) of ``s`` for what
+    the generic path lacks (:func:`_uses_own_path`)."""
+    r = run_scenario(s, seed=seed, backend=args.backend, spec=spec)
+    return r, s.plant, (s.pid if s.controller == "pid-ff" else None)
+
+
 def _simulate(args):
+    """``looplab birotor simulate``: a thin alias of ``looplab simulate birotor`` (its options
+    translated into the registry's settings), with this command's own payload and text."""
     opt.check_output(args.save_trace, "--save-trace")
     opt.check_output(args.plot, "--plot", kind="figure")
     if args.save:
         from ..store import RunStore
 
         RunStore(args.store)  # a store that cannot be made: one line now, not after the run
-    spec = beyond.spec_from_args(args)  # smc, ctc-rfpt: run on the CTC's scenario
+    spec = beyond.spec_from_args(args)  # smc, ctc-rfpt: a bad value names its option, before any work
     pid = beyond.pid_gains_from_args(args)  # pid-ff: the --gains set (Table 3 by default)
+    plant_ch, scen_ch = opt.split_assignments(getattr(args, "set", []))
+    if args.no_noise and "sigma" in scen_ch:
+        raise ValueError(f"--set sigma={scen_ch['sigma']!r}: --no-noise already sets sigma=0; give one of them")
     extra = {"controller": "ctc" if spec is not None else args.controller, "lam": args.lam}
     if pid is not None:
         extra["pid"] = pid
     if args.no_noise:
         extra["sigma"] = 0.0
-    s, plant_ch = _base_scenario(args, **extra)
+    # the duration, the plant's and the scenario's values checked before any work, with the
+    # messages naming this command's options; the run itself is the generic path's
+    s, _ = _base_scenario(args, **extra)
     seed = None if args.no_noise else (DEFAULT_SEED if args.seed is None else args.seed)
-    r = run_scenario(s, seed=seed if seed is not None else 0, backend=args.backend, spec=spec)
+    run_seed = 0 if seed is None else seed  # no noise: sigma 0, the seed draws nothing that counts
+    if _uses_own_path(args, scen_ch):
+        r, plant, pid = _own_run(args, s, spec, run_seed)
+    else:
+        r, plant, pid = _generic_run(args, plant_ch, scen_ch, pid, run_seed)
+    desc = dict(r.meta["scenario"])  # the BirotorScenario that ran (its describe())
+    controller = desc["controller"] if spec is None else spec.name
+    is_ctc = desc["controller"] == "ctc"  # smc and ctc-rfpt run on the CTC's scenario: its Lambda shown
+    lam, inverse_gain = desc["lam"], desc["inverse_gain"]
+    window = tuple(desc["metric_window"])
     m = siso_metrics(r.metrics)
     payload = {
-        "controller": s.controller if spec is None else spec.name,
+        "controller": controller,
         "iae_5_85": m["iae"],
         "ise": m["ise"],
         "itae": m["itae"],
@@ -119,17 +195,17 @@ def _simulate(args):
         payload["t_diverged"] = m["t_stop"]
         payload["exit_code"] = EXIT_DIVERGED
     payload.update(
-        metric_window=list(s.metric_window),
+        metric_window=list(window),
         seed=seed,
         **opt.backend_fields(args.backend),  # what ran ("auto": numba where cached, else python)
         plant_changes=plant_ch,
-        scenario=s.describe(),
+        scenario=desc,
     )
-    if s.controller == "ctc":
-        payload["lambda"] = s.lam
-    if s.controller == "pid-ff":
+    if is_ctc:
+        payload["lambda"] = lam
+    if pid is not None:
         payload["gains"] = args.gains or "table3"
-        payload["pid_gains"] = {"kp": s.pid.kp, "ki": s.pid.ki, "kd": s.pid.kd, "td": s.pid.td, "Ts": s.pid.Ts}
+        payload["pid_gains"] = {"kp": pid.kp, "ki": pid.ki, "kd": pid.kd, "td": pid.td, "Ts": pid.Ts}
     if spec is not None:
         payload["controller_params"] = dict(r.meta["controller_params"])
     if m["status"] == "ok":
@@ -143,8 +219,8 @@ def _simulate(args):
 
         matplotlib.use("Agg")
         title = (
-            f"birotor (actuator {s.plant.actuator}) under {payload['controller']}"
-            + (f", Lambda = {s.lam:g} 1/s, inverse gain {s.inverse_gain}" if s.controller == "ctc" else "")
+            f"birotor (actuator {plant.actuator}) under {controller}"
+            + (f", Lambda = {lam:g} 1/s, inverse gain {inverse_gain}" if is_ctc else "")
             + (", no noise" if seed is None else f", seed {seed}")
             + (", plant " + ", ".join(f"{k}={v}" for k, v in plant_ch.items()) if plant_ch else "")
         )
@@ -154,13 +230,13 @@ def _simulate(args):
     if args.save:
         from ..store import save_result
 
-        payload["run_id"] = save_result(r, kind="simulation", store=args.store, params=s.plant, frame=frame, metrics=m)
-    head = f"birotor {payload['controller']}" + (f" Lambda={s.lam:g}" if s.controller == "ctc" else "")
-    if s.controller == "pid-ff":
-        head += f" gains {payload['gains']} (K_P={s.pid.kp:.4g} s/deg, K_I={s.pid.ki:.4g} 1/s, K_D={s.pid.kd:.4g} s)"
+        payload["run_id"] = save_result(r, kind="simulation", store=args.store, params=plant, frame=frame, metrics=m)
+    head = f"birotor {controller}" + (f" Lambda={lam:g}" if is_ctc else "")
+    if pid is not None:
+        head += f" gains {payload['gains']} (K_P={pid.kp:.4g} s/deg, K_I={pid.ki:.4g} 1/s, K_D={pid.kd:.4g} s)"
     if spec is not None:
         head += " (" + ", ".join(f"{k}={v}" for k, v in payload["controller_params"].items()) + ")"
-    head += f", actuator {s.plant.actuator}, inverse gain {s.inverse_gain}, " + (
+    head += f", actuator {plant.actuator}, inverse gain {inverse_gain}, " + (
         "no noise" if seed is None else f"seed {seed}"
     )
     if plant_ch:
@@ -170,7 +246,7 @@ def _simulate(args):
         lines.append(f"  status              DIVERGED at t = {m['t_stop']:.3f} s (metrics not defined)")
     else:
         lines.append("  status              ok")
-        w0, w1 = s.metric_window
+        w0, w1 = window
         lines += [
             f"  IAE {w0:g}-{w1:g} s (Eq. 24) {m['iae']:10.3f} deg s",
             f"  ISE                 {m['ise']:10.3f} deg^2 s",

@@ -199,6 +199,14 @@ class Birotor(PlantModel):
                 "birotor: the own controllers take the paper's reference; use 'looplab birotor' "
                 "for other references and disturbances"
             )
+        # the own controllers' set-up starts at rest (rate 0, both rotors at u_lowest): of the
+        # initial state only the angle is a setting there (BirotorScenario.alpha0)
+        other = [k for k in s.x0 if k != "angle"]
+        if other:
+            raise ValueError(
+                f"scenario.x0.{other[0]}={s.x0[other[0]]!r}: the birotor under {controller.name} starts at rest; "
+                "only scenario.x0.angle (deg) is allowed"
+            )
         if controller.name == "ctc":
             extra = {"lam": cparams.lam, "inverse_gain": cparams.inverse_gain}
         elif controller.name in _BEYOND:
@@ -219,6 +227,7 @@ class Birotor(PlantModel):
             inner_step=s.Ts / s.substeps,
             integrator=s.integrator,
             metric_window=s.metric_window or (5.0, min(PAPER_DURATION, s.duration)),
+            alpha0=s.x0.get("angle", 0.0),
             **extra,
         )
 
