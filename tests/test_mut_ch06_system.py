@@ -175,3 +175,17 @@ def test_loops_are_the_exactly_discretised_loops(which):
     np.testing.assert_allclose(res["y"], y, rtol=1e-8, atol=1e-9)
     np.testing.assert_allclose(res["u"], u, rtol=1e-8, atol=1e-9)
     assert abs(u).max() > 0.5 and abs(y).max() > 0.05  # the step does reach the loop
+
+
+@pytest.mark.parametrize("filt", ["none", "kalman"])
+def test_plant_parameters_are_the_lti_layout_and_nothing_more(filt):
+    """The plant's parameter vector is engine/lti_mimo's packed layout of the chapter's matrices,
+    typed here: [nx, nc, nw, ny, A, B, G, C, D] with one input, two noise inputs, two outputs
+    and no feedthrough (D = 0, 2 x 1), and nothing after D (a larger D would leave values past
+    the layout that a reader of the record takes for something)."""
+    sys = build_system(Ch06Params(), filt, H)
+    n = sys.n
+    want = np.concatenate(
+        [[n, 1, 2, 2], np.ravel(sys.A), np.ravel(sys.b), np.ravel(sys.C), sys.d, sys.d_y, np.zeros(2)]
+    )
+    np.testing.assert_array_equal(ch06_plant(sys).params, want)

@@ -79,3 +79,60 @@ def test_step_is_the_docstrings_interpolation_of_the_exact_lag():
     tt2 = np.clip(t2 - 0.5, 0.0, None)
     g2 = np.linspace(0.0, tt2.max(), 4001)
     assert np.abs(P.step(t2) - np.interp(tt2, g2, 1.0 - np.exp(-g2 / 2.0))).max() < 1e-11
+
+
+@pytest.mark.parametrize(("off", "accepted"), [(0.9, True), (-0.9, True), (1.5, False), (-1.5, False)])
+def test_pidtune_accepts_a_crossover_only_with_its_margin_within_one_degree(monkeypatch, off, accepted):
+    # the docstring's acceptance: the loop's exact phase margin within 1 deg of the target. The
+    # design puts the margin at the target exactly, so no plant at hand reports one 1-2 deg off;
+    # a margins() that reports the first admissible crossover's margin `off` deg off stands in
+    # for one (every other crossover gets the true margins)
+    plant = R.SisoPlant((1.0,), (1.0, 3.0, 3.0, 1.0))
+    first = R.pidtune(plant, "PI").model["wc"]
+    true_margins = R.margins
+
+    def reported(p, g):
+        mg = dict(true_margins(p, g))
+        if g.model["wc"] == first:
+            mg["pm_deg"] += off
+        return mg
+
+    monkeypatch.setattr(R, "margins", reported)
+    g = R.pidtune(plant, "PI")
+    if accepted:
+        assert g.model["wc"] == first
+    else:
+        # the next crossover down the grid (about 80 points a decade), whose margin is the target
+        assert 1.0 / 80.0 <= math.log10(first / g.model["wc"]) < 1.0 / 79.0
+    # python-control's margin of the returned loop (no dead time: the transfer function itself)
+    import control
+
+    _, pm, _, _, wcp, _ = control.stability_margins(plant.tf * g.tf())
+    assert pm == pytest.approx(60.0, abs=1e-6) and wcp == pytest.approx(g.model["wc"], rel=1e-9)
+
+
+def test_fit_fopdt_of_a_jump_logged_as_two_samples_at_the_same_time():
+    # a dead time only (2 e^{-s}, no lag): the logger records the jump at t = 1 twice, before
+    # (0) and after (2). The two-point start's crossings then coincide (t1 = t2 = 1) and the
+    # start's time constant is its floor, 1e-6 of the span, inside least_squares' bounds
+    # (T >= 1e-9 span). The least-squares optimum by hand: every other sample matched, the two
+    # samples at t = 1 split (model 1 there: residuals +-1, a sum of squares of 2)
+    t = np.concatenate([np.linspace(0.0, 1.0, 11), np.linspace(1.0, 3.0, 21)])
+    y = np.where(np.arange(t.size) >= 11, 2.0, 0.0)
+    with np.errstate(over="ignore"):
+        m = R.fit_fopdt(t, y)
+        model = np.where(t > m.theta, m.k * (1.0 - np.exp(-(t - m.theta) / m.T)), 0.0)
+    assert m.k == pytest.approx(2.0, rel=1e-9)
+    assert 0.9 < m.theta <= 1.0 and m.T < 0.01
+    assert float(np.sum((model - y) ** 2)) == pytest.approx(2.0, rel=1e-6)
+
+
+def test_fit_fopdt_refuses_a_response_back_at_rest_over_its_last_five_percent():
+    # the docstring's final value: the mean of the last 5 % of the samples. A pulse that rose
+    # and came back to exactly its start at sample 380 of 400 (the last 20 at rest) has no
+    # steady-state change: no FOPDT model
+    t = np.linspace(0.0, 40.0, 400)
+    y = np.where(np.arange(400) < 380, np.sin(np.pi * t / t[380]), 0.0)
+    assert y[379] > 1e-3 and not np.any(y[380:])
+    with pytest.raises(ValueError, match="no steady-state change"):
+        R.fit_fopdt(t, y)

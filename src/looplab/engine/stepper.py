@@ -34,17 +34,19 @@ from .mimo import INTEGRATORS, pack, sizes
 from .mimo_loop import plant_period_mimo, ring_index, sense
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
+#: the placeholder controller's parameters and state, and the placeholder reference's
+#: parameters: none (neither is ever called)
+_NOTHING = np.zeros(0)
+
 
 @kernel
 def _no_controller(s: F64, p: F64, frame: F64, u: F64) -> None:
-    """The controller slot of the packing: the stepper's commands come from outside."""
-    for j in range(len(u)):
-        u[j] = 0.0
+    """The controller slot of the packing (never called: the commands come from :meth:`PlantStepper.command`)."""
 
 
 @kernel
 def _no_reference(s: F64, p: F64, t: float, active: bool, frame: F64) -> None:
-    """The reference slot of the packing (unused)."""
+    """The reference slot of the packing (never called)."""
 
 
 class PlantStepper:
@@ -74,96 +76,94 @@ class PlantStepper:
         seed: Seed = 0,
         dist: Disturbances = Disturbances(),
     ) -> None:
-        ctrl = SystemController(_no_controller, np.zeros(1), np.zeros(1), Ts, name="outside")
-        pk = pack(plant, ctrl, SystemReference(_no_reference, np.zeros(1)), run, sensors, dist, seed)
+        ctrl = SystemController(_no_controller, _NOTHING, _NOTHING, Ts, name="outside")
+        pk = pack(plant, ctrl, SystemReference(_no_reference, _NOTHING), run, sensors, dist, seed)
         self.plant = plant
         self.ts = float(pk.cfg[K.C_TS])
         self.cfg = pk.cfg
-        self.consts = sizes(pk)
+        self.consts = c = sizes(pk)
         (self.src, self.dly, self.brk, self.odl, _, _, self.sig, self.quant, _, groups, self.vsrc) = pk.shared
         pp, _, _, _, _, x0, win, wsig, wq, rng, rng2 = pk.per_run
-        one: list[np.ndarray] = [np.ascontiguousarray(a)[None] for a in (pp, x0, win, wsig, wq, rng, rng2)]
-        self.pp, self.x, self.win, self.wsig, self.wq, self.rng, self.rng2 = one
-        self.x = self.x.copy()
-        self.integ = INTEGRATORS[self.cfg[K.C_METHOD]]
-        c = self.consts
         nx, ny, nu, nc, nw = c["nx"], c["ny"], c["nu"], c["nc"], c["nw"]
-        # the scratch of run_lanes, for one lane
-        nring = int(self.cfg[K.C_NRING])
-        qmax = max([int(q) for q in self.odl] + [0])
-        nyr = 1
-        while nyr < qmax + 2:
-            nyr *= 2
-        self.ws, self.jac, self.piv = integrator_scratch_grouped(1, nx, int(self.cfg[K.C_JEVERY]), groups)
-        self.rates = bool(self.cfg[K.C_RATES] > 0.0)  # uc carries the channels' rates after them
-        ncr = nc * (2 if self.rates else 1)
-        self.uc = np.zeros((1, ncr))
-        self.w = np.zeros((1, nw))
-        self.noise = np.zeros((1, nw))
-        self.hist = np.zeros((1, nu, nring))
-        self.yhist = np.zeros((1, ny, nyr))
-        self.ybuf = np.zeros((1, ny))
-        self.live = np.ones(1, dtype=np.bool_)
-        self.chv = np.zeros((2, 1, ncr))
-        self.tsw_c = np.zeros(nc)
+        ncr = nc * (2 if c["rates"] else 1)  # uc carries the channels' rates after them
         self.nover = int(self.cfg[K.C_NOVER])
         self.xlim = float(self.cfg[K.C_XLIM])
+        # The lane's arrays as rows, which the stepper's own calls (the plant's output, the
+        # sensors) take; the loop's kernels take lanes, so plant_period_mimo gets views of
+        # them with a leading lane axis of one ([None]), and what it advances in place (the
+        # state, the applied channels) is these rows.
+        self.x = np.array(x0, dtype=float)  # a copy: advanced in place
+        self.pp = np.ascontiguousarray(pp)
+        self.rng = np.ascontiguousarray(rng)  # the sensor-noise stream
+        self.uc = np.zeros(ncr)
+        self.hist = np.zeros((nu, int(self.cfg[K.C_NRING])))  # the commands' dead-time ring
+        # the outputs of the last qmax + 1 periods (slot k mod size; qmax the longest output
+        # dead time, of a plant's one or more outputs): enough for a dead time of up to qmax
+        # periods, as the period's output is written before the delayed one is read
+        self.yhist = np.zeros((ny, int(self.odl.max()) + 1))
+        self.ybuf = np.zeros(ny)  # what plant.output writes into, as the loop's buffer
         #: the true outputs of the last :meth:`measure`
         self.y = np.zeros(ny)
+        # what plant_period_mimo takes besides: this lane's arrays with the leading lane axis
+        # of one (views: ``_l`` names), and the scratch of run_lanes for one lane
+        self._integ = INTEGRATORS[self.cfg[K.C_METHOD]]
+        self._lx, self._lpp, self._lhist, self._luc = self.x[None], self.pp[None], self.hist[None], self.uc[None]
+        self._lwin = np.ascontiguousarray(win)[None]
+        self._lwsig = np.ascontiguousarray(wsig)[None]
+        self._lwq = np.ascontiguousarray(wq)[None]
+        self._lrng2 = np.ascontiguousarray(rng2)[None]  # the process-noise stream
+        self._lnoise = np.zeros(nw)[None]  # the process noise held over an inner step
+        self._lw = np.zeros(nw)[None]  # the disturbance inputs
+        self._live = np.array([True])
+        self._ws, self._jac, self._piv = integrator_scratch_grouped(1, nx, int(self.cfg[K.C_JEVERY]), groups)
+        self._lchv = np.zeros((2, ncr))[:, None]  # the channels' values either side of a switch
+        self._tsw = np.zeros(nc)  # and the switching instants
 
     @property
     def state(self) -> np.ndarray:
-        """The plant state now (a view: the stepper advances it in place)."""
-        row: np.ndarray = self.x[0]  # (numpy's stubs type a row as Any)
-        return row
+        """The plant state now (the stepper's own array: it advances it in place)."""
+        return self.x
 
     @property
     def applied(self) -> np.ndarray:
         """The plant's input channels as the last inner step saw them (then, for a plant
         with ``input_rates``, their rates)."""
-        row: np.ndarray = self.uc[0]
-        return row
+        return self.uc
 
     def output(self) -> np.ndarray:
         """The plant outputs ``y = output(x, uc)`` now (a copy; no noise, no dead time)."""
-        self.plant.output(self.x[0], self.uc[0], self.pp[0], self.ybuf[0])
-        y: np.ndarray = self.ybuf[0].copy()
-        return y
+        self.plant.output(self.x, self.uc, self.pp, self.ybuf)
+        return self.ybuf.copy()
 
     def measure(self, k: int) -> np.ndarray:
         """The measurements of period ``k`` (the loop's step 1): the outputs, each through its
         dead time and its sensor (the next draws of the run's sensor-noise stream). Call it
         once per period, in order; the true outputs are left in :attr:`y`."""
-        yb = self.ybuf[0]
-        self.plant.output(self.x[0], self.uc[0], self.pp[0], yb)
-        odelay = self.consts["odelay"]
-        nyr = self.yhist.shape[2]
-        if odelay:
-            for i in range(len(yb)):
-                self.yhist[0, i, ring_index(k, nyr)] = yb[i]
-        ym = np.zeros(len(yb))
+        y = self.output()
+        nyr = self.yhist.shape[1]
+        self.yhist[:, k % nyr] = y
+        ym = np.zeros(len(y))
         with quiet():  # the noise stream's modular arithmetic (looplab.core.pcg64)
-            for i in range(len(yb)):
-                yd = yb[i]
-                if odelay:
-                    q = int(self.odl[i])
-                    yd = self.yhist[0, i, ring_index(k - q, nyr)] if k >= q else self.yhist[0, i, 0]
-                ym[i] = sense(yd, self.rng[0], self.sig[i], self.nover, self.quant[i])
-        self.y = yb.copy()
+            for i in range(len(y)):
+                # an output dead time of q periods shows the output of period k - q, and the
+                # first period's before that (the loop's rule)
+                yd = self.yhist[i, max(k - int(self.odl[i]), 0) % nyr]
+                ym[i] = sense(yd, self.rng, self.sig[i], self.nover, self.quant[i])
+        self.y = y
         return ym
 
     def velocities(self) -> np.ndarray:
         """Per output, the state its rate sensor reads (``Sensors(velocity=...)``; 0 where
         the rate is the difference of the measurements)."""
-        return np.array([self.x[0, int(v)] if v >= 0 else 0.0 for v in self.vsrc])
+        return np.array([self.x[int(v)] if v >= 0 else 0.0 for v in self.vsrc])
 
     def command(self, k: int, u: ArrayLike) -> None:
         """Enter the command of period ``k`` (one value per plant input) into the dead-time
         history (the loop's step 3)."""
         u = np.atleast_1d(np.asarray(u, dtype=float))
-        slot = ring_index(k, self.hist.shape[2])
-        for j in range(self.hist.shape[1]):
-            self.hist[0, j, slot] = u[j]
+        slot = ring_index(k, self.hist.shape[1])
+        for j in range(self.hist.shape[0]):
+            self.hist[j, slot] = u[j]
 
     def advance(self, k: int) -> bool:
         """Integrate the plant over period ``k`` (the loop's step 4). Returns False when a
@@ -172,33 +172,33 @@ class PlantStepper:
         c = self.consts
         with quiet():  # process noise, if any, draws from its stream
             plant_period_mimo(
-                self.integ,
+                self._integ,
                 self.plant.deriv,
-                self.x,
-                self.pp,
-                self.hist,
+                self._lx,
+                self._lpp,
+                self._lhist,
                 self.src,
                 self.dly,
                 self.brk,
                 k,
                 self.cfg,
-                self.win,
-                self.wsig,
-                self.wq,
-                self.rng2,
-                self.noise,
-                self.uc,
-                self.w,
-                self.live,
-                self.ws,
-                self.jac,
-                self.piv,
-                self.chv,
-                self.tsw_c,
+                self._lwin,
+                self._lwsig,
+                self._lwq,
+                self._lrng2,
+                self._lnoise,
+                self._luc,
+                self._lw,
+                self._live,
+                self._ws,
+                self._jac,
+                self._piv,
+                self._lchv,
+                self._tsw,
                 c["nc"],
                 c["nw"],
                 c["nb"],
                 c["driven"],
-                self.rates,
+                c["rates"],
             )
-        return all(math.isfinite(v) and abs(v) <= self.xlim for v in self.x[0])
+        return all(math.isfinite(v) and abs(v) <= self.xlim for v in self.x)

@@ -500,9 +500,11 @@ def half_rule(plant: SisoPlant, order: int = 1) -> FOPDT:
 
 def fit_fopdt(t, y, u_step: float = 1.0) -> FOPDT:
     """FOPDT least-squares fit of a measured step response ``y(t)`` to a step of size
-    ``u_step`` at t = 0 (``y`` with its initial value removed). Start: the two-point
-    method at 28.3 % and 63.2 % of the final value (Smith 1972); refined by
-    ``scipy.optimize.least_squares`` on the exact model response."""
+    ``u_step`` at t = 0 (``y`` with its initial value removed). The final value is the mean
+    of the last 5 % of the samples (at least 3); a response whose final value is 0 (no
+    steady-state change) is refused. Start: the two-point method at 28.3 % and 63.2 % of the
+    final value (Smith 1972); refined by ``scipy.optimize.least_squares`` on the exact model
+    response."""
     from scipy.optimize import least_squares
 
     t = np.asarray(t, dtype=float)

@@ -37,13 +37,15 @@ DISTURBANCES = ("xi_d", "xi_n")
 @kernel
 def ch06_pid_step(s, p, frame, u):
     """The chapter's PID (Eq. 15) on output 0 (``z``): :func:`~looplab.controllers.pid.pid_step`."""
-    u[0] = _pid_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
+    z = frame[:, 0]  # output z's column of the frame: the controller sees z alone
+    u[0] = _pid_step(s, p, z[F_Y], z[F_V], z[F_R], z[F_RD], z[F_RDD])
 
 
 @kernel
 def ch06_lqg_step(s, p, frame, u):
     """The MV LQG (Eqs. 39-49) on output 0 (``z``): :func:`~looplab.controllers.lqg.dss_step`."""
-    u[0] = _dss_step(s, p, frame[F_Y, 0], frame[F_V, 0], frame[F_R, 0], frame[F_RD, 0], frame[F_RDD, 0])
+    z = frame[:, 0]  # output z's column of the frame: the controller sees z alone
+    u[0] = _dss_step(s, p, z[F_Y], z[F_V], z[F_R], z[F_RD], z[F_RDD])
 
 
 def ch06_plant(sys: Ch06System, name: str | None = None) -> SystemPlant:
