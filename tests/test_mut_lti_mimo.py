@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import control
 import numpy as np
+import pytest
 
 from looplab.engine.lti_mimo import lti_matrices, lti_mimo_deriv, lti_mimo_output, pack_lti
 from looplab.plants.lti import from_lti
@@ -71,3 +72,24 @@ def test_the_matrices_read_back_from_a_packed_vector_with_g():
 
     for got, want in zip(lti_matrices(_P()), (A, B, G, C, D)):
         np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize(
+    ("which", "bad"),
+    [
+        ("D", np.zeros((3, 1))),
+        ("D", np.zeros((2, 2))),
+        ("C", np.zeros((2, 3))),
+        ("B", np.zeros((3, 1))),
+        ("A", np.zeros((2, 3))),
+    ],
+)
+def test_a_matrix_of_another_shape_is_refused_naming_it(which, bad):
+    """The packed layout is read back by the head's sizes (nx, nc, nw, ny) alone, so a matrix of
+    another shape would be read misaligned: refused, naming the matrix and both shapes."""
+    mats = {"A": -np.eye(2), "B": np.ones((2, 1)), "C": np.eye(2), "D": np.zeros((2, 1))}
+    mats[which] = bad
+    with pytest.raises(ValueError, match=rf"^{which}: shape \({bad.shape[0]}, {bad.shape[1]}\), expected"):
+        pack_lti(mats["A"], mats["B"], None, mats["C"], mats["D"])
+    ok = {"A": -np.eye(2), "B": np.ones((2, 1)), "C": np.eye(2), "D": np.zeros((2, 1))}
+    assert pack_lti(ok["A"], ok["B"], None, ok["C"], ok["D"]).shape == (4 + 4 + 2 + 0 + 4 + 2,)

@@ -63,7 +63,13 @@ def pack_lti(A: ArrayLike, B: ArrayLike, G: ArrayLike | None, C: ArrayLike, D: A
     A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C, D))
     nx = A.shape[0]
     G = np.zeros((nx, 0)) if G is None else np.asarray(G, dtype=float).reshape(nx, -1)
-    head = [nx, B.shape[1], G.shape[1], C.shape[0]]
+    nc, ny = B.shape[1], C.shape[0]
+    # the layout is read back by the shapes of the head alone: a matrix of another shape would be
+    # read misaligned, silently
+    for name, m, shape in (("A", A, (nx, nx)), ("B", B, (nx, nc)), ("C", C, (ny, nx)), ("D", D, (ny, nc))):
+        if m.shape != shape:
+            raise ValueError(f"{name}: shape {m.shape}, expected {shape} (A {A.shape}, B {B.shape}, C {C.shape})")
+    head = [nx, nc, G.shape[1], ny]
     return np.concatenate([head, A.ravel(), B.ravel(), G.ravel(), C.ravel(), D.ravel()])
 
 
