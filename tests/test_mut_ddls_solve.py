@@ -69,3 +69,23 @@ def test_a_loose_upper_bound_of_the_conic_problem_stays_loose():
 def test_near_optimal_ranges_default_to_one_percent():
     out = S.near_optimal_ranges(np.array([1.0, 0.0]), BOX, J=1.0)
     np.testing.assert_allclose(out, [[0.99, 1.0], [0.0, 2.0]], atol=1e-7)
+
+
+@pytest.mark.parametrize(
+    "status, message",
+    [(1, "Iteration limit reached."), (2, "The problem is infeasible."), (4, "Numerical difficulties encountered.")],
+)
+def test_only_linprogs_status_3_reads_as_unbounded(monkeypatch, status, message):
+    # scipy's linprog documents status 0 optimal, 1 iteration limit, 2 infeasible, 3 unbounded,
+    # 4 numerical difficulties; no small LP makes HiGHS report 1 or 4, so a stand-in linprog
+    # returns each: every status but 3 is refused with scipy's own message after "LP: "
+    import scipy.optimize
+    from scipy.optimize import OptimizeResult
+
+    def fake(*args, **kwargs):
+        return OptimizeResult(status=status, message=message, x=None, fun=None, success=False)
+
+    monkeypatch.setattr(scipy.optimize, "linprog", fake)
+    with pytest.raises(ValueError) as e:
+        S.solve_lp(np.array([1.0, 0.0]), BOX)
+    assert str(e.value) == f"LP: {message}"

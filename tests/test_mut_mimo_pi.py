@@ -243,3 +243,48 @@ def test_a_missing_start_takes_tunes_defaults():
     assert g.rho == 1.0 and g.extra["alpha"] == 0.5 and abs(g.eps - 1.0) < 1e-3
     g2, _ = optimise_scalars(SYS, "M2", {}, q=10.0, r=0.1, free=("rho",), maxiter=0)
     assert g2.eps == 1.0 and abs(g2.rho - 1.0) < 1e-3
+
+
+# scipy warns that the Lyapunov operator of these loops is near singular (it is: the point)
+@pytest.mark.filterwarnings("ignore:Input .a. has an eigenvalue pair:RuntimeWarning")
+def test_a_nearly_marginal_loop_has_no_negative_cost():
+    # J = int z'Qz + u'Ru dt >= 0, so P is positive semidefinite for a stable loop. M4 with
+    # eps = 2e-19 has two integrator poles at -2e-19: stable on paper, but the Lyapunov solve's
+    # P (entries of 1e16) has eigenvalues of both signs, the largest -1.5, which a search from a
+    # far start once returned as its (negative) minimum cost: no finite cost, as for an unstable loop
+    g = tune(SYS, "M4", rho=0.0056841256683420015, eps=2.1193707293266726e-19, alpha=0.9999954683247297)
+    Ac, _ = closed_loop(A, B, C, g.kp, g.ki)
+    assert np.max(np.linalg.eigvals(Ac).real) < 0
+    for norm in ("2", "fro", "trace"):
+        P, v = lyapunov_cost(SYS, g.kp, g.ki, 10.0, 0.1, norm=norm)
+        assert P is None and v == math.inf
+    far = {"rho": math.exp(12.0), "eps": math.exp(-20.0), "alpha": 1 / (1 + math.exp(-10.0))}
+    assert not optimise_scalars(SYS, "M4", far, q=10.0, r=0.1)[1] < 0
+    # along eps -> 0 a finite cost comes with a positive semidefinite P, of which it is the largest eigenvalue
+    for eps in np.logspace(-3.0, -19.0, 17):
+        g = tune(SYS, "M4", rho=0.5, eps=eps, alpha=0.5)
+        P, v = lyapunov_cost(SYS, g.kp, g.ki, 10.0, 0.1)
+        if P is not None:
+            lam = np.linalg.eigvalsh(0.5 * (P + P.T))
+            assert lam[0] >= -1e-9 * lam[-1] and v == lam[-1] > 0
+
+
+def _hidden(a_h):
+    # SYS with a fourth state x4' = a_h x4 that no input reaches and no output sees: the same G(s)
+    Ah = np.zeros((4, 4))
+    Ah[:3, :3], Ah[3, 3] = A, a_h
+    return Ah, np.vstack([B, np.zeros((1, 2))]), np.hstack([C, np.zeros((2, 1))])
+
+
+def test_a_hidden_mode_is_free_when_stable_and_unstable_otherwise():
+    g = tune(SYS, "M4", rho=0.8, eps=1.5, alpha=0.7)
+    # stable (-0.7): z4 enters neither v nor u, so J costs nothing along it (P singular there)
+    # and P is the visible loop's (the Kronecker form of Eq. 33), bordered by zeros
+    P, v = lyapunov_cost(_hidden(-0.7), g.kp, g.ki, 10.0, 0.1)
+    Pk = _cost(g.kp, g.ki, 10.0, 0.1, "integrators")
+    keep = [0, 1, 2, 4, 5]  # z = [x1, x2, x3, x4, v1, v2]
+    np.testing.assert_allclose(P[np.ix_(keep, keep)], Pk, rtol=1e-9, atol=1e-12 * np.abs(Pk).max())
+    assert np.abs(P[3]).max() <= 1e-12 * np.abs(Pk).max()
+    assert v == pytest.approx(np.linalg.eigvalsh(Pk).max(), rel=1e-9)
+    # unstable (+0.5): the loop diverges along x4 though J would not see it: no finite cost
+    assert lyapunov_cost(_hidden(0.5), g.kp, g.ki, 10.0, 0.1) == (None, math.inf)

@@ -1,6 +1,7 @@
 """analysis/tracking_assumptions.py (book chapter 9) at its edges: the shapes refused, a singular
-Rosenbrock pencil (two identical inputs) at any scale, a regular one whose zeros sit on the
-normal-rank test's point, the relative tolerances of CB = 0 and of "> 0" (symmetric positive
+Rosenbrock pencil (two identical inputs, more inputs than states) at any scale, a regular one whose
+zeros sit on n - m of the normal-rank test's n - m + 1 points or on both points it once tried, zeros that
+scale with the plant (c M has c times M's zeros), the relative tolerances of CB = 0 and of "> 0" (symmetric positive
 definite), each reason Assumption 4 gives, Eq. 17's constant d~ typed from
 ../shared/notes/book-ch07-09.md, and Eq. 35's P_xi for any eps > 0."""
 
@@ -57,13 +58,115 @@ def test_a_singular_pencil_is_refused_at_any_scale(scale):
     assert chk.zeros.size == 0 and c3.values["zeros"] == [] and np.isnan(c3.values["max_real_part"])
 
 
-def test_zeros_at_the_rank_tests_point_are_still_zeros():
-    # a regular pencil loses rank exactly at its zeros: G(s) = (s - z)(s - conj z)/((s+1)(s+2)(s+3))
-    # with z the first point the normal rank is tried at (the second one decides)
-    for z in (0.7137 + 0.3191j, -0.4219 + 1.1732j):
-        sys = control.ss(control.tf([1.0, -2 * z.real, abs(z) ** 2], np.poly([-1.0, -2.0, -3.0])))
-        got = invariant_zeros(sys.A, sys.B, sys.C)
-        np.testing.assert_allclose(sorted(got, key=lambda v: v.imag), [z.conjugate(), z], rtol=1e-9)
+def test_zeros_at_the_rank_tests_points_are_still_zeros():
+    # a regular pencil loses rank exactly at its zeros; the normal rank is tried at the n - m + 1
+    # points scale * (0.7137 + 0.3191 k), scale = max |[[A, B], [C, 0]]|. G(s) = sum r_i / (s - p_i)
+    # with A = diag(p), B = 1, C = r: poles -10, -1, -2 and r_i = N(p_i) / prod_j (p_i - p_j),
+    # N(s) = 0.5 (s - z1)(s - z2), give |r| < 10, so scale = 10 and the zeros z1, z2 sit on the
+    # first two of the three points (the third decides)
+    p = np.array([-10.0, -1.0, -2.0])
+    z = 10.0 * (0.7137 + 0.3191 * np.arange(2))
+    r = np.array([0.5 * np.prod(pi - z) / np.prod([pi - pj for pj in p if pj != pi]) for pi in p])
+    assert np.abs(r).max() < 10.0
+    got = invariant_zeros(np.diag(p), np.ones((3, 1)), r[None, :])
+    np.testing.assert_allclose(np.sort(got.real), z, rtol=1e-9)
+    np.testing.assert_allclose(got.imag, 0.0, atol=1e-9)
+
+
+def test_zeros_at_both_former_test_points_are_found():
+    # the module once tried the normal rank at 0.7137 + 0.3191j and -0.4219 + 1.1732j only and
+    # refused this regular pencil, whose four zeros are those points and their conjugates
+    zs = [0.7137 + 0.3191j, -0.4219 + 1.1732j]
+    zs += [v.conjugate() for v in zs]
+    sys = control.ss(control.tf(np.real(np.poly(zs)), np.poly([-1.0, -2.0, -3.0, -4.0, -5.0])))
+    got = invariant_zeros(sys.A, sys.B, sys.C)
+    key = lambda v: (round(v.real, 6), v.imag)  # noqa: E731
+    np.testing.assert_allclose(sorted(got, key=key), sorted(zs, key=key), rtol=1e-8)
+
+
+@pytest.mark.parametrize("c", [1e-12, 1e-5, 1e-3, 1e6])
+def test_invariant_zeros_scale_with_the_plant(c):
+    # det(c M - s E) = c^(n+m) det(M - (s/c) E): the zeros of (c A, c B, c C) are c times those
+    # of (A, B, C); Example 2's are the roots of s^2 + 6 s + 4 (test_ch09_assumptions). Points of
+    # order 1 beside entries of 1e-5 once made the pencil read as singular while Assumption 1 found
+    # [[A, B], [C, 0]] of full rank
+    ex = unstable()
+    want = c * np.array([-3.0 - np.sqrt(5.0), -3.0 + np.sqrt(5.0)])
+    got = invariant_zeros(c * ex.A, c * ex.B, c * ex.C)
+    np.testing.assert_allclose(np.sort(got.real), want, rtol=1e-8)
+    chk = check_assumptions(c * ex.A, c * ex.B, c * ex.C, ex.A_M, ex.B_M, ex.C_M)
+    assert chk.checks["3"].ok and chk.checks["3"].why == ""
+    if chk.checks["1"].ok:  # R = M is the pencil at s = 0: of full rank, the pencil is regular
+        np.testing.assert_allclose(np.sort(chk.zeros.real), want, rtol=1e-8)
+
+
+def test_more_inputs_than_states_is_a_singular_pencil():
+    # [C, 0] is m x (n + m) of rank <= n < m: M - s E has rank < n + m at every s
+    with pytest.raises(ValueError, match="pencil is singular"):
+        invariant_zeros([[-1.0]], [[1.0, 2.0]], [[1.0], [3.0]])
+    with pytest.raises(ValueError, match="pencil is singular"):
+        invariant_zeros(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
+
+
+def _singular_kinds():
+    # three more singular pencils, each rank deficient for every s: an input twice another (columns
+    # b, 2 b of [[A - sI, B], [C, 0]]), an input that drives nothing (a zero column), an output
+    # that sees nothing (a zero row)
+    A, B, C = _twin_inputs()
+    yield A, B * [[1.0, 2.0]], C
+    yield A, B * [[1.0, 0.0]], C
+    yield A, B, C * [[1.0], [0.0]]
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e-12, 1e6])
+def test_proportional_dead_or_blind_channels_make_a_singular_pencil(scale):
+    for A, B, C in _singular_kinds():
+        with pytest.raises(ValueError, match="pencil is singular"):
+            invariant_zeros(scale * A, scale * B, scale * C)
+
+
+@pytest.mark.parametrize("c", [1.0, 1e6])
+def test_a_zero_at_the_origin_breaks_the_servo_rank_at_any_scale(c):
+    # det [[A, B], [C, 0]] is the pencil's determinant at s = 0: a plant zero at the origin makes
+    # it singular (rank n + m - 1). G(s) = s / ((s+1)(s+2)(s+3)) in coordinates T x (T not
+    # orthogonal), so the rounding leaves the smallest singular value at eps |R|, not at 0
+    sys = control.ss(control.tf([1.0, 0.0], np.poly([-1.0, -2.0, -3.0])))
+    T = np.array([[1.0, 0.3, -0.2], [0.1, 1.2, 0.4], [-0.3, 0.2, 0.9]])
+    Ti = np.linalg.inv(T)
+    A, B, C = c * T @ sys.A @ Ti, c * T @ sys.B, c * sys.C @ Ti
+    chk = check_assumptions(A, B, C, AM1, None, CM1)
+    assert not chk.checks["1"].ok and chk.checks["1"].values["rank"] == 3
+    assert chk.checks["1"].why == "rank [[A, B], [C, 0]] = 3 < n + m = 4"
+
+
+@pytest.mark.parametrize("c", [1e-3, 1e-6, 1e-9])
+def test_small_plants_have_no_spurious_infinite_zeros(c):
+    # a random 3-state, 2 x 2 plant has n - m = 1 zero (python-control's at unit scale) and four
+    # infinite eigenvalues of the pencil, whose beta QZ returns at rounding level (1e-16 to 1e-19):
+    # at any scale they stay infinite (|beta| <= 1e-10 max(1, |alpha|)) and the zero is c z
+    rng = np.random.default_rng(0)
+    A, B, C = rng.normal(size=(3, 3)), rng.normal(size=(3, 2)), rng.normal(size=(2, 3))
+    z = control.ss(A, B, C, np.zeros((2, 2))).zeros()
+    assert z.size == 1
+    np.testing.assert_allclose(invariant_zeros(c * A, c * B, c * C), c * z, rtol=1e-8)
+
+
+def test_an_exact_tolerance_reads_cb_exactly_zero_as_case_a():
+    # tol = 0: the tests are exact. The double integrator x1' = x2, x2' = u, y = x1 has CB = 0
+    # exactly and CAB = 1 > 0: Case A (Assumption 4a), no zero (n - 2 m = 0)
+    chk = check_assumptions([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], AM1, None, CM1, tol=0.0)
+    assert chk.case == "A" and chk.checks["4"].ok and chk.checks["3"].ok and chk.zeros.size == 0
+
+
+def test_the_reference_rank_uses_the_servo_ranks_tolerance():
+    # Assumption 2's rank [C_M; C_M A_M] like Assumption 1's: 1e-9 relative to max(1, |matrix|).
+    # O = diag(0.5, sv) (C_M = [0.5, 0], A_M = [[0, 2 sv], [-1, -1]]) has singular values 0.5, sv:
+    # of full rank when sv > 1e-9, not below, as R = [[-1, 1], [sv sqrt 2, 0]] for Assumption 1
+    for sv, full in ((1.05e-9, True), (0.95e-9, False)):
+        A_M, C_M = np.array([[0.0, 2 * sv], [-1.0, -1.0]]), np.array([[0.5, 0.0]])
+        chk = check_assumptions([[-1.0]], [[1.0]], [[sv * np.sqrt(2.0)]], A_M, None, C_M)
+        assert chk.checks["2"].values["rank"] == (2 if full else 1) and chk.checks["2"].ok is full
+        assert chk.checks["1"].values["rank"] == (2 if full else 1)
 
 
 def test_pd_reads_symmetry_and_definiteness_relative_to_the_size():

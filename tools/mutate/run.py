@@ -832,7 +832,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         if r is None:
             continue
-        r["command"] = command
+        if stored is None:  # a survivors' rerun keeps the command of the run it completes
+            r["command"] = command
         summary.append(r)
         if not a.no_docs:
             with _results_lock():

@@ -116,10 +116,16 @@ def invariant_zeros(A, B, C) -> np.ndarray:
     M = rosenbrock(A, B, C)
     E = np.zeros_like(M)
     E[:n, :n] = np.eye(n)
-    # the pencil is regular iff it has full rank at some point (the normal rank test); a point
-    # that happens to be an invariant zero loses rank there, so two points are tried
-    tol = TOL * max(1.0, np.abs(M).max())
-    if all(np.linalg.matrix_rank(M - s0 * E, tol=tol) < n + m for s0 in (0.7137 + 0.3191j, -0.4219 + 1.1732j)):
+    # the normal rank test: det(M - s E) = det(A - s I) det(-C (A - s I)^-1 B) is a polynomial of
+    # degree <= n - m, so a regular pencil loses rank at n - m points at most and has full rank at
+    # one at least of n - m + 1 distinct points; a singular one has full rank nowhere (and m > n
+    # leaves no point: [C, 0] has rank <= n < m). The points are on M's own scale, so that the
+    # relative rank test reads the same plant in any units (zeros of c M are c times M's): points
+    # of order 1 beside a plant of entries 1e-5 made M - s E ill-conditioned and a regular pencil,
+    # whose R = M had full rank for Assumption 1, was called singular
+    scale = float(np.abs(M).max()) or 1.0
+    points = scale * (0.7137 + 0.3191 * np.arange(n - m + 1))
+    if not any(np.linalg.matrix_rank(M - s0 * E, tol=TOL * scale) == n + m for s0 in points):
         raise ValueError("invariant zeros: the Rosenbrock pencil is singular (normal rank < n + m)")
     w = eig(M, E, right=False, homogeneous_eigvals=True)
     alpha, beta = w[0], w[1]

@@ -145,7 +145,8 @@ def closed_loop(A, B, C, kp, ki):
 
 
 def lyapunov_cost(sys, kp, ki, q: float = 1e6, r: float = 1e-3, q_on: str = "integrators", norm: str = "2"):
-    """``(P, ||P||)`` of Eq. 33 for the gains (``inf`` if the loop is unstable)."""
+    """``(P, ||P||)`` of Eq. 33 for the gains (``(None, inf)`` if the loop is unstable, or so
+    near marginal that the computed ``P`` is not positive semidefinite)."""
     from scipy.linalg import solve_continuous_lyapunov
 
     A, B, C = _ss(sys)
@@ -171,6 +172,13 @@ def lyapunov_cost(sys, kp, ki, q: float = 1e6, r: float = 1e-3, q_on: str = "int
         val = float(np.trace(P))
     else:
         raise ValueError(f"norm={norm!r}: allowed 2, fro, trace")
+    # J = int z'Qz + u'Ru dt >= 0: the P of a stable loop is positive semidefinite (Q + Kz' R Kz
+    # is). Beside a marginal loop (integrator poles at -1e-19 when eps -> 0) the solve loses that
+    # and returns a P of either sign, whose norm a search would take for a low (even negative)
+    # cost: no finite cost is read from it, as from an unstable loop
+    lam = np.linalg.eigvalsh(0.5 * (P + P.T))
+    if lam[0] < -1e-9 * np.abs(lam).max():
+        return None, np.inf
     return P, val
 
 
