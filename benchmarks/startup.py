@@ -22,6 +22,11 @@ compile still going), the wait until that compile has filled the cache, and the 
 ``--first-run`` writes ``benchmarks/results/first_run.json`` (``--out``)::
 
     python benchmarks/startup.py --first-run [--backends numba,auto]
+
+``--commands a,b`` runs only those of :data:`COMMANDS` (or, with ``--first-run``, of
+:data:`FIRST_RUN`): ``benchmarks/run.py --only`` measures one row of issue 25's table so.
+Every row records the machine's load when its measurement began: the 1-, 5- and 15-minute
+load averages, as ``uptime`` prints them (``uptime``; ``load``, the first of them).
 """
 
 from __future__ import annotations
@@ -122,6 +127,24 @@ def load() -> float:
     return os.getloadavg()[0]
 
 
+def uptime() -> str:
+    """The 1-, 5- and 15-minute load averages, as ``uptime`` prints them (the same
+    ``/proc/loadavg``)."""
+    return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def pick(table: dict, names: str | None, option: str) -> dict:
+    """The entries of ``table`` named in the comma-separated ``names`` (all without)."""
+    if not names:
+        return table
+    want = [n for n in names.split(",") if n]
+    bad = [n for n in want if n not in table]
+    if bad or not want:
+        print(f"{option} {names!r}: a comma-separated list of {', '.join(table)}", file=sys.stderr)
+        raise SystemExit(2)
+    return {n: table[n] for n in want}
+
+
 def timed(args, cache: str, cwd: str | None = None) -> dict:
     """One CLI call in a new process: wall and CPU seconds (its own, not a background
     compile it leaves: that one is not its child any more), the payload's backend."""
@@ -129,7 +152,7 @@ def timed(args, cache: str, cwd: str | None = None) -> dict:
 
     env = {**os.environ, "LOOPLAB_CACHE_DIR": cache, "LOOPLAB_BACKGROUND_COMPILE": "1"}
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    l0 = load()
+    l0, up = load(), uptime()
     t0 = time.perf_counter()
     p = subprocess.run([EXE, *args], capture_output=True, text=True, env=env, cwd=cwd)
     t = time.perf_counter() - t0
@@ -142,6 +165,7 @@ def timed(args, cache: str, cwd: str | None = None) -> dict:
         "cpu_s": round((r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), 3),
         "backend": out.get("backend"),
         "load": round(l0, 2),
+        "uptime": up,
     }
 
 
@@ -160,7 +184,7 @@ def _cpu_model() -> str:
         return platform.processor()
 
 
-def first_run(backends, out_path: str) -> int:
+def first_run(backends, out_path: str, commands: dict | None = None) -> int:
     res = {
         "when": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "cpus": os.cpu_count(),
@@ -173,12 +197,13 @@ def first_run(backends, out_path: str) -> int:
         plugin = os.path.join(work, "dc_motor.py")
         with open(plugin, "w") as fh:
             fh.write(DC_MOTOR)
-        for name, (cmd, goal) in FIRST_RUN.items():
+        for name, (cmd, goal) in (commands or FIRST_RUN).items():
             cmd = [a.format(plugin=plugin) for a in cmd]
             for backend in backends:
                 args = cmd + (["--backend", backend] if backend != "auto" else [])
                 with tempfile.TemporaryDirectory() as cache:  # empty: the first run ever
-                    row = {"command": "looplab " + " ".join(args), "goal_s": goal}
+                    # the plugin's temporary path shown as the file's name (it lies in the cwd)
+                    row = {"command": "looplab " + " ".join(args).replace(plugin, "dc_motor.py"), "goal_s": goal}
                     row["first"] = timed(args, cache, work)
                     if backend == "auto":
                         row["at_once"] = timed(args, cache, work)  # the background compile still going
@@ -207,12 +232,21 @@ def first_run(backends, out_path: str) -> int:
     return 0
 
 
+#: the backend each call of :func:`wall` ran (its JSON's ``backend``; None without one)
+BACKENDS: list = []
+
+
 def wall(args, cache: str) -> float:
     t0 = time.perf_counter()
     p = subprocess.run([EXE, *args], capture_output=True, text=True, env={**os.environ, "LOOPLAB_CACHE_DIR": cache})
     t = time.perf_counter() - t0
     if p.returncode != 0 or "NumbaWarning" in p.stderr:
         raise SystemExit(f"looplab {' '.join(args)} failed (rc {p.returncode}):\n{p.stderr[-2000:]}")
+    try:
+        out = json.loads(p.stdout) if "--json" in args else None
+    except ValueError:
+        out = None
+    BACKENDS.append(out.get("backend") if isinstance(out, dict) else None)
     return t
 
 
@@ -222,12 +256,16 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="default results/startup.json (--first-run: results/first_run.json)")
     ap.add_argument("--first-run", action="store_true", help="a user's first single runs (FIRST_RUN), not the above")
     ap.add_argument("--backends", default="numba,auto", help="with --first-run: numba (the old default), auto")
+    ap.add_argument("--commands", default=None, help="comma-separated names of COMMANDS (FIRST_RUN): only those")
     args = ap.parse_args(argv)
     if args.first_run:
         backends = [b for b in args.backends.split(",") if b]
         if not backends or set(backends) - {"numba", "auto", "python"}:
-            raise SystemExit(f"--backends {args.backends!r}: a comma-separated list of numba, auto, python")
-        return first_run(backends, args.out or os.path.join(HERE, "results", "first_run.json"))
+            print(f"--backends {args.backends!r}: a comma-separated list of numba, auto, python", file=sys.stderr)
+            return 2
+        chosen = pick(FIRST_RUN, args.commands, "--commands")
+        return first_run(backends, args.out or os.path.join(HERE, "results", "first_run.json"), chosen)
+    chosen = pick(COMMANDS, args.commands, "--commands")
     args.out = args.out or os.path.join(HERE, "results", "startup.json")
     res = {
         "when": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
@@ -235,20 +273,25 @@ def main(argv=None) -> int:
         "python": platform.python_version(),
         "commands": {},
     }
-    for name, (cmd, target) in COMMANDS.items():
+    for name, (cmd, target) in chosen.items():
         with tempfile.TemporaryDirectory() as cache:  # each command cold on its own
-            l0 = load()
+            l0, up = load(), uptime()
+            BACKENDS.clear()
             cold = wall(cmd, cache)
             while background_compiles(cache):  # a single run's first call ran interpreted (auto)
                 time.sleep(0.2)
+            up_warm = uptime()
             warm = [wall(cmd, cache) for _ in range(args.repeat)]
             row = {
                 "command": "looplab " + " ".join(cmd),
                 "cold_s": round(cold, 3),
                 "warm_median_s": round(statistics.median(warm), 3),
                 "warm_s": [round(w, 3) for w in warm],
+                "backends": list(BACKENDS),  # the cold call's, then the warm calls'
                 "target_warm_s": target,
                 "load_before": round(l0, 2),
+                "uptime_before": up,
+                "uptime_warm": up_warm,
                 "load_after": round(load(), 2),
             }
             if target is not None:
