@@ -29,7 +29,7 @@ pre-compensator), on looplab's fuzzy engine (equal to scikit-fuzzy).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -168,15 +168,17 @@ class HybridFuzzyPIDParams:
 
     def flc(self) -> FuzzySystem:
         """Table 1: e', De' -> u, five triangles on [-1, 1] each."""
-        e = evenly_spaced("e", LABELS5, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.e_span)
-        de = evenly_spaced("de", LABELS5, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.de_span)
+        # the inputs are fuzzified exactly (FuzzySystem's default): their grids are read for
+        # their ends only, so only the output's universe, where the centroid is taken, gets a step
+        e = evenly_spaced("e", LABELS5, -1.0, 1.0, scale=1.0 / self.e_span)
+        de = evenly_spaced("de", LABELS5, -1.0, 1.0, scale=1.0 / self.de_span)
         out = evenly_spaced("u", LABELS5, -1.0, 1.0, grid_step=0.01, scale=self.u_span)
         return FuzzySystem((e, de), (out,), tuple(table_rules({"u": TABLE1}, "e", "de", LABELS5, LABELS5)))
 
     def precompensator(self) -> FuzzySystem:
         """Table 2 (its empty cells under ``empty``): e, De -> mu, seven triangles on [-1, 1]."""
-        e = evenly_spaced("e", LABELS7, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.e_span)
-        de = evenly_spaced("de", LABELS7, -1.0, 1.0, grid_step=0.01, scale=1.0 / self.de_span)
+        e = evenly_spaced("e", LABELS7, -1.0, 1.0, scale=1.0 / self.e_span)  # exact inputs, as in flc()
+        de = evenly_spaced("de", LABELS7, -1.0, 1.0, scale=1.0 / self.de_span)
         out = evenly_spaced("mu", LABELS7, -1.0, 1.0, grid_step=0.01, scale=self.mu_span)
         t = table2(self.empty)
         rules = tuple(
@@ -262,6 +264,3 @@ class PrecompPID(HybridFuzzyPID):
 class PIDEq8(HybridFuzzyPID):
     name = "pid-eq8"
     summary = "positional discrete PID of the book's ch. 10, Eq. 8 (gains per sample)"
-
-    def build(self, params: HybridFuzzyPIDParams, plant: SystemPlant, Ts: float) -> SystemController:
-        return hybrid_fuzzy_pid(replace(params, precompensate=False), Ts, plant, form=self.name)
