@@ -3,9 +3,14 @@ Rosenbrock pencil (two identical inputs, more inputs than states) at any scale, 
 zeros sit on n - m of the normal-rank test's n - m + 1 points or on both points it once tried, zeros that
 scale with the plant (c M has c times M's zeros), the relative tolerances of CB = 0 and of "> 0" (symmetric positive
 definite), each reason Assumption 4 gives, Eq. 17's constant d~ typed from
-../shared/notes/book-ch07-09.md, and Eq. 35's P_xi for any eps > 0."""
+../shared/notes/book-ch07-09.md, and Eq. 35's P_xi for any eps > 0. Since the full mutation run: frozen
+results, output rows short, B_M = None, the floors of the rank and CB = 0 tolerances, the finite threshold from
+inside, a reference pole 1e-8 from a zero, zeros on the imaginary axis and right of it, and tol passed to
+every test of Assumption 4 (a bug: CAB's symmetry was judged at the default 1e-9 whatever tol)."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import control
 import numpy as np
@@ -13,6 +18,7 @@ import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
 from looplab.analysis.tracking_assumptions import (
+    TOL,
     _pd,
     check_assumptions,
     ideal_trajectories,
@@ -21,7 +27,7 @@ from looplab.analysis.tracking_assumptions import (
     rosenbrock,
     xi_closed_loop,
 )
-from looplab.plants.ch09.model import unstable
+from looplab.plants.ch09.model import missile, unstable
 
 A2 = np.array([[0.0, 1.0], [-2.0, -3.0]])
 AM1 = np.array([[-1.0]])
@@ -280,3 +286,187 @@ def test_the_servo_rank_is_relative_to_max_one_and_r():
         c = sv * np.sqrt(2.0)
         chk = check_assumptions([[-1.0]], [[1.0]], [[c]], AM1, None, CM1)
         assert chk.checks["1"].values["rank"] == (2 if full else 1)
+
+
+def test_the_results_are_frozen():
+    # Check, TrackingCheck and IdealTrajectories are frozen dataclasses: a verdict or a trajectory
+    # handed to a caller cannot be edited behind the checks that produced it
+    ex = unstable()
+    chk = check_assumptions(ex.A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M)
+    it = ideal_trajectories(ex.A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M)
+    for obj, name, value in ((chk.checks["1"], "ok", False), (chk, "case", "B"), (it, "T11", it.T12)):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, name, value)
+
+
+def test_too_few_output_rows_are_refused():
+    # C needs m rows (as many outputs as inputs) and C_M one row per plant output: a row short is
+    # refused with the one-line message, like a row too many (test_ch09_assumptions)
+    ex = unstable()
+    with pytest.raises(ValueError, match=r"C: shape \(1, 4\), need \(2, 4\)"):
+        check_assumptions(ex.A, ex.B, ex.C[:1], ex.A_M, ex.B_M, ex.C_M)
+    with pytest.raises(ValueError, match=r"C_M: shape \(1, 4\), need \(2, 4\): one row per plant output"):
+        check_assumptions(ex.A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M[:1])
+
+
+def test_a_reference_model_without_input_gives_trajectories_with_no_u_m():
+    # B_M = None: x_M' = A_M x_M (Example 1's oscillator has no u_M). x* and u* of Eqs. 9-10 with
+    # an empty u_M still solve Eq. 7 (x*' = T11 A_M x_M = A x* + B u* + d_i) and Eq. 8 (C x* + d_o = y_M)
+    ex = missile()
+    it = ideal_trajectories(ex.A, ex.B, ex.C, ex.A_M, None, ex.C_M)
+    u_M = np.zeros(0)
+    for xm in np.random.default_rng(5).normal(size=(3, ex.A_M.shape[0])):
+        xs, us = it.x_star(xm, u_M, ex.d_i, ex.d_o), it.u_star(xm, u_M, ex.d_i, ex.d_o)
+        rhs = ex.A @ xs + ex.B @ us + ex.d_i
+        np.testing.assert_allclose(it.T11 @ ex.A_M @ xm, rhs, rtol=1e-9, atol=1e-9 * np.abs(ex.A @ xs).max())
+        np.testing.assert_allclose(ex.C @ xs + ex.d_o, ex.C_M @ xm, rtol=1e-9, atol=1e-9)
+
+
+def test_three_zeros_on_three_of_the_four_rank_test_points():
+    # n = 6 states, m = 3 channels: det(M - s E) has degree n - m = 3, so the normal-rank test needs
+    # n - m + 1 = 4 points. Three decoupled channels g_k(s) = 0.5 (s - z_k) / ((s + 10)(s + 1)),
+    # A_k = diag(-10, -1), B_k = [1, 1], C_k = residues (below 10): scale = 10, and the zeros z_k
+    # sit on the first three points 10 (0.7137 + 0.3191 k); only the fourth has full rank
+    p = np.array([-10.0, -1.0])
+    zk = 10.0 * (0.7137 + 0.3191 * np.arange(3))
+    A, B, C = np.zeros((6, 6)), np.zeros((6, 3)), np.zeros((3, 6))
+    for k, z in enumerate(zk):
+        r = 0.5 * (p - z) / (p - p[::-1])
+        assert np.abs(r).max() < 10.0
+        A[2 * k : 2 * k + 2, 2 * k : 2 * k + 2] = np.diag(p)
+        B[2 * k : 2 * k + 2, k] = 1.0
+        C[k, 2 * k : 2 * k + 2] = r
+    got = invariant_zeros(A, B, C)
+    zc = control.ss(A, B, C, np.zeros((3, 3))).zeros()
+    np.testing.assert_allclose(np.sort(zc.real), zk, rtol=1e-9)
+    np.testing.assert_allclose(np.sort(got.real), zk, rtol=1e-9)
+    np.testing.assert_allclose(got.imag, 0.0, atol=1e-9)
+
+
+def test_the_servo_rank_floor_of_one_for_a_small_plant():
+    # R = [[-a, a], [c, 0]] with a = 1e-3: |R| < 1, so the tolerance is 1e-9 x max(1, |R|) = 1e-9
+    # itself (as for Assumption 2 and _pd). The smallest singular value (numpy's SVD) is 1.05e-9:
+    # full rank; at 0.95e-9: rank 1, Assumption 1 fails
+    a = 1e-3
+    for sv, full in ((1.05e-9, True), (0.95e-9, False)):
+        # sigma_1 sigma_2 = a |c| and sigma_1^2 + sigma_2^2 = 2 a^2 + c^2: c from sigma_2 = sv
+        c = sv * np.sqrt((2 * a * a - sv * sv) / (a * a - sv * sv))
+        R = np.array([[-a, a], [c, 0.0]])
+        assert np.linalg.svd(R, compute_uv=False).min() == pytest.approx(sv, rel=1e-6)
+        chk = check_assumptions([[-a]], [[a]], [[c]], AM1, None, CM1)
+        assert chk.checks["1"].values["rank"] == (2 if full else 1) and chk.checks["1"].ok is full
+
+
+def test_a_passing_assumption_gives_no_reason():
+    # the book's Examples 1 and 2 pass Assumptions 1-4 (test_ch09_assumptions): each Check's why is
+    # empty and failures() lists nothing
+    for ex in (missile(), unstable()):
+        chk = check_assumptions(ex.A, ex.B, ex.C, ex.A_M, ex.B_M, ex.C_M)
+        assert [c.why for c in chk.checks.values()] == ["", "", "", ""]
+        assert chk.failures() == []
+
+
+def test_cb_zero_floor_of_one_for_small_b_and_c():
+    # |B| |C| = 5e-4 < 1: CB = 0 means |CB| <= 1e-9 x max(1, |B| |C|) = 1e-9. CB = 1.05e-9 > 0 is
+    # not zero (Case B); CB = 0.95e-9 is (Case A: CAB = 5e-4 - 3e-3 c2 > 0)
+    for cb, case in ((1.05e-9, "B"), (0.95e-9, "A")):
+        c2 = cb / 1e-3
+        chk = _case([[0.0], [1e-3]], [[0.5, c2]])
+        assert chk.checks["4"].values["CB"][0][0] == pytest.approx(cb, rel=1e-12)
+        assert chk.case == case
+
+
+def test_a_tiny_cb_read_as_zero_leaves_a_zero_the_normal_form_lacks():
+    # G(s) = (10 + 5e-9 s) / (s^2 + 3 s + 2): CB = 5e-9 is zero to the tolerance (Case A, whose
+    # normal form has n - 2 m = 0 zero-dynamics states), but the plant has one finite zero,
+    # s = -10 / 5e-9 = -2e9: Assumption 3 reports the count
+    chk = _case([[0.0], [1.0]], [[10.0, 5e-9]])
+    assert chk.case == "A"
+    np.testing.assert_allclose(chk.zeros, [-2e9], rtol=1e-6)
+    assert not chk.checks["3"].ok
+    assert chk.checks["3"].why == "1 finite zeros, but the normal form of Case A has 0 zero-dynamics states"
+
+
+@pytest.mark.parametrize("z", [5e9, 9.5e9])
+def test_a_zero_within_the_finite_threshold_is_counted(z):
+    # the other side of test_a_zero_beyond_the_finite_threshold_is_a_count_mismatch: G(s) =
+    # (1 + d)/(s + 1000) - 1/(s + 2000) has the one zero -(1000 + 2000 d)/d (its numerator is
+    # d s + 1000 + 2000 d); d = 1000/(z - 2000) puts it at -z, inside the 1e10 the QZ test counts
+    # as finite: Case B's one zero-dynamics state is there, Assumption 3 holds
+    d = 1000.0 / (z - 2000.0)
+    chk = check_assumptions(
+        1e3 * np.diag([-1.0, -2.0]), np.array([[1.0], [1.0]]), np.array([[1 + d, -1.0]]), AM1, None, CM1
+    )
+    assert chk.case == "B"
+    np.testing.assert_allclose(chk.zeros, [-(1000 + 2000 * d) / d], rtol=1e-6)
+    assert chk.checks["3"].ok and chk.checks["3"].why == ""
+
+
+def test_pd_with_an_exact_tolerance():
+    # tol = 0: the tests are exact. A symmetric matrix is symmetric (|M - M^T| = 0 <= 0), and
+    # "> 0" is strict: a singular positive semidefinite matrix (eigenvalue exactly 0) is not > 0
+    S = np.array([[2.0, 0.5], [0.5, 1.0]])
+    sym, pd, lam = _pd(S, tol=0.0)
+    assert sym and pd and lam == pytest.approx(1.5 - np.sqrt(0.5), rel=1e-12)  # eigenvalues 1.5 +- sqrt(0.5)
+    assert _pd(np.diag([1.0, 0.0]), tol=0.0)[:2] == (True, False)
+    assert _pd(np.array([[1.0, 1e-15], [0.0, 1.0]]), tol=0.0)[0] is False
+
+
+def _two_channel_case_a(e):
+    # two decoupled double-integrator-like channels (test_each_reason_of_assumption_4): CB = 0
+    # exactly and CAB = [[1, e], [0, 1]]
+    A = np.array([[0.0, 1.0, 0.0, 0.0], [-1.0, -2.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, -2.0]])
+    B = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    C = np.array([[1.0, 0.0, e, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    return A, B, C
+
+
+def test_the_tolerance_argument_governs_the_symmetry_of_cab_too():
+    # check_assumptions(tol=...) is the relative tolerance of every rank, zero and symmetry test: an
+    # asymmetry of 1e-12 in CAB is symmetric at the default 1e-9 (Case A) and not with exact tests
+    # (tol = 0); one of 1e-7 is not symmetric at 1e-9 and is at tol = 1e-6
+    AM, CM = np.diag([-1.0, -2.0]), np.eye(2)
+    for e, tol, case in ((1e-12, TOL, "A"), (1e-12, 0.0, None), (1e-7, TOL, None), (1e-7, 1e-6, "A")):
+        A, B, C = _two_channel_case_a(e)
+        chk = check_assumptions(A, B, C, AM, None, CM, tol=tol)
+        assert chk.checks["4"].values["CB"] == [[0.0, 0.0], [0.0, 0.0]]
+        assert chk.case == case, (e, tol)
+        if case is None:
+            assert (
+                chk.checks["4"].why
+                == "CB = 0 but CAB is not > 0: not symmetric (its symmetric part is positive definite)"
+            )
+
+
+def test_the_reference_rank_is_relative_to_a_big_observability_matrix():
+    # O = [C_M; C_M A_M] = diag(5, sv) (C_M = [5, 0], A_M = [[0, sv / 5], [-1, -1]]), singular
+    # values 5 and sv: the tolerance is 1e-9 x max(1, |O|) = 5e-9, so sv = 5.25e-9 is full rank
+    # and 4.75e-9 is not
+    for sv, full in ((5.25e-9, True), (4.75e-9, False)):
+        A_M, C_M = np.array([[0.0, sv / 5.0], [-1.0, -1.0]]), np.array([[5.0, 0.0]])
+        np.testing.assert_allclose(np.linalg.svd(np.vstack([C_M, C_M @ A_M]), compute_uv=False), [5.0, sv], rtol=1e-12)
+        chk = check_assumptions([[-1.0]], [[1.0]], [[1.0]], A_M, None, C_M)
+        assert chk.checks["2"].values["rank"] == (2 if full else 1) and chk.checks["2"].ok is full
+
+
+def test_a_reference_pole_near_a_plant_zero_is_judged_by_the_gap_1e_8():
+    # Example 2's zero z = -3 - sqrt 5 (a root of s^2 + 6 s + 4, the notes); lambda(M11) holds 1/z,
+    # so a reference pole p = z (1 + delta) gives lambda(M11) p - 1 = delta: the Stein equation is
+    # called singular below |delta| = 1e-8 (test_ch09: delta = 0 fails, 0.1 passes)
+    ex = unstable()
+    z = -3.0 - np.sqrt(5.0)
+    for delta, ok in ((1.05e-8, True), (0.95e-8, False)):
+        chk = check_assumptions(ex.A, ex.B, ex.C, np.diag([z * (1 + delta), 0.3]), None, np.eye(2))
+        assert chk.checks["1"].values["min_abs_product_minus_1"] == pytest.approx(delta, rel=1e-6)
+        assert chk.checks["1"].ok is ok
+
+
+def test_zeros_on_or_right_of_the_imaginary_axis_fail_assumption_3():
+    # Assumption 3 needs every invariant zero in the open left half plane: G(s) = s / ((s+1)(s+2))
+    # (controllable form) has its zero at the origin, G(s) = (s - 0.5) / ((s+1)(s+2)) at 0.5
+    A = np.array([[0.0, 1.0], [-2.0, -3.0]])
+    for num, z in (([0.0, 1.0], 0.0), ([-0.5, 1.0], 0.5)):
+        chk = check_assumptions(A, [[0.0], [1.0]], [num], AM1, None, CM1)
+        np.testing.assert_allclose(chk.zeros, [z], atol=1e-12)
+        assert not chk.checks["3"].ok
+        assert chk.checks["3"].why == f"invariant zero with real part {z:.4g} >= 0 (non-minimum phase)"

@@ -216,7 +216,8 @@ def _pd(M, tol=TOL):
 
 
 def check_assumptions(A, B, C, A_M, B_M, C_M, tol: float = TOL) -> TrackingCheck:
-    """Check Assumptions 1-4 of the chapter; each :class:`Check` says why it fails."""
+    """Check Assumptions 1-4 of the chapter; each :class:`Check` says why it fails. ``tol`` is the
+    relative tolerance of every rank, zero and symmetry test (``tol = 0``: exact tests)."""
     A, B, C = _square(A, B, C)
     n, m = A.shape[0], B.shape[1]
     A_M, B_M, C_M = _model(A_M, B_M, C_M, m)
@@ -270,8 +271,9 @@ def check_assumptions(A, B, C, A_M, B_M, C_M, tol: float = TOL) -> TrackingCheck
     CAB = C @ A @ B
     bscale = max(1.0, float(np.abs(B).max()) * float(np.abs(C).max()))
     cb_zero = bool(np.abs(CB).max() <= tol * bscale)
-    s_cab, pd_cab, l_cab = _pd(CAB)
-    s_cb, pd_cb, l_cb = _pd(CB)
+    # the same tol as the rank and CB = 0 tests: "> 0" (symmetric positive definite) is judged with it too
+    s_cab, pd_cab, l_cab = _pd(CAB, tol)
+    s_cb, pd_cb, l_cb = _pd(CB, tol)
     vals = {"CB": CB.tolist(), "CAB": CAB.tolist(), "min_eig_sym_CB": l_cb, "min_eig_sym_CAB": l_cab}
     case = None
     if cb_zero:
