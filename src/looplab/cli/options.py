@@ -12,15 +12,31 @@ import argparse
 import math
 import os
 import re
+from typing import TYPE_CHECKING
 
-from ..plants.birotor.model import ACTUATORS, PARAM_NAMES, TABLE2, BirotorParams
-from ..plants.birotor.params_io import load_params
+# the birotor's model is imported where an option needs it, not here: the generic commands
+# (``looplab simulate wood-berry``) read this module's path and output checks and would
+# otherwise import the whole birotor package (~20 ms of their start)
+if TYPE_CHECKING:
+    from ..plants.birotor.model import BirotorParams
 
 #: scenario (sensor and run) names that ``--set`` accepts besides the plant's
 SCENARIO_SET_NAMES = ("sigma", "oversample", "quantization", "alpha0", "t_control")
-SET_NAMES = PARAM_NAMES + SCENARIO_SET_NAMES
 _INT_NAMES = ("oversample",)
 _STR_NAMES = ("actuator",)
+
+
+def set_names() -> tuple[str, ...]:
+    """The names ``--set`` accepts: the birotor's parameters, then :data:`SCENARIO_SET_NAMES`."""
+    from ..plants.birotor.model import PARAM_NAMES
+
+    return tuple(PARAM_NAMES) + SCENARIO_SET_NAMES
+
+
+def __getattr__(name: str):
+    if name == "SET_NAMES":  # ``options.SET_NAMES``, as before: the birotor's model, imported now
+        return set_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _number(text: str, what: str | None = None) -> float:
@@ -98,11 +114,15 @@ def lambda_list(text: str) -> list[float]:
     return out
 
 
-def assignment(text: str, names=SET_NAMES) -> tuple[str, object]:
+def assignment(text: str, names=None) -> tuple[str, object]:
     """``"theta=0.03"`` (or ``"plant.theta=0.03"``) -> ("theta", 0.03), checked against ``names``.
 
     ``actuator`` takes a word (one of :data:`looplab.plants.birotor.model.ACTUATORS`),
-    ``oversample`` a whole number, every other name a finite number."""
+    ``oversample`` a whole number, every other name a finite number (``names``: default
+    :func:`set_names`)."""
+    from ..plants.birotor.model import ACTUATORS, PARAM_NAMES
+
+    names = set_names() if names is None else names
     name, sep, value = text.partition("=")
     name, value = name.strip(), value.strip()
     if not sep or not name or not value:
@@ -150,7 +170,7 @@ def add_set_option(parser) -> None:
         type=assignment,
         default=[],
         metavar="NAME=VALUE",
-        help=f"alter the simulated plant (the controller keeps the nominal model); names: {', '.join(SET_NAMES)}",
+        help=f"alter the simulated plant (the controller keeps the nominal model); names: {', '.join(set_names())}",
     )
 
 
@@ -166,6 +186,8 @@ def add_params_option(parser) -> None:
 
 def nominal_params(path=None, actuator: str | None = None) -> BirotorParams:
     """The nominal model: Table 2 or the ``--params`` file, with the actuator reading."""
+    from ..plants.birotor.model import TABLE2
+
     p = TABLE2 if path is None else load_params_file(path, "--params")
     return p if actuator is None else p.replace(actuator=actuator)
 
@@ -294,6 +316,8 @@ DEFAULT_LAMBDA = 2.25
 
 def load_params_file(path, option: str = "--params") -> BirotorParams:
     """:func:`looplab.plants.birotor.params_io.load_params` with errors naming the option and the file."""
+    from ..plants.birotor.params_io import load_params
+
     check_input(path, option)
     try:
         return load_params(path)

@@ -12,7 +12,6 @@ import inspect
 import itertools
 import math
 import re
-import statistics
 import time
 from typing import Any
 
@@ -205,6 +204,8 @@ def _sweep(args):
     with progress.label(f"sweep {pm.name}"):  # a bar over the runs at a terminal (core/progress.py)
         res = pm.batch(runs, seeds, backend=args.backend, scheduler=args.scheduler)
     wall = time.perf_counter() - t0
+    import statistics  # here: only a sweep's summary needs it (decimal, fractions: ~2 ms of a start)
+
     rows = []
     n = len(seeds)
     for i, pt in enumerate(points):

@@ -21,10 +21,29 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..core.kernel import kernel
-from ..engine.lti import discretize, period_quadratic
+
+# scipy.linalg (via engine.lti too) is imported where a design needs it: the registry
+# imports every controller module to list the generic controllers, and scipy.linalg
+# would be ~0.25 s of each ``looplab simulate`` start that designs no LQG
+
+
+def _sla():
+    """scipy.linalg, imported on first use; kept as the module's ``sla`` (where a test puts
+    a stand-in solver)."""
+    mod = globals().get("sla")
+    if mod is None:
+        import scipy.linalg as mod
+
+        globals()["sla"] = mod
+    return mod
+
+
+def __getattr__(name: str):
+    if name == "sla":  # ``lqg.sla`` before any design: scipy.linalg, imported now
+        return _sla()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -79,10 +98,12 @@ def lq_gain(A, b, d_y, plant_idx, h: float, lam: float = 0.0) -> np.ndarray:
     if np.any(np.asarray(A)[np.ix_(idx, other)] != 0):
         raise ValueError("plant_idx: the plant states must not depend on the other states")
     n = len(idx)
+    from ..engine.lti import discretize, period_quadratic
+
     Fp, gp, _ = discretize(Ap, bp, np.zeros((n, 1)), h)
     Q, _ = period_quadratic(Ap, bp, np.zeros((n, 1)), np.outer(dp, dp), h)
     Q1, q12, q2 = Q[:n, :n], Q[:n, n:], Q[n:, n:] + lam
-    K = sla.solve_discrete_are(Fp, gp.reshape(-1, 1), Q1, q2, s=q12)
+    K = _sla().solve_discrete_are(Fp, gp.reshape(-1, 1), Q1, q2, s=q12)
     kx = np.linalg.solve(q2 + gp @ K @ gp, (gp @ K @ Fp + q12.T)).ravel()
     full = np.zeros(len(b))
     full[idx] = kx
@@ -94,7 +115,7 @@ def kalman_gain(F, W, d) -> np.ndarray:
     ``z = d' x`` without measurement noise (Eq. 49); ``Sigma`` the one-step prediction
     covariance."""
     dcol = np.asarray(d, float).reshape(-1, 1)
-    S = sla.solve_discrete_are(np.asarray(F).T, dcol, np.asarray(W), np.zeros((1, 1)))
+    S = _sla().solve_discrete_are(np.asarray(F).T, dcol, np.asarray(W), np.zeros((1, 1)))
     Sd = S @ dcol.ravel()
     den = float(dcol.ravel() @ Sd)
     res = W + F @ (S - np.outer(Sd, Sd) / den) @ F.T - S
@@ -109,6 +130,8 @@ def kalman_gain(F, W, d) -> np.ndarray:
 def design_mv_lqg(A, b, C, d_y, d, plant_idx, h: float, lam: float = 0.0) -> MVLQG:
     """MV LQG (``lam = 0``) for ``dx = A x + b u + C xi``, output ``y = d_y' x``, sampled
     signal ``z = d' x``; the law acts on ``plant_idx``."""
+    from ..engine.lti import discretize
+
     F, g, W = discretize(A, b, C, h)
     kx = lq_gain(A, b, d_y, plant_idx, h, lam)
     kf = kalman_gain(F, W, d)

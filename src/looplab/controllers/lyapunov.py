@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_continuous_lyapunov
 
 
 @dataclass(frozen=True)
@@ -27,6 +26,10 @@ def error_matrix(ki: float, kp: float, kd: float) -> np.ndarray:
 
 def lyapunov_check(ki: float, kp: float, kd: float, Q: np.ndarray | None = None) -> LyapunovCheck:
     """Solve -Q = A^T P + P A (Eq. 7); stable iff P > 0 for Q > 0."""
+    # here, not at the top: the registry imports every controller module, and
+    # scipy.linalg would be ~0.25 s of each ``looplab simulate`` start
+    from scipy.linalg import solve_continuous_lyapunov
+
     A = error_matrix(ki, kp, kd)
     Q = np.eye(3) if Q is None else np.asarray(Q, dtype=float)
     P = solve_continuous_lyapunov(A.T, -Q)

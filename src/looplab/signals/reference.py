@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.arrays import Vec  # noqa: F401 - read by the type comments of the kernels a board program copies
-from ..core.kernel import kernel
+from ..core.kernel import cache_root, kernel
 
 #: the paper's main trajectory: (start time s, level deg)
 PAPER_SCHEDULE = (
@@ -67,7 +67,26 @@ def smoother_matrices(Ts: float, T: float = SMOOTHER_T) -> tuple[np.ndarray, np.
 @functools.lru_cache(maxsize=64)
 def _smoother_matrices(Ts: float, T: float) -> tuple[np.ndarray, np.ndarray]:
     # memoised: every run of a batch asks for the same few matrices, and a multithreaded
-    # BLAS makes expm of this 5x5 matrix cost ~15 ms on a busy 2-core machine (0.2 ms idle)
+    # BLAS makes expm of this 5x5 matrix cost ~15 ms on a busy 2-core machine (0.2 ms idle).
+    # Kept on disk too: scipy.linalg's import is ~0.2-0.45 s of a CLI start that otherwise
+    # needs no scipy at all. The closed form (e^-x x^k / k!) is no substitute: it differs
+    # from expm's Pade result in the last bits, and every pinned number rests on expm's.
+    path = _disk_path(Ts, T)
+    if path is not None:
+        try:
+            m = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError):  # absent, or damaged: computed again
+            m = None
+        if m is not None and m.shape == (N_LAGS + 1, N_LAGS + 1) and m.dtype == np.float64:
+            return m[:N_LAGS, :N_LAGS].copy(), m[:N_LAGS, N_LAGS].copy()
+    m = _expm_chain(Ts, T)
+    if path is not None:
+        _save(path, m)
+    return m[:N_LAGS, :N_LAGS].copy(), m[:N_LAGS, N_LAGS].copy()
+
+
+def _expm_chain(Ts: float, T: float) -> np.ndarray:
+    """``expm`` of the chain augmented with its held input: ``[[Phi, Gam], [0, 1]]``."""
     a = np.zeros((N_LAGS + 1, N_LAGS + 1))
     for i in range(N_LAGS):
         a[i, i] = -1.0 / T
@@ -77,8 +96,71 @@ def _smoother_matrices(Ts: float, T: float) -> tuple[np.ndarray, np.ndarray]:
             a[i, i - 1] = 1.0 / T
     from scipy.linalg import expm  # here: scipy.linalg is ~0.2 s of every CLI start
 
-    m = expm(a * Ts)
-    return m[:N_LAGS, :N_LAGS].copy(), m[:N_LAGS, N_LAGS].copy()
+    return np.asarray(expm(a * Ts), dtype=np.float64)
+
+
+def _disk_path(Ts: float, T: float) -> str | None:
+    """Where expm's result for ``(Ts, T)`` is kept, in looplab's numba cache folder; None
+    where the disk cache is off (``LOOPLAB_NUMBA_CACHE=0``, as for the compiled loops).
+
+    The name holds what the bits depend on: the inputs (exactly, as hex), scipy's and
+    numpy's versions (a new expm or BLAS may round differently) and the CPU (OpenBLAS picks
+    its kernels by it), so a stale file is never read, only left behind."""
+    import hashlib
+    import importlib.util
+    import os
+    import platform
+
+    if os.environ.get("LOOPLAB_NUMBA_CACHE", "1") == "0":
+        return None
+    spec = importlib.util.find_spec("scipy")
+    if spec is None or spec.origin is None:
+        return None
+    try:  # scipy's version file, read rather than imported (``import scipy`` is ~30 ms)
+        with open(os.path.join(os.path.dirname(spec.origin), "version.py"), "rb") as f:
+            scipy_version = f.read()
+    except OSError:
+        return None
+    key = hashlib.sha256()
+    for part in (scipy_version, np.__version__.encode(), _cpu().encode(), platform.machine().encode()):
+        key.update(part + b"\0")
+    name = f"expm-{float(Ts).hex()}-{float(T).hex()}-{key.hexdigest()[:16]}.npy"
+    return os.path.join(cache_root(), "smoother", name)
+
+
+def _cpu() -> str:
+    """The CPU's model name (Linux), else what :mod:`platform` says."""
+    import platform
+
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.partition(":")[2].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def _save(path: str, m: np.ndarray) -> None:
+    """Write ``m`` to ``path`` whole or not at all: a temporary file, then a rename, so a
+    process reading at the same time sees the old state or the new one, never half."""
+    import os
+    import tempfile
+
+    try:
+        folder = os.path.dirname(path)
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.save(f, m, allow_pickle=False)
+            os.replace(tmp, path)
+        except BaseException:
+            os.unlink(tmp)
+            raise
+    except OSError:  # a read-only cache is no error: the next process computes it again
+        pass
 
 
 @kernel
