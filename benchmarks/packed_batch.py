@@ -41,22 +41,11 @@ def packed(jobs, lanes: int, backend: str = "numba", batch: bool = True):
     nl = 1 if backend == "python" else int(lanes)
 
     def go():
-        args = (
-            *((nl,) if batch else ()),
-            per[0],
-            per[1],
-            per[2].copy(),
-            per[3],
-            per[4].copy(),
-            per[5].copy(),
-            base.cfg,
-            base.shared,
-            *per[6:9],
-            per[9].copy(),
-            per[10].copy(),
-            trace,
-            met,
-        )
+        runs = (*per[:2], per[2].copy(), per[3], per[4].copy(), per[5].copy(), *per[6:9], per[9].copy(), per[10].copy())
+        if hasattr(M.K, "R_MET"):  # the loop's arguments as records (issue 24)
+            args = (*((nl,) if batch else ()), (*runs, trace, met), base.cfg, base.shared)
+        else:  # sources before it: one argument per array
+            args = (*((nl,) if batch else ()), *runs[:6], base.cfg, base.shared, *runs[6:], trace, met)
         if backend == "python" or not batch:
             M._call(fn, backend, args)
         else:

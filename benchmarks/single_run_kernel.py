@@ -50,8 +50,28 @@ def main() -> None:
     per = tuple(np.ascontiguousarray(x)[None] for x in pk.per_run)
     trace, met = np.zeros((1, pk.nrec, pk.ncol)), np.zeros((1, pk.nmet))
 
-    def kernel():
-        fn(per[0], per[1], per[2].copy(), per[3], per[4].copy(), per[5].copy(), pk.cfg, pk.shared, *per[6:], trace, met)
+    if hasattr(M.K, "R_MET"):  # the loop's arguments as records (issue 24)
+
+        def kernel():
+            runs = (per[0], per[1], per[2].copy(), per[3], per[4].copy(), per[5].copy(), *per[6:], trace, met)
+            fn(runs, pk.cfg, pk.shared)
+
+    else:  # sources before it: one argument per array
+
+        def kernel():
+            fn(
+                per[0],
+                per[1],
+                per[2].copy(),
+                per[3],
+                per[4].copy(),
+                per[5].copy(),
+                pk.cfg,
+                pk.shared,
+                *per[6:],
+                trace,
+                met,
+            )
 
     for name, f in (
         ("kernel", kernel),

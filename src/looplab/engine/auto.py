@@ -56,8 +56,8 @@ if TYPE_CHECKING:
     from .mimo import Packed
     from .system import SystemController, SystemPlant, SystemReference
 
-#: the single-run loop's arguments, as :func:`looplab.engine.mimo._call` hands them on (the
-#: run's arrays, and the tuple of the shared ones)
+#: the single-run loop's arguments, as :func:`looplab.engine.mimo._call` hands them on: the
+#: per-run record (:data:`looplab.engine.mimo_loop.Runs`), ``cfg`` and the shared record
 LoopArgs: TypeAlias = tuple[Any, ...]
 #: a background compile's job: (folder, lock fd, compile thunk, loop kernel, its kernels)
 _Job: TypeAlias = tuple[str, int, Callable[[], None], KernelFn, dict[str, Binding]]
@@ -109,15 +109,13 @@ def _trial_args(pk: Packed, k: int, control_at_once: bool = True) -> LoopArgs:
     a copy (the run's own noise streams and states untouched); ``control_at_once``: control
     from period 0 (the periods before the start of control skip the controller: a trial of
     them alone would be too cheap)."""
+    from . import mimo as M
+
     cfg = pk.cfg.copy()
     cfg[K.C_NCTRL] = k
     if control_at_once:
         cfg[K.C_KSTART] = 0
-    per = tuple(np.array(a, dtype=np.asarray(a).dtype, copy=True)[None] for a in pk.per_run)
-    rows = min(pk.nrec, k) if pk.nrec else 0
-    trace = np.zeros((1, rows, pk.ncol))
-    met = np.zeros((1, pk.nmet))
-    return (per[0], per[1], per[2], per[3], per[4], per[5], cfg, pk.shared, *per[6:], trace, met)
+    return (M._runs(pk, k, range(len(pk.per_run))), cfg, pk.shared)
 
 
 def estimate_python_s(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, pk: Packed) -> float:
@@ -133,7 +131,7 @@ def estimate_python_s(plant: SystemPlant, ctrl: SystemController, ref: SystemRef
     while True:
         k = min(k, n)
         args = _trial_args(pk, k, at_once)
-        met = args[-1]
+        met = args[0][K.R_MET]
         c0 = time.process_time()
         M._call(fn, "python", args)
         dt = time.process_time() - c0

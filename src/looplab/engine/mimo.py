@@ -68,7 +68,9 @@ def _process_stream(seed: Seed, wq: np.ndarray) -> U64:
     return pcg64_state(process_seed(seed))
 
 
-#: a run's own arrays: ``pp, cp, cs, rp, rs, x, win, wsig, wq`` and its two noise streams ``rng, rng2``
+#: a run's own arrays: ``pp, cp, cs, rp, rs, x, win, wsig, wq`` and its two noise streams
+#: ``rng, rng2``, without a lane axis: the loop's per-run record (:data:`K.Runs`, indices
+#: ``K.R_*``) less ``trace, met``
 PerRun: TypeAlias = tuple[F64, F64, F64, F64, F64, F64, F64, F64, F64, U64, U64]
 
 
@@ -282,13 +284,13 @@ def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> Sizes:
     the signals' sizes, the fractional channels, whether a disturbance input is driven (in
     any of the runs ``per_run``, stacked; default: this one) and whether an output has a
     dead time."""
-    src, _dly, brk, odl = p.shared[:4]
+    src, brk, odl = p.shared[K.S_SRC], p.shared[K.S_BRK], p.shared[K.S_ODL]
     per = per_run if per_run is not None else p.per_run
-    win, wsig, wq = per[6], per[7], per[8]
+    win, wsig, wq = per[K.R_WIN], per[K.R_WSIG], per[K.R_WQ]
     return {
-        "nx": int(np.shape(p.per_run[5])[-1]),
+        "nx": int(np.shape(p.per_run[K.R_X])[-1]),
         "ny": int(odl.shape[0]),
-        "nu": int(p.shared[4].shape[0]),
+        "nu": int(p.shared[K.S_UMIN].shape[0]),
         "nc": int(src.shape[0]),
         "nw": int(np.shape(wq)[-1]),
         "nb": int(brk.shape[0]),
@@ -670,8 +672,13 @@ def _packed(
             _PACKED.clear()
         hit = _PACKED[key] = ((plant, ctrl, ref, sensors, dist), pack(plant, ctrl, ref, run, sensors, dist, 0))
     base = hit[1]
-    streams = (pcg64_state(seed), _process_stream(seed, base.per_run[8]))
-    return Packed(base.key, base.cfg, base.shared, base.per_run[:9] + streams, base.nrec, base.ncol, base.nmet)
+    return _reseeded(base, seed)
+
+
+def _reseeded(base: Packed, seed: Seed) -> Packed:
+    """``base`` with the two noise streams of ``seed`` (the last members of its per-run arrays)."""
+    streams = (pcg64_state(seed), _process_stream(seed, base.per_run[K.R_WQ]))
+    return Packed(base.key, base.cfg, base.shared, base.per_run[: K.R_RNG] + streams, base.nrec, base.ncol, base.nmet)
 
 
 def simulate_system(
@@ -708,14 +715,22 @@ def simulate_system(
     from .auto import run_one
 
     pk = _packed(plant, ctrl, ref, run, sensors, dist, seed)
-    per = tuple(np.ascontiguousarray(a)[None] for a in pk.per_run)
-    trace = np.zeros((1, pk.nrec, pk.ncol))
-    met = np.zeros((1, pk.nmet))
-    x = per[5].copy()
-    cs = per[2].copy()
-    rs = per[4].copy()
-    run_one(backend, plant, ctrl, ref, pk, (per[0], per[1], cs, per[3], rs, x, pk.cfg, pk.shared, *per[6:], trace, met))
-    return _result(trace[0], met[0], plant, ctrl, meta or {}, x[0], cs[0])
+    runs = _runs(pk)
+    run_one(backend, plant, ctrl, ref, pk, (runs, pk.cfg, pk.shared))
+    return _result(runs[K.R_TRACE][0], runs[K.R_MET][0], plant, ctrl, meta or {}, runs[K.R_X][0], runs[K.R_CS][0])
+
+
+def _runs(pk: Packed, periods: int | None = None, copied: Sequence[int] = (K.R_CS, K.R_RS, K.R_X)) -> K.Runs:
+    """The loop's per-run record of the single run ``pk`` (one lane): its arrays, the members
+    ``copied`` copies (by default the states the loop advances in place; the noise streams
+    it advances too are ``pk``'s own, fresh per run: :func:`_packed`), and a trace and metrics
+    of its own. ``periods``: a trace of at most that many rows (a trial of the first periods)."""
+    per = [np.ascontiguousarray(a)[None] for a in pk.per_run]
+    for i in copied:
+        per[i] = per[i].copy()
+    rows = pk.nrec if periods is None else (min(pk.nrec, periods) if pk.nrec else 0)
+    trace, met = np.zeros((1, rows, pk.ncol)), np.zeros((1, pk.nmet))
+    return cast("K.Runs", (*per, trace, met))
 
 
 Job: TypeAlias = tuple[Any, ...]  # (plant, ctrl, ref, run, sensors, dist, seed): checked as it is unpacked
@@ -765,10 +780,7 @@ def _batch_groups(
             base = templates[tkey] = pack(
                 plant, ctrl, ref, run if record else replace(run, record=False), sensors, dist, 0
             )
-        streams = (pcg64_state(seed), _process_stream(seed, base.per_run[8]))
-        packed.append(
-            Packed(base.key, base.cfg, base.shared, base.per_run[:9] + streams, base.nrec, base.ncol, base.nmet)
-        )
+        packed.append(_reseeded(base, seed))
     groups: dict[tuple[object, ...], list[int]] = {}
     for i, p in enumerate(packed):
         groups.setdefault(p.key, []).append(i)
@@ -777,8 +789,8 @@ def _batch_groups(
         plant, ctrl, ref = jobs[idx[0]][:3]
         per = [np.ascontiguousarray(np.stack([packed[i].per_run[a] for i in idx])) for a in range(len(p0.per_run))]
         fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0, per))
-        # per[2] (controller states), per[4] (reference states) and per[5] (plant states)
-        # are the stacks' own copies: the loop advances them in place to the final states
+        # the controller, reference and plant states (K.R_CS, K.R_RS, K.R_X) are the stacks'
+        # own copies: the loop advances them in place to the final states
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))
         met = np.zeros((len(idx), p0.nmet))
         nl = 1 if backend == "python" else int(lanes)
@@ -788,8 +800,8 @@ def _batch_groups(
         while a < n:
             b = min(n, a + size)
             # row slices of C-contiguous stacks: contiguous views, advanced in place
-            rows = [v[a:b] for v in per]
-            args = (nl, *rows[:6], p0.cfg, p0.shared, *rows[6:], trace[a:b], met[a:b])
+            runs = (*(v[a:b] for v in per), trace[a:b], met[a:b])
+            args = (nl, runs, p0.cfg, p0.shared)
             t = time.perf_counter()
             if backend == "python":
                 _call(fn, backend, args)
@@ -802,7 +814,7 @@ def _batch_groups(
                 with numba.parallel_chunksize(1):
                     fn(*args)
             dt = time.perf_counter() - t
-            yield idx[a:b], trace[a:b], met[a:b], per[5][a:b], per[2][a:b]
+            yield idx[a:b], trace[a:b], met[a:b], per[K.R_X][a:b], per[K.R_CS][a:b]
             if chunk is None:  # about CHUNK_S of work next (at most 4x this one: a compile, a load)
                 want = (b - a) * CHUNK_S / max(dt, 1e-6)
                 size = max(unit, min(4 * size, unit * max(1, int(want // unit))))

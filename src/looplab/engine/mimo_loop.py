@@ -59,7 +59,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TypeAlias
+from typing import Final, TypeAlias
 
 import numpy as np
 
@@ -85,13 +85,68 @@ from .integrators import M_DISCRETE, Deriv, Integrator, integrator_scratch_group
 
 #: the plant's outputs ``output(x, uc, p, y)``, into ``y``
 Output: TypeAlias = Callable[[F64, F64, F64, F64], None]
+#: the per-run record: one run's arrays, each with a leading run (lane) axis (row ``i`` of
+#: every member belongs to run ``i``): plant, controller and reference parameters ``pp, cp,
+#: rp``, controller and reference states ``cs, rs``, the plant state ``x``, the disturbance
+#: windows, sampled signal and white-noise intensities ``win, wsig, wq``, the sensor and
+#: process noise streams ``rng, rng2``, and what the loop writes: ``trace``, ``met``. Its
+#: members by name: the ``R_*`` indices below; :func:`runs_rows` takes rows of every member.
+Runs: TypeAlias = tuple[F64, F64, F64, F64, F64, F64, F64, F64, F64, U64, U64, F64, F64]
+# (Final literals, one per line: a type checker then knows each member's own type)
+R_PP: Final = 0
+R_CP: Final = 1
+R_CS: Final = 2
+R_RP: Final = 3
+R_RS: Final = 4
+R_X: Final = 5
+R_WIN: Final = 6
+R_WSIG: Final = 7
+R_WQ: Final = 8
+R_RNG: Final = 9
+R_RNG2: Final = 10
+R_TRACE: Final = 11
+R_MET: Final = 12
+N_RUNS = 13
 #: what the lanes share: the channels ``src, dly``, their switch offsets ``brk``, the output
 #: delays ``odl``, ``umin, umax, sig, quant, ylim`` per signal, the Jacobian's column groups
 #: (:func:`looplab.engine.integrators.jacobian_groups`) and the velocity sources ``vsrc``
+#: (the ``S_*`` indices)
 Shared: TypeAlias = tuple[I64, F64, I64, F64, F64, F64, F64, F64, F64, I64, I64]
-#: the scratch of :func:`run_lanes`: ``ws, jac, piv`` (the integrator's), ``uc, w, noise, hist,
-#: yhist, frame, ybuf, ubuf, uraw, ymeas, vx, fsl``, ``live``, ``chv, tsw_c``
+S_SRC: Final = 0
+S_DLY: Final = 1
+S_BRK: Final = 2
+S_ODL: Final = 3
+S_UMIN: Final = 4
+S_UMAX: Final = 5
+S_SIG: Final = 6
+S_QUANT: Final = 7
+S_YLIM: Final = 8
+S_JG: Final = 9
+S_VSRC: Final = 10
+N_SHARED = 11
+#: the scratch of :func:`run_lanes` (:func:`lane_work`): ``ws, jac, piv`` (the integrator's),
+#: ``uc, w, noise, hist, yhist, frame, ybuf, ubuf, uraw, ymeas, vx, fsl``, ``live``, ``chv,
+#: tsw_c`` (the ``W_*`` indices)
 Work: TypeAlias = tuple[F64, F64, I64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, Bools, F64, F64]
+W_WS: Final = 0
+W_JAC: Final = 1
+W_PIV: Final = 2
+W_UC: Final = 3
+W_W: Final = 4
+W_NOISE: Final = 5
+W_HIST: Final = 6
+W_YHIST: Final = 7
+W_FRAME: Final = 8
+W_YBUF: Final = 9
+W_UBUF: Final = 10
+W_URAW: Final = 11
+W_YMEAS: Final = 12
+W_VX: Final = 13
+W_FSL: Final = 14
+W_LIVE: Final = 15
+W_CHV: Final = 16
+W_TSWC: Final = 17
+N_WORK = 18
 
 # configuration vector
 (C_TS, C_NSUB, C_METHOD, C_NCTRL, C_KSTART, C_NOVER, C_M0, C_M1, C_DECIM, C_XLIM, C_WDT, C_NRING, C_JEVERY, C_RATES) = (
@@ -185,27 +240,11 @@ def is_driven(win: F64, wsig: F64, wq: F64) -> bool:
 def plant_period_mimo(
     integ: Integrator,
     deriv: Deriv,
-    x: F64,
-    pp: F64,
-    hist: F64,
-    src: I64,
-    dly: F64,
-    brk: I64,
-    k: int,
+    runs: Runs,
     cfg: F64,
-    win: F64,
-    wsig: F64,
-    wq: F64,
-    rng2: U64,
-    noise: F64,
-    uc: F64,
-    w: F64,
-    live: Bools,
-    ws: F64,
-    jac: F64,
-    piv: I64,
-    chv: F64,
-    tsw_c: F64,
+    shared: Shared,
+    work: Work,
+    k: int,
     nc: int,
     nw: int,
     nb: int,
@@ -213,6 +252,11 @@ def plant_period_mimo(
     rates: bool,
 ) -> None:
     """Integrate the live lanes over period ``k`` in ``cfg[C_NSUB]`` inner steps.
+
+    Reads the lanes' ``pp, x, win, wsig, wq`` and draws from ``rng2`` (``runs``); reads
+    the channels ``src, dly, brk`` (``shared``); works in ``work`` (the command history
+    ``hist``, the inputs ``uc, w, noise`` it fills, the integrator's scratch, ``live``,
+    ``chv, tsw_c``).
 
     ``brk`` lists the channels whose dead time is not a whole number of periods, in the
     order of their switching offset within a period; channel ``c`` switches at
@@ -224,6 +268,25 @@ def plant_period_mimo(
     of channels, of disturbance inputs and of fractional channels (``brk``), constants of the
     binding (see :func:`mimo_loop`); ``rates``: whether ``uc`` carries the channels' rates
     after them (``SystemPlant.input_rates``; ``chv`` then holds ``2 nc`` values per lane)."""
+    x = runs[R_X]
+    pp = runs[R_PP]
+    win = runs[R_WIN]
+    wsig = runs[R_WSIG]
+    wq = runs[R_WQ]
+    rng2 = runs[R_RNG2]
+    src = shared[S_SRC]
+    dly = shared[S_DLY]
+    brk = shared[S_BRK]
+    hist = work[W_HIST]
+    noise = work[W_NOISE]
+    uc = work[W_UC]
+    w = work[W_W]
+    live = work[W_LIVE]
+    ws = work[W_WS]
+    jac = work[W_JAC]
+    piv = work[W_PIV]
+    chv = work[W_CHV]
+    tsw_c = work[W_TSWC]
     ts = cfg[C_TS]
     nsub = int(cfg[C_NSUB])
     method = cfg[C_METHOD]
@@ -322,36 +385,26 @@ def mimo_loop(
     driven: bool,
     odelay: bool,
     rates: bool,
-    pp: F64,
-    cp: F64,
-    cs: F64,
-    rp: F64,
-    rs: F64,
-    x: F64,
+    runs: Runs,
     cfg: F64,
     shared: Shared,
-    win: F64,
-    wsig: F64,
-    wq: F64,
-    rng: U64,
-    rng2: U64,
-    trace: F64,
-    met: F64,
     work: Work,
 ) -> None:
     """Run the lanes' closed loops in place (the loop of this module's docstring).
 
-    Per lane ``l``: ``pp[l], cp[l], rp[l]`` plant, controller and reference parameters;
-    ``cs[l], rs[l]`` controller and reference states; ``x[l]`` the plant state;
-    ``win[l]`` disturbance windows; ``wsig[l]`` a sampled disturbance; ``wq[l]`` white
-    noise intensities; ``rng[l]``, ``rng2[l]`` the sensor and process noise streams
-    (:mod:`looplab.core.pcg64`); ``trace[l]`` receives every ``C_DECIM``-th period
-    (columns: t, r, y, ym, r', r'', the measurement's rate, u, uc, w, x); ``met[l]`` the metrics (layout ``M*``).
-    Shared: ``cfg``, and ``shared``: the channels ``src, dly`` and their switch offsets
-    ``brk``, the output delays ``odl`` (whole periods), the limits and sensor settings per
-    signal ``umin, umax, sig, quant, ylim`` (one tuple: numba compiles a call of more than
-    30 arguments as a call with ``*args``, which it cannot inline).
-    ``work`` is the tuple of scratch arrays of :func:`run_lanes`.
+    ``runs``, the per-run record (:data:`Runs`), per lane ``l``: ``pp[l], cp[l], rp[l]``
+    plant, controller and reference parameters; ``cs[l], rs[l]`` controller and reference
+    states; ``x[l]`` the plant state; ``win[l]`` disturbance windows; ``wsig[l]`` a sampled
+    disturbance; ``wq[l]`` white noise intensities; ``rng[l]``, ``rng2[l]`` the sensor and
+    process noise streams (:mod:`looplab.core.pcg64`); ``trace[l]`` receives every
+    ``C_DECIM``-th period (columns: t, r, y, ym, r', r'', the measurement's rate, u, uc, w,
+    x); ``met[l]`` the metrics (layout ``M*``). Shared: ``cfg``, and ``shared``
+    (:data:`Shared`): the channels ``src, dly`` and their switch offsets ``brk``, the output
+    delays ``odl`` (whole periods), the limits and sensor settings per signal ``umin, umax,
+    sig, quant, ylim``. ``work`` is the record of scratch arrays of :func:`lane_work`.
+    Records rather than one argument per array: numba compiles a call of more than 30
+    arguments as a call with ``*args``, which it cannot inline, and the list is then written
+    once, where the record is defined.
 
     ``nx, ny, nu, nc, nw``: the numbers of states, outputs, inputs, channels and disturbance
     inputs; ``nb`` of fractional channels; ``driven``: whether a disturbance input is driven
@@ -369,14 +422,44 @@ def mimo_loop(
     atomic increments per array view dominated that loop's profile): safe because it
     allocates nothing; :func:`run_lanes` owns every array for the call.
     """
-    (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, uraw, ymeas, vx, fsl, live, chv, tsw_c) = work
+    pp = runs[R_PP]
+    cp = runs[R_CP]
+    cs = runs[R_CS]
+    rp = runs[R_RP]
+    rs = runs[R_RS]
+    x = runs[R_X]
+    win = runs[R_WIN]
+    wsig = runs[R_WSIG]
+    rng = runs[R_RNG]
+    trace = runs[R_TRACE]
+    met = runs[R_MET]
+    uc = work[W_UC]
+    noise = work[W_NOISE]
+    hist = work[W_HIST]
+    yhist = work[W_YHIST]
+    frame = work[W_FRAME]
+    ybuf = work[W_YBUF]
+    ubuf = work[W_UBUF]
+    uraw = work[W_URAW]
+    ymeas = work[W_YMEAS]
+    vx = work[W_VX]
+    fsl = work[W_FSL]
+    live = work[W_LIVE]
     # never true (run_lanes' callers pack x with nx columns), but past it the compiler knows
     # x.shape[1] == nx, a constant of the binding: the integrator's loops over a lane's states
     # (``range(x.shape[1])``) get a known trip count and are unrolled (the flagship's batch
     # 2250 -> 1941 instructions per lane and period, benchmarks/general_engine_instructions.py)
     if x.shape[1] != nx:
         raise ValueError("mimo_loop: the plant states' width differs from the bound nx")
-    (src, dly, brk, odl, umin, umax, sig, quant, ylim, _jg, vsrc) = shared
+    src = shared[S_SRC]
+    dly = shared[S_DLY]
+    odl = shared[S_ODL]
+    umin = shared[S_UMIN]
+    umax = shared[S_UMAX]
+    sig = shared[S_SIG]
+    quant = shared[S_QUANT]
+    ylim = shared[S_YLIM]
+    vsrc = shared[S_VSRC]
     ts = cfg[C_TS]
     nctrl = int(cfg[C_NCTRL])
     kstart = int(cfg[C_KSTART])
@@ -512,36 +595,7 @@ def mimo_loop(
                 met[l, MH_NREC] = row + 1
         if nlive == 0:
             break
-        plant_period_mimo(
-            integ,
-            deriv,
-            x,
-            pp,
-            hist,
-            src,
-            dly,
-            brk,
-            k,
-            cfg,
-            win,
-            wsig,
-            wq,
-            rng2,
-            noise,
-            uc,
-            w,
-            live,
-            ws,
-            jac,
-            piv,
-            chv,
-            tsw_c,
-            nc,
-            nw,
-            nb,
-            driven,
-            rates,
-        )
+        plant_period_mimo(integ, deriv, runs, cfg, shared, work, k, nc, nw, nb, driven, rates)
         for l in range(nl):
             if not live[l]:
                 continue
@@ -562,6 +616,62 @@ def mimo_loop(
                 met[l, mu + N_MIN * j + MI_SAT] = met[l, mu + N_MIN * j + MI_SAT] / nact if nact > 0 else 0.0
 
 
+@kernel
+def lane_work(nl: int, nx: int, ny: int, nu: int, nc: int, nw: int, rates: bool, cfg: F64, shared: Shared) -> Work:
+    """The scratch record of :func:`mimo_loop` (:data:`Work`) for ``nl`` lanes, all zeros
+    (``live`` all True); ``rates``: the channels' rates after them in ``uc`` and ``chv``."""
+    odl = shared[S_ODL]
+    nring = int(cfg[C_NRING])
+    qmax = 0
+    for i in range(ny):
+        qmax = max(qmax, int(odl[i]))
+    nyr = 1
+    while nyr < qmax + 2:
+        nyr *= 2
+    ws, jac, piv = integrator_scratch_grouped(nl, nx, int(cfg[C_JEVERY]), shared[S_JG])
+    ncr = nc * (2 if rates else 1)  # the channels, then their rates
+    return (
+        ws,
+        jac,
+        piv,
+        np.zeros((nl, ncr)),  # uc
+        np.zeros((nl, nw)),  # w
+        np.zeros((nl, nw)),  # noise
+        np.zeros((nl, nu, nring)),  # hist
+        np.zeros((nl, ny, nyr)),  # yhist
+        np.zeros((nl, N_FRAME, ny)),  # frame
+        np.zeros((nl, ny)),  # ybuf
+        np.zeros((nl, nu)),  # ubuf
+        np.zeros((nl, nu)),  # uraw
+        np.zeros((nl, ny)),  # ymeas
+        np.zeros((nl, ny)),  # vx
+        np.zeros((nl, N_FS + ny)),  # fsl
+        np.ones(nl, dtype=np.bool_),  # live
+        np.zeros((2, nl, ncr)),  # chv
+        np.zeros(nc),  # tsw_c
+    )
+
+
+@kernel
+def runs_rows(runs: Runs, a: int, b: int) -> Runs:
+    """Rows ``a:b`` of every member of the per-run record (views: the loop advances them in place)."""
+    return (
+        runs[0][a:b],
+        runs[1][a:b],
+        runs[2][a:b],
+        runs[3][a:b],
+        runs[4][a:b],
+        runs[5][a:b],
+        runs[6][a:b],
+        runs[7][a:b],
+        runs[8][a:b],
+        runs[9][a:b],
+        runs[10][a:b],
+        runs[11][a:b],
+        runs[12][a:b],
+    )
+
+
 @kernel(inline="never")
 def run_lanes(
     integ: Integrator,
@@ -578,84 +688,19 @@ def run_lanes(
     driven: bool,
     odelay: bool,
     rates: bool,
-    pp: F64,
-    cp: F64,
-    cs: F64,
-    rp: F64,
-    rs: F64,
-    x: F64,
+    runs: Runs,
     cfg: F64,
     shared: Shared,
-    win: F64,
-    wsig: F64,
-    wq: F64,
-    rng: U64,
-    rng2: U64,
-    trace: F64,
-    met: F64,
 ) -> None:
-    """Allocate the scratch arrays and run :func:`mimo_loop` on these lanes.
+    """Allocate the scratch arrays (:func:`lane_work`) and run :func:`mimo_loop` on the
+    lanes of ``runs``.
 
     Not inlined into its callers: the batch kernel then calls the same compiled loop as a
     single run instead of compiling it again inside its parallel loop (measured on
     Wood-Berry: the batch's first compile 63 s inlined, a few seconds called)."""
-    odl = shared[3]
-    nl = x.shape[0]
-    nring = int(cfg[C_NRING])
-    qmax = 0
-    for i in range(ny):
-        qmax = max(qmax, int(odl[i]))
-    nyr = 1
-    while nyr < qmax + 2:
-        nyr *= 2
-    ws, jac, piv = integrator_scratch_grouped(nl, nx, int(cfg[C_JEVERY]), shared[9])
-    ncr = nc * (2 if rates else 1)  # the channels, then their rates
-    uc = np.zeros((nl, ncr))
-    w = np.zeros((nl, nw))
-    noise = np.zeros((nl, nw))
-    hist = np.zeros((nl, nu, nring))
-    yhist = np.zeros((nl, ny, nyr))
-    frame = np.zeros((nl, N_FRAME, ny))
-    ybuf = np.zeros((nl, ny))
-    ubuf = np.zeros((nl, nu))
-    uraw = np.zeros((nl, nu))
-    ymeas = np.zeros((nl, ny))
-    vx = np.zeros((nl, ny))
-    fsl = np.zeros((nl, N_FS + ny))
-    live = np.ones(nl, dtype=np.bool_)
-    chv = np.zeros((2, nl, ncr))
-    tsw_c = np.zeros(nc)
+    work = lane_work(runs[R_X].shape[0], nx, ny, nu, nc, nw, rates, cfg, shared)
     mimo_loop(
-        integ,
-        deriv,
-        output,
-        ctrl,
-        reference,
-        nx,
-        ny,
-        nu,
-        nc,
-        nw,
-        nb,
-        driven,
-        odelay,
-        rates,
-        pp,
-        cp,
-        cs,
-        rp,
-        rs,
-        x,
-        cfg,
-        shared,
-        win,
-        wsig,
-        wq,
-        rng,
-        rng2,
-        trace,
-        met,
-        (ws, jac, piv, uc, w, noise, hist, yhist, frame, ybuf, ubuf, uraw, ymeas, vx, fsl, live, chv, tsw_c),
+        integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, runs, cfg, shared, work
     )
 
 
@@ -676,56 +721,17 @@ def run_batch_lanes(
     odelay: bool,
     rates: bool,
     lanes: int,
-    pp: F64,
-    cp: F64,
-    cs: F64,
-    rp: F64,
-    rs: F64,
-    x: F64,
+    runs: Runs,
     cfg: F64,
     shared: Shared,
-    win: F64,
-    wsig: F64,
-    wq: F64,
-    rng: U64,
-    rng2: U64,
-    trace: F64,
-    met: F64,
 ) -> None:
-    """:func:`run_lanes` over ``met.shape[0]`` runs, ``lanes`` at a time, the groups
-    spread over the cores; row ``i`` of each per-run array belongs to run ``i``."""
-    n = met.shape[0]
+    """:func:`run_lanes` over ``runs[R_MET].shape[0]`` runs, ``lanes`` at a time, the groups
+    spread over the cores; row ``i`` of each member of ``runs`` belongs to run ``i``."""
+    n = runs[R_MET].shape[0]
     for g in prange((n + lanes - 1) // lanes):
         a = g * lanes
         b = min(a + lanes, n)
+        rows = runs_rows(runs, a, b)
         run_lanes(
-            integ,
-            deriv,
-            output,
-            ctrl,
-            reference,
-            nx,
-            ny,
-            nu,
-            nc,
-            nw,
-            nb,
-            driven,
-            odelay,
-            rates,
-            pp[a:b],
-            cp[a:b],
-            cs[a:b],
-            rp[a:b],
-            rs[a:b],
-            x[a:b],
-            cfg,
-            shared,
-            win[a:b],
-            wsig[a:b],
-            wq[a:b],
-            rng[a:b],
-            rng2[a:b],
-            trace[a:b],
-            met[a:b],
+            integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, rows, cfg, shared
         )

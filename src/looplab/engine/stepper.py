@@ -29,9 +29,8 @@ from ..core.arrays import F64
 from ..core.kernel import kernel
 from ..core.pcg64 import Seed, quiet
 from . import mimo_loop as K
-from .integrators import integrator_scratch_grouped
 from .mimo import INTEGRATORS, pack, sizes
-from .mimo_loop import plant_period_mimo, ring_index, sense
+from .mimo_loop import lane_work, plant_period_mimo, ring_index, sense
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
 
@@ -80,36 +79,25 @@ class PlantStepper:
         self.ts = float(pk.cfg[K.C_TS])
         self.cfg = pk.cfg
         self.consts = sizes(pk)
-        (self.src, self.dly, self.brk, self.odl, _, _, self.sig, self.quant, _, groups, self.vsrc) = pk.shared
-        pp, _, _, _, _, x0, win, wsig, wq, rng, rng2 = pk.per_run
-        one: list[np.ndarray] = [np.ascontiguousarray(a)[None] for a in (pp, x0, win, wsig, wq, rng, rng2)]
-        self.pp, self.x, self.win, self.wsig, self.wq, self.rng, self.rng2 = one
-        self.x = self.x.copy()
+        self.shared = pk.shared
+        sh = pk.shared
+        self.odl, self.sig, self.quant, self.vsrc = sh[K.S_ODL], sh[K.S_SIG], sh[K.S_QUANT], sh[K.S_VSRC]
+        # the per-run record of one lane (no trace, no metrics: the loop's side, not the plant's)
+        runs = [np.ascontiguousarray(a)[None] for a in pk.per_run]
+        runs[K.R_X] = runs[K.R_X].copy()
+        self.runs: K.Runs = (*runs, np.zeros((1, 0, 0)), np.zeros((1, 0)))  # type: ignore[assignment]
+        self.pp, self.x, self.rng = runs[K.R_PP], runs[K.R_X], runs[K.R_RNG]
         self.integ = INTEGRATORS[self.cfg[K.C_METHOD]]
         c = self.consts
-        nx, ny, nu, nc, nw = c["nx"], c["ny"], c["nu"], c["nc"], c["nw"]
-        # the scratch of run_lanes, for one lane
-        nring = int(self.cfg[K.C_NRING])
-        qmax = max([int(q) for q in self.odl] + [0])
-        nyr = 1
-        while nyr < qmax + 2:
-            nyr *= 2
-        self.ws, self.jac, self.piv = integrator_scratch_grouped(1, nx, int(self.cfg[K.C_JEVERY]), groups)
         self.rates = bool(self.cfg[K.C_RATES] > 0.0)  # uc carries the channels' rates after them
-        ncr = nc * (2 if self.rates else 1)
-        self.uc = np.zeros((1, ncr))
-        self.w = np.zeros((1, nw))
-        self.noise = np.zeros((1, nw))
-        self.hist = np.zeros((1, nu, nring))
-        self.yhist = np.zeros((1, ny, nyr))
-        self.ybuf = np.zeros((1, ny))
-        self.live = np.ones(1, dtype=np.bool_)
-        self.chv = np.zeros((2, 1, ncr))
-        self.tsw_c = np.zeros(nc)
+        # the scratch of run_lanes, for one lane
+        self.work = lane_work(1, c["nx"], c["ny"], c["nu"], c["nc"], c["nw"], self.rates, self.cfg, self.shared)
+        self.uc, self.hist = self.work[K.W_UC], self.work[K.W_HIST]
+        self.yhist, self.ybuf = self.work[K.W_YHIST], self.work[K.W_YBUF]
         self.nover = int(self.cfg[K.C_NOVER])
         self.xlim = float(self.cfg[K.C_XLIM])
         #: the true outputs of the last :meth:`measure`
-        self.y = np.zeros(ny)
+        self.y = np.zeros(c["ny"])
 
     @property
     def state(self) -> np.ndarray:
@@ -174,27 +162,11 @@ class PlantStepper:
             plant_period_mimo(
                 self.integ,
                 self.plant.deriv,
-                self.x,
-                self.pp,
-                self.hist,
-                self.src,
-                self.dly,
-                self.brk,
-                k,
+                self.runs,
                 self.cfg,
-                self.win,
-                self.wsig,
-                self.wq,
-                self.rng2,
-                self.noise,
-                self.uc,
-                self.w,
-                self.live,
-                self.ws,
-                self.jac,
-                self.piv,
-                self.chv,
-                self.tsw_c,
+                self.shared,
+                self.work,
+                k,
                 c["nc"],
                 c["nw"],
                 c["nb"],
