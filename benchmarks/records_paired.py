@@ -1,0 +1,97 @@
+"""One round of the warm loop timings that issue 24's records change must keep (paired rounds).
+
+    PYTHONPATH=<checkout>/src python benchmarks/records_paired.py CASE [--calls N] [--rounds R]
+
+CASE: ``single`` (the flagship's bound single-run kernel, ``benchmarks/single_run_kernel.py``'s
+"kernel" row), ``simulate`` (its public ``simulate``), ``batch`` (the flagship's bound batch
+kernel over 64 seeds, ``benchmarks/packed_batch.py``, as ``benchmarks/run.py``'s kernel-only
+batch row), ``batch-wb`` (Wood-Berry under PI, 2048 seeds: short runs, where a call's fixed
+cost shows). Prints one JSON line: the median and best of ``--rounds`` rounds (each the mean of
+``--calls`` calls, seconds) and the load. Runs on sources before and after the change, so that
+a driver can alternate the two checkouts in separate processes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+
+def _case(name: str):
+    from looplab.engine import mimo as M
+    from looplab.plants.birotor.setup import BirotorScenario, simulate
+    from looplab.plants.birotor.system import general_engine_records
+
+    s = BirotorScenario()
+    if name == "simulate":
+        return lambda: simulate(s, seed=1, backend="numba", record=False)
+    if name == "single":
+        plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
+        pk = M.pack(plant, ctrl, ref, replace(run, record=False), sensors, dist, seed=1)
+        fn = M._loop("numba", plant, ctrl, ref, pk.cfg[M.K.C_METHOD], False, M.sizes(pk))
+        per = tuple(np.ascontiguousarray(x)[None] for x in pk.per_run)
+        trace, met = np.zeros((1, pk.nrec, pk.ncol)), np.zeros((1, pk.nmet))
+        if hasattr(M.K, "R_MET"):
+            return lambda: fn(
+                (per[0], per[1], per[2].copy(), per[3], per[4].copy(), per[5].copy(), *per[6:], trace, met),
+                pk.cfg,
+                pk.shared,
+            )
+        return lambda: fn(
+            per[0], per[1], per[2].copy(), per[3], per[4].copy(), per[5].copy(), pk.cfg, pk.shared, *per[6:], trace, met
+        )
+    import packed_batch
+
+    if name == "batch":
+        rec = general_engine_records(s)
+        return packed_batch.packed([(*rec, seed) for seed in range(64)], M.LANES)[0]
+    if name == "batch-wb":
+        from looplab import registry as R
+
+        pm = R.plant("wood-berry")
+        cm = R.get_controller("pi", pm)
+        p, c, sc = R.split_settings({"sigma": "0.01"}, pm, cm, pm.scenario())
+        rec = pm.records(p, cm, c, sc)
+        return packed_batch.packed([(*rec, seed) for seed in range(2048)], M.LANES)[0]
+    raise SystemExit(f"case={name!r}: allowed single, simulate, batch, batch-wb")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("case")
+    ap.add_argument("--calls", type=int, default=20)
+    ap.add_argument("--rounds", type=int, default=5)
+    a = ap.parse_args()
+    fn = _case(a.case)
+    fn()
+    fn()
+    out = []
+    for _ in range(a.rounds):
+        t = time.perf_counter()
+        for _ in range(a.calls):
+            fn()
+        out.append((time.perf_counter() - t) / a.calls)
+    print(
+        json.dumps(
+            {
+                "case": a.case,
+                "median_s": statistics.median(out),
+                "best_s": min(out),
+                "rounds": out,
+                "load": os.getloadavg()[0],
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
