@@ -70,16 +70,31 @@ def main() -> None:
     ap.add_argument("case")
     ap.add_argument("--calls", type=int, default=20)
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument(
+        "--serve",
+        action="store_true",
+        help="one round per line read from stdin, its wall and CPU seconds per call printed (a driver "
+        "alternates two checkouts' servers round by round: benchmarks/records_paired_driver.py)",
+    )
     a = ap.parse_args()
     fn = _case(a.case)
     fn()
     fn()
-    out = []
+    if a.serve:
+        print("ready", flush=True)
+        for _ in sys.stdin:
+            t, c = time.perf_counter(), time.process_time()
+            for _ in range(a.calls):
+                fn()
+            print(f"{(time.perf_counter() - t) / a.calls} {(time.process_time() - c) / a.calls}", flush=True)
+        return
+    out, cpu = [], []
     for _ in range(a.rounds):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         for _ in range(a.calls):
             fn()
         out.append((time.perf_counter() - t) / a.calls)
+        cpu.append((time.process_time() - c) / a.calls)
     print(
         json.dumps(
             {
@@ -87,6 +102,10 @@ def main() -> None:
                 "median_s": statistics.median(out),
                 "best_s": min(out),
                 "rounds": out,
+                # CPU seconds of the process per call (all its threads): on a shared machine less
+                # disturbed by other processes than the wall clock
+                "cpu_median_s": statistics.median(cpu),
+                "cpu_best_s": min(cpu),
                 "load": os.getloadavg()[0],
             }
         )
