@@ -70,7 +70,10 @@ def _woodberry_call():
         x, cs, rs = per[5].copy(), per[2].copy(), per[4].copy()
         trace = np.zeros((N_BATCH, 0, p0.ncol))
         met = np.zeros((N_BATCH, p0.nmet))
-        fn(M.LANES, (per[0], per[1], cs, per[3], rs, x, *per[6:], trace, met), p0.cfg, p0.shared)
+        if hasattr(K, "R_MET"):  # the loop's arguments as records (issue 24)
+            fn(M.LANES, (per[0], per[1], cs, per[3], rs, x, *per[6:], trace, met), p0.cfg, p0.shared)
+        else:  # sources before it: one argument per array
+            fn(M.LANES, per[0], per[1], cs, per[3], rs, x, p0.cfg, p0.shared, *per[6:], trace, met)
         return met
 
     return call, periods
