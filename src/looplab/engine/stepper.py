@@ -29,9 +29,8 @@ from ..core.arrays import F64
 from ..core.kernel import kernel
 from ..core.pcg64 import Seed, quiet
 from . import mimo_loop as K
-from .integrators import integrator_scratch_grouped
 from .mimo import INTEGRATORS, pack, sizes
-from .mimo_loop import plant_period_mimo, ring_index, sense
+from .mimo_loop import lane_work, plant_period_mimo, ring_index, sense
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
 #: the placeholder controller's parameters and state, and the placeholder reference's
@@ -82,8 +81,9 @@ class PlantStepper:
         self.ts = float(pk.cfg[K.C_TS])
         self.cfg = pk.cfg
         self.consts = c = sizes(pk)
-        (self.src, self.dly, self.brk, self.odl, _, _, self.sig, self.quant, _, groups, self.vsrc) = pk.shared
-        pp, _, _, _, _, x0, win, wsig, wq, rng, rng2 = pk.per_run
+        sh = pk.shared
+        self.odl, self.sig, self.quant, self.vsrc = sh[K.S_ODL], sh[K.S_SIG], sh[K.S_QUANT], sh[K.S_VSRC]
+        pp, x0, rng = pk.per_run[K.R_PP], pk.per_run[K.R_X], pk.per_run[K.R_RNG]
         nx, ny, nu, nc, nw = c["nx"], c["ny"], c["nu"], c["nc"], c["nw"]
         ncr = nc * (2 if c["rates"] else 1)  # uc carries the channels' rates after them
         self.nover = int(self.cfg[K.C_NOVER])
@@ -104,20 +104,17 @@ class PlantStepper:
         self.ybuf = np.zeros(ny)  # what plant.output writes into, as the loop's buffer
         #: the true outputs of the last :meth:`measure`
         self.y = np.zeros(ny)
-        # what plant_period_mimo takes besides: this lane's arrays with the leading lane axis
-        # of one (views: ``_l`` names), and the scratch of run_lanes for one lane
+        # what plant_period_mimo takes besides: the loop's records for one lane (mimo_loop's
+        # Runs, Shared and Work), whose members that the stepper reads are views of the rows
+        # above with a leading lane axis of one ([None]); no trace, no metrics (the loop's side)
         self._integ = INTEGRATORS[self.cfg[K.C_METHOD]]
-        self._lx, self._lpp, self._lhist, self._luc = self.x[None], self.pp[None], self.hist[None], self.uc[None]
-        self._lwin = np.ascontiguousarray(win)[None]
-        self._lwsig = np.ascontiguousarray(wsig)[None]
-        self._lwq = np.ascontiguousarray(wq)[None]
-        self._lrng2 = np.ascontiguousarray(rng2)[None]  # the process-noise stream
-        self._lnoise = np.zeros(nw)[None]  # the process noise held over an inner step
-        self._lw = np.zeros(nw)[None]  # the disturbance inputs
-        self._live = np.array([True])
-        self._ws, self._jac, self._piv = integrator_scratch_grouped(1, nx, int(self.cfg[K.C_JEVERY]), groups)
-        self._lchv = np.zeros((2, ncr))[:, None]  # the channels' values either side of a switch
-        self._tsw = np.zeros(nc)  # and the switching instants
+        runs = [np.ascontiguousarray(a)[None] for a in pk.per_run]
+        runs[K.R_PP], runs[K.R_X], runs[K.R_RNG] = self.pp[None], self.x[None], self.rng[None]
+        self._runs: K.Runs = (*runs, np.zeros((1, 0, 0)), np.zeros((1, 0)))  # type: ignore[assignment]
+        self._shared = sh
+        work = list(lane_work(1, nx, ny, nu, nc, nw, c["rates"], self.cfg, sh))
+        work[K.W_UC], work[K.W_HIST] = self.uc[None], self.hist[None]
+        self._work: K.Work = tuple(work)  # type: ignore[assignment]
 
     @property
     def state(self) -> np.ndarray:
@@ -174,27 +171,11 @@ class PlantStepper:
             plant_period_mimo(
                 self._integ,
                 self.plant.deriv,
-                self._lx,
-                self._lpp,
-                self._lhist,
-                self.src,
-                self.dly,
-                self.brk,
-                k,
+                self._runs,
                 self.cfg,
-                self._lwin,
-                self._lwsig,
-                self._lwq,
-                self._lrng2,
-                self._lnoise,
-                self._luc,
-                self._lw,
-                self._live,
-                self._ws,
-                self._jac,
-                self._piv,
-                self._lchv,
-                self._tsw,
+                self._shared,
+                self._work,
+                k,
                 c["nc"],
                 c["nw"],
                 c["nb"],
