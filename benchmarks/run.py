@@ -362,11 +362,9 @@ def warm_batches(s, nb: int, repeat: int) -> dict:
 
     n_periods = round(s.duration / s.Ts)
     jobs = [(*general_engine_records(s), seed) for seed in range(nb)]
-    run_system_metrics(jobs[:4], lanes=GENERAL_LANES)
-    up = uptime()
-    t, mets = timed(lambda: run_system_metrics(jobs, lanes=GENERAL_LANES), repeat)
-    out = {
-        "looplab_compiled_batch": {
+
+    def row(t: dict, up: str, **extra) -> dict:
+        return {
             **t,
             "runs": nb,
             "threads": numba.get_num_threads(),
@@ -374,22 +372,18 @@ def warm_batches(s, nb: int, repeat: int) -> dict:
             "median_s_per_run": t["median_s"] / nb,
             "load": load(),
             "uptime": up,
-            "iae_seed1": mets[1]["iae"],
+            **extra,
         }
-    }
+
+    run_system_metrics(jobs[:4], lanes=GENERAL_LANES)
+    up = uptime()
+    t, mets = timed(lambda: run_system_metrics(jobs, lanes=GENERAL_LANES), repeat)
+    out = {"looplab_compiled_batch": row(t, up, iae_seed1=mets[1]["iae"])}
     monte_carlo([s], range(4))
     up = uptime()
     t, mg = timed(lambda: monte_carlo([s], range(nb)), repeat)
     assert [m["iae"] for m in mg[0]] == [m["iae"] for m in mets], "the Monte Carlo and the batch disagree"
-    out["looplab_compiled_monte_carlo"] = {
-        **t,
-        "runs": nb,
-        "threads": numba.get_num_threads(),
-        "lanes": GENERAL_LANES,
-        "median_s_per_run": t["median_s"] / nb,
-        "load": load(),
-        "uptime": up,
-    }
+    out["looplab_compiled_monte_carlo"] = row(t, up)
     for c in out.values():
         c["periods_per_s"] = n_periods / c["median_s_per_run"]
     return out
