@@ -484,7 +484,7 @@ def begin_study(name: str, quick: bool, study_file: str | None = None) -> str:
         M.PYTHON_LOOP_HOOK = _record_loop
         # the interpreted loops this process bound before (another study of `reproduce all`)
         # are bound again, through the hook (bound() keeps them: microseconds)
-        for key in [k for k in M._LOOPS if k[1] == "python"]:
+        for key in [k for k in M._LOOPS if k[0] == "python"]:
             del M._LOOPS[key]
     return backend
 

@@ -339,7 +339,7 @@ def _loop(
     # bound() keys its bindings by every kernel and constant (a few us per call); a run's
     # Python set-up is ~35 us, so the hit is looked up here by the kernels' ids first
     # (kernels stay registered, so their ids stay theirs)
-    key = (backend, method, *(id(k) for k in kernels), *consts.values())
+    key = (backend, method, *(id(k) for k in kernels), *consts.values())  # backend first: auto.begin_study reads it
     hit = _LOOPS.get(key)
     if hit is not None:
         return hit
