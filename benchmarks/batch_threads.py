@@ -1,6 +1,5 @@
-"""Could a batch drop its own compiled wrapper? (issue 25: a cold flagship run compiled 16 loops
-and 12 batch wrappers, ``run_batch_lanes``, parallel=True; the answer, yes, is
-``looplab.engine.mimo._run_groups`` now. Runs on sources before it.)
+"""Could a batch drop its own compiled wrapper? (issue 25: a cold flagship run compiles 16 loops
+and 12 batch wrappers, ``run_batch_lanes``, parallel=True.)
 
     python benchmarks/batch_threads.py CASE [--seeds N] [--calls C] [--rounds R]
 
@@ -56,9 +55,6 @@ def main() -> None:
     from looplab.core import kernel as KN
     from looplab.engine import mimo as M
     from looplab.engine import mimo_loop as K
-
-    if not hasattr(K, "run_batch_lanes"):
-        raise SystemExit("batch_threads.py: needs sources before issue 25 (a batch runs on threads there)")
 
     # the single-run binding with nogil (its own cache folder: the options are in the digest)
     KN._OPTIONS.setdefault(id(K.run_lanes), {})["nogil"] = True

@@ -63,22 +63,14 @@ def _woodberry_call():
     packed = [M.pack(plant, ctrl, ref, replace(run, record=False), sensors, dist, s) for s in range(N_BATCH)]
     p0 = packed[0]
     per = [np.ascontiguousarray(np.stack([q.per_run[a] for q in packed])) for a in range(len(p0.per_run))]
-    threads = hasattr(M, "_run_groups")  # issue 25: the batch calls the single-run loop from threads
-    if threads:
-        fn = M._loop("numba", plant, ctrl, ref, p0.cfg[K.C_METHOD], M.sizes(p0, per))
-    else:  # sources before it: a parallel batch wrapper of its own
-        fn = M._loop("numba", plant, ctrl, ref, p0.cfg[K.C_METHOD], True, M.sizes(p0, per))
+    fn = M._loop("numba", plant, ctrl, ref, p0.cfg[K.C_METHOD], True, M.sizes(p0, per))
     periods = N_BATCH * int(p0.cfg[K.C_NCTRL])
 
     def call():
         x, cs, rs = per[5].copy(), per[2].copy(), per[4].copy()
         trace = np.zeros((N_BATCH, 0, p0.ncol))
         met = np.zeros((N_BATCH, p0.nmet))
-        if threads:
-            M._run_groups(
-                fn, "numba", M.LANES, (per[0], per[1], cs, per[3], rs, x, *per[6:], trace, met), p0.cfg, p0.shared
-            )
-        elif hasattr(K, "R_MET"):  # the loop's arguments as records (issue 24)
+        if hasattr(K, "R_MET"):  # the loop's arguments as records (issue 24)
             fn(M.LANES, (per[0], per[1], cs, per[3], rs, x, *per[6:], trace, met), p0.cfg, p0.shared)
         else:  # sources before it: one argument per array
             fn(M.LANES, per[0], per[1], cs, per[3], rs, x, p0.cfg, p0.shared, *per[6:], trace, met)

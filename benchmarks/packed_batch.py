@@ -1,8 +1,7 @@
 """The general engine's bound batch kernel on arrays packed beforehand (benchmark helper).
 
 :func:`looplab.engine.mimo._batch_groups` packs a batch's jobs, stacks the per-run arrays of
-one structure and calls the batch loop (``mimo._run_groups`` over the bound ``run_lanes``;
-``run_batch_lanes`` before issue 25); :func:`packed` does the same once and
+one structure and calls the bound ``run_batch_lanes``; :func:`packed` does the same once and
 returns a call of the kernel alone, so that a benchmark times the engine's own throughput
 without the per-run Python set-up (packing, seeding the generators, naming the metrics).
 The arrays the loop advances in place (controller, reference and plant states, the two
@@ -35,11 +34,7 @@ def packed(jobs, lanes: int, backend: str = "numba", batch: bool = True):
         seed = j[6]
         rows.append((*base.per_run[:9], pcg64_state(seed), M._process_stream(seed, base.per_run[8])))
     per = [np.ascontiguousarray(np.stack([r[a] for r in rows])) for a in range(len(base.per_run))]
-    threads = hasattr(M, "_run_groups")  # issue 25: the batch calls the single-run loop from threads
-    if threads:
-        fn = M._loop(backend, plant, ctrl, ref, base.cfg[M.K.C_METHOD], M.sizes(base, per))
-    else:  # sources before it: a parallel batch wrapper of its own
-        fn = M._loop(backend, plant, ctrl, ref, base.cfg[M.K.C_METHOD], batch, M.sizes(base, per))
+    fn = M._loop(backend, plant, ctrl, ref, base.cfg[M.K.C_METHOD], batch, M.sizes(base, per))
     n = len(jobs)
     trace = np.zeros((n, base.nrec, base.ncol))
     met = np.zeros((n, base.nmet))
@@ -47,12 +42,6 @@ def packed(jobs, lanes: int, backend: str = "numba", batch: bool = True):
 
     def go():
         runs = (*per[:2], per[2].copy(), per[3], per[4].copy(), per[5].copy(), *per[6:9], per[9].copy(), per[10].copy())
-        if threads:
-            if batch:
-                M._run_groups(fn, backend, nl, (*runs, trace, met), base.cfg, base.shared)
-            else:
-                M._call(fn, backend, ((*runs, trace, met), base.cfg, base.shared))
-            return met
         if hasattr(M.K, "R_MET"):  # the loop's arguments as records (issue 24)
             args = (*((nl,) if batch else ()), (*runs, trace, met), base.cfg, base.shared)
         else:  # sources before it: one argument per array

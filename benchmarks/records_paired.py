@@ -37,9 +37,7 @@ def _case(name: str):
     if name == "single":
         plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
         pk = M.pack(plant, ctrl, ref, replace(run, record=False), sensors, dist, seed=1)
-        # (issue 25 dropped _loop's ``batch`` flag: one loop for a single run and a batch)
-        batch_flag = () if hasattr(M, "_run_groups") else (False,)
-        fn = M._loop("numba", plant, ctrl, ref, pk.cfg[M.K.C_METHOD], *batch_flag, M.sizes(pk))
+        fn = M._loop("numba", plant, ctrl, ref, pk.cfg[M.K.C_METHOD], False, M.sizes(pk))
         per = tuple(np.ascontiguousarray(x)[None] for x in pk.per_run)
         trace, met = np.zeros((1, pk.nrec, pk.ncol)), np.zeros((1, pk.nmet))
         if hasattr(M.K, "R_MET"):

@@ -284,8 +284,7 @@ def cold_compile() -> dict:
 
 
 def kernel_only(jobs, repeat: int, lanes: int) -> dict:
-    """Time the general engine's batch loop itself (``mimo._run_groups`` over the single-run
-    binding; ``run_batch_lanes`` before issue 25) on ``jobs``
+    """Time the general engine's bound batch kernel itself (``run_batch_lanes``) on ``jobs``
     packed beforehand (one structure; ``benchmarks/packed_batch.py``)."""
     import packed_batch
 

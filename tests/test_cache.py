@@ -130,10 +130,9 @@ if len(sys.argv) > 2:  # the engine's own single run and batch
     recs = general_engine_records(s)
     report["iae"] = simulate_system(*recs, seed=1, backend="numba").metrics["iae"]
     report["batch"] = [r["iae"] for r in run_system_metrics([(*recs, seed) for seed in (1, 2)], backend="numba")]
-    d = loop_for("numba", *recs)  # the single run's loop, which the batch calls too
-    report["loop_hits"] = sum(d.stats.cache_hits.values())
-    report["loop_misses"] = sum(d.stats.cache_misses.values())
-    report["loop_signatures"] = len(d.signatures)
+    for name, d in (("loop", loop_for("numba", *recs)), ("batch", loop_for("numba", *recs, batch=True))):
+        report[name + "_hits"] = sum(d.stats.cache_hits.values())
+        report[name + "_misses"] = sum(d.stats.cache_misses.values())
 print(json.dumps(report))
 """
 
@@ -167,11 +166,10 @@ def test_a_second_process_loads_a_bound_kernel_from_the_cache(tmp_path):
 def test_a_second_process_loads_the_engine_loop_and_batch_from_the_cache(tmp_path):
     (tmp_path / "tiny_kernels3.py").write_text(TINY.format(gain="2.0", body="GAIN * x"))
     first = _child(tmp_path, "engine")
-    # one compile serves the single run and the batch (which runs its lane groups through the
-    # same binding): one signature, one miss, and one hit in the next process
-    assert first["loop_misses"] == 1 and first["loop_signatures"] == 1
+    assert first["loop_misses"] == 1 and first["batch_misses"] == 1
     second = _child(tmp_path, "engine")
-    assert second["loop_hits"] == 1 and second["loop_misses"] == 0 and second["loop_signatures"] == 1
+    assert second["loop_hits"] == 1 and second["loop_misses"] == 0
+    assert second["batch_hits"] == 1 and second["batch_misses"] == 0
     assert second["iae"] == first["iae"] and second["batch"] == first["batch"]
     assert second["batch"][0] == first["iae"]  # a batch lane computes what the single run does
 

@@ -124,7 +124,7 @@ def estimate_python_s(plant: SystemPlant, ctrl: SystemController, ref: SystemRef
     about 4/3 of that, or one period where a period takes longer)."""
     from . import mimo as M
 
-    fn = M._loop("python", plant, ctrl, ref, pk.cfg[K.C_METHOD], M.sizes(pk))
+    fn = M._loop("python", plant, ctrl, ref, pk.cfg[K.C_METHOD], False, M.sizes(pk))
     n = int(pk.cfg[K.C_NCTRL])
     ts = float(pk.cfg[K.C_TS])
     k, at_once = 1, True
@@ -166,7 +166,7 @@ def _binding(
     hit = _FOLDERS.get(key)
     if hit is not None and all(a is b for a, b in zip(hit[0], kernels)):
         return hit[1]
-    fn, kw = M._binding(plant, ctrl, ref, method, consts)
+    fn, kw = M._binding(plant, ctrl, ref, method, False, consts)
     out = (KN.cache_dir(fn, kw), fn, kw)
     if len(_FOLDERS) > 256:
         _FOLDERS.clear()
@@ -216,7 +216,7 @@ def run_one(
     if auto:
         backend, est = _choose(plant, ctrl, ref, pk)
     method, consts = pk.cfg[K.C_METHOD], M.sizes(pk)
-    fn = M._loop(backend, plant, ctrl, ref, method, consts)
+    fn = M._loop(backend, plant, ctrl, ref, method, False, consts)
     c0 = time.process_time()
     M._call(fn, backend, args)
     spent = time.process_time() - c0
@@ -250,7 +250,7 @@ def _schedule(
     method, consts = pk.cfg[K.C_METHOD], M.sizes(pk)
 
     def compile_it() -> None:
-        M._call(M._loop("numba", plant, ctrl, ref, method, consts), "numba", args)
+        M._call(M._loop("numba", plant, ctrl, ref, method, False, consts), "numba", args)
 
     _PENDING[folder] = (fn, kw, compile_it)
     if not _REGISTERED[0]:
@@ -440,7 +440,9 @@ def manifest_path(name: str, quick: bool, study_file: str | None = None) -> str:
     Python versions, ``LOOPLAB_INLINE``, the binding mechanism) and the package's sources."""
     import re
 
-    digest = KN.closure_digest([K.run_lanes], f"study={name} quick={quick} {_sources_digest(study_file)}")
+    digest = KN.closure_digest(
+        [K.run_lanes, K.run_batch_lanes], f"study={name} quick={quick} {_sources_digest(study_file)}"
+    )
     safe = re.sub(r"[^a-z0-9_-]", "_", name.lower())
     return os.path.join(KN.cache_root(), f"{MANIFEST_PREFIX}{safe}-{'quick' if quick else 'full'}-{digest}.json")
 
@@ -484,7 +486,7 @@ def begin_study(name: str, quick: bool, study_file: str | None = None) -> str:
         M.PYTHON_LOOP_HOOK = _record_loop
         # the interpreted loops this process bound before (another study of `reproduce all`)
         # are bound again, through the hook (bound() keeps them: microseconds)
-        for key in [k for k in M._LOOPS if k[0] == "python"]:
+        for key in [k for k in M._LOOPS if k[1] == "python"]:
             del M._LOOPS[key]
     return backend
 

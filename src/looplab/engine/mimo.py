@@ -305,12 +305,13 @@ def _binding(
     ctrl: SystemController,
     ref: SystemReference,
     method: float,
+    batch: bool,
     consts: Sizes,
 ) -> tuple[KernelFn, dict[str, Binding]]:
     """``(fn, kernels)``: the loop kernel and what :func:`_loop` binds it with
     (``bound(fn, backend, **kernels)``; :func:`looplab.core.kernel.is_cached` of them says
     whether the compiled loop is on disk)."""
-    fn = K.run_lanes
+    fn = K.run_batch_lanes if batch else K.run_lanes
     kw: dict[str, Binding] = dict(
         integ=INTEGRATORS[method],
         deriv=plant.deriv,
@@ -328,22 +329,22 @@ def _loop(
     ctrl: SystemController,
     ref: SystemReference,
     method: float,
+    batch: bool,
     consts: Sizes,
 ) -> KernelFn:
     """The bound loop: the kernels and the constants of :func:`sizes` fixed (a compiled
-    loop per set, each loaded from the disk cache after its first compile); a single run and
-    a batch (:func:`_run_groups`) call the same one."""
+    loop per set, each loaded from the disk cache after its first compile)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r}: allowed {', '.join(BACKENDS)}")
     kernels = (plant.deriv, plant.output, ctrl.step, ref.kernel)
     # bound() keys its bindings by every kernel and constant (a few us per call); a run's
     # Python set-up is ~35 us, so the hit is looked up here by the kernels' ids first
     # (kernels stay registered, so their ids stay theirs)
-    key = (backend, method, *(id(k) for k in kernels), *consts.values())  # backend first: auto.begin_study reads it
+    key = (batch, backend, method, *(id(k) for k in kernels), *consts.values())
     hit = _LOOPS.get(key)
     if hit is not None:
         return hit
-    fn, kw = _binding(plant, ctrl, ref, method, consts)
+    fn, kw = _binding(plant, ctrl, ref, method, batch, consts)
     users = (plant.deriv, plant.output)
     if backend == "numba" and has_user_functions(users) and not is_cached(fn, kw):
         check_user_functions(users)  # a second, not the loop's compile, to say why
@@ -351,7 +352,7 @@ def _loop(
     if backend == "python" and PYTHON_LOOP_HOOK is not None:
         out = PYTHON_LOOP_HOOK(fn, kw, out)  # a study's "auto" records what it would compile
     if backend == "numba":
-        announce_compile(fn, kw, f"the simulation loop of {plant.name} under {ctrl.name}")
+        announce_compile(fn, kw, f"the {'batch' if batch else 'simulation'} loop of {plant.name} under {ctrl.name}")
     if all(is_kernel(k) for k in kernels):
         _LOOPS[key] = out
     return out
@@ -371,12 +372,13 @@ def loop_for(
     run: Run,
     sensors: Sensors = Sensors(),
     dist: Disturbances = Disturbances(),
+    batch: bool = False,
 ) -> KernelFn:
-    """The bound loop that runs these records, alone or in a batch (:func:`_run_groups`): on
+    """The bound loop (``batch``: the parallel batch kernel) that runs these records: on
     ``"numba"`` a numba dispatcher, whose ``stats`` say whether this process compiled it or
     loaded it from the disk cache."""
     pk = pack(plant, ctrl, ref, run, sensors, dist)
-    return _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], sizes(pk))
+    return _loop(backend, plant, ctrl, ref, pk.cfg[K.C_METHOD], batch, sizes(pk))
 
 
 def _call(fn: KernelFn, backend: str, args: tuple[Any, ...]) -> Any:  # Any: the loop's own result
@@ -744,77 +746,9 @@ def _chunk_unit(backend: str, lanes: int) -> int:
     """Runs that keep every core busy once: ``lanes`` per thread (1 interpreted)."""
     if backend == "python":
         return 1
-    return int(lanes) * _threads(backend)
-
-
-def _threads(backend: str) -> int:
-    """Threads a compiled batch runs its lane groups on: numba's thread count
-    (``NUMBA_NUM_THREADS``, else the cores; what the batch's parallel loop used to get)."""
-    if backend == "python":
-        return 1
     import numba
 
-    return int(numba.get_num_threads())
-
-
-def _run_groups(fn: KernelFn, backend: str, lanes: int, runs: K.Runs, cfg: F64, shared: K.Shared) -> None:
-    """The single-run loop ``fn`` over ``runs``, ``lanes`` rows at a time, each group on the
-    next free one of :func:`_threads` threads (this one among them).
-
-    ``fn`` is compiled without the GIL, so threads run their groups side by side; each writes
-    its own rows only, so the order in which groups finish changes no number. A group is taken
-    from a shared counter when a thread is free (not a static split): a run that stops early,
-    or a core busy with another process, leaves no thread idle. One group, or a loop not yet
-    compiled or loaded in this process, runs here first: no thread start-up for a small batch,
-    and a compile stays in the calling thread, where Ctrl-C is handled
-    (:mod:`looplab.core.interrupt`)."""
-    n = int(runs[K.R_MET].shape[0])
-    groups = (n + lanes - 1) // lanes
-
-    def one(g: int) -> None:
-        a = g * lanes
-        _call(fn, backend, (tuple(v[a : min(a + lanes, n)] for v in runs), cfg, shared))
-
-    first = 0
-    if backend == "python" or groups <= 1 or not getattr(fn, "signatures", ()):
-        one(0)
-        first = 1
-    nthreads = min(_threads(backend), groups - first)
-    if backend == "python" or nthreads <= 1:
-        for g in range(first, groups):
-            one(g)
-        return
-    import itertools
-    import threading
-
-    counter = itertools.count(first)  # next() of a count is atomic under the GIL: each group once
-    stop = threading.Event()
-    errors: list[BaseException] = []
-
-    def work() -> None:
-        try:
-            while not stop.is_set():
-                g = next(counter)
-                if g >= groups:
-                    return
-                one(g)
-        except BaseException as e:  # noqa: BLE001 - handed to the calling thread, which raises it
-            errors.append(e)
-            stop.set()
-
-    helpers = [threading.Thread(target=work, daemon=True) for _ in range(nthreads - 1)]
-    for th in helpers:
-        th.start()
-    try:
-        work()
-    finally:
-        # Ctrl-C (raised here between two groups) or a failed group: the helpers finish the
-        # group they are in (a fraction of a chunk) and take no other
-        stop.set()
-        for th in helpers:
-            th.join()
-    if errors:
-        raise errors[0]
+    return int(lanes) * int(numba.get_num_threads())
 
 
 def _batch_groups(
@@ -854,7 +788,7 @@ def _batch_groups(
         p0 = packed[idx[0]]
         plant, ctrl, ref = jobs[idx[0]][:3]
         per = [np.ascontiguousarray(np.stack([packed[i].per_run[a] for i in idx])) for a in range(len(p0.per_run))]
-        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], sizes(p0, per))
+        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0, per))
         # the controller, reference and plant states (K.R_CS, K.R_RS, K.R_X) are the stacks'
         # own copies: the loop advances them in place to the final states
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))
@@ -867,8 +801,18 @@ def _batch_groups(
             b = min(n, a + size)
             # row slices of C-contiguous stacks: contiguous views, advanced in place
             runs = (*(v[a:b] for v in per), trace[a:b], met[a:b])
+            args = (nl, runs, p0.cfg, p0.shared)
             t = time.perf_counter()
-            _run_groups(fn, backend, nl, cast("K.Runs", runs), p0.cfg, p0.shared)
+            if backend == "python":
+                _call(fn, backend, args)
+            else:
+                import numba
+
+                # hand out one lane group at a time (as the tuned batch does): a run that stops
+                # early, or a core busy with another process, must not leave the other core idle
+                # behind a static split
+                with numba.parallel_chunksize(1):
+                    fn(*args)
             dt = time.perf_counter() - t
             yield idx[a:b], trace[a:b], met[a:b], per[K.R_X][a:b], per[K.R_CS][a:b]
             if chunk is None:  # about CHUNK_S of work next (at most 4x this one: a compile, a load)

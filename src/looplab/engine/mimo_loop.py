@@ -64,7 +64,7 @@ from typing import Final, TypeAlias
 import numpy as np
 
 from ..core.arrays import F64, I64, U64, Bools
-from ..core.kernel import kernel
+from ..core.kernel import kernel, prange
 from ..core.pcg64 import standard_normal
 from .frame import (
     F_R,
@@ -672,7 +672,7 @@ def runs_rows(runs: Runs, a: int, b: int) -> Runs:
     )
 
 
-@kernel(inline="never", nogil=True)
+@kernel(inline="never")
 def run_lanes(
     integ: Integrator,
     deriv: Deriv,
@@ -695,10 +695,43 @@ def run_lanes(
     """Allocate the scratch arrays (:func:`lane_work`) and run :func:`mimo_loop` on the
     lanes of ``runs``.
 
-    Compiled without the GIL (``nogil``): a batch calls this same binding over its lane groups
-    from a thread per core (:func:`looplab.engine.mimo._run_groups`), so no batch wrapper is
-    compiled (issue 25: a parallel wrapper per loop cost 7-10 s of a cold run's compile each)."""
+    Not inlined into its callers: the batch kernel then calls the same compiled loop as a
+    single run instead of compiling it again inside its parallel loop (measured on
+    Wood-Berry: the batch's first compile 63 s inlined, a few seconds called)."""
     work = lane_work(runs[R_X].shape[0], nx, ny, nu, nc, nw, rates, cfg, shared)
     mimo_loop(
         integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, runs, cfg, shared, work
     )
+
+
+@kernel(parallel=True)
+def run_batch_lanes(
+    integ: Integrator,
+    deriv: Deriv,
+    output: Output,
+    ctrl: Ctrl,
+    reference: Reference,
+    nx: int,
+    ny: int,
+    nu: int,
+    nc: int,
+    nw: int,
+    nb: int,
+    driven: bool,
+    odelay: bool,
+    rates: bool,
+    lanes: int,
+    runs: Runs,
+    cfg: F64,
+    shared: Shared,
+) -> None:
+    """:func:`run_lanes` over ``runs[R_MET].shape[0]`` runs, ``lanes`` at a time, the groups
+    spread over the cores; row ``i`` of each member of ``runs`` belongs to run ``i``."""
+    n = runs[R_MET].shape[0]
+    for g in prange((n + lanes - 1) // lanes):
+        a = g * lanes
+        b = min(a + lanes, n)
+        rows = runs_rows(runs, a, b)
+        run_lanes(
+            integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, rows, cfg, shared
+        )
