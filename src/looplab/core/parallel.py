@@ -6,9 +6,9 @@ plant, controller, reference and feature set, 10-15 CPU s each). Pieces that nee
 compiled loops (the flagship's actuator readings) build them side by side; each process fills
 numba's disk cache, shared by file, so the next run loads every loop whichever process made it.
 
-Why ``spawn``: a forked child of a process that holds running threads (an earlier batch's
-lane-group threads, numba's threading layer) may hang on a lock one of them held; a spawned
-child starts clean, for ~1 s of imports. The pieces must be top-level functions with picklable arguments and results.
+Why ``spawn``: a forked child of a process that has started numba's threading layer (any
+earlier ``parallel=True`` batch) may hang in it; a spawned child starts clean, for ~1 s of
+imports. The pieces must be top-level functions with picklable arguments and results.
 
 The numbers do not depend on ``jobs``: each piece computes what it would alone (its own
 seeds, no state shared), so ``jobs=1`` and ``jobs=2`` give the same bits (tested).
