@@ -334,6 +334,29 @@ def map_runs(
         return results
 
 
+def map_draws(
+    fn: Callable[..., _T],
+    jobs: Sequence[Iterable[Any]],
+    per_draw: int,
+    ran: Callable[[], None] = lambda: None,
+    phase: Callable[[str], None] = lambda text: None,
+) -> list[list[_T]]:
+    """:func:`map_runs` over a study's Monte Carlo draws, ``per_draw`` jobs each (in draw
+    order): one list of results per draw. ``ran()`` after each job; ``phase`` names the draw
+    that starts ("Monte Carlo, draw 2 of 10")."""
+    draws = len(jobs) // per_draw
+
+    def done(k: int) -> None:
+        ran()
+        if (k + 1) % per_draw == 0 and k + 1 < len(jobs):
+            phase(f"Monte Carlo, draw {(k + 1) // per_draw + 1} of {draws}")
+
+    if jobs:
+        phase(f"Monte Carlo, draw 1 of {draws}")
+    flat = map_runs(fn, jobs, done)
+    return [flat[i * per_draw : (i + 1) * per_draw] for i in range(draws)]
+
+
 def map_batches(
     fn: Callable[..., Iterable[_T]],
     items: Iterable[Any],

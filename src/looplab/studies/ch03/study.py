@@ -229,7 +229,7 @@ def _label(k):
 def monte_carlo(backend, draws, ran=_ran, phase=lambda text: None, duration=None) -> dict:
     """``draws`` plants drawn from :data:`MC_RANGES`, each manoeuvre and controller on each
     (``duration``: shorter runs, the tests'; None: the manoeuvres' 10 s)."""
-    from ...engine.distributed import map_runs
+    from ...engine.distributed import map_draws
 
     rng = np.random.default_rng(MC_SEED)
     counts = {(man, key): 0 for man in MANOEUVRES for key, _, _ in SIGNALS}
@@ -243,18 +243,10 @@ def monte_carlo(backend, draws, ran=_ran, phase=lambda text: None, duration=None
         for sc in MANOEUVRES.values()
         for _, c, s in CONTROLLERS
     ]
-
-    def done(k: int) -> None:
-        ran(1)
-        if (k + 1) % len(each) == 0 and k + 1 < len(jobs):
-            phase(f"Monte Carlo, draw {(k + 1) // len(each) + 1} of {draws}")
-
-    if jobs:
-        phase(f"Monte Carlo, draw 1 of {draws}")
-    flat = map_runs(run, jobs, done)
-    for i, ch in enumerate(plants):
+    per_draw = map_draws(run, jobs, len(each), lambda: ran(1), phase)
+    for ch, results in zip(plants, per_draw, strict=True):
         rec: dict = {"plant": ch}
-        got = dict(zip(each, flat[i * len(each) : (i + 1) * len(each)], strict=True))
+        got = dict(zip(each, results, strict=True))
         for man in MANOEUVRES:
             m = {lab: got[(man, lab)] for lab, _, _ in CONTROLLERS}
             for key, _, _ in SIGNALS:

@@ -452,7 +452,7 @@ def monte_carlo(duration, backend, draws, ran=_ran, phase=lambda text: None) -> 
     """The triangular reference at both payloads under the default reading, the assumed plant
     values drawn from :data:`MC_RANGES`: in how many draws each DNN-PID variant's band lies
     inside the PID's (a row each: reproduced where more than half do, docs/claims.md)."""
-    from ...engine.distributed import map_runs
+    from ...engine.distributed import map_draws
 
     rng = np.random.default_rng(MC_SEED)
     wins = {(lab, pl): 0 for lab in ("DNN-PID-SIG", "DNN-PID-HYP") for pl in PAYLOADS}
@@ -463,18 +463,10 @@ def monte_carlo(duration, backend, draws, ran=_ran, phase=lambda text: None) -> 
     jobs = [
         ("triangular", pl, _settings(lab, DEFAULT_READING), duration, backend, ch) for ch in plants for pl, lab in each
     ]
-
-    def done(k: int) -> None:
-        ran()
-        if (k + 1) % len(each) == 0 and k + 1 < len(jobs):
-            phase(f"Monte Carlo, draw {(k + 1) // len(each) + 1} of {draws}")
-
-    if jobs:
-        phase(f"Monte Carlo, draw 1 of {draws}")
-    flat = map_runs(run, jobs, done)
-    for i, ch in enumerate(plants):
+    per_draw = map_draws(run, jobs, len(each), ran, phase)
+    for ch, results in zip(plants, per_draw, strict=True):
         res: dict = {}
-        for (pl, lab), r in zip(each, flat[i * len(each) : (i + 1) * len(each)], strict=True):
+        for (pl, lab), r in zip(each, results, strict=True):
             res.setdefault(_key("triangular", pl), {})[lab] = r
         rec: dict = {"plant": ch}
         for pl in PAYLOADS:
