@@ -25,23 +25,9 @@ from looplab.engine.system import SystemPlant
 fuzz = pytest.importorskip("skfuzzy")
 from skfuzzy import control as ctrl  # noqa: E402
 
-# Table 1 (rows e, columns De; NB N Z P PB) and Table 2 (NB NM NS ZO PS PM PB; "." empty), typed
-SEED_TABLE1 = """
-NB NB N N Z
-NB N N Z P
-N N Z P P
-N Z P P PB
-Z P P PB PB
-"""
-SEED_TABLE2 = """
-. NB NB NB NM . .
-. . . NM NM . .
-. . . NS PS . PM
-NB NB NM ZO PS PM PM
-NB NB NM PS PM PB PB
-. . NM PM . PB .
-. . PM PB . . .
-"""
+# Table 1 and Table 2 as test_ch10_tenpercent typed them from the seed text (one copy)
+from test_ch10_tenpercent import SEED_TABLE1, SEED_TABLE2  # noqa: E402
+
 L5 = ["NB", "N", "Z", "P", "PB"]
 L7 = ["NB", "NM", "NS", "ZO", "PS", "PM", "PB"]
 GRID = np.linspace(-1.0, 1.0, 201)  # step 0.01
