@@ -25,8 +25,10 @@ with open(REFERENCE) as _f:
     REF = json.load(_f)
 
 
-def _bsm2_derivative(x, uc, w):
-    """bsm2-python's own equations assembled into looplab's state layout."""
+def _bsm2_derivative(x, uc, w, par=None, vols=(1000, 1000, 1333, 1333, 1333), tss=0.75):
+    """bsm2-python's own equations assembled into looplab's state layout, for the ASM1
+    parameters ``par`` (PAR1's layout; default bsm2-python's PAR1), the reactor volumes
+    ``vols`` and the COD -> TSS factor ``tss``."""
     import bsm2_python.bsm2.init.asm1init_bsm1 as ai
     import bsm2_python.bsm2.init.settler1dinit_bsm2 as si
     from bsm2_python.bsm2.asm1_bsm2 import asm1equations
@@ -34,9 +36,10 @@ def _bsm2_derivative(x, uc, w):
 
     def r21(xr, q):
         y = np.zeros(21)
-        y[:13], y[13], y[14], y[15] = xr, 0.75 * xr[2:7].sum(), q, 15.0
+        y[:13], y[13], y[14], y[15] = xr, tss * xr[2:7].sum(), q, 15.0
         return y
 
+    par = ai.PAR1 if par is None else par
     qin = w[13]
     q = qin + uc[5] + uc[6]
     x5 = x[52:65]
@@ -52,9 +55,9 @@ def _bsm2_derivative(x, uc, w):
     yin[:13] = (qin * w[:13] + uc[6] * ret[:13] + uc[5] * x5) / q
     yin[14], yin[15] = q, 15.0
     out = np.zeros(M.NX)
-    for r, vol in enumerate([1000, 1000, 1333, 1333, 1333]):
+    for r, vol in enumerate(vols):
         out[13 * r : 13 * r + 13] = asm1equations(
-            0.0, r21(x[13 * r : 13 * r + 13], q), yin, ai.PAR1, uc[r], vol, False, False
+            0.0, r21(x[13 * r : 13 * r + 13], q), yin, par, uc[r], vol, False, False
         )[:13]
         yin = r21(x[13 * r : 13 * r + 13], q)
     out[65:] = settlerequations(0.0, ys, ysin, si.SETTLERPAR, si.DIM, si.LAYER, uc[6], uc[7], False, 0)[:80]

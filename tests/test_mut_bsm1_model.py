@@ -244,40 +244,9 @@ if __name__ == "__main__":  # regenerate the stored references (needs bsm2-pytho
 
     import bsm2_python.bsm2.init.asm1init_bsm1 as ai
     import bsm2_python.bsm2.init.settler1dinit_bsm2 as si
-    from bsm2_python.bsm2.asm1_bsm2 import asm1equations
-    from bsm2_python.bsm2.settler1d_bsm2 import settlerequations
 
     from looplab.plants.bsm1.params import ASM1Params
-
-    def bsm2_derivative(x, uc, w, par, vols, tss):
-        """bsm2-python's own equations assembled into looplab's state layout (as in
-        tests/test_bsm1.py), for the parameters ``par`` (PAR1's layout) and volumes ``vols``."""
-
-        def r21(xr, q):
-            y = np.zeros(21)
-            y[:13], y[13], y[14], y[15] = xr, tss * xr[2:7].sum(), q, 15.0
-            return y
-
-        qin, q = w[13], w[13] + uc[5] + uc[6]
-        x5 = x[52:65]
-        ys = np.zeros(120)
-        ys[:80] = x[65:]
-        ysin = r21(x5, q - uc[5])
-        ret = np.zeros(21)
-        for k, c in enumerate([0, 1, 7, 8, 9, 10, 12]):
-            ret[c] = x[65 + 10 * k + 9]
-        for c in [2, 3, 4, 5, 6, 11]:
-            ret[c] = x[65 + 79] / ysin[13] * x5[c]
-        yin = np.zeros(21)
-        yin[:13] = (qin * w[:13] + uc[6] * ret[:13] + uc[5] * x5) / q
-        yin[14], yin[15] = q, 15.0
-        out = np.zeros(M.NX)
-        for r, vol in enumerate(vols):
-            xr = r21(x[13 * r : 13 * r + 13], q)
-            out[13 * r : 13 * r + 13] = asm1equations(0.0, xr, yin, par, uc[r], vol, False, False)[:13]
-            yin = xr
-        out[65:] = settlerequations(0.0, ys, ysin, si.SETTLERPAR, si.DIM, si.LAYER, uc[6], uc[7], False, 0)[:80]
-        return out
+    from test_bsm1 import _bsm2_derivative as bsm2_derivative  # bsm2-python's equations, one copy
 
     vols0 = [1000.0, 1000.0, 1333.0, 1333.0, 1333.0]
     rng = np.random.default_rng(20261225)
