@@ -288,3 +288,31 @@ def test_a_hidden_mode_is_free_when_stable_and_unstable_otherwise():
     assert v == pytest.approx(np.linalg.eigvalsh(Pk).max(), rel=1e-9)
     # unstable (+0.5): the loop diverges along x4 though J would not see it: no finite cost
     assert lyapunov_cost(_hidden(0.5), g.kp, g.ki, 10.0, 0.1) == (None, math.inf)
+
+
+def test_the_default_search_stops_after_400_iterations(monkeypatch):
+    """The docstring's "at most ``maxiter`` iterations", default 400, on a cost that improves at
+    every evaluation (so Nelder-Mead never converges and only the iteration limit stops it):
+    the search evaluates the cost as often as scipy's own Nelder-Mead with maxiter=400 does."""
+    import types
+
+    from scipy.optimize import minimize
+
+    import looplab.tuning.mimo_pi as mp
+
+    calls = []
+
+    def ever_better(*_args, **_kw):
+        calls.append(1)
+        return None, -float(len(calls))
+
+    monkeypatch.setattr(mp, "lyapunov_cost", ever_better)
+    monkeypatch.setattr(mp, "tune", lambda *a, **kw: types.SimpleNamespace(kp=None, ki=None))
+    with np.errstate(over="ignore"):  # the simplex doubles each iteration: exp of its corners overflows
+        mp.optimise_scalars(SYS, "M2", {"rho": 1.0, "eps": 1.0})
+    ours = len(calls)
+    calls.clear()
+    opts = {"maxiter": 400, "xatol": 1e-4, "fatol": 1e-9}
+    ref = minimize(lambda z: ever_better()[1], [0.0, 0.0], method="Nelder-Mead", options=opts)
+    assert ref.nit == 400 and not ref.success  # the limit, not convergence, ended scipy's search
+    assert ours == len(calls) > 400

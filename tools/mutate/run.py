@@ -577,6 +577,16 @@ def git_head() -> str:
 # -- docs/testing.md -----------------------------------------------------------------------------
 
 
+def _file_now(module: str, r: dict) -> str:
+    """``the run's`` when the module's file is the one the run mutated, else ``changed`` (the
+    score is that of the file at the run's commit; run the module again to renew it)."""
+    try:
+        text = (ROOT / module).read_text(encoding="utf-8")
+    except OSError:
+        return "missing"
+    return "the run's" if hashlib.sha256(text.encode()).hexdigest()[:16] == r.get("file_sha256") else "changed"
+
+
 def render(cfg: dict, results: dict, equivalent: list[dict]) -> str:
     eq = {(e["module"], e["operator"], e["code"], e["mutated"], e["col"]): e["why"] for e in equivalent}
     st = cfg["settings"]
@@ -596,7 +606,7 @@ def render(cfg: dict, results: dict, equivalent: list[dict]) -> str:
         rows.append(
             f"| `{module.removeprefix('src/looplab/')}` | {sample} | {r['killed']} ({r['counts']['timeout']}) "
             f"| {r['counts']['survived']} | {r['counts']['no-mutation'] + r['counts']['incompetent']} | {n_eq} "
-            f"| **{score}** | {score_eq} | {r['wall_s']} s | {r['date']} |"
+            f"| **{score}** | {score_eq} | {r['wall_s']} s | {r['date']} | {_file_now(module, r)} |"
         )
     if total_t:
         lines.append(
@@ -605,11 +615,17 @@ def render(cfg: dict, results: dict, equivalent: list[dict]) -> str:
             f"{100 * total_k / (total_t - total_e):.1f} %), over the modules below that were run (a sampled "
             "module counts its sample). Time: the wall time of the mutants on the shared 2-core machine."
         )
+        changed = sum(1 for row in rows if row.endswith("| changed |"))
+        if changed:
+            lines[-1] += (
+                f' **{changed} of the {len(rows)} modules changed since their run** ("file now"): their rows are'
+                " the score of the file at the run's commit, named under Survivors."
+            )
         lines.append("")
     lines += [
         "| module | mutants run (of all) | killed (by timeout) | survived | not counted | equivalent | score "
-        "| score without equivalent | time | date |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| score without equivalent | time | date | file now |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
     ]

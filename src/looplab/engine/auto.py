@@ -115,7 +115,7 @@ def _trial_args(pk: Packed, k: int, control_at_once: bool = True) -> LoopArgs:
     cfg[K.C_NCTRL] = k
     if control_at_once:
         cfg[K.C_KSTART] = 0
-    return (M._runs(pk, k, range(len(pk.per_run))), cfg, pk.shared)
+    return (M.one_run_record(pk, k, range(len(pk.per_run))), cfg, pk.shared)
 
 
 def estimate_python_s(plant: SystemPlant, ctrl: SystemController, ref: SystemReference, pk: Packed) -> float:

@@ -715,12 +715,12 @@ def simulate_system(
     from .auto import run_one
 
     pk = _packed(plant, ctrl, ref, run, sensors, dist, seed)
-    runs = _runs(pk)
+    runs = one_run_record(pk)
     run_one(backend, plant, ctrl, ref, pk, (runs, pk.cfg, pk.shared))
     return _result(runs[K.R_TRACE][0], runs[K.R_MET][0], plant, ctrl, meta or {}, runs[K.R_X][0], runs[K.R_CS][0])
 
 
-def _runs(pk: Packed, periods: int | None = None, copied: Sequence[int] = (K.R_CS, K.R_RS, K.R_X)) -> K.Runs:
+def one_run_record(pk: Packed, periods: int | None = None, copied: Sequence[int] = (K.R_CS, K.R_RS, K.R_X)) -> K.Runs:
     """The loop's per-run record of the single run ``pk`` (one lane): its arrays, the members
     ``copied`` copies (by default the states the loop advances in place; the noise streams
     it advances too are ``pk``'s own, fresh per run: :func:`_packed`), and a trace and metrics

@@ -29,7 +29,7 @@ from ..core.arrays import F64
 from ..core.kernel import kernel
 from ..core.pcg64 import Seed, quiet
 from . import mimo_loop as K
-from .mimo import INTEGRATORS, pack, sizes
+from .mimo import INTEGRATORS, one_run_record, pack, sizes
 from .mimo_loop import lane_work, plant_period_mimo, ring_index, sense
 from .system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 
@@ -105,12 +105,13 @@ class PlantStepper:
         #: the true outputs of the last :meth:`measure`
         self.y = np.zeros(ny)
         # what plant_period_mimo takes besides: the loop's records for one lane (mimo_loop's
-        # Runs, Shared and Work), whose members that the stepper reads are views of the rows
-        # above with a leading lane axis of one ([None]); no trace, no metrics (the loop's side)
+        # Runs, Shared and Work), built as the loop builds them, whose members that the stepper
+        # advances are views of the rows above with a leading lane axis of one ([None]); a
+        # trace of no rows (the trace and the metrics are the loop's side)
         self._integ = INTEGRATORS[self.cfg[K.C_METHOD]]
-        runs = [np.ascontiguousarray(a)[None] for a in pk.per_run]
+        runs = list(one_run_record(pk, periods=0, copied=()))
         runs[K.R_PP], runs[K.R_X], runs[K.R_RNG] = self.pp[None], self.x[None], self.rng[None]
-        self._runs: K.Runs = (*runs, np.zeros((1, 0, 0)), np.zeros((1, 0)))  # type: ignore[assignment]
+        self._runs: K.Runs = tuple(runs)  # type: ignore[assignment]
         self._shared = sh
         work = list(lane_work(1, nx, ny, nu, nc, nw, c["rates"], self.cfg, sh))
         work[K.W_UC], work[K.W_HIST] = self.uc[None], self.hist[None]
