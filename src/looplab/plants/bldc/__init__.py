@@ -5,7 +5,7 @@ Eq. 10 with the chapter's own motor: the parameters whose semi-implicit Euler fo
 (:mod:`.model`).
 
 ``looplab simulate bldc --controller nnpid`` runs Fig. 18's case: a 10 rad/s step under
-the BP-network PID; ``looplab reproduce ch04`` compares it with the C-PID.
+the BP-network PID (its gains scaled as the study's default reading, :data:`NNPID_GAIN_SCALE`); ``looplab reproduce ch04`` compares it with the C-PID.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from .model import ARXParams, StateSpaceParams, arx_plant, chapter_motor, semi_i
 __all__ = [
     "BLDC",
     "FIG18",
+    "NNPID_GAIN_SCALE",
     "ARXParams",
     "BLDCChapterMotor",
     "BLDCStateSpace",
@@ -36,6 +37,15 @@ _CH = chapter_motor()
 
 #: Fig. 18's run: a 10 rad/s step, no load; 300 samples
 FIG18 = {"omega_ref": 10.0, "samples": 300}
+#: the NN-PID's output gains scaled by (Kp, Ki, Kd) factors: the ch04 study's default reading
+#: ("scaled gains"). The literal gains in (0, 1) start near 0.5, and on Eq. 25 a P controller
+#: alone is stable only for Kp < 0.43, so the literal reading diverges in a few samples (it
+#: stays a reading of the study and a setting: ``--set controller.gain_scale=1,1,1``)
+NNPID_GAIN_SCALE = (0.2, 0.05, 0.1)
+
+
+def _nnpid_defaults(controller: str) -> dict:
+    return {"gain_scale": NNPID_GAIN_SCALE} if controller == "nnpid" else {}
 
 
 @register_plant
@@ -52,6 +62,9 @@ class BLDC(PlantModel):
     def scenario(self) -> Scenario:
         ts = ARXParams().sample_time
         return Scenario(Ts=ts, duration=FIG18["samples"] * ts, reference={"omega": FIG18["omega_ref"]}, substeps=1)
+
+    def controller_defaults(self, controller: str) -> dict:
+        return _nnpid_defaults(controller)
 
 
 @register_plant
@@ -102,3 +115,6 @@ class BLDCChapterMotor(PlantModel):
     def scenario(self) -> Scenario:
         ts = ARXParams().sample_time
         return Scenario(Ts=ts, duration=FIG18["samples"] * ts, reference={"omega": FIG18["omega_ref"]}, substeps=10)
+
+    def controller_defaults(self, controller: str) -> dict:
+        return _nnpid_defaults(controller)

@@ -11,11 +11,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ...controllers.fpid import CPID, FPIDParams
-from ...controllers.nnpid import NNPID, S_KD, S_KI, S_KP, NNPIDParams, nnpid
+from ...controllers.nnpid import NNPID, NNPIDParams, nnpid
+from ...controllers.nnpid import S as NN_S
 from ...engine.mimo import simulate_system
 from ...plants.bldc import (
     BLDC,
     FIG18,
+    NNPID_GAIN_SCALE,
     ARXParams,
     BLDCChapterMotor,
     BLDCStateSpace,
@@ -47,7 +49,7 @@ GAIN_MOVES = ZERO
 #: chapter's weights are not printed: its run is one draw, ours are several)
 MAJORITY = 0.5
 #: gain scales of the scaled readings: incremental (Kp, Ki, Kd per sample) and positional (per s at 1 ms)
-SCALE_INC = (0.2, 0.05, 0.1)
+SCALE_INC = NNPID_GAIN_SCALE  # the plant's default for the NN-PID (plants/bldc)
 SCALE_POS = (0.2, 50.0, 1e-4)
 
 READINGS = {
@@ -156,7 +158,7 @@ def seed_run(name: str, nn_name: str, plant_key: str, seed: int, backend: str = 
     }
     g = None
     if r.status == "ok":
-        g = replay(nnpid(p, sc.Ts, plant), r, {"Kp": S_KP, "Ki": S_KI, "Kd": S_KD})
+        g = replay(nnpid(p, sc.Ts, plant), r, {"Kp": NN_S.kp, "Ki": NN_S.ki, "Kd": NN_S.kd})
         row["replay_mismatch"] = g["max_command_mismatch"]
         k0 = (g["Kp"][0], g["Ki"][0], g["Kd"][0])
     else:
@@ -166,7 +168,7 @@ def seed_run(name: str, nn_name: str, plant_key: str, seed: int, backend: str = 
         fr = np.zeros((5, 1))
         fr[2, 0] = REF
         c.step(s, c.params, fr, np.zeros(1))
-        k0 = (s[S_KP], s[S_KI], s[S_KD])
+        k0 = (s[NN_S.kp], s[NN_S.ki], s[NN_S.kd])
     row["k0"] = [float(v) for v in k0]
     if p.form == "incremental":
         kp, ki, kd = k0[0], k0[1] / sc.Ts, k0[2] * sc.Ts
