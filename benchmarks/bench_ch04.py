@@ -73,7 +73,7 @@ def main():
             t0 = time.perf_counter()
             for k in range(a.n):
                 step(s, ctrl.params, frames[k], u)
-                gains[k] = s[FP.S_KP], s[FP.S_KI], s[FP.S_KD]
+                gains[k] = s[FP.S.kp], s[FP.S.ki], s[FP.S.kd]
             best = min(best, time.perf_counter() - t0)
         return best / a.n, gains
 

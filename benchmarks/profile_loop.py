@@ -121,28 +121,28 @@ NORMAL = compiled(R.standard_normal)
 def _rk4_scalars(p, a, w, u, n, h):
     """``n`` RK4 steps of the plant's (alpha, omega) in the "delay" reading on scalars,
     with the model's own distribute and static curve; the actuator states are constant."""
-    u1, u2 = DISTRIBUTE(u, p[BM.P_ULOW], 1e300)
-    mc = p[BM.P_GAIN] * (u1 - u2)
+    u1, u2 = DISTRIBUTE(u, p[BM.P.u_lowest], 1e300)
+    mc = p[BM.P.gain] * (u1 - u2)
     for _ in range(n):
         k10 = w
         k11 = (
-            mc - p[BM.P_D] * w - p[BM.P_GAIN] * STATIC(a, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
-        ) * p[BM.P_KACC]
+            mc - p[BM.P.d] * w - p[BM.P.gain] * STATIC(a, p[BM.P.c0], p[BM.P.c1], p[BM.P.c2], p[BM.P.c3], p[BM.P.c4])
+        ) * p[BM.P.kacc]
         a2, w2 = a + 0.5 * h * k10, w + 0.5 * h * k11
         k20 = w2
         k21 = (
-            mc - p[BM.P_D] * w2 - p[BM.P_GAIN] * STATIC(a2, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
-        ) * p[BM.P_KACC]
+            mc - p[BM.P.d] * w2 - p[BM.P.gain] * STATIC(a2, p[BM.P.c0], p[BM.P.c1], p[BM.P.c2], p[BM.P.c3], p[BM.P.c4])
+        ) * p[BM.P.kacc]
         a3, w3 = a + 0.5 * h * k20, w + 0.5 * h * k21
         k30 = w3
         k31 = (
-            mc - p[BM.P_D] * w3 - p[BM.P_GAIN] * STATIC(a3, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
-        ) * p[BM.P_KACC]
+            mc - p[BM.P.d] * w3 - p[BM.P.gain] * STATIC(a3, p[BM.P.c0], p[BM.P.c1], p[BM.P.c2], p[BM.P.c3], p[BM.P.c4])
+        ) * p[BM.P.kacc]
         a4, w4 = a + h * k30, w + h * k31
         k40 = w4
         k41 = (
-            mc - p[BM.P_D] * w4 - p[BM.P_GAIN] * STATIC(a4, p[BM.P_C0], p[BM.P_C1], p[BM.P_C2], p[BM.P_C3], p[BM.P_C4])
-        ) * p[BM.P_KACC]
+            mc - p[BM.P.d] * w4 - p[BM.P.gain] * STATIC(a4, p[BM.P.c0], p[BM.P.c1], p[BM.P.c2], p[BM.P.c3], p[BM.P.c4])
+        ) * p[BM.P.kacc]
         c = h / 6.0
         a += c * (k10 + 2.0 * k20 + 2.0 * k30 + k40)
         w += c * (k11 + 2.0 * k21 + 2.0 * k31 + k41)
@@ -244,7 +244,7 @@ def main():
             split[nl, f"nsub{k}"] = full(nl, substeps=k)
         split[nl, "sigma0"] = full(nl, sigma=0.0)
         split[nl, "sigma_tiny"] = full(nl, sigma=1e-300)
-    assert pp[BM.P_ACT] == 0.0, "the scalar measuring stick is written for the delay reading"
+    assert pp[BM.P.actuator] == 0.0, "the scalar measuring stick is written for the delay reading"
     xa = x0[None].copy()
     one = _scratch(1, 4)
     one[0][0, 0] = 1e-4

@@ -339,9 +339,9 @@ def test_smc_linearised_is_eq13_linearised_by_hand():
     p = ctrl.params
     y0 = 10.0
     K = linearize_controller(ctrl, [y0], nu=1)
-    lam, k, w, Ts = p[smc.M_LAMBDA], p[smc.M_K], p[smc.M_W], p[smc.M_TS]
+    lam, k, w, Ts = p[smc.M.lam], p[smc.M.k], p[smc.M.w], p[smc.M.Ts]
     h = 1e-5
-    dff = (static_curve(y0 + h, *p[smc.M_C0 : smc.M_C0 + 5]) - static_curve(y0 - h, *p[smc.M_C0 : smc.M_C0 + 5])) / (
+    dff = (static_curve(y0 + h, *p[smc.M.c0 : smc.M.c4 + 1]) - static_curve(y0 - h, *p[smc.M.c0 : smc.M.c4 + 1])) / (
         2 * h
     )
     for om in (0.3, 2.0, 9.0, 30.0):
@@ -351,7 +351,7 @@ def test_smc_linearised_is_eq13_linearised_by_hand():
         eint = e * Ts / (1 - 1 / z)
         sm = ed + 2 * lam * e + lam**2 * eint
         acc = 2 * lam * ed + lam**2 * e + (k / w) * sm
-        hand = p[smc.M_GAIN] * (p[smc.M_THETA] * acc * smc.DEG + p[smc.M_D] * v) + dff
+        hand = p[smc.M.gain] * (p[smc.M.theta] * acc * smc.DEG + p[smc.M.d] * v) + dff
         ours = complex(np.asarray(K(z)).reshape(-1)[0])
         assert ours == pytest.approx(hand, rel=1e-5), om
 

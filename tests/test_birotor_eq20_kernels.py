@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from looplab.plants.birotor.model import P_INVTR, BirotorParams, deriv, distribute, initial_state, output, static_curve
+from looplab.plants.birotor.model import BirotorParams, P, deriv, distribute, initial_state, output, static_curve
 
 THETA, D, TRISE, L_ARM, A = 0.0294, 5.3e-7, 0.1578, 0.6, 2296.2
 C2 = (2.390e-5, 5.878e-6, 4.102e-8, 5.477e-10, -1.119e-11)
@@ -120,13 +120,13 @@ def test_boundary_values_and_the_lag_actuators_rise_time():
         BirotorParams(actuator="lag", t_rise=0.0)
     with pytest.raises(ValueError, match="actuator"):
         BirotorParams(actuator="Lag")
-    assert BirotorParams(actuator="lag", t_rise=0.01).pack()[P_INVTR] == pytest.approx(100.0, rel=1e-14)
+    assert BirotorParams(actuator="lag", t_rise=0.01).pack()[P.invtr] == pytest.approx(100.0, rel=1e-14)
 
 
 def test_the_rise_time_may_be_zero_outside_the_lag_reading():
     for act in ("delay", "taylor"):
         p = BirotorParams(actuator=act, t_rise=0.0)
-        assert p.pack()[P_INVTR] == 0.0  # no 1/t_rise for a reading that has no lag state
+        assert p.pack()[P.invtr] == 0.0  # no 1/t_rise for a reading that has no lag state
 
 
 def test_rest_angle_skips_a_complex_pair_near_zero():

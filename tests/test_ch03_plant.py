@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from looplab.plants.vehicle.model import NX, S_AY, S_PH, S_R, S_VX, deriv, pack, vehicle_deriv
+from looplab.plants.vehicle.model import NX, S, deriv, pack, vehicle_deriv
 from looplab.plants.vehicle.params import VehicleParams
 
 P = VehicleParams()
@@ -53,7 +53,7 @@ def _steady_turn(p, sw, v0, duration=6.0, h=0.01):
         return d
 
     x = np.zeros(NX)
-    x[S_VX] = v0
+    x[S.v_x] = v0
     for _ in range(int(round(duration / h))):
         x = _step(f, x, h)
     return x
@@ -61,7 +61,7 @@ def _steady_turn(p, sw, v0, duration=6.0, h=0.01):
 
 def test_straight_running_is_an_equilibrium():
     x = np.zeros(NX)
-    x[S_VX] = 50 / 3.6
+    x[S.v_x] = 50 / 3.6
     d = deriv(P, x)
     d[22] -= 50 / 3.6  # X' = v
     assert np.max(np.abs(d)) < 1e-9
@@ -143,7 +143,7 @@ def test_steady_roll_gradient_follows_from_the_spring_rates():
     ms, b = 920 - 2 * 4.5 * 14.593902937, 0.5
     ax = 0.5 * 1.34**2
     k_eff = 2 / (1 / (ax * 30000) + 1 / (ax * 13000 * 14.593902937))
-    assert x[S_PH] / x[S_AY] == pytest.approx(ms * b / (k_eff - ms * G * b), rel=2e-3)
+    assert x[S.phi] / x[S.a_y_acc] == pytest.approx(ms * b / (k_eff - ms * G * b), rel=2e-3)
 
 
 def _calpha(fz_n):
@@ -156,12 +156,12 @@ def test_steady_yaw_gain_is_the_bicycle_models():
     # Calspan closed form at the static loads; a small steer (10 deg at the wheel, 0.85 m/s^2)
     sw, v0 = math.radians(10.0), 50 / 3.6
     x = _steady_turn(P, sw, v0)
-    v = x[S_VX]
+    v = x[S.v_x]
     L = 2.38
     cf, cr = 2 * _calpha(920 * G * 1.04 / L / 2), 2 * _calpha(920 * G * 1.34 / L / 2)
     K = 920 / L * (1.04 / cf - 1.34 / cr)
     assert K < 0  # as printed (l_f > l_r, equal tyres) the car oversteers
-    assert x[S_R] == pytest.approx(v * (sw / 18.0) / (L + K * v * v), rel=2e-3)
+    assert x[S.r] == pytest.approx(v * (sw / 18.0) / (L + K * v * v), rel=2e-3)
 
 
 def test_steady_turn_against_commonroad_single_track():
@@ -181,12 +181,12 @@ def test_steady_turn_against_commonroad_single_track():
     fz = p.M * G / 4
     q.tire.p_dy1 = 1.0
     q.tire.p_ky1 = -_calpha(fz) / fz
-    v = x[S_VX]
+    v = x[S.v_x]
     x0 = [0.0, 0.0, sw / 18.0, v, 0.0, 0.0, 0.0]
     sol = solve_ivp(lambda t, s: vehicle_dynamics_st(s, [0.0, 0.0], q), (0, 6.0), x0, rtol=1e-9, atol=1e-12)
     r_st = sol.y[5, -1]
-    assert x[S_R] == pytest.approx(r_st, rel=3e-3)
-    assert x[S_AY] == pytest.approx(v * r_st, rel=3e-3)
+    assert x[S.r] == pytest.approx(r_st, rel=3e-3)
+    assert x[S.a_y_acc] == pytest.approx(v * r_st, rel=3e-3)
 
 
 def test_simulate_step_steer_under_pid_rmr_through_the_registry():

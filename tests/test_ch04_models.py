@@ -147,12 +147,12 @@ def test_fpid_flc_equals_skfuzzy_and_returns_to_k0():
     frames = _frames(200, 1)
     es, ecs, ks = [], [], []
     for fr in frames:
-        e_prev = s[FP.S_EP] if s[FP.S_ON] else fr[F_R, 0] - fr[F_Y, 0]
+        e_prev = s[FP.S.ep] if s[FP.S.on] else fr[F_R, 0] - fr[F_Y, 0]
         ctrl.step(s, ctrl.params, fr, u)
         e = fr[F_R, 0] - fr[F_Y, 0]
         es.append(e * prm.ke)
         ecs.append((e - e_prev) / 1e-3 * prm.kec)
-        ks.append([s[FP.S_KP] - 5.0, s[FP.S_KI] - 7.0, s[FP.S_KD] - 2.0])
+        ks.append([s[FP.S.kp] - 5.0, s[FP.S.ki] - 7.0, s[FP.S.kd] - 2.0])
     sim.input["e"] = np.array(es)
     sim.input["ec"] = np.array(ecs)
     sim.compute()
@@ -163,8 +163,8 @@ def test_fpid_flc_equals_skfuzzy_and_returns_to_k0():
     fr = np.zeros((5, 2))
     ctrl.step(s, ctrl.params, fr, u)
     ctrl.step(s, ctrl.params, fr, u)
-    assert abs(s[FP.S_KP] - 5.0) < 1e-12 and abs(s[FP.S_KI] - 7.0) < 1e-12
-    assert s[FP.S_KD] == pytest.approx(2.0 - 0.2, abs=1e-9)
+    assert abs(s[FP.S.kp] - 5.0) < 1e-12 and abs(s[FP.S.ki] - 7.0) < 1e-12
+    assert s[FP.S.kd] == pytest.approx(2.0 - 0.2, abs=1e-9)
 
 
 def test_fpid_and_nnpid_compiled_equal_interpreted_bit_for_bit():

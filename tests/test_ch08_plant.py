@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp, trapezoid
 
 from looplab import registry as R
 from looplab.engine.frame import F_R, F_RD, F_V, F_Y, N_FRAME
-from looplab.plants.flexible_arm.model import P_KW, arm_deriv, flexible_arm_plant, pack
+from looplab.plants.flexible_arm.model import P, arm_deriv, flexible_arm_plant, pack
 from looplab.plants.flexible_arm.mpid import MPIDParams, mpid_controller
 
 
@@ -24,7 +24,7 @@ def test_energy_is_conserved_with_no_damping_and_no_control():
     prm = R.plant("flexible-arm").params(zeta=0.0, modes=3)
     m = prm.galerkin()
     p = pack(prm, m)
-    p[P_KW] = 0.0
+    p[P.kw] = 0.0
     n = 3
     x0 = np.zeros(2 * (n + 1) + 2)
     x0[1:4] = [0.02, -0.003, 0.001]

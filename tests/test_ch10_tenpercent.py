@@ -216,7 +216,7 @@ def _first_step(ctrl, r):
 def test_the_switch_is_at_e0(r, flc):
     prm = H.HybridFuzzyPIDParams(precompensate=False)
     u, s = _first_step(H.hybrid_fuzzy_pid(prm, 0.005, _plant(), "hybrid-fuzzy-pid"), r)
-    assert s[H.S_FLC] == (1.0 if flc else 0.0)
+    assert s[H.S.flc] == (1.0 if flc else 0.0)
     if flc:  # Eq. 24 with y'_m = r (no pre-compensator): K_1 r plus Table 1's FLC
         assert u == pytest.approx(K1 * r + prm.flc().evaluate(r, r)[0], rel=1e-12)  # no limits here
     else:  # Eq. 15 from rest: K_P De' + K_I e' with De' = e' = r

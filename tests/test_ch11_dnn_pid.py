@@ -147,7 +147,7 @@ def test_one_period_follows_eqs_14_15_as_printed_with_the_stated_corrections():
             ETA * ep * d,  # B_h (printed e_n: e_p)
         )
         new = (K + inc[0], kp + inc[1], ki + inc[2], kd + inc[3], bi + inc[4], bh + inc[5])
-        got = s[D.S_K : D.S_K + 6]
+        got = s[D.S.k : D.S.k + 6]
         old = np.array([K, kp, ki, kd, bi, bh])
         np.testing.assert_allclose(got - old, inc, rtol=1e-9, atol=1e-15)
         K, kp, ki, kd, bi, bh = new
@@ -162,7 +162,7 @@ def test_learning_off_is_the_fixed_structure():
         e1 = ep if e1 is None else e1
         x = 0.089 * ep + 0.09 * ep * TS + 0.07 * (ep - e1) / TS  # Eq. 4 as printed: e_i = e_p Ts
         assert u == pytest.approx(5.0 + 0.8 * math.tanh(x / 2.0), rel=1e-12)
-        assert tuple(s[D.S_K : D.S_K + 6]) == (0.8, 0.089, 0.09, 0.07, 0.0, 0.0)
+        assert tuple(s[D.S.k : D.S.k + 6]) == (0.8, 0.089, 0.09, 0.07, 0.0, 0.0)
         e1 = ep
 
 
@@ -170,11 +170,11 @@ def test_dy_du_guard_holds_and_clips():
     ctrl = _controller(jacobian="ratio", delta_max=0.5, delta0=0.25, learning=False, integral="printed", u0=5.0)
     # constant error and y: the command does not change, du = 0: the estimate is held at delta0
     out = _steps(ctrl, [(1.0, 0.0)] * 4)
-    assert all(s[D.S_DELTA] == 0.25 for _, s in out)
+    assert all(s[D.S.delta] == 0.25 for _, s in out)
     assert all(np.isfinite(u) for u, _ in out)
     # a change in y over a small change in u: the ratio is clipped to delta_max
     out = _steps(ctrl, [(1.0, 0.0), (1.0, 0.0), (1.0, 0.5), (1.0, 1.0), (1.0, 1.5)])
-    deltas = [s[D.S_DELTA] for _, s in out]
+    deltas = [s[D.S.delta] for _, s in out]
     assert deltas[:3] == [0.25, 0.25, 0.25]  # u(1) - u(0) = 0: held
     # y rose 0.5 deg while the command fell by a few 0.01 V: the ratio's -10 or so clipped
     assert deltas[3] == -0.5 and deltas[4] == -0.5
@@ -183,7 +183,7 @@ def test_dy_du_guard_holds_and_clips():
         _controller(jacobian="sign", learning=False, integral="printed"),
         [(1.0, 0.0), (1.0, 0.0), (1.0, 0.5), (1.0, 1.0)],
     )
-    assert out[3][1][D.S_DELTA] == -1.0  # y rose while u fell (less error, less command)
+    assert out[3][1][D.S.delta] == -1.0  # y rose while u fell (less error, less command)
 
 
 def test_compiled_equals_interpreted():
@@ -224,8 +224,8 @@ def test_per_weight_rates_move_only_their_weight():
     fp = (1.0 - math.tanh(x / 2.0) ** 2) / 2.0
     want = w0.copy()
     want[1] += 1e-3 * ep * ep * 0.8 * fp
-    np.testing.assert_allclose(s0[D.S_K : D.S_K + 6], want, rtol=1e-12, atol=0)
-    assert s1[D.S_K] == 0.8 and s1[D.S_BH] == 0.0
+    np.testing.assert_allclose(s0[D.S.k : D.S.k + 6], want, rtol=1e-12, atol=0)
+    assert s1[D.S.k] == 0.8 and s1[D.S.bh] == 0.0
 
 
 def test_printed_pairing_divides_by_this_periods_command_change():
@@ -233,9 +233,9 @@ def test_printed_pairing_divides_by_this_periods_command_change():
     frames = [(1.0, 0.0), (1.0, 0.2), (1.0, 0.5)]
     out = _steps(ctrl, frames)
     u = [x for x, _ in out]
-    assert out[0][1][D.S_DELTA] == 1.0  # no previous command: delta0
-    assert out[1][1][D.S_DELTA] == pytest.approx((0.2 - 0.0) / (u[1] - u[0]), rel=1e-12)
-    assert out[2][1][D.S_DELTA] == pytest.approx((0.5 - 0.2) / (u[2] - u[1]), rel=1e-12)
+    assert out[0][1][D.S.delta] == 1.0  # no previous command: delta0
+    assert out[1][1][D.S.delta] == pytest.approx((0.2 - 0.0) / (u[1] - u[0]), rel=1e-12)
+    assert out[2][1][D.S.delta] == pytest.approx((0.5 - 0.2) / (u[2] - u[1]), rel=1e-12)
     causal = _steps(_controller(jacobian="ratio", learning=False, delta_max=1e9, integral="printed", u0=5.0), frames)
-    assert causal[1][1][D.S_DELTA] == 1.0  # u(0) - u(-1) unknown: held
-    assert causal[2][1][D.S_DELTA] == pytest.approx((0.5 - 0.2) / (u[1] - u[0]), rel=1e-12)
+    assert causal[1][1][D.S.delta] == 1.0  # u(0) - u(-1) unknown: held
+    assert causal[2][1][D.S.delta] == pytest.approx((0.5 - 0.2) / (u[1] - u[0]), rel=1e-12)

@@ -2,12 +2,14 @@
 
 import inspect
 import json
+import re
 
 import numpy as np
 import pytest
 
 from looplab.cli.main import main
 from looplab.controllers.pid import pid_update
+from looplab.core.layout import is_layout
 from looplab.deploy.export import ExportSpec, NotPortable, generate, kernel_source
 from looplab.deploy.export.precision import F30, to_f30
 from looplab.deploy.export.replay import closed_loop, load_program
@@ -31,8 +33,14 @@ def simulate(s, seed):
 
 
 def _body(fn):
+    """The kernel's source as the board gets it: the decorator dropped and each read of a
+    layout's entry by name (``p[Q.kp]``) written with the module constant ``Q_kp``."""
     lines = inspect.getsource(fn).splitlines()
-    return "\n".join(l for l in lines if not l.startswith("@kernel"))
+    text = "\n".join(l for l in lines if not l.startswith("@kernel"))
+    layouts = [n for n, v in fn.__globals__.items() if is_layout(v)]
+    if layouts:
+        text = re.sub(rf"(?<![\w.])({'|'.join(layouts)})\.(\w+)", r"\1_\2", text)
+    return text
 
 
 @pytest.mark.parametrize(
@@ -54,9 +62,9 @@ def test_program_carries_the_kernels_verbatim(controller, kernels):
 
     if controller == "ctc":
         assert ns["DEG"] == ctc.DEG
-        assert ns["C_LAMBDA"] == ctc.C_LAMBDA and ns["S_EINT"] == ctc.S_EINT
+        assert ns["C_lam"] == ctc.C.lam and ns["S_eint"] == ctc.S.eint
     else:
-        assert ns["Q_UMAX"] == pid.Q_UMAX and ns["F_C0"] == pid.N_PARAMS
+        assert ns["Q_u_max"] == pid.Q.u_max and ns["F_c0"] == pid.N_PARAMS
 
 
 def test_portability_check_rejects_numpy_and_attributes():

@@ -81,7 +81,7 @@ def test_fuzzy_gains_enter_as_the_chosen_integral_form_says(integral):
     ts = 1e-3
     e = 60.0 * np.sin(np.linspace(0.0, 3.0, 40)) + 20.0
     u, _, st = run(FP.FPIDParams(integral=integral), ts, e)
-    kp, ki, kd = (np.array([s[k] for s in st]) for k in (FP.S_KP, FP.S_KI, FP.S_KD))
+    kp, ki, kd = (np.array([s[k] for s in st]) for k in (FP.S.kp, FP.S.ki, FP.S.kd))
     assert np.ptp(ki) > 0.05  # the gains do vary
     d = np.diff(e, prepend=e[0]) / ts
     if integral == "integrated-gain":
@@ -116,7 +116,7 @@ def test_the_two_integral_forms_differ_when_the_gains_vary():
 def test_conditional_integration_at_the_limits(integral, kp, ki, errors, integ, u_last):
     prm = FP.FPIDParams(kp0=kp, ki0=ki, kd0=0.0, fuzzy=False, integral=integral)
     u, _, st = run(prm, 0.5, errors, lim=1.0)
-    assert st[-1][FP.S_I] == pytest.approx(integ, abs=1e-15)
+    assert st[-1][FP.S.i] == pytest.approx(integ, abs=1e-15)
     assert u[-1] == pytest.approx(u_last, abs=1e-15)
 
 
@@ -125,7 +125,7 @@ def test_a_reverse_acting_integral_beyond_the_limit_still_integrates(e, integ):
     # ki < 0: the integral pulls the command back from the limit (ki e has the other sign)
     prm = FP.FPIDParams(kp0=4.0, ki0=-1.0, kd0=0.0, fuzzy=False)
     u, _, st = run(prm, 0.5, [e], lim=1.0)
-    assert st[-1][FP.S_I] == integ
+    assert st[-1][FP.S.i] == integ
     assert u[-1] == np.sign(e)
 
 

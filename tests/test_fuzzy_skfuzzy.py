@@ -71,9 +71,9 @@ def _compare(fs, inputs):
     one compute() per point). It raises on an output set with no area (ours gives the
     empty value), so only the inputs where some rule naming each output fires are compared."""
     p = fs.pack()
-    w = np.zeros(int(p[E.H_WORK]))
+    w = np.zeros(int(p[E.H.work]))
     ours, keep = [], []
-    wf = int(p[E.H_WFIRE])
+    wf = int(p[E.H.w_fire])
     for x in inputs:
         w[: fs.n_in] = x
         E.fuzzy_eval(p, 0, w, 0)
@@ -216,7 +216,7 @@ def test_compiled_equals_interpreted_bit_for_bit():
     p = fs.pack()
     fn = compiled(E.fuzzy_eval)
     xs = np.random.default_rng(11).uniform(-4, 4, size=(1000, 2))
-    w1 = np.zeros(int(p[E.H_WORK]))
+    w1 = np.zeros(int(p[E.H.work]))
     w2 = w1.copy()
     for x in xs:
         w1[:2] = x

@@ -117,12 +117,15 @@ def test_outputs_are_their_states():
 
 
 def test_params_layout():
-    assert len(P) == M.P_OUT + len(M.OUTPUTS)
-    assert P[M.P_ASM + 0] == 4.0 and P[M.P_ASM + 19] == 0.75  # mu_H (15 degC) and COD -> TSS
-    assert P[M.P_VOL : M.P_VOL + 5].tolist() == [1000.0, 1000.0, 1333.0, 1333.0, 1333.0]
-    assert P[M.P_SOSAT] == 8.0
-    # Table 5: v0_max, v0, r_h, r_p, f_ns, X_t, area, height, feed layer
-    assert P[M.P_SET : M.P_OUT].tolist() == [250.0, 474.0, 0.000576, 0.00286, 0.00228, 3000.0, 1500.0, 4.0, 5.0]
+    L = M.P
+    assert len(P) == len(L) == L.out0 + len(M.OUTPUTS)
+    # the order the vector has always had (ASM1, volumes, S_O,sat, settler, outputs)
+    assert (L.mu_H, L.vol1, L.so_sat, L.v0_max, L.out0) == (0, 20, 25, 26, 35)
+    assert P[L.mu_H] == 4.0 and P[L.cod_to_tss] == 0.75  # mu_H (15 degC) and COD -> TSS
+    assert P[L.vol1 : L.vol5 + 1].tolist() == [1000.0, 1000.0, 1333.0, 1333.0, 1333.0]
+    assert P[L.so_sat] == 8.0
+    table5 = [250.0, 474.0, 0.000576, 0.00286, 0.00228, 3000.0, 1500.0, 4.0, 5.0]  # v0_max .. feed layer
+    assert P[L.v0_max : L.feed_layer + 1].tolist() == table5
 
 
 def test_system_record():

@@ -39,17 +39,17 @@ def test_a_zero_integral_gain_beyond_the_limit_still_integrates(sign):
     ts, lim = 1.0, 500.0
     e = np.array([1000.0, -50.0]) * sign
     u, st = _run(e, ts, lim)
-    kp, ki, kd = (np.array([s[k] for s in st]) for k in (FP.S_KP, FP.S_KI, FP.S_KD))
+    kp, ki, kd = (np.array([s[k] for s in st]) for k in (FP.S.kp, FP.S.ki, FP.S.kd))
     # period 1: e in PB (NB), ec = 0 (no kick): Liu's Delta-Ki is PM (NM), no area on the grid
     assert ki[0] == 0.0
     # period 2: e = -+50 rising back (ec in NB or PB): Delta-Ki is NB (PB), a real gain
     assert abs(ki[1]) > 0.1
     # period 1 is beyond the limit (|v| = 1000 > 500) with a push Ki e = 0: J advances to Ts e_1
     assert u[0] == sign * lim
-    assert st[0][FP.S_I] == ts * e[0]
+    assert st[0][FP.S.i] == ts * e[0]
     j2 = ts * e[0] + ts * e[1]
     d2 = (e[1] - e[0]) / ts
     v2 = kp[1] * e[1] + ki[1] * j2 + kd[1] * d2
     assert abs(v2) < lim  # inside the limits: the command is v2 itself
     assert u[1] == pytest.approx(v2, rel=1e-12)
-    assert st[1][FP.S_I] == pytest.approx(j2, rel=1e-12)
+    assert st[1][FP.S.i] == pytest.approx(j2, rel=1e-12)

@@ -80,7 +80,7 @@ def _ours(fs, xs, b=0, wo=0):
     """fuzzy_eval on each row, the block at p[b:], the work at w[wo:]."""
     blk = fs.pack()
     p = np.concatenate([np.full(b, 7.5), blk])
-    w = np.full(wo + int(blk[E.H_WORK]), -3.0)  # scratch that is not zero: the kernels must write first
+    w = np.full(wo + int(blk[E.H.work]), -3.0)  # scratch that is not zero: the kernels must write first
     out = []
     for x in np.asarray(xs, float):
         w[wo : wo + fs.n_in] = x

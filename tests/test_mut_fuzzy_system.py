@@ -171,11 +171,16 @@ def test_work_size_and_crossing_capacity_by_hand():
     p = fs.pack()
     o_u = int(p[E.N_HEADER + 3])
     o_v = int(p[E.N_HEADER + 4])
-    assert (p[o_u + E.O_CAP], p[o_v + E.O_CAP]) == (4.0, 8.0)
-    assert (p[o_u + E.O_NT], p[o_u + E.O_NG], p[o_v + E.O_NT], p[o_v + E.O_NG]) == (3.0, 31.0, 5.0, 17.0)
-    assert p[E.H_NIN] == 3 and p[E.H_NOUT] == 2 and p[E.H_NRULE] == 7
+    assert (p[o_u + E.O.cap], p[o_v + E.O.cap]) == (4.0, 8.0)
+    assert (p[o_u + E.O.n_terms], p[o_u + E.O.n_grid], p[o_v + E.O.n_terms], p[o_v + E.O.n_grid]) == (
+        3.0,
+        31.0,
+        5.0,
+        17.0,
+    )
+    assert p[E.H.n_in] == 3 and p[E.H.n_out] == 2 and p[E.H.n_rules] == 7
     # a rule row: the antecedent's term per input (-1: not named), the consequent's per output, the weight
-    rb = int(p[E.H_RULES])
+    rb = int(p[E.H.rules])
     assert list(p[rb : rb + 18]) == [
         *(0.0, 0.0, -1.0, 0.0, 0.0, 1.0),  # a L, b N -> u N, v S
         *(1.0, -1.0, 3.0, 2.0, -1.0, 0.9),  # a H, c Z -> u P, weight 0.9
@@ -194,7 +199,7 @@ def test_each_output_gets_the_largest_crossing_count_it_needs():
     rules = (Rule({"x": "A"}, {"y": "T"}), Rule({"x": "A"}, {"y": "U"}), Rule({"x": "A"}, {"y": "V"}))
     fs = FuzzySystem((x,), (wavy,), rules)
     p = fs.pack()
-    assert p[int(p[E.N_HEADER + 1]) + E.O_CAP] == 1 + 2 + 1
+    assert p[int(p[E.N_HEADER + 1]) + E.O.cap] == 1 + 2 + 1
     a = ctrl.Antecedent(np.array([0.0, 1.0]), "x")
     a["A"] = fuzz.trimf(a.universe, [0.0, 1.0, 1.0])
     y = ctrl.Consequent(np.linspace(0.0, 1.0, 41), "y", defuzzify_method="centroid")

@@ -133,8 +133,8 @@ def _run(ctrl_, r, y, out=0, ny=1, nu=1):
         ctrl_.step(s, ctrl_.params, fr, u)
         assert np.all(u[1:] == 0.0)  # one loop: the other inputs get 0
         got.append(u[0])
-        flc.append(s[H.S_FLC])
-        mus.append(s[H.S_MU])
+        flc.append(s[H.S.flc])
+        mus.append(s[H.S.mu])
     return np.array(got), np.array(flc), np.array(mus)
 
 
@@ -298,15 +298,15 @@ def test_the_state_starts_from_rest_and_is_traced_by_name():
     fr[F_R, 0], fr[F_Y, 0] = 0.5, 0.1
     u = np.zeros(1)
     c.step(s, c.params, fr, u)
-    assert s[H.S_ON] == 1.0 and s[H.S_EP] == pytest.approx(0.4, rel=1e-15)
+    assert s[H.S.on] == 1.0 and s[H.S.ep] == pytest.approx(0.4, rel=1e-15)
     mu = G2(np.array([0.1]), np.array([1.0]))[0]  # e = 0.4, De = 0.4: De / 0.01 clipped to 1
-    assert s[H.S_MU] == pytest.approx(mu, abs=1e-10)
-    assert s[H.S_EPP] == pytest.approx(0.4 + mu, rel=1e-12) and s[H.S_DEP] == pytest.approx(0.4 + mu, rel=1e-12)
-    assert s[H.S_UP] == u[0] == pytest.approx(5.6 * (0.4 + mu) + 0.02 * (0.4 + mu), rel=1e-12)
+    assert s[H.S.mu] == pytest.approx(mu, abs=1e-10)
+    assert s[H.S.epp] == pytest.approx(0.4 + mu, rel=1e-12) and s[H.S.dep] == pytest.approx(0.4 + mu, rel=1e-12)
+    assert s[H.S.up] == u[0] == pytest.approx(5.6 * (0.4 + mu) + 0.02 * (0.4 + mu), rel=1e-12)
     p8 = H.hybrid_fuzzy_pid(H.HybridFuzzyPIDParams(), 0.005, _plant(), "pid-eq8")
     s = p8.state0.copy()
     p8.step(s, p8.params, fr, u)
-    assert s[H.S_SUM] == pytest.approx(0.4, rel=1e-15) and s[H.S_ON] == 1.0
+    assert s[H.S.sum] == pytest.approx(0.4, rel=1e-15) and s[H.S.on] == 1.0
 
 
 def test_info_names_the_settings():

@@ -79,7 +79,7 @@ def test_periods_follow_the_docstrings_algorithm(pairing, sigmoid, t_acc, lag, u
     got, deform = np.zeros(n), np.zeros(n)
     for k in range(n):
         got[k] = ctc_rfpt_step(s, p, ys[k], vs[k], *rs[k])
-        deform[k] = s[4]  # RS_DEF
+        deform[k] = s[4]  # RS.deform
     want, want_def = _reference(ys, vs, rs, params, ulim)
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-15)
     np.testing.assert_allclose(deform, want_def, rtol=1e-9, atol=1e-9 * np.max(np.abs(want_def)))

@@ -22,7 +22,7 @@ C = (0.011, 2.1e-4, -3.0e-6, 4.0e-8, 5.0e-10)  # a static curve with every coeff
 
 def _p(theta=0.03, d=6.0e-7, gain=1.7):
     p = smc_params(SMCParams(lam=LAM, k=K, w=W), TABLE2, TS)
-    p[3], p[4], p[5] = theta, d, gain  # M_THETA, M_D, M_GAIN: values that all differ
+    p[3], p[4], p[5] = theta, d, gain  # M.theta, M.d, M.gain: values that all differ
     p[7:12] = C
     return p
 

@@ -41,7 +41,7 @@ def test_defaults_are_the_printed_values():
     assert p.hidden == N_HIDDEN
     assert p.bias is False  # three inputs
     ctrl = NN.nnpid(p, 1e-3, srm_plant())
-    assert ctrl.params[NN.P_ETA] == ETA and ctrl.params[NN.P_ALPHA] == ALPHA
+    assert ctrl.params[NN.P.eta] == ETA and ctrl.params[NN.P.alpha] == ALPHA
     assert ctrl.info["shape"] == f"{N_IN}-{N_HIDDEN}-3"
 
 

@@ -6,7 +6,7 @@ from scipy.optimize import brentq
 
 from looplab.plants.birotor.beyond import CTCRFPT, simulate_with
 from looplab.plants.birotor.model import TABLE2
-from looplab.plants.birotor.rfpt import RS_DEF, RFPTParams, rfpt_map
+from looplab.plants.birotor.rfpt import RS, RFPTParams, rfpt_map
 from looplab.plants.birotor.setup import BirotorScenario, simulate
 
 
@@ -75,7 +75,7 @@ def test_bad_parameters(field, value):
 
 
 def test_state_layout_and_backends_bit_identical():
-    assert RS_DEF == 4
+    assert RS.deform == 4
     s = BirotorScenario(duration=20.0)
     a = simulate_with(s, CTCRFPT(), seed=5, backend="python", record=False)
     b = simulate_with(s, CTCRFPT(), seed=5, backend="numba", record=False)

@@ -47,6 +47,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..core.params import param, validate
 from ..engine.frame import F_R, F_RD, F_V, F_Y
 from ..engine.integrators import lu_apply, lu_factor
@@ -54,9 +55,10 @@ from ..engine.lti_mimo import lti_matrices, lti_mimo_deriv
 from ..engine.system import SystemController
 from ..registry import ControllerModel, register_controller
 
-# params: head, then m x m matrices (row major) and diagonals
-P_M, P_TS, P_LOOP, P_TF = range(4)
-N_HEAD = 4
+#: the packed parameters' head: m, the period, the algebraic loop's treatment (an index of
+#: ``LOOPS``) and the rate lag; then the m x m matrices (row major) and diagonals of :func:`_offsets`
+P = layout("AdaptivePIDHead", "m Ts loop Tf")
+N_HEAD = len(P)
 LOOPS = ("delay", "solve")
 CASES = ("A", "B")
 GAINS = ("K_P1", "K_D1", "K_P2", "K_D2")
@@ -121,10 +123,10 @@ def _gain_update(s, og, p, oG, m, sv, v, ts):
 @kernel
 def adaptive_pid_step(s, p, frame, u):
     """One period of Eq. 5 with the laws (19a-d) (layout: :func:`_offsets`)."""
-    m = int(p[P_M])
-    ts = p[P_TS]
-    solve = p[P_LOOP] == 1.0
-    tf = p[P_TF]
+    m = int(p[P.m])
+    ts = p[P.Ts]
+    solve = p[P.loop] == 1.0
+    tf = p[P.Tf]
     mm = m * m
     oH1 = N_HEAD
     oH2 = oH1 + m
@@ -322,7 +324,7 @@ def adaptive_pid(
         CB = np.zeros((m, m))
     o = _offsets(m)
     p = np.zeros(o["np"])
-    p[P_M], p[P_TS], p[P_LOOP], p[P_TF] = m, Ts, float(LOOPS.index(params.loop)), params.Tf
+    p[:N_HEAD] = pack(P, params, m=m, Ts=Ts)  # loop (its index in LOOPS) and Tf: the record's fields
     lo = np.full(m, -np.inf) if u_min is None else np.asarray(u_min, dtype=float).ravel()
     hi = np.full(m, np.inf) if u_max is None else np.asarray(u_max, dtype=float).ravel()
     if lo.size != m or hi.size != m or not (lo < hi).all():

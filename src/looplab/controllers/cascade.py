@@ -19,25 +19,27 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..core.kernel import bound, kernel
+from ..core.layout import layout, pack
 from ..engine.frame import F_R, F_RD, F_RDD, N_FRAME
 from ..engine.system import SystemController
 
-# params head: ratio, outer state/param sizes, inner state/param sizes, outer commands, outputs
-H_N, H_NSO, H_NPO, H_NSI, H_NPI, H_NUO, H_NY = range(7)
-N_HEAD = 7
+#: the packed parameters' head: the period ratio, the outer state and parameter sizes, the
+#: inner state and parameter sizes, the outer commands, the plant's outputs
+H = layout("CascadeHead", "n nso npo nsi npi nuo ny")
+N_HEAD = len(H)
 
 
 @kernel
 def cascade_step(outer, inner, s, p, frame, u):
     """One inner period (layout: ``p = [head, feed map, outer params, inner params]``,
     ``s = [call count, outer state, inner state, outer commands, inner frame]``)."""
-    n = int(p[H_N])
-    nso = int(p[H_NSO])
-    npo = int(p[H_NPO])
-    nsi = int(p[H_NSI])
-    npi = int(p[H_NPI])
-    nuo = int(p[H_NUO])
-    ny = int(p[H_NY])
+    n = int(p[H.n])
+    nso = int(p[H.nso])
+    npo = int(p[H.npo])
+    nsi = int(p[H.nsi])
+    npi = int(p[H.npi])
+    nuo = int(p[H.nuo])
+    ny = int(p[H.ny])
     fm = N_HEAD
     po = p[fm + nuo : fm + nuo + npo]
     pi = p[fm + nuo + npo : fm + nuo + npo + npi]
@@ -73,7 +75,16 @@ def cascade(
     for f in feeds:
         if not 0 <= f < ny:
             raise ValueError(f"cascade: feeds={feeds!r}: output index {f} is not one of 0..{ny - 1}")
-    head = [round(q), len(outer.state0), len(outer.params), len(inner.state0), len(inner.params), len(feeds), ny]
+    head = pack(
+        H,
+        n=round(q),
+        nso=len(outer.state0),
+        npo=len(outer.params),
+        nsi=len(inner.state0),
+        npi=len(inner.params),
+        nuo=len(feeds),
+        ny=ny,
+    )
     p = np.concatenate([head, feeds, outer.params, inner.params])
     s = np.concatenate([[0.0], outer.state0, inner.state0, np.zeros(len(feeds)), np.zeros(N_FRAME * ny)])
     step = bound(cascade_step, "python", outer=outer.step, inner=inner.step)

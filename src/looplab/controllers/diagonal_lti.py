@@ -25,34 +25,39 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
 
-# params: [nloop, nu, then per loop: out, in, a11, a12, a21, a22, b1, b2, c1, c2, d]
-N_HEAD = 2
-N_LOOP = 11
+#: the packed parameters' head: the number of loops, of plant inputs
+H = layout("DiagLTIHead", "nloop nu")
+N_HEAD = len(H)
+#: then per loop (at ``N_HEAD + N_LOOP i``): its output and input, the discrete state space
+#: ``A`` (row major), ``B``, ``C``, ``D`` of :func:`loop_ss`
+L = layout("DiagLTIVector", "out inp a11 a12 a21 a22 b1 b2 c1 c2 d")
+N_LOOP = len(L)
 # state: two per loop
 
 
 @kernel
 def diag_lti_step(s, p, frame, u):
-    """One period of every loop (layout: module constants)."""
-    nloop = int(p[0])
-    nu = int(p[1])
+    """One period of every loop (layout: :data:`H`, :data:`L`)."""
+    nloop = int(p[H.nloop])
+    nu = int(p[H.nu])
     for j in range(nu):
         u[j] = 0.0
     for i in range(nloop):
         b = N_HEAD + N_LOOP * i
-        o = int(p[b])
-        j = int(p[b + 1])
+        o = int(p[b + L.out])
+        j = int(p[b + L.inp])
         e = frame[F_R, o] - frame[F_Y, o]
         x1 = s[2 * i]
         x2 = s[2 * i + 1]
-        u[j] += p[b + 8] * x1 + p[b + 9] * x2 + p[b + 10] * e
-        s[2 * i] = p[b + 2] * x1 + p[b + 3] * x2 + p[b + 6] * e
-        s[2 * i + 1] = p[b + 4] * x1 + p[b + 5] * x2 + p[b + 7] * e
+        u[j] += p[b + L.c1] * x1 + p[b + L.c2] * x2 + p[b + L.d] * e
+        s[2 * i] = p[b + L.a11] * x1 + p[b + L.a12] * x2 + p[b + L.b1] * e
+        s[2 * i + 1] = p[b + L.a21] * x1 + p[b + L.a22] * x2 + p[b + L.b2] * e
 
 
 def loop_ss(kp: float, ki: float, kd: float, tf: float, Ts: float) -> tuple:
@@ -106,11 +111,26 @@ def diagonal_lti(kp, ki, kd, tf, Ts: float, nu: int, pairing=None, name: str = "
         )
     if n > nu:
         raise ValueError(f"kp: {n} loops for {nu} inputs (loop i drives input i)")
-    p = [n, nu]
+    p = [pack(H, nloop=n, nu=nu)]
     for i in range(n):
         A, B, Cc, D = loop_ss(kp[i], ki[i], kd[i], tfs[i], Ts)
-        p += [pairing[i], i, A[0, 0], A[0, 1], A[1, 0], A[1, 1], B[0], B[1], Cc[0], Cc[1], D]
-    return SystemController(diag_lti_step, np.array(p, dtype=float), np.zeros(2 * n), Ts, name=name)
+        p.append(
+            pack(
+                L,
+                out=pairing[i],
+                inp=i,
+                a11=A[0, 0],
+                a12=A[0, 1],
+                a21=A[1, 0],
+                a22=A[1, 1],
+                b1=B[0],
+                b2=B[1],
+                c1=Cc[0],
+                c2=Cc[1],
+                d=D,
+            )
+        )
+    return SystemController(diag_lti_step, np.concatenate(p), np.zeros(2 * n), Ts, name=name)
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ and a ratio is clipped to +-``delta_max``. With learning off (``learning=False``
 0) the structure is the conventional PID of the chapter's comparison, K f(PID) + B_h.
 
 The command is clipped to the plant's limits here, so that ``du`` is the change applied.
-The weights live in the controller state (``S_K`` ... ``S_BH``): a run's last gains are there.
+The weights live in the controller state (``S.k`` ... ``S.bh``): a run's last gains are there.
 """
 
 from __future__ import annotations
@@ -39,37 +39,30 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
 
-(
-    P_TS,
-    P_ACT,
-    P_INTEG,
-    P_KDLAW,
-    P_JAC,
-    P_PAIR,
-    P_DUEPS,
-    P_DMAX,
-    P_D0,
-    P_UMIN,
-    P_UMAX,
-    P_OUT,
-    P_NU,
-    P_U0,
-    P_ETA,
-) = range(15)
-N_P = P_ETA + 6  # then the six rates: K, K_p, K_i, K_d, B_i, B_h
+#: the packed parameters: the period, the choices (activation, integral, K_d's law, dy/du, its
+#: pairing: each the index of its word), the guard, the command's limits, the loop (output,
+#: inputs), the operating point, then the six rates of :data:`WEIGHTS`
+P = layout(
+    "DNNPIDVector",
+    "Ts activation integral kd_law jacobian pairing du_eps delta_max delta0 u_min u_max output nu u0"
+    " eta_k eta_kp eta_ki eta_kd eta_bi eta_bh",
+)
+N_P = len(P)
 ACT_HYP, ACT_SIG = 0, 1
 INTEG_SUM, INTEG_PRINTED = 0, 1
 KD_CORRECTED, KD_PRINTED = 0, 1
 JAC_RATIO, JAC_SIGN, JAC_ONE = 0, 1, 2
 PAIR_CAUSAL, PAIR_PRINTED = 0, 1
-# state: periods seen, e_i, e_p(k-1), y(k-1), u(k-1), u(k-2), the held dy/du, x, O, then the weights
-S_N, S_EI, S_E1, S_Y1, S_U1, S_U2, S_DELTA, S_X, S_O, S_K, S_KP, S_KI, S_KD, S_BI, S_BH = range(15)
-N_S = 15
+#: the state: periods seen, e_i, e_p(k-1), y(k-1), u(k-1), u(k-2), the held dy/du, x, O, then
+#: the weights in :data:`WEIGHTS`' order
+S = layout("DNNPIDState", "n ei e1 y1 u1 u2 delta x o k kp ki kd bi bh")
+N_S = len(S)
 #: the weights' order in the state, the rates and the gradients
 WEIGHTS = ("K", "Kp", "Ki", "Kd", "Bi", "Bh")
 ACTIVATIONS = {"hyp": ACT_HYP, "sig": ACT_SIG}
@@ -127,64 +120,64 @@ def dnn_pid_gradients(k, kp, ki, kd, bi, bh, ep, ei, ed, delta, kind, kd_law):
 @kernel
 def dnn_pid_step(s, p, frame, u):
     """One period of the DNN-PID (module docstring)."""
-    ts = p[P_TS]
-    nu = int(p[P_NU])
-    o = int(p[P_OUT])
+    ts = p[P.Ts]
+    nu = int(p[P.nu])
+    o = int(p[P.output])
     for j in range(nu):
         u[j] = 0.0
     y = frame[F_Y, o]
     ep = frame[F_R, o] - y
-    n = s[S_N]
+    n = s[S.n]
     if n == 0.0:
-        s[S_Y1] = y
-        s[S_E1] = ep
-    if int(p[P_INTEG]) == INTEG_PRINTED:
+        s[S.y1] = y
+        s[S.e1] = ep
+    if int(p[P.integral]) == INTEG_PRINTED:
         ei = ep * ts
     else:
-        ei = s[S_EI] + ep * ts
-    s[S_EI] = ei
-    ed = (ep - s[S_E1]) / ts
-    kind = int(p[P_ACT])
-    x = s[S_KP] * ep + s[S_KI] * ei + s[S_KD] * ed + s[S_BI]
+        ei = s[S.ei] + ep * ts
+    s[S.ei] = ei
+    ed = (ep - s[S.e1]) / ts
+    kind = int(p[P.activation])
+    x = s[S.kp] * ep + s[S.ki] * ei + s[S.kd] * ed + s[S.bi]
     f, _ = activation(x, kind)
-    un = p[P_U0] + s[S_K] * f + s[S_BH]
-    un = min(max(un, p[P_UMIN]), p[P_UMAX])
+    un = p[P.u0] + s[S.k] * f + s[S.bh]
+    un = min(max(un, p[P.u_min]), p[P.u_max])
     # dy/du (Eq. 10) with the guard
-    if int(p[P_PAIR]) == PAIR_PRINTED:
-        du = un - s[S_U1]
+    if int(p[P.pairing]) == PAIR_PRINTED:
+        du = un - s[S.u1]
         valid = n >= 1.0
     else:
-        du = s[S_U1] - s[S_U2]
+        du = s[S.u1] - s[S.u2]
         valid = n >= 2.0
-    delta = s[S_DELTA]
-    mode = int(p[P_JAC])
+    delta = s[S.delta]
+    mode = int(p[P.jacobian])
     if mode == JAC_ONE:
         delta = 1.0
-    elif valid and abs(du) >= p[P_DUEPS]:
-        dy = y - s[S_Y1]
+    elif valid and abs(du) >= p[P.du_eps]:
+        dy = y - s[S.y1]
         if mode == JAC_SIGN:
             q = dy * du
             delta = 1.0 if q > 0.0 else (-1.0 if q < 0.0 else 0.0)
         else:
-            dmax = p[P_DMAX]
+            dmax = p[P.delta_max]
             delta = min(max(dy / du, -dmax), dmax)
     g0, g1, g2, g3, g4, g5, x, f = dnn_pid_gradients(
-        s[S_K], s[S_KP], s[S_KI], s[S_KD], s[S_BI], s[S_BH], ep, ei, ed, delta, kind, int(p[P_KDLAW])
+        s[S.k], s[S.kp], s[S.ki], s[S.kd], s[S.bi], s[S.bh], ep, ei, ed, delta, kind, int(p[P.kd_law])
     )
-    s[S_K] -= p[P_ETA] * g0
-    s[S_KP] -= p[P_ETA + 1] * g1
-    s[S_KI] -= p[P_ETA + 2] * g2
-    s[S_KD] -= p[P_ETA + 3] * g3
-    s[S_BI] -= p[P_ETA + 4] * g4
-    s[S_BH] -= p[P_ETA + 5] * g5
-    s[S_X] = x
-    s[S_O] = f
-    s[S_DELTA] = delta
-    s[S_E1] = ep
-    s[S_Y1] = y
-    s[S_U2] = s[S_U1]
-    s[S_U1] = un
-    s[S_N] = n + 1.0
+    s[S.k] -= p[P.eta_k] * g0
+    s[S.kp] -= p[P.eta_kp] * g1
+    s[S.ki] -= p[P.eta_ki] * g2
+    s[S.kd] -= p[P.eta_kd] * g3
+    s[S.bi] -= p[P.eta_bi] * g4
+    s[S.bh] -= p[P.eta_bh] * g5
+    s[S.x] = x
+    s[S.o] = f
+    s[S.delta] = delta
+    s[S.e1] = ep
+    s[S.y1] = y
+    s[S.u2] = s[S.u1]
+    s[S.u1] = un
+    s[S.n] = n + 1.0
     u[0] = un
 
 
@@ -272,22 +265,26 @@ def dnn_pid(params: DNNPIDParams, Ts: float, plant: SystemPlant, name: str = "dn
         raise ValueError(f"Ts={Ts!r}: must be > 0 s")
     if not 0 <= params.output < len(plant.outputs):
         raise ValueError(f"output={params.output!r}: allowed 0..{len(plant.outputs) - 1} ({', '.join(plant.outputs)})")
-    p = np.zeros(N_P)
-    p[P_TS] = Ts
-    p[P_ACT] = ACTIVATIONS[params.activation]
-    p[P_INTEG] = INTEGRALS[params.integral]
-    p[P_KDLAW] = KD_LAWS[params.kd_law]
-    p[P_JAC] = JACOBIANS[params.jacobian]
-    p[P_PAIR] = PAIRINGS[params.pairing]
-    p[P_DUEPS], p[P_DMAX], p[P_D0] = params.du_eps, params.delta_max, params.delta0
-    p[P_UMIN] = max(plant.u_min[0], -1e300) if plant.u_min else -1e300
-    p[P_UMAX] = min(plant.u_max[0], 1e300) if plant.u_max else 1e300
-    p[P_OUT], p[P_NU], p[P_U0] = params.output, len(plant.inputs), params.u0
-    p[P_ETA : P_ETA + 6] = params.rates()
+    rates = dict(zip(("eta_k", "eta_kp", "eta_ki", "eta_kd", "eta_bi", "eta_bh"), params.rates(), strict=True))
+    # du_eps, delta_max, delta0, u0 and output from the record; a word as its kernel constant
+    p = pack(
+        P,
+        params,
+        Ts=Ts,
+        activation=ACTIVATIONS[params.activation],
+        integral=INTEGRALS[params.integral],
+        kd_law=KD_LAWS[params.kd_law],
+        jacobian=JACOBIANS[params.jacobian],
+        pairing=PAIRINGS[params.pairing],
+        u_min=max(plant.u_min[0], -1e300) if plant.u_min else -1e300,
+        u_max=min(plant.u_max[0], 1e300) if plant.u_max else 1e300,
+        nu=len(plant.inputs),
+        **rates,
+    )
     s0 = np.zeros(N_S)
-    s0[S_K : S_K + 6] = params.initial_weights()
-    s0[S_DELTA] = params.delta0
-    s0[S_U1] = s0[S_U2] = params.u0
+    s0[S.k : S.k + 6] = params.initial_weights()
+    s0[S.delta] = params.delta0
+    s0[S.u1] = s0[S.u2] = params.u0
     info = {
         "loop": f"{plant.outputs[params.output]} -> {plant.inputs[0]}",
         "activation": params.activation,

@@ -15,7 +15,7 @@ error pushes (conditional integration). With ``fuzzy = False`` the same kernel i
 chapter's conventional PID (C-PID, Eq. 3) with the gains ``K_0``: the two differ in the
 FLC alone.
 
-The gains of the last period are kept in the state (``S_KP``, ``S_KI``, ``S_KD``), so a
+The gains of the last period are kept in the state (``S.kp``, ``S.ki``, ``S.kd``), so a
 replay of a recorded run gives Fig. 17's gain traces.
 """
 
@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
@@ -36,13 +37,15 @@ from .fuzzy.engine import fuzzy_eval
 from .fuzzy.system import FuzzySystem, evenly_spaced, table_rules
 from .fuzzy.tables import LABELS7, LIU_DKD, LIU_DKI, LIU_DKP, TABLE1_DKP, ZERO
 
-# params
-(P_TS, P_KP0, P_KI0, P_KD0, P_TF, P_UMIN, P_UMAX, P_MODE, P_KICK, P_FUZZY, P_OUT, P_NU) = range(12)
-N_P = 12  # the fuzzy block follows
+#: the packed parameters: the period, the initial gains K_0, the derivative filter, the command
+#: limits, the integral's form, the two switches, the loop's output and the number of inputs;
+#: the FLC's block (controllers.fuzzy) follows
+P = layout("FPIDVector", "Ts kp0 ki0 kd0 Tf u_min u_max integral kick fuzzy output nu")
+N_P = len(P)
 MODE_INTEGRATED_GAIN, MODE_GAIN_TIMES_INTEGRAL = 0, 1
-# state: integral, derivative, previous error, started, the three gains, then the FLC's work
-S_I, S_D, S_EP, S_ON, S_KP, S_KI, S_KD = range(7)
-N_S = 7
+#: the state: integral, derivative, previous error, started, the three gains; the FLC's work follows
+S = layout("FPIDState", "i d ep on kp ki kd")
+N_S = len(S)
 
 #: rule-table readings: (Delta-Kp, Delta-Ki, Delta-Kd)
 TABLES = {
@@ -55,48 +58,48 @@ INTEGRAL = {"integrated-gain": MODE_INTEGRATED_GAIN, "gain-times-integral": MODE
 
 @kernel
 def fpid_step(s, p, frame, u):
-    """One period of the FPID (module docstring); ``p[P_FUZZY] == 0``: the C-PID."""
-    ts = p[P_TS]
-    nu = int(p[P_NU])
-    o = int(p[P_OUT])
+    """One period of the FPID (module docstring); ``p[P.fuzzy] == 0``: the C-PID."""
+    ts = p[P.Ts]
+    nu = int(p[P.nu])
+    o = int(p[P.output])
     for j in range(nu):
         u[j] = 0.0
     e = frame[F_R, o] - frame[F_Y, o]
-    if s[S_ON] == 0.0:
-        s[S_EP] = 0.0 if p[P_KICK] != 0.0 else e
-        s[S_ON] = 1.0
-    tf = p[P_TF]
-    d = (tf * s[S_D] + (e - s[S_EP])) / (tf + ts)
-    s[S_D] = d
-    s[S_EP] = e
-    kp = p[P_KP0]
-    ki = p[P_KI0]
-    kd = p[P_KD0]
-    if p[P_FUZZY] != 0.0:
+    if s[S.on] == 0.0:
+        s[S.ep] = 0.0 if p[P.kick] != 0.0 else e
+        s[S.on] = 1.0
+    tf = p[P.Tf]
+    d = (tf * s[S.d] + (e - s[S.ep])) / (tf + ts)
+    s[S.d] = d
+    s[S.ep] = e
+    kp = p[P.kp0]
+    ki = p[P.ki0]
+    kd = p[P.kd0]
+    if p[P.fuzzy] != 0.0:
         s[N_S] = e
         s[N_S + 1] = d
         fuzzy_eval(p, N_P, s, N_S)
         kp += s[N_S + 2]
         ki += s[N_S + 3]
         kd += s[N_S + 4]
-    s[S_KP] = kp
-    s[S_KI] = ki
-    s[S_KD] = kd
-    gti = int(p[P_MODE]) == MODE_GAIN_TIMES_INTEGRAL
-    i_old = s[S_I]
+    s[S.kp] = kp
+    s[S.ki] = ki
+    s[S.kd] = kd
+    gti = int(p[P.integral]) == MODE_GAIN_TIMES_INTEGRAL
+    i_old = s[S.i]
     if gti:
         i_new = i_old + ts * e
         v = kp * e + ki * i_new + kd * d
     else:
         i_new = i_old + ki * ts * e
         v = kp * e + i_new + kd * d
-    lo = p[P_UMIN]
-    hi = p[P_UMAX]
+    lo = p[P.u_min]
+    hi = p[P.u_max]
     push = ki * e
     if (v > hi and push > 0.0) or (v < lo and push < 0.0):
         i_new = i_old  # conditional integration
         v = kp * e + (ki * i_new if gti else i_new) + kd * d
-    s[S_I] = i_new
+    s[S.i] = i_new
     u[0] = min(max(v, lo), hi)
 
 
@@ -175,21 +178,20 @@ def fpid(params: FPIDParams, Ts: float, plant: SystemPlant, name: str = "fpid") 
         raise ValueError(f"Ts={Ts!r}: must be > 0 s")
     if not 0 <= params.output < len(plant.outputs):
         raise ValueError(f"output={params.output!r}: allowed 0..{len(plant.outputs) - 1} ({', '.join(plant.outputs)})")
-    head = np.zeros(N_P)
-    head[P_TS] = Ts
-    head[P_KP0], head[P_KI0], head[P_KD0] = params.kp0, params.ki0, params.kd0
-    head[P_TF] = params.Tf
-    head[P_UMIN] = max(plant.u_min[0], -1e300)
-    head[P_UMAX] = min(plant.u_max[0], 1e300)
-    head[P_MODE] = INTEGRAL[params.integral]
-    head[P_KICK] = 1.0 if params.kick else 0.0
-    head[P_FUZZY] = 1.0 if params.fuzzy else 0.0
-    head[P_OUT] = params.output
-    head[P_NU] = len(plant.inputs)
+    # kp0, ki0, kd0, Tf, kick, fuzzy and output are the record's fields by name
+    head = pack(
+        P,
+        params,
+        Ts=Ts,
+        u_min=max(plant.u_min[0], -1e300),
+        u_max=min(plant.u_max[0], 1e300),
+        integral=INTEGRAL[params.integral],
+        nu=len(plant.inputs),
+    )
     block = params.flc().pack()
     p = np.concatenate([head, block])
-    s0 = np.zeros(N_S + int(block[FE.H_WORK]))
-    s0[S_KP], s0[S_KI], s0[S_KD] = params.kp0, params.ki0, params.kd0
+    s0 = np.zeros(N_S + int(block[FE.H.work]))
+    s0[S.kp], s0[S.ki], s0[S.kd] = params.kp0, params.ki0, params.kd0
     info = {
         "loop": f"{plant.outputs[params.output]} -> {plant.inputs[0]}",
         "kp0": params.kp0,

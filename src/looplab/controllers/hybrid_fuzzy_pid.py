@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
@@ -45,68 +46,70 @@ from .hybrid_fuzzy_pid_tables import EMPTY_READINGS, LABELS5, LABELS7, TABLE1, t
 
 FORM_POSITIONAL, FORM_INCREMENTAL, FORM_HYBRID = 0, 1, 2
 FORMS = {"pid-eq8": FORM_POSITIONAL, "precomp-pid": FORM_INCREMENTAL, "hybrid-fuzzy-pid": FORM_HYBRID}
-# params
-(P_FORM, P_KP, P_KI, P_KD, P_K1, P_E0, P_PRE, P_FF, P_BUMP, P_UMIN, P_UMAX, P_OUT, P_NU, P_GB, P_FB, P_WF, P_SWE) = (
-    range(17)
-)
-N_P = 17
-# state: started, e(k-1), e'(k-1), De'(k-1), the sum of e, the PID's u(k-1), mu, branch (1: FLC)
-S_ON, S_EP, S_EPP, S_DEP, S_SUM, S_UP, S_MU, S_FLC = range(8)
-N_S = 8
+#: the packed parameters: the form (``FORM_*``), the gains, the switch threshold, four switches
+#: (pre-compensator on, feed-forward on, bumpless, the switch reads e), the command's limits,
+#: the loop's output and the number of plant inputs, and where the pre-compensator's block,
+#: the FLC's block (in ``p``) and the FLC's work (in the state) start; the two blocks follow
+P = layout("HybridFuzzyPIDVector", "form kp ki kd k1 e0 pre ff bump u_min u_max output nu gb fb wf swe")
+N_P = len(P)
+#: the state: started, e(k-1), e'(k-1), De'(k-1), the sum of e, the PID's u(k-1), mu, branch
+#: (1: FLC); the two fuzzy systems' work buffers follow
+S = layout("HybridFuzzyPIDState", "on ep epp dep sum up mu flc")
+N_S = len(S)
 
 
 @kernel
 def hfpid_step(s, p, frame, u):
     """One period (module docstring)."""
-    nu = int(p[P_NU])
-    o = int(p[P_OUT])
+    nu = int(p[P.nu])
+    o = int(p[P.output])
     for j in range(nu):
         u[j] = 0.0
     r = frame[F_R, o]
     e = r - frame[F_Y, o]
-    if s[S_ON] == 0.0:
-        s[S_ON] = 1.0  # from rest: e(-1) = e'(-1) = De'(-1) = 0, u(-1) = 0
-    de = e - s[S_EP]
-    s[S_EP] = e
-    lo = p[P_UMIN]
-    hi = p[P_UMAX]
-    form = int(p[P_FORM])
+    if s[S.on] == 0.0:
+        s[S.on] = 1.0  # from rest: e(-1) = e'(-1) = De'(-1) = 0, u(-1) = 0
+    de = e - s[S.ep]
+    s[S.ep] = e
+    lo = p[P.u_min]
+    hi = p[P.u_max]
+    form = int(p[P.form])
     if form == FORM_POSITIONAL:
-        s[S_SUM] += e
-        v = p[P_KP] * e + p[P_KI] * s[S_SUM] + p[P_KD] * de
+        s[S.sum] += e
+        v = p[P.kp] * e + p[P.ki] * s[S.sum] + p[P.kd] * de
         u[0] = min(max(v, lo), hi)
         return
     mu = 0.0
-    if p[P_PRE] != 0.0:
-        g = int(p[P_GB])
+    if p[P.pre] != 0.0:
+        g = int(p[P.gb])
         s[N_S] = e
         s[N_S + 1] = de
         fuzzy_eval(p, g, s, N_S)
         mu = s[N_S + 2]
-    s[S_MU] = mu
+    s[S.mu] = mu
     ep = e + mu
-    dep = ep - s[S_EPP]
-    ddep = dep - s[S_DEP]
-    s[S_EPP] = ep
-    s[S_DEP] = dep
-    big = abs(e) if p[P_SWE] != 0.0 else abs(ep)
-    if form == FORM_HYBRID and big > p[P_E0]:
-        f = int(p[P_FB])
-        wf = int(p[P_WF])
+    dep = ep - s[S.epp]
+    ddep = dep - s[S.dep]
+    s[S.epp] = ep
+    s[S.dep] = dep
+    big = abs(e) if p[P.swe] != 0.0 else abs(ep)
+    if form == FORM_HYBRID and big > p[P.e0]:
+        f = int(p[P.fb])
+        wf = int(p[P.wf])
         s[wf] = ep
         s[wf + 1] = dep
         fuzzy_eval(p, f, s, wf)
-        v = p[P_FF] * p[P_K1] * (r + mu) + s[wf + 2]
+        v = p[P.ff] * p[P.k1] * (r + mu) + s[wf + 2]
         v = min(max(v, lo), hi)
-        s[S_FLC] = 1.0
-        if p[P_BUMP] != 0.0:
-            s[S_UP] = v
+        s[S.flc] = 1.0
+        if p[P.bump] != 0.0:
+            s[S.up] = v
         u[0] = v
         return
-    s[S_FLC] = 0.0
-    v = s[S_UP] + p[P_KP] * dep + p[P_KI] * ep + p[P_KD] * ddep
+    s[S.flc] = 0.0
+    v = s[S.up] + p[P.kp] * dep + p[P.ki] * ep + p[P.kd] * ddep
     v = min(max(v, lo), hi)
-    s[S_UP] = v
+    s[S.up] = v
     u[0] = v
 
 
@@ -198,25 +201,32 @@ def hybrid_fuzzy_pid(
         raise ValueError(f"Ts={Ts!r}: must be > 0 s")
     if not 0 <= params.output < len(plant.outputs):
         raise ValueError(f"output={params.output!r}: allowed 0..{len(plant.outputs) - 1} ({', '.join(plant.outputs)})")
-    head = np.zeros(N_P)
-    head[P_FORM] = FORMS[form]
-    head[P_KP], head[P_KI], head[P_KD], head[P_K1], head[P_E0] = params.kp, params.ki, params.kd, params.k1, params.e0
-    head[P_PRE] = 1.0 if (params.precompensate and form != "pid-eq8") else 0.0
-    head[P_FF] = 1.0 if params.feedforward == "reference" else 0.0
-    head[P_BUMP] = 1.0 if params.switch == "bumpless" else 0.0
-    head[P_SWE] = 1.0 if params.switch_on == "e" else 0.0
-    head[P_UMIN] = max(plant.u_min[0], -1e300)
-    head[P_UMAX] = min(plant.u_max[0], 1e300)
-    head[P_OUT] = params.output
-    head[P_NU] = len(plant.inputs)
     g = params.precompensator().pack()
     f = params.flc().pack()
-    head[P_GB] = N_P
-    head[P_FB] = N_P + g.size
-    wg = int(g[FE.H_WORK])
-    head[P_WF] = N_S + wg
-    p = np.concatenate([head, g, f])
-    s0 = np.zeros(N_S + wg + int(f[FE.H_WORK]))
+    wg = int(g[FE.H.work])
+    pre = bool(params.precompensate) and form != "pid-eq8"
+    p = np.concatenate(
+        [
+            pack(
+                P,
+                params,
+                form=FORMS[form],
+                pre=pre,
+                ff=params.feedforward == "reference",
+                bump=params.switch == "bumpless",
+                swe=params.switch_on == "e",
+                u_min=max(plant.u_min[0], -1e300),
+                u_max=min(plant.u_max[0], 1e300),
+                nu=len(plant.inputs),
+                gb=N_P,
+                fb=N_P + g.size,
+                wf=N_S + wg,
+            ),
+            g,
+            f,
+        ]
+    )
+    s0 = np.zeros(N_S + wg + int(f[FE.H.work]))
     info = {
         "loop": f"{plant.outputs[params.output]} -> {plant.inputs[0]}",
         "form": form,
@@ -225,7 +235,7 @@ def hybrid_fuzzy_pid(
         "kd": params.kd,
         "k1": params.k1,
         "e0": params.e0,
-        "precompensate": bool(head[P_PRE]),
+        "precompensate": pre,
         "feedforward": params.feedforward,
         "switch": params.switch,
         "empty": params.empty,

@@ -23,6 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
+
+#: the head of :func:`dss_step`'s parameters: the state's length n; then F (n*n, row major), g, kf, d, L
+H = layout("MVLQGHead", "n")
+N_HEAD = len(H)
 
 # scipy.linalg (via engine.lti too) is imported where a design needs it: the registry
 # imports every controller module to list the generic controllers, and scipy.linalg
@@ -74,9 +79,9 @@ class MVLQG:
     h: float
 
     def pack(self) -> np.ndarray:
-        """Parameters of :func:`dss_step`: ``[n, F, g, kf, d, L]``."""
+        """Parameters of :func:`dss_step`: ``[n, F, g, kf, d, L]`` (the head: :data:`H`)."""
         n = len(self.d)
-        return np.concatenate(([float(n)], self.F.ravel(), self.g, self.kf, self.d, self.L))
+        return np.concatenate((pack(H, n=n), self.F.ravel(), self.g, self.kf, self.d, self.L))
 
     def initial_state(self) -> np.ndarray:
         """``xhat_{0|-1} = 0`` and a scratch copy (2n)."""
@@ -145,8 +150,8 @@ def dss_step(s, p, y, v, r, rd, rdd):
     ``s[:n]`` holds ``xhat_{i|i-1}``, ``s[n:2n]`` is scratch. The regulated signal is
     ``y - r`` (the chapter's reference is 0).
     """
-    n = int(p[0])
-    iF = 1
+    n = int(p[H.n])
+    iF = N_HEAD
     ig = iF + n * n
     ik = ig + n
     idd = ik + n

@@ -26,21 +26,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController
 from ..registry import ControllerModel, register_controller
 
-# params: [ny, nu, Ts, Kp (nu*ny, row-major), Ki (nu*ny), u0 (nu), u_min (nu), u_max (nu), aw (nu)]
-N_HEAD = 3
+#: the packed parameters' head: the number of outputs, of commands, the period; then Kp (nu*ny,
+#: row major), Ki (nu*ny), u0 (nu), u_min (nu), u_max (nu), aw (nu)
+M = layout("MimoPIHead", "ny nu Ts")
+N_HEAD = len(M)
+#: the head of :func:`feedforward_step`'s parameters: outputs, commands; then F (nu*ny), u0 (nu)
+FF = layout("FeedforwardHead", "ny nu")
+N_FF_HEAD = len(FF)
 
 
 @kernel
 def mimo_pi_step(s, p, frame, u):
     """One period (layout in the module docstring); ``s`` holds the ``nu`` integrals."""
-    ny = int(p[0])
-    nu = int(p[1])
-    ts = p[2]
+    ny = int(p[M.ny])
+    nu = int(p[M.nu])
+    ts = p[M.Ts]
     kp = N_HEAD
     ki = kp + nu * ny
     u0 = ki + nu * ny
@@ -117,7 +123,7 @@ class MimoPI:
         aw = np.where(np.isfinite(self.tt), 1.0 - np.exp(-Ts / self.tt), 0.0)
         lo = np.maximum(self.u_min, -1e300)
         hi = np.minimum(self.u_max, 1e300)
-        return np.concatenate(([ny, nu, Ts], self.kp.ravel(), self.ki.ravel(), self.u0, lo, hi, aw))
+        return np.concatenate((pack(M, ny=ny, nu=nu, Ts=Ts), self.kp.ravel(), self.ki.ravel(), self.u0, lo, hi, aw))
 
 
 def mimo_pi(
@@ -241,13 +247,13 @@ class MimoPIController(ControllerModel):
 def feedforward_step(s, p, frame, u):
     """``u = u0 + F r``: the commands follow the reference channels (an open-loop
     excitation such as a PRBS played through a recorded reference). ``p = [ny, nu, F
-    (nu*ny), u0 (nu)]``."""
-    ny = int(p[0])
-    nu = int(p[1])
+    (nu*ny), u0 (nu)]`` (the head: :data:`FF`)."""
+    ny = int(p[FF.ny])
+    nu = int(p[FF.nu])
     for j in range(nu):
-        v = p[2 + nu * ny + j]
+        v = p[N_FF_HEAD + nu * ny + j]
         for i in range(ny):
-            v += p[2 + j * ny + i] * frame[F_R, i]
+            v += p[N_FF_HEAD + j * ny + i] * frame[F_R, i]
         u[j] = v
 
 
@@ -259,5 +265,5 @@ def reference_feedforward(F, u0, Ts: float, name: str = "feedforward") -> System
     nu, ny = F.shape
     if u0.shape != (nu,):
         raise ValueError(f"u0: need {nu} values, one per command")
-    p = np.concatenate(([ny, nu], F.ravel(), u0))
+    p = np.concatenate((pack(FF, ny=ny, nu=nu), F.ravel(), u0))
     return SystemController(feedforward_step, p, np.zeros(1), Ts, name=name)

@@ -22,50 +22,54 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController
 
-# params: [nloop, nu, Ts, then per loop L_* (9 values)]
-L_OUT, L_IN, L_KP, L_KI, L_KD, L_TF, L_B, L_UMIN, L_UMAX = range(9)
-N_LOOP = 9
-N_HEAD = 3
-# state per loop: integral, filtered derivative, previous measurement, started flag
-S_I, S_D, S_YP, S_ON = range(4)
-N_S = 4
+#: the packed parameters' head: the number of loops, of plant inputs, the period
+H = layout("MultiLoopHead", "nloop nu Ts")
+N_HEAD = len(H)
+#: then per loop (at ``N_HEAD + N_LOOP i``): its output and input, the gains, the derivative
+#: filter, the set-point weight and the command limits
+L = layout("MultiLoopVector", "out inp kp ki kd Tf b u_min u_max")
+N_LOOP = len(L)
+#: the state per loop (at ``N_S i``): integral, filtered derivative, previous measurement, started
+S = layout("MultiLoopState", "i d yp on")
+N_S = len(S)
 
 
 @kernel
 def multiloop_pid_step(s, p, frame, u):
-    """One period of every loop (layout in the module docstring)."""
-    nloop = int(p[0])
-    nu = int(p[1])
-    ts = p[2]
+    """One period of every loop (layout: :data:`H`, :data:`L`, :data:`S`)."""
+    nloop = int(p[H.nloop])
+    nu = int(p[H.nu])
+    ts = p[H.Ts]
     for j in range(nu):
         u[j] = 0.0
     for i in range(nloop):
         b = N_HEAD + N_LOOP * i
-        o = int(p[b + L_OUT])
-        j = int(p[b + L_IN])
+        o = int(p[b + L.out])
+        j = int(p[b + L.inp])
         y = frame[F_Y, o]
         r = frame[F_R, o]
         e = r - y
         sb = N_S * i
-        if s[sb + S_ON] == 0.0:
-            s[sb + S_YP] = y
-            s[sb + S_ON] = 1.0
-        tf = p[b + L_TF]
-        dterm = (tf * s[sb + S_D] - p[b + L_KD] * (y - s[sb + S_YP])) / (tf + ts)
-        s[sb + S_D] = dterm
-        s[sb + S_YP] = y
-        i_new = s[sb + S_I] + p[b + L_KI] * ts * e
-        v = p[b + L_KP] * (p[b + L_B] * r - y) + i_new + dterm
-        lo = p[b + L_UMIN]
-        hi = p[b + L_UMAX]
-        push = p[b + L_KI] * e
+        if s[sb + S.on] == 0.0:
+            s[sb + S.yp] = y
+            s[sb + S.on] = 1.0
+        tf = p[b + L.Tf]
+        dterm = (tf * s[sb + S.d] - p[b + L.kd] * (y - s[sb + S.yp])) / (tf + ts)
+        s[sb + S.d] = dterm
+        s[sb + S.yp] = y
+        i_new = s[sb + S.i] + p[b + L.ki] * ts * e
+        v = p[b + L.kp] * (p[b + L.b] * r - y) + i_new + dterm
+        lo = p[b + L.u_min]
+        hi = p[b + L.u_max]
+        push = p[b + L.ki] * e
         if (v > hi and push > 0.0) or (v < lo and push < 0.0):
-            i_new = s[sb + S_I]  # conditional integration
-            v = p[b + L_KP] * (p[b + L_B] * r - y) + i_new + dterm
-        s[sb + S_I] = i_new
+            i_new = s[sb + S.i]  # conditional integration
+            v = p[b + L.kp] * (p[b + L.b] * r - y) + i_new + dterm
+        s[sb + S.i] = i_new
         u[j] += min(max(v, lo), hi)
 
 
@@ -134,21 +138,24 @@ def multiloop_pid(
     g = gains.arrays(nloop)
     if not (math.isfinite(Ts) and Ts > 0):
         raise ValueError(f"Ts={Ts!r}: must be > 0")
-    p = [nloop, nu, Ts]
+    p = [pack(H, nloop=nloop, nu=nu, Ts=Ts)]
     for i in range(nloop):
-        p += [
-            pair[i],
-            i,
-            g["kp"][i],
-            g["ki"][i],
-            g["kd"][i],
-            g["Tf"][i],
-            g["b"][i],
-            max(u_min[i], -1e300),
-            min(u_max[i], 1e300),
-        ]
+        p.append(
+            pack(
+                L,
+                out=pair[i],
+                inp=i,
+                kp=g["kp"][i],
+                ki=g["ki"][i],
+                kd=g["kd"][i],
+                Tf=g["Tf"][i],
+                b=g["b"][i],
+                u_min=max(u_min[i], -1e300),
+                u_max=min(u_max[i], 1e300),
+            )
+        )
     info = {
         "loops": [f"{outputs[pair[i]]} -> {inputs[i]}" for i in range(nloop)],
         **{k: v.tolist() for k, v in g.items()},
     }
-    return SystemController(multiloop_pid_step, np.array(p), np.zeros(N_S * nloop), Ts, name=name, info=info)
+    return SystemController(multiloop_pid_step, np.concatenate(p), np.zeros(N_S * nloop), Ts, name=name, info=info)

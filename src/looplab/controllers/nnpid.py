@@ -19,7 +19,7 @@ period's command, as in Liu (2003), the chapter's cited source. The chapter give
 eta = 0.001, alpha = 0.05 and the 3-5-3 shape; everything else is an option (docs/ch04.md).
 
 Weights live in the controller state, so a run is reproducible from its seed; the gains of
-the last period are at ``S_KP``, ``S_KI``, ``S_KD`` (a replay gives Fig. 19).
+the last period are at ``S.kp``, ``S.ki``, ``S.kd`` (a replay gives Fig. 19).
 """
 
 from __future__ import annotations
@@ -30,19 +30,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from ..core.params import param, validate
 from ..engine.frame import F_R, F_Y
 from ..engine.system import SystemController, SystemPlant
 from ..registry import ControllerModel, register_controller
 
-(P_TS, P_ETA, P_ALPHA, P_FORM, P_JAC, P_DG, P_NIN, P_NH, P_UMIN, P_UMAX, P_OUT, P_NU, P_S0, P_S1, P_S2) = range(15)
-N_P = 15
+#: the packed parameters: the period, the learning rate and momentum, the choices (PID form,
+#: Jacobian, g's derivative: each the index of its word), the network's inputs and hidden
+#: nodes, the command's limits, the loop (output, inputs), then the gain scales s_l
+P = layout("NNPIDVector", "Ts eta alpha form jacobian dg nin nh u_min u_max output nu s0 s1 s2")
+N_P = len(P)
 FORM_INC, FORM_POS = 0, 1
 JAC_SIGN, JAC_LIU, JAC_ONE = 0, 1, 2
 DG_EXACT, DG_LIU = 0, 1
-# state: e(k-1), e(k-2), u(k-1), u(k-2), y(k-1), du(k-1), started, gains, sum of e; then the arrays
-S_E1, S_E2, S_U1, S_U2, S_Y1, S_DU1, S_ON, S_KP, S_KI, S_KD, S_SUM = range(11)
-N_S = 11
+#: the state's head: e(k-1), e(k-2), u(k-1), u(k-2), y(k-1), du(k-1), started, the gains, the
+#: sum of e; the arrays follow it (:func:`nn_offsets`)
+S = layout("NNPIDState", "e1 e2 u1 u2 y1 du1 on kp ki kd sum")
+N_S = len(S)
 FORMS = {"incremental": FORM_INC, "positional": FORM_POS}
 JACOBIANS = {"sign": JAC_SIGN, "liu": JAC_LIU, "one": JAC_ONE}
 DGS = {"exact": DG_EXACT, "liu": DG_LIU}
@@ -66,20 +71,20 @@ def nn_offsets(nin, nh):
 @kernel
 def nnpid_step(s, p, frame, u):
     """One period of the NN-PID (module docstring)."""
-    ts = p[P_TS]
-    nin = int(p[P_NIN])
-    nh = int(p[P_NH])
-    nu = int(p[P_NU])
-    o = int(p[P_OUT])
+    ts = p[P.Ts]
+    nin = int(p[P.nin])
+    nh = int(p[P.nh])
+    nu = int(p[P.nu])
+    o = int(p[P.output])
     for j in range(nu):
         u[j] = 0.0
     w, dw, v, dv, xo, oo, no, d3 = nn_offsets(nin, nh)
     r = frame[F_R, o]
     y = frame[F_Y, o]
     e = r - y
-    if s[S_ON] == 0.0:
-        s[S_Y1] = y
-        s[S_ON] = 1.0
+    if s[S.on] == 0.0:
+        s[S.y1] = y
+        s[S.on] = 1.0
     s[xo] = r
     s[xo + 1] = y
     s[xo + 2] = e
@@ -95,40 +100,40 @@ def nnpid_step(s, p, frame, u):
         for j in range(nh):
             acc += s[v + nh * k + j] * s[oo + j]
         s[no + k] = acc
-    kp = p[P_S0] * (1.0 + math.tanh(s[no])) / 2.0
-    ki = p[P_S1] * (1.0 + math.tanh(s[no + 1])) / 2.0
-    kd = p[P_S2] * (1.0 + math.tanh(s[no + 2])) / 2.0
-    s[S_KP] = kp
-    s[S_KI] = ki
-    s[S_KD] = kd
-    e1 = s[S_E1]
-    e2 = s[S_E2]
-    if int(p[P_FORM]) == FORM_INC:
+    kp = p[P.s0] * (1.0 + math.tanh(s[no])) / 2.0
+    ki = p[P.s1] * (1.0 + math.tanh(s[no + 1])) / 2.0
+    kd = p[P.s2] * (1.0 + math.tanh(s[no + 2])) / 2.0
+    s[S.kp] = kp
+    s[S.ki] = ki
+    s[S.kd] = kd
+    e1 = s[S.e1]
+    e2 = s[S.e2]
+    if int(p[P.form]) == FORM_INC:
         x0 = e - e1
         x1 = e
         x2 = e - 2.0 * e1 + e2
-        un = s[S_U1] + kp * x0 + ki * x1 + kd * x2
+        un = s[S.u1] + kp * x0 + ki * x1 + kd * x2
     else:
-        s[S_SUM] += e
+        s[S.sum] += e
         x0 = e
-        x1 = s[S_SUM] * ts
+        x1 = s[S.sum] * ts
         x2 = (e - e1) / ts
         un = kp * x0 + ki * x1 + kd * x2
-    un = min(max(un, p[P_UMIN]), p[P_UMAX])
-    du = un - s[S_U1]
+    un = min(max(un, p[P.u_min]), p[P.u_max])
+    du = un - s[S.u1]
     # the plant Jacobian's estimate
-    mode = int(p[P_JAC])
+    mode = int(p[P.jacobian])
     if mode == JAC_ONE:
         jac = 1.0
     else:
         if mode == JAC_SIGN:
-            q = (y - s[S_Y1]) / (s[S_U1] - s[S_U2] + 1e-7)
+            q = (y - s[S.y1]) / (s[S.u1] - s[S.u2] + 1e-7)
         else:
-            q = (y - s[S_Y1]) / (du - s[S_DU1] + 1e-7)
+            q = (y - s[S.y1]) / (du - s[S.du1] + 1e-7)
         jac = 1.0 if q > 0.0 else (-1.0 if q < 0.0 else 0.0)
-    eta = p[P_ETA]
-    alpha = p[P_ALPHA]
-    liu = int(p[P_DG]) == DG_LIU
+    eta = p[P.eta]
+    alpha = p[P.alpha]
+    liu = int(p[P.dg]) == DG_LIU
     for k in range(3):
         nk = s[no + k]
         if liu:
@@ -137,7 +142,7 @@ def nnpid_step(s, p, frame, u):
             dg = 2.0 / (c * c)
         else:
             th = math.tanh(nk)
-            dg = p[P_S0 + k] * (1.0 - th * th) / 2.0
+            dg = p[P.s0 + k] * (1.0 - th * th) / 2.0
         dk = x0 if k == 0 else (x1 if k == 1 else x2)
         s[d3 + k] = e * jac * dk * dg
     # hidden deltas with the output weights before their update
@@ -158,12 +163,12 @@ def nnpid_step(s, p, frame, u):
             step = eta * s[d3 + k] * s[oo + j] + alpha * s[dv + c]
             s[v + c] += step
             s[dv + c] = step
-    s[S_E2] = e1
-    s[S_E1] = e
-    s[S_U2] = s[S_U1]
-    s[S_U1] = un
-    s[S_Y1] = y
-    s[S_DU1] = du
+    s[S.e2] = e1
+    s[S.e1] = e
+    s[S.u2] = s[S.u1]
+    s[S.u1] = un
+    s[S.y1] = y
+    s[S.du1] = du
     u[0] = un
 
 
@@ -239,16 +244,24 @@ def nnpid(params: NNPIDParams, Ts: float, plant: SystemPlant, name: str = "nnpid
         raise ValueError(f"output={params.output!r}: allowed 0..{len(plant.outputs) - 1} ({', '.join(plant.outputs)})")
     nin = 4 if params.bias else 3
     nh = params.hidden
-    p = np.zeros(N_P)
-    p[P_TS], p[P_ETA], p[P_ALPHA] = Ts, params.eta, params.alpha
-    p[P_FORM] = FORMS[params.form]
-    p[P_JAC] = JACOBIANS[params.jacobian]
-    p[P_DG] = DGS[params.dg]
-    p[P_NIN], p[P_NH] = nin, nh
-    p[P_UMIN] = max(plant.u_min[0], -1e300)
-    p[P_UMAX] = min(plant.u_max[0], 1e300)
-    p[P_OUT], p[P_NU] = params.output, len(plant.inputs)
-    p[P_S0], p[P_S1], p[P_S2] = params.gain_scale
+    scale = params.gain_scale
+    # eta, alpha and output from the record; a word as its kernel constant
+    p = pack(
+        P,
+        params,
+        Ts=Ts,
+        form=FORMS[params.form],
+        jacobian=JACOBIANS[params.jacobian],
+        dg=DGS[params.dg],
+        nin=nin,
+        nh=nh,
+        u_min=max(plant.u_min[0], -1e300),
+        u_max=min(plant.u_max[0], 1e300),
+        nu=len(plant.inputs),
+        s0=scale[0],
+        s1=scale[1],
+        s2=scale[2],
+    )
     w, v = params.initial_weights()
     s0 = np.zeros(N_S + 2 * nh * nin + 6 * nh + nin + nh + 6)
     ow, _, ov, *_ = nn_offsets(nin, nh)

@@ -22,13 +22,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 
-# parameter vector layout (effective parallel gains)
-(Q_KP, Q_KI, Q_KD, Q_A, Q_TS, Q_UMIN, Q_UMAX, Q_AW, Q_TT, Q_DMEAS, Q_IFWD, Q_BETA) = range(12)
-N_PARAMS = 12
-# state vector layout
-S_I, S_DPREV, S_D, S_INIT, S_MANUAL, S_UMAN, S_EPREV, S_U = range(8)
-N_STATE = 8
+#: the packed parameters: the effective parallel gains, the derivative filter's coefficient
+#: ``a``, the period, the limits, the anti-windup mode and tracking time, and three switches
+Q = layout("PIDVector", "kp ki kd a Ts u_min u_max aw Tt dmeas ifwd beta")
+N_PARAMS = len(Q)
+#: the state: integral, previous derivative source, filtered derivative, started, manual mode,
+#: manual output, previous error, last output
+S = layout("PIDState", "i dprev d init manual uman eprev u")
+N_STATE = len(S)
 
 FORMS = ("parallel", "ideal")
 ANTI_WINDUP = ("none", "clamp", "backcalc")
@@ -44,39 +47,39 @@ def pid_update(s, p, r, y, ff):
     """
     e = r - y
     # derivative source: the error, or minus the measurement (no setpoint kick)
-    dsrc = -y if p[Q_DMEAS] != 0.0 else e
-    if s[S_INIT] == 0.0:
-        # no derivative kick at the start; S_EPREV stays 0 (from rest): the forward integral's
+    dsrc = -y if p[Q.dmeas] != 0.0 else e
+    if s[S.init] == 0.0:
+        # no derivative kick at the start; the previous error stays 0 (from rest): the forward integral's
         # first period adds nothing, as Ts/(z - 1) (seeding it with e counted e_0 twice)
-        s[S_DPREV] = dsrc
-        s[S_INIT] = 1.0
-    ts = p[Q_TS]
-    raw = (dsrc - s[S_DPREV]) / ts
-    s[S_D] += p[Q_A] * (raw - s[S_D])
-    s[S_DPREV] = dsrc
-    e_int = s[S_EPREV] if p[Q_IFWD] != 0.0 else e
-    s[S_EPREV] = e
-    p_term = p[Q_KP] * (p[Q_BETA] * r - y)
-    d_term = p[Q_KD] * s[S_D]
-    if s[S_MANUAL] != 0.0:
+        s[S.dprev] = dsrc
+        s[S.init] = 1.0
+    ts = p[Q.Ts]
+    raw = (dsrc - s[S.dprev]) / ts
+    s[S.d] += p[Q.a] * (raw - s[S.d])
+    s[S.dprev] = dsrc
+    e_int = s[S.eprev] if p[Q.ifwd] != 0.0 else e
+    s[S.eprev] = e
+    p_term = p[Q.kp] * (p[Q.beta] * r - y)
+    d_term = p[Q.kd] * s[S.d]
+    if s[S.manual] != 0.0:
         # manual: hold the operator's output and let the integral track it (bumpless)
-        u = s[S_UMAN]
-        s[S_I] = u - p_term - d_term - ff
-        s[S_U] = u
+        u = s[S.uman]
+        s[S.i] = u - p_term - d_term - ff
+        s[S.u] = u
         return u
-    i_new = s[S_I] + p[Q_KI] * ts * e_int
+    i_new = s[S.i] + p[Q.ki] * ts * e_int
     v = p_term + i_new + d_term + ff
-    u = min(max(v, p[Q_UMIN]), p[Q_UMAX])
-    aw = p[Q_AW]
+    u = min(max(v, p[Q.u_min]), p[Q.u_max])
+    aw = p[Q.aw]
     if aw == 1.0:
         # clamping: freeze the integral while it pushes further into the limit
-        if not ((v > p[Q_UMAX] and e_int > 0.0) or (v < p[Q_UMIN] and e_int < 0.0)):
-            s[S_I] = i_new
+        if not ((v > p[Q.u_max] and e_int > 0.0) or (v < p[Q.u_min] and e_int < 0.0)):
+            s[S.i] = i_new
     elif aw == 2.0:
-        s[S_I] = i_new + (ts / p[Q_TT]) * (u - v)
+        s[S.i] = i_new + (ts / p[Q.Tt]) * (u - v)
     else:
-        s[S_I] = i_new
-    s[S_U] = u
+        s[S.i] = i_new
+    s[S.u] = u
     return u
 
 
@@ -170,20 +173,24 @@ class PID:
 
     def pack(self) -> np.ndarray:
         kp, ki, kd = self.gains
-        p = np.zeros(N_PARAMS)
-        p[Q_KP], p[Q_KI], p[Q_KD] = kp, ki, kd
-        p[Q_A] = self.filter_coefficient()
-        p[Q_TS] = self.Ts
-        p[Q_UMIN], p[Q_UMAX] = max(self.u_min, -1e300), min(self.u_max, 1e300)
-        p[Q_AW] = ANTI_WINDUP.index(self.anti_windup)
         tt = self.Tt
         if tt == 0:
             tt = math.sqrt(kd / ki) if (ki > 0 and kd > 0) else self.Ts
-        p[Q_TT] = tt
-        p[Q_DMEAS] = 1.0 if self.derivative_on == "measurement" else 0.0
-        p[Q_IFWD] = 1.0 if self.integrator == "forward" else 0.0
-        p[Q_BETA] = self.beta
-        return p
+        return pack(
+            Q,
+            kp=kp,
+            ki=ki,
+            kd=kd,
+            a=self.filter_coefficient(),
+            Ts=self.Ts,
+            u_min=max(self.u_min, -1e300),
+            u_max=min(self.u_max, 1e300),
+            aw=ANTI_WINDUP.index(self.anti_windup),
+            Tt=tt,
+            dmeas=self.derivative_on == "measurement",
+            ifwd=self.integrator == "forward",
+            beta=self.beta,
+        )
 
     def initial_state(self) -> np.ndarray:
         return np.zeros(N_STATE)
@@ -229,16 +236,16 @@ class PIDController:
 
     def set_manual(self, output: float) -> None:
         """Switch to manual, holding ``output``; the integral tracks it."""
-        self._s[S_MANUAL] = 1.0
-        self._s[S_UMAN] = float(output)
+        self._s[S.manual] = 1.0
+        self._s[S.uman] = float(output)
 
     def set_auto(self) -> None:
         """Back to automatic without a bump: the integral already tracks the manual output."""
-        self._s[S_MANUAL] = 0.0
+        self._s[S.manual] = 0.0
 
     def reset(self) -> None:
         self._s[:] = 0.0
 
     @property
     def integral(self) -> float:
-        return float(self._s[S_I])
+        return float(self._s[S.i])

@@ -31,17 +31,19 @@ from numpy.typing import ArrayLike
 
 from ..core.arrays import F64
 from ..core.kernel import kernel
+from ..core.layout import layout
+from ..core.layout import pack as pack_layout
 
-# packed layout: [nx, nw, A (row-major), b, G (row-major), c]
-P_NX, P_NW = 0, 1
-P_HEAD = 2
+# packed: the head [nx, nw], then A (row-major), b, G (row-major), c
+P = layout("LTIHead", "nx nw")
+P_HEAD = len(P)
 
 
 @kernel
 def lti_deriv(x: F64, u: float, du: float, w: F64, p: F64, dx: F64) -> None:
     """dx = A x + b u + G w, read from the packed vector ``p``; ``du`` is unused."""
-    n = int(p[P_NX])
-    nw = int(p[P_NW])
+    n = int(p[P.nx])
+    nw = int(p[P.nw])
     ia = P_HEAD
     ib = ia + n * n
     ig = ib + n
@@ -58,8 +60,8 @@ def lti_deriv(x: F64, u: float, du: float, w: F64, p: F64, dx: F64) -> None:
 @kernel
 def lti_output(x: F64, p: F64) -> float:
     """y = c' x."""
-    n = int(p[P_NX])
-    nw = int(p[P_NW])
+    n = int(p[P.nx])
+    nw = int(p[P.nw])
     ic = P_HEAD + n * n + n + n * nw
     acc = 0.0
     for i in range(n):
@@ -133,7 +135,7 @@ def pack(A: ArrayLike, b: ArrayLike, G: ArrayLike, c: ArrayLike) -> np.ndarray:
     G = np.asarray(G, dtype=float).reshape(n, -1)
     return np.concatenate(
         (
-            [float(n), float(G.shape[1])],
+            pack_layout(P, nx=n, nw=G.shape[1]),
             A.ravel(),
             np.asarray(b, float).ravel(),
             G.ravel(),

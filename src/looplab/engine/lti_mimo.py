@@ -14,19 +14,20 @@ from numpy.typing import ArrayLike
 
 from ..core.arrays import F64
 from ..core.kernel import kernel
+from ..core.layout import layout, pack
 from .system import SystemPlant
 
-# packed layout: [nx, nc, nw, ny, A (nx*nx), B (nx*nc), G (nx*nw), C (ny*nx), D (ny*nc)]
-H_NX, H_NC, H_NW, H_NY = range(4)
-N_HEAD = 4
+# packed: the head [nx, nc, nw, ny], then A (nx*nx), B (nx*nc), G (nx*nw), C (ny*nx), D (ny*nc)
+H = layout("LTIMIMOHead", "nx nc nw ny")
+N_HEAD = len(H)
 
 
 @kernel
 def lti_mimo_deriv(x: F64, uc: F64, w: F64, p: F64, dx: F64) -> None:
     """``dx = A x + B uc + G w`` (for a discrete plant: the next state)."""
-    nx = int(p[H_NX])
-    nc = int(p[H_NC])
-    nw = int(p[H_NW])
+    nx = int(p[H.nx])
+    nc = int(p[H.nc])
+    nw = int(p[H.nw])
     ia = N_HEAD
     ib = ia + nx * nx
     ig = ib + nx * nc
@@ -44,10 +45,10 @@ def lti_mimo_deriv(x: F64, uc: F64, w: F64, p: F64, dx: F64) -> None:
 @kernel
 def lti_mimo_output(x: F64, uc: F64, p: F64, y: F64) -> None:
     """``y = C x + D uc``."""
-    nx = int(p[H_NX])
-    nc = int(p[H_NC])
-    nw = int(p[H_NW])
-    ny = int(p[H_NY])
+    nx = int(p[H.nx])
+    nc = int(p[H.nc])
+    nw = int(p[H.nw])
+    ny = int(p[H.ny])
     ic = N_HEAD + nx * nx + nx * nc + nx * nw
     idd = ic + ny * nx
     for i in range(ny):
@@ -69,7 +70,7 @@ def pack_lti(A: ArrayLike, B: ArrayLike, G: ArrayLike | None, C: ArrayLike, D: A
     for name, m, shape in (("A", A, (nx, nx)), ("B", B, (nx, nc)), ("C", C, (ny, nx)), ("D", D, (ny, nc))):
         if m.shape != shape:
             raise ValueError(f"{name}: shape {m.shape}, expected {shape} (A {A.shape}, B {B.shape}, C {C.shape})")
-    head = [nx, nc, G.shape[1], ny]
+    head = pack(H, nx=nx, nc=nc, nw=G.shape[1], ny=ny)
     return np.concatenate([head, A.ravel(), B.ravel(), G.ravel(), C.ravel(), D.ravel()])
 
 

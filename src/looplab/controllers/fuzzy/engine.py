@@ -31,26 +31,30 @@ compute.
 from __future__ import annotations
 
 from ...core.kernel import kernel
+from ...core.layout import layout
 from .membership import N_TERM, mf_at
 
 KIND_MAMDANI, KIND_SUGENO = 0, 1
 FUZZ_EXACT, FUZZ_SAMPLED = 0, 1
 AND_MIN, AND_PROD = 0, 1
-# header (relative to the block's start)
-(H_KIND, H_NIN, H_NOUT, H_NRULE, H_FUZZ, H_AND, H_EMPTY, H_RULES, H_WORK, H_WXS, H_WMU, H_WFIRE, H_WCUT, H_WXB) = range(
-    14
-)
-N_HEADER = 14
+#: the header (offsets relative to the block's start): the kind (``KIND_*``), the numbers of
+#: inputs, outputs and rules, the fuzzification (``FUZZ_*``), the and-method (``AND_*``), the
+#: empty value, where the rules start, the work buffer's size, and where its xs, mu, fire,
+#: cut and crossings scratch start (relative to ``wo``)
+H = layout("FuzzyHeader", "kind n_in n_out n_rules fuzzify and_method empty rules work w_xs w_mu w_fire w_cut w_xb")
+N_HEADER = len(H)
 # then n_in input offsets and n_out output offsets (relative to the block's start)
-# input record: scale, lo, hi, number of terms, grid points, offset of its memberships in the mu scratch
-I_SCALE, I_LO, I_HI, I_NT, I_NG, I_MU = range(6)
-N_IREC = 6
-# Mamdani output record: scale, lo, hi, terms, grid points, capacity of the crossing buffer
-O_SCALE, O_LO, O_HI, O_NT, O_NG, O_CAP = range(6)
-N_OREC = 6
-# Sugeno output record: scale, terms (each 1 + n_in coefficients)
-S_SCALE, S_NT = range(2)
-N_SREC = 2
+#: an input's record: scale, universe's ends, number of terms, grid points, offset of its
+#: memberships in the mu scratch; then its terms, its grid and its sampled terms
+I = layout("FuzzyInput", "scale lo hi n_terms n_grid mu")
+N_IREC = len(I)
+#: a Mamdani output's record: scale, universe's ends, terms, grid points, capacity of the
+#: crossing buffer; then its terms, its grid and its sampled terms
+O = layout("FuzzyMamdaniOutput", "scale lo hi n_terms n_grid cap")
+N_OREC = len(O)
+#: a Sugeno output's record: scale, terms; then each term's 1 + n_in coefficients
+S = layout("FuzzySugenoOutput", "scale n_terms")
+N_SREC = len(S)
 #: smallest area divisor (scikit-fuzzy's ``np.finfo(float).eps``)
 EPS = 2.220446049250313e-16
 
@@ -78,25 +82,25 @@ def interp_sampled(p, g, m, ng, x):
 @kernel
 def fuzzify(p, b, w, wo):
     """Scaled, clipped inputs into the xs scratch and every input term's membership into mu."""
-    nin = int(p[b + H_NIN])
-    wxs = wo + int(p[b + H_WXS])
-    wmu = wo + int(p[b + H_WMU])
-    mode = int(p[b + H_FUZZ])
+    nin = int(p[b + H.n_in])
+    wxs = wo + int(p[b + H.w_xs])
+    wmu = wo + int(p[b + H.w_mu])
+    mode = int(p[b + H.fuzzify])
     for i in range(nin):
         o = b + int(p[b + N_HEADER + i])
-        x = p[o + I_SCALE] * w[wo + i]
-        lo = p[o + I_LO]
-        hi = p[o + I_HI]
+        x = p[o + I.scale] * w[wo + i]
+        lo = p[o + I.lo]
+        hi = p[o + I.hi]
         if x > hi:
             x = hi
         if x < lo:
             x = lo
         w[wxs + i] = x
-        nt = int(p[o + I_NT])
-        ng = int(p[o + I_NG])
+        nt = int(p[o + I.n_terms])
+        ng = int(p[o + I.n_grid])
         t0 = o + N_IREC
         g = t0 + N_TERM * nt
-        mu = wmu + int(p[o + I_MU])
+        mu = wmu + int(p[o + I.mu])
         for t in range(nt):
             if mode == FUZZ_EXACT:
                 w[mu + t] = mf_at(p, t0 + N_TERM * t, x)
@@ -107,13 +111,13 @@ def fuzzify(p, b, w, wo):
 @kernel
 def fire_rules(p, b, w, wo):
     """Each rule's firing strength (its weight included) into the fire scratch."""
-    nin = int(p[b + H_NIN])
-    nout = int(p[b + H_NOUT])
-    nr = int(p[b + H_NRULE])
-    rb = b + int(p[b + H_RULES])
-    wmu = wo + int(p[b + H_WMU])
-    wf = wo + int(p[b + H_WFIRE])
-    prod = int(p[b + H_AND]) == AND_PROD
+    nin = int(p[b + H.n_in])
+    nout = int(p[b + H.n_out])
+    nr = int(p[b + H.n_rules])
+    rb = b + int(p[b + H.rules])
+    wmu = wo + int(p[b + H.w_mu])
+    wf = wo + int(p[b + H.w_fire])
+    prod = int(p[b + H.and_method]) == AND_PROD
     width = nin + nout + 1
     for r in range(nr):
         o = rb + width * r
@@ -122,7 +126,7 @@ def fire_rules(p, b, w, wo):
             a = int(p[o + i])
             if a >= 0:
                 oi = b + int(p[b + N_HEADER + i])
-                m = w[wmu + int(p[oi + I_MU]) + a]
+                m = w[wmu + int(p[oi + I.mu]) + a]
                 if prod:
                     f = f * m
                 elif m < f:
@@ -134,17 +138,17 @@ def fire_rules(p, b, w, wo):
 def mamdani_output(p, b, w, wo, k):
     """Output ``k`` of a Mamdani system: the centroid of its max of min-cut terms (before scaling),
     or the empty value when its set has no area."""
-    nin = int(p[b + H_NIN])
-    nr = int(p[b + H_NRULE])
-    rb = b + int(p[b + H_RULES])
-    nout = int(p[b + H_NOUT])
-    wf = wo + int(p[b + H_WFIRE])
-    wc = wo + int(p[b + H_WCUT])
-    wx = wo + int(p[b + H_WXB])
+    nin = int(p[b + H.n_in])
+    nr = int(p[b + H.n_rules])
+    rb = b + int(p[b + H.rules])
+    nout = int(p[b + H.n_out])
+    wf = wo + int(p[b + H.w_fire])
+    wc = wo + int(p[b + H.w_cut])
+    wx = wo + int(p[b + H.w_xb])
     o = b + int(p[b + N_HEADER + nin + k])
-    nt = int(p[o + O_NT])
-    ng = int(p[o + O_NG])
-    cap = int(p[o + O_CAP])
+    nt = int(p[o + O.n_terms])
+    ng = int(p[o + O.n_grid])
+    cap = int(p[o + O.cap])
     g = o + N_OREC + N_TERM * nt
     m0 = g + ng
     # each term's cut: the largest activation of the rules naming it; -1: named by no rule
@@ -241,7 +245,7 @@ def mamdani_output(p, b, w, wo, k):
         xprev = x
         yprev = yv
     if not area > 0.0:
-        return p[b + H_EMPTY]
+        return p[b + H.empty]
     return moment_area / max(area, EPS)
 
 
@@ -249,12 +253,12 @@ def mamdani_output(p, b, w, wo, k):
 def sugeno_output(p, b, w, wo, k):
     """Output ``k`` of a Sugeno system: sum_r f_r z_r / sum_r f_r (before scaling), ``z_r`` the
     rule's consequent at the scaled inputs; the empty value when no rule fires."""
-    nin = int(p[b + H_NIN])
-    nout = int(p[b + H_NOUT])
-    nr = int(p[b + H_NRULE])
-    rb = b + int(p[b + H_RULES])
-    wf = wo + int(p[b + H_WFIRE])
-    wxs = wo + int(p[b + H_WXS])
+    nin = int(p[b + H.n_in])
+    nout = int(p[b + H.n_out])
+    nr = int(p[b + H.n_rules])
+    rb = b + int(p[b + H.rules])
+    wf = wo + int(p[b + H.w_fire])
+    wxs = wo + int(p[b + H.w_xs])
     o = b + int(p[b + N_HEADER + nin + k])
     width = nin + nout + 1
     num = 0.0
@@ -271,7 +275,7 @@ def sugeno_output(p, b, w, wo, k):
         num += f * z
         den += f
     if not den > 0.0:
-        return p[b + H_EMPTY]
+        return p[b + H.empty]
     return num / den
 
 
@@ -279,15 +283,15 @@ def sugeno_output(p, b, w, wo, k):
 def fuzzy_eval(p, b, w, wo):
     """Evaluate the fuzzy system packed at ``p[b:]``: inputs ``w[wo:wo + n_in]``, outputs written to
     ``w[wo + n_in:wo + n_in + n_out]`` (scaled), scratch after them."""
-    nin = int(p[b + H_NIN])
-    nout = int(p[b + H_NOUT])
+    nin = int(p[b + H.n_in])
+    nout = int(p[b + H.n_out])
     fuzzify(p, b, w, wo)
     fire_rules(p, b, w, wo)
-    sugeno = int(p[b + H_KIND]) == KIND_SUGENO
+    sugeno = int(p[b + H.kind]) == KIND_SUGENO
     for k in range(nout):
         o = b + int(p[b + N_HEADER + nin + k])
         if sugeno:
             v = sugeno_output(p, b, w, wo, k)
         else:
             v = mamdani_output(p, b, w, wo, k)
-        w[wo + nin + k] = p[o] * v  # the scale is the record's first number in both kinds
+        w[wo + nin + k] = p[o] * v  # the scale is the record's first number in both kinds (O.scale, S.scale)

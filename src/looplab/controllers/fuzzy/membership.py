@@ -1,6 +1,6 @@
 """Membership functions as kernels: triangular, trapezoidal and Gaussian.
 
-Each term is five numbers ``(kind, a, b, c, d)``; the formulas are scikit-fuzzy's
+Each term is five numbers, the layout :data:`T` ``(kind, a, b, c, d)``; the formulas are scikit-fuzzy's
 (``trimf``, ``trapmf``, ``gaussmf``), so a term built here and the same term sampled by
 scikit-fuzzy agree at every point:
 
@@ -18,10 +18,14 @@ from __future__ import annotations
 import math
 
 from ...core.kernel import kernel
+from ...core.layout import layout
 
 MF_TRI, MF_TRAP, MF_GAUSS = 0, 1, 2
-#: numbers per term: kind and four parameters
-N_TERM = 5
+#: a packed term: its kind (``MF_*``) and four parameters (a triangle leaves ``d`` unused, a
+#: Gaussian ``c`` and ``d``)
+T = layout("TermRecord", "kind a b c d")
+#: numbers per term
+N_TERM = len(T)
 KINDS = {"tri": MF_TRI, "trap": MF_TRAP, "gauss": MF_GAUSS}
 
 
@@ -51,13 +55,13 @@ def trap_value(x, a, b, c, d):
 
 @kernel
 def mf_at(p, o, x):
-    """Membership of ``x`` in the term packed at ``p[o:o + N_TERM]`` (kind, a, b, c, d)."""
-    kind = int(p[o])
-    a = p[o + 1]
-    b = p[o + 2]
+    """Membership of ``x`` in the term packed at ``p[o:o + N_TERM]`` (layout :data:`T`)."""
+    kind = int(p[o + T.kind])
+    a = p[o + T.a]
+    b = p[o + T.b]
     if kind == MF_TRI:
-        return tri_value(x, a, b, p[o + 3])
+        return tri_value(x, a, b, p[o + T.c])
     if kind == MF_TRAP:
-        return trap_value(x, a, b, p[o + 3], p[o + 4])
+        return trap_value(x, a, b, p[o + T.c], p[o + T.d])
     z = x - a
     return math.exp(-(z * z) / (2.0 * b * b))

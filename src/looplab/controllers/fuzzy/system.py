@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...core.layout import pack
 from . import engine as E
-from .membership import KINDS, N_TERM
+from .membership import KINDS, T
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,10 @@ class Term:
             raise ValueError(f"term {self.label}: sigma={p[1]!r}: must be > 0")
 
     def packed(self) -> list:
-        return [float(KINDS[self.kind]), *self.params, *([0.0] * (N_TERM - 1 - len(self.params)))]
+        """The term's record (:data:`looplab.controllers.fuzzy.membership.T`); the parameters
+        it does not use are 0."""
+        a, b, c, d = list(self.params) + [0.0] * (len(T) - 1 - len(self.params))
+        return list(pack(T, kind=KINDS[self.kind], a=a, b=b, c=c, d=d))
 
     def sample(self, x: np.ndarray) -> np.ndarray:
         """The membership function on the points ``x`` (the kernel, point by point)."""
@@ -216,28 +220,30 @@ class FuzzySystem:
     def pack(self) -> np.ndarray:
         """The float block of :mod:`looplab.controllers.fuzzy.engine` (offsets relative to its start)."""
         sugeno = self.kind == "sugeno"
-        head = [0.0] * (E.N_HEADER + self.n_in + self.n_out)
+        # the header's record offsets (one per input, then one per output); the header itself
+        # is packed last, when the rules' and the scratch's places are known
+        offsets = [0.0] * (self.n_in + self.n_out)
         body: list = []
-        base = len(head)
+        base = E.N_HEADER + len(offsets)
         mu = 0
         for i, v in enumerate(self.inputs):
             v.check_grid()
             for t in v.terms:
                 if t.kind == "linear":
                     raise ValueError(f"input {v.name}: term {t.label}: linear terms are Sugeno outputs only")
-            head[E.N_HEADER + i] = base + len(body)
+            offsets[i] = base + len(body)
             s = v.sampled()
-            body += [v.scale, v.grid[0], v.grid[-1], len(v.terms), len(v.grid), mu]
+            body += list(pack(E.I, v, lo=v.grid[0], hi=v.grid[-1], n_terms=len(v.terms), n_grid=len(v.grid), mu=mu))
             for t in v.terms:
                 body += t.packed()
             body += list(v.grid) + list(s.ravel())
             mu += len(v.terms)
         cap_max, nt_max = 0, 0
         for k, v in enumerate(self.outputs):
-            head[E.N_HEADER + self.n_in + k] = base + len(body)
+            offsets[self.n_in + k] = base + len(body)
             nt_max = max(nt_max, len(v.terms))
             if sugeno:
-                body += [v.scale, len(v.terms)]
+                body += list(pack(E.S, v, n_terms=len(v.terms)))
                 for t in v.terms:
                     if t.kind != "linear" or len(t.params) not in (1, 1 + self.n_in):
                         raise ValueError(
@@ -255,33 +261,37 @@ class FuzzySystem:
             # a cut crosses a sampled term at most once per monotone run of its samples
             cap = sum(_monotone_runs(row) for row in s)
             cap_max = max(cap_max, cap)
-            body += [v.scale, v.grid[0], v.grid[-1], len(v.terms), len(v.grid), cap]
+            body += list(pack(E.O, v, lo=v.grid[0], hi=v.grid[-1], n_terms=len(v.terms), n_grid=len(v.grid), cap=cap))
             for t in v.terms:
                 body += t.packed()
             body += list(v.grid) + list(s.ravel())
         rules = self._rule_rows()
-        head[E.H_KIND] = float(E.KIND_SUGENO if sugeno else E.KIND_MAMDANI)
-        head[E.H_NIN] = self.n_in
-        head[E.H_NOUT] = self.n_out
-        head[E.H_NRULE] = len(rules)
-        head[E.H_FUZZ] = float(E.FUZZ_EXACT if self.fuzzify == "exact" else E.FUZZ_SAMPLED)
-        head[E.H_AND] = float(E.AND_MIN if self.and_method == "min" else E.AND_PROD)
-        head[E.H_EMPTY] = float(self.empty)
-        head[E.H_RULES] = base + len(body)
+        rules_at = base + len(body)
         for row in rules:
             body += row
         # work: inputs, outputs, xs, mu, fire, cut, crossings
         w = self.n_in + self.n_out
-        head[E.H_WXS] = w
-        head[E.H_WMU] = w + self.n_in
-        head[E.H_WFIRE] = w + self.n_in + mu
-        head[E.H_WCUT] = w + self.n_in + mu + len(rules)
-        head[E.H_WXB] = w + self.n_in + mu + len(rules) + nt_max
-        head[E.H_WORK] = w + self.n_in + mu + len(rules) + nt_max + cap_max
-        return np.array(head + body, dtype=float)
+        head = pack(
+            E.H,
+            kind=float(E.KIND_SUGENO if sugeno else E.KIND_MAMDANI),
+            n_in=self.n_in,
+            n_out=self.n_out,
+            n_rules=len(rules),
+            fuzzify=float(E.FUZZ_EXACT if self.fuzzify == "exact" else E.FUZZ_SAMPLED),
+            and_method=float(E.AND_MIN if self.and_method == "min" else E.AND_PROD),
+            empty=float(self.empty),
+            rules=rules_at,
+            w_xs=w,
+            w_mu=w + self.n_in,
+            w_fire=w + self.n_in + mu,
+            w_cut=w + self.n_in + mu + len(rules),
+            w_xb=w + self.n_in + mu + len(rules) + nt_max,
+            work=w + self.n_in + mu + len(rules) + nt_max + cap_max,
+        )
+        return np.array([*head, *offsets, *body], dtype=float)
 
     def work_size(self) -> int:
-        return int(self.pack()[E.H_WORK])
+        return int(self.pack()[E.H.work])
 
     def evaluate(self, *values: float) -> np.ndarray:
         """The crisp outputs for crisp inputs (interpreted, one evaluation)."""
@@ -290,7 +300,7 @@ class FuzzySystem:
                 f"evaluate: {len(values)} inputs for {self.n_in} ({', '.join(v.name for v in self.inputs)})"
             )
         p = self.pack()
-        w = np.zeros(int(p[E.H_WORK]))
+        w = np.zeros(int(p[E.H.work]))
         w[: self.n_in] = values
         E.fuzzy_eval(p, 0, w, 0)
         return w[self.n_in : self.n_in + self.n_out].copy()

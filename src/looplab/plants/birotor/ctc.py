@@ -14,26 +14,30 @@ import math
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from .model import INVERSE_GAINS, BirotorParams, static_curve
 
 DEG = math.pi / 180.0
-C_LAMBDA, C_THETA, C_D, C_GAIN, C_TS, C_C0, C_C1, C_C2, C_C3, C_C4 = range(10)
-N_PARAMS = 10
-S_EINT = 0
-N_STATE = 1
+#: the packed parameters: Lambda, then the controller's (nominal) model: Theta, d, the gain
+#: of Eq. 23, the period and the static curve's coefficients
+C = layout("CTCVector", "lam theta d gain Ts c0 c1 c2 c3 c4")
+N_PARAMS = len(C)
+#: the state: the integral of the error
+S = layout("CTCState", "eint")
+N_STATE = len(S)
 
 
 @kernel
 def ctc_step(s, p, y, v, r, rd, rdd):
     """One control period. ``y`` angle (deg), ``v`` its rate estimate (deg/s),
     ``r, rd, rdd`` the nominal trajectory and its derivatives. Returns u (s)."""
-    lam = p[C_LAMBDA]
+    lam = p[C.lam]
     e = r - y
     ed = rd - v
-    s[S_EINT] += e * p[C_TS]
-    acc = rdd + lam * lam * lam * s[S_EINT] + 3.0 * lam * lam * e + 3.0 * lam * ed
-    ff = static_curve(y, p[C_C0], p[C_C1], p[C_C2], p[C_C3], p[C_C4])
-    return p[C_GAIN] * (p[C_THETA] * acc * DEG + p[C_D] * v) + ff
+    s[S.eint] += e * p[C.Ts]
+    acc = rdd + lam * lam * lam * s[S.eint] + 3.0 * lam * lam * e + 3.0 * lam * ed
+    ff = static_curve(y, p[C.c0], p[C.c1], p[C.c2], p[C.c3], p[C.c4])
+    return p[C.gain] * (p[C.theta] * acc * DEG + p[C.d] * v) + ff
 
 
 def inverse_gain(model: BirotorParams, reading: str = "consistent") -> float:
@@ -47,12 +51,8 @@ def ctc_params(lam: float, model: BirotorParams, Ts: float, reading: str = "cons
     """Pack the CTC parameters: Lambda and the controller's (nominal) plant model."""
     if not (isinstance(lam, (int, float)) and math.isfinite(lam) and lam > 0):
         raise ValueError(f"lambda={lam!r}: must be a finite number > 0")
-    p = np.zeros(N_PARAMS)
-    p[C_LAMBDA], p[C_THETA], p[C_D] = lam, model.theta, model.d
-    p[C_GAIN] = inverse_gain(model, reading)
-    p[C_TS] = Ts
-    p[C_C0 : C_C4 + 1] = model.static_coeffs
-    return p
+    # theta, d and c0..c4 are the model's fields of those names
+    return pack(C, model, lam=lam, gain=inverse_gain(model, reading), Ts=Ts)
 
 
 def ctc_gains(lam: float) -> tuple[float, float, float]:

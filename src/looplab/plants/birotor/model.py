@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout_of, pack
 from ...core.params import param, validate
 
 DEG = math.pi / 180.0
@@ -31,11 +32,6 @@ ACTUATORS = ("delay", "lag", "taylor")
 #: inverse-model gains of Eq. 23: 2/(A L) (consistent with Eq. 21) or the printed 2L/A
 INVERSE_GAINS = ("consistent", "printed")
 
-# layout of the packed parameter vector read by the kernels
-P_THETA, P_D, P_TRISE, P_L, P_A, P_C0, P_C1, P_C2, P_C3, P_C4, P_ULOW, P_ACT = range(12)
-# derived at packing time, so that the plant's dependency chain has no division in it
-P_GAIN, P_KACC, P_INVTR = 12, 13, 14
-N_PARAMS = 15
 N_STATES = 4
 
 
@@ -130,16 +126,14 @@ class BirotorParams:
         return asdict(self)
 
     def pack(self) -> np.ndarray:
-        """Parameter vector read by :func:`deriv` (index constants ``P_*``)."""
-        p = np.zeros(N_PARAMS)
-        p[P_THETA], p[P_D], p[P_TRISE], p[P_L], p[P_A] = self.theta, self.d, self.t_rise, self.L, self.A
-        p[P_C0 : P_C4 + 1] = self.static_coeffs
-        p[P_ULOW] = self.u_lowest
-        p[P_ACT] = ACTUATORS.index(self.actuator)
-        p[P_GAIN] = self.torque_gain
-        p[P_KACC] = 1.0 / (self.theta * DEG)  # deg/s^2 per N m
-        p[P_INVTR] = 1.0 / self.t_rise if self.t_rise > 0 else 0.0
-        return p
+        """Parameter vector read by :func:`deriv` (the layout :data:`P`)."""
+        return pack(
+            P,
+            self,
+            gain=self.torque_gain,
+            kacc=1.0 / (self.theta * DEG),  # deg/s^2 per N m
+            invtr=1.0 / self.t_rise if self.t_rise > 0 else 0.0,
+        )
 
     def rest_angle(self) -> float:
         """Equilibrium with u = 0: the root of F(alpha) nearest 0 deg."""
@@ -155,6 +149,13 @@ class BirotorParams:
         k = self.torque_gain * slope / DEG  # N m / rad
         return math.sqrt(k / self.theta) / (2 * math.pi)
 
+
+#: the packed parameters read by the kernels: the record's numeric fields (the actuator
+#: reading as its index in :data:`ACTUATORS`) but tau and u_max, which the engine applies,
+#: and m, documented only; then three derived at packing time, so that the plant's
+#: dependency chain has no division in it: the torque gain A L / 2, 1 / (Theta DEG), 1 / t_rise
+P = layout_of(BirotorParams, "gain", "kacc", "invtr", skip=("tau", "m", "u_max", "source"))
+N_PARAMS = len(P)
 
 #: the paper's identified model
 TABLE2 = BirotorParams()
@@ -183,29 +184,29 @@ def distribute(u, u_lowest, u_max):
 
 @kernel
 def deriv(x, u, du, w, p, dx):
-    """Eq. 20 with the actuator of Eq. 17 in the reading ``p[P_ACT]``.
+    """Eq. 20 with the actuator of Eq. 17 in the reading ``p[P.actuator]``.
 
     ``u`` is the delayed, saturated command (s), ``du`` its rate (s/s, used by the
     Taylor reading), ``w[0]`` an additive disturbance torque (N m). The torque sign
     follows Eq. 19 (M_c has the sign of u).
     """
     u_max = 1e300  # the engine saturates; distribution only splits the sign here
-    u1, u2 = distribute(u, p[P_ULOW], u_max)
-    mode = p[P_ACT]
-    gain = p[P_GAIN]
+    u1, u2 = distribute(u, p[P.u_lowest], u_max)
+    mode = p[P.actuator]
+    gain = p[P.gain]
     if mode == 1.0:
-        dx[2] = (u1 - x[2]) * p[P_INVTR]
-        dx[3] = (u2 - x[3]) * p[P_INVTR]
+        dx[2] = (u1 - x[2]) * p[P.invtr]
+        dx[3] = (u2 - x[3]) * p[P.invtr]
         mc = gain * (x[2] - x[3])
     else:
         dx[2] = 0.0
         dx[3] = 0.0
         mc = gain * (u1 - u2)
         if mode == 2.0:
-            mc -= gain * p[P_TRISE] * du
-    f = gain * static_curve(x[0], p[P_C0], p[P_C1], p[P_C2], p[P_C3], p[P_C4])
+            mc -= gain * p[P.t_rise] * du
+    f = gain * static_curve(x[0], p[P.c0], p[P.c1], p[P.c2], p[P.c3], p[P.c4])
     dx[0] = x[1]
-    dx[1] = (mc + w[0] - p[P_D] * x[1] - f) * p[P_KACC]  # Theta acts on rad/s^2
+    dx[1] = (mc + w[0] - p[P.d] * x[1] - f) * p[P.kacc]  # Theta acts on rad/s^2
 
 
 @kernel

@@ -12,13 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...controllers.pid import N_PARAMS as N_PID
-from ...controllers.pid import PID, pid_update
+from ...controllers.pid import PID, Q, pid_update
 from ...core.kernel import kernel
+from ...core.layout import entries, layout, pack, unpack
 from ...core.params import param, validate
 from .model import BirotorParams, static_curve
 
-F_C0 = N_PID  # static coefficients follow the PID parameters
+#: the packed parameters: the PID's own (its layout ``Q``, which :func:`pid_update` reads),
+#: then the static curve's coefficients of the controller's model
+F = layout("PIDFFVector", (*entries(Q), "c0", "c1", "c2", "c3", "c4"))
 
 
 @dataclass(frozen=True)
@@ -60,12 +62,13 @@ TABLE3 = PIDFFGains()
 
 @kernel
 def pid_ff_step(s, p, y, v, r, rd, rdd):
-    ff = static_curve(y, p[F_C0], p[F_C0 + 1], p[F_C0 + 2], p[F_C0 + 3], p[F_C0 + 4])
+    ff = static_curve(y, p[F.c0], p[F.c1], p[F.c2], p[F.c3], p[F.c4])
     return pid_update(s, p, r, y, ff)
 
 
 def pid_ff_params(gains: PIDFFGains, model: BirotorParams) -> np.ndarray:
-    return np.concatenate([gains.pid().pack(), np.array(model.static_coeffs)])
+    # the PID's entries by name from its own packing; c0..c4 are the model's fields
+    return pack(F, model, **unpack(Q, gains.pid().pack()))
 
 
 def pid_ff_state(gains: PIDFFGains) -> np.ndarray:

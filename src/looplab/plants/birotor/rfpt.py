@@ -64,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from ...core.params import param, validate
 from .ctc import inverse_gain
 from .model import BirotorParams, static_curve
@@ -72,12 +73,17 @@ DEG = math.pi / 180.0
 SIGMOIDS = ("tanh", "linear")
 PAIRINGS = ("delayed", "literal")
 RING = 32  # periods of deformed/desired/command history (the largest lag + 1)
-(R_LAMBDA, R_KC, R_BC, R_AC, R_SIG, R_CACC, R_ULIM, R_LAG, R_PAIR, R_THETA, R_D, R_GAIN, R_TS, R_C0) = range(14)
-N_PARAMS = R_C0 + 5
-# state: e_int, previous velocity, filtered realised acceleration, periods controlled,
-# the current deformation, then rings of the deformed values, desired values, commands
-RS_EINT, RS_VPREV, RS_ACC, RS_N, RS_DEF = range(5)
-RS_X = 5
+#: the packed parameters: Lambda, K_c, B_c, A_c, the sigmoid (its index in SIGMOIDS), the
+#: acceleration filter's coefficient, the saturation watched, the lag, the pairing (its index
+#: in PAIRINGS), then the controller's (nominal) model: Theta, d, the gain of Eq. 23, the
+#: period and the static curve's coefficients
+R = layout("RFPTVector", "lam k_c b_c a_c sigmoid cacc u_limit lag pairing theta d gain Ts c0 c1 c2 c3 c4")
+N_PARAMS = len(R)
+#: the state: e_int, previous velocity, filtered realised acceleration, periods controlled,
+#: the current deformation, then (at the offsets RS_X, RS_XD, RS_U) rings of the deformed
+#: values, desired values, commands
+RS = layout("RFPTState", "eint vprev acc n deform")
+RS_X = len(RS)
 RS_XD = RS_X + RING
 RS_U = RS_XD + RING
 N_STATE = RS_U + RING
@@ -160,42 +166,42 @@ def rfpt_map(x, response, desired, kc, bc, ac, kind):
 def ctc_rfpt_step(s, p, y, v, r, rd, rdd):
     """One control period: the CTC's desired acceleration (Eq. 10), deformed by the RFPT
     block, through the inverse dynamics (Eq. 23). Returns u (s)."""
-    lam = p[R_LAMBDA]
-    ts = p[R_TS]
+    lam = p[R.lam]
+    ts = p[R.Ts]
     e = r - y
     ed = rd - v
-    s[RS_EINT] += e * ts
-    xd = rdd + lam * lam * lam * s[RS_EINT] + 3.0 * lam * lam * e + 3.0 * lam * ed
-    n = int(s[RS_N])
+    s[RS.eint] += e * ts
+    xd = rdd + lam * lam * lam * s[RS.eint] + 3.0 * lam * lam * e + 3.0 * lam * ed
+    n = int(s[RS.n])
     if n < 1:
-        s[RS_ACC] = 0.0
+        s[RS.acc] = 0.0
     else:
         # the realised acceleration: the velocity estimate's difference, low-passed
-        s[RS_ACC] += p[R_CACC] * ((v - s[RS_VPREV]) / ts - s[RS_ACC])
-    s[RS_VPREV] = v
-    lag = int(p[R_LAG])
+        s[RS.acc] += p[R.cacc] * ((v - s[RS.vprev]) / ts - s[RS.acc])
+    s[RS.vprev] = v
+    lag = int(p[R.lag])
     now = n % RING
-    if p[R_PAIR] == 0.0:
+    if p[R.pairing] == 0.0:
         # delayed pairing: the response belongs to the values of `lag` periods ago
         if n > lag:
             old = (n - lag) % RING
-            if abs(s[RS_U + old]) < p[R_ULIM]:
+            if abs(s[RS_U + old]) < p[R.u_limit]:
                 xo = s[RS_X + old]
                 xdo = s[RS_XD + old]
-                s[RS_DEF] = rfpt_map(xo, s[RS_ACC], xdo, p[R_KC], p[R_BC], p[R_AC], p[R_SIG]) - xdo
-        x = xd + s[RS_DEF]
+                s[RS.deform] = rfpt_map(xo, s[RS.acc], xdo, p[R.k_c], p[R.b_c], p[R.a_c], p[R.sigmoid]) - xdo
+        x = xd + s[RS.deform]
     else:
         last = (n - 1) % RING
-        if n < 2 or abs(s[RS_U + last]) >= p[R_ULIM]:
+        if n < 2 or abs(s[RS_U + last]) >= p[R.u_limit]:
             x = xd
         else:
-            x = rfpt_map(s[RS_X + last], s[RS_ACC], xd, p[R_KC], p[R_BC], p[R_AC], p[R_SIG])
-        s[RS_DEF] = x - xd
+            x = rfpt_map(s[RS_X + last], s[RS.acc], xd, p[R.k_c], p[R.b_c], p[R.a_c], p[R.sigmoid])
+        s[RS.deform] = x - xd
     s[RS_X + now] = x
     s[RS_XD + now] = xd
-    s[RS_N] = n + 1.0
-    ff = static_curve(y, p[R_C0], p[R_C0 + 1], p[R_C0 + 2], p[R_C0 + 3], p[R_C0 + 4])
-    u = p[R_GAIN] * (p[R_THETA] * x * DEG + p[R_D] * v) + ff
+    s[RS.n] = n + 1.0
+    ff = static_curve(y, p[R.c0], p[R.c1], p[R.c2], p[R.c3], p[R.c4])
+    u = p[R.gain] * (p[R.theta] * x * DEG + p[R.d] * v) + ff
     s[RS_U + now] = u
     return u
 
@@ -207,15 +213,22 @@ def rfpt_params(
     saturation the block watches (default the model's ``u_max``)."""
     if not (isinstance(Ts, (int, float)) and math.isfinite(Ts) and Ts > 0):
         raise ValueError(f"Ts={Ts!r}: must be a finite number > 0")
-    p = np.zeros(N_PARAMS)
-    p[R_LAMBDA], p[R_KC], p[R_BC], p[R_AC] = params.lam, params.k_c, params.b_c, params.a_c
-    p[R_SIG] = SIGMOIDS.index(params.sigmoid)
-    p[R_CACC] = 1.0 - math.exp(-Ts / params.t_acc) if params.t_acc > 0 else 1.0
-    p[R_ULIM] = model.u_max if u_limit is None else u_limit
-    p[R_LAG] = params.lag_for(model, Ts)
-    p[R_PAIR] = PAIRINGS.index(params.pairing)
-    p[R_THETA], p[R_D] = model.theta, model.d
-    p[R_GAIN] = inverse_gain(model, reading)
-    p[R_TS] = Ts
-    p[R_C0 : R_C0 + 5] = model.static_coeffs
-    return p
+    # lam, k_c, b_c, a_c and the words sigmoid and pairing (as their indices) are the record's
+    # fields of those names
+    c0, c1, c2, c3, c4 = model.static_coeffs
+    return pack(
+        R,
+        params,
+        cacc=1.0 - math.exp(-Ts / params.t_acc) if params.t_acc > 0 else 1.0,
+        u_limit=model.u_max if u_limit is None else u_limit,
+        lag=params.lag_for(model, Ts),
+        theta=model.theta,
+        d=model.d,
+        gain=inverse_gain(model, reading),
+        Ts=Ts,
+        c0=c0,
+        c1=c1,
+        c2=c2,
+        c3=c3,
+        c4=c4,
+    )

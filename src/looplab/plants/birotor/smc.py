@@ -31,15 +31,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from ...core.params import param, validate
 from .ctc import inverse_gain
 from .model import BirotorParams, static_curve
 
 DEG = math.pi / 180.0
-M_LAMBDA, M_K, M_W, M_THETA, M_D, M_GAIN, M_TS, M_C0 = range(8)
-N_PARAMS = M_C0 + 5
-S_EINT, S_S = 0, 1  # e_int, and the last S (recorded for the analytic test and the board)
-N_STATE = 2
+#: the packed parameters: Eq. 13's Lambda, K and w, then the controller's (nominal) model:
+#: Theta, d, the gain of Eq. 23, the period and the static curve's coefficients
+M = layout("SMCVector", "lam k w theta d gain Ts c0 c1 c2 c3 c4")
+N_PARAMS = len(M)
+#: the state: e_int, and the last S (recorded for the analytic test and the board)
+S = layout("SMCState", "eint sm")
+N_STATE = len(S)
 
 
 @dataclass(frozen=True)
@@ -68,28 +72,36 @@ class SMCParams:
 def smc_step(s, p, y, v, r, rd, rdd):
     """One control period of Eq. 13 (see the module): ``y`` angle (deg), ``v`` its rate
     estimate (deg/s), ``r, rd, rdd`` the nominal trajectory. Returns u (s)."""
-    lam = p[M_LAMBDA]
+    lam = p[M.lam]
     e = r - y
     ed = rd - v
-    s[S_EINT] += e * p[M_TS]
-    sm = ed + 2.0 * lam * e + lam * lam * s[S_EINT]
-    s[S_S] = sm
-    acc = rdd + 2.0 * lam * ed + lam * lam * e + p[M_K] * math.tanh(sm / p[M_W])
-    ff = static_curve(y, p[M_C0], p[M_C0 + 1], p[M_C0 + 2], p[M_C0 + 3], p[M_C0 + 4])
-    return p[M_GAIN] * (p[M_THETA] * acc * DEG + p[M_D] * v) + ff
+    s[S.eint] += e * p[M.Ts]
+    sm = ed + 2.0 * lam * e + lam * lam * s[S.eint]
+    s[S.sm] = sm
+    acc = rdd + 2.0 * lam * ed + lam * lam * e + p[M.k] * math.tanh(sm / p[M.w])
+    ff = static_curve(y, p[M.c0], p[M.c1], p[M.c2], p[M.c3], p[M.c4])
+    return p[M.gain] * (p[M.theta] * acc * DEG + p[M.d] * v) + ff
 
 
 def smc_params(params: SMCParams, model: BirotorParams, Ts: float, reading: str = "consistent") -> np.ndarray:
     """Pack Eq. 13's parameters and the controller's (nominal) plant model."""
     if not (isinstance(Ts, (int, float)) and math.isfinite(Ts) and Ts > 0):
         raise ValueError(f"Ts={Ts!r}: must be a finite number > 0")
-    p = np.zeros(N_PARAMS)
-    p[M_LAMBDA], p[M_K], p[M_W] = params.lam, params.k, params.w
-    p[M_THETA], p[M_D] = model.theta, model.d
-    p[M_GAIN] = inverse_gain(model, reading)
-    p[M_TS] = Ts
-    p[M_C0 : M_C0 + 5] = model.static_coeffs
-    return p
+    # lam, k and w are the record's fields of those names
+    c0, c1, c2, c3, c4 = model.static_coeffs
+    return pack(
+        M,
+        params,
+        theta=model.theta,
+        d=model.d,
+        gain=inverse_gain(model, reading),
+        Ts=Ts,
+        c0=c0,
+        c1=c1,
+        c2=c2,
+        c3=c3,
+        c4=c4,
+    )
 
 
 def boundary_layer_solution(s0: float, t, k: float, w: float):

@@ -37,17 +37,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout_of, pack
 from ...core.params import param, validate
 from ...engine.system import SystemPlant
-
-A_A1, A_A2, A_B1 = range(3)
-S_R, S_L, S_KV, S_KT, S_J, S_B = range(6)
 
 
 @kernel
 def arx_next(x, uc, w, p, dx):
     """Eq. 25: the next state ``[y(k+1), y(k)]`` from ``[y(k), y(k-1)]`` and the held u(k)."""
-    dx[0] = p[A_A1] * x[0] + p[A_A2] * x[1] + p[A_B1] * uc[0]
+    dx[0] = p[A.a1] * x[0] + p[A.a2] * x[1] + p[A.b1] * uc[0]
     dx[1] = x[0]
 
 
@@ -59,8 +57,8 @@ def arx_output(x, uc, p, y):
 @kernel
 def bldc_deriv(x, uc, w, p, dx):
     """Eq. 10: states [i_a, omega], inputs [u], disturbance [T_L]."""
-    dx[0] = (-p[S_R] * x[0] - p[S_KV] * x[1] + uc[0]) / p[S_L]
-    dx[1] = (p[S_KT] * x[0] - p[S_B] * x[1] - w[0]) / p[S_J]
+    dx[0] = (-p[S.R] * x[0] - p[S.kv] * x[1] + uc[0]) / p[S.L]
+    dx[1] = (p[S.kt] * x[0] - p[S.B] * x[1] - w[0]) / p[S.J]
 
 
 @kernel
@@ -92,6 +90,10 @@ class ARXParams:
 
     def dc_gain(self) -> float:
         return self.b1 / (1.0 - self.a1 - self.a2)
+
+
+#: Eq. 25's packed coefficients (the kernels' ``p[A.a1]``); the sample time only labels time
+A = layout_of(ARXParams, skip=("sample_time",), name="ARXVector")
 
 
 @dataclass(frozen=True)
@@ -131,11 +133,15 @@ class StateSpaceParams:
         return np.array(A), np.array(B), np.array([[0.0, 1.0]]), np.zeros((1, 2))
 
 
+#: Eq. 10's packed parameters, the fields of :class:`StateSpaceParams` (``p[S.R]``)
+S = layout_of(StateSpaceParams, name="StateSpaceVector")
+
+
 def arx_plant(params: ARXParams = ARXParams()) -> SystemPlant:
     return SystemPlant(
         arx_next,
         arx_output,
-        np.array([params.a1, params.a2, params.b1]),
+        pack(A, params),
         np.zeros(2),
         states=("omega", "omega_prev"),
         inputs=("u",),
@@ -148,11 +154,10 @@ def arx_plant(params: ARXParams = ARXParams()) -> SystemPlant:
 
 
 def state_space_plant(params: StateSpaceParams = StateSpaceParams()) -> SystemPlant:
-    p = np.array([params.R, params.L, params.kv, params.kt, params.J, params.B])
     return SystemPlant(
         bldc_deriv,
         bldc_output,
-        p,
+        pack(S, params),
         np.zeros(2),
         states=("i_a", "omega"),
         inputs=("u",),

@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import entries, layout, layout_of, pack
 from ...engine.system import SystemPlant
 from .params import (
     ASM1_15C,
@@ -51,12 +52,6 @@ SETTLER0 = N_REACTOR_STATES
 NX = N_REACTOR_STATES + NL * NK
 # component indices
 I_SI, I_SS, I_XI, I_XS, I_XBH, I_XBA, I_XP, I_SO, I_SNO, I_SNH, I_SND, I_XND, I_SALK = range(13)
-# packed parameters
-P_ASM = 0  # 20 values (ASM1Params.vector())
-P_VOL = 20  # 5 volumes
-P_SOSAT = 25
-P_SET = 26  # v0_max, v0, r_h, r_p, f_ns, X_t, area, height, feed_layer
-P_OUT = 35  # state index of each output
 INPUTS = ("KLa1", "KLa2", "KLa3", "KLa4", "KLa5", "Q_intr", "Q_r", "Q_w")
 DISTURBANCES = (*tuple(f"in.{c}" for c in COMPONENTS), "Q_in")
 STATES = tuple(f"r{r + 1}.{c}" for r in range(NR) for c in COMPONENTS) + tuple(
@@ -68,6 +63,22 @@ OUTPUTS = (
     tuple(f"r{r + 1}.S_O" for r in range(NR))
     + tuple(f"r{r + 1}.S_NO" for r in range(NR))
     + ("r5.S_NH", "settler.S_NH[1]", "settler.S_NO[1]", "settler.TSS[1]")
+)
+#: the settler's entries of :data:`P` (its record's fields)
+_SETTLER_ENTRIES = entries(layout_of(SettlerParams, skip=("source",)))
+#: the packed parameters: ASM1's 20 (the fields of :class:`~.params.ASM1Params`), the
+#: reactor volumes ``vol1`` .. ``vol5``, ``so_sat``, the settler's 9 (the fields of
+#: :class:`~.params.SettlerParams`), then the state index of each output, ``out0`` ..
+#: (a kernel reads reactor ``r``'s volume as ``p[P.vol1 + r]``, output ``i`` as ``p[P.out0 + i]``)
+P = layout(
+    "BSM1Vector",
+    [
+        *entries(layout_of(ASM1Params, skip=("source",))),
+        *(f"vol{r + 1}" for r in range(NR)),
+        "so_sat",
+        *_SETTLER_ENTRIES,
+        *(f"out{i}" for i in range(len(OUTPUTS))),
+    ],
 )
 
 
@@ -112,25 +123,25 @@ def settler_clip(v):
 def asm1_reactor(x, b, kla, so_sat, p, dx):
     """Add the ASM1 conversion rates and the aeration of the reactor whose states start at
     ``b`` to ``dx`` (which holds its dilution terms)."""
-    mu_h = p[P_ASM + 0]
-    k_s = p[P_ASM + 1]
-    k_oh = p[P_ASM + 2]
-    k_no = p[P_ASM + 3]
-    b_h = p[P_ASM + 4]
-    mu_a = p[P_ASM + 5]
-    k_nh = p[P_ASM + 6]
-    k_oa = p[P_ASM + 7]
-    b_a = p[P_ASM + 8]
-    ny_g = p[P_ASM + 9]
-    k_a = p[P_ASM + 10]
-    k_h = p[P_ASM + 11]
-    k_x = p[P_ASM + 12]
-    ny_h = p[P_ASM + 13]
-    y_h = p[P_ASM + 14]
-    y_a = p[P_ASM + 15]
-    f_p = p[P_ASM + 16]
-    i_xb = p[P_ASM + 17]
-    i_xp = p[P_ASM + 18]
+    mu_h = p[P.mu_H]
+    k_s = p[P.K_S]
+    k_oh = p[P.K_OH]
+    k_no = p[P.K_NO]
+    b_h = p[P.b_H]
+    mu_a = p[P.mu_A]
+    k_nh = p[P.K_NH]
+    k_oa = p[P.K_OA]
+    b_a = p[P.b_A]
+    ny_g = p[P.eta_g]
+    k_a = p[P.k_a]
+    k_h = p[P.k_h]
+    k_x = p[P.K_X]
+    ny_h = p[P.eta_h]
+    y_h = p[P.Y_H]
+    y_a = p[P.Y_A]
+    f_p = p[P.f_P]
+    i_xb = p[P.i_XB]
+    i_xp = p[P.i_XP]
     ss = max(x[b + 1], 0.0)
     xs = max(x[b + 3], 0.0)
     xbh = max(x[b + 4], 0.0)
@@ -176,7 +187,7 @@ def asm1_reactor(x, b, kla, so_sat, p, dx):
 def reactor5_tss(x, p):
     """TSS of reactor 5 (the settler's feed), g SS/m3."""
     b = 4 * 13
-    return p[P_ASM + 19] * (x[b + 2] + x[b + 3] + x[b + 4] + x[b + 5] + x[b + 6])
+    return p[P.cod_to_tss] * (x[b + 2] + x[b + 3] + x[b + 4] + x[b + 5] + x[b + 6])
 
 
 @kernel
@@ -197,24 +208,24 @@ def bsm1_deriv(x, uc, w, p, dx):
         k = settler_slot(c)
         ret = x[s0 + 10 * k + 9] if k >= 0 else ratio * x[b5 + c]
         cin = (qin * w[c] + qr * ret + qintr * x[b5 + c]) / q
-        dx[c] = q / p[P_VOL] * (cin - x[c])
-    asm1_reactor(x, 0, uc[0], p[P_SOSAT], p, dx)
+        dx[c] = q / p[P.vol1] * (cin - x[c])
+    asm1_reactor(x, 0, uc[0], p[P.so_sat], p, dx)
     for r in range(1, 5):
         b = 13 * r
-        vol = p[P_VOL + r]
+        vol = p[P.vol1 + r]
         for c in range(13):
             dx[b + c] = q / vol * (x[b - 13 + c] - x[b + c])
-        asm1_reactor(x, b, uc[r], p[P_SOSAT], p, dx)
+        asm1_reactor(x, b, uc[r], p[P.so_sat], p, dx)
     # settler
-    v0max = p[P_SET + 0]
-    v0 = p[P_SET + 1]
-    rh = p[P_SET + 2]
-    rp = p[P_SET + 3]
-    fns = p[P_SET + 4]
-    xt = p[P_SET + 5]
-    area = p[P_SET + 6]
-    h = p[P_SET + 7] / 10.0
-    f0 = int(p[P_SET + 8]) - 1
+    v0max = p[P.v0_max]
+    v0 = p[P.v0]
+    rh = p[P.r_h]
+    rp = p[P.r_p]
+    fns = p[P.f_ns]
+    xt = p[P.X_t]
+    area = p[P.area]
+    h = p[P.height] / 10.0
+    f0 = int(p[P.feed_layer]) - 1
     qf = q - qintr
     if qf < 0.0:
         qf = 0.0
@@ -264,28 +275,19 @@ def bsm1_deriv(x, uc, w, p, dx):
 def bsm1_output(x, uc, p, y):
     """Each output is a state (:data:`OUTPUTS`)."""
     for i in range(y.shape[0]):
-        y[i] = x[int(p[P_OUT + i])]
+        y[i] = x[int(p[P.out0 + i])]
 
 
 def pack_params(asm1: ASM1Params, layout: PlantLayout, settler: SettlerParams) -> np.ndarray:
-    """The packed parameter vector of :func:`bsm1_deriv` (layout ``P_*``)."""
-    s = settler
-    head = [
-        *asm1.vector(),
-        *layout.volumes,
-        layout.so_sat,
-        s.v0_max,
-        s.v0,
-        s.r_h,
-        s.r_p,
-        s.f_ns,
-        s.X_t,
-        s.area,
-        s.height,
-        float(s.feed_layer),
-    ]
-    assert len(head) == P_OUT
-    return np.array(head + [float(STATES.index(o)) for o in OUTPUTS])
+    """The packed parameter vector of :func:`bsm1_deriv` (layout :data:`P`)."""
+    return pack(
+        P,
+        asm1,
+        **{f"vol{r + 1}": v for r, v in enumerate(layout.volumes)},
+        so_sat=layout.so_sat,
+        **{n: getattr(settler, n) for n in _SETTLER_ENTRIES},
+        **{f"out{i}": float(STATES.index(o)) for i, o in enumerate(OUTPUTS)},
+    )
 
 
 def bsm2_python_initial_state() -> np.ndarray:

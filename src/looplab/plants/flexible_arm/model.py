@@ -28,14 +28,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout
+from ...core.layout import pack as pack_layout  # this module's pack() packs the whole vector
 from ...core.params import param, validate
 from ...engine.system import SystemPlant
 from .beam import MAX_MODES, Modes, assumed_modes
 
-# packed parameters: a header, then Minv ((n+1)^2, row-major), the modal stiffness, damping
-# and root curvature (n each)
-P_N, P_L, P_ZS, P_KU, P_KW, P_HALF_H = range(6)
-P_HEAD = 6
+#: the packed parameters' header: the mode count n, the link's length L, e^{t_s} (where the
+#: criterion stops), the torque per controller volt, the back EMF's damping and half the link's
+#: thickness; then, from P_HEAD on, Minv ((n+1)^2, row-major), the modal stiffness, damping and
+#: root curvature (n each)
+P = layout("FlexibleArmHead", "n L zs ku kw half_h")
+P_HEAD = len(P)
 
 #: where each parameter's value comes from (docs/ch08.md): text, derived, adopted, assumed
 TAGS = {
@@ -61,13 +65,13 @@ TAGS = {
 @kernel
 def arm_deriv(x, uc, w, p, dx):
     """The module docstring's model; ``p`` packed by :func:`pack`."""
-    n = int(p[P_N])
+    n = int(p[P.n])
     nn = n + 1
     mi = P_HEAD
     ks = mi + nn * nn
     cs = ks + n
     ft = w[0]
-    torque = p[P_KU] * uc[0] - p[P_KW] * x[nn] + ft * p[P_L]
+    torque = p[P.ku] * uc[0] - p[P.kw] * x[nn] + ft * p[P.L]
     for k in range(nn):
         dx[k] = x[nn + k]
         acc = mi + k * nn
@@ -80,7 +84,7 @@ def arm_deriv(x, uc, w, p, dx):
     for j in range(n):
         d += x[1 + j]
     z = x[2 * nn]
-    if z < p[P_ZS]:
+    if z < p[P.zs]:
         dx[2 * nn] = z
         dx[2 * nn + 1] = d * d * z
     else:
@@ -90,7 +94,7 @@ def arm_deriv(x, uc, w, p, dx):
 
 @kernel
 def arm_output(x, uc, p, y):
-    n = int(p[P_N])
+    n = int(p[P.n])
     nn = n + 1
     rc = P_HEAD + nn * nn + 2 * n
     d = 0.0
@@ -100,7 +104,7 @@ def arm_output(x, uc, p, y):
         s += p[rc + j] * x[1 + j]
     y[0] = x[0]
     y[1] = d
-    y[2] = p[P_HALF_H] * s
+    y[2] = p[P.half_h] * s
 
 
 @dataclass(frozen=True)
@@ -201,16 +205,18 @@ def pack(params: FlexibleArmParams, modes: Modes | None = None) -> np.ndarray:
     kd = np.diag(m.K)[1:]
     md = np.diag(m.M)[1:]
     c = 2.0 * params.zeta * m.omega * md  # modal damping of each clamped mode
+    head = pack_layout(
+        P,
+        params,
+        n=float(n),
+        zs=math.exp(params.t_s),
+        ku=params.torque_per_volt,
+        kw=params.emf_damping,
+        half_h=params.thickness / 2,
+    )
     p = np.concatenate(
         [
-            [
-                float(n),
-                params.L,
-                math.exp(params.t_s),
-                params.torque_per_volt,
-                params.emf_damping,
-                params.thickness / 2,
-            ],
+            head,
             np.linalg.inv(m.M).ravel(),
             kd,
             c,

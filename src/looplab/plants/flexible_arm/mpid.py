@@ -25,14 +25,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import entries, layout, pack
 from ...core.params import param, validate
 from ...engine.frame import F_R, F_RD, F_V, F_Y
 from ...engine.system import SystemController, SystemPlant
 from ...registry import ControllerModel
-from .model import P_L
+from .model import P as ARM
 
-P_TS, P_KP, P_KD, P_KVC, P_LEN, P_G, P_SMOOTH, P_EPS = range(8)
-S_INT = 0
+#: the packed parameters: the period, the gains, the plant's link length (e_j = L theta), the
+#: output index of g, the smoothed sign's switch and its width
+P = layout("MPIDVector", "Ts kp kd kvc length g_out smooth eps")
+#: the state: the integral of g
+S = layout("MPIDState", "integral_g")
 SIGNALS = {"deflection": 1, "strain": 2}  # the plant's output index of g
 SIGNS = ("sign", "tanh")
 
@@ -40,19 +44,19 @@ SIGNS = ("sign", "tanh")
 @kernel
 def mpid_step(s, p, frame, u):
     """One period of Eq. 10 (module docstring)."""
-    g = frame[F_Y, int(p[P_G])]
-    s[S_INT] += p[P_TS] * g
-    e = p[P_LEN] * (frame[F_R, 0] - frame[F_Y, 0])
-    ed = p[P_LEN] * (frame[F_RD, 0] - frame[F_V, 0])
-    if p[P_SMOOTH] > 0.0:
-        sg = math.tanh(ed / p[P_EPS])
+    g = frame[F_Y, int(p[P.g_out])]
+    s[S.integral_g] += p[P.Ts] * g
+    e = p[P.length] * (frame[F_R, 0] - frame[F_Y, 0])
+    ed = p[P.length] * (frame[F_RD, 0] - frame[F_V, 0])
+    if p[P.smooth] > 0.0:
+        sg = math.tanh(ed / p[P.eps])
     elif ed > 0.0:
         sg = 1.0
     elif ed < 0.0:
         sg = -1.0
     else:
         sg = 0.0
-    u[0] = p[P_KP] * e + p[P_KD] * ed + p[P_KVC] * g * sg * s[S_INT]
+    u[0] = p[P.kp] * e + p[P.kd] * ed + p[P.kvc] * g * sg * s[S.integral_g]
 
 
 @dataclass(frozen=True)
@@ -91,13 +95,15 @@ class MPIDParams:
 def mpid_controller(params: MPIDParams, plant: SystemPlant, Ts: float) -> SystemController:
     if plant.name != "flexible-arm" or plant.outputs[:3] != ("theta", "delta_tip", "strain"):
         raise ValueError(f"mpid: bound to the flexible-arm plant, got {plant.name!r}")
-    p = np.zeros(8)
-    p[P_TS], p[P_KP], p[P_KD], p[P_KVC] = Ts, params.kp, params.kd, params.kvc
-    p[P_LEN] = plant.params[P_L]
-    p[P_G] = SIGNALS[params.signal]
-    p[P_SMOOTH] = 1.0 if params.sign == "tanh" else 0.0
-    p[P_EPS] = params.eps
-    return SystemController(mpid_step, p, np.zeros(1), Ts, name="mpid", traced=("integral_g",))
+    p = pack(
+        P,
+        params,
+        Ts=Ts,
+        length=plant.params[ARM.L],
+        g_out=SIGNALS[params.signal],
+        smooth=params.sign == "tanh",
+    )
+    return SystemController(mpid_step, p, np.zeros(len(S)), Ts, name="mpid", traced=entries(S))
 
 
 class MPID(ControllerModel):

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from ...core.params import param, validate
 from ...engine.system import SystemPlant
 from ..fluid_power.cylinder import chamber_rate_a, chamber_rate_b, end_stop_force, friction_force, hydraulic_damping
@@ -48,64 +49,44 @@ SPOOLS = ("first-order", "second-order")
 LPM = 1e-3 / 60.0  # m^3/s per l/min
 BAR = 1e5
 
-# linear model's packed parameters
-(L_D, L_M, L_KQ, L_KC, L_CTP, L_BETA, L_VT, L_AP, L_MT, L_BP, L_POT) = range(11)
-# fluid-power model's packed parameters
-(
-    N_TAU,
-    N_UMAX,
-    N_LAP,
-    N_CV,
-    N_PS,
-    N_PT,
-    N_DPLIN,
-    N_AA,
-    N_AB,
-    N_VA0,
-    N_VB0,
-    N_STROKE,
-    N_BETA,
-    N_CI,
-    N_MT,
-    N_BP,
-    N_FC,
-    N_FS,
-    N_VS,
-    N_VEPS,
-    N_KS,
-    N_CS,
-    N_POT,
-    N_ORDER,
-    N_WN,
-    N_ZETA,
-) = range(26)
-N_NP = 26
+#: the linear model's packed parameters: fields of :class:`HydraulicCylinderParams` by their
+#: names, the rest from its :meth:`~HydraulicCylinderParams.coefficients` (``m``, ``Kq``, ...)
+L = layout("CylinderLinearVector", "dead_zone m kq kc ctp beta vt ap mt B pot_gain")
+#: the fluid-power model's packed parameters: fields and derived values (properties) of
+#: :class:`HydraulicCylinderParams` by their names; ``va0``, ``vb0`` the lines' volumes,
+#: ``ci`` the leakage coefficient, ``order`` the spool's (1.0 or 2.0), ``spool_wn`` and
+#: ``spool_zeta`` read by the second-order spool only (0 for the first-order one)
+N = layout(
+    "CylinderFluidVector",
+    "spool_tau u_max lap cv ps pt dp_lin area_a area_b va0 vb0 stroke beta ci total_mass B Fc Fs vs veps ks cs pot_gain "
+    "order spool_wn spool_zeta",
+)
 
 
 @kernel
 def linear_deriv(x, uc, w, p, dx):
     """Eqs. 1, 2, 4, 5 (module docstring); x = [y, v, P_L]."""
-    uv = dead_zone(uc[0], p[L_D], p[L_M])
-    ql = p[L_KQ] * uv - p[L_KC] * x[2]
+    uv = dead_zone(uc[0], p[L.dead_zone], p[L.m])
+    ql = p[L.kq] * uv - p[L.kc] * x[2]
     dx[0] = x[1]
-    dx[1] = (p[L_AP] * x[2] - p[L_BP] * x[1] - w[0]) / p[L_MT]
-    dx[2] = 4.0 * p[L_BETA] / p[L_VT] * (ql - p[L_CTP] * x[2] - p[L_AP] * x[1])
+    dx[1] = (p[L.ap] * x[2] - p[L.B] * x[1] - w[0]) / p[L.mt]
+    dx[2] = 4.0 * p[L.beta] / p[L.vt] * (ql - p[L.ctp] * x[2] - p[L.ap] * x[1])
 
 
 @kernel
 def linear_output(x, uc, p, y):
-    y[0] = p[L_POT] * x[0]
+    y[0] = p[L.pot_gain] * x[0]
 
 
 @kernel
 def fluid_deriv(x, uc, w, p, dx):
     """The Table 3 rig (module docstring); x = [x_v, y, v, p_A, p_B] (+ [xd_v], second order)."""
-    tau = p[N_TAU]
-    cmd = uc[0] / p[N_UMAX]
-    if p[N_ORDER] == 2.0:
-        if p[N_WN] > 0.0:
+    tau = p[N.spool_tau]
+    cmd = uc[0] / p[N.u_max]
+    if p[N.order] == 2.0:
+        if p[N.spool_wn] > 0.0:
             dx[0] = x[5]
-            dx[5] = spool_accel_second(x[0], x[5], cmd, p[N_WN], p[N_ZETA])
+            dx[5] = spool_accel_second(x[0], x[5], cmd, p[N.spool_wn], p[N.spool_zeta])
             xv = x[0]
         else:
             dx[0] = 0.0
@@ -117,20 +98,20 @@ def fluid_deriv(x, uc, w, p, dx):
     else:
         dx[0] = 0.0
         xv = cmd
-    qa = valve_flow_a(xv, p[N_LAP], p[N_CV], p[N_PS], p[N_PT], x[3], p[N_DPLIN])
-    qb = valve_flow_b(xv, p[N_LAP], p[N_CV], p[N_PS], p[N_PT], x[4], p[N_DPLIN])
-    dx[3] = chamber_rate_a(x[1], x[2], x[3], x[4], qa, p[N_AA], p[N_VA0], p[N_BETA], p[N_CI])
-    dx[4] = chamber_rate_b(x[1], x[2], x[3], x[4], qb, p[N_AB], p[N_VB0], p[N_STROKE], p[N_BETA], p[N_CI])
-    f = p[N_AA] * x[3] - p[N_AB] * x[4] - w[0]
-    f -= friction_force(x[2], p[N_BP], p[N_FC], p[N_FS], p[N_VS], p[N_VEPS])
-    f += end_stop_force(x[1], x[2], p[N_STROKE], p[N_KS], p[N_CS])
+    qa = valve_flow_a(xv, p[N.lap], p[N.cv], p[N.ps], p[N.pt], x[3], p[N.dp_lin])
+    qb = valve_flow_b(xv, p[N.lap], p[N.cv], p[N.ps], p[N.pt], x[4], p[N.dp_lin])
+    dx[3] = chamber_rate_a(x[1], x[2], x[3], x[4], qa, p[N.area_a], p[N.va0], p[N.beta], p[N.ci])
+    dx[4] = chamber_rate_b(x[1], x[2], x[3], x[4], qb, p[N.area_b], p[N.vb0], p[N.stroke], p[N.beta], p[N.ci])
+    f = p[N.area_a] * x[3] - p[N.area_b] * x[4] - w[0]
+    f -= friction_force(x[2], p[N.B], p[N.Fc], p[N.Fs], p[N.vs], p[N.veps])
+    f += end_stop_force(x[1], x[2], p[N.stroke], p[N.ks], p[N.cs])
     dx[1] = x[2]
-    dx[2] = f / p[N_MT]
+    dx[2] = f / p[N.total_mass]
 
 
 @kernel
 def fluid_output(x, uc, p, y):
-    y[0] = p[N_POT] * x[1]
+    y[0] = p[N.pot_gain] * x[1]
 
 
 @dataclass(frozen=True)
@@ -336,16 +317,7 @@ def hydraulic_cylinder_plant(params: HydraulicCylinderParams = HydraulicCylinder
     units = {"time": "s", "y_pot": "V", "u": "V", "F_L": "N", "v": "m/s"}
     if params.model == "linear":
         c = params.coefficients()
-        p = np.zeros(11)
-        p[L_D], p[L_M], p[L_KQ], p[L_KC], p[L_CTP] = params.dead_zone, c["m"], c["Kq"], c["Kc"], c["Ctp"]
-        p[L_BETA], p[L_VT], p[L_AP], p[L_MT], p[L_BP], p[L_POT] = (
-            params.beta,
-            c["Vt"],
-            c["Ap"],
-            c["Mt"],
-            params.B,
-            params.pot_gain,
-        )
+        p = pack(L, params, m=c["m"], kq=c["Kq"], kc=c["Kc"], ctp=c["Ctp"], vt=c["Vt"], ap=c["Ap"], mt=c["Mt"])
         return SystemPlant(
             linear_deriv,
             linear_output,
@@ -355,18 +327,17 @@ def hydraulic_cylinder_plant(params: HydraulicCylinderParams = HydraulicCylinder
             units={**units, "y_s": "m", "P_L": "Pa"},
             **common,
         )
-    p = np.zeros(N_NP)
-    p[N_TAU], p[N_UMAX], p[N_LAP], p[N_CV] = params.tau, params.u_max, params.lap, params.cv
-    p[N_PS], p[N_PT], p[N_DPLIN] = params.ps, params.pt, params.dp_lin
-    p[N_AA], p[N_AB] = params.area_a, params.area_b
-    p[N_VA0] = p[N_VB0] = params.line_volume
-    p[N_STROKE], p[N_BETA], p[N_CI] = params.stroke, params.beta, params.leak_q / (params.ps - params.pt)
-    p[N_MT], p[N_BP], p[N_FC], p[N_FS] = params.total_mass, params.B, params.Fc, params.Fs
-    p[N_VS], p[N_VEPS], p[N_KS], p[N_CS], p[N_POT] = params.vs, params.veps, params.ks, params.cs, params.pot_gain
     second = params.spool == "second-order"
-    p[N_ORDER] = 2.0 if second else 1.0
-    if second:
-        p[N_WN], p[N_ZETA] = params.spool_wn, params.spool_zeta
+    p = pack(
+        N,
+        params,
+        va0=params.line_volume,
+        vb0=params.line_volume,
+        ci=params.leak_q / (params.ps - params.pt),
+        order=2.0 if second else 1.0,
+        spool_wn=params.spool_wn if second else 0.0,
+        spool_zeta=params.spool_zeta if second else 0.0,
+    )
     pb0 = params.pt + (params.ps - params.pt) / 2.0
     pa0 = pb0 * params.area_b / params.area_a  # balanced: no net force at rest
     x0 = [0.0, params.y0, 0.0, pa0, pb0] + ([0.0] if second else [])

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from ...core.params import param, validate
 from ...engine.system import SystemPlant
 from .muscle import F_CE_0, F_CE_1, muscle_force
@@ -36,28 +37,32 @@ F10_AT_400 = 630.0
 MUSCLE_SCALE = F10_AT_400 / (F_CE_0 + F_CE_1 * 400.0)
 RAD = math.pi / 180.0
 
-(P_PS, P_P0, P_UC, P_KV, P_TAU, P_SCALE, P_X0, P_R, P_J, P_MG, P_G, P_BV, P_TC, P_WEPS) = range(14)
-N_PAR = 14
+#: the packed parameters: :class:`PamArmParams`'s fields by name, with the joint's inertia and
+#: gravity arm (its properties) in place of the link and payload they come from
+P = layout(
+    "PamArmVector", "supply p0 u_center dp_per_volt tau_p muscle_scale x0 r inertia gravity_arm g b_v tau_c w_eps"
+)
+N_PAR = len(P)
 
 
 @kernel
 def pam_deriv(x, uc, w, p, dx):
     """The joint and both muscles (module docstring); x = [theta, omega, P1, P2]."""
-    dp = p[P_KV] * (uc[0] - p[P_UC])
-    p1c = min(max(p[P_P0] + dp, 0.0), p[P_PS])
-    p2c = min(max(p[P_P0] - dp, 0.0), p[P_PS])
-    dx[2] = (p1c - x[2]) / p[P_TAU]
-    dx[3] = (p2c - x[3]) / p[P_TAU]
-    r_mm = 1000.0 * p[P_R]
-    x1 = p[P_X0] + r_mm * x[0]
-    x2 = p[P_X0] - r_mm * x[0]
+    dp = p[P.dp_per_volt] * (uc[0] - p[P.u_center])
+    p1c = min(max(p[P.p0] + dp, 0.0), p[P.supply])
+    p2c = min(max(p[P.p0] - dp, 0.0), p[P.supply])
+    dx[2] = (p1c - x[2]) / p[P.tau_p]
+    dx[3] = (p2c - x[3]) / p[P.tau_p]
+    r_mm = 1000.0 * p[P.r]
+    x1 = p[P.x0] + r_mm * x[0]
+    x2 = p[P.x0] - r_mm * x[0]
     v1 = r_mm * x[1]
-    f1 = muscle_force(x[2], x1, v1, p[P_SCALE])
-    f2 = muscle_force(x[3], x2, -v1, p[P_SCALE])
-    tau = p[P_R] * (f1 - f2) - p[P_MG] * p[P_G] * math.sin(x[0])
-    tau -= p[P_BV] * x[1] + p[P_TC] * math.tanh(x[1] / p[P_WEPS]) + w[0]
+    f1 = muscle_force(x[2], x1, v1, p[P.muscle_scale])
+    f2 = muscle_force(x[3], x2, -v1, p[P.muscle_scale])
+    tau = p[P.r] * (f1 - f2) - p[P.gravity_arm] * p[P.g] * math.sin(x[0])
+    tau -= p[P.b_v] * x[1] + p[P.tau_c] * math.tanh(x[1] / p[P.w_eps]) + w[0]
     dx[0] = x[1]
-    dx[1] = tau / p[P_J]
+    dx[1] = tau / p[P.inertia]
 
 
 @kernel
@@ -133,17 +138,7 @@ class PamArmParams:
         return (self.link_mass / 2.0 + self.payload) * self.link_length
 
     def packed(self) -> np.ndarray:
-        p = np.zeros(N_PAR)
-        p[P_PS], p[P_P0], p[P_UC], p[P_KV], p[P_TAU] = self.supply, self.p0, self.u_center, self.dp_per_volt, self.tau_p
-        p[P_SCALE], p[P_X0], p[P_R], p[P_J], p[P_MG] = (
-            self.muscle_scale,
-            self.x0,
-            self.r,
-            self.inertia,
-            self.gravity_arm,
-        )
-        p[P_G], p[P_BV], p[P_TC], p[P_WEPS] = self.g, self.b_v, self.tau_c, self.w_eps
-        return p
+        return pack(P, self, inertia=self.inertia, gravity_arm=self.gravity_arm)
 
 
 def pam_arm_plant(params: PamArmParams = PamArmParams()) -> SystemPlant:

@@ -29,9 +29,10 @@ import math
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import entries, layout, pack
 from ...engine.frame import F_R, F_V, F_Y
 from ...engine.system import SystemController, SystemPlant
-from .fast import K_CB, K_CX, K_CY, K_EH, K_KA, K_L, K_OX, K_OY, K_SB, SIN_FLOOR, accel, leg_angles, packed
+from .fast import SIN_FLOOR, K, accel, leg_angles, packed
 from .params import Rrr3Params
 
 OUTPUTS = ("xi", "yi", "th1", "th2", "th3", "S11", "S12", "S21", "S22", "S31", "S32")
@@ -39,7 +40,7 @@ OUTPUTS = ("xi", "yi", "th1", "th2", "th3", "S11", "S12", "S21", "S22", "S31", "
 
 @kernel
 def rrr3_deriv(x, uc, w, p, dx):
-    ka = p[K_KA]
+    ka = p[K.torque_per_volt]
     ax, ay = accel(x[0], x[1], x[2], x[3], ka * uc[0], ka * uc[1], ka * uc[2], p)
     dx[0] = x[2]
     dx[1] = x[3]
@@ -49,13 +50,13 @@ def rrr3_deriv(x, uc, w, p, dx):
 
 @kernel
 def rrr3_output(x, uc, p, y):
-    eh = p[K_EH]
-    cb, sb = p[K_CB], p[K_SB]
-    ex = x[0] - p[K_OX]
-    ey = x[1] - p[K_OY]
-    y[0] = eh * (cb * ex - sb * ey) + p[K_CX]
-    y[1] = eh * (sb * ex + cb * ey) + p[K_CY]
-    L = p[K_L]
+    eh = p[K.eta_h]
+    cb, sb = p[K.cb], p[K.sb]
+    ex = x[0] - p[K.o_x]
+    ey = x[1] - p[K.o_y]
+    y[0] = eh * (cb * ex - sb * ey) + p[K.cx]
+    y[1] = eh * (sb * ex + cb * ey) + p[K.cy]
+    L = p[K.L]
     for i in range(3):
         th, ps = leg_angles(x[0], x[1], i, p)
         y[2 + i] = (th + math.pi) % (2.0 * math.pi) - math.pi
@@ -91,24 +92,27 @@ def rrr3_plant(p: Rrr3Params = Rrr3Params()) -> SystemPlant:
     )
 
 
-# controller parameters and state
-(C_KP, C_KI, C_KD) = (0, 2, 4)  # two values each
-C_EPS, C_KDS, C_T, C_NV, C_NA, C_NAJ, C_CB, C_SB = range(6, 14)
-N_C = 14
-S_K, S_Y, S_Z, S_S = 0, 1, 3, 5  # counter, held image error (2), integral (2), held S (2 n_a)
+#: the controller's parameters: the diagonal gains (x, y), :class:`VisualPIDParams`'s ``eps``,
+#: ``kd_scale``, the period, the two latch intervals, the count n_a of active joints, and the
+#: camera's R(beta)
+C = layout("VisualPIDVector", "kp_x kp_y ki_x ki_y kd_x kd_y eps kd_scale Ts vision_every abs_every n_a cb sb")
+N_C = len(C)
+#: the multirate controller's state: the period counter, the held image error Y and the
+#: integral Z; the held S (2 n_a) follows
+S = layout("VisualPIDState", "k Y_x Y_y Z_x Z_y")
 
 
 @kernel
 def visual_pid_core(s, o, latch_y, latch_s, p, frame, u):
     """Eqs. 42-44 on the controller state from ``s[o]`` on (held Y, integral, held S); the
     image error is refreshed when ``latch_y``, ``S`` when ``latch_s``."""
-    na = int(p[C_NAJ])
+    na = int(p[C.n_a])
     sy, sz, ss = o, o + 2, o + 4
     if latch_y:  # a new frame: Y = R(beta)^T (X* - X_i)
         ex = frame[F_R, 0] - frame[F_Y, 0]
         ey = frame[F_R, 1] - frame[F_Y, 1]
-        s[sy] = p[C_CB] * ex + p[C_SB] * ey
-        s[sy + 1] = -p[C_SB] * ex + p[C_CB] * ey
+        s[sy] = p[C.cb] * ex + p[C.sb] * ey
+        s[sy + 1] = -p[C.sb] * ex + p[C.cb] * ey
     if latch_s:  # the absolute encoders: a new S
         for j in range(2 * na):
             s[ss + j] = frame[F_Y, 2 + na + j]
@@ -130,32 +134,32 @@ def visual_pid_core(s, o, latch_y, latch_s, p, frame, u):
     det = a11 * a22 - a12 * a12
     vx = (a22 * b1 - a12 * b2) / det
     vy = (a11 * b2 - a12 * b1) / det
-    v = p[C_KDS]
-    u1 = p[C_KP] * s[sy] + p[C_KI] * s[sz] - p[C_KD] * v * vx
-    u2 = p[C_KP + 1] * s[sy + 1] + p[C_KI + 1] * s[sz + 1] - p[C_KD + 1] * v * vy
+    v = p[C.kd_scale]
+    u1 = p[C.kp_x] * s[sy] + p[C.ki_x] * s[sz] - p[C.kd_x] * v * vx
+    u2 = p[C.kp_y] * s[sy + 1] + p[C.ki_y] * s[sz + 1] - p[C.kd_y] * v * vy
     # (S^T)^+ u = S (S^T S)^-1 u
     c1 = (a22 * u1 - a12 * u2) / det
     c2 = (a11 * u2 - a12 * u1) / det
     for i in range(na):
         u[i] = s[ss + 2 * i] * c1 + s[ss + 2 * i + 1] * c2
     # the integral of f(Y) = eps tanh(Y / eps), tanh by exp (a board's math may lack tanh)
-    eps = p[C_EPS]
+    eps = p[C.eps]
     for j in range(2):
         a = s[sy + j] / eps
         t = math.exp(-2.0 * abs(a))
         f = eps * (1.0 - t) / (1.0 + t)
         if a < 0.0:
             f = -f
-        s[sz + j] += p[C_T] * f
+        s[sz + j] += p[C.Ts] * f
 
 
 @kernel
 def visual_pid_step(s, p, frame, u):
     """The rig's multirate controller: a period counter ``s[0]`` picks the periods that
     latch a frame (every ``vision_every``) and S (every ``abs_every``)."""
-    k = int(s[S_K])
-    visual_pid_core(s, S_Y, k % int(p[C_NV]) == 0, k % int(p[C_NA]) == 0, p, frame, u)
-    s[S_K] = k + 1
+    k = int(s[S.k])
+    visual_pid_core(s, S.Y_x, k % int(p[C.vision_every]) == 0, k % int(p[C.abs_every]) == 0, p, frame, u)
+    s[S.k] = k + 1
 
 
 @kernel
@@ -176,14 +180,21 @@ def visual_pid(
     na = (ny - 2) // 3
     if ny != 2 + 3 * na or na < 2:
         raise ValueError(f"visual-pid: outputs {plant.outputs}: need 2 image, n_a joint and 2 n_a S entries")
-    p = np.zeros(N_C)
-    p[C_KP : C_KP + 2] = c.kp
-    p[C_KI : C_KI + 2] = c.ki
-    p[C_KD : C_KD + 2] = c.kd
-    p[C_EPS], p[C_KDS], p[C_T] = c.eps, c.kd_scale, Ts
-    p[C_NV], p[C_NA], p[C_NAJ] = c.vision_every, c.abs_every, na
-    p[C_CB], p[C_SB] = math.cos(beta_cam), math.sin(beta_cam)
+    p = pack(
+        C,
+        c,
+        kp_x=c.kp[0],
+        kp_y=c.kp[1],
+        ki_x=c.ki[0],
+        ki_y=c.ki[1],
+        kd_x=c.kd[0],
+        kd_y=c.kd[1],
+        Ts=Ts,
+        n_a=na,
+        cb=math.cos(beta_cam),
+        sb=math.sin(beta_cam),
+    )
     if single_rate:
         return SystemController(visual_pid_single_rate_step, p, np.zeros(4 + 2 * na), Ts, name=name)
-    s0 = np.zeros(S_S + 2 * na)
-    return SystemController(visual_pid_step, p, s0, Ts, name=name, traced=("k", "Y_x", "Y_y", "Z_x", "Z_y"))
+    s0 = np.zeros(len(S) + 2 * na)
+    return SystemController(visual_pid_step, p, s0, Ts, name=name, traced=entries(S))

@@ -16,15 +16,18 @@ import math
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from .params import Rrr3Params
 
-# the packed array: geometry and inertia, N_bar, base points, branch signs, then the camera
-(K_L, K_LAM, K_BETA, K_GAM, K_VISC, K_ME) = range(6)
-K_NB = 6  # 6 values
-K_A = 12  # x1, y1, x2, y2, x3, y3
-K_SIG = 18  # 3 signs
-K_KA, K_EH, K_CB, K_SB, K_OX, K_OY, K_CX, K_CY = range(21, 29)
-N_K = 29
+#: the packed array: the link length and Eq. 24's lumped inertias, the joint friction and end
+#: mass, N_bar on theta_1..3 and alpha_1..3, the base points A_1..3, the branch's signs, then
+#: the command's torque per volt and the camera (eta h, R(beta), the image origin O, the centre)
+K = layout(
+    "Rrr3Vector",
+    "L lam beta gam viscous end_mass n_th1 n_th2 n_th3 n_al1 n_al2 n_al3 ax1 ay1 ax2 ay2 ax3 ay3 sg1 sg2 sg3 "
+    "torque_per_volt eta_h cb sb o_x o_y cx cy",
+)
+N_K = len(K)
 #: |sin alpha| is held at least this far from 0 (a singular pose: the run's limit catches it)
 SIN_FLOOR = 1e-9
 
@@ -33,27 +36,49 @@ def packed(p: Rrr3Params) -> np.ndarray:
     """The constants :func:`accel`, :func:`joints` and the engine kernels read."""
     from .kinematics import BRANCHES, base_points
 
-    k = np.zeros(N_K)
-    k[K_L], k[K_LAM], k[K_BETA], k[K_GAM], k[K_VISC], k[K_ME] = p.L, p.lam, p.beta, p.gam, p.viscous, p.end_mass
-    k[K_NB : K_NB + 6] = p.n_bar
-    k[K_A : K_A + 6] = base_points(p.d).ravel()
-    k[K_SIG : K_SIG + 3] = BRANCHES[int(p.branch)]
-    k[K_KA], k[K_EH] = p.torque_per_volt, p.eta_h
-    k[K_CB], k[K_SB] = math.cos(p.beta_cam), math.sin(p.beta_cam)
-    (k[K_OX], k[K_OY]), k[K_CX], k[K_CY] = p.origin, p.cx, p.cy
-    return k
+    nb = p.n_bar
+    a = base_points(p.d).ravel()
+    sg = BRANCHES[int(p.branch)]
+    o_x, o_y = p.origin
+    return pack(
+        K,
+        p,
+        lam=p.lam,
+        beta=p.beta,
+        gam=p.gam,
+        n_th1=nb[0],
+        n_th2=nb[1],
+        n_th3=nb[2],
+        n_al1=nb[3],
+        n_al2=nb[4],
+        n_al3=nb[5],
+        ax1=a[0],
+        ay1=a[1],
+        ax2=a[2],
+        ay2=a[3],
+        ax3=a[4],
+        ay3=a[5],
+        sg1=sg[0],
+        sg2=sg[1],
+        sg3=sg[2],
+        eta_h=p.eta_h,
+        cb=math.cos(p.beta_cam),
+        sb=math.sin(p.beta_cam),
+        o_x=o_x,
+        o_y=o_y,
+    )
 
 
 @kernel
 def leg_angles(x, y, i, k):
     """``(theta_i, theta_i + alpha_i)`` of leg ``i`` at ``(x, y)`` on the packed branch."""
-    L = k[K_L]
-    dx = x - k[K_A + 2 * i]
-    dy = y - k[K_A + 2 * i + 1]
+    L = k[K.L]
+    dx = x - k[K.ax1 + 2 * i]
+    dy = y - k[K.ay1 + 2 * i]
     c = math.sqrt(dx * dx + dy * dy) / (2.0 * L)
     if c > 1.0:
         c = 1.0
-    th = math.atan2(dy, dx) + k[K_SIG + i] * math.acos(c)
+    th = math.atan2(dy, dx) + k[K.sg1 + i] * math.acos(c)
     ps = math.atan2(dy - L * math.sin(th), dx - L * math.cos(th))
     return th, ps
 
@@ -61,7 +86,7 @@ def leg_angles(x, y, i, k):
 @kernel
 def accel(x, y, vx, vy, t1, t2, t3, k):
     """``(xddot, yddot)`` under active-joint torques ``t1..t3`` (N m)."""
-    L, lam, beta, gam, visc, me = k[K_L], k[K_LAM], k[K_BETA], k[K_GAM], k[K_VISC], k[K_ME]
+    L, lam, beta, gam, visc, me = k[K.L], k[K.lam], k[K.beta], k[K.gam], k[K.viscous], k[K.end_mass]
     m11 = me
     m22 = me
     m12 = 0.0
@@ -96,8 +121,8 @@ def accel(x, y, vx, vy, t1, t2, t3, k):
         elif i == 2:
             tau = t3
         # joint-space force not yet balanced: (tau - visc thd, 0) - M b - C qdot - N
-        f0 = tau - visc * thd - (a11 * bs + a12 * bh) + beta * sa * ald * (thd + psd) - k[K_NB + i]
-        f1 = -(a12 * bs + a22 * bh) - beta * sa * thd * thd - k[K_NB + 3 + i]
+        f0 = tau - visc * thd - (a11 * bs + a12 * bh) + beta * sa * ald * (thd + psd) - k[K.n_th1 + i]
+        f1 = -(a12 * bs + a22 * bh) - beta * sa * thd * thd - k[K.n_al1 + i]
         # W_i^T M_bar_i W_i
         u0 = a11 * s0 + a12 * h0
         u1 = a11 * s1 + a12 * h1

@@ -28,12 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout_of, pack
 from ...core.params import param, validate
 from ...engine.system import SystemPlant
 
 READINGS = ("literal", "kc", "window")
-# params
-P_KC, P_T, P_KU, P_J, P_B, P_KN, P_TW, P_KW, P_READ = range(9)
+# the inverter reading ``r`` as the packed ``p[P.inverter]`` holds it (the index in READINGS)
 R_LITERAL, R_KC, R_WINDOW = range(3)
 
 
@@ -51,9 +51,9 @@ def inverter_rate(r, kc, t, uc, us):
 @kernel
 def srm_deriv(x, uc, w, p, dx):
     """Eqs. 14-17 (module docstring); ``uc`` = [u(t)] or, for the window reading, [u(t), u(t - T)]."""
-    dx[0] = inverter_rate(int(p[P_READ]), p[P_KC], p[P_T], uc, x[0])
-    dx[1] = (p[P_KU] * x[0] - (p[P_B] + p[P_KW]) * x[1] - w[0]) / p[P_J]
-    dx[2] = (p[P_KN] * x[1] - x[2]) / p[P_TW]
+    dx[0] = inverter_rate(int(p[P.inverter]), p[P.kc], p[P.T], uc, x[0])
+    dx[1] = (p[P.ku] * x[0] - (p[P.B] + p[P.kw]) * x[1] - w[0]) / p[P.J]
+    dx[2] = (p[P.kn] * x[1] - x[2]) / p[P.Tw]
 
 
 @kernel
@@ -113,22 +113,14 @@ class SRMParams:
         return gc * self.ku * mech, -mech, self.kn / (1 + self.Tw * s)
 
 
+#: the packed parameters of :func:`srm_deriv`: the fields of :class:`SRMParams`, the
+#: inverter reading as its index in READINGS
+P = layout_of(SRMParams, name="SRMVector")
+
+
 def srm_plant(params: SRMParams = SRMParams()) -> SystemPlant:
     """The engine plant of the SRM loop."""
-    p = np.array(
-        [
-            params.kc,
-            params.T,
-            params.ku,
-            params.J,
-            params.B,
-            params.kn,
-            params.Tw,
-            params.kw,
-            READINGS.index(params.inverter),
-        ],
-        dtype=float,
-    )
+    p = pack(P, params)
     window = params.inverter == "window"
     return SystemPlant(
         srm_deriv,

@@ -66,6 +66,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from ...engine.system import SystemPlant
 from .model import READINGS as INVERTER_READINGS
 from .model import inverter_rate
@@ -77,18 +78,10 @@ KU, KW = 22.45, 0.05
 #: Fig. 16's operating point: the set point, rad/s, and the load, N m
 OMEGA_OP, LOAD = 100.0, 50.0
 DEG = math.pi / 180.0
-# params
-(
-    Q_KC,
-    Q_T,
-    Q_J,
-    Q_B,
-    Q_KN,
-    Q_TW,
-    Q_READ,
-    Q_C,
-    Q_XLIM,
-) = range(9)
+#: the packed parameters of :func:`srm_nl_deriv`: fields of :class:`SRMNonlinearParams`, the
+#: inverter reading as its index in INVERTER_READINGS, Eq. 12's constant ``c`` and the cap
+#: ``xlim`` on U_s / w (:meth:`SRMNonlinearParams.constant`, :meth:`~SRMNonlinearParams.x_lim`)
+Q = layout("SRMNonlinearVector", "kc T J B kn Tw inverter c xlim")
 
 
 @kernel
@@ -106,10 +99,10 @@ def average_torque(us, w, c, xlim):
 @kernel
 def srm_nl_deriv(x, uc, w, p, dx):
     """Fig. 8's loop with Eq. 12's torque (module docstring); states U_s, omega, omega_m."""
-    dx[0] = inverter_rate(int(p[Q_READ]), p[Q_KC], p[Q_T], uc, x[0])
-    tq = average_torque(x[0], x[1], p[Q_C], p[Q_XLIM])
-    dx[1] = (tq - p[Q_B] * x[1] - w[0]) / p[Q_J]
-    dx[2] = (p[Q_KN] * x[1] - x[2]) / p[Q_TW]
+    dx[0] = inverter_rate(int(p[Q.inverter]), p[Q.kc], p[Q.T], uc, x[0])
+    tq = average_torque(x[0], x[1], p[Q.c], p[Q.xlim])
+    dx[1] = (tq - p[Q.B] * x[1] - w[0]) / p[Q.J]
+    dx[2] = (p[Q.kn] * x[1] - x[2]) / p[Q.Tw]
 
 
 @kernel
@@ -372,19 +365,12 @@ class SRMNonlinearParams:
 def srm_nonlinear_plant(params: SRMNonlinearParams = SRMNonlinearParams(), x0=None) -> SystemPlant:
     """The engine plant of the nonlinear SRM loop (module docstring); ``x0``: the initial
     [U_s, omega, omega_m] (default at rest)."""
-    p = np.array(
-        [
-            params.kc,
-            params.T,
-            params.J,
-            params.B,
-            params.kn,
-            params.Tw,
-            INVERTER_READINGS.index(params.inverter),
-            params.constant(),
-            params.x_lim(),
-        ],
-        dtype=float,
+    p = pack(
+        Q,
+        params,
+        inverter=INVERTER_READINGS.index(params.inverter),
+        c=params.constant(),
+        xlim=params.x_lim(),
     )
     window = params.inverter == "window"
     return SystemPlant(

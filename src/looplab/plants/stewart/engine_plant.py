@@ -15,13 +15,22 @@ import math
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import entries, layout
+from ...core.layout import pack as pack_layout  # pack() below is this plant's, imported by tests
 from ...engine.system import SystemPlant
 from .kinematics import Geometry
 from .params import StewartParams
 
-# packed parameters: A (18), B (18), then these
-(P_M, P_IXX, P_IYY, P_IZZ, P_MT, P_MU, P_ET, P_EU, P_IL, P_G) = range(36, 46)
-N_P = 46
+#: the packed parameters: the upper joints A_k in {B} and the lower joints B_k in {L}
+#: (``ax1 ay1 az1 ... az6``, ``bx1 ... bz6``: :class:`Geometry`'s rows), the platform's mass and
+#: principal inertias (the payload factor applied), a leg's tube and rod masses and centres of
+#: mass, its transverse inertia I_t + I_u, and gravity
+P = layout(
+    "StewartVector",
+    [f"{ab}{c}{k}" for ab in "ab" for k in range(1, 7) for c in "xyz"]
+    + ["mass", "ixx", "iyy", "izz", "m_t", "m_u", "e_t", "e_u", "il", "g"],
+)
+N_P = len(P)
 
 
 @kernel
@@ -101,9 +110,9 @@ def force_leg_deriv(x, uc, w, p, dx):
     ``[[A, B], [B^T, D]]`` (scalars: the engine's kernels allocate nothing) and solved by the
     Schur complement."""
     R = _rotation(x)
-    m = p[P_M]
-    g = p[P_G]
-    ixx, iyy, izz = p[P_IXX], p[P_IYY], p[P_IZZ]
+    m = p[P.mass]
+    g = p[P.g]
+    ixx, iyy, izz = p[P.ixx], p[P.iyy], p[P.izz]
     # I_L = R I_p R^T (symmetric)
     d00 = R[0] * ixx * R[0] + R[1] * iyy * R[1] + R[2] * izz * R[2]
     d01 = R[0] * ixx * R[3] + R[1] * iyy * R[4] + R[2] * izz * R[5]
@@ -121,15 +130,15 @@ def force_leg_deriv(x, uc, w, p, dx):
     t0 = -(w1 * Iw2 - w2 * Iw1)
     t1 = -(w2 * Iw0 - w0 * Iw2)
     t2 = -(w0 * Iw1 - w1 * Iw0)
-    mt, mu, et, eu, il = p[P_MT], p[P_MU], p[P_ET], p[P_EU], p[P_IL]
+    mt, mu, et, eu, il = p[P.m_t], p[P.m_u], p[P.e_t], p[P.e_u], p[P.il]
     legs = mt != 0.0 or mu != 0.0 or il != 0.0
     for k in range(6):
-        r0 = R[0] * p[3 * k] + R[1] * p[3 * k + 1] + R[2] * p[3 * k + 2]
-        r1 = R[3] * p[3 * k] + R[4] * p[3 * k + 1] + R[5] * p[3 * k + 2]
-        r2 = R[6] * p[3 * k] + R[7] * p[3 * k + 1] + R[8] * p[3 * k + 2]
-        L0 = r0 + x[0] - p[18 + 3 * k]
-        L1 = r1 + x[1] - p[18 + 3 * k + 1]
-        L2 = r2 + x[2] - p[18 + 3 * k + 2]
+        r0 = R[0] * p[P.ax1 + 3 * k] + R[1] * p[P.ay1 + 3 * k] + R[2] * p[P.az1 + 3 * k]
+        r1 = R[3] * p[P.ax1 + 3 * k] + R[4] * p[P.ay1 + 3 * k] + R[5] * p[P.az1 + 3 * k]
+        r2 = R[6] * p[P.ax1 + 3 * k] + R[7] * p[P.ay1 + 3 * k] + R[8] * p[P.az1 + 3 * k]
+        L0 = r0 + x[0] - p[P.bx1 + 3 * k]
+        L1 = r1 + x[1] - p[P.by1 + 3 * k]
+        L2 = r2 + x[2] - p[P.bz1 + 3 * k]
         ln = math.sqrt(L0 * L0 + L1 * L1 + L2 * L2)
         n0, n1, n2 = L0 / ln, L1 / ln, L2 / ln
         # the leg's force on the platform: the command along n (J_l^T F)
@@ -263,27 +272,36 @@ def force_leg_output(x, uc, p, y):
         s = 0.0
         for i in range(3):
             li = (
-                R[3 * i] * p[3 * k]
-                + R[3 * i + 1] * p[3 * k + 1]
-                + R[3 * i + 2] * p[3 * k + 2]
+                R[3 * i] * p[P.ax1 + 3 * k]
+                + R[3 * i + 1] * p[P.ay1 + 3 * k]
+                + R[3 * i + 2] * p[P.az1 + 3 * k]
                 + x[i]
-                - p[18 + 3 * k + i]
+                - p[P.bx1 + 3 * k + i]
             )
             s += li * li
         y[k] = math.sqrt(s)
 
 
 def pack(p: StewartParams) -> np.ndarray:
+    """:data:`P` of ``p``: the joints from :class:`Geometry`, the rest from ``p`` (gravity its
+    field, the others its derived properties)."""
     geo = Geometry(p)
-    out = np.zeros(N_P)
-    out[:18] = geo.A.ravel()
-    out[18:36] = geo.B.ravel()
-    out[P_M] = p.mass
-    out[P_IXX], out[P_IYY], out[P_IZZ] = p.inertia
-    out[P_MT], out[P_MU], out[P_ET], out[P_EU] = p.m_t, p.m_u, p.e_t, p.e_u
-    out[P_IL] = p.I_t + p.I_u
-    out[P_G] = p.g
-    return out
+    joints = dict(zip(entries(P), [*geo.A.ravel(), *geo.B.ravel()]))  # the first 36 entries, row by row
+    ixx, iyy, izz = p.inertia
+    return pack_layout(
+        P,
+        p,
+        **joints,
+        mass=p.mass,
+        ixx=ixx,
+        iyy=iyy,
+        izz=izz,
+        m_t=p.m_t,
+        m_u=p.m_u,
+        e_t=p.e_t,
+        e_u=p.e_u,
+        il=p.I_t + p.I_u,
+    )
 
 
 LEGS = tuple(f"l{i + 1}" for i in range(6))

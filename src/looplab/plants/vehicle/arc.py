@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import layout, pack
 from ...core.params import like, param, validate
 from ...engine.frame import F_R, F_RD, F_V, F_Y
 from ...engine.system import SystemController
@@ -77,34 +78,39 @@ def rmr_forces(a_y: float, m_s: float, b: float, w: float, reading: str = "liter
     return out
 
 
-# packed: gains, T (row-major 4 x 3), RMR mode and its numbers, output indices
-(K_KPZ, K_KIZ, K_KDZ, K_KPR, K_KIR, K_KDR) = range(6)
-K_T = 6
-K_MODE, K_MS, K_B, K_W, K_TS, K_IZ, K_IPH, K_IAY = range(18, 26)
-N_K = 26
+#: the packed parameters: the gains (:class:`ARCParams`' fields), Eq. 41's ``T`` row-major
+#: (``t0 .. t11``: corner ``i``'s row at ``K.t0 + 3 i``), the RMR reading's index in
+#: :data:`RMR` and its numbers, the period, and the indices of the outputs ``Z_s``, ``phi``, ``a_y``
+K = layout(
+    "ARCVector",
+    "kp_heave ki_heave kd_heave kp_roll ki_roll kd_roll "
+    + " ".join(f"t{j}" for j in range(12))
+    + " rmr m_s b w Ts iz iph iay",
+)
+N_K = len(K)
 
 
 @kernel
 def arc_step(s, p, frame, u):
     """One period of the ARC (module docstring); ``s`` = (int e_z, int e_phi)."""
-    iz = int(p[K_IZ])
-    iph = int(p[K_IPH])
+    iz = int(p[K.iz])
+    iph = int(p[K.iph])
     ez = frame[F_R, iz] - frame[F_Y, iz]
     dez = frame[F_RD, iz] - frame[F_V, iz]
     eph = frame[F_R, iph] - frame[F_Y, iph]
     deph = frame[F_RD, iph] - frame[F_V, iph]
-    s[0] += ez * p[K_TS]
-    s[1] += eph * p[K_TS]
-    fz = p[K_KPZ] * ez + p[K_KIZ] * s[0] + p[K_KDZ] * dez
-    mphi = p[K_KPR] * eph + p[K_KIR] * s[1] + p[K_KDR] * deph
+    s[0] += ez * p[K.Ts]
+    s[1] += eph * p[K.Ts]
+    fz = p[K.kp_heave] * ez + p[K.ki_heave] * s[0] + p[K.kd_heave] * dez
+    mphi = p[K.kp_roll] * eph + p[K.ki_roll] * s[1] + p[K.kd_roll] * deph
     mtheta = 0.0
     for i in range(4):
-        u[i] = p[K_T + 3 * i] * fz + p[K_T + 3 * i + 1] * mtheta + p[K_T + 3 * i + 2] * mphi
-    mode = p[K_MODE]
+        u[i] = p[K.t0 + 3 * i] * fz + p[K.t0 + 3 * i + 1] * mtheta + p[K.t0 + 3 * i + 2] * mphi
+    mode = p[K.rmr]
     if mode > 0.0:
-        ay = frame[F_Y, int(p[K_IAY])]
-        arm = 0.5 * p[K_W] if mode == 1.0 else p[K_W]
-        f = abs(p[K_MS] * ay * p[K_B]) / arm
+        ay = frame[F_Y, int(p[K.iay])]
+        arm = 0.5 * p[K.w] if mode == 1.0 else p[K.w]
+        f = abs(p[K.m_s] * ay * p[K.b]) / arm
         inside = 0.0
         if mode == 3.0:  # antisymmetric: M_r / (2 w) up outside, down inside
             f = 0.5 * f
@@ -156,12 +162,9 @@ def arc_controller(params: ARCParams, plant, Ts: float) -> SystemController:
             raise ValueError(f"plant {plant.name!r}: the ARC needs the output {need!r} (outputs: {plant.outputs})")
     if len(plant.inputs) != 4:
         raise ValueError(f"plant {plant.name!r}: the ARC commands 4 corner forces, the plant has {len(plant.inputs)}")
-    p = np.zeros(N_K)
-    p[K_KPZ : K_KDZ + 1] = params.kp_heave, params.ki_heave, params.kd_heave
-    p[K_KPR : K_KDR + 1] = params.kp_roll, params.ki_roll, params.kd_roll
-    p[K_T : K_T + 12] = printed_inverse(params.l_f, params.l_r, params.w).ravel()
-    p[K_MODE] = float(RMR.index(params.rmr))
-    p[K_MS], p[K_B], p[K_W], p[K_TS] = params.m_s, params.b, params.w, Ts
-    p[K_IZ], p[K_IPH], p[K_IAY] = (plant.outputs.index(n) for n in ("Z_s", "phi", "a_y"))
+    t = printed_inverse(params.l_f, params.l_r, params.w).ravel()
+    iz, iph, iay = (plant.outputs.index(n) for n in ("Z_s", "phi", "a_y"))
+    # the gains, m_s, b, w and the reading (its index in RMR) are params' fields by name
+    p = pack(K, params, **{f"t{j}": t[j] for j in range(12)}, Ts=Ts, iz=iz, iph=iph, iay=iay)
     name = "pid" if params.rmr == "off" else f"pid-rmr ({params.rmr})"
     return SystemController(arc_step, p, np.zeros(2), Ts, name=name)

@@ -57,9 +57,11 @@ import math
 import numpy as np
 
 from ...core.kernel import kernel
+from ...core.layout import entries, layout
+from ...core.layout import pack as pack_layout  # this module's own pack(p) packs a VehicleParams
 from ...engine.system import SystemPlant
 from .params import G, VehicleParams
-from .tyre import calspan_forces
+from .tyre import T, calspan_forces
 
 STATES = (
     "Z_s",
@@ -96,66 +98,49 @@ INPUTS = ("u_fl", "u_fr", "u_rl", "u_rr")
 OUTPUTS = ("Z_s", "phi", "theta", "a_y", "Z_s_ddot", "r", "phi_dot")
 DISTURBANCES = ("delta_sw",)
 CORNERS = ("fl", "fr", "rl", "rr")
-# state indices
-(S_ZS, S_TH, S_PH, S_DZS, S_DTH, S_DPH) = range(6)
-S_ZU, S_DZU, S_VX, S_VY, S_R, S_DOM, S_PSI, S_X, S_Y, S_FP, S_AY = 6, 10, 14, 15, 16, 17, 21, 22, 23, 24, 28
-NX = 29
+#: the state vector, by :data:`STATES`' names (a corner's entry of a four-corner block:
+#: ``S.z_u_fl + i``, corners in :data:`CORNERS`' order)
+S = layout("VehicleState", STATES)
+NX = len(S)
 
-# packed parameters
-(
-    P_MS,
-    P_MT,
-    P_MU,
-    P_LF,
-    P_LR,
-    P_W,
-    P_B,
-    P_HRC,
-    P_IXX,
-    P_IYY,
-    P_IZ,
-    P_JW,
-    P_KSF,
-    P_KSR,
-    P_CSF,
-    P_CSR,
-    P_KT,
-    P_RW,
-    P_RATIO,
-    P_TAUP,
-    P_TAUACC,
-    P_GAMMA,
-    P_FZ0,
-) = range(23)
-P_TYRE = P_FZ0 + 4
-N_P = P_TYRE + 15
+#: the packed parameters: the masses (sprung ``m_s = M - 4 m_u``, total ``M``, unsprung per
+#: corner), the geometry (``b = h_cg - h_rc``), the inertias, the suspension and tyre
+#: stiffnesses, the actuator's and the accelerometer's lags, the camber, each corner's static
+#: load (``P.fz0_fl + i``), then the tyre's coefficients in :data:`.tyre.T`'s order (the
+#: kernel hands ``p[P.T_w :]`` to the tyre as its vector)
+P = layout(
+    "VehicleVector",
+    "m_s M m_u l_f l_r w b h_rc I_xx I_yy I_z J_w K_sf K_sr C_sf C_sr K_t R_w steering_ratio "
+    "tau_p tau_acc gamma fz0_fl fz0_fr fz0_rl fz0_rr " + " ".join(entries(T)),
+)
+N_P = len(P)
 
 
 @kernel
 def corner_geometry(i, p):
     """``(x_i, y_i, K_s, C_s)`` of corner ``i`` (0 fl, 1 fr, 2 rl, 3 rr)."""
     if i < 2:
-        xi, ks, cs = p[P_LF], p[P_KSF], p[P_CSF]
+        xi, ks, cs = p[P.l_f], p[P.K_sf], p[P.C_sf]
     else:
-        xi, ks, cs = -p[P_LR], p[P_KSR], p[P_CSR]
-    yi = 0.5 * p[P_W] if i % 2 == 0 else -0.5 * p[P_W]
+        xi, ks, cs = -p[P.l_r], p[P.K_sr], p[P.C_sr]
+    yi = 0.5 * p[P.w] if i % 2 == 0 else -0.5 * p[P.w]
     return xi, yi, ks, cs
 
 
 @kernel
 def actuator_force(x, uc, p, i):
     """The force corner ``i``'s actuator applies (its lag state, or the command if ideal)."""
-    if p[P_TAUP] > 0.0:
-        return x[S_FP + i]
+    if p[P.tau_p] > 0.0:
+        return x[S.F_p_fl + i]
     return uc[i]
 
 
 @kernel
 def strut_force(x, p, i, xi, yi, ks, cs):
     """Eq. 2: the suspension's force on the body at corner ``i`` (up > 0)."""
-    zs = x[S_ZS] - xi * x[S_TH] + yi * x[S_PH]
-    dzs = x[S_DZS] - xi * x[S_DTH] + yi * x[S_DPH]
-    return ks * (x[S_ZU + i] - zs) + cs * (x[S_DZU + i] - dzs)
+    zs = x[S.Z_s] - xi * x[S.theta] + yi * x[S.phi]
+    dzs = x[S.Z_s_dot] - xi * x[S.theta_dot] + yi * x[S.phi_dot]
+    return ks * (x[S.z_u_fl + i] - zs) + cs * (x[S.z_u_fl_dot + i] - dzs)
 
 
 @kernel
@@ -165,26 +150,26 @@ def heave_acceleration(x, uc, p):
     for i in range(4):
         xi, yi, ks, cs = corner_geometry(i, p)
         f += strut_force(x, p, i, xi, yi, ks, cs) + actuator_force(x, uc, p, i)
-    return f / p[P_MS]
+    return f / p[P.m_s]
 
 
 @kernel
 def vehicle_deriv(x, uc, w, p, dx):
     """The 14-DOF model with actuator and sensor states (module docstring)."""
     # plain floats first: interpreted, numpy scalars' arithmetic is several times slower
-    vx = float(x[S_VX])
-    vy = float(x[S_VY])
-    r = float(x[S_R])
-    delta = float(w[0]) / float(p[P_RATIO])
+    vx = float(x[S.v_x])
+    vy = float(x[S.v_y])
+    r = float(x[S.r])
+    delta = float(w[0]) / float(p[P.steering_ratio])
     cd, sd = math.cos(delta), math.sin(delta)
-    zs0, th, ph = float(x[S_ZS]), float(x[S_TH]), float(x[S_PH])
-    dzs0, dth, dph = float(x[S_DZS]), float(x[S_DTH]), float(x[S_DPH])
-    ms, mu_, kt, rw, jw = float(p[P_MS]), float(p[P_MU]), float(p[P_KT]), float(p[P_RW]), float(p[P_JW])
-    lf, lr, half = float(p[P_LF]), float(p[P_LR]), 0.5 * float(p[P_W])
-    taup, gamma = float(p[P_TAUP]), float(p[P_GAMMA])
-    tyre = p[P_TYRE:]
+    zs0, th, ph = float(x[S.Z_s]), float(x[S.theta]), float(x[S.phi])
+    dzs0, dth, dph = float(x[S.Z_s_dot]), float(x[S.theta_dot]), float(x[S.phi_dot])
+    ms, mu_, kt, rw, jw = float(p[P.m_s]), float(p[P.m_u]), float(p[P.K_t]), float(p[P.R_w]), float(p[P.J_w])
+    lf, lr, half = float(p[P.l_f]), float(p[P.l_r]), 0.5 * float(p[P.w])
+    taup, gamma = float(p[P.tau_p]), float(p[P.gamma])
+    tyre = p[P.T_w :]
     # the geometric load transfer's a_y (steady-state estimate), per unit axle share
-    dfz_unit = ms * float(p[P_HRC]) * vx * r / ((lf + lr) * 2.0 * half)
+    dfz_unit = ms * float(p[P.h_rc]) * vx * r / ((lf + lr) * 2.0 * half)
     fxs = 0.0
     fys = 0.0
     mz = 0.0
@@ -193,27 +178,27 @@ def vehicle_deriv(x, uc, w, p, dx):
     mroll = 0.0
     for i in range(4):
         if i < 2:
-            xi, ks, cs, share, c, s = lf, float(p[P_KSF]), float(p[P_CSF]), lr, cd, sd
+            xi, ks, cs, share, c, s = lf, float(p[P.K_sf]), float(p[P.C_sf]), lr, cd, sd
         else:
-            xi, ks, cs, share, c, s = -lr, float(p[P_KSR]), float(p[P_CSR]), lf, 1.0, 0.0
+            xi, ks, cs, share, c, s = -lr, float(p[P.K_sr]), float(p[P.C_sr]), lf, 1.0, 0.0
         yi = half if i % 2 == 0 else -half
-        zu, dzu = float(x[S_ZU + i]), float(x[S_DZU + i])
+        zu, dzu = float(x[S.z_u_fl + i]), float(x[S.z_u_fl_dot + i])
         fs = ks * (zu - (zs0 - xi * th + yi * ph)) + cs * (dzu - (dzs0 - xi * dth + yi * dph))  # Eq. 2
-        fp = float(x[S_FP + i]) if taup > 0.0 else float(uc[i])
+        fp = float(x[S.F_p_fl + i]) if taup > 0.0 else float(uc[i])
         fheave += fs + fp
         mpitch += -xi * (fs + fp)
         mroll += yi * (fs + fp)
-        dx[S_ZU + i] = dzu
-        dx[S_DZU + i] = (-fs - fp - kt * zu) / mu_
+        dx[S.z_u_fl + i] = dzu
+        dx[S.z_u_fl_dot + i] = (-fs - fp - kt * zu) / mu_
         dfz = dfz_unit * share
-        fz = float(p[P_FZ0 + i]) - kt * zu + (dfz if yi < 0.0 else -dfz)
+        fz = float(p[P.fz0_fl + i]) - kt * zu + (dfz if yi < 0.0 else -dfz)
         # the contact point's velocity in the wheel's axes
         vxi = vx - r * yi
         vyi = vy + r * xi
         vwx = c * vxi + s * vyi
         vwy = -s * vxi + c * vyi
         alpha = -math.atan2(vwy, abs(vwx))
-        omega = vx / rw + float(x[S_DOM + i])
+        omega = vx / rw + float(x[S.domega_fl + i])
         slip = (vwx - omega * rw) / max(abs(vwx), 0.5)
         slip = min(max(slip, -0.95), 0.95)
         ftx, fty = calspan_forces(max(fz, 0.0), alpha, slip, gamma, tyre)
@@ -223,55 +208,49 @@ def vehicle_deriv(x, uc, w, p, dx):
         fxs += fxb
         fys += fyb
         mz += xi * fyb - yi * fxb
-        dx[S_DOM + i] = rw * ftx / jw
+        dx[S.domega_fl + i] = rw * ftx / jw
         if taup > 0.0:
-            dx[S_FP + i] = (float(uc[i]) - float(x[S_FP + i])) / taup
+            dx[S.F_p_fl + i] = (float(uc[i]) - float(x[S.F_p_fl + i])) / taup
         else:
-            dx[S_FP + i] = 0.0
-    mt = float(p[P_MT])
+            dx[S.F_p_fl + i] = 0.0
+    mt = float(p[P.M])
     ax = fxs / mt
     ay = fys / mt
-    msb = ms * float(p[P_B])
-    dx[S_ZS] = dzs0
-    dx[S_TH] = dth
-    dx[S_PH] = dph
-    dx[S_DZS] = fheave / ms
-    dx[S_DTH] = (mpitch - msb * ax + msb * G * th) / float(p[P_IYY])
-    dx[S_DPH] = (mroll + msb * ay + msb * G * ph) / float(p[P_IXX])
+    msb = ms * float(p[P.b])
+    dx[S.Z_s] = dzs0
+    dx[S.theta] = dth
+    dx[S.phi] = dph
+    dx[S.Z_s_dot] = fheave / ms
+    dx[S.theta_dot] = (mpitch - msb * ax + msb * G * th) / float(p[P.I_yy])
+    dx[S.phi_dot] = (mroll + msb * ay + msb * G * ph) / float(p[P.I_xx])
     dvx = ax + vy * r
-    dx[S_VX] = dvx
+    dx[S.v_x] = dvx
     for i in range(4):  # the spin relative to free rolling at the current speed
-        dx[S_DOM + i] -= dvx / rw
-    dx[S_VY] = ay - vx * r
-    dx[S_R] = mz / float(p[P_IZ])
-    psi = float(x[S_PSI])
-    dx[S_PSI] = r
-    dx[S_X] = vx * math.cos(psi) - vy * math.sin(psi)
-    dx[S_Y] = vx * math.sin(psi) + vy * math.cos(psi)
-    dx[S_AY] = (ay - float(x[S_AY])) / float(p[P_TAUACC])
+        dx[S.domega_fl + i] -= dvx / rw
+    dx[S.v_y] = ay - vx * r
+    dx[S.r] = mz / float(p[P.I_z])
+    psi = float(x[S.psi])
+    dx[S.psi] = r
+    dx[S.X] = vx * math.cos(psi) - vy * math.sin(psi)
+    dx[S.Y] = vx * math.sin(psi) + vy * math.cos(psi)
+    dx[S.a_y_acc] = (ay - float(x[S.a_y_acc])) / float(p[P.tau_acc])
 
 
 @kernel
 def vehicle_output(x, uc, p, y):
-    y[0] = x[S_ZS]
-    y[1] = x[S_PH]
-    y[2] = x[S_TH]
-    y[3] = x[S_AY]
+    y[0] = x[S.Z_s]
+    y[1] = x[S.phi]
+    y[2] = x[S.theta]
+    y[3] = x[S.a_y_acc]
     y[4] = heave_acceleration(x, uc, p)
-    y[5] = x[S_R]
-    y[6] = x[S_DPH]
+    y[5] = x[S.r]
+    y[6] = x[S.phi_dot]
 
 
 def pack(p: VehicleParams) -> np.ndarray:
-    v = np.zeros(N_P)
-    v[P_MS], v[P_MT], v[P_MU] = p.m_s, p.M, p.m_u
-    v[P_LF], v[P_LR], v[P_W], v[P_B], v[P_HRC] = p.l_f, p.l_r, p.w, p.b, p.h_rc
-    v[P_IXX], v[P_IYY], v[P_IZ], v[P_JW] = p.I_xx, p.I_yy, p.I_z, p.J_w
-    v[P_KSF], v[P_KSR], v[P_CSF], v[P_CSR], v[P_KT] = p.K_sf, p.K_sr, p.C_sf, p.C_sr, p.K_t
-    v[P_RW], v[P_RATIO], v[P_TAUP], v[P_TAUACC], v[P_GAMMA] = p.R_w, p.steering_ratio, p.tau_p, p.tau_acc, p.gamma
-    v[P_FZ0 : P_FZ0 + 4] = p.static_loads
-    v[P_TYRE:] = p.tyre_vector()
-    return v
+    """The packed parameters (:data:`P`) of ``p``: its fields by name, and the derived values."""
+    fz0 = p.static_loads
+    return pack_layout(P, p, m_s=p.m_s, b=p.b, fz0_fl=fz0[0], fz0_fr=fz0[1], fz0_rl=fz0[2], fz0_rr=fz0[3])
 
 
 UNITS = {

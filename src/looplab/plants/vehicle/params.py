@@ -22,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...core.layout import pack
 from ...core.params import param, validate
-from .tyre import N_TYRE
+from .tyre import T
 
 G = 9.81
 LB_S2_FT_KG = 14.593902937  # 1 lb s^2/ft (slug) in kg
@@ -137,25 +138,8 @@ class VehicleParams:
         return self.m_s * self.b / (k_eff - self.m_s * G * self.b)
 
     def tyre_vector(self) -> np.ndarray:
-        t = np.zeros(N_TYRE)
-        t[:] = (
-            self.T_w,
-            self.T_p,
-            self.F_ZT,
-            self.C1,
-            self.C2,
-            self.C3,
-            self.C4,
-            self.A0,
-            self.A1,
-            self.A2,
-            self.K_a,
-            self.CS_FZ,
-            self.mu0,
-            self.K_mu,
-            self.y_gamma,
-        )
-        return t
+        """The tyre's packed coefficients (:data:`.tyre.T`), each this record's field of that name."""
+        return pack(T, self)
 
 
 def tags() -> dict:

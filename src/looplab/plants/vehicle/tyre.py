@@ -30,13 +30,15 @@ from __future__ import annotations
 import math
 
 from ...core.kernel import kernel
+from ...core.layout import layout
 
 #: newtons per pound-force
 N_PER_LB = 4.4482216152605
 
-# packed tyre coefficients (the order of VehicleParams.tyre_vector)
-(T_TW, T_TP, T_FZT, T_C1, T_C2, T_C3, T_C4, T_A0, T_A1, T_A2, T_KA, T_CSFZ, T_MU0, T_KMU, T_YG) = range(15)
-N_TYRE = 15
+#: the packed tyre coefficients, named as :class:`.params.VehicleParams`'s fields
+#: (VehicleParams.tyre_vector packs them; the vehicle's vector carries them at its end)
+T = layout("CalspanVector", "T_w T_p F_ZT C1 C2 C3 C4 A0 A1 A2 K_a CS_FZ mu0 K_mu y_gamma")
+N_TYRE = len(T)
 
 
 @kernel
@@ -67,20 +69,20 @@ def cornering_stiffness_lb(fz_lb, a0, a1, a2):
 def calspan_lb(fz, alpha, slip, gamma, t):
     """Eqs. 27-36 in lb: ``(F_x, F_y)`` for the load ``fz`` (lb, > 0), the slip angle ``alpha``
     (rad), the longitudinal slip ``slip`` (braking > 0) and the camber ``gamma`` (rad); ``t``
-    the packed coefficients (``T_*``)."""
+    the packed coefficients (layout :data:`T`)."""
     if fz <= 0.0:
         return 0.0, 0.0
     # plain floats: interpreted, numpy scalars' arithmetic is several times slower
     fz, alpha, slip, gamma = float(fz), float(alpha), float(slip), float(gamma)
-    c1, c2, c3, c4 = float(t[T_C1]), float(t[T_C2]), float(t[T_C3]), float(t[T_C4])
-    mu0, ka, yg = float(t[T_MU0]), float(t[T_KA]), float(t[T_YG])
-    ap0 = 0.0768 * math.sqrt(fz * float(t[T_FZT])) / (float(t[T_TW]) * (float(t[T_TP]) + 5.0))  # Eq. 28
-    ks = 2.0 / (ap0 * ap0) * cornering_stiffness_lb(fz, float(t[T_A0]), float(t[T_A1]), float(t[T_A2]))  # Eq. 30
-    kc = 2.0 / (ap0 * ap0) * fz * float(t[T_CSFZ])  # Eq. 31
+    c1, c2, c3, c4 = float(t[T.C1]), float(t[T.C2]), float(t[T.C3]), float(t[T.C4])
+    mu0, ka, yg = float(t[T.mu0]), float(t[T.K_a]), float(t[T.y_gamma])
+    ap0 = 0.0768 * math.sqrt(fz * float(t[T.F_ZT])) / (float(t[T.T_w]) * (float(t[T.T_p]) + 5.0))  # Eq. 28
+    ks = 2.0 / (ap0 * ap0) * cornering_stiffness_lb(fz, float(t[T.A0]), float(t[T.A1]), float(t[T.A2]))  # Eq. 30
+    kc = 2.0 / (ap0 * ap0) * fz * float(t[T.CS_FZ])  # Eq. 31
     ta = math.tan(alpha)
     sa, ca = math.sin(alpha), math.cos(alpha)
     comb = math.sqrt(sa * sa + slip * slip * ca * ca)
-    mu = mu0 * (1.0 - float(t[T_KMU]) * comb)  # Eq. 36 (literature bracket)
+    mu = mu0 * (1.0 - float(t[T.K_mu]) * comb)  # Eq. 36 (literature bracket)
     kcp = kc + (ks - kc) * comb  # Eq. 35
     sr = slip / (1.0 - slip)
     r_sigma = math.sqrt(ks * ks * ta * ta + kc * kc * sr * sr)

@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from ...controllers.fpid import CPID, FPID, S_KD, S_KI, S_KP, FPIDParams, fpid
+from ...controllers.fpid import CPID, FPID, FPIDParams, fpid
+from ...controllers.fpid import S as FPID_S
 from ...engine.mimo import simulate_system
 from ...engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant, SystemReference
 from ...plants.srm import FIG16, SRM, SRMParams
@@ -145,7 +146,9 @@ def run(quick: bool, backend: str) -> dict:
             row.update(step_figures(r.time, w, REF, T_LOAD))
             row.update(load_figures(r.time, w, REF, T_LOAD))
             if rd.flc is not None:
-                g = replay(fpid(p, job[1].Ts, job[0]), r, {"Kp": S_KP, "Ki": S_KI, "Kd": S_KD}, backend=backend)
+                g = replay(
+                    fpid(p, job[1].Ts, job[0]), r, {"Kp": FPID_S.kp, "Ki": FPID_S.ki, "Kd": FPID_S.kd}, backend=backend
+                )
                 k0 = {"Kp": p.kp0, "Ki": p.ki0, "Kd": p.kd0}
                 before = r.time < T_LOAD
                 # each gain's deviation from K_0 just before the load and at the end, and its range

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...controllers.fpid import CPID, FPID, S_KD, S_KI, S_KP, FPIDParams, fpid
+from ...controllers.fpid import CPID, FPID, FPIDParams, fpid
+from ...controllers.fpid import S as FPID_S
 from ...engine.mimo import simulate_system
 from ...plants.srm import FIG16, SRMNonlinear, SRMNonlinearParams
 from ...plants.srm.nonlinear import CALIBRATIONS, KW, OMEGA_OP
@@ -76,7 +77,9 @@ def run(quick: bool, backend: str) -> dict:
                 row["u_at_limit_pct"] = float(100.0 * np.mean(lim))
                 g = None
                 if fuzzy:
-                    g = replay(fpid(cp, sc.Ts, rec[0]), r, {"Kp": S_KP, "Ki": S_KI, "Kd": S_KD}, backend=backend)
+                    g = replay(
+                        fpid(cp, sc.Ts, rec[0]), r, {"Kp": FPID_S.kp, "Ki": FPID_S.ki, "Kd": FPID_S.kd}, backend=backend
+                    )
                     k0 = {"Kp": cp.kp0, "Ki": cp.ki0, "Kd": cp.kd0}
                     before = r.time < T_LOAD
                     row["gain_dev"] = {
