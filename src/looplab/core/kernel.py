@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol, SupportsIndex, TypeAli
 
 import numpy as np
 
+from .layout import entries, is_layout
+
 if TYPE_CHECKING:
     from numba.core.dispatcher import Dispatcher
     from typing_extensions import TypeIs
@@ -75,6 +77,19 @@ def kernel(fn: _F | None = None, **jit_options: Any) -> _F | Callable[[_F], _F]:
     return fn
 
 
+def _layout_module(lay: Any) -> types.ModuleType:
+    """A layout as numba should see it: a module whose attributes are its entries' indices.
+
+    numba freezes ``module.name`` into the code as the integer itself, as it does a global int;
+    a global namedtuple it freezes as a constant aggregate at every read and then extracts the
+    entry (same machine code after LLVM, but measured: 300 reads of a 300-entry layout compile in
+    30 s instead of 3 s, and the flagship's CTC binding in 17.6 s of CPU instead of 15.1 s)."""
+    mod = types.ModuleType(f"looplab_layout_{type(lay).__name__}")
+    for i, n in enumerate(entries(lay)):
+        setattr(mod, n, i)
+    return mod
+
+
 def is_kernel(fn: object) -> bool:
     return id(fn) in _KERNELS
 
@@ -112,6 +127,8 @@ def compiled(fn: _F, **jit_options: Any) -> Dispatcher[_F]:
     for name, value in list(g.items()):
         if value is prange:
             g[name] = numba.prange
+        elif is_layout(value):
+            g[name] = _layout_module(value)
     opts: dict[str, Any] = {"error_model": "numpy"}  # numba's options (numba checks the values)
     if os.environ.get("LOOPLAB_INLINE", "1") != "0":
         # Inline each twin into the twins that call it by name (numba IR inlining; the
