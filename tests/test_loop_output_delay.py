@@ -106,7 +106,8 @@ def test_a_quantised_sensor_without_noise_rounds_to_its_grid():
 
 
 def test_a_velocity_sensor_gives_the_state_as_the_rate():
-    """x'' = u with u = 1: the measured rate is v(t) = t, not the difference quotient."""
+    """x'' = u with u = 1: the measured rate is v(t) = t, not the difference quotient, and the
+    measurement stays the position t^2 / 2 (the rate does not overwrite it)."""
     ts, n = 0.25, 8
     plant = SystemPlant(double_integrator, first_state, np.zeros(1), np.zeros(2), ("pos", "vel"), ("u",), ("y",))
     res = simulate_system(
@@ -120,6 +121,7 @@ def test_a_velocity_sensor_gives_the_state_as_the_rate():
     t = np.arange(n) * ts
     np.testing.assert_allclose(res["y_meas_rate"], t, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(res["y"], t * t / 2, rtol=1e-12)
+    np.testing.assert_allclose(res["y_meas"], t * t / 2, rtol=1e-12, atol=1e-15)
 
 
 def test_two_fractional_dead_times_each_switch_at_its_instant():

@@ -29,22 +29,8 @@ from looplab.engine.mimo import simulate_system
 from looplab.engine.references import recorded
 from looplab.engine.system import Run, Sensors, SystemController, SystemPlant
 
-
-@kernel
-def integrator(x, uc, w, p, dx):
-    dx[0] = uc[0]
-
-
-@kernel
-def two_integrators(x, uc, w, p, dx):
-    dx[0] = uc[0]
-    dx[1] = uc[1]
-
-
-@kernel
-def double_integrator(x, uc, w, p, dx):
-    dx[0] = x[1]
-    dx[1] = uc[0]
+# the plants of test_loop_output_delay (one copy): integrators and their outputs
+from test_loop_output_delay import first_state, first_two_states, integrator, two_integrators
 
 
 @kernel
@@ -52,17 +38,6 @@ def second_rate_and_value(x, uc, w, p, dx):
     """uc = (ch0, ch1, rate0, rate1): x0' = ch1's rate (x0 telescopes), x1' = ch1."""
     dx[0] = uc[3]
     dx[1] = uc[1]
-
-
-@kernel
-def first_state(x, uc, p, y):
-    y[0] = x[0]
-
-
-@kernel
-def first_two_states(x, uc, p, y):
-    y[0] = x[0]
-    y[1] = x[1]
 
 
 @kernel
@@ -108,23 +83,6 @@ def test_a_quantised_sensor_reads_the_nearest_step():
     )
     np.testing.assert_allclose(res["y"], 0.235 * np.arange(n), rtol=1e-12)
     np.testing.assert_array_equal(res["y_meas"], [0.0, 0.0, 0.5, 0.5, 1.0, 1.0, 1.5, 1.5])
-
-
-def test_a_velocity_sensor_leaves_the_measurement_the_output():
-    """x'' = u with u = 1: the measurement is the position t^2 / 2, its rate the velocity t."""
-    ts, n = 0.25, 8
-    plant = SystemPlant(double_integrator, first_state, np.zeros(1), np.zeros(2), ("pos", "vel"), ("u",), ("y",))
-    res = simulate_system(
-        plant,
-        _ctrl(ts),
-        recorded(("y",), np.ones(n), ts),
-        Run(duration=n * ts),
-        sensors=Sensors(velocity={"y": "vel"}),
-        backend="python",
-    )
-    t = np.arange(n) * ts
-    np.testing.assert_allclose(res["y_meas"], t * t / 2, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(res["y_meas_rate"], t, rtol=1e-12, atol=1e-15)
 
 
 def test_the_second_input_is_traced_and_its_total_variation_counted():

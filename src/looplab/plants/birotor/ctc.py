@@ -47,12 +47,29 @@ def inverse_gain(model: BirotorParams, reading: str = "consistent") -> float:
     return 2.0 / (model.A * model.L) if reading == "consistent" else 2.0 * model.L / model.A
 
 
+def model_entries(model: BirotorParams, Ts: float, reading: str = "consistent") -> dict[str, float]:
+    """The inverse model's entries that the CTC, the sliding mode and the CTC+RFPT pack alike:
+    theta, d, the inverse gain (Eq. 23, ``reading``), the period and c0..c4 of F(alpha)."""
+    c0, c1, c2, c3, c4 = model.static_coeffs
+    gain = inverse_gain(model, reading)
+    return {
+        "theta": model.theta,
+        "d": model.d,
+        "gain": gain,
+        "Ts": Ts,
+        "c0": c0,
+        "c1": c1,
+        "c2": c2,
+        "c3": c3,
+        "c4": c4,
+    }
+
+
 def ctc_params(lam: float, model: BirotorParams, Ts: float, reading: str = "consistent") -> np.ndarray:
     """Pack the CTC parameters: Lambda and the controller's (nominal) plant model."""
     if not (isinstance(lam, (int, float)) and math.isfinite(lam) and lam > 0):
         raise ValueError(f"lambda={lam!r}: must be a finite number > 0")
-    # theta, d and c0..c4 are the model's fields of those names
-    return pack(C, model, lam=lam, gain=inverse_gain(model, reading), Ts=Ts)
+    return pack(C, lam=lam, **model_entries(model, Ts, reading))
 
 
 def ctc_gains(lam: float) -> tuple[float, float, float]:

@@ -66,7 +66,7 @@ import numpy as np
 from ...core.kernel import kernel
 from ...core.layout import layout, pack
 from ...core.params import param, validate
-from .ctc import inverse_gain
+from .ctc import model_entries
 from .model import BirotorParams, static_curve
 
 DEG = math.pi / 180.0
@@ -215,20 +215,11 @@ def rfpt_params(
         raise ValueError(f"Ts={Ts!r}: must be a finite number > 0")
     # lam, k_c, b_c, a_c and the words sigmoid and pairing (as their indices) are the record's
     # fields of those names
-    c0, c1, c2, c3, c4 = model.static_coeffs
     return pack(
         R,
         params,
         cacc=1.0 - math.exp(-Ts / params.t_acc) if params.t_acc > 0 else 1.0,
         u_limit=model.u_max if u_limit is None else u_limit,
         lag=params.lag_for(model, Ts),
-        theta=model.theta,
-        d=model.d,
-        gain=inverse_gain(model, reading),
-        Ts=Ts,
-        c0=c0,
-        c1=c1,
-        c2=c2,
-        c3=c3,
-        c4=c4,
+        **model_entries(model, Ts, reading),
     )

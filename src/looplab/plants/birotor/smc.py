@@ -33,7 +33,7 @@ import numpy as np
 from ...core.kernel import kernel
 from ...core.layout import layout, pack
 from ...core.params import param, validate
-from .ctc import inverse_gain
+from .ctc import model_entries
 from .model import BirotorParams, static_curve
 
 DEG = math.pi / 180.0
@@ -88,19 +88,10 @@ def smc_params(params: SMCParams, model: BirotorParams, Ts: float, reading: str 
     if not (isinstance(Ts, (int, float)) and math.isfinite(Ts) and Ts > 0):
         raise ValueError(f"Ts={Ts!r}: must be a finite number > 0")
     # lam, k and w are the record's fields of those names
-    c0, c1, c2, c3, c4 = model.static_coeffs
     return pack(
         M,
         params,
-        theta=model.theta,
-        d=model.d,
-        gain=inverse_gain(model, reading),
-        Ts=Ts,
-        c0=c0,
-        c1=c1,
-        c2=c2,
-        c3=c3,
-        c4=c4,
+        **model_entries(model, Ts, reading),
     )
 
 
