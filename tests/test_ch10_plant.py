@@ -77,7 +77,9 @@ def test_natural_frequency_and_damping_against_python_control_poles():
     import control
 
     c = P.coefficients()
-    wn, zeta, _poles = control.damp(P.state_space(), doprint=False)
+    # the cylinder's position is an integrator: python-control's damp divides by its wn = 0
+    with np.errstate(invalid="ignore"):
+        wn, zeta, _poles = control.damp(P.state_space(), doprint=False)
     k = np.argmax(wn)
     # the exact pair of Eq. 6's quadratic; Merritt's omega_h, zeta_h to the first order of B Kce / Ap^2
     small = c["Bp"] * (c["Kc"] + c["Ctp"]) / c["Ap"] ** 2
