@@ -93,3 +93,13 @@ def test_a_matrix_of_another_shape_is_refused_naming_it(which, bad):
         pack_lti(mats["A"], mats["B"], None, mats["C"], mats["D"])
     ok = {"A": -np.eye(2), "B": np.ones((2, 1)), "C": np.eye(2), "D": np.zeros((2, 1))}
     assert pack_lti(ok["A"], ok["B"], None, ok["C"], ok["D"]).shape == (4 + 4 + 2 + 0 + 4 + 2,)
+
+
+def test_a_non_square_a_is_refused_naming_a_and_the_state_size_of_b_and_c():
+    """The state size is A's rows, the size B's rows and C's columns are checked against: a
+    non-square A (2 x 3, with B, G and C of two states) is refused in one line naming A, its
+    shape and the (2, 2) those two states allow, before G is laid out by that size."""
+    with pytest.raises(ValueError, match=r"^A: shape \(2, 3\), expected \(2, 2\) "):
+        pack_lti(np.zeros((2, 3)), np.ones((2, 1)), np.ones((2, 1)), np.eye(2), np.zeros((2, 1)))
+    with pytest.raises(ValueError, match=r"^A: shape \(2, 3\), expected \(2, 2\) "):
+        pack_lti(np.zeros((2, 3)), np.ones((2, 1)), None, np.eye(2), np.zeros((2, 1)))
