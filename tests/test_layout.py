@@ -92,7 +92,10 @@ def test_both_backends_read_the_entries_the_layout_names():
         fn(np.array([2.0]), 3.0, p, dx)
         assert dx[0] == expected
     lanes = np.concatenate([p, pack(M, Motor(b=0.75), inv_J=1.0)])
-    assert lane_read(lanes, 1) == compiled(lane_read)(lanes, 1) == 0.75
+    assert lane_read(lanes, 1) == 0.75  # interpreted, len(M) is the tuple's
+    # compiled, a layout is its entries alone: len(M) is refused before numba sees it
+    with pytest.raises(TypeError, match=r"layout M is used other than as M.<entry> .*N = len\(M\)"):
+        compiled(lane_read)
 
 
 def test_a_reordered_layout_is_another_cache_entry():

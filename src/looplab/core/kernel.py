@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol, SupportsIndex, TypeAli
 
 import numpy as np
 
-from .layout import entries, is_layout
+from .layout import entries, is_layout, misuse
 
 if TYPE_CHECKING:
     from numba.core.dispatcher import Dispatcher
@@ -53,6 +53,7 @@ _KERNELS: dict[int, KernelFn] = {}
 _TWINS: dict[int, Dispatcher[KernelFn]] = {}
 _GLOBALS: dict[int, dict[str, Any]] = {}  # a copy of a module's globals: whatever a module holds
 _OPTIONS: dict[int, dict[str, Any]] = {}  # numba options as njit takes them (numba checks the values)
+_CHECKED: set[int] = set()  # kernels whose closure reads its layouts by entry only (compiled)
 
 
 def prange(*args: SupportsIndex) -> range:
@@ -113,6 +114,18 @@ def compiled(fn: _F, **jit_options: Any) -> Dispatcher[_F]:
     """Numba twin of kernel ``fn`` (one twin per kernel, built on first request)."""
     if id(fn) not in _KERNELS:
         raise TypeError(f"{getattr(fn, '__qualname__', fn)!r} is not a looplab kernel")
+    if id(fn) not in _CHECKED:
+        # what fn will compile, checked before numba, whose own error would be a typing trace
+        # (the other kernels of fn's module get twins too, but only those fn calls compile)
+        for k in closure([fn]):
+            why = misuse(k)
+            if why:
+                raise TypeError(why)
+        _CHECKED.add(id(fn))
+    return _twin(fn, **jit_options)
+
+
+def _twin(fn: _F, **jit_options: Any) -> Dispatcher[_F]:
     twin = _TWINS.get(id(fn))
     if twin is not None:
         return cast("Dispatcher[_F]", twin)  # the twin registered for fn is fn's own
@@ -145,7 +158,7 @@ def compiled(fn: _F, **jit_options: Any) -> Dispatcher[_F]:
     # numba reads globals at first compilation: rebinding callees now is in time.
     for name, value in list(g.items()):
         if isinstance(value, types.FunctionType) and id(value) in _KERNELS:
-            g[name] = compiled(value)
+            g[name] = _twin(value)
     return cast("Dispatcher[_F]", twin)  # the twin of fn's code: fn's arguments and result
 
 

@@ -26,7 +26,9 @@ jitclass is per process.
 from __future__ import annotations
 
 import collections
-from collections.abc import Iterable, Mapping
+import dis
+import types
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import fields, is_dataclass
 from typing import Any
 
@@ -86,6 +88,34 @@ def layout_of(record: type, *extra: str, skip: Iterable[str] = (), name: str | N
 def is_layout(obj: object) -> bool:
     """Whether ``obj`` is a layout made by :func:`layout` or :func:`layout_of`."""
     return isinstance(obj, tuple) and getattr(type(obj), _MARK, False) is True
+
+
+def _codes(code: types.CodeType) -> Iterator[types.CodeType]:
+    yield code
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            yield from _codes(c)
+
+
+def misuse(fn: Any) -> str | None:
+    """Why the kernel ``fn`` reads a layout global other than as ``L.entry``, or None.
+
+    The compiled twin and the board program see a layout as its entries alone (a module of
+    ints, module constants), so ``len(L)`` or ``L[i]`` inside a kernel has nothing to stand for
+    it: keep a size as a module constant (``N = len(L)``) and read it."""
+    for code in _codes(fn.__code__):
+        prev: dis.Instruction | None = None
+        for ins in dis.get_instructions(code):
+            if prev is not None and prev.opname == "LOAD_GLOBAL":
+                lay = fn.__globals__.get(prev.argval)
+                if is_layout(lay) and not (ins.opname == "LOAD_ATTR" and ins.argval in entries(lay)):
+                    name = prev.argval
+                    return (
+                        f"kernel {fn.__name__}: layout {name} is used other than as {name}.<entry> "
+                        f"(a size: a module constant N = len({name}))"
+                    )
+            prev = ins
+    return None
 
 
 def entries(lay: Any) -> tuple[str, ...]:

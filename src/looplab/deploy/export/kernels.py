@@ -26,7 +26,7 @@ import tokenize
 import types
 
 from ...core.kernel import is_kernel
-from ...core.layout import constants, entries, is_layout
+from ...core.layout import constants, is_layout, misuse
 
 #: builtins a portable kernel may use (all exist in MicroPython)
 BUILTINS = frozenset({"min", "max", "abs", "range", "int", "float", "len", "round"})
@@ -92,16 +92,14 @@ def _entries_read(fn, name: str) -> set[str]:
 def _check_attributes(fn) -> None:
     """Every attribute access must be ``math.<allowed>`` or an entry of a layout global, and a
     layout is read only for an entry (``len(P)`` has no constant to stand for it)."""
+    why = misuse(fn)
+    if why:
+        raise NotPortable(why)
     for code in _codes(fn.__code__):
         prev: dis.Instruction | None = None
         for ins in dis.get_instructions(code):
             base = prev.argval if prev is not None and prev.opname == "LOAD_GLOBAL" else None
             lay = fn.__globals__.get(base) if base is not None else None
-            if is_layout(lay) and not (ins.opname == "LOAD_ATTR" and ins.argval in entries(lay)):
-                raise NotPortable(
-                    f"kernel {fn.__name__}: layout {base} is used other than as {base}.<entry> "
-                    f"(a size: a module constant N = len({base}))"
-                )
             attribute = ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and not is_layout(lay)
             if attribute and not (base == "math" and ins.argval in MATH):
                 raise NotPortable(
