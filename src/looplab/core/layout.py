@@ -13,10 +13,12 @@ is derived from it::
     p = pack(P, MotorParams(), inv_J=1.0 / J)    # fields by name; an unknown or missing one: TypeError
 
 A layout is an instance of a :func:`collections.namedtuple` whose values are the indices
-``0, 1, ...``: numba freezes a global tuple into the code it compiles, so ``p[P.kp]`` is the
-same constant offset ``p[Q_KP]`` was (same machine code, same bits), the interpreted backend
-reads it as an attribute, and the board exporter replaces ``P.kp`` by a module constant
-``P_kp`` (:func:`constants`). ``len(P)`` is the vector's size.
+``0, 1, ...``. The interpreted backend reads ``P.kp`` as the tuple's attribute; a compiled twin
+sees the layout as a module of ints (``core.kernel``), which numba freezes into the code, so
+``p[P.kp]`` is the constant offset a hand-written ``Q_KP = 0`` was (same machine code, same
+bits); the board exporter writes ``P.kp`` as a module constant ``P_kp`` (:func:`constants`).
+``len(P)`` is the vector's size, outside kernels: inside one, a layout is read by entry only
+(:func:`misuse`).
 
 Why not numba's structured arrays or jitclasses: a record field cannot be indexed with a
 lane offset (``p[b + P.kp]`` in a batch), MicroPython has neither, and the cache of a
