@@ -82,9 +82,10 @@ def _layout_module(lay: Any) -> types.ModuleType:
     """A layout as numba should see it: a module whose attributes are its entries' indices.
 
     numba freezes ``module.name`` into the code as the integer itself, as it does a global int;
-    a global namedtuple it freezes as a constant aggregate at every read and then extracts the
-    entry (same machine code after LLVM, but measured: 300 reads of a 300-entry layout compile in
-    30 s instead of 3 s, and the flagship's CTC binding in 17.6 s of CPU instead of 15.1 s)."""
+    a global namedtuple it rebuilds as a constant aggregate at every read and then extracts the
+    entry: the same machine code after LLVM, but ``python benchmarks/layout_compile.py``
+    compiles 300 reads of a 300-entry layout in 13.4 s as a namedtuple, 1.6 s as a module and
+    1.5 s as hand-written ints."""
     mod = types.ModuleType(f"looplab_layout_{type(lay).__name__}")
     for i, n in enumerate(entries(lay)):
         setattr(mod, n, i)

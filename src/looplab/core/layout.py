@@ -16,7 +16,7 @@ A layout is an instance of a :func:`collections.namedtuple` whose values are the
 ``0, 1, ...``. The interpreted backend reads ``P.kp`` as the tuple's attribute; a compiled twin
 sees the layout as a module of ints (``core.kernel``), which numba freezes into the code, so
 ``p[P.kp]`` is the constant offset a hand-written ``Q_KP = 0`` was (same machine code, same
-bits); the board exporter writes ``P.kp`` as a module constant ``P_kp`` (:func:`constants`).
+bits); the board exporter writes ``P.kp`` as a module constant ``P_kp``.
 ``len(P)`` is the vector's size, outside kernels: inside one, a layout is read by entry only
 (:func:`misuse`).
 
@@ -30,7 +30,7 @@ from __future__ import annotations
 import collections
 import dis
 import types
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator
 from dataclasses import fields, is_dataclass
 from typing import Any
 
@@ -176,9 +176,3 @@ def unpack(lay: Any, vector: Any) -> dict[str, float]:
     if len(vector) != len(names):
         raise ValueError(f"unpack {type(lay).__name__}: {len(vector)} values for {len(names)} entries")
     return {n: float(vector[i]) for i, n in enumerate(names)}
-
-
-def constants(globals_: Mapping[str, Any], name: str) -> dict[str, int]:
-    """The module constants a program without layouts uses for ``globals_[name]``'s
-    entries: ``{"P_kp": 0, ...}`` (the board exporter writes ``P.kp`` as ``P_kp``)."""
-    return {f"{name}_{n}": i for i, n in enumerate(entries(globals_[name]))}

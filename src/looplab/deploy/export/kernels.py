@@ -26,7 +26,7 @@ import tokenize
 import types
 
 from ...core.kernel import is_kernel
-from ...core.layout import constants, is_layout, misuse
+from ...core.layout import is_layout, misuse
 
 #: builtins a portable kernel may use (all exist in MicroPython)
 BUILTINS = frozenset({"min", "max", "abs", "range", "int", "float", "len", "round"})
@@ -168,8 +168,7 @@ def collect(entries) -> tuple[list, dict]:
                 visit(v)
             elif (isinstance(v, (int, float)) and not isinstance(v, bool)) or is_layout(v):
                 if is_layout(v):  # the entries this kernel reads, each a constant "P_kp"
-                    read = _entries_read(fn, name)
-                    values = {c: i for c, i in constants(fn.__globals__, name).items() if c[len(name) + 1 :] in read}
+                    values = {f"{name}_{e}": getattr(v, e) for e in sorted(_entries_read(fn, name))}
                 else:
                     values = {name: v}
                 for cname, cv in values.items():
