@@ -172,7 +172,7 @@ def test_a_lane_that_stops_leaves_the_next_lane_running():
     trace = np.zeros((2, pk.nrec, pk.ncol))
     met = np.zeros((2, pk.nmet))
     runs = (*per, trace, met)
-    kw = M.sizes(pk, per)
+    kw = M.sizes(pk)
     K.run_lanes(
         M.INTEGRATORS[pk.cfg[K.C_METHOD]],
         plant.deriv,
@@ -184,8 +184,6 @@ def test_a_lane_that_stops_leaves_the_next_lane_running():
         kw["nu"],
         kw["nc"],
         kw["nw"],
-        kw["nb"],
-        kw["driven"],
         kw["odelay"],
         kw["rates"],
         runs,

@@ -273,28 +273,23 @@ class Sizes(TypedDict):
     nu: int
     nc: int
     nw: int
-    nb: int
-    driven: bool
     odelay: bool
     rates: bool
 
 
-def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> Sizes:
-    """The constants the loop is bound with (:func:`looplab.engine.mimo_loop.mimo_loop`):
-    the signals' sizes, the fractional channels, whether a disturbance input is driven (in
-    any of the runs ``per_run``, stacked; default: this one) and whether an output has a
-    dead time."""
-    src, brk, odl = p.shared[K.S_SRC], p.shared[K.S_BRK], p.shared[K.S_ODL]
-    per = per_run if per_run is not None else p.per_run
-    win, wsig, wq = per[K.R_WIN], per[K.R_WSIG], per[K.R_WQ]
+def sizes(p: Packed) -> Sizes:
+    """The constants the loop is bound with (:func:`looplab.engine.mimo_loop.run_lanes`):
+    the signals' sizes, whether an output has a dead time and whether the plant reads its
+    channels' rates. The fractional channels and whether a disturbance input is driven are
+    not among them: the loop reads them from its arrays at run time (one binding serves
+    both), see :func:`looplab.engine.mimo_loop.run_lanes`."""
+    src, odl = p.shared[K.S_SRC], p.shared[K.S_ODL]
     return {
         "nx": int(np.shape(p.per_run[K.R_X])[-1]),
         "ny": int(odl.shape[0]),
         "nu": int(p.shared[K.S_UMIN].shape[0]),
         "nc": int(src.shape[0]),
-        "nw": int(np.shape(wq)[-1]),
-        "nb": int(brk.shape[0]),
-        "driven": bool(np.shape(win)[-2] > 0 or np.shape(wsig)[-2] > 0 or np.any(np.asarray(wq) > 0.0)),
+        "nw": int(np.shape(p.per_run[K.R_WQ])[-1]),
         "odelay": bool(np.any(odl > 0)),
         "rates": bool(p.cfg[K.C_RATES] > 0.0),
     }
@@ -788,7 +783,7 @@ def _batch_groups(
         p0 = packed[idx[0]]
         plant, ctrl, ref = jobs[idx[0]][:3]
         per = [np.ascontiguousarray(np.stack([packed[i].per_run[a] for i in idx])) for a in range(len(p0.per_run))]
-        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0, per))
+        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0))
         # the controller, reference and plant states (K.R_CS, K.R_RS, K.R_X) are the stacks'
         # own copies: the loop advances them in place to the final states
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))

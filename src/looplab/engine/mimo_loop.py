@@ -265,9 +265,9 @@ def plant_period_mimo(
     inner step draws one normal per noisy input from the lane's stream ``rng2[l]`` and
     holds ``sqrt(q / h)`` times it. ``driven``: whether any disturbance input is driven
     (:func:`is_driven`); else they stay 0, as allocated. ``nc``, ``nw``, ``nb``: the number
-    of channels, of disturbance inputs and of fractional channels (``brk``), constants of the
-    binding (see :func:`mimo_loop`); ``rates``: whether ``uc`` carries the channels' rates
-    after them (``SystemPlant.input_rates``; ``chv`` then holds ``2 nc`` values per lane)."""
+    of channels, of disturbance inputs and of fractional channels (``brk``; ``nc`` and ``nw``
+    constants of the binding, ``nb`` a run-time value, see :func:`mimo_loop`); ``rates``:
+    whether ``uc`` carries the channels' rates after them (``SystemPlant.input_rates``; ``chv`` then holds ``2 nc`` values per lane)."""
     x = runs[R_X]
     pp = runs[R_PP]
     win = runs[R_WIN]
@@ -409,9 +409,11 @@ def mimo_loop(
     ``nx, ny, nu, nc, nw``: the numbers of states, outputs, inputs, channels and disturbance
     inputs; ``nb`` of fractional channels; ``driven``: whether a disturbance input is driven
     (:func:`is_driven`); ``odelay``: whether an output has a dead time; ``rates``: whether the
-    plant reads its channels' rates (``SystemPlant.input_rates``). The engine binds them
-    as constants with the kernels (:func:`looplab.core.kernel.bound`), so the compiled loop
-    knows its trip counts and drops the features a run does not use.
+    plant reads its channels' rates (``SystemPlant.input_rates``). The engine binds the sizes,
+    ``odelay`` and ``rates`` as constants with the kernels (:func:`looplab.core.kernel.bound`),
+    so the compiled loop knows its trip counts; ``nb`` and ``driven`` are run-time values
+    (:func:`run_lanes` reads them from its arrays), so one binding serves runs with and
+    without fractional dead times and disturbance inputs.
 
     A lane stops at the first period whose measurement leaves ``ylim`` or is not finite
     (status 1, before that period's command: the controller frame's rule), whose command is
@@ -684,8 +686,6 @@ def run_lanes(
     nu: int,
     nc: int,
     nw: int,
-    nb: int,
-    driven: bool,
     odelay: bool,
     rates: bool,
     runs: Runs,
@@ -699,6 +699,11 @@ def run_lanes(
     single run instead of compiling it again inside its parallel loop (measured on
     Wood-Berry: the batch's first compile 63 s inlined, a few seconds called)."""
     work = lane_work(runs[R_X].shape[0], nx, ny, nu, nc, nw, rates, cfg, shared)
+    # run-time values, not constants of the binding: one compiled loop serves runs with and
+    # without fractional channels and driven inputs (each set of constants is a compile of
+    # its own, ~10 s; the branches cost the warm loop <1 %, docs/performance.md)
+    nb = shared[S_BRK].shape[0]
+    driven = is_driven(runs[R_WIN], runs[R_WSIG], runs[R_WQ])
     mimo_loop(
         integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, runs, cfg, shared, work
     )
@@ -716,8 +721,6 @@ def run_batch_lanes(
     nu: int,
     nc: int,
     nw: int,
-    nb: int,
-    driven: bool,
     odelay: bool,
     rates: bool,
     lanes: int,
@@ -732,6 +735,4 @@ def run_batch_lanes(
         a = g * lanes
         b = min(a + lanes, n)
         rows = runs_rows(runs, a, b)
-        run_lanes(
-            integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, rows, cfg, shared
-        )
+        run_lanes(integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, odelay, rates, rows, cfg, shared)

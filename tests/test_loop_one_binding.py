@@ -1,0 +1,117 @@
+"""One compiled loop per plant, controller, reference and integrator (issue 25): a fractional
+dead time and a driven disturbance input are run-time values of the loop, not constants of
+its binding, so runs with and without them share one binding (one compile, one cache folder)
+and still compute what each asks for.
+
+Plant: ``x0' = u + w0`` (u through one channel of dead time ``d``), ``x1' = w0``; the
+controller holds u = 1 from t = 0. So ``x1(T)`` is the integral of the disturbance and
+``x0(T) = (T - d) + x1(T)``: a dead time of 0.25 s at Ts = 0.1 s is 2.5 periods, a fractional
+channel (the loop splits the inner step at the switch), 0.2 s is two whole periods.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from looplab.core import kernel as KN
+from looplab.core.kernel import kernel
+from looplab.engine import mimo as M
+from looplab.engine import mimo_loop as K
+from looplab.engine.references import recorded
+from looplab.engine.system import Disturbances, Run, SystemController, SystemPlant
+
+TS, T = 0.1, 1.0
+
+
+@kernel
+def lag_free_integrator(x, uc, w, p, dx):
+    dx[0] = uc[0] + w[0]
+    dx[1] = w[0]
+
+
+@kernel
+def both_states(x, uc, p, y):
+    y[0] = x[0]
+
+
+@kernel
+def unit_command(s, p, frame, u):
+    u[0] = 1.0
+
+
+CTRL = SystemController(unit_command, np.zeros(1), np.zeros(1), TS)
+REF = recorded(("y",), np.zeros(int(T / TS)), TS)
+
+
+def _plant(delay: float) -> SystemPlant:
+    return SystemPlant(
+        lag_free_integrator,
+        both_states,
+        np.zeros(1),
+        np.zeros(2),
+        ("x0", "x1"),
+        ("u",),
+        ("y",),
+        channels=((0, delay),),
+        disturbances=("w",),
+        name=f"integrator behind {delay} s",
+    )
+
+
+CASES = {
+    "whole dead time": (0.2, Disturbances()),
+    "fractional dead time": (0.25, Disturbances()),
+    "window on w": (0.2, Disturbances(windows=((0.3, 0.7, 2.0, "w"),))),
+    "fractional and noise": (0.25, Disturbances(noise={"w": 0.5})),
+}
+
+
+def _folders(batch: bool) -> dict[str, str]:
+    out = {}
+    for name, (delay, dist) in CASES.items():
+        plant = _plant(delay)
+        pk = M.pack(plant, CTRL, REF, Run(duration=T), dist=dist)
+        fn, kw = M._binding(plant, CTRL, REF, pk.cfg[K.C_METHOD], batch, M.sizes(pk))
+        out[name] = str(KN.cache_dir(fn, kw))
+    return out
+
+
+def test_the_cases_differ_in_what_used_to_be_constants_of_the_binding():
+    # the premise: the fractional channels (brk) and the driven inputs differ between the cases
+    nb, driven = {}, {}
+    for name, (delay, dist) in CASES.items():
+        pk = M.pack(_plant(delay), CTRL, REF, Run(duration=T), dist=dist)
+        nb[name] = pk.shared[K.S_BRK].shape[0]
+        driven[name] = K.is_driven(pk.per_run[K.R_WIN][None], pk.per_run[K.R_WSIG][None], pk.per_run[K.R_WQ][None])
+    assert nb == {"whole dead time": 0, "fractional dead time": 1, "window on w": 0, "fractional and noise": 1}
+    assert driven == {
+        "whole dead time": False,
+        "fractional dead time": False,
+        "window on w": True,
+        "fractional and noise": True,
+    }
+
+
+@pytest.mark.parametrize("batch", [False, True], ids=["single run", "batch"])
+def test_one_binding_serves_fractional_and_driven_runs(batch):
+    folders = _folders(batch)
+    assert len(set(folders.values())) == 1, folders
+
+
+def test_the_shared_loop_still_runs_each_case_as_asked():
+    """The integrals worked by hand: u = 1 reaches the plant at t = d (the dead time, whole or
+    fractional); the window adds 2 on [0.3, 0.7); with no drive x1 stays exactly 0."""
+    res = {
+        name: M.simulate_system(_plant(delay), CTRL, REF, Run(duration=T), dist=dist, backend="python")
+        for name, (delay, dist) in CASES.items()
+    }
+    assert res["whole dead time"].final_state["x0"] == pytest.approx(T - 0.2, rel=1e-12)
+    assert res["whole dead time"].final_state["x1"] == 0.0
+    assert res["fractional dead time"].final_state["x0"] == pytest.approx(T - 0.25, rel=1e-12)
+    assert res["fractional dead time"].final_state["x1"] == 0.0
+    assert res["window on w"].final_state["x1"] == pytest.approx(2.0 * 0.4, rel=1e-12)
+    assert res["window on w"].final_state["x0"] == pytest.approx(T - 0.2 + 0.8, rel=1e-12)
+    noisy = res["fractional and noise"].final_state
+    assert noisy["x1"] != 0.0  # white noise drove w
+    assert noisy["x0"] == pytest.approx(T - 0.25 + noisy["x1"], rel=1e-12)
