@@ -319,3 +319,39 @@ def test_an_overlap_outside_0_1_is_refused(overlap):
 
     with pytest.raises(ValueError, match=rf"^overlap={overlap}: must be in \(0, 1\)$"):
         evenly_spaced("e", ("N", "P"), -1.0, 1.0, shape="gauss", overlap=overlap)
+
+
+def test_gaussians_cross_their_neighbours_at_one_half_by_default():
+    """evenly_spaced's documented default overlap is 0.5: with no overlap given, neighbouring
+    Gaussians meet at 0.5 halfway between their centres (scikit-fuzzy's gaussmf on the terms'
+    parameters), i.e. sigma = (h / 2) / sqrt(2 ln 2) for the spacing h."""
+    from looplab.controllers.fuzzy.system import evenly_spaced
+
+    v = evenly_spaced("e", ("NB", "NS", "ZO", "PS", "PB"), -2.0, 6.0, shape="gauss")
+    centres = np.linspace(-2.0, 6.0, 5)
+    for t, c in zip(v.terms, centres):
+        assert t.params[0] == c
+        assert t.params[1] == pytest.approx(1.0 / np.sqrt(2.0 * np.log(2.0)), rel=1e-12)
+    for k, x in enumerate(0.5 * (centres[:-1] + centres[1:])):
+        for t in (v.terms[k], v.terms[k + 1]):
+            assert fuzz.gaussmf(np.array([x]), *t.params)[0] == pytest.approx(0.5, rel=1e-12)
+
+
+def test_a_fuzzy_system_is_a_frozen_record():
+    """The module's records are frozen (a packed block or a controller built from a system cannot
+    go stale behind its back): assigning a field of FuzzySystem, Variable, Term or Rule raises
+    dataclasses' FrozenInstanceError, and the system still packs to the same block."""
+    import dataclasses
+
+    fs = _system()
+    before = fs.pack()
+    for obj, name, value in (
+        (fs, "kind", "sugeno"),
+        (fs, "rules", ()),
+        (fs.inputs[0], "scale", 3.0),
+        (fs.inputs[0].terms[0], "params", (0.0, 0.5, 1.0)),
+        (fs.rules[0], "weight", 0.5),
+    ):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, name, value)
+    np.testing.assert_array_equal(fs.pack(), before)

@@ -97,11 +97,19 @@ def smc_params(params: SMCParams, model: BirotorParams, Ts: float, reading: str 
 
 def boundary_layer_solution(s0: float, t, k: float, w: float):
     """S(t) of ``S' = -K tanh(S/w)`` from ``S(0) = s0``: ``w asinh(sinh(s0/w) e^{-K t/w})``.
-    Overflow-safe for ``|s0| >> w`` (log-space while sinh would overflow)."""
+    Overflow-safe for ``|s0| >> w`` (log-space while sinh would overflow) and underflow-safe
+    deep in the tail (log-space where ``e^{-K t/w}`` is subnormal)."""
     t = np.asarray(t, dtype=float)
     a = abs(s0) / w
     if a < 700:
-        z = np.sinh(a) * np.exp(-k * t / w)
+        decay = np.exp(-k * t / w)
+        z = np.sinh(a) * decay
+        # past K t/w = 708.4, e^{-K t/w} is subnormal (0 past 745) while sinh(a) e^{-K t/w}
+        # may still be a normal number (8e-28 at a = 699, K t/w = 760): there, in log space
+        deep = decay < np.finfo(float).tiny
+        if np.any(deep):
+            with np.errstate(divide="ignore"):  # s0 = 0: log 0 = -inf, and e^-inf = 0 = z
+                z = np.where(deep, np.exp(np.log(np.sinh(a)) - k * t / w), z)
         return math.copysign(1.0, s0) * w * np.arcsinh(z)
     # sinh(a) ~ e^a / 2: asinh(z) = log(z + sqrt(z^2 + 1)), with z = exp(a - K t / w - log 2)
     lz = a - math.log(2.0) - k * t / w
