@@ -361,6 +361,16 @@ def test_a_bad_output_is_one_line(output):
     H.hybrid_fuzzy_pid(H.HybridFuzzyPIDParams(output=1), 1, _plant(ny=2))  # an int period and the last output
 
 
+@pytest.mark.parametrize("model", [H.HybridFuzzyPID, H.PrecompPID, H.PIDEq8])
+@pytest.mark.parametrize(("ny", "output", "allowed"), [(2, 3, r"0..1 \(y0, y1\)"), (1, 5, r"0..0 \(y0\)")])
+def test_an_output_index_well_past_the_plant_is_refused(model, ny, output, allowed):
+    """Not only the first index past the outputs: any index past them is refused, for each of
+    the three registered forms (HybridFuzzyPIDParams.output: "index of the plant output the
+    loop regulates")."""
+    with pytest.raises(ValueError, match=rf"^output={output}: allowed {allowed}$"):
+        model().build(H.HybridFuzzyPIDParams(output=output), _plant(ny=ny), 0.005)
+
+
 def test_the_switch_is_strict_at_e0():
     """|e'| > e_0 selects the FLC (module docstring): at |e'| = e_0 exactly the PID acts."""
     prm = H.HybridFuzzyPIDParams(precompensate=False, e0=0.75)
