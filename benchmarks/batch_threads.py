@@ -62,7 +62,7 @@ def main() -> None:
     plant, ctrl, ref = rec[:3]
     base = M.pack(*rec, 0)
     per = [np.ascontiguousarray(np.stack([M._reseeded(base, s).per_run[i] for s in range(a.seeds)])) for i in range(11)]
-    consts = M.sizes(base)
+    consts = M.sizes(base, per)
     method = base.cfg[K.C_METHOD]
     n, lanes, nthreads = a.seeds, M.LANES, numba.get_num_threads()
 

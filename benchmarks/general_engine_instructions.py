@@ -63,7 +63,7 @@ def _woodberry_call():
     packed = [M.pack(plant, ctrl, ref, replace(run, record=False), sensors, dist, s) for s in range(N_BATCH)]
     p0 = packed[0]
     per = [np.ascontiguousarray(np.stack([q.per_run[a] for q in packed])) for a in range(len(p0.per_run))]
-    fn = M._loop("numba", plant, ctrl, ref, p0.cfg[K.C_METHOD], True, M.sizes(p0))
+    fn = M._loop("numba", plant, ctrl, ref, p0.cfg[K.C_METHOD], True, M.sizes(p0, per))
     periods = N_BATCH * int(p0.cfg[K.C_NCTRL])
 
     def call():

@@ -34,7 +34,7 @@ def packed(jobs, lanes: int, backend: str = "numba", batch: bool = True):
         seed = j[6]
         rows.append((*base.per_run[:9], pcg64_state(seed), M._process_stream(seed, base.per_run[8])))
     per = [np.ascontiguousarray(np.stack([r[a] for r in rows])) for a in range(len(base.per_run))]
-    fn = M._loop(backend, plant, ctrl, ref, base.cfg[M.K.C_METHOD], batch, M.sizes(base))
+    fn = M._loop(backend, plant, ctrl, ref, base.cfg[M.K.C_METHOD], batch, M.sizes(base, per))
     n = len(jobs)
     trace = np.zeros((n, base.nrec, base.ncol))
     met = np.zeros((n, base.nmet))

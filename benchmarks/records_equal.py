@@ -2,6 +2,7 @@
 
     PYTHONPATH=<checkout>/src python benchmarks/records_equal.py dump OUT.npz
     python benchmarks/records_equal.py compare A.npz B.npz
+    python benchmarks/records_equal.py dump-shared OUT.npz   (inside engine.mimo.shared_bindings)
 
 Written for issue 24 (the loop kernels' arguments grouped into records): the same runs on two
 checkouts must give the same bits. Only public entry points are called (``simulate_system``,
@@ -111,5 +112,10 @@ def _same(p: np.ndarray, q: np.ndarray) -> bool:
 if __name__ == "__main__":
     if sys.argv[1] == "dump":
         dump(sys.argv[2])
+    elif sys.argv[1] == "dump-shared":  # the same runs in the loops of engine.mimo.shared_bindings
+        from looplab.engine.mimo import shared_bindings
+
+        with shared_bindings():
+            dump(sys.argv[2])
     else:
         sys.exit(compare(sys.argv[2], sys.argv[3]))

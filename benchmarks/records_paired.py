@@ -3,7 +3,8 @@
     PYTHONPATH=<checkout>/src python benchmarks/records_paired.py CASE [--calls N] [--rounds R]
 
 CASE: ``single`` (the flagship's bound single-run kernel, ``benchmarks/single_run_kernel.py``'s
-"kernel" row), ``simulate`` (its public ``simulate``), ``batch`` (the flagship's bound batch
+"kernel" row; ``single-driven`` with a driven torque input, ``single-fractional`` with a dead
+time of 5.625 periods; each with ``+shared`` appended: bound inside ``shared_bindings``), ``simulate`` (its public ``simulate``), ``batch`` (the flagship's bound batch
 kernel over 64 seeds, ``benchmarks/packed_batch.py``, as ``benchmarks/run.py``'s kernel-only
 batch row), ``batch-wb`` (Wood-Berry under PI, 2048 seeds: short runs, where a call's fixed
 cost shows). Prints one JSON line: the median and best of ``--rounds`` rounds (each the mean of
@@ -27,6 +28,20 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 
 def _case(name: str):
+    """The case's call; a name ending in ``+shared`` binds its loop inside
+    ``engine.mimo.shared_bindings`` where the checkout has it (else as plain)."""
+    if name.endswith("+shared"):
+        from looplab.engine import mimo as M
+
+        ctx = getattr(M, "shared_bindings", None)
+        if ctx is None:
+            return _plain_case(name[: -len("+shared")])
+        with ctx():
+            return _plain_case(name[: -len("+shared")])
+    return _plain_case(name)
+
+
+def _plain_case(name: str):
     from looplab.engine import mimo as M
     from looplab.plants.birotor.setup import BirotorScenario, simulate
     from looplab.plants.birotor.system import general_engine_records
@@ -34,8 +49,16 @@ def _case(name: str):
     s = BirotorScenario()
     if name == "simulate":
         return lambda: simulate(s, seed=1, backend="numba", record=False)
-    if name == "single":
+    if name in ("single", "single-driven", "single-fractional"):
+        if name == "single-fractional":  # 90 ms = 5.625 controller periods: a fractional channel
+            s = s.replace(plant=s.plant.replace(tau=0.09))
         plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
+        if name == "single-driven":  # Fig. 12's torque input, two windows and white noise
+            from looplab.engine.system import Disturbances
+
+            dist = Disturbances(
+                windows=((20.0, 30.0, 0.02, "torque"), (60.0, 65.0, -0.01, "torque")), noise={"torque": 1e-4}
+            )
         pk = M.pack(plant, ctrl, ref, replace(run, record=False), sensors, dist, seed=1)
         fn = M._loop("numba", plant, ctrl, ref, pk.cfg[M.K.C_METHOD], False, M.sizes(pk))
         per = tuple(np.ascontiguousarray(x)[None] for x in pk.per_run)
@@ -62,7 +85,7 @@ def _case(name: str):
         p, c, sc = R.split_settings({"sigma": "0.01"}, pm, cm, pm.scenario())
         rec = pm.records(p, cm, c, sc)
         return packed_batch.packed([(*rec, seed) for seed in range(2048)], M.LANES)[0]
-    raise SystemExit(f"case={name!r}: allowed single, simulate, batch, batch-wb")
+    raise SystemExit(f"case={name!r}: allowed single, single-driven, single-fractional, simulate, batch, batch-wb")
 
 
 def main() -> None:

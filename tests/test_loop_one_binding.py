@@ -1,7 +1,9 @@
-"""One compiled loop per plant, controller, reference and integrator (issue 25): a fractional
-dead time and a driven disturbance input are run-time values of the loop, not constants of
-its binding, so runs with and without them share one binding (one compile, one cache folder)
-and still compute what each asks for.
+"""One compiled loop per plant, controller, reference and integrator where a study asks for it
+(issue 25, ``engine.mimo.shared_bindings``): a fractional dead time and a driven disturbance
+input are then run-time values of the loop, not constants of its binding, so runs with and
+without them share one binding (one compile, one cache folder); outside it each combination is
+a binding of its own (the features compiled in or out). Either way each run computes what it
+asks for.
 
 Plant: ``x0' = u + w0`` (u through one channel of dead time ``d``), ``x1' = w0``; the
 controller holds u = 1 from t = 0. So ``x1(T)`` is the integral of the disturbance and
@@ -77,6 +79,13 @@ def _folders(batch: bool) -> dict[str, str]:
     return out
 
 
+def _final_states() -> dict[str, dict[str, float]]:
+    return {
+        name: M.simulate_system(_plant(delay), CTRL, REF, Run(duration=T), dist=dist, backend="python").final_state
+        for name, (delay, dist) in CASES.items()
+    }
+
+
 def test_the_cases_differ_in_what_used_to_be_constants_of_the_binding():
     # the premise: the fractional channels (brk) and the driven inputs differ between the cases
     nb, driven = {}, {}
@@ -94,24 +103,36 @@ def test_the_cases_differ_in_what_used_to_be_constants_of_the_binding():
 
 
 @pytest.mark.parametrize("batch", [False, True], ids=["single run", "batch"])
-def test_one_binding_serves_fractional_and_driven_runs(batch):
-    folders = _folders(batch)
+def test_one_binding_serves_fractional_and_driven_runs_when_shared(batch):
+    with M.shared_bindings():
+        folders = _folders(batch)
     assert len(set(folders.values())) == 1, folders
 
 
-def test_the_shared_loop_still_runs_each_case_as_asked():
+@pytest.mark.parametrize("batch", [False, True], ids=["single run", "batch"])
+def test_outside_shared_bindings_each_combination_is_its_own_loop(batch):
+    # the lean loops: each one compiles only the features its runs use
+    assert len(set(_folders(batch).values())) == 4
+    with M.shared_bindings():
+        pass
+    assert len(set(_folders(batch).values())) == 4  # the context ends with its block
+
+
+def test_both_loops_run_each_case_as_asked_with_the_same_bits():
     """The integrals worked by hand: u = 1 reaches the plant at t = d (the dead time, whole or
-    fractional); the window adds 2 on [0.3, 0.7); with no drive x1 stays exactly 0."""
-    res = {
-        name: M.simulate_system(_plant(delay), CTRL, REF, Run(duration=T), dist=dist, backend="python")
-        for name, (delay, dist) in CASES.items()
-    }
-    assert res["whole dead time"].final_state["x0"] == pytest.approx(T - 0.2, rel=1e-12)
-    assert res["whole dead time"].final_state["x1"] == 0.0
-    assert res["fractional dead time"].final_state["x0"] == pytest.approx(T - 0.25, rel=1e-12)
-    assert res["fractional dead time"].final_state["x1"] == 0.0
-    assert res["window on w"].final_state["x1"] == pytest.approx(2.0 * 0.4, rel=1e-12)
-    assert res["window on w"].final_state["x0"] == pytest.approx(T - 0.2 + 0.8, rel=1e-12)
-    noisy = res["fractional and noise"].final_state
+    fractional); the window adds 2 on [0.3, 0.7); with no drive x1 stays exactly 0. The shared
+    loop gives the lean loops' bits."""
+    lean = _final_states()
+    with M.shared_bindings():
+        shared = _final_states()
+    assert shared == lean
+    res = lean
+    assert res["whole dead time"]["x0"] == pytest.approx(T - 0.2, rel=1e-12)
+    assert res["whole dead time"]["x1"] == 0.0
+    assert res["fractional dead time"]["x0"] == pytest.approx(T - 0.25, rel=1e-12)
+    assert res["fractional dead time"]["x1"] == 0.0
+    assert res["window on w"]["x1"] == pytest.approx(2.0 * 0.4, rel=1e-12)
+    assert res["window on w"]["x0"] == pytest.approx(T - 0.2 + 0.8, rel=1e-12)
+    noisy = res["fractional and noise"]
     assert noisy["x1"] != 0.0  # white noise drove w
     assert noisy["x0"] == pytest.approx(T - 0.25 + noisy["x1"], rel=1e-12)

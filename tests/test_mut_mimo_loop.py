@@ -172,7 +172,7 @@ def test_a_lane_that_stops_leaves_the_next_lane_running():
     trace = np.zeros((2, pk.nrec, pk.ncol))
     met = np.zeros((2, pk.nmet))
     runs = (*per, trace, met)
-    kw = M.sizes(pk)
+    kw = M.sizes(pk, per)
     K.run_lanes(
         M.INTEGRATORS[pk.cfg[K.C_METHOD]],
         plant.deriv,
@@ -184,6 +184,8 @@ def test_a_lane_that_stops_leaves_the_next_lane_running():
         kw["nu"],
         kw["nc"],
         kw["nw"],
+        kw["nb"],
+        kw["driven"],
         kw["odelay"],
         kw["rates"],
         runs,

@@ -162,7 +162,14 @@ def _binding(
 
     method, consts = pk.cfg[K.C_METHOD], M.sizes(pk)
     kernels = (plant.deriv, plant.output, ctrl.step, ref.kernel)
-    key = (method, *(id(k) for k in kernels), *consts.values(), KN.cache_root(), os.environ.get("LOOPLAB_INLINE"))
+    key = (
+        method,
+        M._SHARED,
+        *(id(k) for k in kernels),
+        *consts.values(),
+        KN.cache_root(),
+        os.environ.get("LOOPLAB_INLINE"),
+    )
     hit = _FOLDERS.get(key)
     if hit is not None and all(a is b for a, b in zip(hit[0], kernels)):
         return hit[1]
@@ -441,7 +448,8 @@ def manifest_path(name: str, quick: bool, study_file: str | None = None) -> str:
     import re
 
     digest = KN.closure_digest(
-        [K.run_lanes, K.run_batch_lanes], f"study={name} quick={quick} {_sources_digest(study_file)}"
+        [K.run_lanes, K.run_batch_lanes, K.run_lanes_shared, K.run_batch_lanes_shared],
+        f"study={name} quick={quick} {_sources_digest(study_file)}",
     )
     safe = re.sub(r"[^a-z0-9_-]", "_", name.lower())
     return os.path.join(KN.cache_root(), f"{MANIFEST_PREFIX}{safe}-{'quick' if quick else 'full'}-{digest}.json")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, TypeAlias, TypedDict, cast
 
@@ -273,23 +274,28 @@ class Sizes(TypedDict):
     nu: int
     nc: int
     nw: int
+    nb: int
+    driven: bool
     odelay: bool
     rates: bool
 
 
-def sizes(p: Packed) -> Sizes:
-    """The constants the loop is bound with (:func:`looplab.engine.mimo_loop.run_lanes`):
-    the signals' sizes, whether an output has a dead time and whether the plant reads its
-    channels' rates. The fractional channels and whether a disturbance input is driven are
-    not among them: the loop reads them from its arrays at run time (one binding serves
-    both), see :func:`looplab.engine.mimo_loop.run_lanes`."""
-    src, odl = p.shared[K.S_SRC], p.shared[K.S_ODL]
+def sizes(p: Packed, per_run: Sequence[np.ndarray] | None = None) -> Sizes:
+    """The constants the loop is bound with (:func:`looplab.engine.mimo_loop.mimo_loop`):
+    the signals' sizes, the fractional channels, whether a disturbance input is driven (in
+    any of the runs ``per_run``, stacked; default: this one) and whether an output has a
+    dead time."""
+    src, brk, odl = p.shared[K.S_SRC], p.shared[K.S_BRK], p.shared[K.S_ODL]
+    per = per_run if per_run is not None else p.per_run
+    win, wsig, wq = per[K.R_WIN], per[K.R_WSIG], per[K.R_WQ]
     return {
         "nx": int(np.shape(p.per_run[K.R_X])[-1]),
         "ny": int(odl.shape[0]),
         "nu": int(p.shared[K.S_UMIN].shape[0]),
         "nc": int(src.shape[0]),
-        "nw": int(np.shape(p.per_run[K.R_WQ])[-1]),
+        "nw": int(np.shape(wq)[-1]),
+        "nb": int(brk.shape[0]),
+        "driven": bool(np.shape(win)[-2] > 0 or np.shape(wsig)[-2] > 0 or np.any(np.asarray(wq) > 0.0)),
         "odelay": bool(np.any(odl > 0)),
         "rates": bool(p.cfg[K.C_RATES] > 0.0),
     }
@@ -306,7 +312,10 @@ def _binding(
     """``(fn, kernels)``: the loop kernel and what :func:`_loop` binds it with
     (``bound(fn, backend, **kernels)``; :func:`looplab.core.kernel.is_cached` of them says
     whether the compiled loop is on disk)."""
-    fn = K.run_batch_lanes if batch else K.run_lanes
+    fn: KernelFn = K.run_batch_lanes if batch else K.run_lanes
+    if _SHARED:  # nb and driven then run-time values (shared_bindings)
+        fn = K.run_batch_lanes_shared if batch else K.run_lanes_shared
+        consts = cast(Sizes, {k: v for k, v in consts.items() if k not in ("nb", "driven")})
     kw: dict[str, Binding] = dict(
         integ=INTEGRATORS[method],
         deriv=plant.deriv,
@@ -335,7 +344,7 @@ def _loop(
     # bound() keys its bindings by every kernel and constant (a few us per call); a run's
     # Python set-up is ~35 us, so the hit is looked up here by the kernels' ids first
     # (kernels stay registered, so their ids stay theirs)
-    key = (batch, backend, method, *(id(k) for k in kernels), *consts.values())
+    key = (batch, backend, method, _SHARED, *(id(k) for k in kernels), *consts.values())
     hit = _LOOPS.get(key)
     if hit is not None:
         return hit
@@ -354,6 +363,28 @@ def _loop(
 
 
 _LOOPS: dict[tuple[object, ...], KernelFn] = {}
+#: whether loops are bound with the fractional channels and the driven inputs as run-time
+#: values (:func:`shared_bindings`)
+_SHARED = False
+
+
+@contextmanager
+def shared_bindings() -> Iterator[None]:
+    """Within it, one compiled loop per plant, controller, reference and integrator serves runs
+    with and without fractional dead times and driven disturbance inputs
+    (:func:`looplab.engine.mimo_loop.run_lanes_shared`: ``nb`` and ``driven`` read at run
+    time), where outside each combination is a loop of its own with those features compiled
+    in or out. For a study that runs several combinations (the flagship's: Fig. 12's torque
+    input, Fig. 16's dead-time grid): fewer compiles, each dearer (docs/performance.md). The
+    same bits either way; the warm speed within 1 %."""
+    global _SHARED
+    before, _SHARED = _SHARED, True
+    try:
+        yield
+    finally:
+        _SHARED = before
+
+
 #: ``hook(fn, kernels, loop) -> loop`` for each new interpreted loop (set by a study's "auto",
 #: :func:`looplab.engine.auto.begin_study`, which records the bindings the run makes); None: none
 PYTHON_LOOP_HOOK: Callable[[KernelFn, dict[str, Binding], KernelFn], KernelFn] | None = None
@@ -783,7 +814,7 @@ def _batch_groups(
         p0 = packed[idx[0]]
         plant, ctrl, ref = jobs[idx[0]][:3]
         per = [np.ascontiguousarray(np.stack([packed[i].per_run[a] for i in idx])) for a in range(len(p0.per_run))]
-        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0))
+        fn = _loop(backend, plant, ctrl, ref, p0.cfg[K.C_METHOD], True, sizes(p0, per))
         # the controller, reference and plant states (K.R_CS, K.R_RS, K.R_X) are the stacks'
         # own copies: the loop advances them in place to the final states
         trace = np.zeros((len(idx), p0.nrec, p0.ncol))

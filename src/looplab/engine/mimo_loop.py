@@ -265,9 +265,9 @@ def plant_period_mimo(
     inner step draws one normal per noisy input from the lane's stream ``rng2[l]`` and
     holds ``sqrt(q / h)`` times it. ``driven``: whether any disturbance input is driven
     (:func:`is_driven`); else they stay 0, as allocated. ``nc``, ``nw``, ``nb``: the number
-    of channels, of disturbance inputs and of fractional channels (``brk``; ``nc`` and ``nw``
-    constants of the binding, ``nb`` a run-time value, see :func:`mimo_loop`); ``rates``:
-    whether ``uc`` carries the channels' rates after them (``SystemPlant.input_rates``; ``chv`` then holds ``2 nc`` values per lane)."""
+    of channels, of disturbance inputs and of fractional channels (``brk``), constants of the
+    binding (see :func:`mimo_loop`); ``rates``: whether ``uc`` carries the channels' rates
+    after them (``SystemPlant.input_rates``; ``chv`` then holds ``2 nc`` values per lane)."""
     x = runs[R_X]
     pp = runs[R_PP]
     win = runs[R_WIN]
@@ -409,11 +409,11 @@ def mimo_loop(
     ``nx, ny, nu, nc, nw``: the numbers of states, outputs, inputs, channels and disturbance
     inputs; ``nb`` of fractional channels; ``driven``: whether a disturbance input is driven
     (:func:`is_driven`); ``odelay``: whether an output has a dead time; ``rates``: whether the
-    plant reads its channels' rates (``SystemPlant.input_rates``). The engine binds the sizes,
-    ``odelay`` and ``rates`` as constants with the kernels (:func:`looplab.core.kernel.bound`),
-    so the compiled loop knows its trip counts; ``nb`` and ``driven`` are run-time values
-    (:func:`run_lanes` reads them from its arrays), so one binding serves runs with and
-    without fractional dead times and disturbance inputs.
+    plant reads its channels' rates (``SystemPlant.input_rates``). The engine binds them
+    as constants with the kernels (:func:`looplab.core.kernel.bound`), so the compiled loop
+    knows its trip counts and drops the features a run does not use; inside
+    ``engine.mimo.shared_bindings``, ``nb`` and ``driven`` are values read at run time
+    (:func:`run_lanes_shared`).
 
     A lane stops at the first period whose measurement leaves ``ylim`` or is not finite
     (status 1, before that period's command: the controller frame's rule), whose command is
@@ -686,6 +686,8 @@ def run_lanes(
     nu: int,
     nc: int,
     nw: int,
+    nb: int,
+    driven: bool,
     odelay: bool,
     rates: bool,
     runs: Runs,
@@ -699,11 +701,6 @@ def run_lanes(
     single run instead of compiling it again inside its parallel loop (measured on
     Wood-Berry: the batch's first compile 63 s inlined, a few seconds called)."""
     work = lane_work(runs[R_X].shape[0], nx, ny, nu, nc, nw, rates, cfg, shared)
-    # run-time values, not constants of the binding: one compiled loop serves runs with and
-    # without fractional channels and driven inputs (each set of constants is a compile of
-    # its own, ~10 s; the branches cost the warm loop <1 %, docs/performance.md)
-    nb = shared[S_BRK].shape[0]
-    driven = is_driven(runs[R_WIN], runs[R_WSIG], runs[R_WQ])
     mimo_loop(
         integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, runs, cfg, shared, work
     )
@@ -721,6 +718,8 @@ def run_batch_lanes(
     nu: int,
     nc: int,
     nw: int,
+    nb: int,
+    driven: bool,
     odelay: bool,
     rates: bool,
     lanes: int,
@@ -735,4 +734,68 @@ def run_batch_lanes(
         a = g * lanes
         b = min(a + lanes, n)
         rows = runs_rows(runs, a, b)
-        run_lanes(integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, odelay, rates, rows, cfg, shared)
+        run_lanes(
+            integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, rows, cfg, shared
+        )
+
+
+@kernel(inline="never")
+def run_lanes_shared(
+    integ: Integrator,
+    deriv: Deriv,
+    output: Output,
+    ctrl: Ctrl,
+    reference: Reference,
+    nx: int,
+    ny: int,
+    nu: int,
+    nc: int,
+    nw: int,
+    odelay: bool,
+    rates: bool,
+    runs: Runs,
+    cfg: F64,
+    shared: Shared,
+) -> None:
+    """:func:`run_lanes` with ``nb`` and ``driven`` read from the arrays at run time instead of
+    bound as constants: one compiled loop serves runs with and without fractional dead times
+    and driven disturbance inputs (``engine.mimo.shared_bindings``). Each loop then carries
+    both features' code, so its first compile costs more (a single run's ~14 -> ~21 CPU s,
+    docs/performance.md); a study that would otherwise compile a loop per feature set saves."""
+    nb = shared[S_BRK].shape[0]
+    driven = is_driven(runs[R_WIN], runs[R_WSIG], runs[R_WQ])
+    # mimo_loop itself, not through run_lanes: a compiled function fewer per loop (~3 CPU s)
+    work = lane_work(runs[R_X].shape[0], nx, ny, nu, nc, nw, rates, cfg, shared)
+    mimo_loop(
+        integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, runs, cfg, shared, work
+    )
+
+
+@kernel(parallel=True)
+def run_batch_lanes_shared(
+    integ: Integrator,
+    deriv: Deriv,
+    output: Output,
+    ctrl: Ctrl,
+    reference: Reference,
+    nx: int,
+    ny: int,
+    nu: int,
+    nc: int,
+    nw: int,
+    odelay: bool,
+    rates: bool,
+    lanes: int,
+    runs: Runs,
+    cfg: F64,
+    shared: Shared,
+) -> None:
+    """:func:`run_batch_lanes` over :func:`run_lanes_shared` (each group reads ``nb`` and
+    ``driven`` of its own lanes: a group with no drive leaves its inputs at 0, as a driven
+    one computes them for its undriven lanes)."""
+    n = runs[R_MET].shape[0]
+    for g in prange((n + lanes - 1) // lanes):
+        a = g * lanes
+        b = min(a + lanes, n)
+        rows = runs_rows(runs, a, b)
+        run_lanes_shared(integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, odelay, rates, rows, cfg, shared)

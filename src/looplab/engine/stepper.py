@@ -113,10 +113,6 @@ class PlantStepper:
         runs[K.R_PP], runs[K.R_X], runs[K.R_RNG] = self.pp[None], self.x[None], self.rng[None]
         self._runs: K.Runs = tuple(runs)  # type: ignore[assignment]
         self._shared = sh
-        # what the loop reads from its arrays at run time (run_lanes): the fractional
-        # channels and whether a disturbance input is driven
-        self._nb = int(sh[K.S_BRK].shape[0])
-        self._driven = bool(K.is_driven(self._runs[K.R_WIN], self._runs[K.R_WSIG], self._runs[K.R_WQ]))
         work = list(lane_work(1, nx, ny, nu, nc, nw, c["rates"], self.cfg, sh))
         work[K.W_UC], work[K.W_HIST] = self.uc[None], self.hist[None]
         self._work: K.Work = tuple(work)  # type: ignore[assignment]
@@ -183,8 +179,8 @@ class PlantStepper:
                 k,
                 c["nc"],
                 c["nw"],
-                self._nb,
-                self._driven,
+                c["nb"],
+                c["driven"],
                 c["rates"],
             )
         return all(math.isfinite(v) and abs(v) <= self.xlim for v in self.x)

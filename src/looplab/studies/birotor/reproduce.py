@@ -116,18 +116,23 @@ def _measure_family(group, seeds, other_seeds, default, backend, quick, euler_se
     """:func:`measure` of each reading of ``group`` and its Euler headline (a piece of
     :func:`reproduce`, run in a process of its own or in this one): ``(measurements,
     euler, Euler seconds)``."""
+    from ...engine.mimo import shared_bindings
+
     say = say or (lambda msg: None)
     meas = {}
-    for rd in group:
-        n = seeds if rd == default else other_seeds
-        say(f"reading {rd}: {n} seeds")
-        meas[rd] = measure(rd, seeds=n, backend=backend, quick=quick)
-    euler, t_euler = {}, 0.0
-    if euler_seeds:
-        say(f"Euler at 0.016 s ({', '.join(group)}): {euler_seeds} seeds")
-        t = time.perf_counter()
-        euler = headline_integration(group, euler_seeds, backend=backend)
-        t_euler = time.perf_counter() - t
+    # Fig. 12's torque input and Fig. 16's fractional dead times run in the loops of the runs
+    # without them (one compile per plant, controller, reference and integrator; the same bits)
+    with shared_bindings():
+        for rd in group:
+            n = seeds if rd == default else other_seeds
+            say(f"reading {rd}: {n} seeds")
+            meas[rd] = measure(rd, seeds=n, backend=backend, quick=quick)
+        euler, t_euler = {}, 0.0
+        if euler_seeds:
+            say(f"Euler at 0.016 s ({', '.join(group)}): {euler_seeds} seeds")
+            t = time.perf_counter()
+            euler = headline_integration(group, euler_seeds, backend=backend)
+            t_euler = time.perf_counter() - t
     return meas, euler, t_euler
 
 
