@@ -21,7 +21,7 @@ from looplab.core.kernel import kernel
 from looplab.engine import mimo as M
 from looplab.engine import mimo_loop as K
 from looplab.engine.references import recorded
-from looplab.engine.system import Disturbances, Run, SystemController, SystemPlant
+from looplab.engine.system import Disturbances, Run, Sensors, SystemController, SystemPlant
 
 TS, T = 0.1, 1.0
 
@@ -136,3 +136,20 @@ def test_both_loops_run_each_case_as_asked_with_the_same_bits():
     noisy = res["fractional and noise"]
     assert noisy["x1"] != 0.0  # white noise drove w
     assert noisy["x0"] == pytest.approx(T - 0.25 + noisy["x1"], rel=1e-12)
+
+
+def test_the_shared_batch_runs_each_job_as_its_single_run():
+    """The batch over the shared loop (its lane groups, each reading nb and driven of its own
+    lanes) gives each job the final state of that job run alone: here a fractional dead time
+    with white noise on w, seeds 0..4, so every job differs."""
+    delay, dist = CASES["fractional and noise"]
+    plant, run = _plant(delay), Run(duration=T)
+    jobs = [(plant, CTRL, REF, run, Sensors(), dist, seed) for seed in range(5)]
+    alone = [
+        M.simulate_system(plant, CTRL, REF, run, dist=dist, seed=seed, backend="python").final_state
+        for seed in range(5)
+    ]
+    with M.shared_bindings():
+        batch = [r.final_state for r in M.run_system_batch(jobs, backend="python", progress=False)]
+    assert batch == alone
+    assert len({s["x1"] for s in alone}) == 5  # the seeds drew different noise
