@@ -376,7 +376,8 @@ def shared_bindings() -> Iterator[None]:
     time), where outside each combination is a loop of its own with those features compiled
     in or out. For a study that runs several combinations (the flagship's: Fig. 12's torque
     input, Fig. 16's dead-time grid): fewer compiles, each dearer (docs/performance.md). The
-    same bits either way; the warm speed within 1 %."""
+    same bits either way; the warm speed within 1 % (3 % for a run with a fractional dead time,
+    measured on the flagship). Not thread-safe: it sets this process's binding mode."""
     global _SHARED
     before, _SHARED = _SHARED, True
     try:
