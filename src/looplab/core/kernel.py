@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol, SupportsIndex, TypeAli
 
 import numpy as np
 
+from . import numba_inline
 from .layout import entries, is_layout, misuse
 
 if TYPE_CHECKING:
@@ -131,6 +132,8 @@ def _twin(fn: _F, **jit_options: Any) -> Dispatcher[_F]:
     if twin is not None:
         return cast("Dispatcher[_F]", twin)  # the twin registered for fn is fn's own
     import numba
+
+    numba_inline.install()  # before numba compiles anything: its inliner's copies (numba_inline)
 
     # One globals copy per source module, shared by all of that module's twins.
     g = _GLOBALS.setdefault(id(fn.__globals__), dict(fn.__globals__))
@@ -445,6 +448,8 @@ def _adapter(fn: KernelFn, kernels: Mapping[str, Binding]) -> Dispatcher[KernelF
     ``bound(fn, "numba", **kernels)`` with the others."""
     import numba
 
+    numba_inline.install()
+
     target = bound(fn, "numba", **kernels)
     params = list(inspect.signature(fn).parameters)
     src = (
@@ -530,6 +535,8 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
         out = g[wname]  # (Any: the exec'd function here, a numba dispatcher below)
     else:
         import numba
+
+        numba_inline.install()
 
         use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
         try:
@@ -634,6 +641,8 @@ def check_user_functions(kernels: Iterable[object]) -> None:
     the construct, instead of a 60-line numba traceback after the loop's 20-30 s compile.
     Raises :class:`KernelCompileError` (a ``ValueError``)."""
     import numba
+
+    numba_inline.install()
     from numba.core import errors
 
     config: Any = numba.config  # numba sets its configuration as module attributes at run time
