@@ -1,7 +1,7 @@
 """The general engine's bound batch kernel on arrays packed beforehand (benchmark helper).
 
 :func:`looplab.engine.mimo._batch_groups` packs a batch's jobs, stacks the per-run arrays of
-one structure and calls the bound ``run_batch_lanes``; :func:`packed` does the same once and
+one structure and calls the batch kernel (``run_batch_over`` over the bound loop); :func:`packed` does the same once and
 returns a call of the kernel alone, so that a benchmark times the engine's own throughput
 without the per-run Python set-up (packing, seeding the generators, naming the metrics).
 The arrays the loop advances in place (controller, reference and plant states, the two

@@ -284,7 +284,7 @@ def cold_compile() -> dict:
 
 
 def kernel_only(jobs, repeat: int, lanes: int) -> dict:
-    """Time the general engine's bound batch kernel itself (``run_batch_lanes``) on ``jobs``
+    """Time the general engine's bound batch kernel itself (``run_batch_over`` over the bound single-run loop) on ``jobs``
     packed beforehand (one structure; ``benchmarks/packed_batch.py``)."""
     import packed_batch
 

@@ -563,6 +563,41 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
     return out
 
 
+# -- one explicit signature: a kernel that takes a compiled function as a run-time value ------
+
+_EXPLICIT: dict[tuple[int, str], Any] = {}
+
+
+def compiled_for(fn: KernelFn, signature: Any) -> Any:  # Any: a numba dispatcher, and numba's signature type
+    """Kernel ``fn``'s numba twin compiled for one explicit ``signature`` (a numba
+    ``Signature``) and kept in the disk cache, in a folder of its own (keyed as a bound
+    kernel's is, by the bytecode of everything it compiles). For a kernel with a parameter of
+    numba's first-class function type (``numba.types.FunctionType``): numba gives a jitted
+    function passed as an argument that type only under an explicit signature (otherwise it
+    compiles a version per function), and caches the kernel then. One dispatcher per
+    signature in a process."""
+    key = (id(fn), str(signature))
+    hit = _EXPLICIT.get(key)
+    if hit is not None:
+        return hit
+    import numba
+
+    numba_inline.install()
+    twin = compiled(fn)  # fn's closure checked, prange numba's, its callees their twins
+    use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
+    opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
+    config: Any = numba.config  # numba sets its configuration as module attributes at run time
+    saved = config.CACHE_DIR
+    try:
+        if use_cache:
+            config.CACHE_DIR = os.path.join(cache_root(), closure_digest([fn], "explicit signature"))
+        out = numba.njit(signature, cache=use_cache, **opts)(twin.py_func)
+    finally:
+        config.CACHE_DIR = saved
+    _EXPLICIT[key] = out
+    return out
+
+
 #: ``notice(text)`` for a compile about to start (the command line prints it on a terminal);
 #: None: silent (a library call, a test)
 COMPILE_NOTICE: Callable[[str], None] | None = None

@@ -448,7 +448,7 @@ def manifest_path(name: str, quick: bool, study_file: str | None = None) -> str:
     import re
 
     digest = KN.closure_digest(
-        [K.run_lanes, K.run_batch_lanes, K.run_lanes_shared, K.run_batch_lanes_shared],
+        [K.run_lanes, K.run_batch_over, K.run_lanes_shared],
         f"study={name} quick={quick} {_sources_digest(study_file)}",
     )
     safe = re.sub(r"[^a-z0-9_-]", "_", name.lower())

@@ -26,6 +26,7 @@ from ..core.kernel import (
     announce_compile,
     bound,
     check_user_functions,
+    compiled_for,
     has_user_functions,
     is_cached,
     is_kernel,
@@ -312,9 +313,10 @@ def _binding(
     """``(fn, kernels)``: the loop kernel and what :func:`_loop` binds it with
     (``bound(fn, backend, **kernels)``; :func:`looplab.core.kernel.is_cached` of them says
     whether the compiled loop is on disk)."""
-    fn: KernelFn = K.run_batch_lanes if batch else K.run_lanes
+    # a batch runs the single run's loop (BatchOver): ``batch`` selects nothing of its own
+    fn: KernelFn = K.run_lanes
     if _SHARED:  # nb and driven then run-time values (shared_bindings)
-        fn = K.run_batch_lanes_shared if batch else K.run_lanes_shared
+        fn = K.run_lanes_shared
         consts = cast(Sizes, {k: v for k, v in consts.items() if k not in ("nb", "driven")})
     kw: dict[str, Binding] = dict(
         integ=INTEGRATORS[method],
@@ -348,6 +350,11 @@ def _loop(
     hit = _LOOPS.get(key)
     if hit is not None:
         return hit
+    if batch:
+        out: KernelFn = BatchOver(_loop(backend, plant, ctrl, ref, method, False, consts), backend)
+        if all(is_kernel(k) for k in kernels):
+            _LOOPS[key] = out
+        return out
     fn, kw = _binding(plant, ctrl, ref, method, batch, consts)
     users = (plant.deriv, plant.output)
     if backend == "numba" and has_user_functions(users) and not is_cached(fn, kw):
@@ -356,10 +363,55 @@ def _loop(
     if backend == "python" and PYTHON_LOOP_HOOK is not None:
         out = PYTHON_LOOP_HOOK(fn, kw, out)  # a study's "auto" records what it would compile
     if backend == "numba":
-        announce_compile(fn, kw, f"the {'batch' if batch else 'simulation'} loop of {plant.name} under {ctrl.name}")
+        announce_compile(fn, kw, f"the simulation loop of {plant.name} under {ctrl.name}")
     if all(is_kernel(k) for k in kernels):
         _LOOPS[key] = out
     return out
+
+
+class BatchOver:
+    """A batch of the bound single-run loop ``loop``: ``batch(lanes, runs, cfg, shared)`` runs
+    :func:`looplab.engine.mimo_loop.run_batch_over` with it. On ``"numba"`` that kernel is
+    compiled once per record types (:func:`looplab.core.kernel.compiled_for`, in the disk cache)
+    and takes ``loop`` as numba's first-class function type, so it calls the single run's
+    compiled code: no batch binding per plant, controller and feature set (each was 5-11 CPU s
+    of LLVM over the relinked loop, docs/performance.md)."""
+
+    def __init__(self, loop: KernelFn, backend: str) -> None:
+        self.loop = loop
+        self.backend = backend
+        self._kernels: dict[tuple[object, ...], Any] = {}  # record types -> the compiled batch
+
+    def _kernel(self, runs: K.Runs, cfg: F64, shared: K.Shared) -> Any:  # Any: a numba dispatcher
+        key = tuple((a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.writeable) for a in (*runs, cfg, *shared))
+        hit = self._kernels.get(key)
+        if hit is None:
+            import numba
+            from numba import types
+
+            tys = (numba.typeof(runs), numba.typeof(cfg), numba.typeof(shared))  # type: ignore[no-untyped-call]  # (numba's typeof is unannotated)
+            sig = types.void(types.FunctionType(types.void(*tys)), types.int64, *tys)
+            hit = self._kernels[key] = compiled_for(K.run_batch_over, sig)
+        return hit
+
+    def __call__(self, lanes: int, runs: K.Runs, cfg: F64, shared: K.Shared) -> None:
+        if self.backend == "python":
+            K.run_batch_over(self.loop, lanes, runs, cfg, shared)
+        else:
+            self._kernel(runs, cfg, shared)(self.loop, lanes, runs, cfg, shared)
+
+    @property
+    def stats(self) -> Any:  # Any: numba's own stats record, summed over the compiled batches
+        """Whether this process compiled its batch kernels or loaded them from the disk cache
+        (numba's ``stats``, summed over the record types it ran); the loop's: ``.loop.stats``."""
+        from collections import Counter
+        from types import SimpleNamespace
+
+        parts = list(self._kernels.values())
+        return SimpleNamespace(
+            cache_hits=sum((Counter(d.stats.cache_hits) for d in parts), Counter()),
+            cache_misses=sum((Counter(d.stats.cache_misses) for d in parts), Counter()),
+        )
 
 
 _LOOPS: dict[tuple[object, ...], KernelFn] = {}

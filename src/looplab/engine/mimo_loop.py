@@ -706,39 +706,6 @@ def run_lanes(
     )
 
 
-@kernel(parallel=True)
-def run_batch_lanes(
-    integ: Integrator,
-    deriv: Deriv,
-    output: Output,
-    ctrl: Ctrl,
-    reference: Reference,
-    nx: int,
-    ny: int,
-    nu: int,
-    nc: int,
-    nw: int,
-    nb: int,
-    driven: bool,
-    odelay: bool,
-    rates: bool,
-    lanes: int,
-    runs: Runs,
-    cfg: F64,
-    shared: Shared,
-) -> None:
-    """:func:`run_lanes` over ``runs[R_MET].shape[0]`` runs, ``lanes`` at a time, the groups
-    spread over the cores; row ``i`` of each member of ``runs`` belongs to run ``i``."""
-    n = runs[R_MET].shape[0]
-    for g in prange((n + lanes - 1) // lanes):
-        a = g * lanes
-        b = min(a + lanes, n)
-        rows = runs_rows(runs, a, b)
-        run_lanes(
-            integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, rows, cfg, shared
-        )
-
-
 @kernel(inline="never")
 def run_lanes_shared(
     integ: Integrator,
@@ -771,31 +738,25 @@ def run_lanes_shared(
     )
 
 
+#: a bound single-run loop, ``loop(runs, cfg, shared)``: :func:`run_lanes` or
+#: :func:`run_lanes_shared` with its kernels and constants bound (``core.kernel.bound``)
+Loop: TypeAlias = Callable[[Runs, F64, Shared], None]
+
+
 @kernel(parallel=True)
-def run_batch_lanes_shared(
-    integ: Integrator,
-    deriv: Deriv,
-    output: Output,
-    ctrl: Ctrl,
-    reference: Reference,
-    nx: int,
-    ny: int,
-    nu: int,
-    nc: int,
-    nw: int,
-    odelay: bool,
-    rates: bool,
-    lanes: int,
-    runs: Runs,
-    cfg: F64,
-    shared: Shared,
-) -> None:
-    """:func:`run_batch_lanes` over :func:`run_lanes_shared` (each group reads ``nb`` and
-    ``driven`` of its own lanes: a group with no drive leaves its inputs at 0, as a driven
-    one computes them for its undriven lanes)."""
+def run_batch_over(loop: Loop, lanes: int, runs: Runs, cfg: F64, shared: Shared) -> None:
+    """The single-run ``loop`` over ``runs[R_MET].shape[0]`` runs, ``lanes`` at a time, the
+    groups spread over the cores; row ``i`` of each member of ``runs`` belongs to run ``i``.
+
+    ``loop`` is a run-time value, not a kernel bound in: compiled, this kernel takes it as
+    numba's first-class function type and calls the single run's own compiled code through its
+    address (``engine.mimo.BatchOver``). So one compiled batch serves every plant, controller
+    and feature set with these record types, and a batch compiles no loop of its own: a bound
+    batch kernel relinked the loop's code and ran LLVM over it again, 5-11 CPU s per binding
+    (docs/performance.md). Each group runs exactly the single run's code, so a batch's runs
+    are their single runs bit for bit."""
     n = runs[R_MET].shape[0]
     for g in prange((n + lanes - 1) // lanes):
         a = g * lanes
         b = min(a + lanes, n)
-        rows = runs_rows(runs, a, b)
-        run_lanes_shared(integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, odelay, rates, rows, cfg, shared)
+        loop(runs_rows(runs, a, b), cfg, shared)
