@@ -115,7 +115,7 @@ def test_auto_in_a_loop_of_calls_ends_up_compiling(empty_cache, monkeypatch):
     that calls it many times compiles after the budget, rather than running slowly for ever."""
     plant, ctrl, ref, run, sensors, dist = _wood_berry_records()
     pk = M.pack(plant, ctrl, ref, run, sensors, dist, seed=1)
-    fn, kw = M._binding(plant, ctrl, ref, pk.cfg[M.K.C_METHOD], False, M.sizes(pk))
+    fn, kw = M._binding(plant, ctrl, ref, pk.cfg[M.K.C_METHOD], M.sizes(pk))
     folder = KN.cache_dir(fn, kw)
     est = auto.estimate_python_s(plant, ctrl, ref, pk)
     assert 0 < est < auto.BUDGET_S

@@ -74,7 +74,11 @@ def _folders(batch: bool) -> dict[str, str]:
     for name, (delay, dist) in CASES.items():
         plant = _plant(delay)
         pk = M.pack(plant, CTRL, REF, Run(duration=T), dist=dist)
-        fn, kw = M._binding(plant, CTRL, REF, pk.cfg[K.C_METHOD], batch, M.sizes(pk))
+        if batch:  # the batch runs the single-run loop it holds (engine.mimo.BatchOver)
+            b = M._loop("python", plant, CTRL, REF, pk.cfg[K.C_METHOD], True, M.sizes(pk))
+            fn, kw = b.loop._looplab_bound
+        else:
+            fn, kw = M._binding(plant, CTRL, REF, pk.cfg[K.C_METHOD], M.sizes(pk))
         out[name] = str(KN.cache_dir(fn, kw))
     return out
 

@@ -120,9 +120,12 @@ def test_the_engine_compiles_through_it(tmp_path):
         "from numba.core import inline_closurecall as icc; from looplab.core import numba_inline as m;"
         "audited = m.source_digest(icc.InlineWorker) in m.AUDITED;"
         "from looplab.core.kernel import compiled; from looplab.engine.mimo_loop import ring_index;"
-        "compiled(ring_index)(5, 4); print(audited, icc.InlineWorker.inline_function.__module__)"
+        "compiled(ring_index)(5, 4); after = m.source_digest(icc.InlineWorker) in m.AUDITED;"
+        "print(audited, icc.InlineWorker.inline_function.__module__, after)"
     )
     env = {**os.environ, "LOOPLAB_NUMBA_CACHE": "0"}
     out = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True).stdout
-    audited, module = out.split()
+    audited, module, after = out.split()
     assert module == ("looplab.core.numba_inline" if audited == "True" else "numba.core.inline_closurecall")
+    # installed, it still reads numba's own source (the suite's processes install it early)
+    assert after == audited

@@ -56,7 +56,8 @@ class _SharingCopy:
 
 
 def source_digest(worker: Any) -> str | None:
-    """The digest :data:`AUDITED` holds for ``worker``'s two methods; None without their source."""
+    """The digest :data:`AUDITED` holds for ``worker``'s two methods (numba's own, installed or
+    not); None without their source."""
     try:
         parts = [inspect.getsource(worker.inline_function), inspect.getsource(worker.inline_ir)]
     except (OSError, TypeError, AttributeError):
@@ -94,6 +95,8 @@ def install(module: Any = None) -> bool:
             _STATE["share"] = False
 
     inline_function.__doc__ = original.__doc__
+    # inspect.getsource follows __wrapped__: source_digest still reads numba's own method
+    inline_function.__wrapped__ = original  # type: ignore[attr-defined]
     module.copy = _SharingCopy()  # the module's only use: inline_ir's block copies
     worker.inline_function = inline_function
     if real:

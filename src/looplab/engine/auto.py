@@ -173,7 +173,7 @@ def _binding(
     hit = _FOLDERS.get(key)
     if hit is not None and all(a is b for a, b in zip(hit[0], kernels)):
         return hit[1]
-    fn, kw = M._binding(plant, ctrl, ref, method, False, consts)
+    fn, kw = M._binding(plant, ctrl, ref, method, consts)
     out = (KN.cache_dir(fn, kw), fn, kw)
     if len(_FOLDERS) > 256:
         _FOLDERS.clear()

@@ -307,13 +307,12 @@ def _binding(
     ctrl: SystemController,
     ref: SystemReference,
     method: float,
-    batch: bool,
     consts: Sizes,
 ) -> tuple[KernelFn, dict[str, Binding]]:
     """``(fn, kernels)``: the loop kernel and what :func:`_loop` binds it with
     (``bound(fn, backend, **kernels)``; :func:`looplab.core.kernel.is_cached` of them says
     whether the compiled loop is on disk)."""
-    # a batch runs the single run's loop (BatchOver): ``batch`` selects nothing of its own
+    # (a batch runs this loop too: BatchOver)
     fn: KernelFn = K.run_lanes
     if _SHARED:  # nb and driven then run-time values (shared_bindings)
         fn = K.run_lanes_shared
@@ -355,7 +354,7 @@ def _loop(
         if all(is_kernel(k) for k in kernels):
             _LOOPS[key] = out
         return out
-    fn, kw = _binding(plant, ctrl, ref, method, batch, consts)
+    fn, kw = _binding(plant, ctrl, ref, method, consts)
     users = (plant.deriv, plant.output)
     if backend == "numba" and has_user_functions(users) and not is_cached(fn, kw):
         check_user_functions(users)  # a second, not the loop's compile, to say why

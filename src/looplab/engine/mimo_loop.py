@@ -697,9 +697,9 @@ def run_lanes(
     """Allocate the scratch arrays (:func:`lane_work`) and run :func:`mimo_loop` on the
     lanes of ``runs``.
 
-    Not inlined into its callers: the batch kernel then calls the same compiled loop as a
-    single run instead of compiling it again inside its parallel loop (measured on
-    Wood-Berry: the batch's first compile 63 s inlined, a few seconds called)."""
+    Not inlined into its callers: the batch (:func:`run_batch_over`) calls this compiled loop,
+    the single run's, through its address, rather than compiling it again inside its
+    parallel loop (measured on Wood-Berry: a batch's first compile 63 s inlined)."""
     work = lane_work(runs[R_X].shape[0], nx, ny, nu, nc, nw, rates, cfg, shared)
     mimo_loop(
         integ, deriv, output, ctrl, reference, nx, ny, nu, nc, nw, nb, driven, odelay, rates, runs, cfg, shared, work
