@@ -389,6 +389,10 @@ class BatchOver:
             from numba import types
 
             tys = (numba.typeof(runs), numba.typeof(cfg), numba.typeof(shared))  # type: ignore[no-untyped-call]  # (numba's typeof is unannotated)
+            # the loop first, alone (or from the disk cache): compiled inside the batch's
+            # compile, its peak adds to the batch's (a 10^4-run batch from an empty cache
+            # peaked at 311 MB that way, 292 MB this way: benchmarks/run.py --only batch_1e4_rss)
+            self.loop.compile(tys)  # type: ignore[attr-defined]  # (a numba dispatcher)
             sig = types.void(types.FunctionType(types.void(*tys)), types.int64, *tys)
             hit = self._kernels[key] = compiled_for(K.run_batch_over, sig)
         return hit
