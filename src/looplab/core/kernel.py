@@ -584,9 +584,11 @@ def compiled_for(fn: KernelFn, signature: Any) -> Any:  # Any: a numba dispatche
 
     numba_inline.install()
     twin = compiled(fn)  # fn's closure checked, prange numba's, its callees their twins
+    config: Any = numba.config  # numba sets its configuration as module attributes at run time
+    if config.DISABLE_JIT:
+        return twin  # NUMBA_DISABLE_JIT (the mutation runs): numba compiles nothing, the twin is Python
     use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
     opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
-    config: Any = numba.config  # numba sets its configuration as module attributes at run time
     saved = config.CACHE_DIR
     try:
         if use_cache:

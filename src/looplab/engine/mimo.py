@@ -392,7 +392,9 @@ class BatchOver:
             # the loop first, alone (or from the disk cache): compiled inside the batch's
             # compile, its peak adds to the batch's (a 10^4-run batch from an empty cache
             # peaked at 311 MB that way, 292 MB this way: benchmarks/run.py --only batch_1e4_rss)
-            self.loop.compile(tys)  # type: ignore[attr-defined]  # (a numba dispatcher)
+            compile_loop = getattr(self.loop, "compile", None)  # (none under NUMBA_DISABLE_JIT)
+            if compile_loop is not None:
+                compile_loop(tys)
             sig = types.void(types.FunctionType(types.void(*tys)), types.int64, *tys)
             hit = self._kernels[key] = compiled_for(K.run_batch_over, sig)
         return hit
