@@ -26,6 +26,7 @@ CHILD = textwrap.dedent(
     import numpy as np
     from looplab.core import numba_inline
     from looplab.core.kernel import compiled, kernel
+    numba_inline.install()  # as core.kernel.bound does before a compile (a twin alone does not)
 
     @kernel
     def leaf(x: float, a: float) -> float:
@@ -115,12 +116,12 @@ def test_numbas_own_inliner_when_asked(tmp_path):
 
 
 def test_the_engine_compiles_through_it(tmp_path):
-    """A kernel compile through looplab.core.kernel installs it first (where numba's source matches)."""
+    """A bound kernel that numba will compile installs it first (where numba's source matches)."""
     code = (
         "from numba.core import inline_closurecall as icc; from looplab.core import numba_inline as m;"
         "audited = m.source_digest(icc.InlineWorker) in m.AUDITED;"
-        "from looplab.core.kernel import compiled; from looplab.engine.mimo_loop import ring_index;"
-        "compiled(ring_index)(5, 4); after = m.source_digest(icc.InlineWorker) in m.AUDITED;"
+        "from looplab.core.kernel import bound; from looplab.engine.mimo_loop import ring_index;"
+        "bound(ring_index, 'numba')(5, 4); after = m.source_digest(icc.InlineWorker) in m.AUDITED;"
         "print(audited, icc.InlineWorker.inline_function.__module__, after)"
     )
     env = {**os.environ, "LOOPLAB_NUMBA_CACHE": "0"}

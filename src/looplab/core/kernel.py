@@ -133,8 +133,6 @@ def _twin(fn: _F, **jit_options: Any) -> Dispatcher[_F]:
         return cast("Dispatcher[_F]", twin)  # the twin registered for fn is fn's own
     import numba
 
-    numba_inline.install()  # before numba compiles anything: its inliner's copies (numba_inline)
-
     # One globals copy per source module, shared by all of that module's twins.
     g = _GLOBALS.setdefault(id(fn.__globals__), dict(fn.__globals__))
     clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
@@ -448,8 +446,6 @@ def _adapter(fn: KernelFn, kernels: Mapping[str, Binding]) -> Dispatcher[KernelF
     ``bound(fn, "numba", **kernels)`` with the others."""
     import numba
 
-    numba_inline.install()
-
     target = bound(fn, "numba", **kernels)
     params = list(inspect.signature(fn).parameters)
     src = (
@@ -536,9 +532,12 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
     else:
         import numba
 
-        numba_inline.install()
-
         use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
+        folder = cache_dir(fn, kernels) if use_cache else ""
+        if not (use_cache and _has_index(folder)):
+            # numba will compile (its callees too, inlined): its inliner without the copies. A
+            # load from the disk cache needs neither the change nor its 30 ms import
+            numba_inline.install()
         try:
             spec = _specialised(fn, kernels, values)
         except _NoSource:
@@ -553,7 +552,7 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
         try:
             if use_cache:
                 # numba picks the cache locator when the dispatcher is made: point it at our dir
-                config.CACHE_DIR = cache_dir(fn, kernels)
+                config.CACHE_DIR = folder
             out = numba.njit(cache=use_cache, **opts)(spec)
         finally:
             config.CACHE_DIR = saved
@@ -582,7 +581,6 @@ def compiled_for(fn: KernelFn, signature: Any) -> Any:  # Any: a numba dispatche
         return hit
     import numba
 
-    numba_inline.install()
     twin = compiled(fn)  # fn's closure checked, prange numba's, its callees their twins
     config: Any = numba.config  # numba sets its configuration as module attributes at run time
     if config.DISABLE_JIT:
@@ -590,9 +588,12 @@ def compiled_for(fn: KernelFn, signature: Any) -> Any:  # Any: a numba dispatche
     use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
     opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
     saved = config.CACHE_DIR
+    folder = os.path.join(cache_root(), closure_digest([fn], "explicit signature"))
+    if not (use_cache and _has_index(folder)):
+        numba_inline.install()  # numba will compile (see bound)
     try:
         if use_cache:
-            config.CACHE_DIR = os.path.join(cache_root(), closure_digest([fn], "explicit signature"))
+            config.CACHE_DIR = folder
         out = numba.njit(signature, cache=use_cache, **opts)(twin.py_func)
     finally:
         config.CACHE_DIR = saved
@@ -704,8 +705,12 @@ def check_user_functions(kernels: Iterable[object]) -> None:
 def is_cached(fn: KernelFn, kernels: Mapping[str, Binding]) -> bool:
     """Whether the disk cache holds a compiled ``bound(fn, "numba", **kernels)`` (numba's
     index file in its folder): then its first call loads rather than compiles."""
-    # numba files it under a folder of its own
-    return any(name.endswith(".nbi") for _, _, names in os.walk(cache_dir(fn, kernels)) for name in names)
+    return _has_index(cache_dir(fn, kernels))
+
+
+def _has_index(folder: str) -> bool:
+    # numba files its index under a folder of its own inside ``folder``
+    return any(name.endswith(".nbi") for _, _, names in os.walk(folder) for name in names)
 
 
 def cache_dir(fn: KernelFn, kernels: Mapping[str, Binding]) -> str:
