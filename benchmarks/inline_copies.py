@@ -24,22 +24,14 @@ import re
 import subprocess
 import sys
 import tempfile
-import time
 
 
 def child() -> None:
+    from inline_tradeoff import compile_flagship  # (this script's folder is on sys.path)
     from looplab.core import kernel, numba_inline
     from looplab.plants.birotor.monte_carlo import monte_carlo
-    from looplab.plants.birotor.setup import BirotorScenario, simulate
 
-    s = BirotorScenario()
-    sp = s.replace(controller="pid-ff")
-    c0 = time.process_time()
-    simulate(s, backend="numba", record=False)
-    monte_carlo([s], [0])
-    simulate(sp, backend="numba", record=False)
-    monte_carlo([sp], [0])
-    compile_s = time.process_time() - c0
+    s, sp, compile_s = compile_flagship()
     llvm = hashlib.sha256()
     asm = hashlib.sha256()
     names = []

@@ -20,7 +20,9 @@ import tempfile
 import time
 
 
-def child():
+def compile_flagship():
+    """``(ctc, pid_ff, cpu_s)``: the flagship's two scenarios after compiling their single runs
+    and batches in this process (also benchmarks/inline_copies.py's compile)."""
     from looplab.plants.birotor.monte_carlo import monte_carlo
     from looplab.plants.birotor.setup import BirotorScenario, simulate
 
@@ -31,7 +33,13 @@ def child():
     monte_carlo([s], [0])
     simulate(sp, backend="numba", record=False)
     monte_carlo([sp], [0])
-    compile_s = time.process_time() - c0
+    return s, sp, time.process_time() - c0
+
+
+def child():
+    from looplab.plants.birotor.monte_carlo import monte_carlo
+
+    s, sp, compile_s = compile_flagship()
     best = float("inf")
     for _ in range(3):
         c = time.process_time()

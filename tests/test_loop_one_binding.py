@@ -142,10 +142,13 @@ def test_both_loops_run_each_case_as_asked_with_the_same_bits():
     assert noisy["x0"] == pytest.approx(T - 0.25 + noisy["x1"], rel=1e-12)
 
 
-def test_the_shared_batch_runs_each_job_as_its_single_run():
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_the_shared_batch_runs_each_job_as_its_single_run(backend):
     """The batch over the shared loop (its lane groups, each reading nb and driven of its own
     lanes) gives each job the final state of that job run alone: here a fractional dead time
-    with white noise on w, seeds 0..4, so every job differs."""
+    with white noise on w, seeds 0..4, so every job differs. Compiled, in five lanes of a
+    two-state plant: the loop sizes its scratch by the lanes (``runs[R_X].shape[0]``), not by
+    the states."""
     delay, dist = CASES["fractional and noise"]
     plant, run = _plant(delay), Run(duration=T)
     jobs = [(plant, CTRL, REF, run, Sensors(), dist, seed) for seed in range(5)]
@@ -154,6 +157,6 @@ def test_the_shared_batch_runs_each_job_as_its_single_run():
         for seed in range(5)
     ]
     with M.shared_bindings():
-        batch = [r.final_state for r in M.run_system_batch(jobs, backend="python", progress=False)]
+        batch = [r.final_state for r in M.run_system_batch(jobs, backend=backend, lanes=5, progress=False)]
     assert batch == alone
     assert len({s["x1"] for s in alone}) == 5  # the seeds drew different noise
