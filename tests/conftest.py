@@ -45,25 +45,3 @@ def cli_json(cli):
         return json.loads(out)
 
     return run
-
-
-#: the files that take minutes on one worker, started first under ``--dist loadfile`` (what
-#: ``make test`` runs): pytest-xdist queues a suite's files by their number of tests, most first,
-#: which put the browser test's `reproduce all` (2 tests, ~3 min in its fixture) near the end, so
-#: the other worker finished and waited for it. Longest first is the better order for two workers.
-LONGEST_FIRST = ("tests/test_reports_browser.py",)
-
-
-def pytest_xdist_make_scheduler(config, log):
-    if config.getoption("dist", None) != "loadfile":
-        return None  # xdist's own scheduler for any other --dist
-    from xdist.scheduler import LoadFileScheduling
-
-    class LongestFirst(LoadFileScheduling):
-        def _assign_work_unit(self, node):
-            for scope in LONGEST_FIRST:
-                if scope in self.workqueue:
-                    self.workqueue.move_to_end(scope, last=False)
-            super()._assign_work_unit(node)
-
-    return LongestFirst(config, log)
