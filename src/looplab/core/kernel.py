@@ -530,14 +530,7 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
         exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
         out = g[wname]  # (Any: the exec'd function here, a numba dispatcher below)
     else:
-        import numba
-
-        use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
-        folder = cache_dir(fn, kernels) if use_cache else ""
-        if not (use_cache and _has_index(folder)):
-            # numba will compile (its callees too, inlined): its inliner without the copies. A
-            # load from the disk cache needs neither the change nor its 30 ms import
-            numba_inline.install()
+        folder: str | None = cache_dir(fn, kernels)
         try:
             spec = _specialised(fn, kernels, values)
         except _NoSource:
@@ -545,17 +538,8 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
             # a wrapper over the twin, compiled in this process only
             g = {"FN": compiled(fn), "__name__": fn.__module__, **{f"K_{n}": v for n, v in values.items()}}
             exec(compile(src, f"<bound {fn.__qualname__}>", "exec"), g)
-            spec, use_cache = g[wname], False
-        opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
-        config: Any = numba.config  # numba sets its configuration as module attributes at run time
-        saved = config.CACHE_DIR
-        try:
-            if use_cache:
-                # numba picks the cache locator when the dispatcher is made: point it at our dir
-                config.CACHE_DIR = folder
-            out = numba.njit(cache=use_cache, **opts)(spec)
-        finally:
-            config.CACHE_DIR = saved
+            spec, folder = g[wname], None
+        out = _njit_in(folder, spec, {"error_model": "numpy", **_OPTIONS.get(id(fn), {})})
     out._looplab_bound = (fn, dict(kernels))
     if all(id(k) in _KERNELS or _is_bound(k) or _is_const(k) for k in kernels.values()):
         _BOUND[key] = out  # (a plain callable on the interpreted backend is not kept: its id may be reused)
@@ -585,20 +569,32 @@ def compiled_for(fn: KernelFn, signature: Any) -> Any:  # Any: a numba dispatche
     config: Any = numba.config  # numba sets its configuration as module attributes at run time
     if config.DISABLE_JIT:
         return twin  # NUMBA_DISABLE_JIT (the mutation runs): numba compiles nothing, the twin is Python
-    use_cache = os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
-    opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}
-    saved = config.CACHE_DIR
     folder = os.path.join(cache_root(), closure_digest([fn], "explicit signature"))
-    if not (use_cache and _has_index(folder)):
-        numba_inline.install()  # numba will compile (see bound)
-    try:
-        if use_cache:
-            config.CACHE_DIR = folder
-        out = numba.njit(signature, cache=use_cache, **opts)(twin.py_func)
-    finally:
-        config.CACHE_DIR = saved
+    out = _njit_in(folder, twin.py_func, {"error_model": "numpy", **_OPTIONS.get(id(fn), {})}, signature)
     _EXPLICIT[key] = out
     return out
+
+
+def _njit_in(folder: str | None, py: Callable[..., Any], opts: dict[str, Any], *signature: Any) -> Any:
+    """``numba.njit(*signature, **opts)(py)`` with its disk cache in ``folder`` (None, or
+    ``LOOPLAB_NUMBA_CACHE=0``: compiled in this process only). Where numba will compile rather
+    than load, numba's inliner loses its copies first (:mod:`looplab.core.numba_inline`; a load
+    needs neither the change nor its 30 ms import)."""
+    import numba
+
+    use_cache = folder is not None and os.environ.get("LOOPLAB_NUMBA_CACHE", "1") != "0"
+    if not (use_cache and folder is not None and _has_index(folder)):
+        numba_inline.install()
+    config: Any = numba.config  # numba sets its configuration as module attributes at run time
+    saved = config.CACHE_DIR
+    try:
+        if use_cache:
+            # numba picks the cache locator when the dispatcher is made: point it at the folder
+            config.CACHE_DIR = folder
+        njit: Any = numba.njit  # (its stubs type a signature and no signature apart)
+        return njit(*signature, cache=use_cache, **opts)(py)
+    finally:
+        config.CACHE_DIR = saved
 
 
 #: ``notice(text)`` for a compile about to start (the command line prints it on a terminal);
@@ -679,9 +675,9 @@ def check_user_functions(kernels: Iterable[object]) -> None:
     the construct, instead of a 60-line numba traceback after the loop's 20-30 s compile.
     Raises :class:`KernelCompileError` (a ``ValueError``)."""
     import numba
-
-    numba_inline.install()
     from numba.core import errors
+
+    numba_inline.install()  # (only called before a loop's compile: is_cached said so)
 
     config: Any = numba.config  # numba sets its configuration as module attributes at run time
     if config.DISABLE_JIT:

@@ -373,22 +373,22 @@ class BatchOver:
     :func:`looplab.engine.mimo_loop.run_batch_over` with it. On ``"numba"`` that kernel is
     compiled once per record types (:func:`looplab.core.kernel.compiled_for`, in the disk cache)
     and takes ``loop`` as numba's first-class function type, so it calls the single run's
-    compiled code: no batch binding per plant, controller and feature set (each was 5-11 CPU s
+    compiled code: no batch binding per plant, controller and feature set (each was 4-11 CPU s
     of LLVM over the relinked loop, docs/performance.md)."""
 
     def __init__(self, loop: KernelFn, backend: str) -> None:
         self.loop = loop
         self.backend = backend
-        self._kernels: dict[tuple[object, ...], Any] = {}  # record types -> the compiled batch
+        self._kernels: dict[tuple[object, ...], Any] = {}  # numba's record types -> the compiled batch
 
     def _kernel(self, runs: K.Runs, cfg: F64, shared: K.Shared) -> Any:  # Any: a numba dispatcher
-        key = tuple((a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.writeable) for a in (*runs, cfg, *shared))
-        hit = self._kernels.get(key)
+        import numba
+
+        tys = (numba.typeof(runs), numba.typeof(cfg), numba.typeof(shared))  # type: ignore[no-untyped-call]  # (numba's typeof is unannotated)
+        hit = self._kernels.get(tys)
         if hit is None:
-            import numba
             from numba import types
 
-            tys = (numba.typeof(runs), numba.typeof(cfg), numba.typeof(shared))  # type: ignore[no-untyped-call]  # (numba's typeof is unannotated)
             # the loop first, alone (or from the disk cache): compiled inside the batch's
             # compile, its peak adds to the batch's (a 10^4-run batch from an empty cache
             # peaked at 311 MB that way, 292 MB this way: benchmarks/run.py --only batch_1e4_rss)
@@ -396,7 +396,7 @@ class BatchOver:
             if compile_loop is not None:
                 compile_loop(tys)
             sig = types.void(types.FunctionType(types.void(*tys)), types.int64, *tys)
-            hit = self._kernels[key] = compiled_for(K.run_batch_over, sig)
+            hit = self._kernels[tys] = compiled_for(K.run_batch_over, sig)
         return hit
 
     def __call__(self, lanes: int, runs: K.Runs, cfg: F64, shared: K.Shared) -> None:
