@@ -72,7 +72,7 @@ def _integrate_core(deriv, x, uc, w, pp, n, h, live, ws, jac, piv):
         for l in range(nl):
             uc[l, 0] = 1e-4 * (b % 3 - 1)  # the command steps every 500 steps, as a loop's would
         for _i in range(500):
-            RK4(deriv, x, uc, w, pp, h, live, ws, jac, piv)
+            RK4(deriv, x, uc, w, pp, h, live, ws, jac, piv, I.M_RK4)
     return x[0, 0]
 
 
@@ -152,7 +152,7 @@ def _rk4_scalars(p, a, w, u, n, h):
 @numba.njit(_nrt=False)
 def _rk4_arrays(deriv, x, uc, w, pp, n, h, live, ws, jac, piv):
     for _ in range(n):
-        RK4(deriv, x, uc, w, pp, h, live, ws, jac, piv)
+        RK4(deriv, x, uc, w, pp, h, live, ws, jac, piv, I.M_RK4)
     return x[0, 0]
 
 

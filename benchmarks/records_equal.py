@@ -3,13 +3,14 @@
     PYTHONPATH=<checkout>/src python benchmarks/records_equal.py dump OUT.npz
     python benchmarks/records_equal.py compare A.npz B.npz
     python benchmarks/records_equal.py dump-shared OUT.npz   (inside engine.mimo.shared_bindings)
+    python benchmarks/records_equal.py dump-together OUT.npz (and inside plants.birotor.one_loop.together)
 
 Written for issue 24 (the loop kernels' arguments grouped into records): the same runs on two
 checkouts must give the same bits. Only public entry points are called (``simulate_system``,
 ``run_system_batch``), so the script runs on sources before and after the change. Cases: a
 MIMO plant (Wood-Berry under PI, both backends, a batch of many lanes and an odd lane
 count), a fractional dead time (Wood-Berry at Ts = 0.4 min: nb > 0), the flagship under CTC
-and PID-FF (single and batch), a driven disturbance (torque windows and white noise on the
+and PID-FF (single and batch; under RK4 and under the paper's explicit Euler at 16 ms), a driven disturbance (torque windows and white noise on the
 birotor) and a Rosenbrock run.
 """
 
@@ -83,6 +84,10 @@ def dump(path: str) -> None:
     pid = general_engine_records(s.replace(controller="pid-ff"))
     both("pidff", pid, 1, backends=("numba",))
     batch("pidff_batch", pid, range(11), record=False)
+    for name, sc in (("ctc_euler", s), ("pidff_euler", s.replace(controller="pid-ff"))):
+        eu = general_engine_records(sc.replace(integrator="euler", inner_step=0.016))  # the paper's script
+        both(name, eu, 1, backends=("numba",))
+        batch(f"{name}_batch", eu, range(9))
     short = s.replace(duration=8.0, metric_window=(5.0, 8.0))
     plant, ctrl, ref, run, sensors, _ = general_engine_records(short)
     dist = Disturbances(windows=((2.0, 3.0, 0.02, "torque"), (6.0, 6.5, -0.01, "torque")), noise={"torque": 1e-4})
@@ -116,6 +121,12 @@ if __name__ == "__main__":
         from looplab.engine.mimo import shared_bindings
 
         with shared_bindings():
+            dump(sys.argv[2])
+    elif sys.argv[1] == "dump-together":  # and the flagship's records in its one loop (plants.birotor.one_loop)
+        from looplab.engine.mimo import shared_bindings
+        from looplab.plants.birotor.one_loop import together
+
+        with shared_bindings(), together():
             dump(sys.argv[2])
     else:
         sys.exit(compare(sys.argv[2], sys.argv[3]))

@@ -4,7 +4,8 @@
 
 CASE: ``single`` (the flagship's bound single-run kernel, ``benchmarks/single_run_kernel.py``'s
 "kernel" row; ``single-driven`` with a driven torque input, ``single-fractional`` with a dead
-time of 5.625 periods; each with ``+shared`` appended: bound inside ``shared_bindings``), ``simulate`` (its public ``simulate``), ``batch`` (the flagship's bound batch
+time of 5.625 periods; each with ``+shared`` appended: bound inside ``shared_bindings``; ``+together``: and
+the flagship study's one loop, ``plants.birotor.one_loop.together``), ``simulate`` (its public ``simulate``), ``batch`` (the flagship's bound batch
 kernel over 64 seeds, ``benchmarks/packed_batch.py``, as ``benchmarks/run.py``'s kernel-only
 batch row), ``batch-wb`` (Wood-Berry under PI, 2048 seeds: short runs, where a call's fixed
 cost shows). Prints one JSON line: the median and best of ``--rounds`` rounds (each the mean of
@@ -29,7 +30,18 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 def _case(name: str):
     """The case's call; a name ending in ``+shared`` binds its loop inside
-    ``engine.mimo.shared_bindings`` where the checkout has it (else as plain)."""
+    ``engine.mimo.shared_bindings`` where the checkout has it (else as plain); ``+together``
+    inside it and ``plants.birotor.one_loop.together`` (the flagship study's one loop; else
+    as ``+shared``)."""
+    if name.endswith("+together"):
+        from looplab.engine import mimo as M
+        from looplab.plants.birotor import one_loop
+
+        ctx = getattr(one_loop, "together", None)
+        if ctx is None:
+            return _case(name[: -len("+together")] + "+shared")
+        with M.shared_bindings(), ctx():
+            return _plain_case(name[: -len("+together")])
     if name.endswith("+shared"):
         from looplab.engine import mimo as M
 

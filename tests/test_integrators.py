@@ -114,7 +114,7 @@ def _ros(deriv, x0, h, t_end, every=1, backend="python", sparse=True):
         piv = piv[:, : n + 2].copy()
     live = np.ones(1, dtype=np.bool_)
     for _ in range(int(round(t_end / h))):
-        step(x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), h, live, ws, jac, piv)
+        step(x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), h, live, ws, jac, piv, I.M_ROS)
     return x[0]
 
 
@@ -212,7 +212,7 @@ def _ring(groups, every):
     live = np.ones(1, dtype=np.bool_)
     for _ in range(40):
         I.rosenbrock_lanes(
-            ring_of_six, x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), 0.01, live, ws, jac, piv
+            ring_of_six, x, np.zeros((1, 1)), np.zeros((1, 0)), np.zeros((1, 1)), 0.01, live, ws, jac, piv, I.M_ROS
         )
     return x[0]
 

@@ -3,6 +3,8 @@
 * a discrete plant's sample is its map applied once per lane: ``x_k = A^k x_0`` here;
 * RK4 on ``x' = lambda x`` is the Taylor polynomial of ``e^{lambda dt}`` to degree 4, per
   live lane; a stopped lane keeps its state even when the scratch holds its old slopes;
+  explicit Euler is ``1 + lambda dt``; the explicit pair in one kernel (``explicit_lanes``)
+  is each of them by its ``method``, bit for bit;
 * ROS2 with gamma = 1 + 1/sqrt(2) is L-stable (Verwer et al. 1999): its stability function
   ``R(z) = (1 + (1 - 2 g) z + (g^2 - 2 g + 1/2) z^2) / (1 - g z)^2`` has ``g^2 - 2 g + 1/2 = 0``,
   so a stiff mode is damped to ~ (1 - 2 g) / (g^2 z) in one step; a kept Jacobian
@@ -52,7 +54,7 @@ def test_discrete_lanes_apply_the_map_once_per_sample():
     uc, w, pp = np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 1))
     ws, jac, piv = _args(3, 2)
     for _ in range(5):
-        I.discrete_lanes(linear_map, x, uc, w, pp, 0.1, live, ws, jac, piv)
+        I.discrete_lanes(linear_map, x, uc, w, pp, 0.1, live, ws, jac, piv, I.M_DISCRETE)
     A5 = np.linalg.matrix_power(A, 5)
     np.testing.assert_allclose(x[:2], x0[:2] @ A5.T, rtol=1e-12)
     np.testing.assert_array_equal(x[2], x0[2])
@@ -67,13 +69,39 @@ def test_rk4_with_a_stopped_lane():
     uc, w = np.zeros((3, 1)), np.zeros((3, 1))
     pp = np.tile([-lam, 0.0, 0.0], (3, 1))
     ws, jac, piv = _args(3, 1)
-    I.rk4_lanes(decay, x, uc, w, pp, dt, np.ones(3, bool), ws, jac, piv)  # the scratch now holds slopes
+    I.rk4_lanes(decay, x, uc, w, pp, dt, np.ones(3, bool), ws, jac, piv, I.M_RK4)  # the scratch now holds slopes
     np.testing.assert_allclose(x, x0 * taylor, rtol=1e-13)
     after_one = x.copy()
     live = np.array([True, False, True])
-    I.rk4_lanes(decay, x, uc, w, pp, dt, live, ws, jac, piv)
+    I.rk4_lanes(decay, x, uc, w, pp, dt, live, ws, jac, piv, I.M_RK4)
     np.testing.assert_allclose(x[[0, 2]], x0[[0, 2]] * taylor**2, rtol=1e-13)
     assert x[1, 0] == after_one[1, 0]  # the stopped lane kept its state, bit for bit
+
+
+@pytest.mark.parametrize("method", [I.M_EULER, I.M_RK4], ids=["euler", "rk4"])
+def test_explicit_lanes_is_euler_or_rk4_by_its_method_bit_for_bit(method):
+    lam, dt, steps = -1.5, 0.2, 7
+    z = lam * dt
+    factor = 1 + z if method == I.M_EULER else 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
+    alone_fn = I.euler_lanes if method == I.M_EULER else I.rk4_lanes
+    x0 = np.array([[1.0], [2.0], [-3.0]])
+    uc, w = np.zeros((3, 1)), np.zeros((3, 1))
+    live = np.array([True, False, True])
+    out = {}
+    for name, fn in (("explicit", I.explicit_lanes), ("alone", alone_fn)):
+        x = x0.copy()
+        pp = np.tile([-lam, 0.0, 0.0], (3, 1))
+        ws, jac, piv = _args(3, 1)
+        for _ in range(steps):
+            fn(decay, x, uc, w, pp, dt, live, ws, jac, piv, method)
+        out[name] = (x, pp[:, 2].copy())
+    x, evals = out["explicit"]
+    assert x.tobytes() == out["alone"][0].tobytes()
+    np.testing.assert_array_equal(evals, out["alone"][1])
+    np.testing.assert_allclose(x[[0, 2]], x0[[0, 2]] * factor**steps, rtol=1e-13)
+    assert x[1, 0] == x0[1, 0]  # the stopped lane
+    # one slope per step and lane for Euler, four for RK4
+    assert evals[0] == steps * (1 if method == I.M_EULER else 4)
 
 
 def _ros_step(x, p, dt, steps=1, jevery=1, groups=None):
@@ -81,7 +109,7 @@ def _ros_step(x, p, dt, steps=1, jevery=1, groups=None):
     ws, jac, piv = _args(nl, nx, jevery, groups)
     uc, w = np.zeros((nl, 1)), np.zeros((nl, 1))
     for _ in range(steps):
-        I.rosenbrock_lanes(decay, x, uc, w, p, dt, np.ones(nl, bool), ws, jac, piv)
+        I.rosenbrock_lanes(decay, x, uc, w, p, dt, np.ones(nl, bool), ws, jac, piv, I.M_ROS)
     return x
 
 

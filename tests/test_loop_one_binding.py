@@ -9,6 +9,10 @@ Plant: ``x0' = u + w0`` (u through one channel of dead time ``d``), ``x1' = w0``
 controller holds u = 1 from t = 0. So ``x1(T)`` is the integral of the disturbance and
 ``x0(T) = (T - d) + x1(T)``: a dead time of 0.25 s at Ts = 0.1 s is 2.5 periods, a fractional
 channel (the loop splits the inner step at the switch), 0.2 s is two whole periods.
+
+Inside it explicit Euler and RK4 share one loop too (``integrators.explicit_lanes``): on
+``x' = -x`` over 10 periods of 0.1 s, ``x(T) = (1 - h)^10`` under Euler and the Taylor
+polynomial of ``e^{-h}`` to degree 4, to the 10th, under RK4.
 """
 
 from __future__ import annotations
@@ -160,3 +164,43 @@ def test_the_shared_batch_runs_each_job_as_its_single_run(backend):
         batch = [r.final_state for r in M.run_system_batch(jobs, backend=backend, lanes=5, progress=False)]
     assert batch == alone
     assert len({s["x1"] for s in alone}) == 5  # the seeds drew different noise
+
+
+@kernel
+def decaying(x, uc, w, p, dx):
+    dx[0] = -x[0]
+
+
+DECAY = SystemPlant(decaying, both_states, np.zeros(1), np.ones(1), ("x",), ("u",), ("y",), name="decay")
+
+
+def _decay_folder(method: str) -> str:
+    pk = M.pack(DECAY, CTRL, REF, Run(duration=T, integrator=method))
+    fn, kw = M._binding(DECAY, CTRL, REF, pk.cfg[K.C_METHOD], M.sizes(pk))
+    return str(KN.cache_dir(fn, kw))
+
+
+def test_euler_and_rk4_share_one_binding_when_shared_and_not_outside():
+    with M.shared_bindings():
+        inside = {_decay_folder(m) for m in ("euler", "rk4")}
+    assert len(inside) == 1
+    assert len({_decay_folder(m) for m in ("euler", "rk4")}) == 2
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_the_shared_loop_integrates_by_each_runs_method(backend):
+    h = TS
+    want = {"euler": (1 - h) ** 10, "rk4": (1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24) ** 10}
+
+    def finals():
+        return {
+            m: M.simulate_system(DECAY, CTRL, REF, Run(duration=T, integrator=m), backend=backend).final_state["x"]
+            for m in want
+        }
+
+    lean = finals()
+    with M.shared_bindings():
+        shared = finals()
+    assert shared == lean  # bit for bit
+    for m, v in want.items():
+        assert shared[m] == pytest.approx(v, rel=1e-13), m

@@ -518,7 +518,7 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
             values[n] = _const(k)
         elif _is_bound(k):
             f, ks = k._looplab_bound
-            values[n] = bound(f, backend, **ks)
+            values[n] = bound(f, backend, **ks) if backend == "python" else _callee_form(f, ks)
         else:
             values[n] = k if backend == "python" else compiled(k)
     free = [p for p in params if p not in kernels]
@@ -544,6 +544,28 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
     if all(id(k) in _KERNELS or _is_bound(k) or _is_const(k) for k in kernels.values()):
         _BOUND[key] = out  # (a plain callable on the interpreted backend is not kept: its id may be reused)
     return out
+
+
+_CALLEES: dict[int, Any] = {}
+
+
+def _callee_form(fn: KernelFn, kernels: dict[str, Binding]) -> Any:  # Any: a numba dispatcher
+    """The numba form of ``bound(fn, "numba", **kernels)`` handed to another binding: inlined
+    into its caller as every kernel's twin is (:func:`compiled`), unless ``fn`` or
+    ``LOOPLAB_INLINE=0`` says otherwise. The bound form itself compiles as a function of its
+    own (for a top-level loop, cached on disk), so handed on as it is, it was called once per
+    period, a call across which its arrays and the caller's optimisations do not pass (a
+    reference of :func:`looplab.engine.references.one_of`, a :mod:`looplab.controllers.cascade`)."""
+    out = bound(fn, "numba", **kernels)
+    if not _inlined(fn):
+        return out
+    hit = _CALLEES.get(id(out))
+    if hit is None:
+        import numba
+
+        opts = {"error_model": "numpy", **_OPTIONS.get(id(fn), {}), "inline": "always"}
+        hit = _CALLEES[id(out)] = numba.njit(**opts)(out.py_func)
+    return hit
 
 
 # -- one explicit signature: a kernel that takes a compiled function as a run-time value ------

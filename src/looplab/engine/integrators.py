@@ -1,11 +1,12 @@
 """The integrators of the general loop (:mod:`looplab.engine.mimo_loop`), one step of every lane.
 
-Each is a kernel ``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv)``: ``deriv(x, uc, w, p,
-dx)`` the plant's slope (of a discrete plant: its next state), ``x`` (lanes, nx) the states,
-``live`` which lanes still run, ``ws`` (6, lanes, nx) the stages' scratch, and ``jac``
+Each is a kernel ``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv, method)``: ``deriv(x, uc,
+w, p, dx)`` the plant's slope (of a discrete plant: its next state), ``x`` (lanes, nx) the
+states, ``live`` which lanes still run, ``ws`` (6, lanes, nx) the stages' scratch, and ``jac``
 (lanes, nx + 1, nx) and ``piv`` (lanes, ``(nx + 2)**2`` and the Jacobian's column groups,
 if any) what the Rosenbrock method keeps between steps (its Jacobian's factors, their
-pattern and bookkeeping; the others ignore them): :func:`integrator_scratch_grouped`.
+pattern and bookkeeping; the others ignore them): :func:`integrator_scratch_grouped`;
+``method`` the run's method (``M_*``), which only :func:`explicit_lanes` reads.
 
 ROS2's cost on BSM1 (145 states, J 2.9 % nonzero; one lane, 30 s steps, a Jacobian every
 5 steps; the integrator alone, this machine): 52 us a step dense, 23-27 us with the factors
@@ -35,8 +36,8 @@ ROS_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
 #: a plant's slope ``deriv(x, uc, w, p, dx)`` (of a discrete plant: its next state, into ``dx``)
 Deriv: TypeAlias = Callable[[F64, F64, F64, F64, F64], None]
-#: an integrator step of every lane, ``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv)``
-Integrator: TypeAlias = Callable[[Deriv, F64, F64, F64, F64, float, Bools, F64, F64, I64], None]
+#: an integrator step of every lane, ``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv, method)``
+Integrator: TypeAlias = Callable[[Deriv, F64, F64, F64, F64, float, Bools, F64, F64, I64, float], None]
 
 
 @kernel
@@ -135,7 +136,17 @@ def _jacobian_groups(pat: NDArray[np.bool_]) -> I64:
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def discrete_lanes(
-    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+    deriv: Deriv,
+    x: F64,
+    uc: F64,
+    w: F64,
+    pp: F64,
+    dt: float,
+    live: Bools,
+    ws: F64,
+    jac: F64,
+    piv: I64,
+    method: float,
 ) -> None:
     """One sample of a discrete plant for every live lane: ``x <- deriv(x, ...)``."""
     k1 = ws[0]
@@ -148,7 +159,17 @@ def discrete_lanes(
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def euler_lanes(
-    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+    deriv: Deriv,
+    x: F64,
+    uc: F64,
+    w: F64,
+    pp: F64,
+    dt: float,
+    live: Bools,
+    ws: F64,
+    jac: F64,
+    piv: I64,
+    method: float,
 ) -> None:
     """Explicit Euler over ``dt`` for every live lane."""
     k1 = ws[0]
@@ -161,7 +182,17 @@ def euler_lanes(
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def rk4_lanes(
-    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+    deriv: Deriv,
+    x: F64,
+    uc: F64,
+    w: F64,
+    pp: F64,
+    dt: float,
+    live: Bools,
+    ws: F64,
+    jac: F64,
+    piv: I64,
+    method: float,
 ) -> None:
     """Classical RK4 over ``dt`` for every live lane, stage by stage across the lanes (so
     that their independent slopes overlap). ``ws`` (6, lanes, nx): slopes and stage state.
@@ -216,8 +247,43 @@ def rk4_lanes(
 
 
 @kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
+def explicit_lanes(
+    deriv: Deriv,
+    x: F64,
+    uc: F64,
+    w: F64,
+    pp: F64,
+    dt: float,
+    live: Bools,
+    ws: F64,
+    jac: F64,
+    piv: I64,
+    method: float,
+) -> None:
+    """:func:`euler_lanes` where ``method`` is ``M_EULER``, else :func:`rk4_lanes`: one loop
+    binding for runs of either method (``engine.mimo.shared_bindings``: the flagship's study
+    runs the paper's Euler at 16 ms beside RK4 at 4 ms, and compiles a loop per plant,
+    controller and reference instead of one per integrator too). The same arithmetic as
+    either alone, so the same bits."""
+    if method == M_EULER:
+        euler_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv, method)
+    else:
+        rk4_lanes(deriv, x, uc, w, pp, dt, live, ws, jac, piv, method)
+
+
+@kernel(inline="always")  # takes the bound deriv: inlined, it calls it by name
 def rosenbrock_lanes(
-    deriv: Deriv, x: F64, uc: F64, w: F64, pp: F64, dt: float, live: Bools, ws: F64, jac: F64, piv: I64
+    deriv: Deriv,
+    x: F64,
+    uc: F64,
+    w: F64,
+    pp: F64,
+    dt: float,
+    live: Bools,
+    ws: F64,
+    jac: F64,
+    piv: I64,
+    method: float,
 ) -> None:
     """One step of the L-stable Rosenbrock method ROS2 (Verwer, Spee, Blom and
     Hundsdorfer 1999, gamma = 1 + 1/sqrt 2) for every live lane, for stiff plants::

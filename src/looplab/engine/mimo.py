@@ -314,11 +314,14 @@ def _binding(
     whether the compiled loop is on disk)."""
     # (a batch runs this loop too: BatchOver)
     fn: KernelFn = K.run_lanes
-    if _SHARED:  # nb and driven then run-time values (shared_bindings)
+    integ = INTEGRATORS[method]
+    if _SHARED:  # nb, driven and the explicit method then run-time values (shared_bindings)
         fn = K.run_lanes_shared
         consts = cast(Sizes, {k: v for k, v in consts.items() if k not in ("nb", "driven")})
+        if method in (I.M_EULER, I.M_RK4):
+            integ = I.explicit_lanes
     kw: dict[str, Binding] = dict(
-        integ=INTEGRATORS[method],
+        integ=integ,
         deriv=plant.deriv,
         output=plant.output,
         ctrl=ctrl.step,
@@ -427,11 +430,12 @@ _SHARED = False
 
 @contextmanager
 def shared_bindings() -> Iterator[None]:
-    """Within it, one compiled loop per plant, controller, reference and integrator serves runs
-    with and without fractional dead times and driven disturbance inputs
+    """Within it, one compiled loop per plant, controller and reference serves runs with and
+    without fractional dead times and driven disturbance inputs
     (:func:`looplab.engine.mimo_loop.run_lanes_shared`: ``nb`` and ``driven`` read at run
-    time), where outside each combination is a loop of its own with those features compiled
-    in or out. For a study that runs several combinations (the flagship's: Fig. 12's torque
+    time), and under explicit Euler and RK4 alike (:func:`looplab.engine.integrators.explicit_lanes`:
+    the method read at run time), where outside each combination is a loop of its own with
+    those features compiled in or out. For a study that runs several combinations (the flagship's: Fig. 12's torque
     input, Fig. 16's dead-time grid): fewer compiles, each dearer (docs/performance.md). The
     same bits either way; the warm speed within 1 % (3 % for a run with a fractional dead time,
     measured on the flagship). Not thread-safe: it sets this process's binding mode."""

@@ -24,7 +24,7 @@ Per controller period ``Ts``, for every lane (an independent run, see below):
 
 Kernel signatures (one lane's arrays each):
 
-``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv)``
+``integ(deriv, x, uc, w, p, dt, live, ws, jac, piv, method)``
     one integrator step of every lane: one of ``*_lanes`` below, called with the plant's
     ``deriv(x, uc, w, p, dx)``. Both are bound into the loop as kernels of their own (not
     the integrator with ``deriv`` bound into it, a separately compiled function): so the
@@ -355,7 +355,7 @@ def plant_period_mimo(
                         if driven:
                             disturbance_values(tc, win[l], wsig[l], wdt, noise[l], w[l])
             # a step with no switch in it is h itself: (ta + h) - ta is not h to the last bit
-            integ(deriv, x, uc, w, pp, h if (tc == ta and te == tb) else te - tc, live, ws, jac, piv)
+            integ(deriv, x, uc, w, pp, h if (tc == ta and te == tb) else te - tc, live, ws, jac, piv, method)
             tc = te
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..core.arrays import F64, Rows, Vec  # noqa: F401 - Rows, Vec: read by the exported kernels' type comments
-from ..core.kernel import kernel
+from ..core.kernel import KernelFn, kernel
 from ..signals.reference import chirp, smoother_matrices, smoother_read, smoother_step
 from .frame import F_R, F_RD, F_RDD, F_Y
 from .system import SystemReference
@@ -285,6 +285,16 @@ def smoothed_start_chirp_ref(s: F64, p: F64, t: float, active: bool, fr: F64) ->
 
 
 @kernel
+def either_ref(first: KernelFn, second: KernelFn, s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
+    """The reference ``first`` where ``p[0]`` is 0, else ``second``, each on ``p[1:]`` and
+    ``s`` (:func:`one_of`): two references in one compiled loop, the choice a value."""
+    if p[0] == 0.0:
+        first(s, p[1:], t, active, fr)
+    else:
+        second(s, p[1:], t, active, fr)
+
+
+@kernel
 def chirp_ref(s: F64, p: F64, t: float, active: bool, fr: F64) -> None:
     """A linear chirp per channel from ``t0`` on (0 before): ``p = [ny, then per channel
     f0, f1 (Hz), duration, amplitude, phase (rad), t0]``; the frequency stays at ``f1``
@@ -406,6 +416,28 @@ def smoothed_start_chirp(
     phi, gam = smoother_matrices(Ts, T)
     p = np.concatenate([[1.0, T], phi.ravel(), gam, [f0, f1, duration, amplitude]])
     return SystemReference(smoothed_start_chirp_ref, p, np.zeros(13), name="chirp", Ts=Ts)
+
+
+def one_of(ref: SystemReference, also: KernelFn) -> SystemReference:
+    """``ref`` run by a kernel that can run the reference kernel ``also`` too
+    (:func:`either_ref`), the choice a parameter: runs of either then share one compiled
+    loop, where each reference kernel is otherwise a loop of its own (10-13 CPU s of
+    compile; the flagship's steps and its Fig. 11 chirp, docs/performance.md). The same
+    arithmetic and state as ``ref`` alone, so the same bits. The pair is ordered by name, so
+    ``ref`` of either kernel, with the other as ``also``, runs in the same loop."""
+    from ..core.kernel import bound
+
+    if ref.kernel is also:
+        raise ValueError(f"one_of: the reference already runs {getattr(also, '__qualname__', also)!r}")
+    a, b = sorted((ref.kernel, also), key=lambda k: (getattr(k, "__module__", ""), getattr(k, "__qualname__", "")))
+    return SystemReference(
+        bound(either_ref, "python", first=a, second=b),
+        np.concatenate([[0.0 if ref.kernel is a else 1.0], ref.params]),
+        ref.state0,
+        name=ref.name,
+        Ts=ref.Ts,
+        span=ref.span,
+    )
 
 
 def smoothed_setpoints(outputs: Sequence[str], Ts: float, T: float = 0.2) -> SystemReference:

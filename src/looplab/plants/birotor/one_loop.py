@@ -14,17 +14,28 @@ state and parameters (the extra trailing parameter is never read by them), and n
 compiles without fast-math, so the arithmetic is the same IEEE operations in the same order
 (tests/test_birotor_compare.py compares the two records on both backends).
 ``looplab birotor simulate`` keeps the direct records, and its cache.
+
+:func:`together` does the same for a study that calls the plant's own functions
+(``monte_carlo``, ``simulate``): within it, ``system.general_engine_records`` gives the
+shared controller and a reference that runs the steps and the chirp in one loop
+(:func:`looplab.engine.references.one_of`). ``looplab reproduce birotor`` runs each family
+of readings inside it (with ``engine.mimo.shared_bindings``): one loop per plant kernel,
+not one per controller, reference and integrator.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 
 import numpy as np
 
 from ...core.kernel import kernel
 from ...engine.frame import F_R, F_RD, F_RDD, F_V, F_Y
-from ...engine.system import SystemController
+from ...engine.references import one_of, smoothed_ref, smoothed_start_chirp_ref
+from ...engine.system import SystemController, SystemReference
+from . import system as S
 from .ctc import ctc_step
 from .pid_ff import pid_ff_step
 from .rfpt import ctc_rfpt_step
@@ -69,3 +80,29 @@ def shared_records(records):
     """``(plant, ctrl, ref, run, sensors, dist)`` with ``ctrl`` replaced by :func:`shared`."""
     plant, ctrl, *rest = records
     return (plant, shared(ctrl), *rest)
+
+
+def one_loop_forms(ctrl: SystemController, ref: SystemReference) -> tuple[SystemController, SystemReference]:
+    """The forms of a controller and a reference of the birotor's records that share one
+    compiled loop: :func:`shared`, and the reference behind
+    :func:`looplab.engine.references.one_of` with the other of the two the records use (the
+    smoothed steps and the Fig. 11 chirp)."""
+    other = smoothed_start_chirp_ref if ref.kernel is smoothed_ref else smoothed_ref
+    return shared(ctrl), one_of(ref, other)
+
+
+def is_together() -> bool:
+    """Whether this process is inside :func:`together`."""
+    return S.FORMS[0] is one_loop_forms
+
+
+@contextmanager
+def together() -> Iterator[None]:
+    """Within it, the birotor's records (``system.general_engine_records``) are the forms that
+    share one compiled loop (:func:`one_loop_forms`). The same numbers. Not thread-safe: it
+    sets this process's mode."""
+    before, S.FORMS[0] = S.FORMS[0], one_loop_forms
+    try:
+        yield
+    finally:
+        S.FORMS[0] = before

@@ -7,6 +7,7 @@ the imports by name."""
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import numpy as np
 
@@ -126,7 +127,6 @@ def controller_record(s) -> SystemController:
     raise ValueError(f"controller={s.controller!r}: allowed ctc, pid-ff")
 
 
-@functools.lru_cache(maxsize=512)
 def general_engine_records(scenario, spec=None):
     """The records of :mod:`looplab.engine.system` (plant, controller, reference, run, sensors,
     disturbances) that run a :class:`~looplab.plants.birotor.setup.BirotorScenario`: the
@@ -140,7 +140,21 @@ def general_engine_records(scenario, spec=None):
     ``"steps"``, ``"chirp"``), plant and model (every actuator reading), sensor, integrator,
     start angle and torque windows. Memoised per scenario (a frozen record): the records are
     never changed by the engine, and building them (the smoother's exponential, the steps
-    table) is a tenth of a compiled run."""
+    table) is a tenth of a compiled run.
+
+    Inside :func:`looplab.plants.birotor.one_loop.together` the controller and the reference
+    are the forms that share one compiled loop (:data:`FORMS`): the same numbers."""
+    return _records(scenario, spec, FORMS[0])
+
+
+#: ``forms(ctrl, ref) -> (ctrl, ref)``, applied to the records :func:`general_engine_records`
+#: gives (None: none): set by :func:`looplab.plants.birotor.one_loop.together`
+FORMS: list[Any] = [None]
+
+
+@functools.lru_cache(maxsize=512)
+def _records(scenario, spec, forms):
+    """:func:`general_engine_records`, memoised (``forms``: :data:`FORMS` as it stood)."""
     from ...engine.references import smoothed_start_chirp, smoothed_steps
     from ...engine.system import Disturbances, Run, Sensors
     from ...signals.reference import PAPER_SCHEDULE
@@ -164,6 +178,8 @@ def general_engine_records(scenario, spec=None):
         metric_window=s.metric_window if s.reference != "chirp" else (s.t_control, s.total_time),
     )
     dist = Disturbances(windows=tuple((float(a), float(b), float(v), "torque") for a, b, v in s.disturbance))
+    if forms is not None:
+        ctrl, ref = forms(ctrl, ref)
     return plant, ctrl, ref, run, Sensors(s.sigma, s.oversample, s.quantization), dist
 
 

@@ -117,12 +117,14 @@ def _measure_family(group, seeds, other_seeds, default, backend, quick, euler_se
     :func:`reproduce`, run in a process of its own or in this one): ``(measurements,
     euler, Euler seconds)``."""
     from ...engine.mimo import shared_bindings
+    from ...plants.birotor.one_loop import together
 
     say = say or (lambda msg: None)
     meas = {}
-    # Fig. 12's torque input and Fig. 16's fractional dead times run in the loops of the runs
-    # without them (one compile per plant, controller, reference and integrator; the same bits)
-    with shared_bindings():
+    # one compiled loop per plant kernel (the same bits): Fig. 12's torque input, Fig. 16's
+    # fractional dead times and the paper's Euler run in the loops of the other runs
+    # (shared_bindings), and both controllers and both references in one loop (together)
+    with shared_bindings(), together():
         for rd in group:
             n = seeds if rd == default else other_seeds
             say(f"reading {rd}: {n} seeds")
