@@ -61,11 +61,10 @@ def test_one_binding_for_both_controllers_references_and_integrators():
 
 @pytest.mark.parametrize("backend", ["python", "numba"])
 def test_each_run_gives_its_bits_inside(backend):
-    names = [("ctc", "chirp", "rk4"), ("pid-ff", "paper", "euler")] if backend == "numba" else None
+    """Against the direct records interpreted (compiled, the one loop alone: one compile; the
+    backends give the same bits on one machine)."""
     for name, s in _scenarios():
-        if names is not None and name not in names:
-            continue
-        alone = M.simulate_system(*general_engine_records(s), seed=3, backend=backend)
+        alone = M.simulate_system(*general_engine_records(s), seed=3, backend="python")
         with M.shared_bindings(), together():
             inside = M.simulate_system(*general_engine_records(s), seed=3, backend=backend)
         for k in alone.signals:

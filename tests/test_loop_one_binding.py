@@ -189,18 +189,20 @@ def test_euler_and_rk4_share_one_binding_when_shared_and_not_outside():
 
 @pytest.mark.parametrize("backend", ["python", "numba"])
 def test_the_shared_loop_integrates_by_each_runs_method(backend):
+    """Against the lean loops interpreted (compiled, the shared loop alone: one compile; the
+    backends give the same bits on one machine)."""
     h = TS
     want = {"euler": (1 - h) ** 10, "rk4": (1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24) ** 10}
 
-    def finals():
+    def finals(b):
         return {
-            m: M.simulate_system(DECAY, CTRL, REF, Run(duration=T, integrator=m), backend=backend).final_state["x"]
+            m: M.simulate_system(DECAY, CTRL, REF, Run(duration=T, integrator=m), backend=b).final_state["x"]
             for m in want
         }
 
-    lean = finals()
+    lean = finals("python")
     with M.shared_bindings():
-        shared = finals()
+        shared = finals(backend)
     assert shared == lean  # bit for bit
     for m, v in want.items():
         assert shared[m] == pytest.approx(v, rel=1e-13), m

@@ -57,14 +57,15 @@ def _run(ref, backend="python"):
     return M.simulate_system(PLANT, CTRL, ref, RUN, backend=backend)
 
 
-@pytest.mark.parametrize("backend", ["python", "numba"])
+def _same(a, b) -> bool:
+    return a.final_state == b.final_state and all(a.signals[k].tobytes() == b.signals[k].tobytes() for k in a.signals)
+
+
 @pytest.mark.parametrize("which", ["steps", "sine"])
-def test_one_of_runs_its_own_reference_bit_for_bit(which, backend):
+def test_one_of_runs_its_own_reference_bit_for_bit(which):
     ref, other = (STEPS, sine_ref) if which == "steps" else (SINE, steps_ref)
-    alone, both = _run(ref, backend), _run(one_of(ref, other), backend)
-    for k in alone.signals:
-        assert alone.signals[k].tobytes() == both.signals[k].tobytes(), k
-    assert alone.final_state == both.final_state
+    alone = _run(ref)
+    assert _same(alone, _run(one_of(ref, other)))
     t, r = alone.time, alone.signals["y_ref"]
     want = np.where(t >= 0.2 - 1e-9, 1.0, 0.0) if which == "steps" else 0.5 * np.sin(2 * np.pi * 2.0 * t)
     np.testing.assert_allclose(r, want, atol=1e-12)
@@ -87,19 +88,27 @@ CHILD = textwrap.dedent(
     import test_reference_one_of as T
     from looplab.core import kernel as KN
     from looplab.engine import references as R
-    ref = R.one_of(T.SINE, R.steps_ref)
-    T._run(ref, "numba")
-    f, ks = ref.kernel._looplab_bound
-    print(json.dumps({"inlined": KN._inlined(f), "compiled_alone": len(KN.bound(f, "numba", **ks).signatures)}))
+    # compiled, each of the pair gives the interpreted run of its reference alone (one loop)
+    same = [T._same(T._run(ref), T._run(R.one_of(ref, other), "numba"))
+            for ref, other in ((T.SINE, R.steps_ref), (T.STEPS, R.sine_ref))]
+    f, ks = R.one_of(T.SINE, R.steps_ref).kernel._looplab_bound
+    print(json.dumps({"same": same, "inlined": KN._inlined(f),
+                      "compiled_alone": len(KN.bound(f, "numba", **ks).signatures)}))
     """
 )
 
 
-def test_compiled_the_pair_is_inlined_not_called():
-    """In a process with numba's inlining on (the default; the suite turns it off), the loop
-    inlines the pair: the bound pair's own dispatcher is never compiled."""
+def test_compiled_the_pair_gives_the_same_bits_and_is_inlined_not_called():
+    """In a process with numba's inlining on (the default; the suite turns it off), the
+    compiled loop gives the interpreted bits of either reference alone (the backends'
+    promise on one machine), and inlines the pair: the bound pair's own dispatcher is never
+    compiled."""
     env = {**os.environ, "LOOPLAB_INLINE": "1"}
     out = subprocess.run(
         [sys.executable, "-c", CHILD, os.path.dirname(__file__)], env=env, capture_output=True, text=True, check=True
     )
-    assert json.loads(out.stdout.strip().splitlines()[-1]) == {"inlined": True, "compiled_alone": 0}
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == {
+        "same": [True, True],
+        "inlined": True,
+        "compiled_alone": 0,
+    }
