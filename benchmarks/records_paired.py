@@ -4,7 +4,7 @@
 
 CASE: ``single`` (the flagship's bound single-run kernel, ``benchmarks/single_run_kernel.py``'s
 "kernel" row; ``single-driven`` with a driven torque input, ``single-fractional`` with a dead
-time of 5.625 periods; each with ``+shared`` appended: bound inside ``shared_bindings``; ``+together``: and
+time of 5.625 periods, ``single-euler`` under the paper's explicit Euler at 16 ms; each with ``+shared`` appended: bound inside ``shared_bindings``; ``+together``: and
 the flagship study's one loop, ``plants.birotor.one_loop.together``), ``simulate`` (its public ``simulate``), ``batch`` (the flagship's bound batch
 kernel over 64 seeds, ``benchmarks/packed_batch.py``, as ``benchmarks/run.py``'s kernel-only
 batch row), ``batch-wb`` (Wood-Berry under PI, 2048 seeds: short runs, where a call's fixed
@@ -61,9 +61,11 @@ def _plain_case(name: str):
     s = BirotorScenario()
     if name == "simulate":
         return lambda: simulate(s, seed=1, backend="numba", record=False)
-    if name in ("single", "single-driven", "single-fractional"):
+    if name in ("single", "single-driven", "single-fractional", "single-euler"):
         if name == "single-fractional":  # 90 ms = 5.625 controller periods: a fractional channel
             s = s.replace(plant=s.plant.replace(tau=0.09))
+        if name == "single-euler":  # the paper's script: explicit Euler, one step per 16 ms period
+            s = s.replace(integrator="euler", inner_step=0.016)
         plant, ctrl, ref, run, sensors, dist = general_engine_records(s)
         if name == "single-driven":  # Fig. 12's torque input, two windows and white noise
             from looplab.engine.system import Disturbances
@@ -97,7 +99,7 @@ def _plain_case(name: str):
         p, c, sc = R.split_settings({"sigma": "0.01"}, pm, cm, pm.scenario())
         rec = pm.records(p, cm, c, sc)
         return packed_batch.packed([(*rec, seed) for seed in range(2048)], M.LANES)[0]
-    raise SystemExit(f"case={name!r}: allowed single, single-driven, single-fractional, simulate, batch, batch-wb")
+    raise SystemExit(f"case={name!r}: allowed single, single-driven, single-fractional, single-euler, simulate, batch, batch-wb")
 
 
 def main() -> None:

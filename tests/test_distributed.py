@@ -85,6 +85,29 @@ def test_the_flagships_monte_carlo_on_the_cluster(cluster):
     assert around == local and len(ts.data) == 1
 
 
+def test_a_binding_of_kernels_travels_by_its_kernels(cluster):
+    """Inside the flagship study's one loop (``plants.birotor.one_loop.together``) the reference
+    is a binding made in this process (``engine.references.one_of``): it is sent by its kernels
+    and made again on the worker, with the local numbers."""
+    import pickle
+
+    from looplab.engine.distributed import _payload
+    from looplab.engine.references import one_of, smoothed_start_chirp_ref
+    from looplab.plants.birotor.one_loop import together
+    from looplab.plants.birotor.system import general_engine_records
+
+    ref = one_of(general_engine_records(BirotorScenario(**SHORT))[2], smoothed_start_chirp_ref)
+    with pytest.raises(pickle.PicklingError):
+        pickle.dumps(ref)  # the standard pickler alone: a function made in this process
+    back = pickle.loads(_payload(ref))
+    assert back.kernel is ref.kernel and back.params.tobytes() == ref.params.tobytes()
+    scen = [BirotorScenario(lam=2.0, **SHORT), BirotorScenario(lam=2.5, reference="chirp", **SHORT)]
+    with together():
+        local = monte_carlo(scen, range(3))
+        remote = monte_carlo(scen, range(3), scheduler=cluster.scheduler_address)
+    assert remote == local and local == monte_carlo(scen, range(3))  # and the direct records' numbers
+
+
 def _tanks(x, u, a1=0.5):
     return (u[0] - a1 * x[0], a1 * (x[0] - x[1]))
 

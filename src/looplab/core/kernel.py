@@ -546,6 +546,25 @@ def bound(fn: KernelFn, backend: str, **kernels: Binding) -> Any:  # Any: the ov
     return out
 
 
+def rebound(fn: KernelFn, kernels: dict[str, Binding]) -> Bound:
+    """``bound(fn, "python", **kernels)``: how a pickled interpreted binding is made again
+    (:func:`reduce_bound`)."""
+    return bound(fn, "python", **kernels)
+
+
+def reduce_bound(obj: object) -> tuple[Callable[..., Bound], tuple[KernelFn, dict[str, Binding]]] | None:
+    """``(rebound, (fn, kernels))`` for an interpreted binding of :func:`bound` (None for
+    anything else): a pickler's ``reducer_override`` sends it by its kernels, each by module and
+    name, where the standard pickler refuses the function that ``bound`` made in this process
+    (``engine.references.one_of``'s reference, a cascade's step, inside a job sent to a Dask
+    worker)."""
+    if not _is_bound(obj) or hasattr(obj, "py_func"):  # (a numba binding stays a process's own)
+        return None
+    fn, kernels = obj._looplab_bound
+    return rebound, (fn, dict(kernels))
+
+
+_CALLEES: dict[int, Any] = {}
 _CALLEES: dict[int, Any] = {}
 
 
@@ -557,7 +576,7 @@ def _callee_form(fn: KernelFn, kernels: dict[str, Binding]) -> Any:  # Any: a nu
     period, a call across which its arrays and the caller's optimisations do not pass (a
     reference of :func:`looplab.engine.references.one_of`, a :mod:`looplab.controllers.cascade`)."""
     out = bound(fn, "numba", **kernels)
-    if not _inlined(fn):
+    if not _inlined(fn) or not hasattr(out, "py_func"):  # (NUMBA_DISABLE_JIT: a plain function)
         return out
     hit = _CALLEES.get(id(out))
     if hit is None:

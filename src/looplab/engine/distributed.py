@@ -21,6 +21,7 @@ as tasks there) and :func:`map_runs` (a top-level function per job: each job a t
 from __future__ import annotations
 
 import contextlib
+import io
 import logging
 import pickle
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -29,6 +30,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 
+from ..core.kernel import reduce_bound
 from .mimo import LANES
 
 if TYPE_CHECKING:
@@ -166,12 +168,22 @@ _PLANT_HINT = (
 _FUNCTION_HINT = "a worker imports the job's function by module and name: a module's top-level function"
 
 
+class _Pickler(pickle.Pickler):
+    """The standard pickler, and an interpreted binding of ``core.kernel.bound`` by its
+    kernels (:func:`looplab.core.kernel.reduce_bound`)."""
+
+    def reducer_override(self, obj: Any) -> Any:  # Any: pickle's own protocol
+        return reduce_bound(obj) or NotImplemented
+
+
 def _payload(part: object, hint: str = _PLANT_HINT) -> bytes:
     """A chunk pickled here, by the standard pickler: kernels go by reference (their module
-    and name), and what cannot (a function made in this process) fails here, in one line,
-    not on a worker."""
+    and name; a binding of kernels by its kernels), and what cannot (a function made in this
+    process) fails here, in one line, not on a worker."""
+    buf = io.BytesIO()
     try:
-        return pickle.dumps(part, protocol=pickle.HIGHEST_PROTOCOL)
+        _Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(part)
+        return buf.getvalue()
     except (pickle.PicklingError, AttributeError, TypeError) as exc:
         raise ValueError(f"scheduler: a job cannot be sent to a worker ({str(exc).splitlines()[0]}); {hint}") from exc
 
