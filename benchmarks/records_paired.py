@@ -99,7 +99,9 @@ def _plain_case(name: str):
         p, c, sc = R.split_settings({"sigma": "0.01"}, pm, cm, pm.scenario())
         rec = pm.records(p, cm, c, sc)
         return packed_batch.packed([(*rec, seed) for seed in range(2048)], M.LANES)[0]
-    raise SystemExit(f"case={name!r}: allowed single, single-driven, single-fractional, single-euler, simulate, batch, batch-wb")
+    raise SystemExit(
+        f"case={name!r}: allowed single, single-driven, single-fractional, single-euler, simulate, batch, batch-wb"
+    )
 
 
 def main() -> None:

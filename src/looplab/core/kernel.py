@@ -565,7 +565,6 @@ def reduce_bound(obj: object) -> tuple[Callable[..., Bound], tuple[KernelFn, dic
 
 
 _CALLEES: dict[int, Any] = {}
-_CALLEES: dict[int, Any] = {}
 
 
 def _callee_form(fn: KernelFn, kernels: dict[str, Binding]) -> Any:  # Any: a numba dispatcher
