@@ -93,7 +93,7 @@ def one_loop_forms(ctrl: SystemController, ref: SystemReference) -> tuple[System
 
 def is_together() -> bool:
     """Whether this process is inside :func:`together`."""
-    return S.FORMS[0] is one_loop_forms
+    return S.FORMS is one_loop_forms
 
 
 @contextmanager
@@ -101,8 +101,8 @@ def together() -> Iterator[None]:
     """Within it, the birotor's records (``system.general_engine_records``) are the forms that
     share one compiled loop (:func:`one_loop_forms`). The same numbers. Not thread-safe: it
     sets this process's mode."""
-    before, S.FORMS[0] = S.FORMS[0], one_loop_forms
+    before, S.FORMS = S.FORMS, one_loop_forms
     try:
         yield
     finally:
-        S.FORMS[0] = before
+        S.FORMS = before

@@ -144,12 +144,12 @@ def general_engine_records(scenario, spec=None):
 
     Inside :func:`looplab.plants.birotor.one_loop.together` the controller and the reference
     are the forms that share one compiled loop (:data:`FORMS`): the same numbers."""
-    return _records(scenario, spec, FORMS[0])
+    return _records(scenario, spec, FORMS)
 
 
 #: ``forms(ctrl, ref) -> (ctrl, ref)``, applied to the records :func:`general_engine_records`
 #: gives (None: none): set by :func:`looplab.plants.birotor.one_loop.together`
-FORMS: list[Any] = [None]
+FORMS: Any = None
 
 
 @functools.lru_cache(maxsize=512)
