@@ -81,26 +81,44 @@ def test_both_orders_are_one_kernel_and_the_same_kernel_is_refused():
         one_of(STEPS, steps_ref)
 
 
+@kernel
+def through(reference, s, p, t, active, fr):
+    """A binding's call of a reference kernel, as the loop makes it (the loop itself is ten
+    seconds of compile; this is a fraction of one)."""
+    reference(s, p, t, active, fr)
+
+
 CHILD = textwrap.dedent(
     """
     import json, sys
+    import numpy as np
     sys.path.insert(0, sys.argv[1])
     import test_reference_one_of as T
     from looplab.core import kernel as KN
     from looplab.engine import references as R
-    # compiled, each of the pair gives the interpreted run of its reference alone (one loop)
-    same = [T._same(T._run(ref), T._run(R.one_of(ref, other), "numba"))
-            for ref, other in ((T.SINE, R.steps_ref), (T.STEPS, R.sine_ref))]
-    f, ks = R.one_of(T.SINE, R.steps_ref).kernel._looplab_bound
-    print(json.dumps({"same": same, "inlined": KN._inlined(f),
-                      "compiled_alone": len(KN.bound(f, "numba", **ks).signatures)}))
+    # compiled through a binding, each of the pair gives its reference alone, interpreted
+    same = []
+    for ref, other in ((T.SINE, R.steps_ref), (T.STEPS, R.sine_ref)):
+        both = R.one_of(ref, other)
+        f = KN.bound(T.through, "numba", reference=both.kernel)
+        s1, s2 = both.state0.copy(), ref.state0.copy()
+        out = []
+        for t in np.linspace(0.0, 1.0, 41):
+            fr1, fr2 = np.zeros((5, 1)), np.zeros((5, 1))
+            f(s1, both.params, t, True, fr1)
+            ref.kernel(s2, ref.params, t, True, fr2)
+            out.append(fr1.tobytes() == fr2.tobytes() and s1.tobytes() == s2.tobytes())
+        same.append(all(out))
+    g, ks = R.one_of(T.SINE, R.steps_ref).kernel._looplab_bound
+    print(json.dumps({"same": same, "inlined": KN._inlined(g),
+                      "compiled_alone": len(KN.bound(g, "numba", **ks).signatures)}))
     """
 )
 
 
 def test_compiled_the_pair_gives_the_same_bits_and_is_inlined_not_called():
-    """In a process with numba's inlining on (the default; the suite turns it off), the
-    compiled loop gives the interpreted bits of either reference alone (the backends'
+    """In a process with numba's inlining on (the default; the suite turns it off), a binding
+    that calls the pair gives the interpreted bits of either reference alone (the backends'
     promise on one machine), and inlines the pair: the bound pair's own dispatcher is never
     compiled."""
     env = {**os.environ, "LOOPLAB_INLINE": "1"}
