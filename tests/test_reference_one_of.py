@@ -3,8 +3,8 @@
 A run with ``one_of(ref, other_kernel)`` must give the bits of the run with ``ref`` itself
 (the same arithmetic and state), whichever of the pair ``ref`` runs; both orders must be one
 kernel (one compiled loop); compiled with numba's inlining on, the pair must be inlined into
-the loop as every kernel is, not compiled and called as a function of its own
-(``core.kernel._callee_form``).
+the binding that calls it as every kernel is, not compiled and called as a function of its
+own (``core.kernel._callee_form``).
 
 Plant ``x' = u - x`` under ``u = r`` (a controller that passes its reference on): the two
 references are steps (1 from t = 0.2 s) and a sine (amplitude 0.5 at 2 Hz), so the runs
