@@ -98,11 +98,12 @@ def headline_integration(readings, seeds: int, backend: str = "numba", integrati
 def families(readings) -> list[list[str]]:
     """``readings`` grouped by the plant kernels they run, in order of first appearance.
 
-    Why: the compiled loops of a run are keyed by its kernels (plant, controller, reference,
-    integrator) and sizes, not by parameter values; the actuator readings ``delay`` and
-    ``lag`` and both inverse gains run the same plant kernel, ``taylor`` another (it reads
-    the command's rate). One family per process compiles each loop once, and two families
-    compile theirs side by side on two cores."""
+    Why: the compiled loops of a run are keyed by its kernels and sizes, not by parameter
+    values, and inside a family the controllers, references and integrators share one loop
+    (:func:`_measure_family`), so what is left is the plant kernel: the actuator readings
+    ``delay`` and ``lag`` and both inverse gains run the same one, ``taylor`` another (it
+    reads the command's rate). One family per process compiles its loop once, and two
+    families compile theirs side by side on two cores."""
     from ...plants.birotor.system import birotor_system
 
     out: dict[str, list[str]] = {}
