@@ -117,15 +117,17 @@ def _same(p: np.ndarray, q: np.ndarray) -> bool:
 if __name__ == "__main__":
     if sys.argv[1] == "dump":
         dump(sys.argv[2])
-    elif sys.argv[1] == "dump-shared":  # the same runs in the loops of engine.mimo.shared_bindings
+    elif sys.argv[1] in ("dump-shared", "dump-together"):
+        # the same runs in the loops of engine.mimo.shared_bindings, and with "together" the
+        # flagship's records in its one loop (plants.birotor.one_loop)
+        from contextlib import nullcontext
+
         from looplab.engine.mimo import shared_bindings
 
-        with shared_bindings():
-            dump(sys.argv[2])
-    elif sys.argv[1] == "dump-together":  # and the flagship's records in its one loop (plants.birotor.one_loop)
-        from looplab.engine.mimo import shared_bindings
-        from looplab.plants.birotor.one_loop import together
-
+        if sys.argv[1] == "dump-together":
+            from looplab.plants.birotor.one_loop import together
+        else:
+            together = nullcontext
         with shared_bindings(), together():
             dump(sys.argv[2])
     else:

@@ -433,10 +433,11 @@ def shared_bindings() -> Iterator[None]:
     """Within it, one compiled loop per plant, controller and reference serves runs with and
     without fractional dead times and driven disturbance inputs
     (:func:`looplab.engine.mimo_loop.run_lanes_shared`: ``nb`` and ``driven`` read at run
-    time), and under explicit Euler and RK4 alike (:func:`looplab.engine.integrators.explicit_lanes`:
-    the method read at run time), where outside each combination is a loop of its own with
-    those features compiled in or out. For a study that runs several combinations (the flagship's: Fig. 12's torque
-    input, Fig. 16's dead-time grid): fewer compiles, each dearer (docs/performance.md). The
+    time), and under explicit Euler and RK4 alike
+    (:func:`looplab.engine.integrators.explicit_lanes`: the method read at run time), where
+    outside each combination is a loop of its own with those features compiled in or out.
+    For a study that runs several combinations (the flagship's: Fig. 12's torque input,
+    Fig. 16's dead-time grid, the paper's Euler): fewer compiles, each dearer (docs/performance.md). The
     same bits either way; the warm speed within 1 % (3 % for a run with a fractional dead time,
     measured on the flagship). Not thread-safe: it sets this process's binding mode."""
     global _SHARED
